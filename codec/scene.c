@@ -1,0 +1,2 @@
+#include "wireframe.h"
+/* placeholder until implemented */

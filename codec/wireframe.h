@@ -1,0 +1,371 @@
+/*
+ * gst-wireframe codec core: DPCM coding of animated wireframe meshes.
+ *
+ * One public header, C11, no dependency beyond libc and libm. Every symbol is
+ * prefixed wf_ / Wf / WF_. Functions that can fail return a WfStatus (0 on
+ * success, a negative WF_ERR_* code otherwise); wf_strerror() names it. The
+ * core never prints and never aborts on bad input: every byte handed to a
+ * parser or decoder is treated as untrusted.
+ *
+ * A frame of an animation is an array of 3 * scene->num_vertices floats: the
+ * xyz of every vertex of every node, in node-table order.
+ */
+#ifndef WIREFRAME_H
+#define WIREFRAME_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* ---------------------------------------------------------------- status */
+
+typedef enum WfStatus {
+  WF_OK = 0,
+  WF_ERR_BAD_ARG = -1,          /* an argument is out of range or NULL */
+  WF_ERR_BUFFER_TOO_SMALL = -2, /* the output buffer cannot hold the result */
+  WF_ERR_CORRUPT = -3,          /* input is malformed, truncated or has trailing bytes */
+  WF_ERR_VERSION = -4,          /* input is of an unknown bitstream version */
+  WF_ERR_NOMEM = -5,            /* an allocation failed */
+  WF_ERR_MISMATCH = -6,         /* a frame does not belong to this scene model */
+  WF_ERR_NO_REFERENCE = -7,     /* a P-frame arrived without the state it predicts from
+                                   (no I-frame or quantiser table seen yet) */
+  WF_ERR_IO = -8,               /* a file could not be opened, read or written */
+  WF_ERR_FORMAT = -9,           /* a file is not in the format it claims to be */
+  WF_ERR_UNSUPPORTED = -10      /* a valid request this build cannot serve */
+} WfStatus;
+
+/* A static English sentence for a status code; never NULL. */
+const char *wf_strerror(int status);
+
+/* ----------------------------------------------------------------- scene */
+
+/* Hard limits checked by every parser, so that a hostile header cannot make
+ * the core allocate without bound. */
+#define WF_MAX_NODES 1024u
+#define WF_MAX_VERTICES (1u << 22) /* per scene, summed over nodes */
+#define WF_MAX_FACE_INDICES (1u << 25) /* per scene */
+#define WF_NAME_MAX 64u /* bytes of a node name, including the terminating NUL */
+
+/* One IndexedFaceSet of the paper: a named vertex set with its reference
+ * (neutral) positions and polygonal faces. Face f has the vertex indices
+ * face_index[face_start[f] .. face_start[f+1]-1], each < num_vertices. */
+typedef struct WfNode {
+  char name[WF_NAME_MAX];
+  uint32_t num_vertices;
+  float *positions; /* 3 * num_vertices, owned by the scene */
+  uint32_t num_faces;
+  uint32_t *face_start; /* num_faces + 1 entries, face_start[0] == 0 */
+  uint32_t *face_index; /* face_start[num_faces] entries */
+} WfNode;
+
+/* The node table. Treat as read-only; change it only through wf_scene_*. */
+typedef struct WfScene {
+  uint32_t num_nodes;
+  WfNode *nodes;
+  uint32_t num_vertices; /* sum of nodes[i].num_vertices */
+  uint32_t capacity;     /* allocated entries of nodes */
+} WfScene;
+
+/* An empty scene, or NULL when out of memory. */
+WfScene *wf_scene_new(void);
+/* Frees the scene and everything it owns. NULL is a no-op. */
+void wf_scene_free(WfScene *scene);
+
+/* Appends a node, copying its data. name may be NULL (the node is then named
+ * "node<i>") and is truncated to WF_NAME_MAX-1 bytes. face_start may be NULL
+ * when every face is a triangle (then face_index holds 3 * num_faces indices).
+ * Returns WF_ERR_BAD_ARG on a vertex index out of range, a face with fewer
+ * than 3 vertices, non-finite positions or a limit exceeded. */
+int wf_scene_add_node(WfScene *scene, const char *name, uint32_t num_vertices,
+                      const float *positions, uint32_t num_faces,
+                      const uint32_t *face_start, const uint32_t *face_index);
+
+/* Index of the first vertex of node n in a frame (in vertices, not floats). */
+uint32_t wf_scene_node_offset(const WfScene *scene, uint32_t node);
+
+/* Copies the reference positions of every node into frame (3*num_vertices). */
+void wf_scene_reference_frame(const WfScene *scene, float *frame);
+
+/* Axis-aligned bounding box of the reference positions. */
+void wf_scene_bounds(const WfScene *scene, float min[3], float max[3]);
+
+/* The model: a versioned, compact binary serialisation of a scene, small
+ * enough to travel in caps and in RTP config packets (format: FORMAT.md).
+ * wf_scene_serialized_size() is its exact size; wf_scene_serialize() writes it
+ * and returns WF_ERR_BUFFER_TOO_SMALL when capacity is short. */
+size_t wf_scene_serialized_size(const WfScene *scene);
+int wf_scene_serialize(const WfScene *scene, uint8_t *out, size_t capacity,
+                       size_t *written);
+
+/* Parses a model. Every count and index is validated against the limits
+ * above and the input length; trailing bytes are an error. On success *out
+ * owns a new scene; on failure *out is NULL and nothing leaks. Returns
+ * WF_ERR_CORRUPT, WF_ERR_VERSION or WF_ERR_NOMEM. */
+int wf_scene_parse(const uint8_t *data, size_t size, WfScene **out);
+
+/* CRC-32 (IEEE) of the serialised model. Every coded frame carries its low
+ * 16 bits so that a decoder can tell a frame of another model. */
+uint32_t wf_scene_checksum(const WfScene *scene);
+
+/* CRC-32 (IEEE 802.3, reflected, as zlib's crc32) of a byte range. */
+uint32_t wf_crc32(uint32_t crc, const uint8_t *data, size_t size);
+
+/* ----------------------------------------------------------- frame coding */
+
+typedef enum WfProfile {
+  WF_PROFILE_PAPER = 0 /* exactly the paper's scheme (FORMAT.md) */
+} WfProfile;
+
+typedef enum WfRangeMode {
+  /* Two-pass: ranges measured over the whole sequence before coding, as the
+   * paper did (wf_encoder_set_sequence_ranges). */
+  WF_RANGE_SEQUENCE = 0,
+  /* Live, fixed up front: every node and axis spans [-range, +range]
+   * displacement (range from the params, or 25% of the node's bounding box
+   * extent on that axis when range <= 0). */
+  WF_RANGE_FIXED = 1,
+  /* Live, adapted: starts as FIXED; when samples clip, the ranges widen and
+   * the next frame is an I-frame that carries the new quantiser table. */
+  WF_RANGE_ADAPTIVE = 2
+} WfRangeMode;
+
+typedef enum WfFrameType {
+  WF_FRAME_I = 0,     /* displacements from the reference model */
+  WF_FRAME_P = 1,     /* prediction error against the previous decoded frame */
+  WF_FRAME_EMPTY = 2  /* nothing moved: the decoder repeats its state */
+} WfFrameType;
+
+typedef enum WfConcealment {
+  WF_CONCEAL_REPEAT = 0,     /* repeat the last frame (the paper's replenishment) */
+  WF_CONCEAL_EXTRAPOLATE = 1 /* continue the last frame-to-frame motion */
+} WfConcealment;
+
+#define WF_LEVELS_MIN 2u
+#define WF_LEVELS_MAX 65536u
+
+typedef struct WfEncoderParams {
+  WfProfile profile;
+  uint32_t levels;        /* quantiser levels per node and axis, WF_LEVELS_MIN..MAX; default 256 */
+  uint32_t key_int;       /* I-frame every key_int frames; 0 = only the first frame */
+  WfRangeMode range_mode; /* default WF_RANGE_SEQUENCE */
+  float range;            /* for FIXED/ADAPTIVE: max |displacement| per axis; <= 0 = auto */
+} WfEncoderParams;
+
+/* Per-frame figures filled in by the encoder and the decoder. Bits are
+ * attributed per axis from the adaptive models' probabilities (ideal code
+ * lengths); header_bits + the sums equal 8 * the frame size up to the
+ * arithmetic coder's termination (a few bits). */
+typedef struct WfFrameInfo {
+  WfFrameType type;
+  uint32_t frame_number;   /* the 16-bit counter in the header, as coded */
+  uint32_t nodes_coded;    /* nodes whose NodeMask bit is set */
+  uint32_t samples[3];     /* coded (non-zero) samples per axis */
+  double mask_bits[3];     /* VertexMask bits per axis */
+  double value_bits[3];    /* sample bits per axis */
+  uint32_t header_bits;    /* frame header, NodeMask and quantiser table */
+  uint32_t clipped;        /* samples that fell outside the quantiser range */
+  size_t bytes;            /* size of the coded frame */
+} WfFrameInfo;
+
+typedef struct WfEncoder WfEncoder;
+typedef struct WfDecoder WfDecoder;
+
+/* Paper defaults: profile paper, 256 levels, key_int 0, sequence ranges. */
+void wf_encoder_params_default(WfEncoderParams *params);
+
+/* Creates an encoder for a scene, which must outlive it. Allocates all that
+ * coding ever needs; encoding allocates nothing. Returns NULL and sets
+ * *status (if non-NULL) to WF_ERR_BAD_ARG or WF_ERR_NOMEM on failure. */
+WfEncoder *wf_encoder_new(const WfScene *scene, const WfEncoderParams *params,
+                          int *status);
+/* NULL is a no-op. */
+void wf_encoder_free(WfEncoder *enc);
+
+/* Two-pass mode: measures per node and axis the displacement range
+ * (max - min of frame - reference) over num_frames frames, as the paper did.
+ * Required before the first frame in WF_RANGE_SEQUENCE mode. */
+int wf_encoder_set_sequence_ranges(WfEncoder *enc, const float *frames,
+                                   uint32_t num_frames);
+
+/* Changes that can be made while coding; they take effect at the next
+ * I-frame (levels) or at once (key_int). */
+int wf_encoder_set_levels(WfEncoder *enc, uint32_t levels);
+int wf_encoder_set_key_int(WfEncoder *enc, uint32_t key_int);
+/* The next frame is coded as an I-frame. */
+void wf_encoder_force_key(WfEncoder *enc);
+/* Forgets the previous frame: the next frame is an I-frame numbered 0. */
+void wf_encoder_reset(WfEncoder *enc);
+
+/* Worst-case size of one coded frame, for the output buffer. */
+size_t wf_encoder_frame_bound(const WfEncoder *enc);
+
+/* Codes one frame (3*num_vertices floats, all finite). Writes at most
+ * wf_encoder_frame_bound() bytes. Returns WF_ERR_BAD_ARG for non-finite input,
+ * WF_ERR_NO_REFERENCE in sequence mode without ranges,
+ * WF_ERR_BUFFER_TOO_SMALL. info may be NULL. */
+int wf_encoder_encode(WfEncoder *enc, const float *frame, uint8_t *out,
+                      size_t capacity, size_t *written, WfFrameInfo *info);
+
+/* The encoder's closed-loop reconstruction of the last frame coded: exactly
+ * what a decoder that received every frame outputs. */
+const float *wf_encoder_reconstruction(const WfEncoder *enc);
+
+/* Creates a decoder for a scene, which must outlive it. */
+WfDecoder *wf_decoder_new(const WfScene *scene, int *status);
+void wf_decoder_free(WfDecoder *dec);
+
+/* Decodes one coded frame into out (3*num_vertices floats). On any error the
+ * decoder's state and out are left unchanged: a corrupt frame can be treated
+ * as a lost one. Returns WF_ERR_CORRUPT, WF_ERR_VERSION, WF_ERR_MISMATCH (the
+ * frame's model checksum differs) or WF_ERR_NO_REFERENCE (a P-frame before
+ * any I-frame, or against a quantiser table the decoder never received).
+ * Decoding allocates nothing. info may be NULL. */
+int wf_decoder_decode(WfDecoder *dec, const uint8_t *data, size_t size,
+                      float *out, WfFrameInfo *info);
+
+/* Says that one frame was lost; writes the concealed frame to out and makes
+ * it the state the next P-frame is applied to (drift until the next I-frame,
+ * as in the paper). Before any frame it outputs the reference model. */
+int wf_decoder_lost(WfDecoder *dec, WfConcealment mode, float *out);
+
+/* Forgets all state: the decoder waits for an I-frame again. */
+void wf_decoder_reset(WfDecoder *dec);
+
+/* Reads the type and frame number from a coded frame's header without
+ * decoding it (for depayloaders and analysers). */
+int wf_frame_peek(const uint8_t *data, size_t size, WfFrameType *type,
+                  uint32_t *frame_number);
+
+/* ---------------------------------------------------------------- metrics */
+
+/* Accumulates the paper's frame PSNR, the Karni-Gotsman error and the max
+ * absolute error over a sequence of (original, decoded) frame pairs given in
+ * order. The paper's PMSE for one frame is the mean over the nodes that
+ * changed (any vertex of the original moved since the previous original
+ * frame; the first frame is compared with the reference) of the mean over
+ * their changed vertices of the mean over x,y,z of the squared error,
+ * divided by R^2; R is the largest |original - reference| over all samples
+ * seen, so the summary's PSNR uses the R of the whole sequence. Frames where
+ * nothing changed have no PSNR and are not averaged. PSNR is capped at
+ * WF_PSNR_MAX when the error is zero. */
+#define WF_PSNR_MAX 100.0
+
+typedef struct WfMetrics WfMetrics;
+
+typedef struct WfMetricsFrame {
+  int has_psnr;      /* 0 when nothing changed in this frame */
+  double psnr_db;    /* with R as seen so far */
+  double pmse_raw;   /* PMSE * R^2 (does not depend on R) */
+  double max_abs_error;
+} WfMetricsFrame;
+
+typedef struct WfMetricsSummary {
+  uint32_t frames;
+  uint32_t psnr_frames;   /* frames that had a PSNR */
+  double peak;            /* R */
+  double mean_psnr_db;    /* mean of the per-frame PSNR */
+  double kg_error;        /* 100 * ||A - A'||_F / ||A - E(A)||_F, E(A) the per-frame centroid */
+  double max_abs_error;
+  double rms_error;       /* sqrt(mean squared error over all samples) */
+} WfMetricsSummary;
+
+/* max_frames bounds the frames the accumulator can hold (it keeps a few
+ * doubles per frame and node). */
+WfMetrics *wf_metrics_new(const WfScene *scene, uint32_t max_frames);
+void wf_metrics_free(WfMetrics *m);
+void wf_metrics_reset(WfMetrics *m);
+/* Adds the next frame pair. Returns WF_ERR_BUFFER_TOO_SMALL past max_frames.
+ * frame may be NULL. */
+int wf_metrics_add(WfMetrics *m, const float *original, const float *decoded,
+                   WfMetricsFrame *frame);
+void wf_metrics_summary(const WfMetrics *m, WfMetricsSummary *out);
+/* Mean PSNR of node n alone (same formula, restricted to the node), or
+ * negative when the node never changed. */
+double wf_metrics_node_psnr(const WfMetrics *m, uint32_t node);
+
+/* ------------------------------------------------------- frame container */
+
+/* The "WFC" file of wfcodec: model + length-prefixed frames (FORMAT.md).
+ * Header: magic, version, frame rate, model. */
+#define WF_CONTAINER_MAGIC "WFC1"
+
+/* Writes the container header into out; *written gets its size. */
+int wf_container_write_header(const WfScene *scene, double fps, uint8_t *out,
+                              size_t capacity, size_t *written);
+size_t wf_container_header_size(const WfScene *scene);
+/* Parses the header of a container held in data; on success *scene is a new
+ * scene, *fps the frame rate and *header_size the bytes consumed. */
+int wf_container_read_header(const uint8_t *data, size_t size, WfScene **scene,
+                             double *fps, size_t *header_size);
+/* Frame record: u32 little-endian length, then the coded frame. Returns the
+ * bytes of the record at data (length + 4) in *record_size and points
+ * *frame/*frame_size at the coded frame. WF_ERR_CORRUPT when truncated. */
+int wf_container_next_frame(const uint8_t *data, size_t size,
+                            const uint8_t **frame, size_t *frame_size,
+                            size_t *record_size);
+
+/* ------------------------------------------------------ synthetic sources */
+
+typedef enum WfPattern {
+  WF_PATTERN_TALKING_HEAD = 0, /* the paper's "Telly"-like head, 8 nodes */
+  WF_PATTERN_CLOTH = 1,        /* a waving cloth grid */
+  WF_PATTERN_SPHERE = 2        /* a pulsing sphere */
+} WfPattern;
+
+typedef struct WfSynth WfSynth;
+
+/* The talking head's length: 190 frames at 30 Hz, and 764 when extended by
+ * its mirror image as the paper did (190 forward, then backward, ...). */
+#define WF_TALKING_HEAD_FRAMES 190u
+#define WF_TALKING_HEAD_EXTENDED 764u
+
+/* Creates a pattern. size is the approximate vertex count for cloth and
+ * sphere (0 = a default of a few thousand; up to WF_MAX_VERTICES) and is
+ * ignored by the talking head (~800 vertices). seed makes the motion
+ * deterministic. fps is the frame rate the motion is sampled at. */
+WfSynth *wf_synth_new(WfPattern pattern, uint32_t size, uint32_t seed,
+                      double fps, int *status);
+void wf_synth_free(WfSynth *s);
+/* The scene (reference model); owned by the synth. */
+const WfScene *wf_synth_scene(const WfSynth *s);
+/* Writes frame k (3*num_vertices floats). Frames are a pure function of
+ * (pattern, size, seed, fps, k); the talking head repeats its mirrored
+ * extension with period 2*190-2 frames beyond 764. */
+void wf_synth_frame(const WfSynth *s, uint64_t k, float *frame);
+/* Talking head only: the instants (seconds from frame 0) at which the mouth
+ * starts to open, for lip-sync checks against audio ticks. Writes at most
+ * max entries and returns how many exist within duration seconds. */
+uint32_t wf_synth_mouth_openings(const WfSynth *s, double duration,
+                                 double *times, uint32_t max);
+
+/* ------------------------------------------------------ packet-loss model */
+
+/* The 2-state Gilbert(-Elliott) model with Linux netem "loss gemodel p r 1-h
+ * 1-k" semantics: transition first, then loss with the probability of the
+ * state before the transition. Deterministic from its seed. */
+typedef struct WfGilbert {
+  double p;           /* good -> bad */
+  double r;           /* bad -> good */
+  double loss_bad;    /* 1-h */
+  double loss_good;   /* 1-k */
+  uint64_t rng[4];    /* xoshiro256** state */
+  int bad;            /* current state */
+} WfGilbert;
+
+void wf_gilbert_init(WfGilbert *g, double p, double r, double loss_bad,
+                     double loss_good, uint64_t seed);
+/* p and r from a loss rate L in [0,1) and mean burst length b >= 1, with
+ * 1-h = 1 and 1-k = 0: r = 1/b, p = L r / (1 - L). */
+int wf_gilbert_from_rate(double loss_rate, double burst_length, double *p,
+                         double *r);
+/* 1 when the next packet is lost. */
+int wf_gilbert_next(WfGilbert *g);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* WIREFRAME_H */

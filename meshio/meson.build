@@ -1,0 +1,10 @@
+# Mesh and animation files. OpenMesh stays inside openmesh_io.cpp behind wfmeshio.h.
+openmesh_dep = dependency('openmesh')
+wfmeshio_lib = static_library('wfmeshio',
+  files('pointcache.c', 'sequence.c', 'openmesh_io.cpp'),
+  include_directories : include_directories('.'),
+  dependencies : [wfcore_dep, openmesh_dep],
+  pic : true)
+wfmeshio_dep = declare_dependency(link_with : wfmeshio_lib,
+  include_directories : include_directories('.'),
+  dependencies : [wfcore_dep, openmesh_dep])

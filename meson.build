@@ -1,0 +1,32 @@
+project('gst-wireframe', 'c', 'cpp',
+  version : '0.1.0',
+  license : 'LGPL-2.1-or-later',
+  meson_version : '>= 1.0',
+  default_options : ['c_std=c11', 'cpp_std=c++17', 'warning_level=2',
+                     'buildtype=debugoptimized', 'b_ndebug=if-release'])
+
+cc = meson.get_compiler('c')
+cxx = meson.get_compiler('cpp')
+
+warning_flags = ['-Wshadow', '-Wpointer-arith', '-Wmissing-declarations',
+                 '-Wformat=2', '-Wno-unused-parameter', '-Wundef']
+add_project_arguments(cc.get_supported_arguments(warning_flags + ['-Wmissing-prototypes']),
+                      language : 'c')
+add_project_arguments(cxx.get_supported_arguments(warning_flags), language : 'cpp')
+# The core uses POSIX clock_gettime in tools only; keep the library strictly C11.
+add_project_arguments('-D_POSIX_C_SOURCE=200809L', language : 'c')
+
+libm = cc.find_library('m', required : false)
+
+subdir('codec')
+subdir('meshio')
+subdir('render')
+
+gst_req = '>= 1.22'
+gst_dep = dependency('gstreamer-1.0', version : gst_req, required : get_option('gst'))
+if gst_dep.found()
+  subdir('gst')
+endif
+
+subdir('tools')
+subdir('tests')

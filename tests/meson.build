@@ -1,0 +1,36 @@
+# Tests. Core tests are plain executables (exit 0 pass, 1 fail, 77 skip).
+# Each area keeps its own block below; add a test by adding a line to its dict.
+data_dir = meson.project_source_root() / '..' / 'shared' / 'data'
+test_env = environment()
+test_env.set('WF_DATA_DIR', data_dir)
+test_env.set('WF_BUILD_DIR', meson.project_build_root())
+test_env.set('WF_SOURCE_DIR', meson.project_source_root())
+
+# --- codec core: frame coding, entropy coder (tests/test_frames.c, ...)
+core_tests = {
+}
+
+# --- scene, metrics, container, mesh files
+io_tests = {
+}
+
+# --- synthetic sources and the loss model
+synth_tests = {
+}
+
+foreach name, src : core_tests + synth_tests
+  exe = executable('test_' + name, src, dependencies : wfcore_dep)
+  test(name, exe, env : test_env, suite : 'core', timeout : 300)
+endforeach
+foreach name, src : io_tests
+  exe = executable('test_' + name, src, dependencies : [wfcore_dep, wfmeshio_dep])
+  test(name, exe, env : test_env, suite : 'io', timeout : 300)
+endforeach
+
+# --- fuzz targets: replayed from tests/fuzz/corpus by a plain main
+subdir('fuzz')
+
+# --- GStreamer element and pipeline tests
+if gst_dep.found()
+  subdir('gst')
+endif

@@ -1,0 +1,21 @@
+/* gst-wireframe: the `wireframe` plugin.
+ *
+ * One plugin registers every element. To add an element, declare it in its
+ * own header with GST_ELEMENT_REGISTER_DECLARE and add one
+ * GST_ELEMENT_REGISTER line below.
+ */
+#include <gst/gst.h>
+
+static gboolean
+plugin_init (GstPlugin * plugin)
+{
+  gboolean ret = TRUE;
+
+  /* one line per element: ret &= GST_ELEMENT_REGISTER (name, plugin); */
+
+  return ret;
+}
+
+GST_PLUGIN_DEFINE (GST_VERSION_MAJOR, GST_VERSION_MINOR, wireframe,
+    "Animated wireframe mesh coding and streaming",
+    plugin_init, VERSION, GST_LICENSE, GST_PACKAGE_NAME, GST_PACKAGE_ORIGIN)

@@ -1,1 +1,73 @@
-# element tests
+# GStreamer element tests: gst-check (libcheck) executables run against the
+# plugin in the build tree, plus real gst-launch-1.0 lines.
+#
+# Every test gets GST_PLUGIN_PATH_1_0 = the plugin's build dir (the system
+# plugin path is kept: rtpbin, fakesink, ... are needed), its own registry
+# file in the build dir, and CK_DEFAULT_TIMEOUT. Add a test by adding a line
+# to your own dict below: name : files('source.c').
+# Run under valgrind: meson test -C <build> --setup valgrind --suite gst
+gstcheck_dep = dependency('gstreamer-check-1.0', version : gst_req, required : false)
+gst_launch = find_program('gst-launch-1.0', required : false)
+
+gst_test_vars = {
+  'GST_PLUGIN_PATH_1_0' : wf_gst_plugin_dir,
+  'CK_DEFAULT_TIMEOUT' : '120',
+  'GST_DEBUG' : '*:1',
+  'WF_DATA_DIR' : data_dir,
+  'WF_BUILD_DIR' : meson.project_build_root(),
+  'WF_SOURCE_DIR' : meson.project_source_root(),
+}
+
+# --- engineer "gst": wftestsrc, wfsrc, wfenc, wfdec, wfsink, wfcompare
+gst_tests_gst = {
+}
+
+# --- engineer "render": wfrender
+gst_tests_render = {
+}
+
+# --- engineer "synth": gilbertloss
+gst_tests_synth = {
+}
+
+gst_test_deps = [gst_dep, gstcheck_dep, gstbase_dep, gstvideo_dep, gstrtp_dep,
+                 wfcore_dep]
+if gstcheck_dep.found()
+  foreach name, src : gst_tests_gst + gst_tests_render + gst_tests_synth
+    vars = gst_test_vars + {
+      'GST_REGISTRY_1_0' : meson.current_build_dir() / 'registry-@0@.bin'.format(name),
+    }
+    exe = executable('gst_' + name, src,
+      dependencies : gst_test_deps,
+      include_directories : include_directories('../../gst'))
+    test(name, exe, env : environment(vars), suite : 'gst', timeout : 300,
+      depends : wf_gst_plugin)
+  endforeach
+endif
+
+# --- real gst-launch-1.0 lines (name : arguments); exit 0 = the pipeline reached EOS
+gst_launch_tests = {
+}
+if gst_launch.found()
+  foreach name, args : gst_launch_tests
+    vars = gst_test_vars + {
+      'GST_REGISTRY_1_0' : meson.current_build_dir() / 'registry-@0@.bin'.format(name),
+    }
+    test(name, gst_launch, args : ['-q'] + args, env : environment(vars),
+      suite : 'gst', timeout : 300, depends : wf_gst_plugin)
+  endforeach
+endif
+
+# Leak checking with memcheck (GStreamer's suppressions are not installed on
+# Debian, so only definite and indirect leaks fail a test). CK_FORK=no keeps
+# the test bodies in the process valgrind watches.
+valgrind = find_program('valgrind', required : false)
+if valgrind.found()
+  add_test_setup('valgrind',
+    exe_wrapper : [valgrind, '--leak-check=full',
+                   '--errors-for-leak-kinds=definite,indirect',
+                   '--error-exitcode=1', '--num-callers=30'],
+    env : {'G_SLICE' : 'always-malloc', 'G_DEBUG' : 'gc-friendly',
+           'CK_FORK' : 'no', 'CK_DEFAULT_TIMEOUT' : '1200'},
+    timeout_multiplier : 20)
+endif

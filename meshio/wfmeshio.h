@@ -1,0 +1,137 @@
+/*
+ * gst-wireframe mesh and animation files.
+ *
+ * A C interface over the file readers and writers used by the tools and the
+ * elements. Reference meshes come from OBJ (own reader, so that vertex order
+ * and o/g groups are exactly the file's), and OFF, PLY, STL and OM (through
+ * OpenMesh, which never appears in this header). Animations come from point
+ * caches (PC2, MDD) or from one mesh file per frame.
+ *
+ * Every function returns a WfStatus (wireframe.h). On failure,
+ * wf_meshio_last_error() holds a sentence naming the file and what is wrong;
+ * the message is per thread and stays valid until the next meshio call of
+ * that thread.
+ *
+ * Vertex order: a frame is 3 * scene->num_vertices floats in node-table
+ * order, and node vertices are always contiguous ranges of the file's vertex
+ * order, so a point cache made for the file indexes the scene directly.
+ * OBJ groups (docs: the "OBJ groups" comment of wf_mesh_read) follow that.
+ */
+#ifndef WFMESHIO_H
+#define WFMESHIO_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "wireframe.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* The message of the last failed meshio call of this thread ("" if none). */
+const char *wf_meshio_last_error(void);
+
+/* ------------------------------------------------------- reference meshes */
+
+/* Reads a reference mesh; the format is chosen by extension (case
+ * insensitive): .obj (own reader), .off .ply .stl .om (OpenMesh).
+ *
+ * OBJ groups: `o` and `g` statements name groups. When at least two groups
+ * hold faces, the file becomes one node per group, provided the groups own
+ * contiguous vertex ranges in file order, decided by the first rule that
+ * fits:
+ *  (a) declaration: a vertex belongs to the group active at its `v` line
+ *      (the layout Blender and wf_objseq_writer write), each group's vertices
+ *      are one run, and every face uses only vertices of its own group;
+ *  (b) use: groups in order of their first face; group i starts at the
+ *      smallest vertex its faces use (group 0 at vertex 0) and ends before
+ *      group i+1 starts; every face stays inside its group's range.
+ * Otherwise, and for a file with one group, the mesh is a single node named
+ * after its group (or the file's base name when unnamed). Faces accept
+ * v, v/vt, v/vt/vn and v//vn, and negative (relative) indices.
+ *
+ * Returns WF_ERR_IO (cannot open/read), WF_ERR_FORMAT (malformed file, index
+ * out of range, face with < 3 vertices, non-finite coordinate, limit of
+ * wireframe.h exceeded), WF_ERR_UNSUPPORTED (unknown extension), or
+ * WF_ERR_NOMEM. On success *out owns a new scene. */
+int wf_mesh_read(const char *path, WfScene **out);
+
+/* Reads any supported file through OpenMesh (including .obj, merged into one
+ * node). Vertex order is OpenMesh's; tests use it to check that OpenMesh and
+ * the own OBJ reader agree. */
+int wf_mesh_read_openmesh(const char *path, WfScene **out);
+
+/* Reads n files, one node each (all groups of a file merged), named after the
+ * file's base name without extension, in the given order. */
+int wf_mesh_read_nodes(const char *const *paths, size_t n, WfScene **out);
+
+/* Writes one frame of a scene (frame may be NULL: the reference positions)
+ * as an OBJ: per node an `o name` line, its `v` lines and its `f` lines with
+ * 1-based file-global indices, so wf_mesh_read gives the same node table. */
+int wf_mesh_write_obj(const char *path, const WfScene *scene, const float *frame);
+
+/* ------------------------------------------------------------- animations */
+
+typedef struct WfAnim WfAnim;
+
+/* Opens an animation for random access:
+ *  - a path containing '%' is a per-frame pattern with one printf-style
+ *    integer conversion (%d, %u, %i with optional 0 flag and width, e.g.
+ *    frames/%04d.obj; %% is a literal '%'). Frames are numbered from 0 or, if
+ *    that file does not exist, from 1, up to the last consecutive file. Each
+ *    file's vertex count must equal the scene's. .obj frames are read
+ *    without allocating; other formats go through OpenMesh.
+ *  - .pc2: Point Cache 2, little-endian (shared/data/README.md).
+ *  - .mdd: big-endian int32 frames, int32 points, float32 times[frames],
+ *    then xyz per frame per point.
+ * Headers are checked against the file size; the point count must equal
+ * scene->num_vertices (scene may be NULL to skip that check).
+ * Returns WF_ERR_IO, WF_ERR_FORMAT, WF_ERR_MISMATCH (vertex count differs
+ * from the scene), WF_ERR_UNSUPPORTED, WF_ERR_BAD_ARG (bad pattern) or
+ * WF_ERR_NOMEM. */
+int wf_anim_open(const char *path_or_pattern, const WfScene *scene, WfAnim **out);
+
+uint32_t wf_anim_num_frames(const WfAnim *anim);
+uint32_t wf_anim_num_vertices(const WfAnim *anim);
+/* Frames per second when the file says (MDD times), else 0. */
+double wf_anim_fps(const WfAnim *anim);
+
+/* Reads frame k (0-based) into frame (3 * num_vertices floats). Allocates
+ * nothing (except through OpenMesh for non-OBJ frame files). Returns
+ * WF_ERR_BAD_ARG for k out of range, WF_ERR_IO, or WF_ERR_FORMAT (short or
+ * malformed frame, non-finite value, vertex count changed). */
+int wf_anim_read(WfAnim *anim, uint32_t k, float *frame);
+
+/* NULL is a no-op. */
+void wf_anim_close(WfAnim *anim);
+
+/* ---------------------------------------------------------------- writers */
+
+typedef struct WfPc2Writer WfPc2Writer;
+
+/* Creates a PC2 file for num_points points (start frame 0, sample rate 1);
+ * the sample count is patched in at close. */
+int wf_pc2_writer_open(const char *path, uint32_t num_points, WfPc2Writer **out);
+/* Appends one frame of 3 * num_points floats. Allocates nothing. */
+int wf_pc2_writer_write(WfPc2Writer *w, const float *frame);
+/* Patches the sample count, closes and frees; returns WF_ERR_IO if any write
+ * failed. NULL is a no-op returning WF_OK. */
+int wf_pc2_writer_close(WfPc2Writer *w);
+
+typedef struct WfObjSeqWriter WfObjSeqWriter;
+
+/* Writes one OBJ per frame (wf_mesh_write_obj) to pattern (same syntax as
+ * wf_anim_open), numbering files from first_index. The scene must outlive
+ * the writer. */
+int wf_objseq_writer_open(const char *pattern, const WfScene *scene,
+                          uint32_t first_index, WfObjSeqWriter **out);
+int wf_objseq_writer_write(WfObjSeqWriter *w, const float *frame);
+/* Frees the writer; NULL is a no-op. */
+void wf_objseq_writer_close(WfObjSeqWriter *w);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* WFMESHIO_H */

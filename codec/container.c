@@ -1,2 +1,113 @@
+/* The WFC file of wfcodec: FORMAT.md "Container". */
 #include "wireframe.h"
-/* placeholder until implemented */
+
+#include <math.h>
+#include <string.h>
+
+#define CONTAINER_VERSION 1u
+/* magic(4) version(1) fps(8) model length(4) */
+#define CONTAINER_FIXED 17u
+
+static void put_u32(uint8_t *p, uint32_t v)
+{
+  for (unsigned i = 0; i < 4; i++)
+    p[i] = (uint8_t)(v >> (8u * i));
+}
+
+static uint32_t get_u32(const uint8_t *p)
+{
+  return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 |
+         (uint32_t)p[3] << 24;
+}
+
+size_t wf_container_header_size(const WfScene *scene)
+{
+  if (!scene)
+    return 0;
+  return CONTAINER_FIXED + wf_scene_serialized_size(scene);
+}
+
+int wf_container_write_header(const WfScene *scene, double fps, uint8_t *out,
+                              size_t capacity, size_t *written)
+{
+  if (written)
+    *written = 0;
+  if (!scene || (!out && capacity) || !isfinite(fps) || fps < 0.0)
+    return WF_ERR_BAD_ARG;
+  size_t model = wf_scene_serialized_size(scene);
+  if (model > 0xFFFFFFFFu)
+    return WF_ERR_BAD_ARG;
+  if (capacity < CONTAINER_FIXED + model)
+    return WF_ERR_BUFFER_TOO_SMALL;
+  memcpy(out, WF_CONTAINER_MAGIC, 4);
+  out[4] = CONTAINER_VERSION;
+  uint64_t bits;
+  memcpy(&bits, &fps, 8);
+  put_u32(out + 5, (uint32_t)bits);
+  put_u32(out + 9, (uint32_t)(bits >> 32));
+  put_u32(out + 13, (uint32_t)model);
+  size_t n = 0;
+  int rc = wf_scene_serialize(scene, out + CONTAINER_FIXED, capacity - CONTAINER_FIXED, &n);
+  if (rc)
+    return rc;
+  if (written)
+    *written = CONTAINER_FIXED + n;
+  return WF_OK;
+}
+
+int wf_container_read_header(const uint8_t *data, size_t size, WfScene **scene,
+                             double *fps, size_t *header_size)
+{
+  if (!scene)
+    return WF_ERR_BAD_ARG;
+  *scene = NULL;
+  if (!data && size)
+    return WF_ERR_BAD_ARG;
+  if (size < 4)
+    return WF_ERR_CORRUPT;
+  if (memcmp(data, WF_CONTAINER_MAGIC, 4) != 0)
+    return WF_ERR_FORMAT;
+  if (size < 5)
+    return WF_ERR_CORRUPT;
+  if (data[4] != CONTAINER_VERSION)
+    return WF_ERR_VERSION;
+  if (size < CONTAINER_FIXED)
+    return WF_ERR_CORRUPT;
+  uint64_t bits = (uint64_t)get_u32(data + 5) | (uint64_t)get_u32(data + 9) << 32;
+  double rate;
+  memcpy(&rate, &bits, 8);
+  if (!isfinite(rate) || rate < 0.0)
+    return WF_ERR_CORRUPT;
+  uint32_t model = get_u32(data + 13);
+  if (model > size - CONTAINER_FIXED)
+    return WF_ERR_CORRUPT;
+  int rc = wf_scene_parse(data + CONTAINER_FIXED, model, scene);
+  if (rc)
+    return rc;
+  if (fps)
+    *fps = rate;
+  if (header_size)
+    *header_size = CONTAINER_FIXED + (size_t)model;
+  return WF_OK;
+}
+
+int wf_container_next_frame(const uint8_t *data, size_t size,
+                            const uint8_t **frame, size_t *frame_size,
+                            size_t *record_size)
+{
+  if (!data && size)
+    return WF_ERR_BAD_ARG;
+  if (size < 4)
+    return WF_ERR_CORRUPT;
+  uint32_t len = get_u32(data);
+  /* A coded frame always has a header: an empty record is damage. */
+  if (len == 0 || len > size - 4)
+    return WF_ERR_CORRUPT;
+  if (frame)
+    *frame = data + 4;
+  if (frame_size)
+    *frame_size = len;
+  if (record_size)
+    *record_size = (size_t)len + 4u;
+  return WF_OK;
+}

@@ -361,8 +361,19 @@ void wf_gilbert_init(WfGilbert *g, double p, double r, double loss_bad,
  * 1-h = 1 and 1-k = 0: r = 1/b, p = L r / (1 - L). */
 int wf_gilbert_from_rate(double loss_rate, double burst_length, double *p,
                          double *r);
-/* 1 when the next packet is lost. */
+/* 1 when the next packet is lost. Draws two uniforms per call whatever the
+ * state. With the same seed, r and loss probabilities, the losses for a
+ * larger p include those for a smaller p whenever p + r <= 1. */
 int wf_gilbert_next(WfGilbert *g);
+
+/* The paper's "cumulative" loss patterns (its footnote 1): adds losses to
+ * pattern (n entries, 0 = kept, 1 = lost) until exactly round(target_rate*n)
+ * are lost, keeping every loss already there. The new losses come in bursts
+ * of mean burst_length (>= 1) from a Gilbert chain seeded with seed. *lost
+ * (may be NULL) gets the final count. WF_ERR_BAD_ARG on entries other than
+ * 0/1, a rate outside [0,1] or one below the pattern's own. */
+int wf_gilbert_cumulative(uint8_t *pattern, size_t n, double target_rate,
+                          double burst_length, uint64_t seed, size_t *lost);
 
 #ifdef __cplusplus
 }

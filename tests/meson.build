@@ -16,6 +16,7 @@ io_tests = {
 
 # --- synthetic sources and the loss model
 synth_tests = {
+  'gilbert' : files('test_gilbert.c'),
 }
 
 foreach name, src : core_tests + synth_tests

@@ -28,6 +28,15 @@ foreach name, src : io_tests
   test(name, exe, env : test_env, suite : 'io', timeout : 300)
 endforeach
 
+# --- renderer (render/wfraster.h)
+render_tests = {
+  'raster' : files('test_raster.c'),
+}
+foreach name, src : render_tests
+  exe = executable('test_' + name, src, dependencies : wfraster_dep)
+  test(name, exe, env : test_env, suite : 'render', timeout : 300)
+endforeach
+
 # --- fuzz targets: replayed from tests/fuzz/corpus by a plain main
 subdir('fuzz')
 

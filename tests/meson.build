@@ -12,6 +12,8 @@ core_tests = {
 
 # --- scene, metrics, container, mesh files
 io_tests = {
+  'scene' : files('test_scene.c'),
+  'metrics' : files('test_metrics.c'),
 }
 
 # --- synthetic sources and the loss model

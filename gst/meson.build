@@ -7,6 +7,10 @@ gstrtp_dep = dependency('gstreamer-rtp-1.0', version : gst_req)
 
 wf_gst_sources = files(
   'plugin.c',
+  'wfcaps.c',
+  'gstwftestsrc.c',
+  'gstwfenc.c',
+  'gstwfdec.c',
 )
 
 wf_gst_plugin = shared_module('gstwireframe', wf_gst_sources,

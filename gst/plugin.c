@@ -6,12 +6,19 @@
  */
 #include <gst/gst.h>
 
+#include "gstwftestsrc.h"
+#include "gstwfenc.h"
+#include "gstwfdec.h"
+
 static gboolean
 plugin_init (GstPlugin * plugin)
 {
   gboolean ret = TRUE;
 
   /* one line per element: ret &= GST_ELEMENT_REGISTER (name, plugin); */
+  ret &= GST_ELEMENT_REGISTER (wftestsrc, plugin);
+  ret &= GST_ELEMENT_REGISTER (wfenc, plugin);
+  ret &= GST_ELEMENT_REGISTER (wfdec, plugin);
 
   return ret;
 }

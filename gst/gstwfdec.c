@@ -1,0 +1,597 @@
+/**
+ * SECTION:element-wfdec
+ * @title: wfdec
+ *
+ * Decodes application/x-wireframe-coded frames into raw animation frames.
+ *
+ * The output timeline is regular: one raw frame per frame interval. A jump
+ * of k frame intervals in the input timestamps means k-1 frames were lost;
+ * a GAP event covers the frames of its interval; a frame that does not
+ * decode (corrupt, or a P-frame without the I-frame it depends on) is
+ * counted, warned about and stands for a lost one. Each lost frame is
+ * concealed as #GstWfDec:concealment says (repeat the last frame, or
+ * continue its motion) and the concealed state drifts until the next
+ * I-frame, as in the paper. While concealing, the decoder asks upstream for
+ * a key unit (a force-key-unit event, at most once per
+ * #GstWfDec:keyframe-request-interval of stream time). Jumps longer than 10
+ * seconds restart the timeline instead of being filled.
+ *
+ * A stream whose frames belong to another model than the caps announce is
+ * an error.
+ *
+ * ## Example launch line
+ * |[
+ * gst-launch-1.0 wftestsrc num-buffers=300 ! wfenc key-int-max=30 ! \
+ *     wfdec concealment=extrapolate ! wfsink location=out.pc2
+ * ]|
+ */
+#include "gstwfdec.h"
+#include "wfcaps.h"
+#include <gst/video/video.h>
+
+GST_DEBUG_CATEGORY_STATIC (gst_wf_dec_debug);
+#define GST_CAT_DEFAULT gst_wf_dec_debug
+
+#define DEFAULT_CONCEALMENT WF_CONCEAL_REPEAT
+#define DEFAULT_KEYFRAME_REQUEST_INTERVAL (GST_SECOND / 2)
+/* a timestamp jump longer than this restarts the timeline */
+#define MAX_CONCEAL_SECONDS 10
+
+enum
+{
+  PROP_0,
+  PROP_CONCEALMENT,
+  PROP_KEYFRAME_REQUEST_INTERVAL,
+  PROP_STATS
+};
+
+static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
+    GST_PAD_SINK, GST_PAD_ALWAYS, GST_STATIC_CAPS (WF_CAPS_CODED_TEMPLATE));
+static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE ("src",
+    GST_PAD_SRC, GST_PAD_ALWAYS, GST_STATIC_CAPS (WF_CAPS_RAW_TEMPLATE));
+
+#define gst_wf_dec_parent_class parent_class
+G_DEFINE_TYPE_WITH_CODE (GstWfDec, gst_wf_dec, GST_TYPE_ELEMENT,
+    GST_DEBUG_CATEGORY_INIT (gst_wf_dec_debug, "wfdec", 0,
+        "wireframe decoder"));
+GST_ELEMENT_REGISTER_DEFINE (wfdec, "wfdec", GST_RANK_PRIMARY, GST_TYPE_WF_DEC);
+
+static void gst_wf_dec_set_property (GObject * object, guint prop_id,
+    const GValue * value, GParamSpec * pspec);
+static void gst_wf_dec_get_property (GObject * object, guint prop_id,
+    GValue * value, GParamSpec * pspec);
+static GstStateChangeReturn gst_wf_dec_change_state (GstElement * element,
+    GstStateChange transition);
+static gboolean gst_wf_dec_sink_event (GstPad * pad, GstObject * parent,
+    GstEvent * event);
+static GstFlowReturn gst_wf_dec_chain (GstPad * pad, GstObject * parent,
+    GstBuffer * buf);
+
+static void
+gst_wf_dec_class_init (GstWfDecClass * klass)
+{
+  GObjectClass *gobject_class = G_OBJECT_CLASS (klass);
+  GstElementClass *element_class = GST_ELEMENT_CLASS (klass);
+
+  gobject_class->set_property = gst_wf_dec_set_property;
+  gobject_class->get_property = gst_wf_dec_get_property;
+
+  g_object_class_install_property (gobject_class, PROP_CONCEALMENT,
+      g_param_spec_enum ("concealment", "Concealment",
+          "What a lost or corrupt frame is replaced with",
+          WF_GST_TYPE_CONCEALMENT, DEFAULT_CONCEALMENT,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
+          GST_PARAM_MUTABLE_PLAYING));
+  g_object_class_install_property (gobject_class,
+      PROP_KEYFRAME_REQUEST_INTERVAL,
+      g_param_spec_uint64 ("keyframe-request-interval",
+          "Key frame request interval",
+          "Least stream time (ns) between two upstream key unit requests "
+          "while concealing (0 = on every concealed frame)", 0, G_MAXUINT64,
+          DEFAULT_KEYFRAME_REQUEST_INTERVAL,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
+          GST_PARAM_MUTABLE_PLAYING));
+  g_object_class_install_property (gobject_class, PROP_STATS,
+      g_param_spec_boxed ("stats", "Statistics",
+          "wfdec-stats: decoded, concealed, corrupt, late, i-frames, "
+          "p-frames, empty-frames, keyframe-requests (guint64 counts)",
+          GST_TYPE_STRUCTURE, G_PARAM_READABLE | G_PARAM_STATIC_STRINGS));
+
+  gst_element_class_add_static_pad_template (element_class, &sink_template);
+  gst_element_class_add_static_pad_template (element_class, &src_template);
+  gst_element_class_set_static_metadata (element_class,
+      "Wireframe animation decoder", "Codec/Decoder/Wireframe",
+      "Decodes animated 3-D wireframe meshes, concealing lost frames on a "
+      "regular timeline and asking for key units",
+      "gst-wireframe team <gst-wireframe@example.org>");
+
+  element_class->change_state = GST_DEBUG_FUNCPTR (gst_wf_dec_change_state);
+
+  gst_type_mark_as_plugin_api (WF_GST_TYPE_CONCEALMENT, 0);
+}
+
+static void
+gst_wf_dec_reset_timeline (GstWfDec * self)
+{
+  self->base_pts = GST_CLOCK_TIME_NONE;
+  self->n_out = 0;
+  self->last_number = -1;
+  self->need_key = FALSE;
+  self->last_request = GST_CLOCK_TIME_NONE;
+  self->warned = FALSE;
+  self->discont = TRUE;
+}
+
+static void
+gst_wf_dec_init (GstWfDec * self)
+{
+  self->sinkpad = gst_pad_new_from_static_template (&sink_template, "sink");
+  gst_pad_set_chain_function (self->sinkpad,
+      GST_DEBUG_FUNCPTR (gst_wf_dec_chain));
+  gst_pad_set_event_function (self->sinkpad,
+      GST_DEBUG_FUNCPTR (gst_wf_dec_sink_event));
+  GST_PAD_SET_ACCEPT_TEMPLATE (self->sinkpad);
+  gst_element_add_pad (GST_ELEMENT (self), self->sinkpad);
+
+  self->srcpad = gst_pad_new_from_static_template (&src_template, "src");
+  gst_pad_use_fixed_caps (self->srcpad);
+  gst_element_add_pad (GST_ELEMENT (self), self->srcpad);
+
+  self->concealment = DEFAULT_CONCEALMENT;
+  self->kf_interval = DEFAULT_KEYFRAME_REQUEST_INTERVAL;
+  gst_segment_init (&self->segment, GST_FORMAT_TIME);
+  gst_wf_dec_reset_timeline (self);
+}
+
+static GstStructure *
+gst_wf_dec_stats (GstWfDec * self)
+{
+  GstStructure *s;
+
+  GST_OBJECT_LOCK (self);
+  s = gst_structure_new ("wfdec-stats",
+      "decoded", G_TYPE_UINT64, self->decoded,
+      "concealed", G_TYPE_UINT64, self->concealed,
+      "corrupt", G_TYPE_UINT64, self->corrupt,
+      "late", G_TYPE_UINT64, self->late,
+      "i-frames", G_TYPE_UINT64, self->i_frames,
+      "p-frames", G_TYPE_UINT64, self->p_frames,
+      "empty-frames", G_TYPE_UINT64, self->empty_frames,
+      "keyframe-requests", G_TYPE_UINT64, self->kf_requests, NULL);
+  GST_OBJECT_UNLOCK (self);
+  return s;
+}
+
+static void
+gst_wf_dec_set_property (GObject * object, guint prop_id,
+    const GValue * value, GParamSpec * pspec)
+{
+  GstWfDec *self = GST_WF_DEC (object);
+
+  GST_OBJECT_LOCK (self);
+  switch (prop_id) {
+    case PROP_CONCEALMENT:
+      self->concealment = g_value_get_enum (value);
+      break;
+    case PROP_KEYFRAME_REQUEST_INTERVAL:
+      self->kf_interval = g_value_get_uint64 (value);
+      break;
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
+      break;
+  }
+  GST_OBJECT_UNLOCK (self);
+}
+
+static void
+gst_wf_dec_get_property (GObject * object, guint prop_id, GValue * value,
+    GParamSpec * pspec)
+{
+  GstWfDec *self = GST_WF_DEC (object);
+
+  switch (prop_id) {
+    case PROP_CONCEALMENT:
+      GST_OBJECT_LOCK (self);
+      g_value_set_enum (value, self->concealment);
+      GST_OBJECT_UNLOCK (self);
+      break;
+    case PROP_KEYFRAME_REQUEST_INTERVAL:
+      GST_OBJECT_LOCK (self);
+      g_value_set_uint64 (value, self->kf_interval);
+      GST_OBJECT_UNLOCK (self);
+      break;
+    case PROP_STATS:
+      g_value_take_boxed (value, gst_wf_dec_stats (self));
+      break;
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
+      break;
+  }
+}
+
+static void
+gst_wf_dec_clear (GstWfDec * self)
+{
+  wf_decoder_free (self->dec);
+  self->dec = NULL;
+  wf_scene_free (self->scene);
+  self->scene = NULL;
+  self->frame_bytes = 0;
+}
+
+static GstStateChangeReturn
+gst_wf_dec_change_state (GstElement * element, GstStateChange transition)
+{
+  GstWfDec *self = GST_WF_DEC (element);
+  GstStateChangeReturn ret;
+
+  if (transition == GST_STATE_CHANGE_READY_TO_PAUSED) {
+    gst_segment_init (&self->segment, GST_FORMAT_TIME);
+    gst_wf_dec_reset_timeline (self);
+    GST_OBJECT_LOCK (self);
+    self->decoded = self->concealed = self->corrupt = self->late = 0;
+    self->i_frames = self->p_frames = self->empty_frames = 0;
+    self->kf_requests = 0;
+    GST_OBJECT_UNLOCK (self);
+  }
+  ret = GST_ELEMENT_CLASS (parent_class)->change_state (element, transition);
+  if (transition == GST_STATE_CHANGE_PAUSED_TO_READY)
+    gst_wf_dec_clear (self);
+  return ret;
+}
+
+static gboolean
+gst_wf_dec_set_caps (GstWfDec * self, GstCaps * caps)
+{
+  WfScene *scene;
+  WfDecoder *dec;
+  GstCaps *out;
+  gchar *err = NULL;
+  gint n, d;
+  int st = WF_OK;
+  gboolean ret;
+
+  scene = wf_gst_caps_parse (caps, WF_CAPS_CODED_NAME, &n, &d, &err);
+  if (!scene)
+    goto bad_caps;
+  /* new caps for the same model (e.g. other levels) keep the state */
+  if (self->dec && n == self->fps_n && d == self->fps_d
+      && wf_scene_checksum (scene) == wf_scene_checksum (self->scene)) {
+    wf_scene_free (scene);
+    return TRUE;
+  }
+  dec = wf_decoder_new (scene, &st);
+  if (!dec)
+    goto no_decoder;
+  gst_wf_dec_clear (self);
+  self->scene = scene;
+  self->dec = dec;
+  self->fps_n = n;
+  self->fps_d = d;
+  self->frame_bytes = (gsize) scene->num_vertices * 3 * sizeof (float);
+  self->last_number = -1;
+
+  out = wf_gst_caps_new_raw (scene, n, d);
+  if (!out)
+    return FALSE;
+  ret = gst_pad_push_event (self->srcpad, gst_event_new_caps (out));
+  gst_caps_unref (out);
+  return ret;
+
+bad_caps:
+  GST_ELEMENT_ERROR (self, STREAM, FORMAT,
+      ("Unusable input caps: %s.", err), ("caps %" GST_PTR_FORMAT, caps));
+  g_free (err);
+  return FALSE;
+no_decoder:
+  GST_ELEMENT_ERROR (self, LIBRARY, INIT,
+      ("Could not create the decoder: %s.", wf_strerror (st)), (NULL));
+  wf_scene_free (scene);
+  return FALSE;
+}
+
+static GstClockTime
+gst_wf_dec_frame_pts (GstWfDec * self, guint64 index)
+{
+  return self->base_pts + gst_util_uint64_scale (index,
+      (guint64) self->fps_d * GST_SECOND, (guint64) self->fps_n);
+}
+
+/* Index of the output frame a timestamp falls on (nearest). */
+static guint64
+gst_wf_dec_frame_index (GstWfDec * self, GstClockTime ts)
+{
+  return gst_util_uint64_scale_round (ts - self->base_pts,
+      (guint64) self->fps_n, (guint64) self->fps_d * GST_SECOND);
+}
+
+/* Pushes output frame n_out (whose data is filled in) and sends a rate
+ * limited key unit request while concealing. */
+static GstFlowReturn
+gst_wf_dec_push (GstWfDec * self, GstBuffer * out)
+{
+  GstClockTime pts = gst_wf_dec_frame_pts (self, self->n_out);
+  GstClockTime interval;
+
+  GST_BUFFER_PTS (out) = pts;
+  GST_BUFFER_DTS (out) = GST_CLOCK_TIME_NONE;
+  GST_BUFFER_DURATION (out) = gst_wf_dec_frame_pts (self, self->n_out + 1)
+      - pts;
+  GST_BUFFER_OFFSET (out) = GST_BUFFER_OFFSET_NONE;
+  GST_BUFFER_OFFSET_END (out) = GST_BUFFER_OFFSET_NONE;
+  if (self->discont) {
+    GST_BUFFER_FLAG_SET (out, GST_BUFFER_FLAG_DISCONT);
+    self->discont = FALSE;
+  }
+  self->n_out++;
+
+  if (self->need_key) {
+    GST_OBJECT_LOCK (self);
+    interval = self->kf_interval;
+    GST_OBJECT_UNLOCK (self);
+    if (!GST_CLOCK_TIME_IS_VALID (self->last_request)
+        || pts < self->last_request || pts - self->last_request >= interval) {
+      GST_DEBUG_OBJECT (self, "requesting a key unit at %" GST_TIME_FORMAT,
+          GST_TIME_ARGS (pts));
+      self->last_request = pts;
+      gst_pad_push_event (self->sinkpad,
+          gst_video_event_new_upstream_force_key_unit (GST_CLOCK_TIME_NONE,
+              TRUE, ++self->request_count));
+      GST_OBJECT_LOCK (self);
+      self->kf_requests++;
+      GST_OBJECT_UNLOCK (self);
+    }
+  }
+  return gst_pad_push (self->srcpad, out);
+}
+
+/* Allocates an output frame; NULL only when out of memory. */
+static GstBuffer *
+gst_wf_dec_alloc (GstWfDec * self, GstMapInfo * map)
+{
+  GstBuffer *out = gst_buffer_new_allocate (NULL, self->frame_bytes, NULL);
+
+  if (out && !gst_buffer_map (out, map, GST_MAP_WRITE)) {
+    gst_buffer_unref (out);
+    out = NULL;
+  }
+  return out;
+}
+
+/* Conceals `count` lost frames, pushing each on the timeline. */
+static GstFlowReturn
+gst_wf_dec_conceal (GstWfDec * self, guint64 count)
+{
+  WfConcealment mode;
+  GstFlowReturn ret = GST_FLOW_OK;
+
+  GST_OBJECT_LOCK (self);
+  mode = self->concealment;
+  GST_OBJECT_UNLOCK (self);
+  while (count-- > 0 && ret == GST_FLOW_OK) {
+    GstMapInfo map;
+    GstBuffer *out = gst_wf_dec_alloc (self, &map);
+
+    if (!out)
+      return GST_FLOW_ERROR;
+    wf_decoder_lost (self->dec, mode, (float *) map.data);
+    gst_buffer_unmap (out, &map);
+    GST_OBJECT_LOCK (self);
+    self->concealed++;
+    GST_OBJECT_UNLOCK (self);
+    self->need_key = TRUE;
+    ret = gst_wf_dec_push (self, out);
+  }
+  return ret;
+}
+
+/* Fills the timeline up to (not including) the frame at index `upto`. */
+static GstFlowReturn
+gst_wf_dec_fill_to (GstWfDec * self, guint64 upto)
+{
+  guint64 limit = (guint64) MAX_CONCEAL_SECONDS * self->fps_n / self->fps_d;
+
+  if (upto <= self->n_out)
+    return GST_FLOW_OK;
+  if (upto - self->n_out > limit) {
+    GST_WARNING_OBJECT (self, "timestamps jumped %" G_GUINT64_FORMAT
+        " frames: restarting the timeline", upto - self->n_out);
+    return GST_FLOW_CUSTOM_SUCCESS;
+  }
+  GST_DEBUG_OBJECT (self, "%" G_GUINT64_FORMAT " frame(s) lost",
+      upto - self->n_out);
+  return gst_wf_dec_conceal (self, upto - self->n_out);
+}
+
+static gboolean
+gst_wf_dec_gap (GstWfDec * self, GstEvent * event)
+{
+  GstClockTime ts, dur;
+  guint64 upto;
+  GstFlowReturn ret;
+
+  gst_event_parse_gap (event, &ts, &dur);
+  if (!self->dec || !GST_CLOCK_TIME_IS_VALID (ts))
+    return TRUE;
+  if (!GST_CLOCK_TIME_IS_VALID (self->base_pts))
+    self->base_pts = ts;
+  if (ts < self->base_pts)
+    return TRUE;
+  if (GST_CLOCK_TIME_IS_VALID (dur) && dur > 0)
+    upto = gst_wf_dec_frame_index (self, ts + dur);
+  else
+    upto = gst_wf_dec_frame_index (self, ts) + 1;
+  ret = gst_wf_dec_fill_to (self, upto);
+  if (ret == GST_FLOW_CUSTOM_SUCCESS) {
+    /* a gap too long to fill: continue after it */
+    self->base_pts = GST_CLOCK_TIME_IS_VALID (dur) ? ts + dur : ts;
+    self->n_out = 0;
+    self->discont = TRUE;
+    self->need_key = TRUE;
+    ret = GST_FLOW_OK;
+  }
+  return ret == GST_FLOW_OK;
+}
+
+static gboolean
+gst_wf_dec_sink_event (GstPad * pad, GstObject * parent, GstEvent * event)
+{
+  GstWfDec *self = GST_WF_DEC (parent);
+  gboolean ret;
+
+  switch (GST_EVENT_TYPE (event)) {
+    case GST_EVENT_CAPS:{
+      GstCaps *caps;
+
+      gst_event_parse_caps (event, &caps);
+      ret = gst_wf_dec_set_caps (self, caps);
+      gst_event_unref (event);
+      return ret;
+    }
+    case GST_EVENT_SEGMENT:
+      gst_event_copy_segment (event, &self->segment);
+      break;
+    case GST_EVENT_GAP:
+      /* replaced by concealed frames */
+      ret = gst_wf_dec_gap (self, event);
+      gst_event_unref (event);
+      return ret;
+    case GST_EVENT_FLUSH_STOP:
+      if (self->dec)
+        wf_decoder_reset (self->dec);
+      gst_wf_dec_reset_timeline (self);
+      gst_segment_init (&self->segment, GST_FORMAT_TIME);
+      break;
+    default:
+      break;
+  }
+  return gst_pad_event_default (pad, parent, event);
+}
+
+static GstFlowReturn
+gst_wf_dec_chain (GstPad * pad, GstObject * parent, GstBuffer * in)
+{
+  GstWfDec *self = GST_WF_DEC (parent);
+  GstClockTime pts = GST_BUFFER_PTS (in);
+  GstFlowReturn ret = GST_FLOW_OK;
+  GstMapInfo imap, omap;
+  GstBuffer *out;
+  WfFrameInfo info;
+  WfFrameType type;
+  WfConcealment mode;
+  guint32 number;
+  int st;
+
+  if (!self->dec)
+    goto not_negotiated;
+  if (!gst_buffer_map (in, &imap, GST_MAP_READ))
+    goto map_failed;
+
+  if (!GST_CLOCK_TIME_IS_VALID (self->base_pts))
+    self->base_pts = GST_CLOCK_TIME_IS_VALID (pts) ? pts : 0;
+  if (GST_CLOCK_TIME_IS_VALID (pts)) {
+    guint64 index = 0;
+
+    if (pts < self->base_pts
+        || (index = gst_wf_dec_frame_index (self, pts)) < self->n_out) {
+      /* a duplicate or a frame older than the output: its slot was filled */
+      GST_OBJECT_LOCK (self);
+      self->late++;
+      GST_OBJECT_UNLOCK (self);
+      GST_DEBUG_OBJECT (self, "dropping a late frame at %" GST_TIME_FORMAT,
+          GST_TIME_ARGS (pts));
+      goto done;
+    }
+    ret = gst_wf_dec_fill_to (self, index);
+    if (ret == GST_FLOW_CUSTOM_SUCCESS) {
+      self->base_pts = pts;
+      self->n_out = 0;
+      self->discont = TRUE;
+      ret = GST_FLOW_OK;
+    }
+  } else if (GST_BUFFER_FLAG_IS_SET (in, GST_BUFFER_FLAG_DISCONT)
+      && self->last_number >= 0
+      && wf_frame_peek (imap.data, imap.size, &type, &number) == WF_OK
+      && type != WF_FRAME_I) {
+    /* no timestamps: the frame counter tells how many were lost */
+    guint32 lost = (number - (guint32) self->last_number - 1) & 0xffffu;
+
+    ret = gst_wf_dec_fill_to (self, self->n_out + lost);
+    if (ret == GST_FLOW_CUSTOM_SUCCESS)
+      ret = GST_FLOW_OK;
+  }
+  if (ret != GST_FLOW_OK)
+    goto done;
+
+  out = gst_wf_dec_alloc (self, &omap);
+  if (!out) {
+    gst_buffer_unmap (in, &imap);
+    goto map_failed;
+  }
+  st = wf_decoder_decode (self->dec, imap.data, imap.size,
+      (float *) omap.data, &info);
+  if (st == WF_OK) {
+    self->last_number = (gint) info.frame_number;
+    self->warned = FALSE;
+    if (info.type == WF_FRAME_I)
+      self->need_key = FALSE;
+    GST_OBJECT_LOCK (self);
+    self->decoded++;
+    if (info.type == WF_FRAME_I)
+      self->i_frames++;
+    else if (info.type == WF_FRAME_P)
+      self->p_frames++;
+    else
+      self->empty_frames++;
+    GST_OBJECT_UNLOCK (self);
+  } else if (st == WF_ERR_MISMATCH) {
+    gst_buffer_unmap (out, &omap);
+    gst_buffer_unref (out);
+    goto mismatch;
+  } else {
+    /* corrupt, unknown version or no reference: stands for a lost frame */
+    GST_OBJECT_LOCK (self);
+    mode = self->concealment;
+    self->concealed++;
+    if (st != WF_ERR_NO_REFERENCE)
+      self->corrupt++;
+    GST_OBJECT_UNLOCK (self);
+    if (st != WF_ERR_NO_REFERENCE && !self->warned) {
+      self->warned = TRUE;
+      GST_ELEMENT_WARNING (self, STREAM, DECODE,
+          ("A corrupt frame was concealed."),
+          ("frame at %" GST_TIME_FORMAT ": %s", GST_TIME_ARGS (pts),
+              wf_strerror (st)));
+    }
+    GST_DEBUG_OBJECT (self, "frame at %" GST_TIME_FORMAT " not decoded: %s",
+        GST_TIME_ARGS (pts), wf_strerror (st));
+    wf_decoder_lost (self->dec, mode, (float *) omap.data);
+    self->need_key = TRUE;
+  }
+  gst_buffer_unmap (out, &omap);
+  ret = gst_wf_dec_push (self, out);
+
+done:
+  gst_buffer_unmap (in, &imap);
+  gst_buffer_unref (in);
+  return ret;
+
+not_negotiated:
+  GST_ELEMENT_ERROR (self, CORE, NEGOTIATION, (NULL),
+      ("a buffer arrived before the caps"));
+  gst_buffer_unref (in);
+  return GST_FLOW_NOT_NEGOTIATED;
+map_failed:
+  GST_ELEMENT_ERROR (self, RESOURCE, FAILED, (NULL),
+      ("could not map or allocate a buffer"));
+  gst_buffer_unref (in);
+  return GST_FLOW_ERROR;
+mismatch:
+  GST_ELEMENT_ERROR (self, STREAM, WRONG_TYPE,
+      ("The stream's frames belong to another model than its caps announce."),
+      ("frame at %" GST_TIME_FORMAT ": %s", GST_TIME_ARGS (pts),
+          wf_strerror (st)));
+  gst_buffer_unmap (in, &imap);
+  gst_buffer_unref (in);
+  return GST_FLOW_ERROR;
+}

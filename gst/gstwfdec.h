@@ -1,0 +1,46 @@
+/* wfdec: application/x-wireframe-coded -> application/x-wireframe. */
+#ifndef GST_WF_DEC_H
+#define GST_WF_DEC_H
+
+#include <gst/gst.h>
+#include "wireframe.h"
+
+G_BEGIN_DECLS
+
+#define GST_TYPE_WF_DEC (gst_wf_dec_get_type ())
+G_DECLARE_FINAL_TYPE (GstWfDec, gst_wf_dec, GST, WF_DEC, GstElement)
+
+struct _GstWfDec
+{
+  GstElement parent;
+  GstPad *sinkpad, *srcpad;
+
+  /* properties, under the object lock */
+  WfConcealment concealment;
+  GstClockTime kf_interval;
+
+  /* statistics, under the object lock */
+  guint64 decoded, concealed, corrupt, late;
+  guint64 i_frames, p_frames, empty_frames, kf_requests;
+
+  /* streaming state */
+  WfScene *scene;
+  WfDecoder *dec;
+  gint fps_n, fps_d;
+  gsize frame_bytes;
+  GstClockTime base_pts;        /* PTS of output frame 0, NONE before the first */
+  guint64 n_out;                /* index of the next output frame */
+  gint last_number;             /* frame number of the last frame decoded, -1 none */
+  gboolean need_key;            /* concealing: ask for an I-frame */
+  GstClockTime last_request;    /* PTS of the last key unit request */
+  guint request_count;
+  gboolean warned;              /* a corrupt frame was reported since the last good one */
+  gboolean discont;             /* next output buffer gets DISCONT */
+  GstSegment segment;
+};
+
+GST_ELEMENT_REGISTER_DECLARE (wfdec);
+
+G_END_DECLS
+
+#endif

@@ -1,0 +1,46 @@
+/* wfenc: application/x-wireframe -> application/x-wireframe-coded. */
+#ifndef GST_WF_ENC_H
+#define GST_WF_ENC_H
+
+#include <gst/gst.h>
+#include "wireframe.h"
+
+G_BEGIN_DECLS
+
+#define GST_TYPE_WF_ENC (gst_wf_enc_get_type ())
+G_DECLARE_FINAL_TYPE (GstWfEnc, gst_wf_enc, GST, WF_ENC, GstElement)
+
+struct _GstWfEnc
+{
+  GstElement parent;
+  GstPad *sinkpad, *srcpad;
+
+  /* properties, under the object lock */
+  guint levels;
+  guint key_int_max;
+  WfProfile profile;
+  WfRangeMode range;
+  gfloat range_limit;
+
+  /* pending force-key-unit request, under the object lock */
+  gboolean fku_pending;
+  gboolean fku_all_headers;
+  guint fku_count;
+
+  /* streaming state */
+  WfScene *scene;
+  WfEncoder *enc;
+  gint fps_n, fps_d;
+  gsize frame_bytes;
+  gsize bound;
+  guint cur_levels;             /* levels the encoder was last given */
+  guint cur_key_int;
+  gboolean caps_pending;        /* levels changed: new caps before the I-frame */
+  GstSegment segment;
+};
+
+GST_ELEMENT_REGISTER_DECLARE (wfenc);
+
+G_END_DECLS
+
+#endif

@@ -1,0 +1,380 @@
+/**
+ * SECTION:element-wftestsrc
+ * @title: wftestsrc
+ *
+ * Produces a synthetic animated wireframe: the paper's talking head (8
+ * nodes, about 800 vertices, 764 frames when mirrored as in the paper, then
+ * repeating), a waving cloth or a pulsing sphere whose vertex count is set
+ * by #GstWfTestSrc:size. The motion is a pure function of the pattern, size,
+ * seed, frame rate and frame number, so two runs give the same frames.
+ *
+ * ## Example launch line
+ * |[
+ * gst-launch-1.0 wftestsrc num-buffers=764 ! wfenc ! wfdec ! fakesink
+ * gst-launch-1.0 wftestsrc pattern=cloth size=100000 is-live=true ! \
+ *     application/x-wireframe,framerate=25/1 ! wfenc ! fakesink
+ * ]|
+ */
+#include "gstwftestsrc.h"
+#include "wfcaps.h"
+
+GST_DEBUG_CATEGORY_STATIC (gst_wf_test_src_debug);
+#define GST_CAT_DEFAULT gst_wf_test_src_debug
+
+#define DEFAULT_PATTERN WF_PATTERN_TALKING_HEAD
+#define DEFAULT_SIZE 0
+#define DEFAULT_SEED 0
+#define DEFAULT_IS_LIVE FALSE
+
+enum
+{
+  PROP_0,
+  PROP_PATTERN,
+  PROP_SIZE,
+  PROP_SEED,
+  PROP_IS_LIVE
+};
+
+static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE ("src",
+    GST_PAD_SRC, GST_PAD_ALWAYS, GST_STATIC_CAPS (WF_CAPS_RAW_TEMPLATE));
+
+#define gst_wf_test_src_parent_class parent_class
+G_DEFINE_TYPE_WITH_CODE (GstWfTestSrc, gst_wf_test_src, GST_TYPE_PUSH_SRC,
+    GST_DEBUG_CATEGORY_INIT (gst_wf_test_src_debug, "wftestsrc", 0,
+        "wireframe test source"));
+GST_ELEMENT_REGISTER_DEFINE (wftestsrc, "wftestsrc", GST_RANK_NONE,
+    GST_TYPE_WF_TEST_SRC);
+
+static void gst_wf_test_src_set_property (GObject * object, guint prop_id,
+    const GValue * value, GParamSpec * pspec);
+static void gst_wf_test_src_get_property (GObject * object, guint prop_id,
+    GValue * value, GParamSpec * pspec);
+static gboolean gst_wf_test_src_negotiate (GstBaseSrc * bsrc);
+static gboolean gst_wf_test_src_start (GstBaseSrc * bsrc);
+static gboolean gst_wf_test_src_stop (GstBaseSrc * bsrc);
+static gboolean gst_wf_test_src_query (GstBaseSrc * bsrc, GstQuery * query);
+static gboolean gst_wf_test_src_is_seekable (GstBaseSrc * bsrc);
+static gboolean gst_wf_test_src_do_seek (GstBaseSrc * bsrc,
+    GstSegment * segment);
+static void gst_wf_test_src_get_times (GstBaseSrc * bsrc, GstBuffer * buf,
+    GstClockTime * start, GstClockTime * end);
+static GstFlowReturn gst_wf_test_src_create (GstPushSrc * psrc,
+    GstBuffer ** buf);
+
+static void
+gst_wf_test_src_class_init (GstWfTestSrcClass * klass)
+{
+  GObjectClass *gobject_class = G_OBJECT_CLASS (klass);
+  GstElementClass *element_class = GST_ELEMENT_CLASS (klass);
+  GstBaseSrcClass *basesrc_class = GST_BASE_SRC_CLASS (klass);
+  GstPushSrcClass *pushsrc_class = GST_PUSH_SRC_CLASS (klass);
+
+  gobject_class->set_property = gst_wf_test_src_set_property;
+  gobject_class->get_property = gst_wf_test_src_get_property;
+
+  g_object_class_install_property (gobject_class, PROP_PATTERN,
+      g_param_spec_enum ("pattern", "Pattern", "Which animation to generate",
+          WF_GST_TYPE_PATTERN, DEFAULT_PATTERN,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS));
+  g_object_class_install_property (gobject_class, PROP_SIZE,
+      g_param_spec_uint ("size", "Size",
+          "Approximate vertex count of the cloth and sphere patterns "
+          "(0 = a few thousand; ignored by the talking head)",
+          0, WF_MAX_VERTICES, DEFAULT_SIZE,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS));
+  g_object_class_install_property (gobject_class, PROP_SEED,
+      g_param_spec_uint ("seed", "Seed",
+          "Seed of the motion; the same seed gives the same frames",
+          0, G_MAXUINT, DEFAULT_SEED,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS));
+  g_object_class_install_property (gobject_class, PROP_IS_LIVE,
+      g_param_spec_boolean ("is-live", "Is live",
+          "Act as a live source: produce frames at the frame rate against "
+          "the clock", DEFAULT_IS_LIVE,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS));
+
+  gst_element_class_add_static_pad_template (element_class, &src_template);
+  gst_element_class_set_static_metadata (element_class,
+      "Wireframe test source", "Source/Wireframe",
+      "Generates animated wireframe meshes: a talking head, a waving cloth "
+      "or a pulsing sphere of any size",
+      "gst-wireframe team <gst-wireframe@example.org>");
+
+  basesrc_class->negotiate = GST_DEBUG_FUNCPTR (gst_wf_test_src_negotiate);
+  basesrc_class->start = GST_DEBUG_FUNCPTR (gst_wf_test_src_start);
+  basesrc_class->stop = GST_DEBUG_FUNCPTR (gst_wf_test_src_stop);
+  basesrc_class->query = GST_DEBUG_FUNCPTR (gst_wf_test_src_query);
+  basesrc_class->is_seekable = GST_DEBUG_FUNCPTR (gst_wf_test_src_is_seekable);
+  basesrc_class->do_seek = GST_DEBUG_FUNCPTR (gst_wf_test_src_do_seek);
+  basesrc_class->get_times = GST_DEBUG_FUNCPTR (gst_wf_test_src_get_times);
+  pushsrc_class->create = GST_DEBUG_FUNCPTR (gst_wf_test_src_create);
+
+  gst_type_mark_as_plugin_api (WF_GST_TYPE_PATTERN, 0);
+}
+
+static void
+gst_wf_test_src_init (GstWfTestSrc * src)
+{
+  src->pattern = DEFAULT_PATTERN;
+  src->size = DEFAULT_SIZE;
+  src->seed = DEFAULT_SEED;
+  src->fps_n = 30;
+  src->fps_d = 1;
+  gst_base_src_set_format (GST_BASE_SRC (src), GST_FORMAT_TIME);
+  gst_base_src_set_live (GST_BASE_SRC (src), DEFAULT_IS_LIVE);
+}
+
+static void
+gst_wf_test_src_set_property (GObject * object, guint prop_id,
+    const GValue * value, GParamSpec * pspec)
+{
+  GstWfTestSrc *src = GST_WF_TEST_SRC (object);
+
+  switch (prop_id) {
+    case PROP_PATTERN:
+      GST_OBJECT_LOCK (src);
+      src->pattern = g_value_get_enum (value);
+      GST_OBJECT_UNLOCK (src);
+      break;
+    case PROP_SIZE:
+      GST_OBJECT_LOCK (src);
+      src->size = g_value_get_uint (value);
+      GST_OBJECT_UNLOCK (src);
+      break;
+    case PROP_SEED:
+      GST_OBJECT_LOCK (src);
+      src->seed = g_value_get_uint (value);
+      GST_OBJECT_UNLOCK (src);
+      break;
+    case PROP_IS_LIVE:
+      gst_base_src_set_live (GST_BASE_SRC (src), g_value_get_boolean (value));
+      break;
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
+      break;
+  }
+}
+
+static void
+gst_wf_test_src_get_property (GObject * object, guint prop_id, GValue * value,
+    GParamSpec * pspec)
+{
+  GstWfTestSrc *src = GST_WF_TEST_SRC (object);
+
+  switch (prop_id) {
+    case PROP_PATTERN:
+      GST_OBJECT_LOCK (src);
+      g_value_set_enum (value, src->pattern);
+      GST_OBJECT_UNLOCK (src);
+      break;
+    case PROP_SIZE:
+      GST_OBJECT_LOCK (src);
+      g_value_set_uint (value, src->size);
+      GST_OBJECT_UNLOCK (src);
+      break;
+    case PROP_SEED:
+      GST_OBJECT_LOCK (src);
+      g_value_set_uint (value, src->seed);
+      GST_OBJECT_UNLOCK (src);
+      break;
+    case PROP_IS_LIVE:
+      g_value_set_boolean (value, gst_base_src_is_live (GST_BASE_SRC (src)));
+      break;
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
+      break;
+  }
+}
+
+/* The frame rate comes from downstream (nearest to 30/1); the model in the
+ * caps from the pattern, so the caps are built here rather than fixated. */
+static gboolean
+gst_wf_test_src_negotiate (GstBaseSrc * bsrc)
+{
+  GstWfTestSrc *src = GST_WF_TEST_SRC (bsrc);
+  GstCaps *tmpl, *peer, *caps;
+  GstStructure *s;
+  WfPattern pattern;
+  guint size, seed;
+  gint n, d;
+  int st = WF_OK;
+  gboolean ret;
+
+  tmpl = gst_pad_get_pad_template_caps (GST_BASE_SRC_PAD (bsrc));
+  peer = gst_pad_peer_query_caps (GST_BASE_SRC_PAD (bsrc), tmpl);
+  if (!peer || gst_caps_is_any (peer)) {
+    if (peer)
+      gst_caps_unref (peer);
+    peer = gst_caps_ref (tmpl);
+  }
+  gst_caps_unref (tmpl);
+  if (gst_caps_is_empty (peer)) {
+    gst_caps_unref (peer);
+    goto no_caps;
+  }
+  peer = gst_caps_truncate (peer);
+  peer = gst_caps_make_writable (peer);
+  s = gst_caps_get_structure (peer, 0);
+  if (!gst_structure_has_field (s, "framerate"))
+    gst_structure_set (s, "framerate", GST_TYPE_FRACTION, 30, 1, NULL);
+  gst_structure_fixate_field_nearest_fraction (s, "framerate", 30, 1);
+  if (!gst_structure_get_fraction (s, "framerate", &n, &d) || n <= 0 || d <= 0) {
+    gst_caps_unref (peer);
+    goto no_caps;
+  }
+  gst_caps_unref (peer);
+
+  GST_OBJECT_LOCK (src);
+  pattern = src->pattern;
+  size = src->size;
+  seed = src->seed;
+  GST_OBJECT_UNLOCK (src);
+
+  wf_synth_free (src->synth);
+  src->synth = wf_synth_new (pattern, size, seed, (double) n / d, &st);
+  if (!src->synth)
+    goto synth_failed;
+  src->fps_n = n;
+  src->fps_d = d;
+  src->frame_bytes = (gsize) wf_synth_scene (src->synth)->num_vertices * 3
+      * sizeof (float);
+
+  caps = wf_gst_caps_new_raw (wf_synth_scene (src->synth), n, d);
+  if (!caps)
+    goto synth_failed;
+  GST_DEBUG_OBJECT (src, "caps %" GST_PTR_FORMAT, caps);
+  ret = gst_base_src_set_caps (bsrc, caps);
+  gst_caps_unref (caps);
+  return ret;
+
+no_caps:
+  GST_ELEMENT_ERROR (src, CORE, NEGOTIATION, (NULL),
+      ("downstream accepts no application/x-wireframe with a frame rate"));
+  return FALSE;
+synth_failed:
+  GST_ELEMENT_ERROR (src, LIBRARY, INIT,
+      ("Could not create the %s pattern of size %u.",
+          g_enum_get_value (g_type_class_peek (WF_GST_TYPE_PATTERN),
+              pattern)->value_nick, size), ("%s", wf_strerror (st)));
+  return FALSE;
+}
+
+static gboolean
+gst_wf_test_src_start (GstBaseSrc * bsrc)
+{
+  GstWfTestSrc *src = GST_WF_TEST_SRC (bsrc);
+
+  src->frame = 0;
+  return TRUE;
+}
+
+static gboolean
+gst_wf_test_src_stop (GstBaseSrc * bsrc)
+{
+  GstWfTestSrc *src = GST_WF_TEST_SRC (bsrc);
+
+  wf_synth_free (src->synth);
+  src->synth = NULL;
+  return TRUE;
+}
+
+static GstClockTime
+frame_time (GstWfTestSrc * src, guint64 frame)
+{
+  return gst_util_uint64_scale (frame, (guint64) src->fps_d * GST_SECOND,
+      (guint64) src->fps_n);
+}
+
+static gboolean
+gst_wf_test_src_query (GstBaseSrc * bsrc, GstQuery * query)
+{
+  GstWfTestSrc *src = GST_WF_TEST_SRC (bsrc);
+
+  if (GST_QUERY_TYPE (query) == GST_QUERY_LATENCY) {
+    GstClockTime latency;
+
+    if (!src->synth)
+      return FALSE;
+    /* a live frame exists only once its interval is over */
+    latency = gst_base_src_is_live (bsrc) ? frame_time (src, 1) : 0;
+    gst_query_set_latency (query, gst_base_src_is_live (bsrc), latency,
+        latency);
+    return TRUE;
+  }
+  return GST_BASE_SRC_CLASS (parent_class)->query (bsrc, query);
+}
+
+static gboolean
+gst_wf_test_src_is_seekable (GstBaseSrc * bsrc)
+{
+  return !gst_base_src_is_live (bsrc);
+}
+
+static gboolean
+gst_wf_test_src_do_seek (GstBaseSrc * bsrc, GstSegment * segment)
+{
+  GstWfTestSrc *src = GST_WF_TEST_SRC (bsrc);
+  guint64 start = segment->rate >= 0 ? segment->start : segment->stop;
+
+  if (!GST_CLOCK_TIME_IS_VALID (start))
+    start = 0;
+  /* the first frame whose interval contains the seek position */
+  src->frame = gst_util_uint64_scale (start, (guint64) src->fps_n,
+      (guint64) src->fps_d * GST_SECOND);
+  segment->time = segment->start;
+  segment->position = frame_time (src, src->frame);
+  return TRUE;
+}
+
+static void
+gst_wf_test_src_get_times (GstBaseSrc * bsrc, GstBuffer * buf,
+    GstClockTime * start, GstClockTime * end)
+{
+  /* only a live source waits for the clock */
+  if (gst_base_src_is_live (bsrc)) {
+    *start = GST_BUFFER_PTS (buf);
+    *end = GST_BUFFER_PTS (buf) + GST_BUFFER_DURATION (buf);
+  } else {
+    *start = GST_CLOCK_TIME_NONE;
+    *end = GST_CLOCK_TIME_NONE;
+  }
+}
+
+static GstFlowReturn
+gst_wf_test_src_create (GstPushSrc * psrc, GstBuffer ** out)
+{
+  GstWfTestSrc *src = GST_WF_TEST_SRC (psrc);
+  GstBuffer *buf;
+  GstMapInfo map;
+
+  if (!src->synth)
+    goto not_negotiated;
+
+  buf = gst_buffer_new_allocate (NULL, src->frame_bytes, NULL);
+  if (!buf || !gst_buffer_map (buf, &map, GST_MAP_WRITE))
+    goto no_buffer;
+  wf_synth_frame (src->synth, src->frame, (float *) map.data);
+  gst_buffer_unmap (buf, &map);
+
+  GST_BUFFER_PTS (buf) = frame_time (src, src->frame);
+  GST_BUFFER_DTS (buf) = GST_BUFFER_PTS (buf);
+  GST_BUFFER_DURATION (buf) = frame_time (src, src->frame + 1)
+      - GST_BUFFER_PTS (buf);
+  GST_BUFFER_OFFSET (buf) = src->frame;
+  GST_BUFFER_OFFSET_END (buf) = src->frame + 1;
+  src->frame++;
+  *out = buf;
+  return GST_FLOW_OK;
+
+not_negotiated:
+  GST_ELEMENT_ERROR (src, CORE, NEGOTIATION, (NULL),
+      ("no caps were negotiated"));
+  return GST_FLOW_NOT_NEGOTIATED;
+no_buffer:
+  if (buf)
+    gst_buffer_unref (buf);
+  GST_ELEMENT_ERROR (src, RESOURCE, FAILED, (NULL),
+      ("could not allocate a frame of %" G_GSIZE_FORMAT " bytes",
+          src->frame_bytes));
+  return GST_FLOW_ERROR;
+}

@@ -1,0 +1,230 @@
+/* Caps <-> scene model helpers shared by the wireframe elements. */
+#include "wfcaps.h"
+
+GstBuffer *
+wf_gst_model_buffer_new (const WfScene * scene)
+{
+  size_t size = wf_scene_serialized_size (scene);
+  size_t written = 0;
+  GstBuffer *buf;
+  GstMapInfo map;
+
+  if (size == 0)
+    return NULL;
+  buf = gst_buffer_new_allocate (NULL, size, NULL);
+  if (!buf || !gst_buffer_map (buf, &map, GST_MAP_WRITE)) {
+    if (buf)
+      gst_buffer_unref (buf);
+    return NULL;
+  }
+  if (wf_scene_serialize (scene, map.data, map.size, &written) != WF_OK
+      || written != size) {
+    gst_buffer_unmap (buf, &map);
+    gst_buffer_unref (buf);
+    return NULL;
+  }
+  gst_buffer_unmap (buf, &map);
+  GST_BUFFER_FLAG_SET (buf, GST_BUFFER_FLAG_HEADER);
+  return buf;
+}
+
+static GstCaps *
+caps_new (const gchar * name, const WfScene * scene, gint fps_n, gint fps_d)
+{
+  GstBuffer *model = wf_gst_model_buffer_new (scene);
+  GstCaps *caps;
+
+  if (!model)
+    return NULL;
+  caps = gst_caps_new_simple (name,
+      "framerate", GST_TYPE_FRACTION, fps_n, fps_d,
+      "vertices", G_TYPE_INT, (gint) scene->num_vertices,
+      "nodes", G_TYPE_INT, (gint) scene->num_nodes,
+      "model-crc", G_TYPE_UINT, (guint) wf_scene_checksum (scene),
+      "codec_data", GST_TYPE_BUFFER, model, NULL);
+  gst_buffer_unref (model);
+  return caps;
+}
+
+GstCaps *
+wf_gst_caps_new_raw (const WfScene * scene, gint fps_n, gint fps_d)
+{
+  return caps_new (WF_CAPS_RAW_NAME, scene, fps_n, fps_d);
+}
+
+GstCaps *
+wf_gst_caps_new_coded (const WfScene * scene, gint fps_n, gint fps_d,
+    WfProfile profile, guint levels, WfRangeMode range)
+{
+  GstCaps *caps = caps_new (WF_CAPS_CODED_NAME, scene, fps_n, fps_d);
+
+  if (caps)
+    gst_caps_set_simple (caps,
+        "profile", G_TYPE_STRING, wf_gst_profile_name (profile),
+        "levels", G_TYPE_INT, (gint) levels,
+        "range", G_TYPE_STRING, wf_gst_range_name (range), NULL);
+  return caps;
+}
+
+WfScene *
+wf_gst_caps_parse (const GstCaps * caps, const gchar * expected_name,
+    gint * fps_n, gint * fps_d, gchar ** error)
+{
+  const GstStructure *s;
+  const GValue *v;
+  GstBuffer *model;
+  GstMapInfo map;
+  WfScene *scene = NULL;
+  gint n = 0, d = 0, vertices, nodes;
+  int st;
+
+  *error = NULL;
+  if (!caps || gst_caps_get_size (caps) != 1 || !gst_caps_is_fixed (caps)) {
+    *error = g_strdup ("caps are not fixed");
+    return NULL;
+  }
+  s = gst_caps_get_structure (caps, 0);
+  if (!gst_structure_has_name (s, expected_name)) {
+    *error = g_strdup_printf ("expected %s, got %s", expected_name,
+        gst_structure_get_name (s));
+    return NULL;
+  }
+  if (!gst_structure_get_fraction (s, "framerate", &n, &d) || n <= 0 || d <= 0) {
+    *error = g_strdup ("caps have no positive framerate");
+    return NULL;
+  }
+  v = gst_structure_get_value (s, "codec_data");
+  if (!v || !GST_VALUE_HOLDS_BUFFER (v) || !(model = gst_value_get_buffer (v))) {
+    *error = g_strdup ("caps carry no model (codec_data buffer)");
+    return NULL;
+  }
+  if (!gst_buffer_map (model, &map, GST_MAP_READ)) {
+    *error = g_strdup ("cannot map the model buffer");
+    return NULL;
+  }
+  st = wf_scene_parse (map.data, map.size, &scene);
+  gst_buffer_unmap (model, &map);
+  if (st != WF_OK) {
+    *error = g_strdup_printf ("the model in the caps is invalid: %s",
+        wf_strerror (st));
+    return NULL;
+  }
+  vertices = (gint) scene->num_vertices;
+  nodes = (gint) scene->num_nodes;
+  if (!gst_structure_get_int (s, "vertices", &vertices)
+      || !gst_structure_get_int (s, "nodes", &nodes)
+      || (guint) vertices != scene->num_vertices
+      || (guint) nodes != scene->num_nodes) {
+    *error = g_strdup_printf ("the caps announce %d vertices in %d nodes but "
+        "the model has %u vertices in %u nodes", vertices, nodes,
+        scene->num_vertices, scene->num_nodes);
+    wf_scene_free (scene);
+    return NULL;
+  }
+  if (scene->num_vertices == 0) {
+    *error = g_strdup ("the model has no vertices");
+    wf_scene_free (scene);
+    return NULL;
+  }
+  if (fps_n)
+    *fps_n = n;
+  if (fps_d)
+    *fps_d = d;
+  return scene;
+}
+
+const gchar *
+wf_gst_profile_name (WfProfile profile)
+{
+  switch (profile) {
+    case WF_PROFILE_PAPER:
+      return "paper";
+  }
+  return "unknown";
+}
+
+const gchar *
+wf_gst_range_name (WfRangeMode range)
+{
+  switch (range) {
+    case WF_RANGE_SEQUENCE:
+      return "sequence";
+    case WF_RANGE_FIXED:
+      return "fixed";
+    case WF_RANGE_ADAPTIVE:
+      return "adaptive";
+  }
+  return "unknown";
+}
+
+GType
+wf_gst_profile_get_type (void)
+{
+  static gsize type = 0;
+  static const GEnumValue values[] = {
+    {WF_PROFILE_PAPER, "The paper's DPCM + adaptive arithmetic coding scheme",
+        "paper"},
+    {0, NULL, NULL}
+  };
+
+  if (g_once_init_enter (&type)) {
+    GType t = g_enum_register_static ("WfProfile", values);
+    g_once_init_leave (&type, t);
+  }
+  return (GType) type;
+}
+
+GType
+wf_gst_range_mode_get_type (void)
+{
+  static gsize type = 0;
+  static const GEnumValue values[] = {
+    {WF_RANGE_FIXED, "Fixed quantiser range set up front", "fixed"},
+    {WF_RANGE_ADAPTIVE, "Range widened (with an I-frame) when samples clip",
+        "adaptive"},
+    {0, NULL, NULL}
+  };
+
+  if (g_once_init_enter (&type)) {
+    GType t = g_enum_register_static ("WfRangeMode", values);
+    g_once_init_leave (&type, t);
+  }
+  return (GType) type;
+}
+
+GType
+wf_gst_concealment_get_type (void)
+{
+  static gsize type = 0;
+  static const GEnumValue values[] = {
+    {WF_CONCEAL_REPEAT, "Repeat the last frame", "repeat"},
+    {WF_CONCEAL_EXTRAPOLATE, "Continue the last frame-to-frame motion",
+        "extrapolate"},
+    {0, NULL, NULL}
+  };
+
+  if (g_once_init_enter (&type)) {
+    GType t = g_enum_register_static ("WfConcealment", values);
+    g_once_init_leave (&type, t);
+  }
+  return (GType) type;
+}
+
+GType
+wf_gst_pattern_get_type (void)
+{
+  static gsize type = 0;
+  static const GEnumValue values[] = {
+    {WF_PATTERN_TALKING_HEAD, "Talking head (8 nodes, ~800 vertices)",
+        "talking-head"},
+    {WF_PATTERN_CLOTH, "Waving cloth grid", "cloth"},
+    {WF_PATTERN_SPHERE, "Pulsing sphere", "sphere"},
+    {0, NULL, NULL}
+  };
+
+  if (g_once_init_enter (&type)) {
+    GType t = g_enum_register_static ("WfPattern", values);
+    g_once_init_leave (&type, t);
+  }
+  return (GType) type;
+}

@@ -1,0 +1,59 @@
+/* Caps <-> scene model helpers shared by the wireframe elements.
+ *
+ * Raw frames:   application/x-wireframe
+ * Coded frames: application/x-wireframe-coded
+ * Both carry the reference model (wf_scene_serialize) as codec_data; see
+ * gst/CAPS.md for every field.
+ */
+#ifndef WFCAPS_H
+#define WFCAPS_H
+
+#include <gst/gst.h>
+#include "wireframe.h"
+
+G_BEGIN_DECLS
+
+#define WF_CAPS_RAW_NAME "application/x-wireframe"
+#define WF_CAPS_CODED_NAME "application/x-wireframe-coded"
+
+#define WF_CAPS_RAW_TEMPLATE \
+  WF_CAPS_RAW_NAME ", framerate = (fraction) [ 1/2147483647, 2147483647/1 ]"
+#define WF_CAPS_CODED_TEMPLATE \
+  WF_CAPS_CODED_NAME ", profile = (string) paper, " \
+  "framerate = (fraction) [ 1/2147483647, 2147483647/1 ]"
+
+/* The serialised model in a new buffer flagged HEADER, or NULL when the
+ * scene cannot be serialised. */
+GstBuffer *wf_gst_model_buffer_new (const WfScene * scene);
+
+/* Fixed raw caps for a scene at fps_n/fps_d. */
+GstCaps *wf_gst_caps_new_raw (const WfScene * scene, gint fps_n, gint fps_d);
+
+/* Fixed coded caps: the raw fields plus profile, levels and range mode. */
+GstCaps *wf_gst_caps_new_coded (const WfScene * scene, gint fps_n, gint fps_d,
+    WfProfile profile, guint levels, WfRangeMode range);
+
+/* Parses raw or coded caps: checks the media type (expected_name), the
+ * frame rate and codec_data, parses the model and checks that the vertex and
+ * node counts in the caps agree with it. Returns a new scene, or NULL with
+ * *error set to a sentence for the user (free with g_free). */
+WfScene *wf_gst_caps_parse (const GstCaps * caps, const gchar * expected_name,
+    gint * fps_n, gint * fps_d, gchar ** error);
+
+/* Names of the profile and range-mode enums as used in caps. */
+const gchar *wf_gst_profile_name (WfProfile profile);
+const gchar *wf_gst_range_name (WfRangeMode range);
+
+/* GEnum types of the shared enums, for element properties. */
+#define WF_GST_TYPE_PROFILE (wf_gst_profile_get_type ())
+GType wf_gst_profile_get_type (void);
+#define WF_GST_TYPE_RANGE_MODE (wf_gst_range_mode_get_type ())
+GType wf_gst_range_mode_get_type (void);
+#define WF_GST_TYPE_CONCEALMENT (wf_gst_concealment_get_type ())
+GType wf_gst_concealment_get_type (void);
+#define WF_GST_TYPE_PATTERN (wf_gst_pattern_get_type ())
+GType wf_gst_pattern_get_type (void);
+
+G_END_DECLS
+
+#endif

@@ -7,6 +7,7 @@ gstrtp_dep = dependency('gstreamer-rtp-1.0', version : gst_req)
 
 wf_gst_sources = files(
   'plugin.c',
+  'gstwfrender.c',
   'wfcaps.c',
   'gstwftestsrc.c',
   'gstwfenc.c',

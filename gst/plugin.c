@@ -7,6 +7,7 @@
 #include <gst/gst.h>
 
 #include "gstwftestsrc.h"
+#include "gstwfrender.h"
 #include "gstwfenc.h"
 #include "gstwfdec.h"
 
@@ -17,6 +18,7 @@ plugin_init (GstPlugin * plugin)
 
   /* one line per element: ret &= GST_ELEMENT_REGISTER (name, plugin); */
   ret &= GST_ELEMENT_REGISTER (wftestsrc, plugin);
+  ret &= GST_ELEMENT_REGISTER (wfrender, plugin);
   ret &= GST_ELEMENT_REGISTER (wfenc, plugin);
   ret &= GST_ELEMENT_REGISTER (wfdec, plugin);
 

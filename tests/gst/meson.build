@@ -24,6 +24,7 @@ gst_tests_gst = {
 
 # --- engineer "render": wfrender
 gst_tests_render = {
+  'wfrender' : files('test_wfrender.c', '../../gst/wfcaps.c'),
 }
 
 # --- engineer "synth": gilbertloss

@@ -8,6 +8,7 @@ test_env.set('WF_SOURCE_DIR', meson.project_source_root())
 
 # --- codec core: frame coding, entropy coder (tests/test_frames.c, ...)
 core_tests = {
+  'rangecoder' : files('test_rangecoder.c'),
 }
 
 # --- scene, metrics, container, mesh files

@@ -12,6 +12,9 @@ wf_gst_sources = files(
   'gstwftestsrc.c',
   'gstwfenc.c',
   'gstwfdec.c',
+  'gstwfsrc.c',
+  'gstwfsink.c',
+  'gstwfcompare.c',
 )
 
 wf_gst_plugin = shared_module('gstwireframe', wf_gst_sources,

@@ -10,6 +10,9 @@
 #include "gstwfrender.h"
 #include "gstwfenc.h"
 #include "gstwfdec.h"
+#include "gstwfsrc.h"
+#include "gstwfsink.h"
+#include "gstwfcompare.h"
 
 static gboolean
 plugin_init (GstPlugin * plugin)
@@ -21,6 +24,9 @@ plugin_init (GstPlugin * plugin)
   ret &= GST_ELEMENT_REGISTER (wfrender, plugin);
   ret &= GST_ELEMENT_REGISTER (wfenc, plugin);
   ret &= GST_ELEMENT_REGISTER (wfdec, plugin);
+  ret &= GST_ELEMENT_REGISTER (wfsrc, plugin);
+  ret &= GST_ELEMENT_REGISTER (wfsink, plugin);
+  ret &= GST_ELEMENT_REGISTER (wfcompare, plugin);
 
   return ret;
 }

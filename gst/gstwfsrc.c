@@ -1,0 +1,414 @@
+/**
+ * SECTION:element-wfsrc
+ * @title: wfsrc
+ *
+ * Reads an animated wireframe from files: the reference mesh from
+ * #GstWfSrc:mesh-location (OBJ, OFF, PLY, STL, OM; OBJ groups become nodes)
+ * and its frames from #GstWfSrc:animation-location, a point cache (.pc2,
+ * .mdd) or a per-frame pattern of mesh files such as `frames/%04d.obj`.
+ * Without an animation the reference mesh is sent as a single frame. With
+ * #GstWfSrc:loop the animation repeats, timestamps going on.
+ *
+ * ## Example launch line
+ * |[
+ * gst-launch-1.0 wfsrc mesh-location=horse-gallop/mesh.obj \
+ *     animation-location=horse-gallop/anim.pc2 ! wfenc ! wfdec ! \
+ *     wfsink location=decoded.pc2
+ * ]|
+ */
+#include "gstwfsrc.h"
+#include "wfcaps.h"
+
+GST_DEBUG_CATEGORY_STATIC (gst_wf_src_debug);
+#define GST_CAT_DEFAULT gst_wf_src_debug
+
+#define DEFAULT_LOOP FALSE
+#define DEFAULT_FPS_N 0
+#define DEFAULT_FPS_D 1
+/* when neither the property nor the file gives a rate */
+#define FALLBACK_FPS 30
+
+enum
+{
+  PROP_0,
+  PROP_MESH_LOCATION,
+  PROP_ANIMATION_LOCATION,
+  PROP_LOOP,
+  PROP_FRAMERATE
+};
+
+static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE ("src",
+    GST_PAD_SRC, GST_PAD_ALWAYS, GST_STATIC_CAPS (WF_CAPS_RAW_TEMPLATE));
+
+#define gst_wf_src_parent_class parent_class
+G_DEFINE_TYPE_WITH_CODE (GstWfSrc, gst_wf_src, GST_TYPE_PUSH_SRC,
+    GST_DEBUG_CATEGORY_INIT (gst_wf_src_debug, "wfsrc", 0,
+        "wireframe file source"));
+GST_ELEMENT_REGISTER_DEFINE (wfsrc, "wfsrc", GST_RANK_NONE, GST_TYPE_WF_SRC);
+
+static void gst_wf_src_finalize (GObject * object);
+static void gst_wf_src_set_property (GObject * object, guint prop_id,
+    const GValue * value, GParamSpec * pspec);
+static void gst_wf_src_get_property (GObject * object, guint prop_id,
+    GValue * value, GParamSpec * pspec);
+static gboolean gst_wf_src_start (GstBaseSrc * bsrc);
+static gboolean gst_wf_src_stop (GstBaseSrc * bsrc);
+static gboolean gst_wf_src_negotiate (GstBaseSrc * bsrc);
+static gboolean gst_wf_src_query (GstBaseSrc * bsrc, GstQuery * query);
+static gboolean gst_wf_src_is_seekable (GstBaseSrc * bsrc);
+static gboolean gst_wf_src_do_seek (GstBaseSrc * bsrc, GstSegment * segment);
+static GstFlowReturn gst_wf_src_create (GstPushSrc * psrc, GstBuffer ** buf);
+
+static void
+gst_wf_src_class_init (GstWfSrcClass * klass)
+{
+  GObjectClass *gobject_class = G_OBJECT_CLASS (klass);
+  GstElementClass *element_class = GST_ELEMENT_CLASS (klass);
+  GstBaseSrcClass *basesrc_class = GST_BASE_SRC_CLASS (klass);
+  GstPushSrcClass *pushsrc_class = GST_PUSH_SRC_CLASS (klass);
+
+  gobject_class->finalize = gst_wf_src_finalize;
+  gobject_class->set_property = gst_wf_src_set_property;
+  gobject_class->get_property = gst_wf_src_get_property;
+
+  g_object_class_install_property (gobject_class, PROP_MESH_LOCATION,
+      g_param_spec_string ("mesh-location", "Mesh location",
+          "Reference mesh file (.obj, .off, .ply, .stl, .om)", NULL,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
+          GST_PARAM_MUTABLE_READY));
+  g_object_class_install_property (gobject_class, PROP_ANIMATION_LOCATION,
+      g_param_spec_string ("animation-location", "Animation location",
+          "Animation: a point cache (.pc2, .mdd) or a per-frame mesh file "
+          "pattern with one integer conversion (e.g. frames/%04d.obj); "
+          "unset = the reference mesh as one frame", NULL,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
+          GST_PARAM_MUTABLE_READY));
+  g_object_class_install_property (gobject_class, PROP_LOOP,
+      g_param_spec_boolean ("loop", "Loop",
+          "Repeat the animation forever", DEFAULT_LOOP,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
+          GST_PARAM_MUTABLE_PLAYING));
+  g_object_class_install_property (gobject_class, PROP_FRAMERATE,
+      gst_param_spec_fraction ("framerate", "Frame rate",
+          "Frame rate (0/1 = the file's rate if it has one, else 30/1)",
+          0, 1, G_MAXINT, 1, DEFAULT_FPS_N, DEFAULT_FPS_D,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
+          GST_PARAM_MUTABLE_READY));
+
+  gst_element_class_add_static_pad_template (element_class, &src_template);
+  gst_element_class_set_static_metadata (element_class,
+      "Wireframe file source", "Source/File/Wireframe",
+      "Reads an animated wireframe mesh from a mesh file and a point cache "
+      "or a per-frame mesh file sequence",
+      "gst-wireframe team <gst-wireframe@example.org>");
+
+  basesrc_class->start = GST_DEBUG_FUNCPTR (gst_wf_src_start);
+  basesrc_class->stop = GST_DEBUG_FUNCPTR (gst_wf_src_stop);
+  basesrc_class->negotiate = GST_DEBUG_FUNCPTR (gst_wf_src_negotiate);
+  basesrc_class->query = GST_DEBUG_FUNCPTR (gst_wf_src_query);
+  basesrc_class->is_seekable = GST_DEBUG_FUNCPTR (gst_wf_src_is_seekable);
+  basesrc_class->do_seek = GST_DEBUG_FUNCPTR (gst_wf_src_do_seek);
+  pushsrc_class->create = GST_DEBUG_FUNCPTR (gst_wf_src_create);
+}
+
+static void
+gst_wf_src_init (GstWfSrc * src)
+{
+  src->loop = DEFAULT_LOOP;
+  src->prop_fps_n = DEFAULT_FPS_N;
+  src->prop_fps_d = DEFAULT_FPS_D;
+  src->fps_n = FALLBACK_FPS;
+  src->fps_d = 1;
+  gst_base_src_set_format (GST_BASE_SRC (src), GST_FORMAT_TIME);
+}
+
+static void
+gst_wf_src_finalize (GObject * object)
+{
+  GstWfSrc *src = GST_WF_SRC (object);
+
+  g_free (src->mesh_location);
+  g_free (src->anim_location);
+  G_OBJECT_CLASS (parent_class)->finalize (object);
+}
+
+static void
+gst_wf_src_set_property (GObject * object, guint prop_id,
+    const GValue * value, GParamSpec * pspec)
+{
+  GstWfSrc *src = GST_WF_SRC (object);
+
+  GST_OBJECT_LOCK (src);
+  switch (prop_id) {
+    case PROP_MESH_LOCATION:
+      g_free (src->mesh_location);
+      src->mesh_location = g_value_dup_string (value);
+      break;
+    case PROP_ANIMATION_LOCATION:
+      g_free (src->anim_location);
+      src->anim_location = g_value_dup_string (value);
+      break;
+    case PROP_LOOP:
+      src->loop = g_value_get_boolean (value);
+      break;
+    case PROP_FRAMERATE:
+      src->prop_fps_n = gst_value_get_fraction_numerator (value);
+      src->prop_fps_d = gst_value_get_fraction_denominator (value);
+      break;
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
+      break;
+  }
+  GST_OBJECT_UNLOCK (src);
+}
+
+static void
+gst_wf_src_get_property (GObject * object, guint prop_id, GValue * value,
+    GParamSpec * pspec)
+{
+  GstWfSrc *src = GST_WF_SRC (object);
+
+  GST_OBJECT_LOCK (src);
+  switch (prop_id) {
+    case PROP_MESH_LOCATION:
+      g_value_set_string (value, src->mesh_location);
+      break;
+    case PROP_ANIMATION_LOCATION:
+      g_value_set_string (value, src->anim_location);
+      break;
+    case PROP_LOOP:
+      g_value_set_boolean (value, src->loop);
+      break;
+    case PROP_FRAMERATE:
+      gst_value_set_fraction (value, src->prop_fps_n, src->prop_fps_d);
+      break;
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
+      break;
+  }
+  GST_OBJECT_UNLOCK (src);
+}
+
+/* Posts the error of a file that could not be read: missing, unreadable or
+ * malformed, with the reader's sentence naming the file. */
+static void
+gst_wf_src_file_error (GstWfSrc * src, const gchar * what, const gchar * path,
+    int st)
+{
+  const gchar *why = wf_meshio_last_error ();
+
+  if (!why || !*why)
+    why = wf_strerror (st);
+  if (st == WF_ERR_IO && !g_file_test (path, G_FILE_TEST_EXISTS))
+    GST_ELEMENT_ERROR (src, RESOURCE, NOT_FOUND,
+        ("The %s file \"%s\" does not exist.", what, path), ("%s", why));
+  else if (st == WF_ERR_IO)
+    GST_ELEMENT_ERROR (src, RESOURCE, OPEN_READ,
+        ("Could not read the %s file \"%s\": %s", what, path, why), (NULL));
+  else
+    GST_ELEMENT_ERROR (src, STREAM, FORMAT,
+        ("The %s file \"%s\" is not usable: %s", what, path, why),
+        ("%s", wf_strerror (st)));
+}
+
+static gboolean
+gst_wf_src_start (GstBaseSrc * bsrc)
+{
+  GstWfSrc *src = GST_WF_SRC (bsrc);
+  gchar *mesh, *anim;
+  gint n, d;
+  int st;
+
+  GST_OBJECT_LOCK (src);
+  mesh = g_strdup (src->mesh_location);
+  anim = g_strdup (src->anim_location);
+  n = src->prop_fps_n;
+  d = src->prop_fps_d;
+  GST_OBJECT_UNLOCK (src);
+
+  if (!mesh || !*mesh)
+    goto no_mesh;
+  st = wf_mesh_read (mesh, &src->scene);
+  if (st != WF_OK)
+    goto mesh_failed;
+  if (anim && *anim) {
+    st = wf_anim_open (anim, src->scene, &src->anim);
+    if (st != WF_OK)
+      goto anim_failed;
+    src->num_frames = wf_anim_num_frames (src->anim);
+    if (src->num_frames == 0)
+      goto anim_empty;
+    if (n <= 0 && wf_anim_fps (src->anim) > 0)
+      gst_util_double_to_fraction (wf_anim_fps (src->anim), &n, &d);
+  } else {
+    src->num_frames = 1;
+  }
+  if (n <= 0 || d <= 0) {
+    n = FALLBACK_FPS;
+    d = 1;
+  }
+  src->fps_n = n;
+  src->fps_d = d;
+  src->frame = 0;
+  src->frame_bytes = (gsize) src->scene->num_vertices * 3 * sizeof (float);
+  GST_INFO_OBJECT (src, "%s: %u nodes, %u vertices, %u frames at %d/%d",
+      mesh, src->scene->num_nodes, src->scene->num_vertices, src->num_frames,
+      n, d);
+  g_free (mesh);
+  g_free (anim);
+  return TRUE;
+
+no_mesh:
+  GST_ELEMENT_ERROR (src, RESOURCE, NOT_FOUND,
+      ("No mesh file name given (mesh-location)."), (NULL));
+  goto fail;
+mesh_failed:
+  gst_wf_src_file_error (src, "mesh", mesh, st);
+  goto fail;
+anim_failed:
+  gst_wf_src_file_error (src, "animation", anim, st);
+  goto fail;
+anim_empty:
+  GST_ELEMENT_ERROR (src, RESOURCE, SETTINGS,
+      ("The animation \"%s\" has no frames.", anim), (NULL));
+  goto fail;
+fail:
+  g_free (mesh);
+  g_free (anim);
+  gst_wf_src_stop (bsrc);
+  return FALSE;
+}
+
+static gboolean
+gst_wf_src_stop (GstBaseSrc * bsrc)
+{
+  GstWfSrc *src = GST_WF_SRC (bsrc);
+
+  wf_anim_close (src->anim);
+  src->anim = NULL;
+  wf_scene_free (src->scene);
+  src->scene = NULL;
+  return TRUE;
+}
+
+static gboolean
+gst_wf_src_negotiate (GstBaseSrc * bsrc)
+{
+  GstWfSrc *src = GST_WF_SRC (bsrc);
+  GstCaps *caps;
+  gboolean ret;
+
+  if (!src->scene)
+    return FALSE;
+  caps = wf_gst_caps_new_raw (src->scene, src->fps_n, src->fps_d);
+  if (!caps)
+    return FALSE;
+  ret = gst_base_src_set_caps (bsrc, caps);
+  gst_caps_unref (caps);
+  return ret;
+}
+
+static GstClockTime
+frame_time (GstWfSrc * src, guint64 frame)
+{
+  return gst_util_uint64_scale (frame, (guint64) src->fps_d * GST_SECOND,
+      (guint64) src->fps_n);
+}
+
+static gboolean
+gst_wf_src_query (GstBaseSrc * bsrc, GstQuery * query)
+{
+  GstWfSrc *src = GST_WF_SRC (bsrc);
+
+  if (GST_QUERY_TYPE (query) == GST_QUERY_DURATION && src->scene) {
+    GstFormat format;
+    gboolean loop;
+
+    gst_query_parse_duration (query, &format, NULL);
+    GST_OBJECT_LOCK (src);
+    loop = src->loop;
+    GST_OBJECT_UNLOCK (src);
+    if (format != GST_FORMAT_TIME)
+      return FALSE;
+    gst_query_set_duration (query, GST_FORMAT_TIME, loop ? GST_CLOCK_TIME_NONE
+        : frame_time (src, src->num_frames));
+    return TRUE;
+  }
+  return GST_BASE_SRC_CLASS (parent_class)->query (bsrc, query);
+}
+
+static gboolean
+gst_wf_src_is_seekable (GstBaseSrc * bsrc)
+{
+  return TRUE;
+}
+
+static gboolean
+gst_wf_src_do_seek (GstBaseSrc * bsrc, GstSegment * segment)
+{
+  GstWfSrc *src = GST_WF_SRC (bsrc);
+  guint64 start = segment->start;
+
+  if (!GST_CLOCK_TIME_IS_VALID (start))
+    start = 0;
+  src->frame = gst_util_uint64_scale (start, (guint64) src->fps_n,
+      (guint64) src->fps_d * GST_SECOND);
+  segment->time = segment->start;
+  segment->position = frame_time (src, src->frame);
+  return TRUE;
+}
+
+static GstFlowReturn
+gst_wf_src_create (GstPushSrc * psrc, GstBuffer ** out)
+{
+  GstWfSrc *src = GST_WF_SRC (psrc);
+  GstBuffer *buf;
+  GstMapInfo map;
+  gboolean loop;
+  guint32 k;
+  int st = WF_OK;
+
+  if (!src->scene)
+    return GST_FLOW_FLUSHING;
+  GST_OBJECT_LOCK (src);
+  loop = src->loop;
+  GST_OBJECT_UNLOCK (src);
+  if (src->frame >= src->num_frames && !loop)
+    return GST_FLOW_EOS;
+  k = (guint32) (src->frame % src->num_frames);
+
+  buf = gst_buffer_new_allocate (NULL, src->frame_bytes, NULL);
+  if (!buf || !gst_buffer_map (buf, &map, GST_MAP_WRITE))
+    goto no_buffer;
+  if (src->anim)
+    st = wf_anim_read (src->anim, k, (float *) map.data);
+  else
+    wf_scene_reference_frame (src->scene, (float *) map.data);
+  gst_buffer_unmap (buf, &map);
+  if (st != WF_OK)
+    goto read_failed;
+
+  GST_BUFFER_PTS (buf) = frame_time (src, src->frame);
+  GST_BUFFER_DTS (buf) = GST_BUFFER_PTS (buf);
+  GST_BUFFER_DURATION (buf) = frame_time (src, src->frame + 1)
+      - GST_BUFFER_PTS (buf);
+  GST_BUFFER_OFFSET (buf) = src->frame;
+  GST_BUFFER_OFFSET_END (buf) = src->frame + 1;
+  src->frame++;
+  *out = buf;
+  return GST_FLOW_OK;
+
+no_buffer:
+  if (buf)
+    gst_buffer_unref (buf);
+  GST_ELEMENT_ERROR (src, RESOURCE, FAILED, (NULL),
+      ("could not allocate a frame of %" G_GSIZE_FORMAT " bytes",
+          src->frame_bytes));
+  return GST_FLOW_ERROR;
+read_failed:
+  gst_buffer_unref (buf);
+  GST_ELEMENT_ERROR (src, RESOURCE, READ,
+      ("Could not read frame %u of the animation: %s", k,
+          wf_meshio_last_error ()), ("%s", wf_strerror (st)));
+  return GST_FLOW_ERROR;
+}

@@ -318,9 +318,18 @@ typedef enum WfPattern {
 typedef struct WfSynth WfSynth;
 
 /* The talking head's length: 190 frames at 30 Hz, and 764 when extended by
- * its mirror image as the paper did (190 forward, then backward, ...). */
+ * its mirror image as the paper did (190 forward, then backward, ...).
+ * Frame k at 30 Hz shows frame j of the 190, j = k mod 378 folded as
+ * j > 189 ? 378 - j : j (back and forth sharing the end frames; the first
+ * 764 frames are the "extended" sequence, docs/talking-head.md). */
 #define WF_TALKING_HEAD_FRAMES 190u
 #define WF_TALKING_HEAD_EXTENDED 764u
+/* The mouth starts to open only at multiples of this interval (seconds from
+ * frame 0), forward, backward and in every loop, so that the openings line
+ * up with `audiotestsrc wave=ticks tick-interval=300000000`. Not every
+ * multiple is an onset (silence at the ends, syllables of two slots); the
+ * seed varies amplitude, shape and length, never the grid. */
+#define WF_SYNTH_SYLLABLE_INTERVAL 0.3
 
 /* Creates a pattern. size is the approximate vertex count for cloth and
  * sphere (0 = a default of a few thousand; up to WF_MAX_VERTICES) and is
@@ -337,7 +346,9 @@ const WfScene *wf_synth_scene(const WfSynth *s);
 void wf_synth_frame(const WfSynth *s, uint64_t k, float *frame);
 /* Talking head only: the instants (seconds from frame 0) at which the mouth
  * starts to open, for lip-sync checks against audio ticks. Writes at most
- * max entries and returns how many exist within duration seconds. */
+ * max entries (ascending, each a multiple of WF_SYNTH_SYLLABLE_INTERVAL up
+ * to rounding) and returns how many lie in [0, duration). 0 for the other
+ * patterns. */
 uint32_t wf_synth_mouth_openings(const WfSynth *s, double duration,
                                  double *times, uint32_t max);
 

@@ -15,6 +15,8 @@ core_tests = {
 io_tests = {
   'scene' : files('test_scene.c'),
   'metrics' : files('test_metrics.c'),
+  'meshio' : files('test_meshio.c'),
+  'meshio_data' : files('test_meshio_data.c'),
 }
 
 # --- synthetic sources and the loss model

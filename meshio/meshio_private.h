@@ -1,0 +1,69 @@
+/* Internal glue between the meshio sources; not installed, not public. */
+#ifndef WF_MESHIO_PRIVATE_H
+#define WF_MESHIO_PRIVATE_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "wfmeshio.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Records the message returned by wf_meshio_last_error() and returns status. */
+#if defined(__GNUC__)
+__attribute__((format(printf, 2, 3)))
+#endif
+int wfio_fail(int status, const char *fmt, ...);
+void wfio_clear_error(void);
+
+/* Case-insensitive test of a path's extension (ext with the dot). */
+int wfio_has_ext(const char *path, const char *ext);
+
+/* The file's base name without directory and extension, truncated to fit. */
+void wfio_base_name(const char *path, char *out, size_t cap);
+
+/* A single mesh with file-global indices, as read from one file. */
+typedef struct WfioMesh {
+  uint32_t num_vertices;
+  float *positions;
+  uint32_t num_faces;
+  uint32_t *face_start; /* num_faces + 1 */
+  uint32_t *face_index;
+} WfioMesh;
+
+void wfio_mesh_clear(WfioMesh *m);
+
+/* OpenMesh readers (openmesh_io.cpp); they never throw. */
+int wfio_openmesh_read(const char *path, WfioMesh *out);
+/* Reads only the positions into frame, which holds num_vertices vertices;
+ * a different vertex count is WF_ERR_FORMAT. With frame NULL, only counts:
+ * *count gets the file's vertex count. */
+int wfio_openmesh_positions(const char *path, float *frame, uint32_t num_vertices,
+                            uint32_t *count);
+
+/* Positions of an OBJ's `v` lines into frame (same contract as above).
+ * *line / *line_cap is a getline buffer kept by the caller, so that reading
+ * frame after frame does not allocate. */
+int wfio_obj_positions(const char *path, float *frame, uint32_t num_vertices,
+                       uint32_t *count, char **line, size_t *line_cap);
+
+/* A printf-like frame file pattern with exactly one integer conversion. */
+typedef struct WfioPattern {
+  char *prefix; /* %% already unescaped */
+  char *suffix;
+  int width;
+  int zero;
+  size_t path_cap; /* enough for any uint32 index */
+} WfioPattern;
+
+int wfio_pattern_parse(const char *pattern, WfioPattern *out);
+void wfio_pattern_format(const WfioPattern *p, uint32_t index, char *buf);
+void wfio_pattern_clear(WfioPattern *p);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif

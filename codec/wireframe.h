@@ -302,7 +302,7 @@ int wf_container_read_header(const uint8_t *data, size_t size, WfScene **scene,
                              double *fps, size_t *header_size);
 /* Frame record: u32 little-endian length, then the coded frame. Returns the
  * bytes of the record at data (length + 4) in *record_size and points
- * *frame/*frame_size at the coded frame. WF_ERR_CORRUPT when truncated. */
+ * *frame and *frame_size at the coded frame. WF_ERR_CORRUPT when truncated. */
 int wf_container_next_frame(const uint8_t *data, size_t size,
                             const uint8_t **frame, size_t *frame_size,
                             size_t *record_size);

@@ -1,0 +1,694 @@
+/*
+ * wfcodec: encode, decode and benchmark animated wireframe meshes with the
+ * gst-wireframe codec core, like opus_demo for Opus.
+ *
+ *   wfcodec encode [input] [coding] -o out.wfc
+ *   wfcodec decode in.wfc -o out.pc2 | --obj 'frames/%04d.obj'
+ *   wfcodec bench  [input] [coding] [--json] [--table1] [--runs N]
+ *
+ * Input: the built-in talking head (764 frames at 30 Hz) by default, another
+ * pattern (--pattern cloth|sphere --size N), or --mesh FILE --animation FILE.
+ */
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "wireframe.h"
+#include "wfmeshio.h"
+
+typedef struct Options {
+  const char *command;
+  const char *mesh;
+  const char *animation;
+  const char *output;
+  const char *obj_pattern;
+  const char *input; /* decode: the .wfc file */
+  WfPattern pattern;
+  uint32_t size;
+  uint32_t seed;
+  uint32_t frames; /* 0 = all */
+  double fps;
+  int json;
+  int table1;
+  int runs;
+  WfEncoderParams params;
+} Options;
+
+/* A whole sequence in memory: the scene and num_frames frames. */
+typedef struct Sequence {
+  WfScene *owned_scene;
+  WfSynth *synth;
+  const WfScene *scene;
+  float *frames;
+  uint32_t num_frames;
+  double fps;
+  char name[128];
+} Sequence;
+
+static void usage(FILE *f)
+{
+  fprintf(f,
+      "usage: wfcodec encode [input] [coding] -o OUT.wfc\n"
+      "       wfcodec decode IN.wfc (-o OUT.pc2 | --obj PATTERN)\n"
+      "       wfcodec bench [input] [coding] [--json] [--table1] [--runs N]\n"
+      "input:\n"
+      "  (default)             the built-in talking head, 764 frames at 30 Hz\n"
+      "  --pattern NAME        talking-head | cloth | sphere\n"
+      "  --size N              approximate vertex count of cloth and sphere\n"
+      "  --seed N              seed of the synthetic motion (default 1)\n"
+      "  --mesh FILE           reference mesh (OBJ, OFF, PLY, STL, OM)\n"
+      "  --animation FILE      PC2, MDD, or a per-frame pattern like frames/%%04d.obj\n"
+      "  --frames N            use only the first N frames\n"
+      "  --fps F               frame rate (default: the file's, else 30)\n"
+      "coding:\n"
+      "  --profile paper       coding profile (default paper)\n"
+      "  --levels N            quantiser levels, %u..%u (default 256)\n"
+      "  --key-int N           I-frame every N frames, 0 = only the first (default 0)\n"
+      "  --range-mode M        sequence (two-pass, default) | fixed | adaptive\n"
+      "  --range R             max |displacement| for fixed/adaptive (default auto)\n",
+      WF_LEVELS_MIN, WF_LEVELS_MAX);
+}
+
+static int parse_uint(const char *s, uint32_t *out)
+{
+  char *end;
+  errno = 0;
+  unsigned long v = strtoul(s, &end, 10);
+  if (errno || end == s || *end || v > UINT32_MAX || s[0] == '-')
+    return 0;
+  *out = (uint32_t) v;
+  return 1;
+}
+
+static int parse_args(int argc, char **argv, Options *o)
+{
+  memset(o, 0, sizeof *o);
+  wf_encoder_params_default(&o->params);
+  o->seed = 1;
+  o->runs = 5;
+  if (argc < 2)
+    return 0;
+  o->command = argv[1];
+  for (int i = 2; i < argc; i++) {
+    const char *a = argv[i];
+    const char *v = i + 1 < argc ? argv[i + 1] : NULL;
+    uint32_t u;
+#define NEED_VALUE() do { if (!v) { fprintf(stderr, "wfcodec: %s needs a value\n", a); return 0; } i++; } while (0)
+    if (!strcmp(a, "--json")) {
+      o->json = 1;
+    } else if (!strcmp(a, "--table1")) {
+      o->table1 = 1;
+    } else if (!strcmp(a, "--mesh")) {
+      NEED_VALUE(); o->mesh = v;
+    } else if (!strcmp(a, "--animation")) {
+      NEED_VALUE(); o->animation = v;
+    } else if (!strcmp(a, "-o") || !strcmp(a, "--output")) {
+      NEED_VALUE(); o->output = v;
+    } else if (!strcmp(a, "--obj")) {
+      NEED_VALUE(); o->obj_pattern = v;
+    } else if (!strcmp(a, "--pattern")) {
+      NEED_VALUE();
+      if (!strcmp(v, "talking-head")) o->pattern = WF_PATTERN_TALKING_HEAD;
+      else if (!strcmp(v, "cloth")) o->pattern = WF_PATTERN_CLOTH;
+      else if (!strcmp(v, "sphere")) o->pattern = WF_PATTERN_SPHERE;
+      else { fprintf(stderr, "wfcodec: unknown pattern '%s'\n", v); return 0; }
+    } else if (!strcmp(a, "--profile")) {
+      NEED_VALUE();
+      if (strcmp(v, "paper")) { fprintf(stderr, "wfcodec: unknown profile '%s' (known: paper)\n", v); return 0; }
+      o->params.profile = WF_PROFILE_PAPER;
+    } else if (!strcmp(a, "--range-mode")) {
+      NEED_VALUE();
+      if (!strcmp(v, "sequence")) o->params.range_mode = WF_RANGE_SEQUENCE;
+      else if (!strcmp(v, "fixed")) o->params.range_mode = WF_RANGE_FIXED;
+      else if (!strcmp(v, "adaptive")) o->params.range_mode = WF_RANGE_ADAPTIVE;
+      else { fprintf(stderr, "wfcodec: unknown range mode '%s'\n", v); return 0; }
+    } else if (!strcmp(a, "--range")) {
+      NEED_VALUE(); o->params.range = (float) atof(v);
+    } else if (!strcmp(a, "--fps")) {
+      NEED_VALUE(); o->fps = atof(v);
+      if (!(o->fps > 0 && o->fps < 10000)) { fprintf(stderr, "wfcodec: bad --fps '%s'\n", v); return 0; }
+    } else if (!strcmp(a, "--levels") || !strcmp(a, "--key-int") || !strcmp(a, "--size") ||
+               !strcmp(a, "--seed") || !strcmp(a, "--frames") || !strcmp(a, "--runs")) {
+      NEED_VALUE();
+      if (!parse_uint(v, &u)) { fprintf(stderr, "wfcodec: %s needs a number, got '%s'\n", a, v); return 0; }
+      if (!strcmp(a, "--levels")) o->params.levels = u;
+      else if (!strcmp(a, "--key-int")) o->params.key_int = u;
+      else if (!strcmp(a, "--size")) o->size = u;
+      else if (!strcmp(a, "--seed")) o->seed = u;
+      else if (!strcmp(a, "--frames")) o->frames = u;
+      else o->runs = u ? (int) u : 1;
+    } else if (a[0] != '-' && !o->input) {
+      o->input = a;
+    } else {
+      fprintf(stderr, "wfcodec: unknown argument '%s'\n", a);
+      return 0;
+    }
+#undef NEED_VALUE
+  }
+  if (o->params.levels < WF_LEVELS_MIN || o->params.levels > WF_LEVELS_MAX) {
+    fprintf(stderr, "wfcodec: --levels must be %u..%u\n", WF_LEVELS_MIN, WF_LEVELS_MAX);
+    return 0;
+  }
+  if (!o->mesh != !o->animation) {
+    fprintf(stderr, "wfcodec: --mesh and --animation go together\n");
+    return 0;
+  }
+  return 1;
+}
+
+static double now_seconds(void)
+{
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double) ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+static void sequence_free(Sequence *s)
+{
+  free(s->frames);
+  wf_synth_free(s->synth);
+  wf_scene_free(s->owned_scene);
+  memset(s, 0, sizeof *s);
+}
+
+static const char *basename_of(const char *path)
+{
+  const char *b = strrchr(path, '/');
+  return b ? b + 1 : path;
+}
+
+/* Loads the whole input sequence into memory. */
+static int sequence_load(const Options *o, Sequence *s)
+{
+  memset(s, 0, sizeof *s);
+  int st = WF_OK;
+  if (o->mesh) {
+    st = wf_mesh_read(o->mesh, &s->owned_scene);
+    if (st) {
+      fprintf(stderr, "wfcodec: %s\n", wf_meshio_last_error());
+      return st;
+    }
+    s->scene = s->owned_scene;
+    WfAnim *anim = NULL;
+    st = wf_anim_open(o->animation, s->scene, &anim);
+    if (st) {
+      fprintf(stderr, "wfcodec: %s\n", wf_meshio_last_error());
+      sequence_free(s);
+      return st;
+    }
+    uint32_t n = wf_anim_num_frames(anim);
+    if (o->frames && o->frames < n)
+      n = o->frames;
+    s->fps = o->fps > 0 ? o->fps : (wf_anim_fps(anim) > 0 ? wf_anim_fps(anim) : 30.0);
+    s->frames = malloc((size_t) n * s->scene->num_vertices * 3 * sizeof(float));
+    if (!s->frames) {
+      wf_anim_close(anim);
+      sequence_free(s);
+      return WF_ERR_NOMEM;
+    }
+    s->num_frames = n;
+    for (uint32_t k = 0; k < n && !st; k++)
+      st = wf_anim_read(anim, k, s->frames + (size_t) k * s->scene->num_vertices * 3);
+    wf_anim_close(anim);
+    if (st) {
+      fprintf(stderr, "wfcodec: %s\n", wf_meshio_last_error());
+      sequence_free(s);
+      return st;
+    }
+    snprintf(s->name, sizeof s->name, "%s", basename_of(o->animation));
+    return WF_OK;
+  }
+
+  s->fps = o->fps > 0 ? o->fps : 30.0;
+  s->synth = wf_synth_new(o->pattern, o->size, o->seed, s->fps, &st);
+  if (!s->synth) {
+    fprintf(stderr, "wfcodec: cannot create the synthetic source: %s\n", wf_strerror(st));
+    return st;
+  }
+  s->scene = wf_synth_scene(s->synth);
+  uint32_t n = o->frames ? o->frames
+             : o->pattern == WF_PATTERN_TALKING_HEAD ? WF_TALKING_HEAD_EXTENDED : 300;
+  s->frames = malloc((size_t) n * s->scene->num_vertices * 3 * sizeof(float));
+  if (!s->frames) {
+    sequence_free(s);
+    return WF_ERR_NOMEM;
+  }
+  s->num_frames = n;
+  for (uint32_t k = 0; k < n; k++)
+    wf_synth_frame(s->synth, k, s->frames + (size_t) k * s->scene->num_vertices * 3);
+  static const char *names[] = {"talking-head", "cloth", "sphere"};
+  snprintf(s->name, sizeof s->name, "%s", names[o->pattern]);
+  return WF_OK;
+}
+
+/* Figures of one encode + decode of a whole sequence. */
+typedef struct BenchResult {
+  uint32_t levels, key_int, frames, vertices;
+  uint64_t samples[3];
+  double bits[3];         /* mask + value bits per axis */
+  uint64_t total_bytes;
+  uint32_t i_frames, p_frames, empty_frames;
+  double bits_per_sample[3];
+  double bpvf, kbps, kbps_stddev;
+  double encode_msps, decode_msps;
+  WfMetricsSummary metrics;
+} BenchResult;
+
+static int compare_double(const void *a, const void *b)
+{
+  double x = *(const double *) a, y = *(const double *) b;
+  return (x > y) - (x < y);
+}
+
+static double median(double *v, int n)
+{
+  qsort(v, (size_t) n, sizeof *v, compare_double);
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+/* Encodes the sequence into one buffer of length-prefixed frames. */
+static int encode_all(const Sequence *s, const WfEncoderParams *params, uint8_t *coded,
+                      size_t capacity, size_t *used, uint32_t *sizes, BenchResult *r)
+{
+  int st = WF_OK;
+  WfEncoder *enc = wf_encoder_new(s->scene, params, &st);
+  if (!enc)
+    return st;
+  if (params->range_mode == WF_RANGE_SEQUENCE &&
+      (st = wf_encoder_set_sequence_ranges(enc, s->frames, s->num_frames))) {
+    wf_encoder_free(enc);
+    return st;
+  }
+  size_t pos = 0;
+  const size_t stride = (size_t) s->scene->num_vertices * 3;
+  for (uint32_t k = 0; k < s->num_frames; k++) {
+    WfFrameInfo info;
+    size_t n = 0;
+    st = wf_encoder_encode(enc, s->frames + k * stride, coded + pos, capacity - pos, &n, &info);
+    if (st)
+      break;
+    sizes[k] = (uint32_t) n;
+    pos += n;
+    if (r) {
+      for (int a = 0; a < 3; a++) {
+        r->samples[a] += info.samples[a];
+        r->bits[a] += info.mask_bits[a] + info.value_bits[a];
+      }
+      r->i_frames += info.type == WF_FRAME_I;
+      r->p_frames += info.type == WF_FRAME_P;
+      r->empty_frames += info.type == WF_FRAME_EMPTY;
+    }
+  }
+  *used = pos;
+  wf_encoder_free(enc);
+  return st;
+}
+
+/* Decodes every frame; when m is non-NULL, measures against the originals. */
+static int decode_all(const Sequence *s, const uint8_t *coded, const uint32_t *sizes,
+                      float *out, WfMetrics *m)
+{
+  int st = WF_OK;
+  WfDecoder *dec = wf_decoder_new(s->scene, &st);
+  if (!dec)
+    return st;
+  const size_t stride = (size_t) s->scene->num_vertices * 3;
+  size_t pos = 0;
+  for (uint32_t k = 0; k < s->num_frames && !st; k++) {
+    st = wf_decoder_decode(dec, coded + pos, sizes[k], out, NULL);
+    pos += sizes[k];
+    if (!st && m)
+      st = wf_metrics_add(m, s->frames + k * stride, out, NULL);
+  }
+  wf_decoder_free(dec);
+  return st;
+}
+
+static int bench_one(const Sequence *s, const WfEncoderParams *params, int runs, BenchResult *r)
+{
+  memset(r, 0, sizeof *r);
+  r->levels = params->levels;
+  r->key_int = params->key_int;
+  r->frames = s->num_frames;
+  r->vertices = s->scene->num_vertices;
+
+  int st = WF_OK;
+  WfEncoder *probe = wf_encoder_new(s->scene, params, &st);
+  if (!probe)
+    return st;
+  size_t bound = wf_encoder_frame_bound(probe);
+  wf_encoder_free(probe);
+
+  const size_t stride = (size_t) s->scene->num_vertices * 3;
+  size_t capacity = bound * s->num_frames;
+  uint8_t *coded = malloc(capacity);
+  uint32_t *sizes = calloc(s->num_frames, sizeof *sizes);
+  float *out = malloc(stride * sizeof(float));
+  double *enc_t = calloc((size_t) runs, sizeof(double));
+  double *dec_t = calloc((size_t) runs, sizeof(double));
+  WfMetrics *m = wf_metrics_new(s->scene, s->num_frames);
+  if (!coded || !sizes || !out || !enc_t || !dec_t || !m) {
+    st = WF_ERR_NOMEM;
+    goto done;
+  }
+
+  size_t used = 0;
+  for (int run = 0; run < runs && !st; run++) {
+    BenchResult scratch;
+    memset(&scratch, 0, sizeof scratch);
+    double t0 = now_seconds();
+    st = encode_all(s, params, coded, capacity, &used, sizes, run == 0 ? r : &scratch);
+    enc_t[run] = now_seconds() - t0;
+  }
+  if (st)
+    goto done;
+  for (int run = 0; run < runs && !st; run++) {
+    double t0 = now_seconds();
+    st = decode_all(s, coded, sizes, out, NULL);
+    dec_t[run] = now_seconds() - t0;
+  }
+  if (st)
+    goto done;
+
+  /* One more decode for the metrics, checked against the encoder's loop. */
+  st = decode_all(s, coded, sizes, out, m);
+  if (st)
+    goto done;
+  wf_metrics_summary(m, &r->metrics);
+
+  r->total_bytes = used;
+  double samples_total = (double) stride * s->num_frames;
+  for (int a = 0; a < 3; a++)
+    r->bits_per_sample[a] = r->samples[a] ? r->bits[a] / (double) r->samples[a] : 0.0;
+  r->bpvf = 8.0 * (double) used / ((double) s->scene->num_vertices * s->num_frames);
+  r->kbps = 8.0 * (double) used * s->fps / s->num_frames / 1000.0;
+  double var = 0;
+  for (uint32_t k = 0; k < s->num_frames; k++) {
+    double kb = 8.0 * sizes[k] * s->fps / 1000.0 - r->kbps;
+    var += kb * kb;
+  }
+  r->kbps_stddev = s->num_frames > 1 ? sqrt(var / (s->num_frames - 1)) : 0.0;
+  r->encode_msps = samples_total / median(enc_t, runs) / 1e6;
+  r->decode_msps = samples_total / median(dec_t, runs) / 1e6;
+
+done:
+  wf_metrics_free(m);
+  free(dec_t);
+  free(enc_t);
+  free(out);
+  free(sizes);
+  free(coded);
+  return st;
+}
+
+static void print_bench(const Sequence *s, const BenchResult *r, int json)
+{
+  if (json) {
+    printf("{\"input\": \"%s\", \"frames\": %u, \"vertices\": %u, \"fps\": %.3f, "
+           "\"levels\": %u, \"key_int\": %u, "
+           "\"bits_per_sample\": {\"x\": %.4f, \"y\": %.4f, \"z\": %.4f}, "
+           "\"coded_samples\": {\"x\": %llu, \"y\": %llu, \"z\": %llu}, "
+           "\"bpvf\": %.4f, \"kbps\": %.3f, \"kbps_stddev\": %.3f, \"bytes\": %llu, "
+           "\"i_frames\": %u, \"p_frames\": %u, \"empty_frames\": %u, "
+           "\"psnr_db\": %.4f, \"kg_error\": %.6f, \"max_abs_error\": %.6g, \"rms_error\": %.6g, "
+           "\"peak\": %.6g, \"encode_msamples_per_s\": %.3f, \"decode_msamples_per_s\": %.3f}\n",
+           s->name, r->frames, r->vertices, s->fps, r->levels, r->key_int,
+           r->bits_per_sample[0], r->bits_per_sample[1], r->bits_per_sample[2],
+           (unsigned long long) r->samples[0], (unsigned long long) r->samples[1],
+           (unsigned long long) r->samples[2], r->bpvf, r->kbps, r->kbps_stddev,
+           (unsigned long long) r->total_bytes, r->i_frames, r->p_frames, r->empty_frames,
+           r->metrics.mean_psnr_db, r->metrics.kg_error, r->metrics.max_abs_error,
+           r->metrics.rms_error, r->metrics.peak, r->encode_msps, r->decode_msps);
+    return;
+  }
+  printf("input            %s: %u frames x %u vertices at %.2f fps\n", s->name, r->frames,
+         r->vertices, s->fps);
+  printf("coding           paper profile, %u levels, key-int %u (%u I, %u P, %u empty)\n",
+         r->levels, r->key_int, r->i_frames, r->p_frames, r->empty_frames);
+  printf("bits/sample      x %.3f  y %.3f  z %.3f  (over coded samples)\n",
+         r->bits_per_sample[0], r->bits_per_sample[1], r->bits_per_sample[2]);
+  printf("size             %llu bytes, %.3f bits/vertex/frame, %.2f kbps (sd %.2f)\n",
+         (unsigned long long) r->total_bytes, r->bpvf, r->kbps, r->kbps_stddev);
+  printf("quality          PSNR %.2f dB, KG error %.4f, max error %.4g (R = %.4g)\n",
+         r->metrics.mean_psnr_db, r->metrics.kg_error, r->metrics.max_abs_error, r->metrics.peak);
+  printf("speed            encode %.2f, decode %.2f M samples/s (median)\n",
+         r->encode_msps, r->decode_msps);
+}
+
+static int run_table1(const Sequence *s, const Options *o)
+{
+  static const uint32_t levels[] = {256, 128, 64, 32};
+  static const uint32_t key_ints[] = {0, 20, 8};
+  if (!o->json) {
+    printf("Table 1: %s, bits/sample per component (%u frames x %u vertices)\n", s->name,
+           s->num_frames, s->scene->num_vertices);
+    printf("%-7s | %-23s | %-23s | %-23s\n", "levels", "I-frame only frame 1",
+           "I-frame every 20", "I-frame every 8");
+    printf("%-7s | %7s %7s %7s | %7s %7s %7s | %7s %7s %7s\n", "", "x", "y", "z", "x", "y",
+           "z", "x", "y", "z");
+  } else {
+    printf("{\"input\": \"%s\", \"table1\": [", s->name);
+  }
+  for (size_t li = 0; li < 4; li++) {
+    if (!o->json)
+      printf("%-7u |", levels[li]);
+    for (size_t ki = 0; ki < 3; ki++) {
+      WfEncoderParams p = o->params;
+      p.levels = levels[li];
+      p.key_int = key_ints[ki];
+      BenchResult r;
+      int st = bench_one(s, &p, 1, &r);
+      if (st) {
+        fprintf(stderr, "wfcodec: %s\n", wf_strerror(st));
+        return st;
+      }
+      if (o->json)
+        printf("%s{\"levels\": %u, \"key_int\": %u, \"x\": %.4f, \"y\": %.4f, \"z\": %.4f, "
+               "\"kbps\": %.3f, \"psnr_db\": %.3f}",
+               li || ki ? ", " : "", p.levels, p.key_int, r.bits_per_sample[0],
+               r.bits_per_sample[1], r.bits_per_sample[2], r.kbps, r.metrics.mean_psnr_db);
+      else
+        printf(" %7.2f %7.2f %7.2f |", r.bits_per_sample[0], r.bits_per_sample[1],
+               r.bits_per_sample[2]);
+    }
+    if (!o->json)
+      printf("\n");
+  }
+  if (o->json)
+    printf("]}\n");
+  return WF_OK;
+}
+
+static int write_all(FILE *f, const void *data, size_t n)
+{
+  return fwrite(data, 1, n, f) == n ? WF_OK : WF_ERR_IO;
+}
+
+static int cmd_encode(const Options *o)
+{
+  if (!o->output) {
+    fprintf(stderr, "wfcodec encode: -o OUT.wfc is required\n");
+    return 2;
+  }
+  Sequence s;
+  int st = sequence_load(o, &s);
+  if (st)
+    return 1;
+  WfEncoder *enc = wf_encoder_new(s.scene, &o->params, &st);
+  if (!enc) {
+    fprintf(stderr, "wfcodec: %s\n", wf_strerror(st));
+    sequence_free(&s);
+    return 1;
+  }
+  size_t hsize = wf_container_header_size(s.scene);
+  size_t bound = wf_encoder_frame_bound(enc);
+  uint8_t *buf = malloc((hsize > bound ? hsize : bound) + 4);
+  FILE *f = fopen(o->output, "wb");
+  if (!buf || !f) {
+    fprintf(stderr, "wfcodec: cannot write %s: %s\n", o->output, strerror(errno));
+    st = WF_ERR_IO;
+    goto done;
+  }
+  size_t n = 0;
+  if (o->params.range_mode == WF_RANGE_SEQUENCE)
+    st = wf_encoder_set_sequence_ranges(enc, s.frames, s.num_frames);
+  if (!st)
+    st = wf_container_write_header(s.scene, s.fps, buf, hsize, &n);
+  if (!st)
+    st = write_all(f, buf, n);
+  uint64_t total = 0;
+  for (uint32_t k = 0; k < s.num_frames && !st; k++) {
+    st = wf_encoder_encode(enc, s.frames + (size_t) k * s.scene->num_vertices * 3, buf + 4,
+                           bound, &n, NULL);
+    if (st)
+      break;
+    for (int b = 0; b < 4; b++)
+      buf[b] = (uint8_t) (n >> (8 * b));
+    st = write_all(f, buf, n + 4);
+    total += n;
+  }
+  if (!st)
+    fprintf(stderr, "wfcodec: %u frames, %llu bytes of frames, %.2f kbps -> %s\n", s.num_frames,
+            (unsigned long long) total, 8.0 * total * s.fps / s.num_frames / 1000.0, o->output);
+  else
+    fprintf(stderr, "wfcodec: encoding failed: %s\n", wf_strerror(st));
+done:
+  if (f && fclose(f) && !st)
+    st = WF_ERR_IO;
+  free(buf);
+  wf_encoder_free(enc);
+  sequence_free(&s);
+  return st ? 1 : 0;
+}
+
+static uint8_t *read_file(const char *path, size_t *size)
+{
+  FILE *f = fopen(path, "rb");
+  if (!f)
+    return NULL;
+  uint8_t *data = NULL;
+  size_t cap = 0, n = 0;
+  for (;;) {
+    if (n == cap) {
+      size_t ncap = cap ? cap * 2 : 1 << 16;
+      uint8_t *d = realloc(data, ncap);
+      if (!d) {
+        free(data);
+        fclose(f);
+        return NULL;
+      }
+      data = d;
+      cap = ncap;
+    }
+    size_t got = fread(data + n, 1, cap - n, f);
+    n += got;
+    if (got == 0)
+      break;
+  }
+  int err = ferror(f);
+  fclose(f);
+  if (err) {
+    free(data);
+    return NULL;
+  }
+  *size = n;
+  return data;
+}
+
+static int cmd_decode(const Options *o)
+{
+  if (!o->input || (!o->output && !o->obj_pattern)) {
+    fprintf(stderr, "wfcodec decode: IN.wfc and -o OUT.pc2 or --obj PATTERN are required\n");
+    return 2;
+  }
+  size_t size = 0;
+  uint8_t *data = read_file(o->input, &size);
+  if (!data) {
+    fprintf(stderr, "wfcodec: cannot read %s: %s\n", o->input, strerror(errno));
+    return 1;
+  }
+  WfScene *scene = NULL;
+  double fps = 0;
+  size_t pos = 0;
+  int st = wf_container_read_header(data, size, &scene, &fps, &pos);
+  if (st) {
+    fprintf(stderr, "wfcodec: %s is not a valid .wfc file: %s\n", o->input, wf_strerror(st));
+    free(data);
+    return 1;
+  }
+  WfDecoder *dec = wf_decoder_new(scene, &st);
+  float *out = dec ? malloc((size_t) scene->num_vertices * 3 * sizeof(float)) : NULL;
+  WfPc2Writer *pc2 = NULL;
+  WfObjSeqWriter *objs = NULL;
+  if (!out)
+    st = st ? st : WF_ERR_NOMEM;
+  else if (o->obj_pattern)
+    st = wf_objseq_writer_open(o->obj_pattern, scene, 0, &objs);
+  else
+    st = wf_pc2_writer_open(o->output, scene->num_vertices, &pc2);
+  int io_error = st && out;
+  uint32_t frames = 0, corrupt = 0;
+  while (!st && pos < size) {
+    const uint8_t *frame;
+    size_t frame_size, record;
+    st = wf_container_next_frame(data + pos, size - pos, &frame, &frame_size, &record);
+    if (st) {
+      fprintf(stderr, "wfcodec: %s: truncated frame record at byte %zu\n", o->input, pos);
+      break;
+    }
+    pos += record;
+    int ds = wf_decoder_decode(dec, frame, frame_size, out, NULL);
+    if (ds) {
+      /* A bad frame is concealed, as a receiver would. */
+      corrupt++;
+      fprintf(stderr, "wfcodec: frame %u: %s (concealed)\n", frames, wf_strerror(ds));
+      wf_decoder_lost(dec, WF_CONCEAL_REPEAT, out);
+    }
+    st = objs ? wf_objseq_writer_write(objs, out) : wf_pc2_writer_write(pc2, out);
+    io_error = st != 0;
+    frames++;
+  }
+  wf_objseq_writer_close(objs);
+  if (pc2) {
+    int cs = wf_pc2_writer_close(pc2);
+    if (!st) {
+      st = cs;
+      io_error = cs != 0;
+    }
+  }
+  if (st)
+    fprintf(stderr, "wfcodec: %s\n", io_error ? wf_meshio_last_error() : wf_strerror(st));
+  else
+    fprintf(stderr, "wfcodec: decoded %u frames (%u concealed) -> %s\n", frames, corrupt,
+            o->obj_pattern ? o->obj_pattern : o->output);
+  free(out);
+  wf_decoder_free(dec);
+  wf_scene_free(scene);
+  free(data);
+  return st ? 1 : 0;
+}
+
+static int cmd_bench(const Options *o)
+{
+  Sequence s;
+  if (sequence_load(o, &s))
+    return 1;
+  int st;
+  if (o->table1) {
+    st = run_table1(&s, o);
+  } else {
+    BenchResult r;
+    st = bench_one(&s, &o->params, o->runs, &r);
+    if (!st)
+      print_bench(&s, &r, o->json);
+    else
+      fprintf(stderr, "wfcodec: %s\n", wf_strerror(st));
+  }
+  sequence_free(&s);
+  return st ? 1 : 0;
+}
+
+int main(int argc, char **argv)
+{
+  Options o;
+  if (argc >= 2 && (!strcmp(argv[1], "-h") || !strcmp(argv[1], "--help"))) {
+    usage(stdout);
+    return 0;
+  }
+  if (!parse_args(argc, argv, &o)) {
+    usage(stderr);
+    return 2;
+  }
+  if (!strcmp(o.command, "encode"))
+    return cmd_encode(&o);
+  if (!strcmp(o.command, "decode"))
+    return cmd_decode(&o);
+  if (!strcmp(o.command, "bench"))
+    return cmd_bench(&o);
+  fprintf(stderr, "wfcodec: unknown command '%s'\n", o.command);
+  usage(stderr);
+  return 2;
+}

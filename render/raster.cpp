@@ -35,8 +35,21 @@ struct Edge {
   uint32_t a, b;
 };
 
-inline float fpart(float v) { return v - std::floor(v); }
+// floor() for the small range the clipped coordinates live in; cheaper than
+// std::floor in the inner loop.
+inline int ifloor(float v)
+{
+  int i = (int)v;
+  return i - (v < (float)i);
+}
+inline float fpart(float v) { return v - (float)ifloor(v); }
 inline float rfpart(float v) { return 1.0f - fpart(v); }
+
+void fill_row(uint8_t *out, int n, uint32_t word)
+{
+  for (int i = 0; i < n; i++)
+    std::memcpy(out + 4 * (size_t)i, &word, 4);
+}
 
 bool valid_size(int w, int h)
 {
@@ -74,6 +87,9 @@ struct WfRaster {
   uint8_t lut[4][256]; // output byte per channel (R, G, B, A) per coverage
 
   size_t drawn = 0;
+  // Cover cells touched by the current frame (Wu coordinates, guard band
+  // included); only these are composed and cleared again.
+  int box_x0 = 0, box_y0 = 0, box_x1 = -1, box_y1 = -1;
 
   void update_camera();
   void update_lut();
@@ -162,11 +178,11 @@ void WfRaster::wu_line(float x0, float y0, float i0, float x1, float y1,
   float boost = std::sqrt(1.0f + grad * grad);
   float di = dx > 1e-6f ? (i1 - i0) / dx : 0.0f;
 
-  float xend = std::floor(x0 + 0.5f);
+  float xend = (float)ifloor(x0 + 0.5f);
   float yend = y0 + grad * (xend - x0);
   float xgap = rfpart(x0 + 0.5f);
   int xp1 = (int)xend;
-  int yp1 = (int)std::floor(yend);
+  int yp1 = ifloor(yend);
   float ia = std::min(1.0f, i0 * boost);
   if (steep) {
     plot(yp1, xp1, rfpart(yend) * xgap * ia);
@@ -177,11 +193,11 @@ void WfRaster::wu_line(float x0, float y0, float i0, float x1, float y1,
   }
   float intery = yend + grad;
 
-  xend = std::floor(x1 + 0.5f);
+  xend = (float)ifloor(x1 + 0.5f);
   yend = y1 + grad * (xend - x1);
   xgap = fpart(x1 + 0.5f);
   int xp2 = (int)xend;
-  int yp2 = (int)std::floor(yend);
+  int yp2 = ifloor(yend);
   float ib = std::min(1.0f, i1 * boost);
   if (steep) {
     plot(yp2, xp2, rfpart(yend) * xgap * ib);
@@ -195,7 +211,7 @@ void WfRaster::wu_line(float x0, float y0, float i0, float x1, float y1,
   float dib = di * boost;
   if (steep) {
     for (int x = xp1 + 1; x < xp2; x++) {
-      int y = (int)std::floor(intery);
+      int y = ifloor(intery);
       float f = intery - (float)y, a = std::min(1.0f, in);
       plot(y, x, (1.0f - f) * a);
       plot(y + 1, x, f * a);
@@ -204,7 +220,7 @@ void WfRaster::wu_line(float x0, float y0, float i0, float x1, float y1,
     }
   } else {
     for (int x = xp1 + 1; x < xp2; x++) {
-      int y = (int)std::floor(intery);
+      int y = ifloor(intery);
       float f = intery - (float)y, a = std::min(1.0f, in);
       plot(x, y, (1.0f - f) * a);
       plot(x, y + 1, f * a);
@@ -273,6 +289,11 @@ void WfRaster::draw_edge(const Vertex &p, const Vertex &q)
   float wa = w0 + t0 * (w1 - w0), wb = w0 + t1 * (w1 - w0);
   wu_line(ax, ay, intensity(wa), bx, by, intensity(wb));
   drawn++;
+  // Wu touches floor(v) and floor(v) + 1 around each coordinate.
+  box_x0 = std::min(box_x0, ifloor(std::min(ax, bx)) - 1);
+  box_y0 = std::min(box_y0, ifloor(std::min(ay, by)) - 1);
+  box_x1 = std::max(box_x1, ifloor(std::max(ax, bx)) + 2);
+  box_y1 = std::max(box_y1, ifloor(std::max(ay, by)) + 2);
 }
 
 extern "C" {
@@ -502,8 +523,12 @@ int wf_raster_draw(WfRaster *r, const float *frame, uint8_t *pixels,
     }
   }
 
-  std::fill(r->cover.begin(), r->cover.end(), 0.0f);
+  // The cover is all zero here: every draw clears what it touched.
   r->drawn = 0;
+  r->box_x0 = r->width;
+  r->box_y0 = r->height;
+  r->box_x1 = -1;
+  r->box_y1 = -1;
   for (const Edge &e : r->edges) {
     const Vertex &a = r->verts[e.a], &b = r->verts[e.b];
     if (a.state == 0 || b.state == 0)
@@ -525,13 +550,24 @@ int wf_raster_draw(WfRaster *r, const float *frame, uint8_t *pixels,
   bgpx[ig] = lut[1][0];
   bgpx[ib] = lut[2][0];
   bgpx[3] = rgba ? lut[3][0] : 255;
-  for (int y = 0; y < r->height; y++) {
+  uint32_t bgword;
+  std::memcpy(&bgword, bgpx, 4);
+  const int H = r->height;
+  const int bx0 = std::max(0, r->box_x0), bx1 = std::min(W - 1, r->box_x1);
+  const int by0 = std::max(0, r->box_y0), by1 = std::min(H - 1, r->box_y1);
+  for (int y = 0; y < H; y++) {
+    uint8_t *row = pixels + (size_t)y * (size_t)stride;
+    if (y < by0 || y > by1 || bx0 > bx1) {
+      fill_row(row, W, bgword);
+      continue;
+    }
+    fill_row(row, bx0, bgword);
     const float *c = &r->cover[(size_t)(y + kGuard) * r->cover_stride + kGuard];
-    uint8_t *out = pixels + (size_t)y * (size_t)stride;
-    for (int x = 0; x < W; x++, out += 4) {
+    uint8_t *out = row + 4 * (size_t)bx0;
+    for (int x = bx0; x <= bx1; x++, out += 4) {
       float cv = c[x];
       if (cv <= 0.0f) {
-        std::memcpy(out, bgpx, 4);
+        std::memcpy(out, &bgword, 4);
         continue;
       }
       int q = (int)(cv * 255.0f + 0.5f);
@@ -542,6 +578,16 @@ int wf_raster_draw(WfRaster *r, const float *frame, uint8_t *pixels,
       out[ib] = lut[2][q];
       out[3] = rgba ? lut[3][q] : 255;
     }
+    fill_row(row + 4 * (size_t)(bx1 + 1), W - 1 - bx1, bgword);
+  }
+
+  // Leave the cover all zero for the next frame, guard band included.
+  if (r->box_x0 <= r->box_x1 && r->box_y0 <= r->box_y1) {
+    int cx0 = std::max(-kGuard, r->box_x0), cx1 = std::min(W + kGuard - 1, r->box_x1);
+    int cy0 = std::max(-kGuard, r->box_y0), cy1 = std::min(H + kGuard - 1, r->box_y1);
+    for (int y = cy0; y <= cy1; y++)
+      std::memset(&r->cover[(size_t)(y + kGuard) * r->cover_stride + (size_t)(cx0 + kGuard)],
+                  0, sizeof(float) * (size_t)(cx1 - cx0 + 1));
   }
   return WF_OK;
 }

@@ -570,7 +570,7 @@ static int build_head(WfSynth *s)
       double q[3], v[3];
       for (int c = 0; c < 3; c++)
         q[c] = p[c] - 0.05 * nrm[c];
-      const double height[4] = { 0.055, 0.004, 0.004, 0.055 };
+      const double height[4] = { 0.042, 0.004, 0.004, 0.042 };
       const double depth[4] = { 0.0, 0.0, 0.035, 0.035 };
       for (int c = 0; c < 4; c++) {
         v[0] = q[0] - depth[c] * nrm[0];
@@ -606,7 +606,7 @@ static int build_head(WfSynth *s)
       head_frame(th, ph, p, nrm, down);
       const double thick = 0.45 + 0.55 * cos(0.5 * M_PI * ph / MOUTH_HALF);
       const double off_n[3] = { 0.012, 0.03 * thick, -0.01 };
-      const double off_t[3] = { 0.0, 0.025 * thick, 0.012 * thick };
+      const double off_t[3] = { 0.0, 0.035 * thick, 0.015 * thick };
       const double corner_w = (ph / MOUTH_HALF) * (ph / MOUTH_HALF);
       const double sg = ph < 0.0 ? -1.0 : 1.0;
       /* the lower lip follows the chin's weight at its azimuth */

@@ -9,6 +9,7 @@ test_env.set('WF_SOURCE_DIR', meson.project_source_root())
 # --- codec core: frame coding, entropy coder (tests/test_frames.c, ...)
 core_tests = {
   'rangecoder' : files('test_rangecoder.c'),
+  'frames' : files('test_frames.c'),
 }
 
 # --- scene, metrics, container, mesh files
@@ -22,6 +23,7 @@ io_tests = {
 # --- synthetic sources and the loss model
 synth_tests = {
   'gilbert' : files('test_gilbert.c'),
+  'synth' : files('test_synth.c'),
 }
 
 foreach name, src : core_tests + synth_tests

@@ -24,6 +24,9 @@
 #define VARINT_MAX_BYTES 3u
 #define TABLE_AXIS_MAX_BYTES (4u + 2u * VARINT_MAX_BYTES)
 #define TABLE_NODE_MAX_BYTES (1u + 3u * TABLE_AXIS_MAX_BYTES)
+/* Displacement ranges are clamped to +-RANGE_MAX so that steps, symbols
+ * times steps and reconstructions stay far from overflow. */
+#define RANGE_MAX 1e30f
 
 /* One node and axis of a quantiser table; delta == 0: the axis never moves
  * and is never coded. */
@@ -349,6 +352,7 @@ static void fixed_ranges(WfEncoder *enc)
                                    : scene_ext > 0.0f ? scene_ext : 4.0f;
         r = 0.25f * e;
       }
+      r = r > RANGE_MAX ? RANGE_MAX : r;
       enc->dmin[3u * n + i] = -r;
       enc->dmax[3u * n + i] = r;
     }
@@ -475,8 +479,8 @@ int wf_encoder_set_sequence_ranges(WfEncoder *enc, const float *frames,
       }
     }
     for (unsigned i = 0; i < 3; i++) {
-      enc->dmin[3u * n + i] = lo[i];
-      enc->dmax[3u * n + i] = hi[i];
+      enc->dmin[3u * n + i] = lo[i] < -RANGE_MAX ? -RANGE_MAX : lo[i];
+      enc->dmax[3u * n + i] = hi[i] > RANGE_MAX ? RANGE_MAX : hi[i];
     }
   }
   enc->has_ranges = 1;
@@ -580,14 +584,16 @@ static inline void enc_value(WfRcEncoder *rc, Models *m, unsigned i,
   *prev_sign = 1u + s;
 }
 
-/* Quantises one node into enc->q (zero on axes never coded); returns 1 when
- * any symbol is non-zero. */
+/* Quantises one node into enc->q (zero on axes never coded) and writes the
+ * reconstruction of the non-zero symbols into enc->scratch (which holds the
+ * base); returns 1 when any symbol is non-zero. */
 static int quantise_node(WfEncoder *enc, uint32_t n, WfFrameType type,
                          const AxisQuant *aq, unsigned anim, const float *frame,
                          const float *base, uint32_t *clipped)
 {
   uint32_t first = enc->offset[n], count = enc->scene->nodes[n].num_vertices;
   const float *s = frame + 3u * first, *b = base + 3u * first;
+  float *rec = enc->scratch + 3u * first;
   int32_t *q = enc->q;
   int32_t any = 0;
   for (unsigned i = 0; i < 3; i++) {
@@ -610,11 +616,22 @@ static int quantise_node(WfEncoder *enc, uint32_t n, WfFrameType type,
         if (enc->params.range_mode == WF_RANGE_ADAPTIVE) {
           uint32_t a = 3u * n + i;
           float d = s[3u * v + i] - enc->ref[3u * (first + v) + i];
+          d = d < -RANGE_MAX ? -RANGE_MAX : d > RANGE_MAX ? RANGE_MAX : d;
           if (!enc->clip_axis[a] || d < enc->clip_lo[a])
             enc->clip_lo[a] = d;
           if (!enc->clip_axis[a] || d > enc->clip_hi[a])
             enc->clip_hi[a] = d;
           enc->clip_axis[a] = 1;
+        }
+      }
+      if (qq) {
+        float r = reconstruct(b[3u * v + i], qq, aq[i].delta);
+        if (fabsf(r) <= FLT_MAX) {
+          rec[3u * v + i] = r;
+        } else {
+          /* Only near FLT_MAX: keep the decoder's output finite. */
+          qq = 0;
+          (*clipped)++;
         }
       }
       q[3u * v + i] = qq;
@@ -637,9 +654,9 @@ static void widen_ranges(WfEncoder *enc)
     float nhi = enc->clip_hi[a] > hi ? enc->clip_hi[a] : hi;
     float margin = 0.25f * (nhi - nlo);
     if (nlo < lo)
-      enc->dmin[a] = nlo - margin;
+      enc->dmin[a] = nlo - margin < -RANGE_MAX ? -RANGE_MAX : nlo - margin;
     if (nhi > hi)
-      enc->dmax[a] = nhi + margin;
+      enc->dmax[a] = nhi + margin > RANGE_MAX ? RANGE_MAX : nhi + margin;
     enc->clip_axis[a] = 0;
     widened = 1;
   }
@@ -731,14 +748,10 @@ int wf_encoder_encode(WfEncoder *enc, const float *frame, uint8_t *out,
         pz = bz;
       }
     }
-    uint32_t first = enc->offset[n];
-    const float *b = base + 3u * first;
-    float *rec = enc->scratch + 3u * first;
     for (unsigned i = 0; i < 3; i++) {
       if (!(anim & (1u << i)))
         continue;
       unsigned prev_sign = 0;
-      const float delta = aq[i].delta;
       double vb = 0.0;
       uint32_t coded = 0;
       for (uint32_t v = 0; v < count; v++) {
@@ -746,7 +759,6 @@ int wf_encoder_encode(WfEncoder *enc, const float *frame, uint8_t *out,
         if (!qq)
           continue;
         enc_value(&rc, &m, i, qq, &prev_sign, &vb);
-        rec[3u * v + i] = reconstruct(b[3u * v + i], qq, delta);
         coded++;
       }
       fi.value_bits[i] += vb;

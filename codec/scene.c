@@ -455,6 +455,10 @@ static int parse_node(Reader *r, WfScene *scene, uint32_t nodes_after)
     }
     face_start[f + 1] = (uint32_t)total;
   }
+  if (!tri && total == 3u * (uint64_t)nf) {
+    rc = WF_ERR_CORRUPT; /* all triangles must use the flag: one encoding per scene */
+    goto out;
+  }
   if (total * w > r->left) {
     rc = WF_ERR_CORRUPT;
     goto out;

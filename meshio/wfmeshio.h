@@ -94,7 +94,8 @@ int wf_anim_open(const char *path_or_pattern, const WfScene *scene, WfAnim **out
 
 uint32_t wf_anim_num_frames(const WfAnim *anim);
 uint32_t wf_anim_num_vertices(const WfAnim *anim);
-/* Frames per second when the file says (MDD times), else 0. */
+/* Frames per second when the file says, else 0. For MDD: (frames - 1) over
+ * the span of the time stamps, snapped to a whole number within 1e-3. */
 double wf_anim_fps(const WfAnim *anim);
 
 /* Reads frame k (0-based) into frame (3 * num_vertices floats). Allocates

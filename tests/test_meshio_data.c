@@ -63,5 +63,32 @@ int main(void)
   free(a);
   free(b);
   wf_scene_free(s);
+
+  /* The other two sequences: counts of README.md. */
+  static const struct { const char *name; uint32_t v, f, frames; } seq[] = {
+    {"chickenCrossing", 3030, 5664, 400},
+    {"pcow", 2904, 5804, 204},
+  };
+  for (size_t i = 0; i < 2; i++) {
+    snprintf(mesh, sizeof(mesh), "%s/%s/mesh.obj", d, seq[i].name);
+    snprintf(anim, sizeof(anim), "%s/%s/anim.pc2", d, seq[i].name);
+    if (stat(mesh, &st) != 0)
+      continue;
+    s = NULL;
+    an = NULL;
+    CHECK_OK(wf_mesh_read(mesh, &s));
+    if (!s)
+      continue;
+    faces = 0;
+    for (uint32_t n = 0; n < s->num_nodes; n++)
+      faces += s->nodes[n].num_faces;
+    CHECK_MSG(s->num_vertices == seq[i].v && faces == seq[i].f, "%s: %u vertices %u faces",
+              seq[i].name, s->num_vertices, faces);
+    CHECK_OK(wf_anim_open(anim, s, &an));
+    CHECK_MSG(wf_anim_num_frames(an) == seq[i].frames, "%s: %u frames", seq[i].name,
+              wf_anim_num_frames(an));
+    wf_anim_close(an);
+    wf_scene_free(s);
+  }
   return WFTEST_RESULT();
 }

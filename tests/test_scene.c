@@ -229,6 +229,12 @@ static void test_hostile(void)
   h[45] = 0; /* polygons: 1 size varint expected, then 3 + extra indices */
   expect_corrupt(h, n, "polygon flag without sizes");
 
+  /* All triangles coded as polygons: not the canonical form. */
+  memcpy(h, b, 45);
+  const uint8_t as_poly[] = {0x00, 0x00, 0, 1, 2};
+  memcpy(h + 45, as_poly, sizeof(as_poly));
+  expect_corrupt(h, 45 + sizeof(as_poly), "triangles without the flag");
+
   /* 20 bytes claiming 4M vertices: fails on the byte count, fast. */
   const uint8_t big[20] = {'W', 'F', 'M', 1, 1, 0, 0x80, 0x80, 0x80, 0x02};
   expect_corrupt(big, sizeof(big), "4M vertices");
@@ -318,6 +324,49 @@ static void test_container(void)
   wf_scene_free(s);
 }
 
+/* Random byte mutations of a valid model (fixed seed): the parser never
+ * crashes, and whatever it accepts re-serialises to the same bytes. */
+static void test_mutations(void)
+{
+  WfScene *s = make_scene();
+  size_t size = wf_scene_serialized_size(s);
+  uint8_t *orig = malloc(size), *buf = malloc(size), *again = malloc(size);
+  size_t written;
+  CHECK_OK(wf_scene_serialize(s, orig, size, &written));
+  uint64_t x = 0x9E3779B97F4A7C15u;
+  int accepted = 0, mismatched = 0;
+  for (int it = 0; it < 3000; it++) {
+    memcpy(buf, orig, size);
+    int flips = 1 + it % 4;
+    for (int k = 0; k < flips; k++) {
+      x ^= x << 13;
+      x ^= x >> 7;
+      x ^= x << 17;
+      /* Bias towards the headers, where counts live. */
+      size_t at = (x >> 8) % (k == 0 ? 160u : size);
+      buf[at] ^= (uint8_t)(1u << ((x >> 3) & 7u));
+    }
+    size_t n = size - ((x >> 40) % 3u == 0 ? (x >> 20) % 16u : 0u);
+    WfScene *p = NULL;
+    int rc = wf_scene_parse(buf, n, &p);
+    if (rc == WF_OK) {
+      accepted++;
+      size_t m = wf_scene_serialized_size(p);
+      if (m != n || wf_scene_serialize(p, again, size, &written) || memcmp(again, buf, n))
+        mismatched++;
+      wf_scene_free(p);
+    } else if (p != NULL || (rc != WF_ERR_CORRUPT && rc != WF_ERR_VERSION)) {
+      mismatched++;
+    }
+  }
+  CHECK_MSG(mismatched == 0, "%d of %d accepted mutations not canonical", mismatched, accepted);
+  CHECK(accepted > 0); /* flips inside float positions keep the model valid */
+  free(orig);
+  free(buf);
+  free(again);
+  wf_scene_free(s);
+}
+
 int main(void)
 {
   test_crc();
@@ -325,5 +374,6 @@ int main(void)
   test_round_trip();
   test_hostile();
   test_container();
+  test_mutations();
   return WFTEST_RESULT();
 }

@@ -19,7 +19,9 @@ gst_test_vars = {
 }
 
 # --- engineer "gst": wftestsrc, wfsrc, wfenc, wfdec, wfsink, wfcompare
+wf_gst_caps_src = files('../../gst/wfcaps.c')
 gst_tests_gst = {
+  'wfcodec' : files('test_wfcodec.c') + wf_gst_caps_src,
 }
 
 # --- engineer "render": wfrender
@@ -32,7 +34,7 @@ gst_tests_synth = {
 }
 
 gst_test_deps = [gst_dep, gstcheck_dep, gstbase_dep, gstvideo_dep, gstrtp_dep,
-                 wfcore_dep]
+                 wfcore_dep, wfmeshio_dep]
 if gstcheck_dep.found()
   foreach name, src : gst_tests_gst + gst_tests_render + gst_tests_synth
     vars = gst_test_vars + {

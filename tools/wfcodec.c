@@ -174,10 +174,16 @@ static void sequence_free(Sequence *s)
   memset(s, 0, sizeof *s);
 }
 
-static const char *basename_of(const char *path)
+/* The last two components of a path ("horse-gallop/anim.pc2"): data sets
+ * keep their name in the folder. */
+static const char *short_name(const char *path)
 {
-  const char *b = strrchr(path, '/');
-  return b ? b + 1 : path;
+  const char *end = path + strlen(path);
+  int slashes = 0;
+  for (const char *p = end; p > path; p--)
+    if (p[-1] == '/' && ++slashes == 2)
+      return p;
+  return path;
 }
 
 /* Loads the whole input sequence into memory. */
@@ -218,7 +224,7 @@ static int sequence_load(const Options *o, Sequence *s)
       sequence_free(s);
       return st;
     }
-    snprintf(s->name, sizeof s->name, "%s", basename_of(o->animation));
+    snprintf(s->name, sizeof s->name, "%s", short_name(o->animation));
     return WF_OK;
   }
 
@@ -251,7 +257,8 @@ typedef struct BenchResult {
   double bits[3];         /* mask + value bits per axis */
   uint64_t total_bytes;
   uint32_t i_frames, p_frames, empty_frames;
-  double bits_per_sample[3];
+  double bits_per_sample[3];       /* axis bits / every input sample of the axis */
+  double bits_per_coded_sample[3]; /* axis bits / the non-zero samples coded */
   double bpvf, kbps, kbps_stddev;
   double encode_msps, decode_msps;
   WfMetricsSummary metrics;
@@ -381,8 +388,10 @@ static int bench_one(const Sequence *s, const WfEncoderParams *params, int runs,
 
   r->total_bytes = used;
   double samples_total = (double) stride * s->num_frames;
-  for (int a = 0; a < 3; a++)
-    r->bits_per_sample[a] = r->samples[a] ? r->bits[a] / (double) r->samples[a] : 0.0;
+  for (int a = 0; a < 3; a++) {
+    r->bits_per_sample[a] = r->bits[a] / ((double) s->scene->num_vertices * s->num_frames);
+    r->bits_per_coded_sample[a] = r->samples[a] ? r->bits[a] / (double) r->samples[a] : 0.0;
+  }
   r->bpvf = 8.0 * (double) used / ((double) s->scene->num_vertices * s->num_frames);
   r->kbps = 8.0 * (double) used * s->fps / s->num_frames / 1000.0;
   double var = 0;
@@ -410,6 +419,7 @@ static void print_bench(const Sequence *s, const BenchResult *r, int json)
     printf("{\"input\": \"%s\", \"frames\": %u, \"vertices\": %u, \"fps\": %.3f, "
            "\"levels\": %u, \"key_int\": %u, "
            "\"bits_per_sample\": {\"x\": %.4f, \"y\": %.4f, \"z\": %.4f}, "
+           "\"bits_per_coded_sample\": {\"x\": %.4f, \"y\": %.4f, \"z\": %.4f}, "
            "\"coded_samples\": {\"x\": %llu, \"y\": %llu, \"z\": %llu}, "
            "\"bpvf\": %.4f, \"kbps\": %.3f, \"kbps_stddev\": %.3f, \"bytes\": %llu, "
            "\"i_frames\": %u, \"p_frames\": %u, \"empty_frames\": %u, "
@@ -417,6 +427,7 @@ static void print_bench(const Sequence *s, const BenchResult *r, int json)
            "\"peak\": %.6g, \"encode_msamples_per_s\": %.3f, \"decode_msamples_per_s\": %.3f}\n",
            s->name, r->frames, r->vertices, s->fps, r->levels, r->key_int,
            r->bits_per_sample[0], r->bits_per_sample[1], r->bits_per_sample[2],
+           r->bits_per_coded_sample[0], r->bits_per_coded_sample[1], r->bits_per_coded_sample[2],
            (unsigned long long) r->samples[0], (unsigned long long) r->samples[1],
            (unsigned long long) r->samples[2], r->bpvf, r->kbps, r->kbps_stddev,
            (unsigned long long) r->total_bytes, r->i_frames, r->p_frames, r->empty_frames,
@@ -428,8 +439,13 @@ static void print_bench(const Sequence *s, const BenchResult *r, int json)
          r->vertices, s->fps);
   printf("coding           paper profile, %u levels, key-int %u (%u I, %u P, %u empty)\n",
          r->levels, r->key_int, r->i_frames, r->p_frames, r->empty_frames);
-  printf("bits/sample      x %.3f  y %.3f  z %.3f  (over coded samples)\n",
-         r->bits_per_sample[0], r->bits_per_sample[1], r->bits_per_sample[2]);
+  printf("bits/sample      x %.3f  y %.3f  z %.3f  (over all %u x %u samples per axis)\n",
+         r->bits_per_sample[0], r->bits_per_sample[1], r->bits_per_sample[2], r->frames,
+         r->vertices);
+  printf("bits/coded       x %.3f  y %.3f  z %.3f  (over the %.1f, %.1f, %.1f non-zero samples per frame)\n",
+         r->bits_per_coded_sample[0], r->bits_per_coded_sample[1], r->bits_per_coded_sample[2],
+         (double) r->samples[0] / r->frames, (double) r->samples[1] / r->frames,
+         (double) r->samples[2] / r->frames);
   printf("size             %llu bytes, %.3f bits/vertex/frame, %.2f kbps (sd %.2f)\n",
          (unsigned long long) r->total_bytes, r->bpvf, r->kbps, r->kbps_stddev);
   printf("quality          PSNR %.2f dB, KG error %.4f, max error %.4g (R = %.4g)\n",
@@ -438,47 +454,59 @@ static void print_bench(const Sequence *s, const BenchResult *r, int json)
          r->encode_msps, r->decode_msps);
 }
 
+/* The paper's Table 1 layout: levels 256/128/64/32 x I-frame only first,
+ * every 20, every 8; printed per input sample and per coded sample. */
 static int run_table1(const Sequence *s, const Options *o)
 {
   static const uint32_t levels[] = {256, 128, 64, 32};
   static const uint32_t key_ints[] = {0, 20, 8};
-  if (!o->json) {
-    printf("Table 1: %s, bits/sample per component (%u frames x %u vertices)\n", s->name,
-           s->num_frames, s->scene->num_vertices);
-    printf("%-7s | %-23s | %-23s | %-23s\n", "levels", "I-frame only frame 1",
-           "I-frame every 20", "I-frame every 8");
-    printf("%-7s | %7s %7s %7s | %7s %7s %7s | %7s %7s %7s\n", "", "x", "y", "z", "x", "y",
-           "z", "x", "y", "z");
-  } else {
-    printf("{\"input\": \"%s\", \"table1\": [", s->name);
-  }
-  for (size_t li = 0; li < 4; li++) {
-    if (!o->json)
-      printf("%-7u |", levels[li]);
+  BenchResult r[4][3];
+  for (size_t li = 0; li < 4; li++)
     for (size_t ki = 0; ki < 3; ki++) {
       WfEncoderParams p = o->params;
       p.levels = levels[li];
       p.key_int = key_ints[ki];
-      BenchResult r;
-      int st = bench_one(s, &p, 1, &r);
+      int st = bench_one(s, &p, 1, &r[li][ki]);
       if (st) {
         fprintf(stderr, "wfcodec: %s\n", wf_strerror(st));
         return st;
       }
-      if (o->json)
-        printf("%s{\"levels\": %u, \"key_int\": %u, \"x\": %.4f, \"y\": %.4f, \"z\": %.4f, "
-               "\"kbps\": %.3f, \"psnr_db\": %.3f}",
-               li || ki ? ", " : "", p.levels, p.key_int, r.bits_per_sample[0],
-               r.bits_per_sample[1], r.bits_per_sample[2], r.kbps, r.metrics.mean_psnr_db);
-      else
-        printf(" %7.2f %7.2f %7.2f |", r.bits_per_sample[0], r.bits_per_sample[1],
-               r.bits_per_sample[2]);
     }
-    if (!o->json)
-      printf("\n");
-  }
-  if (o->json)
+  if (o->json) {
+    printf("{\"input\": \"%s\", \"table1\": [", s->name);
+    for (size_t li = 0; li < 4; li++)
+      for (size_t ki = 0; ki < 3; ki++) {
+        const BenchResult *b = &r[li][ki];
+        printf("%s{\"levels\": %u, \"key_int\": %u, "
+               "\"bits_per_sample\": {\"x\": %.4f, \"y\": %.4f, \"z\": %.4f}, "
+               "\"bits_per_coded_sample\": {\"x\": %.4f, \"y\": %.4f, \"z\": %.4f}, "
+               "\"kbps\": %.3f, \"psnr_db\": %.3f}",
+               li || ki ? ", " : "", b->levels, b->key_int, b->bits_per_sample[0],
+               b->bits_per_sample[1], b->bits_per_sample[2], b->bits_per_coded_sample[0],
+               b->bits_per_coded_sample[1], b->bits_per_coded_sample[2], b->kbps,
+               b->metrics.mean_psnr_db);
+      }
     printf("]}\n");
+    return WF_OK;
+  }
+  for (int coded = 0; coded < 2; coded++) {
+    printf("Table 1: %s (%u frames x %u vertices), bits per %s\n", s->name, s->num_frames,
+           s->scene->num_vertices,
+           coded ? "coded (non-zero) sample, masks included" : "sample (every vertex, every frame)");
+    printf("%-7s | %-23s | %-23s | %-23s\n", "levels", "I-frame only frame 1",
+           "I-frame every 20", "I-frame every 8");
+    printf("%-7s | %7s %7s %7s | %7s %7s %7s | %7s %7s %7s\n", "", "x", "y", "z", "x", "y",
+           "z", "x", "y", "z");
+    for (size_t li = 0; li < 4; li++) {
+      printf("%-7u |", levels[li]);
+      for (size_t ki = 0; ki < 3; ki++) {
+        const double *b = coded ? r[li][ki].bits_per_coded_sample : r[li][ki].bits_per_sample;
+        printf(" %7.3f %7.3f %7.3f |", b[0], b[1], b[2]);
+      }
+      printf("\n");
+    }
+    printf("\n");
+  }
   return WF_OK;
 }
 

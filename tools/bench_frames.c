@@ -1,0 +1,211 @@
+/*
+ * bench_frames: speed and compression of the frame codec on a PC2 sequence.
+ *
+ *   bench_frames [anim.pc2] [runs]
+ *
+ * Default input: $WF_DATA_DIR/horse-gallop/anim.pc2. The first frame is the
+ * reference model (one node). Prints, for the paper profile at 32..256
+ * levels and I-frames every frame 1 only / 20 / 8 frames, the bits per
+ * sample per axis (as the paper's Table 1) and, for 256 levels, the median
+ * encode and decode speed in samples per second (samples = vertices * 3 *
+ * frames). Checks that the decoder reproduces the encoder bit-exactly.
+ * Ends with one JSON line.
+ */
+#include "wireframe.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+static double now(void)
+{
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+  double x = *(const double *)a, y = *(const double *)b;
+  return (x > y) - (x < y);
+}
+
+static uint32_t le32(const uint8_t *p)
+{
+  return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) |
+         ((uint32_t)p[3] << 24);
+}
+
+/* Reads a PC2 file: *frames gets num_samples * num_points * 3 floats. */
+static int read_pc2(const char *path, float **frames, uint32_t *points,
+                    uint32_t *samples)
+{
+  FILE *f = fopen(path, "rb");
+  if (!f)
+    return WF_ERR_IO;
+  uint8_t h[32];
+  int st = WF_ERR_FORMAT;
+  if (fread(h, 1, 32, f) != 32 || memcmp(h, "POINTCACHE2", 12) != 0)
+    goto out;
+  *points = le32(h + 16);
+  *samples = le32(h + 28);
+  if (*points == 0 || *points > WF_MAX_VERTICES || *samples == 0 || *samples > 100000)
+    goto out;
+  size_t n = (size_t)*points * 3u * *samples;
+  *frames = malloc(n * sizeof(float));
+  st = WF_ERR_NOMEM;
+  if (!*frames)
+    goto out;
+  st = WF_ERR_FORMAT;
+  if (fread(*frames, sizeof(float), n, f) != n) { /* little-endian host assumed */
+    free(*frames);
+    *frames = NULL;
+    goto out;
+  }
+  st = WF_OK;
+out:
+  fclose(f);
+  return st;
+}
+
+typedef struct Result {
+  double bits_per_sample[3]; /* all bits of an axis / (vertices * frames) */
+  double bits_per_coded[3];  /* ... / coded samples */
+  size_t bytes;
+  double enc_s, dec_s;       /* seconds for the whole sequence */
+  int exact;
+} Result;
+
+static int run(const WfScene *scene, const float *frames, uint32_t nframes,
+               uint32_t levels, uint32_t key_int, Result *res)
+{
+  WfEncoderParams p;
+  wf_encoder_params_default(&p);
+  p.levels = levels;
+  p.key_int = key_int;
+  int st;
+  WfEncoder *enc = wf_encoder_new(scene, &p, &st);
+  WfDecoder *dec = wf_decoder_new(scene, &st);
+  if (!enc || !dec)
+    return WF_ERR_NOMEM;
+  size_t nf = 3u * (size_t)scene->num_vertices;
+  size_t bound = wf_encoder_frame_bound(enc);
+  uint8_t *buf = malloc(bound * nframes);
+  size_t *sizes = malloc(sizeof(size_t) * nframes);
+  float *recon = malloc(sizeof(float) * nf * nframes);
+  float *out = malloc(sizeof(float) * nf);
+  if (!buf || !sizes || !recon || !out)
+    return WF_ERR_NOMEM;
+  st = wf_encoder_set_sequence_ranges(enc, frames, nframes);
+  double all[3] = {0, 0, 0}, coded[3] = {0, 0, 0};
+  res->bytes = 0;
+  double t0 = now();
+  for (uint32_t f = 0; f < nframes && !st; f++) {
+    WfFrameInfo info;
+    st = wf_encoder_encode(enc, frames + nf * f, buf + bound * f, bound, &sizes[f], &info);
+    memcpy(recon + nf * f, wf_encoder_reconstruction(enc), nf * sizeof(float));
+    for (unsigned i = 0; i < 3; i++) {
+      all[i] += info.mask_bits[i] + info.value_bits[i];
+      coded[i] += info.samples[i];
+    }
+    res->bytes += sizes[f];
+  }
+  double t1 = now();
+  res->exact = 1;
+  for (uint32_t f = 0; f < nframes && !st; f++) {
+    st = wf_decoder_decode(dec, buf + bound * f, sizes[f], out, NULL);
+    if (memcmp(out, recon + nf * f, nf * sizeof(float)) != 0)
+      res->exact = 0;
+  }
+  double t2 = now();
+  res->enc_s = t1 - t0;
+  res->dec_s = t2 - t1;
+  for (unsigned i = 0; i < 3; i++) {
+    res->bits_per_sample[i] = all[i] / ((double)scene->num_vertices * nframes);
+    res->bits_per_coded[i] = coded[i] > 0 ? all[i] / coded[i] : 0.0;
+  }
+  free(buf);
+  free(sizes);
+  free(recon);
+  free(out);
+  wf_encoder_free(enc);
+  wf_decoder_free(dec);
+  return st;
+}
+
+int main(int argc, char **argv)
+{
+  char path[4096];
+  if (argc > 1) {
+    snprintf(path, sizeof(path), "%s", argv[1]);
+  } else {
+    const char *d = getenv("WF_DATA_DIR");
+    if (!d) {
+      fprintf(stderr, "usage: bench_frames anim.pc2 [runs] (or set WF_DATA_DIR)\n");
+      return 2;
+    }
+    snprintf(path, sizeof(path), "%s/horse-gallop/anim.pc2", d);
+  }
+  int runs = argc > 2 ? atoi(argv[2]) : 7;
+  if (runs < 1 || runs > 1000)
+    runs = 7;
+  float *frames = NULL;
+  uint32_t points = 0, nframes = 0;
+  int st = read_pc2(path, &frames, &points, &nframes);
+  if (st) {
+    fprintf(stderr, "bench_frames: %s: %s\n", path, wf_strerror(st));
+    return 1;
+  }
+  WfScene *scene = wf_scene_new();
+  if (!scene || wf_scene_add_node(scene, "mesh", points, frames, 0, NULL, NULL)) {
+    fprintf(stderr, "bench_frames: cannot build the scene\n");
+    return 1;
+  }
+  double samples = (double)points * 3.0 * nframes;
+  printf("%s: %u vertices, %u frames, %.0f samples\n", path, points, nframes, samples);
+  printf("bits per sample (all samples / coded samples), paper profile\n");
+  printf("levels key_int |   x            y            z          | bytes\n");
+  const uint32_t levels[4] = {256, 128, 64, 32};
+  const uint32_t keys[3] = {0, 20, 8};
+  Result r256 = {0};
+  for (unsigned l = 0; l < 4; l++)
+    for (unsigned k = 0; k < 3; k++) {
+      Result r;
+      st = run(scene, frames, nframes, levels[l], keys[k], &r);
+      if (st || !r.exact) {
+        fprintf(stderr, "bench_frames: %s\n", st ? wf_strerror(st) : "decoder differs from encoder");
+        return 1;
+      }
+      printf("%6u %7u | %5.2f/%5.2f  %5.2f/%5.2f  %5.2f/%5.2f | %zu\n", levels[l], keys[k],
+             r.bits_per_sample[0], r.bits_per_coded[0], r.bits_per_sample[1],
+             r.bits_per_coded[1], r.bits_per_sample[2], r.bits_per_coded[2], r.bytes);
+      if (l == 0 && k == 0)
+        r256 = r;
+    }
+  double *enc_t = malloc(sizeof(double) * runs), *dec_t = malloc(sizeof(double) * runs);
+  for (int i = 0; i < runs; i++) {
+    Result r;
+    st = run(scene, frames, nframes, 256, 0, &r);
+    if (st || !r.exact)
+      return 1;
+    enc_t[i] = r.enc_s;
+    dec_t[i] = r.dec_s;
+  }
+  qsort(enc_t, runs, sizeof(double), cmp_double);
+  qsort(dec_t, runs, sizeof(double), cmp_double);
+  double enc_rate = samples / enc_t[runs / 2] / 1e6, dec_rate = samples / dec_t[runs / 2] / 1e6;
+  printf("256 levels, key_int 0, median of %d runs: encode %.1f M samples/s, decode %.1f M samples/s\n",
+         runs, enc_rate, dec_rate);
+  printf("{\"input\":\"%s\",\"vertices\":%u,\"frames\":%u,\"levels\":256,"
+         "\"bits_per_sample\":[%.3f,%.3f,%.3f],\"bits_per_coded_sample\":[%.3f,%.3f,%.3f],"
+         "\"bytes\":%zu,\"encode_msamples_per_s\":%.2f,\"decode_msamples_per_s\":%.2f}\n",
+         path, points, nframes, r256.bits_per_sample[0], r256.bits_per_sample[1],
+         r256.bits_per_sample[2], r256.bits_per_coded[0], r256.bits_per_coded[1],
+         r256.bits_per_coded[2], r256.bytes, enc_rate, dec_rate);
+  free(enc_t);
+  free(dec_t);
+  free(frames);
+  wf_scene_free(scene);
+  return 0;
+}

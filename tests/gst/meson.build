@@ -22,6 +22,7 @@ gst_test_vars = {
 wf_gst_caps_src = files('../../gst/wfcaps.c')
 gst_tests_gst = {
   'wfcodec' : files('test_wfcodec.c') + wf_gst_caps_src,
+  'wfsrc' : files('test_wfsrc.c') + wf_gst_caps_src,
 }
 
 # --- engineer "render": wfrender

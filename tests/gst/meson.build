@@ -23,6 +23,7 @@ wf_gst_caps_src = files('../../gst/wfcaps.c')
 gst_tests_gst = {
   'wfcodec' : files('test_wfcodec.c') + wf_gst_caps_src,
   'wfsrc' : files('test_wfsrc.c') + wf_gst_caps_src,
+  'wfcompare' : files('test_wfcompare.c') + wf_gst_caps_src,
 }
 
 # --- engineer "render": wfrender
@@ -51,6 +52,13 @@ endif
 
 # --- real gst-launch-1.0 lines (name : arguments); exit 0 = the pipeline reached EOS
 gst_launch_tests = {
+  # engineer "gst"
+  'launch_roundtrip' : ['wftestsrc', 'num-buffers=120', '!', 'wfenc', 'key-int-max=30',
+                        '!', 'wfdec', '!', 'fakesink'],
+  'launch_compare' : ['wftestsrc', 'num-buffers=60', '!', 'tee', 'name=t',
+                      't.', '!', 'queue', '!', 'c.sink_ref',
+                      't.', '!', 'queue', '!', 'wfenc', '!', 'wfdec', '!', 'c.sink',
+                      'wfcompare', 'name=c', '!', 'fakesink'],
 }
 if gst_launch.found()
   foreach name, args : gst_launch_tests

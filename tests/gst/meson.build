@@ -78,7 +78,8 @@ if valgrind.found()
   add_test_setup('valgrind',
     exe_wrapper : [valgrind, '--leak-check=full',
                    '--errors-for-leak-kinds=definite,indirect',
-                   '--error-exitcode=1', '--num-callers=30'],
+                   '--error-exitcode=1', '--num-callers=30',
+                   '--suppressions=' + meson.current_source_dir() / 'valgrind.supp'],
     env : {'G_SLICE' : 'always-malloc', 'G_DEBUG' : 'gc-friendly',
            'CK_FORK' : 'no', 'CK_DEFAULT_TIMEOUT' : '1200'},
     timeout_multiplier : 20)

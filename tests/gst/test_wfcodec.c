@@ -260,12 +260,14 @@ GST_START_TEST (test_enc_bad_caps)
   GstBus *bus = wftest_attach_bus (h);
   GstMessage *msg;
   GstBuffer *buf;
+  GstCaps *caps;
   GError *err = NULL;
 
   gst_harness_play (h);
   /* no model in the caps (a sticky event: the push itself may succeed) */
-  gst_harness_push_event (h, gst_event_new_caps (gst_caps_from_string
-          (WF_CAPS_RAW_NAME ",framerate=30/1")));
+  caps = gst_caps_from_string (WF_CAPS_RAW_NAME ",framerate=30/1");
+  gst_harness_push_event (h, gst_event_new_caps (caps));
+  gst_caps_unref (caps);
   msg = wftest_pop (bus, GST_MESSAGE_ERROR);
   fail_unless (msg != NULL);
   gst_message_parse_error (msg, &err, NULL);
@@ -633,7 +635,7 @@ GST_START_TEST (test_dec_bad_caps)
   GstMessage *msg;
 
   gst_harness_play (h);
-  gst_harness_push_event (h, gst_event_new_caps (gst_caps_ref (caps)));
+  gst_harness_push_event (h, gst_event_new_caps (caps));
   msg = wftest_pop (bus, GST_MESSAGE_ERROR);
   fail_unless (msg != NULL);
   gst_message_unref (msg);

@@ -36,6 +36,7 @@ GST_DEBUG_CATEGORY_STATIC (gst_wf_render_debug);
 #define DEFAULT_FOV WF_RASTER_DEFAULT_FOV
 #define DEFAULT_AUTO_ROTATE 0.0
 #define DEFAULT_DEPTH_CUE WF_RASTER_DEFAULT_DEPTH_CUE
+#define DEFAULT_HIDDEN_LINES FALSE
 #define DEFAULT_LINE_COLOR 0xffffffff
 #define DEFAULT_BACKGROUND_COLOR 0xff000000
 #define DEFAULT_WIDTH 640
@@ -50,6 +51,7 @@ enum
   PROP_FOV,
   PROP_AUTO_ROTATE,
   PROP_DEPTH_CUE,
+  PROP_HIDDEN_LINES,
   PROP_LINE_COLOR,
   PROP_BACKGROUND_COLOR
 };
@@ -131,6 +133,10 @@ gst_wf_render_class_init (GstWfRenderClass * klass)
           "How much dimmer the farthest lines are than the nearest "
           "(0 = all equal, 1 = the farthest vanish)",
           0.0, 1.0, DEFAULT_DEPTH_CUE, flags));
+  g_object_class_install_property (gobject_class, PROP_HIDDEN_LINES,
+      g_param_spec_boolean ("hidden-lines", "Hidden lines",
+          "Hide the lines behind the model's faces, as if it were solid",
+          DEFAULT_HIDDEN_LINES, flags));
   g_object_class_install_property (gobject_class, PROP_LINE_COLOR,
       g_param_spec_uint ("line-color", "Line color",
           "Colour of the lines as 0xAARRGGBB (alpha scales their opacity)",
@@ -168,6 +174,7 @@ gst_wf_render_init (GstWfRender * self)
   self->fov = DEFAULT_FOV;
   self->auto_rotate = DEFAULT_AUTO_ROTATE;
   self->depth_cue = DEFAULT_DEPTH_CUE;
+  self->hidden_lines = DEFAULT_HIDDEN_LINES;
   self->line_color = DEFAULT_LINE_COLOR;
   self->background_color = DEFAULT_BACKGROUND_COLOR;
   gst_video_info_init (&self->out_info);
@@ -200,6 +207,9 @@ gst_wf_render_set_property (GObject * object, guint prop_id,
       break;
     case PROP_DEPTH_CUE:
       self->depth_cue = g_value_get_double (value);
+      break;
+    case PROP_HIDDEN_LINES:
+      self->hidden_lines = g_value_get_boolean (value);
       break;
     case PROP_LINE_COLOR:
       self->line_color = g_value_get_uint (value);
@@ -239,6 +249,9 @@ gst_wf_render_get_property (GObject * object, guint prop_id, GValue * value,
       break;
     case PROP_DEPTH_CUE:
       g_value_set_double (value, self->depth_cue);
+      break;
+    case PROP_HIDDEN_LINES:
+      g_value_set_boolean (value, self->hidden_lines);
       break;
     case PROP_LINE_COLOR:
       g_value_set_uint (value, self->line_color);
@@ -448,6 +461,7 @@ gst_wf_render_update (GstWfRender * self, GstBuffer * inbuf)
   GstBaseTransform *trans = GST_BASE_TRANSFORM (self);
   gdouble azimuth, elevation, distance, fov, auto_rotate, depth_cue;
   guint line, background;
+  gboolean hidden;
   GstClockTime pts = GST_BUFFER_PTS (inbuf);
   gdouble t;
 
@@ -458,6 +472,7 @@ gst_wf_render_update (GstWfRender * self, GstBuffer * inbuf)
   fov = self->fov;
   auto_rotate = self->auto_rotate;
   depth_cue = self->depth_cue;
+  hidden = self->hidden_lines;
   line = self->line_color;
   background = self->background_color;
   GST_OBJECT_UNLOCK (self);
@@ -500,6 +515,7 @@ gst_wf_render_update (GstWfRender * self, GstBuffer * inbuf)
     self->cur_line = line;
     self->cur_background = background;
   }
+  wf_raster_set_hidden_lines (self->raster, hidden);
   self->applied = TRUE;
 }
 

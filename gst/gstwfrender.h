@@ -25,6 +25,7 @@ struct _GstWfRender
   gdouble fov;
   gdouble auto_rotate;          /* degrees per second of stream time */
   gdouble depth_cue;
+  gboolean hidden_lines;
   guint line_color;             /* ARGB */
   guint background_color;       /* ARGB */
 

@@ -62,6 +62,10 @@ struct WfRaster {
   int width = 0, height = 0;
   uint32_t num_vertices = 0;
   std::vector<Edge> edges;
+  std::vector<uint32_t> triangles; // fan-triangulated faces, for hidden lines
+  std::vector<float> depth;        // width * height inverse depths (0 = empty)
+  bool hidden = false;
+  float depth_tolerance = 1.0f;    // a line pixel hides behind z_surface * this
   std::vector<float> reference; // 3 * num_vertices
   std::vector<Vertex> verts;    // num_vertices
   std::vector<float> cover;     // (width + 2G) * (height + 2G)
@@ -93,12 +97,18 @@ struct WfRaster {
 
   void update_camera();
   void update_lut();
-  void plot(int x, int y, float a)
+  void plot(int x, int y, float a, float z)
   {
+    // Hidden lines: skip the pixel when a surface is clearly nearer.
+    if (hidden && (unsigned)x < (unsigned)width && (unsigned)y < (unsigned)height &&
+        z < depth[(size_t)y * (size_t)width + (size_t)x] * depth_tolerance)
+      return;
     float &p = cover[(size_t)(y + kGuard) * cover_stride + (size_t)(x + kGuard)];
     p += a * (1.0f - p);
   }
-  void wu_line(float x0, float y0, float i0, float x1, float y1, float i1);
+  void wu_line(float x0, float y0, float i0, float z0, float x1, float y1,
+               float i1, float z1);
+  void fill_depth();
   void draw_edge(const Vertex &p, const Vertex &q);
   float intensity(float w) const
   {
@@ -138,6 +148,9 @@ void WfRaster::update_camera()
   double cn = std::max(znear, d - radius);
   double cf = d + radius;
   cue_near = (float)cn;
+  // A line pixel counts as hidden only when a surface is nearer by more than
+  // 2% of the model's radius: edges lie on their own faces.
+  depth_tolerance = (float)(1.0 / (1.0 + 0.02 * radius / std::max(d, 1e-12)));
   cue_scale = (float)(depth_cue / std::max(cf - cn, 1e-12));
   min_intensity = (float)(1.0 - depth_cue);
 }
@@ -156,10 +169,11 @@ void WfRaster::update_lut()
   }
 }
 
-// Xiaolin Wu's line with subpixel endpoints; intensity interpolated along the
-// major axis. Endpoints must lie in [-1, W] x [-1, H].
-void WfRaster::wu_line(float x0, float y0, float i0, float x1, float y1,
-                       float i1)
+// Xiaolin Wu's line with subpixel endpoints; intensity and inverse depth
+// (z, linear in screen space) interpolated along the major axis. Endpoints
+// must lie in [-1, W] x [-1, H].
+void WfRaster::wu_line(float x0, float y0, float i0, float z0, float x1,
+                       float y1, float i1, float z1)
 {
   bool steep = std::fabs(y1 - y0) > std::fabs(x1 - x0);
   if (steep) {
@@ -170,6 +184,7 @@ void WfRaster::wu_line(float x0, float y0, float i0, float x1, float y1,
     std::swap(x0, x1);
     std::swap(y0, y1);
     std::swap(i0, i1);
+    std::swap(z0, z1);
   }
   float dx = x1 - x0, dy = y1 - y0;
   float grad = dx > 1e-6f ? dy / dx : 0.0f;
@@ -177,6 +192,7 @@ void WfRaster::wu_line(float x0, float y0, float i0, float x1, float y1,
   // column, so scale it up to keep all directions equally bright.
   float boost = std::sqrt(1.0f + grad * grad);
   float di = dx > 1e-6f ? (i1 - i0) / dx : 0.0f;
+  float dz = dx > 1e-6f ? (z1 - z0) / dx : 0.0f;
 
   float xend = (float)ifloor(x0 + 0.5f);
   float yend = y0 + grad * (xend - x0);
@@ -185,11 +201,11 @@ void WfRaster::wu_line(float x0, float y0, float i0, float x1, float y1,
   int yp1 = ifloor(yend);
   float ia = std::min(1.0f, i0 * boost);
   if (steep) {
-    plot(yp1, xp1, rfpart(yend) * xgap * ia);
-    plot(yp1 + 1, xp1, fpart(yend) * xgap * ia);
+    plot(yp1, xp1, rfpart(yend) * xgap * ia, z0);
+    plot(yp1 + 1, xp1, fpart(yend) * xgap * ia, z0);
   } else {
-    plot(xp1, yp1, rfpart(yend) * xgap * ia);
-    plot(xp1, yp1 + 1, fpart(yend) * xgap * ia);
+    plot(xp1, yp1, rfpart(yend) * xgap * ia, z0);
+    plot(xp1, yp1 + 1, fpart(yend) * xgap * ia, z0);
   }
   float intery = yend + grad;
 
@@ -200,32 +216,79 @@ void WfRaster::wu_line(float x0, float y0, float i0, float x1, float y1,
   int yp2 = ifloor(yend);
   float ib = std::min(1.0f, i1 * boost);
   if (steep) {
-    plot(yp2, xp2, rfpart(yend) * xgap * ib);
-    plot(yp2 + 1, xp2, fpart(yend) * xgap * ib);
+    plot(yp2, xp2, rfpart(yend) * xgap * ib, z1);
+    plot(yp2 + 1, xp2, fpart(yend) * xgap * ib, z1);
   } else {
-    plot(xp2, yp2, rfpart(yend) * xgap * ib);
-    plot(xp2, yp2 + 1, fpart(yend) * xgap * ib);
+    plot(xp2, yp2, rfpart(yend) * xgap * ib, z1);
+    plot(xp2, yp2 + 1, fpart(yend) * xgap * ib, z1);
   }
 
   float in = (i0 + di * ((float)xp1 + 1.0f - x0)) * boost;
   float dib = di * boost;
+  float z = z0 + dz * ((float)xp1 + 1.0f - x0);
   if (steep) {
     for (int x = xp1 + 1; x < xp2; x++) {
       int y = ifloor(intery);
       float f = intery - (float)y, a = std::min(1.0f, in);
-      plot(y, x, (1.0f - f) * a);
-      plot(y + 1, x, f * a);
+      plot(y, x, (1.0f - f) * a, z);
+      plot(y + 1, x, f * a, z);
       intery += grad;
       in += dib;
+      z += dz;
     }
   } else {
     for (int x = xp1 + 1; x < xp2; x++) {
       int y = ifloor(intery);
       float f = intery - (float)y, a = std::min(1.0f, in);
-      plot(x, y, (1.0f - f) * a);
-      plot(x, y + 1, f * a);
+      plot(x, y, (1.0f - f) * a, z);
+      plot(x, y + 1, f * a, z);
       intery += grad;
       in += dib;
+      z += dz;
+    }
+  }
+}
+
+// Rasterises every triangle in front of the near plane into the inverse
+// depth buffer (nearest wins), sampling at pixel centres.
+void WfRaster::fill_depth()
+{
+  std::fill(depth.begin(), depth.end(), 0.0f);
+  const size_t n = triangles.size() / 3;
+  for (size_t t = 0; t < n; t++) {
+    const Vertex &a = verts[triangles[3 * t]], &b = verts[triangles[3 * t + 1]],
+                 &c = verts[triangles[3 * t + 2]];
+    if (a.state != 1 || b.state != 1 || c.state != 1)
+      continue;
+    float area = (b.sx - a.sx) * (c.sy - a.sy) - (b.sy - a.sy) * (c.sx - a.sx);
+    if (!(std::fabs(area) > 1e-12f))
+      continue;
+    float x0 = std::min(a.sx, std::min(b.sx, c.sx));
+    float x1 = std::max(a.sx, std::max(b.sx, c.sx));
+    float y0 = std::min(a.sy, std::min(b.sy, c.sy));
+    float y1 = std::max(a.sy, std::max(b.sy, c.sy));
+    if (x1 < 0.0f || y1 < 0.0f || x0 > (float)(width - 1) || y0 > (float)(height - 1))
+      continue;
+    int ix0 = std::max(0, ifloor(x0) + 1), ix1 = std::min(width - 1, ifloor(x1));
+    int iy0 = std::max(0, ifloor(y0) + 1), iy1 = std::min(height - 1, ifloor(y1));
+    if (x0 == (float)ifloor(x0)) ix0 = std::max(0, ifloor(x0));
+    if (y0 == (float)ifloor(y0)) iy0 = std::max(0, ifloor(y0));
+    float inv = 1.0f / area;
+    float za = 1.0f / a.cw, zb = 1.0f / b.cw, zc = 1.0f / c.cw;
+    for (int y = iy0; y <= iy1; y++) {
+      float py = (float)y;
+      float *row = &depth[(size_t)y * (size_t)width];
+      for (int x = ix0; x <= ix1; x++) {
+        float px = (float)x;
+        float l0 = ((b.sx - px) * (c.sy - py) - (b.sy - py) * (c.sx - px)) * inv;
+        float l1 = ((c.sx - px) * (a.sy - py) - (c.sy - py) * (a.sx - px)) * inv;
+        float l2 = 1.0f - l0 - l1;
+        if (l0 < 0.0f || l1 < 0.0f || l2 < 0.0f)
+          continue;
+        float z = l0 * za + l1 * zb + l2 * zc;
+        if (z > row[x])
+          row[x] = z;
+      }
     }
   }
 }
@@ -287,7 +350,10 @@ void WfRaster::draw_edge(const Vertex &p, const Vertex &q)
   by = std::min((float)height, std::max(-1.0f, by));
   // Depth is interpolated in screen space: exact enough for a cue.
   float wa = w0 + t0 * (w1 - w0), wb = w0 + t1 * (w1 - w0);
-  wu_line(ax, ay, intensity(wa), bx, by, intensity(wb));
+  // 1/w is what varies linearly on the screen; t0/t1 are screen fractions.
+  float za = 1.0f / w0 + t0 * (1.0f / w1 - 1.0f / w0);
+  float zb = 1.0f / w0 + t1 * (1.0f / w1 - 1.0f / w0);
+  wu_line(ax, ay, intensity(wa), za, bx, by, intensity(wb), zb);
   drawn++;
   // Wu touches floor(v) and floor(v) + 1 around each coordinate.
   box_x0 = std::min(box_x0, ifloor(std::min(ax, bx)) - 1);
@@ -351,6 +417,14 @@ WfRaster *wf_raster_new(const WfScene *scene, int width, int height,
         uint32_t count = e - s;
         if (count < 2)
           continue;
+        for (uint32_t k = 1; k + 1 < count; k++) {
+          uint32_t t[3] = {node.face_index[s], node.face_index[s + k],
+                           node.face_index[s + k + 1]};
+          if (t[0] < node.num_vertices && t[1] < node.num_vertices &&
+              t[2] < node.num_vertices)
+            for (uint32_t v : t)
+              r->triangles.push_back((uint32_t)(offset + v));
+        }
         // A 2-vertex "face" is one edge, not a closed loop of two.
         uint32_t loops = count == 2 ? 1 : count;
         for (uint32_t k = 0; k < loops; k++) {
@@ -417,7 +491,9 @@ int wf_raster_set_size(WfRaster *r, int width, int height)
   size_t rows = (size_t)height + 2 * kGuard;
   try {
     std::vector<float> cover(stride * rows, 0.0f);
+    std::vector<float> depth((size_t)width * (size_t)height, 0.0f);
     r->cover.swap(cover);
+    r->depth.swap(depth);
   } catch (const std::bad_alloc &) {
     return WF_ERR_NOMEM;
   }
@@ -529,6 +605,8 @@ int wf_raster_draw(WfRaster *r, const float *frame, uint8_t *pixels,
   r->box_y0 = r->height;
   r->box_x1 = -1;
   r->box_y1 = -1;
+  if (r->hidden)
+    r->fill_depth();
   for (const Edge &e : r->edges) {
     const Vertex &a = r->verts[e.a], &b = r->verts[e.b];
     if (a.state == 0 || b.state == 0)
@@ -590,6 +668,12 @@ int wf_raster_draw(WfRaster *r, const float *frame, uint8_t *pixels,
                   0, sizeof(float) * (size_t)(cx1 - cx0 + 1));
   }
   return WF_OK;
+}
+
+void wf_raster_set_hidden_lines(WfRaster *r, int enable)
+{
+  if (r)
+    r->hidden = enable != 0;
 }
 
 size_t wf_raster_num_edges(const WfRaster *r)

@@ -80,6 +80,12 @@ void wf_raster_set_colors(WfRaster *r, const uint8_t line[4],
  * with (1 - strength) of the opacity of the nearest. WF_ERR_BAD_ARG outside. */
 int wf_raster_set_depth_cue(WfRaster *r, double strength);
 
+/* Hidden-line removal: when enabled, the faces are rasterised into a depth
+ * buffer first and line pixels behind a nearer surface are not drawn (the
+ * look of a solid model; costs about one filled triangle per face). Faces
+ * that cross the near plane hide nothing. Off by default. */
+void wf_raster_set_hidden_lines(WfRaster *r, int enable);
+
 /* Draws one frame (3 * num_vertices floats, NULL = the reference positions)
  * into pixels, height rows of stride bytes (stride >= 4 * width). Edges
  * touching a non-finite vertex are skipped; edges are clipped against the near

@@ -458,6 +458,47 @@ static void test_empty(void)
   wf_raster_free(r);
 }
 
+/* Hidden lines: a square behind a larger square, seen head-on; with
+ * hidden-line removal the back square's edges vanish, the front's stay. */
+static void test_hidden_lines(void)
+{
+  float pos[24] = {-1, -1, 1, 1, -1, 1, 1, 1, 1, -1, 1, 1,
+                   -0.5f, -0.5f, -1, 0.5f, -0.5f, -1, 0.5f, 0.5f, -1, -0.5f, 0.5f, -1};
+  uint32_t start[3] = {0, 4, 8};
+  uint32_t index[8] = {0, 1, 2, 3, 4, 5, 6, 7};
+  TestScene ts;
+  memset(&ts, 0, sizeof ts);
+  set_node(&ts, 0, 8, pos, 2, start, index);
+  WfRaster *r = wf_raster_new(&ts.scene, W, H, NULL);
+  CHECK(r != NULL);
+  CHECK_OK(wf_raster_set_depth_cue(r, 0.0));
+  Image im = image_new();
+  const uint8_t bg3[3] = {0, 0, 0};
+  CHECK_OK(wf_raster_draw(r, NULL, im.buf, im.stride, WF_RASTER_RGBA));
+  int all = count_lit(&im, bg3);
+  const float back[3] = {0.5f, 0.0f, -1.0f}, front[3] = {1.0f, 0.0f, 1.0f};
+  float bx, by, fx, fy;
+  CHECK_OK(wf_raster_project(r, back, &bx, &by, NULL));
+  CHECK_OK(wf_raster_project(r, front, &fx, &fy, NULL));
+  CHECK(max_red_in(&im, (int)bx - 1, (int)by - 1, (int)bx + 2, (int)by + 2) > 200);
+  wf_raster_set_hidden_lines(r, 1);
+  CHECK_OK(wf_raster_draw(r, NULL, im.buf, im.stride, WF_RASTER_RGBA));
+  int visible = count_lit(&im, bg3);
+  CHECK_MSG(visible < all * 0.8 && visible > all * 0.4, "hidden: %d of %d", visible, all);
+  CHECK(max_red_in(&im, (int)bx - 1, (int)by - 1, (int)bx + 2, (int)by + 2) == 0);
+  CHECK(max_red_in(&im, (int)fx - 1, (int)fy - 1, (int)fx + 2, (int)fy + 2) > 200);
+  /* From behind, the small square is in front and hides nothing of the
+   * large one's outline, which lies outside it. */
+  CHECK_OK(wf_raster_set_camera(r, 180, 0, 1, 40));
+  CHECK_OK(wf_raster_draw(r, NULL, im.buf, im.stride, WF_RASTER_RGBA));
+  CHECK_OK(wf_raster_project(r, back, &bx, &by, NULL));
+  int m = max_red_in(&im, (int)bx - 1, (int)by - 1, (int)bx + 2, (int)by + 2);
+  CHECK_MSG(m > 150, "back square from behind: %d at %f %f, lit %d", m, bx, by, count_lit(&im, bg3));
+  CHECK(image_guard_ok(&im));
+  free(im.buf);
+  wf_raster_free(r);
+}
+
 int main(void)
 {
   test_edges();
@@ -466,5 +507,6 @@ int main(void)
   test_depth_cue();
   test_clipping();
   test_empty();
+  test_hidden_lines();
   return WFTEST_RESULT();
 }

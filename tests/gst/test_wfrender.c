@@ -239,6 +239,19 @@ GST_START_TEST (test_property_while_playing)
   fail_unless (!buffers_equal (a, c));
   gst_buffer_unref (c);
 
+  /* Hidden lines: the cube's back face disappears behind its front. */
+  g_object_set (h->element, "hidden-lines", TRUE, NULL);
+  fail_unless_equals_int (gst_harness_push (h, make_frame (scene, 0, 5)),
+      GST_FLOW_OK);
+  c = gst_harness_pull (h);
+  fail_unless (!buffers_equal (a, c));
+  {
+    const guint8 black[3] = { 0, 0, 0 };
+    fail_unless (count_lit (c, 640, 480, black) < count_lit (a, 640, 480,
+            black));
+  }
+  gst_buffer_unref (c);
+
   gst_buffer_unref (a);
   gst_buffer_unref (b);
   gst_harness_teardown (h);

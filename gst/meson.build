@@ -15,6 +15,7 @@ wf_gst_sources = files(
   'gstwfsrc.c',
   'gstwfsink.c',
   'gstwfcompare.c',
+  'gstgilbertloss.c',
 )
 
 wf_gst_plugin = shared_module('gstwireframe', wf_gst_sources,

@@ -13,6 +13,7 @@
 #include "gstwfsrc.h"
 #include "gstwfsink.h"
 #include "gstwfcompare.h"
+#include "gstgilbertloss.h"
 
 static gboolean
 plugin_init (GstPlugin * plugin)
@@ -27,6 +28,7 @@ plugin_init (GstPlugin * plugin)
   ret &= GST_ELEMENT_REGISTER (wfsrc, plugin);
   ret &= GST_ELEMENT_REGISTER (wfsink, plugin);
   ret &= GST_ELEMENT_REGISTER (wfcompare, plugin);
+  ret &= GST_ELEMENT_REGISTER (gilbertloss, plugin);
 
   return ret;
 }

@@ -1,13 +1,13 @@
 /* bench_render: frames per second of the wireframe rasteriser.
  *
- *   bench_render [mesh anim] [-s WxH] [-r runs] [-n frames] [-j]
+ *   bench_render [mesh anim] [-s WxH] [-r runs] [-n frames] [-H] [-j]
  *
  * Loads a reference mesh and its animation (default: horse-gallop from the
  * shared data folder, $WF_DATA_DIR or the one next to the source tree), keeps
  * every frame in memory, then renders `frames` frames (cycling through the
  * animation, turning the camera by one degree per frame) `runs` times and
  * prints the median, min and max frames per second as a table, or as one
- * JSON object with -j. Exits 77 when the default data is absent. */
+ * JSON object with -j; -H turns on hidden-line removal. Exits 77 when the default data is absent. */
 #include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -37,14 +37,14 @@ static int cmp_double(const void *a, const void *b)
 static void usage(void)
 {
   fprintf(stderr, "usage: bench_render [mesh anim] [-s WxH] [-r runs] "
-                  "[-n frames] [-j]\n");
+                  "[-n frames] [-H] [-j]\n");
 }
 
 int main(int argc, char **argv)
 {
   const char *mesh_path = NULL, *anim_path = NULL;
   char mesh_buf[4096], anim_buf[4096];
-  int width = 640, height = 480, runs = 7, json = 0;
+  int width = 640, height = 480, runs = 7, json = 0, hidden = 0;
   long frames_per_run = 480;
   int positional = 0;
 
@@ -58,6 +58,8 @@ int main(int argc, char **argv)
       runs = atoi(argv[++i]);
     } else if (!strcmp(argv[i], "-n") && i + 1 < argc) {
       frames_per_run = atol(argv[++i]);
+    } else if (!strcmp(argv[i], "-H")) {
+      hidden = 1;
     } else if (!strcmp(argv[i], "-j")) {
       json = 1;
     } else if (argv[i][0] == '-') {
@@ -136,6 +138,8 @@ int main(int argc, char **argv)
     goto out;
   }
 
+  wf_raster_set_hidden_lines(r, hidden);
+
   /* Warm-up: one pass over the animation. */
   for (uint32_t k = 0; k < nframes; k++)
     wf_raster_draw(r, frames + floats * k, pixels, 4 * width, WF_RASTER_RGBA);
@@ -157,17 +161,18 @@ int main(int argc, char **argv)
 
   if (json) {
     printf("{\"mesh\": \"%s\", \"vertices\": %u, \"edges\": %zu, "
-           "\"width\": %d, \"height\": %d, \"runs\": %d, "
+           "\"width\": %d, \"height\": %d, \"hidden_lines\": %d, \"runs\": %d, "
            "\"frames_per_run\": %ld, \"fps_median\": %.1f, \"fps_min\": %.1f, "
            "\"fps_max\": %.1f}\n",
            mesh_path, scene->num_vertices, wf_raster_num_edges(r), width,
-           height, runs, frames_per_run, median, fps[0], fps[runs - 1]);
+           height, hidden, runs, frames_per_run, median, fps[0], fps[runs - 1]);
   } else {
     printf("mesh            %s\n", mesh_path);
     printf("vertices        %u\n", scene->num_vertices);
     printf("unique edges    %zu\n", wf_raster_num_edges(r));
     printf("frames          %u in the animation\n", nframes);
-    printf("image           %dx%d RGBA\n", width, height);
+    printf("image           %dx%d RGBA%s\n", width, height,
+           hidden ? ", hidden lines removed" : "");
     printf("runs            %d x %ld frames\n", runs, frames_per_run);
     printf("edges drawn     %.0f per frame\n",
            (double)drawn / ((double)runs * (double)frames_per_run));

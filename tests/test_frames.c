@@ -678,6 +678,84 @@ static void test_bound_and_live_modes(void)
   free_seq(&q);
 }
 
+/* Real data, when present: horse-gallop at 256 levels, every frame through
+ * the decoder, bit-exact and within half a step. Skipped (not failed)
+ * without WF_DATA_DIR; the synthetic tests above always run. */
+static void test_horse(void)
+{
+  const char *dir = wftest_data_dir();
+  char path[4096];
+  if (!dir) {
+    printf("horse-gallop: skipped (WF_DATA_DIR unset)\n");
+    return;
+  }
+  snprintf(path, sizeof(path), "%s/horse-gallop/anim.pc2", dir);
+  FILE *f = fopen(path, "rb");
+  if (!f) {
+    printf("horse-gallop: skipped (%s absent)\n", path);
+    return;
+  }
+  uint8_t h[32];
+  CHECK(fread(h, 1, 32, f) == 32 && memcmp(h, "POINTCACHE2", 12) == 0);
+  uint32_t np = (uint32_t)h[16] | (uint32_t)h[17] << 8 | (uint32_t)h[18] << 16 | (uint32_t)h[19] << 24;
+  uint32_t ns = (uint32_t)h[28] | (uint32_t)h[29] << 8 | (uint32_t)h[30] << 16 | (uint32_t)h[31] << 24;
+  CHECK(np == 8431 && ns == 48);
+  size_t nf = 3u * (size_t)np;
+  float *frames = malloc(sizeof(float) * nf * ns);
+  CHECK(fread(frames, sizeof(float), nf * ns, f) == nf * ns);
+  fclose(f);
+  WfScene *scene = wf_scene_new();
+  CHECK_OK(wf_scene_add_node(scene, "horse", np, frames, 0, NULL, NULL));
+  float lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
+  for (size_t j = 0; j < nf * ns; j++) {
+    float d = frames[j] - frames[j % nf];
+    lo[j % 3] = d < lo[j % 3] ? d : lo[j % 3];
+    hi[j % 3] = d > hi[j % 3] ? d : hi[j % 3];
+  }
+  for (uint32_t key = 0; key <= 8; key += 8) {
+    WfEncoderParams p;
+    wf_encoder_params_default(&p);
+    p.key_int = key;
+    WfEncoder *enc = wf_encoder_new(scene, &p, NULL);
+    WfDecoder *dec = wf_decoder_new(scene, NULL);
+    CHECK_OK(wf_encoder_set_sequence_ranges(enc, frames, ns));
+    size_t bound = wf_encoder_frame_bound(enc);
+    uint8_t *buf = malloc(bound);
+    float *out = malloc(sizeof(float) * nf);
+    double bits[3] = {0, 0, 0}, coded[3] = {0, 0, 0};
+    for (uint32_t k = 0; k < ns; k++) {
+      size_t n;
+      WfFrameInfo ei;
+      CHECK_OK(wf_encoder_encode(enc, frames + nf * k, buf, bound, &n, &ei));
+      CHECK(ei.clipped == 0);
+      CHECK_OK(wf_decoder_decode(dec, buf, n, out, NULL));
+      CHECK(memcmp(out, wf_encoder_reconstruction(enc), sizeof(float) * nf) == 0);
+      for (size_t j = 0; j < nf; j++) {
+        float delta = (float)(((double)hi[j % 3] - lo[j % 3]) / 255.0);
+        double err = fabs((double)out[j] - frames[nf * k + j]);
+        if (err > 0.5 * delta + ldexp(fabs(frames[nf * k + j]) + 2.0 * 255.0 * delta, -22)) {
+          CHECK_MSG(0, "horse frame %u sample %zu: error %g, step %g", k, j, err, delta);
+          break;
+        }
+      }
+      for (unsigned i = 0; i < 3; i++) {
+        bits[i] += ei.mask_bits[i] + ei.value_bits[i];
+        coded[i] += ei.samples[i];
+      }
+    }
+    printf("horse-gallop 256 levels key_int %u: bits per coded sample %.2f %.2f %.2f\n", key,
+           bits[0] / coded[0], bits[1] / coded[1], bits[2] / coded[2]);
+    for (unsigned i = 0; i < 3; i++)
+      CHECK(bits[i] / coded[i] > 1.0 && bits[i] / coded[i] < 8.0);
+    free(buf);
+    free(out);
+    wf_encoder_free(enc);
+    wf_decoder_free(dec);
+  }
+  wf_scene_free(scene);
+  free(frames);
+}
+
 int main(void)
 {
   test_params();
@@ -687,5 +765,6 @@ int main(void)
   test_concealment(WF_CONCEAL_EXTRAPOLATE);
   test_truncation_and_hostile();
   test_bound_and_live_modes();
+  test_horse();
   return WFTEST_RESULT();
 }

@@ -30,3 +30,14 @@ endif
 
 subdir('tools')
 subdir('tests')
+
+# `meson devenv -C build` gives a shell where gst-inspect-1.0 and gst-launch-1.0
+# find the plugin of this build tree.
+devenv = environment()
+if gst_dep.found()
+  devenv.prepend('GST_PLUGIN_PATH', wf_gst_plugin_dir)
+  devenv.prepend('GST_PLUGIN_PATH_1_0', wf_gst_plugin_dir)
+  devenv.set('GST_REGISTRY_1_0', meson.project_build_root() / 'registry.bin')
+endif
+devenv.prepend('PATH', meson.project_build_root() / 'tools')
+meson.add_devenv(devenv)

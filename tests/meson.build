@@ -50,4 +50,10 @@ subdir('fuzz')
 # --- GStreamer element and pipeline tests
 if gst_dep.found()
   subdir('gst')
+  # The real scripts of pipelines/, headless, on short inputs.
+  foreach script : ['demo', 'render']
+    test('pipeline_' + script, find_program('test_pipelines.sh'), args : [script],
+      env : test_env, suite : 'pipelines', timeout : 300, is_parallel : false,
+      depends : [wfcodec])
+  endforeach
 endif

@@ -29,8 +29,11 @@
  *
  * Dropped buffers are not pushed. RTP depayloaders see the gap in the
  * sequence numbers; for other streams (coded frames) the next buffer that
- * passes gets the DISCONT flag when #GstGilbertLoss:mark-discont is set.
- * Buffers pass untouched (passthrough) otherwise.
+ * passes gets the DISCONT flag when #GstGilbertLoss:mark-discont is set (the
+ * default; GstBaseTransform does this for every buffer returned as
+ * GST_BASE_TRANSFORM_FLOW_DROPPED). With mark-discont=false the buffers are
+ * dropped before the base class sees them and nothing is marked. Buffers
+ * pass untouched (passthrough) otherwise.
  *
  * ## Example launch lines
  * |[
@@ -121,6 +124,8 @@ static void gst_gilbert_loss_get_property (GObject * object, guint prop_id,
     GValue * value, GParamSpec * pspec);
 static gboolean gst_gilbert_loss_start (GstBaseTransform * trans);
 static gboolean gst_gilbert_loss_stop (GstBaseTransform * trans);
+static GstFlowReturn gst_gilbert_loss_submit_input_buffer (GstBaseTransform *
+    trans, gboolean is_discont, GstBuffer * input);
 static GstFlowReturn gst_gilbert_loss_transform_ip (GstBaseTransform * trans,
     GstBuffer * buf);
 
@@ -217,6 +222,8 @@ gst_gilbert_loss_class_init (GstGilbertLossClass * klass)
 
   trans_class->start = GST_DEBUG_FUNCPTR (gst_gilbert_loss_start);
   trans_class->stop = GST_DEBUG_FUNCPTR (gst_gilbert_loss_stop);
+  trans_class->submit_input_buffer =
+      GST_DEBUG_FUNCPTR (gst_gilbert_loss_submit_input_buffer);
   trans_class->transform_ip = GST_DEBUG_FUNCPTR (gst_gilbert_loss_transform_ip);
   trans_class->transform_ip_on_passthrough = TRUE;
 
@@ -474,7 +481,7 @@ gst_gilbert_loss_start (GstBaseTransform * trans)
   GST_OBJECT_UNLOCK (self);
 
   self->in_burst = FALSE;
-  self->pending_discont = FALSE;
+  self->drop_queued = FALSE;
   self->pattern_pos = 0;
   self->pattern_end_warned = FALSE;
   gst_base_transform_set_passthrough (trans, TRUE);
@@ -568,11 +575,14 @@ gst_gilbert_loss_stop (GstBaseTransform * trans)
   return ok;
 }
 
+/* The model's (or the pattern's) decision for the next buffer, with the
+ * statistics and the recording. Returns GST_FLOW_ERROR when the pattern file
+ * cannot be written. */
 static GstFlowReturn
-gst_gilbert_loss_transform_ip (GstBaseTransform * trans, GstBuffer * buf)
+gilbert_loss_decide (GstGilbertLoss * self, gboolean * lost_out,
+    gboolean * mark_out)
 {
-  GstGilbertLoss *self = GST_GILBERT_LOSS (trans);
-  gboolean lost, mark;
+  gboolean lost;
   guint64 seen;
 
   GST_OBJECT_LOCK (self);
@@ -588,7 +598,7 @@ gst_gilbert_loss_transform_ip (GstBaseTransform * trans, GstBuffer * buf)
     self->model.loss_good = self->loss_good;
     self->model_changed = FALSE;
   }
-  mark = self->mark_discont;
+  *mark_out = self->mark_discont;
 
   if (self->pattern) {
     if (self->pattern_pos < self->pattern_len) {
@@ -616,33 +626,59 @@ gst_gilbert_loss_transform_ip (GstBaseTransform * trans, GstBuffer * buf)
   }
   GST_OBJECT_UNLOCK (self);
   self->in_burst = lost;
+  *lost_out = lost;
 
   if (self->record) {
     if (fputc (lost ? '1' : '0', self->record) == EOF ||
         ((seen + 1) % RECORD_LINE == 0 && fputc ('\n', self->record) == EOF))
       goto write_failed;
   }
-
-  if (lost) {
+  if (lost)
     GST_LOG_OBJECT (self, "dropping buffer %" G_GUINT64_FORMAT, seen);
-    if (mark && !self->pending_discont) {
-      /* the next buffer must be writable to carry the flag */
-      self->pending_discont = TRUE;
-      gst_base_transform_set_passthrough (trans, FALSE);
-    }
-    return GST_BASE_TRANSFORM_FLOW_DROPPED;
-  }
-
-  if (self->pending_discont) {
-    self->pending_discont = FALSE;
-    gst_base_transform_set_passthrough (trans, TRUE);
-    if (mark && gst_buffer_is_writable (buf))
-      GST_BUFFER_FLAG_SET (buf, GST_BUFFER_FLAG_DISCONT);
-  }
   return GST_FLOW_OK;
 
 write_failed:
   GST_ELEMENT_ERROR (self, RESOURCE, WRITE,
       ("Could not write the loss pattern file."), ("%s", g_strerror (errno)));
   return GST_FLOW_ERROR;
+}
+
+/* GstBaseTransform marks the buffer after a GST_BASE_TRANSFORM_FLOW_DROPPED
+ * DISCONT by itself (making it writable). So with mark-discont a lost buffer
+ * goes on to transform_ip, which returns FLOW_DROPPED; without it, the
+ * buffer is dropped here, before the base class sees it. */
+static GstFlowReturn
+gst_gilbert_loss_submit_input_buffer (GstBaseTransform * trans,
+    gboolean is_discont, GstBuffer * input)
+{
+  GstGilbertLoss *self = GST_GILBERT_LOSS (trans);
+  gboolean lost = FALSE, mark = TRUE;
+  GstFlowReturn ret = gilbert_loss_decide (self, &lost, &mark);
+
+  if (ret != GST_FLOW_OK) {
+    gst_buffer_unref (input);
+    return ret;
+  }
+  if (lost && !mark) {
+    gst_buffer_unref (input);
+    return GST_FLOW_OK;
+  }
+  self->drop_queued = lost;
+  ret = GST_BASE_TRANSFORM_CLASS (parent_class)->submit_input_buffer (trans,
+      is_discont, input);
+  if (ret != GST_FLOW_OK)
+    self->drop_queued = FALSE;  /* e.g. QoS dropped it already */
+  return ret;
+}
+
+static GstFlowReturn
+gst_gilbert_loss_transform_ip (GstBaseTransform * trans, GstBuffer * buf)
+{
+  GstGilbertLoss *self = GST_GILBERT_LOSS (trans);
+
+  if (self->drop_queued) {
+    self->drop_queued = FALSE;
+    return GST_BASE_TRANSFORM_FLOW_DROPPED;
+  }
+  return GST_FLOW_OK;
 }

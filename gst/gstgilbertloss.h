@@ -44,7 +44,7 @@ struct _GstGilbertLoss
   /* streaming state */
   WfGilbert model;
   gboolean in_burst;
-  gboolean pending_discont;
+  gboolean drop_queued;          /* transform_ip drops the queued buffer */
   guint8 *pattern;              /* replay: one entry per buffer */
   gsize pattern_len, pattern_pos;
   gboolean pattern_end_warned;

@@ -33,6 +33,7 @@ gst_tests_render = {
 
 # --- engineer "synth": gilbertloss
 gst_tests_synth = {
+  'gilbertloss' : files('test_gilbertloss.c'),
 }
 
 gst_test_deps = [gst_dep, gstcheck_dep, gstbase_dep, gstvideo_dep, gstrtp_dep,

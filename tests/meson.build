@@ -51,7 +51,7 @@ subdir('fuzz')
 if gst_dep.found()
   subdir('gst')
   # The real scripts of pipelines/, headless, on short inputs.
-  foreach script : ['demo', 'render']
+  foreach script : ['demo', 'render', 'equal']
     test('pipeline_' + script, find_program('test_pipelines.sh'), args : [script],
       env : test_env, suite : 'pipelines', timeout : 300, is_parallel : false,
       depends : [wfcodec])

@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
 # Runs the real scripts of pipelines/ headless on short inputs and checks what
-# they produce. Usage: test_pipelines.sh demo|render
+# they produce. Usage: test_pipelines.sh demo|render|equal
 set -u
 top="$WF_SOURCE_DIR"
 build="$WF_BUILD_DIR"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 export GST_REGISTRY="$tmp/registry.bin"
+export GST_PLUGIN_PATH="$build/gst"
 unset DISPLAY WAYLAND_DISPLAY
 fail=0
 check() { if ! eval "$1"; then echo "FAILED: $1"; fail=1; fi; }
@@ -38,6 +39,23 @@ case "${1:-}" in
     WF_BUILD_DIR="$build" "$top/pipelines/render-file.sh" -p "$tmp/f.png" -f 5 >>"$tmp/log" 2>&1
     check "[ -s '$tmp/f.png' ]"
     ;;
-  *) echo "usage: $0 demo|render"; exit 2 ;;
+  equal)
+    # The GStreamer round trip gives exactly the bytes and the PSNR that
+    # wfcodec bench reports for the same input and range mode.
+    json=$("$build/tools/wfcodec" bench --range-mode adaptive --frames 120 --runs 1 --json)
+    bytes=$(echo "$json" | sed -n 's/.*"bytes": \([0-9]*\).*/\1/p')
+    psnr=$(echo "$json" | sed -n 's/.*"psnr_db": \([0-9.]*\).*/\1/p')
+    gst-launch-1.0 -m wftestsrc num-buffers=120 ! tee name=t ! queue ! c.sink_ref \
+      t. ! queue ! wfenc ! tee name=e ! queue ! wfdec ! c.sink \
+      wfcompare name=c post-messages=false ! fakesink \
+      e. ! queue ! filesink location="$tmp/coded.bin" >"$tmp/log" 2>&1
+    check "[ $? -eq 0 ]"
+    gpsnr=$(sed -n 's/.*mean-psnr=(double)\([0-9.]*\).*/\1/p' "$tmp/log" | head -1)
+    gbytes=$(stat -c %s "$tmp/coded.bin")
+    echo "wfcodec bench: $bytes bytes, PSNR $psnr dB; gst-launch: $gbytes bytes, PSNR $gpsnr dB"
+    check "[ -n '$bytes' ] && [ '$bytes' = '$gbytes' ]"
+    check "[ -n '$gpsnr' ] && awk 'BEGIN { d = $psnr - $gpsnr; exit !(d < 1e-3 && d > -1e-3) }'"
+    ;;
+  *) echo "usage: $0 demo|render|equal"; exit 2 ;;
 esac
 exit $fail

@@ -58,7 +58,7 @@ static void usage(FILE *f)
       "  (default)             the built-in talking head, 764 frames at 30 Hz\n"
       "  --pattern NAME        talking-head | cloth | sphere\n"
       "  --size N              approximate vertex count of cloth and sphere\n"
-      "  --seed N              seed of the synthetic motion (default 1)\n"
+      "  --seed N              seed of the synthetic motion (default 0, as wftestsrc)\n"
       "  --mesh FILE           reference mesh (OBJ, OFF, PLY, STL, OM)\n"
       "  --animation FILE      PC2, MDD, or a per-frame pattern like frames/%%04d.obj\n"
       "  --frames N            use only the first N frames\n"
@@ -87,7 +87,7 @@ static int parse_args(int argc, char **argv, Options *o)
 {
   memset(o, 0, sizeof *o);
   wf_encoder_params_default(&o->params);
-  o->seed = 1;
+  o->seed = 0;
   o->runs = 5;
   if (argc < 2)
     return 0;

@@ -8,6 +8,7 @@ wfcore_sources = files(
   'container.c',
   'synth.c',
   'gilbert.c',
+  'rtppayload.c',
 )
 
 wfcore_inc = include_directories('.')

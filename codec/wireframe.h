@@ -386,6 +386,156 @@ int wf_gilbert_next(WfGilbert *g);
 int wf_gilbert_cumulative(uint8_t *pattern, size_t n, double target_rate,
                           double burst_length, uint64_t seed, size_t *lost);
 
+/* ------------------------------------------------------- RTP payload format */
+
+/* Byte-level packing and parsing of the RTP payload format of
+ * docs/rtp-payload.md, without the RTP fixed header (the elements add it).
+ * Everything here treats its input as untrusted: every length, count and
+ * index is checked, and a packet that is not exactly what its header says is
+ * WF_ERR_CORRUPT. */
+#define WF_RTP_ENCODING_NAME "X-WIREFRAME"
+#define WF_RTP_CLOCK_RATE 90000u
+#define WF_RTP_VERSION 1u
+/* Largest frame or config a receiver reassembles, and most pieces of one. */
+#define WF_RTP_MAX_UNIT (1u << 25)
+#define WF_RTP_MAX_PIECES 65535u
+/* Bytes before the data of each packet type, and per empty-run entry. */
+#define WF_RTP_FRAME_HEADER 4u
+#define WF_RTP_FRAGMENT_HEADER 12u
+#define WF_RTP_SLICE_HEADER 16u
+#define WF_RTP_RUN_HEADER 6u
+#define WF_RTP_RUN_ENTRY_HEADER 6u
+#define WF_RTP_CONFIG_HEADER 16u
+/* Fixed part of a config record, before the model. */
+#define WF_RTP_CONFIG_RECORD_HEADER 16u
+
+typedef enum WfRtpType {
+  WF_RTP_FRAME = 0,     /* one whole coded frame */
+  WF_RTP_FRAGMENT = 1,  /* a byte range of a frame: useless alone */
+  WF_RTP_SLICE = 2,     /* an independently decodable vertex range (reserved:
+                           the frame coder cannot produce slices yet) */
+  WF_RTP_EMPTY_RUN = 3, /* a group of consecutive empty frames */
+  WF_RTP_CONFIG = 4     /* a piece of the config record (the scene model) */
+} WfRtpType;
+
+/* A parsed payload header. Fields a type does not carry are 0. */
+typedef struct WfRtpHeader {
+  WfRtpType type;
+  unsigned key;          /* K: the frame is an I-frame (FRAME, FRAGMENT, SLICE) */
+  uint8_t config_tag;    /* low 8 bits of the model's wf_scene_checksum */
+  uint16_t number;       /* frame number (first of the run for EMPTY_RUN) */
+  uint16_t index, count; /* piece index and count (FRAGMENT, SLICE, CONFIG);
+                            EMPTY_RUN: count = frames in the packet */
+  uint32_t total;        /* FRAGMENT, CONFIG: size of the whole unit */
+  uint32_t crc;          /* CONFIG: wf_scene_checksum of the model */
+  uint32_t first_vertex; /* SLICE: first vertex covered */
+  uint32_t num_vertices; /* SLICE: vertices covered */
+} WfRtpHeader;
+
+/* Bytes of the header of a packet type (0 for an unknown type). */
+size_t wf_rtp_header_size(WfRtpType type);
+
+/* Writes the header of h (fields checked as the parser does, except the
+ * payload length) into out. WF_ERR_BAD_ARG on an inconsistent header,
+ * WF_ERR_BUFFER_TOO_SMALL when capacity is short. */
+int wf_rtp_header_write(const WfRtpHeader *h, uint8_t *out, size_t capacity,
+                        size_t *written);
+
+/* Parses and validates a whole RTP payload: version, type, reserved bits,
+ * counts and indices, and that the bytes after the header are exactly what
+ * the header announces (FRAGMENT and CONFIG: the piece length given by
+ * wf_rtp_piece_range; EMPTY_RUN: count well-formed entries and nothing
+ * after; FRAME and SLICE: at least one byte). *header_size gets where the
+ * data starts. WF_ERR_VERSION for another version, else WF_ERR_CORRUPT. */
+int wf_rtp_header_parse(const uint8_t *payload, size_t size, WfRtpHeader *h,
+                        size_t *header_size);
+
+/* Splitting a unit (frame or config) of total bytes into pieces of at most
+ * max_piece bytes: count = ceil(total / max_piece) pieces; pieces 0..count-2
+ * have ceil(total / count) bytes, the last one the rest (never empty).
+ * WF_ERR_BAD_ARG when total is 0 or above WF_RTP_MAX_UNIT, max_piece is 0,
+ * or more than WF_RTP_MAX_PIECES pieces would be needed. */
+int wf_rtp_piece_count(size_t total, size_t max_piece, uint32_t *count);
+/* Offset and length of piece index of count for a unit of total bytes.
+ * WF_ERR_CORRUPT when the triple is impossible (index >= count, a piece
+ * would be empty, total above WF_RTP_MAX_UNIT). */
+int wf_rtp_piece_range(uint32_t total, uint32_t count, uint32_t index,
+                       uint32_t *offset, uint32_t *length);
+
+/* EMPTY_RUN entries: u32 timestamp offset (90 kHz ticks after the packet's
+ * RTP timestamp, 0 for the first, strictly increasing), u16 length, frame.
+ * wf_rtp_run_entry_write appends one at out; wf_rtp_run_entry_next reads
+ * the entry at *pos of a payload already checked by wf_rtp_header_parse and
+ * advances *pos (WF_ERR_CORRUPT past the end). */
+int wf_rtp_run_entry_write(uint32_t ts_offset, const uint8_t *frame,
+                           size_t frame_size, uint8_t *out, size_t capacity,
+                           size_t *written);
+int wf_rtp_run_entry_next(const uint8_t *payload, size_t size, size_t *pos,
+                          uint32_t *ts_offset, const uint8_t **frame,
+                          size_t *frame_size);
+
+/* The config record: what a receiver needs besides the frames. */
+typedef struct WfRtpConfig {
+  WfProfile profile;
+  WfRangeMode range_mode;
+  uint32_t levels;
+  uint32_t fps_n, fps_d; /* frame rate, both > 0 and <= INT32_MAX */
+} WfRtpConfig;
+
+/* Exact size of the record for a scene, and the writer (model serialised
+ * with wf_scene_serialize after the fixed part). */
+size_t wf_rtp_config_size(const WfScene *scene);
+int wf_rtp_config_write(const WfScene *scene, const WfRtpConfig *cfg,
+                        uint8_t *out, size_t capacity, size_t *written);
+/* Parses a record; on success *scene owns a new scene. WF_ERR_CORRUPT,
+ * WF_ERR_VERSION, WF_ERR_NOMEM; nothing leaks on failure. */
+int wf_rtp_config_parse(const uint8_t *data, size_t size, WfRtpConfig *cfg,
+                        WfScene **scene);
+
+/* Reassembly of one FRAGMENT or CONFIG unit at a time. Allocated once; the
+ * buffer grows (up to max_size) only when a unit larger than any before
+ * arrives. */
+typedef struct WfRtpAssembler WfRtpAssembler;
+
+/* What the assembler knew of a unit it dropped. */
+typedef struct WfRtpUnit {
+  uint32_t unit_id;
+  WfRtpHeader header;  /* of the unit's first packet (index aside) */
+  uint32_t received;   /* pieces that arrived */
+} WfRtpUnit;
+
+typedef enum WfRtpAddResult {
+  WF_RTP_INCOMPLETE = 0, /* stored; the unit still misses pieces */
+  WF_RTP_COMPLETE = 1,   /* the unit is whole: wf_rtp_assembler_data */
+  WF_RTP_DUPLICATE = 2   /* this piece (or the completed unit) was seen */
+} WfRtpAddResult;
+
+/* max_size <= WF_RTP_MAX_UNIT. NULL with *status set on failure. */
+WfRtpAssembler *wf_rtp_assembler_new(uint32_t max_size, int *status);
+void wf_rtp_assembler_free(WfRtpAssembler *a);
+/* Forgets the unit in progress and the last completed one. */
+void wf_rtp_assembler_reset(WfRtpAssembler *a);
+
+/* Adds one parsed FRAGMENT or CONFIG packet (data: the bytes after the
+ * header). unit_id tells units apart (the RTP timestamp). A packet of
+ * another unit than the one in progress drops that one first: *dropped (may
+ * be NULL) then describes it and *has_dropped is set to 1. Returns a
+ * WfRtpAddResult, or WF_ERR_CORRUPT for a packet that contradicts the unit
+ * of its id (other type, count, total, key, tag or crc), WF_ERR_BAD_ARG,
+ * WF_ERR_BUFFER_TOO_SMALL (total above max_size), WF_ERR_NOMEM; on error
+ * the unit in progress is kept. */
+int wf_rtp_assembler_add(WfRtpAssembler *a, uint32_t unit_id,
+                         const WfRtpHeader *h, const uint8_t *data,
+                         size_t size, WfRtpUnit *dropped, int *has_dropped);
+/* Drops the unit in progress; returns 1 and describes it in *unit (may be
+ * NULL) if there was one, else 0. */
+int wf_rtp_assembler_drop(WfRtpAssembler *a, WfRtpUnit *unit);
+/* 1 and *unit when a unit is in progress, else 0. */
+int wf_rtp_assembler_pending(const WfRtpAssembler *a, WfRtpUnit *unit);
+/* The unit completed by the last add (valid until the next add or reset),
+ * or NULL. */
+const uint8_t *wf_rtp_assembler_data(const WfRtpAssembler *a, size_t *size);
+
 #ifdef __cplusplus
 }
 #endif

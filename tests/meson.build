@@ -26,7 +26,12 @@ synth_tests = {
   'synth' : files('test_synth.c'),
 }
 
-foreach name, src : core_tests + synth_tests
+# --- RTP payload format (codec/rtppayload.c)
+rtp_tests = {
+  'rtppayload' : files('test_rtppayload.c'),
+}
+
+foreach name, src : core_tests + synth_tests + rtp_tests
   exe = executable('test_' + name, src, dependencies : wfcore_dep)
   test(name, exe, env : test_env, suite : 'core', timeout : 300)
 endforeach

@@ -1,0 +1,410 @@
+/* The RTP payload format core (codec/rtppayload.c): header round trips,
+ * piece geometry, empty-run entries, the config record, reassembly in any
+ * order with duplicates, every truncated prefix, hostile headers and random
+ * garbage. */
+#include "wireframe.h"
+#include "wftest.h"
+
+#include <string.h>
+
+static uint64_t rng_state = 0x9e3779b97f4a7c15ull;
+
+static uint32_t rnd(void)
+{
+  /* splitmix64: deterministic, printed seeds are not needed */
+  uint64_t z = (rng_state += 0x9e3779b97f4a7c15ull);
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+  return (uint32_t)((z ^ (z >> 31)) >> 16);
+}
+
+static WfScene *small_scene(void)
+{
+  WfScene *s = wf_scene_new();
+  const float pos[] = {0, 0, 0, 1, 0, 0, 0, 1, 0, 1, 1, 0};
+  const uint32_t idx[] = {0, 1, 2, 1, 3, 2};
+  CHECK_OK(wf_scene_add_node(s, "quad", 4, pos, 2, NULL, idx));
+  return s;
+}
+
+/* Builds a full packet: header, then data bytes. */
+static size_t packet(const WfRtpHeader *h, const uint8_t *data, size_t n,
+                     uint8_t *out, size_t cap)
+{
+  size_t w = 0;
+  CHECK_OK(wf_rtp_header_write(h, out, cap, &w));
+  memcpy(out + w, data, n);
+  return w + n;
+}
+
+static void test_headers(void)
+{
+  uint8_t buf[256], data[64];
+  for (unsigned i = 0; i < sizeof(data); i++)
+    data[i] = (uint8_t)(i * 7 + 1);
+
+  WfRtpHeader hs[5];
+  memset(hs, 0, sizeof(hs));
+  hs[0].type = WF_RTP_FRAME; hs[0].key = 1; hs[0].config_tag = 0xab; hs[0].number = 65535;
+  hs[1].type = WF_RTP_FRAGMENT; hs[1].config_tag = 3; hs[1].number = 7;
+  hs[1].index = 2; hs[1].count = 3; hs[1].total = 70; /* pieces 24, 24, 22 */
+  hs[2].type = WF_RTP_SLICE; hs[2].key = 1; hs[2].number = 9; hs[2].index = 1;
+  hs[2].count = 4; hs[2].first_vertex = 100; hs[2].num_vertices = 50;
+  hs[3].type = WF_RTP_EMPTY_RUN; hs[3].number = 12; hs[3].count = 1;
+  hs[4].type = WF_RTP_CONFIG; hs[4].crc = 0xdeadbe01u; hs[4].config_tag = 0x01;
+  hs[4].index = 0; hs[4].count = 1; hs[4].total = 20;
+  const size_t dlen[5] = {10, 22, 5, 0, 20};
+
+  for (unsigned t = 0; t < 5; t++) {
+    size_t n;
+    if (hs[t].type == WF_RTP_EMPTY_RUN) {
+      size_t w = 0, e = 0;
+      CHECK_OK(wf_rtp_header_write(&hs[t], buf, sizeof(buf), &w));
+      CHECK_OK(wf_rtp_run_entry_write(0, data, 6, buf + w, sizeof(buf) - w, &e));
+      n = w + e;
+    } else {
+      n = packet(&hs[t], data, dlen[t], buf, sizeof(buf));
+    }
+    WfRtpHeader p;
+    size_t hsize = 0;
+    CHECK_MSG(wf_rtp_header_parse(buf, n, &p, &hsize) == WF_OK, "type %u", t);
+    CHECK(hsize == wf_rtp_header_size(hs[t].type));
+    CHECK(memcmp(&p, &hs[t], sizeof(p)) == 0);
+    /* every truncated prefix is rejected (FRAME and SLICE data have no
+     * length of their own: the frame decoder checks it) */
+    const int open_ended = hs[t].type == WF_RTP_FRAME || hs[t].type == WF_RTP_SLICE;
+    for (size_t k = 0; k < (open_ended ? hsize + 1 : n); k++)
+      CHECK_MSG(wf_rtp_header_parse(buf, k, &p, NULL) != WF_OK, "type %u prefix %zu", t, k);
+    /* trailing bytes: exact-length types reject them */
+    if (!open_ended) {
+      buf[n] = 0;
+      CHECK_MSG(wf_rtp_header_parse(buf, n + 1, &p, NULL) != WF_OK, "type %u trailing", t);
+    }
+    /* every single bit flip: no crash, and a flipped version or reserved
+     * bit is always rejected */
+    for (size_t bit = 0; bit < 8 * n; bit++) {
+      buf[bit / 8] ^= (uint8_t)(1u << (bit % 8));
+      int st = wf_rtp_header_parse(buf, n, &p, NULL);
+      if (bit < 2 || (bit >= 6 && bit < 8))
+        CHECK_MSG(st != WF_OK, "type %u bit %zu", t, bit);
+      buf[bit / 8] ^= (uint8_t)(1u << (bit % 8));
+    }
+  }
+
+  /* version 2 is another version, not corrupt */
+  uint8_t v2[8] = {0x80, 0, 0, 0, 1};
+  WfRtpHeader p;
+  CHECK(wf_rtp_header_parse(v2, 5, &p, NULL) == WF_ERR_VERSION);
+  /* unknown types 5..7 */
+  for (unsigned t = 5; t < 8; t++) {
+    uint8_t b[8] = {(uint8_t)(0x40 | (t << 3)), 0, 0, 0, 1, 1, 1, 1};
+    CHECK(wf_rtp_header_parse(b, 8, &p, NULL) == WF_ERR_CORRUPT);
+  }
+  /* writer refuses inconsistent headers */
+  WfRtpHeader bad = hs[4];
+  bad.config_tag = 0x02; /* != crc & 0xff */
+  CHECK(wf_rtp_header_write(&bad, buf, sizeof(buf), NULL) == WF_ERR_BAD_ARG);
+  bad = hs[1];
+  bad.count = 1; /* a one-piece fragment is a FRAME */
+  CHECK(wf_rtp_header_write(&bad, buf, sizeof(buf), NULL) == WF_ERR_BAD_ARG);
+  bad = hs[3];
+  bad.key = 1;
+  CHECK(wf_rtp_header_write(&bad, buf, sizeof(buf), NULL) == WF_ERR_BAD_ARG);
+  CHECK(wf_rtp_header_write(&hs[4], buf, 15, NULL) == WF_ERR_BUFFER_TOO_SMALL);
+  /* a fragment whose data length disagrees with its geometry */
+  size_t n = packet(&hs[1], data, 23, buf, sizeof(buf));
+  CHECK(wf_rtp_header_parse(buf, n, &p, NULL) == WF_ERR_CORRUPT);
+}
+
+static void test_pieces(void)
+{
+  for (uint32_t total = 1; total <= 1500; total += (total < 200 ? 1 : 37)) {
+    for (uint32_t max = 1; max <= 64; max++) {
+      uint32_t count = 0;
+      if (wf_rtp_piece_count(total, max, &count) != WF_OK) {
+        CHECK_MSG(total / max > WF_RTP_MAX_PIECES, "total %u max %u", total, max);
+        continue;
+      }
+      CHECK(count == (total + max - 1) / max);
+      uint32_t expect = 0;
+      for (uint32_t i = 0; i < count; i++) {
+        uint32_t off = 0, len = 0;
+        CHECK_MSG(wf_rtp_piece_range(total, count, i, &off, &len) == WF_OK,
+                  "total %u count %u index %u", total, count, i);
+        CHECK(off == expect && len >= 1 && len <= max);
+        expect = off + len;
+      }
+      CHECK_MSG(expect == total, "total %u max %u", total, max);
+    }
+  }
+  uint32_t c;
+  CHECK(wf_rtp_piece_count(0, 10, &c) == WF_ERR_BAD_ARG);
+  CHECK(wf_rtp_piece_count(10, 0, &c) == WF_ERR_BAD_ARG);
+  CHECK(wf_rtp_piece_count(WF_RTP_MAX_UNIT + 1u, 1400, &c) == WF_ERR_BAD_ARG);
+  CHECK(wf_rtp_piece_count(WF_RTP_MAX_PIECES + 1u, 1, &c) == WF_ERR_BAD_ARG);
+  /* impossible triples: an empty last piece, index out of range */
+  CHECK(wf_rtp_piece_range(5, 4, 0, NULL, NULL) == WF_ERR_CORRUPT);
+  CHECK(wf_rtp_piece_range(10, 3, 3, NULL, NULL) == WF_ERR_CORRUPT);
+  CHECK(wf_rtp_piece_range(0, 1, 0, NULL, NULL) == WF_ERR_CORRUPT);
+  CHECK(wf_rtp_piece_range(10, 11, 0, NULL, NULL) == WF_ERR_CORRUPT);
+}
+
+static void test_runs(void)
+{
+  uint8_t buf[256], frames[3][6];
+  WfRtpHeader h;
+  memset(&h, 0, sizeof(h));
+  h.type = WF_RTP_EMPTY_RUN;
+  h.number = 40;
+  h.count = 3;
+  size_t n = 0, w;
+  CHECK_OK(wf_rtp_header_write(&h, buf, sizeof(buf), &n));
+  for (unsigned i = 0; i < 3; i++) {
+    memset(frames[i], (int)(0x10 + i), 6);
+    CHECK_OK(wf_rtp_run_entry_write(3000u * i, frames[i], 6, buf + n, sizeof(buf) - n, &w));
+    n += w;
+  }
+  WfRtpHeader p;
+  size_t pos = 0;
+  CHECK_OK(wf_rtp_header_parse(buf, n, &p, &pos));
+  CHECK(p.count == 3 && p.number == 40);
+  for (unsigned i = 0; i < 3; i++) {
+    uint32_t ts;
+    const uint8_t *f;
+    size_t len;
+    CHECK_OK(wf_rtp_run_entry_next(buf, n, &pos, &ts, &f, &len));
+    CHECK(ts == 3000u * i && len == 6 && memcmp(f, frames[i], 6) == 0);
+  }
+  CHECK(pos == n);
+  uint32_t ts;
+  const uint8_t *f;
+  size_t len;
+  CHECK(wf_rtp_run_entry_next(buf, n, &pos, &ts, &f, &len) == WF_ERR_CORRUPT);
+  for (size_t k = 0; k < n; k++)
+    CHECK_MSG(wf_rtp_header_parse(buf, k, &p, NULL) != WF_OK, "run prefix %zu", k);
+  /* a count that disagrees with the entries, a non-increasing offset */
+  buf[5] = 2;
+  CHECK(wf_rtp_header_parse(buf, n, &p, NULL) == WF_ERR_CORRUPT);
+  buf[5] = 3;
+  buf[WF_RTP_RUN_HEADER + 12 + 2] = 0; /* second offset 3000 -> 0x0000 low bytes */
+  buf[WF_RTP_RUN_HEADER + 12 + 3] = 0;
+  CHECK(wf_rtp_header_parse(buf, n, &p, NULL) == WF_ERR_CORRUPT);
+  CHECK(wf_rtp_run_entry_write(0, frames[0], 0, buf, sizeof(buf), &w) == WF_ERR_BAD_ARG);
+  CHECK(wf_rtp_run_entry_write(0, frames[0], 6, buf, 11, &w) == WF_ERR_BUFFER_TOO_SMALL);
+}
+
+static void test_config(void)
+{
+  WfScene *s = small_scene();
+  WfRtpConfig cfg = {WF_PROFILE_PAPER, WF_RANGE_ADAPTIVE, 256, 30000, 1001};
+  const size_t n = wf_rtp_config_size(s);
+  CHECK(n == WF_RTP_CONFIG_RECORD_HEADER + wf_scene_serialized_size(s));
+  uint8_t *rec = malloc(n + 1);
+  size_t w = 0;
+  CHECK(wf_rtp_config_write(s, &cfg, rec, n - 1, &w) == WF_ERR_BUFFER_TOO_SMALL);
+  CHECK_OK(wf_rtp_config_write(s, &cfg, rec, n, &w));
+  CHECK(w == n);
+  WfRtpConfig out;
+  WfScene *back = NULL;
+  CHECK_OK(wf_rtp_config_parse(rec, n, &out, &back));
+  CHECK(back && wf_scene_checksum(back) == wf_scene_checksum(s));
+  CHECK(out.fps_n == 30000 && out.fps_d == 1001 && out.levels == 256 &&
+        out.range_mode == WF_RANGE_ADAPTIVE && out.profile == WF_PROFILE_PAPER);
+  wf_scene_free(back);
+  for (size_t k = 0; k < n; k++) {
+    back = (WfScene *)1;
+    CHECK_MSG(wf_rtp_config_parse(rec, k, &out, &back) != WF_OK && back == NULL,
+              "config prefix %zu", k);
+  }
+  rec[n] = 0;
+  CHECK(wf_rtp_config_parse(rec, n + 1, &out, &back) != WF_OK);
+  rec[0] = 2;
+  CHECK(wf_rtp_config_parse(rec, n, &out, &back) == WF_ERR_VERSION);
+  rec[0] = 1;
+  rec[11] = 0; rec[10] = 0; rec[9] = 0; rec[8] = 0; /* fps_n = 0 */
+  CHECK(wf_rtp_config_parse(rec, n, &out, &back) == WF_ERR_CORRUPT);
+  cfg.fps_d = 0;
+  CHECK(wf_rtp_config_write(s, &cfg, rec, n, &w) == WF_ERR_BAD_ARG);
+  free(rec);
+  wf_scene_free(s);
+}
+
+/* Splits a unit into packets (header + piece) in a flat array. */
+typedef struct Pkt {
+  uint8_t data[64];
+  size_t size;
+} Pkt;
+
+static uint32_t split(WfRtpType type, const uint8_t *unit, uint32_t total,
+                      uint32_t max_piece, Pkt *pkts, WfRtpHeader *base)
+{
+  uint32_t count = 0;
+  CHECK_OK(wf_rtp_piece_count(total, max_piece, &count));
+  for (uint32_t i = 0; i < count; i++) {
+    uint32_t off, len;
+    CHECK_OK(wf_rtp_piece_range(total, count, i, &off, &len));
+    WfRtpHeader h = *base;
+    h.type = type;
+    h.index = (uint16_t)i;
+    h.count = (uint16_t)count;
+    h.total = total;
+    pkts[i].size = packet(&h, unit + off, len, pkts[i].data, sizeof(pkts[i].data));
+  }
+  return count;
+}
+
+static int add_pkt(WfRtpAssembler *a, uint32_t id, const Pkt *p, WfRtpUnit *dropped,
+                   int *has_dropped)
+{
+  WfRtpHeader h;
+  size_t hs;
+  int st = wf_rtp_header_parse(p->data, p->size, &h, &hs);
+  if (st)
+    return st;
+  return wf_rtp_assembler_add(a, id, &h, p->data + hs, p->size - hs, dropped, has_dropped);
+}
+
+static void test_assembler(void)
+{
+  uint8_t unit[500];
+  for (unsigned i = 0; i < sizeof(unit); i++)
+    unit[i] = (uint8_t)(rnd() & 0xff);
+  Pkt pkts[64];
+  WfRtpHeader base;
+  memset(&base, 0, sizeof(base));
+  base.number = 77;
+  base.key = 1;
+  base.config_tag = 5;
+  const uint32_t n = split(WF_RTP_FRAGMENT, unit, 500, 40, pkts, &base);
+  CHECK(n == 13);
+
+  int st;
+  WfRtpAssembler *a = wf_rtp_assembler_new(1000, &st);
+  CHECK(a && st == WF_OK);
+  for (unsigned order = 0; order < 20; order++) {
+    /* order 0: in order; 1: reversed; others: shuffled with duplicates */
+    uint32_t perm[64];
+    for (uint32_t i = 0; i < n; i++)
+      perm[i] = order == 1 ? n - 1 - i : i;
+    if (order >= 2)
+      for (uint32_t i = n - 1; i > 0; i--) {
+        uint32_t j = rnd() % (i + 1), t = perm[i];
+        perm[i] = perm[j];
+        perm[j] = t;
+      }
+    int complete = 0, dups = 0;
+    const uint32_t id = 1000u + order;
+    for (uint32_t k = 0; k < n; k++) {
+      int hd = 1;
+      int r = add_pkt(a, id, &pkts[perm[k]], NULL, &hd);
+      CHECK(hd == 0);
+      CHECK(r == (k + 1 == n ? WF_RTP_COMPLETE : WF_RTP_INCOMPLETE));
+      if (r == WF_RTP_COMPLETE) {
+        size_t size = 0;
+        const uint8_t *d = wf_rtp_assembler_data(a, &size);
+        CHECK(d && size == 500 && memcmp(d, unit, 500) == 0);
+        complete++;
+      }
+      if (order >= 2 && k + 1 < n && (rnd() & 3) == 0) {
+        CHECK(add_pkt(a, id, &pkts[perm[k]], NULL, NULL) == WF_RTP_DUPLICATE);
+        dups++;
+      }
+    }
+    CHECK(complete == 1);
+    /* a late duplicate of the completed unit */
+    CHECK(add_pkt(a, id, &pkts[0], NULL, NULL) == WF_RTP_DUPLICATE);
+    CHECK(wf_rtp_assembler_data(a, NULL) == NULL);
+    CHECK(!wf_rtp_assembler_pending(a, NULL));
+  }
+
+  /* a unit with a piece lost is dropped by the next unit */
+  for (uint32_t k = 0; k < n; k++)
+    if (k != 4)
+      CHECK(add_pkt(a, 1, &pkts[k], NULL, NULL) == WF_RTP_INCOMPLETE);
+  WfRtpUnit u;
+  CHECK(wf_rtp_assembler_pending(a, &u) && u.received == n - 1 && u.unit_id == 1);
+  int hd = 0;
+  CHECK(add_pkt(a, 2, &pkts[0], &u, &hd) == WF_RTP_INCOMPLETE);
+  CHECK(hd == 1 && u.unit_id == 1 && u.received == n - 1 && u.header.number == 77 &&
+        u.header.count == n && u.header.key == 1);
+  /* a packet contradicting its unit is refused and the unit kept */
+  WfRtpHeader other = base;
+  other.number = 78;
+  Pkt alt[64];
+  split(WF_RTP_FRAGMENT, unit, 500, 40, alt, &other);
+  CHECK(add_pkt(a, 2, &alt[1], NULL, NULL) == WF_ERR_CORRUPT);
+  CHECK(wf_rtp_assembler_pending(a, &u) && u.received == 1 && u.unit_id == 2);
+  CHECK(wf_rtp_assembler_drop(a, &u) == 1 && u.unit_id == 2);
+  CHECK(wf_rtp_assembler_drop(a, &u) == 0);
+  /* a unit larger than the assembler accepts */
+  WfRtpAssembler *small = wf_rtp_assembler_new(100, &st);
+  CHECK(add_pkt(small, 9, &pkts[0], NULL, NULL) == WF_ERR_BUFFER_TOO_SMALL);
+  CHECK(!wf_rtp_assembler_pending(small, NULL));
+  wf_rtp_assembler_free(small);
+  CHECK(wf_rtp_assembler_new(0, &st) == NULL && st == WF_ERR_BAD_ARG);
+  CHECK(wf_rtp_assembler_new(WF_RTP_MAX_UNIT + 1u, &st) == NULL && st == WF_ERR_BAD_ARG);
+
+  /* config pieces carry their crc; a repeat with another id completes again */
+  WfRtpHeader cb;
+  memset(&cb, 0, sizeof(cb));
+  cb.crc = 0x12345678u;
+  cb.config_tag = 0x78;
+  const uint32_t cn = split(WF_RTP_CONFIG, unit, 300, 48, pkts, &cb);
+  for (unsigned rep = 0; rep < 2; rep++)
+    for (uint32_t k = 0; k < cn; k++)
+      CHECK(add_pkt(a, 500u + rep, &pkts[k], NULL, NULL) ==
+            (k + 1 == cn ? WF_RTP_COMPLETE : WF_RTP_INCOMPLETE));
+  wf_rtp_assembler_reset(a);
+  CHECK(!wf_rtp_assembler_pending(a, NULL) && !wf_rtp_assembler_data(a, NULL));
+  wf_rtp_assembler_free(a);
+  wf_rtp_assembler_free(NULL);
+}
+
+/* Random bytes and mutated valid packets through parser and assembler. */
+static void test_garbage(void)
+{
+  int st;
+  WfRtpAssembler *a = wf_rtp_assembler_new(1u << 16, &st);
+  uint8_t buf[80];
+  unsigned parsed = 0;
+  for (unsigned iter = 0; iter < 200000; iter++) {
+    const size_t n = rnd() % sizeof(buf);
+    for (size_t i = 0; i < n; i++)
+      buf[i] = (uint8_t)rnd();
+    if (n > 0 && (iter & 1))
+      buf[0] = (uint8_t)(0x40 | (buf[0] & 0x3c)); /* valid version, reserved 0 */
+    WfRtpHeader h;
+    size_t hs = 0;
+    if (wf_rtp_header_parse(buf, n, &h, &hs) != WF_OK)
+      continue;
+    parsed++;
+    CHECK(hs <= n);
+    if (h.type == WF_RTP_FRAGMENT || h.type == WF_RTP_CONFIG) {
+      int r = wf_rtp_assembler_add(a, rnd() & 3, &h, buf + hs, n - hs, NULL, NULL);
+      CHECK(r == WF_RTP_INCOMPLETE || r == WF_RTP_COMPLETE || r == WF_RTP_DUPLICATE ||
+            r == WF_ERR_CORRUPT || r == WF_ERR_BUFFER_TOO_SMALL);
+    } else if (h.type == WF_RTP_EMPTY_RUN) {
+      size_t pos = hs;
+      for (unsigned i = 0; i < h.count; i++) {
+        uint32_t ts;
+        const uint8_t *f;
+        size_t len;
+        CHECK(wf_rtp_run_entry_next(buf, n, &pos, &ts, &f, &len) == WF_OK);
+      }
+      CHECK(pos == n);
+    }
+  }
+  CHECK(parsed > 1000);
+  wf_rtp_assembler_free(a);
+}
+
+int main(void)
+{
+  test_headers();
+  test_pieces();
+  test_runs();
+  test_config();
+  test_assembler();
+  test_garbage();
+  return WFTEST_RESULT();
+}

@@ -15,6 +15,7 @@ wf_gst_sources = files(
   'gstwfsrc.c',
   'gstwfsink.c',
   'gstwfcompare.c',
+  'gstrtpwfpay.c', 'gstrtpwfdepay.c',
   'gstgilbertloss.c',
 )
 

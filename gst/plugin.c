@@ -13,6 +13,8 @@
 #include "gstwfsrc.h"
 #include "gstwfsink.h"
 #include "gstwfcompare.h"
+#include "gstrtpwfpay.h"
+#include "gstrtpwfdepay.h"
 #include "gstgilbertloss.h"
 
 static gboolean
@@ -28,6 +30,8 @@ plugin_init (GstPlugin * plugin)
   ret &= GST_ELEMENT_REGISTER (wfsrc, plugin);
   ret &= GST_ELEMENT_REGISTER (wfsink, plugin);
   ret &= GST_ELEMENT_REGISTER (wfcompare, plugin);
+  ret &= GST_ELEMENT_REGISTER (rtpwfpay, plugin);
+  ret &= GST_ELEMENT_REGISTER (rtpwfdepay, plugin);
   ret &= GST_ELEMENT_REGISTER (gilbertloss, plugin);
 
   return ret;

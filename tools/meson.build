@@ -2,3 +2,15 @@
 wfcodec = executable('wfcodec', 'wfcodec.c',
   dependencies : [wfcore_dep, wfmeshio_dep, libm],
   install : true)
+
+# The paper's loss experiments (Figure 5, Table 2) at the codec level.
+wfloss = executable('wfloss', 'wfloss.c',
+  dependencies : [wfcore_dep, wfmeshio_dep, libm, dependency('threads')],
+  install : true)
+
+# --- engineer "net": network experiments (RTP sessions in one process)
+if gst_dep.found()
+  wfnetlab = executable('wfnetlab', 'wfnetlab.c',
+    dependencies : [wfcore_dep, gst_dep, gstrtp_dep, libm],
+    install : true)
+endif

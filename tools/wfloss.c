@@ -1,0 +1,1189 @@
+/*
+ * wfloss: the paper's packet-loss experiments (section 3, Figure 5 and
+ * Table 2) at the codec level.
+ *
+ *   wfloss [input] [sweep] [--csv | --json]
+ *   wfloss [input] --table2 [--csv | --json]
+ *
+ * One coded frame is one packet. A 2-state Gilbert model (wf_gilbert_*)
+ * drops frames; the decoder conceals each loss with wf_decoder_lost()
+ * (repeat = the paper's replenishment, or extrapolate) and drifts until the
+ * next I-frame. The decoded sequence is measured against the original with
+ * WfMetrics: the mean PSNR of every node (wf_metrics_node_psnr) and of the
+ * whole model, averaged over several seeds (mean, standard deviation, min,
+ * max). Patterns are either independent for every loss rate
+ * ("non-cumulative") or the paper's cumulative ones (footnote 1): the
+ * pattern of a loss rate keeps every loss of the previous rate and adds
+ * bursts until the new rate is reached exactly (wf_gilbert_cumulative). The
+ * same patterns are used for every I-frame interval and concealment, as the
+ * paper did in its experiment 2.
+ *
+ * The first frame is never dropped: the paper assumes the reference model at
+ * the decoder, and our first I-frame also carries the quantiser table. Loss
+ * rates are measured over the other frames.
+ *
+ * Input: the built-in talking head (764 frames at 30 Hz) by default, or
+ * --mesh FILE --animation FILE. Coding: the paper profile with sequence
+ * (two-pass) ranges, 256 levels unless --levels says otherwise.
+ */
+#include <errno.h>
+#include <pthread.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "wireframe.h"
+#include "wfmeshio.h"
+
+#define MAX_LIST 64
+#define MAX_JOBS 64
+
+typedef enum PatternKind { KIND_CUMULATIVE = 0, KIND_NONCUMULATIVE = 1 } PatternKind;
+static const char *const kind_names[] = {"cumulative", "noncumulative"};
+static const char *const conceal_names[] = {"repeat", "extrapolate"};
+
+typedef struct Options {
+  const char *mesh;
+  const char *animation;
+  uint32_t frames; /* 0 = all */
+  uint32_t motion_seed;
+  double fps;
+  uint32_t levels;
+  uint32_t key_ints[MAX_LIST];
+  size_t num_key_ints;
+  double bursts[MAX_LIST];
+  size_t num_bursts;
+  double rates[256]; /* percent, ascending */
+  size_t num_rates;
+  int kinds[2];
+  size_t num_kinds;
+  int concealments[2];
+  size_t num_concealments;
+  uint32_t seeds;
+  uint64_t seed;
+  const char *nodes; /* comma-separated names for the printed table */
+  int csv;
+  int json;
+  int table2_only;
+  int no_shortcut;
+  uint32_t jobs;
+} Options;
+
+typedef struct Sequence {
+  WfScene *owned_scene;
+  WfSynth *synth;
+  const WfScene *scene;
+  float *frames;
+  uint32_t num_frames;
+  double fps;
+  char name[128];
+} Sequence;
+
+/* One coded sequence: every frame of it, back to back. */
+typedef struct Stream {
+  uint32_t key_int;
+  uint8_t *data;
+  size_t *offset;
+  uint32_t *size;
+  uint8_t *is_key;
+  float *decoded; /* the lossless decode, num_frames frames */
+  uint32_t keys;
+  uint64_t bytes;
+  double kbps, kbps_sd;
+  double bits_per_sample[3];
+} Stream;
+
+/* Mean, spread and range of one figure over the seeds. */
+typedef struct Stat {
+  uint32_t n;
+  double sum, sumsq, min, max;
+} Stat;
+
+static void usage(FILE *f)
+{
+  fprintf(f,
+      "usage: wfloss [input] [sweep] [--csv | --json]\n"
+      "       wfloss [input] --table2 [--levels N] [--key-ints LIST] [--csv | --json]\n"
+      "input:\n"
+      "  (default)             the built-in talking head, 764 frames at 30 Hz\n"
+      "  --mesh FILE           reference mesh (OBJ, OFF, PLY, STL, OM)\n"
+      "  --animation FILE      PC2, MDD, or a per-frame pattern like frames/%%04d.obj\n"
+      "  --frames N            use only the first N frames (at least 2)\n"
+      "  --fps F               frame rate (default: the file's, else 30)\n"
+      "  --motion-seed N       seed of the talking head's motion (default 1)\n"
+      "coding (paper profile, sequence ranges):\n"
+      "  --levels N            quantiser levels, %u..%u (default 256)\n"
+      "  --key-ints LIST       I-frame intervals, 0 = only the first (default 0,30,15,8)\n"
+      "sweep:\n"
+      "  --max-rate P          highest loss rate in percent (default 30)\n"
+      "  --step P              loss rate step in percent (default 1)\n"
+      "  --rates LIST          explicit ascending loss rates in percent (instead)\n"
+      "  --bursts LIST         mean burst lengths b (default 2,3,4)\n"
+      "  --patterns LIST       cumulative,noncumulative (default both)\n"
+      "  --concealment LIST    repeat,extrapolate (default both)\n"
+      "  --seeds N             loss patterns per configuration (default 3)\n"
+      "  --seed N              first seed (default 1; seeds are N, N+1, ...)\n"
+      "  --nodes LIST          nodes in the printed table (default Skin,Teeth, else the first two)\n"
+      "output:\n"
+      "  --csv                 one CSV row per configuration and loss rate\n"
+      "  --json                everything as one JSON object\n"
+      "  --table2              only the paper's Table 2 (bitrate per I-frame interval)\n"
+      "  --jobs N              threads (default 2; the figures do not depend on it)\n"
+      "  --no-shortcut         decode every frame of every run (slower, same figures)\n",
+      WF_LEVELS_MIN, WF_LEVELS_MAX);
+}
+
+static int parse_uint(const char *s, uint32_t *out)
+{
+  char *end;
+  errno = 0;
+  unsigned long long v = strtoull(s, &end, 10);
+  if (errno || end == s || *end || v > UINT32_MAX || s[0] == '-')
+    return 0;
+  *out = (uint32_t) v;
+  return 1;
+}
+
+static int parse_double(const char *s, double *out)
+{
+  char *end;
+  errno = 0;
+  double v = strtod(s, &end);
+  if (errno || end == s || *end || !isfinite(v))
+    return 0;
+  *out = v;
+  return 1;
+}
+
+/* Splits a comma-separated list of numbers into out (at most max). */
+static int parse_double_list(const char *s, double *out, size_t max, size_t *n)
+{
+  char buf[1024];
+  if (strlen(s) >= sizeof buf)
+    return 0;
+  strcpy(buf, s);
+  *n = 0;
+  for (char *tok = strtok(buf, ","); tok; tok = strtok(NULL, ",")) {
+    if (*n >= max || !parse_double(tok, &out[*n]))
+      return 0;
+    (*n)++;
+  }
+  return *n > 0;
+}
+
+static int parse_uint_list(const char *s, uint32_t *out, size_t max, size_t *n)
+{
+  char buf[1024];
+  if (strlen(s) >= sizeof buf)
+    return 0;
+  strcpy(buf, s);
+  *n = 0;
+  for (char *tok = strtok(buf, ","); tok; tok = strtok(NULL, ",")) {
+    if (*n >= max || !parse_uint(tok, &out[*n]))
+      return 0;
+    (*n)++;
+  }
+  return *n > 0;
+}
+
+/* A list of names from a fixed set; out gets the indices. */
+static int parse_name_list(const char *s, const char *const *names, size_t num_names,
+                           int *out, size_t *n)
+{
+  char buf[256];
+  if (strlen(s) >= sizeof buf)
+    return 0;
+  strcpy(buf, s);
+  *n = 0;
+  for (char *tok = strtok(buf, ","); tok; tok = strtok(NULL, ",")) {
+    size_t i = 0;
+    while (i < num_names && strcmp(tok, names[i]))
+      i++;
+    if (i == num_names || *n >= num_names)
+      return 0;
+    for (size_t j = 0; j < *n; j++)
+      if (out[j] == (int) i)
+        return 0;
+    out[(*n)++] = (int) i;
+  }
+  return *n > 0;
+}
+
+static int parse_args(int argc, char **argv, Options *o)
+{
+  memset(o, 0, sizeof *o);
+  o->motion_seed = 1;
+  o->levels = 256;
+  static const uint32_t default_keys[] = {0, 30, 15, 8};
+  memcpy(o->key_ints, default_keys, sizeof default_keys);
+  o->num_key_ints = 4;
+  o->bursts[0] = 2;
+  o->bursts[1] = 3;
+  o->bursts[2] = 4;
+  o->num_bursts = 3;
+  o->kinds[0] = KIND_CUMULATIVE;
+  o->kinds[1] = KIND_NONCUMULATIVE;
+  o->num_kinds = 2;
+  o->concealments[0] = WF_CONCEAL_REPEAT;
+  o->concealments[1] = WF_CONCEAL_EXTRAPOLATE;
+  o->num_concealments = 2;
+  o->seeds = 3;
+  o->jobs = 2;
+  o->seed = 1;
+  double max_rate = 30, step = 1;
+  const char *rates = NULL;
+
+  for (int i = 1; i < argc; i++) {
+    const char *a = argv[i];
+    const char *v = i + 1 < argc ? argv[i + 1] : NULL;
+    uint32_t u;
+    int ok = 1;
+#define NEED_VALUE() do { if (!v) { fprintf(stderr, "wfloss: %s needs a value\n", a); return 0; } i++; } while (0)
+    if (!strcmp(a, "--csv")) {
+      o->csv = 1;
+    } else if (!strcmp(a, "--json")) {
+      o->json = 1;
+    } else if (!strcmp(a, "--table2")) {
+      o->table2_only = 1;
+    } else if (!strcmp(a, "--no-shortcut")) {
+      o->no_shortcut = 1;
+    } else if (!strcmp(a, "--mesh")) {
+      NEED_VALUE(); o->mesh = v;
+    } else if (!strcmp(a, "--animation")) {
+      NEED_VALUE(); o->animation = v;
+    } else if (!strcmp(a, "--nodes")) {
+      NEED_VALUE(); o->nodes = v;
+    } else if (!strcmp(a, "--fps")) {
+      NEED_VALUE();
+      ok = parse_double(v, &o->fps) && o->fps > 0 && o->fps < 10000;
+    } else if (!strcmp(a, "--max-rate")) {
+      NEED_VALUE(); ok = parse_double(v, &max_rate);
+    } else if (!strcmp(a, "--step")) {
+      NEED_VALUE(); ok = parse_double(v, &step) && step > 0;
+    } else if (!strcmp(a, "--rates")) {
+      NEED_VALUE(); rates = v;
+    } else if (!strcmp(a, "--bursts")) {
+      NEED_VALUE(); ok = parse_double_list(v, o->bursts, MAX_LIST, &o->num_bursts);
+      for (size_t k = 0; ok && k < o->num_bursts; k++)
+        ok = o->bursts[k] >= 1.0;
+    } else if (!strcmp(a, "--key-ints")) {
+      NEED_VALUE(); ok = parse_uint_list(v, o->key_ints, MAX_LIST, &o->num_key_ints);
+    } else if (!strcmp(a, "--patterns")) {
+      NEED_VALUE(); ok = parse_name_list(v, kind_names, 2, o->kinds, &o->num_kinds);
+    } else if (!strcmp(a, "--concealment")) {
+      NEED_VALUE(); ok = parse_name_list(v, conceal_names, 2, o->concealments, &o->num_concealments);
+    } else if (!strcmp(a, "--levels") || !strcmp(a, "--frames") || !strcmp(a, "--seeds") ||
+               !strcmp(a, "--seed") || !strcmp(a, "--motion-seed") || !strcmp(a, "--jobs")) {
+      NEED_VALUE();
+      ok = parse_uint(v, &u);
+      if (!strcmp(a, "--levels")) o->levels = u;
+      else if (!strcmp(a, "--frames")) o->frames = u;
+      else if (!strcmp(a, "--seeds")) { o->seeds = u; ok = ok && u > 0 && u <= 10000; }
+      else if (!strcmp(a, "--seed")) o->seed = u;
+      else if (!strcmp(a, "--jobs")) { o->jobs = u; ok = ok && u > 0 && u <= MAX_JOBS; }
+      else o->motion_seed = u;
+    } else {
+      fprintf(stderr, "wfloss: unknown argument '%s'\n", a);
+      return 0;
+    }
+    if (!ok) {
+      fprintf(stderr, "wfloss: bad value '%s' for %s\n", v, a);
+      return 0;
+    }
+#undef NEED_VALUE
+  }
+  if (o->levels < WF_LEVELS_MIN || o->levels > WF_LEVELS_MAX) {
+    fprintf(stderr, "wfloss: --levels must be %u..%u\n", WF_LEVELS_MIN, WF_LEVELS_MAX);
+    return 0;
+  }
+  if (!o->mesh != !o->animation) {
+    fprintf(stderr, "wfloss: --mesh and --animation go together\n");
+    return 0;
+  }
+  if (o->csv && o->json) {
+    fprintf(stderr, "wfloss: choose one of --csv and --json\n");
+    return 0;
+  }
+  if (rates) {
+    if (!parse_double_list(rates, o->rates, sizeof o->rates / sizeof o->rates[0], &o->num_rates)) {
+      fprintf(stderr, "wfloss: bad --rates '%s'\n", rates);
+      return 0;
+    }
+  } else {
+    if (!(max_rate >= 0 && max_rate < 100)) {
+      fprintf(stderr, "wfloss: --max-rate must be in [0, 100)\n");
+      return 0;
+    }
+    /* The small epsilon keeps max_rate itself when step divides it. */
+    for (double r = 0; r <= max_rate + 1e-9; r = step * (double) o->num_rates) {
+      if (o->num_rates >= sizeof o->rates / sizeof o->rates[0]) {
+        fprintf(stderr, "wfloss: too many loss rates (at most %zu)\n",
+                sizeof o->rates / sizeof o->rates[0]);
+        return 0;
+      }
+      o->rates[o->num_rates++] = r;
+    }
+  }
+  for (size_t k = 0; k < o->num_rates; k++) {
+    if (!(o->rates[k] >= 0 && o->rates[k] < 100) || (k && o->rates[k] <= o->rates[k - 1])) {
+      fprintf(stderr, "wfloss: loss rates must ascend within [0, 100)\n");
+      return 0;
+    }
+    for (size_t b = 0; b < o->num_bursts; b++) {
+      double p, r;
+      if (wf_gilbert_from_rate(o->rates[k] / 100.0, o->bursts[b], &p, &r)) {
+        fprintf(stderr, "wfloss: a loss rate of %g%% is out of reach with bursts of %g "
+                "(at most b/(1+b))\n", o->rates[k], o->bursts[b]);
+        return 0;
+      }
+    }
+  }
+  return 1;
+}
+
+static double now_seconds(void)
+{
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double) ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+static void sequence_free(Sequence *s)
+{
+  free(s->frames);
+  wf_synth_free(s->synth);
+  wf_scene_free(s->owned_scene);
+  memset(s, 0, sizeof *s);
+}
+
+/* The last two components of a path: data sets keep their name in the folder. */
+static const char *short_name(const char *path)
+{
+  const char *end = path + strlen(path);
+  int slashes = 0;
+  for (const char *p = end; p > path; p--)
+    if (p[-1] == '/' && ++slashes == 2)
+      return p;
+  return path;
+}
+
+static int sequence_load(const Options *o, Sequence *s)
+{
+  memset(s, 0, sizeof *s);
+  int st = WF_OK;
+  WfAnim *anim = NULL;
+  uint32_t n;
+  if (o->mesh) {
+    if ((st = wf_mesh_read(o->mesh, &s->owned_scene)) ||
+        (st = wf_anim_open(o->animation, s->owned_scene, &anim))) {
+      fprintf(stderr, "wfloss: %s\n", wf_meshio_last_error());
+      goto fail;
+    }
+    s->scene = s->owned_scene;
+    n = wf_anim_num_frames(anim);
+    s->fps = o->fps > 0 ? o->fps : (wf_anim_fps(anim) > 0 ? wf_anim_fps(anim) : 30.0);
+    snprintf(s->name, sizeof s->name, "%s", short_name(o->animation));
+  } else {
+    s->fps = o->fps > 0 ? o->fps : 30.0;
+    s->synth = wf_synth_new(WF_PATTERN_TALKING_HEAD, 0, o->motion_seed, s->fps, &st);
+    if (!s->synth) {
+      fprintf(stderr, "wfloss: cannot create the talking head: %s\n", wf_strerror(st));
+      goto fail;
+    }
+    s->scene = wf_synth_scene(s->synth);
+    n = WF_TALKING_HEAD_EXTENDED;
+    snprintf(s->name, sizeof s->name, "talking-head");
+  }
+  if (o->frames && o->frames < n)
+    n = o->frames;
+  if (n < 2 || s->scene->num_vertices == 0) {
+    fprintf(stderr, "wfloss: the input needs at least 2 frames and 1 vertex\n");
+    st = WF_ERR_BAD_ARG;
+    goto fail;
+  }
+  const size_t stride = (size_t) s->scene->num_vertices * 3;
+  s->frames = malloc((size_t) n * stride * sizeof(float));
+  if (!s->frames) {
+    fprintf(stderr, "wfloss: out of memory for %u frames\n", n);
+    st = WF_ERR_NOMEM;
+    goto fail;
+  }
+  s->num_frames = n;
+  for (uint32_t k = 0; k < n; k++) {
+    if (anim) {
+      if ((st = wf_anim_read(anim, k, s->frames + k * stride))) {
+        fprintf(stderr, "wfloss: %s\n", wf_meshio_last_error());
+        goto fail;
+      }
+    } else {
+      wf_synth_frame(s->synth, k, s->frames + k * stride);
+    }
+  }
+  wf_anim_close(anim);
+  return WF_OK;
+fail:
+  wf_anim_close(anim);
+  sequence_free(s);
+  return st ? st : WF_ERR_BAD_ARG;
+}
+
+static void stream_free(Stream *c)
+{
+  free(c->data);
+  free(c->offset);
+  free(c->size);
+  free(c->is_key);
+  free(c->decoded);
+  memset(c, 0, sizeof *c);
+}
+
+/* Codes the whole sequence once with sequence (two-pass) ranges. */
+static int stream_encode(const Sequence *s, uint32_t levels, uint32_t key_int, Stream *c)
+{
+  memset(c, 0, sizeof *c);
+  c->key_int = key_int;
+  WfEncoderParams params;
+  wf_encoder_params_default(&params);
+  params.levels = levels;
+  params.key_int = key_int;
+  params.range_mode = WF_RANGE_SEQUENCE;
+  int st = WF_OK;
+  WfEncoder *enc = wf_encoder_new(s->scene, &params, &st);
+  if (!enc)
+    return st;
+  if ((st = wf_encoder_set_sequence_ranges(enc, s->frames, s->num_frames))) {
+    wf_encoder_free(enc);
+    return st;
+  }
+  const size_t bound = wf_encoder_frame_bound(enc);
+  const size_t stride = (size_t) s->scene->num_vertices * 3;
+  const uint32_t n = s->num_frames;
+  /* Grown by doubling: the coded size is usually far below n * bound. */
+  size_t capacity = bound * 16;
+  c->data = malloc(capacity);
+  c->offset = calloc(n, sizeof *c->offset);
+  c->size = calloc(n, sizeof *c->size);
+  c->is_key = calloc(n, 1);
+  if (!c->data || !c->offset || !c->size || !c->is_key) {
+    st = WF_ERR_NOMEM;
+    goto done;
+  }
+  double bits[3] = {0, 0, 0};
+  size_t pos = 0;
+  for (uint32_t k = 0; k < n; k++) {
+    if (capacity - pos < bound) {
+      size_t ncap = capacity * 2;
+      uint8_t *d = realloc(c->data, ncap);
+      if (!d) {
+        st = WF_ERR_NOMEM;
+        goto done;
+      }
+      c->data = d;
+      capacity = ncap;
+    }
+    WfFrameInfo info;
+    size_t written = 0;
+    st = wf_encoder_encode(enc, s->frames + k * stride, c->data + pos, capacity - pos,
+                           &written, &info);
+    if (st)
+      goto done;
+    c->offset[k] = pos;
+    c->size[k] = (uint32_t) written;
+    c->is_key[k] = info.type == WF_FRAME_I;
+    c->keys += c->is_key[k];
+    for (int a = 0; a < 3; a++)
+      bits[a] += info.mask_bits[a] + info.value_bits[a];
+    pos += written;
+  }
+  c->bytes = pos;
+  c->kbps = 8.0 * (double) pos * s->fps / n / 1000.0;
+  double var = 0;
+  for (uint32_t k = 0; k < n; k++) {
+    double d = 8.0 * c->size[k] * s->fps / 1000.0 - c->kbps;
+    var += d * d;
+  }
+  c->kbps_sd = sqrt(var / (n - 1));
+  for (int a = 0; a < 3; a++)
+    c->bits_per_sample[a] = bits[a] / ((double) s->scene->num_vertices * n);
+
+  /* The lossless decode, which the sweep copies wherever a run is known to
+   * be in the same state (runner_run). */
+  c->decoded = malloc((size_t) n * stride * sizeof(float));
+  WfDecoder *dec = wf_decoder_new(s->scene, &st);
+  if (!c->decoded || !dec)
+    st = st ? st : WF_ERR_NOMEM;
+  for (uint32_t k = 0; k < n && !st; k++)
+    st = wf_decoder_decode(dec, c->data + c->offset[k], c->size[k], c->decoded + k * stride,
+                           NULL);
+  wf_decoder_free(dec);
+done:
+  wf_encoder_free(enc);
+  if (st)
+    stream_free(c);
+  return st;
+}
+
+/* Decoder, metrics and output frame, made once and reused by every run. */
+typedef struct Runner {
+  const Sequence *seq;
+  WfDecoder *dec;
+  WfMetrics *metrics;
+  float *out;
+  double *node_psnr; /* num_nodes */
+  int shortcut;      /* skip decoding in clean stretches (runner_run) */
+} Runner;
+
+typedef struct RunResult {
+  double psnr_all;
+  uint32_t keys_lost;
+  uint32_t errors; /* frames the decoder refused (then concealed) */
+} RunResult;
+
+static int runner_init(Runner *r, const Sequence *s)
+{
+  memset(r, 0, sizeof *r);
+  int st = WF_OK;
+  r->seq = s;
+  r->dec = wf_decoder_new(s->scene, &st);
+  r->metrics = wf_metrics_new(s->scene, s->num_frames);
+  r->out = malloc((size_t) s->scene->num_vertices * 3 * sizeof(float));
+  r->node_psnr = calloc(s->scene->num_nodes ? s->scene->num_nodes : 1, sizeof(double));
+  if (!r->dec || !r->metrics || !r->out || !r->node_psnr)
+    return st ? st : WF_ERR_NOMEM;
+  return WF_OK;
+}
+
+static void runner_free(Runner *r)
+{
+  wf_decoder_free(r->dec);
+  wf_metrics_free(r->metrics);
+  free(r->out);
+  free(r->node_psnr);
+  memset(r, 0, sizeof *r);
+}
+
+/* Decodes c with the frames flagged in lost dropped and concealed. Fills
+ * r->node_psnr (negative for a node that never changed).
+ *
+ * Shortcut (exact, not an approximation): the decoder's state (current and
+ * previous frame, quantiser table) after a received I-frame i followed by
+ * received frames i+1..k-1 is the lossless decoder's, whatever came before
+ * i. While a run is in such a "clean" stretch its output is the lossless
+ * decode, so the decoder is left idle and c->decoded is measured instead.
+ * At the next loss the decoder is brought to the same state by decoding
+ * from the last I-frame of the stretch that leaves both the current and the
+ * previous frame inside it (extrapolation reads both), then conceals as
+ * usual. Only streams with I-frames after the first gain much; tests
+ * compare the result with the plain path (--no-shortcut) bit for bit. */
+static int runner_run(Runner *r, const Stream *c, const uint8_t *lost, WfConcealment mode,
+                      RunResult *res)
+{
+  const Sequence *s = r->seq;
+  const size_t stride = (size_t) s->scene->num_vertices * 3;
+  memset(res, 0, sizeof *res);
+  wf_decoder_reset(r->dec);
+  wf_metrics_reset(r->metrics);
+  int live = 1;         /* the decoder object holds the run's state */
+  int64_t clean = -1;   /* first I-frame of the current clean stretch, or -1 */
+  for (uint32_t k = 0; k < s->num_frames; k++) {
+    int st = WF_OK;
+    const float *out = r->out;
+    if (!lost[k]) {
+      if (c->is_key[k] && clean < 0)
+        clean = k;
+      if (!live) {
+        out = c->decoded + k * stride;
+      } else {
+        st = wf_decoder_decode(r->dec, c->data + c->offset[k], c->size[k], r->out, NULL);
+        if (st) {
+          /* A P-frame against a state the decoder never got: conceal it. */
+          res->errors++;
+          clean = -1;
+          st = wf_decoder_lost(r->dec, mode, r->out);
+        } else if (r->shortcut && clean >= 0 && (int64_t) k >= clean + 1) {
+          live = 0; /* current and previous frame are both clean */
+        }
+      }
+    } else {
+      res->keys_lost += c->is_key[k];
+      if (!live) {
+        /* Catch up: the latest I-frame i of the stretch with i <= k-2. */
+        int64_t i = (int64_t) k - 2;
+        while (i > clean && !c->is_key[i])
+          i--;
+        wf_decoder_reset(r->dec);
+        for (int64_t j = i; j < (int64_t) k && !st; j++)
+          st = wf_decoder_decode(r->dec, c->data + c->offset[j], c->size[j], r->out, NULL);
+        if (st)
+          return st; /* cannot happen: these frames decoded before */
+        live = 1;
+      }
+      clean = -1;
+      st = wf_decoder_lost(r->dec, mode, r->out);
+    }
+    if (!st)
+      st = wf_metrics_add(r->metrics, s->frames + k * stride, out, NULL);
+    if (st)
+      return st;
+  }
+  WfMetricsSummary sum;
+  wf_metrics_summary(r->metrics, &sum);
+  res->psnr_all = sum.mean_psnr_db;
+  for (uint32_t n = 0; n < s->scene->num_nodes; n++)
+    r->node_psnr[n] = wf_metrics_node_psnr(r->metrics, n);
+  return WF_OK;
+}
+
+static void stat_add(Stat *s, double v)
+{
+  if (s->n == 0 || v < s->min)
+    s->min = v;
+  if (s->n == 0 || v > s->max)
+    s->max = v;
+  s->n++;
+  s->sum += v;
+  s->sumsq += v * v;
+}
+
+static double stat_mean(const Stat *s)
+{
+  return s->n ? s->sum / s->n : NAN;
+}
+
+/* Sample standard deviation across seeds; 0 for a single seed. */
+static double stat_sd(const Stat *s)
+{
+  if (s->n < 2)
+    return s->n ? 0.0 : NAN;
+  double m = s->sum / s->n;
+  double v = (s->sumsq - s->n * m * m) / (s->n - 1);
+  return v > 0 ? sqrt(v) : 0.0;
+}
+
+static uint64_t mix64(uint64_t x)
+{
+  x += 0x9e3779b97f4a7c15ull;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
+  return x ^ (x >> 31);
+}
+
+/* The seed of one loss pattern: distinct for every seed, burst length,
+ * kind and step, so that no two patterns share a Gilbert chain. */
+static uint64_t pattern_seed(uint64_t seed, double burst, int kind, size_t step)
+{
+  uint64_t h = mix64(seed);
+  h = mix64(h ^ (uint64_t) llround(burst * 1000.0));
+  h = mix64(h ^ (uint64_t) kind);
+  return mix64(h ^ (uint64_t) step);
+}
+
+/* Fills patterns[rate][frame] for one seed, burst length and kind. Frame 0
+ * is always kept; the rates apply to frames 1..n-1. */
+static int make_patterns(const Options *o, uint32_t n, double burst, int kind, uint64_t seed,
+                         uint8_t *patterns, uint32_t *lost_counts)
+{
+  const size_t m = n - 1;
+  if (kind == KIND_CUMULATIVE) {
+    uint8_t *prev = NULL;
+    for (size_t ri = 0; ri < o->num_rates; ri++) {
+      uint8_t *pat = patterns + ri * n;
+      if (prev)
+        memcpy(pat, prev, n);
+      else
+        memset(pat, 0, n);
+      size_t lost = 0;
+      int st = wf_gilbert_cumulative(pat + 1, m, o->rates[ri] / 100.0, burst,
+                                     pattern_seed(seed, burst, kind, ri), &lost);
+      if (st)
+        return st;
+      lost_counts[ri] = (uint32_t) lost;
+      prev = pat;
+    }
+    return WF_OK;
+  }
+  for (size_t ri = 0; ri < o->num_rates; ri++) {
+    uint8_t *pat = patterns + ri * n;
+    double p, r;
+    int st = wf_gilbert_from_rate(o->rates[ri] / 100.0, burst, &p, &r);
+    if (st)
+      return st;
+    WfGilbert g;
+    wf_gilbert_init(&g, p, r, 1.0, 0.0, pattern_seed(seed, burst, kind, ri));
+    uint32_t lost = 0;
+    pat[0] = 0;
+    for (size_t k = 1; k < n; k++) {
+      pat[k] = (uint8_t) wf_gilbert_next(&g);
+      lost += pat[k];
+    }
+    lost_counts[ri] = lost;
+  }
+  return WF_OK;
+}
+
+/* All figures of the sweep, indexed by configuration and loss rate. */
+typedef struct Results {
+  size_t cells;
+  uint32_t num_nodes;
+  Stat *loss;      /* measured frame loss rate, percent */
+  Stat *keys_lost; /* I-frames lost, percent of the I-frames after frame 0 */
+  Stat *all;       /* PSNR of the whole model */
+  Stat *node;      /* cells * num_nodes */
+  uint32_t errors;
+} Results;
+
+static size_t cell_index(const Options *o, size_t kind, size_t conceal, size_t burst,
+                         size_t key, size_t rate)
+{
+  return (((kind * o->num_concealments + conceal) * o->num_bursts + burst) * o->num_key_ints +
+          key) * o->num_rates + rate;
+}
+
+/* One unit of work: every run of one pattern kind, burst length and seed.
+ * Workers write each run's figures into their own slots of `runs`, and the
+ * statistics are summed afterwards in a fixed order, so the output does not
+ * depend on the number of threads. */
+typedef struct Sweep {
+  const Options *o;
+  const Sequence *s;
+  const Stream *streams;
+  size_t slot;    /* doubles per run: loss, keys lost, all, then every node */
+  double *runs;   /* cells * seeds * slot */
+  size_t units, next_unit;
+  int status;
+  uint32_t errors;
+  pthread_mutex_t lock;
+} Sweep;
+
+static void *sweep_worker(void *arg)
+{
+  Sweep *w = arg;
+  const Options *o = w->o;
+  const uint32_t n = w->s->num_frames;
+  const uint32_t nodes = w->s->scene->num_nodes;
+  uint8_t *patterns = malloc(o->num_rates * n);
+  uint32_t *lost_counts = calloc(o->num_rates, sizeof *lost_counts);
+  Runner runner;
+  int st = runner_init(&runner, w->s);
+  runner.shortcut = !o->no_shortcut;
+  if (!st && (!patterns || !lost_counts))
+    st = WF_ERR_NOMEM;
+  uint32_t errors = 0;
+  for (;;) {
+    pthread_mutex_lock(&w->lock);
+    if (st && !w->status)
+      w->status = st;
+    size_t unit = w->status ? w->units : w->next_unit++;
+    pthread_mutex_unlock(&w->lock);
+    if (unit >= w->units)
+      break;
+    const size_t si = unit % o->seeds;
+    const size_t bi = (unit / o->seeds) % o->num_bursts;
+    const size_t ki = unit / o->seeds / o->num_bursts;
+    st = make_patterns(o, n, o->bursts[bi], o->kinds[ki], o->seed + si, patterns, lost_counts);
+    for (size_t ii = 0; ii < o->num_key_ints && !st; ii++) {
+      const Stream *c = &w->streams[ii];
+      for (size_t ci = 0; ci < o->num_concealments && !st; ci++)
+        for (size_t ri = 0; ri < o->num_rates && !st; ri++) {
+          RunResult rr;
+          st = runner_run(&runner, c, patterns + ri * n, (WfConcealment) o->concealments[ci],
+                          &rr);
+          if (st)
+            break;
+          double *slot = w->runs + (cell_index(o, ki, ci, bi, ii, ri) * o->seeds + si) * w->slot;
+          slot[0] = 100.0 * lost_counts[ri] / (n - 1);
+          slot[1] = c->keys > 1 ? 100.0 * rr.keys_lost / (c->keys - 1) : NAN;
+          slot[2] = rr.psnr_all;
+          for (uint32_t nd = 0; nd < nodes; nd++)
+            slot[3 + nd] = runner.node_psnr[nd] >= 0 ? runner.node_psnr[nd] : NAN;
+          errors += rr.errors;
+        }
+    }
+  }
+  pthread_mutex_lock(&w->lock);
+  w->errors += errors;
+  pthread_mutex_unlock(&w->lock);
+  runner_free(&runner);
+  free(lost_counts);
+  free(patterns);
+  return NULL;
+}
+
+static int run_sweep(const Options *o, const Sequence *s, const Stream *streams, Results *res)
+{
+  const uint32_t nodes = s->scene->num_nodes;
+  memset(res, 0, sizeof *res);
+  res->cells = o->num_kinds * o->num_concealments * o->num_bursts * o->num_key_ints * o->num_rates;
+  res->num_nodes = nodes;
+  res->loss = calloc(res->cells, sizeof(Stat));
+  res->keys_lost = calloc(res->cells, sizeof(Stat));
+  res->all = calloc(res->cells, sizeof(Stat));
+  res->node = calloc(res->cells * (nodes ? nodes : 1), sizeof(Stat));
+
+  Sweep w;
+  memset(&w, 0, sizeof w);
+  w.o = o;
+  w.s = s;
+  w.streams = streams;
+  w.slot = 3 + nodes;
+  w.units = o->num_kinds * o->num_bursts * o->seeds;
+  w.runs = malloc(res->cells * o->seeds * w.slot * sizeof(double));
+  if (!res->loss || !res->keys_lost || !res->all || !res->node || !w.runs) {
+    free(w.runs);
+    return WF_ERR_NOMEM;
+  }
+  pthread_mutex_init(&w.lock, NULL);
+  pthread_t threads[MAX_JOBS];
+  uint32_t started = 0;
+  for (uint32_t t = 1; t < o->jobs; t++, started++)
+    if (pthread_create(&threads[started], NULL, sweep_worker, &w))
+      break; /* fewer threads: the work still gets done */
+  sweep_worker(&w);
+  for (uint32_t t = 0; t < started; t++)
+    pthread_join(threads[t], NULL);
+  pthread_mutex_destroy(&w.lock);
+
+  for (size_t cell = 0; cell < res->cells && !w.status; cell++)
+    for (uint32_t si = 0; si < o->seeds; si++) {
+      const double *slot = w.runs + (cell * o->seeds + si) * w.slot;
+      stat_add(&res->loss[cell], slot[0]);
+      if (isfinite(slot[1]))
+        stat_add(&res->keys_lost[cell], slot[1]);
+      stat_add(&res->all[cell], slot[2]);
+      for (uint32_t nd = 0; nd < nodes; nd++)
+        if (isfinite(slot[3 + nd]))
+          stat_add(&res->node[cell * nodes + nd], slot[3 + nd]);
+    }
+  res->errors = w.errors;
+  free(w.runs);
+  return w.status;
+}
+
+static void results_free(Results *r)
+{
+  free(r->loss);
+  free(r->keys_lost);
+  free(r->all);
+  free(r->node);
+  memset(r, 0, sizeof *r);
+}
+
+/* ------------------------------------------------------------- printing */
+
+static void print_json_string(const char *s)
+{
+  putchar('"');
+  for (const unsigned char *p = (const unsigned char *) s; *p; p++) {
+    if (*p == '"' || *p == '\\')
+      printf("\\%c", *p);
+    else if (*p < 0x20)
+      printf("\\u%04x", *p);
+    else
+      putchar(*p);
+  }
+  putchar('"');
+}
+
+/* A number, or null when there is none (JSON has no NaN). */
+static void print_json_number(double v)
+{
+  if (isfinite(v))
+    printf("%.4f", v);
+  else
+    printf("null");
+}
+
+static void print_json_stat(const Stat *s)
+{
+  printf("{\"mean\": ");
+  print_json_number(stat_mean(s));
+  printf(", \"sd\": ");
+  print_json_number(stat_sd(s));
+  printf(", \"min\": ");
+  print_json_number(s->n ? s->min : NAN);
+  printf(", \"max\": ");
+  print_json_number(s->n ? s->max : NAN);
+  printf(", \"n\": %u}", s->n);
+}
+
+/* A node name as a CSV column: letters, digits and '_' only. */
+static void print_csv_name(const char *s)
+{
+  for (const unsigned char *p = (const unsigned char *) s; *p; p++)
+    putchar((*p >= '0' && *p <= '9') || (*p >= 'a' && *p <= 'z') || (*p >= 'A' && *p <= 'Z')
+            ? *p : '_');
+}
+
+static void print_csv_number(double v)
+{
+  if (isfinite(v))
+    printf(",%.4f", v);
+  else
+    printf(",");
+}
+
+static void print_table2(const Options *o, const Sequence *s, const Stream *streams)
+{
+  if (o->json) {
+    printf("\"table2\": [");
+    for (size_t i = 0; i < o->num_key_ints; i++)
+      printf("%s{\"key_int\": %u, \"kbps\": %.3f, \"kbps_stddev\": %.3f, \"bytes\": %llu, "
+             "\"i_frames\": %u, \"bits_per_sample\": {\"x\": %.4f, \"y\": %.4f, \"z\": %.4f}}",
+             i ? ", " : "", streams[i].key_int, streams[i].kbps, streams[i].kbps_sd,
+             (unsigned long long) streams[i].bytes, streams[i].keys,
+             streams[i].bits_per_sample[0], streams[i].bits_per_sample[1],
+             streams[i].bits_per_sample[2]);
+    printf("]");
+    return;
+  }
+  if (o->csv) {
+    printf("key_int,kbps,kbps_stddev,bytes,i_frames,bps_x,bps_y,bps_z\n");
+    for (size_t i = 0; i < o->num_key_ints; i++)
+      printf("%u,%.3f,%.3f,%llu,%u,%.4f,%.4f,%.4f\n", streams[i].key_int, streams[i].kbps,
+             streams[i].kbps_sd, (unsigned long long) streams[i].bytes, streams[i].keys,
+             streams[i].bits_per_sample[0], streams[i].bits_per_sample[1],
+             streams[i].bits_per_sample[2]);
+    return;
+  }
+  printf("Table 2: %s (%u frames x %u vertices), %u levels, %.0f Hz, sequence ranges\n",
+         s->name, s->num_frames, s->scene->num_vertices, o->levels, s->fps);
+  printf("%-18s | %12s | %9s | %8s\n", "I-frame position", "avg kbps", "std dev", "I-frames");
+  for (size_t i = 0; i < o->num_key_ints; i++) {
+    char pos[32];
+    if (streams[i].key_int)
+      snprintf(pos, sizeof pos, "%u", streams[i].key_int);
+    else
+      snprintf(pos, sizeof pos, "none");
+    printf("%-18s | %12.2f | %9.2f | %8u\n", pos, streams[i].kbps, streams[i].kbps_sd,
+           streams[i].keys);
+  }
+  printf("\n");
+}
+
+static void print_loss_json(const Options *o, const Sequence *s, const Results *r)
+{
+  const uint32_t nodes = s->scene->num_nodes;
+  printf("\"loss\": [");
+  int first = 1;
+  for (size_t ki = 0; ki < o->num_kinds; ki++)
+    for (size_t ci = 0; ci < o->num_concealments; ci++)
+      for (size_t bi = 0; bi < o->num_bursts; bi++)
+        for (size_t ii = 0; ii < o->num_key_ints; ii++)
+          for (size_t ri = 0; ri < o->num_rates; ri++) {
+            const size_t cell = cell_index(o, ki, ci, bi, ii, ri);
+            printf("%s\n{\"pattern\": \"%s\", \"concealment\": \"%s\", \"burst\": %g, "
+                   "\"key_int\": %u, \"rate\": %g, \"loss\": ",
+                   first ? "" : ",", kind_names[o->kinds[ki]],
+                   conceal_names[o->concealments[ci]], o->bursts[bi], o->key_ints[ii],
+                   o->rates[ri]);
+            first = 0;
+            print_json_stat(&r->loss[cell]);
+            printf(", \"key_frames_lost\": ");
+            print_json_stat(&r->keys_lost[cell]);
+            printf(", \"psnr\": {\"all\": ");
+            print_json_stat(&r->all[cell]);
+            for (uint32_t nd = 0; nd < nodes; nd++) {
+              printf(", ");
+              print_json_string(s->scene->nodes[nd].name);
+              printf(": ");
+              print_json_stat(&r->node[cell * nodes + nd]);
+            }
+            printf("}}");
+          }
+  printf("]");
+}
+
+static void print_loss_csv(const Options *o, const Sequence *s, const Results *r)
+{
+  const uint32_t nodes = s->scene->num_nodes;
+  printf("pattern,concealment,burst,key_int,rate,seeds,loss_mean,loss_sd,key_lost_mean,"
+         "psnr_all_mean,psnr_all_sd,psnr_all_min,psnr_all_max");
+  for (uint32_t nd = 0; nd < nodes; nd++) {
+    printf(",");
+    print_csv_name(s->scene->nodes[nd].name);
+    printf("_mean,");
+    print_csv_name(s->scene->nodes[nd].name);
+    printf("_sd");
+  }
+  printf("\n");
+  for (size_t ki = 0; ki < o->num_kinds; ki++)
+    for (size_t ci = 0; ci < o->num_concealments; ci++)
+      for (size_t bi = 0; bi < o->num_bursts; bi++)
+        for (size_t ii = 0; ii < o->num_key_ints; ii++)
+          for (size_t ri = 0; ri < o->num_rates; ri++) {
+            const size_t cell = cell_index(o, ki, ci, bi, ii, ri);
+            printf("%s,%s,%g,%u,%g,%u", kind_names[o->kinds[ki]],
+                   conceal_names[o->concealments[ci]], o->bursts[bi], o->key_ints[ii],
+                   o->rates[ri], o->seeds);
+            print_csv_number(stat_mean(&r->loss[cell]));
+            print_csv_number(stat_sd(&r->loss[cell]));
+            print_csv_number(stat_mean(&r->keys_lost[cell]));
+            print_csv_number(stat_mean(&r->all[cell]));
+            print_csv_number(stat_sd(&r->all[cell]));
+            print_csv_number(r->all[cell].n ? r->all[cell].min : NAN);
+            print_csv_number(r->all[cell].n ? r->all[cell].max : NAN);
+            for (uint32_t nd = 0; nd < nodes; nd++) {
+              print_csv_number(stat_mean(&r->node[cell * nodes + nd]));
+              print_csv_number(stat_sd(&r->node[cell * nodes + nd]));
+            }
+            printf("\n");
+          }
+}
+
+/* The nodes of the printed table: --nodes, else Skin and Teeth, else the
+ * first two. Returns how many (at most 4). */
+static int table_nodes(const Options *o, const WfScene *scene, uint32_t idx[4])
+{
+  char buf[256];
+  snprintf(buf, sizeof buf, "%s", o->nodes ? o->nodes : "Skin,Teeth");
+  int count = 0;
+  for (char *tok = strtok(buf, ","); tok && count < 4; tok = strtok(NULL, ",")) {
+    uint32_t n = 0;
+    while (n < scene->num_nodes && strcmp(scene->nodes[n].name, tok))
+      n++;
+    if (n < scene->num_nodes) {
+      idx[count++] = n;
+    } else if (o->nodes) {
+      fprintf(stderr, "wfloss: no node named '%s'\n", tok);
+      return -1;
+    }
+  }
+  if (count == 0)
+    for (uint32_t n = 0; n < scene->num_nodes && n < 2; n++)
+      idx[count++] = n;
+  return count;
+}
+
+static void format_stat(char *buf, size_t size, const Stat *s)
+{
+  if (!s->n)
+    snprintf(buf, size, "-");
+  else if (s->n == 1)
+    snprintf(buf, size, "%.2f", stat_mean(s));
+  else
+    snprintf(buf, size, "%.2f+-%.2f", stat_mean(s), stat_sd(s));
+}
+
+static int print_loss_table(const Options *o, const Sequence *s, const Results *r)
+{
+  uint32_t idx[4];
+  int shown = table_nodes(o, s->scene, idx);
+  if (shown < 0)
+    return WF_ERR_BAD_ARG;
+  const uint32_t nodes = s->scene->num_nodes;
+  for (size_t ki = 0; ki < o->num_kinds; ki++)
+    for (size_t ci = 0; ci < o->num_concealments; ci++)
+      for (size_t bi = 0; bi < o->num_bursts; bi++) {
+        printf("Mean PSNR (dB, mean+-sd over %u seeds): %s patterns, %s concealment, "
+               "burst b = %g\n", o->seeds, kind_names[o->kinds[ki]],
+               conceal_names[o->concealments[ci]], o->bursts[bi]);
+        printf("%6s %6s |", "rate%", "lost%");
+        for (size_t ii = 0; ii < o->num_key_ints; ii++) {
+          char head[32];
+          if (o->key_ints[ii])
+            snprintf(head, sizeof head, "I every %u", o->key_ints[ii]);
+          else
+            snprintf(head, sizeof head, "I-frame none");
+          printf(" %-*s |", 13 * shown + 8, head);
+        }
+        printf("\n%6s %6s |", "", "");
+        for (size_t ii = 0; ii < o->num_key_ints; ii++) {
+          for (int j = 0; j < shown; j++)
+            printf(" %12.12s", s->scene->nodes[idx[j]].name);
+          printf(" %7s |", "all");
+        }
+        printf("\n");
+        for (size_t ri = 0; ri < o->num_rates; ri++) {
+          const size_t c0 = cell_index(o, ki, ci, bi, 0, ri);
+          printf("%6.1f %6.2f |", o->rates[ri], stat_mean(&r->loss[c0]));
+          for (size_t ii = 0; ii < o->num_key_ints; ii++) {
+            const size_t cell = cell_index(o, ki, ci, bi, ii, ri);
+            for (int j = 0; j < shown; j++) {
+              char buf[32];
+              format_stat(buf, sizeof buf, &r->node[cell * nodes + idx[j]]);
+              printf(" %12s", buf);
+            }
+            printf(" %7.2f |", stat_mean(&r->all[cell]));
+          }
+          printf("\n");
+        }
+        printf("\n");
+      }
+  return WF_OK;
+}
+
+int main(int argc, char **argv)
+{
+  Options o;
+  if (argc >= 2 && (!strcmp(argv[1], "-h") || !strcmp(argv[1], "--help"))) {
+    usage(stdout);
+    return 0;
+  }
+  if (!parse_args(argc, argv, &o)) {
+    usage(stderr);
+    return 2;
+  }
+  const double t0 = now_seconds();
+  Sequence s;
+  if (sequence_load(&o, &s))
+    return 1;
+
+  int st = WF_OK;
+  Stream *streams = calloc(o.num_key_ints, sizeof *streams);
+  Results res;
+  memset(&res, 0, sizeof res);
+  if (!streams) {
+    st = WF_ERR_NOMEM;
+    goto done;
+  }
+  for (size_t i = 0; i < o.num_key_ints && !st; i++)
+    st = stream_encode(&s, o.levels, o.key_ints[i], &streams[i]);
+  if (st)
+    goto done;
+  if (!o.table2_only && (st = run_sweep(&o, &s, streams, &res)))
+    goto done;
+
+  if (o.json) {
+    printf("{\"input\": ");
+    print_json_string(s.name);
+    printf(", \"frames\": %u, \"vertices\": %u, \"fps\": %.3f, \"levels\": %u, "
+           "\"seeds\": %u, \"seed\": %llu, \"nodes\": [", s.num_frames,
+           s.scene->num_vertices, s.fps, o.levels, o.seeds, (unsigned long long) o.seed);
+    for (uint32_t n = 0; n < s.scene->num_nodes; n++) {
+      printf("%s", n ? ", " : "");
+      print_json_string(s.scene->nodes[n].name);
+    }
+    printf("], ");
+    print_table2(&o, &s, streams);
+    if (!o.table2_only) {
+      printf(", ");
+      print_loss_json(&o, &s, &res);
+    }
+    printf("}\n");
+  } else if (o.csv) {
+    if (o.table2_only)
+      print_table2(&o, &s, streams);
+    else
+      print_loss_csv(&o, &s, &res);
+  } else {
+    print_table2(&o, &s, streams);
+    if (!o.table2_only && (st = print_loss_table(&o, &s, &res)))
+      goto done;
+  }
+  if (!o.table2_only)
+    fprintf(stderr, "wfloss: %s, %zu configurations x %u seeds, %.2f s%s\n", s.name,
+            res.cells, o.seeds, now_seconds() - t0,
+            res.errors ? " (some frames refused by the decoder were concealed)" : "");
+
+done:
+  if (st)
+    fprintf(stderr, "wfloss: %s\n", wf_strerror(st));
+  results_free(&res);
+  for (size_t i = 0; streams && i < o.num_key_ints; i++)
+    stream_free(&streams[i]);
+  free(streams);
+  sequence_free(&s);
+  return st ? 1 : 0;
+}

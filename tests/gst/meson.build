@@ -36,10 +36,15 @@ gst_tests_synth = {
   'gilbertloss' : files('test_gilbertloss.c'),
 }
 
+# --- engineer "rtp": rtpwfpay, rtpwfdepay
+gst_tests_rtp = {
+  'rtpwf' : files('test_rtpwf.c', '../../gst/wfcaps.c'),
+}
+
 gst_test_deps = [gst_dep, gstcheck_dep, gstbase_dep, gstvideo_dep, gstrtp_dep,
                  wfcore_dep, wfmeshio_dep]
 if gstcheck_dep.found()
-  foreach name, src : gst_tests_gst + gst_tests_render + gst_tests_synth
+  foreach name, src : gst_tests_gst + gst_tests_render + gst_tests_synth + gst_tests_rtp
     vars = gst_test_vars + {
       'GST_REGISTRY_1_0' : meson.current_build_dir() / 'registry-@0@.bin'.format(name),
     }

@@ -1,0 +1,1044 @@
+/* rtpwfpay and rtpwfdepay under GstHarness: bit-exact round trips (small
+ * frames and frames above a tiny MTU), empty-frame runs and the marker bit,
+ * config packets at the start / every interval / before I-frames / on a key
+ * unit request, fragment loss, GstRTPPacketLost, duplicates, reordering,
+ * joining mid-stream, truncated and random packets, reference timestamp
+ * meta, and a full wftestsrc ! wfenc ! rtpwfpay ! rtpwfdepay ! wfdec
+ * pipeline. */
+#include "wfgsttest.h"
+#include <gst/rtp/rtp.h>
+#include <gst/video/video.h>
+
+/* Frame k of the input shows wave frame motion(k). */
+typedef guint (*MotionFn) (guint k);
+
+static guint
+motion_all (guint k)
+{
+  return k;
+}
+
+/* moving 0..9, frozen 10..24, moving again from 25 */
+static guint
+motion_pause (guint k)
+{
+  return k < 10 ? k : (k < 25 ? 9 : k - 15);
+}
+
+/* Codes n frames with wfenc; returns them and the coded caps. */
+static GstBuffer **
+encode (const WfScene * scene, guint n, guint key_int, MotionFn motion,
+    GstCaps ** caps)
+{
+  gchar *desc = g_strdup_printf ("wfenc key-int-max=%u", key_int);
+  GstHarness *h = gst_harness_new_parse (desc);
+  GstBuffer **out = g_new0 (GstBuffer *, n);
+  guint k;
+
+  g_free (desc);
+  gst_harness_set_src_caps (h, wf_gst_caps_new_raw (scene, TEST_FPS, 1));
+  for (k = 0; k < n; k++) {
+    GstBuffer *in = wftest_frame_buffer (scene, motion (k));
+
+    GST_BUFFER_PTS (in) = wftest_pts (k);
+    GST_BUFFER_DURATION (in) = wftest_pts (k + 1) - wftest_pts (k);
+    fail_unless_equals_int (gst_harness_push (h, in), GST_FLOW_OK);
+    out[k] = gst_harness_pull (h);
+    fail_unless (out[k] != NULL);
+  }
+  *caps = gst_pad_get_current_caps (h->sinkpad);
+  gst_harness_teardown (h);
+  return out;
+}
+
+static void
+free_frames (GstBuffer ** f, guint n)
+{
+  guint k;
+
+  for (k = 0; k < n; k++)
+    gst_buffer_unref (f[k]);
+  g_free (f);
+}
+
+static WfFrameType
+frame_type (GstBuffer * b)
+{
+  GstMapInfo map;
+  WfFrameType t = WF_FRAME_P;
+
+  gst_buffer_map (b, &map, GST_MAP_READ);
+  fail_unless_equals_int (wf_frame_peek (map.data, map.size, &t, NULL), WF_OK);
+  gst_buffer_unmap (b, &map);
+  return t;
+}
+
+static GstHarness *
+pay_harness (GstCaps * coded, const gchar * props)
+{
+  gchar *desc = g_strdup_printf ("rtpwfpay %s", props ? props : "");
+  GstHarness *h = gst_harness_new_parse (desc);
+
+  g_free (desc);
+  gst_harness_set_src_caps (h, gst_caps_ref (coded));
+  return h;
+}
+
+/* Pays frames [from, to) and appends every packet to pkts. */
+static void
+pay_range (GstHarness * h, GstBuffer ** f, guint from, guint to,
+    GPtrArray * pkts)
+{
+  GstBuffer *b;
+  guint k;
+
+  for (k = from; k < to; k++)
+    fail_unless_equals_int (gst_harness_push (h, gst_buffer_ref (f[k])),
+        GST_FLOW_OK);
+  while ((b = gst_harness_try_pull (h)))
+    g_ptr_array_add (pkts, b);
+}
+
+/* Pays all frames (and EOS, to flush a pending empty run). */
+static GPtrArray *
+pay_all (GstCaps * coded, GstBuffer ** f, guint n, const gchar * props,
+    GstCaps ** rtp_caps)
+{
+  GstHarness *h = pay_harness (coded, props);
+  GPtrArray *pkts = g_ptr_array_new_with_free_func ((GDestroyNotify)
+      gst_buffer_unref);
+  GstBuffer *b;
+
+  pay_range (h, f, 0, n, pkts);
+  fail_unless (gst_harness_push_event (h, gst_event_new_eos ()));
+  while ((b = gst_harness_try_pull (h)))
+    g_ptr_array_add (pkts, b);
+  *rtp_caps = gst_pad_get_current_caps (h->sinkpad);
+  gst_harness_teardown (h);
+  return pkts;
+}
+
+typedef struct
+{
+  WfRtpHeader h;
+  gsize hsize, size;
+  gboolean marker;
+  guint32 ts;
+  guint16 seq;
+} PktInfo;
+
+static PktInfo
+pkt_info (GstBuffer * b)
+{
+  GstRTPBuffer rtp = GST_RTP_BUFFER_INIT;
+  PktInfo pi;
+
+  memset (&pi, 0, sizeof (pi));
+  fail_unless (gst_rtp_buffer_map (b, GST_MAP_READ, &rtp));
+  pi.size = gst_rtp_buffer_get_payload_len (&rtp);
+  fail_unless_equals_int (wf_rtp_header_parse (gst_rtp_buffer_get_payload
+          (&rtp), pi.size, &pi.h, &pi.hsize), WF_OK);
+  pi.marker = gst_rtp_buffer_get_marker (&rtp);
+  pi.ts = gst_rtp_buffer_get_timestamp (&rtp);
+  pi.seq = gst_rtp_buffer_get_seq (&rtp);
+  gst_rtp_buffer_unmap (&rtp);
+  return pi;
+}
+
+static GstHarness *
+depay_harness (GstCaps * rtp_caps)
+{
+  GstHarness *h = gst_harness_new ("rtpwfdepay");
+
+  gst_harness_set_src_caps (h, gst_caps_ref (rtp_caps));
+  return h;
+}
+
+static void
+push_pkt (GstHarness * h, GstBuffer * p)
+{
+  fail_unless_equals_int (gst_harness_push (h, gst_buffer_ref (p)),
+      GST_FLOW_OK);
+}
+
+static GPtrArray *
+pull_all (GstHarness * h)
+{
+  GPtrArray *out = g_ptr_array_new_with_free_func ((GDestroyNotify)
+      gst_buffer_unref);
+  GstBuffer *b;
+
+  while ((b = gst_harness_try_pull (h)))
+    g_ptr_array_add (out, b);
+  return out;
+}
+
+static guint64
+stat_of (GstHarness * h, const gchar * element, const gchar * field)
+{
+  GstElement *e = gst_harness_find_element (h, element);
+  GstStructure *s = NULL;
+  guint64 v = G_MAXUINT64;
+
+  fail_unless (e != NULL);
+  g_object_get (e, "wf-stats", &s, NULL);
+  gst_object_unref (e);
+  fail_unless (s != NULL);
+  fail_unless (gst_structure_get_uint64 (s, field, &v), "no field %s", field);
+  gst_structure_free (s);
+  return v;
+}
+
+static void
+assert_same_frame (GstBuffer * got, GstBuffer * want, guint k)
+{
+  GstMapInfo a, b;
+
+  gst_buffer_map (got, &a, GST_MAP_READ);
+  gst_buffer_map (want, &b, GST_MAP_READ);
+  fail_unless (a.size == b.size && memcmp (a.data, b.data, a.size) == 0,
+      "frame %u differs (%" G_GSIZE_FORMAT " vs %" G_GSIZE_FORMAT " bytes)",
+      k, a.size, b.size);
+  gst_buffer_unmap (got, &a);
+  gst_buffer_unmap (want, &b);
+  fail_unless_equals_int (GST_BUFFER_FLAG_IS_SET (got,
+          GST_BUFFER_FLAG_DELTA_UNIT), GST_BUFFER_FLAG_IS_SET (want,
+          GST_BUFFER_FLAG_DELTA_UNIT));
+  /* empty runs carry 90 kHz offsets: within a nanosecond */
+  fail_unless (ABS ((gint64) GST_BUFFER_PTS (got) -
+          (gint64) GST_BUFFER_PTS (want)) <= 1, "frame %u pts %"
+      GST_TIME_FORMAT " vs %" GST_TIME_FORMAT, k,
+      GST_TIME_ARGS (GST_BUFFER_PTS (got)),
+      GST_TIME_ARGS (GST_BUFFER_PTS (want)));
+}
+
+/* The whole stream through pay ! depay; checks every frame bit-exact. */
+static void
+roundtrip (const WfScene * scene, guint n, guint key_int, MotionFn motion,
+    const gchar * props, guint max_packet, guint * fragments)
+{
+  GstCaps *coded, *rtp_caps, *out_caps;
+  GstBuffer **f = encode (scene, n, key_int, motion, &coded);
+  GPtrArray *pkts = pay_all (coded, f, n, props, &rtp_caps);
+  GstHarness *h = depay_harness (rtp_caps);
+  GPtrArray *out;
+  WfScene *parsed;
+  gchar *err = NULL;
+  gint fps_n, fps_d;
+  guint i, frag = 0;
+
+  for (i = 0; i < pkts->len; i++) {
+    GstBuffer *p = g_ptr_array_index (pkts, i);
+    PktInfo pi = pkt_info (p);
+
+    if (max_packet)
+      fail_unless (gst_buffer_get_size (p) <= max_packet, "packet %u: %"
+          G_GSIZE_FORMAT " bytes", i, gst_buffer_get_size (p));
+    if (pi.h.type == WF_RTP_FRAGMENT)
+      frag++;
+    push_pkt (h, p);
+  }
+  out = pull_all (h);
+  fail_unless_equals_int (out->len, n);
+  for (i = 0; i < n; i++)
+    assert_same_frame (g_ptr_array_index (out, i), f[i], i);
+  out_caps = gst_pad_get_current_caps (h->sinkpad);
+  parsed = wf_gst_caps_parse (out_caps, WF_CAPS_CODED_NAME, &fps_n, &fps_d,
+      &err);
+  fail_unless (parsed != NULL, "%s", err);
+  fail_unless_equals_int (wf_scene_checksum (parsed),
+      wf_scene_checksum (scene));
+  fail_unless_equals_int (fps_n, TEST_FPS);
+  fail_unless_equals_int (fps_d, 1);
+  fail_unless (gst_caps_is_equal (out_caps, coded));
+  fail_unless_equals_uint64 (stat_of (h, "rtpwfdepay", "frames"), n);
+  fail_unless_equals_uint64 (stat_of (h, "rtpwfdepay", "bad-packets"), 0);
+  fail_unless_equals_uint64 (stat_of (h, "rtpwfdepay", "frames-lost"), 0);
+  if (fragments)
+    *fragments = frag;
+  wf_scene_free (parsed);
+  gst_caps_unref (out_caps);
+  g_ptr_array_unref (out);
+  gst_harness_teardown (h);
+  g_ptr_array_unref (pkts);
+  gst_caps_unref (rtp_caps);
+  gst_caps_unref (coded);
+  free_frames (f, n);
+}
+
+GST_START_TEST (test_roundtrip_small)
+{
+  WfScene *scene = wftest_grid_scene (4, 1.0f);
+  guint frag = 99;
+
+  roundtrip (scene, 30, 10, motion_all, NULL, 1400, &frag);
+  fail_unless_equals_int (frag, 0);
+  wf_scene_free (scene);
+}
+
+GST_END_TEST;
+
+GST_START_TEST (test_roundtrip_tiny_mtu)
+{
+  WfScene *scene = wftest_grid_scene (12, 1.0f);
+  guint frag = 0;
+
+  roundtrip (scene, 30, 10, motion_all, "mtu=200", 200, &frag);
+  fail_unless (frag > 30, "only %u fragments", frag);
+  wf_scene_free (scene);
+}
+
+GST_END_TEST;
+
+GST_START_TEST (test_caps_and_sdp_config)
+{
+  WfScene *scene = wftest_grid_scene (4, 1.0f);
+  GstCaps *coded, *rtp_caps;
+  GstBuffer **f = encode (scene, 2, 0, motion_all, &coded);
+  GPtrArray *pkts = pay_all (coded, f, 2, "pt=101", &rtp_caps);
+  GstStructure *s = gst_caps_get_structure (rtp_caps, 0);
+  gchar *crc = g_strdup_printf ("%08x", wf_scene_checksum (scene));
+  const gchar *b64;
+  guchar *record;
+  gsize size;
+  gint pt, rate;
+  WfRtpConfig cfg;
+  WfScene *parsed = NULL;
+
+  fail_unless_equals_string (gst_structure_get_string (s, "encoding-name"),
+      "X-WIREFRAME");
+  fail_unless_equals_string (gst_structure_get_string (s, "media"),
+      "application");
+  fail_unless (gst_structure_get_int (s, "clock-rate", &rate));
+  fail_unless_equals_int (rate, 90000);
+  fail_unless (gst_structure_get_int (s, "payload", &pt));
+  fail_unless_equals_int (pt, 101);
+  fail_unless_equals_string (gst_structure_get_string (s, "model-crc"), crc);
+  b64 = gst_structure_get_string (s, "config");
+  fail_unless (b64 != NULL);
+  record = g_base64_decode (b64, &size);
+  fail_unless_equals_int (wf_rtp_config_parse (record, size, &cfg, &parsed),
+      WF_OK);
+  fail_unless_equals_int (wf_scene_checksum (parsed), wf_scene_checksum (scene));
+  fail_unless_equals_int (cfg.fps_n, TEST_FPS);
+  fail_unless_equals_int (cfg.levels, 256);
+  g_free (record);
+  wf_scene_free (parsed);
+  g_ptr_array_unref (pkts);
+  gst_caps_unref (rtp_caps);
+
+  /* too large for the caps: only the CRC */
+  pkts = pay_all (coded, f, 2, "caps-config-max=10", &rtp_caps);
+  s = gst_caps_get_structure (rtp_caps, 0);
+  fail_unless (gst_structure_get_string (s, "config") == NULL);
+  fail_unless_equals_string (gst_structure_get_string (s, "model-crc"), crc);
+  g_ptr_array_unref (pkts);
+  gst_caps_unref (rtp_caps);
+  g_free (crc);
+  gst_caps_unref (coded);
+  free_frames (f, 2);
+  wf_scene_free (scene);
+}
+
+GST_END_TEST;
+
+GST_START_TEST (test_empty_runs)
+{
+  WfScene *scene = wftest_grid_scene (4, 1.0f);
+  GstCaps *coded, *rtp_caps;
+  GstBuffer **f = encode (scene, 35, 0, motion_pause, &coded);
+  GPtrArray *pkts = pay_all (coded, f, 35, "max-empty-run=4", &rtp_caps);
+  guint i, empties = 0, entries = 0, runs = 0, marked = 0, first_empty = 0;
+  gboolean prev_run = FALSE;
+
+  for (i = 0; i < 35; i++)
+    if (frame_type (f[i]) == WF_FRAME_EMPTY) {
+      if (!empties)
+        first_empty = i;
+      empties++;
+    }
+  /* the frozen stretch 10..24 codes (mostly) as empty frames */
+  fail_unless (empties >= 10, "only %u empty frames", empties);
+
+  for (i = 0; i < pkts->len; i++) {
+    PktInfo pi = pkt_info (g_ptr_array_index (pkts, i));
+
+    if (pi.h.type == WF_RTP_EMPTY_RUN) {
+      runs++;
+      entries += pi.h.count;
+      fail_unless (pi.h.count <= 4);
+      /* the marker is set on the first packet of a run only */
+      fail_unless_equals_int (pi.marker, !prev_run);
+      marked += pi.marker;
+      if (pi.marker && marked == 1) {
+        /* the run's timestamp is its first frame's (the base class floors) */
+        gint32 d = (gint32) (pi.ts - first_empty * 3000 -
+            pkt_info (g_ptr_array_index (pkts, 0)).ts);
+
+        fail_unless (d >= -1 && d <= 1, "run timestamp off by %d", d);
+      }
+      prev_run = TRUE;
+    } else {
+      fail_if (pi.marker, "marker on a packet of type %d", pi.h.type);
+      if (pi.h.type != WF_RTP_CONFIG)
+        prev_run = FALSE;
+    }
+  }
+  fail_unless_equals_int (entries, empties);
+  fail_unless (runs >= (empties + 3) / 4);
+  fail_unless (runs < empties);
+  fail_unless (marked >= 1);
+  g_ptr_array_unref (pkts);
+  gst_caps_unref (rtp_caps);
+  gst_caps_unref (coded);
+  free_frames (f, 35);
+
+  /* and they come back bit-exact with their timestamps */
+  roundtrip (scene, 35, 0, motion_pause, "max-empty-run=4", 0, NULL);
+  roundtrip (scene, 35, 0, motion_pause, "max-empty-run=1", 0, NULL);
+  wf_scene_free (scene);
+}
+
+GST_END_TEST;
+
+/* Frame indices (by PTS) preceded by config packets. */
+static GArray *
+config_frames (GPtrArray * pkts)
+{
+  guint32 ts0 = pkt_info (g_ptr_array_index (pkts, 0)).ts;
+  GArray *at = g_array_new (FALSE, FALSE, sizeof (guint));
+  guint i;
+
+  for (i = 0; i < pkts->len; i++) {
+    PktInfo pi = pkt_info (g_ptr_array_index (pkts, i));
+
+    if (pi.h.type == WF_RTP_CONFIG && pi.h.index == 0) {
+      guint k = (pi.ts - ts0 + 1500) / 3000;
+      PktInfo next;
+      guint j = i;
+
+      g_array_append_val (at, k);
+      /* the whole config, then the frame with the same timestamp */
+      while (j < pkts->len && (next = pkt_info (g_ptr_array_index (pkts,
+                      j))).h.type == WF_RTP_CONFIG)
+        j++;
+      fail_unless (j < pkts->len);
+      fail_unless_equals_int (next.ts, pi.ts);
+      fail_unless_equals_int (j - i, pi.h.count);
+    }
+  }
+  return at;
+}
+
+GST_START_TEST (test_config_schedule)
+{
+  WfScene *scene = wftest_grid_scene (6, 1.0f);
+  GstCaps *coded, *rtp_caps;
+  GstBuffer **f = encode (scene, 90, 10, motion_all, &coded);
+  GPtrArray *pkts;
+  GArray *at;
+  guint i;
+
+  /* 0: only at the start */
+  pkts = pay_all (coded, f, 90, "config-interval=0 mtu=300", &rtp_caps);
+  at = config_frames (pkts);
+  fail_unless_equals_int (at->len, 1);
+  fail_unless_equals_int (g_array_index (at, guint, 0), 0);
+  fail_unless (pkt_info (g_ptr_array_index (pkts, 0)).h.count > 1,
+      "the config should be fragmented at mtu 300");
+  g_array_unref (at);
+  g_ptr_array_unref (pkts);
+  gst_caps_unref (rtp_caps);
+
+  /* -1: before every I-frame */
+  pkts = pay_all (coded, f, 90, "config-interval=-1", &rtp_caps);
+  at = config_frames (pkts);
+  fail_unless_equals_int (at->len, 9);
+  for (i = 0; i < at->len; i++)
+    fail_unless_equals_int (g_array_index (at, guint, i), 10 * i);
+  g_array_unref (at);
+  g_ptr_array_unref (pkts);
+  gst_caps_unref (rtp_caps);
+
+  /* 1 s at 30 fps: frames 0, 30, 60 */
+  pkts = pay_all (coded, f, 90, "config-interval=1", &rtp_caps);
+  at = config_frames (pkts);
+  fail_unless_equals_int (at->len, 3);
+  for (i = 0; i < at->len; i++)
+    fail_unless_equals_int (g_array_index (at, guint, i), 30 * i);
+  g_array_unref (at);
+  g_ptr_array_unref (pkts);
+  gst_caps_unref (rtp_caps);
+  gst_caps_unref (coded);
+  free_frames (f, 90);
+  wf_scene_free (scene);
+}
+
+GST_END_TEST;
+
+GST_START_TEST (test_config_on_key_request)
+{
+  WfScene *scene = wftest_grid_scene (4, 1.0f);
+  GstCaps *coded;
+  GstBuffer **f = encode (scene, 10, 0, motion_all, &coded);
+  GstHarness *h = pay_harness (coded, "config-interval=0");
+  GPtrArray *pkts = g_ptr_array_new_with_free_func ((GDestroyNotify)
+      gst_buffer_unref);
+  GstEvent *e;
+  gboolean forwarded = FALSE;
+  GArray *at;
+
+  pay_range (h, f, 0, 5, pkts);
+  while ((e = gst_harness_try_pull_upstream_event (h)))
+    gst_event_unref (e);
+  fail_unless (gst_harness_push_upstream_event (h,
+          gst_video_event_new_upstream_force_key_unit (GST_CLOCK_TIME_NONE,
+              TRUE, 1)));
+  /* the request goes on upstream to the encoder */
+  while ((e = gst_harness_try_pull_upstream_event (h))) {
+    forwarded |= gst_video_event_is_force_key_unit (e);
+    gst_event_unref (e);
+  }
+  fail_unless (forwarded);
+  pay_range (h, f, 5, 10, pkts);
+  at = config_frames (pkts);
+  fail_unless_equals_int (at->len, 2);
+  fail_unless_equals_int (g_array_index (at, guint, 0), 0);
+  fail_unless_equals_int (g_array_index (at, guint, 1), 5);
+  fail_unless_equals_uint64 (stat_of (h, "rtpwfpay", "configs-sent"), 2);
+
+  /* a downstream force-key-unit (wfenc before its I-frame) does the same */
+  fail_unless (gst_harness_push_event (h,
+          gst_video_event_new_downstream_force_key_unit (wftest_pts (10),
+              wftest_pts (10), wftest_pts (10), TRUE, 2)));
+  fail_unless_equals_int (gst_harness_push (h, gst_buffer_ref (f[9])),
+      GST_FLOW_OK);
+  fail_unless_equals_uint64 (stat_of (h, "rtpwfpay", "configs-sent"), 3);
+  g_array_unref (at);
+  g_ptr_array_unref (pkts);
+  gst_harness_teardown (h);
+  gst_caps_unref (coded);
+  free_frames (f, 10);
+  wf_scene_free (scene);
+}
+
+GST_END_TEST;
+
+/* Events of type `type` the depay pushed downstream. */
+static GPtrArray *
+events_of (GstHarness * h, GstEventType type)
+{
+  GPtrArray *out = g_ptr_array_new_with_free_func ((GDestroyNotify)
+      gst_event_unref);
+  GstEvent *e;
+
+  while ((e = gst_harness_try_pull_event (h))) {
+    if (GST_EVENT_TYPE (e) == type)
+      g_ptr_array_add (out, e);
+    else
+      gst_event_unref (e);
+  }
+  return out;
+}
+
+/* Index of the output buffer with this PTS, or -1. */
+static gint
+find_pts (GPtrArray * out, GstClockTime pts)
+{
+  guint i;
+
+  for (i = 0; i < out->len; i++)
+    if (GST_BUFFER_PTS (g_ptr_array_index (out, i)) == pts)
+      return (gint) i;
+  return -1;
+}
+
+GST_START_TEST (test_fragment_loss)
+{
+  WfScene *scene = wftest_grid_scene (12, 1.0f);
+  GstCaps *coded, *rtp_caps;
+  GstBuffer **f = encode (scene, 12, 0, motion_all, &coded);
+  GPtrArray *pkts = pay_all (coded, f, 12, "mtu=200", &rtp_caps);
+  GstHarness *h = depay_harness (rtp_caps);
+  GPtrArray *out, *gaps;
+  guint i, dropped = 0, count = 0;
+  GstClockTime ts, dur;
+  gint at;
+
+  for (i = 0; i < pkts->len; i++) {
+    PktInfo pi = pkt_info (g_ptr_array_index (pkts, i));
+
+    /* lose the second fragment of frame 5 */
+    if (pi.h.type == WF_RTP_FRAGMENT && pi.h.number == 5 && pi.h.index == 1) {
+      dropped++;
+      count = pi.h.count;
+      continue;
+    }
+    push_pkt (h, g_ptr_array_index (pkts, i));
+  }
+  fail_unless_equals_int (dropped, 1);
+  fail_unless (count >= 2);
+  out = pull_all (h);
+  fail_unless_equals_int (out->len, 11);
+  fail_unless_equals_int (find_pts (out, wftest_pts (5)), -1);
+  at = find_pts (out, wftest_pts (6));
+  fail_unless (at == 5);
+  for (i = 0; i < out->len; i++) {
+    GstBuffer *b = g_ptr_array_index (out, i);
+    guint k = i < 5 ? i : i + 1;
+
+    assert_same_frame (b, f[k], k);
+    /* DISCONT on the first output and on the one after the loss only */
+    fail_unless_equals_int (GST_BUFFER_FLAG_IS_SET (b, GST_BUFFER_FLAG_DISCONT),
+        i == 0 || k == 6);
+  }
+  gaps = events_of (h, GST_EVENT_GAP);
+  fail_unless_equals_int (gaps->len, 1);
+  gst_event_parse_gap (g_ptr_array_index (gaps, 0), &ts, &dur);
+  fail_unless_equals_uint64 (ts, wftest_pts (5));
+  fail_unless (dur > 0 && dur <= wftest_pts (1) + 1);
+  fail_unless_equals_uint64 (stat_of (h, "rtpwfdepay", "frames-lost"), 1);
+  fail_unless_equals_uint64 (stat_of (h, "rtpwfdepay", "fragments-lost"), 1);
+  g_ptr_array_unref (gaps);
+  g_ptr_array_unref (out);
+  gst_harness_teardown (h);
+  g_ptr_array_unref (pkts);
+  gst_caps_unref (rtp_caps);
+  gst_caps_unref (coded);
+  free_frames (f, 12);
+  wf_scene_free (scene);
+}
+
+GST_END_TEST;
+
+static GstEvent *
+packet_lost_event (GstClockTime ts, GstClockTime dur)
+{
+  return gst_event_new_custom (GST_EVENT_CUSTOM_DOWNSTREAM,
+      gst_structure_new ("GstRTPPacketLost",
+          "seqnum", G_TYPE_UINT, 0,
+          "timestamp", G_TYPE_UINT64, ts,
+          "duration", G_TYPE_UINT64, dur,
+          "retry", G_TYPE_UINT, 0, NULL));
+}
+
+GST_START_TEST (test_packet_lost_event)
+{
+  WfScene *scene = wftest_grid_scene (4, 1.0f);
+  GstCaps *coded, *rtp_caps;
+  GstBuffer **f = encode (scene, 20, 10, motion_all, &coded);
+  GPtrArray *pkts = pay_all (coded, f, 20, "config-interval=-1", &rtp_caps);
+  GstHarness *h = depay_harness (rtp_caps);
+  GPtrArray *out, *gaps;
+  GstClockTime ts, dur;
+  gboolean cfg_dropped = FALSE;
+  guint i;
+
+  for (i = 0; i < pkts->len; i++) {
+    GstBuffer *p = g_ptr_array_index (pkts, i);
+    PktInfo pi = pkt_info (p);
+    guint k = (guint) gst_util_uint64_scale_round (GST_BUFFER_PTS (p),
+        TEST_FPS, GST_SECOND);
+
+    if (k == 7 && pi.h.type == WF_RTP_FRAME) {
+      /* a whole frame lost: the jitterbuffer says so */
+      fail_unless (gst_harness_push_event (h,
+              packet_lost_event (wftest_pts (7), wftest_pts (1))));
+      continue;
+    }
+    if (k == 10 && pi.h.type == WF_RTP_CONFIG && !cfg_dropped) {
+      /* a config packet lost: its I-frame still arrives, no GAP for it */
+      cfg_dropped = TRUE;
+      fail_unless (gst_harness_push_event (h,
+              packet_lost_event (wftest_pts (10), 0)));
+      continue;
+    }
+    push_pkt (h, p);
+  }
+  fail_unless (cfg_dropped);
+  out = pull_all (h);
+  fail_unless_equals_int (out->len, 19);
+  fail_unless_equals_int (find_pts (out, wftest_pts (7)), -1);
+  fail_unless (GST_BUFFER_FLAG_IS_SET (g_ptr_array_index (out, 7),
+          GST_BUFFER_FLAG_DISCONT));
+  fail_unless (find_pts (out, wftest_pts (10)) == 9);
+  gaps = events_of (h, GST_EVENT_GAP);
+  fail_unless_equals_int (gaps->len, 1);
+  gst_event_parse_gap (g_ptr_array_index (gaps, 0), &ts, &dur);
+  fail_unless_equals_uint64 (ts, wftest_pts (7));
+  fail_unless_equals_uint64 (dur, wftest_pts (1));
+  fail_unless_equals_uint64 (stat_of (h, "rtpwfdepay", "lost-events"), 2);
+  g_ptr_array_unref (gaps);
+  g_ptr_array_unref (out);
+  gst_harness_teardown (h);
+  g_ptr_array_unref (pkts);
+  gst_caps_unref (rtp_caps);
+  gst_caps_unref (coded);
+  free_frames (f, 20);
+  wf_scene_free (scene);
+}
+
+GST_END_TEST;
+
+GST_START_TEST (test_duplicates_and_reordering)
+{
+  WfScene *scene = wftest_grid_scene (12, 1.0f);
+  GstCaps *coded, *rtp_caps;
+  GstBuffer **f = encode (scene, 12, 0, motion_all, &coded);
+  GPtrArray *pkts = pay_all (coded, f, 12, "mtu=200", &rtp_caps);
+  GstHarness *h = depay_harness (rtp_caps);
+  GPtrArray *out;
+  guint i;
+
+  /* every packet twice, and the fragments of each frame in reverse order */
+  for (i = 0; i < pkts->len;) {
+    PktInfo pi = pkt_info (g_ptr_array_index (pkts, i));
+    guint n = pi.h.type == WF_RTP_FRAGMENT ? pi.h.count : 1, j;
+
+    for (j = 0; j < n; j++) {
+      GstBuffer *p = g_ptr_array_index (pkts, i + n - 1 - j);
+
+      push_pkt (h, p);
+      push_pkt (h, p);
+    }
+    i += n;
+  }
+  out = pull_all (h);
+  fail_unless_equals_int (out->len, 12);
+  for (i = 0; i < 12; i++)
+    assert_same_frame (g_ptr_array_index (out, i), f[i], i);
+  fail_unless_equals_uint64 (stat_of (h, "rtpwfdepay", "frames-lost"), 0);
+  fail_unless (stat_of (h, "rtpwfdepay", "duplicates") >= pkts->len / 2);
+  g_ptr_array_unref (out);
+  gst_harness_teardown (h);
+  g_ptr_array_unref (pkts);
+  gst_caps_unref (rtp_caps);
+  gst_caps_unref (coded);
+  free_frames (f, 12);
+
+  /* whole frames out of order: the late one is dropped, output stays in
+   * order */
+  scene = wftest_grid_scene (4, 1.0f);
+  f = encode (scene, 10, 0, motion_all, &coded);
+  pkts = pay_all (coded, f, 10, NULL, &rtp_caps);
+  h = depay_harness (rtp_caps);
+  fail_unless_equals_int (pkts->len, 11);       /* config + 10 frames */
+  for (i = 0; i < pkts->len; i++)
+    push_pkt (h, g_ptr_array_index (pkts, i == 5 ? 6 : i == 6 ? 5 : i));
+  out = pull_all (h);
+  fail_unless_equals_int (out->len, 9);
+  for (i = 1; i < out->len; i++)
+    fail_unless (GST_BUFFER_PTS (g_ptr_array_index (out, i)) >
+        GST_BUFFER_PTS (g_ptr_array_index (out, i - 1)));
+  fail_unless_equals_uint64 (stat_of (h, "rtpwfdepay", "late"), 1);
+  g_ptr_array_unref (out);
+  gst_harness_teardown (h);
+  g_ptr_array_unref (pkts);
+  gst_caps_unref (rtp_caps);
+  gst_caps_unref (coded);
+  free_frames (f, 10);
+  wf_scene_free (scene);
+}
+
+GST_END_TEST;
+
+GST_START_TEST (test_join_mid_stream)
+{
+  WfScene *scene = wftest_grid_scene (8, 1.0f);
+  GstCaps *coded, *rtp_caps;
+  GstBuffer **f = encode (scene, 40, 10, motion_all, &coded);
+  GPtrArray *pkts = pay_all (coded, f, 40,
+      "config-interval=-1 caps-config-max=0 mtu=400", &rtp_caps);
+  GstHarness *h = depay_harness (rtp_caps);
+  GPtrArray *out;
+  GstEvent *e;
+  guint i, requests = 0, waiting = 0;
+
+  g_object_set (h->element, "keyframe-request-interval", (guint64) 0, NULL);
+  fail_unless (gst_structure_get_string (gst_caps_get_structure (rtp_caps, 0),
+          "config") == NULL);
+  for (i = 0; i < pkts->len; i++) {
+    GstBuffer *p = g_ptr_array_index (pkts, i);
+
+    if (GST_BUFFER_PTS (p) >= wftest_pts (13))
+      push_pkt (h, p);
+  }
+  for (i = 0; i < pkts->len; i++) {
+    GstBuffer *p = g_ptr_array_index (pkts, i);
+
+    if (GST_BUFFER_PTS (p) >= wftest_pts (13)
+        && GST_BUFFER_PTS (p) < wftest_pts (20)
+        && pkt_info (p).h.type != WF_RTP_CONFIG)
+      waiting++;
+  }
+  fail_unless (waiting >= 7);
+  out = pull_all (h);
+  /* nothing before the config and the I-frame at 20 */
+  fail_unless_equals_int (out->len, 20);
+  for (i = 0; i < out->len; i++)
+    assert_same_frame (g_ptr_array_index (out, i), f[20 + i], 20 + i);
+  fail_unless (GST_BUFFER_FLAG_IS_SET (g_ptr_array_index (out, 0),
+          GST_BUFFER_FLAG_DISCONT));
+  /* every packet while waiting is skipped and asks for a key unit */
+  fail_unless_equals_uint64 (stat_of (h, "rtpwfdepay", "skipped"), waiting);
+  fail_unless_equals_uint64 (stat_of (h, "rtpwfdepay", "config-received"), 2);
+  while ((e = gst_harness_try_pull_upstream_event (h))) {
+    requests += gst_video_event_is_force_key_unit (e);
+    gst_event_unref (e);
+  }
+  fail_unless_equals_int (requests, waiting);
+  fail_unless_equals_uint64 (stat_of (h, "rtpwfdepay", "keyframe-requests"),
+      waiting);
+  g_ptr_array_unref (out);
+  gst_harness_teardown (h);
+  g_ptr_array_unref (pkts);
+  gst_caps_unref (rtp_caps);
+  gst_caps_unref (coded);
+  free_frames (f, 40);
+  wf_scene_free (scene);
+}
+
+GST_END_TEST;
+
+/* A copy of RTP packet p with its payload replaced by data. */
+static GstBuffer *
+with_payload (GstBuffer * p, const guint8 * data, guint size)
+{
+  GstRTPBuffer in = GST_RTP_BUFFER_INIT, out = GST_RTP_BUFFER_INIT;
+  GstBuffer *b = gst_rtp_buffer_new_allocate (size, 0, 0);
+
+  fail_unless (gst_rtp_buffer_map (p, GST_MAP_READ, &in));
+  fail_unless (gst_rtp_buffer_map (b, GST_MAP_WRITE, &out));
+  gst_rtp_buffer_set_payload_type (&out, gst_rtp_buffer_get_payload_type (&in));
+  gst_rtp_buffer_set_seq (&out, gst_rtp_buffer_get_seq (&in));
+  gst_rtp_buffer_set_timestamp (&out, gst_rtp_buffer_get_timestamp (&in));
+  gst_rtp_buffer_set_ssrc (&out, gst_rtp_buffer_get_ssrc (&in));
+  if (size)
+    memcpy (gst_rtp_buffer_get_payload (&out), data, size);
+  gst_rtp_buffer_unmap (&out);
+  gst_rtp_buffer_unmap (&in);
+  GST_BUFFER_PTS (b) = GST_BUFFER_PTS (p);
+  return b;
+}
+
+GST_START_TEST (test_garbage)
+{
+  WfScene *scene = wftest_grid_scene (8, 1.0f);
+  GstCaps *coded, *rtp_caps;
+  GstBuffer **f = encode (scene, 20, 5, motion_all, &coded);
+  GPtrArray *pkts = pay_all (coded, f, 20, "mtu=300 config-interval=-1",
+      &rtp_caps);
+  GRand *rand = g_rand_new_with_seed (20240501);
+  GstHarness *joined = depay_harness (rtp_caps);
+  GstCaps *bare = gst_caps_from_string ("application/x-rtp, "
+      "media=application, clock-rate=90000, encoding-name=X-WIREFRAME");
+  GstHarness *fresh = depay_harness (bare);
+  GstHarness *hs[2] = { joined, fresh };
+  guint8 buf[1500];
+  guint i, k, pushed = 0;
+
+  /* the first harness has the stream (model and state) before the garbage */
+  for (i = 0; i < pkts->len; i++)
+    push_pkt (joined, g_ptr_array_index (pkts, i));
+  g_ptr_array_unref (pull_all (joined));
+
+  for (i = 0; i < pkts->len; i++) {
+    GstBuffer *p = g_ptr_array_index (pkts, i);
+    GstRTPBuffer rtp = GST_RTP_BUFFER_INIT;
+    guint size;
+
+    fail_unless (gst_rtp_buffer_map (p, GST_MAP_READ, &rtp));
+    size = gst_rtp_buffer_get_payload_len (&rtp);
+    memcpy (buf, gst_rtp_buffer_get_payload (&rtp), size);
+    gst_rtp_buffer_unmap (&rtp);
+    for (k = 0; k < 2; k++) {
+      GstHarness *h = hs[k];
+      guint len, j, n;
+
+      /* every truncated payload */
+      for (len = 0; len < size; len++) {
+        gst_harness_push (h, with_payload (p, buf, len));
+        pushed++;
+      }
+      /* bit flips and random bytes after a valid first byte */
+      for (n = 0; n < 20; n++) {
+        guint8 m[1500];
+
+        memcpy (m, buf, size);
+        for (j = 0; j < 1 + n % 4; j++) {
+          guint bit = g_rand_int_range (rand, 0, 8 * size);
+
+          m[bit / 8] ^= (guint8) (1u << (bit % 8));
+        }
+        gst_harness_push (h, with_payload (p, m, size));
+        len = g_rand_int_range (rand, 0, 400);
+        for (j = 0; j < len; j++)
+          m[j] = (guint8) g_rand_int (rand);
+        if (len)
+          m[0] = (guint8) (0x40 | (g_rand_int_range (rand, 0, 8) << 3)
+              | (m[0] & 4));
+        gst_harness_push (h, with_payload (p, m, len));
+        pushed += 2;
+      }
+      g_ptr_array_unref (pull_all (h));
+    }
+  }
+  /* not even RTP */
+  for (k = 0; k < 2; k++)
+    for (i = 0; i < 50; i++) {
+      guint len = g_rand_int_range (rand, 0, 40), j;
+      GstBuffer *b = gst_buffer_new_allocate (NULL, len, NULL);
+      GstMapInfo map;
+
+      gst_buffer_map (b, &map, GST_MAP_WRITE);
+      for (j = 0; j < len; j++)
+        map.data[j] = (guint8) g_rand_int (rand);
+      gst_buffer_unmap (b, &map);
+      gst_harness_push (hs[k], b);
+    }
+  fail_unless (pushed > 1000);
+  for (k = 0; k < 2; k++) {
+    fail_unless (stat_of (hs[k], "rtpwfdepay", "bad-packets") > pushed / 8,
+        "harness %u: %" G_GUINT64_FORMAT " bad of %u", k,
+        stat_of (hs[k], "rtpwfdepay", "bad-packets"), pushed / 2);
+    g_ptr_array_unref (pull_all (hs[k]));
+    gst_harness_teardown (hs[k]);
+  }
+  g_rand_free (rand);
+  gst_caps_unref (bare);
+  g_ptr_array_unref (pkts);
+  gst_caps_unref (rtp_caps);
+  gst_caps_unref (coded);
+  free_frames (f, 20);
+  wf_scene_free (scene);
+}
+
+GST_END_TEST;
+
+GST_START_TEST (test_reference_timestamp_meta)
+{
+  WfScene *scene = wftest_grid_scene (12, 1.0f);
+  GstCaps *coded, *rtp_caps;
+  GstBuffer **f = encode (scene, 35, 0, motion_pause, &coded);
+  GPtrArray *pkts = pay_all (coded, f, 35, "mtu=200 max-empty-run=4",
+      &rtp_caps);
+  GstHarness *h = depay_harness (rtp_caps);
+  GstCaps *ntp = gst_caps_from_string ("timestamp/x-ntp");
+  const GstClockTime base = 3900000000ull * GST_SECOND;
+  GPtrArray *out;
+  guint i;
+
+  for (i = 0; i < pkts->len; i++) {
+    GstBuffer *p = gst_buffer_copy (g_ptr_array_index (pkts, i));
+
+    /* as rtpbin does: the sender's NTP time of the packet's RTP time */
+    gst_buffer_add_reference_timestamp_meta (p, ntp, base + GST_BUFFER_PTS (p),
+        GST_CLOCK_TIME_NONE);
+    fail_unless_equals_int (gst_harness_push (h, p), GST_FLOW_OK);
+  }
+  out = pull_all (h);
+  fail_unless_equals_int (out->len, 35);
+  for (i = 0; i < out->len; i++) {
+    GstBuffer *b = g_ptr_array_index (out, i);
+    GstReferenceTimestampMeta *m =
+        gst_buffer_get_reference_timestamp_meta (b, ntp);
+    guint count = 0;
+    gpointer state = NULL;
+    GstMeta *meta;
+
+    fail_unless (m != NULL, "frame %u has no reference timestamp", i);
+    fail_unless (ABS ((gint64) m->timestamp - (gint64) (base +
+                wftest_pts (i))) <= 1, "frame %u: %" GST_TIME_FORMAT, i,
+        GST_TIME_ARGS (m->timestamp - base));
+    while ((meta = gst_buffer_iterate_meta_filtered (b, &state,
+                GST_REFERENCE_TIMESTAMP_META_API_TYPE)))
+      count++;
+    fail_unless_equals_int (count, 1);
+  }
+  g_ptr_array_unref (out);
+  gst_caps_unref (ntp);
+  gst_harness_teardown (h);
+  g_ptr_array_unref (pkts);
+  gst_caps_unref (rtp_caps);
+  gst_caps_unref (coded);
+  free_frames (f, 35);
+  wf_scene_free (scene);
+}
+
+GST_END_TEST;
+
+static guint64
+element_stat (GstElement * pipe, const gchar * name, const gchar * prop,
+    const gchar * field)
+{
+  GstElement *e = gst_bin_get_by_name (GST_BIN (pipe), name);
+  GstStructure *s = NULL;
+  guint64 v = G_MAXUINT64;
+
+  fail_unless (e != NULL);
+  g_object_get (e, prop, &s, NULL);
+  fail_unless (s && gst_structure_get_uint64 (s, field, &v));
+  gst_structure_free (s);
+  gst_object_unref (e);
+  return v;
+}
+
+GST_START_TEST (test_pipeline)
+{
+  GError *err = NULL;
+  GstElement *pipe = gst_parse_launch ("wftestsrc num-buffers=60 ! "
+      "wfenc key-int-max=15 ! rtpwfpay name=p mtu=400 ! "
+      "rtpwfdepay name=d ! wfdec name=w ! fakesink", &err);
+  GstBus *bus;
+  GstMessage *msg;
+
+  fail_unless (pipe != NULL, "%s", err ? err->message : "?");
+  bus = gst_element_get_bus (pipe);
+  fail_unless_equals_int (gst_element_set_state (pipe, GST_STATE_PLAYING),
+      GST_STATE_CHANGE_ASYNC);
+  msg = gst_bus_timed_pop_filtered (bus, 60 * GST_SECOND,
+      GST_MESSAGE_EOS | GST_MESSAGE_ERROR);
+  fail_unless (msg != NULL);
+  fail_unless_equals_int (GST_MESSAGE_TYPE (msg), GST_MESSAGE_EOS);
+  gst_message_unref (msg);
+  fail_unless_equals_uint64 (element_stat (pipe, "w", "stats", "decoded"), 60);
+  fail_unless_equals_uint64 (element_stat (pipe, "w", "stats", "concealed"), 0);
+  fail_unless_equals_uint64 (element_stat (pipe, "d", "wf-stats", "frames"),
+      60);
+  fail_unless (element_stat (pipe, "p", "wf-stats", "fragmented-frames") > 0);
+  /* the default config-interval -1: a config before every I-frame (wfenc
+   * codes more than one every 15 when its adaptive range widens) */
+  fail_unless (element_stat (pipe, "w", "stats", "i-frames") >= 4);
+  fail_unless_equals_uint64 (element_stat (pipe, "p", "wf-stats",
+          "configs-sent"), element_stat (pipe, "w", "stats", "i-frames"));
+  gst_element_set_state (pipe, GST_STATE_NULL);
+  gst_object_unref (bus);
+  gst_object_unref (pipe);
+}
+
+GST_END_TEST;
+
+static Suite *
+rtpwf_suite (void)
+{
+  Suite *s = suite_create ("rtpwf");
+  TCase *tc = tcase_create ("general");
+
+  suite_add_tcase (s, tc);
+  tcase_add_test (tc, test_roundtrip_small);
+  tcase_add_test (tc, test_roundtrip_tiny_mtu);
+  tcase_add_test (tc, test_caps_and_sdp_config);
+  tcase_add_test (tc, test_empty_runs);
+  tcase_add_test (tc, test_config_schedule);
+  tcase_add_test (tc, test_config_on_key_request);
+  tcase_add_test (tc, test_fragment_loss);
+  tcase_add_test (tc, test_packet_lost_event);
+  tcase_add_test (tc, test_duplicates_and_reordering);
+  tcase_add_test (tc, test_join_mid_stream);
+  tcase_add_test (tc, test_garbage);
+  tcase_add_test (tc, test_reference_timestamp_meta);
+  tcase_add_test (tc, test_pipeline);
+  return s;
+}
+
+GST_CHECK_MAIN (rtpwf);

@@ -112,7 +112,7 @@ static void usage(FILE *f)
       "  --animation FILE      PC2, MDD, or a per-frame pattern like frames/%%04d.obj\n"
       "  --frames N            use only the first N frames (at least 2)\n"
       "  --fps F               frame rate (default: the file's, else 30)\n"
-      "  --motion-seed N       seed of the talking head's motion (default 1)\n"
+      "  --motion-seed N       seed of the talking head's motion (default 0, as wfcodec)\n"
       "coding (paper profile, sequence ranges):\n"
       "  --levels N            quantiser levels, %u..%u (default 256)\n"
       "  --key-ints LIST       I-frame intervals, 0 = only the first (default 0,30,15,8)\n"
@@ -214,7 +214,7 @@ static int parse_name_list(const char *s, const char *const *names, size_t num_n
 static int parse_args(int argc, char **argv, Options *o)
 {
   memset(o, 0, sizeof *o);
-  o->motion_seed = 1;
+  o->motion_seed = 0;
   o->levels = 256;
   static const uint32_t default_keys[] = {0, 30, 15, 8};
   memcpy(o->key_ints, default_keys, sizeof default_keys);
@@ -1131,6 +1131,11 @@ int main(int argc, char **argv)
     return 1;
 
   int st = WF_OK;
+  uint32_t shown[4];
+  if (table_nodes(&o, s.scene, shown) < 0) {
+    sequence_free(&s);
+    return 1;
+  }
   Stream *streams = calloc(o.num_key_ints, sizeof *streams);
   Results res;
   memset(&res, 0, sizeof res);

@@ -52,13 +52,46 @@ endforeach
 # --- fuzz targets: replayed from tests/fuzz/corpus by a plain main
 subdir('fuzz')
 
+# Under -Db_sanitize the plugin is built with ASan/UBSan: GStreamer must load
+# it in-process (no forked, uninstrumented plugin scanner), and programs that
+# are not instrumented (gst-launch-1.0, the shell) need the runtimes preloaded.
+# Their own exit-time allocations are not ours, so leak checking stays with
+# the instrumented test executables.
+wf_sanitize_vars = {}
+wf_launch_sanitize_vars = {}
+if get_option('b_sanitize') != 'none'
+  wf_sanitize_vars = {
+    'GST_REGISTRY_FORK' : 'no',
+    'ASAN_OPTIONS' : 'detect_leaks=1:fast_unwind_on_malloc=0:abort_on_error=1',
+    'LSAN_OPTIONS' : 'suppressions=' + meson.current_source_dir() / 'gst' / 'lsan.supp' + ':print_suppressions=0',
+  }
+  preload = []
+  foreach rt : ['asan', 'ubsan']
+    if get_option('b_sanitize').contains(rt == 'asan' ? 'address' : 'undefined')
+      preload += run_command(cc, '-print-file-name=lib@0@.so'.format(rt), check : true).stdout().strip()
+    endif
+  endforeach
+  wf_launch_sanitize_vars = wf_sanitize_vars + {
+    'LD_PRELOAD' : ' '.join(preload),
+    'ASAN_OPTIONS' : 'detect_leaks=0:abort_on_error=1',
+  }
+endif
+
 # --- GStreamer element and pipeline tests
 if gst_dep.found()
   subdir('gst')
   # The real scripts of pipelines/, headless, on short inputs.
   foreach script : ['demo', 'render', 'equal']
+    pipeline_env = environment(wf_launch_sanitize_vars)
+    pipeline_env.set('WF_DATA_DIR', data_dir)
+    pipeline_env.set('WF_BUILD_DIR', meson.project_build_root())
+    pipeline_env.set('WF_SOURCE_DIR', meson.project_source_root())
     test('pipeline_' + script, find_program('test_pipelines.sh'), args : [script],
-      env : test_env, suite : 'pipelines', timeout : 300, is_parallel : false,
+      env : pipeline_env, suite : 'pipelines', timeout : 300, is_parallel : false,
       depends : [wfcodec])
   endforeach
 endif
+
+# --- loss experiments (tools/wfloss.c): short sweeps checked for behaviour
+test('wfloss', find_program('test_wfloss.sh'), env : test_env, suite : 'tools',
+  timeout : 120, depends : [wfloss, wfcodec])

@@ -45,7 +45,7 @@ gst_test_deps = [gst_dep, gstcheck_dep, gstbase_dep, gstvideo_dep, gstrtp_dep,
                  wfcore_dep, wfmeshio_dep]
 if gstcheck_dep.found()
   foreach name, src : gst_tests_gst + gst_tests_render + gst_tests_synth + gst_tests_rtp
-    vars = gst_test_vars + {
+    vars = gst_test_vars + wf_sanitize_vars + {
       'GST_REGISTRY_1_0' : meson.current_build_dir() / 'registry-@0@.bin'.format(name),
     }
     exe = executable('gst_' + name, src,
@@ -68,7 +68,7 @@ gst_launch_tests = {
 }
 if gst_launch.found()
   foreach name, args : gst_launch_tests
-    vars = gst_test_vars + {
+    vars = gst_test_vars + wf_launch_sanitize_vars + {
       'GST_REGISTRY_1_0' : meson.current_build_dir() / 'registry-@0@.bin'.format(name),
     }
     test(name, gst_launch, args : ['-q'] + args, env : environment(vars),

@@ -21,10 +21,16 @@
  * #GstRtpWfPay:caps-config-max bytes it is also put base64-encoded in the
  * string caps field `config`, which reaches SDP.
  *
+ * The model is large next to the frames (the talking head's is about 16 KB,
+ * its frames a few hundred bytes), so by default it is sent only at the
+ * start and on request: receivers get it from SDP or ask with a PLI. For
+ * receivers that join without RTCP feedback, set config-interval (-1 sends
+ * it before every I-frame, so pair it with wfenc key-int-max).
+ *
  * ## Example launch line
  * |[
  * gst-launch-1.0 wftestsrc is-live=true ! wfenc key-int-max=30 ! \
- *     rtpwfpay config-interval=-1 ! udpsink host=127.0.0.1 port=5004
+ *     rtpwfpay config-interval=10 ! udpsink host=127.0.0.1 port=5004
  * ]|
  */
 #include "gstrtpwfpay.h"
@@ -35,9 +41,9 @@
 GST_DEBUG_CATEGORY_STATIC (gst_rtp_wf_pay_debug);
 #define GST_CAT_DEFAULT gst_rtp_wf_pay_debug
 
-#define DEFAULT_CONFIG_INTERVAL -1
+#define DEFAULT_CONFIG_INTERVAL 0
 #define DEFAULT_MAX_EMPTY_RUN 5
-#define DEFAULT_CAPS_CONFIG_MAX 8192
+#define DEFAULT_CAPS_CONFIG_MAX 32768
 
 enum
 {

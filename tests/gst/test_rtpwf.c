@@ -715,6 +715,7 @@ GST_START_TEST (test_duplicates_and_reordering)
   gst_caps_unref (rtp_caps);
   gst_caps_unref (coded);
   free_frames (f, 12);
+  wf_scene_free (scene);
 
   /* whole frames out of order: the late one is dropped, output stays in
    * order */
@@ -987,7 +988,7 @@ GST_START_TEST (test_pipeline)
 {
   GError *err = NULL;
   GstElement *pipe = gst_parse_launch ("wftestsrc num-buffers=60 ! "
-      "wfenc key-int-max=15 ! rtpwfpay name=p mtu=400 ! "
+      "wfenc key-int-max=15 ! rtpwfpay name=p mtu=400 config-interval=-1 ! "
       "rtpwfdepay name=d ! wfdec name=w ! fakesink", &err);
   GstBus *bus;
   GstMessage *msg;
@@ -1006,8 +1007,8 @@ GST_START_TEST (test_pipeline)
   fail_unless_equals_uint64 (element_stat (pipe, "d", "wf-stats", "frames"),
       60);
   fail_unless (element_stat (pipe, "p", "wf-stats", "fragmented-frames") > 0);
-  /* the default config-interval -1: a config before every I-frame (wfenc
-   * codes more than one every 15 when its adaptive range widens) */
+  /* config-interval -1: a config before every I-frame (wfenc codes more
+   * than one every 15 when its adaptive range widens) */
   fail_unless (element_stat (pipe, "w", "stats", "i-frames") >= 4);
   fail_unless_equals_uint64 (element_stat (pipe, "p", "wf-stats",
           "configs-sent"), element_stat (pipe, "w", "stats", "i-frames"));

@@ -72,6 +72,17 @@ for r in 10 20 30; do
     fail "cumulative loss at $r%: measured $got% (sd $sd)"
 done
 
+# 2b. Long extrapolated bursts push errors past R: PSNR below 0 dB is still a
+#     PSNR (every node of the talking head moves, so none may be left empty).
+"$wfloss" --rates 30 --patterns cumulative --concealment extrapolate --key-ints 0 \
+  --bursts 3 --seeds 3 --jobs 1 --csv > "$tmp/neg.csv" || fail "wfloss extrapolate 30%"
+lowest=$(column "$tmp/neg.csv" psnr_all_min)
+awk -v v="$lowest" 'BEGIN { exit !(v < 0) }' || fail "expected a run below 0 dB here, got $lowest"
+for node in Skin Teeth UpperLip LowerLip EyeCorner EyeLash EyeBrow Nostril; do
+  v=$(column "$tmp/neg.csv" ${node}_mean)
+  [ -n "$v" ] || fail "no PSNR for $node at 30% extrapolated loss"
+done
+
 # 3. At 20% loss, I-frames every 8 frames beat none, node by node.
 "$wfloss" --frames $frames --rates 20 --key-ints 0,8 --bursts 2,4 --seeds 3 --jobs 1 --csv \
   > "$tmp/key.csv" || fail "wfloss I-frames"

@@ -33,6 +33,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <unistd.h>
 
 #include "wireframe.h"
 #include "wfmeshio.h"
@@ -78,6 +79,7 @@ typedef struct Sequence {
   float *frames;
   uint32_t num_frames;
   double fps;
+  uint8_t *node_moves; /* per node: 1 when some frame of it differs from the one before */
   char name[128];
 } Sequence;
 
@@ -130,7 +132,7 @@ static void usage(FILE *f)
       "  --csv                 one CSV row per configuration and loss rate\n"
       "  --json                everything as one JSON object\n"
       "  --table2              only the paper's Table 2 (bitrate per I-frame interval)\n"
-      "  --jobs N              threads (default 2; the figures do not depend on it)\n"
+      "  --jobs N              threads (default: one per CPU, at most 8)\n"
       "  --no-shortcut         decode every frame of every run (slower, same figures)\n",
       WF_LEVELS_MIN, WF_LEVELS_MAX);
 }
@@ -230,7 +232,9 @@ static int parse_args(int argc, char **argv, Options *o)
   o->concealments[1] = WF_CONCEAL_EXTRAPOLATE;
   o->num_concealments = 2;
   o->seeds = 3;
-  o->jobs = 2;
+  /* One thread per online CPU (at most 8); the figures do not depend on it. */
+  long cpus = sysconf(_SC_NPROCESSORS_ONLN);
+  o->jobs = cpus > 1 ? (uint32_t) (cpus < 8 ? cpus : 8) : 1;
   o->seed = 1;
   double max_rate = 30, step = 1;
   const char *rates = NULL;
@@ -352,6 +356,7 @@ static double now_seconds(void)
 
 static void sequence_free(Sequence *s)
 {
+  free(s->node_moves);
   free(s->frames);
   wf_synth_free(s->synth);
   wf_scene_free(s->owned_scene);
@@ -422,6 +427,33 @@ static int sequence_load(const Options *o, Sequence *s)
     }
   }
   wf_anim_close(anim);
+  anim = NULL;
+
+  /* Which nodes WfMetrics gives a PSNR: those with a vertex that moved
+   * since the previous frame (frame 0: since the reference) in some frame.
+   * wf_metrics_node_psnr() answers a negative number both for a node that
+   * never moved and for a mean PSNR below 0 dB (errors larger than R, which
+   * long extrapolated bursts reach), so the tool tells them apart itself. */
+  s->node_moves = calloc(s->scene->num_nodes ? s->scene->num_nodes : 1, 1);
+  float *ref = malloc(stride * sizeof(float));
+  if (!s->node_moves || !ref) {
+    free(ref);
+    st = WF_ERR_NOMEM;
+    goto fail;
+  }
+  wf_scene_reference_frame(s->scene, ref);
+  for (uint32_t nd = 0; nd < s->scene->num_nodes; nd++) {
+    const size_t first = 3 * (size_t) wf_scene_node_offset(s->scene, nd);
+    const size_t count = 3 * (size_t) s->scene->nodes[nd].num_vertices;
+    for (uint32_t k = 0; k < n && !s->node_moves[nd]; k++) {
+      /* Compared as floats, as WfMetrics does (0.0 == -0.0). */
+      const float *prev = (k ? s->frames + (k - 1) * stride : ref) + first;
+      const float *cur = s->frames + k * stride + first;
+      for (size_t j = 0; j < count && !s->node_moves[nd]; j++)
+        s->node_moves[nd] = prev[j] != cur[j];
+    }
+  }
+  free(ref);
   return WF_OK;
 fail:
   wf_anim_close(anim);
@@ -565,7 +597,7 @@ static void runner_free(Runner *r)
 }
 
 /* Decodes c with the frames flagged in lost dropped and concealed. Fills
- * r->node_psnr (negative for a node that never changed).
+ * r->node_psnr (meaningless for a node that never moved: seq->node_moves).
  *
  * Shortcut (exact, not an approximation): the decoder's state (current and
  * previous frame, quantiser table) after a received I-frame i followed by
@@ -797,7 +829,7 @@ static void *sweep_worker(void *arg)
           slot[1] = c->keys > 1 ? 100.0 * rr.keys_lost / (c->keys - 1) : NAN;
           slot[2] = rr.psnr_all;
           for (uint32_t nd = 0; nd < nodes; nd++)
-            slot[3 + nd] = runner.node_psnr[nd] >= 0 ? runner.node_psnr[nd] : NAN;
+            slot[3 + nd] = w->s->node_moves[nd] ? runner.node_psnr[nd] : NAN;
           errors += rr.errors;
         }
     }

@@ -14,3 +14,7 @@ if gst_dep.found()
     dependencies : [wfcore_dep, gst_dep, gstrtp_dep, libm],
     install : true)
 endif
+
+# --- engineer "synth": the study behind the predictive profile (docs/profile-study.md)
+profile_study = executable('profile_study', 'profile_study.c',
+  dependencies : [wfcore_dep, wfmeshio_dep, libm])

@@ -142,6 +142,7 @@ gst_rtp_wf_depay_reset (GstRtpWfDepay * self)
   self->unit_pts = GST_CLOCK_TIME_NONE;
   self->discont = TRUE;
   self->gap_pending = FALSE;
+  self->gap_end = GST_CLOCK_TIME_NONE;
   gst_clear_caps (&self->ref_caps);
   self->last_request = GST_CLOCK_TIME_NONE;
 }
@@ -342,30 +343,77 @@ gst_rtp_wf_depay_push_gap (GstRtpWfDepay * self, GstClockTime ts,
     return;
   gst_event_unref (seg);
   GST_DEBUG_OBJECT (self, "gap at %" GST_TIME_FORMAT, GST_TIME_ARGS (ts));
+  if (GST_CLOCK_TIME_IS_VALID (self->gap_end) && ts < self->gap_end)
+    return;                     /* already covered */
+  self->gap_end = ts + (GST_CLOCK_TIME_IS_VALID (duration) ? duration : 1);
   gap = gst_event_new_gap (ts, duration);
   gst_event_set_gap_flags (gap, GST_GAP_FLAG_MISSING_DATA);
   gst_pad_push_event (GST_RTP_BASE_DEPAYLOAD_SRCPAD (self), gap);
 }
 
-/* Turns a pending packet-lost into a GAP unless the frame at `arrived`
- * (NONE: none) is the one it was about. */
+/* Resolves a pending packet-lost against a frame at `at` that is output
+ * or known lost (NONE: end of stream): the jitterbuffer only estimates the
+ * time of a lost packet, and the packet may have been a piece of that very
+ * frame or a config before it. A loss before the frame becomes a GAP that
+ * ends at it, a loss at the frame (within half a frame) is forgotten, a
+ * later one stays pending. */
 static void
-gst_rtp_wf_depay_flush_gap (GstRtpWfDepay * self, GstClockTime arrived)
+gst_rtp_wf_depay_flush_gap (GstRtpWfDepay * self, GstClockTime at)
 {
+  GstClockTime duration = self->gap_duration, tol;
+
   if (!self->gap_pending)
     return;
+  tol = GST_CLOCK_TIME_IS_VALID (self->frame_duration) ?
+      self->frame_duration / 2 : 0;
+  if (GST_CLOCK_TIME_IS_VALID (at)) {
+    if (self->gap_ts > at + tol)
+      return;
+    self->gap_pending = FALSE;
+    if (self->gap_ts + tol >= at)
+      return;
+    if (!GST_CLOCK_TIME_IS_VALID (duration) || self->gap_ts + duration > at)
+      duration = at - self->gap_ts;
+  }
   self->gap_pending = FALSE;
-  if (GST_CLOCK_TIME_IS_VALID (arrived) && self->gap_ts == arrived)
-    return;
   if (GST_CLOCK_TIME_IS_VALID (self->last_pts) && self->gap_ts <= self->last_pts)
     return;
-  gst_rtp_wf_depay_push_gap (self, self->gap_ts, self->gap_duration);
+  gst_rtp_wf_depay_push_gap (self, self->gap_ts, duration);
+}
+
+/* The PTS of the frame at rtptime: the packet's own PTS, unless it strays
+ * more than half a frame from where the RTP clock puts it after the last
+ * frame output (rtpjitterbuffer clamps late packets to the previous PTS,
+ * and wfdec places frames on a regular grid by PTS). Near the RTP time the
+ * packet PTS is kept, so that skew correction upstream still applies. */
+static GstClockTime
+gst_rtp_wf_depay_pts (GstRtpWfDepay * self, guint32 rtptime, GstClockTime pts)
+{
+  GstClockTime expected, tol;
+  gint32 d;
+
+  if (!self->last_valid || !GST_CLOCK_TIME_IS_VALID (self->last_pts))
+    return pts;
+  d = (gint32) (rtptime - self->last_rtptime);
+  if (d <= 0)
+    return pts;
+  expected = self->last_pts + gst_util_uint64_scale_round ((guint64) d,
+      GST_SECOND, WF_RTP_CLOCK_RATE);
+  if (!GST_CLOCK_TIME_IS_VALID (pts))
+    return expected;
+  tol = GST_CLOCK_TIME_IS_VALID (self->frame_duration) ?
+      self->frame_duration / 2 : 10 * GST_MSECOND;
+  if (pts + tol < expected || pts > expected + tol)
+    return expected;
+  return pts;
 }
 
 /* A fragmented frame that will not complete. */
 static void
 gst_rtp_wf_depay_unit_lost (GstRtpWfDepay * self, const WfRtpUnit * unit)
 {
+  GstClockTime ts;
+
   GST_DEBUG_OBJECT (self, "frame %u lost: %u of %u fragments",
       unit->header.number, unit->received, unit->header.count);
   GST_OBJECT_LOCK (self);
@@ -373,10 +421,9 @@ gst_rtp_wf_depay_unit_lost (GstRtpWfDepay * self, const WfRtpUnit * unit)
   self->fragments_lost += unit->header.count - unit->received;
   GST_OBJECT_UNLOCK (self);
   self->discont = TRUE;
-  if (self->gap_pending && self->gap_ts == self->unit_pts)
-    self->gap_pending = FALSE;
-  gst_rtp_wf_depay_flush_gap (self, GST_CLOCK_TIME_NONE);
-  gst_rtp_wf_depay_push_gap (self, self->unit_pts, self->frame_duration);
+  ts = gst_rtp_wf_depay_pts (self, unit->unit_id, self->unit_pts);
+  gst_rtp_wf_depay_flush_gap (self, ts);
+  gst_rtp_wf_depay_push_gap (self, ts, self->frame_duration);
 }
 
 /* Takes a config record (from the caps or in-band). */
@@ -505,6 +552,7 @@ gst_rtp_wf_depay_output (GstRtpWfDepay * self, GstBuffer * out,
   }
   if (key)
     self->wait_key = FALSE;
+  pts = gst_rtp_wf_depay_pts (self, rtptime, pts);
   gst_rtp_wf_depay_flush_gap (self, pts);
 
   out = gst_buffer_make_writable (out);
@@ -523,6 +571,8 @@ gst_rtp_wf_depay_output (GstRtpWfDepay * self, GstBuffer * out,
   }
   gst_rtp_wf_depay_ref_meta (self, out, rtptime - offset, offset);
 
+  GST_LOG_OBJECT (self, "frame %u (rtptime %u) at %" GST_TIME_FORMAT,
+      number, rtptime, GST_TIME_ARGS (pts));
   self->last_valid = TRUE;
   self->last_rtptime = rtptime;
   self->last_pts = pts;
@@ -721,7 +771,14 @@ gst_rtp_wf_depay_packet_lost (GstRTPBaseDepayload * depay, GstEvent * event)
     return TRUE;                /* nothing to conceal yet */
   /* decided when the next frame shows whether the lost packet's frame
    * completed anyway */
-  gst_rtp_wf_depay_flush_gap (self, ts);
+  if (self->gap_pending && ts > self->gap_ts) {
+    /* an earlier loss still pending: it ends where this one starts */
+    GstClockTime next = ts;
+
+    gst_rtp_wf_depay_flush_gap (self, next);
+  }
+  if (self->gap_pending)
+    return TRUE;                /* the same (or an earlier) time: merged */
   self->gap_pending = TRUE;
   self->gap_ts = ts;
   self->gap_duration = duration;

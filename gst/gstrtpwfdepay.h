@@ -38,6 +38,7 @@ struct _GstRtpWfDepay
   gboolean discont;             /* the next output gets DISCONT */
   gboolean gap_pending;         /* a GstRTPPacketLost not yet turned into a GAP */
   GstClockTime gap_ts, gap_duration;
+  GstClockTime gap_end;         /* end of the last GAP pushed */
   GstCaps *ref_caps;            /* the last reference timestamp seen, or NULL */
   GstClockTime ref_ts, ref_duration;
   guint32 ref_rtptime;

@@ -48,7 +48,7 @@ done
 #    and its size wanders (lost residuals of an opening and a closing mouth
 #    cancel), so there only a steep fall below the lossless figure is asked.
 "$wfloss" --frames $frames --rates 0,10,20,30 --patterns cumulative --key-ints 0,15,8 \
-  --bursts 2 --seeds 3 --jobs 1 --csv > "$tmp/cum.csv" || fail "wfloss cumulative"
+  --concealment repeat,extrapolate --bursts 2 --seeds 3 --jobs 1 --csv > "$tmp/cum.csv" || fail "wfloss cumulative"
 for conceal in repeat extrapolate; do
   for col in psnr_all_mean Skin_mean Teeth_mean; do
     for k in 15 8; do
@@ -115,7 +115,8 @@ for r in 5 20 30; do
 done
 
 # 5. The shortcut and the threads change nothing, to the last printed digit.
-args="--frames $frames --rates 0,8,16,24 --key-ints 0,15,8 --bursts 2 --seeds 2 --csv"
+args="--frames $frames --rates 0,8,16,24 --key-ints 0,15,8 --bursts 2 --seeds 2 --csv
+  --concealment repeat,extrapolate"
 "$wfloss" $args --jobs 2 > "$tmp/fast.csv" || fail "wfloss --jobs 2"
 "$wfloss" $args --jobs 1 --no-shortcut > "$tmp/plain.csv" || fail "wfloss --no-shortcut"
 cmp -s "$tmp/fast.csv" "$tmp/plain.csv" || fail "--no-shortcut --jobs 1 differs from the default"
@@ -125,7 +126,8 @@ cmp -s "$tmp/fast.csv" "$tmp/plain.csv" || fail "--no-shortcut --jobs 1 differs 
 awk -F, 'NR > 1 { k[NR] = $1; v[NR] = $2 } END {
     exit !(NR == 5 && k[2] == 0 && v[3] > v[2] && v[4] > v[3] && v[5] > v[4]) }' "$tmp/t2.csv" ||
   fail "Table 2 bitrates do not grow with the I-frame rate: $(tr '\n' ' ' < "$tmp/t2.csv")"
-"$wfloss" --frames 60 --rates 0,10 --key-ints 0 --bursts 2 --seeds 1 --json > "$tmp/out.json" ||
+"$wfloss" --frames 60 --rates 0,10 --key-ints 0 --bursts 2 --seeds 1 \
+  --concealment extrapolate,repeat --json > "$tmp/out.json" ||
   fail "wfloss --json"
 if command -v python3 > /dev/null; then
   python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); assert len(d["loss"]) == 8 and d["nodes"][0] == "Skin"' \

@@ -110,6 +110,7 @@ def concealment(d, out):
     keys = [0, 15]
     nodes = ["Skin", "Teeth", "all"]
     fig, axes = plt.subplots(len(keys), len(nodes), figsize=(12, 7), sharex=True)
+    low = 0.0  # long extrapolated bursts reach errors beyond R: PSNR below 0 dB
     for i, k in enumerate(keys):
         for j, node in enumerate(nodes):
             ax = axes[i][j]
@@ -117,16 +118,19 @@ def concealment(d, out):
                 x, y, sd = series(rows(d["loss"], pattern="cumulative", concealment=conc,
                                        burst=3, key_int=k), node)
                 ax.plot(x, y, style, color=color, lw=1.6, label=conc)
+                low = min([low] + [a - s for a, s in zip(y, sd)])
                 ax.fill_between(x, [a - s for a, s in zip(y, sd)], [a + s for a, s in zip(y, sd)],
                                 color=color, alpha=0.15, lw=0)
             ax.set_title("%s, %s" % ("whole model" if node == "all" else node, KEY_LABEL[k]),
                          fontsize=10)
-            ax.set_ylim(0, 70)
+            ax.axhline(0, color="black", lw=0.6)
             ax.grid(True, alpha=0.3)
             if j == 0:
                 ax.set_ylabel("mean PSNR (dB)")
             if i == len(keys) - 1:
                 ax.set_xlabel("frame loss rate (%)")
+    for ax in axes.flat:
+        ax.set_ylim(5 * (low // 5), 70)
     axes[0][0].legend(fontsize=9)
     fig.suptitle("Concealment of lost frames: repeat (the paper's replenishment) against "
                  "extrapolate; cumulative patterns, b = 3, %d seeds" % d["seeds"], fontsize=11)
@@ -179,7 +183,8 @@ def main():
         if not os.access(tool, os.X_OK):
             sys.exit("%s is not built (meson setup %s && ninja -C %s)" % (tool, a.build, a.build))
 
-    d = run_json([wfloss, "--json"], cache, "wfloss.json", a.reuse)
+    d = run_json([wfloss, "--json", "--concealment", "repeat,extrapolate"], cache, "wfloss.json",
+                 a.reuse)
     figure5(d, os.path.join(a.out, "figure5-psnr-vs-loss.png"))
     concealment(d, os.path.join(a.out, "concealment.png"))
 

@@ -124,7 +124,7 @@ static void usage(FILE *f)
       "  --rates LIST          explicit ascending loss rates in percent (instead)\n"
       "  --bursts LIST         mean burst lengths b (default 2,3,4)\n"
       "  --patterns LIST       cumulative,noncumulative (default both)\n"
-      "  --concealment LIST    repeat,extrapolate (default both)\n"
+      "  --concealment LIST    repeat,extrapolate (default repeat, the paper's)\n"
       "  --seeds N             loss patterns per configuration (default 3)\n"
       "  --seed N              first seed (default 1; seeds are N, N+1, ...)\n"
       "  --nodes LIST          nodes in the printed table (default Skin,Teeth, else the first two)\n"
@@ -228,9 +228,9 @@ static int parse_args(int argc, char **argv, Options *o)
   o->kinds[0] = KIND_CUMULATIVE;
   o->kinds[1] = KIND_NONCUMULATIVE;
   o->num_kinds = 2;
+  /* The paper's replenishment; extrapolation on request. */
   o->concealments[0] = WF_CONCEAL_REPEAT;
-  o->concealments[1] = WF_CONCEAL_EXTRAPOLATE;
-  o->num_concealments = 2;
+  o->num_concealments = 1;
   o->seeds = 3;
   /* One thread per online CPU (at most 8); the figures do not depend on it. */
   long cpus = sysconf(_SC_NPROCESSORS_ONLN);

@@ -968,6 +968,53 @@ GST_START_TEST (test_reference_timestamp_meta)
 
 GST_END_TEST;
 
+/* rtpjitterbuffer hands a packet that arrives after its lost event the
+ * previous PTS: the depayloader puts the frame back at its RTP time. */
+GST_START_TEST (test_clamped_pts)
+{
+  WfScene *scene = wftest_grid_scene (4, 1.0f);
+  GstCaps *coded, *rtp_caps;
+  GstBuffer **f = encode (scene, 10, 0, motion_all, &coded);
+  GPtrArray *pkts = pay_all (coded, f, 10, NULL, &rtp_caps);
+  GstHarness *h = depay_harness (rtp_caps);
+  GPtrArray *out;
+  guint i;
+
+  for (i = 0; i < pkts->len; i++) {
+    GstBuffer *p = gst_buffer_copy (g_ptr_array_index (pkts, i));
+
+    /* packet 7 is frame 6 (after the config): stamped like frame 5 */
+    if (i == 7)
+      GST_BUFFER_PTS (p) = wftest_pts (5);
+    fail_unless_equals_int (gst_harness_push (h, p), GST_FLOW_OK);
+  }
+  out = pull_all (h);
+  fail_unless_equals_int (out->len, 10);
+  for (i = 0; i < 10; i++) {
+    GstBuffer *b = g_ptr_array_index (out, i);
+
+    if (i == 6) {
+      /* from the RTP clock: within one 90 kHz tick (the base payloader
+       * floors PTS to ticks) */
+      gint64 d = (gint64) GST_BUFFER_PTS (b) - (gint64) wftest_pts (6);
+
+      fail_unless (ABS (d) <= GST_SECOND / 90000 + 1, "off by %" G_GINT64_FORMAT,
+          d);
+      GST_BUFFER_PTS (b) = wftest_pts (6);
+    }
+    assert_same_frame (b, f[i], i);
+  }
+  g_ptr_array_unref (out);
+  gst_harness_teardown (h);
+  g_ptr_array_unref (pkts);
+  gst_caps_unref (rtp_caps);
+  gst_caps_unref (coded);
+  free_frames (f, 10);
+  wf_scene_free (scene);
+}
+
+GST_END_TEST;
+
 static guint64
 element_stat (GstElement * pipe, const gchar * name, const gchar * prop,
     const gchar * field)
@@ -1034,6 +1081,7 @@ rtpwf_suite (void)
   tcase_add_test (tc, test_config_on_key_request);
   tcase_add_test (tc, test_fragment_loss);
   tcase_add_test (tc, test_packet_lost_event);
+  tcase_add_test (tc, test_clamped_pts);
   tcase_add_test (tc, test_duplicates_and_reordering);
   tcase_add_test (tc, test_join_mid_stream);
   tcase_add_test (tc, test_garbage);

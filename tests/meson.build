@@ -49,6 +49,10 @@ foreach name, src : render_tests
   test(name, exe, env : test_env, suite : 'render', timeout : 300)
 endforeach
 
+# --- wfcodec bench on the talking head and the shared sequences (77 without them)
+test('bench_data', find_program('test_bench.sh'), env : test_env, suite : 'tools',
+  timeout : 300, depends : [wfcodec])
+
 # --- fuzz targets: replayed from tests/fuzz/corpus by a plain main
 subdir('fuzz')
 

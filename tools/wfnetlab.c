@@ -708,10 +708,12 @@ sender_desc (const Session * s)
         "\\\\ percentage\\\\=%u\\\\ pt\\\\=%u\\\";\" ", s->fec, FEC_PT);
   g_string_append_printf (d,
       "wftestsrc name=msrc seed=1 ! wfenc key-int-max=%u ! "
-      "%s name=pay pt=%u ! rb.send_rtp_sink_0 ", s->key_int, s->pay, MESH_PT);
+      "%s name=pay pt=%u ", s->key_int, s->pay, MESH_PT);
   if (s->key_tx)
     g_string_append_printf (d, "srtpenc name=enc key=%s ", s->key_tx);
-  g_string_append_printf (d, "rb.send_rtp_src_0 ! %s udpsink host=127.0.0.1 "
+  /* pay ! rb.send_rtp_sink_0 and rb.send_rtp_src_0 ! mout are linked after
+   * the rtpbin signals are connected: the pad request makes the RTX bin */
+  g_string_append_printf (d, "identity name=mout ! %s udpsink host=127.0.0.1 "
       "port=%u ", s->key_tx ? "enc.rtp_sink_0 enc.rtp_src_0 !" : "", s->port);
   g_string_append_printf (d, "rb.send_rtcp_src_0 ! %s udpsink host=127.0.0.1 "
       "port=%u sync=false async=false ",
@@ -770,7 +772,7 @@ receiver_desc (const Session * s)
     g_string_append_printf (d, "gilbertloss loss-rate=%g burst-length=%g "
         "seed=%" G_GUINT64_FORMAT " mark-discont=false ! ", s->loss, s->burst,
         s->seed);
-  g_string_append (d, "rb.recv_rtp_sink_0 ");
+  g_string_append (d, "identity name=min ");
   if (s->key_rx)
     g_string_append_printf (d, "udpsrc address=127.0.0.1 port=%u "
         "caps=application/x-srtcp ! dec.rtcp_sink dec.rtcp_src ! "
@@ -816,7 +818,7 @@ add_probe (GstElement * bin, const gchar * name, const gchar * pad,
 }
 
 static void
-set_rtcp_interval (GstElement * pipeline, guint sessions)
+set_rtcp_interval (GstElement * pipeline, guint sessions, guint64 ms)
 {
   GstElement *rb = gst_bin_get_by_name (GST_BIN (pipeline), "rb");
 
@@ -826,13 +828,32 @@ set_rtcp_interval (GstElement * pipeline, guint sessions)
     g_signal_emit_by_name (rb, "get-internal-session", i, &sess);
     if (sess) {
       /* sender reports early and often, so sync starts within a second */
-      g_object_set (sess, "rtcp-min-interval", (guint64) 500 * GST_MSECOND,
-          NULL);
+      g_object_set (sess, "rtcp-min-interval", ms * GST_MSECOND, NULL);
       g_object_unref (sess);
     }
   }
   if (rb)
     gst_object_unref (rb);
+}
+
+/* Links an element of the pipeline to a request pad of its rtpbin. */
+static gboolean
+link_rtpbin (GstElement * pipeline, const gchar * name, const gchar * pad,
+    const gchar * rb_pad)
+{
+  GstElement *e = gst_bin_get_by_name (GST_BIN (pipeline), name);
+  GstElement *rb = gst_bin_get_by_name (GST_BIN (pipeline), "rb");
+  gboolean ok = e && rb;
+
+  if (ok && g_str_has_suffix (pad, "src"))
+    ok = gst_element_link_pads (e, pad, rb, rb_pad);
+  else if (ok)
+    ok = gst_element_link_pads (rb, rb_pad, e, pad);
+  if (e)
+    gst_object_unref (e);
+  if (rb)
+    gst_object_unref (rb);
+  return ok;
 }
 
 static gboolean
@@ -922,8 +943,16 @@ session_build (Session * s, gchar ** err)
         (gpointer) s->key_rx);
     gst_object_unref (dec);
   }
-  set_rtcp_interval (s->tx, s->audio ? 2 : 1);
-  set_rtcp_interval (s->rx, s->audio ? 2 : 1);
+  if (!link_rtpbin (s->tx, "pay", "src", "send_rtp_sink_0")
+      || !link_rtpbin (s->tx, "mout", "sink", "send_rtp_src_0")
+      || !link_rtpbin (s->rx, "min", "src", "recv_rtp_sink_0")) {
+    *err = g_strdup ("could not link the mesh session to rtpbin");
+    return FALSE;
+  }
+  set_rtcp_interval (s->tx, s->audio ? 2 : 1, 500);
+  /* AVPF feedback (NACK, PLI) waits for the receiver's next RTCP slot:
+   * keep those short enough for retransmissions to beat the latency */
+  set_rtcp_interval (s->rx, s->audio ? 2 : 1, s->rtx ? 50 : 500);
 
   add_probe (s->tx, "msrc", "src", GST_PAD_PROBE_TYPE_BUFFER,
       on_sender_first, &s->t0_mesh);

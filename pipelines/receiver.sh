@@ -1,0 +1,65 @@
+#!/usr/bin/env bash
+# Receiver: rtpbin (AVPF, jitterbuffer with do-lost=true, keyframe requests as
+# RTCP PLI), rtpwfdepay ! wfdec and the audio. With -o DIR the decoded mesh
+# goes to DIR/mesh.pc2 (wfsink) and the audio to DIR/audio.wav; without it
+# the mesh is drawn (wfrender) and the audio played. -l PCT puts gilbertloss
+# (mean burst -b, default 3) on the mesh RTP path; -t SECONDS stops it.
+#   pipelines/receiver.sh [-p PORT] [-a opus|l16|none] [-o DIR] [-l PCT] [-b B]
+#                         [-t SECONDS] [-L LATENCY_MS]
+set -eu
+. "$(dirname "$0")/net-common.sh"
+audio=opus out="" loss=0 burst=3 seconds="" latency=200
+while getopts p:a:o:l:b:t:L: o; do
+  case $o in
+    p) port=$OPTARG ;; a) audio=$OPTARG ;; o) out=$OPTARG ;; l) loss=$OPTARG ;;
+    b) burst=$OPTARG ;; t) seconds=$OPTARG ;; L) latency=$OPTARG ;;
+    *) sed -n '2,9p' "$0"; exit 2 ;;
+  esac
+done
+lossel=""
+[ "$loss" != 0 ] && lossel="gilbertloss loss-rate=$loss burst-length=$burst mark-discont=false !"
+if [ -n "$out" ]; then
+  mkdir -p "$out"
+  msink="wfsink location=$out/mesh.pc2 sync=true"
+  asink="wavenc ! filesink location=$out/audio.wav"
+else
+  msink="wfrender ! videoconvert ! autovideosink"
+  asink="autoaudiosink"
+fi
+case $audio in
+  opus) acaps=$opus_caps adec="rtpopusdepay ! opusdec" ;;
+  l16) acaps=$l16_caps adec="rtpL16depay" ;;
+  none) acaps="" ;;
+  *) echo "receiver.sh: -a opus|l16|none" >&2; exit 2 ;;
+esac
+audio_part=""
+if [ -n "$acaps" ]; then
+  # one line: the whole command goes through eval
+  audio_part="udpsrc address=$host port=$((port + 2)) caps=\"$acaps\" ! rb.recv_rtp_sink_1"
+  audio_part="$audio_part udpsrc address=$host port=$((port + 3)) ! rb.recv_rtcp_sink_1"
+  audio_part="$audio_part rb.send_rtcp_src_1 ! udpsink host=$host port=$((port + 7)) sync=false async=false"
+  audio_part="$audio_part rb.recv_rtp_src_1_${audio_ssrc}_97 ! $adec ! audioconvert ! $asink"
+fi
+cmd="gst-launch-1.0 -e rtpbin name=rb rtp-profile=avpf latency=$latency do-lost=true \
+  add-reference-timestamp-meta=true \
+  udpsrc address=$host port=$port caps=\"$mesh_caps,rtcp-fb-nack-pli=(boolean)true\" ! \
+    $lossel rb.recv_rtp_sink_0 \
+  udpsrc address=$host port=$((port + 1)) ! rb.recv_rtcp_sink_0 \
+  rb.send_rtcp_src_0 ! udpsink host=$host port=$((port + 5)) sync=false async=false \
+  rb.recv_rtp_src_0_${mesh_ssrc}_96 ! rtpwfdepay ! wfdec ! $msink \
+  $audio_part"
+if [ -n "$seconds" ]; then
+  # -e: an interrupt sends EOS, so the files are finished properly
+  eval "exec $cmd" & pid=$!
+  sleep "$seconds"
+  # -e: the interrupt sends EOS so that wavenc finishes its file; rtpbin
+  # never ends the RTCP of a receive-only session, so the pipeline cannot
+  # reach EOS as a whole: stop it a moment later (wfsink's PC2 then holds
+  # every frame but its header's sample count is not patched)
+  kill -INT $pid 2>/dev/null || true
+  sleep 2
+  kill -TERM $pid 2>/dev/null || true
+  wait $pid || true
+else
+  eval "exec $cmd"
+fi

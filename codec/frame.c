@@ -4,7 +4,16 @@
  * I-frames code the displacement from the reference model, P-frames the
  * prediction error against the previous decoded frame; both through one
  * uniform quantiser per node and axis, BIFS-Anim-like masks and the adaptive
- * range coder of rangecoder.h, whose models restart with every frame.
+ * range coder of rangecoder.h, whose models restart with every frame (or
+ * with every slice, FORMAT.md "Slices").
+ *
+ * Encoding runs in two stages: the whole frame is quantised first (so that
+ * ADAPTIVE mode can widen its ranges and quantise the same frame again as an
+ * I-frame before a single bit is coded), then vertex ranges are entropy
+ * coded: one range covering every vertex for an unsliced frame, or a range
+ * per slice. Prediction (quantise_node) and context modelling (code_range,
+ * decode_range with mask_context and the value models) are small functions
+ * so that a second profile can replace them.
  */
 #include "wireframe.h"
 #include "rangecoder.h"
@@ -17,6 +26,14 @@
 #define FRAME_VERSION 1u
 #define FRAME_HEADER_SIZE 6u
 #define FRAME_PROFILE_PAPER 0u
+/* Bits 1-0 of byte 0 of a slice (the unused frame type 3). */
+#define FRAME_TYPE_SLICE 3u
+#define SLICE_HEADER_SIZE WF_SLICE_HEADER_SIZE
+/* Largest first vertex + count a slice header can hold (u24 fields). */
+#define SLICE_VERTEX_LIMIT (1u << 24)
+/* ADAPTIVE: quantisation attempts of one frame (the first, then I-frames
+ * with wider ranges); more are only needed at the format's limits. */
+#define ADAPTIVE_MAX_ATTEMPTS 4u
 /* Magnitude classes k = floor(log2 |q|): |q| <= WF_LEVELS_MAX + 1 < 2^17. */
 #define NUM_CLASSES 17u
 /* Largest qhi - qlo a table may carry. */
@@ -55,13 +72,17 @@ struct WfEncoder {
   const WfScene *scene;
   WfEncoderParams params;
   uint32_t checksum16;
-  uint32_t *offset;          /* first vertex of each node */
+  uint32_t *offset;          /* first vertex of each node, and the total */
   uint32_t max_node_vertices;
   float *ref;                /* reference frame */
   float *recon, *scratch;    /* last reconstruction, frame being coded */
-  int32_t *q;                /* 3 * max_node_vertices symbols of one node */
+  int32_t *q;                /* 3 * num_vertices symbols of the frame */
+  uint8_t *node_any;         /* per node: a symbol of the node is non-zero */
+  double *cost;              /* sliced: estimated bits before each vertex
+                                (num_vertices + 1 prefix sums) */
   float *dmin, *dmax;        /* displacement ranges per node and axis */
   float *clip_lo, *clip_hi;  /* ADAPTIVE: displacements that clipped */
+  float *clip_motion;        /* ADAPTIVE: largest |P error| that clipped */
   uint8_t *clip_axis;
   QuantTable table[2];       /* current, and the next one being built */
   unsigned cur_table;
@@ -74,6 +95,8 @@ struct WfEncoder {
   uint32_t key_int;
   uint32_t frame_counter;
   uint32_t since_key;
+  uint32_t max_slice;        /* 0: unsliced */
+  double slice_ratio[2];     /* coded / estimated body bits, I and P */
   size_t bound;
   float log2[WF_RC_LOG2_SIZE];
 };
@@ -88,8 +111,10 @@ struct WfDecoder {
   uint8_t *mask;             /* per vertex of one node: bit i = coded on axis i */
   QuantTable table;
   AxisQuant *table_scratch;
+  uint8_t *node_ok, *node_ok_scratch; /* per node: the table entry is known */
   int has_table;
   int has_state;
+  WfConcealment conceal;
   float log2[WF_RC_LOG2_SIZE];
 };
 
@@ -161,6 +186,18 @@ static uint32_t get_u16(const uint8_t *p)
   return (uint32_t)p[0] | ((uint32_t)p[1] << 8);
 }
 
+static void put_u24(uint8_t *p, uint32_t v)
+{
+  p[0] = (uint8_t)v;
+  p[1] = (uint8_t)(v >> 8);
+  p[2] = (uint8_t)(v >> 16);
+}
+
+static uint32_t get_u24(const uint8_t *p)
+{
+  return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16);
+}
+
 static size_t put_varint(uint8_t *p, uint32_t v)
 {
   size_t n = 0;
@@ -206,20 +243,22 @@ static size_t varint_size(uint32_t v)
   return v < (1u << 7) ? 1u : v < (1u << 14) ? 2u : 3u;
 }
 
-static size_t table_size(const AxisQuant *axes, uint32_t num_nodes)
+/* Bytes of the table entries of nodes [n0, n1). */
+static size_t table_size(const AxisQuant *axes, uint32_t n0, uint32_t n1)
 {
-  size_t size = num_nodes;
-  for (uint32_t a = 0; a < 3u * num_nodes; a++)
+  size_t size = n1 - n0;
+  for (uint32_t a = 3u * n0; a < 3u * n1; a++)
     if (axes[a].delta > 0.0f)
       size += 4u + varint_size((uint32_t)(-axes[a].qlo)) + varint_size((uint32_t)axes[a].qhi);
   return size;
 }
 
-static size_t table_write(const AxisQuant *axes, uint32_t num_nodes,
+/* Writes the table entries of nodes [n0, n1). */
+static size_t table_write(const AxisQuant *axes, uint32_t n0, uint32_t n1,
                           uint8_t *out)
 {
   size_t pos = 0;
-  for (uint32_t n = 0; n < num_nodes; n++) {
+  for (uint32_t n = n0; n < n1; n++) {
     const AxisQuant *aq = axes + 3u * n;
     unsigned anim = axes_animated(aq);
     out[pos++] = (uint8_t)anim;
@@ -239,11 +278,11 @@ static size_t table_write(const AxisQuant *axes, uint32_t num_nodes,
   return pos;
 }
 
-static int table_read(const uint8_t *data, size_t size, size_t *pos,
-                      uint32_t num_nodes, AxisQuant *axes)
+/* Reads one node's table entry into aq[0..2]. */
+static int table_read_node(const uint8_t *data, size_t size, size_t *pos,
+                           AxisQuant *aq)
 {
-  for (uint32_t n = 0; n < num_nodes; n++) {
-    AxisQuant *aq = axes + 3u * n;
+  {
     if (*pos >= size)
       return WF_ERR_CORRUPT;
     unsigned anim = data[(*pos)++];
@@ -273,6 +312,22 @@ static int table_read(const uint8_t *data, size_t size, size_t *pos,
     }
   }
   return WF_OK;
+}
+
+/* Node containing vertex v (v < num_vertices): the last node with
+ * offset <= v that has vertices. */
+static uint32_t node_of_vertex(const uint32_t *offset, uint32_t num_nodes,
+                               uint32_t v)
+{
+  uint32_t lo = 0, hi = num_nodes; /* offset[lo] <= v < offset[hi] */
+  while (hi - lo > 1u) {
+    uint32_t mid = lo + (hi - lo) / 2u;
+    if (offset[mid] <= v)
+      lo = mid;
+    else
+      hi = mid;
+  }
+  return lo;
 }
 
 /* Context of a VertexMask bit: the previous vertex's bit on the same axis,
@@ -316,18 +371,30 @@ static int params_valid(const WfEncoderParams *p)
          isfinite(p->range);
 }
 
-/* FIXED/ADAPTIVE start: [-range, +range]; range <= 0: a quarter of the
- * node's extent on the axis, else of its largest extent, else of the
- * scene's, else 1. */
+/* The largest extent of the scene's bounding box, or 0. */
+static float scene_extent(const WfScene *scene)
+{
+  float smin[3], smax[3], ext = 0.0f;
+  wf_scene_bounds(scene, smin, smax);
+  for (unsigned i = 0; i < 3; i++)
+    if (smax[i] - smin[i] > ext)
+      ext = smax[i] - smin[i];
+  return ext;
+}
+
+/* FIXED/ADAPTIVE start: [-range, +range]. range <= 0: FIXED takes a quarter
+ * of the node's extent on the axis, else of its largest extent, else of the
+ * scene's, else 1; ADAPTIVE takes ADAPTIVE_INITIAL of the scene's largest
+ * extent (else of 1) for every node and axis: how far a node moves has
+ * little to do with its own size (lips and eyelids are small and move most),
+ * and the ranges widen as soon as a frame needs it. 1/32 and a margin of 1/4
+ * were the best of a sweep over the talking head and the three shared
+ * sequences (rate-distortion against sequence mode at equal bitrate). */
+#define ADAPTIVE_INITIAL (1.0f / 32.0f)
 static void fixed_ranges(WfEncoder *enc)
 {
   const WfScene *scene = enc->scene;
-  float smin[3], smax[3];
-  wf_scene_bounds(scene, smin, smax);
-  float scene_ext = 0.0f;
-  for (unsigned i = 0; i < 3; i++)
-    if (smax[i] - smin[i] > scene_ext)
-      scene_ext = smax[i] - smin[i];
+  const float scene_ext = scene_extent(scene);
   for (uint32_t n = 0; n < scene->num_nodes; n++) {
     const WfNode *node = &scene->nodes[n];
     float ext[3] = {0, 0, 0}, lo[3], hi[3], node_ext = 0.0f;
@@ -348,9 +415,13 @@ static void fixed_ranges(WfEncoder *enc)
     for (unsigned i = 0; i < 3; i++) {
       float r = enc->params.range;
       if (!(r > 0.0f)) {
-        float e = ext[i] > 0.0f ? ext[i] : node_ext > 0.0f ? node_ext
-                                   : scene_ext > 0.0f ? scene_ext : 4.0f;
-        r = 0.25f * e;
+        if (enc->params.range_mode == WF_RANGE_ADAPTIVE) {
+          r = ADAPTIVE_INITIAL * (scene_ext > 0.0f ? scene_ext : 1.0f);
+        } else {
+          float e = ext[i] > 0.0f ? ext[i] : node_ext > 0.0f ? node_ext
+                                     : scene_ext > 0.0f ? scene_ext : 4.0f;
+          r = 0.25f * e;
+        }
       }
       r = r > RANGE_MAX ? RANGE_MAX : r;
       enc->dmin[3u * n + i] = -r;
@@ -359,18 +430,30 @@ static void fixed_ranges(WfEncoder *enc)
   }
 }
 
-static size_t compute_bound(const WfScene *scene)
+/* Worst case of the range-coded part: every decision costs at most
+ * WF_RC_BIT_MAX_BITS (binary) or WF_RC_SYM_MAX_BITS (class), a vertex at most
+ * 3 mask bits plus 3 samples of class, 2 adaptive bits, 14 direct bits and a
+ * sign. */
+#define SAMPLE_MAX_BITS (WF_RC_SYM_MAX_BITS + 3u * WF_RC_BIT_MAX_BITS + 14u)
+#define VERTEX_MAX_BITS (3u * WF_RC_BIT_MAX_BITS + 3u * SAMPLE_MAX_BITS)
+/* What a slice adds on top of its vertices: header, one more table entry
+ * and node bit than an unsliced frame would have, and the termination. */
+#define SLICE_OVERHEAD_MAX (SLICE_HEADER_SIZE + TABLE_NODE_MAX_BYTES + 2u + \
+                            WF_RC_FLUSH_BYTES + 5u)
+
+static size_t compute_bound(const WfScene *scene, uint32_t max_slice)
 {
-  /* Header, the largest table, then the range coder: every decision costs
-   * at most WF_RC_BIT_MAX_BITS (binary) or WF_RC_SYM_MAX_BITS (class), a
-   * vertex at most 3 mask bits plus 3 samples of class, 2 adaptive bits,
-   * 14 direct bits and a sign. */
-  const size_t sample_bits = WF_RC_SYM_MAX_BITS + 3u * WF_RC_BIT_MAX_BITS + 14u;
-  const size_t vertex_bits = 3u * WF_RC_BIT_MAX_BITS + 3u * sample_bits;
   size_t bits = (size_t)scene->num_nodes * WF_RC_BIT_MAX_BITS +
-                (size_t)scene->num_vertices * vertex_bits;
-  return FRAME_HEADER_SIZE + (size_t)scene->num_nodes * TABLE_NODE_MAX_BYTES +
-         (bits + 7u) / 8u + WF_RC_FLUSH_BYTES + 4u;
+                (size_t)scene->num_vertices * VERTEX_MAX_BITS;
+  size_t b = FRAME_HEADER_SIZE + (size_t)scene->num_nodes * TABLE_NODE_MAX_BYTES +
+             (bits + 7u) / 8u + WF_RC_FLUSH_BYTES + 4u;
+  if (max_slice) {
+    /* Every slice covers at least one vertex. */
+    size_t slices = scene->num_vertices < WF_MAX_SLICES ? scene->num_vertices
+                                                         : WF_MAX_SLICES;
+    b += slices * SLICE_OVERHEAD_MAX;
+  }
+  return b;
 }
 
 WfEncoder *wf_encoder_new(const WfScene *scene, const WfEncoderParams *params,
@@ -400,22 +483,27 @@ WfEncoder *wf_encoder_new(const WfScene *scene, const WfEncoderParams *params,
   enc->ref = malloc(nf * sizeof(float));
   enc->recon = malloc(nf * sizeof(float));
   enc->scratch = malloc(nf * sizeof(float));
-  enc->q = malloc(3u * (size_t)enc->max_node_vertices * sizeof(int32_t));
+  enc->q = malloc(nf * sizeof(int32_t));
+  enc->node_any = calloc(scene->num_nodes + 1u, 1);
+  enc->cost = malloc(((size_t)scene->num_vertices + 1u) * sizeof(double));
   enc->dmin = calloc(na, sizeof(float));
   enc->dmax = calloc(na, sizeof(float));
   enc->clip_lo = calloc(na, sizeof(float));
   enc->clip_hi = calloc(na, sizeof(float));
+  enc->clip_motion = calloc(na, sizeof(float));
   enc->clip_axis = calloc(na, 1);
   enc->table[0].axes = calloc(na, sizeof(AxisQuant));
   enc->table[1].axes = calloc(na, sizeof(AxisQuant));
   if (!enc->offset || !enc->ref || !enc->recon || !enc->scratch || !enc->q ||
-      !enc->dmin || !enc->dmax || !enc->clip_lo || !enc->clip_hi ||
-      !enc->clip_axis || !enc->table[0].axes || !enc->table[1].axes)
+      !enc->node_any || !enc->cost || !enc->dmin || !enc->dmax ||
+      !enc->clip_lo || !enc->clip_hi || !enc->clip_motion || !enc->clip_axis ||
+      !enc->table[0].axes || !enc->table[1].axes)
     goto fail;
   wf_scene_reference_frame(scene, enc->ref);
   memcpy(enc->recon, enc->ref, nf * sizeof(float));
   wf_rc_log2_table(enc->log2);
-  enc->bound = compute_bound(scene);
+  enc->bound = compute_bound(scene, 0);
+  enc->slice_ratio[0] = enc->slice_ratio[1] = 1.0;
   enc->table[0].id = 0xFFu; /* the first table built gets id 0 */
   if (params->range_mode != WF_RANGE_SEQUENCE) {
     fixed_ranges(enc);
@@ -441,10 +529,13 @@ void wf_encoder_free(WfEncoder *enc)
   free(enc->recon);
   free(enc->scratch);
   free(enc->q);
+  free(enc->node_any);
+  free(enc->cost);
   free(enc->dmin);
   free(enc->dmax);
   free(enc->clip_lo);
   free(enc->clip_hi);
+  free(enc->clip_motion);
   free(enc->clip_axis);
   free(enc->table[0].axes);
   free(enc->table[1].axes);
@@ -505,6 +596,15 @@ int wf_encoder_set_key_int(WfEncoder *enc, uint32_t key_int)
   if (!enc)
     return WF_ERR_BAD_ARG;
   enc->key_int = key_int;
+  return WF_OK;
+}
+
+int wf_encoder_set_max_slice_bytes(WfEncoder *enc, uint32_t bytes)
+{
+  if (!enc || (bytes != 0 && (bytes < WF_SLICE_BYTES_MIN || bytes > WF_SLICE_BYTES_MAX)))
+    return WF_ERR_BAD_ARG;
+  enc->max_slice = bytes;
+  enc->bound = compute_bound(enc->scene, bytes);
   return WF_OK;
 }
 
@@ -584,9 +684,29 @@ static inline void enc_value(WfRcEncoder *rc, Models *m, unsigned i,
   *prev_sign = 1u + s;
 }
 
-/* Quantises one node into enc->q (zero on axes never coded) and writes the
- * reconstruction of the non-zero symbols into enc->scratch (which holds the
- * base); returns 1 when any symbol is non-zero. */
+/* Records a clipped sample for ADAPTIVE: its displacement from the
+ * reference and, in P-frames, its prediction error. */
+static void note_clip(WfEncoder *enc, uint32_t a, float d, double e,
+                      WfFrameType type)
+{
+  d = d < -RANGE_MAX ? -RANGE_MAX : d > RANGE_MAX ? RANGE_MAX : d;
+  if (!enc->clip_axis[a] || d < enc->clip_lo[a])
+    enc->clip_lo[a] = d;
+  if (!enc->clip_axis[a] || d > enc->clip_hi[a])
+    enc->clip_hi[a] = d;
+  if (type != WF_FRAME_I) {
+    float m = (float)fabs(e);
+    m = m > RANGE_MAX ? RANGE_MAX : m;
+    if (m > enc->clip_motion[a])
+      enc->clip_motion[a] = m;
+  }
+  enc->clip_axis[a] = 1;
+}
+
+/* The prediction of the paper profile: quantises node n into enc->q (zero on
+ * axes never coded) and writes the reconstruction of the non-zero symbols
+ * into enc->scratch (which holds the base); returns 1 when any symbol is
+ * non-zero. */
 static int quantise_node(WfEncoder *enc, uint32_t n, WfFrameType type,
                          const AxisQuant *aq, unsigned anim, const float *frame,
                          const float *base, uint32_t *clipped)
@@ -594,7 +714,7 @@ static int quantise_node(WfEncoder *enc, uint32_t n, WfFrameType type,
   uint32_t first = enc->offset[n], count = enc->scene->nodes[n].num_vertices;
   const float *s = frame + 3u * first, *b = base + 3u * first;
   float *rec = enc->scratch + 3u * first;
-  int32_t *q = enc->q;
+  int32_t *q = enc->q + 3u * first;
   int32_t any = 0;
   for (unsigned i = 0; i < 3; i++) {
     if (!(anim & (1u << i))) {
@@ -607,22 +727,16 @@ static int quantise_node(WfEncoder *enc, uint32_t n, WfFrameType type,
     const double inv = 1.0 / (double)aq[i].delta;
     const double tlo = (double)lo - 1.0, thi = (double)hi + 1.0;
     for (uint32_t v = 0; v < count; v++) {
-      double t = ((double)s[3u * v + i] - (double)b[3u * v + i]) * inv;
+      double e = (double)s[3u * v + i] - (double)b[3u * v + i];
+      double t = e * inv;
       t = t < tlo ? tlo : t > thi ? thi : t;
       int32_t qq = (int32_t)(t + (t >= 0.0 ? 0.5 : -0.5));
       if (qq < lo || qq > hi) {
         qq = qq < lo ? lo : hi;
         (*clipped)++;
-        if (enc->params.range_mode == WF_RANGE_ADAPTIVE) {
-          uint32_t a = 3u * n + i;
-          float d = s[3u * v + i] - enc->ref[3u * (first + v) + i];
-          d = d < -RANGE_MAX ? -RANGE_MAX : d > RANGE_MAX ? RANGE_MAX : d;
-          if (!enc->clip_axis[a] || d < enc->clip_lo[a])
-            enc->clip_lo[a] = d;
-          if (!enc->clip_axis[a] || d > enc->clip_hi[a])
-            enc->clip_hi[a] = d;
-          enc->clip_axis[a] = 1;
-        }
+        if (enc->params.range_mode == WF_RANGE_ADAPTIVE)
+          note_clip(enc, 3u * n + i, s[3u * v + i] - enc->ref[3u * (first + v) + i],
+                    e, type);
       }
       if (qq) {
         float r = reconstruct(b[3u * v + i], qq, aq[i].delta);
@@ -641,29 +755,305 @@ static int quantise_node(WfEncoder *enc, uint32_t n, WfFrameType type,
   return any != 0;
 }
 
-/* ADAPTIVE: widens the ranges that clipped by a quarter of the new span on
- * the side that overflowed; the next frame is an I-frame with a new table. */
-static void widen_ranges(WfEncoder *enc)
+/* Estimated bits of the vertices of node n (for choosing slice ranges; the
+ * slice coder corrects it by the ratio it measures): prefix sums into
+ * enc->cost. */
+static void estimate_node(WfEncoder *enc, uint32_t n, unsigned anim)
+{
+  uint32_t first = enc->offset[n], count = enc->scene->nodes[n].num_vertices;
+  const int32_t *q = enc->q + 3u * first;
+  double acc = enc->cost[first];
+  for (uint32_t v = 0; v < count; v++) {
+    if (enc->node_any[n])
+      for (unsigned i = 0; i < 3; i++) {
+        if (!(anim & (1u << i)))
+          continue;
+        int32_t qq = q[3u * v + i];
+        uint32_t mag = (uint32_t)(qq < 0 ? -qq : qq);
+        acc += mag ? 4.0 + magnitude_class(mag) : 0.4;
+      }
+    enc->cost[first + v + 1u] = acc;
+  }
+}
+
+/* Quantises the whole frame; returns 1 when any symbol is non-zero. */
+static int quantise_frame(WfEncoder *enc, WfFrameType type, const QuantTable *tab,
+                          const float *frame, const float *base, uint32_t *clipped)
+{
+  const WfScene *scene = enc->scene;
+  int any = 0;
+  *clipped = 0;
+  if (enc->params.range_mode == WF_RANGE_ADAPTIVE) {
+    memset(enc->clip_axis, 0, 3u * (size_t)scene->num_nodes);
+    memset(enc->clip_motion, 0, 3u * (size_t)scene->num_nodes * sizeof(float));
+  }
+  memcpy(enc->scratch, base, 3u * (size_t)scene->num_vertices * sizeof(float));
+  enc->cost[0] = 0.0;
+  for (uint32_t n = 0; n < scene->num_nodes; n++) {
+    const AxisQuant *aq = tab->axes + 3u * n;
+    unsigned anim = axes_animated(aq);
+    uint32_t count = scene->nodes[n].num_vertices;
+    enc->node_any[n] = 0;
+    if (anim && count)
+      enc->node_any[n] = (uint8_t)quantise_node(enc, n, type, aq, anim, frame,
+                                                base, clipped);
+    else
+      memset(enc->q + 3u * (size_t)enc->offset[n], 0, 3u * (size_t)count * sizeof(int32_t));
+    any |= enc->node_any[n];
+    if (enc->max_slice)
+      estimate_node(enc, n, anim);
+  }
+  return any;
+}
+
+/* ADAPTIVE: widens every node/axis that clipped so that its range covers the
+ * clipped displacements and its span the clipped P-frame errors, each with a
+ * margin of ADAPTIVE_MARGIN of the new span on the side that overflowed.
+ * Returns 1 when a range changed (then the frame is quantised again as an
+ * I-frame with a new table), 0 at the limits. */
+#define ADAPTIVE_MARGIN 0.25
+static int widen_ranges(WfEncoder *enc)
 {
   int widened = 0;
   for (uint32_t a = 0; a < 3u * enc->scene->num_nodes; a++) {
     if (!enc->clip_axis[a])
       continue;
-    float lo = enc->dmin[a], hi = enc->dmax[a];
-    float nlo = enc->clip_lo[a] < lo ? enc->clip_lo[a] : lo;
-    float nhi = enc->clip_hi[a] > hi ? enc->clip_hi[a] : hi;
-    float margin = 0.25f * (nhi - nlo);
-    if (nlo < lo)
-      enc->dmin[a] = nlo - margin < -RANGE_MAX ? -RANGE_MAX : nlo - margin;
-    if (nhi > hi)
-      enc->dmax[a] = nhi + margin > RANGE_MAX ? RANGE_MAX : nhi + margin;
     enc->clip_axis[a] = 0;
-    widened = 1;
+    double lo = enc->dmin[a], hi = enc->dmax[a];
+    double nlo = enc->clip_lo[a] < lo ? enc->clip_lo[a] : lo;
+    double nhi = enc->clip_hi[a] > hi ? enc->clip_hi[a] : hi;
+    double need = (1.0 + 2.0 * ADAPTIVE_MARGIN) * enc->clip_motion[a];
+    double span = nhi - nlo > need ? nhi - nlo : need;
+    double margin = ADAPTIVE_MARGIN * span;
+    if (nlo < lo)
+      nlo -= margin;
+    if (nhi > hi)
+      nhi += margin;
+    if (nhi - nlo < need) {
+      double grow = 0.5 * (need - (nhi - nlo));
+      nlo -= grow;
+      nhi += grow;
+    }
+    float flo = (float)(nlo < -RANGE_MAX ? -RANGE_MAX : nlo);
+    float fhi = (float)(nhi > RANGE_MAX ? RANGE_MAX : nhi);
+    if (flo < enc->dmin[a] || fhi > enc->dmax[a]) {
+      enc->dmin[a] = flo < enc->dmin[a] ? flo : enc->dmin[a];
+      enc->dmax[a] = fhi > enc->dmax[a] ? fhi : enc->dmax[a];
+      widened = 1;
+    }
   }
-  if (widened) {
+  if (widened)
     enc->table_dirty = 1;
-    enc->force_key = 1;
+  return widened;
+}
+
+/* Entropy coding of the paper profile: vertices [v0, v1) of enc->q, node
+ * segments in node-table order starting with node n0 (the node holding v0),
+ * as one range-coder stream with fresh models. Adds its figures to *fi and
+ * the NodeMask bits to *node_bits. Returns the bytes written (possibly more
+ * than capacity: then the stream overflowed and *overflow is set). */
+static size_t code_range(WfEncoder *enc, const QuantTable *tab, uint32_t n0,
+                         uint32_t v0, uint32_t v1, uint8_t *out, size_t capacity,
+                         int *overflow, WfFrameInfo *fi, double *node_bits)
+{
+  const WfScene *scene = enc->scene;
+  Models m;
+  models_init(&m);
+  WfRcEncoder rc;
+  wf_rc_enc_init(&rc, out, capacity, enc->log2);
+  unsigned prev_node = 0;
+  for (uint32_t n = n0; n < scene->num_nodes && enc->offset[n] < v1; n++) {
+    const AxisQuant *aq = tab->axes + 3u * n;
+    unsigned anim = axes_animated(aq);
+    uint32_t a = enc->offset[n] > v0 ? enc->offset[n] : v0;
+    uint32_t b = enc->offset[n + 1u] < v1 ? enc->offset[n + 1u] : v1;
+    if (!anim || a >= b)
+      continue;
+    const int32_t *q = enc->q + 3u * (size_t)a;
+    const uint32_t count = b - a;
+    unsigned flag = 0;
+    if (enc->node_any[n])
+      for (uint32_t j = 0; j < 3u * count && !flag; j++)
+        flag = q[j] != 0;
+    wf_rc_enc_bit(&rc, &m.node[prev_node], flag, node_bits);
+    prev_node = flag;
+    if (!flag)
+      continue;
+    fi->nodes_coded++;
+    unsigned px = 0, py = 0, pz = 0;
+    for (uint32_t v = 0; v < count; v++) {
+      unsigned bx = q[3u * v] != 0, by = q[3u * v + 1] != 0, bz = q[3u * v + 2] != 0;
+      unsigned bits = bx | (by << 1);
+      if (anim & 1u) {
+        wf_rc_enc_bit(&rc, &m.vmask[0][px], bx, &fi->mask_bits[0]);
+        px = bx;
+      }
+      if (anim & 2u) {
+        wf_rc_enc_bit(&rc, &m.vmask[1][mask_context(1, py, bits)], by, &fi->mask_bits[1]);
+        py = by;
+      }
+      if (anim & 4u) {
+        wf_rc_enc_bit(&rc, &m.vmask[2][mask_context(2, pz, bits)], bz, &fi->mask_bits[2]);
+        pz = bz;
+      }
+    }
+    for (unsigned i = 0; i < 3; i++) {
+      if (!(anim & (1u << i)))
+        continue;
+      unsigned prev_sign = 0;
+      double vb = 0.0;
+      uint32_t coded = 0;
+      for (uint32_t v = 0; v < count; v++) {
+        int32_t qq = q[3u * v + i];
+        if (!qq)
+          continue;
+        enc_value(&rc, &m, i, qq, &prev_sign, &vb);
+        coded++;
+      }
+      fi->value_bits[i] += vb;
+      fi->samples[i] += coded;
+    }
   }
+  size_t bytes = wf_rc_enc_finish(&rc, overflow);
+  return *overflow ? rc.pos : bytes;
+}
+
+/* Nodes with vertices that overlap [v0, v1): [*n0, *n1). */
+static void covered_nodes(const uint32_t *offset, uint32_t num_nodes, uint32_t v0,
+                          uint32_t v1, uint32_t *n0, uint32_t *n1)
+{
+  uint32_t a = node_of_vertex(offset, num_nodes, v0);
+  uint32_t b = node_of_vertex(offset, num_nodes, v1 - 1u) + 1u;
+  *n0 = a;
+  *n1 = b;
+}
+
+static void write_slice_header(uint8_t *p, WfFrameType type, uint32_t number,
+                               uint32_t checksum16, uint32_t table_id, size_t size,
+                               uint32_t index, uint32_t first, uint32_t count)
+{
+  write_header(p, (WfFrameType)FRAME_TYPE_SLICE, number, checksum16, table_id);
+  p[6] = (uint8_t)type;
+  put_u16(p + 7, (uint32_t)size);
+  put_u16(p + 9, index);
+  put_u16(p + 11, 0); /* the count, once known */
+  put_u24(p + 13, first);
+  put_u24(p + 16, count);
+}
+
+/* End of the next slice from pos, chosen on the estimate: whole nodes while
+ * they fit the budget; a node that does not fit ends the slice before it if
+ * it fits a slice of its own, else it is split. At least one vertex. */
+static uint32_t plan_slice(const WfEncoder *enc, const QuantTable *tab,
+                           WfFrameType type, uint32_t pos, double ratio)
+{
+  const uint32_t nv = enc->scene->num_vertices, nn = enc->scene->num_nodes;
+  const double avail = 8.0 * ((double)enc->max_slice - SLICE_HEADER_SIZE -
+                              WF_RC_FLUSH_BYTES - 2.0);
+  const double *cost = enc->cost;
+  double used = 0.0;
+  uint32_t end = pos;
+  while (end < nv) {
+    uint32_t n = node_of_vertex(enc->offset, nn, end);
+    uint32_t a = end, b = enc->offset[n + 1u];
+    double fixed = 2.0 + (type == WF_FRAME_I ? 8.0 * (double)table_size(tab->axes, n, n + 1u) : 0.0);
+    double seg = ratio * (cost[b] - cost[a]);
+    if (used + fixed + seg <= avail) {
+      used += fixed + seg;
+      end = b;
+      continue;
+    }
+    if (end > pos && a == enc->offset[n] && fixed + seg <= avail)
+      break;
+    /* The largest prefix of the segment that fits. */
+    double room = (avail - used - fixed) / (ratio > 0.0 ? ratio : 1.0);
+    uint32_t lo = a, hi = b; /* cost[lo] - cost[a] <= room < cost[hi] - cost[a] */
+    while (hi - lo > 1u) {
+      uint32_t mid = lo + (hi - lo) / 2u;
+      if (cost[mid] - cost[a] <= room)
+        lo = mid;
+      else
+        hi = mid;
+    }
+    if (lo > a)
+      end = lo;
+    else if (end == pos)
+      end = a + 1u;
+    break;
+  }
+  return end;
+}
+
+/* Codes the quantised frame as slices of at most enc->max_slice bytes. */
+static int code_slices(WfEncoder *enc, const QuantTable *tab, WfFrameType type,
+                       uint8_t *out, size_t capacity, size_t *written,
+                       WfFrameInfo *fi, double *node_bits)
+{
+  const uint32_t nv = enc->scene->num_vertices, nn = enc->scene->num_nodes;
+  double *ratio = &enc->slice_ratio[type == WF_FRAME_I ? 0 : 1];
+  size_t o = 0;
+  uint32_t pos = 0, index = 0;
+  uint32_t header_bytes = 0;
+  while (pos < nv) {
+    if (index >= WF_MAX_SLICES)
+      return WF_ERR_BUFFER_TOO_SMALL;
+    size_t budget = enc->max_slice;
+    int limited = capacity - o < budget;
+    if (limited)
+      budget = capacity - o;
+    uint32_t end = plan_slice(enc, tab, type, pos, *ratio);
+    for (;;) {
+      uint32_t n0, n1;
+      covered_nodes(enc->offset, nn, pos, end, &n0, &n1);
+      size_t tbytes = type == WF_FRAME_I ? table_size(tab->axes, n0, n1) : 0;
+      size_t head = SLICE_HEADER_SIZE + tbytes;
+      WfFrameInfo sfi;
+      memset(&sfi, 0, sizeof(sfi));
+      double sbits = 0.0;
+      int overflow = 1;
+      size_t body = 0;
+      if (head < budget)
+        body = code_range(enc, tab, n0, pos, end, out + o + head, budget - head,
+                          &overflow, &sfi, &sbits);
+      double est = enc->cost[end] - enc->cost[pos];
+      if (est > 0.0 && body > 8u) {
+        double r = 8.0 * (double)(body - 4u) / est;
+        *ratio = r < 0.05 ? 0.05 : r > 20.0 ? 20.0 : r;
+      }
+      if (!overflow) {
+        if (type == WF_FRAME_I)
+          table_write(tab->axes, n0, n1, out + o + SLICE_HEADER_SIZE);
+        write_slice_header(out + o, type, enc->frame_counter, enc->checksum16,
+                           tab->id, head + body, index, pos, end - pos);
+        for (unsigned i = 0; i < 3; i++) {
+          fi->mask_bits[i] += sfi.mask_bits[i];
+          fi->value_bits[i] += sfi.value_bits[i];
+          fi->samples[i] += sfi.samples[i];
+        }
+        fi->nodes_coded += sfi.nodes_coded;
+        *node_bits += sbits;
+        header_bytes += (uint32_t)head;
+        o += head + body;
+        break;
+      }
+      if (limited || end - pos == 1u)
+        return WF_ERR_BUFFER_TOO_SMALL;
+      /* Too large: shrink in proportion, with some room. */
+      double fit = (double)(budget - head) / (double)(body > 0 ? body : 1);
+      uint32_t count = (uint32_t)((double)(end - pos) * fit * 0.9);
+      count = count < 1u ? 1u : count >= end - pos ? end - pos - 1u : count;
+      end = pos + count;
+    }
+    pos = end;
+    index++;
+  }
+  /* The count, now known. */
+  for (size_t p = 0; p < o; p += get_u16(out + p + 7))
+    put_u16(out + p + 11, index);
+  fi->slices = fi->slices_received = index;
+  fi->header_bits = 8u * header_bytes;
+  *written = o;
+  return WF_OK;
 }
 
 int wf_encoder_encode(WfEncoder *enc, const float *frame, uint8_t *out,
@@ -686,100 +1076,62 @@ int wf_encoder_encode(WfEncoder *enc, const float *frame, uint8_t *out,
       (enc->key_int > 0 && enc->since_key >= enc->key_int))
     type = WF_FRAME_I;
 
-  /* The table this frame uses; a new one is committed only on success. */
-  unsigned ti = enc->cur_table;
-  if (type == WF_FRAME_I && (enc->table_dirty || !enc->has_table)) {
-    ti ^= 1u;
-    build_table(enc, &enc->table[ti], enc->table[ti ^ 1u].id + 1u);
-  }
-  const QuantTable *tab = &enc->table[ti];
-  const float *base = type == WF_FRAME_I ? enc->ref : enc->recon;
-
   WfFrameInfo fi;
   memset(&fi, 0, sizeof(fi));
-  fi.type = type;
   fi.frame_number = enc->frame_counter & 0xFFFFu;
 
+  /* Quantise; in ADAPTIVE mode a frame that clips is quantised again as an
+   * I-frame with wider ranges, so that no output frame carries clipping
+   * error short of the format's limits. The table a frame uses is
+   * committed only on success. */
+  unsigned ti;
+  int any;
+  for (uint32_t attempt = 0;; attempt++) {
+    ti = enc->cur_table;
+    if (type == WF_FRAME_I && (enc->table_dirty || !enc->has_table)) {
+      ti ^= 1u;
+      build_table(enc, &enc->table[ti], enc->table[enc->cur_table].id + 1u);
+    }
+    const float *base = type == WF_FRAME_I ? enc->ref : enc->recon;
+    any = quantise_frame(enc, type, &enc->table[ti], frame, base, &fi.clipped);
+    if (enc->params.range_mode != WF_RANGE_ADAPTIVE || !fi.clipped ||
+        attempt + 1u >= ADAPTIVE_MAX_ATTEMPTS || !widen_ranges(enc))
+      break;
+    type = WF_FRAME_I;
+    fi.recoded++;
+  }
+  const QuantTable *tab = &enc->table[ti];
+  fi.type = type;
+
   size_t pos = FRAME_HEADER_SIZE;
-  if (type == WF_FRAME_I) {
-    if (capacity - pos < table_size(tab->axes, scene->num_nodes))
-      return WF_ERR_BUFFER_TOO_SMALL;
-    pos += table_write(tab->axes, scene->num_nodes, out + pos);
-  }
-
-  if (enc->params.range_mode == WF_RANGE_ADAPTIVE)
-    memset(enc->clip_axis, 0, 3u * (size_t)scene->num_nodes);
-  memcpy(enc->scratch, base, nf * sizeof(float));
-
-  Models m;
-  models_init(&m);
-  WfRcEncoder rc;
-  wf_rc_enc_init(&rc, out + pos, capacity - pos, enc->log2);
   double node_bits = 0.0;
-  unsigned prev_node = 0;
-  for (uint32_t n = 0; n < scene->num_nodes; n++) {
-    const AxisQuant *aq = tab->axes + 3u * n;
-    unsigned anim = axes_animated(aq);
-    uint32_t count = scene->nodes[n].num_vertices;
-    if (!anim || !count)
-      continue;
-    unsigned flag = (unsigned)quantise_node(enc, n, type, aq, anim, frame, base,
-                                            &fi.clipped);
-    wf_rc_enc_bit(&rc, &m.node[prev_node], flag, &node_bits);
-    prev_node = flag;
-    if (!flag)
-      continue;
-    fi.nodes_coded++;
-    const int32_t *q = enc->q;
-    unsigned px = 0, py = 0, pz = 0;
-    for (uint32_t v = 0; v < count; v++) {
-      unsigned bx = q[3u * v] != 0, by = q[3u * v + 1] != 0, bz = q[3u * v + 2] != 0;
-      unsigned bits = bx | (by << 1);
-      if (anim & 1u) {
-        wf_rc_enc_bit(&rc, &m.vmask[0][px], bx, &fi.mask_bits[0]);
-        px = bx;
-      }
-      if (anim & 2u) {
-        wf_rc_enc_bit(&rc, &m.vmask[1][mask_context(1, py, bits)], by, &fi.mask_bits[1]);
-        py = by;
-      }
-      if (anim & 4u) {
-        wf_rc_enc_bit(&rc, &m.vmask[2][mask_context(2, pz, bits)], bz, &fi.mask_bits[2]);
-        pz = bz;
-      }
-    }
-    for (unsigned i = 0; i < 3; i++) {
-      if (!(anim & (1u << i)))
-        continue;
-      unsigned prev_sign = 0;
-      double vb = 0.0;
-      uint32_t coded = 0;
-      for (uint32_t v = 0; v < count; v++) {
-        int32_t qq = q[3u * v + i];
-        if (!qq)
-          continue;
-        enc_value(&rc, &m, i, qq, &prev_sign, &vb);
-        coded++;
-      }
-      fi.value_bits[i] += vb;
-      fi.samples[i] += coded;
-    }
-  }
-  int overflow = 0;
-  size_t rc_bytes = wf_rc_enc_finish(&rc, &overflow);
-  if (overflow)
-    return WF_ERR_BUFFER_TOO_SMALL;
-
-  if (type == WF_FRAME_P && fi.nodes_coded == 0) {
+  if (type == WF_FRAME_P && !any) {
     /* Nothing to code: an EMPTY frame, just the header. */
     type = fi.type = WF_FRAME_EMPTY;
-    pos = FRAME_HEADER_SIZE;
+    write_header(out, type, enc->frame_counter, enc->checksum16, tab->id);
     fi.header_bits = 8u * FRAME_HEADER_SIZE;
+    fi.slices = fi.slices_received = 1;
+  } else if (enc->max_slice) {
+    int st = code_slices(enc, tab, type, out, capacity, &pos, &fi, &node_bits);
+    if (st)
+      return st;
+    fi.header_bits += (uint32_t)(node_bits + 0.5);
   } else {
+    if (type == WF_FRAME_I) {
+      if (capacity - pos < table_size(tab->axes, 0, scene->num_nodes))
+        return WF_ERR_BUFFER_TOO_SMALL;
+      pos += table_write(tab->axes, 0, scene->num_nodes, out + pos);
+    }
+    int overflow = 0;
+    size_t rc_bytes = code_range(enc, tab, 0, 0, scene->num_vertices, out + pos,
+                                 capacity - pos, &overflow, &fi, &node_bits);
+    if (overflow)
+      return WF_ERR_BUFFER_TOO_SMALL;
+    write_header(out, type, enc->frame_counter, enc->checksum16, tab->id);
     fi.header_bits = (uint32_t)(8u * pos + (uint32_t)(node_bits + 0.5));
     pos += rc_bytes;
+    fi.slices = fi.slices_received = 1;
   }
-  write_header(out, type, enc->frame_counter, enc->checksum16, tab->id);
   fi.bytes = pos;
 
   /* Commit. */
@@ -799,12 +1151,118 @@ int wf_encoder_encode(WfEncoder *enc, const float *frame, uint8_t *out,
   } else {
     enc->since_key++;
   }
-  if (enc->params.range_mode == WF_RANGE_ADAPTIVE && fi.clipped)
-    widen_ranges(enc);
   *written = pos;
   if (info)
     *info = fi;
   return WF_OK;
+}
+
+/* ------------------------------------------------------------ slices */
+
+/* A parsed slice header (FORMAT.md "Slices"). */
+typedef struct SliceHeader {
+  WfFrameType type;
+  uint32_t number, checksum16, table_id;
+  uint32_t size, index, count, first, num;
+} SliceHeader;
+
+/* Byte 0 of a frame or slice: version and profile. */
+static int check_version(uint8_t b)
+{
+  return (b >> 4) == FRAME_VERSION && ((b >> 2) & 3u) == FRAME_PROFILE_PAPER;
+}
+
+/* Parses the slice header at p (left bytes from there on): lengths, type,
+ * index < count, a non-empty vertex range within the u24 fields. */
+static int slice_header_parse(const uint8_t *p, size_t left, SliceHeader *h)
+{
+  if (left < SLICE_HEADER_SIZE)
+    return WF_ERR_CORRUPT;
+  if (!check_version(p[0]))
+    return WF_ERR_VERSION;
+  if ((p[0] & 3u) != FRAME_TYPE_SLICE || p[6] > WF_FRAME_P)
+    return WF_ERR_CORRUPT;
+  h->type = (WfFrameType)p[6];
+  h->number = get_u16(p + 1);
+  h->checksum16 = get_u16(p + 3);
+  h->table_id = p[5];
+  h->size = get_u16(p + 7);
+  h->index = get_u16(p + 9);
+  h->count = get_u16(p + 11);
+  h->first = get_u24(p + 13);
+  h->num = get_u24(p + 16);
+  if (h->size <= SLICE_HEADER_SIZE || h->size > left || h->count == 0 ||
+      h->index >= h->count || h->num == 0 || h->first + h->num > SLICE_VERTEX_LIMIT)
+    return WF_ERR_CORRUPT;
+  return WF_OK;
+}
+
+/* Checks that slice h may follow prev (the previous slice of the same data)
+ * in one frame. */
+static int slice_follows(const SliceHeader *prev, const SliceHeader *h)
+{
+  return h->type == prev->type && h->number == prev->number &&
+         h->checksum16 == prev->checksum16 && h->table_id == prev->table_id &&
+         h->count == prev->count && h->index > prev->index &&
+         h->first >= prev->first + prev->num;
+}
+
+int wf_frame_slices(const uint8_t *data, size_t size, WfSlice *out, size_t max,
+                    size_t *n)
+{
+  if (!data || !n || (!out && max))
+    return WF_ERR_BAD_ARG;
+  *n = 0;
+  if (size < 1)
+    return WF_ERR_CORRUPT;
+  if ((data[0] & 3u) != FRAME_TYPE_SLICE) {
+    WfFrameType type;
+    uint32_t number;
+    int st = wf_frame_peek(data, size, &type, &number);
+    if (st)
+      return st;
+    if (type == WF_FRAME_EMPTY && size != FRAME_HEADER_SIZE)
+      return WF_ERR_CORRUPT;
+    *n = 1;
+    if (!out)
+      return WF_OK;
+    if (max < 1)
+      return WF_ERR_BUFFER_TOO_SMALL;
+    memset(out, 0, sizeof(*out));
+    out->size = size;
+    out->type = type;
+    out->frame_number = number;
+    out->table_id = data[5];
+    out->count = 1;
+    *n = 1;
+    return WF_OK;
+  }
+  SliceHeader prev, h;
+  size_t found = 0;
+  for (size_t pos = 0; pos < size; pos += h.size) {
+    int st = slice_header_parse(data + pos, size - pos, &h);
+    if (st)
+      return st;
+    if (found > 0 && !slice_follows(&prev, &h))
+      return WF_ERR_CORRUPT;
+    if (found < max) {
+      WfSlice *s = &out[found];
+      s->offset = pos;
+      s->size = h.size;
+      s->type = h.type;
+      s->frame_number = h.number;
+      s->table_id = h.table_id;
+      s->index = h.index;
+      s->count = h.count;
+      s->first_vertex = h.first;
+      s->num_vertices = h.num;
+      s->sliced = 1;
+    }
+    found++;
+    prev = h;
+  }
+  *n = found;
+  return out && found > max ? WF_ERR_BUFFER_TOO_SMALL : WF_OK;
 }
 
 /* ------------------------------------------------------------ decoder */
@@ -831,11 +1289,15 @@ WfDecoder *wf_decoder_new(const WfScene *scene, int *status)
   dec->mask = malloc(dec->max_node_vertices);
   dec->table.axes = calloc(na, sizeof(AxisQuant));
   dec->table_scratch = calloc(na, sizeof(AxisQuant));
+  dec->node_ok = calloc(scene->num_nodes + 1u, 1);
+  dec->node_ok_scratch = calloc(scene->num_nodes + 1u, 1);
   if (!dec->offset || !dec->ref || !dec->cur || !dec->prev || !dec->scratch ||
-      !dec->mask || !dec->table.axes || !dec->table_scratch)
+      !dec->mask || !dec->table.axes || !dec->table_scratch || !dec->node_ok ||
+      !dec->node_ok_scratch)
     goto fail;
   wf_scene_reference_frame(scene, dec->ref);
   wf_rc_log2_table(dec->log2);
+  dec->conceal = WF_CONCEAL_REPEAT;
   wf_decoder_reset(dec);
   if (status)
     *status = WF_OK;
@@ -859,6 +1321,8 @@ void wf_decoder_free(WfDecoder *dec)
   free(dec->mask);
   free(dec->table.axes);
   free(dec->table_scratch);
+  free(dec->node_ok);
+  free(dec->node_ok_scratch);
   free(dec);
 }
 
@@ -873,6 +1337,14 @@ void wf_decoder_reset(WfDecoder *dec)
   dec->has_state = 0;
 }
 
+int wf_decoder_set_concealment(WfDecoder *dec, WfConcealment mode)
+{
+  if (!dec || (mode != WF_CONCEAL_REPEAT && mode != WF_CONCEAL_EXTRAPOLATE))
+    return WF_ERR_BAD_ARG;
+  dec->conceal = mode;
+  return WF_OK;
+}
+
 int wf_frame_peek(const uint8_t *data, size_t size, WfFrameType *type,
                   uint32_t *frame_number)
 {
@@ -880,11 +1352,16 @@ int wf_frame_peek(const uint8_t *data, size_t size, WfFrameType *type,
     return WF_ERR_BAD_ARG;
   if (size < FRAME_HEADER_SIZE)
     return WF_ERR_CORRUPT;
-  if ((data[0] >> 4) != FRAME_VERSION || ((data[0] >> 2) & 3u) != FRAME_PROFILE_PAPER)
+  if (!check_version(data[0]))
     return WF_ERR_VERSION;
   unsigned t = data[0] & 3u;
-  if (t > WF_FRAME_EMPTY)
-    return WF_ERR_CORRUPT;
+  if (t == FRAME_TYPE_SLICE) {
+    SliceHeader h;
+    int st = slice_header_parse(data, size, &h);
+    if (st)
+      return st;
+    t = h.type;
+  }
   if (type)
     *type = (WfFrameType)t;
   if (frame_number)
@@ -911,10 +1388,12 @@ static inline int32_t dec_value(WfRcDecoder *rc, Models *m, unsigned i,
   return s ? -(int32_t)mag : (int32_t)mag;
 }
 
-/* Decodes the range-coded body into dec->scratch (already holding base). */
-static int decode_body(WfDecoder *dec, WfFrameType type, const AxisQuant *axes,
-                       const float *base, const uint8_t *data, size_t size,
-                       WfFrameInfo *fi, double *node_bits)
+/* Decodes one range-coded stream covering vertices [v0, v1) (node segments
+ * from n0 on, as code_range) into dec->scratch, which holds base there. */
+static int decode_range(WfDecoder *dec, WfFrameType type, const AxisQuant *axes,
+                        const float *base, uint32_t n0, uint32_t v0, uint32_t v1,
+                        const uint8_t *data, size_t size, WfFrameInfo *fi,
+                        double *node_bits)
 {
   const WfScene *scene = dec->scene;
   Models m;
@@ -922,12 +1401,14 @@ static int decode_body(WfDecoder *dec, WfFrameType type, const AxisQuant *axes,
   WfRcDecoder rc;
   wf_rc_dec_init(&rc, data, size, dec->log2);
   unsigned prev_node = 0;
-  for (uint32_t n = 0; n < scene->num_nodes; n++) {
+  for (uint32_t n = n0; n < scene->num_nodes && dec->offset[n] < v1; n++) {
     const AxisQuant *aq = axes + 3u * n;
     unsigned anim = axes_animated(aq);
-    uint32_t count = scene->nodes[n].num_vertices;
-    if (!anim || !count)
+    uint32_t a = dec->offset[n] > v0 ? dec->offset[n] : v0;
+    uint32_t b = dec->offset[n + 1u] < v1 ? dec->offset[n + 1u] : v1;
+    if (!anim || a >= b)
       continue;
+    const uint32_t count = b - a;
     unsigned flag = wf_rc_dec_bit(&rc, &m.node[prev_node], node_bits);
     prev_node = flag;
     if (!flag)
@@ -955,9 +1436,8 @@ static int decode_body(WfDecoder *dec, WfFrameType type, const AxisQuant *axes,
     /* A node in the NodeMask codes at least one sample. */
     if (!any || wf_rc_dec_failed(&rc))
       return WF_ERR_CORRUPT;
-    uint32_t first = dec->offset[n];
-    const float *b = base + 3u * first;
-    float *rec = dec->scratch + 3u * first;
+    const float *bs = base + 3u * (size_t)a;
+    float *rec = dec->scratch + 3u * (size_t)a;
     for (unsigned i = 0; i < 3; i++) {
       if (!(anim & (1u << i)))
         continue;
@@ -971,7 +1451,7 @@ static int decode_body(WfDecoder *dec, WfFrameType type, const AxisQuant *axes,
         if (!((mask[v] >> i) & 1u))
           continue;
         int32_t qq = dec_value(&rc, &m, i, &prev_sign, &vb);
-        float r = reconstruct(b[3u * v + i], qq, delta);
+        float r = reconstruct(bs[3u * v + i], qq, delta);
         if (qq < lo || qq > hi || !(fabsf(r) <= FLT_MAX))
           return WF_ERR_CORRUPT;
         rec[3u * v + i] = r;
@@ -998,39 +1478,63 @@ static void commit_frame(WfDecoder *dec)
   dec->has_state = 1;
 }
 
-int wf_decoder_decode(WfDecoder *dec, const uint8_t *data, size_t size,
-                      float *out, WfFrameInfo *info)
+/* Writes the concealed frame for vertices [v0, v1) into dst: the reference
+ * before any state, else the last frame (REPEAT) or its continued motion. */
+static void conceal_range(const WfDecoder *dec, WfConcealment mode, float *dst,
+                          uint32_t v0, uint32_t v1)
 {
-  if (!dec || !data || !out)
-    return WF_ERR_BAD_ARG;
-  WfFrameType type;
-  uint32_t number;
-  int st = wf_frame_peek(data, size, &type, &number);
-  if (st)
-    return st;
-  if (get_u16(data + 3) != dec->checksum16)
-    return WF_ERR_MISMATCH;
-  const uint32_t table_id = data[5];
-  const size_t nf = 3u * (size_t)dec->scene->num_vertices;
+  const size_t j0 = 3u * (size_t)v0, j1 = 3u * (size_t)v1;
+  if (!dec->has_state) {
+    memcpy(dst + j0, dec->ref + j0, (j1 - j0) * sizeof(float));
+  } else if (mode == WF_CONCEAL_REPEAT) {
+    memcpy(dst + j0, dec->cur + j0, (j1 - j0) * sizeof(float));
+  } else {
+    const float *c = dec->cur, *p = dec->prev;
+    for (size_t j = j0; j < j1; j++) {
+      float motion = c[j] - p[j];
+      float x = c[j] + motion;
+      dst[j] = fabsf(x) <= FLT_MAX ? x : c[j];
+    }
+  }
+}
 
-  WfFrameInfo fi;
-  memset(&fi, 0, sizeof(fi));
-  fi.type = type;
-  fi.frame_number = number;
-  fi.bytes = size;
+/* Makes the I-frame table in table_scratch/node_ok_scratch the current one. */
+static void commit_table(WfDecoder *dec, uint32_t table_id)
+{
+  AxisQuant *t = dec->table.axes;
+  dec->table.axes = dec->table_scratch;
+  dec->table_scratch = t;
+  uint8_t *o = dec->node_ok;
+  dec->node_ok = dec->node_ok_scratch;
+  dec->node_ok_scratch = o;
+  dec->table.id = table_id;
+  dec->has_table = 1;
+}
+
+static int decode_unsliced(WfDecoder *dec, const uint8_t *data, size_t size,
+                           float *out, WfFrameInfo *fi)
+{
+  const WfScene *scene = dec->scene;
+  const size_t nf = 3u * (size_t)scene->num_vertices;
+  const WfFrameType type = fi->type;
+  const uint32_t table_id = data[5];
+  fi->slices = 1;
 
   if (type != WF_FRAME_I &&
       (!dec->has_state || !dec->has_table || dec->table.id != table_id))
     return WF_ERR_NO_REFERENCE;
+  if (type == WF_FRAME_P)
+    for (uint32_t n = 0; n < scene->num_nodes; n++)
+      if (!dec->node_ok[n])
+        return WF_ERR_NO_REFERENCE; /* part of the table's I-frame was lost */
 
   if (type == WF_FRAME_EMPTY) {
     if (size != FRAME_HEADER_SIZE)
       return WF_ERR_CORRUPT;
     memcpy(dec->prev, dec->cur, nf * sizeof(float));
     memcpy(out, dec->cur, nf * sizeof(float));
-    fi.header_bits = 8u * FRAME_HEADER_SIZE;
-    if (info)
-      *info = fi;
+    fi->header_bits = 8u * FRAME_HEADER_SIZE;
+    fi->slices_received = 1;
     return WF_OK;
   }
 
@@ -1038,31 +1542,175 @@ int wf_decoder_decode(WfDecoder *dec, const uint8_t *data, size_t size,
   const AxisQuant *axes = dec->table.axes;
   const float *base = dec->cur;
   if (type == WF_FRAME_I) {
-    st = table_read(data, size, &pos, dec->scene->num_nodes, dec->table_scratch);
-    if (st)
-      return st;
+    for (uint32_t n = 0; n < scene->num_nodes; n++) {
+      int st = table_read_node(data, size, &pos, dec->table_scratch + 3u * n);
+      if (st)
+        return st;
+    }
     axes = dec->table_scratch;
     base = dec->ref;
   }
   memcpy(dec->scratch, base, nf * sizeof(float));
   double node_bits = 0.0;
-  st = decode_body(dec, type, axes, base, data + pos, size - pos, &fi, &node_bits);
+  int st = decode_range(dec, type, axes, base, 0, 0, scene->num_vertices,
+                        data + pos, size - pos, fi, &node_bits);
   if (st)
     return st;
-
   if (type == WF_FRAME_I) {
-    AxisQuant *t = dec->table.axes;
-    dec->table.axes = dec->table_scratch;
-    dec->table_scratch = t;
-    dec->table.id = table_id;
-    dec->has_table = 1;
+    memset(dec->node_ok_scratch, 1, scene->num_nodes);
+    commit_table(dec, table_id);
   }
   commit_frame(dec);
   memcpy(out, dec->cur, nf * sizeof(float));
-  fi.header_bits = (uint32_t)(8u * pos + (uint32_t)(node_bits + 0.5));
-  if (info)
-    *info = fi;
+  fi->header_bits = (uint32_t)(8u * pos + (uint32_t)(node_bits + 0.5));
+  fi->slices_received = 1;
   return WF_OK;
+}
+
+static int decode_sliced(WfDecoder *dec, const uint8_t *data, size_t size,
+                         float *out, WfFrameInfo *fi)
+{
+  const WfScene *scene = dec->scene;
+  const uint32_t nv = scene->num_vertices, nn = scene->num_nodes;
+  const size_t nf = 3u * (size_t)nv;
+
+  /* Pass 1: headers. */
+  SliceHeader first, prev, h;
+  memset(&first, 0, sizeof(first));
+  prev = h = first;
+  uint32_t received = 0;
+  uint64_t covered = 0;
+  for (size_t pos = 0; pos < size; pos += h.size) {
+    int st = slice_header_parse(data + pos, size - pos, &h);
+    if (st)
+      return st;
+    if (received == 0) {
+      if (h.checksum16 != dec->checksum16)
+        return WF_ERR_MISMATCH;
+      first = h;
+    } else if (!slice_follows(&prev, &h)) {
+      return WF_ERR_CORRUPT;
+    }
+    if ((uint64_t)h.first + h.num > nv)
+      return WF_ERR_CORRUPT;
+    covered += h.num;
+    received++;
+    prev = h;
+  }
+  const WfFrameType type = first.type;
+  fi->type = type;
+  fi->slices = first.count;
+  if (type == WF_FRAME_P &&
+      (!dec->has_state || !dec->has_table || dec->table.id != first.table_id))
+    return WF_ERR_NO_REFERENCE;
+
+  /* Pass 2: bodies, into scratch holding the concealed frame where no slice
+   * is decoded. */
+  const int complete = covered == nv;
+  const float *base = type == WF_FRAME_I ? dec->ref : dec->cur;
+  if (complete)
+    memcpy(dec->scratch, base, nf * sizeof(float));
+  else
+    conceal_range(dec, dec->conceal, dec->scratch, 0, nv);
+  if (type == WF_FRAME_I) {
+    /* Nodes without vertices need no entry; the others get theirs from the
+     * slices that cover them, or stay unknown. */
+    for (uint32_t n = 0; n < nn; n++) {
+      dec->node_ok_scratch[n] = scene->nodes[n].num_vertices == 0;
+      AxisQuant *aq = dec->table_scratch + 3u * n;
+      memset(aq, 0, 3u * sizeof(*aq));
+    }
+  }
+  const AxisQuant *axes = type == WF_FRAME_I ? dec->table_scratch : dec->table.axes;
+  uint32_t decoded = 0, vertices = 0;
+  double node_bits = 0.0;
+  uint32_t header_bytes = 0;
+  for (size_t pos = 0; pos < size; pos += h.size) {
+    slice_header_parse(data + pos, size - pos, &h);
+    const uint8_t *p = data + pos;
+    uint32_t n0, n1;
+    covered_nodes(dec->offset, nn, h.first, h.first + h.num, &n0, &n1);
+    size_t tp = SLICE_HEADER_SIZE;
+    int usable = 1;
+    if (type == WF_FRAME_I) {
+      for (uint32_t n = n0; n < n1; n++) {
+        AxisQuant aq[3];
+        int st = table_read_node(p, h.size, &tp, aq);
+        if (st)
+          return st;
+        AxisQuant *dst = dec->table_scratch + 3u * n;
+        if (dec->node_ok_scratch[n] && scene->nodes[n].num_vertices) {
+          /* Another slice of this node: the entries must agree. */
+          for (unsigned i = 0; i < 3; i++)
+            if (memcmp(&aq[i].delta, &dst[i].delta, sizeof(float)) ||
+                aq[i].qlo != dst[i].qlo || aq[i].qhi != dst[i].qhi)
+              return WF_ERR_CORRUPT;
+        }
+        memcpy(dst, aq, sizeof(aq));
+        dec->node_ok_scratch[n] = 1;
+      }
+    } else {
+      for (uint32_t n = n0; n < n1 && usable; n++)
+        usable = dec->node_ok[n];
+    }
+    if (!usable)
+      continue; /* its I-frame slice was lost: stays concealed */
+    if (!complete)
+      memcpy(dec->scratch + 3u * (size_t)h.first, base + 3u * (size_t)h.first,
+             3u * (size_t)h.num * sizeof(float));
+    int st = decode_range(dec, type, axes, base, n0, h.first, h.first + h.num,
+                          p + tp, h.size - tp, fi, &node_bits);
+    if (st)
+      return st;
+    header_bytes += (uint32_t)tp;
+    decoded++;
+    vertices += h.num;
+  }
+  if (decoded == 0)
+    return WF_ERR_NO_REFERENCE;
+  if (type == WF_FRAME_I)
+    commit_table(dec, first.table_id);
+  commit_frame(dec);
+  memcpy(out, dec->cur, nf * sizeof(float));
+  fi->header_bits = 8u * header_bytes + (uint32_t)(node_bits + 0.5);
+  fi->slices_received = decoded;
+  fi->vertices_concealed = nv - vertices;
+  return WF_OK;
+}
+
+int wf_decoder_decode(WfDecoder *dec, const uint8_t *data, size_t size,
+                      float *out, WfFrameInfo *info)
+{
+  if (!dec || !out || (!data && size))
+    return WF_ERR_BAD_ARG;
+  WfFrameInfo fi;
+  memset(&fi, 0, sizeof(fi));
+  if (!data) {
+    /* Every slice lost. */
+    int st = wf_decoder_lost(dec, dec->conceal, out);
+    fi.type = WF_FRAME_EMPTY;
+    fi.vertices_concealed = dec->scene->num_vertices;
+    if (!st && info)
+      *info = fi;
+    return st;
+  }
+  WfFrameType type;
+  uint32_t number;
+  int st = wf_frame_peek(data, size, &type, &number);
+  if (st)
+    return st;
+  if (get_u16(data + 3) != dec->checksum16)
+    return WF_ERR_MISMATCH;
+  fi.type = type;
+  fi.frame_number = number;
+  fi.bytes = size;
+  if ((data[0] & 3u) == FRAME_TYPE_SLICE)
+    st = decode_sliced(dec, data, size, out, &fi);
+  else
+    st = decode_unsliced(dec, data, size, out, &fi);
+  if (st == WF_OK && info)
+    *info = fi;
+  return st;
 }
 
 int wf_decoder_lost(WfDecoder *dec, WfConcealment mode, float *out)
@@ -1077,13 +1725,7 @@ int wf_decoder_lost(WfDecoder *dec, WfConcealment mode, float *out)
   if (mode == WF_CONCEAL_REPEAT) {
     memcpy(dec->prev, dec->cur, nf * sizeof(float));
   } else {
-    const float *c = dec->cur, *p = dec->prev;
-    float *s = dec->scratch;
-    for (size_t j = 0; j < nf; j++) {
-      float motion = c[j] - p[j];
-      float x = c[j] + motion;
-      s[j] = fabsf(x) <= FLT_MAX ? x : c[j];
-    }
+    conceal_range(dec, mode, dec->scratch, 0, dec->scene->num_vertices);
     commit_frame(dec);
   }
   memcpy(out, dec->cur, nf * sizeof(float));

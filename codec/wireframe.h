@@ -168,6 +168,15 @@ typedef struct WfFrameInfo {
   uint32_t header_bits;    /* frame header, NodeMask and quantiser table */
   uint32_t clipped;        /* samples that fell outside the quantiser range */
   size_t bytes;            /* size of the coded frame */
+  /* Slices (wf_encoder_set_max_slice_bytes): the frame's slice count (1 for
+   * an unsliced frame, 0 for a lost one), the slices decoded (encoder: all),
+   * and the vertices the decoder concealed instead of decoding. */
+  uint32_t slices;
+  uint32_t slices_received;
+  uint32_t vertices_concealed;
+  /* ADAPTIVE: times this frame was quantised again as an I-frame with wider
+   * ranges because a first attempt clipped (0 otherwise). */
+  uint32_t recoded;
 } WfFrameInfo;
 
 typedef struct WfEncoder WfEncoder;
@@ -199,8 +208,27 @@ void wf_encoder_force_key(WfEncoder *enc);
 /* Forgets the previous frame: the next frame is an I-frame numbered 0. */
 void wf_encoder_reset(WfEncoder *enc);
 
-/* Worst-case size of one coded frame, for the output buffer. */
+/* Worst-case size of one coded frame, for the output buffer. It depends on
+ * the slice setting: ask again after wf_encoder_set_max_slice_bytes. */
 size_t wf_encoder_frame_bound(const WfEncoder *enc);
+
+/* Slices (FORMAT.md "Slices"). With a limit of bytes > 0, every I and P
+ * frame is coded as 1..WF_MAX_SLICES slices, each at most bytes long
+ * (guaranteed), each covering a contiguous vertex range in node-table order
+ * (whole nodes when they fit in one slice, vertex ranges of a larger node
+ * otherwise) and decodable without the others: its own header, its own
+ * range-coder restart and, in I-frames, the quantiser table of its nodes.
+ * The coded frame is the slices concatenated (each carries its length);
+ * EMPTY frames stay the 6-byte EMPTY frame. 0 (the default) codes single
+ * frames exactly as without slicing. bytes is 0 or WF_SLICE_BYTES_MIN ..
+ * WF_SLICE_BYTES_MAX, else WF_ERR_BAD_ARG; it applies from the next frame.
+ * A frame that would need more than WF_MAX_SLICES slices fails with
+ * WF_ERR_BUFFER_TOO_SMALL. */
+#define WF_SLICE_HEADER_SIZE 19u
+#define WF_SLICE_BYTES_MIN 128u
+#define WF_SLICE_BYTES_MAX 65535u
+#define WF_MAX_SLICES 65535u
+int wf_encoder_set_max_slice_bytes(WfEncoder *enc, uint32_t bytes);
 
 /* Codes one frame (3*num_vertices floats, all finite). Writes at most
  * wf_encoder_frame_bound() bytes. Returns WF_ERR_BAD_ARG for non-finite input,
@@ -222,9 +250,24 @@ void wf_decoder_free(WfDecoder *dec);
  * as a lost one. Returns WF_ERR_CORRUPT, WF_ERR_VERSION, WF_ERR_MISMATCH (the
  * frame's model checksum differs) or WF_ERR_NO_REFERENCE (a P-frame before
  * any I-frame, or against a quantiser table the decoder never received).
- * Decoding allocates nothing. info may be NULL. */
+ * Decoding allocates nothing. info may be NULL.
+ *
+ * A sliced frame may arrive with any subset of its slices, concatenated in
+ * their order, none twice: the vertex ranges that are missing (or that a
+ * P-frame slice cannot be decoded for, because the I-frame slice carrying
+ * its nodes' table was lost) are concealed with the decoder's concealment
+ * mode and the frame becomes the state (info->slices_received and
+ * vertices_concealed say how much was decoded). Slices of different frames
+ * mixed, out of order or overlapping are WF_ERR_CORRUPT; a P-frame none of
+ * whose slices can be decoded is WF_ERR_NO_REFERENCE. data NULL with size 0
+ * means that every slice was lost: the same as wf_decoder_lost with the
+ * decoder's concealment mode. */
 int wf_decoder_decode(WfDecoder *dec, const uint8_t *data, size_t size,
                       float *out, WfFrameInfo *info);
+
+/* How missing slices (and wf_decoder_decode(dec, NULL, 0, ...)) are
+ * concealed; default WF_CONCEAL_REPEAT. WF_ERR_BAD_ARG on another value. */
+int wf_decoder_set_concealment(WfDecoder *dec, WfConcealment mode);
 
 /* Says that one frame was lost; writes the concealed frame to out and makes
  * it the state the next P-frame is applied to (drift until the next I-frame,
@@ -238,6 +281,29 @@ void wf_decoder_reset(WfDecoder *dec);
  * decoding it (for depayloaders and analysers). */
 int wf_frame_peek(const uint8_t *data, size_t size, WfFrameType *type,
                   uint32_t *frame_number);
+
+/* One slice of a coded frame, as wf_frame_slices finds it. */
+typedef struct WfSlice {
+  size_t offset, size;    /* bytes of the slice within the frame */
+  WfFrameType type;       /* of the frame */
+  uint32_t frame_number;  /* the 16-bit counter */
+  uint32_t table_id;
+  uint32_t index, count;  /* this slice's index among count slices */
+  uint32_t first_vertex, num_vertices; /* vertex range covered */
+  int sliced;             /* 0: an unsliced frame (index 0, count 1, the
+                             whole frame; num_vertices 0 = every vertex) */
+} WfSlice;
+
+/* Splits a coded frame (or any in-order subset of its slices, as a decoder
+ * accepts it) into its slices and checks their headers: one version and
+ * profile, the same frame number, type, table id, model checksum and count,
+ * strictly increasing indices, ascending non-overlapping vertex ranges,
+ * lengths that add up exactly to size. An unsliced frame yields one entry
+ * with sliced = 0. The bodies are not decoded. Writes at most max entries
+ * (with out NULL it only counts) and the number found to *n.
+ * WF_ERR_CORRUPT, WF_ERR_VERSION, WF_ERR_BUFFER_TOO_SMALL (more than max). */
+int wf_frame_slices(const uint8_t *data, size_t size, WfSlice *out,
+                    size_t max, size_t *n);
 
 /* ---------------------------------------------------------------- metrics */
 

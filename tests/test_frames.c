@@ -613,7 +613,7 @@ static void test_bound_and_live_modes(void)
     size_t bound = wf_encoder_frame_bound(enc);
     uint8_t *buf = malloc(bound);
     size_t maxn = 0;
-    uint32_t clipped_total = 0;
+    uint32_t clipped_total = 0, recoded_total = 0;
     rng_state = 77 + mi;
     for (uint32_t f = 0; f < 60; f++) {
       for (uint32_t j = 0; j < 3 * NV; j++) {
@@ -628,53 +628,20 @@ static void test_bound_and_live_modes(void)
       CHECK_MSG(n <= bound, "mode %u frame %u: %zu > bound %zu", mi, f, n, bound);
       maxn = n > maxn ? n : maxn;
       clipped_total += ei.clipped;
+      recoded_total += ei.recoded;
       CHECK_OK(wf_decoder_decode(dec, buf, n, out, NULL));
       CHECK(memcmp(out, wf_encoder_reconstruction(enc), sizeof(out)) == 0);
     }
-    CHECK(clipped_total > 0);
+    if (modes[mi] == WF_RANGE_ADAPTIVE) /* widens and codes again instead */
+      CHECK(clipped_total == 0 && recoded_total > 0);
+    else
+      CHECK(clipped_total > 0);
     printf("mode %u: largest frame %zu bytes, bound %zu\n", mi, maxn, bound);
     free(buf);
     wf_decoder_free(dec);
     wf_encoder_free(enc);
   }
 
-  /* ADAPTIVE: a motion beyond the initial range clips once, then the
-   * next frame is an I-frame with a wider table and the clipping stops. */
-  WfEncoderParams p;
-  wf_encoder_params_default(&p);
-  p.range_mode = WF_RANGE_ADAPTIVE;
-  p.range = 0.05f;
-  p.key_int = 0;
-  WfEncoder *enc = wf_encoder_new(q.scene, &p, NULL);
-  WfDecoder *dec = wf_decoder_new(q.scene, NULL);
-  size_t bound = wf_encoder_frame_bound(enc);
-  uint8_t *buf = malloc(bound);
-  uint32_t clip_frames = 0;
-  int i_after_clip = 1, prev_clipped = 0;
-  uint8_t first_id = 0;
-  for (uint32_t f = 0; f < NF; f++) {
-    size_t n;
-    WfFrameInfo ei;
-    CHECK_OK(wf_encoder_encode(enc, frame_at(&q, f), buf, bound, &n, &ei));
-    if (f == 0)
-      first_id = buf[5];
-    if (prev_clipped && ei.type != WF_FRAME_I)
-      i_after_clip = 0;
-    prev_clipped = ei.clipped > 0;
-    clip_frames += prev_clipped;
-    CHECK_OK(wf_decoder_decode(dec, buf, n, out, NULL));
-    CHECK(memcmp(out, wf_encoder_reconstruction(enc), sizeof(out)) == 0);
-    if (f == NF - 1) {
-      CHECK(ei.clipped == 0);
-      CHECK(buf[5] != first_id);
-    }
-  }
-  CHECK(clip_frames > 0 && clip_frames < NF / 2);
-  CHECK(i_after_clip);
-  /* the final frames are within the error bound of the widened table */
-  free(buf);
-  wf_decoder_free(dec);
-  wf_encoder_free(enc);
   free_seq(&q);
 }
 
@@ -756,6 +723,379 @@ static void test_horse(void)
   free(frames);
 }
 
+/* Steps of an unsliced I-frame's quantiser table (FORMAT.md "Quantiser
+ * table"), per node and axis, 0 for an axis that is not animated. */
+static void parse_table_steps(const uint8_t *f, size_t n, uint32_t nodes, float *delta)
+{
+  size_t pos = 6;
+  for (uint32_t k = 0; k < nodes; k++) {
+    CHECK(pos < n);
+    unsigned anim = f[pos++];
+    for (unsigned i = 0; i < 3; i++) {
+      delta[3 * k + i] = 0.0f;
+      if (!(anim & (1u << i)))
+        continue;
+      memcpy(&delta[3 * k + i], f + pos, 4);
+      pos += 4;
+      for (unsigned v = 0; v < 2; v++)
+        while (f[pos++] & 0x80u)
+          ;
+    }
+  }
+}
+
+/* ADAPTIVE on a motion that grows over time (amplitude x1.12 per frame,
+ * jumps at frames 20 and 41): no frame clips, every sample is within half a
+ * step of the table in use, the ranges widen with I-frames coded in place
+ * of the frame that needed them, and the decoder follows bit-exactly. Also
+ * with slices: same reconstruction as without. */
+static void test_adaptive_growing(void)
+{
+  WfScene *scene = make_scene(31);
+  float ref[3 * NV], fr[3 * NV], out[3 * NV], delta[9];
+  wf_scene_reference_frame(scene, ref);
+  for (unsigned variant = 0; variant < 3; variant++) {
+    WfEncoderParams p;
+    wf_encoder_params_default(&p);
+    p.range_mode = WF_RANGE_ADAPTIVE;
+    p.key_int = variant == 1 ? 7 : 0;
+    p.levels = variant == 1 ? 64 : 256;
+    WfEncoder *enc = wf_encoder_new(scene, &p, NULL);
+    WfEncoder *plain = wf_encoder_new(scene, &p, NULL);
+    if (variant == 2)
+      CHECK_OK(wf_encoder_set_max_slice_bytes(enc, 200));
+    WfDecoder *dec = wf_decoder_new(scene, NULL);
+    size_t bound = wf_encoder_frame_bound(enc);
+    uint8_t *buf = malloc(bound), *pbuf = malloc(wf_encoder_frame_bound(plain));
+    uint32_t recoded = 0, ikeys = 0;
+    double worst = 0.0;
+    for (uint32_t f = 0; f < 60; f++) {
+      double amp = 0.002 * pow(1.12, f) * (f >= 20 ? 2.0 : 1.0) * (f >= 41 ? 3.0 : 1.0);
+      for (uint32_t j = 0; j < 3 * NV; j++) {
+        uint32_t v = j / 3;
+        if (v >= NV0 && v < NV0 + NV1) {
+          fr[j] = ref[j];
+          continue;
+        }
+        fr[j] = ref[j] + (float)(amp * sin(0.3 * f + 0.11 * j) * (1.0 + (j % 5)));
+      }
+      size_t n, pn;
+      WfFrameInfo ei, pi;
+      CHECK_OK(wf_encoder_encode(enc, fr, buf, bound, &n, &ei));
+      CHECK_OK(wf_encoder_encode(plain, fr, pbuf, wf_encoder_frame_bound(plain), &pn, &pi));
+      CHECK_MSG(ei.clipped == 0, "variant %u frame %u: %u clipped", variant, f, ei.clipped);
+      CHECK(ei.type == pi.type && ei.recoded == pi.recoded);
+      recoded += ei.recoded;
+      ikeys += ei.type == WF_FRAME_I;
+      if (ei.recoded)
+        CHECK(ei.type == WF_FRAME_I);
+      if (pi.type == WF_FRAME_I)
+        parse_table_steps(pbuf, pn, 3, delta);
+      CHECK_OK(wf_decoder_decode(dec, buf, n, out, NULL));
+      CHECK(memcmp(out, wf_encoder_reconstruction(enc), sizeof(out)) == 0);
+      CHECK(memcmp(out, wf_encoder_reconstruction(plain), sizeof(out)) == 0);
+      for (uint32_t j = 0; j < 3 * NV; j++) {
+        float d = delta[3 * node_of(j / 3) + j % 3];
+        double err = fabs((double)out[j] - fr[j]);
+        double tol = 0.5 * d + ldexp(fabs(fr[j]) + 1.0, -22);
+        if (d > 0.0f && err / d > worst)
+          worst = err / d;
+        if (d == 0.0f)
+          CHECK(out[j] == fr[j]);
+        else if (err > tol) {
+          CHECK_MSG(0, "variant %u frame %u sample %u: error %g > step/2 %g", variant, f,
+                    j, err, 0.5 * d);
+          break;
+        }
+      }
+    }
+    printf("adaptive growing variant %u: %u I-frames, %u recoded, worst error %.4f steps\n",
+           variant, ikeys, recoded, worst);
+    CHECK(recoded >= 1 && recoded < 30);
+    free(buf);
+    free(pbuf);
+    wf_decoder_free(dec);
+    wf_encoder_free(enc);
+    wf_encoder_free(plain);
+  }
+  wf_scene_free(scene);
+}
+
+/* Splits a coded frame; checks sizes, order and coverage. */
+static size_t split(const uint8_t *buf, size_t n, const WfScene *scene, uint32_t max,
+                    WfSlice *sl, size_t cap)
+{
+  size_t ns = 0;
+  CHECK_OK(wf_frame_slices(buf, n, sl, cap, &ns));
+  uint32_t next = 0;
+  size_t total = 0;
+  for (size_t k = 0; k < ns; k++) {
+    if (!sl[k].sliced) {
+      CHECK(ns == 1 && sl[k].type == WF_FRAME_EMPTY && n == 6);
+      return ns;
+    }
+    CHECK_MSG(sl[k].size <= max, "slice %zu: %zu > %u bytes", k, sl[k].size, max);
+    CHECK(sl[k].index == k && sl[k].count == ns && sl[k].first_vertex == next);
+    CHECK(sl[k].offset == total);
+    next += sl[k].num_vertices;
+    total += sl[k].size;
+  }
+  CHECK(next == scene->num_vertices && total == n);
+  return ns;
+}
+
+/* Slices on a cloth or sphere the size of horse-gallop (and on the node
+ * scene): every slice within max bytes, the reconstruction identical to an
+ * unsliced encoder's and the decoder's; one slice dropped: the other ranges
+ * exact, the dropped range concealed; every truncation either a valid
+ * subset (at slice boundaries) or rejected with the state untouched;
+ * mixed, repeated or reordered slices rejected. */
+#define MAX_TEST_SLICES 4096
+static WfSlice slice_buf[MAX_TEST_SLICES];
+
+static void slices_on(const WfScene *scene, const float *frames, uint32_t nframes,
+                      uint32_t max, uint32_t key_int, const char *name)
+{
+  const size_t nf = 3u * (size_t)scene->num_vertices;
+  WfEncoderParams p;
+  wf_encoder_params_default(&p);
+  p.key_int = key_int;
+  WfEncoder *enc = wf_encoder_new(scene, &p, NULL), *plain = wf_encoder_new(scene, &p, NULL);
+  CHECK_OK(wf_encoder_set_sequence_ranges(enc, frames, nframes));
+  CHECK_OK(wf_encoder_set_sequence_ranges(plain, frames, nframes));
+  size_t pbound = wf_encoder_frame_bound(plain);
+  CHECK_OK(wf_encoder_set_max_slice_bytes(enc, max));
+  size_t bound = wf_encoder_frame_bound(enc);
+  CHECK(bound >= pbound);
+  WfDecoder *all = wf_decoder_new(scene, NULL), *drop = wf_decoder_new(scene, NULL);
+  uint8_t *buf = malloc(bound), *pbuf = malloc(pbound), *part = malloc(bound);
+  float *out = malloc(nf * sizeof(float)), *dout = malloc(nf * sizeof(float));
+  float *before = malloc(nf * sizeof(float)), *dlast = malloc(nf * sizeof(float));
+  size_t bytes = 0, pbytes = 0, slices = 0, coded = 0;
+  int dropped_once = 0;
+  for (uint32_t f = 0; f < nframes; f++) {
+    size_t n, pn;
+    WfFrameInfo ei, di;
+    CHECK_OK(wf_encoder_encode(enc, frames + nf * f, buf, bound, &n, &ei));
+    CHECK_OK(wf_encoder_encode(plain, frames + nf * f, pbuf, pbound, &pn, NULL));
+    CHECK(n <= bound);
+    size_t ns = split(buf, n, scene, max, slice_buf, MAX_TEST_SLICES);
+    CHECK(ei.slices == ns && ei.bytes == n);
+    bytes += n;
+    pbytes += pn;
+    if (ei.type != WF_FRAME_EMPTY) {
+      slices += ns;
+      coded++;
+    }
+    CHECK(memcmp(wf_encoder_reconstruction(enc), wf_encoder_reconstruction(plain),
+                 nf * sizeof(float)) == 0);
+    CHECK_OK(wf_decoder_decode(all, buf, n, out, &di));
+    CHECK(di.slices == ns && di.slices_received == ns && di.vertices_concealed == 0);
+    CHECK(memcmp(out, wf_encoder_reconstruction(enc), nf * sizeof(float)) == 0);
+
+    /* Decoder "drop" loses slice 1 of the first P-frame with >= 3 slices. */
+    if (!dropped_once && ei.type == WF_FRAME_P && ns >= 3) {
+      dropped_once = 1;
+      size_t m = 0;
+      for (size_t k = 0; k < ns; k++)
+        if (k != 1) {
+          memcpy(part + m, buf + slice_buf[k].offset, slice_buf[k].size);
+          m += slice_buf[k].size;
+        }
+      memcpy(before, dlast, nf * sizeof(float)); /* drop's last output */
+      CHECK_OK(wf_decoder_decode(drop, part, m, dout, &di));
+      memcpy(dlast, dout, nf * sizeof(float));
+      CHECK(di.slices == ns && di.slices_received == ns - 1 &&
+            di.vertices_concealed == slice_buf[1].num_vertices);
+      uint32_t a = slice_buf[1].first_vertex, b = a + slice_buf[1].num_vertices;
+      CHECK(memcmp(dout, out, 3u * a * sizeof(float)) == 0);
+      CHECK(memcmp(dout + 3u * b, out + 3u * b, (nf - 3u * b) * sizeof(float)) == 0);
+      CHECK(memcmp(dout + 3u * a, before + 3u * a, 3u * (b - a) * sizeof(float)) == 0);
+      CHECK(memcmp(dout + 3u * a, out + 3u * a, 3u * (b - a) * sizeof(float)) != 0);
+
+      /* Hostile: a slice twice, two swapped, a slice of another frame. */
+      size_t s0 = slice_buf[0].size, s2 = slice_buf[2].size;
+      memcpy(part, buf, s0);
+      memcpy(part + s0, buf, s0);
+      CHECK(wf_decoder_decode(drop, part, 2 * s0, dout, NULL) == WF_ERR_CORRUPT);
+      memcpy(part, buf + slice_buf[2].offset, s2);
+      memcpy(part + s2, buf, s0);
+      CHECK(wf_decoder_decode(drop, part, s2 + s0, dout, NULL) == WF_ERR_CORRUPT);
+      memcpy(part, buf, s0);
+      memcpy(part + s0, pbuf, pn); /* an unsliced frame after a slice */
+      CHECK(wf_decoder_decode(drop, part, s0 + pn, dout, NULL) == WF_ERR_CORRUPT);
+      memcpy(part, buf, n);
+      part[slice_buf[2].offset + 1] ^= 1u; /* another frame number */
+      CHECK(wf_decoder_decode(drop, part, n, dout, NULL) == WF_ERR_CORRUPT);
+      CHECK(memcmp(dout, dlast, nf * sizeof(float)) == 0); /* untouched */
+    } else {
+      CHECK_OK(wf_decoder_decode(drop, buf, n, dout, NULL));
+      memcpy(dlast, dout, nf * sizeof(float));
+      if (!dropped_once || ei.type == WF_FRAME_I)
+        CHECK(memcmp(dout, out, nf * sizeof(float)) == 0);
+    }
+
+    /* Truncations of the first frame (an I-frame) on a fresh decoder. */
+    if (f == 0) {
+      WfDecoder *t = wf_decoder_new(scene, NULL);
+      size_t k = 0, step = n > 3000 ? 7 : 1;
+      for (size_t len = 0; len < n; len += step) {
+        while (k < ns && slice_buf[k].offset + slice_buf[k].size <= len)
+          k++;
+        int boundary = len > 0 && (k == ns || slice_buf[k].offset == len);
+        memset(dout, 0x55, nf * sizeof(float));
+        memcpy(before, dout, nf * sizeof(float));
+        int st = wf_decoder_decode(t, buf, len, dout, &di);
+        if (boundary) {
+          CHECK_MSG(st == WF_OK, "%s: prefix %zu at a slice boundary: %d", name, len, st);
+          wf_decoder_reset(t);
+        } else {
+          CHECK_MSG(st == WF_ERR_CORRUPT, "%s: prefix %zu of %zu: %d", name, len, n, st);
+          CHECK(memcmp(dout, before, nf * sizeof(float)) == 0);
+        }
+      }
+      wf_decoder_free(t);
+    }
+  }
+  CHECK(dropped_once);
+  printf("%s, %u vertices, max %u: %.1f slices per coded frame, %zu bytes vs %zu unsliced "
+         "(+%.2f%%)\n", name, scene->num_vertices, max, (double)slices / (double)coded, bytes,
+         pbytes, 100.0 * ((double)bytes / (double)pbytes - 1.0));
+  free(buf);
+  free(pbuf);
+  free(part);
+  free(out);
+  free(dout);
+  free(before);
+  free(dlast);
+  wf_decoder_free(all);
+  wf_decoder_free(drop);
+  wf_encoder_free(enc);
+  wf_encoder_free(plain);
+}
+
+static void test_slices(void)
+{
+  const uint32_t maxes[3] = {200, 500, 1400};
+  const WfPattern pats[2] = {WF_PATTERN_CLOTH, WF_PATTERN_SPHERE};
+  for (unsigned pi = 0; pi < 2; pi++) {
+    WfSynth *syn = wf_synth_new(pats[pi], 8431, 3, 30.0, NULL);
+    const WfScene *scene = wf_synth_scene(syn);
+    const uint32_t nfr = 6;
+    const size_t nf = 3u * (size_t)scene->num_vertices;
+    float *frames = malloc(nf * nfr * sizeof(float));
+    for (uint32_t k = 0; k < nfr; k++)
+      wf_synth_frame(syn, k + 10, frames + nf * k);
+    for (unsigned mi = 0; mi < 3; mi++)
+      slices_on(scene, frames, nfr, maxes[mi], 4, pi ? "sphere" : "cloth");
+    free(frames);
+    wf_synth_free(syn);
+  }
+  /* The three-node scene at the smallest slices: nodes whole or split. */
+  Seq q = make_seq(12);
+  slices_on(q.scene, q.frames, NF, WF_SLICE_BYTES_MIN, 9, "nodes");
+  free_seq(&q);
+}
+
+/* Slice API: bad settings, bounds, an unsliced frame as one slice, EMPTY
+ * frames unsliced, zero slices = lost, the I-frame slice of a node lost:
+ * its P-frame slices stay concealed until the next I-frame. */
+static void test_slice_api(void)
+{
+  Seq q = make_seq(5);
+  WfEncoderParams p;
+  wf_encoder_params_default(&p);
+  p.key_int = 12;
+  WfEncoder *enc = wf_encoder_new(q.scene, &p, NULL);
+  CHECK_OK(wf_encoder_set_sequence_ranges(enc, q.frames, NF));
+  size_t b0 = wf_encoder_frame_bound(enc);
+  CHECK(wf_encoder_set_max_slice_bytes(enc, WF_SLICE_BYTES_MIN - 1) == WF_ERR_BAD_ARG);
+  CHECK(wf_encoder_set_max_slice_bytes(enc, WF_SLICE_BYTES_MAX + 1) == WF_ERR_BAD_ARG);
+  CHECK(wf_encoder_set_max_slice_bytes(NULL, 500) == WF_ERR_BAD_ARG);
+  CHECK_OK(wf_encoder_set_max_slice_bytes(enc, 0));
+  CHECK(wf_encoder_frame_bound(enc) == b0);
+  CHECK_OK(wf_encoder_set_max_slice_bytes(enc, WF_SLICE_BYTES_MIN));
+  CHECK(wf_encoder_frame_bound(enc) > b0);
+  WfDecoder *dec = wf_decoder_new(q.scene, NULL), *ref = wf_decoder_new(q.scene, NULL);
+  CHECK(wf_decoder_set_concealment(dec, (WfConcealment)7) == WF_ERR_BAD_ARG);
+  CHECK_OK(wf_decoder_set_concealment(dec, WF_CONCEAL_EXTRAPOLATE));
+  CHECK_OK(wf_decoder_set_concealment(dec, WF_CONCEAL_REPEAT));
+  size_t bound = wf_encoder_frame_bound(enc);
+  uint8_t *buf = malloc(bound), *part = malloc(bound);
+  float out[3 * NV], rout[3 * NV], last[3 * NV];
+  WfSlice sl[64];
+  size_t ns = 0;
+  CHECK(wf_frame_slices(NULL, 5, sl, 64, &ns) == WF_ERR_BAD_ARG);
+  uint32_t lost_first = 0, lost_end = 0, concealed_p = 0;
+  for (uint32_t f = 0; f < NF; f++) {
+    size_t n;
+    WfFrameInfo ei, di;
+    CHECK_OK(wf_encoder_encode(enc, frame_at(&q, f), buf, bound, &n, &ei));
+    CHECK_OK(wf_frame_slices(buf, n, sl, 64, &ns));
+    CHECK(ns >= 1);
+    if (ns > 1) {
+      size_t cnt = 0;
+      CHECK(wf_frame_slices(buf, n, sl, 1, &cnt) == WF_ERR_BUFFER_TOO_SMALL && cnt == ns);
+      CHECK(wf_frame_slices(buf, n, NULL, 0, &cnt) == WF_OK && cnt == ns);
+    }
+    WfFrameType t;
+    uint32_t num;
+    CHECK_OK(wf_frame_peek(buf, n, &t, &num));
+    CHECK(t == ei.type && num == f);
+    if (f == EMPTY_AT) {
+      CHECK(ei.type == WF_FRAME_EMPTY && n == 6 && ns == 1 && !sl[0].sliced);
+    }
+    CHECK_OK(wf_decoder_decode(ref, buf, n, rout, NULL));
+    if (f == 0) {
+      /* lose the I-frame slice that covers the first vertices of node 2 */
+      CHECK(ns >= 3);
+      size_t k = 0;
+      while (k < ns && sl[k].first_vertex + sl[k].num_vertices <= NV0 + NV1)
+        k++;
+      CHECK(k < ns && sl[k].first_vertex <= NV0 + NV1);
+      lost_first = sl[k].first_vertex;
+      lost_end = lost_first + sl[k].num_vertices;
+      size_t m = 0;
+      for (size_t j = 0; j < ns; j++)
+        if (j != k) {
+          memcpy(part + m, buf + sl[j].offset, sl[j].size);
+          m += sl[j].size;
+        }
+      CHECK_OK(wf_decoder_decode(dec, part, m, out, &di));
+      CHECK(di.vertices_concealed == sl[k].num_vertices);
+      /* before any state the lost range is the reference */
+      for (uint32_t j = 3 * lost_first; j < 3 * lost_end; j++)
+        CHECK(out[j] == q.scene->nodes[2].positions[j - 3 * (NV0 + NV1)]);
+    } else if (f == 1) {
+      /* zero slices: a lost frame with the decoder's concealment */
+      memcpy(last, out, sizeof(out));
+      CHECK_OK(wf_decoder_decode(dec, NULL, 0, out, &di));
+      CHECK(di.slices == 0 && di.vertices_concealed == NV);
+      CHECK(memcmp(out, last, sizeof(out)) == 0);
+    } else {
+      int st = wf_decoder_decode(dec, buf, n, out, &di);
+      if (ei.type == WF_FRAME_P && f < 12) {
+        /* node 2's table is unknown: its slices stay concealed */
+        CHECK_OK(st);
+        if (di.vertices_concealed > 0)
+          concealed_p++;
+      } else {
+        CHECK_OK(st);
+      }
+      if (f >= 12) /* the I-frame at 12 restored everything */
+        CHECK(memcmp(out, rout, sizeof(out)) == 0);
+    }
+  }
+  CHECK(concealed_p > 0);
+  CHECK(lost_end > lost_first);
+  free(buf);
+  free(part);
+  wf_decoder_free(dec);
+  wf_decoder_free(ref);
+  wf_encoder_free(enc);
+  free_seq(&q);
+}
+
 int main(void)
 {
   test_params();
@@ -765,6 +1105,9 @@ int main(void)
   test_concealment(WF_CONCEAL_EXTRAPOLATE);
   test_truncation_and_hostile();
   test_bound_and_live_modes();
+  test_adaptive_growing();
+  test_slices();
+  test_slice_api();
   test_horse();
   return WFTEST_RESULT();
 }

@@ -18,3 +18,12 @@ endif
 # --- engineer "synth": the study behind the predictive profile (docs/profile-study.md)
 profile_study = executable('profile_study', 'profile_study.c',
   dependencies : [wfcore_dep, wfmeshio_dep, libm])
+
+# --- engineer "net": RTSP server of the talking head (pay0 audio, pay1 mesh)
+rtspserver_dep = dependency('gstreamer-rtsp-server-1.0', version : '>= 1.22',
+  required : false)
+if gst_dep.found() and rtspserver_dep.found()
+  wfrtspserver = executable('wfrtspserver', 'wfrtspserver.c',
+    dependencies : [gst_dep, rtspserver_dep],
+    install : true)
+endif

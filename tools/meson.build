@@ -19,6 +19,9 @@ endif
 profile_study = executable('profile_study', 'profile_study.c',
   dependencies : [wfcore_dep, wfmeshio_dep, libm])
 
+# --- engineer "frames2": frame codec speed, bits and slices on a PC2 sequence
+executable('bench_frames', 'bench_frames.c', dependencies : wfcore_dep)
+
 # --- engineer "net": RTSP server of the talking head (pay0 audio, pay1 mesh)
 rtspserver_dep = dependency('gstreamer-rtsp-server-1.0', version : '>= 1.22',
   required : false)

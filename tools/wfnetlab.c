@@ -134,7 +134,7 @@ static gdouble opt_drop_at = 0, opt_drop_ms = 0;
 static gint opt_delay = 0, opt_jitter = 0;
 static gint64 opt_min_decoded = -1, opt_max_decoded = -1;
 static gdouble opt_max_recovery = -1, opt_min_psnr = -1, opt_max_sync = -1;
-static gboolean opt_csv = FALSE;
+static gboolean opt_csv = FALSE, opt_expect_fec = FALSE;
 static gint opt_parallel = 8;
 static gchar *opt_losses = NULL;
 
@@ -1270,6 +1270,8 @@ static GOptionEntry run_entries[] = {
       "Fail unless every loss recovered within MS", "MS"},
   {"expect-min-psnr", 0, 0, G_OPTION_ARG_DOUBLE, &opt_min_psnr,
       "Fail unless the mean PSNR is at least DB", "DB"},
+  {"expect-fec-recovery", 0, 0, G_OPTION_ARG_NONE, &opt_expect_fec,
+      "Fail unless the FEC decoder rebuilt at least one packet", NULL},
   {"expect-max-sync", 0, 0, G_OPTION_ARG_DOUBLE, &opt_max_sync,
       "Fail unless every lip-sync offset is within MS", "MS"},
   {NULL}
@@ -1353,8 +1355,13 @@ cmd_run (void)
 
     g_object_get (s.fecdec, "recovered", &rec, "unrecovered", &unrec, NULL);
     g_print ("fec: recovered %u unrecovered %u packets\n", rec, unrec);
+    if (opt_expect_fec && rec == 0) {
+      g_print ("FAIL: FEC rebuilt no packet\n");
+      rc = 1;
+    }
   } else if (s.fec) {
     g_print ("fec: no FEC decoder was made\n");
+    rc = opt_expect_fec ? 1 : rc;
   }
   if (s.drop_ms > 0)
     g_print ("burst-dropped-packets: %" G_GUINT64_FORMAT "\n", s.dropped);

@@ -90,3 +90,49 @@ if valgrind.found()
            'CK_FORK' : 'no', 'CK_DEFAULT_TIMEOUT' : '1200'},
     timeout_multiplier : 20)
 endif
+
+# --- engineer "net": network sessions over UDP on 127.0.0.1 (free ports),
+# each bounded to a few seconds. wfnetlab runs sender and receiver in one
+# process and asserts with --expect-*; the scripts are the pipelines/ ones.
+net_vars = gst_test_vars + {'GST_REGISTRY_1_0' : meson.current_build_dir() / 'registry-net.bin'}
+if is_variable('wfnetlab')
+  net_key = '000102030405060708090a0b0c0d0e0f101112131415161718191a1b1c1d'
+  net_tests = {
+    # mesh path 100 ms later than the audio, 20 ms jitter: within a frame
+    'net_lipsync' : ['run', '--seconds', '7', '--audio', '--delay', '100',
+                     '--jitter', '20', '--latency', '300', '--expect-max-sync', '33.3'],
+    # a 200 ms burst: PLI brings an I-frame within the burst + a few frames
+    'net_keyframe_pli' : ['run', '--seconds', '4', '--drop-at', '2', '--drop-ms', '200',
+                          '--pli', '--expect-max-recovery', '500'],
+    'net_keyframe_periodic' : ['run', '--seconds', '4', '--drop-at', '2', '--drop-ms', '200',
+                               '--key-int', '30', '--expect-max-recovery', '1200'],
+    'net_fec' : ['run', '--seconds', '4', '--loss', '10', '--fec', '100',
+                 '--expect-fec-recovery', '--expect-min-decoded', '60'],
+    'net_srtp' : ['run', '--seconds', '3', '--srtp-key', net_key, '--expect-min-decoded', '60',
+                  '--expect-min-psnr', '40'],
+    'net_srtp_wrong_key' : ['run', '--seconds', '3', '--srtp-key', net_key, '--srtp-rx-key',
+                            'ff' + net_key.substring(2), '--expect-max-decoded', '0'],
+    'net_rtx' : ['run', '--seconds', '3', '--loss', '5', '--rtx', '--expect-min-decoded', '45'],
+    'net_loss_table' : ['table', '--seconds', '3', '--losses', '10', '--parallel', '6',
+                        '--csv', '--expect-min-decoded', '30'],
+  }
+  foreach name, args : net_tests
+    test(name, wfnetlab, args : args, env : environment(net_vars), suite : ['gst', 'net'],
+      timeout : 60, is_parallel : false, depends : wf_gst_plugin)
+  endforeach
+endif
+bash = find_program('bash', required : false)
+if bash.found() and is_variable('wfrtspserver')
+  test('net_rtsp_10_clients', bash,
+    args : [meson.project_source_root() / 'pipelines' / 'rtsp.sh', '-n', '10', '-t', '4',
+            '-m', '30', meson.current_build_dir() / 'net-rtsp'],
+    env : environment(net_vars), suite : ['gst', 'net'], timeout : 60, is_parallel : false,
+    depends : [wf_gst_plugin, wfrtspserver])
+endif
+if bash.found()
+  test('net_loopback', bash,
+    args : [meson.project_source_root() / 'pipelines' / 'loopback.sh', '-n', '90', '-l', '5',
+            meson.current_build_dir() / 'net-loopback'],
+    env : environment(net_vars), suite : ['gst', 'net'], timeout : 60, is_parallel : false,
+    depends : wf_gst_plugin)
+endif

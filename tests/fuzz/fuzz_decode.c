@@ -10,6 +10,14 @@
  *      key interval; the rest are frames of floats for the fixed scene. The
  *      decoder must reproduce the encoder's reconstruction bit-exactly and
  *      every frame must fit wf_encoder_frame_bound().
+ *   3: sliced encoder round trip: as 2, with byte 3 picking the slice limit
+ *      and byte 4 a loss pattern: every slice within the limit and listed
+ *      by wf_frame_slices, a full frame decoded bit-exactly, a decoder that
+ *      gets only some slices keeping the received vertex ranges as the
+ *      encoder has them while nothing was concealed before, every output
+ *      finite.
+ * Frames (selector 1) may be sliced: wf_frame_slices and wf_frame_peek must
+ * agree with the decoder, and a failed decode must leave out untouched.
  * Invariant violations abort(), which libFuzzer reports.
  */
 #include "fuzz_scene.h"
@@ -77,10 +85,25 @@ static void fuzz_frames(const WfScene *scene, const uint8_t *data, size_t size)
     memset(out, 0x7F, sizeof(out));
     memcpy(before, out, sizeof(out));
     WfFrameInfo info;
+    WfSlice slices[64];
+    size_t ns = 0;
+    int split = wf_frame_slices(data, len, slices, 64, &ns);
     int st = wf_decoder_decode(dec, data, len, out, &info);
     if (st == WF_OK) {
       if (peek != WF_OK || info.type != type || info.frame_number != number ||
-          info.bytes != len)
+          info.bytes != len || split != WF_OK || ns < 1 ||
+          info.slices_received < 1 || info.slices_received > ns ||
+          info.slices < ns || info.vertices_concealed >= 17 ||
+          (!slices[0].sliced && info.vertices_concealed != 0))
+        abort();
+      size_t sum = 0;
+      for (size_t k = 0; k < ns; k++) {
+        if (slices[k].offset != sum || slices[k].type != type ||
+            slices[k].frame_number != number)
+          abort();
+        sum += slices[k].size;
+      }
+      if (sum != len)
         abort();
       for (unsigned j = 0; j < 3 * 17; j++)
         if (!isfinite(out[j]))
@@ -145,6 +168,99 @@ static void fuzz_encode(const WfScene *scene, const uint8_t *data, size_t size)
   wf_decoder_free(dec);
 }
 
+static void fuzz_slices(const WfScene *scene, const uint8_t *data, size_t size)
+{
+  if (size < 4)
+    return;
+  static const uint32_t levels[4] = {16, 256, 4096, 65536};
+  WfEncoderParams p;
+  wf_encoder_params_default(&p);
+  p.levels = levels[data[0] & 3];
+  p.range_mode = (WfRangeMode)((data[0] >> 2) % 3);
+  p.key_int = data[1] % 5;
+  const uint32_t max_slice = WF_SLICE_BYTES_MIN + 8u * data[2];
+  const uint8_t loss = data[3];
+  data += 4;
+  size -= 4;
+  const size_t nf = 3u * scene->num_vertices;
+  const size_t frame_bytes = nf * sizeof(float);
+  uint32_t nframes = (uint32_t)(size / frame_bytes);
+  if (nframes == 0 || nframes > 64)
+    return;
+  float *frames = malloc(frame_bytes * nframes);
+  if (!frames)
+    abort();
+  memcpy(frames, data, frame_bytes * nframes);
+  WfEncoder *enc = wf_encoder_new(scene, &p, NULL);
+  WfDecoder *full = wf_decoder_new(scene, NULL), *part = wf_decoder_new(scene, NULL);
+  if (!enc || !full || !part)
+    abort();
+  int st = WF_OK;
+  if (p.range_mode == WF_RANGE_SEQUENCE)
+    st = wf_encoder_set_sequence_ranges(enc, frames, nframes);
+  if (wf_encoder_set_max_slice_bytes(enc, max_slice) != WF_OK)
+    abort();
+  size_t bound = wf_encoder_frame_bound(enc);
+  uint8_t *buf = malloc(bound), *sub = malloc(bound);
+  float out[3 * 17], pout[3 * 17];
+  int drifted = 0; /* part concealed something since its last full I-frame */
+  for (uint32_t f = 0; f < nframes && st == WF_OK; f++) {
+    size_t n = 0;
+    WfFrameInfo ei;
+    st = wf_encoder_encode(enc, frames + nf * f, buf, bound, &n, &ei);
+    if (st == WF_ERR_BAD_ARG)
+      break; /* non-finite input */
+    if (st != WF_OK || n > bound)
+      abort();
+    WfSlice sl[64];
+    size_t ns = 0;
+    if (wf_frame_slices(buf, n, sl, 64, &ns) != WF_OK || ns != ei.slices)
+      abort();
+    if (wf_decoder_decode(full, buf, n, out, NULL) != WF_OK ||
+        memcmp(out, wf_encoder_reconstruction(enc), sizeof(out)) != 0)
+      abort();
+    /* part loses the slices whose bit in the rotating loss pattern is set */
+    size_t m = 0, kept = 0;
+    for (size_t k = 0; k < ns; k++) {
+      if (sl[k].sliced && sl[k].size > max_slice)
+        abort();
+      if ((loss >> ((f + k) & 7)) & 1u)
+        continue;
+      memcpy(sub + m, buf + sl[k].offset, sl[k].size);
+      m += sl[k].size;
+      kept++;
+    }
+    WfFrameInfo pi;
+    int pst = wf_decoder_decode(part, kept ? sub : NULL, m, pout, &pi);
+    if (pst != WF_OK && pst != WF_ERR_NO_REFERENCE)
+      abort();
+    if (pst == WF_ERR_NO_REFERENCE && wf_decoder_lost(part, WF_CONCEAL_REPEAT, pout) != WF_OK)
+      abort();
+    for (unsigned j = 0; j < 3 * 17; j++)
+      if (!isfinite(pout[j]))
+        abort();
+    if (ei.type == WF_FRAME_I && pst == WF_OK && pi.vertices_concealed == 0)
+      drifted = 0;
+    else if (pst != WF_OK || pi.vertices_concealed > 0)
+      drifted = 1;
+    if (!drifted && memcmp(pout, out, sizeof(out)) != 0)
+      abort();
+    /* received ranges of an I-frame are exact whatever was lost before */
+    if (ei.type == WF_FRAME_I && pst == WF_OK)
+      for (size_t k = 0; k < ns; k++)
+        if (!((loss >> ((f + k) & 7)) & 1u) && sl[k].sliced)
+          if (memcmp(pout + 3u * sl[k].first_vertex, out + 3u * sl[k].first_vertex,
+                     3u * sl[k].num_vertices * sizeof(float)) != 0)
+            abort();
+  }
+  free(buf);
+  free(sub);
+  free(frames);
+  wf_encoder_free(enc);
+  wf_decoder_free(full);
+  wf_decoder_free(part);
+}
+
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
   static WfScene *scene;
@@ -154,15 +270,18 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     abort();
   if (size < 1)
     return 0;
-  switch (data[0] % 3) {
+  switch (data[0] % 4) {
   case 0:
     fuzz_model(data + 1, size - 1);
     break;
   case 1:
     fuzz_frames(scene, data + 1, size - 1);
     break;
-  default:
+  case 2:
     fuzz_encode(scene, data + 1, size - 1);
+    break;
+  default:
+    fuzz_slices(scene, data + 1, size - 1);
     break;
   }
   return 0;

@@ -42,9 +42,22 @@ static uint8_t seq[1 << 16];
 
 /* selector 1, then [u16 length][frame] records. lost_at: a 0-length record
  * instead of that frame (or none when >= frames). */
+static size_t frame_sequence_sliced(const WfScene *s, uint32_t levels, uint32_t key_int,
+                                    WfRangeMode mode, float amp, uint32_t frames,
+                                    uint32_t lost_at, uint32_t max_slice);
+
 static size_t frame_sequence(const WfScene *s, uint32_t levels, uint32_t key_int,
                              WfRangeMode mode, float amp, uint32_t frames,
                              uint32_t lost_at)
+{
+  return frame_sequence_sliced(s, levels, key_int, mode, amp, frames, lost_at, 0);
+}
+
+/* As frame_sequence, the frames coded in slices of at most max_slice bytes
+ * (0: unsliced). */
+static size_t frame_sequence_sliced(const WfScene *s, uint32_t levels, uint32_t key_int,
+                                    WfRangeMode mode, float amp, uint32_t frames,
+                                    uint32_t lost_at, uint32_t max_slice)
 {
   WfEncoderParams p;
   wf_encoder_params_default(&p);
@@ -58,6 +71,8 @@ static size_t frame_sequence(const WfScene *s, uint32_t levels, uint32_t key_int
     motion(s, k, amp, all[k]);
   if (mode == WF_RANGE_SEQUENCE)
     wf_encoder_set_sequence_ranges(enc, &all[0][0], frames);
+  if (wf_encoder_set_max_slice_bytes(enc, max_slice) != WF_OK)
+    exit(1);
   size_t pos = 0;
   seq[pos++] = 1;
   uint8_t buf[4096];
@@ -141,6 +156,14 @@ int main(int argc, char **argv)
   len = frame_sequence(s, 256, 2, WF_RANGE_FIXED, 0.05f, 7, 3);
   write_seed("frames-fixed-lost", seq, len);
 
+  /* sliced frames: 2..5 slices per frame at 65536 levels */
+  len = frame_sequence_sliced(s, 65536, 4, WF_RANGE_SEQUENCE, 2.0f, 8, 99, 128);
+  write_seed("frames-sliced-128", seq, len);
+  mutations("frames-sliced-128", seq, len, 9);
+  len = frame_sequence_sliced(s, 4096, 0, WF_RANGE_ADAPTIVE, 1.0f, 8, 5, 160);
+  write_seed("frames-sliced-adaptive-lost", seq, len);
+  mutations("frames-sliced-adaptive-lost", seq, len, 3);
+
   /* encoder inputs: selector 2, params, frames of floats */
   float fr[4][3 * 17];
   for (uint32_t k = 0; k < 4; k++)
@@ -155,6 +178,18 @@ int main(int argc, char **argv)
     char name[64];
     snprintf(name, sizeof(name), "encode-%u", i);
     write_seed(name, enc_in, sizeof(enc_in));
+  }
+  /* sliced encoder inputs: selector 3, params, slice limit, loss pattern */
+  uint8_t sl_in[5 + sizeof(fr)];
+  const uint8_t sparams[4][4] = {{3, 0, 0, 0x22}, {2 | (1 << 2), 2, 4, 0x01},
+                                 {1 | (2 << 2), 1, 0, 0x90}, {3 | (1 << 2), 4, 1, 0xFF}};
+  for (unsigned i = 0; i < 4; i++) {
+    sl_in[0] = 3;
+    memcpy(sl_in + 1, sparams[i], 4);
+    memcpy(sl_in + 5, fr, sizeof(fr));
+    char name[64];
+    snprintf(name, sizeof(name), "slices-%u", i);
+    write_seed(name, sl_in, sizeof(sl_in));
   }
   wf_scene_free(s);
   printf("wrote %u seeds to %s\n", written_files, out_dir);

@@ -127,8 +127,11 @@ typedef enum WfRangeMode {
    * displacement (range from the params, or 25% of the node's bounding box
    * extent on that axis when range <= 0). */
   WF_RANGE_FIXED = 1,
-  /* Live, adapted: starts as FIXED; when samples clip, the ranges widen and
-   * the next frame is an I-frame that carries the new quantiser table. */
+  /* Live, adapted: starts at [-range, +range] (range <= 0: 1/32 of the
+   * scene's largest extent, for every node and axis); a frame whose samples
+   * would clip widens the ranges and is coded again as an I-frame carrying
+   * the new quantiser table, so no frame carries clipping error short of
+   * the format's limits (FORMAT.md "Quantiser"). */
   WF_RANGE_ADAPTIVE = 2
 } WfRangeMode;
 

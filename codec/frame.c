@@ -26,6 +26,7 @@
 #define FRAME_VERSION 1u
 #define FRAME_HEADER_SIZE 6u
 #define FRAME_PROFILE_PAPER 0u
+#define FRAME_PROFILE_PREDICTIVE 1u
 /* Bits 1-0 of byte 0 of a slice (the unused frame type 3). */
 #define FRAME_TYPE_SLICE 3u
 #define SLICE_HEADER_SIZE WF_SLICE_HEADER_SIZE
@@ -68,6 +69,12 @@ typedef struct Models {
   WfBitModel sign[3][3];           /* sign | previous coded sign on the axis */
 } Models;
 
+/* Predictive profile: the lower-index face neighbours of every vertex. */
+typedef struct Neighbours {
+  uint32_t *start; /* num_vertices + 1 entries into list, by global vertex */
+  uint32_t *list;  /* node-local indices, ascending per vertex */
+} Neighbours;
+
 struct WfEncoder {
   const WfScene *scene;
   WfEncoderParams params;
@@ -98,6 +105,8 @@ struct WfEncoder {
   uint32_t max_slice;        /* 0: unsliced */
   double slice_ratio[2];     /* coded / estimated body bits, I and P */
   size_t bound;
+  Neighbours nb;             /* predictive profile only */
+  int32_t *row;              /* predictive: per vertex of one node */
   float log2[WF_RC_LOG2_SIZE];
 };
 
@@ -115,6 +124,9 @@ struct WfDecoder {
   int has_table;
   int has_state;
   WfConcealment conceal;
+  unsigned profile;          /* of the frame being decoded */
+  Neighbours nb;             /* for the predictive profile */
+  int32_t *q, *row;          /* predictive: per vertex of one node */
   float log2[WF_RC_LOG2_SIZE];
 };
 
@@ -228,11 +240,10 @@ static int get_varint(const uint8_t *p, size_t size, size_t *pos, uint32_t *v)
   return WF_ERR_CORRUPT;
 }
 
-static void write_header(uint8_t *out, WfFrameType type, uint32_t number,
-                         uint32_t checksum16, uint32_t table_id)
+static void write_header(uint8_t *out, unsigned profile, WfFrameType type,
+                         uint32_t number, uint32_t checksum16, uint32_t table_id)
 {
-  out[0] = (uint8_t)((FRAME_VERSION << 4) | (FRAME_PROFILE_PAPER << 2) |
-                     (uint32_t)type);
+  out[0] = (uint8_t)((FRAME_VERSION << 4) | (profile << 2) | (uint32_t)type);
   put_u16(out + 1, number & 0xFFFFu);
   put_u16(out + 3, checksum16);
   out[5] = (uint8_t)table_id;
@@ -349,6 +360,378 @@ static inline unsigned magnitude_class(uint32_t m)
 #endif
 }
 
+/* ------------------------------------------- profile predictive */
+
+/* FORMAT.md, "Profile: predictive": the paper's signal and quantiser, the
+ * symbols coded with the face neighbours already decoded. N(v): the distinct
+ * vertices u < v of v's node joined to v by a face edge, node-local indices,
+ * ascending; only those inside the coded vertex range [v0, v1) count. */
+#define PRED_CLASSES 18u  /* |q - pred| <= 2 (WF_LEVELS_MAX + 1) < 2^18 */
+#define PRED_SUB_CTX 5u
+#define PRED_THRESHOLD 2u /* subtract the prediction when |pred| >= this */
+
+typedef struct PredModels {
+  WfBitModel vmask[3][8][4];         /* paper context x neighbour context */
+  WfSymModel cls[3][2];              /* direct: q != 0 | |pred| (0 or 1) */
+  WfSymModel zcls[3][PRED_SUB_CTX];  /* subtracted: q - pred | neighbours' magnitude */
+  WfBitModel hi1[3][PRED_CLASSES];
+  WfBitModel hi2[3][PRED_CLASSES][2];
+  WfBitModel sign[3][3][3];          /* sign | sign(pred) (direct only), previous sign */
+} PredModels;
+
+static void pred_models_init(PredModels *m)
+{
+  wf_rc_bit_init(&m->vmask[0][0][0], 3 * 8 * 4);
+  for (unsigned i = 0; i < 3; i++) {
+    for (unsigned c = 0; c < 2; c++)
+      wf_rc_sym_init(&m->cls[i][c], PRED_CLASSES - 1u);
+    for (unsigned c = 0; c < PRED_SUB_CTX; c++)
+      wf_rc_sym_init(&m->zcls[i][c], PRED_CLASSES + 1u);
+  }
+  wf_rc_bit_init(&m->hi1[0][0], 3 * PRED_CLASSES);
+  wf_rc_bit_init(&m->hi2[0][0][0], 3 * PRED_CLASSES * 2);
+  wf_rc_bit_init(&m->sign[0][0][0], 3 * 3 * 3);
+}
+
+static void neighbours_free(Neighbours *nb)
+{
+  free(nb->start);
+  free(nb->list);
+  nb->start = nb->list = NULL;
+}
+
+static int cmp_u32(const void *a, const void *b)
+{
+  uint32_t x = *(const uint32_t *)a, y = *(const uint32_t *)b;
+  return (x > y) - (x < y);
+}
+
+/* Built once per encoder/decoder: O(face indices log degree). */
+static int neighbours_build(const WfScene *scene, Neighbours *nb)
+{
+  size_t total = 0;
+  for (uint32_t n = 0; n < scene->num_nodes; n++)
+    total += scene->nodes[n].face_start[scene->nodes[n].num_faces];
+  nb->start = calloc((size_t)scene->num_vertices + 1u, sizeof(uint32_t));
+  nb->list = malloc((total + 1u) * sizeof(uint32_t));
+  if (!nb->start || !nb->list) {
+    neighbours_free(nb);
+    return WF_ERR_NOMEM;
+  }
+  /* Count (with duplicates), place, then sort and dedupe each list. */
+  uint32_t *start = nb->start, first = 0;
+  for (uint32_t n = 0; n < scene->num_nodes; n++) {
+    const WfNode *node = &scene->nodes[n];
+    for (uint32_t f = 0; f < node->num_faces; f++)
+      for (uint32_t j = node->face_start[f], e = node->face_start[f + 1]; j < e; j++) {
+        uint32_t a = node->face_index[j], b = node->face_index[j + 1 < e ? j + 1 : node->face_start[f]];
+        if (a != b)
+          start[first + (a > b ? a : b) + 1u]++;
+      }
+    first += node->num_vertices;
+  }
+  for (uint32_t v = 0; v < scene->num_vertices; v++)
+    start[v + 1] += start[v];
+  first = 0;
+  for (uint32_t n = 0; n < scene->num_nodes; n++) {
+    const WfNode *node = &scene->nodes[n];
+    for (uint32_t f = 0; f < node->num_faces; f++)
+      for (uint32_t j = node->face_start[f], e = node->face_start[f + 1]; j < e; j++) {
+        uint32_t a = node->face_index[j], b = node->face_index[j + 1 < e ? j + 1 : node->face_start[f]];
+        if (a == b)
+          continue;
+        uint32_t hi = a > b ? a : b, lo = a > b ? b : a;
+        /* start[v] is advanced as a fill cursor and restored below. */
+        nb->list[start[first + hi]++] = lo;
+      }
+    first += node->num_vertices;
+  }
+  /* start[v] now points at the end of v's list, i.e. the old start[v+1]. */
+  uint32_t out = 0, begin = 0;
+  for (uint32_t v = 0; v < scene->num_vertices; v++) {
+    uint32_t end = start[v];
+    uint32_t *l = nb->list + begin;
+    uint32_t len = end - begin;
+    if (len > 1)
+      qsort(l, len, sizeof(uint32_t), cmp_u32);
+    start[v] = out;
+    for (uint32_t t = 0; t < len; t++)
+      if (t == 0 || l[t] != l[t - 1])
+        nb->list[out++] = l[t];
+    begin = end;
+  }
+  start[scene->num_vertices] = out;
+  return WF_OK;
+}
+
+/* Neighbour context of a VertexMask bit: 0 no neighbour in range, 1 none of
+ * them has the bit, 2 fewer than half, 3 at least half. */
+static inline unsigned pred_mask_ctx(uint32_t set, uint32_t n)
+{
+  return n == 0 ? 0u : set == 0 ? 1u : 2u * set < n ? 2u : 3u;
+}
+
+/* round(sum / n), halves up, in integers; n > 0. */
+static inline int32_t pred_mean(int64_t sum, uint32_t n)
+{
+  int64_t num = 2 * sum + (int64_t)n, den = 2 * (int64_t)n;
+  return (int32_t)(num >= 0 ? num / den : -((-num + den - 1) / den));
+}
+
+/* Context of a subtracted value: the neighbours' mean coded magnitude. */
+static inline unsigned pred_sub_ctx(uint64_t msum, uint32_t n)
+{
+  uint64_t a = (2u * msum + n / 2u) / n;
+  if (a >= 15u)
+    return 4u;
+  unsigned k = magnitude_class((uint32_t)a + 1u);
+  return k < 4u ? k : 4u;
+}
+
+/* One value: magnitude class (with a zero symbol when zero_ok), bits below
+ * the leading one as in the paper, sign. */
+static inline void pred_enc_mag(WfRcEncoder *rc, PredModels *m, unsigned i,
+                                WfSymModel *cls, int zero_ok, int32_t v,
+                                unsigned psign, unsigned *prev_sign, double *bits)
+{
+  uint32_t mag = (uint32_t)(v < 0 ? -(int64_t)v : v);
+  if (zero_ok && mag == 0) {
+    wf_rc_enc_sym(rc, cls, 0, bits);
+    return;
+  }
+  unsigned k = magnitude_class(mag);
+  wf_rc_enc_sym(rc, cls, k + (zero_ok ? 1u : 0u), bits);
+  if (k >= 1) {
+    unsigned b1 = (mag >> (k - 1u)) & 1u;
+    wf_rc_enc_bit(rc, &m->hi1[i][k], b1, bits);
+    if (k >= 2) {
+      wf_rc_enc_bit(rc, &m->hi2[i][k][b1], (mag >> (k - 2u)) & 1u, bits);
+      if (k >= 3)
+        wf_rc_enc_direct(rc, mag & ((1u << (k - 2u)) - 1u), k - 2u, bits);
+    }
+  }
+  unsigned s = v < 0;
+  wf_rc_enc_bit(rc, &m->sign[i][psign][*prev_sign], s, bits);
+  *prev_sign = 1u + s;
+}
+
+static inline int32_t pred_dec_mag(WfRcDecoder *rc, PredModels *m, unsigned i,
+                                   WfSymModel *cls, int zero_ok, unsigned psign,
+                                   unsigned *prev_sign, double *bits)
+{
+  unsigned k = wf_rc_dec_sym(rc, cls, bits);
+  if (zero_ok) {
+    if (k == 0)
+      return 0;
+    k--;
+  }
+  uint32_t mag = 1u << k;
+  if (k >= 1) {
+    unsigned b1 = wf_rc_dec_bit(rc, &m->hi1[i][k], bits);
+    mag |= b1 << (k - 1u);
+    if (k >= 2) {
+      mag |= wf_rc_dec_bit(rc, &m->hi2[i][k][b1], bits) << (k - 2u);
+      if (k >= 3)
+        mag |= wf_rc_dec_direct(rc, k - 2u, bits);
+    }
+  }
+  unsigned s = wf_rc_dec_bit(rc, &m->sign[i][psign][*prev_sign], bits);
+  *prev_sign = 1u + s;
+  return s ? -(int32_t)mag : (int32_t)mag;
+}
+
+/* Codes the VertexMasks and values of node vertices [v0, v1) (node-local)
+ * of a node whose first vertex is first. q holds 3 symbols per vertex,
+ * indexed node-locally; row is scratch of v1 entries. */
+static void pred_enc_node(WfRcEncoder *rc, PredModels *m, const Neighbours *nb,
+                          uint32_t first, uint32_t v0, uint32_t v1,
+                          unsigned anim, const int32_t *q, int32_t *row,
+                          WfFrameInfo *fi)
+{
+  const uint32_t *start = nb->start + first, *list = nb->list;
+  unsigned pm[3] = {0, 0, 0};
+  for (uint32_t v = v0; v < v1; v++) {
+    unsigned bits = 0;
+    uint32_t set[3] = {0, 0, 0}, n = 0;
+    for (uint32_t t = start[v]; t < start[v + 1]; t++) {
+      uint32_t u = list[t];
+      if (u < v0)
+        continue;
+      n++;
+      set[0] += q[3u * u] != 0;
+      set[1] += q[3u * u + 1] != 0;
+      set[2] += q[3u * u + 2] != 0;
+    }
+    for (unsigned i = 0; i < 3; i++) {
+      if (!(anim & (1u << i)))
+        continue;
+      unsigned b = q[3u * v + i] != 0;
+      wf_rc_enc_bit(rc, &m->vmask[i][mask_context(i, pm[i], bits)][pred_mask_ctx(set[i], n)], b,
+                    &fi->mask_bits[i]);
+      pm[i] = b;
+      bits |= b << i;
+    }
+  }
+  for (unsigned i = 0; i < 3; i++) {
+    if (!(anim & (1u << i)))
+      continue;
+    unsigned prev_sign = 0;
+    double vb = 0.0;
+    uint32_t coded = 0;
+    for (uint32_t v = v0; v < v1; v++) {
+      int32_t x = q[3u * v + i];
+      row[v] = 0;
+      if (!x)
+        continue;
+      uint32_t n = 0;
+      int64_t qsum = 0;
+      uint64_t msum = 0;
+      for (uint32_t t = start[v]; t < start[v + 1]; t++) {
+        uint32_t u = list[t];
+        if (u < v0)
+          continue;
+        n++;
+        qsum += q[3u * u + i];
+        msum += (uint32_t)row[u];
+      }
+      int32_t pred = n ? pred_mean(qsum, n) : 0;
+      uint32_t ap = (uint32_t)(pred < 0 ? -pred : pred);
+      if (ap >= PRED_THRESHOLD) {
+        int32_t r = x - pred;
+        pred_enc_mag(rc, m, i, &m->zcls[i][pred_sub_ctx(msum, n)], 1, r, 0, &prev_sign, &vb);
+        row[v] = r < 0 ? -r : r;
+      } else {
+        pred_enc_mag(rc, m, i, &m->cls[i][ap], 0, x, pred > 0 ? 1u : pred < 0 ? 2u : 0u,
+                     &prev_sign, &vb);
+        row[v] = x < 0 ? -x : x;
+      }
+      coded++;
+    }
+    fi->value_bits[i] += vb;
+    fi->samples[i] += coded;
+  }
+}
+
+/* Decodes what pred_enc_node coded: mask (v1 bytes, node-local) gets the
+ * VertexMask bits, q (3 per vertex, node-local) the symbols; row is scratch.
+ * lo/hi: the symbol bounds per axis. Returns WF_ERR_CORRUPT on an empty
+ * mask, a symbol out of bounds or a failed range decoder. */
+static int pred_dec_node(WfRcDecoder *rc, PredModels *m, const Neighbours *nb,
+                         uint32_t first, uint32_t v0, uint32_t v1, unsigned anim,
+                         const int32_t lo[3], const int32_t hi[3], uint8_t *mask,
+                         int32_t *q, int32_t *row, WfFrameInfo *fi)
+{
+  const uint32_t *start = nb->start + first, *list = nb->list;
+  unsigned pm[3] = {0, 0, 0}, any = 0;
+  for (uint32_t v = v0; v < v1; v++) {
+    unsigned bits = 0;
+    uint32_t set[3] = {0, 0, 0}, n = 0;
+    for (uint32_t t = start[v]; t < start[v + 1]; t++) {
+      uint32_t u = list[t];
+      if (u < v0)
+        continue;
+      n++;
+      set[0] += mask[u] & 1u;
+      set[1] += (mask[u] >> 1) & 1u;
+      set[2] += (mask[u] >> 2) & 1u;
+    }
+    for (unsigned i = 0; i < 3; i++) {
+      if (!(anim & (1u << i)))
+        continue;
+      unsigned b = wf_rc_dec_bit(rc, &m->vmask[i][mask_context(i, pm[i], bits)][pred_mask_ctx(set[i], n)],
+                                 &fi->mask_bits[i]);
+      pm[i] = b;
+      bits |= b << i;
+    }
+    mask[v] = (uint8_t)bits;
+    any |= bits;
+  }
+  if (!any || wf_rc_dec_failed(rc))
+    return WF_ERR_CORRUPT;
+  for (unsigned i = 0; i < 3; i++) {
+    if (!(anim & (1u << i))) {
+      for (uint32_t v = v0; v < v1; v++)
+        q[3u * v + i] = 0;
+      continue;
+    }
+    unsigned prev_sign = 0;
+    double vb = 0.0;
+    uint32_t coded = 0;
+    for (uint32_t v = v0; v < v1; v++) {
+      row[v] = 0;
+      q[3u * v + i] = 0;
+      if (!((mask[v] >> i) & 1u))
+        continue;
+      uint32_t n = 0;
+      int64_t qsum = 0;
+      uint64_t msum = 0;
+      for (uint32_t t = start[v]; t < start[v + 1]; t++) {
+        uint32_t u = list[t];
+        if (u < v0)
+          continue;
+        n++;
+        qsum += q[3u * u + i];
+        msum += (uint32_t)row[u];
+      }
+      int32_t pred = n ? pred_mean(qsum, n) : 0;
+      uint32_t ap = (uint32_t)(pred < 0 ? -pred : pred);
+      int64_t x;
+      if (ap >= PRED_THRESHOLD) {
+        int32_t r = pred_dec_mag(rc, m, i, &m->zcls[i][pred_sub_ctx(msum, n)], 1, 0, &prev_sign, &vb);
+        x = (int64_t)r + pred;
+        row[v] = r < 0 ? -r : r;
+      } else {
+        x = pred_dec_mag(rc, m, i, &m->cls[i][ap], 0, pred > 0 ? 1u : pred < 0 ? 2u : 0u,
+                         &prev_sign, &vb);
+        row[v] = (int32_t)(x < 0 ? -x : x);
+      }
+      if (x == 0 || x < lo[i] || x > hi[i])
+        return WF_ERR_CORRUPT;
+      q[3u * v + i] = (int32_t)x;
+      coded++;
+    }
+    fi->value_bits[i] += vb;
+    fi->samples[i] += coded;
+    if (wf_rc_dec_failed(rc))
+      return WF_ERR_CORRUPT;
+  }
+  return WF_OK;
+}
+
+/* Decodes node n's vertices [a, b) (global) and writes the reconstruction of
+ * the coded samples into dec->scratch, which holds base there. */
+static int pred_decode_segment(WfDecoder *dec, WfRcDecoder *rc, PredModels *pm,
+                               WfFrameType type, uint32_t n, const AxisQuant *aq,
+                               unsigned anim, const float *base, uint32_t a,
+                               uint32_t b, WfFrameInfo *fi)
+{
+  const uint32_t first = dec->offset[n], v0 = a - first, v1 = b - first;
+  int32_t lo[3], hi[3];
+  for (unsigned i = 0; i < 3; i++)
+    symbol_bounds(&aq[i], type, &lo[i], &hi[i]);
+  int st = pred_dec_node(rc, pm, &dec->nb, first, v0, v1, anim, lo, hi, dec->mask, dec->q,
+                         dec->row, fi);
+  if (st)
+    return st;
+  const float *bs = base + 3u * (size_t)first;
+  float *rec = dec->scratch + 3u * (size_t)first;
+  for (unsigned i = 0; i < 3; i++) {
+    if (!(anim & (1u << i)))
+      continue;
+    const float delta = aq[i].delta;
+    for (uint32_t v = v0; v < v1; v++) {
+      int32_t qq = dec->q[3u * v + i];
+      if (!qq)
+        continue;
+      float r = reconstruct(bs[3u * v + i], qq, delta);
+      if (!(fabsf(r) <= FLT_MAX))
+        return WF_ERR_CORRUPT;
+      rec[3u * v + i] = r;
+    }
+  }
+  return WF_OK;
+}
+
 /* ------------------------------------------------------------ encoder */
 
 void wf_encoder_params_default(WfEncoderParams *params)
@@ -364,7 +747,8 @@ void wf_encoder_params_default(WfEncoderParams *params)
 
 static int params_valid(const WfEncoderParams *p)
 {
-  return p->profile == WF_PROFILE_PAPER && p->levels >= WF_LEVELS_MIN &&
+  return (p->profile == WF_PROFILE_PAPER || p->profile == WF_PROFILE_PREDICTIVE) &&
+         p->levels >= WF_LEVELS_MIN &&
          p->levels <= WF_LEVELS_MAX &&
          (p->range_mode == WF_RANGE_SEQUENCE || p->range_mode == WF_RANGE_FIXED ||
           p->range_mode == WF_RANGE_ADAPTIVE) &&
@@ -432,9 +816,9 @@ static void fixed_ranges(WfEncoder *enc)
 
 /* Worst case of the range-coded part: every decision costs at most
  * WF_RC_BIT_MAX_BITS (binary) or WF_RC_SYM_MAX_BITS (class), a vertex at most
- * 3 mask bits plus 3 samples of class, 2 adaptive bits, 14 direct bits and a
- * sign. */
-#define SAMPLE_MAX_BITS (WF_RC_SYM_MAX_BITS + 3u * WF_RC_BIT_MAX_BITS + 14u)
+ * 3 mask bits plus 3 samples of class, 2 adaptive bits, 15 direct bits (14 in
+ * the paper profile, 15 for a predictive residual) and a sign. */
+#define SAMPLE_MAX_BITS (WF_RC_SYM_MAX_BITS + 3u * WF_RC_BIT_MAX_BITS + 15u)
 #define VERTEX_MAX_BITS (3u * WF_RC_BIT_MAX_BITS + 3u * SAMPLE_MAX_BITS)
 /* What a slice adds on top of its vertices: header, one more table entry
  * and node bit than an unsliced frame would have, and the termination. */
@@ -503,6 +887,11 @@ WfEncoder *wf_encoder_new(const WfScene *scene, const WfEncoderParams *params,
   memcpy(enc->recon, enc->ref, nf * sizeof(float));
   wf_rc_log2_table(enc->log2);
   enc->bound = compute_bound(scene, 0);
+  if (params->profile == WF_PROFILE_PREDICTIVE) {
+    enc->row = malloc(((size_t)enc->max_node_vertices + 1u) * sizeof(int32_t));
+    if (!enc->row || neighbours_build(scene, &enc->nb))
+      goto fail;
+  }
   enc->slice_ratio[0] = enc->slice_ratio[1] = 1.0;
   enc->table[0].id = 0xFFu; /* the first table built gets id 0 */
   if (params->range_mode != WF_RANGE_SEQUENCE) {
@@ -539,6 +928,8 @@ void wf_encoder_free(WfEncoder *enc)
   free(enc->clip_axis);
   free(enc->table[0].axes);
   free(enc->table[1].axes);
+  neighbours_free(&enc->nb);
+  free(enc->row);
   free(enc);
 }
 
@@ -857,8 +1248,12 @@ static size_t code_range(WfEncoder *enc, const QuantTable *tab, uint32_t n0,
                          int *overflow, WfFrameInfo *fi, double *node_bits)
 {
   const WfScene *scene = enc->scene;
+  const int predictive = enc->params.profile == WF_PROFILE_PREDICTIVE;
   Models m;
+  PredModels pm;
   models_init(&m);
+  if (predictive)
+    pred_models_init(&pm);
   WfRcEncoder rc;
   wf_rc_enc_init(&rc, out, capacity, enc->log2);
   unsigned prev_node = 0;
@@ -880,6 +1275,12 @@ static size_t code_range(WfEncoder *enc, const QuantTable *tab, uint32_t n0,
     if (!flag)
       continue;
     fi->nodes_coded++;
+    if (predictive) {
+      const uint32_t first = enc->offset[n];
+      pred_enc_node(&rc, &pm, &enc->nb, first, a - first, b - first, anim,
+                    enc->q + 3u * (size_t)first, enc->row, fi);
+      continue;
+    }
     unsigned px = 0, py = 0, pz = 0;
     for (uint32_t v = 0; v < count; v++) {
       unsigned bx = q[3u * v] != 0, by = q[3u * v + 1] != 0, bz = q[3u * v + 2] != 0;
@@ -928,11 +1329,11 @@ static void covered_nodes(const uint32_t *offset, uint32_t num_nodes, uint32_t v
   *n1 = b;
 }
 
-static void write_slice_header(uint8_t *p, WfFrameType type, uint32_t number,
-                               uint32_t checksum16, uint32_t table_id, size_t size,
-                               uint32_t index, uint32_t first, uint32_t count)
+static void write_slice_header(uint8_t *p, unsigned profile, WfFrameType type,
+                               uint32_t number, uint32_t checksum16, uint32_t table_id,
+                               size_t size, uint32_t index, uint32_t first, uint32_t count)
 {
-  write_header(p, (WfFrameType)FRAME_TYPE_SLICE, number, checksum16, table_id);
+  write_header(p, profile, (WfFrameType)FRAME_TYPE_SLICE, number, checksum16, table_id);
   p[6] = (uint8_t)type;
   put_u16(p + 7, (uint32_t)size);
   put_u16(p + 9, index);
@@ -1023,7 +1424,8 @@ static int code_slices(WfEncoder *enc, const QuantTable *tab, WfFrameType type,
       if (!overflow) {
         if (type == WF_FRAME_I)
           table_write(tab->axes, n0, n1, out + o + SLICE_HEADER_SIZE);
-        write_slice_header(out + o, type, enc->frame_counter, enc->checksum16,
+        write_slice_header(out + o, (unsigned)enc->params.profile, type,
+                           enc->frame_counter, enc->checksum16,
                            tab->id, head + body, index, pos, end - pos);
         for (unsigned i = 0; i < 3; i++) {
           fi->mask_bits[i] += sfi.mask_bits[i];
@@ -1108,7 +1510,8 @@ int wf_encoder_encode(WfEncoder *enc, const float *frame, uint8_t *out,
   if (type == WF_FRAME_P && !any) {
     /* Nothing to code: an EMPTY frame, just the header. */
     type = fi.type = WF_FRAME_EMPTY;
-    write_header(out, type, enc->frame_counter, enc->checksum16, tab->id);
+    write_header(out, (unsigned)enc->params.profile, type, enc->frame_counter,
+                 enc->checksum16, tab->id);
     fi.header_bits = 8u * FRAME_HEADER_SIZE;
     fi.slices = fi.slices_received = 1;
   } else if (enc->max_slice) {
@@ -1127,7 +1530,8 @@ int wf_encoder_encode(WfEncoder *enc, const float *frame, uint8_t *out,
                                  capacity - pos, &overflow, &fi, &node_bits);
     if (overflow)
       return WF_ERR_BUFFER_TOO_SMALL;
-    write_header(out, type, enc->frame_counter, enc->checksum16, tab->id);
+    write_header(out, (unsigned)enc->params.profile, type, enc->frame_counter,
+                 enc->checksum16, tab->id);
     fi.header_bits = (uint32_t)(8u * pos + (uint32_t)(node_bits + 0.5));
     pos += rc_bytes;
     fi.slices = fi.slices_received = 1;
@@ -1164,12 +1568,14 @@ typedef struct SliceHeader {
   WfFrameType type;
   uint32_t number, checksum16, table_id;
   uint32_t size, index, count, first, num;
+  uint32_t profile;
 } SliceHeader;
 
 /* Byte 0 of a frame or slice: version and profile. */
 static int check_version(uint8_t b)
 {
-  return (b >> 4) == FRAME_VERSION && ((b >> 2) & 3u) == FRAME_PROFILE_PAPER;
+  return (b >> 4) == FRAME_VERSION && (((b >> 2) & 3u) == FRAME_PROFILE_PAPER ||
+                                       ((b >> 2) & 3u) == FRAME_PROFILE_PREDICTIVE);
 }
 
 /* Parses the slice header at p (left bytes from there on): lengths, type,
@@ -1183,6 +1589,7 @@ static int slice_header_parse(const uint8_t *p, size_t left, SliceHeader *h)
   if ((p[0] & 3u) != FRAME_TYPE_SLICE || p[6] > WF_FRAME_P)
     return WF_ERR_CORRUPT;
   h->type = (WfFrameType)p[6];
+  h->profile = (p[0] >> 2) & 3u;
   h->number = get_u16(p + 1);
   h->checksum16 = get_u16(p + 3);
   h->table_id = p[5];
@@ -1201,7 +1608,8 @@ static int slice_header_parse(const uint8_t *p, size_t left, SliceHeader *h)
  * in one frame. */
 static int slice_follows(const SliceHeader *prev, const SliceHeader *h)
 {
-  return h->type == prev->type && h->number == prev->number &&
+  return h->type == prev->type && h->profile == prev->profile &&
+         h->number == prev->number &&
          h->checksum16 == prev->checksum16 && h->table_id == prev->table_id &&
          h->count == prev->count && h->index > prev->index &&
          h->first >= prev->first + prev->num;
@@ -1291,9 +1699,12 @@ WfDecoder *wf_decoder_new(const WfScene *scene, int *status)
   dec->table_scratch = calloc(na, sizeof(AxisQuant));
   dec->node_ok = calloc(scene->num_nodes + 1u, 1);
   dec->node_ok_scratch = calloc(scene->num_nodes + 1u, 1);
+  dec->q = malloc(3u * ((size_t)dec->max_node_vertices + 1u) * sizeof(int32_t));
+  dec->row = malloc(((size_t)dec->max_node_vertices + 1u) * sizeof(int32_t));
   if (!dec->offset || !dec->ref || !dec->cur || !dec->prev || !dec->scratch ||
       !dec->mask || !dec->table.axes || !dec->table_scratch || !dec->node_ok ||
-      !dec->node_ok_scratch)
+      !dec->node_ok_scratch || !dec->q || !dec->row ||
+      neighbours_build(scene, &dec->nb))
     goto fail;
   wf_scene_reference_frame(scene, dec->ref);
   wf_rc_log2_table(dec->log2);
@@ -1323,6 +1734,9 @@ void wf_decoder_free(WfDecoder *dec)
   free(dec->table_scratch);
   free(dec->node_ok);
   free(dec->node_ok_scratch);
+  free(dec->q);
+  free(dec->row);
+  neighbours_free(&dec->nb);
   free(dec);
 }
 
@@ -1396,8 +1810,12 @@ static int decode_range(WfDecoder *dec, WfFrameType type, const AxisQuant *axes,
                         double *node_bits)
 {
   const WfScene *scene = dec->scene;
+  const int predictive = dec->profile == FRAME_PROFILE_PREDICTIVE;
   Models m;
+  PredModels pm;
   models_init(&m);
+  if (predictive)
+    pred_models_init(&pm);
   WfRcDecoder rc;
   wf_rc_dec_init(&rc, data, size, dec->log2);
   unsigned prev_node = 0;
@@ -1414,6 +1832,12 @@ static int decode_range(WfDecoder *dec, WfFrameType type, const AxisQuant *axes,
     if (!flag)
       continue;
     fi->nodes_coded++;
+    if (predictive) {
+      int st = pred_decode_segment(dec, &rc, &pm, type, n, aq, anim, base, a, b, fi);
+      if (st)
+        return st;
+      continue;
+    }
     uint8_t *mask = dec->mask;
     unsigned px = 0, py = 0, pz = 0, any = 0;
     for (uint32_t v = 0; v < count; v++) {
@@ -1704,6 +2128,7 @@ int wf_decoder_decode(WfDecoder *dec, const uint8_t *data, size_t size,
   fi.type = type;
   fi.frame_number = number;
   fi.bytes = size;
+  dec->profile = (data[0] >> 2) & 3u;
   if ((data[0] & 3u) == FRAME_TYPE_SLICE)
     st = decode_sliced(dec, data, size, out, &fi);
   else

@@ -116,7 +116,12 @@ uint32_t wf_crc32(uint32_t crc, const uint8_t *data, size_t size);
 /* ----------------------------------------------------------- frame coding */
 
 typedef enum WfProfile {
-  WF_PROFILE_PAPER = 0 /* exactly the paper's scheme (FORMAT.md) */
+  WF_PROFILE_PAPER = 0,     /* exactly the paper's scheme (FORMAT.md) */
+  WF_PROFILE_PREDICTIVE = 1 /* the paper's signal, quantiser and error bound;
+                               the symbols coded with the node's decoded face
+                               neighbours: 0.55-0.9 of the paper's size
+                               (FORMAT.md "Profile: predictive",
+                               docs/profile-study.md) */
 } WfProfile;
 
 typedef enum WfRangeMode {

@@ -139,6 +139,8 @@ wf_gst_profile_name (WfProfile profile)
   switch (profile) {
     case WF_PROFILE_PAPER:
       return "paper";
+    case WF_PROFILE_PREDICTIVE:
+      return "predictive";
   }
   return "unknown";
 }
@@ -164,6 +166,9 @@ wf_gst_profile_get_type (void)
   static const GEnumValue values[] = {
     {WF_PROFILE_PAPER, "The paper's DPCM + adaptive arithmetic coding scheme",
         "paper"},
+    {WF_PROFILE_PREDICTIVE, "The paper's DPCM and quantiser, symbols coded "
+          "with the mesh neighbours (smaller at the same quality)",
+        "predictive"},
     {0, NULL, NULL}
   };
 

@@ -24,6 +24,7 @@ io_tests = {
 synth_tests = {
   'gilbert' : files('test_gilbert.c'),
   'synth' : files('test_synth.c'),
+  'profile' : files('test_profile.c'),
 }
 
 # --- RTP payload format (codec/rtppayload.c)

@@ -117,8 +117,9 @@ static int parse_args(int argc, char **argv, Options *o)
       else { fprintf(stderr, "wfcodec: unknown pattern '%s'\n", v); return 0; }
     } else if (!strcmp(a, "--profile")) {
       NEED_VALUE();
-      if (strcmp(v, "paper")) { fprintf(stderr, "wfcodec: unknown profile '%s' (known: paper)\n", v); return 0; }
-      o->params.profile = WF_PROFILE_PAPER;
+      if (!strcmp(v, "paper")) o->params.profile = WF_PROFILE_PAPER;
+      else if (!strcmp(v, "predictive")) o->params.profile = WF_PROFILE_PREDICTIVE;
+      else { fprintf(stderr, "wfcodec: unknown profile '%s' (known: paper, predictive)\n", v); return 0; }
     } else if (!strcmp(a, "--range-mode")) {
       NEED_VALUE();
       if (!strcmp(v, "sequence")) o->params.range_mode = WF_RANGE_SEQUENCE;

@@ -40,7 +40,7 @@ fi
 # rtcp-sync-send-time=false: sender reports map capture times, so streams
 # from sources with different latencies stay in step
 exec gst-launch-1.0 -e rtpbin name=rb rtp-profile=avpf rtcp-sync-send-time=false \
-  $src ! wfenc key-int-max="$keyint" ! rtpwfpay pt=96 ssrc=$mesh_ssrc ! rb.send_rtp_sink_0 \
+  $src ! wfenc key-int-max="$keyint" ! rtpwfpay pt=96 ssrc=$mesh_ssrc config-interval=-1 ! rb.send_rtp_sink_0 \
   rb.send_rtp_src_0 ! udpsink host=$host port=$port \
   rb.send_rtcp_src_0 ! udpsink host=$host port=$((port + 1)) sync=false async=false \
   udpsrc address=$host port=$((port + 5)) ! rb.recv_rtcp_sink_0 \

@@ -375,8 +375,12 @@ on_decoded (GstPad * pad, GstPadProbeInfo * info, gpointer data)
   if (map.size == 12u * s->scene->num_vertices) {
     const float *f = (const float *) map.data;
 
-    wf_synth_frame (s->synth, (uint64_t) k, s->orig);
-    wf_metrics_add (s->metrics, s->orig, f, NULL);
+    /* PSNR over the same window of sender frames in every session, half a
+     * second in from both ends, so that runs compare */
+    if (k >= FPS / 2 && k < (gint64) (s->seconds * FPS) - FPS / 2) {
+      wf_synth_frame (s->synth, (uint64_t) k, s->orig);
+      wf_metrics_add (s->metrics, s->orig, f, NULL);
+    }
     s->gap[k] = lip_gap (s, f);
     s->clean[k] = from_input && !s->impaired;
     s->rt_m[k] = (gdouble) gst_segment_to_running_time (&s->mseg,
@@ -708,7 +712,10 @@ sender_desc (const Session * s)
         "\\\\ percentage\\\\=%u\\\\ pt\\\\=%u\\\";\" ", s->fec, FEC_PT);
   g_string_append_printf (d,
       "wftestsrc name=msrc seed=1 ! wfenc key-int-max=%u ! "
-      "%s name=pay pt=%u ", s->key_int, s->pay, MESH_PT);
+      "%s name=pay pt=%u%s ", s->key_int, s->pay, MESH_PT,
+      /* the model before every I-frame: a receiver that lost the first one
+       * starts at the next I-frame, PLI or not */
+      strcmp (s->pay, "rtpwfpay") ? "" : " config-interval=-1");
   if (s->key_tx)
     g_string_append_printf (d, "srtpenc name=enc key=%s ", s->key_tx);
   /* pay ! rb.send_rtp_sink_0 and rb.send_rtp_src_0 ! mout are linked after

@@ -645,6 +645,9 @@ static void test_bound_and_live_modes(void)
   free_seq(&q);
 }
 
+static void slices_on(const WfScene *scene, const float *frames, uint32_t nframes,
+                      uint32_t max, uint32_t key_int, const char *name);
+
 /* Real data, when present: horse-gallop at 256 levels, every frame through
  * the decoder, bit-exact and within half a step. Skipped (not failed)
  * without WF_DATA_DIR; the synthetic tests above always run. */
@@ -718,6 +721,12 @@ static void test_horse(void)
     free(out);
     wf_encoder_free(enc);
     wf_decoder_free(dec);
+  }
+  /* Slices on the real horse: every slice within max, exact round trip,
+   * a dropped slice concealed (first 12 frames, an I-frame every 6). */
+  for (unsigned mi = 0; mi < 3; mi++) {
+    const uint32_t maxes[3] = {200, 500, 1400};
+    slices_on(scene, frames, 12, maxes[mi], 6, "horse-gallop");
   }
   wf_scene_free(scene);
   free(frames);

@@ -64,7 +64,7 @@ static void usage(FILE *f)
       "  --frames N            use only the first N frames\n"
       "  --fps F               frame rate (default: the file's, else 30)\n"
       "coding:\n"
-      "  --profile paper       coding profile (default paper)\n"
+      "  --profile NAME        paper (the paper's scheme, default) | predictive (mesh-neighbour contexts)\n"
       "  --levels N            quantiser levels, %u..%u (default 256)\n"
       "  --key-int N           I-frame every N frames, 0 = only the first (default 0)\n"
       "  --range-mode M        sequence (two-pass, default) | fixed | adaptive\n"
@@ -253,6 +253,7 @@ static int sequence_load(const Options *o, Sequence *s)
 
 /* Figures of one encode + decode of a whole sequence. */
 typedef struct BenchResult {
+  WfProfile profile;
   uint32_t levels, key_int, frames, vertices;
   uint64_t samples[3];
   double bits[3];         /* mask + value bits per axis */
@@ -338,6 +339,7 @@ static int decode_all(const Sequence *s, const uint8_t *coded, const uint32_t *s
 static int bench_one(const Sequence *s, const WfEncoderParams *params, int runs, BenchResult *r)
 {
   memset(r, 0, sizeof *r);
+  r->profile = params->profile;
   r->levels = params->levels;
   r->key_int = params->key_int;
   r->frames = s->num_frames;
@@ -418,7 +420,7 @@ static void print_bench(const Sequence *s, const BenchResult *r, int json)
 {
   if (json) {
     printf("{\"input\": \"%s\", \"frames\": %u, \"vertices\": %u, \"fps\": %.3f, "
-           "\"levels\": %u, \"key_int\": %u, "
+           "\"profile\": \"%s\", \"levels\": %u, \"key_int\": %u, "
            "\"bits_per_sample\": {\"x\": %.4f, \"y\": %.4f, \"z\": %.4f}, "
            "\"bits_per_coded_sample\": {\"x\": %.4f, \"y\": %.4f, \"z\": %.4f}, "
            "\"coded_samples\": {\"x\": %llu, \"y\": %llu, \"z\": %llu}, "
@@ -426,7 +428,8 @@ static void print_bench(const Sequence *s, const BenchResult *r, int json)
            "\"i_frames\": %u, \"p_frames\": %u, \"empty_frames\": %u, "
            "\"psnr_db\": %.4f, \"kg_error\": %.6f, \"max_abs_error\": %.6g, \"rms_error\": %.6g, "
            "\"peak\": %.6g, \"encode_msamples_per_s\": %.3f, \"decode_msamples_per_s\": %.3f}\n",
-           s->name, r->frames, r->vertices, s->fps, r->levels, r->key_int,
+           s->name, r->frames, r->vertices, s->fps,
+           r->profile == WF_PROFILE_PREDICTIVE ? "predictive" : "paper", r->levels, r->key_int,
            r->bits_per_sample[0], r->bits_per_sample[1], r->bits_per_sample[2],
            r->bits_per_coded_sample[0], r->bits_per_coded_sample[1], r->bits_per_coded_sample[2],
            (unsigned long long) r->samples[0], (unsigned long long) r->samples[1],
@@ -438,8 +441,8 @@ static void print_bench(const Sequence *s, const BenchResult *r, int json)
   }
   printf("input            %s: %u frames x %u vertices at %.2f fps\n", s->name, r->frames,
          r->vertices, s->fps);
-  printf("coding           paper profile, %u levels, key-int %u (%u I, %u P, %u empty)\n",
-         r->levels, r->key_int, r->i_frames, r->p_frames, r->empty_frames);
+  printf("coding           %s profile, %u levels, key-int %u (%u I, %u P, %u empty)\n",
+         r->profile == WF_PROFILE_PREDICTIVE ? "predictive" : "paper", r->levels, r->key_int, r->i_frames, r->p_frames, r->empty_frames);
   printf("bits/sample      x %.3f  y %.3f  z %.3f  (over all %u x %u samples per axis)\n",
          r->bits_per_sample[0], r->bits_per_sample[1], r->bits_per_sample[2], r->frames,
          r->vertices);

@@ -196,7 +196,7 @@ void wf_metrics_summary(const WfMetrics *m, WfMetricsSummary *out)
 double wf_metrics_node_psnr(const WfMetrics *m, uint32_t node)
 {
   if (!m || node >= m->num_nodes)
-    return -1.0;
+    return NAN;
   double sum = 0.0;
   uint32_t count = 0;
   for (uint32_t f = 0; f < m->frames; f++) {
@@ -206,5 +206,7 @@ double wf_metrics_node_psnr(const WfMetrics *m, uint32_t node)
     sum += psnr_of(p, m->peak);
     count++;
   }
-  return count ? sum / count : -1.0;
+  /* NAN, not a negative value: a mean below 0 dB is a genuine result (errors
+   * larger than R, as long extrapolated loss bursts give). */
+  return count ? sum / count : NAN;
 }

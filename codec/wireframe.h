@@ -356,8 +356,10 @@ void wf_metrics_reset(WfMetrics *m);
 int wf_metrics_add(WfMetrics *m, const float *original, const float *decoded,
                    WfMetricsFrame *frame);
 void wf_metrics_summary(const WfMetrics *m, WfMetricsSummary *out);
-/* Mean PSNR of node n alone (same formula, restricted to the node), or
- * negative when the node never changed. */
+/* Mean PSNR of node n alone (same formula, restricted to the node), over
+ * the frames where the node changed. NAN (test with isnan) when the node
+ * never changed or n is out of range; any other value, negative ones
+ * included, is a mean PSNR (below 0 dB when the errors exceed R). */
 double wf_metrics_node_psnr(const WfMetrics *m, uint32_t node);
 
 /* ------------------------------------------------------- frame container */

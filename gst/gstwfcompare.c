@@ -21,7 +21,8 @@
  *    that had one, with the peak R of the whole sequence), `peak` (R),
  *  - `kg-error` (gdouble, percent), `max-error`, `rms-error` (gdouble),
  *  - `node-names` and `node-psnr` (GstValueArray of gchararray and gdouble:
- *    the mean PSNR of each node alone, negative when it never moved).
+ *    the mean PSNR of each node alone, NaN when it never moved; a negative
+ *    value is a genuine mean below 0 dB).
  *
  * ## Example launch line
  * |[
@@ -33,6 +34,7 @@
  */
 #include "gstwfcompare.h"
 #include "wfcaps.h"
+#include <math.h>
 #include <string.h>
 
 GST_DEBUG_CATEGORY_STATIC (gst_wf_compare_debug);
@@ -348,7 +350,7 @@ gst_wf_compare_post_summary (GstWfCompare * self)
     memset (&v, 0, sizeof (v));
     g_value_init (&v, G_TYPE_DOUBLE);
     g_value_set_double (&v, self->metrics ?
-        wf_metrics_node_psnr (self->metrics, i) : -1.0);
+        wf_metrics_node_psnr (self->metrics, i) : NAN);
     gst_value_array_append_and_take_value (&psnrs, &v);
     memset (&v, 0, sizeof (v));
   }

@@ -59,7 +59,7 @@ static void check_summary(const WfMetrics *m)
   CHECK(s.max_abs_error == 1.5);
   CHECK(NEAR(wf_metrics_node_psnr(m, 0), 10.0 * log10(48.0)));
   CHECK(NEAR(wf_metrics_node_psnr(m, 1), 10.0 * log10(192.0)));
-  CHECK(wf_metrics_node_psnr(m, 2) < 0);
+  CHECK(isnan(wf_metrics_node_psnr(m, 2))); /* out of range */
 }
 
 static void test_hand_case(void)
@@ -87,7 +87,7 @@ static void test_hand_case(void)
   WfMetricsSummary s;
   wf_metrics_summary(m, &s);
   CHECK(s.frames == 0 && s.psnr_frames == 0 && s.peak == 0 && s.kg_error == 0);
-  CHECK(wf_metrics_node_psnr(m, 0) < 0);
+  CHECK(isnan(wf_metrics_node_psnr(m, 0)));
   for (int k = 0; k < 3; k++)
     CHECK_OK(wf_metrics_add(m, orig[k], dec[k], NULL));
   check_summary(m);
@@ -128,9 +128,31 @@ static void test_perfect(void)
   wf_scene_free(scene);
 }
 
+/* A node that never moved has no PSNR (NAN); a node whose errors exceed R
+ * has a genuine negative one. A.v0 moves by 0.1 on x (R = 0.1) and decodes
+ * 1 off on y: PMSE_raw = 1/3, PSNR = -10 log10((1/3) / 0.01) < 0. B stays. */
+static void test_node_psnr_sign(void)
+{
+  WfScene *scene = make_scene();
+  WfMetrics *m = wf_metrics_new(scene, 2);
+  const float o[9] = {0.1f, 0, 0, 1, 0, 0, 0, 0, 0};
+  const float d[9] = {0.1f, 1, 0, 1, 0, 0, 0, 0, 0};
+  CHECK_OK(wf_metrics_add(m, o, d, NULL));
+  CHECK_OK(wf_metrics_add(m, o, d, NULL)); /* nothing moves: not averaged */
+  double r = (double)0.1f;
+  double want = -10.0 * log10((1.0 / 3.0) / (r * r));
+  double a = wf_metrics_node_psnr(m, 0);
+  CHECK_MSG(!isnan(a) && a < 0 && NEAR(a, want), "node A %.12f, want %.12f", a, want);
+  CHECK(isnan(wf_metrics_node_psnr(m, 1)));
+  CHECK(isnan(wf_metrics_node_psnr(NULL, 0)));
+  wf_metrics_free(m);
+  wf_scene_free(scene);
+}
+
 int main(void)
 {
   test_hand_case();
   test_perfect();
+  test_node_psnr_sign();
   return WFTEST_RESULT();
 }

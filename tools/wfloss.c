@@ -431,9 +431,9 @@ static int sequence_load(const Options *o, Sequence *s)
 
   /* Which nodes WfMetrics gives a PSNR: those with a vertex that moved
    * since the previous frame (frame 0: since the reference) in some frame.
-   * wf_metrics_node_psnr() answers a negative number both for a node that
-   * never moved and for a mean PSNR below 0 dB (errors larger than R, which
-   * long extrapolated bursts reach), so the tool tells them apart itself. */
+   * It is what isnan(wf_metrics_node_psnr()) says after a run (a mean PSNR
+   * below 0 dB, which long extrapolated bursts reach, is a real value), but
+   * it depends on the originals only, so it is decided once here. */
   s->node_moves = calloc(s->scene->num_nodes ? s->scene->num_nodes : 1, 1);
   float *ref = malloc(stride * sizeof(float));
   if (!s->node_moves || !ref) {
@@ -597,7 +597,7 @@ static void runner_free(Runner *r)
 }
 
 /* Decodes c with the frames flagged in lost dropped and concealed. Fills
- * r->node_psnr (meaningless for a node that never moved: seq->node_moves).
+ * r->node_psnr (NAN for a node that never moved: seq->node_moves).
  *
  * Shortcut (exact, not an approximation): the decoder's state (current and
  * previous frame, quantiser table) after a received I-frame i followed by

@@ -290,7 +290,7 @@ size_t wf_rtp_config_size(const WfScene *scene)
 
 static int config_valid(const WfRtpConfig *cfg)
 {
-  return cfg->profile == WF_PROFILE_PAPER &&
+  return (unsigned)cfg->profile <= (unsigned)WF_PROFILE_PREDICTIVE &&
          (unsigned)cfg->range_mode <= (unsigned)WF_RANGE_ADAPTIVE &&
          cfg->levels >= WF_LEVELS_MIN && cfg->levels <= WF_LEVELS_MAX &&
          cfg->fps_n >= 1u && cfg->fps_n <= 0x7fffffffu && cfg->fps_d >= 1u &&
@@ -332,7 +332,7 @@ int wf_rtp_config_parse(const uint8_t *data, size_t size, WfRtpConfig *cfg,
   *scene = NULL;
   if (size < WF_RTP_CONFIG_RECORD_HEADER)
     return WF_ERR_CORRUPT;
-  if (data[0] != CONFIG_RECORD_VERSION || data[1] != WF_PROFILE_PAPER)
+  if (data[0] != CONFIG_RECORD_VERSION || data[1] > (unsigned)WF_PROFILE_PREDICTIVE)
     return WF_ERR_VERSION;
   WfRtpConfig c;
   c.profile = (WfProfile)data[1];
@@ -493,4 +493,279 @@ int wf_rtp_assembler_add(WfRtpAssembler *a, uint32_t unit_id,
   a->data_valid = 1;
   a->data_size = h->total;
   return WF_RTP_COMPLETE;
+}
+
+/* ------------------------------------------------------ slice reassembly */
+
+/* Where the slices of one packet are kept: entry[i] describes the packet
+ * whose first slice has index i (nslices 0: no packet starts there). */
+typedef struct SliceEntry {
+  uint32_t offset, size; /* bytes in buf */
+  uint32_t nslices;
+  uint32_t gen;          /* the frame it belongs to (a->gen) */
+} SliceEntry;
+
+struct WfRtpSliceAssembler {
+  uint32_t max_size;
+  uint8_t *buf;          /* packet data in arrival order */
+  size_t cap, used;
+  uint8_t *out;          /* the frame in index order, when arrival was not */
+  size_t out_cap;
+  SliceEntry *entry;     /* count entries */
+  size_t entry_cap;
+  uint8_t *seen;         /* a bit per slice index */
+  size_t seen_cap;
+  uint32_t gen;          /* counts frames, to tell stale entries */
+  WfSlice *scratch;      /* slices of one packet or of the finished frame */
+  size_t scratch_cap;
+  int active;
+  WfRtpSliceFrame frame;
+  uint32_t next_index;   /* in_order: the index the next in-order packet has */
+  int in_order;
+  int done;              /* done_id: the frame completed or ended last */
+  uint32_t done_id;
+  const uint8_t *data;   /* the output of the last add/finish, or NULL */
+  size_t data_size;
+};
+
+WfRtpSliceAssembler *wf_rtp_slices_new(uint32_t max_size, int *status)
+{
+  if (max_size == 0 || max_size > WF_RTP_MAX_UNIT) {
+    if (status)
+      *status = WF_ERR_BAD_ARG;
+    return NULL;
+  }
+  WfRtpSliceAssembler *a = calloc(1, sizeof(*a));
+  if (!a) {
+    if (status)
+      *status = WF_ERR_NOMEM;
+    return NULL;
+  }
+  a->max_size = max_size;
+  if (status)
+    *status = WF_OK;
+  return a;
+}
+
+void wf_rtp_slices_free(WfRtpSliceAssembler *a)
+{
+  if (!a)
+    return;
+  free(a->buf);
+  free(a->out);
+  free(a->entry);
+  free(a->seen);
+  free(a->scratch);
+  free(a);
+}
+
+void wf_rtp_slices_reset(WfRtpSliceAssembler *a)
+{
+  if (!a)
+    return;
+  a->active = 0;
+  a->done = 0;
+  a->data = NULL;
+}
+
+/* Grows *p (of *cap elements of size elem) to at least n elements. */
+static int grow(void **p, size_t *cap, size_t n, size_t elem)
+{
+  if (*cap >= n)
+    return WF_OK;
+  void *q = realloc(*p, n * elem);
+  if (!q)
+    return WF_ERR_NOMEM;
+  *p = q;
+  *cap = n;
+  return WF_OK;
+}
+
+/* Parses the slices of one packet into a->scratch and checks them against
+ * the packet header; *n gets how many, *vertices what they cover. */
+static int packet_slices(WfRtpSliceAssembler *a, const WfRtpHeader *h,
+                         const uint8_t *data, size_t size, size_t *n,
+                         uint32_t *vertices)
+{
+  /* a slice is more than its header: this bounds the count */
+  const size_t most = size / (WF_SLICE_HEADER_SIZE + 1u) + 1u;
+  int st = grow((void **)&a->scratch, &a->scratch_cap, most, sizeof(WfSlice));
+  if (st)
+    return st;
+  st = wf_frame_slices(data, size, a->scratch, a->scratch_cap, n);
+  if (st == WF_ERR_BUFFER_TOO_SMALL)
+    return WF_ERR_CORRUPT;
+  if (st)
+    return st;
+  const WfSlice *s = a->scratch;
+  if (*n == 0 || !s[0].sliced || s[0].count != h->count ||
+      (s[0].frame_number & 0xffffu) != h->number ||
+      (s[0].type == WF_FRAME_I) != (h->key != 0) ||
+      s[0].first_vertex != h->first_vertex)
+    return WF_ERR_CORRUPT;
+  /* wf_frame_slices checked one frame, increasing indices and ascending
+   * ranges; a packet also needs them consecutive and contiguous */
+  uint64_t end = s[0].first_vertex;
+  for (size_t i = 0; i < *n; i++) {
+    if (s[i].index != (uint32_t)h->index + i || s[i].first_vertex != end)
+      return WF_ERR_CORRUPT;
+    end += s[i].num_vertices;
+  }
+  if (end - h->first_vertex != h->num_vertices)
+    return WF_ERR_CORRUPT;
+  *vertices = h->num_vertices;
+  return WF_OK;
+}
+
+static int same_frame(const WfRtpHeader *a, const WfRtpHeader *b)
+{
+  return a->type == b->type && a->key == b->key &&
+         a->config_tag == b->config_tag && a->number == b->number &&
+         a->count == b->count;
+}
+
+/* Points a->data at the frame's slices in index order. */
+static void slices_collect(WfRtpSliceAssembler *a)
+{
+  if (a->in_order) {
+    a->data = a->buf;
+    a->data_size = a->used;
+    return;
+  }
+  size_t pos = 0;
+  for (uint32_t i = 0; i < a->frame.count;) {
+    const SliceEntry *e = &a->entry[i];
+    if ((a->seen[i >> 3] & (1u << (i & 7u))) && e->gen == a->gen && e->nslices) {
+      memcpy(a->out + pos, a->buf + e->offset, e->size);
+      pos += e->size;
+      i += e->nslices;
+    } else {
+      i++;
+    }
+  }
+  a->data = a->out;
+  a->data_size = pos;
+}
+
+/* Ends the frame in progress and points a->data at its slices; the slices
+ * were checked per packet, the subset must also hold together (one frame:
+ * table id, checksum, profile) for the decoder to take it. */
+static int slices_end(WfRtpSliceAssembler *a)
+{
+  a->active = 0;
+  a->done = 1;
+  a->done_id = a->frame.unit_id;
+  slices_collect(a);
+  size_t n = 0;
+  if (wf_frame_slices(a->data, a->data_size, NULL, 0, &n) != WF_OK ||
+      n != a->frame.received) {
+    a->data = NULL;
+    return WF_ERR_CORRUPT;
+  }
+  return WF_OK;
+}
+
+int wf_rtp_slices_add(WfRtpSliceAssembler *a, uint32_t unit_id,
+                      const WfRtpHeader *h, const uint8_t *data, size_t size,
+                      WfRtpSliceFrame *done)
+{
+  if (!a || !h || !data || h->type != WF_RTP_SLICE || h->count == 0 ||
+      h->index >= h->count)
+    return WF_ERR_BAD_ARG;
+  if (a->active && a->frame.unit_id != unit_id)
+    return WF_ERR_BAD_ARG;
+  if (!a->active && a->done && a->done_id == unit_id)
+    return WF_RTP_DUPLICATE;
+  if (a->active && !same_frame(&a->frame.header, h))
+    return WF_ERR_CORRUPT;
+  size_t n = 0;
+  uint32_t vertices = 0;
+  int st = packet_slices(a, h, data, size, &n, &vertices);
+  if (st)
+    return st;
+  if (n > (size_t)h->count - h->index)
+    return WF_ERR_CORRUPT;
+  const size_t used = a->active ? a->used : 0;
+  if (a->active) {
+    /* all of these slices stored already (as one packet): a duplicate;
+     * some of them: a packet that contradicts the stored ones */
+    size_t have = 0;
+    for (size_t i = h->index; i < h->index + n; i++)
+      have += (a->seen[i >> 3] >> (i & 7u)) & 1u;
+    const SliceEntry *e = &a->entry[h->index];
+    if (have == n && e->gen == a->gen && e->nslices == n && e->size == size &&
+        memcmp(a->buf + e->offset, data, size) == 0)
+      return WF_RTP_DUPLICATE;
+    if (have)
+      return WF_ERR_CORRUPT;
+  }
+  if (size > a->max_size - used)
+    return WF_ERR_BUFFER_TOO_SMALL;
+  if ((st = grow((void **)&a->buf, &a->cap, used + size, 1)) ||
+      (st = grow((void **)&a->out, &a->out_cap, used + size, 1)) ||
+      (st = grow((void **)&a->entry, &a->entry_cap, h->count, sizeof(SliceEntry))))
+    return st;
+  const size_t seen_bytes = (h->count + 7u) / 8u;
+  if ((st = grow((void **)&a->seen, &a->seen_cap, seen_bytes, 1)))
+    return st;
+  a->data = NULL;
+  if (!a->active) {
+    a->active = 1;
+    a->used = 0;
+    a->gen++;
+    memset(a->seen, 0, seen_bytes);
+    a->frame.unit_id = unit_id;
+    a->frame.header = *h;
+    a->frame.count = h->count;
+    a->frame.received = 0;
+    a->frame.vertices = 0;
+    a->in_order = h->index == 0;
+    a->next_index = 0;
+  }
+  if (h->index != a->next_index)
+    a->in_order = 0;
+  a->next_index = (uint32_t)(h->index + n);
+  SliceEntry *e = &a->entry[h->index];
+  e->offset = (uint32_t)a->used;
+  e->size = (uint32_t)size;
+  e->nslices = (uint32_t)n;
+  e->gen = a->gen;
+  memcpy(a->buf + a->used, data, size);
+  a->used += size;
+  for (size_t i = h->index; i < h->index + n; i++)
+    a->seen[i >> 3] |= (uint8_t)(1u << (i & 7u));
+  a->frame.received += (uint32_t)n;
+  a->frame.vertices += vertices;
+  if (a->frame.received < a->frame.count)
+    return WF_RTP_INCOMPLETE;
+  if (done)
+    *done = a->frame;
+  return slices_end(a) == WF_OK ? WF_RTP_COMPLETE : WF_ERR_CORRUPT;
+}
+
+int wf_rtp_slices_pending(const WfRtpSliceAssembler *a, WfRtpSliceFrame *frame)
+{
+  if (!a || !a->active)
+    return 0;
+  if (frame)
+    *frame = a->frame;
+  return 1;
+}
+
+int wf_rtp_slices_finish(WfRtpSliceAssembler *a, WfRtpSliceFrame *frame)
+{
+  if (!a || !a->active)
+    return 0;
+  if (frame)
+    *frame = a->frame;
+  return slices_end(a) == WF_OK ? 1 : WF_ERR_CORRUPT;
+}
+
+const uint8_t *wf_rtp_slices_data(const WfRtpSliceAssembler *a, size_t *size)
+{
+  if (!a || !a->data)
+    return NULL;
+  if (size)
+    *size = a->data_size;
+  return a->data;
 }

@@ -488,8 +488,9 @@ int wf_gilbert_cumulative(uint8_t *pattern, size_t n, double target_rate,
 typedef enum WfRtpType {
   WF_RTP_FRAME = 0,     /* one whole coded frame */
   WF_RTP_FRAGMENT = 1,  /* a byte range of a frame: useless alone */
-  WF_RTP_SLICE = 2,     /* an independently decodable vertex range (reserved:
-                           the frame coder cannot produce slices yet) */
+  WF_RTP_SLICE = 2,     /* one or more consecutive whole slices of a sliced
+                           frame (wf_encoder_set_max_slice_bytes): usable
+                           without the frame's other packets */
   WF_RTP_EMPTY_RUN = 3, /* a group of consecutive empty frames */
   WF_RTP_CONFIG = 4     /* a piece of the config record (the scene model) */
 } WfRtpType;
@@ -500,12 +501,14 @@ typedef struct WfRtpHeader {
   unsigned key;          /* K: the frame is an I-frame (FRAME, FRAGMENT, SLICE) */
   uint8_t config_tag;    /* low 8 bits of the model's wf_scene_checksum */
   uint16_t number;       /* frame number (first of the run for EMPTY_RUN) */
-  uint16_t index, count; /* piece index and count (FRAGMENT, SLICE, CONFIG);
-                            EMPTY_RUN: count = frames in the packet */
+  uint16_t index, count; /* piece index and count (FRAGMENT, CONFIG); SLICE:
+                            index of the packet's first slice and the frame's
+                            slice count; EMPTY_RUN: count = frames in the
+                            packet */
   uint32_t total;        /* FRAGMENT, CONFIG: size of the whole unit */
   uint32_t crc;          /* CONFIG: wf_scene_checksum of the model */
-  uint32_t first_vertex; /* SLICE: first vertex covered */
-  uint32_t num_vertices; /* SLICE: vertices covered */
+  uint32_t first_vertex; /* SLICE: first vertex covered by the packet */
+  uint32_t num_vertices; /* SLICE: vertices covered by the packet */
 } WfRtpHeader;
 
 /* Bytes of the header of a packet type (0 for an unknown type). */
@@ -552,7 +555,9 @@ int wf_rtp_run_entry_next(const uint8_t *payload, size_t size, size_t *pos,
 
 /* The config record: what a receiver needs besides the frames. */
 typedef struct WfRtpConfig {
-  WfProfile profile;
+  WfProfile profile;     /* the coding profile of the stream (informational:
+                            every frame names its own); an unknown value is
+                            WF_ERR_VERSION when parsed */
   WfRangeMode range_mode;
   uint32_t levels;
   uint32_t fps_n, fps_d; /* frame rate, both > 0 and <= INT32_MAX */
@@ -611,6 +616,65 @@ int wf_rtp_assembler_pending(const WfRtpAssembler *a, WfRtpUnit *unit);
 /* The unit completed by the last add (valid until the next add or reset),
  * or NULL. */
 const uint8_t *wf_rtp_assembler_data(const WfRtpAssembler *a, size_t *size);
+
+/* Reassembly of sliced frames from SLICE packets, one frame at a time, its
+ * packets in any order. A SLICE packet carries whole consecutive slices of
+ * one frame; the frame ends when all its slices are in (complete: the coded
+ * frame, bit-exact) or when the caller ends it because a packet of a later
+ * frame arrived (wf_rtp_slices_finish): the slices that arrived then form a
+ * partial frame, concatenated in index order as wf_decoder_decode accepts
+ * it, which conceals the vertex ranges of the missing ones. Allocated once;
+ * the buffers grow (up to max_size bytes of slices per frame) only when a
+ * frame or packet larger than any before arrives. */
+typedef struct WfRtpSliceAssembler WfRtpSliceAssembler;
+
+/* A frame the slice assembler completed or ended. */
+typedef struct WfRtpSliceFrame {
+  uint32_t unit_id;
+  WfRtpHeader header;  /* of the frame's first packet that arrived */
+  uint32_t count;      /* slices of the frame */
+  uint32_t received;   /* slices that arrived */
+  uint32_t vertices;   /* vertices those slices cover */
+} WfRtpSliceFrame;
+
+/* max_size <= WF_RTP_MAX_UNIT. NULL with *status set on failure. */
+WfRtpSliceAssembler *wf_rtp_slices_new(uint32_t max_size, int *status);
+void wf_rtp_slices_free(WfRtpSliceAssembler *a);
+/* Forgets the frame in progress and the last one completed or ended. */
+void wf_rtp_slices_reset(WfRtpSliceAssembler *a);
+
+/* Adds one parsed SLICE packet (data: the bytes after the header). The data
+ * must be exactly what h announces: 1 or more whole slices of one frame
+ * (wf_frame_slices), consecutive from index h->index, each naming h->count
+ * slices, frame number (low 16 bits) h->number, an I-frame iff h->key,
+ * covering the contiguous vertex range [h->first_vertex, h->first_vertex +
+ * h->num_vertices). unit_id tells frames apart (the RTP timestamp): a
+ * frame of another unit_id in progress must be ended first.
+ * Returns WF_RTP_INCOMPLETE, WF_RTP_COMPLETE (every slice is in:
+ * wf_rtp_slices_data gives the coded frame and *done, if non-NULL, describes
+ * it), WF_RTP_DUPLICATE (these slices were stored already, or the packet
+ * belongs to the frame completed or ended last), or on error, with nothing
+ * changed: WF_ERR_CORRUPT (data other than announced, a packet that
+ * contradicts its frame's other packets: tag, key, number, count, or slices
+ * overlapping stored ones; also when the last slice completes a frame
+ * whose slices do not hold together as one frame: it is then ended with no
+ * data), WF_ERR_VERSION, WF_ERR_BAD_ARG (NULL, another unit in progress), WF_ERR_BUFFER_TOO_SMALL (the frame's slices would
+ * exceed max_size), WF_ERR_NOMEM. */
+int wf_rtp_slices_add(WfRtpSliceAssembler *a, uint32_t unit_id,
+                      const WfRtpHeader *h, const uint8_t *data, size_t size,
+                      WfRtpSliceFrame *done);
+/* 1 and *frame (may be NULL) when a frame is in progress, else 0. */
+int wf_rtp_slices_pending(const WfRtpSliceAssembler *a, WfRtpSliceFrame *frame);
+/* Ends the frame in progress. Returns 0 when there was none; else 1 with
+ * *frame (may be NULL) describing it and wf_rtp_slices_data giving the
+ * partial frame, or WF_ERR_CORRUPT (*frame still filled, no data) when the
+ * slices that arrived do not form a valid subset of one frame (packets
+ * that agree in their headers but not in the slices' own, e.g. the table
+ * id or model checksum). */
+int wf_rtp_slices_finish(WfRtpSliceAssembler *a, WfRtpSliceFrame *frame);
+/* The frame completed by the last add or ended by the last finish (valid
+ * until the next add, finish or reset), or NULL. */
+const uint8_t *wf_rtp_slices_data(const WfRtpSliceAssembler *a, size_t *size);
 
 #ifdef __cplusplus
 }

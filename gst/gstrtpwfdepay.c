@@ -4,15 +4,19 @@
  * @see_also: rtpwfpay, wfdec
  *
  * Extracts application/x-wireframe-coded frames from RTP packets of the
- * payload format in docs/rtp-payload.md: reassembles fragmented frames,
- * expands grouped empty frames and takes the scene model from the caps
- * (`config`, base64, from SDP) or from in-band config packets.
+ * payload format in docs/rtp-payload.md: reassembles fragmented and sliced
+ * frames, expands grouped empty frames and takes the scene model from the
+ * caps (`config`, base64, from SDP) or from in-band config packets.
  *
  * A receiver that joins in the middle outputs nothing until it has the
  * model and an I-frame, and asks upstream for a key unit meanwhile (rtpbin
  * turns that into an RTCP PLI when the receive caps allow it). A frame with
  * a missing fragment is dropped: the next output is flagged DISCONT and a
- * GAP event covers the lost frame so that wfdec conceals it. A
+ * GAP event covers the lost frame so that wfdec conceals it. A sliced frame
+ * with missing slice packets is not lost: once a packet of a later frame
+ * (or EOS) shows that no more will come, the slices that arrived go out as
+ * one buffer, flagged DISCONT, and wfdec decodes them and conceals only the
+ * vertex ranges of the missing ones. A
  * GstRTPPacketLost event (rtpjitterbuffer do-lost=true) becomes a GAP unless
  * the frame it belongs to still completes (a lost config packet, say).
  * Duplicates and frames older than the last one output are dropped;
@@ -110,9 +114,9 @@ gst_rtp_wf_depay_class_init (GstRtpWfDepayClass * klass)
   g_object_class_install_property (gobject_class, PROP_WF_STATS,
       g_param_spec_boxed ("wf-stats", "Wireframe statistics",
           "rtpwfdepay-stats: packets, frames, fragments-lost, frames-lost, "
-          "config-received, bad-packets, duplicates, late, skipped, "
-          "lost-events, keyframe-requests (guint64 counts; the base class "
-          "keeps \"stats\")",
+          "partial-frames, slices-lost, config-received, bad-packets, "
+          "duplicates, late, skipped, lost-events, keyframe-requests "
+          "(guint64 counts; the base class keeps \"stats\")",
           GST_TYPE_STRUCTURE, G_PARAM_READABLE | G_PARAM_STATIC_STRINGS));
 
   gst_element_class_add_static_pad_template (element_class, &sink_template);
@@ -136,6 +140,7 @@ gst_rtp_wf_depay_reset (GstRtpWfDepay * self)
 {
   wf_rtp_assembler_reset (self->frame_asm);
   wf_rtp_assembler_reset (self->config_asm);
+  wf_rtp_slices_reset (self->slice_asm);
   self->wait_key = TRUE;
   self->last_valid = FALSE;
   self->last_pts = GST_CLOCK_TIME_NONE;
@@ -169,6 +174,8 @@ gst_rtp_wf_depay_clear (GstRtpWfDepay * self)
   self->frame_asm = NULL;
   wf_rtp_assembler_free (self->config_asm);
   self->config_asm = NULL;
+  wf_rtp_slices_free (self->slice_asm);
+  self->slice_asm = NULL;
   g_clear_pointer (&self->record, g_free);
   self->record_size = 0;
   gst_clear_caps (&self->ref_caps);
@@ -192,6 +199,8 @@ gst_rtp_wf_depay_stats (GstRtpWfDepay * self)
       "frames", G_TYPE_UINT64, self->frames,
       "fragments-lost", G_TYPE_UINT64, self->fragments_lost,
       "frames-lost", G_TYPE_UINT64, self->frames_lost,
+      "partial-frames", G_TYPE_UINT64, self->partial_frames,
+      "slices-lost", G_TYPE_UINT64, self->slices_lost,
       "config-received", G_TYPE_UINT64, self->config_received,
       "bad-packets", G_TYPE_UINT64, self->bad_packets,
       "duplicates", G_TYPE_UINT64, self->duplicates,
@@ -257,16 +266,19 @@ gst_rtp_wf_depay_change_state (GstElement * element, GstStateChange transition)
   GstStateChangeReturn ret;
 
   if (transition == GST_STATE_CHANGE_READY_TO_PAUSED) {
-    int st_f = WF_OK, st_c = WF_OK;
+    int st_f = WF_OK, st_c = WF_OK, st_s = WF_OK;
 
     if (!self->frame_asm)
       self->frame_asm = wf_rtp_assembler_new (WF_RTP_MAX_UNIT, &st_f);
     if (!self->config_asm)
       self->config_asm = wf_rtp_assembler_new (WF_RTP_MAX_UNIT, &st_c);
-    if (!self->frame_asm || !self->config_asm) {
+    if (!self->slice_asm)
+      self->slice_asm = wf_rtp_slices_new (WF_RTP_MAX_UNIT, &st_s);
+    if (!self->frame_asm || !self->config_asm || !self->slice_asm) {
       GST_ELEMENT_ERROR (self, RESOURCE, FAILED, (NULL),
           ("could not create the reassemblers: %s",
-              wf_strerror (st_f != WF_OK ? st_f : st_c)));
+              wf_strerror (st_f != WF_OK ? st_f : st_c != WF_OK ? st_c :
+                  st_s)));
       gst_rtp_wf_depay_clear (self);
       return GST_STATE_CHANGE_FAILURE;
     }
@@ -276,6 +288,7 @@ gst_rtp_wf_depay_change_state (GstElement * element, GstStateChange transition)
     self->frames_lost = self->config_received = self->bad_packets = 0;
     self->duplicates = self->late = self->skipped = 0;
     self->lost_events = self->kf_requests = 0;
+    self->partial_frames = self->slices_lost = 0;
     GST_OBJECT_UNLOCK (self);
     self->warned = FALSE;
   }
@@ -580,6 +593,44 @@ gst_rtp_wf_depay_output (GstRtpWfDepay * self, GstBuffer * out,
   return gst_rtp_base_depayload_push (GST_RTP_BASE_DEPAYLOAD (self), out);
 }
 
+/* Ends the sliced frame in progress: the slices that arrived go out as a
+ * partial frame (wfdec conceals the missing vertex ranges); only a frame
+ * whose slices do not hold together is lost. */
+static GstFlowReturn
+gst_rtp_wf_depay_slices_end (GstRtpWfDepay * self)
+{
+  WfRtpSliceFrame fr;
+  const guint8 *data;
+  gsize n = 0;
+  int r = wf_rtp_slices_finish (self->slice_asm, &fr);
+
+  if (r == 0)
+    return GST_FLOW_OK;
+  GST_DEBUG_OBJECT (self, "frame %u: %u of %u slices (%u vertices)",
+      fr.header.number, fr.received, fr.count, fr.vertices);
+  GST_OBJECT_LOCK (self);
+  self->slices_lost += fr.count - fr.received;
+  GST_OBJECT_UNLOCK (self);
+  data = r == 1 ? wf_rtp_slices_data (self->slice_asm, &n) : NULL;
+  if (!data) {
+    WfRtpUnit unit;
+
+    gst_rtp_wf_depay_bad (self, "slices of one frame", WF_ERR_CORRUPT);
+    memset (&unit, 0, sizeof (unit));
+    unit.unit_id = fr.unit_id;
+    unit.header = fr.header;
+    /* counted above as slices, here as a lost frame only */
+    unit.header.count = 0;
+    unit.received = 0;
+    gst_rtp_wf_depay_unit_lost (self, &unit);
+    return GST_FLOW_OK;
+  }
+  COUNT (self, partial_frames);
+  self->discont = TRUE;
+  return gst_rtp_wf_depay_output (self, gst_buffer_new_memdup (data, n),
+      fr.header.key, fr.header.number, FALSE, fr.unit_id, 0, self->unit_pts);
+}
+
 /* TRUE when a frame at rtptime comes after the last one output. */
 static gboolean
 gst_rtp_wf_depay_is_new (GstRtpWfDepay * self, guint32 rtptime)
@@ -628,6 +679,7 @@ gst_rtp_wf_depay_process (GstRTPBaseDepayload * depay, GstRTPBuffer * rtp)
   const guint8 *payload = gst_rtp_buffer_get_payload (rtp);
   guint size = gst_rtp_buffer_get_payload_len (rtp);
   GstReferenceTimestampMeta *meta;
+  WfRtpSliceFrame sframe;
   WfRtpUnit unit;
   WfRtpHeader h;
   gsize hsize = 0;
@@ -653,21 +705,20 @@ gst_rtp_wf_depay_process (GstRTPBaseDepayload * depay, GstRTPBuffer * rtp)
     return NULL;
   }
 
-  /* any packet of a later frame ends the fragmented frame in progress */
+  /* any packet of a later frame ends the fragmented or sliced frame in
+   * progress */
   if (wf_rtp_assembler_pending (self->frame_asm, &unit)
       && unit.unit_id != rtptime && (gint32) (rtptime - unit.unit_id) > 0) {
     wf_rtp_assembler_drop (self->frame_asm, NULL);
     gst_rtp_wf_depay_unit_lost (self, &unit);
   }
+  if (wf_rtp_slices_pending (self->slice_asm, &sframe)
+      && (gint32) (rtptime - sframe.unit_id) > 0)
+    gst_rtp_wf_depay_slices_end (self);
 
   if (h.type == WF_RTP_CONFIG) {
     gst_rtp_wf_depay_config_packet (self, &h, payload + hsize, size - hsize,
         rtptime);
-    return NULL;
-  }
-  if (h.type == WF_RTP_SLICE) {
-    /* reserved until the frame coder can code slices (docs/rtp-payload.md) */
-    gst_rtp_wf_depay_bad (self, "slices are not supported", WF_ERR_UNSUPPORTED);
     return NULL;
   }
   if (h.type != WF_RTP_EMPTY_RUN && !gst_rtp_wf_depay_is_new (self, rtptime))
@@ -712,6 +763,42 @@ gst_rtp_wf_depay_process (GstRTPBaseDepayload * depay, GstRTPBuffer * rtp)
         if (r == WF_RTP_COMPLETE) {
           gsize n = 0;
           const guint8 *data = wf_rtp_assembler_data (self->frame_asm, &n);
+
+          gst_rtp_wf_depay_output (self, gst_buffer_new_memdup (data, n),
+              h.key, h.number, FALSE, rtptime, 0, self->unit_pts);
+        }
+      }
+      break;
+    }
+    case WF_RTP_SLICE:{
+      gboolean first = !wf_rtp_slices_pending (self->slice_asm, &sframe);
+      int r;
+
+      if (!first && sframe.unit_id != rtptime) {
+        /* a slice of a frame older than the one in progress */
+        COUNT (self, late);
+        break;
+      }
+      r = wf_rtp_slices_add (self->slice_asm, rtptime, &h, payload + hsize,
+          size - hsize, &sframe);
+      if (r < 0) {
+        gst_rtp_wf_depay_bad (self, "slice packet", r);
+        if (!first && !wf_rtp_slices_pending (self->slice_asm, NULL)) {
+          /* the last slice came, but the slices do not make one frame */
+          memset (&unit, 0, sizeof (unit));
+          unit.unit_id = rtptime;
+          unit.header = h;
+          unit.header.count = 0;
+          gst_rtp_wf_depay_unit_lost (self, &unit);
+        }
+      } else if (r == WF_RTP_DUPLICATE) {
+        COUNT (self, duplicates);
+      } else {
+        if (first)
+          self->unit_pts = pts;
+        if (r == WF_RTP_COMPLETE) {
+          gsize n = 0;
+          const guint8 *data = wf_rtp_slices_data (self->slice_asm, &n);
 
           gst_rtp_wf_depay_output (self, gst_buffer_new_memdup (data, n),
               h.key, h.number, FALSE, rtptime, 0, self->unit_pts);
@@ -795,6 +882,7 @@ gst_rtp_wf_depay_handle_event (GstRTPBaseDepayload * depay, GstEvent * event)
     case GST_EVENT_EOS:
       if (wf_rtp_assembler_drop (self->frame_asm, &unit))
         gst_rtp_wf_depay_unit_lost (self, &unit);
+      gst_rtp_wf_depay_slices_end (self);
       gst_rtp_wf_depay_flush_gap (self, GST_CLOCK_TIME_NONE);
       break;
     case GST_EVENT_FLUSH_STOP:

@@ -23,9 +23,11 @@ struct _GstRtpWfDepay
   /* statistics, under the object lock */
   guint64 packets, frames, fragments_lost, frames_lost, config_received;
   guint64 bad_packets, duplicates, late, skipped, lost_events, kf_requests;
+  guint64 partial_frames, slices_lost;
 
   /* streaming state */
   WfRtpAssembler *frame_asm, *config_asm;
+  WfRtpSliceAssembler *slice_asm;
   guint8 *record;               /* the config record in use, or NULL */
   gsize record_size;
   guint32 crc;                  /* its model's checksum */
@@ -34,7 +36,8 @@ struct _GstRtpWfDepay
   gboolean last_valid;          /* last_rtptime/last_pts: the last frame output */
   guint32 last_rtptime;
   GstClockTime last_pts;
-  GstClockTime unit_pts;        /* PTS of the first piece of the frame in progress */
+  GstClockTime unit_pts;        /* PTS of the first piece (fragment or slice
+                                   packet) of the frame in progress */
   gboolean discont;             /* the next output gets DISCONT */
   gboolean gap_pending;         /* a GstRTPPacketLost not yet turned into a GAP */
   GstClockTime gap_ts, gap_duration;

@@ -8,8 +8,13 @@
  * dynamic payload type).
  *
  * A frame that fits the MTU goes in one packet, as in the paper. A larger
- * frame is split into byte-range fragments of nearly equal size; the
- * receiver needs all of them. Consecutive empty frames are grouped, up to
+ * frame that wfenc coded in slices (wfenc max-slice-size, at most the MTU
+ * minus 28 bytes) goes as SLICE packets, each with as many whole
+ * consecutive slices as fit: a receiver decodes the slices that arrive and
+ * conceals only the vertex ranges of a lost packet. Any other large frame
+ * (unsliced, or with a slice too large for the MTU) is split into
+ * byte-range fragments of nearly equal size; the receiver needs all of
+ * them. Consecutive empty frames are grouped, up to
  * #GstRtpWfPay:max-empty-run per packet, and the marker bit is set on the
  * first packet of each run of empty frames.
  *
@@ -31,6 +36,11 @@
  * |[
  * gst-launch-1.0 wftestsrc is-live=true ! wfenc key-int-max=30 ! \
  *     rtpwfpay config-interval=10 ! udpsink host=127.0.0.1 port=5004
+ * ]|
+ * Large meshes, sliced to the MTU (1400 - 12 RTP - 16 SLICE header):
+ * |[
+ * gst-launch-1.0 wftestsrc pattern=cloth size=8431 is-live=true ! \
+ *     wfenc max-slice-size=1372 ! rtpwfpay mtu=1400 ! udpsink port=5004
  * ]|
  */
 #include "gstrtpwfpay.h"
@@ -118,9 +128,9 @@ gst_rtp_wf_pay_class_init (GstRtpWfPayClass * klass)
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS));
   g_object_class_install_property (gobject_class, PROP_WF_STATS,
       g_param_spec_boxed ("wf-stats", "Wireframe statistics",
-          "rtpwfpay-stats: frames, packets, fragmented-frames, empty-frames, "
-          "empty-runs, configs-sent, config-packets (guint64 counts; the "
-          "base class keeps \"stats\")",
+          "rtpwfpay-stats: frames, packets, fragmented-frames, sliced-frames, "
+          "slice-packets, empty-frames, empty-runs, configs-sent, "
+          "config-packets (guint64 counts; the base class keeps \"stats\")",
           GST_TYPE_STRUCTURE, G_PARAM_READABLE | G_PARAM_STATIC_STRINGS));
 
   gst_element_class_add_static_pad_template (element_class, &sink_template);
@@ -128,7 +138,7 @@ gst_rtp_wf_pay_class_init (GstRtpWfPayClass * klass)
   gst_element_class_set_static_metadata (element_class,
       "RTP wireframe payloader", "Codec/Payloader/Network/RTP",
       "Payloads coded wireframe animation frames into RTP packets "
-      "(fragments, empty-frame runs, in-band scene model)",
+      "(slices, fragments, empty-frame runs, in-band scene model)",
       "gst-wireframe team <gst-wireframe@example.org>");
 
   element_class->change_state = GST_DEBUG_FUNCPTR (gst_rtp_wf_pay_change_state);
@@ -166,6 +176,7 @@ gst_rtp_wf_pay_finalize (GObject * object)
 
   gst_rtp_wf_pay_clear_run (self);
   gst_clear_buffer (&self->config);
+  g_free (self->slices);
   G_OBJECT_CLASS (parent_class)->finalize (object);
 }
 
@@ -179,6 +190,8 @@ gst_rtp_wf_pay_stats (GstRtpWfPay * self)
       "frames", G_TYPE_UINT64, self->frames,
       "packets", G_TYPE_UINT64, self->packets,
       "fragmented-frames", G_TYPE_UINT64, self->fragmented,
+      "sliced-frames", G_TYPE_UINT64, self->sliced,
+      "slice-packets", G_TYPE_UINT64, self->slice_packets,
       "empty-frames", G_TYPE_UINT64, self->empty_frames,
       "empty-runs", G_TYPE_UINT64, self->empty_runs,
       "configs-sent", G_TYPE_UINT64, self->configs_sent,
@@ -255,6 +268,7 @@ gst_rtp_wf_pay_change_state (GstElement * element, GstStateChange transition)
     GST_OBJECT_LOCK (self);
     self->config_requested = FALSE;
     self->frames = self->packets = self->fragmented = 0;
+    self->sliced = self->slice_packets = 0;
     self->empty_frames = self->empty_runs = 0;
     self->configs_sent = self->config_packets = 0;
     GST_OBJECT_UNLOCK (self);
@@ -279,6 +293,15 @@ range_from_caps (const GstStructure * s)
   return WF_RANGE_ADAPTIVE;
 }
 
+static WfProfile
+profile_from_caps (const GstStructure * s)
+{
+  /* the template allows these two names only */
+  if (g_strcmp0 (gst_structure_get_string (s, "profile"), "predictive") == 0)
+    return WF_PROFILE_PREDICTIVE;
+  return WF_PROFILE_PAPER;
+}
+
 static gboolean
 gst_rtp_wf_pay_set_caps (GstRTPBasePayload * pay, GstCaps * caps)
 {
@@ -300,7 +323,7 @@ gst_rtp_wf_pay_set_caps (GstRTPBasePayload * pay, GstCaps * caps)
   if (!scene)
     goto bad_caps;
   gst_structure_get_int (s, "levels", &levels);
-  cfg.profile = WF_PROFILE_PAPER;
+  cfg.profile = profile_from_caps (s);
   cfg.range_mode = range_from_caps (s);
   cfg.levels = (guint32) CLAMP (levels, (gint) WF_LEVELS_MIN,
       (gint) WF_LEVELS_MAX);
@@ -441,6 +464,84 @@ gst_rtp_wf_pay_pieces (GstRtpWfPay * self, WfRtpHeader * h, GstBuffer * src,
     gst_buffer_list_add (list, p);
   }
   return TRUE;
+}
+
+/* Sends a sliced frame as SLICE packets, each with as many whole
+ * consecutive slices as fit. FALSE (nothing added) when the frame is not
+ * sliced or a slice does not fit a packet: the caller fragments it. */
+static gboolean
+gst_rtp_wf_pay_slices (GstRtpWfPay * self, WfRtpHeader * h, GstBuffer * src,
+    GstClockTime pts, GstBufferList * list)
+{
+  guint max = gst_rtp_wf_pay_max_payload (self);
+  gsize size = gst_buffer_get_size (src), n = 0, i, most;
+  guint before = gst_buffer_list_length (list);
+  GstMapInfo map;
+  int st;
+
+  if (max <= WF_RTP_SLICE_HEADER)
+    return FALSE;
+  max -= WF_RTP_SLICE_HEADER;
+  /* a slice is more than its header: this bounds the count */
+  most = size / (WF_SLICE_HEADER_SIZE + 1) + 1;
+  if (self->slices_cap < most) {
+    self->slices = g_renew (WfSlice, self->slices, most);
+    self->slices_cap = most;
+  }
+  if (!gst_buffer_map (src, &map, GST_MAP_READ))
+    return FALSE;
+  st = wf_frame_slices (map.data, map.size, self->slices, self->slices_cap,
+      &n);
+  gst_buffer_unmap (src, &map);
+  if (st != WF_OK || n == 0 || !self->slices[0].sliced)
+    return FALSE;
+  for (i = 0; i < n; i++) {
+    if (self->slices[i].size > max) {
+      if (!self->warned_slices) {
+        self->warned_slices = TRUE;
+        GST_ELEMENT_WARNING (self, STREAM, ENCODE,
+            ("Slices are larger than the MTU allows: sending byte-range "
+                "fragments instead (set wfenc max-slice-size to at most %u).",
+                max), ("slice of %" G_GSIZE_FORMAT " bytes at mtu %u",
+                self->slices[i].size, GST_RTP_BASE_PAYLOAD_MTU (self)));
+      }
+      return FALSE;
+    }
+  }
+
+  h->type = WF_RTP_SLICE;
+  h->count = (guint16) self->slices[0].count;
+  for (i = 0; i < n;) {
+    const WfSlice *first = &self->slices[i];
+    gsize j = i, bytes = 0;
+    guint32 verts = 0;
+    GstBuffer *p;
+
+    while (j < n && bytes + self->slices[j].size <= max) {
+      bytes += self->slices[j].size;
+      verts += self->slices[j].num_vertices;
+      j++;
+    }
+    h->index = (guint16) first->index;
+    h->first_vertex = first->first_vertex;
+    h->num_vertices = verts;
+    p = gst_rtp_wf_pay_packet (self, h, src, first->offset, bytes, FALSE, pts);
+    if (!p)
+      goto failed;
+    gst_buffer_list_add (list, p);
+    i = j;
+  }
+  GST_OBJECT_LOCK (self);
+  self->sliced++;
+  self->slice_packets += gst_buffer_list_length (list) - before;
+  GST_OBJECT_UNLOCK (self);
+  return TRUE;
+
+failed:
+  /* take back what was added, the caller fragments the frame */
+  gst_buffer_list_remove (list, before,
+      gst_buffer_list_length (list) - before);
+  return FALSE;
 }
 
 /* Adds config packets to list when they are due before a unit at pts. */
@@ -658,7 +759,7 @@ gst_rtp_wf_pay_handle_buffer (GstRTPBasePayload * pay, GstBuffer * buf)
     if (!p)
       goto mtu_too_small;
     gst_buffer_list_add (list, p);
-  } else {
+  } else if (!gst_rtp_wf_pay_slices (self, &h, buf, pts, list)) {
     h.type = WF_RTP_FRAGMENT;
     if (!gst_rtp_wf_pay_pieces (self, &h, buf, pts, list))
       goto mtu_too_small;

@@ -28,7 +28,8 @@ struct _GstRtpWfPay
   gboolean config_requested;
 
   /* statistics, under the object lock */
-  guint64 frames, packets, fragmented, empty_frames, empty_runs;
+  guint64 frames, packets, fragmented, sliced, slice_packets;
+  guint64 empty_frames, empty_runs;
   guint64 configs_sent, config_packets;
 
   /* streaming state */
@@ -40,6 +41,9 @@ struct _GstRtpWfPay
   guint run_len;
   gsize run_bytes;
   gboolean in_run;              /* the last packet sent was an empty run */
+  WfSlice *slices;              /* slices of the frame being sent (grows) */
+  gsize slices_cap;
+  gboolean warned_slices;       /* a slice too large for the MTU was seen */
 };
 
 GST_ELEMENT_REGISTER_DECLARE (rtpwfpay);

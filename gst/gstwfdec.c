@@ -528,6 +528,10 @@ gst_wf_dec_chain (GstPad * pad, GstObject * parent, GstBuffer * in)
     gst_buffer_unmap (in, &imap);
     goto map_failed;
   }
+  /* the vertex ranges of missing slices are concealed as lost frames are */
+  GST_OBJECT_LOCK (self);
+  wf_decoder_set_concealment (self->dec, self->concealment);
+  GST_OBJECT_UNLOCK (self);
   st = wf_decoder_decode (self->dec, imap.data, imap.size,
       (float *) omap.data, &info);
   if (st == WF_OK) {

@@ -17,6 +17,13 @@
  * widened, with an I-frame, when samples clip). The core's two-pass
  * "sequence" mode needs the whole sequence and is left to `wfcodec`.
  *
+ * #GstWfEnc:max-slice-size codes I- and P-frames as slices of at most that
+ * many bytes, each decodable without the others (codec/FORMAT.md
+ * "Slices"). For RTP set it to the payloader's MTU minus 28 (12 bytes of
+ * RTP header, 16 of SLICE header; 1372 at the default MTU of 1400): rtpwfpay
+ * then sends whole slices per packet and one lost packet costs only the
+ * vertices of its slices instead of the frame.
+ *
  * ## Example launch line
  * |[
  * gst-launch-1.0 wftestsrc num-buffers=764 ! wfenc levels=256 key-int-max=30 ! \
@@ -35,6 +42,7 @@ GST_DEBUG_CATEGORY_STATIC (gst_wf_enc_debug);
 #define DEFAULT_PROFILE WF_PROFILE_PAPER
 #define DEFAULT_RANGE WF_RANGE_ADAPTIVE
 #define DEFAULT_RANGE_LIMIT 0.0f
+#define DEFAULT_MAX_SLICE_SIZE 0
 
 enum
 {
@@ -43,7 +51,8 @@ enum
   PROP_KEY_INT_MAX,
   PROP_PROFILE,
   PROP_RANGE,
-  PROP_RANGE_LIMIT
+  PROP_RANGE_LIMIT,
+  PROP_MAX_SLICE_SIZE
 };
 
 static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
@@ -111,6 +120,13 @@ gst_wf_enc_class_init (GstWfEncClass * klass)
           "model units (0 = 25% of each node's bounding box)", 0.0f, G_MAXFLOAT,
           DEFAULT_RANGE_LIMIT, G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
           GST_PARAM_MUTABLE_READY));
+  g_object_class_install_property (gobject_class, PROP_MAX_SLICE_SIZE,
+      g_param_spec_uint ("max-slice-size", "Max slice size",
+          "Code I- and P-frames as independently decodable slices of at most "
+          "this many bytes (0 = one slice per frame; values below 128 mean "
+          "128). For rtpwfpay: its mtu minus 28", 0, WF_SLICE_BYTES_MAX,
+          DEFAULT_MAX_SLICE_SIZE, G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
+          GST_PARAM_MUTABLE_PLAYING));
 
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);
@@ -150,6 +166,7 @@ gst_wf_enc_init (GstWfEnc * self)
   self->profile = DEFAULT_PROFILE;
   self->range = DEFAULT_RANGE;
   self->range_limit = DEFAULT_RANGE_LIMIT;
+  self->max_slice_size = DEFAULT_MAX_SLICE_SIZE;
   gst_segment_init (&self->segment, GST_FORMAT_TIME);
 }
 
@@ -175,6 +192,11 @@ gst_wf_enc_set_property (GObject * object, guint prop_id,
       break;
     case PROP_RANGE_LIMIT:
       self->range_limit = g_value_get_float (value);
+      break;
+    case PROP_MAX_SLICE_SIZE:
+      self->max_slice_size = g_value_get_uint (value);
+      if (self->max_slice_size > 0 && self->max_slice_size < WF_SLICE_BYTES_MIN)
+        self->max_slice_size = WF_SLICE_BYTES_MIN;
       break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
@@ -205,6 +227,9 @@ gst_wf_enc_get_property (GObject * object, guint prop_id, GValue * value,
       break;
     case PROP_RANGE_LIMIT:
       g_value_set_float (value, self->range_limit);
+      break;
+    case PROP_MAX_SLICE_SIZE:
+      g_value_set_uint (value, self->max_slice_size);
       break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
@@ -270,6 +295,7 @@ gst_wf_enc_set_caps (GstWfEnc * self, GstCaps * caps)
   WfEncoder *enc;
   gchar *err = NULL;
   gint n, d;
+  guint max_slice;
   int st = WF_OK;
 
   scene = wf_gst_caps_parse (caps, WF_CAPS_RAW_NAME, &n, &d, &err);
@@ -283,11 +309,16 @@ gst_wf_enc_set_caps (GstWfEnc * self, GstCaps * caps)
   params.key_int = self->key_int_max;
   params.range_mode = self->range;
   params.range = self->range_limit;
+  max_slice = self->max_slice_size;
   GST_OBJECT_UNLOCK (self);
 
   enc = wf_encoder_new (scene, &params, &st);
   if (!enc)
     goto no_encoder;
+  if ((st = wf_encoder_set_max_slice_bytes (enc, max_slice)) != WF_OK) {
+    wf_encoder_free (enc);
+    goto no_encoder;
+  }
 
   gst_wf_enc_clear (self);
   self->scene = scene;
@@ -298,6 +329,7 @@ gst_wf_enc_set_caps (GstWfEnc * self, GstCaps * caps)
   self->bound = wf_encoder_frame_bound (enc);
   self->cur_levels = params.levels;
   self->cur_key_int = params.key_int;
+  self->cur_max_slice = max_slice;
   GST_INFO_OBJECT (self, "%u nodes, %u vertices, %d/%d fps, bound %"
       G_GSIZE_FORMAT " bytes", scene->num_nodes, scene->num_vertices, n, d,
       self->bound);
@@ -421,7 +453,7 @@ gst_wf_enc_chain (GstPad * pad, GstObject * parent, GstBuffer * in)
   WfFrameInfo info;
   GstMapInfo imap, omap;
   GstBuffer *out = NULL;
-  guint levels, key_int, fku_count = 0;
+  guint levels, key_int, max_slice, fku_count = 0;
   gboolean fku = FALSE, fku_all_headers = FALSE;
   size_t written = 0;
   int st;
@@ -432,6 +464,7 @@ gst_wf_enc_chain (GstPad * pad, GstObject * parent, GstBuffer * in)
   GST_OBJECT_LOCK (self);
   levels = self->levels;
   key_int = self->key_int_max;
+  max_slice = self->max_slice_size;
   if (self->fku_pending) {
     fku = TRUE;
     fku_all_headers = self->fku_all_headers;
@@ -453,6 +486,12 @@ gst_wf_enc_chain (GstPad * pad, GstObject * parent, GstBuffer * in)
     self->cur_key_int = key_int;
   if (fku)
     wf_encoder_force_key (self->enc);
+  if (max_slice != self->cur_max_slice
+      && wf_encoder_set_max_slice_bytes (self->enc, max_slice) == WF_OK) {
+    /* applies from this frame on; the worst case grows with slicing */
+    self->cur_max_slice = max_slice;
+    self->bound = wf_encoder_frame_bound (self->enc);
+  }
 
   if (!gst_buffer_map (in, &imap, GST_MAP_READ))
     goto map_failed;

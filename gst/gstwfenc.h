@@ -21,6 +21,7 @@ struct _GstWfEnc
   WfProfile profile;
   WfRangeMode range;
   gfloat range_limit;
+  guint max_slice_size;
 
   /* pending force-key-unit request, under the object lock */
   gboolean fku_pending;
@@ -35,6 +36,7 @@ struct _GstWfEnc
   gsize bound;
   guint cur_levels;             /* levels the encoder was last given */
   guint cur_key_int;
+  guint cur_max_slice;          /* slice limit the encoder was last given */
   gboolean caps_pending;        /* levels changed: new caps before the I-frame */
   GstSegment segment;
 };

@@ -1,7 +1,8 @@
 /* The RTP payload format core (codec/rtppayload.c): header round trips,
- * piece geometry, empty-run entries, the config record, reassembly in any
- * order with duplicates, every truncated prefix, hostile headers and random
- * garbage. */
+ * piece geometry, empty-run entries, the config record (with the profile),
+ * reassembly in any order with duplicates, every truncated prefix, hostile
+ * headers and random garbage; sliced frames: SLICE packets in any order,
+ * duplicates, a lost packet concealed alone, hostile slice packets. */
 #include "wireframe.h"
 #include "wftest.h"
 
@@ -221,6 +222,21 @@ static void test_config(void)
   rec[0] = 2;
   CHECK(wf_rtp_config_parse(rec, n, &out, &back) == WF_ERR_VERSION);
   rec[0] = 1;
+  /* the profile travels: predictive is read back, an unknown one is a
+   * version the receiver does not know */
+  WfRtpConfig pred = cfg;
+  pred.profile = WF_PROFILE_PREDICTIVE;
+  CHECK_OK(wf_rtp_config_write(s, &pred, rec, n, &w));
+  CHECK(rec[1] == 1);
+  CHECK_OK(wf_rtp_config_parse(rec, n, &out, &back));
+  CHECK(out.profile == WF_PROFILE_PREDICTIVE);
+  wf_scene_free(back);
+  back = NULL;
+  rec[1] = 2;
+  CHECK(wf_rtp_config_parse(rec, n, &out, &back) == WF_ERR_VERSION && back == NULL);
+  pred.profile = (WfProfile)2;
+  CHECK(wf_rtp_config_write(s, &pred, rec, n, &w) == WF_ERR_BAD_ARG);
+  CHECK_OK(wf_rtp_config_write(s, &cfg, rec, n, &w));
   rec[11] = 0; rec[10] = 0; rec[9] = 0; rec[8] = 0; /* fps_n = 0 */
   CHECK(wf_rtp_config_parse(rec, n, &out, &back) == WF_ERR_CORRUPT);
   cfg.fps_d = 0;
@@ -398,6 +414,246 @@ static void test_garbage(void)
   wf_rtp_assembler_free(a);
 }
 
+/* ------------------------------------------------------------ slices */
+
+/* SLICE packets of one coded frame, grouped as a payloader does: whole
+ * consecutive slices while they fit max_data. */
+typedef struct SPkt {
+  WfRtpHeader h;
+  const uint8_t *data;
+  size_t size;
+} SPkt;
+
+static size_t slice_packets(const uint8_t *frame, size_t size, size_t max_data,
+                            uint8_t tag, SPkt *pkts, size_t max_pkts)
+{
+  WfSlice sl[512];
+  size_t n = 0, np = 0;
+  CHECK_OK(wf_frame_slices(frame, size, sl, 512, &n));
+  CHECK(n > 2 && sl[0].sliced);
+  for (size_t i = 0; i < n && np < max_pkts;) {
+    size_t j = i, bytes = 0;
+    uint32_t verts = 0;
+    while (j < n && bytes + sl[j].size <= max_data) {
+      bytes += sl[j].size;
+      verts += sl[j].num_vertices;
+      j++;
+    }
+    CHECK(j > i);
+    SPkt *p = &pkts[np++];
+    memset(&p->h, 0, sizeof(p->h));
+    p->h.type = WF_RTP_SLICE;
+    p->h.key = sl[i].type == WF_FRAME_I;
+    p->h.config_tag = tag;
+    p->h.number = (uint16_t)sl[i].frame_number;
+    p->h.index = (uint16_t)sl[i].index;
+    p->h.count = (uint16_t)sl[i].count;
+    p->h.first_vertex = sl[i].first_vertex;
+    p->h.num_vertices = verts;
+    p->data = frame + sl[i].offset;
+    p->size = bytes;
+    i = j;
+  }
+  return np;
+}
+
+static void test_slices(void)
+{
+  WfSynth *syn = wf_synth_new(WF_PATTERN_CLOTH, 3000, 5, 30.0, NULL);
+  CHECK(syn != NULL);
+  if (!syn)
+    return;
+  const WfScene *scene = wf_synth_scene(syn);
+  const size_t nf = 3u * scene->num_vertices;
+  WfEncoderParams par;
+  wf_encoder_params_default(&par);
+  par.range_mode = WF_RANGE_FIXED;
+  WfEncoder *enc = wf_encoder_new(scene, &par, NULL);
+  CHECK_OK(wf_encoder_set_max_slice_bytes(enc, 300));
+  size_t bound = wf_encoder_frame_bound(enc), fs[2];
+  uint8_t *frames[2] = {malloc(bound), malloc(bound)};
+  float *in = malloc(sizeof(float) * nf), *full = malloc(sizeof(float) * nf),
+        *part = malloc(sizeof(float) * nf), *prev = malloc(sizeof(float) * nf);
+  for (unsigned k = 0; k < 2; k++) {
+    wf_synth_frame(syn, k + 1, in);
+    CHECK_OK(wf_encoder_encode(enc, in, frames[k], bound, &fs[k], NULL));
+  }
+  SPkt pk[2][64];
+  size_t np[2];
+  for (unsigned k = 0; k < 2; k++) {
+    np[k] = slice_packets(frames[k], fs[k], 700, 0x5a, pk[k], 64);
+    CHECK(np[k] >= 4);
+  }
+  int st;
+  WfRtpSliceAssembler *a = wf_rtp_slices_new(1u << 20, &st);
+  CHECK(a && st == WF_OK);
+  WfRtpSliceFrame fr;
+  const uint8_t *d;
+  size_t dn = 0;
+
+  /* in order, one frame, then the next: bit-exact */
+  for (unsigned k = 0; k < 2; k++) {
+    for (size_t i = 0; i < np[k]; i++) {
+      int r = wf_rtp_slices_add(a, 1000 + k, &pk[k][i].h, pk[k][i].data,
+                                pk[k][i].size, &fr);
+      CHECK_MSG(r == (i + 1 == np[k] ? WF_RTP_COMPLETE : WF_RTP_INCOMPLETE),
+                "frame %u packet %zu: %d", k, i, r);
+    }
+    d = wf_rtp_slices_data(a, &dn);
+    CHECK(d && dn == fs[k] && memcmp(d, frames[k], dn) == 0);
+    CHECK(fr.received == fr.count && fr.vertices == scene->num_vertices &&
+          fr.unit_id == 1000 + k);
+    CHECK(!wf_rtp_slices_pending(a, NULL));
+    /* a late copy of the completed frame */
+    CHECK(wf_rtp_slices_add(a, 1000 + k, &pk[k][0].h, pk[k][0].data,
+                            pk[k][0].size, NULL) == WF_RTP_DUPLICATE);
+  }
+
+  /* any order with duplicates: still the coded frame */
+  for (unsigned round = 0; round < 20; round++) {
+    size_t order[64];
+    for (size_t i = 0; i < np[1]; i++)
+      order[i] = i;
+    for (size_t i = np[1] - 1; i > 0; i--) {
+      size_t j = rnd() % (i + 1), t = order[i];
+      order[i] = order[j];
+      order[j] = t;
+    }
+    int complete = 0;
+    for (size_t i = 0; i < np[1]; i++) {
+      const SPkt *p = &pk[1][order[i]];
+      int r = wf_rtp_slices_add(a, 2000 + round, &p->h, p->data, p->size, NULL);
+      CHECK(r == WF_RTP_INCOMPLETE || r == WF_RTP_COMPLETE);
+      complete += r == WF_RTP_COMPLETE;
+      if (r == WF_RTP_INCOMPLETE && (rnd() & 1))
+        CHECK(wf_rtp_slices_add(a, 2000 + round, &p->h, p->data, p->size, NULL) ==
+              WF_RTP_DUPLICATE);
+    }
+    CHECK(complete == 1);
+    d = wf_rtp_slices_data(a, &dn);
+    CHECK_MSG(d && dn == fs[1] && memcmp(d, frames[1], dn) == 0, "round %u", round);
+  }
+
+  /* one packet lost: the others, in index order, decode; the lost range
+   * is concealed and every other vertex equals the full decode */
+  WfDecoder *dref = wf_decoder_new(scene, NULL), *dpart = wf_decoder_new(scene, NULL);
+  CHECK_OK(wf_decoder_decode(dref, frames[0], fs[0], prev, NULL));
+  CHECK_OK(wf_decoder_decode(dref, frames[1], fs[1], full, NULL));
+  for (size_t lost = 0; lost < np[1]; lost++) {
+    wf_decoder_reset(dpart);
+    CHECK_OK(wf_decoder_decode(dpart, frames[0], fs[0], part, NULL));
+    for (size_t i = np[1]; i-- > 0;) /* backwards: not in order */
+      if (i != lost)
+        CHECK(wf_rtp_slices_add(a, 3000 + lost, &pk[1][i].h, pk[1][i].data,
+                                pk[1][i].size, NULL) == WF_RTP_INCOMPLETE);
+    CHECK(wf_rtp_slices_pending(a, &fr) == 1);
+    CHECK(wf_rtp_slices_finish(a, &fr) == 1);
+    CHECK(wf_rtp_slices_finish(a, NULL) == 0);
+    CHECK(fr.vertices == scene->num_vertices - pk[1][lost].h.num_vertices);
+    d = wf_rtp_slices_data(a, &dn);
+    CHECK(d && dn == fs[1] - pk[1][lost].size);
+    WfFrameInfo info;
+    CHECK_OK(wf_decoder_decode(dpart, d, dn, part, &info));
+    CHECK(info.vertices_concealed == pk[1][lost].h.num_vertices);
+    const uint32_t lo = pk[1][lost].h.first_vertex, hi = lo + pk[1][lost].h.num_vertices;
+    size_t wrong = 0;
+    for (uint32_t v = 0; v < scene->num_vertices; v++)
+      for (unsigned c = 0; c < 3; c++) {
+        float want = v >= lo && v < hi ? prev[3 * v + c] : full[3 * v + c];
+        wrong += part[3 * v + c] != want;
+      }
+    CHECK_MSG(wrong == 0, "lost packet %zu: %zu samples differ", lost, wrong);
+  }
+
+  /* hostile packets: each rejected with nothing changed */
+  uint8_t buf[4096];
+  const SPkt *p0 = &pk[1][1];
+  CHECK(wf_rtp_slices_add(a, 4000, &p0->h, p0->data, p0->size, NULL) == WF_RTP_INCOMPLETE);
+  WfRtpHeader bad;
+  const struct { int field; int want; } cases[] = {
+    {0, WF_ERR_CORRUPT}, {1, WF_ERR_CORRUPT}, {2, WF_ERR_CORRUPT}, {3, WF_ERR_CORRUPT},
+    {4, WF_ERR_CORRUPT}, {5, WF_ERR_CORRUPT}, {6, WF_ERR_CORRUPT}};
+  const SPkt *p2 = &pk[1][2];
+  for (unsigned c = 0; c < sizeof(cases) / sizeof(cases[0]); c++) {
+    bad = p2->h;
+    switch (cases[c].field) {
+    case 0: bad.index++; break;
+    case 1: bad.first_vertex++; break;
+    case 2: bad.num_vertices--; break;
+    case 3: bad.key ^= 1u; break;
+    case 4: bad.number++; break;
+    case 5: bad.count++; break;
+    case 6: bad.config_tag ^= 1u; break;
+    }
+    CHECK_MSG(wf_rtp_slices_add(a, 4000, &bad, p2->data, p2->size, NULL) == cases[c].want,
+              "case %u", c);
+  }
+  /* truncated and extended data */
+  for (size_t k = 0; k < p2->size; k++)
+    CHECK_MSG(wf_rtp_slices_add(a, 4000, &p2->h, p2->data, k, NULL) < 0, "prefix %zu", k);
+  memcpy(buf, p2->data, p2->size);
+  buf[p2->size] = 0;
+  CHECK(wf_rtp_slices_add(a, 4000, &p2->h, buf, p2->size + 1, NULL) == WF_ERR_CORRUPT);
+  /* a packet overlapping a stored one (the stored packet's slices plus the
+   * next) and one of another frame while this one is in progress */
+  bad = p0->h;
+  bad.num_vertices += p2->h.num_vertices;
+  memcpy(buf, p0->data, p0->size);
+  memcpy(buf + p0->size, p2->data, p2->size);
+  CHECK(wf_rtp_slices_add(a, 4000, &bad, buf, p0->size + p2->size, NULL) == WF_ERR_CORRUPT);
+  CHECK(wf_rtp_slices_add(a, 4001, &p2->h, p2->data, p2->size, NULL) == WF_ERR_BAD_ARG);
+  /* none of them changed the frame: only p0's slices are in */
+  CHECK(wf_rtp_slices_pending(a, &fr) == 1 &&
+        fr.received == (uint32_t)(p2->h.index - p0->h.index) &&
+        fr.vertices == p0->h.num_vertices);
+  /* an unsliced frame is not a SLICE packet */
+  {
+    WfRtpHeader u = p2->h;
+    u.index = 0; u.count = 1; u.first_vertex = 0; u.num_vertices = 1;
+    const uint8_t empty[6] = {0x12, 0, 0, 0, 0, 0};
+    CHECK(wf_rtp_slices_add(a, 4000, &u, empty, 6, NULL) < 0);
+  }
+  CHECK(wf_rtp_slices_add(a, 4000, &p2->h, p2->data, p2->size, NULL) == WF_RTP_INCOMPLETE);
+  CHECK(wf_rtp_slices_finish(a, &fr) == 1 && fr.received > 0);
+  d = wf_rtp_slices_data(a, &dn);
+  CHECK(d && dn == p0->size + p2->size);
+  /* max_size bounds a frame's slices */
+  WfRtpSliceAssembler *small = wf_rtp_slices_new((uint32_t)p0->size, NULL);
+  CHECK(wf_rtp_slices_add(small, 1, &p0->h, p0->data, p0->size, NULL) == WF_RTP_INCOMPLETE);
+  CHECK(wf_rtp_slices_add(small, 1, &p2->h, p2->data, p2->size, NULL) == WF_ERR_BUFFER_TOO_SMALL);
+  wf_rtp_slices_reset(small);
+  CHECK(!wf_rtp_slices_pending(small, NULL) && !wf_rtp_slices_data(small, NULL));
+  wf_rtp_slices_free(small);
+  CHECK(wf_rtp_slices_new(0, &st) == NULL && st == WF_ERR_BAD_ARG);
+  wf_rtp_slices_free(NULL);
+
+  /* bit flips in the slices under a valid header: errors, never a crash */
+  for (unsigned it = 0; it < 3000; it++) {
+    const SPkt *p = &pk[1][rnd() % np[1]];
+    size_t n = p->size;
+    memcpy(buf, p->data, n);
+    for (unsigned f = 0; f < 1 + it % 5; f++)
+      buf[rnd() % n] ^= (uint8_t)(1u << (rnd() % 8));
+    int r = wf_rtp_slices_add(a, 5000 + it / 7, &p->h, buf, n, NULL);
+    if (r == WF_ERR_BAD_ARG) {
+      wf_rtp_slices_finish(a, NULL);
+      r = wf_rtp_slices_add(a, 5000 + it / 7, &p->h, buf, n, NULL);
+    }
+    CHECK(r != WF_ERR_BAD_ARG && r != WF_ERR_NOMEM);
+  }
+  wf_rtp_slices_free(a);
+  wf_decoder_free(dref);
+  wf_decoder_free(dpart);
+  wf_encoder_free(enc);
+  free(frames[0]);
+  free(frames[1]);
+  free(in);
+  free(full);
+  free(part);
+  free(prev);
+  wf_synth_free(syn);
+}
+
 int main(void)
 {
   test_headers();
@@ -406,5 +662,6 @@ int main(void)
   test_config();
   test_assembler();
   test_garbage();
+  test_slices();
   return WFTEST_RESULT();
 }

@@ -854,6 +854,19 @@ gst_rtp_wf_depay_packet_lost (GstRTPBaseDepayload * depay, GstEvent * event)
   gst_structure_get_clock_time (s, "duration", &duration);
   GST_DEBUG_OBJECT (self, "packet lost at %" GST_TIME_FORMAT,
       GST_TIME_ARGS (ts));
+  /* rtpjitterbuffer reports losses in sequence order: a lost packet of a
+   * later frame (its time an estimate: more than half a frame later) ends
+   * the frame in progress, as an arriving packet would */
+  if (GST_CLOCK_TIME_IS_VALID (self->unit_pts) && ts > self->unit_pts +
+      (GST_CLOCK_TIME_IS_VALID (self->frame_duration) ?
+          self->frame_duration / 2 : 0)) {
+    WfRtpUnit unit;
+
+    if (wf_rtp_slices_pending (self->slice_asm, NULL))
+      gst_rtp_wf_depay_slices_end (self);
+    if (wf_rtp_assembler_drop (self->frame_asm, &unit))
+      gst_rtp_wf_depay_unit_lost (self, &unit);
+  }
   if (!self->record || self->wait_key)
     return TRUE;                /* nothing to conceal yet */
   /* decided when the next frame shows whether the lost packet's frame

@@ -1,7 +1,8 @@
 # Fuzz target for the core's untrusted-input readers (models, frames) and an
 # encoder round trip. `meson test` replays the committed corpus through a
-# plain main; with clang (and option fuzz not disabled) the libFuzzer binary
-# is built too:  ./tests/fuzz/fuzz_decode -max_total_time=600 CORPUS_DIR
+# plain main; with clang (and option fuzz not disabled) the libFuzzer binaries
+# are built too:  ./tests/fuzz/fuzz_decode -max_total_time=600 CORPUS_DIR
+# (and fuzz_rtp with corpus-rtp)
 # fuzz_gen_corpus regenerates the seed corpus (not built by default).
 fuzz_dir = meson.current_source_dir()
 
@@ -13,6 +14,15 @@ test('fuzz_replay', fuzz_replay, args : [fuzz_dir / 'corpus'],
 executable('fuzz_gen_corpus', 'gen_corpus.c', dependencies : wfcore_dep,
   build_by_default : false)
 
+# Second target: the RTP payload format core (headers, empty runs, fragment,
+# config and slice reassembly), seeds in corpus-rtp (fuzz_gen_rtp_corpus).
+fuzz_rtp_replay = executable('fuzz_rtp_replay', 'fuzz_rtp.c', 'replay.c',
+  dependencies : wfcore_dep)
+test('fuzz_rtp_replay', fuzz_rtp_replay, args : [fuzz_dir / 'corpus-rtp'],
+  env : test_env, suite : 'core', timeout : 120)
+executable('fuzz_gen_rtp_corpus', 'gen_rtp_corpus.c', dependencies : wfcore_dep,
+  build_by_default : false)
+
 fuzz_opt = get_option('fuzz')
 if fuzz_opt.enabled() and cc.get_id() != 'clang'
   error('option fuzz=enabled needs clang as the C compiler (CC=clang)')
@@ -22,6 +32,11 @@ if cc.get_id() == 'clang' and not fuzz_opt.disabled()
   # instrumentation and ASan/UBSan see it.
   fuzz_flags = ['-fsanitize=fuzzer,address,undefined', '-fno-sanitize-recover=undefined']
   executable('fuzz_decode', 'fuzz_decode.c', wfcore_sources,
+    include_directories : wfcore_inc,
+    dependencies : libm,
+    c_args : fuzz_flags,
+    link_args : fuzz_flags)
+  executable('fuzz_rtp', 'fuzz_rtp.c', wfcore_sources,
     include_directories : wfcore_inc,
     dependencies : libm,
     c_args : fuzz_flags,

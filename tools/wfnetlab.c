@@ -39,6 +39,16 @@
 #define AUDIO_PT 97
 #define RTX_PT 99
 #define FEC_PT 122
+/* fixed SSRCs of the mesh stream and its retransmissions (the ssrc-map of
+ * rtprtxsend and rtprtxreceive) */
+#define MESH_SSRC 1111
+#define RTX_SSRC 1112
+/* how long the sender keeps packets for retransmission (the rtx-time
+ * fmtp), ms */
+#define RTX_TIME 1000
+/* receiver RTCP bandwidth with RTX: with ~100-byte reports, two members,
+ * about one regular report every 40 ms (setup_rtx_receiver_session) */
+#define RTX_RTCP_BW 40000
 #define AUDIO_RATE 48000
 /* audiotestsrc puts tick n at sample n * interval - samplesperbuffer, one
  * buffer early; timestamp-offset of one buffer puts the ticks on the 0.3 s
@@ -78,6 +88,11 @@ typedef struct
 
   /* pipelines */
   GstElement *tx, *rx, *fecdec;
+  GstElement *rtxsend, *rtxrecv, *jbuf;   /* RTX elements, mesh jitterbuffer */
+  /* their counters, read before the receiver stops (a state change to NULL
+   * resets some) */
+  guint64 jb_lost, jb_rtx, jb_rtx_ok;
+  guint rtx_requests, rtx_packets, rtx_assoc;
   gboolean failed;
   gchar *error;
   GstClockTime t0_mesh, t0_audio; /* sender PTS of frame 0 and sample 0 */
@@ -134,7 +149,7 @@ static gdouble opt_drop_at = 0, opt_drop_ms = 0;
 static gint opt_delay = 0, opt_jitter = 0;
 static gint64 opt_min_decoded = -1, opt_max_decoded = -1;
 static gdouble opt_max_recovery = -1, opt_min_psnr = -1, opt_max_sync = -1;
-static gboolean opt_csv = FALSE, opt_expect_fec = FALSE;
+static gboolean opt_csv = FALSE, opt_expect_fec = FALSE, opt_expect_rtx = FALSE;
 static gint opt_parallel = 8;
 static gchar *opt_losses = NULL;
 
@@ -516,7 +531,8 @@ pt_caps (guint pt)
     case RTX_PT:
       return gst_caps_new_simple ("application/x-rtp", "media", G_TYPE_STRING,
           "application", "clock-rate", G_TYPE_INT, 90000, "encoding-name",
-          G_TYPE_STRING, "RTX", "apt", G_TYPE_INT, MESH_PT, NULL);
+          G_TYPE_STRING, "RTX", "apt", G_TYPE_INT, MESH_PT, "rtx-time",
+          G_TYPE_INT, RTX_TIME, NULL);
     case FEC_PT:
       return gst_caps_new_simple ("application/x-rtp", "media", G_TYPE_STRING,
           "application", "clock-rate", G_TYPE_INT, 90000, "encoding-name",
@@ -547,7 +563,7 @@ on_request_pt_map (GstElement * rtpbin, guint session, guint pt, gpointer data)
 }
 
 static GstElement *
-rtx_bin (const gchar * factory)
+rtx_bin (const gchar * factory, GstElement ** keep)
 {
   GstElement *bin = gst_bin_new (NULL);
   GstElement *rtx = gst_element_factory_make (factory, NULL);
@@ -562,7 +578,19 @@ rtx_bin (const gchar * factory)
       G_TYPE_UINT, (guint) RTX_PT, NULL);
   g_object_set (rtx, "payload-type-map", map, NULL);
   gst_structure_free (map);
+  /* SSRC-multiplexed RTX (RFC 4588): both ends know the pairing, so the
+   * receiver does not have to guess it from the first retransmission */
+  map = gst_structure_new ("application/x-rtp-ssrc-map",
+      G_STRINGIFY (MESH_SSRC), G_TYPE_UINT, (guint) RTX_SSRC, NULL);
+  g_object_set (rtx, "ssrc-map", map, NULL);
+  gst_structure_free (map);
+  if (g_object_class_find_property (G_OBJECT_GET_CLASS (rtx),
+          "max-size-time"))
+    g_object_set (rtx, "max-size-time", (guint) RTX_TIME, "max-size-packets",
+        0u, NULL);
   gst_bin_add (GST_BIN (bin), rtx);
+  if (!*keep)
+    *keep = gst_object_ref (rtx);
   pad = gst_element_get_static_pad (rtx, "src");
   gst_element_add_pad (bin, gst_ghost_pad_new ("src_0", pad));
   gst_object_unref (pad);
@@ -575,13 +603,17 @@ rtx_bin (const gchar * factory)
 static GstElement *
 on_aux_sender (GstElement * rtpbin, guint session, gpointer data)
 {
-  return session == 0 ? rtx_bin ("rtprtxsend") : NULL;
+  Session *s = data;
+
+  return session == 0 ? rtx_bin ("rtprtxsend", &s->rtxsend) : NULL;
 }
 
 static GstElement *
 on_aux_receiver (GstElement * rtpbin, guint session, gpointer data)
 {
-  return session == 0 ? rtx_bin ("rtprtxreceive") : NULL;
+  Session *s = data;
+
+  return session == 0 ? rtx_bin ("rtprtxreceive", &s->rtxrecv) : NULL;
 }
 
 /* rtpbin puts the FEC decoder after the jitterbuffer; it rebuilds lost
@@ -615,6 +647,17 @@ on_fec_decoder (GstElement * rtpbin, guint session, gpointer data)
   if (!s->fecdec)
     s->fecdec = gst_object_ref (dec);
   return dec;
+}
+
+/* The mesh session's jitterbuffer, for its lost/retransmission counters. */
+static void
+on_new_jitterbuffer (GstElement * rtpbin, GstElement * jbuf, guint session,
+    guint ssrc, gpointer data)
+{
+  Session *s = data;
+
+  if (session == 0 && !s->jbuf)
+    s->jbuf = gst_object_ref (jbuf);
 }
 
 static GstCaps *
@@ -712,16 +755,20 @@ sender_desc (const Session * s)
         "\\\\ percentage\\\\=%u\\\\ pt\\\\=%u\\\";\" ", s->fec, FEC_PT);
   g_string_append_printf (d,
       "wftestsrc name=msrc seed=1 ! wfenc key-int-max=%u ! "
-      "%s name=pay pt=%u%s ", s->key_int, s->pay, MESH_PT,
+      "%s name=pay pt=%u ssrc=%u%s ! clocksync name=mpace ", s->key_int,
+      s->pay, MESH_PT, MESH_SSRC,
       /* the model before every I-frame: a receiver that lost the first one
        * starts at the next I-frame, PLI or not */
       strcmp (s->pay, "rtpwfpay") ? "" : " config-interval=-1");
   if (s->key_tx)
     g_string_append_printf (d, "srtpenc name=enc key=%s ", s->key_tx);
-  /* pay ! rb.send_rtp_sink_0 and rb.send_rtp_src_0 ! mout are linked after
-   * the rtpbin signals are connected: the pad request makes the RTX bin */
+  /* mpace ! rb.send_rtp_sink_0 and rb.send_rtp_src_0 ! mout are linked
+   * after the rtpbin signals are connected: the pad request makes the RTX
+   * bin. The mesh is paced on the clock before rtpbin, not by a syncing
+   * udpsink: a udpsink waiting for the next media packet's time would hold
+   * back the retransmissions that rtprtxsend pushes in between */
   g_string_append_printf (d, "identity name=mout ! %s udpsink host=127.0.0.1 "
-      "port=%u ", s->key_tx ? "enc.rtp_sink_0 enc.rtp_src_0 !" : "", s->port);
+      "port=%u sync=false ", s->key_tx ? "enc.rtp_sink_0 enc.rtp_src_0 !" : "", s->port);
   g_string_append_printf (d, "rb.send_rtcp_src_0 ! %s udpsink host=127.0.0.1 "
       "port=%u sync=false async=false ",
       s->key_tx ? "enc.rtcp_sink_0 enc.rtcp_src_0 !" : "", s->port + 1);
@@ -843,6 +890,33 @@ set_rtcp_interval (GstElement * pipeline, guint sessions, guint64 ms)
     gst_object_unref (rb);
 }
 
+/* The receiver's mesh session when it asks for retransmissions. AVPF lets
+ * it send one early RTCP packet (NACKs) per regular interval; any further
+ * NACK waits for the next regular packet. That interval follows the RTCP
+ * bandwidth, which rtpsession derives from at least 64 kbit/s of session
+ * bandwidth (5%: some 0.5 s for two members), far longer than the
+ * jitterbuffer latency: so the RTCP bandwidth is set absolutely
+ * (rtcp-fraction above 1; rtpsession's interval arithmetic counts it in
+ * bits per second). The retransmission stream has its own SSRC, which
+ * rtpsession would hold on probation until a second packet of it arrives:
+ * packets from new SSRCs are taken at once. */
+static void
+setup_rtx_receiver_session (GstElement * pipeline)
+{
+  GstElement *rb = gst_bin_get_by_name (GST_BIN (pipeline), "rb");
+  GObject *sess = NULL;
+
+  if (rb)
+    g_signal_emit_by_name (rb, "get-internal-session", 0, &sess);
+  if (sess) {
+    g_object_set (sess, "rtcp-fraction", (gdouble) RTX_RTCP_BW, "probation",
+        0u, NULL);
+    g_object_unref (sess);
+  }
+  if (rb)
+    gst_object_unref (rb);
+}
+
 /* Links an element of the pipeline to a request pad of its rtpbin. */
 static gboolean
 link_rtpbin (GstElement * pipeline, const gchar * name, const gchar * pad,
@@ -940,6 +1014,8 @@ session_build (Session * s, gchar ** err)
     g_signal_connect (rb, "request-aux-receiver",
         G_CALLBACK (on_aux_receiver), s);
   g_signal_connect (rb, "pad-added", G_CALLBACK (on_rx_pad), s);
+  g_signal_connect (rb, "new-jitterbuffer", G_CALLBACK (on_new_jitterbuffer),
+      s);
   if (s->fec)
     g_signal_connect (rb, "request-fec-decoder", G_CALLBACK (on_fec_decoder),
         s);
@@ -950,7 +1026,7 @@ session_build (Session * s, gchar ** err)
         (gpointer) s->key_rx);
     gst_object_unref (dec);
   }
-  if (!link_rtpbin (s->tx, "pay", "src", "send_rtp_sink_0")
+  if (!link_rtpbin (s->tx, "mpace", "src", "send_rtp_sink_0")
       || !link_rtpbin (s->tx, "mout", "sink", "send_rtp_src_0")
       || !link_rtpbin (s->rx, "min", "src", "recv_rtp_sink_0")) {
     *err = g_strdup ("could not link the mesh session to rtpbin");
@@ -960,6 +1036,8 @@ session_build (Session * s, gchar ** err)
   /* AVPF feedback (NACK, PLI) waits for the receiver's next RTCP slot:
    * keep those short enough for retransmissions to beat the latency */
   set_rtcp_interval (s->rx, s->audio ? 2 : 1, s->rtx ? 50 : 500);
+  if (s->rtx)
+    setup_rtx_receiver_session (s->rx);
 
   add_probe (s->tx, "msrc", "src", GST_PAD_PROBE_TYPE_BUFFER,
       on_sender_first, &s->t0_mesh);
@@ -998,6 +1076,9 @@ session_free (Session * s)
   }
   if (s->fecdec)
     gst_object_unref (s->fecdec);
+  g_clear_object (&s->rtxsend);
+  g_clear_object (&s->rtxrecv);
+  g_clear_object (&s->jbuf);
   wf_metrics_free (s->metrics);
   wf_synth_free (s->synth);
   g_free (s->orig);
@@ -1010,6 +1091,26 @@ session_free (Session * s)
 }
 
 /* ---------------------------------------------------------- running */
+
+static void
+session_collect (Session * s)
+{
+  if (s->jbuf) {
+    GstStructure *st = NULL;
+
+    g_object_get (s->jbuf, "stats", &st, NULL);
+    if (st) {
+      gst_structure_get_uint64 (st, "num-lost", &s->jb_lost);
+      gst_structure_get_uint64 (st, "rtx-count", &s->jb_rtx);
+      gst_structure_get_uint64 (st, "rtx-success-count", &s->jb_rtx_ok);
+      gst_structure_free (st);
+    }
+  }
+  if (s->rtxrecv)
+    g_object_get (s->rtxrecv, "num-rtx-requests", &s->rtx_requests,
+        "num-rtx-packets", &s->rtx_packets, "num-rtx-assoc-packets",
+        &s->rtx_assoc, NULL);
+}
 
 typedef struct
 {
@@ -1093,8 +1194,10 @@ run_sessions (Session ** sessions, guint n)
   g_timeout_add ((guint) (seconds * 1000), on_stop_senders, &r);
   g_timeout_add ((guint) (seconds * 1000) + latency + 600, on_quit, &r);
   g_main_loop_run (r.loop);
-  for (guint i = 0; i < n; i++)
+  for (guint i = 0; i < n; i++) {
+    session_collect (sessions[i]);
     gst_element_set_state (sessions[i]->rx, GST_STATE_NULL);
+  }
   for (GList * l = watches; l; l = l->next)
     g_source_remove (GPOINTER_TO_UINT (l->data));
   g_list_free (watches);
@@ -1277,6 +1380,10 @@ static GOptionEntry run_entries[] = {
       "Fail unless every loss recovered within MS", "MS"},
   {"expect-min-psnr", 0, 0, G_OPTION_ARG_DOUBLE, &opt_min_psnr,
       "Fail unless the mean PSNR is at least DB", "DB"},
+  {"expect-rtx-recovery", 0, 0, G_OPTION_ARG_NONE, &opt_expect_rtx,
+      "With --rtx: also run the same session without RTX (same loss seed) "
+        "and fail unless packets were retransmitted in time and the PSNR "
+        "is higher than without", NULL},
   {"expect-fec-recovery", 0, 0, G_OPTION_ARG_NONE, &opt_expect_fec,
       "Fail unless the FEC decoder rebuilt at least one packet", NULL},
   {"expect-max-sync", 0, 0, G_OPTION_ARG_DOUBLE, &opt_max_sync,
@@ -1310,12 +1417,14 @@ session_defaults (Session * s)
 static int
 cmd_run (void)
 {
-  Session s;
+  Session s, twin;
   gchar *err = NULL;
   int rc = 0;
-  gdouble psnr;
+  gdouble psnr, twin_psnr = NAN;
+  gboolean with_twin = opt_expect_rtx;
 
   session_defaults (&s);
+  session_defaults (&twin);
   s.port = opt_port > 0 ? (guint) opt_port : pick_ports ();
   s.key_int = (guint) opt_key_int;
   s.pli = opt_pli;
@@ -1335,17 +1444,37 @@ cmd_run (void)
         "digits\n");
     return 2;
   }
-  if (!session_build (&s, &err)) {
-    g_printerr ("wfnetlab: %s\n", err);
-    g_free (err);
-    session_free (&s);
+  if (with_twin && !s.rtx) {
+    g_printerr ("wfnetlab: --expect-rtx-recovery needs --rtx\n");
     return 2;
   }
-  run_sessions ((Session *[]) { &s }, 1);
-  if (s.failed) {
-    g_printerr ("wfnetlab: %s\n", s.error);
+  if (with_twin) {
+    /* the same session without RTX, at the same time, same loss seed */
+    twin = s;
+    twin.rtx = FALSE;
+    twin.port = pick_ports ();
+  }
+  if (!session_build (&s, &err) || (with_twin && (!twin.port
+              || !session_build (&twin, &err)))) {
+    g_printerr ("wfnetlab: %s\n", err ? err : "no free ports");
+    g_free (err);
     session_free (&s);
+    session_free (&twin);
+    return 2;
+  }
+  run_sessions ((Session *[]) { &s, &twin }, with_twin ? 2 : 1);
+  if (s.failed || twin.failed) {
+    g_printerr ("wfnetlab: %s\n", s.failed ? s.error : twin.error);
+    session_free (&s);
+    session_free (&twin);
     return 1;
+  }
+  if (with_twin) {
+    twin_psnr = session_psnr (&twin);
+    g_print ("without rtx: decoded %" G_GUINT64_FORMAT " concealed %"
+        G_GUINT64_FORMAT " mean-psnr %.2f dB, jitterbuffer lost %"
+        G_GUINT64_FORMAT " packets\n", twin.decoded, twin.concealed,
+        twin_psnr, twin.jb_lost);
   }
   psnr = session_psnr (&s);
   g_print ("frames: received %" G_GUINT64_FORMAT " decoded %" G_GUINT64_FORMAT
@@ -1370,6 +1499,19 @@ cmd_run (void)
     g_print ("fec: no FEC decoder was made\n");
     rc = opt_expect_fec ? 1 : rc;
   }
+  if (with_twin && (s.jb_rtx_ok == 0 || s.rtx_assoc == 0
+          || !(psnr > twin_psnr))) {
+    g_print ("FAIL: no packet retransmitted in time, or the PSNR is not "
+        "higher than without RTX\n");
+    rc = 1;
+  }
+  if (s.jbuf)
+    g_print ("jitterbuffer: lost %" G_GUINT64_FORMAT " packets, "
+        "retransmission requests %" G_GUINT64_FORMAT ", retransmitted in time %"
+        G_GUINT64_FORMAT "\n", s.jb_lost, s.jb_rtx, s.jb_rtx_ok);
+  if (s.rtxrecv)
+    g_print ("rtx: requests %u, RTX packets received %u, associated %u\n",
+        s.rtx_requests, s.rtx_packets, s.rtx_assoc);
   if (s.drop_ms > 0)
     g_print ("burst-dropped-packets: %" G_GUINT64_FORMAT "\n", s.dropped);
   g_print ("recoveries:");
@@ -1428,6 +1570,7 @@ cmd_run (void)
     }
   }
   session_free (&s);
+  session_free (&twin);
   return rc;
 }
 

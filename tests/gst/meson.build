@@ -112,7 +112,10 @@ if is_variable('wfnetlab')
                   '--expect-min-psnr', '40'],
     'net_srtp_wrong_key' : ['run', '--seconds', '3', '--srtp-key', net_key, '--srtp-rx-key',
                             'ff' + net_key.substring(2), '--expect-max-decoded', '0'],
-    'net_rtx' : ['run', '--seconds', '3', '--loss', '5', '--rtx', '--expect-min-decoded', '45'],
+    # 10% loss with and without RTX at once (same seed): packets come back in
+    # time and the PSNR is higher with RTX
+    'net_rtx' : ['run', '--seconds', '4', '--loss', '10', '--rtx', '--key-int', '30',
+                 '--latency', '300', '--expect-rtx-recovery', '--expect-min-decoded', '60'],
     'net_loss_table' : ['table', '--seconds', '3', '--losses', '10', '--parallel', '6',
                         '--csv', '--expect-min-decoded', '30'],
   }

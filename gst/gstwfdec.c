@@ -537,7 +537,10 @@ gst_wf_dec_chain (GstPad * pad, GstObject * parent, GstBuffer * in)
   if (st == WF_OK) {
     self->last_number = (gint) info.frame_number;
     self->warned = FALSE;
-    if (info.type == WF_FRAME_I)
+    /* a partial frame (slices lost) drifts like a concealed one */
+    if (info.vertices_concealed > 0)
+      self->need_key = TRUE;
+    else if (info.type == WF_FRAME_I)
       self->need_key = FALSE;
     GST_OBJECT_LOCK (self);
     self->decoded++;

@@ -92,22 +92,28 @@ void wf_scene_reference_frame(const WfScene *scene, float *frame);
 /* Axis-aligned bounding box of the reference positions. */
 void wf_scene_bounds(const WfScene *scene, float min[3], float max[3]);
 
-/* The model: a versioned, compact binary serialisation of a scene, small
- * enough to travel in caps and in RTP config packets (format: FORMAT.md).
- * wf_scene_serialized_size() is its exact size; wf_scene_serialize() writes it
- * and returns WF_ERR_BUFFER_TOO_SMALL when capacity is short. */
+/* The model: a versioned, compact, lossless binary serialisation of a
+ * scene (WFM version 2: positions bit-exact, connectivity exact, range
+ * coded; FORMAT.md "Model"), small enough to travel in caps and in RTP
+ * config packets. wf_scene_serialized_size() is its exact size (0 only when
+ * out of memory: the coder allocates temporary tables, O(vertices + face
+ * indices)); wf_scene_serialize() writes it and returns
+ * WF_ERR_BUFFER_TOO_SMALL when capacity is short, WF_ERR_NOMEM. */
 size_t wf_scene_serialized_size(const WfScene *scene);
 int wf_scene_serialize(const WfScene *scene, uint8_t *out, size_t capacity,
                        size_t *written);
 
-/* Parses a model. Every count and index is validated against the limits
- * above and the input length; trailing bytes are an error. On success *out
- * owns a new scene; on failure *out is NULL and nothing leaks. Returns
- * WF_ERR_CORRUPT, WF_ERR_VERSION or WF_ERR_NOMEM. */
+/* Parses a model, version 2 or the older version 1. Every count and index
+ * is validated against the limits above and the input length (no
+ * allocation beyond a fixed multiple of it); trailing bytes are an error.
+ * On success *out owns a new scene; on failure *out is NULL and nothing
+ * leaks. Returns WF_ERR_CORRUPT, WF_ERR_VERSION or WF_ERR_NOMEM. */
 int wf_scene_parse(const uint8_t *data, size_t size, WfScene **out);
 
-/* CRC-32 (IEEE) of the serialised model. Every coded frame carries its low
- * 16 bits so that a decoder can tell a frame of another model. */
+/* CRC-32 (IEEE) of the serialised model (what wf_scene_serialize writes,
+ * whatever version the scene was parsed from); 0 when out of memory. Every
+ * coded frame carries its low 16 bits so that a decoder can tell a frame of
+ * another model. */
 uint32_t wf_scene_checksum(const WfScene *scene);
 
 /* CRC-32 (IEEE 802.3, reflected, as zlib's crc32) of a byte range. */

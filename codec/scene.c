@@ -1041,8 +1041,15 @@ static int parse_v2(Reader *r, WfScene *scene, uint32_t num_nodes)
   memset(&d, 0, sizeof(d));
   if (c)
     wf_rc_dec_init(&d, r->p, r->left, c->log2);
-  for (uint32_t i = 0; i < num_nodes && rc == WF_OK; i++)
-    rc = decode_node_body(c, &d, &hdr[i], scene);
+  for (uint32_t i = 0; i < num_nodes && rc == WF_OK; i++) {
+    if (c) {
+      rc = decode_node_body(c, &d, &hdr[i], scene);
+    } else { /* no vertex in the scene, so no face either: no body */
+      rc = wf_scene_add_node(scene, hdr[i].name, 0, NULL, 0, NULL, NULL);
+      if (rc == WF_ERR_BAD_ARG)
+        rc = WF_ERR_CORRUPT;
+    }
+  }
   /* The body ends exactly at the end of the input, on the encoder's
    * termination (code 0): any other bytes decoding to the same values are
    * not this model's one serialisation. */

@@ -4,8 +4,10 @@
  *
  * Decodes application/x-wireframe-coded frames into raw animation frames.
  *
- * The output timeline is regular: one raw frame per frame interval. A jump
- * of k frame intervals in the input timestamps means k-1 frames were lost;
+ * The output timeline has one raw frame per frame interval. Decoded frames
+ * keep their input timestamps; frames concealed for lost ones are placed on
+ * the frame grid after the last decoded frame. A jump of k frame intervals
+ * in the input timestamps means k-1 frames were lost;
  * a GAP event covers the frames of its interval; a frame that does not
  * decode (corrupt, or a P-frame without the I-frame it depends on) is
  * counted, warned about and stands for a lost one. Each lost frame is
@@ -415,12 +417,17 @@ gst_wf_dec_gap (GstWfDec * self, GstEvent * event)
     return TRUE;
   if (!GST_CLOCK_TIME_IS_VALID (self->base_pts))
     self->base_pts = ts;
-  if (ts < self->base_pts)
-    return TRUE;
-  if (GST_CLOCK_TIME_IS_VALID (dur) && dur > 0)
+  /* a gap that starts before the last decoded frame (its timestamp jittered
+   * later than the gap's) still covers the frames after it */
+  if (GST_CLOCK_TIME_IS_VALID (dur) && dur > 0) {
+    if (ts + dur <= self->base_pts)
+      return TRUE;
     upto = gst_wf_dec_frame_index (self, ts + dur);
-  else
+  } else {
+    if (ts < self->base_pts)
+      return TRUE;
     upto = gst_wf_dec_frame_index (self, ts) + 1;
+  }
   ret = gst_wf_dec_fill_to (self, upto);
   if (ret == GST_FLOW_CUSTOM_SUCCESS) {
     /* a gap too long to fill: continue after it */
@@ -576,6 +583,22 @@ gst_wf_dec_chain (GstPad * pad, GstObject * parent, GstBuffer * in)
     self->need_key = TRUE;
   }
   gst_buffer_unmap (out, &omap);
+  if (GST_CLOCK_TIME_IS_VALID (pts)) {
+    /* the frame keeps its own timestamp (snapping it to a grid fixed long
+     * ago would move it by up to half a frame against the audio): the grid
+     * is moved to pass through it and only places the frames concealed
+     * after it (moved, not restarted, so that exact timestamps keep the
+     * exact grid) */
+    GstClockTime offset = gst_wf_dec_frame_pts (self, self->n_out) -
+        self->base_pts;
+
+    if (pts >= offset) {
+      self->base_pts = pts - offset;
+    } else {
+      self->base_pts = pts;
+      self->n_out = 0;
+    }
+  }
   ret = gst_wf_dec_push (self, out);
 
 done:

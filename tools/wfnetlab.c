@@ -150,6 +150,7 @@ static gint opt_delay = 0, opt_jitter = 0;
 static gint64 opt_min_decoded = -1, opt_max_decoded = -1;
 static gdouble opt_max_recovery = -1, opt_min_psnr = -1, opt_max_sync = -1;
 static gboolean opt_csv = FALSE, opt_expect_fec = FALSE, opt_expect_rtx = FALSE;
+static gboolean opt_expect_pts = FALSE;
 static gint opt_parallel = 8;
 static gchar *opt_losses = NULL;
 
@@ -351,8 +352,9 @@ on_decoded (GstPad * pad, GstPadProbeInfo * info, gpointer data)
   if (!s->have_number || !GST_CLOCK_TIME_IS_VALID (GST_BUFFER_PTS (buf))
       || !GST_CLOCK_TIME_IS_VALID (s->in_pts))
     return GST_PAD_PROBE_OK;
-  /* wfdec puts frames on its input's frame grid: the offset from the last
-   * coded input in frame intervals gives the sender's index */
+  /* decoded frames keep their input's PTS, concealed ones sit on the frame
+   * grid after them: the offset from the last coded input in frame
+   * intervals gives the sender's index */
   k = s->in_k + (gint64) llround (((gdouble) GST_BUFFER_PTS (buf) -
           (gdouble) s->in_pts) * FPS / GST_SECOND);
   from_input = k == s->in_k;
@@ -768,7 +770,8 @@ sender_desc (const Session * s)
    * udpsink: a udpsink waiting for the next media packet's time would hold
    * back the retransmissions that rtprtxsend pushes in between */
   g_string_append_printf (d, "identity name=mout ! %s udpsink host=127.0.0.1 "
-      "port=%u sync=false ", s->key_tx ? "enc.rtp_sink_0 enc.rtp_src_0 !" : "", s->port);
+      "port=%u sync=false ", s->key_tx ? "enc.rtp_sink_0 enc.rtp_src_0 !" : "",
+      s->port);
   g_string_append_printf (d, "rb.send_rtcp_src_0 ! %s udpsink host=127.0.0.1 "
       "port=%u sync=false async=false ",
       s->key_tx ? "enc.rtcp_sink_0 enc.rtcp_src_0 !" : "", s->port + 1);
@@ -1384,6 +1387,8 @@ static GOptionEntry run_entries[] = {
       "With --rtx: also run the same session without RTX (same loss seed) "
         "and fail unless packets were retransmitted in time and the PSNR "
         "is higher than without", NULL},
+  {"expect-exact-pts", 0, 0, G_OPTION_ARG_NONE, &opt_expect_pts,
+      "Fail unless every decoded frame left wfdec with its input's PTS", NULL},
   {"expect-fec-recovery", 0, 0, G_OPTION_ARG_NONE, &opt_expect_fec,
       "Fail unless the FEC decoder rebuilt at least one packet", NULL},
   {"expect-max-sync", 0, 0, G_OPTION_ARG_DOUBLE, &opt_max_sync,
@@ -1486,6 +1491,10 @@ cmd_run (void)
   if (s.decoded)
     g_print ("wfdec output PTS - input PTS: mean %+.2f ms, max |.| %.2f ms\n",
         s.snap_sum / s.decoded, s.snap_max);
+  if (opt_expect_pts && (s.decoded == 0 || s.snap_max != 0)) {
+    g_print ("FAIL: wfdec moved a decoded frame's PTS\n");
+    rc = 1;
+  }
   if (s.fecdec) {
     guint rec = 0, unrec = 0;
 
@@ -1559,8 +1568,8 @@ cmd_run (void)
     g_print ("lipsync-playout: mouth onset - tick onset as played mean %+.2f "
         "ms, max |.| %.2f ms (frame interval %.1f ms)\n", ls.av_mean,
         ls.av_max, 1000.0 / FPS);
-    g_print ("lipsync-jitterbuffer: the same with the coded frames' PTS (before "
-        "wfdec's frame grid) mean %+.2f ms, max |.| %.2f ms\n", ls.jb_mean,
+    g_print ("lipsync-jitterbuffer: the same with the coded frames' PTS (wfdec "
+        "input) mean %+.2f ms, max |.| %.2f ms\n", ls.jb_mean,
         ls.jb_max);
     if (opt_max_sync >= 0 && (ls.matched < 3 || ls.schedule_errors
             || ls.play_max > opt_max_sync || ls.av_max > opt_max_sync)) {

@@ -99,8 +99,10 @@ if is_variable('wfnetlab')
   net_key = '000102030405060708090a0b0c0d0e0f101112131415161718191a1b1c1d'
   net_tests = {
     # mesh path 100 ms later than the audio, 20 ms jitter: within a frame
+    # (and wfdec keeps every decoded frame's PTS)
     'net_lipsync' : ['run', '--seconds', '7', '--audio', '--delay', '100',
-                     '--jitter', '20', '--latency', '300', '--expect-max-sync', '33.3'],
+                     '--jitter', '20', '--latency', '300', '--expect-max-sync', '33.3',
+                     '--expect-exact-pts'],
     # a 200 ms burst: PLI brings an I-frame within the burst + a few frames
     'net_keyframe_pli' : ['run', '--seconds', '4', '--drop-at', '2', '--drop-ms', '200',
                           '--pli', '--expect-max-recovery', '500'],

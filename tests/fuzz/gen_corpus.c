@@ -39,6 +39,8 @@ static void motion(const WfScene *s, uint32_t k, float amp, float *frame)
 }
 
 static uint8_t seq[1 << 16];
+/* The profile the frame sequences are coded with. */
+static WfProfile gen_profile = WF_PROFILE_PAPER;
 
 /* selector 1, then [u16 length][frame] records. lost_at: a 0-length record
  * instead of that frame (or none when >= frames). */
@@ -65,6 +67,7 @@ static size_t frame_sequence_sliced(const WfScene *s, uint32_t levels, uint32_t 
   p.key_int = key_int;
   p.range_mode = mode;
   p.range = mode == WF_RANGE_SEQUENCE ? 0.0f : 0.1f;
+  p.profile = gen_profile;
   WfEncoder *enc = wf_encoder_new(s, &p, NULL);
   float all[64][3 * 17];
   for (uint32_t k = 0; k < frames; k++)
@@ -163,6 +166,17 @@ int main(int argc, char **argv)
   len = frame_sequence_sliced(s, 4096, 0, WF_RANGE_ADAPTIVE, 1.0f, 8, 5, 160);
   write_seed("frames-sliced-adaptive-lost", seq, len);
   mutations("frames-sliced-adaptive-lost", seq, len, 3);
+
+  /* the same kinds of sequences in the predictive profile */
+  gen_profile = WF_PROFILE_PREDICTIVE;
+  len = frame_sequence(s, 256, 0, WF_RANGE_SEQUENCE, 0.5f, 8, 99);
+  write_seed("frames-predictive-256", seq, len);
+  mutations("frames-predictive-256", seq, len, 4);
+  len = frame_sequence(s, 65536, 3, WF_RANGE_SEQUENCE, 2.0f, 8, 5);
+  write_seed("frames-predictive-65536-key3-lost", seq, len);
+  len = frame_sequence_sliced(s, 4096, 4, WF_RANGE_ADAPTIVE, 1.0f, 8, 99, 128);
+  write_seed("frames-predictive-sliced", seq, len);
+  gen_profile = WF_PROFILE_PAPER;
 
   /* encoder inputs: selector 2, params, frames of floats */
   float fr[4][3 * 17];

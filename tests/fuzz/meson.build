@@ -13,6 +13,17 @@ test('fuzz_replay', fuzz_replay, args : [fuzz_dir / 'corpus'],
 
 executable('fuzz_gen_corpus', 'gen_corpus.c', dependencies : wfcore_dep,
   build_by_default : false)
+# The generated frame-sequence seeds must still decode (not stale).
+fuzz_seeds = ['frames-2', 'frames-256', 'frames-65536-key3', 'frames-adaptive-lost',
+  'frames-fixed-lost', 'frames-sliced-128', 'frames-sliced-adaptive-lost',
+  'frames-predictive-256', 'frames-predictive-65536-key3-lost', 'frames-predictive-sliced']
+fuzz_seedcheck = executable('fuzz_seedcheck', 'seedcheck.c', dependencies : wfcore_dep)
+fuzz_seed_files = []
+foreach seed : fuzz_seeds
+  fuzz_seed_files += files('corpus' / seed)
+endforeach
+test('fuzz_seeds_valid', fuzz_seedcheck, args : fuzz_seed_files,
+  env : test_env, suite : 'core', timeout : 60)
 
 # Second target: the RTP payload format core (headers, empty runs, fragment,
 # config and slice reassembly), seeds in corpus-rtp (fuzz_gen_rtp_corpus).

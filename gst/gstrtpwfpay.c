@@ -26,7 +26,7 @@
  * #GstRtpWfPay:caps-config-max bytes it is also put base64-encoded in the
  * string caps field `config`, which reaches SDP.
  *
- * The model is large next to the frames (the talking head's is about 16 KB,
+ * The model is large next to the frames (the talking head's is 5.7 KB,
  * its frames a few hundred bytes), so by default it is sent only at the
  * start and on request: receivers get it from SDP or ask with a PLI. For
  * receivers that join without RTCP feedback, set config-interval (-1 sends

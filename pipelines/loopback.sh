@@ -3,7 +3,9 @@
 # receiver.sh into OUTDIR (mesh.pc2, audio.wav), sender.sh for FRAMES frames
 # of the talking head, then a summary of what arrived.
 #   pipelines/loopback.sh [-p PORT] [-n FRAMES] [-l LOSS_PCT] [-a opus|l16] [OUTDIR]
-# Exits 1 unless at least half the frames and some audio arrived.
+# Exits 1 unless at least half the frames and some audio arrived and the PC2
+# is complete (its header's frame count matches its size). The receiver ends
+# on the sender's RTCP BYE (-t is only the safety net).
 set -eu
 . "$(dirname "$0")/net-common.sh"
 frames=150 loss=5 audio=opus
@@ -17,16 +19,19 @@ done
 shift $((OPTIND - 1))
 out="${1:-$top/out/loopback}"
 here=$(dirname "$0")
-seconds=$(( (frames + 29) / 30 + 2 ))
+rm -f "$out/mesh.pc2" "$out/audio.wav"
+seconds=$(( (frames + 29) / 30 + 4 ))
 "$here/receiver.sh" -p "$port" -a "$audio" -l "$loss" -o "$out" -t "$seconds" &
 rpid=$!
 sleep 1
 "$here/sender.sh" -p "$port" -n "$frames" -a "$audio" -k 0 >/dev/null
 wait $rpid
 # frames from the file size (32-byte PC2 header, 814 vertices of 12 bytes)
+# and from the header (int32 sample count at byte 28, written at the end)
 size=$(stat -c %s "$out/mesh.pc2" 2>/dev/null || echo 0)
 got=$(( size > 32 ? (size - 32) / (12 * 814) : 0 ))
+header=$(od -A n -t d4 -j 28 -N 4 "$out/mesh.pc2" 2>/dev/null | tr -d ' ')
 asize=$(stat -c %s "$out/audio.wav" 2>/dev/null || echo 0)
-echo "mesh: $got of $frames frames in $out/mesh.pc2 (lost ones concealed);" \
-  "audio: $asize bytes in $out/audio.wav"
-[ "$got" -ge $((frames / 2)) ] && [ "$asize" -gt 100000 ]
+echo "mesh: $got of $frames frames in $out/mesh.pc2 (lost ones concealed)," \
+  "header count ${header:-none}; audio: $asize bytes in $out/audio.wav"
+[ "$got" -ge $((frames / 2)) ] && [ "${header:-x}" = "$got" ] && [ "$asize" -gt 100000 ]

@@ -4,6 +4,11 @@
 # goes to DIR/mesh.pc2 (wfsink) and the audio to DIR/audio.wav; without it
 # the mesh is drawn (wfrender) and the audio played. -l PCT puts gilbertloss
 # (mean burst -b, default 3) on the mesh RTP path; -t SECONDS stops it.
+# It runs in tools/wfnetlab play, which ends it once the mesh and audio
+# sinks have had EOS (rtpbin never ends the RTCP output of a receive-only
+# session, so the pipeline never reaches EOS as a whole, and gst-launch-1.0
+# would never return): after -t SECONDS or an interrupt it sends EOS into
+# the pipeline first, then stops it, so wfsink writes the PC2 frame count.
 #   pipelines/receiver.sh [-p PORT] [-a opus|l16|none] [-o DIR] [-l PCT] [-b B]
 #                         [-t SECONDS] [-L LATENCY_MS]
 set -eu
@@ -20,11 +25,11 @@ lossel=""
 [ "$loss" != 0 ] && lossel="gilbertloss loss-rate=$loss burst-length=$burst mark-discont=false !"
 if [ -n "$out" ]; then
   mkdir -p "$out"
-  msink="wfsink location=$out/mesh.pc2 sync=true"
-  asink="wavenc ! filesink location=$out/audio.wav"
+  msink="wfsink name=msink location=$out/mesh.pc2 sync=true"
+  asink="wavenc ! filesink name=asink location=$out/audio.wav"
 else
-  msink="wfrender ! videoconvert ! autovideosink"
-  asink="autoaudiosink"
+  msink="wfrender ! videoconvert ! autovideosink name=msink"
+  asink="autoaudiosink name=asink"
 fi
 case $audio in
   opus) acaps=$opus_caps adec="rtpopusdepay ! opusdec" ;;
@@ -40,7 +45,11 @@ if [ -n "$acaps" ]; then
   audio_part="$audio_part rb.send_rtcp_src_1 ! udpsink host=$host port=$((port + 7)) sync=false async=false"
   audio_part="$audio_part rb.recv_rtp_src_1_${audio_ssrc}_97 ! $adec ! audioconvert ! $asink"
 fi
-cmd="gst-launch-1.0 -e rtpbin name=rb rtp-profile=avpf latency=$latency do-lost=true \
+eos="--eos-on msink"
+[ -n "$acaps" ] && eos="$eos --eos-on asink"
+timeout=""
+[ -n "$seconds" ] && timeout="--timeout $seconds"
+cmd="$build/tools/wfnetlab play $eos $timeout --end-on-bye rb -- rtpbin name=rb rtp-profile=avpf latency=$latency do-lost=true \
   add-reference-timestamp-meta=true \
   udpsrc address=$host port=$port caps=\"$mesh_caps,rtcp-fb-nack-pli=(boolean)true\" ! \
     $lossel rb.recv_rtp_sink_0 \
@@ -48,18 +57,4 @@ cmd="gst-launch-1.0 -e rtpbin name=rb rtp-profile=avpf latency=$latency do-lost=
   rb.send_rtcp_src_0 ! udpsink host=$host port=$((port + 5)) sync=false async=false \
   rb.recv_rtp_src_0_${mesh_ssrc}_96 ! rtpwfdepay ! wfdec ! $msink \
   $audio_part"
-if [ -n "$seconds" ]; then
-  # -e: an interrupt sends EOS, so the files are finished properly
-  eval "exec $cmd" & pid=$!
-  sleep "$seconds"
-  # -e: the interrupt sends EOS so that wavenc finishes its file; rtpbin
-  # never ends the RTCP of a receive-only session, so the pipeline cannot
-  # reach EOS as a whole: stop it a moment later (wfsink's PC2 then holds
-  # every frame but its header's sample count is not patched)
-  kill -INT $pid 2>/dev/null || true
-  sleep 2
-  kill -TERM $pid 2>/dev/null || true
-  wait $pid || true
-else
-  eval "exec $cmd"
-fi
+eval "exec $cmd"

@@ -3,8 +3,8 @@
 # audio ticks (pay0, Opus) from one shared media on 127.0.0.1; N rtspsrc
 # clients (default 10) play it at once, each decoding the mesh into
 # OUTDIR/clientK.pc2 (wfsink) and the audio into a fakesink. Prints the
-# frames each client decoded; exits 1 unless every client decoded at least
-# MIN frames (default: 1 s worth).
+# frames each client decoded; exits 1 unless every client ended cleanly and
+# decoded at least MIN frames (default: 1 s worth) into a complete PC2.
 #   pipelines/rtsp.sh [-n CLIENTS] [-t SECONDS] [-m MIN] [OUTDIR]
 set -eu
 . "$(dirname "$0")/net-common.sh"
@@ -25,26 +25,27 @@ server=$!
 read -r url <"$fifo"; rm -f "$fifo"
 echo "server: $url"
 pids=""
+# each client ends itself after SECONDS (wfnetlab play sends EOS, waits for
+# it at the sinks and stops, so wfsink writes the PC2 frame count)
 for i in $(seq 1 "$clients"); do
-  gst-launch-1.0 -q rtspsrc location="$url" latency=200 name=s \
+  "$build/tools/wfnetlab" play --timeout "$seconds" --eos-on m --eos-on a -- \
+    rtspsrc location="$url" latency=200 name=s \
     s. ! application/x-rtp,media=application ! rtpwfdepay ! wfdec ! \
-      wfsink location="$out/client$i.pc2" \
-    s. ! application/x-rtp,media=audio ! rtpopusdepay ! opusdec ! fakesink &
+      wfsink name=m location="$out/client$i.pc2" \
+    s. ! application/x-rtp,media=audio ! rtpopusdepay ! opusdec ! fakesink name=a &
   pids="$pids $!"
 done
-sleep "$seconds"
-for p in $pids; do kill -INT "$p" 2>/dev/null || true; done
-sleep 1
-for p in $pids; do kill -TERM "$p" 2>/dev/null || true; wait "$p" 2>/dev/null || true; done
+fail=0
+for p in $pids; do wait "$p" || fail=1; done
 kill -TERM "$server" 2>/dev/null || true
 wait "$server" 2>/dev/null || true
-# frames from the file size (a stopped wfsink may not patch the PC2 count):
-# 32-byte header, 12 bytes per vertex, 814 vertices
-fail=0
+# frames from the PC2 header (int32 sample count at byte 28), checked
+# against the file size (32-byte header, 12 bytes per vertex, 814 vertices)
 for i in $(seq 1 "$clients"); do
-  size=$(stat -c %s "$out/client$i.pc2" 2>/dev/null || echo 0)
-  frames=$(( size > 32 ? (size - 32) / (12 * 814) : 0 ))
-  echo "client $i: $frames frames decoded"
-  [ "$frames" -ge "$min" ] || fail=1
+  f="$out/client$i.pc2"
+  size=$(stat -c %s "$f" 2>/dev/null || echo 0)
+  frames=$(od -A n -t d4 -j 28 -N 4 "$f" 2>/dev/null | tr -d ' ')
+  echo "client $i: ${frames:-0} frames decoded"
+  [ "${frames:-0}" -ge "$min" ] && [ "$size" -eq $((32 + frames * 12 * 814)) ] || fail=1
 done
 exit $fail

@@ -161,7 +161,7 @@ static gint64 opt_min_decoded = -1, opt_max_decoded = -1;
 static gdouble opt_max_recovery = -1, opt_min_psnr = -1, opt_max_sync = -1;
 static gboolean opt_csv = FALSE, opt_expect_fec = FALSE, opt_expect_rtx = FALSE;
 static gboolean opt_expect_pts = FALSE;
-static gint opt_parallel = 8;
+static gint opt_parallel = 8, opt_seeds = 5;
 static gchar *opt_losses = NULL;
 
 /* ------------------------------------------------------------ helpers */
@@ -1413,6 +1413,8 @@ static GOptionEntry table_entries[] = {
       "FEC overhead percentage of the FEC columns (default 50)", "PCT"},
   {"parallel", 0, 0, G_OPTION_ARG_INT, &opt_parallel,
       "Sessions run at once (default 8)", "N"},
+  {"seeds", 0, 0, G_OPTION_ARG_INT, &opt_seeds,
+      "Loss seeds per cell, --seed, --seed + 1, ... (default 5)", "N"},
   {"csv", 0, 0, G_OPTION_ARG_NONE, &opt_csv, "Only the CSV", NULL},
   {NULL}
 };
@@ -1593,6 +1595,28 @@ cmd_run (void)
   return rc;
 }
 
+/* Mean and sample standard deviation of a cell's sessions that decoded a
+ * frame in the PSNR window; returns how many did. */
+static guint
+cell_stats (Session * cell, guint n, gdouble * mean, gdouble * sd)
+{
+  guint m = 0;
+  gdouble sum = 0, sq = 0;
+
+  for (guint i = 0; i < n; i++) {
+    gdouble p = session_psnr (&cell[i]);
+
+    if (!isnan (p)) {
+      sum += p;
+      sq += p * p;
+      m++;
+    }
+  }
+  *mean = m ? sum / m : NAN;
+  *sd = m > 1 ? sqrt (MAX (0.0, (sq - sum * sum / m) / (m - 1))) : 0.0;
+  return m;
+}
+
 static int
 cmd_table (void)
 {
@@ -1600,6 +1624,7 @@ cmd_table (void)
   static const char *const kname[] = { "never", "30", "8" };
   gdouble losses[16];
   guint nl = 0, nk = G_N_ELEMENTS (key_ints), nv = 4, total, done = 0;
+  guint ns = (guint) CLAMP (opt_seeds, 1, 1000);
   gchar **parts = g_strsplit (opt_losses ? opt_losses : "0,5,10,20", ",", 16);
   Session *all;
   guint fec = opt_fec > 0 ? (guint) opt_fec : 50;
@@ -1608,19 +1633,23 @@ cmd_table (void)
   for (guint i = 0; parts[i] && nl < G_N_ELEMENTS (losses); i++)
     losses[nl++] = g_ascii_strtod (parts[i], NULL);
   g_strfreev (parts);
-  total = nl * nk * nv;
+  /* session (l, k, v, r) at ((l * nk + k) * nv + v) * ns + r: a cell's
+   * seeds side by side */
+  total = nl * nk * nv * ns;
   all = g_new0 (Session, total);
   for (guint l = 0; l < nl; l++)
     for (guint k = 0; k < nk; k++)
-      for (guint v = 0; v < nv; v++) {
-        Session *s = &all[(l * nk + k) * nv + v];
+      for (guint v = 0; v < nv; v++)
+        for (guint r = 0; r < ns; r++) {
+          Session *s = &all[((l * nk + k) * nv + v) * ns + r];
 
-        session_defaults (s);
-        s->loss = losses[l];
-        s->key_int = key_ints[k];
-        s->pli = v & 1;
-        s->fec = v & 2 ? fec : 0;
-      }
+          session_defaults (s);
+          s->loss = losses[l];
+          s->key_int = key_ints[k];
+          s->pli = v & 1;
+          s->fec = v & 2 ? fec : 0;
+          s->seed = (guint64) opt_seed + r;
+        }
   while (done < total) {
     guint n = MIN ((guint) MAX (opt_parallel, 1), total - done);
     Session **batch = g_new (Session *, n);
@@ -1652,28 +1681,43 @@ cmd_table (void)
   }
 
   if (!opt_csv) {
-    g_print ("Mean PSNR (dB) of the talking head over RTP, %.0f s per cell, "
-        "Gilbert loss b = %g on the mesh packets, FEC %u%%\n", opt_seconds,
-        opt_burst, fec);
-    g_print ("%-6s %-6s %9s %9s %9s %9s\n", "loss%", "I-int", "plain",
+    g_print ("Mean PSNR (dB) of the talking head over RTP, %.0f s per "
+        "session, Gilbert loss b = %g on the mesh packets, FEC %u%%; mean "
+        "+- sd over %u loss seeds (%" G_GINT64_FORMAT "..%" G_GINT64_FORMAT
+        "), (k) = only k of them decoded a frame in the window\n",
+        opt_seconds, opt_burst, fec, ns, opt_seed, opt_seed + ns - 1);
+    g_print ("%-6s %-6s %15s %15s %15s %15s\n", "loss%", "I-int", "plain",
         "PLI", "FEC", "PLI+FEC");
     for (guint l = 0; l < nl; l++)
       for (guint k = 0; k < nk; k++) {
         g_print ("%-6g %-6s", losses[l], kname[k]);
-        for (guint v = 0; v < nv; v++)
-          g_print (" %9.2f", session_psnr (&all[(l * nk + k) * nv + v]));
+        for (guint v = 0; v < nv; v++) {
+          gdouble mean, sd;
+          guint m = cell_stats (&all[((l * nk + k) * nv + v) * ns], ns,
+              &mean, &sd);
+          gchar cell[32], tag[8] = "";
+
+          if (m < ns)
+            g_snprintf (tag, sizeof tag, "(%u)", m);
+          if (m)
+            g_snprintf (cell, sizeof cell, "%.1f+-%.1f%s", mean, sd, tag);
+          else
+            g_snprintf (cell, sizeof cell, "nan%s", tag);
+          g_print (" %15s", cell);
+        }
         g_print ("\n");
       }
     g_print ("\n");
   }
-  g_print ("loss_percent,key_int,pli,fec_percent,mean_psnr_db,decoded,"
+  g_print ("loss_percent,key_int,pli,fec_percent,seed,mean_psnr_db,decoded,"
       "concealed,i_frames,error\n");
   for (guint i = 0; i < total; i++) {
     Session *s = &all[i];
 
-    g_print ("%g,%s,%d,%u,%.3f,%" G_GUINT64_FORMAT ",%" G_GUINT64_FORMAT
-        ",%" G_GUINT64_FORMAT ",%s\n", s->loss, kname[(i / nv) % nk], s->pli,
-        s->fec, session_psnr (s), s->decoded, s->concealed, s->i_frames,
+    g_print ("%g,%s,%d,%u,%" G_GUINT64_FORMAT ",%.3f,%" G_GUINT64_FORMAT
+        ",%" G_GUINT64_FORMAT ",%" G_GUINT64_FORMAT ",%s\n", s->loss,
+        kname[(i / (nv * ns)) % nk], s->pli, s->fec, s->seed,
+        session_psnr (s), s->decoded, s->concealed, s->i_frames,
         s->failed ? "failed" : "");
     if (s->failed) {
       g_printerr ("wfnetlab: %s\n", s->error);
@@ -1687,7 +1731,6 @@ cmd_table (void)
   g_free (all);
   return rc;
 }
-
 
 /* ------------------------------------------------------------- play */
 

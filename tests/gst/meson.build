@@ -120,8 +120,8 @@ if is_variable('wfnetlab')
     # time and the PSNR is higher with RTX
     'net_rtx' : ['run', '--seconds', '4', '--loss', '10', '--rtx', '--key-int', '30',
                  '--latency', '300', '--expect-rtx-recovery', '--expect-min-decoded', '60'],
-    'net_loss_table' : ['table', '--seconds', '3', '--losses', '10', '--parallel', '6',
-                        '--csv', '--expect-min-decoded', '30'],
+    'net_loss_table' : ['table', '--seconds', '3', '--losses', '10', '--seeds', '2',
+                        '--parallel', '12', '--expect-min-decoded', '30'],
   }
   foreach name, args : net_tests
     test(name, wfnetlab, args : args, env : environment(net_vars), suite : ['gst', 'net'],

@@ -59,7 +59,8 @@ static void usage(FILE *f)
       "  --pattern NAME        talking-head | cloth | sphere\n"
       "  --size N              approximate vertex count of cloth and sphere\n"
       "  --seed N              seed of the synthetic motion (default 0, as wftestsrc)\n"
-      "  --mesh FILE           reference mesh (OBJ, OFF, PLY, STL, OM)\n"
+      "  --mesh FILE[,FILE..]  reference mesh (OBJ, OFF, PLY, STL, OM; OBJ groups are nodes),\n"
+      "                        or a list of node files, one node each\n"
       "  --animation FILE      PC2, MDD, or a per-frame pattern like frames/%%04d.obj\n"
       "  --frames N            use only the first N frames\n"
       "  --fps F               frame rate (default: the file's, else 30)\n"
@@ -187,13 +188,36 @@ static const char *short_name(const char *path)
   return path;
 }
 
+/* One mesh file (its OBJ groups become nodes), or a comma-separated list
+ * of node files, one node each. */
+static int read_meshes(const char *list, WfScene **out)
+{
+  if (!strchr(list, ','))
+    return wf_mesh_read(list, out);
+  char *copy = strdup(list);
+  size_t n = 1;
+  for (const char *c = list; *c; c++)
+    n += *c == ',';
+  const char **paths = calloc(n, sizeof *paths);
+  int st = WF_ERR_NOMEM;
+  if (copy && paths) {
+    size_t i = 0;
+    for (char *tok = strtok(copy, ","); tok; tok = strtok(NULL, ","))
+      paths[i++] = tok;
+    st = wf_mesh_read_nodes(paths, i, out);
+  }
+  free(paths);
+  free(copy);
+  return st;
+}
+
 /* Loads the whole input sequence into memory. */
 static int sequence_load(const Options *o, Sequence *s)
 {
   memset(s, 0, sizeof *s);
   int st = WF_OK;
   if (o->mesh) {
-    st = wf_mesh_read(o->mesh, &s->owned_scene);
+    st = read_meshes(o->mesh, &s->owned_scene);
     if (st) {
       fprintf(stderr, "wfcodec: %s\n", wf_meshio_last_error());
       return st;
@@ -439,8 +463,8 @@ static void print_bench(const Sequence *s, const BenchResult *r, int json)
            r->metrics.rms_error, r->metrics.peak, r->encode_msps, r->decode_msps);
     return;
   }
-  printf("input            %s: %u frames x %u vertices at %.2f fps\n", s->name, r->frames,
-         r->vertices, s->fps);
+  printf("input            %s: %u frames x %u vertices (%u nodes) at %.2f fps\n", s->name,
+         r->frames, r->vertices, s->scene->num_nodes, s->fps);
   printf("coding           %s profile, %u levels, key-int %u (%u I, %u P, %u empty)\n",
          r->profile == WF_PROFILE_PREDICTIVE ? "predictive" : "paper", r->levels, r->key_int, r->i_frames, r->p_frames, r->empty_frames);
   printf("bits/sample      x %.3f  y %.3f  z %.3f  (over all %u x %u samples per axis)\n",

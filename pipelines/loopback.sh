@@ -21,11 +21,17 @@ out="${1:-$top/out/loopback}"
 here=$(dirname "$0")
 rm -f "$out/mesh.pc2" "$out/audio.wav"
 seconds=$(( (frames + 29) / 30 + 4 ))
-"$here/receiver.sh" -p "$port" -a "$audio" -l "$loss" -o "$out" -t "$seconds" &
+# both bounded in time whatever happens (timeout -k: KILL if TERM is not
+# enough); a side that had to be stopped fails the run
+timeout -k 2 $((seconds + 10)) \
+  "$here/receiver.sh" -p "$port" -a "$audio" -l "$loss" -o "$out" -t "$seconds" &
 rpid=$!
 sleep 1
-"$here/sender.sh" -p "$port" -n "$frames" -a "$audio" -k 0 >/dev/null
-wait $rpid
+ok=1
+timeout -k 2 $((seconds + 5)) \
+  "$here/sender.sh" -p "$port" -n "$frames" -a "$audio" -k 0 >/dev/null ||
+  { echo "loopback: the sender did not finish cleanly"; ok=0; }
+wait $rpid || { echo "loopback: the receiver did not finish cleanly"; ok=0; }
 # frames from the file size (32-byte PC2 header, 814 vertices of 12 bytes)
 # and from the header (int32 sample count at byte 28, written at the end)
 size=$(stat -c %s "$out/mesh.pc2" 2>/dev/null || echo 0)
@@ -34,4 +40,5 @@ header=$(od -A n -t d4 -j 28 -N 4 "$out/mesh.pc2" 2>/dev/null | tr -d ' ')
 asize=$(stat -c %s "$out/audio.wav" 2>/dev/null || echo 0)
 echo "mesh: $got of $frames frames in $out/mesh.pc2 (lost ones concealed)," \
   "header count ${header:-none}; audio: $asize bytes in $out/audio.wav"
-[ "$got" -ge $((frames / 2)) ] && [ "${header:-x}" = "$got" ] && [ "$asize" -gt 100000 ]
+[ "$ok" = 1 ] && [ "$got" -ge $((frames / 2)) ] && [ "${header:-x}" = "$got" ] &&
+  [ "$asize" -gt 100000 ]

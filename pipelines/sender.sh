@@ -33,15 +33,20 @@ abuffers=-1
 audio_part=""
 if [ -n "$apay" ]; then
   audio_part="$ticks num-buffers=$abuffers ! audio/x-raw,rate=48000,channels=1 ! $apay ! rb.send_rtp_sink_1
-    rb.send_rtp_src_1 ! udpsink host=$host port=$((port + 2))
+    rb.send_rtp_src_1 ! udpsink name=artp host=$host port=$((port + 2))
     rb.send_rtcp_src_1 ! udpsink host=$host port=$((port + 3)) sync=false async=false
     udpsrc address=$host port=$((port + 7)) ! rb.recv_rtcp_sink_1"
 fi
+eos="--eos-on mrtp"
+[ -n "$apay" ] && eos="$eos --eos-on artp"
 # rtcp-sync-send-time=false: sender reports map capture times, so streams
-# from sources with different latencies stay in step
-exec gst-launch-1.0 -e rtpbin name=rb rtp-profile=avpf rtcp-sync-send-time=false \
+# from sources with different latencies stay in step. wfnetlab play ends the
+# pipeline once the RTP sinks have had EOS (and the BYE is out): rtpbin does
+# not always end its RTCP output after the BYE, so gst-launch-1.0 -e could
+# wait forever; an interrupt sends EOS first, as gst-launch -e does.
+exec "$build/tools/wfnetlab" play $eos -- rtpbin name=rb rtp-profile=avpf rtcp-sync-send-time=false \
   $src ! wfenc key-int-max="$keyint" ! rtpwfpay pt=96 ssrc=$mesh_ssrc config-interval=-1 ! rb.send_rtp_sink_0 \
-  rb.send_rtp_src_0 ! udpsink host=$host port=$port \
+  rb.send_rtp_src_0 ! udpsink name=mrtp host=$host port=$port \
   rb.send_rtcp_src_0 ! udpsink host=$host port=$((port + 1)) sync=false async=false \
   udpsrc address=$host port=$((port + 5)) ! rb.recv_rtcp_sink_0 \
   $audio_part

@@ -20,8 +20,9 @@
  *   wfnetlab play [options] -- PIPELINE
  *                             runs a gst-launch-1.0 style pipeline that
  *                             cannot reach EOS as a whole (a receive-only
- *                             rtpbin never ends its RTCP output) and ends it
- *                             when the named sinks have had EOS: on the
+ *                             rtpbin never ends its RTCP output, a sending
+ *                             one not always) and ends it when the named
+ *                             sinks have had EOS: at the end of stream, on the
  *                             sender's RTCP BYE (--end-on-bye), after
  *                             --timeout or an interrupt, each of which
  *                             sends EOS into it first
@@ -1762,10 +1763,13 @@ play_on_eos (GstPad * pad, GstPadProbeInfo * info, gpointer data)
 
   if (GST_EVENT_TYPE (GST_PAD_PROBE_INFO_EVENT (info)) != GST_EVENT_EOS)
     return GST_PAD_PROBE_OK;
-  /* after the sink has handled it (a wavenc before it has written its
-   * header): quit from the main loop, which then stops the pipeline */
+  /* quit from the main loop, which then stops the pipeline, a moment
+   * later: the sink has handled the EOS by then (a wavenc before it has
+   * written its header), and a sending rtpbin, which schedules its RTCP BYE
+   * when the EOS passes, has sent it (its RTCP output does not always end:
+   * rtpsession may make a new internal source after the BYE) */
   if (g_atomic_int_dec_and_test (&p->pending))
-    g_idle_add (play_quit, p);
+    g_timeout_add (250, play_quit, p);
   return GST_PAD_PROBE_REMOVE;
 }
 

@@ -28,7 +28,7 @@ struct _GstWfDec
   WfDecoder *dec;
   gint fps_n, fps_d;
   gsize frame_bytes;
-  GstClockTime base_pts;        /* PTS of output frame 0, NONE before the first */
+  GstClockTime base_pts;        /* origin of the frame grid, moved through the last decoded frame; NONE before the first */
   guint64 n_out;                /* index of the next output frame */
   gint last_number;             /* frame number of the last frame decoded, -1 none */
   gboolean need_key;            /* concealing: ask for an I-frame */

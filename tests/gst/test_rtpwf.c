@@ -1650,6 +1650,117 @@ GST_START_TEST (test_profile_predictive)
 
 GST_END_TEST;
 
+/* Output PTS under jitter (lip sync): every frame leaves rtpwfdepay with
+ * the PTS of the first of its packets to arrive, within 1 ms, for whole
+ * frames, fragments and slices, the packets of a frame in order and
+ * shuffled. Each packet is stamped on a drifting frame grid (0.5 ms per
+ * frame, as a jitterbuffer's skew estimate moves) +-6 ms of its own, so
+ * that two frames stay less than half a frame from the RTP clock's
+ * distance, where the depayloader keeps the packet PTS (test_clamped_pts
+ * has a PTS beyond that). */
+static void
+jittered_pts (const gchar * name, guint vertices, const gchar * enc_props,
+    WfRtpType want, gboolean shuffle)
+{
+  Seq q;
+  GstCaps *coded, *rtp_caps;
+  GstBuffer **f;
+  GPtrArray *pkts, *out;
+  GstHarness *h;
+  GRand *rnd = g_rand_new_with_seed (8431 + (shuffle ? 1 : 0));
+  GstClockTime *first_pts;
+  guint i, k, typed = 0;
+  gdouble worst = 0.0;
+
+  seq_synth (&q, WF_PATTERN_CLOTH, vertices, 20);
+  f = encode_seq (&q, enc_props, &coded);
+  pkts = pay_all (coded, f, q.n, "mtu=1400", &rtp_caps);
+  first_pts = g_new (GstClockTime, q.n);
+  for (k = 0; k < q.n; k++)
+    first_pts[k] = GST_CLOCK_TIME_NONE;
+  if (shuffle) {
+    /* shuffle the packets of each frame among themselves */
+    guint start = 0;
+
+    while (start < pkts->len) {
+      guint32 ts = pkt_info (g_ptr_array_index (pkts, start)).ts;
+      guint end = start + 1, j;
+
+      while (end < pkts->len
+          && pkt_info (g_ptr_array_index (pkts, end)).ts == ts)
+        end++;
+      for (j = end - 1; j > start; j--) {
+        guint o = start + (guint) g_rand_int_range (rnd, 0, (gint32) (j -
+                start + 1));
+        gpointer t = pkts->pdata[j];
+
+        pkts->pdata[j] = pkts->pdata[o];
+        pkts->pdata[o] = t;
+      }
+      start = end;
+    }
+  }
+  h = depay_harness (rtp_caps);
+  for (i = 0; i < pkts->len; i++) {
+    GstBuffer *p = gst_buffer_copy (g_ptr_array_index (pkts, i));
+    PktInfo pi = pkt_info (p);
+    gint64 j = (gint64) g_rand_int_range (rnd, -6000, 6001) * GST_USECOND;
+
+    k = (guint) gst_util_uint64_scale_round (GST_BUFFER_PTS (p), TEST_FPS,
+        GST_SECOND);
+    /* a skew drift of 0.5 ms per frame and +-6 ms per packet */
+    GST_BUFFER_PTS (p) = (GstClockTime) ((gint64) wftest_pts (k) + 100 *
+        GST_MSECOND + (gint64) k * 500 * GST_USECOND + j);
+    if (pi.h.type != WF_RTP_CONFIG) {
+      fail_unless (pi.h.type == (guint) want, "%s: packet type %d", name,
+          pi.h.type);
+      typed++;
+      fail_unless (k < q.n);
+      if (!GST_CLOCK_TIME_IS_VALID (first_pts[k]))
+        first_pts[k] = GST_BUFFER_PTS (p);
+    }
+    fail_unless_equals_int (gst_harness_push (h, p), GST_FLOW_OK);
+  }
+  fail_unless (gst_harness_push_event (h, gst_event_new_eos ()));
+  fail_unless (want == WF_RTP_FRAME ? typed == q.n : typed > 2 * q.n,
+      "%s: %u packets", name, typed);
+  out = pull_all (h);
+  fail_unless_equals_int (out->len, q.n);
+  for (i = 0; i < out->len; i++) {
+    GstBuffer *b = g_ptr_array_index (out, i);
+    gdouble d = ((gdouble) GST_BUFFER_PTS (b) - (gdouble) first_pts[i]) /
+        GST_MSECOND;
+
+    worst = MAX (worst, ABS (d));
+    fail_unless (ABS (d) <= 1.0, "%s%s: frame %u at %+.3f ms from its "
+        "first packet", name, shuffle ? " (shuffled)" : "", i, d);
+    GST_BUFFER_PTS (b) = GST_BUFFER_PTS (f[i]);
+    assert_same_frame (b, f[i], i);
+  }
+  g_print ("%s%s: worst PTS offset from the first packet %.3f ms\n", name,
+      shuffle ? " (shuffled)" : "", worst);
+  g_ptr_array_unref (out);
+  gst_harness_teardown (h);
+  g_ptr_array_unref (pkts);
+  gst_caps_unref (rtp_caps);
+  gst_caps_unref (coded);
+  free_frames (f, q.n);
+  g_free (first_pts);
+  g_rand_free (rnd);
+  seq_clear (&q);
+}
+
+GST_START_TEST (test_jittered_pts)
+{
+  jittered_pts ("whole", 300, "", WF_RTP_FRAME, FALSE);
+  jittered_pts ("fragments", 8431, "", WF_RTP_FRAGMENT, FALSE);
+  jittered_pts ("fragments", 8431, "", WF_RTP_FRAGMENT, TRUE);
+  jittered_pts ("slices", 8431, "max-slice-size=1372", WF_RTP_SLICE, FALSE);
+  jittered_pts ("slices", 8431, "max-slice-size=1372", WF_RTP_SLICE, TRUE);
+}
+
+GST_END_TEST;
+
 static Suite *
 rtpwf_suite (void)
 {
@@ -1675,6 +1786,7 @@ rtpwf_suite (void)
   tcase_add_test (tc, test_slices_horse);
   tcase_add_test (tc, test_slices_too_large);
   tcase_add_test (tc, test_profile_predictive);
+  tcase_add_test (tc, test_jittered_pts);
   return s;
 }
 

@@ -18,6 +18,7 @@
  */
 #include "gstwfsrc.h"
 #include "wfcaps.h"
+#include "wfutil.h"
 
 GST_DEBUG_CATEGORY_STATIC (gst_wf_src_debug);
 #define GST_CAT_DEFAULT gst_wf_src_debug
@@ -308,13 +309,6 @@ gst_wf_src_negotiate (GstBaseSrc * bsrc)
   return ret;
 }
 
-static GstClockTime
-frame_time (GstWfSrc * src, guint64 frame)
-{
-  return gst_util_uint64_scale (frame, (guint64) src->fps_d * GST_SECOND,
-      (guint64) src->fps_n);
-}
-
 static gboolean
 gst_wf_src_query (GstBaseSrc * bsrc, GstQuery * query)
 {
@@ -331,7 +325,7 @@ gst_wf_src_query (GstBaseSrc * bsrc, GstQuery * query)
     if (format != GST_FORMAT_TIME)
       return FALSE;
     gst_query_set_duration (query, GST_FORMAT_TIME, loop ? GST_CLOCK_TIME_NONE
-        : frame_time (src, src->num_frames));
+        : wf_gst_frame_time (src->fps_n, src->fps_d, src->num_frames));
     return TRUE;
   }
   return GST_BASE_SRC_CLASS (parent_class)->query (bsrc, query);
@@ -347,14 +341,9 @@ static gboolean
 gst_wf_src_do_seek (GstBaseSrc * bsrc, GstSegment * segment)
 {
   GstWfSrc *src = GST_WF_SRC (bsrc);
-  guint64 start = segment->start;
 
-  if (!GST_CLOCK_TIME_IS_VALID (start))
-    start = 0;
-  src->frame = gst_util_uint64_scale (start, (guint64) src->fps_n,
-      (guint64) src->fps_d * GST_SECOND);
-  segment->time = segment->start;
-  segment->position = frame_time (src, src->frame);
+  wf_gst_src_seek (segment, segment->start, src->fps_n, src->fps_d,
+      &src->frame);
   return TRUE;
 }
 
@@ -377,8 +366,8 @@ gst_wf_src_create (GstPushSrc * psrc, GstBuffer ** out)
     return GST_FLOW_EOS;
   k = (guint32) (src->frame % src->num_frames);
 
-  buf = gst_buffer_new_allocate (NULL, src->frame_bytes, NULL);
-  if (!buf || !gst_buffer_map (buf, &map, GST_MAP_WRITE))
+  buf = wf_gst_frame_buffer_new (src->frame_bytes, &map);
+  if (!buf)
     goto no_buffer;
   if (src->anim)
     st = wf_anim_read (src->anim, k, (float *) map.data);
@@ -388,19 +377,12 @@ gst_wf_src_create (GstPushSrc * psrc, GstBuffer ** out)
   if (st != WF_OK)
     goto read_failed;
 
-  GST_BUFFER_PTS (buf) = frame_time (src, src->frame);
-  GST_BUFFER_DTS (buf) = GST_BUFFER_PTS (buf);
-  GST_BUFFER_DURATION (buf) = frame_time (src, src->frame + 1)
-      - GST_BUFFER_PTS (buf);
-  GST_BUFFER_OFFSET (buf) = src->frame;
-  GST_BUFFER_OFFSET_END (buf) = src->frame + 1;
+  wf_gst_src_stamp (buf, src->frame, src->fps_n, src->fps_d);
   src->frame++;
   *out = buf;
   return GST_FLOW_OK;
 
 no_buffer:
-  if (buf)
-    gst_buffer_unref (buf);
   GST_ELEMENT_ERROR (src, RESOURCE, FAILED, (NULL),
       ("could not allocate a frame of %" G_GSIZE_FORMAT " bytes",
           src->frame_bytes));

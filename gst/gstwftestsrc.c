@@ -17,6 +17,7 @@
  */
 #include "gstwftestsrc.h"
 #include "wfcaps.h"
+#include "wfutil.h"
 
 GST_DEBUG_CATEGORY_STATIC (gst_wf_test_src_debug);
 #define GST_CAT_DEFAULT gst_wf_test_src_debug
@@ -278,13 +279,6 @@ gst_wf_test_src_stop (GstBaseSrc * bsrc)
   return TRUE;
 }
 
-static GstClockTime
-frame_time (GstWfTestSrc * src, guint64 frame)
-{
-  return gst_util_uint64_scale (frame, (guint64) src->fps_d * GST_SECOND,
-      (guint64) src->fps_n);
-}
-
 static gboolean
 gst_wf_test_src_query (GstBaseSrc * bsrc, GstQuery * query)
 {
@@ -296,7 +290,8 @@ gst_wf_test_src_query (GstBaseSrc * bsrc, GstQuery * query)
     if (!src->synth)
       return FALSE;
     /* a live frame exists only once its interval is over */
-    latency = gst_base_src_is_live (bsrc) ? frame_time (src, 1) : 0;
+    latency = gst_base_src_is_live (bsrc) ? wf_gst_frame_time (src->fps_n,
+        src->fps_d, 1) : 0;
     gst_query_set_latency (query, gst_base_src_is_live (bsrc), latency,
         latency);
     return TRUE;
@@ -314,15 +309,9 @@ static gboolean
 gst_wf_test_src_do_seek (GstBaseSrc * bsrc, GstSegment * segment)
 {
   GstWfTestSrc *src = GST_WF_TEST_SRC (bsrc);
-  guint64 start = segment->rate >= 0 ? segment->start : segment->stop;
 
-  if (!GST_CLOCK_TIME_IS_VALID (start))
-    start = 0;
-  /* the first frame whose interval contains the seek position */
-  src->frame = gst_util_uint64_scale (start, (guint64) src->fps_n,
-      (guint64) src->fps_d * GST_SECOND);
-  segment->time = segment->start;
-  segment->position = frame_time (src, src->frame);
+  wf_gst_src_seek (segment, segment->rate >= 0 ? segment->start :
+      segment->stop, src->fps_n, src->fps_d, &src->frame);
   return TRUE;
 }
 
@@ -350,18 +339,13 @@ gst_wf_test_src_create (GstPushSrc * psrc, GstBuffer ** out)
   if (!src->synth)
     goto not_negotiated;
 
-  buf = gst_buffer_new_allocate (NULL, src->frame_bytes, NULL);
-  if (!buf || !gst_buffer_map (buf, &map, GST_MAP_WRITE))
+  buf = wf_gst_frame_buffer_new (src->frame_bytes, &map);
+  if (!buf)
     goto no_buffer;
   wf_synth_frame (src->synth, src->frame, (float *) map.data);
   gst_buffer_unmap (buf, &map);
 
-  GST_BUFFER_PTS (buf) = frame_time (src, src->frame);
-  GST_BUFFER_DTS (buf) = GST_BUFFER_PTS (buf);
-  GST_BUFFER_DURATION (buf) = frame_time (src, src->frame + 1)
-      - GST_BUFFER_PTS (buf);
-  GST_BUFFER_OFFSET (buf) = src->frame;
-  GST_BUFFER_OFFSET_END (buf) = src->frame + 1;
+  wf_gst_src_stamp (buf, src->frame, src->fps_n, src->fps_d);
   src->frame++;
   *out = buf;
   return GST_FLOW_OK;
@@ -371,8 +355,6 @@ not_negotiated:
       ("no caps were negotiated"));
   return GST_FLOW_NOT_NEGOTIATED;
 no_buffer:
-  if (buf)
-    gst_buffer_unref (buf);
   GST_ELEMENT_ERROR (src, RESOURCE, FAILED, (NULL),
       ("could not allocate a frame of %" G_GSIZE_FORMAT " bytes",
           src->frame_bytes));

@@ -8,7 +8,7 @@ gstrtp_dep = dependency('gstreamer-rtp-1.0', version : gst_req)
 wf_gst_sources = files(
   'plugin.c',
   'gstwfrender.c',
-  'wfcaps.c',
+  'wfcaps.c', 'wfutil.c',
   'gstwftestsrc.c',
   'gstwfenc.c',
   'gstwfdec.c',

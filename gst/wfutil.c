@@ -1,0 +1,46 @@
+/* Helpers shared by several wireframe elements; see wfutil.h. */
+#include "wfutil.h"
+
+GstClockTime
+wf_gst_frame_time (gint fps_n, gint fps_d, guint64 frame)
+{
+  return gst_util_uint64_scale (frame, (guint64) fps_d * GST_SECOND,
+      (guint64) fps_n);
+}
+
+void
+wf_gst_src_seek (GstSegment * segment, GstClockTime start, gint fps_n,
+    gint fps_d, guint64 * frame)
+{
+  if (!GST_CLOCK_TIME_IS_VALID (start))
+    start = 0;
+  *frame = gst_util_uint64_scale (start, (guint64) fps_n,
+      (guint64) fps_d * GST_SECOND);
+  segment->time = segment->start;
+  segment->position = wf_gst_frame_time (fps_n, fps_d, *frame);
+}
+
+GstBuffer *
+wf_gst_frame_buffer_new (gsize bytes, GstMapInfo * map)
+{
+  GstBuffer *buf = gst_buffer_new_allocate (NULL, bytes, NULL);
+
+  if (buf && !gst_buffer_map (buf, map, GST_MAP_WRITE)) {
+    gst_buffer_unref (buf);
+    buf = NULL;
+  }
+  return buf;
+}
+
+void
+wf_gst_src_stamp (GstBuffer * buf, guint64 frame, gint fps_n, gint fps_d)
+{
+  GstClockTime pts = wf_gst_frame_time (fps_n, fps_d, frame);
+
+  GST_BUFFER_PTS (buf) = pts;
+  GST_BUFFER_DTS (buf) = pts;
+  GST_BUFFER_DURATION (buf) = wf_gst_frame_time (fps_n, fps_d, frame + 1)
+      - pts;
+  GST_BUFFER_OFFSET (buf) = frame;
+  GST_BUFFER_OFFSET_END (buf) = frame + 1;
+}

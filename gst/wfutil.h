@@ -1,0 +1,30 @@
+/* Small helpers shared by several wireframe elements: frame timing of the
+ * sources. */
+#ifndef WFUTIL_H
+#define WFUTIL_H
+
+#include <gst/gst.h>
+
+G_BEGIN_DECLS
+
+/* Start time of frame number `frame` at fps_n/fps_d (both > 0), counted
+ * from 0. */
+GstClockTime wf_gst_frame_time (gint fps_n, gint fps_d, guint64 frame);
+
+/* Seeks a frame source: *frame becomes the first frame whose interval
+ * contains `start` (GST_CLOCK_TIME_NONE = 0); the segment's time is its start
+ * and its position the start time of that frame. */
+void wf_gst_src_seek (GstSegment * segment, GstClockTime start,
+    gint fps_n, gint fps_d, guint64 * frame);
+
+/* A new frame buffer of `bytes` bytes mapped for writing into *map, or NULL
+ * when it cannot be allocated or mapped. */
+GstBuffer *wf_gst_frame_buffer_new (gsize bytes, GstMapInfo * map);
+
+/* Sets PTS = DTS, DURATION (up to the next frame's start), OFFSET and
+ * OFFSET_END of frame number `frame` of a source at fps_n/fps_d. */
+void wf_gst_src_stamp (GstBuffer * buf, guint64 frame, gint fps_n, gint fps_d);
+
+G_END_DECLS
+
+#endif

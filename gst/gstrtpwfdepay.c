@@ -36,7 +36,7 @@
  */
 #include "gstrtpwfdepay.h"
 #include "wfcaps.h"
-#include <gst/video/video.h>
+#include "wfutil.h"
 #include <string.h>
 
 GST_DEBUG_CATEGORY_STATIC (gst_rtp_wf_depay_debug);
@@ -325,19 +325,12 @@ gst_rtp_wf_depay_request_key (GstRtpWfDepay * self, GstClockTime pts)
   enabled = self->request_keyframe;
   interval = self->kf_interval;
   GST_OBJECT_UNLOCK (self);
-  if (!enabled)
+  if (!enabled || !wf_gst_key_request_due (&self->last_request, pts, interval))
     return;
-  if (GST_CLOCK_TIME_IS_VALID (self->last_request)) {
-    if (!GST_CLOCK_TIME_IS_VALID (pts) || (pts >= self->last_request
-            && pts - self->last_request < interval))
-      return;
-  }
-  self->last_request = GST_CLOCK_TIME_IS_VALID (pts) ? pts : 0;
   GST_DEBUG_OBJECT (self, "asking for a key unit");
   COUNT (self, kf_requests);
-  gst_pad_push_event (GST_RTP_BASE_DEPAYLOAD_SINKPAD (self),
-      gst_video_event_new_upstream_force_key_unit (GST_CLOCK_TIME_NONE, TRUE,
-          ++self->request_count));
+  wf_gst_push_key_request (GST_RTP_BASE_DEPAYLOAD_SINKPAD (self),
+      &self->request_count);
 }
 
 /* GAP events only after the first output: before it there is no segment

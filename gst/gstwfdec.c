@@ -29,7 +29,7 @@
  */
 #include "gstwfdec.h"
 #include "wfcaps.h"
-#include <gst/video/video.h>
+#include "wfutil.h"
 
 GST_DEBUG_CATEGORY_STATIC (gst_wf_dec_debug);
 #define GST_CAT_DEFAULT gst_wf_dec_debug
@@ -331,14 +331,10 @@ gst_wf_dec_push (GstWfDec * self, GstBuffer * out)
     GST_OBJECT_LOCK (self);
     interval = self->kf_interval;
     GST_OBJECT_UNLOCK (self);
-    if (!GST_CLOCK_TIME_IS_VALID (self->last_request)
-        || pts < self->last_request || pts - self->last_request >= interval) {
+    if (wf_gst_key_request_due (&self->last_request, pts, interval)) {
       GST_DEBUG_OBJECT (self, "requesting a key unit at %" GST_TIME_FORMAT,
           GST_TIME_ARGS (pts));
-      self->last_request = pts;
-      gst_pad_push_event (self->sinkpad,
-          gst_video_event_new_upstream_force_key_unit (GST_CLOCK_TIME_NONE,
-              TRUE, ++self->request_count));
+      wf_gst_push_key_request (self->sinkpad, &self->request_count);
       GST_OBJECT_LOCK (self);
       self->kf_requests++;
       GST_OBJECT_UNLOCK (self);

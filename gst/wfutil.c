@@ -1,5 +1,6 @@
 /* Helpers shared by several wireframe elements; see wfutil.h. */
 #include "wfutil.h"
+#include <gst/video/video.h>
 
 GstClockTime
 wf_gst_frame_time (gint fps_n, gint fps_d, guint64 frame)
@@ -43,4 +44,25 @@ wf_gst_src_stamp (GstBuffer * buf, guint64 frame, gint fps_n, gint fps_d)
       - pts;
   GST_BUFFER_OFFSET (buf) = frame;
   GST_BUFFER_OFFSET_END (buf) = frame + 1;
+}
+
+gboolean
+wf_gst_key_request_due (GstClockTime * last, GstClockTime pts,
+    GstClockTime interval)
+{
+  if (GST_CLOCK_TIME_IS_VALID (*last)) {
+    if (!GST_CLOCK_TIME_IS_VALID (pts) || (pts >= *last
+            && pts - *last < interval))
+      return FALSE;
+  }
+  *last = GST_CLOCK_TIME_IS_VALID (pts) ? pts : 0;
+  return TRUE;
+}
+
+gboolean
+wf_gst_push_key_request (GstPad * sinkpad, guint * count)
+{
+  return gst_pad_push_event (sinkpad,
+      gst_video_event_new_upstream_force_key_unit (GST_CLOCK_TIME_NONE, TRUE,
+          ++*count));
 }

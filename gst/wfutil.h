@@ -1,5 +1,5 @@
 /* Small helpers shared by several wireframe elements: frame timing of the
- * sources. */
+ * sources and the rate limit of upstream key unit requests. */
 #ifndef WFUTIL_H
 #define WFUTIL_H
 
@@ -24,6 +24,17 @@ GstBuffer *wf_gst_frame_buffer_new (gsize bytes, GstMapInfo * map);
 /* Sets PTS = DTS, DURATION (up to the next frame's start), OFFSET and
  * OFFSET_END of frame number `frame` of a source at fps_n/fps_d. */
 void wf_gst_src_stamp (GstBuffer * buf, guint64 frame, gint fps_n, gint fps_d);
+
+/* Whether an upstream key unit request at `pts` is due: none yet (*last is
+ * GST_CLOCK_TIME_NONE), pts before *last, or at least `interval` after it.
+ * A request with an unknown pts is due only when none was sent yet. When it
+ * is due, *last becomes pts (0 for an unknown pts). */
+gboolean wf_gst_key_request_due (GstClockTime * last, GstClockTime pts,
+    GstClockTime interval);
+
+/* Pushes a force-key-unit request (all headers, count ++*count) upstream out
+ * of sinkpad. */
+gboolean wf_gst_push_key_request (GstPad * sinkpad, guint * count);
 
 G_END_DECLS
 

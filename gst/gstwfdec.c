@@ -295,8 +295,7 @@ no_decoder:
 static GstClockTime
 gst_wf_dec_frame_pts (GstWfDec * self, guint64 index)
 {
-  return self->base_pts + gst_util_uint64_scale (index,
-      (guint64) self->fps_d * GST_SECOND, (guint64) self->fps_n);
+  return self->base_pts + wf_gst_frame_time (self->fps_n, self->fps_d, index);
 }
 
 /* Index of the output frame a timestamp falls on (nearest). */
@@ -343,19 +342,6 @@ gst_wf_dec_push (GstWfDec * self, GstBuffer * out)
   return gst_pad_push (self->srcpad, out);
 }
 
-/* Allocates an output frame; NULL only when out of memory. */
-static GstBuffer *
-gst_wf_dec_alloc (GstWfDec * self, GstMapInfo * map)
-{
-  GstBuffer *out = gst_buffer_new_allocate (NULL, self->frame_bytes, NULL);
-
-  if (out && !gst_buffer_map (out, map, GST_MAP_WRITE)) {
-    gst_buffer_unref (out);
-    out = NULL;
-  }
-  return out;
-}
-
 /* Conceals `count` lost frames, pushing each on the timeline. */
 static GstFlowReturn
 gst_wf_dec_conceal (GstWfDec * self, guint64 count)
@@ -368,7 +354,7 @@ gst_wf_dec_conceal (GstWfDec * self, guint64 count)
   GST_OBJECT_UNLOCK (self);
   while (count-- > 0 && ret == GST_FLOW_OK) {
     GstMapInfo map;
-    GstBuffer *out = gst_wf_dec_alloc (self, &map);
+    GstBuffer *out = wf_gst_frame_buffer_new (self->frame_bytes, &map);
 
     if (!out)
       return GST_FLOW_ERROR;
@@ -526,7 +512,7 @@ gst_wf_dec_chain (GstPad * pad, GstObject * parent, GstBuffer * in)
   if (ret != GST_FLOW_OK)
     goto done;
 
-  out = gst_wf_dec_alloc (self, &omap);
+  out = wf_gst_frame_buffer_new (self->frame_bytes, &omap);
   if (!out) {
     gst_buffer_unmap (in, &imap);
     goto map_failed;

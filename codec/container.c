@@ -111,3 +111,51 @@ int wf_container_next_frame(const uint8_t *data, size_t size,
     *record_size = (size_t)len + 4u;
   return WF_OK;
 }
+
+int wf_container_record_info(const uint8_t *data, size_t size, uint64_t left,
+                             WfContainerRecord *rec)
+{
+  if (!rec || (!data && size) || size > left)
+    return WF_ERR_BAD_ARG;
+  if (left < 4)
+    return WF_ERR_CORRUPT;
+  if (size < 4)
+    return WF_ERR_BUFFER_TOO_SMALL;
+  uint32_t len = get_u32(data);
+  if (len == 0 || len > left - 4)
+    return WF_ERR_CORRUPT;
+  /* The frame header (FORMAT.md "Layout" and "Slices"): 6 bytes, 19 for a
+   * slice, whose byte 6 is the frame's type. */
+  size_t need = 4u + (len < WF_SLICE_HEADER_SIZE ? len : WF_SLICE_HEADER_SIZE);
+  if (size < need)
+    return WF_ERR_BUFFER_TOO_SMALL;
+  if (len < 6)
+    return WF_ERR_CORRUPT;
+  const uint8_t *f = data + 4;
+  unsigned profile = (f[0] >> 2) & 3u;
+  if ((f[0] >> 4) != 1u || profile > (unsigned)WF_PROFILE_PREDICTIVE)
+    return WF_ERR_VERSION;
+  unsigned type = f[0] & 3u;
+  if (type == 3u) {
+    if (len < WF_SLICE_HEADER_SIZE || f[6] > (uint8_t)WF_FRAME_P)
+      return WF_ERR_CORRUPT;
+    type = f[6];
+  }
+  rec->frame_size = len;
+  rec->type = (WfFrameType)type;
+  rec->profile = (WfProfile)profile;
+  return WF_OK;
+}
+
+size_t wf_container_seek_record(const uint8_t *is_key, size_t count,
+                                size_t target)
+{
+  if (!is_key || count == 0)
+    return count;
+  if (target >= count)
+    target = count - 1;
+  for (size_t i = target + 1; i-- > 0;)
+    if (is_key[i])
+      return i;
+  return count;
+}

@@ -389,6 +389,34 @@ int wf_container_next_frame(const uint8_t *data, size_t size,
                             const uint8_t **frame, size_t *frame_size,
                             size_t *record_size);
 
+/* Bytes of a record's start that wf_container_record_info needs at most: the
+ * u32 length and a slice header (WF_SLICE_HEADER_SIZE). */
+#define WF_CONTAINER_RECORD_PEEK 23u
+
+/* What a reader needs to index a record without reading all of it. */
+typedef struct WfContainerRecord {
+  uint32_t frame_size; /* bytes of the coded frame (the record is 4 more) */
+  WfFrameType type;    /* I, P or EMPTY; a sliced frame: its frame type */
+  WfProfile profile;   /* from the frame header */
+} WfContainerRecord;
+
+/* Reads the record starting at data: `size` bytes are available there and
+ * `left` bytes remain in the file from data on (left >= size). size must be
+ * at least min(left, WF_CONTAINER_RECORD_PEEK). WF_ERR_CORRUPT for a length
+ * of 0 or beyond `left`, or a frame header that is not one; WF_ERR_VERSION
+ * for an unknown frame version/profile; WF_ERR_BUFFER_TOO_SMALL when size is
+ * below what is needed. */
+int wf_container_record_info(const uint8_t *data, size_t size, uint64_t left,
+                             WfContainerRecord *rec);
+
+/* The seek rule of the container (FORMAT.md "Container"): the record to
+ * start decoding at to show frame `target`, i.e. the last I-frame at or
+ * before it. is_key[i] is nonzero for the I-frames among `count` records
+ * (record i is frame i). A target past the end is the last frame. Returns
+ * `count` when no I-frame precedes the target (nothing decodable). */
+size_t wf_container_seek_record(const uint8_t *is_key, size_t count,
+                                size_t target);
+
 /* ------------------------------------------------------ synthetic sources */
 
 typedef enum WfPattern {

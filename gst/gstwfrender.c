@@ -72,7 +72,9 @@ static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE ("src",
 G_DEFINE_TYPE_WITH_CODE (GstWfRender, gst_wf_render, GST_TYPE_BASE_TRANSFORM,
     GST_DEBUG_CATEGORY_INIT (gst_wf_render_debug, "wfrender", 0,
         "wireframe renderer"));
-GST_ELEMENT_REGISTER_DEFINE (wfrender, "wfrender", GST_RANK_NONE,
+/* Classed and ranked as a video decoder (like rsvgdec for SVG) so that
+ * decodebin and playbin can turn a wireframe stream into pictures. */
+GST_ELEMENT_REGISTER_DEFINE (wfrender, "wfrender", GST_RANK_MARGINAL,
     GST_TYPE_WF_RENDER);
 
 static void gst_wf_render_set_property (GObject * object, guint prop_id,
@@ -149,7 +151,7 @@ gst_wf_render_class_init (GstWfRenderClass * klass)
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);
   gst_element_class_set_static_metadata (element_class,
-      "Wireframe renderer", "Filter/Converter/Video",
+      "Wireframe renderer", "Codec/Decoder/Video/Wireframe",
       "Draws animated wireframe meshes as anti-aliased, depth-cued video",
       "gst-wireframe developers");
 

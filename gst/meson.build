@@ -17,6 +17,7 @@ wf_gst_sources = files(
   'gstwfcompare.c',
   'gstrtpwfpay.c', 'gstrtpwfdepay.c',
   'gstgilbertloss.c',
+  'gstwfcmux.c', 'gstwfcdemux.c', 'gstwfctypefind.c',
 )
 
 wf_gst_plugin = shared_module('gstwireframe', wf_gst_sources,

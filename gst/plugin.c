@@ -16,6 +16,9 @@
 #include "gstrtpwfpay.h"
 #include "gstrtpwfdepay.h"
 #include "gstgilbertloss.h"
+#include "gstwfcmux.h"
+#include "gstwfcdemux.h"
+#include "gstwfctypefind.h"
 
 static gboolean
 plugin_init (GstPlugin * plugin)
@@ -33,6 +36,9 @@ plugin_init (GstPlugin * plugin)
   ret &= GST_ELEMENT_REGISTER (rtpwfpay, plugin);
   ret &= GST_ELEMENT_REGISTER (rtpwfdepay, plugin);
   ret &= GST_ELEMENT_REGISTER (gilbertloss, plugin);
+  ret &= GST_ELEMENT_REGISTER (wfcmux, plugin);
+  ret &= GST_ELEMENT_REGISTER (wfcdemux, plugin);
+  ret &= GST_TYPE_FIND_REGISTER (wfc, plugin);
 
   return ret;
 }

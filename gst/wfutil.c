@@ -9,14 +9,26 @@ wf_gst_frame_time (gint fps_n, gint fps_d, guint64 frame)
       (guint64) fps_n);
 }
 
+guint64
+wf_gst_frame_at (gint fps_n, gint fps_d, GstClockTime t)
+{
+  guint64 k = gst_util_uint64_scale (t, (guint64) fps_n,
+      (guint64) fps_d * GST_SECOND);
+
+  /* Frame start times are rounded down to nanoseconds, so a frame's own
+   * start time can scale to the frame before. */
+  if (wf_gst_frame_time (fps_n, fps_d, k + 1) <= t)
+    k++;
+  return k;
+}
+
 void
 wf_gst_src_seek (GstSegment * segment, GstClockTime start, gint fps_n,
     gint fps_d, guint64 * frame)
 {
   if (!GST_CLOCK_TIME_IS_VALID (start))
     start = 0;
-  *frame = gst_util_uint64_scale (start, (guint64) fps_n,
-      (guint64) fps_d * GST_SECOND);
+  *frame = wf_gst_frame_at (fps_n, fps_d, start);
   segment->time = segment->start;
   segment->position = wf_gst_frame_time (fps_n, fps_d, *frame);
 }

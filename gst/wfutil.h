@@ -11,6 +11,9 @@ G_BEGIN_DECLS
  * from 0. */
 GstClockTime wf_gst_frame_time (gint fps_n, gint fps_d, guint64 frame);
 
+/* The frame whose interval [frame_time(k), frame_time(k + 1)) holds t. */
+guint64 wf_gst_frame_at (gint fps_n, gint fps_d, GstClockTime t);
+
 /* Seeks a frame source: *frame becomes the first frame whose interval
  * contains `start` (GST_CLOCK_TIME_NONE = 0); the segment's time is its start
  * and its position the start time of that frame. */

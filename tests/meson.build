@@ -15,6 +15,7 @@ core_tests = {
 # --- scene, metrics, container, mesh files
 io_tests = {
   'scene' : files('test_scene.c'),
+  'container' : files('test_container.c'),
   'metrics' : files('test_metrics.c'),
   'meshio' : files('test_meshio.c'),
   'meshio_data' : files('test_meshio_data.c'),

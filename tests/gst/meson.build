@@ -24,6 +24,7 @@ gst_tests_gst = {
   'wfcodec' : files('test_wfcodec.c') + wf_gst_caps_src,
   'wfsrc' : files('test_wfsrc.c') + wf_gst_caps_src,
   'wfcompare' : files('test_wfcompare.c') + wf_gst_caps_src,
+  'wfcfile' : files('test_wfcfile.c') + wf_gst_caps_src,
 }
 
 # --- engineer "render": wfrender
@@ -42,7 +43,8 @@ gst_tests_rtp = {
 }
 
 gst_test_deps = [gst_dep, gstcheck_dep, gstbase_dep, gstvideo_dep, gstrtp_dep,
-                 wfcore_dep, wfmeshio_dep]
+                 wfcore_dep, wfmeshio_dep,
+                 dependency('gstreamer-app-1.0', version : gst_req)]
 if gstcheck_dep.found()
   foreach name, src : gst_tests_gst + gst_tests_render + gst_tests_synth + gst_tests_rtp
     vars = gst_test_vars + wf_sanitize_vars + {

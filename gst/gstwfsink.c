@@ -2,16 +2,19 @@
  * SECTION:element-wfsink
  * @title: wfsink
  *
- * Writes raw animation frames to files through the meshio writers: a
- * #GstWfSink:location containing a `%` conversion (e.g. `out/%04d.obj`)
- * writes one OBJ per frame, numbered from 0, with the model's nodes as `o`
- * groups; any other location is one Point Cache 2 file (`.pc2`) whose frame
- * count is written when the stream ends.
+ * Writes raw animation frames to files through the meshio writers, the
+ * format chosen by #GstWfSink:location: a `%` conversion (e.g.
+ * `out/%04d.obj`) writes one OBJ per frame, numbered from 0, with the
+ * model's nodes as `o` groups; `.pc2` a Point Cache 2 file and `.mdd` an MDD
+ * point cache (time stamps from the frame rate), whose frame counts are
+ * written when the stream ends. Any other location is refused with an
+ * error before anything is written. The element is a `file://` URI handler.
  *
  * ## Example launch line
  * |[
  * gst-launch-1.0 wftestsrc num-buffers=190 ! wfenc ! wfdec ! \
  *     wfsink location=decoded.pc2
+ * gst-launch-1.0 wftestsrc num-buffers=190 ! wfsink location=head.mdd
  * gst-launch-1.0 wftestsrc num-buffers=10 ! wfsink location=frame%03d.obj
  * ]|
  */
@@ -32,9 +35,14 @@ static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
     GST_PAD_SINK, GST_PAD_ALWAYS, GST_STATIC_CAPS (WF_CAPS_RAW_TEMPLATE));
 
 #define gst_wf_sink_parent_class parent_class
+static void gst_wf_sink_uri_handler_init (gpointer g_iface,
+    gpointer iface_data);
+
 G_DEFINE_TYPE_WITH_CODE (GstWfSink, gst_wf_sink, GST_TYPE_BASE_SINK,
     GST_DEBUG_CATEGORY_INIT (gst_wf_sink_debug, "wfsink", 0,
-        "wireframe file sink"));
+        "wireframe file sink");
+    G_IMPLEMENT_INTERFACE (GST_TYPE_URI_HANDLER,
+        gst_wf_sink_uri_handler_init));
 GST_ELEMENT_REGISTER_DEFINE (wfsink, "wfsink", GST_RANK_NONE, GST_TYPE_WF_SINK);
 
 static void gst_wf_sink_finalize (GObject * object);
@@ -59,15 +67,16 @@ gst_wf_sink_class_init (GstWfSinkClass * klass)
 
   g_object_class_install_property (gobject_class, PROP_LOCATION,
       g_param_spec_string ("location", "Location",
-          "Output: a .pc2 file, or an OBJ file pattern with one integer "
-          "conversion (e.g. out/%04d.obj) for one file per frame", NULL,
+          "Output: a .pc2 or .mdd point cache, or an OBJ file pattern with "
+          "one integer conversion (e.g. out/%04d.obj) for one file per frame",
+          NULL,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
           GST_PARAM_MUTABLE_READY));
 
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_set_static_metadata (element_class,
       "Wireframe file sink", "Sink/File/Wireframe",
-      "Writes animated wireframe frames to a Point Cache 2 file or a "
+      "Writes animated wireframe frames to a PC2 or MDD point cache or a "
       "sequence of OBJ files",
       "gst-wireframe team <gst-wireframe@example.org>");
 
@@ -133,8 +142,12 @@ static gboolean
 gst_wf_sink_close (GstWfSink * sink)
 {
   int st = wf_pc2_writer_close (sink->pc2);
+  int st2 = wf_mdd_writer_close (sink->mdd);
 
+  if (st == WF_OK)
+    st = st2;
   sink->pc2 = NULL;
+  sink->mdd = NULL;
   wf_objseq_writer_close (sink->objseq);
   sink->objseq = NULL;
   wf_scene_free (sink->scene);
@@ -154,9 +167,10 @@ gst_wf_sink_set_caps (GstBaseSink * bsink, GstCaps * caps)
   GstWfSink *sink = GST_WF_SINK (bsink);
   WfScene *scene;
   gchar *err = NULL, *location;
+  gint fps_n = 0, fps_d = 1;
   int st;
 
-  scene = wf_gst_caps_parse (caps, WF_CAPS_RAW_NAME, NULL, NULL, &err);
+  scene = wf_gst_caps_parse (caps, WF_CAPS_RAW_NAME, &fps_n, &fps_d, &err);
   if (!scene)
     goto bad_caps;
   if (sink->scene) {
@@ -182,8 +196,23 @@ gst_wf_sink_set_caps (GstBaseSink * bsink, GstCaps * caps)
   sink->frames = 0;
   if (strchr (location, '%'))
     st = wf_objseq_writer_open (location, sink->scene, 0, &sink->objseq);
-  else
+  else if (g_str_has_suffix (location, ".pc2")
+      || g_str_has_suffix (location, ".PC2"))
     st = wf_pc2_writer_open (location, scene->num_vertices, &sink->pc2);
+  else if (g_str_has_suffix (location, ".mdd")
+      || g_str_has_suffix (location, ".MDD"))
+    st = wf_mdd_writer_open (location, scene->num_vertices,
+        (double) fps_n / fps_d, &sink->mdd);
+  else {
+    GST_ELEMENT_ERROR (sink, RESOURCE, SETTINGS,
+        ("wfsink writes .pc2 and .mdd point caches and OBJ sequences (a "
+            "location like out/%%04d.obj); \"%s\" is none of these.",
+            location), (NULL));
+    g_free (location);
+    wf_scene_free (sink->scene);
+    sink->scene = NULL;
+    return FALSE;
+  }
   if (st != WF_OK) {
     GST_ELEMENT_ERROR (sink, RESOURCE, OPEN_WRITE,
         ("Could not open \"%s\" for writing: %s", location,
@@ -235,6 +264,8 @@ gst_wf_sink_render (GstBaseSink * bsink, GstBuffer * buf)
   }
   if (sink->pc2)
     st = wf_pc2_writer_write (sink->pc2, (const float *) map.data);
+  else if (sink->mdd)
+    st = wf_mdd_writer_write (sink->mdd, (const float *) map.data);
   else
     st = wf_objseq_writer_write (sink->objseq, (const float *) map.data);
   gst_buffer_unmap (buf, &map);
@@ -262,4 +293,64 @@ write_failed:
       ("Could not write frame %" G_GUINT64_FORMAT ": %s", sink->frames,
           wf_meshio_last_error ()), ("%s", wf_strerror (st)));
   return GST_FLOW_ERROR;
+}
+
+/* ------------------------------------------------------------ URI handler */
+
+static GstURIType
+gst_wf_sink_uri_get_type (GType type)
+{
+  return GST_URI_SINK;
+}
+
+static const gchar *const *
+gst_wf_sink_uri_get_protocols (GType type)
+{
+  static const gchar *protocols[] = { "file", NULL };
+
+  return protocols;
+}
+
+static gchar *
+gst_wf_sink_uri_get_uri (GstURIHandler * handler)
+{
+  GstWfSink *sink = GST_WF_SINK (handler);
+  gchar *uri = NULL;
+
+  GST_OBJECT_LOCK (sink);
+  if (sink->location)
+    uri = gst_filename_to_uri (sink->location, NULL);
+  GST_OBJECT_UNLOCK (sink);
+  return uri;
+}
+
+static gboolean
+gst_wf_sink_uri_set_uri (GstURIHandler * handler, const gchar * uri,
+    GError ** error)
+{
+  GstWfSink *sink = GST_WF_SINK (handler);
+  gchar *path;
+
+  if (GST_STATE (sink) >= GST_STATE_PAUSED) {
+    g_set_error (error, GST_URI_ERROR, GST_URI_ERROR_BAD_STATE,
+        "Changing the URI of wfsink while it runs is not supported");
+    return FALSE;
+  }
+  path = g_filename_from_uri (uri, NULL, error);
+  if (!path)
+    return FALSE;
+  g_object_set (sink, "location", path, NULL);
+  g_free (path);
+  return TRUE;
+}
+
+static void
+gst_wf_sink_uri_handler_init (gpointer g_iface, gpointer iface_data)
+{
+  GstURIHandlerInterface *iface = (GstURIHandlerInterface *) g_iface;
+
+  iface->get_type = gst_wf_sink_uri_get_type;
+  iface->get_protocols = gst_wf_sink_uri_get_protocols;
+  iface->get_uri = gst_wf_sink_uri_get_uri;
+  iface->set_uri = gst_wf_sink_uri_set_uri;
 }

@@ -22,6 +22,7 @@ struct _GstWfSink
   /* streaming state */
   WfScene *scene;
   WfPc2Writer *pc2;
+  WfMddWriter *mdd;
   WfObjSeqWriter *objseq;
   gsize frame_bytes;
   guint64 frames;

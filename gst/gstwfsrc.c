@@ -3,17 +3,39 @@
  * @title: wfsrc
  *
  * Reads an animated wireframe from files: the reference mesh from
- * #GstWfSrc:mesh-location (OBJ, OFF, PLY, STL, OM; OBJ groups become nodes)
- * and its frames from #GstWfSrc:animation-location, a point cache (.pc2,
- * .mdd) or a per-frame pattern of mesh files such as `frames/%04d.obj`.
- * Without an animation the reference mesh is sent as a single frame. With
- * #GstWfSrc:loop the animation repeats, timestamps going on.
+ * #GstWfSrc:mesh-location (OBJ, OFF, PLY, STL, OM, glTF, FBX, Collada; OBJ
+ * groups and glTF primitives become nodes) and its frames from
+ * #GstWfSrc:animation-location: a point cache (.pc2, .mdd), a per-frame
+ * pattern of mesh files such as `frames/%04d.obj` (numbered from any start,
+ * as Blender writes them), or a glTF 2.0 / FBX / Collada file whose morph
+ * targets, skins and node animation are baked to per-frame positions
+ * (`walk.gltf#Run` or `walk.gltf#1` picks an animation by name or index).
+ * Without mesh-location the mesh comes from the animation: the scene file
+ * itself, or the first file of a frame pattern. Without an animation the
+ * reference mesh is sent as a single frame. With #GstWfSrc:loop the
+ * animation repeats, timestamps going on. The element is a `file://` URI
+ * handler (the URI sets animation-location).
  *
- * ## Example launch line
+ * Frame rates: the file's frames have the file's rate (PC2, MDD, glTF) or
+ * #GstWfSrc:framerate (which overrides it, or gives one to a frame pattern;
+ * 30/1 when neither says). Downstream may ask for another output rate
+ * (`! application/x-wireframe,framerate=25/1`): the animation is then
+ * *resampled*, keeping its speed and duration: output frame j shows the
+ * file at time j / rate, linearly interpolated between the two file frames
+ * around it (exact at the file's own frame times). Retiming instead (every
+ * file frame played at the new rate) is what setting framerate does.
+ * Negative rates play backwards from the segment's stop (or the end).
+ *
+ * ## Example launch lines
  * |[
  * gst-launch-1.0 wfsrc mesh-location=horse-gallop/mesh.obj \
  *     animation-location=horse-gallop/anim.pc2 ! wfenc ! wfdec ! \
  *     wfsink location=decoded.pc2
+ * gst-launch-1.0 wfsrc animation-location=walk.gltf#Run ! \
+ *     application/x-wireframe,framerate=25/1 ! wfenc ! wfcmux ! \
+ *     filesink location=walk.wfc
+ * gst-launch-1.0 wfsrc animation-location='export/walk_%06d.obj' ! \
+ *     wfrender ! videoconvert ! autovideosink
  * ]|
  */
 #include "gstwfsrc.h"
@@ -42,9 +64,13 @@ static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE ("src",
     GST_PAD_SRC, GST_PAD_ALWAYS, GST_STATIC_CAPS (WF_CAPS_RAW_TEMPLATE));
 
 #define gst_wf_src_parent_class parent_class
+static void gst_wf_src_uri_handler_init (gpointer g_iface,
+    gpointer iface_data);
+
 G_DEFINE_TYPE_WITH_CODE (GstWfSrc, gst_wf_src, GST_TYPE_PUSH_SRC,
     GST_DEBUG_CATEGORY_INIT (gst_wf_src_debug, "wfsrc", 0,
-        "wireframe file source"));
+        "wireframe file source");
+    G_IMPLEMENT_INTERFACE (GST_TYPE_URI_HANDLER, gst_wf_src_uri_handler_init));
 GST_ELEMENT_REGISTER_DEFINE (wfsrc, "wfsrc", GST_RANK_NONE, GST_TYPE_WF_SRC);
 
 static void gst_wf_src_finalize (GObject * object);
@@ -74,14 +100,17 @@ gst_wf_src_class_init (GstWfSrcClass * klass)
 
   g_object_class_install_property (gobject_class, PROP_MESH_LOCATION,
       g_param_spec_string ("mesh-location", "Mesh location",
-          "Reference mesh file (.obj, .off, .ply, .stl, .om)", NULL,
+          "Reference mesh file (.obj, .off, .ply, .stl, .om, .gltf, .glb, "
+          ".fbx, .dae); unset = from the animation (a scene file, or the "
+          "first file of a frame pattern)", NULL,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
           GST_PARAM_MUTABLE_READY));
   g_object_class_install_property (gobject_class, PROP_ANIMATION_LOCATION,
       g_param_spec_string ("animation-location", "Animation location",
-          "Animation: a point cache (.pc2, .mdd) or a per-frame mesh file "
-          "pattern with one integer conversion (e.g. frames/%04d.obj); "
-          "unset = the reference mesh as one frame", NULL,
+          "Animation: a point cache (.pc2, .mdd), a per-frame mesh file "
+          "pattern with one integer conversion (e.g. frames/%04d.obj), or a "
+          "glTF/FBX/Collada file, optionally with #name or #index of its "
+          "animation; unset = the reference mesh as one frame", NULL,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
           GST_PARAM_MUTABLE_READY));
   g_object_class_install_property (gobject_class, PROP_LOOP,
@@ -91,7 +120,8 @@ gst_wf_src_class_init (GstWfSrcClass * klass)
           GST_PARAM_MUTABLE_PLAYING));
   g_object_class_install_property (gobject_class, PROP_FRAMERATE,
       gst_param_spec_fraction ("framerate", "Frame rate",
-          "Frame rate (0/1 = the file's rate if it has one, else 30/1)",
+          "Rate of the file's frames (0/1 = the file's rate if it has one, "
+          "else 30/1); a different rate asked for downstream resamples",
           0, 1, G_MAXINT, 1, DEFAULT_FPS_N, DEFAULT_FPS_D,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
           GST_PARAM_MUTABLE_READY));
@@ -227,6 +257,16 @@ gst_wf_src_start (GstBaseSrc * bsrc)
   d = src->prop_fps_d;
   GST_OBJECT_UNLOCK (src);
 
+  if ((!mesh || !*mesh) && anim && *anim) {
+    char *path = NULL;
+
+    st = wf_anim_mesh_path (anim, &path);
+    if (st != WF_OK)
+      goto no_mesh_in_anim;
+    g_free (mesh);
+    mesh = g_strdup (path);
+    free (path);
+  }
   if (!mesh || !*mesh)
     goto no_mesh;
   st = wf_mesh_read (mesh, &src->scene);
@@ -248,10 +288,14 @@ gst_wf_src_start (GstBaseSrc * bsrc)
     n = FALLBACK_FPS;
     d = 1;
   }
-  src->fps_n = n;
-  src->fps_d = d;
+  src->file_n = src->fps_n = n;
+  src->file_d = src->fps_d = d;
+  src->out_frames = src->num_frames;
   src->frame = 0;
   src->frame_bytes = (gsize) src->scene->num_vertices * 3 * sizeof (float);
+  src->scratch = g_try_malloc (src->frame_bytes);
+  if (!src->scratch)
+    goto no_memory;
   GST_INFO_OBJECT (src, "%s: %u nodes, %u vertices, %u frames at %d/%d",
       mesh, src->scene->num_nodes, src->scene->num_vertices, src->num_frames,
       n, d);
@@ -262,6 +306,16 @@ gst_wf_src_start (GstBaseSrc * bsrc)
 no_mesh:
   GST_ELEMENT_ERROR (src, RESOURCE, NOT_FOUND,
       ("No mesh file name given (mesh-location)."), (NULL));
+  goto fail;
+no_mesh_in_anim:
+  GST_ELEMENT_ERROR (src, RESOURCE, NOT_FOUND,
+      ("No mesh file name given (mesh-location), and the animation gives "
+          "none: %s", wf_meshio_last_error ()), (NULL));
+  goto fail;
+no_memory:
+  GST_ELEMENT_ERROR (src, RESOURCE, FAILED, (NULL),
+      ("could not allocate a frame of %" G_GSIZE_FORMAT " bytes",
+          src->frame_bytes));
   goto fail;
 mesh_failed:
   gst_wf_src_file_error (src, "mesh", mesh, st);
@@ -289,6 +343,8 @@ gst_wf_src_stop (GstBaseSrc * bsrc)
   src->anim = NULL;
   wf_scene_free (src->scene);
   src->scene = NULL;
+  g_free (src->scratch);
+  src->scratch = NULL;
   return TRUE;
 }
 
@@ -299,11 +355,54 @@ gst_wf_src_negotiate (GstBaseSrc * bsrc)
   GstCaps *caps;
   gboolean ret;
 
+  GstCaps *peer;
+  GstStructure *s;
+  gint n = 0, d = 0;
+
   if (!src->scene)
     return FALSE;
-  caps = wf_gst_caps_new_raw (src->scene, src->fps_n, src->fps_d);
+  /* our caps with any frame rate; downstream picks, nearest the file's */
+  caps = wf_gst_caps_new_raw (src->scene, src->file_n, src->file_d);
   if (!caps)
     return FALSE;
+  caps = gst_caps_make_writable (caps);
+  gst_caps_set_simple (caps, "framerate", GST_TYPE_FRACTION_RANGE, 1,
+      G_MAXINT, G_MAXINT, 1, NULL);
+  peer = gst_pad_peer_query_caps (GST_BASE_SRC_PAD (bsrc), caps);
+  if (peer && !gst_caps_is_any (peer)) {
+    gst_caps_unref (caps);
+    caps = peer;
+  } else if (peer) {
+    gst_caps_unref (peer);
+  }
+  if (gst_caps_is_empty (caps)) {
+    gst_caps_unref (caps);
+    GST_ELEMENT_ERROR (src, CORE, NEGOTIATION,
+        ("Downstream accepts none of this mesh's frames (another model, or "
+            "no frame rate)."), (NULL));
+    return FALSE;
+  }
+  caps = gst_caps_truncate (caps);
+  caps = gst_caps_make_writable (caps);
+  s = gst_caps_get_structure (caps, 0);
+  gst_structure_fixate_field_nearest_fraction (s, "framerate", src->file_n,
+      src->file_d);
+  caps = gst_caps_fixate (caps);
+  s = gst_caps_get_structure (caps, 0);
+  if (!gst_structure_get_fraction (s, "framerate", &n, &d) || n <= 0
+      || d <= 0) {
+    gst_caps_unref (caps);
+    return FALSE;
+  }
+  src->fps_n = n;
+  src->fps_d = d;
+  /* output frames covering the animation's duration num_frames / file rate */
+  src->out_frames = gst_util_uint64_scale_ceil (src->num_frames,
+      (guint64) n * src->file_d, (guint64) d * src->file_n);
+  if (src->out_frames == 0)
+    src->out_frames = 1;
+  GST_INFO_OBJECT (src, "output %d/%d (file %d/%d): %" G_GUINT64_FORMAT
+      " frames", n, d, src->file_n, src->file_d, src->out_frames);
   ret = gst_base_src_set_caps (bsrc, caps);
   gst_caps_unref (caps);
   return ret;
@@ -325,7 +424,7 @@ gst_wf_src_query (GstBaseSrc * bsrc, GstQuery * query)
     if (format != GST_FORMAT_TIME)
       return FALSE;
     gst_query_set_duration (query, GST_FORMAT_TIME, loop ? GST_CLOCK_TIME_NONE
-        : wf_gst_frame_time (src->fps_n, src->fps_d, src->num_frames));
+        : wf_gst_frame_time (src->fps_n, src->fps_d, src->out_frames));
     return TRUE;
   }
   return GST_BASE_SRC_CLASS (parent_class)->query (bsrc, query);
@@ -342,9 +441,51 @@ gst_wf_src_do_seek (GstBaseSrc * bsrc, GstSegment * segment)
 {
   GstWfSrc *src = GST_WF_SRC (bsrc);
 
-  wf_gst_src_seek (segment, segment->start, src->fps_n, src->fps_d,
-      &src->frame);
-  return TRUE;
+  gboolean loop;
+
+  GST_OBJECT_LOCK (src);
+  loop = src->loop;
+  GST_OBJECT_UNLOCK (src);
+  return wf_gst_src_seek_segment (segment, src->fps_n, src->fps_d,
+      loop ? WF_GST_NO_FRAME : src->out_frames, &src->frame);
+}
+
+/* File frame k (mod the animation when looping) into out. */
+static int
+gst_wf_src_read (GstWfSrc * src, guint64 k, gboolean loop, float *out)
+{
+  if (k >= src->num_frames)
+    k = loop ? k % src->num_frames : src->num_frames - 1;
+  if (!src->anim) {
+    wf_scene_reference_frame (src->scene, out);
+    return WF_OK;
+  }
+  return wf_anim_read (src->anim, (guint32) k, out);
+}
+
+/* Output frame j: the file at time j / output rate, interpolated between
+ * the file frames around it. */
+static int
+gst_wf_src_frame (GstWfSrc * src, guint64 j, gboolean loop, float *out,
+    guint64 * shown)
+{
+  guint64 num = (guint64) src->fps_d * src->file_n;
+  guint64 den = (guint64) src->fps_n * src->file_d;
+  guint64 k = gst_util_uint64_scale (j, num, den);
+  double f = (double) j * (double) num / (double) den - (double) k;
+  gsize i, n = 3 * (gsize) src->scene->num_vertices;
+  int st;
+
+  *shown = loop ? k % src->num_frames : MIN (k, src->num_frames - 1);
+  st = gst_wf_src_read (src, k, loop, out);
+  if (st != WF_OK || f < 1e-9 || (!loop && k + 1 >= src->num_frames))
+    return st;
+  if (f > 1.0)
+    f = 1.0;
+  st = gst_wf_src_read (src, k + 1, loop, src->scratch);
+  for (i = 0; st == WF_OK && i < n; i++)
+    out[i] = (float) ((1.0 - f) * out[i] + f * src->scratch[i]);
+  return st;
 }
 
 static GstFlowReturn
@@ -354,6 +495,7 @@ gst_wf_src_create (GstPushSrc * psrc, GstBuffer ** out)
   GstBuffer *buf;
   GstMapInfo map;
   gboolean loop;
+  guint64 shown = 0;
   guint32 k;
   int st = WF_OK;
 
@@ -362,23 +504,21 @@ gst_wf_src_create (GstPushSrc * psrc, GstBuffer ** out)
   GST_OBJECT_LOCK (src);
   loop = src->loop;
   GST_OBJECT_UNLOCK (src);
-  if (src->frame >= src->num_frames && !loop)
+  if (src->frame == WF_GST_NO_FRAME || (src->frame >= src->out_frames
+          && !loop))
     return GST_FLOW_EOS;
-  k = (guint32) (src->frame % src->num_frames);
 
   buf = wf_gst_frame_buffer_new (src->frame_bytes, &map);
   if (!buf)
     goto no_buffer;
-  if (src->anim)
-    st = wf_anim_read (src->anim, k, (float *) map.data);
-  else
-    wf_scene_reference_frame (src->scene, (float *) map.data);
+  st = gst_wf_src_frame (src, src->frame, loop, (float *) map.data, &shown);
+  k = (guint32) shown;
   gst_buffer_unmap (buf, &map);
   if (st != WF_OK)
     goto read_failed;
 
   wf_gst_src_stamp (buf, src->frame, src->fps_n, src->fps_d);
-  src->frame++;
+  wf_gst_src_advance (&GST_BASE_SRC (psrc)->segment, &src->frame);
   *out = buf;
   return GST_FLOW_OK;
 
@@ -393,4 +533,64 @@ read_failed:
       ("Could not read frame %u of the animation: %s", k,
           wf_meshio_last_error ()), ("%s", wf_strerror (st)));
   return GST_FLOW_ERROR;
+}
+
+/* ------------------------------------------------------------ URI handler */
+
+static GstURIType
+gst_wf_src_uri_get_type (GType type)
+{
+  return GST_URI_SRC;
+}
+
+static const gchar *const *
+gst_wf_src_uri_get_protocols (GType type)
+{
+  static const gchar *protocols[] = { "file", NULL };
+
+  return protocols;
+}
+
+static gchar *
+gst_wf_src_uri_get_uri (GstURIHandler * handler)
+{
+  GstWfSrc *src = GST_WF_SRC (handler);
+  gchar *uri = NULL;
+
+  GST_OBJECT_LOCK (src);
+  if (src->anim_location)
+    uri = gst_filename_to_uri (src->anim_location, NULL);
+  GST_OBJECT_UNLOCK (src);
+  return uri;
+}
+
+static gboolean
+gst_wf_src_uri_set_uri (GstURIHandler * handler, const gchar * uri,
+    GError ** error)
+{
+  GstWfSrc *src = GST_WF_SRC (handler);
+  gchar *path;
+
+  if (GST_STATE (src) >= GST_STATE_PAUSED) {
+    g_set_error (error, GST_URI_ERROR, GST_URI_ERROR_BAD_STATE,
+        "Changing the URI of wfsrc while it runs is not supported");
+    return FALSE;
+  }
+  path = g_filename_from_uri (uri, NULL, error);
+  if (!path)
+    return FALSE;
+  g_object_set (src, "animation-location", path, NULL);
+  g_free (path);
+  return TRUE;
+}
+
+static void
+gst_wf_src_uri_handler_init (gpointer g_iface, gpointer iface_data)
+{
+  GstURIHandlerInterface *iface = (GstURIHandlerInterface *) g_iface;
+
+  iface->get_type = gst_wf_src_uri_get_type;
+  iface->get_protocols = gst_wf_src_uri_get_protocols;
+  iface->get_uri = gst_wf_src_uri_get_uri;
+  iface->set_uri = gst_wf_src_uri_set_uri;
 }

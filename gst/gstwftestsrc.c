@@ -310,9 +310,9 @@ gst_wf_test_src_do_seek (GstBaseSrc * bsrc, GstSegment * segment)
 {
   GstWfTestSrc *src = GST_WF_TEST_SRC (bsrc);
 
-  wf_gst_src_seek (segment, segment->rate >= 0 ? segment->start :
-      segment->stop, src->fps_n, src->fps_d, &src->frame);
-  return TRUE;
+  /* endless: reverse playback needs a stop */
+  return wf_gst_src_seek_segment (segment, src->fps_n, src->fps_d,
+      WF_GST_NO_FRAME, &src->frame);
 }
 
 static void
@@ -338,6 +338,8 @@ gst_wf_test_src_create (GstPushSrc * psrc, GstBuffer ** out)
 
   if (!src->synth)
     goto not_negotiated;
+  if (src->frame == WF_GST_NO_FRAME)
+    return GST_FLOW_EOS;
 
   buf = wf_gst_frame_buffer_new (src->frame_bytes, &map);
   if (!buf)
@@ -346,7 +348,7 @@ gst_wf_test_src_create (GstPushSrc * psrc, GstBuffer ** out)
   gst_buffer_unmap (buf, &map);
 
   wf_gst_src_stamp (buf, src->frame, src->fps_n, src->fps_d);
-  src->frame++;
+  wf_gst_src_advance (&GST_BASE_SRC (psrc)->segment, &src->frame);
   *out = buf;
   return GST_FLOW_OK;
 

@@ -33,6 +33,38 @@ wf_gst_src_seek (GstSegment * segment, GstClockTime start, gint fps_n,
   segment->position = wf_gst_frame_time (fps_n, fps_d, *frame);
 }
 
+gboolean
+wf_gst_src_seek_segment (GstSegment * segment, gint fps_n, gint fps_d,
+    guint64 frames, guint64 * frame)
+{
+  GstClockTime stop = segment->stop;
+
+  if (segment->rate >= 0) {
+    wf_gst_src_seek (segment, segment->start, fps_n, fps_d, frame);
+    return TRUE;
+  }
+  if (!GST_CLOCK_TIME_IS_VALID (stop)) {
+    if (frames == WF_GST_NO_FRAME)
+      return FALSE;
+    stop = wf_gst_frame_time (fps_n, fps_d, frames);
+  }
+  *frame = stop > 0 ? wf_gst_frame_at (fps_n, fps_d, stop - 1) : 0;
+  if (frames != WF_GST_NO_FRAME && frames > 0 && *frame >= frames)
+    *frame = frames - 1;
+  segment->time = segment->start;
+  segment->position = wf_gst_frame_time (fps_n, fps_d, *frame);
+  return TRUE;
+}
+
+void
+wf_gst_src_advance (const GstSegment * segment, guint64 * frame)
+{
+  if (segment->rate >= 0)
+    (*frame)++;
+  else
+    *frame = *frame > 0 ? *frame - 1 : WF_GST_NO_FRAME;
+}
+
 GstBuffer *
 wf_gst_frame_buffer_new (gsize bytes, GstMapInfo * map)
 {

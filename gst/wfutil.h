@@ -20,6 +20,21 @@ guint64 wf_gst_frame_at (gint fps_n, gint fps_d, GstClockTime t);
 void wf_gst_src_seek (GstSegment * segment, GstClockTime start,
     gint fps_n, gint fps_d, guint64 * frame);
 
+/* *frame after the last one of reverse playback (wf_gst_src_advance). */
+#define WF_GST_NO_FRAME G_MAXUINT64
+
+/* Seeks a frame source in the segment's direction: forward as
+ * wf_gst_src_seek from segment->start; reverse (rate < 0) *frame is the
+ * frame holding the instant before segment->stop, or the last of `frames`
+ * when there is no stop (frames = WF_GST_NO_FRAME: an endless source, which
+ * cannot then play backwards: FALSE). */
+gboolean wf_gst_src_seek_segment (GstSegment * segment, gint fps_n,
+    gint fps_d, guint64 frames, guint64 * frame);
+
+/* Moves *frame one frame in the segment's direction; after frame 0 of
+ * reverse playback it becomes WF_GST_NO_FRAME (the source then ends). */
+void wf_gst_src_advance (const GstSegment * segment, guint64 * frame);
+
 /* A new frame buffer of `bytes` bytes mapped for writing into *map, or NULL
  * when it cannot be allocated or mapped. */
 GstBuffer *wf_gst_frame_buffer_new (gsize bytes, GstMapInfo * map);

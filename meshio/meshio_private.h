@@ -49,6 +49,16 @@ int wfio_openmesh_positions(const char *path, float *frame, uint32_t num_vertice
 int wfio_obj_positions(const char *path, float *frame, uint32_t num_vertices,
                        uint32_t *count, char **line, size_t *line_cap);
 
+/* Scene files through assimp (assimp_io.cpp): .gltf .glb .fbx .dae, the
+ * path optionally followed by `#animation` (a name or an index). */
+int wfio_scene_file(const char *path);
+int wfio_scene_read(const char *path, WfScene **out);
+typedef struct WfioSceneAnim WfioSceneAnim;
+int wfio_scene_anim_open(const char *path, const WfScene *scene, WfioSceneAnim **out,
+                         uint32_t *frames, uint32_t *vertices, double *fps);
+int wfio_scene_anim_read(WfioSceneAnim *a, uint32_t k, float *frame);
+void wfio_scene_anim_close(WfioSceneAnim *a);
+
 /* A printf-like frame file pattern with exactly one integer conversion. */
 typedef struct WfioPattern {
   char *prefix; /* %% already unescaped */
@@ -59,6 +69,12 @@ typedef struct WfioPattern {
 } WfioPattern;
 
 int wfio_pattern_parse(const char *pattern, WfioPattern *out);
+/* The frame files of a pattern on disk (the folder is listed): *first the
+ * smallest number, *count the files from there to the largest, which must
+ * all exist (else WF_ERR_FORMAT naming the first missing file); WF_ERR_IO
+ * when none matches. Only the pattern's own spelling of a number counts. */
+int wfio_pattern_range(const WfioPattern *p, const char *pattern, uint32_t *first,
+                       uint32_t *count);
 void wfio_pattern_format(const WfioPattern *p, uint32_t index, char *buf);
 void wfio_pattern_clear(WfioPattern *p);
 

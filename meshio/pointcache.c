@@ -12,7 +12,7 @@
 #define PC2_HEADER 32
 #define PC2_SIGNATURE "POINTCACHE2" /* 12 bytes with its NUL */
 
-typedef enum AnimKind { ANIM_PC2, ANIM_MDD, ANIM_PATTERN } AnimKind;
+typedef enum AnimKind { ANIM_PC2, ANIM_MDD, ANIM_PATTERN, ANIM_SCENE } AnimKind;
 
 struct WfAnim {
   AnimKind kind;
@@ -31,6 +31,8 @@ struct WfAnim {
   char *path;
   char *line;
   size_t line_cap;
+  /* scene files (glTF, FBX, Collada) */
+  WfioSceneAnim *baker;
 };
 
 static int host_big_endian(void)
@@ -78,6 +80,7 @@ void wf_anim_close(WfAnim *a)
   wfio_pattern_clear(&a->pat);
   free(a->path);
   free(a->line);
+  wfio_scene_anim_close(a->baker);
   free(a);
 }
 
@@ -189,12 +192,6 @@ static int open_mdd(WfAnim *a, const char *path, const WfScene *scene)
   return WF_OK;
 }
 
-static int file_exists(const char *path)
-{
-  struct stat st;
-  return stat(path, &st) == 0 && S_ISREG(st.st_mode);
-}
-
 static int open_pattern(WfAnim *a, const char *pattern, const WfScene *scene)
 {
   int rc = wfio_pattern_parse(pattern, &a->pat);
@@ -203,14 +200,10 @@ static int open_pattern(WfAnim *a, const char *pattern, const WfScene *scene)
   a->path = malloc(a->pat.path_cap);
   if (!a->path)
     return wfio_fail(WF_ERR_NOMEM, "out of memory");
-  a->first = 0;
-  wfio_pattern_format(&a->pat, 0, a->path);
-  if (!file_exists(a->path)) {
-    a->first = 1;
-    wfio_pattern_format(&a->pat, 1, a->path);
-    if (!file_exists(a->path))
-      return wfio_fail(WF_ERR_IO, "%s: no file for frame 0 or 1", pattern);
-  }
+  uint32_t n = 0;
+  if ((rc = wfio_pattern_range(&a->pat, pattern, &a->first, &n)))
+    return rc;
+  wfio_pattern_format(&a->pat, a->first, a->path);
   a->obj = wfio_has_ext(a->pat.suffix, ".obj");
   if (!a->obj && !(wfio_has_ext(a->pat.suffix, ".off") || wfio_has_ext(a->pat.suffix, ".ply") ||
                    wfio_has_ext(a->pat.suffix, ".stl") || wfio_has_ext(a->pat.suffix, ".om")))
@@ -223,15 +216,6 @@ static int open_pattern(WfAnim *a, const char *pattern, const WfScene *scene)
   if ((rc = check_vertices(a->path, count, scene)))
     return rc;
   a->num_vertices = count;
-  uint32_t n = 1;
-  for (;;) {
-    if (a->first + n == UINT32_MAX)
-      break;
-    wfio_pattern_format(&a->pat, a->first + n, a->path);
-    if (!file_exists(a->path))
-      break;
-    n++;
-  }
   a->num_frames = n;
   a->fps = 0.0;
   return WF_OK;
@@ -247,7 +231,10 @@ int wf_anim_open(const char *path, const WfScene *scene, WfAnim **out)
   if (!a)
     return wfio_fail(WF_ERR_NOMEM, "out of memory");
   int rc;
-  if (strchr(path, '%')) {
+  if (wfio_scene_file(path)) {
+    a->kind = ANIM_SCENE;
+    rc = wfio_scene_anim_open(path, scene, &a->baker, &a->num_frames, &a->num_vertices, &a->fps);
+  } else if (strchr(path, '%')) {
     a->kind = ANIM_PATTERN;
     rc = open_pattern(a, path, scene);
   } else if (wfio_has_ext(path, ".pc2") || wfio_has_ext(path, ".mdd")) {
@@ -264,8 +251,8 @@ int wf_anim_open(const char *path, const WfScene *scene, WfAnim **out)
     }
   } else {
     rc = wfio_fail(WF_ERR_UNSUPPORTED,
-                   "%s: unknown animation format (use .pc2, .mdd or a frame pattern like "
-                   "frames/%%04d.obj)",
+                   "%s: unknown animation format (use .pc2, .mdd, .gltf, .glb, .fbx, .dae or a "
+                   "frame pattern like frames/%%04d.obj)",
                    path);
   }
   if (rc) {
@@ -274,6 +261,39 @@ int wf_anim_open(const char *path, const WfScene *scene, WfAnim **out)
   }
   *out = a;
   return WF_OK;
+}
+
+int wf_anim_mesh_path(const char *path, char **out)
+{
+  if (!out || !path)
+    return wfio_fail(WF_ERR_BAD_ARG, "no animation path given");
+  *out = NULL;
+  wfio_clear_error();
+  if (wfio_scene_file(path)) {
+    *out = malloc(strlen(path) + 1);
+    if (!*out)
+      return wfio_fail(WF_ERR_NOMEM, "out of memory");
+    strcpy(*out, path);
+    return WF_OK;
+  }
+  if (!strchr(path, '%'))
+    return wfio_fail(WF_ERR_UNSUPPORTED,
+                     "%s: a point cache has no faces: give the mesh file as well", path);
+  WfioPattern pat;
+  uint32_t first = 0, n = 0;
+  int rc = wfio_pattern_parse(path, &pat);
+  if (rc)
+    return rc;
+  rc = wfio_pattern_range(&pat, path, &first, &n);
+  if (!rc) {
+    *out = malloc(pat.path_cap);
+    if (*out)
+      wfio_pattern_format(&pat, first, *out);
+    else
+      rc = wfio_fail(WF_ERR_NOMEM, "out of memory");
+  }
+  wfio_pattern_clear(&pat);
+  return rc;
 }
 
 uint32_t wf_anim_num_frames(const WfAnim *a)
@@ -297,6 +317,8 @@ int wf_anim_read(WfAnim *a, uint32_t k, float *frame)
     return wfio_fail(WF_ERR_BAD_ARG, "no animation or frame buffer given");
   if (k >= a->num_frames)
     return wfio_fail(WF_ERR_BAD_ARG, "frame %u out of range (%u frames)", k, a->num_frames);
+  if (a->kind == ANIM_SCENE)
+    return wfio_scene_anim_read(a->baker, k, frame);
   if (a->kind == ANIM_PATTERN) {
     wfio_pattern_format(&a->pat, a->first + k, a->path);
     return a->obj ? wfio_obj_positions(a->path, frame, a->num_vertices, NULL, &a->line,
@@ -422,5 +444,122 @@ int wf_pc2_writer_close(WfPc2Writer *w)
   w->fp = NULL;
   int rc = bad ? wfio_fail(WF_ERR_IO, "%s: write error", w->path) : WF_OK;
   pc2_free(w);
+  return rc;
+}
+
+/* ------------------------------------------------------------ MDD writer */
+
+/* The frame count comes first and the time stamps before the frames, so the
+ * frames wait in a temporary file until close. */
+struct WfMddWriter {
+  FILE *fp;  /* the MDD file, written at close */
+  FILE *tmp; /* the frames, big-endian */
+  char *path;
+  uint32_t num_points;
+  uint32_t frames;
+  double fps;
+  int failed;
+  uint8_t *buf; /* one frame */
+};
+
+static void store_u32be(uint8_t *p, uint32_t v)
+{
+  p[0] = (uint8_t)(v >> 24);
+  p[1] = (uint8_t)(v >> 16);
+  p[2] = (uint8_t)(v >> 8);
+  p[3] = (uint8_t)v;
+}
+
+static void mdd_free(WfMddWriter *w)
+{
+  if (w->fp)
+    fclose(w->fp);
+  if (w->tmp)
+    fclose(w->tmp);
+  free(w->path);
+  free(w->buf);
+  free(w);
+}
+
+int wf_mdd_writer_open(const char *path, uint32_t num_points, double fps, WfMddWriter **out)
+{
+  if (!out || !path || num_points == 0 || num_points > WF_MAX_VERTICES || !isfinite(fps) ||
+      fps <= 0.0)
+    return wfio_fail(WF_ERR_BAD_ARG, "bad MDD writer arguments");
+  *out = NULL;
+  wfio_clear_error();
+  WfMddWriter *w = calloc(1, sizeof(*w));
+  if (!w)
+    return wfio_fail(WF_ERR_NOMEM, "out of memory");
+  w->path = malloc(strlen(path) + 1);
+  w->buf = malloc(12u * (size_t)num_points);
+  if (!w->path || !w->buf) {
+    mdd_free(w);
+    return wfio_fail(WF_ERR_NOMEM, "out of memory");
+  }
+  strcpy(w->path, path);
+  w->num_points = num_points;
+  w->fps = fps;
+  w->fp = fopen(path, "wb");
+  if (!w->fp) {
+    int rc = wfio_fail(WF_ERR_IO, "%s: cannot create: %s", path, strerror(errno));
+    mdd_free(w);
+    return rc;
+  }
+  w->tmp = tmpfile();
+  if (!w->tmp) {
+    int rc = wfio_fail(WF_ERR_IO, "%s: cannot create a temporary file: %s", path,
+                       strerror(errno));
+    mdd_free(w);
+    return rc;
+  }
+  *out = w;
+  return WF_OK;
+}
+
+int wf_mdd_writer_write(WfMddWriter *w, const float *frame)
+{
+  if (!w || !frame)
+    return wfio_fail(WF_ERR_BAD_ARG, "no writer or frame given");
+  if (w->frames == INT32_MAX)
+    return wfio_fail(WF_ERR_BAD_ARG, "%s: too many frames for MDD", w->path);
+  const size_t n = 3u * (size_t)w->num_points;
+  for (size_t i = 0; i < n; i++) {
+    uint32_t u;
+    memcpy(&u, &frame[i], 4);
+    store_u32be(w->buf + 4u * i, u);
+  }
+  if (fwrite(w->buf, 4, n, w->tmp) != n) {
+    w->failed = 1;
+    return wfio_fail(WF_ERR_IO, "%s: write error (temporary file)", w->path);
+  }
+  w->frames++;
+  return WF_OK;
+}
+
+int wf_mdd_writer_close(WfMddWriter *w)
+{
+  if (!w)
+    return WF_OK;
+  int bad = w->failed;
+  uint8_t h[8];
+  store_u32be(h, w->frames);
+  store_u32be(h + 4, w->num_points);
+  bad |= fwrite(h, 1, 8, w->fp) != 8;
+  for (uint32_t k = 0; !bad && k < w->frames; k++) {
+    float t = (float)(k / w->fps);
+    uint32_t u;
+    memcpy(&u, &t, 4);
+    store_u32be(h, u);
+    bad |= fwrite(h, 1, 4, w->fp) != 4;
+  }
+  const size_t frame = 12u * (size_t)w->num_points;
+  bad |= fflush(w->tmp) != 0 || fseeko(w->tmp, 0, SEEK_SET) != 0;
+  for (uint32_t k = 0; !bad && k < w->frames; k++)
+    bad |= fread(w->buf, 1, frame, w->tmp) != frame || fwrite(w->buf, 1, frame, w->fp) != frame;
+  bad |= fclose(w->fp) != 0;
+  w->fp = NULL;
+  int rc = bad ? wfio_fail(WF_ERR_IO, "%s: write error", w->path) : WF_OK;
+  mdd_free(w);
   return rc;
 }

@@ -3,9 +3,11 @@
  *
  * A C interface over the file readers and writers used by the tools and the
  * elements. Reference meshes come from OBJ (own reader, so that vertex order
- * and o/g groups are exactly the file's), and OFF, PLY, STL and OM (through
- * OpenMesh, which never appears in this header). Animations come from point
- * caches (PC2, MDD) or from one mesh file per frame.
+ * and o/g groups are exactly the file's), OFF, PLY, STL and OM (through
+ * OpenMesh), and glTF 2.0 (.gltf, .glb), FBX and Collada (.dae) through
+ * assimp; neither library appears in this header. Animations come from point
+ * caches (PC2, MDD), from one mesh file per frame, or from the animation of
+ * a glTF/FBX/Collada file baked to per-frame positions.
  *
  * Every function returns a WfStatus (wireframe.h). On failure,
  * wf_meshio_last_error() holds a sentence naming the file and what is wrong;
@@ -35,7 +37,8 @@ const char *wf_meshio_last_error(void);
 /* ------------------------------------------------------- reference meshes */
 
 /* Reads a reference mesh; the format is chosen by extension (case
- * insensitive): .obj (own reader), .off .ply .stl .om (OpenMesh).
+ * insensitive): .obj (own reader), .off .ply .stl .om (OpenMesh), .gltf .glb
+ * .fbx .dae (assimp; see "Scene files" below).
  *
  * OBJ groups: `o` and `g` statements name groups. When at least two groups
  * hold faces, the file becomes one node per group, provided the groups own
@@ -71,17 +74,44 @@ int wf_mesh_read_nodes(const char *const *paths, size_t n, WfScene **out);
  * 1-based file-global indices, so wf_mesh_read gives the same node table. */
 int wf_mesh_write_obj(const char *path, const WfScene *scene, const float *frame);
 
+/* Scene files (glTF 2.0, FBX, Collada, through assimp): every mesh
+ * primitive instanced by a node is one node of the scene (named after the
+ * node, "-k" added when the node holds several primitives), in the file's
+ * node order, depth first; glTF vertices keep the primitive's order, FBX and
+ * Collada vertices are joined on position (assimp gives one per face
+ * corner). Positions are in world space: the reference is the rest pose
+ * (static node transforms, the mesh's default morph weights, skins in their
+ * joints' static pose). A path may end in `#animation`, an animation's name
+ * or index (wf_anim_open uses it, wf_mesh_read ignores it). */
+
 /* ------------------------------------------------------------- animations */
 
 typedef struct WfAnim WfAnim;
 
+/* The file to read the mesh from when only an animation is given: a scene
+ * file itself (with its `#animation`), or the first frame file of a frame
+ * pattern. *out is a new string for free(). WF_ERR_UNSUPPORTED for a point
+ * cache (it has no faces), else the errors of wf_anim_open. */
+int wf_anim_mesh_path(const char *path_or_pattern, char **out);
+
 /* Opens an animation for random access:
  *  - a path containing '%' is a per-frame pattern with one printf-style
  *    integer conversion (%d, %u, %i with optional 0 flag and width, e.g.
- *    frames/%04d.obj; %% is a literal '%'). Frames are numbered from 0 or, if
- *    that file does not exist, from 1, up to the last consecutive file. Each
- *    file's vertex count must equal the scene's. .obj frames are read
- *    without allocating; other formats go through OpenMesh.
+ *    frames/%04d.obj; %% is a literal '%'). The folder is listed: frame 0 is
+ *    the file with the smallest number (any start, as Blender writes from
+ *    its start frame), and every number up to the largest must have its
+ *    file (a gap is WF_ERR_FORMAT naming the missing file). Each file's
+ *    vertex count must equal the scene's. .obj frames are read without
+ *    allocating; other formats go through OpenMesh.
+ *  - .gltf .glb .fbx .dae, optionally with `#name` or `#index`: the file's
+ *    animation of that name or index (default: the first), baked: morph
+ *    target weights, skins (sum of weight x joint matrix x inverse bind
+ *    matrix) and node transforms, keys interpolated linearly (rotations by
+ *    slerp). The frame rate is the animation's own: 1 / the smallest gap
+ *    between its key times, snapped to a whole number within 1e-3; frame 0
+ *    is at the first key, the last at the last key. A file without
+ *    animation is one frame (the rest pose) with fps 0. An unknown name or
+ *    index is WF_ERR_BAD_ARG, the message listing what the file has.
  *  - .pc2: Point Cache 2, little-endian (shared/data/README.md).
  *  - .mdd: big-endian int32 frames, int32 points, float32 times[frames],
  *    then xyz per frame per point.
@@ -119,6 +149,19 @@ int wf_pc2_writer_write(WfPc2Writer *w, const float *frame);
 /* Patches the sample count, closes and frees; returns WF_ERR_IO if any write
  * failed. NULL is a no-op returning WF_OK. */
 int wf_pc2_writer_close(WfPc2Writer *w);
+
+typedef struct WfMddWriter WfMddWriter;
+
+/* Creates an MDD file (the layout wf_anim_open reads) for num_points points
+ * at fps (> 0): frame k is stamped k / fps seconds. The header holds the
+ * frame count and the time stamps come before the frames, so frames wait in
+ * a temporary file until close writes the file. */
+int wf_mdd_writer_open(const char *path, uint32_t num_points, double fps, WfMddWriter **out);
+/* Appends one frame of 3 * num_points floats. Allocates nothing. */
+int wf_mdd_writer_write(WfMddWriter *w, const float *frame);
+/* Writes header, time stamps and frames, closes and frees; WF_ERR_IO if any
+ * write failed. NULL is a no-op returning WF_OK. */
+int wf_mdd_writer_close(WfMddWriter *w);
 
 typedef struct WfObjSeqWriter WfObjSeqWriter;
 

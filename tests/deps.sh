@@ -6,6 +6,8 @@ wf_packages=(meson ninja-build pkg-config gcc g++ clang python3
   libgstrtspserver-1.0-dev gstreamer1.0-tools gstreamer1.0-plugins-base
   gstreamer1.0-plugins-good gstreamer1.0-plugins-bad
   check libopenmesh-dev libglm-dev valgrind)
+# glTF 2.0, FBX and Collada in (meshio/assimp_io.cpp)
+wf_packages+=(libassimp-dev)
 
 wf_install_deps() {
   local missing=() p

@@ -19,6 +19,8 @@ io_tests = {
   'metrics' : files('test_metrics.c'),
   'meshio' : files('test_meshio.c'),
   'meshio_data' : files('test_meshio_data.c'),
+  'meshio_gltf' : files('test_meshio_gltf.c'),
+  'sequence' : files('test_sequence.c'),
 }
 
 # --- synthetic sources and the loss model

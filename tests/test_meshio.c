@@ -377,7 +377,7 @@ static void test_obj_sequence(void)
   wf_scene_free(other);
   CHECK(wf_anim_open(tmp("seq_%03d_%d.obj"), s, &a) == WF_ERR_BAD_ARG && msg_has("one"));
   CHECK(wf_anim_open(tmp("seq_%s.obj"), s, &a) == WF_ERR_BAD_ARG);
-  CHECK(wf_anim_open(tmp("nothing_%d.obj"), s, &a) == WF_ERR_IO && msg_has("frame 0 or 1"));
+  CHECK(wf_anim_open(tmp("nothing_%d.obj"), s, &a) == WF_ERR_IO && msg_has("no frame file"));
   CHECK(wf_objseq_writer_open(tmp("x_%n.obj"), s, 0, &w) == WF_ERR_BAD_ARG && w == NULL);
 
   /* A frame file that loses a vertex fails at read time. */

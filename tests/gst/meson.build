@@ -25,6 +25,7 @@ gst_tests_gst = {
   'wfsrc' : files('test_wfsrc.c') + wf_gst_caps_src,
   'wfcompare' : files('test_wfcompare.c') + wf_gst_caps_src,
   'wfcfile' : files('test_wfcfile.c') + wf_gst_caps_src,
+  'wffiles' : files('test_wffiles.c') + wf_gst_caps_src,
 }
 
 # --- engineer "render": wfrender

@@ -100,6 +100,16 @@ if gst_dep.found()
   endforeach
 endif
 
+# --- .wfc between the tools and the elements, MDD out, progress, plots
+if gst_dep.found()
+  files_env = environment(wf_launch_sanitize_vars)
+  files_env.set('WF_BUILD_DIR', meson.project_build_root())
+  files_env.set('GST_PLUGIN_PATH_1_0', wf_gst_plugin_dir)
+  files_env.set('GST_REGISTRY_1_0', meson.current_build_dir() / 'registry-files-tools.bin')
+  test('files_tools', find_program('test_files_tools.sh'), env : files_env, suite : 'tools',
+    timeout : 300, depends : [wfloss, wfcodec, wf_gst_plugin])
+endif
+
 # --- loss experiments (tools/wfloss.c): short sweeps checked for behaviour
 test('wfloss', find_program('test_wfloss.sh'), env : test_env, suite : 'tools',
   timeout : 120, depends : [wfloss, wfcodec])

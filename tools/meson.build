@@ -1,10 +1,11 @@
 # Command-line tools and benchmark programs.
-wfcodec = executable('wfcodec', 'wfcodec.c',
+wfcodec = executable('wfcodec', 'wfcodec.c', 'progress.c',
   dependencies : [wfcore_dep, wfmeshio_dep, libm],
   install : true)
 
 # The paper's loss experiments (Figure 5, Table 2) at the codec level.
-wfloss = executable('wfloss', 'wfloss.c',
+wfloss = executable('wfloss', 'wfloss.c', 'progress.c',
+  c_args : ['-DWF_PLOT_SCRIPT="@0@"'.format(meson.current_source_dir() / 'plot_results.py')],
   dependencies : [wfcore_dep, wfmeshio_dep, libm, dependency('threads')],
   install : true)
 

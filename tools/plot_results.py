@@ -15,6 +15,12 @@ tools (or reuses their JSON from --cache) and writes:
 Usage:
   tools/plot_results.py [--build build] [--data ../shared/data]
                         [--out docs/images] [--cache DIR] [--reuse]
+  tools/plot_results.py --loss RESULT.json --out RESULT.png
+
+The second form plots one `wfloss --json` result, whatever its sweep: mean
+PSNR over all nodes against the measured frame loss, one panel per pattern
+and concealment, one line per I-frame interval and burst length. It is what
+`wfloss --plot RESULT.png` runs.
 
 Needs matplotlib:  apt-get install python3-matplotlib and run it with
 /usr/bin/python3 (or pip install matplotlib for another interpreter).
@@ -165,8 +171,42 @@ def bits_vs_levels(inputs, out):
     plt.close(fig)
 
 
+def loss_plot(d, out):
+    """One wfloss --json result: PSNR (all nodes) against measured loss."""
+    panels = sorted({(r["pattern"], r["concealment"]) for r in d["loss"]})
+    keys = sorted({r["key_int"] for r in d["loss"]})
+    bursts = sorted({r["burst"] for r in d["loss"]})
+    styles = ["-", "--", ":", "-."]
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    fig, axes = plt.subplots(1, len(panels), figsize=(5.5 * len(panels), 4.5), squeeze=False)
+    for ax, (pattern, conceal) in zip(axes[0], panels):
+        for i, k in enumerate(keys):
+            for j, b in enumerate(bursts):
+                x, y, sd = series(rows(d["loss"], pattern=pattern, concealment=conceal,
+                                       burst=b, key_int=k), "all")
+                if not x:
+                    continue
+                c = colors[i % len(colors)]
+                ax.plot(x, y, styles[j % len(styles)], color=c, marker=".", ms=3, lw=1.2,
+                        label="%s, b = %g" % (KEY_LABEL.get(k, "I-frame every %d" % k), b))
+                ax.fill_between(x, [a - e for a, e in zip(y, sd)], [a + e for a, e in zip(y, sd)],
+                                color=c, alpha=0.12, lw=0)
+        ax.set_title("%s loss, %s concealment" % (pattern, conceal), fontsize=10)
+        ax.set_xlabel("frame loss rate (%)")
+        ax.set_ylabel("mean PSNR, all nodes (dB)")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.suptitle("%s, %d frames, %d levels: mean over %d seeds (band: +-1 sd)"
+                 % (d["input"], d["frames"], d["levels"], d["seeds"]), fontsize=11)
+    fig.tight_layout(rect=(0, 0, 1, 0.95))
+    fig.savefig(out, dpi=90)
+    plt.close(fig)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--loss", default=None,
+                    help="plot this wfloss --json result to --out (a .png file) and stop")
     ap.add_argument("--build", default=os.path.join(ROOT, "build"))
     ap.add_argument("--data", default=os.environ.get("WF_DATA_DIR",
                                                      os.path.join(ROOT, "..", "shared", "data")))
@@ -174,6 +214,13 @@ def main():
     ap.add_argument("--cache", default=None, help="where the tools' JSON goes (default BUILD/results)")
     ap.add_argument("--reuse", action="store_true", help="reuse JSON already in the cache")
     a = ap.parse_args()
+    if a.loss:
+        with open(a.loss) as f:
+            d = json.load(f)
+        if "loss" not in d:
+            sys.exit("%s has no loss sweep (wfloss --table2 results have none)" % a.loss)
+        loss_plot(d, a.out)
+        return
     cache = a.cache or os.path.join(a.build, "results")
     os.makedirs(cache, exist_ok=True)
     os.makedirs(a.out, exist_ok=True)

@@ -14,10 +14,12 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 #include <time.h>
 
 #include "wireframe.h"
 #include "wfmeshio.h"
+#include "progress.h"
 
 typedef struct Options {
   const char *command;
@@ -32,6 +34,7 @@ typedef struct Options {
   uint32_t frames; /* 0 = all */
   double fps;
   int json;
+  int progress; /* --progress: also when stderr is not a terminal */
   int table1;
   int runs;
   WfEncoderParams params;
@@ -52,16 +55,18 @@ static void usage(FILE *f)
 {
   fprintf(f,
       "usage: wfcodec encode [input] [coding] -o OUT.wfc\n"
-      "       wfcodec decode IN.wfc (-o OUT.pc2 | --obj PATTERN)\n"
+      "       wfcodec decode IN.wfc (-o OUT.pc2 | -o OUT.mdd | --obj PATTERN)\n"
       "       wfcodec bench [input] [coding] [--json] [--table1] [--runs N]\n"
       "input:\n"
       "  (default)             the built-in talking head, 764 frames at 30 Hz\n"
       "  --pattern NAME        talking-head | cloth | sphere\n"
       "  --size N              approximate vertex count of cloth and sphere\n"
       "  --seed N              seed of the synthetic motion (default 0, as wftestsrc)\n"
-      "  --mesh FILE[,FILE..]  reference mesh (OBJ, OFF, PLY, STL, OM; OBJ groups are nodes),\n"
-      "                        or a list of node files, one node each\n"
-      "  --animation FILE      PC2, MDD, or a per-frame pattern like frames/%%04d.obj\n"
+      "  --mesh FILE[,FILE..]  reference mesh (OBJ, OFF, PLY, STL, OM, glTF, FBX, DAE; OBJ\n"
+      "                        groups and glTF primitives are nodes), or node files\n"
+      "  --animation FILE      PC2, MDD, glTF/FBX/DAE (file#name or #index picks one), or a\n"
+      "                        per-frame pattern like frames/%%04d.obj; without --mesh the\n"
+      "                        mesh is the scene file or the pattern's first file\n"
       "  --frames N            use only the first N frames\n"
       "  --fps F               frame rate (default: the file's, else 30)\n"
       "coding:\n"
@@ -69,7 +74,9 @@ static void usage(FILE *f)
       "  --levels N            quantiser levels, %u..%u (default 256)\n"
       "  --key-int N           I-frame every N frames, 0 = only the first (default 0)\n"
       "  --range-mode M        sequence (two-pass, default) | fixed | adaptive\n"
-      "  --range R             max |displacement| for fixed/adaptive (default auto)\n",
+      "  --range R             max |displacement| for fixed/adaptive (default auto)\n"
+      "  --progress            percent done and time left on stderr (default: when it is a\n"
+      "                        terminal)\n",
       WF_LEVELS_MIN, WF_LEVELS_MAX);
 }
 
@@ -100,6 +107,8 @@ static int parse_args(int argc, char **argv, Options *o)
 #define NEED_VALUE() do { if (!v) { fprintf(stderr, "wfcodec: %s needs a value\n", a); return 0; } i++; } while (0)
     if (!strcmp(a, "--json")) {
       o->json = 1;
+    } else if (!strcmp(a, "--progress")) {
+      o->progress = 1;
     } else if (!strcmp(a, "--table1")) {
       o->table1 = 1;
     } else if (!strcmp(a, "--mesh")) {
@@ -154,8 +163,8 @@ static int parse_args(int argc, char **argv, Options *o)
     fprintf(stderr, "wfcodec: --levels must be %u..%u\n", WF_LEVELS_MIN, WF_LEVELS_MAX);
     return 0;
   }
-  if (!o->mesh != !o->animation) {
-    fprintf(stderr, "wfcodec: --mesh and --animation go together\n");
+  if (o->mesh && !o->animation) {
+    fprintf(stderr, "wfcodec: --mesh needs --animation\n");
     return 0;
   }
   return 1;
@@ -216,8 +225,12 @@ static int sequence_load(const Options *o, Sequence *s)
 {
   memset(s, 0, sizeof *s);
   int st = WF_OK;
-  if (o->mesh) {
-    st = read_meshes(o->mesh, &s->owned_scene);
+  if (o->animation) {
+    char *mesh = NULL;
+    st = o->mesh ? WF_OK : wf_anim_mesh_path(o->animation, &mesh);
+    if (!st)
+      st = read_meshes(o->mesh ? o->mesh : mesh, &s->owned_scene);
+    free(mesh);
     if (st) {
       fprintf(stderr, "wfcodec: %s\n", wf_meshio_last_error());
       return st;
@@ -241,8 +254,14 @@ static int sequence_load(const Options *o, Sequence *s)
       return WF_ERR_NOMEM;
     }
     s->num_frames = n;
-    for (uint32_t k = 0; k < n && !st; k++)
+    WfProgress pr;
+    wf_progress_start(&pr, "wfcodec: reading", o->progress);
+    for (uint32_t k = 0; k < n && !st; k++) {
       st = wf_anim_read(anim, k, s->frames + (size_t) k * s->scene->num_vertices * 3);
+      wf_progress_update(&pr, k + 1.0, n);
+    }
+    if (!st)
+      wf_progress_done(&pr);
     wf_anim_close(anim);
     if (st) {
       fprintf(stderr, "wfcodec: %s\n", wf_meshio_last_error());
@@ -576,9 +595,12 @@ static int cmd_encode(const Options *o)
   if (!st)
     st = write_all(f, buf, n);
   uint64_t total = 0;
+  WfProgress pr;
+  wf_progress_start(&pr, "wfcodec: encoding", o->progress);
   for (uint32_t k = 0; k < s.num_frames && !st; k++) {
     st = wf_encoder_encode(enc, s.frames + (size_t) k * s.scene->num_vertices * 3, buf + 4,
                            bound, &n, NULL);
+    wf_progress_update(&pr, k + 1.0, s.num_frames);
     if (st)
       break;
     for (int b = 0; b < 4; b++)
@@ -586,6 +608,8 @@ static int cmd_encode(const Options *o)
     st = write_all(f, buf, n + 4);
     total += n;
   }
+  if (!st)
+    wf_progress_done(&pr);
   if (!st)
     fprintf(stderr, "wfcodec: %u frames, %llu bytes of frames, %.2f kbps -> %s\n", s.num_frames,
             (unsigned long long) total, 8.0 * total * s.fps / s.num_frames / 1000.0, o->output);
@@ -658,16 +682,29 @@ static int cmd_decode(const Options *o)
   WfDecoder *dec = wf_decoder_new(scene, &st);
   float *out = dec ? malloc((size_t) scene->num_vertices * 3 * sizeof(float)) : NULL;
   WfPc2Writer *pc2 = NULL;
+  WfMddWriter *mdd = NULL;
   WfObjSeqWriter *objs = NULL;
+  size_t olen = o->output ? strlen(o->output) : 0;
+  int is_mdd = olen > 4 && !strcasecmp(o->output + olen - 4, ".mdd"), refused = 0;
   if (!out)
     st = st ? st : WF_ERR_NOMEM;
   else if (o->obj_pattern)
     st = wf_objseq_writer_open(o->obj_pattern, scene, 0, &objs);
-  else
+  else if (is_mdd)
+    st = wf_mdd_writer_open(o->output, scene->num_vertices, fps > 0 ? fps : 30.0, &mdd);
+  else if (olen > 4 && !strcasecmp(o->output + olen - 4, ".pc2"))
     st = wf_pc2_writer_open(o->output, scene->num_vertices, &pc2);
+  else {
+    fprintf(stderr, "wfcodec decode: -o %s: write .pc2, .mdd or --obj PATTERN\n", o->output);
+    st = WF_ERR_UNSUPPORTED;
+    refused = 1;
+  }
   int io_error = st && out;
   uint32_t frames = 0, corrupt = 0;
+  WfProgress pr;
+  wf_progress_start(&pr, "wfcodec: decoding", o->progress);
   while (!st && pos < size) {
+    wf_progress_update(&pr, (double) pos, (double) size);
     const uint8_t *frame;
     size_t frame_size, record;
     st = wf_container_next_frame(data + pos, size - pos, &frame, &frame_size, &record);
@@ -683,21 +720,24 @@ static int cmd_decode(const Options *o)
       fprintf(stderr, "wfcodec: frame %u: %s (concealed)\n", frames, wf_strerror(ds));
       wf_decoder_lost(dec, WF_CONCEAL_REPEAT, out);
     }
-    st = objs ? wf_objseq_writer_write(objs, out) : wf_pc2_writer_write(pc2, out);
+    st = objs ? wf_objseq_writer_write(objs, out)
+         : mdd ? wf_mdd_writer_write(mdd, out) : wf_pc2_writer_write(pc2, out);
     io_error = st != 0;
     frames++;
   }
   wf_objseq_writer_close(objs);
-  if (pc2) {
-    int cs = wf_pc2_writer_close(pc2);
+  if (pc2 || mdd) {
+    int cs = pc2 ? wf_pc2_writer_close(pc2) : wf_mdd_writer_close(mdd);
     if (!st) {
       st = cs;
       io_error = cs != 0;
     }
   }
-  if (st)
+  if (!st)
+    wf_progress_done(&pr);
+  if (st && !refused)
     fprintf(stderr, "wfcodec: %s\n", io_error ? wf_meshio_last_error() : wf_strerror(st));
-  else
+  else if (!st)
     fprintf(stderr, "wfcodec: decoded %u frames (%u concealed) -> %s\n", frames, corrupt,
             o->obj_pattern ? o->obj_pattern : o->output);
   free(out);

@@ -33,10 +33,13 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <sys/types.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include "wireframe.h"
 #include "wfmeshio.h"
+#include "progress.h"
 
 #define MAX_LIST 64
 #define MAX_JOBS 64
@@ -70,6 +73,8 @@ typedef struct Options {
   int table2_only;
   int no_shortcut;
   uint32_t jobs;
+  int progress;     /* --progress: also when stderr is not a terminal */
+  const char *plot; /* --plot FILE.png */
 } Options;
 
 typedef struct Sequence {
@@ -110,8 +115,10 @@ static void usage(FILE *f)
       "       wfloss [input] --table2 [--levels N] [--key-ints LIST] [--csv | --json]\n"
       "input:\n"
       "  (default)             the built-in talking head, 764 frames at 30 Hz\n"
-      "  --mesh FILE           reference mesh (OBJ, OFF, PLY, STL, OM)\n"
-      "  --animation FILE      PC2, MDD, or a per-frame pattern like frames/%%04d.obj\n"
+      "  --mesh FILE           reference mesh (OBJ, OFF, PLY, STL, OM, glTF, FBX, DAE)\n"
+      "  --animation FILE      PC2, MDD, glTF/FBX/DAE (file#name picks an animation), or a\n"
+      "                        per-frame pattern like frames/%%04d.obj (then --mesh may be\n"
+      "                        left out)\n"
       "  --frames N            use only the first N frames (at least 2)\n"
       "  --fps F               frame rate (default: the file's, else 30)\n"
       "  --motion-seed N       seed of the talking head's motion (default 0, as wfcodec)\n"
@@ -133,7 +140,11 @@ static void usage(FILE *f)
       "  --json                everything as one JSON object\n"
       "  --table2              only the paper's Table 2 (bitrate per I-frame interval)\n"
       "  --jobs N              threads (default: one per CPU, at most 8)\n"
-      "  --no-shortcut         decode every frame of every run (slower, same figures)\n",
+      "  --no-shortcut         decode every frame of every run (slower, same figures)\n"
+      "  --progress            percent done and time left on stderr (default: when it is a\n"
+      "                        terminal)\n"
+      "  --plot FILE.png       also plot PSNR against loss (tools/plot_results.py, needs\n"
+      "                        matplotlib)\n",
       WF_LEVELS_MIN, WF_LEVELS_MAX);
 }
 
@@ -253,6 +264,10 @@ static int parse_args(int argc, char **argv, Options *o)
       o->table2_only = 1;
     } else if (!strcmp(a, "--no-shortcut")) {
       o->no_shortcut = 1;
+    } else if (!strcmp(a, "--progress")) {
+      o->progress = 1;
+    } else if (!strcmp(a, "--plot")) {
+      NEED_VALUE(); o->plot = v;
     } else if (!strcmp(a, "--mesh")) {
       NEED_VALUE(); o->mesh = v;
     } else if (!strcmp(a, "--animation")) {
@@ -302,8 +317,8 @@ static int parse_args(int argc, char **argv, Options *o)
     fprintf(stderr, "wfloss: --levels must be %u..%u\n", WF_LEVELS_MIN, WF_LEVELS_MAX);
     return 0;
   }
-  if (!o->mesh != !o->animation) {
-    fprintf(stderr, "wfloss: --mesh and --animation go together\n");
+  if (o->mesh && !o->animation) {
+    fprintf(stderr, "wfloss: --mesh needs --animation\n");
     return 0;
   }
   if (o->csv && o->json) {
@@ -380,12 +395,16 @@ static int sequence_load(const Options *o, Sequence *s)
   int st = WF_OK;
   WfAnim *anim = NULL;
   uint32_t n;
-  if (o->mesh) {
-    if ((st = wf_mesh_read(o->mesh, &s->owned_scene)) ||
+  if (o->animation) {
+    char *mesh = NULL;
+    if ((!o->mesh && (st = wf_anim_mesh_path(o->animation, &mesh))) ||
+        (st = wf_mesh_read(o->mesh ? o->mesh : mesh, &s->owned_scene)) ||
         (st = wf_anim_open(o->animation, s->owned_scene, &anim))) {
       fprintf(stderr, "wfloss: %s\n", wf_meshio_last_error());
+      free(mesh);
       goto fail;
     }
+    free(mesh);
     s->scene = s->owned_scene;
     n = wf_anim_num_frames(anim);
     s->fps = o->fps > 0 ? o->fps : (wf_anim_fps(anim) > 0 ? wf_anim_fps(anim) : 30.0);
@@ -783,7 +802,8 @@ typedef struct Sweep {
   const Stream *streams;
   size_t slot;    /* doubles per run: loss, keys lost, all, then every node */
   double *runs;   /* cells * seeds * slot */
-  size_t units, next_unit;
+  size_t units, next_unit, units_done;
+  WfProgress progress;
   int status;
   uint32_t errors;
   pthread_mutex_t lock;
@@ -803,10 +823,12 @@ static void *sweep_worker(void *arg)
   if (!st && (!patterns || !lost_counts))
     st = WF_ERR_NOMEM;
   uint32_t errors = 0;
-  for (;;) {
+  for (int worked = 0;; worked = 1) {
     pthread_mutex_lock(&w->lock);
     if (st && !w->status)
       w->status = st;
+    if (worked && !st)
+      wf_progress_update(&w->progress, (double) ++w->units_done, (double) w->units);
     size_t unit = w->status ? w->units : w->next_unit++;
     pthread_mutex_unlock(&w->lock);
     if (unit >= w->units)
@@ -867,6 +889,7 @@ static int run_sweep(const Options *o, const Sequence *s, const Stream *streams,
     return WF_ERR_NOMEM;
   }
   pthread_mutex_init(&w.lock, NULL);
+  wf_progress_start(&w.progress, "wfloss", o->progress);
   pthread_t threads[MAX_JOBS];
   uint32_t started = 0;
   for (uint32_t t = 1; t < o->jobs; t++, started++)
@@ -876,6 +899,8 @@ static int run_sweep(const Options *o, const Sequence *s, const Stream *streams,
   for (uint32_t t = 0; t < started; t++)
     pthread_join(threads[t], NULL);
   pthread_mutex_destroy(&w.lock);
+  if (!w.status)
+    wf_progress_done(&w.progress);
 
   for (size_t cell = 0; cell < res->cells && !w.status; cell++)
     for (uint32_t si = 0; si < o->seeds; si++) {
@@ -904,40 +929,40 @@ static void results_free(Results *r)
 
 /* ------------------------------------------------------------- printing */
 
-static void print_json_string(const char *s)
+static void print_json_string(FILE *f, const char *s)
 {
-  putchar('"');
+  fputc('"', f);
   for (const unsigned char *p = (const unsigned char *) s; *p; p++) {
     if (*p == '"' || *p == '\\')
-      printf("\\%c", *p);
+      fprintf(f, "\\%c", *p);
     else if (*p < 0x20)
-      printf("\\u%04x", *p);
+      fprintf(f, "\\u%04x", *p);
     else
-      putchar(*p);
+      fputc(*p, f);
   }
-  putchar('"');
+  fputc('"', f);
 }
 
 /* A number, or null when there is none (JSON has no NaN). */
-static void print_json_number(double v)
+static void print_json_number(FILE *f, double v)
 {
   if (isfinite(v))
-    printf("%.4f", v);
+    fprintf(f, "%.4f", v);
   else
-    printf("null");
+    fprintf(f, "null");
 }
 
-static void print_json_stat(const Stat *s)
+static void print_json_stat(FILE *f, const Stat *s)
 {
-  printf("{\"mean\": ");
-  print_json_number(stat_mean(s));
-  printf(", \"sd\": ");
-  print_json_number(stat_sd(s));
-  printf(", \"min\": ");
-  print_json_number(s->n ? s->min : NAN);
-  printf(", \"max\": ");
-  print_json_number(s->n ? s->max : NAN);
-  printf(", \"n\": %u}", s->n);
+  fprintf(f, "{\"mean\": ");
+  print_json_number(f, stat_mean(s));
+  fprintf(f, ", \"sd\": ");
+  print_json_number(f, stat_sd(s));
+  fprintf(f, ", \"min\": ");
+  print_json_number(f, s->n ? s->min : NAN);
+  fprintf(f, ", \"max\": ");
+  print_json_number(f, s->n ? s->max : NAN);
+  fprintf(f, ", \"n\": %u}", s->n);
 }
 
 /* A node name as a CSV column: letters, digits and '_' only. */
@@ -956,20 +981,21 @@ static void print_csv_number(double v)
     printf(",");
 }
 
+static void print_table2_json(FILE *f, const Options *o, const Stream *streams)
+{
+  fprintf(f, "\"table2\": [");
+  for (size_t i = 0; i < o->num_key_ints; i++)
+    fprintf(f, "%s{\"key_int\": %u, \"kbps\": %.3f, \"kbps_stddev\": %.3f, \"bytes\": %llu, "
+           "\"i_frames\": %u, \"bits_per_sample\": {\"x\": %.4f, \"y\": %.4f, \"z\": %.4f}}",
+           i ? ", " : "", streams[i].key_int, streams[i].kbps, streams[i].kbps_sd,
+           (unsigned long long) streams[i].bytes, streams[i].keys,
+           streams[i].bits_per_sample[0], streams[i].bits_per_sample[1],
+           streams[i].bits_per_sample[2]);
+  fprintf(f, "]");
+}
+
 static void print_table2(const Options *o, const Sequence *s, const Stream *streams)
 {
-  if (o->json) {
-    printf("\"table2\": [");
-    for (size_t i = 0; i < o->num_key_ints; i++)
-      printf("%s{\"key_int\": %u, \"kbps\": %.3f, \"kbps_stddev\": %.3f, \"bytes\": %llu, "
-             "\"i_frames\": %u, \"bits_per_sample\": {\"x\": %.4f, \"y\": %.4f, \"z\": %.4f}}",
-             i ? ", " : "", streams[i].key_int, streams[i].kbps, streams[i].kbps_sd,
-             (unsigned long long) streams[i].bytes, streams[i].keys,
-             streams[i].bits_per_sample[0], streams[i].bits_per_sample[1],
-             streams[i].bits_per_sample[2]);
-    printf("]");
-    return;
-  }
   if (o->csv) {
     printf("key_int,kbps,kbps_stddev,bytes,i_frames,bps_x,bps_y,bps_z\n");
     for (size_t i = 0; i < o->num_key_ints; i++)
@@ -994,10 +1020,10 @@ static void print_table2(const Options *o, const Sequence *s, const Stream *stre
   printf("\n");
 }
 
-static void print_loss_json(const Options *o, const Sequence *s, const Results *r)
+static void print_loss_json(FILE *f, const Options *o, const Sequence *s, const Results *r)
 {
   const uint32_t nodes = s->scene->num_nodes;
-  printf("\"loss\": [");
+  fprintf(f, "\"loss\": [");
   int first = 1;
   for (size_t ki = 0; ki < o->num_kinds; ki++)
     for (size_t ci = 0; ci < o->num_concealments; ci++)
@@ -1005,26 +1031,26 @@ static void print_loss_json(const Options *o, const Sequence *s, const Results *
         for (size_t ii = 0; ii < o->num_key_ints; ii++)
           for (size_t ri = 0; ri < o->num_rates; ri++) {
             const size_t cell = cell_index(o, ki, ci, bi, ii, ri);
-            printf("%s\n{\"pattern\": \"%s\", \"concealment\": \"%s\", \"burst\": %g, "
+            fprintf(f, "%s\n{\"pattern\": \"%s\", \"concealment\": \"%s\", \"burst\": %g, "
                    "\"key_int\": %u, \"rate\": %g, \"loss\": ",
                    first ? "" : ",", kind_names[o->kinds[ki]],
                    conceal_names[o->concealments[ci]], o->bursts[bi], o->key_ints[ii],
                    o->rates[ri]);
             first = 0;
-            print_json_stat(&r->loss[cell]);
-            printf(", \"key_frames_lost\": ");
-            print_json_stat(&r->keys_lost[cell]);
-            printf(", \"psnr\": {\"all\": ");
-            print_json_stat(&r->all[cell]);
+            print_json_stat(f, &r->loss[cell]);
+            fprintf(f, ", \"key_frames_lost\": ");
+            print_json_stat(f, &r->keys_lost[cell]);
+            fprintf(f, ", \"psnr\": {\"all\": ");
+            print_json_stat(f, &r->all[cell]);
             for (uint32_t nd = 0; nd < nodes; nd++) {
-              printf(", ");
-              print_json_string(s->scene->nodes[nd].name);
-              printf(": ");
-              print_json_stat(&r->node[cell * nodes + nd]);
+              fprintf(f, ", ");
+              print_json_string(f, s->scene->nodes[nd].name);
+              fprintf(f, ": ");
+              print_json_stat(f, &r->node[cell * nodes + nd]);
             }
-            printf("}}");
+            fprintf(f, "}}");
           }
-  printf("]");
+  fprintf(f, "]");
 }
 
 static void print_loss_csv(const Options *o, const Sequence *s, const Results *r)
@@ -1146,6 +1172,68 @@ static int print_loss_table(const Options *o, const Sequence *s, const Results *
   return WF_OK;
 }
 
+static void print_json(FILE *f, const Options *o, const Sequence *s, const Stream *streams,
+                       const Results *res)
+{
+  fprintf(f, "{\"input\": ");
+  print_json_string(f, s->name);
+  fprintf(f, ", \"frames\": %u, \"vertices\": %u, \"fps\": %.3f, \"levels\": %u, "
+         "\"seeds\": %u, \"seed\": %llu, \"nodes\": [", s->num_frames,
+         s->scene->num_vertices, s->fps, o->levels, o->seeds, (unsigned long long) o->seed);
+  for (uint32_t n = 0; n < s->scene->num_nodes; n++) {
+    fprintf(f, "%s", n ? ", " : "");
+    print_json_string(f, s->scene->nodes[n].name);
+  }
+  fprintf(f, "], ");
+  print_table2_json(f, o, streams);
+  if (!o->table2_only) {
+    fprintf(f, ", ");
+    print_loss_json(f, o, s, res);
+  }
+  fprintf(f, "}\n");
+}
+
+/* Writes the JSON to a temporary file and runs the plot script on it.
+ * Missing Python or matplotlib is a note, not a failure of the run. */
+static void plot(const Options *o, const Sequence *s, const Stream *streams, const Results *res)
+{
+  char json[] = "/tmp/wfloss-XXXXXX";
+  int fd = mkstemp(json);
+  FILE *f = fd >= 0 ? fdopen(fd, "w") : NULL;
+  if (!f) {
+    fprintf(stderr, "wfloss: --plot: cannot create a temporary file: %s\n", strerror(errno));
+    if (fd >= 0)
+      close(fd);
+    return;
+  }
+  Options jo = *o;
+  jo.json = 1;
+  print_json(f, &jo, s, streams, res);
+  if (fclose(f)) {
+    fprintf(stderr, "wfloss: --plot: cannot write %s\n", json);
+    unlink(json);
+    return;
+  }
+  const char *script = getenv("WF_PLOT_SCRIPT");
+  if (!script || !*script)
+    script = WF_PLOT_SCRIPT;
+  const char *python = access("/usr/bin/python3", X_OK) == 0 ? "/usr/bin/python3" : "python3";
+  pid_t pid = fork();
+  if (pid == 0) {
+    execlp(python, python, script, "--loss", json, "--out", o->plot, (char *) NULL);
+    fprintf(stderr, "wfloss: --plot: cannot run %s: %s\n", python, strerror(errno));
+    _exit(127);
+  }
+  int status = 0;
+  if (pid < 0 || waitpid(pid, &status, 0) < 0 || !WIFEXITED(status) ||
+      WEXITSTATUS(status) != 0)
+    fprintf(stderr, "wfloss: no plot written (%s %s failed; it needs matplotlib: apt-get "
+            "install python3-matplotlib)\n", python, script);
+  else
+    fprintf(stderr, "wfloss: plot -> %s\n", o->plot);
+  unlink(json);
+}
+
 int main(int argc, char **argv)
 {
   Options o;
@@ -1183,22 +1271,7 @@ int main(int argc, char **argv)
     goto done;
 
   if (o.json) {
-    printf("{\"input\": ");
-    print_json_string(s.name);
-    printf(", \"frames\": %u, \"vertices\": %u, \"fps\": %.3f, \"levels\": %u, "
-           "\"seeds\": %u, \"seed\": %llu, \"nodes\": [", s.num_frames,
-           s.scene->num_vertices, s.fps, o.levels, o.seeds, (unsigned long long) o.seed);
-    for (uint32_t n = 0; n < s.scene->num_nodes; n++) {
-      printf("%s", n ? ", " : "");
-      print_json_string(s.scene->nodes[n].name);
-    }
-    printf("], ");
-    print_table2(&o, &s, streams);
-    if (!o.table2_only) {
-      printf(", ");
-      print_loss_json(&o, &s, &res);
-    }
-    printf("}\n");
+    print_json(stdout, &o, &s, streams, &res);
   } else if (o.csv) {
     if (o.table2_only)
       print_table2(&o, &s, streams);
@@ -1209,6 +1282,8 @@ int main(int argc, char **argv)
     if (!o.table2_only && (st = print_loss_table(&o, &s, &res)))
       goto done;
   }
+  if (o.plot && !o.table2_only)
+    plot(&o, &s, streams, &res);
   if (!o.table2_only)
     fprintf(stderr, "wfloss: %s, %zu configurations x %u seeds, %.2f s%s\n", s.name,
             res.cells, o.seeds, now_seconds() - t0,

@@ -10,6 +10,7 @@
 #include <assimp/scene.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -79,6 +80,10 @@ void walk(Loaded &l, const aiNode *n)
 
 int load(const std::string &file, Loaded &l)
 {
+  std::FILE *f = std::fopen(file.c_str(), "rb");
+  if (!f)
+    return wfio_fail(WF_ERR_IO, "%s: cannot open: %s", file.c_str(), std::strerror(errno));
+  std::fclose(f);
   // glTF is indexed already: keep its vertex order. FBX and Collada come out
   // of assimp with one vertex per face corner: join them on position only
   // (normals, UVs, colours removed first) to get the mesh's topology back.

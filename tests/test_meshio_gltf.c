@@ -1,9 +1,10 @@
-/* glTF 2.0 in (meshio/assimp_io.cpp): two small files written here, one with
+/* glTF 2.0 and Collada in (meshio/assimp_io.cpp): two small glTF files written here, one with
  * morph-target animations (two primitives, two animations) and one skinned
  * (two joints, rotation and translation channels with different key times).
  * The frames wf_anim_read gives are checked against positions computed here
  * directly from the weights, joint transforms and inverse bind matrices the
- * files were written with; the largest error is printed.
+ * files were written with; the largest error is printed. A static Collada
+ * quad checks the FBX/Collada path (vertices joined back, quads kept).
  *
  *   test_meshio_gltf            run the checks (writes into $TMPDIR)
  *   test_meshio_gltf --write D  only write morph.gltf and skin.gltf into D */
@@ -400,6 +401,63 @@ static void check_skin(const char *path)
   wf_scene_free(scene);
 }
 
+/* A quad node translated by (1, 2, 3), one polygon of 4 corners. */
+static void check_collada(const char *path)
+{
+  FILE *f = fopen(path, "w");
+  CHECK(f != NULL);
+  if (!f)
+    return;
+  fputs("<?xml version=\"1.0\" encoding=\"utf-8\"?>\n"
+        "<COLLADA xmlns=\"http://www.collada.org/2005/11/COLLADASchema\" version=\"1.4.1\">\n"
+        "<asset><up_axis>Y_UP</up_axis></asset>\n"
+        "<library_geometries><geometry id=\"quad-mesh\" name=\"quad\"><mesh>\n"
+        "<source id=\"quad-pos\"><float_array id=\"quad-pos-array\" count=\"12\">"
+        "0 0 0 1 0 0 1 1 0 0 1 0</float_array>\n"
+        "<technique_common><accessor source=\"#quad-pos-array\" count=\"4\" stride=\"3\">"
+        "<param name=\"X\" type=\"float\"/><param name=\"Y\" type=\"float\"/>"
+        "<param name=\"Z\" type=\"float\"/></accessor></technique_common></source>\n"
+        "<vertices id=\"quad-verts\"><input semantic=\"POSITION\" source=\"#quad-pos\"/></vertices>\n"
+        "<polylist count=\"1\"><input semantic=\"VERTEX\" source=\"#quad-verts\" offset=\"0\"/>"
+        "<vcount>4</vcount><p>0 1 2 3</p></polylist>\n"
+        "</mesh></geometry></library_geometries>\n"
+        "<library_visual_scenes><visual_scene id=\"Scene\" name=\"Scene\">\n"
+        "<node id=\"quadnode\" name=\"quadnode\"><translate>1 2 3</translate>"
+        "<instance_geometry url=\"#quad-mesh\"/></node>\n"
+        "</visual_scene></library_visual_scenes>\n"
+        "<scene><instance_visual_scene url=\"#Scene\"/></scene>\n"
+        "</COLLADA>\n",
+        f);
+  fclose(f);
+  WfScene *scene = NULL;
+  CHECK_OK(wf_mesh_read(path, &scene));
+  if (!scene)
+    return;
+  CHECK_MSG(scene->num_nodes == 1 && scene->num_vertices == 4, "%u nodes, %u vertices",
+            scene->num_nodes, scene->num_vertices);
+  CHECK(scene->nodes[0].num_faces == 1 && scene->nodes[0].face_start[1] == 4);
+  /* every corner of the quad, translated, once */
+  const float want[4][3] = {{1, 2, 3}, {2, 2, 3}, {2, 3, 3}, {1, 3, 3}};
+  int found = 0;
+  for (int w = 0; w < 4; w++)
+    for (uint32_t v = 0; v < scene->num_vertices; v++) {
+      const float *p = scene->nodes[0].positions + 3 * v;
+      if (fabsf(p[0] - want[w][0]) < 1e-6f && fabsf(p[1] - want[w][1]) < 1e-6f &&
+          fabsf(p[2] - want[w][2]) < 1e-6f) {
+        found++;
+        break;
+      }
+    }
+  CHECK_MSG(found == 4, "%d of 4 corners found", found);
+  WfAnim *anim = NULL;
+  CHECK_OK(wf_anim_open(path, scene, &anim));
+  CHECK(anim && wf_anim_num_frames(anim) == 1 && wf_anim_fps(anim) == 0.0);
+  wf_anim_close(anim);
+  printf("collada quad: %u vertices, %u face(s) of %u corners\n", scene->num_vertices,
+         scene->nodes[0].num_faces, scene->nodes[0].face_start[1]);
+  wf_scene_free(scene);
+}
+
 int main(int argc, char **argv)
 {
   if (argc == 3 && !strcmp(argv[1], "--write")) {
@@ -420,5 +478,30 @@ int main(int argc, char **argv)
   check_skin(skin);
   remove(morph);
   remove(skin);
+  /* hostile or missing files: a status and a sentence naming the file */
+  char bad[4096];
+  snprintf(bad, sizeof(bad), "%s/wf-bad-%d.gltf", tmp && *tmp ? tmp : "/tmp", (int)getpid());
+  const char *bodies[] = {"{", "{\"asset\":{\"version\":\"2.0\"},\"meshes\":[{\"primitives\":"
+                          "[{\"attributes\":{\"POSITION\":7}}]}],\"nodes\":[{\"mesh\":0}],"
+                          "\"scenes\":[{\"nodes\":[0]}]}", ""};
+  for (int i = 0; i < 3; i++) {
+    FILE *f = fopen(bad, "w");
+    fputs(bodies[i], f);
+    fclose(f);
+    WfScene *sc = NULL;
+    WfAnim *an = NULL;
+    int rc = wf_mesh_read(bad, &sc);
+    CHECK_MSG(rc == WF_ERR_FORMAT && sc == NULL, "body %d: %d", i, rc);
+    CHECK(strstr(wf_meshio_last_error(), "wf-bad-") != NULL);
+    CHECK(wf_anim_open(bad, NULL, &an) == WF_ERR_FORMAT && an == NULL);
+  }
+  remove(bad);
+  WfScene *none = NULL;
+  CHECK(wf_mesh_read("/nonexistent/walk.gltf", &none) == WF_ERR_IO && none == NULL);
+  CHECK(strstr(wf_meshio_last_error(), "/nonexistent/walk.gltf") != NULL);
+  char dae[4096];
+  snprintf(dae, sizeof(dae), "%s/wf-quad-%d.dae", tmp && *tmp ? tmp : "/tmp", (int)getpid());
+  check_collada(dae);
+  remove(dae);
   return WFTEST_RESULT();
 }

@@ -152,6 +152,51 @@ GST_START_TEST (test_record_is_wfc)
 
 GST_END_TEST;
 
+/* Our type finder alone (the typefind helpers would load every plugin). */
+typedef struct Peek
+{
+  const guint8 *data;
+  gsize size;
+  guint prob;
+} Peek;
+
+static const guint8 *
+peek_data (gpointer d, gint64 offset, guint size)
+{
+  Peek *p = d;
+
+  return offset >= 0 && (guint64) offset + size <= p->size ? p->data + offset
+      : NULL;
+}
+
+static void
+peek_suggest (gpointer d, guint prob, GstCaps * caps)
+{
+  Peek *p = d;
+
+  fail_unless (gst_structure_has_name (gst_caps_get_structure (caps, 0),
+          "application/x-wfc"));
+  p->prob = prob;
+}
+
+static guint
+wfc_probability (const guint8 * data, gsize size)
+{
+  GstPluginFeature *f = gst_registry_lookup_feature (gst_registry_get (),
+      "application/x-wfc");
+  Peek p = { data, size, 0 };
+  GstTypeFind tf;
+
+  fail_unless (f != NULL);
+  memset (&tf, 0, sizeof (tf));
+  tf.peek = peek_data;
+  tf.suggest = peek_suggest;
+  tf.data = &p;
+  gst_type_find_factory_call_function (GST_TYPE_FIND_FACTORY (f), &tf);
+  gst_object_unref (f);
+  return p.prob;
+}
+
 GST_START_TEST (test_typefind)
 {
   gchar *path = record ("wf-tf.wfc", "");
@@ -159,8 +204,8 @@ GST_START_TEST (test_typefind)
       "fakesink", path);
   GstElement *p = gst_parse_launch (desc, NULL), *tf;
   GstCaps *caps = NULL;
-  guint prob = 0;
-  GstBuffer *junk;
+  gchar *data = NULL;
+  gsize size = 0;
 
   tf = gst_bin_get_by_name (GST_BIN (p), "tf");
   gst_element_set_state (p, GST_STATE_PAUSED);
@@ -168,9 +213,7 @@ GST_START_TEST (test_typefind)
       GST_STATE_CHANGE_SUCCESS);
   g_object_get (tf, "caps", &caps, NULL);
   fail_unless (caps != NULL);
-  fail_unless (gst_caps_is_equal_fixed (caps,
-          gst_caps_from_string ("application/x-wfc")) ||
-      gst_structure_has_name (gst_caps_get_structure (caps, 0),
+  fail_unless (gst_structure_has_name (gst_caps_get_structure (caps, 0),
           "application/x-wfc"));
   gst_caps_unref (caps);
   gst_element_set_state (p, GST_STATE_NULL);
@@ -178,14 +221,20 @@ GST_START_TEST (test_typefind)
   gst_object_unref (p);
   g_free (desc);
 
-  /* A look-alike with another version is not a .wfc file. */
-  junk = gst_buffer_new_memdup ("WFC1\x02" "0123456789abcdef", 21);
-  caps = gst_type_find_helper_for_buffer (NULL, junk, &prob);
-  fail_unless (caps == NULL || !gst_structure_has_name
-      (gst_caps_get_structure (caps, 0), "application/x-wfc"));
-  if (caps)
-    gst_caps_unref (caps);
-  gst_buffer_unref (junk);
+  fail_unless (g_file_get_contents (path, &data, &size, NULL));
+  fail_unless_equals_int (wfc_probability ((guint8 *) data, size),
+      GST_TYPE_FIND_MAXIMUM);
+  /* a damaged model header: only likely; another version or magic: no */
+  data[17] = 'X';
+  fail_unless_equals_int (wfc_probability ((guint8 *) data, size),
+      GST_TYPE_FIND_LIKELY);
+  data[4] = 2;
+  fail_unless_equals_int (wfc_probability ((guint8 *) data, size), 0);
+  data[4] = 1;
+  data[0] = 'X';
+  fail_unless_equals_int (wfc_probability ((guint8 *) data, size), 0);
+  fail_unless_equals_int (wfc_probability ((guint8 *) "WFC1", 4), 0);
+  g_free (data);
   g_unlink (path);
   g_free (path);
 }

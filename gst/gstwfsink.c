@@ -161,6 +161,15 @@ gst_wf_sink_close (GstWfSink * sink)
   return TRUE;
 }
 
+/* Case-insensitive test of a file name's extension. */
+static gboolean
+gst_wf_sink_has_ext (const gchar * path, const gchar * ext)
+{
+  gsize n = strlen (path), e = strlen (ext);
+
+  return n > e && g_ascii_strcasecmp (path + n - e, ext) == 0;
+}
+
 static gboolean
 gst_wf_sink_set_caps (GstBaseSink * bsink, GstCaps * caps)
 {
@@ -196,11 +205,9 @@ gst_wf_sink_set_caps (GstBaseSink * bsink, GstCaps * caps)
   sink->frames = 0;
   if (strchr (location, '%'))
     st = wf_objseq_writer_open (location, sink->scene, 0, &sink->objseq);
-  else if (g_str_has_suffix (location, ".pc2")
-      || g_str_has_suffix (location, ".PC2"))
+  else if (gst_wf_sink_has_ext (location, ".pc2"))
     st = wf_pc2_writer_open (location, scene->num_vertices, &sink->pc2);
-  else if (g_str_has_suffix (location, ".mdd")
-      || g_str_has_suffix (location, ".MDD"))
+  else if (gst_wf_sink_has_ext (location, ".mdd"))
     st = wf_mdd_writer_open (location, scene->num_vertices,
         (double) fps_n / fps_d, &sink->mdd);
   else {

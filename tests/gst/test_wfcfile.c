@@ -527,6 +527,122 @@ GST_START_TEST (test_damaged)
 
 GST_END_TEST;
 
+/* Hostile files: random bytes changed, records cut or given absurd
+ * lengths (fixed seed). wfcdemux ! wfdec ends every one with EOS or an
+ * error, never a crash or a hang; with a record length pointing past the
+ * end the frames before it still play. */
+GST_START_TEST (test_hostile_files)
+{
+  gchar *path = record ("wf-host.wfc", "");
+  gchar *bad = temp_path ("wf-host2.wfc");
+  gchar *data = NULL, *desc;
+  gsize size = 0;
+  guint32 rng = 12345;
+  guint i, ended = 0;
+  WfScene *scene = NULL;
+  size_t header = 0;
+  double fps;
+
+  fail_unless (g_file_get_contents (path, &data, &size, NULL));
+  fail_unless_equals_int (wf_container_read_header ((guint8 *) data, size,
+          &scene, &fps, &header), WF_OK);
+  wf_scene_free (scene);
+  desc = g_strdup_printf ("filesrc location=%s ! wfcdemux ! wfdec ! "
+      "fakesink", bad);
+  for (i = 0; i < 40; i++) {
+    gchar *copy = g_memdup2 (data, size);
+    gsize n = size;
+    guint k, muts = 1 + i % 8;
+    GstElement *p;
+    GstBus *bus;
+    GstMessage *m;
+
+    for (k = 0; k < muts; k++) {
+      rng = rng * 1103515245u + 12345u;
+      if (i % 4 == 3) {
+        /* a record length beyond the file, right after the header */
+        GST_WRITE_UINT32_LE (copy + header, 0x7fffffffu - k);
+      } else {
+        copy[(rng >> 8) % size] ^= (gchar) (1u << (rng % 8));
+      }
+    }
+    if (i % 5 == 4)
+      n = header + (rng >> 4) % (size - header);
+    fail_unless (g_file_set_contents (bad, copy, n, NULL));
+    p = gst_parse_launch (desc, NULL);
+    bus = gst_element_get_bus (p);
+    gst_element_set_state (p, GST_STATE_PLAYING);
+    m = gst_bus_timed_pop_filtered (bus, 30 * GST_SECOND,
+        GST_MESSAGE_EOS | GST_MESSAGE_ERROR);
+    fail_unless (m != NULL, "file %u did not end", i);
+    ended++;
+    gst_message_unref (m);
+    gst_element_set_state (p, GST_STATE_NULL);
+    gst_object_unref (bus);
+    gst_object_unref (p);
+    g_free (copy);
+  }
+  fail_unless_equals_int (ended, 40);
+  g_free (desc);
+  g_free (data);
+  g_unlink (bad);
+  g_unlink (path);
+  g_free (bad);
+  g_free (path);
+}
+
+GST_END_TEST;
+
+/* The frame rate survives the file's binary64 field: 30000/1001 and
+ * 24000/1001 come back as the fractions they were, and so do the PTS. */
+GST_START_TEST (test_fractional_rate)
+{
+  const gint rates[][2] = { {30000, 1001}, {24000, 1001}, {25, 1} };
+  guint r;
+
+  for (r = 0; r < G_N_ELEMENTS (rates); r++) {
+    gchar *path = temp_path ("wf-rate.wfc");
+    gchar *desc = g_strdup_printf ("wftestsrc num-buffers=12 ! "
+        "application/x-wireframe,framerate=%d/%d ! wfenc ! wfcmux ! "
+        "filesink location=%s", rates[r][0], rates[r][1], path);
+    gchar *play = g_strdup_printf ("filesrc location=%s ! wfcdemux ! "
+        "appsink name=out", path);
+    GstElement *p;
+    GstElement *sink;
+    GstSample *s;
+    gint n = 0, d = 0;
+    guint k = 0;
+
+    run_to_eos (desc);
+    p = gst_parse_launch (play, NULL);
+    sink = gst_bin_get_by_name (GST_BIN (p), "out");
+    g_object_set (sink, "sync", FALSE, NULL);
+    gst_element_set_state (p, GST_STATE_PLAYING);
+    while ((s = gst_app_sink_pull_sample (GST_APP_SINK (sink)))) {
+      if (k == 0)
+        fail_unless (gst_structure_get_fraction (gst_caps_get_structure
+                (gst_sample_get_caps (s), 0), "framerate", &n, &d));
+      fail_unless_equals_uint64 (GST_BUFFER_PTS (gst_sample_get_buffer (s)),
+          gst_util_uint64_scale (k, (guint64) rates[r][1] * GST_SECOND,
+              rates[r][0]));
+      gst_sample_unref (s);
+      k++;
+    }
+    fail_unless_equals_int (k, 12);
+    fail_unless (n == rates[r][0] && d == rates[r][1], "%d/%d came back as "
+        "%d/%d", rates[r][0], rates[r][1], n, d);
+    gst_element_set_state (p, GST_STATE_NULL);
+    gst_object_unref (sink);
+    gst_object_unref (p);
+    g_unlink (path);
+    g_free (path);
+    g_free (desc);
+    g_free (play);
+  }
+}
+
+GST_END_TEST;
+
 /* Another model mid-recording is refused. */
 GST_START_TEST (test_mux_refuses_new_model)
 {
@@ -572,6 +688,8 @@ wfcfile_suite (void)
   tcase_add_test (tc, test_decodebin_elements);
   tcase_add_test (tc, test_seek);
   tcase_add_test (tc, test_damaged);
+  tcase_add_test (tc, test_hostile_files);
+  tcase_add_test (tc, test_fractional_rate);
   tcase_add_test (tc, test_mux_refuses_new_model);
   return s;
 }

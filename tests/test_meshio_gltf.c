@@ -6,7 +6,7 @@
  * files were written with; the largest error is printed. A static Collada
  * quad checks the FBX/Collada path (vertices joined back, quads kept).
  *
- *   test_meshio_gltf            run the checks (writes into $TMPDIR)
+ *   test_meshio_gltf            run the checks, .gltf and .glb (writes into $TMPDIR)
  *   test_meshio_gltf --write D  only write morph.gltf and skin.gltf into D */
 #include "wfmeshio.h"
 #include "wftest.h"
@@ -102,8 +102,45 @@ static int add_accessor(Gltf *g, const void *data, size_t count, const char *typ
   return g->n++;
 }
 
+static void put_le32(FILE *f, uint32_t v)
+{
+  unsigned char b[4] = {(unsigned char)v, (unsigned char)(v >> 8), (unsigned char)(v >> 16),
+                        (unsigned char)(v >> 24)};
+  fwrite(b, 1, 4, f);
+}
+
+/* A path ending in .glb gets the binary container: header, JSON chunk
+ * (padded with spaces), BIN chunk (padded with zeros). */
 static void write_gltf(const char *path, Gltf *g, const char *body)
 {
+  size_t pl = strlen(path);
+  if (pl > 4 && !strcmp(path + pl - 4, ".glb")) {
+    size_t cap = strlen(body) + strlen(g->accessors) + strlen(g->views) + 256;
+    char *json = malloc(cap + 4);
+    int n = snprintf(json, cap,
+                     "{\"asset\":{\"version\":\"2.0\",\"generator\":\"test_meshio_gltf\"},%s,"
+                     "\"accessors\":[%s],\"bufferViews\":[%s],\"buffers\":[{\"byteLength\":%zu}]}",
+                     body, g->accessors, g->views, g->bin.len);
+    while (n % 4)
+      json[n++] = ' ';
+    FILE *f = fopen(path, "wb");
+    CHECK(f != NULL);
+    if (!f)
+      exit(1);
+    fwrite("glTF", 1, 4, f);
+    put_le32(f, 2);
+    put_le32(f, (uint32_t)(12 + 8 + n + 8 + g->bin.len));
+    put_le32(f, (uint32_t)n);
+    fwrite("JSON", 1, 4, f);
+    fwrite(json, 1, (size_t)n, f);
+    put_le32(f, (uint32_t)g->bin.len);
+    fwrite("BIN\0", 1, 4, f);
+    fwrite(g->bin.data, 1, g->bin.len, f);
+    fclose(f);
+    free(json);
+    free(g->bin.data);
+    return;
+  }
   char *b64 = base64(g->bin.data, g->bin.len);
   FILE *f = fopen(path, "w");
   CHECK(f != NULL);
@@ -472,6 +509,15 @@ int main(int argc, char **argv)
   char morph[4096], skin[4096];
   snprintf(morph, sizeof(morph), "%s/wf-morph-%d.gltf", tmp && *tmp ? tmp : "/tmp", (int)getpid());
   snprintf(skin, sizeof(skin), "%s/wf-skin-%d.gltf", tmp && *tmp ? tmp : "/tmp", (int)getpid());
+  write_morph(morph);
+  write_skin(skin);
+  check_morph(morph);
+  check_skin(skin);
+  remove(morph);
+  remove(skin);
+  /* the same files as .glb (binary glTF) */
+  snprintf(morph, sizeof(morph), "%s/wf-morph-%d.glb", tmp && *tmp ? tmp : "/tmp", (int)getpid());
+  snprintf(skin, sizeof(skin), "%s/wf-skin-%d.glb", tmp && *tmp ? tmp : "/tmp", (int)getpid());
   write_morph(morph);
   write_skin(skin);
   check_morph(morph);

@@ -274,7 +274,10 @@ GST_START_TEST (test_reverse_playback)
   gchar *dir = g_dir_make_tmp ("wfsrc-XXXXXX", NULL);
   gchar *pattern = write_sequence (dir);
   gchar *src = g_strdup_printf ("wfsrc animation-location=%s", pattern);
-  const gchar *srcs[] = { "wftestsrc", src };
+  /* videotestsrc is the model: the same 9 frames */
+  const gchar *srcs[] = { "videotestsrc ! video/x-raw,framerate=30/1",
+    "wftestsrc", src
+  };
   guint i, k;
 
   for (i = 0; i < G_N_ELEMENTS (srcs); i++) {

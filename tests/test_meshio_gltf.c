@@ -3,8 +3,9 @@
  * (two joints, rotation and translation channels with different key times).
  * The frames wf_anim_read gives are checked against positions computed here
  * directly from the weights, joint transforms and inverse bind matrices the
- * files were written with; the largest error is printed. A static Collada
- * quad checks the FBX/Collada path (vertices joined back, quads kept).
+ * files were written with; the largest error is printed. A Collada quad
+ * checks the FBX/Collada path (vertices joined back, quads kept, a node
+ * animation baked).
  *
  *   test_meshio_gltf            run the checks, .gltf and .glb (writes into $TMPDIR)
  *   test_meshio_gltf --write D  only write morph.gltf and skin.gltf into D */
@@ -438,7 +439,8 @@ static void check_skin(const char *path)
   wf_scene_free(scene);
 }
 
-/* A quad node translated by (1, 2, 3), one polygon of 4 corners. */
+/* A quad node translated by (1, 2, 3), one polygon of 4 corners, with a
+ * linear animation of its translation's x. */
 static void check_collada(const char *path)
 {
   FILE *f = fopen(path, "w");
@@ -448,6 +450,22 @@ static void check_collada(const char *path)
   fputs("<?xml version=\"1.0\" encoding=\"utf-8\"?>\n"
         "<COLLADA xmlns=\"http://www.collada.org/2005/11/COLLADASchema\" version=\"1.4.1\">\n"
         "<asset><up_axis>Y_UP</up_axis></asset>\n"
+        /* translate.X keyed 1, 2, 4 at 0, 0.5, 1 s */
+        "<library_animations><animation id=\"move\">\n"
+        "<source id=\"move-in\"><float_array id=\"move-in-a\" count=\"3\">0 0.5 1</float_array>"
+        "<technique_common><accessor source=\"#move-in-a\" count=\"3\" stride=\"1\">"
+        "<param name=\"TIME\" type=\"float\"/></accessor></technique_common></source>\n"
+        "<source id=\"move-out\"><float_array id=\"move-out-a\" count=\"3\">1 2 4</float_array>"
+        "<technique_common><accessor source=\"#move-out-a\" count=\"3\" stride=\"1\">"
+        "<param name=\"X\" type=\"float\"/></accessor></technique_common></source>\n"
+        "<source id=\"move-ip\"><Name_array id=\"move-ip-a\" count=\"3\">LINEAR LINEAR LINEAR"
+        "</Name_array><technique_common><accessor source=\"#move-ip-a\" count=\"3\" stride=\"1\">"
+        "<param name=\"INTERPOLATION\" type=\"name\"/></accessor></technique_common></source>\n"
+        "<sampler id=\"move-s\"><input semantic=\"INPUT\" source=\"#move-in\"/>"
+        "<input semantic=\"OUTPUT\" source=\"#move-out\"/>"
+        "<input semantic=\"INTERPOLATION\" source=\"#move-ip\"/></sampler>\n"
+        "<channel source=\"#move-s\" target=\"quadnode/location.X\"/>\n"
+        "</animation></library_animations>\n"
         "<library_geometries><geometry id=\"quad-mesh\" name=\"quad\"><mesh>\n"
         "<source id=\"quad-pos\"><float_array id=\"quad-pos-array\" count=\"12\">"
         "0 0 0 1 0 0 1 1 0 0 1 0</float_array>\n"
@@ -459,7 +477,7 @@ static void check_collada(const char *path)
         "<vcount>4</vcount><p>0 1 2 3</p></polylist>\n"
         "</mesh></geometry></library_geometries>\n"
         "<library_visual_scenes><visual_scene id=\"Scene\" name=\"Scene\">\n"
-        "<node id=\"quadnode\" name=\"quadnode\"><translate>1 2 3</translate>"
+        "<node id=\"quadnode\" name=\"quadnode\"><translate sid=\"location\">1 2 3</translate>"
         "<instance_geometry url=\"#quad-mesh\"/></node>\n"
         "</visual_scene></library_visual_scenes>\n"
         "<scene><instance_visual_scene url=\"#Scene\"/></scene>\n"
@@ -486,12 +504,30 @@ static void check_collada(const char *path)
       }
     }
   CHECK_MSG(found == 4, "%d of 4 corners found", found);
+  /* the animation: 3 frames at 2 fps, the quad moved to x offsets 1, 2, 4 */
   WfAnim *anim = NULL;
   CHECK_OK(wf_anim_open(path, scene, &anim));
-  CHECK(anim && wf_anim_num_frames(anim) == 1 && wf_anim_fps(anim) == 0.0);
+  double err = 0;
+  if (anim) {
+    CHECK_MSG(wf_anim_num_frames(anim) == 3 && wf_anim_fps(anim) == 2.0, "%u frames at %g fps",
+              wf_anim_num_frames(anim), wf_anim_fps(anim));
+    const float tx[3] = {1, 2, 4};
+    float got[12];
+    for (uint32_t k = 0; k < 3 && k < wf_anim_num_frames(anim); k++) {
+      CHECK_OK(wf_anim_read(anim, k, got));
+      for (uint32_t v = 0; v < 4; v++) {
+        const float *ref = scene->nodes[0].positions + 3 * v;
+        err = fmax(err, fabs(got[3 * v] - (ref[0] - 1 + tx[k])));
+        err = fmax(err, fabs(got[3 * v + 1] - ref[1]));
+        err = fmax(err, fabs(got[3 * v + 2] - ref[2]));
+      }
+    }
+    CHECK_MSG(err < 1e-6, "max error %g", err);
+  }
   wf_anim_close(anim);
-  printf("collada quad: %u vertices, %u face(s) of %u corners\n", scene->num_vertices,
-         scene->nodes[0].num_faces, scene->nodes[0].face_start[1]);
+  printf("collada quad: %u vertices, %u face(s) of %u corners; translate animation 3 frames "
+         "at 2 fps, max error %.3g\n", scene->num_vertices, scene->nodes[0].num_faces,
+         scene->nodes[0].face_start[1], err);
   wf_scene_free(scene);
 }
 

@@ -111,12 +111,10 @@ double key_seconds(const aiAnimation *a, double ticks)
 
 template <typename Key> size_t key_before(const Key *keys, unsigned n, double t)
 {
-  // last key with time <= t (0 when t is before the first)
-  size_t lo = 0;
-  for (unsigned i = 1; i < n; i++)
-    if (keys[i].mTime <= t)
-      lo = i;
-  return lo;
+  // last key with time <= t (0 when t is before the first); keys ascend
+  const Key *it = std::upper_bound(keys, keys + n, t,
+                                   [](double x, const Key &k) { return x < k.mTime; });
+  return it == keys ? 0 : (size_t)(it - keys) - 1;
 }
 
 aiVector3D sample(const aiVectorKey *k, unsigned n, double t)

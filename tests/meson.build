@@ -15,9 +15,12 @@ core_tests = {
 # --- scene, metrics, container, mesh files
 io_tests = {
   'scene' : files('test_scene.c'),
+  'container' : files('test_container.c'),
   'metrics' : files('test_metrics.c'),
   'meshio' : files('test_meshio.c'),
   'meshio_data' : files('test_meshio_data.c'),
+  'meshio_gltf' : files('test_meshio_gltf.c'),
+  'sequence' : files('test_sequence.c'),
 }
 
 # --- synthetic sources and the loss model
@@ -95,6 +98,16 @@ if gst_dep.found()
       env : pipeline_env, suite : 'pipelines', timeout : 300, is_parallel : false,
       depends : [wfcodec])
   endforeach
+endif
+
+# --- .wfc between the tools and the elements, MDD out, progress, plots
+if gst_dep.found()
+  files_env = environment(wf_launch_sanitize_vars)
+  files_env.set('WF_BUILD_DIR', meson.project_build_root())
+  files_env.set('GST_PLUGIN_PATH_1_0', wf_gst_plugin_dir)
+  files_env.set('GST_REGISTRY_1_0', meson.current_build_dir() / 'registry-files-tools.bin')
+  test('files_tools', find_program('test_files_tools.sh'), env : files_env, suite : 'tools',
+    timeout : 300, depends : [wfloss, wfcodec, wf_gst_plugin])
 endif
 
 # --- loss experiments (tools/wfloss.c): short sweeps checked for behaviour

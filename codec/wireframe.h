@@ -16,6 +16,19 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "wfversion.h"
+
+/* Exports. The shared library (libwireframe-1.0) is built with
+ * -fvisibility=hidden: everything declared in this header, up to the
+ * matching pop at its end, is its public ABI, and nothing else is. WF_API
+ * marks a single declaration the same way where a pragma does not reach. */
+#if defined(__GNUC__) || defined(__clang__)
+#define WF_API __attribute__((visibility("default")))
+#pragma GCC visibility push(default)
+#else
+#define WF_API
+#endif
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -39,6 +52,12 @@ typedef enum WfStatus {
 
 /* A static English sentence for a status code; never NULL. */
 const char *wf_strerror(int status);
+
+/* The library's version at run time, (major << 16) | (minor << 8) | micro,
+ * and as a string "major.minor.micro"; compare with WF_VERSION (the
+ * header's) to detect a mismatch between headers and library. */
+uint32_t wf_version(void);
+const char *wf_version_string(void);
 
 /* ----------------------------------------------------------------- scene */
 
@@ -684,6 +703,10 @@ const uint8_t *wf_rtp_slices_data(const WfRtpSliceAssembler *a, size_t *size);
 
 #ifdef __cplusplus
 }
+#endif
+
+#if defined(__GNUC__) || defined(__clang__)
+#pragma GCC visibility pop
 #endif
 
 #endif /* WIREFRAME_H */

@@ -25,6 +25,7 @@ subdir('render')
 gst_req = '>= 1.22'
 gst_dep = dependency('gstreamer-1.0', version : gst_req, required : get_option('gst'))
 if gst_dep.found()
+  subdir('gst-libs/gst/wireframe')
   subdir('gst')
 endif
 

@@ -8,7 +8,7 @@ gstrtp_dep = dependency('gstreamer-rtp-1.0', version : gst_req)
 wf_gst_sources = files(
   'plugin.c',
   'gstwfrender.c',
-  'wfcaps.c', 'wfutil.c',
+  'wfutil.c',
   'gstwftestsrc.c',
   'gstwfenc.c',
   'gstwfdec.c',
@@ -27,7 +27,7 @@ wf_gst_plugin = shared_module('gstwireframe', wf_gst_sources,
             '-DGST_LICENSE="LGPL"'],
   include_directories : include_directories('.'),
   dependencies : [wfcore_dep, wfmeshio_dep, wfraster_dep, gst_dep, gstbase_dep,
-                  gstvideo_dep, gstrtp_dep],
+                  gstvideo_dep, gstrtp_dep, gstwireframe_dep],
   install : true,
   install_dir : get_option('libdir') / 'gstreamer-1.0')
 

@@ -19,7 +19,8 @@ gst_test_vars = {
 }
 
 # --- engineer "gst": wftestsrc, wfsrc, wfenc, wfdec, wfsink, wfcompare
-wf_gst_caps_src = files('../../gst/wfcaps.c')
+# the caps helpers come from libgstwireframe-1.0 (gst_test_deps)
+wf_gst_caps_src = []
 gst_tests_gst = {
   'wfcodec' : files('test_wfcodec.c') + wf_gst_caps_src,
   'wfsrc' : files('test_wfsrc.c') + wf_gst_caps_src,
@@ -28,7 +29,7 @@ gst_tests_gst = {
 
 # --- engineer "render": wfrender
 gst_tests_render = {
-  'wfrender' : files('test_wfrender.c', '../../gst/wfcaps.c'),
+  'wfrender' : files('test_wfrender.c'),
 }
 
 # --- engineer "synth": gilbertloss
@@ -38,11 +39,11 @@ gst_tests_synth = {
 
 # --- engineer "rtp": rtpwfpay, rtpwfdepay
 gst_tests_rtp = {
-  'rtpwf' : files('test_rtpwf.c', '../../gst/wfcaps.c'),
+  'rtpwf' : files('test_rtpwf.c'),
 }
 
 gst_test_deps = [gst_dep, gstcheck_dep, gstbase_dep, gstvideo_dep, gstrtp_dep,
-                 wfcore_dep, wfmeshio_dep]
+                 wfcore_dep, wfmeshio_dep, gstwireframe_dep]
 if gstcheck_dep.found()
   foreach name, src : gst_tests_gst + gst_tests_render + gst_tests_synth + gst_tests_rtp
     vars = gst_test_vars + wf_sanitize_vars + {

@@ -66,6 +66,34 @@ wf_gst_caps_new_coded (const WfScene * scene, gint fps_n, gint fps_d,
   return caps;
 }
 
+/* A derived field may be absent; when present it must be an int (uint for
+ * model-crc) equal to what the model gives. */
+static gboolean
+check_derived (const GstStructure * s, const gchar * field, guint expected,
+    const gchar * what, gchar ** error)
+{
+  const GValue *v = gst_structure_get_value (s, field);
+  guint got;
+
+  if (!v)
+    return TRUE;
+  if (G_VALUE_HOLDS_INT (v) && g_value_get_int (v) >= 0)
+    got = (guint) g_value_get_int (v);
+  else if (G_VALUE_HOLDS_UINT (v))
+    got = g_value_get_uint (v);
+  else {
+    *error = g_strdup_printf ("the caps field '%s' must be a non-negative "
+        "integer (it can be left out: the model gives it)", field);
+    return FALSE;
+  }
+  if (got != expected) {
+    *error = g_strdup_printf ("the caps field '%s' is %u but the model has "
+        "%s %u (leave the field out or fix it)", field, got, what, expected);
+    return FALSE;
+  }
+  return TRUE;
+}
+
 WfScene *
 wf_gst_caps_parse (const GstCaps * caps, const gchar * expected_name,
     gint * fps_n, gint * fps_d, gchar ** error)
@@ -75,7 +103,7 @@ wf_gst_caps_parse (const GstCaps * caps, const gchar * expected_name,
   GstBuffer *model;
   GstMapInfo map;
   WfScene *scene = NULL;
-  gint n = 0, d = 0, vertices, nodes;
+  gint n = 0, d = 0;
   int st;
 
   *error = NULL;
@@ -90,12 +118,14 @@ wf_gst_caps_parse (const GstCaps * caps, const gchar * expected_name,
     return NULL;
   }
   if (!gst_structure_get_fraction (s, "framerate", &n, &d) || n <= 0 || d <= 0) {
-    *error = g_strdup ("caps have no positive framerate");
+    *error = g_strdup ("the caps field 'framerate' is missing or not a "
+        "positive fraction");
     return NULL;
   }
   v = gst_structure_get_value (s, "codec_data");
   if (!v || !GST_VALUE_HOLDS_BUFFER (v) || !(model = gst_value_get_buffer (v))) {
-    *error = g_strdup ("caps carry no model (codec_data buffer)");
+    *error = g_strdup ("the caps field 'codec_data' (the model, a buffer) "
+        "is missing");
     return NULL;
   }
   if (!gst_buffer_map (model, &map, GST_MAP_READ)) {
@@ -105,24 +135,20 @@ wf_gst_caps_parse (const GstCaps * caps, const gchar * expected_name,
   st = wf_scene_parse (map.data, map.size, &scene);
   gst_buffer_unmap (model, &map);
   if (st != WF_OK) {
-    *error = g_strdup_printf ("the model in the caps is invalid: %s",
-        wf_strerror (st));
-    return NULL;
-  }
-  vertices = (gint) scene->num_vertices;
-  nodes = (gint) scene->num_nodes;
-  if (!gst_structure_get_int (s, "vertices", &vertices)
-      || !gst_structure_get_int (s, "nodes", &nodes)
-      || (guint) vertices != scene->num_vertices
-      || (guint) nodes != scene->num_nodes) {
-    *error = g_strdup_printf ("the caps announce %d vertices in %d nodes but "
-        "the model has %u vertices in %u nodes", vertices, nodes,
-        scene->num_vertices, scene->num_nodes);
-    wf_scene_free (scene);
+    *error = g_strdup_printf ("the model in the caps field 'codec_data' is "
+        "invalid: %s", wf_strerror (st));
     return NULL;
   }
   if (scene->num_vertices == 0) {
-    *error = g_strdup ("the model has no vertices");
+    *error = g_strdup ("the model in the caps field 'codec_data' has no "
+        "vertices");
+    wf_scene_free (scene);
+    return NULL;
+  }
+  if (!check_derived (s, "vertices", scene->num_vertices, "vertices", error)
+      || !check_derived (s, "nodes", scene->num_nodes, "nodes", error)
+      || !check_derived (s, "model-crc", wf_scene_checksum (scene),
+          "the CRC", error)) {
     wf_scene_free (scene);
     return NULL;
   }

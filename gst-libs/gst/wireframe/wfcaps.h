@@ -10,6 +10,7 @@
 
 #include <gst/gst.h>
 #include "wireframe.h"
+#include <gst/wireframe/wfgstapi.h>
 
 G_BEGIN_DECLS
 
@@ -24,35 +25,37 @@ G_BEGIN_DECLS
 
 /* The serialised model in a new buffer flagged HEADER, or NULL when the
  * scene cannot be serialised. */
-GstBuffer *wf_gst_model_buffer_new (const WfScene * scene);
+WF_GST_API GstBuffer *wf_gst_model_buffer_new (const WfScene * scene);
 
 /* Fixed raw caps for a scene at fps_n/fps_d. */
-GstCaps *wf_gst_caps_new_raw (const WfScene * scene, gint fps_n, gint fps_d);
+WF_GST_API GstCaps *wf_gst_caps_new_raw (const WfScene * scene, gint fps_n, gint fps_d);
 
 /* Fixed coded caps: the raw fields plus profile, levels and range mode. */
-GstCaps *wf_gst_caps_new_coded (const WfScene * scene, gint fps_n, gint fps_d,
+WF_GST_API GstCaps *wf_gst_caps_new_coded (const WfScene * scene, gint fps_n, gint fps_d,
     WfProfile profile, guint levels, WfRangeMode range);
 
 /* Parses raw or coded caps: checks the media type (expected_name), the
- * frame rate and codec_data, parses the model and checks that the vertex and
- * node counts in the caps agree with it. Returns a new scene, or NULL with
- * *error set to a sentence for the user (free with g_free). */
-WfScene *wf_gst_caps_parse (const GstCaps * caps, const gchar * expected_name,
+ * frame rate and codec_data and parses the model. The fields derived from
+ * the model (vertices, nodes, model-crc) may be left out; when present they
+ * must agree with it. Returns a new scene, or NULL with *error set to a
+ * sentence for the user naming the field that is wrong (free with g_free).
+ * (skip) */
+WF_GST_API WfScene *wf_gst_caps_parse (const GstCaps * caps, const gchar * expected_name,
     gint * fps_n, gint * fps_d, gchar ** error);
 
 /* Names of the profile and range-mode enums as used in caps. */
-const gchar *wf_gst_profile_name (WfProfile profile);
-const gchar *wf_gst_range_name (WfRangeMode range);
+WF_GST_API const gchar *wf_gst_profile_name (WfProfile profile);
+WF_GST_API const gchar *wf_gst_range_name (WfRangeMode range);
 
 /* GEnum types of the shared enums, for element properties. */
 #define WF_GST_TYPE_PROFILE (wf_gst_profile_get_type ())
-GType wf_gst_profile_get_type (void);
+WF_GST_API GType wf_gst_profile_get_type (void);
 #define WF_GST_TYPE_RANGE_MODE (wf_gst_range_mode_get_type ())
-GType wf_gst_range_mode_get_type (void);
+WF_GST_API GType wf_gst_range_mode_get_type (void);
 #define WF_GST_TYPE_CONCEALMENT (wf_gst_concealment_get_type ())
-GType wf_gst_concealment_get_type (void);
+WF_GST_API GType wf_gst_concealment_get_type (void);
 #define WF_GST_TYPE_PATTERN (wf_gst_pattern_get_type ())
-GType wf_gst_pattern_get_type (void);
+WF_GST_API GType wf_gst_pattern_get_type (void);
 
 G_END_DECLS
 

@@ -21,6 +21,13 @@
  * A stream whose frames belong to another model than the caps announce is
  * an error.
  *
+ * Every output buffer's OFFSET is its frame number on the output timeline
+ * (0, 1, 2, ... concealed frames included; OFFSET_END = OFFSET + 1) and it
+ * carries a #WfGstFrameMeta (libgstwireframe-1.0) saying whether it was
+ * concealed, whether it drifts from the sender's (decoded on a concealed
+ * state, until the next I-frame), how many vertices were concealed, and the
+ * coded frame's counter.
+ *
  * ## Example launch line
  * |[
  * gst-launch-1.0 wftestsrc num-buffers=300 ! wfenc key-int-max=30 ! \
@@ -29,6 +36,7 @@
  */
 #include "gstwfdec.h"
 #include "wfcaps.h"
+#include "wfmeta.h"
 #include "wfutil.h"
 
 GST_DEBUG_CATEGORY_STATIC (gst_wf_dec_debug);
@@ -318,8 +326,8 @@ gst_wf_dec_push (GstWfDec * self, GstBuffer * out)
   GST_BUFFER_DTS (out) = GST_CLOCK_TIME_NONE;
   GST_BUFFER_DURATION (out) = gst_wf_dec_frame_pts (self, self->n_out + 1)
       - pts;
-  GST_BUFFER_OFFSET (out) = GST_BUFFER_OFFSET_NONE;
-  GST_BUFFER_OFFSET_END (out) = GST_BUFFER_OFFSET_NONE;
+  GST_BUFFER_OFFSET (out) = self->n_out;
+  GST_BUFFER_OFFSET_END (out) = self->n_out + 1;
   if (self->discont) {
     GST_BUFFER_FLAG_SET (out, GST_BUFFER_FLAG_DISCONT);
     self->discont = FALSE;
@@ -360,6 +368,8 @@ gst_wf_dec_conceal (GstWfDec * self, guint64 count)
       return GST_FLOW_ERROR;
     wf_decoder_lost (self->dec, mode, (float *) map.data);
     gst_buffer_unmap (out, &map);
+    wf_gst_buffer_add_frame_meta (out, TRUE, TRUE, self->scene->num_vertices,
+        -1);
     GST_OBJECT_LOCK (self);
     self->concealed++;
     GST_OBJECT_UNLOCK (self);
@@ -565,6 +575,9 @@ gst_wf_dec_chain (GstPad * pad, GstObject * parent, GstBuffer * in)
     self->need_key = TRUE;
   }
   gst_buffer_unmap (out, &omap);
+  wf_gst_buffer_add_frame_meta (out, st != WF_OK, self->need_key, st == WF_OK ?
+      info.vertices_concealed : self->scene->num_vertices,
+      st == WF_OK ? (gint) info.frame_number : -1);
   if (GST_CLOCK_TIME_IS_VALID (pts)) {
     /* the frame keeps its own timestamp (snapping it to a grid fixed long
      * ago would move it by up to half a frame against the audio): the grid

@@ -23,13 +23,19 @@ wf_gst_plugin = shared_module('gstwireframe', wf_gst_sources,
   c_args : ['-DPACKAGE="gst-wireframe"',
             '-DVERSION="@0@"'.format(meson.project_version()),
             '-DGST_PACKAGE_NAME="gst-wireframe"',
-            '-DGST_PACKAGE_ORIGIN="https://example.org/gst-wireframe"',
+            '-DGST_PACKAGE_ORIGIN="Unknown package origin"',
             '-DGST_LICENSE="LGPL"'],
   include_directories : include_directories('.'),
+  gnu_symbol_visibility : 'hidden',
+  link_args : cc.get_supported_link_arguments(
+    '-Wl,--version-script=' + meson.current_source_dir() / 'plugin.map'),
+  link_depends : files('plugin.map'),
   dependencies : [wfcore_dep, wfmeshio_dep, wfraster_dep, gst_dep, gstbase_dep,
                   gstvideo_dep, gstrtp_dep, gstwireframe_dep],
   install : true,
-  install_dir : get_option('libdir') / 'gstreamer-1.0')
+  install_dir : get_option('libdir') / 'gstreamer-1.0',
+  # finds libgstwireframe-1.0 in a prefix outside the loader's path
+  install_rpath : get_option('prefix') / get_option('libdir'))
 
 # Where tests and `meson devenv` find the plugin.
 wf_gst_plugin_dir = meson.current_build_dir()

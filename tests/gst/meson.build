@@ -42,10 +42,15 @@ gst_tests_rtp = {
   'rtpwf' : files('test_rtpwf.c'),
 }
 
+# --- engineer "embed": libgstwireframe-1.0 (gst-libs/gst/wireframe)
+gst_tests_embed = {
+  'wflib' : files('test_wflib.c'),
+}
+
 gst_test_deps = [gst_dep, gstcheck_dep, gstbase_dep, gstvideo_dep, gstrtp_dep,
                  wfcore_dep, wfmeshio_dep, gstwireframe_dep]
 if gstcheck_dep.found()
-  foreach name, src : gst_tests_gst + gst_tests_render + gst_tests_synth + gst_tests_rtp
+  foreach name, src : gst_tests_gst + gst_tests_render + gst_tests_synth + gst_tests_rtp + gst_tests_embed
     vars = gst_test_vars + wf_sanitize_vars + {
       'GST_REGISTRY_1_0' : meson.current_build_dir() / 'registry-@0@.bin'.format(name),
     }

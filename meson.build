@@ -31,6 +31,9 @@ endif
 
 subdir('tools')
 subdir('tests')
+if gst_dep.found()
+  subdir('examples')
+endif
 
 # `meson devenv -C build` gives a shell where gst-inspect-1.0 and gst-launch-1.0
 # find the plugin of this build tree.

@@ -1,0 +1,27 @@
+# Examples of embedding: C and Python senders and receivers over RTP on
+# 127.0.0.1 (appsrc/appsink), and a receiver that writes the decoded mesh
+# as PLY with its own code. docs/embedding.md walks through them.
+gstapp_dep = dependency('gstreamer-app-1.0', version : gst_req, required : false)
+if gstapp_dep.found()
+  example_deps = [gstwireframe_dep, gstapp_dep, libm]
+  example_sender = executable('sender', 'sender.c', dependencies : example_deps)
+  example_receiver = executable('receiver', 'receiver.c', dependencies : example_deps)
+  example_ply = executable('ply-writer', 'ply-writer.c', dependencies : example_deps)
+
+  example_env = environment({
+    'GST_PLUGIN_PATH_1_0' : wf_gst_plugin_dir,
+    'GST_REGISTRY_1_0' : meson.current_build_dir() / 'registry.bin',
+    'GI_TYPELIB_PATH' : wf_gir_dir,
+    'LD_LIBRARY_PATH' : wf_gir_dir,
+    'GST_DEBUG' : '*:1',
+  })
+  run_pair = find_program('run-pair.sh')
+  foreach loss : ['0', '10']
+    test('example_c_loss' + loss, run_pair,
+      args : [example_receiver, example_sender, '100', loss],
+      env : example_env, suite : 'examples', timeout : 120,
+      depends : wf_gst_plugin, is_parallel : false)
+  endforeach
+  test('example_ply', example_ply, args : [meson.current_build_dir() / 'ply'],
+    env : example_env, suite : 'examples', timeout : 120, depends : wf_gst_plugin)
+endif

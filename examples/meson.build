@@ -12,7 +12,7 @@ if gstapp_dep.found()
     'GST_PLUGIN_PATH_1_0' : wf_gst_plugin_dir,
     'GST_REGISTRY_1_0' : meson.current_build_dir() / 'registry.bin',
     'GI_TYPELIB_PATH' : wf_gir_dir,
-    'LD_LIBRARY_PATH' : wf_gir_dir,
+    'LD_LIBRARY_PATH' : wf_gir_dir + ':' + meson.project_build_root() / 'codec',
     'GST_DEBUG' : '*:1',
   })
   run_pair = find_program('run-pair.sh')
@@ -24,4 +24,18 @@ if gstapp_dep.found()
   endforeach
   test('example_ply', example_ply, args : [meson.current_build_dir() / 'ply'],
     env : example_env, suite : 'examples', timeout : 120, depends : wf_gst_plugin)
+endif
+
+# The Python pair, through gi on Debian's python3-gi (/usr/bin/python3).
+gi_python = find_program('/usr/bin/python3', required : false)
+if gstapp_dep.found() and gstwireframe_gir.length() > 0 and gi_python.found() and run_command(gi_python, '-c',
+    'import gi; gi.require_version("Gst", "1.0"); gi.require_version("GstApp", "1.0")',
+    check : false).returncode() == 0
+  py_cmd = gi_python.full_path() + ' ' + meson.current_source_dir()
+  foreach loss : ['0', '10']
+    test('example_python_loss' + loss, run_pair,
+      args : [py_cmd / 'receiver.py', py_cmd / 'sender.py', '100', loss],
+      env : example_env, suite : 'examples', timeout : 120,
+      depends : [wf_gst_plugin, gstwireframe_gir], is_parallel : false)
+  endforeach
 endif

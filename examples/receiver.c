@@ -27,7 +27,8 @@ main (int argc, char **argv)
   WfGstInfo *info = NULL;
   GError *err = NULL;
   guint64 last = GST_BUFFER_OFFSET_NONE, delta = 0;
-  unsigned received = 0, concealed = 0, drifting = 0, checked = 0, bad = 0;
+  unsigned received = 0, concealed = 0, drifting = 0, checked = 0, bad = 0,
+      gaps = 0;
   int last_k = -1, have_delta = 0;
   float max_err = 0.0f;
 
@@ -82,7 +83,7 @@ main (int argc, char **argv)
     if (last != GST_BUFFER_OFFSET_NONE && frame.number != last + 1) {
       g_printerr ("frame number %" G_GUINT64_FORMAT " after %" G_GUINT64_FORMAT
           "\n", frame.number, last);
-      bad++;
+      gaps++;
     }
     last = frame.number;
     received++;
@@ -124,10 +125,10 @@ main (int argc, char **argv)
   gst_element_set_state (pipeline, GST_STATE_NULL);
   g_print ("frames %u (numbers continuous: %s), concealed %u, drifting %u, "
       "checked %u: max error %.6f (bound %.6f)\n", received,
-      bad ? "no" : "yes", concealed, drifting, checked, max_err, bound);
+      gaps ? "no" : "yes", concealed, drifting, checked, max_err, bound);
   /* frames may be lost, but most must arrive, and under loss some must be
    * concealed (and say so) */
-  if (bad || received < frames * 8 / 10 || checked == 0
+  if (bad || gaps || received < frames * 8 / 10 || checked == 0
       || (loss > 0 && concealed == 0)) {
     g_printerr ("receiver checks failed\n");
     return 1;

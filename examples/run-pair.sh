@@ -21,6 +21,7 @@ if [ -z "$port" ]; then
 fi
 $send "$port" "$frames"
 src=$?
+[ $src -ne 0 ] && kill $rpid 2>/dev/null
 wait $rpid
 rrc=$?
 cat "$out"

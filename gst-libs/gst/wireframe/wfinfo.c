@@ -167,7 +167,7 @@ wf_gst_info_new_buffer (const WfGstInfo * info, const gfloat * positions,
  * wf_gst_info_read_positions:
  * @info: an info
  * @buffer: a raw frame of @info
- * @node: a node index, or %WF_GST_ALL_NODES
+ * @node: a node index, or %WF_GST_ALL_NODES (-1)
  * @n_positions: (out): 3 times the vertices returned
  *
  * Copies the positions of one node (or of all) out of a raw frame.
@@ -177,7 +177,7 @@ wf_gst_info_new_buffer (const WfGstInfo * info, const gfloat * positions,
  */
 gfloat *
 wf_gst_info_read_positions (const WfGstInfo * info, GstBuffer * buffer,
-    guint node, guint * n_positions)
+    gint node, guint * n_positions)
 {
   WfGstFrame frame;
   gfloat *data, *out;
@@ -185,15 +185,15 @@ wf_gst_info_read_positions (const WfGstInfo * info, GstBuffer * buffer,
 
   *n_positions = 0;
   g_return_val_if_fail (info != NULL && GST_IS_BUFFER (buffer), NULL);
-  g_return_val_if_fail (node == WF_GST_ALL_NODES || node < info->n_nodes,
-      NULL);
+  g_return_val_if_fail (node == WF_GST_ALL_NODES
+      || (node >= 0 && (guint) node < info->n_nodes), NULL);
   if (!wf_gst_frame_map (&frame, info, buffer, GST_MAP_READ))
     return NULL;
   if (node == WF_GST_ALL_NODES) {
     data = frame.positions;
     n = info->n_vertices;
   } else {
-    data = wf_gst_frame_node (&frame, node, &n);
+    data = wf_gst_frame_node (&frame, (guint) node, &n);
   }
   out = g_memdup2 (data, (gsize) n * 3 * sizeof (gfloat));
   wf_gst_frame_unmap (&frame);

@@ -51,14 +51,14 @@ WF_GST_API GstCaps *wf_gst_info_to_caps (const WfGstInfo * info);
 WF_GST_API GstBuffer *wf_gst_info_new_buffer (const WfGstInfo * info,
     const gfloat * positions, guint n_positions);
 WF_GST_API gfloat *wf_gst_info_read_positions (const WfGstInfo * info,
-    GstBuffer * buffer, guint node, guint * n_positions);
+    GstBuffer * buffer, gint node, guint * n_positions);
 
 /**
  * WF_GST_ALL_NODES:
  *
  * Node argument of wf_gst_info_read_positions() meaning every node.
  */
-#define WF_GST_ALL_NODES G_MAXUINT
+#define WF_GST_ALL_NODES (-1)
 
 /**
  * WfGstFrame:

@@ -45,6 +45,7 @@ wfcore_shared_dep = declare_dependency(link_with : wfcore_shared,
 install_headers('wireframe.h', wfversion_h, subdir : 'wireframe-1.0')
 pkg = import('pkgconfig')
 pkg.generate(wfcore_shared,
+  libraries : ['-lm'],
   name : 'wireframe-1.0',
   description : 'gst-wireframe codec core: DPCM coding of animated wireframe meshes',
   subdirs : 'wireframe-1.0')

@@ -1,9 +1,10 @@
 # Examples of embedding: C and Python senders and receivers over RTP on
 # 127.0.0.1 (appsrc/appsink), and a receiver that writes the decoded mesh
 # as PLY with its own code. docs/embedding.md walks through them.
-gstapp_dep = dependency('gstreamer-app-1.0', version : gst_req, required : false)
-if gstapp_dep.found()
-  example_deps = [gstwireframe_dep, gstapp_dep, libm]
+# They use only libgstwireframe-1.0 (and appsrc/appsink through their
+# signals), so pkg-config gstreamer-wireframe-1.0 alone builds them.
+if true
+  example_deps = [gstwireframe_dep, libm]
   example_sender = executable('sender', 'sender.c', dependencies : example_deps)
   example_receiver = executable('receiver', 'receiver.c', dependencies : example_deps)
   example_ply = executable('ply-writer', 'ply-writer.c', dependencies : example_deps)
@@ -28,7 +29,7 @@ endif
 
 # The Python pair, through gi on Debian's python3-gi (/usr/bin/python3).
 gi_python = find_program('/usr/bin/python3', required : false)
-if gstapp_dep.found() and gstwireframe_gir.length() > 0 and gi_python.found() and run_command(gi_python, '-c',
+if gstwireframe_gir.length() > 0 and gi_python.found() and run_command(gi_python, '-c',
     'import gi; gi.require_version("Gst", "1.0"); gi.require_version("GstApp", "1.0")',
     check : false).returncode() == 0
   py_cmd = gi_python.full_path() + ' ' + meson.current_source_dir()

@@ -4,7 +4,6 @@
  *   wftestsrc ! wfenc ! wfdec ! appsink  ->  DIR/frame-00000.ply ...
  * Usage: ply-writer DIR [FRAMES] */
 #include <gst/gst.h>
-#include <gst/app/gstappsink.h>
 #include <gst/wireframe/gstwireframe.h>
 #include <glib/gstdio.h>
 #include <stdio.h>
@@ -63,10 +62,9 @@ main (int argc, char **argv)
   GstElement *pipeline = gst_parse_launch (desc, &err);
   if (!pipeline)
     g_error ("%s", err->message);
-  GstAppSink *sink = GST_APP_SINK (gst_bin_get_by_name (GST_BIN (pipeline),
-          "sink"));
+  GstElement *sink = gst_bin_get_by_name (GST_BIN (pipeline), "sink");
   gst_element_set_state (pipeline, GST_STATE_PLAYING);
-  while ((sample = gst_app_sink_pull_sample (sink))) {
+  while (g_signal_emit_by_name (sink, "pull-sample", &sample), sample) {
     WfGstFrame frame;
 
     if (!info && !(info = wf_gst_info_new_from_caps (gst_sample_get_caps

@@ -5,7 +5,6 @@
  * frames marked concealed.
  * Usage: receiver FRAMES [LOSS_PERCENT [SEED]]; prints "port N" first. */
 #include <gst/gst.h>
-#include <gst/app/gstappsink.h>
 #include <gst/wireframe/gstwireframe.h>
 #include <math.h>
 #include <stdio.h>
@@ -41,8 +40,7 @@ main (int argc, char **argv)
   GstElement *pipeline = gst_parse_launch (desc, &err);
   if (!pipeline)
     g_error ("%s", err->message);
-  GstAppSink *sink = GST_APP_SINK (gst_bin_get_by_name (GST_BIN (pipeline),
-          "sink"));
+  GstElement *sink = gst_bin_get_by_name (GST_BIN (pipeline), "sink");
   GstElement *udp = gst_bin_get_by_name (GST_BIN (pipeline), "udp");
   gst_element_set_state (pipeline, GST_STATE_PLAYING);
   gint port = 0;
@@ -54,8 +52,8 @@ main (int argc, char **argv)
   GstSample *sample;
   /* 20 s for the sender to start, then the stream ends after 3 s of silence
    * or with the last frame */
-  while ((sample = gst_app_sink_try_pull_sample (sink,
-              (received ? 3 : 20) * GST_SECOND))) {
+  while (g_signal_emit_by_name (sink, "try-pull-sample",
+          (GstClockTime) (received ? 3 : 20) * GST_SECOND, &sample), sample) {
     GstBuffer *buf = gst_sample_get_buffer (sample);
     WfGstFrame frame;
 

@@ -1,7 +1,6 @@
 /* Sends the grid animation over RTP: appsrc ! wfenc ! rtpwfpay ! udpsink.
  * Usage: sender PORT [FRAMES] */
 #include <gst/gst.h>
-#include <gst/app/gstappsrc.h>
 #include <gst/wireframe/gstwireframe.h>
 #include <stdlib.h>
 #include "grid.h"
@@ -30,9 +29,9 @@ main (int argc, char **argv)
   GstElement *pipeline = gst_parse_launch (desc, &err);
   if (!pipeline)
     g_error ("%s", err->message);
-  GstAppSrc *src = GST_APP_SRC (gst_bin_get_by_name (GST_BIN (pipeline), "src"));
+  GstElement *src = gst_bin_get_by_name (GST_BIN (pipeline), "src");
   GstCaps *caps = wf_gst_info_to_caps (info);
-  gst_app_src_set_caps (src, caps);
+  g_object_set (src, "caps", caps, NULL);
   gst_element_set_state (pipeline, GST_STATE_PLAYING);
 
   for (unsigned k = 0; k < frames; k++) {
@@ -40,9 +39,12 @@ main (int argc, char **argv)
     GstBuffer *buf = wf_gst_info_new_buffer (info, pos, GRID_FLOATS);
     GST_BUFFER_PTS (buf) = gst_util_uint64_scale (k, GST_SECOND, GRID_FPS);
     GST_BUFFER_DURATION (buf) = GST_SECOND / GRID_FPS;
-    gst_app_src_push_buffer (src, buf);
+    GstFlowReturn ret;
+    g_signal_emit_by_name (src, "push-buffer", buf, &ret);
+    gst_buffer_unref (buf);
   }
-  gst_app_src_end_of_stream (src);
+  GstFlowReturn ret;
+  g_signal_emit_by_name (src, "end-of-stream", &ret);
   GstMessage *msg = gst_bus_timed_pop_filtered (GST_ELEMENT_BUS (pipeline),
       GST_CLOCK_TIME_NONE, GST_MESSAGE_EOS | GST_MESSAGE_ERROR);
   int failed = GST_MESSAGE_TYPE (msg) == GST_MESSAGE_ERROR;

@@ -112,7 +112,7 @@ gst_gilbert_loss_pattern_mode_get_type (void)
 #define gst_gilbert_loss_parent_class parent_class
 G_DEFINE_TYPE_WITH_CODE (GstGilbertLoss, gst_gilbert_loss,
     GST_TYPE_BASE_TRANSFORM,
-    GST_DEBUG_CATEGORY_INIT (gst_gilbert_loss_debug, "gilbertloss", 0,
+    GST_DEBUG_CATEGORY_INIT (gst_gilbert_loss_debug, "wfgilbertloss", 0,
         "Gilbert model packet loss"));
 GST_ELEMENT_REGISTER_DEFINE (gilbertloss, "gilbertloss", GST_RANK_NONE,
     GST_TYPE_GILBERT_LOSS);
@@ -218,7 +218,7 @@ gst_gilbert_loss_class_init (GstGilbertLossClass * klass)
       "Gilbert loss model", "Filter/Network",
       "Drops buffers by a 2-state Gilbert(-Elliott) model with netem "
       "gemodel semantics, or by a recorded loss pattern",
-      "gst-wireframe team");
+      "gst-wireframe developers");
 
   trans_class->start = GST_DEBUG_FUNCPTR (gst_gilbert_loss_start);
   trans_class->stop = GST_DEBUG_FUNCPTR (gst_gilbert_loss_stop);

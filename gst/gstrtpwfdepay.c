@@ -64,7 +64,7 @@ static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE ("src",
 #define gst_rtp_wf_depay_parent_class parent_class
 G_DEFINE_TYPE_WITH_CODE (GstRtpWfDepay, gst_rtp_wf_depay,
     GST_TYPE_RTP_BASE_DEPAYLOAD,
-    GST_DEBUG_CATEGORY_INIT (gst_rtp_wf_depay_debug, "rtpwfdepay", 0,
+    GST_DEBUG_CATEGORY_INIT (gst_rtp_wf_depay_debug, "wfrtpdepay", 0,
         "wireframe RTP depayloader"));
 GST_ELEMENT_REGISTER_DEFINE (rtpwfdepay, "rtpwfdepay", GST_RANK_SECONDARY,
     GST_TYPE_RTP_WF_DEPAY);
@@ -125,7 +125,7 @@ gst_rtp_wf_depay_class_init (GstRtpWfDepayClass * klass)
       "RTP wireframe depayloader", "Codec/Depayloader/Network/RTP",
       "Extracts coded wireframe animation frames from RTP packets "
       "(reassembly, empty-frame runs, in-band scene model, loss signalling)",
-      "gst-wireframe team <gst-wireframe@example.org>");
+      "gst-wireframe developers");
 
   element_class->change_state =
       GST_DEBUG_FUNCPTR (gst_rtp_wf_depay_change_state);

@@ -74,7 +74,7 @@ static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE ("src",
 
 #define gst_rtp_wf_pay_parent_class parent_class
 G_DEFINE_TYPE_WITH_CODE (GstRtpWfPay, gst_rtp_wf_pay, GST_TYPE_RTP_BASE_PAYLOAD,
-    GST_DEBUG_CATEGORY_INIT (gst_rtp_wf_pay_debug, "rtpwfpay", 0,
+    GST_DEBUG_CATEGORY_INIT (gst_rtp_wf_pay_debug, "wfrtppay", 0,
         "wireframe RTP payloader"));
 GST_ELEMENT_REGISTER_DEFINE (rtpwfpay, "rtpwfpay", GST_RANK_SECONDARY,
     GST_TYPE_RTP_WF_PAY);
@@ -139,7 +139,7 @@ gst_rtp_wf_pay_class_init (GstRtpWfPayClass * klass)
       "RTP wireframe payloader", "Codec/Payloader/Network/RTP",
       "Payloads coded wireframe animation frames into RTP packets "
       "(slices, fragments, empty-frame runs, in-band scene model)",
-      "gst-wireframe team <gst-wireframe@example.org>");
+      "gst-wireframe developers");
 
   element_class->change_state = GST_DEBUG_FUNCPTR (gst_rtp_wf_pay_change_state);
   pay_class->set_caps = GST_DEBUG_FUNCPTR (gst_rtp_wf_pay_set_caps);

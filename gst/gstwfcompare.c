@@ -110,7 +110,7 @@ gst_wf_compare_class_init (GstWfCompareClass * klass)
       "Wireframe comparison", "Filter/Analyzer/Wireframe",
       "Measures a decoded wireframe animation against its original (paper "
       "PSNR, Karni-Gotsman error, max error) and passes it through",
-      "gst-wireframe team <gst-wireframe@example.org>");
+      "gst-wireframe developers");
 
   agg_class->start = GST_DEBUG_FUNCPTR (gst_wf_compare_start);
   agg_class->stop = GST_DEBUG_FUNCPTR (gst_wf_compare_stop);

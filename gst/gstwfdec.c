@@ -113,7 +113,7 @@ gst_wf_dec_class_init (GstWfDecClass * klass)
       "Wireframe animation decoder", "Codec/Decoder/Wireframe",
       "Decodes animated 3-D wireframe meshes, concealing lost frames on a "
       "regular timeline and asking for key units",
-      "gst-wireframe team <gst-wireframe@example.org>");
+      "gst-wireframe developers");
 
   element_class->change_state = GST_DEBUG_FUNCPTR (gst_wf_dec_change_state);
 

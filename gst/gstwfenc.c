@@ -134,7 +134,7 @@ gst_wf_enc_class_init (GstWfEncClass * klass)
       "Wireframe animation encoder", "Codec/Encoder/Wireframe",
       "Codes animated 3-D wireframe meshes with DPCM and adaptive arithmetic "
       "coding (I- and P-frames)",
-      "gst-wireframe team <gst-wireframe@example.org>");
+      "gst-wireframe developers");
 
   element_class->change_state = GST_DEBUG_FUNCPTR (gst_wf_enc_change_state);
 

@@ -69,7 +69,7 @@ gst_wf_sink_class_init (GstWfSinkClass * klass)
       "Wireframe file sink", "Sink/File/Wireframe",
       "Writes animated wireframe frames to a Point Cache 2 file or a "
       "sequence of OBJ files",
-      "gst-wireframe team <gst-wireframe@example.org>");
+      "gst-wireframe developers");
 
   basesink_class->set_caps = GST_DEBUG_FUNCPTR (gst_wf_sink_set_caps);
   basesink_class->stop = GST_DEBUG_FUNCPTR (gst_wf_sink_stop);

@@ -101,7 +101,7 @@ gst_wf_src_class_init (GstWfSrcClass * klass)
       "Wireframe file source", "Source/File/Wireframe",
       "Reads an animated wireframe mesh from a mesh file and a point cache "
       "or a per-frame mesh file sequence",
-      "gst-wireframe team <gst-wireframe@example.org>");
+      "gst-wireframe developers");
 
   basesrc_class->start = GST_DEBUG_FUNCPTR (gst_wf_src_start);
   basesrc_class->stop = GST_DEBUG_FUNCPTR (gst_wf_src_stop);

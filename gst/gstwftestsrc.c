@@ -99,7 +99,7 @@ gst_wf_test_src_class_init (GstWfTestSrcClass * klass)
       "Wireframe test source", "Source/Wireframe",
       "Generates animated wireframe meshes: a talking head, a waving cloth "
       "or a pulsing sphere of any size",
-      "gst-wireframe team <gst-wireframe@example.org>");
+      "gst-wireframe developers");
 
   basesrc_class->negotiate = GST_DEBUG_FUNCPTR (gst_wf_test_src_negotiate);
   basesrc_class->start = GST_DEBUG_FUNCPTR (gst_wf_test_src_start);

@@ -3,29 +3,27 @@
 # as PLY with its own code. docs/embedding.md walks through them.
 # They use only libgstwireframe-1.0 (and appsrc/appsink through their
 # signals), so pkg-config gstreamer-wireframe-1.0 alone builds them.
-if true
-  example_deps = [gstwireframe_dep, libm]
-  example_sender = executable('sender', 'sender.c', dependencies : example_deps)
-  example_receiver = executable('receiver', 'receiver.c', dependencies : example_deps)
-  example_ply = executable('ply-writer', 'ply-writer.c', dependencies : example_deps)
+example_deps = [gstwireframe_dep, libm]
+example_sender = executable('sender', 'sender.c', dependencies : example_deps)
+example_receiver = executable('receiver', 'receiver.c', dependencies : example_deps)
+example_ply = executable('ply-writer', 'ply-writer.c', dependencies : example_deps)
 
-  example_env = environment({
-    'GST_PLUGIN_PATH_1_0' : wf_gst_plugin_dir,
-    'GST_REGISTRY_1_0' : meson.current_build_dir() / 'registry.bin',
-    'GI_TYPELIB_PATH' : wf_gir_dir,
-    'LD_LIBRARY_PATH' : wf_gir_dir + ':' + meson.project_build_root() / 'codec',
-    'GST_DEBUG' : '*:1',
-  })
-  run_pair = find_program('run-pair.sh')
-  foreach loss : ['0', '10']
-    test('example_c_loss' + loss, run_pair,
-      args : [example_receiver, example_sender, '100', loss],
-      env : example_env, suite : 'examples', timeout : 120,
-      depends : wf_gst_plugin, is_parallel : false)
-  endforeach
-  test('example_ply', example_ply, args : [meson.current_build_dir() / 'ply'],
-    env : example_env, suite : 'examples', timeout : 120, depends : wf_gst_plugin)
-endif
+example_env = environment({
+  'GST_PLUGIN_PATH_1_0' : wf_gst_plugin_dir,
+  'GST_REGISTRY_1_0' : meson.current_build_dir() / 'registry.bin',
+  'GI_TYPELIB_PATH' : wf_gir_dir,
+  'LD_LIBRARY_PATH' : wf_gir_dir + ':' + meson.project_build_root() / 'codec',
+  'GST_DEBUG' : '*:1',
+})
+run_pair = find_program('run-pair.sh')
+foreach loss : ['0', '10']
+  test('example_c_loss' + loss, run_pair,
+    args : [example_receiver, example_sender, '100', loss],
+    env : example_env, suite : 'examples', timeout : 120,
+    depends : wf_gst_plugin, is_parallel : false)
+endforeach
+test('example_ply', example_ply, args : [meson.current_build_dir() / 'ply'],
+  env : example_env, suite : 'examples', timeout : 120, depends : wf_gst_plugin)
 
 # The Python pair, through gi on Debian's python3-gi (/usr/bin/python3).
 gi_python = find_program('/usr/bin/python3', required : false)

@@ -36,7 +36,13 @@ if gir_dep.found() and find_program('g-ir-scanner', required : false).found()
     includes : ['Gst-1.0'],
     header : 'gst/wireframe/gstwireframe.h',
     dependencies : [wfcore_shared_dep, gst_dep],
-    extra_args : ['--quiet', '--warn-all'],
+    # the meta's GType needs GStreamer initialised (as gst-plugins-base does)
+    extra_args : ['--quiet', '--warn-all',
+      '--add-init-section=extern void gst_init(gint*,gchar**);' +
+      'g_setenv("GST_REGISTRY_DISABLE", "yes", TRUE);' +
+      'g_setenv("GST_PLUGIN_SYSTEM_PATH_1_0", "", TRUE);' +
+      'g_setenv("GST_PLUGIN_PATH_1_0", "", TRUE);' +
+      'gst_init(NULL,NULL);'],
     install : true)
 endif
 gstwireframe_dep = declare_dependency(link_with : gstwireframe_lib,

@@ -42,21 +42,32 @@ gst_tests_rtp = {
   'rtpwf' : files('test_rtpwf.c'),
 }
 
-# --- engineer "embed": libgstwireframe-1.0 (gst-libs/gst/wireframe)
-gst_tests_embed = {
-  'wflib' : files('test_wflib.c'),
-}
-
 gst_test_deps = [gst_dep, gstcheck_dep, gstbase_dep, gstvideo_dep, gstrtp_dep,
                  wfcore_dep, wfmeshio_dep, gstwireframe_dep]
 if gstcheck_dep.found()
-  foreach name, src : gst_tests_gst + gst_tests_render + gst_tests_synth + gst_tests_rtp + gst_tests_embed
+  foreach name, src : gst_tests_gst + gst_tests_render + gst_tests_synth + gst_tests_rtp
     vars = gst_test_vars + wf_sanitize_vars + {
       'GST_REGISTRY_1_0' : meson.current_build_dir() / 'registry-@0@.bin'.format(name),
     }
     exe = executable('gst_' + name, src,
       dependencies : gst_test_deps,
       include_directories : include_directories('../../gst'))
+    test(name, exe, env : environment(vars), suite : 'gst', timeout : 300,
+      depends : wf_gst_plugin)
+  endforeach
+endif
+
+# --- engineer "embed": libgstwireframe-1.0 (gst-libs/gst/wireframe) as an
+# application uses it: its own headers and library only
+gst_tests_embed = {
+  'wflib' : files('test_wflib.c'),
+}
+if gstcheck_dep.found()
+  foreach name, src : gst_tests_embed
+    vars = gst_test_vars + wf_sanitize_vars + {
+      'GST_REGISTRY_1_0' : meson.current_build_dir() / 'registry-@0@.bin'.format(name),
+    }
+    exe = executable('gst_' + name, src, dependencies : [gstwireframe_dep, gstcheck_dep, libm])
     test(name, exe, env : environment(vars), suite : 'gst', timeout : 300,
       depends : wf_gst_plugin)
   endforeach

@@ -8,7 +8,7 @@ example_sender = executable('sender', 'sender.c', dependencies : example_deps)
 example_receiver = executable('receiver', 'receiver.c', dependencies : example_deps)
 example_ply = executable('ply-writer', 'ply-writer.c', dependencies : example_deps)
 
-example_env = environment({
+example_env = environment(wf_sanitize_vars + {
   'GST_PLUGIN_PATH_1_0' : wf_gst_plugin_dir,
   'GST_REGISTRY_1_0' : meson.current_build_dir() / 'registry.bin',
   'GI_TYPELIB_PATH' : wf_gir_dir,

@@ -103,7 +103,7 @@ test('wfloss', find_program('test_wfloss.sh'), env : test_env, suite : 'tools',
 
 # --- engineer "embed": install, out-of-tree build of the C examples with
 # pkg-config only, the pair against the installed plugin, exported symbols
-if gst_dep.found()
+if gst_dep.found() and get_option('b_sanitize') == 'none'
   test('install_out_of_tree', find_program('test_install.sh'), env : test_env,
     suite : 'examples', timeout : 300, is_parallel : false,
     depends : [wf_gst_plugin, wfcore_shared, gstwireframe_lib])

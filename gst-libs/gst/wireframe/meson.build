@@ -25,7 +25,8 @@ import('pkgconfig').generate(gstwireframe_lib,
 # GObject introspection (Python through gi.repository.GstWireframe).
 gir_dep = dependency('gobject-introspection-1.0', required : false)
 gstwireframe_gir = []
-if gir_dep.found() and find_program('g-ir-scanner', required : false).found()
+# (not under -Db_sanitize: the scanner's dumper would need the runtimes)
+if gir_dep.found() and find_program('g-ir-scanner', required : false).found() and get_option('b_sanitize') == 'none'
   gstwireframe_gir = import('gnome').generate_gir(gstwireframe_lib,
     sources : files('wfgstapi.h', 'wfmodel.h', 'wfmodel.c', 'wfinfo.h',
       'wfinfo.c', 'wfmeta.h', 'wfmeta.c'),

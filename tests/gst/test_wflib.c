@@ -83,6 +83,14 @@ GST_START_TEST (test_model_arrays)
           NULL, 0, &err));
   g_clear_error (&err);
   fail_unless_equals_int (wf_gst_model_get_n_nodes (m), 2);
+
+  /* once an info describes it, the model is fixed */
+  wf_gst_info_free (wf_gst_info_new (m, 25, 1));
+  fail_if (wf_gst_model_add_node (m, "late", (gfloat[]) {0, 0, 0}, 3, NULL,
+          0, NULL, 0, &err));
+  fail_unless (strstr (err->message, "cannot take more nodes") != NULL);
+  g_clear_error (&err);
+  fail_unless_equals_int (wf_gst_model_get_n_nodes (m), 2);
   wf_gst_model_unref (m);
 }
 

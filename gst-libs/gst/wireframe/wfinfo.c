@@ -2,6 +2,7 @@
 #include "wfinfo.h"
 #include "wfmeta.h"
 #include "wfcaps.h"
+#include "wfmodel-private.h"
 #include <string.h>
 
 G_DEFINE_BOXED_TYPE (WfGstInfo, wf_gst_info, wf_gst_info_copy,
@@ -10,6 +11,7 @@ G_DEFINE_BOXED_TYPE (WfGstInfo, wf_gst_info, wf_gst_info_copy,
 static void
 info_fill (WfGstInfo * info, WfGstModel * model, gint fps_n, gint fps_d)
 {
+  wf_gst_model_freeze (model);
   info->model = model;
   info->fps_n = fps_n;
   info->fps_d = fps_d;

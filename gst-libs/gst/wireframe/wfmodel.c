@@ -1,5 +1,5 @@
 /* WfGstModel: a reference-counted WfScene with array accessors. */
-#include "wfmodel.h"
+#include "wfmodel-private.h"
 #include "wfcaps.h"
 #include <string.h>
 
@@ -7,7 +7,14 @@ struct _WfGstModel
 {
   gint refcount;
   WfScene *scene;
+  gboolean frozen;
 };
+
+void
+wf_gst_model_freeze (WfGstModel * model)
+{
+  model->frozen = TRUE;
+}
 
 G_DEFINE_BOXED_TYPE (WfGstModel, wf_gst_model, wf_gst_model_ref,
     wf_gst_model_unref);
@@ -89,7 +96,8 @@ wf_gst_model_unref (WfGstModel * model)
  * @error: return location for a #GError
  *
  * Appends a node (copying the arrays). Its vertices come after those of the
- * nodes added before it in every frame.
+ * nodes added before it in every frame. A model that an info was made from
+ * (wf_gst_info_new()) takes no more nodes.
  *
  * Returns: %TRUE, or %FALSE with @error saying what is wrong (an index out
  * of range, a face of fewer than 3 vertices, sizes that do not add up to
@@ -106,6 +114,13 @@ wf_gst_model_add_node (WfGstModel * model, const gchar * name,
   int st;
 
   g_return_val_if_fail (model != NULL, FALSE);
+  if (model->frozen) {
+    g_set_error (error, GST_STREAM_ERROR, GST_STREAM_ERROR_FAILED,
+        "node %s: the model is described by a WfGstInfo (or caps) already "
+        "and cannot take more nodes; build a new model", name ? name :
+        "(unnamed)");
+    return FALSE;
+  }
   if (n_positions == 0 || n_positions % 3 != 0) {
     g_set_error (error, GST_STREAM_ERROR, GST_STREAM_ERROR_FORMAT,
         "node %s: %u positions is not a positive multiple of 3 (x y z per "

@@ -229,7 +229,16 @@ GST_START_TEST (test_wfdec_marks)
     coded[k] = gst_harness_pull (h);
   }
   hdec = gst_harness_new ("wfdec");
-  gst_harness_set_src_caps (hdec, gst_pad_get_current_caps (h->sinkpad));
+  {
+    /* the coded caps describe the same model */
+    GstCaps *coded_caps = gst_pad_get_current_caps (h->sinkpad);
+    WfGstInfo *coded = wf_gst_info_new_from_caps (coded_caps, NULL);
+
+    fail_unless (coded != NULL && coded->coded);
+    fail_unless_equals_int (coded->checksum, info->checksum);
+    wf_gst_info_free (coded);
+    gst_harness_set_src_caps (hdec, coded_caps);
+  }
   for (k = 0; k < nframes; k++) {
     if (k == 5 || k == 6 || k == 12) {
       gst_buffer_unref (coded[k]);

@@ -232,11 +232,11 @@ GST_START_TEST (test_wfdec_marks)
   {
     /* the coded caps describe the same model */
     GstCaps *coded_caps = gst_pad_get_current_caps (h->sinkpad);
-    WfGstInfo *coded = wf_gst_info_new_from_caps (coded_caps, NULL);
+    WfGstInfo *cinfo = wf_gst_info_new_from_caps (coded_caps, NULL);
 
-    fail_unless (coded != NULL && coded->coded);
-    fail_unless_equals_int (coded->checksum, info->checksum);
-    wf_gst_info_free (coded);
+    fail_unless (cinfo != NULL && cinfo->coded);
+    fail_unless_equals_int (cinfo->checksum, info->checksum);
+    wf_gst_info_free (cinfo);
     gst_harness_set_src_caps (hdec, coded_caps);
   }
   for (k = 0; k < nframes; k++) {

@@ -19,11 +19,11 @@ run_pair = find_program('run-pair.sh')
 foreach loss : ['0', '10']
   test('example_c_loss' + loss, run_pair,
     args : [example_receiver, example_sender, '100', loss],
-    env : example_env, suite : 'examples', timeout : 120,
+    env : example_env, suite : 'examples', timeout : 300,
     depends : wf_gst_plugin, is_parallel : false)
 endforeach
 test('example_ply', example_ply, args : [meson.current_build_dir() / 'ply'],
-  env : example_env, suite : 'examples', timeout : 120, depends : wf_gst_plugin)
+  env : example_env, suite : 'examples', timeout : 300, depends : wf_gst_plugin)
 
 # The Python pair, through gi on Debian's python3-gi (/usr/bin/python3).
 gi_python = find_program('/usr/bin/python3', required : false)
@@ -34,7 +34,7 @@ if gstwireframe_gir.length() > 0 and gi_python.found() and run_command(gi_python
   foreach loss : ['0', '10']
     test('example_python_loss' + loss, run_pair,
       args : [py_cmd / 'receiver.py', py_cmd / 'sender.py', '100', loss],
-      env : example_env, suite : 'examples', timeout : 120,
+      env : example_env, suite : 'examples', timeout : 300,
       depends : [wf_gst_plugin, gstwireframe_gir], is_parallel : false)
   endforeach
 endif

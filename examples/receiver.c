@@ -50,10 +50,10 @@ main (int argc, char **argv)
   grid_faces (faces);
 
   GstSample *sample;
-  /* 20 s for the sender to start, then the stream ends after 3 s of silence
+  /* 60 s for the sender to start, then the stream ends after 3 s of silence
    * or with the last frame */
   while (g_signal_emit_by_name (sink, "try-pull-sample",
-          (GstClockTime) (received ? 3 : 20) * GST_SECOND, &sample), sample) {
+          (GstClockTime) (received ? 3 : 60) * GST_SECOND, &sample), sample) {
     GstBuffer *buf = gst_sample_get_buffer (sample);
     WfGstFrame frame;
 

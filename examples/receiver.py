@@ -33,7 +33,7 @@ last = delta = None
 received = concealed = drifting = checked = bad = gaps = 0
 last_k, max_err = -1, 0.0
 while True:
-    sample = sink.try_pull_sample((3 if received else 20) * Gst.SECOND)
+    sample = sink.try_pull_sample((3 if received else 60) * Gst.SECOND)
     if sample is None:
         break
     buf = sample.get_buffer()

@@ -10,7 +10,7 @@ trap 'rm -f "$out"' EXIT
 $recv "$frames" "$loss" "$seed" >"$out" &
 rpid=$!
 port=""
-for _ in $(seq 200); do
+for _ in $(seq 1200); do  # up to 120 s: a sanitizer build scans plugins in-process
   port=$(sed -n 's/^port \([0-9]*\)$/\1/p' "$out")
   [ -n "$port" ] && break
   kill -0 $rpid 2>/dev/null || break

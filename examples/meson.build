@@ -14,6 +14,7 @@ example_env = environment(wf_sanitize_vars + {
   'GI_TYPELIB_PATH' : wf_gir_dir,
   'LD_LIBRARY_PATH' : wf_gir_dir + ':' + meson.project_build_root() / 'codec',
   'GST_DEBUG' : '*:1',
+  'PYTHONDONTWRITEBYTECODE' : '1',   # no __pycache__ in the source tree
 })
 run_pair = find_program('run-pair.sh')
 foreach loss : ['0', '10']

@@ -25,11 +25,15 @@ subdir('render')
 gst_req = '>= 1.22'
 gst_dep = dependency('gstreamer-1.0', version : gst_req, required : get_option('gst'))
 if gst_dep.found()
+  subdir('gst-libs/gst/wireframe')
   subdir('gst')
 endif
 
 subdir('tools')
 subdir('tests')
+if gst_dep.found()
+  subdir('examples')
+endif
 
 # `meson devenv -C build` gives a shell where gst-inspect-1.0 and gst-launch-1.0
 # find the plugin of this build tree.
@@ -38,6 +42,9 @@ if gst_dep.found()
   devenv.prepend('GST_PLUGIN_PATH', wf_gst_plugin_dir)
   devenv.prepend('GST_PLUGIN_PATH_1_0', wf_gst_plugin_dir)
   devenv.set('GST_REGISTRY_1_0', meson.project_build_root() / 'registry.bin')
+  # the libraries and the typelib of this build (C and Python examples)
+  devenv.prepend('LD_LIBRARY_PATH', wf_gir_dir, meson.project_build_root() / 'codec')
+  devenv.prepend('GI_TYPELIB_PATH', wf_gir_dir)
 endif
 devenv.prepend('PATH', meson.project_build_root() / 'tools')
 meson.add_devenv(devenv)

@@ -19,7 +19,8 @@ gst_test_vars = {
 }
 
 # --- engineer "gst": wftestsrc, wfsrc, wfenc, wfdec, wfsink, wfcompare
-wf_gst_caps_src = files('../../gst/wfcaps.c')
+# the caps helpers come from libgstwireframe-1.0 (gst_test_deps)
+wf_gst_caps_src = []
 gst_tests_gst = {
   'wfcodec' : files('test_wfcodec.c') + wf_gst_caps_src,
   'wfsrc' : files('test_wfsrc.c') + wf_gst_caps_src,
@@ -30,7 +31,7 @@ gst_tests_gst = {
 
 # --- engineer "render": wfrender
 gst_tests_render = {
-  'wfrender' : files('test_wfrender.c', '../../gst/wfcaps.c'),
+  'wfrender' : files('test_wfrender.c'),
 }
 
 # --- engineer "synth": gilbertloss
@@ -40,11 +41,11 @@ gst_tests_synth = {
 
 # --- engineer "rtp": rtpwfpay, rtpwfdepay
 gst_tests_rtp = {
-  'rtpwf' : files('test_rtpwf.c', '../../gst/wfcaps.c'),
+  'rtpwf' : files('test_rtpwf.c'),
 }
 
 gst_test_deps = [gst_dep, gstcheck_dep, gstbase_dep, gstvideo_dep, gstrtp_dep,
-                 wfcore_dep, wfmeshio_dep,
+                 wfcore_dep, wfmeshio_dep, gstwireframe_dep,
                  dependency('gstreamer-app-1.0', version : gst_req)]
 if gstcheck_dep.found()
   foreach name, src : gst_tests_gst + gst_tests_render + gst_tests_synth + gst_tests_rtp
@@ -54,6 +55,22 @@ if gstcheck_dep.found()
     exe = executable('gst_' + name, src,
       dependencies : gst_test_deps,
       include_directories : include_directories('../../gst'))
+    test(name, exe, env : environment(vars), suite : 'gst', timeout : 300,
+      depends : wf_gst_plugin)
+  endforeach
+endif
+
+# --- engineer "embed": libgstwireframe-1.0 (gst-libs/gst/wireframe) as an
+# application uses it: its own headers and library only
+gst_tests_embed = {
+  'wflib' : files('test_wflib.c'),
+}
+if gstcheck_dep.found()
+  foreach name, src : gst_tests_embed
+    vars = gst_test_vars + wf_sanitize_vars + {
+      'GST_REGISTRY_1_0' : meson.current_build_dir() / 'registry-@0@.bin'.format(name),
+    }
+    exe = executable('gst_' + name, src, dependencies : [gstwireframe_dep, gstcheck_dep, libm])
     test(name, exe, env : environment(vars), suite : 'gst', timeout : 300,
       depends : wf_gst_plugin)
   endforeach

@@ -102,6 +102,7 @@ struct WfEncoder {
   uint32_t key_int;
   uint32_t frame_counter;
   uint32_t since_key;
+  uint64_t clipped;          /* samples clipped in every frame coded */
   uint32_t max_slice;        /* 0: unsliced */
   double slice_ratio[2];     /* coded / estimated body bits, I and P */
   size_t bound;
@@ -1025,6 +1026,11 @@ const float *wf_encoder_reconstruction(const WfEncoder *enc)
   return enc ? enc->recon : NULL;
 }
 
+uint64_t wf_encoder_clipped(const WfEncoder *enc)
+{
+  return enc ? enc->clipped : 0;
+}
+
 /* Builds the quantiser table for the current ranges and levels. */
 static void build_table(const WfEncoder *enc, QuantTable *t, uint32_t id)
 {
@@ -1548,6 +1554,7 @@ int wf_encoder_encode(WfEncoder *enc, const float *frame, uint8_t *out,
   enc->recon = enc->scratch;
   enc->scratch = t;
   enc->has_prev = 1;
+  enc->clipped += fi.clipped;
   enc->frame_counter = (enc->frame_counter + 1u) & 0xFFFFu;
   if (type == WF_FRAME_I) {
     enc->since_key = 1;

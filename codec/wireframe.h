@@ -255,6 +255,14 @@ int wf_encoder_encode(WfEncoder *enc, const float *frame, uint8_t *out,
  * what a decoder that received every frame outputs. */
 const float *wf_encoder_reconstruction(const WfEncoder *enc);
 
+/* Samples clipped by the quantiser range since the encoder was created
+ * (WfFrameInfo.clipped summed over every frame coded). A clipped sample
+ * carries more error than the step allows: FIXED mode clips when the motion
+ * exceeds its range (the automatic range, a quarter of the node's extent, is
+ * too small for large motions), SEQUENCE mode when frames leave the measured
+ * ranges. Tools and elements report a non-zero count. 0 for NULL. */
+uint64_t wf_encoder_clipped(const WfEncoder *enc);
+
 /* Creates a decoder for a scene, which must outlive it. */
 WfDecoder *wf_decoder_new(const WfScene *scene, int *status);
 void wf_decoder_free(WfDecoder *dec);

@@ -52,7 +52,8 @@ enum
   PROP_PROFILE,
   PROP_RANGE,
   PROP_RANGE_LIMIT,
-  PROP_MAX_SLICE_SIZE
+  PROP_MAX_SLICE_SIZE,
+  PROP_CLIPPED
 };
 
 static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
@@ -127,6 +128,14 @@ gst_wf_enc_class_init (GstWfEncClass * klass)
           "128). For rtpwfpay: its mtu minus 28", 0, WF_SLICE_BYTES_MAX,
           DEFAULT_MAX_SLICE_SIZE, G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
           GST_PARAM_MUTABLE_PLAYING));
+
+  g_object_class_install_property (gobject_class, PROP_CLIPPED,
+      g_param_spec_uint64 ("clipped", "Clipped samples",
+          "Samples clipped by the quantiser range since the element started "
+          "(they carry more error than the levels allow; range=fixed with a "
+          "range-limit smaller than the motion clips, range=adaptive does "
+          "not). The first clipped frame posts a warning", 0, G_MAXUINT64, 0,
+          G_PARAM_READABLE | G_PARAM_STATIC_STRINGS));
 
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);
@@ -231,6 +240,9 @@ gst_wf_enc_get_property (GObject * object, guint prop_id, GValue * value,
     case PROP_MAX_SLICE_SIZE:
       g_value_set_uint (value, self->max_slice_size);
       break;
+    case PROP_CLIPPED:
+      g_value_set_uint64 (value, self->clipped);
+      break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -258,8 +270,13 @@ gst_wf_enc_change_state (GstElement * element, GstStateChange transition)
   GstWfEnc *self = GST_WF_ENC (element);
   GstStateChangeReturn ret;
 
-  if (transition == GST_STATE_CHANGE_READY_TO_PAUSED)
+  if (transition == GST_STATE_CHANGE_READY_TO_PAUSED) {
     gst_segment_init (&self->segment, GST_FORMAT_TIME);
+    GST_OBJECT_LOCK (self);
+    self->clipped = 0;
+    GST_OBJECT_UNLOCK (self);
+    self->clip_warned = FALSE;
+  }
   ret = GST_ELEMENT_CLASS (parent_class)->change_state (element, transition);
   if (transition == GST_STATE_CHANGE_PAUSED_TO_READY)
     gst_wf_enc_clear (self);
@@ -513,6 +530,19 @@ gst_wf_enc_chain (GstPad * pad, GstObject * parent, GstBuffer * in)
   if (st != WF_OK)
     goto encode_failed;
   gst_buffer_set_size (out, written);
+  if (info.clipped) {
+    GST_OBJECT_LOCK (self);
+    self->clipped += info.clipped;
+    GST_OBJECT_UNLOCK (self);
+    if (!self->clip_warned) {
+      self->clip_warned = TRUE;
+      GST_ELEMENT_WARNING (self, STREAM, ENCODE,
+          ("Samples were clipped by the quantiser range: the motion exceeds "
+              "it. Use range=adaptive or a larger range-limit."),
+          ("frame %u: %u samples clipped (property \"clipped\" counts them)",
+              info.frame_number, info.clipped));
+    }
+  }
 
   gst_buffer_copy_into (out, in, GST_BUFFER_COPY_TIMESTAMPS, 0, -1);
   if (GST_BUFFER_FLAG_IS_SET (in, GST_BUFFER_FLAG_DISCONT))

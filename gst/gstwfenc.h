@@ -22,6 +22,7 @@ struct _GstWfEnc
   WfRangeMode range;
   gfloat range_limit;
   guint max_slice_size;
+  guint64 clipped;              /* samples clipped so far (read-only) */
 
   /* pending force-key-unit request, under the object lock */
   gboolean fku_pending;
@@ -38,6 +39,7 @@ struct _GstWfEnc
   guint cur_key_int;
   guint cur_max_slice;          /* slice limit the encoder was last given */
   gboolean caps_pending;        /* levels changed: new caps before the I-frame */
+  gboolean clip_warned;         /* the clipping warning was posted */
   GstSegment segment;
 };
 

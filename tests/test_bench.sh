@@ -15,7 +15,7 @@ run() {
   hi=$("$wfcodec" bench --json --runs 1 "$@") || { echo "FAILED: wfcodec bench $*"; fail=1; return; }
   lo=$("$wfcodec" bench --json --runs 1 --levels 32 "$@") || { fail=1; return; }
   echo "$name: $hi"
-  for key in bpvf kbps psnr_db kg_error max_abs_error encode_msamples_per_s decode_msamples_per_s; do
+  for key in bpvf kbps psnr_db kg_error max_abs_error clipped encode_msamples_per_s decode_msamples_per_s; do
     [ -n "$(value "$hi" $key)" ] || { echo "FAILED ($name): no key $key"; fail=1; }
   done
   read -r x y z <<<"$(axis "$hi" bits_per_sample)"
@@ -24,6 +24,7 @@ run() {
   check "$name" "$lx < $x && $ly < $y && $lz < $z"
   check "$name" "$(value "$hi" psnr_db) > 45 && $(value "$lo" psnr_db) < $(value "$hi" psnr_db)"
   check "$name" "$(value "$hi" kbps) > $(value "$lo" kbps)"
+  check "$name" "$(value "$hi" clipped) == 0"
   # 256 levels over the node range: the error stays below half a step of the
   # largest range, itself below twice the peak displacement.
   check "$name" "$(value "$hi" max_abs_error) <= 2 * $(value "$hi" peak) / 255 / 2 * 1.0001"
@@ -39,4 +40,12 @@ fi
 for seq in horse-gallop chickenCrossing pcow; do
   run "$seq" --mesh "$data/$seq/mesh.obj" --animation "$data/$seq/anim.pc2"
 done
+# chickenCrossing moves further than the fixed mode's automatic range: the
+# clipping is counted and warned about, never silent.
+errf=$(mktemp)
+out=$("$wfcodec" bench --json --runs 1 --range-mode fixed --levels 1024 \
+  --mesh "$data/chickenCrossing/mesh.obj" --animation "$data/chickenCrossing/anim.pc2" 2>"$errf")
+err=$(cat "$errf"); rm -f "$errf"
+check "chicken fixed" "$(value "$out" clipped) > 0"
+grep -q "warning: .* clipped" <<<"$err" || { echo "FAILED: no clipping warning: $err"; fail=1; }
 exit $fail

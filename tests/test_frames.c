@@ -1105,6 +1105,57 @@ static void test_slice_api(void)
   free_seq(&q);
 }
 
+/* FIXED mode with its automatic range (a quarter of each node's extent) and
+ * a motion of 60 % of the extent: the samples of the I-frames clip, and it is counted per
+ * frame and in total (wf_encoder_clipped), never silent; ADAPTIVE codes the
+ * same frames without clipping. */
+static void test_fixed_clipping(void)
+{
+  Seq q = make_seq(11);
+  float fr[3 * NV], out[3 * NV], ref[3 * NV];
+  wf_scene_reference_frame(q.scene, ref);
+  for (unsigned adaptive = 0; adaptive < 2; adaptive++) {
+    WfEncoderParams p;
+    wf_encoder_params_default(&p);
+    p.range_mode = adaptive ? WF_RANGE_ADAPTIVE : WF_RANGE_FIXED;
+    p.key_int = 3; /* I-frames code the whole displacement */
+    WfEncoder *enc = wf_encoder_new(q.scene, &p, NULL);
+    WfDecoder *dec = wf_decoder_new(q.scene, NULL);
+    CHECK(wf_encoder_clipped(enc) == 0);
+    size_t bound = wf_encoder_frame_bound(enc);
+    uint8_t *buf = malloc(bound);
+    uint64_t sum = 0;
+    double worst = 0.0;
+    for (uint32_t f = 0; f < 12; f++) {
+      /* The grid node (extent 9 x 1) slides along x by up to 5.4 units. */
+      for (uint32_t j = 0; j < 3 * NV; j++)
+        fr[j] = ref[j] + (j % 3 == 0 && j < 3 * NV0 ? 0.6f * 9.0f * (float)f / 11.0f : 0.0f);
+      size_t n = 0;
+      WfFrameInfo ei;
+      CHECK_OK(wf_encoder_encode(enc, fr, buf, bound, &n, &ei));
+      sum += ei.clipped;
+      CHECK_OK(wf_decoder_decode(dec, buf, n, out, NULL));
+      for (uint32_t j = 0; j < 3 * NV; j++)
+        worst = fabs(out[j] - fr[j]) > worst ? fabs(out[j] - fr[j]) : worst;
+    }
+    CHECK(wf_encoder_clipped(enc) == sum);
+    if (adaptive) {
+      CHECK_MSG(sum == 0, "adaptive clipped %llu", (unsigned long long)sum);
+      CHECK(worst < 0.1);
+    } else {
+      /* The I-frames at 2.9 and 4.4 units of motion (range 2.25) clip every
+       * x sample of the grid. */
+      CHECK_MSG(sum >= 2u * NV0, "fixed clipped only %llu", (unsigned long long)sum);
+      CHECK(worst > 1.0);
+    }
+    free(buf);
+    wf_decoder_free(dec);
+    wf_encoder_free(enc);
+  }
+  CHECK(wf_encoder_clipped(NULL) == 0);
+  free_seq(&q);
+}
+
 int main(void)
 {
   test_params();
@@ -1114,6 +1165,7 @@ int main(void)
   test_concealment(WF_CONCEAL_EXTRAPOLATE);
   test_truncation_and_hostile();
   test_bound_and_live_modes();
+  test_fixed_clipping();
   test_adaptive_growing();
   test_slices();
   test_slice_api();

@@ -283,6 +283,7 @@ typedef struct BenchResult {
   double bits[3];         /* mask + value bits per axis */
   uint64_t total_bytes;
   uint32_t i_frames, p_frames, empty_frames;
+  uint64_t clipped;                /* samples clipped by the quantiser range */
   double bits_per_sample[3];       /* axis bits / every input sample of the axis */
   double bits_per_coded_sample[3]; /* axis bits / the non-zero samples coded */
   double bpvf, kbps, kbps_stddev;
@@ -300,6 +301,18 @@ static double median(double *v, int n)
 {
   qsort(v, (size_t) n, sizeof *v, compare_double);
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+/* Clipping is never silent: a clipped sample has more error than the step
+ * allows (FIXED mode with a range smaller than the motion). */
+static void warn_clipped(uint64_t clipped, uint64_t samples)
+{
+  if (clipped)
+    fprintf(stderr,
+            "wfcodec: warning: %llu of %llu samples (%.3g %%) clipped by the quantiser "
+            "range; use --range-mode adaptive or a larger --range\n",
+            (unsigned long long) clipped, (unsigned long long) samples,
+            100.0 * (double) clipped / (double) (samples ? samples : 1));
 }
 
 /* Encodes the sequence into one buffer of length-prefixed frames. */
@@ -335,6 +348,8 @@ static int encode_all(const Sequence *s, const WfEncoderParams *params, uint8_t 
       r->empty_frames += info.type == WF_FRAME_EMPTY;
     }
   }
+  if (r)
+    r->clipped = wf_encoder_clipped(enc);
   *used = pos;
   wf_encoder_free(enc);
   return st;
@@ -451,7 +466,8 @@ static void print_bench(const Sequence *s, const BenchResult *r, int json)
            "\"bpvf\": %.4f, \"kbps\": %.3f, \"kbps_stddev\": %.3f, \"bytes\": %llu, "
            "\"i_frames\": %u, \"p_frames\": %u, \"empty_frames\": %u, "
            "\"psnr_db\": %.4f, \"kg_error\": %.6f, \"max_abs_error\": %.6g, \"rms_error\": %.6g, "
-           "\"peak\": %.6g, \"encode_msamples_per_s\": %.3f, \"decode_msamples_per_s\": %.3f}\n",
+           "\"peak\": %.6g, \"clipped\": %llu, "
+           "\"encode_msamples_per_s\": %.3f, \"decode_msamples_per_s\": %.3f}\n",
            s->name, r->frames, r->vertices, s->fps,
            r->profile == WF_PROFILE_PREDICTIVE ? "predictive" : "paper", r->levels, r->key_int,
            r->bits_per_sample[0], r->bits_per_sample[1], r->bits_per_sample[2],
@@ -460,7 +476,8 @@ static void print_bench(const Sequence *s, const BenchResult *r, int json)
            (unsigned long long) r->samples[2], r->bpvf, r->kbps, r->kbps_stddev,
            (unsigned long long) r->total_bytes, r->i_frames, r->p_frames, r->empty_frames,
            r->metrics.mean_psnr_db, r->metrics.kg_error, r->metrics.max_abs_error,
-           r->metrics.rms_error, r->metrics.peak, r->encode_msps, r->decode_msps);
+           r->metrics.rms_error, r->metrics.peak, (unsigned long long) r->clipped,
+           r->encode_msps, r->decode_msps);
     return;
   }
   printf("input            %s: %u frames x %u vertices (%u nodes) at %.2f fps\n", s->name,
@@ -478,6 +495,9 @@ static void print_bench(const Sequence *s, const BenchResult *r, int json)
          (unsigned long long) r->total_bytes, r->bpvf, r->kbps, r->kbps_stddev);
   printf("quality          PSNR %.2f dB, KG error %.4f, max error %.4g (R = %.4g)\n",
          r->metrics.mean_psnr_db, r->metrics.kg_error, r->metrics.max_abs_error, r->metrics.peak);
+  if (r->clipped)
+    printf("clipped          %llu samples outside the quantiser range\n",
+           (unsigned long long) r->clipped);
   printf("speed            encode %.2f, decode %.2f M samples/s (median)\n",
          r->encode_msps, r->decode_msps);
 }
@@ -586,6 +606,8 @@ static int cmd_encode(const Options *o)
     st = write_all(f, buf, n + 4);
     total += n;
   }
+  if (!st)
+    warn_clipped(wf_encoder_clipped(enc), (uint64_t) s.num_frames * s.scene->num_vertices * 3);
   if (!st)
     fprintf(stderr, "wfcodec: %u frames, %llu bytes of frames, %.2f kbps -> %s\n", s.num_frames,
             (unsigned long long) total, 8.0 * total * s.fps / s.num_frames / 1000.0, o->output);
@@ -718,8 +740,10 @@ static int cmd_bench(const Options *o)
   } else {
     BenchResult r;
     st = bench_one(&s, &o->params, o->runs, &r);
-    if (!st)
+    if (!st) {
       print_bench(&s, &r, o->json);
+      warn_clipped(r.clipped, (uint64_t) s.num_frames * s.scene->num_vertices * 3);
+    }
     else
       fprintf(stderr, "wfcodec: %s\n", wf_strerror(st));
   }

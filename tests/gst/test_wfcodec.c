@@ -253,6 +253,51 @@ GST_START_TEST (test_enc_levels_live_change)
 
 GST_END_TEST;
 
+GST_START_TEST (test_enc_clipping_warned)
+{
+  WfScene *scene = wftest_grid_scene (8, 1.0f);
+  guint variant, k;
+
+  /* range=fixed with a range-limit far below the motion: counted in
+   * "clipped" and one warning; the default adaptive range never clips */
+  for (variant = 0; variant < 2; variant++) {
+    GstHarness *h = enc_harness (scene, variant == 0 ?
+        "wfenc range=fixed range-limit=0.001 key-int-max=1" : "wfenc");
+    GstBus *bus = wftest_attach_bus (h);
+    GstMessage *msg;
+    guint64 clipped = G_MAXUINT64;
+    guint warnings = 0;
+
+    gst_harness_play (h);
+    for (k = 0; k < 6; k++) {
+      fail_unless_equals_int (gst_harness_push (h, wftest_frame_buffer (scene,
+                  k)), GST_FLOW_OK);
+      gst_buffer_unref (gst_harness_pull (h));
+    }
+    GstElement *enc = gst_harness_find_element (h, "wfenc");
+
+    g_object_get (enc, "clipped", &clipped, NULL);
+    gst_object_unref (enc);
+    while ((msg = wftest_pop (bus, GST_MESSAGE_WARNING))) {
+      warnings++;
+      gst_message_unref (msg);
+    }
+    if (variant == 0) {
+      fail_unless (clipped > 0);
+      fail_unless_equals_int (warnings, 1);
+    } else {
+      fail_unless (clipped == 0);
+      fail_unless_equals_int (warnings, 0);
+    }
+    gst_element_set_bus (h->element, NULL);
+    gst_object_unref (bus);
+    gst_harness_teardown (h);
+  }
+  wf_scene_free (scene);
+}
+
+GST_END_TEST;
+
 GST_START_TEST (test_enc_bad_caps)
 {
   WfScene *scene = wftest_grid_scene (8, 1.0f);
@@ -660,6 +705,7 @@ wfcodec_suite (void)
   tcase_add_test (tc, test_enc_default_only_first_key);
   tcase_add_test (tc, test_enc_force_key_unit);
   tcase_add_test (tc, test_enc_levels_live_change);
+  tcase_add_test (tc, test_enc_clipping_warned);
   tcase_add_test (tc, test_enc_bad_caps);
   tcase_add_test (tc, test_enc_latency);
   tcase_add_test (tc, test_roundtrip_matches_core);

@@ -17,18 +17,18 @@
  */
 #include "wireframe.h"
 #include "rangecoder.h"
+#include "frame_internal.h"
 
 #include <float.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
-#define FRAME_VERSION 1u
-#define FRAME_HEADER_SIZE 6u
-#define FRAME_PROFILE_PAPER 0u
-#define FRAME_PROFILE_PREDICTIVE 1u
-/* Bits 1-0 of byte 0 of a slice (the unused frame type 3). */
-#define FRAME_TYPE_SLICE 3u
+#define FRAME_VERSION WF_FRAME_VERSION
+#define FRAME_HEADER_SIZE WF_FRAME_HEADER_SIZE
+#define FRAME_PROFILE_PAPER WF_FRAME_PROFILE_PAPER
+#define FRAME_PROFILE_PREDICTIVE WF_FRAME_PROFILE_PREDICTIVE
+#define FRAME_TYPE_SLICE WF_FRAME_TYPE_SLICE
 #define SLICE_HEADER_SIZE WF_SLICE_HEADER_SIZE
 /* Largest first vertex + count a slice header can hold (u24 fields). */
 #define SLICE_VERTEX_LIMIT (1u << 24)
@@ -46,18 +46,6 @@
  * times steps and reconstructions stay far from overflow. */
 #define RANGE_MAX 1e30f
 
-/* One node and axis of a quantiser table; delta == 0: the axis never moves
- * and is never coded. */
-typedef struct AxisQuant {
-  float delta;
-  int32_t qlo, qhi;
-} AxisQuant;
-
-typedef struct QuantTable {
-  uint32_t id; /* 8 bits */
-  AxisQuant *axes; /* 3 * num_nodes */
-} QuantTable;
-
 /* Every adaptive model of one frame; reset to the fixed initial state at the
  * start of each frame. */
 typedef struct Models {
@@ -69,67 +57,6 @@ typedef struct Models {
   WfBitModel sign[3][3];           /* sign | previous coded sign on the axis */
 } Models;
 
-/* Predictive profile: the lower-index face neighbours of every vertex. */
-typedef struct Neighbours {
-  uint32_t *start; /* num_vertices + 1 entries into list, by global vertex */
-  uint32_t *list;  /* node-local indices, ascending per vertex */
-} Neighbours;
-
-struct WfEncoder {
-  const WfScene *scene;
-  WfEncoderParams params;
-  uint32_t checksum16;
-  uint32_t *offset;          /* first vertex of each node, and the total */
-  uint32_t max_node_vertices;
-  float *ref;                /* reference frame */
-  float *recon, *scratch;    /* last reconstruction, frame being coded */
-  int32_t *q;                /* 3 * num_vertices symbols of the frame */
-  uint8_t *node_any;         /* per node: a symbol of the node is non-zero */
-  double *cost;              /* sliced: estimated bits before each vertex
-                                (num_vertices + 1 prefix sums) */
-  float *dmin, *dmax;        /* displacement ranges per node and axis */
-  float *clip_lo, *clip_hi;  /* ADAPTIVE: displacements that clipped */
-  float *clip_motion;        /* ADAPTIVE: largest |P error| that clipped */
-  uint8_t *clip_axis;
-  QuantTable table[2];       /* current, and the next one being built */
-  unsigned cur_table;
-  int has_table;
-  int table_dirty;           /* ranges or levels changed since the table */
-  int has_ranges;
-  int has_prev;
-  int force_key;
-  uint32_t levels;           /* takes effect at the next I-frame */
-  uint32_t key_int;
-  uint32_t frame_counter;
-  uint32_t since_key;
-  uint64_t clipped;          /* samples clipped in every frame coded */
-  uint32_t max_slice;        /* 0: unsliced */
-  double slice_ratio[2];     /* coded / estimated body bits, I and P */
-  size_t bound;
-  Neighbours nb;             /* predictive profile only */
-  int32_t *row;              /* predictive: per vertex of one node */
-  float log2[WF_RC_LOG2_SIZE];
-};
-
-struct WfDecoder {
-  const WfScene *scene;
-  uint32_t checksum16;
-  uint32_t *offset;
-  uint32_t max_node_vertices;
-  float *ref;
-  float *cur, *prev, *scratch;
-  uint8_t *mask;             /* per vertex of one node: bit i = coded on axis i */
-  QuantTable table;
-  AxisQuant *table_scratch;
-  uint8_t *node_ok, *node_ok_scratch; /* per node: the table entry is known */
-  int has_table;
-  int has_state;
-  WfConcealment conceal;
-  unsigned profile;          /* of the frame being decoded */
-  Neighbours nb;             /* for the predictive profile */
-  int32_t *q, *row;          /* predictive: per vertex of one node */
-  float log2[WF_RC_LOG2_SIZE];
-};
 
 /* ------------------------------------------------------------ shared */
 
@@ -744,11 +671,18 @@ void wf_encoder_params_default(WfEncoderParams *params)
   params->key_int = 0;
   params->range_mode = WF_RANGE_SEQUENCE;
   params->range = 0.0f;
+  params->max_error = 0.0f;
+}
+
+static int max_error_valid(float e)
+{
+  return e == 0.0f || (e >= WF_MAX_ERROR_MIN && e <= WF_MAX_ERROR_MAX);
 }
 
 static int params_valid(const WfEncoderParams *p)
 {
-  return (p->profile == WF_PROFILE_PAPER || p->profile == WF_PROFILE_PREDICTIVE) &&
+  return (p->profile == WF_PROFILE_PAPER || p->profile == WF_PROFILE_PREDICTIVE ||
+          p->profile == WF_PROFILE_LOWDELAY) && max_error_valid(p->max_error) &&
          p->levels >= WF_LEVELS_MIN &&
          p->levels <= WF_LEVELS_MAX &&
          (p->range_mode == WF_RANGE_SEQUENCE || p->range_mode == WF_RANGE_FIXED ||
@@ -893,6 +827,12 @@ WfEncoder *wf_encoder_new(const WfScene *scene, const WfEncoderParams *params,
     if (!enc->row || neighbours_build(scene, &enc->nb))
       goto fail;
   }
+  if (params->profile == WF_PROFILE_LOWDELAY) {
+    enc->max_error = params->max_error;
+    enc->ld_table_id = 0xFFu; /* the first grid gets id 0 */
+    if (!(enc->ld = wf_ld_new(scene, enc->offset)))
+      goto fail;
+  }
   enc->slice_ratio[0] = enc->slice_ratio[1] = 1.0;
   enc->table[0].id = 0xFFu; /* the first table built gets id 0 */
   if (params->range_mode != WF_RANGE_SEQUENCE) {
@@ -931,6 +871,7 @@ void wf_encoder_free(WfEncoder *enc)
   free(enc->table[1].axes);
   neighbours_free(&enc->nb);
   free(enc->row);
+  wf_ld_free(enc->ld);
   free(enc);
 }
 
@@ -980,6 +921,14 @@ int wf_encoder_set_levels(WfEncoder *enc, uint32_t levels)
     enc->levels = levels;
     enc->table_dirty = 1;
   }
+  return WF_OK;
+}
+
+int wf_encoder_set_max_error(WfEncoder *enc, float max_error)
+{
+  if (!enc || !enc->ld || !max_error_valid(max_error))
+    return WF_ERR_BAD_ARG;
+  enc->max_error = max_error;
   return WF_OK;
 }
 
@@ -1474,10 +1423,12 @@ int wf_encoder_encode(WfEncoder *enc, const float *frame, uint8_t *out,
   for (size_t j = 0; j < nf; j++)
     if (!isfinite(frame[j]))
       return WF_ERR_BAD_ARG;
-  if (!enc->has_ranges)
-    return WF_ERR_NO_REFERENCE;
   if (capacity < FRAME_HEADER_SIZE)
     return WF_ERR_BUFFER_TOO_SMALL;
+  if (enc->ld)
+    return wf_ld_encode(enc, frame, out, capacity, written, info);
+  if (!enc->has_ranges)
+    return WF_ERR_NO_REFERENCE;
 
   WfFrameType type = WF_FRAME_P;
   if (!enc->has_prev || enc->force_key || !enc->has_table ||
@@ -1570,19 +1521,12 @@ int wf_encoder_encode(WfEncoder *enc, const float *frame, uint8_t *out,
 
 /* ------------------------------------------------------------ slices */
 
-/* A parsed slice header (FORMAT.md "Slices"). */
-typedef struct SliceHeader {
-  WfFrameType type;
-  uint32_t number, checksum16, table_id;
-  uint32_t size, index, count, first, num;
-  uint32_t profile;
-} SliceHeader;
-
 /* Byte 0 of a frame or slice: version and profile. */
 static int check_version(uint8_t b)
 {
   return (b >> 4) == FRAME_VERSION && (((b >> 2) & 3u) == FRAME_PROFILE_PAPER ||
-                                       ((b >> 2) & 3u) == FRAME_PROFILE_PREDICTIVE);
+                                       ((b >> 2) & 3u) == FRAME_PROFILE_PREDICTIVE ||
+                                       ((b >> 2) & 3u) == WF_FRAME_PROFILE_LOWDELAY);
 }
 
 /* Parses the slice header at p (left bytes from there on): lengths, type,
@@ -1711,7 +1655,7 @@ WfDecoder *wf_decoder_new(const WfScene *scene, int *status)
   if (!dec->offset || !dec->ref || !dec->cur || !dec->prev || !dec->scratch ||
       !dec->mask || !dec->table.axes || !dec->table_scratch || !dec->node_ok ||
       !dec->node_ok_scratch || !dec->q || !dec->row ||
-      neighbours_build(scene, &dec->nb))
+      neighbours_build(scene, &dec->nb) || !(dec->ld = wf_ld_new(scene, dec->offset)))
     goto fail;
   wf_scene_reference_frame(scene, dec->ref);
   wf_rc_log2_table(dec->log2);
@@ -1744,6 +1688,7 @@ void wf_decoder_free(WfDecoder *dec)
   free(dec->q);
   free(dec->row);
   neighbours_free(&dec->nb);
+  wf_ld_free(dec->ld);
   free(dec);
 }
 
@@ -1755,6 +1700,7 @@ void wf_decoder_reset(WfDecoder *dec)
   memcpy(dec->cur, dec->ref, nf * sizeof(float));
   memcpy(dec->prev, dec->ref, nf * sizeof(float));
   dec->has_table = 0;
+  dec->ld_has_table = 0;
   dec->has_state = 0;
 }
 
@@ -1940,6 +1886,7 @@ static void commit_table(WfDecoder *dec, uint32_t table_id)
   dec->node_ok_scratch = o;
   dec->table.id = table_id;
   dec->has_table = 1;
+  dec->ld_has_table = 0; /* a P-frame of the low-delay profile needs its own */
 }
 
 static int decode_unsliced(WfDecoder *dec, const uint8_t *data, size_t size,
@@ -2136,7 +2083,9 @@ int wf_decoder_decode(WfDecoder *dec, const uint8_t *data, size_t size,
   fi.frame_number = number;
   fi.bytes = size;
   dec->profile = (data[0] >> 2) & 3u;
-  if ((data[0] & 3u) == FRAME_TYPE_SLICE)
+  if (dec->profile == WF_FRAME_PROFILE_LOWDELAY)
+    st = wf_ld_decode(dec, data, size, out, &fi);
+  else if ((data[0] & 3u) == FRAME_TYPE_SLICE)
     st = decode_sliced(dec, data, size, out, &fi);
   else
     st = decode_unsliced(dec, data, size, out, &fi);
@@ -2162,4 +2111,42 @@ int wf_decoder_lost(WfDecoder *dec, WfConcealment mode, float *out)
   }
   memcpy(out, dec->cur, nf * sizeof(float));
   return WF_OK;
+}
+
+/* ------------------------------------------- shared with other profiles */
+
+void wf_frame_write_header(uint8_t *out, unsigned profile, WfFrameType type,
+                           uint32_t number, uint32_t checksum16, uint32_t table_id)
+{
+  write_header(out, profile, type, number, checksum16, table_id);
+}
+
+void wf_frame_write_slice_header(uint8_t *p, unsigned profile, WfFrameType type,
+                                 uint32_t number, uint32_t checksum16,
+                                 uint32_t table_id, size_t size, uint32_t index,
+                                 uint32_t first, uint32_t count)
+{
+  write_slice_header(p, profile, type, number, checksum16, table_id, size, index,
+                     first, count);
+}
+
+int wf_frame_slice_header_parse(const uint8_t *p, size_t left, SliceHeader *h)
+{
+  return slice_header_parse(p, left, h);
+}
+
+int wf_frame_slice_follows(const SliceHeader *prev, const SliceHeader *h)
+{
+  return slice_follows(prev, h);
+}
+
+void wf_frame_conceal_range(const WfDecoder *dec, WfConcealment mode, float *dst,
+                            uint32_t v0, uint32_t v1)
+{
+  conceal_range(dec, mode, dst, v0, v1);
+}
+
+void wf_frame_commit_frame(WfDecoder *dec)
+{
+  commit_frame(dec);
 }

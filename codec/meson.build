@@ -3,6 +3,7 @@ wfcore_sources = files(
   'status.c',
   'rangecoder.c',
   'frame.c',
+  'lowdelay.c',
   'scene.c',
   'metrics.c',
   'container.c',

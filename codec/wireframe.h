@@ -123,11 +123,17 @@ uint32_t wf_crc32(uint32_t crc, const uint8_t *data, size_t size);
 
 typedef enum WfProfile {
   WF_PROFILE_PAPER = 0,     /* exactly the paper's scheme (FORMAT.md) */
-  WF_PROFILE_PREDICTIVE = 1 /* the paper's signal, quantiser and error bound;
+  WF_PROFILE_PREDICTIVE = 1, /* the paper's signal, quantiser and error bound;
                                the symbols coded with the node's decoded face
                                neighbours: 0.55-0.9 of the paper's size
                                (FORMAT.md "Profile: predictive",
                                docs/profile-study.md) */
+  WF_PROFILE_LOWDELAY = 2   /* quality-driven: one grid of step 2 * max_error
+                               for every sample (levels and ranges unused),
+                               space-time prediction from the previous
+                               decoded frame and the frame's decoded
+                               neighbours, context-modelled residuals
+                               (FORMAT.md "Profile: low-delay") */
 } WfProfile;
 
 typedef enum WfRangeMode {
@@ -166,7 +172,15 @@ typedef struct WfEncoderParams {
   uint32_t key_int;       /* I-frame every key_int frames; 0 = only the first frame */
   WfRangeMode range_mode; /* default WF_RANGE_SEQUENCE */
   float range;            /* for FIXED/ADAPTIVE: max |displacement| per axis; <= 0 = auto */
+  /* WF_PROFILE_LOWDELAY: the largest |decoded - original| per sample, in
+   * model units (plus the binary32 rounding of the output); 0 = auto,
+   * 1/4096 of the model's largest bounding-box extent. 0 or
+   * WF_MAX_ERROR_MIN .. WF_MAX_ERROR_MAX. Ignored by the other profiles. */
+  float max_error;
 } WfEncoderParams;
+
+#define WF_MAX_ERROR_MIN 1e-30f
+#define WF_MAX_ERROR_MAX 1e30f
 
 /* Per-frame figures filled in by the encoder and the decoder. Bits are
  * attributed per axis from the adaptive models' probabilities (ideal code
@@ -217,6 +231,10 @@ int wf_encoder_set_sequence_ranges(WfEncoder *enc, const float *frames,
  * I-frame (levels) or at once (key_int). */
 int wf_encoder_set_levels(WfEncoder *enc, uint32_t levels);
 int wf_encoder_set_key_int(WfEncoder *enc, uint32_t key_int);
+/* WF_PROFILE_LOWDELAY: a new max_error (as in WfEncoderParams); it takes
+ * effect at the next I-frame (force one for at once). WF_ERR_BAD_ARG out of
+ * range or for another profile. */
+int wf_encoder_set_max_error(WfEncoder *enc, float max_error);
 /* The next frame is coded as an I-frame. */
 void wf_encoder_force_key(WfEncoder *enc);
 /* Forgets the previous frame: the next frame is an I-frame numbered 0. */

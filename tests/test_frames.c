@@ -498,8 +498,8 @@ static void test_truncation_and_hostile(void)
   CHECK(wf_frame_peek(tmp, np2, NULL, NULL) == WF_ERR_VERSION);
   tmp[0] = 0x00 | (fp2[0] & 0x0F);
   expect_reject(dec, tmp, np2, WF_ERR_VERSION, "version 0");
-  tmp[0] = fp2[0] | 0x08; /* profile 2: reserved (1 is the predictive profile) */
-  expect_reject(dec, tmp, np2, WF_ERR_VERSION, "profile 2");
+  tmp[0] = fp2[0] | 0x0C; /* profile 3: reserved (1 predictive, 2 low-delay) */
+  expect_reject(dec, tmp, np2, WF_ERR_VERSION, "profile 3");
   tmp[0] = (uint8_t)((fp2[0] & 0xF0) | 3u);
   expect_reject(dec, tmp, np2, WF_ERR_CORRUPT, "frame type 3");
   CHECK(wf_frame_peek(tmp, np2, NULL, NULL) == WF_ERR_CORRUPT);

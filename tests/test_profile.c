@@ -1,7 +1,9 @@
 /* The predictive profile (FORMAT.md "Profile: predictive"): same quantiser
  * and closed loop as the paper, so the same reconstructions bit for bit;
  * smaller frames; every truncated prefix, trailing byte and flipped byte
- * rejected or harmless; loss and concealment; hostile connectivity; slices. */
+ * rejected or harmless; loss and concealment; hostile connectivity; slices.
+ * The low-delay profile ("Profile: low-delay"): its error bound, exact
+ * decoding, live max_error, and the same hostile, loss and slice tests. */
 #include "wireframe.h"
 #include "wftest.h"
 
@@ -235,7 +237,7 @@ static int decoders_equal(const WfScene *s, WfDecoder *a, WfDecoder *b, const ui
 /* Every truncated prefix and a trailing byte are WF_ERR_CORRUPT and leave the
  * state untouched; flipped bytes never crash and never corrupt the state on
  * error. */
-static void test_hostile(void)
+static void test_hostile(WfProfile profile)
 {
   WfSynth *synth;
   const uint32_t nframes = 12;
@@ -247,7 +249,7 @@ static void test_hostile(void)
   size_t nf = 3u * (size_t)s->num_vertices;
   WfEncoderParams p;
   wf_encoder_params_default(&p);
-  p.profile = WF_PROFILE_PREDICTIVE;
+  p.profile = profile;
   Coded c;
   CHECK_OK(encode_seq(s, frames, nframes, &p, 0, &c));
   float *out = malloc(nf * sizeof(float));
@@ -299,7 +301,7 @@ static void test_hostile(void)
 
 /* A lost frame: the decoder drifts (symbols still decode: contexts never
  * depend on the geometry), the next I-frame puts it back exactly. */
-static void test_loss(void)
+static void test_loss(WfProfile profile)
 {
   WfSynth *synth;
   const uint32_t nframes = 40;
@@ -311,7 +313,7 @@ static void test_loss(void)
   size_t nf = 3u * (size_t)s->num_vertices;
   WfEncoderParams p;
   wf_encoder_params_default(&p);
-  p.profile = WF_PROFILE_PREDICTIVE;
+  p.profile = profile;
   p.key_int = 20;
   Coded c;
   CHECK_OK(encode_seq(s, frames, nframes, &p, 0, &c));
@@ -418,12 +420,27 @@ static void test_mixed_profiles(void)
   }
   uint8_t hdr[64];
   memcpy(hdr, frame_data(&pred, 0), pred.size[0] < 64 ? pred.size[0] : 64);
-  for (unsigned prof = 2; prof < 4; prof++) {
+  for (unsigned prof = 3; prof < 4; prof++) { /* 2 is the low-delay profile */
     hdr[0] = (uint8_t)((hdr[0] & ~0x0Cu) | (prof << 2));
     CHECK(wf_frame_peek(hdr, 6, NULL, NULL) == WF_ERR_VERSION);
     CHECK(wf_decoder_decode(dec, hdr, pred.size[0] < 64 ? pred.size[0] : 64, out, NULL) ==
           WF_ERR_VERSION);
   }
+  /* A low-delay I-frame, then a paper P-frame: the paper's table is gone
+   * (and the other way round); each profile's own next I-frame decodes. */
+  p.profile = WF_PROFILE_LOWDELAY;
+  Coded ld;
+  CHECK_OK(encode_seq(s, frames, nframes, &p, 0, &ld));
+  wf_decoder_reset(dec);
+  CHECK_OK(wf_decoder_decode(dec, frame_data(&paper, 0), paper.size[0], out, NULL));
+  CHECK_OK(wf_decoder_decode(dec, frame_data(&ld, 0), ld.size[0], out, NULL));
+  CHECK(wf_decoder_decode(dec, frame_data(&paper, 1), paper.size[1], out, NULL) ==
+        WF_ERR_NO_REFERENCE);
+  CHECK_OK(wf_decoder_decode(dec, frame_data(&ld, 1), ld.size[1], out, NULL));
+  CHECK(!memcmp(out, ld.recon + nf, nf * sizeof(float)));
+  CHECK_OK(wf_decoder_decode(dec, frame_data(&pred, 0), pred.size[0], out, NULL));
+  CHECK(wf_decoder_decode(dec, frame_data(&ld, 2), ld.size[2], out, NULL) == WF_ERR_NO_REFERENCE);
+  coded_free(&ld);
   wf_decoder_free(dec);
   free(out);
   coded_free(&paper);
@@ -436,7 +453,7 @@ static void test_mixed_profiles(void)
 /* Slices: the same reconstructions as unsliced; each slice decoded alone
  * gives its vertices exactly (no neighbour is taken across a slice
  * boundary), the rest concealed. */
-static void test_slices(void)
+static void test_slices(WfProfile profile)
 {
   WfSynth *synth;
   const uint32_t nframes = 8;
@@ -448,14 +465,17 @@ static void test_slices(void)
   size_t nf = 3u * (size_t)s->num_vertices;
   WfEncoderParams p;
   wf_encoder_params_default(&p);
-  p.profile = WF_PROFILE_PREDICTIVE;
+  p.profile = profile;
   p.key_int = 4;
   Coded whole, sliced;
   CHECK_OK(encode_seq(s, frames, nframes, &p, 0, &whole));
   CHECK_OK(encode_seq(s, frames, nframes, &p, 400, &sliced));
   CHECK(whole.frames == nframes && sliced.frames == nframes);
   if (whole.frames == nframes && sliced.frames == nframes) {
-    CHECK(!memcmp(whole.recon, sliced.recon, nf * nframes * sizeof(float)));
+    /* Low-delay: the prediction stops at slice boundaries inside its closed
+     * loop, so sliced reconstructions differ (both within the bound). */
+    if (profile == WF_PROFILE_PREDICTIVE)
+      CHECK(!memcmp(whole.recon, sliced.recon, nf * nframes * sizeof(float)));
     CHECK(decodes_exactly(s, &sliced));
     float *out = malloc(nf * sizeof(float));
     WfSlice sl[256];
@@ -466,7 +486,7 @@ static void test_slices(void)
       multi += n > 2;
       for (size_t j = 0; j < n; j++) {
         CHECK(sl[j].size <= 400);
-        CHECK(((frame_data(&sliced, k)[sl[j].offset] >> 2) & 3u) == 1u);
+        CHECK(((frame_data(&sliced, k)[sl[j].offset] >> 2) & 3u) == (unsigned)profile);
         /* A decoder that has every frame before k, then only slice j of k. */
         WfDecoder *dec = wf_decoder_new(s, NULL);
         for (uint32_t f = 0; f < k; f++)
@@ -495,17 +515,178 @@ static void test_slices(void)
 }
 #endif
 
+/* Low-delay: every sample within max_error of the original (plus half an
+ * ulp of the output), the decoder equal to the encoder's loop, on every
+ * pattern, at several errors and key intervals; auto max_error; clipping
+ * counted when the grid cannot hold the coordinates. */
+static void test_lowdelay_bound(void)
+{
+  static const WfPattern pats[] = {WF_PATTERN_TALKING_HEAD, WF_PATTERN_CLOTH, WF_PATTERN_SPHERE};
+  static const uint32_t sizes[] = {0, 600, 400};
+  static const float errors[] = {0.0f, 1e-2f, 1e-4f, 1e-6f};
+  for (unsigned pi = 0; pi < 3; pi++) {
+    WfSynth *synth;
+    const uint32_t nframes = 16;
+    float *frames = synth_frames(pats[pi], sizes[pi], nframes, &synth);
+    CHECK(frames != NULL);
+    if (!frames)
+      continue;
+    const WfScene *s = wf_synth_scene(synth);
+    size_t nf = 3u * (size_t)s->num_vertices;
+    size_t paper_bytes = 0;
+    for (unsigned ei = 0; ei < 4; ei++)
+      for (uint32_t key = 0; key <= 5; key += 5) {
+        WfEncoderParams p;
+        wf_encoder_params_default(&p);
+        p.profile = WF_PROFILE_LOWDELAY;
+        p.max_error = errors[ei];
+        p.key_int = key;
+        Coded c;
+        CHECK_OK(encode_seq(s, frames, nframes, &p, 0, &c));
+        if (c.frames != nframes) {
+          coded_free(&c);
+          continue;
+        }
+        CHECK(decodes_exactly(s, &c));
+        double bound = errors[ei];
+        if (bound == 0.0) {
+          float lo[3], hi[3], ext = 0.0f;
+          wf_scene_bounds(s, lo, hi);
+          for (unsigned i = 0; i < 3; i++)
+            ext = hi[i] - lo[i] > ext ? hi[i] - lo[i] : ext;
+          bound = ext / 4096.0;
+        }
+        double worst = 0.0;
+        for (size_t j = 0; j < nf * nframes; j++) {
+          double e = fabs((double)c.recon[j] - frames[j]) - fabs((double)c.recon[j]) * 0x1p-24;
+          worst = e / bound > worst ? e / bound : worst;
+        }
+        CHECK_MSG(worst <= 1.0 + 1e-6, "pattern %u error %g key %u: max |err| %.6f x bound",
+                  pi, errors[ei], key, worst);
+        for (uint32_t k = 0; k < nframes; k++)
+          CHECK(((frame_data(&c, k)[0] >> 2) & 3u) == 2u);
+        CHECK(c.types[WF_FRAME_I] == (key ? (nframes + key - 1u) / key : 1u));
+        if (ei == 1 && key == 0) {
+          WfEncoderParams q;
+          wf_encoder_params_default(&q);
+          q.levels = 1024;
+          Coded paper;
+          CHECK_OK(encode_seq(s, frames, nframes, &q, 0, &paper));
+          paper_bytes = paper.total;
+          coded_free(&paper);
+          printf("pattern %u: low-delay %zu bytes at max error 1e-2, paper 1024 levels %zu\n",
+                 pi, c.total, paper_bytes);
+        }
+        coded_free(&c);
+      }
+    free(frames);
+    wf_synth_free(synth);
+  }
+
+  /* Coordinates the grid cannot hold at this error: clipped and counted. */
+  WfScene *sc = wf_scene_new();
+  float pos[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+  uint32_t tri[3] = {0, 1, 2};
+  CHECK_OK(wf_scene_add_node(sc, "t", 3, pos, 1, NULL, tri));
+  WfEncoderParams p;
+  wf_encoder_params_default(&p);
+  p.profile = WF_PROFILE_LOWDELAY;
+  p.max_error = 1e-6f;
+  WfEncoder *enc = wf_encoder_new(sc, &p, NULL);
+  WfDecoder *dec = wf_decoder_new(sc, NULL);
+  uint8_t buf[512];
+  float far[9] = {1e6f, 0, 0, 1, -1e6f, 0, 0, 1, 0.5f}, out[9];
+  size_t n = 0;
+  WfFrameInfo info;
+  CHECK_OK(wf_encoder_encode(enc, far, buf, sizeof(buf), &n, &info));
+  CHECK(info.clipped == 2 && wf_encoder_clipped(enc) == 2);
+  CHECK_OK(wf_decoder_decode(dec, buf, n, out, NULL));
+  CHECK(!memcmp(out, wf_encoder_reconstruction(enc), sizeof(out)));
+  CHECK(fabsf(out[8] - 0.5f) <= 1e-6f);
+  wf_decoder_free(dec);
+  wf_encoder_free(enc);
+  wf_scene_free(sc);
+}
+
+/* Low-delay: wf_encoder_set_max_error takes effect at the next I-frame;
+ * static frames are EMPTY; the parameters are checked. */
+static void test_lowdelay_live(void)
+{
+  WfSynth *synth;
+  const uint32_t nframes = 12;
+  float *frames = synth_frames(WF_PATTERN_CLOTH, 600, nframes, &synth);
+  CHECK(frames != NULL);
+  if (!frames)
+    return;
+  const WfScene *s = wf_synth_scene(synth);
+  size_t nf = 3u * (size_t)s->num_vertices;
+  WfEncoderParams p;
+  wf_encoder_params_default(&p);
+  p.profile = WF_PROFILE_LOWDELAY;
+  p.max_error = 1e-3f;
+  WfEncoder *enc = wf_encoder_new(s, &p, NULL);
+  WfDecoder *dec = wf_decoder_new(s, NULL);
+  size_t bound = wf_encoder_frame_bound(enc);
+  uint8_t *buf = malloc(bound);
+  float *out = malloc(nf * sizeof(float));
+  size_t sizes[12];
+  for (uint32_t k = 0; k < nframes; k++) {
+    if (k == 6) {
+      CHECK_OK(wf_encoder_set_max_error(enc, 1e-4f));
+      wf_encoder_force_key(enc);
+    }
+    WfFrameInfo info;
+    /* Frames 3 and 4 repeat frame 2: EMPTY. */
+    const float *fr = frames + nf * (k == 3 || k == 4 ? 2u : k);
+    CHECK_OK(wf_encoder_encode(enc, fr, buf, bound, &sizes[k], &info));
+    CHECK(info.type == (k == 0 || k == 6 ? WF_FRAME_I : k == 3 || k == 4 ? WF_FRAME_EMPTY
+                                                                        : WF_FRAME_P));
+    CHECK_OK(wf_decoder_decode(dec, buf, sizes[k], out, NULL));
+    CHECK(!memcmp(out, wf_encoder_reconstruction(enc), nf * sizeof(float)));
+    double e = k < 6 ? 1e-3 : 1e-4, worst = 0.0;
+    for (size_t j = 0; j < nf; j++) {
+      double d = fabs((double)out[j] - fr[j]) - fabs((double)out[j]) * 0x1p-24;
+      worst = d > worst ? d : worst;
+    }
+    CHECK_MSG(worst <= e * (1.0 + 1e-6), "frame %u: %g > %g", k, worst, e);
+  }
+  CHECK(sizes[3] == 6 && sizes[4] == 6);
+  CHECK(sizes[7] > sizes[1]); /* the finer error costs more */
+  CHECK(wf_encoder_set_max_error(enc, -1.0f) == WF_ERR_BAD_ARG);
+  CHECK(wf_encoder_set_max_error(enc, 1e31f) == WF_ERR_BAD_ARG);
+  CHECK(wf_encoder_set_max_error(enc, NAN) == WF_ERR_BAD_ARG);
+  CHECK(wf_encoder_set_max_error(NULL, 1.0f) == WF_ERR_BAD_ARG);
+  wf_encoder_free(enc);
+  p.max_error = -1.0f;
+  CHECK(wf_encoder_new(s, &p, NULL) == NULL);
+  p.profile = WF_PROFILE_PAPER;
+  p.max_error = 0.0f;
+  enc = wf_encoder_new(s, &p, NULL);
+  CHECK(wf_encoder_set_max_error(enc, 1.0f) == WF_ERR_BAD_ARG); /* not low-delay */
+  wf_encoder_free(enc);
+  wf_decoder_free(dec);
+  free(buf);
+  free(out);
+  free(frames);
+  wf_synth_free(synth);
+}
+
 int main(void)
 {
   test_against_paper(WF_PATTERN_TALKING_HEAD, 0, 60);
   test_against_paper(WF_PATTERN_CLOTH, 600, 20);
   test_error_bound();
-  test_hostile();
-  test_loss();
+  test_hostile(WF_PROFILE_PREDICTIVE);
+  test_hostile(WF_PROFILE_LOWDELAY);
+  test_loss(WF_PROFILE_PREDICTIVE);
+  test_loss(WF_PROFILE_LOWDELAY);
+  test_lowdelay_bound();
+  test_lowdelay_live();
   test_connectivity_and_extremes();
   test_mixed_profiles();
 #ifdef WF_SLICE_HEADER_SIZE
-  test_slices();
+  test_slices(WF_PROFILE_PREDICTIVE);
+  test_slices(WF_PROFILE_LOWDELAY);
 #endif
   return WFTEST_RESULT();
 }

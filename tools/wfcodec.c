@@ -66,6 +66,9 @@ static void usage(FILE *f)
       "  --fps F               frame rate (default: the file's, else 30)\n"
       "coding:\n"
       "  --profile NAME        paper (the paper's scheme, default) | predictive (mesh-neighbour contexts)\n"
+      "                        | lowdelay (one grid from --max-error, space-time prediction)\n"
+      "  --max-error E         lowdelay: largest |error| per sample in model units (0 = auto,\n"
+      "                        1/4096 of the model's largest extent); --levels and ranges unused\n"
       "  --levels N            quantiser levels, %u..%u (default 256)\n"
       "  --key-int N           I-frame every N frames, 0 = only the first (default 0)\n"
       "  --range-mode M        sequence (two-pass, default) | fixed | adaptive\n"
@@ -120,7 +123,18 @@ static int parse_args(int argc, char **argv, Options *o)
       NEED_VALUE();
       if (!strcmp(v, "paper")) o->params.profile = WF_PROFILE_PAPER;
       else if (!strcmp(v, "predictive")) o->params.profile = WF_PROFILE_PREDICTIVE;
-      else { fprintf(stderr, "wfcodec: unknown profile '%s' (known: paper, predictive)\n", v); return 0; }
+      else if (!strcmp(v, "lowdelay")) o->params.profile = WF_PROFILE_LOWDELAY;
+      else { fprintf(stderr, "wfcodec: unknown profile '%s' (known: paper, predictive, lowdelay)\n", v); return 0; }
+    } else if (!strcmp(a, "--max-error")) {
+      NEED_VALUE();
+      char *end;
+      double e = strtod(v, &end);
+      if (end == v || *end || !(e == 0.0 || (e >= WF_MAX_ERROR_MIN && e <= WF_MAX_ERROR_MAX))) {
+        fprintf(stderr, "wfcodec: --max-error needs 0 (auto) or %g..%g\n", WF_MAX_ERROR_MIN,
+                WF_MAX_ERROR_MAX);
+        return 0;
+      }
+      o->params.max_error = (float) e;
     } else if (!strcmp(a, "--range-mode")) {
       NEED_VALUE();
       if (!strcmp(v, "sequence")) o->params.range_mode = WF_RANGE_SEQUENCE;
@@ -279,6 +293,7 @@ static int sequence_load(const Options *o, Sequence *s)
 typedef struct BenchResult {
   WfProfile profile;
   uint32_t levels, key_int, frames, vertices;
+  float max_error;
   uint64_t samples[3];
   double bits[3];         /* mask + value bits per axis */
   uint64_t total_bytes;
@@ -290,6 +305,11 @@ typedef struct BenchResult {
   double encode_msps, decode_msps;
   WfMetricsSummary metrics;
 } BenchResult;
+
+static const char *profile_name(WfProfile p)
+{
+  return p == WF_PROFILE_PREDICTIVE ? "predictive" : p == WF_PROFILE_LOWDELAY ? "lowdelay" : "paper";
+}
 
 static int compare_double(const void *a, const void *b)
 {
@@ -380,6 +400,7 @@ static int bench_one(const Sequence *s, const WfEncoderParams *params, int runs,
   memset(r, 0, sizeof *r);
   r->profile = params->profile;
   r->levels = params->levels;
+  r->max_error = params->max_error;
   r->key_int = params->key_int;
   r->frames = s->num_frames;
   r->vertices = s->scene->num_vertices;
@@ -459,7 +480,7 @@ static void print_bench(const Sequence *s, const BenchResult *r, int json)
 {
   if (json) {
     printf("{\"input\": \"%s\", \"frames\": %u, \"vertices\": %u, \"fps\": %.3f, "
-           "\"profile\": \"%s\", \"levels\": %u, \"key_int\": %u, "
+           "\"profile\": \"%s\", \"levels\": %u, \"max_error\": %.6g, \"key_int\": %u, "
            "\"bits_per_sample\": {\"x\": %.4f, \"y\": %.4f, \"z\": %.4f}, "
            "\"bits_per_coded_sample\": {\"x\": %.4f, \"y\": %.4f, \"z\": %.4f}, "
            "\"coded_samples\": {\"x\": %llu, \"y\": %llu, \"z\": %llu}, "
@@ -469,7 +490,7 @@ static void print_bench(const Sequence *s, const BenchResult *r, int json)
            "\"peak\": %.6g, \"clipped\": %llu, "
            "\"encode_msamples_per_s\": %.3f, \"decode_msamples_per_s\": %.3f}\n",
            s->name, r->frames, r->vertices, s->fps,
-           r->profile == WF_PROFILE_PREDICTIVE ? "predictive" : "paper", r->levels, r->key_int,
+           profile_name(r->profile), r->levels, (double) r->max_error, r->key_int,
            r->bits_per_sample[0], r->bits_per_sample[1], r->bits_per_sample[2],
            r->bits_per_coded_sample[0], r->bits_per_coded_sample[1], r->bits_per_coded_sample[2],
            (unsigned long long) r->samples[0], (unsigned long long) r->samples[1],
@@ -483,7 +504,7 @@ static void print_bench(const Sequence *s, const BenchResult *r, int json)
   printf("input            %s: %u frames x %u vertices (%u nodes) at %.2f fps\n", s->name,
          r->frames, r->vertices, s->scene->num_nodes, s->fps);
   printf("coding           %s profile, %u levels, key-int %u (%u I, %u P, %u empty)\n",
-         r->profile == WF_PROFILE_PREDICTIVE ? "predictive" : "paper", r->levels, r->key_int, r->i_frames, r->p_frames, r->empty_frames);
+         profile_name(r->profile), r->levels, r->key_int, r->i_frames, r->p_frames, r->empty_frames);
   printf("bits/sample      x %.3f  y %.3f  z %.3f  (over all %u x %u samples per axis)\n",
          r->bits_per_sample[0], r->bits_per_sample[1], r->bits_per_sample[2], r->frames,
          r->vertices);

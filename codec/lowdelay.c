@@ -359,8 +359,7 @@ static size_t ld_code_range(WfEncoder *enc, const float *frame, float step, uint
 }
 
 /* Decodes vertices [v0, v1) against ld->base into dec->scratch;
- * WF_ERR_CORRUPT when the stream is not exactly consumed or a value leaves
- * the grid. */
+ * WF_ERR_CORRUPT when the stream is not exactly consumed. */
 static int ld_decode_range(WfDecoder *dec, float step, unsigned klog, uint32_t v0,
                            uint32_t v1, const uint8_t *data, size_t size, WfFrameInfo *fi)
 {
@@ -398,9 +397,10 @@ static int ld_decode_range(WfDecoder *dec, float step, unsigned klog, uint32_t v
         q = wf_rc_dec_bit(&rc, &m.sign[i][sign_context(p[i])][sc[i]], &bits[i]) ? -(int64_t)mag
                                                                            : (int64_t)mag;
       }
+      /* The encoder keeps |g| <= GRID_MAX; a decoder whose base drifted
+       * after a loss may leave the grid: held at its edge, not rejected. */
       int64_t g = (int64_t)ld->base[j] + p[i] + K * q;
-      if (g > GRID_MAX || g < -GRID_MAX)
-        return WF_ERR_CORRUPT;
+      g = g > GRID_MAX ? GRID_MAX : g < -GRID_MAX ? -GRID_MAX : g;
       ld->d[j] = (int32_t)(g - ld->base[j]);
       ld->mag[j] = mag;
       ld->qs[j] = (int32_t)q;

@@ -43,6 +43,7 @@ GST_DEBUG_CATEGORY_STATIC (gst_wf_enc_debug);
 #define DEFAULT_RANGE WF_RANGE_ADAPTIVE
 #define DEFAULT_RANGE_LIMIT 0.0f
 #define DEFAULT_MAX_SLICE_SIZE 0
+#define DEFAULT_MAX_ERROR 0.0f
 
 enum
 {
@@ -53,7 +54,8 @@ enum
   PROP_RANGE,
   PROP_RANGE_LIMIT,
   PROP_MAX_SLICE_SIZE,
-  PROP_CLIPPED
+  PROP_CLIPPED,
+  PROP_MAX_ERROR
 };
 
 static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
@@ -137,6 +139,15 @@ gst_wf_enc_class_init (GstWfEncClass * klass)
           "not). The first clipped frame posts a warning", 0, G_MAXUINT64, 0,
           G_PARAM_READABLE | G_PARAM_STATIC_STRINGS));
 
+  g_object_class_install_property (gobject_class, PROP_MAX_ERROR,
+      g_param_spec_float ("max-error", "Max error",
+          "profile=lowdelay: the largest error of a decoded coordinate, in "
+          "model units (0 = 1/4096 of the model's largest extent; levels and "
+          "range are unused). A change takes effect with an I-frame coded at "
+          "once", 0.0f, WF_MAX_ERROR_MAX, DEFAULT_MAX_ERROR,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
+          GST_PARAM_MUTABLE_PLAYING));
+
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);
   gst_element_class_set_static_metadata (element_class,
@@ -176,6 +187,7 @@ gst_wf_enc_init (GstWfEnc * self)
   self->range = DEFAULT_RANGE;
   self->range_limit = DEFAULT_RANGE_LIMIT;
   self->max_slice_size = DEFAULT_MAX_SLICE_SIZE;
+  self->max_error = DEFAULT_MAX_ERROR;
   gst_segment_init (&self->segment, GST_FORMAT_TIME);
 }
 
@@ -201,6 +213,12 @@ gst_wf_enc_set_property (GObject * object, guint prop_id,
       break;
     case PROP_RANGE_LIMIT:
       self->range_limit = g_value_get_float (value);
+      break;
+    case PROP_MAX_ERROR:
+      self->max_error = g_value_get_float (value);
+      /* below the codec's smallest: its smallest */
+      if (self->max_error > 0.0f && self->max_error < WF_MAX_ERROR_MIN)
+        self->max_error = WF_MAX_ERROR_MIN;
       break;
     case PROP_MAX_SLICE_SIZE:
       self->max_slice_size = g_value_get_uint (value);
@@ -242,6 +260,9 @@ gst_wf_enc_get_property (GObject * object, guint prop_id, GValue * value,
       break;
     case PROP_CLIPPED:
       g_value_set_uint64 (value, self->clipped);
+      break;
+    case PROP_MAX_ERROR:
+      g_value_set_float (value, self->max_error);
       break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
@@ -326,6 +347,7 @@ gst_wf_enc_set_caps (GstWfEnc * self, GstCaps * caps)
   params.key_int = self->key_int_max;
   params.range_mode = self->range;
   params.range = self->range_limit;
+  params.max_error = self->max_error;
   max_slice = self->max_slice_size;
   GST_OBJECT_UNLOCK (self);
 
@@ -347,6 +369,7 @@ gst_wf_enc_set_caps (GstWfEnc * self, GstCaps * caps)
   self->cur_levels = params.levels;
   self->cur_key_int = params.key_int;
   self->cur_max_slice = max_slice;
+  self->cur_max_error = params.max_error;
   GST_INFO_OBJECT (self, "%u nodes, %u vertices, %d/%d fps, bound %"
       G_GSIZE_FORMAT " bytes", scene->num_nodes, scene->num_vertices, n, d,
       self->bound);
@@ -471,6 +494,7 @@ gst_wf_enc_chain (GstPad * pad, GstObject * parent, GstBuffer * in)
   GstMapInfo imap, omap;
   GstBuffer *out = NULL;
   guint levels, key_int, max_slice, fku_count = 0;
+  gfloat max_error;
   gboolean fku = FALSE, fku_all_headers = FALSE;
   size_t written = 0;
   int st;
@@ -482,6 +506,7 @@ gst_wf_enc_chain (GstPad * pad, GstObject * parent, GstBuffer * in)
   levels = self->levels;
   key_int = self->key_int_max;
   max_slice = self->max_slice_size;
+  max_error = self->max_error;
   if (self->fku_pending) {
     fku = TRUE;
     fku_all_headers = self->fku_all_headers;
@@ -497,6 +522,13 @@ gst_wf_enc_chain (GstPad * pad, GstObject * parent, GstBuffer * in)
       self->cur_levels = levels;
       self->caps_pending = TRUE;
     }
+  }
+  if (max_error != self->cur_max_error) {
+    /* low-delay only (other profiles refuse it); the new step travels in
+     * an I-frame, coded now */
+    if (wf_encoder_set_max_error (self->enc, max_error) == WF_OK)
+      wf_encoder_force_key (self->enc);
+    self->cur_max_error = max_error;
   }
   if (key_int != self->cur_key_int
       && wf_encoder_set_key_int (self->enc, key_int) == WF_OK)

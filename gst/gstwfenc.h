@@ -23,6 +23,7 @@ struct _GstWfEnc
   gfloat range_limit;
   guint max_slice_size;
   guint64 clipped;              /* samples clipped so far (read-only) */
+  gfloat max_error;
 
   /* pending force-key-unit request, under the object lock */
   gboolean fku_pending;
@@ -40,6 +41,7 @@ struct _GstWfEnc
   guint cur_max_slice;          /* slice limit the encoder was last given */
   gboolean caps_pending;        /* levels changed: new caps before the I-frame */
   gboolean clip_warned;         /* the clipping warning was posted */
+  gfloat cur_max_error;         /* max-error the encoder was last given */
   GstSegment segment;
 };
 

@@ -141,6 +141,8 @@ wf_gst_profile_name (WfProfile profile)
       return "paper";
     case WF_PROFILE_PREDICTIVE:
       return "predictive";
+    case WF_PROFILE_LOWDELAY:
+      return "lowdelay";
   }
   return "unknown";
 }
@@ -169,6 +171,7 @@ wf_gst_profile_get_type (void)
     {WF_PROFILE_PREDICTIVE, "The paper's DPCM and quantiser, symbols coded "
           "with the mesh neighbours (smaller at the same quality)",
         "predictive"},
+    {WF_PROFILE_LOWDELAY, "One step from max-error, space-time DPCM (smallest)", "lowdelay"},
     {0, NULL, NULL}
   };
 

@@ -19,7 +19,7 @@ G_BEGIN_DECLS
 #define WF_CAPS_RAW_TEMPLATE \
   WF_CAPS_RAW_NAME ", framerate = (fraction) [ 1/2147483647, 2147483647/1 ]"
 #define WF_CAPS_CODED_TEMPLATE \
-  WF_CAPS_CODED_NAME ", profile = (string) { paper, predictive }, " \
+  WF_CAPS_CODED_NAME ", profile = (string) { paper, predictive, lowdelay }, " \
   "framerate = (fraction) [ 1/2147483647, 2147483647/1 ]"
 
 /* The serialised model in a new buffer flagged HEADER, or NULL when the

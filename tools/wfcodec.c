@@ -175,10 +175,12 @@ static int parse_args(int argc, char **argv, Options *o)
   return 1;
 }
 
+/* CPU time of this thread: the machine may be shared, and waiting for a
+ * core is not the codec's time. */
 static double now_seconds(void)
 {
   struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
   return (double) ts.tv_sec + ts.tv_nsec * 1e-9;
 }
 
@@ -519,7 +521,7 @@ static void print_bench(const Sequence *s, const BenchResult *r, int json)
   if (r->clipped)
     printf("clipped          %llu samples outside the quantiser range\n",
            (unsigned long long) r->clipped);
-  printf("speed            encode %.2f, decode %.2f M samples/s (median)\n",
+  printf("speed            encode %.2f, decode %.2f M samples/s (median, thread CPU time)\n",
          r->encode_msps, r->decode_msps);
 }
 

@@ -7,7 +7,8 @@
  *      the frame, decoded in turn against the fixed scene of fuzz_scene.h; a
  *      length of 0 is a lost frame (concealment alternates between modes).
  *   2: encoder round trip: byte 1 picks levels and range mode, byte 2 the
- *      key interval; the rest are frames of floats for the fixed scene. The
+ *      key interval (bit 7 set: the low-delay profile, byte 1's low bits
+ *      picking max_error); the rest are frames of floats for the fixed scene. The
  *      decoder must reproduce the encoder's reconstruction bit-exactly and
  *      every frame must fit wf_encoder_frame_bound().
  *   3: sliced encoder round trip: as 2, with byte 3 picking the slice limit
@@ -117,6 +118,17 @@ static void fuzz_frames(const WfScene *scene, const uint8_t *data, size_t size)
   wf_decoder_free(dec);
 }
 
+/* Bit 7 of the key-interval byte: the low-delay profile, max_error from
+ * sel's low 3 bits (0: auto). */
+static void pick_profile(WfEncoderParams *p, uint8_t sel, uint8_t key)
+{
+  static const float errors[8] = {0.0f, 1e-6f, 1e-4f, 1e-3f, 1e-2f, 0.1f, 1.0f, 100.0f};
+  if (key & 0x80u) {
+    p->profile = WF_PROFILE_LOWDELAY;
+    p->max_error = errors[sel & 7];
+  }
+}
+
 static void fuzz_encode(const WfScene *scene, const uint8_t *data, size_t size)
 {
   if (size < 2)
@@ -128,6 +140,7 @@ static void fuzz_encode(const WfScene *scene, const uint8_t *data, size_t size)
   p.range_mode = (WfRangeMode)((data[0] >> 3) % 3);
   p.range = (data[0] >> 5) == 0 ? 0.0f : 0.01f * (float)(1u << (data[0] >> 5));
   p.key_int = data[1] % 5;
+  pick_profile(&p, data[0], data[1]);
   data += 2;
   size -= 2;
   const size_t nf = 3u * scene->num_vertices;
@@ -178,6 +191,7 @@ static void fuzz_slices(const WfScene *scene, const uint8_t *data, size_t size)
   p.levels = levels[data[0] & 3];
   p.range_mode = (WfRangeMode)((data[0] >> 2) % 3);
   p.key_int = data[1] % 5;
+  pick_profile(&p, data[0], data[1]);
   const uint32_t max_slice = WF_SLICE_BYTES_MIN + 8u * data[2];
   const uint8_t loss = data[3];
   data += 4;

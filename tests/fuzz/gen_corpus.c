@@ -68,6 +68,8 @@ static size_t frame_sequence_sliced(const WfScene *s, uint32_t levels, uint32_t 
   p.range_mode = mode;
   p.range = mode == WF_RANGE_SEQUENCE ? 0.0f : 0.1f;
   p.profile = gen_profile;
+  if (gen_profile == WF_PROFILE_LOWDELAY)
+    p.max_error = 1.0f / (float)levels;
   WfEncoder *enc = wf_encoder_new(s, &p, NULL);
   float all[64][3 * 17];
   for (uint32_t k = 0; k < frames; k++)
@@ -176,6 +178,16 @@ int main(int argc, char **argv)
   write_seed("frames-predictive-65536-key3-lost", seq, len);
   len = frame_sequence_sliced(s, 4096, 4, WF_RANGE_ADAPTIVE, 1.0f, 8, 99, 128);
   write_seed("frames-predictive-sliced", seq, len);
+  /* and in the low-delay profile (max_error 1 / levels) */
+  gen_profile = WF_PROFILE_LOWDELAY;
+  len = frame_sequence(s, 256, 0, WF_RANGE_SEQUENCE, 0.5f, 8, 99);
+  write_seed("frames-lowdelay-256", seq, len);
+  mutations("frames-lowdelay-256", seq, len, 4);
+  len = frame_sequence(s, 65536, 3, WF_RANGE_SEQUENCE, 2.0f, 8, 5);
+  write_seed("frames-lowdelay-65536-key3-lost", seq, len);
+  len = frame_sequence_sliced(s, 4096, 4, WF_RANGE_ADAPTIVE, 1.0f, 8, 99, 128);
+  write_seed("frames-lowdelay-sliced", seq, len);
+  mutations("frames-lowdelay-sliced", seq, len, 3);
   gen_profile = WF_PROFILE_PAPER;
 
   /* encoder inputs: selector 2, params, frames of floats */
@@ -183,8 +195,9 @@ int main(int argc, char **argv)
   for (uint32_t k = 0; k < 4; k++)
     motion(s, k, 0.2f + k, fr[k]);
   uint8_t enc_in[3 + sizeof(fr)];
-  const uint8_t params[4][2] = {{4, 0}, {7 | (1 << 3), 2}, {0 | (2 << 3) | (3 << 5), 1}, {2, 4}};
-  for (unsigned i = 0; i < 4; i++) {
+  const uint8_t params[6][2] = {{4, 0}, {7 | (1 << 3), 2}, {0 | (2 << 3) | (3 << 5), 1}, {2, 4},
+                                {3, 0x80}, {1, 0x82}};
+  for (unsigned i = 0; i < 6; i++) {
     enc_in[0] = 2;
     enc_in[1] = params[i][0];
     enc_in[2] = params[i][1];
@@ -195,9 +208,10 @@ int main(int argc, char **argv)
   }
   /* sliced encoder inputs: selector 3, params, slice limit, loss pattern */
   uint8_t sl_in[5 + sizeof(fr)];
-  const uint8_t sparams[4][4] = {{3, 0, 0, 0x22}, {2 | (1 << 2), 2, 4, 0x01},
-                                 {1 | (2 << 2), 1, 0, 0x90}, {3 | (1 << 2), 4, 1, 0xFF}};
-  for (unsigned i = 0; i < 4; i++) {
+  const uint8_t sparams[6][4] = {{3, 0, 0, 0x22}, {2 | (1 << 2), 2, 4, 0x01},
+                                 {1 | (2 << 2), 1, 0, 0x90}, {3 | (1 << 2), 4, 1, 0xFF},
+                                 {3, 0x82, 0, 0x22}, {2, 0x84, 1, 0x90}};
+  for (unsigned i = 0; i < 6; i++) {
     sl_in[0] = 3;
     memcpy(sl_in + 1, sparams[i], 4);
     memcpy(sl_in + 5, fr, sizeof(fr));

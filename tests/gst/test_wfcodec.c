@@ -337,6 +337,55 @@ GST_START_TEST (test_enc_bad_caps)
 
 GST_END_TEST;
 
+/* profile=lowdelay through wfdec: every coordinate within max-error, and a
+ * change of max-error while playing applies from the next frame (an
+ * I-frame); the caps say the profile. */
+GST_START_TEST (test_enc_lowdelay_max_error)
+{
+  WfScene *scene = wftest_grid_scene (10, 1.0f);
+  GstHarness *h = enc_harness (scene,
+      "wfenc profile=lowdelay max-error=0.001 ! wfdec");
+  gsize floats = (gsize) scene->num_vertices * 3;
+  float *orig = g_new (float, floats);
+  GstElement *enc = gst_harness_find_element (h, "wfenc");
+  gfloat me = 0.0f;
+  guint k;
+
+  g_object_get (enc, "max-error", &me, NULL);
+  fail_unless (me == 0.001f);
+  gst_harness_play (h);
+  for (k = 0; k < 12; k++) {
+    GstBuffer *out;
+    GstMapInfo map;
+    gdouble bound = k < 6 ? 0.001 : 0.0001, worst = 0.0;
+    gsize j;
+
+    if (k == 6)
+      gst_harness_set (h, "wfenc", "max-error", 0.0001f, NULL);
+    wftest_grid_frame (scene, k, orig);
+    fail_unless_equals_int (gst_harness_push (h, wftest_frame_buffer (scene,
+                k)), GST_FLOW_OK);
+    out = gst_harness_pull (h);
+    fail_unless (out != NULL);
+    fail_unless (gst_buffer_map (out, &map, GST_MAP_READ));
+    fail_unless_equals_int (map.size, floats * sizeof (float));
+    for (j = 0; j < floats; j++) {
+      gdouble d = fabs ((gdouble) ((float *) map.data)[j] - orig[j]);
+      worst = d > worst ? d : worst;
+    }
+    fail_unless (worst <= bound * (1.0 + 1e-5), "frame %u: error %g > %g", k,
+        worst, bound);
+    gst_buffer_unmap (out, &map);
+    gst_buffer_unref (out);
+  }
+  gst_object_unref (enc);
+  g_free (orig);
+  gst_harness_teardown (h);
+  wf_scene_free (scene);
+}
+
+GST_END_TEST;
+
 GST_START_TEST (test_enc_latency)
 {
   WfScene *scene = wftest_grid_scene (8, 1.0f);
@@ -706,6 +755,7 @@ wfcodec_suite (void)
   tcase_add_test (tc, test_enc_force_key_unit);
   tcase_add_test (tc, test_enc_levels_live_change);
   tcase_add_test (tc, test_enc_clipping_warned);
+  tcase_add_test (tc, test_enc_lowdelay_max_error);
   tcase_add_test (tc, test_enc_bad_caps);
   tcase_add_test (tc, test_enc_latency);
   tcase_add_test (tc, test_roundtrip_matches_core);

@@ -27,6 +27,8 @@
 /* |g| <= GRID_MAX: (float)g is exact and grid(fl(g * step)) == g (the
  * product's rounding moves it by at most |g| 2^-24 < 1/2 step). */
 #define GRID_MAX ((1 << 23) - 1)
+/* |d| limit in the decoder: only hostile streams reach it. */
+#define D_MAX ((int64_t)1 << 30)
 /* Parallelograms kept per vertex (the first in vertex order). */
 /* Residual classes: 0 for r = 0, 1 + floor(log2 |r|) else; |r| < 2^27. */
 #define LD_SYMBOLS 28u
@@ -42,6 +44,10 @@ struct WfLowDelay {
   uint32_t *mag;                  /* 3 * nv: |residual| */
   int32_t *base;                  /* 3 * nv: grid of the base frame */
   unsigned enc_k, dec_k;          /* log2 of the sub-grid factor: encoder, decoder table */
+  const uint32_t *offset;         /* first vertex of each node (the coder's) */
+  uint32_t num_nodes;
+  uint8_t *still;                 /* encoder, per node: every sample within the bound of
+                                     its base value */
 };
 
 typedef struct LdModels {
@@ -49,6 +55,7 @@ typedef struct LdModels {
   WfBitModel hi1[3][LD_KMAX + 1];
   WfBitModel hi2[3][LD_KMAX + 1][2];
   WfBitModel sign[3][3][3];
+  WfBitModel node[2];
 } LdModels;
 
 static void ld_models_init(LdModels *m)
@@ -60,6 +67,7 @@ static void ld_models_init(LdModels *m)
   wf_rc_bit_init(&m->hi1[0][0], 3 * (LD_KMAX + 1));
   wf_rc_bit_init(&m->hi2[0][0][0], 3 * (LD_KMAX + 1) * 2);
   wf_rc_bit_init(&m->sign[0][0][0], 3 * 3 * 3);
+  wf_rc_bit_init(m->node, 2);
 }
 
 /* ------------------------------------------------------------ tables */
@@ -74,6 +82,7 @@ void wf_ld_free(WfLowDelay *ld)
   free(ld->d);
   free(ld->mag);
   free(ld->qs);
+  free(ld->still);
   free(ld->base);
 
   free(ld);
@@ -148,8 +157,11 @@ WfLowDelay *wf_ld_new(const WfScene *scene, const uint32_t *offset)
   ld->d = malloc(nf * sizeof(int32_t));
   ld->mag = malloc(nf * sizeof(uint32_t));
   ld->qs = malloc(nf * sizeof(int32_t));
+  ld->still = calloc((size_t)scene->num_nodes + 1u, 1);
+  ld->offset = offset;
+  ld->num_nodes = scene->num_nodes;
   ld->base = malloc(nf * sizeof(int32_t));
-  if (!ld->d || !ld->mag || !ld->qs || !ld->base ||
+  if (!ld->d || !ld->mag || !ld->qs || !ld->still || !ld->base ||
       build_neighbours(ld, scene, offset)) {
     wf_ld_free(ld);
     return NULL;
@@ -288,6 +300,31 @@ static inline unsigned sign_context(int32_t p)
   return p > 0 ? 1u : p < 0 ? 2u : 0u;
 }
 
+/* The node holding vertex v (< the vertex count): the last with offset <= v. */
+static uint32_t node_of(const WfLowDelay *ld, uint32_t v)
+{
+  uint32_t lo = 0, hi = ld->num_nodes;
+  while (hi - lo > 1u) {
+    uint32_t mid = lo + (hi - lo) / 2u;
+    if (ld->offset[mid] <= v)
+      lo = mid;
+    else
+      hi = mid;
+  }
+  return lo;
+}
+
+/* A node (part) not coded: d = 0, its samples at their base grid points. */
+static void skip_node(WfLowDelay *ld, uint32_t a, uint32_t e, float fine, float *out)
+{
+  for (size_t j = 3u * (size_t)a; j < 3u * (size_t)e; j++) {
+    ld->d[j] = 0;
+    ld->mag[j] = 0;
+    ld->qs[j] = 0;
+    out[j] = grid_value(ld->base[j], fine);
+  }
+}
+
 /* Quantises and codes vertices [v0, v1) of frame against ld->base as one
  * range-coder stream; the reconstruction goes to enc->scratch. */
 static size_t ld_code_range(WfEncoder *enc, const float *frame, float step, uint32_t v0,
@@ -302,8 +339,21 @@ static size_t ld_code_range(WfEncoder *enc, const float *frame, float step, uint
   ld_models_init(&m);
   WfRcEncoder rc;
   wf_rc_enc_init(&rc, out, capacity, enc->log2);
-  double bits[3] = {0, 0, 0};
-  for (uint32_t v = v0; v < v1; v++) {
+  double bits[3] = {0, 0, 0}, node_bits = 0.0;
+  unsigned prev_flag = 0;
+  for (uint32_t n = node_of(ld, v0); n < ld->num_nodes && ld->offset[n] < v1; n++) {
+    const uint32_t a = ld->offset[n] > v0 ? ld->offset[n] : v0;
+    const uint32_t e = ld->offset[n + 1u] < v1 ? ld->offset[n + 1u] : v1;
+    if (a >= e)
+      continue;
+    const unsigned flag = !ld->still[n];
+    wf_rc_enc_bit(&rc, &m.node[prev_flag], flag, &node_bits);
+    prev_flag = flag;
+    if (!flag) {
+      skip_node(ld, a, e, fine, enc->scratch);
+      continue;
+    }
+  for (uint32_t v = a; v < e; v++) {
     int32_t p[3];
     unsigned ctx[3], sc[3];
     predict(ld, v, v0, p, ctx, sc);
@@ -350,10 +400,12 @@ static size_t ld_code_range(WfEncoder *enc, const float *frame, float step, uint
       prev = mag;
     }
   }
+  }
   for (unsigned i = 0; i < 3; i++) {
     fi->value_bits[i] += bits[i];
     fi->samples[i] += v1 - v0;
   }
+  fi->header_bits += (uint32_t)(node_bits + 0.5);
   size_t bytes = wf_rc_enc_finish(&rc, overflow);
   return *overflow ? rc.pos : bytes;
 }
@@ -370,8 +422,20 @@ static int ld_decode_range(WfDecoder *dec, float step, unsigned klog, uint32_t v
   ld_models_init(&m);
   WfRcDecoder rc;
   wf_rc_dec_init(&rc, data, size, dec->log2);
-  double bits[3] = {0, 0, 0};
-  for (uint32_t v = v0; v < v1; v++) {
+  double bits[3] = {0, 0, 0}, node_bits = 0.0;
+  unsigned prev_flag = 0;
+  for (uint32_t n = node_of(ld, v0); n < ld->num_nodes && ld->offset[n] < v1; n++) {
+    const uint32_t a = ld->offset[n] > v0 ? ld->offset[n] : v0;
+    const uint32_t e = ld->offset[n + 1u] < v1 ? ld->offset[n + 1u] : v1;
+    if (a >= e)
+      continue;
+    const unsigned flag = wf_rc_dec_bit(&rc, &m.node[prev_flag], &node_bits);
+    prev_flag = flag;
+    if (!flag) {
+      skip_node(ld, a, e, fine, dec->scratch);
+      continue;
+    }
+  for (uint32_t v = a; v < e; v++) {
     int32_t p[3];
     unsigned ctx[3], sc[3];
     predict(ld, v, v0, p, ctx, sc);
@@ -397,11 +461,15 @@ static int ld_decode_range(WfDecoder *dec, float step, unsigned klog, uint32_t v
         q = wf_rc_dec_bit(&rc, &m.sign[i][sign_context(p[i])][sc[i]], &bits[i]) ? -(int64_t)mag
                                                                            : (int64_t)mag;
       }
-      /* The encoder keeps |g| <= GRID_MAX; a decoder whose base drifted
-       * after a loss may leave the grid: held at its edge, not rejected. */
-      int64_t g = (int64_t)ld->base[j] + p[i] + K * q;
+      /* d depends on the symbols only, so the contexts never depend on
+       * the geometry (a valid stream has |d| < 2^25). The encoder keeps
+       * |g| <= GRID_MAX; a decoder whose base drifted after a loss may
+       * leave the grid: held at its edge, not rejected. */
+      int64_t x = (int64_t)p[i] + K * q;
+      x = x > D_MAX ? D_MAX : x < -D_MAX ? -D_MAX : x;
+      int64_t g = (int64_t)ld->base[j] + x;
       g = g > GRID_MAX ? GRID_MAX : g < -GRID_MAX ? -GRID_MAX : g;
-      ld->d[j] = (int32_t)(g - ld->base[j]);
+      ld->d[j] = (int32_t)x;
       ld->mag[j] = mag;
       ld->qs[j] = (int32_t)q;
       dec->scratch[j] = grid_value(g, fine);
@@ -410,6 +478,8 @@ static int ld_decode_range(WfDecoder *dec, float step, unsigned klog, uint32_t v
     if (wf_rc_dec_failed(&rc))
       return WF_ERR_CORRUPT;
   }
+  }
+  fi->header_bits += (uint32_t)(node_bits + 0.5);
   for (unsigned i = 0; i < 3; i++) {
     fi->value_bits[i] += bits[i];
     fi->samples[i] += v1 - v0;
@@ -620,6 +690,13 @@ int wf_ld_encode(WfEncoder *enc, const float *frame, uint8_t *out, size_t capaci
     fi.slices = fi.slices_received = 1;
   } else {
     base_grid(ld, basef, nf, step, klog);
+    const float fine = step / (float)(1u << klog);
+    for (uint32_t n = 0; n < ld->num_nodes; n++) {
+      int still = 1;
+      for (size_t j = 3u * (size_t)ld->offset[n]; still && j < 3u * (size_t)ld->offset[n + 1u]; j++)
+        still = fabs((double)frame[j] - (double)grid_value(ld->base[j], fine)) <= half;
+      ld->still[n] = (uint8_t)still;
+    }
     if (enc->max_slice) {
       int st = ld_code_slices(enc, frame, type, step, tid, out, capacity, &pos, &fi);
       if (st)

@@ -304,7 +304,9 @@ typedef struct BenchResult {
   double bits_per_sample[3];       /* axis bits / every input sample of the axis */
   double bits_per_coded_sample[3]; /* axis bits / the non-zero samples coded */
   double bpvf, kbps, kbps_stddev;
-  double encode_msps, decode_msps;
+  double encode_msps, decode_msps;             /* frames only, CPU time, median */
+  double encode_ms_per_frame, decode_ms_per_frame;
+  double encoder_setup_ms, decoder_setup_ms;   /* creating the coder (once per stream) */
   WfMetricsSummary metrics;
 } BenchResult;
 
@@ -338,10 +340,14 @@ static void warn_clipped(uint64_t clipped, uint64_t samples)
 }
 
 /* Encodes the sequence into one buffer of length-prefixed frames. */
+/* Encodes the sequence; *setup gets the CPU seconds of creating the encoder
+ * (and measuring the ranges), *coding those of the frames. */
 static int encode_all(const Sequence *s, const WfEncoderParams *params, uint8_t *coded,
-                      size_t capacity, size_t *used, uint32_t *sizes, BenchResult *r)
+                      size_t capacity, size_t *used, uint32_t *sizes, BenchResult *r,
+                      double *setup, double *coding)
 {
   int st = WF_OK;
+  double t0 = now_seconds();
   WfEncoder *enc = wf_encoder_new(s->scene, params, &st);
   if (!enc)
     return st;
@@ -352,6 +358,7 @@ static int encode_all(const Sequence *s, const WfEncoderParams *params, uint8_t 
   }
   size_t pos = 0;
   const size_t stride = (size_t) s->scene->num_vertices * 3;
+  double t1 = now_seconds();
   for (uint32_t k = 0; k < s->num_frames; k++) {
     WfFrameInfo info;
     size_t n = 0;
@@ -370,6 +377,11 @@ static int encode_all(const Sequence *s, const WfEncoderParams *params, uint8_t 
       r->empty_frames += info.type == WF_FRAME_EMPTY;
     }
   }
+  double t2 = now_seconds();
+  if (setup)
+    *setup = t1 - t0;
+  if (coding)
+    *coding = t2 - t1;
   if (r)
     r->clipped = wf_encoder_clipped(enc);
   *used = pos;
@@ -379,20 +391,27 @@ static int encode_all(const Sequence *s, const WfEncoderParams *params, uint8_t 
 
 /* Decodes every frame; when m is non-NULL, measures against the originals. */
 static int decode_all(const Sequence *s, const uint8_t *coded, const uint32_t *sizes,
-                      float *out, WfMetrics *m)
+                      float *out, WfMetrics *m, double *setup, double *coding)
 {
   int st = WF_OK;
+  double t0 = now_seconds();
   WfDecoder *dec = wf_decoder_new(s->scene, &st);
   if (!dec)
     return st;
   const size_t stride = (size_t) s->scene->num_vertices * 3;
   size_t pos = 0;
+  double t1 = now_seconds();
   for (uint32_t k = 0; k < s->num_frames && !st; k++) {
     st = wf_decoder_decode(dec, coded + pos, sizes[k], out, NULL);
     pos += sizes[k];
     if (!st && m)
       st = wf_metrics_add(m, s->frames + k * stride, out, NULL);
   }
+  double t2 = now_seconds();
+  if (setup)
+    *setup = t1 - t0;
+  if (coding)
+    *coding = t2 - t1;
   wf_decoder_free(dec);
   return st;
 }
@@ -421,8 +440,10 @@ static int bench_one(const Sequence *s, const WfEncoderParams *params, int runs,
   float *out = malloc(stride * sizeof(float));
   double *enc_t = calloc((size_t) runs, sizeof(double));
   double *dec_t = calloc((size_t) runs, sizeof(double));
+  double *enc_s = calloc((size_t) runs, sizeof(double));
+  double *dec_s = calloc((size_t) runs, sizeof(double));
   WfMetrics *m = wf_metrics_new(s->scene, s->num_frames);
-  if (!coded || !sizes || !out || !enc_t || !dec_t || !m) {
+  if (!coded || !sizes || !out || !enc_t || !dec_t || !enc_s || !dec_s || !m) {
     st = WF_ERR_NOMEM;
     goto done;
   }
@@ -431,22 +452,19 @@ static int bench_one(const Sequence *s, const WfEncoderParams *params, int runs,
   for (int run = 0; run < runs && !st; run++) {
     BenchResult scratch;
     memset(&scratch, 0, sizeof scratch);
-    double t0 = now_seconds();
-    st = encode_all(s, params, coded, capacity, &used, sizes, run == 0 ? r : &scratch);
-    enc_t[run] = now_seconds() - t0;
+    st = encode_all(s, params, coded, capacity, &used, sizes, run == 0 ? r : &scratch,
+                    &enc_s[run], &enc_t[run]);
   }
   if (st)
     goto done;
   for (int run = 0; run < runs && !st; run++) {
-    double t0 = now_seconds();
-    st = decode_all(s, coded, sizes, out, NULL);
-    dec_t[run] = now_seconds() - t0;
+    st = decode_all(s, coded, sizes, out, NULL, &dec_s[run], &dec_t[run]);
   }
   if (st)
     goto done;
 
   /* One more decode for the metrics, checked against the encoder's loop. */
-  st = decode_all(s, coded, sizes, out, m);
+  st = decode_all(s, coded, sizes, out, m, NULL, NULL);
   if (st)
     goto done;
   wf_metrics_summary(m, &r->metrics);
@@ -467,11 +485,17 @@ static int bench_one(const Sequence *s, const WfEncoderParams *params, int runs,
   r->kbps_stddev = s->num_frames > 1 ? sqrt(var / (s->num_frames - 1)) : 0.0;
   r->encode_msps = samples_total / median(enc_t, runs) / 1e6;
   r->decode_msps = samples_total / median(dec_t, runs) / 1e6;
+  r->encode_ms_per_frame = 1e3 * median(enc_t, runs) / s->num_frames;
+  r->decode_ms_per_frame = 1e3 * median(dec_t, runs) / s->num_frames;
+  r->encoder_setup_ms = 1e3 * median(enc_s, runs);
+  r->decoder_setup_ms = 1e3 * median(dec_s, runs);
 
 done:
   wf_metrics_free(m);
   free(dec_t);
   free(enc_t);
+  free(dec_s);
+  free(enc_s);
   free(out);
   free(sizes);
   free(coded);
@@ -490,7 +514,9 @@ static void print_bench(const Sequence *s, const BenchResult *r, int json)
            "\"i_frames\": %u, \"p_frames\": %u, \"empty_frames\": %u, "
            "\"psnr_db\": %.4f, \"kg_error\": %.6f, \"max_abs_error\": %.6g, \"rms_error\": %.6g, "
            "\"peak\": %.6g, \"clipped\": %llu, "
-           "\"encode_msamples_per_s\": %.3f, \"decode_msamples_per_s\": %.3f}\n",
+           "\"encode_msamples_per_s\": %.3f, \"decode_msamples_per_s\": %.3f, "
+           "\"encode_ms_per_frame\": %.4f, \"decode_ms_per_frame\": %.4f, "
+           "\"encoder_setup_ms\": %.3f, \"decoder_setup_ms\": %.3f}\n",
            s->name, r->frames, r->vertices, s->fps,
            profile_name(r->profile), r->levels, (double) r->max_error, r->key_int,
            r->bits_per_sample[0], r->bits_per_sample[1], r->bits_per_sample[2],
@@ -500,7 +526,8 @@ static void print_bench(const Sequence *s, const BenchResult *r, int json)
            (unsigned long long) r->total_bytes, r->i_frames, r->p_frames, r->empty_frames,
            r->metrics.mean_psnr_db, r->metrics.kg_error, r->metrics.max_abs_error,
            r->metrics.rms_error, r->metrics.peak, (unsigned long long) r->clipped,
-           r->encode_msps, r->decode_msps);
+           r->encode_msps, r->decode_msps, r->encode_ms_per_frame, r->decode_ms_per_frame,
+           r->encoder_setup_ms, r->decoder_setup_ms);
     return;
   }
   printf("input            %s: %u frames x %u vertices (%u nodes) at %.2f fps\n", s->name,
@@ -523,6 +550,9 @@ static void print_bench(const Sequence *s, const BenchResult *r, int json)
            (unsigned long long) r->clipped);
   printf("speed            encode %.2f, decode %.2f M samples/s (median, thread CPU time)\n",
          r->encode_msps, r->decode_msps);
+  printf("per frame        encode %.3f, decode %.3f ms; setup encoder %.2f, decoder %.2f ms\n",
+         r->encode_ms_per_frame, r->decode_ms_per_frame, r->encoder_setup_ms,
+         r->decoder_setup_ms);
 }
 
 /* The paper's Table 1 layout: levels 256/128/64/32 x I-frame only first,

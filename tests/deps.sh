@@ -5,7 +5,8 @@ wf_packages=(meson ninja-build pkg-config gcc g++ clang python3
   libgstreamer1.0-dev libgstreamer-plugins-base1.0-dev libgstreamer-plugins-bad1.0-dev
   libgstrtspserver-1.0-dev gstreamer1.0-tools gstreamer1.0-plugins-base
   gstreamer1.0-plugins-good gstreamer1.0-plugins-bad
-  check libopenmesh-dev libglm-dev valgrind)
+  check libopenmesh-dev libglm-dev valgrind
+  libmeshoptimizer-dev libzstd-dev draco libdraco-dev python3-matplotlib)
 
 wf_install_deps() {
   local missing=() p

@@ -30,3 +30,12 @@ if gst_dep.found() and rtspserver_dep.found()
     dependencies : [gst_dep, rtspserver_dep],
     install : true)
 endif
+
+# Peer benchmark (tools/bench_rd.py --peers): meshoptimizer + zstd on the same
+# frames; built only when both libraries are installed (tests/deps.sh).
+meshopt_lib = cc.find_library('meshoptimizer', required : false)
+zstd_dep = dependency('libzstd', required : false)
+if meshopt_lib.found() and zstd_dep.found() and cc.has_header('meshoptimizer.h')
+  executable('bench_peers', 'bench_peers.c',
+    dependencies : [wfcore_dep, wfmeshio_dep, meshopt_lib, zstd_dep, libm])
+endif

@@ -171,7 +171,7 @@ wf_gst_profile_get_type (void)
     {WF_PROFILE_PREDICTIVE, "The paper's DPCM and quantiser, symbols coded "
           "with the mesh neighbours (smaller at the same quality)",
         "predictive"},
-    {WF_PROFILE_LOWDELAY, "One step from max-error, space-time DPCM (smallest)", "lowdelay"},
+    {WF_PROFILE_LOWDELAY, "Quality-driven: one step from max-error, space-time prediction", "lowdelay"},
     {0, NULL, NULL}
   };
 

@@ -667,16 +667,21 @@ int wf_ld_encode(WfEncoder *enc, const float *frame, uint8_t *out, size_t capaci
    * estimate of each vertex's bits for slicing. */
   const double half = 0.5 * (double)step, istep = 1.0 / (double)step;
   int moved = type == WF_FRAME_I;
-  enc->cost[0] = 0.0;
-  for (uint32_t v = 0; v < nv; v++) {
-    double c = 0.0;
-    for (unsigned i = 0; i < 3; i++) {
-      size_t j = 3u * (size_t)v + i;
-      double e = fabs((double)frame[j] - (double)basef[j]);
-      moved |= e > half;
-      c += 1.0 + log2(1.0 + e * istep);
+  if (enc->max_slice) {
+    enc->cost[0] = 0.0;
+    for (uint32_t v = 0; v < nv; v++) {
+      double c = 0.0;
+      for (unsigned i = 0; i < 3; i++) {
+        size_t j = 3u * (size_t)v + i;
+        double e = fabs((double)frame[j] - (double)basef[j]);
+        moved |= e > half;
+        c += 1.0 + log2(1.0 + e * istep);
+      }
+      enc->cost[v + 1u] = enc->cost[v] + c;
     }
-    enc->cost[v + 1u] = enc->cost[v] + c;
+  } else {
+    for (size_t j = 0; j < nf && !moved; j++)
+      moved = fabs((double)frame[j] - (double)basef[j]) > half;
   }
 
   size_t pos = WF_FRAME_HEADER_SIZE;

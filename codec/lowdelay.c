@@ -34,7 +34,6 @@
 #define LD_SYMBOLS 28u
 #define LD_KMAX 26u
 #define LD_NCTX 9u
-#define LD_ACTX 3u
 
 struct WfLowDelay {
   uint32_t nv;
@@ -51,7 +50,7 @@ struct WfLowDelay {
 };
 
 typedef struct LdModels {
-  WfSymModel cls[3][LD_NCTX][LD_ACTX];
+  WfSymModel cls[3][LD_NCTX];
   WfBitModel hi1[3][LD_KMAX + 1];
   WfBitModel hi2[3][LD_KMAX + 1][2];
   WfBitModel sign[3][3][3];
@@ -62,8 +61,7 @@ static void ld_models_init(LdModels *m)
 {
   for (unsigned i = 0; i < 3; i++)
     for (unsigned c = 0; c < LD_NCTX; c++)
-      for (unsigned a = 0; a < LD_ACTX; a++)
-        wf_rc_sym_init(&m->cls[i][c][a], LD_SYMBOLS);
+      wf_rc_sym_init(&m->cls[i][c], LD_SYMBOLS);
   wf_rc_bit_init(&m->hi1[0][0], 3 * (LD_KMAX + 1));
   wf_rc_bit_init(&m->hi2[0][0][0], 3 * (LD_KMAX + 1) * 2);
   wf_rc_bit_init(&m->sign[0][0][0], 3 * 3 * 3);
@@ -290,11 +288,6 @@ static inline void predict(const WfLowDelay *ld, uint32_t v, uint32_t v0, int32_
   ctx[2] = nb_context(m2, nn);
 }
 
-static inline unsigned axis_context(unsigned i, uint32_t prev_mag)
-{
-  return i == 0 ? 0u : prev_mag == 0 ? 1u : 2u;
-}
-
 static inline unsigned sign_context(int32_t p)
 {
   return p > 0 ? 1u : p < 0 ? 2u : 0u;
@@ -357,7 +350,6 @@ static size_t ld_code_range(WfEncoder *enc, const float *frame, float step, uint
     int32_t p[3];
     unsigned ctx[3], sc[3];
     predict(ld, v, v0, p, ctx, sc);
-    uint32_t prev = 0;
     for (unsigned i = 0; i < 3; i++) {
       const size_t j = 3u * (size_t)v + i;
       const int64_t b = (int64_t)ld->base[j] + p[i];
@@ -375,7 +367,7 @@ static size_t ld_code_range(WfEncoder *enc, const float *frame, float step, uint
         q = (int64_t)t;
       }
       uint32_t mag = (uint32_t)(q < 0 ? -q : q);
-      WfSymModel *cls = &m.cls[i][ctx[i]][axis_context(i, prev)];
+      WfSymModel *cls = &m.cls[i][ctx[i]];
       if (!mag) {
         wf_rc_enc_sym(&rc, cls, 0, &bits[i]);
       } else {
@@ -397,7 +389,6 @@ static size_t ld_code_range(WfEncoder *enc, const float *frame, float step, uint
       ld->mag[j] = mag;
       ld->qs[j] = (int32_t)q;
       enc->scratch[j] = grid_value(g, fine);
-      prev = mag;
     }
   }
   }
@@ -439,10 +430,9 @@ static int ld_decode_range(WfDecoder *dec, float step, unsigned klog, uint32_t v
     int32_t p[3];
     unsigned ctx[3], sc[3];
     predict(ld, v, v0, p, ctx, sc);
-    uint32_t prev = 0;
     for (unsigned i = 0; i < 3; i++) {
       const size_t j = 3u * (size_t)v + i;
-      WfSymModel *cls = &m.cls[i][ctx[i]][axis_context(i, prev)];
+      WfSymModel *cls = &m.cls[i][ctx[i]];
       unsigned s = wf_rc_dec_sym(&rc, cls, &bits[i]);
       int64_t q = 0;
       uint32_t mag = 0;
@@ -473,7 +463,6 @@ static int ld_decode_range(WfDecoder *dec, float step, unsigned klog, uint32_t v
       ld->mag[j] = mag;
       ld->qs[j] = (int32_t)q;
       dec->scratch[j] = grid_value(g, fine);
-      prev = mag;
     }
     if (wf_rc_dec_failed(&rc))
       return WF_ERR_CORRUPT;

@@ -71,6 +71,9 @@ static void usage(FILE *f)
       "  --fps F               frame rate (default: the file's, else 30)\n"
       "coding:\n"
       "  --profile NAME        paper (the paper's scheme, default) | predictive (mesh-neighbour contexts)\n"
+      "                        | lowdelay (one grid from --max-error, space-time prediction)\n"
+      "  --max-error E         lowdelay: largest |error| per sample in model units (0 = auto,\n"
+      "                        1/4096 of the model's largest extent); --levels and ranges unused\n"
       "  --levels N            quantiser levels, %u..%u (default 256)\n"
       "  --key-int N           I-frame every N frames, 0 = only the first (default 0)\n"
       "  --range-mode M        sequence (two-pass, default) | fixed | adaptive\n"
@@ -129,7 +132,18 @@ static int parse_args(int argc, char **argv, Options *o)
       NEED_VALUE();
       if (!strcmp(v, "paper")) o->params.profile = WF_PROFILE_PAPER;
       else if (!strcmp(v, "predictive")) o->params.profile = WF_PROFILE_PREDICTIVE;
-      else { fprintf(stderr, "wfcodec: unknown profile '%s' (known: paper, predictive)\n", v); return 0; }
+      else if (!strcmp(v, "lowdelay")) o->params.profile = WF_PROFILE_LOWDELAY;
+      else { fprintf(stderr, "wfcodec: unknown profile '%s' (known: paper, predictive, lowdelay)\n", v); return 0; }
+    } else if (!strcmp(a, "--max-error")) {
+      NEED_VALUE();
+      char *end;
+      double e = strtod(v, &end);
+      if (end == v || *end || !(e == 0.0 || (e >= WF_MAX_ERROR_MIN && e <= WF_MAX_ERROR_MAX))) {
+        fprintf(stderr, "wfcodec: --max-error needs 0 (auto) or %g..%g\n", WF_MAX_ERROR_MIN,
+                WF_MAX_ERROR_MAX);
+        return 0;
+      }
+      o->params.max_error = (float) e;
     } else if (!strcmp(a, "--range-mode")) {
       NEED_VALUE();
       if (!strcmp(v, "sequence")) o->params.range_mode = WF_RANGE_SEQUENCE;
@@ -170,10 +184,12 @@ static int parse_args(int argc, char **argv, Options *o)
   return 1;
 }
 
+/* CPU time of this thread: the machine may be shared, and waiting for a
+ * core is not the codec's time. */
 static double now_seconds(void)
 {
   struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
   return (double) ts.tv_sec + ts.tv_nsec * 1e-9;
 }
 
@@ -298,16 +314,25 @@ static int sequence_load(const Options *o, Sequence *s)
 typedef struct BenchResult {
   WfProfile profile;
   uint32_t levels, key_int, frames, vertices;
+  float max_error;
   uint64_t samples[3];
   double bits[3];         /* mask + value bits per axis */
   uint64_t total_bytes;
   uint32_t i_frames, p_frames, empty_frames;
+  uint64_t clipped;                /* samples clipped by the quantiser range */
   double bits_per_sample[3];       /* axis bits / every input sample of the axis */
   double bits_per_coded_sample[3]; /* axis bits / the non-zero samples coded */
   double bpvf, kbps, kbps_stddev;
-  double encode_msps, decode_msps;
+  double encode_msps, decode_msps;             /* frames only, CPU time, median */
+  double encode_ms_per_frame, decode_ms_per_frame;
+  double encoder_setup_ms, decoder_setup_ms;   /* creating the coder (once per stream) */
   WfMetricsSummary metrics;
 } BenchResult;
+
+static const char *profile_name(WfProfile p)
+{
+  return p == WF_PROFILE_PREDICTIVE ? "predictive" : p == WF_PROFILE_LOWDELAY ? "lowdelay" : "paper";
+}
 
 static int compare_double(const void *a, const void *b)
 {
@@ -321,11 +346,27 @@ static double median(double *v, int n)
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
+/* Clipping is never silent: a clipped sample has more error than the step
+ * allows (FIXED mode with a range smaller than the motion). */
+static void warn_clipped(uint64_t clipped, uint64_t samples)
+{
+  if (clipped)
+    fprintf(stderr,
+            "wfcodec: warning: %llu of %llu samples (%.3g %%) clipped by the quantiser "
+            "range; use --range-mode adaptive or a larger --range\n",
+            (unsigned long long) clipped, (unsigned long long) samples,
+            100.0 * (double) clipped / (double) (samples ? samples : 1));
+}
+
 /* Encodes the sequence into one buffer of length-prefixed frames. */
+/* Encodes the sequence; *setup gets the CPU seconds of creating the encoder
+ * (and measuring the ranges), *coding those of the frames. */
 static int encode_all(const Sequence *s, const WfEncoderParams *params, uint8_t *coded,
-                      size_t capacity, size_t *used, uint32_t *sizes, BenchResult *r)
+                      size_t capacity, size_t *used, uint32_t *sizes, BenchResult *r,
+                      double *setup, double *coding)
 {
   int st = WF_OK;
+  double t0 = now_seconds();
   WfEncoder *enc = wf_encoder_new(s->scene, params, &st);
   if (!enc)
     return st;
@@ -336,6 +377,7 @@ static int encode_all(const Sequence *s, const WfEncoderParams *params, uint8_t 
   }
   size_t pos = 0;
   const size_t stride = (size_t) s->scene->num_vertices * 3;
+  double t1 = now_seconds();
   for (uint32_t k = 0; k < s->num_frames; k++) {
     WfFrameInfo info;
     size_t n = 0;
@@ -354,6 +396,13 @@ static int encode_all(const Sequence *s, const WfEncoderParams *params, uint8_t 
       r->empty_frames += info.type == WF_FRAME_EMPTY;
     }
   }
+  double t2 = now_seconds();
+  if (setup)
+    *setup = t1 - t0;
+  if (coding)
+    *coding = t2 - t1;
+  if (r)
+    r->clipped = wf_encoder_clipped(enc);
   *used = pos;
   wf_encoder_free(enc);
   return st;
@@ -361,20 +410,27 @@ static int encode_all(const Sequence *s, const WfEncoderParams *params, uint8_t 
 
 /* Decodes every frame; when m is non-NULL, measures against the originals. */
 static int decode_all(const Sequence *s, const uint8_t *coded, const uint32_t *sizes,
-                      float *out, WfMetrics *m)
+                      float *out, WfMetrics *m, double *setup, double *coding)
 {
   int st = WF_OK;
+  double t0 = now_seconds();
   WfDecoder *dec = wf_decoder_new(s->scene, &st);
   if (!dec)
     return st;
   const size_t stride = (size_t) s->scene->num_vertices * 3;
   size_t pos = 0;
+  double t1 = now_seconds();
   for (uint32_t k = 0; k < s->num_frames && !st; k++) {
     st = wf_decoder_decode(dec, coded + pos, sizes[k], out, NULL);
     pos += sizes[k];
     if (!st && m)
       st = wf_metrics_add(m, s->frames + k * stride, out, NULL);
   }
+  double t2 = now_seconds();
+  if (setup)
+    *setup = t1 - t0;
+  if (coding)
+    *coding = t2 - t1;
   wf_decoder_free(dec);
   return st;
 }
@@ -384,6 +440,7 @@ static int bench_one(const Sequence *s, const WfEncoderParams *params, int runs,
   memset(r, 0, sizeof *r);
   r->profile = params->profile;
   r->levels = params->levels;
+  r->max_error = params->max_error;
   r->key_int = params->key_int;
   r->frames = s->num_frames;
   r->vertices = s->scene->num_vertices;
@@ -402,8 +459,10 @@ static int bench_one(const Sequence *s, const WfEncoderParams *params, int runs,
   float *out = malloc(stride * sizeof(float));
   double *enc_t = calloc((size_t) runs, sizeof(double));
   double *dec_t = calloc((size_t) runs, sizeof(double));
+  double *enc_s = calloc((size_t) runs, sizeof(double));
+  double *dec_s = calloc((size_t) runs, sizeof(double));
   WfMetrics *m = wf_metrics_new(s->scene, s->num_frames);
-  if (!coded || !sizes || !out || !enc_t || !dec_t || !m) {
+  if (!coded || !sizes || !out || !enc_t || !dec_t || !enc_s || !dec_s || !m) {
     st = WF_ERR_NOMEM;
     goto done;
   }
@@ -412,22 +471,19 @@ static int bench_one(const Sequence *s, const WfEncoderParams *params, int runs,
   for (int run = 0; run < runs && !st; run++) {
     BenchResult scratch;
     memset(&scratch, 0, sizeof scratch);
-    double t0 = now_seconds();
-    st = encode_all(s, params, coded, capacity, &used, sizes, run == 0 ? r : &scratch);
-    enc_t[run] = now_seconds() - t0;
+    st = encode_all(s, params, coded, capacity, &used, sizes, run == 0 ? r : &scratch,
+                    &enc_s[run], &enc_t[run]);
   }
   if (st)
     goto done;
   for (int run = 0; run < runs && !st; run++) {
-    double t0 = now_seconds();
-    st = decode_all(s, coded, sizes, out, NULL);
-    dec_t[run] = now_seconds() - t0;
+    st = decode_all(s, coded, sizes, out, NULL, &dec_s[run], &dec_t[run]);
   }
   if (st)
     goto done;
 
   /* One more decode for the metrics, checked against the encoder's loop. */
-  st = decode_all(s, coded, sizes, out, m);
+  st = decode_all(s, coded, sizes, out, m, NULL, NULL);
   if (st)
     goto done;
   wf_metrics_summary(m, &r->metrics);
@@ -448,11 +504,17 @@ static int bench_one(const Sequence *s, const WfEncoderParams *params, int runs,
   r->kbps_stddev = s->num_frames > 1 ? sqrt(var / (s->num_frames - 1)) : 0.0;
   r->encode_msps = samples_total / median(enc_t, runs) / 1e6;
   r->decode_msps = samples_total / median(dec_t, runs) / 1e6;
+  r->encode_ms_per_frame = 1e3 * median(enc_t, runs) / s->num_frames;
+  r->decode_ms_per_frame = 1e3 * median(dec_t, runs) / s->num_frames;
+  r->encoder_setup_ms = 1e3 * median(enc_s, runs);
+  r->decoder_setup_ms = 1e3 * median(dec_s, runs);
 
 done:
   wf_metrics_free(m);
   free(dec_t);
   free(enc_t);
+  free(dec_s);
+  free(enc_s);
   free(out);
   free(sizes);
   free(coded);
@@ -463,29 +525,34 @@ static void print_bench(const Sequence *s, const BenchResult *r, int json)
 {
   if (json) {
     printf("{\"input\": \"%s\", \"frames\": %u, \"vertices\": %u, \"fps\": %.3f, "
-           "\"profile\": \"%s\", \"levels\": %u, \"key_int\": %u, "
+           "\"profile\": \"%s\", \"levels\": %u, \"max_error\": %.6g, \"key_int\": %u, "
            "\"bits_per_sample\": {\"x\": %.4f, \"y\": %.4f, \"z\": %.4f}, "
            "\"bits_per_coded_sample\": {\"x\": %.4f, \"y\": %.4f, \"z\": %.4f}, "
            "\"coded_samples\": {\"x\": %llu, \"y\": %llu, \"z\": %llu}, "
            "\"bpvf\": %.4f, \"kbps\": %.3f, \"kbps_stddev\": %.3f, \"bytes\": %llu, "
            "\"i_frames\": %u, \"p_frames\": %u, \"empty_frames\": %u, "
            "\"psnr_db\": %.4f, \"kg_error\": %.6f, \"max_abs_error\": %.6g, \"rms_error\": %.6g, "
-           "\"peak\": %.6g, \"encode_msamples_per_s\": %.3f, \"decode_msamples_per_s\": %.3f}\n",
+           "\"peak\": %.6g, \"clipped\": %llu, "
+           "\"encode_msamples_per_s\": %.3f, \"decode_msamples_per_s\": %.3f, "
+           "\"encode_ms_per_frame\": %.4f, \"decode_ms_per_frame\": %.4f, "
+           "\"encoder_setup_ms\": %.3f, \"decoder_setup_ms\": %.3f}\n",
            s->name, r->frames, r->vertices, s->fps,
-           r->profile == WF_PROFILE_PREDICTIVE ? "predictive" : "paper", r->levels, r->key_int,
+           profile_name(r->profile), r->levels, (double) r->max_error, r->key_int,
            r->bits_per_sample[0], r->bits_per_sample[1], r->bits_per_sample[2],
            r->bits_per_coded_sample[0], r->bits_per_coded_sample[1], r->bits_per_coded_sample[2],
            (unsigned long long) r->samples[0], (unsigned long long) r->samples[1],
            (unsigned long long) r->samples[2], r->bpvf, r->kbps, r->kbps_stddev,
            (unsigned long long) r->total_bytes, r->i_frames, r->p_frames, r->empty_frames,
            r->metrics.mean_psnr_db, r->metrics.kg_error, r->metrics.max_abs_error,
-           r->metrics.rms_error, r->metrics.peak, r->encode_msps, r->decode_msps);
+           r->metrics.rms_error, r->metrics.peak, (unsigned long long) r->clipped,
+           r->encode_msps, r->decode_msps, r->encode_ms_per_frame, r->decode_ms_per_frame,
+           r->encoder_setup_ms, r->decoder_setup_ms);
     return;
   }
   printf("input            %s: %u frames x %u vertices (%u nodes) at %.2f fps\n", s->name,
          r->frames, r->vertices, s->scene->num_nodes, s->fps);
   printf("coding           %s profile, %u levels, key-int %u (%u I, %u P, %u empty)\n",
-         r->profile == WF_PROFILE_PREDICTIVE ? "predictive" : "paper", r->levels, r->key_int, r->i_frames, r->p_frames, r->empty_frames);
+         profile_name(r->profile), r->levels, r->key_int, r->i_frames, r->p_frames, r->empty_frames);
   printf("bits/sample      x %.3f  y %.3f  z %.3f  (over all %u x %u samples per axis)\n",
          r->bits_per_sample[0], r->bits_per_sample[1], r->bits_per_sample[2], r->frames,
          r->vertices);
@@ -497,8 +564,14 @@ static void print_bench(const Sequence *s, const BenchResult *r, int json)
          (unsigned long long) r->total_bytes, r->bpvf, r->kbps, r->kbps_stddev);
   printf("quality          PSNR %.2f dB, KG error %.4f, max error %.4g (R = %.4g)\n",
          r->metrics.mean_psnr_db, r->metrics.kg_error, r->metrics.max_abs_error, r->metrics.peak);
-  printf("speed            encode %.2f, decode %.2f M samples/s (median)\n",
+  if (r->clipped)
+    printf("clipped          %llu samples outside the quantiser range\n",
+           (unsigned long long) r->clipped);
+  printf("speed            encode %.2f, decode %.2f M samples/s (median, thread CPU time)\n",
          r->encode_msps, r->decode_msps);
+  printf("per frame        encode %.3f, decode %.3f ms; setup encoder %.2f, decoder %.2f ms\n",
+         r->encode_ms_per_frame, r->decode_ms_per_frame, r->encoder_setup_ms,
+         r->decoder_setup_ms);
 }
 
 /* The paper's Table 1 layout: levels 256/128/64/32 x I-frame only first,
@@ -608,8 +681,10 @@ static int cmd_encode(const Options *o)
     st = write_all(f, buf, n + 4);
     total += n;
   }
-  if (!st)
+  if (!st) {
     wf_progress_done(&pr);
+    warn_clipped(wf_encoder_clipped(enc), (uint64_t) s.num_frames * s.scene->num_vertices * 3);
+  }
   if (!st)
     fprintf(stderr, "wfcodec: %u frames, %llu bytes of frames, %.2f kbps -> %s\n", s.num_frames,
             (unsigned long long) total, 8.0 * total * s.fps / s.num_frames / 1000.0, o->output);
@@ -758,8 +833,10 @@ static int cmd_bench(const Options *o)
   } else {
     BenchResult r;
     st = bench_one(&s, &o->params, o->runs, &r);
-    if (!st)
+    if (!st) {
       print_bench(&s, &r, o->json);
+      warn_clipped(r.clipped, (uint64_t) s.num_frames * s.scene->num_vertices * 3);
+    }
     else
       fprintf(stderr, "wfcodec: %s\n", wf_strerror(st));
   }

@@ -253,6 +253,51 @@ GST_START_TEST (test_enc_levels_live_change)
 
 GST_END_TEST;
 
+GST_START_TEST (test_enc_clipping_warned)
+{
+  WfScene *scene = wftest_grid_scene (8, 1.0f);
+  guint variant, k;
+
+  /* range=fixed with a range-limit far below the motion: counted in
+   * "clipped" and one warning; the default adaptive range never clips */
+  for (variant = 0; variant < 2; variant++) {
+    GstHarness *h = enc_harness (scene, variant == 0 ?
+        "wfenc range=fixed range-limit=0.001 key-int-max=1" : "wfenc");
+    GstBus *bus = wftest_attach_bus (h);
+    GstMessage *msg;
+    guint64 clipped = G_MAXUINT64;
+    guint warnings = 0;
+
+    gst_harness_play (h);
+    for (k = 0; k < 6; k++) {
+      fail_unless_equals_int (gst_harness_push (h, wftest_frame_buffer (scene,
+                  k)), GST_FLOW_OK);
+      gst_buffer_unref (gst_harness_pull (h));
+    }
+    GstElement *enc = gst_harness_find_element (h, "wfenc");
+
+    g_object_get (enc, "clipped", &clipped, NULL);
+    gst_object_unref (enc);
+    while ((msg = wftest_pop (bus, GST_MESSAGE_WARNING))) {
+      warnings++;
+      gst_message_unref (msg);
+    }
+    if (variant == 0) {
+      fail_unless (clipped > 0);
+      fail_unless_equals_int (warnings, 1);
+    } else {
+      fail_unless (clipped == 0);
+      fail_unless_equals_int (warnings, 0);
+    }
+    gst_element_set_bus (h->element, NULL);
+    gst_object_unref (bus);
+    gst_harness_teardown (h);
+  }
+  wf_scene_free (scene);
+}
+
+GST_END_TEST;
+
 GST_START_TEST (test_enc_bad_caps)
 {
   WfScene *scene = wftest_grid_scene (8, 1.0f);
@@ -286,6 +331,55 @@ GST_START_TEST (test_enc_bad_caps)
 
   gst_element_set_bus (h->element, NULL);
   gst_object_unref (bus);
+  gst_harness_teardown (h);
+  wf_scene_free (scene);
+}
+
+GST_END_TEST;
+
+/* profile=lowdelay through wfdec: every coordinate within max-error, and a
+ * change of max-error while playing applies from the next frame (an
+ * I-frame); the caps say the profile. */
+GST_START_TEST (test_enc_lowdelay_max_error)
+{
+  WfScene *scene = wftest_grid_scene (10, 1.0f);
+  GstHarness *h = enc_harness (scene,
+      "wfenc profile=lowdelay max-error=0.001 ! wfdec");
+  gsize floats = (gsize) scene->num_vertices * 3;
+  float *orig = g_new (float, floats);
+  GstElement *enc = gst_harness_find_element (h, "wfenc");
+  gfloat me = 0.0f;
+  guint k;
+
+  g_object_get (enc, "max-error", &me, NULL);
+  fail_unless (me == 0.001f);
+  gst_harness_play (h);
+  for (k = 0; k < 12; k++) {
+    GstBuffer *out;
+    GstMapInfo map;
+    gdouble bound = k < 6 ? 0.001 : 0.0001, worst = 0.0;
+    gsize j;
+
+    if (k == 6)
+      gst_harness_set (h, "wfenc", "max-error", 0.0001f, NULL);
+    wftest_grid_frame (scene, k, orig);
+    fail_unless_equals_int (gst_harness_push (h, wftest_frame_buffer (scene,
+                k)), GST_FLOW_OK);
+    out = gst_harness_pull (h);
+    fail_unless (out != NULL);
+    fail_unless (gst_buffer_map (out, &map, GST_MAP_READ));
+    fail_unless_equals_int (map.size, floats * sizeof (float));
+    for (j = 0; j < floats; j++) {
+      gdouble d = fabs ((gdouble) ((float *) map.data)[j] - orig[j]);
+      worst = d > worst ? d : worst;
+    }
+    fail_unless (worst <= bound * (1.0 + 1e-5), "frame %u: error %g > %g", k,
+        worst, bound);
+    gst_buffer_unmap (out, &map);
+    gst_buffer_unref (out);
+  }
+  gst_object_unref (enc);
+  g_free (orig);
   gst_harness_teardown (h);
   wf_scene_free (scene);
 }
@@ -660,6 +754,8 @@ wfcodec_suite (void)
   tcase_add_test (tc, test_enc_default_only_first_key);
   tcase_add_test (tc, test_enc_force_key_unit);
   tcase_add_test (tc, test_enc_levels_live_change);
+  tcase_add_test (tc, test_enc_clipping_warned);
+  tcase_add_test (tc, test_enc_lowdelay_max_error);
   tcase_add_test (tc, test_enc_bad_caps);
   tcase_add_test (tc, test_enc_latency);
   tcase_add_test (tc, test_roundtrip_matches_core);

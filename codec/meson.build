@@ -9,6 +9,7 @@ wfcore_sources = files(
   'synth.c',
   'gilbert.c',
   'rtppayload.c',
+  'rtpreceiver.c',
 )
 
 wfcore_inc = include_directories('.')

@@ -682,6 +682,128 @@ int wf_rtp_slices_finish(WfRtpSliceAssembler *a, WfRtpSliceFrame *frame);
  * until the next add, finish or reset), or NULL. */
 const uint8_t *wf_rtp_slices_data(const WfRtpSliceAssembler *a, size_t *size);
 
+/* ------------------------------------------------------------ RTP receiver */
+
+/* The receive side of the payload format in one object: it takes RTP
+ * packets (payload, RTP timestamp, SSRC and the caller's arrival timestamp)
+ * and loss notices and reports, through a callback, the configs, frames,
+ * losses and key-unit needs they imply. It owns reassembly (fragments,
+ * slices, empty runs, config), the end of a unit (a packet of a later
+ * frame, a loss notice more than half a frame later, the end of the
+ * stream), duplicates and late packets, joining mid-stream (nothing before
+ * the model and an I-frame), frames of another model (the 16-bit model
+ * checksum of each frame against the config: counted as foreign, not
+ * output, never fatal) and sender restarts (a new SSRC or an RTP timestamp
+ * jump either way larger than the restart threshold, confirmed by a second
+ * packet: followed from the new stream's first I-frame).
+ *
+ * Loss is reported by the frame counter: each FRAME event says how many
+ * frames were lost just before it (16-bit counter gap), except the first
+ * frame of a new stream (restart = 1). Frames lost at the end of the stream
+ * (loss notices after the last frame) come as one LOST event from
+ * wf_rtp_receiver_finish. Timestamps are the caller's (nanoseconds, e.g.
+ * the jitterbuffer's PTS), passed through: a frame carries the timestamp of
+ * its first packet that arrived. */
+
+#define WF_RTP_TS_NONE UINT64_MAX
+/* Default restart threshold: an RTP timestamp jump of more than 3 s. */
+#define WF_RTP_RESTART_TICKS_DEFAULT (3u * WF_RTP_CLOCK_RATE)
+
+typedef struct WfRtpReceiver WfRtpReceiver;
+
+typedef enum WfRtpEventType {
+  WF_RTP_EVENT_CONFIG = 1,   /* a new config record (not a repeat) */
+  WF_RTP_EVENT_FRAME = 2,    /* a coded frame, checked against the model */
+  WF_RTP_EVENT_LOST = 3,     /* frames lost at the end of the stream */
+  WF_RTP_EVENT_NEED_KEY = 4  /* waiting for a config or an I-frame: ask the
+                                sender for a key unit (rate limit it) */
+} WfRtpEventType;
+
+typedef struct WfRtpEvent {
+  WfRtpEventType type;
+  const uint8_t *data;     /* CONFIG: the record; FRAME: the coded frame;
+                              valid during the callback only */
+  size_t size;
+  uint64_t ts;             /* FRAME: timestamp of its first packet that
+                              arrived (+ the entry's offset in an empty run);
+                              LOST: where the lost frames start; NEED_KEY:
+                              the packet's; WF_RTP_TS_NONE if unknown */
+  uint32_t rtptime;        /* FRAME: its RTP timestamp */
+  uint32_t run_offset;     /* FRAME of an empty run: ticks after the
+                              packet's RTP timestamp (0 otherwise) */
+  uint32_t number;         /* FRAME: the 16-bit frame counter */
+  uint32_t lost;           /* FRAME: frames lost just before it; LOST: the
+                              frames lost */
+  int key;                 /* FRAME: an I-frame */
+  int partial;             /* FRAME: a sliced frame missing slices */
+  int discont;             /* FRAME: something was lost or dropped before */
+  int restart;             /* FRAME: the first of a new stream (first frame,
+                              sender restart, new model): its counter does
+                              not continue the previous one */
+  uint32_t crc;            /* CONFIG: wf_scene_checksum of its model */
+  const WfScene *scene;    /* CONFIG: the parsed model (callback only) */
+  WfRtpConfig config;      /* CONFIG: the parsed fixed part */
+} WfRtpEvent;
+
+typedef void (*WfRtpEventFunc)(const WfRtpEvent *ev, void *user);
+
+typedef struct WfRtpReceiverStats {
+  uint64_t packets;        /* packets given */
+  uint64_t frames;         /* FRAME events */
+  uint64_t frames_lost;    /* frames that never came out after the first
+                              output: counter gaps + LOST events */
+  uint64_t fragments_lost; /* missing pieces of fragmented frames dropped */
+  uint64_t partial_frames; /* sliced frames output with slices missing */
+  uint64_t slices_lost;    /* their missing slices */
+  uint64_t configs;        /* config records completed (repeats included) */
+  uint64_t bad_packets;    /* unparsable or inconsistent packets */
+  uint64_t duplicates;     /* packets or frames seen already */
+  uint64_t late;           /* frames older than the last one output */
+  uint64_t skipped;        /* frame packets dropped while joining */
+  uint64_t foreign;        /* frames whose model checksum is not the config's */
+  uint64_t restarts;       /* sender restarts followed */
+  uint64_t lost_notices;   /* wf_rtp_receiver_lost calls */
+  uint64_t key_needed;     /* NEED_KEY events */
+} WfRtpReceiverStats;
+
+/* Creates a receiver; units (frames, configs) larger than max_unit
+ * (<= WF_RTP_MAX_UNIT) are refused as bad packets. cb gets every event, on
+ * the caller's thread, from within the call that caused it. NULL with
+ * *status WF_ERR_BAD_ARG or WF_ERR_NOMEM. */
+WfRtpReceiver *wf_rtp_receiver_new(uint32_t max_unit, WfRtpEventFunc cb,
+                                   void *user, int *status);
+/* NULL is a no-op. */
+void wf_rtp_receiver_free(WfRtpReceiver *rx);
+/* Forgets the stream (as after a flush): the config stays, the receiver
+ * waits for an I-frame again. Statistics are kept. */
+void wf_rtp_receiver_reset(WfRtpReceiver *rx);
+/* Sets the restart threshold in RTP ticks (>= one frame: 3000 at 30 fps;
+ * default WF_RTP_RESTART_TICKS_DEFAULT); WF_ERR_BAD_ARG below 1 or above
+ * 2^30. */
+int wf_rtp_receiver_set_restart_ticks(WfRtpReceiver *rx, uint32_t ticks);
+/* Takes a config record known out of band (caps, SDP); with check_crc the
+ * model's checksum must be crc. Returns WF_OK (also for a repeat: no
+ * event), WF_ERR_CORRUPT, WF_ERR_VERSION, WF_ERR_MISMATCH, WF_ERR_NOMEM. */
+int wf_rtp_receiver_set_config(WfRtpReceiver *rx, const uint8_t *record,
+                               size_t size, uint32_t crc, int check_crc);
+/* Takes one RTP packet's payload. discont: the caller saw a sequence gap.
+ * Returns WF_OK, or the reason the packet was refused (counted in
+ * bad_packets): WF_ERR_CORRUPT, WF_ERR_VERSION, WF_ERR_MISMATCH (a config
+ * whose model has another checksum), WF_ERR_BUFFER_TOO_SMALL (a unit above
+ * max_unit), WF_ERR_NOMEM. */
+int wf_rtp_receiver_packet(WfRtpReceiver *rx, uint32_t ssrc, uint32_t rtptime,
+                           uint64_t ts, int discont, const uint8_t *payload,
+                           size_t size);
+/* Says that packets at ts (caller's time, e.g. a jitterbuffer lost event)
+ * for duration (WF_RTP_TS_NONE: unknown) were lost. */
+void wf_rtp_receiver_lost(WfRtpReceiver *rx, uint64_t ts, uint64_t duration);
+/* End of stream: ends the frame in progress and reports frames lost after
+ * the last one output (LOST). The receiver can go on afterwards. */
+void wf_rtp_receiver_finish(WfRtpReceiver *rx);
+/* The frame duration in ns of the config in use (0 without a config). */
+uint64_t wf_rtp_receiver_frame_duration(const WfRtpReceiver *rx);
+void wf_rtp_receiver_stats(const WfRtpReceiver *rx, WfRtpReceiverStats *stats);
+
 #ifdef __cplusplus
 }
 #endif

@@ -19,29 +19,13 @@ struct _GstRtpWfDepay
   /* properties, under the object lock */
   gboolean request_keyframe;
   GstClockTime kf_interval;
-
-  /* statistics, under the object lock */
-  guint64 packets, frames, fragments_lost, frames_lost, config_received;
-  guint64 bad_packets, duplicates, late, skipped, lost_events, kf_requests;
-  guint64 partial_frames, slices_lost;
-
+  guint restart_ms;
+  /* statistics, under the object lock (copied from the receiver) */
+  WfRtpReceiverStats stats;
+  guint64 kf_requests;
   /* streaming state */
-  WfRtpAssembler *frame_asm, *config_asm;
-  WfRtpSliceAssembler *slice_asm;
-  guint8 *record;               /* the config record in use, or NULL */
-  gsize record_size;
-  guint32 crc;                  /* its model's checksum */
-  GstClockTime frame_duration;
-  gboolean wait_key;            /* joined or model changed: wait for an I-frame */
-  gboolean last_valid;          /* last_rtptime/last_pts: the last frame output */
-  guint32 last_rtptime;
-  GstClockTime last_pts;
-  GstClockTime unit_pts;        /* PTS of the first piece (fragment or slice
-                                   packet) of the frame in progress */
-  gboolean discont;             /* the next output gets DISCONT */
-  gboolean gap_pending;         /* a GstRTPPacketLost not yet turned into a GAP */
-  GstClockTime gap_ts, gap_duration;
-  GstClockTime gap_end;         /* end of the last GAP pushed */
+  WfRtpReceiver *rx;
+  GstFlowReturn flow;           /* of the last push from a receiver event */
   GstCaps *ref_caps;            /* the last reference timestamp seen, or NULL */
   GstClockTime ref_ts, ref_duration;
   guint32 ref_rtptime;

@@ -5,10 +5,14 @@
  * Decodes application/x-wireframe-coded frames into raw animation frames.
  *
  * The output timeline has one raw frame per frame interval. Decoded frames
- * keep their input timestamps; frames concealed for lost ones are placed on
- * the frame grid after the last decoded frame. A jump of k frame intervals
- * in the input timestamps means k-1 frames were lost;
- * a GAP event covers the frames of its interval; a frame that does not
+ * keep their input timestamps (so that lip-sync corrections upstream reach
+ * the sink); frames concealed for lost ones are placed on the frame grid
+ * after the last decoded frame. Loss is told by the 16-bit frame counter:
+ * a jump of k in it means k-1 frames were lost, an older or repeated
+ * counter is a late frame or a duplicate (dropped), and a buffer flagged
+ * RESYNC starts a new count (a sender restart); timestamps do not count
+ * frames. A GAP event covers the frames of its interval (rtpwfdepay sends
+ * one for frames lost at the end of a stream); a frame that does not
  * decode (corrupt, or a P-frame without the I-frame it depends on) is
  * counted, warned about and stands for a lost one. Each lost frame is
  * concealed as #GstWfDec:concealment says (repeat the last frame, or
@@ -364,6 +368,8 @@ gst_wf_dec_conceal (GstWfDec * self, guint64 count)
     self->concealed++;
     GST_OBJECT_UNLOCK (self);
     self->need_key = TRUE;
+    if (self->last_number >= 0)
+      self->last_number = (self->last_number + 1) & 0xffff;
     ret = gst_wf_dec_push (self, out);
   }
   return ret;
@@ -478,36 +484,29 @@ gst_wf_dec_chain (GstPad * pad, GstObject * parent, GstBuffer * in)
 
   if (!GST_CLOCK_TIME_IS_VALID (self->base_pts))
     self->base_pts = GST_CLOCK_TIME_IS_VALID (pts) ? pts : 0;
-  if (GST_CLOCK_TIME_IS_VALID (pts)) {
-    guint64 index = 0;
+  /* loss by one route, the frame counter: a gap of k means k frames lost,
+   * an older or repeated counter a late frame or a duplicate; RESYNC (a new
+   * stream) starts counting again. Timestamps only place the frames. */
+  if (wf_frame_peek (imap.data, imap.size, &type, &number) == WF_OK
+      && self->last_number >= 0
+      && !GST_BUFFER_FLAG_IS_SET (in, GST_BUFFER_FLAG_RESYNC)) {
+    guint32 lost = (number - (guint32) self->last_number - 1) & 0xffffu;
 
-    if (pts < self->base_pts
-        || (index = gst_wf_dec_frame_index (self, pts)) < self->n_out) {
-      /* a duplicate or a frame older than the output: its slot was filled */
+    if (lost >= 0x8000u) {
       GST_OBJECT_LOCK (self);
       self->late++;
       GST_OBJECT_UNLOCK (self);
-      GST_DEBUG_OBJECT (self, "dropping a late frame at %" GST_TIME_FORMAT,
-          GST_TIME_ARGS (pts));
+      GST_DEBUG_OBJECT (self, "dropping a late frame (%u after %d) at %"
+          GST_TIME_FORMAT, number, self->last_number, GST_TIME_ARGS (pts));
       goto done;
     }
-    ret = gst_wf_dec_fill_to (self, index);
+    ret = gst_wf_dec_fill_to (self, self->n_out + lost);
     if (ret == GST_FLOW_CUSTOM_SUCCESS) {
-      self->base_pts = pts;
+      self->base_pts = GST_CLOCK_TIME_IS_VALID (pts) ? pts : self->base_pts;
       self->n_out = 0;
       self->discont = TRUE;
       ret = GST_FLOW_OK;
     }
-  } else if (GST_BUFFER_FLAG_IS_SET (in, GST_BUFFER_FLAG_DISCONT)
-      && self->last_number >= 0
-      && wf_frame_peek (imap.data, imap.size, &type, &number) == WF_OK
-      && type != WF_FRAME_I) {
-    /* no timestamps: the frame counter tells how many were lost */
-    guint32 lost = (number - (guint32) self->last_number - 1) & 0xffffu;
-
-    ret = gst_wf_dec_fill_to (self, self->n_out + lost);
-    if (ret == GST_FLOW_CUSTOM_SUCCESS)
-      ret = GST_FLOW_OK;
   }
   if (ret != GST_FLOW_OK)
     goto done;
@@ -563,6 +562,9 @@ gst_wf_dec_chain (GstPad * pad, GstObject * parent, GstBuffer * in)
         GST_TIME_ARGS (pts), wf_strerror (st));
     wf_decoder_lost (self->dec, mode, (float *) omap.data);
     self->need_key = TRUE;
+    /* it stands for one frame (its own counter may be damaged) */
+    if (self->last_number >= 0)
+      self->last_number = (self->last_number + 1) & 0xffff;
   }
   gst_buffer_unmap (out, &omap);
   if (GST_CLOCK_TIME_IS_VALID (pts)) {

@@ -593,11 +593,11 @@ GST_START_TEST (test_fragment_loss)
     fail_unless_equals_int (GST_BUFFER_FLAG_IS_SET (b, GST_BUFFER_FLAG_DISCONT),
         i == 0 || k == 6);
   }
+  /* the loss reaches wfdec by the frame counter of frame 6, no GAP */
   gaps = events_of (h, GST_EVENT_GAP);
-  fail_unless_equals_int (gaps->len, 1);
-  gst_event_parse_gap (g_ptr_array_index (gaps, 0), &ts, &dur);
-  fail_unless_equals_uint64 (ts, wftest_pts (5));
-  fail_unless (dur > 0 && dur <= wftest_pts (1) + 1);
+  fail_unless_equals_int (gaps->len, 0);
+  (void) ts;
+  (void) dur;
   fail_unless_equals_uint64 (stat_of (h, "rtpwfdepay", "frames-lost"), 1);
   fail_unless_equals_uint64 (stat_of (h, "rtpwfdepay", "fragments-lost"), 1);
   g_ptr_array_unref (gaps);
@@ -663,12 +663,13 @@ GST_START_TEST (test_packet_lost_event)
   fail_unless (GST_BUFFER_FLAG_IS_SET (g_ptr_array_index (out, 7),
           GST_BUFFER_FLAG_DISCONT));
   fail_unless (find_pts (out, wftest_pts (10)) == 9);
+  /* no GAP: frame 8's counter tells wfdec; the lost config costs nothing */
   gaps = events_of (h, GST_EVENT_GAP);
-  fail_unless_equals_int (gaps->len, 1);
-  gst_event_parse_gap (g_ptr_array_index (gaps, 0), &ts, &dur);
-  fail_unless_equals_uint64 (ts, wftest_pts (7));
-  fail_unless_equals_uint64 (dur, wftest_pts (1));
+  fail_unless_equals_int (gaps->len, 0);
+  (void) ts;
+  (void) dur;
   fail_unless_equals_uint64 (stat_of (h, "rtpwfdepay", "lost-events"), 2);
+  fail_unless_equals_uint64 (stat_of (h, "rtpwfdepay", "frames-lost"), 1);
   g_ptr_array_unref (gaps);
   g_ptr_array_unref (out);
   gst_harness_teardown (h);
@@ -969,8 +970,9 @@ GST_START_TEST (test_reference_timestamp_meta)
 
 GST_END_TEST;
 
-/* rtpjitterbuffer hands a packet that arrives after its lost event the
- * previous PTS: the depayloader puts the frame back at its RTP time. */
+/* rtpjitterbuffer clamps the PTS of a packet that would go backwards to
+ * the previous one: the frame keeps the PTS it was given (the depayloader
+ * passes the jitterbuffer's timing on), and no later frame moves. */
 GST_START_TEST (test_clamped_pts)
 {
   WfScene *scene = wftest_grid_scene (4, 1.0f);
@@ -995,12 +997,7 @@ GST_START_TEST (test_clamped_pts)
     GstBuffer *b = g_ptr_array_index (out, i);
 
     if (i == 6) {
-      /* from the RTP clock: within one 90 kHz tick (the base payloader
-       * floors PTS to ticks) */
-      gint64 d = (gint64) GST_BUFFER_PTS (b) - (gint64) wftest_pts (6);
-
-      fail_unless (ABS (d) <= GST_SECOND / 90000 + 1, "off by %" G_GINT64_FORMAT,
-          d);
+      fail_unless_equals_uint64 (GST_BUFFER_PTS (b), wftest_pts (5));
       GST_BUFFER_PTS (b) = wftest_pts (6);
     }
     assert_same_frame (b, f[i], i);
@@ -1453,7 +1450,9 @@ sliced_loss (Seq * q)
   fail_unless_equals_int (whole.coded->len, q->n - 1);
   fail_unless_equals_uint64 (whole.partial, 0);
   fail_unless_equals_uint64 (whole.concealed, 1);
-  fail_unless_equals_int (whole.gaps, 1);
+  /* by the frame counter, not a GAP */
+  fail_unless_equals_int (whole.gaps, 0);
+  fail_unless_equals_uint64 (whole.frames_lost, 1);
   fail_unless (GST_BUFFER_FLAG_IS_SET (g_ptr_array_index (whole.coded, at),
           GST_BUFFER_FLAG_DISCONT));
   fail_unless_equals_uint64 (GST_BUFFER_PTS (g_ptr_array_index (whole.coded,

@@ -1,0 +1,623 @@
+/*
+ * The RTP receiver (wireframe.h "RTP receiver"): packets and loss notices
+ * in, configs, frames, end-of-stream losses and key-unit needs out. The
+ * reassemblers of rtppayload.c do the byte work; this file decides what a
+ * packet means for the stream.
+ */
+#include "wireframe.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+/* A packet held while it may be the start of a new stream. */
+#define HOLD_MAX 65535u
+
+struct WfRtpReceiver {
+  WfRtpEventFunc cb;
+  void *user;
+  uint32_t max_unit;
+  uint32_t restart_ticks;
+  WfRtpAssembler *frames, *configs;
+  WfRtpSliceAssembler *slices;
+
+  uint8_t *record;        /* the config record in use, or NULL */
+  size_t record_size;
+  uint32_t crc;
+  uint64_t frame_ns;      /* frame duration of that config */
+
+  int stream;             /* ssrc/cur_rtptime describe the stream followed */
+  uint32_t ssrc, cur_rtptime;
+  int wait_key;           /* nothing out before an I-frame */
+  int restart;            /* the next frame starts a new stream */
+  int discont;            /* something lost or dropped since the last frame */
+
+  int last_valid;         /* the last frame output */
+  uint32_t last_rtptime, last_number;
+  uint64_t last_ts;
+  uint64_t unit_ts;       /* first packet of the frame in progress */
+
+  uint64_t lost_end;      /* end of the loss notices after the last frame */
+
+  int resume;             /* after a jump: a P-frame continuing resume_number
+                             (a paused sender) is not a new stream */
+  uint32_t resume_number;
+  int held;               /* a packet that jumped: a restart if the next agrees */
+  uint32_t held_ssrc, held_rtptime;
+  uint64_t held_ts;
+  uint8_t *held_data;
+  size_t held_size;
+
+  WfRtpReceiverStats st;
+};
+
+static uint32_t le16(const uint8_t *p)
+{
+  return (uint32_t)p[0] | ((uint32_t)p[1] << 8);
+}
+
+static void emit(WfRtpReceiver *rx, WfRtpEvent *ev)
+{
+  if (ev->type == WF_RTP_EVENT_NEED_KEY)
+    rx->st.key_needed++;
+  rx->cb(ev, rx->user);
+}
+
+static void need_key(WfRtpReceiver *rx, uint64_t ts)
+{
+  WfRtpEvent ev;
+  memset(&ev, 0, sizeof(ev));
+  ev.type = WF_RTP_EVENT_NEED_KEY;
+  ev.ts = ts;
+  emit(rx, &ev);
+}
+
+WfRtpReceiver *wf_rtp_receiver_new(uint32_t max_unit, WfRtpEventFunc cb,
+                                   void *user, int *status)
+{
+  int st = WF_OK;
+  WfRtpReceiver *rx = NULL;
+  if (!cb || max_unit == 0 || max_unit > WF_RTP_MAX_UNIT) {
+    st = WF_ERR_BAD_ARG;
+    goto fail;
+  }
+  rx = calloc(1, sizeof(*rx));
+  if (!rx) {
+    st = WF_ERR_NOMEM;
+    goto fail;
+  }
+  rx->cb = cb;
+  rx->user = user;
+  rx->max_unit = max_unit;
+  rx->restart_ticks = WF_RTP_RESTART_TICKS_DEFAULT;
+  rx->frames = wf_rtp_assembler_new(max_unit, &st);
+  if (rx->frames)
+    rx->configs = wf_rtp_assembler_new(max_unit, &st);
+  if (rx->configs)
+    rx->slices = wf_rtp_slices_new(max_unit, &st);
+  if (!rx->slices)
+    goto fail;
+  wf_rtp_receiver_reset(rx);
+  if (status)
+    *status = WF_OK;
+  return rx;
+fail:
+  wf_rtp_receiver_free(rx);
+  if (status)
+    *status = st;
+  return NULL;
+}
+
+void wf_rtp_receiver_free(WfRtpReceiver *rx)
+{
+  if (!rx)
+    return;
+  wf_rtp_assembler_free(rx->frames);
+  wf_rtp_assembler_free(rx->configs);
+  wf_rtp_slices_free(rx->slices);
+  free(rx->record);
+  free(rx->held_data);
+  free(rx);
+}
+
+/* Forgets the stream followed, keeping the config. */
+static void forget_stream(WfRtpReceiver *rx)
+{
+  wf_rtp_assembler_reset(rx->frames);
+  wf_rtp_assembler_reset(rx->configs);
+  wf_rtp_slices_reset(rx->slices);
+  rx->stream = 0;
+  rx->wait_key = 1;
+  rx->restart = 1;
+  rx->discont = 1;
+  rx->last_valid = 0;
+  rx->unit_ts = WF_RTP_TS_NONE;
+  rx->lost_end = WF_RTP_TS_NONE;
+  rx->held = 0;
+  rx->resume = 0;
+}
+
+void wf_rtp_receiver_reset(WfRtpReceiver *rx)
+{
+  if (rx)
+    forget_stream(rx);
+}
+
+int wf_rtp_receiver_set_restart_ticks(WfRtpReceiver *rx, uint32_t ticks)
+{
+  if (!rx || ticks < 1u || ticks > (1u << 30))
+    return WF_ERR_BAD_ARG;
+  rx->restart_ticks = ticks;
+  return WF_OK;
+}
+
+uint64_t wf_rtp_receiver_frame_duration(const WfRtpReceiver *rx)
+{
+  return rx ? rx->frame_ns : 0;
+}
+
+void wf_rtp_receiver_stats(const WfRtpReceiver *rx, WfRtpReceiverStats *stats)
+{
+  if (rx && stats)
+    *stats = rx->st;
+}
+
+static int apply_config(WfRtpReceiver *rx, const uint8_t *data, size_t size,
+                        uint32_t crc, int check_crc)
+{
+  if (rx->record && rx->record_size == size &&
+      memcmp(rx->record, data, size) == 0)
+    return WF_OK; /* a repeat */
+  WfRtpConfig cfg;
+  WfScene *scene = NULL;
+  int st = wf_rtp_config_parse(data, size, &cfg, &scene);
+  if (st)
+    return st;
+  const uint32_t got = wf_scene_checksum(scene);
+  if (check_crc && got != crc) {
+    wf_scene_free(scene);
+    return WF_ERR_MISMATCH;
+  }
+  uint8_t *copy = malloc(size);
+  if (!copy) {
+    wf_scene_free(scene);
+    return WF_ERR_NOMEM;
+  }
+  memcpy(copy, data, size);
+  /* frames of a new model are decodable from its first I-frame on, and
+   * their counter does not continue the old model's */
+  if (!rx->record || got != rx->crc) {
+    rx->wait_key = 1;
+    rx->restart = 1;
+    rx->resume = 0;
+  }
+  free(rx->record);
+  rx->record = copy;
+  rx->record_size = size;
+  rx->crc = got;
+  rx->frame_ns = (uint64_t)1000000000u * cfg.fps_d / cfg.fps_n;
+
+  WfRtpEvent ev;
+  memset(&ev, 0, sizeof(ev));
+  ev.type = WF_RTP_EVENT_CONFIG;
+  ev.data = rx->record;
+  ev.size = rx->record_size;
+  ev.ts = WF_RTP_TS_NONE;
+  ev.crc = got;
+  ev.scene = scene;
+  ev.config = cfg;
+  emit(rx, &ev);
+  wf_scene_free(scene);
+  return WF_OK;
+}
+
+int wf_rtp_receiver_set_config(WfRtpReceiver *rx, const uint8_t *record,
+                               size_t size, uint32_t crc, int check_crc)
+{
+  if (!rx || !record || size == 0)
+    return WF_ERR_BAD_ARG;
+  return apply_config(rx, record, size, crc, check_crc);
+}
+
+/* Checks a complete frame against its payload header and the model, and
+ * reports it. Returns WF_OK or why it was dropped. */
+static int deliver(WfRtpReceiver *rx, const uint8_t *data, size_t size,
+                   int key, uint32_t number, int empty_run, uint32_t rtptime,
+                   uint32_t run_offset, uint64_t ts, int partial)
+{
+  WfFrameType type;
+  uint32_t fnum = 0;
+  int st = wf_frame_peek(data, size, &type, &fnum);
+  if (st == WF_OK && (size < 5 || (type == WF_FRAME_I) != (key != 0) ||
+                      (fnum & 0xffffu) != number ||
+                      (empty_run && type != WF_FRAME_EMPTY)))
+    st = WF_ERR_CORRUPT;
+  if (st) {
+    rx->discont = 1;
+    return st;
+  }
+  if (le16(data + 3) != (rx->crc & 0xffffu)) {
+    /* another model's frame (or a forged one): not ours to decode; its
+     * config (if it is real) is what to wait for */
+    rx->st.foreign++;
+    rx->discont = 1;
+    need_key(rx, ts);
+    return WF_OK;
+  }
+  int cont = 0;
+  if (rx->wait_key && !key) {
+    if (!rx->resume || number != ((rx->resume_number + 1u) & 0xffffu)) {
+      rx->st.skipped++;
+      need_key(rx, ts);
+      return WF_OK;
+    }
+    cont = 1; /* the same stream, its timestamps moved on */
+  }
+  WfRtpEvent ev;
+  memset(&ev, 0, sizeof(ev));
+  ev.type = WF_RTP_EVENT_FRAME;
+  ev.data = data;
+  ev.size = size;
+  ev.ts = ts;
+  ev.rtptime = rtptime;
+  ev.run_offset = run_offset;
+  ev.number = number;
+  ev.key = key;
+  ev.partial = partial;
+  if (cont) {
+    rx->wait_key = 0;
+  } else if (rx->restart || !rx->last_valid) {
+    ev.restart = 1;
+  } else {
+    ev.lost = (number - rx->last_number - 1u) & 0xffffu;
+    if (ev.lost >= 0x8000u)
+      ev.lost = 0; /* an older counter at a later time: no count to trust */
+    rx->st.frames_lost += ev.lost;
+  }
+  ev.discont = rx->discont || ev.lost > 0 || ev.restart;
+  if (key)
+    rx->wait_key = 0;
+  rx->restart = 0;
+  rx->resume = 0;
+  rx->discont = 0;
+  rx->last_valid = 1;
+  rx->last_rtptime = rtptime;
+  rx->last_number = number;
+  rx->last_ts = ts;
+  rx->lost_end = WF_RTP_TS_NONE;
+  rx->st.frames++;
+  emit(rx, &ev);
+  return WF_OK;
+}
+
+/* A fragmented frame that will not complete: lost (the counter of the next
+ * frame output says so). */
+static void unit_lost(WfRtpReceiver *rx, const WfRtpUnit *unit)
+{
+  rx->st.fragments_lost += unit->header.count - unit->received;
+  rx->discont = 1;
+}
+
+/* Ends the sliced frame in progress: the slices that arrived go out as a
+ * partial frame; one whose slices do not hold together is lost. */
+static int slices_end(WfRtpReceiver *rx)
+{
+  WfRtpSliceFrame fr;
+  int r = wf_rtp_slices_finish(rx->slices, &fr);
+  if (r == 0)
+    return WF_OK;
+  rx->st.slices_lost += fr.count - fr.received;
+  size_t n = 0;
+  const uint8_t *data = r == 1 ? wf_rtp_slices_data(rx->slices, &n) : NULL;
+  rx->discont = 1;
+  if (!data)
+    return WF_ERR_CORRUPT;
+  rx->st.partial_frames++;
+  return deliver(rx, data, n, fr.header.key, fr.header.number, 0, fr.unit_id,
+                 0, rx->unit_ts, 1);
+}
+
+/* TRUE when a frame at rtptime comes after the last one output. */
+static int is_new(WfRtpReceiver *rx, uint32_t rtptime)
+{
+  if (!rx->last_valid || (int32_t)(rtptime - rx->last_rtptime) > 0)
+    return 1;
+  if (rtptime == rx->last_rtptime)
+    rx->st.duplicates++;
+  else
+    rx->st.late++;
+  return 0;
+}
+
+/* Ends the frames in progress that a packet (or loss) at rtptime shows are
+ * over. */
+static int end_before(WfRtpReceiver *rx, uint32_t rtptime)
+{
+  WfRtpUnit unit;
+  WfRtpSliceFrame sf;
+  int st = WF_OK;
+  if (wf_rtp_assembler_pending(rx->frames, &unit) &&
+      (int32_t)(rtptime - unit.unit_id) > 0) {
+    wf_rtp_assembler_drop(rx->frames, NULL);
+    unit_lost(rx, &unit);
+  }
+  if (wf_rtp_slices_pending(rx->slices, &sf) &&
+      (int32_t)(rtptime - sf.unit_id) > 0)
+    st = slices_end(rx);
+  return st;
+}
+
+static int config_packet(WfRtpReceiver *rx, const WfRtpHeader *h,
+                         const uint8_t *data, size_t size, uint32_t rtptime)
+{
+  int r = wf_rtp_assembler_add(rx->configs, rtptime, h, data, size, NULL, NULL);
+  if (r < 0)
+    return r;
+  if (r == WF_RTP_DUPLICATE)
+    rx->st.duplicates++;
+  if (r != WF_RTP_COMPLETE)
+    return WF_OK;
+  rx->st.configs++;
+  size_t n = 0;
+  const uint8_t *record = wf_rtp_assembler_data(rx->configs, &n);
+  return record ? apply_config(rx, record, n, h->crc, 1) : WF_ERR_CORRUPT;
+}
+
+static int fragment_packet(WfRtpReceiver *rx, const WfRtpHeader *h,
+                           const uint8_t *data, size_t size, uint32_t rtptime,
+                           uint64_t ts)
+{
+  WfRtpUnit unit;
+  int dropped = 0, first = 1;
+  if (wf_rtp_assembler_pending(rx->frames, &unit)) {
+    if ((int32_t)(rtptime - unit.unit_id) < 0) {
+      rx->st.late++; /* a piece of a frame older than the one in progress */
+      return WF_OK;
+    }
+    first = 0;
+  }
+  int r = wf_rtp_assembler_add(rx->frames, rtptime, h, data, size, &unit,
+                               &dropped);
+  if (dropped)
+    unit_lost(rx, &unit);
+  if (r < 0)
+    return r;
+  if (r == WF_RTP_DUPLICATE) {
+    rx->st.duplicates++;
+    return WF_OK;
+  }
+  if (first || dropped)
+    rx->unit_ts = ts;
+  if (r != WF_RTP_COMPLETE)
+    return WF_OK;
+  size_t n = 0;
+  const uint8_t *frame = wf_rtp_assembler_data(rx->frames, &n);
+  return deliver(rx, frame, n, h->key, h->number, 0, rtptime, 0, rx->unit_ts, 0);
+}
+
+static int slice_packet(WfRtpReceiver *rx, const WfRtpHeader *h,
+                        const uint8_t *data, size_t size, uint32_t rtptime,
+                        uint64_t ts)
+{
+  WfRtpSliceFrame sf;
+  const int first = !wf_rtp_slices_pending(rx->slices, &sf);
+  if (!first && sf.unit_id != rtptime) {
+    rx->st.late++; /* a slice of a frame older than the one in progress */
+    return WF_OK;
+  }
+  int r = wf_rtp_slices_add(rx->slices, rtptime, h, data, size, &sf);
+  if (r < 0) {
+    if (!first && !wf_rtp_slices_pending(rx->slices, NULL))
+      rx->discont = 1; /* the last slice came, but they make no frame */
+    return r;
+  }
+  if (r == WF_RTP_DUPLICATE) {
+    rx->st.duplicates++;
+    return WF_OK;
+  }
+  if (first)
+    rx->unit_ts = ts;
+  if (r != WF_RTP_COMPLETE)
+    return WF_OK;
+  size_t n = 0;
+  const uint8_t *frame = wf_rtp_slices_data(rx->slices, &n);
+  return deliver(rx, frame, n, h->key, h->number, 0, rtptime, 0, rx->unit_ts, 0);
+}
+
+static int run_packet(WfRtpReceiver *rx, const WfRtpHeader *h,
+                      const uint8_t *payload, size_t size, size_t hsize,
+                      uint32_t rtptime, uint64_t ts)
+{
+  size_t pos = hsize;
+  for (uint32_t i = 0; i < h->count; i++) {
+    uint32_t offset = 0;
+    const uint8_t *frame;
+    size_t len;
+    if (wf_rtp_run_entry_next(payload, size, &pos, &offset, &frame, &len))
+      return WF_ERR_CORRUPT; /* cannot happen: the parser walked them */
+    if (!is_new(rx, rtptime + offset))
+      continue;
+    uint64_t ets = ts;
+    if (ts != WF_RTP_TS_NONE)
+      ets = ts + (uint64_t)offset * 1000000000u / WF_RTP_CLOCK_RATE;
+    int st = deliver(rx, frame, len, 0, (h->number + i) & 0xffffu, 1,
+                     rtptime + offset, offset, ets, 0);
+    if (st)
+      return st;
+  }
+  return WF_OK;
+}
+
+/* One packet of the stream followed. */
+static int take(WfRtpReceiver *rx, uint32_t rtptime, uint64_t ts,
+                const uint8_t *payload, size_t size)
+{
+  WfRtpHeader h;
+  size_t hsize = 0;
+  int st = wf_rtp_header_parse(payload, size, &h, &hsize);
+  if (st)
+    return st;
+  /* any packet of a later frame ends the frame in progress */
+  int end = end_before(rx, rtptime);
+  const uint8_t *data = payload + hsize;
+  const size_t dsize = size - hsize;
+  if (h.type == WF_RTP_CONFIG) {
+    st = config_packet(rx, &h, data, dsize, rtptime);
+    return st ? st : end;
+  }
+  if (h.type != WF_RTP_EMPTY_RUN && !is_new(rx, rtptime))
+    return end;
+  if (!rx->record || h.config_tag != (rx->crc & 0xffu) ||
+      (rx->wait_key && !h.key && !rx->resume)) {
+    /* joining, or another model: wait for the model and an I-frame */
+    rx->st.skipped++;
+    need_key(rx, ts);
+    return end;
+  }
+  switch (h.type) {
+  case WF_RTP_FRAME:
+    st = deliver(rx, data, dsize, h.key, h.number, 0, rtptime, 0, ts, 0);
+    break;
+  case WF_RTP_FRAGMENT:
+    st = fragment_packet(rx, &h, data, dsize, rtptime, ts);
+    break;
+  case WF_RTP_SLICE:
+    st = slice_packet(rx, &h, data, dsize, rtptime, ts);
+    break;
+  case WF_RTP_EMPTY_RUN:
+    st = run_packet(rx, &h, payload, size, hsize, rtptime, ts);
+    break;
+  case WF_RTP_CONFIG:
+    break;
+  }
+  return st ? st : end;
+}
+
+/* Whether a packet (ssrc, a) is of another stream than (ref_ssrc, b). */
+static int jumped(const WfRtpReceiver *rx, uint32_t ssrc, uint32_t a,
+                  uint32_t ref_ssrc, uint32_t b)
+{
+  const int32_t d = (int32_t)(a - b);
+  return ssrc != ref_ssrc || d > (int32_t)rx->restart_ticks ||
+         d < -(int32_t)rx->restart_ticks;
+}
+
+int wf_rtp_receiver_packet(WfRtpReceiver *rx, uint32_t ssrc, uint32_t rtptime,
+                           uint64_t ts, int discont, const uint8_t *payload,
+                           size_t size)
+{
+  if (!rx || (!payload && size))
+    return WF_ERR_BAD_ARG;
+  rx->st.packets++;
+  if (discont)
+    rx->discont = 1;
+  if (!payload) {
+    rx->st.bad_packets++;
+    return WF_ERR_CORRUPT;
+  }
+  if (rx->stream && jumped(rx, ssrc, rtptime, rx->ssrc, rx->cur_rtptime)) {
+    /* a new stream, or one damaged packet: a second packet near this one
+     * tells (a restart is followed, a glitch costs one packet) */
+    if (!rx->held ||
+        jumped(rx, ssrc, rtptime, rx->held_ssrc, rx->held_rtptime)) {
+      if (size > HOLD_MAX) {
+        rx->st.bad_packets++;
+        return WF_ERR_CORRUPT;
+      }
+      uint8_t *p = realloc(rx->held_data, size ? size : 1);
+      if (!p)
+        return WF_ERR_NOMEM;
+      memcpy(p, payload, size);
+      rx->held_data = p;
+      rx->held_size = size;
+      rx->held_ssrc = ssrc;
+      rx->held_rtptime = rtptime;
+      rx->held_ts = ts;
+      rx->held = 1;
+      return WF_OK;
+    }
+    /* confirmed: follow the new stream from its first I-frame */
+    rx->st.restarts++;
+    const int resume = rx->last_valid;
+    const uint32_t resume_number = rx->last_number;
+    forget_stream(rx);
+    rx->resume = resume;
+    rx->resume_number = resume_number;
+    rx->stream = 1;
+    rx->ssrc = ssrc;
+    rx->cur_rtptime = rx->held_rtptime;
+    int st = take(rx, rx->held_rtptime, rx->held_ts, rx->held_data,
+                  rx->held_size);
+    if (st)
+      rx->st.bad_packets++;
+  } else if (rx->held) {
+    rx->held = 0;
+    rx->st.bad_packets++; /* the held packet was a stray */
+  }
+  rx->stream = 1;
+  rx->ssrc = ssrc;
+  rx->cur_rtptime = rtptime;
+  int st = take(rx, rtptime, ts, payload, size);
+  if (st)
+    rx->st.bad_packets++;
+  return st;
+}
+
+void wf_rtp_receiver_lost(WfRtpReceiver *rx, uint64_t ts, uint64_t duration)
+{
+  if (!rx)
+    return;
+  rx->st.lost_notices++;
+  rx->discont = 1;
+  if (ts == WF_RTP_TS_NONE)
+    return;
+  /* a lost packet of a later frame (its time an estimate: more than half a
+   * frame after the frame in progress) ends that frame, as a packet would */
+  if (rx->unit_ts != WF_RTP_TS_NONE && ts > rx->unit_ts + rx->frame_ns / 2) {
+    WfRtpUnit unit;
+    if (wf_rtp_slices_pending(rx->slices, NULL) && slices_end(rx))
+      rx->st.bad_packets++;
+    if (wf_rtp_assembler_drop(rx->frames, &unit))
+      unit_lost(rx, &unit);
+  }
+  if (!rx->last_valid || rx->last_ts == WF_RTP_TS_NONE || ts <= rx->last_ts)
+    return;
+  const uint64_t end = ts + (duration != WF_RTP_TS_NONE ? duration : 0);
+  if (rx->lost_end == WF_RTP_TS_NONE || end > rx->lost_end)
+    rx->lost_end = end;
+}
+
+void wf_rtp_receiver_finish(WfRtpReceiver *rx)
+{
+  if (!rx)
+    return;
+  WfRtpUnit unit;
+  if (wf_rtp_assembler_drop(rx->frames, &unit))
+    unit_lost(rx, &unit);
+  if (slices_end(rx))
+    rx->st.bad_packets++;
+  rx->held = 0;
+  if (!rx->last_valid || rx->lost_end == WF_RTP_TS_NONE || rx->frame_ns == 0 ||
+      rx->last_ts == WF_RTP_TS_NONE || rx->lost_end <= rx->last_ts)
+    return;
+  /* the frame slots the notices after the last frame reach into */
+  const uint64_t span = rx->lost_end - rx->last_ts;
+  uint64_t n = (span + rx->frame_ns / 2) / rx->frame_ns;
+  n = n > 0 ? n - 1 : 0;
+  /* a notice reaching into a slot counts it (a lost packet stands for at
+   * least one frame) */
+  if (n == 0)
+    n = 1;
+  if (n > 0xffffu)
+    n = 0xffffu;
+  WfRtpEvent ev;
+  memset(&ev, 0, sizeof(ev));
+  ev.type = WF_RTP_EVENT_LOST;
+  ev.ts = rx->last_ts + rx->frame_ns;
+  ev.lost = (uint32_t)n;
+  ev.number = (rx->last_number + 1u) & 0xffffu;
+  rx->st.frames_lost += n;
+  rx->last_number = (rx->last_number + (uint32_t)n) & 0xffffu;
+  rx->last_ts += n * rx->frame_ns;
+  rx->lost_end = WF_RTP_TS_NONE;
+  emit(rx, &ev);
+}

@@ -2,10 +2,14 @@
  * piece geometry, empty-run entries, the config record (with the profile),
  * reassembly in any order with duplicates, every truncated prefix, hostile
  * headers and random garbage; sliced frames: SLICE packets in any order,
- * duplicates, a lost packet concealed alone, hostile slice packets. */
+ * duplicates, a lost packet concealed alone, hostile slice packets; the
+ * receiver object: joining, loss by the frame counter, duplicates, late
+ * frames, end-of-stream loss, sender restarts either way, a flipped
+ * timestamp bit, a paused sender, foreign and forged frames. */
 #include "wireframe.h"
 #include "wftest.h"
 
+#include <stdlib.h>
 #include <string.h>
 
 static uint64_t rng_state = 0x9e3779b97f4a7c15ull;
@@ -654,6 +658,321 @@ static void test_slices(void)
   wf_synth_free(syn);
 }
 
+/* ------------------------------------------------------------ the receiver */
+
+typedef struct RxEv {
+  WfRtpEventType type;
+  uint32_t number, lost, rtptime;
+  uint64_t ts;
+  int key, restart, discont;
+} RxEv;
+
+typedef struct RxLog {
+  RxEv ev[512];
+  unsigned n, frames, configs, need_key;
+} RxLog;
+
+static void rx_cb(const WfRtpEvent *ev, void *user)
+{
+  RxLog *log = user;
+  if (ev->type == WF_RTP_EVENT_FRAME) {
+    log->frames++;
+    /* every frame out is whole and of the config's model */
+    CHECK(ev->size >= 6 && ev->data != NULL);
+  }
+  if (ev->type == WF_RTP_EVENT_CONFIG)
+    log->configs++;
+  if (ev->type == WF_RTP_EVENT_NEED_KEY) {
+    log->need_key++;
+    return;
+  }
+  if (log->n < 512) {
+    RxEv *e = &log->ev[log->n++];
+    e->type = ev->type;
+    e->number = ev->number;
+    e->lost = ev->lost;
+    e->rtptime = ev->rtptime;
+    e->ts = ev->ts;
+    e->key = ev->key;
+    e->restart = ev->restart;
+    e->discont = ev->discont;
+  }
+}
+
+/* A coded stream of the small scene: frames[k], I-frame every key_int. */
+typedef struct TxStream {
+  WfScene *scene;
+  uint8_t *rec;
+  size_t rec_size;
+  uint8_t frame[64][256];
+  size_t size[64];
+  int key[64];
+} TxStream;
+
+static void tx_stream(TxStream *tx, unsigned n, uint32_t key_int)
+{
+  memset(tx, 0, sizeof(*tx));
+  tx->scene = small_scene();
+  WfEncoderParams params;
+  wf_encoder_params_default(&params);
+  params.key_int = key_int;
+  params.range_mode = WF_RANGE_ADAPTIVE;
+  params.range = 2.0f;
+  WfEncoder *enc = wf_encoder_new(tx->scene, &params, NULL);
+  CHECK(enc != NULL);
+  float pos[12];
+  for (unsigned k = 0; k < n && k < 64; k++) {
+    const float base[12] = {0, 0, 0, 1, 0, 0, 0, 1, 0, 1, 1, 0};
+    for (unsigned i = 0; i < 12; i++)
+      pos[i] = base[i] + 0.05f * (float)((k * 7 + i * 3) % 11);
+    WfFrameInfo info;
+    CHECK_OK(wf_encoder_encode(enc, pos, tx->frame[k], sizeof(tx->frame[k]),
+                               &tx->size[k], &info));
+    tx->key[k] = info.type == WF_FRAME_I;
+  }
+  wf_encoder_free(enc);
+  WfRtpConfig cfg = {WF_PROFILE_PAPER, WF_RANGE_ADAPTIVE, 256, 30, 1};
+  tx->rec_size = wf_rtp_config_size(tx->scene);
+  tx->rec = malloc(tx->rec_size);
+  CHECK_OK(wf_rtp_config_write(tx->scene, &cfg, tx->rec, tx->rec_size, NULL));
+}
+
+static void tx_free(TxStream *tx)
+{
+  free(tx->rec);
+  wf_scene_free(tx->scene);
+}
+
+static uint32_t tx_crc(const TxStream *tx)
+{
+  return wf_scene_checksum(tx->scene);
+}
+
+/* Sends frame k as one FRAME packet. */
+static int tx_frame(const TxStream *tx, WfRtpReceiver *rx, uint32_t ssrc,
+                    unsigned k, uint32_t rtptime, uint64_t ts)
+{
+  WfRtpHeader h;
+  uint8_t buf[512];
+  memset(&h, 0, sizeof(h));
+  h.type = WF_RTP_FRAME;
+  h.key = (uint8_t)tx->key[k];
+  h.config_tag = (uint8_t)(tx_crc(tx) & 0xffu);
+  h.number = (uint16_t)k;
+  size_t n = packet(&h, tx->frame[k], tx->size[k], buf, sizeof(buf));
+  return wf_rtp_receiver_packet(rx, ssrc, rtptime, ts, 0, buf, n);
+}
+
+static int tx_config(const TxStream *tx, WfRtpReceiver *rx, uint32_t ssrc,
+                     uint32_t rtptime)
+{
+  WfRtpHeader h;
+  uint8_t buf[1024];
+  memset(&h, 0, sizeof(h));
+  h.type = WF_RTP_CONFIG;
+  h.crc = tx_crc(tx);
+  h.config_tag = (uint8_t)(h.crc & 0xffu);
+  h.count = 1;
+  h.total = (uint32_t)tx->rec_size;
+  size_t n = packet(&h, tx->rec, tx->rec_size, buf, sizeof(buf));
+  return wf_rtp_receiver_packet(rx, ssrc, rtptime, WF_RTP_TS_NONE, 0, buf, n);
+}
+
+#define FRAME_TICKS 3000u
+#define FRAME_NS 33333333u
+
+static unsigned frames_of(const RxLog *log, unsigned from)
+{
+  unsigned n = 0;
+  for (unsigned i = from; i < log->n; i++)
+    n += log->ev[i].type == WF_RTP_EVENT_FRAME;
+  return n;
+}
+
+static void test_receiver_basic(void)
+{
+  TxStream tx;
+  tx_stream(&tx, 20, 10);
+  RxLog log = {0};
+  int st;
+  WfRtpReceiver *rx = wf_rtp_receiver_new(WF_RTP_MAX_UNIT, rx_cb, &log, &st);
+  CHECK(rx && st == WF_OK);
+  CHECK(wf_rtp_receiver_new(0, rx_cb, &log, &st) == NULL && st == WF_ERR_BAD_ARG);
+  /* joining: P-frames before the config are skipped and ask for a key */
+  CHECK_OK(tx_frame(&tx, rx, 7, 1, 1000 + FRAME_TICKS, FRAME_NS));
+  CHECK(log.frames == 0 && log.need_key == 1);
+  CHECK_OK(tx_config(&tx, rx, 7, 1000));
+  CHECK(log.configs == 1);
+  CHECK_OK(tx_config(&tx, rx, 7, 1000)); /* a repeat: no event */
+  CHECK(log.configs == 1);
+  /* frames 0..19, 3 and 4 lost, 12 lost */
+  for (unsigned k = 0; k < 20; k++) {
+    if (k == 3 || k == 4 || k == 12)
+      continue;
+    CHECK_OK(tx_frame(&tx, rx, 7, k, 1000 + k * FRAME_TICKS,
+                      (uint64_t)k * FRAME_NS + 5));
+  }
+  CHECK(log.frames == 17);
+  WfRtpReceiverStats stats;
+  wf_rtp_receiver_stats(rx, &stats);
+  CHECK(stats.frames == 17 && stats.frames_lost == 3 && stats.bad_packets == 0);
+  unsigned seen = 0;
+  for (unsigned i = 0; i < log.n; i++) {
+    const RxEv *e = &log.ev[i];
+    if (e->type != WF_RTP_EVENT_FRAME)
+      continue;
+    /* the timestamp passes through; the counter tells the loss */
+    CHECK(e->ts == (uint64_t)e->number * FRAME_NS + 5);
+    CHECK(e->restart == (seen == 0));
+    CHECK(e->lost == (e->number == 5 ? 2u : e->number == 13 ? 1u : 0u));
+    CHECK(e->discont == (seen == 0 || e->number == 5 || e->number == 13));
+    seen++;
+  }
+  /* duplicates and late frames are not output again */
+  CHECK_OK(tx_frame(&tx, rx, 7, 19, 1000 + 19 * FRAME_TICKS, 0));
+  CHECK_OK(tx_frame(&tx, rx, 7, 12, 1000 + 12 * FRAME_TICKS, 0));
+  wf_rtp_receiver_stats(rx, &stats);
+  /* (the repeated config packet was a duplicate too) */
+  CHECK_MSG(log.frames == 17 && stats.duplicates == 2 && stats.late == 1,
+            "%u frames, %llu duplicates, %llu late", log.frames,
+            (unsigned long long)stats.duplicates, (unsigned long long)stats.late);
+  /* frames lost at the end: loss notices after the last frame */
+  wf_rtp_receiver_lost(rx, 20ull * FRAME_NS, 2ull * FRAME_NS);
+  const unsigned before = log.n;
+  wf_rtp_receiver_finish(rx);
+  CHECK(log.n == before + 1 && log.ev[before].type == WF_RTP_EVENT_LOST);
+  CHECK(log.ev[before].lost == 2 && log.ev[before].ts == 20ull * FRAME_NS + 5);
+  wf_rtp_receiver_stats(rx, &stats);
+  CHECK(stats.frames_lost == 5);
+  wf_rtp_receiver_free(rx);
+  wf_rtp_receiver_free(NULL);
+  tx_free(&tx);
+}
+
+/* A sender restart: new timestamps lower or higher by more than the
+ * threshold, with a new config and I-frame: followed within one I-frame.
+ * One packet with a flipped high timestamp bit costs that packet only. */
+static void test_receiver_restart(void)
+{
+  TxStream tx;
+  tx_stream(&tx, 20, 10);
+  const uint32_t starts[] = {0x80000000u, 0x80000000u - 5u * 90000u,
+                             0x80000000u + 7u * 90000u, 100u};
+  for (unsigned way = 0; way < 4; way++) {
+    RxLog log = {0};
+    WfRtpReceiver *rx = wf_rtp_receiver_new(WF_RTP_MAX_UNIT, rx_cb, &log, NULL);
+    const uint32_t t0 = 0x80000000u + 40u * 90000u;
+    CHECK_OK(tx_config(&tx, rx, 1, t0));
+    for (unsigned k = 0; k < 10; k++)
+      CHECK_OK(tx_frame(&tx, rx, 1, k, t0 + k * FRAME_TICKS, k * FRAME_NS));
+    CHECK(log.frames == 10);
+    /* the restarted sender: its first packets are a config and an I-frame */
+    const uint32_t t1 = starts[way];
+    const uint32_t ssrc = way == 3 ? 2u : 1u;
+    const unsigned mark = log.n;
+    CHECK_OK(tx_config(&tx, rx, ssrc, t1));
+    for (unsigned k = 0; k < 20; k++)
+      CHECK_OK(tx_frame(&tx, rx, ssrc, k, t1 + (k + 1) * FRAME_TICKS,
+                        (10 + k) * FRAME_NS));
+    WfRtpReceiverStats stats;
+    wf_rtp_receiver_stats(rx, &stats);
+    /* 0, 1: 40 s and 45 s back; 2: 33 s on; 3: a new SSRC far back */
+    CHECK_MSG(stats.restarts == 1, "way %u: %llu restarts", way,
+              (unsigned long long)stats.restarts);
+    CHECK_MSG(frames_of(&log, mark) == 20, "way %u: %u of 20 frames after the restart",
+              way, frames_of(&log, mark));
+    for (unsigned i = mark; i < log.n; i++)
+      if (log.ev[i].type == WF_RTP_EVENT_FRAME) {
+        CHECK(log.ev[i].restart && log.ev[i].number == 0 && log.ev[i].key);
+        break;
+      }
+    wf_rtp_receiver_free(rx);
+  }
+  /* a flipped bit: one stray packet, no restart */
+  {
+    RxLog log = {0};
+    WfRtpReceiver *rx = wf_rtp_receiver_new(WF_RTP_MAX_UNIT, rx_cb, &log, NULL);
+    CHECK_OK(tx_config(&tx, rx, 1, 0));
+    for (unsigned k = 0; k < 20; k++) {
+      uint32_t t = k * FRAME_TICKS;
+      if (k == 5)
+        t ^= 0x40000000u;
+      CHECK_OK(tx_frame(&tx, rx, 1, k, t, k * FRAME_NS));
+    }
+    WfRtpReceiverStats stats;
+    wf_rtp_receiver_stats(rx, &stats);
+    CHECK(log.frames == 19 && stats.restarts == 0 && stats.frames_lost == 1);
+    CHECK(stats.bad_packets == 1);
+    wf_rtp_receiver_free(rx);
+  }
+  /* a sender that paused: the timestamps jump, the counter continues */
+  {
+    RxLog log = {0};
+    WfRtpReceiver *rx = wf_rtp_receiver_new(WF_RTP_MAX_UNIT, rx_cb, &log, NULL);
+    CHECK_OK(tx_config(&tx, rx, 1, 0));
+    for (unsigned k = 0; k < 20; k++) {
+      const uint32_t t = k * FRAME_TICKS + (k >= 8 ? 20u * 90000u : 0u);
+      CHECK_OK(tx_frame(&tx, rx, 1, k, t, k * FRAME_NS));
+    }
+    WfRtpReceiverStats stats;
+    wf_rtp_receiver_stats(rx, &stats);
+    /* frame 8 is held to confirm the jump, then both go out */
+    CHECK_MSG(log.frames == 20 && stats.frames_lost == 0,
+              "%u frames, %llu lost", log.frames,
+              (unsigned long long)stats.frames_lost);
+    CHECK(wf_rtp_receiver_set_restart_ticks(rx, 0) == WF_ERR_BAD_ARG);
+    CHECK_OK(wf_rtp_receiver_set_restart_ticks(rx, 90000));
+    wf_rtp_receiver_free(rx);
+  }
+  tx_free(&tx);
+}
+
+/* A frame of another model (a flipped checksum bit, or a forged 22-byte
+ * packet with the right config tag) is counted and not output; the stream
+ * goes on; never an error that stops it. */
+static void test_receiver_foreign(void)
+{
+  TxStream tx;
+  tx_stream(&tx, 20, 10);
+  RxLog log = {0};
+  WfRtpReceiver *rx = wf_rtp_receiver_new(WF_RTP_MAX_UNIT, rx_cb, &log, NULL);
+  CHECK_OK(tx_config(&tx, rx, 1, 0));
+  for (unsigned k = 0; k < 20; k++) {
+    if (k == 4) {
+      TxStream bad = tx;
+      bad.frame[4][3] ^= 0x10; /* model checksum, low byte */
+      CHECK_OK(tx_frame(&bad, rx, 1, 4, k * FRAME_TICKS, k * FRAME_NS));
+      continue;
+    }
+    if (k == 7) {
+      /* forged: FRAME header + an 18-byte P-frame-looking body of frame 7 */
+      uint8_t forged[22];
+      WfRtpHeader h;
+      memset(&h, 0, sizeof(h));
+      h.type = WF_RTP_FRAME;
+      h.config_tag = (uint8_t)(tx_crc(&tx) & 0xffu);
+      h.number = 7;
+      CHECK_OK(wf_rtp_header_write(&h, forged, sizeof(forged), NULL));
+      memcpy(forged + 4, tx.frame[7], 6);
+      forged[4 + 3] ^= 0xff;
+      forged[4 + 4] ^= 0x5a;
+      memset(forged + 10, 0x33, 12);
+      CHECK_OK(wf_rtp_receiver_packet(rx, 1, k * FRAME_TICKS, k * FRAME_NS, 0,
+                                      forged, sizeof(forged)));
+    }
+    CHECK_OK(tx_frame(&tx, rx, 1, k, k * FRAME_TICKS, k * FRAME_NS));
+  }
+  WfRtpReceiverStats stats;
+  wf_rtp_receiver_stats(rx, &stats);
+  CHECK_MSG(stats.foreign == 2 && log.frames == 19, "%llu foreign, %u frames",
+            (unsigned long long)stats.foreign, log.frames);
+  /* frame 7 itself came after the forged one (same RTP time): a duplicate
+   * of nothing output, so it goes out */
+  CHECK(stats.frames_lost == 1);
+  wf_rtp_receiver_free(rx);
+  tx_free(&tx);
+}
+
 int main(void)
 {
   test_headers();
@@ -663,5 +982,8 @@ int main(void)
   test_assembler();
   test_garbage();
   test_slices();
+  test_receiver_basic();
+  test_receiver_restart();
+  test_receiver_foreign();
   return WFTEST_RESULT();
 }

@@ -1,20 +1,24 @@
 /*
- * Fuzz target for the RTP payload format core (codec/rtppayload.c): the
- * payload header parser, empty-run entries, the fragment/config
- * reassembler, the config record and the slice reassembler, the way
- * rtpwfdepay drives them, with every frame that comes out decoded against
- * the fixed scene of fuzz_scene.h.
+ * Fuzz target for the RTP receive path as it ships: the core's
+ * WfRtpReceiver (codec/rtpreceiver.c, which rtpwfdepay drives) on top of
+ * the payload format core (codec/rtppayload.c), with every frame it outputs
+ * decoded against the model of the config in use.
  *
- * Input: byte 0 picks the reassemblers' size limit (bit 0: 512 bytes
- * instead of WF_RTP_MAX_UNIT, so that the limit is reached); then records
- * of u16 little-endian payload length, u8 timestamp step (the RTP
- * timestamp advances by step * 3000; 0 = the same frame) and the payload.
- * A packet of a later timestamp ends the frame in progress: a sliced frame
- * then goes out with the slices that arrived. Invariants (abort on
- * violation): a parsed header writes back to the same bytes, an empty run
- * has exactly its count of entries, a complete unit has its announced
- * size, a partial sliced frame is a valid in-order subset of received
- * slices, decoded frames are finite.
+ * Input: byte 0 picks the receiver's unit limit (bit 0: 512 bytes instead
+ * of WF_RTP_MAX_UNIT, so that the limit is reached), the concealment mode
+ * (bit 1) and whether the fixed scene of fuzz_scene.h is given out of band
+ * first, as from SDP (bit 2 clear). Then records of u16 little-endian
+ * length, u8 control and that many bytes. Control bits 0-4: RTP timestamp
+ * step in frames (3000 ticks; 0 = the same frame), bit 5: SSRC 1 instead
+ * of 0 (another stream), bit 6: step backwards, bit 7: the record is a
+ * loss notice at the current time (its bytes are skipped) instead of a
+ * packet. The receiver's end of stream comes last.
+ *
+ * Invariants (abort on violation): a frame that comes out is well formed
+ * (wf_frame_peek), of the frame number, type and model checksum announced,
+ * newer than the last one unless it starts a new stream, with a plausible
+ * counter gap; the counters add up (frames out, frames lost); configs parse
+ * and name their model's checksum; decoded frames are finite.
  */
 #include "fuzz_scene.h"
 #include "wireframe.h"
@@ -26,167 +30,140 @@
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
 typedef struct Rx {
-  WfRtpAssembler *frames, *configs;
-  WfRtpSliceAssembler *slices;
+  WfRtpReceiver *rx;
+  WfScene *scene;        /* the model of the config in use (owned) */
   WfDecoder *dec;
-  float out[3 * 17];
-  unsigned decoded;
+  uint32_t crc;
+  int have_config;
+  int have_last;
+  uint32_t last_rtptime;
+  uint64_t frames, lost;
+  float *out;
+  size_t out_floats;
 } Rx;
 
-static void decode(Rx *rx, const uint8_t *frame, size_t size)
+static void use_scene(Rx *r, WfScene *scene)
 {
-  WfFrameInfo info;
-  if (wf_decoder_decode(rx->dec, frame, size, rx->out, &info) != WF_OK)
-    return;
-  for (unsigned i = 0; i < 3 * 17; i++)
-    if (!isfinite(rx->out[i]))
-      abort();
-  rx->decoded++;
+  wf_decoder_free(r->dec);
+  wf_scene_free(r->scene);
+  r->scene = scene;
+  r->dec = wf_decoder_new(scene, NULL);
+  r->out_floats = 3u * (size_t)scene->num_vertices;
+  free(r->out);
+  r->out = malloc(r->out_floats * sizeof(float) + 1);
+  if (!r->dec || !r->out)
+    abort();
+  r->crc = wf_scene_checksum(scene);
+  r->have_config = 1;
 }
 
-static void end_slices(Rx *rx)
+static void on_event(const WfRtpEvent *ev, void *user)
 {
-  WfRtpSliceFrame fr;
-  int r = wf_rtp_slices_finish(rx->slices, &fr);
-  if (r == 0)
-    return;
-  if (fr.received == 0 || fr.received > fr.count)
-    abort();
-  size_t n = 0, found = 0;
-  const uint8_t *d = wf_rtp_slices_data(rx->slices, &n);
-  if (r != 1) {
-    if (d)
+  Rx *r = user;
+  switch (ev->type) {
+  case WF_RTP_EVENT_CONFIG: {
+    WfRtpConfig cfg;
+    WfScene *scene = NULL;
+    if (!ev->data || !ev->scene || ev->crc != wf_scene_checksum(ev->scene) ||
+        wf_rtp_config_parse(ev->data, ev->size, &cfg, &scene) != WF_OK ||
+        wf_scene_checksum(scene) != ev->crc || cfg.fps_n == 0 || cfg.fps_d == 0)
       abort();
-    return;
-  }
-  if (!d || wf_frame_slices(d, n, NULL, 0, &found) != WF_OK || found != fr.received)
-    abort();
-  decode(rx, d, n);
-}
-
-static void packet(Rx *rx, uint32_t ts, const uint8_t *p, size_t size)
-{
-  WfRtpHeader h;
-  size_t hs = 0;
-  uint8_t back[WF_RTP_CONFIG_HEADER];
-  WfRtpUnit unit;
-  WfRtpSliceFrame fr;
-
-  if (wf_rtp_header_parse(p, size, &h, &hs) != WF_OK)
-    return;
-  size_t w = 0;
-  if (hs != wf_rtp_header_size(h.type) || hs > size ||
-      wf_rtp_header_write(&h, back, sizeof(back), &w) != WF_OK || w != hs ||
-      memcmp(back, p, hs) != 0)
-    abort();
-  if (wf_rtp_slices_pending(rx->slices, &fr) && fr.unit_id != ts)
-    end_slices(rx);
-  if (wf_rtp_assembler_pending(rx->frames, &unit) && unit.unit_id != ts)
-    wf_rtp_assembler_drop(rx->frames, NULL);
-
-  const uint8_t *d = p + hs;
-  const size_t dn = size - hs;
-  switch (h.type) {
-  case WF_RTP_FRAME:
-    decode(rx, d, dn);
+    use_scene(r, scene);
     break;
-  case WF_RTP_FRAGMENT:
-  case WF_RTP_CONFIG: {
-    WfRtpAssembler *a = h.type == WF_RTP_CONFIG ? rx->configs : rx->frames;
-    int dropped = 0;
-    int r = wf_rtp_assembler_add(a, ts, &h, d, dn, &unit, &dropped);
-    if (r != WF_RTP_COMPLETE)
-      break;
-    size_t n = 0;
-    const uint8_t *u = wf_rtp_assembler_data(a, &n);
-    if (!u || n != h.total)
+  }
+  case WF_RTP_EVENT_FRAME: {
+    WfFrameType type;
+    uint32_t number;
+    if (!r->have_config || !ev->data || ev->size < 6 ||
+        wf_frame_peek(ev->data, ev->size, &type, &number) != WF_OK ||
+        (number & 0xffffu) != ev->number || (type == WF_FRAME_I) != (ev->key != 0) ||
+        (((uint32_t)ev->data[3] | ((uint32_t)ev->data[4] << 8)) != (r->crc & 0xffffu)) ||
+        ev->lost >= 0x8000u)
       abort();
-    if (h.type == WF_RTP_FRAGMENT) {
-      decode(rx, u, n);
-    } else {
-      WfRtpConfig cfg;
-      WfScene *scene = (WfScene *)1;
-      r = wf_rtp_config_parse(u, n, &cfg, &scene);
-      if (r == WF_OK) {
-        if (!scene || cfg.fps_n == 0 || cfg.fps_d == 0 ||
-            (unsigned)cfg.profile > (unsigned)WF_PROFILE_PREDICTIVE)
+    if (r->have_last && !ev->restart && (int32_t)(ev->rtptime - r->last_rtptime) <= 0)
+      abort();
+    r->have_last = 1;
+    r->last_rtptime = ev->rtptime;
+    r->frames++;
+    r->lost += ev->lost;
+    WfFrameInfo info;
+    if (wf_decoder_decode(r->dec, ev->data, ev->size, r->out, &info) == WF_OK)
+      for (size_t i = 0; i < r->out_floats; i++)
+        if (!isfinite(r->out[i]))
           abort();
-        wf_scene_free(scene);
-      } else if (scene) {
-        abort();
-      }
-    }
     break;
   }
-  case WF_RTP_SLICE: {
-    int r = wf_rtp_slices_add(rx->slices, ts, &h, d, dn, &fr);
-    if (r == WF_ERR_BAD_ARG)
-      abort(); /* the frame in progress was ended above */
-    if (r == WF_RTP_COMPLETE) {
-      size_t n = 0;
-      const uint8_t *u = wf_rtp_slices_data(rx->slices, &n);
-      if (!u || fr.received != fr.count)
-        abort();
-      decode(rx, u, n);
-    }
-    break;
-  }
-  case WF_RTP_EMPTY_RUN: {
-    size_t pos = hs;
-    uint32_t prev = 0;
-    for (unsigned i = 0; i < h.count; i++) {
-      uint32_t off;
-      const uint8_t *f;
-      size_t len;
-      if (wf_rtp_run_entry_next(p, size, &pos, &off, &f, &len) != WF_OK ||
-          (i == 0 ? off != 0 : off <= prev))
-        abort();
-      prev = off;
-      decode(rx, f, len);
-    }
-    if (pos != size)
+  case WF_RTP_EVENT_LOST:
+    if (ev->lost == 0)
       abort();
+    r->lost += ev->lost;
     break;
-  }
+  case WF_RTP_EVENT_NEED_KEY:
+    break;
+  default:
+    abort();
   }
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
-  static WfScene *scene;
-  if (!scene && !(scene = fuzz_scene_new()))
-    abort();
   if (size < 1)
     return 0;
   const uint32_t max = (data[0] & 1) ? 512u : WF_RTP_MAX_UNIT;
-  Rx rx;
-  memset(&rx, 0, sizeof(rx));
-  rx.frames = wf_rtp_assembler_new(max, NULL);
-  rx.configs = wf_rtp_assembler_new(max, NULL);
-  rx.slices = wf_rtp_slices_new(max, NULL);
-  rx.dec = wf_decoder_new(scene, NULL);
-  if (!rx.frames || !rx.configs || !rx.slices || !rx.dec)
+  Rx r;
+  memset(&r, 0, sizeof(r));
+  int st = WF_OK;
+  r.rx = wf_rtp_receiver_new(max, on_event, &r, &st);
+  if (!r.rx)
     abort();
-  wf_decoder_set_concealment(rx.dec, (data[0] & 2) ? WF_CONCEAL_EXTRAPOLATE
-                                                     : WF_CONCEAL_REPEAT);
+  if (!(data[0] & 4)) {
+    /* the fixed scene, as SDP would give it */
+    WfScene *scene = fuzz_scene_new();
+    WfRtpConfig cfg = {WF_PROFILE_PAPER, WF_RANGE_ADAPTIVE, 256, 30, 1};
+    if (!scene)
+      abort();
+    size_t n = wf_rtp_config_size(scene);
+    uint8_t *rec = malloc(n);
+    if (!rec || wf_rtp_config_write(scene, &cfg, rec, n, NULL) != WF_OK ||
+        wf_rtp_receiver_set_config(r.rx, rec, n, wf_scene_checksum(scene), 1) != WF_OK ||
+        !r.have_config)
+      abort();
+    free(rec);
+    wf_scene_free(scene);
+  }
+  const WfConcealment mode = (data[0] & 2) ? WF_CONCEAL_EXTRAPOLATE : WF_CONCEAL_REPEAT;
+  if (r.dec)
+    wf_decoder_set_concealment(r.dec, mode);
   data++;
   size--;
-  uint32_t ts = 0;
+  uint32_t ts = 0x7ffff000u;
+  uint64_t now = 1000000000u;
   while (size >= 3) {
     size_t len = (size_t)data[0] | ((size_t)data[1] << 8);
-    ts += 3000u * data[2];
+    const uint8_t ctl = data[2];
+    const uint32_t step = 3000u * (ctl & 0x1fu);
+    ts = (ctl & 0x40) ? ts - step : ts + step;
+    now += (uint64_t)(ctl & 0x1fu) * 33333333u;
     data += 3;
     size -= 3;
     if (len > size)
       len = size;
-    packet(&rx, ts, data, len);
+    if (ctl & 0x80)
+      wf_rtp_receiver_lost(r.rx, now, len ? 33333333u : WF_RTP_TS_NONE);
+    else
+      wf_rtp_receiver_packet(r.rx, (ctl >> 5) & 1u, ts, now, 0,
+                             len ? data : NULL, len);
     data += len;
     size -= len;
   }
-  end_slices(&rx);
-  wf_rtp_assembler_free(rx.frames);
-  wf_rtp_assembler_free(rx.configs);
-  wf_rtp_slices_free(rx.slices);
-  wf_decoder_free(rx.dec);
+  wf_rtp_receiver_finish(r.rx);
+  WfRtpReceiverStats stats;
+  wf_rtp_receiver_stats(r.rx, &stats);
+  if (stats.frames != r.frames || stats.frames_lost != r.lost)
+    abort();
+  wf_rtp_receiver_free(r.rx);
+  wf_decoder_free(r.dec);
+  wf_scene_free(r.scene);
+  free(r.out);
   return 0;
 }

@@ -3,7 +3,8 @@
  * Packet sequences of the fixed scene as rtpwfpay sends them: a config,
  * whole frames, fragments, slices (65536 levels, slices of 128 bytes, one
  * or two per packet), empty runs; with packets lost, reordered and
- * duplicated, and truncated copies. */
+ * duplicated, and truncated copies; a sender restart 4 s back in RTP time
+ * (control bytes: fuzz_rtp.c). */
 #include "fuzz_scene.h"
 #include "wireframe.h"
 
@@ -67,8 +68,18 @@ static void pieces(uint8_t step, WfRtpHeader *h, const uint8_t *u, uint32_t tota
  * sent as FRAME (<= mtu), SLICE or FRAGMENT packets. drop: lose the
  * second packet of every third sliced frame; shuffle: send each frame's
  * packets in reverse. */
+/* Appends a loss notice record that moves the RTP time back by 31 frames
+ * (control 0x80 | 0x40 | 31, no bytes). */
+static void notice_back(void)
+{
+  seq[seq_len++] = 0;
+  seq[seq_len++] = 0;
+  seq[seq_len++] = 0xdf;
+}
+
 static void stream(const char *name, uint32_t levels, uint32_t max_slice,
-                   size_t mtu_data, int drop, int shuffle, uint8_t flags)
+                   size_t mtu_data, int drop, int shuffle, uint8_t flags,
+                   int restart)
 {
   WfScene *s = fuzz_scene_new();
   WfEncoderParams p;
@@ -84,6 +95,13 @@ static void stream(const char *name, uint32_t levels, uint32_t max_slice,
   seq_len = 0;
   seq[seq_len++] = flags;
 
+  for (int pass = 0; pass <= restart; pass++) {
+  if (pass) {
+    /* the sender restarts 4 s back in RTP time */
+    for (int i = 0; i < 4; i++)
+      notice_back();
+    wf_encoder_reset(enc);
+  }
   uint8_t rec[4096];
   size_t rn = 0;
   WfRtpConfig cfg = {levels > 4096 ? WF_PROFILE_PREDICTIVE : WF_PROFILE_PAPER,
@@ -162,6 +180,8 @@ static void stream(const char *name, uint32_t levels, uint32_t max_slice,
       pieces(1, &h, buf, (uint32_t)n, (uint32_t)mtu_data, shuffle);
     }
   }
+  free(buf);
+  }
   write_seed(name, seq, seq_len);
   /* truncated copies */
   char tname[256];
@@ -169,7 +189,6 @@ static void stream(const char *name, uint32_t levels, uint32_t max_slice,
     snprintf(tname, sizeof(tname), "%s-cut%u", name, t);
     write_seed(tname, seq, seq_len * t / 4);
   }
-  free(buf);
   wf_encoder_free(enc);
   wf_scene_free(s);
 }
@@ -181,12 +200,15 @@ int main(int argc, char **argv)
     return 2;
   }
   out_dir = argv[1];
-  stream("frames-256", 256, 0, 1400, 0, 0, 0);
-  stream("fragments-65536", 65536, 0, 60, 0, 0, 0);
-  stream("fragments-reversed", 65536, 0, 60, 0, 1, 2);
-  stream("slices-65536", 65536, 128, 140, 0, 0, 0);
-  stream("slices-lost", 65536, 128, 200, 1, 0, 2);
-  stream("slices-reordered", 65536, 128, 200, 1, 1, 0);
-  stream("slices-small-limit", 65536, 128, 140, 0, 0, 1);
+  stream("frames-256", 256, 0, 1400, 0, 0, 0, 0);
+  stream("fragments-65536", 65536, 0, 60, 0, 0, 0, 0);
+  stream("fragments-reversed", 65536, 0, 60, 0, 1, 2, 0);
+  stream("slices-65536", 65536, 128, 140, 0, 0, 0, 0);
+  stream("slices-lost", 65536, 128, 200, 1, 0, 2, 0);
+  stream("slices-reordered", 65536, 128, 200, 1, 1, 0, 0);
+  stream("slices-small-limit", 65536, 128, 140, 0, 0, 1, 0);
+  /* in-band config only (no out-of-band scene), then a restart 4 s back */
+  stream("restart-back", 256, 0, 1400, 0, 0, 4, 1);
+  stream("restart-fragments", 65536, 0, 60, 1, 0, 4, 1);
   return 0;
 }

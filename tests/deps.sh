@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs the Debian packages the build and the tests need, if any is missing.
 # Sourced by tests/run.sh and pipelines/*.sh; safe to run again.
-wf_packages=(meson ninja-build pkg-config gcc g++ clang python3
+wf_packages=(meson ninja-build pkg-config gcc g++ clang libclang-rt-14-dev python3
   libgstreamer1.0-dev libgstreamer-plugins-base1.0-dev libgstreamer-plugins-bad1.0-dev
   libgstrtspserver-1.0-dev gstreamer1.0-tools gstreamer1.0-plugins-base
   gstreamer1.0-plugins-good gstreamer1.0-plugins-bad

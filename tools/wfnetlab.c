@@ -48,6 +48,12 @@
 #define FPS 30
 #define MESH_PT 96
 #define AUDIO_PT 97
+/* RFC 6051 rapid sync: the NTP-64 header extension on both streams (the
+ * payloaders add it from the caps, the receiver's rtpbin syncs from it
+ * before any sender report) */
+#define NTP64_URI "urn:ietf:params:rtp-hdrext:ntp-64"
+#define NTP64_ID "1"
+#define NTP64_CAPS "application/x-rtp,extmap-" NTP64_ID "=(string)" NTP64_URI
 #define RTX_PT 99
 #define FEC_PT 122
 /* fixed SSRCs of the mesh stream and its retransmissions (the ssrc-map of
@@ -92,6 +98,7 @@ typedef struct
   guint64 seed;
   gdouble drop_at, drop_ms;     /* a timed burst: every mesh packet in it dropped */
   guint delay_ms, jitter_ms;    /* netsim on the mesh RTP path */
+  guint adelay_ms, ajitter_ms;  /* netsim on the audio RTP path */
   gboolean audio;
   gdouble seconds;
   guint latency;
@@ -157,7 +164,7 @@ static gchar *opt_key_tx = NULL, *opt_key_rx = NULL;
 static gdouble opt_loss = 0, opt_burst = 3, opt_seconds = 6;
 static gint64 opt_seed = 1;
 static gdouble opt_drop_at = 0, opt_drop_ms = 0;
-static gint opt_delay = 0, opt_jitter = 0;
+static gint opt_delay = 0, opt_jitter = 0, opt_adelay = 0, opt_ajitter = 0;
 static gint64 opt_min_decoded = -1, opt_max_decoded = -1;
 static gdouble opt_max_recovery = -1, opt_min_psnr = -1, opt_max_sync = -1;
 static gboolean opt_csv = FALSE, opt_expect_fec = FALSE, opt_expect_rtx = FALSE;
@@ -768,7 +775,8 @@ sender_desc (const Session * s)
         "\\\\ percentage\\\\=%u\\\\ pt\\\\=%u\\\";\" ", s->fec, FEC_PT);
   g_string_append_printf (d,
       "wftestsrc name=msrc seed=1 ! wfenc key-int-max=%u ! "
-      "%s name=pay pt=%u ssrc=%u%s ! clocksync name=mpace ", s->key_int,
+      "%s name=pay pt=%u ssrc=%u%s ! " NTP64_CAPS " ! clocksync name=mpace ",
+      s->key_int,
       s->pay, MESH_PT, MESH_SSRC,
       /* the model before every I-frame: a receiver that lost the first one
        * starts at the next I-frame, PLI or not */
@@ -796,7 +804,7 @@ sender_desc (const Session * s)
         "tick-interval=300000000 freq=1000 volume=0.8 samplesperbuffer=%u timestamp-offset=%" G_GUINT64_FORMAT " ! "
         "audio/x-raw,rate=%u,channels=1 ! audioconvert name=aconv ! "
         "audio/x-raw,format=S16LE ! audioconvert ! rtpL16pay pt=%u ! "
-        "rb.send_rtp_sink_1 "
+        NTP64_CAPS " ! rb.send_rtp_sink_1 "
         "rb.send_rtp_src_1 ! udpsink host=127.0.0.1 port=%u "
         "rb.send_rtcp_src_1 ! udpsink host=127.0.0.1 port=%u sync=false "
         "async=false udpsrc address=127.0.0.1 port=%u ! rb.recv_rtcp_sink_1 ",
@@ -810,10 +818,11 @@ receiver_desc (const Session * s)
 {
   GString *d = g_string_new (NULL);
   GstCaps *caps = pt_caps (MESH_PT);
-  gchar *cs;
+  gchar *cs, *anet;
   const gchar *profile = s->pli || s->rtx ? "avpf" : "avp";
 
-  gst_caps_set_simple (caps, "payload", G_TYPE_INT, MESH_PT, NULL);
+  gst_caps_set_simple (caps, "payload", G_TYPE_INT, MESH_PT,
+      "extmap-" NTP64_ID, G_TYPE_STRING, NTP64_URI, NULL);
   if (s->pli)
     gst_caps_set_simple (caps, "rtcp-fb-nack-pli", G_TYPE_BOOLEAN, TRUE, NULL);
   if (s->rtx)
@@ -824,6 +833,10 @@ receiver_desc (const Session * s)
   cs = gst_caps_to_string (caps);
   gst_caps_unref (caps);
 
+  anet = s->adelay_ms || s->ajitter_ms ?
+      g_strdup_printf ("netsim min-delay=%u max-delay=%u "
+      "delay-probability=1.0 allow-reordering=false !", s->adelay_ms,
+      s->adelay_ms + s->ajitter_ms) : g_strdup ("");
   g_string_append_printf (d, "rtpbin name=rb rtp-profile=%s latency=%u "
       "do-lost=true add-reference-timestamp-meta=true min-ts-offset=500000%s ",
       profile,
@@ -860,12 +873,14 @@ receiver_desc (const Session * s)
   if (s->audio)
     g_string_append_printf (d, "udpsrc address=127.0.0.1 port=%u "
         "caps=\"application/x-rtp,media=audio,clock-rate=%u,"
-        "encoding-name=L16,channels=1,payload=%u\" ! rb.recv_rtp_sink_1 "
+        "encoding-name=L16,channels=1,payload=%u,extmap-" NTP64_ID
+        "=(string)" NTP64_URI "\" ! %s rb.recv_rtp_sink_1 "
         "udpsrc address=127.0.0.1 port=%u ! rb.recv_rtcp_sink_1 "
         "rb.send_rtcp_src_1 ! udpsink host=127.0.0.1 port=%u sync=false "
         "async=false rtpL16depay name=adepay ! audioconvert ! "
         "audio/x-raw,format=S16LE ! fakesink name=asink sync=true ",
-        s->port + 2, AUDIO_RATE, AUDIO_PT, s->port + 3, s->port + 7);
+        s->port + 2, AUDIO_RATE, AUDIO_PT, anet, s->port + 3, s->port + 7);
+  g_free (anet);
   g_free (cs);
   return g_string_free (d, FALSE);
 }
@@ -1229,6 +1244,9 @@ typedef struct
   gdouble jb_mean, jb_max;          /* the same with the coded frame's PTS */
   guint schedule_errors;            /* detected onsets off the schedule */
   gdouble skew;                     /* sender: mesh grid - tick grid, ms */
+  /* as played, split at 3 s: [0] onsets in the first 3 s, [1] after */
+  guint part_n[2];
+  gdouble part_sum[2], part_sq[2], part_max[2];
 } LipSync;
 
 static void
@@ -1312,6 +1330,14 @@ lipsync_analyse (Session * s, LipSync * ls)
             s->tick_ntp[best])) * 1000;
     /* what a viewer sees: mouth against tick as played */
     d_av = (s->rt_m[k] - s->tick_rt[best] - skew) * 1000;
+    {
+      const guint part = k >= 3 * FPS;
+
+      ls->part_n[part]++;
+      ls->part_sum[part] += d_av;
+      ls->part_sq[part] += d_av * d_av;
+      ls->part_max[part] = MAX (ls->part_max[part], fabs (d_av));
+    }
     ls->matched++;
     ls->av_mean += d_av;
     ls->av_max = MAX (ls->av_max, fabs (d_av));
@@ -1384,6 +1410,10 @@ static GOptionEntry run_entries[] = {
       "Extra delay of the mesh RTP path in ms (netsim)", "MS"},
   {"jitter", 0, 0, G_OPTION_ARG_INT, &opt_jitter,
       "Jitter on top of it in ms (netsim uniform)", "MS"},
+  {"audio-delay", 0, 0, G_OPTION_ARG_INT, &opt_adelay,
+      "Extra delay of the audio RTP path in ms (netsim)", "MS"},
+  {"audio-jitter", 0, 0, G_OPTION_ARG_INT, &opt_ajitter,
+      "Jitter on top of it in ms (netsim uniform)", "MS"},
   {"audio", 0, 0, G_OPTION_ARG_NONE, &opt_audio,
       "Send audio ticks (L16) in the same rtpbin and measure lip sync", NULL},
   {"expect-min-decoded", 0, 0, G_OPTION_ARG_INT64, &opt_min_decoded,
@@ -1455,6 +1485,8 @@ cmd_run (void)
   s.drop_ms = opt_drop_ms;
   s.delay_ms = (guint) opt_delay;
   s.jitter_ms = (guint) opt_jitter;
+  s.adelay_ms = (guint) opt_adelay;
+  s.ajitter_ms = (guint) opt_ajitter;
   s.audio = opt_audio;
   if (!s.port || !check_key (s.key_tx) || !check_key (s.key_rx)
       || (s.key_rx && !s.key_tx)) {
@@ -1584,6 +1616,16 @@ cmd_run (void)
     g_print ("lipsync-jitterbuffer: the same with the coded frames' PTS (wfdec "
         "input) mean %+.2f ms, max |.| %.2f ms\n", ls.jb_mean,
         ls.jb_max);
+    for (guint part = 0; part < 2; part++) {
+      const guint pn = ls.part_n[part];
+      const gdouble mean = pn ? ls.part_sum[part] / pn : 0;
+      const gdouble var = pn > 1 ? (ls.part_sq[part] - pn * mean * mean) /
+          (pn - 1) : 0;
+
+      g_print ("lipsync-%s: as played mean %+.2f ms, sd %.2f ms, max |.| "
+          "%.2f ms, n %u\n", part ? "steady" : "first-3s", mean,
+          sqrt (MAX (var, 0)), ls.part_max[part], pn);
+    }
     if (opt_max_sync >= 0 && (ls.matched < 3 || ls.schedule_errors
             || ls.play_max > opt_max_sync || ls.av_max > opt_max_sync)) {
       g_print ("FAIL: lip sync off by more than %.1f ms, too few onsets "

@@ -106,6 +106,11 @@ if is_variable('wfnetlab')
     'net_lipsync' : ['run', '--seconds', '7', '--audio', '--delay', '100',
                      '--jitter', '20', '--latency', '300', '--expect-max-sync', '33.3',
                      '--expect-exact-pts'],
+    # the audio path the slower one (the case that drifted 23-55 ms before
+    # frames kept the jitterbuffer's PTS), NTP-64 rapid sync on both streams
+    'net_lipsync_audio_slower' : ['run', '--seconds', '7', '--audio', '--audio-delay', '100',
+                                  '--audio-jitter', '10', '--jitter', '10', '--latency', '300',
+                                  '--expect-max-sync', '45', '--expect-exact-pts'],
     # a 200 ms burst: PLI brings an I-frame within the burst + a few frames
     'net_keyframe_pli' : ['run', '--seconds', '4', '--drop-at', '2', '--drop-ms', '200',
                           '--pli', '--expect-max-recovery', '500'],

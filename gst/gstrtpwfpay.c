@@ -54,6 +54,7 @@ GST_DEBUG_CATEGORY_STATIC (gst_rtp_wf_pay_debug);
 #define DEFAULT_CONFIG_INTERVAL 0
 #define DEFAULT_MAX_EMPTY_RUN 5
 #define DEFAULT_CAPS_CONFIG_MAX 32768
+#define DEFAULT_CONFIG_MIN_INTERVAL 1000
 
 enum
 {
@@ -61,6 +62,7 @@ enum
   PROP_CONFIG_INTERVAL,
   PROP_MAX_EMPTY_RUN,
   PROP_CAPS_CONFIG_MAX,
+  PROP_CONFIG_MIN_INTERVAL,
   PROP_WF_STATS
 };
 
@@ -126,6 +128,15 @@ gst_rtp_wf_pay_class_init (GstRtpWfPayClass * klass)
           "caps for SDP (0 = never)", 0, WF_RTP_MAX_UNIT,
           DEFAULT_CAPS_CONFIG_MAX,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS));
+  g_object_class_install_property (gobject_class, PROP_CONFIG_MIN_INTERVAL,
+      g_param_spec_uint ("config-min-interval", "Config min interval",
+          "Least time (ms of stream time) between two configs sent for key "
+          "unit requests: under sustained loss the requests would otherwise "
+          "make config packets a large share of the stream (0 = a config for "
+          "every request); the I-frame is never held back",
+          0, 60000, DEFAULT_CONFIG_MIN_INTERVAL,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
+          GST_PARAM_MUTABLE_PLAYING));
   g_object_class_install_property (gobject_class, PROP_WF_STATS,
       g_param_spec_boxed ("wf-stats", "Wireframe statistics",
           "rtpwfpay-stats: frames, packets, fragmented-frames, sliced-frames, "
@@ -154,6 +165,7 @@ gst_rtp_wf_pay_init (GstRtpWfPay * self)
   self->config_interval = DEFAULT_CONFIG_INTERVAL;
   self->max_empty_run = DEFAULT_MAX_EMPTY_RUN;
   self->caps_config_max = DEFAULT_CAPS_CONFIG_MAX;
+  self->config_min_interval = DEFAULT_CONFIG_MIN_INTERVAL;
   self->config_pending = TRUE;
   self->last_config_pts = GST_CLOCK_TIME_NONE;
 }
@@ -217,6 +229,9 @@ gst_rtp_wf_pay_set_property (GObject * object, guint prop_id,
     case PROP_CAPS_CONFIG_MAX:
       self->caps_config_max = g_value_get_uint (value);
       break;
+    case PROP_CONFIG_MIN_INTERVAL:
+      self->config_min_interval = g_value_get_uint (value);
+      break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -244,6 +259,11 @@ gst_rtp_wf_pay_get_property (GObject * object, guint prop_id, GValue * value,
     case PROP_CAPS_CONFIG_MAX:
       GST_OBJECT_LOCK (self);
       g_value_set_uint (value, self->caps_config_max);
+      GST_OBJECT_UNLOCK (self);
+      break;
+    case PROP_CONFIG_MIN_INTERVAL:
+      GST_OBJECT_LOCK (self);
+      g_value_set_uint (value, self->config_min_interval);
       GST_OBJECT_UNLOCK (self);
       break;
     case PROP_WF_STATS:
@@ -553,12 +573,23 @@ gst_rtp_wf_pay_maybe_config (GstRtpWfPay * self, GstClockTime pts,
   gboolean send, requested;
   gint interval;
   guint before = gst_buffer_list_length (list);
+  GstClockTime min_gap;
 
   GST_OBJECT_LOCK (self);
   interval = self->config_interval;
   requested = self->config_requested;
   self->config_requested = FALSE;
+  min_gap = (GstClockTime) self->config_min_interval * GST_MSECOND;
   GST_OBJECT_UNLOCK (self);
+
+  /* a request soon after the last config does not repeat it */
+  if (requested && GST_CLOCK_TIME_IS_VALID (pts)
+      && GST_CLOCK_TIME_IS_VALID (self->last_config_pts)
+      && pts >= self->last_config_pts && pts - self->last_config_pts < min_gap) {
+    GST_DEBUG_OBJECT (self, "config requested %" GST_TIME_FORMAT " after the "
+        "last one: not repeated", GST_TIME_ARGS (pts - self->last_config_pts));
+    requested = FALSE;
+  }
 
   send = self->config_pending || requested || (interval < 0 && key);
   if (!send && interval > 0 && GST_CLOCK_TIME_IS_VALID (pts)) {

@@ -23,6 +23,7 @@ struct _GstRtpWfPay
   gint config_interval;
   guint max_empty_run;
   guint caps_config_max;
+  guint config_min_interval;
 
   /* a key unit was requested (upstream or downstream), under the object lock */
   gboolean config_requested;

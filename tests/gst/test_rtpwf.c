@@ -482,7 +482,8 @@ GST_START_TEST (test_config_on_key_request)
   WfScene *scene = wftest_grid_scene (4, 1.0f);
   GstCaps *coded;
   GstBuffer **f = encode (scene, 10, 0, motion_all, &coded);
-  GstHarness *h = pay_harness (coded, "config-interval=0");
+  GstHarness *h = pay_harness (coded,
+      "config-interval=0 config-min-interval=0");
   GPtrArray *pkts = g_ptr_array_new_with_free_func ((GDestroyNotify)
       gst_buffer_unref);
   GstEvent *e;
@@ -1760,6 +1761,202 @@ GST_START_TEST (test_jittered_pts)
 
 GST_END_TEST;
 
+/* A copy of packet p with its RTP timestamp moved by dts and its PTS set. */
+static GstBuffer *
+retime (GstBuffer * p, gint64 dts, GstClockTime pts)
+{
+  GstBuffer *b = gst_buffer_copy_deep (p);
+  GstRTPBuffer rtp = GST_RTP_BUFFER_INIT;
+
+  fail_unless (gst_rtp_buffer_map (b, GST_MAP_WRITE, &rtp));
+  gst_rtp_buffer_set_timestamp (&rtp,
+      (guint32) (gst_rtp_buffer_get_timestamp (&rtp) + dts));
+  gst_rtp_buffer_unmap (&rtp);
+  GST_BUFFER_PTS (b) = pts;
+  return b;
+}
+
+/* Issue 8 (3): a sender restart whose RTP timestamps start lower (or
+ * higher) than the old stream's is followed from its first I-frame; before
+ * the receiver object, every frame of the new stream was "late". */
+GST_START_TEST (test_restart_timestamps)
+{
+  WfScene *scene = wftest_grid_scene (4, 1.0f);
+  GstCaps *coded, *rtp_caps;
+  GstBuffer **f = encode (scene, 30, 10, motion_all, &coded);
+  GPtrArray *pkts = pay_all (coded, f, 30, "config-interval=-1", &rtp_caps);
+  const gint64 jumps[] = { -10 * 90000, +20 * 90000 };
+  guint w, i;
+
+  for (w = 0; w < G_N_ELEMENTS (jumps); w++) {
+    GstHarness *h = depay_harness (rtp_caps);
+    GPtrArray *out;
+
+    for (i = 0; i < pkts->len; i++)
+      push_pkt (h, g_ptr_array_index (pkts, i));
+    /* the restarted sender: the same packets, timestamps moved, PTS later */
+    for (i = 0; i < pkts->len; i++) {
+      GstBuffer *p = g_ptr_array_index (pkts, i);
+
+      fail_unless_equals_int (gst_harness_push (h, retime (p, jumps[w],
+                  GST_BUFFER_PTS (p) + wftest_pts (30))), GST_FLOW_OK);
+    }
+    out = pull_all (h);
+    fail_unless_equals_int (out->len, 60);
+    fail_unless (GST_BUFFER_FLAG_IS_SET (g_ptr_array_index (out, 30),
+            GST_BUFFER_FLAG_RESYNC));
+    fail_unless_equals_uint64 (stat_of (h, "rtpwfdepay", "restarts"), 1);
+    fail_unless_equals_uint64 (stat_of (h, "rtpwfdepay", "late"), 0);
+    g_ptr_array_unref (out);
+    gst_harness_teardown (h);
+  }
+  g_ptr_array_unref (pkts);
+  gst_caps_unref (rtp_caps);
+  gst_caps_unref (coded);
+  free_frames (f, 30);
+  wf_scene_free (scene);
+}
+
+GST_END_TEST;
+
+/* Issue 8 (5): a first frame one frame early in RTP time does not move the
+ * later frames: each keeps its packet's PTS. */
+GST_START_TEST (test_first_frame_early)
+{
+  WfScene *scene = wftest_grid_scene (4, 1.0f);
+  GstCaps *coded, *rtp_caps;
+  GstBuffer **f = encode (scene, 20, 0, motion_all, &coded);
+  GPtrArray *pkts = pay_all (coded, f, 20, NULL, &rtp_caps);
+  GstHarness *h = depay_harness (rtp_caps);
+  GPtrArray *out;
+  guint i;
+
+  for (i = 0; i < pkts->len; i++) {
+    GstBuffer *p = g_ptr_array_index (pkts, i);
+
+    if (GST_BUFFER_PTS (p) == wftest_pts (0)) {
+      fail_unless_equals_int (gst_harness_push (h, retime (p, -3000,
+                  GST_BUFFER_PTS (p))), GST_FLOW_OK);
+    } else {
+      push_pkt (h, p);
+    }
+  }
+  out = pull_all (h);
+  fail_unless_equals_int (out->len, 20);
+  for (i = 0; i < out->len; i++)
+    fail_unless_equals_uint64 (GST_BUFFER_PTS (g_ptr_array_index (out, i)),
+        wftest_pts (i));
+  g_ptr_array_unref (out);
+  gst_harness_teardown (h);
+  g_ptr_array_unref (pkts);
+  gst_caps_unref (rtp_caps);
+  gst_caps_unref (coded);
+  free_frames (f, 20);
+  wf_scene_free (scene);
+}
+
+GST_END_TEST;
+
+/* Issue 8 (1): one forged 22-byte packet (a frame of another model) and one
+ * frame with a flipped checksum bit: rtpwfdepay ! wfdec goes on, every
+ * frame decoded, the two counted as foreign. Before, wfdec posted an error
+ * and the flow stopped. */
+GST_START_TEST (test_forged_packet)
+{
+  WfScene *scene = wftest_grid_scene (4, 1.0f);
+  GstCaps *coded, *rtp_caps;
+  GstBuffer **f = encode (scene, 20, 10, motion_all, &coded);
+  GPtrArray *pkts = pay_all (coded, f, 20, NULL, &rtp_caps);
+  GstHarness *h = gst_harness_new_parse ("rtpwfdepay ! wfdec");
+  guint i, n = 0;
+  GstBuffer *b;
+
+  gst_harness_set_src_caps (h, gst_caps_ref (rtp_caps));
+  for (i = 0; i < pkts->len; i++) {
+    GstBuffer *p = g_ptr_array_index (pkts, i);
+    PktInfo pi = pkt_info (p);
+
+    if (pi.h.type == WF_RTP_FRAME && (pi.h.number == 7 || pi.h.number == 12)) {
+      /* the packet with the frame's model checksum changed, sent first */
+      GstBuffer *bad = gst_buffer_copy_deep (p);
+      GstRTPBuffer rtp = GST_RTP_BUFFER_INIT;
+      guint8 *pl;
+
+      fail_unless (gst_rtp_buffer_map (bad, GST_MAP_WRITE, &rtp));
+      pl = gst_rtp_buffer_get_payload (&rtp);
+      pl[pi.hsize + 3] ^= pi.h.number == 7 ? 0xff : 0x01;
+      gst_rtp_buffer_unmap (&rtp);
+      if (pi.h.number == 7) {
+        /* forged: 12-byte RTP header + 4-byte payload header + 6 bytes */
+        gst_buffer_resize (bad, 0, 12 + pi.hsize + 6);
+        fail_unless_equals_int (gst_buffer_get_size (bad), 22);
+      }
+      fail_unless_equals_int (gst_harness_push (h, bad), GST_FLOW_OK);
+    }
+    fail_unless_equals_int (gst_harness_push (h, gst_buffer_ref (p)),
+        GST_FLOW_OK);
+  }
+  while ((b = gst_harness_try_pull (h))) {
+    n++;
+    gst_buffer_unref (b);
+  }
+  fail_unless_equals_int (n, 20);
+  {
+    GstElement *d = gst_bin_get_by_name (GST_BIN (h->element), "rtpwfdepay0");
+    GstStructure *st = NULL;
+    guint64 foreign = 0;
+
+    fail_unless (d != NULL);
+    g_object_get (d, "wf-stats", &st, NULL);
+    fail_unless (gst_structure_get_uint64 (st, "foreign-frames", &foreign));
+    fail_unless_equals_uint64 (foreign, 2);
+    gst_structure_free (st);
+    gst_object_unref (d);
+  }
+  gst_harness_teardown (h);
+  g_ptr_array_unref (pkts);
+  gst_caps_unref (rtp_caps);
+  gst_caps_unref (coded);
+  free_frames (f, 20);
+  wf_scene_free (scene);
+}
+
+GST_END_TEST;
+
+/* Issue 8 (9): key unit requests under sustained loss do not each bring a
+ * config: at most one per config-min-interval (default 1 s). */
+GST_START_TEST (test_config_request_rate)
+{
+  WfScene *scene = wftest_grid_scene (4, 1.0f);
+  GstCaps *coded;
+  GstBuffer **f = encode (scene, 45, 0, motion_all, &coded);
+  GstHarness *h = pay_harness (coded, "config-interval=0");
+  GPtrArray *pkts = g_ptr_array_new_with_free_func ((GDestroyNotify)
+      gst_buffer_unref);
+  const guint req[] = { 5, 10, 15, 20, 40, 45 };
+  guint i, from = 0;
+  GstEvent *e;
+
+  for (i = 0; i < G_N_ELEMENTS (req); i++) {
+    pay_range (h, f, from, req[i], pkts);
+    from = req[i];
+    while ((e = gst_harness_try_pull_upstream_event (h)))
+      gst_event_unref (e);
+    fail_unless (gst_harness_push_upstream_event (h,
+            gst_video_event_new_upstream_force_key_unit (GST_CLOCK_TIME_NONE,
+                TRUE, i + 1)));
+  }
+  /* the start, and the request at 1.33 s; not those at 0.17-0.67 s */
+  fail_unless_equals_uint64 (stat_of (h, "rtpwfpay", "configs-sent"), 2);
+  gst_harness_teardown (h);
+  g_ptr_array_unref (pkts);
+  gst_caps_unref (coded);
+  free_frames (f, 45);
+  wf_scene_free (scene);
+}
+
+GST_END_TEST;
+
 static Suite *
 rtpwf_suite (void)
 {
@@ -1786,6 +1983,10 @@ rtpwf_suite (void)
   tcase_add_test (tc, test_slices_too_large);
   tcase_add_test (tc, test_profile_predictive);
   tcase_add_test (tc, test_jittered_pts);
+  tcase_add_test (tc, test_restart_timestamps);
+  tcase_add_test (tc, test_first_frame_early);
+  tcase_add_test (tc, test_forged_packet);
+  tcase_add_test (tc, test_config_request_rate);
   return s;
 }
 

@@ -29,9 +29,17 @@
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
+/* The fixed scene's record and a decoder for it, made once: creating a
+ * decoder (its tables) and serialising the model cost more than a run. */
+static WfScene *fixed_scene;
+static uint8_t *fixed_record;
+static size_t fixed_size;
+static WfDecoder *fixed_dec;
+
 typedef struct Rx {
   WfRtpReceiver *rx;
-  WfScene *scene;        /* the model of the config in use (owned) */
+  WfScene *scene;        /* the model of the config in use (owned), or NULL
+                            for the fixed scene */
   WfDecoder *dec;
   uint32_t crc;
   int have_config;
@@ -44,10 +52,19 @@ typedef struct Rx {
 
 static void use_scene(Rx *r, WfScene *scene)
 {
-  wf_decoder_free(r->dec);
+  if (r->dec != fixed_dec)
+    wf_decoder_free(r->dec);
   wf_scene_free(r->scene);
-  r->scene = scene;
-  r->dec = wf_decoder_new(scene, NULL);
+  r->scene = NULL;
+  if (wf_scene_checksum(scene) == wf_scene_checksum(fixed_scene)) {
+    wf_scene_free(scene);
+    scene = fixed_scene;
+    r->dec = fixed_dec;
+    wf_decoder_reset(fixed_dec);
+  } else {
+    r->scene = scene;
+    r->dec = wf_decoder_new(scene, NULL);
+  }
   r->out_floats = 3u * (size_t)scene->num_vertices;
   free(r->out);
   r->out = malloc(r->out_floats * sizeof(float) + 1);
@@ -107,6 +124,16 @@ static void on_event(const WfRtpEvent *ev, void *user)
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
+  if (!fixed_scene) {
+    WfRtpConfig cfg = {WF_PROFILE_PAPER, WF_RANGE_ADAPTIVE, 256, 30, 1};
+    fixed_scene = fuzz_scene_new();
+    fixed_size = fixed_scene ? wf_rtp_config_size(fixed_scene) : 0;
+    fixed_record = fixed_size ? malloc(fixed_size) : NULL;
+    fixed_dec = fixed_scene ? wf_decoder_new(fixed_scene, NULL) : NULL;
+    if (!fixed_record || !fixed_dec ||
+        wf_rtp_config_write(fixed_scene, &cfg, fixed_record, fixed_size, NULL))
+      abort();
+  }
   if (size < 1)
     return 0;
   const uint32_t max = (data[0] & 1) ? 512u : WF_RTP_MAX_UNIT;
@@ -118,18 +145,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     abort();
   if (!(data[0] & 4)) {
     /* the fixed scene, as SDP would give it */
-    WfScene *scene = fuzz_scene_new();
-    WfRtpConfig cfg = {WF_PROFILE_PAPER, WF_RANGE_ADAPTIVE, 256, 30, 1};
-    if (!scene)
-      abort();
-    size_t n = wf_rtp_config_size(scene);
-    uint8_t *rec = malloc(n);
-    if (!rec || wf_rtp_config_write(scene, &cfg, rec, n, NULL) != WF_OK ||
-        wf_rtp_receiver_set_config(r.rx, rec, n, wf_scene_checksum(scene), 1) != WF_OK ||
+    if (wf_rtp_receiver_set_config(r.rx, fixed_record, fixed_size,
+                                   wf_scene_checksum(fixed_scene), 1) != WF_OK ||
         !r.have_config)
       abort();
-    free(rec);
-    wf_scene_free(scene);
   }
   const WfConcealment mode = (data[0] & 2) ? WF_CONCEAL_EXTRAPOLATE : WF_CONCEAL_REPEAT;
   if (r.dec)
@@ -162,7 +181,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
   if (stats.frames != r.frames || stats.frames_lost != r.lost)
     abort();
   wf_rtp_receiver_free(r.rx);
-  wf_decoder_free(r.dec);
+  if (r.dec != fixed_dec)
+    wf_decoder_free(r.dec);
   wf_scene_free(r.scene);
   free(r.out);
   return 0;

@@ -16,7 +16,9 @@
  * byte-range fragments of nearly equal size; the receiver needs all of
  * them. Consecutive empty frames are grouped, up to
  * #GstRtpWfPay:max-empty-run per packet, and the marker bit is set on the
- * first packet of each run of empty frames.
+ * first packet of each run of empty frames; the element reports the
+ * latency that grouping adds (max-empty-run - 1 frames) in the latency
+ * query.
  *
  * The scene model travels in-band in config packets (fragmented like
  * frames): before the first frame, after a key unit request (an upstream
@@ -96,6 +98,8 @@ static gboolean gst_rtp_wf_pay_sink_event (GstRTPBasePayload * pay,
     GstEvent * event);
 static gboolean gst_rtp_wf_pay_src_event (GstRTPBasePayload * pay,
     GstEvent * event);
+static gboolean gst_rtp_wf_pay_src_query (GstPad * pad, GstObject * parent,
+    GstQuery * query);
 
 static void
 gst_rtp_wf_pay_class_init (GstRtpWfPayClass * klass)
@@ -166,6 +170,11 @@ gst_rtp_wf_pay_init (GstRtpWfPay * self)
   self->max_empty_run = DEFAULT_MAX_EMPTY_RUN;
   self->caps_config_max = DEFAULT_CAPS_CONFIG_MAX;
   self->config_min_interval = DEFAULT_CONFIG_MIN_INTERVAL;
+  /* the base class answers the latency query of the src pad without this
+   * element: take it first */
+  self->base_src_query = GST_PAD_QUERYFUNC (GST_RTP_BASE_PAYLOAD_SRCPAD (self));
+  gst_pad_set_query_function (GST_RTP_BASE_PAYLOAD_SRCPAD (self),
+      GST_DEBUG_FUNCPTR (gst_rtp_wf_pay_src_query));
   self->config_pending = TRUE;
   self->last_config_pts = GST_CLOCK_TIME_NONE;
 }
@@ -349,6 +358,10 @@ gst_rtp_wf_pay_set_caps (GstRTPBasePayload * pay, GstCaps * caps)
       (gint) WF_LEVELS_MAX);
   cfg.fps_n = (guint32) fps_n;
   cfg.fps_d = (guint32) fps_d;
+  GST_OBJECT_LOCK (self);
+  self->fps_n = fps_n;
+  self->fps_d = fps_d;
+  GST_OBJECT_UNLOCK (self);
 
   size = wf_rtp_config_size (scene);
   if (size == 0 || size > WF_RTP_MAX_UNIT) {
@@ -878,4 +891,38 @@ gst_rtp_wf_pay_src_event (GstRTPBasePayload * pay, GstEvent * event)
     GST_OBJECT_UNLOCK (self);
   }
   return GST_RTP_BASE_PAYLOAD_CLASS (parent_class)->src_event (pay, event);
+}
+
+/* The latency it adds: an empty frame waits for up to max-empty-run - 1
+ * more before its run goes out. */
+static gboolean
+gst_rtp_wf_pay_src_query (GstPad * pad, GstObject * parent, GstQuery * query)
+{
+  GstRtpWfPay *self = GST_RTP_WF_PAY (parent);
+  GstRTPBasePayload *pay = GST_RTP_BASE_PAYLOAD (parent);
+  GstClockTime min, max, hold;
+  gboolean live;
+  guint run;
+  gint n, d;
+
+  if (GST_QUERY_TYPE (query) != GST_QUERY_LATENCY)
+    return self->base_src_query ? self->base_src_query (pad, parent, query) :
+        gst_pad_query_default (pad, parent, query);
+  if (!gst_pad_peer_query (GST_RTP_BASE_PAYLOAD_SINKPAD (pay), query))
+    return FALSE;
+  gst_query_parse_latency (query, &live, &min, &max);
+  GST_OBJECT_LOCK (self);
+  run = self->max_empty_run;
+  n = self->fps_n;
+  d = self->fps_d;
+  GST_OBJECT_UNLOCK (self);
+  hold = run > 1 && n > 0 && d > 0 ?
+      gst_util_uint64_scale_ceil ((guint64) (run - 1) * GST_SECOND, d, n) : 0;
+  min += hold;
+  if (GST_CLOCK_TIME_IS_VALID (max))
+    max += hold;
+  GST_DEBUG_OBJECT (self, "adding %" GST_TIME_FORMAT " of latency",
+      GST_TIME_ARGS (hold));
+  gst_query_set_latency (query, live, min, max);
+  return TRUE;
 }

@@ -289,11 +289,13 @@ gst_wf_test_src_query (GstBaseSrc * bsrc, GstQuery * query)
 
     if (!src->synth)
       return FALSE;
-    /* a live frame exists only once its interval is over */
+    /* a live frame exists only once its interval is over; frames are
+     * computed, not captured, so any amount can wait downstream (max
+     * unlimited: a sink's processing deadline finds room) */
     latency = gst_base_src_is_live (bsrc) ? wf_gst_frame_time (src->fps_n,
         src->fps_d, 1) : 0;
     gst_query_set_latency (query, gst_base_src_is_live (bsrc), latency,
-        latency);
+        GST_CLOCK_TIME_NONE);
     return TRUE;
   }
   return GST_BASE_SRC_CLASS (parent_class)->query (bsrc, query);

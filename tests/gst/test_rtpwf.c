@@ -1957,6 +1957,35 @@ GST_START_TEST (test_config_request_rate)
 
 GST_END_TEST;
 
+/* Issue 7 (5): rtpwfpay reports the latency its empty-run grouping adds. */
+GST_START_TEST (test_pay_latency)
+{
+  WfScene *scene = wftest_grid_scene (4, 1.0f);
+  GstCaps *coded;
+  GstBuffer **f = encode (scene, 2, 0, motion_all, &coded);
+  const guint runs[] = { 1, 5 };
+  guint i;
+
+  for (i = 0; i < G_N_ELEMENTS (runs); i++) {
+    gchar *props = g_strdup_printf ("max-empty-run=%u", runs[i]);
+    GstHarness *h = pay_harness (coded, props);
+
+    fail_unless_equals_int (gst_harness_push (h, gst_buffer_ref (f[0])),
+        GST_FLOW_OK);
+    gst_harness_set_upstream_latency (h, 33 * GST_MSECOND);
+    fail_unless_equals_uint64 (gst_harness_query_latency (h),
+        33 * GST_MSECOND + gst_util_uint64_scale_ceil ((runs[i] - 1) *
+            GST_SECOND, 1, TEST_FPS));
+    gst_harness_teardown (h);
+    g_free (props);
+  }
+  gst_caps_unref (coded);
+  free_frames (f, 2);
+  wf_scene_free (scene);
+}
+
+GST_END_TEST;
+
 static Suite *
 rtpwf_suite (void)
 {
@@ -1987,6 +2016,7 @@ rtpwf_suite (void)
   tcase_add_test (tc, test_first_frame_early);
   tcase_add_test (tc, test_forged_packet);
   tcase_add_test (tc, test_config_request_rate);
+  tcase_add_test (tc, test_pay_latency);
   return s;
 }
 

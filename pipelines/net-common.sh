@@ -8,9 +8,15 @@ export GST_PLUGIN_PATH="$build/gst${GST_PLUGIN_PATH:+:$GST_PLUGIN_PATH}"
 export GST_REGISTRY="${GST_REGISTRY:-$build/net-registry.bin}"
 host=127.0.0.1
 port="${WF_PORT:-5000}"
-mesh_caps="application/x-rtp,media=application,clock-rate=90000,encoding-name=X-WIREFRAME,payload=96"
-opus_caps="application/x-rtp,media=audio,clock-rate=48000,encoding-name=OPUS,payload=97"
-l16_caps="application/x-rtp,media=audio,clock-rate=48000,encoding-name=L16,channels=1,payload=97"
+# RFC 6051 rapid sync: both streams carry the NTP-64 header extension (the
+# payloaders add it when the caps after them name it), and the receiver's
+# caps announce it, so its rtpbin syncs from the first packets instead of
+# waiting for sender reports.
+ntp64="extmap-1=(string)urn:ietf:params:rtp-hdrext:ntp-64"
+ntp64_caps="application/x-rtp,$ntp64"
+mesh_caps="application/x-rtp,media=application,clock-rate=90000,encoding-name=X-WIREFRAME,payload=96,$ntp64"
+opus_caps="application/x-rtp,media=audio,clock-rate=48000,encoding-name=OPUS,payload=97,$ntp64"
+l16_caps="application/x-rtp,media=audio,clock-rate=48000,encoding-name=L16,channels=1,payload=97,$ntp64"
 # audiotestsrc starts tick n one buffer (samplesperbuffer) before n*interval;
 # timestamp-offset of one buffer (480 samples = 10 ms) puts the ticks on the
 # talking head's 0.3 s syllable grid. A live audiotestsrc ignores the offset,

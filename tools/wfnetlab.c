@@ -97,6 +97,8 @@ typedef struct
   gdouble loss, burst;          /* Gilbert loss on the mesh RTP path, percent */
   guint64 seed;
   gdouble drop_at, drop_ms;     /* a timed burst: every mesh packet in it dropped */
+  gdouble join_at;              /* the receiver hears nothing before (s) */
+  GstClockTime join_first;      /* running time of the first decoded frame */
   guint delay_ms, jitter_ms;    /* netsim on the mesh RTP path */
   guint adelay_ms, ajitter_ms;  /* netsim on the audio RTP path */
   gboolean audio;
@@ -163,7 +165,7 @@ static gboolean opt_pli = FALSE, opt_rtx = FALSE, opt_audio = FALSE;
 static gchar *opt_key_tx = NULL, *opt_key_rx = NULL;
 static gdouble opt_loss = 0, opt_burst = 3, opt_seconds = 6;
 static gint64 opt_seed = 1;
-static gdouble opt_drop_at = 0, opt_drop_ms = 0;
+static gdouble opt_drop_at = 0, opt_drop_ms = 0, opt_join_at = 0;
 static gint opt_delay = 0, opt_jitter = 0, opt_adelay = 0, opt_ajitter = 0;
 static gint64 opt_min_decoded = -1, opt_max_decoded = -1;
 static gdouble opt_max_recovery = -1, opt_min_psnr = -1, opt_max_sync = -1;
@@ -350,6 +352,8 @@ on_coded (GstPad * pad, GstPadProbeInfo * info, gpointer data)
   return GST_PAD_PROBE_OK;
 }
 
+static GstClockTime rx_now (Session * s);
+
 static GstPadProbeReturn
 on_decoded (GstPad * pad, GstPadProbeInfo * info, gpointer data)
 {
@@ -381,6 +385,8 @@ on_decoded (GstPad * pad, GstPadProbeInfo * info, gpointer data)
   if (s->first_k < 0)
     s->first_k = k;
   s->last_k = k;
+  if (from_input && !GST_CLOCK_TIME_IS_VALID (s->join_first))
+    s->join_first = rx_now (s);
   if (from_input) {
     gdouble d = ((gdouble) GST_BUFFER_PTS (buf) - (gdouble) s->in_pts) /
         GST_MSECOND;
@@ -535,6 +541,34 @@ on_drop (GstPad * pad, GstPadProbeInfo * info, gpointer data)
     return GST_PAD_PROBE_DROP;
   }
   return GST_PAD_PROBE_OK;
+}
+
+/* The receiver's running time now, or NONE. */
+static GstClockTime
+rx_now (Session * s)
+{
+  GstClock *clock = gst_element_get_clock (s->rx);
+  GstClockTime now, base;
+
+  if (!clock)
+    return GST_CLOCK_TIME_NONE;
+  now = gst_clock_get_time (clock);
+  gst_object_unref (clock);
+  base = gst_element_get_base_time (s->rx);
+  return now < base ? GST_CLOCK_TIME_NONE : now - base;
+}
+
+/* A late join: nothing reaches the receiver before join_at. */
+static GstPadProbeReturn
+on_join (GstPad * pad, GstPadProbeInfo * info, gpointer data)
+{
+  Session *s = data;
+  GstClockTime now = rx_now (s);
+
+  if (!GST_CLOCK_TIME_IS_VALID (now)
+      || now < (GstClockTime) (s->join_at * GST_SECOND))
+    return GST_PAD_PROBE_DROP;
+  return GST_PAD_PROBE_REMOVE;
 }
 
 /* ------------------------------------------------------ rtpbin signals */
@@ -859,8 +893,8 @@ receiver_desc (const Session * s)
         "caps=application/x-srtcp ! dec.rtcp_sink dec.rtcp_src ! "
         "rb.recv_rtcp_sink_0 ", s->port + 1);
   else
-    g_string_append_printf (d, "udpsrc address=127.0.0.1 port=%u ! "
-        "rb.recv_rtcp_sink_0 ", s->port + 1);
+    g_string_append_printf (d, "udpsrc name=mrtcp address=127.0.0.1 "
+        "port=%u ! rb.recv_rtcp_sink_0 ", s->port + 1);
   if (s->key_rx)
     g_string_append_printf (d, "srtpenc name=enc key=%s rb.send_rtcp_src_0 ! "
         "enc.rtcp_sink_0 enc.rtcp_src_0 ! ", s->key_rx);
@@ -871,11 +905,11 @@ receiver_desc (const Session * s)
   g_string_append_printf (d, "%s name=mdepay ! wfdec name=wdec ! "
       "fakesink name=msink sync=true ", s->depay);
   if (s->audio)
-    g_string_append_printf (d, "udpsrc address=127.0.0.1 port=%u "
+    g_string_append_printf (d, "udpsrc name=audp address=127.0.0.1 port=%u "
         "caps=\"application/x-rtp,media=audio,clock-rate=%u,"
         "encoding-name=L16,channels=1,payload=%u,extmap-" NTP64_ID
         "=(string)" NTP64_URI "\" ! %s rb.recv_rtp_sink_1 "
-        "udpsrc address=127.0.0.1 port=%u ! rb.recv_rtcp_sink_1 "
+        "udpsrc name=artcp address=127.0.0.1 port=%u ! rb.recv_rtcp_sink_1 "
         "rb.send_rtcp_src_1 ! udpsink host=127.0.0.1 port=%u sync=false "
         "async=false rtpL16depay name=adepay ! audioconvert ! "
         "audio/x-raw,format=S16LE ! fakesink name=asink sync=true ",
@@ -1006,6 +1040,7 @@ session_build (Session * s, gchar ** err)
   for (guint32 i = 0; i < s->max_frames; i++)
     s->ntp_m[i] = s->rt_m[i] = s->rt_c[i] = NAN;
   s->first_k = s->last_k = -1;
+  s->join_first = GST_CLOCK_TIME_NONE;
   s->t0_mesh = s->t0_audio = GST_CLOCK_TIME_NONE;
   s->tx_tick = NAN;
   s->in_pts = GST_CLOCK_TIME_NONE;
@@ -1084,6 +1119,12 @@ session_build (Session * s, gchar ** err)
         GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM, on_audio, s);
   if (s->drop_ms > 0)
     add_probe (s->rx, "mudp", "src", GST_PAD_PROBE_TYPE_BUFFER, on_drop, s);
+  if (s->join_at > 0) {
+    const gchar *srcs[] = { "mudp", "mrtcp", "audp", "artcp" };
+
+    for (guint i = 0; i < G_N_ELEMENTS (srcs); i++)
+      add_probe (s->rx, srcs[i], "src", GST_PAD_PROBE_TYPE_BUFFER, on_join, s);
+  }
   return TRUE;
 
 parse_error:
@@ -1331,7 +1372,7 @@ lipsync_analyse (Session * s, LipSync * ls)
     /* what a viewer sees: mouth against tick as played */
     d_av = (s->rt_m[k] - s->tick_rt[best] - skew) * 1000;
     {
-      const guint part = k >= 3 * FPS;
+      const guint part = k >= (guint) MAX (s->first_k, 0) + 3 * FPS;
 
       ls->part_n[part]++;
       ls->part_sum[part] += d_av;
@@ -1401,6 +1442,9 @@ static GOptionEntry run_entries[] = {
       "SRTP key of the receiver (default: the sender's)", "HEX"},
   {"loss", 0, 0, G_OPTION_ARG_DOUBLE, &opt_loss,
       "Gilbert loss rate in percent on the mesh RTP path", "PCT"},
+  {"join-at", 0, 0, G_OPTION_ARG_DOUBLE, &opt_join_at,
+      "The receiver joins late: every packet (RTP and RTCP, both streams) "
+      "arriving before S seconds is dropped", "S"},
   {"drop-at", 0, 0, G_OPTION_ARG_DOUBLE, &opt_drop_at,
       "Start of a burst of dropped mesh packets (s of receiver running time)",
       "S"},
@@ -1482,6 +1526,7 @@ cmd_run (void)
   s.key_rx = opt_key_rx ? opt_key_rx : opt_key_tx;
   s.loss = opt_loss;
   s.drop_at = opt_drop_at;
+  s.join_at = opt_join_at;
   s.drop_ms = opt_drop_ms;
   s.delay_ms = (guint) opt_delay;
   s.jitter_ms = (guint) opt_jitter;
@@ -1568,6 +1613,10 @@ cmd_run (void)
         s.rtx_requests, s.rtx_packets, s.rtx_assoc);
   if (s.drop_ms > 0)
     g_print ("burst-dropped-packets: %" G_GUINT64_FORMAT "\n", s.dropped);
+  if (GST_CLOCK_TIME_IS_VALID (s.join_first))
+    g_print ("join: first decoded frame at %.1f ms, %.1f ms after the join "
+        "(%.1f s)\n", (gdouble) s.join_first / GST_MSECOND,
+        (gdouble) s.join_first / GST_MSECOND - s.join_at * 1000, s.join_at);
   g_print ("recoveries:");
   for (guint i = 0; i < s.recoveries; i++)
     g_print (" %.0f", s.recovery_ms[i]);

@@ -9,16 +9,20 @@
 # session, so the pipeline never reaches EOS as a whole, and gst-launch-1.0
 # would never return): after -t SECONDS or an interrupt it sends EOS into
 # the pipeline first, then stops it, so wfsink writes the PC2 frame count.
+# -B sets rtpbin's buffer-mode (default slave; synced when the sender's and
+# receiver's clocks are in step, e.g. one host or NTP/PTP: lip sync is then
+# exact from the first frame instead of settling over the first second).
 #   pipelines/receiver.sh [-p PORT] [-a opus|l16|none] [-o DIR] [-l PCT] [-b B]
-#                         [-t SECONDS] [-L LATENCY_MS]
+#                         [-t SECONDS] [-L LATENCY_MS] [-B BUFFER_MODE]
 set -eu
 . "$(dirname "$0")/net-common.sh"
-audio=opus out="" loss=0 burst=3 seconds="" latency=200
-while getopts p:a:o:l:b:t:L: o; do
+audio=opus out="" loss=0 burst=3 seconds="" latency=200 bmode=slave
+while getopts p:a:o:l:b:t:L:B: o; do
   case $o in
     p) port=$OPTARG ;; a) audio=$OPTARG ;; o) out=$OPTARG ;; l) loss=$OPTARG ;;
     b) burst=$OPTARG ;; t) seconds=$OPTARG ;; L) latency=$OPTARG ;;
-    *) sed -n '2,9p' "$0"; exit 2 ;;
+    B) bmode=$OPTARG ;;
+    *) sed -n '2,15p' "$0"; exit 2 ;;
   esac
 done
 lossel=""
@@ -49,7 +53,7 @@ eos="--eos-on msink"
 [ -n "$acaps" ] && eos="$eos --eos-on asink"
 timeout=""
 [ -n "$seconds" ] && timeout="--timeout $seconds"
-cmd="$build/tools/wfnetlab play $eos $timeout --end-on-bye rb -- rtpbin name=rb rtp-profile=avpf latency=$latency do-lost=true \
+cmd="$build/tools/wfnetlab play $eos $timeout --end-on-bye rb -- rtpbin name=rb rtp-profile=avpf latency=$latency do-lost=true buffer-mode=$bmode \
   add-reference-timestamp-meta=true \
   udpsrc address=$host port=$port caps=\"$mesh_caps,rtcp-fb-nack-pli=(boolean)true\" ! \
     $lossel rb.recv_rtp_sink_0 \

@@ -166,6 +166,7 @@ static gchar *opt_key_tx = NULL, *opt_key_rx = NULL;
 static gdouble opt_loss = 0, opt_burst = 3, opt_seconds = 6;
 static gint64 opt_seed = 1;
 static gdouble opt_drop_at = 0, opt_drop_ms = 0, opt_join_at = 0;
+static gchar *opt_buffer_mode = (gchar *) "slave";
 static gint opt_delay = 0, opt_jitter = 0, opt_adelay = 0, opt_ajitter = 0;
 static gint64 opt_min_decoded = -1, opt_max_decoded = -1;
 static gdouble opt_max_recovery = -1, opt_min_psnr = -1, opt_max_sync = -1;
@@ -872,9 +873,9 @@ receiver_desc (const Session * s)
       "delay-probability=1.0 allow-reordering=false !", s->adelay_ms,
       s->adelay_ms + s->ajitter_ms) : g_strdup ("");
   g_string_append_printf (d, "rtpbin name=rb rtp-profile=%s latency=%u "
-      "do-lost=true add-reference-timestamp-meta=true min-ts-offset=500000%s ",
-      profile,
-      s->latency, s->rtx ? " do-retransmission=true" : "");
+      "do-lost=true add-reference-timestamp-meta=true min-ts-offset=500000%s "
+      "buffer-mode=%s ", profile,
+      s->latency, s->rtx ? " do-retransmission=true" : "", opt_buffer_mode);
   g_string_append_printf (d, "udpsrc name=mudp address=127.0.0.1 port=%u "
       "caps=\"%s\" ! ", s->port, cs);
   if (s->key_rx)
@@ -1378,6 +1379,9 @@ lipsync_analyse (Session * s, LipSync * ls)
       ls->part_sum[part] += d_av;
       ls->part_sq[part] += d_av * d_av;
       ls->part_max[part] = MAX (ls->part_max[part], fabs (d_av));
+      if (g_getenv ("WFNETLAB_ONSETS"))
+        g_print ("onset: frame %u played at %.3f s, mouth - tick %+.2f ms\n",
+            k, s->rt_m[k], d_av);
     }
     ls->matched++;
     ls->av_mean += d_av;
@@ -1442,6 +1446,10 @@ static GOptionEntry run_entries[] = {
       "SRTP key of the receiver (default: the sender's)", "HEX"},
   {"loss", 0, 0, G_OPTION_ARG_DOUBLE, &opt_loss,
       "Gilbert loss rate in percent on the mesh RTP path", "PCT"},
+  {"buffer-mode", 0, 0, G_OPTION_ARG_STRING, &opt_buffer_mode,
+      "The receiver's rtpbin buffer-mode: slave (rtpbin's default: skew "
+      "estimated from arrivals), synced (sender and receiver clocks in step: "
+      "one host, NTP/PTP), none, buffer", "MODE"},
   {"join-at", 0, 0, G_OPTION_ARG_DOUBLE, &opt_join_at,
       "The receiver joins late: every packet (RTP and RTCP, both streams) "
       "arriving before S seconds is dropped", "S"},

@@ -98,6 +98,8 @@ typedef struct
   guint64 seed;
   gdouble drop_at, drop_ms;     /* a timed burst: every mesh packet in it dropped */
   gdouble join_at;              /* the receiver hears nothing before (s) */
+  gdouble e2e_mean, e2e_max;    /* sender capture -> receiver render, ms */
+  GstClockTime rx_latency;      /* the receiver pipeline's latency */
   GstClockTime join_first;      /* running time of the first decoded frame */
   guint delay_ms, jitter_ms;    /* netsim on the mesh RTP path */
   guint adelay_ms, ajitter_ms;  /* netsim on the audio RTP path */
@@ -1181,6 +1183,35 @@ session_collect (Session * s)
     g_object_get (s->rtxrecv, "num-rtx-requests", &s->rtx_requests,
         "num-rtx-packets", &s->rtx_packets, "num-rtx-assoc-packets",
         &s->rtx_assoc, NULL);
+  {
+    /* end-to-end: sender capture (frame k leaves the paced source at the
+     * sender's base time + its PTS) to receiver render (base time + running
+     * time + the receiver pipeline's latency); one clock for both */
+    GstQuery *q = gst_query_new_latency ();
+    GstClockTime lat = 0;
+    gdouble sum = 0, mx = 0;
+    guint n = 0;
+
+    if (gst_element_query (s->rx, q))
+      gst_query_parse_latency (q, NULL, &lat, NULL);
+    gst_query_unref (q);
+    for (gint64 k = 0; k < s->max_frames; k++) {
+      gdouble e2e;
+
+      if (isnan (s->rt_m[k]) || !s->clean[k])
+        continue;
+      e2e = ((gdouble) gst_element_get_base_time (s->rx) / GST_SECOND +
+          s->rt_m[k] + (gdouble) lat / GST_SECOND) -
+          ((gdouble) gst_element_get_base_time (s->tx) / GST_SECOND +
+          (gdouble) k / FPS);
+      sum += e2e;
+      mx = MAX (mx, e2e);
+      n++;
+    }
+    s->e2e_mean = n ? sum / n * 1000 : NAN;
+    s->e2e_max = n ? mx * 1000 : NAN;
+    s->rx_latency = lat;
+  }
 }
 
 typedef struct
@@ -1621,6 +1652,9 @@ cmd_run (void)
         s.rtx_requests, s.rtx_packets, s.rtx_assoc);
   if (s.drop_ms > 0)
     g_print ("burst-dropped-packets: %" G_GUINT64_FORMAT "\n", s.dropped);
+  g_print ("end-to-end: sender capture to receiver render mean %.1f ms, max "
+      "%.1f ms (receiver pipeline latency %.1f ms)\n", s.e2e_mean, s.e2e_max,
+      (gdouble) s.rx_latency / GST_MSECOND);
   if (GST_CLOCK_TIME_IS_VALID (s.join_first))
     g_print ("join: first decoded frame at %.1f ms, %.1f ms after the join "
         "(%.1f s)\n", (gdouble) s.join_first / GST_MSECOND,

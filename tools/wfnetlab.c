@@ -171,6 +171,7 @@ static gdouble opt_drop_at = 0, opt_drop_ms = 0, opt_join_at = 0;
 static gchar *opt_buffer_mode = (gchar *) "slave";
 static gint opt_delay = 0, opt_jitter = 0, opt_adelay = 0, opt_ajitter = 0;
 static gint64 opt_min_decoded = -1, opt_max_decoded = -1;
+static gdouble opt_max_join = -1;
 static gdouble opt_max_recovery = -1, opt_min_psnr = -1, opt_max_sync = -1;
 static gboolean opt_csv = FALSE, opt_expect_fec = FALSE, opt_expect_rtx = FALSE;
 static gboolean opt_expect_pts = FALSE;
@@ -1503,6 +1504,9 @@ static GOptionEntry run_entries[] = {
       "Fail unless at least N frames were decoded", "N"},
   {"expect-max-decoded", 0, 0, G_OPTION_ARG_INT64, &opt_max_decoded,
       "Fail if more than N frames were decoded", "N"},
+  {"expect-max-join", 0, 0, G_OPTION_ARG_DOUBLE, &opt_max_join,
+      "Fail unless the first frame decodes within MS of the join (--join-at)",
+      "MS"},
   {"expect-max-recovery", 0, 0, G_OPTION_ARG_DOUBLE, &opt_max_recovery,
       "Fail unless every loss recovered within MS", "MS"},
   {"expect-min-psnr", 0, 0, G_OPTION_ARG_DOUBLE, &opt_min_psnr,
@@ -1659,6 +1663,13 @@ cmd_run (void)
     g_print ("join: first decoded frame at %.1f ms, %.1f ms after the join "
         "(%.1f s)\n", (gdouble) s.join_first / GST_MSECOND,
         (gdouble) s.join_first / GST_MSECOND - s.join_at * 1000, s.join_at);
+  if (opt_max_join >= 0 && (!GST_CLOCK_TIME_IS_VALID (s.join_first) ||
+          (gdouble) s.join_first / GST_MSECOND - s.join_at * 1000 >
+          opt_max_join)) {
+    g_print ("FAIL: no frame decoded within %.0f ms of the join\n",
+        opt_max_join);
+    rc = 1;
+  }
   g_print ("recoveries:");
   for (guint i = 0; i < s.recoveries; i++)
     g_print (" %.0f", s.recovery_ms[i]);

@@ -111,6 +111,24 @@ if is_variable('wfnetlab')
     'net_lipsync_audio_slower' : ['run', '--seconds', '7', '--audio', '--audio-delay', '100',
                                   '--audio-jitter', '10', '--jitter', '10', '--latency', '300',
                                   '--expect-max-sync', '45', '--expect-exact-pts'],
+    # both asymmetries at 300 ms and a late joiner, 10 ms jitter on both
+    # paths, with the clocks in step (one host: buffer-mode=synced): every
+    # onset from the first decoded frame within 5 ms
+    'net_lipsync_mesh300' : ['run', '--seconds', '6', '--audio', '--delay', '300', '--jitter', '10',
+                             '--audio-jitter', '10', '--latency', '500', '--buffer-mode', 'synced',
+                             '--expect-max-sync', '5'],
+    'net_lipsync_audio300' : ['run', '--seconds', '6', '--audio', '--audio-delay', '300',
+                              '--audio-jitter', '10', '--jitter', '10', '--latency', '500',
+                              '--buffer-mode', 'synced', '--expect-max-sync', '5'],
+    # a receiver joining 5.5 s in (mid-GOP) on plain UDP with sender.sh's
+    # defaults (I-frame + config every 30 frames): decoding within a second
+    # plus the jitterbuffer's 200 ms, in sync from the first onset
+    'net_lipsync_join' : ['run', '--seconds', '9', '--audio', '--join-at', '5.5', '--key-int', '30',
+                          '--jitter', '10', '--audio-jitter', '10', '--buffer-mode', 'synced',
+                          '--expect-max-sync', '5', '--expect-max-join', '1300'],
+    # late join with PLI only (no periodic I-frames): RTT + a few frames
+    'net_join_pli' : ['run', '--seconds', '8', '--join-at', '5.5', '--pli',
+                      '--expect-max-join', '500', '--expect-min-decoded', '30'],
     # a 200 ms burst: PLI brings an I-frame within the burst + a few frames
     'net_keyframe_pli' : ['run', '--seconds', '4', '--drop-at', '2', '--drop-ms', '200',
                           '--pli', '--expect-max-recovery', '500'],

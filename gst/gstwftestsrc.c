@@ -91,7 +91,8 @@ gst_wf_test_src_class_init (GstWfTestSrcClass * klass)
   g_object_class_install_property (gobject_class, PROP_IS_LIVE,
       g_param_spec_boolean ("is-live", "Is live",
           "Act as a live source: produce frames at the frame rate against "
-          "the clock", DEFAULT_IS_LIVE,
+          "the clock, frame k at running time k / fps (started late, it "
+          "starts at the frame of the running time)", DEFAULT_IS_LIVE,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS));
 
   gst_element_class_add_static_pad_template (element_class, &src_template);
@@ -340,6 +341,22 @@ gst_wf_test_src_create (GstPushSrc * psrc, GstBuffer ** out)
 
   if (!src->synth)
     goto not_negotiated;
+  if (src->frame == 0 && gst_base_src_is_live (GST_BASE_SRC (src))) {
+    /* a live source that starts after running time 0 starts at the frame
+     * of the running time, so that frame k (and its mouth openings) is
+     * always at running time k / fps, as a tick source on the same clock */
+    GstClock *clock = gst_element_get_clock (GST_ELEMENT (src));
+
+    if (clock) {
+      GstClockTime now = gst_clock_get_time (clock);
+      GstClockTime base = gst_element_get_base_time (GST_ELEMENT (src));
+
+      if (now > base)
+        src->frame = gst_util_uint64_scale_ceil (now - base,
+            (guint64) src->fps_n, (guint64) src->fps_d * GST_SECOND);
+      gst_object_unref (clock);
+    }
+  }
 
   buf = wf_gst_frame_buffer_new (src->frame_bytes, &map);
   if (!buf)

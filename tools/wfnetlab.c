@@ -164,6 +164,7 @@ typedef struct
 static gchar *opt_pay = NULL, *opt_depay = NULL, *opt_encoding = NULL;
 static gint opt_key_int = 0, opt_fec = 0, opt_latency = 200, opt_port = 0;
 static gboolean opt_pli = FALSE, opt_rtx = FALSE, opt_audio = FALSE;
+static gboolean opt_live = FALSE, opt_live_audio = FALSE;
 static gchar *opt_key_tx = NULL, *opt_key_rx = NULL;
 static gdouble opt_loss = 0, opt_burst = 3, opt_seconds = 6;
 static gint64 opt_seed = 1;
@@ -358,6 +359,17 @@ on_coded (GstPad * pad, GstPadProbeInfo * info, gpointer data)
 
 static GstClockTime rx_now (Session * s);
 
+/* The synth frame of the first mesh frame sent: 0, except for a live
+ * wftestsrc started after running time 0, which starts at the frame of the
+ * running time. */
+static guint64
+synth_k0 (const Session * s)
+{
+  if (!opt_live || !GST_CLOCK_TIME_IS_VALID (s->t0_mesh))
+    return 0;
+  return gst_util_uint64_scale_round (s->t0_mesh, FPS, GST_SECOND);
+}
+
 static GstPadProbeReturn
 on_decoded (GstPad * pad, GstPadProbeInfo * info, gpointer data)
 {
@@ -423,7 +435,7 @@ on_decoded (GstPad * pad, GstPadProbeInfo * info, gpointer data)
     /* PSNR over the same window of sender frames in every session, half a
      * second in from both ends, so that runs compare */
     if (k >= FPS / 2 && k < (gint64) (s->seconds * FPS) - FPS / 2) {
-      wf_synth_frame (s->synth, (uint64_t) k, s->orig);
+      wf_synth_frame (s->synth, (uint64_t) (k + synth_k0 (s)), s->orig);
       wf_metrics_add (s->metrics, s->orig, f, NULL);
     }
     s->gap[k] = lip_gap (s, f);
@@ -812,9 +824,9 @@ sender_desc (const Session * s)
     g_string_append_printf (d, "fec-encoders=\"fec,0=(string)\\\"rtpulpfecenc"
         "\\\\ percentage\\\\=%u\\\\ pt\\\\=%u\\\";\" ", s->fec, FEC_PT);
   g_string_append_printf (d,
-      "wftestsrc name=msrc seed=1 ! wfenc key-int-max=%u ! "
+      "wftestsrc name=msrc seed=1%s ! wfenc key-int-max=%u ! "
       "%s name=pay pt=%u ssrc=%u%s ! " NTP64_CAPS " ! clocksync name=mpace ",
-      s->key_int,
+      opt_live ? " is-live=true" : "", s->key_int,
       s->pay, MESH_PT, MESH_SSRC,
       /* the model before every I-frame: a receiver that lost the first one
        * starts at the next I-frame, PLI or not */
@@ -838,7 +850,7 @@ sender_desc (const Session * s)
       "application/x-rtcp" : "");
   if (s->audio)
     g_string_append_printf (d,
-        "audiotestsrc name=asrc wave=ticks "
+        "audiotestsrc name=asrc wave=ticks%s "
         "tick-interval=300000000 freq=1000 volume=0.8 samplesperbuffer=%u timestamp-offset=%" G_GUINT64_FORMAT " ! "
         "audio/x-raw,rate=%u,channels=1 ! audioconvert name=aconv ! "
         "audio/x-raw,format=S16LE ! audioconvert ! rtpL16pay pt=%u ! "
@@ -846,8 +858,8 @@ sender_desc (const Session * s)
         "rb.send_rtp_src_1 ! udpsink host=127.0.0.1 port=%u "
         "rb.send_rtcp_src_1 ! udpsink host=127.0.0.1 port=%u sync=false "
         "async=false udpsrc address=127.0.0.1 port=%u ! rb.recv_rtcp_sink_1 ",
-        AUDIO_SPB, AUDIO_SHIFT, AUDIO_RATE, AUDIO_PT, s->port + 2,
-        s->port + 3, s->port + 7);
+        opt_live_audio ? " is-live=true" : "", AUDIO_SPB, AUDIO_SHIFT, AUDIO_RATE,
+        AUDIO_PT, s->port + 2, s->port + 3, s->port + 7);
   return g_string_free (d, FALSE);
 }
 
@@ -1332,10 +1344,11 @@ lipsync_analyse (Session * s, LipSync * ls)
   double sched[MAX_ONSETS];
   gdouble step, open, maxg = 0, ming = G_MAXDOUBLE;
   gdouble skew = 0;
+  const long k0 = (long) synth_k0 (s);
 
   memset (ls, 0, sizeof *ls);
   for (guint k = 0; k < n; k++) {
-    wf_synth_frame (s->synth, k, s->orig);
+    wf_synth_frame (s->synth, k + synth_k0 (s), s->orig);
     g0[k] = lip_gap (s, s->orig);
     maxg = MAX (maxg, g0[k]);
     ming = MIN (ming, g0[k]);
@@ -1352,11 +1365,11 @@ lipsync_analyse (Session * s, LipSync * ls)
     gboolean hit = FALSE;
 
     for (guint j = 0; j < MIN (ls->scheduled, MAX_ONSETS); j++)
-      hit |= (guint) lround (sched[j] * FPS) == on0[i];
+      hit |= lround (sched[j] * FPS) - k0 == (long) on0[i];
     ls->schedule_errors += !hit;
   }
   for (guint j = 0; j < MIN (ls->scheduled, MAX_ONSETS); j++) {
-    long f = lround (sched[j] * FPS);
+    long f = lround (sched[j] * FPS) - k0;
     gboolean found = FALSE;
 
     if (f < 1 || f + 6 >= (long) n)
@@ -1369,10 +1382,11 @@ lipsync_analyse (Session * s, LipSync * ls)
   n1 = detect_onsets (s->gap, s->clean, n, step, open, on, MAX_ONSETS);
   ls->mouth = n1;
   ls->ticks = s->ticks;
-  /* the schedule at the sender: mesh frame k at t0_mesh + k / FPS, ticks on
-   * the grid through the first tick onset actually produced */
+  /* the schedule at the sender: mesh frame k (synth frame k + k0) at
+   * t0_mesh + k / FPS, ticks on the grid through the first tick onset
+   * actually produced; the mesh grid's origin is where synth frame 0 is */
   if (GST_CLOCK_TIME_IS_VALID (s->t0_mesh) && !isnan (s->tx_tick)) {
-    gdouble t0 = (gdouble) s->t0_mesh / GST_SECOND;
+    gdouble t0 = (gdouble) s->t0_mesh / GST_SECOND - (gdouble) k0 / FPS;
 
     skew = t0 - (s->tx_tick - WF_SYNTH_SYLLABLE_INTERVAL *
         round ((s->tx_tick - t0) / WF_SYNTH_SYLLABLE_INTERVAL));
@@ -1384,7 +1398,7 @@ lipsync_analyse (Session * s, LipSync * ls)
     gdouble d_ntp, d_rt, d_av;
 
     for (guint j = 0; j < MIN (ls->scheduled, MAX_ONSETS); j++)
-      scheduled |= (guint) lround (sched[j] * FPS) == k;
+      scheduled |= lround (sched[j] * FPS) - k0 == (long) k;
     if (!scheduled)
       ls->schedule_errors++;
     if (isnan (s->ntp_m[k]) || isnan (s->rt_m[k]))
@@ -1494,6 +1508,11 @@ static GOptionEntry run_entries[] = {
       "Extra delay of the mesh RTP path in ms (netsim)", "MS"},
   {"jitter", 0, 0, G_OPTION_ARG_INT, &opt_jitter,
       "Jitter on top of it in ms (netsim uniform)", "MS"},
+  {"live", 0, 0, G_OPTION_ARG_NONE, &opt_live,
+      "A live wftestsrc at the sender (is-live=true); the ticks stay a "
+      "non-live audiotestsrc paced by the clock, on the running time", NULL},
+  {"live-audio", 0, 0, G_OPTION_ARG_NONE, &opt_live_audio,
+      "Also a live audiotestsrc (its ticks start wherever it starts)", NULL},
   {"audio-delay", 0, 0, G_OPTION_ARG_INT, &opt_adelay,
       "Extra delay of the audio RTP path in ms (netsim)", "MS"},
   {"audio-jitter", 0, 0, G_OPTION_ARG_INT, &opt_ajitter,

@@ -568,6 +568,11 @@ void wf_rtp_receiver_lost(WfRtpReceiver *rx, uint64_t ts, uint64_t duration)
     return;
   rx->st.lost_notices++;
   rx->discont = 1;
+  /* a lost frame means drift until the next I-frame: ask for one now, not
+   * only when the next frame shows the loss (after a burst, that is the
+   * burst's length later) */
+  if (rx->record && rx->last_valid)
+    need_key(rx, ts);
   if (ts == WF_RTP_TS_NONE)
     return;
   /* a lost packet of a later frame (its time an estimate: more than half a

@@ -795,7 +795,9 @@ int wf_rtp_receiver_packet(WfRtpReceiver *rx, uint32_t ssrc, uint32_t rtptime,
                            uint64_t ts, int discont, const uint8_t *payload,
                            size_t size);
 /* Says that packets at ts (caller's time, e.g. a jitterbuffer lost event)
- * for duration (WF_RTP_TS_NONE: unknown) were lost. */
+ * for duration (WF_RTP_TS_NONE: unknown) were lost. Once frames are being
+ * output this also reports NEED_KEY (the loss means drift until the next
+ * I-frame; ask for it while the loss lasts). */
 void wf_rtp_receiver_lost(WfRtpReceiver *rx, uint64_t ts, uint64_t duration);
 /* End of stream: ends the frame in progress and reports frames lost after
  * the last one output (LOST). The receiver can go on afterwards. */

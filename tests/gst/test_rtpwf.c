@@ -1986,6 +1986,60 @@ GST_START_TEST (test_pay_latency)
 
 GST_END_TEST;
 
+/* Issue 8 (8): frames lost at the end of a stream (the jitterbuffer
+ * reported their packets lost) are concealed: 20 frames out of 16 in
+ * through rtpwfdepay ! wfdec, and frames-lost says 4 (it said 0: only
+ * fragmented frames missing pieces were counted). */
+GST_START_TEST (test_lost_at_end)
+{
+  WfScene *scene = wftest_grid_scene (4, 1.0f);
+  GstCaps *coded, *rtp_caps;
+  GstBuffer **f = encode (scene, 20, 10, motion_all, &coded);
+  GPtrArray *pkts = pay_all (coded, f, 20, NULL, &rtp_caps);
+  GstHarness *h = gst_harness_new_parse ("rtpwfdepay ! wfdec");
+  guint i, n = 0;
+  GstBuffer *b;
+
+  gst_harness_set_src_caps (h, gst_caps_ref (rtp_caps));
+  for (i = 0; i < pkts->len; i++) {
+    GstBuffer *p = g_ptr_array_index (pkts, i);
+
+    if (GST_BUFFER_PTS (p) >= wftest_pts (16))
+      continue;
+    fail_unless_equals_int (gst_harness_push (h, gst_buffer_ref (p)),
+        GST_FLOW_OK);
+  }
+  fail_unless (gst_harness_push_event (h,
+          packet_lost_event (wftest_pts (16), wftest_pts (20) -
+              wftest_pts (16))));
+  fail_unless (gst_harness_push_event (h, gst_event_new_eos ()));
+  while ((b = gst_harness_try_pull (h))) {
+    fail_unless_equals_uint64 (GST_BUFFER_PTS (b), wftest_pts (n));
+    n++;
+    gst_buffer_unref (b);
+  }
+  fail_unless_equals_int (n, 20);
+  {
+    GstElement *d = gst_bin_get_by_name (GST_BIN (h->element), "rtpwfdepay0");
+    GstStructure *st = NULL;
+    guint64 lost = 0;
+
+    g_object_get (d, "wf-stats", &st, NULL);
+    fail_unless (gst_structure_get_uint64 (st, "frames-lost", &lost));
+    fail_unless_equals_uint64 (lost, 4);
+    gst_structure_free (st);
+    gst_object_unref (d);
+  }
+  gst_harness_teardown (h);
+  g_ptr_array_unref (pkts);
+  gst_caps_unref (rtp_caps);
+  gst_caps_unref (coded);
+  free_frames (f, 20);
+  wf_scene_free (scene);
+}
+
+GST_END_TEST;
+
 static Suite *
 rtpwf_suite (void)
 {
@@ -2017,6 +2071,7 @@ rtpwf_suite (void)
   tcase_add_test (tc, test_forged_packet);
   tcase_add_test (tc, test_config_request_rate);
   tcase_add_test (tc, test_pay_latency);
+  tcase_add_test (tc, test_lost_at_end);
   return s;
 }
 

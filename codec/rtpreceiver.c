@@ -537,7 +537,9 @@ int wf_rtp_receiver_packet(WfRtpReceiver *rx, uint32_t ssrc, uint32_t rtptime,
     }
     /* confirmed: follow the new stream from its first I-frame */
     rx->st.restarts++;
-    const int resume = rx->last_valid;
+    /* a pause moves the timestamps on; back is always a new stream */
+    const int resume = rx->last_valid &&
+        (int32_t)(rx->held_rtptime - rx->last_rtptime) > 0;
     const uint32_t resume_number = rx->last_number;
     forget_stream(rx);
     rx->resume = resume;

@@ -115,7 +115,8 @@ gst_rtp_wf_depay_class_init (GstRtpWfDepayClass * klass)
   g_object_class_install_property (gobject_class, PROP_REQUEST_KEYFRAME,
       g_param_spec_boolean ("request-keyframe", "Request key frame",
           "Ask upstream for a key unit (config + I-frame) while waiting for "
-          "the model or an I-frame", DEFAULT_REQUEST_KEYFRAME,
+          "the model or an I-frame, for a frame of another model, and when "
+          "the jitterbuffer reports a lost packet", DEFAULT_REQUEST_KEYFRAME,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
           GST_PARAM_MUTABLE_PLAYING));
   g_object_class_install_property (gobject_class,

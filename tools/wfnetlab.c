@@ -172,7 +172,7 @@ static gdouble opt_drop_at = 0, opt_drop_ms = 0, opt_join_at = 0;
 static gchar *opt_buffer_mode = (gchar *) "slave";
 static gint opt_delay = 0, opt_jitter = 0, opt_adelay = 0, opt_ajitter = 0;
 static gint64 opt_min_decoded = -1, opt_max_decoded = -1;
-static gdouble opt_max_join = -1;
+static gdouble opt_max_join = -1, opt_max_sync_steady = -1;
 static gdouble opt_max_recovery = -1, opt_min_psnr = -1, opt_max_sync = -1;
 static gboolean opt_csv = FALSE, opt_expect_fec = FALSE, opt_expect_rtx = FALSE;
 static gboolean opt_expect_pts = FALSE;
@@ -1523,6 +1523,9 @@ static GOptionEntry run_entries[] = {
       "Fail unless at least N frames were decoded", "N"},
   {"expect-max-decoded", 0, 0, G_OPTION_ARG_INT64, &opt_max_decoded,
       "Fail if more than N frames were decoded", "N"},
+  {"expect-max-sync-steady", 0, 0, G_OPTION_ARG_DOUBLE, &opt_max_sync_steady,
+      "Fail unless every lip-sync offset after the first 3 s is within MS "
+      "(and at least 3 onsets matched there)", "MS"},
   {"expect-max-join", 0, 0, G_OPTION_ARG_DOUBLE, &opt_max_join,
       "Fail unless the first frame decodes within MS of the join (--join-at)",
       "MS"},
@@ -1746,6 +1749,13 @@ cmd_run (void)
       g_print ("lipsync-%s: as played mean %+.2f ms, sd %.2f ms, max |.| "
           "%.2f ms, n %u\n", part ? "steady" : "first-3s", mean,
           sqrt (MAX (var, 0)), ls.part_max[part], pn);
+    }
+    if (opt_max_sync_steady >= 0 && (ls.part_n[1] < 3 || ls.schedule_errors
+            || ls.part_max[1] > opt_max_sync_steady)) {
+      g_print ("FAIL: lip sync after the first 3 s off by more than %.1f ms, "
+          "too few onsets matched, or onsets off the schedule\n",
+          opt_max_sync_steady);
+      rc = 1;
     }
     if (opt_max_sync >= 0 && (ls.matched < 3 || ls.schedule_errors
             || ls.play_max > opt_max_sync || ls.av_max > opt_max_sync)) {

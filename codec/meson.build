@@ -10,6 +10,7 @@ wfcore_sources = files(
   'synth.c',
   'gilbert.c',
   'rtppayload.c',
+  'rtpreceiver.c',
   'version.c',
 )
 

@@ -16,7 +16,9 @@
  * byte-range fragments of nearly equal size; the receiver needs all of
  * them. Consecutive empty frames are grouped, up to
  * #GstRtpWfPay:max-empty-run per packet, and the marker bit is set on the
- * first packet of each run of empty frames.
+ * first packet of each run of empty frames; the element reports the
+ * latency that grouping adds (max-empty-run - 1 frames) in the latency
+ * query.
  *
  * The scene model travels in-band in config packets (fragmented like
  * frames): before the first frame, after a key unit request (an upstream
@@ -54,6 +56,7 @@ GST_DEBUG_CATEGORY_STATIC (gst_rtp_wf_pay_debug);
 #define DEFAULT_CONFIG_INTERVAL 0
 #define DEFAULT_MAX_EMPTY_RUN 5
 #define DEFAULT_CAPS_CONFIG_MAX 32768
+#define DEFAULT_CONFIG_MIN_INTERVAL 1000
 
 enum
 {
@@ -61,6 +64,7 @@ enum
   PROP_CONFIG_INTERVAL,
   PROP_MAX_EMPTY_RUN,
   PROP_CAPS_CONFIG_MAX,
+  PROP_CONFIG_MIN_INTERVAL,
   PROP_WF_STATS
 };
 
@@ -94,6 +98,8 @@ static gboolean gst_rtp_wf_pay_sink_event (GstRTPBasePayload * pay,
     GstEvent * event);
 static gboolean gst_rtp_wf_pay_src_event (GstRTPBasePayload * pay,
     GstEvent * event);
+static gboolean gst_rtp_wf_pay_src_query (GstPad * pad, GstObject * parent,
+    GstQuery * query);
 
 static void
 gst_rtp_wf_pay_class_init (GstRtpWfPayClass * klass)
@@ -126,6 +132,15 @@ gst_rtp_wf_pay_class_init (GstRtpWfPayClass * klass)
           "caps for SDP (0 = never)", 0, WF_RTP_MAX_UNIT,
           DEFAULT_CAPS_CONFIG_MAX,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS));
+  g_object_class_install_property (gobject_class, PROP_CONFIG_MIN_INTERVAL,
+      g_param_spec_uint ("config-min-interval", "Config min interval",
+          "Least time (ms of stream time) between two configs sent for key "
+          "unit requests: under sustained loss the requests would otherwise "
+          "make config packets a large share of the stream (0 = a config for "
+          "every request); the I-frame is never held back",
+          0, 60000, DEFAULT_CONFIG_MIN_INTERVAL,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
+          GST_PARAM_MUTABLE_PLAYING));
   g_object_class_install_property (gobject_class, PROP_WF_STATS,
       g_param_spec_boxed ("wf-stats", "Wireframe statistics",
           "rtpwfpay-stats: frames, packets, fragmented-frames, sliced-frames, "
@@ -154,6 +169,12 @@ gst_rtp_wf_pay_init (GstRtpWfPay * self)
   self->config_interval = DEFAULT_CONFIG_INTERVAL;
   self->max_empty_run = DEFAULT_MAX_EMPTY_RUN;
   self->caps_config_max = DEFAULT_CAPS_CONFIG_MAX;
+  self->config_min_interval = DEFAULT_CONFIG_MIN_INTERVAL;
+  /* the base class answers the latency query of the src pad without this
+   * element: take it first */
+  self->base_src_query = GST_PAD_QUERYFUNC (GST_RTP_BASE_PAYLOAD_SRCPAD (self));
+  gst_pad_set_query_function (GST_RTP_BASE_PAYLOAD_SRCPAD (self),
+      GST_DEBUG_FUNCPTR (gst_rtp_wf_pay_src_query));
   self->config_pending = TRUE;
   self->last_config_pts = GST_CLOCK_TIME_NONE;
 }
@@ -217,6 +238,9 @@ gst_rtp_wf_pay_set_property (GObject * object, guint prop_id,
     case PROP_CAPS_CONFIG_MAX:
       self->caps_config_max = g_value_get_uint (value);
       break;
+    case PROP_CONFIG_MIN_INTERVAL:
+      self->config_min_interval = g_value_get_uint (value);
+      break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -244,6 +268,11 @@ gst_rtp_wf_pay_get_property (GObject * object, guint prop_id, GValue * value,
     case PROP_CAPS_CONFIG_MAX:
       GST_OBJECT_LOCK (self);
       g_value_set_uint (value, self->caps_config_max);
+      GST_OBJECT_UNLOCK (self);
+      break;
+    case PROP_CONFIG_MIN_INTERVAL:
+      GST_OBJECT_LOCK (self);
+      g_value_set_uint (value, self->config_min_interval);
       GST_OBJECT_UNLOCK (self);
       break;
     case PROP_WF_STATS:
@@ -329,6 +358,10 @@ gst_rtp_wf_pay_set_caps (GstRTPBasePayload * pay, GstCaps * caps)
       (gint) WF_LEVELS_MAX);
   cfg.fps_n = (guint32) fps_n;
   cfg.fps_d = (guint32) fps_d;
+  GST_OBJECT_LOCK (self);
+  self->fps_n = fps_n;
+  self->fps_d = fps_d;
+  GST_OBJECT_UNLOCK (self);
 
   size = wf_rtp_config_size (scene);
   if (size == 0 || size > WF_RTP_MAX_UNIT) {
@@ -553,12 +586,23 @@ gst_rtp_wf_pay_maybe_config (GstRtpWfPay * self, GstClockTime pts,
   gboolean send, requested;
   gint interval;
   guint before = gst_buffer_list_length (list);
+  GstClockTime min_gap;
 
   GST_OBJECT_LOCK (self);
   interval = self->config_interval;
   requested = self->config_requested;
   self->config_requested = FALSE;
+  min_gap = (GstClockTime) self->config_min_interval * GST_MSECOND;
   GST_OBJECT_UNLOCK (self);
+
+  /* a request soon after the last config does not repeat it */
+  if (requested && GST_CLOCK_TIME_IS_VALID (pts)
+      && GST_CLOCK_TIME_IS_VALID (self->last_config_pts)
+      && pts >= self->last_config_pts && pts - self->last_config_pts < min_gap) {
+    GST_DEBUG_OBJECT (self, "config requested %" GST_TIME_FORMAT " after the "
+        "last one: not repeated", GST_TIME_ARGS (pts - self->last_config_pts));
+    requested = FALSE;
+  }
 
   send = self->config_pending || requested || (interval < 0 && key);
   if (!send && interval > 0 && GST_CLOCK_TIME_IS_VALID (pts)) {
@@ -847,4 +891,38 @@ gst_rtp_wf_pay_src_event (GstRTPBasePayload * pay, GstEvent * event)
     GST_OBJECT_UNLOCK (self);
   }
   return GST_RTP_BASE_PAYLOAD_CLASS (parent_class)->src_event (pay, event);
+}
+
+/* The latency it adds: an empty frame waits for up to max-empty-run - 1
+ * more before its run goes out. */
+static gboolean
+gst_rtp_wf_pay_src_query (GstPad * pad, GstObject * parent, GstQuery * query)
+{
+  GstRtpWfPay *self = GST_RTP_WF_PAY (parent);
+  GstRTPBasePayload *pay = GST_RTP_BASE_PAYLOAD (parent);
+  GstClockTime min, max, hold;
+  gboolean live;
+  guint run;
+  gint n, d;
+
+  if (GST_QUERY_TYPE (query) != GST_QUERY_LATENCY)
+    return self->base_src_query ? self->base_src_query (pad, parent, query) :
+        gst_pad_query_default (pad, parent, query);
+  if (!gst_pad_peer_query (GST_RTP_BASE_PAYLOAD_SINKPAD (pay), query))
+    return FALSE;
+  gst_query_parse_latency (query, &live, &min, &max);
+  GST_OBJECT_LOCK (self);
+  run = self->max_empty_run;
+  n = self->fps_n;
+  d = self->fps_d;
+  GST_OBJECT_UNLOCK (self);
+  hold = run > 1 && n > 0 && d > 0 ?
+      gst_util_uint64_scale_ceil ((guint64) (run - 1) * GST_SECOND, d, n) : 0;
+  min += hold;
+  if (GST_CLOCK_TIME_IS_VALID (max))
+    max += hold;
+  GST_DEBUG_OBJECT (self, "adding %" GST_TIME_FORMAT " of latency",
+      GST_TIME_ARGS (hold));
+  gst_query_set_latency (query, live, min, max);
+  return TRUE;
 }

@@ -23,6 +23,9 @@ struct _GstRtpWfPay
   gint config_interval;
   guint max_empty_run;
   guint caps_config_max;
+  guint config_min_interval;
+  gint fps_n, fps_d;            /* of the input, under the object lock */
+  GstPadQueryFunction base_src_query;
 
   /* a key unit was requested (upstream or downstream), under the object lock */
   gboolean config_requested;

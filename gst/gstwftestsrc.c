@@ -91,7 +91,8 @@ gst_wf_test_src_class_init (GstWfTestSrcClass * klass)
   g_object_class_install_property (gobject_class, PROP_IS_LIVE,
       g_param_spec_boolean ("is-live", "Is live",
           "Act as a live source: produce frames at the frame rate against "
-          "the clock", DEFAULT_IS_LIVE,
+          "the clock, frame k at running time k / fps (started late, it "
+          "starts at the frame of the running time)", DEFAULT_IS_LIVE,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS));
 
   gst_element_class_add_static_pad_template (element_class, &src_template);
@@ -289,11 +290,13 @@ gst_wf_test_src_query (GstBaseSrc * bsrc, GstQuery * query)
 
     if (!src->synth)
       return FALSE;
-    /* a live frame exists only once its interval is over */
+    /* a live frame exists only once its interval is over; frames are
+     * computed, not captured, so any amount can wait downstream (max
+     * unlimited: a sink's processing deadline finds room) */
     latency = gst_base_src_is_live (bsrc) ? wf_gst_frame_time (src->fps_n,
         src->fps_d, 1) : 0;
     gst_query_set_latency (query, gst_base_src_is_live (bsrc), latency,
-        latency);
+        GST_CLOCK_TIME_NONE);
     return TRUE;
   }
   return GST_BASE_SRC_CLASS (parent_class)->query (bsrc, query);
@@ -340,6 +343,22 @@ gst_wf_test_src_create (GstPushSrc * psrc, GstBuffer ** out)
     goto not_negotiated;
   if (src->frame == WF_GST_NO_FRAME)
     return GST_FLOW_EOS;
+  if (src->frame == 0 && gst_base_src_is_live (GST_BASE_SRC (src))) {
+    /* a live source that starts after running time 0 starts at the frame
+     * of the running time, so that frame k (and its mouth openings) is
+     * always at running time k / fps, as a tick source on the same clock */
+    GstClock *clock = gst_element_get_clock (GST_ELEMENT (src));
+
+    if (clock) {
+      GstClockTime now = gst_clock_get_time (clock);
+      GstClockTime base = gst_element_get_base_time (GST_ELEMENT (src));
+
+      if (now > base)
+        src->frame = gst_util_uint64_scale_ceil (now - base,
+            (guint64) src->fps_n, (guint64) src->fps_d * GST_SECOND);
+      gst_object_unref (clock);
+    }
+  }
 
   buf = wf_gst_frame_buffer_new (src->frame_bytes, &map);
   if (!buf)

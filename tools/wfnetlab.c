@@ -48,6 +48,12 @@
 #define FPS 30
 #define MESH_PT 96
 #define AUDIO_PT 97
+/* RFC 6051 rapid sync: the NTP-64 header extension on both streams (the
+ * payloaders add it from the caps, the receiver's rtpbin syncs from it
+ * before any sender report) */
+#define NTP64_URI "urn:ietf:params:rtp-hdrext:ntp-64"
+#define NTP64_ID "1"
+#define NTP64_CAPS "application/x-rtp,extmap-" NTP64_ID "=(string)" NTP64_URI
 #define RTX_PT 99
 #define FEC_PT 122
 /* fixed SSRCs of the mesh stream and its retransmissions (the ssrc-map of
@@ -91,7 +97,12 @@ typedef struct
   gdouble loss, burst;          /* Gilbert loss on the mesh RTP path, percent */
   guint64 seed;
   gdouble drop_at, drop_ms;     /* a timed burst: every mesh packet in it dropped */
+  gdouble join_at;              /* the receiver hears nothing before (s) */
+  gdouble e2e_mean, e2e_max;    /* sender capture -> receiver render, ms */
+  GstClockTime rx_latency;      /* the receiver pipeline's latency */
+  GstClockTime join_first;      /* running time of the first decoded frame */
   guint delay_ms, jitter_ms;    /* netsim on the mesh RTP path */
+  guint adelay_ms, ajitter_ms;  /* netsim on the audio RTP path */
   gboolean audio;
   gdouble seconds;
   guint latency;
@@ -153,12 +164,15 @@ typedef struct
 static gchar *opt_pay = NULL, *opt_depay = NULL, *opt_encoding = NULL;
 static gint opt_key_int = 0, opt_fec = 0, opt_latency = 200, opt_port = 0;
 static gboolean opt_pli = FALSE, opt_rtx = FALSE, opt_audio = FALSE;
+static gboolean opt_live = FALSE, opt_live_audio = FALSE;
 static gchar *opt_key_tx = NULL, *opt_key_rx = NULL;
 static gdouble opt_loss = 0, opt_burst = 3, opt_seconds = 6;
 static gint64 opt_seed = 1;
-static gdouble opt_drop_at = 0, opt_drop_ms = 0;
-static gint opt_delay = 0, opt_jitter = 0;
+static gdouble opt_drop_at = 0, opt_drop_ms = 0, opt_join_at = 0;
+static gchar *opt_buffer_mode = (gchar *) "slave";
+static gint opt_delay = 0, opt_jitter = 0, opt_adelay = 0, opt_ajitter = 0;
 static gint64 opt_min_decoded = -1, opt_max_decoded = -1;
+static gdouble opt_max_join = -1, opt_max_sync_steady = -1;
 static gdouble opt_max_recovery = -1, opt_min_psnr = -1, opt_max_sync = -1;
 static gboolean opt_csv = FALSE, opt_expect_fec = FALSE, opt_expect_rtx = FALSE;
 static gboolean opt_expect_pts = FALSE;
@@ -343,6 +357,19 @@ on_coded (GstPad * pad, GstPadProbeInfo * info, gpointer data)
   return GST_PAD_PROBE_OK;
 }
 
+static GstClockTime rx_now (Session * s);
+
+/* The synth frame of the first mesh frame sent: 0, except for a live
+ * wftestsrc started after running time 0, which starts at the frame of the
+ * running time. */
+static guint64
+synth_k0 (const Session * s)
+{
+  if (!opt_live || !GST_CLOCK_TIME_IS_VALID (s->t0_mesh))
+    return 0;
+  return gst_util_uint64_scale_round (s->t0_mesh, FPS, GST_SECOND);
+}
+
 static GstPadProbeReturn
 on_decoded (GstPad * pad, GstPadProbeInfo * info, gpointer data)
 {
@@ -374,6 +401,8 @@ on_decoded (GstPad * pad, GstPadProbeInfo * info, gpointer data)
   if (s->first_k < 0)
     s->first_k = k;
   s->last_k = k;
+  if (from_input && !GST_CLOCK_TIME_IS_VALID (s->join_first))
+    s->join_first = rx_now (s);
   if (from_input) {
     gdouble d = ((gdouble) GST_BUFFER_PTS (buf) - (gdouble) s->in_pts) /
         GST_MSECOND;
@@ -406,7 +435,7 @@ on_decoded (GstPad * pad, GstPadProbeInfo * info, gpointer data)
     /* PSNR over the same window of sender frames in every session, half a
      * second in from both ends, so that runs compare */
     if (k >= FPS / 2 && k < (gint64) (s->seconds * FPS) - FPS / 2) {
-      wf_synth_frame (s->synth, (uint64_t) k, s->orig);
+      wf_synth_frame (s->synth, (uint64_t) (k + synth_k0 (s)), s->orig);
       wf_metrics_add (s->metrics, s->orig, f, NULL);
     }
     s->gap[k] = lip_gap (s, f);
@@ -528,6 +557,34 @@ on_drop (GstPad * pad, GstPadProbeInfo * info, gpointer data)
     return GST_PAD_PROBE_DROP;
   }
   return GST_PAD_PROBE_OK;
+}
+
+/* The receiver's running time now, or NONE. */
+static GstClockTime
+rx_now (Session * s)
+{
+  GstClock *clock = gst_element_get_clock (s->rx);
+  GstClockTime now, base;
+
+  if (!clock)
+    return GST_CLOCK_TIME_NONE;
+  now = gst_clock_get_time (clock);
+  gst_object_unref (clock);
+  base = gst_element_get_base_time (s->rx);
+  return now < base ? GST_CLOCK_TIME_NONE : now - base;
+}
+
+/* A late join: nothing reaches the receiver before join_at. */
+static GstPadProbeReturn
+on_join (GstPad * pad, GstPadProbeInfo * info, gpointer data)
+{
+  Session *s = data;
+  GstClockTime now = rx_now (s);
+
+  if (!GST_CLOCK_TIME_IS_VALID (now)
+      || now < (GstClockTime) (s->join_at * GST_SECOND))
+    return GST_PAD_PROBE_DROP;
+  return GST_PAD_PROBE_REMOVE;
 }
 
 /* ------------------------------------------------------ rtpbin signals */
@@ -767,8 +824,9 @@ sender_desc (const Session * s)
     g_string_append_printf (d, "fec-encoders=\"fec,0=(string)\\\"rtpulpfecenc"
         "\\\\ percentage\\\\=%u\\\\ pt\\\\=%u\\\";\" ", s->fec, FEC_PT);
   g_string_append_printf (d,
-      "wftestsrc name=msrc seed=1 ! wfenc key-int-max=%u ! "
-      "%s name=pay pt=%u ssrc=%u%s ! clocksync name=mpace ", s->key_int,
+      "wftestsrc name=msrc seed=1%s ! wfenc key-int-max=%u ! "
+      "%s name=pay pt=%u ssrc=%u%s ! " NTP64_CAPS " ! clocksync name=mpace ",
+      opt_live ? " is-live=true" : "", s->key_int,
       s->pay, MESH_PT, MESH_SSRC,
       /* the model before every I-frame: a receiver that lost the first one
        * starts at the next I-frame, PLI or not */
@@ -792,16 +850,16 @@ sender_desc (const Session * s)
       "application/x-rtcp" : "");
   if (s->audio)
     g_string_append_printf (d,
-        "audiotestsrc name=asrc wave=ticks "
+        "audiotestsrc name=asrc wave=ticks%s "
         "tick-interval=300000000 freq=1000 volume=0.8 samplesperbuffer=%u timestamp-offset=%" G_GUINT64_FORMAT " ! "
         "audio/x-raw,rate=%u,channels=1 ! audioconvert name=aconv ! "
         "audio/x-raw,format=S16LE ! audioconvert ! rtpL16pay pt=%u ! "
-        "rb.send_rtp_sink_1 "
+        NTP64_CAPS " ! rb.send_rtp_sink_1 "
         "rb.send_rtp_src_1 ! udpsink host=127.0.0.1 port=%u "
         "rb.send_rtcp_src_1 ! udpsink host=127.0.0.1 port=%u sync=false "
         "async=false udpsrc address=127.0.0.1 port=%u ! rb.recv_rtcp_sink_1 ",
-        AUDIO_SPB, AUDIO_SHIFT, AUDIO_RATE, AUDIO_PT, s->port + 2,
-        s->port + 3, s->port + 7);
+        opt_live_audio ? " is-live=true" : "", AUDIO_SPB, AUDIO_SHIFT, AUDIO_RATE,
+        AUDIO_PT, s->port + 2, s->port + 3, s->port + 7);
   return g_string_free (d, FALSE);
 }
 
@@ -810,10 +868,11 @@ receiver_desc (const Session * s)
 {
   GString *d = g_string_new (NULL);
   GstCaps *caps = pt_caps (MESH_PT);
-  gchar *cs;
+  gchar *cs, *anet;
   const gchar *profile = s->pli || s->rtx ? "avpf" : "avp";
 
-  gst_caps_set_simple (caps, "payload", G_TYPE_INT, MESH_PT, NULL);
+  gst_caps_set_simple (caps, "payload", G_TYPE_INT, MESH_PT,
+      "extmap-" NTP64_ID, G_TYPE_STRING, NTP64_URI, NULL);
   if (s->pli)
     gst_caps_set_simple (caps, "rtcp-fb-nack-pli", G_TYPE_BOOLEAN, TRUE, NULL);
   if (s->rtx)
@@ -824,10 +883,14 @@ receiver_desc (const Session * s)
   cs = gst_caps_to_string (caps);
   gst_caps_unref (caps);
 
+  anet = s->adelay_ms || s->ajitter_ms ?
+      g_strdup_printf ("netsim min-delay=%u max-delay=%u "
+      "delay-probability=1.0 allow-reordering=false !", s->adelay_ms,
+      s->adelay_ms + s->ajitter_ms) : g_strdup ("");
   g_string_append_printf (d, "rtpbin name=rb rtp-profile=%s latency=%u "
-      "do-lost=true add-reference-timestamp-meta=true min-ts-offset=500000%s ",
-      profile,
-      s->latency, s->rtx ? " do-retransmission=true" : "");
+      "do-lost=true add-reference-timestamp-meta=true min-ts-offset=500000%s "
+      "buffer-mode=%s ", profile,
+      s->latency, s->rtx ? " do-retransmission=true" : "", opt_buffer_mode);
   g_string_append_printf (d, "udpsrc name=mudp address=127.0.0.1 port=%u "
       "caps=\"%s\" ! ", s->port, cs);
   if (s->key_rx)
@@ -846,8 +909,8 @@ receiver_desc (const Session * s)
         "caps=application/x-srtcp ! dec.rtcp_sink dec.rtcp_src ! "
         "rb.recv_rtcp_sink_0 ", s->port + 1);
   else
-    g_string_append_printf (d, "udpsrc address=127.0.0.1 port=%u ! "
-        "rb.recv_rtcp_sink_0 ", s->port + 1);
+    g_string_append_printf (d, "udpsrc name=mrtcp address=127.0.0.1 "
+        "port=%u ! rb.recv_rtcp_sink_0 ", s->port + 1);
   if (s->key_rx)
     g_string_append_printf (d, "srtpenc name=enc key=%s rb.send_rtcp_src_0 ! "
         "enc.rtcp_sink_0 enc.rtcp_src_0 ! ", s->key_rx);
@@ -858,14 +921,16 @@ receiver_desc (const Session * s)
   g_string_append_printf (d, "%s name=mdepay ! wfdec name=wdec ! "
       "fakesink name=msink sync=true ", s->depay);
   if (s->audio)
-    g_string_append_printf (d, "udpsrc address=127.0.0.1 port=%u "
+    g_string_append_printf (d, "udpsrc name=audp address=127.0.0.1 port=%u "
         "caps=\"application/x-rtp,media=audio,clock-rate=%u,"
-        "encoding-name=L16,channels=1,payload=%u\" ! rb.recv_rtp_sink_1 "
-        "udpsrc address=127.0.0.1 port=%u ! rb.recv_rtcp_sink_1 "
+        "encoding-name=L16,channels=1,payload=%u,extmap-" NTP64_ID
+        "=(string)" NTP64_URI "\" ! %s rb.recv_rtp_sink_1 "
+        "udpsrc name=artcp address=127.0.0.1 port=%u ! rb.recv_rtcp_sink_1 "
         "rb.send_rtcp_src_1 ! udpsink host=127.0.0.1 port=%u sync=false "
         "async=false rtpL16depay name=adepay ! audioconvert ! "
         "audio/x-raw,format=S16LE ! fakesink name=asink sync=true ",
-        s->port + 2, AUDIO_RATE, AUDIO_PT, s->port + 3, s->port + 7);
+        s->port + 2, AUDIO_RATE, AUDIO_PT, anet, s->port + 3, s->port + 7);
+  g_free (anet);
   g_free (cs);
   return g_string_free (d, FALSE);
 }
@@ -991,6 +1056,7 @@ session_build (Session * s, gchar ** err)
   for (guint32 i = 0; i < s->max_frames; i++)
     s->ntp_m[i] = s->rt_m[i] = s->rt_c[i] = NAN;
   s->first_k = s->last_k = -1;
+  s->join_first = GST_CLOCK_TIME_NONE;
   s->t0_mesh = s->t0_audio = GST_CLOCK_TIME_NONE;
   s->tx_tick = NAN;
   s->in_pts = GST_CLOCK_TIME_NONE;
@@ -1069,6 +1135,12 @@ session_build (Session * s, gchar ** err)
         GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM, on_audio, s);
   if (s->drop_ms > 0)
     add_probe (s->rx, "mudp", "src", GST_PAD_PROBE_TYPE_BUFFER, on_drop, s);
+  if (s->join_at > 0) {
+    const gchar *srcs[] = { "mudp", "mrtcp", "audp", "artcp" };
+
+    for (guint i = 0; i < G_N_ELEMENTS (srcs); i++)
+      add_probe (s->rx, srcs[i], "src", GST_PAD_PROBE_TYPE_BUFFER, on_join, s);
+  }
   return TRUE;
 
 parse_error:
@@ -1124,6 +1196,35 @@ session_collect (Session * s)
     g_object_get (s->rtxrecv, "num-rtx-requests", &s->rtx_requests,
         "num-rtx-packets", &s->rtx_packets, "num-rtx-assoc-packets",
         &s->rtx_assoc, NULL);
+  {
+    /* end-to-end: sender capture (frame k leaves the paced source at the
+     * sender's base time + its PTS) to receiver render (base time + running
+     * time + the receiver pipeline's latency); one clock for both */
+    GstQuery *q = gst_query_new_latency ();
+    GstClockTime lat = 0;
+    gdouble sum = 0, mx = 0;
+    guint n = 0;
+
+    if (gst_element_query (s->rx, q))
+      gst_query_parse_latency (q, NULL, &lat, NULL);
+    gst_query_unref (q);
+    for (gint64 k = 0; k < s->max_frames; k++) {
+      gdouble e2e;
+
+      if (isnan (s->rt_m[k]) || !s->clean[k])
+        continue;
+      e2e = ((gdouble) gst_element_get_base_time (s->rx) / GST_SECOND +
+          s->rt_m[k] + (gdouble) lat / GST_SECOND) -
+          ((gdouble) gst_element_get_base_time (s->tx) / GST_SECOND +
+          (gdouble) k / FPS);
+      sum += e2e;
+      mx = MAX (mx, e2e);
+      n++;
+    }
+    s->e2e_mean = n ? sum / n * 1000 : NAN;
+    s->e2e_max = n ? mx * 1000 : NAN;
+    s->rx_latency = lat;
+  }
 }
 
 typedef struct
@@ -1229,6 +1330,9 @@ typedef struct
   gdouble jb_mean, jb_max;          /* the same with the coded frame's PTS */
   guint schedule_errors;            /* detected onsets off the schedule */
   gdouble skew;                     /* sender: mesh grid - tick grid, ms */
+  /* as played, split at 3 s: [0] onsets in the first 3 s, [1] after */
+  guint part_n[2];
+  gdouble part_sum[2], part_sq[2], part_max[2];
 } LipSync;
 
 static void
@@ -1240,10 +1344,11 @@ lipsync_analyse (Session * s, LipSync * ls)
   double sched[MAX_ONSETS];
   gdouble step, open, maxg = 0, ming = G_MAXDOUBLE;
   gdouble skew = 0;
+  const long k0 = (long) synth_k0 (s);
 
   memset (ls, 0, sizeof *ls);
   for (guint k = 0; k < n; k++) {
-    wf_synth_frame (s->synth, k, s->orig);
+    wf_synth_frame (s->synth, k + synth_k0 (s), s->orig);
     g0[k] = lip_gap (s, s->orig);
     maxg = MAX (maxg, g0[k]);
     ming = MIN (ming, g0[k]);
@@ -1260,11 +1365,11 @@ lipsync_analyse (Session * s, LipSync * ls)
     gboolean hit = FALSE;
 
     for (guint j = 0; j < MIN (ls->scheduled, MAX_ONSETS); j++)
-      hit |= (guint) lround (sched[j] * FPS) == on0[i];
+      hit |= lround (sched[j] * FPS) - k0 == (long) on0[i];
     ls->schedule_errors += !hit;
   }
   for (guint j = 0; j < MIN (ls->scheduled, MAX_ONSETS); j++) {
-    long f = lround (sched[j] * FPS);
+    long f = lround (sched[j] * FPS) - k0;
     gboolean found = FALSE;
 
     if (f < 1 || f + 6 >= (long) n)
@@ -1277,10 +1382,11 @@ lipsync_analyse (Session * s, LipSync * ls)
   n1 = detect_onsets (s->gap, s->clean, n, step, open, on, MAX_ONSETS);
   ls->mouth = n1;
   ls->ticks = s->ticks;
-  /* the schedule at the sender: mesh frame k at t0_mesh + k / FPS, ticks on
-   * the grid through the first tick onset actually produced */
+  /* the schedule at the sender: mesh frame k (synth frame k + k0) at
+   * t0_mesh + k / FPS, ticks on the grid through the first tick onset
+   * actually produced; the mesh grid's origin is where synth frame 0 is */
   if (GST_CLOCK_TIME_IS_VALID (s->t0_mesh) && !isnan (s->tx_tick)) {
-    gdouble t0 = (gdouble) s->t0_mesh / GST_SECOND;
+    gdouble t0 = (gdouble) s->t0_mesh / GST_SECOND - (gdouble) k0 / FPS;
 
     skew = t0 - (s->tx_tick - WF_SYNTH_SYLLABLE_INTERVAL *
         round ((s->tx_tick - t0) / WF_SYNTH_SYLLABLE_INTERVAL));
@@ -1292,7 +1398,7 @@ lipsync_analyse (Session * s, LipSync * ls)
     gdouble d_ntp, d_rt, d_av;
 
     for (guint j = 0; j < MIN (ls->scheduled, MAX_ONSETS); j++)
-      scheduled |= (guint) lround (sched[j] * FPS) == k;
+      scheduled |= lround (sched[j] * FPS) - k0 == (long) k;
     if (!scheduled)
       ls->schedule_errors++;
     if (isnan (s->ntp_m[k]) || isnan (s->rt_m[k]))
@@ -1312,6 +1418,17 @@ lipsync_analyse (Session * s, LipSync * ls)
             s->tick_ntp[best])) * 1000;
     /* what a viewer sees: mouth against tick as played */
     d_av = (s->rt_m[k] - s->tick_rt[best] - skew) * 1000;
+    {
+      const guint part = k >= (guint) MAX (s->first_k, 0) + 3 * FPS;
+
+      ls->part_n[part]++;
+      ls->part_sum[part] += d_av;
+      ls->part_sq[part] += d_av * d_av;
+      ls->part_max[part] = MAX (ls->part_max[part], fabs (d_av));
+      if (g_getenv ("WFNETLAB_ONSETS"))
+        g_print ("onset: frame %u played at %.3f s, mouth - tick %+.2f ms\n",
+            k, s->rt_m[k], d_av);
+    }
     ls->matched++;
     ls->av_mean += d_av;
     ls->av_max = MAX (ls->av_max, fabs (d_av));
@@ -1375,6 +1492,13 @@ static GOptionEntry run_entries[] = {
       "SRTP key of the receiver (default: the sender's)", "HEX"},
   {"loss", 0, 0, G_OPTION_ARG_DOUBLE, &opt_loss,
       "Gilbert loss rate in percent on the mesh RTP path", "PCT"},
+  {"buffer-mode", 0, 0, G_OPTION_ARG_STRING, &opt_buffer_mode,
+      "The receiver's rtpbin buffer-mode: slave (rtpbin's default: skew "
+      "estimated from arrivals), synced (sender and receiver clocks in step: "
+      "one host, NTP/PTP), none, buffer", "MODE"},
+  {"join-at", 0, 0, G_OPTION_ARG_DOUBLE, &opt_join_at,
+      "The receiver joins late: every packet (RTP and RTCP, both streams) "
+      "arriving before S seconds is dropped", "S"},
   {"drop-at", 0, 0, G_OPTION_ARG_DOUBLE, &opt_drop_at,
       "Start of a burst of dropped mesh packets (s of receiver running time)",
       "S"},
@@ -1384,12 +1508,27 @@ static GOptionEntry run_entries[] = {
       "Extra delay of the mesh RTP path in ms (netsim)", "MS"},
   {"jitter", 0, 0, G_OPTION_ARG_INT, &opt_jitter,
       "Jitter on top of it in ms (netsim uniform)", "MS"},
+  {"live", 0, 0, G_OPTION_ARG_NONE, &opt_live,
+      "A live wftestsrc at the sender (is-live=true); the ticks stay a "
+      "non-live audiotestsrc paced by the clock, on the running time", NULL},
+  {"live-audio", 0, 0, G_OPTION_ARG_NONE, &opt_live_audio,
+      "Also a live audiotestsrc (its ticks start wherever it starts)", NULL},
+  {"audio-delay", 0, 0, G_OPTION_ARG_INT, &opt_adelay,
+      "Extra delay of the audio RTP path in ms (netsim)", "MS"},
+  {"audio-jitter", 0, 0, G_OPTION_ARG_INT, &opt_ajitter,
+      "Jitter on top of it in ms (netsim uniform)", "MS"},
   {"audio", 0, 0, G_OPTION_ARG_NONE, &opt_audio,
       "Send audio ticks (L16) in the same rtpbin and measure lip sync", NULL},
   {"expect-min-decoded", 0, 0, G_OPTION_ARG_INT64, &opt_min_decoded,
       "Fail unless at least N frames were decoded", "N"},
   {"expect-max-decoded", 0, 0, G_OPTION_ARG_INT64, &opt_max_decoded,
       "Fail if more than N frames were decoded", "N"},
+  {"expect-max-sync-steady", 0, 0, G_OPTION_ARG_DOUBLE, &opt_max_sync_steady,
+      "Fail unless every lip-sync offset after the first 3 s is within MS "
+      "(and at least 3 onsets matched there)", "MS"},
+  {"expect-max-join", 0, 0, G_OPTION_ARG_DOUBLE, &opt_max_join,
+      "Fail unless the first frame decodes within MS of the join (--join-at)",
+      "MS"},
   {"expect-max-recovery", 0, 0, G_OPTION_ARG_DOUBLE, &opt_max_recovery,
       "Fail unless every loss recovered within MS", "MS"},
   {"expect-min-psnr", 0, 0, G_OPTION_ARG_DOUBLE, &opt_min_psnr,
@@ -1452,9 +1591,12 @@ cmd_run (void)
   s.key_rx = opt_key_rx ? opt_key_rx : opt_key_tx;
   s.loss = opt_loss;
   s.drop_at = opt_drop_at;
+  s.join_at = opt_join_at;
   s.drop_ms = opt_drop_ms;
   s.delay_ms = (guint) opt_delay;
   s.jitter_ms = (guint) opt_jitter;
+  s.adelay_ms = (guint) opt_adelay;
+  s.ajitter_ms = (guint) opt_ajitter;
   s.audio = opt_audio;
   if (!s.port || !check_key (s.key_tx) || !check_key (s.key_rx)
       || (s.key_rx && !s.key_tx)) {
@@ -1536,6 +1678,20 @@ cmd_run (void)
         s.rtx_requests, s.rtx_packets, s.rtx_assoc);
   if (s.drop_ms > 0)
     g_print ("burst-dropped-packets: %" G_GUINT64_FORMAT "\n", s.dropped);
+  g_print ("end-to-end: sender capture to receiver render mean %.1f ms, max "
+      "%.1f ms (receiver pipeline latency %.1f ms)\n", s.e2e_mean, s.e2e_max,
+      (gdouble) s.rx_latency / GST_MSECOND);
+  if (GST_CLOCK_TIME_IS_VALID (s.join_first))
+    g_print ("join: first decoded frame at %.1f ms, %.1f ms after the join "
+        "(%.1f s)\n", (gdouble) s.join_first / GST_MSECOND,
+        (gdouble) s.join_first / GST_MSECOND - s.join_at * 1000, s.join_at);
+  if (opt_max_join >= 0 && (!GST_CLOCK_TIME_IS_VALID (s.join_first) ||
+          (gdouble) s.join_first / GST_MSECOND - s.join_at * 1000 >
+          opt_max_join)) {
+    g_print ("FAIL: no frame decoded within %.0f ms of the join\n",
+        opt_max_join);
+    rc = 1;
+  }
   g_print ("recoveries:");
   for (guint i = 0; i < s.recoveries; i++)
     g_print (" %.0f", s.recovery_ms[i]);
@@ -1584,6 +1740,23 @@ cmd_run (void)
     g_print ("lipsync-jitterbuffer: the same with the coded frames' PTS (wfdec "
         "input) mean %+.2f ms, max |.| %.2f ms\n", ls.jb_mean,
         ls.jb_max);
+    for (guint part = 0; part < 2; part++) {
+      const guint pn = ls.part_n[part];
+      const gdouble mean = pn ? ls.part_sum[part] / pn : 0;
+      const gdouble var = pn > 1 ? (ls.part_sq[part] - pn * mean * mean) /
+          (pn - 1) : 0;
+
+      g_print ("lipsync-%s: as played mean %+.2f ms, sd %.2f ms, max |.| "
+          "%.2f ms, n %u\n", part ? "steady" : "first-3s", mean,
+          sqrt (MAX (var, 0)), ls.part_max[part], pn);
+    }
+    if (opt_max_sync_steady >= 0 && (ls.part_n[1] < 3 || ls.schedule_errors
+            || ls.part_max[1] > opt_max_sync_steady)) {
+      g_print ("FAIL: lip sync after the first 3 s off by more than %.1f ms, "
+          "too few onsets matched, or onsets off the schedule\n",
+          opt_max_sync_steady);
+      rc = 1;
+    }
     if (opt_max_sync >= 0 && (ls.matched < 3 || ls.schedule_errors
             || ls.play_max > opt_max_sync || ls.av_max > opt_max_sync)) {
       g_print ("FAIL: lip sync off by more than %.1f ms, too few onsets "

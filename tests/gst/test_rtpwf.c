@@ -482,7 +482,8 @@ GST_START_TEST (test_config_on_key_request)
   WfScene *scene = wftest_grid_scene (4, 1.0f);
   GstCaps *coded;
   GstBuffer **f = encode (scene, 10, 0, motion_all, &coded);
-  GstHarness *h = pay_harness (coded, "config-interval=0");
+  GstHarness *h = pay_harness (coded,
+      "config-interval=0 config-min-interval=0");
   GPtrArray *pkts = g_ptr_array_new_with_free_func ((GDestroyNotify)
       gst_buffer_unref);
   GstEvent *e;
@@ -593,11 +594,11 @@ GST_START_TEST (test_fragment_loss)
     fail_unless_equals_int (GST_BUFFER_FLAG_IS_SET (b, GST_BUFFER_FLAG_DISCONT),
         i == 0 || k == 6);
   }
+  /* the loss reaches wfdec by the frame counter of frame 6, no GAP */
   gaps = events_of (h, GST_EVENT_GAP);
-  fail_unless_equals_int (gaps->len, 1);
-  gst_event_parse_gap (g_ptr_array_index (gaps, 0), &ts, &dur);
-  fail_unless_equals_uint64 (ts, wftest_pts (5));
-  fail_unless (dur > 0 && dur <= wftest_pts (1) + 1);
+  fail_unless_equals_int (gaps->len, 0);
+  (void) ts;
+  (void) dur;
   fail_unless_equals_uint64 (stat_of (h, "rtpwfdepay", "frames-lost"), 1);
   fail_unless_equals_uint64 (stat_of (h, "rtpwfdepay", "fragments-lost"), 1);
   g_ptr_array_unref (gaps);
@@ -663,12 +664,13 @@ GST_START_TEST (test_packet_lost_event)
   fail_unless (GST_BUFFER_FLAG_IS_SET (g_ptr_array_index (out, 7),
           GST_BUFFER_FLAG_DISCONT));
   fail_unless (find_pts (out, wftest_pts (10)) == 9);
+  /* no GAP: frame 8's counter tells wfdec; the lost config costs nothing */
   gaps = events_of (h, GST_EVENT_GAP);
-  fail_unless_equals_int (gaps->len, 1);
-  gst_event_parse_gap (g_ptr_array_index (gaps, 0), &ts, &dur);
-  fail_unless_equals_uint64 (ts, wftest_pts (7));
-  fail_unless_equals_uint64 (dur, wftest_pts (1));
+  fail_unless_equals_int (gaps->len, 0);
+  (void) ts;
+  (void) dur;
   fail_unless_equals_uint64 (stat_of (h, "rtpwfdepay", "lost-events"), 2);
+  fail_unless_equals_uint64 (stat_of (h, "rtpwfdepay", "frames-lost"), 1);
   g_ptr_array_unref (gaps);
   g_ptr_array_unref (out);
   gst_harness_teardown (h);
@@ -969,8 +971,9 @@ GST_START_TEST (test_reference_timestamp_meta)
 
 GST_END_TEST;
 
-/* rtpjitterbuffer hands a packet that arrives after its lost event the
- * previous PTS: the depayloader puts the frame back at its RTP time. */
+/* rtpjitterbuffer clamps the PTS of a packet that would go backwards to
+ * the previous one: the frame keeps the PTS it was given (the depayloader
+ * passes the jitterbuffer's timing on), and no later frame moves. */
 GST_START_TEST (test_clamped_pts)
 {
   WfScene *scene = wftest_grid_scene (4, 1.0f);
@@ -995,12 +998,7 @@ GST_START_TEST (test_clamped_pts)
     GstBuffer *b = g_ptr_array_index (out, i);
 
     if (i == 6) {
-      /* from the RTP clock: within one 90 kHz tick (the base payloader
-       * floors PTS to ticks) */
-      gint64 d = (gint64) GST_BUFFER_PTS (b) - (gint64) wftest_pts (6);
-
-      fail_unless (ABS (d) <= GST_SECOND / 90000 + 1, "off by %" G_GINT64_FORMAT,
-          d);
+      fail_unless_equals_uint64 (GST_BUFFER_PTS (b), wftest_pts (5));
       GST_BUFFER_PTS (b) = wftest_pts (6);
     }
     assert_same_frame (b, f[i], i);
@@ -1453,7 +1451,9 @@ sliced_loss (Seq * q)
   fail_unless_equals_int (whole.coded->len, q->n - 1);
   fail_unless_equals_uint64 (whole.partial, 0);
   fail_unless_equals_uint64 (whole.concealed, 1);
-  fail_unless_equals_int (whole.gaps, 1);
+  /* by the frame counter, not a GAP */
+  fail_unless_equals_int (whole.gaps, 0);
+  fail_unless_equals_uint64 (whole.frames_lost, 1);
   fail_unless (GST_BUFFER_FLAG_IS_SET (g_ptr_array_index (whole.coded, at),
           GST_BUFFER_FLAG_DISCONT));
   fail_unless_equals_uint64 (GST_BUFFER_PTS (g_ptr_array_index (whole.coded,
@@ -1761,6 +1761,285 @@ GST_START_TEST (test_jittered_pts)
 
 GST_END_TEST;
 
+/* A copy of packet p with its RTP timestamp moved by dts and its PTS set. */
+static GstBuffer *
+retime (GstBuffer * p, gint64 dts, GstClockTime pts)
+{
+  GstBuffer *b = gst_buffer_copy_deep (p);
+  GstRTPBuffer rtp = GST_RTP_BUFFER_INIT;
+
+  fail_unless (gst_rtp_buffer_map (b, GST_MAP_WRITE, &rtp));
+  gst_rtp_buffer_set_timestamp (&rtp,
+      (guint32) (gst_rtp_buffer_get_timestamp (&rtp) + dts));
+  gst_rtp_buffer_unmap (&rtp);
+  GST_BUFFER_PTS (b) = pts;
+  return b;
+}
+
+/* Issue 8 (3): a sender restart whose RTP timestamps start lower (or
+ * higher) than the old stream's is followed from its first I-frame; before
+ * the receiver object, every frame of the new stream was "late". */
+GST_START_TEST (test_restart_timestamps)
+{
+  WfScene *scene = wftest_grid_scene (4, 1.0f);
+  GstCaps *coded, *rtp_caps;
+  GstBuffer **f = encode (scene, 30, 10, motion_all, &coded);
+  GPtrArray *pkts = pay_all (coded, f, 30, "config-interval=-1", &rtp_caps);
+  const gint64 jumps[] = { -10 * 90000, +20 * 90000 };
+  guint w, i;
+
+  for (w = 0; w < G_N_ELEMENTS (jumps); w++) {
+    GstHarness *h = depay_harness (rtp_caps);
+    GPtrArray *out;
+
+    for (i = 0; i < pkts->len; i++)
+      push_pkt (h, g_ptr_array_index (pkts, i));
+    /* the restarted sender: the same packets, timestamps moved, PTS later */
+    for (i = 0; i < pkts->len; i++) {
+      GstBuffer *p = g_ptr_array_index (pkts, i);
+
+      fail_unless_equals_int (gst_harness_push (h, retime (p, jumps[w],
+                  GST_BUFFER_PTS (p) + wftest_pts (30))), GST_FLOW_OK);
+    }
+    out = pull_all (h);
+    fail_unless_equals_int (out->len, 60);
+    fail_unless (GST_BUFFER_FLAG_IS_SET (g_ptr_array_index (out, 30),
+            GST_BUFFER_FLAG_RESYNC));
+    fail_unless_equals_uint64 (stat_of (h, "rtpwfdepay", "restarts"), 1);
+    fail_unless_equals_uint64 (stat_of (h, "rtpwfdepay", "late"), 0);
+    g_ptr_array_unref (out);
+    gst_harness_teardown (h);
+  }
+  g_ptr_array_unref (pkts);
+  gst_caps_unref (rtp_caps);
+  gst_caps_unref (coded);
+  free_frames (f, 30);
+  wf_scene_free (scene);
+}
+
+GST_END_TEST;
+
+/* Issue 8 (5): a first frame one frame early in RTP time does not move the
+ * later frames: each keeps its packet's PTS. */
+GST_START_TEST (test_first_frame_early)
+{
+  WfScene *scene = wftest_grid_scene (4, 1.0f);
+  GstCaps *coded, *rtp_caps;
+  GstBuffer **f = encode (scene, 20, 0, motion_all, &coded);
+  GPtrArray *pkts = pay_all (coded, f, 20, NULL, &rtp_caps);
+  GstHarness *h = depay_harness (rtp_caps);
+  GPtrArray *out;
+  guint i;
+
+  for (i = 0; i < pkts->len; i++) {
+    GstBuffer *p = g_ptr_array_index (pkts, i);
+
+    if (GST_BUFFER_PTS (p) == wftest_pts (0)) {
+      fail_unless_equals_int (gst_harness_push (h, retime (p, -3000,
+                  GST_BUFFER_PTS (p))), GST_FLOW_OK);
+    } else {
+      push_pkt (h, p);
+    }
+  }
+  out = pull_all (h);
+  fail_unless_equals_int (out->len, 20);
+  for (i = 0; i < out->len; i++)
+    fail_unless_equals_uint64 (GST_BUFFER_PTS (g_ptr_array_index (out, i)),
+        wftest_pts (i));
+  g_ptr_array_unref (out);
+  gst_harness_teardown (h);
+  g_ptr_array_unref (pkts);
+  gst_caps_unref (rtp_caps);
+  gst_caps_unref (coded);
+  free_frames (f, 20);
+  wf_scene_free (scene);
+}
+
+GST_END_TEST;
+
+/* Issue 8 (1): one forged 22-byte packet (a frame of another model) and one
+ * frame with a flipped checksum bit: rtpwfdepay ! wfdec goes on, every
+ * frame decoded, the two counted as foreign. Before, wfdec posted an error
+ * and the flow stopped. */
+GST_START_TEST (test_forged_packet)
+{
+  WfScene *scene = wftest_grid_scene (4, 1.0f);
+  GstCaps *coded, *rtp_caps;
+  GstBuffer **f = encode (scene, 20, 10, motion_all, &coded);
+  GPtrArray *pkts = pay_all (coded, f, 20, NULL, &rtp_caps);
+  GstHarness *h = gst_harness_new_parse ("rtpwfdepay ! wfdec");
+  guint i, n = 0;
+  GstBuffer *b;
+
+  gst_harness_set_src_caps (h, gst_caps_ref (rtp_caps));
+  for (i = 0; i < pkts->len; i++) {
+    GstBuffer *p = g_ptr_array_index (pkts, i);
+    PktInfo pi = pkt_info (p);
+
+    if (pi.h.type == WF_RTP_FRAME && (pi.h.number == 7 || pi.h.number == 12)) {
+      /* the packet with the frame's model checksum changed, sent first */
+      GstBuffer *bad = gst_buffer_copy_deep (p);
+      GstRTPBuffer rtp = GST_RTP_BUFFER_INIT;
+      guint8 *pl;
+
+      fail_unless (gst_rtp_buffer_map (bad, GST_MAP_WRITE, &rtp));
+      pl = gst_rtp_buffer_get_payload (&rtp);
+      pl[pi.hsize + 3] ^= pi.h.number == 7 ? 0xff : 0x01;
+      gst_rtp_buffer_unmap (&rtp);
+      if (pi.h.number == 7) {
+        /* forged: 12-byte RTP header + 4-byte payload header + 6 bytes */
+        gst_buffer_resize (bad, 0, 12 + pi.hsize + 6);
+        fail_unless_equals_int (gst_buffer_get_size (bad), 22);
+      }
+      fail_unless_equals_int (gst_harness_push (h, bad), GST_FLOW_OK);
+    }
+    fail_unless_equals_int (gst_harness_push (h, gst_buffer_ref (p)),
+        GST_FLOW_OK);
+  }
+  while ((b = gst_harness_try_pull (h))) {
+    n++;
+    gst_buffer_unref (b);
+  }
+  fail_unless_equals_int (n, 20);
+  {
+    GstElement *d = gst_bin_get_by_name (GST_BIN (h->element), "rtpwfdepay0");
+    GstStructure *st = NULL;
+    guint64 foreign = 0;
+
+    fail_unless (d != NULL);
+    g_object_get (d, "wf-stats", &st, NULL);
+    fail_unless (gst_structure_get_uint64 (st, "foreign-frames", &foreign));
+    fail_unless_equals_uint64 (foreign, 2);
+    gst_structure_free (st);
+    gst_object_unref (d);
+  }
+  gst_harness_teardown (h);
+  g_ptr_array_unref (pkts);
+  gst_caps_unref (rtp_caps);
+  gst_caps_unref (coded);
+  free_frames (f, 20);
+  wf_scene_free (scene);
+}
+
+GST_END_TEST;
+
+/* Issue 8 (9): key unit requests under sustained loss do not each bring a
+ * config: at most one per config-min-interval (default 1 s). */
+GST_START_TEST (test_config_request_rate)
+{
+  WfScene *scene = wftest_grid_scene (4, 1.0f);
+  GstCaps *coded;
+  GstBuffer **f = encode (scene, 45, 0, motion_all, &coded);
+  GstHarness *h = pay_harness (coded, "config-interval=0");
+  GPtrArray *pkts = g_ptr_array_new_with_free_func ((GDestroyNotify)
+      gst_buffer_unref);
+  const guint req[] = { 5, 10, 15, 20, 40, 45 };
+  guint i, from = 0;
+  GstEvent *e;
+
+  for (i = 0; i < G_N_ELEMENTS (req); i++) {
+    pay_range (h, f, from, req[i], pkts);
+    from = req[i];
+    while ((e = gst_harness_try_pull_upstream_event (h)))
+      gst_event_unref (e);
+    fail_unless (gst_harness_push_upstream_event (h,
+            gst_video_event_new_upstream_force_key_unit (GST_CLOCK_TIME_NONE,
+                TRUE, i + 1)));
+  }
+  /* the start, and the request at 1.33 s; not those at 0.17-0.67 s */
+  fail_unless_equals_uint64 (stat_of (h, "rtpwfpay", "configs-sent"), 2);
+  gst_harness_teardown (h);
+  g_ptr_array_unref (pkts);
+  gst_caps_unref (coded);
+  free_frames (f, 45);
+  wf_scene_free (scene);
+}
+
+GST_END_TEST;
+
+/* Issue 7 (5): rtpwfpay reports the latency its empty-run grouping adds. */
+GST_START_TEST (test_pay_latency)
+{
+  WfScene *scene = wftest_grid_scene (4, 1.0f);
+  GstCaps *coded;
+  GstBuffer **f = encode (scene, 2, 0, motion_all, &coded);
+  const guint runs[] = { 1, 5 };
+  guint i;
+
+  for (i = 0; i < G_N_ELEMENTS (runs); i++) {
+    gchar *props = g_strdup_printf ("max-empty-run=%u", runs[i]);
+    GstHarness *h = pay_harness (coded, props);
+
+    fail_unless_equals_int (gst_harness_push (h, gst_buffer_ref (f[0])),
+        GST_FLOW_OK);
+    gst_harness_set_upstream_latency (h, 33 * GST_MSECOND);
+    fail_unless_equals_uint64 (gst_harness_query_latency (h),
+        33 * GST_MSECOND + gst_util_uint64_scale_ceil ((runs[i] - 1) *
+            GST_SECOND, 1, TEST_FPS));
+    gst_harness_teardown (h);
+    g_free (props);
+  }
+  gst_caps_unref (coded);
+  free_frames (f, 2);
+  wf_scene_free (scene);
+}
+
+GST_END_TEST;
+
+/* Issue 8 (8): frames lost at the end of a stream (the jitterbuffer
+ * reported their packets lost) are concealed: 20 frames out of 16 in
+ * through rtpwfdepay ! wfdec, and frames-lost says 4 (it said 0: only
+ * fragmented frames missing pieces were counted). */
+GST_START_TEST (test_lost_at_end)
+{
+  WfScene *scene = wftest_grid_scene (4, 1.0f);
+  GstCaps *coded, *rtp_caps;
+  GstBuffer **f = encode (scene, 20, 10, motion_all, &coded);
+  GPtrArray *pkts = pay_all (coded, f, 20, NULL, &rtp_caps);
+  GstHarness *h = gst_harness_new_parse ("rtpwfdepay ! wfdec");
+  guint i, n = 0;
+  GstBuffer *b;
+
+  gst_harness_set_src_caps (h, gst_caps_ref (rtp_caps));
+  for (i = 0; i < pkts->len; i++) {
+    GstBuffer *p = g_ptr_array_index (pkts, i);
+
+    if (GST_BUFFER_PTS (p) >= wftest_pts (16))
+      continue;
+    fail_unless_equals_int (gst_harness_push (h, gst_buffer_ref (p)),
+        GST_FLOW_OK);
+  }
+  fail_unless (gst_harness_push_event (h,
+          packet_lost_event (wftest_pts (16), wftest_pts (20) -
+              wftest_pts (16))));
+  fail_unless (gst_harness_push_event (h, gst_event_new_eos ()));
+  while ((b = gst_harness_try_pull (h))) {
+    fail_unless_equals_uint64 (GST_BUFFER_PTS (b), wftest_pts (n));
+    n++;
+    gst_buffer_unref (b);
+  }
+  fail_unless_equals_int (n, 20);
+  {
+    GstElement *d = gst_bin_get_by_name (GST_BIN (h->element), "rtpwfdepay0");
+    GstStructure *st = NULL;
+    guint64 lost = 0;
+
+    g_object_get (d, "wf-stats", &st, NULL);
+    fail_unless (gst_structure_get_uint64 (st, "frames-lost", &lost));
+    fail_unless_equals_uint64 (lost, 4);
+    gst_structure_free (st);
+    gst_object_unref (d);
+  }
+  gst_harness_teardown (h);
+  g_ptr_array_unref (pkts);
+  gst_caps_unref (rtp_caps);
+  gst_caps_unref (coded);
+  free_frames (f, 20);
+  wf_scene_free (scene);
+}
+
+GST_END_TEST;
+
 static Suite *
 rtpwf_suite (void)
 {
@@ -1787,6 +2066,12 @@ rtpwf_suite (void)
   tcase_add_test (tc, test_slices_too_large);
   tcase_add_test (tc, test_profile_predictive);
   tcase_add_test (tc, test_jittered_pts);
+  tcase_add_test (tc, test_restart_timestamps);
+  tcase_add_test (tc, test_first_frame_early);
+  tcase_add_test (tc, test_forged_packet);
+  tcase_add_test (tc, test_config_request_rate);
+  tcase_add_test (tc, test_pay_latency);
+  tcase_add_test (tc, test_lost_at_end);
   return s;
 }
 

@@ -290,7 +290,7 @@ size_t wf_rtp_config_size(const WfScene *scene)
 
 static int config_valid(const WfRtpConfig *cfg)
 {
-  return (unsigned)cfg->profile <= (unsigned)WF_PROFILE_PREDICTIVE &&
+  return (unsigned)cfg->profile <= (unsigned)WF_PROFILE_LOWDELAY &&
          (unsigned)cfg->range_mode <= (unsigned)WF_RANGE_ADAPTIVE &&
          cfg->levels >= WF_LEVELS_MIN && cfg->levels <= WF_LEVELS_MAX &&
          cfg->fps_n >= 1u && cfg->fps_n <= 0x7fffffffu && cfg->fps_d >= 1u &&
@@ -332,7 +332,7 @@ int wf_rtp_config_parse(const uint8_t *data, size_t size, WfRtpConfig *cfg,
   *scene = NULL;
   if (size < WF_RTP_CONFIG_RECORD_HEADER)
     return WF_ERR_CORRUPT;
-  if (data[0] != CONFIG_RECORD_VERSION || data[1] > (unsigned)WF_PROFILE_PREDICTIVE)
+  if (data[0] != CONFIG_RECORD_VERSION || data[1] > (unsigned)WF_PROFILE_LOWDELAY)
     return WF_ERR_VERSION;
   WfRtpConfig c;
   c.profile = (WfProfile)data[1];

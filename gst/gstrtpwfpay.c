@@ -325,10 +325,15 @@ range_from_caps (const GstStructure * s)
 static WfProfile
 profile_from_caps (const GstStructure * s)
 {
-  /* the template allows these two names only */
-  if (g_strcmp0 (gst_structure_get_string (s, "profile"), "predictive") == 0)
-    return WF_PROFILE_PREDICTIVE;
-  return WF_PROFILE_PAPER;
+  /* the caps template lists the names of the profile enum only */
+  GEnumClass *klass = g_type_class_ref (WF_GST_TYPE_PROFILE);
+  GEnumValue *v = g_enum_get_value_by_nick (klass,
+      gst_structure_get_string (s, "profile") ?
+      gst_structure_get_string (s, "profile") : "paper");
+  WfProfile profile = v ? (WfProfile) v->value : WF_PROFILE_PAPER;
+
+  g_type_class_unref (klass);
+  return profile;
 }
 
 static gboolean

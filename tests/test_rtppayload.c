@@ -236,9 +236,16 @@ static void test_config(void)
   CHECK(out.profile == WF_PROFILE_PREDICTIVE);
   wf_scene_free(back);
   back = NULL;
-  rec[1] = 2;
+  pred.profile = WF_PROFILE_LOWDELAY;
+  CHECK_OK(wf_rtp_config_write(s, &pred, rec, n, &w));
+  CHECK(rec[1] == 2);
+  CHECK_OK(wf_rtp_config_parse(rec, n, &out, &back));
+  CHECK(out.profile == WF_PROFILE_LOWDELAY);
+  wf_scene_free(back);
+  back = NULL;
+  rec[1] = 3;
   CHECK(wf_rtp_config_parse(rec, n, &out, &back) == WF_ERR_VERSION && back == NULL);
-  pred.profile = (WfProfile)2;
+  pred.profile = (WfProfile)3;
   CHECK(wf_rtp_config_write(s, &pred, rec, n, &w) == WF_ERR_BAD_ARG);
   CHECK_OK(wf_rtp_config_write(s, &cfg, rec, n, &w));
   rec[11] = 0; rec[10] = 0; rec[9] = 0; rec[8] = 0; /* fps_n = 0 */

@@ -1783,6 +1783,16 @@ int wf_frame_peek(const uint8_t *data, size_t size, WfFrameType *type,
   return WF_OK;
 }
 
+int wf_frame_model_tag(const uint8_t *data, size_t size, uint32_t *tag)
+{
+  int st = wf_frame_peek(data, size, NULL, NULL);
+  if (st)
+    return st;
+  if (tag)
+    *tag = get_u16(data + 3);
+  return WF_OK;
+}
+
 static inline int32_t dec_value(WfRcDecoder *rc, Models *m, unsigned i,
                                 unsigned *prev_sign, double *bits)
 {

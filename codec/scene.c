@@ -781,7 +781,13 @@ static uint32_t ld_uint(const uint8_t *p, unsigned width)
 }
 
 /* Version 1 node record: float32 positions, fixed-width indices. */
-static int parse_node_v1(Reader *r, WfScene *scene, uint32_t nodes_after)
+/* The effective limits of a parse: the format's, tightened by the caller's. */
+typedef struct ParseLimits {
+  uint32_t vertices, face_indices;
+} ParseLimits;
+
+static int parse_node_v1(Reader *r, WfScene *scene, uint32_t nodes_after,
+                         const ParseLimits *lim)
 {
   uint32_t nv, nf, flags;
   char name[WF_NAME_MAX];
@@ -793,6 +799,8 @@ static int parse_node_v1(Reader *r, WfScene *scene, uint32_t nodes_after)
     return rc;
   if (nv > WF_MAX_VERTICES - scene->num_vertices)
     return WF_ERR_CORRUPT;
+  if (nv > lim->vertices - scene->num_vertices)
+    return WF_ERR_LIMIT;
   /* Positions must be present in full before anything is allocated. */
   if ((uint64_t)nv * 12u > r->left)
     return WF_ERR_CORRUPT;
@@ -840,6 +848,10 @@ static int parse_node_v1(Reader *r, WfScene *scene, uint32_t nodes_after)
       rc = WF_ERR_CORRUPT;
       goto out;
     }
+    if (total + scene_face_indices(scene) > lim->face_indices) {
+      rc = WF_ERR_LIMIT;
+      goto out;
+    }
     face_start[f + 1] = (uint32_t)total;
   }
   if (!tri && total == 3u * (uint64_t)nf) {
@@ -875,13 +887,13 @@ out:
   return rc;
 }
 
-static int parse_v1(Reader *r, WfScene *scene, uint32_t num_nodes)
+static int parse_v1(Reader *r, WfScene *scene, uint32_t num_nodes, const ParseLimits *lim)
 {
   if ((uint64_t)num_nodes * MODEL_MIN_NODE_BYTES > r->left)
     return WF_ERR_CORRUPT;
   int rc = WF_OK;
   for (uint32_t i = 0; i < num_nodes && rc == WF_OK; i++)
-    rc = parse_node_v1(r, scene, num_nodes - 1u - i);
+    rc = parse_node_v1(r, scene, num_nodes - 1u - i, lim);
   if (rc == WF_OK && r->left != 0)
     rc = WF_ERR_CORRUPT; /* trailing bytes */
   return rc;
@@ -984,7 +996,7 @@ out:
 }
 
 /* Version 2: all node headers, then one range-coded body to the end. */
-static int parse_v2(Reader *r, WfScene *scene, uint32_t num_nodes)
+static int parse_v2(Reader *r, WfScene *scene, uint32_t num_nodes, const ParseLimits *lim)
 {
   /* The smallest node header: name length, vertex and face counts, flags. */
   if ((uint64_t)num_nodes * MODEL_MIN_NODE_BYTES > r->left)
@@ -1021,6 +1033,10 @@ static int parse_v2(Reader *r, WfScene *scene, uint32_t num_nodes)
     if (vertices > WF_MAX_VERTICES || indices > WF_MAX_FACE_INDICES ||
         (h->num_faces && !h->num_vertices))
       break;
+    if (vertices > lim->vertices || indices > lim->face_indices) {
+      rc = WF_ERR_LIMIT;
+      break;
+    }
     h->num_indices = (uint32_t)ni;
     decisions += V2_RES_DECISIONS * 3u * (uint64_t)h->num_vertices + ni +
                  (h->triangles ? 0u : V2_RES_DECISIONS * (uint64_t)h->num_faces);
@@ -1060,13 +1076,53 @@ static int parse_v2(Reader *r, WfScene *scene, uint32_t num_nodes)
   return rc;
 }
 
-int wf_scene_parse(const uint8_t *data, size_t size, WfScene **out)
+void wf_limits_default(WfLimits *limits)
+{
+  if (!limits)
+    return;
+  limits->max_vertices = WF_LIMITS_DEFAULT_VERTICES;
+  limits->max_face_indices = WF_LIMITS_DEFAULT_FACE_INDICES;
+  limits->max_model_bytes = WF_LIMITS_DEFAULT_MODEL_BYTES;
+  limits->max_fps = WF_LIMITS_DEFAULT_FPS;
+  limits->max_gap_ms = WF_LIMITS_DEFAULT_GAP_MS;
+}
+
+int wf_limits_check_rate(const WfLimits *limits, uint32_t fps_n, uint32_t fps_d)
+{
+  if (fps_n == 0 || fps_d == 0)
+    return WF_ERR_BAD_ARG;
+  if (limits && limits->max_fps && (uint64_t)fps_n > (uint64_t)limits->max_fps * fps_d)
+    return WF_ERR_LIMIT;
+  return WF_OK;
+}
+
+uint64_t wf_limits_gap_frames(const WfLimits *limits, uint32_t fps_n, uint32_t fps_d)
+{
+  if (fps_n == 0 || fps_d == 0)
+    return 0;
+  uint64_t ms = limits ? limits->max_gap_ms : WF_LIMITS_DEFAULT_GAP_MS;
+  /* ms < 2^32 and fps_n < 2^32: the product fits 64 bits */
+  uint64_t n = ms * fps_n / (1000u * (uint64_t)fps_d);
+  return n ? n : 1u;
+}
+
+static int scene_parse(const uint8_t *data, size_t size, const WfLimits *limits,
+                       WfScene **out)
 {
   if (!out)
     return WF_ERR_BAD_ARG;
   *out = NULL;
   if (!data && size)
     return WF_ERR_BAD_ARG;
+  ParseLimits lim = {WF_MAX_VERTICES, WF_MAX_FACE_INDICES};
+  if (limits) {
+    if (limits->max_vertices && limits->max_vertices < lim.vertices)
+      lim.vertices = limits->max_vertices;
+    if (limits->max_face_indices && limits->max_face_indices < lim.face_indices)
+      lim.face_indices = limits->max_face_indices;
+    if (limits->max_model_bytes && size > limits->max_model_bytes)
+      return WF_ERR_LIMIT;
+  }
   if (size < 4 || data[0] != MODEL_MAGIC0 || data[1] != MODEL_MAGIC1 ||
       data[2] != MODEL_MAGIC2)
     return WF_ERR_CORRUPT;
@@ -1084,12 +1140,23 @@ int wf_scene_parse(const uint8_t *data, size_t size, WfScene **out)
   WfScene *scene = wf_scene_new();
   if (!scene)
     return WF_ERR_NOMEM;
-  rc = data[3] == MODEL_VERSION_1 ? parse_v1(&r, scene, num_nodes)
-                                  : parse_v2(&r, scene, num_nodes);
+  rc = data[3] == MODEL_VERSION_1 ? parse_v1(&r, scene, num_nodes, &lim)
+                                  : parse_v2(&r, scene, num_nodes, &lim);
   if (rc) {
     wf_scene_free(scene);
     return rc;
   }
   *out = scene;
   return WF_OK;
+}
+
+int wf_scene_parse(const uint8_t *data, size_t size, WfScene **out)
+{
+  return scene_parse(data, size, NULL, out);
+}
+
+int wf_scene_parse_limited(const uint8_t *data, size_t size, const WfLimits *limits,
+                           WfScene **out)
+{
+  return scene_parse(data, size, limits, out);
 }

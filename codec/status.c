@@ -26,6 +26,8 @@ const char *wf_strerror(int status)
     return "a file is not in the format it claims to be";
   case WF_ERR_UNSUPPORTED:
     return "the request is valid but not supported by this build";
+  case WF_ERR_LIMIT:
+    return "the input is valid but beyond a receiver limit";
   default:
     return "unknown status code";
   }

@@ -34,7 +34,8 @@ typedef enum WfStatus {
                                    (no I-frame or quantiser table seen yet) */
   WF_ERR_IO = -8,               /* a file could not be opened, read or written */
   WF_ERR_FORMAT = -9,           /* a file is not in the format it claims to be */
-  WF_ERR_UNSUPPORTED = -10      /* a valid request this build cannot serve */
+  WF_ERR_UNSUPPORTED = -10,     /* a valid request this build cannot serve */
+  WF_ERR_LIMIT = -11            /* valid input beyond a receiver limit (WfLimits) */
 } WfStatus;
 
 /* A static English sentence for a status code; never NULL. */
@@ -109,6 +110,50 @@ int wf_scene_serialize(const WfScene *scene, uint8_t *out, size_t capacity,
  * On success *out owns a new scene; on failure *out is NULL and nothing
  * leaks. Returns WF_ERR_CORRUPT, WF_ERR_VERSION or WF_ERR_NOMEM. */
 int wf_scene_parse(const uint8_t *data, size_t size, WfScene **out);
+
+/* Receiver limits: how much a sender may make a receiver allocate and
+ * compute. The format's own limits (WF_MAX_*) bound what a model can be;
+ * these bound what a receiver accepts, and are checked before anything is
+ * allocated or looped over (docs/limits.md). A field of 0 means "the
+ * format's limit" (no tighter bound). */
+typedef struct WfLimits {
+  uint32_t max_vertices;      /* vertices of a model, summed over nodes */
+  uint32_t max_face_indices;  /* face indices of a model */
+  uint32_t max_model_bytes;   /* bytes of a serialised model */
+  uint32_t max_fps;           /* frames per second (fps_n / fps_d <= this) */
+  uint32_t max_gap_ms;        /* longest run of lost frames concealed, in ms
+                                 of stream time; longer gaps restart the
+                                 timeline instead of being filled */
+} WfLimits;
+
+/* The defaults: 262144 vertices, 2097152 face indices, 8 MiB of model,
+ * 240 frames per second, 10 s of gap (2400 frames at 240 fps). */
+#define WF_LIMITS_DEFAULT_VERTICES (1u << 18)
+#define WF_LIMITS_DEFAULT_FACE_INDICES (1u << 21)
+#define WF_LIMITS_DEFAULT_MODEL_BYTES (8u << 20)
+#define WF_LIMITS_DEFAULT_FPS 240u
+#define WF_LIMITS_DEFAULT_GAP_MS 10000u
+void wf_limits_default(WfLimits *limits);
+
+/* WF_OK when fps_n / fps_d is a positive rate within limits->max_fps
+ * (limits NULL: any positive rate), WF_ERR_LIMIT above it, WF_ERR_BAD_ARG
+ * when fps_n or fps_d is 0. */
+int wf_limits_check_rate(const WfLimits *limits, uint32_t fps_n,
+                         uint32_t fps_d);
+
+/* The most lost frames one gap may be filled with at fps_n / fps_d:
+ * floor(max_gap_ms * fps / 1000), at least 1; 0 for a bad rate. Bounded by
+ * max_gap_ms * max_fps / 1000 for a rate that passed wf_limits_check_rate. */
+uint64_t wf_limits_gap_frames(const WfLimits *limits, uint32_t fps_n,
+                              uint32_t fps_d);
+
+/* wf_scene_parse with receiver limits (NULL: the format's only): the size
+ * against max_model_bytes before reading, the declared vertex and face
+ * index counts against max_vertices and max_face_indices before anything
+ * of their size is allocated or decoded. WF_ERR_LIMIT for a valid-looking
+ * model beyond the limits, else as wf_scene_parse. */
+int wf_scene_parse_limited(const uint8_t *data, size_t size,
+                           const WfLimits *limits, WfScene **out);
 
 /* CRC-32 (IEEE) of the serialised model (what wf_scene_serialize writes,
  * whatever version the scene was parsed from); 0 when out of memory. Every
@@ -295,6 +340,12 @@ void wf_decoder_reset(WfDecoder *dec);
  * decoding it (for depayloaders and analysers). */
 int wf_frame_peek(const uint8_t *data, size_t size, WfFrameType *type,
                   uint32_t *frame_number);
+
+/* The 16-bit model checksum a coded frame (or its first slice) carries
+ * (the low 16 bits of wf_scene_checksum of the model it was coded for),
+ * after the checks of wf_frame_peek; lets a receiver tell a frame of another
+ * model without decoding it or touching its decoder. */
+int wf_frame_model_tag(const uint8_t *data, size_t size, uint32_t *tag);
 
 /* One slice of a coded frame, as wf_frame_slices finds it. */
 typedef struct WfSlice {

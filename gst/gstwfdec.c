@@ -15,11 +15,38 @@
  * continue its motion) and the concealed state drifts until the next
  * I-frame, as in the paper. While concealing, the decoder asks upstream for
  * a key unit (a force-key-unit event, at most once per
- * #GstWfDec:keyframe-request-interval of stream time). Jumps longer than 10
- * seconds restart the timeline instead of being filled.
+ * #GstWfDec:keyframe-request-interval of stream time). Jumps longer than
+ * #GstWfDec:max-gap (forward or backward) restart the timeline instead of
+ * being filled.
  *
- * A stream whose frames belong to another model than the caps announce is
- * an error.
+ * Nothing a frame says stops the decoder. A frame whose model checksum is
+ * not the one of the model in the caps (a frame of another model, a forged
+ * packet, a flipped bit) is refused: counted, reported once on the bus,
+ * and it takes no slot on the timeline, so the stream's own frame for that
+ * slot still decodes, and a slot that nothing decodable fills is concealed
+ * as a lost frame when the next frame arrives; the decoder asks for a key
+ * unit (a sender with a new model sends its config with it). It recovers
+ * at the next good frame of its model, at an I-frame when frames were
+ * concealed, or at new caps.
+ *
+ * Receiver limits (#GstWfDec:max-vertices, #GstWfDec:max-face-indices,
+ * #GstWfDec:max-model-bytes, #GstWfDec:max-framerate, #GstWfDec:max-gap)
+ * bound what a sender can make the receiver allocate and compute; they are
+ * checked before the model is decoded. Caps beyond them are refused (once
+ * reported on the bus as a warning, counted in configs-refused): the decoder
+ * keeps the model it had, and frames of the refused model are counted as
+ * refused. A gap longer than max-gap (at most max-gap x max-framerate
+ * frames) is not filled.
+ *
+ * The counters of #GstWfDec:stats add up: received = decoded + undecodable
+ * + refused (refused = late + foreign + beyond-limits), concealed =
+ * undecodable + lost, and every output frame is decoded or concealed.
+ *
+ * The ends of a stream are concealed when the timeline says where they
+ * are: frames lost before the first one that arrives, when that frame is
+ * numbered (buffer offset, as wfsrc and wftestsrc set it) and the segment
+ * starts before it; frames lost after the last one, at EOS, up to the
+ * segment stop or else the upstream duration, when known.
  *
  * ## Example launch line
  * |[
@@ -36,15 +63,25 @@ GST_DEBUG_CATEGORY_STATIC (gst_wf_dec_debug);
 
 #define DEFAULT_CONCEALMENT WF_CONCEAL_REPEAT
 #define DEFAULT_KEYFRAME_REQUEST_INTERVAL (GST_SECOND / 2)
-/* a timestamp jump longer than this restarts the timeline */
-#define MAX_CONCEAL_SECONDS 10
+#define DEFAULT_MAX_VERTICES WF_LIMITS_DEFAULT_VERTICES
+#define DEFAULT_MAX_FACE_INDICES WF_LIMITS_DEFAULT_FACE_INDICES
+#define DEFAULT_MAX_MODEL_BYTES WF_LIMITS_DEFAULT_MODEL_BYTES
+#define DEFAULT_MAX_FRAMERATE WF_LIMITS_DEFAULT_FPS
+#define DEFAULT_MAX_GAP (WF_LIMITS_DEFAULT_GAP_MS * GST_MSECOND)
+/* bits of limit_warned */
+#define WARNED_CAPS 1u
 
 enum
 {
   PROP_0,
   PROP_CONCEALMENT,
   PROP_KEYFRAME_REQUEST_INTERVAL,
-  PROP_STATS
+  PROP_STATS,
+  PROP_MAX_VERTICES,
+  PROP_MAX_FACE_INDICES,
+  PROP_MAX_MODEL_BYTES,
+  PROP_MAX_FRAMERATE,
+  PROP_MAX_GAP
 };
 
 static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
@@ -95,9 +132,48 @@ gst_wf_dec_class_init (GstWfDecClass * klass)
           GST_PARAM_MUTABLE_PLAYING));
   g_object_class_install_property (gobject_class, PROP_STATS,
       g_param_spec_boxed ("stats", "Statistics",
-          "wfdec-stats: decoded, concealed, corrupt, late, i-frames, "
-          "p-frames, empty-frames, keyframe-requests (guint64 counts)",
+          "wfdec-stats (guint64 counts): received (coded frames in) = "
+          "decoded + undecodable (concealed in their slot: corrupt, or a "
+          "P-frame without its reference) + refused (no slot: late "
+          "(duplicate or older than the output) + foreign (another model's "
+          "checksum) + beyond-limits (while the caps were refused) + "
+          "stray (undecodable and more than max-gap off the timeline)); "
+          "concealed = undecodable + lost (never arrived); corrupt, "
+          "i-frames, p-frames, empty-frames, keyframe-requests, "
+          "configs-refused (caps beyond the limits)",
           GST_TYPE_STRUCTURE, G_PARAM_READABLE | G_PARAM_STATIC_STRINGS));
+  g_object_class_install_property (gobject_class, PROP_MAX_VERTICES,
+      g_param_spec_uint ("max-vertices", "Max vertices",
+          "Largest model accepted, in vertices (checked before it is "
+          "decoded; applies from the next caps)", 1, WF_MAX_VERTICES,
+          DEFAULT_MAX_VERTICES, G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
+          GST_PARAM_MUTABLE_PLAYING));
+  g_object_class_install_property (gobject_class, PROP_MAX_FACE_INDICES,
+      g_param_spec_uint ("max-face-indices", "Max face indices",
+          "Largest model accepted, in face indices (checked before it is "
+          "decoded; applies from the next caps)", 3, WF_MAX_FACE_INDICES,
+          DEFAULT_MAX_FACE_INDICES, G_PARAM_READWRITE |
+          G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING));
+  g_object_class_install_property (gobject_class, PROP_MAX_MODEL_BYTES,
+      g_param_spec_uint ("max-model-bytes", "Max model bytes",
+          "Largest serialised model accepted in the caps, in bytes "
+          "(applies from the next caps)", 16, G_MAXUINT32,
+          DEFAULT_MAX_MODEL_BYTES, G_PARAM_READWRITE |
+          G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING));
+  g_object_class_install_property (gobject_class, PROP_MAX_FRAMERATE,
+      g_param_spec_uint ("max-framerate", "Max frame rate",
+          "Highest frame rate accepted in the caps, in frames per second "
+          "(applies from the next caps)", 1, G_MAXINT32,
+          DEFAULT_MAX_FRAMERATE, G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
+          GST_PARAM_MUTABLE_PLAYING));
+  g_object_class_install_property (gobject_class, PROP_MAX_GAP,
+      g_param_spec_uint64 ("max-gap", "Max gap",
+          "Longest run of lost frames concealed, in ns of stream time "
+          "(whole milliseconds); a longer jump of the timestamps restarts "
+          "the timeline instead (at most max-gap x max-framerate frames "
+          "are filled per gap)", GST_MSECOND, G_MAXUINT32 * GST_MSECOND,
+          DEFAULT_MAX_GAP, G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
+          GST_PARAM_MUTABLE_PLAYING));
 
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);
@@ -141,6 +217,7 @@ gst_wf_dec_init (GstWfDec * self)
 
   self->concealment = DEFAULT_CONCEALMENT;
   self->kf_interval = DEFAULT_KEYFRAME_REQUEST_INTERVAL;
+  wf_limits_default (&self->limits);
   gst_segment_init (&self->segment, GST_FORMAT_TIME);
   gst_wf_dec_reset_timeline (self);
 }
@@ -159,7 +236,15 @@ gst_wf_dec_stats (GstWfDec * self)
       "i-frames", G_TYPE_UINT64, self->i_frames,
       "p-frames", G_TYPE_UINT64, self->p_frames,
       "empty-frames", G_TYPE_UINT64, self->empty_frames,
-      "keyframe-requests", G_TYPE_UINT64, self->kf_requests, NULL);
+      "keyframe-requests", G_TYPE_UINT64, self->kf_requests,
+      "received", G_TYPE_UINT64, self->received,
+      "undecodable", G_TYPE_UINT64, self->undecodable,
+      "refused", G_TYPE_UINT64, self->refused,
+      "lost", G_TYPE_UINT64, self->concealed - self->undecodable,
+      "foreign", G_TYPE_UINT64, self->foreign,
+      "beyond-limits", G_TYPE_UINT64, self->beyond_limits,
+      "stray", G_TYPE_UINT64, self->stray,
+      "configs-refused", G_TYPE_UINT64, self->configs_refused, NULL);
   GST_OBJECT_UNLOCK (self);
   return s;
 }
@@ -177,6 +262,22 @@ gst_wf_dec_set_property (GObject * object, guint prop_id,
       break;
     case PROP_KEYFRAME_REQUEST_INTERVAL:
       self->kf_interval = g_value_get_uint64 (value);
+      break;
+    case PROP_MAX_VERTICES:
+      self->limits.max_vertices = g_value_get_uint (value);
+      break;
+    case PROP_MAX_FACE_INDICES:
+      self->limits.max_face_indices = g_value_get_uint (value);
+      break;
+    case PROP_MAX_MODEL_BYTES:
+      self->limits.max_model_bytes = g_value_get_uint (value);
+      break;
+    case PROP_MAX_FRAMERATE:
+      self->limits.max_fps = g_value_get_uint (value);
+      break;
+    case PROP_MAX_GAP:
+      self->limits.max_gap_ms =
+          (guint32) MAX (g_value_get_uint64 (value) / GST_MSECOND, 1);
       break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
@@ -205,6 +306,31 @@ gst_wf_dec_get_property (GObject * object, guint prop_id, GValue * value,
     case PROP_STATS:
       g_value_take_boxed (value, gst_wf_dec_stats (self));
       break;
+    case PROP_MAX_VERTICES:
+      GST_OBJECT_LOCK (self);
+      g_value_set_uint (value, self->limits.max_vertices);
+      GST_OBJECT_UNLOCK (self);
+      break;
+    case PROP_MAX_FACE_INDICES:
+      GST_OBJECT_LOCK (self);
+      g_value_set_uint (value, self->limits.max_face_indices);
+      GST_OBJECT_UNLOCK (self);
+      break;
+    case PROP_MAX_MODEL_BYTES:
+      GST_OBJECT_LOCK (self);
+      g_value_set_uint (value, self->limits.max_model_bytes);
+      GST_OBJECT_UNLOCK (self);
+      break;
+    case PROP_MAX_FRAMERATE:
+      GST_OBJECT_LOCK (self);
+      g_value_set_uint (value, self->limits.max_fps);
+      GST_OBJECT_UNLOCK (self);
+      break;
+    case PROP_MAX_GAP:
+      GST_OBJECT_LOCK (self);
+      g_value_set_uint64 (value, self->limits.max_gap_ms * GST_MSECOND);
+      GST_OBJECT_UNLOCK (self);
+      break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -219,6 +345,7 @@ gst_wf_dec_clear (GstWfDec * self)
   wf_scene_free (self->scene);
   self->scene = NULL;
   self->frame_bytes = 0;
+  self->caps_refused = FALSE;
 }
 
 static GstStateChangeReturn
@@ -229,12 +356,18 @@ gst_wf_dec_change_state (GstElement * element, GstStateChange transition)
 
   if (transition == GST_STATE_CHANGE_READY_TO_PAUSED) {
     gst_segment_init (&self->segment, GST_FORMAT_TIME);
+    self->segment_pending = FALSE;
     gst_wf_dec_reset_timeline (self);
     GST_OBJECT_LOCK (self);
     self->decoded = self->concealed = self->corrupt = self->late = 0;
     self->i_frames = self->p_frames = self->empty_frames = 0;
     self->kf_requests = 0;
+    self->received = self->undecodable = self->refused = 0;
+    self->foreign = self->beyond_limits = self->configs_refused = 0;
+    self->stray = 0;
     GST_OBJECT_UNLOCK (self);
+    self->limit_warned = 0;
+    self->foreign_warned = FALSE;
   }
   ret = GST_ELEMENT_CLASS (parent_class)->change_state (element, transition);
   if (transition == GST_STATE_CHANGE_PAUSED_TO_READY)
@@ -252,13 +385,24 @@ gst_wf_dec_set_caps (GstWfDec * self, GstCaps * caps)
   gint n, d;
   int st = WF_OK;
   gboolean ret;
+  guint32 crc;
+  WfLimits limits;
 
-  scene = wf_gst_caps_parse (caps, WF_CAPS_CODED_NAME, &n, &d, &err);
+  GST_OBJECT_LOCK (self);
+  limits = self->limits;
+  GST_OBJECT_UNLOCK (self);
+  scene = wf_gst_caps_parse_limited (caps, WF_CAPS_CODED_NAME, &limits, &n,
+      &d, &st, &err);
+  if (!scene && st == WF_ERR_LIMIT)
+    goto refused;
   if (!scene)
     goto bad_caps;
+  self->caps_refused = FALSE;
+  crc = wf_scene_checksum (scene);
   /* new caps for the same model (e.g. other levels) keep the state */
   if (self->dec && n == self->fps_n && d == self->fps_d
-      && wf_scene_checksum (scene) == wf_scene_checksum (self->scene)) {
+      && (crc & 0xffffu) == self->model_tag
+      && crc == wf_scene_checksum (self->scene)) {
     wf_scene_free (scene);
     return TRUE;
   }
@@ -271,15 +415,39 @@ gst_wf_dec_set_caps (GstWfDec * self, GstCaps * caps)
   self->fps_n = n;
   self->fps_d = d;
   self->frame_bytes = (gsize) scene->num_vertices * 3 * sizeof (float);
+  self->model_tag = crc & 0xffffu;
   self->last_number = -1;
+  self->foreign_warned = FALSE;
 
   out = wf_gst_caps_new_raw (scene, n, d);
   if (!out)
     return FALSE;
   ret = gst_pad_push_event (self->srcpad, gst_event_new_caps (out));
   gst_caps_unref (out);
+  if (ret && self->segment_pending) {
+    self->segment_pending = FALSE;
+    ret = gst_pad_push_event (self->srcpad,
+        gst_event_new_segment (&self->segment));
+  }
   return ret;
 
+refused:
+  /* a sender cannot stop the receiver with a config it may not make it
+   * decode: keep the model there was (its frames still decode), refuse the
+   * frames of this one */
+  GST_OBJECT_LOCK (self);
+  self->configs_refused++;
+  GST_OBJECT_UNLOCK (self);
+  self->caps_refused = TRUE;
+  if (!(self->limit_warned & WARNED_CAPS)) {
+    self->limit_warned |= WARNED_CAPS;
+    GST_ELEMENT_WARNING (self, STREAM, DECODE,
+        ("Refused a stream beyond the receiver limits: %s.", err),
+        ("caps %" GST_PTR_FORMAT, caps));
+  }
+  GST_DEBUG_OBJECT (self, "caps refused: %s", err);
+  g_free (err);
+  return TRUE;
 bad_caps:
   GST_ELEMENT_ERROR (self, STREAM, FORMAT,
       ("Unusable input caps: %s.", err), ("caps %" GST_PTR_FORMAT, caps));
@@ -306,13 +474,32 @@ gst_wf_dec_frame_index (GstWfDec * self, GstClockTime ts)
       (guint64) self->fps_n, (guint64) self->fps_d * GST_SECOND);
 }
 
+/* Sends a key unit request upstream, at most one per
+ * keyframe-request-interval of stream time. */
+static void
+gst_wf_dec_request_key (GstWfDec * self, GstClockTime pts)
+{
+  GstClockTime interval;
+
+  GST_OBJECT_LOCK (self);
+  interval = self->kf_interval;
+  GST_OBJECT_UNLOCK (self);
+  if (wf_gst_key_request_due (&self->last_request, pts, interval)) {
+    GST_DEBUG_OBJECT (self, "requesting a key unit at %" GST_TIME_FORMAT,
+        GST_TIME_ARGS (pts));
+    wf_gst_push_key_request (self->sinkpad, &self->request_count);
+    GST_OBJECT_LOCK (self);
+    self->kf_requests++;
+    GST_OBJECT_UNLOCK (self);
+  }
+}
+
 /* Pushes output frame n_out (whose data is filled in) and sends a rate
  * limited key unit request while concealing. */
 static GstFlowReturn
 gst_wf_dec_push (GstWfDec * self, GstBuffer * out)
 {
   GstClockTime pts = gst_wf_dec_frame_pts (self, self->n_out);
-  GstClockTime interval;
 
   GST_BUFFER_PTS (out) = pts;
   GST_BUFFER_DTS (out) = GST_CLOCK_TIME_NONE;
@@ -326,19 +513,8 @@ gst_wf_dec_push (GstWfDec * self, GstBuffer * out)
   }
   self->n_out++;
 
-  if (self->need_key) {
-    GST_OBJECT_LOCK (self);
-    interval = self->kf_interval;
-    GST_OBJECT_UNLOCK (self);
-    if (wf_gst_key_request_due (&self->last_request, pts, interval)) {
-      GST_DEBUG_OBJECT (self, "requesting a key unit at %" GST_TIME_FORMAT,
-          GST_TIME_ARGS (pts));
-      wf_gst_push_key_request (self->sinkpad, &self->request_count);
-      GST_OBJECT_LOCK (self);
-      self->kf_requests++;
-      GST_OBJECT_UNLOCK (self);
-    }
-  }
+  if (self->need_key)
+    gst_wf_dec_request_key (self, pts);
   return gst_pad_push (self->srcpad, out);
 }
 
@@ -373,7 +549,12 @@ gst_wf_dec_conceal (GstWfDec * self, guint64 count)
 static GstFlowReturn
 gst_wf_dec_fill_to (GstWfDec * self, guint64 upto)
 {
-  guint64 limit = (guint64) MAX_CONCEAL_SECONDS * self->fps_n / self->fps_d;
+  guint64 limit;
+
+  GST_OBJECT_LOCK (self);
+  limit = wf_limits_gap_frames (&self->limits, (guint32) self->fps_n,
+      (guint32) self->fps_d);
+  GST_OBJECT_UNLOCK (self);
 
   if (upto <= self->n_out)
     return GST_FLOW_OK;
@@ -422,6 +603,71 @@ gst_wf_dec_gap (GstWfDec * self, GstEvent * event)
   return ret == GST_FLOW_OK;
 }
 
+/* The first frame that arrives: when it is numbered (offset set, as by
+ * wfsrc and wftestsrc) and the segment starts before it, the frames between
+ * were lost and are concealed (up to max-gap), the grid starting at the
+ * segment start. */
+static void
+gst_wf_dec_start_grid (GstWfDec * self, GstBuffer * in, GstClockTime pts)
+{
+  GstClockTime start = self->segment.start;
+  guint64 k, limit;
+
+  if (!GST_BUFFER_OFFSET_IS_VALID (in) || self->segment.format != GST_FORMAT_TIME
+      || !GST_CLOCK_TIME_IS_VALID (start) || pts <= start)
+    return;
+  k = gst_util_uint64_scale_round (pts - start, (guint64) self->fps_n,
+      (guint64) self->fps_d * GST_SECOND);
+  GST_OBJECT_LOCK (self);
+  limit = wf_limits_gap_frames (&self->limits, (guint32) self->fps_n,
+      (guint32) self->fps_d);
+  GST_OBJECT_UNLOCK (self);
+  if (k == 0 || k > limit
+      || wf_gst_frame_time (self->fps_n, self->fps_d, k) > pts)
+    return;
+  GST_DEBUG_OBJECT (self, "%" G_GUINT64_FORMAT " frame(s) lost at the start",
+      k);
+  self->base_pts = pts - wf_gst_frame_time (self->fps_n, self->fps_d, k);
+}
+
+/* Whether pts lies more than max-gap before the next output frame. */
+static gboolean
+gst_wf_dec_behind (GstWfDec * self, GstClockTime pts)
+{
+  GstClockTime next = gst_wf_dec_frame_pts (self, self->n_out);
+  GstClockTime gap;
+
+  GST_OBJECT_LOCK (self);
+  gap = self->limits.max_gap_ms * GST_MSECOND;
+  GST_OBJECT_UNLOCK (self);
+  return pts < next && next - pts > gap;
+}
+
+/* At EOS: the frames lost after the last one that arrived, up to the end
+ * the segment (or else the upstream duration) says, are concealed. */
+static void
+gst_wf_dec_fill_end (GstWfDec * self)
+{
+  GstClockTime end = self->segment.stop;
+  gint64 duration = -1;
+
+  if (!self->dec || !GST_CLOCK_TIME_IS_VALID (self->base_pts)
+      || self->segment.format != GST_FORMAT_TIME)
+    return;
+  if (!GST_CLOCK_TIME_IS_VALID (end)
+      && gst_pad_peer_query_duration (self->sinkpad, GST_FORMAT_TIME,
+          &duration) && duration > 0)
+    end = gst_segment_position_from_stream_time (&self->segment,
+        GST_FORMAT_TIME, (guint64) duration);
+  if (!GST_CLOCK_TIME_IS_VALID (end) || end <= self->base_pts)
+    return;
+  /* frames that start before the end */
+  if (gst_wf_dec_fill_to (self, gst_util_uint64_scale_ceil (end -
+              self->base_pts, (guint64) self->fps_n,
+              (guint64) self->fps_d * GST_SECOND)) == GST_FLOW_CUSTOM_SUCCESS)
+    GST_DEBUG_OBJECT (self, "the end is more than max-gap away: not filled");
+}
+
 static gboolean
 gst_wf_dec_sink_event (GstPad * pad, GstObject * parent, GstEvent * event)
 {
@@ -439,12 +685,21 @@ gst_wf_dec_sink_event (GstPad * pad, GstObject * parent, GstEvent * event)
     }
     case GST_EVENT_SEGMENT:
       gst_event_copy_segment (event, &self->segment);
+      if (!gst_pad_has_current_caps (self->srcpad)) {
+        /* caps refused so far: the segment follows the first output caps */
+        self->segment_pending = TRUE;
+        gst_event_unref (event);
+        return TRUE;
+      }
       break;
     case GST_EVENT_GAP:
       /* replaced by concealed frames */
       ret = gst_wf_dec_gap (self, event);
       gst_event_unref (event);
       return ret;
+    case GST_EVENT_EOS:
+      gst_wf_dec_fill_end (self);
+      break;
     case GST_EVENT_FLUSH_STOP:
       if (self->dec)
         wf_decoder_reset (self->dec);
@@ -469,33 +724,54 @@ gst_wf_dec_chain (GstPad * pad, GstObject * parent, GstBuffer * in)
   WfFrameType type;
   WfConcealment mode;
   guint32 number;
+  gboolean restart = FALSE;
   int st;
 
+  if (!self->dec && self->caps_refused)
+    goto beyond_limits;
   if (!self->dec)
     goto not_negotiated;
   if (!gst_buffer_map (in, &imap, GST_MAP_READ))
     goto map_failed;
+  GST_OBJECT_LOCK (self);
+  self->received++;
+  GST_OBJECT_UNLOCK (self);
 
-  if (!GST_CLOCK_TIME_IS_VALID (self->base_pts))
+  /* a frame of another model is not this stream's: it takes no slot and
+   * moves nothing (its timestamp is as untrusted as its checksum) */
+  if (wf_frame_model_tag (imap.data, imap.size, &number) == WF_OK
+      && number != self->model_tag)
+    goto foreign;
+
+  if (!GST_CLOCK_TIME_IS_VALID (self->base_pts)) {
     self->base_pts = GST_CLOCK_TIME_IS_VALID (pts) ? pts : 0;
+    if (GST_CLOCK_TIME_IS_VALID (pts))
+      gst_wf_dec_start_grid (self, in, pts);
+  }
   if (GST_CLOCK_TIME_IS_VALID (pts)) {
     guint64 index = 0;
 
-    if (pts < self->base_pts
+    if (gst_wf_dec_behind (self, pts)) {
+      /* far older than the output (a sender restart, a clock jump): a
+       * new timeline rather than dropping everything until it catches up */
+      GST_WARNING_OBJECT (self, "timestamps jumped back to %" GST_TIME_FORMAT
+          ": restarting the timeline", GST_TIME_ARGS (pts));
+      restart = TRUE;
+    } else if (pts < self->base_pts
         || (index = gst_wf_dec_frame_index (self, pts)) < self->n_out) {
       /* a duplicate or a frame older than the output: its slot was filled */
       GST_OBJECT_LOCK (self);
       self->late++;
+      self->refused++;
       GST_OBJECT_UNLOCK (self);
       GST_DEBUG_OBJECT (self, "dropping a late frame at %" GST_TIME_FORMAT,
           GST_TIME_ARGS (pts));
       goto done;
     }
-    ret = gst_wf_dec_fill_to (self, index);
+    if (!restart)
+      ret = gst_wf_dec_fill_to (self, index);
     if (ret == GST_FLOW_CUSTOM_SUCCESS) {
-      self->base_pts = pts;
-      self->n_out = 0;
-      self->discont = TRUE;
+      restart = TRUE;
       ret = GST_FLOW_OK;
     }
   } else if (GST_BUFFER_FLAG_IS_SET (in, GST_BUFFER_FLAG_DISCONT)
@@ -523,9 +799,28 @@ gst_wf_dec_chain (GstPad * pad, GstObject * parent, GstBuffer * in)
   GST_OBJECT_UNLOCK (self);
   st = wf_decoder_decode (self->dec, imap.data, imap.size,
       (float *) omap.data, &info);
+  if (st != WF_OK && restart) {
+    /* only a frame that decodes moves the timeline that far */
+    gst_buffer_unmap (out, &omap);
+    gst_buffer_unref (out);
+    GST_OBJECT_LOCK (self);
+    self->stray++;
+    self->refused++;
+    GST_OBJECT_UNLOCK (self);
+    GST_DEBUG_OBJECT (self, "refused an undecodable frame at %"
+        GST_TIME_FORMAT " off the timeline: %s", GST_TIME_ARGS (pts),
+        wf_strerror (st));
+    goto done;
+  }
+  if (restart) {
+    self->base_pts = pts;
+    self->n_out = 0;
+    self->discont = TRUE;
+  }
   if (st == WF_OK) {
     self->last_number = (gint) info.frame_number;
     self->warned = FALSE;
+    self->foreign_warned = FALSE;
     /* a partial frame (slices lost) drifts like a concealed one */
     if (info.vertices_concealed > 0)
       self->need_key = TRUE;
@@ -540,15 +835,13 @@ gst_wf_dec_chain (GstPad * pad, GstObject * parent, GstBuffer * in)
     else
       self->empty_frames++;
     GST_OBJECT_UNLOCK (self);
-  } else if (st == WF_ERR_MISMATCH) {
-    gst_buffer_unmap (out, &omap);
-    gst_buffer_unref (out);
-    goto mismatch;
   } else {
-    /* corrupt, unknown version or no reference: stands for a lost frame */
+    /* corrupt, unknown version, no reference, or a later slice of another
+     * model: stands for a lost frame */
     GST_OBJECT_LOCK (self);
     mode = self->concealment;
     self->concealed++;
+    self->undecodable++;
     if (st != WF_ERR_NO_REFERENCE)
       self->corrupt++;
     GST_OBJECT_UNLOCK (self);
@@ -598,12 +891,41 @@ map_failed:
       ("could not map or allocate a buffer"));
   gst_buffer_unref (in);
   return GST_FLOW_ERROR;
-mismatch:
-  GST_ELEMENT_ERROR (self, STREAM, WRONG_TYPE,
-      ("The stream's frames belong to another model than its caps announce."),
-      ("frame at %" GST_TIME_FORMAT ": %s", GST_TIME_ARGS (pts),
-          wf_strerror (st)));
+foreign:
+  GST_OBJECT_LOCK (self);
+  if (self->caps_refused)
+    self->beyond_limits++;      /* most likely the refused model's */
+  else
+    self->foreign++;
+  self->refused++;
+  GST_OBJECT_UNLOCK (self);
+  if (self->caps_refused) {
+    gst_buffer_unmap (in, &imap);
+    gst_buffer_unref (in);
+    return GST_FLOW_OK;
+  }
+  if (!self->foreign_warned) {
+    self->foreign_warned = TRUE;
+    GST_ELEMENT_WARNING (self, STREAM, DECODE,
+        ("A frame of another model than the caps announce was refused; "
+            "waiting for the stream's own frames or new caps."),
+        ("frame at %" GST_TIME_FORMAT ": model checksum %04x, the caps' %04x",
+            GST_TIME_ARGS (pts), number, self->model_tag));
+  }
+  GST_DEBUG_OBJECT (self, "refused a frame of model %04x at %"
+      GST_TIME_FORMAT, number, GST_TIME_ARGS (pts));
+  /* a sender that changed its model sends its config with the key unit */
+  gst_wf_dec_request_key (self, GST_CLOCK_TIME_IS_VALID (self->base_pts) ?
+      gst_wf_dec_frame_pts (self, self->n_out) : GST_CLOCK_TIME_NONE);
   gst_buffer_unmap (in, &imap);
   gst_buffer_unref (in);
-  return GST_FLOW_ERROR;
+  return GST_FLOW_OK;
+beyond_limits:
+  GST_OBJECT_LOCK (self);
+  self->received++;
+  self->beyond_limits++;
+  self->refused++;
+  GST_OBJECT_UNLOCK (self);
+  gst_buffer_unref (in);
+  return GST_FLOW_OK;
 }

@@ -70,14 +70,26 @@ WfScene *
 wf_gst_caps_parse (const GstCaps * caps, const gchar * expected_name,
     gint * fps_n, gint * fps_d, gchar ** error)
 {
+  return wf_gst_caps_parse_limited (caps, expected_name, NULL, fps_n, fps_d,
+      NULL, error);
+}
+
+WfScene *
+wf_gst_caps_parse_limited (const GstCaps * caps, const gchar * expected_name,
+    const WfLimits * limits, gint * fps_n, gint * fps_d, gint * status,
+    gchar ** error)
+{
   const GstStructure *s;
   const GValue *v;
   GstBuffer *model;
   GstMapInfo map;
   WfScene *scene = NULL;
   gint n = 0, d = 0, vertices, nodes;
-  int st;
+  int st, dummy;
 
+  if (!status)
+    status = &dummy;
+  *status = WF_ERR_CORRUPT;
   *error = NULL;
   if (!caps || gst_caps_get_size (caps) != 1 || !gst_caps_is_fixed (caps)) {
     *error = g_strdup ("caps are not fixed");
@@ -93,6 +105,12 @@ wf_gst_caps_parse (const GstCaps * caps, const gchar * expected_name,
     *error = g_strdup ("caps have no positive framerate");
     return NULL;
   }
+  if (wf_limits_check_rate (limits, (guint32) n, (guint32) d) == WF_ERR_LIMIT) {
+    *status = WF_ERR_LIMIT;
+    *error = g_strdup_printf ("the frame rate %d/%d is above the limit of %u "
+        "frames per second", n, d, limits->max_fps);
+    return NULL;
+  }
   v = gst_structure_get_value (s, "codec_data");
   if (!v || !GST_VALUE_HOLDS_BUFFER (v) || !(model = gst_value_get_buffer (v))) {
     *error = g_strdup ("caps carry no model (codec_data buffer)");
@@ -102,8 +120,16 @@ wf_gst_caps_parse (const GstCaps * caps, const gchar * expected_name,
     *error = g_strdup ("cannot map the model buffer");
     return NULL;
   }
-  st = wf_scene_parse (map.data, map.size, &scene);
+  st = wf_scene_parse_limited (map.data, map.size, limits, &scene);
   gst_buffer_unmap (model, &map);
+  if (st == WF_ERR_LIMIT) {
+    *status = st;
+    *error = g_strdup_printf ("the model (%" G_GSIZE_FORMAT " bytes) is "
+        "larger than the limits of %u vertices, %u face indices and %u bytes",
+        gst_buffer_get_size (model), limits->max_vertices, limits->max_face_indices,
+        limits->max_model_bytes);
+    return NULL;
+  }
   if (st != WF_OK) {
     *error = g_strdup_printf ("the model in the caps is invalid: %s",
         wf_strerror (st));
@@ -130,6 +156,7 @@ wf_gst_caps_parse (const GstCaps * caps, const gchar * expected_name,
     *fps_n = n;
   if (fps_d)
     *fps_d = d;
+  *status = WF_OK;
   return scene;
 }
 

@@ -40,6 +40,15 @@ GstCaps *wf_gst_caps_new_coded (const WfScene * scene, gint fps_n, gint fps_d,
 WfScene *wf_gst_caps_parse (const GstCaps * caps, const gchar * expected_name,
     gint * fps_n, gint * fps_d, gchar ** error);
 
+/* wf_gst_caps_parse with receiver limits (NULL: the format's only), checked
+ * before the model is decoded: its size, vertex and face index counts
+ * (wf_scene_parse_limited) and the frame rate (wf_limits_check_rate).
+ * *status (may be NULL) gets WF_ERR_LIMIT for caps beyond a limit (a
+ * refusal, not a broken stream), another negative code otherwise. */
+WfScene *wf_gst_caps_parse_limited (const GstCaps * caps,
+    const gchar * expected_name, const WfLimits * limits, gint * fps_n,
+    gint * fps_d, gint * status, gchar ** error);
+
 /* Names of the profile and range-mode enums as used in caps. */
 const gchar *wf_gst_profile_name (WfProfile profile);
 const gchar *wf_gst_range_name (WfRangeMode range);

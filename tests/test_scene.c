@@ -654,6 +654,75 @@ static void test_mutations(void)
   wf_scene_free(s);
 }
 
+/* Receiver limits: refused with WF_ERR_LIMIT at exactly one past each,
+ * for both model versions; the rate and gap rules. */
+static void test_limits(void)
+{
+  WfScene *s = make_scene();
+  const uint32_t nv = s->num_vertices, ni = 6 + 7 + 3 * 298;
+  size_t n2 = wf_scene_serialized_size(s), w = 0;
+  uint8_t *buf = malloc(n2 + 16384);
+  static uint8_t v1[65536];
+  size_t n1 = write_v1(s, v1);
+  CHECK_OK(wf_scene_serialize(s, buf, n2, &w));
+  for (int ver = 0; ver < 2; ver++) {
+    const uint8_t *m = ver ? v1 : buf;
+    size_t size = ver ? n1 : n2;
+    WfLimits l;
+    WfScene *out = NULL;
+    wf_limits_default(&l);
+    CHECK_OK(wf_scene_parse_limited(m, size, &l, &out));
+    CHECK(out && out->num_vertices == nv);
+    wf_scene_free(out);
+    l.max_vertices = nv;
+    CHECK_OK(wf_scene_parse_limited(m, size, &l, &out));
+    wf_scene_free(out);
+    l.max_vertices = nv - 1;
+    CHECK(wf_scene_parse_limited(m, size, &l, &out) == WF_ERR_LIMIT && !out);
+    wf_limits_default(&l);
+    l.max_face_indices = ni;
+    CHECK_OK(wf_scene_parse_limited(m, size, &l, &out));
+    wf_scene_free(out);
+    l.max_face_indices = ni - 1;
+    CHECK(wf_scene_parse_limited(m, size, &l, &out) == WF_ERR_LIMIT && !out);
+    wf_limits_default(&l);
+    l.max_model_bytes = (uint32_t)size;
+    CHECK_OK(wf_scene_parse_limited(m, size, &l, &out));
+    wf_scene_free(out);
+    l.max_model_bytes = (uint32_t)size - 1;
+    CHECK(wf_scene_parse_limited(m, size, &l, &out) == WF_ERR_LIMIT && !out);
+    /* NULL limits: the format's only */
+    CHECK_OK(wf_scene_parse_limited(m, size, NULL, &out));
+    wf_scene_free(out);
+  }
+  /* a v2 header declaring 2^22 vertices in a few bytes: a limit, before
+   * anything of that size is allocated or decoded */
+  {
+    uint8_t h[] = {'W', 'F', 'M', 2, 1, 0, 0x80, 0x80, 0x80, 0x02, 0, 1};
+    WfLimits l;
+    WfScene *out = NULL;
+    wf_limits_default(&l);
+    CHECK(wf_scene_parse_limited(h, sizeof(h), &l, &out) == WF_ERR_LIMIT);
+  }
+  WfLimits l;
+  wf_limits_default(&l);
+  CHECK(l.max_vertices == WF_LIMITS_DEFAULT_VERTICES && l.max_fps == 240);
+  CHECK_OK(wf_limits_check_rate(&l, 240, 1));
+  CHECK_OK(wf_limits_check_rate(&l, 240000, 1001));
+  CHECK(wf_limits_check_rate(&l, 241, 1) == WF_ERR_LIMIT);
+  CHECK(wf_limits_check_rate(&l, 0x7FFFFFFFu, 1) == WF_ERR_LIMIT);
+  CHECK(wf_limits_check_rate(&l, 0, 1) == WF_ERR_BAD_ARG);
+  CHECK_OK(wf_limits_check_rate(NULL, 0x7FFFFFFFu, 1));
+  CHECK(wf_limits_gap_frames(&l, 30, 1) == 300);
+  CHECK(wf_limits_gap_frames(&l, 240, 1) == 2400);
+  CHECK(wf_limits_gap_frames(&l, 1, 3600) == 1);
+  l.max_gap_ms = 0xFFFFFFFFu;
+  CHECK(wf_limits_gap_frames(&l, 0x7FFFFFFFu, 1) ==
+        (uint64_t)0xFFFFFFFFu * 0x7FFFFFFFu / 1000u);
+  free(buf);
+  wf_scene_free(s);
+}
+
 int main(void)
 {
   test_crc();
@@ -666,5 +735,6 @@ int main(void)
   test_hostile_v2();
   test_container();
   test_mutations();
+  test_limits();
   return WFTEST_RESULT();
 }

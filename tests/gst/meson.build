@@ -24,6 +24,7 @@ gst_tests_gst = {
   'wfcodec' : files('test_wfcodec.c') + wf_gst_caps_src,
   'wfsrc' : files('test_wfsrc.c') + wf_gst_caps_src,
   'wfcompare' : files('test_wfcompare.c') + wf_gst_caps_src,
+  'wfdec_recovery' : files('test_wfdec_recovery.c') + wf_gst_caps_src,
 }
 
 # --- engineer "render": wfrender

@@ -592,7 +592,8 @@ GST_START_TEST (test_dec_join_mid_stream)
 
 GST_END_TEST;
 
-/* Frames of another model than the caps say: an element error. */
+/* Frames of another model than the caps say: refused (counted, one
+ * warning, no error, no output), and the caps' own frames still decode. */
 GST_START_TEST (test_dec_model_mismatch)
 {
   WfScene *a = wftest_grid_scene (8, 1.0f), *b = wftest_grid_scene (8, 2.0f);
@@ -605,10 +606,17 @@ GST_START_TEST (test_dec_model_mismatch)
 
   gst_harness_set_src_caps (h, gst_caps_ref (caps_a));
   fail_unless_equals_int (gst_harness_push (h, gst_buffer_ref (fb[0])),
-      GST_FLOW_ERROR);
-  msg = wftest_pop (bus, GST_MESSAGE_ERROR);
+      GST_FLOW_OK);
+  fail_unless_equals_int (gst_harness_buffers_in_queue (h), 0);
+  fail_unless_equals_uint64 (stat_of (h, "foreign"), 1);
+  msg = wftest_pop (bus, GST_MESSAGE_WARNING);
   fail_unless (msg != NULL);
   gst_message_unref (msg);
+  fail_unless (wftest_pop (bus, GST_MESSAGE_ERROR) == NULL);
+  fail_unless_equals_int (gst_harness_push (h, gst_buffer_ref (fa[0])),
+      GST_FLOW_OK);
+  fail_unless_equals_int (gst_harness_buffers_in_queue (h), 1);
+  fail_unless_equals_uint64 (stat_of (h, "decoded"), 1);
 
   gst_element_set_bus (h->element, NULL);
   gst_object_unref (bus);

@@ -97,6 +97,9 @@ int wf_gilbert_next(WfGilbert *g)
   return v < (was_bad ? g->loss_bad : g->loss_good);
 }
 
+/* Gilbert passes over the pattern before the rest is placed directly. */
+#define CUMULATIVE_PASSES 64u
+
 int wf_gilbert_cumulative(uint8_t *pattern, size_t n, double target_rate,
                           double burst_length, uint64_t seed, size_t *lost)
 {
@@ -124,18 +127,23 @@ int wf_gilbert_cumulative(uint8_t *pattern, size_t n, double target_rate,
 
   WfGilbert g;
   wf_gilbert_init(&g, 0.0, 0.0, 1.0, 0.0, seed);
+  /* A burst longer than the pattern is the whole pattern; bounding b by n
+   * keeps p = q / (b (1 - q)) from vanishing, and a bounded number of passes
+   * keeps the time bounded whatever b is (a chain that rarely enters its
+   * bad state could need millions of passes). */
+  const double b = burst_length < (double)n ? burst_length : (double)(n ? n : 1);
+  unsigned passes = 0;
   /* Passes of an independent Gilbert chain over the whole pattern, each
    * adding the losses of its own that fall on kept packets. The rate q of a
    * pass is chosen so that the union of the current pattern and an
    * independent pattern of rate q has the target rate on average:
    * 1 - (1 - cur)(1 - q) = target. The pass stops at exactly the target. */
-  while (have < want) {
+  while (have < want && passes++ < CUMULATIVE_PASSES) {
     const double cur = (double)have / (double)n;
     double q = 1.0 - (1.0 - target_rate) / (1.0 - cur);
     const double q_min = 1.0 / (double)n;
     if (q < q_min)
       q = q_min;
-    const double b = burst_length;
     /* keep p a probability for this pass (q <= b / (1 + b) < 1) */
     if (q > b / (1.0 + b))
       q = b / (1.0 + b);
@@ -146,6 +154,24 @@ int wf_gilbert_cumulative(uint8_t *pattern, size_t n, double target_rate,
     g.r = r;
     for (size_t i = 0; i < n && have < want; i++) {
       if (wf_gilbert_next(&g) && !pattern[i]) {
+        pattern[i] = 1;
+        have++;
+      }
+    }
+  }
+  /* What the passes left: bursts of geometric length (mean b) at uniform
+   * positions, each starting on a kept packet; at most want - have bursts,
+   * each found in expected n / (n - have) steps. */
+  while (have < want) {
+    size_t i = (size_t)(uniform(g.rng) * (double)n);
+    if (i >= n)
+      i = n - 1;
+    while (pattern[i])
+      i = i + 1 < n ? i + 1 : 0; /* a kept packet exists: have < want <= n */
+    const double u = uniform(g.rng);
+    double len = b > 1.0 ? 1.0 + floor(log1p(-u) / log1p(-1.0 / b)) : 1.0;
+    for (; i < n && len >= 1.0 && have < want; i++, len -= 1.0) {
+      if (!pattern[i]) {
         pattern[i] = 1;
         have++;
       }

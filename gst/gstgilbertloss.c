@@ -149,7 +149,9 @@ gst_gilbert_loss_class_init (GstGilbertLossClass * klass)
       g_param_spec_double ("loss-rate", "Loss rate",
           "Stationary loss rate in percent; sets p and r from it and "
           "burst-length (with loss-in-bad=1, loss-in-good=0). At most "
-          "100*b/(1+b) for burst length b. Reads back the model's rate",
+          "100*b/(1+b) for burst length b (the value set is kept, so the "
+          "order of loss-rate and burst-length does not matter). Reads back "
+          "the model's rate",
           0.0, 100.0, DEFAULT_LOSS_RATE, live));
   g_object_class_install_property (gobject_class, PROP_BURST_LENGTH,
       g_param_spec_double ("burst-length", "Burst length",
@@ -231,18 +233,21 @@ gst_gilbert_loss_class_init (GstGilbertLossClass * klass)
 }
 
 /* p and r from the rate and burst targets; the rate is capped at
- * b / (1 + b), where p reaches 1. Call with the object lock. */
+ * b / (1 + b), where p reaches 1. The target itself is kept, so that the
+ * result does not depend on the order loss-rate and burst-length are set
+ * in. Call with the object lock. */
 static void
 gilbert_loss_model_from_targets (GstGilbertLoss * self)
 {
   const gdouble max_rate = self->burst / (1.0 + self->burst);
-  gdouble rate = self->rate, p, r;
+  gdouble rate = self->target_rate, p, r;
 
   if (rate > max_rate) {
-    GST_WARNING_OBJECT (self, "loss rate %.4f%% needs bursts longer than %g; "
+    GST_DEBUG_OBJECT (self, "loss rate %.4f%% needs bursts longer than %g; "
         "using %.4f%%", 100.0 * rate, self->burst, 100.0 * max_rate);
-    rate = self->rate = max_rate;
+    rate = max_rate;
   }
+  self->rate = rate;
   if (wf_gilbert_from_rate (rate, self->burst, &p, &r) != WF_OK) {
     /* rounding at the cap: p is 1 there */
     p = 1.0;
@@ -269,7 +274,7 @@ gilbert_loss_targets_from_model (GstGilbertLoss * self)
   const gdouble p11 = pi * lb * ((1.0 - r) * lb + r * lg) +
       (1.0 - pi) * lg * (p * lb + (1.0 - p) * lg);
 
-  self->rate = rate;
+  self->rate = self->target_rate = rate;
   if (rate > 0.0 && rate - p11 > 0.0)
     self->burst = CLAMP (rate / (rate - p11), 1.0, MAX_BURST_LENGTH);
   self->model_changed = TRUE;
@@ -278,7 +283,7 @@ gilbert_loss_targets_from_model (GstGilbertLoss * self)
 static void
 gst_gilbert_loss_init (GstGilbertLoss * self)
 {
-  self->rate = DEFAULT_LOSS_RATE / 100.0;
+  self->rate = self->target_rate = DEFAULT_LOSS_RATE / 100.0;
   self->burst = DEFAULT_BURST_LENGTH;
   self->p = DEFAULT_P;
   self->r = DEFAULT_R;
@@ -313,7 +318,7 @@ gst_gilbert_loss_set_property (GObject * object, guint prop_id,
   GST_OBJECT_LOCK (self);
   switch (prop_id) {
     case PROP_LOSS_RATE:
-      self->rate = g_value_get_double (value) / 100.0;
+      self->target_rate = g_value_get_double (value) / 100.0;
       gilbert_loss_model_from_targets (self);
       break;
     case PROP_BURST_LENGTH:
@@ -471,9 +476,12 @@ gst_gilbert_loss_start (GstBaseTransform * trans)
   GST_OBJECT_LOCK (self);
   mode = self->pattern_mode;
   location = g_strdup (self->pattern_location);
-  rate = self->rate;
+  rate = self->target_rate;
   burst = self->burst;
   seed = self->seed;
+  if (mode != GST_GILBERT_LOSS_PATTERN_REPLAY && self->rate < rate)
+    GST_WARNING_OBJECT (self, "loss rate %.4f%% needs bursts longer than %g; "
+        "using %.4f%%", 100.0 * rate, burst, 100.0 * self->rate);
   wf_gilbert_init (&self->model, self->p, self->r, self->loss_bad,
       self->loss_good, self->seed);
   self->model_changed = self->reseed = FALSE;

@@ -28,7 +28,8 @@ struct _GstGilbertLoss
   GstBaseTransform parent;
 
   /* properties, under the object lock */
-  gdouble rate;                 /* loss-rate target, 0..1 */
+  gdouble target_rate;          /* loss-rate as set, 0..1 (kept whatever the order) */
+  gdouble rate;                 /* the model's rate: target_rate capped by burst, 0..1 */
   gdouble burst;                /* burst-length target, >= 1 */
   gdouble p, r, loss_bad, loss_good;
   guint64 seed;

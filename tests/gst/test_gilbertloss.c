@@ -329,6 +329,44 @@ GST_START_TEST (test_live_change)
 
 GST_END_TEST;
 
+/* loss-rate=70 burst-length=4 read back 66.67 % (capped at the default
+ * burst length 2 when it was set, and kept capped) while burst-length=4
+ * loss-rate=70 gave 70 %: both orders now give the same model, on the
+ * launch line and live. */
+GST_START_TEST (test_property_order)
+{
+  const gchar *lines[] = { "loss-rate=70 burst-length=4",
+    "burst-length=4 loss-rate=70"
+  };
+  gdouble rate[2], p[2], r[2];
+  guint i;
+
+  for (i = 0; i < 2; i++) {
+    GstHarness *h = loss_harness (lines[i]);
+
+    g_object_get (loss_element (h), "loss-rate", &rate[i], "p", &p[i], "r",
+        &r[i], NULL);
+    gst_harness_teardown (h);
+  }
+  fail_unless (fabs (rate[0] - 70.0) < 1e-9, "%g", rate[0]);
+  fail_unless (rate[0] == rate[1] && p[0] == p[1] && r[0] == r[1]);
+  {
+    GstHarness *h = loss_harness ("seed=1");
+    GstElement *e = loss_element (h);
+
+    g_object_set (e, "loss-rate", 70.0, NULL);
+    g_object_get (e, "loss-rate", &rate[0], NULL);
+    fail_unless (fabs (rate[0] - 200.0 / 3.0) < 1e-9, "%g", rate[0]);
+    g_object_set (e, "burst-length", 4.0, NULL);
+    g_object_get (e, "loss-rate", &rate[0], "p", &p[0], NULL);
+    fail_unless (fabs (rate[0] - 70.0) < 1e-9, "%g", rate[0]);
+    fail_unless (p[0] == p[1]);
+    gst_harness_teardown (h);
+  }
+}
+
+GST_END_TEST;
+
 static gchar *
 temp_path (const gchar * name)
 {
@@ -424,6 +462,31 @@ expect_start_error (const gchar * mode, const gchar * location)
   gst_object_unref (e);
 }
 
+/* Replay of a 764-entry pattern extended to 30 % with burst-length=1e9:
+ * the state change used to take 22-193 s (71 s for this one); it must
+ * reach PLAYING and drop exactly 229 (the test would time out before). */
+GST_START_TEST (test_replay_long_bursts)
+{
+  gchar *path = temp_path ("gilbertloss-test-long.txt");
+  gchar *props, *text = g_strnfill (764, '0');
+  GstBuffer *buf = gst_buffer_new ();
+  GstHarness *h;
+
+  fail_unless (g_file_set_contents (path, text, -1, NULL));
+  props = g_strdup_printf ("loss-rate=30 burst-length=1e9 seed=5 "
+      "mark-discont=false pattern-mode=replay pattern-location=\"%s\"", path);
+  h = loss_harness (props);
+  fail_unless_equals_uint64 (push_many (h, buf, 764, NULL, NULL), 229);
+  gst_harness_teardown (h);
+  g_unlink (path);
+  g_free (props);
+  g_free (path);
+  g_free (text);
+  gst_buffer_unref (buf);
+}
+
+GST_END_TEST;
+
 GST_START_TEST (test_bad_files)
 {
   gchar *bad = temp_path ("gilbertloss-test-bad.txt");
@@ -456,6 +519,8 @@ gilbertloss_suite (void)
   tcase_add_test (tc, test_cumulative_by_seed);
   tcase_add_test (tc, test_live_change);
   tcase_add_test (tc, test_record_replay);
+  tcase_add_test (tc, test_replay_long_bursts);
+  tcase_add_test (tc, test_property_order);
   tcase_add_test (tc, test_bad_files);
   return s;
 }

@@ -268,12 +268,16 @@ static int obj_group(ObjParse *p, const char *name, size_t len)
   return WF_OK;
 }
 
+/* One coordinate: a finite number ending at whitespace, a comment or the
+ * end of the line ("3abc" is not 3). */
 static int parse_float(const char **s, float *out)
 {
   char *end;
   errno = 0;
   float v = strtof(*s, &end);
   if (end == *s || !isfinite(v))
+    return 0;
+  if (*end && *end != ' ' && *end != '\t' && *end != '\r' && *end != '\n' && *end != '#')
     return 0;
   *s = end;
   *out = v;
@@ -309,8 +313,9 @@ static int obj_parse_text(ObjParse *p, char *text)
         rc = vec_push(&p->vgroup, &p->cur);
       if (rc == WF_OK)
         p->groups[p->cur].vertices++;
-    } else if (s[0] == 'f' && (s[1] == ' ' || s[1] == '\t')) {
-      const char *t = s + 2;
+    } else if (s[0] == 'f' && (s[1] == ' ' || s[1] == '\t' || s[1] == '\0' || s[1] == '\r')) {
+      /* "f" alone is an empty face, refused as "f " is */
+      const char *t = s[1] ? s + 2 : s + 1;
       uint32_t count = 0;
       for (;;) {
         while (*t == ' ' || *t == '\t' || *t == '\r')

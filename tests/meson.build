@@ -18,6 +18,7 @@ io_tests = {
   'metrics' : files('test_metrics.c'),
   'meshio' : files('test_meshio.c'),
   'meshio_data' : files('test_meshio_data.c'),
+  'meshio_hostile' : files('test_meshio_hostile.c'),
 }
 
 # --- synthetic sources and the loss model

@@ -27,6 +27,6 @@ rtspserver_dep = dependency('gstreamer-rtsp-server-1.0', version : '>= 1.22',
   required : false)
 if gst_dep.found() and rtspserver_dep.found()
   wfrtspserver = executable('wfrtspserver', 'wfrtspserver.c',
-    dependencies : [gst_dep, rtspserver_dep],
+    dependencies : [gst_dep, rtspserver_dep, dependency('gio-2.0')],
     install : true)
 endif

@@ -138,6 +138,12 @@ if bash.found() and is_variable('wfrtspserver') and is_variable('wfnetlab')
     env : environment(net_script_vars), suite : ['gst', 'net'], timeout : 60, is_parallel : false,
     depends : [wf_gst_plugin, wfrtspserver, wfnetlab])
 endif
+if bash.found() and is_variable('wfrtspserver') and is_variable('wfnetlab')
+  test('net_rtsp_auth_bind', bash,
+    args : [meson.project_source_root() / 'tests' / 'test_rtsp_server.sh'],
+    env : environment(net_script_vars), suite : ['gst', 'net'], timeout : 90, is_parallel : false,
+    depends : [wf_gst_plugin, wfrtspserver, wfnetlab])
+endif
 if bash.found() and is_variable('wfnetlab')
   test('net_loopback', bash,
     args : [meson.project_source_root() / 'pipelines' / 'loopback.sh', '-n', '90', '-l', '5',

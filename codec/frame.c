@@ -123,6 +123,7 @@ struct WfDecoder {
   uint8_t *node_ok, *node_ok_scratch; /* per node: the table entry is known */
   int has_table;
   int has_state;
+  int dry;                   /* wf_decoder_check: decode, commit nothing */
   WfConcealment conceal;
   unsigned profile;          /* of the frame being decoded */
   Neighbours nb;             /* for the predictive profile */
@@ -1965,6 +1966,8 @@ static int decode_unsliced(WfDecoder *dec, const uint8_t *data, size_t size,
   if (type == WF_FRAME_EMPTY) {
     if (size != FRAME_HEADER_SIZE)
       return WF_ERR_CORRUPT;
+    if (dec->dry)
+      return WF_OK;
     memcpy(dec->prev, dec->cur, nf * sizeof(float));
     memcpy(out, dec->cur, nf * sizeof(float));
     fi->header_bits = 8u * FRAME_HEADER_SIZE;
@@ -1988,7 +1991,7 @@ static int decode_unsliced(WfDecoder *dec, const uint8_t *data, size_t size,
   double node_bits = 0.0;
   int st = decode_range(dec, type, axes, base, 0, 0, scene->num_vertices,
                         data + pos, size - pos, fi, &node_bits);
-  if (st)
+  if (st || dec->dry)
     return st;
   if (type == WF_FRAME_I) {
     memset(dec->node_ok_scratch, 1, scene->num_nodes);
@@ -2102,6 +2105,8 @@ static int decode_sliced(WfDecoder *dec, const uint8_t *data, size_t size,
   }
   if (decoded == 0)
     return WF_ERR_NO_REFERENCE;
+  if (dec->dry)
+    return WF_OK;
   if (type == WF_FRAME_I)
     commit_table(dec, first.table_id);
   commit_frame(dec);
@@ -2145,6 +2150,18 @@ int wf_decoder_decode(WfDecoder *dec, const uint8_t *data, size_t size,
     st = decode_unsliced(dec, data, size, out, &fi);
   if (st == WF_OK && info)
     *info = fi;
+  return st;
+}
+
+int wf_decoder_check(WfDecoder *dec, const uint8_t *data, size_t size)
+{
+  if (!dec || !data)
+    return WF_ERR_BAD_ARG;
+  WfFrameInfo fi;
+  dec->dry = 1;
+  /* out is never written in a dry run */
+  int st = wf_decoder_decode(dec, data, size, dec->scratch, &fi);
+  dec->dry = 0;
   return st;
 }
 

@@ -324,6 +324,14 @@ void wf_decoder_free(WfDecoder *dec);
 int wf_decoder_decode(WfDecoder *dec, const uint8_t *data, size_t size,
                       float *out, WfFrameInfo *info);
 
+/* What wf_decoder_decode would return for this frame now, without
+ * changing the decoder's state or writing any output (the frame is decoded
+ * and thrown away). Whether a frame decodes depends on the quantiser tables
+ * and the I-frame the decoder has, which wf_decoder_lost does not change:
+ * a receiver can check a frame that follows a gap before it conceals the
+ * gap, and leave its timeline alone when the frame is garbage. */
+int wf_decoder_check(WfDecoder *dec, const uint8_t *data, size_t size);
+
 /* How missing slices (and wf_decoder_decode(dec, NULL, 0, ...)) are
  * concealed; default WF_CONCEAL_REPEAT. WF_ERR_BAD_ARG on another value. */
 int wf_decoder_set_concealment(WfDecoder *dec, WfConcealment mode);

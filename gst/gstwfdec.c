@@ -19,7 +19,11 @@
  * #GstWfDec:max-gap (forward or backward) restart the timeline instead of
  * being filled.
  *
- * Nothing a frame says stops the decoder. A frame whose model checksum is
+ * Nothing a frame says stops the decoder, and only frames that decode
+ * move its timeline: an undecodable frame after a gap (or more than max-gap
+ * away) is refused as stray, and three frames in a row older than the
+ * output restart the timeline at them (a sender restart, or a timeline a
+ * frame moved ahead). A frame whose model checksum is
  * not the one of the model in the caps (a frame of another model, a forged
  * packet, a flipped bit) is refused: counted, reported once on the bus,
  * and it takes no slot on the timeline, so the stream's own frame for that
@@ -44,8 +48,9 @@
  *
  * The ends of a stream are concealed when the timeline says where they
  * are: frames lost before the first one that arrives, when that frame is
- * numbered (buffer offset, as wfsrc and wftestsrc set it) and the segment
- * starts before it; frames lost after the last one, at EOS, up to the
+ * numbered (buffer offset, as wfsrc and wftestsrc set it and wfenc keeps)
+ * and its number and timestamp agree on how many frames after the segment
+ * start it comes; frames lost after the last one, at EOS, up to the
  * segment stop or else the upstream duration, when known.
  *
  * ## Example launch line
@@ -68,6 +73,8 @@ GST_DEBUG_CATEGORY_STATIC (gst_wf_dec_debug);
 #define DEFAULT_MAX_MODEL_BYTES WF_LIMITS_DEFAULT_MODEL_BYTES
 #define DEFAULT_MAX_FRAMERATE WF_LIMITS_DEFAULT_FPS
 #define DEFAULT_MAX_GAP (WF_LIMITS_DEFAULT_GAP_MS * GST_MSECOND)
+/* this many frames in a row older than the output restart the timeline */
+#define LATE_RUN_RESTART 3
 /* bits of limit_warned */
 #define WARNED_CAPS 1u
 
@@ -137,7 +144,7 @@ gst_wf_dec_class_init (GstWfDecClass * klass)
           "P-frame without its reference) + refused (no slot: late "
           "(duplicate or older than the output) + foreign (another model's "
           "checksum) + beyond-limits (while the caps were refused) + "
-          "stray (undecodable and more than max-gap off the timeline)); "
+          "stray (undecodable after a gap or off the timeline)); "
           "concealed = undecodable + lost (never arrived); corrupt, "
           "i-frames, p-frames, empty-frames, keyframe-requests, "
           "configs-refused (caps beyond the limits)",
@@ -196,6 +203,7 @@ gst_wf_dec_reset_timeline (GstWfDec * self)
   self->last_number = -1;
   self->need_key = FALSE;
   self->last_request = GST_CLOCK_TIME_NONE;
+  self->late_run = 0;
   self->warned = FALSE;
   self->discont = TRUE;
 }
@@ -618,6 +626,10 @@ gst_wf_dec_start_grid (GstWfDec * self, GstBuffer * in, GstClockTime pts)
     return;
   k = gst_util_uint64_scale_round (pts - start, (guint64) self->fps_n,
       (guint64) self->fps_d * GST_SECOND);
+  /* the frame number agrees: it is k frames after the segment start's */
+  if (GST_BUFFER_OFFSET (in) != k + gst_util_uint64_scale_round (start,
+          (guint64) self->fps_n, (guint64) self->fps_d * GST_SECOND))
+    return;
   GST_OBJECT_LOCK (self);
   limit = wf_limits_gap_frames (&self->limits, (guint32) self->fps_n,
       (guint32) self->fps_d);
@@ -759,13 +771,37 @@ gst_wf_dec_chain (GstPad * pad, GstObject * parent, GstBuffer * in)
       restart = TRUE;
     } else if (pts < self->base_pts
         || (index = gst_wf_dec_frame_index (self, pts)) < self->n_out) {
-      /* a duplicate or a frame older than the output: its slot was filled */
+      /* a duplicate or a frame older than the output: its slot was filled;
+       * a run of them means the timeline is ahead of the stream (a garbage
+       * frame moved it, or the sender's clock went back) */
+      if (++self->late_run >= LATE_RUN_RESTART) {
+        GST_WARNING_OBJECT (self, "%u frames in a row older than the output:"
+            " restarting the timeline at %" GST_TIME_FORMAT, self->late_run,
+            GST_TIME_ARGS (pts));
+        restart = TRUE;
+      } else {
+        GST_OBJECT_LOCK (self);
+        self->late++;
+        self->refused++;
+        GST_OBJECT_UNLOCK (self);
+        GST_DEBUG_OBJECT (self, "dropping a late frame at %" GST_TIME_FORMAT,
+            GST_TIME_ARGS (pts));
+        goto done;
+      }
+    }
+    if (!restart && index > self->n_out
+        && (st = wf_decoder_check (self->dec, imap.data, imap.size)) != WF_OK
+        && st != WF_ERR_NO_REFERENCE) {
+      /* a corrupt frame says nothing about the frames before it: only a
+       * frame of the stream conceals a gap (a P-frame without its I-frame
+       * is one: joining a stream) */
       GST_OBJECT_LOCK (self);
-      self->late++;
+      self->stray++;
       self->refused++;
       GST_OBJECT_UNLOCK (self);
-      GST_DEBUG_OBJECT (self, "dropping a late frame at %" GST_TIME_FORMAT,
-          GST_TIME_ARGS (pts));
+      GST_DEBUG_OBJECT (self, "refused an undecodable frame at %"
+          GST_TIME_FORMAT " after a gap: %s", GST_TIME_ARGS (pts),
+          wf_strerror (st));
       goto done;
     }
     if (!restart)
@@ -817,6 +853,7 @@ gst_wf_dec_chain (GstPad * pad, GstObject * parent, GstBuffer * in)
     self->n_out = 0;
     self->discont = TRUE;
   }
+  self->late_run = 0;
   if (st == WF_OK) {
     self->last_number = (gint) info.frame_number;
     self->warned = FALSE;

@@ -42,6 +42,7 @@ struct _GstWfDec
   gint last_number;             /* frame number of the last frame decoded, -1 none */
   gboolean need_key;            /* concealing: ask for an I-frame */
   GstClockTime last_request;    /* PTS of the last key unit request */
+  guint late_run;               /* frames in a row older than the output */
   guint request_count;
   gboolean warned;              /* a corrupt frame was reported since the last good one */
   gboolean discont;             /* next output buffer gets DISCONT */

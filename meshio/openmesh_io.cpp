@@ -184,19 +184,42 @@ int scan_ply(const char *path, LineReader &r, Declared *d)
     bool list_first = false;
   };
   std::vector<Element> el;
-  while (r.next(t) && t[0] != "end_header") {
-    if (t[0] == "format" && t.size() > 1)
+  // OpenMesh loops for ever (and grows) on some broken headers, e.g. one
+  // that ends after "element": the header must be complete and well formed
+  static const char *const types[] = {"char",  "uchar",  "short",  "ushort", "int",
+                                      "uint",  "float",  "double", "int8",   "uint8",
+                                      "int16", "uint16", "int32",  "uint32", "float32",
+                                      "float64"};
+  auto is_type = [](const std::string &x) {
+    for (const char *ty : types)
+      if (x == ty)
+        return true;
+    return false;
+  };
+  bool ended = false, has_format = false;
+  while (r.next(t)) {
+    if (t[0] == "end_header" && t.size() == 1) {
+      ended = true;
+      break;
+    }
+    if (t[0] == "comment" || t[0] == "obj_info")
+      continue;
+    if (t[0] == "format" && t.size() == 3 && !has_format &&
+        (t[1] == "ascii" || t[1] == "binary_little_endian" || t[1] == "binary_big_endian")) {
       ascii = t[1] == "ascii";
-    else if (t[0] == "element" && t.size() > 2) {
+      has_format = true;
+    } else if (t[0] == "element" && t.size() == 3) {
       Element e;
       e.name = t[1];
       if (!integer(t[2], &e.count) || e.count < 0)
         return wfio_fail(WF_ERR_FORMAT, "%s:%u: bad element count", path, r.line);
       el.push_back(e);
-    } else if (t[0] == "property" && !el.empty()) {
+    } else if (t[0] == "property" && !el.empty() &&
+               ((t.size() == 3 && is_type(t[1])) ||
+                (t.size() == 5 && t[1] == "list" && is_type(t[2]) && is_type(t[3])))) {
       Element &e = el.back();
       const std::string &name = t.back();
-      if (e.props == 0 && t.size() > 1 && t[1] == "list")
+      if (e.props == 0 && t[1] == "list")
         e.list_first = true;
       if (name == "x")
         e.x = e.props;
@@ -205,8 +228,14 @@ int scan_ply(const char *path, LineReader &r, Declared *d)
       else if (name == "z")
         e.z = e.props;
       e.props++;
+    } else {
+      return wfio_fail(WF_ERR_FORMAT, "%s:%u: bad PLY header line \"%s\"", path, r.line,
+                       t[0].c_str());
     }
   }
+  if (!ended || !has_format)
+    return wfio_fail(WF_ERR_FORMAT, "%s:%u: the PLY header has no %s", path, r.line,
+                     has_format ? "end_header" : "format line");
   long nv = -1;
   for (const Element &e : el) {
     if (e.name == "vertex")

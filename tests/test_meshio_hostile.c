@@ -72,6 +72,14 @@ static const Case refused[] = {
   {"index.ply", TRI_PLY_HEAD "0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n", ":13: face index 3 out of range"},
   {"twoface.ply", TRI_PLY_HEAD "0 0 0\n1 0 0\n0 1 0\n2 0 1\n", ":13: face with 2 vertices"},
   {"truncated.ply", TRI_PLY_HEAD "0 0 0\n1 0 0\n", "3 vertex elements declared, 2 found"},
+  /* broken PLY headers that made OpenMesh loop for ever, growing (found by
+   * tools/wfcampaign, seeds 1136 and 1206) */
+  {"noheader.ply", "ply\nformat ascii 1.0\nelement", ":3: bad PLY header line \"element\""},
+  {"noformat.ply", "ply\nformat ascii ", ":2: bad PLY header line \"format\""},
+  {"noend.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n",
+   "the PLY header has no end_header"},
+  {"badprop.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float\nend_header\n",
+   ":4: bad PLY header line \"property\""},
   /* STL */
   {"word.stl",
    "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\n"

@@ -30,3 +30,11 @@ if gst_dep.found() and rtspserver_dep.found()
     dependencies : [gst_dep, rtspserver_dep, dependency('gio-2.0')],
     install : true)
 endif
+
+# --- the hostile campaign against the receiver (a short run is in the suite)
+if gst_dep.found()
+  wfcampaign = executable('wfcampaign', 'wfcampaign.c', '../gst/wfcaps.c',
+    dependencies : [wfcore_dep, wfmeshio_dep, gst_dep, gstrtp_dep, libm,
+                    dependency('gstreamer-app-1.0')],
+    include_directories : include_directories('../gst'))
+endif

@@ -289,8 +289,10 @@ GST_END_TEST;
 
 /* A forged frame with the right checksum and a garbage body: at the real
  * frame's timestamp it is concealed in that slot (the real frame is then
- * late) and the stream is back at the next I-frame; 60 s ahead it is
- * refused as stray (an undecodable frame does not move the timeline). */
+ * late) and the stream is back at the next I-frame; 5 s ahead (within
+ * max-gap: before, 150 concealed frames and every real frame late for 5 s)
+ * or 60 s ahead it is refused as stray: an undecodable frame does not move
+ * the timeline, and nothing is lost. */
 GST_START_TEST (test_forged_corrupt_frame)
 {
   WfScene *scene = wftest_grid_scene (8, 1.0f);
@@ -300,7 +302,7 @@ GST_START_TEST (test_forged_corrupt_frame)
   Out clean;
 
   run_dec ("wfdec", caps, f, N_FRAMES, nf, &clean);
-  for (v = 0; v < 2; v++) {
+  for (v = 0; v < 3; v++) {
     GstBuffer **b = g_new (GstBuffer *, N_FRAMES + 1), *forged;
     GstMapInfo map;
     guint k, i = 0;
@@ -311,8 +313,8 @@ GST_START_TEST (test_forged_corrupt_frame)
     for (k = 6; k < map.size; k++)
       map.data[k] = (guint8) (k * 151u + 7u);
     gst_buffer_unmap (forged, &map);
-    if (v == 1)
-      GST_BUFFER_PTS (forged) += 60 * GST_SECOND;
+    if (v > 0)
+      GST_BUFFER_PTS (forged) += (v == 1 ? 60 : 5) * GST_SECOND;
     for (k = 0; k < N_FRAMES; k++) {
       if (k == 13)
         b[i++] = forged;
@@ -320,7 +322,7 @@ GST_START_TEST (test_forged_corrupt_frame)
     }
     run_dec ("wfdec", caps, b, N_FRAMES + 1, nf, &o);
     check_recovered (&clean, &o, v == 0 ? 2 * KEY_INT : 0);
-    if (v == 1)
+    if (v > 0)
       fail_unless_equals_uint64 (stat_of (o.dec, "stray"), 1);
     check_counters (o.dec, o.pts->len);
     out_clear (&o);
@@ -651,6 +653,42 @@ GST_START_TEST (test_timestamps_jump_back)
 
 GST_END_TEST;
 
+/* The sender's clock steps back by 2 s (less than max-gap): after three
+ * frames in a row older than the output the timeline restarts at them;
+ * before, every frame was dropped as late until the clock caught up. */
+GST_START_TEST (test_timestamps_step_back)
+{
+  WfScene *scene = wftest_grid_scene (8, 1.0f);
+  GstCaps *caps;
+  GstBuffer **f = encode_frames (scene, N_FRAMES, KEY_INT, &caps);
+  GstBuffer **b = g_new (GstBuffer *, N_FRAMES);
+  guint nf = scene->num_vertices * 3, k;
+  Out clean, o;
+
+  run_dec ("wfdec", caps, f, N_FRAMES, nf, &clean);
+  for (k = 0; k < N_FRAMES; k++) {
+    b[k] = gst_buffer_copy (f[k]);
+    GST_BUFFER_PTS (b[k]) += k < 15 ? 2 * GST_SECOND : 0;
+  }
+  run_dec ("wfdec", caps, b, N_FRAMES, nf, &o);
+  /* 15 frames, 2 late ones dropped, then 23 from the restart */
+  fail_unless_equals_int (o.pts->len, N_FRAMES - 2);
+  for (k = 2 * KEY_INT; k < N_FRAMES; k++)
+    fail_unless (memcmp (frame_of (&o, k - 2), frame_of (&clean, k),
+            nf * sizeof (float)) == 0, "frame %u", k);
+  fail_unless_equals_uint64 (g_array_index (o.pts, GstClockTime, 15),
+      wftest_pts (17));
+  check_counters (o.dec, o.pts->len);
+  out_clear (&o);
+  out_clear (&clean);
+  free_frames (b, N_FRAMES);
+  free_frames (f, N_FRAMES);
+  gst_caps_unref (caps);
+  wf_scene_free (scene);
+}
+
+GST_END_TEST;
+
 /* Frames 0-1 and 38-39 lost: the segment (0 .. 40 frames) says where the
  * stream starts and ends, so all 40 come out, on the grid. Before: 36. */
 GST_START_TEST (test_lost_at_both_ends)
@@ -778,6 +816,7 @@ wfdec_recovery_suite (void)
   tcase_add_test (tc, test_limit_gap);
   tcase_add_test (tc, test_limit_model);
   tcase_add_test (tc, test_timestamps_jump_back);
+  tcase_add_test (tc, test_timestamps_step_back);
   tcase_add_test (tc, test_lost_at_both_ends);
   tcase_add_test (tc, test_start_unnumbered_not_filled);
   tcase_add_test (tc, test_counters_under_loss);

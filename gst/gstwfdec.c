@@ -791,10 +791,11 @@ gst_wf_dec_chain (GstPad * pad, GstObject * parent, GstBuffer * in)
     }
     if (!restart && index > self->n_out
         && (st = wf_decoder_check (self->dec, imap.data, imap.size)) != WF_OK
-        && st != WF_ERR_NO_REFERENCE) {
+        && (st != WF_ERR_NO_REFERENCE || self->last_number >= 0)) {
       /* a corrupt frame says nothing about the frames before it: only a
        * frame of the stream conceals a gap (a P-frame without its I-frame
-       * is one: joining a stream) */
+       * is one while joining a stream; once frames decoded, a P-frame of
+       * another quantiser table can be anything) */
       GST_OBJECT_LOCK (self);
       self->stray++;
       self->refused++;

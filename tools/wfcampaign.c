@@ -713,8 +713,12 @@ case_rtp (Stream * s, guint64 seed)
   tally[AREA_RTP].cases++;
   /* frames dropped at the end of the stream are not known to the receiver
    * (no duration through RTP): the count may be short there */
+  /* damage before the second config (the first GOP) can cost the
+   * receiver the stream's start: nothing decodes without a model, and the
+   * receiver cannot know what it missed; it then starts later */
   if (check_run (AREA_RTP, seed, what[kind], s, &r, next_key (damaged + 1),
-          FALSE, damaged + 1 < N_FRAMES - 1) && verbose)
+          damaged < KEY_INT, damaged >= KEY_INT
+          && next_key (damaged + 1) < N_FRAMES) && verbose)
     g_printerr ("ok rtp %" G_GUINT64_FORMAT " %s\n", seed, what[kind]);
   run_clear (&r);
   g_ptr_array_unref (b);

@@ -2,7 +2,9 @@
  * Fuzz target for everything that reads untrusted bytes in the core.
  * The first byte selects:
  *   0: the rest is a model for wf_scene_parse; a parsed model must serialise
- *      and parse again.
+ *      and parse again; wf_scene_parse_limited with limits taken from the
+ *      input must accept it exactly when it is within them (WF_ERR_LIMIT
+ *      beyond), and accept nothing wf_scene_parse refuses.
  *   1: the rest is a sequence of frames, each a u16 little-endian length and
  *      the frame, decoded in turn against the fixed scene of fuzz_scene.h; a
  *      length of 0 is a lost frame (concealment alternates between modes).
@@ -17,7 +19,9 @@
  *      encoder has them while nothing was concealed before, every output
  *      finite.
  * Frames (selector 1) may be sliced: wf_frame_slices and wf_frame_peek must
- * agree with the decoder, and a failed decode must leave out untouched.
+ * agree with the decoder, and a failed decode must leave out untouched;
+ * wf_decoder_check must say what the decode then returns (it changes no
+ * state: odd-numbered frames are checked twice first).
  * Invariant violations abort(), which libFuzzer reports.
  */
 #include "fuzz_scene.h"
@@ -29,14 +33,47 @@
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
+/* The receiver limits' rule against the full parse. */
+static void fuzz_model_limits(const uint8_t *data, size_t size, const WfScene *full)
+{
+  WfLimits l;
+  wf_limits_default(&l);
+  /* limits from the input: around the model's own counts */
+  uint32_t h = wf_crc32(0, data, size);
+  l.max_vertices = 1u + (h & 0x3FFu);
+  l.max_face_indices = 3u + ((h >> 10) & 0xFFFu);
+  l.max_model_bytes = (h >> 22) & 1u ? (uint32_t)size - ((h >> 23) & 1u) : 0u;
+  WfScene *lim = NULL;
+  int st = wf_scene_parse_limited(data, size, &l, &lim);
+  if (st != WF_OK && lim)
+    abort();
+  if (!full) {
+    if (st == WF_OK)
+      abort(); /* the limited parse accepts no more than the full one */
+    return;
+  }
+  uint32_t indices = 0;
+  for (uint32_t n = 0; n < full->num_nodes; n++)
+    indices += full->nodes[n].face_start[full->nodes[n].num_faces];
+  int within = full->num_vertices <= l.max_vertices && indices <= l.max_face_indices &&
+               (!l.max_model_bytes || size <= l.max_model_bytes);
+  if (within ? st != WF_OK : st != WF_ERR_LIMIT)
+    abort();
+  if (lim && wf_scene_checksum(lim) != wf_scene_checksum(full))
+    abort();
+  wf_scene_free(lim);
+}
+
 static void fuzz_model(const uint8_t *data, size_t size)
 {
   WfScene *scene = NULL;
   if (wf_scene_parse(data, size, &scene) != WF_OK) {
     if (scene)
       abort();
+    fuzz_model_limits(data, size, NULL);
     return;
   }
+  fuzz_model_limits(data, size, scene);
   size_t n = wf_scene_serialized_size(scene);
   uint8_t *buf = malloc(n ? n : 1);
   size_t written = 0;
@@ -79,8 +116,8 @@ static void fuzz_frames(const WfScene *scene, const uint8_t *data, size_t size)
         abort();
       continue;
     }
-    WfFrameType type;
-    uint32_t number;
+    WfFrameType type = WF_FRAME_EMPTY;
+    uint32_t number = 0;
     int peek = wf_frame_peek(data, len, &type, &number);
     memset(out, 0x7F, sizeof(out));
     memcpy(before, out, sizeof(out));
@@ -88,7 +125,12 @@ static void fuzz_frames(const WfScene *scene, const uint8_t *data, size_t size)
     WfSlice slices[64];
     size_t ns = 0;
     int split = wf_frame_slices(data, len, slices, 64, &ns);
+    int checked = wf_decoder_check(dec, data, len);
+    if (number & 1)
+      checked = wf_decoder_check(dec, data, len);
     int st = wf_decoder_decode(dec, data, len, out, &info);
+    if (checked != st)
+      abort(); /* the check said otherwise, or changed the state */
     if (st == WF_OK) {
       if (peek != WF_OK || info.type != type || info.frame_number != number ||
           info.bytes != len || split != WF_OK || ns < 1 ||

@@ -77,6 +77,14 @@ if gst_launch.found()
   endforeach
 endif
 
+# --- the hostile campaign, short: every area, 25 cases each (tools/wfcampaign)
+if is_variable('wfcampaign')
+  test('campaign_short', wfcampaign, args : ['--cases', '25', '--seed', '1'],
+    env : environment(gst_test_vars + wf_sanitize_vars + {
+      'GST_REGISTRY_1_0' : meson.current_build_dir() / 'registry-campaign.bin'}),
+    suite : 'gst', timeout : 180, depends : wf_gst_plugin)
+endif
+
 # Leak checking with memcheck (GStreamer's suppressions are not installed on
 # Debian, so only definite and indirect leaks fail a test). CK_FORK=no keeps
 # the test bodies in the process valgrind watches.

@@ -1085,6 +1085,20 @@ void wf_limits_default(WfLimits *limits)
   limits->max_model_bytes = WF_LIMITS_DEFAULT_MODEL_BYTES;
   limits->max_fps = WF_LIMITS_DEFAULT_FPS;
   limits->max_gap_ms = WF_LIMITS_DEFAULT_GAP_MS;
+  limits->max_vertex_rate = WF_LIMITS_DEFAULT_VERTEX_RATE;
+}
+
+int wf_limits_check_load(const WfLimits *limits, uint32_t num_vertices, uint32_t fps_n,
+                         uint32_t fps_d)
+{
+  int st = wf_limits_check_rate(limits, fps_n, fps_d);
+  if (st)
+    return st;
+  /* vertices * fps_n / fps_d > max: 64-bit products of 32-bit values */
+  if (limits && limits->max_vertex_rate &&
+      (uint64_t)num_vertices * fps_n > (uint64_t)limits->max_vertex_rate * fps_d)
+    return WF_ERR_LIMIT;
+  return WF_OK;
 }
 
 int wf_limits_check_rate(const WfLimits *limits, uint32_t fps_n, uint32_t fps_d)

@@ -124,15 +124,20 @@ typedef struct WfLimits {
   uint32_t max_gap_ms;        /* longest run of lost frames concealed, in ms
                                  of stream time; longer gaps restart the
                                  timeline instead of being filled */
+  uint32_t max_vertex_rate;   /* vertices decoded per second: model vertices
+                                 x frame rate (what a frame rate costs) */
 } WfLimits;
 
 /* The defaults: 262144 vertices, 2097152 face indices, 8 MiB of model,
- * 240 frames per second, 10 s of gap (2400 frames at 240 fps). */
+ * 240 frames per second, 10 s of gap (2400 frames at 240 fps), 4194304
+ * vertices per second (the largest model at 16 fps, the talking head's 814
+ * vertices at 240; about a core's worth of decoding, docs/receiver.md). */
 #define WF_LIMITS_DEFAULT_VERTICES (1u << 18)
 #define WF_LIMITS_DEFAULT_FACE_INDICES (1u << 21)
 #define WF_LIMITS_DEFAULT_MODEL_BYTES (8u << 20)
 #define WF_LIMITS_DEFAULT_FPS 240u
 #define WF_LIMITS_DEFAULT_GAP_MS 10000u
+#define WF_LIMITS_DEFAULT_VERTEX_RATE (1u << 22)
 void wf_limits_default(WfLimits *limits);
 
 /* WF_OK when fps_n / fps_d is a positive rate within limits->max_fps
@@ -140,6 +145,12 @@ void wf_limits_default(WfLimits *limits);
  * when fps_n or fps_d is 0. */
 int wf_limits_check_rate(const WfLimits *limits, uint32_t fps_n,
                          uint32_t fps_d);
+
+/* WF_OK when num_vertices at fps_n / fps_d stays within
+ * limits->max_vertex_rate (and the rate within max_fps), WF_ERR_LIMIT
+ * otherwise, WF_ERR_BAD_ARG for a zero rate. */
+int wf_limits_check_load(const WfLimits *limits, uint32_t num_vertices,
+                         uint32_t fps_n, uint32_t fps_d);
 
 /* The most lost frames one gap may be filled with at fps_n / fps_d:
  * floor(max_gap_ms * fps / 1000), at least 1; 0 for a bad rate. Bounded by

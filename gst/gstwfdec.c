@@ -34,7 +34,8 @@
  * concealed, or at new caps.
  *
  * Receiver limits (#GstWfDec:max-vertices, #GstWfDec:max-face-indices,
- * #GstWfDec:max-model-bytes, #GstWfDec:max-framerate, #GstWfDec:max-gap)
+ * #GstWfDec:max-model-bytes, #GstWfDec:max-framerate,
+ * #GstWfDec:max-vertex-rate, #GstWfDec:max-gap)
  * bound what a sender can make the receiver allocate and compute; they are
  * checked before the model is decoded. Caps beyond them are refused (once
  * reported on the bus as a warning, counted in configs-refused): the decoder
@@ -73,6 +74,7 @@ GST_DEBUG_CATEGORY_STATIC (gst_wf_dec_debug);
 #define DEFAULT_MAX_MODEL_BYTES WF_LIMITS_DEFAULT_MODEL_BYTES
 #define DEFAULT_MAX_FRAMERATE WF_LIMITS_DEFAULT_FPS
 #define DEFAULT_MAX_GAP (WF_LIMITS_DEFAULT_GAP_MS * GST_MSECOND)
+#define DEFAULT_MAX_VERTEX_RATE WF_LIMITS_DEFAULT_VERTEX_RATE
 /* this many frames in a row older than the output restart the timeline */
 #define LATE_RUN_RESTART 3
 /* bits of limit_warned */
@@ -88,7 +90,8 @@ enum
   PROP_MAX_FACE_INDICES,
   PROP_MAX_MODEL_BYTES,
   PROP_MAX_FRAMERATE,
-  PROP_MAX_GAP
+  PROP_MAX_GAP,
+  PROP_MAX_VERTEX_RATE
 };
 
 static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
@@ -181,6 +184,13 @@ gst_wf_dec_class_init (GstWfDecClass * klass)
           "are filled per gap)", GST_MSECOND, G_MAXUINT32 * GST_MSECOND,
           DEFAULT_MAX_GAP, G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
           GST_PARAM_MUTABLE_PLAYING));
+  g_object_class_install_property (gobject_class, PROP_MAX_VERTEX_RATE,
+      g_param_spec_uint ("max-vertex-rate", "Max vertex rate",
+          "Most vertices decoded per second accepted in the caps: model "
+          "vertices x frame rate, what a stream costs to decode (0 = no "
+          "limit; applies from the next caps)", 0, G_MAXUINT32,
+          DEFAULT_MAX_VERTEX_RATE, G_PARAM_READWRITE |
+          G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING));
 
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);
@@ -283,6 +293,9 @@ gst_wf_dec_set_property (GObject * object, guint prop_id,
     case PROP_MAX_FRAMERATE:
       self->limits.max_fps = g_value_get_uint (value);
       break;
+    case PROP_MAX_VERTEX_RATE:
+      self->limits.max_vertex_rate = g_value_get_uint (value);
+      break;
     case PROP_MAX_GAP:
       self->limits.max_gap_ms =
           (guint32) MAX (g_value_get_uint64 (value) / GST_MSECOND, 1);
@@ -337,6 +350,11 @@ gst_wf_dec_get_property (GObject * object, guint prop_id, GValue * value,
     case PROP_MAX_GAP:
       GST_OBJECT_LOCK (self);
       g_value_set_uint64 (value, self->limits.max_gap_ms * GST_MSECOND);
+      GST_OBJECT_UNLOCK (self);
+      break;
+    case PROP_MAX_VERTEX_RATE:
+      GST_OBJECT_LOCK (self);
+      g_value_set_uint (value, self->limits.max_vertex_rate);
       GST_OBJECT_UNLOCK (self);
       break;
     default:

@@ -111,6 +111,11 @@ wf_gst_caps_parse_limited (const GstCaps * caps, const gchar * expected_name,
         "frames per second", n, d, limits->max_fps);
     return NULL;
   }
+  /* what the caps say first (checked against the model below) */
+  if (gst_structure_get_int (s, "vertices", &vertices) && vertices > 0
+      && wf_limits_check_load (limits, (guint32) vertices, (guint32) n,
+          (guint32) d) == WF_ERR_LIMIT)
+    goto too_fast;
   v = gst_structure_get_value (s, "codec_data");
   if (!v || !GST_VALUE_HOLDS_BUFFER (v) || !(model = gst_value_get_buffer (v))) {
     *error = g_strdup ("caps carry no model (codec_data buffer)");
@@ -152,12 +157,24 @@ wf_gst_caps_parse_limited (const GstCaps * caps, const gchar * expected_name,
     wf_scene_free (scene);
     return NULL;
   }
+  if (wf_limits_check_load (limits, scene->num_vertices, (guint32) n,
+          (guint32) d) == WF_ERR_LIMIT) {
+    wf_scene_free (scene);
+    goto too_fast;
+  }
   if (fps_n)
     *fps_n = n;
   if (fps_d)
     *fps_d = d;
   *status = WF_OK;
   return scene;
+
+too_fast:
+  *status = WF_ERR_LIMIT;
+  *error = g_strdup_printf ("%d vertices at %d/%d frames per second are more "
+      "than the limit of %u vertices per second", vertices, n, d,
+      limits->max_vertex_rate);
+  return NULL;
 }
 
 const gchar *

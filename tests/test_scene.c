@@ -713,6 +713,12 @@ static void test_limits(void)
   CHECK(wf_limits_check_rate(&l, 0x7FFFFFFFu, 1) == WF_ERR_LIMIT);
   CHECK(wf_limits_check_rate(&l, 0, 1) == WF_ERR_BAD_ARG);
   CHECK_OK(wf_limits_check_rate(NULL, 0x7FFFFFFFu, 1));
+  CHECK_OK(wf_limits_check_load(&l, 1u << 18, 16, 1));
+  CHECK(wf_limits_check_load(&l, 1u << 18, 17, 1) == WF_ERR_LIMIT);
+  CHECK_OK(wf_limits_check_load(&l, 17476, 240, 1));
+  CHECK(wf_limits_check_load(&l, 17477, 240, 1) == WF_ERR_LIMIT);
+  CHECK(wf_limits_check_load(&l, 10, 241, 1) == WF_ERR_LIMIT);
+  CHECK_OK(wf_limits_check_load(NULL, 1u << 22, 0x7FFFFFFFu, 1));
   CHECK(wf_limits_gap_frames(&l, 30, 1) == 300);
   CHECK(wf_limits_gap_frames(&l, 240, 1) == 2400);
   CHECK(wf_limits_gap_frames(&l, 1, 3600) == 1);

@@ -41,6 +41,7 @@
 #include <signal.h>
 #include <stdio.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -163,6 +164,8 @@ encode (const WfScene * scene, WfSynth * synth, guint n, guint key_int,
 
 typedef struct
 {
+  gboolean count_only;          /* keep no frame data */
+  guint frames;
   GArray *data;                 /* floats */
   GArray *pts;
   guint errors, warnings;
@@ -190,10 +193,13 @@ on_sample (GstAppSink * sink, gpointer user)
   GstMapInfo map;
   GstClockTime pts = GST_BUFFER_PTS (b);
 
-  gst_buffer_map (b, &map, GST_MAP_READ);
-  g_array_append_vals (r->data, map.data, map.size / sizeof (float));
-  gst_buffer_unmap (b, &map);
-  g_array_append_val (r->pts, pts);
+  r->frames++;
+  if (!r->count_only) {
+    gst_buffer_map (b, &map, GST_MAP_READ);
+    g_array_append_vals (r->data, map.data, map.size / sizeof (float));
+    gst_buffer_unmap (b, &map);
+    g_array_append_val (r->pts, pts);
+  }
   gst_sample_unref (s);
   return GST_FLOW_OK;
 }
@@ -212,9 +218,11 @@ run_pipeline (const gchar * middle, GstCaps * caps, GPtrArray * bufs,
   GstAppSinkCallbacks cb = { 0 };
   GstBus *bus;
   guint i;
+  gboolean count_only = r->count_only;
 
   g_free (desc);
   memset (r, 0, sizeof (*r));
+  r->count_only = count_only;
   r->data = g_array_new (FALSE, FALSE, sizeof (float));
   r->pts = g_array_new (FALSE, FALSE, sizeof (GstClockTime));
   g_assert (pipe && !err);
@@ -235,7 +243,8 @@ run_pipeline (const gchar * middle, GstCaps * caps, GPtrArray * bufs,
   gst_app_src_end_of_stream (GST_APP_SRC (src));
   bus = gst_element_get_bus (pipe);
   for (;;) {
-    GstMessage *m = gst_bus_timed_pop_filtered (bus, RUN_TIMEOUT,
+    GstMessage *m = gst_bus_timed_pop_filtered (bus, count_only ?
+        GST_CLOCK_TIME_NONE : RUN_TIMEOUT,
         GST_MESSAGE_EOS | GST_MESSAGE_ERROR | GST_MESSAGE_WARNING);
 
     if (!m) {
@@ -1107,21 +1116,47 @@ case_wfc (Stream * s, guint64 seed)
 
 /* ------------------------------------------------------------ worst */
 
+#define WORST_FPS (WF_LIMITS_DEFAULT_VERTEX_RATE / WF_LIMITS_DEFAULT_VERTICES)
+
+static double
+tv_s (const struct timeval *tv)
+{
+  return tv->tv_sec + tv->tv_usec / 1e6;
+}
+
+/* Peak resident memory of this process so far (VmHWM), kB. */
+static long
+vm_hwm_kb (void)
+{
+  gchar *status = NULL, *p;
+  long kb = -1;
+
+  if (g_file_get_contents ("/proc/self/status", &status, NULL, NULL)
+      && (p = strstr (status, "VmHWM:")))
+    kb = strtol (p + 6, NULL, 10);
+  g_free (status);
+  return kb;
+}
+
 /* The costliest stream the default limits accept, decoded for 10 s of
  * stream time: a model of WF_LIMITS_DEFAULT_VERTICES vertices (a cloth
- * grid), every frame an I-frame, at 240 fps. */
+ * grid), every frame an I-frame, at the highest frame rate the vertex
+ * rate limit lets through for it (16 fps). */
 static int
 worst_config (void)
 {
   WfSynth *synth = wf_synth_new (WF_PATTERN_CLOTH, WF_LIMITS_DEFAULT_VERTICES,
-      1, WF_LIMITS_DEFAULT_FPS, NULL);
+      1, WORST_FPS, NULL);
   const WfScene *scene = wf_synth_scene (synth);
-  guint n = 10 * WF_LIMITS_DEFAULT_FPS, k;
+  guint n = 10 * WORST_FPS, k;
   GPtrArray *frames;
   GstCaps *caps;
   Run r;
   gint64 t0, t1, t2;
   GstBuffer *model = wf_gst_model_buffer_new (scene);
+  const guint nv = scene->num_vertices, nn = scene->num_nodes;
+  struct rusage ru0, ru1;
+  long hwm0;
 
   if (scene->num_vertices > WF_LIMITS_DEFAULT_VERTICES) {
     g_printerr ("the synthetic cloth has %u vertices\n", scene->num_vertices);
@@ -1135,39 +1170,63 @@ worst_config (void)
             frames->len % 2));
 
     k = frames->len;
-    GST_BUFFER_PTS (b) = gst_util_uint64_scale (k, GST_SECOND,
-        WF_LIMITS_DEFAULT_FPS);
+    GST_BUFFER_PTS (b) = gst_util_uint64_scale (k, GST_SECOND, WORST_FPS);
     GST_BUFFER_DURATION (b) = gst_util_uint64_scale (k + 1, GST_SECOND,
-        WF_LIMITS_DEFAULT_FPS) - GST_BUFFER_PTS (b);
+        WORST_FPS) - GST_BUFFER_PTS (b);
     GST_BUFFER_OFFSET (b) = k;
     g_ptr_array_add (frames, b);
   }
   for (k = 0; k < 2; k++) {
     GstBuffer *b = g_ptr_array_index (frames, k);
 
-    GST_BUFFER_PTS (b) = gst_util_uint64_scale (k, GST_SECOND,
-        WF_LIMITS_DEFAULT_FPS);
+    GST_BUFFER_PTS (b) = gst_util_uint64_scale (k, GST_SECOND, WORST_FPS);
   }
-  caps = wf_gst_caps_new_coded (scene, WF_LIMITS_DEFAULT_FPS, 1,
+  caps = wf_gst_caps_new_coded (scene, WORST_FPS, 1,
       WF_PROFILE_PAPER, 256, WF_RANGE_ADAPTIVE);
+  wf_synth_free (synth);        /* the receiver's figures alone from here */
+  synth = NULL;
+  getrusage (RUSAGE_SELF, &ru0);
+  hwm0 = vm_hwm_kb ();
+  r.count_only = TRUE;
   t1 = g_get_monotonic_time ();
   run_pipeline ("wfdec", caps, frames, NULL, &r);
   t2 = g_get_monotonic_time ();
+  getrusage (RUSAGE_SELF, &ru1);
+  {
+    GstMapInfo map;
+    WfScene *parsed = NULL;
+    WfLimits lim;
+    gint64 p0, p1;
+
+    wf_limits_default (&lim);
+    gst_buffer_map (model, &map, GST_MAP_READ);
+    p0 = g_get_monotonic_time ();
+    wf_scene_parse_limited (map.data, map.size, &lim, &parsed);
+    p1 = g_get_monotonic_time ();
+    gst_buffer_unmap (model, &map);
+    g_print ("parsing the model alone: %.2f s\n", (p1 - p0) / 1e6);
+    wf_scene_free (parsed);
+  }
+  g_print ("receiver: %.2f s CPU (user %.2f + system %.2f), peak memory %ld "
+      "MB (%ld MB before the receiver started)\n",
+      tv_s (&ru1.ru_utime) - tv_s (&ru0.ru_utime) + tv_s (&ru1.ru_stime) -
+      tv_s (&ru0.ru_stime), tv_s (&ru1.ru_utime) - tv_s (&ru0.ru_utime),
+      tv_s (&ru1.ru_stime) - tv_s (&ru0.ru_stime), vm_hwm_kb () / 1024,
+      hwm0 / 1024);
   g_print ("worst config under the default limits: %u vertices, %u nodes, "
       "model %" G_GSIZE_FORMAT " bytes, %u fps, I-frames of %" G_GSIZE_FORMAT
-      " bytes\n", scene->num_vertices, scene->num_nodes,
-      gst_buffer_get_size (model), WF_LIMITS_DEFAULT_FPS,
+      " bytes\n", nv, nn,
+      gst_buffer_get_size (model), WORST_FPS,
       gst_buffer_get_size (g_ptr_array_index (frames, 0)));
   g_print ("decoded %u frames (%.1f s of stream) in %.2f s wall (%.2f ms "
-      "per frame; preparing the stream took %.2f s)%s\n", r.pts->len,
-      (double) n / WF_LIMITS_DEFAULT_FPS, (t2 - t1) / 1e6,
-      (t2 - t1) / 1e3 / MAX (r.pts->len, 1), (t1 - t0) / 1e6,
+      "per frame; preparing the stream took %.2f s)%s\n", r.frames,
+      (double) n / WORST_FPS, (t2 - t1) / 1e6,
+      (t2 - t1) / 1e3 / MAX (r.frames, 1), (t1 - t0) / 1e6,
       r.errors ? " with an error" : "");
   run_clear (&r);
   gst_caps_unref (caps);
   gst_buffer_unref (model);
   g_ptr_array_unref (frames);
-  wf_synth_free (synth);
   return 0;
 }
 

@@ -533,7 +533,8 @@ GST_START_TEST (test_limit_gap)
   GstCaps *caps, *fast;
   GstBuffer **f = encode_frames (scene, 4, KEY_INT, &caps);
   GstHarness *h =
-      gst_harness_new_parse ("wfdec max-framerate=100000 max-gap=50000000");
+      gst_harness_new_parse ("wfdec max-framerate=100000 max-gap=50000000 "
+      "max-vertex-rate=0");
   GstElement *dec = gst_harness_find_element (h, "wfdec");
   GstBuffer *b;
   guint64 n;
@@ -564,8 +565,9 @@ GST_START_TEST (test_limit_gap)
 
 GST_END_TEST;
 
-/* A model above max-vertices, and above max-model-bytes: refused before it
- * is decoded, no error; a model within the limits is taken. */
+/* A model above max-vertices, max-model-bytes, max-face-indices, or too
+ * many vertices for its frame rate (max-vertex-rate): refused before it is
+ * decoded, no error; a model within the limits is taken. */
 GST_START_TEST (test_limit_model)
 {
   WfScene *big = wftest_grid_scene (16, 1.0f), *small =
@@ -574,7 +576,8 @@ GST_START_TEST (test_limit_model)
   GstBuffer **fb = encode_frames (big, 3, KEY_INT, &cbig);
   GstBuffer **fs = encode_frames (small, 3, KEY_INT, &csmall);
   const gchar *props[] = { "wfdec max-vertices=300",
-    "wfdec max-model-bytes=64", "wfdec max-face-indices=1000"
+    "wfdec max-model-bytes=64", "wfdec max-face-indices=1000",
+    "wfdec max-vertex-rate=9000"
   };
   guint p, k;
 

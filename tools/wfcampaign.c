@@ -281,7 +281,6 @@ run_pipeline (const gchar * middle, GstCaps * caps, GPtrArray * bufs,
 static void
 pay (Stream * s)
 {
-  Run dummy;
   GstElement *pipe;
   GError *err = NULL;
   GstElement *src, *sink;
@@ -314,14 +313,13 @@ pay (Stream * s)
   gst_object_unref (src);
   gst_object_unref (sink);
   gst_object_unref (pipe);
-  (void) dummy;
 }
 
 static void
 stream_init (Stream * s, WfPattern pattern, guint size)
 {
   WfSynth *synth = wf_synth_new (pattern, size, 7, FPS, NULL);
-  Run r;
+  Run r = { 0 };
 
   memset (s, 0, sizeof (*s));
   s->scene = wf_scene_new ();
@@ -464,7 +462,7 @@ case_coded (Stream * s, guint64 seed)
     "drop", "duplicate", "swap", "foreign frame", "forged garbage frame",
     "timestamp jump"
   };
-  Run r;
+  Run r = { 0 };
 
   for (k = 0; k < N_FRAMES; k++)
     g_ptr_array_add (b, gst_buffer_ref (g_ptr_array_index (s->frames, k)));
@@ -556,6 +554,9 @@ case_coded (Stream * s, guint64 seed)
       }
       tail = TRUE;
       exact = FALSE;
+      /* a step back within max-gap: two frames dropped as late, the
+       * third restarts the timeline */
+      damaged = at + 2;
       break;
     }
   }
@@ -616,7 +617,7 @@ case_rtp (Stream * s, guint64 seed)
     "packet duplicate", "packet swap", "forged 22-byte frame",
     "forged config of another model", "truncated packet"
   };
-  Run r;
+  Run r = { 0 };
 
   for (k = 0; k < n; k++)
     g_ptr_array_add (b, gst_buffer_ref (g_ptr_array_index (s->packets, k)));
@@ -766,7 +767,7 @@ case_caps (Stream * s, guint64 seed)
   GPtrArray *b = g_ptr_array_new_with_free_func ((GDestroyNotify)
       gst_buffer_unref);
   guint k;
-  Run r;
+  Run r = { 0 };
 
   for (k = 0; k < 10; k++)
     g_ptr_array_add (b, gst_buffer_ref (g_ptr_array_index (s->frames, k)));
@@ -1151,7 +1152,7 @@ worst_config (void)
   guint n = 10 * WORST_FPS, k;
   GPtrArray *frames;
   GstCaps *caps;
-  Run r;
+  Run r = { 0 };
   gint64 t0, t1, t2;
   GstBuffer *model = wf_gst_model_buffer_new (scene);
   const guint nv = scene->num_vertices, nn = scene->num_nodes;

@@ -9,6 +9,9 @@
  *   rtp     the same stream paid by rtpwfpay (config before every I-frame),
  *           packets damaged or forged (22-byte frames of another model,
  *           configs of another model), into rtpwfdepay ! wfdec
+ *   rtpts   forged 22-byte frames of another model with an RTP timestamp
+ *           up to 99 frames ahead (the depayloader's timestamp handling;
+ *           not in the default areas)
  *   caps    hostile caps into wfdec: frame rates up to 2^31-1, models
  *           beyond the limits, broken codec_data, lying vertex counts
  *   files   hostile mesh files through wf_mesh_read (what wfcodec and wfsrc
@@ -56,11 +59,11 @@
 
 typedef enum
 {
-  AREA_CODED, AREA_RTP, AREA_CAPS, AREA_FILES, AREA_WFC, N_AREAS
+  AREA_CODED, AREA_RTP, AREA_RTPTS, AREA_CAPS, AREA_FILES, AREA_WFC, N_AREAS
 } Area;
 
 static const gchar *area_names[N_AREAS] =
-    { "coded", "rtp", "caps", "files", "wfc" };
+    { "coded", "rtp", "rtpts", "caps", "files", "wfc" };
 
 typedef struct
 {
@@ -605,12 +608,13 @@ renumber (GPtrArray * b)
 }
 
 static void
-case_rtp (Stream * s, guint64 seed)
+case_rtp (Stream * s, guint64 seed, Area area)
 {
   guint64 rs = seed * 0xD1B54A32D192ED03ULL + 7;
   GPtrArray *b = g_ptr_array_new_with_free_func ((GDestroyNotify)
       gst_buffer_unref);
-  guint kind = rnd_below (&rs, 7), n = s->packets->len, k;
+  guint kind = area == AREA_RTPTS ? 4 : rnd_below (&rs, 7), n =
+      s->packets->len, k;
   guint at = 1 + rnd_below (&rs, n - 2), damaged;
   gboolean renum = FALSE;
   const gchar *what[] = { "payload bit flips", "packet drop",
@@ -668,18 +672,49 @@ case_rtp (Stream * s, guint64 seed)
       gst_rtp_buffer_map (fp, GST_MAP_WRITE, &rtp);
       gst_rtp_buffer_set_ssrc (&rtp, gst_rtp_buffer_get_ssrc (&src));
       gst_rtp_buffer_set_timestamp (&rtp, gst_rtp_buffer_get_timestamp (&src)
-          + (rnd_below (&rs, 2) ? 0 : 3000 * rnd_below (&rs, 100)));
+          + (area == AREA_RTPTS ? 3000 * (1 + rnd_below (&rs, 99)) : 0));
       gst_rtp_buffer_set_payload_type (&rtp,
           gst_rtp_buffer_get_payload_type (&src));
       gst_rtp_buffer_set_marker (&rtp, TRUE);
       pl = gst_rtp_buffer_get_payload (&rtp);
-      pl[0] = (guint8) (WF_RTP_VERSION << 6);   /* FRAME */
-      pl[1] = ((guint8 *) gst_rtp_buffer_get_payload (&src))[1];  /* tag */
-      pl[2] = (guint8) rnd (&rs);
-      pl[3] = (guint8) rnd (&rs);
-      for (i = 4; i < 10; i++)
-        pl[i] = (guint8) rnd (&rs);
-      pl[4] = (guint8) ((1u << 4) | WF_FRAME_EMPTY);    /* a version-1 EMPTY */
+      {
+        /* the payload header and frame header of a real FRAME packet (what
+         * anyone who saw one packet has), made an EMPTY frame of another
+         * model; when the packet at `at` is no FRAME packet, the first
+         * frame packet's */
+        const guint8 *sp = gst_rtp_buffer_get_payload (&src);
+        guint j;
+
+        if (gst_rtp_buffer_get_payload_len (&src) < 10 || (sp[0] & 7) != 0) {
+          for (j = 0; j < s->packets->len; j++) {
+            GstRTPBuffer o = GST_RTP_BUFFER_INIT;
+            gboolean found = FALSE;
+
+            gst_rtp_buffer_map (g_ptr_array_index (s->packets, j),
+                GST_MAP_READ, &o);
+            if (gst_rtp_buffer_get_payload_len (&o) >= 10) {
+              WfRtpHeader h;
+              gsize hs;
+
+              if (wf_rtp_header_parse (gst_rtp_buffer_get_payload (&o),
+                      gst_rtp_buffer_get_payload_len (&o), &h, &hs) == WF_OK
+                  && h.type == WF_RTP_FRAME) {
+                memcpy (pl, gst_rtp_buffer_get_payload (&o), 10);
+                found = TRUE;
+              }
+            }
+            gst_rtp_buffer_unmap (&o);
+            if (found)
+              break;
+          }
+        } else {
+          memcpy (pl, sp, 10);
+        }
+        pl[4] = (guint8) ((pl[4] & ~3u) | WF_FRAME_EMPTY);
+        pl[4 + 3] ^= (guint8) (1 + rnd_below (&rs, 255));
+        for (i = 0; i < 1; i++)
+          pl[4 + 4] ^= (guint8) rnd (&rs);
+      }
       gst_rtp_buffer_unmap (&rtp);
       gst_rtp_buffer_unmap (&src);
       GST_BUFFER_PTS (fp) = GST_BUFFER_PTS (b->pdata[at]);
@@ -720,13 +755,13 @@ case_rtp (Stream * s, guint64 seed)
   if (renum)
     renumber (b);
   run_pipeline ("rtpwfdepay ! wfdec", s->rtp_caps, b, NULL, &r);
-  tally[AREA_RTP].cases++;
+  tally[area].cases++;
   /* frames dropped at the end of the stream are not known to the receiver
    * (no duration through RTP): the count may be short there */
   /* damage before the second config (the first GOP) can cost the
    * receiver the stream's start: nothing decodes without a model, and the
    * receiver cannot know what it missed; it then starts later */
-  if (check_run (AREA_RTP, seed, what[kind], s, &r, next_key (damaged + 1),
+  if (check_run (area, seed, what[kind], s, &r, next_key (damaged + 1),
           damaged < KEY_INT, damaged >= KEY_INT
           && next_key (damaged + 1) < N_FRAMES) && verbose)
     g_printerr ("ok rtp %" G_GUINT64_FORMAT " %s\n", seed, what[kind]);
@@ -1248,7 +1283,8 @@ main (int argc, char **argv)
         "Cases per area (default 20 when --seconds is not given)", "N"},
     {"seed", 0, 0, G_OPTION_ARG_INT64, &seed, "First case seed", "N"},
     {"areas", 0, 0, G_OPTION_ARG_STRING, &areas,
-        "Comma-separated areas (coded,rtp,caps,files,wfc; default all)", "A"},
+        "Comma-separated areas (coded,rtp,rtpts,caps,files,wfc, or all; "
+          "default all but rtpts)", "A"},
     {"worst-config", 0, 0, G_OPTION_ARG_NONE, &worst,
         "Decode the costliest stream the default limits accept", NULL},
     {"verbose", 'v', 0, G_OPTION_ARG_NONE, &verbose, "Every case", NULL},
@@ -1280,8 +1316,13 @@ main (int argc, char **argv)
     return worst_config ();
   if (cases <= 0 && seconds <= 0)
     cases = 20;
-  for (a = 0; a < N_AREAS; a++)
-    on[a] = !areas || strstr (areas, area_names[a]) != NULL;
+  for (a = 0; a < N_AREAS; a++) {
+    gchar **names = areas ? g_strsplit (areas, ",", -1) : NULL;
+
+    on[a] = !areas ? a != AREA_RTPTS : g_strv_contains ((const gchar *
+            const *) names, area_names[a]) || !strcmp (areas, "all");
+    g_strfreev (names);
+  }
   dir = g_dir_make_tmp ("wfcampaign-XXXXXX", NULL);
   stream_init (&s, WF_PATTERN_TALKING_HEAD, 0);
   start = g_get_monotonic_time ();
@@ -1296,7 +1337,9 @@ main (int argc, char **argv)
     if (on[AREA_CODED])
       case_coded (&s, cs);
     if (on[AREA_RTP])
-      case_rtp (&s, cs);
+      case_rtp (&s, cs, AREA_RTP);
+    if (on[AREA_RTPTS])
+      case_rtp (&s, cs, AREA_RTPTS);
     if (on[AREA_CAPS])
       case_caps (&s, cs);
     if (on[AREA_FILES])

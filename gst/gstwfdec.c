@@ -809,11 +809,11 @@ gst_wf_dec_chain (GstPad * pad, GstObject * parent, GstBuffer * in)
     }
     if (!restart && index > self->n_out
         && (st = wf_decoder_check (self->dec, imap.data, imap.size)) != WF_OK
-        && (st != WF_ERR_NO_REFERENCE || self->last_number >= 0)) {
+        && st != WF_ERR_NO_REFERENCE) {
       /* a corrupt frame says nothing about the frames before it: only a
        * frame of the stream conceals a gap (a P-frame without its I-frame
-       * is one while joining a stream; once frames decoded, a P-frame of
-       * another quantiser table can be anything) */
+       * is one: joining, or the I-frame with a new quantiser table lost;
+       * a forged one with an unknown table id cannot be told apart) */
       GST_OBJECT_LOCK (self);
       self->stray++;
       self->refused++;
@@ -914,8 +914,9 @@ gst_wf_dec_chain (GstPad * pad, GstObject * parent, GstBuffer * in)
     self->need_key = TRUE;
   }
   gst_buffer_unmap (out, &omap);
-  if (GST_CLOCK_TIME_IS_VALID (pts)) {
-    /* the frame keeps its own timestamp (snapping it to a grid fixed long
+  if (GST_CLOCK_TIME_IS_VALID (pts) && (st == WF_OK || restart)) {
+    /* (a frame that did not decode is placed on the grid: its timestamp
+     * is as untrusted as its bytes) the frame keeps its own timestamp (snapping it to a grid fixed long
      * ago would move it by up to half a frame against the audio): the grid
      * is moved to pass through it and only places the frames concealed
      * after it (moved, not restarted, so that exact timestamps keep the

@@ -522,7 +522,9 @@ case_coded (Stream * s, guint64 seed)
       gst_buffer_map (f, &map, GST_MAP_WRITE);
       if (kind == 6)
         map.data[3] ^= (guint8) (1 + rnd_below (&rs, 255));
-      for (i = 5; i < map.size; i++)
+      /* the header as the real one (table id included: a forger who saw
+       * one packet has it), garbage after it */
+      for (i = 6; i < map.size; i++)
         map.data[i] = (guint8) rnd (&rs);
       gst_buffer_unmap (f, &map);
       switch (rnd_below (&rs, 3)) {
@@ -534,6 +536,12 @@ case_coded (Stream * s, guint64 seed)
         default:
           GST_BUFFER_PTS (f) = rnd (&rs) % (GST_SECOND * 3600);
           break;
+      }
+      if (kind == 7 && GST_BUFFER_PTS (f) != GST_BUFFER_PTS (b->pdata[at])) {
+        /* garbage can decode (nothing tells it from a frame): then it is
+         * a frame of its own, far away, and the timeline restarts twice */
+        exact = FALSE;
+        tail = TRUE;
       }
       g_ptr_array_insert (b, at, f);
       if (kind == 6)

@@ -138,13 +138,22 @@ int scan_off(const char *path, LineReader &r, Declared *d)
     return WF_OK; // not ours to judge: OpenMesh says
   if (magic.find_first_of("4n") != std::string::npos || (t.size() > 1 && t[1] == "BINARY"))
     return WF_OK; // homogeneous, n-dimensional or binary OFF: counts only
-  // the counts follow the magic on its line or on the next
-  size_t at = 1;
-  if (t.size() < 3) {
-    if (!r.next(t))
-      return wfio_fail(WF_ERR_FORMAT, "%s:%u: no vertex and face counts", path, r.line);
-    at = 0;
-  }
+  // OpenMesh reads uninitialised counts (and reserves by them) when they
+  // are on the OFF line or after a comment: refused rather than read
+  if (t.size() != 1)
+    return wfio_fail(WF_ERR_FORMAT, "%s:%u: counts on the %s line are not supported", path,
+                     r.line, magic.c_str());
+  if (std::strchr(r.buf, '#'))
+    return wfio_fail(WF_ERR_FORMAT, "%s:%u: comments are not supported in OFF files", path,
+                     r.line);
+  // the counts on the next line
+  size_t at = 0;
+  unsigned magic_line = r.line;
+  if (!r.next(t))
+    return wfio_fail(WF_ERR_FORMAT, "%s:%u: no vertex and face counts", path, r.line);
+  if (r.line != magic_line + 1 || std::strchr(r.buf, '#'))
+    return wfio_fail(WF_ERR_FORMAT, "%s:%u: comments are not supported in OFF files", path,
+                     r.line);
   long nv, nf;
   if (t.size() < at + 2 || !integer(t[at], &nv) || !integer(t[at + 1], &nf) || nv < 0 || nf < 0)
     return wfio_fail(WF_ERR_FORMAT, "%s:%u: bad vertex and face counts", path, r.line);
@@ -156,12 +165,18 @@ int scan_off(const char *path, LineReader &r, Declared *d)
   for (long v = 0; v < nv; v++) {
     if (!r.next(t))
       return wfio_fail(WF_ERR_FORMAT, "%s: %ld vertices declared, %ld found", path, nv, v);
+    if (std::strchr(r.buf, '#'))
+      return wfio_fail(WF_ERR_FORMAT, "%s:%u: comments are not supported in OFF files", path,
+                       r.line);
     if (int rc = check_vertex(path, r, t, 0))
       return rc;
   }
   for (long f = 0; f < nf; f++) {
     if (!r.next(t))
       return wfio_fail(WF_ERR_FORMAT, "%s: %ld faces declared, %ld found", path, nf, f);
+    if (std::strchr(r.buf, '#'))
+      return wfio_fail(WF_ERR_FORMAT, "%s:%u: comments are not supported in OFF files", path,
+                       r.line);
     if (int rc = check_face(path, r, t, nv))
       return rc;
   }

@@ -60,10 +60,11 @@ static const Case refused[] = {
   {"listshort.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n4 0 1 2\n", ":6: face of 4 vertices lists 3"},
   {"truncated.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n", "3 vertices declared, 2 found"},
   {"counts.off", "OFF\nthree 1 0\n", ":2: bad vertex and face counts"},
-  /* what OpenMesh reads as nothing (comments, counts on the OFF line):
-   * refused rather than an empty or partial mesh */
-  {"comment.off", "OFF\n# c\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n", "3 vertices declared, 0"},
-  {"inline.off", "OFF 3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n", "3 vertices declared, 0"},
+  /* what OpenMesh reads uninitialised counts from (and reserves by them):
+   * comments, counts on the OFF line; refused before it reads them */
+  {"comment.off", "OFF\n# c\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n", ":3: comments are not"},
+  {"comment2.off", "OFF\n3 1 0\n0 0 0 # x\n1 0 0\n0 1 0\n3 0 1 2\n", ":3: comments are not"},
+  {"inline.off", "OFF 3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n", ":1: counts on the OFF line"},
   /* a repeated vertex: OpenMesh drops the face */
   {"repeat.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 1\n", "1 faces declared, 0 loaded"},
   /* PLY */

@@ -365,7 +365,8 @@ GST_START_TEST (test_forged_rtp_packet)
   GstCaps *caps, *rtp_caps;
   GstBuffer **f = encode_frames (scene, N_FRAMES, KEY_INT, &caps);
   GstHarness *pay = gst_harness_new ("rtpwfpay");
-  GPtrArray *pkts = g_ptr_array_new ();
+  GPtrArray *pkts = g_ptr_array_new_with_free_func ((GDestroyNotify)
+      gst_buffer_unref);
   guint nf = scene->num_vertices * 3, k, i, forged_at = 0, pass;
   GstBuffer *b;
   Out res[2];
@@ -599,7 +600,7 @@ GST_START_TEST (test_limit_model)
     fail_unless_equals_int (o.warnings, 1);
     if (p != 1) {
       fail_unless (gst_harness_push_event (h,
-              gst_event_new_caps (gst_caps_ref (csmall))));
+              gst_event_new_caps (csmall)));
       for (k = 0; k < 3; k++)
         fail_unless_equals_int (gst_harness_push (h,
                 gst_buffer_ref (fs[k])), GST_FLOW_OK);

@@ -1736,6 +1736,16 @@ int wf_frame_peek(const uint8_t *data, size_t size, WfFrameType *type,
   return WF_OK;
 }
 
+int wf_frame_model_tag(const uint8_t *data, size_t size, uint32_t *tag)
+{
+  int st = wf_frame_peek(data, size, NULL, NULL);
+  if (st)
+    return st;
+  if (tag)
+    *tag = get_u16(data + 3);
+  return WF_OK;
+}
+
 static inline int32_t dec_value(WfRcDecoder *rc, Models *m, unsigned i,
                                 unsigned *prev_sign, double *bits)
 {
@@ -1909,6 +1919,8 @@ static int decode_unsliced(WfDecoder *dec, const uint8_t *data, size_t size,
   if (type == WF_FRAME_EMPTY) {
     if (size != FRAME_HEADER_SIZE)
       return WF_ERR_CORRUPT;
+    if (dec->dry)
+      return WF_OK;
     memcpy(dec->prev, dec->cur, nf * sizeof(float));
     memcpy(out, dec->cur, nf * sizeof(float));
     fi->header_bits = 8u * FRAME_HEADER_SIZE;
@@ -1932,7 +1944,7 @@ static int decode_unsliced(WfDecoder *dec, const uint8_t *data, size_t size,
   double node_bits = 0.0;
   int st = decode_range(dec, type, axes, base, 0, 0, scene->num_vertices,
                         data + pos, size - pos, fi, &node_bits);
-  if (st)
+  if (st || dec->dry)
     return st;
   if (type == WF_FRAME_I) {
     memset(dec->node_ok_scratch, 1, scene->num_nodes);
@@ -2046,6 +2058,8 @@ static int decode_sliced(WfDecoder *dec, const uint8_t *data, size_t size,
   }
   if (decoded == 0)
     return WF_ERR_NO_REFERENCE;
+  if (dec->dry)
+    return WF_OK;
   if (type == WF_FRAME_I)
     commit_table(dec, first.table_id);
   commit_frame(dec);
@@ -2091,6 +2105,18 @@ int wf_decoder_decode(WfDecoder *dec, const uint8_t *data, size_t size,
     st = decode_unsliced(dec, data, size, out, &fi);
   if (st == WF_OK && info)
     *info = fi;
+  return st;
+}
+
+int wf_decoder_check(WfDecoder *dec, const uint8_t *data, size_t size)
+{
+  if (!dec || !data)
+    return WF_ERR_BAD_ARG;
+  WfFrameInfo fi;
+  dec->dry = 1;
+  /* out is never written in a dry run */
+  int st = wf_decoder_decode(dec, data, size, dec->scratch, &fi);
+  dec->dry = 0;
   return st;
 }
 

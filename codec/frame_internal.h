@@ -92,6 +92,7 @@ struct WfDecoder {
   uint8_t *node_ok, *node_ok_scratch; /* per node: the table entry is known */
   int has_table;
   int has_state;
+  int dry;                   /* wf_decoder_check: decode, commit nothing */
   WfConcealment conceal;
   unsigned profile;          /* of the frame being decoded */
   Neighbours nb;             /* for the predictive profile */

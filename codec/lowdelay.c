@@ -745,6 +745,8 @@ int wf_ld_encode(WfEncoder *enc, const float *frame, uint8_t *out, size_t capaci
 static void commit_ld(WfDecoder *dec, WfFrameType type, float step, unsigned klog,
                       uint32_t tid, float *out)
 {
+  if (dec->dry)
+    return; /* wf_decoder_check: decoded, nothing committed */
   if (type == WF_FRAME_I) {
     dec->ld_delta = step;
     dec->ld->dec_k = klog;
@@ -769,6 +771,8 @@ static int ld_decode_unsliced(WfDecoder *dec, const uint8_t *data, size_t size, 
   if (type == WF_FRAME_EMPTY) {
     if (size != WF_FRAME_HEADER_SIZE)
       return WF_ERR_CORRUPT;
+    if (dec->dry)
+      return WF_OK;
     memcpy(dec->prev, dec->cur, 3u * (size_t)nv * sizeof(float));
     memcpy(out, dec->cur, 3u * (size_t)nv * sizeof(float));
     fi->header_bits = 8u * WF_FRAME_HEADER_SIZE;

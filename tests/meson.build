@@ -21,6 +21,7 @@ io_tests = {
   'meshio_data' : files('test_meshio_data.c'),
   'meshio_gltf' : files('test_meshio_gltf.c'),
   'sequence' : files('test_sequence.c'),
+  'meshio_hostile' : files('test_meshio_hostile.c'),
 }
 
 # --- synthetic sources and the loss model

@@ -28,7 +28,7 @@ rtspserver_dep = dependency('gstreamer-rtsp-server-1.0', version : '>= 1.22',
   required : false)
 if gst_dep.found() and rtspserver_dep.found()
   wfrtspserver = executable('wfrtspserver', 'wfrtspserver.c',
-    dependencies : [gst_dep, rtspserver_dep],
+    dependencies : [gst_dep, rtspserver_dep, dependency('gio-2.0')],
     install : true)
 endif
 
@@ -39,4 +39,12 @@ zstd_dep = dependency('libzstd', required : false)
 if meshopt_lib.found() and zstd_dep.found() and cc.has_header('meshoptimizer.h')
   executable('bench_peers', 'bench_peers.c',
     dependencies : [wfcore_dep, wfmeshio_dep, meshopt_lib, zstd_dep, libm])
+endif
+
+# --- the hostile campaign against the receiver (a short run is in the suite)
+if gst_dep.found()
+  wfcampaign = executable('wfcampaign', 'wfcampaign.c',
+    dependencies : [wfcore_dep, wfmeshio_dep, gstwireframe_dep, gst_dep, gstrtp_dep, libm,
+                    dependency('gstreamer-app-1.0')],
+    include_directories : include_directories('../gst'))
 endif

@@ -27,6 +27,7 @@ gst_tests_gst = {
   'wfcompare' : files('test_wfcompare.c') + wf_gst_caps_src,
   'wfcfile' : files('test_wfcfile.c') + wf_gst_caps_src,
   'wffiles' : files('test_wffiles.c') + wf_gst_caps_src,
+  'wfdec_recovery' : files('test_wfdec_recovery.c') + wf_gst_caps_src,
 }
 
 # --- engineer "render": wfrender
@@ -94,6 +95,14 @@ if gst_launch.found()
     test(name, gst_launch, args : ['-q'] + args, env : environment(vars),
       suite : 'gst', timeout : 300, depends : wf_gst_plugin)
   endforeach
+endif
+
+# --- the hostile campaign, short: every area, 25 cases each (tools/wfcampaign)
+if is_variable('wfcampaign')
+  test('campaign_short', wfcampaign, args : ['--cases', '25', '--seed', '1'],
+    env : environment(gst_test_vars + wf_sanitize_vars + {
+      'GST_REGISTRY_1_0' : meson.current_build_dir() / 'registry-campaign.bin'}),
+    suite : 'gst', timeout : 180, depends : wf_gst_plugin)
 endif
 
 # Leak checking with memcheck (GStreamer's suppressions are not installed on
@@ -183,6 +192,12 @@ if bash.found() and is_variable('wfrtspserver') and is_variable('wfnetlab')
     args : [meson.project_source_root() / 'pipelines' / 'rtsp.sh', '-n', '10', '-t', '4',
             '-m', '30', meson.current_build_dir() / 'net-rtsp'],
     env : environment(net_script_vars), suite : ['gst', 'net'], timeout : 60, is_parallel : false,
+    depends : [wf_gst_plugin, wfrtspserver, wfnetlab])
+endif
+if bash.found() and is_variable('wfrtspserver') and is_variable('wfnetlab')
+  test('net_rtsp_auth_bind', bash,
+    args : [meson.project_source_root() / 'tests' / 'test_rtsp_server.sh'],
+    env : environment(net_script_vars), suite : ['gst', 'net'], timeout : 90, is_parallel : false,
     depends : [wf_gst_plugin, wfrtspserver, wfnetlab])
 endif
 if bash.found() and is_variable('wfnetlab')

@@ -746,6 +746,23 @@ gst_wf_dec_sink_event (GstPad * pad, GstObject * parent, GstEvent * event)
   return gst_pad_event_default (pad, parent, event);
 }
 
+/* How many frames after the last output the timestamp places a frame
+ * (-1: no timestamp to tell), and the slack that rtpbin's lip-sync
+ * corrections (steps of up to ~110 ms) and jitter take: a quarter second,
+ * at least 2 frames. */
+static gint64
+gst_wf_dec_room (GstWfDec * self, GstClockTime pts, guint64 * slack)
+{
+  guint64 index;
+
+  *slack = MAX (2, gst_util_uint64_scale (1, (guint64) self->fps_n,
+          (guint64) self->fps_d * 4));
+  if (!GST_CLOCK_TIME_IS_VALID (pts) || pts < self->base_pts)
+    return -1;
+  index = gst_wf_dec_frame_index (self, pts);
+  return index > self->n_out ? (gint64) (index - self->n_out) : 0;
+}
+
 static GstFlowReturn
 gst_wf_dec_chain (GstPad * pad, GstObject * parent, GstBuffer * in)
 {
@@ -794,6 +811,12 @@ gst_wf_dec_chain (GstPad * pad, GstObject * parent, GstBuffer * in)
       && self->last_number >= 0
       && !GST_BUFFER_FLAG_IS_SET (in, GST_BUFFER_FLAG_RESYNC)) {
     guint32 lost = (number - (guint32) self->last_number - 1) & 0xffffu;
+    guint64 slack;
+    gint64 room = gst_wf_dec_room (self, pts, &slack);
+    /* the counter and the timestamp tell the same story (a larger room is
+     * a sender that paused, a smaller one a damaged or forged counter) */
+    gboolean ahead = room >= 0 && lost > (guint64) room + slack;
+    gboolean agree = room < 0 || (!ahead && (guint64) room <= lost + slack);
 
     if (lost >= 0x8000u) {
       /* a run of frames older than the output means the count is ahead of
@@ -813,11 +836,32 @@ gst_wf_dec_chain (GstPad * pad, GstObject * parent, GstBuffer * in)
             GST_TIME_FORMAT, number, self->last_number, GST_TIME_ARGS (pts));
         goto done;
       }
-    } else if (lost > 0
+    } else if (lost > 0 && ahead) {
+      /* more frames lost than the timestamps leave room for: a damaged or
+       * forged counter, not loss (the next frame of the stream conceals
+       * this one's slot); a run of them is a new count (an encoder that
+       * restarted without a RESYNC) */
+      if (++self->late_run >= LATE_RUN_RESTART) {
+        GST_WARNING_OBJECT (self, "%u frames in a row counted ahead of their "
+            "timestamps: restarting the timeline at %" GST_TIME_FORMAT,
+            self->late_run, GST_TIME_ARGS (pts));
+        restart = TRUE;
+      } else {
+        GST_OBJECT_LOCK (self);
+        self->stray++;
+        self->refused++;
+        GST_OBJECT_UNLOCK (self);
+        GST_DEBUG_OBJECT (self, "refused frame %u after %d at %"
+            GST_TIME_FORMAT ": its timestamp allows no gap of %u", number,
+            self->last_number, GST_TIME_ARGS (pts), lost);
+        goto done;
+      }
+    } else if ((lost > 0 || !agree)
         && (st = wf_decoder_check (self->dec, imap.data, imap.size)) != WF_OK
         && st != WF_ERR_NO_REFERENCE) {
-      /* a corrupt frame says nothing about the frames before it (its own
-       * counter may be damaged): only a frame of the stream conceals a gap
+      /* a corrupt frame says nothing about the frames before it, nor where
+       * it belongs when its counter and timestamp disagree (either may be
+       * damaged): only a frame of the stream conceals a gap
        * (a P-frame without its I-frame is one: joining, or the I-frame
        * with a new quantiser table lost; a forged one with an unknown
        * table id cannot be told apart) */
@@ -826,11 +870,15 @@ gst_wf_dec_chain (GstPad * pad, GstObject * parent, GstBuffer * in)
       self->refused++;
       GST_OBJECT_UNLOCK (self);
       GST_DEBUG_OBJECT (self, "refused an undecodable frame at %"
-          GST_TIME_FORMAT " after a gap: %s", GST_TIME_ARGS (pts),
+          GST_TIME_FORMAT " after a gap or off its slot: %s", GST_TIME_ARGS (pts),
           wf_strerror (st));
       goto done;
     } else if (lost > 0) {
-      ret = gst_wf_dec_fill_to (self, self->n_out + lost);
+      /* only as many concealed frames as fit before this one's timestamp
+       * (a lip-sync correction may have moved it back), so output
+       * timestamps never go backwards */
+      ret = gst_wf_dec_fill_to (self, self->n_out + (room >= 0
+              && (guint64) room < lost ? (guint64) room : lost));
     }
   }
   if (ret == GST_FLOW_CUSTOM_SUCCESS) {

@@ -160,21 +160,29 @@ frame_of (const Out * o, guint k)
   return &g_array_index (o->data, float, (gsize) k * o->nf);
 }
 
-/* The output has the clean run's length and timestamps, and equals it
- * from frame `from` on (and before `upto` when given). */
+/* The output recovered: no error, timestamps strictly increasing, and
+ * from the clean run's frame `from` on the same frames with the same
+ * timestamps, one to one. Before that a damaged frame may cost a short
+ * hole (a damaged counter: the frames it made look late are dropped). */
 static void
 check_recovered (const Out * clean, const Out * o, guint from)
 {
-  guint k;
+  guint k, j;
+  GstClockTime t0 = g_array_index (clean->pts, GstClockTime, from);
 
-  fail_unless_equals_int (o->pts->len, clean->pts->len);
   fail_unless_equals_int (o->errors, 0);
-  for (k = 0; k < clean->pts->len; k++) {
-    fail_unless_equals_uint64 (g_array_index (o->pts, GstClockTime, k),
+  for (j = 1; j < o->pts->len; j++)
+    fail_unless (g_array_index (o->pts, GstClockTime, j) >
+        g_array_index (o->pts, GstClockTime, j - 1), "timestamp %u not after "
+        "the one before", j);
+  for (j = 0; j < o->pts->len && g_array_index (o->pts, GstClockTime, j) < t0;
+      j++);
+  fail_unless_equals_int (o->pts->len - j, clean->pts->len - from);
+  for (k = from; k < clean->pts->len; k++, j++) {
+    fail_unless_equals_uint64 (g_array_index (o->pts, GstClockTime, j),
         g_array_index (clean->pts, GstClockTime, k));
-    if (k >= from)
-      fail_unless (memcmp (frame_of (o, k), frame_of (clean, k),
-              o->nf * sizeof (float)) == 0, "frame %u differs", k);
+    fail_unless (memcmp (frame_of (o, j), frame_of (clean, k),
+            o->nf * sizeof (float)) == 0, "frame %u differs", k);
   }
 }
 
@@ -527,12 +535,12 @@ GST_START_TEST (test_limit_framerate)
 GST_END_TEST;
 
 /* max-framerate raised by the user: the gap filled is still bounded by
- * max-gap (frames = max-gap x rate), a longer jump restarts. */
+ * max-gap (frames = max-gap x rate), a longer counter jump restarts. */
 GST_START_TEST (test_limit_gap)
 {
   WfScene *scene = wftest_grid_scene (8, 1.0f);
   GstCaps *caps, *fast;
-  GstBuffer **f = encode_frames (scene, 4, KEY_INT, &caps);
+  GstBuffer **f = encode_frames (scene, 9501, KEY_INT, &caps);
   GstHarness *h =
       gst_harness_new_parse ("wfdec max-framerate=100000 max-gap=50000000 "
       "max-vertex-rate=0");
@@ -546,12 +554,12 @@ GST_START_TEST (test_limit_gap)
   b = gst_buffer_copy (f[0]);
   GST_BUFFER_PTS (b) = 0;
   fail_unless_equals_int (gst_harness_push (h, b), GST_FLOW_OK);
-  b = gst_buffer_copy (f[1]);
+  b = gst_buffer_copy (f[4000]);
   GST_BUFFER_PTS (b) = 40 * GST_MSECOND;        /* 3999 lost: filled */
   fail_unless_equals_int (gst_harness_push (h, b), GST_FLOW_OK);
   fail_unless_equals_int (gst_harness_buffers_in_queue (h), 4001);
-  b = gst_buffer_copy (f[2]);
-  GST_BUFFER_PTS (b) = 30 * GST_SECOND; /* 30 s: restart, not filled */
+  b = gst_buffer_copy (f[9500]);
+  GST_BUFFER_PTS (b) = 30 * GST_SECOND; /* 5499 lost: restart, not filled */
   fail_unless_equals_int (gst_harness_push (h, b), GST_FLOW_OK);
   n = gst_harness_buffers_in_queue (h);
   fail_unless_equals_uint64 (n, 4002);
@@ -559,7 +567,7 @@ GST_START_TEST (test_limit_gap)
 
   gst_object_unref (dec);
   gst_harness_teardown (h);
-  free_frames (f, 4);
+  free_frames (f, 9501);
   gst_caps_unref (caps);
   wf_scene_free (scene);
 }
@@ -657,9 +665,10 @@ GST_START_TEST (test_timestamps_jump_back)
 
 GST_END_TEST;
 
-/* The sender's clock steps back by 2 s (less than max-gap): after three
- * frames in a row older than the output the timeline restarts at them;
- * before, every frame was dropped as late until the clock caught up. */
+/* The sender's clock steps back by 2 s (less than max-gap) while its frame
+ * counter goes on: nothing is lost or late (loss is told by the counter),
+ * every frame decodes and keeps its own timestamp; before, every frame was
+ * dropped as late until the clock caught up. */
 GST_START_TEST (test_timestamps_step_back)
 {
   WfScene *scene = wftest_grid_scene (8, 1.0f);
@@ -675,13 +684,13 @@ GST_START_TEST (test_timestamps_step_back)
     GST_BUFFER_PTS (b[k]) += k < 15 ? 2 * GST_SECOND : 0;
   }
   run_dec ("wfdec", caps, b, N_FRAMES, nf, &o);
-  /* 15 frames, 2 late ones dropped, then 23 from the restart */
-  fail_unless_equals_int (o.pts->len, N_FRAMES - 2);
-  for (k = 2 * KEY_INT; k < N_FRAMES; k++)
-    fail_unless (memcmp (frame_of (&o, k - 2), frame_of (&clean, k),
+  fail_unless_equals_int (o.pts->len, N_FRAMES);
+  for (k = 0; k < N_FRAMES; k++) {
+    fail_unless (memcmp (frame_of (&o, k), frame_of (&clean, k),
             nf * sizeof (float)) == 0, "frame %u", k);
-  fail_unless_equals_uint64 (g_array_index (o.pts, GstClockTime, 15),
-      wftest_pts (17));
+    fail_unless_equals_uint64 (g_array_index (o.pts, GstClockTime, k),
+        GST_BUFFER_PTS (b[k]));
+  }
   check_counters (o.dec, o.pts->len);
   out_clear (&o);
   out_clear (&clean);

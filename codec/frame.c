@@ -932,6 +932,21 @@ int wf_encoder_set_max_error(WfEncoder *enc, float max_error)
   return WF_OK;
 }
 
+int wf_encoder_set_frame_max_error(WfEncoder *enc, float max_error)
+{
+  int st = wf_encoder_set_max_error(enc, max_error);
+  if (st == WF_OK)
+    enc->ld_step_now = 1;
+  return st;
+}
+
+int wf_encoder_next_is_key(const WfEncoder *enc)
+{
+  return !enc->has_prev || enc->force_key ||
+         !(enc->ld ? enc->ld_has_table : enc->has_table) ||
+         (enc->key_int > 0 && enc->since_key >= enc->key_int);
+}
+
 int wf_encoder_set_key_int(WfEncoder *enc, uint32_t key_int)
 {
   if (!enc)
@@ -1524,6 +1539,8 @@ int wf_encoder_encode(WfEncoder *enc, const float *frame, uint8_t *out,
 /* Byte 0 of a frame or slice: version and profile. */
 static int check_version(uint8_t b)
 {
+  if ((b >> 4) == WF_FRAME_VERSION_STEP)
+    return ((b >> 2) & 3u) == WF_FRAME_PROFILE_LOWDELAY;
   return (b >> 4) == FRAME_VERSION && (((b >> 2) & 3u) == FRAME_PROFILE_PAPER ||
                                        ((b >> 2) & 3u) == FRAME_PROFILE_PREDICTIVE ||
                                        ((b >> 2) & 3u) == WF_FRAME_PROFILE_LOWDELAY);
@@ -1541,6 +1558,9 @@ static int slice_header_parse(const uint8_t *p, size_t left, SliceHeader *h)
     return WF_ERR_CORRUPT;
   h->type = (WfFrameType)p[6];
   h->profile = (p[0] >> 2) & 3u;
+  h->version = p[0] >> 4u;
+  if (h->version == WF_FRAME_VERSION_STEP && h->type != WF_FRAME_P)
+    return WF_ERR_CORRUPT;
   h->number = get_u16(p + 1);
   h->checksum16 = get_u16(p + 3);
   h->table_id = p[5];
@@ -1560,7 +1580,7 @@ static int slice_header_parse(const uint8_t *p, size_t left, SliceHeader *h)
 static int slice_follows(const SliceHeader *prev, const SliceHeader *h)
 {
   return h->type == prev->type && h->profile == prev->profile &&
-         h->number == prev->number &&
+         h->version == prev->version && h->number == prev->number &&
          h->checksum16 == prev->checksum16 && h->table_id == prev->table_id &&
          h->count == prev->count && h->index > prev->index &&
          h->first >= prev->first + prev->num;
@@ -1728,6 +1748,8 @@ int wf_frame_peek(const uint8_t *data, size_t size, WfFrameType *type,
     if (st)
       return st;
     t = h.type;
+  } else if ((data[0] >> 4) == WF_FRAME_VERSION_STEP && t != WF_FRAME_P) {
+    return WF_ERR_CORRUPT;
   }
   if (type)
     *type = (WfFrameType)t;

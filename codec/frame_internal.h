@@ -11,6 +11,10 @@
 #include "rangecoder.h"
 
 #define WF_FRAME_VERSION 1u
+/* Version nibble of a low-delay P-frame (or slice) that carries a new step
+ * (FORMAT.md "Profile: low-delay", "Step change"); every other frame is
+ * version 1. */
+#define WF_FRAME_VERSION_STEP 2u
 #define WF_FRAME_HEADER_SIZE 6u
 #define WF_FRAME_PROFILE_PAPER 0u
 #define WF_FRAME_PROFILE_PREDICTIVE 1u
@@ -73,6 +77,8 @@ struct WfEncoder {
   int32_t *row;              /* predictive: per vertex of one node */
   WfLowDelay *ld;            /* low-delay profile only (lowdelay.c) */
   float max_error;           /* low-delay: takes effect at the next I-frame */
+  int ld_step_now;           /* low-delay: max_error applies from the next
+                                non-EMPTY frame, P-frames included */
   float ld_delta;            /* low-delay: the grid step of the current table */
   uint32_t ld_table_id;
   int ld_has_table;
@@ -110,6 +116,7 @@ typedef struct SliceHeader {
   uint32_t number, checksum16, table_id;
   uint32_t size, index, count, first, num;
   uint32_t profile;
+  uint32_t version; /* WF_FRAME_VERSION, or WF_FRAME_VERSION_STEP */
 } SliceHeader;
 
 /* frame.c: the 6-byte frame header and the 19-byte slice header (its count
@@ -132,6 +139,12 @@ void wf_frame_commit_frame(WfDecoder *dec);
  * one frame for an encoder whose profile is WF_PROFILE_LOWDELAY (the frame
  * checked finite, capacity >= the header); wf_ld_decode decodes one frame of
  * that profile (header checked, fi holding type, number and size). */
+/* The frame type the next wf_encoder_encode starts from (I or P; it may
+ * still come out EMPTY or, adaptive, be coded again as an I-frame). */
+int wf_encoder_next_is_key(const WfEncoder *enc);
+/* The smallest max_error whose grid holds the model and twice its extent of
+ * motion (below it samples may clip). */
+float wf_ld_min_error(const WfScene *scene);
 WfLowDelay *wf_ld_new(const WfScene *scene, const uint32_t *offset);
 void wf_ld_free(WfLowDelay *ld);
 int wf_ld_encode(WfEncoder *enc, const float *frame, uint8_t *out, size_t capacity,

@@ -503,6 +503,23 @@ static float ld_step(const WfEncoder *enc, unsigned *klog)
   return step;
 }
 
+float wf_ld_min_error(const WfScene *scene)
+{
+  float lo[3], hi[3], ext = 0.0f, big = 0.0f;
+  wf_scene_bounds(scene, lo, hi);
+  for (unsigned i = 0; i < 3; i++) {
+    if (hi[i] - lo[i] > ext)
+      ext = hi[i] - lo[i];
+    big = fabsf(lo[i]) > big ? fabsf(lo[i]) : big;
+    big = fabsf(hi[i]) > big ? fabsf(hi[i]) : big;
+  }
+  /* ld_step's condition for k = 1 (S = 2 e, 1 % for the float rounding of
+   * the step): at k = 0 the grid then holds the model and twice its extent
+   * of motion with a factor 2 to spare. */
+  double e = 1.01 * 2.0 * ((double)big + 2.0 * (double)ext + 1e-30) / (double)(GRID_MAX / 2);
+  return e < WF_MAX_ERROR_MIN ? WF_MAX_ERROR_MIN : (float)e;
+}
+
 static void put_step(uint8_t *p, float step, unsigned klog)
 {
   uint32_t b;
@@ -529,14 +546,21 @@ static int get_step(const uint8_t *p, float *step, unsigned *klog)
   return WF_OK;
 }
 
+/* Byte 0 of a P-frame or P slice that carries a new step. */
+static void mark_step_change(uint8_t *p)
+{
+  p[0] = (uint8_t)((p[0] & 0x0Fu) | (WF_FRAME_VERSION_STEP << 4));
+}
+
 /* Slices: vertex ranges chosen on the estimate enc->cost, corrected by the
  * ratio measured on the previous slice, shrunk when one does not fit. */
-static int ld_code_slices(WfEncoder *enc, const float *frame, WfFrameType type, float step,
-                          uint32_t tid, uint8_t *out, size_t capacity, size_t *written,
-                          WfFrameInfo *fi)
+static int ld_code_slices(WfEncoder *enc, const float *frame, WfFrameType type,
+                          int step_change, float step, uint32_t tid, uint8_t *out,
+                          size_t capacity, size_t *written, WfFrameInfo *fi)
 {
   const uint32_t nv = enc->scene->num_vertices;
-  const size_t head = WF_SLICE_HEADER_SIZE + (type == WF_FRAME_I ? STEP_BYTES : 0u);
+  const int table = type == WF_FRAME_I || step_change;
+  const size_t head = WF_SLICE_HEADER_SIZE + (table ? STEP_BYTES : 0u);
   double *ratio = &enc->slice_ratio[type == WF_FRAME_I ? 0 : 1];
   const double *cost = enc->cost;
   size_t o = 0;
@@ -581,8 +605,10 @@ static int ld_code_slices(WfEncoder *enc, const float *frame, WfFrameType type, 
         wf_frame_write_slice_header(out + o, WF_FRAME_PROFILE_LOWDELAY, type,
                                     enc->frame_counter, enc->checksum16, tid, head + body,
                                     index, pos, end - pos);
-        if (type == WF_FRAME_I)
+        if (table)
           put_step(out + o + WF_SLICE_HEADER_SIZE, step, enc->ld->enc_k);
+        if (step_change)
+          mark_step_change(out + o);
         for (unsigned i = 0; i < 3; i++) {
           fi->value_bits[i] += sfi.value_bits[i];
           fi->samples[i] += sfi.samples[i];
@@ -630,24 +656,25 @@ int wf_ld_encode(WfEncoder *enc, const float *frame, uint8_t *out, size_t capaci
   WfLowDelay *ld = enc->ld;
   const uint32_t nv = enc->scene->num_vertices;
   const size_t nf = 3u * (size_t)nv;
-  WfFrameType type = WF_FRAME_P;
-  if (!enc->has_prev || enc->force_key || !enc->ld_has_table ||
-      (enc->key_int > 0 && enc->since_key >= enc->key_int))
-    type = WF_FRAME_I;
+  WfFrameType type = wf_encoder_next_is_key(enc) ? WF_FRAME_I : WF_FRAME_P;
 
   WfFrameInfo fi;
   memset(&fi, 0, sizeof(fi));
   fi.frame_number = enc->frame_counter & 0xFFFFu;
   float step = enc->ld_delta;
-  unsigned klog = ld->enc_k;
+  const unsigned klog0 = ld->enc_k;
+  unsigned klog = klog0;
   uint32_t tid = enc->ld_table_id;
-  if (type == WF_FRAME_I) {
+  /* A P-frame with a new step carries it (version 2, "Step change"). */
+  int step_change = 0;
+  if (type == WF_FRAME_I || enc->ld_step_now) {
     unsigned k;
     float s = ld_step(enc, &k);
     if (!enc->ld_has_table || s != step || k != klog) {
       step = s;
       klog = k;
       tid = (tid + 1u) & 0xFFu;
+      step_change = type == WF_FRAME_P;
     }
   }
   const float *basef = type == WF_FRAME_I ? enc->ref : enc->recon;
@@ -674,15 +701,20 @@ int wf_ld_encode(WfEncoder *enc, const float *frame, uint8_t *out, size_t capaci
   }
 
   size_t pos = WF_FRAME_HEADER_SIZE;
-  ld->enc_k = klog;
   if (!moved) {
+    /* Within the new bound of the last output: the step waits for the
+     * next frame that codes something. */
     type = WF_FRAME_EMPTY;
+    step = enc->ld_delta;
+    tid = enc->ld_table_id;
+    step_change = 0;
     wf_frame_write_header(out, WF_FRAME_PROFILE_LOWDELAY, type, enc->frame_counter,
                           enc->checksum16, tid);
     memcpy(enc->scratch, enc->recon, nf * sizeof(float));
     fi.header_bits = 8u * WF_FRAME_HEADER_SIZE;
     fi.slices = fi.slices_received = 1;
   } else {
+    ld->enc_k = klog;
     base_grid(ld, basef, nf, step, klog);
     const float fine = step / (float)(1u << klog);
     for (uint32_t n = 0; n < ld->num_nodes; n++) {
@@ -691,27 +723,36 @@ int wf_ld_encode(WfEncoder *enc, const float *frame, uint8_t *out, size_t capaci
         still = fabs((double)frame[j] - (double)grid_value(ld->base[j], fine)) <= half;
       ld->still[n] = (uint8_t)still;
     }
+    int st = WF_OK;
     if (enc->max_slice) {
-      int st = ld_code_slices(enc, frame, type, step, tid, out, capacity, &pos, &fi);
-      if (st)
-        return st;
+      st = ld_code_slices(enc, frame, type, step_change, step, tid, out, capacity, &pos, &fi);
     } else {
-      if (type == WF_FRAME_I) {
-        if (capacity - pos < STEP_BYTES)
-          return WF_ERR_BUFFER_TOO_SMALL;
-        put_step(out + pos, step, klog);
-        pos += STEP_BYTES;
-      }
       int overflow = 0;
-      size_t body = ld_code_range(enc, frame, step, 0, nv, out + pos, capacity - pos,
-                                  &overflow, &fi, &fi.clipped);
+      size_t body = 0;
+      if ((type == WF_FRAME_I || step_change) && capacity - pos < STEP_BYTES) {
+        overflow = 1;
+      } else {
+        if (type == WF_FRAME_I || step_change) {
+          put_step(out + pos, step, klog);
+          pos += STEP_BYTES;
+        }
+        body = ld_code_range(enc, frame, step, 0, nv, out + pos, capacity - pos, &overflow,
+                             &fi, &fi.clipped);
+      }
       if (overflow)
-        return WF_ERR_BUFFER_TOO_SMALL;
+        st = WF_ERR_BUFFER_TOO_SMALL;
       wf_frame_write_header(out, WF_FRAME_PROFILE_LOWDELAY, type, enc->frame_counter,
                             enc->checksum16, tid);
+      if (step_change)
+        mark_step_change(out);
       fi.header_bits = (uint32_t)(8u * pos);
       pos += body;
       fi.slices = fi.slices_received = 1;
+    }
+    if (st) {
+      /* Nothing was committed: the encoder keeps the table the decoder has. */
+      ld->enc_k = klog0;
+      return st;
     }
   }
   fi.type = type;
@@ -728,6 +769,8 @@ int wf_ld_encode(WfEncoder *enc, const float *frame, uint8_t *out, size_t capaci
   enc->has_prev = 1;
   enc->clipped += fi.clipped;
   enc->frame_counter = (enc->frame_counter + 1u) & 0xFFFFu;
+  if (type != WF_FRAME_EMPTY)
+    enc->ld_step_now = 0;
   if (type == WF_FRAME_I) {
     enc->since_key = 1;
     enc->force_key = 0;
@@ -742,10 +785,10 @@ int wf_ld_encode(WfEncoder *enc, const float *frame, uint8_t *out, size_t capaci
 
 /* ------------------------------------------------------------ decoder */
 
-static void commit_ld(WfDecoder *dec, WfFrameType type, float step, unsigned klog,
+static void commit_ld(WfDecoder *dec, int table, float step, unsigned klog,
                       uint32_t tid, float *out)
 {
-  if (type == WF_FRAME_I) {
+  if (table) {
     dec->ld_delta = step;
     dec->ld->dec_k = klog;
     dec->ld_table_id = tid;
@@ -762,9 +805,11 @@ static int ld_decode_unsliced(WfDecoder *dec, const uint8_t *data, size_t size, 
   const uint32_t nv = dec->scene->num_vertices;
   const WfFrameType type = fi->type;
   const uint32_t tid = data[5];
+  /* I-frames and step-change P-frames (version 2) carry their table. */
+  const int table = type == WF_FRAME_I || (data[0] >> 4) == WF_FRAME_VERSION_STEP;
   fi->slices = 1;
-  if (type != WF_FRAME_I &&
-      (!dec->has_state || !dec->ld_has_table || dec->ld_table_id != tid))
+  if (type != WF_FRAME_I && (!dec->has_state || !dec->ld_has_table ||
+                             (!table && dec->ld_table_id != tid)))
     return WF_ERR_NO_REFERENCE;
   if (type == WF_FRAME_EMPTY) {
     if (size != WF_FRAME_HEADER_SIZE)
@@ -778,7 +823,7 @@ static int ld_decode_unsliced(WfDecoder *dec, const uint8_t *data, size_t size, 
   size_t pos = WF_FRAME_HEADER_SIZE;
   float step = dec->ld_delta;
   unsigned klog = dec->ld->dec_k;
-  if (type == WF_FRAME_I) {
+  if (table) {
     if (size - pos < STEP_BYTES || get_step(data + pos, &step, &klog))
       return WF_ERR_CORRUPT;
     pos += STEP_BYTES;
@@ -789,7 +834,7 @@ static int ld_decode_unsliced(WfDecoder *dec, const uint8_t *data, size_t size, 
     return st;
   fi->header_bits = (uint32_t)(8u * pos);
   fi->slices_received = 1;
-  commit_ld(dec, type, step, klog, tid, out);
+  commit_ld(dec, table, step, klog, tid, out);
   return WF_OK;
 }
 
@@ -815,21 +860,23 @@ static int ld_decode_sliced(WfDecoder *dec, const uint8_t *data, size_t size, fl
     }
     if ((uint64_t)h.first + h.num > nv)
       return WF_ERR_CORRUPT;
-    if (h.type == WF_FRAME_I && h.size < WF_SLICE_HEADER_SIZE + STEP_BYTES)
+    if ((h.type == WF_FRAME_I || h.version == WF_FRAME_VERSION_STEP) &&
+        h.size < WF_SLICE_HEADER_SIZE + STEP_BYTES)
       return WF_ERR_CORRUPT;
     covered += h.num;
     received++;
     prev = h;
   }
   const WfFrameType type = first.type;
+  const int table = type == WF_FRAME_I || first.version == WF_FRAME_VERSION_STEP;
   fi->type = type;
   fi->slices = first.count;
-  if (type == WF_FRAME_P &&
-      (!dec->has_state || !dec->ld_has_table || dec->ld_table_id != first.table_id))
+  if (type == WF_FRAME_P && (!dec->has_state || !dec->ld_has_table ||
+                             (!table && dec->ld_table_id != first.table_id)))
     return WF_ERR_NO_REFERENCE;
   float step = dec->ld_delta;
   unsigned klog = dec->ld->dec_k;
-  if (type == WF_FRAME_I && get_step(data + WF_SLICE_HEADER_SIZE, &step, &klog))
+  if (table && get_step(data + WF_SLICE_HEADER_SIZE, &step, &klog))
     return WF_ERR_CORRUPT;
   if (covered != nv)
     wf_frame_conceal_range(dec, dec->conceal, dec->scratch, 0, nv);
@@ -839,7 +886,7 @@ static int ld_decode_sliced(WfDecoder *dec, const uint8_t *data, size_t size, fl
     wf_frame_slice_header_parse(data + pos, size - pos, &h);
     const uint8_t *p = data + pos;
     size_t tp = WF_SLICE_HEADER_SIZE;
-    if (type == WF_FRAME_I) {
+    if (table) {
       float s;
       unsigned k;
       if (get_step(p + tp, &s, &k) || memcmp(&s, &step, sizeof(float)) || k != klog)
@@ -856,7 +903,7 @@ static int ld_decode_sliced(WfDecoder *dec, const uint8_t *data, size_t size, fl
   fi->header_bits = 8u * header_bytes;
   fi->slices_received = decoded;
   fi->vertices_concealed = nv - vertices;
-  commit_ld(dec, type, step, klog, first.table_id, out);
+  commit_ld(dec, table, step, klog, first.table_id, out);
   return WF_OK;
 }
 

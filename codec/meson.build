@@ -4,6 +4,7 @@ wfcore_sources = files(
   'rangecoder.c',
   'frame.c',
   'lowdelay.c',
+  'ratecontrol.c',
   'scene.c',
   'metrics.c',
   'container.c',

@@ -364,6 +364,65 @@ typedef struct WfSlice {
 int wf_frame_slices(const uint8_t *data, size_t size, WfSlice *out,
                     size_t max, size_t *n);
 
+/* WF_PROFILE_LOWDELAY: as wf_encoder_set_max_error, but from the next frame
+ * on without an I-frame: a P-frame then carries the new step (FORMAT.md
+ * "Step change", a version-2 frame that decoders older than it reject with
+ * WF_ERR_VERSION; nothing else in the stream changes). An EMPTY frame
+ * (every sample within the new bound of the last output) keeps the old
+ * step and the next coded frame carries the new one. A value whose step
+ * equals the current one changes nothing. */
+int wf_encoder_set_frame_max_error(WfEncoder *enc, float max_error);
+
+/* Rate control for WF_PROFILE_LOWDELAY: a leaky bucket of params.buffer
+ * seconds at the target rate chooses the error target of every frame
+ * (wf_encoder_set_frame_max_error, so no I-frame is forced) and codes it.
+ * The error stays within [min_error, max_error] (0: automatic; the lower
+ * end is raised to the smallest error the profile's grid holds for the
+ * model, so every frame keeps its bound |decoded - original| <=
+ * wf_rate_error()); a target the content cannot reach within them (a
+ * still scene, a ceiling set too low) is missed, never by dropping frames.
+ * The encoder must outlive the controller, which owns its max_error from
+ * then on; its key_int and force_key still decide the I-frames. */
+#define WF_RATE_BITRATE_MIN 100.0 /* bit/s */
+#define WF_RATE_BITRATE_MAX 1e10
+#define WF_RATE_FPS_MAX 1000.0
+#define WF_RATE_BUFFER_MIN 0.05 /* seconds */
+#define WF_RATE_BUFFER_MAX 60.0
+
+typedef struct WfRateParams {
+  double bitrate;  /* target, bit/s, WF_RATE_BITRATE_MIN .. MAX */
+  double fps;      /* frames per second, > 0, <= WF_RATE_FPS_MAX; default 30 */
+  double buffer;   /* seconds of the target rate the bucket holds (the delay
+                      it allows), WF_RATE_BUFFER_MIN .. MAX; default 1 */
+  float min_error; /* bounds of the error target, model units: 0 or
+                      WF_MAX_ERROR_MIN .. WF_MAX_ERROR_MAX, min <= max; */
+  float max_error; /* 0 = the grid's smallest and the model's extent */
+} WfRateParams;
+
+typedef struct WfRateControl WfRateControl;
+
+/* bitrate 0 (to be set), 30 fps, a buffer of 1 s, automatic bounds. */
+void wf_rate_params_default(WfRateParams *params);
+/* A controller for a low-delay encoder. NULL with *status WF_ERR_BAD_ARG
+ * (NULL, another profile, a parameter out of range) or WF_ERR_NOMEM. */
+WfRateControl *wf_rate_new(WfEncoder *enc, const WfRateParams *params, int *status);
+/* NULL is a no-op. */
+void wf_rate_free(WfRateControl *rc);
+/* A new target, bit/s, from the next frame on (the bucket keeps its
+ * fullness as a fraction). WF_ERR_BAD_ARG out of range. */
+int wf_rate_set_bitrate(WfRateControl *rc, double bitrate);
+/* Chooses the frame's error and codes it as wf_encoder_encode does (same
+ * arguments, errors and bound). A frame with nothing to predict from (the
+ * first, or the first after wf_encoder_reset) may be coded up to 7 times to
+ * fit the bucket. On error the controller's state is unchanged. */
+int wf_rate_encode(WfRateControl *rc, const float *frame, uint8_t *out, size_t capacity,
+                   size_t *written, WfFrameInfo *info);
+/* The error target of the last frame coded (its max_error), 0 before any. */
+float wf_rate_error(const WfRateControl *rc);
+/* The bucket's fullness as a fraction of its size (above 1 when a frame
+ * could not be kept within it). */
+double wf_rate_fullness(const WfRateControl *rc);
+
 /* ---------------------------------------------------------------- metrics */
 
 /* Accumulates the paper's frame PSNR, the Karni-Gotsman error and the max

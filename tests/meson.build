@@ -28,6 +28,7 @@ synth_tests = {
   'gilbert' : files('test_gilbert.c'),
   'synth' : files('test_synth.c'),
   'profile' : files('test_profile.c'),
+  'ratecontrol' : files('test_ratecontrol.c'),
 }
 
 # --- RTP payload format (codec/rtppayload.c)

@@ -37,6 +37,9 @@ typedef struct Options {
   int progress; /* --progress: also when stderr is not a terminal */
   int table1;
   int runs;
+  uint32_t repeat;   /* --repeat: the frames this many times over (0, 1: once) */
+  double bitrate;    /* --bitrate, bit/s; 0 = off */
+  double buffer;     /* --buffer, seconds */
   WfEncoderParams params;
 } Options;
 
@@ -74,6 +77,11 @@ static void usage(FILE *f)
       "                        | lowdelay (one grid from --max-error, space-time prediction)\n"
       "  --max-error E         lowdelay: largest |error| per sample in model units (0 = auto,\n"
       "                        1/4096 of the model's largest extent); --levels and ranges unused\n"
+      "  --bitrate K           lowdelay: rate control to K kbit/s (0 = off, default), the\n"
+      "                        error chosen per frame (--max-error, if set, is its ceiling);\n"
+      "                        bench reports the rate of every 1 s window after the first\n"
+      "  --buffer S            --bitrate: buffer of S seconds of the target rate (default 1)\n"
+      "  --repeat N            the input N times over (e.g. a short cycle such as horse-gallop)\n"
       "  --levels N            quantiser levels, %u..%u (default 256)\n"
       "  --key-int N           I-frame every N frames, 0 = only the first (default 0)\n"
       "  --range-mode M        sequence (two-pass, default) | fixed | adaptive\n"
@@ -144,6 +152,25 @@ static int parse_args(int argc, char **argv, Options *o)
         return 0;
       }
       o->params.max_error = (float) e;
+    } else if (!strcmp(a, "--bitrate") || !strcmp(a, "--buffer")) {
+      NEED_VALUE();
+      char *end;
+      double x = strtod(v, &end);
+      int is_rate = !strcmp(a, "--bitrate");
+      if (end == v || *end ||
+          (is_rate ? !(x == 0.0 || (x * 1000.0 >= WF_RATE_BITRATE_MIN &&
+                                    x * 1000.0 <= WF_RATE_BITRATE_MAX))
+                   : !(x >= WF_RATE_BUFFER_MIN && x <= WF_RATE_BUFFER_MAX))) {
+        if (is_rate)
+          fprintf(stderr, "wfcodec: --bitrate needs 0 (off) or %g..%g kbit/s\n",
+                  WF_RATE_BITRATE_MIN / 1000.0, WF_RATE_BITRATE_MAX / 1000.0);
+        else
+          fprintf(stderr, "wfcodec: --buffer needs %g..%g seconds\n", WF_RATE_BUFFER_MIN,
+                  WF_RATE_BUFFER_MAX);
+        return 0;
+      }
+      if (is_rate) o->bitrate = 1000.0 * x;
+      else o->buffer = x;
     } else if (!strcmp(a, "--range-mode")) {
       NEED_VALUE();
       if (!strcmp(v, "sequence")) o->params.range_mode = WF_RANGE_SEQUENCE;
@@ -156,7 +183,8 @@ static int parse_args(int argc, char **argv, Options *o)
       NEED_VALUE(); o->fps = atof(v);
       if (!(o->fps > 0 && o->fps < 10000)) { fprintf(stderr, "wfcodec: bad --fps '%s'\n", v); return 0; }
     } else if (!strcmp(a, "--levels") || !strcmp(a, "--key-int") || !strcmp(a, "--size") ||
-               !strcmp(a, "--seed") || !strcmp(a, "--frames") || !strcmp(a, "--runs")) {
+               !strcmp(a, "--seed") || !strcmp(a, "--frames") || !strcmp(a, "--runs") ||
+               !strcmp(a, "--repeat")) {
       NEED_VALUE();
       if (!parse_uint(v, &u)) { fprintf(stderr, "wfcodec: %s needs a number, got '%s'\n", a, v); return 0; }
       if (!strcmp(a, "--levels")) o->params.levels = u;
@@ -164,6 +192,7 @@ static int parse_args(int argc, char **argv, Options *o)
       else if (!strcmp(a, "--size")) o->size = u;
       else if (!strcmp(a, "--seed")) o->seed = u;
       else if (!strcmp(a, "--frames")) o->frames = u;
+      else if (!strcmp(a, "--repeat")) o->repeat = u;
       else o->runs = u ? (int) u : 1;
     } else if (a[0] != '-' && !o->input) {
       o->input = a;
@@ -175,6 +204,10 @@ static int parse_args(int argc, char **argv, Options *o)
   }
   if (o->params.levels < WF_LEVELS_MIN || o->params.levels > WF_LEVELS_MAX) {
     fprintf(stderr, "wfcodec: --levels must be %u..%u\n", WF_LEVELS_MIN, WF_LEVELS_MAX);
+    return 0;
+  }
+  if (o->bitrate > 0 && o->params.profile != WF_PROFILE_LOWDELAY) {
+    fprintf(stderr, "wfcodec: --bitrate needs --profile lowdelay\n");
     return 0;
   }
   if (o->mesh && !o->animation) {
@@ -310,6 +343,27 @@ static int sequence_load(const Options *o, Sequence *s)
   return WF_OK;
 }
 
+/* --repeat: the frames n times over, back to back. */
+static int sequence_repeat(Sequence *s, uint32_t n)
+{
+  if (n <= 1)
+    return WF_OK;
+  const size_t stride = (size_t) s->scene->num_vertices * 3;
+  if ((uint64_t) s->num_frames * n > (1u << 20) ||
+      (uint64_t) s->num_frames * n * stride > ((uint64_t) 1 << 31)) {
+    fprintf(stderr, "wfcodec: --repeat %u makes the sequence too long\n", n);
+    return WF_ERR_BAD_ARG;
+  }
+  float *f = realloc(s->frames, (size_t) s->num_frames * n * stride * sizeof(float));
+  if (!f)
+    return WF_ERR_NOMEM;
+  for (uint32_t k = 1; k < n; k++)
+    memcpy(f + (size_t) k * s->num_frames * stride, f, (size_t) s->num_frames * stride * sizeof(float));
+  s->frames = f;
+  s->num_frames *= n;
+  return WF_OK;
+}
+
 /* Figures of one encode + decode of a whole sequence. */
 typedef struct BenchResult {
   WfProfile profile;
@@ -327,6 +381,12 @@ typedef struct BenchResult {
   double encode_ms_per_frame, decode_ms_per_frame;
   double encoder_setup_ms, decoder_setup_ms;   /* creating the coder (once per stream) */
   WfMetricsSummary metrics;
+  /* --bitrate: the target (kbit/s), and the rate of every window of one
+   * second (round(fps) frames) starting after the first second, in % of
+   * the target: their mean, lowest and highest, and how many. */
+  double target_kbps, window_mean, window_min, window_max;
+  uint32_t windows;
+  double worst_error_ratio; /* largest max |error| / the frame's error target */
 } BenchResult;
 
 static const char *profile_name(WfProfile p)
@@ -361,15 +421,29 @@ static void warn_clipped(uint64_t clipped, uint64_t samples)
 /* Encodes the sequence into one buffer of length-prefixed frames. */
 /* Encodes the sequence; *setup gets the CPU seconds of creating the encoder
  * (and measuring the ranges), *coding those of the frames. */
-static int encode_all(const Sequence *s, const WfEncoderParams *params, uint8_t *coded,
-                      size_t capacity, size_t *used, uint32_t *sizes, BenchResult *r,
-                      double *setup, double *coding)
+static int encode_all(const Sequence *s, const WfEncoderParams *params, double bitrate,
+                      double buffer, uint8_t *coded, size_t capacity, size_t *used,
+                      uint32_t *sizes, float *targets, BenchResult *r, double *setup,
+                      double *coding)
 {
   int st = WF_OK;
   double t0 = now_seconds();
   WfEncoder *enc = wf_encoder_new(s->scene, params, &st);
   if (!enc)
     return st;
+  WfRateControl *rate = NULL;
+  if (bitrate > 0) {
+    WfRateParams rp;
+    wf_rate_params_default(&rp);
+    rp.bitrate = bitrate;
+    rp.fps = s->fps;
+    rp.buffer = buffer > 0 ? buffer : 1.0;
+    rp.max_error = params->max_error;
+    if (!(rate = wf_rate_new(enc, &rp, &st))) {
+      wf_encoder_free(enc);
+      return st;
+    }
+  }
   if (params->range_mode == WF_RANGE_SEQUENCE &&
       (st = wf_encoder_set_sequence_ranges(enc, s->frames, s->num_frames))) {
     wf_encoder_free(enc);
@@ -381,10 +455,15 @@ static int encode_all(const Sequence *s, const WfEncoderParams *params, uint8_t 
   for (uint32_t k = 0; k < s->num_frames; k++) {
     WfFrameInfo info;
     size_t n = 0;
-    st = wf_encoder_encode(enc, s->frames + k * stride, coded + pos, capacity - pos, &n, &info);
+    if (rate)
+      st = wf_rate_encode(rate, s->frames + k * stride, coded + pos, capacity - pos, &n, &info);
+    else
+      st = wf_encoder_encode(enc, s->frames + k * stride, coded + pos, capacity - pos, &n, &info);
     if (st)
       break;
     sizes[k] = (uint32_t) n;
+    if (targets)
+      targets[k] = rate ? wf_rate_error(rate) : 0.0f;
     pos += n;
     if (r) {
       for (int a = 0; a < 3; a++) {
@@ -404,13 +483,15 @@ static int encode_all(const Sequence *s, const WfEncoderParams *params, uint8_t 
   if (r)
     r->clipped = wf_encoder_clipped(enc);
   *used = pos;
+  wf_rate_free(rate);
   wf_encoder_free(enc);
   return st;
 }
 
 /* Decodes every frame; when m is non-NULL, measures against the originals. */
 static int decode_all(const Sequence *s, const uint8_t *coded, const uint32_t *sizes,
-                      float *out, WfMetrics *m, double *setup, double *coding)
+                      float *out, WfMetrics *m, const float *targets, double *worst,
+                      double *setup, double *coding)
 {
   int st = WF_OK;
   double t0 = now_seconds();
@@ -425,6 +506,16 @@ static int decode_all(const Sequence *s, const uint8_t *coded, const uint32_t *s
     pos += sizes[k];
     if (!st && m)
       st = wf_metrics_add(m, s->frames + k * stride, out, NULL);
+    if (!st && targets && worst) {
+      /* each frame against its own error target */
+      double e = 0;
+      for (size_t j = 0; j < stride; j++) {
+        double d = fabs((double) out[j] - (double) s->frames[k * stride + j]);
+        e = d > e ? d : e;
+      }
+      e /= targets[k];
+      *worst = e > *worst ? e : *worst;
+    }
   }
   double t2 = now_seconds();
   if (setup)
@@ -435,7 +526,8 @@ static int decode_all(const Sequence *s, const uint8_t *coded, const uint32_t *s
   return st;
 }
 
-static int bench_one(const Sequence *s, const WfEncoderParams *params, int runs, BenchResult *r)
+static int bench_one(const Sequence *s, const WfEncoderParams *params, double bitrate,
+                     double buffer, int runs, BenchResult *r)
 {
   memset(r, 0, sizeof *r);
   r->profile = params->profile;
@@ -462,7 +554,9 @@ static int bench_one(const Sequence *s, const WfEncoderParams *params, int runs,
   double *enc_s = calloc((size_t) runs, sizeof(double));
   double *dec_s = calloc((size_t) runs, sizeof(double));
   WfMetrics *m = wf_metrics_new(s->scene, s->num_frames);
-  if (!coded || !sizes || !out || !enc_t || !dec_t || !enc_s || !dec_s || !m) {
+  float *targets = bitrate > 0 ? calloc(s->num_frames, sizeof(float)) : NULL;
+  if (!coded || !sizes || !out || !enc_t || !dec_t || !enc_s || !dec_s || !m ||
+      (bitrate > 0 && !targets)) {
     st = WF_ERR_NOMEM;
     goto done;
   }
@@ -471,21 +565,42 @@ static int bench_one(const Sequence *s, const WfEncoderParams *params, int runs,
   for (int run = 0; run < runs && !st; run++) {
     BenchResult scratch;
     memset(&scratch, 0, sizeof scratch);
-    st = encode_all(s, params, coded, capacity, &used, sizes, run == 0 ? r : &scratch,
-                    &enc_s[run], &enc_t[run]);
+    st = encode_all(s, params, bitrate, buffer, coded, capacity, &used, sizes, targets,
+                    run == 0 ? r : &scratch, &enc_s[run], &enc_t[run]);
   }
   if (st)
     goto done;
   for (int run = 0; run < runs && !st; run++) {
-    st = decode_all(s, coded, sizes, out, NULL, &dec_s[run], &dec_t[run]);
+    st = decode_all(s, coded, sizes, out, NULL, NULL, NULL, &dec_s[run], &dec_t[run]);
   }
   if (st)
     goto done;
 
   /* One more decode for the metrics, checked against the encoder's loop. */
-  st = decode_all(s, coded, sizes, out, m, NULL, NULL);
+  st = decode_all(s, coded, sizes, out, m, targets, &r->worst_error_ratio, NULL, NULL);
   if (st)
     goto done;
+  if (bitrate > 0) {
+    uint32_t w = (uint32_t) lround(s->fps);
+    w = w ? w : 1;
+    r->target_kbps = bitrate / 1000.0;
+    r->window_min = INFINITY;
+    r->window_max = 0;
+    double sum = 0;
+    for (uint32_t k = w; k + w <= s->num_frames; k++) {
+      double bits = 0;
+      for (uint32_t j = k; j < k + w; j++)
+        bits += 8.0 * sizes[j];
+      double pct = 100.0 * bits * s->fps / w / bitrate;
+      sum += pct;
+      r->window_min = pct < r->window_min ? pct : r->window_min;
+      r->window_max = pct > r->window_max ? pct : r->window_max;
+      r->windows++;
+    }
+    r->window_mean = r->windows ? sum / r->windows : 0;
+    if (!r->windows)
+      r->window_min = 0;
+  }
   wf_metrics_summary(m, &r->metrics);
 
   r->total_bytes = used;
@@ -510,6 +625,7 @@ static int bench_one(const Sequence *s, const WfEncoderParams *params, int runs,
   r->decoder_setup_ms = 1e3 * median(dec_s, runs);
 
 done:
+  free(targets);
   wf_metrics_free(m);
   free(dec_t);
   free(enc_t);
@@ -535,7 +651,7 @@ static void print_bench(const Sequence *s, const BenchResult *r, int json)
            "\"peak\": %.6g, \"clipped\": %llu, "
            "\"encode_msamples_per_s\": %.3f, \"decode_msamples_per_s\": %.3f, "
            "\"encode_ms_per_frame\": %.4f, \"decode_ms_per_frame\": %.4f, "
-           "\"encoder_setup_ms\": %.3f, \"decoder_setup_ms\": %.3f}\n",
+           "\"encoder_setup_ms\": %.3f, \"decoder_setup_ms\": %.3f",
            s->name, r->frames, r->vertices, s->fps,
            profile_name(r->profile), r->levels, (double) r->max_error, r->key_int,
            r->bits_per_sample[0], r->bits_per_sample[1], r->bits_per_sample[2],
@@ -547,6 +663,12 @@ static void print_bench(const Sequence *s, const BenchResult *r, int json)
            r->metrics.rms_error, r->metrics.peak, (unsigned long long) r->clipped,
            r->encode_msps, r->decode_msps, r->encode_ms_per_frame, r->decode_ms_per_frame,
            r->encoder_setup_ms, r->decoder_setup_ms);
+    if (r->target_kbps > 0)
+      printf(", \"bitrate\": {\"target_kbps\": %.3f, \"windows\": %u, "
+             "\"window_mean_pct\": %.2f, \"window_min_pct\": %.2f, \"window_max_pct\": %.2f, "
+             "\"worst_error_over_target\": %.4f}", r->target_kbps, r->windows,
+             r->window_mean, r->window_min, r->window_max, r->worst_error_ratio);
+    printf("}\n");
     return;
   }
   printf("input            %s: %u frames x %u vertices (%u nodes) at %.2f fps\n", s->name,
@@ -564,6 +686,11 @@ static void print_bench(const Sequence *s, const BenchResult *r, int json)
          (unsigned long long) r->total_bytes, r->bpvf, r->kbps, r->kbps_stddev);
   printf("quality          PSNR %.2f dB, KG error %.4f, max error %.4g (R = %.4g)\n",
          r->metrics.mean_psnr_db, r->metrics.kg_error, r->metrics.max_abs_error, r->metrics.peak);
+  if (r->target_kbps > 0)
+    printf("rate control     target %.2f kbps: 1 s windows after the first second (%u): mean "
+           "%.1f %%, lowest %.1f %%, highest %.1f %% of target; max error <= %.4f x the target\n",
+           r->target_kbps, r->windows, r->window_mean, r->window_min, r->window_max,
+           r->worst_error_ratio);
   if (r->clipped)
     printf("clipped          %llu samples outside the quantiser range\n",
            (unsigned long long) r->clipped);
@@ -586,7 +713,7 @@ static int run_table1(const Sequence *s, const Options *o)
       WfEncoderParams p = o->params;
       p.levels = levels[li];
       p.key_int = key_ints[ki];
-      int st = bench_one(s, &p, 1, &r[li][ki]);
+      int st = bench_one(s, &p, 0, 0, 1, &r[li][ki]);
       if (st) {
         fprintf(stderr, "wfcodec: %s\n", wf_strerror(st));
         return st;
@@ -645,9 +772,24 @@ static int cmd_encode(const Options *o)
   int st = sequence_load(o, &s);
   if (st)
     return 1;
+  if (sequence_repeat(&s, o->repeat)) {
+    sequence_free(&s);
+    return 1;
+  }
+  WfRateControl *rate = NULL;
   WfEncoder *enc = wf_encoder_new(s.scene, &o->params, &st);
-  if (!enc) {
+  if (enc && o->bitrate > 0) {
+    WfRateParams rp;
+    wf_rate_params_default(&rp);
+    rp.bitrate = o->bitrate;
+    rp.fps = s.fps;
+    rp.buffer = o->buffer > 0 ? o->buffer : 1.0;
+    rp.max_error = o->params.max_error;
+    rate = wf_rate_new(enc, &rp, &st);
+  }
+  if (!enc || (o->bitrate > 0 && !rate)) {
     fprintf(stderr, "wfcodec: %s\n", wf_strerror(st));
+    wf_encoder_free(enc);
     sequence_free(&s);
     return 1;
   }
@@ -671,8 +813,9 @@ static int cmd_encode(const Options *o)
   WfProgress pr;
   wf_progress_start(&pr, "wfcodec: encoding", o->progress);
   for (uint32_t k = 0; k < s.num_frames && !st; k++) {
-    st = wf_encoder_encode(enc, s.frames + (size_t) k * s.scene->num_vertices * 3, buf + 4,
-                           bound, &n, NULL);
+    const float *fr = s.frames + (size_t) k * s.scene->num_vertices * 3;
+    st = rate ? wf_rate_encode(rate, fr, buf + 4, bound, &n, NULL)
+              : wf_encoder_encode(enc, fr, buf + 4, bound, &n, NULL);
     wf_progress_update(&pr, k + 1.0, s.num_frames);
     if (st)
       break;
@@ -694,6 +837,7 @@ done:
   if (f && fclose(f) && !st)
     st = WF_ERR_IO;
   free(buf);
+  wf_rate_free(rate);
   wf_encoder_free(enc);
   sequence_free(&s);
   return st ? 1 : 0;
@@ -827,12 +971,16 @@ static int cmd_bench(const Options *o)
   Sequence s;
   if (sequence_load(o, &s))
     return 1;
+  if (sequence_repeat(&s, o->repeat)) {
+    sequence_free(&s);
+    return 1;
+  }
   int st;
   if (o->table1) {
     st = run_table1(&s, o);
   } else {
     BenchResult r;
-    st = bench_one(&s, &o->params, o->runs, &r);
+    st = bench_one(&s, &o->params, o->bitrate, o->buffer, o->runs, &r);
     if (!st) {
       print_bench(&s, &r, o->json);
       warn_clipped(r.clipped, (uint64_t) s.num_frames * s.scene->num_vertices * 3);

@@ -44,6 +44,7 @@ GST_DEBUG_CATEGORY_STATIC (gst_wf_enc_debug);
 #define DEFAULT_RANGE_LIMIT 0.0f
 #define DEFAULT_MAX_SLICE_SIZE 0
 #define DEFAULT_MAX_ERROR 0.0f
+#define DEFAULT_BITRATE 0
 
 enum
 {
@@ -55,7 +56,8 @@ enum
   PROP_RANGE_LIMIT,
   PROP_MAX_SLICE_SIZE,
   PROP_CLIPPED,
-  PROP_MAX_ERROR
+  PROP_MAX_ERROR,
+  PROP_BITRATE
 };
 
 static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
@@ -148,6 +150,16 @@ gst_wf_enc_class_init (GstWfEncClass * klass)
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
           GST_PARAM_MUTABLE_PLAYING));
 
+  g_object_class_install_property (gobject_class, PROP_BITRATE,
+      g_param_spec_uint ("bitrate", "Bitrate",
+          "profile=lowdelay: target rate in kbit/s; the error is then chosen "
+          "per frame by a buffer model of 1 s (max-error, when not 0, is its "
+          "ceiling), without forcing I-frames; a change takes effect from the "
+          "next frame. 0 = off (max-error fixed). The other profiles ignore "
+          "it with a warning", 0, 10000000, DEFAULT_BITRATE,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
+          GST_PARAM_MUTABLE_PLAYING));
+
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);
   gst_element_class_set_static_metadata (element_class,
@@ -188,6 +200,7 @@ gst_wf_enc_init (GstWfEnc * self)
   self->range_limit = DEFAULT_RANGE_LIMIT;
   self->max_slice_size = DEFAULT_MAX_SLICE_SIZE;
   self->max_error = DEFAULT_MAX_ERROR;
+  self->bitrate = DEFAULT_BITRATE;
   gst_segment_init (&self->segment, GST_FORMAT_TIME);
 }
 
@@ -219,6 +232,9 @@ gst_wf_enc_set_property (GObject * object, guint prop_id,
       /* below the codec's smallest: its smallest */
       if (self->max_error > 0.0f && self->max_error < WF_MAX_ERROR_MIN)
         self->max_error = WF_MAX_ERROR_MIN;
+      break;
+    case PROP_BITRATE:
+      self->bitrate = g_value_get_uint (value);
       break;
     case PROP_MAX_SLICE_SIZE:
       self->max_slice_size = g_value_get_uint (value);
@@ -264,6 +280,9 @@ gst_wf_enc_get_property (GObject * object, guint prop_id, GValue * value,
     case PROP_MAX_ERROR:
       g_value_set_float (value, self->max_error);
       break;
+    case PROP_BITRATE:
+      g_value_set_uint (value, self->bitrate);
+      break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -274,6 +293,9 @@ gst_wf_enc_get_property (GObject * object, guint prop_id, GValue * value,
 static void
 gst_wf_enc_clear (GstWfEnc * self)
 {
+  wf_rate_free (self->rate);
+  self->rate = NULL;
+  self->cur_bitrate = 0;
   wf_encoder_free (self->enc);
   self->enc = NULL;
   wf_scene_free (self->scene);
@@ -325,6 +347,49 @@ gst_wf_enc_push_caps (GstWfEnc * self)
   return ret;
 }
 
+/* bitrate (kbit/s) or max-error changed, or a new encoder: starts, retunes
+ * or stops the rate controller. Off, the encoder codes max-error again
+ * (from the next frame, no I-frame). */
+static void
+gst_wf_enc_update_rate (GstWfEnc * self, guint bitrate, gfloat max_error)
+{
+  WfRateParams rp;
+  int st = WF_OK;
+
+  if (bitrate && self->rate && max_error == self->cur_max_error) {
+    wf_rate_set_bitrate (self->rate, bitrate * 1000.0);
+    self->cur_bitrate = bitrate;
+    return;
+  }
+  if (self->rate && !bitrate)
+    wf_encoder_set_frame_max_error (self->enc, max_error);
+  wf_rate_free (self->rate);
+  self->rate = NULL;
+  self->cur_bitrate = bitrate;
+  if (!bitrate)
+    return;
+  self->cur_max_error = max_error;
+  if (self->cur_profile != WF_PROFILE_LOWDELAY) {
+    if (!self->rate_warned) {
+      self->rate_warned = TRUE;
+      GST_ELEMENT_WARNING (self, LIBRARY, SETTINGS,
+          ("The bitrate property needs profile=lowdelay; it is ignored."),
+          ("bitrate %u kbit/s", bitrate));
+    }
+    return;
+  }
+  wf_rate_params_default (&rp);
+  rp.bitrate = bitrate * 1000.0;
+  if (self->fps_n > 0 && self->fps_d > 0)
+    rp.fps = (double) self->fps_n / self->fps_d;
+  rp.max_error = max_error;
+  self->rate = wf_rate_new (self->enc, &rp, &st);
+  if (!self->rate)
+    GST_ELEMENT_WARNING (self, LIBRARY, SETTINGS,
+        ("Could not start the rate control: %s.", wf_strerror (st)),
+        ("bitrate %u kbit/s", bitrate));
+}
+
 static gboolean
 gst_wf_enc_set_caps (GstWfEnc * self, GstCaps * caps)
 {
@@ -333,7 +398,7 @@ gst_wf_enc_set_caps (GstWfEnc * self, GstCaps * caps)
   WfEncoder *enc;
   gchar *err = NULL;
   gint n, d;
-  guint max_slice;
+  guint max_slice, bitrate;
   int st = WF_OK;
 
   scene = wf_gst_caps_parse (caps, WF_CAPS_RAW_NAME, &n, &d, &err);
@@ -349,6 +414,7 @@ gst_wf_enc_set_caps (GstWfEnc * self, GstCaps * caps)
   params.range = self->range_limit;
   params.max_error = self->max_error;
   max_slice = self->max_slice_size;
+  bitrate = self->bitrate;
   GST_OBJECT_UNLOCK (self);
 
   enc = wf_encoder_new (scene, &params, &st);
@@ -370,6 +436,8 @@ gst_wf_enc_set_caps (GstWfEnc * self, GstCaps * caps)
   self->cur_key_int = params.key_int;
   self->cur_max_slice = max_slice;
   self->cur_max_error = params.max_error;
+  self->cur_profile = params.profile;
+  gst_wf_enc_update_rate (self, bitrate, params.max_error);
   GST_INFO_OBJECT (self, "%u nodes, %u vertices, %d/%d fps, bound %"
       G_GSIZE_FORMAT " bytes", scene->num_nodes, scene->num_vertices, n, d,
       self->bound);
@@ -493,7 +561,7 @@ gst_wf_enc_chain (GstPad * pad, GstObject * parent, GstBuffer * in)
   WfFrameInfo info;
   GstMapInfo imap, omap;
   GstBuffer *out = NULL;
-  guint levels, key_int, max_slice, fku_count = 0;
+  guint levels, key_int, max_slice, bitrate, fku_count = 0;
   gfloat max_error;
   gboolean fku = FALSE, fku_all_headers = FALSE;
   size_t written = 0;
@@ -507,6 +575,7 @@ gst_wf_enc_chain (GstPad * pad, GstObject * parent, GstBuffer * in)
   key_int = self->key_int_max;
   max_slice = self->max_slice_size;
   max_error = self->max_error;
+  bitrate = self->bitrate;
   if (self->fku_pending) {
     fku = TRUE;
     fku_all_headers = self->fku_all_headers;
@@ -523,6 +592,9 @@ gst_wf_enc_chain (GstPad * pad, GstObject * parent, GstBuffer * in)
       self->caps_pending = TRUE;
     }
   }
+  if (bitrate != self->cur_bitrate
+      || (self->rate && max_error != self->cur_max_error))
+    gst_wf_enc_update_rate (self, bitrate, max_error);
   if (max_error != self->cur_max_error) {
     /* low-delay only (other profiles refuse it); the new step travels in
      * an I-frame, coded now */
@@ -553,8 +625,12 @@ gst_wf_enc_chain (GstPad * pad, GstObject * parent, GstBuffer * in)
     gst_buffer_unmap (in, &imap);
     goto map_failed;
   }
-  st = wf_encoder_encode (self->enc, (const float *) imap.data, omap.data,
-      omap.size, &written, &info);
+  if (self->rate)
+    st = wf_rate_encode (self->rate, (const float *) imap.data, omap.data,
+        omap.size, &written, &info);
+  else
+    st = wf_encoder_encode (self->enc, (const float *) imap.data, omap.data,
+        omap.size, &written, &info);
   gst_buffer_unmap (out, &omap);
   gst_buffer_unmap (in, &imap);
   if (st == WF_ERR_BAD_ARG)

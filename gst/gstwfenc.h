@@ -42,6 +42,11 @@ struct _GstWfEnc
   gboolean caps_pending;        /* levels changed: new caps before the I-frame */
   gboolean clip_warned;         /* the clipping warning was posted */
   gfloat cur_max_error;         /* max-error the encoder was last given */
+  guint bitrate;                /* kbit/s, 0 = off (property) */
+  WfRateControl *rate;          /* bitrate > 0 with profile lowdelay */
+  guint cur_bitrate;            /* bitrate the controller was last given */
+  WfProfile cur_profile;        /* profile of the encoder */
+  gboolean rate_warned;         /* the bitrate-without-lowdelay warning was posted */
   GstSegment segment;
 };
 

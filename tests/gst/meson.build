@@ -27,6 +27,7 @@ gst_tests_gst = {
   'wfcompare' : files('test_wfcompare.c') + wf_gst_caps_src,
   'wfcfile' : files('test_wfcfile.c') + wf_gst_caps_src,
   'wffiles' : files('test_wffiles.c') + wf_gst_caps_src,
+  'wfrate' : files('test_wfrate.c') + wf_gst_caps_src,
 }
 
 # --- engineer "render": wfrender

@@ -111,7 +111,8 @@ WfRateControl *wf_rate_new(WfEncoder *enc, const WfRateParams *p, int *status)
   double e0 = (ext > 0.0f ? ext : 1.0f) / 4096.0;
   rc->le = log2(e0);
   rc->le = rc->le < rc->lmin ? rc->lmin : rc->le > rc->lmax ? rc->lmax : rc->le;
-  rc->fullness = 0.5 * p->bitrate * p->buffer;
+  /* a quarter full: the first frame, sized to a quarter, fills it to one half */
+  rc->fullness = 0.25 * p->bitrate * p->buffer;
   rc->alpha = ALPHA;
   rc->slow = rc->le;
   if (status)

@@ -28,6 +28,7 @@ gst_tests_gst = {
   'wfcfile' : files('test_wfcfile.c') + wf_gst_caps_src,
   'wffiles' : files('test_wffiles.c') + wf_gst_caps_src,
   'wfdec_recovery' : files('test_wfdec_recovery.c') + wf_gst_caps_src,
+  'wfrate' : files('test_wfrate.c') + wf_gst_caps_src,
 }
 
 # --- engineer "render": wfrender

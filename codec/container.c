@@ -1,5 +1,6 @@
 /* The WFC file of wfcodec: FORMAT.md "Container". */
 #include "wireframe.h"
+#include "frame_internal.h"
 
 #include <math.h>
 #include <string.h>
@@ -133,7 +134,7 @@ int wf_container_record_info(const uint8_t *data, size_t size, uint64_t left,
     return WF_ERR_CORRUPT;
   const uint8_t *f = data + 4;
   unsigned profile = (f[0] >> 2) & 3u;
-  if ((f[0] >> 4) != 1u || profile > (unsigned)WF_PROFILE_PREDICTIVE)
+  if (!wf_frame_version_ok(f[0]))
     return WF_ERR_VERSION;
   unsigned type = f[0] & 3u;
   if (type == 3u) {
@@ -141,6 +142,8 @@ int wf_container_record_info(const uint8_t *data, size_t size, uint64_t left,
       return WF_ERR_CORRUPT;
     type = f[6];
   }
+  if ((f[0] >> 4) == WF_FRAME_VERSION_STEP && type != WF_FRAME_P)
+    return WF_ERR_CORRUPT; /* a step change rides on P-frames only */
   rec->frame_size = len;
   rec->type = (WfFrameType)type;
   rec->profile = (WfProfile)profile;

@@ -2178,6 +2178,11 @@ void wf_frame_write_slice_header(uint8_t *p, unsigned profile, WfFrameType type,
                      first, count);
 }
 
+int wf_frame_version_ok(uint8_t first_byte)
+{
+  return check_version(first_byte);
+}
+
 int wf_frame_slice_header_parse(const uint8_t *p, size_t left, SliceHeader *h)
 {
   return slice_header_parse(p, left, h);

@@ -129,6 +129,9 @@ void wf_frame_write_slice_header(uint8_t *p, unsigned profile, WfFrameType type,
                                  uint32_t number, uint32_t checksum16,
                                  uint32_t table_id, size_t size, uint32_t index,
                                  uint32_t first, uint32_t count);
+/* Whether a frame's first byte names a version and profile this decoder
+ * reads (FORMAT.md "Layout"; the container peeks at headers with it). */
+int wf_frame_version_ok(uint8_t first_byte);
 int wf_frame_slice_header_parse(const uint8_t *p, size_t left, SliceHeader *h);
 int wf_frame_slice_follows(const SliceHeader *prev, const SliceHeader *h);
 void wf_frame_conceal_range(const WfDecoder *dec, WfConcealment mode, float *dst,

@@ -1,5 +1,5 @@
 /* The WFC container's record index and seek rule (codec/container.c) on real
- * coded frames: unsliced and sliced, both profiles, every truncated prefix,
+ * coded frames: unsliced and sliced, every profile (low-delay step changes too), every truncated prefix,
  * and decoding from the seek record equals decoding from the start. */
 #include "wireframe.h"
 #include "wftest.h"
@@ -45,6 +45,9 @@ static void code_file(WfSynth *syn, WfProfile profile, uint32_t slice_bytes, Cod
   float *frame = malloc(sizeof(float) * 3 * nv);
   for (uint32_t k = 0; k < FRAMES; k++) {
     wf_synth_frame(syn, k, frame);
+    if (profile == WF_PROFILE_LOWDELAY && k % 5 == 3)
+      /* P-frames that change the step (a frame version of their own) */
+      CHECK_OK(wf_encoder_set_frame_max_error(enc, k % 10 == 3 ? 2e-3f : 1e-3f));
     WfFrameInfo info;
     size_t w = 0;
     CHECK_OK(wf_encoder_encode(enc, frame, c->file + c->size + 4, bound, &w, &info));
@@ -155,8 +158,16 @@ static void test_rules(void)
   put_u32(rec, 6);
   rec[4] = 0x20; /* version 2 */
   CHECK(wf_container_record_info(rec, 10, 10, &r) == WF_ERR_VERSION);
-  rec[4] = 0x18; /* profile 2 */
+  rec[4] = 0x1c; /* profile 3 */
   CHECK(wf_container_record_info(rec, 10, 10, &r) == WF_ERR_VERSION);
+  rec[4] = 0x18; /* low-delay I-frame */
+  CHECK_OK(wf_container_record_info(rec, 10, 10, &r));
+  CHECK(r.profile == WF_PROFILE_LOWDELAY && r.type == WF_FRAME_I);
+  rec[4] = 0x29; /* low-delay step change on a P-frame */
+  CHECK_OK(wf_container_record_info(rec, 10, 10, &r));
+  CHECK(r.type == WF_FRAME_P);
+  rec[4] = 0x28; /* a step change on an I-frame */
+  CHECK(wf_container_record_info(rec, 10, 10, &r) == WF_ERR_CORRUPT);
   rec[4] = 0x13; /* a slice shorter than its header */
   CHECK(wf_container_record_info(rec, 10, 10, &r) == WF_ERR_CORRUPT);
   put_u32(rec, 19);
@@ -174,9 +185,9 @@ int main(void)
   test_rules();
   WfSynth *syn = wf_synth_new(WF_PATTERN_TALKING_HEAD, 0, 1, 30.0, NULL);
   CHECK(syn != NULL);
-  const WfProfile profiles[] = {WF_PROFILE_PAPER, WF_PROFILE_PREDICTIVE};
+  const WfProfile profiles[] = {WF_PROFILE_PAPER, WF_PROFILE_PREDICTIVE, WF_PROFILE_LOWDELAY};
   const uint32_t slices[] = {0, 400};
-  for (int pi = 0; pi < 2; pi++)
+  for (int pi = 0; pi < 3; pi++)
     for (int si = 0; si < 2; si++) {
       Coded c;
       code_file(syn, profiles[pi], slices[si], &c);

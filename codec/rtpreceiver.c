@@ -17,6 +17,7 @@ struct WfRtpReceiver {
   void *user;
   uint32_t max_unit;
   uint32_t restart_ticks;
+  uint32_t max_run;       /* entries an empty run may hold */
   WfRtpAssembler *frames, *configs;
   WfRtpSliceAssembler *slices;
 
@@ -24,6 +25,10 @@ struct WfRtpReceiver {
   size_t record_size;
   uint32_t crc;
   uint64_t frame_ns;      /* frame duration of that config */
+  uint8_t *pending;       /* a config of another model under the same
+                             stream: in use from its model's first frame */
+  size_t pending_size;
+  uint32_t pending_crc;
 
   int stream;             /* ssrc/cur_rtptime describe the stream followed */
   uint32_t ssrc, cur_rtptime;
@@ -89,6 +94,7 @@ WfRtpReceiver *wf_rtp_receiver_new(uint32_t max_unit, WfRtpEventFunc cb,
   rx->user = user;
   rx->max_unit = max_unit;
   rx->restart_ticks = WF_RTP_RESTART_TICKS_DEFAULT;
+  rx->max_run = WF_RTP_MAX_RUN_DEFAULT;
   rx->frames = wf_rtp_assembler_new(max_unit, &st);
   if (rx->frames)
     rx->configs = wf_rtp_assembler_new(max_unit, &st);
@@ -115,6 +121,7 @@ void wf_rtp_receiver_free(WfRtpReceiver *rx)
   wf_rtp_assembler_free(rx->configs);
   wf_rtp_slices_free(rx->slices);
   free(rx->record);
+  free(rx->pending);
   free(rx->held_data);
   free(rx);
 }
@@ -150,6 +157,14 @@ int wf_rtp_receiver_set_restart_ticks(WfRtpReceiver *rx, uint32_t ticks)
   return WF_OK;
 }
 
+int wf_rtp_receiver_set_max_run(WfRtpReceiver *rx, uint32_t entries)
+{
+  if (!rx || entries < 1u || entries > 0xffffu)
+    return WF_ERR_BAD_ARG;
+  rx->max_run = entries;
+  return WF_OK;
+}
+
 uint64_t wf_rtp_receiver_frame_duration(const WfRtpReceiver *rx)
 {
   return rx ? rx->frame_ns : 0;
@@ -161,12 +176,27 @@ void wf_rtp_receiver_stats(const WfRtpReceiver *rx, WfRtpReceiverStats *stats)
     *stats = rx->st;
 }
 
+static void drop_pending(WfRtpReceiver *rx)
+{
+  free(rx->pending);
+  rx->pending = NULL;
+  rx->pending_size = 0;
+}
+
+/* Takes a config record. hold: it came in band; one of another model while
+ * the stream goes on (no restart) is held until a frame of its model comes,
+ * so a forged one cannot switch the model under the stream. */
 static int apply_config(WfRtpReceiver *rx, const uint8_t *data, size_t size,
-                        uint32_t crc, int check_crc)
+                        uint32_t crc, int check_crc, int hold)
 {
   if (rx->record && rx->record_size == size &&
-      memcmp(rx->record, data, size) == 0)
+      memcmp(rx->record, data, size) == 0) {
+    drop_pending(rx); /* the model in use is still sent */
     return WF_OK; /* a repeat */
+  }
+  if (hold && rx->pending && rx->pending_size == size &&
+      memcmp(rx->pending, data, size) == 0)
+    return WF_OK; /* a repeat of the one held */
   WfRtpConfig cfg;
   WfScene *scene = NULL;
   int st = wf_rtp_config_parse(data, size, &cfg, &scene);
@@ -183,6 +213,16 @@ static int apply_config(WfRtpReceiver *rx, const uint8_t *data, size_t size,
     return WF_ERR_NOMEM;
   }
   memcpy(copy, data, size);
+  if (hold && rx->record && got != rx->crc && !rx->restart) {
+    wf_scene_free(scene);
+    free(rx->pending);
+    rx->pending = copy;
+    rx->pending_size = size;
+    rx->pending_crc = got;
+    rx->st.configs_held++;
+    return WF_OK;
+  }
+  drop_pending(rx);
   /* frames of a new model are decodable from its first I-frame on, and
    * their counter does not continue the old model's */
   if (!rx->record || got != rx->crc) {
@@ -210,12 +250,24 @@ static int apply_config(WfRtpReceiver *rx, const uint8_t *data, size_t size,
   return WF_OK;
 }
 
+/* A frame of the held config's model came: that model is the stream's now. */
+static int take_pending(WfRtpReceiver *rx)
+{
+  uint8_t *rec = rx->pending;
+  const size_t size = rx->pending_size;
+  rx->pending = NULL;
+  rx->pending_size = 0;
+  int st = apply_config(rx, rec, size, 0, 0, 0);
+  free(rec);
+  return st;
+}
+
 int wf_rtp_receiver_set_config(WfRtpReceiver *rx, const uint8_t *record,
                                size_t size, uint32_t crc, int check_crc)
 {
   if (!rx || !record || size == 0)
     return WF_ERR_BAD_ARG;
-  return apply_config(rx, record, size, crc, check_crc);
+  return apply_config(rx, record, size, crc, check_crc, 0);
 }
 
 /* Checks a complete frame against its payload header and the model, and
@@ -234,6 +286,14 @@ static int deliver(WfRtpReceiver *rx, const uint8_t *data, size_t size,
   if (st) {
     rx->discont = 1;
     return st;
+  }
+  if (le16(data + 3) != (rx->crc & 0xffffu) && rx->pending &&
+      le16(data + 3) == (rx->pending_crc & 0xffffu)) {
+    st = take_pending(rx);
+    if (st) {
+      rx->discont = 1;
+      return st;
+    }
   }
   if (le16(data + 3) != (rx->crc & 0xffffu)) {
     /* another model's frame (or a forged one): not ours to decode; its
@@ -359,7 +419,7 @@ static int config_packet(WfRtpReceiver *rx, const WfRtpHeader *h,
   rx->st.configs++;
   size_t n = 0;
   const uint8_t *record = wf_rtp_assembler_data(rx->configs, &n);
-  return record ? apply_config(rx, record, n, h->crc, 1) : WF_ERR_CORRUPT;
+  return record ? apply_config(rx, record, n, h->crc, 1, 1) : WF_ERR_CORRUPT;
 }
 
 static int fragment_packet(WfRtpReceiver *rx, const WfRtpHeader *h,
@@ -427,11 +487,33 @@ static int run_packet(WfRtpReceiver *rx, const WfRtpHeader *h,
                       const uint8_t *payload, size_t size, size_t hsize,
                       uint32_t rtptime, uint64_t ts)
 {
+  /* a run is a few empty frames (the sender's max-empty-run): one claiming
+   * more entries, or reaching further than a restart would (or, at a low
+   * frame rate, than its entries' frame intervals), is refused whole before
+   * any frame of it goes out */
   size_t pos = hsize;
+  uint32_t last = 0;
+  const uint8_t *frame;
+  size_t len;
+  int ok = h->count <= rx->max_run;
+  for (uint32_t i = 0; ok && i < h->count; i++)
+    ok = wf_rtp_run_entry_next(payload, size, &pos, &last, &frame, &len) ==
+         WF_OK;
+  uint64_t tick = rx->frame_ns / 1000000000u * WF_RTP_CLOCK_RATE +
+                  rx->frame_ns % 1000000000u * WF_RTP_CLOCK_RATE / 1000000000u;
+  if (tick > UINT32_MAX)
+    tick = UINT32_MAX;
+  uint64_t reach = tick * h->count;
+  if (reach < rx->restart_ticks)
+    reach = rx->restart_ticks;
+  if (!ok || last > reach) {
+    rx->st.runs_refused++;
+    rx->discont = 1;
+    return WF_ERR_CORRUPT;
+  }
+  pos = hsize;
   for (uint32_t i = 0; i < h->count; i++) {
     uint32_t offset = 0;
-    const uint8_t *frame;
-    size_t len;
     if (wf_rtp_run_entry_next(payload, size, &pos, &offset, &frame, &len))
       return WF_ERR_CORRUPT; /* cannot happen: the parser walked them */
     if (!is_new(rx, rtptime + offset))
@@ -466,7 +548,10 @@ static int take(WfRtpReceiver *rx, uint32_t rtptime, uint64_t ts,
   }
   if (h.type != WF_RTP_EMPTY_RUN && !is_new(rx, rtptime))
     return end;
-  if (!rx->record || h.config_tag != (rx->crc & 0xffu) ||
+  const int tag_ok = rx->record && (h.config_tag == (rx->crc & 0xffu) ||
+                                    (rx->pending &&
+                                     h.config_tag == (rx->pending_crc & 0xffu)));
+  if (!tag_ok ||
       (rx->wait_key && !h.key && !rx->resume)) {
     /* joining, or another model: wait for the model and an I-frame */
     rx->st.skipped++;

@@ -895,9 +895,12 @@ const uint8_t *wf_rtp_slices_data(const WfRtpSliceAssembler *a, size_t *size);
  * stream), duplicates and late packets, joining mid-stream (nothing before
  * the model and an I-frame), frames of another model (the 16-bit model
  * checksum of each frame against the config: counted as foreign, not
- * output, never fatal) and sender restarts (a new SSRC or an RTP timestamp
- * jump either way larger than the restart threshold, confirmed by a second
- * packet: followed from the new stream's first I-frame).
+ * output, never fatal; an in-band config of another model without a
+ * restart is held and used from the first frame of its model on, so a
+ * forged one does not stop the stream) and sender restarts (a new SSRC
+ * or an RTP timestamp jump either way larger than the restart threshold,
+ * confirmed by a second packet: followed from the new stream's first
+ * I-frame, its config taken at once).
  *
  * Loss is reported by the frame counter: each FRAME event says how many
  * frames were lost just before it (16-bit counter gap), except the first
@@ -910,6 +913,8 @@ const uint8_t *wf_rtp_slices_data(const WfRtpSliceAssembler *a, size_t *size);
 #define WF_RTP_TS_NONE UINT64_MAX
 /* Default restart threshold: an RTP timestamp jump of more than 3 s. */
 #define WF_RTP_RESTART_TICKS_DEFAULT (3u * WF_RTP_CLOCK_RATE)
+/* Default limit on an empty run's entries: rtpwfpay's largest max-empty-run. */
+#define WF_RTP_MAX_RUN_DEFAULT 64u
 
 typedef struct WfRtpReceiver WfRtpReceiver;
 
@@ -966,6 +971,9 @@ typedef struct WfRtpReceiverStats {
   uint64_t restarts;       /* sender restarts followed */
   uint64_t lost_notices;   /* wf_rtp_receiver_lost calls */
   uint64_t key_needed;     /* NEED_KEY events */
+  uint64_t configs_held;   /* configs of another model held until a frame of
+                              that model comes (not a restart) */
+  uint64_t runs_refused;   /* empty runs above the run limit (bad packets) */
 } WfRtpReceiverStats;
 
 /* Creates a receiver; units (frames, configs) larger than max_unit
@@ -983,6 +991,13 @@ void wf_rtp_receiver_reset(WfRtpReceiver *rx);
  * default WF_RTP_RESTART_TICKS_DEFAULT); WF_ERR_BAD_ARG below 1 or above
  * 2^30. */
 int wf_rtp_receiver_set_restart_ticks(WfRtpReceiver *rx, uint32_t ticks);
+/* Sets the largest empty run taken (entries; default WF_RTP_MAX_RUN_DEFAULT):
+ * a run with more entries, or whose last entry is further after its packet
+ * than the restart threshold and than entries x the frame interval, is
+ * refused whole (runs_refused, bad_packets,
+ * WF_ERR_CORRUPT) before any of its frames goes out. WF_ERR_BAD_ARG below 1
+ * or above 65535. */
+int wf_rtp_receiver_set_max_run(WfRtpReceiver *rx, uint32_t entries);
 /* Takes a config record known out of band (caps, SDP); with check_crc the
  * model's checksum must be crc. Returns WF_OK (also for a repeat: no
  * event), WF_ERR_CORRUPT, WF_ERR_VERSION, WF_ERR_MISMATCH, WF_ERR_NOMEM. */

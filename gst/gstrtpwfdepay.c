@@ -33,7 +33,10 @@
  * is counted as foreign-frames and not output, never an error. A new SSRC
  * or an RTP timestamp jump (either way) larger than
  * #GstRtpWfDepay:restart-threshold, confirmed by the next packet, is a
- * sender restart: the new stream is followed from its first I-frame.
+ * sender restart: the new stream is followed from its first I-frame. A
+ * config of another model with the stream's SSRC and no restart is held
+ * until a frame of that model comes (a forged one does not stop the
+ * stream); an empty run above #GstRtpWfDepay:max-empty-run is dropped.
  * Garbage is counted in #GstRtpWfDepay:wf-stats and dropped; frames-lost
  * counts every frame that never came out after the first one output.
  *
@@ -57,6 +60,7 @@ GST_DEBUG_CATEGORY_STATIC (gst_rtp_wf_depay_debug);
 
 #define DEFAULT_REQUEST_KEYFRAME TRUE
 #define DEFAULT_KEYFRAME_REQUEST_INTERVAL (GST_SECOND / 2)
+#define DEFAULT_MAX_EMPTY_RUN WF_RTP_MAX_RUN_DEFAULT
 #define DEFAULT_RESTART_THRESHOLD \
   (WF_RTP_RESTART_TICKS_DEFAULT / (WF_RTP_CLOCK_RATE / 1000))
 
@@ -66,6 +70,7 @@ enum
   PROP_REQUEST_KEYFRAME,
   PROP_KEYFRAME_REQUEST_INTERVAL,
   PROP_RESTART_THRESHOLD,
+  PROP_MAX_EMPTY_RUN,
   PROP_WF_STATS
 };
 
@@ -136,13 +141,22 @@ gst_rtp_wf_depay_class_init (GstRtpWfDepayClass * klass)
           DEFAULT_RESTART_THRESHOLD,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
           GST_PARAM_MUTABLE_PLAYING));
+  g_object_class_install_property (gobject_class, PROP_MAX_EMPTY_RUN,
+      g_param_spec_uint ("max-empty-run", "Max empty run",
+          "Most empty frames one EMPTY_RUN packet may carry (rtpwfpay sends "
+          "at most its max-empty-run, 64 at most); a run with more, or "
+          "reaching further than restart-threshold (and than its frames' "
+          "intervals), is dropped whole and counted as runs-refused", 1, 65535, DEFAULT_MAX_EMPTY_RUN,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
+          GST_PARAM_MUTABLE_PLAYING));
   g_object_class_install_property (gobject_class, PROP_WF_STATS,
       g_param_spec_boxed ("wf-stats", "Wireframe statistics",
           "rtpwfdepay-stats: packets, frames, fragments-lost, frames-lost "
           "(every frame that never came out), partial-frames, slices-lost, "
           "config-received, bad-packets, duplicates, late, skipped, "
           "foreign-frames (another model's checksum), restarts, "
-          "lost-events, keyframe-requests "
+          "lost-events, keyframe-requests, configs-held (another model's "
+          "config waiting for a frame of that model), runs-refused "
           "(guint64 counts; the base class keeps \"stats\")",
           GST_TYPE_STRUCTURE, G_PARAM_READABLE | G_PARAM_STATIC_STRINGS));
 
@@ -176,6 +190,7 @@ gst_rtp_wf_depay_init (GstRtpWfDepay * self)
   self->request_keyframe = DEFAULT_REQUEST_KEYFRAME;
   self->kf_interval = DEFAULT_KEYFRAME_REQUEST_INTERVAL;
   self->restart_ms = DEFAULT_RESTART_THRESHOLD;
+  self->max_empty_run = DEFAULT_MAX_EMPTY_RUN;
   self->last_request = GST_CLOCK_TIME_NONE;
   /* let reordered and duplicated packets through: the receiver tells them
    * apart itself and can still use a reordered fragment */
@@ -219,7 +234,9 @@ gst_rtp_wf_depay_stats (GstRtpWfDepay * self)
       "foreign-frames", G_TYPE_UINT64, st->foreign,
       "restarts", G_TYPE_UINT64, st->restarts,
       "lost-events", G_TYPE_UINT64, st->lost_notices,
-      "keyframe-requests", G_TYPE_UINT64, self->kf_requests, NULL);
+      "keyframe-requests", G_TYPE_UINT64, self->kf_requests,
+      "configs-held", G_TYPE_UINT64, st->configs_held,
+      "runs-refused", G_TYPE_UINT64, st->runs_refused, NULL);
   GST_OBJECT_UNLOCK (self);
   return s;
 }
@@ -228,13 +245,15 @@ gst_rtp_wf_depay_stats (GstRtpWfDepay * self)
 static void
 gst_rtp_wf_depay_sync_stats (GstRtpWfDepay * self)
 {
-  guint ms;
+  guint ms, run;
 
   GST_OBJECT_LOCK (self);
   wf_rtp_receiver_stats (self->rx, &self->stats);
   ms = self->restart_ms;
+  run = self->max_empty_run;
   GST_OBJECT_UNLOCK (self);
   wf_rtp_receiver_set_restart_ticks (self->rx, ms * (WF_RTP_CLOCK_RATE / 1000));
+  wf_rtp_receiver_set_max_run (self->rx, run);
 }
 
 static void
@@ -253,6 +272,9 @@ gst_rtp_wf_depay_set_property (GObject * object, guint prop_id,
       break;
     case PROP_RESTART_THRESHOLD:
       self->restart_ms = g_value_get_uint (value);
+      break;
+    case PROP_MAX_EMPTY_RUN:
+      self->max_empty_run = g_value_get_uint (value);
       break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
@@ -281,6 +303,11 @@ gst_rtp_wf_depay_get_property (GObject * object, guint prop_id,
     case PROP_RESTART_THRESHOLD:
       GST_OBJECT_LOCK (self);
       g_value_set_uint (value, self->restart_ms);
+      GST_OBJECT_UNLOCK (self);
+      break;
+    case PROP_MAX_EMPTY_RUN:
+      GST_OBJECT_LOCK (self);
+      g_value_set_uint (value, self->max_empty_run);
       GST_OBJECT_UNLOCK (self);
       break;
     case PROP_WF_STATS:

@@ -20,6 +20,7 @@ struct _GstRtpWfDepay
   gboolean request_keyframe;
   GstClockTime kf_interval;
   guint restart_ms;
+  guint max_empty_run;
   /* statistics, under the object lock (copied from the receiver) */
   WfRtpReceiverStats stats;
   guint64 kf_requests;

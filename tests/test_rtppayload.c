@@ -5,7 +5,9 @@
  * duplicates, a lost packet concealed alone, hostile slice packets; the
  * receiver object: joining, loss by the frame counter, duplicates, late
  * frames, end-of-stream loss, sender restarts either way, a flipped
- * timestamp bit, a paused sender, foreign and forged frames. */
+ * timestamp bit, a paused sender, foreign and forged frames, a forged
+ * config of another model (held until a frame of its model), forged empty
+ * runs above the run limit. */
 #include "wireframe.h"
 #include "wftest.h"
 
@@ -716,10 +718,11 @@ typedef struct TxStream {
   int key[64];
 } TxStream;
 
-static void tx_stream(TxStream *tx, unsigned n, uint32_t key_int)
+static void tx_stream_of(TxStream *tx, unsigned n, uint32_t key_int,
+                         WfScene *scene)
 {
   memset(tx, 0, sizeof(*tx));
-  tx->scene = small_scene();
+  tx->scene = scene;
   WfEncoderParams params;
   wf_encoder_params_default(&params);
   params.key_int = key_int;
@@ -742,6 +745,11 @@ static void tx_stream(TxStream *tx, unsigned n, uint32_t key_int)
   tx->rec_size = wf_rtp_config_size(tx->scene);
   tx->rec = malloc(tx->rec_size);
   CHECK_OK(wf_rtp_config_write(tx->scene, &cfg, tx->rec, tx->rec_size, NULL));
+}
+
+static void tx_stream(TxStream *tx, unsigned n, uint32_t key_int)
+{
+  tx_stream_of(tx, n, key_int, small_scene());
 }
 
 static void tx_free(TxStream *tx)
@@ -980,6 +988,202 @@ static void test_receiver_foreign(void)
   tx_free(&tx);
 }
 
+/* Another model: the same 4 vertices, other faces (another checksum). */
+static WfScene *other_scene(void)
+{
+  WfScene *s = wf_scene_new();
+  const float pos[] = {0, 0, 0, 1, 0, 0, 0, 1, 0, 1, 1, 0};
+  const uint32_t idx[] = {0, 1, 3, 0, 3, 2};
+  CHECK_OK(wf_scene_add_node(s, "other", 4, pos, 2, NULL, idx));
+  return s;
+}
+
+/* A config of another model with the stream's SSRC, forged in the middle
+ * of the stream: held, the stream's frames go on (not one foreign or lost);
+ * the real model change that follows (its config, then its frames) is
+ * taken at the new model's first frame; a new SSRC takes its config at
+ * once. */
+static void test_receiver_forged_config(void)
+{
+  TxStream a, b;
+  tx_stream(&a, 20, 10);
+  tx_stream_of(&b, 20, 10, other_scene());
+  CHECK(tx_crc(&a) != tx_crc(&b));
+  RxLog log = {0};
+  WfRtpReceiver *rx = wf_rtp_receiver_new(WF_RTP_MAX_UNIT, rx_cb, &log, NULL);
+  CHECK_OK(tx_config(&a, rx, 1, 0));
+  for (unsigned k = 0; k < 20; k++) {
+    if (k == 4 || k == 13)
+      CHECK_OK(tx_config(&b, rx, 1, k * FRAME_TICKS)); /* forged */
+    CHECK_OK(tx_frame(&a, rx, 1, k, k * FRAME_TICKS, k * FRAME_NS));
+  }
+  WfRtpReceiverStats stats;
+  wf_rtp_receiver_stats(rx, &stats);
+  CHECK_MSG(log.frames == 20 && log.configs == 1 && stats.foreign == 0 &&
+            stats.frames_lost == 0 && stats.configs_held == 1,
+            "%u of 20 frames, %u configs, %llu foreign, %llu lost", log.frames,
+            log.configs, (unsigned long long)stats.foreign,
+            (unsigned long long)stats.frames_lost);
+  /* (the second forged config repeated the one held) */
+  /* the sender changes its model: the config, then the new model's frames
+   * (a P-frame of it before its I-frame waits for the I-frame) */
+  const unsigned mark = log.n;
+  CHECK_OK(tx_config(&b, rx, 1, 20 * FRAME_TICKS));
+  CHECK(log.configs == 1);
+  CHECK_OK(tx_frame(&b, rx, 1, 1, 20 * FRAME_TICKS, 20 * FRAME_NS));
+  CHECK(log.configs == 2 && log.frames == 20);
+  for (unsigned k = 0; k < 10; k++)
+    CHECK_OK(tx_frame(&b, rx, 1, k, (21 + k) * FRAME_TICKS, (21 + k) * FRAME_NS));
+  CHECK_MSG(frames_of(&log, mark) == 10, "%u of 10 frames of the new model",
+            frames_of(&log, mark));
+  for (unsigned i = mark; i < log.n; i++)
+    if (log.ev[i].type == WF_RTP_EVENT_FRAME) {
+      CHECK(log.ev[i].restart && log.ev[i].key && log.ev[i].number == 0);
+      break;
+    }
+  /* frames of the old model are not decoded now */
+  wf_rtp_receiver_stats(rx, &stats);
+  const uint64_t refused = stats.foreign + stats.skipped;
+  CHECK_OK(tx_frame(&a, rx, 1, 11, 31 * FRAME_TICKS, 31 * FRAME_NS));
+  wf_rtp_receiver_stats(rx, &stats);
+  CHECK(stats.foreign + stats.skipped == refused + 1 && log.frames == 30);
+  /* a restart (new SSRC) with the other model: taken at once */
+  CHECK_OK(tx_config(&a, rx, 2, 5000000));
+  CHECK_OK(tx_frame(&a, rx, 2, 0, 5000000 + FRAME_TICKS, 40 * FRAME_NS));
+  CHECK(log.configs == 3 && log.frames == 31);
+  wf_rtp_receiver_stats(rx, &stats);
+  CHECK(stats.restarts == 1 && stats.configs_held == 1);
+  wf_rtp_receiver_free(rx);
+  tx_free(&a);
+  tx_free(&b);
+}
+
+/* An EMPTY_RUN packet of count empty frames numbered from number, entry i
+ * step * i ticks after the packet. */
+static size_t run_pkt(const uint8_t *empty, size_t len, uint32_t tag,
+                      uint32_t number, uint32_t count, uint32_t step,
+                      uint8_t *buf, size_t cap)
+{
+  WfRtpHeader h;
+  memset(&h, 0, sizeof(h));
+  h.type = WF_RTP_EMPTY_RUN;
+  h.config_tag = (uint8_t)tag;
+  h.number = (uint16_t)number;
+  h.count = (uint16_t)count;
+  size_t n = 0, w = 0;
+  CHECK_OK(wf_rtp_header_write(&h, buf, cap, &n));
+  uint8_t f[64];
+  memcpy(f, empty, len);
+  for (uint32_t i = 0; i < count; i++) {
+    f[1] = (uint8_t)(number + i);
+    f[2] = (uint8_t)((number + i) >> 8);
+    CHECK_OK(wf_rtp_run_entry_write(step * i, f, len, buf + n, cap - n, &w));
+    n += w;
+  }
+  return n;
+}
+
+/* Forged empty runs: one of more entries than the limit (before: each one
+ * out, and the stream's frames after them refused as late) and one whose
+ * last entry is 2^30 ticks on (before: every later frame late) are refused
+ * whole; a run within the limit goes out. */
+static void test_receiver_runs(void)
+{
+  TxStream tx;
+  tx_stream(&tx, 20, 10);
+  /* an empty frame of the model: the same positions twice */
+  uint8_t empty[64];
+  size_t elen = 0;
+  {
+    WfEncoderParams params;
+    wf_encoder_params_default(&params);
+    params.range_mode = WF_RANGE_ADAPTIVE;
+    params.range = 2.0f;
+    WfEncoder *enc = wf_encoder_new(tx.scene, &params, NULL);
+    const float pos[12] = {0, 0, 0, 1, 0, 0, 0, 1, 0, 1, 1, 0};
+    uint8_t tmp[256];
+    size_t n;
+    WfFrameInfo info;
+    CHECK_OK(wf_encoder_encode(enc, pos, tmp, sizeof(tmp), &n, &info));
+    CHECK_OK(wf_encoder_encode(enc, pos, empty, sizeof(empty), &elen, &info));
+    CHECK(info.type == WF_FRAME_EMPTY && elen <= 16);
+    wf_encoder_free(enc);
+  }
+  const uint32_t tag = tx_crc(&tx) & 0xffu;
+  static uint8_t buf[4096];
+  size_t n;
+  RxLog log = {0};
+  WfRtpReceiver *rx = wf_rtp_receiver_new(WF_RTP_MAX_UNIT, rx_cb, &log, NULL);
+  CHECK(wf_rtp_receiver_set_max_run(rx, 0) == WF_ERR_BAD_ARG);
+  CHECK(wf_rtp_receiver_set_max_run(rx, 65536) == WF_ERR_BAD_ARG);
+  CHECK_OK(tx_config(&tx, rx, 1, 0));
+  for (unsigned k = 0; k < 20; k++) {
+    if (k == 10) {
+      /* 80 entries (> WF_RTP_MAX_RUN_DEFAULT), one frame apart */
+      n = run_pkt(empty, elen, tag, 10, 80, FRAME_TICKS, buf, sizeof(buf));
+      CHECK(wf_rtp_receiver_packet(rx, 1, k * FRAME_TICKS, k * FRAME_NS, 0,
+                                   buf, n) == WF_ERR_CORRUPT);
+    }
+    if (k == 15) {
+      /* two entries, the second 2^30 ticks on */
+      n = run_pkt(empty, elen, tag, 15, 2, 1u << 30, buf, sizeof(buf));
+      CHECK(wf_rtp_receiver_packet(rx, 1, k * FRAME_TICKS, k * FRAME_NS, 0,
+                                   buf, n) == WF_ERR_CORRUPT);
+    }
+    CHECK_OK(tx_frame(&tx, rx, 1, k, k * FRAME_TICKS, k * FRAME_NS));
+  }
+  WfRtpReceiverStats stats;
+  wf_rtp_receiver_stats(rx, &stats);
+  CHECK_MSG(log.frames == 20 && stats.runs_refused == 2 &&
+            stats.bad_packets == 2 && stats.late == 0 && stats.frames_lost == 0,
+            "%u of 20 frames, %llu runs refused, %llu late", log.frames,
+            (unsigned long long)stats.runs_refused,
+            (unsigned long long)stats.late);
+  /* a run of 3 within the limit: 3 frames out, one frame apart */
+  n = run_pkt(empty, elen, tag, 20, 3, FRAME_TICKS, buf, sizeof(buf));
+  CHECK_OK(wf_rtp_receiver_packet(rx, 1, 20 * FRAME_TICKS, 20 * FRAME_NS, 0,
+                                  buf, n));
+  CHECK(log.frames == 23);
+  CHECK(log.ev[log.n - 1].rtptime == 22 * FRAME_TICKS &&
+        log.ev[log.n - 1].ts == 20ull * FRAME_NS + 2ull * FRAME_TICKS *
+                                    1000000000u / WF_RTP_CLOCK_RATE);
+  /* a lower limit refuses it; the limit itself passes */
+  CHECK_OK(wf_rtp_receiver_set_max_run(rx, 2));
+  n = run_pkt(empty, elen, tag, 23, 3, FRAME_TICKS, buf, sizeof(buf));
+  CHECK(wf_rtp_receiver_packet(rx, 1, 23 * FRAME_TICKS, 23 * FRAME_NS, 0,
+                               buf, n) == WF_ERR_CORRUPT);
+  n = run_pkt(empty, elen, tag, 23, 2, FRAME_TICKS, buf, sizeof(buf));
+  CHECK_OK(wf_rtp_receiver_packet(rx, 1, 23 * FRAME_TICKS, 23 * FRAME_NS, 0,
+                                  buf, n));
+  wf_rtp_receiver_stats(rx, &stats);
+  CHECK(log.frames == 25 && stats.runs_refused == 3 && stats.frames_lost == 0);
+  wf_rtp_receiver_free(rx);
+  /* at 1 frame/s a run of 5 reaches 4 s on (past the 3 s restart
+   * threshold): its entries' frame intervals allow it */
+  {
+    RxLog slow = {0};
+    WfRtpConfig cfg = {WF_PROFILE_PAPER, WF_RANGE_ADAPTIVE, 256, 1, 1};
+    uint8_t rec[1024];
+    size_t rn = wf_rtp_config_size(tx.scene);
+    CHECK(rn <= sizeof(rec));
+    CHECK_OK(wf_rtp_config_write(tx.scene, &cfg, rec, rn, NULL));
+    rx = wf_rtp_receiver_new(WF_RTP_MAX_UNIT, rx_cb, &slow, NULL);
+    CHECK_OK(wf_rtp_receiver_set_config(rx, rec, rn, tx_crc(&tx), 1));
+    CHECK_OK(tx_frame(&tx, rx, 1, 0, 0, 0));
+    n = run_pkt(empty, elen, tag, 1, 5, 90000, buf, sizeof(buf));
+    CHECK_OK(wf_rtp_receiver_packet(rx, 1, 90000, 1000000000u, 0, buf, n));
+    /* but not 10 s on */
+    n = run_pkt(empty, elen, tag, 6, 2, 10 * 90000, buf, sizeof(buf));
+    CHECK(wf_rtp_receiver_packet(rx, 1, 3 * 90000, 3000000000u, 0, buf, n) ==
+          WF_ERR_CORRUPT);
+    wf_rtp_receiver_stats(rx, &stats);
+    CHECK_MSG(slow.frames == 6 && stats.runs_refused == 1, "%u of 6 frames",
+              slow.frames);
+    wf_rtp_receiver_free(rx);
+  }
+  tx_free(&tx);
+}
+
 int main(void)
 {
   test_headers();
@@ -992,5 +1196,7 @@ int main(void)
   test_receiver_basic();
   test_receiver_restart();
   test_receiver_foreign();
+  test_receiver_forged_config();
+  test_receiver_runs();
   return WFTEST_RESULT();
 }

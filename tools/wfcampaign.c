@@ -769,12 +769,10 @@ case_rtp (Stream * s, guint64 seed, Area area)
   /* damage before the second config (the first GOP) can cost the
    * receiver the stream's start: nothing decodes without a model, and the
    * receiver cannot know what it missed; it then starts later */
-  /* a forged config of another model switches the receiver's model until
-   * the stream's next config: the frames between are refused as foreign
-   * and, with the count restarted at the new config, not concealed (an
-   * open fault of the receiver: docs/receiver.md) */
+  /* a forged config of another model is held by the receiver until a
+   * frame of that model comes: the stream's frames go on decoding */
   if (check_run (area, seed, what[kind], s, &r, next_key (damaged + 1),
-          damaged < KEY_INT || kind == 5, damaged >= KEY_INT && kind != 5
+          damaged < KEY_INT, damaged >= KEY_INT
           && next_key (damaged + 1) < N_FRAMES) && verbose)
     g_printerr ("ok rtp %" G_GUINT64_FORMAT " %s\n", seed, what[kind]);
   run_clear (&r);

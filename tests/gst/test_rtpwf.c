@@ -1923,6 +1923,96 @@ GST_START_TEST (test_forged_packet)
 
 GST_END_TEST;
 
+/* Issue 8: a forged config of another model with the stream's SSRC in the
+ * middle of the stream is held (configs-held), every frame still decodes;
+ * before, the frames up to the next config were refused as foreign. An
+ * empty run above max-empty-run is dropped whole (runs-refused). */
+GST_START_TEST (test_forged_config_and_run)
+{
+  WfScene *scene = wftest_grid_scene (4, 1.0f);
+  WfScene *other = wftest_grid_scene (5, 1.0f);
+  GstCaps *coded, *rtp_caps, *coded_b, *rtp_caps_b;
+  GstBuffer **f = encode (scene, 35, 0, motion_pause, &coded);
+  GstBuffer **fb = encode (other, 2, 0, motion_all, &coded_b);
+  GPtrArray *pkts = pay_all (coded, f, 35, "max-empty-run=4", &rtp_caps);
+  GPtrArray *pkts_b = pay_all (coded_b, fb, 2, NULL, &rtp_caps_b);
+  GstBuffer *forged = NULL, *b;
+  GstHarness *h;
+  guint i, n = 0, refused = 0, runs_of_4 = 0;
+
+  for (i = 0; i < pkts_b->len && !forged; i++)
+    if (pkt_info (g_ptr_array_index (pkts_b, i)).h.type == WF_RTP_CONFIG
+        && pkt_info (g_ptr_array_index (pkts_b, i)).h.count == 1)
+      forged = gst_buffer_copy_deep (g_ptr_array_index (pkts_b, i));
+  fail_unless (forged != NULL);
+  {
+    GstRTPBuffer rtp = GST_RTP_BUFFER_INIT, src = GST_RTP_BUFFER_INIT;
+    GstBuffer *at = g_ptr_array_index (pkts, 5);
+
+    fail_unless (gst_rtp_buffer_map (at, GST_MAP_READ, &src));
+    fail_unless (gst_rtp_buffer_map (forged, GST_MAP_WRITE, &rtp));
+    gst_rtp_buffer_set_ssrc (&rtp, gst_rtp_buffer_get_ssrc (&src));
+    gst_rtp_buffer_set_timestamp (&rtp, gst_rtp_buffer_get_timestamp (&src));
+    gst_rtp_buffer_set_seq (&rtp, gst_rtp_buffer_get_seq (&src));
+    gst_rtp_buffer_unmap (&rtp);
+    gst_rtp_buffer_unmap (&src);
+    GST_BUFFER_PTS (forged) = GST_BUFFER_PTS (at);
+  }
+  h = gst_harness_new_parse ("rtpwfdepay ! wfdec");
+  gst_harness_set_src_caps (h, gst_caps_ref (rtp_caps));
+  for (i = 0; i < pkts->len; i++) {
+    if (i == 5)
+      push_pkt (h, forged);
+    push_pkt (h, g_ptr_array_index (pkts, i));
+  }
+  while ((b = gst_harness_try_pull (h))) {
+    n++;
+    gst_buffer_unref (b);
+  }
+  fail_unless_equals_int (n, 35);
+  fail_unless_equals_uint64 (stat_of (h, "rtpwfdepay", "configs-held"), 1);
+  fail_unless_equals_uint64 (stat_of (h, "rtpwfdepay", "foreign-frames"), 0);
+  fail_unless_equals_uint64 (stat_of (h, "rtpwfdepay", "runs-refused"), 0);
+  gst_harness_teardown (h);
+
+  /* the runs of 4 above max-empty-run=3 are dropped, the rest go out */
+  h = gst_harness_new_parse ("rtpwfdepay max-empty-run=3");
+  gst_harness_set_src_caps (h, gst_caps_ref (rtp_caps));
+  for (i = 0; i < pkts->len; i++) {
+    PktInfo pi = pkt_info (g_ptr_array_index (pkts, i));
+
+    if (pi.h.type == WF_RTP_EMPTY_RUN && pi.h.count > 3) {
+      runs_of_4++;
+      refused += pi.h.count;
+    }
+    push_pkt (h, g_ptr_array_index (pkts, i));
+  }
+  fail_unless (runs_of_4 > 0);
+  n = 0;
+  while ((b = gst_harness_try_pull (h))) {
+    n++;
+    gst_buffer_unref (b);
+  }
+  fail_unless_equals_int (n, 35 - refused);
+  fail_unless_equals_uint64 (stat_of (h, "rtpwfdepay", "runs-refused"),
+      runs_of_4);
+  gst_harness_teardown (h);
+
+  gst_buffer_unref (forged);
+  g_ptr_array_unref (pkts);
+  g_ptr_array_unref (pkts_b);
+  gst_caps_unref (rtp_caps);
+  gst_caps_unref (rtp_caps_b);
+  gst_caps_unref (coded);
+  gst_caps_unref (coded_b);
+  free_frames (f, 35);
+  free_frames (fb, 2);
+  wf_scene_free (scene);
+  wf_scene_free (other);
+}
+
+GST_END_TEST;
+
 /* Issue 8 (9): key unit requests under sustained loss do not each bring a
  * config: at most one per config-min-interval (default 1 s). */
 GST_START_TEST (test_config_request_rate)
@@ -2070,6 +2160,7 @@ rtpwf_suite (void)
   tcase_add_test (tc, test_first_frame_early);
   tcase_add_test (tc, test_forged_packet);
   tcase_add_test (tc, test_config_request_rate);
+  tcase_add_test (tc, test_forged_config_and_run);
   tcase_add_test (tc, test_pay_latency);
   tcase_add_test (tc, test_lost_at_end);
   return s;

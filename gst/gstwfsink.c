@@ -7,7 +7,10 @@
  * `out/%04d.obj`) writes one OBJ per frame, numbered from 0, with the
  * model's nodes as `o` groups; `.pc2` a Point Cache 2 file and `.mdd` an MDD
  * point cache (time stamps from the frame rate), whose frame counts are
- * written when the stream ends. Any other location is refused with an
+ * written when the stream ends; `.gltf` (with a `.bin` beside it) or `.glb`
+ * a glTF 2.0 file holding the model and the frames as morph targets played
+ * by a weights animation at the stream's frame rate (docs/files.md), written
+ * when the stream ends. Any other location is refused with an
  * error before anything is written. The element is a `file://` URI handler.
  *
  * ## Example launch line
@@ -16,6 +19,7 @@
  *     wfsink location=decoded.pc2
  * gst-launch-1.0 wftestsrc num-buffers=190 ! wfsink location=head.mdd
  * gst-launch-1.0 wftestsrc num-buffers=10 ! wfsink location=frame%03d.obj
+ * gst-launch-1.0 wftestsrc num-buffers=50 ! wfsink location=head.glb
  * ]|
  */
 #include "gstwfsink.h"
@@ -67,8 +71,9 @@ gst_wf_sink_class_init (GstWfSinkClass * klass)
 
   g_object_class_install_property (gobject_class, PROP_LOCATION,
       g_param_spec_string ("location", "Location",
-          "Output: a .pc2 or .mdd point cache, or an OBJ file pattern with "
-          "one integer conversion (e.g. out/%04d.obj) for one file per frame",
+          "Output: a .pc2 or .mdd point cache, a .gltf or .glb glTF 2.0 file "
+          "(morph targets), or an OBJ file pattern with one integer "
+          "conversion (e.g. out/%04d.obj) for one file per frame",
           NULL,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
           GST_PARAM_MUTABLE_READY));
@@ -76,8 +81,8 @@ gst_wf_sink_class_init (GstWfSinkClass * klass)
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_set_static_metadata (element_class,
       "Wireframe file sink", "Sink/File/Wireframe",
-      "Writes animated wireframe frames to a PC2 or MDD point cache or a "
-      "sequence of OBJ files",
+      "Writes animated wireframe frames to a PC2 or MDD point cache, a glTF "
+      "2.0 file or a sequence of OBJ files",
       "gst-wireframe developers");
 
   basesink_class->set_caps = GST_DEBUG_FUNCPTR (gst_wf_sink_set_caps);
@@ -143,11 +148,15 @@ gst_wf_sink_close (GstWfSink * sink)
 {
   int st = wf_pc2_writer_close (sink->pc2);
   int st2 = wf_mdd_writer_close (sink->mdd);
+  int st3 = wf_gltf_writer_close (sink->gltf);
 
   if (st == WF_OK)
     st = st2;
+  if (st == WF_OK)
+    st = st3;
   sink->pc2 = NULL;
   sink->mdd = NULL;
+  sink->gltf = NULL;
   wf_objseq_writer_close (sink->objseq);
   sink->objseq = NULL;
   wf_scene_free (sink->scene);
@@ -210,10 +219,15 @@ gst_wf_sink_set_caps (GstBaseSink * bsink, GstCaps * caps)
   else if (gst_wf_sink_has_ext (location, ".mdd"))
     st = wf_mdd_writer_open (location, scene->num_vertices,
         (double) fps_n / fps_d, &sink->mdd);
+  else if (gst_wf_sink_has_ext (location, ".gltf")
+      || gst_wf_sink_has_ext (location, ".glb"))
+    st = wf_gltf_writer_open (location, scene,
+        fps_n > 0 ? (double) fps_n / fps_d : 30.0, &sink->gltf);
   else {
     GST_ELEMENT_ERROR (sink, RESOURCE, SETTINGS,
-        ("wfsink writes .pc2 and .mdd point caches and OBJ sequences (a "
-            "location like out/%%04d.obj); \"%s\" is none of these.",
+        ("wfsink writes .pc2 and .mdd point caches, .gltf and .glb files "
+            "and OBJ sequences (a location like out/%%04d.obj); \"%s\" is "
+            "none of these.",
             location), (NULL));
     g_free (location);
     wf_scene_free (sink->scene);
@@ -273,6 +287,8 @@ gst_wf_sink_render (GstBaseSink * bsink, GstBuffer * buf)
     st = wf_pc2_writer_write (sink->pc2, (const float *) map.data);
   else if (sink->mdd)
     st = wf_mdd_writer_write (sink->mdd, (const float *) map.data);
+  else if (sink->gltf)
+    st = wf_gltf_writer_write (sink->gltf, (const float *) map.data);
   else
     st = wf_objseq_writer_write (sink->objseq, (const float *) map.data);
   gst_buffer_unmap (buf, &map);

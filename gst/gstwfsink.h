@@ -23,6 +23,7 @@ struct _GstWfSink
   WfScene *scene;
   WfPc2Writer *pc2;
   WfMddWriter *mdd;
+  WfGltfWriter *gltf;
   WfObjSeqWriter *objseq;
   gsize frame_bytes;
   guint64 frames;

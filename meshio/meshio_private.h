@@ -59,6 +59,10 @@ int wfio_scene_anim_open(const char *path, const WfScene *scene, WfioSceneAnim *
 int wfio_scene_anim_read(WfioSceneAnim *a, uint32_t k, float *frame);
 void wfio_scene_anim_close(WfioSceneAnim *a);
 
+/* The largest glTF file wf_gltf_writer_* writes (GLB lengths are uint32);
+ * tests lower it to check the refusal without writing gigabytes. */
+extern uint64_t wfio_gltf_max_bytes;
+
 /* A printf-like frame file pattern with exactly one integer conversion. */
 typedef struct WfioPattern {
   char *prefix; /* %% already unescaped */

@@ -174,6 +174,31 @@ int wf_objseq_writer_write(WfObjSeqWriter *w, const float *frame);
 /* Frees the writer; NULL is a no-op. */
 void wf_objseq_writer_close(WfObjSeqWriter *w);
 
+typedef struct WfGltfWriter WfGltfWriter;
+
+/* Writes an animation as glTF 2.0: path ending in .gltf (JSON, with the
+ * binary buffer beside it in a file of the same name ending .bin, where
+ * characters other than letters, digits and -._~ become _, as the buffer's
+ * URI holds it) or .glb (one binary file). Each node of the scene is a glTF node with one mesh of
+ * one triangle primitive (polygons split into fans from their first vertex;
+ * the vertex order is the scene's) at the reference positions; frame k is
+ * morph target k of every mesh (frame minus reference), and the animation
+ * "frames" sets weight 1 on target k and 0 on the others at k / fps seconds,
+ * STEP interpolated, so a reader gives back frame k at that time (within one
+ * float rounding of reference + delta). Frames wait in a temporary file
+ * until close writes the file; the scene is copied at open. fps is in
+ * (0, 1000]. A file beyond 4 GiB (the GLB limit, applied to both) is refused:
+ * by open when the model alone is too large, by write for the frame that
+ * would cross it (WF_ERR_FORMAT, naming the frame). A node without faces is
+ * WF_ERR_FORMAT. */
+int wf_gltf_writer_open(const char *path, const WfScene *scene, double fps, WfGltfWriter **out);
+/* Appends one frame of 3 * num_vertices floats (finite). Allocates only to
+ * grow the per-frame bounds table. */
+int wf_gltf_writer_write(WfGltfWriter *w, const float *frame);
+/* Writes the file, closes and frees; WF_ERR_IO if any write failed. NULL is
+ * a no-op returning WF_OK. */
+int wf_gltf_writer_close(WfGltfWriter *w);
+
 #ifdef __cplusplus
 }
 #endif

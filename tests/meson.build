@@ -20,6 +20,7 @@ io_tests = {
   'meshio' : files('test_meshio.c'),
   'meshio_data' : files('test_meshio_data.c'),
   'meshio_gltf' : files('test_meshio_gltf.c'),
+  'gltf_writer' : files('test_gltf_writer.c'),
   'sequence' : files('test_sequence.c'),
   'meshio_hostile' : files('test_meshio_hostile.c'),
 }

@@ -45,6 +45,10 @@ out=$("$wfcodec" bench --runs 1 --mesh "$tmp/seq_0000.obj" --animation "$tmp/a.m
 echo "$out" | grep -q "45 frames .* at 30.00 fps" || fail "MDD read back: $out"
 out=$("$wfcodec" bench --runs 1 --animation "$tmp/seq_%04d.obj" 2>&1)
 echo "$out" | grep -q "45 frames" || fail "OBJ sequence without --mesh: $out"
+# glTF out (the same writer as wfsink's), read back as mesh and animation
+"$wfcodec" decode "$tmp/a.wfc" -o "$tmp/a.glb" 2>/dev/null || fail "decode to .glb"
+out=$("$wfcodec" bench --runs 1 --animation "$tmp/a.glb" 2>&1)
+echo "$out" | grep -q "45 frames .* at 30.00 fps" || fail "glTF read back: $out"
 if "$wfcodec" decode "$tmp/a.wfc" -o "$tmp/a.xyz" 2>"$tmp/err"; then
   fail "decode to .xyz accepted"
 fi

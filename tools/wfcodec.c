@@ -3,7 +3,7 @@
  * gst-wireframe codec core, like opus_demo for Opus.
  *
  *   wfcodec encode [input] [coding] -o out.wfc
- *   wfcodec decode in.wfc -o out.pc2 | --obj 'frames/%04d.obj'
+ *   wfcodec decode in.wfc -o out.pc2 | -o out.glb | --obj 'frames/%04d.obj'
  *   wfcodec bench  [input] [coding] [--json] [--table1] [--runs N]
  *
  * Input: the built-in talking head (764 frames at 30 Hz) by default, another
@@ -58,7 +58,8 @@ static void usage(FILE *f)
 {
   fprintf(f,
       "usage: wfcodec encode [input] [coding] -o OUT.wfc\n"
-      "       wfcodec decode IN.wfc (-o OUT.pc2 | -o OUT.mdd | --obj PATTERN)\n"
+      "       wfcodec decode IN.wfc (-o OUT.pc2 | -o OUT.mdd | -o OUT.gltf | -o OUT.glb |\n"
+      "                          --obj PATTERN)\n"
       "       wfcodec bench [input] [coding] [--json] [--table1] [--runs N]\n"
       "input:\n"
       "  (default)             the built-in talking head, 764 frames at 30 Hz\n"
@@ -902,6 +903,7 @@ static int cmd_decode(const Options *o)
   float *out = dec ? malloc((size_t) scene->num_vertices * 3 * sizeof(float)) : NULL;
   WfPc2Writer *pc2 = NULL;
   WfMddWriter *mdd = NULL;
+  WfGltfWriter *gltf = NULL;
   WfObjSeqWriter *objs = NULL;
   size_t olen = o->output ? strlen(o->output) : 0;
   int is_mdd = olen > 4 && !strcasecmp(o->output + olen - 4, ".mdd"), refused = 0;
@@ -913,8 +915,12 @@ static int cmd_decode(const Options *o)
     st = wf_mdd_writer_open(o->output, scene->num_vertices, fps > 0 ? fps : 30.0, &mdd);
   else if (olen > 4 && !strcasecmp(o->output + olen - 4, ".pc2"))
     st = wf_pc2_writer_open(o->output, scene->num_vertices, &pc2);
+  else if ((olen > 5 && !strcasecmp(o->output + olen - 5, ".gltf")) ||
+           (olen > 4 && !strcasecmp(o->output + olen - 4, ".glb")))
+    st = wf_gltf_writer_open(o->output, scene, fps > 0 ? fps : 30.0, &gltf);
   else {
-    fprintf(stderr, "wfcodec decode: -o %s: write .pc2, .mdd or --obj PATTERN\n", o->output);
+    fprintf(stderr, "wfcodec decode: -o %s: write .pc2, .mdd, .gltf, .glb or --obj PATTERN\n",
+            o->output);
     st = WF_ERR_UNSUPPORTED;
     refused = 1;
   }
@@ -940,13 +946,15 @@ static int cmd_decode(const Options *o)
       wf_decoder_lost(dec, WF_CONCEAL_REPEAT, out);
     }
     st = objs ? wf_objseq_writer_write(objs, out)
-         : mdd ? wf_mdd_writer_write(mdd, out) : wf_pc2_writer_write(pc2, out);
+         : mdd ? wf_mdd_writer_write(mdd, out)
+         : gltf ? wf_gltf_writer_write(gltf, out) : wf_pc2_writer_write(pc2, out);
     io_error = st != 0;
     frames++;
   }
   wf_objseq_writer_close(objs);
-  if (pc2 || mdd) {
-    int cs = pc2 ? wf_pc2_writer_close(pc2) : wf_mdd_writer_close(mdd);
+  if (pc2 || mdd || gltf) {
+    int cs = pc2 ? wf_pc2_writer_close(pc2) : mdd ? wf_mdd_writer_close(mdd)
+                                               : wf_gltf_writer_close(gltf);
     if (!st) {
       st = cs;
       io_error = cs != 0;

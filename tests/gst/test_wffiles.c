@@ -297,6 +297,58 @@ GST_START_TEST (test_reverse_playback)
 
 GST_END_TEST;
 
+/* wfsink writes glTF for .glb and .gltf; wfsrc reads it back: the same
+ * frame count, the stream's frame rate and the frames within float rounding
+ * (reference + the morph target's difference). */
+GST_START_TEST (test_sink_gltf)
+{
+  const gchar *names[] = { "head.glb", "head.gltf" };
+  gchar *dir = g_dir_make_tmp ("wfsink-XXXXXX", NULL);
+  GPtrArray *ref = collect ("wftestsrc num-buffers=12 ! appsink name=out",
+      NULL);
+  guint i, k;
+
+  for (i = 0; i < G_N_ELEMENTS (names); i++) {
+    gchar *path = g_build_filename (dir, names[i], NULL);
+    gchar *desc = g_strdup_printf ("wftestsrc num-buffers=12 ! "
+        "wfsink location=\"%s\"", path);
+    gchar *err = run_pipeline (desc);
+    GstCaps *caps = NULL;
+    GPtrArray *back;
+    gint n = 0, d = 0;
+    double worst = 0;
+
+    fail_unless (err == NULL, "%s", err);
+    g_free (desc);
+    desc = g_strdup_printf ("wfsrc animation-location=\"%s\" ! "
+        "appsink name=out", path);
+    back = collect (desc, &caps);
+    fail_unless_equals_int (back->len, 12);
+    fail_unless (gst_structure_get_fraction (gst_caps_get_structure (caps, 0),
+            "framerate", &n, &d));
+    fail_unless (n == 30 && d == 1, "%d/%d", n, d);
+    for (k = 0; k < back->len; k++) {
+      GstMapInfo m;
+      const float *f = frame_data (g_ptr_array_index (back, k), &m);
+
+      worst = MAX (worst, frame_diff (g_ptr_array_index (ref, k), f,
+              m.size / sizeof (float)));
+      gst_buffer_unmap (g_ptr_array_index (back, k), &m);
+    }
+    g_print ("wfsink %s, read by wfsrc: max position error %g\n", names[i],
+        worst);
+    fail_unless (worst <= 1e-5, "%s: max position error %g", names[i], worst);
+    gst_caps_unref (caps);
+    g_ptr_array_unref (back);
+    g_free (desc);
+    g_free (path);
+  }
+  g_ptr_array_unref (ref);
+  remove_dir (dir);
+}
+
+GST_END_TEST;
+
 /* file:// URIs set wfsrc's animation and wfsink's location. */
 GST_START_TEST (test_uri_handlers)
 {
@@ -419,6 +471,7 @@ wffiles_suite (void)
 
   suite_add_tcase (s, tc);
   tcase_add_test (tc, test_sink_mdd_and_refusal);
+  tcase_add_test (tc, test_sink_gltf);
   tcase_add_test (tc, test_src_sequence_and_framerate);
   tcase_add_test (tc, test_reverse_playback);
   tcase_add_test (tc, test_uri_handlers);

@@ -107,6 +107,7 @@ endif
 if gst_dep.found()
   files_env = environment(wf_launch_sanitize_vars)
   files_env.set('WF_BUILD_DIR', meson.project_build_root())
+  files_env.set('WF_SOURCE_DIR', meson.project_source_root())
   files_env.set('GST_PLUGIN_PATH_1_0', wf_gst_plugin_dir)
   files_env.set('GST_REGISTRY_1_0', meson.current_build_dir() / 'registry-files-tools.bin')
   test('files_tools', find_program('test_files_tools.sh'), env : files_env, suite : 'tools',

@@ -3,6 +3,7 @@
 # are read by both sides with the same frames, wfcodec writes MDD for .mdd
 # and refuses other names, an OBJ sequence alone (no --mesh) is an input,
 # --progress prints percent and time left, wfloss --plot draws its result
+# and plot_results.py --netlab draws a wfnetlab table (experiment-loss.sh)
 # (when /usr/bin/python3 has matplotlib). Exit 0 pass, 1 fail, 77 skip.
 set -u
 build=${WF_BUILD_DIR:-build}
@@ -70,6 +71,26 @@ if /usr/bin/python3 -c 'import matplotlib' 2>/dev/null; then
   "$wfloss" --frames 60 --rates 5,10 --seeds 2 --key-ints 0,15 --bursts 2 --jobs 1 \
     --plot "$tmp/loss.png" >/dev/null 2>"$tmp/err" || fail "wfloss --plot"
   [ -s "$tmp/loss.png" ] || fail "no plot: $(cat "$tmp/err")"
+  # experiment-loss.sh's plot: wfnetlab table's output (table, then CSV)
+  plot=${WF_SOURCE_DIR:-$(dirname "$0")/..}/tools/plot_results.py
+  {
+    echo "Mean PSNR (dB) ..."
+    echo "loss%  I-int  plain  PLI  FEC  PLI+FEC"
+    echo
+    echo "loss_percent,key_int,pli,fec_percent,seed,mean_psnr_db,decoded,concealed,i_frames,error"
+    for l in 0 10; do for k in never 8; do for v in "0,0" "1,0" "0,100" "1,100"; do
+      for seed in 1 2; do echo "$l,$k,$v,$seed,$((60 - l - seed)).5,100,$l,3,"; done
+    done; done; done
+    echo "10,8,1,100,3,nan,0,0,0,failed"
+  } >"$tmp/table.txt"
+  /usr/bin/python3 "$plot" --netlab "$tmp/table.txt" --out "$tmp/table.png" 2>"$tmp/err" ||
+    fail "plot_results.py --netlab: $(cat "$tmp/err")"
+  [ -s "$tmp/table.png" ] || fail "no netlab plot"
+  head -2 "$tmp/table.txt" >"$tmp/notable.txt"
+  if /usr/bin/python3 "$plot" --netlab "$tmp/notable.txt" --out "$tmp/no.png" 2>"$tmp/err"; then
+    fail "plot of a file without the CSV accepted"
+  fi
+  grep -q "no wfnetlab table CSV" "$tmp/err" || fail "refusal: $(cat "$tmp/err")"
 else
   echo "no matplotlib for /usr/bin/python3: plot not checked" >&2
 fi

@@ -16,11 +16,15 @@ Usage:
   tools/plot_results.py [--build build] [--data ../shared/data]
                         [--out docs/images] [--cache DIR] [--reuse]
   tools/plot_results.py --loss RESULT.json --out RESULT.png
+  tools/plot_results.py --netlab TABLE.csv --out RESULT.png
 
 The second form plots one `wfloss --json` result, whatever its sweep: mean
 PSNR over all nodes against the measured frame loss, one panel per pattern
 and concealment, one line per I-frame interval and burst length. It is what
-`wfloss --plot RESULT.png` runs.
+`wfloss --plot RESULT.png` runs. The third plots the CSV of `wfnetlab table`
+(what pipelines/experiment-loss.sh writes): mean PSNR against the loss rate,
+one panel per repair (plain, PLI, FEC, PLI+FEC), one line per I-frame
+interval, +-1 sd over the seeds as a band.
 
 Needs matplotlib:  apt-get install python3-matplotlib and run it with
 /usr/bin/python3 (or pip install matplotlib for another interpreter).
@@ -203,6 +207,53 @@ def loss_plot(d, out):
     plt.close(fig)
 
 
+def netlab_plot(path, out):
+    """The CSV of `wfnetlab table`: PSNR against loss, a panel per repair."""
+    import csv
+    import statistics
+    with open(path) as f:
+        lines = f.read().splitlines()
+    head = [i for i, l in enumerate(lines) if l.startswith("loss_percent,")]
+    if not head:
+        sys.exit("%s has no wfnetlab table CSV (no loss_percent,... header)" % path)
+    cells = {}
+    for r in csv.DictReader(lines[head[0]:]):
+        if r["error"] or not r["mean_psnr_db"] or r["mean_psnr_db"] == "nan":
+            continue
+        key = (r["pli"] == "1", int(r["fec_percent"]) > 0, r["key_int"], float(r["loss_percent"]))
+        cells.setdefault(key, []).append(float(r["mean_psnr_db"]))
+    if not cells:
+        sys.exit("%s: no session decoded a frame" % path)
+    panels = [(False, False, "plain"), (True, False, "PLI"), (False, True, "FEC"),
+              (True, True, "PLI + FEC")]
+    keys = sorted({k[2] for k in cells}, key=lambda k: (k != "never", int(k) if k.isdigit() else 0))
+    fig, axes = plt.subplots(1, 4, figsize=(16, 4.2), sharey=True)
+    for ax, (pli, fec, title) in zip(axes, panels):
+        for k in keys:
+            xs = sorted({c[3] for c in cells if c[:3] == (pli, fec, k)})
+            if not xs:
+                continue
+            ys = [statistics.mean(cells[(pli, fec, k, x)]) for x in xs]
+            # sample sd, as the table prints it
+            sd = [statistics.stdev(cells[(pli, fec, k, x)]) if len(cells[(pli, fec, k, x)]) > 1
+                  else 0.0 for x in xs]
+            label = "no I-frames" if k == "never" else "I-frame every %s" % k
+            line, = ax.plot(xs, ys, marker="o", ms=3, lw=1.2, label=label)
+            ax.fill_between(xs, [y - e for y, e in zip(ys, sd)], [y + e for y, e in zip(ys, sd)],
+                            color=line.get_color(), alpha=0.15, lw=0)
+        ax.set_title(title, fontsize=10)
+        ax.set_xlabel("Gilbert loss on the mesh packets (%)")
+        ax.grid(True, alpha=0.3)
+    axes[0].set_ylabel("mean PSNR of the talking head (dB)")
+    axes[0].legend(fontsize=8)
+    seeds = max(len(v) for v in cells.values())
+    fig.suptitle("Talking head over RTP (wfnetlab table): mean over up to %d seeds, band +-1 sd"
+                 % seeds, fontsize=11)
+    fig.tight_layout(rect=(0, 0, 1, 0.93))
+    fig.savefig(out, dpi=90)
+    plt.close(fig)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--loss", default=None,
@@ -213,7 +264,12 @@ def main():
     ap.add_argument("--out", default=os.path.join(ROOT, "docs", "images"))
     ap.add_argument("--cache", default=None, help="where the tools' JSON goes (default BUILD/results)")
     ap.add_argument("--reuse", action="store_true", help="reuse JSON already in the cache")
+    ap.add_argument("--netlab", default=None,
+                    help="plot this `wfnetlab table` output (its CSV) to --out (a .png file) and stop")
     a = ap.parse_args()
+    if a.netlab:
+        netlab_plot(a.netlab, a.out)
+        return
     if a.loss:
         with open(a.loss) as f:
             d = json.load(f)

@@ -58,6 +58,33 @@ static int tmp_put(WfGltfWriter *w, const void *p, size_t n)
   return w->failed;
 }
 
+static void put_u32le(unsigned char *p, uint32_t v)
+{
+  p[0] = (unsigned char)v;
+  p[1] = (unsigned char)(v >> 8);
+  p[2] = (unsigned char)(v >> 16);
+  p[3] = (unsigned char)(v >> 24);
+}
+
+/* Appends n 32-bit words (uint32 or float) little-endian, as glTF says. */
+static int tmp_words(WfGltfWriter *w, const void *p, size_t n)
+{
+  unsigned char buf[4096];
+  const unsigned char *src = p;
+  while (n > 0) {
+    size_t m = n < sizeof(buf) / 4 ? n : sizeof(buf) / 4;
+    for (size_t i = 0; i < m; i++) {
+      uint32_t u;
+      memcpy(&u, src + 4 * i, 4);
+      put_u32le(buf + 4 * i, u);
+    }
+    tmp_put(w, buf, 4 * m);
+    src += 4 * m;
+    n -= m;
+  }
+  return w->failed;
+}
+
 /* Bytes of the file with the given frame count: the binary buffer (times and
  * weights included) plus a bound on the JSON. */
 static uint64_t gltf_bytes(const WfGltfWriter *w, uint64_t frames)
@@ -124,7 +151,7 @@ int wf_gltf_writer_open(const char *path, const WfScene *scene, double fps, WfGl
       uint32_t s = src->face_start[f], e = src->face_start[f + 1];
       for (uint32_t k = s + 1; k + 1 < e; k++) {
         uint32_t tri[3] = {src->face_index[s], src->face_index[k], src->face_index[k + 1]};
-        tmp_put(w, tri, sizeof(tri));
+        tmp_words(w, tri, 3);
         g->num_triangles++;
       }
     }
@@ -136,7 +163,7 @@ int wf_gltf_writer_open(const char *path, const WfScene *scene, double fps, WfGl
     }
     g->position_offset = w->bin_len;
     const float *p = w->reference + 3u * (size_t)wf_scene_node_offset(scene, n);
-    tmp_put(w, p, 12u * (size_t)g->num_vertices);
+    tmp_words(w, p, 3u * (size_t)g->num_vertices);
     for (int c = 0; c < 3; c++)
       g->min[c] = g->max[c] = p[c];
     for (uint32_t v = 0; v < g->num_vertices; v++)
@@ -195,7 +222,7 @@ int wf_gltf_writer_write(WfGltfWriter *w, const float *frame)
       }
     base += w->nodes[j].num_vertices;
   }
-  if (tmp_put(w, w->delta, 4 * n))
+  if (tmp_words(w, w->delta, n))
     return wfio_fail(WF_ERR_IO, "%s: cannot write the temporary file", w->path);
   w->frames++;
   return WF_OK;
@@ -322,14 +349,6 @@ static void write_json(const WfGltfWriter *w, FILE *f, uint64_t times_offset,
   fprintf(f, "}");
 }
 
-static void put_u32le(unsigned char *p, uint32_t v)
-{
-  p[0] = (unsigned char)v;
-  p[1] = (unsigned char)(v >> 8);
-  p[2] = (unsigned char)(v >> 16);
-  p[3] = (unsigned char)(v >> 24);
-}
-
 /* Copies the temporary file to out; nonzero on failure. */
 static int copy_tmp(FILE *tmp, FILE *out)
 {
@@ -352,14 +371,14 @@ int wf_gltf_writer_close(WfGltfWriter *w)
   uint64_t times_offset = w->bin_len, weights_offset;
   for (uint32_t k = 0; k < w->frames; k++) {
     float t = (float)(k / w->fps);
-    tmp_put(w, &t, 4);
+    tmp_words(w, &t, 1);
   }
   weights_offset = w->bin_len;
   const float one = 1.0f, zero = 0.0f;
   for (uint32_t j = 0; j < w->num_nodes; j++)
     for (uint32_t k = 0; k < w->frames; k++)
       for (uint32_t t = 0; t < w->frames; t++)
-        tmp_put(w, t == k ? &one : &zero, 4);
+        tmp_words(w, t == k ? &one : &zero, 1);
   bad |= w->failed;
   char *json = NULL;
   size_t json_len = 0;

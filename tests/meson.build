@@ -20,6 +20,7 @@ io_tests = {
   'meshio' : files('test_meshio.c'),
   'meshio_data' : files('test_meshio_data.c'),
   'meshio_gltf' : files('test_meshio_gltf.c'),
+  'gltf_writer' : files('test_gltf_writer.c'),
   'sequence' : files('test_sequence.c'),
   'meshio_hostile' : files('test_meshio_hostile.c'),
 }
@@ -106,6 +107,7 @@ endif
 if gst_dep.found()
   files_env = environment(wf_launch_sanitize_vars)
   files_env.set('WF_BUILD_DIR', meson.project_build_root())
+  files_env.set('WF_SOURCE_DIR', meson.project_source_root())
   files_env.set('GST_PLUGIN_PATH_1_0', wf_gst_plugin_dir)
   files_env.set('GST_REGISTRY_1_0', meson.current_build_dir() / 'registry-files-tools.bin')
   test('files_tools', find_program('test_files_tools.sh'), env : files_env, suite : 'tools',

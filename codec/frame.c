@@ -1987,28 +1987,12 @@ static int decode_sliced(WfDecoder *dec, const uint8_t *data, size_t size,
   const size_t nf = 3u * (size_t)nv;
 
   /* Pass 1: headers. */
-  SliceHeader first, prev, h;
-  memset(&first, 0, sizeof(first));
-  prev = h = first;
+  SliceHeader first, h;
   uint32_t received = 0;
   uint64_t covered = 0;
-  for (size_t pos = 0; pos < size; pos += h.size) {
-    int st = slice_header_parse(data + pos, size - pos, &h);
-    if (st)
-      return st;
-    if (received == 0) {
-      if (h.checksum16 != dec->checksum16)
-        return WF_ERR_MISMATCH;
-      first = h;
-    } else if (!slice_follows(&prev, &h)) {
-      return WF_ERR_CORRUPT;
-    }
-    if ((uint64_t)h.first + h.num > nv)
-      return WF_ERR_CORRUPT;
-    covered += h.num;
-    received++;
-    prev = h;
-  }
+  int st0 = wf_frame_slices_walk(dec, data, size, 0, &first, &received, &covered);
+  if (st0)
+    return st0;
   const WfFrameType type = first.type;
   fi->type = type;
   fi->slices = first.count;
@@ -2178,6 +2162,39 @@ void wf_frame_write_slice_header(uint8_t *p, unsigned profile, WfFrameType type,
                      first, count);
 }
 
+int wf_frame_slices_walk(const WfDecoder *dec, const uint8_t *data, size_t size,
+                         size_t table_bytes, SliceHeader *first, uint32_t *received,
+                         uint64_t *covered)
+{
+  const uint32_t nv = dec->scene->num_vertices;
+  SliceHeader prev, h;
+  memset(first, 0, sizeof(*first));
+  prev = h = *first;
+  *received = 0;
+  *covered = 0;
+  for (size_t pos = 0; pos < size; pos += h.size) {
+    int st = slice_header_parse(data + pos, size - pos, &h);
+    if (st)
+      return st;
+    if (*received == 0) {
+      if (h.checksum16 != dec->checksum16)
+        return WF_ERR_MISMATCH;
+      *first = h;
+    } else if (!slice_follows(&prev, &h)) {
+      return WF_ERR_CORRUPT;
+    }
+    if ((uint64_t)h.first + h.num > nv)
+      return WF_ERR_CORRUPT;
+    if ((h.type == WF_FRAME_I || h.version == WF_FRAME_VERSION_STEP) &&
+        h.size < SLICE_HEADER_SIZE + table_bytes)
+      return WF_ERR_CORRUPT;
+    *covered += h.num;
+    (*received)++;
+    prev = h;
+  }
+  return WF_OK;
+}
+
 int wf_frame_version_ok(uint8_t first_byte)
 {
   return check_version(first_byte);
@@ -2186,11 +2203,6 @@ int wf_frame_version_ok(uint8_t first_byte)
 int wf_frame_slice_header_parse(const uint8_t *p, size_t left, SliceHeader *h)
 {
   return slice_header_parse(p, left, h);
-}
-
-int wf_frame_slice_follows(const SliceHeader *prev, const SliceHeader *h)
-{
-  return slice_follows(prev, h);
 }
 
 void wf_frame_conceal_range(const WfDecoder *dec, WfConcealment mode, float *dst,

@@ -132,8 +132,16 @@ void wf_frame_write_slice_header(uint8_t *p, unsigned profile, WfFrameType type,
 /* Whether a frame's first byte names a version and profile this decoder
  * reads (FORMAT.md "Layout"; the container peeks at headers with it). */
 int wf_frame_version_ok(uint8_t first_byte);
+
+/* Pass 1 of a sliced frame, for every profile: each slice header parsed,
+ * chained to the one before (FORMAT.md "Slices") and within the scene; the
+ * first slice names this decoder's model (else WF_ERR_MISMATCH); slices of
+ * an I-frame or a step change hold at least table_bytes after their header.
+ * Gives the first header, the number of slices and the vertices covered. */
+int wf_frame_slices_walk(const WfDecoder *dec, const uint8_t *data, size_t size,
+                         size_t table_bytes, SliceHeader *first, uint32_t *received,
+                         uint64_t *covered);
 int wf_frame_slice_header_parse(const uint8_t *p, size_t left, SliceHeader *h);
-int wf_frame_slice_follows(const SliceHeader *prev, const SliceHeader *h);
 void wf_frame_conceal_range(const WfDecoder *dec, WfConcealment mode, float *dst,
                             uint32_t v0, uint32_t v1);
 void wf_frame_commit_frame(WfDecoder *dec);

@@ -846,31 +846,12 @@ static int ld_decode_sliced(WfDecoder *dec, const uint8_t *data, size_t size, fl
                             WfFrameInfo *fi)
 {
   const uint32_t nv = dec->scene->num_vertices;
-  SliceHeader first, prev, h;
-  memset(&first, 0, sizeof(first));
-  prev = h = first;
+  SliceHeader first, h;
   uint32_t received = 0;
   uint64_t covered = 0;
-  for (size_t pos = 0; pos < size; pos += h.size) {
-    int st = wf_frame_slice_header_parse(data + pos, size - pos, &h);
-    if (st)
-      return st;
-    if (received == 0) {
-      if (h.checksum16 != dec->checksum16)
-        return WF_ERR_MISMATCH;
-      first = h;
-    } else if (!wf_frame_slice_follows(&prev, &h)) {
-      return WF_ERR_CORRUPT;
-    }
-    if ((uint64_t)h.first + h.num > nv)
-      return WF_ERR_CORRUPT;
-    if ((h.type == WF_FRAME_I || h.version == WF_FRAME_VERSION_STEP) &&
-        h.size < WF_SLICE_HEADER_SIZE + STEP_BYTES)
-      return WF_ERR_CORRUPT;
-    covered += h.num;
-    received++;
-    prev = h;
-  }
+  int st0 = wf_frame_slices_walk(dec, data, size, STEP_BYTES, &first, &received, &covered);
+  if (st0)
+    return st0;
   const WfFrameType type = first.type;
   const int table = type == WF_FRAME_I || first.version == WF_FRAME_VERSION_STEP;
   fi->type = type;

@@ -1,5 +1,6 @@
 /* Caps <-> scene model helpers shared by the wireframe elements. */
 #include "wfcaps.h"
+#include <string.h>
 
 GstBuffer *
 wf_gst_model_buffer_new (const WfScene * scene)
@@ -53,14 +54,25 @@ wf_gst_caps_new_raw (const WfScene * scene, gint fps_n, gint fps_d)
 }
 
 GstCaps *
-wf_gst_caps_new_coded (const WfScene * scene, gint fps_n, gint fps_d,
-    WfProfile profile, guint levels, WfRangeMode range)
+wf_gst_caps_new_coded_stream (const WfScene * scene, gint fps_n, gint fps_d,
+    WfProfile profile)
 {
   GstCaps *caps = caps_new (WF_CAPS_CODED_NAME, scene, fps_n, fps_d);
 
   if (caps)
     gst_caps_set_simple (caps,
-        "profile", G_TYPE_STRING, wf_gst_profile_name (profile),
+        "profile", G_TYPE_STRING, wf_gst_profile_name (profile), NULL);
+  return caps;
+}
+
+GstCaps *
+wf_gst_caps_new_coded (const WfScene * scene, gint fps_n, gint fps_d,
+    WfProfile profile, guint levels, WfRangeMode range)
+{
+  GstCaps *caps = wf_gst_caps_new_coded_stream (scene, fps_n, fps_d, profile);
+
+  if (caps)
+    gst_caps_set_simple (caps,
         "levels", G_TYPE_INT, (gint) levels,
         "range", G_TYPE_STRING, wf_gst_range_name (range), NULL);
   return caps;
@@ -204,71 +216,109 @@ too_fast:
   return NULL;
 }
 
+/* The one table of each enum: the GEnum types of the element properties
+ * are registered from it and the caps names are its nicks. */
+static const GEnumValue profile_values[] = {
+  {WF_PROFILE_PAPER, "The paper's DPCM + adaptive arithmetic coding scheme",
+      "paper"},
+  {WF_PROFILE_PREDICTIVE, "The paper's DPCM and quantiser, symbols coded "
+        "with the mesh neighbours (smaller at the same quality)",
+      "predictive"},
+  {WF_PROFILE_LOWDELAY, "Quality-driven: one step from max-error, space-time prediction", "lowdelay"},
+  {0, NULL, NULL}
+};
+
+/* Every range mode has a caps name; the property (wfenc range) offers them
+ * from range_values + 1 on: the two-pass sequence mode needs the whole
+ * sequence before the first frame. */
+static const GEnumValue range_values[] = {
+  {WF_RANGE_SEQUENCE, "Two-pass ranges measured over the whole sequence",
+      "sequence"},
+  {WF_RANGE_FIXED, "Fixed quantiser range set up front", "fixed"},
+  {WF_RANGE_ADAPTIVE, "Range widened (with an I-frame) when samples clip",
+      "adaptive"},
+  {0, NULL, NULL}
+};
+
+static const gchar *
+enum_nick (const GEnumValue * values, gint value)
+{
+  for (; values->value_nick; values++)
+    if (values->value == value)
+      return values->value_nick;
+  return "unknown";
+}
+
+static gboolean
+enum_from_nick (const GEnumValue * values, const gchar * nick, gint * value)
+{
+  for (; nick && values->value_nick; values++) {
+    if (strcmp (values->value_nick, nick) == 0) {
+      *value = values->value;
+      return TRUE;
+    }
+  }
+  return FALSE;
+}
+
+static GType
+enum_register (gsize * type, const gchar * name, const GEnumValue * values)
+{
+  if (g_once_init_enter (type)) {
+    GType t = g_enum_register_static (name, values);
+    g_once_init_leave (type, t);
+  }
+  return (GType) * type;
+}
+
 const gchar *
 wf_gst_profile_name (WfProfile profile)
 {
-  switch (profile) {
-    case WF_PROFILE_PAPER:
-      return "paper";
-    case WF_PROFILE_PREDICTIVE:
-      return "predictive";
-    case WF_PROFILE_LOWDELAY:
-      return "lowdelay";
-  }
-  return "unknown";
+  return enum_nick (profile_values, (gint) profile);
+}
+
+gboolean
+wf_gst_profile_from_name (const gchar * name, WfProfile * profile)
+{
+  gint v;
+
+  if (!enum_from_nick (profile_values, name, &v))
+    return FALSE;
+  *profile = (WfProfile) v;
+  return TRUE;
 }
 
 const gchar *
 wf_gst_range_name (WfRangeMode range)
 {
-  switch (range) {
-    case WF_RANGE_SEQUENCE:
-      return "sequence";
-    case WF_RANGE_FIXED:
-      return "fixed";
-    case WF_RANGE_ADAPTIVE:
-      return "adaptive";
-  }
-  return "unknown";
+  return enum_nick (range_values, (gint) range);
+}
+
+gboolean
+wf_gst_range_from_name (const gchar * name, WfRangeMode * range)
+{
+  gint v;
+
+  if (!enum_from_nick (range_values, name, &v))
+    return FALSE;
+  *range = (WfRangeMode) v;
+  return TRUE;
 }
 
 GType
 wf_gst_profile_get_type (void)
 {
   static gsize type = 0;
-  static const GEnumValue values[] = {
-    {WF_PROFILE_PAPER, "The paper's DPCM + adaptive arithmetic coding scheme",
-        "paper"},
-    {WF_PROFILE_PREDICTIVE, "The paper's DPCM and quantiser, symbols coded "
-          "with the mesh neighbours (smaller at the same quality)",
-        "predictive"},
-    {WF_PROFILE_LOWDELAY, "Quality-driven: one step from max-error, space-time prediction", "lowdelay"},
-    {0, NULL, NULL}
-  };
 
-  if (g_once_init_enter (&type)) {
-    GType t = g_enum_register_static ("WfProfile", values);
-    g_once_init_leave (&type, t);
-  }
-  return (GType) type;
+  return enum_register (&type, "WfProfile", profile_values);
 }
 
 GType
 wf_gst_range_mode_get_type (void)
 {
   static gsize type = 0;
-  static const GEnumValue values[] = {
-    {WF_RANGE_FIXED, "Fixed quantiser range set up front", "fixed"},
-    {WF_RANGE_ADAPTIVE, "Range widened (with an I-frame) when samples clip",
-        "adaptive"},
-    {0, NULL, NULL}
-  };
 
-  if (g_once_init_enter (&type)) {
-    GType t = g_enum_register_static ("WfRangeMode", values);
-    g_once_init_leave (&type, t);
-  }
-  return (GType) type;
+  return enum_register (&type, "WfRangeMode", range_values + 1);
 }
 
 GType
@@ -282,11 +332,7 @@ wf_gst_concealment_get_type (void)
     {0, NULL, NULL}
   };
 
-  if (g_once_init_enter (&type)) {
-    GType t = g_enum_register_static ("WfConcealment", values);
-    g_once_init_leave (&type, t);
-  }
-  return (GType) type;
+  return enum_register (&type, "WfConcealment", values);
 }
 
 GType
@@ -301,9 +347,5 @@ wf_gst_pattern_get_type (void)
     {0, NULL, NULL}
   };
 
-  if (g_once_init_enter (&type)) {
-    GType t = g_enum_register_static ("WfPattern", values);
-    g_once_init_leave (&type, t);
-  }
-  return (GType) type;
+  return enum_register (&type, "WfPattern", values);
 }

@@ -30,7 +30,14 @@ WF_GST_API GstBuffer *wf_gst_model_buffer_new (const WfScene * scene);
 /* Fixed raw caps for a scene at fps_n/fps_d. */
 WF_GST_API GstCaps *wf_gst_caps_new_raw (const WfScene * scene, gint fps_n, gint fps_d);
 
-/* Fixed coded caps: the raw fields plus profile, levels and range mode. */
+/* Fixed coded caps as a receiver knows them: the raw fields plus the
+ * profile (what rtpwfdepay and wfcdemux output). */
+WF_GST_API GstCaps *wf_gst_caps_new_coded_stream (const WfScene * scene,
+    gint fps_n, gint fps_d, WfProfile profile);
+
+/* Fixed coded caps as wfenc makes them: wf_gst_caps_new_coded_stream plus
+ * the encoder's levels and range mode (informative: the frames carry
+ * what a decoder needs). */
 WF_GST_API GstCaps *wf_gst_caps_new_coded (const WfScene * scene, gint fps_n, gint fps_d,
     WfProfile profile, guint levels, WfRangeMode range);
 
@@ -53,11 +60,19 @@ WF_GST_API WfScene *wf_gst_caps_parse_limited (const GstCaps * caps,
     const gchar * expected_name, const WfLimits * limits, gint * fps_n,
     gint * fps_d, gint * status, gchar ** error);
 
-/* Names of the profile and range-mode enums as used in caps. */
+/* Names of the profile and range-mode enums as used in caps ("unknown" for
+ * a value that has none), and back (FALSE for a name that is none). Both
+ * come from the tables the GEnum types below are registered from: a name
+ * is the nick of its value. */
 WF_GST_API const gchar *wf_gst_profile_name (WfProfile profile);
+WF_GST_API gboolean wf_gst_profile_from_name (const gchar * name,
+    WfProfile * profile);
 WF_GST_API const gchar *wf_gst_range_name (WfRangeMode range);
+WF_GST_API gboolean wf_gst_range_from_name (const gchar * name,
+    WfRangeMode * range);
 
-/* GEnum types of the shared enums, for element properties. */
+/* GEnum types of the shared enums, for element properties. The range mode
+ * type has the values an element can offer (not WF_RANGE_SEQUENCE). */
 #define WF_GST_TYPE_PROFILE (wf_gst_profile_get_type ())
 WF_GST_API GType wf_gst_profile_get_type (void);
 #define WF_GST_TYPE_RANGE_MODE (wf_gst_range_mode_get_type ())

@@ -44,13 +44,44 @@ wf_gst_info_new (WfGstModel * model, gint fps_n, gint fps_d)
 }
 
 /**
+ * wf_gst_info_new_coded:
+ * @model: a model with at least one vertex
+ * @fps_n: frame rate numerator (> 0)
+ * @fps_d: frame rate denominator (> 0)
+ * @profile: the coding profile (a WfProfile value)
+ *
+ * Returns: (transfer full): the info of a coded stream of @model at
+ * @fps_n/@fps_d (what a receiver knows of it: wf_gst_info_to_caps() gives
+ * coded caps with the profile); it holds a reference to @model
+ */
+WfGstInfo *
+wf_gst_info_new_coded (WfGstModel * model, gint fps_n, gint fps_d,
+    gint profile)
+{
+  WfGstInfo *info;
+  WfProfile known;
+
+  /* a value with a caps name */
+  g_return_val_if_fail (wf_gst_profile_from_name (wf_gst_profile_name
+          ((WfProfile) profile), &known), NULL);
+  info = wf_gst_info_new (model, fps_n, fps_d);
+  if (info) {
+    info->coded = TRUE;
+    info->profile = profile;
+  }
+  return info;
+}
+
+/**
  * wf_gst_info_new_from_caps:
  * @caps: fixed application/x-wireframe or application/x-wireframe-coded caps
  * @error: return location for a #GError
  *
- * Parses the caps: framerate and codec_data (the model) are needed; the
- * fields derived from the model (vertices, nodes, model-crc) may be left
- * out and are checked against it when present.
+ * Parses the caps: framerate and codec_data (the model) are needed, and
+ * for coded caps the profile; the fields derived from the model (vertices,
+ * nodes, model-crc) may be left out and are checked against it when
+ * present. Other fields of coded caps (wfenc's levels and range) are
+ * informative and not read.
  *
  * Returns: (transfer full) (nullable): the info, or NULL with @error naming
  * the field that is missing or wrong
@@ -63,10 +94,17 @@ wf_gst_info_new_from_caps (const GstCaps * caps, GError ** error)
   WfGstInfo *info;
   gchar *msg = NULL;
   gint n = 0, d = 0;
+  WfProfile profile = WF_PROFILE_PAPER;
 
   g_return_val_if_fail (GST_IS_CAPS (caps), NULL);
   coded = gst_caps_get_size (caps) == 1 && gst_structure_has_name
       (gst_caps_get_structure (caps, 0), WF_CAPS_CODED_NAME);
+  if (coded && !wf_gst_profile_from_name (gst_structure_get_string
+          (gst_caps_get_structure (caps, 0), "profile"), &profile)) {
+    g_set_error (error, GST_STREAM_ERROR, GST_STREAM_ERROR_FORMAT,
+        "the caps field 'profile' is missing or not a known profile");
+    return NULL;
+  }
   scene = wf_gst_caps_parse (caps, coded ? WF_CAPS_CODED_NAME :
       WF_CAPS_RAW_NAME, &n, &d, &msg);
   if (!scene) {
@@ -78,6 +116,7 @@ wf_gst_info_new_from_caps (const GstCaps * caps, GError ** error)
   info = g_new0 (WfGstInfo, 1);
   info_fill (info, wf_gst_model_new_take_scene (scene), n, d);
   info->coded = coded;
+  info->profile = (gint) profile;
   return info;
 }
 
@@ -116,16 +155,23 @@ wf_gst_info_free (WfGstInfo * info)
  * wf_gst_info_to_caps:
  * @info: an info
  *
- * Returns: (transfer full) (nullable): fixed raw caps
- * (application/x-wireframe: framerate, vertices, nodes, model-crc,
- * codec_data), as wfenc and appsrc take them; NULL when out of memory
+ * Returns: (transfer full) (nullable): fixed caps: for a raw info
+ * application/x-wireframe (framerate, vertices, nodes, model-crc,
+ * codec_data), as wfenc and appsrc take them; for a coded info
+ * application/x-wireframe-coded with the same fields and the profile, as
+ * rtpwfdepay gives them; NULL when out of memory
  */
 GstCaps *
 wf_gst_info_to_caps (const WfGstInfo * info)
 {
+  const WfScene *scene;
+
   g_return_val_if_fail (info != NULL, NULL);
-  return wf_gst_caps_new_raw (wf_gst_model_get_scene (info->model),
-      info->fps_n, info->fps_d);
+  scene = wf_gst_model_get_scene (info->model);
+  if (info->coded)
+    return wf_gst_caps_new_coded_stream (scene, info->fps_n, info->fps_d,
+        (WfProfile) info->profile);
+  return wf_gst_caps_new_raw (scene, info->fps_n, info->fps_d);
 }
 
 /**

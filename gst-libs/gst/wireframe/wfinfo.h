@@ -20,9 +20,11 @@ G_BEGIN_DECLS
  * @n_vertices: vertices summed over the nodes
  * @checksum: CRC-32 of the serialised model (caps field model-crc)
  * @size: bytes of one raw frame: 3 floats (host order) per vertex
+ * @profile: coded only: the coding profile (a WfProfile value of the core,
+ *   0 = paper, 1 = predictive, 2 = lowdelay; caps field profile); 0 for raw
  *
- * Read-only fields; make one with wf_gst_info_new() or
- * wf_gst_info_new_from_caps().
+ * Read-only fields; make one with wf_gst_info_new(),
+ * wf_gst_info_new_coded() or wf_gst_info_new_from_caps().
  */
 typedef struct
 {
@@ -33,8 +35,9 @@ typedef struct
   guint n_vertices;
   guint32 checksum;
   gsize size;
+  gint profile;
   /*< private > */
-  gpointer _wf_reserved[4];
+  gpointer _wf_reserved[3];
 } WfGstInfo;
 
 #define WF_GST_TYPE_INFO (wf_gst_info_get_type ())
@@ -42,6 +45,8 @@ WF_GST_API GType wf_gst_info_get_type (void);
 
 WF_GST_API WfGstInfo *wf_gst_info_new (WfGstModel * model, gint fps_n,
     gint fps_d);
+WF_GST_API WfGstInfo *wf_gst_info_new_coded (WfGstModel * model, gint fps_n,
+    gint fps_d, gint profile);
 WF_GST_API WfGstInfo *wf_gst_info_new_from_caps (const GstCaps * caps,
     GError ** error);
 WF_GST_API WfGstInfo *wf_gst_info_copy (const WfGstInfo * info);

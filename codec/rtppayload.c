@@ -9,7 +9,11 @@
 #include <string.h>
 
 #define TYPE_MAX WF_RTP_CONFIG
-#define CONFIG_RECORD_VERSION 1u
+/* Config records: version 2 is written; version 1 (which also carried the
+ * encoder's range mode and levels, informative only) is still read. */
+#define CONFIG_RECORD_VERSION 2u
+#define CONFIG_RECORD_V1 1u
+#define CONFIG_RECORD_V1_HEADER 16u
 
 static void put_u16(uint8_t *p, uint32_t v)
 {
@@ -291,8 +295,6 @@ size_t wf_rtp_config_size(const WfScene *scene)
 static int config_valid(const WfRtpConfig *cfg)
 {
   return (unsigned)cfg->profile <= (unsigned)WF_PROFILE_LOWDELAY &&
-         (unsigned)cfg->range_mode <= (unsigned)WF_RANGE_ADAPTIVE &&
-         cfg->levels >= WF_LEVELS_MIN && cfg->levels <= WF_LEVELS_MAX &&
          cfg->fps_n >= 1u && cfg->fps_n <= 0x7fffffffu && cfg->fps_d >= 1u &&
          cfg->fps_d <= 0x7fffffffu;
 }
@@ -309,11 +311,10 @@ int wf_rtp_config_write(const WfScene *scene, const WfRtpConfig *cfg,
     return WF_ERR_BUFFER_TOO_SMALL;
   out[0] = CONFIG_RECORD_VERSION;
   out[1] = (uint8_t)cfg->profile;
-  out[2] = (uint8_t)cfg->range_mode;
+  out[2] = 0;
   out[3] = 0;
-  put_u32(out + 4, cfg->levels);
-  put_u32(out + 8, cfg->fps_n);
-  put_u32(out + 12, cfg->fps_d);
+  put_u32(out + 4, cfg->fps_n);
+  put_u32(out + 8, cfg->fps_d);
   size_t m = 0;
   int st = wf_scene_serialize(scene, out + WF_RTP_CONFIG_RECORD_HEADER,
                               capacity - WF_RTP_CONFIG_RECORD_HEADER, &m);
@@ -330,20 +331,35 @@ int wf_rtp_config_parse(const uint8_t *data, size_t size, WfRtpConfig *cfg,
   if (!data || !cfg || !scene)
     return WF_ERR_BAD_ARG;
   *scene = NULL;
-  if (size < WF_RTP_CONFIG_RECORD_HEADER)
+  if (size < 1)
     return WF_ERR_CORRUPT;
-  if (data[0] != CONFIG_RECORD_VERSION || data[1] > (unsigned)WF_PROFILE_LOWDELAY)
+  if (data[0] != CONFIG_RECORD_VERSION && data[0] != CONFIG_RECORD_V1)
+    return WF_ERR_VERSION;
+  const int v1 = data[0] == CONFIG_RECORD_V1;
+  const size_t fixed = v1 ? CONFIG_RECORD_V1_HEADER : WF_RTP_CONFIG_RECORD_HEADER;
+  if (size < fixed)
+    return WF_ERR_CORRUPT;
+  if (data[1] > (unsigned)WF_PROFILE_LOWDELAY)
     return WF_ERR_VERSION;
   WfRtpConfig c;
   c.profile = (WfProfile)data[1];
-  c.range_mode = (WfRangeMode)data[2];
-  c.levels = get_u32(data + 4);
-  c.fps_n = get_u32(data + 8);
-  c.fps_d = get_u32(data + 12);
-  if (data[3] != 0 || data[2] > (unsigned)WF_RANGE_ADAPTIVE || !config_valid(&c))
+  if (v1) {
+    /* range mode and levels: checked as version 1 did, then dropped */
+    const uint32_t levels = get_u32(data + 4);
+    if (data[2] > (unsigned)WF_RANGE_ADAPTIVE || data[3] != 0 ||
+        levels < WF_LEVELS_MIN || levels > WF_LEVELS_MAX)
+      return WF_ERR_CORRUPT;
+    c.fps_n = get_u32(data + 8);
+    c.fps_d = get_u32(data + 12);
+  } else {
+    if (data[2] != 0 || data[3] != 0)
+      return WF_ERR_CORRUPT;
+    c.fps_n = get_u32(data + 4);
+    c.fps_d = get_u32(data + 8);
+  }
+  if (!config_valid(&c))
     return WF_ERR_CORRUPT;
-  int st = wf_scene_parse(data + WF_RTP_CONFIG_RECORD_HEADER,
-                          size - WF_RTP_CONFIG_RECORD_HEADER, scene);
+  int st = wf_scene_parse(data + fixed, size - fixed, scene);
   if (st)
     return st;
   *cfg = c;

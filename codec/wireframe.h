@@ -690,8 +690,8 @@ int wf_gilbert_cumulative(uint8_t *pattern, size_t n, double target_rate,
 #define WF_RTP_RUN_HEADER 6u
 #define WF_RTP_RUN_ENTRY_HEADER 6u
 #define WF_RTP_CONFIG_HEADER 16u
-/* Fixed part of a config record, before the model. */
-#define WF_RTP_CONFIG_RECORD_HEADER 16u
+/* Fixed part of a config record (version 2), before the model. */
+#define WF_RTP_CONFIG_RECORD_HEADER 12u
 
 typedef enum WfRtpType {
   WF_RTP_FRAME = 0,     /* one whole coded frame */
@@ -761,23 +761,26 @@ int wf_rtp_run_entry_next(const uint8_t *payload, size_t size, size_t *pos,
                           uint32_t *ts_offset, const uint8_t **frame,
                           size_t *frame_size);
 
-/* The config record: what a receiver needs besides the frames. */
+/* The config record: what a receiver needs besides the frames, and nothing
+ * else, so that a sender re-sends it only when a receiver must know (the
+ * encoder's levels and range mode travel in the frames: I-frames carry the
+ * quantiser table). */
 typedef struct WfRtpConfig {
-  WfProfile profile;     /* the coding profile of the stream (informational:
-                            every frame names its own); an unknown value is
-                            WF_ERR_VERSION when parsed */
-  WfRangeMode range_mode;
-  uint32_t levels;
+  WfProfile profile;     /* the coding profile of the stream (the profile
+                            caps field; every frame also names its own); an
+                            unknown value is WF_ERR_VERSION when parsed */
   uint32_t fps_n, fps_d; /* frame rate, both > 0 and <= INT32_MAX */
 } WfRtpConfig;
 
-/* Exact size of the record for a scene, and the writer (model serialised
- * with wf_scene_serialize after the fixed part). */
+/* Exact size of the record for a scene, and the writer (version 2: the
+ * fixed part, then the model serialised with wf_scene_serialize). */
 size_t wf_rtp_config_size(const WfScene *scene);
 int wf_rtp_config_write(const WfScene *scene, const WfRtpConfig *cfg,
                         uint8_t *out, size_t capacity, size_t *written);
-/* Parses a record; on success *scene owns a new scene. WF_ERR_CORRUPT,
- * WF_ERR_VERSION, WF_ERR_NOMEM; nothing leaks on failure. */
+/* Parses a record of version 2 or 1 (docs/rtp-payload.md 3.7; version 1's
+ * range mode and levels are checked and dropped); on success *scene owns a
+ * new scene. WF_ERR_CORRUPT, WF_ERR_VERSION (another version, an unknown
+ * profile), WF_ERR_NOMEM; nothing leaks on failure. */
 int wf_rtp_config_parse(const uint8_t *data, size_t size, WfRtpConfig *cfg,
                         WfScene **scene);
 

@@ -52,6 +52,7 @@
  */
 #include "gstrtpwfdepay.h"
 #include "wfcaps.h"
+#include <gst/wireframe/wfinfo.h>
 #include "wfutil.h"
 #include <string.h>
 
@@ -470,6 +471,35 @@ gst_rtp_wf_depay_time (guint64 ts)
   return ts == WF_RTP_TS_NONE ? GST_CLOCK_TIME_NONE : (GstClockTime) ts;
 }
 
+/* The caps of a config record, made as every wireframe element makes caps
+ * (WfGstInfo): the model, the profile and the frame rate. The model is
+ * parsed again from the record: the event's scene is the receiver's. */
+static GstCaps *
+gst_rtp_wf_depay_config_caps (const WfRtpEvent * ev)
+{
+  WfRtpConfig cfg;
+  WfScene *scene = NULL;
+  WfGstModel *model;
+  WfGstInfo *info;
+  GstCaps *caps;
+
+  if (wf_rtp_config_parse (ev->data, ev->size, &cfg, &scene) != WF_OK)
+    return NULL;
+  if (scene->num_vertices == 0) {
+    wf_scene_free (scene);
+    return NULL;
+  }
+  model = wf_gst_model_new_take_scene (scene);
+  info = wf_gst_info_new_coded (model, (gint) cfg.fps_n, (gint) cfg.fps_d,
+      (gint) cfg.profile);
+  wf_gst_model_unref (model);
+  if (!info)
+    return NULL;
+  caps = wf_gst_info_to_caps (info);
+  wf_gst_info_free (info);
+  return caps;
+}
+
 /* What the receiver reports, mapped to caps, buffers, GAPs and requests. */
 static void
 gst_rtp_wf_depay_event (const WfRtpEvent * ev, void *user)
@@ -481,9 +511,7 @@ gst_rtp_wf_depay_event (const WfRtpEvent * ev, void *user)
 
   switch (ev->type) {
     case WF_RTP_EVENT_CONFIG:
-      caps = wf_gst_caps_new_coded (ev->scene, (gint) ev->config.fps_n,
-          (gint) ev->config.fps_d, ev->config.profile, ev->config.levels,
-          ev->config.range_mode);
+      caps = gst_rtp_wf_depay_config_caps (ev);
       if (!caps) {
         gst_rtp_wf_depay_bad (self, "config caps", WF_ERR_NOMEM);
         return;

@@ -23,8 +23,10 @@
  * The scene model travels in-band in config packets (fragmented like
  * frames): before the first frame, after a key unit request (an upstream
  * force-key-unit event, which is also passed on upstream so that wfenc
- * codes an I-frame, or a downstream one from wfenc), and as
- * #GstRtpWfPay:config-interval says. When the config record is at most
+ * codes an I-frame, or a downstream one from wfenc), as
+ * #GstRtpWfPay:config-interval says, and when new caps change the record
+ * (the model, profile or frame rate; not wfenc's levels or range, which
+ * the frames carry). When the config record is at most
  * #GstRtpWfPay:caps-config-max bytes it is also put base64-encoded in the
  * string caps field `config`, which reaches SDP.
  *
@@ -47,6 +49,7 @@
  */
 #include "gstrtpwfpay.h"
 #include "wfcaps.h"
+#include <gst/wireframe/wfinfo.h>
 #include <gst/video/video.h>
 #include <string.h>
 
@@ -310,73 +313,52 @@ gst_rtp_wf_pay_change_state (GstElement * element, GstStateChange transition)
   return ret;
 }
 
-static WfRangeMode
-range_from_caps (const GstStructure * s)
-{
-  const gchar *name = gst_structure_get_string (s, "range");
-
-  if (g_strcmp0 (name, "fixed") == 0)
-    return WF_RANGE_FIXED;
-  if (g_strcmp0 (name, "sequence") == 0)
-    return WF_RANGE_SEQUENCE;
-  return WF_RANGE_ADAPTIVE;
-}
-
-static WfProfile
-profile_from_caps (const GstStructure * s)
-{
-  /* the caps template lists the names of the profile enum only */
-  GEnumClass *klass = g_type_class_ref (WF_GST_TYPE_PROFILE);
-  GEnumValue *v = g_enum_get_value_by_nick (klass,
-      gst_structure_get_string (s, "profile") ?
-      gst_structure_get_string (s, "profile") : "paper");
-  WfProfile profile = v ? (WfProfile) v->value : WF_PROFILE_PAPER;
-
-  g_type_class_unref (klass);
-  return profile;
-}
-
 static gboolean
 gst_rtp_wf_pay_set_caps (GstRTPBasePayload * pay, GstCaps * caps)
 {
   GstRtpWfPay *self = GST_RTP_WF_PAY (pay);
-  const GstStructure *s = gst_caps_get_structure (caps, 0);
   GstStructure *out;
   WfRtpConfig cfg;
-  WfScene *scene;
+  WfGstInfo *info;
+  const WfScene *scene;
   GstBuffer *record;
   GstMapInfo map;
+  GError *error = NULL;
   gchar *err = NULL, *crc_str;
-  gint fps_n, fps_d, levels = 256;
   guint caps_max;
   gsize size;
   int st;
   gboolean ret;
 
-  scene = wf_gst_caps_parse (caps, WF_CAPS_CODED_NAME, &fps_n, &fps_d, &err);
-  if (!scene)
+  /* the record holds what the caps tell a decoder: the model, the profile
+   * and the frame rate (wfenc's levels and range are not read: the frames
+   * carry them, and a change of them sends no config) */
+  info = wf_gst_info_new_from_caps (caps, &error);
+  if (!info || !info->coded) {
+    err = info ? g_strdup ("not coded caps") : g_strdup (error->message);
+    g_clear_error (&error);
+    if (info)
+      wf_gst_info_free (info);
     goto bad_caps;
-  gst_structure_get_int (s, "levels", &levels);
-  cfg.profile = profile_from_caps (s);
-  cfg.range_mode = range_from_caps (s);
-  cfg.levels = (guint32) CLAMP (levels, (gint) WF_LEVELS_MIN,
-      (gint) WF_LEVELS_MAX);
-  cfg.fps_n = (guint32) fps_n;
-  cfg.fps_d = (guint32) fps_d;
+  }
+  scene = wf_gst_model_get_scene (info->model);
+  cfg.profile = (WfProfile) info->profile;
+  cfg.fps_n = (guint32) info->fps_n;
+  cfg.fps_d = (guint32) info->fps_d;
   GST_OBJECT_LOCK (self);
-  self->fps_n = fps_n;
-  self->fps_d = fps_d;
+  self->fps_n = info->fps_n;
+  self->fps_d = info->fps_d;
   GST_OBJECT_UNLOCK (self);
 
   size = wf_rtp_config_size (scene);
   if (size == 0 || size > WF_RTP_MAX_UNIT) {
-    wf_scene_free (scene);
+    wf_gst_info_free (info);
     goto too_large;
   }
   record = gst_buffer_new_allocate (NULL, size, NULL);
   if (!record || !gst_buffer_map (record, &map, GST_MAP_WRITE)) {
     gst_clear_buffer (&record);
-    wf_scene_free (scene);
+    wf_gst_info_free (info);
     goto no_memory;
   }
   st = wf_rtp_config_write (scene, &cfg, map.data, map.size, NULL);
@@ -384,13 +366,13 @@ gst_rtp_wf_pay_set_caps (GstRTPBasePayload * pay, GstCaps * caps)
   if (st != WF_OK) {
     gst_buffer_unref (record);
     err = g_strdup (wf_strerror (st));
-    wf_scene_free (scene);
+    wf_gst_info_free (info);
     goto bad_caps;
   }
-  self->crc = wf_scene_checksum (scene);
-  wf_scene_free (scene);
+  self->crc = info->checksum;
+  wf_gst_info_free (info);
 
-  /* a changed config goes out before the next frame */
+  /* only a changed record goes out again, before the next frame */
   if (!self->config || gst_buffer_get_size (self->config) != size
       || !gst_buffer_map (record, &map, GST_MAP_READ)) {
     self->config_pending = TRUE;

@@ -203,7 +203,7 @@ static void test_runs(void)
 static void test_config(void)
 {
   WfScene *s = small_scene();
-  WfRtpConfig cfg = {WF_PROFILE_PAPER, WF_RANGE_ADAPTIVE, 256, 30000, 1001};
+  WfRtpConfig cfg = {WF_PROFILE_PAPER, 30000, 1001};
   const size_t n = wf_rtp_config_size(s);
   CHECK(n == WF_RTP_CONFIG_RECORD_HEADER + wf_scene_serialized_size(s));
   uint8_t *rec = malloc(n + 1);
@@ -215,8 +215,8 @@ static void test_config(void)
   WfScene *back = NULL;
   CHECK_OK(wf_rtp_config_parse(rec, n, &out, &back));
   CHECK(back && wf_scene_checksum(back) == wf_scene_checksum(s));
-  CHECK(out.fps_n == 30000 && out.fps_d == 1001 && out.levels == 256 &&
-        out.range_mode == WF_RANGE_ADAPTIVE && out.profile == WF_PROFILE_PAPER);
+  CHECK(rec[0] == 2 && rec[2] == 0 && rec[3] == 0);
+  CHECK(out.fps_n == 30000 && out.fps_d == 1001 && out.profile == WF_PROFILE_PAPER);
   wf_scene_free(back);
   for (size_t k = 0; k < n; k++) {
     back = (WfScene *)1;
@@ -225,9 +225,17 @@ static void test_config(void)
   }
   rec[n] = 0;
   CHECK(wf_rtp_config_parse(rec, n + 1, &out, &back) != WF_OK);
-  rec[0] = 2;
+  rec[0] = 3;
   CHECK(wf_rtp_config_parse(rec, n, &out, &back) == WF_ERR_VERSION);
-  rec[0] = 1;
+  rec[0] = 0;
+  CHECK(wf_rtp_config_parse(rec, n, &out, &back) == WF_ERR_VERSION);
+  rec[0] = 2;
+  rec[2] = 1; /* reserved */
+  CHECK(wf_rtp_config_parse(rec, n, &out, &back) == WF_ERR_CORRUPT && back == NULL);
+  rec[2] = 0;
+  rec[3] = 0x80;
+  CHECK(wf_rtp_config_parse(rec, n, &out, &back) == WF_ERR_CORRUPT && back == NULL);
+  rec[3] = 0;
   /* the profile travels: predictive is read back, an unknown one is a
    * version the receiver does not know */
   WfRtpConfig pred = cfg;
@@ -250,11 +258,40 @@ static void test_config(void)
   pred.profile = (WfProfile)3;
   CHECK(wf_rtp_config_write(s, &pred, rec, n, &w) == WF_ERR_BAD_ARG);
   CHECK_OK(wf_rtp_config_write(s, &cfg, rec, n, &w));
-  rec[11] = 0; rec[10] = 0; rec[9] = 0; rec[8] = 0; /* fps_n = 0 */
+  rec[7] = 0; rec[6] = 0; rec[5] = 0; rec[4] = 0; /* fps_n = 0 */
   CHECK(wf_rtp_config_parse(rec, n, &out, &back) == WF_ERR_CORRUPT);
   cfg.fps_d = 0;
   CHECK(wf_rtp_config_write(s, &cfg, rec, n, &w) == WF_ERR_BAD_ARG);
   free(rec);
+
+  /* version 1 (earlier senders): 16 fixed bytes with the range mode and
+   * levels, which are checked and dropped */
+  const size_t m = wf_scene_serialized_size(s), n1 = 16 + m;
+  uint8_t *v1 = malloc(n1);
+  const uint8_t fixed1[16] = {1, 1, 2, 0, 0, 0, 1, 0, 0, 0, 0x75, 0x30, 0, 0, 3, 0xe9};
+  memcpy(v1, fixed1, 16);
+  CHECK_OK(wf_scene_serialize(s, v1 + 16, m, &w));
+  CHECK_OK(wf_rtp_config_parse(v1, n1, &out, &back));
+  CHECK(back && wf_scene_checksum(back) == wf_scene_checksum(s));
+  CHECK(out.profile == WF_PROFILE_PREDICTIVE && out.fps_n == 30000 && out.fps_d == 1001);
+  wf_scene_free(back);
+  for (size_t k = 0; k < n1; k++) {
+    back = (WfScene *)1;
+    CHECK_MSG(wf_rtp_config_parse(v1, k, &out, &back) != WF_OK && back == NULL,
+              "v1 config prefix %zu", k);
+  }
+  v1[2] = 3; /* range mode */
+  CHECK(wf_rtp_config_parse(v1, n1, &out, &back) == WF_ERR_CORRUPT && back == NULL);
+  v1[2] = 2;
+  v1[3] = 1; /* reserved */
+  CHECK(wf_rtp_config_parse(v1, n1, &out, &back) == WF_ERR_CORRUPT && back == NULL);
+  v1[3] = 0;
+  v1[6] = 0; /* levels 0 */
+  CHECK(wf_rtp_config_parse(v1, n1, &out, &back) == WF_ERR_CORRUPT && back == NULL);
+  v1[6] = 1;
+  v1[1] = 3; /* profile */
+  CHECK(wf_rtp_config_parse(v1, n1, &out, &back) == WF_ERR_VERSION && back == NULL);
+  free(v1);
   wf_scene_free(s);
 }
 
@@ -741,7 +778,7 @@ static void tx_stream_of(TxStream *tx, unsigned n, uint32_t key_int,
     tx->key[k] = info.type == WF_FRAME_I;
   }
   wf_encoder_free(enc);
-  WfRtpConfig cfg = {WF_PROFILE_PAPER, WF_RANGE_ADAPTIVE, 256, 30, 1};
+  WfRtpConfig cfg = {WF_PROFILE_PAPER, 30, 1};
   tx->rec_size = wf_rtp_config_size(tx->scene);
   tx->rec = malloc(tx->rec_size);
   CHECK_OK(wf_rtp_config_write(tx->scene, &cfg, tx->rec, tx->rec_size, NULL));
@@ -1162,7 +1199,7 @@ static void test_receiver_runs(void)
    * threshold): its entries' frame intervals allow it */
   {
     RxLog slow = {0};
-    WfRtpConfig cfg = {WF_PROFILE_PAPER, WF_RANGE_ADAPTIVE, 256, 1, 1};
+    WfRtpConfig cfg = {WF_PROFILE_PAPER, 1, 1};
     uint8_t rec[1024];
     size_t rn = wf_rtp_config_size(tx.scene);
     CHECK(rn <= sizeof(rec));

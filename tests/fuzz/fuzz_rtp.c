@@ -131,7 +131,7 @@ static void on_event(const WfRtpEvent *ev, void *user)
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
   if (!fixed_scene) {
-    WfRtpConfig cfg = {WF_PROFILE_PAPER, WF_RANGE_ADAPTIVE, 256, 30, 1};
+    WfRtpConfig cfg = {WF_PROFILE_PAPER, 30, 1};
     fixed_scene = fuzz_scene_new();
     fixed_size = fixed_scene ? wf_rtp_config_size(fixed_scene) : 0;
     fixed_record = fixed_size ? malloc(fixed_size) : NULL;

@@ -105,7 +105,7 @@ static void stream(const char *name, uint32_t levels, uint32_t max_slice,
   uint8_t rec[4096];
   size_t rn = 0;
   WfRtpConfig cfg = {levels > 4096 ? WF_PROFILE_PREDICTIVE : WF_PROFILE_PAPER,
-                     WF_RANGE_FIXED, levels, 30, 1};
+                     30, 1};
   if (wf_rtp_config_write(s, &cfg, rec, sizeof(rec), &rn) != WF_OK)
     exit(1);
   WfRtpHeader h;

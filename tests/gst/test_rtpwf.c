@@ -26,6 +26,22 @@ motion_pause (guint k)
   return k < 10 ? k : (k < 25 ? 9 : k - 15);
 }
 
+/* The coded caps a receiver gets: the encoder's without its informative
+ * levels and range (the config record carries the model, the profile and
+ * the frame rate only). */
+static gboolean
+receiver_caps_equal (GstCaps * received, GstCaps * sent)
+{
+  GstCaps *expected = gst_caps_copy (sent);
+  gboolean equal;
+
+  gst_structure_remove_fields (gst_caps_get_structure (expected, 0),
+      "levels", "range", NULL);
+  equal = gst_caps_is_equal (received, expected);
+  gst_caps_unref (expected);
+  return equal;
+}
+
 /* Codes n frames with wfenc; returns them and the coded caps. */
 static GstBuffer **
 encode (const WfScene * scene, guint n, guint key_int, MotionFn motion,
@@ -251,7 +267,7 @@ roundtrip (const WfScene * scene, guint n, guint key_int, MotionFn motion,
       wf_scene_checksum (scene));
   fail_unless_equals_int (fps_n, TEST_FPS);
   fail_unless_equals_int (fps_d, 1);
-  fail_unless (gst_caps_is_equal (out_caps, coded));
+  fail_unless (receiver_caps_equal (out_caps, coded));
   fail_unless_equals_uint64 (stat_of (h, "rtpwfdepay", "frames"), n);
   fail_unless_equals_uint64 (stat_of (h, "rtpwfdepay", "bad-packets"), 0);
   fail_unless_equals_uint64 (stat_of (h, "rtpwfdepay", "frames-lost"), 0);
@@ -322,7 +338,7 @@ GST_START_TEST (test_caps_and_sdp_config)
       WF_OK);
   fail_unless_equals_int (wf_scene_checksum (parsed), wf_scene_checksum (scene));
   fail_unless_equals_int (cfg.fps_n, TEST_FPS);
-  fail_unless_equals_int (cfg.levels, 256);
+  fail_unless_equals_int (cfg.profile, WF_PROFILE_PAPER);
   g_free (record);
   wf_scene_free (parsed);
   g_ptr_array_unref (pkts);
@@ -1637,7 +1653,7 @@ GST_START_TEST (test_profile_predictive)
   out_caps = gst_pad_get_current_caps (h->sinkpad);
   fail_unless_equals_string (gst_structure_get_string
       (gst_caps_get_structure (out_caps, 0), "profile"), "predictive");
-  fail_unless (gst_caps_is_equal (out_caps, coded));
+  fail_unless (receiver_caps_equal (out_caps, coded));
   gst_caps_unref (out_caps);
   g_ptr_array_unref (out);
   gst_harness_teardown (h);

@@ -208,3 +208,14 @@ if bash.found() and is_variable('wfnetlab')
     env : environment(net_script_vars), suite : ['gst', 'net'], timeout : 60, is_parallel : false,
     depends : [wf_gst_plugin, wfnetlab])
 endif
+
+# One route per value: a wfenc levels change sends no config; caps <-> enum
+# table; WfGstInfo for coded caps (tests/gst/test_config_route.c)
+if gstcheck_dep.found()
+  test('config_route', executable('gst_config_route', files('test_config_route.c'),
+      dependencies : gst_test_deps,
+      include_directories : include_directories('../../gst')),
+    env : environment(gst_test_vars + wf_sanitize_vars + {
+      'GST_REGISTRY_1_0' : meson.current_build_dir() / 'registry-config_route.bin'}),
+    suite : 'gst', timeout : 300, depends : wf_gst_plugin)
+endif

@@ -1,6 +1,7 @@
 /* The WFC file of wfcodec: FORMAT.md "Container". */
 #include "wireframe.h"
 #include "frame_internal.h"
+#include "bytes.h"
 
 #include <math.h>
 #include <string.h>
@@ -8,18 +9,6 @@
 #define CONTAINER_VERSION 1u
 /* magic(4) version(1) fps(8) model length(4) */
 #define CONTAINER_FIXED 17u
-
-static void put_u32(uint8_t *p, uint32_t v)
-{
-  for (unsigned i = 0; i < 4; i++)
-    p[i] = (uint8_t)(v >> (8u * i));
-}
-
-static uint32_t get_u32(const uint8_t *p)
-{
-  return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 |
-         (uint32_t)p[3] << 24;
-}
 
 size_t wf_container_header_size(const WfScene *scene)
 {
@@ -44,9 +33,9 @@ int wf_container_write_header(const WfScene *scene, double fps, uint8_t *out,
   out[4] = CONTAINER_VERSION;
   uint64_t bits;
   memcpy(&bits, &fps, 8);
-  put_u32(out + 5, (uint32_t)bits);
-  put_u32(out + 9, (uint32_t)(bits >> 32));
-  put_u32(out + 13, (uint32_t)model);
+  wf_put_le32(out + 5, (uint32_t)bits);
+  wf_put_le32(out + 9, (uint32_t)(bits >> 32));
+  wf_put_le32(out + 13, (uint32_t)model);
   size_t n = 0;
   int rc = wf_scene_serialize(scene, out + CONTAINER_FIXED, capacity - CONTAINER_FIXED, &n);
   if (rc)
@@ -74,12 +63,12 @@ int wf_container_read_header(const uint8_t *data, size_t size, WfScene **scene,
     return WF_ERR_VERSION;
   if (size < CONTAINER_FIXED)
     return WF_ERR_CORRUPT;
-  uint64_t bits = (uint64_t)get_u32(data + 5) | (uint64_t)get_u32(data + 9) << 32;
+  uint64_t bits = (uint64_t)wf_get_le32(data + 5) | (uint64_t)wf_get_le32(data + 9) << 32;
   double rate;
   memcpy(&rate, &bits, 8);
   if (!isfinite(rate) || rate < 0.0)
     return WF_ERR_CORRUPT;
-  uint32_t model = get_u32(data + 13);
+  uint32_t model = wf_get_le32(data + 13);
   if (model > size - CONTAINER_FIXED)
     return WF_ERR_CORRUPT;
   int rc = wf_scene_parse(data + CONTAINER_FIXED, model, scene);
@@ -100,7 +89,7 @@ int wf_container_next_frame(const uint8_t *data, size_t size,
     return WF_ERR_BAD_ARG;
   if (size < 4)
     return WF_ERR_CORRUPT;
-  uint32_t len = get_u32(data);
+  uint32_t len = wf_get_le32(data);
   /* A coded frame always has a header: an empty record is damage. */
   if (len == 0 || len > size - 4)
     return WF_ERR_CORRUPT;
@@ -122,7 +111,7 @@ int wf_container_record_info(const uint8_t *data, size_t size, uint64_t left,
     return WF_ERR_CORRUPT;
   if (size < 4)
     return WF_ERR_BUFFER_TOO_SMALL;
-  uint32_t len = get_u32(data);
+  uint32_t len = wf_get_le32(data);
   if (len == 0 || len > left - 4)
     return WF_ERR_CORRUPT;
   /* The frame header (FORMAT.md "Layout" and "Slices"): 6 bytes, 19 for a

@@ -18,6 +18,7 @@
 #include "wireframe.h"
 #include "rangecoder.h"
 #include "frame_internal.h"
+#include "bytes.h"
 
 #include <float.h>
 #include <math.h>
@@ -115,29 +116,6 @@ static uint32_t *node_offsets(const WfScene *scene, uint32_t *max_nv)
   return off;
 }
 
-static void put_u16(uint8_t *p, uint32_t v)
-{
-  p[0] = (uint8_t)v;
-  p[1] = (uint8_t)(v >> 8);
-}
-
-static uint32_t get_u16(const uint8_t *p)
-{
-  return (uint32_t)p[0] | ((uint32_t)p[1] << 8);
-}
-
-static void put_u24(uint8_t *p, uint32_t v)
-{
-  p[0] = (uint8_t)v;
-  p[1] = (uint8_t)(v >> 8);
-  p[2] = (uint8_t)(v >> 16);
-}
-
-static uint32_t get_u24(const uint8_t *p)
-{
-  return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16);
-}
-
 static size_t put_varint(uint8_t *p, uint32_t v)
 {
   size_t n = 0;
@@ -172,8 +150,8 @@ static void write_header(uint8_t *out, unsigned profile, WfFrameType type,
                          uint32_t number, uint32_t checksum16, uint32_t table_id)
 {
   out[0] = (uint8_t)((FRAME_VERSION << 4) | (profile << 2) | (uint32_t)type);
-  put_u16(out + 1, number & 0xFFFFu);
-  put_u16(out + 3, checksum16);
+  wf_put_le16(out + 1, number & 0xFFFFu);
+  wf_put_le16(out + 3, checksum16);
   out[5] = (uint8_t)table_id;
 }
 
@@ -204,12 +182,8 @@ static size_t table_write(const AxisQuant *axes, uint32_t n0, uint32_t n1,
     for (unsigned i = 0; i < 3; i++) {
       if (!(anim & (1u << i)))
         continue;
-      uint32_t bits;
-      memcpy(&bits, &aq[i].delta, 4);
-      out[pos++] = (uint8_t)bits;
-      out[pos++] = (uint8_t)(bits >> 8);
-      out[pos++] = (uint8_t)(bits >> 16);
-      out[pos++] = (uint8_t)(bits >> 24);
+      wf_put_lef32(out + pos, aq[i].delta);
+      pos += 4;
       pos += put_varint(out + pos, (uint32_t)(-aq[i].qlo));
       pos += put_varint(out + pos, (uint32_t)aq[i].qhi);
     }
@@ -234,12 +208,8 @@ static int table_read_node(const uint8_t *data, size_t size, size_t *pos,
         continue;
       if (size - *pos < 4)
         return WF_ERR_CORRUPT;
-      const uint8_t *p = data + *pos;
-      uint32_t bits = (uint32_t)p[0] | ((uint32_t)p[1] << 8) |
-                      ((uint32_t)p[2] << 16) | ((uint32_t)p[3] << 24);
+      float delta = wf_get_lef32(data + *pos);
       *pos += 4;
-      float delta;
-      memcpy(&delta, &bits, 4);
       uint32_t nlo, hi;
       if (get_varint(data, size, pos, &nlo) || get_varint(data, size, pos, &hi))
         return WF_ERR_CORRUPT;
@@ -1305,11 +1275,11 @@ static void write_slice_header(uint8_t *p, unsigned profile, WfFrameType type,
 {
   write_header(p, profile, (WfFrameType)FRAME_TYPE_SLICE, number, checksum16, table_id);
   p[6] = (uint8_t)type;
-  put_u16(p + 7, (uint32_t)size);
-  put_u16(p + 9, index);
-  put_u16(p + 11, 0); /* the count, once known */
-  put_u24(p + 13, first);
-  put_u24(p + 16, count);
+  wf_put_le16(p + 7, (uint32_t)size);
+  wf_put_le16(p + 9, index);
+  wf_put_le16(p + 11, 0); /* the count, once known */
+  wf_put_le24(p + 13, first);
+  wf_put_le24(p + 16, count);
 }
 
 /* End of the next slice from pos, chosen on the estimate: whole nodes while
@@ -1420,8 +1390,8 @@ static int code_slices(WfEncoder *enc, const QuantTable *tab, WfFrameType type,
     index++;
   }
   /* The count, now known. */
-  for (size_t p = 0; p < o; p += get_u16(out + p + 7))
-    put_u16(out + p + 11, index);
+  for (size_t p = 0; p < o; p += wf_get_le16(out + p + 7))
+    wf_put_le16(out + p + 11, index);
   fi->slices = fi->slices_received = index;
   fi->header_bits = 8u * header_bytes;
   *written = o;
@@ -1561,14 +1531,14 @@ static int slice_header_parse(const uint8_t *p, size_t left, SliceHeader *h)
   h->version = p[0] >> 4u;
   if (h->version == WF_FRAME_VERSION_STEP && h->type != WF_FRAME_P)
     return WF_ERR_CORRUPT;
-  h->number = get_u16(p + 1);
-  h->checksum16 = get_u16(p + 3);
+  h->number = wf_get_le16(p + 1);
+  h->checksum16 = wf_get_le16(p + 3);
   h->table_id = p[5];
-  h->size = get_u16(p + 7);
-  h->index = get_u16(p + 9);
-  h->count = get_u16(p + 11);
-  h->first = get_u24(p + 13);
-  h->num = get_u24(p + 16);
+  h->size = wf_get_le16(p + 7);
+  h->index = wf_get_le16(p + 9);
+  h->count = wf_get_le16(p + 11);
+  h->first = wf_get_le24(p + 13);
+  h->num = wf_get_le24(p + 16);
   if (h->size <= SLICE_HEADER_SIZE || h->size > left || h->count == 0 ||
       h->index >= h->count || h->num == 0 || h->first + h->num > SLICE_VERTEX_LIMIT)
     return WF_ERR_CORRUPT;
@@ -1754,7 +1724,7 @@ int wf_frame_peek(const uint8_t *data, size_t size, WfFrameType *type,
   if (type)
     *type = (WfFrameType)t;
   if (frame_number)
-    *frame_number = get_u16(data + 1);
+    *frame_number = wf_get_le16(data + 1);
   return WF_OK;
 }
 
@@ -1764,7 +1734,7 @@ int wf_frame_model_tag(const uint8_t *data, size_t size, uint32_t *tag)
   if (st)
     return st;
   if (tag)
-    *tag = get_u16(data + 3);
+    *tag = wf_get_le16(data + 3);
   return WF_OK;
 }
 
@@ -2097,7 +2067,7 @@ int wf_decoder_decode(WfDecoder *dec, const uint8_t *data, size_t size,
   int st = wf_frame_peek(data, size, &type, &number);
   if (st)
     return st;
-  if (get_u16(data + 3) != dec->checksum16)
+  if (wf_get_le16(data + 3) != dec->checksum16)
     return WF_ERR_MISMATCH;
   fi.type = type;
   fi.frame_number = number;

@@ -18,6 +18,7 @@
  * interpolating levels lost to this neighbour mean).
  */
 #include "frame_internal.h"
+#include "bytes.h"
 
 #include <float.h>
 #include <math.h>
@@ -522,12 +523,7 @@ float wf_ld_min_error(const WfScene *scene)
 
 static void put_step(uint8_t *p, float step, unsigned klog)
 {
-  uint32_t b;
-  memcpy(&b, &step, 4);
-  p[0] = (uint8_t)b;
-  p[1] = (uint8_t)(b >> 8);
-  p[2] = (uint8_t)(b >> 16);
-  p[3] = (uint8_t)(b >> 24);
+  wf_put_lef32(p, step);
   p[4] = (uint8_t)klog;
 }
 
@@ -535,10 +531,7 @@ static void put_step(uint8_t *p, float step, unsigned klog)
  * (every grid point's value is finite), the factor's log2 <= SUB_MAX_LOG2. */
 static int get_step(const uint8_t *p, float *step, unsigned *klog)
 {
-  uint32_t b = (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) |
-               ((uint32_t)p[3] << 24);
-  float s;
-  memcpy(&s, &b, 4);
+  float s = wf_get_lef32(p);
   if (!(s > 0.0f && s <= FLT_MAX / 8388608.0f) || p[4] > SUB_MAX_LOG2)
     return WF_ERR_CORRUPT;
   *step = s;
@@ -630,9 +623,8 @@ static int ld_code_slices(WfEncoder *enc, const float *frame, WfFrameType type,
   }
   /* The count field (bytes 11-12), now known. */
   for (size_t p = 0; p < o;) {
-    size_t len = (size_t)out[p + 7] | ((size_t)out[p + 8] << 8);
-    out[p + 11] = (uint8_t)index;
-    out[p + 12] = (uint8_t)(index >> 8);
+    size_t len = wf_get_le16(out + p + 7);
+    wf_put_le16(out + p + 11, index);
     p += len;
   }
   fi->slices = fi->slices_received = index;

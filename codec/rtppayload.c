@@ -4,6 +4,7 @@
  * No RTP fixed header and no GStreamer here: rtpwfpay/rtpwfdepay add those.
  */
 #include "wireframe.h"
+#include "bytes.h"
 
 #include <stdlib.h>
 #include <string.h>
@@ -11,30 +12,11 @@
 #define TYPE_MAX WF_RTP_CONFIG
 #define CONFIG_RECORD_VERSION 1u
 
-static void put_u16(uint8_t *p, uint32_t v)
-{
-  p[0] = (uint8_t)(v >> 8);
-  p[1] = (uint8_t)v;
-}
-
-static void put_u32(uint8_t *p, uint32_t v)
-{
-  p[0] = (uint8_t)(v >> 24);
-  p[1] = (uint8_t)(v >> 16);
-  p[2] = (uint8_t)(v >> 8);
-  p[3] = (uint8_t)v;
-}
-
-static uint32_t get_u16(const uint8_t *p)
-{
-  return ((uint32_t)p[0] << 8) | p[1];
-}
-
-static uint32_t get_u32(const uint8_t *p)
-{
-  return ((uint32_t)p[0] << 24) | ((uint32_t)p[1] << 16) |
-         ((uint32_t)p[2] << 8) | p[3];
-}
+/* Network byte order (docs/rtp-payload.md), from bytes.h. */
+#define put_u16 wf_put_be16
+#define put_u32 wf_put_be32
+#define get_u16 wf_get_be16
+#define get_u32 wf_get_be32
 
 size_t wf_rtp_header_size(WfRtpType type)
 {

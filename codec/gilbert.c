@@ -1,40 +1,9 @@
 /* The 2-state Gilbert(-Elliott) packet-loss model with Linux netem
  * "loss gemodel p r 1-h 1-k" semantics, driven by xoshiro256**. */
 #include "wireframe.h"
+#include "wf_random.h"
 
 #include <math.h>
-
-static uint64_t splitmix64(uint64_t *x)
-{
-  uint64_t z = (*x += 0x9e3779b97f4a7c15ull);
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-  return z ^ (z >> 31);
-}
-
-static inline uint64_t rotl(uint64_t x, int k)
-{
-  return (x << k) | (x >> (64 - k));
-}
-
-static uint64_t xoshiro_next(uint64_t s[4])
-{
-  const uint64_t result = rotl(s[1] * 5, 7) * 9;
-  const uint64_t t = s[1] << 17;
-  s[2] ^= s[0];
-  s[3] ^= s[1];
-  s[1] ^= s[2];
-  s[0] ^= s[3];
-  s[2] ^= t;
-  s[3] = rotl(s[3], 45);
-  return result;
-}
-
-/* Uniform in [0, 1) with 53 random bits. */
-static inline double uniform(uint64_t s[4])
-{
-  return (double)(xoshiro_next(s) >> 11) * 0x1.0p-53;
-}
 
 /* Probabilities are clamped rather than rejected: init has no status to
  * return, and a NaN must not turn into "always lose". */
@@ -54,9 +23,7 @@ void wf_gilbert_init(WfGilbert *g, double p, double r, double loss_bad,
   g->r = clamp01(r);
   g->loss_bad = clamp01(loss_bad);
   g->loss_good = clamp01(loss_good);
-  uint64_t x = seed;
-  for (int i = 0; i < 4; i++)
-    g->rng[i] = splitmix64(&x);
+  wf_xoshiro_seed(g->rng, seed);
   g->bad = 0;
 }
 
@@ -83,8 +50,8 @@ int wf_gilbert_next(WfGilbert *g)
    * and r, the bad states for a larger p are a superset of those for a
    * smaller p whenever p + r <= 1 (monotone coupling), which is what makes
    * the paper's cumulative patterns fall out of a common seed. */
-  const double u = uniform(g->rng);
-  const double v = uniform(g->rng);
+  const double u = wf_xoshiro_unit(g->rng);
+  const double v = wf_xoshiro_unit(g->rng);
   const int was_bad = g->bad;
   if (was_bad) {
     if (u >= 1.0 - g->r)
@@ -163,12 +130,12 @@ int wf_gilbert_cumulative(uint8_t *pattern, size_t n, double target_rate,
    * positions, each starting on a kept packet; at most want - have bursts,
    * each found in expected n / (n - have) steps. */
   while (have < want) {
-    size_t i = (size_t)(uniform(g.rng) * (double)n);
+    size_t i = (size_t)(wf_xoshiro_unit(g.rng) * (double)n);
     if (i >= n)
       i = n - 1;
     while (pattern[i])
       i = i + 1 < n ? i + 1 : 0; /* a kept packet exists: have < want <= n */
-    const double u = uniform(g.rng);
+    const double u = wf_xoshiro_unit(g.rng);
     double len = b > 1.0 ? 1.0 + floor(log1p(-u) / log1p(-1.0 / b)) : 1.0;
     for (; i < n && len >= 1.0 && have < want; i++, len -= 1.0) {
       if (!pattern[i]) {

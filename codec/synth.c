@@ -3,6 +3,7 @@
  * in wf_synth_new; wf_synth_frame allocates nothing. See
  * docs/talking-head.md for the head's nodes, schedule and extension rule. */
 #include "wireframe.h"
+#include "wf_random.h"
 
 #include <math.h>
 #include <stdlib.h>
@@ -13,19 +14,6 @@
 #endif
 
 /* ------------------------------------------------------------ utilities */
-
-static uint64_t splitmix64(uint64_t *x)
-{
-  uint64_t z = (*x += 0x9e3779b97f4a7c15ull);
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-  return z ^ (z >> 31);
-}
-
-static double rand01(uint64_t *x)
-{
-  return (double)(splitmix64(x) >> 11) * 0x1.0p-53;
-}
 
 /* Smooth bump with compact support: 1 at 0, 0 for |x| >= 1. */
 static double fall(double x)
@@ -399,16 +387,16 @@ static void head_schedule(Head *h, uint32_t seed)
   uint32_t n = 1;
   while (n <= HEAD_LAST_SLOT && h->nsyl < HEAD_MAX_SYL) {
     Syllable *s = &h->syl[h->nsyl++];
-    uint32_t slots = (rand01(&rs) < 0.25) ? 2u : 1u;
+    uint32_t slots = (wf_splitmix64_unit(&rs) < 0.25) ? 2u : 1u;
     if (n + slots > HEAD_LAST_SLOT + 1u)
       slots = 1;
     s->onset = n * WF_SYNTH_SYLLABLE_INTERVAL;
     s->dur = slots * WF_SYNTH_SYLLABLE_INTERVAL;
-    s->amp = 0.45 + 0.55 * rand01(&rs);
-    s->shape = 2.0 * rand01(&rs) - 1.0;
-    s->stress = rand01(&rs) < 0.3;
+    s->amp = 0.45 + 0.55 * wf_splitmix64_unit(&rs);
+    s->shape = 2.0 * wf_splitmix64_unit(&rs) - 1.0;
+    s->stress = wf_splitmix64_unit(&rs) < 0.3;
     if (s->stress && s->amp < 0.8)
-      s->amp = 0.8 + 0.2 * rand01(&rs);
+      s->amp = 0.8 + 0.2 * wf_splitmix64_unit(&rs);
     n += slots;
   }
   /* at least one stressed syllable: the strongest */
@@ -435,7 +423,7 @@ static void head_schedule(Head *h, uint32_t seed)
   }
   static const double blink_base[HEAD_BLINKS] = { 1.2, 3.0, 4.7 };
   for (uint32_t k = 0; k < HEAD_BLINKS; k++)
-    h->blink[k] = blink_base[k] + 0.6 * rand01(&rs) - 0.3;
+    h->blink[k] = blink_base[k] + 0.6 * wf_splitmix64_unit(&rs) - 0.3;
 }
 
 /* Envelopes at schedule time t (seconds, 0..T0). */
@@ -858,8 +846,8 @@ static int build_cloth(WfSynth *s, uint32_t size, uint64_t *rs)
   /* Two travelling waves: one along the cloth, one oblique; the seed sets
    * their phases and the oblique direction. */
   for (int k = 0; k < 4; k++)
-    s->phase[k] = 2.0 * M_PI * rand01(rs);
-  s->dir = 0.3 + 0.6 * rand01(rs);
+    s->phase[k] = 2.0 * M_PI * wf_splitmix64_unit(rs);
+  s->dir = 0.3 + 0.6 * wf_splitmix64_unit(rs);
   /* Per column: amplitude envelope, sin/cos of the oblique wave's column
    * phase; per row: sin/cos of its row phase. */
   s->tab = malloc((size_t)(3 * n + 2 * n) * sizeof(double));
@@ -953,7 +941,7 @@ static int build_sphere(WfSynth *s, uint32_t size, uint64_t *rs)
   if (rc != WF_OK)
     return rc;
   for (int k = 0; k < 4; k++)
-    s->phase[k] = 2.0 * M_PI * rand01(rs);
+    s->phase[k] = 2.0 * M_PI * wf_splitmix64_unit(rs);
   /* per segment: sin/cos of 3 phi; per ring: sin^2 theta, theta */
   s->tab = malloc((size_t)(2 * ns + 2 * nr) * sizeof(double));
   if (!s->tab)

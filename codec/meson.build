@@ -45,7 +45,7 @@ wfcore_shared = shared_library('wireframe-1.0',
   install : true)
 wfcore_shared_dep = declare_dependency(link_with : wfcore_shared,
   include_directories : wfcore_inc)
-install_headers('wireframe.h', wfversion_h, subdir : 'wireframe-1.0')
+install_headers('wireframe.h', 'wf_codec.h', 'wf_rtp.h', 'wf_sim.h', wfversion_h, subdir : 'wireframe-1.0')
 pkg = import('pkgconfig')
 pkg.generate(wfcore_shared,
   libraries : ['-lm'],

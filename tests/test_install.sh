@@ -39,8 +39,8 @@ check() { # file pattern what
 check "$libdir/gstreamer-1.0/libgstwireframe.so" '^gst_plugin_wireframe_' "the plugin descriptor"
 check "$libdir/libwireframe-1.0.so" '^wf_' "wf_*: the codec core"
 check "$libdir/libgstwireframe-1.0.so" '^wf_gst_' "wf_gst_*: the GStreamer library"
-# the core exports exactly what wireframe.h declares
+# the core exports exactly what wireframe.h and the headers it includes declare
 diff <(syms "$libdir/libwireframe-1.0.so" | sort) \
-  <(grep -o 'wf_[a-z0-9_]*(' "$(find "$stage" -path '*wireframe-1.0/wireframe.h')" | tr -d '(' | sort -u) \
+  <(grep -oh 'wf_[a-z0-9_]*(' "$(dirname "$(find "$stage" -path '*wireframe-1.0/wireframe.h')")"/*.h | tr -d '(' | sort -u) \
   || { echo "libwireframe-1.0 exports differ from wireframe.h"; fail=1; }
 exit $fail

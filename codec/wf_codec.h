@@ -1,0 +1,599 @@
+/*
+ * gst-wireframe codec core, part of <wireframe.h>: status codes, the scene
+ * model, frame coding and rate control, metrics and the frame container.
+ * Include <wireframe.h>.
+ */
+#ifndef WF_CODEC_H
+#define WF_CODEC_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "wfversion.h"
+
+/* Exports. The shared library (libwireframe-1.0) is built with
+ * -fvisibility=hidden: everything declared in the public headers, between
+ * each one's push and its matching pop, is its public ABI, and nothing
+ * else is. WF_API marks a single declaration the same way where a pragma
+ * does not reach. */
+#if defined(__GNUC__) || defined(__clang__)
+#define WF_API __attribute__((visibility("default")))
+#else
+#define WF_API
+#endif
+
+#if defined(__GNUC__) || defined(__clang__)
+#pragma GCC visibility push(default)
+#endif
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* ---------------------------------------------------------------- status */
+
+typedef enum WfStatus {
+  WF_OK = 0,
+  WF_ERR_BAD_ARG = -1,          /* an argument is out of range or NULL */
+  WF_ERR_BUFFER_TOO_SMALL = -2, /* the output buffer cannot hold the result */
+  WF_ERR_CORRUPT = -3,          /* input is malformed, truncated or has trailing bytes */
+  WF_ERR_VERSION = -4,          /* input is of an unknown bitstream version */
+  WF_ERR_NOMEM = -5,            /* an allocation failed */
+  WF_ERR_MISMATCH = -6,         /* a frame does not belong to this scene model */
+  WF_ERR_NO_REFERENCE = -7,     /* a P-frame arrived without the state it predicts from
+                                   (no I-frame or quantiser table seen yet) */
+  WF_ERR_IO = -8,               /* a file could not be opened, read or written */
+  WF_ERR_FORMAT = -9,           /* a file is not in the format it claims to be */
+  WF_ERR_UNSUPPORTED = -10,     /* a valid request this build cannot serve */
+  WF_ERR_LIMIT = -11            /* valid input beyond a receiver limit (WfLimits) */
+} WfStatus;
+
+/* A static English sentence for a status code; never NULL. */
+const char *wf_strerror(int status);
+
+/* The library's version at run time, (major << 16) | (minor << 8) | micro,
+ * and as a string "major.minor.micro"; compare with WF_VERSION (the
+ * header's) to detect a mismatch between headers and library. */
+uint32_t wf_version(void);
+const char *wf_version_string(void);
+
+/* ----------------------------------------------------------------- scene */
+
+/* Hard limits checked by every parser, so that a hostile header cannot make
+ * the core allocate without bound. */
+#define WF_MAX_NODES 1024u
+#define WF_MAX_VERTICES (1u << 22) /* per scene, summed over nodes */
+#define WF_MAX_FACE_INDICES (1u << 25) /* per scene */
+#define WF_NAME_MAX 64u /* bytes of a node name, including the terminating NUL */
+
+/* One IndexedFaceSet of the paper: a named vertex set with its reference
+ * (neutral) positions and polygonal faces. Face f has the vertex indices
+ * face_index[face_start[f] .. face_start[f+1]-1], each < num_vertices. */
+typedef struct WfNode {
+  char name[WF_NAME_MAX];
+  uint32_t num_vertices;
+  float *positions; /* 3 * num_vertices, owned by the scene */
+  uint32_t num_faces;
+  uint32_t *face_start; /* num_faces + 1 entries, face_start[0] == 0 */
+  uint32_t *face_index; /* face_start[num_faces] entries */
+} WfNode;
+
+/* The node table. Treat as read-only; change it only through wf_scene_*. */
+typedef struct WfScene {
+  uint32_t num_nodes;
+  WfNode *nodes;
+  uint32_t num_vertices; /* sum of nodes[i].num_vertices */
+  uint32_t capacity;     /* allocated entries of nodes */
+} WfScene;
+
+/* An empty scene, or NULL when out of memory. */
+WfScene *wf_scene_new(void);
+/* Frees the scene and everything it owns. NULL is a no-op. */
+void wf_scene_free(WfScene *scene);
+
+/* Appends a node, copying its data. name may be NULL (the node is then named
+ * "node<i>") and is truncated to WF_NAME_MAX-1 bytes. face_start may be NULL
+ * when every face is a triangle (then face_index holds 3 * num_faces indices).
+ * Returns WF_ERR_BAD_ARG on a vertex index out of range, a face with fewer
+ * than 3 vertices, non-finite positions or a limit exceeded. */
+int wf_scene_add_node(WfScene *scene, const char *name, uint32_t num_vertices,
+                      const float *positions, uint32_t num_faces,
+                      const uint32_t *face_start, const uint32_t *face_index);
+
+/* Index of the first vertex of node n in a frame (in vertices, not floats). */
+uint32_t wf_scene_node_offset(const WfScene *scene, uint32_t node);
+
+/* Copies the reference positions of every node into frame (3*num_vertices). */
+void wf_scene_reference_frame(const WfScene *scene, float *frame);
+
+/* Axis-aligned bounding box of the reference positions. */
+void wf_scene_bounds(const WfScene *scene, float min[3], float max[3]);
+
+/* The model: a versioned, compact, lossless binary serialisation of a
+ * scene (WFM version 2: positions bit-exact, connectivity exact, range
+ * coded; FORMAT.md "Model"), small enough to travel in caps and in RTP
+ * config packets. wf_scene_serialized_size() is its exact size (0 only when
+ * out of memory: the coder allocates temporary tables, O(vertices + face
+ * indices)); wf_scene_serialize() writes it and returns
+ * WF_ERR_BUFFER_TOO_SMALL when capacity is short, WF_ERR_NOMEM. */
+size_t wf_scene_serialized_size(const WfScene *scene);
+int wf_scene_serialize(const WfScene *scene, uint8_t *out, size_t capacity,
+                       size_t *written);
+
+/* Parses a model, version 2 or the older version 1. Every count and index
+ * is validated against the limits above and the input length (no
+ * allocation beyond a fixed multiple of it); trailing bytes are an error.
+ * On success *out owns a new scene; on failure *out is NULL and nothing
+ * leaks. Returns WF_ERR_CORRUPT, WF_ERR_VERSION or WF_ERR_NOMEM. */
+int wf_scene_parse(const uint8_t *data, size_t size, WfScene **out);
+
+/* Receiver limits: how much a sender may make a receiver allocate and
+ * compute. The format's own limits (WF_MAX_*) bound what a model can be;
+ * these bound what a receiver accepts, and are checked before anything is
+ * allocated or looped over (docs/limits.md). A field of 0 means "the
+ * format's limit" (no tighter bound). */
+typedef struct WfLimits {
+  uint32_t max_vertices;      /* vertices of a model, summed over nodes */
+  uint32_t max_face_indices;  /* face indices of a model */
+  uint32_t max_model_bytes;   /* bytes of a serialised model */
+  uint32_t max_fps;           /* frames per second (fps_n / fps_d <= this) */
+  uint32_t max_gap_ms;        /* longest run of lost frames concealed, in ms
+                                 of stream time; longer gaps restart the
+                                 timeline instead of being filled */
+  uint32_t max_vertex_rate;   /* vertices decoded per second: model vertices
+                                 x frame rate (what a frame rate costs) */
+} WfLimits;
+
+/* The defaults: 262144 vertices, 2097152 face indices, 8 MiB of model,
+ * 240 frames per second, 10 s of gap (2400 frames at 240 fps), 4194304
+ * vertices per second (the largest model at 16 fps, the talking head's 814
+ * vertices at 240; about a core's worth of decoding, docs/receiver.md). */
+#define WF_LIMITS_DEFAULT_VERTICES (1u << 18)
+#define WF_LIMITS_DEFAULT_FACE_INDICES (1u << 21)
+#define WF_LIMITS_DEFAULT_MODEL_BYTES (8u << 20)
+#define WF_LIMITS_DEFAULT_FPS 240u
+#define WF_LIMITS_DEFAULT_GAP_MS 10000u
+#define WF_LIMITS_DEFAULT_VERTEX_RATE (1u << 22)
+void wf_limits_default(WfLimits *limits);
+
+/* WF_OK when fps_n / fps_d is a positive rate within limits->max_fps
+ * (limits NULL: any positive rate), WF_ERR_LIMIT above it, WF_ERR_BAD_ARG
+ * when fps_n or fps_d is 0. */
+int wf_limits_check_rate(const WfLimits *limits, uint32_t fps_n,
+                         uint32_t fps_d);
+
+/* WF_OK when num_vertices at fps_n / fps_d stays within
+ * limits->max_vertex_rate (and the rate within max_fps), WF_ERR_LIMIT
+ * otherwise, WF_ERR_BAD_ARG for a zero rate. */
+int wf_limits_check_load(const WfLimits *limits, uint32_t num_vertices,
+                         uint32_t fps_n, uint32_t fps_d);
+
+/* The most lost frames one gap may be filled with at fps_n / fps_d:
+ * floor(max_gap_ms * fps / 1000), at least 1; 0 for a bad rate. Bounded by
+ * max_gap_ms * max_fps / 1000 for a rate that passed wf_limits_check_rate. */
+uint64_t wf_limits_gap_frames(const WfLimits *limits, uint32_t fps_n,
+                              uint32_t fps_d);
+
+/* wf_scene_parse with receiver limits (NULL: the format's only): the size
+ * against max_model_bytes before reading, the declared vertex and face
+ * index counts against max_vertices and max_face_indices before anything
+ * of their size is allocated or decoded. WF_ERR_LIMIT for a valid-looking
+ * model beyond the limits, else as wf_scene_parse. */
+int wf_scene_parse_limited(const uint8_t *data, size_t size,
+                           const WfLimits *limits, WfScene **out);
+
+/* CRC-32 (IEEE) of the serialised model (what wf_scene_serialize writes,
+ * whatever version the scene was parsed from); 0 when out of memory. Every
+ * coded frame carries its low 16 bits so that a decoder can tell a frame of
+ * another model. */
+uint32_t wf_scene_checksum(const WfScene *scene);
+
+/* CRC-32 (IEEE 802.3, reflected, as zlib's crc32) of a byte range. */
+uint32_t wf_crc32(uint32_t crc, const uint8_t *data, size_t size);
+
+/* ----------------------------------------------------------- frame coding */
+
+typedef enum WfProfile {
+  WF_PROFILE_PAPER = 0,     /* exactly the paper's scheme (FORMAT.md) */
+  WF_PROFILE_PREDICTIVE = 1, /* the paper's signal, quantiser and error bound;
+                               the symbols coded with the node's decoded face
+                               neighbours: 0.55-0.9 of the paper's size
+                               (FORMAT.md "Profile: predictive",
+                               docs/profile-study.md) */
+  WF_PROFILE_LOWDELAY = 2   /* quality-driven: one grid of step 2 * max_error
+                               for every sample (levels and ranges unused),
+                               space-time prediction from the previous
+                               decoded frame and the frame's decoded
+                               neighbours, context-modelled residuals
+                               (FORMAT.md "Profile: low-delay") */
+} WfProfile;
+
+typedef enum WfRangeMode {
+  /* Two-pass: ranges measured over the whole sequence before coding, as the
+   * paper did (wf_encoder_set_sequence_ranges). */
+  WF_RANGE_SEQUENCE = 0,
+  /* Live, fixed up front: every node and axis spans [-range, +range]
+   * displacement (range from the params, or 25% of the node's bounding box
+   * extent on that axis when range <= 0). */
+  WF_RANGE_FIXED = 1,
+  /* Live, adapted: starts at [-range, +range] (range <= 0: 1/32 of the
+   * scene's largest extent, for every node and axis); a frame whose samples
+   * would clip widens the ranges and is coded again as an I-frame carrying
+   * the new quantiser table, so no frame carries clipping error short of
+   * the format's limits (FORMAT.md "Quantiser"). */
+  WF_RANGE_ADAPTIVE = 2
+} WfRangeMode;
+
+typedef enum WfFrameType {
+  WF_FRAME_I = 0,     /* displacements from the reference model */
+  WF_FRAME_P = 1,     /* prediction error against the previous decoded frame */
+  WF_FRAME_EMPTY = 2  /* nothing moved: the decoder repeats its state */
+} WfFrameType;
+
+typedef enum WfConcealment {
+  WF_CONCEAL_REPEAT = 0,     /* repeat the last frame (the paper's replenishment) */
+  WF_CONCEAL_EXTRAPOLATE = 1 /* continue the last frame-to-frame motion */
+} WfConcealment;
+
+#define WF_LEVELS_MIN 2u
+#define WF_LEVELS_MAX 65536u
+
+typedef struct WfEncoderParams {
+  WfProfile profile;
+  uint32_t levels;        /* quantiser levels per node and axis, WF_LEVELS_MIN..MAX; default 256 */
+  uint32_t key_int;       /* I-frame every key_int frames; 0 = only the first frame */
+  WfRangeMode range_mode; /* default WF_RANGE_SEQUENCE */
+  float range;            /* for FIXED/ADAPTIVE: max |displacement| per axis; <= 0 = auto */
+  /* WF_PROFILE_LOWDELAY: the largest |decoded - original| per sample, in
+   * model units (plus the binary32 rounding of the output); 0 = auto,
+   * 1/4096 of the model's largest bounding-box extent. 0 or
+   * WF_MAX_ERROR_MIN .. WF_MAX_ERROR_MAX. Ignored by the other profiles. */
+  float max_error;
+} WfEncoderParams;
+
+#define WF_MAX_ERROR_MIN 1e-30f
+#define WF_MAX_ERROR_MAX 1e30f
+
+/* Per-frame figures filled in by the encoder and the decoder. Bits are
+ * attributed per axis from the adaptive models' probabilities (ideal code
+ * lengths); header_bits + the sums equal 8 * the frame size up to the
+ * arithmetic coder's termination (a few bits). */
+typedef struct WfFrameInfo {
+  WfFrameType type;
+  uint32_t frame_number;   /* the 16-bit counter in the header, as coded */
+  uint32_t nodes_coded;    /* nodes whose NodeMask bit is set */
+  uint32_t samples[3];     /* coded (non-zero) samples per axis */
+  double mask_bits[3];     /* VertexMask bits per axis */
+  double value_bits[3];    /* sample bits per axis */
+  uint32_t header_bits;    /* frame header, NodeMask and quantiser table */
+  uint32_t clipped;        /* samples that fell outside the quantiser range */
+  size_t bytes;            /* size of the coded frame */
+  /* Slices (wf_encoder_set_max_slice_bytes): the frame's slice count (1 for
+   * an unsliced frame, 0 for a lost one), the slices decoded (encoder: all),
+   * and the vertices the decoder concealed instead of decoding. */
+  uint32_t slices;
+  uint32_t slices_received;
+  uint32_t vertices_concealed;
+  /* ADAPTIVE: times this frame was quantised again as an I-frame with wider
+   * ranges because a first attempt clipped (0 otherwise). */
+  uint32_t recoded;
+} WfFrameInfo;
+
+typedef struct WfEncoder WfEncoder;
+typedef struct WfDecoder WfDecoder;
+
+/* Paper defaults: profile paper, 256 levels, key_int 0, sequence ranges. */
+void wf_encoder_params_default(WfEncoderParams *params);
+
+/* Creates an encoder for a scene, which must outlive it. Allocates all that
+ * coding ever needs; encoding allocates nothing. Returns NULL and sets
+ * *status (if non-NULL) to WF_ERR_BAD_ARG or WF_ERR_NOMEM on failure. */
+WfEncoder *wf_encoder_new(const WfScene *scene, const WfEncoderParams *params,
+                          int *status);
+/* NULL is a no-op. */
+void wf_encoder_free(WfEncoder *enc);
+
+/* Two-pass mode: measures per node and axis the displacement range
+ * (max - min of frame - reference) over num_frames frames, as the paper did.
+ * Required before the first frame in WF_RANGE_SEQUENCE mode. */
+int wf_encoder_set_sequence_ranges(WfEncoder *enc, const float *frames,
+                                   uint32_t num_frames);
+
+/* Changes that can be made while coding; they take effect at the next
+ * I-frame (levels) or at once (key_int). */
+int wf_encoder_set_levels(WfEncoder *enc, uint32_t levels);
+int wf_encoder_set_key_int(WfEncoder *enc, uint32_t key_int);
+/* WF_PROFILE_LOWDELAY: a new max_error (as in WfEncoderParams); it takes
+ * effect at the next I-frame (force one for at once). WF_ERR_BAD_ARG out of
+ * range or for another profile. */
+int wf_encoder_set_max_error(WfEncoder *enc, float max_error);
+/* The next frame is coded as an I-frame. */
+void wf_encoder_force_key(WfEncoder *enc);
+/* Forgets the previous frame: the next frame is an I-frame numbered 0. */
+void wf_encoder_reset(WfEncoder *enc);
+
+/* Worst-case size of one coded frame, for the output buffer. It depends on
+ * the slice setting: ask again after wf_encoder_set_max_slice_bytes. */
+size_t wf_encoder_frame_bound(const WfEncoder *enc);
+
+/* Slices (FORMAT.md "Slices"). With a limit of bytes > 0, every I and P
+ * frame is coded as 1..WF_MAX_SLICES slices, each at most bytes long
+ * (guaranteed), each covering a contiguous vertex range in node-table order
+ * (whole nodes when they fit in one slice, vertex ranges of a larger node
+ * otherwise) and decodable without the others: its own header, its own
+ * range-coder restart and, in I-frames, the quantiser table of its nodes.
+ * The coded frame is the slices concatenated (each carries its length);
+ * EMPTY frames stay the 6-byte EMPTY frame. 0 (the default) codes single
+ * frames exactly as without slicing. bytes is 0 or WF_SLICE_BYTES_MIN ..
+ * WF_SLICE_BYTES_MAX, else WF_ERR_BAD_ARG; it applies from the next frame.
+ * A frame that would need more than WF_MAX_SLICES slices fails with
+ * WF_ERR_BUFFER_TOO_SMALL. */
+#define WF_SLICE_HEADER_SIZE 19u
+#define WF_SLICE_BYTES_MIN 128u
+#define WF_SLICE_BYTES_MAX 65535u
+#define WF_MAX_SLICES 65535u
+int wf_encoder_set_max_slice_bytes(WfEncoder *enc, uint32_t bytes);
+
+/* Codes one frame (3*num_vertices floats, all finite). Writes at most
+ * wf_encoder_frame_bound() bytes. Returns WF_ERR_BAD_ARG for non-finite input,
+ * WF_ERR_NO_REFERENCE in sequence mode without ranges,
+ * WF_ERR_BUFFER_TOO_SMALL. info may be NULL. */
+int wf_encoder_encode(WfEncoder *enc, const float *frame, uint8_t *out,
+                      size_t capacity, size_t *written, WfFrameInfo *info);
+
+/* The encoder's closed-loop reconstruction of the last frame coded: exactly
+ * what a decoder that received every frame outputs. */
+const float *wf_encoder_reconstruction(const WfEncoder *enc);
+
+/* Samples clipped by the quantiser range since the encoder was created
+ * (WfFrameInfo.clipped summed over every frame coded). A clipped sample
+ * carries more error than the step allows: FIXED mode clips when the motion
+ * exceeds its range (the automatic range, a quarter of the node's extent, is
+ * too small for large motions), SEQUENCE mode when frames leave the measured
+ * ranges. Tools and elements report a non-zero count. 0 for NULL. */
+uint64_t wf_encoder_clipped(const WfEncoder *enc);
+
+/* Creates a decoder for a scene, which must outlive it. */
+WfDecoder *wf_decoder_new(const WfScene *scene, int *status);
+void wf_decoder_free(WfDecoder *dec);
+
+/* Decodes one coded frame into out (3*num_vertices floats). On any error the
+ * decoder's state and out are left unchanged: a corrupt frame can be treated
+ * as a lost one. Returns WF_ERR_CORRUPT, WF_ERR_VERSION, WF_ERR_MISMATCH (the
+ * frame's model checksum differs) or WF_ERR_NO_REFERENCE (a P-frame before
+ * any I-frame, or against a quantiser table the decoder never received).
+ * Decoding allocates nothing. info may be NULL.
+ *
+ * A sliced frame may arrive with any subset of its slices, concatenated in
+ * their order, none twice: the vertex ranges that are missing (or that a
+ * P-frame slice cannot be decoded for, because the I-frame slice carrying
+ * its nodes' table was lost) are concealed with the decoder's concealment
+ * mode and the frame becomes the state (info->slices_received and
+ * vertices_concealed say how much was decoded). Slices of different frames
+ * mixed, out of order or overlapping are WF_ERR_CORRUPT; a P-frame none of
+ * whose slices can be decoded is WF_ERR_NO_REFERENCE. data NULL with size 0
+ * means that every slice was lost: the same as wf_decoder_lost with the
+ * decoder's concealment mode. */
+int wf_decoder_decode(WfDecoder *dec, const uint8_t *data, size_t size,
+                      float *out, WfFrameInfo *info);
+
+/* What wf_decoder_decode would return for this frame now, without
+ * changing the decoder's state or writing any output (the frame is decoded
+ * and thrown away). Whether a frame decodes depends on the quantiser tables
+ * and the I-frame the decoder has, which wf_decoder_lost does not change:
+ * a receiver can check a frame that follows a gap before it conceals the
+ * gap, and leave its timeline alone when the frame is garbage. */
+int wf_decoder_check(WfDecoder *dec, const uint8_t *data, size_t size);
+
+/* How missing slices (and wf_decoder_decode(dec, NULL, 0, ...)) are
+ * concealed; default WF_CONCEAL_REPEAT. WF_ERR_BAD_ARG on another value. */
+int wf_decoder_set_concealment(WfDecoder *dec, WfConcealment mode);
+
+/* Says that one frame was lost; writes the concealed frame to out and makes
+ * it the state the next P-frame is applied to (drift until the next I-frame,
+ * as in the paper). Before any frame it outputs the reference model. */
+int wf_decoder_lost(WfDecoder *dec, WfConcealment mode, float *out);
+
+/* Forgets all state: the decoder waits for an I-frame again. */
+void wf_decoder_reset(WfDecoder *dec);
+
+/* Reads the type and frame number from a coded frame's header without
+ * decoding it (for depayloaders and analysers). */
+int wf_frame_peek(const uint8_t *data, size_t size, WfFrameType *type,
+                  uint32_t *frame_number);
+
+/* The 16-bit model checksum a coded frame (or its first slice) carries
+ * (the low 16 bits of wf_scene_checksum of the model it was coded for),
+ * after the checks of wf_frame_peek; lets a receiver tell a frame of another
+ * model without decoding it or touching its decoder. */
+int wf_frame_model_tag(const uint8_t *data, size_t size, uint32_t *tag);
+
+/* One slice of a coded frame, as wf_frame_slices finds it. */
+typedef struct WfSlice {
+  size_t offset, size;    /* bytes of the slice within the frame */
+  WfFrameType type;       /* of the frame */
+  uint32_t frame_number;  /* the 16-bit counter */
+  uint32_t table_id;
+  uint32_t index, count;  /* this slice's index among count slices */
+  uint32_t first_vertex, num_vertices; /* vertex range covered */
+  int sliced;             /* 0: an unsliced frame (index 0, count 1, the
+                             whole frame; num_vertices 0 = every vertex) */
+} WfSlice;
+
+/* Splits a coded frame (or any in-order subset of its slices, as a decoder
+ * accepts it) into its slices and checks their headers: one version and
+ * profile, the same frame number, type, table id, model checksum and count,
+ * strictly increasing indices, ascending non-overlapping vertex ranges,
+ * lengths that add up exactly to size. An unsliced frame yields one entry
+ * with sliced = 0. The bodies are not decoded. Writes at most max entries
+ * (with out NULL it only counts) and the number found to *n.
+ * WF_ERR_CORRUPT, WF_ERR_VERSION, WF_ERR_BUFFER_TOO_SMALL (more than max). */
+int wf_frame_slices(const uint8_t *data, size_t size, WfSlice *out,
+                    size_t max, size_t *n);
+
+/* WF_PROFILE_LOWDELAY: as wf_encoder_set_max_error, but from the next frame
+ * on without an I-frame: a P-frame then carries the new step (FORMAT.md
+ * "Step change", a version-2 frame that decoders older than it reject with
+ * WF_ERR_VERSION; nothing else in the stream changes). An EMPTY frame
+ * (every sample within the new bound of the last output) keeps the old
+ * step and the next coded frame carries the new one. A value whose step
+ * equals the current one changes nothing. */
+int wf_encoder_set_frame_max_error(WfEncoder *enc, float max_error);
+
+/* Rate control for WF_PROFILE_LOWDELAY: a leaky bucket of params.buffer
+ * seconds at the target rate chooses the error target of every frame
+ * (wf_encoder_set_frame_max_error, so no I-frame is forced) and codes it.
+ * The error stays within [min_error, max_error] (0: automatic; the lower
+ * end is raised to the smallest error the profile's grid holds for the
+ * model, so every frame keeps its bound |decoded - original| <=
+ * wf_rate_error()); a target the content cannot reach within them (a
+ * still scene, a ceiling set too low) is missed, never by dropping frames.
+ * The encoder must outlive the controller, which owns its max_error from
+ * then on; its key_int and force_key still decide the I-frames. */
+#define WF_RATE_BITRATE_MIN 100.0 /* bit/s */
+#define WF_RATE_BITRATE_MAX 1e10
+#define WF_RATE_FPS_MAX 1000.0
+#define WF_RATE_BUFFER_MIN 0.05 /* seconds */
+#define WF_RATE_BUFFER_MAX 60.0
+
+typedef struct WfRateParams {
+  double bitrate;  /* target, bit/s, WF_RATE_BITRATE_MIN .. MAX */
+  double fps;      /* frames per second, > 0, <= WF_RATE_FPS_MAX; default 30 */
+  double buffer;   /* seconds of the target rate the bucket holds (the delay
+                      it allows), WF_RATE_BUFFER_MIN .. MAX; default 1 */
+  float min_error; /* bounds of the error target, model units: 0 or
+                      WF_MAX_ERROR_MIN .. WF_MAX_ERROR_MAX, min <= max; */
+  float max_error; /* 0 = the grid's smallest and the model's extent */
+} WfRateParams;
+
+typedef struct WfRateControl WfRateControl;
+
+/* bitrate 0 (to be set), 30 fps, a buffer of 1 s, automatic bounds. */
+void wf_rate_params_default(WfRateParams *params);
+/* A controller for a low-delay encoder. NULL with *status WF_ERR_BAD_ARG
+ * (NULL, another profile, a parameter out of range) or WF_ERR_NOMEM. */
+WfRateControl *wf_rate_new(WfEncoder *enc, const WfRateParams *params, int *status);
+/* NULL is a no-op. */
+void wf_rate_free(WfRateControl *rc);
+/* A new target, bit/s, from the next frame on (the bucket keeps its
+ * fullness as a fraction). WF_ERR_BAD_ARG out of range. */
+int wf_rate_set_bitrate(WfRateControl *rc, double bitrate);
+/* Chooses the frame's error and codes it as wf_encoder_encode does (same
+ * arguments, errors and bound). A frame with nothing to predict from (the
+ * first, or the first after wf_encoder_reset) may be coded up to 7 times to
+ * fit the bucket. On error the controller's state is unchanged. */
+int wf_rate_encode(WfRateControl *rc, const float *frame, uint8_t *out, size_t capacity,
+                   size_t *written, WfFrameInfo *info);
+/* The error target of the last frame coded (its max_error), 0 before any. */
+float wf_rate_error(const WfRateControl *rc);
+/* The bucket's fullness as a fraction of its size (above 1 when a frame
+ * could not be kept within it). */
+double wf_rate_fullness(const WfRateControl *rc);
+
+/* ---------------------------------------------------------------- metrics */
+
+/* Accumulates the paper's frame PSNR, the Karni-Gotsman error and the max
+ * absolute error over a sequence of (original, decoded) frame pairs given in
+ * order. The paper's PMSE for one frame is the mean over the nodes that
+ * changed (any vertex of the original moved since the previous original
+ * frame; the first frame is compared with the reference) of the mean over
+ * their changed vertices of the mean over x,y,z of the squared error,
+ * divided by R^2; R is the largest |original - reference| over all samples
+ * seen, so the summary's PSNR uses the R of the whole sequence. Frames where
+ * nothing changed have no PSNR and are not averaged. PSNR is capped at
+ * WF_PSNR_MAX when the error is zero. */
+#define WF_PSNR_MAX 100.0
+
+typedef struct WfMetrics WfMetrics;
+
+typedef struct WfMetricsFrame {
+  int has_psnr;      /* 0 when nothing changed in this frame */
+  double psnr_db;    /* with R as seen so far */
+  double pmse_raw;   /* PMSE * R^2 (does not depend on R) */
+  double max_abs_error;
+} WfMetricsFrame;
+
+typedef struct WfMetricsSummary {
+  uint32_t frames;
+  uint32_t psnr_frames;   /* frames that had a PSNR */
+  double peak;            /* R */
+  double mean_psnr_db;    /* mean of the per-frame PSNR */
+  double kg_error;        /* 100 * ||A - A'||_F / ||A - E(A)||_F, E(A) the per-frame centroid */
+  double max_abs_error;
+  double rms_error;       /* sqrt(mean squared error over all samples) */
+} WfMetricsSummary;
+
+/* max_frames bounds the frames the accumulator can hold (it keeps a few
+ * doubles per frame and node). */
+WfMetrics *wf_metrics_new(const WfScene *scene, uint32_t max_frames);
+void wf_metrics_free(WfMetrics *m);
+void wf_metrics_reset(WfMetrics *m);
+/* Adds the next frame pair. Returns WF_ERR_BUFFER_TOO_SMALL past max_frames.
+ * frame may be NULL. */
+int wf_metrics_add(WfMetrics *m, const float *original, const float *decoded,
+                   WfMetricsFrame *frame);
+void wf_metrics_summary(const WfMetrics *m, WfMetricsSummary *out);
+/* Mean PSNR of node n alone (same formula, restricted to the node), over
+ * the frames where the node changed. NAN (test with isnan) when the node
+ * never changed or n is out of range; any other value, negative ones
+ * included, is a mean PSNR (below 0 dB when the errors exceed R). */
+double wf_metrics_node_psnr(const WfMetrics *m, uint32_t node);
+
+/* ------------------------------------------------------- frame container */
+
+/* The "WFC" file of wfcodec: model + length-prefixed frames (FORMAT.md).
+ * Header: magic, version, frame rate, model. */
+#define WF_CONTAINER_MAGIC "WFC1"
+
+/* Writes the container header into out; *written gets its size. */
+int wf_container_write_header(const WfScene *scene, double fps, uint8_t *out,
+                              size_t capacity, size_t *written);
+size_t wf_container_header_size(const WfScene *scene);
+/* Parses the header of a container held in data; on success *scene is a new
+ * scene, *fps the frame rate and *header_size the bytes consumed. */
+int wf_container_read_header(const uint8_t *data, size_t size, WfScene **scene,
+                             double *fps, size_t *header_size);
+/* Frame record: u32 little-endian length, then the coded frame. Returns the
+ * bytes of the record at data (length + 4) in *record_size and points
+ * *frame and *frame_size at the coded frame. WF_ERR_CORRUPT when truncated. */
+int wf_container_next_frame(const uint8_t *data, size_t size,
+                            const uint8_t **frame, size_t *frame_size,
+                            size_t *record_size);
+
+/* Bytes of a record's start that wf_container_record_info needs at most: the
+ * u32 length and a slice header (WF_SLICE_HEADER_SIZE). */
+#define WF_CONTAINER_RECORD_PEEK 23u
+
+/* What a reader needs to index a record without reading all of it. */
+typedef struct WfContainerRecord {
+  uint32_t frame_size; /* bytes of the coded frame (the record is 4 more) */
+  WfFrameType type;    /* I, P or EMPTY; a sliced frame: its frame type */
+  WfProfile profile;   /* from the frame header */
+} WfContainerRecord;
+
+/* Reads the record starting at data: `size` bytes are available there and
+ * `left` bytes remain in the file from data on (left >= size). size must be
+ * at least min(left, WF_CONTAINER_RECORD_PEEK). WF_ERR_CORRUPT for a length
+ * of 0 or beyond `left`, or a frame header that is not one; WF_ERR_VERSION
+ * for an unknown frame version/profile; WF_ERR_BUFFER_TOO_SMALL when size is
+ * below what is needed. */
+int wf_container_record_info(const uint8_t *data, size_t size, uint64_t left,
+                             WfContainerRecord *rec);
+
+/* The seek rule of the container (FORMAT.md "Container"): the record to
+ * start decoding at to show frame `target`, i.e. the last I-frame at or
+ * before it. is_key[i] is nonzero for the I-frames among `count` records
+ * (record i is frame i). A target past the end is the last frame. Returns
+ * `count` when no I-frame precedes the target (nothing decodable). */
+size_t wf_container_seek_record(const uint8_t *is_key, size_t count,
+                                size_t target);
+
+#ifdef __cplusplus
+}
+#endif
+
+#if defined(__GNUC__) || defined(__clang__)
+#pragma GCC visibility pop
+#endif
+
+#endif /* WF_CODEC_H */

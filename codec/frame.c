@@ -894,6 +894,32 @@ int wf_encoder_set_levels(WfEncoder *enc, uint32_t levels)
   return WF_OK;
 }
 
+int wf_encoder_set_levels_now(WfEncoder *enc, uint32_t levels)
+{
+  if (!enc || levels < WF_LEVELS_MIN || levels > WF_LEVELS_MAX)
+    return WF_ERR_BAD_ARG;
+  if (levels != enc->levels)
+    enc->force_key = 1;
+  return wf_encoder_set_levels(enc, levels);
+}
+
+int wf_encoder_get_params(const WfEncoder *enc, WfEncoderParams *params)
+{
+  if (!enc || !params)
+    return WF_ERR_BAD_ARG;
+  *params = enc->params;
+  params->levels = enc->levels;
+  params->key_int = enc->key_int;
+  if (enc->ld)
+    params->max_error = enc->max_error;
+  return WF_OK;
+}
+
+uint32_t wf_encoder_get_max_slice_bytes(const WfEncoder *enc)
+{
+  return enc ? enc->max_slice : 0;
+}
+
 int wf_encoder_set_max_error(WfEncoder *enc, float max_error)
 {
   if (!enc || !enc->ld || !max_error_valid(max_error))

@@ -307,6 +307,20 @@ int wf_encoder_set_key_int(WfEncoder *enc, uint32_t key_int);
  * effect at the next I-frame (force one for at once). WF_ERR_BAD_ARG out of
  * range or for another profile. */
 int wf_encoder_set_max_error(WfEncoder *enc, float max_error);
+/* A live change of levels: as wf_encoder_set_levels, and when levels differ
+ * from the current setting the next frame is an I-frame that carries the
+ * new quantiser table (in every profile), so that the change takes effect
+ * at once. Equal levels change nothing. WF_ERR_BAD_ARG out of range. */
+int wf_encoder_set_levels_now(WfEncoder *enc, uint32_t levels);
+/* The encoder's current settings: params as given to wf_encoder_new with
+ * the changes made since: levels and key_int as last set, whether or not
+ * an I-frame has applied the levels yet; in the low-delay profile
+ * max_error as last set (also by a WfRateControl). WF_ERR_BAD_ARG for
+ * NULL. */
+int wf_encoder_get_params(const WfEncoder *enc, WfEncoderParams *params);
+/* The slice limit last set with wf_encoder_set_max_slice_bytes (0:
+ * unsliced, also for NULL). */
+uint32_t wf_encoder_get_max_slice_bytes(const WfEncoder *enc);
 /* The next frame is coded as an I-frame. */
 void wf_encoder_force_key(WfEncoder *enc);
 /* Forgets the previous frame: the next frame is an I-frame numbered 0. */

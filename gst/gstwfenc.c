@@ -329,6 +329,7 @@ gst_wf_enc_change_state (GstElement * element, GstStateChange transition)
 static gboolean
 gst_wf_enc_push_caps (GstWfEnc * self)
 {
+  WfEncoderParams params;
   GstCaps *caps;
   WfProfile profile;
   WfRangeMode range;
@@ -338,8 +339,9 @@ gst_wf_enc_push_caps (GstWfEnc * self)
   profile = self->profile;
   range = self->range;
   GST_OBJECT_UNLOCK (self);
+  wf_encoder_get_params (self->enc, &params);
   caps = wf_gst_caps_new_coded (self->scene, self->fps_n, self->fps_d,
-      profile, self->cur_levels, range);
+      profile, params.levels, range);
   if (!caps)
     return FALSE;
   ret = gst_pad_push_event (self->srcpad, gst_event_new_caps (caps));
@@ -432,9 +434,6 @@ gst_wf_enc_set_caps (GstWfEnc * self, GstCaps * caps)
   self->fps_d = d;
   self->frame_bytes = (gsize) scene->num_vertices * 3 * sizeof (float);
   self->bound = wf_encoder_frame_bound (enc);
-  self->cur_levels = params.levels;
-  self->cur_key_int = params.key_int;
-  self->cur_max_slice = max_slice;
   self->cur_max_error = params.max_error;
   self->cur_profile = params.profile;
   gst_wf_enc_update_rate (self, bitrate, params.max_error);
@@ -558,6 +557,7 @@ static GstFlowReturn
 gst_wf_enc_chain (GstPad * pad, GstObject * parent, GstBuffer * in)
 {
   GstWfEnc *self = GST_WF_ENC (parent);
+  WfEncoderParams cur;
   WfFrameInfo info;
   GstMapInfo imap, omap;
   GstBuffer *out = NULL;
@@ -584,14 +584,12 @@ gst_wf_enc_chain (GstPad * pad, GstObject * parent, GstBuffer * in)
   }
   GST_OBJECT_UNLOCK (self);
 
-  if (levels != self->cur_levels) {
-    if (wf_encoder_set_levels (self->enc, levels) == WF_OK) {
-      /* the new table travels in an I-frame; code it now, caps before it */
-      wf_encoder_force_key (self->enc);
-      self->cur_levels = levels;
-      self->caps_pending = TRUE;
-    }
-  }
+  wf_encoder_get_params (self->enc, &cur);
+  /* the encoder codes the new table in the next frame, an I-frame: caps
+   * before it */
+  if (levels != cur.levels
+      && wf_encoder_set_levels_now (self->enc, levels) == WF_OK)
+    self->caps_pending = TRUE;
   if (bitrate != self->cur_bitrate
       || (self->rate && max_error != self->cur_max_error))
     gst_wf_enc_update_rate (self, bitrate, max_error);
@@ -602,15 +600,13 @@ gst_wf_enc_chain (GstPad * pad, GstObject * parent, GstBuffer * in)
       wf_encoder_force_key (self->enc);
     self->cur_max_error = max_error;
   }
-  if (key_int != self->cur_key_int
-      && wf_encoder_set_key_int (self->enc, key_int) == WF_OK)
-    self->cur_key_int = key_int;
+  if (key_int != cur.key_int)
+    wf_encoder_set_key_int (self->enc, key_int);
   if (fku)
     wf_encoder_force_key (self->enc);
-  if (max_slice != self->cur_max_slice
+  if (max_slice != wf_encoder_get_max_slice_bytes (self->enc)
       && wf_encoder_set_max_slice_bytes (self->enc, max_slice) == WF_OK) {
     /* applies from this frame on; the worst case grows with slicing */
-    self->cur_max_slice = max_slice;
     self->bound = wf_encoder_frame_bound (self->enc);
   }
 

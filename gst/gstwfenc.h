@@ -36,9 +36,6 @@ struct _GstWfEnc
   gint fps_n, fps_d;
   gsize frame_bytes;
   gsize bound;
-  guint cur_levels;             /* levels the encoder was last given */
-  guint cur_key_int;
-  guint cur_max_slice;          /* slice limit the encoder was last given */
   gboolean caps_pending;        /* levels changed: new caps before the I-frame */
   gboolean clip_warned;         /* the clipping warning was posted */
   gfloat cur_max_error;         /* max-error the encoder was last given */

@@ -12,7 +12,7 @@
  * error is quantised with the step (q = round((s - pred) / step), so
  * |s - s'| <= step / 2) and range coded with contexts from the neighbours'
  * symbols. The previous frame's grid points are recovered exactly from the
- * decoder's float output, so concealment after a loss (frame.c) needs
+ * decoder's float output, so concealment after a loss (decoder.c) needs
  * nothing of this profile. docs/profile-study.md says what was measured
  * (the parallelogram on displacements, order-2 time prediction and
  * interpolating levels lost to this neighbour mean).
@@ -71,7 +71,7 @@ static void ld_models_init(LdModels *m)
 
 /* ------------------------------------------------------------ tables */
 
-void wf_ld_free(WfLowDelay *ld)
+static void wf_ld_free(WfLowDelay *ld)
 {
   if (!ld)
     return;
@@ -146,7 +146,7 @@ static int build_neighbours(WfLowDelay *ld, const WfScene *scene, const uint32_t
   return WF_OK;
 }
 
-WfLowDelay *wf_ld_new(const WfScene *scene, const uint32_t *offset)
+static WfLowDelay *wf_ld_new(const WfScene *scene, const uint32_t *offset)
 {
   WfLowDelay *ld = calloc(1, sizeof(*ld));
   if (!ld)
@@ -294,20 +294,6 @@ static inline unsigned sign_context(int32_t p)
   return p > 0 ? 1u : p < 0 ? 2u : 0u;
 }
 
-/* The node holding vertex v (< the vertex count): the last with offset <= v. */
-static uint32_t node_of(const WfLowDelay *ld, uint32_t v)
-{
-  uint32_t lo = 0, hi = ld->num_nodes;
-  while (hi - lo > 1u) {
-    uint32_t mid = lo + (hi - lo) / 2u;
-    if (ld->offset[mid] <= v)
-      lo = mid;
-    else
-      hi = mid;
-  }
-  return lo;
-}
-
 /* A node (part) not coded: d = 0, its samples at their base grid points. */
 static void skip_node(WfLowDelay *ld, uint32_t a, uint32_t e, float fine, float *out)
 {
@@ -321,13 +307,15 @@ static void skip_node(WfLowDelay *ld, uint32_t a, uint32_t e, float fine, float 
 
 /* Quantises and codes vertices [v0, v1) of frame against ld->base as one
  * range-coder stream; the reconstruction goes to enc->scratch. */
-static size_t ld_code_range(WfEncoder *enc, const float *frame, float step, uint32_t v0,
-                            uint32_t v1, uint8_t *out, size_t capacity, int *overflow,
-                            WfFrameInfo *fi, uint32_t *clipped)
+static size_t code_range(WfEncoder *enc, const WfEncodeCtx *c, const float *frame,
+                         uint32_t n0, uint32_t v0, uint32_t v1, uint8_t *out,
+                         size_t capacity, int *overflow, WfFrameInfo *fi, double *nbits)
 {
+  (void)nbits; /* the node flags count in no figure of this profile */
   WfLowDelay *ld = enc->ld;
-  const int64_t K = (int64_t)1 << ld->enc_k;
-  const float fine = step / (float)K;
+  uint32_t *clipped = &fi->clipped;
+  const int64_t K = (int64_t)1 << c->klog;
+  const float fine = c->step / (float)K;
   const double inv = 1.0 / (double)fine, invk = 1.0 / (double)K;
   LdModels m;
   ld_models_init(&m);
@@ -335,7 +323,7 @@ static size_t ld_code_range(WfEncoder *enc, const float *frame, float step, uint
   wf_rc_enc_init(&rc, out, capacity, enc->log2);
   double bits[3] = {0, 0, 0}, node_bits = 0.0;
   unsigned prev_flag = 0;
-  for (uint32_t n = node_of(ld, v0); n < ld->num_nodes && ld->offset[n] < v1; n++) {
+  for (uint32_t n = n0; n < ld->num_nodes && ld->offset[n] < v1; n++) {
     const uint32_t a = ld->offset[n] > v0 ? ld->offset[n] : v0;
     const uint32_t e = ld->offset[n + 1u] < v1 ? ld->offset[n + 1u] : v1;
     if (a >= e)
@@ -397,26 +385,27 @@ static size_t ld_code_range(WfEncoder *enc, const float *frame, float step, uint
     fi->value_bits[i] += bits[i];
     fi->samples[i] += v1 - v0;
   }
-  fi->header_bits += (uint32_t)(node_bits + 0.5);
   size_t bytes = wf_rc_enc_finish(&rc, overflow);
   return *overflow ? rc.pos : bytes;
 }
 
 /* Decodes vertices [v0, v1) against ld->base into dec->scratch;
  * WF_ERR_CORRUPT when the stream is not exactly consumed. */
-static int ld_decode_range(WfDecoder *dec, float step, unsigned klog, uint32_t v0,
-                           uint32_t v1, const uint8_t *data, size_t size, WfFrameInfo *fi)
+static int decode_range(WfDecoder *dec, const WfDecodeCtx *c, uint32_t n0, uint32_t v0,
+                        uint32_t v1, const uint8_t *data, size_t size, WfFrameInfo *fi,
+                        double *nbits)
 {
+  (void)nbits; /* the node flags count in no figure of this profile */
   WfLowDelay *ld = dec->ld;
-  const int64_t K = (int64_t)1 << klog;
-  const float fine = step / (float)K;
+  const int64_t K = (int64_t)1 << c->klog;
+  const float fine = c->step / (float)K;
   LdModels m;
   ld_models_init(&m);
   WfRcDecoder rc;
   wf_rc_dec_init(&rc, data, size, dec->log2);
   double bits[3] = {0, 0, 0}, node_bits = 0.0;
   unsigned prev_flag = 0;
-  for (uint32_t n = node_of(ld, v0); n < ld->num_nodes && ld->offset[n] < v1; n++) {
+  for (uint32_t n = n0; n < ld->num_nodes && ld->offset[n] < v1; n++) {
     const uint32_t a = ld->offset[n] > v0 ? ld->offset[n] : v0;
     const uint32_t e = ld->offset[n + 1u] < v1 ? ld->offset[n + 1u] : v1;
     if (a >= e)
@@ -469,7 +458,6 @@ static int ld_decode_range(WfDecoder *dec, float step, unsigned klog, uint32_t v
       return WF_ERR_CORRUPT;
   }
   }
-  fi->header_bits += (uint32_t)(node_bits + 0.5);
   for (unsigned i = 0; i < 3; i++) {
     fi->value_bits[i] += bits[i];
     fi->samples[i] += v1 - v0;
@@ -539,100 +527,6 @@ static int get_step(const uint8_t *p, float *step, unsigned *klog)
   return WF_OK;
 }
 
-/* Byte 0 of a P-frame or P slice that carries a new step. */
-static void mark_step_change(uint8_t *p)
-{
-  p[0] = (uint8_t)((p[0] & 0x0Fu) | (WF_FRAME_VERSION_STEP << 4));
-}
-
-/* Slices: vertex ranges chosen on the estimate enc->cost, corrected by the
- * ratio measured on the previous slice, shrunk when one does not fit. */
-static int ld_code_slices(WfEncoder *enc, const float *frame, WfFrameType type,
-                          int step_change, float step, uint32_t tid, uint8_t *out,
-                          size_t capacity, size_t *written, WfFrameInfo *fi)
-{
-  const uint32_t nv = enc->scene->num_vertices;
-  const int table = type == WF_FRAME_I || step_change;
-  const size_t head = WF_SLICE_HEADER_SIZE + (table ? STEP_BYTES : 0u);
-  double *ratio = &enc->slice_ratio[type == WF_FRAME_I ? 0 : 1];
-  const double *cost = enc->cost;
-  size_t o = 0;
-  uint32_t pos = 0, index = 0, header_bytes = 0;
-  while (pos < nv) {
-    if (index >= WF_MAX_SLICES)
-      return WF_ERR_BUFFER_TOO_SMALL;
-    size_t budget = enc->max_slice;
-    int limited = capacity - o < budget;
-    if (limited)
-      budget = capacity - o;
-    if (head + WF_RC_FLUSH_BYTES + 1u >= budget)
-      return WF_ERR_BUFFER_TOO_SMALL;
-    double room = 8.0 * ((double)budget - (double)head - WF_RC_FLUSH_BYTES - 2.0) /
-                  (*ratio > 0.0 ? *ratio : 1.0);
-    uint32_t lo = pos + 1u, hi = nv; /* the largest end with cost <= room */
-    if (cost[nv] - cost[pos] <= room) {
-      lo = nv;
-    } else {
-      while (hi - lo > 1u) {
-        uint32_t mid = lo + (hi - lo) / 2u;
-        if (cost[mid] - cost[pos] <= room)
-          lo = mid;
-        else
-          hi = mid;
-      }
-    }
-    uint32_t end = lo;
-    for (;;) {
-      WfFrameInfo sfi;
-      memset(&sfi, 0, sizeof(sfi));
-      int overflow = 1;
-      uint32_t clipped = 0;
-      size_t body = ld_code_range(enc, frame, step, pos, end, out + o + head, budget - head,
-                                  &overflow, &sfi, &clipped);
-      double est = cost[end] - cost[pos];
-      if (est > 0.0 && body > 8u) {
-        double r = 8.0 * (double)(body - WF_RC_FLUSH_BYTES) / est;
-        *ratio = r < 0.05 ? 0.05 : r > 20.0 ? 20.0 : r;
-      }
-      if (!overflow) {
-        wf_frame_write_slice_header(out + o, WF_FRAME_PROFILE_LOWDELAY, type,
-                                    enc->frame_counter, enc->checksum16, tid, head + body,
-                                    index, pos, end - pos);
-        if (table)
-          put_step(out + o + WF_SLICE_HEADER_SIZE, step, enc->ld->enc_k);
-        if (step_change)
-          mark_step_change(out + o);
-        for (unsigned i = 0; i < 3; i++) {
-          fi->value_bits[i] += sfi.value_bits[i];
-          fi->samples[i] += sfi.samples[i];
-        }
-        fi->clipped += clipped;
-        header_bytes += (uint32_t)head;
-        o += head + body;
-        break;
-      }
-      if (limited || end - pos == 1u)
-        return WF_ERR_BUFFER_TOO_SMALL;
-      double fit = (double)(budget - head) / (double)(body > 0 ? body : 1);
-      uint32_t count = (uint32_t)((double)(end - pos) * fit * 0.9);
-      count = count < 1u ? 1u : count >= end - pos ? end - pos - 1u : count;
-      end = pos + count;
-    }
-    pos = end;
-    index++;
-  }
-  /* The count field (bytes 11-12), now known. */
-  for (size_t p = 0; p < o;) {
-    size_t len = wf_get_le16(out + p + 7);
-    wf_put_le16(out + p + 11, index);
-    p += len;
-  }
-  fi->slices = fi->slices_received = index;
-  fi->header_bits = 8u * header_bytes;
-  *written = o;
-  return WF_OK;
-}
-
 /* The fine-grid points of base (the reference or the last output) into
  * ld->base. */
 static void base_grid(WfLowDelay *ld, const float *base, size_t nf, float step, unsigned klog)
@@ -642,27 +536,24 @@ static void base_grid(WfLowDelay *ld, const float *base, size_t nf, float step, 
     ld->base[j] = grid_of(base[j], inv, NULL);
 }
 
-int wf_ld_encode(WfEncoder *enc, const float *frame, uint8_t *out, size_t capacity,
-                 size_t *written, WfFrameInfo *info)
+/* ------------------------------------------------------------ encoder */
+
+static int prepare(WfEncoder *enc, const float *frame, WfEncodeCtx *c, WfFrameInfo *fi)
 {
+  (void)fi;
   WfLowDelay *ld = enc->ld;
   const uint32_t nv = enc->scene->num_vertices;
   const size_t nf = 3u * (size_t)nv;
-  WfFrameType type = wf_encoder_next_is_key(enc) ? WF_FRAME_I : WF_FRAME_P;
-
-  WfFrameInfo fi;
-  memset(&fi, 0, sizeof(fi));
-  fi.frame_number = enc->frame_counter & 0xFFFFu;
+  WfFrameType type = c->type;
   float step = enc->ld_delta;
-  const unsigned klog0 = ld->enc_k;
-  unsigned klog = klog0;
+  unsigned klog = ld->enc_k;
   uint32_t tid = enc->ld_table_id;
   /* A P-frame with a new step carries it (version 2, "Step change"). */
   int step_change = 0;
   if (type == WF_FRAME_I || enc->ld_step_now) {
     unsigned k;
     float s = ld_step(enc, &k);
-    if (!enc->ld_has_table || s != step || k != klog) {
+    if (!enc->has_table || s != step || k != klog) {
       step = s;
       klog = k;
       tid = (tid + 1u) & 0xFFu;
@@ -678,216 +569,203 @@ int wf_ld_encode(WfEncoder *enc, const float *frame, uint8_t *out, size_t capaci
   if (enc->max_slice) {
     enc->cost[0] = 0.0;
     for (uint32_t v = 0; v < nv; v++) {
-      double c = 0.0;
+      double cv = 0.0;
       for (unsigned i = 0; i < 3; i++) {
         size_t j = 3u * (size_t)v + i;
         double e = fabs((double)frame[j] - (double)basef[j]);
         moved |= e > half;
-        c += 1.0 + log2(1.0 + e * istep);
+        cv += 1.0 + log2(1.0 + e * istep);
       }
-      enc->cost[v + 1u] = enc->cost[v] + c;
+      enc->cost[v + 1u] = enc->cost[v] + cv;
     }
   } else {
     for (size_t j = 0; j < nf && !moved; j++)
       moved = fabs((double)frame[j] - (double)basef[j]) > half;
   }
 
-  size_t pos = WF_FRAME_HEADER_SIZE;
   if (!moved) {
     /* Within the new bound of the last output: the step waits for the
      * next frame that codes something. */
-    type = WF_FRAME_EMPTY;
-    step = enc->ld_delta;
-    tid = enc->ld_table_id;
-    step_change = 0;
-    wf_frame_write_header(out, WF_FRAME_PROFILE_LOWDELAY, type, enc->frame_counter,
-                          enc->checksum16, tid);
+    c->type = WF_FRAME_EMPTY;
+    c->step = enc->ld_delta;
+    c->klog = ld->enc_k;
+    c->table_id = enc->ld_table_id;
+    c->table = 0;
+    c->version = WF_FRAME_VERSION;
     memcpy(enc->scratch, enc->recon, nf * sizeof(float));
-    fi.header_bits = 8u * WF_FRAME_HEADER_SIZE;
-    fi.slices = fi.slices_received = 1;
-  } else {
-    ld->enc_k = klog;
-    base_grid(ld, basef, nf, step, klog);
-    const float fine = step / (float)(1u << klog);
-    for (uint32_t n = 0; n < ld->num_nodes; n++) {
-      int still = 1;
-      for (size_t j = 3u * (size_t)ld->offset[n]; still && j < 3u * (size_t)ld->offset[n + 1u]; j++)
-        still = fabs((double)frame[j] - (double)grid_value(ld->base[j], fine)) <= half;
-      ld->still[n] = (uint8_t)still;
-    }
-    int st = WF_OK;
-    if (enc->max_slice) {
-      st = ld_code_slices(enc, frame, type, step_change, step, tid, out, capacity, &pos, &fi);
-    } else {
-      int overflow = 0;
-      size_t body = 0;
-      if ((type == WF_FRAME_I || step_change) && capacity - pos < STEP_BYTES) {
-        overflow = 1;
-      } else {
-        if (type == WF_FRAME_I || step_change) {
-          put_step(out + pos, step, klog);
-          pos += STEP_BYTES;
-        }
-        body = ld_code_range(enc, frame, step, 0, nv, out + pos, capacity - pos, &overflow,
-                             &fi, &fi.clipped);
-      }
-      if (overflow)
-        st = WF_ERR_BUFFER_TOO_SMALL;
-      wf_frame_write_header(out, WF_FRAME_PROFILE_LOWDELAY, type, enc->frame_counter,
-                            enc->checksum16, tid);
-      if (step_change)
-        mark_step_change(out);
-      fi.header_bits = (uint32_t)(8u * pos);
-      pos += body;
-      fi.slices = fi.slices_received = 1;
-    }
-    if (st) {
-      /* Nothing was committed: the encoder keeps the table the decoder has. */
-      ld->enc_k = klog0;
-      return st;
-    }
+    return WF_OK;
   }
-  fi.type = type;
-  fi.bytes = pos;
-
-  /* Commit (ld->enc_k is the table's already; a failed I-frame leaves the
-   * next one to send its table again). */
-  enc->ld_delta = step;
-  enc->ld_table_id = tid;
-  enc->ld_has_table = 1;
-  float *t = enc->recon;
-  enc->recon = enc->scratch;
-  enc->scratch = t;
-  enc->has_prev = 1;
-  enc->clipped += fi.clipped;
-  enc->frame_counter = (enc->frame_counter + 1u) & 0xFFFFu;
-  if (type != WF_FRAME_EMPTY)
-    enc->ld_step_now = 0;
-  if (type == WF_FRAME_I) {
-    enc->since_key = 1;
-    enc->force_key = 0;
-  } else {
-    enc->since_key++;
+  base_grid(ld, basef, nf, step, klog);
+  const float fine = step / (float)(1u << klog);
+  for (uint32_t n = 0; n < ld->num_nodes; n++) {
+    int still = 1;
+    for (size_t j = 3u * (size_t)ld->offset[n]; still && j < 3u * (size_t)ld->offset[n + 1u]; j++)
+      still = fabs((double)frame[j] - (double)grid_value(ld->base[j], fine)) <= half;
+    ld->still[n] = (uint8_t)still;
   }
-  *written = pos;
-  if (info)
-    *info = fi;
+  c->type = type;
+  c->step = step;
+  c->klog = klog;
+  c->table_id = tid;
+  c->table = type == WF_FRAME_I || step_change;
+  c->version = step_change ? WF_FRAME_VERSION_STEP : WF_FRAME_VERSION;
   return WF_OK;
+}
+
+/* The table of a frame, and of each of its slices: the step. */
+static size_t table_size(const WfEncoder *enc, const WfEncodeCtx *c, uint32_t n0, uint32_t n1)
+{
+  (void)enc;
+  (void)c;
+  (void)n0;
+  (void)n1;
+  return STEP_BYTES;
+}
+
+static void table_write(const WfEncoder *enc, const WfEncodeCtx *c, uint32_t n0, uint32_t n1,
+                        uint8_t *out)
+{
+  (void)enc;
+  (void)n0;
+  (void)n1;
+  put_step(out, c->step, c->klog);
+}
+
+/* Vertex ranges chosen on the estimate enc->cost, corrected by the ratio
+ * measured on the previous slice: the largest end whose cost fits. */
+static uint32_t plan_slice(const WfEncoder *enc, const WfEncodeCtx *c, uint32_t pos,
+                           size_t budget, double ratio)
+{
+  const uint32_t nv = enc->scene->num_vertices;
+  const size_t head = WF_SLICE_HEADER_SIZE + (c->table ? STEP_BYTES : 0u);
+  const double *cost = enc->cost;
+  if (head + WF_RC_FLUSH_BYTES + 1u >= budget)
+    return 0;
+  double room = 8.0 * ((double)budget - (double)head - WF_RC_FLUSH_BYTES - 2.0) /
+                (ratio > 0.0 ? ratio : 1.0);
+  uint32_t lo = pos + 1u, hi = nv; /* the largest end with cost <= room */
+  if (cost[nv] - cost[pos] <= room)
+    return nv;
+  while (hi - lo > 1u) {
+    uint32_t mid = lo + (hi - lo) / 2u;
+    if (cost[mid] - cost[pos] <= room)
+      lo = mid;
+    else
+      hi = mid;
+  }
+  return lo;
+}
+
+/* ld->enc_k is the table's; a failed I-frame leaves the next one to send
+ * its table again. */
+static void commit(WfEncoder *enc, const WfEncodeCtx *c)
+{
+  if (c->type != WF_FRAME_EMPTY) {
+    enc->ld->enc_k = c->klog;
+    enc->ld_step_now = 0;
+  }
+  enc->ld_delta = c->step;
+  enc->ld_table_id = c->table_id;
+  enc->has_table = 1;
+}
+
+static int enc_init(WfEncoder *enc)
+{
+  enc->max_error = enc->params.max_error;
+  enc->ld_table_id = 0xFFu; /* the first grid gets id 0 */
+  enc->ld = wf_ld_new(enc->scene, enc->offset);
+  return enc->ld ? WF_OK : WF_ERR_NOMEM;
+}
+
+static void enc_free(WfEncoder *enc)
+{
+  wf_ld_free(enc->ld);
+  enc->ld = NULL;
 }
 
 /* ------------------------------------------------------------ decoder */
 
-static void commit_ld(WfDecoder *dec, int table, float step, unsigned klog,
-                      uint32_t tid, float *out)
+/* The step of the frame (its own, or that of the last table) and the grid
+ * of its base. */
+static int dec_begin(WfDecoder *dec, WfDecodeCtx *c, const uint8_t *data, size_t size,
+                     int sliced)
 {
-  if (dec->dry)
-    return; /* wf_decoder_check: decoded, nothing committed */
-  if (table) {
-    dec->ld_delta = step;
-    dec->ld->dec_k = klog;
-    dec->ld_table_id = tid;
-    dec->ld_has_table = 1;
-    dec->has_table = 0; /* the other profiles' P-frames need their own table */
-  }
-  wf_frame_commit_frame(dec);
-  memcpy(out, dec->cur, 3u * (size_t)dec->scene->num_vertices * sizeof(float));
-}
-
-static int ld_decode_unsliced(WfDecoder *dec, const uint8_t *data, size_t size, float *out,
-                              WfFrameInfo *fi)
-{
-  const uint32_t nv = dec->scene->num_vertices;
-  const WfFrameType type = fi->type;
-  const uint32_t tid = data[5];
-  /* I-frames and step-change P-frames (version 2) carry their table. */
-  const int table = type == WF_FRAME_I || (data[0] >> 4) == WF_FRAME_VERSION_STEP;
-  fi->slices = 1;
-  if (type != WF_FRAME_I && (!dec->has_state || !dec->ld_has_table ||
-                             (!table && dec->ld_table_id != tid)))
-    return WF_ERR_NO_REFERENCE;
-  if (type == WF_FRAME_EMPTY) {
-    if (size != WF_FRAME_HEADER_SIZE)
+  c->step = dec->ld_delta;
+  c->klog = dec->ld->dec_k;
+  if (c->table) {
+    size_t pos = sliced ? WF_SLICE_HEADER_SIZE : WF_FRAME_HEADER_SIZE;
+    if (size - pos < STEP_BYTES || get_step(data + pos, &c->step, &c->klog))
       return WF_ERR_CORRUPT;
-    if (dec->dry)
-      return WF_OK;
-    memcpy(dec->prev, dec->cur, 3u * (size_t)nv * sizeof(float));
-    memcpy(out, dec->cur, 3u * (size_t)nv * sizeof(float));
-    fi->header_bits = 8u * WF_FRAME_HEADER_SIZE;
-    fi->slices_received = 1;
-    return WF_OK;
   }
-  size_t pos = WF_FRAME_HEADER_SIZE;
-  float step = dec->ld_delta;
-  unsigned klog = dec->ld->dec_k;
-  if (table) {
-    if (size - pos < STEP_BYTES || get_step(data + pos, &step, &klog))
-      return WF_ERR_CORRUPT;
-    pos += STEP_BYTES;
-  }
-  base_grid(dec->ld, type == WF_FRAME_I ? dec->ref : dec->cur, 3u * (size_t)nv, step, klog);
-  int st = ld_decode_range(dec, step, klog, 0, nv, data + pos, size - pos, fi);
-  if (st)
-    return st;
-  fi->header_bits = (uint32_t)(8u * pos);
-  fi->slices_received = 1;
-  commit_ld(dec, table, step, klog, tid, out);
+  if (c->type != WF_FRAME_EMPTY)
+    base_grid(dec->ld, c->base, 3u * (size_t)dec->scene->num_vertices, c->step, c->klog);
   return WF_OK;
 }
 
-static int ld_decode_sliced(WfDecoder *dec, const uint8_t *data, size_t size, float *out,
-                            WfFrameInfo *fi)
+/* The slices of one frame share the table. */
+static int dec_table(WfDecoder *dec, WfDecodeCtx *c, const uint8_t *p, size_t size,
+                     size_t *pos, uint32_t n0, uint32_t n1)
 {
-  const uint32_t nv = dec->scene->num_vertices;
-  SliceHeader first, h;
-  uint32_t received = 0;
-  uint64_t covered = 0;
-  int st0 = wf_frame_slices_walk(dec, data, size, STEP_BYTES, &first, &received, &covered);
-  if (st0)
-    return st0;
-  const WfFrameType type = first.type;
-  const int table = type == WF_FRAME_I || first.version == WF_FRAME_VERSION_STEP;
-  fi->type = type;
-  fi->slices = first.count;
-  if (type == WF_FRAME_P && (!dec->has_state || !dec->ld_has_table ||
-                             (!table && dec->ld_table_id != first.table_id)))
-    return WF_ERR_NO_REFERENCE;
-  float step = dec->ld_delta;
-  unsigned klog = dec->ld->dec_k;
-  if (table && get_step(data + WF_SLICE_HEADER_SIZE, &step, &klog))
+  (void)dec;
+  (void)n0;
+  (void)n1;
+  float s;
+  unsigned k;
+  if (size - *pos < STEP_BYTES || get_step(p + *pos, &s, &k) ||
+      memcmp(&s, &c->step, sizeof(float)) || k != c->klog)
     return WF_ERR_CORRUPT;
-  if (covered != nv)
-    wf_frame_conceal_range(dec, dec->conceal, dec->scratch, 0, nv);
-  base_grid(dec->ld, type == WF_FRAME_I ? dec->ref : dec->cur, 3u * (size_t)nv, step, klog);
-  uint32_t vertices = 0, header_bytes = 0, decoded = 0;
-  for (size_t pos = 0; pos < size; pos += h.size) {
-    wf_frame_slice_header_parse(data + pos, size - pos, &h);
-    const uint8_t *p = data + pos;
-    size_t tp = WF_SLICE_HEADER_SIZE;
-    if (table) {
-      float s;
-      unsigned k;
-      if (get_step(p + tp, &s, &k) || memcmp(&s, &step, sizeof(float)) || k != klog)
-        return WF_ERR_CORRUPT; /* the slices of one frame share the table */
-      tp += STEP_BYTES;
-    }
-    int st = ld_decode_range(dec, step, klog, h.first, h.first + h.num, p + tp, h.size - tp, fi);
-    if (st)
-      return st;
-    header_bytes += (uint32_t)tp;
-    vertices += h.num;
-    decoded++;
-  }
-  fi->header_bits = 8u * header_bytes;
-  fi->slices_received = decoded;
-  fi->vertices_concealed = nv - vertices;
-  commit_ld(dec, table, step, klog, first.table_id, out);
+  *pos += STEP_BYTES;
   return WF_OK;
 }
 
-int wf_ld_decode(WfDecoder *dec, const uint8_t *data, size_t size, float *out,
-                 WfFrameInfo *fi)
+/* Every node has the frame's one step. */
+static int dec_usable(const WfDecoder *dec, const WfDecodeCtx *c, uint32_t n0, uint32_t n1)
 {
-  if ((data[0] & 3u) == WF_FRAME_TYPE_SLICE)
-    return ld_decode_sliced(dec, data, size, out, fi);
-  return ld_decode_unsliced(dec, data, size, out, fi);
+  (void)dec;
+  (void)c;
+  (void)n0;
+  (void)n1;
+  return 1;
 }
+
+static void dec_commit(WfDecoder *dec, const WfDecodeCtx *c)
+{
+  dec->ld_delta = c->step;
+  dec->ld->dec_k = c->klog;
+}
+
+static int dec_init(WfDecoder *dec)
+{
+  dec->ld = wf_ld_new(dec->scene, dec->offset);
+  return dec->ld ? WF_OK : WF_ERR_NOMEM;
+}
+
+static void dec_free(WfDecoder *dec)
+{
+  wf_ld_free(dec->ld);
+  dec->ld = NULL;
+}
+
+const WfProfileOps wf_profile_lowdelay = {
+  .profile = WF_PROFILE_LOWDELAY,
+  .id = WF_FRAME_PROFILE_LOWDELAY,
+  .table_family = WF_TABLE_STEP,
+  .step_version = 1,
+  .max_error = 1,
+  .slice_table_min = STEP_BYTES,
+  .enc_init = enc_init,
+  .enc_free = enc_free,
+  .dec_init = dec_init,
+  .dec_free = dec_free,
+  .prepare = prepare,
+  .table_size = table_size,
+  .table_write = table_write,
+  .plan_slice = plan_slice,
+  .code_range = code_range,
+  .commit = commit,
+  .dec_begin = dec_begin,
+  .dec_table = dec_table,
+  .dec_usable = dec_usable,
+  .dec_range = decode_range,
+  .dec_commit = dec_commit,
+};

@@ -2,7 +2,12 @@
 wfcore_sources = files(
   'status.c',
   'rangecoder.c',
-  'frame.c',
+  'framing.c',
+  'encoder.c',
+  'decoder.c',
+  'quant.c',
+  'paper.c',
+  'predictive.c',
   'lowdelay.c',
   'ratecontrol.c',
   'scene.c',

@@ -125,3 +125,7 @@ if gst_dep.found() and get_option('b_sanitize') == 'none'
     suite : 'examples', timeout : 300, is_parallel : false,
     depends : [wf_gst_plugin, wfcore_shared, gstwireframe_lib])
 endif
+
+# --- encoder settings (codec/encoder.c): getters and live levels changes
+settings_exe = executable('test_settings', files('test_settings.c'), dependencies : wfcore_dep)
+test('settings', settings_exe, env : test_env, suite : 'core', timeout : 300)

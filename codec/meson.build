@@ -14,6 +14,7 @@ wfcore_sources = files(
   'metrics.c',
   'container.c',
   'synth.c',
+  'synth_shapes.c',
   'gilbert.c',
   'rtppayload.c',
   'rtpreceiver.c',

@@ -4,14 +4,11 @@
  * docs/talking-head.md for the head's nodes, schedule and extension rule. */
 #include "wireframe.h"
 #include "wf_random.h"
+#include "synth_internal.h"
 
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
-
-#ifndef M_PI
-#define M_PI 3.14159265358979323846
-#endif
 
 /* ------------------------------------------------------------ utilities */
 
@@ -211,89 +208,8 @@ struct WfSynth {
   WfScene *scene;
   float *reference; /* 3 * num_vertices */
   Head head;
-  /* cloth and sphere */
-  uint32_t nx, ny;     /* cloth columns/rows; sphere segments/rings */
-  double *tab;         /* per-column and per-row tables */
-  double phase[4];
-  double dir;          /* cloth: direction of the oblique wave */
+  WfSynthShape shape;  /* cloth and sphere */
 };
-
-/* A node under construction, with fixed capacity. */
-typedef struct Mesh {
-  uint32_t nv, nf, ni;
-  uint32_t cap_v, cap_f, cap_i;
-  float *pos;
-  uint32_t *start;
-  uint32_t *index;
-  int overflow;
-} Mesh;
-
-static int mesh_init(Mesh *m, uint32_t cap_v, uint32_t cap_f, uint32_t cap_i)
-{
-  memset(m, 0, sizeof *m);
-  m->cap_v = cap_v;
-  m->cap_f = cap_f;
-  m->cap_i = cap_i;
-  m->pos = malloc((size_t)cap_v * 3 * sizeof(float));
-  m->start = malloc(((size_t)cap_f + 1) * sizeof(uint32_t));
-  m->index = malloc((size_t)cap_i * sizeof(uint32_t));
-  if (!m->pos || !m->start || !m->index)
-    return WF_ERR_NOMEM;
-  m->start[0] = 0;
-  return WF_OK;
-}
-
-static void mesh_clear(Mesh *m)
-{
-  free(m->pos);
-  free(m->start);
-  free(m->index);
-  memset(m, 0, sizeof *m);
-}
-
-static uint32_t mesh_vertex(Mesh *m, const double p[3])
-{
-  if (m->nv >= m->cap_v) {
-    m->overflow = 1;
-    return 0;
-  }
-  float *d = m->pos + 3 * (size_t)m->nv;
-  d[0] = (float)p[0];
-  d[1] = (float)p[1];
-  d[2] = (float)p[2];
-  return m->nv++;
-}
-
-static void mesh_face(Mesh *m, int count, const uint32_t *v)
-{
-  if (m->nf >= m->cap_f || m->ni + (uint32_t)count > m->cap_i) {
-    m->overflow = 1;
-    return;
-  }
-  for (int k = 0; k < count; k++)
-    m->index[m->ni++] = v[k];
-  m->start[++m->nf] = m->ni;
-}
-
-static void quad(Mesh *m, uint32_t a, uint32_t b, uint32_t c, uint32_t d)
-{
-  const uint32_t v[4] = { a, b, c, d };
-  mesh_face(m, 4, v);
-}
-
-static void tri(Mesh *m, uint32_t a, uint32_t b, uint32_t c)
-{
-  const uint32_t v[3] = { a, b, c };
-  mesh_face(m, 3, v);
-}
-
-static int mesh_commit(WfScene *scene, const char *name, Mesh *m)
-{
-  if (m->overflow)
-    return WF_ERR_BAD_ARG;
-  return wf_scene_add_node(scene, name, m->nv, m->pos, m->nf, m->start,
-                           m->index);
-}
 
 static int blend_init(Blend *b, uint32_t cap)
 {
@@ -495,16 +411,16 @@ static int build_head(WfSynth *s)
   double p[3], nrm[3], down[3];
 
   /* ---- Skin */
-  if ((rc = mesh_init(&m, SKIN_NV, 2 * HEAD_SEGS + HEAD_RINGS * HEAD_SEGS,
+  if ((rc = wf_synth_mesh_init(&m, SKIN_NV, 2 * HEAD_SEGS + HEAD_RINGS * HEAD_SEGS,
                       4 * (2 * HEAD_SEGS + HEAD_RINGS * HEAD_SEGS))) != WF_OK)
     goto out;
   head_point(0.0, 0.0, p);
-  const uint32_t top = mesh_vertex(&m, p);
+  const uint32_t top = wf_synth_mesh_vertex(&m, p);
   for (int i = 1; i <= HEAD_RINGS; i++) {
     for (int j = 0; j < HEAD_SEGS; j++) {
       const double ph = seg_phi(j);
       head_point(skin_theta(i, ph), ph, p);
-      const uint32_t v = base + mesh_vertex(&m, p);
+      const uint32_t v = base + wf_synth_mesh_vertex(&m, p);
       jaw_add(h, v, skin_jaw_weight(i, ph));
       const double wu = skin_upper_weight(i, ph);
       blend_add(bu, v, 0.0, 0.022 * wu, 0.004 * wu);
@@ -524,30 +440,30 @@ static int build_head(WfSynth *s)
     }
   }
   head_point(M_PI, 0.0, p);
-  const uint32_t bottom = mesh_vertex(&m, p);
+  const uint32_t bottom = wf_synth_mesh_vertex(&m, p);
 #define SKIN_V(i, j) (1u + (uint32_t)((i) - 1) * HEAD_SEGS + (uint32_t)(((j) + HEAD_SEGS) % HEAD_SEGS))
   for (int j = 0; j < HEAD_SEGS; j++)
-    tri(&m, top, SKIN_V(1, j + 1), SKIN_V(1, j));
+    wf_synth_tri(&m, top, SKIN_V(1, j + 1), SKIN_V(1, j));
   for (int i = 1; i < HEAD_RINGS; i++) {
     for (int j = 0; j < HEAD_SEGS; j++) {
       const double mid = 0.5 * (seg_phi(j) + seg_phi(j + 1));
       if (i == MOUTH_RING && j + 1 < HEAD_SEGS && fabs(mid) < MOUTH_HALF)
         continue; /* the mouth */
-      quad(&m, SKIN_V(i, j), SKIN_V(i, j + 1), SKIN_V(i + 1, j + 1), SKIN_V(i + 1, j));
+      wf_synth_quad(&m, SKIN_V(i, j), SKIN_V(i, j + 1), SKIN_V(i + 1, j + 1), SKIN_V(i + 1, j));
     }
   }
   for (int j = 0; j < HEAD_SEGS; j++)
-    tri(&m, bottom, SKIN_V(HEAD_RINGS, j), SKIN_V(HEAD_RINGS, j + 1));
+    wf_synth_tri(&m, bottom, SKIN_V(HEAD_RINGS, j), SKIN_V(HEAD_RINGS, j + 1));
 #undef SKIN_V
-  if ((rc = mesh_commit(s->scene, "Skin", &m)) != WF_OK)
+  if ((rc = wf_synth_mesh_commit(s->scene, "Skin", &m)) != WF_OK)
     goto out;
   base += m.nv;
-  mesh_clear(&m);
+  wf_synth_mesh_clear(&m);
 
   /* ---- Teeth: an upper and a lower row, each a closed box strip
    * (front-top, front-bottom, back-bottom, back-top) along an arc behind
    * the lips; the lower row rides on the jaw. */
-  if ((rc = mesh_init(&m, 8 * TEETH_COLS, 2 * (4 * TEETH_COLS), 8 * 4 * TEETH_COLS)) != WF_OK)
+  if ((rc = wf_synth_mesh_init(&m, 8 * TEETH_COLS, 2 * (4 * TEETH_COLS), 8 * 4 * TEETH_COLS)) != WF_OK)
     goto out;
   for (int row = 0; row < 2; row++) {
     const double sy = row ? -1.0 : 1.0;
@@ -564,29 +480,29 @@ static int build_head(WfSynth *s)
         v[0] = q[0] - depth[c] * nrm[0];
         v[1] = q[1] + sy * height[c];
         v[2] = q[2] - depth[c] * nrm[2];
-        const uint32_t idx = base + mesh_vertex(&m, v);
+        const uint32_t idx = base + wf_synth_mesh_vertex(&m, v);
         if (row)
           jaw_add(h, idx, 1.0);
       }
     }
     for (uint32_t k = 0; k + 1 < TEETH_COLS; k++)
       for (uint32_t c = 0; c < 4; c++)
-        quad(&m, first + 4 * k + c, first + 4 * (k + 1) + c,
+        wf_synth_quad(&m, first + 4 * k + c, first + 4 * (k + 1) + c,
              first + 4 * (k + 1) + (c + 1) % 4, first + 4 * k + (c + 1) % 4);
-    quad(&m, first + 0, first + 1, first + 2, first + 3);
+    wf_synth_quad(&m, first + 0, first + 1, first + 2, first + 3);
     const uint32_t last = first + 4 * (TEETH_COLS - 1);
-    quad(&m, last + 3, last + 2, last + 1, last + 0);
+    wf_synth_quad(&m, last + 3, last + 2, last + 1, last + 0);
   }
-  if ((rc = mesh_commit(s->scene, "Teeth", &m)) != WF_OK)
+  if ((rc = wf_synth_mesh_commit(s->scene, "Teeth", &m)) != WF_OK)
     goto out;
   base += m.nv;
-  mesh_clear(&m);
+  wf_synth_mesh_clear(&m);
 
   /* ---- UpperLip, LowerLip: triangular tubes along the slit edges,
    * thickest in the middle. */
   for (int lip = 0; lip < 2; lip++) {
     const double sy = lip ? 1.0 : -1.0; /* +: towards the chin */
-    if ((rc = mesh_init(&m, 3 * LIP_PTS, 3 * LIP_PTS, 4 * 3 * LIP_PTS)) != WF_OK)
+    if ((rc = wf_synth_mesh_init(&m, 3 * LIP_PTS, 3 * LIP_PTS, 4 * 3 * LIP_PTS)) != WF_OK)
       goto out;
     for (int k = 0; k < LIP_PTS; k++) {
       const double ph = -MOUTH_HALF + 2.0 * MOUTH_HALF * k / (LIP_PTS - 1);
@@ -603,7 +519,7 @@ static int build_head(WfSynth *s)
         double v[3];
         for (int a = 0; a < 3; a++)
           v[a] = p[a] + off_n[c] * nrm[a] + sy * off_t[c] * down[a];
-        const uint32_t idx = base + mesh_vertex(&m, v);
+        const uint32_t idx = base + wf_synth_mesh_vertex(&m, v);
         jaw_add(h, idx, jw);
         if (!lip) {
           const double wu = fall(ph / 0.9);
@@ -615,16 +531,16 @@ static int build_head(WfSynth *s)
     }
     for (uint32_t k = 0; k + 1 < LIP_PTS; k++)
       for (uint32_t c = 0; c < 3; c++)
-        quad(&m, 3 * k + c, 3 * (k + 1) + c, 3 * (k + 1) + (c + 1) % 3, 3 * k + (c + 1) % 3);
-    if ((rc = mesh_commit(s->scene, lip ? "LowerLip" : "UpperLip", &m)) != WF_OK)
+        wf_synth_quad(&m, 3 * k + c, 3 * (k + 1) + c, 3 * (k + 1) + (c + 1) % 3, 3 * k + (c + 1) % 3);
+    if ((rc = wf_synth_mesh_commit(s->scene, lip ? "LowerLip" : "UpperLip", &m)) != WF_OK)
       goto out;
     base += m.nv;
-    mesh_clear(&m);
+    wf_synth_mesh_clear(&m);
   }
 
   /* ---- EyeCorner: an almond outline strip (inner and outer loop) round
    * each eye; the upper arc is the lid line and closes in a blink. */
-  if ((rc = mesh_init(&m, 4 * EYE_PTS, 2 * EYE_PTS, 8 * EYE_PTS)) != WF_OK)
+  if ((rc = wf_synth_mesh_init(&m, 4 * EYE_PTS, 2 * EYE_PTS, 8 * EYE_PTS)) != WF_OK)
     goto out;
   for (int side = 0; side < 2; side++) {
     const double sg = side ? 1.0 : -1.0;
@@ -641,7 +557,7 @@ static int build_head(WfSynth *s)
         double v[3];
         for (int c = 0; c < 3; c++)
           v[c] = p[c] + 0.012 * nrm[c];
-        const uint32_t idx = base + mesh_vertex(&m, v);
+        const uint32_t idx = base + wf_synth_mesh_vertex(&m, v);
         if (sa > 1e-9) {
           /* lid closes down to just above the lower lid line */
           double pc[3];
@@ -652,17 +568,17 @@ static int build_head(WfSynth *s)
       }
     }
     for (uint32_t k = 0; k < EYE_PTS; k++)
-      quad(&m, first + k, first + (k + 1) % EYE_PTS,
+      wf_synth_quad(&m, first + k, first + (k + 1) % EYE_PTS,
            first + EYE_PTS + (k + 1) % EYE_PTS, first + EYE_PTS + k);
   }
-  if ((rc = mesh_commit(s->scene, "EyeCorner", &m)) != WF_OK)
+  if ((rc = wf_synth_mesh_commit(s->scene, "EyeCorner", &m)) != WF_OK)
     goto out;
   base += m.nv;
-  mesh_clear(&m);
+  wf_synth_mesh_clear(&m);
 
   /* ---- EyeLash: a strip on each upper lid, base on the lid, tips up and
    * forward; in a blink the base follows the lid and the tips fold down. */
-  if ((rc = mesh_init(&m, 4 * LASH_PTS, 2 * LASH_PTS, 8 * LASH_PTS)) != WF_OK)
+  if ((rc = wf_synth_mesh_init(&m, 4 * LASH_PTS, 2 * LASH_PTS, 8 * LASH_PTS)) != WF_OK)
     goto out;
   for (int side = 0; side < 2; side++) {
     const double sg = side ? 1.0 : -1.0;
@@ -680,7 +596,7 @@ static int build_head(WfSynth *s)
         double v[3];
         for (int c = 0; c < 3; c++)
           v[c] = p[c] + 0.014 * nrm[c] + tip * len * (0.6 * nrm[c] - 0.8 * down[c]);
-        const uint32_t idx = base + mesh_vertex(&m, v);
+        const uint32_t idx = base + wf_synth_mesh_vertex(&m, v);
         /* closed: base at pc, tip folded down */
         double d[3];
         for (int c = 0; c < 3; c++)
@@ -690,15 +606,15 @@ static int build_head(WfSynth *s)
       }
     }
     for (uint32_t k = 0; k + 1 < LASH_PTS; k++)
-      quad(&m, first + 2 * k, first + 2 * (k + 1), first + 2 * (k + 1) + 1, first + 2 * k + 1);
+      wf_synth_quad(&m, first + 2 * k, first + 2 * (k + 1), first + 2 * (k + 1) + 1, first + 2 * k + 1);
   }
-  if ((rc = mesh_commit(s->scene, "EyeLash", &m)) != WF_OK)
+  if ((rc = wf_synth_mesh_commit(s->scene, "EyeLash", &m)) != WF_OK)
     goto out;
   base += m.nv;
-  mesh_clear(&m);
+  wf_synth_mesh_clear(&m);
 
   /* ---- EyeBrow: an arched strip above each eye; lifts with stress. */
-  if ((rc = mesh_init(&m, 4 * BROW_PTS, 2 * BROW_PTS, 8 * BROW_PTS)) != WF_OK)
+  if ((rc = wf_synth_mesh_init(&m, 4 * BROW_PTS, 2 * BROW_PTS, 8 * BROW_PTS)) != WF_OK)
     goto out;
   for (int side = 0; side < 2; side++) {
     const double sg = side ? 1.0 : -1.0;
@@ -712,22 +628,22 @@ static int build_head(WfSynth *s)
         double v[3];
         for (int c = 0; c < 3; c++)
           v[c] = p[c] + 0.012 * nrm[c];
-        const uint32_t idx = base + mesh_vertex(&m, v);
+        const uint32_t idx = base + wf_synth_mesh_vertex(&m, v);
         const double lift = 0.7 + 0.3 * (1.0 - u * u);
         blend_add(bb, idx, 0.0, 0.05 * lift, 0.006);
       }
     }
     for (uint32_t k = 0; k + 1 < BROW_PTS; k++)
-      quad(&m, first + 2 * k, first + 2 * (k + 1), first + 2 * (k + 1) + 1, first + 2 * k + 1);
+      wf_synth_quad(&m, first + 2 * k, first + 2 * (k + 1), first + 2 * (k + 1) + 1, first + 2 * k + 1);
   }
-  if ((rc = mesh_commit(s->scene, "EyeBrow", &m)) != WF_OK)
+  if ((rc = wf_synth_mesh_commit(s->scene, "EyeBrow", &m)) != WF_OK)
     goto out;
   base += m.nv;
-  mesh_clear(&m);
+  wf_synth_mesh_clear(&m);
 
   /* ---- Nostril: a small funnel (outer rim, inner ring) under the nose;
    * flares with stress and breath. */
-  if ((rc = mesh_init(&m, 4 * NOSTRIL_PTS, 2 * NOSTRIL_PTS, 8 * NOSTRIL_PTS)) != WF_OK)
+  if ((rc = wf_synth_mesh_init(&m, 4 * NOSTRIL_PTS, 2 * NOSTRIL_PTS, 8 * NOSTRIL_PTS)) != WF_OK)
     goto out;
   for (int side = 0; side < 2; side++) {
     const uint32_t first = m.nv;
@@ -739,21 +655,21 @@ static int build_head(WfSynth *s)
         const double ca = cos(a), sa = sin(a);
         const double v[3] = { c0[0] + rad * ca, c0[1] + 0.012 * ring - 0.005,
                               c0[2] + 0.03 + 0.6 * rad * sa };
-        const uint32_t idx = base + mesh_vertex(&m, v);
+        const uint32_t idx = base + wf_synth_mesh_vertex(&m, v);
         const double fl = ring ? 0.006 : 0.011;
         blend_add(bf, idx, fl * ca, 0.0, 0.6 * fl * sa);
       }
     }
     for (uint32_t k = 0; k < NOSTRIL_PTS; k++)
-      quad(&m, first + k, first + (k + 1) % NOSTRIL_PTS,
+      wf_synth_quad(&m, first + k, first + (k + 1) % NOSTRIL_PTS,
            first + NOSTRIL_PTS + (k + 1) % NOSTRIL_PTS, first + NOSTRIL_PTS + k);
   }
-  if ((rc = mesh_commit(s->scene, "Nostril", &m)) != WF_OK)
+  if ((rc = wf_synth_mesh_commit(s->scene, "Nostril", &m)) != WF_OK)
     goto out;
   base += m.nv;
 
 out:
-  mesh_clear(&m);
+  wf_synth_mesh_clear(&m);
   if (rc == WF_OK && base != total)
     rc = WF_ERR_BAD_ARG; /* the counts above are out of step with the code */
   return rc;
@@ -812,181 +728,6 @@ static void head_frame_at(const WfSynth *s, double t, float *f)
   }
 }
 
-/* --------------------------------------------------------------- cloth */
-
-#define CLOTH_DEFAULT 4096u
-#define SPHERE_DEFAULT 4096u
-
-static int build_cloth(WfSynth *s, uint32_t size, uint64_t *rs)
-{
-  uint32_t n = (uint32_t)floor(sqrt((double)size) + 0.5);
-  if (n < 2)
-    n = 2;
-  while ((uint64_t)n * n > WF_MAX_VERTICES)
-    n--;
-  s->nx = s->ny = n;
-  const uint32_t nv = n * n, nf = (n - 1) * (n - 1);
-  Mesh m;
-  int rc = mesh_init(&m, nv, nf, 4 * nf);
-  if (rc == WF_OK) {
-    for (uint32_t j = 0; j < n; j++) {
-      for (uint32_t i = 0; i < n; i++) {
-        const double p[3] = { -1.0 + 2.0 * i / (n - 1), 1.0 - 2.0 * j / (n - 1), 0.0 };
-        mesh_vertex(&m, p);
-      }
-    }
-    for (uint32_t j = 0; j + 1 < n; j++)
-      for (uint32_t i = 0; i + 1 < n; i++)
-        quad(&m, j * n + i, j * n + i + 1, (j + 1) * n + i + 1, (j + 1) * n + i);
-    rc = mesh_commit(s->scene, "Cloth", &m);
-  }
-  mesh_clear(&m);
-  if (rc != WF_OK)
-    return rc;
-  /* Two travelling waves: one along the cloth, one oblique; the seed sets
-   * their phases and the oblique direction. */
-  for (int k = 0; k < 4; k++)
-    s->phase[k] = 2.0 * M_PI * wf_splitmix64_unit(rs);
-  s->dir = 0.3 + 0.6 * wf_splitmix64_unit(rs);
-  /* Per column: amplitude envelope, sin/cos of the oblique wave's column
-   * phase; per row: sin/cos of its row phase. */
-  s->tab = malloc((size_t)(3 * n + 2 * n) * sizeof(double));
-  if (!s->tab)
-    return WF_ERR_NOMEM;
-  const double k2 = 2.0 * M_PI * 1.3;
-  for (uint32_t i = 0; i < n; i++) {
-    const double u = (double)i / (n - 1);
-    s->tab[i] = pow(u, 1.3); /* 0 at the pinned edge */
-    s->tab[n + i] = sin(k2 * u * cos(s->dir));
-    s->tab[2 * n + i] = cos(k2 * u * cos(s->dir));
-  }
-  for (uint32_t j = 0; j < n; j++) {
-    const double v = (double)j / (n - 1);
-    s->tab[3 * n + j] = sin(k2 * v * sin(s->dir));
-    s->tab[4 * n + j] = cos(k2 * v * sin(s->dir));
-  }
-  return WF_OK;
-}
-
-static void cloth_frame(const WfSynth *s, double t, float *f)
-{
-  const uint32_t n = s->nx;
-  const double *env = s->tab, *sa = s->tab + n, *ca = s->tab + 2 * n;
-  const double *sb = s->tab + 3 * n, *cb = s->tab + 4 * n;
-  const double k1 = 2.0 * M_PI * 1.6, w1 = 2.0 * M_PI * 0.9, w2 = 2.0 * M_PI * 0.55;
-  const double c2 = w2 * t - s->phase[1];
-  const double cc = cos(c2), sc = sin(c2);
-  const double wy = 2.0 * M_PI * 0.3 * t + s->phase[2];
-  for (uint32_t i = 0; i < n; i++) {
-    const double e = env[i];
-    if (e == 0.0)
-      continue; /* the pinned edge */
-    const double u = (double)i / (n - 1);
-    const double ph1 = k1 * u - w1 * t + s->phase[0];
-    const double wave1 = 0.12 * sin(ph1);
-    const double shrink = -0.04 * (1.0 - cos(ph1));
-    for (uint32_t j = 0; j < n; j++) {
-      /* sin(a_i + b_j - c2) from the tables */
-      const double sab = sa[i] * cb[j] + ca[i] * sb[j];
-      const double cab = ca[i] * cb[j] - sa[i] * sb[j];
-      const double wave2 = 0.05 * (sab * cc - cab * sc);
-      float *p = f + 3 * ((size_t)j * n + i);
-      p[0] += (float)(e * shrink);
-      p[1] += (float)(e * 0.02 * sin(wy + 3.0 * u));
-      p[2] += (float)(e * (wave1 + wave2));
-    }
-  }
-}
-
-/* -------------------------------------------------------------- sphere */
-
-static int build_sphere(WfSynth *s, uint32_t size, uint64_t *rs)
-{
-  double want = size > 2 ? (size - 2) / 2.0 : 0.0;
-  uint32_t nr = (uint32_t)floor(sqrt(want) + 0.5);
-  if (nr < 2)
-    nr = 2;
-  while (2ull * nr * nr + 2 > WF_MAX_VERTICES)
-    nr--;
-  const uint32_t ns = 2 * nr;
-  s->nx = ns;
-  s->ny = nr;
-  const uint32_t nv = nr * ns + 2, nf = 2 * ns + (nr - 1) * ns;
-  Mesh m;
-  int rc = mesh_init(&m, nv, nf, 4 * nf);
-  if (rc == WF_OK) {
-    const double top[3] = { 0, 1, 0 }, bot[3] = { 0, -1, 0 };
-    mesh_vertex(&m, top);
-    for (uint32_t i = 1; i <= nr; i++) {
-      const double th = M_PI * i / (nr + 1);
-      for (uint32_t j = 0; j < ns; j++) {
-        const double ph = 2.0 * M_PI * j / ns;
-        const double p[3] = { sin(th) * sin(ph), cos(th), sin(th) * cos(ph) };
-        mesh_vertex(&m, p);
-      }
-    }
-    mesh_vertex(&m, bot);
-#define SV(i, j) (1u + ((i) - 1) * ns + ((j) % ns))
-    for (uint32_t j = 0; j < ns; j++)
-      tri(&m, 0, SV(1, j + 1), SV(1, j));
-    for (uint32_t i = 1; i < nr; i++)
-      for (uint32_t j = 0; j < ns; j++)
-        quad(&m, SV(i, j), SV(i, j + 1), SV(i + 1, j + 1), SV(i + 1, j));
-    for (uint32_t j = 0; j < ns; j++)
-      tri(&m, nv - 1, SV(nr, j), SV(nr, j + 1));
-#undef SV
-    rc = mesh_commit(s->scene, "Sphere", &m);
-  }
-  mesh_clear(&m);
-  if (rc != WF_OK)
-    return rc;
-  for (int k = 0; k < 4; k++)
-    s->phase[k] = 2.0 * M_PI * wf_splitmix64_unit(rs);
-  /* per segment: sin/cos of 3 phi; per ring: sin^2 theta, theta */
-  s->tab = malloc((size_t)(2 * ns + 2 * nr) * sizeof(double));
-  if (!s->tab)
-    return WF_ERR_NOMEM;
-  for (uint32_t j = 0; j < ns; j++) {
-    const double ph = 2.0 * M_PI * j / ns;
-    s->tab[j] = sin(3.0 * ph);
-    s->tab[ns + j] = cos(3.0 * ph);
-  }
-  for (uint32_t i = 0; i < nr; i++) {
-    const double th = M_PI * (i + 1) / (nr + 1);
-    s->tab[2 * ns + i] = sin(th) * sin(th);
-    s->tab[2 * ns + nr + i] = th;
-  }
-  return WF_OK;
-}
-
-static void sphere_frame(const WfSynth *s, double t, float *f)
-{
-  const uint32_t ns = s->nx, nr = s->ny;
-  const double *s3 = s->tab, *c3 = s->tab + ns;
-  const double *sin2 = s->tab + 2 * ns, *theta = s->tab + 2 * ns + nr;
-  const double pulse = 0.05 * sin(2.0 * M_PI * 0.5 * t + s->phase[0]);
-  const double c = 2.0 * M_PI * 0.4 * t + s->phase[1];
-  const double cc = cos(c), sc = sin(c);
-  const double w2 = 2.0 * M_PI * 0.7 * t + s->phase[2];
-  /* poles: only the phi-independent terms */
-  const double rp = 1.0 + pulse + 0.02 * sin(-w2);
-  const double rq = 1.0 + pulse + 0.02 * sin(4.0 * M_PI - w2);
-  f[1] *= (float)rp;
-  f[3 * (size_t)(nr * ns + 1) + 1] *= (float)rq;
-  for (uint32_t i = 0; i < nr; i++) {
-    const double ring = 1.0 + pulse + 0.02 * sin(4.0 * theta[i] - w2);
-    const double amp = 0.035 * sin2[i];
-    float *p = f + 3 * (1 + (size_t)i * ns);
-    for (uint32_t j = 0; j < ns; j++, p += 3) {
-      /* a wave travelling round the equator: sin(3 phi - c) */
-      const double r = ring + amp * (s3[j] * cc - c3[j] * sc);
-      p[0] *= (float)r;
-      p[1] *= (float)r;
-      p[2] *= (float)r;
-    }
-  }
-}
-
 /* ------------------------------------------------------------- the API */
 
 void wf_synth_free(WfSynth *s)
@@ -999,7 +740,7 @@ void wf_synth_free(WfSynth *s)
     free(s->head.blend[b].index);
     free(s->head.blend[b].delta);
   }
-  free(s->tab);
+  free(s->shape.tab);
   free(s->reference);
   wf_scene_free(s->scene);
   free(s);
@@ -1030,10 +771,10 @@ WfSynth *wf_synth_new(WfPattern pattern, uint32_t size, uint32_t seed,
     rc = build_head(s);
     break;
   case WF_PATTERN_CLOTH:
-    rc = build_cloth(s, size ? size : CLOTH_DEFAULT, &rs);
+    rc = wf_synth_build_cloth(s->scene, &s->shape, size ? size : WF_SYNTH_CLOTH_DEFAULT, &rs);
     break;
   case WF_PATTERN_SPHERE:
-    rc = build_sphere(s, size ? size : SPHERE_DEFAULT, &rs);
+    rc = wf_synth_build_sphere(s->scene, &s->shape, size ? size : WF_SYNTH_SPHERE_DEFAULT, &rs);
     break;
   }
   if (rc != WF_OK)
@@ -1070,10 +811,10 @@ void wf_synth_frame(const WfSynth *s, uint64_t k, float *frame)
     head_frame_at(s, head_time(s, k), frame);
     break;
   case WF_PATTERN_CLOTH:
-    cloth_frame(s, (double)k / s->fps, frame);
+    wf_synth_cloth_frame(&s->shape, (double)k / s->fps, frame);
     break;
   case WF_PATTERN_SPHERE:
-    sphere_frame(s, (double)k / s->fps, frame);
+    wf_synth_sphere_frame(&s->shape, (double)k / s->fps, frame);
     break;
   }
 }

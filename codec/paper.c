@@ -76,7 +76,7 @@ static inline int32_t dec_value(WfRcDecoder *rc, Models *m, unsigned i,
 }
 
 /* Codes the segment [a, b) (global vertices) of node n. */
-static void enc_node(void *models, WfRcEncoder *rc, WfEncoder *enc, uint32_t n, uint32_t a,
+static inline void enc_node_body(void *models, WfRcEncoder *rc, WfEncoder *enc, uint32_t n, uint32_t a,
                      uint32_t b, unsigned anim, WfFrameInfo *fi)
 {
   (void)n;
@@ -118,9 +118,19 @@ static void enc_node(void *models, WfRcEncoder *rc, WfEncoder *enc, uint32_t n, 
   }
 }
 
+/* The coder state in a local for the segment: what the compiler keeps in
+ * registers across the per-sample loops, whatever the stores alias. */
+static void enc_node(void *models, WfRcEncoder *rc, WfEncoder *enc, uint32_t n, uint32_t a,
+                     uint32_t b, unsigned anim, WfFrameInfo *fi)
+{
+  WfRcEncoder r = *rc;
+  enc_node_body(models, &r, enc, n, a, b, anim, fi);
+  *rc = r;
+}
+
 /* Decodes what enc_node coded and writes the reconstruction of the coded
  * samples into dec->scratch. */
-static int dec_node(void *models, WfRcDecoder *rc, WfDecoder *dec, const WfDecodeCtx *c,
+static inline int dec_node_body(void *models, WfRcDecoder *rc, WfDecoder *dec, const WfDecodeCtx *c,
                     uint32_t n, uint32_t a, uint32_t b, unsigned anim, WfFrameInfo *fi)
 {
   Models *m = models;
@@ -175,6 +185,17 @@ static int dec_node(void *models, WfRcDecoder *rc, WfDecoder *dec, const WfDecod
   if (wf_rc_dec_failed(rc))
     return WF_ERR_CORRUPT;
   return WF_OK;
+}
+
+/* The coder state in a local for the segment: what the compiler keeps in
+ * registers across the per-sample loops, whatever the stores alias. */
+static int dec_node(void *models, WfRcDecoder *rc, WfDecoder *dec, const WfDecodeCtx *c,
+                    uint32_t n, uint32_t a, uint32_t b, unsigned anim, WfFrameInfo *fi)
+{
+  WfRcDecoder r = *rc;
+  int st = dec_node_body(models, &r, dec, c, n, a, b, anim, fi);
+  *rc = r;
+  return st;
 }
 
 static size_t code_range(WfEncoder *enc, const WfEncodeCtx *c, const float *frame,

@@ -345,7 +345,7 @@ static int pred_dec_node(WfRcDecoder *rc, PredModels *m, const Neighbours *nb,
 }
 
 /* Codes node n's segment [a, b) (global vertices). */
-static void enc_node(void *models, WfRcEncoder *rc, WfEncoder *enc, uint32_t n, uint32_t a,
+static inline void enc_node_body(void *models, WfRcEncoder *rc, WfEncoder *enc, uint32_t n, uint32_t a,
                      uint32_t b, unsigned anim, WfFrameInfo *fi)
 {
   const uint32_t first = enc->offset[n];
@@ -353,9 +353,19 @@ static void enc_node(void *models, WfRcEncoder *rc, WfEncoder *enc, uint32_t n, 
                 enc->q + 3u * (size_t)first, enc->row, fi);
 }
 
+/* The coder state in a local for the segment: what the compiler keeps in
+ * registers across the per-sample loops, whatever the stores alias. */
+static void enc_node(void *models, WfRcEncoder *rc, WfEncoder *enc, uint32_t n, uint32_t a,
+                     uint32_t b, unsigned anim, WfFrameInfo *fi)
+{
+  WfRcEncoder r = *rc;
+  enc_node_body(models, &r, enc, n, a, b, anim, fi);
+  *rc = r;
+}
+
 /* Decodes node n's vertices [a, b) (global) and writes the reconstruction of
  * the coded samples into dec->scratch, which holds the base there. */
-static int dec_node(void *models, WfRcDecoder *rc, WfDecoder *dec, const WfDecodeCtx *c,
+static inline int dec_node_body(void *models, WfRcDecoder *rc, WfDecoder *dec, const WfDecodeCtx *c,
                     uint32_t n, uint32_t a, uint32_t b, unsigned anim, WfFrameInfo *fi)
 {
   const AxisQuant *aq = c->axes + 3u * n;
@@ -384,6 +394,17 @@ static int dec_node(void *models, WfRcDecoder *rc, WfDecoder *dec, const WfDecod
     }
   }
   return WF_OK;
+}
+
+/* The coder state in a local for the segment: what the compiler keeps in
+ * registers across the per-sample loops, whatever the stores alias. */
+static int dec_node(void *models, WfRcDecoder *rc, WfDecoder *dec, const WfDecodeCtx *c,
+                    uint32_t n, uint32_t a, uint32_t b, unsigned anim, WfFrameInfo *fi)
+{
+  WfRcDecoder r = *rc;
+  int st = dec_node_body(models, &r, dec, c, n, a, b, anim, fi);
+  *rc = r;
+  return st;
 }
 
 static size_t code_range(WfEncoder *enc, const WfEncodeCtx *c, const float *frame,

@@ -2,13 +2,19 @@
 wfcore_sources = files(
   'status.c',
   'rangecoder.c',
-  'frame.c',
+  'framing.c',
+  'encoder.c',
+  'decoder.c',
+  'quant.c',
+  'paper.c',
+  'predictive.c',
   'lowdelay.c',
   'ratecontrol.c',
   'scene.c',
   'metrics.c',
   'container.c',
   'synth.c',
+  'synth_shapes.c',
   'gilbert.c',
   'rtppayload.c',
   'rtpreceiver.c',
@@ -45,7 +51,7 @@ wfcore_shared = shared_library('wireframe-1.0',
   install : true)
 wfcore_shared_dep = declare_dependency(link_with : wfcore_shared,
   include_directories : wfcore_inc)
-install_headers('wireframe.h', wfversion_h, subdir : 'wireframe-1.0')
+install_headers('wireframe.h', 'wf_codec.h', 'wf_rtp.h', 'wf_sim.h', wfversion_h, subdir : 'wireframe-1.0')
 pkg = import('pkgconfig')
 pkg.generate(wfcore_shared,
   libraries : ['-lm'],

@@ -8,6 +8,14 @@
  * by #GstWfTestSrc:size. The motion is a pure function of the pattern, size,
  * seed, frame rate and frame number, so two runs give the same frames.
  *
+ * Live (#GstWfTestSrc:is-live), frame k is at running time k / fps exactly,
+ * also when started late or after a pause, so the talking head's mouth
+ * openings fall on multiples of 0.3 s of running time. A tick source on the
+ * same grid is a non-live `audiotestsrc wave=ticks tick-interval=300000000
+ * samplesperbuffer=480 timestamp-offset=10000000` paced by the clock (a live
+ * audiotestsrc starts its ticks wherever its first buffer falls; see
+ * docs/talking-head.md).
+ *
  * ## Example launch line
  * |[
  * gst-launch-1.0 wftestsrc num-buffers=764 ! wfenc ! wfdec ! fakesink
@@ -57,8 +65,8 @@ static gboolean gst_wf_test_src_query (GstBaseSrc * bsrc, GstQuery * query);
 static gboolean gst_wf_test_src_is_seekable (GstBaseSrc * bsrc);
 static gboolean gst_wf_test_src_do_seek (GstBaseSrc * bsrc,
     GstSegment * segment);
-static void gst_wf_test_src_get_times (GstBaseSrc * bsrc, GstBuffer * buf,
-    GstClockTime * start, GstClockTime * end);
+static gboolean gst_wf_test_src_unlock (GstBaseSrc * bsrc);
+static gboolean gst_wf_test_src_unlock_stop (GstBaseSrc * bsrc);
 static GstFlowReturn gst_wf_test_src_create (GstPushSrc * psrc,
     GstBuffer ** buf);
 
@@ -108,7 +116,8 @@ gst_wf_test_src_class_init (GstWfTestSrcClass * klass)
   basesrc_class->query = GST_DEBUG_FUNCPTR (gst_wf_test_src_query);
   basesrc_class->is_seekable = GST_DEBUG_FUNCPTR (gst_wf_test_src_is_seekable);
   basesrc_class->do_seek = GST_DEBUG_FUNCPTR (gst_wf_test_src_do_seek);
-  basesrc_class->get_times = GST_DEBUG_FUNCPTR (gst_wf_test_src_get_times);
+  basesrc_class->unlock = GST_DEBUG_FUNCPTR (gst_wf_test_src_unlock);
+  basesrc_class->unlock_stop = GST_DEBUG_FUNCPTR (gst_wf_test_src_unlock_stop);
   pushsrc_class->create = GST_DEBUG_FUNCPTR (gst_wf_test_src_create);
 
   gst_type_mark_as_plugin_api (WF_GST_TYPE_PATTERN, 0);
@@ -318,18 +327,60 @@ gst_wf_test_src_do_seek (GstBaseSrc * bsrc, GstSegment * segment)
       WF_GST_NO_FRAME, &src->frame);
 }
 
-static void
-gst_wf_test_src_get_times (GstBaseSrc * bsrc, GstBuffer * buf,
-    GstClockTime * start, GstClockTime * end)
+static gboolean
+gst_wf_test_src_unlock (GstBaseSrc * bsrc)
 {
-  /* only a live source waits for the clock */
-  if (gst_base_src_is_live (bsrc)) {
-    *start = GST_BUFFER_PTS (buf);
-    *end = GST_BUFFER_PTS (buf) + GST_BUFFER_DURATION (buf);
-  } else {
-    *start = GST_CLOCK_TIME_NONE;
-    *end = GST_CLOCK_TIME_NONE;
+  GstWfTestSrc *src = GST_WF_TEST_SRC (bsrc);
+
+  GST_OBJECT_LOCK (src);
+  src->unlocked = TRUE;
+  if (src->clock_id)
+    gst_clock_id_unschedule (src->clock_id);
+  GST_OBJECT_UNLOCK (src);
+  return TRUE;
+}
+
+static gboolean
+gst_wf_test_src_unlock_stop (GstBaseSrc * bsrc)
+{
+  GstWfTestSrc *src = GST_WF_TEST_SRC (bsrc);
+
+  GST_OBJECT_LOCK (src);
+  src->unlocked = FALSE;
+  GST_OBJECT_UNLOCK (src);
+  return TRUE;
+}
+
+/* A live source waits for its frames' running time itself: basesrc, when it
+ * syncs a live source (get_times), shifts every timestamp by the running
+ * time of the first buffer minus its PTS (recomputed after each pause), so
+ * frame k would no longer be at k / fps. FLUSHING when basesrc unlocks us. */
+static GstFlowReturn
+gst_wf_test_src_wait (GstWfTestSrc * src, GstClockTime running_time)
+{
+  GstClockID id;
+  GstClockReturn ret;
+
+  GST_OBJECT_LOCK (src);
+  if (src->unlocked) {
+    GST_OBJECT_UNLOCK (src);
+    return GST_FLOW_FLUSHING;
   }
+  if (!GST_ELEMENT_CLOCK (src)) {
+    GST_OBJECT_UNLOCK (src);
+    return GST_FLOW_OK;
+  }
+  id = src->clock_id = gst_clock_new_single_shot_id (GST_ELEMENT_CLOCK (src),
+      GST_ELEMENT_CAST (src)->base_time + running_time);
+  GST_OBJECT_UNLOCK (src);
+
+  ret = gst_clock_id_wait (id, NULL);
+
+  GST_OBJECT_LOCK (src);
+  src->clock_id = NULL;
+  GST_OBJECT_UNLOCK (src);
+  gst_clock_id_unref (id);
+  return ret == GST_CLOCK_UNSCHEDULED ? GST_FLOW_FLUSHING : GST_FLOW_OK;
 }
 
 static GstFlowReturn
@@ -367,6 +418,15 @@ gst_wf_test_src_create (GstPushSrc * psrc, GstBuffer ** out)
   gst_buffer_unmap (buf, &map);
 
   wf_gst_src_stamp (buf, src->frame, src->fps_n, src->fps_d);
+  if (gst_base_src_is_live (GST_BASE_SRC (src))) {
+    GstFlowReturn ret = gst_wf_test_src_wait (src, GST_BUFFER_PTS (buf));
+
+    if (ret != GST_FLOW_OK) {
+      /* the same frame again after a pause */
+      gst_buffer_unref (buf);
+      return ret;
+    }
+  }
   wf_gst_src_advance (&GST_BASE_SRC (psrc)->segment, &src->frame);
   *out = buf;
   return GST_FLOW_OK;

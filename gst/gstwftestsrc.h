@@ -25,6 +25,11 @@ struct _GstWfTestSrc
   gint fps_n, fps_d;
   guint64 frame;                /* number of the next frame */
   gsize frame_bytes;
+
+  /* live pacing, under the object lock: the clock wait in progress, and
+   * whether basesrc asked create to return (pause, flush, stop) */
+  GstClockID clock_id;
+  gboolean unlocked;
 };
 
 GST_ELEMENT_REGISTER_DECLARE (wftestsrc);

@@ -208,3 +208,15 @@ if bash.found() and is_variable('wfnetlab')
     env : environment(net_script_vars), suite : ['gst', 'net'], timeout : 60, is_parallel : false,
     depends : [wf_gst_plugin, wfnetlab])
 endif
+
+# --- engineer "live": a live wftestsrc and the pipelines' tick source in
+# step at the sender, started at random running times (PTS only)
+if gstcheck_dep.found()
+  live_sync_exe = executable('gst_live_sync', files('test_live_sync.c'),
+    dependencies : gst_test_deps,
+    include_directories : include_directories('../../gst'))
+  test('live_sync', live_sync_exe, suite : 'gst', timeout : 300,
+    env : environment(gst_test_vars + wf_sanitize_vars + {
+      'GST_REGISTRY_1_0' : meson.current_build_dir() / 'registry-live_sync.bin'}),
+    depends : wf_gst_plugin)
+endif

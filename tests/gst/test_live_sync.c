@@ -8,6 +8,14 @@
  *    a tick: ground truth 0 ms, +-1 ms allowed. */
 #include "wfgsttest.h"
 #include <gst/app/gstappsink.h>
+#if defined(__has_include)
+#if __has_include(<valgrind/memcheck.h>)
+#include <valgrind/memcheck.h>
+#endif
+#endif
+#ifndef VALGRIND_MAKE_MEM_DEFINED
+#define VALGRIND_MAKE_MEM_DEFINED(addr, len) ((void) 0)
+#endif
 
 #define RUNS 10
 #define FRAMES 24               /* per half run: before and after the pause */
@@ -208,7 +216,8 @@ pull_frames (GstElement * sink, WfSynth * synth, const Lips * l, guint n,
  * full scale after at least 50 ms of silence (a tick is a zero sample, then
  * the sine). GStreamer 1.22's audiotestsrc leaves that first sample of each
  * tick unwritten (it holds whatever the buffer's memory held), so the onset
- * found can be one sample early: 0.02 ms, within the tolerance. */
+ * found can be one sample early: 0.02 ms, within the tolerance (and memcheck
+ * is told that it is defined). */
 static void
 pull_ticks (GstElement * sink, RunResult * r, guint run)
 {
@@ -222,6 +231,7 @@ pull_ticks (GstElement * sink, RunResult * r, guint run)
 
     fail_unless (GST_BUFFER_PTS_IS_VALID (buf));
     fail_unless (gst_buffer_map (buf, &map, GST_MAP_READ));
+    VALGRIND_MAKE_MEM_DEFINED (map.data, map.size);
     for (gsize i = 0; i < map.size / 2; i++) {
       if (ABS (((const gint16 *) map.data)[i]) < 0.05 * 32767) {
         silent++;

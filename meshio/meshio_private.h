@@ -1,4 +1,11 @@
-/* Internal glue between the meshio sources; not installed, not public. */
+/* Internal glue between the meshio sources; not installed, not public.
+ *
+ * Who calls whom (no cycles): common.c is the leaf every other source uses;
+ * pattern.c uses common.c; openmesh_io.cpp, assimp_io.cpp and gltf_writer.c
+ * use only common.c; sequence.c (OBJ, dispatch) uses common.c, pattern.c,
+ * openmesh_io.cpp and assimp_io.cpp; pointcache.c (animations) uses those
+ * and sequence.c's OBJ positions; load.c (whole sequences) uses the public
+ * functions. */
 #ifndef WF_MESHIO_PRIVATE_H
 #define WF_MESHIO_PRIVATE_H
 
@@ -10,6 +17,8 @@
 #ifdef __cplusplus
 extern "C" {
 #endif
+
+/* ------------------------------------------------------------ common.c */
 
 /* Records the message returned by wf_meshio_last_error() and returns status. */
 #if defined(__GNUC__)
@@ -35,6 +44,13 @@ typedef struct WfioMesh {
 
 void wfio_mesh_clear(WfioMesh *m);
 
+/* The whole file into a new buffer for free(), NUL-terminated after *size
+ * bytes. WF_ERR_IO (cannot open or read) or WF_ERR_NOMEM, with the message
+ * naming the file. */
+int wfio_read_file(const char *path, char **out, size_t *size);
+
+/* ------------------------------------------------------- openmesh_io.cpp */
+
 /* OpenMesh readers (openmesh_io.cpp); they never throw. */
 int wfio_openmesh_read(const char *path, WfioMesh *out);
 /* Reads only the positions into frame, which holds num_vertices vertices;
@@ -43,11 +59,15 @@ int wfio_openmesh_read(const char *path, WfioMesh *out);
 int wfio_openmesh_positions(const char *path, float *frame, uint32_t num_vertices,
                             uint32_t *count);
 
+/* ----------------------------------------------------------- sequence.c */
+
 /* Positions of an OBJ's `v` lines into frame (same contract as above).
  * *line / *line_cap is a getline buffer kept by the caller, so that reading
  * frame after frame does not allocate. */
 int wfio_obj_positions(const char *path, float *frame, uint32_t num_vertices,
                        uint32_t *count, char **line, size_t *line_cap);
+
+/* --------------------------------------------------------- assimp_io.cpp */
 
 /* Scene files through assimp (assimp_io.cpp): .gltf .glb .fbx .dae, the
  * path optionally followed by `#animation` (a name or an index). */
@@ -59,9 +79,13 @@ int wfio_scene_anim_open(const char *path, const WfScene *scene, WfioSceneAnim *
 int wfio_scene_anim_read(WfioSceneAnim *a, uint32_t k, float *frame);
 void wfio_scene_anim_close(WfioSceneAnim *a);
 
+/* --------------------------------------------------------- gltf_writer.c */
+
 /* The largest glTF file wf_gltf_writer_* writes (GLB lengths are uint32);
  * tests lower it to check the refusal without writing gigabytes. */
 extern uint64_t wfio_gltf_max_bytes;
+
+/* ------------------------------------------------------------ pattern.c */
 
 /* A printf-like frame file pattern with exactly one integer conversion. */
 typedef struct WfioPattern {

@@ -164,7 +164,7 @@ gst_wf_sink_close (GstWfSink * sink)
   if (st != WF_OK) {
     GST_ELEMENT_ERROR (sink, RESOURCE, CLOSE,
         ("Could not finish the file \"%s\": %s", sink->location,
-            wf_meshio_last_error ()), ("%s", wf_strerror (st)));
+            wf_meshio_last_error ()), ("%s", wf_meshio_strerror (st)));
     return FALSE;
   }
   return TRUE;
@@ -237,7 +237,7 @@ gst_wf_sink_set_caps (GstBaseSink * bsink, GstCaps * caps)
   if (st != WF_OK) {
     GST_ELEMENT_ERROR (sink, RESOURCE, OPEN_WRITE,
         ("Could not open \"%s\" for writing: %s", location,
-            wf_meshio_last_error ()), ("%s", wf_strerror (st)));
+            wf_meshio_last_error ()), ("%s", wf_meshio_strerror (st)));
     g_free (location);
     wf_scene_free (sink->scene);
     sink->scene = NULL;
@@ -314,7 +314,7 @@ wrong_size:
 write_failed:
   GST_ELEMENT_ERROR (sink, RESOURCE, WRITE,
       ("Could not write frame %" G_GUINT64_FORMAT ": %s", sink->frames,
-          wf_meshio_last_error ()), ("%s", wf_strerror (st)));
+          wf_meshio_last_error ()), ("%s", wf_meshio_strerror (st)));
   return GST_FLOW_ERROR;
 }
 

@@ -229,17 +229,17 @@ gst_wf_src_file_error (GstWfSrc * src, const gchar * what, const gchar * path,
   const gchar *why = wf_meshio_last_error ();
 
   if (!why || !*why)
-    why = wf_strerror (st);
-  if (st == WF_ERR_IO && !g_file_test (path, G_FILE_TEST_EXISTS))
+    why = wf_meshio_strerror (st);
+  if (st == WF_MESHIO_ERR_IO && !g_file_test (path, G_FILE_TEST_EXISTS))
     GST_ELEMENT_ERROR (src, RESOURCE, NOT_FOUND,
         ("The %s file \"%s\" does not exist.", what, path), ("%s", why));
-  else if (st == WF_ERR_IO)
+  else if (st == WF_MESHIO_ERR_IO)
     GST_ELEMENT_ERROR (src, RESOURCE, OPEN_READ,
         ("Could not read the %s file \"%s\": %s", what, path, why), (NULL));
   else
     GST_ELEMENT_ERROR (src, STREAM, FORMAT,
         ("The %s file \"%s\" is not usable: %s", what, path, why),
-        ("%s", wf_strerror (st)));
+        ("%s", wf_meshio_strerror (st)));
 }
 
 static gboolean
@@ -531,7 +531,7 @@ read_failed:
   gst_buffer_unref (buf);
   GST_ELEMENT_ERROR (src, RESOURCE, READ,
       ("Could not read frame %u of the animation: %s", k,
-          wf_meshio_last_error ()), ("%s", wf_strerror (st)));
+          wf_meshio_last_error ()), ("%s", wf_meshio_strerror (st)));
   return GST_FLOW_ERROR;
 }
 

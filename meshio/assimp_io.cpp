@@ -82,7 +82,7 @@ int load(const std::string &file, Loaded &l)
 {
   std::FILE *f = std::fopen(file.c_str(), "rb");
   if (!f)
-    return wfio_fail(WF_ERR_IO, "%s: cannot open: %s", file.c_str(), std::strerror(errno));
+    return wfio_fail(WF_MESHIO_ERR_IO, "%s: cannot open: %s", file.c_str(), std::strerror(errno));
   std::fclose(f);
   // glTF is indexed already: keep its vertex order. FBX and Collada come out
   // of assimp with one vertex per face corner: join them on position only
@@ -96,10 +96,10 @@ int load(const std::string &file, Loaded &l)
   }
   l.scene = l.importer.ReadFile(file, flags);
   if (!l.scene || !l.scene->mRootNode)
-    return wfio_fail(WF_ERR_FORMAT, "%s: %s", file.c_str(), l.importer.GetErrorString());
+    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: %s", file.c_str(), l.importer.GetErrorString());
   walk(l, l.scene->mRootNode);
   if (l.instances.empty())
-    return wfio_fail(WF_ERR_FORMAT, "%s: no mesh with faces", file.c_str());
+    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: no mesh with faces", file.c_str());
   return WF_OK;
 }
 
@@ -263,7 +263,7 @@ int check_instances(const std::string &file, const Loaded &l, uint32_t *total)
       ni += in.mesh->mFaces[f].mNumIndices;
   }
   if (l.instances.size() > WF_MAX_NODES || nv > WF_MAX_VERTICES || ni > WF_MAX_FACE_INDICES)
-    return wfio_fail(WF_ERR_FORMAT, "%s: %zu meshes, %llu vertices: beyond the limits", file.c_str(),
+    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: %zu meshes, %llu vertices: beyond the limits", file.c_str(),
                      l.instances.size(), (unsigned long long)nv);
   *total = (uint32_t)nv;
   return WF_OK;
@@ -351,7 +351,7 @@ extern "C" int wfio_scene_read(const char *path, WfScene **out)
     a->evaluate(0, rest.data());
     for (float f : rest)
       if (!std::isfinite(f))
-        return wfio_fail(WF_ERR_FORMAT, "%s: a vertex position is not finite", file.c_str());
+        return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: a vertex position is not finite", file.c_str());
     WfScene *s = wf_scene_new();
     if (!s)
       return wfio_fail(WF_ERR_NOMEM, "out of memory");
@@ -369,7 +369,7 @@ extern "C" int wfio_scene_read(const char *path, WfScene **out)
         for (unsigned k = 0; k < fc.mNumIndices; k++) {
           if (fc.mIndices[k] >= m->mNumVertices) {
             wf_scene_free(s);
-            return wfio_fail(WF_ERR_FORMAT, "%s: face index out of range", file.c_str());
+            return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: face index out of range", file.c_str());
           }
           idx.push_back(fc.mIndices[k]);
         }
@@ -396,7 +396,7 @@ extern "C" int wfio_scene_read(const char *path, WfScene **out)
   } catch (const std::bad_alloc &) {
     return wfio_fail(WF_ERR_NOMEM, "out of memory");
   } catch (const std::exception &e) {
-    return wfio_fail(WF_ERR_FORMAT, "%s: %s", path, e.what());
+    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: %s", path, e.what());
   }
 }
 
@@ -460,7 +460,7 @@ extern "C" int wfio_scene_anim_open(const char *path, const WfScene *scene, Wfio
   } catch (const std::bad_alloc &) {
     return wfio_fail(WF_ERR_NOMEM, "out of memory");
   } catch (const std::exception &e) {
-    return wfio_fail(WF_ERR_FORMAT, "%s: %s", path, e.what());
+    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: %s", path, e.what());
   }
 }
 
@@ -471,7 +471,7 @@ extern "C" int wfio_scene_anim_read(WfioSceneAnim *a, uint32_t k, float *frame)
     a->evaluate(t, frame);
     for (size_t i = 0; i < 3 * (size_t)a->vertices; i++)
       if (!std::isfinite(frame[i]))
-        return wfio_fail(WF_ERR_FORMAT, "frame %u, vertex %zu is not finite", k, i / 3);
+        return wfio_fail(WF_MESHIO_ERR_FORMAT, "frame %u, vertex %zu is not finite", k, i / 3);
     return WF_OK;
   } catch (const std::bad_alloc &) {
     return wfio_fail(WF_ERR_NOMEM, "out of memory");

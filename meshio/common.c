@@ -20,6 +20,18 @@ const char *wf_meshio_last_error(void)
   return last_error;
 }
 
+const char *wf_meshio_strerror(int status)
+{
+  switch (status) {
+  case WF_MESHIO_ERR_IO:
+    return "a file could not be opened, read or written";
+  case WF_MESHIO_ERR_FORMAT:
+    return "a file is not in the format it claims to be";
+  default:
+    return wf_strerror(status);
+  }
+}
+
 void wfio_clear_error(void)
 {
   last_error[0] = '\0';
@@ -74,7 +86,7 @@ int wfio_read_file(const char *path, char **out, size_t *size)
 {
   FILE *f = fopen(path, "rb");
   if (!f)
-    return wfio_fail(WF_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
+    return wfio_fail(WF_MESHIO_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
   char *buf = NULL;
   size_t len = 0, cap = 0;
   for (;;) {
@@ -98,7 +110,7 @@ int wfio_read_file(const char *path, char **out, size_t *size)
   fclose(f);
   if (err) {
     free(buf);
-    return wfio_fail(WF_ERR_IO, "%s: read error", path);
+    return wfio_fail(WF_MESHIO_ERR_IO, "%s: read error", path);
   }
   buf[len] = '\0';
   *out = buf;

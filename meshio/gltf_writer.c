@@ -138,7 +138,7 @@ int wf_gltf_writer_open(const char *path, const WfScene *scene, double fps, WfGl
   w->tmp = tmpfile();
   if (!w->tmp) {
     gltf_free(w);
-    return wfio_fail(WF_ERR_IO, "%s: cannot create a temporary file", path);
+    return wfio_fail(WF_MESHIO_ERR_IO, "%s: cannot create a temporary file", path);
   }
   /* per node: triangle indices (polygons as fans), then reference positions */
   for (uint32_t n = 0; n < scene->num_nodes; n++) {
@@ -156,7 +156,7 @@ int wf_gltf_writer_open(const char *path, const WfScene *scene, double fps, WfGl
       }
     }
     if (g->num_triangles == 0) {
-      int rc = wfio_fail(WF_ERR_FORMAT, "%s: node '%s' has no faces; glTF needs triangles", path,
+      int rc = wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: node '%s' has no faces; glTF needs triangles", path,
                          g->name);
       gltf_free(w);
       return rc;
@@ -175,11 +175,11 @@ int wf_gltf_writer_open(const char *path, const WfScene *scene, double fps, WfGl
   w->targets_offset = w->bin_len;
   if (w->failed) {
     gltf_free(w);
-    return wfio_fail(WF_ERR_IO, "%s: cannot write the temporary file", path);
+    return wfio_fail(WF_MESHIO_ERR_IO, "%s: cannot write the temporary file", path);
   }
   if (gltf_bytes(w, 1) > wfio_gltf_max_bytes) {
     gltf_free(w);
-    return wfio_fail(WF_ERR_FORMAT, "%s: the model is too large for a glTF file (4 GiB)", path);
+    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: the model is too large for a glTF file (4 GiB)", path);
   }
   *out = w;
   return WF_OK;
@@ -190,7 +190,7 @@ int wf_gltf_writer_write(WfGltfWriter *w, const float *frame)
   if (!w || !frame)
     return wfio_fail(WF_ERR_BAD_ARG, "no writer or frame given");
   if (gltf_bytes(w, (uint64_t)w->frames + 1) > wfio_gltf_max_bytes)
-    return wfio_fail(WF_ERR_FORMAT,
+    return wfio_fail(WF_MESHIO_ERR_FORMAT,
                      "%s: frame %u would make the file larger than glTF allows (4 GiB); "
                      "write a point cache (.pc2, .mdd) instead",
                      w->path, w->frames);
@@ -223,7 +223,7 @@ int wf_gltf_writer_write(WfGltfWriter *w, const float *frame)
     base += w->nodes[j].num_vertices;
   }
   if (tmp_words(w, w->delta, n))
-    return wfio_fail(WF_ERR_IO, "%s: cannot write the temporary file", w->path);
+    return wfio_fail(WF_MESHIO_ERR_IO, "%s: cannot write the temporary file", w->path);
   w->frames++;
   return WF_OK;
 }
@@ -397,7 +397,7 @@ int wf_gltf_writer_close(WfGltfWriter *w)
   uint64_t total = 12u + 8u + json_len + json_pad + 8u + w->bin_len + bin_pad;
   if (total > wfio_gltf_max_bytes) {
     free(json);
-    int rc = wfio_fail(WF_ERR_FORMAT, "%s: %llu bytes: larger than glTF allows (4 GiB)",
+    int rc = wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: %llu bytes: larger than glTF allows (4 GiB)",
                        w->path, (unsigned long long)total);
     gltf_free(w);
     return rc;
@@ -429,7 +429,7 @@ int wf_gltf_writer_close(WfGltfWriter *w)
   if (out)
     bad |= fclose(out) != 0;
   free(json);
-  int rc = bad ? wfio_fail(WF_ERR_IO, "%s: cannot write the file", w->path) : WF_OK;
+  int rc = bad ? wfio_fail(WF_MESHIO_ERR_IO, "%s: cannot write the file", w->path) : WF_OK;
   gltf_free(w);
   return rc;
 }

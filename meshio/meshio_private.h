@@ -45,7 +45,7 @@ typedef struct WfioMesh {
 void wfio_mesh_clear(WfioMesh *m);
 
 /* The whole file into a new buffer for free(), NUL-terminated after *size
- * bytes. WF_ERR_IO (cannot open or read) or WF_ERR_NOMEM, with the message
+ * bytes. WF_MESHIO_ERR_IO (cannot open or read) or WF_ERR_NOMEM, with the message
  * naming the file. */
 int wfio_read_file(const char *path, char **out, size_t *size);
 
@@ -54,7 +54,7 @@ int wfio_read_file(const char *path, char **out, size_t *size);
 /* OpenMesh readers (openmesh_io.cpp); they never throw. */
 int wfio_openmesh_read(const char *path, WfioMesh *out);
 /* Reads only the positions into frame, which holds num_vertices vertices;
- * a different vertex count is WF_ERR_FORMAT. With frame NULL, only counts:
+ * a different vertex count is WF_MESHIO_ERR_FORMAT. With frame NULL, only counts:
  * *count gets the file's vertex count. */
 int wfio_openmesh_positions(const char *path, float *frame, uint32_t num_vertices,
                             uint32_t *count);
@@ -99,7 +99,7 @@ typedef struct WfioPattern {
 int wfio_pattern_parse(const char *pattern, WfioPattern *out);
 /* The frame files of a pattern on disk (the folder is listed): *first the
  * smallest number, *count the files from there to the largest, which must
- * all exist (else WF_ERR_FORMAT naming the first missing file); WF_ERR_IO
+ * all exist (else WF_MESHIO_ERR_FORMAT naming the first missing file); WF_MESHIO_ERR_IO
  * when none matches. Only the pattern's own spelling of a number counts. */
 int wfio_pattern_range(const WfioPattern *p, const char *pattern, uint32_t *first,
                        uint32_t *count);

@@ -95,10 +95,10 @@ int check_vertex(const char *path, const LineReader &r, const std::vector<std::s
                  size_t first)
 {
   if (t.size() < first + 3)
-    return wfio_fail(WF_ERR_FORMAT, "%s:%u: a vertex needs 3 coordinates", path, r.line);
+    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: a vertex needs 3 coordinates", path, r.line);
   for (size_t a = first; a < first + 3; a++)
     if (!finite_number(t[a]))
-      return wfio_fail(WF_ERR_FORMAT, "%s:%u: vertex coordinate \"%s\" is not a finite number",
+      return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: vertex coordinate \"%s\" is not a finite number",
                        path, r.line, t[a].c_str());
   return WF_OK;
 }
@@ -108,21 +108,21 @@ int check_face(const char *path, const LineReader &r, const std::vector<std::str
 {
   long n = 0;
   if (!integer(t[0], &n))
-    return wfio_fail(WF_ERR_FORMAT, "%s:%u: face size \"%s\" is not an integer", path, r.line,
+    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: face size \"%s\" is not an integer", path, r.line,
                      t[0].c_str());
   if (n < 3)
-    return wfio_fail(WF_ERR_FORMAT, "%s:%u: face with %ld vertices (at least 3 needed)", path,
+    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: face with %ld vertices (at least 3 needed)", path,
                      r.line, n);
   if ((long)t.size() - 1 < n)
-    return wfio_fail(WF_ERR_FORMAT, "%s:%u: face of %ld vertices lists %zu", path, r.line, n,
+    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: face of %ld vertices lists %zu", path, r.line, n,
                      t.size() - 1);
   for (long k = 1; k <= n; k++) {
     long idx;
     if (!integer(t[k], &idx))
-      return wfio_fail(WF_ERR_FORMAT, "%s:%u: face index \"%s\" is not an integer", path,
+      return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: face index \"%s\" is not an integer", path,
                        r.line, t[k].c_str());
     if (idx < 0 || idx >= nv)
-      return wfio_fail(WF_ERR_FORMAT, "%s:%u: face index %ld out of range (%ld vertices)", path,
+      return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: face index %ld out of range (%ld vertices)", path,
                        r.line, idx, nv);
   }
   return WF_OK;
@@ -132,7 +132,7 @@ int scan_off(const char *path, LineReader &r, Declared *d)
 {
   std::vector<std::string> t;
   if (!r.next(t))
-    return wfio_fail(WF_ERR_FORMAT, "%s: empty file", path);
+    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: empty file", path);
   std::string magic = t[0];
   if (magic.size() < 3 || magic.compare(magic.size() - 3, 3, "OFF") != 0)
     return WF_OK; // not ours to judge: OpenMesh says
@@ -141,41 +141,41 @@ int scan_off(const char *path, LineReader &r, Declared *d)
   // OpenMesh reads uninitialised counts (and reserves by them) when they
   // are on the OFF line or after a comment: refused rather than read
   if (t.size() != 1)
-    return wfio_fail(WF_ERR_FORMAT, "%s:%u: counts on the %s line are not supported", path,
+    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: counts on the %s line are not supported", path,
                      r.line, magic.c_str());
   if (std::strchr(r.buf, '#'))
-    return wfio_fail(WF_ERR_FORMAT, "%s:%u: comments are not supported in OFF files", path,
+    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: comments are not supported in OFF files", path,
                      r.line);
   // the counts on the next line
   size_t at = 0;
   unsigned magic_line = r.line;
   if (!r.next(t))
-    return wfio_fail(WF_ERR_FORMAT, "%s:%u: no vertex and face counts", path, r.line);
+    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: no vertex and face counts", path, r.line);
   if (r.line != magic_line + 1 || std::strchr(r.buf, '#'))
-    return wfio_fail(WF_ERR_FORMAT, "%s:%u: comments are not supported in OFF files", path,
+    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: comments are not supported in OFF files", path,
                      r.line);
   long nv, nf;
   if (t.size() < at + 2 || !integer(t[at], &nv) || !integer(t[at + 1], &nf) || nv < 0 || nf < 0)
-    return wfio_fail(WF_ERR_FORMAT, "%s:%u: bad vertex and face counts", path, r.line);
+    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: bad vertex and face counts", path, r.line);
   if (nv > (long)WF_MAX_VERTICES)
-    return wfio_fail(WF_ERR_FORMAT, "%s: %ld vertices, more than %u", path, nv,
+    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: %ld vertices, more than %u", path, nv,
                      unsigned(WF_MAX_VERTICES));
   d->vertices = nv;
   d->faces = nf;
   for (long v = 0; v < nv; v++) {
     if (!r.next(t))
-      return wfio_fail(WF_ERR_FORMAT, "%s: %ld vertices declared, %ld found", path, nv, v);
+      return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: %ld vertices declared, %ld found", path, nv, v);
     if (std::strchr(r.buf, '#'))
-      return wfio_fail(WF_ERR_FORMAT, "%s:%u: comments are not supported in OFF files", path,
+      return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: comments are not supported in OFF files", path,
                        r.line);
     if (int rc = check_vertex(path, r, t, 0))
       return rc;
   }
   for (long f = 0; f < nf; f++) {
     if (!r.next(t))
-      return wfio_fail(WF_ERR_FORMAT, "%s: %ld faces declared, %ld found", path, nf, f);
+      return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: %ld faces declared, %ld found", path, nf, f);
     if (std::strchr(r.buf, '#'))
-      return wfio_fail(WF_ERR_FORMAT, "%s:%u: comments are not supported in OFF files", path,
+      return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: comments are not supported in OFF files", path,
                        r.line);
     if (int rc = check_face(path, r, t, nv))
       return rc;
@@ -227,7 +227,7 @@ int scan_ply(const char *path, LineReader &r, Declared *d)
       Element e;
       e.name = t[1];
       if (!integer(t[2], &e.count) || e.count < 0)
-        return wfio_fail(WF_ERR_FORMAT, "%s:%u: bad element count", path, r.line);
+        return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: bad element count", path, r.line);
       el.push_back(e);
     } else if (t[0] == "property" && !el.empty() &&
                ((t.size() == 3 && is_type(t[1])) ||
@@ -244,12 +244,12 @@ int scan_ply(const char *path, LineReader &r, Declared *d)
         e.z = e.props;
       e.props++;
     } else {
-      return wfio_fail(WF_ERR_FORMAT, "%s:%u: bad PLY header line \"%s\"", path, r.line,
+      return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: bad PLY header line \"%s\"", path, r.line,
                        t[0].c_str());
     }
   }
   if (!ended || !has_format)
-    return wfio_fail(WF_ERR_FORMAT, "%s:%u: the PLY header has no %s", path, r.line,
+    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: the PLY header has no %s", path, r.line,
                      has_format ? "end_header" : "format line");
   long nv = -1;
   for (const Element &e : el) {
@@ -259,22 +259,22 @@ int scan_ply(const char *path, LineReader &r, Declared *d)
       d->faces = e.count;
   }
   if (nv > (long)WF_MAX_VERTICES)
-    return wfio_fail(WF_ERR_FORMAT, "%s: %ld vertices, more than %u", path, nv,
+    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: %ld vertices, more than %u", path, nv,
                      unsigned(WF_MAX_VERTICES));
   if (!ascii)
     return WF_OK; // binary: the counts are checked after loading
   for (const Element &e : el) {
     for (long k = 0; k < e.count; k++) {
       if (!r.next(t))
-        return wfio_fail(WF_ERR_FORMAT, "%s: %ld %s elements declared, %ld found", path,
+        return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: %ld %s elements declared, %ld found", path,
                          e.count, e.name.c_str(), k);
       if (e.name == "vertex" && e.x >= 0 && e.y >= 0 && e.z >= 0) {
         for (int a : {e.x, e.y, e.z}) {
           if ((size_t)a >= t.size())
-            return wfio_fail(WF_ERR_FORMAT, "%s:%u: a vertex needs %d values", path, r.line,
+            return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: a vertex needs %d values", path, r.line,
                              e.props);
           if (!finite_number(t[(size_t)a]))
-            return wfio_fail(WF_ERR_FORMAT,
+            return wfio_fail(WF_MESHIO_ERR_FORMAT,
                              "%s:%u: vertex coordinate \"%s\" is not a finite number", path,
                              r.line, t[(size_t)a].c_str());
         }
@@ -326,7 +326,7 @@ int prescan(const char *path, Declared *d)
   LineReader r;
   r.f = std::fopen(path, "rb");
   if (!r.f)
-    return wfio_fail(WF_ERR_IO, "%s: cannot open: %s", path, std::strerror(errno));
+    return wfio_fail(WF_MESHIO_ERR_IO, "%s: cannot open: %s", path, std::strerror(errno));
   if (wfio_has_ext(path, ".off"))
     return scan_off(path, r, d);
   if (wfio_has_ext(path, ".ply"))
@@ -341,7 +341,7 @@ int check_readable(const char *path)
 {
   std::FILE *f = std::fopen(path, "rb");
   if (!f)
-    return wfio_fail(WF_ERR_IO, "%s: cannot open: %s", path, std::strerror(errno));
+    return wfio_fail(WF_MESHIO_ERR_IO, "%s: cannot open: %s", path, std::strerror(errno));
   std::fclose(f);
   return WF_OK;
 }
@@ -356,19 +356,19 @@ int load(const char *path, Mesh &mesh)
     return rc;
   OpenMesh::IO::Options opt;
   if (!OpenMesh::IO::read_mesh(mesh, path, opt))
-    return wfio_fail(WF_ERR_FORMAT, "%s: OpenMesh cannot read this file", path);
+    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: OpenMesh cannot read this file", path);
   if (mesh.n_vertices() > WF_MAX_VERTICES)
-    return wfio_fail(WF_ERR_FORMAT, "%s: %zu vertices, more than %u", path,
+    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: %zu vertices, more than %u", path,
                      static_cast<size_t>(mesh.n_vertices()), unsigned(WF_MAX_VERTICES));
   // STL has no shared vertices (OpenMesh merges equal points), so only
   // its faces are counted
   if (d.vertices >= 0 && (long)mesh.n_vertices() != d.vertices)
-    return wfio_fail(WF_ERR_FORMAT,
+    return wfio_fail(WF_MESHIO_ERR_FORMAT,
                      "%s: %ld vertices declared, %zu loaded (faces that cannot be represented "
                      "were split off: non-manifold?)",
                      path, d.vertices, static_cast<size_t>(mesh.n_vertices()));
   if (d.faces >= 0 && (long)mesh.n_faces() != d.faces)
-    return wfio_fail(WF_ERR_FORMAT,
+    return wfio_fail(WF_MESHIO_ERR_FORMAT,
                      "%s: %ld faces declared, %zu loaded (the others have bad indices, "
                      "repeated vertices or are non-manifold)",
                      path, d.faces, static_cast<size_t>(mesh.n_faces()));
@@ -381,7 +381,7 @@ int copy_points(const char *path, const Mesh &mesh, float *out)
     const Mesh::Point &p = mesh.point(vh);
     for (int a = 0; a < 3; a++) {
       if (!std::isfinite(p[a]))
-        return wfio_fail(WF_ERR_FORMAT, "%s: vertex %d has a non-finite coordinate", path,
+        return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: vertex %d has a non-finite coordinate", path,
                          vh.idx());
       out[3 * static_cast<size_t>(vh.idx()) + a] = p[a];
     }
@@ -404,7 +404,7 @@ extern "C" int wfio_openmesh_read(const char *path, WfioMesh *out)
     for (auto fh : mesh.faces())
       total += mesh.valence(fh);
     if (total > WF_MAX_FACE_INDICES)
-      return wfio_fail(WF_ERR_FORMAT, "%s: %zu face indices, more than %u", path, total,
+      return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: %zu face indices, more than %u", path, total,
                        unsigned(WF_MAX_FACE_INDICES));
     out->positions = static_cast<float *>(std::malloc((nv ? 3 * nv : 1) * sizeof(float)));
     out->face_start = static_cast<uint32_t *>(std::malloc((nf + 1) * sizeof(uint32_t)));
@@ -433,10 +433,10 @@ extern "C" int wfio_openmesh_read(const char *path, WfioMesh *out)
     return wfio_fail(WF_ERR_NOMEM, "%s: out of memory", path);
   } catch (const std::exception &e) {
     wfio_mesh_clear(out);
-    return wfio_fail(WF_ERR_FORMAT, "%s: OpenMesh failed: %s", path, e.what());
+    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: OpenMesh failed: %s", path, e.what());
   } catch (...) {
     wfio_mesh_clear(out);
-    return wfio_fail(WF_ERR_FORMAT, "%s: OpenMesh failed", path);
+    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: OpenMesh failed", path);
   }
 }
 
@@ -454,14 +454,14 @@ extern "C" int wfio_openmesh_positions(const char *path, float *frame, uint32_t 
     if (!frame)
       return WF_OK;
     if (nv != num_vertices)
-      return wfio_fail(WF_ERR_FORMAT, "%s: %u vertices, the scene has %u", path, nv,
+      return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: %u vertices, the scene has %u", path, nv,
                        num_vertices);
     return copy_points(path, mesh, frame);
   } catch (const std::bad_alloc &) {
     return wfio_fail(WF_ERR_NOMEM, "%s: out of memory", path);
   } catch (const std::exception &e) {
-    return wfio_fail(WF_ERR_FORMAT, "%s: OpenMesh failed: %s", path, e.what());
+    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: OpenMesh failed: %s", path, e.what());
   } catch (...) {
-    return wfio_fail(WF_ERR_FORMAT, "%s: OpenMesh failed", path);
+    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: OpenMesh failed", path);
   }
 }

@@ -143,7 +143,7 @@ int wfio_pattern_range(const WfioPattern *p, const char *pattern, uint32_t *firs
       strcpy(dir, ".");
     DIR *d = opendir(dir);
     if (!d) {
-      rc = wfio_fail(WF_ERR_IO, "%s: cannot list the folder %s: %s", pattern, dir,
+      rc = wfio_fail(WF_MESHIO_ERR_IO, "%s: cannot list the folder %s: %s", pattern, dir,
                      strerror(errno));
       free(dir);
       free(path);
@@ -170,7 +170,7 @@ int wfio_pattern_range(const WfioPattern *p, const char *pattern, uint32_t *firs
     free(dir);
   }
   if (!found) {
-    rc = wfio_fail(WF_ERR_IO, "%s: no frame file matches the pattern", pattern);
+    rc = wfio_fail(WF_MESHIO_ERR_IO, "%s: no frame file matches the pattern", pattern);
   } else if (hi - lo + 1u != found) {
     uint64_t k = lo;
     for (; k <= hi; k++) {
@@ -182,7 +182,7 @@ int wfio_pattern_range(const WfioPattern *p, const char *pattern, uint32_t *firs
     if (a && b) {
       wfio_pattern_format(p, (uint32_t)lo, a);
       wfio_pattern_format(p, (uint32_t)hi, b);
-      rc = wfio_fail(WF_ERR_FORMAT, "%s: frame file %s is missing (the sequence runs from %s "
+      rc = wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: frame file %s is missing (the sequence runs from %s "
                      "to %s)", pattern, path, a, b);
     } else {
       rc = wfio_fail(WF_ERR_NOMEM, "out of memory");

@@ -87,10 +87,10 @@ void wf_anim_close(WfAnim *a)
 static int file_size(FILE *fp, const char *path, uint64_t *size)
 {
   if (fseeko(fp, 0, SEEK_END) != 0)
-    return wfio_fail(WF_ERR_IO, "%s: cannot seek: %s", path, strerror(errno));
+    return wfio_fail(WF_MESHIO_ERR_IO, "%s: cannot seek: %s", path, strerror(errno));
   off_t end = ftello(fp);
   if (end < 0 || fseeko(fp, 0, SEEK_SET) != 0)
-    return wfio_fail(WF_ERR_IO, "%s: cannot seek: %s", path, strerror(errno));
+    return wfio_fail(WF_MESHIO_ERR_IO, "%s: cannot seek: %s", path, strerror(errno));
   *size = (uint64_t)end;
   return WF_OK;
 }
@@ -98,7 +98,7 @@ static int file_size(FILE *fp, const char *path, uint64_t *size)
 static int check_vertices(const char *path, uint32_t points, const WfScene *scene)
 {
   if (points == 0 || points > WF_MAX_VERTICES)
-    return wfio_fail(WF_ERR_FORMAT, "%s: bad point count %u", path, points);
+    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: bad point count %u", path, points);
   if (scene && points != scene->num_vertices)
     return wfio_fail(WF_ERR_MISMATCH, "%s: %u points, the mesh has %u vertices", path, points,
                      scene->num_vertices);
@@ -108,10 +108,10 @@ static int check_vertices(const char *path, uint32_t points, const WfScene *scen
 static int check_size(const char *path, uint64_t expect, uint64_t size)
 {
   if (size < expect)
-    return wfio_fail(WF_ERR_FORMAT, "%s: truncated: the header needs %llu bytes, the file has %llu",
+    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: truncated: the header needs %llu bytes, the file has %llu",
                      path, (unsigned long long)expect, (unsigned long long)size);
   if (size > expect)
-    return wfio_fail(WF_ERR_FORMAT, "%s: %llu bytes after the last frame", path,
+    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: %llu bytes after the last frame", path,
                      (unsigned long long)(size - expect));
   return WF_OK;
 }
@@ -124,21 +124,21 @@ static int open_pc2(WfAnim *a, const char *path, const WfScene *scene)
   if (rc)
     return rc;
   if (size < PC2_HEADER || fread(h, 1, PC2_HEADER, a->fp) != PC2_HEADER)
-    return wfio_fail(WF_ERR_FORMAT, "%s: too short for a PC2 header", path);
+    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: too short for a PC2 header", path);
   if (memcmp(h, PC2_SIGNATURE, 12) != 0)
-    return wfio_fail(WF_ERR_FORMAT, "%s: not a PC2 file (no POINTCACHE2 signature)", path);
+    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: not a PC2 file (no POINTCACHE2 signature)", path);
   uint32_t version = load_u32(h + 12, 0);
   if (version != 1)
-    return wfio_fail(WF_ERR_FORMAT, "%s: PC2 version %u, only 1 is known", path, version);
+    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: PC2 version %u, only 1 is known", path, version);
   uint32_t points = load_u32(h + 16, 0);
   uint32_t samples = load_u32(h + 28, 0);
   float rate = load_f32(h + 24, 0);
   if ((rc = check_vertices(path, points, scene)))
     return rc;
   if (samples > INT32_MAX)
-    return wfio_fail(WF_ERR_FORMAT, "%s: bad sample count %u", path, samples);
+    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: bad sample count %u", path, samples);
   if (!isfinite(rate) || rate <= 0.0f)
-    return wfio_fail(WF_ERR_FORMAT, "%s: bad sample rate", path);
+    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: bad sample rate", path);
   if ((rc = check_size(path, PC2_HEADER + (uint64_t)samples * points * 12u, size)))
     return rc;
   a->num_vertices = points;
@@ -157,10 +157,10 @@ static int open_mdd(WfAnim *a, const char *path, const WfScene *scene)
   if (rc)
     return rc;
   if (size < 8 || fread(h, 1, 8, a->fp) != 8)
-    return wfio_fail(WF_ERR_FORMAT, "%s: too short for an MDD header", path);
+    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: too short for an MDD header", path);
   uint32_t frames = load_u32(h, 1), points = load_u32(h + 4, 1);
   if (frames == 0 || frames > INT32_MAX)
-    return wfio_fail(WF_ERR_FORMAT, "%s: bad MDD frame count %u", path, frames);
+    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: bad MDD frame count %u", path, frames);
   if ((rc = check_vertices(path, points, scene)))
     return rc;
   if ((rc = check_size(path, 8u + 4u * (uint64_t)frames + (uint64_t)frames * points * 12u, size)))
@@ -171,10 +171,10 @@ static int open_mdd(WfAnim *a, const char *path, const WfScene *scene)
     uint8_t t[4];
     float t0, t1;
     if (fread(t, 1, 4, a->fp) != 4)
-      return wfio_fail(WF_ERR_IO, "%s: read error", path);
+      return wfio_fail(WF_MESHIO_ERR_IO, "%s: read error", path);
     t0 = load_f32(t, 1);
     if (fseeko(a->fp, 8 + 4 * (off_t)(frames - 1), SEEK_SET) != 0 || fread(t, 1, 4, a->fp) != 4)
-      return wfio_fail(WF_ERR_IO, "%s: read error", path);
+      return wfio_fail(WF_MESHIO_ERR_IO, "%s: read error", path);
     t1 = load_f32(t, 1);
     double dt = ((double)t1 - (double)t0) / (frames - 1);
     if (isfinite(dt) && dt > 0.0) {
@@ -244,7 +244,7 @@ int wf_anim_open(const char *path, const WfScene *scene, WfAnim **out)
     if (!a->name)
       rc = wfio_fail(WF_ERR_NOMEM, "out of memory");
     else if (!a->fp)
-      rc = wfio_fail(WF_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
+      rc = wfio_fail(WF_MESHIO_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
     else {
       strcpy(a->name, path);
       rc = a->kind == ANIM_PC2 ? open_pc2(a, path, scene) : open_mdd(a, path, scene);
@@ -328,14 +328,14 @@ int wf_anim_read(WfAnim *a, uint32_t k, float *frame)
   const size_t n = 3u * (size_t)a->num_vertices;
   off_t off = a->data_offset + (off_t)k * (off_t)(n * 4u);
   if (fseeko(a->fp, off, SEEK_SET) != 0)
-    return wfio_fail(WF_ERR_IO, "%s: cannot seek to frame %u", a->name, k);
+    return wfio_fail(WF_MESHIO_ERR_IO, "%s: cannot seek to frame %u", a->name, k);
   if (fread(frame, 4, n, a->fp) != n)
-    return wfio_fail(WF_ERR_IO, "%s: short read at frame %u", a->name, k);
+    return wfio_fail(WF_MESHIO_ERR_IO, "%s: short read at frame %u", a->name, k);
   if (a->big_endian != host_big_endian())
     swap_words(frame, n);
   for (size_t i = 0; i < n; i++)
     if (!isfinite(frame[i]))
-      return wfio_fail(WF_ERR_FORMAT, "%s: frame %u, vertex %zu is not finite", a->name, k,
+      return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: frame %u, vertex %zu is not finite", a->name, k,
                        i / 3u);
   return WF_OK;
 }
@@ -387,7 +387,7 @@ int wf_pc2_writer_open(const char *path, uint32_t num_points, WfPc2Writer **out)
   w->num_points = num_points;
   w->fp = fopen(path, "wb");
   if (!w->fp) {
-    int rc = wfio_fail(WF_ERR_IO, "%s: cannot create: %s", path, strerror(errno));
+    int rc = wfio_fail(WF_MESHIO_ERR_IO, "%s: cannot create: %s", path, strerror(errno));
     pc2_free(w);
     return rc;
   }
@@ -403,7 +403,7 @@ int wf_pc2_writer_open(const char *path, uint32_t num_points, WfPc2Writer **out)
   store_u32le(h + 24, u);
   store_u32le(h + 28, 0);
   if (fwrite(h, 1, PC2_HEADER, w->fp) != PC2_HEADER) {
-    int rc = wfio_fail(WF_ERR_IO, "%s: write error", path);
+    int rc = wfio_fail(WF_MESHIO_ERR_IO, "%s: write error", path);
     pc2_free(w);
     return rc;
   }
@@ -425,7 +425,7 @@ int wf_pc2_writer_write(WfPc2Writer *w, const float *frame)
   }
   if (fwrite(w->buf, 4, n, w->fp) != n) {
     w->failed = 1;
-    return wfio_fail(WF_ERR_IO, "%s: write error", w->path);
+    return wfio_fail(WF_MESHIO_ERR_IO, "%s: write error", w->path);
   }
   w->samples++;
   return WF_OK;
@@ -442,7 +442,7 @@ int wf_pc2_writer_close(WfPc2Writer *w)
   bad |= !bad && fwrite(c, 1, 4, w->fp) != 4;
   bad |= fclose(w->fp) != 0;
   w->fp = NULL;
-  int rc = bad ? wfio_fail(WF_ERR_IO, "%s: write error", w->path) : WF_OK;
+  int rc = bad ? wfio_fail(WF_MESHIO_ERR_IO, "%s: write error", w->path) : WF_OK;
   pc2_free(w);
   return rc;
 }
@@ -502,13 +502,13 @@ int wf_mdd_writer_open(const char *path, uint32_t num_points, double fps, WfMddW
   w->fps = fps;
   w->fp = fopen(path, "wb");
   if (!w->fp) {
-    int rc = wfio_fail(WF_ERR_IO, "%s: cannot create: %s", path, strerror(errno));
+    int rc = wfio_fail(WF_MESHIO_ERR_IO, "%s: cannot create: %s", path, strerror(errno));
     mdd_free(w);
     return rc;
   }
   w->tmp = tmpfile();
   if (!w->tmp) {
-    int rc = wfio_fail(WF_ERR_IO, "%s: cannot create a temporary file: %s", path,
+    int rc = wfio_fail(WF_MESHIO_ERR_IO, "%s: cannot create a temporary file: %s", path,
                        strerror(errno));
     mdd_free(w);
     return rc;
@@ -531,7 +531,7 @@ int wf_mdd_writer_write(WfMddWriter *w, const float *frame)
   }
   if (fwrite(w->buf, 4, n, w->tmp) != n) {
     w->failed = 1;
-    return wfio_fail(WF_ERR_IO, "%s: write error (temporary file)", w->path);
+    return wfio_fail(WF_MESHIO_ERR_IO, "%s: write error (temporary file)", w->path);
   }
   w->frames++;
   return WF_OK;
@@ -559,7 +559,7 @@ int wf_mdd_writer_close(WfMddWriter *w)
     bad |= fread(w->buf, 1, frame, w->tmp) != frame || fwrite(w->buf, 1, frame, w->fp) != frame;
   bad |= fclose(w->fp) != 0;
   w->fp = NULL;
-  int rc = bad ? wfio_fail(WF_ERR_IO, "%s: write error", w->path) : WF_OK;
+  int rc = bad ? wfio_fail(WF_MESHIO_ERR_IO, "%s: write error", w->path) : WF_OK;
   mdd_free(w);
   return rc;
 }

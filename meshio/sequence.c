@@ -135,10 +135,10 @@ static int obj_parse_text(ObjParse *p, char *text)
       float xyz[3];
       for (int a = 0; a < 3; a++)
         if (!parse_float(&t, &xyz[a]))
-          return wfio_fail(WF_ERR_FORMAT, "%s:%u: bad or non-finite vertex coordinate",
+          return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: bad or non-finite vertex coordinate",
                            p->path, line);
       if (p->vgroup.len >= WF_MAX_VERTICES)
-        return wfio_fail(WF_ERR_FORMAT, "%s: more than %u vertices", p->path,
+        return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: more than %u vertices", p->path,
                          (unsigned)WF_MAX_VERTICES);
       for (int a = 0; a < 3 && rc == WF_OK; a++)
         rc = vec_push(&p->pos, &xyz[a]);
@@ -159,21 +159,21 @@ static int obj_parse_text(ObjParse *p, char *text)
         errno = 0;
         long idx = strtol(t, &end, 10);
         if (end == t || errno || idx == 0)
-          return wfio_fail(WF_ERR_FORMAT, "%s:%u: bad face vertex index", p->path, line);
+          return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: bad face vertex index", p->path, line);
         /* skip /vt/vn */
         while (*end && *end != ' ' && *end != '\t' && *end != '\r') {
           if (*end != '/' && !isdigit((unsigned char)*end) && *end != '-')
-            return wfio_fail(WF_ERR_FORMAT, "%s:%u: bad face vertex", p->path, line);
+            return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: bad face vertex", p->path, line);
           end++;
         }
         t = end;
         long nv = (long)p->vgroup.len;
         long v = idx < 0 ? nv + idx : idx - 1;
         if (v < 0 || v >= (long)WF_MAX_VERTICES)
-          return wfio_fail(WF_ERR_FORMAT, "%s:%u: face index %ld out of range", p->path,
+          return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: face index %ld out of range", p->path,
                            line, idx);
         if (p->face_index.len >= WF_MAX_FACE_INDICES)
-          return wfio_fail(WF_ERR_FORMAT, "%s: more than %u face indices", p->path,
+          return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: more than %u face indices", p->path,
                            (unsigned)WF_MAX_FACE_INDICES);
         uint32_t u = (uint32_t)v;
         if ((rc = vec_push(&p->face_index, &u)))
@@ -181,7 +181,7 @@ static int obj_parse_text(ObjParse *p, char *text)
         count++;
       }
       if (count < 3)
-        return wfio_fail(WF_ERR_FORMAT, "%s:%u: face with fewer than 3 vertices", p->path,
+        return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: face with fewer than 3 vertices", p->path,
                          line);
       uint32_t end_idx = (uint32_t)p->face_index.len;
       Group *g = &p->groups[p->cur];
@@ -321,7 +321,7 @@ static int build_scene(const ObjParse *p, const NodePlan *plan, uint32_t nodes,
     rc = wf_scene_add_node(scene, name, plan[n].count,
                            pos ? pos + 3u * (size_t)plan[n].first : NULL, nf, starts, idx);
     if (rc == WF_ERR_BAD_ARG)
-      rc = wfio_fail(WF_ERR_FORMAT, "%s: a face index is out of range or a limit is exceeded",
+      rc = wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: a face index is out of range or a limit is exceeded",
                      p->path);
   }
   free(starts);
@@ -369,7 +369,7 @@ static int obj_read(const char *path, int merge, WfScene **out)
   const uint32_t *fi = p.face_index.data;
   for (size_t k = 0; k < p.face_index.len; k++)
     if (fi[k] >= nv) {
-      rc = wfio_fail(WF_ERR_FORMAT, "%s: face index %u beyond the %u vertices", path,
+      rc = wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: face index %u beyond the %u vertices", path,
                      fi[k] + 1u, nv);
       goto done;
     }
@@ -419,7 +419,7 @@ int wfio_obj_positions(const char *path, float *frame, uint32_t num_vertices,
 {
   FILE *f = fopen(path, "r");
   if (!f)
-    return wfio_fail(WF_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
+    return wfio_fail(WF_MESHIO_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
   CLocale loc;
   c_locale_push(&loc);
   uint32_t n = 0;
@@ -436,30 +436,30 @@ int wfio_obj_positions(const char *path, float *frame, uint32_t num_vertices,
     float xyz[3];
     for (int a = 0; a < 3 && rc == WF_OK; a++)
       if (!parse_float(&s, &xyz[a]))
-        rc = wfio_fail(WF_ERR_FORMAT, "%s:%u: bad or non-finite vertex coordinate", path,
+        rc = wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: bad or non-finite vertex coordinate", path,
                        lineno);
     if (rc)
       break;
     if (frame) {
       if (n >= num_vertices) {
-        rc = wfio_fail(WF_ERR_FORMAT, "%s: more than the scene's %u vertices", path,
+        rc = wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: more than the scene's %u vertices", path,
                        num_vertices);
         break;
       }
       memcpy(frame + 3u * (size_t)n, xyz, sizeof(xyz));
     }
     if (n == UINT32_MAX) {
-      rc = wfio_fail(WF_ERR_FORMAT, "%s: too many vertices", path);
+      rc = wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: too many vertices", path);
       break;
     }
     n++;
   }
   if (rc == WF_OK && ferror(f))
-    rc = wfio_fail(WF_ERR_IO, "%s: read error", path);
+    rc = wfio_fail(WF_MESHIO_ERR_IO, "%s: read error", path);
   c_locale_pop(&loc);
   fclose(f);
   if (rc == WF_OK && frame && n != num_vertices)
-    rc = wfio_fail(WF_ERR_FORMAT, "%s: %u vertices, the scene has %u", path, n, num_vertices);
+    rc = wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: %u vertices, the scene has %u", path, n, num_vertices);
   if (count)
     *count = n;
   return rc;
@@ -493,7 +493,7 @@ static int openmesh_scene(const char *path, WfScene **out)
   wfio_mesh_clear(&m);
   if (rc) {
     wf_scene_free(s);
-    return wfio_fail(rc == WF_ERR_NOMEM ? rc : WF_ERR_FORMAT,
+    return wfio_fail(rc == WF_ERR_NOMEM ? rc : WF_MESHIO_ERR_FORMAT,
                      "%s: mesh rejected (limit exceeded, bad face or non-finite vertex)", path);
   }
   *out = s;
@@ -553,7 +553,7 @@ int wf_mesh_read_nodes(const char *const *paths, size_t n, WfScene **out)
       rc = wf_scene_add_node(scene, name, nd->num_vertices, nd->positions, nd->num_faces,
                              nd->face_start, nd->face_index);
       if (rc)
-        rc = wfio_fail(rc == WF_ERR_NOMEM ? rc : WF_ERR_FORMAT,
+        rc = wfio_fail(rc == WF_ERR_NOMEM ? rc : WF_MESHIO_ERR_FORMAT,
                        "%s: node exceeds the scene limits of wireframe.h", paths[i]);
       wf_scene_free(one);
     }
@@ -587,7 +587,7 @@ int wf_mesh_write_obj(const char *path, const WfScene *scene, const float *frame
   wfio_clear_error();
   FILE *f = fopen(path, "w");
   if (!f)
-    return wfio_fail(WF_ERR_IO, "%s: cannot create: %s", path, strerror(errno));
+    return wfio_fail(WF_MESHIO_ERR_IO, "%s: cannot create: %s", path, strerror(errno));
   CLocale loc;
   c_locale_push(&loc);
   fputs("# gst-wireframe\n", f);
@@ -611,7 +611,7 @@ int wf_mesh_write_obj(const char *path, const WfScene *scene, const float *frame
   int bad = ferror(f);
   bad |= fclose(f) != 0;
   if (bad)
-    return wfio_fail(WF_ERR_IO, "%s: write error", path);
+    return wfio_fail(WF_MESHIO_ERR_IO, "%s: write error", path);
   return WF_OK;
 }
 

@@ -9,10 +9,13 @@
  * caches (PC2, MDD), from one mesh file per frame, or from the animation of
  * a glTF/FBX/Collada file baked to per-frame positions.
  *
- * Every function returns a WfStatus (wireframe.h). On failure,
- * wf_meshio_last_error() holds a sentence naming the file and what is wrong;
- * the message is per thread and stays valid until the next meshio call of
- * that thread.
+ * Every function returns 0 (WF_OK) or a negative status: meshio's own
+ * WF_MESHIO_ERR_IO and WF_MESHIO_ERR_FORMAT below, or one of the codec's
+ * WfStatus values (wireframe.h) WF_ERR_BAD_ARG, WF_ERR_NOMEM,
+ * WF_ERR_MISMATCH, WF_ERR_UNSUPPORTED; wf_meshio_strerror() names any of
+ * them. On failure, wf_meshio_last_error() holds a sentence naming the file
+ * and what is wrong; the message is per thread and stays valid until the
+ * next meshio call of that thread.
  *
  * Vertex order: a frame is 3 * scene->num_vertices floats in node-table
  * order, and node vertices are always contiguous ranges of the file's vertex
@@ -30,6 +33,18 @@
 #ifdef __cplusplus
 extern "C" {
 #endif
+
+/* Statuses of file access, beside the codec's WfStatus values. Their
+ * numbers are the ones the codec's enum carried for these two before
+ * meshio had its own, so callers comparing numbers keep working; no codec
+ * status takes them. */
+typedef enum WfMeshioStatus {
+  WF_MESHIO_ERR_IO = -8,    /* a file could not be opened, read or written */
+  WF_MESHIO_ERR_FORMAT = -9 /* a file is not in the format it claims to be */
+} WfMeshioStatus;
+
+/* A static English sentence for a meshio status or a codec WfStatus. */
+const char *wf_meshio_strerror(int status);
 
 /* The message of the last failed meshio call of this thread ("" if none). */
 const char *wf_meshio_last_error(void);
@@ -54,7 +69,7 @@ const char *wf_meshio_last_error(void);
  * after its group (or the file's base name when unnamed). Faces accept
  * v, v/vt, v/vt/vn and v//vn, and negative (relative) indices.
  *
- * Returns WF_ERR_IO (cannot open/read), WF_ERR_FORMAT (malformed file, index
+ * Returns WF_MESHIO_ERR_IO (cannot open/read), WF_MESHIO_ERR_FORMAT (malformed file, index
  * out of range, face with < 3 vertices, non-finite coordinate, limit of
  * wireframe.h exceeded), WF_ERR_UNSUPPORTED (unknown extension), or
  * WF_ERR_NOMEM. On success *out owns a new scene. */
@@ -100,7 +115,7 @@ int wf_anim_mesh_path(const char *path_or_pattern, char **out);
  *    frames/%04d.obj; %% is a literal '%'). The folder is listed: frame 0 is
  *    the file with the smallest number (any start, as Blender writes from
  *    its start frame), and every number up to the largest must have its
- *    file (a gap is WF_ERR_FORMAT naming the missing file). Each file's
+ *    file (a gap is WF_MESHIO_ERR_FORMAT naming the missing file). Each file's
  *    vertex count must equal the scene's. .obj frames are read without
  *    allocating; other formats go through OpenMesh.
  *  - .gltf .glb .fbx .dae, optionally with `#name` or `#index`: the file's
@@ -117,7 +132,7 @@ int wf_anim_mesh_path(const char *path_or_pattern, char **out);
  *    then xyz per frame per point.
  * Headers are checked against the file size; the point count must equal
  * scene->num_vertices (scene may be NULL to skip that check).
- * Returns WF_ERR_IO, WF_ERR_FORMAT, WF_ERR_MISMATCH (vertex count differs
+ * Returns WF_MESHIO_ERR_IO, WF_MESHIO_ERR_FORMAT, WF_ERR_MISMATCH (vertex count differs
  * from the scene), WF_ERR_UNSUPPORTED, WF_ERR_BAD_ARG (bad pattern) or
  * WF_ERR_NOMEM. */
 int wf_anim_open(const char *path_or_pattern, const WfScene *scene, WfAnim **out);
@@ -130,7 +145,7 @@ double wf_anim_fps(const WfAnim *anim);
 
 /* Reads frame k (0-based) into frame (3 * num_vertices floats). Allocates
  * nothing (except through OpenMesh for non-OBJ frame files). Returns
- * WF_ERR_BAD_ARG for k out of range, WF_ERR_IO, or WF_ERR_FORMAT (short or
+ * WF_ERR_BAD_ARG for k out of range, WF_MESHIO_ERR_IO, or WF_MESHIO_ERR_FORMAT (short or
  * malformed frame, non-finite value, vertex count changed). */
 int wf_anim_read(WfAnim *anim, uint32_t k, float *frame);
 
@@ -146,7 +161,7 @@ typedef struct WfPc2Writer WfPc2Writer;
 int wf_pc2_writer_open(const char *path, uint32_t num_points, WfPc2Writer **out);
 /* Appends one frame of 3 * num_points floats. Allocates nothing. */
 int wf_pc2_writer_write(WfPc2Writer *w, const float *frame);
-/* Patches the sample count, closes and frees; returns WF_ERR_IO if any write
+/* Patches the sample count, closes and frees; returns WF_MESHIO_ERR_IO if any write
  * failed. NULL is a no-op returning WF_OK. */
 int wf_pc2_writer_close(WfPc2Writer *w);
 
@@ -159,7 +174,7 @@ typedef struct WfMddWriter WfMddWriter;
 int wf_mdd_writer_open(const char *path, uint32_t num_points, double fps, WfMddWriter **out);
 /* Appends one frame of 3 * num_points floats. Allocates nothing. */
 int wf_mdd_writer_write(WfMddWriter *w, const float *frame);
-/* Writes header, time stamps and frames, closes and frees; WF_ERR_IO if any
+/* Writes header, time stamps and frames, closes and frees; WF_MESHIO_ERR_IO if any
  * write failed. NULL is a no-op returning WF_OK. */
 int wf_mdd_writer_close(WfMddWriter *w);
 
@@ -189,13 +204,13 @@ typedef struct WfGltfWriter WfGltfWriter;
  * until close writes the file; the scene is copied at open. fps is in
  * (0, 1000]. A file beyond 4 GiB (the GLB limit, applied to both) is refused:
  * by open when the model alone is too large, by write for the frame that
- * would cross it (WF_ERR_FORMAT, naming the frame). A node without faces is
- * WF_ERR_FORMAT. */
+ * would cross it (WF_MESHIO_ERR_FORMAT, naming the frame). A node without faces is
+ * WF_MESHIO_ERR_FORMAT. */
 int wf_gltf_writer_open(const char *path, const WfScene *scene, double fps, WfGltfWriter **out);
 /* Appends one frame of 3 * num_vertices floats (finite). Allocates only to
  * grow the per-frame bounds table. */
 int wf_gltf_writer_write(WfGltfWriter *w, const float *frame);
-/* Writes the file, closes and frees; WF_ERR_IO if any write failed. NULL is
+/* Writes the file, closes and frees; WF_MESHIO_ERR_IO if any write failed. NULL is
  * a no-op returning WF_OK. */
 int wf_gltf_writer_close(WfGltfWriter *w);
 

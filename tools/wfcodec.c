@@ -760,7 +760,7 @@ static int run_table1(const Sequence *s, const Options *o)
 
 static int write_all(FILE *f, const void *data, size_t n)
 {
-  return fwrite(data, 1, n, f) == n ? WF_OK : WF_ERR_IO;
+  return fwrite(data, 1, n, f) == n ? WF_OK : WF_MESHIO_ERR_IO;
 }
 
 static int cmd_encode(const Options *o)
@@ -800,7 +800,7 @@ static int cmd_encode(const Options *o)
   FILE *f = fopen(o->output, "wb");
   if (!buf || !f) {
     fprintf(stderr, "wfcodec: cannot write %s: %s\n", o->output, strerror(errno));
-    st = WF_ERR_IO;
+    st = WF_MESHIO_ERR_IO;
     goto done;
   }
   size_t n = 0;
@@ -833,10 +833,10 @@ static int cmd_encode(const Options *o)
     fprintf(stderr, "wfcodec: %u frames, %llu bytes of frames, %.2f kbps -> %s\n", s.num_frames,
             (unsigned long long) total, 8.0 * total * s.fps / s.num_frames / 1000.0, o->output);
   else
-    fprintf(stderr, "wfcodec: encoding failed: %s\n", wf_strerror(st));
+    fprintf(stderr, "wfcodec: encoding failed: %s\n", wf_meshio_strerror(st));
 done:
   if (f && fclose(f) && !st)
-    st = WF_ERR_IO;
+    st = WF_MESHIO_ERR_IO;
   free(buf);
   wf_rate_free(rate);
   wf_encoder_free(enc);

@@ -117,3 +117,17 @@ int wfio_read_file(const char *path, char **out, size_t *size)
   *size = len;
   return WF_OK;
 }
+
+int wf_meshio_read_file(const char *path, uint8_t **data, size_t *size)
+{
+  if (!path || !data || !size)
+    return wfio_fail(WF_ERR_BAD_ARG, "no path given");
+  *data = NULL;
+  *size = 0;
+  wfio_clear_error();
+  char *buf = NULL;
+  int st = wfio_read_file(path, &buf, size);
+  if (!st)
+    *data = (uint8_t *)buf;
+  return st;
+}

@@ -152,6 +152,65 @@ int wf_anim_read(WfAnim *anim, uint32_t k, float *frame);
 /* NULL is a no-op. */
 void wf_anim_close(WfAnim *anim);
 
+/* -------------------------------------------------------------- sequences */
+
+/* What wf_sequence_load reads: the input options of the tools (wfcodec
+ * --mesh, --animation, --pattern, --size, --seed, --frames, --fps). Zeroed,
+ * it is the talking head, 764 frames at 30 Hz. */
+typedef struct WfSequenceSpec {
+  const char *mesh;      /* reference mesh (wf_mesh_read); NULL with an animation:
+                            the one wf_anim_mesh_path names */
+  const char *animation; /* anything wf_anim_open takes; NULL: the pattern below */
+  WfPattern pattern;     /* without animation: wf_synth_new(pattern, size, seed, fps) */
+  uint32_t size;
+  uint32_t seed;
+  uint32_t frames;       /* files: the first frames (0 = all); a pattern: this
+                            many (0 = 764 for the talking head, else 300) */
+  double fps;            /* > 0: this rate; 0: the animation's own
+                            (wf_anim_fps), else 30 */
+  unsigned flags;        /* WF_SEQUENCE_* */
+} WfSequenceSpec;
+
+/* mesh may be a comma-separated list of node files (wf_mesh_read_nodes). */
+#define WF_SEQUENCE_NODE_FILES 1u
+/* Without mesh, the animation (a point cache) is its own model: one node
+ * named "mesh" without faces, its frame 0 the reference positions. */
+#define WF_SEQUENCE_POINTS 2u
+
+/* A whole sequence in memory. Read the first five fields; free with
+ * wf_sequence_clear. */
+typedef struct WfSequence {
+  const WfScene *scene;
+  float *frames;       /* num_frames frames of 3 * scene->num_vertices floats */
+  uint32_t num_frames;
+  double fps;
+  char name[128];      /* the animation's last two path components
+                          ("horse-gallop/anim.pc2"), or the pattern's name */
+  WfScene *owned_scene; /* private */
+  WfSynth *synth;       /* private */
+} WfSequence;
+
+/* Called after each frame read from a file (done of total frames). */
+typedef void (*WfSequenceProgress)(void *user, double done, double total);
+
+/* Loads a sequence: the mesh, then every frame of the animation (or of the
+ * pattern) into out->frames. progress may be NULL. On failure out is
+ * cleared and the status is one of wf_mesh_read, wf_mesh_read_nodes,
+ * wf_anim_open and wf_anim_read, or WF_ERR_BAD_ARG (a mesh without an
+ * animation, an unknown pattern), or WF_ERR_NOMEM (the frames do not fit),
+ * with wf_meshio_last_error() saying which. */
+int wf_sequence_load(const WfSequenceSpec *spec, WfSequence *out, WfSequenceProgress progress,
+                     void *user);
+
+/* Frees what wf_sequence_load allocated and zeroes seq; NULL is a no-op. */
+void wf_sequence_clear(WfSequence *seq);
+
+/* ------------------------------------------------------------ whole files */
+
+/* Reads a whole file (any content) into *data, a new buffer for free(), of
+ * *size bytes. WF_MESHIO_ERR_IO (cannot open or read) or WF_ERR_NOMEM. */
+int wf_meshio_read_file(const char *path, uint8_t **data, size_t *size);
+
 /* ---------------------------------------------------------------- writers */
 
 typedef struct WfPc2Writer WfPc2Writer;

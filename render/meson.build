@@ -10,7 +10,7 @@ wfraster_dep = declare_dependency(link_with : wfraster_lib,
 
 # Benchmark program for the renderer (tools/bench_render.c, kept beside the
 # other tools): prints the median frames per second, never a test.
-bench_render = executable('bench_render', files('../tools/bench_render.c'),
+bench_render = executable('bench_render', files('../tools/bench_render.c', '../tools/toolutil.c'),
   c_args : ['-DWF_DEFAULT_DATA_DIR="@0@"'.format(
     meson.project_source_root() / '..' / 'shared' / 'data')],
   dependencies : [wfraster_dep, wfmeshio_dep])

@@ -15,26 +15,12 @@
  * (REPEAT concealment, all frames before it received; WfMetrics with R as
  * seen up to that frame). Ends with one JSON line.
  */
+#include "toolutil.h"
 #include "wireframe.h"
 
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
-
-/* Thread CPU time: the machine may be shared. */
-static double now(void)
-{
-  struct timespec ts;
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
-static int cmp_double(const void *a, const void *b)
-{
-  double x = *(const double *)a, y = *(const double *)b;
-  return (x > y) - (x < y);
-}
 
 static uint32_t le32(const uint8_t *p)
 {
@@ -105,7 +91,7 @@ static int run(const WfScene *scene, const float *frames, uint32_t nframes,
   st = wf_encoder_set_sequence_ranges(enc, frames, nframes);
   double all[3] = {0, 0, 0}, coded[3] = {0, 0, 0};
   res->bytes = 0;
-  double t0 = now();
+  double t0 = wf_tool_cpu_seconds();
   for (uint32_t f = 0; f < nframes && !st; f++) {
     WfFrameInfo info;
     st = wf_encoder_encode(enc, frames + nf * f, buf + bound * f, bound, &sizes[f], &info);
@@ -116,14 +102,14 @@ static int run(const WfScene *scene, const float *frames, uint32_t nframes,
     }
     res->bytes += sizes[f];
   }
-  double t1 = now();
+  double t1 = wf_tool_cpu_seconds();
   res->exact = 1;
   for (uint32_t f = 0; f < nframes && !st; f++) {
     st = wf_decoder_decode(dec, buf + bound * f, sizes[f], out, NULL);
     if (memcmp(out, recon + nf * f, nf * sizeof(float)) != 0)
       res->exact = 0;
   }
-  double t2 = now();
+  double t2 = wf_tool_cpu_seconds();
   res->enc_s = t1 - t0;
   res->dec_s = t2 - t1;
   for (unsigned i = 0; i < 3; i++) {
@@ -299,9 +285,8 @@ int main(int argc, char **argv)
     enc_t[i] = r.enc_s;
     dec_t[i] = r.dec_s;
   }
-  qsort(enc_t, runs, sizeof(double), cmp_double);
-  qsort(dec_t, runs, sizeof(double), cmp_double);
-  double enc_rate = samples / enc_t[runs / 2] / 1e6, dec_rate = samples / dec_t[runs / 2] / 1e6;
+  double enc_rate = samples / wf_tool_median(enc_t, (size_t)runs) / 1e6;
+  double dec_rate = samples / wf_tool_median(dec_t, (size_t)runs) / 1e6;
   printf("256 levels, key_int 0, median of %d runs: encode %.1f M samples/s, decode %.1f M samples/s\n",
          runs, enc_rate, dec_rate);
   printf("slices, 256 levels, key_int 0 (lost: mean PSNR of a P-frame that lost its middle\n"
@@ -320,12 +305,14 @@ int main(int argc, char **argv)
            100.0 * ((double)sr[i].bytes / (double)r256.bytes - 1.0), sr[i].psnr_slice_lost,
            sr[i].psnr_frame_lost);
   }
-  printf("{\"input\":\"%s\",\"vertices\":%u,\"frames\":%u,\"levels\":256,"
+  printf("{\"input\":");
+  wf_tool_json_string(stdout, path);
+  printf(",\"vertices\":%u,\"frames\":%u,\"levels\":256,"
          "\"bits_per_sample\":[%.3f,%.3f,%.3f],\"bits_per_coded_sample\":[%.3f,%.3f,%.3f],"
          "\"bytes\":%zu,\"encode_msamples_per_s\":%.2f,\"decode_msamples_per_s\":%.2f,"
          "\"slices_1400\":{\"per_frame\":%.2f,\"largest\":%zu,\"bytes\":%zu,"
          "\"psnr_slice_lost\":%.2f,\"psnr_frame_lost\":%.2f}}\n",
-         path, points, nframes, r256.bits_per_sample[0], r256.bits_per_sample[1],
+         points, nframes, r256.bits_per_sample[0], r256.bits_per_sample[1],
          r256.bits_per_sample[2], r256.bits_per_coded[0], r256.bits_per_coded[1],
          r256.bits_per_coded[2], r256.bytes, enc_rate, dec_rate, sr[0].slices_per_frame,
          sr[0].largest, sr[0].bytes, sr[0].psnr_slice_lost, sr[0].psnr_frame_lost);

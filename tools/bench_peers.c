@@ -20,30 +20,11 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 #include <zstd.h>
 
+#include "toolutil.h"
 #include "wfmeshio.h"
 #include "wireframe.h"
-
-static double cpu_now(void)
-{
-  struct timespec ts;
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
-static int cmp_double(const void *a, const void *b)
-{
-  double x = *(const double *)a, y = *(const double *)b;
-  return (x > y) - (x < y);
-}
-
-static double median(double *v, int n)
-{
-  qsort(v, (size_t)n, sizeof(double), cmp_double);
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
 
 int main(int argc, char **argv)
 {
@@ -107,7 +88,7 @@ int main(int argc, char **argv)
   }
   uint64_t mtotal = 0, ztotal = 0;
   for (int run = 0; run < runs; run++) {
-    double t0 = cpu_now();
+    double t0 = wf_tool_cpu_seconds();
     mtotal = ztotal = 0;
     for (uint32_t k = 0; k < nfr; k++) {
       uint16_t *cur = q + 4u * (size_t)nv * k;
@@ -136,11 +117,11 @@ int main(int argc, char **argv)
       mtotal += msize[k];
       ztotal += z;
     }
-    et[run] = cpu_now() - t0;
+    et[run] = wf_tool_cpu_seconds() - t0;
   }
   WfMetrics *m = wf_metrics_new(scene, nfr);
   for (int run = 0; run < runs; run++) {
-    double t0 = cpu_now();
+    double t0 = wf_tool_cpu_seconds();
     for (uint32_t k = 0; k < nfr; k++) {
       size_t n = ZSTD_decompress(zdec, mbound, zframes[k], zsize[k]);
       if (ZSTD_isError(n) || meshopt_decodeVertexBuffer(dq, nv, 8, zdec, n) != 0)
@@ -155,16 +136,19 @@ int main(int argc, char **argv)
       if (run == 0 && wf_metrics_add(m, frames + nf * k, out, NULL))
         return 1;
     }
-    dt[run] = cpu_now() - t0;
+    dt[run] = wf_tool_cpu_seconds() - t0;
   }
   WfMetricsSummary sum;
   wf_metrics_summary(m, &sum);
   double samples = (double)nf * nfr, vf = (double)nv * nfr;
-  printf("{\"input\": \"%s\", \"peer\": \"meshopt+zstd19\", \"bits\": %u, \"bpvf\": %.4f, "
+  printf("{\"input\": ");
+  wf_tool_json_string(stdout, anim_path);
+  printf(", \"peer\": \"meshopt+zstd19\", \"bits\": %u, \"bpvf\": %.4f, "
          "\"bpvf_meshopt_only\": %.4f, \"kg_error\": %.6f, \"psnr_db\": %.4f, "
          "\"encode_msamples_per_s\": %.3f, \"decode_msamples_per_s\": %.3f}\n",
-         anim_path, bits, 8.0 * (double)ztotal / vf, 8.0 * (double)mtotal / vf, sum.kg_error,
-         sum.mean_psnr_db, samples / median(et, runs) / 1e6, samples / median(dt, runs) / 1e6);
+         bits, 8.0 * (double)ztotal / vf, 8.0 * (double)mtotal / vf, sum.kg_error,
+         sum.mean_psnr_db, samples / wf_tool_median(et, (size_t)runs) / 1e6,
+         samples / wf_tool_median(dt, (size_t)runs) / 1e6);
   for (uint32_t k = 0; k < nfr; k++)
     free(zframes[k]);
   wf_metrics_free(m);

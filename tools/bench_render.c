@@ -12,27 +12,14 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
+#include "toolutil.h"
 #include "wfmeshio.h"
 #include "wfraster.h"
 
 #ifndef WF_DEFAULT_DATA_DIR
 #define WF_DEFAULT_DATA_DIR "../shared/data"
 #endif
-
-static double now_seconds(void)
-{
-  struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
-static int cmp_double(const void *a, const void *b)
-{
-  double x = *(const double *)a, y = *(const double *)b;
-  return (x > y) - (x < y);
-}
 
 static void usage(void)
 {
@@ -146,25 +133,26 @@ int main(int argc, char **argv)
 
   size_t drawn = 0;
   for (int run = 0; run < runs; run++) {
-    double t0 = now_seconds();
+    double t0 = wf_tool_wall_seconds();
     for (long f = 0; f < frames_per_run; f++) {
       wf_raster_set_camera(r, (double)(f % 360), 15.0, 1.0, 40.0);
       wf_raster_draw(r, frames + floats * (size_t)(f % nframes), pixels,
                      4 * width, WF_RASTER_RGBA);
       drawn += wf_raster_drawn_edges(r);
     }
-    double dt = now_seconds() - t0;
+    double dt = wf_tool_wall_seconds() - t0;
     fps[run] = dt > 0 ? (double)frames_per_run / dt : 0.0;
   }
-  qsort(fps, (size_t)runs, sizeof *fps, cmp_double);
-  double median = runs % 2 ? fps[runs / 2] : 0.5 * (fps[runs / 2 - 1] + fps[runs / 2]);
+  double median = wf_tool_median(fps, (size_t)runs); /* sorts: fps[0] is the minimum */
 
   if (json) {
-    printf("{\"mesh\": \"%s\", \"vertices\": %u, \"edges\": %zu, "
+    printf("{\"mesh\": ");
+    wf_tool_json_string(stdout, mesh_path);
+    printf(", \"vertices\": %u, \"edges\": %zu, "
            "\"width\": %d, \"height\": %d, \"hidden_lines\": %d, \"runs\": %d, "
            "\"frames_per_run\": %ld, \"fps_median\": %.1f, \"fps_min\": %.1f, "
            "\"fps_max\": %.1f}\n",
-           mesh_path, scene->num_vertices, wf_raster_num_edges(r), width,
+           scene->num_vertices, wf_raster_num_edges(r), width,
            height, hidden, runs, frames_per_run, median, fps[0], fps[runs - 1]);
   } else {
     printf("mesh            %s\n", mesh_path);

@@ -1,12 +1,17 @@
 # Command-line tools and benchmark programs.
-wfcodec = executable('wfcodec', 'wfcodec.c', 'progress.c',
-  dependencies : [wfcore_dep, wfmeshio_dep, libm],
+# What they share: clocks, median of runs, JSON output, progress (toolutil.h).
+wftools_lib = static_library('wftools', 'toolutil.c', dependencies : libm)
+wftools_dep = declare_dependency(link_with : wftools_lib,
+  include_directories : include_directories('.'))
+
+wfcodec = executable('wfcodec', 'wfcodec.c',
+  dependencies : [wfcore_dep, wfmeshio_dep, wftools_dep, libm],
   install : true)
 
 # The paper's loss experiments (Figure 5, Table 2) at the codec level.
-wfloss = executable('wfloss', 'wfloss.c', 'progress.c',
+wfloss = executable('wfloss', 'wfloss.c',
   c_args : ['-DWF_PLOT_SCRIPT="@0@"'.format(meson.current_source_dir() / 'plot_results.py')],
-  dependencies : [wfcore_dep, wfmeshio_dep, libm, dependency('threads')],
+  dependencies : [wfcore_dep, wfmeshio_dep, wftools_dep, libm, dependency('threads')],
   install : true)
 
 # --- engineer "net": network experiments (RTP sessions in one process)
@@ -18,10 +23,11 @@ endif
 
 # --- engineer "synth": the study behind the predictive profile (docs/profile-study.md)
 profile_study = executable('profile_study', 'profile_study.c',
-  dependencies : [wfcore_dep, wfmeshio_dep, libm])
+  dependencies : [wfcore_dep, wfmeshio_dep, wftools_dep, libm])
 
 # --- engineer "frames2": frame codec speed, bits and slices on a PC2 sequence
-executable('bench_frames', 'bench_frames.c', dependencies : wfcore_dep)
+executable('bench_frames', 'bench_frames.c',
+  dependencies : [wfcore_dep, wfmeshio_dep, wftools_dep])
 
 # --- engineer "net": RTSP server of the talking head (pay0 audio, pay1 mesh)
 rtspserver_dep = dependency('gstreamer-rtsp-server-1.0', version : '>= 1.22',
@@ -38,7 +44,7 @@ meshopt_lib = cc.find_library('meshoptimizer', required : false)
 zstd_dep = dependency('libzstd', required : false)
 if meshopt_lib.found() and zstd_dep.found() and cc.has_header('meshoptimizer.h')
   executable('bench_peers', 'bench_peers.c',
-    dependencies : [wfcore_dep, wfmeshio_dep, meshopt_lib, zstd_dep, libm])
+    dependencies : [wfcore_dep, wfmeshio_dep, wftools_dep, meshopt_lib, zstd_dep, libm])
 endif
 
 # --- the hostile campaign against the receiver (a short run is in the suite)

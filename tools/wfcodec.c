@@ -15,11 +15,10 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
-#include <time.h>
 
 #include "wireframe.h"
 #include "wfmeshio.h"
-#include "progress.h"
+#include "toolutil.h"
 
 typedef struct Options {
   const char *command;
@@ -218,15 +217,6 @@ static int parse_args(int argc, char **argv, Options *o)
   return 1;
 }
 
-/* CPU time of this thread: the machine may be shared, and waiting for a
- * core is not the codec's time. */
-static double now_seconds(void)
-{
-  struct timespec ts;
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return (double) ts.tv_sec + ts.tv_nsec * 1e-9;
-}
-
 static void sequence_free(Sequence *s)
 {
   free(s->frames);
@@ -395,18 +385,6 @@ static const char *profile_name(WfProfile p)
   return p == WF_PROFILE_PREDICTIVE ? "predictive" : p == WF_PROFILE_LOWDELAY ? "lowdelay" : "paper";
 }
 
-static int compare_double(const void *a, const void *b)
-{
-  double x = *(const double *) a, y = *(const double *) b;
-  return (x > y) - (x < y);
-}
-
-static double median(double *v, int n)
-{
-  qsort(v, (size_t) n, sizeof *v, compare_double);
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
 /* Clipping is never silent: a clipped sample has more error than the step
  * allows (FIXED mode with a range smaller than the motion). */
 static void warn_clipped(uint64_t clipped, uint64_t samples)
@@ -428,7 +406,7 @@ static int encode_all(const Sequence *s, const WfEncoderParams *params, double b
                       double *coding)
 {
   int st = WF_OK;
-  double t0 = now_seconds();
+  double t0 = wf_tool_cpu_seconds();
   WfEncoder *enc = wf_encoder_new(s->scene, params, &st);
   if (!enc)
     return st;
@@ -452,7 +430,7 @@ static int encode_all(const Sequence *s, const WfEncoderParams *params, double b
   }
   size_t pos = 0;
   const size_t stride = (size_t) s->scene->num_vertices * 3;
-  double t1 = now_seconds();
+  double t1 = wf_tool_cpu_seconds();
   for (uint32_t k = 0; k < s->num_frames; k++) {
     WfFrameInfo info;
     size_t n = 0;
@@ -476,7 +454,7 @@ static int encode_all(const Sequence *s, const WfEncoderParams *params, double b
       r->empty_frames += info.type == WF_FRAME_EMPTY;
     }
   }
-  double t2 = now_seconds();
+  double t2 = wf_tool_cpu_seconds();
   if (setup)
     *setup = t1 - t0;
   if (coding)
@@ -495,13 +473,13 @@ static int decode_all(const Sequence *s, const uint8_t *coded, const uint32_t *s
                       double *setup, double *coding)
 {
   int st = WF_OK;
-  double t0 = now_seconds();
+  double t0 = wf_tool_cpu_seconds();
   WfDecoder *dec = wf_decoder_new(s->scene, &st);
   if (!dec)
     return st;
   const size_t stride = (size_t) s->scene->num_vertices * 3;
   size_t pos = 0;
-  double t1 = now_seconds();
+  double t1 = wf_tool_cpu_seconds();
   for (uint32_t k = 0; k < s->num_frames && !st; k++) {
     st = wf_decoder_decode(dec, coded + pos, sizes[k], out, NULL);
     pos += sizes[k];
@@ -518,7 +496,7 @@ static int decode_all(const Sequence *s, const uint8_t *coded, const uint32_t *s
       *worst = e > *worst ? e : *worst;
     }
   }
-  double t2 = now_seconds();
+  double t2 = wf_tool_cpu_seconds();
   if (setup)
     *setup = t1 - t0;
   if (coding)
@@ -618,12 +596,12 @@ static int bench_one(const Sequence *s, const WfEncoderParams *params, double bi
     var += kb * kb;
   }
   r->kbps_stddev = s->num_frames > 1 ? sqrt(var / (s->num_frames - 1)) : 0.0;
-  r->encode_msps = samples_total / median(enc_t, runs) / 1e6;
-  r->decode_msps = samples_total / median(dec_t, runs) / 1e6;
-  r->encode_ms_per_frame = 1e3 * median(enc_t, runs) / s->num_frames;
-  r->decode_ms_per_frame = 1e3 * median(dec_t, runs) / s->num_frames;
-  r->encoder_setup_ms = 1e3 * median(enc_s, runs);
-  r->decoder_setup_ms = 1e3 * median(dec_s, runs);
+  r->encode_msps = samples_total / wf_tool_median(enc_t, (size_t) runs) / 1e6;
+  r->decode_msps = samples_total / wf_tool_median(dec_t, (size_t) runs) / 1e6;
+  r->encode_ms_per_frame = 1e3 * wf_tool_median(enc_t, (size_t) runs) / s->num_frames;
+  r->decode_ms_per_frame = 1e3 * wf_tool_median(dec_t, (size_t) runs) / s->num_frames;
+  r->encoder_setup_ms = 1e3 * wf_tool_median(enc_s, (size_t) runs);
+  r->decoder_setup_ms = 1e3 * wf_tool_median(dec_s, (size_t) runs);
 
 done:
   free(targets);
@@ -641,7 +619,9 @@ done:
 static void print_bench(const Sequence *s, const BenchResult *r, int json)
 {
   if (json) {
-    printf("{\"input\": \"%s\", \"frames\": %u, \"vertices\": %u, \"fps\": %.3f, "
+    printf("{\"input\": ");
+    wf_tool_json_string(stdout, s->name);
+    printf(", \"frames\": %u, \"vertices\": %u, \"fps\": %.3f, "
            "\"profile\": \"%s\", \"levels\": %u, \"max_error\": %.6g, \"key_int\": %u, "
            "\"bits_per_sample\": {\"x\": %.4f, \"y\": %.4f, \"z\": %.4f}, "
            "\"bits_per_coded_sample\": {\"x\": %.4f, \"y\": %.4f, \"z\": %.4f}, "
@@ -653,7 +633,7 @@ static void print_bench(const Sequence *s, const BenchResult *r, int json)
            "\"encode_msamples_per_s\": %.3f, \"decode_msamples_per_s\": %.3f, "
            "\"encode_ms_per_frame\": %.4f, \"decode_ms_per_frame\": %.4f, "
            "\"encoder_setup_ms\": %.3f, \"decoder_setup_ms\": %.3f",
-           s->name, r->frames, r->vertices, s->fps,
+           r->frames, r->vertices, s->fps,
            profile_name(r->profile), r->levels, (double) r->max_error, r->key_int,
            r->bits_per_sample[0], r->bits_per_sample[1], r->bits_per_sample[2],
            r->bits_per_coded_sample[0], r->bits_per_coded_sample[1], r->bits_per_coded_sample[2],
@@ -721,7 +701,9 @@ static int run_table1(const Sequence *s, const Options *o)
       }
     }
   if (o->json) {
-    printf("{\"input\": \"%s\", \"table1\": [", s->name);
+    printf("{\"input\": ");
+    wf_tool_json_string(stdout, s->name);
+    printf(", \"table1\": [");
     for (size_t li = 0; li < 4; li++)
       for (size_t ki = 0; ki < 3; ki++) {
         const BenchResult *b = &r[li][ki];

@@ -32,14 +32,13 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 #include <sys/types.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include "wireframe.h"
 #include "wfmeshio.h"
-#include "progress.h"
+#include "toolutil.h"
 
 #define MAX_LIST 64
 #define MAX_JOBS 64
@@ -360,13 +359,6 @@ static int parse_args(int argc, char **argv, Options *o)
     }
   }
   return 1;
-}
-
-static double now_seconds(void)
-{
-  struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return (double) ts.tv_sec + ts.tv_nsec * 1e-9;
 }
 
 static void sequence_free(Sequence *s)
@@ -929,39 +921,16 @@ static void results_free(Results *r)
 
 /* ------------------------------------------------------------- printing */
 
-static void print_json_string(FILE *f, const char *s)
-{
-  fputc('"', f);
-  for (const unsigned char *p = (const unsigned char *) s; *p; p++) {
-    if (*p == '"' || *p == '\\')
-      fprintf(f, "\\%c", *p);
-    else if (*p < 0x20)
-      fprintf(f, "\\u%04x", *p);
-    else
-      fputc(*p, f);
-  }
-  fputc('"', f);
-}
-
-/* A number, or null when there is none (JSON has no NaN). */
-static void print_json_number(FILE *f, double v)
-{
-  if (isfinite(v))
-    fprintf(f, "%.4f", v);
-  else
-    fprintf(f, "null");
-}
-
 static void print_json_stat(FILE *f, const Stat *s)
 {
   fprintf(f, "{\"mean\": ");
-  print_json_number(f, stat_mean(s));
+  wf_tool_json_number(f, stat_mean(s), 4);
   fprintf(f, ", \"sd\": ");
-  print_json_number(f, stat_sd(s));
+  wf_tool_json_number(f, stat_sd(s), 4);
   fprintf(f, ", \"min\": ");
-  print_json_number(f, s->n ? s->min : NAN);
+  wf_tool_json_number(f, s->n ? s->min : NAN, 4);
   fprintf(f, ", \"max\": ");
-  print_json_number(f, s->n ? s->max : NAN);
+  wf_tool_json_number(f, s->n ? s->max : NAN, 4);
   fprintf(f, ", \"n\": %u}", s->n);
 }
 
@@ -1044,7 +1013,7 @@ static void print_loss_json(FILE *f, const Options *o, const Sequence *s, const 
             print_json_stat(f, &r->all[cell]);
             for (uint32_t nd = 0; nd < nodes; nd++) {
               fprintf(f, ", ");
-              print_json_string(f, s->scene->nodes[nd].name);
+              wf_tool_json_string(f, s->scene->nodes[nd].name);
               fprintf(f, ": ");
               print_json_stat(f, &r->node[cell * nodes + nd]);
             }
@@ -1176,13 +1145,13 @@ static void print_json(FILE *f, const Options *o, const Sequence *s, const Strea
                        const Results *res)
 {
   fprintf(f, "{\"input\": ");
-  print_json_string(f, s->name);
+  wf_tool_json_string(f, s->name);
   fprintf(f, ", \"frames\": %u, \"vertices\": %u, \"fps\": %.3f, \"levels\": %u, "
          "\"seeds\": %u, \"seed\": %llu, \"nodes\": [", s->num_frames,
          s->scene->num_vertices, s->fps, o->levels, o->seeds, (unsigned long long) o->seed);
   for (uint32_t n = 0; n < s->scene->num_nodes; n++) {
     fprintf(f, "%s", n ? ", " : "");
-    print_json_string(f, s->scene->nodes[n].name);
+    wf_tool_json_string(f, s->scene->nodes[n].name);
   }
   fprintf(f, "], ");
   print_table2_json(f, o, streams);
@@ -1245,7 +1214,7 @@ int main(int argc, char **argv)
     usage(stderr);
     return 2;
   }
-  const double t0 = now_seconds();
+  const double t0 = wf_tool_wall_seconds();
   Sequence s;
   if (sequence_load(&o, &s))
     return 1;
@@ -1286,7 +1255,7 @@ int main(int argc, char **argv)
     plot(&o, &s, streams, &res);
   if (!o.table2_only)
     fprintf(stderr, "wfloss: %s, %zu configurations x %u seeds, %.2f s%s\n", s.name,
-            res.cells, o.seeds, now_seconds() - t0,
+            res.cells, o.seeds, wf_tool_wall_seconds() - t0,
             res.errors ? " (some frames refused by the decoder were concealed)" : "");
 
 done:

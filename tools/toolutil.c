@@ -1,16 +1,71 @@
-/* Progress of long tool runs on stderr (progress.h). */
-#include "progress.h"
+/* What the tools share (toolutil.h). */
+#include "toolutil.h"
 
-#include <stdio.h>
+#include <math.h>
+#include <stdlib.h>
 #include <string.h>
 #include <time.h>
 #include <unistd.h>
 
-static double now(void)
+/* ------------------------------------------------------------- clocks */
+
+double wf_tool_cpu_seconds(void)
+{
+  struct timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return (double) ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+double wf_tool_wall_seconds(void)
 {
   struct timespec ts;
   clock_gettime(CLOCK_MONOTONIC, &ts);
   return (double) ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+static int compare_double(const void *a, const void *b)
+{
+  double x = *(const double *) a, y = *(const double *) b;
+  return (x > y) - (x < y);
+}
+
+double wf_tool_median(double *v, size_t n)
+{
+  if (n == 0)
+    return NAN;
+  qsort(v, n, sizeof *v, compare_double);
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+/* --------------------------------------------------------------- JSON */
+
+void wf_tool_json_string(FILE *f, const char *s)
+{
+  fputc('"', f);
+  for (const unsigned char *p = (const unsigned char *) s; *p; p++) {
+    if (*p == '"' || *p == '\\')
+      fprintf(f, "\\%c", *p);
+    else if (*p < 0x20)
+      fprintf(f, "\\u%04x", *p);
+    else
+      fputc(*p, f);
+  }
+  fputc('"', f);
+}
+
+void wf_tool_json_number(FILE *f, double v, int decimals)
+{
+  if (isfinite(v))
+    fprintf(f, "%.*f", decimals, v);
+  else
+    fputs("null", f);
+}
+
+/* ----------------------------------------------------------- progress */
+
+static double now(void)
+{
+  return wf_tool_wall_seconds();
 }
 
 void wf_progress_start(WfProgress *p, const char *label, int force)
@@ -66,4 +121,9 @@ void wf_progress_done(WfProgress *p)
   if (p->tty)
     fputc('\n', stderr);
   p->on = 0;
+}
+
+void wf_progress_callback(void *progress, double done, double total)
+{
+  wf_progress_update(progress, done, total);
 }

@@ -80,6 +80,13 @@ void wf_metrics_reset(WfMetrics *m)
   m->kg_den = 0.0;
 }
 
+/* The paper's "changed" rule: a vertex changed when any coordinate of the
+ * original differs from the previous original's (as floats: 0.0 == -0.0). */
+static int vertex_changed(const float *o, const float *p)
+{
+  return o[0] != p[0] || o[1] != p[1] || o[2] != p[2];
+}
+
 /* PSNR from a raw PMSE (PMSE * R^2) and the peak R. */
 static double psnr_of(double pmse_raw, double peak)
 {
@@ -137,7 +144,7 @@ int wf_metrics_add(WfMetrics *m, const float *original, const float *decoded,
           m->peak = disp;
       }
       m->sum_sq += vsq;
-      if (o[0] != p[0] || o[1] != p[1] || o[2] != p[2]) {
+      if (vertex_changed(o, p)) {
         changed++;
         node_sum += vsq / 3.0;
       }
@@ -191,6 +198,29 @@ void wf_metrics_summary(const WfMetrics *m, WfMetricsSummary *out)
   out->max_abs_error = m->max_abs;
   double samples = 3.0 * (double)m->num_vertices * (double)m->frames;
   out->rms_error = samples > 0.0 ? sqrt(m->sum_sq / samples) : 0.0;
+}
+
+int wf_metrics_changed_nodes(const WfScene *scene, const float *frames, uint32_t num_frames,
+                             uint8_t *moves)
+{
+  if (!scene || (!moves && scene->num_nodes) || (!frames && num_frames && scene->num_vertices))
+    return WF_ERR_BAD_ARG;
+  const size_t stride = 3u * (size_t)scene->num_vertices;
+  int count = 0;
+  size_t first = 0; /* the node's first float in a frame */
+  for (uint32_t n = 0; n < scene->num_nodes; n++) {
+    const WfNode *nd = &scene->nodes[n];
+    moves[n] = 0;
+    for (uint32_t k = 0; k < num_frames && !moves[n]; k++) {
+      const float *cur = frames + (size_t)k * stride + first;
+      const float *prev = k ? cur - stride : nd->positions;
+      for (uint32_t v = 0; v < nd->num_vertices && !moves[n]; v++)
+        moves[n] = (uint8_t)vertex_changed(cur + 3u * (size_t)v, prev + 3u * (size_t)v);
+    }
+    count += moves[n];
+    first += 3u * (size_t)nd->num_vertices;
+  }
+  return count;
 }
 
 double wf_metrics_node_psnr(const WfMetrics *m, uint32_t node)

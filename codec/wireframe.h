@@ -541,6 +541,14 @@ void wf_metrics_summary(const WfMetrics *m, WfMetricsSummary *out);
  * never changed or n is out of range; any other value, negative ones
  * included, is a mean PSNR (below 0 dB when the errors exceed R). */
 double wf_metrics_node_psnr(const WfMetrics *m, uint32_t node);
+/* The nodes that changed, by the rule above, in some of the num_frames
+ * original frames (3 * scene->num_vertices floats each, frame 0 compared
+ * with the reference): moves[n] = 1 for those, 0 for the others
+ * (scene->num_nodes bytes). They are the nodes wf_metrics_node_psnr gives a
+ * value for once these originals were added, decided from the originals
+ * alone. Returns how many nodes changed, or WF_ERR_BAD_ARG. */
+int wf_metrics_changed_nodes(const WfScene *scene, const float *frames, uint32_t num_frames,
+                             uint8_t *moves);
 
 /* ------------------------------------------------------- frame container */
 

@@ -125,3 +125,8 @@ if gst_dep.found() and get_option('b_sanitize') == 'none'
     suite : 'examples', timeout : 300, is_parallel : false,
     depends : [wf_gst_plugin, wfcore_shared, gstwireframe_lib])
 endif
+
+# --- whole sequences through meshio (wf_sequence_load) and the metrics'
+# changed-node rule as the tools use it
+test('metrics_changed', executable('test_metrics_changed', 'test_metrics_changed.c',
+    dependencies : wfcore_dep), env : test_env, suite : 'core', timeout : 300)

@@ -128,5 +128,7 @@ endif
 
 # --- whole sequences through meshio (wf_sequence_load) and the metrics'
 # changed-node rule as the tools use it
+test('sequence_load', executable('test_sequence_load', 'test_sequence_load.c',
+    dependencies : [wfcore_dep, wfmeshio_dep]), env : test_env, suite : 'io', timeout : 300)
 test('metrics_changed', executable('test_metrics_changed', 'test_metrics_changed.c',
     dependencies : wfcore_dep), env : test_env, suite : 'core', timeout : 300)

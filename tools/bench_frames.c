@@ -16,49 +16,12 @@
  * seen up to that frame). Ends with one JSON line.
  */
 #include "toolutil.h"
+#include "wfmeshio.h"
 #include "wireframe.h"
 
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-
-static uint32_t le32(const uint8_t *p)
-{
-  return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) |
-         ((uint32_t)p[3] << 24);
-}
-
-/* Reads a PC2 file: *frames gets num_samples * num_points * 3 floats. */
-static int read_pc2(const char *path, float **frames, uint32_t *points,
-                    uint32_t *samples)
-{
-  FILE *f = fopen(path, "rb");
-  if (!f)
-    return WF_ERR_IO;
-  uint8_t h[32];
-  int st = WF_ERR_FORMAT;
-  if (fread(h, 1, 32, f) != 32 || memcmp(h, "POINTCACHE2", 12) != 0)
-    goto out;
-  *points = le32(h + 16);
-  *samples = le32(h + 28);
-  if (*points == 0 || *points > WF_MAX_VERTICES || *samples == 0 || *samples > 100000)
-    goto out;
-  size_t n = (size_t)*points * 3u * *samples;
-  *frames = malloc(n * sizeof(float));
-  st = WF_ERR_NOMEM;
-  if (!*frames)
-    goto out;
-  st = WF_ERR_FORMAT;
-  if (fread(*frames, sizeof(float), n, f) != n) { /* little-endian host assumed */
-    free(*frames);
-    *frames = NULL;
-    goto out;
-  }
-  st = WF_OK;
-out:
-  fclose(f);
-  return st;
-}
 
 typedef struct Result {
   double bits_per_sample[3]; /* all bits of an axis / (vertices * frames) */
@@ -243,18 +206,17 @@ int main(int argc, char **argv)
   int runs = argc > 2 ? atoi(argv[2]) : 7;
   if (runs < 1 || runs > 1000)
     runs = 7;
-  float *frames = NULL;
-  uint32_t points = 0, nframes = 0;
-  int st = read_pc2(path, &frames, &points, &nframes);
-  if (st) {
-    fprintf(stderr, "bench_frames: %s: %s\n", path, wf_strerror(st));
+  /* The point cache is its own model: one node, frame 0 the reference. */
+  WfSequenceSpec spec = {.animation = path, .flags = WF_SEQUENCE_POINTS};
+  WfSequence seq;
+  if (wf_sequence_load(&spec, &seq, NULL, NULL)) {
+    fprintf(stderr, "bench_frames: %s\n", wf_meshio_last_error());
     return 1;
   }
-  WfScene *scene = wf_scene_new();
-  if (!scene || wf_scene_add_node(scene, "mesh", points, frames, 0, NULL, NULL)) {
-    fprintf(stderr, "bench_frames: cannot build the scene\n");
-    return 1;
-  }
+  const WfScene *scene = seq.scene;
+  const float *frames = seq.frames;
+  const uint32_t points = scene->num_vertices, nframes = seq.num_frames;
+  int st;
   double samples = (double)points * 3.0 * nframes;
   printf("%s: %u vertices, %u frames, %.0f samples\n", path, points, nframes, samples);
   printf("bits per sample (all samples / coded samples), paper profile\n");
@@ -318,7 +280,6 @@ int main(int argc, char **argv)
          sr[0].largest, sr[0].bytes, sr[0].psnr_slice_lost, sr[0].psnr_frame_lost);
   free(enc_t);
   free(dec_t);
-  free(frames);
-  wf_scene_free(scene);
+  wf_sequence_clear(&seq);
   return 0;
 }

@@ -45,15 +45,17 @@ int main(int argc, char **argv)
     fprintf(stderr, "usage: bench_peers --mesh FILE --animation FILE --bits 2..16 [--runs N]\n");
     return 2;
   }
-  WfScene *scene = NULL;
-  WfAnim *anim = NULL;
-  if (wf_mesh_read(mesh, &scene) || wf_anim_open(anim_path, scene, &anim)) {
+  WfSequenceSpec spec = {.mesh = mesh, .animation = anim_path};
+  WfSequence seq;
+  if (wf_sequence_load(&spec, &seq, NULL, NULL)) {
     fprintf(stderr, "bench_peers: %s\n", wf_meshio_last_error());
     return 1;
   }
-  const uint32_t nv = scene->num_vertices, nfr = wf_anim_num_frames(anim);
+  const WfScene *scene = seq.scene;
+  const float *frames = seq.frames;
+  const uint32_t nv = scene->num_vertices, nfr = seq.num_frames;
   const size_t nf = 3u * (size_t)nv;
-  float *frames = malloc(nf * nfr * sizeof(float)), *out = malloc(nf * sizeof(float));
+  float *out = malloc(nf * sizeof(float));
   uint16_t *q = malloc(4u * (size_t)nv * nfr * sizeof(uint16_t));
   uint16_t *delta = malloc(4u * (size_t)nv * sizeof(uint16_t));
   uint16_t *dq = malloc(4u * (size_t)nv * sizeof(uint16_t)), *prev = malloc(4u * (size_t)nv * sizeof(uint16_t));
@@ -63,14 +65,9 @@ int main(int argc, char **argv)
   size_t *msize = calloc(nfr, sizeof(size_t)), *zsize = calloc(nfr, sizeof(size_t));
   uint8_t **zframes = calloc(nfr, sizeof(uint8_t *));
   double *et = calloc((size_t)runs, sizeof(double)), *dt = calloc((size_t)runs, sizeof(double));
-  if (!frames || !out || !q || !delta || !dq || !prev || !menc || !zenc || !zdec || !msize ||
+  if (!out || !q || !delta || !dq || !prev || !menc || !zenc || !zdec || !msize ||
       !zsize || !zframes || !et || !dt)
     return 1;
-  for (uint32_t k = 0; k < nfr; k++)
-    if (wf_anim_read(anim, k, frames + nf * k)) {
-      fprintf(stderr, "bench_peers: %s\n", wf_meshio_last_error());
-      return 1;
-    }
   float lo[3], hi[3];
   for (unsigned i = 0; i < 3; i++) {
     lo[i] = hi[i] = frames[i];
@@ -152,7 +149,6 @@ int main(int argc, char **argv)
   for (uint32_t k = 0; k < nfr; k++)
     free(zframes[k]);
   wf_metrics_free(m);
-  wf_anim_close(anim);
-  wf_scene_free(scene);
+  wf_sequence_clear(&seq);
   return 0;
 }

@@ -84,40 +84,30 @@ int main(int argc, char **argv)
     anim_path = anim_buf;
   }
 
-  WfScene *scene = NULL;
-  WfAnim *anim = NULL;
+  WfSequenceSpec spec = {.mesh = mesh_path, .animation = anim_path};
+  WfSequence seq;
   WfRaster *r = NULL;
-  float *frames = NULL;
   uint8_t *pixels = NULL;
   double *fps = NULL;
   int rc = 1, st;
 
-  if ((st = wf_mesh_read(mesh_path, &scene)) != WF_OK) {
+  if ((st = wf_sequence_load(&spec, &seq, NULL, NULL)) != WF_OK) {
     fprintf(stderr, "bench_render: %s\n", wf_meshio_last_error());
     goto out;
   }
-  if ((st = wf_anim_open(anim_path, scene, &anim)) != WF_OK) {
-    fprintf(stderr, "bench_render: %s\n", wf_meshio_last_error());
-    goto out;
-  }
-  uint32_t nframes = wf_anim_num_frames(anim);
+  const WfScene *scene = seq.scene;
+  const float *frames = seq.frames;
+  const uint32_t nframes = seq.num_frames;
   size_t floats = (size_t)scene->num_vertices * 3;
   if (nframes == 0) {
     fprintf(stderr, "bench_render: %s has no frames\n", anim_path);
     goto out;
   }
-  frames = malloc(sizeof(float) * floats * nframes);
   pixels = malloc((size_t)width * height * 4);
   fps = malloc(sizeof(double) * (size_t)runs);
-  if (!frames || !pixels || !fps) {
+  if (!pixels || !fps) {
     fprintf(stderr, "bench_render: out of memory\n");
     goto out;
-  }
-  for (uint32_t k = 0; k < nframes; k++) {
-    if ((st = wf_anim_read(anim, k, frames + floats * k)) != WF_OK) {
-      fprintf(stderr, "bench_render: %s\n", wf_meshio_last_error());
-      goto out;
-    }
   }
   r = wf_raster_new(scene, width, height, &st);
   if (!r) {
@@ -171,9 +161,7 @@ int main(int argc, char **argv)
 
 out:
   wf_raster_free(r);
-  wf_anim_close(anim);
-  wf_scene_free(scene);
-  free(frames);
+  wf_sequence_clear(&seq);
   free(pixels);
   free(fps);
   return rc;

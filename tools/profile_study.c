@@ -37,7 +37,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 #define NUM_CLASSES 18u
 #define NCTX 6u
@@ -127,10 +126,10 @@ static double value_cost(Models *m, unsigned i, Sym *cls, int32_t v, unsigned ze
 /* ------------------------------------------------ inputs */
 
 typedef struct Input {
+  WfSequence seq; /* wf_sequence_load */
   char name[64];
-  WfScene *scene;
-  WfSynth *synth;
-  float *frames;
+  const WfScene *scene;
+  const float *frames;
   uint32_t nframes;
   uint32_t *off;          /* node offsets */
   uint32_t *nb_start, *nb; /* lower-index neighbours (global vertex ids), CSR */
@@ -193,40 +192,24 @@ static int build_neighbours(Input *in)
   return 0;
 }
 
-static int load_synth(Input *in)
-{
-  int st;
-  in->synth = wf_synth_new(WF_PATTERN_TALKING_HEAD, 0, 0, 30.0, &st);
-  if (!in->synth) return st;
-  in->scene = (WfScene *)wf_synth_scene(in->synth);
-  in->nframes = WF_TALKING_HEAD_EXTENDED;
-  size_t nf = 3u * (size_t)in->scene->num_vertices;
-  in->frames = malloc(nf * in->nframes * sizeof(float));
-  if (!in->frames) return WF_ERR_NOMEM;
-  for (uint32_t k = 0; k < in->nframes; k++)
-    wf_synth_frame(in->synth, k, in->frames + nf * k);
-  snprintf(in->name, sizeof in->name, "talking-head");
-  return build_neighbours(in);
-}
-
-static int load_file(Input *in, const char *dir, const char *name)
+/* The talking head (dir NULL) or DATA_DIR/<name>/{mesh.obj,anim.pc2}. */
+static int load(Input *in, const char *dir, const char *name)
 {
   char mesh[4096], anim[4096];
-  snprintf(mesh, sizeof mesh, "%s/%s/mesh.obj", dir, name);
-  snprintf(anim, sizeof anim, "%s/%s/anim.pc2", dir, name);
-  int st = wf_mesh_read(mesh, &in->scene);
+  WfSequenceSpec spec = {.pattern = WF_PATTERN_TALKING_HEAD};
+  if (dir) {
+    snprintf(mesh, sizeof mesh, "%s/%s/mesh.obj", dir, name);
+    snprintf(anim, sizeof anim, "%s/%s/anim.pc2", dir, name);
+    spec.mesh = mesh;
+    spec.animation = anim;
+  }
+  int st = wf_sequence_load(&spec, &in->seq, NULL, NULL);
   if (st) return st;
-  WfAnim *a;
-  if ((st = wf_anim_open(anim, in->scene, &a))) return st;
-  in->nframes = wf_anim_num_frames(a);
-  size_t nf = 3u * (size_t)in->scene->num_vertices;
-  in->frames = malloc(nf * in->nframes * sizeof(float));
-  if (!in->frames) return WF_ERR_NOMEM;
-  for (uint32_t k = 0; k < in->nframes && !st; k++)
-    st = wf_anim_read(a, k, in->frames + nf * k);
-  wf_anim_close(a);
-  snprintf(in->name, sizeof in->name, "%s", name);
-  return st ? st : build_neighbours(in);
+  in->scene = in->seq.scene;
+  in->frames = in->seq.frames;
+  in->nframes = in->seq.num_frames;
+  snprintf(in->name, sizeof in->name, "%s", dir ? name : in->seq.name);
+  return build_neighbours(in);
 }
 
 /* ------------------------------------------------ quantiser (frame.c rules) */
@@ -523,10 +506,11 @@ int main(int argc, char **argv)
   for (int ii = -1; ii < 3; ii++) {
     Input in;
     memset(&in, 0, sizeof in);
-    int st = ii < 0 ? load_synth(&in) : load_file(&in, dir, names[ii]);
+    int st = load(&in, ii < 0 ? NULL : dir, ii < 0 ? NULL : names[ii]);
     if (st) {
       fprintf(stderr, "profile_study: %s: %s\n", ii < 0 ? "synth" : names[ii],
-              ii < 0 ? wf_strerror(st) : wf_meshio_last_error());
+              *wf_meshio_last_error() ? wf_meshio_last_error() : wf_meshio_strerror(st));
+      wf_sequence_clear(&in.seq);
       continue;
     }
     static const uint32_t lv[] = {256, 64};
@@ -552,9 +536,8 @@ int main(int argc, char **argv)
       }
       fflush(stdout);
     }
-    if (in.synth) wf_synth_free(in.synth);
-    else wf_scene_free(in.scene);
-    free(in.frames); free(in.off); free(in.nb_start); free(in.nb);
+    wf_sequence_clear(&in.seq);
+    free(in.off); free(in.nb_start); free(in.nb);
   }
   return 0;
 }

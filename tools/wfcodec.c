@@ -42,16 +42,8 @@ typedef struct Options {
   WfEncoderParams params;
 } Options;
 
-/* A whole sequence in memory: the scene and num_frames frames. */
-typedef struct Sequence {
-  WfScene *owned_scene;
-  WfSynth *synth;
-  const WfScene *scene;
-  float *frames;
-  uint32_t num_frames;
-  double fps;
-  char name[128];
-} Sequence;
+/* A whole sequence in memory (wf_sequence_load). */
+typedef WfSequence Sequence;
 
 static void usage(FILE *f)
 {
@@ -217,120 +209,29 @@ static int parse_args(int argc, char **argv, Options *o)
   return 1;
 }
 
-static void sequence_free(Sequence *s)
-{
-  free(s->frames);
-  wf_synth_free(s->synth);
-  wf_scene_free(s->owned_scene);
-  memset(s, 0, sizeof *s);
-}
-
-/* The last two components of a path ("horse-gallop/anim.pc2"): data sets
- * keep their name in the folder. */
-static const char *short_name(const char *path)
-{
-  const char *end = path + strlen(path);
-  int slashes = 0;
-  for (const char *p = end; p > path; p--)
-    if (p[-1] == '/' && ++slashes == 2)
-      return p;
-  return path;
-}
-
-/* One mesh file (its OBJ groups become nodes), or a comma-separated list
- * of node files, one node each. */
-static int read_meshes(const char *list, WfScene **out)
-{
-  if (!strchr(list, ','))
-    return wf_mesh_read(list, out);
-  char *copy = strdup(list);
-  size_t n = 1;
-  for (const char *c = list; *c; c++)
-    n += *c == ',';
-  const char **paths = calloc(n, sizeof *paths);
-  int st = WF_ERR_NOMEM;
-  if (copy && paths) {
-    size_t i = 0;
-    for (char *tok = strtok(copy, ","); tok; tok = strtok(NULL, ","))
-      paths[i++] = tok;
-    st = wf_mesh_read_nodes(paths, i, out);
-  }
-  free(paths);
-  free(copy);
-  return st;
-}
-
 /* Loads the whole input sequence into memory. */
 static int sequence_load(const Options *o, Sequence *s)
 {
-  memset(s, 0, sizeof *s);
-  int st = WF_OK;
-  if (o->animation) {
-    char *mesh = NULL;
-    st = o->mesh ? WF_OK : wf_anim_mesh_path(o->animation, &mesh);
-    if (!st)
-      st = read_meshes(o->mesh ? o->mesh : mesh, &s->owned_scene);
-    free(mesh);
-    if (st) {
-      fprintf(stderr, "wfcodec: %s\n", wf_meshio_last_error());
-      return st;
-    }
-    s->scene = s->owned_scene;
-    WfAnim *anim = NULL;
-    st = wf_anim_open(o->animation, s->scene, &anim);
-    if (st) {
-      fprintf(stderr, "wfcodec: %s\n", wf_meshio_last_error());
-      sequence_free(s);
-      return st;
-    }
-    uint32_t n = wf_anim_num_frames(anim);
-    if (o->frames && o->frames < n)
-      n = o->frames;
-    s->fps = o->fps > 0 ? o->fps : (wf_anim_fps(anim) > 0 ? wf_anim_fps(anim) : 30.0);
-    s->frames = malloc((size_t) n * s->scene->num_vertices * 3 * sizeof(float));
-    if (!s->frames) {
-      wf_anim_close(anim);
-      sequence_free(s);
-      return WF_ERR_NOMEM;
-    }
-    s->num_frames = n;
-    WfProgress pr;
+  WfSequenceSpec spec = {
+    .mesh = o->mesh,
+    .animation = o->animation,
+    .pattern = o->pattern,
+    .size = o->size,
+    .seed = o->seed,
+    .frames = o->frames,
+    .fps = o->fps,
+    .flags = WF_SEQUENCE_NODE_FILES,
+  };
+  WfProgress pr; /* files only: a pattern is made, not read */
+  if (o->animation)
     wf_progress_start(&pr, "wfcodec: reading", o->progress);
-    for (uint32_t k = 0; k < n && !st; k++) {
-      st = wf_anim_read(anim, k, s->frames + (size_t) k * s->scene->num_vertices * 3);
-      wf_progress_update(&pr, k + 1.0, n);
-    }
-    if (!st)
-      wf_progress_done(&pr);
-    wf_anim_close(anim);
-    if (st) {
-      fprintf(stderr, "wfcodec: %s\n", wf_meshio_last_error());
-      sequence_free(s);
-      return st;
-    }
-    snprintf(s->name, sizeof s->name, "%s", short_name(o->animation));
-    return WF_OK;
-  }
-
-  s->fps = o->fps > 0 ? o->fps : 30.0;
-  s->synth = wf_synth_new(o->pattern, o->size, o->seed, s->fps, &st);
-  if (!s->synth) {
-    fprintf(stderr, "wfcodec: cannot create the synthetic source: %s\n", wf_strerror(st));
+  int st = wf_sequence_load(&spec, s, o->animation ? wf_progress_callback : NULL, &pr);
+  if (st) {
+    fprintf(stderr, "wfcodec: %s\n", wf_meshio_last_error());
     return st;
   }
-  s->scene = wf_synth_scene(s->synth);
-  uint32_t n = o->frames ? o->frames
-             : o->pattern == WF_PATTERN_TALKING_HEAD ? WF_TALKING_HEAD_EXTENDED : 300;
-  s->frames = malloc((size_t) n * s->scene->num_vertices * 3 * sizeof(float));
-  if (!s->frames) {
-    sequence_free(s);
-    return WF_ERR_NOMEM;
-  }
-  s->num_frames = n;
-  for (uint32_t k = 0; k < n; k++)
-    wf_synth_frame(s->synth, k, s->frames + (size_t) k * s->scene->num_vertices * 3);
-  static const char *names[] = {"talking-head", "cloth", "sphere"};
-  snprintf(s->name, sizeof s->name, "%s", names[o->pattern]);
+  if (o->animation)
+    wf_progress_done(&pr);
   return WF_OK;
 }
 
@@ -756,7 +657,7 @@ static int cmd_encode(const Options *o)
   if (st)
     return 1;
   if (sequence_repeat(&s, o->repeat)) {
-    sequence_free(&s);
+    wf_sequence_clear(&s);
     return 1;
   }
   WfRateControl *rate = NULL;
@@ -773,7 +674,7 @@ static int cmd_encode(const Options *o)
   if (!enc || (o->bitrate > 0 && !rate)) {
     fprintf(stderr, "wfcodec: %s\n", wf_strerror(st));
     wf_encoder_free(enc);
-    sequence_free(&s);
+    wf_sequence_clear(&s);
     return 1;
   }
   size_t hsize = wf_container_header_size(s.scene);
@@ -822,42 +723,8 @@ done:
   free(buf);
   wf_rate_free(rate);
   wf_encoder_free(enc);
-  sequence_free(&s);
+  wf_sequence_clear(&s);
   return st ? 1 : 0;
-}
-
-static uint8_t *read_file(const char *path, size_t *size)
-{
-  FILE *f = fopen(path, "rb");
-  if (!f)
-    return NULL;
-  uint8_t *data = NULL;
-  size_t cap = 0, n = 0;
-  for (;;) {
-    if (n == cap) {
-      size_t ncap = cap ? cap * 2 : 1 << 16;
-      uint8_t *d = realloc(data, ncap);
-      if (!d) {
-        free(data);
-        fclose(f);
-        return NULL;
-      }
-      data = d;
-      cap = ncap;
-    }
-    size_t got = fread(data + n, 1, cap - n, f);
-    n += got;
-    if (got == 0)
-      break;
-  }
-  int err = ferror(f);
-  fclose(f);
-  if (err) {
-    free(data);
-    return NULL;
-  }
-  *size = n;
-  return data;
 }
 
 static int cmd_decode(const Options *o)
@@ -867,9 +734,9 @@ static int cmd_decode(const Options *o)
     return 2;
   }
   size_t size = 0;
-  uint8_t *data = read_file(o->input, &size);
-  if (!data) {
-    fprintf(stderr, "wfcodec: cannot read %s: %s\n", o->input, strerror(errno));
+  uint8_t *data = NULL;
+  if (wf_meshio_read_file(o->input, &data, &size)) {
+    fprintf(stderr, "wfcodec: %s\n", wf_meshio_last_error());
     return 1;
   }
   WfScene *scene = NULL;
@@ -962,7 +829,7 @@ static int cmd_bench(const Options *o)
   if (sequence_load(o, &s))
     return 1;
   if (sequence_repeat(&s, o->repeat)) {
-    sequence_free(&s);
+    wf_sequence_clear(&s);
     return 1;
   }
   int st;
@@ -978,7 +845,7 @@ static int cmd_bench(const Options *o)
     else
       fprintf(stderr, "wfcodec: %s\n", wf_strerror(st));
   }
-  sequence_free(&s);
+  wf_sequence_clear(&s);
   return st ? 1 : 0;
 }
 

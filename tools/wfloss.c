@@ -77,14 +77,8 @@ typedef struct Options {
 } Options;
 
 typedef struct Sequence {
-  WfScene *owned_scene;
-  WfSynth *synth;
-  const WfScene *scene;
-  float *frames;
-  uint32_t num_frames;
-  double fps;
+  WfSequence in;       /* wf_sequence_load */
   uint8_t *node_moves; /* per node: 1 when some frame of it differs from the one before */
-  char name[128];
 } Sequence;
 
 /* One coded sequence: every frame of it, back to back. */
@@ -364,112 +358,44 @@ static int parse_args(int argc, char **argv, Options *o)
 static void sequence_free(Sequence *s)
 {
   free(s->node_moves);
-  free(s->frames);
-  wf_synth_free(s->synth);
-  wf_scene_free(s->owned_scene);
+  wf_sequence_clear(&s->in);
   memset(s, 0, sizeof *s);
-}
-
-/* The last two components of a path: data sets keep their name in the folder. */
-static const char *short_name(const char *path)
-{
-  const char *end = path + strlen(path);
-  int slashes = 0;
-  for (const char *p = end; p > path; p--)
-    if (p[-1] == '/' && ++slashes == 2)
-      return p;
-  return path;
 }
 
 static int sequence_load(const Options *o, Sequence *s)
 {
   memset(s, 0, sizeof *s);
-  int st = WF_OK;
-  WfAnim *anim = NULL;
-  uint32_t n;
-  if (o->animation) {
-    char *mesh = NULL;
-    if ((!o->mesh && (st = wf_anim_mesh_path(o->animation, &mesh))) ||
-        (st = wf_mesh_read(o->mesh ? o->mesh : mesh, &s->owned_scene)) ||
-        (st = wf_anim_open(o->animation, s->owned_scene, &anim))) {
-      fprintf(stderr, "wfloss: %s\n", wf_meshio_last_error());
-      free(mesh);
-      goto fail;
-    }
-    free(mesh);
-    s->scene = s->owned_scene;
-    n = wf_anim_num_frames(anim);
-    s->fps = o->fps > 0 ? o->fps : (wf_anim_fps(anim) > 0 ? wf_anim_fps(anim) : 30.0);
-    snprintf(s->name, sizeof s->name, "%s", short_name(o->animation));
-  } else {
-    s->fps = o->fps > 0 ? o->fps : 30.0;
-    s->synth = wf_synth_new(WF_PATTERN_TALKING_HEAD, 0, o->motion_seed, s->fps, &st);
-    if (!s->synth) {
-      fprintf(stderr, "wfloss: cannot create the talking head: %s\n", wf_strerror(st));
-      goto fail;
-    }
-    s->scene = wf_synth_scene(s->synth);
-    n = WF_TALKING_HEAD_EXTENDED;
-    snprintf(s->name, sizeof s->name, "talking-head");
+  WfSequenceSpec spec = {
+    .mesh = o->mesh,
+    .animation = o->animation,
+    .pattern = WF_PATTERN_TALKING_HEAD,
+    .seed = o->motion_seed,
+    /* the talking head: its extended length at most */
+    .frames = !o->animation && o->frames > WF_TALKING_HEAD_EXTENDED ? WF_TALKING_HEAD_EXTENDED
+                                                                    : o->frames,
+    .fps = o->fps,
+  };
+  int st = wf_sequence_load(&spec, &s->in, NULL, NULL);
+  if (st) {
+    fprintf(stderr, "wfloss: %s\n", wf_meshio_last_error());
+    return st;
   }
-  if (o->frames && o->frames < n)
-    n = o->frames;
-  if (n < 2 || s->scene->num_vertices == 0) {
+  if (s->in.num_frames < 2 || s->in.scene->num_vertices == 0) {
     fprintf(stderr, "wfloss: the input needs at least 2 frames and 1 vertex\n");
-    st = WF_ERR_BAD_ARG;
-    goto fail;
+    sequence_free(s);
+    return WF_ERR_BAD_ARG;
   }
-  const size_t stride = (size_t) s->scene->num_vertices * 3;
-  s->frames = malloc((size_t) n * stride * sizeof(float));
-  if (!s->frames) {
-    fprintf(stderr, "wfloss: out of memory for %u frames\n", n);
-    st = WF_ERR_NOMEM;
-    goto fail;
+  /* Which nodes WfMetrics gives a PSNR: it is what isnan(wf_metrics_node_psnr())
+   * says after a run (a mean PSNR below 0 dB, which long extrapolated bursts
+   * reach, is a real value), but it depends on the originals only, so it is
+   * decided once here. */
+  s->node_moves = calloc(s->in.scene->num_nodes ? s->in.scene->num_nodes : 1, 1);
+  if (!s->node_moves) {
+    sequence_free(s);
+    return WF_ERR_NOMEM;
   }
-  s->num_frames = n;
-  for (uint32_t k = 0; k < n; k++) {
-    if (anim) {
-      if ((st = wf_anim_read(anim, k, s->frames + k * stride))) {
-        fprintf(stderr, "wfloss: %s\n", wf_meshio_last_error());
-        goto fail;
-      }
-    } else {
-      wf_synth_frame(s->synth, k, s->frames + k * stride);
-    }
-  }
-  wf_anim_close(anim);
-  anim = NULL;
-
-  /* Which nodes WfMetrics gives a PSNR: those with a vertex that moved
-   * since the previous frame (frame 0: since the reference) in some frame.
-   * It is what isnan(wf_metrics_node_psnr()) says after a run (a mean PSNR
-   * below 0 dB, which long extrapolated bursts reach, is a real value), but
-   * it depends on the originals only, so it is decided once here. */
-  s->node_moves = calloc(s->scene->num_nodes ? s->scene->num_nodes : 1, 1);
-  float *ref = malloc(stride * sizeof(float));
-  if (!s->node_moves || !ref) {
-    free(ref);
-    st = WF_ERR_NOMEM;
-    goto fail;
-  }
-  wf_scene_reference_frame(s->scene, ref);
-  for (uint32_t nd = 0; nd < s->scene->num_nodes; nd++) {
-    const size_t first = 3 * (size_t) wf_scene_node_offset(s->scene, nd);
-    const size_t count = 3 * (size_t) s->scene->nodes[nd].num_vertices;
-    for (uint32_t k = 0; k < n && !s->node_moves[nd]; k++) {
-      /* Compared as floats, as WfMetrics does (0.0 == -0.0). */
-      const float *prev = (k ? s->frames + (k - 1) * stride : ref) + first;
-      const float *cur = s->frames + k * stride + first;
-      for (size_t j = 0; j < count && !s->node_moves[nd]; j++)
-        s->node_moves[nd] = prev[j] != cur[j];
-    }
-  }
-  free(ref);
+  wf_metrics_changed_nodes(s->in.scene, s->in.frames, s->in.num_frames, s->node_moves);
   return WF_OK;
-fail:
-  wf_anim_close(anim);
-  sequence_free(s);
-  return st ? st : WF_ERR_BAD_ARG;
 }
 
 static void stream_free(Stream *c)
@@ -493,16 +419,16 @@ static int stream_encode(const Sequence *s, uint32_t levels, uint32_t key_int, S
   params.key_int = key_int;
   params.range_mode = WF_RANGE_SEQUENCE;
   int st = WF_OK;
-  WfEncoder *enc = wf_encoder_new(s->scene, &params, &st);
+  WfEncoder *enc = wf_encoder_new(s->in.scene, &params, &st);
   if (!enc)
     return st;
-  if ((st = wf_encoder_set_sequence_ranges(enc, s->frames, s->num_frames))) {
+  if ((st = wf_encoder_set_sequence_ranges(enc, s->in.frames, s->in.num_frames))) {
     wf_encoder_free(enc);
     return st;
   }
   const size_t bound = wf_encoder_frame_bound(enc);
-  const size_t stride = (size_t) s->scene->num_vertices * 3;
-  const uint32_t n = s->num_frames;
+  const size_t stride = (size_t) s->in.scene->num_vertices * 3;
+  const uint32_t n = s->in.num_frames;
   /* Grown by doubling: the coded size is usually far below n * bound. */
   size_t capacity = bound * 16;
   c->data = malloc(capacity);
@@ -528,7 +454,7 @@ static int stream_encode(const Sequence *s, uint32_t levels, uint32_t key_int, S
     }
     WfFrameInfo info;
     size_t written = 0;
-    st = wf_encoder_encode(enc, s->frames + k * stride, c->data + pos, capacity - pos,
+    st = wf_encoder_encode(enc, s->in.frames + k * stride, c->data + pos, capacity - pos,
                            &written, &info);
     if (st)
       goto done;
@@ -541,20 +467,20 @@ static int stream_encode(const Sequence *s, uint32_t levels, uint32_t key_int, S
     pos += written;
   }
   c->bytes = pos;
-  c->kbps = 8.0 * (double) pos * s->fps / n / 1000.0;
+  c->kbps = 8.0 * (double) pos * s->in.fps / n / 1000.0;
   double var = 0;
   for (uint32_t k = 0; k < n; k++) {
-    double d = 8.0 * c->size[k] * s->fps / 1000.0 - c->kbps;
+    double d = 8.0 * c->size[k] * s->in.fps / 1000.0 - c->kbps;
     var += d * d;
   }
   c->kbps_sd = sqrt(var / (n - 1));
   for (int a = 0; a < 3; a++)
-    c->bits_per_sample[a] = bits[a] / ((double) s->scene->num_vertices * n);
+    c->bits_per_sample[a] = bits[a] / ((double) s->in.scene->num_vertices * n);
 
   /* The lossless decode, which the sweep copies wherever a run is known to
    * be in the same state (runner_run). */
   c->decoded = malloc((size_t) n * stride * sizeof(float));
-  WfDecoder *dec = wf_decoder_new(s->scene, &st);
+  WfDecoder *dec = wf_decoder_new(s->in.scene, &st);
   if (!c->decoded || !dec)
     st = st ? st : WF_ERR_NOMEM;
   for (uint32_t k = 0; k < n && !st; k++)
@@ -589,10 +515,10 @@ static int runner_init(Runner *r, const Sequence *s)
   memset(r, 0, sizeof *r);
   int st = WF_OK;
   r->seq = s;
-  r->dec = wf_decoder_new(s->scene, &st);
-  r->metrics = wf_metrics_new(s->scene, s->num_frames);
-  r->out = malloc((size_t) s->scene->num_vertices * 3 * sizeof(float));
-  r->node_psnr = calloc(s->scene->num_nodes ? s->scene->num_nodes : 1, sizeof(double));
+  r->dec = wf_decoder_new(s->in.scene, &st);
+  r->metrics = wf_metrics_new(s->in.scene, s->in.num_frames);
+  r->out = malloc((size_t) s->in.scene->num_vertices * 3 * sizeof(float));
+  r->node_psnr = calloc(s->in.scene->num_nodes ? s->in.scene->num_nodes : 1, sizeof(double));
   if (!r->dec || !r->metrics || !r->out || !r->node_psnr)
     return st ? st : WF_ERR_NOMEM;
   return WF_OK;
@@ -624,13 +550,13 @@ static int runner_run(Runner *r, const Stream *c, const uint8_t *lost, WfConceal
                       RunResult *res)
 {
   const Sequence *s = r->seq;
-  const size_t stride = (size_t) s->scene->num_vertices * 3;
+  const size_t stride = (size_t) s->in.scene->num_vertices * 3;
   memset(res, 0, sizeof *res);
   wf_decoder_reset(r->dec);
   wf_metrics_reset(r->metrics);
   int live = 1;         /* the decoder object holds the run's state */
   int64_t clean = -1;   /* first I-frame of the current clean stretch, or -1 */
-  for (uint32_t k = 0; k < s->num_frames; k++) {
+  for (uint32_t k = 0; k < s->in.num_frames; k++) {
     int st = WF_OK;
     const float *out = r->out;
     if (!lost[k]) {
@@ -667,14 +593,14 @@ static int runner_run(Runner *r, const Stream *c, const uint8_t *lost, WfConceal
       st = wf_decoder_lost(r->dec, mode, r->out);
     }
     if (!st)
-      st = wf_metrics_add(r->metrics, s->frames + k * stride, out, NULL);
+      st = wf_metrics_add(r->metrics, s->in.frames + k * stride, out, NULL);
     if (st)
       return st;
   }
   WfMetricsSummary sum;
   wf_metrics_summary(r->metrics, &sum);
   res->psnr_all = sum.mean_psnr_db;
-  for (uint32_t n = 0; n < s->scene->num_nodes; n++)
+  for (uint32_t n = 0; n < s->in.scene->num_nodes; n++)
     r->node_psnr[n] = wf_metrics_node_psnr(r->metrics, n);
   return WF_OK;
 }
@@ -805,8 +731,8 @@ static void *sweep_worker(void *arg)
 {
   Sweep *w = arg;
   const Options *o = w->o;
-  const uint32_t n = w->s->num_frames;
-  const uint32_t nodes = w->s->scene->num_nodes;
+  const uint32_t n = w->s->in.num_frames;
+  const uint32_t nodes = w->s->in.scene->num_nodes;
   uint8_t *patterns = malloc(o->num_rates * n);
   uint32_t *lost_counts = calloc(o->num_rates, sizeof *lost_counts);
   Runner runner;
@@ -859,7 +785,7 @@ static void *sweep_worker(void *arg)
 
 static int run_sweep(const Options *o, const Sequence *s, const Stream *streams, Results *res)
 {
-  const uint32_t nodes = s->scene->num_nodes;
+  const uint32_t nodes = s->in.scene->num_nodes;
   memset(res, 0, sizeof *res);
   res->cells = o->num_kinds * o->num_concealments * o->num_bursts * o->num_key_ints * o->num_rates;
   res->num_nodes = nodes;
@@ -975,7 +901,7 @@ static void print_table2(const Options *o, const Sequence *s, const Stream *stre
     return;
   }
   printf("Table 2: %s (%u frames x %u vertices), %u levels, %.0f Hz, sequence ranges\n",
-         s->name, s->num_frames, s->scene->num_vertices, o->levels, s->fps);
+         s->in.name, s->in.num_frames, s->in.scene->num_vertices, o->levels, s->in.fps);
   printf("%-18s | %12s | %9s | %8s\n", "I-frame position", "avg kbps", "std dev", "I-frames");
   for (size_t i = 0; i < o->num_key_ints; i++) {
     char pos[32];
@@ -991,7 +917,7 @@ static void print_table2(const Options *o, const Sequence *s, const Stream *stre
 
 static void print_loss_json(FILE *f, const Options *o, const Sequence *s, const Results *r)
 {
-  const uint32_t nodes = s->scene->num_nodes;
+  const uint32_t nodes = s->in.scene->num_nodes;
   fprintf(f, "\"loss\": [");
   int first = 1;
   for (size_t ki = 0; ki < o->num_kinds; ki++)
@@ -1013,7 +939,7 @@ static void print_loss_json(FILE *f, const Options *o, const Sequence *s, const 
             print_json_stat(f, &r->all[cell]);
             for (uint32_t nd = 0; nd < nodes; nd++) {
               fprintf(f, ", ");
-              wf_tool_json_string(f, s->scene->nodes[nd].name);
+              wf_tool_json_string(f, s->in.scene->nodes[nd].name);
               fprintf(f, ": ");
               print_json_stat(f, &r->node[cell * nodes + nd]);
             }
@@ -1024,14 +950,14 @@ static void print_loss_json(FILE *f, const Options *o, const Sequence *s, const 
 
 static void print_loss_csv(const Options *o, const Sequence *s, const Results *r)
 {
-  const uint32_t nodes = s->scene->num_nodes;
+  const uint32_t nodes = s->in.scene->num_nodes;
   printf("pattern,concealment,burst,key_int,rate,seeds,loss_mean,loss_sd,key_lost_mean,"
          "psnr_all_mean,psnr_all_sd,psnr_all_min,psnr_all_max");
   for (uint32_t nd = 0; nd < nodes; nd++) {
     printf(",");
-    print_csv_name(s->scene->nodes[nd].name);
+    print_csv_name(s->in.scene->nodes[nd].name);
     printf("_mean,");
-    print_csv_name(s->scene->nodes[nd].name);
+    print_csv_name(s->in.scene->nodes[nd].name);
     printf("_sd");
   }
   printf("\n");
@@ -1096,10 +1022,10 @@ static void format_stat(char *buf, size_t size, const Stat *s)
 static int print_loss_table(const Options *o, const Sequence *s, const Results *r)
 {
   uint32_t idx[4];
-  int shown = table_nodes(o, s->scene, idx);
+  int shown = table_nodes(o, s->in.scene, idx);
   if (shown < 0)
     return WF_ERR_BAD_ARG;
-  const uint32_t nodes = s->scene->num_nodes;
+  const uint32_t nodes = s->in.scene->num_nodes;
   for (size_t ki = 0; ki < o->num_kinds; ki++)
     for (size_t ci = 0; ci < o->num_concealments; ci++)
       for (size_t bi = 0; bi < o->num_bursts; bi++) {
@@ -1118,7 +1044,7 @@ static int print_loss_table(const Options *o, const Sequence *s, const Results *
         printf("\n%6s %6s |", "", "");
         for (size_t ii = 0; ii < o->num_key_ints; ii++) {
           for (int j = 0; j < shown; j++)
-            printf(" %12.12s", s->scene->nodes[idx[j]].name);
+            printf(" %12.12s", s->in.scene->nodes[idx[j]].name);
           printf(" %7s |", "all");
         }
         printf("\n");
@@ -1145,13 +1071,13 @@ static void print_json(FILE *f, const Options *o, const Sequence *s, const Strea
                        const Results *res)
 {
   fprintf(f, "{\"input\": ");
-  wf_tool_json_string(f, s->name);
+  wf_tool_json_string(f, s->in.name);
   fprintf(f, ", \"frames\": %u, \"vertices\": %u, \"fps\": %.3f, \"levels\": %u, "
-         "\"seeds\": %u, \"seed\": %llu, \"nodes\": [", s->num_frames,
-         s->scene->num_vertices, s->fps, o->levels, o->seeds, (unsigned long long) o->seed);
-  for (uint32_t n = 0; n < s->scene->num_nodes; n++) {
+         "\"seeds\": %u, \"seed\": %llu, \"nodes\": [", s->in.num_frames,
+         s->in.scene->num_vertices, s->in.fps, o->levels, o->seeds, (unsigned long long) o->seed);
+  for (uint32_t n = 0; n < s->in.scene->num_nodes; n++) {
     fprintf(f, "%s", n ? ", " : "");
-    wf_tool_json_string(f, s->scene->nodes[n].name);
+    wf_tool_json_string(f, s->in.scene->nodes[n].name);
   }
   fprintf(f, "], ");
   print_table2_json(f, o, streams);
@@ -1221,7 +1147,7 @@ int main(int argc, char **argv)
 
   int st = WF_OK;
   uint32_t shown[4];
-  if (table_nodes(&o, s.scene, shown) < 0) {
+  if (table_nodes(&o, s.in.scene, shown) < 0) {
     sequence_free(&s);
     return 1;
   }
@@ -1254,7 +1180,7 @@ int main(int argc, char **argv)
   if (o.plot && !o.table2_only)
     plot(&o, &s, streams, &res);
   if (!o.table2_only)
-    fprintf(stderr, "wfloss: %s, %zu configurations x %u seeds, %.2f s%s\n", s.name,
+    fprintf(stderr, "wfloss: %s, %zu configurations x %u seeds, %.2f s%s\n", s.in.name,
             res.cells, o.seeds, wf_tool_wall_seconds() - t0,
             res.errors ? " (some frames refused by the decoder were concealed)" : "");
 

@@ -1,73 +1,14 @@
-/* Mesh files: the own OBJ reader (groups -> nodes), OBJ writers, frame file
- * patterns, the format dispatch of wf_mesh_read, and the error message. */
+/* Mesh files: the own OBJ reader (groups -> nodes), the OBJ writers and the
+ * format dispatch of wf_mesh_read. */
 #include "meshio_private.h"
 
 #include <ctype.h>
-#include <dirent.h>
 #include <errno.h>
 #include <locale.h>
 #include <math.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
-
-/* ------------------------------------------------------------- errors */
-
-static _Thread_local char last_error[512];
-
-const char *wf_meshio_last_error(void)
-{
-  return last_error;
-}
-
-void wfio_clear_error(void)
-{
-  last_error[0] = '\0';
-}
-
-int wfio_fail(int status, const char *fmt, ...)
-{
-  va_list ap;
-  va_start(ap, fmt);
-  vsnprintf(last_error, sizeof(last_error), fmt, ap);
-  va_end(ap);
-  return status;
-}
-
-/* ------------------------------------------------------------ helpers */
-
-int wfio_has_ext(const char *path, const char *ext)
-{
-  size_t n = strlen(path), e = strlen(ext);
-  if (n < e)
-    return 0;
-  for (size_t i = 0; i < e; i++)
-    if (tolower((unsigned char)path[n - e + i]) != tolower((unsigned char)ext[i]))
-      return 0;
-  return 1;
-}
-
-void wfio_base_name(const char *path, char *out, size_t cap)
-{
-  const char *b = strrchr(path, '/');
-  b = b ? b + 1 : path;
-  const char *dot = strrchr(b, '.');
-  size_t len = dot && dot != b ? (size_t)(dot - b) : strlen(b);
-  if (len >= cap)
-    len = cap - 1;
-  memcpy(out, b, len);
-  out[len] = '\0';
-}
-
-void wfio_mesh_clear(WfioMesh *m)
-{
-  free(m->positions);
-  free(m->face_start);
-  free(m->face_index);
-  memset(m, 0, sizeof(*m));
-}
 
 /* Text is read and written in the C locale whatever the application set, so
  * that "1.5" never becomes "1,5". uselocale() only affects this thread. */
@@ -111,231 +52,7 @@ static int vec_push(Vec *v, const void *x)
   return WF_OK;
 }
 
-/* ------------------------------------------------------- frame patterns */
-
-static char *unescape_percent(const char *s, size_t n)
-{
-  char *o = malloc(n + 1);
-  if (!o)
-    return NULL;
-  size_t j = 0;
-  for (size_t i = 0; i < n; i++) {
-    o[j++] = s[i];
-    if (s[i] == '%')
-      i++; /* "%%" validated by the caller */
-  }
-  o[j] = '\0';
-  return o;
-}
-
-int wfio_pattern_parse(const char *pattern, WfioPattern *out)
-{
-  memset(out, 0, sizeof(*out));
-  const char *conv = NULL, *conv_end = NULL;
-  for (const char *s = pattern; *s; s++) {
-    if (*s != '%')
-      continue;
-    if (s[1] == '%') {
-      s++;
-      continue;
-    }
-    if (conv)
-      return wfio_fail(WF_ERR_BAD_ARG, "%s: a frame pattern takes exactly one %%d", pattern);
-    conv = s;
-    const char *t = s + 1;
-    if (*t == '0') {
-      out->zero = 1;
-      t++;
-    }
-    int width = 0;
-    while (isdigit((unsigned char)*t) && width < 100)
-      width = width * 10 + (*t++ - '0');
-    if (width > 32 || (*t != 'd' && *t != 'u' && *t != 'i'))
-      return wfio_fail(WF_ERR_BAD_ARG,
-                       "%s: unsupported conversion in frame pattern (use %%d, %%04d, ...)",
-                       pattern);
-    out->width = width;
-    conv_end = t + 1;
-    s = t;
-  }
-  if (!conv)
-    return wfio_fail(WF_ERR_BAD_ARG, "%s: a frame pattern needs one %%d conversion", pattern);
-  out->prefix = unescape_percent(pattern, (size_t)(conv - pattern));
-  out->suffix = unescape_percent(conv_end, strlen(conv_end));
-  if (!out->prefix || !out->suffix) {
-    wfio_pattern_clear(out);
-    return wfio_fail(WF_ERR_NOMEM, "out of memory");
-  }
-  out->path_cap = strlen(out->prefix) + strlen(out->suffix) + (size_t)out->width + 16u;
-  return WF_OK;
-}
-
-void wfio_pattern_format(const WfioPattern *p, uint32_t index, char *buf)
-{
-  if (p->zero)
-    snprintf(buf, p->path_cap, "%s%0*u%s", p->prefix, p->width, (unsigned)index, p->suffix);
-  else
-    snprintf(buf, p->path_cap, "%s%*u%s", p->prefix, p->width, (unsigned)index, p->suffix);
-}
-
-void wfio_pattern_clear(WfioPattern *p)
-{
-  free(p->prefix);
-  free(p->suffix);
-  memset(p, 0, sizeof(*p));
-}
-
-static int regular_file(const char *path)
-{
-  struct stat st;
-  return stat(path, &st) == 0 && S_ISREG(st.st_mode);
-}
-
-/* Parses the digits of a frame number (after the padding spaces of a width
- * without the 0 flag); UINT64_MAX when it is not one. */
-static uint64_t frame_number(const char *s, size_t n)
-{
-  size_t i = 0;
-  while (i < n && s[i] == ' ')
-    i++;
-  if (i == n || n - i > 10)
-    return UINT64_MAX;
-  uint64_t v = 0;
-  for (; i < n; i++) {
-    if (!isdigit((unsigned char)s[i]))
-      return UINT64_MAX;
-    v = v * 10u + (uint64_t)(s[i] - '0');
-  }
-  return v;
-}
-
-int wfio_pattern_range(const WfioPattern *p, const char *pattern, uint32_t *first,
-                       uint32_t *count)
-{
-  char *path = malloc(p->path_cap);
-  if (!path)
-    return wfio_fail(WF_ERR_NOMEM, "out of memory");
-  int rc = WF_OK;
-  const char *slash = strrchr(p->prefix, '/');
-  size_t dir_len = slash ? (size_t)(slash - p->prefix) + 1u : 0u;
-  const char *base = p->prefix + dir_len;
-  size_t base_len = strlen(base), suf_len = strlen(p->suffix);
-  uint64_t lo = UINT64_MAX, hi = 0, found = 0;
-  if (strchr(p->suffix, '/')) {
-    /* the number names a directory: probe from 0, then 1 */
-    for (uint32_t i = 0; i < 2 && !found; i++) {
-      wfio_pattern_format(p, i, path);
-      if (regular_file(path))
-        lo = hi = i, found = 1;
-    }
-    for (; found && hi + 1 < UINT32_MAX; hi++, found++) {
-      wfio_pattern_format(p, (uint32_t)hi + 1, path);
-      if (!regular_file(path))
-        break;
-    }
-  } else {
-    char *dir = malloc(dir_len + 2);
-    if (!dir) {
-      free(path);
-      return wfio_fail(WF_ERR_NOMEM, "out of memory");
-    }
-    if (dir_len)
-      memcpy(dir, p->prefix, dir_len), dir[dir_len] = '\0';
-    else
-      strcpy(dir, ".");
-    DIR *d = opendir(dir);
-    if (!d) {
-      rc = wfio_fail(WF_ERR_IO, "%s: cannot list the folder %s: %s", pattern, dir,
-                     strerror(errno));
-      free(dir);
-      free(path);
-      return rc;
-    }
-    const struct dirent *e;
-    while ((e = readdir(d))) {
-      size_t n = strlen(e->d_name);
-      if (n <= base_len + suf_len || strncmp(e->d_name, base, base_len) ||
-          strcmp(e->d_name + n - suf_len, p->suffix))
-        continue;
-      uint64_t k = frame_number(e->d_name + base_len, n - base_len - suf_len);
-      if (k >= UINT32_MAX)
-        continue;
-      /* only the pattern's own spelling of k (width, padding) */
-      wfio_pattern_format(p, (uint32_t)k, path);
-      if (strcmp(path + dir_len, e->d_name) || !regular_file(path))
-        continue;
-      lo = k < lo ? k : lo;
-      hi = k > hi ? k : hi;
-      found++;
-    }
-    closedir(d);
-    free(dir);
-  }
-  if (!found) {
-    rc = wfio_fail(WF_ERR_IO, "%s: no frame file matches the pattern", pattern);
-  } else if (hi - lo + 1u != found) {
-    uint64_t k = lo;
-    for (; k <= hi; k++) {
-      wfio_pattern_format(p, (uint32_t)k, path);
-      if (!regular_file(path))
-        break;
-    }
-    char *a = malloc(p->path_cap), *b = malloc(p->path_cap);
-    if (a && b) {
-      wfio_pattern_format(p, (uint32_t)lo, a);
-      wfio_pattern_format(p, (uint32_t)hi, b);
-      rc = wfio_fail(WF_ERR_FORMAT, "%s: frame file %s is missing (the sequence runs from %s "
-                     "to %s)", pattern, path, a, b);
-    } else {
-      rc = wfio_fail(WF_ERR_NOMEM, "out of memory");
-    }
-    free(a);
-    free(b);
-  } else {
-    *first = (uint32_t)lo;
-    *count = (uint32_t)found;
-  }
-  free(path);
-  return rc;
-}
-
 /* ---------------------------------------------------------- OBJ reading */
-
-static int read_whole_file(const char *path, char **out, size_t *size)
-{
-  FILE *f = fopen(path, "rb");
-  if (!f)
-    return wfio_fail(WF_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
-  char *buf = NULL;
-  size_t len = 0, cap = 0;
-  for (;;) {
-    if (cap - len < 65536u) {
-      size_t ncap = cap ? cap * 2u : 65536u;
-      char *nb = realloc(buf, ncap + 1u);
-      if (!nb) {
-        free(buf);
-        fclose(f);
-        return wfio_fail(WF_ERR_NOMEM, "%s: out of memory", path);
-      }
-      buf = nb;
-      cap = ncap;
-    }
-    size_t got = fread(buf + len, 1, cap - len, f);
-    len += got;
-    if (got == 0)
-      break;
-  }
-  int err = ferror(f);
-  fclose(f);
-  if (err) {
-    free(buf);
-    return wfio_fail(WF_ERR_IO, "%s: read error", path);
-  }
-  buf[len] = '\0';
-  *out = buf;
-  *size = len;
-  return WF_OK;
-}
 
 typedef struct Group {
   char name[WF_NAME_MAX];
@@ -418,10 +135,10 @@ static int obj_parse_text(ObjParse *p, char *text)
       float xyz[3];
       for (int a = 0; a < 3; a++)
         if (!parse_float(&t, &xyz[a]))
-          return wfio_fail(WF_ERR_FORMAT, "%s:%u: bad or non-finite vertex coordinate",
+          return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: bad or non-finite vertex coordinate",
                            p->path, line);
       if (p->vgroup.len >= WF_MAX_VERTICES)
-        return wfio_fail(WF_ERR_FORMAT, "%s: more than %u vertices", p->path,
+        return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: more than %u vertices", p->path,
                          (unsigned)WF_MAX_VERTICES);
       for (int a = 0; a < 3 && rc == WF_OK; a++)
         rc = vec_push(&p->pos, &xyz[a]);
@@ -442,21 +159,21 @@ static int obj_parse_text(ObjParse *p, char *text)
         errno = 0;
         long idx = strtol(t, &end, 10);
         if (end == t || errno || idx == 0)
-          return wfio_fail(WF_ERR_FORMAT, "%s:%u: bad face vertex index", p->path, line);
+          return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: bad face vertex index", p->path, line);
         /* skip /vt/vn */
         while (*end && *end != ' ' && *end != '\t' && *end != '\r') {
           if (*end != '/' && !isdigit((unsigned char)*end) && *end != '-')
-            return wfio_fail(WF_ERR_FORMAT, "%s:%u: bad face vertex", p->path, line);
+            return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: bad face vertex", p->path, line);
           end++;
         }
         t = end;
         long nv = (long)p->vgroup.len;
         long v = idx < 0 ? nv + idx : idx - 1;
         if (v < 0 || v >= (long)WF_MAX_VERTICES)
-          return wfio_fail(WF_ERR_FORMAT, "%s:%u: face index %ld out of range", p->path,
+          return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: face index %ld out of range", p->path,
                            line, idx);
         if (p->face_index.len >= WF_MAX_FACE_INDICES)
-          return wfio_fail(WF_ERR_FORMAT, "%s: more than %u face indices", p->path,
+          return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: more than %u face indices", p->path,
                            (unsigned)WF_MAX_FACE_INDICES);
         uint32_t u = (uint32_t)v;
         if ((rc = vec_push(&p->face_index, &u)))
@@ -464,7 +181,7 @@ static int obj_parse_text(ObjParse *p, char *text)
         count++;
       }
       if (count < 3)
-        return wfio_fail(WF_ERR_FORMAT, "%s:%u: face with fewer than 3 vertices", p->path,
+        return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: face with fewer than 3 vertices", p->path,
                          line);
       uint32_t end_idx = (uint32_t)p->face_index.len;
       Group *g = &p->groups[p->cur];
@@ -604,7 +321,7 @@ static int build_scene(const ObjParse *p, const NodePlan *plan, uint32_t nodes,
     rc = wf_scene_add_node(scene, name, plan[n].count,
                            pos ? pos + 3u * (size_t)plan[n].first : NULL, nf, starts, idx);
     if (rc == WF_ERR_BAD_ARG)
-      rc = wfio_fail(WF_ERR_FORMAT, "%s: a face index is out of range or a limit is exceeded",
+      rc = wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: a face index is out of range or a limit is exceeded",
                      p->path);
   }
   free(starts);
@@ -624,7 +341,7 @@ static int obj_read(const char *path, int merge, WfScene **out)
 {
   char *text = NULL;
   size_t size = 0;
-  int rc = read_whole_file(path, &text, &size);
+  int rc = wfio_read_file(path, &text, &size);
   if (rc)
     return rc;
   ObjParse p;
@@ -652,7 +369,7 @@ static int obj_read(const char *path, int merge, WfScene **out)
   const uint32_t *fi = p.face_index.data;
   for (size_t k = 0; k < p.face_index.len; k++)
     if (fi[k] >= nv) {
-      rc = wfio_fail(WF_ERR_FORMAT, "%s: face index %u beyond the %u vertices", path,
+      rc = wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: face index %u beyond the %u vertices", path,
                      fi[k] + 1u, nv);
       goto done;
     }
@@ -702,7 +419,7 @@ int wfio_obj_positions(const char *path, float *frame, uint32_t num_vertices,
 {
   FILE *f = fopen(path, "r");
   if (!f)
-    return wfio_fail(WF_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
+    return wfio_fail(WF_MESHIO_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
   CLocale loc;
   c_locale_push(&loc);
   uint32_t n = 0;
@@ -719,30 +436,30 @@ int wfio_obj_positions(const char *path, float *frame, uint32_t num_vertices,
     float xyz[3];
     for (int a = 0; a < 3 && rc == WF_OK; a++)
       if (!parse_float(&s, &xyz[a]))
-        rc = wfio_fail(WF_ERR_FORMAT, "%s:%u: bad or non-finite vertex coordinate", path,
+        rc = wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: bad or non-finite vertex coordinate", path,
                        lineno);
     if (rc)
       break;
     if (frame) {
       if (n >= num_vertices) {
-        rc = wfio_fail(WF_ERR_FORMAT, "%s: more than the scene's %u vertices", path,
+        rc = wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: more than the scene's %u vertices", path,
                        num_vertices);
         break;
       }
       memcpy(frame + 3u * (size_t)n, xyz, sizeof(xyz));
     }
     if (n == UINT32_MAX) {
-      rc = wfio_fail(WF_ERR_FORMAT, "%s: too many vertices", path);
+      rc = wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: too many vertices", path);
       break;
     }
     n++;
   }
   if (rc == WF_OK && ferror(f))
-    rc = wfio_fail(WF_ERR_IO, "%s: read error", path);
+    rc = wfio_fail(WF_MESHIO_ERR_IO, "%s: read error", path);
   c_locale_pop(&loc);
   fclose(f);
   if (rc == WF_OK && frame && n != num_vertices)
-    rc = wfio_fail(WF_ERR_FORMAT, "%s: %u vertices, the scene has %u", path, n, num_vertices);
+    rc = wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: %u vertices, the scene has %u", path, n, num_vertices);
   if (count)
     *count = n;
   return rc;
@@ -776,7 +493,7 @@ static int openmesh_scene(const char *path, WfScene **out)
   wfio_mesh_clear(&m);
   if (rc) {
     wf_scene_free(s);
-    return wfio_fail(rc == WF_ERR_NOMEM ? rc : WF_ERR_FORMAT,
+    return wfio_fail(rc == WF_ERR_NOMEM ? rc : WF_MESHIO_ERR_FORMAT,
                      "%s: mesh rejected (limit exceeded, bad face or non-finite vertex)", path);
   }
   *out = s;
@@ -836,7 +553,7 @@ int wf_mesh_read_nodes(const char *const *paths, size_t n, WfScene **out)
       rc = wf_scene_add_node(scene, name, nd->num_vertices, nd->positions, nd->num_faces,
                              nd->face_start, nd->face_index);
       if (rc)
-        rc = wfio_fail(rc == WF_ERR_NOMEM ? rc : WF_ERR_FORMAT,
+        rc = wfio_fail(rc == WF_ERR_NOMEM ? rc : WF_MESHIO_ERR_FORMAT,
                        "%s: node exceeds the scene limits of wireframe.h", paths[i]);
       wf_scene_free(one);
     }
@@ -870,7 +587,7 @@ int wf_mesh_write_obj(const char *path, const WfScene *scene, const float *frame
   wfio_clear_error();
   FILE *f = fopen(path, "w");
   if (!f)
-    return wfio_fail(WF_ERR_IO, "%s: cannot create: %s", path, strerror(errno));
+    return wfio_fail(WF_MESHIO_ERR_IO, "%s: cannot create: %s", path, strerror(errno));
   CLocale loc;
   c_locale_push(&loc);
   fputs("# gst-wireframe\n", f);
@@ -894,7 +611,7 @@ int wf_mesh_write_obj(const char *path, const WfScene *scene, const float *frame
   int bad = ferror(f);
   bad |= fclose(f) != 0;
   if (bad)
-    return wfio_fail(WF_ERR_IO, "%s: write error", path);
+    return wfio_fail(WF_MESHIO_ERR_IO, "%s: write error", path);
   return WF_OK;
 }
 

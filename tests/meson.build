@@ -129,3 +129,10 @@ endif
 # --- encoder settings (codec/encoder.c): getters and live levels changes
 settings_exe = executable('test_settings', files('test_settings.c'), dependencies : wfcore_dep)
 test('settings', settings_exe, env : test_env, suite : 'core', timeout : 300)
+
+# --- whole sequences through meshio (wf_sequence_load) and the metrics'
+# changed-node rule as the tools use it
+test('sequence_load', executable('test_sequence_load', 'test_sequence_load.c',
+    dependencies : [wfcore_dep, wfmeshio_dep]), env : test_env, suite : 'io', timeout : 300)
+test('metrics_changed', executable('test_metrics_changed', 'test_metrics_changed.c',
+    dependencies : wfcore_dep), env : test_env, suite : 'core', timeout : 300)

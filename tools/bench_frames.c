@@ -15,64 +15,13 @@
  * (REPEAT concealment, all frames before it received; WfMetrics with R as
  * seen up to that frame). Ends with one JSON line.
  */
+#include "toolutil.h"
+#include "wfmeshio.h"
 #include "wireframe.h"
 
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
-
-/* Thread CPU time: the machine may be shared. */
-static double now(void)
-{
-  struct timespec ts;
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
-static int cmp_double(const void *a, const void *b)
-{
-  double x = *(const double *)a, y = *(const double *)b;
-  return (x > y) - (x < y);
-}
-
-static uint32_t le32(const uint8_t *p)
-{
-  return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) |
-         ((uint32_t)p[3] << 24);
-}
-
-/* Reads a PC2 file: *frames gets num_samples * num_points * 3 floats. */
-static int read_pc2(const char *path, float **frames, uint32_t *points,
-                    uint32_t *samples)
-{
-  FILE *f = fopen(path, "rb");
-  if (!f)
-    return WF_ERR_IO;
-  uint8_t h[32];
-  int st = WF_ERR_FORMAT;
-  if (fread(h, 1, 32, f) != 32 || memcmp(h, "POINTCACHE2", 12) != 0)
-    goto out;
-  *points = le32(h + 16);
-  *samples = le32(h + 28);
-  if (*points == 0 || *points > WF_MAX_VERTICES || *samples == 0 || *samples > 100000)
-    goto out;
-  size_t n = (size_t)*points * 3u * *samples;
-  *frames = malloc(n * sizeof(float));
-  st = WF_ERR_NOMEM;
-  if (!*frames)
-    goto out;
-  st = WF_ERR_FORMAT;
-  if (fread(*frames, sizeof(float), n, f) != n) { /* little-endian host assumed */
-    free(*frames);
-    *frames = NULL;
-    goto out;
-  }
-  st = WF_OK;
-out:
-  fclose(f);
-  return st;
-}
 
 typedef struct Result {
   double bits_per_sample[3]; /* all bits of an axis / (vertices * frames) */
@@ -105,7 +54,7 @@ static int run(const WfScene *scene, const float *frames, uint32_t nframes,
   st = wf_encoder_set_sequence_ranges(enc, frames, nframes);
   double all[3] = {0, 0, 0}, coded[3] = {0, 0, 0};
   res->bytes = 0;
-  double t0 = now();
+  double t0 = wf_tool_cpu_seconds();
   for (uint32_t f = 0; f < nframes && !st; f++) {
     WfFrameInfo info;
     st = wf_encoder_encode(enc, frames + nf * f, buf + bound * f, bound, &sizes[f], &info);
@@ -116,14 +65,14 @@ static int run(const WfScene *scene, const float *frames, uint32_t nframes,
     }
     res->bytes += sizes[f];
   }
-  double t1 = now();
+  double t1 = wf_tool_cpu_seconds();
   res->exact = 1;
   for (uint32_t f = 0; f < nframes && !st; f++) {
     st = wf_decoder_decode(dec, buf + bound * f, sizes[f], out, NULL);
     if (memcmp(out, recon + nf * f, nf * sizeof(float)) != 0)
       res->exact = 0;
   }
-  double t2 = now();
+  double t2 = wf_tool_cpu_seconds();
   res->enc_s = t1 - t0;
   res->dec_s = t2 - t1;
   for (unsigned i = 0; i < 3; i++) {
@@ -257,18 +206,17 @@ int main(int argc, char **argv)
   int runs = argc > 2 ? atoi(argv[2]) : 7;
   if (runs < 1 || runs > 1000)
     runs = 7;
-  float *frames = NULL;
-  uint32_t points = 0, nframes = 0;
-  int st = read_pc2(path, &frames, &points, &nframes);
-  if (st) {
-    fprintf(stderr, "bench_frames: %s: %s\n", path, wf_strerror(st));
+  /* The point cache is its own model: one node, frame 0 the reference. */
+  WfSequenceSpec spec = {.animation = path, .flags = WF_SEQUENCE_POINTS};
+  WfSequence seq;
+  if (wf_sequence_load(&spec, &seq, NULL, NULL)) {
+    fprintf(stderr, "bench_frames: %s\n", wf_meshio_last_error());
     return 1;
   }
-  WfScene *scene = wf_scene_new();
-  if (!scene || wf_scene_add_node(scene, "mesh", points, frames, 0, NULL, NULL)) {
-    fprintf(stderr, "bench_frames: cannot build the scene\n");
-    return 1;
-  }
+  const WfScene *scene = seq.scene;
+  const float *frames = seq.frames;
+  const uint32_t points = scene->num_vertices, nframes = seq.num_frames;
+  int st;
   double samples = (double)points * 3.0 * nframes;
   printf("%s: %u vertices, %u frames, %.0f samples\n", path, points, nframes, samples);
   printf("bits per sample (all samples / coded samples), paper profile\n");
@@ -299,9 +247,8 @@ int main(int argc, char **argv)
     enc_t[i] = r.enc_s;
     dec_t[i] = r.dec_s;
   }
-  qsort(enc_t, runs, sizeof(double), cmp_double);
-  qsort(dec_t, runs, sizeof(double), cmp_double);
-  double enc_rate = samples / enc_t[runs / 2] / 1e6, dec_rate = samples / dec_t[runs / 2] / 1e6;
+  double enc_rate = samples / wf_tool_median(enc_t, (size_t)runs) / 1e6;
+  double dec_rate = samples / wf_tool_median(dec_t, (size_t)runs) / 1e6;
   printf("256 levels, key_int 0, median of %d runs: encode %.1f M samples/s, decode %.1f M samples/s\n",
          runs, enc_rate, dec_rate);
   printf("slices, 256 levels, key_int 0 (lost: mean PSNR of a P-frame that lost its middle\n"
@@ -320,18 +267,19 @@ int main(int argc, char **argv)
            100.0 * ((double)sr[i].bytes / (double)r256.bytes - 1.0), sr[i].psnr_slice_lost,
            sr[i].psnr_frame_lost);
   }
-  printf("{\"input\":\"%s\",\"vertices\":%u,\"frames\":%u,\"levels\":256,"
+  printf("{\"input\":");
+  wf_tool_json_string(stdout, path);
+  printf(",\"vertices\":%u,\"frames\":%u,\"levels\":256,"
          "\"bits_per_sample\":[%.3f,%.3f,%.3f],\"bits_per_coded_sample\":[%.3f,%.3f,%.3f],"
          "\"bytes\":%zu,\"encode_msamples_per_s\":%.2f,\"decode_msamples_per_s\":%.2f,"
          "\"slices_1400\":{\"per_frame\":%.2f,\"largest\":%zu,\"bytes\":%zu,"
          "\"psnr_slice_lost\":%.2f,\"psnr_frame_lost\":%.2f}}\n",
-         path, points, nframes, r256.bits_per_sample[0], r256.bits_per_sample[1],
+         points, nframes, r256.bits_per_sample[0], r256.bits_per_sample[1],
          r256.bits_per_sample[2], r256.bits_per_coded[0], r256.bits_per_coded[1],
          r256.bits_per_coded[2], r256.bytes, enc_rate, dec_rate, sr[0].slices_per_frame,
          sr[0].largest, sr[0].bytes, sr[0].psnr_slice_lost, sr[0].psnr_frame_lost);
   free(enc_t);
   free(dec_t);
-  free(frames);
-  wf_scene_free(scene);
+  wf_sequence_clear(&seq);
   return 0;
 }

@@ -15,11 +15,10 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
-#include <time.h>
 
 #include "wireframe.h"
 #include "wfmeshio.h"
-#include "progress.h"
+#include "toolutil.h"
 
 typedef struct Options {
   const char *command;
@@ -43,16 +42,8 @@ typedef struct Options {
   WfEncoderParams params;
 } Options;
 
-/* A whole sequence in memory: the scene and num_frames frames. */
-typedef struct Sequence {
-  WfScene *owned_scene;
-  WfSynth *synth;
-  const WfScene *scene;
-  float *frames;
-  uint32_t num_frames;
-  double fps;
-  char name[128];
-} Sequence;
+/* A whole sequence in memory (wf_sequence_load). */
+typedef WfSequence Sequence;
 
 static void usage(FILE *f)
 {
@@ -218,129 +209,29 @@ static int parse_args(int argc, char **argv, Options *o)
   return 1;
 }
 
-/* CPU time of this thread: the machine may be shared, and waiting for a
- * core is not the codec's time. */
-static double now_seconds(void)
-{
-  struct timespec ts;
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return (double) ts.tv_sec + ts.tv_nsec * 1e-9;
-}
-
-static void sequence_free(Sequence *s)
-{
-  free(s->frames);
-  wf_synth_free(s->synth);
-  wf_scene_free(s->owned_scene);
-  memset(s, 0, sizeof *s);
-}
-
-/* The last two components of a path ("horse-gallop/anim.pc2"): data sets
- * keep their name in the folder. */
-static const char *short_name(const char *path)
-{
-  const char *end = path + strlen(path);
-  int slashes = 0;
-  for (const char *p = end; p > path; p--)
-    if (p[-1] == '/' && ++slashes == 2)
-      return p;
-  return path;
-}
-
-/* One mesh file (its OBJ groups become nodes), or a comma-separated list
- * of node files, one node each. */
-static int read_meshes(const char *list, WfScene **out)
-{
-  if (!strchr(list, ','))
-    return wf_mesh_read(list, out);
-  char *copy = strdup(list);
-  size_t n = 1;
-  for (const char *c = list; *c; c++)
-    n += *c == ',';
-  const char **paths = calloc(n, sizeof *paths);
-  int st = WF_ERR_NOMEM;
-  if (copy && paths) {
-    size_t i = 0;
-    for (char *tok = strtok(copy, ","); tok; tok = strtok(NULL, ","))
-      paths[i++] = tok;
-    st = wf_mesh_read_nodes(paths, i, out);
-  }
-  free(paths);
-  free(copy);
-  return st;
-}
-
 /* Loads the whole input sequence into memory. */
 static int sequence_load(const Options *o, Sequence *s)
 {
-  memset(s, 0, sizeof *s);
-  int st = WF_OK;
-  if (o->animation) {
-    char *mesh = NULL;
-    st = o->mesh ? WF_OK : wf_anim_mesh_path(o->animation, &mesh);
-    if (!st)
-      st = read_meshes(o->mesh ? o->mesh : mesh, &s->owned_scene);
-    free(mesh);
-    if (st) {
-      fprintf(stderr, "wfcodec: %s\n", wf_meshio_last_error());
-      return st;
-    }
-    s->scene = s->owned_scene;
-    WfAnim *anim = NULL;
-    st = wf_anim_open(o->animation, s->scene, &anim);
-    if (st) {
-      fprintf(stderr, "wfcodec: %s\n", wf_meshio_last_error());
-      sequence_free(s);
-      return st;
-    }
-    uint32_t n = wf_anim_num_frames(anim);
-    if (o->frames && o->frames < n)
-      n = o->frames;
-    s->fps = o->fps > 0 ? o->fps : (wf_anim_fps(anim) > 0 ? wf_anim_fps(anim) : 30.0);
-    s->frames = malloc((size_t) n * s->scene->num_vertices * 3 * sizeof(float));
-    if (!s->frames) {
-      wf_anim_close(anim);
-      sequence_free(s);
-      return WF_ERR_NOMEM;
-    }
-    s->num_frames = n;
-    WfProgress pr;
+  WfSequenceSpec spec = {
+    .mesh = o->mesh,
+    .animation = o->animation,
+    .pattern = o->pattern,
+    .size = o->size,
+    .seed = o->seed,
+    .frames = o->frames,
+    .fps = o->fps,
+    .flags = WF_SEQUENCE_NODE_FILES,
+  };
+  WfProgress pr; /* files only: a pattern is made, not read */
+  if (o->animation)
     wf_progress_start(&pr, "wfcodec: reading", o->progress);
-    for (uint32_t k = 0; k < n && !st; k++) {
-      st = wf_anim_read(anim, k, s->frames + (size_t) k * s->scene->num_vertices * 3);
-      wf_progress_update(&pr, k + 1.0, n);
-    }
-    if (!st)
-      wf_progress_done(&pr);
-    wf_anim_close(anim);
-    if (st) {
-      fprintf(stderr, "wfcodec: %s\n", wf_meshio_last_error());
-      sequence_free(s);
-      return st;
-    }
-    snprintf(s->name, sizeof s->name, "%s", short_name(o->animation));
-    return WF_OK;
-  }
-
-  s->fps = o->fps > 0 ? o->fps : 30.0;
-  s->synth = wf_synth_new(o->pattern, o->size, o->seed, s->fps, &st);
-  if (!s->synth) {
-    fprintf(stderr, "wfcodec: cannot create the synthetic source: %s\n", wf_strerror(st));
+  int st = wf_sequence_load(&spec, s, o->animation ? wf_progress_callback : NULL, &pr);
+  if (st) {
+    fprintf(stderr, "wfcodec: %s\n", wf_meshio_last_error());
     return st;
   }
-  s->scene = wf_synth_scene(s->synth);
-  uint32_t n = o->frames ? o->frames
-             : o->pattern == WF_PATTERN_TALKING_HEAD ? WF_TALKING_HEAD_EXTENDED : 300;
-  s->frames = malloc((size_t) n * s->scene->num_vertices * 3 * sizeof(float));
-  if (!s->frames) {
-    sequence_free(s);
-    return WF_ERR_NOMEM;
-  }
-  s->num_frames = n;
-  for (uint32_t k = 0; k < n; k++)
-    wf_synth_frame(s->synth, k, s->frames + (size_t) k * s->scene->num_vertices * 3);
-  static const char *names[] = {"talking-head", "cloth", "sphere"};
-  snprintf(s->name, sizeof s->name, "%s", names[o->pattern]);
+  if (o->animation)
+    wf_progress_done(&pr);
   return WF_OK;
 }
 
@@ -395,18 +286,6 @@ static const char *profile_name(WfProfile p)
   return p == WF_PROFILE_PREDICTIVE ? "predictive" : p == WF_PROFILE_LOWDELAY ? "lowdelay" : "paper";
 }
 
-static int compare_double(const void *a, const void *b)
-{
-  double x = *(const double *) a, y = *(const double *) b;
-  return (x > y) - (x < y);
-}
-
-static double median(double *v, int n)
-{
-  qsort(v, (size_t) n, sizeof *v, compare_double);
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
 /* Clipping is never silent: a clipped sample has more error than the step
  * allows (FIXED mode with a range smaller than the motion). */
 static void warn_clipped(uint64_t clipped, uint64_t samples)
@@ -428,7 +307,7 @@ static int encode_all(const Sequence *s, const WfEncoderParams *params, double b
                       double *coding)
 {
   int st = WF_OK;
-  double t0 = now_seconds();
+  double t0 = wf_tool_cpu_seconds();
   WfEncoder *enc = wf_encoder_new(s->scene, params, &st);
   if (!enc)
     return st;
@@ -452,7 +331,7 @@ static int encode_all(const Sequence *s, const WfEncoderParams *params, double b
   }
   size_t pos = 0;
   const size_t stride = (size_t) s->scene->num_vertices * 3;
-  double t1 = now_seconds();
+  double t1 = wf_tool_cpu_seconds();
   for (uint32_t k = 0; k < s->num_frames; k++) {
     WfFrameInfo info;
     size_t n = 0;
@@ -476,7 +355,7 @@ static int encode_all(const Sequence *s, const WfEncoderParams *params, double b
       r->empty_frames += info.type == WF_FRAME_EMPTY;
     }
   }
-  double t2 = now_seconds();
+  double t2 = wf_tool_cpu_seconds();
   if (setup)
     *setup = t1 - t0;
   if (coding)
@@ -495,13 +374,13 @@ static int decode_all(const Sequence *s, const uint8_t *coded, const uint32_t *s
                       double *setup, double *coding)
 {
   int st = WF_OK;
-  double t0 = now_seconds();
+  double t0 = wf_tool_cpu_seconds();
   WfDecoder *dec = wf_decoder_new(s->scene, &st);
   if (!dec)
     return st;
   const size_t stride = (size_t) s->scene->num_vertices * 3;
   size_t pos = 0;
-  double t1 = now_seconds();
+  double t1 = wf_tool_cpu_seconds();
   for (uint32_t k = 0; k < s->num_frames && !st; k++) {
     st = wf_decoder_decode(dec, coded + pos, sizes[k], out, NULL);
     pos += sizes[k];
@@ -518,7 +397,7 @@ static int decode_all(const Sequence *s, const uint8_t *coded, const uint32_t *s
       *worst = e > *worst ? e : *worst;
     }
   }
-  double t2 = now_seconds();
+  double t2 = wf_tool_cpu_seconds();
   if (setup)
     *setup = t1 - t0;
   if (coding)
@@ -618,12 +497,12 @@ static int bench_one(const Sequence *s, const WfEncoderParams *params, double bi
     var += kb * kb;
   }
   r->kbps_stddev = s->num_frames > 1 ? sqrt(var / (s->num_frames - 1)) : 0.0;
-  r->encode_msps = samples_total / median(enc_t, runs) / 1e6;
-  r->decode_msps = samples_total / median(dec_t, runs) / 1e6;
-  r->encode_ms_per_frame = 1e3 * median(enc_t, runs) / s->num_frames;
-  r->decode_ms_per_frame = 1e3 * median(dec_t, runs) / s->num_frames;
-  r->encoder_setup_ms = 1e3 * median(enc_s, runs);
-  r->decoder_setup_ms = 1e3 * median(dec_s, runs);
+  r->encode_msps = samples_total / wf_tool_median(enc_t, (size_t) runs) / 1e6;
+  r->decode_msps = samples_total / wf_tool_median(dec_t, (size_t) runs) / 1e6;
+  r->encode_ms_per_frame = 1e3 * wf_tool_median(enc_t, (size_t) runs) / s->num_frames;
+  r->decode_ms_per_frame = 1e3 * wf_tool_median(dec_t, (size_t) runs) / s->num_frames;
+  r->encoder_setup_ms = 1e3 * wf_tool_median(enc_s, (size_t) runs);
+  r->decoder_setup_ms = 1e3 * wf_tool_median(dec_s, (size_t) runs);
 
 done:
   free(targets);
@@ -641,7 +520,9 @@ done:
 static void print_bench(const Sequence *s, const BenchResult *r, int json)
 {
   if (json) {
-    printf("{\"input\": \"%s\", \"frames\": %u, \"vertices\": %u, \"fps\": %.3f, "
+    printf("{\"input\": ");
+    wf_tool_json_string(stdout, s->name);
+    printf(", \"frames\": %u, \"vertices\": %u, \"fps\": %.3f, "
            "\"profile\": \"%s\", \"levels\": %u, \"max_error\": %.6g, \"key_int\": %u, "
            "\"bits_per_sample\": {\"x\": %.4f, \"y\": %.4f, \"z\": %.4f}, "
            "\"bits_per_coded_sample\": {\"x\": %.4f, \"y\": %.4f, \"z\": %.4f}, "
@@ -653,7 +534,7 @@ static void print_bench(const Sequence *s, const BenchResult *r, int json)
            "\"encode_msamples_per_s\": %.3f, \"decode_msamples_per_s\": %.3f, "
            "\"encode_ms_per_frame\": %.4f, \"decode_ms_per_frame\": %.4f, "
            "\"encoder_setup_ms\": %.3f, \"decoder_setup_ms\": %.3f",
-           s->name, r->frames, r->vertices, s->fps,
+           r->frames, r->vertices, s->fps,
            profile_name(r->profile), r->levels, (double) r->max_error, r->key_int,
            r->bits_per_sample[0], r->bits_per_sample[1], r->bits_per_sample[2],
            r->bits_per_coded_sample[0], r->bits_per_coded_sample[1], r->bits_per_coded_sample[2],
@@ -721,7 +602,9 @@ static int run_table1(const Sequence *s, const Options *o)
       }
     }
   if (o->json) {
-    printf("{\"input\": \"%s\", \"table1\": [", s->name);
+    printf("{\"input\": ");
+    wf_tool_json_string(stdout, s->name);
+    printf(", \"table1\": [");
     for (size_t li = 0; li < 4; li++)
       for (size_t ki = 0; ki < 3; ki++) {
         const BenchResult *b = &r[li][ki];
@@ -760,7 +643,7 @@ static int run_table1(const Sequence *s, const Options *o)
 
 static int write_all(FILE *f, const void *data, size_t n)
 {
-  return fwrite(data, 1, n, f) == n ? WF_OK : WF_ERR_IO;
+  return fwrite(data, 1, n, f) == n ? WF_OK : WF_MESHIO_ERR_IO;
 }
 
 static int cmd_encode(const Options *o)
@@ -774,7 +657,7 @@ static int cmd_encode(const Options *o)
   if (st)
     return 1;
   if (sequence_repeat(&s, o->repeat)) {
-    sequence_free(&s);
+    wf_sequence_clear(&s);
     return 1;
   }
   WfRateControl *rate = NULL;
@@ -791,7 +674,7 @@ static int cmd_encode(const Options *o)
   if (!enc || (o->bitrate > 0 && !rate)) {
     fprintf(stderr, "wfcodec: %s\n", wf_strerror(st));
     wf_encoder_free(enc);
-    sequence_free(&s);
+    wf_sequence_clear(&s);
     return 1;
   }
   size_t hsize = wf_container_header_size(s.scene);
@@ -800,7 +683,7 @@ static int cmd_encode(const Options *o)
   FILE *f = fopen(o->output, "wb");
   if (!buf || !f) {
     fprintf(stderr, "wfcodec: cannot write %s: %s\n", o->output, strerror(errno));
-    st = WF_ERR_IO;
+    st = WF_MESHIO_ERR_IO;
     goto done;
   }
   size_t n = 0;
@@ -833,49 +716,15 @@ static int cmd_encode(const Options *o)
     fprintf(stderr, "wfcodec: %u frames, %llu bytes of frames, %.2f kbps -> %s\n", s.num_frames,
             (unsigned long long) total, 8.0 * total * s.fps / s.num_frames / 1000.0, o->output);
   else
-    fprintf(stderr, "wfcodec: encoding failed: %s\n", wf_strerror(st));
+    fprintf(stderr, "wfcodec: encoding failed: %s\n", wf_meshio_strerror(st));
 done:
   if (f && fclose(f) && !st)
-    st = WF_ERR_IO;
+    st = WF_MESHIO_ERR_IO;
   free(buf);
   wf_rate_free(rate);
   wf_encoder_free(enc);
-  sequence_free(&s);
+  wf_sequence_clear(&s);
   return st ? 1 : 0;
-}
-
-static uint8_t *read_file(const char *path, size_t *size)
-{
-  FILE *f = fopen(path, "rb");
-  if (!f)
-    return NULL;
-  uint8_t *data = NULL;
-  size_t cap = 0, n = 0;
-  for (;;) {
-    if (n == cap) {
-      size_t ncap = cap ? cap * 2 : 1 << 16;
-      uint8_t *d = realloc(data, ncap);
-      if (!d) {
-        free(data);
-        fclose(f);
-        return NULL;
-      }
-      data = d;
-      cap = ncap;
-    }
-    size_t got = fread(data + n, 1, cap - n, f);
-    n += got;
-    if (got == 0)
-      break;
-  }
-  int err = ferror(f);
-  fclose(f);
-  if (err) {
-    free(data);
-    return NULL;
-  }
-  *size = n;
-  return data;
 }
 
 static int cmd_decode(const Options *o)
@@ -885,9 +734,9 @@ static int cmd_decode(const Options *o)
     return 2;
   }
   size_t size = 0;
-  uint8_t *data = read_file(o->input, &size);
-  if (!data) {
-    fprintf(stderr, "wfcodec: cannot read %s: %s\n", o->input, strerror(errno));
+  uint8_t *data = NULL;
+  if (wf_meshio_read_file(o->input, &data, &size)) {
+    fprintf(stderr, "wfcodec: %s\n", wf_meshio_last_error());
     return 1;
   }
   WfScene *scene = NULL;
@@ -980,7 +829,7 @@ static int cmd_bench(const Options *o)
   if (sequence_load(o, &s))
     return 1;
   if (sequence_repeat(&s, o->repeat)) {
-    sequence_free(&s);
+    wf_sequence_clear(&s);
     return 1;
   }
   int st;
@@ -996,7 +845,7 @@ static int cmd_bench(const Options *o)
     else
       fprintf(stderr, "wfcodec: %s\n", wf_strerror(st));
   }
-  sequence_free(&s);
+  wf_sequence_clear(&s);
   return st ? 1 : 0;
 }
 

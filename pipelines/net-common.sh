@@ -8,21 +8,12 @@ export GST_PLUGIN_PATH="$build/gst${GST_PLUGIN_PATH:+:$GST_PLUGIN_PATH}"
 export GST_REGISTRY="${GST_REGISTRY:-$build/net-registry.bin}"
 host=127.0.0.1
 port="${WF_PORT:-5000}"
-# RFC 6051 rapid sync: both streams carry the NTP-64 header extension (the
-# payloaders add it when the caps after them name it), and the receiver's
-# caps announce it, so its rtpbin syncs from the first packets instead of
-# waiting for sender reports.
-ntp64="extmap-1=(string)urn:ietf:params:rtp-hdrext:ntp-64"
-ntp64_caps="application/x-rtp,$ntp64"
-mesh_caps="application/x-rtp,media=application,clock-rate=90000,encoding-name=X-WIREFRAME,payload=96,$ntp64"
-opus_caps="application/x-rtp,media=audio,clock-rate=48000,encoding-name=OPUS,payload=97,$ntp64"
-l16_caps="application/x-rtp,media=audio,clock-rate=48000,encoding-name=L16,channels=1,payload=97,$ntp64"
-# audiotestsrc starts tick n one buffer (samplesperbuffer) before n*interval;
-# timestamp-offset of one buffer (480 samples = 10 ms) puts the ticks on the
-# talking head's 0.3 s syllable grid. A live audiotestsrc ignores the offset,
-# so the sources are not live and the sender's udpsinks pace them.
-ticks="audiotestsrc wave=ticks tick-interval=300000000 freq=1000 volume=0.8 samplesperbuffer=480 timestamp-offset=10000000"
-# Fixed SSRCs, so that the receiver's gst-launch line can name rtpbin's
-# output pads (recv_rtp_src_SESSION_SSRC_PT).
+# The sender's and receiver's pipelines are the recipes sender.pipeline,
+# sender-audio.pipeline, receiver.pipeline and receiver-audio.pipeline
+# (their settings are there, shared with tools/wfnetlab); sender.sh and
+# receiver.sh run them in tools/wfplay with these scripts' options.
+recipes="$top/pipelines"
+# Fixed SSRCs (in the recipes), so that the receiver's pipeline can name
+# rtpbin's output pads (recv_rtp_src_SESSION_SSRC_PT).
 mesh_ssrc=1111
 audio_ssrc=2222

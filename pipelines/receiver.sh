@@ -4,11 +4,11 @@
 # goes to DIR/mesh.pc2 (wfsink) and the audio to DIR/audio.wav; without it
 # the mesh is drawn (wfrender) and the audio played. -l PCT puts gilbertloss
 # (mean burst -b, default 3) on the mesh RTP path; -t SECONDS stops it.
-# It runs in tools/wfnetlab play, which ends it once the mesh and audio
-# sinks have had EOS (rtpbin never ends the RTCP output of a receive-only
-# session, so the pipeline never reaches EOS as a whole, and gst-launch-1.0
-# would never return): after -t SECONDS or an interrupt it sends EOS into
-# the pipeline first, then stops it, so wfsink writes the PC2 frame count.
+# It runs in tools/wfplay, which ends it once the mesh and audio sinks have
+# had EOS (rtpbin never ends the RTCP output of a receive-only session, so
+# the pipeline never reaches EOS as a whole, and gst-launch-1.0 would never
+# return): after -t SECONDS or an interrupt it sends EOS into the pipeline
+# first, then stops it, so wfsink writes the PC2 frame count.
 # -B sets rtpbin's buffer-mode (default slave; synced when the sender's and
 # receiver's clocks are in step, e.g. one host or NTP/PTP: lip sync is then
 # exact from the first frame instead of settling over the first second).
@@ -22,43 +22,32 @@ while getopts p:a:o:l:b:t:L:B: o; do
     p) port=$OPTARG ;; a) audio=$OPTARG ;; o) out=$OPTARG ;; l) loss=$OPTARG ;;
     b) burst=$OPTARG ;; t) seconds=$OPTARG ;; L) latency=$OPTARG ;;
     B) bmode=$OPTARG ;;
-    *) sed -n '2,15p' "$0"; exit 2 ;;
+    *) sed -n '2,16p' "$0"; exit 2 ;;
   esac
 done
 lossel=""
 [ "$loss" != 0 ] && lossel="gilbertloss loss-rate=$loss burst-length=$burst mark-discont=false !"
+# gst-launch quoting for file names (spaces, quotes)
+q() { printf '"%s"' "$(printf '%s' "$1" | sed 's/["\\]/\\&/g')"; }
 if [ -n "$out" ]; then
   mkdir -p "$out"
-  msink="wfsink name=msink location=$out/mesh.pc2 sync=true"
-  asink="wavenc ! filesink name=asink location=$out/audio.wav"
+  msink="wfsink name=msink location=$(q "$out/mesh.pc2") sync=true"
+  asink="wavenc ! filesink name=asink location=$(q "$out/audio.wav")"
 else
   msink="wfrender ! videoconvert ! autovideosink name=msink"
   asink="autoaudiosink name=asink"
 fi
+set -- --recipe "$recipes/receiver.pipeline" --set host=$host --set port=$port \
+  --set latency="$latency" --set buffer_mode="$bmode" --set mesh_path="$lossel" \
+  --set mesh_sink="$msink" --eos-on msink
 case $audio in
-  opus) acaps=$opus_caps adec="rtpopusdepay ! opusdec" ;;
-  l16) acaps=$l16_caps adec="rtpL16depay" ;;
-  none) acaps="" ;;
+  opus) set -- "$@" --recipe "$recipes/receiver-audio.pipeline" --set audio_sink="$asink" \
+          --eos-on asink ;;
+  l16) set -- "$@" --recipe "$recipes/receiver-audio.pipeline" --set audio_sink="$asink" \
+         --set audio_caps="encoding-name=L16,channels=1" --set audio_dec=rtpL16depay \
+         --eos-on asink ;;
+  none) ;;
   *) echo "receiver.sh: -a opus|l16|none" >&2; exit 2 ;;
 esac
-audio_part=""
-if [ -n "$acaps" ]; then
-  # one line: the whole command goes through eval
-  audio_part="udpsrc address=$host port=$((port + 2)) caps=\"$acaps\" ! rb.recv_rtp_sink_1"
-  audio_part="$audio_part udpsrc address=$host port=$((port + 3)) ! rb.recv_rtcp_sink_1"
-  audio_part="$audio_part rb.send_rtcp_src_1 ! udpsink host=$host port=$((port + 7)) sync=false async=false"
-  audio_part="$audio_part rb.recv_rtp_src_1_${audio_ssrc}_97 ! $adec ! audioconvert ! $asink"
-fi
-eos="--eos-on msink"
-[ -n "$acaps" ] && eos="$eos --eos-on asink"
-timeout=""
-[ -n "$seconds" ] && timeout="--timeout $seconds"
-cmd="$build/tools/wfnetlab play $eos $timeout --end-on-bye rb -- rtpbin name=rb rtp-profile=avpf latency=$latency do-lost=true buffer-mode=$bmode \
-  add-reference-timestamp-meta=true \
-  udpsrc address=$host port=$port caps=\"$mesh_caps,rtcp-fb-nack-pli=(boolean)true\" ! \
-    $lossel rb.recv_rtp_sink_0 \
-  udpsrc address=$host port=$((port + 1)) ! rb.recv_rtcp_sink_0 \
-  rb.send_rtcp_src_0 ! udpsink host=$host port=$((port + 5)) sync=false async=false \
-  rb.recv_rtp_src_0_${mesh_ssrc}_96 ! rtpwfdepay ! wfdec ! $msink \
-  $audio_part"
-eval "exec $cmd"
+[ -n "$seconds" ] && set -- "$@" --timeout "$seconds"
+exec "$build/tools/wfplay" "$@" --end-on-bye rb

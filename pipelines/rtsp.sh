@@ -25,10 +25,10 @@ server=$!
 read -r url <"$fifo"; rm -f "$fifo"
 echo "server: $url"
 pids=""
-# each client ends itself after SECONDS (wfnetlab play sends EOS, waits for
+# each client ends itself after SECONDS (wfplay sends EOS, waits for
 # it at the sinks and stops, so wfsink writes the PC2 frame count)
 for i in $(seq 1 "$clients"); do
-  "$build/tools/wfnetlab" play --timeout "$seconds" --eos-on m --eos-on a -- \
+  "$build/tools/wfplay" --timeout "$seconds" --eos-on m --eos-on a -- \
     rtspsrc location="$url" latency=200 name=s \
     s. ! application/x-rtp,media=application ! rtpwfdepay ! wfdec ! \
       wfsink name=m location="$out/client$i.pc2" \

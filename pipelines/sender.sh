@@ -18,38 +18,31 @@ while getopts p:n:k:a:m:c: o; do
     *) sed -n '2,11p' "$0"; exit 2 ;;
   esac
 done
+# gst-launch quoting for file names (spaces, quotes)
+q() { printf '"%s"' "$(printf '%s' "$1" | sed 's/["\\]/\\&/g')"; }
 if [ -n "$mesh" ]; then
-  src="wfsrc mesh-location=$mesh animation-location=$anim num-buffers=$frames"
+  src="wfsrc mesh-location=$(q "$mesh") animation-location=$(q "$anim") num-buffers=$frames"
 else
   src="wftestsrc num-buffers=$frames"
 fi
 seconds=""
 [ "$frames" -ge 0 ] && seconds=$(( (frames + 29) / 30 ))
+set -- --recipe "$recipes/sender.pipeline" --set host=$host --set port=$port \
+  --set keyint="$keyint" --set mesh_src="$src" --eos-on mrtp
 case $audio in
-  opus) apay="audioconvert ! audioresample ! opusenc ! rtpopuspay pt=97 ssrc=$audio_ssrc ! $ntp64_caps" ;;
-  l16) apay="audioconvert ! rtpL16pay pt=97 ssrc=$audio_ssrc ! $ntp64_caps" ;;
-  none) apay="" ;;
+  opus) aenc="audioconvert ! audioresample ! opusenc ! rtpopuspay" ;;
+  l16) aenc="audioconvert ! rtpL16pay" ;;
+  none) aenc="" ;;
   *) echo "sender.sh: -a opus|l16|none" >&2; exit 2 ;;
 esac
 abuffers=-1
 [ -n "$seconds" ] && abuffers=$(( seconds * 100 ))
-audio_part=""
-if [ -n "$apay" ]; then
-  audio_part="$ticks num-buffers=$abuffers ! audio/x-raw,rate=48000,channels=1 ! $apay ! rb.send_rtp_sink_1
-    rb.send_rtp_src_1 ! udpsink name=artp host=$host port=$((port + 2))
-    rb.send_rtcp_src_1 ! udpsink host=$host port=$((port + 3)) sync=false async=false
-    udpsrc address=$host port=$((port + 7)) ! rb.recv_rtcp_sink_1"
+if [ -n "$aenc" ]; then
+  set -- "$@" --recipe "$recipes/sender-audio.pipeline" --set audio_enc="$aenc" \
+    --set asrc_props="num-buffers=$abuffers" --eos-on artp
 fi
-eos="--eos-on mrtp"
-[ -n "$apay" ] && eos="$eos --eos-on artp"
-# rtcp-sync-send-time=false: sender reports map capture times, so streams
-# from sources with different latencies stay in step. wfnetlab play ends the
-# pipeline once the RTP sinks have had EOS (and the BYE is out): rtpbin does
-# not always end its RTCP output after the BYE, so gst-launch-1.0 -e could
-# wait forever; an interrupt sends EOS first, as gst-launch -e does.
-exec "$build/tools/wfnetlab" play $eos -- rtpbin name=rb rtp-profile=avpf rtcp-sync-send-time=false \
-  $src ! wfenc key-int-max="$keyint" ! rtpwfpay pt=96 ssrc=$mesh_ssrc config-interval=-1 ! $ntp64_caps ! rb.send_rtp_sink_0 \
-  rb.send_rtp_src_0 ! udpsink name=mrtp host=$host port=$port \
-  rb.send_rtcp_src_0 ! udpsink host=$host port=$((port + 1)) sync=false async=false \
-  udpsrc address=$host port=$((port + 5)) ! rb.recv_rtcp_sink_0 \
-  $audio_part
+# wfplay ends the pipeline once the RTP sinks have had EOS (and the BYE is
+# out): rtpbin does not always end its RTCP output after the BYE, so
+# gst-launch-1.0 -e could wait forever; an interrupt sends EOS first, as
+# gst-launch -e does.
+exec "$build/tools/wfplay" "$@"

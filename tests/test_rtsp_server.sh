@@ -10,9 +10,9 @@
 set -u
 build=${WF_BUILD_DIR:-build}
 server=$build/tools/wfrtspserver
-netlab=$build/tools/wfnetlab
-if [ ! -x "$server" ] || [ ! -x "$netlab" ] || ! command -v ss >/dev/null; then
-  echo "wfrtspserver, wfnetlab or ss missing" >&2
+play=$build/tools/wfplay
+if [ ! -x "$server" ] || [ ! -x "$play" ] || ! command -v ss >/dev/null; then
+  echo "wfrtspserver, wfplay or ss missing" >&2
   exit 77
 fi
 export GST_PLUGIN_PATH="$build/gst${GST_PLUGIN_PATH:+:$GST_PLUGIN_PATH}"
@@ -25,11 +25,11 @@ fail() {
   failures=$((failures + 1))
 }
 
-# client NAME USER PASSWORD: plays 3 s; exit status of wfnetlab play
+# client NAME USER PASSWORD: plays 3 s; exit status of wfplay
 client() {
   local creds=()
   [ -n "$2" ] && creds=(user-id="$2" user-pw="$3")
-  "$netlab" play --timeout 3 --eos-on m --eos-on a -- \
+  "$play" --timeout 3 --eos-on m --eos-on a -- \
     rtspsrc location="$url" latency=200 "${creds[@]}" name=s \
     s. ! application/x-rtp,media=application ! rtpwfdepay ! wfdec ! \
       wfsink name=m location="$tmp/$1.pc2" \

@@ -10,9 +10,16 @@ wfloss = executable('wfloss', 'wfloss.c', 'progress.c',
   install : true)
 
 # --- engineer "net": network experiments (RTP sessions in one process)
+# wfplay runs the recipes in pipelines/ (tools/recipe.h) for
+# pipelines/sender.sh and receiver.sh.
 if gst_dep.found()
+  recipe_args = ['-DWF_RECIPE_DIR="@0@"'.format(meson.project_source_root() / 'pipelines')]
   wfnetlab = executable('wfnetlab', 'wfnetlab.c',
     dependencies : [wfcore_dep, gst_dep, gstrtp_dep, libm],
+    install : true)
+  wfplay = executable('wfplay', 'wfplay.c', 'recipe.c',
+    c_args : recipe_args,
+    dependencies : [gst_dep],
     install : true)
 endif
 

@@ -125,7 +125,7 @@ endif
 # each bounded to a few seconds. wfnetlab runs sender and receiver in one
 # process and asserts with --expect-*; the scripts are the pipelines/ ones.
 net_vars = gst_test_vars + wf_sanitize_vars + {'GST_REGISTRY_1_0' : meson.current_build_dir() / 'registry-net.bin'}
-# The scripts run their pipelines in wfnetlab play (and rtsp.sh the server);
+# The scripts run their pipelines in wfplay (and rtsp.sh the server);
 # the preloaded runtimes also cover the uninstrumented bash around them.
 net_script_vars = gst_test_vars + wf_launch_sanitize_vars + {'GST_REGISTRY_1_0' : meson.current_build_dir() / 'registry-net.bin'}
 if is_variable('wfnetlab')
@@ -188,23 +188,23 @@ if is_variable('wfnetlab')
   endforeach
 endif
 bash = find_program('bash', required : false)
-if bash.found() and is_variable('wfrtspserver') and is_variable('wfnetlab')
+if bash.found() and is_variable('wfrtspserver') and is_variable('wfplay')
   test('net_rtsp_10_clients', bash,
     args : [meson.project_source_root() / 'pipelines' / 'rtsp.sh', '-n', '10', '-t', '4',
             '-m', '30', meson.current_build_dir() / 'net-rtsp'],
     env : environment(net_script_vars), suite : ['gst', 'net'], timeout : 60, is_parallel : false,
-    depends : [wf_gst_plugin, wfrtspserver, wfnetlab])
+    depends : [wf_gst_plugin, wfrtspserver, wfplay])
 endif
-if bash.found() and is_variable('wfrtspserver') and is_variable('wfnetlab')
+if bash.found() and is_variable('wfrtspserver') and is_variable('wfplay')
   test('net_rtsp_auth_bind', bash,
     args : [meson.project_source_root() / 'tests' / 'test_rtsp_server.sh'],
     env : environment(net_script_vars), suite : ['gst', 'net'], timeout : 90, is_parallel : false,
-    depends : [wf_gst_plugin, wfrtspserver, wfnetlab])
+    depends : [wf_gst_plugin, wfrtspserver, wfplay])
 endif
-if bash.found() and is_variable('wfnetlab')
+if bash.found() and is_variable('wfplay')
   test('net_loopback', bash,
     args : [meson.project_source_root() / 'pipelines' / 'loopback.sh', '-n', '90', '-l', '5',
             meson.current_build_dir() / 'net-loopback'],
     env : environment(net_script_vars), suite : ['gst', 'net'], timeout : 60, is_parallel : false,
-    depends : [wf_gst_plugin, wfnetlab])
+    depends : [wf_gst_plugin, wfplay])
 endif

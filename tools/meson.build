@@ -10,12 +10,13 @@ wfloss = executable('wfloss', 'wfloss.c', 'progress.c',
   install : true)
 
 # --- engineer "net": network experiments (RTP sessions in one process)
-# wfplay runs the recipes in pipelines/ (tools/recipe.h) for
-# pipelines/sender.sh and receiver.sh.
+# The pipelines are the recipes in pipelines/ (tools/recipe.h), shared with
+# pipelines/sender.sh and receiver.sh, which run them in wfplay.
 if gst_dep.found()
   recipe_args = ['-DWF_RECIPE_DIR="@0@"'.format(meson.project_source_root() / 'pipelines')]
-  wfnetlab = executable('wfnetlab', 'wfnetlab.c',
-    dependencies : [wfcore_dep, gst_dep, gstrtp_dep, libm],
+  wfnetlab = executable('wfnetlab', 'wfnetlab.c', 'onsets.c', 'recipe.c',
+    c_args : recipe_args,
+    dependencies : [wfcore_dep, gst_dep, gstrtp_dep, dependency('gstreamer-app-1.0'), libm],
     install : true)
   wfplay = executable('wfplay', 'wfplay.c', 'recipe.c',
     c_args : recipe_args,

@@ -4,11 +4,13 @@
  * Each session is a sender pipeline and a receiver pipeline in this process,
  * talking RTP and RTCP over UDP on 127.0.0.1 through two rtpbins (the
  * talking head: wftestsrc ! wfenc ! rtpwfpay; optionally audio ticks in L16
- * from the same rtpbin, so one CNAME). On the receiver's mesh RTP path:
- * optional SRTP, netsim delay/jitter, Gilbert loss (gilbertloss) or a timed
- * burst drop. The receiver decodes with rtpwfdepay ! wfdec and checks every
- * decoded frame against the sender's frames (the synthetic head is a pure
- * function of its seed), with the core's metrics (what wfcompare reports).
+ * from the same rtpbin, so one CNAME). The pipelines are the recipes of
+ * pipelines/sender.sh and receiver.sh (pipelines/NAME.pipeline, tools/recipe.h)
+ * with this session's settings. On the receiver's mesh RTP path: optional
+ * SRTP, netsim delay/jitter, Gilbert loss (gilbertloss) or a timed burst
+ * drop. The receiver decodes with rtpwfdepay ! wfdec; every decoded frame in
+ * the measuring window goes, stamped with its sender frame, to a wfcompare
+ * against wftestsrc (the synthetic head is a pure function of its seed).
  *
  *   wfnetlab run [options]    one session: decoded/concealed frames, mean
  *                             PSNR, recovery times after losses, and with
@@ -23,6 +25,7 @@
  * setup errors. docs/streaming.md explains the figures.
  */
 #include <gst/gst.h>
+#include <gst/app/gstappsrc.h>
 #include <gst/rtp/rtp.h>
 
 #include <arpa/inet.h>
@@ -34,17 +37,13 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include "onsets.h"
+#include "recipe.h"
 #include "wireframe.h"
 
 #define FPS 30
 #define MESH_PT 96
 #define AUDIO_PT 97
-/* RFC 6051 rapid sync: the NTP-64 header extension on both streams (the
- * payloaders add it from the caps, the receiver's rtpbin syncs from it
- * before any sender report) */
-#define NTP64_URI "urn:ietf:params:rtp-hdrext:ntp-64"
-#define NTP64_ID "1"
-#define NTP64_CAPS "application/x-rtp,extmap-" NTP64_ID "=(string)" NTP64_URI
 #define RTX_PT 99
 #define FEC_PT 122
 /* fixed SSRCs of the mesh stream and its retransmissions (the ssrc-map of
@@ -55,16 +54,9 @@
  * fmtp), ms */
 #define RTX_TIME 1000
 /* receiver RTCP bandwidth with RTX: with ~100-byte reports, two members,
- * about one regular report every 40 ms (setup_rtx_receiver_session) */
+ * about one regular report every 40 ms (receiver_recipe) */
 #define RTX_RTCP_BW 40000
 #define AUDIO_RATE 48000
-/* audiotestsrc puts tick n at sample n * interval - samplesperbuffer, one
- * buffer early; timestamp-offset of one buffer puts the ticks on the 0.3 s
- * grid of the mesh frames (pipelines/sender.sh does the same). A live
- * audiotestsrc ignores timestamp-offset, so the sources are not live: the
- * udpsinks (sync=true) pace them on the clock, and both start at 0. */
-#define AUDIO_SPB 480u
-#define AUDIO_SHIFT ((guint64) AUDIO_SPB * GST_SECOND / AUDIO_RATE)
 #define MAX_ONSETS 512
 #define RING 256
 #define MAX_RECOVERIES 64
@@ -110,15 +102,19 @@ typedef struct
   gchar *error;
   GstClockTime t0_mesh, t0_audio; /* sender PTS of frame 0 and sample 0 */
   gdouble tx_tick;              /* sender PTS of the first tick onset, s */
-  guint tx_silent;
+  TickDetector tx_ticks;
 
   /* reference */
   WfSynth *synth;
   const WfScene *scene;
   float *orig;
-  WfMetrics *metrics;
   guint32 max_frames;
-  guint32 up_off, up_n, lo_off, lo_n;   /* lip nodes */
+  LipNodes lips;
+
+  /* PSNR: appsrc ! wfcompare, wftestsrc as the reference */
+  GstElement *cmp, *cmp_src;
+  gboolean cmp_caps;
+  gdouble psnr;                 /* its mean PSNR, NAN when none */
 
   /* mesh receive state (the mesh streaming thread only) */
   NtpEntry mring[RING];
@@ -145,7 +141,7 @@ typedef struct
   NtpEntry aring[RING];
   guint aring_n;
   GstSegment aseg;
-  guint silent;
+  TickDetector rx_ticks;
   gdouble tick_ntp[MAX_ONSETS], tick_rt[MAX_ONSETS];
   guint ticks;
 } Session;
@@ -245,44 +241,6 @@ buffer_ntp (GstBuffer * buf)
     g_once_init_leave (&ntp_caps, gst_caps_new_empty_simple ("timestamp/x-ntp"));
   m = gst_buffer_get_reference_timestamp_meta (buf, ntp_caps);
   return m ? m->timestamp : 0;
-}
-
-static gdouble
-lip_gap (const Session * s, const float *f)
-{
-  gdouble up = 0, lo = 0;
-
-  for (guint32 i = 0; i < s->up_n; i++)
-    up += f[3 * (s->up_off + i) + 1];
-  for (guint32 i = 0; i < s->lo_n; i++)
-    lo += f[3 * (s->lo_off + i) + 1];
-  return up / s->up_n - lo / s->lo_n;
-}
-
-/* Mouth-opening onsets in a lip-gap track: frame k where the lips, shut,
- * start to part and open clearly within the next 6 frames. Only frames with
- * ok[k] (when ok is given) count. Returns the number written to out. */
-static guint
-detect_onsets (const gdouble * g, const guint8 * ok, guint n, gdouble step,
-    gdouble open, guint * out, guint max)
-{
-  guint found = 0;
-
-  for (guint k = 1; k + 6 < n && found < max; k++) {
-    gdouble peak = g[k + 1];
-    gboolean usable = TRUE;
-
-    for (guint j = k - 1; j <= k + 6 && ok; j++)
-      usable &= ok[j] != 0;
-    if (!usable)
-      continue;
-    for (guint j = k + 2; j <= k + 6; j++)
-      peak = MAX (peak, g[j]);
-    if (g[k + 1] - g[k] > step && g[k] - g[k - 1] <= step
-        && peak - g[k] > open)
-      out[found++] = k;
-  }
-  return found;
 }
 
 /* ------------------------------------------------------------- probes */
@@ -424,12 +382,26 @@ on_decoded (GstPad * pad, GstPadProbeInfo * info, gpointer data)
     const float *f = (const float *) map.data;
 
     /* PSNR over the same window of sender frames in every session, half a
-     * second in from both ends, so that runs compare */
+     * second in from both ends, so that runs compare: the frame goes to
+     * wfcompare with the PTS of its original in wftestsrc */
     if (k >= FPS / 2 && k < (gint64) (s->seconds * FPS) - FPS / 2) {
-      wf_synth_frame (s->synth, (uint64_t) (k + synth_k0 (s)), s->orig);
-      wf_metrics_add (s->metrics, s->orig, f, NULL);
+      GstBuffer *copy = gst_buffer_copy_deep (buf);
+
+      if (!s->cmp_caps) {
+        GstCaps *caps = gst_pad_get_current_caps (pad);
+
+        gst_app_src_set_caps (GST_APP_SRC (s->cmp_src), caps);
+        if (caps)
+          gst_caps_unref (caps);
+        s->cmp_caps = TRUE;
+      }
+      GST_BUFFER_PTS (copy) = gst_util_uint64_scale ((guint64) k +
+          synth_k0 (s), GST_SECOND, FPS);
+      GST_BUFFER_DTS (copy) = GST_CLOCK_TIME_NONE;
+      GST_BUFFER_DURATION (copy) = gst_util_uint64_scale (1, GST_SECOND, FPS);
+      gst_app_src_push_buffer (GST_APP_SRC (s->cmp_src), copy);
     }
-    s->gap[k] = lip_gap (s, f);
+    s->gap[k] = lip_gap (&s->lips, f);
     s->clean[k] = from_input && !s->impaired;
     s->rt_m[k] = (gdouble) gst_segment_to_running_time (&s->mseg,
         GST_FORMAT_TIME, GST_BUFFER_PTS (buf)) / GST_SECOND;
@@ -438,8 +410,8 @@ on_decoded (GstPad * pad, GstPadProbeInfo * info, gpointer data)
   return GST_PAD_PROBE_OK;
 }
 
-/* Decoded audio (S16LE mono): tick onsets after >= 50 ms of silence, with
- * the sine's phase taken back to its zero crossing. */
+/* Decoded audio (S16LE mono): the tick onsets, on the sender's NTP time
+ * and the receiver's running time. */
 static GstPadProbeReturn
 on_audio (GstPad * pad, GstPadProbeInfo * info, gpointer data)
 {
@@ -447,8 +419,8 @@ on_audio (GstPad * pad, GstPadProbeInfo * info, gpointer data)
   GstBuffer *buf;
   GstMapInfo map;
   guint64 ntp;
-  const gint16 *x;
-  const gdouble amp = 0.8 * 32767.0, thr = 0.05 * amp;
+  gdouble at[8];
+  guint n;
 
   if (info->type & GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM) {
     GstEvent *ev = GST_PAD_PROBE_INFO_EVENT (info);
@@ -462,24 +434,13 @@ on_audio (GstPad * pad, GstPadProbeInfo * info, gpointer data)
       || !gst_buffer_map (buf, &map, GST_MAP_READ))
     return GST_PAD_PROBE_OK;
   ntp = ring_get (s->aring, s->aring_n, GST_BUFFER_PTS (buf));
-  x = (const gint16 *) map.data;
-  for (gsize i = 0; i < map.size / 2; i++) {
-    gdouble v = fabs ((gdouble) x[i]);
-
-    if (v < thr) {
-      s->silent++;
-      continue;
-    }
-    if (s->silent >= AUDIO_RATE / 20 && ntp && s->ticks < MAX_ONSETS) {
-      gdouble back = asin (MIN (1.0, v / amp)) / (2 * G_PI * 1000.0);
-      gdouble dt = (gdouble) i / AUDIO_RATE - back;
-
-      s->tick_ntp[s->ticks] = (gdouble) ntp / GST_SECOND + dt;
-      s->tick_rt[s->ticks] = (gdouble) gst_segment_to_running_time (&s->aseg,
-          GST_FORMAT_TIME, GST_BUFFER_PTS (buf)) / GST_SECOND + dt;
-      s->ticks++;
-    }
-    s->silent = 0;
+  n = tick_detector_feed (&s->rx_ticks, (const gint16 *) map.data,
+      map.size / 2, at, G_N_ELEMENTS (at));
+  for (guint i = 0; i < n && ntp && s->ticks < MAX_ONSETS; i++) {
+    s->tick_ntp[s->ticks] = (gdouble) ntp / GST_SECOND + at[i];
+    s->tick_rt[s->ticks] = (gdouble) gst_segment_to_running_time (&s->aseg,
+        GST_FORMAT_TIME, GST_BUFFER_PTS (buf)) / GST_SECOND + at[i];
+    s->ticks++;
   }
   gst_buffer_unmap (buf, &map);
   return GST_PAD_PROBE_OK;
@@ -493,25 +454,13 @@ on_sender_audio (GstPad * pad, GstPadProbeInfo * info, gpointer data)
   Session *s = data;
   GstBuffer *buf = GST_PAD_PROBE_INFO_BUFFER (info);
   GstMapInfo map;
-  const gint16 *x;
-  const gdouble amp = 0.8 * 32767.0;
+  gdouble at;
 
   if (!isnan (s->tx_tick) || !gst_buffer_map (buf, &map, GST_MAP_READ))
     return GST_PAD_PROBE_OK;
-  x = (const gint16 *) map.data;
-  for (gsize i = 0; i < map.size / 2 && isnan (s->tx_tick); i++) {
-    gdouble v = fabs ((gdouble) x[i]);
-
-    if (v < 0.05 * amp) {
-      s->tx_silent++;
-    } else {
-      if (s->tx_silent >= AUDIO_RATE / 20)
-        s->tx_tick = (gdouble) GST_BUFFER_PTS (buf) / GST_SECOND +
-            (gdouble) i / AUDIO_RATE - asin (MIN (1.0, v / amp)) /
-            (2 * G_PI * 1000.0);
-      s->tx_silent = 0;
-    }
-  }
+  if (tick_detector_feed (&s->tx_ticks, (const gint16 *) map.data,
+          map.size / 2, &at, 1))
+    s->tx_tick = (gdouble) GST_BUFFER_PTS (buf) / GST_SECOND + at;
   gst_buffer_unmap (buf, &map);
   return GST_PAD_PROBE_OK;
 }
@@ -743,37 +692,22 @@ on_request_key (GstElement * dec, guint ssrc, gpointer data)
   return caps;
 }
 
+/* rtpbin's output pads: the recipe links the mesh and audio ones; their
+ * packets' NTP times are kept here. Any other payload type (FEC that
+ * nothing consumed) is counted out (connected after the parser's links). */
 static void
 on_rx_pad (GstElement * rtpbin, GstPad * pad, gpointer data)
 {
   Session *s = data;
   gchar *name = gst_pad_get_name (pad);
-  const gchar *target = NULL;
-  GstPadProbeCallback cb = NULL;
 
   if (g_str_has_prefix (name, "recv_rtp_src_0_")
-      && g_str_has_suffix (name, "_" G_STRINGIFY (MESH_PT))) {
-    target = "mdepay";
-    cb = on_mesh_rtp;
-  } else if (g_str_has_prefix (name, "recv_rtp_src_1_")
-      && g_str_has_suffix (name, "_" G_STRINGIFY (AUDIO_PT))) {
-    target = "adepay";
-    cb = on_audio_rtp;
-  }
-  if (target) {
-    GstElement *e = gst_bin_get_by_name (GST_BIN (s->rx), target);
-    GstPad *sink = e ? gst_element_get_static_pad (e, "sink") : NULL;
-
-    if (sink && !gst_pad_is_linked (sink)) {
-      gst_pad_add_probe (pad, GST_PAD_PROBE_TYPE_BUFFER, cb, s, NULL);
-      gst_pad_link (pad, sink);
-    }
-    if (sink)
-      gst_object_unref (sink);
-    if (e)
-      gst_object_unref (e);
-  } else if (g_str_has_prefix (name, "recv_rtp_src_")) {
-    /* another payload type (FEC that nothing consumed): count it out */
+      && g_str_has_suffix (name, "_" G_STRINGIFY (MESH_PT)))
+    gst_pad_add_probe (pad, GST_PAD_PROBE_TYPE_BUFFER, on_mesh_rtp, s, NULL);
+  else if (g_str_has_prefix (name, "recv_rtp_src_1_")
+      && g_str_has_suffix (name, "_" G_STRINGIFY (AUDIO_PT)))
+    gst_pad_add_probe (pad, GST_PAD_PROBE_TYPE_BUFFER, on_audio_rtp, s, NULL);
+  if (g_str_has_prefix (name, "recv_rtp_src_") && !gst_pad_is_linked (pad)) {
     GstElement *sink = gst_element_factory_make ("fakesink", NULL);
     GstPad *p;
 
@@ -802,128 +736,154 @@ check_key (const gchar * key)
   return TRUE;
 }
 
-static gchar *
-sender_desc (const Session * s)
+/* This session's settings on pipelines/sender.pipeline (+ sender-audio). */
+static gboolean
+sender_recipe (const Session * s, Recipe * r, GError ** err)
 {
-  GString *d = g_string_new (NULL);
-  const gchar *profile = s->pli || s->rtx ? "avpf" : "avp";
-
-  /* sender reports map capture times: the sources' latencies differ */
-  g_string_append_printf (d, "rtpbin name=rb rtp-profile=%s "
-      "rtcp-sync-send-time=false ", profile);
+  recipe_setf (r, "port", "%u", s->port);
+  recipe_set (r, "profile", s->pli || s->rtx ? "avpf" : "avp");
+  recipe_setf (r, "keyint", "%u", s->key_int);
+  recipe_set (r, "mesh_src", opt_live ? "wftestsrc seed=1 is-live=true" :
+      "wftestsrc seed=1");
+  if (opt_pay)
+    recipe_set (r, "pay", opt_pay);
   if (s->fec)
-    g_string_append_printf (d, "fec-encoders=\"fec,0=(string)\\\"rtpulpfecenc"
-        "\\\\ percentage\\\\=%u\\\\ pt\\\\=%u\\\";\" ", s->fec, FEC_PT);
-  g_string_append_printf (d,
-      "wftestsrc name=msrc seed=1%s ! wfenc key-int-max=%u ! "
-      "%s name=pay pt=%u ssrc=%u%s ! " NTP64_CAPS " ! clocksync name=mpace ",
-      opt_live ? " is-live=true" : "", s->key_int,
-      s->pay, MESH_PT, MESH_SSRC,
-      /* the model before every I-frame: a receiver that lost the first one
-       * starts at the next I-frame, PLI or not */
-      strcmp (s->pay, "rtpwfpay") ? "" : " config-interval=-1");
-  if (s->key_tx)
-    g_string_append_printf (d, "srtpenc name=enc key=%s ", s->key_tx);
-  /* mpace ! rb.send_rtp_sink_0 and rb.send_rtp_src_0 ! mout are linked
-   * after the rtpbin signals are connected: the pad request makes the RTX
-   * bin. The mesh is paced on the clock before rtpbin, not by a syncing
-   * udpsink: a udpsink waiting for the next media packet's time would hold
-   * back the retransmissions that rtprtxsend pushes in between */
-  g_string_append_printf (d, "identity name=mout ! %s udpsink host=127.0.0.1 "
-      "port=%u sync=false ", s->key_tx ? "enc.rtp_sink_0 enc.rtp_src_0 !" : "",
-      s->port);
-  g_string_append_printf (d, "rb.send_rtcp_src_0 ! %s udpsink host=127.0.0.1 "
-      "port=%u sync=false async=false ",
-      s->key_tx ? "enc.rtcp_sink_0 enc.rtcp_src_0 !" : "", s->port + 1);
-  g_string_append_printf (d, "udpsrc address=127.0.0.1 port=%u %s ! "
-      "rb.recv_rtcp_sink_0 ", s->port + 5,
-      s->key_tx ? "caps=application/x-srtcp ! srtpdec name=dec ! "
-      "application/x-rtcp" : "");
-  if (s->audio)
-    g_string_append_printf (d,
-        "audiotestsrc name=asrc wave=ticks%s "
-        "tick-interval=300000000 freq=1000 volume=0.8 samplesperbuffer=%u timestamp-offset=%" G_GUINT64_FORMAT " ! "
-        "audio/x-raw,rate=%u,channels=1 ! audioconvert name=aconv ! "
-        "audio/x-raw,format=S16LE ! audioconvert ! rtpL16pay pt=%u ! "
-        NTP64_CAPS " ! rb.send_rtp_sink_1 "
-        "rb.send_rtp_src_1 ! udpsink host=127.0.0.1 port=%u "
-        "rb.send_rtcp_src_1 ! udpsink host=127.0.0.1 port=%u sync=false "
-        "async=false udpsrc address=127.0.0.1 port=%u ! rb.recv_rtcp_sink_1 ",
-        opt_live_audio ? " is-live=true" : "", AUDIO_SPB, AUDIO_SHIFT, AUDIO_RATE,
-        AUDIO_PT, s->port + 2, s->port + 3, s->port + 7);
-  return g_string_free (d, FALSE);
+    recipe_setf (r, "rtpbin_props", "fec-encoders=\"fec,0=(string)\\\""
+        "rtpulpfecenc\\\\ percentage\\\\=%u\\\\ pt\\\\=%u\\\";\"",
+        s->fec, FEC_PT);
+  if (s->key_tx) {
+    recipe_setf (r, "elements", "srtpenc name=enc key=%s", s->key_tx);
+    recipe_set (r, "rtp_out", "enc.rtp_sink_0 enc.rtp_src_0 !");
+    recipe_set (r, "rtcp_out", "enc.rtcp_sink_0 enc.rtcp_src_0 !");
+    recipe_set (r, "rtcp_in", "caps=application/x-srtcp ! srtpdec name=dec ! "
+        "application/x-rtcp");
+  }
+  recipe_set (r, "audio_enc", "audioconvert ! rtpL16pay");
+  if (opt_live_audio)
+    recipe_set (r, "asrc_props", "is-live=true");
+  return recipe_add (r, "sender", err) && (!s->audio
+      || recipe_add (r, "sender-audio", err));
 }
 
-static gchar *
-receiver_desc (const Session * s)
+/* This session's settings on pipelines/receiver.pipeline (+ receiver-audio):
+ * fakesinks that sync as a player does, the impairments on the RTP paths. */
+static gboolean
+receiver_recipe (const Session * s, Recipe * r, GError ** err)
 {
-  GString *d = g_string_new (NULL);
-  GstCaps *caps = pt_caps (MESH_PT);
-  gchar *cs, *anet;
-  const gchar *profile = s->pli || s->rtx ? "avpf" : "avp";
+  GString *fb = g_string_new (NULL), *path = g_string_new (NULL);
 
-  gst_caps_set_simple (caps, "payload", G_TYPE_INT, MESH_PT,
-      "extmap-" NTP64_ID, G_TYPE_STRING, NTP64_URI, NULL);
+  recipe_setf (r, "port", "%u", s->port);
+  recipe_set (r, "profile", s->pli || s->rtx ? "avpf" : "avp");
+  recipe_setf (r, "latency", "%u", s->latency);
+  recipe_set (r, "buffer_mode", opt_buffer_mode);
+  if (opt_encoding)
+    recipe_set (r, "encoding", opt_encoding);
+  if (opt_depay)
+    recipe_set (r, "depay", opt_depay);
   if (s->pli)
-    gst_caps_set_simple (caps, "rtcp-fb-nack-pli", G_TYPE_BOOLEAN, TRUE, NULL);
-  if (s->rtx)
-    gst_caps_set_simple (caps, "rtcp-fb-nack", G_TYPE_BOOLEAN, TRUE, NULL);
-  if (s->key_rx)
-    gst_structure_set_name (gst_caps_get_structure (caps, 0),
-        "application/x-srtp");
-  cs = gst_caps_to_string (caps);
-  gst_caps_unref (caps);
-
-  anet = s->adelay_ms || s->ajitter_ms ?
-      g_strdup_printf ("netsim min-delay=%u max-delay=%u "
-      "delay-probability=1.0 allow-reordering=false !", s->adelay_ms,
-      s->adelay_ms + s->ajitter_ms) : g_strdup ("");
-  g_string_append_printf (d, "rtpbin name=rb rtp-profile=%s latency=%u "
-      "do-lost=true add-reference-timestamp-meta=true min-ts-offset=500000%s "
-      "buffer-mode=%s ", profile,
-      s->latency, s->rtx ? " do-retransmission=true" : "", opt_buffer_mode);
-  g_string_append_printf (d, "udpsrc name=mudp address=127.0.0.1 port=%u "
-      "caps=\"%s\" ! ", s->port, cs);
-  if (s->key_rx)
-    g_string_append (d, "srtpdec name=dec ! ");
+    g_string_append (fb, ",rtcp-fb-nack-pli=(boolean)true");
+  if (s->rtx) {
+    g_string_append (fb, ",rtcp-fb-nack=(boolean)true");
+    recipe_set (r, "rtpbin_props", "do-retransmission=true");
+    /* AVPF feedback (NACK) waits for the receiver's next RTCP slot: keep
+     * those short enough for retransmissions to beat the latency. AVPF
+     * lets it send one early RTCP packet per regular interval; that
+     * interval follows the RTCP bandwidth, which rtpsession derives from at
+     * least 64 kbit/s of session bandwidth (5%: some 0.5 s for two
+     * members), far longer than the latency: so the RTCP bandwidth is set
+     * absolutely (rtcp-fraction above 1, counted in bits per second). The
+     * retransmission stream has its own SSRC, which rtpsession would hold
+     * on probation until a second packet of it arrives. */
+    recipe_set (r, "rtcp_interval", "50000000");
+    recipe_setf (r, "session_props", "rtcp-fraction=%d probation=0",
+        RTX_RTCP_BW);
+  }
+  recipe_set (r, "feedback", fb->str);
+  if (s->key_rx) {
+    g_string_append (path, "srtpdec name=dec ! ");
+    recipe_set (r, "media", "application/x-srtp");
+    recipe_set (r, "rtcp_in", "caps=application/x-srtcp ! dec.rtcp_sink "
+        "dec.rtcp_src");
+    recipe_setf (r, "elements", "srtpenc name=enc key=%s", s->key_rx);
+    recipe_set (r, "rtcp_out", "enc.rtcp_sink_0 enc.rtcp_src_0 !");
+  }
   if (s->delay_ms || s->jitter_ms)
-    g_string_append_printf (d, "netsim min-delay=%u max-delay=%u "
+    g_string_append_printf (path, "netsim min-delay=%u max-delay=%u "
         "delay-probability=1.0 allow-reordering=false ! ", s->delay_ms,
         s->delay_ms + s->jitter_ms);
   if (s->loss > 0)
-    g_string_append_printf (d, "gilbertloss loss-rate=%g burst-length=%g "
+    g_string_append_printf (path, "gilbertloss loss-rate=%g burst-length=%g "
         "seed=%" G_GUINT64_FORMAT " mark-discont=false ! ", s->loss, s->burst,
         s->seed);
-  g_string_append (d, "identity name=min ");
-  if (s->key_rx)
-    g_string_append_printf (d, "udpsrc address=127.0.0.1 port=%u "
-        "caps=application/x-srtcp ! dec.rtcp_sink dec.rtcp_src ! "
-        "rb.recv_rtcp_sink_0 ", s->port + 1);
-  else
-    g_string_append_printf (d, "udpsrc name=mrtcp address=127.0.0.1 "
-        "port=%u ! rb.recv_rtcp_sink_0 ", s->port + 1);
-  if (s->key_rx)
-    g_string_append_printf (d, "srtpenc name=enc key=%s rb.send_rtcp_src_0 ! "
-        "enc.rtcp_sink_0 enc.rtcp_src_0 ! ", s->key_rx);
-  else
-    g_string_append (d, "rb.send_rtcp_src_0 ! ");
-  g_string_append_printf (d, "udpsink host=127.0.0.1 port=%u sync=false "
-      "async=false ", s->port + 5);
-  g_string_append_printf (d, "%s name=mdepay ! wfdec name=wdec ! "
-      "fakesink name=msink sync=true ", s->depay);
-  if (s->audio)
-    g_string_append_printf (d, "udpsrc name=audp address=127.0.0.1 port=%u "
-        "caps=\"application/x-rtp,media=audio,clock-rate=%u,"
-        "encoding-name=L16,channels=1,payload=%u,extmap-" NTP64_ID
-        "=(string)" NTP64_URI "\" ! %s rb.recv_rtp_sink_1 "
-        "udpsrc name=artcp address=127.0.0.1 port=%u ! rb.recv_rtcp_sink_1 "
-        "rb.send_rtcp_src_1 ! udpsink host=127.0.0.1 port=%u sync=false "
-        "async=false rtpL16depay name=adepay ! audioconvert ! "
-        "audio/x-raw,format=S16LE ! fakesink name=asink sync=true ",
-        s->port + 2, AUDIO_RATE, AUDIO_PT, anet, s->port + 3, s->port + 7);
-  g_free (anet);
-  g_free (cs);
-  return g_string_free (d, FALSE);
+  recipe_set (r, "mesh_path", path->str);
+  g_string_truncate (path, 0);
+  if (s->adelay_ms || s->ajitter_ms)
+    g_string_append_printf (path, "netsim min-delay=%u max-delay=%u "
+        "delay-probability=1.0 allow-reordering=false ! ", s->adelay_ms,
+        s->adelay_ms + s->ajitter_ms);
+  recipe_set (r, "audio_path", path->str);
+  recipe_set (r, "audio_caps", "encoding-name=L16,channels=1");
+  recipe_set (r, "audio_dec", "rtpL16depay");
+  recipe_set (r, "audio_sink", "audio/x-raw,format=S16LE ! fakesink "
+      "name=asink sync=true");
+  g_string_free (fb, TRUE);
+  g_string_free (path, TRUE);
+  return recipe_add (r, "receiver", err) && (!s->audio
+      || recipe_add (r, "receiver-audio", err));
+}
+
+/* RTX: rtpbin makes the aux elements when a session's RTP pad is requested,
+ * which the parser does as it links; so the handlers are connected as the
+ * rtpbin is added to the pipeline, before the links. */
+static Session *hook_session;
+static gboolean hook_sender;
+
+static gboolean
+on_element_added (GSignalInvocationHint * hint, guint n, const GValue * v,
+    gpointer data)
+{
+  GstElement *e = g_value_get_object (&v[1]);
+  GstElementFactory *f = e ? gst_element_get_factory (e) : NULL;
+
+  if (hook_session && f && !strcmp (GST_OBJECT_NAME (f), "rtpbin")
+      && !strcmp (GST_OBJECT_NAME (e), "rb")) {
+    if (hook_sender)
+      g_signal_connect (e, "request-aux-sender", G_CALLBACK (on_aux_sender),
+          hook_session);
+    else
+      g_signal_connect (e, "request-aux-receiver",
+          G_CALLBACK (on_aux_receiver), hook_session);
+  }
+  return TRUE;
+}
+
+static GstElement *
+session_launch (Session * s, gboolean sender, gchar ** err)
+{
+  Recipe *r = recipe_new ();
+  GError *e = NULL;
+  GstElement *p = NULL;
+  guint sig = g_signal_lookup ("element-added", GST_TYPE_BIN);
+  gulong hook = 0;
+
+  if (sender ? sender_recipe (s, r, &e) : receiver_recipe (s, r, &e)) {
+    if (s->rtx) {
+      hook_session = s;
+      hook_sender = sender;
+      hook = g_signal_add_emission_hook (sig, 0, on_element_added, NULL,
+          NULL);
+    }
+    p = recipe_launch (r, &e);
+    if (hook)
+      g_signal_remove_emission_hook (sig, hook);
+    hook_session = NULL;
+  }
+  if (!p)
+    *err = g_strdup_printf ("%s pipeline: %s", sender ? "sender" :
+        "receiver", e ? e->message : "parse error");
+  g_clear_error (&e);
+  recipe_free (r);
+  return p;
 }
 
 static void
@@ -941,80 +901,70 @@ add_probe (GstElement * bin, const gchar * name, const gchar * pad,
     gst_object_unref (e);
 }
 
-static void
-set_rtcp_interval (GstElement * pipeline, guint sessions, guint64 ms)
-{
-  GstElement *rb = gst_bin_get_by_name (GST_BIN (pipeline), "rb");
-
-  for (guint i = 0; i < sessions && rb; i++) {
-    GObject *sess = NULL;
-
-    g_signal_emit_by_name (rb, "get-internal-session", i, &sess);
-    if (sess) {
-      /* sender reports early and often, so sync starts within a second */
-      g_object_set (sess, "rtcp-min-interval", ms * GST_MSECOND, NULL);
-      g_object_unref (sess);
-    }
-  }
-  if (rb)
-    gst_object_unref (rb);
-}
-
-/* The receiver's mesh session when it asks for retransmissions. AVPF lets
- * it send one early RTCP packet (NACKs) per regular interval; any further
- * NACK waits for the next regular packet. That interval follows the RTCP
- * bandwidth, which rtpsession derives from at least 64 kbit/s of session
- * bandwidth (5%: some 0.5 s for two members), far longer than the
- * jitterbuffer latency: so the RTCP bandwidth is set absolutely
- * (rtcp-fraction above 1; rtpsession's interval arithmetic counts it in
- * bits per second). The retransmission stream has its own SSRC, which
- * rtpsession would hold on probation until a second packet of it arrives:
- * packets from new SSRCs are taken at once. */
-static void
-setup_rtx_receiver_session (GstElement * pipeline)
-{
-  GstElement *rb = gst_bin_get_by_name (GST_BIN (pipeline), "rb");
-  GObject *sess = NULL;
-
-  if (rb)
-    g_signal_emit_by_name (rb, "get-internal-session", 0, &sess);
-  if (sess) {
-    g_object_set (sess, "rtcp-fraction", (gdouble) RTX_RTCP_BW, "probation",
-        0u, NULL);
-    g_object_unref (sess);
-  }
-  if (rb)
-    gst_object_unref (rb);
-}
-
-/* Links an element of the pipeline to a request pad of its rtpbin. */
+/* The PSNR pipeline: the decoded frames in the window against wftestsrc's
+ * originals (the sender's seed), paired by timestamp in wfcompare. */
 static gboolean
-link_rtpbin (GstElement * pipeline, const gchar * name, const gchar * pad,
-    const gchar * rb_pad)
+compare_build (Session * s, gchar ** err)
 {
-  GstElement *e = gst_bin_get_by_name (GST_BIN (pipeline), name);
-  GstElement *rb = gst_bin_get_by_name (GST_BIN (pipeline), "rb");
-  gboolean ok = e && rb;
+  GError *e = NULL;
 
-  if (ok && g_str_has_suffix (pad, "src"))
-    ok = gst_element_link_pads (e, pad, rb, rb_pad);
-  else if (ok)
-    ok = gst_element_link_pads (rb, rb_pad, e, pad);
-  if (e)
-    gst_object_unref (e);
-  if (rb)
-    gst_object_unref (rb);
-  return ok;
+  s->cmp = gst_parse_launch_full ("wftestsrc seed=1 ! cmp.sink_ref "
+      "appsrc name=dec format=time max-bytes=0 ! wfcompare name=cmp "
+      "post-messages=false ! fakesink sync=false async=false", NULL,
+      GST_PARSE_FLAG_FATAL_ERRORS, &e);
+  if (!s->cmp) {
+    *err = g_strdup_printf ("measuring pipeline: %s", e ? e->message :
+        "parse error");
+    g_clear_error (&e);
+    return FALSE;
+  }
+  s->cmp_src = gst_bin_get_by_name (GST_BIN (s->cmp), "dec");
+  return TRUE;
+}
+
+/* Ends the PSNR pipeline and takes wfcompare's summary. */
+static void
+compare_finish (Session * s)
+{
+  GstBus *bus = gst_element_get_bus (s->cmp);
+  GstMessage *msg;
+  gboolean done = FALSE;
+
+  gst_app_src_end_of_stream (GST_APP_SRC (s->cmp_src));
+  /* the frames are all queued: it takes as long as wfcompare needs */
+  while (!done && (msg = gst_bus_timed_pop_filtered (bus, 60 * GST_SECOND,
+              GST_MESSAGE_ELEMENT | GST_MESSAGE_ERROR | GST_MESSAGE_EOS))) {
+    const GstStructure *st = gst_message_get_structure (msg);
+    guint frames = 0;
+
+    if (GST_MESSAGE_TYPE (msg) == GST_MESSAGE_ELEMENT
+        && gst_structure_has_name (st, "wfcompare-summary")) {
+      gst_structure_get_uint (st, "psnr-frames", &frames);
+      if (frames)
+        gst_structure_get_double (st, "mean-psnr", &s->psnr);
+      done = TRUE;
+    } else if (GST_MESSAGE_TYPE (msg) != GST_MESSAGE_ELEMENT) {
+      if (GST_MESSAGE_TYPE (msg) == GST_MESSAGE_ERROR && !s->failed) {
+        GError *e = NULL;
+
+        gst_message_parse_error (msg, &e, NULL);
+        s->failed = TRUE;
+        s->error = g_strdup_printf ("wfcompare: %s", e->message);
+        g_clear_error (&e);
+      }
+      done = TRUE;
+    }
+    gst_message_unref (msg);
+  }
+  gst_object_unref (bus);
+  gst_element_set_state (s->cmp, GST_STATE_NULL);
 }
 
 static gboolean
 session_build (Session * s, gchar ** err)
 {
-  GError *e = NULL;
-  gchar *d;
   GstElement *rb, *dec;
   gint status;
-  guint32 up = G_MAXUINT32, lo = G_MAXUINT32;
 
   s->synth = wf_synth_new (WF_PATTERN_TALKING_HEAD, 0, 1, FPS, &status);
   if (!s->synth) {
@@ -1022,23 +972,12 @@ session_build (Session * s, gchar ** err)
     return FALSE;
   }
   s->scene = wf_synth_scene (s->synth);
-  for (guint32 i = 0; i < s->scene->num_nodes; i++) {
-    if (!strcmp (s->scene->nodes[i].name, "UpperLip"))
-      up = i;
-    if (!strcmp (s->scene->nodes[i].name, "LowerLip"))
-      lo = i;
-  }
-  if (up == G_MAXUINT32 || lo == G_MAXUINT32) {
+  if (!lip_nodes_find (s->scene, &s->lips)) {
     *err = g_strdup ("the talking head has no lip nodes");
     return FALSE;
   }
-  s->up_off = wf_scene_node_offset (s->scene, up);
-  s->up_n = s->scene->nodes[up].num_vertices;
-  s->lo_off = wf_scene_node_offset (s->scene, lo);
-  s->lo_n = s->scene->nodes[lo].num_vertices;
   s->max_frames = (guint32) (s->seconds * FPS) + 4 * FPS;
   s->orig = g_new (float, 3 * s->scene->num_vertices);
-  s->metrics = wf_metrics_new (s->scene, s->max_frames);
   s->gap = g_new0 (gdouble, s->max_frames);
   s->ntp_m = g_new (gdouble, s->max_frames);
   s->rt_m = g_new (gdouble, s->max_frames);
@@ -1050,29 +989,17 @@ session_build (Session * s, gchar ** err)
   s->join_first = GST_CLOCK_TIME_NONE;
   s->t0_mesh = s->t0_audio = GST_CLOCK_TIME_NONE;
   s->tx_tick = NAN;
+  s->psnr = NAN;
   s->in_pts = GST_CLOCK_TIME_NONE;
   gst_segment_init (&s->mseg, GST_FORMAT_TIME);
   gst_segment_init (&s->aseg, GST_FORMAT_TIME);
-  if (!s->metrics) {
-    *err = g_strdup ("out of memory");
+  tick_detector_init (&s->tx_ticks, AUDIO_RATE, 0.8 * 32767.0, 1000.0);
+  tick_detector_init (&s->rx_ticks, AUDIO_RATE, 0.8 * 32767.0, 1000.0);
+
+  if (!(s->tx = session_launch (s, TRUE, err))
+      || !(s->rx = session_launch (s, FALSE, err)) || !compare_build (s, err))
     return FALSE;
-  }
 
-  d = sender_desc (s);
-  s->tx = gst_parse_launch_full (d, NULL, GST_PARSE_FLAG_FATAL_ERRORS, &e);
-  g_free (d);
-  if (!s->tx)
-    goto parse_error;
-  d = receiver_desc (s);
-  s->rx = gst_parse_launch_full (d, NULL, GST_PARSE_FLAG_FATAL_ERRORS, &e);
-  g_free (d);
-  if (!s->rx)
-    goto parse_error;
-
-  rb = gst_bin_get_by_name (GST_BIN (s->tx), "rb");
-  if (s->rtx)
-    g_signal_connect (rb, "request-aux-sender", G_CALLBACK (on_aux_sender), s);
-  gst_object_unref (rb);
   if (s->key_tx) {
     dec = gst_bin_get_by_name (GST_BIN (s->tx), "dec");
     g_signal_connect (dec, "request-key", G_CALLBACK (on_request_key),
@@ -1081,10 +1008,7 @@ session_build (Session * s, gchar ** err)
   }
   rb = gst_bin_get_by_name (GST_BIN (s->rx), "rb");
   g_signal_connect (rb, "request-pt-map", G_CALLBACK (on_request_pt_map), s);
-  if (s->rtx)
-    g_signal_connect (rb, "request-aux-receiver",
-        G_CALLBACK (on_aux_receiver), s);
-  g_signal_connect (rb, "pad-added", G_CALLBACK (on_rx_pad), s);
+  g_signal_connect_after (rb, "pad-added", G_CALLBACK (on_rx_pad), s);
   g_signal_connect (rb, "new-jitterbuffer", G_CALLBACK (on_new_jitterbuffer),
       s);
   if (s->fec)
@@ -1097,27 +1021,15 @@ session_build (Session * s, gchar ** err)
         (gpointer) s->key_rx);
     gst_object_unref (dec);
   }
-  if (!link_rtpbin (s->tx, "mpace", "src", "send_rtp_sink_0")
-      || !link_rtpbin (s->tx, "mout", "sink", "send_rtp_src_0")
-      || !link_rtpbin (s->rx, "min", "src", "recv_rtp_sink_0")) {
-    *err = g_strdup ("could not link the mesh session to rtpbin");
-    return FALSE;
-  }
-  set_rtcp_interval (s->tx, s->audio ? 2 : 1, 500);
-  /* AVPF feedback (NACK, PLI) waits for the receiver's next RTCP slot:
-   * keep those short enough for retransmissions to beat the latency */
-  set_rtcp_interval (s->rx, s->audio ? 2 : 1, s->rtx ? 50 : 500);
-  if (s->rtx)
-    setup_rtx_receiver_session (s->rx);
 
   add_probe (s->tx, "msrc", "src", GST_PAD_PROBE_TYPE_BUFFER,
       on_sender_first, &s->t0_mesh);
-  if (s->audio)
+  if (s->audio) {
     add_probe (s->tx, "asrc", "src", GST_PAD_PROBE_TYPE_BUFFER,
         on_sender_first, &s->t0_audio);
-  if (s->audio)
-    add_probe (s->tx, "aconv", "src", GST_PAD_PROBE_TYPE_BUFFER,
+    add_probe (s->tx, "asrc", "src", GST_PAD_PROBE_TYPE_BUFFER,
         on_sender_audio, s);
+  }
   add_probe (s->rx, "wdec", "sink", GST_PAD_PROBE_TYPE_BUFFER, on_coded, s);
   add_probe (s->rx, "wdec", "src", GST_PAD_PROBE_TYPE_BUFFER |
       GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM, on_decoded, s);
@@ -1133,11 +1045,6 @@ session_build (Session * s, gchar ** err)
       add_probe (s->rx, srcs[i], "src", GST_PAD_PROBE_TYPE_BUFFER, on_join, s);
   }
   return TRUE;
-
-parse_error:
-  *err = g_strdup_printf ("pipeline: %s", e ? e->message : "parse error");
-  g_clear_error (&e);
-  return FALSE;
 }
 
 static void
@@ -1156,7 +1063,11 @@ session_free (Session * s)
   g_clear_object (&s->rtxsend);
   g_clear_object (&s->rtxrecv);
   g_clear_object (&s->jbuf);
-  wf_metrics_free (s->metrics);
+  if (s->cmp) {
+    gst_element_set_state (s->cmp, GST_STATE_NULL);
+    gst_object_unref (s->cmp);
+  }
+  g_clear_object (&s->cmp_src);
   wf_synth_free (s->synth);
   g_free (s->orig);
   g_free (s->gap);
@@ -1285,7 +1196,9 @@ run_sessions (Session ** sessions, guint n)
     gst_object_unref (bus);
     seconds = MAX (seconds, s->seconds);
     latency = MAX (latency, s->latency);
-    if (gst_element_set_state (s->rx, GST_STATE_PLAYING) ==
+    if (gst_element_set_state (s->cmp, GST_STATE_PLAYING) ==
+        GST_STATE_CHANGE_FAILURE
+        || gst_element_set_state (s->rx, GST_STATE_PLAYING) ==
         GST_STATE_CHANGE_FAILURE) {
       s->failed = TRUE;
       s->error = g_strdup ("the receiver did not start");
@@ -1303,6 +1216,7 @@ run_sessions (Session ** sessions, guint n)
   for (guint i = 0; i < n; i++) {
     session_collect (sessions[i]);
     gst_element_set_state (sessions[i]->rx, GST_STATE_NULL);
+    compare_finish (sessions[i]);
   }
   for (GList * l = watches; l; l = l->next)
     g_source_remove (GPOINTER_TO_UINT (l->data));
@@ -1340,7 +1254,7 @@ lipsync_analyse (Session * s, LipSync * ls)
   memset (ls, 0, sizeof *ls);
   for (guint k = 0; k < n; k++) {
     wf_synth_frame (s->synth, k + synth_k0 (s), s->orig);
-    g0[k] = lip_gap (s, s->orig);
+    g0[k] = lip_gap (&s->lips, s->orig);
     maxg = MAX (maxg, g0[k]);
     ming = MIN (ming, g0[k]);
   }
@@ -1348,7 +1262,7 @@ lipsync_analyse (Session * s, LipSync * ls)
    * between two frames starts an opening; 20% within 6 frames confirms it */
   step = 0.002 * (maxg - ming);
   open = 0.2 * (maxg - ming);
-  n0 = detect_onsets (g0, NULL, n, step, open, on0, MAX_ONSETS);
+  n0 = mouth_onsets (g0, NULL, n, step, open, on0, MAX_ONSETS);
   ls->scheduled = wf_synth_mouth_openings (s->synth, (double) n / FPS, sched,
       MAX_ONSETS);
   /* the detector itself must find the schedule on the originals */
@@ -1370,7 +1284,7 @@ lipsync_analyse (Session * s, LipSync * ls)
     ls->schedule_errors += !found;
   }
 
-  n1 = detect_onsets (s->gap, s->clean, n, step, open, on, MAX_ONSETS);
+  n1 = mouth_onsets (s->gap, s->clean, n, step, open, on, MAX_ONSETS);
   ls->mouth = n1;
   ls->ticks = s->ticks;
   /* the schedule at the sender: mesh frame k (synth frame k + k0) at
@@ -1443,10 +1357,7 @@ lipsync_analyse (Session * s, LipSync * ls)
 static gdouble
 session_psnr (Session * s)
 {
-  WfMetricsSummary sum;
-
-  wf_metrics_summary (s->metrics, &sum);
-  return sum.psnr_frames ? sum.mean_psnr_db : NAN;
+  return s->psnr;
 }
 
 static GOptionEntry common_entries[] = {

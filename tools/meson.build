@@ -14,7 +14,7 @@ wfloss = executable('wfloss', 'wfloss.c', 'progress.c',
 # pipelines/sender.sh and receiver.sh, which run them in wfplay.
 if gst_dep.found()
   recipe_args = ['-DWF_RECIPE_DIR="@0@"'.format(meson.project_source_root() / 'pipelines')]
-  wfnetlab = executable('wfnetlab', 'wfnetlab.c', 'onsets.c', 'recipe.c',
+  wfnetlab = executable('wfnetlab', 'wfnetlab.c', 'lipsync.c', 'onsets.c', 'recipe.c',
     c_args : recipe_args,
     dependencies : [wfcore_dep, gst_dep, gstrtp_dep, dependency('gstreamer-app-1.0'), libm],
     install : true)

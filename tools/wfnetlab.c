@@ -37,6 +37,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include "lipsync.h"
 #include "onsets.h"
 #include "recipe.h"
 #include "wireframe.h"
@@ -57,7 +58,7 @@
  * about one regular report every 40 ms (receiver_recipe) */
 #define RTX_RTCP_BW 40000
 #define AUDIO_RATE 48000
-#define MAX_ONSETS 512
+#define MAX_ONSETS LIPSYNC_MAX_ONSETS
 #define RING 256
 #define MAX_RECOVERIES 64
 
@@ -107,7 +108,6 @@ typedef struct
   /* reference */
   WfSynth *synth;
   const WfScene *scene;
-  float *orig;
   guint32 max_frames;
   LipNodes lips;
 
@@ -977,7 +977,6 @@ session_build (Session * s, gchar ** err)
     return FALSE;
   }
   s->max_frames = (guint32) (s->seconds * FPS) + 4 * FPS;
-  s->orig = g_new (float, 3 * s->scene->num_vertices);
   s->gap = g_new0 (gdouble, s->max_frames);
   s->ntp_m = g_new (gdouble, s->max_frames);
   s->rt_m = g_new (gdouble, s->max_frames);
@@ -1069,7 +1068,6 @@ session_free (Session * s)
   }
   g_clear_object (&s->cmp_src);
   wf_synth_free (s->synth);
-  g_free (s->orig);
   g_free (s->gap);
   g_free (s->ntp_m);
   g_free (s->rt_m);
@@ -1225,134 +1223,6 @@ run_sessions (Session ** sessions, guint n)
 }
 
 /* ---------------------------------------------------------- reporting */
-
-typedef struct
-{
-  guint scheduled, mouth, ticks, matched;
-  gdouble sender_mean, sender_max;  /* NTP(mouth) - NTP(tick), ms */
-  gdouble play_mean, play_max;      /* receiver running-time offset, ms */
-  gdouble av_mean, av_max;          /* mouth - tick as played, ms */
-  gdouble jb_mean, jb_max;          /* the same with the coded frame's PTS */
-  guint schedule_errors;            /* detected onsets off the schedule */
-  gdouble skew;                     /* sender: mesh grid - tick grid, ms */
-  /* as played, split at 3 s: [0] onsets in the first 3 s, [1] after */
-  guint part_n[2];
-  gdouble part_sum[2], part_sq[2], part_max[2];
-} LipSync;
-
-static void
-lipsync_analyse (Session * s, LipSync * ls)
-{
-  guint n = (guint) MIN ((gint64) s->max_frames, s->last_k + 1);
-  gdouble *g0 = g_new (gdouble, s->max_frames);
-  guint on0[MAX_ONSETS], on[MAX_ONSETS], n0, n1;
-  double sched[MAX_ONSETS];
-  gdouble step, open, maxg = 0, ming = G_MAXDOUBLE;
-  gdouble skew = 0;
-  const long k0 = (long) synth_k0 (s);
-
-  memset (ls, 0, sizeof *ls);
-  for (guint k = 0; k < n; k++) {
-    wf_synth_frame (s->synth, k + synth_k0 (s), s->orig);
-    g0[k] = lip_gap (&s->lips, s->orig);
-    maxg = MAX (maxg, g0[k]);
-    ming = MIN (ming, g0[k]);
-  }
-  /* thresholds from the original track: a rise of 0.2% of the full opening
-   * between two frames starts an opening; 20% within 6 frames confirms it */
-  step = 0.002 * (maxg - ming);
-  open = 0.2 * (maxg - ming);
-  n0 = mouth_onsets (g0, NULL, n, step, open, on0, MAX_ONSETS);
-  ls->scheduled = wf_synth_mouth_openings (s->synth, (double) n / FPS, sched,
-      MAX_ONSETS);
-  /* the detector itself must find the schedule on the originals */
-  for (guint i = 0; i < n0; i++) {
-    gboolean hit = FALSE;
-
-    for (guint j = 0; j < MIN (ls->scheduled, MAX_ONSETS); j++)
-      hit |= lround (sched[j] * FPS) - k0 == (long) on0[i];
-    ls->schedule_errors += !hit;
-  }
-  for (guint j = 0; j < MIN (ls->scheduled, MAX_ONSETS); j++) {
-    long f = lround (sched[j] * FPS) - k0;
-    gboolean found = FALSE;
-
-    if (f < 1 || f + 6 >= (long) n)
-      continue;
-    for (guint i = 0; i < n0; i++)
-      found |= on0[i] == (guint) f;
-    ls->schedule_errors += !found;
-  }
-
-  n1 = mouth_onsets (s->gap, s->clean, n, step, open, on, MAX_ONSETS);
-  ls->mouth = n1;
-  ls->ticks = s->ticks;
-  /* the schedule at the sender: mesh frame k (synth frame k + k0) at
-   * t0_mesh + k / FPS, ticks on the grid through the first tick onset
-   * actually produced; the mesh grid's origin is where synth frame 0 is */
-  if (GST_CLOCK_TIME_IS_VALID (s->t0_mesh) && !isnan (s->tx_tick)) {
-    gdouble t0 = (gdouble) s->t0_mesh / GST_SECOND - (gdouble) k0 / FPS;
-
-    skew = t0 - (s->tx_tick - WF_SYNTH_SYLLABLE_INTERVAL *
-        round ((s->tx_tick - t0) / WF_SYNTH_SYLLABLE_INTERVAL));
-  }
-  ls->skew = skew * 1000;
-  for (guint i = 0; i < n1; i++) {
-    guint k = on[i], best = G_MAXUINT;
-    gboolean scheduled = FALSE;
-    gdouble d_ntp, d_rt, d_av;
-
-    for (guint j = 0; j < MIN (ls->scheduled, MAX_ONSETS); j++)
-      scheduled |= lround (sched[j] * FPS) - k0 == (long) k;
-    if (!scheduled)
-      ls->schedule_errors++;
-    if (isnan (s->ntp_m[k]) || isnan (s->rt_m[k]))
-      continue;
-    for (guint j = 0; j < s->ticks; j++)
-      if (best == G_MAXUINT || fabs (s->tick_ntp[j] - s->ntp_m[k]) <
-          fabs (s->tick_ntp[best] - s->ntp_m[k]))
-        best = j;
-    if (best == G_MAXUINT || fabs (s->tick_ntp[best] - s->ntp_m[k]) > 0.15)
-      continue;
-    /* at the sender: both onsets on the same 0.3 s grid, apart only by the
-     * sources' start skew */
-    d_ntp = (s->ntp_m[k] - s->tick_ntp[best] - skew) * 1000;
-    /* at the receiver: when the two are played, relative to when the
-     * sender says they happened */
-    d_rt = ((s->rt_m[k] - s->tick_rt[best]) - (s->ntp_m[k] -
-            s->tick_ntp[best])) * 1000;
-    /* what a viewer sees: mouth against tick as played */
-    d_av = (s->rt_m[k] - s->tick_rt[best] - skew) * 1000;
-    {
-      const guint part = k >= (guint) MAX (s->first_k, 0) + 3 * FPS;
-
-      ls->part_n[part]++;
-      ls->part_sum[part] += d_av;
-      ls->part_sq[part] += d_av * d_av;
-      ls->part_max[part] = MAX (ls->part_max[part], fabs (d_av));
-      if (g_getenv ("WFNETLAB_ONSETS"))
-        g_print ("onset: frame %u played at %.3f s, mouth - tick %+.2f ms\n",
-            k, s->rt_m[k], d_av);
-    }
-    ls->matched++;
-    ls->av_mean += d_av;
-    ls->av_max = MAX (ls->av_max, fabs (d_av));
-    d_av = (s->rt_c[k] - s->tick_rt[best] - skew) * 1000;
-    ls->jb_mean += d_av;
-    ls->jb_max = MAX (ls->jb_max, fabs (d_av));
-    ls->sender_mean += d_ntp;
-    ls->play_mean += d_rt;
-    ls->sender_max = MAX (ls->sender_max, fabs (d_ntp));
-    ls->play_max = MAX (ls->play_max, fabs (d_rt));
-  }
-  if (ls->matched) {
-    ls->sender_mean /= ls->matched;
-    ls->play_mean /= ls->matched;
-    ls->av_mean /= ls->matched;
-    ls->jb_mean /= ls->matched;
-  }
-  g_free (g0);
-}
 
 static gdouble
 session_psnr (Session * s)
@@ -1625,8 +1495,14 @@ cmd_run (void)
   }
   if (s.audio) {
     LipSync ls;
+    LipSyncInput in = { s.synth, &s.lips, FPS,
+      (guint) MIN ((gint64) s.max_frames, s.last_k + 1), synth_k0 (&s),
+      s.first_k, s.gap, s.clean, s.ntp_m, s.rt_m, s.rt_c, s.tick_ntp,
+      s.tick_rt, s.ticks, GST_CLOCK_TIME_IS_VALID (s.t0_mesh) ?
+          (gdouble) s.t0_mesh / GST_SECOND : NAN, s.tx_tick
+    };
 
-    lipsync_analyse (&s, &ls);
+    lipsync_analyse (&in, &ls);
     g_print ("lipsync: scheduled onsets %u, mouth onsets detected %u "
         "(off schedule %u), ticks %u, matched %u\n", ls.scheduled, ls.mouth,
         ls.schedule_errors, ls.ticks, ls.matched);

@@ -13,7 +13,12 @@ wfloss = executable('wfloss', 'wfloss.c', 'progress.c',
 # The pipelines are the recipes in pipelines/ (tools/recipe.h), shared with
 # pipelines/sender.sh and receiver.sh, which run them in wfplay.
 if gst_dep.found()
-  recipe_args = ['-DWF_RECIPE_DIR="@0@"'.format(meson.project_source_root() / 'pipelines')]
+  recipe_install_dir = get_option('datadir') / 'gst-wireframe' / 'pipelines'
+  install_data('../pipelines/sender.pipeline', '../pipelines/sender-audio.pipeline',
+    '../pipelines/receiver.pipeline', '../pipelines/receiver-audio.pipeline',
+    install_dir : recipe_install_dir)
+  recipe_args = ['-DWF_RECIPE_DIR="@0@"'.format(meson.project_source_root() / 'pipelines'),
+                 '-DWF_RECIPE_INSTALL_DIR="@0@"'.format(get_option('prefix') / recipe_install_dir)]
   wfnetlab = executable('wfnetlab', 'wfnetlab.c', 'lipsync.c', 'onsets.c', 'recipe.c',
     c_args : recipe_args,
     dependencies : [wfcore_dep, gst_dep, gstrtp_dep, dependency('gstreamer-app-1.0'), libm],

@@ -7,6 +7,9 @@
 #ifndef WF_RECIPE_DIR
 #define WF_RECIPE_DIR "pipelines"
 #endif
+#ifndef WF_RECIPE_INSTALL_DIR
+#define WF_RECIPE_INSTALL_DIR WF_RECIPE_DIR
+#endif
 
 struct Recipe
 {
@@ -76,11 +79,19 @@ gchar *
 recipe_path (const gchar * name)
 {
   const gchar *dir = g_getenv ("WF_RECIPE_DIR");
+  gchar *path;
 
   if (strchr (name, '/') || g_str_has_suffix (name, ".pipeline"))
     return g_strdup (name);
-  return g_strdup_printf ("%s/%s.pipeline", dir && *dir ? dir :
-      WF_RECIPE_DIR, name);
+  if (dir && *dir)
+    return g_strdup_printf ("%s/%s.pipeline", dir, name);
+  /* the source tree's while it is there (a build), else the installed */
+  path = g_strdup_printf ("%s/%s.pipeline", WF_RECIPE_DIR, name);
+  if (!g_file_test (path, G_FILE_TEST_EXISTS)) {
+    g_free (path);
+    path = g_strdup_printf ("%s/%s.pipeline", WF_RECIPE_INSTALL_DIR, name);
+  }
+  return path;
 }
 
 /* Expands the placeholders of one line into out. */

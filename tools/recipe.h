@@ -41,8 +41,9 @@ gboolean recipe_set_assignment (Recipe * r, const gchar * assignment,
     GError ** err);
 
 /* The file of a recipe by name ("sender" -> DIR/sender.pipeline), DIR the
- * environment's WF_RECIPE_DIR or the source tree's pipelines/. A name with
- * a '/' or ending in .pipeline is taken as a path as it is. */
+ * environment's WF_RECIPE_DIR, else the source tree's pipelines/ while it
+ * holds the file, else the installed share/gst-wireframe/pipelines. A name
+ * with a '/' or ending in .pipeline is taken as a path as it is. */
 gchar *recipe_path (const gchar * name);
 
 /* Expands a recipe file (by name or path, as recipe_path) and appends its

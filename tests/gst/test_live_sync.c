@@ -1,5 +1,5 @@
 /* Live sources in step at the sender: a live wftestsrc and the tick source
- * the pipelines pair with it (`ticks` in pipelines/net-common.sh) in one
+ * the pipelines pair with it (the audiotestsrc of pipelines/sender-audio.pipeline) in one
  * pipeline, started at random running times and paused once in between.
  * Everything is measured on the buffers' PTS, never on the wall clock:
  *  - every frame holds the talking-head frame k of its PTS, PTS = k / fps;
@@ -25,22 +25,37 @@
 #define SEED 1u                 /* the wftestsrc seed */
 #define PERIOD 378u             /* frames of the head's back-and-forth loop */
 
-/* The tick source of the shipped pipelines, read from net-common.sh so that
- * this test checks what the scripts run. */
+/* The tick source of the shipped pipelines, read from their recipe
+ * (pipelines/sender-audio.pipeline: from "audiotestsrc" to the first "!",
+ * its placeholders left out) so that this test checks what the scripts and
+ * the network lab run. */
 static gchar *
 read_ticks (void)
 {
   const gchar *dir = g_getenv ("WF_SOURCE_DIR");
-  gchar *path, *text = NULL, *line, *ret = NULL;
+  gchar *path, *text = NULL, *start, *ret;
+  GString *out;
 
   fail_unless (dir != NULL, "WF_SOURCE_DIR is not set");
-  path = g_build_filename (dir, "pipelines", "net-common.sh", NULL);
+  path = g_build_filename (dir, "pipelines", "sender-audio.pipeline", NULL);
   fail_unless (g_file_get_contents (path, &text, NULL, NULL), "cannot read %s",
       path);
-  line = strstr (text, "\nticks=\"");
-  fail_unless (line != NULL, "%s has no ticks=\"...\" line", path);
-  line += strlen ("\nticks=\"");
-  ret = g_strndup (line, strcspn (line, "\"\n"));
+  start = strstr (text, "\naudiotestsrc ");
+  fail_unless (start != NULL, "%s has no audiotestsrc line", path);
+  out = g_string_new (NULL);
+  for (gchar * c = start + 1; *c && *c != '!'; c++) {
+    if (c[0] == '$' && c[1] == '{') {
+      gchar *end = strchr (c, '}');
+
+      fail_unless (end != NULL, "%s: unterminated placeholder", path);
+      c = end;
+      continue;
+    }
+    g_string_append_c (out, *c == '\n' ? ' ' : *c);
+  }
+  ret = g_strstrip (g_string_free (out, FALSE));
+  fail_unless (strstr (ret, "timestamp-offset=") != NULL,
+      "%s: the tick source has no timestamp-offset", path);
   g_free (text);
   g_free (path);
   return ret;

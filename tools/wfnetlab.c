@@ -514,6 +514,26 @@ rx_now (Session * s)
   return now < base ? GST_CLOCK_TIME_NONE : now - base;
 }
 
+/* The end of an emulated path: netsim delays a packet but keeps the
+ * timestamps udpsrc gave it when it came off the socket, so the
+ * jitterbuffer would see every packet arrive on time, without the delay or
+ * the jitter. The packet is stamped again with the running time it leaves
+ * netsim at, as udpsrc would have stamped it at the end of a real path. */
+static GstPadProbeReturn
+on_path_end (GstPad * pad, GstPadProbeInfo * info, gpointer data)
+{
+  GstClockTime now = rx_now (data);
+  GstBuffer *buf;
+
+  if (!GST_CLOCK_TIME_IS_VALID (now))
+    return GST_PAD_PROBE_OK;
+  buf = gst_buffer_make_writable (GST_PAD_PROBE_INFO_BUFFER (info));
+  GST_BUFFER_PTS (buf) = now;
+  GST_BUFFER_DTS (buf) = now;
+  GST_PAD_PROBE_INFO_DATA (info) = buf;
+  return GST_PAD_PROBE_OK;
+}
+
 /* A late join: nothing reaches the receiver before join_at. */
 static GstPadProbeReturn
 on_join (GstPad * pad, GstPadProbeInfo * info, gpointer data)
@@ -808,8 +828,9 @@ receiver_recipe (const Session * s, Recipe * r, GError ** err)
     recipe_set (r, "rtcp_out", "enc.rtcp_sink_0 enc.rtcp_src_0 !");
   }
   if (s->delay_ms || s->jitter_ms)
-    g_string_append_printf (path, "netsim min-delay=%u max-delay=%u "
-        "delay-probability=1.0 allow-reordering=false ! ", s->delay_ms,
+    g_string_append_printf (path, "netsim name=mnet min-delay=%u "
+        "max-delay=%u delay-probability=1.0 allow-reordering=false ! ",
+        s->delay_ms,
         s->delay_ms + s->jitter_ms);
   if (s->loss > 0)
     g_string_append_printf (path, "gilbertloss loss-rate=%g burst-length=%g "
@@ -818,8 +839,9 @@ receiver_recipe (const Session * s, Recipe * r, GError ** err)
   recipe_set (r, "mesh_path", path->str);
   g_string_truncate (path, 0);
   if (s->adelay_ms || s->ajitter_ms)
-    g_string_append_printf (path, "netsim min-delay=%u max-delay=%u "
-        "delay-probability=1.0 allow-reordering=false ! ", s->adelay_ms,
+    g_string_append_printf (path, "netsim name=anet min-delay=%u "
+        "max-delay=%u delay-probability=1.0 allow-reordering=false ! ",
+        s->adelay_ms,
         s->adelay_ms + s->ajitter_ms);
   recipe_set (r, "audio_path", path->str);
   recipe_set (r, "audio_caps", "encoding-name=L16,channels=1");
@@ -1035,6 +1057,8 @@ session_build (Session * s, gchar ** err)
   if (s->audio)
     add_probe (s->rx, "asink", "sink", GST_PAD_PROBE_TYPE_BUFFER |
         GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM, on_audio, s);
+  add_probe (s->rx, "mnet", "src", GST_PAD_PROBE_TYPE_BUFFER, on_path_end, s);
+  add_probe (s->rx, "anet", "src", GST_PAD_PROBE_TYPE_BUFFER, on_path_end, s);
   if (s->drop_ms > 0)
     add_probe (s->rx, "mudp", "src", GST_PAD_PROBE_TYPE_BUFFER, on_drop, s);
   if (s->join_at > 0) {

@@ -1,22 +1,44 @@
-# Tests. Core tests are plain executables (exit 0 pass, 1 fail, 77 skip).
-# Each area keeps its own block below; add a test by adding a line to its dict.
+# Tests, grouped by subject. Core tests are plain executables (exit 0 pass,
+# 1 fail, 77 skip); add one by adding a line to its subject's dict. Test
+# names and suites are what CI and people select by: keep them.
 data_dir = meson.project_source_root() / '..' / 'shared' / 'data'
 test_env = environment()
 test_env.set('WF_DATA_DIR', data_dir)
 test_env.set('WF_BUILD_DIR', meson.project_build_root())
 test_env.set('WF_SOURCE_DIR', meson.project_source_root())
 
-# --- codec core: frame coding, entropy coder (tests/test_frames.c, ...)
-core_tests = {
+# --- codec: the coder, its profiles and rate control, the model and its
+# serialisation, the .wfc container, the metrics (codec/, wfcore only)
+codec_tests = {
   'rangecoder' : files('test_rangecoder.c'),
   'frames' : files('test_frames.c'),
-}
-
-# --- scene, metrics, container, mesh files
-io_tests = {
-  'scene' : files('test_scene.c'),
+  'profile' : files('test_profile.c'),
+  'ratecontrol' : files('test_ratecontrol.c'),
   'container' : files('test_container.c'),
   'metrics' : files('test_metrics.c'),
+}
+
+# --- simulation in the core: synthetic sources, the Gilbert loss model
+simulation_tests = {
+  'synth' : files('test_synth.c'),
+  'gilbert' : files('test_gilbert.c'),
+}
+
+# --- RTP payload format and receiver in the core (codec/rtppayload.c)
+rtp_tests = {
+  'rtppayload' : files('test_rtppayload.c'),
+}
+
+foreach name, src : codec_tests + simulation_tests + rtp_tests
+  exe = executable('test_' + name, src, dependencies : wfcore_dep)
+  test(name, exe, env : test_env, suite : name in ['container', 'metrics'] ? 'io' : 'core',
+    timeout : 300)
+endforeach
+
+# --- meshio: mesh files, sequences, glTF in and out, hostile files (the
+# model test reads and writes model files through meshio too)
+meshio_tests = {
+  'scene' : files('test_scene.c'),
   'meshio' : files('test_meshio.c'),
   'meshio_data' : files('test_meshio_data.c'),
   'meshio_gltf' : files('test_meshio_gltf.c'),
@@ -24,30 +46,12 @@ io_tests = {
   'sequence' : files('test_sequence.c'),
   'meshio_hostile' : files('test_meshio_hostile.c'),
 }
-
-# --- synthetic sources and the loss model
-synth_tests = {
-  'gilbert' : files('test_gilbert.c'),
-  'synth' : files('test_synth.c'),
-  'profile' : files('test_profile.c'),
-  'ratecontrol' : files('test_ratecontrol.c'),
-}
-
-# --- RTP payload format (codec/rtppayload.c)
-rtp_tests = {
-  'rtppayload' : files('test_rtppayload.c'),
-}
-
-foreach name, src : core_tests + synth_tests + rtp_tests
-  exe = executable('test_' + name, src, dependencies : wfcore_dep)
-  test(name, exe, env : test_env, suite : 'core', timeout : 300)
-endforeach
-foreach name, src : io_tests
+foreach name, src : meshio_tests
   exe = executable('test_' + name, src, dependencies : [wfcore_dep, wfmeshio_dep])
   test(name, exe, env : test_env, suite : 'io', timeout : 300)
 endforeach
 
-# --- renderer (render/wfraster.h)
+# --- rendering (render/wfraster.h)
 render_tests = {
   'raster' : files('test_raster.c'),
 }
@@ -55,10 +59,6 @@ foreach name, src : render_tests
   exe = executable('test_' + name, src, dependencies : wfraster_dep)
   test(name, exe, env : test_env, suite : 'render', timeout : 300)
 endforeach
-
-# --- wfcodec bench on the talking head and the shared sequences (77 without them)
-test('bench_data', find_program('test_bench.sh'), env : test_env, suite : 'tools',
-  timeout : 300, depends : [wfcodec])
 
 # --- fuzz targets: replayed from tests/fuzz/corpus by a plain main
 subdir('fuzz')
@@ -88,9 +88,29 @@ if get_option('b_sanitize') != 'none'
   }
 endif
 
-# --- GStreamer element and pipeline tests
+# --- elements, RTP, rendering, embedding and network tests (tests/gst)
 if gst_dep.found()
   subdir('gst')
+endif
+
+# --- tools and the scripts of pipelines/: wfcodec bench on the talking head
+# and the shared sequences (77 without them), .wfc between the tools and the
+# elements (MDD out, progress, plots), loss experiments (tools/wfloss.c,
+# short sweeps checked for behaviour), the pipelines/ scripts headless
+test('bench_data', find_program('test_bench.sh'), env : test_env, suite : 'tools',
+  timeout : 300, depends : [wfcodec])
+if gst_dep.found()
+  files_env = environment(wf_launch_sanitize_vars)
+  files_env.set('WF_BUILD_DIR', meson.project_build_root())
+  files_env.set('WF_SOURCE_DIR', meson.project_source_root())
+  files_env.set('GST_PLUGIN_PATH_1_0', wf_gst_plugin_dir)
+  files_env.set('GST_REGISTRY_1_0', meson.current_build_dir() / 'registry-files-tools.bin')
+  test('files_tools', find_program('test_files_tools.sh'), env : files_env, suite : 'tools',
+    timeout : 300, depends : [wfloss, wfcodec, wf_gst_plugin])
+endif
+test('wfloss', find_program('test_wfloss.sh'), env : test_env, suite : 'tools',
+  timeout : 120, depends : [wfloss, wfcodec])
+if gst_dep.found()
   # The real scripts of pipelines/, headless, on short inputs.
   foreach script : ['demo', 'render', 'equal']
     pipeline_env = environment(wf_launch_sanitize_vars)
@@ -103,23 +123,9 @@ if gst_dep.found()
   endforeach
 endif
 
-# --- .wfc between the tools and the elements, MDD out, progress, plots
-if gst_dep.found()
-  files_env = environment(wf_launch_sanitize_vars)
-  files_env.set('WF_BUILD_DIR', meson.project_build_root())
-  files_env.set('WF_SOURCE_DIR', meson.project_source_root())
-  files_env.set('GST_PLUGIN_PATH_1_0', wf_gst_plugin_dir)
-  files_env.set('GST_REGISTRY_1_0', meson.current_build_dir() / 'registry-files-tools.bin')
-  test('files_tools', find_program('test_files_tools.sh'), env : files_env, suite : 'tools',
-    timeout : 300, depends : [wfloss, wfcodec, wf_gst_plugin])
-endif
-
-# --- loss experiments (tools/wfloss.c): short sweeps checked for behaviour
-test('wfloss', find_program('test_wfloss.sh'), env : test_env, suite : 'tools',
-  timeout : 120, depends : [wfloss, wfcodec])
-
-# --- engineer "embed": install, out-of-tree build of the C examples with
-# pkg-config only, the pair against the installed plugin, exported symbols
+# --- embedding and installation: install, out-of-tree build of the C
+# examples with pkg-config only, the pair against the installed plugin,
+# exported symbols (libgstwireframe-1.0 as an application uses it: tests/gst)
 if gst_dep.found() and get_option('b_sanitize') == 'none'
   test('install_out_of_tree', find_program('test_install.sh'), env : test_env,
     suite : 'examples', timeout : 300, is_parallel : false,

@@ -1,10 +1,11 @@
 # GStreamer element tests: gst-check (libcheck) executables run against the
-# plugin in the build tree, plus real gst-launch-1.0 lines.
+# plugin in the build tree, plus real gst-launch-1.0 lines, grouped by
+# subject: elements, rendering, RTP, embedding, network.
 #
 # Every test gets GST_PLUGIN_PATH_1_0 = the plugin's build dir (the system
 # plugin path is kept: rtpbin, fakesink, ... are needed), its own registry
 # file in the build dir, and CK_DEFAULT_TIMEOUT. Add a test by adding a line
-# to your own dict below: name : files('source.c').
+# to its subject's dict below: name : files('source.c').
 # Run under valgrind: meson test -C <build> --setup valgrind --suite gst
 gstcheck_dep = dependency('gstreamer-check-1.0', version : gst_req, required : false)
 gst_launch = find_program('gst-launch-1.0', required : false)
@@ -18,30 +19,26 @@ gst_test_vars = {
   'WF_SOURCE_DIR' : meson.project_source_root(),
 }
 
-# --- engineer "gst": wftestsrc, wfsrc, wfenc, wfdec, wfsink, wfcompare
-# the caps helpers come from libgstwireframe-1.0 (gst_test_deps)
-wf_gst_caps_src = []
-gst_tests_gst = {
-  'wfcodec' : files('test_wfcodec.c') + wf_gst_caps_src,
-  'wfsrc' : files('test_wfsrc.c') + wf_gst_caps_src,
-  'wfcompare' : files('test_wfcompare.c') + wf_gst_caps_src,
-  'wfcfile' : files('test_wfcfile.c') + wf_gst_caps_src,
-  'wffiles' : files('test_wffiles.c') + wf_gst_caps_src,
-  'wfdec_recovery' : files('test_wfdec_recovery.c') + wf_gst_caps_src,
-  'wfrate' : files('test_wfrate.c') + wf_gst_caps_src,
+# --- elements: wftestsrc, wfsrc, wfenc, wfdec (recovery, rate), wfsink,
+# wfcompare, the .wfc elements, gilbertloss (the caps helpers come from
+# libgstwireframe-1.0, in gst_test_deps)
+gst_tests_elements = {
+  'wfcodec' : files('test_wfcodec.c'),
+  'wfsrc' : files('test_wfsrc.c'),
+  'wfcompare' : files('test_wfcompare.c'),
+  'wfcfile' : files('test_wfcfile.c'),
+  'wffiles' : files('test_wffiles.c'),
+  'wfdec_recovery' : files('test_wfdec_recovery.c'),
+  'wfrate' : files('test_wfrate.c'),
+  'gilbertloss' : files('test_gilbertloss.c'),
 }
 
-# --- engineer "render": wfrender
+# --- rendering: wfrender
 gst_tests_render = {
   'wfrender' : files('test_wfrender.c'),
 }
 
-# --- engineer "synth": gilbertloss
-gst_tests_synth = {
-  'gilbertloss' : files('test_gilbertloss.c'),
-}
-
-# --- engineer "rtp": rtpwfpay, rtpwfdepay
+# --- RTP: rtpwfpay, rtpwfdepay
 gst_tests_rtp = {
   'rtpwf' : files('test_rtpwf.c'),
 }
@@ -50,7 +47,7 @@ gst_test_deps = [gst_dep, gstcheck_dep, gstbase_dep, gstvideo_dep, gstrtp_dep,
                  wfcore_dep, wfmeshio_dep, gstwireframe_dep,
                  dependency('gstreamer-app-1.0', version : gst_req)]
 if gstcheck_dep.found()
-  foreach name, src : gst_tests_gst + gst_tests_render + gst_tests_synth + gst_tests_rtp
+  foreach name, src : gst_tests_elements + gst_tests_render + gst_tests_rtp
     vars = gst_test_vars + wf_sanitize_vars + {
       'GST_REGISTRY_1_0' : meson.current_build_dir() / 'registry-@0@.bin'.format(name),
     }
@@ -62,25 +59,9 @@ if gstcheck_dep.found()
   endforeach
 endif
 
-# --- engineer "embed": libgstwireframe-1.0 (gst-libs/gst/wireframe) as an
-# application uses it: its own headers and library only
-gst_tests_embed = {
-  'wflib' : files('test_wflib.c'),
-}
-if gstcheck_dep.found()
-  foreach name, src : gst_tests_embed
-    vars = gst_test_vars + wf_sanitize_vars + {
-      'GST_REGISTRY_1_0' : meson.current_build_dir() / 'registry-@0@.bin'.format(name),
-    }
-    exe = executable('gst_' + name, src, dependencies : [gstwireframe_dep, gstcheck_dep, libm])
-    test(name, exe, env : environment(vars), suite : 'gst', timeout : 300,
-      depends : wf_gst_plugin)
-  endforeach
-endif
-
-# --- real gst-launch-1.0 lines (name : arguments); exit 0 = the pipeline reached EOS
+# --- elements: real gst-launch-1.0 lines (name : arguments); exit 0 = the
+# pipeline reached EOS
 gst_launch_tests = {
-  # engineer "gst"
   'launch_roundtrip' : ['wftestsrc', 'num-buffers=120', '!', 'wfenc', 'key-int-max=30',
                         '!', 'wfdec', '!', 'fakesink'],
   'launch_compare' : ['wftestsrc', 'num-buffers=60', '!', 'tee', 'name=t',
@@ -98,12 +79,29 @@ if gst_launch.found()
   endforeach
 endif
 
-# --- the hostile campaign, short: every area, 25 cases each (tools/wfcampaign)
+# --- elements under hostile input, short: every area, 25 cases each
+# (tools/wfcampaign)
 if is_variable('wfcampaign')
   test('campaign_short', wfcampaign, args : ['--cases', '25', '--seed', '1'],
     env : environment(gst_test_vars + wf_sanitize_vars + {
       'GST_REGISTRY_1_0' : meson.current_build_dir() / 'registry-campaign.bin'}),
     suite : 'gst', timeout : 180, depends : wf_gst_plugin)
+endif
+
+# --- embedding: libgstwireframe-1.0 (gst-libs/gst/wireframe) as an
+# application uses it: its own headers and library only
+gst_tests_embed = {
+  'wflib' : files('test_wflib.c'),
+}
+if gstcheck_dep.found()
+  foreach name, src : gst_tests_embed
+    vars = gst_test_vars + wf_sanitize_vars + {
+      'GST_REGISTRY_1_0' : meson.current_build_dir() / 'registry-@0@.bin'.format(name),
+    }
+    exe = executable('gst_' + name, src, dependencies : [gstwireframe_dep, gstcheck_dep, libm])
+    test(name, exe, env : environment(vars), suite : 'gst', timeout : 300,
+      depends : wf_gst_plugin)
+  endforeach
 endif
 
 # Leak checking with memcheck (GStreamer's suppressions are not installed on
@@ -121,7 +119,7 @@ if valgrind.found()
     timeout_multiplier : 20)
 endif
 
-# --- engineer "net": network sessions over UDP on 127.0.0.1 (free ports),
+# --- network: sessions over UDP on 127.0.0.1 (free ports),
 # each bounded to a few seconds. wfnetlab runs sender and receiver in one
 # process and asserts with --expect-*; the scripts are the pipelines/ ones.
 net_vars = gst_test_vars + wf_sanitize_vars + {'GST_REGISTRY_1_0' : meson.current_build_dir() / 'registry-net.bin'}

@@ -9,19 +9,6 @@
 
 static uint64_t rng_state;
 
-static uint64_t rng_next(void)
-{
-  uint64_t z = (rng_state += 0x9E3779B97F4A7C15ull);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
-}
-
-static double rng_unit(void)
-{
-  return (double)(rng_next() >> 11) * (1.0 / 9007199254740992.0);
-}
-
 /* Node 0 "grid": moves on all axes, some vertices rest in some frames.
  * Node 1 "static": never moves. Node 2 "arm": moves in x and y only.
  * Frame EMPTY_AT repeats the frame before it. */
@@ -56,11 +43,11 @@ static WfScene *make_scene(uint32_t seed)
   CHECK_OK(wf_scene_add_node(s, "grid", NV0, pos, 4, NULL, tri));
   for (uint32_t v = 0; v < NV1; v++)
     for (unsigned i = 0; i < 3; i++)
-      pos[3 * v + i] = (float)(rng_unit() * 2.0 - 1.0);
+      pos[3 * v + i] = (float)(wfrng_unit(&rng_state) * 2.0 - 1.0);
   CHECK_OK(wf_scene_add_node(s, "static", NV1, pos, 1, NULL, tri));
   for (uint32_t v = 0; v < NV2; v++) {
-    pos[3 * v] = 20.0f + (float)rng_unit();
-    pos[3 * v + 1] = (float)rng_unit();
+    pos[3 * v] = 20.0f + (float)wfrng_unit(&rng_state);
+    pos[3 * v + 1] = (float)wfrng_unit(&rng_state);
     pos[3 * v + 2] = -3.0f + (float)v * 0.1f;
   }
   CHECK_OK(wf_scene_add_node(s, "arm", NV2, pos, 0, NULL, NULL));
@@ -76,8 +63,8 @@ static Seq make_seq(uint32_t seed)
   wf_scene_reference_frame(q.scene, ref);
   double phase[3 * NV], amp[3 * NV];
   for (uint32_t j = 0; j < 3 * NV; j++) {
-    phase[j] = rng_unit() * 6.28;
-    amp[j] = 0.05 + rng_unit();
+    phase[j] = wfrng_unit(&rng_state) * 6.28;
+    amp[j] = 0.05 + wfrng_unit(&rng_state);
   }
   for (uint32_t f = 0; f < NF; f++) {
     float *fr = q.frames + (size_t)f * 3 * NV;
@@ -88,7 +75,7 @@ static Seq make_seq(uint32_t seed)
     for (uint32_t v = 0; v < NV; v++)
       for (unsigned i = 0; i < 3; i++) {
         uint32_t j = 3 * v + i;
-        double d = amp[j] * sin(0.3 * f + phase[j]) + 0.01 * (rng_unit() - 0.5);
+        double d = amp[j] * sin(0.3 * f + phase[j]) + 0.01 * (wfrng_unit(&rng_state) - 0.5);
         int moves = 1;
         if (v >= NV0 && v < NV0 + NV1)
           moves = 0; /* static node */
@@ -565,9 +552,9 @@ static void test_truncation_and_hostile(void)
   rng_state = 12345;
   CHECK_OK(wf_decoder_decode(dec, fi, ni, out, NULL));
   for (unsigned k = 0; k < 3000; k++) {
-    size_t len = (size_t)(rng_next() % (ni + 16));
+    size_t len = (size_t)(wfrng_next(&rng_state) % (ni + 16));
     for (size_t j = 0; j < len; j++)
-      tmp[j] = (uint8_t)rng_next();
+      tmp[j] = (uint8_t)wfrng_next(&rng_state);
     if (k % 3 && len >= 6)
       memcpy(tmp, k % 2 ? fi : fp2, 6);
     if (k % 5 == 0 && len > 12)
@@ -617,7 +604,7 @@ static void test_bound_and_live_modes(void)
     rng_state = 77 + mi;
     for (uint32_t f = 0; f < 60; f++) {
       for (uint32_t j = 0; j < 3 * NV; j++) {
-        double u = rng_unit();
+        double u = wfrng_unit(&rng_state);
         fr[j] = ref[j] + (float)((u - 0.5) * (f % 2 ? 1e4 : 1e-2) * (1 + j % 7));
         if (f % 10 == 3)
           fr[j] = (float)((u - 0.5) * 1e30);

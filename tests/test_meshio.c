@@ -8,36 +8,6 @@
 #include <string.h>
 #include <unistd.h>
 
-static char dir[256];
-
-static const char *tmp(const char *name)
-{
-  static char buf[4][512];
-  static int i;
-  i = (i + 1) % 4;
-  snprintf(buf[i], sizeof(buf[i]), "%s/%s", dir, name);
-  return buf[i];
-}
-
-static void write_text(const char *path, const char *text)
-{
-  FILE *f = fopen(path, "w");
-  CHECK(f != NULL);
-  if (f) {
-    fputs(text, f);
-    fclose(f);
-  }
-}
-
-static void write_bytes(const char *path, const void *data, size_t n)
-{
-  FILE *f = fopen(path, "wb");
-  CHECK(f != NULL);
-  if (f) {
-    CHECK(fwrite(data, 1, n, f) == n);
-    fclose(f);
-  }
-}
 
 static int msg_has(const char *needle)
 {
@@ -51,7 +21,7 @@ static int msg_has(const char *needle)
 static void test_obj_declaration_groups(void)
 {
   /* Blender layout: each o block declares its vertices, then its faces. */
-  write_text(tmp("decl.obj"),
+  wftest_write_text(wftest_path("decl.obj"),
              "# two objects\r\n"
              "mtllib x.mtl\n"
              "o Skin\n"
@@ -63,7 +33,7 @@ static void test_obj_declaration_groups(void)
              "usemtl m\ns off\n"
              "f -3 -2//1 -1/1\n");
   WfScene *s = NULL;
-  CHECK_OK(wf_mesh_read(tmp("decl.obj"), &s));
+  CHECK_OK(wf_mesh_read(wftest_path("decl.obj"), &s));
   CHECK(s && s->num_nodes == 2 && s->num_vertices == 7);
   if (s && s->num_nodes == 2) {
     CHECK(strcmp(s->nodes[0].name, "Skin") == 0 && strcmp(s->nodes[1].name, "Teeth") == 0);
@@ -79,13 +49,13 @@ static void test_obj_declaration_groups(void)
 static void test_obj_use_groups(void)
 {
   /* All vertices first, then g blocks using contiguous ranges. */
-  write_text(tmp("use.obj"),
+  wftest_write_text(wftest_path("use.obj"),
              "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n"
              "v 2 0 0\nv 3 0 0\nv 3 1 0\n"
              "g left\nf 1 2 3\nf 1 3 4\n"
              "g right\nf 5//1 6//1 7//1\n");
   WfScene *s = NULL;
-  CHECK_OK(wf_mesh_read(tmp("use.obj"), &s));
+  CHECK_OK(wf_mesh_read(wftest_path("use.obj"), &s));
   CHECK(s && s->num_nodes == 2);
   if (s && s->num_nodes == 2) {
     CHECK(strcmp(s->nodes[0].name, "left") == 0 && s->nodes[0].num_vertices == 4);
@@ -96,17 +66,17 @@ static void test_obj_use_groups(void)
   wf_scene_free(s);
 
   /* Groups sharing a vertex fit no rule: one node named after the file. */
-  write_text(tmp("shared.obj"),
+  wftest_write_text(wftest_path("shared.obj"),
              "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n"
              "g a\nf 1 2 3\ng b\nf 3 4 1\n");
-  CHECK_OK(wf_mesh_read(tmp("shared.obj"), &s));
+  CHECK_OK(wf_mesh_read(wftest_path("shared.obj"), &s));
   CHECK(s && s->num_nodes == 1 && strcmp(s->nodes[0].name, "shared") == 0);
   CHECK(s && s->nodes[0].num_faces == 2 && s->nodes[0].face_index[4] == 3);
   wf_scene_free(s);
 
   /* One named group: the node takes its name. */
-  write_text(tmp("one.obj"), "o Horse\nv 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 3\n");
-  CHECK_OK(wf_mesh_read(tmp("one.obj"), &s));
+  wftest_write_text(wftest_path("one.obj"), "o Horse\nv 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 3\n");
+  CHECK_OK(wf_mesh_read(wftest_path("one.obj"), &s));
   CHECK(s && s->num_nodes == 1 && strcmp(s->nodes[0].name, "Horse") == 0);
   wf_scene_free(s);
 }
@@ -123,30 +93,30 @@ static void expect_fail(const char *path, int status, const char *needle)
 
 static void test_obj_errors(void)
 {
-  write_text(tmp("two.obj"), "v 0 0 0\nv 1 0 0\nf 1 2\n");
-  expect_fail(tmp("two.obj"), WF_ERR_FORMAT, "fewer than 3");
-  write_text(tmp("range.obj"), "v 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 4\n");
-  expect_fail(tmp("range.obj"), WF_ERR_FORMAT, "range.obj");
-  write_text(tmp("neg.obj"), "v 0 0 0\nv 1 0 0\nv 1 1 0\nf -1 -2 -4\n");
-  expect_fail(tmp("neg.obj"), WF_ERR_FORMAT, "out of range");
-  write_text(tmp("nan.obj"), "v 0 0 0\nv nan 0 0\nv 1 1 0\nf 1 2 3\n");
-  expect_fail(tmp("nan.obj"), WF_ERR_FORMAT, "nan.obj:2");
-  write_text(tmp("short.obj"), "v 0 0\n");
-  expect_fail(tmp("short.obj"), WF_ERR_FORMAT, "short.obj:1");
-  write_text(tmp("zero.obj"), "v 0 0 0\nv 1 0 0\nv 1 1 0\nf 0 1 2\n");
-  expect_fail(tmp("zero.obj"), WF_ERR_FORMAT, "bad face");
-  expect_fail(tmp("missing.obj"), WF_ERR_IO, "missing.obj");
-  expect_fail(tmp("mesh.xyz"), WF_ERR_UNSUPPORTED, "unknown mesh format");
-  write_text(tmp("bad.off"), "this is not an OFF file\n");
-  expect_fail(tmp("bad.off"), WF_ERR_FORMAT, "bad.off");
+  wftest_write_text(wftest_path("two.obj"), "v 0 0 0\nv 1 0 0\nf 1 2\n");
+  expect_fail(wftest_path("two.obj"), WF_ERR_FORMAT, "fewer than 3");
+  wftest_write_text(wftest_path("range.obj"), "v 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 4\n");
+  expect_fail(wftest_path("range.obj"), WF_ERR_FORMAT, "range.obj");
+  wftest_write_text(wftest_path("neg.obj"), "v 0 0 0\nv 1 0 0\nv 1 1 0\nf -1 -2 -4\n");
+  expect_fail(wftest_path("neg.obj"), WF_ERR_FORMAT, "out of range");
+  wftest_write_text(wftest_path("nan.obj"), "v 0 0 0\nv nan 0 0\nv 1 1 0\nf 1 2 3\n");
+  expect_fail(wftest_path("nan.obj"), WF_ERR_FORMAT, "nan.obj:2");
+  wftest_write_text(wftest_path("short.obj"), "v 0 0\n");
+  expect_fail(wftest_path("short.obj"), WF_ERR_FORMAT, "short.obj:1");
+  wftest_write_text(wftest_path("zero.obj"), "v 0 0 0\nv 1 0 0\nv 1 1 0\nf 0 1 2\n");
+  expect_fail(wftest_path("zero.obj"), WF_ERR_FORMAT, "bad face");
+  expect_fail(wftest_path("missing.obj"), WF_ERR_IO, "missing.obj");
+  expect_fail(wftest_path("mesh.xyz"), WF_ERR_UNSUPPORTED, "unknown mesh format");
+  wftest_write_text(wftest_path("bad.off"), "this is not an OFF file\n");
+  expect_fail(wftest_path("bad.off"), WF_ERR_FORMAT, "bad.off");
 }
 
 static void test_openmesh_formats(void)
 {
-  write_text(tmp("quad.off"),
+  wftest_write_text(wftest_path("quad.off"),
              "OFF\n5 2 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n0.5 2 0\n4 0 1 2 3\n3 3 2 4\n");
   WfScene *s = NULL;
-  CHECK_OK(wf_mesh_read(tmp("quad.off"), &s));
+  CHECK_OK(wf_mesh_read(wftest_path("quad.off"), &s));
   CHECK(s && s->num_nodes == 1 && s->num_vertices == 5 && s->nodes[0].num_faces == 2);
   if (s && s->num_vertices == 5) {
     CHECK(strcmp(s->nodes[0].name, "quad") == 0);
@@ -155,11 +125,11 @@ static void test_openmesh_formats(void)
   }
   wf_scene_free(s);
 
-  write_text(tmp("tri.ply"),
+  wftest_write_text(wftest_path("tri.ply"),
              "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n"
              "property float z\nelement face 2\nproperty list uchar int vertex_indices\n"
              "end_header\n0 0 0\n1 0 0\n0 1 0\n0 0 3\n3 0 1 2\n3 0 2 3\n");
-  CHECK_OK(wf_mesh_read(tmp("tri.ply"), &s));
+  CHECK_OK(wf_mesh_read(wftest_path("tri.ply"), &s));
   CHECK(s && s->num_vertices == 4 && s->nodes[0].num_faces == 2);
   if (s && s->num_vertices == 4)
     CHECK(s->nodes[0].positions[11] == 3.0f && s->nodes[0].face_index[5] == 3);
@@ -167,8 +137,8 @@ static void test_openmesh_formats(void)
 
   /* OpenMesh on an OBJ agrees with the own reader (merged to one node). */
   WfScene *own = NULL, *om = NULL;
-  CHECK_OK(wf_mesh_read(tmp("use.obj"), &own));
-  CHECK_OK(wf_mesh_read_openmesh(tmp("use.obj"), &om));
+  CHECK_OK(wf_mesh_read(wftest_path("use.obj"), &own));
+  CHECK_OK(wf_mesh_read_openmesh(wftest_path("use.obj"), &om));
   if (own && om) {
     CHECK(om->num_vertices == own->num_vertices && om->nodes[0].num_faces == 3);
     float a[21], b[21];
@@ -180,7 +150,7 @@ static void test_openmesh_formats(void)
   wf_scene_free(om);
 
   /* Several files, one node each, named after the files. */
-  const char *paths[2] = {tmp("quad.off"), tmp("decl.obj")};
+  const char *paths[2] = {wftest_path("quad.off"), wftest_path("decl.obj")};
   CHECK_OK(wf_mesh_read_nodes(paths, 2, &s));
   CHECK(s && s->num_nodes == 2 && s->num_vertices == 12);
   if (s && s->num_nodes == 2) {
@@ -188,7 +158,7 @@ static void test_openmesh_formats(void)
     CHECK(s->nodes[1].num_faces == 2 && s->nodes[1].face_index[5] == 5);
   }
   wf_scene_free(s);
-  const char *bad[2] = {tmp("quad.off"), tmp("nope.off")};
+  const char *bad[2] = {wftest_path("quad.off"), wftest_path("nope.off")};
   s = (WfScene *)1;
   CHECK(wf_mesh_read_nodes(bad, 2, &s) == WF_ERR_IO && s == NULL);
   CHECK(msg_has("nope.off"));
@@ -203,13 +173,13 @@ static void fill_frame(float *f, uint32_t nv, uint32_t k)
 static void test_pc2(void)
 {
   WfScene *s = NULL;
-  CHECK_OK(wf_mesh_read(tmp("decl.obj"), &s));
+  CHECK_OK(wf_mesh_read(wftest_path("decl.obj"), &s));
   if (!s)
     return;
   const uint32_t nv = s->num_vertices;
   float f[21], g[21];
   WfPc2Writer *w = NULL;
-  CHECK_OK(wf_pc2_writer_open(tmp("a.pc2"), nv, &w));
+  CHECK_OK(wf_pc2_writer_open(wftest_path("a.pc2"), nv, &w));
   for (uint32_t k = 0; k < 3; k++) {
     fill_frame(f, nv, k);
     CHECK_OK(wf_pc2_writer_write(w, f));
@@ -218,7 +188,7 @@ static void test_pc2(void)
   CHECK(wf_pc2_writer_close(NULL) == WF_OK);
 
   WfAnim *a = NULL;
-  CHECK_OK(wf_anim_open(tmp("a.pc2"), s, &a));
+  CHECK_OK(wf_anim_open(wftest_path("a.pc2"), s, &a));
   CHECK(wf_anim_num_frames(a) == 3 && wf_anim_num_vertices(a) == nv && wf_anim_fps(a) == 0.0);
   for (uint32_t k = 3; k-- > 0;) { /* random access, backwards */
     fill_frame(f, nv, k);
@@ -230,7 +200,7 @@ static void test_pc2(void)
   wf_anim_close(NULL);
 
   /* Byte-level check of the header. */
-  FILE *fp = fopen(tmp("a.pc2"), "rb");
+  FILE *fp = fopen(wftest_path("a.pc2"), "rb");
   uint8_t h[32 + 21 * 4 * 3];
   CHECK(fp && fread(h, 1, sizeof(h), fp) == sizeof(h));
   if (fp)
@@ -238,34 +208,34 @@ static void test_pc2(void)
   CHECK(memcmp(h, "POINTCACHE2\0\1\0\0\0\7\0\0\0", 20) == 0 && h[28] == 3 && h[29] == 0);
 
   WfScene *other = NULL;
-  CHECK_OK(wf_mesh_read(tmp("quad.off"), &other)); /* 5 vertices, not 7 */
-  CHECK(wf_anim_open(tmp("a.pc2"), other, &a) == WF_ERR_MISMATCH && a == NULL);
+  CHECK_OK(wf_mesh_read(wftest_path("quad.off"), &other)); /* 5 vertices, not 7 */
+  CHECK(wf_anim_open(wftest_path("a.pc2"), other, &a) == WF_ERR_MISMATCH && a == NULL);
   wf_scene_free(other);
 
   uint8_t bad[sizeof(h)];
   memcpy(bad, h, sizeof(h));
   bad[0] = 'X';
-  write_bytes(tmp("magic.pc2"), bad, sizeof(bad));
-  CHECK(wf_anim_open(tmp("magic.pc2"), s, &a) == WF_ERR_FORMAT && msg_has("signature"));
-  write_bytes(tmp("short.pc2"), h, sizeof(h) - 1);
-  CHECK(wf_anim_open(tmp("short.pc2"), s, &a) == WF_ERR_FORMAT && msg_has("truncated"));
-  write_bytes(tmp("hdr.pc2"), h, 20);
-  CHECK(wf_anim_open(tmp("hdr.pc2"), s, &a) == WF_ERR_FORMAT && msg_has("hdr.pc2"));
+  wftest_write_bytes(wftest_path("magic.pc2"), bad, sizeof(bad));
+  CHECK(wf_anim_open(wftest_path("magic.pc2"), s, &a) == WF_ERR_FORMAT && msg_has("signature"));
+  wftest_write_bytes(wftest_path("short.pc2"), h, sizeof(h) - 1);
+  CHECK(wf_anim_open(wftest_path("short.pc2"), s, &a) == WF_ERR_FORMAT && msg_has("truncated"));
+  wftest_write_bytes(wftest_path("hdr.pc2"), h, 20);
+  CHECK(wf_anim_open(wftest_path("hdr.pc2"), s, &a) == WF_ERR_FORMAT && msg_has("hdr.pc2"));
   memcpy(bad, h, sizeof(h));
   bad[31] = 0x7F; /* 2^31 - ... samples, far beyond the file */
-  write_bytes(tmp("huge.pc2"), bad, sizeof(bad));
-  CHECK(wf_anim_open(tmp("huge.pc2"), s, &a) == WF_ERR_FORMAT);
+  wftest_write_bytes(wftest_path("huge.pc2"), bad, sizeof(bad));
+  CHECK(wf_anim_open(wftest_path("huge.pc2"), s, &a) == WF_ERR_FORMAT);
   memcpy(bad, h, sizeof(h));
   const float nan = NAN;
   memcpy(bad + 32 + 4 * 22, &nan, 4); /* frame 1, vertex 0, y */
-  write_bytes(tmp("nan.pc2"), bad, sizeof(bad));
-  CHECK_OK(wf_anim_open(tmp("nan.pc2"), s, &a));
+  wftest_write_bytes(wftest_path("nan.pc2"), bad, sizeof(bad));
+  CHECK_OK(wf_anim_open(wftest_path("nan.pc2"), s, &a));
   CHECK(wf_anim_read(a, 0, g) == WF_OK);
   CHECK(wf_anim_read(a, 1, g) == WF_ERR_FORMAT && msg_has("not finite"));
   wf_anim_close(a);
   a = NULL;
-  CHECK(wf_anim_open(tmp("none.pc2"), s, &a) == WF_ERR_IO && a == NULL);
-  CHECK(wf_anim_open(tmp("x.abc"), s, &a) == WF_ERR_UNSUPPORTED);
+  CHECK(wf_anim_open(wftest_path("none.pc2"), s, &a) == WF_ERR_IO && a == NULL);
+  CHECK(wf_anim_open(wftest_path("x.abc"), s, &a) == WF_ERR_UNSUPPORTED);
   wf_scene_free(s);
 }
 
@@ -298,9 +268,9 @@ static void test_mdd(void)
       put_be(buf + 8 + 4 * NF + (k * 3 * NV + i) * 4, u);
     }
   }
-  write_bytes(tmp("a.mdd"), buf, sizeof(buf));
+  wftest_write_bytes(wftest_path("a.mdd"), buf, sizeof(buf));
   WfAnim *a = NULL;
-  CHECK_OK(wf_anim_open(tmp("a.mdd"), NULL, &a));
+  CHECK_OK(wf_anim_open(wftest_path("a.mdd"), NULL, &a));
   CHECK(wf_anim_num_frames(a) == NF && wf_anim_num_vertices(a) == NV);
   CHECK_MSG(wf_anim_fps(a) == 30.0, "fps %f", wf_anim_fps(a));
   float g[3 * NV];
@@ -310,35 +280,35 @@ static void test_mdd(void)
     CHECK(memcmp(f, g, sizeof(f)) == 0);
   }
   wf_anim_close(a);
-  write_bytes(tmp("short.mdd"), buf, sizeof(buf) - 4);
-  CHECK(wf_anim_open(tmp("short.mdd"), NULL, &a) == WF_ERR_FORMAT && msg_has("short.mdd"));
-  write_bytes(tmp("long.mdd"), buf, sizeof(buf)); /* fine, then one byte extra */
-  FILE *fp = fopen(tmp("long.mdd"), "ab");
+  wftest_write_bytes(wftest_path("short.mdd"), buf, sizeof(buf) - 4);
+  CHECK(wf_anim_open(wftest_path("short.mdd"), NULL, &a) == WF_ERR_FORMAT && msg_has("short.mdd"));
+  wftest_write_bytes(wftest_path("long.mdd"), buf, sizeof(buf)); /* fine, then one byte extra */
+  FILE *fp = fopen(wftest_path("long.mdd"), "ab");
   if (fp) {
     fputc(0, fp);
     fclose(fp);
   }
-  CHECK(wf_anim_open(tmp("long.mdd"), NULL, &a) == WF_ERR_FORMAT && msg_has("after"));
+  CHECK(wf_anim_open(wftest_path("long.mdd"), NULL, &a) == WF_ERR_FORMAT && msg_has("after"));
   put_be(buf + 4, 0x7FFFFFFF);
-  write_bytes(tmp("pts.mdd"), buf, sizeof(buf));
-  CHECK(wf_anim_open(tmp("pts.mdd"), NULL, &a) == WF_ERR_FORMAT);
+  wftest_write_bytes(wftest_path("pts.mdd"), buf, sizeof(buf));
+  CHECK(wf_anim_open(wftest_path("pts.mdd"), NULL, &a) == WF_ERR_FORMAT);
   put_be(buf + 4, NV);
   put_be(buf, 0x7FFFFFFF);
-  write_bytes(tmp("frames.mdd"), buf, sizeof(buf));
-  CHECK(wf_anim_open(tmp("frames.mdd"), NULL, &a) == WF_ERR_FORMAT);
-  write_bytes(tmp("tiny.mdd"), buf, 5);
-  CHECK(wf_anim_open(tmp("tiny.mdd"), NULL, &a) == WF_ERR_FORMAT && a == NULL);
+  wftest_write_bytes(wftest_path("frames.mdd"), buf, sizeof(buf));
+  CHECK(wf_anim_open(wftest_path("frames.mdd"), NULL, &a) == WF_ERR_FORMAT);
+  wftest_write_bytes(wftest_path("tiny.mdd"), buf, 5);
+  CHECK(wf_anim_open(wftest_path("tiny.mdd"), NULL, &a) == WF_ERR_FORMAT && a == NULL);
 }
 
 static void test_obj_sequence(void)
 {
   WfScene *s = NULL;
-  CHECK_OK(wf_mesh_read(tmp("decl.obj"), &s));
+  CHECK_OK(wf_mesh_read(wftest_path("decl.obj"), &s));
   if (!s)
     return;
   const uint32_t nv = s->num_vertices;
   WfObjSeqWriter *w = NULL;
-  CHECK_OK(wf_objseq_writer_open(tmp("seq_%03d.obj"), s, 1, &w));
+  CHECK_OK(wf_objseq_writer_open(wftest_path("seq_%03d.obj"), s, 1, &w));
   float f[21], g[21];
   for (uint32_t k = 0; k < 4; k++) {
     fill_frame(f, nv, k);
@@ -346,11 +316,11 @@ static void test_obj_sequence(void)
   }
   wf_objseq_writer_close(w);
   wf_objseq_writer_close(NULL);
-  CHECK(access(tmp("seq_001.obj"), F_OK) == 0 && access(tmp("seq_000.obj"), F_OK) != 0);
+  CHECK(access(wftest_path("seq_001.obj"), F_OK) == 0 && access(wftest_path("seq_000.obj"), F_OK) != 0);
 
   /* A written frame reads back as the same node table. */
   WfScene *back = NULL;
-  CHECK_OK(wf_mesh_read(tmp("seq_002.obj"), &back));
+  CHECK_OK(wf_mesh_read(wftest_path("seq_002.obj"), &back));
   CHECK(back && back->num_nodes == 2 && strcmp(back->nodes[1].name, "Teeth") == 0);
   if (back && back->num_nodes == 2) {
     CHECK(back->nodes[0].num_faces == 1 && back->nodes[0].face_start[1] == 4);
@@ -362,7 +332,7 @@ static void test_obj_sequence(void)
   wf_scene_free(back);
 
   WfAnim *a = NULL;
-  CHECK_OK(wf_anim_open(tmp("seq_%03d.obj"), s, &a));
+  CHECK_OK(wf_anim_open(wftest_path("seq_%03d.obj"), s, &a));
   CHECK(wf_anim_num_frames(a) == 4 && wf_anim_num_vertices(a) == nv);
   for (uint32_t k = 0; k < 4; k++) {
     fill_frame(f, nv, k);
@@ -372,25 +342,25 @@ static void test_obj_sequence(void)
   wf_anim_close(a);
 
   WfScene *other = NULL;
-  CHECK_OK(wf_mesh_read(tmp("quad.off"), &other)); /* 5 vertices, not 7 */
-  CHECK(wf_anim_open(tmp("seq_%03d.obj"), other, &a) == WF_ERR_MISMATCH && a == NULL);
+  CHECK_OK(wf_mesh_read(wftest_path("quad.off"), &other)); /* 5 vertices, not 7 */
+  CHECK(wf_anim_open(wftest_path("seq_%03d.obj"), other, &a) == WF_ERR_MISMATCH && a == NULL);
   wf_scene_free(other);
-  CHECK(wf_anim_open(tmp("seq_%03d_%d.obj"), s, &a) == WF_ERR_BAD_ARG && msg_has("one"));
-  CHECK(wf_anim_open(tmp("seq_%s.obj"), s, &a) == WF_ERR_BAD_ARG);
-  CHECK(wf_anim_open(tmp("nothing_%d.obj"), s, &a) == WF_ERR_IO && msg_has("no frame file"));
-  CHECK(wf_objseq_writer_open(tmp("x_%n.obj"), s, 0, &w) == WF_ERR_BAD_ARG && w == NULL);
+  CHECK(wf_anim_open(wftest_path("seq_%03d_%d.obj"), s, &a) == WF_ERR_BAD_ARG && msg_has("one"));
+  CHECK(wf_anim_open(wftest_path("seq_%s.obj"), s, &a) == WF_ERR_BAD_ARG);
+  CHECK(wf_anim_open(wftest_path("nothing_%d.obj"), s, &a) == WF_ERR_IO && msg_has("no frame file"));
+  CHECK(wf_objseq_writer_open(wftest_path("x_%n.obj"), s, 0, &w) == WF_ERR_BAD_ARG && w == NULL);
 
   /* A frame file that loses a vertex fails at read time. */
-  write_text(tmp("seq_003.obj"), "v 0 0 0\n");
-  CHECK_OK(wf_anim_open(tmp("seq_%03d.obj"), s, &a));
+  wftest_write_text(wftest_path("seq_003.obj"), "v 0 0 0\n");
+  CHECK_OK(wf_anim_open(wftest_path("seq_%03d.obj"), s, &a));
   CHECK(wf_anim_read(a, 2, g) == WF_ERR_FORMAT && msg_has("seq_003.obj"));
   CHECK_OK(wf_anim_read(a, 3, g));
   wf_anim_close(a);
 
   /* Per-frame OFF files through OpenMesh, numbered from 0, literal %%. */
-  write_text(tmp("p%0.off"), "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
-  write_text(tmp("p%1.off"), "OFF\n3 1 0\n0 0 1\n1 0 1\n0 1 1\n3 0 1 2\n");
-  CHECK_OK(wf_anim_open(tmp("p%%%d.off"), NULL, &a));
+  wftest_write_text(wftest_path("p%0.off"), "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+  wftest_write_text(wftest_path("p%1.off"), "OFF\n3 1 0\n0 0 1\n1 0 1\n0 1 1\n3 0 1 2\n");
+  CHECK_OK(wf_anim_open(wftest_path("p%%%d.off"), NULL, &a));
   CHECK(wf_anim_num_frames(a) == 2 && wf_anim_num_vertices(a) == 3);
   CHECK_OK(wf_anim_read(a, 1, g));
   CHECK(g[2] == 1.0f && g[3] == 1.0f && g[8] == 1.0f);
@@ -400,12 +370,8 @@ static void test_obj_sequence(void)
 
 int main(void)
 {
-  const char *t = getenv("TMPDIR");
-  snprintf(dir, sizeof(dir), "%s/wfmeshio-XXXXXX", t && *t ? t : "/tmp");
-  if (!mkdtemp(dir)) {
-    perror("mkdtemp");
+  if (wftest_make_dir("wfmeshio") != 0)
     return 1;
-  }
   test_obj_declaration_groups();
   test_obj_use_groups();
   test_obj_errors();
@@ -415,12 +381,10 @@ int main(void)
   test_obj_sequence();
   int rc = WFTEST_RESULT();
   if (rc == 0) {
-    char cmd[600];
-    snprintf(cmd, sizeof(cmd), "rm -rf '%s'", dir);
-    if (system(cmd) != 0)
-      fprintf(stderr, "could not remove %s\n", dir);
+    if (wftest_remove_dir() != 0)
+      fprintf(stderr, "could not remove %s\n", wftest_dir());
   } else {
-    fprintf(stderr, "files kept in %s\n", dir);
+    fprintf(stderr, "files kept in %s\n", wftest_dir());
   }
   return rc;
 }

@@ -13,26 +13,6 @@
 #include <string.h>
 #include <unistd.h>
 
-static char dir[256];
-
-static const char *tmp(const char *name)
-{
-  static char buf[4][512];
-  static int i;
-  i = (i + 1) % 4;
-  snprintf(buf[i], sizeof(buf[i]), "%s/%s", dir, name);
-  return buf[i];
-}
-
-static void write_text(const char *path, const char *text)
-{
-  FILE *f = fopen(path, "w");
-  CHECK(f != NULL);
-  if (f) {
-    fputs(text, f);
-    fclose(f);
-  }
-}
 
 typedef struct Case {
   const char *name;   /* file name (its extension picks the reader) */
@@ -116,9 +96,9 @@ static void test_refused(void)
 {
   for (size_t i = 0; i < sizeof refused / sizeof refused[0]; i++) {
     const Case *c = &refused[i];
-    const char *path = tmp(c->name);
+    const char *path = wftest_path(c->name);
     WfScene *s = (WfScene *)1;
-    write_text(path, c->text);
+    wftest_write_text(path, c->text);
     int rc = wf_mesh_read(path, &s);
     const char *msg = wf_meshio_last_error();
     CHECK_MSG(rc == WF_ERR_FORMAT && s == NULL, "%s: rc %d", c->name, rc);
@@ -134,9 +114,9 @@ static void test_accepted(void)
 {
   for (size_t i = 0; i < sizeof accepted / sizeof accepted[0]; i++) {
     const Case *c = &accepted[i];
-    const char *path = tmp(c->name);
+    const char *path = wftest_path(c->name);
     WfScene *s = NULL;
-    write_text(path, c->text);
+    wftest_write_text(path, c->text);
     int rc = wf_mesh_read(path, &s);
     CHECK_MSG(rc == WF_OK && s != NULL, "%s: rc %d: %s", c->name, rc, wf_meshio_last_error());
     if (s) {
@@ -153,12 +133,12 @@ static void test_accepted(void)
 static void test_frame_files(void)
 {
   WfScene *s = NULL;
-  write_text(tmp("base.off"), "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
-  CHECK_OK(wf_mesh_read(tmp("base.off"), &s));
-  write_text(tmp("seq0.off"), "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
-  write_text(tmp("seq1.off"), "OFF\n3 1 0\n0 0 0\n1 0 0\n0 x 0\n3 0 1 2\n");
+  wftest_write_text(wftest_path("base.off"), "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+  CHECK_OK(wf_mesh_read(wftest_path("base.off"), &s));
+  wftest_write_text(wftest_path("seq0.off"), "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+  wftest_write_text(wftest_path("seq1.off"), "OFF\n3 1 0\n0 0 0\n1 0 0\n0 x 0\n3 0 1 2\n");
   WfAnim *a = NULL;
-  int rc = wf_anim_open(tmp("seq%d.off"), s, &a);
+  int rc = wf_anim_open(wftest_path("seq%d.off"), s, &a);
   if (rc == WF_OK) {
     float frame[9];
     CHECK_OK(wf_anim_read(a, 0, frame));
@@ -172,21 +152,15 @@ static void test_frame_files(void)
 
 int main(void)
 {
-  const char *t = getenv("TMPDIR");
-  snprintf(dir, sizeof(dir), "%s/wfmeshio-hostile-XXXXXX", t && *t ? t : "/tmp");
-  if (!mkdtemp(dir)) {
-    perror("mkdtemp");
+  if (wftest_make_dir("wfmeshio-hostile") != 0)
     return 1;
-  }
   test_refused();
   test_accepted();
   test_frame_files();
   int rc = WFTEST_RESULT();
   if (rc == 0) {
-    char cmd[600];
-    snprintf(cmd, sizeof(cmd), "rm -rf '%s'", dir);
-    if (system(cmd) != 0)
-      fprintf(stderr, "could not remove %s\n", dir);
+    if (wftest_remove_dir() != 0)
+      fprintf(stderr, "could not remove %s\n", wftest_dir());
   }
   return rc;
 }

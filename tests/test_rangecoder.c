@@ -8,20 +8,6 @@
 
 static uint64_t rng_state;
 
-static uint64_t rng_next(void)
-{
-  /* splitmix64 */
-  uint64_t z = (rng_state += 0x9E3779B97F4A7C15ull);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
-}
-
-static double rng_unit(void)
-{
-  return (double)(rng_next() >> 11) * (1.0 / 9007199254740992.0);
-}
-
 enum { OP_BIT, OP_DIRECT, OP_SYM };
 
 typedef struct Op {
@@ -50,31 +36,31 @@ static void make_script(Script *sc, size_t count)
 {
   double pbit[NUM_BIT_MODELS];
   for (unsigned i = 0; i < NUM_BIT_MODELS; i++) {
-    double e = -5.0 * rng_unit();
-    pbit[i] = rng_next() & 1 ? pow(10.0, e) : 1.0 - pow(10.0, e);
+    double e = -5.0 * wfrng_unit(&rng_state);
+    pbit[i] = wfrng_next(&rng_state) & 1 ? pow(10.0, e) : 1.0 - pow(10.0, e);
   }
   double skew[NUM_SYM_MODELS];
   for (unsigned i = 0; i < NUM_SYM_MODELS; i++) {
-    sc->sym_sizes[i] = 2u + (uint32_t)(rng_next() % (WF_RC_MAX_SYMBOLS - 1u));
-    skew[i] = 4.0 * rng_unit();
+    sc->sym_sizes[i] = 2u + (uint32_t)(wfrng_next(&rng_state) % (WF_RC_MAX_SYMBOLS - 1u));
+    skew[i] = 4.0 * wfrng_unit(&rng_state);
   }
   sc->count = count;
   for (size_t k = 0; k < count; k++) {
     Op *op = &ops[k];
-    uint64_t r = rng_next() % 10;
+    uint64_t r = wfrng_next(&rng_state) % 10;
     if (r < 6) {
       op->kind = OP_BIT;
-      op->model = (uint32_t)(rng_next() % NUM_BIT_MODELS);
-      op->value = rng_unit() < pbit[op->model];
+      op->model = (uint32_t)(wfrng_next(&rng_state) % NUM_BIT_MODELS);
+      op->value = wfrng_unit(&rng_state) < pbit[op->model];
     } else if (r < 7) {
       op->kind = OP_DIRECT;
-      op->n = 1u + (uint32_t)(rng_next() % 24u);
-      op->value = (uint32_t)rng_next() & ((1u << op->n) - 1u);
+      op->n = 1u + (uint32_t)(wfrng_next(&rng_state) % 24u);
+      op->value = (uint32_t)wfrng_next(&rng_state) & ((1u << op->n) - 1u);
     } else {
       op->kind = OP_SYM;
-      op->model = (uint32_t)(rng_next() % NUM_SYM_MODELS);
+      op->model = (uint32_t)(wfrng_next(&rng_state) % NUM_SYM_MODELS);
       /* skewed: small symbols more likely */
-      double u = pow(rng_unit(), 1.0 + skew[op->model]);
+      double u = pow(wfrng_unit(&rng_state), 1.0 + skew[op->model]);
       op->value = (uint32_t)(u * sc->sym_sizes[op->model]);
       if (op->value >= sc->sym_sizes[op->model])
         op->value = sc->sym_sizes[op->model] - 1u;
@@ -141,7 +127,7 @@ static void test_random_round_trips(void)
   for (uint64_t seed = 1; seed <= 300; seed++) {
     rng_state = seed * 1000003u;
     Script sc;
-    size_t count = 1 + (size_t)(rng_next() % (seed % 10 == 0 ? MAX_OPS : 2000));
+    size_t count = 1 + (size_t)(wfrng_next(&rng_state) % (seed % 10 == 0 ? MAX_OPS : 2000));
     make_script(&sc, count);
     int overflow = 1;
     double ebits, dbits;
@@ -168,13 +154,13 @@ static void test_random_round_trips(void)
       decode_script(&sc, buf, len, &fin, &consumed, &dbits);
       CHECK_MSG(!fin, "seed %llu: prefix %zu of %zu accepted", (unsigned long long)seed, len, n);
     }
-    buf[n] = (uint8_t)rng_next();
+    buf[n] = (uint8_t)wfrng_next(&rng_state);
     decode_script(&sc, buf, n + 1, &fin, &consumed, &dbits);
     CHECK_MSG(!fin, "seed %llu: trailing byte accepted", (unsigned long long)seed);
 
     /* Output overflow: reported, and nothing written past the capacity. */
     if (n > 8) {
-      size_t cap = n - 1 - (size_t)(rng_next() % (n / 2));
+      size_t cap = n - 1 - (size_t)(wfrng_next(&rng_state) % (n / 2));
       memset(buf, 0xA5, sizeof(buf));
       size_t m = encode_script(&sc, buf, cap, &overflow, &ebits);
       CHECK_MSG(overflow && m == 0, "seed %llu: overflow not reported", (unsigned long long)seed);

@@ -16,13 +16,10 @@
 
 static uint64_t rng_state = 0x9e3779b97f4a7c15ull;
 
+/* Bits 16..47 of the shared generator (the sequence these cases were made with). */
 static uint32_t rnd(void)
 {
-  /* splitmix64: deterministic, printed seeds are not needed */
-  uint64_t z = (rng_state += 0x9e3779b97f4a7c15ull);
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-  return (uint32_t)((z ^ (z >> 31)) >> 16);
+  return (uint32_t)(wfrng_next(&rng_state) >> 16);
 }
 
 static WfScene *small_scene(void)

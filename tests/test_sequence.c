@@ -9,15 +9,6 @@
 #include <string.h>
 #include <unistd.h>
 
-static char dir[256];
-
-static const char *tmp(const char *name)
-{
-  static char buf[512];
-  snprintf(buf, sizeof(buf), "%s/%s", dir, name);
-  return buf;
-}
-
 static WfScene *quad_scene(void)
 {
   WfScene *s = wf_scene_new();
@@ -29,16 +20,12 @@ static WfScene *quad_scene(void)
 
 int main(void)
 {
-  snprintf(dir, sizeof(dir), "%s/wfseq-%d", getenv("TMPDIR") ? getenv("TMPDIR") : "/tmp",
-           (int)getpid());
-  char cmd[600];
-  snprintf(cmd, sizeof(cmd), "mkdir -p '%s'", dir);
-  CHECK(system(cmd) == 0);
+  CHECK(wftest_make_dir("wfseq") == 0);
   WfScene *s = quad_scene();
 
   /* Blender: walk_000010.obj .. walk_000014.obj */
   char pattern[512];
-  snprintf(pattern, sizeof(pattern), "%s", tmp("walk_%06d.obj"));
+  snprintf(pattern, sizeof(pattern), "%s", wftest_path("walk_%06d.obj"));
   WfObjSeqWriter *w = NULL;
   CHECK_OK(wf_objseq_writer_open(pattern, s, 10, &w));
   float f[12];
@@ -49,10 +36,10 @@ int main(void)
   }
   wf_objseq_writer_close(w);
   /* another spelling of a number and an unrelated file: ignored */
-  FILE *junk = fopen(tmp("walk_7.obj"), "w");
+  FILE *junk = fopen(wftest_path("walk_7.obj"), "w");
   fputs("v 0 0 0\n", junk);
   fclose(junk);
-  junk = fopen(tmp("walk_000003.txt"), "w");
+  junk = fopen(wftest_path("walk_000003.txt"), "w");
   fclose(junk);
 
   WfAnim *a = NULL;
@@ -74,23 +61,22 @@ int main(void)
   CHECK(m && m->num_vertices == 4 && m->nodes[0].num_faces == 1);
   wf_scene_free(m);
   free(mesh);
-  CHECK(wf_anim_mesh_path(tmp("cache.pc2"), &mesh) == WF_ERR_UNSUPPORTED && mesh == NULL);
+  CHECK(wf_anim_mesh_path(wftest_path("cache.pc2"), &mesh) == WF_ERR_UNSUPPORTED && mesh == NULL);
   CHECK(strstr(wf_meshio_last_error(), "mesh") != NULL);
 
   /* a gap: refused, naming the missing file */
-  CHECK(remove(tmp("walk_000012.obj")) == 0);
+  CHECK(remove(wftest_path("walk_000012.obj")) == 0);
   CHECK(wf_anim_open(pattern, s, &a) == WF_ERR_FORMAT && a == NULL);
   CHECK_MSG(strstr(wf_meshio_last_error(), "walk_000012.obj is missing") != NULL, "%s",
             wf_meshio_last_error());
   CHECK(wf_anim_mesh_path(pattern, &mesh) == WF_ERR_FORMAT);
 
   /* nothing matches */
-  CHECK(wf_anim_open(tmp("run_%04d.obj"), s, &a) == WF_ERR_IO);
+  CHECK(wf_anim_open(wftest_path("run_%04d.obj"), s, &a) == WF_ERR_IO);
   CHECK(strstr(wf_meshio_last_error(), "no frame file") != NULL);
 
   wf_scene_free(s);
-  snprintf(cmd, sizeof(cmd), "rm -rf '%s'", dir);
   if (!wftest_failures)
-    CHECK(system(cmd) == 0);
+    CHECK(wftest_remove_dir() == 0);
   return WFTEST_RESULT();
 }

@@ -10,9 +10,6 @@
 #include <gst/rtp/rtp.h>
 #include <gst/video/video.h>
 
-/* Frame k of the input shows wave frame motion(k). */
-typedef guint (*MotionFn) (guint k);
-
 static guint
 motion_all (guint k)
 {
@@ -24,42 +21,6 @@ static guint
 motion_pause (guint k)
 {
   return k < 10 ? k : (k < 25 ? 9 : k - 15);
-}
-
-/* Codes n frames with wfenc; returns them and the coded caps. */
-static GstBuffer **
-encode (const WfScene * scene, guint n, guint key_int, MotionFn motion,
-    GstCaps ** caps)
-{
-  gchar *desc = g_strdup_printf ("wfenc key-int-max=%u", key_int);
-  GstHarness *h = gst_harness_new_parse (desc);
-  GstBuffer **out = g_new0 (GstBuffer *, n);
-  guint k;
-
-  g_free (desc);
-  gst_harness_set_src_caps (h, wf_gst_caps_new_raw (scene, TEST_FPS, 1));
-  for (k = 0; k < n; k++) {
-    GstBuffer *in = wftest_frame_buffer (scene, motion (k));
-
-    GST_BUFFER_PTS (in) = wftest_pts (k);
-    GST_BUFFER_DURATION (in) = wftest_pts (k + 1) - wftest_pts (k);
-    fail_unless_equals_int (gst_harness_push (h, in), GST_FLOW_OK);
-    out[k] = gst_harness_pull (h);
-    fail_unless (out[k] != NULL);
-  }
-  *caps = gst_pad_get_current_caps (h->sinkpad);
-  gst_harness_teardown (h);
-  return out;
-}
-
-static void
-free_frames (GstBuffer ** f, guint n)
-{
-  guint k;
-
-  for (k = 0; k < n; k++)
-    gst_buffer_unref (f[k]);
-  g_free (f);
 }
 
 static WfFrameType
@@ -177,17 +138,7 @@ pull_all (GstHarness * h)
 static guint64
 stat_of (GstHarness * h, const gchar * element, const gchar * field)
 {
-  GstElement *e = gst_harness_find_element (h, element);
-  GstStructure *s = NULL;
-  guint64 v = G_MAXUINT64;
-
-  fail_unless (e != NULL);
-  g_object_get (e, "wf-stats", &s, NULL);
-  gst_object_unref (e);
-  fail_unless (s != NULL);
-  fail_unless (gst_structure_get_uint64 (s, field, &v), "no field %s", field);
-  gst_structure_free (s);
-  return v;
+  return wftest_harness_stat (h, element, "wf-stats", field);
 }
 
 static void
@@ -215,11 +166,12 @@ assert_same_frame (GstBuffer * got, GstBuffer * want, guint k)
 
 /* The whole stream through pay ! depay; checks every frame bit-exact. */
 static void
-roundtrip (const WfScene * scene, guint n, guint key_int, MotionFn motion,
+roundtrip (const WfScene * scene, guint n, guint key_int, WfTestMotion motion,
     const gchar * props, guint max_packet, guint * fragments)
 {
   GstCaps *coded, *rtp_caps, *out_caps;
-  GstBuffer **f = encode (scene, n, key_int, motion, &coded);
+  GstBuffer **f = wftest_encode (scene, n, motion, FALSE, &coded,
+      "wfenc key-int-max=%u", key_int);
   GPtrArray *pkts = pay_all (coded, f, n, props, &rtp_caps);
   GstHarness *h = depay_harness (rtp_caps);
   GPtrArray *out;
@@ -264,7 +216,7 @@ roundtrip (const WfScene * scene, guint n, guint key_int, MotionFn motion,
   g_ptr_array_unref (pkts);
   gst_caps_unref (rtp_caps);
   gst_caps_unref (coded);
-  free_frames (f, n);
+  wftest_free_frames (f, n);
 }
 
 GST_START_TEST (test_roundtrip_small)
@@ -295,7 +247,8 @@ GST_START_TEST (test_caps_and_sdp_config)
 {
   WfScene *scene = wftest_grid_scene (4, 1.0f);
   GstCaps *coded, *rtp_caps;
-  GstBuffer **f = encode (scene, 2, 0, motion_all, &coded);
+  GstBuffer **f = wftest_encode (scene, 2, motion_all, FALSE, &coded,
+      "wfenc key-int-max=0");
   GPtrArray *pkts = pay_all (coded, f, 2, "pt=101", &rtp_caps);
   GstStructure *s = gst_caps_get_structure (rtp_caps, 0);
   gchar *crc = g_strdup_printf ("%08x", wf_scene_checksum (scene));
@@ -337,7 +290,7 @@ GST_START_TEST (test_caps_and_sdp_config)
   gst_caps_unref (rtp_caps);
   g_free (crc);
   gst_caps_unref (coded);
-  free_frames (f, 2);
+  wftest_free_frames (f, 2);
   wf_scene_free (scene);
 }
 
@@ -347,7 +300,8 @@ GST_START_TEST (test_empty_runs)
 {
   WfScene *scene = wftest_grid_scene (4, 1.0f);
   GstCaps *coded, *rtp_caps;
-  GstBuffer **f = encode (scene, 35, 0, motion_pause, &coded);
+  GstBuffer **f = wftest_encode (scene, 35, motion_pause, FALSE, &coded,
+      "wfenc key-int-max=0");
   GPtrArray *pkts = pay_all (coded, f, 35, "max-empty-run=4", &rtp_caps);
   guint i, empties = 0, entries = 0, runs = 0, marked = 0, first_empty = 0;
   gboolean prev_run = FALSE;
@@ -392,7 +346,7 @@ GST_START_TEST (test_empty_runs)
   g_ptr_array_unref (pkts);
   gst_caps_unref (rtp_caps);
   gst_caps_unref (coded);
-  free_frames (f, 35);
+  wftest_free_frames (f, 35);
 
   /* and they come back bit-exact with their timestamps */
   roundtrip (scene, 35, 0, motion_pause, "max-empty-run=4", 0, NULL);
@@ -435,7 +389,8 @@ GST_START_TEST (test_config_schedule)
 {
   WfScene *scene = wftest_grid_scene (6, 1.0f);
   GstCaps *coded, *rtp_caps;
-  GstBuffer **f = encode (scene, 90, 10, motion_all, &coded);
+  GstBuffer **f = wftest_encode (scene, 90, motion_all, FALSE, &coded,
+      "wfenc key-int-max=10");
   GPtrArray *pkts;
   GArray *at;
   guint i;
@@ -471,7 +426,7 @@ GST_START_TEST (test_config_schedule)
   g_ptr_array_unref (pkts);
   gst_caps_unref (rtp_caps);
   gst_caps_unref (coded);
-  free_frames (f, 90);
+  wftest_free_frames (f, 90);
   wf_scene_free (scene);
 }
 
@@ -481,7 +436,8 @@ GST_START_TEST (test_config_on_key_request)
 {
   WfScene *scene = wftest_grid_scene (4, 1.0f);
   GstCaps *coded;
-  GstBuffer **f = encode (scene, 10, 0, motion_all, &coded);
+  GstBuffer **f = wftest_encode (scene, 10, motion_all, FALSE, &coded,
+      "wfenc key-int-max=0");
   GstHarness *h = pay_harness (coded,
       "config-interval=0 config-min-interval=0");
   GPtrArray *pkts = g_ptr_array_new_with_free_func ((GDestroyNotify)
@@ -520,7 +476,7 @@ GST_START_TEST (test_config_on_key_request)
   g_ptr_array_unref (pkts);
   gst_harness_teardown (h);
   gst_caps_unref (coded);
-  free_frames (f, 10);
+  wftest_free_frames (f, 10);
   wf_scene_free (scene);
 }
 
@@ -559,7 +515,8 @@ GST_START_TEST (test_fragment_loss)
 {
   WfScene *scene = wftest_grid_scene (12, 1.0f);
   GstCaps *coded, *rtp_caps;
-  GstBuffer **f = encode (scene, 12, 0, motion_all, &coded);
+  GstBuffer **f = wftest_encode (scene, 12, motion_all, FALSE, &coded,
+      "wfenc key-int-max=0");
   GPtrArray *pkts = pay_all (coded, f, 12, "mtu=200", &rtp_caps);
   GstHarness *h = depay_harness (rtp_caps);
   GPtrArray *out, *gaps;
@@ -607,7 +564,7 @@ GST_START_TEST (test_fragment_loss)
   g_ptr_array_unref (pkts);
   gst_caps_unref (rtp_caps);
   gst_caps_unref (coded);
-  free_frames (f, 12);
+  wftest_free_frames (f, 12);
   wf_scene_free (scene);
 }
 
@@ -628,7 +585,8 @@ GST_START_TEST (test_packet_lost_event)
 {
   WfScene *scene = wftest_grid_scene (4, 1.0f);
   GstCaps *coded, *rtp_caps;
-  GstBuffer **f = encode (scene, 20, 10, motion_all, &coded);
+  GstBuffer **f = wftest_encode (scene, 20, motion_all, FALSE, &coded,
+      "wfenc key-int-max=10");
   GPtrArray *pkts = pay_all (coded, f, 20, "config-interval=-1", &rtp_caps);
   GstHarness *h = depay_harness (rtp_caps);
   GPtrArray *out, *gaps;
@@ -677,7 +635,7 @@ GST_START_TEST (test_packet_lost_event)
   g_ptr_array_unref (pkts);
   gst_caps_unref (rtp_caps);
   gst_caps_unref (coded);
-  free_frames (f, 20);
+  wftest_free_frames (f, 20);
   wf_scene_free (scene);
 }
 
@@ -687,7 +645,8 @@ GST_START_TEST (test_duplicates_and_reordering)
 {
   WfScene *scene = wftest_grid_scene (12, 1.0f);
   GstCaps *coded, *rtp_caps;
-  GstBuffer **f = encode (scene, 12, 0, motion_all, &coded);
+  GstBuffer **f = wftest_encode (scene, 12, motion_all, FALSE, &coded,
+      "wfenc key-int-max=0");
   GPtrArray *pkts = pay_all (coded, f, 12, "mtu=200", &rtp_caps);
   GstHarness *h = depay_harness (rtp_caps);
   GPtrArray *out;
@@ -717,13 +676,14 @@ GST_START_TEST (test_duplicates_and_reordering)
   g_ptr_array_unref (pkts);
   gst_caps_unref (rtp_caps);
   gst_caps_unref (coded);
-  free_frames (f, 12);
+  wftest_free_frames (f, 12);
   wf_scene_free (scene);
 
   /* whole frames out of order: the late one is dropped, output stays in
    * order */
   scene = wftest_grid_scene (4, 1.0f);
-  f = encode (scene, 10, 0, motion_all, &coded);
+  f = wftest_encode (scene, 10, motion_all, FALSE, &coded,
+      "wfenc key-int-max=0");
   pkts = pay_all (coded, f, 10, NULL, &rtp_caps);
   h = depay_harness (rtp_caps);
   fail_unless_equals_int (pkts->len, 11);       /* config + 10 frames */
@@ -740,7 +700,7 @@ GST_START_TEST (test_duplicates_and_reordering)
   g_ptr_array_unref (pkts);
   gst_caps_unref (rtp_caps);
   gst_caps_unref (coded);
-  free_frames (f, 10);
+  wftest_free_frames (f, 10);
   wf_scene_free (scene);
 }
 
@@ -750,7 +710,8 @@ GST_START_TEST (test_join_mid_stream)
 {
   WfScene *scene = wftest_grid_scene (8, 1.0f);
   GstCaps *coded, *rtp_caps;
-  GstBuffer **f = encode (scene, 40, 10, motion_all, &coded);
+  GstBuffer **f = wftest_encode (scene, 40, motion_all, FALSE, &coded,
+      "wfenc key-int-max=10");
   GPtrArray *pkts = pay_all (coded, f, 40,
       "config-interval=-1 caps-config-max=0 mtu=400", &rtp_caps);
   GstHarness *h = depay_harness (rtp_caps);
@@ -798,7 +759,7 @@ GST_START_TEST (test_join_mid_stream)
   g_ptr_array_unref (pkts);
   gst_caps_unref (rtp_caps);
   gst_caps_unref (coded);
-  free_frames (f, 40);
+  wftest_free_frames (f, 40);
   wf_scene_free (scene);
 }
 
@@ -829,7 +790,8 @@ GST_START_TEST (test_garbage)
 {
   WfScene *scene = wftest_grid_scene (8, 1.0f);
   GstCaps *coded, *rtp_caps;
-  GstBuffer **f = encode (scene, 20, 5, motion_all, &coded);
+  GstBuffer **f = wftest_encode (scene, 20, motion_all, FALSE, &coded,
+      "wfenc key-int-max=5");
   GPtrArray *pkts = pay_all (coded, f, 20, "mtu=300 config-interval=-1",
       &rtp_caps);
   GRand *rand = g_rand_new_with_seed (20240501);
@@ -913,7 +875,7 @@ GST_START_TEST (test_garbage)
   g_ptr_array_unref (pkts);
   gst_caps_unref (rtp_caps);
   gst_caps_unref (coded);
-  free_frames (f, 20);
+  wftest_free_frames (f, 20);
   wf_scene_free (scene);
 }
 
@@ -923,7 +885,8 @@ GST_START_TEST (test_reference_timestamp_meta)
 {
   WfScene *scene = wftest_grid_scene (12, 1.0f);
   GstCaps *coded, *rtp_caps;
-  GstBuffer **f = encode (scene, 35, 0, motion_pause, &coded);
+  GstBuffer **f = wftest_encode (scene, 35, motion_pause, FALSE, &coded,
+      "wfenc key-int-max=0");
   GPtrArray *pkts = pay_all (coded, f, 35, "mtu=200 max-empty-run=4",
       &rtp_caps);
   GstHarness *h = depay_harness (rtp_caps);
@@ -965,7 +928,7 @@ GST_START_TEST (test_reference_timestamp_meta)
   g_ptr_array_unref (pkts);
   gst_caps_unref (rtp_caps);
   gst_caps_unref (coded);
-  free_frames (f, 35);
+  wftest_free_frames (f, 35);
   wf_scene_free (scene);
 }
 
@@ -978,7 +941,8 @@ GST_START_TEST (test_clamped_pts)
 {
   WfScene *scene = wftest_grid_scene (4, 1.0f);
   GstCaps *coded, *rtp_caps;
-  GstBuffer **f = encode (scene, 10, 0, motion_all, &coded);
+  GstBuffer **f = wftest_encode (scene, 10, motion_all, FALSE, &coded,
+      "wfenc key-int-max=0");
   GPtrArray *pkts = pay_all (coded, f, 10, NULL, &rtp_caps);
   GstHarness *h = depay_harness (rtp_caps);
   GPtrArray *out;
@@ -1008,7 +972,7 @@ GST_START_TEST (test_clamped_pts)
   g_ptr_array_unref (pkts);
   gst_caps_unref (rtp_caps);
   gst_caps_unref (coded);
-  free_frames (f, 10);
+  wftest_free_frames (f, 10);
   wf_scene_free (scene);
 }
 
@@ -1527,7 +1491,7 @@ sliced_loss (Seq * q)
   g_ptr_array_unref (pkts);
   gst_caps_unref (rtp_caps);
   gst_caps_unref (coded);
-  free_frames (f, q->n);
+  wftest_free_frames (f, q->n);
 }
 
 GST_START_TEST (test_slices_synth)
@@ -1588,7 +1552,7 @@ GST_START_TEST (test_slices_too_large)
   g_ptr_array_unref (pkts);
   gst_caps_unref (rtp_caps);
   gst_caps_unref (coded);
-  free_frames (f, q.n);
+  wftest_free_frames (f, q.n);
   seq_clear (&q);
 }
 
@@ -1644,7 +1608,7 @@ GST_START_TEST (test_profile_predictive)
   g_ptr_array_unref (pkts);
   gst_caps_unref (rtp_caps);
   gst_caps_unref (coded);
-  free_frames (f, q.n);
+  wftest_free_frames (f, q.n);
   seq_clear (&q);
 }
 
@@ -1744,7 +1708,7 @@ jittered_pts (const gchar * name, guint vertices, const gchar * enc_props,
   g_ptr_array_unref (pkts);
   gst_caps_unref (rtp_caps);
   gst_caps_unref (coded);
-  free_frames (f, q.n);
+  wftest_free_frames (f, q.n);
   g_free (first_pts);
   g_rand_free (rnd);
   seq_clear (&q);
@@ -1783,7 +1747,8 @@ GST_START_TEST (test_restart_timestamps)
 {
   WfScene *scene = wftest_grid_scene (4, 1.0f);
   GstCaps *coded, *rtp_caps;
-  GstBuffer **f = encode (scene, 30, 10, motion_all, &coded);
+  GstBuffer **f = wftest_encode (scene, 30, motion_all, FALSE, &coded,
+      "wfenc key-int-max=10");
   GPtrArray *pkts = pay_all (coded, f, 30, "config-interval=-1", &rtp_caps);
   const gint64 jumps[] = { -10 * 90000, +20 * 90000 };
   guint w, i;
@@ -1813,7 +1778,7 @@ GST_START_TEST (test_restart_timestamps)
   g_ptr_array_unref (pkts);
   gst_caps_unref (rtp_caps);
   gst_caps_unref (coded);
-  free_frames (f, 30);
+  wftest_free_frames (f, 30);
   wf_scene_free (scene);
 }
 
@@ -1825,7 +1790,8 @@ GST_START_TEST (test_first_frame_early)
 {
   WfScene *scene = wftest_grid_scene (4, 1.0f);
   GstCaps *coded, *rtp_caps;
-  GstBuffer **f = encode (scene, 20, 0, motion_all, &coded);
+  GstBuffer **f = wftest_encode (scene, 20, motion_all, FALSE, &coded,
+      "wfenc key-int-max=0");
   GPtrArray *pkts = pay_all (coded, f, 20, NULL, &rtp_caps);
   GstHarness *h = depay_harness (rtp_caps);
   GPtrArray *out;
@@ -1851,7 +1817,7 @@ GST_START_TEST (test_first_frame_early)
   g_ptr_array_unref (pkts);
   gst_caps_unref (rtp_caps);
   gst_caps_unref (coded);
-  free_frames (f, 20);
+  wftest_free_frames (f, 20);
   wf_scene_free (scene);
 }
 
@@ -1865,7 +1831,8 @@ GST_START_TEST (test_forged_packet)
 {
   WfScene *scene = wftest_grid_scene (4, 1.0f);
   GstCaps *coded, *rtp_caps;
-  GstBuffer **f = encode (scene, 20, 10, motion_all, &coded);
+  GstBuffer **f = wftest_encode (scene, 20, motion_all, FALSE, &coded,
+      "wfenc key-int-max=10");
   GPtrArray *pkts = pay_all (coded, f, 20, NULL, &rtp_caps);
   GstHarness *h = gst_harness_new_parse ("rtpwfdepay ! wfdec");
   guint i, n = 0;
@@ -1917,7 +1884,7 @@ GST_START_TEST (test_forged_packet)
   g_ptr_array_unref (pkts);
   gst_caps_unref (rtp_caps);
   gst_caps_unref (coded);
-  free_frames (f, 20);
+  wftest_free_frames (f, 20);
   wf_scene_free (scene);
 }
 
@@ -1932,8 +1899,10 @@ GST_START_TEST (test_forged_config_and_run)
   WfScene *scene = wftest_grid_scene (4, 1.0f);
   WfScene *other = wftest_grid_scene (5, 1.0f);
   GstCaps *coded, *rtp_caps, *coded_b, *rtp_caps_b;
-  GstBuffer **f = encode (scene, 35, 0, motion_pause, &coded);
-  GstBuffer **fb = encode (other, 2, 0, motion_all, &coded_b);
+  GstBuffer **f = wftest_encode (scene, 35, motion_pause, FALSE, &coded,
+      "wfenc key-int-max=0");
+  GstBuffer **fb = wftest_encode (other, 2, motion_all, FALSE, &coded_b,
+      "wfenc key-int-max=0");
   GPtrArray *pkts = pay_all (coded, f, 35, "max-empty-run=4", &rtp_caps);
   GPtrArray *pkts_b = pay_all (coded_b, fb, 2, NULL, &rtp_caps_b);
   GstBuffer *forged = NULL, *b;
@@ -2005,8 +1974,8 @@ GST_START_TEST (test_forged_config_and_run)
   gst_caps_unref (rtp_caps_b);
   gst_caps_unref (coded);
   gst_caps_unref (coded_b);
-  free_frames (f, 35);
-  free_frames (fb, 2);
+  wftest_free_frames (f, 35);
+  wftest_free_frames (fb, 2);
   wf_scene_free (scene);
   wf_scene_free (other);
 }
@@ -2019,7 +1988,8 @@ GST_START_TEST (test_config_request_rate)
 {
   WfScene *scene = wftest_grid_scene (4, 1.0f);
   GstCaps *coded;
-  GstBuffer **f = encode (scene, 45, 0, motion_all, &coded);
+  GstBuffer **f = wftest_encode (scene, 45, motion_all, FALSE, &coded,
+      "wfenc key-int-max=0");
   GstHarness *h = pay_harness (coded, "config-interval=0");
   GPtrArray *pkts = g_ptr_array_new_with_free_func ((GDestroyNotify)
       gst_buffer_unref);
@@ -2041,7 +2011,7 @@ GST_START_TEST (test_config_request_rate)
   gst_harness_teardown (h);
   g_ptr_array_unref (pkts);
   gst_caps_unref (coded);
-  free_frames (f, 45);
+  wftest_free_frames (f, 45);
   wf_scene_free (scene);
 }
 
@@ -2052,7 +2022,8 @@ GST_START_TEST (test_pay_latency)
 {
   WfScene *scene = wftest_grid_scene (4, 1.0f);
   GstCaps *coded;
-  GstBuffer **f = encode (scene, 2, 0, motion_all, &coded);
+  GstBuffer **f = wftest_encode (scene, 2, motion_all, FALSE, &coded,
+      "wfenc key-int-max=0");
   const guint runs[] = { 1, 5 };
   guint i;
 
@@ -2070,7 +2041,7 @@ GST_START_TEST (test_pay_latency)
     g_free (props);
   }
   gst_caps_unref (coded);
-  free_frames (f, 2);
+  wftest_free_frames (f, 2);
   wf_scene_free (scene);
 }
 
@@ -2084,7 +2055,8 @@ GST_START_TEST (test_lost_at_end)
 {
   WfScene *scene = wftest_grid_scene (4, 1.0f);
   GstCaps *coded, *rtp_caps;
-  GstBuffer **f = encode (scene, 20, 10, motion_all, &coded);
+  GstBuffer **f = wftest_encode (scene, 20, motion_all, FALSE, &coded,
+      "wfenc key-int-max=10");
   GPtrArray *pkts = pay_all (coded, f, 20, NULL, &rtp_caps);
   GstHarness *h = gst_harness_new_parse ("rtpwfdepay ! wfdec");
   guint i, n = 0;
@@ -2124,7 +2096,7 @@ GST_START_TEST (test_lost_at_end)
   g_ptr_array_unref (pkts);
   gst_caps_unref (rtp_caps);
   gst_caps_unref (coded);
-  free_frames (f, 20);
+  wftest_free_frames (f, 20);
   wf_scene_free (scene);
 }
 

@@ -84,26 +84,6 @@ collect (const gchar * desc)
   return out;
 }
 
-static gboolean
-buffers_equal (GstBuffer * a, GstBuffer * b)
-{
-  GstMapInfo ma, mb;
-  gboolean eq;
-
-  gst_buffer_map (a, &ma, GST_MAP_READ);
-  gst_buffer_map (b, &mb, GST_MAP_READ);
-  eq = ma.size == mb.size && memcmp (ma.data, mb.data, ma.size) == 0;
-  gst_buffer_unmap (a, &ma);
-  gst_buffer_unmap (b, &mb);
-  return eq;
-}
-
-static GstClockTime
-frame_time (guint k)
-{
-  return gst_util_uint64_scale (k, GST_SECOND, TEST_FPS);
-}
-
 /* The recorded file is the codec's container: header, model, and FRAMES
  * records whose I-frames are the encoder's key units. */
 GST_START_TEST (test_record_is_wfc)
@@ -267,9 +247,9 @@ check_playback (const gchar * enc_opts)
     for (k = 0; k < FRAMES; k++) {
       GstBuffer *b = g_ptr_array_index (got, k);
 
-      fail_unless (buffers_equal (b, g_ptr_array_index (ref, k)),
+      fail_unless (wftest_same_data (b, g_ptr_array_index (ref, k)),
           "%s: frame %u differs", desc, k);
-      fail_unless_equals_uint64 (GST_BUFFER_PTS (b), frame_time (k));
+      fail_unless_equals_uint64 (GST_BUFFER_PTS (b), wftest_pts (k));
     }
     g_ptr_array_unref (got);
     g_free (desc);
@@ -404,7 +384,7 @@ seeker_close (Seeker * s)
 static GstSample *
 seeker_seek (Seeker * s, guint target, GstSeekFlags flags)
 {
-  GstClockTime t = frame_time (target) + GST_MSECOND;
+  GstClockTime t = wftest_pts (target) + GST_MSECOND;
 
   gst_buffer_replace (&s->first, NULL);
   fail_unless (gst_element_seek_simple (s->pipe, GST_FORMAT_TIME,
@@ -428,7 +408,7 @@ GST_START_TEST (test_seek)
   seeker_open (&coded, path, FALSE);
   seeker_open (&raw, path, TRUE);
   fail_unless (gst_element_query_duration (coded.pipe, GST_FORMAT_TIME, &dur));
-  fail_unless_equals_uint64 (dur, frame_time (FRAMES));
+  fail_unless_equals_uint64 (dur, wftest_pts (FRAMES));
   for (i = 0; i < G_N_ELEMENTS (targets); i++) {
     guint t = targets[i], key = t / KEY_INT * KEY_INT, k;
     GstSample *smp;
@@ -439,26 +419,26 @@ GST_START_TEST (test_seek)
     smp = seeker_seek (&coded, t, GST_SEEK_FLAG_KEY_UNIT);
     b = gst_sample_get_buffer (smp);
     seg = gst_sample_get_segment (smp);
-    fail_unless_equals_uint64 (GST_BUFFER_PTS (b), frame_time (key));
+    fail_unless_equals_uint64 (GST_BUFFER_PTS (b), wftest_pts (key));
     fail_if (GST_BUFFER_FLAG_IS_SET (b, GST_BUFFER_FLAG_DELTA_UNIT));
-    fail_unless_equals_uint64 (seg->start, frame_time (key));
+    fail_unless_equals_uint64 (seg->start, wftest_pts (key));
     fail_unless (gst_element_query_position (coded.pipe, GST_FORMAT_TIME,
             &pos));
-    fail_unless_equals_uint64 (pos, frame_time (key));
+    fail_unless_equals_uint64 (pos, wftest_pts (key));
     gst_sample_unref (smp);
 
     /* accurate seek, decoded: wfdec's first frame is the I-frame's, equal
      * to a straight decode; the sink prerolls on the target frame (the
      * segment starts at the requested time) and plays on from there */
     smp = seeker_seek (&raw, t, 0);
-    fail_unless_equals_uint64 (GST_BUFFER_PTS (raw.first), frame_time (key));
-    fail_unless (buffers_equal (raw.first, g_ptr_array_index (ref, key)),
+    fail_unless_equals_uint64 (GST_BUFFER_PTS (raw.first), wftest_pts (key));
+    fail_unless (wftest_same_data (raw.first, g_ptr_array_index (ref, key)),
         "seek to %u: first decoded frame differs from frame %u", t, key);
     b = gst_sample_get_buffer (smp);
     seg = gst_sample_get_segment (smp);
-    fail_unless_equals_uint64 (seg->start, frame_time (t) + GST_MSECOND);
-    fail_unless_equals_uint64 (GST_BUFFER_PTS (b), frame_time (t));
-    fail_unless (buffers_equal (b, g_ptr_array_index (ref, t)),
+    fail_unless_equals_uint64 (seg->start, wftest_pts (t) + GST_MSECOND);
+    fail_unless_equals_uint64 (GST_BUFFER_PTS (b), wftest_pts (t));
+    fail_unless (wftest_same_data (b, g_ptr_array_index (ref, t)),
         "seek to %u: preroll differs", t);
     gst_sample_unref (smp);
     gst_element_set_state (raw.pipe, GST_STATE_PLAYING);
@@ -466,8 +446,8 @@ GST_START_TEST (test_seek)
       smp = gst_app_sink_pull_sample (GST_APP_SINK (raw.sink));
       fail_unless (smp != NULL);
       b = gst_sample_get_buffer (smp);
-      fail_unless_equals_uint64 (GST_BUFFER_PTS (b), frame_time (k));
-      fail_unless (buffers_equal (b, g_ptr_array_index (ref, k)),
+      fail_unless_equals_uint64 (GST_BUFFER_PTS (b), wftest_pts (k));
+      fail_unless (wftest_same_data (b, g_ptr_array_index (ref, k)),
           "seek to %u: frame %u differs", t, k);
       gst_sample_unref (smp);
     }

@@ -10,50 +10,10 @@
 #define N_FRAMES 40
 #define KEY_INT 10
 
-static GstBuffer **
-encode_frames (const WfScene * scene, guint n, guint key_int, GstCaps ** caps)
-{
-  gchar *desc = g_strdup_printf ("wfenc key-int-max=%u", key_int);
-  GstHarness *h = gst_harness_new_parse (desc);
-  GstBuffer **out = g_new0 (GstBuffer *, n);
-  guint k;
-
-  g_free (desc);
-  gst_harness_set_src_caps (h, wf_gst_caps_new_raw (scene, TEST_FPS, 1));
-  for (k = 0; k < n; k++) {
-    GstBuffer *in = wftest_frame_buffer (scene, k);
-
-    GST_BUFFER_OFFSET (in) = k;
-    fail_unless_equals_int (gst_harness_push (h, in), GST_FLOW_OK);
-    out[k] = gst_harness_pull (h);
-    fail_unless (out[k] != NULL);
-  }
-  *caps = gst_pad_get_current_caps (h->sinkpad);
-  gst_harness_teardown (h);
-  return out;
-}
-
-static void
-free_frames (GstBuffer ** f, guint n)
-{
-  guint k;
-
-  for (k = 0; k < n; k++)
-    gst_buffer_unref (f[k]);
-  g_free (f);
-}
-
 static guint64
 stat_of (GstElement * dec, const gchar * field)
 {
-  GstStructure *s = NULL;
-  guint64 v = G_MAXUINT64;
-
-  g_object_get (dec, "stats", &s, NULL);
-  fail_unless (s != NULL);
-  fail_unless (gst_structure_get_uint64 (s, field, &v), "%s", field);
-  gst_structure_free (s);
-  return v;
+  return wftest_element_stat (dec, "stats", field);
 }
 
 /* The counters' identities (documented in wfdec's stats blurb). */
@@ -206,7 +166,8 @@ GST_START_TEST (test_bitflip_pframe_recovers)
 {
   WfScene *scene = wftest_grid_scene (8, 1.0f);
   GstCaps *caps;
-  GstBuffer **f = encode_frames (scene, N_FRAMES, KEY_INT, &caps);
+  GstBuffer **f = wftest_encode (scene, N_FRAMES, NULL, TRUE, &caps,
+      "wfenc key-int-max=%u", KEY_INT);
   guint nf = scene->num_vertices * 3, bit, bits, tried = 0, foreign = 0;
   Out clean;
   gsize size = gst_buffer_get_size (f[13]);
@@ -233,12 +194,12 @@ GST_START_TEST (test_bitflip_pframe_recovers)
     foreign += stat_of (o.dec, "foreign") > 0;
     tried++;
     out_clear (&o);
-    free_frames (b, N_FRAMES);
+    wftest_free_frames (b, N_FRAMES);
   }
   /* the 16 bits of the model checksum make a frame of another model */
   fail_unless (foreign >= 16, "%u of %u flips foreign", foreign, tried);
   out_clear (&clean);
-  free_frames (f, N_FRAMES);
+  wftest_free_frames (f, N_FRAMES);
   gst_caps_unref (caps);
   wf_scene_free (scene);
 }
@@ -253,7 +214,8 @@ GST_START_TEST (test_forged_foreign_frame)
 {
   WfScene *scene = wftest_grid_scene (8, 1.0f);
   GstCaps *caps;
-  GstBuffer **f = encode_frames (scene, N_FRAMES, KEY_INT, &caps);
+  GstBuffer **f = wftest_encode (scene, N_FRAMES, NULL, TRUE, &caps,
+      "wfenc key-int-max=%u", KEY_INT);
   guint nf = scene->num_vertices * 3, v;
   const GstClockTime when[] = { wftest_pts (13), wftest_pts (13) + 60 *
         GST_SECOND, 0
@@ -285,10 +247,10 @@ GST_START_TEST (test_forged_foreign_frame)
     fail_unless_equals_int (o.warnings, 1);
     check_counters (o.dec, o.pts->len);
     out_clear (&o);
-    free_frames (b, N_FRAMES + 1);
+    wftest_free_frames (b, N_FRAMES + 1);
   }
   out_clear (&clean);
-  free_frames (f, N_FRAMES);
+  wftest_free_frames (f, N_FRAMES);
   gst_caps_unref (caps);
   wf_scene_free (scene);
 }
@@ -305,7 +267,8 @@ GST_START_TEST (test_forged_corrupt_frame)
 {
   WfScene *scene = wftest_grid_scene (8, 1.0f);
   GstCaps *caps;
-  GstBuffer **f = encode_frames (scene, N_FRAMES, KEY_INT, &caps);
+  GstBuffer **f = wftest_encode (scene, N_FRAMES, NULL, TRUE, &caps,
+      "wfenc key-int-max=%u", KEY_INT);
   guint nf = scene->num_vertices * 3, v;
   Out clean;
 
@@ -334,10 +297,10 @@ GST_START_TEST (test_forged_corrupt_frame)
       fail_unless_equals_uint64 (stat_of (o.dec, "stray"), 1);
     check_counters (o.dec, o.pts->len);
     out_clear (&o);
-    free_frames (b, N_FRAMES + 1);
+    wftest_free_frames (b, N_FRAMES + 1);
   }
   out_clear (&clean);
-  free_frames (f, N_FRAMES);
+  wftest_free_frames (f, N_FRAMES);
   gst_caps_unref (caps);
   wf_scene_free (scene);
 }
@@ -371,7 +334,8 @@ GST_START_TEST (test_forged_rtp_packet)
 {
   WfScene *scene = wftest_grid_scene (8, 1.0f);
   GstCaps *caps, *rtp_caps;
-  GstBuffer **f = encode_frames (scene, N_FRAMES, KEY_INT, &caps);
+  GstBuffer **f = wftest_encode (scene, N_FRAMES, NULL, TRUE, &caps,
+      "wfenc key-int-max=%u", KEY_INT);
   GstHarness *pay = gst_harness_new ("rtpwfpay");
   GPtrArray *pkts = g_ptr_array_new_with_free_func ((GDestroyNotify)
       gst_buffer_unref);
@@ -460,7 +424,7 @@ GST_START_TEST (test_forged_rtp_packet)
   out_clear (&res[1]);
   g_ptr_array_unref (pkts);
   gst_caps_unref (rtp_caps);
-  free_frames (f, N_FRAMES);
+  wftest_free_frames (f, N_FRAMES);
   gst_caps_unref (caps);
   wf_scene_free (scene);
 }
@@ -483,7 +447,8 @@ GST_START_TEST (test_limit_framerate)
 {
   WfScene *scene = wftest_grid_scene (8, 1.0f);
   GstCaps *caps, *fast;
-  GstBuffer **f = encode_frames (scene, 10, KEY_INT, &caps);
+  GstBuffer **f = wftest_encode (scene, 10, NULL, TRUE, &caps,
+      "wfenc key-int-max=%u", KEY_INT);
   GstHarness *h = gst_harness_new ("wfdec");
   GstBus *bus = wftest_attach_bus (h);
   GstElement *dec = gst_harness_find_element (h, "wfdec");
@@ -527,7 +492,7 @@ GST_START_TEST (test_limit_framerate)
   gst_element_set_bus (h->element, NULL);
   gst_object_unref (bus);
   gst_harness_teardown (h);
-  free_frames (f, 10);
+  wftest_free_frames (f, 10);
   gst_caps_unref (caps);
   wf_scene_free (scene);
 }
@@ -540,7 +505,8 @@ GST_START_TEST (test_limit_gap)
 {
   WfScene *scene = wftest_grid_scene (8, 1.0f);
   GstCaps *caps, *fast;
-  GstBuffer **f = encode_frames (scene, 9501, KEY_INT, &caps);
+  GstBuffer **f = wftest_encode (scene, 9501, NULL, TRUE, &caps,
+      "wfenc key-int-max=%u", KEY_INT);
   GstHarness *h =
       gst_harness_new_parse ("wfdec max-framerate=100000 max-gap=50000000 "
       "max-vertex-rate=0");
@@ -567,7 +533,7 @@ GST_START_TEST (test_limit_gap)
 
   gst_object_unref (dec);
   gst_harness_teardown (h);
-  free_frames (f, 9501);
+  wftest_free_frames (f, 9501);
   gst_caps_unref (caps);
   wf_scene_free (scene);
 }
@@ -582,8 +548,10 @@ GST_START_TEST (test_limit_model)
   WfScene *big = wftest_grid_scene (16, 1.0f), *small =
       wftest_grid_scene (8, 1.0f);
   GstCaps *cbig, *csmall;
-  GstBuffer **fb = encode_frames (big, 3, KEY_INT, &cbig);
-  GstBuffer **fs = encode_frames (small, 3, KEY_INT, &csmall);
+  GstBuffer **fb = wftest_encode (big, 3, NULL, TRUE, &cbig,
+      "wfenc key-int-max=%u", KEY_INT);
+  GstBuffer **fs = wftest_encode (small, 3, NULL, TRUE, &csmall,
+      "wfenc key-int-max=%u", KEY_INT);
   const gchar *props[] = { "wfdec max-vertices=300",
     "wfdec max-model-bytes=64", "wfdec max-face-indices=1000",
     "wfdec max-vertex-rate=9000"
@@ -620,8 +588,8 @@ GST_START_TEST (test_limit_model)
     gst_object_unref (bus);
     gst_harness_teardown (h);
   }
-  free_frames (fb, 3);
-  free_frames (fs, 3);
+  wftest_free_frames (fb, 3);
+  wftest_free_frames (fs, 3);
   gst_caps_unref (cbig);
   gst_caps_unref (csmall);
   wf_scene_free (big);
@@ -637,7 +605,8 @@ GST_START_TEST (test_timestamps_jump_back)
 {
   WfScene *scene = wftest_grid_scene (8, 1.0f);
   GstCaps *caps;
-  GstBuffer **f = encode_frames (scene, N_FRAMES, KEY_INT, &caps);
+  GstBuffer **f = wftest_encode (scene, N_FRAMES, NULL, TRUE, &caps,
+      "wfenc key-int-max=%u", KEY_INT);
   GstBuffer **b = g_new (GstBuffer *, N_FRAMES);
   guint nf = scene->num_vertices * 3, k;
   Out clean, o;
@@ -657,8 +626,8 @@ GST_START_TEST (test_timestamps_jump_back)
   check_counters (o.dec, o.pts->len);
   out_clear (&o);
   out_clear (&clean);
-  free_frames (b, N_FRAMES);
-  free_frames (f, N_FRAMES);
+  wftest_free_frames (b, N_FRAMES);
+  wftest_free_frames (f, N_FRAMES);
   gst_caps_unref (caps);
   wf_scene_free (scene);
 }
@@ -673,7 +642,8 @@ GST_START_TEST (test_timestamps_step_back)
 {
   WfScene *scene = wftest_grid_scene (8, 1.0f);
   GstCaps *caps;
-  GstBuffer **f = encode_frames (scene, N_FRAMES, KEY_INT, &caps);
+  GstBuffer **f = wftest_encode (scene, N_FRAMES, NULL, TRUE, &caps,
+      "wfenc key-int-max=%u", KEY_INT);
   GstBuffer **b = g_new (GstBuffer *, N_FRAMES);
   guint nf = scene->num_vertices * 3, k;
   Out clean, o;
@@ -694,8 +664,8 @@ GST_START_TEST (test_timestamps_step_back)
   check_counters (o.dec, o.pts->len);
   out_clear (&o);
   out_clear (&clean);
-  free_frames (b, N_FRAMES);
-  free_frames (f, N_FRAMES);
+  wftest_free_frames (b, N_FRAMES);
+  wftest_free_frames (f, N_FRAMES);
   gst_caps_unref (caps);
   wf_scene_free (scene);
 }
@@ -708,7 +678,8 @@ GST_START_TEST (test_lost_at_both_ends)
 {
   WfScene *scene = wftest_grid_scene (8, 1.0f);
   GstCaps *caps;
-  GstBuffer **f = encode_frames (scene, N_FRAMES, KEY_INT, &caps);
+  GstBuffer **f = wftest_encode (scene, N_FRAMES, NULL, TRUE, &caps,
+      "wfenc key-int-max=%u", KEY_INT);
   GstHarness *h = gst_harness_new ("wfdec");
   GstElement *dec = gst_harness_find_element (h, "wfdec");
   GstSegment seg;
@@ -733,7 +704,7 @@ GST_START_TEST (test_lost_at_both_ends)
   check_counters (dec, N_FRAMES);
   gst_object_unref (dec);
   gst_harness_teardown (h);
-  free_frames (f, N_FRAMES);
+  wftest_free_frames (f, N_FRAMES);
   gst_caps_unref (caps);
   wf_scene_free (scene);
 }
@@ -746,7 +717,8 @@ GST_START_TEST (test_start_unnumbered_not_filled)
 {
   WfScene *scene = wftest_grid_scene (8, 1.0f);
   GstCaps *caps;
-  GstBuffer **f = encode_frames (scene, 6, KEY_INT, &caps);
+  GstBuffer **f = wftest_encode (scene, 6, NULL, TRUE, &caps,
+      "wfenc key-int-max=%u", KEY_INT);
   GstHarness *h = gst_harness_new ("wfdec");
   GstBuffer *b;
 
@@ -756,7 +728,7 @@ GST_START_TEST (test_start_unnumbered_not_filled)
   fail_unless_equals_int (gst_harness_push (h, b), GST_FLOW_OK);
   fail_unless_equals_int (gst_harness_buffers_in_queue (h), 1);
   gst_harness_teardown (h);
-  free_frames (f, 6);
+  wftest_free_frames (f, 6);
   gst_caps_unref (caps);
   wf_scene_free (scene);
 }
@@ -769,7 +741,8 @@ GST_START_TEST (test_counters_under_loss)
 {
   WfScene *scene = wftest_grid_scene (8, 1.0f);
   GstCaps *caps;
-  GstBuffer **f = encode_frames (scene, 120, KEY_INT, &caps);
+  GstBuffer **f = wftest_encode (scene, 120, NULL, TRUE, &caps,
+      "wfenc key-int-max=%u", KEY_INT);
   guint seed;
 
   for (seed = 1; seed <= 5; seed++) {
@@ -806,7 +779,7 @@ GST_START_TEST (test_counters_under_loss)
     gst_object_unref (dec);
     gst_harness_teardown (h);
   }
-  free_frames (f, 120);
+  wftest_free_frames (f, 120);
   gst_caps_unref (caps);
   wf_scene_free (scene);
 }

@@ -62,22 +62,6 @@ collect (const gchar * desc, GstCaps ** caps)
   return out;
 }
 
-static void
-remove_dir (gchar * dir)
-{
-  GDir *d = g_dir_open (dir, 0, NULL);
-  const gchar *name;
-
-  while (d && (name = g_dir_read_name (d))) {
-    gchar *path = g_build_filename (dir, name, NULL);
-    g_unlink (path);
-    g_free (path);
-  }
-  if (d)
-    g_dir_close (d);
-  g_rmdir (dir);
-  g_free (dir);
-}
 
 /* Largest |a - b| over two frames of floats. */
 static double
@@ -143,7 +127,7 @@ GST_START_TEST (test_sink_mdd_and_refusal)
   g_ptr_array_unref (ref);
   g_free (mdd);
   g_free (bad);
-  remove_dir (dir);
+  wftest_remove_dir (dir);
 }
 
 GST_END_TEST;
@@ -234,7 +218,7 @@ GST_START_TEST (test_src_sequence_and_framerate)
   }
   g_ptr_array_unref (file);
   g_free (pattern);
-  remove_dir (dir);
+  wftest_remove_dir (dir);
 }
 
 GST_END_TEST;
@@ -292,7 +276,7 @@ GST_START_TEST (test_reverse_playback)
   }
   g_free (src);
   g_free (pattern);
-  remove_dir (dir);
+  wftest_remove_dir (dir);
 }
 
 GST_END_TEST;
@@ -344,7 +328,7 @@ GST_START_TEST (test_sink_gltf)
     g_free (path);
   }
   g_ptr_array_unref (ref);
-  remove_dir (dir);
+  wftest_remove_dir (dir);
 }
 
 GST_END_TEST;
@@ -395,7 +379,7 @@ GST_START_TEST (test_uri_handlers)
   g_free (uri_out);
   g_free (out);
   g_free (pattern);
-  remove_dir (dir);
+  wftest_remove_dir (dir);
 }
 
 GST_END_TEST;
@@ -458,7 +442,7 @@ GST_START_TEST (test_src_gltf_coded)
     g_free (path);
   }
   g_free (gen);
-  remove_dir (dir);
+  wftest_remove_dir (dir);
 }
 
 GST_END_TEST;

@@ -108,28 +108,14 @@ nth_frame (const gchar * desc, guint n)
   return b;
 }
 
-static gboolean
-same_data (GstBuffer * a, GstBuffer * b)
-{
-  GstMapInfo ma, mb;
-  gboolean same;
-
-  gst_buffer_map (a, &ma, GST_MAP_READ);
-  gst_buffer_map (b, &mb, GST_MAP_READ);
-  same = ma.size == mb.size && memcmp (ma.data, mb.data, ma.size) == 0;
-  gst_buffer_unmap (a, &ma);
-  gst_buffer_unmap (b, &mb);
-  return same;
-}
-
 GST_START_TEST (test_testsrc_deterministic_seed)
 {
   GstBuffer *a = nth_frame ("wftestsrc pattern=cloth seed=3", 4);
   GstBuffer *b = nth_frame ("wftestsrc pattern=cloth seed=3", 4);
   GstBuffer *c = nth_frame ("wftestsrc pattern=cloth seed=4", 4);
 
-  fail_unless (same_data (a, b));
-  fail_if (same_data (a, c));
+  fail_unless (wftest_same_data (a, b));
+  fail_if (wftest_same_data (a, c));
   gst_buffer_unref (a);
   gst_buffer_unref (b);
   gst_buffer_unref (c);
@@ -212,23 +198,6 @@ run_pipeline (const gchar * desc)
   return ret;
 }
 
-static void
-remove_dir (gchar * dir)
-{
-  GDir *d = g_dir_open (dir, 0, NULL);
-  const gchar *name;
-
-  while (d && (name = g_dir_read_name (d))) {
-    gchar *path = g_build_filename (dir, name, NULL);
-    g_unlink (path);
-    g_free (path);
-  }
-  if (d)
-    g_dir_close (d);
-  g_rmdir (dir);
-  g_free (dir);
-}
-
 /* wftestsrc ! wfsink (PC2) and the mesh written by meshio, read back by
  * wfsrc: the same frames. */
 GST_START_TEST (test_sink_src_pc2_roundtrip)
@@ -272,7 +241,7 @@ GST_START_TEST (test_sink_src_pc2_roundtrip)
       gst_harness_play (ref);
     }
     r = pull_one (ref);
-    fail_unless (same_data (b, r), "frame %u", k);
+    fail_unless (wftest_same_data (b, r), "frame %u", k);
     fail_unless_equals_uint64 (GST_BUFFER_PTS (b), GST_BUFFER_PTS (r));
     gst_buffer_unref (b);
     gst_buffer_unref (r);
@@ -282,7 +251,7 @@ GST_START_TEST (test_sink_src_pc2_roundtrip)
   wf_scene_free (scene);
   g_free (pc2);
   g_free (obj);
-  remove_dir (dir);
+  wftest_remove_dir (dir);
 }
 
 GST_END_TEST;
@@ -313,7 +282,7 @@ GST_START_TEST (test_sink_obj_sequence)
   err = run_pipeline (desc);
   fail_unless (err == NULL, "%s", err);
   g_free (desc);
-  remove_dir (dir);
+  wftest_remove_dir (dir);
 }
 
 GST_END_TEST;
@@ -361,7 +330,7 @@ GST_START_TEST (test_src_malformed_files)
   g_free (desc);
   g_free (obj);
   g_free (pc2);
-  remove_dir (dir);
+  wftest_remove_dir (dir);
 }
 
 GST_END_TEST;

@@ -7,9 +7,12 @@
 #include <gst/check/gstharness.h>
 #include <math.h>
 #include <string.h>
+#include <stdarg.h>
+#include <glib/gstdio.h>
 
 #include "wireframe.h"
 #include "wfcaps.h"
+#include "../wfrng.h"
 
 #define TEST_FPS 30
 
@@ -83,6 +86,122 @@ wftest_frame_buffer (const WfScene * scene, guint k)
   return buf;
 }
 
+/* Input frame k shows wave frame motion (k) of the grid scene. */
+typedef guint (*WfTestMotion) (guint k);
+
+static inline GstBuffer **wftest_encode (const WfScene * scene, guint n,
+    WfTestMotion motion, gboolean offsets, GstCaps ** caps,
+    const gchar * desc_fmt, ...) G_GNUC_PRINTF (6, 7);
+
+/* Codes n frames of the grid wave through the element line desc_fmt (a
+ * printf format; wfenc first): input frame k shows wave frame motion (k)
+ * (k when motion is NULL) with the PTS and duration of frame k, and OFFSET k
+ * when `offsets`. Returns the n coded buffers; *caps gets the output caps. */
+static inline GstBuffer **
+wftest_encode (const WfScene * scene, guint n, WfTestMotion motion,
+    gboolean offsets, GstCaps ** caps, const gchar * desc_fmt, ...)
+{
+  va_list args;
+  gchar *desc;
+  GstHarness *h;
+  GstBuffer **out = g_new0 (GstBuffer *, n);
+  guint k;
+
+  va_start (args, desc_fmt);
+  desc = g_strdup_vprintf (desc_fmt, args);
+  va_end (args);
+  h = gst_harness_new_parse (desc);
+  g_free (desc);
+  gst_harness_set_src_caps (h, wf_gst_caps_new_raw (scene, TEST_FPS, 1));
+  for (k = 0; k < n; k++) {
+    GstBuffer *in = wftest_frame_buffer (scene, motion ? motion (k) : k);
+
+    GST_BUFFER_PTS (in) = wftest_pts (k);
+    GST_BUFFER_DURATION (in) = wftest_pts (k + 1) - wftest_pts (k);
+    if (offsets)
+      GST_BUFFER_OFFSET (in) = k;
+    fail_unless_equals_int (gst_harness_push (h, in), GST_FLOW_OK);
+    out[k] = gst_harness_pull (h);
+    fail_unless (out[k] != NULL);
+  }
+  *caps = gst_pad_get_current_caps (h->sinkpad);
+  gst_harness_teardown (h);
+  return out;
+}
+
+/* Frees what wftest_encode returned. */
+static inline void
+wftest_free_frames (GstBuffer ** f, guint n)
+{
+  guint k;
+
+  for (k = 0; k < n; k++)
+    gst_buffer_unref (f[k]);
+  g_free (f);
+}
+
+/* Field `field` of the GstStructure property `prop` of an element (wfdec's
+ * "stats", rtpwfdepay's "wf-stats"); fails the test when it is missing. */
+static inline guint64
+wftest_element_stat (GstElement * e, const gchar * prop, const gchar * field)
+{
+  GstStructure *s = NULL;
+  guint64 v = G_MAXUINT64;
+
+  g_object_get (e, prop, &s, NULL);
+  fail_unless (s != NULL);
+  fail_unless (gst_structure_get_uint64 (s, field, &v), "no field %s", field);
+  gst_structure_free (s);
+  return v;
+}
+
+/* The same for the element of the harness with this factory name. */
+static inline guint64
+wftest_harness_stat (GstHarness * h, const gchar * element, const gchar * prop,
+    const gchar * field)
+{
+  GstElement *e = gst_harness_find_element (h, element);
+  guint64 v;
+
+  fail_unless (e != NULL);
+  v = wftest_element_stat (e, prop, field);
+  gst_object_unref (e);
+  return v;
+}
+
+/* TRUE when two buffers hold the same bytes. */
+static inline gboolean
+wftest_same_data (GstBuffer * a, GstBuffer * b)
+{
+  GstMapInfo ma, mb;
+  gboolean same;
+
+  gst_buffer_map (a, &ma, GST_MAP_READ);
+  gst_buffer_map (b, &mb, GST_MAP_READ);
+  same = ma.size == mb.size && memcmp (ma.data, mb.data, ma.size) == 0;
+  gst_buffer_unmap (a, &ma);
+  gst_buffer_unmap (b, &mb);
+  return same;
+}
+
+/* Removes a folder of files (not recursive) and frees its name. */
+static inline void
+wftest_remove_dir (gchar * dir)
+{
+  GDir *d = g_dir_open (dir, 0, NULL);
+  const gchar *name;
+
+  while (d && (name = g_dir_read_name (d))) {
+    gchar *path = g_build_filename (dir, name, NULL);
+    g_unlink (path);
+    g_free (path);
+  }
+  if (d)
+    g_dir_close (d);
+  g_rmdir (dir);
+  g_free (dir);
+}
+
 /* Attaches a bus to the harnessed element so its messages can be read. */
 static inline GstBus *
 wftest_attach_bus (GstHarness * h)
@@ -91,6 +210,14 @@ wftest_attach_bus (GstHarness * h)
 
   gst_element_set_bus (h->element, bus);
   return bus;
+}
+
+/* Detaches and frees the bus of wftest_attach_bus. */
+static inline void
+wftest_detach_bus (GstHarness * h, GstBus * bus)
+{
+  gst_element_set_bus (h->element, NULL);
+  gst_object_unref (bus);
 }
 
 /* Pops the first message of `type` on the bus, or NULL. */

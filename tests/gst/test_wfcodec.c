@@ -19,50 +19,11 @@ enc_harness (const WfScene * scene, const gchar * desc)
   return h;
 }
 
-/* Codes n frames with a wfenc harness; returns them and the output caps. */
-static GstBuffer **
-encode_frames (const WfScene * scene, const gchar * desc, guint n,
-    GstCaps ** caps)
-{
-  GstHarness *h = enc_harness (scene, desc);
-  GstBuffer **out = g_new0 (GstBuffer *, n);
-  guint k;
-
-  for (k = 0; k < n; k++) {
-    fail_unless_equals_int (gst_harness_push (h, wftest_frame_buffer (scene,
-                k)), GST_FLOW_OK);
-    out[k] = gst_harness_pull (h);
-    fail_unless (out[k] != NULL);
-  }
-  *caps = gst_pad_get_current_caps (h->sinkpad);
-  gst_harness_teardown (h);
-  return out;
-}
-
-static void
-free_frames (GstBuffer ** frames, guint n)
-{
-  guint k;
-
-  for (k = 0; k < n; k++)
-    gst_buffer_unref (frames[k]);
-  g_free (frames);
-}
-
+/* A counter of wfdec's stats. */
 static guint64
 stat_of (GstHarness * h, const gchar * field)
 {
-  GstElement *dec = gst_harness_find_element (h, "wfdec");
-  GstStructure *s = NULL;
-  guint64 v = G_MAXUINT64;
-
-  fail_unless (dec != NULL);
-  g_object_get (dec, "stats", &s, NULL);
-  gst_object_unref (dec);
-  fail_unless (s != NULL);
-  fail_unless (gst_structure_get_uint64 (s, field, &v));
-  gst_structure_free (s);
-  return v;
+  return wftest_harness_stat (h, "wfdec", "stats", field);
 }
 
 /* Counts upstream force-key-unit events seen at the harness source. */
@@ -125,7 +86,8 @@ GST_START_TEST (test_enc_flags)
 {
   WfScene *scene = wftest_grid_scene (8, 1.0f);
   GstCaps *caps;
-  GstBuffer **f = encode_frames (scene, "wfenc key-int-max=5", 12, &caps);
+  GstBuffer **f = wftest_encode (scene, 12, NULL, FALSE, &caps,
+      "wfenc key-int-max=5");
   guint k;
 
   for (k = 0; k < 12; k++) {
@@ -143,7 +105,7 @@ GST_START_TEST (test_enc_flags)
     fail_unless_equals_int (type == WF_FRAME_I, key);
     fail_unless_equals_uint64 (GST_BUFFER_PTS (f[k]), wftest_pts (k));
   }
-  free_frames (f, 12);
+  wftest_free_frames (f, 12);
   gst_caps_unref (caps);
   wf_scene_free (scene);
 }
@@ -155,14 +117,14 @@ GST_START_TEST (test_enc_default_only_first_key)
 {
   WfScene *scene = wftest_grid_scene (8, 1.0f);
   GstCaps *caps;
-  GstBuffer **f = encode_frames (scene, "wfenc", 40, &caps);
+  GstBuffer **f = wftest_encode (scene, 40, NULL, FALSE, &caps, "wfenc");
   guint k;
 
   fail_if (GST_BUFFER_FLAG_IS_SET (f[0], GST_BUFFER_FLAG_DELTA_UNIT));
   for (k = 1; k < 40; k++)
     fail_unless (GST_BUFFER_FLAG_IS_SET (f[k], GST_BUFFER_FLAG_DELTA_UNIT),
         "frame %u", k);
-  free_frames (f, 40);
+  wftest_free_frames (f, 40);
   gst_caps_unref (caps);
   wf_scene_free (scene);
 }
@@ -329,8 +291,7 @@ GST_START_TEST (test_enc_bad_caps)
   fail_unless (msg != NULL);
   gst_message_unref (msg);
 
-  gst_element_set_bus (h->element, NULL);
-  gst_object_unref (bus);
+  wftest_detach_bus (h, bus);
   gst_harness_teardown (h);
   wf_scene_free (scene);
 }
@@ -476,73 +437,131 @@ GST_START_TEST (test_roundtrip_matches_core)
 
 GST_END_TEST;
 
+/* A wfdec harness (the element itself when `dec` has no properties) fed
+ * with n frames of the 8 x 8 grid wave coded by `enc`; with `bus`, a bus
+ * attached before the caps. */
+typedef struct
+{
+  WfScene *scene;
+  GstBuffer **f;
+  guint n;
+  GstHarness *h;
+} DecRun;
+
+static void
+dec_run_start (DecRun * r, const gchar * enc, guint n, const gchar * dec,
+    GstBus ** bus)
+{
+  GstCaps *caps;
+
+  r->scene = wftest_grid_scene (8, 1.0f);
+  r->n = n;
+  r->f = wftest_encode (r->scene, n, NULL, FALSE, &caps, "%s", enc);
+  r->h = strchr (dec, ' ') ? gst_harness_new_parse (dec) :
+      gst_harness_new (dec);
+  if (bus)
+    *bus = wftest_attach_bus (r->h);
+  gst_harness_set_src_caps (r->h, caps);
+}
+
+static void
+dec_run_end (DecRun * r)
+{
+  gst_harness_teardown (r->h);
+  wftest_free_frames (r->f, r->n);
+  wf_scene_free (r->scene);
+}
+
+/* Expected values of wfdec's counters, in the order they are checked. */
+typedef struct
+{
+  const gchar *field;
+  guint64 value;
+} StatWant;
+
+static void
+check_stats (GstHarness * h, const StatWant * want, guint n)
+{
+  guint i;
+
+  for (i = 0; i < n; i++)
+    fail_unless_equals_uint64 (stat_of (h, want[i].field), want[i].value);
+}
+
+/* Pulls the n frames of a regular output timeline: PTS (and duration) of
+ * frame k. */
+static void
+check_timeline (GstHarness * h, guint n, gboolean durations)
+{
+  guint k;
+
+  fail_unless_equals_int (gst_harness_buffers_in_queue (h), n);
+  for (k = 0; k < n; k++) {
+    GstBuffer *out = gst_harness_pull (h);
+
+    fail_unless_equals_uint64 (GST_BUFFER_PTS (out), wftest_pts (k));
+    if (durations)
+      fail_unless_equals_uint64 (GST_BUFFER_DURATION (out),
+          wftest_pts (k + 1) - wftest_pts (k));
+    gst_buffer_unref (out);
+  }
+}
+
+/* One warning on the bus and no error. */
+static void
+check_one_warning (GstBus * bus)
+{
+  GstMessage *msg = wftest_pop (bus, GST_MESSAGE_WARNING);
+
+  fail_unless (msg != NULL);
+  gst_message_unref (msg);
+  fail_unless (wftest_pop (bus, GST_MESSAGE_ERROR) == NULL);
+}
+
 /* A PTS jump of 3 intervals: 2 frames concealed, timeline kept regular, a
  * key unit requested. */
 GST_START_TEST (test_dec_conceal_pts_jump)
 {
-  WfScene *scene = wftest_grid_scene (8, 1.0f);
-  GstCaps *caps;
-  GstBuffer **f = encode_frames (scene, "wfenc", 8, &caps);
-  GstHarness *h = gst_harness_new ("wfdec");
-  guint k, pushed[] = { 0, 1, 2, 5, 6, 7 };
+  static const guint pushed[] = { 0, 1, 2, 5, 6, 7 };
+  static const StatWant want[] = {
+    {"decoded", 6}, {"concealed", 2}, {"corrupt", 0}
+  };
+  DecRun r;
+  guint k;
 
-  gst_harness_set_src_caps (h, caps);
+  dec_run_start (&r, "wfenc", 8, "wfdec", NULL);
   for (k = 0; k < G_N_ELEMENTS (pushed); k++) {
-    GstBuffer *b = gst_buffer_ref (f[pushed[k]]);
+    GstBuffer *b = gst_buffer_ref (r.f[pushed[k]]);
 
     if (pushed[k] == 5) {
       b = gst_buffer_make_writable (b);
       GST_BUFFER_FLAG_SET (b, GST_BUFFER_FLAG_DISCONT);
     }
-    fail_unless_equals_int (gst_harness_push (h, b), GST_FLOW_OK);
+    fail_unless_equals_int (gst_harness_push (r.h, b), GST_FLOW_OK);
   }
-  fail_unless_equals_int (gst_harness_buffers_in_queue (h), 8);
-  for (k = 0; k < 8; k++) {
-    GstBuffer *out = gst_harness_pull (h);
-
-    fail_unless_equals_uint64 (GST_BUFFER_PTS (out), wftest_pts (k));
-    fail_unless_equals_uint64 (GST_BUFFER_DURATION (out),
-        wftest_pts (k + 1) - wftest_pts (k));
-    gst_buffer_unref (out);
-  }
-  fail_unless_equals_uint64 (stat_of (h, "decoded"), 6);
-  fail_unless_equals_uint64 (stat_of (h, "concealed"), 2);
-  fail_unless_equals_uint64 (stat_of (h, "corrupt"), 0);
-  fail_unless (count_key_requests (h) >= 1);
-  gst_harness_teardown (h);
-  free_frames (f, 8);
-  wf_scene_free (scene);
+  check_timeline (r.h, 8, TRUE);
+  check_stats (r.h, want, G_N_ELEMENTS (want));
+  fail_unless (count_key_requests (r.h) >= 1);
+  dec_run_end (&r);
 }
 
 GST_END_TEST;
 
 GST_START_TEST (test_dec_conceal_gap_event)
 {
-  WfScene *scene = wftest_grid_scene (8, 1.0f);
-  GstCaps *caps;
-  GstBuffer **f = encode_frames (scene, "wfenc", 6, &caps);
-  GstHarness *h = gst_harness_new_parse ("wfdec concealment=extrapolate");
-  guint k;
+  static const StatWant want[] = { {"concealed", 2}, {"decoded", 4} };
+  DecRun r;
 
-  gst_harness_set_src_caps (h, caps);
-  gst_harness_push (h, gst_buffer_ref (f[0]));
-  gst_harness_push (h, gst_buffer_ref (f[1]));
-  fail_unless (gst_harness_push_event (h, gst_event_new_gap (wftest_pts (2),
+  dec_run_start (&r, "wfenc", 6, "wfdec concealment=extrapolate", NULL);
+  gst_harness_push (r.h, gst_buffer_ref (r.f[0]));
+  gst_harness_push (r.h, gst_buffer_ref (r.f[1]));
+  fail_unless (gst_harness_push_event (r.h, gst_event_new_gap (wftest_pts (2),
               wftest_pts (4) - wftest_pts (2))));
-  gst_harness_push (h, gst_buffer_ref (f[4]));
-  gst_harness_push (h, gst_buffer_ref (f[5]));
-  fail_unless_equals_int (gst_harness_buffers_in_queue (h), 6);
-  for (k = 0; k < 6; k++) {
-    GstBuffer *out = gst_harness_pull (h);
-
-    fail_unless_equals_uint64 (GST_BUFFER_PTS (out), wftest_pts (k));
-    gst_buffer_unref (out);
-  }
-  fail_unless_equals_uint64 (stat_of (h, "concealed"), 2);
-  fail_unless_equals_uint64 (stat_of (h, "decoded"), 4);
-  gst_harness_teardown (h);
-  free_frames (f, 6);
-  wf_scene_free (scene);
+  gst_harness_push (r.h, gst_buffer_ref (r.f[4]));
+  gst_harness_push (r.h, gst_buffer_ref (r.f[5]));
+  check_timeline (r.h, 6, FALSE);
+  check_stats (r.h, want, G_N_ELEMENTS (want));
+  dec_run_end (&r);
 }
 
 GST_END_TEST;
@@ -550,79 +569,56 @@ GST_END_TEST;
 /* Concealment by repetition outputs the last good frame. */
 GST_START_TEST (test_dec_conceal_repeat)
 {
-  WfScene *scene = wftest_grid_scene (8, 1.0f);
-  GstCaps *caps;
-  GstBuffer **f = encode_frames (scene, "wfenc", 3, &caps);
-  GstHarness *h = gst_harness_new_parse ("wfdec concealment=repeat");
+  DecRun r;
   GstBuffer *a, *b;
 
-  gst_harness_set_src_caps (h, caps);
-  gst_harness_push (h, gst_buffer_ref (f[0]));
-  gst_harness_push (h, gst_buffer_ref (f[2]));
-  a = gst_harness_pull (h);
-  b = gst_harness_pull (h);
-  {
-    GstMapInfo ma, mb;
-
-    gst_buffer_map (a, &ma, GST_MAP_READ);
-    gst_buffer_map (b, &mb, GST_MAP_READ);
-    fail_unless (ma.size == mb.size && memcmp (ma.data, mb.data, ma.size) == 0);
-    gst_buffer_unmap (a, &ma);
-    gst_buffer_unmap (b, &mb);
-  }
+  dec_run_start (&r, "wfenc", 3, "wfdec concealment=repeat", NULL);
+  gst_harness_push (r.h, gst_buffer_ref (r.f[0]));
+  gst_harness_push (r.h, gst_buffer_ref (r.f[2]));
+  a = gst_harness_pull (r.h);
+  b = gst_harness_pull (r.h);
+  fail_unless (wftest_same_data (a, b));
   fail_unless_equals_uint64 (GST_BUFFER_PTS (b), wftest_pts (1));
   gst_buffer_unref (a);
   gst_buffer_unref (b);
-  gst_harness_teardown (h);
-  free_frames (f, 3);
-  wf_scene_free (scene);
+  dec_run_end (&r);
 }
 
 GST_END_TEST;
 
 GST_START_TEST (test_dec_corrupt_frame)
 {
-  WfScene *scene = wftest_grid_scene (8, 1.0f);
-  GstCaps *caps;
-  GstBuffer **f = encode_frames (scene, "wfenc", 4, &caps);
-  GstHarness *h = gst_harness_new ("wfdec");
-  GstBus *bus = wftest_attach_bus (h);
+  DecRun r;
+  GstBus *bus;
   GstBuffer *bad;
-  GstMessage *msg;
   GstMapInfo map;
   guint k;
 
-  gst_harness_set_src_caps (h, caps);
-  gst_harness_push (h, gst_buffer_ref (f[0]));
+  dec_run_start (&r, "wfenc", 4, "wfdec", &bus);
+  gst_harness_push (r.h, gst_buffer_ref (r.f[0]));
   /* frame 1 truncated to half its size */
-  bad = gst_buffer_copy_region (f[1], GST_BUFFER_COPY_ALL, 0,
-      gst_buffer_get_size (f[1]) / 2);
-  fail_unless_equals_int (gst_harness_push (h, bad), GST_FLOW_OK);
+  bad = gst_buffer_copy_region (r.f[1], GST_BUFFER_COPY_ALL, 0,
+      gst_buffer_get_size (r.f[1]) / 2);
+  fail_unless_equals_int (gst_harness_push (r.h, bad), GST_FLOW_OK);
   /* frame 2 with garbage after the header */
-  bad = gst_buffer_copy_deep (f[2]);
+  bad = gst_buffer_copy_deep (r.f[2]);
   gst_buffer_map (bad, &map, GST_MAP_WRITE);
   for (k = 6; k < map.size; k++)
     map.data[k] = (guint8) (k * 151u + 7u);
   gst_buffer_unmap (bad, &map);
-  fail_unless_equals_int (gst_harness_push (h, bad), GST_FLOW_OK);
-  fail_unless_equals_int (gst_harness_push (h, gst_buffer_ref (f[3])),
+  fail_unless_equals_int (gst_harness_push (r.h, bad), GST_FLOW_OK);
+  fail_unless_equals_int (gst_harness_push (r.h, gst_buffer_ref (r.f[3])),
       GST_FLOW_OK);
 
-  fail_unless_equals_int (gst_harness_buffers_in_queue (h), 4);
-  fail_unless (stat_of (h, "corrupt") >= 1);
-  fail_unless_equals_uint64 (stat_of (h, "decoded")
-      + stat_of (h, "concealed"), 4);
-  msg = wftest_pop (bus, GST_MESSAGE_WARNING);
-  fail_unless (msg != NULL);
-  gst_message_unref (msg);
-  fail_unless (wftest_pop (bus, GST_MESSAGE_ERROR) == NULL);
-  fail_unless (count_key_requests (h) >= 1);
+  fail_unless_equals_int (gst_harness_buffers_in_queue (r.h), 4);
+  fail_unless (stat_of (r.h, "corrupt") >= 1);
+  fail_unless_equals_uint64 (stat_of (r.h, "decoded")
+      + stat_of (r.h, "concealed"), 4);
+  check_one_warning (bus);
+  fail_unless (count_key_requests (r.h) >= 1);
 
-  gst_element_set_bus (h->element, NULL);
-  gst_object_unref (bus);
-  gst_harness_teardown (h);
-  free_frames (f, 4);
-  wf_scene_free (scene);
+  wftest_detach_bus (r.h, bus);
+  dec_run_end (&r);
 }
 
 GST_END_TEST;
@@ -631,31 +627,27 @@ GST_END_TEST;
  * time; none once an I-frame arrived. */
 GST_START_TEST (test_dec_request_rate_limit)
 {
-  WfScene *scene = wftest_grid_scene (8, 1.0f);
-  GstCaps *caps;
-  GstBuffer **f = encode_frames (scene, "wfenc key-int-max=50", 70, &caps);
-  GstHarness *h = gst_harness_new_parse ("wfdec keyframe-request-interval=500000000");
+  static const StatWant want[] = { {"keyframe-requests", 4}, {"i-frames", 2} };
+  DecRun r;
   GstBuffer *out;
   guint k;
 
-  gst_harness_set_src_caps (h, caps);
+  dec_run_start (&r, "wfenc key-int-max=50", 70,
+      "wfdec keyframe-request-interval=500000000", NULL);
   /* frame 1 lost; P-frames 2..49 then the I-frame 50 */
   for (k = 0; k < 70; k++) {
     if (k == 1)
       continue;
-    fail_unless_equals_int (gst_harness_push (h, gst_buffer_ref (f[k])),
+    fail_unless_equals_int (gst_harness_push (r.h, gst_buffer_ref (r.f[k])),
         GST_FLOW_OK);
-    while ((out = gst_harness_try_pull (h)))
+    while ((out = gst_harness_try_pull (r.h)))
       gst_buffer_unref (out);
   }
   /* concealing from frame 1 (t=33 ms) to 49 (1.63 s): requests at frames
    * 1, 16, 31 and 46 (every 15 frames = 500 ms) */
-  fail_unless_equals_int (count_key_requests (h), 4);
-  fail_unless_equals_uint64 (stat_of (h, "keyframe-requests"), 4);
-  fail_unless_equals_uint64 (stat_of (h, "i-frames"), 2);
-  gst_harness_teardown (h);
-  free_frames (f, 70);
-  wf_scene_free (scene);
+  fail_unless_equals_int (count_key_requests (r.h), 4);
+  check_stats (r.h, want, G_N_ELEMENTS (want));
+  dec_run_end (&r);
 }
 
 GST_END_TEST;
@@ -664,24 +656,20 @@ GST_END_TEST;
  * shown and key units are asked for; not counted as corrupt. */
 GST_START_TEST (test_dec_join_mid_stream)
 {
-  WfScene *scene = wftest_grid_scene (8, 1.0f);
-  GstCaps *caps;
-  GstBuffer **f = encode_frames (scene, "wfenc key-int-max=4", 6, &caps);
-  GstHarness *h = gst_harness_new ("wfdec");
+  static const StatWant want[] = {
+    {"corrupt", 0}, {"concealed", 3}, {"decoded", 2}
+  };
+  DecRun r;
   guint k;
 
-  gst_harness_set_src_caps (h, caps);
+  dec_run_start (&r, "wfenc key-int-max=4", 6, "wfdec", NULL);
   for (k = 1; k < 6; k++)
-    fail_unless_equals_int (gst_harness_push (h, gst_buffer_ref (f[k])),
+    fail_unless_equals_int (gst_harness_push (r.h, gst_buffer_ref (r.f[k])),
         GST_FLOW_OK);
-  fail_unless_equals_int (gst_harness_buffers_in_queue (h), 5);
-  fail_unless_equals_uint64 (stat_of (h, "corrupt"), 0);
-  fail_unless_equals_uint64 (stat_of (h, "concealed"), 3);
-  fail_unless_equals_uint64 (stat_of (h, "decoded"), 2);
-  fail_unless (count_key_requests (h) >= 1);
-  gst_harness_teardown (h);
-  free_frames (f, 6);
-  wf_scene_free (scene);
+  fail_unless_equals_int (gst_harness_buffers_in_queue (r.h), 5);
+  check_stats (r.h, want, G_N_ELEMENTS (want));
+  fail_unless (count_key_requests (r.h) >= 1);
+  dec_run_end (&r);
 }
 
 GST_END_TEST;
@@ -690,36 +678,27 @@ GST_END_TEST;
  * warning, no error, no output), and the caps' own frames still decode. */
 GST_START_TEST (test_dec_model_mismatch)
 {
-  WfScene *a = wftest_grid_scene (8, 1.0f), *b = wftest_grid_scene (8, 2.0f);
-  GstCaps *caps_a, *caps_b;
-  GstBuffer **fa = encode_frames (a, "wfenc", 1, &caps_a);
-  GstBuffer **fb = encode_frames (b, "wfenc", 1, &caps_b);
-  GstHarness *h = gst_harness_new ("wfdec");
-  GstBus *bus = wftest_attach_bus (h);
-  GstMessage *msg;
+  WfScene *b = wftest_grid_scene (8, 2.0f);
+  GstCaps *caps_b;
+  GstBuffer **fb = wftest_encode (b, 1, NULL, FALSE, &caps_b, "wfenc");
+  DecRun r;
+  GstBus *bus;
 
-  gst_harness_set_src_caps (h, gst_caps_ref (caps_a));
-  fail_unless_equals_int (gst_harness_push (h, gst_buffer_ref (fb[0])),
+  dec_run_start (&r, "wfenc", 1, "wfdec", &bus);
+  fail_unless_equals_int (gst_harness_push (r.h, gst_buffer_ref (fb[0])),
       GST_FLOW_OK);
-  fail_unless_equals_int (gst_harness_buffers_in_queue (h), 0);
-  fail_unless_equals_uint64 (stat_of (h, "foreign"), 1);
-  msg = wftest_pop (bus, GST_MESSAGE_WARNING);
-  fail_unless (msg != NULL);
-  gst_message_unref (msg);
-  fail_unless (wftest_pop (bus, GST_MESSAGE_ERROR) == NULL);
-  fail_unless_equals_int (gst_harness_push (h, gst_buffer_ref (fa[0])),
+  fail_unless_equals_int (gst_harness_buffers_in_queue (r.h), 0);
+  fail_unless_equals_uint64 (stat_of (r.h, "foreign"), 1);
+  check_one_warning (bus);
+  fail_unless_equals_int (gst_harness_push (r.h, gst_buffer_ref (r.f[0])),
       GST_FLOW_OK);
-  fail_unless_equals_int (gst_harness_buffers_in_queue (h), 1);
-  fail_unless_equals_uint64 (stat_of (h, "decoded"), 1);
+  fail_unless_equals_int (gst_harness_buffers_in_queue (r.h), 1);
+  fail_unless_equals_uint64 (stat_of (r.h, "decoded"), 1);
 
-  gst_element_set_bus (h->element, NULL);
-  gst_object_unref (bus);
-  gst_harness_teardown (h);
-  gst_caps_unref (caps_a);
+  wftest_detach_bus (r.h, bus);
+  dec_run_end (&r);
   gst_caps_unref (caps_b);
-  free_frames (fa, 1);
-  free_frames (fb, 1);
-  wf_scene_free (a);
+  wftest_free_frames (fb, 1);
   wf_scene_free (b);
 }
 
@@ -743,8 +722,7 @@ GST_START_TEST (test_dec_bad_caps)
   gst_message_unref (msg);
   gst_caps_unref (caps);
   gst_buffer_unref (junk);
-  gst_element_set_bus (h->element, NULL);
-  gst_object_unref (bus);
+  wftest_detach_bus (h, bus);
   gst_harness_teardown (h);
 }
 

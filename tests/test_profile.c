@@ -12,14 +12,6 @@
 
 static uint64_t rng_state = 0x9E3779B97F4A7C15ull;
 
-static uint32_t rng_u32(void)
-{
-  rng_state ^= rng_state << 13;
-  rng_state ^= rng_state >> 7;
-  rng_state ^= rng_state << 17;
-  return (uint32_t)(rng_state >> 16);
-}
-
 /* A coded sequence: frames back to back, with sizes. */
 typedef struct Coded {
   uint8_t *data;
@@ -271,8 +263,8 @@ static void test_hostile(WfProfile profile)
     /* Flipped bytes in the body. */
     for (unsigned t = 0; t < 200; t++) {
       memcpy(buf, fr, size);
-      size_t at = 6 + rng_u32() % (size - 6);
-      buf[at] ^= (uint8_t)(1u << (rng_u32() % 8));
+      size_t at = 6 + wfrng_below(&rng_state, (uint32_t)(size - 6));
+      buf[at] ^= (uint8_t)(1u << wfrng_below(&rng_state, 8));
       int st = wf_decoder_decode(dec, buf, size, out, NULL);
       if (st == WF_OK) {
         /* Accepted garbage: the state moved; resynchronise like a receiver. */
@@ -368,7 +360,7 @@ static void test_connectivity_and_extremes(void)
   float *frames = malloc(nf * nframes * sizeof(float));
   for (uint32_t k = 0; k < nframes; k++)
     for (size_t j = 0; j < nf; j++) {
-      float r = (float)(rng_u32() % 2001) / 1000.0f - 1.0f;
+      float r = (float)wfrng_below(&rng_state, 2001) / 1000.0f - 1.0f;
       frames[nf * k + j] = pos[j % (3 * NV)] + (k % 3 == 0 ? 0.0f : 100.0f * r);
     }
   static const uint32_t levels[] = {65536, 256, 3};

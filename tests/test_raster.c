@@ -404,17 +404,13 @@ static void test_clipping(void)
   CHECK(wf_raster_drawn_edges(r) < wf_raster_num_edges(r));
 
   /* A pseudo-random sweep of cameras (deterministic seed 12345). */
-  uint32_t seed = 12345u;
+  uint64_t seed = 12345u;
   int failures = 0;
   for (int k = 0; k < 300; k++) {
-    seed = seed * 1664525u + 1013904223u;
-    double az = (seed >> 8) % 7200 / 10.0 - 360.0;
-    seed = seed * 1664525u + 1013904223u;
-    double el = (seed >> 8) % 1790 / 10.0 - 89.5;
-    seed = seed * 1664525u + 1013904223u;
-    double dist = 0.01 + (seed >> 8) % 3000 / 1000.0;
-    seed = seed * 1664525u + 1013904223u;
-    double fov = 1.0 + (seed >> 8) % 1690 / 10.0;
+    double az = wfrng_below(&seed, 7200) / 10.0 - 360.0;
+    double el = wfrng_below(&seed, 1790) / 10.0 - 89.5;
+    double dist = 0.01 + wfrng_below(&seed, 3000) / 1000.0;
+    double fov = 1.0 + wfrng_below(&seed, 1690) / 10.0;
     CHECK_OK(wf_raster_set_camera(r, az, el, dist, fov));
     CHECK_OK(wf_raster_draw(r, NULL, im.buf, im.stride,
                             k & 1 ? WF_RASTER_BGRX : WF_RASTER_RGBA));

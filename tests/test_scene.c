@@ -289,19 +289,18 @@ static void test_v1(void)
 static void test_v2_exact(void)
 {
   uint64_t x = 0x0123456789ABCDEFu;
-#define NEXT() (x ^= x << 13, x ^= x >> 7, x ^= x << 17, x)
   const float special[] = {0.0f, -0.0f, FLT_MIN, -FLT_MIN, FLT_MAX, -FLT_MAX,
                            1e-45f, -1e-45f, 1.0f, -1.0f, 3.0e38f, -2.5e-39f};
   for (int round = 0; round < 20; round++) {
     WfScene *s = wf_scene_new();
     uint32_t nodes = 1 + round % 4;
     for (uint32_t n = 0; n < nodes; n++) {
-      uint32_t nv = (uint32_t)(NEXT() % 300u) + (n == 1 ? 0u : 1u);
+      uint32_t nv = (uint32_t)(wfrng_next(&x) % 300u) + (n == 1 ? 0u : 1u);
       if (n == 1 && round % 2)
         nv = 0;
       float *pos = malloc((3u * nv + 1u) * sizeof(float));
       for (uint32_t k = 0; k < 3u * nv; k++) {
-        uint64_t r = NEXT();
+        uint64_t r = wfrng_next(&x);
         if (r % 7 == 0)
           pos[k] = special[(r >> 8) % (sizeof(special) / sizeof(special[0]))];
         else if (r % 7 == 1)
@@ -309,15 +308,15 @@ static void test_v2_exact(void)
         else
           pos[k] = (float)(k / 3) * 0.01f + (float)((r >> 16) % 1000) * 1e-5f;
       }
-      uint32_t nf = nv ? (uint32_t)(NEXT() % (2u * nv + 1u)) : 0u;
+      uint32_t nf = nv ? (uint32_t)(wfrng_next(&x) % (2u * nv + 1u)) : 0u;
       int poly = (round + (int)n) % 3 == 0;
       uint32_t *start = malloc((nf + 1u) * sizeof(uint32_t));
       uint32_t *idx = malloc((8u * nf + 1u) * sizeof(uint32_t));
       start[0] = 0;
       for (uint32_t f = 0; f < nf; f++) {
-        uint32_t size = poly ? 3u + (uint32_t)(NEXT() % 6u) : 3u;
+        uint32_t size = poly ? 3u + (uint32_t)(wfrng_next(&x) % 6u) : 3u;
         for (uint32_t k = 0; k < size; k++) {
-          uint64_t r = NEXT();
+          uint64_t r = wfrng_next(&x);
           uint32_t v;
           if (r % 5 == 0)
             v = 0; /* a hub */
@@ -340,7 +339,6 @@ static void test_v2_exact(void)
     check_v2_round_trip(s, what);
     wf_scene_free(s);
   }
-#undef NEXT
 }
 
 /* The shared meshes (when present): exact, and well under the v1 size. */
@@ -523,10 +521,7 @@ static void test_hostile_v2(void)
   memcpy(r, rhead, sizeof(rhead));
   uint64_t x = 0xDEADBEEFCAFEF00Du;
   for (size_t i = sizeof(rhead); i < rn; i++) {
-    x ^= x << 13;
-    x ^= x >> 7;
-    x ^= x << 17;
-    r[i] = (uint8_t)(x >> 32);
+    r[i] = (uint8_t)(wfrng_next(&x) >> 32);
   }
   expect_corrupt(r, rn, "v2 random body for 4M vertices");
   free(r);
@@ -603,15 +598,14 @@ static void mutate_and_parse(const uint8_t *orig, size_t size, int v1, uint64_t 
   for (int it = 0; it < 3000; it++) {
     memcpy(buf, orig, size);
     int flips = 1 + it % 4;
+    uint64_t r = 0;
     for (int k = 0; k < flips; k++) {
-      x ^= x << 13;
-      x ^= x >> 7;
-      x ^= x << 17;
+      r = wfrng_next(&x);
       /* Bias towards the headers, where counts live. */
-      size_t at = (x >> 8) % (k == 0 && size > 160u ? 160u : size);
-      buf[at] ^= (uint8_t)(1u << ((x >> 3) & 7u));
+      size_t at = (r >> 8) % (k == 0 && size > 160u ? 160u : size);
+      buf[at] ^= (uint8_t)(1u << ((r >> 3) & 7u));
     }
-    size_t n = size - ((x >> 40) % 3u == 0 ? (x >> 20) % 16u : 0u);
+    size_t n = size - ((r >> 40) % 3u == 0 ? (r >> 20) % 16u : 0u);
     WfScene *p = NULL;
     int rc = wf_scene_parse(buf, n, &p);
     if (rc == WF_OK) {

@@ -794,7 +794,7 @@ GST_START_TEST (test_garbage)
       "wfenc key-int-max=5");
   GPtrArray *pkts = pay_all (coded, f, 20, "mtu=300 config-interval=-1",
       &rtp_caps);
-  GRand *rand = g_rand_new_with_seed (20240501);
+  guint64 rng = 20240501;
   GstHarness *joined = depay_harness (rtp_caps);
   GstCaps *bare = gst_caps_from_string ("application/x-rtp, "
       "media=application, clock-rate=90000, encoding-name=X-WIREFRAME");
@@ -832,16 +832,16 @@ GST_START_TEST (test_garbage)
 
         memcpy (m, buf, size);
         for (j = 0; j < 1 + n % 4; j++) {
-          guint bit = g_rand_int_range (rand, 0, 8 * size);
+          guint bit = wfrng_range (&rng, 0, 8 * size);
 
           m[bit / 8] ^= (guint8) (1u << (bit % 8));
         }
         gst_harness_push (h, with_payload (p, m, size));
-        len = g_rand_int_range (rand, 0, 400);
+        len = wfrng_range (&rng, 0, 400);
         for (j = 0; j < len; j++)
-          m[j] = (guint8) g_rand_int (rand);
+          m[j] = (guint8) wfrng_next (&rng);
         if (len)
-          m[0] = (guint8) (0x40 | (g_rand_int_range (rand, 0, 8) << 3)
+          m[0] = (guint8) (0x40 | (wfrng_range (&rng, 0, 8) << 3)
               | (m[0] & 4));
         gst_harness_push (h, with_payload (p, m, len));
         pushed += 2;
@@ -852,13 +852,13 @@ GST_START_TEST (test_garbage)
   /* not even RTP */
   for (k = 0; k < 2; k++)
     for (i = 0; i < 50; i++) {
-      guint len = g_rand_int_range (rand, 0, 40), j;
+      guint len = wfrng_range (&rng, 0, 40), j;
       GstBuffer *b = gst_buffer_new_allocate (NULL, len, NULL);
       GstMapInfo map;
 
       gst_buffer_map (b, &map, GST_MAP_WRITE);
       for (j = 0; j < len; j++)
-        map.data[j] = (guint8) g_rand_int (rand);
+        map.data[j] = (guint8) wfrng_next (&rng);
       gst_buffer_unmap (b, &map);
       gst_harness_push (hs[k], b);
     }
@@ -870,7 +870,6 @@ GST_START_TEST (test_garbage)
     g_ptr_array_unref (pull_all (hs[k]));
     gst_harness_teardown (hs[k]);
   }
-  g_rand_free (rand);
   gst_caps_unref (bare);
   g_ptr_array_unref (pkts);
   gst_caps_unref (rtp_caps);
@@ -1312,7 +1311,7 @@ sliced_loss (Seq * q)
   Received full, one, whole;
   double psnr_one, psnr_whole;
   WfRtpHeader lh;
-  GRand *rand = g_rand_new_with_seed (1400);
+  guint64 rng = 1400;
 
   /* packets per frame; all within the MTU; large frames go as slices */
   for (k = 0; k < q->n; k++)
@@ -1443,7 +1442,7 @@ sliced_loss (Seq * q)
 
     for (k = 0; k < q->n; k++)
       if (count[k] > 1) {
-        drop[pkt0[k] + g_rand_int_range (rand, 0, count[k])] = TRUE;
+        drop[pkt0[k] + wfrng_range (&rng, 0, count[k])] = TRUE;
         sliced++;
       }
     fail_unless (sliced > q->n / 2);
@@ -1466,7 +1465,7 @@ sliced_loss (Seq * q)
       if (count[k] < 2)
         continue;
       memset (drop, 0, pkts->len * sizeof (gboolean));
-      drop[pkt0[k] + g_rand_int_range (rand, 0, count[k])] = TRUE;
+      drop[pkt0[k] + wfrng_range (&rng, 0, count[k])] = TRUE;
       receive (q, pkts, rtp_caps, drop, &one);
       for (i = pkt0[k]; i < pkt0[k] + count[k]; i++)
         drop[i] = TRUE;
@@ -1483,7 +1482,6 @@ sliced_loss (Seq * q)
   }
 
   received_clear (&full);
-  g_rand_free (rand);
   g_free (pkt0);
   g_free (count);
   g_free (drop);
@@ -1631,7 +1629,7 @@ jittered_pts (const gchar * name, guint vertices, const gchar * enc_props,
   GstBuffer **f;
   GPtrArray *pkts, *out;
   GstHarness *h;
-  GRand *rnd = g_rand_new_with_seed (8431 + (shuffle ? 1 : 0));
+  guint64 rng = 8431 + (shuffle ? 1 : 0);
   GstClockTime *first_pts;
   guint i, k, typed = 0;
   gdouble worst = 0.0;
@@ -1654,7 +1652,7 @@ jittered_pts (const gchar * name, guint vertices, const gchar * enc_props,
           && pkt_info (g_ptr_array_index (pkts, end)).ts == ts)
         end++;
       for (j = end - 1; j > start; j--) {
-        guint o = start + (guint) g_rand_int_range (rnd, 0, (gint32) (j -
+        guint o = start + (guint) wfrng_range (&rng, 0, (gint32) (j -
                 start + 1));
         gpointer t = pkts->pdata[j];
 
@@ -1668,7 +1666,7 @@ jittered_pts (const gchar * name, guint vertices, const gchar * enc_props,
   for (i = 0; i < pkts->len; i++) {
     GstBuffer *p = gst_buffer_copy (g_ptr_array_index (pkts, i));
     PktInfo pi = pkt_info (p);
-    gint64 j = (gint64) g_rand_int_range (rnd, -6000, 6001) * GST_USECOND;
+    gint64 j = (gint64) wfrng_range (&rng, -6000, 6001) * GST_USECOND;
 
     k = (guint) gst_util_uint64_scale_round (GST_BUFFER_PTS (p), TEST_FPS,
         GST_SECOND);
@@ -1710,7 +1708,6 @@ jittered_pts (const gchar * name, guint vertices, const gchar * enc_props,
   gst_caps_unref (coded);
   wftest_free_frames (f, q.n);
   g_free (first_pts);
-  g_rand_free (rnd);
   seq_clear (&q);
 }
 

@@ -517,7 +517,7 @@ GST_START_TEST (test_hostile_files)
   gchar *bad = temp_path ("wf-host2.wfc");
   gchar *data = NULL, *desc;
   gsize size = 0;
-  guint32 rng = 12345;
+  guint64 rng = 12345;
   guint i, ended = 0;
   WfScene *scene = NULL;
   size_t header = 0;
@@ -533,21 +533,22 @@ GST_START_TEST (test_hostile_files)
     gchar *copy = g_memdup2 (data, size);
     gsize n = size;
     guint k, muts = 1 + i % 8;
+    guint64 r = 0;
     GstElement *p;
     GstBus *bus;
     GstMessage *m;
 
     for (k = 0; k < muts; k++) {
-      rng = rng * 1103515245u + 12345u;
+      r = wfrng_next (&rng);
       if (i % 4 == 3) {
         /* a record length beyond the file, right after the header */
         GST_WRITE_UINT32_LE (copy + header, 0x7fffffffu - k);
       } else {
-        copy[(rng >> 8) % size] ^= (gchar) (1u << (rng % 8));
+        copy[(r >> 8) % size] ^= (gchar) (1u << (r % 8));
       }
     }
     if (i % 5 == 4)
-      n = header + (rng >> 4) % (size - header);
+      n = header + (r >> 4) % (size - header);
     fail_unless (g_file_set_contents (bad, copy, n, NULL));
     p = gst_parse_launch (desc, NULL);
     bus = gst_element_get_bus (p);

@@ -40,7 +40,8 @@ gst_tests_render = {
 
 # --- RTP: rtpwfpay, rtpwfdepay
 gst_tests_rtp = {
-  'rtpwf' : files('test_rtpwf.c'),
+  'rtpwf' : files('test_rtpwf.c', 'test_rtpwf_loss.c', 'test_rtpwf_timing.c',
+                  'test_rtpwf_slices.c', 'rtpwftest.c'),
 }
 
 gst_test_deps = [gst_dep, gstcheck_dep, gstbase_dep, gstvideo_dep, gstrtp_dep,

@@ -256,3 +256,28 @@ retime (GstBuffer * p, gint64 dts, GstClockTime pts)
   GST_BUFFER_PTS (b) = pts;
   return b;
 }
+
+Stream *
+stream_new (guint side, guint n, WfTestMotion motion, guint key_int,
+    const gchar * pay_props)
+{
+  Stream *st = g_new0 (Stream, 1);
+
+  st->scene = wftest_grid_scene (side, 1.0f);
+  st->n = n;
+  st->f = wftest_encode (st->scene, n, motion, FALSE, &st->coded,
+      "wfenc key-int-max=%u", key_int);
+  st->pkts = pay_all (st->coded, st->f, n, pay_props, &st->rtp_caps);
+  return st;
+}
+
+void
+stream_free (Stream * st)
+{
+  g_ptr_array_unref (st->pkts);
+  gst_caps_unref (st->rtp_caps);
+  gst_caps_unref (st->coded);
+  wftest_free_frames (st->f, st->n);
+  wf_scene_free (st->scene);
+  g_free (st);
+}

@@ -75,6 +75,22 @@ GstEvent *packet_lost_event (GstClockTime ts, GstClockTime dur);
 /* A copy of packet p with its RTP timestamp moved by dts and its PTS set. */
 GstBuffer *retime (GstBuffer * p, gint64 dts, GstClockTime pts);
 
+/* A paid stream: the grid wave (side x side vertices a node, two nodes),
+ * n frames coded by wfenc key-int-max=key_int (input frame k showing wave
+ * frame motion (k)) and paid by rtpwfpay `pay_props` (or none). */
+typedef struct
+{
+  WfScene *scene;
+  guint n;
+  GstBuffer **f;                /* the coded frames */
+  GstCaps *coded, *rtp_caps;
+  GPtrArray *pkts;              /* every packet, EOS flushed */
+} Stream;
+
+Stream *stream_new (guint side, guint n, WfTestMotion motion, guint key_int,
+    const gchar * pay_props);
+void stream_free (Stream * st);
+
 /* The tests of each subject, as one test case each. */
 TCase *rtpwf_loss_tcase (void);
 TCase *rtpwf_timing_tcase (void);

@@ -35,19 +35,15 @@ find_pts (GPtrArray * out, GstClockTime pts)
 
 GST_START_TEST (test_fragment_loss)
 {
-  WfScene *scene = wftest_grid_scene (12, 1.0f);
-  GstCaps *coded, *rtp_caps;
-  GstBuffer **f = wftest_encode (scene, 12, motion_all, FALSE, &coded,
-      "wfenc key-int-max=0");
-  GPtrArray *pkts = pay_all (coded, f, 12, "mtu=200", &rtp_caps);
-  GstHarness *h = depay_harness (rtp_caps);
+  Stream *ps = stream_new (12, 12, motion_all, 0, "mtu=200");
+  GstHarness *h = depay_harness (ps->rtp_caps);
   GPtrArray *out, *gaps;
   guint i, dropped = 0, count = 0;
   GstClockTime ts, dur;
   gint at;
 
-  for (i = 0; i < pkts->len; i++) {
-    PktInfo pi = pkt_info (g_ptr_array_index (pkts, i));
+  for (i = 0; i < ps->pkts->len; i++) {
+    PktInfo pi = pkt_info (g_ptr_array_index (ps->pkts, i));
 
     /* lose the second fragment of frame 5 */
     if (pi.h.type == WF_RTP_FRAGMENT && pi.h.number == 5 && pi.h.index == 1) {
@@ -55,7 +51,7 @@ GST_START_TEST (test_fragment_loss)
       count = pi.h.count;
       continue;
     }
-    push_pkt (h, g_ptr_array_index (pkts, i));
+    push_pkt (h, g_ptr_array_index (ps->pkts, i));
   }
   fail_unless_equals_int (dropped, 1);
   fail_unless (count >= 2);
@@ -68,7 +64,7 @@ GST_START_TEST (test_fragment_loss)
     GstBuffer *b = g_ptr_array_index (out, i);
     guint k = i < 5 ? i : i + 1;
 
-    assert_same_frame (b, f[k], k);
+    assert_same_frame (b, ps->f[k], k);
     /* DISCONT on the first output and on the one after the loss only */
     fail_unless_equals_int (GST_BUFFER_FLAG_IS_SET (b, GST_BUFFER_FLAG_DISCONT),
         i == 0 || k == 6);
@@ -83,30 +79,22 @@ GST_START_TEST (test_fragment_loss)
   g_ptr_array_unref (gaps);
   g_ptr_array_unref (out);
   gst_harness_teardown (h);
-  g_ptr_array_unref (pkts);
-  gst_caps_unref (rtp_caps);
-  gst_caps_unref (coded);
-  wftest_free_frames (f, 12);
-  wf_scene_free (scene);
+  stream_free (ps);
 }
 
 GST_END_TEST;
 
 GST_START_TEST (test_packet_lost_event)
 {
-  WfScene *scene = wftest_grid_scene (4, 1.0f);
-  GstCaps *coded, *rtp_caps;
-  GstBuffer **f = wftest_encode (scene, 20, motion_all, FALSE, &coded,
-      "wfenc key-int-max=10");
-  GPtrArray *pkts = pay_all (coded, f, 20, "config-interval=-1", &rtp_caps);
-  GstHarness *h = depay_harness (rtp_caps);
+  Stream *ps = stream_new (4, 20, motion_all, 10, "config-interval=-1");
+  GstHarness *h = depay_harness (ps->rtp_caps);
   GPtrArray *out, *gaps;
   GstClockTime ts, dur;
   gboolean cfg_dropped = FALSE;
   guint i;
 
-  for (i = 0; i < pkts->len; i++) {
-    GstBuffer *p = g_ptr_array_index (pkts, i);
+  for (i = 0; i < ps->pkts->len; i++) {
+    GstBuffer *p = g_ptr_array_index (ps->pkts, i);
     PktInfo pi = pkt_info (p);
     guint k = (guint) gst_util_uint64_scale_round (GST_BUFFER_PTS (p),
         TEST_FPS, GST_SECOND);
@@ -143,33 +131,25 @@ GST_START_TEST (test_packet_lost_event)
   g_ptr_array_unref (gaps);
   g_ptr_array_unref (out);
   gst_harness_teardown (h);
-  g_ptr_array_unref (pkts);
-  gst_caps_unref (rtp_caps);
-  gst_caps_unref (coded);
-  wftest_free_frames (f, 20);
-  wf_scene_free (scene);
+  stream_free (ps);
 }
 
 GST_END_TEST;
 
 GST_START_TEST (test_duplicates_and_reordering)
 {
-  WfScene *scene = wftest_grid_scene (12, 1.0f);
-  GstCaps *coded, *rtp_caps;
-  GstBuffer **f = wftest_encode (scene, 12, motion_all, FALSE, &coded,
-      "wfenc key-int-max=0");
-  GPtrArray *pkts = pay_all (coded, f, 12, "mtu=200", &rtp_caps);
-  GstHarness *h = depay_harness (rtp_caps);
+  Stream *ps = stream_new (12, 12, motion_all, 0, "mtu=200");
+  GstHarness *h = depay_harness (ps->rtp_caps);
   GPtrArray *out;
   guint i;
 
   /* every packet twice, and the fragments of each frame in reverse order */
-  for (i = 0; i < pkts->len;) {
-    PktInfo pi = pkt_info (g_ptr_array_index (pkts, i));
+  for (i = 0; i < ps->pkts->len;) {
+    PktInfo pi = pkt_info (g_ptr_array_index (ps->pkts, i));
     guint n = pi.h.type == WF_RTP_FRAGMENT ? pi.h.count : 1, j;
 
     for (j = 0; j < n; j++) {
-      GstBuffer *p = g_ptr_array_index (pkts, i + n - 1 - j);
+      GstBuffer *p = g_ptr_array_index (ps->pkts, i + n - 1 - j);
 
       push_pkt (h, p);
       push_pkt (h, p);
@@ -179,27 +159,20 @@ GST_START_TEST (test_duplicates_and_reordering)
   out = pull_all (h);
   fail_unless_equals_int (out->len, 12);
   for (i = 0; i < 12; i++)
-    assert_same_frame (g_ptr_array_index (out, i), f[i], i);
+    assert_same_frame (g_ptr_array_index (out, i), ps->f[i], i);
   fail_unless_equals_uint64 (stat_of (h, "rtpwfdepay", "frames-lost"), 0);
-  fail_unless (stat_of (h, "rtpwfdepay", "duplicates") >= pkts->len / 2);
+  fail_unless (stat_of (h, "rtpwfdepay", "duplicates") >= ps->pkts->len / 2);
   g_ptr_array_unref (out);
   gst_harness_teardown (h);
-  g_ptr_array_unref (pkts);
-  gst_caps_unref (rtp_caps);
-  gst_caps_unref (coded);
-  wftest_free_frames (f, 12);
-  wf_scene_free (scene);
+  stream_free (ps);
 
   /* whole frames out of order: the late one is dropped, output stays in
    * order */
-  scene = wftest_grid_scene (4, 1.0f);
-  f = wftest_encode (scene, 10, motion_all, FALSE, &coded,
-      "wfenc key-int-max=0");
-  pkts = pay_all (coded, f, 10, NULL, &rtp_caps);
-  h = depay_harness (rtp_caps);
-  fail_unless_equals_int (pkts->len, 11);       /* config + 10 frames */
-  for (i = 0; i < pkts->len; i++)
-    push_pkt (h, g_ptr_array_index (pkts, i == 5 ? 6 : i == 6 ? 5 : i));
+  ps = stream_new (4, 10, motion_all, 0, NULL);
+  h = depay_harness (ps->rtp_caps);
+  fail_unless_equals_int (ps->pkts->len, 11);   /* config + 10 frames */
+  for (i = 0; i < ps->pkts->len; i++)
+    push_pkt (h, g_ptr_array_index (ps->pkts, i == 5 ? 6 : i == 6 ? 5 : i));
   out = pull_all (h);
   fail_unless_equals_int (out->len, 9);
   for (i = 1; i < out->len; i++)
@@ -208,39 +181,31 @@ GST_START_TEST (test_duplicates_and_reordering)
   fail_unless_equals_uint64 (stat_of (h, "rtpwfdepay", "late"), 1);
   g_ptr_array_unref (out);
   gst_harness_teardown (h);
-  g_ptr_array_unref (pkts);
-  gst_caps_unref (rtp_caps);
-  gst_caps_unref (coded);
-  wftest_free_frames (f, 10);
-  wf_scene_free (scene);
+  stream_free (ps);
 }
 
 GST_END_TEST;
 
 GST_START_TEST (test_join_mid_stream)
 {
-  WfScene *scene = wftest_grid_scene (8, 1.0f);
-  GstCaps *coded, *rtp_caps;
-  GstBuffer **f = wftest_encode (scene, 40, motion_all, FALSE, &coded,
-      "wfenc key-int-max=10");
-  GPtrArray *pkts = pay_all (coded, f, 40,
-      "config-interval=-1 caps-config-max=0 mtu=400", &rtp_caps);
-  GstHarness *h = depay_harness (rtp_caps);
+  Stream *ps = stream_new (8, 40, motion_all, 10,
+      "config-interval=-1 caps-config-max=0 mtu=400");
+  GstHarness *h = depay_harness (ps->rtp_caps);
   GPtrArray *out;
   GstEvent *e;
   guint i, requests = 0, waiting = 0;
 
   g_object_set (h->element, "keyframe-request-interval", (guint64) 0, NULL);
-  fail_unless (gst_structure_get_string (gst_caps_get_structure (rtp_caps, 0),
-          "config") == NULL);
-  for (i = 0; i < pkts->len; i++) {
-    GstBuffer *p = g_ptr_array_index (pkts, i);
+  fail_unless (gst_structure_get_string (gst_caps_get_structure
+          (ps->rtp_caps, 0), "config") == NULL);
+  for (i = 0; i < ps->pkts->len; i++) {
+    GstBuffer *p = g_ptr_array_index (ps->pkts, i);
 
     if (GST_BUFFER_PTS (p) >= wftest_pts (13))
       push_pkt (h, p);
   }
-  for (i = 0; i < pkts->len; i++) {
-    GstBuffer *p = g_ptr_array_index (pkts, i);
+  for (i = 0; i < ps->pkts->len; i++) {
+    GstBuffer *p = g_ptr_array_index (ps->pkts, i);
 
     if (GST_BUFFER_PTS (p) >= wftest_pts (13)
         && GST_BUFFER_PTS (p) < wftest_pts (20)
@@ -252,7 +217,7 @@ GST_START_TEST (test_join_mid_stream)
   /* nothing before the config and the I-frame at 20 */
   fail_unless_equals_int (out->len, 20);
   for (i = 0; i < out->len; i++)
-    assert_same_frame (g_ptr_array_index (out, i), f[20 + i], 20 + i);
+    assert_same_frame (g_ptr_array_index (out, i), ps->f[20 + i], 20 + i);
   fail_unless (GST_BUFFER_FLAG_IS_SET (g_ptr_array_index (out, 0),
           GST_BUFFER_FLAG_DISCONT));
   /* every packet while waiting is skipped and asks for a key unit */
@@ -267,11 +232,7 @@ GST_START_TEST (test_join_mid_stream)
       waiting);
   g_ptr_array_unref (out);
   gst_harness_teardown (h);
-  g_ptr_array_unref (pkts);
-  gst_caps_unref (rtp_caps);
-  gst_caps_unref (coded);
-  wftest_free_frames (f, 40);
-  wf_scene_free (scene);
+  stream_free (ps);
 }
 
 GST_END_TEST;
@@ -299,14 +260,9 @@ with_payload (GstBuffer * p, const guint8 * data, guint size)
 
 GST_START_TEST (test_garbage)
 {
-  WfScene *scene = wftest_grid_scene (8, 1.0f);
-  GstCaps *coded, *rtp_caps;
-  GstBuffer **f = wftest_encode (scene, 20, motion_all, FALSE, &coded,
-      "wfenc key-int-max=5");
-  GPtrArray *pkts = pay_all (coded, f, 20, "mtu=300 config-interval=-1",
-      &rtp_caps);
+  Stream *ps = stream_new (8, 20, motion_all, 5, "mtu=300 config-interval=-1");
   guint64 rng = 20240501;
-  GstHarness *joined = depay_harness (rtp_caps);
+  GstHarness *joined = depay_harness (ps->rtp_caps);
   GstCaps *bare = gst_caps_from_string ("application/x-rtp, "
       "media=application, clock-rate=90000, encoding-name=X-WIREFRAME");
   GstHarness *fresh = depay_harness (bare);
@@ -315,12 +271,12 @@ GST_START_TEST (test_garbage)
   guint i, k, pushed = 0;
 
   /* the first harness has the stream (model and state) before the garbage */
-  for (i = 0; i < pkts->len; i++)
-    push_pkt (joined, g_ptr_array_index (pkts, i));
+  for (i = 0; i < ps->pkts->len; i++)
+    push_pkt (joined, g_ptr_array_index (ps->pkts, i));
   g_ptr_array_unref (pull_all (joined));
 
-  for (i = 0; i < pkts->len; i++) {
-    GstBuffer *p = g_ptr_array_index (pkts, i);
+  for (i = 0; i < ps->pkts->len; i++) {
+    GstBuffer *p = g_ptr_array_index (ps->pkts, i);
     GstRTPBuffer rtp = GST_RTP_BUFFER_INIT;
     guint size;
 
@@ -382,11 +338,7 @@ GST_START_TEST (test_garbage)
     gst_harness_teardown (hs[k]);
   }
   gst_caps_unref (bare);
-  g_ptr_array_unref (pkts);
-  gst_caps_unref (rtp_caps);
-  gst_caps_unref (coded);
-  wftest_free_frames (f, 20);
-  wf_scene_free (scene);
+  stream_free (ps);
 }
 
 GST_END_TEST;
@@ -397,18 +349,13 @@ GST_END_TEST;
  * and the flow stopped. */
 GST_START_TEST (test_forged_packet)
 {
-  WfScene *scene = wftest_grid_scene (4, 1.0f);
-  GstCaps *coded, *rtp_caps;
-  GstBuffer **f = wftest_encode (scene, 20, motion_all, FALSE, &coded,
-      "wfenc key-int-max=10");
-  GPtrArray *pkts = pay_all (coded, f, 20, NULL, &rtp_caps);
+  Stream *ps = stream_new (4, 20, motion_all, 10, NULL);
   GstHarness *h = gst_harness_new_parse ("rtpwfdepay ! wfdec");
-  guint i, n = 0;
-  GstBuffer *b;
+  guint i, n;
 
-  gst_harness_set_src_caps (h, gst_caps_ref (rtp_caps));
-  for (i = 0; i < pkts->len; i++) {
-    GstBuffer *p = g_ptr_array_index (pkts, i);
+  gst_harness_set_src_caps (h, gst_caps_ref (ps->rtp_caps));
+  for (i = 0; i < ps->pkts->len; i++) {
+    GstBuffer *p = g_ptr_array_index (ps->pkts, i);
     PktInfo pi = pkt_info (p);
 
     if (pi.h.type == WF_RTP_FRAME && (pi.h.number == 7 || pi.h.number == 12)) {
@@ -431,10 +378,7 @@ GST_START_TEST (test_forged_packet)
     fail_unless_equals_int (gst_harness_push (h, gst_buffer_ref (p)),
         GST_FLOW_OK);
   }
-  while ((b = gst_harness_try_pull (h))) {
-    n++;
-    gst_buffer_unref (b);
-  }
+  n = wftest_drain (h);
   fail_unless_equals_int (n, 20);
   {
     GstElement *d = gst_bin_get_by_name (GST_BIN (h->element), "rtpwfdepay0");
@@ -449,11 +393,7 @@ GST_START_TEST (test_forged_packet)
     gst_object_unref (d);
   }
   gst_harness_teardown (h);
-  g_ptr_array_unref (pkts);
-  gst_caps_unref (rtp_caps);
-  gst_caps_unref (coded);
-  wftest_free_frames (f, 20);
-  wf_scene_free (scene);
+  stream_free (ps);
 }
 
 GST_END_TEST;
@@ -473,9 +413,9 @@ GST_START_TEST (test_forged_config_and_run)
       "wfenc key-int-max=0");
   GPtrArray *pkts = pay_all (coded, f, 35, "max-empty-run=4", &rtp_caps);
   GPtrArray *pkts_b = pay_all (coded_b, fb, 2, NULL, &rtp_caps_b);
-  GstBuffer *forged = NULL, *b;
+  GstBuffer *forged = NULL;
   GstHarness *h;
-  guint i, n = 0, refused = 0, runs_of_4 = 0;
+  guint i, n, refused = 0, runs_of_4 = 0;
 
   for (i = 0; i < pkts_b->len && !forged; i++)
     if (pkt_info (g_ptr_array_index (pkts_b, i)).h.type == WF_RTP_CONFIG
@@ -502,10 +442,7 @@ GST_START_TEST (test_forged_config_and_run)
       push_pkt (h, forged);
     push_pkt (h, g_ptr_array_index (pkts, i));
   }
-  while ((b = gst_harness_try_pull (h))) {
-    n++;
-    gst_buffer_unref (b);
-  }
+  n = wftest_drain (h);
   fail_unless_equals_int (n, 35);
   fail_unless_equals_uint64 (stat_of (h, "rtpwfdepay", "configs-held"), 1);
   fail_unless_equals_uint64 (stat_of (h, "rtpwfdepay", "foreign-frames"), 0);
@@ -525,11 +462,7 @@ GST_START_TEST (test_forged_config_and_run)
     push_pkt (h, g_ptr_array_index (pkts, i));
   }
   fail_unless (runs_of_4 > 0);
-  n = 0;
-  while ((b = gst_harness_try_pull (h))) {
-    n++;
-    gst_buffer_unref (b);
-  }
+  n = wftest_drain (h);
   fail_unless_equals_int (n, 35 - refused);
   fail_unless_equals_uint64 (stat_of (h, "rtpwfdepay", "runs-refused"),
       runs_of_4);
@@ -556,18 +489,14 @@ GST_END_TEST;
  * fragmented frames missing pieces were counted). */
 GST_START_TEST (test_lost_at_end)
 {
-  WfScene *scene = wftest_grid_scene (4, 1.0f);
-  GstCaps *coded, *rtp_caps;
-  GstBuffer **f = wftest_encode (scene, 20, motion_all, FALSE, &coded,
-      "wfenc key-int-max=10");
-  GPtrArray *pkts = pay_all (coded, f, 20, NULL, &rtp_caps);
+  Stream *ps = stream_new (4, 20, motion_all, 10, NULL);
   GstHarness *h = gst_harness_new_parse ("rtpwfdepay ! wfdec");
   guint i, n = 0;
   GstBuffer *b;
 
-  gst_harness_set_src_caps (h, gst_caps_ref (rtp_caps));
-  for (i = 0; i < pkts->len; i++) {
-    GstBuffer *p = g_ptr_array_index (pkts, i);
+  gst_harness_set_src_caps (h, gst_caps_ref (ps->rtp_caps));
+  for (i = 0; i < ps->pkts->len; i++) {
+    GstBuffer *p = g_ptr_array_index (ps->pkts, i);
 
     if (GST_BUFFER_PTS (p) >= wftest_pts (16))
       continue;
@@ -596,11 +525,7 @@ GST_START_TEST (test_lost_at_end)
     gst_object_unref (d);
   }
   gst_harness_teardown (h);
-  g_ptr_array_unref (pkts);
-  gst_caps_unref (rtp_caps);
-  gst_caps_unref (coded);
-  wftest_free_frames (f, 20);
-  wf_scene_free (scene);
+  stream_free (ps);
 }
 
 GST_END_TEST;

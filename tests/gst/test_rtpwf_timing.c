@@ -5,20 +5,15 @@
 
 GST_START_TEST (test_reference_timestamp_meta)
 {
-  WfScene *scene = wftest_grid_scene (12, 1.0f);
-  GstCaps *coded, *rtp_caps;
-  GstBuffer **f = wftest_encode (scene, 35, motion_pause, FALSE, &coded,
-      "wfenc key-int-max=0");
-  GPtrArray *pkts = pay_all (coded, f, 35, "mtu=200 max-empty-run=4",
-      &rtp_caps);
-  GstHarness *h = depay_harness (rtp_caps);
+  Stream *ps = stream_new (12, 35, motion_pause, 0, "mtu=200 max-empty-run=4");
+  GstHarness *h = depay_harness (ps->rtp_caps);
   GstCaps *ntp = gst_caps_from_string ("timestamp/x-ntp");
   const GstClockTime base = 3900000000ull * GST_SECOND;
   GPtrArray *out;
   guint i;
 
-  for (i = 0; i < pkts->len; i++) {
-    GstBuffer *p = gst_buffer_copy (g_ptr_array_index (pkts, i));
+  for (i = 0; i < ps->pkts->len; i++) {
+    GstBuffer *p = gst_buffer_copy (g_ptr_array_index (ps->pkts, i));
 
     /* as rtpbin does: the sender's NTP time of the packet's RTP time */
     gst_buffer_add_reference_timestamp_meta (p, ntp, base + GST_BUFFER_PTS (p),
@@ -47,11 +42,7 @@ GST_START_TEST (test_reference_timestamp_meta)
   g_ptr_array_unref (out);
   gst_caps_unref (ntp);
   gst_harness_teardown (h);
-  g_ptr_array_unref (pkts);
-  gst_caps_unref (rtp_caps);
-  gst_caps_unref (coded);
-  wftest_free_frames (f, 35);
-  wf_scene_free (scene);
+  stream_free (ps);
 }
 
 GST_END_TEST;
@@ -61,17 +52,13 @@ GST_END_TEST;
  * passes the jitterbuffer's timing on), and no later frame moves. */
 GST_START_TEST (test_clamped_pts)
 {
-  WfScene *scene = wftest_grid_scene (4, 1.0f);
-  GstCaps *coded, *rtp_caps;
-  GstBuffer **f = wftest_encode (scene, 10, motion_all, FALSE, &coded,
-      "wfenc key-int-max=0");
-  GPtrArray *pkts = pay_all (coded, f, 10, NULL, &rtp_caps);
-  GstHarness *h = depay_harness (rtp_caps);
+  Stream *ps = stream_new (4, 10, motion_all, 0, NULL);
+  GstHarness *h = depay_harness (ps->rtp_caps);
   GPtrArray *out;
   guint i;
 
-  for (i = 0; i < pkts->len; i++) {
-    GstBuffer *p = gst_buffer_copy (g_ptr_array_index (pkts, i));
+  for (i = 0; i < ps->pkts->len; i++) {
+    GstBuffer *p = gst_buffer_copy (g_ptr_array_index (ps->pkts, i));
 
     /* packet 7 is frame 6 (after the config): stamped like frame 5 */
     if (i == 7)
@@ -87,15 +74,11 @@ GST_START_TEST (test_clamped_pts)
       fail_unless_equals_uint64 (GST_BUFFER_PTS (b), wftest_pts (5));
       GST_BUFFER_PTS (b) = wftest_pts (6);
     }
-    assert_same_frame (b, f[i], i);
+    assert_same_frame (b, ps->f[i], i);
   }
   g_ptr_array_unref (out);
   gst_harness_teardown (h);
-  g_ptr_array_unref (pkts);
-  gst_caps_unref (rtp_caps);
-  gst_caps_unref (coded);
-  wftest_free_frames (f, 10);
-  wf_scene_free (scene);
+  stream_free (ps);
 }
 
 GST_END_TEST;
@@ -215,23 +198,19 @@ GST_END_TEST;
  * the receiver object, every frame of the new stream was "late". */
 GST_START_TEST (test_restart_timestamps)
 {
-  WfScene *scene = wftest_grid_scene (4, 1.0f);
-  GstCaps *coded, *rtp_caps;
-  GstBuffer **f = wftest_encode (scene, 30, motion_all, FALSE, &coded,
-      "wfenc key-int-max=10");
-  GPtrArray *pkts = pay_all (coded, f, 30, "config-interval=-1", &rtp_caps);
+  Stream *ps = stream_new (4, 30, motion_all, 10, "config-interval=-1");
   const gint64 jumps[] = { -10 * 90000, +20 * 90000 };
   guint w, i;
 
   for (w = 0; w < G_N_ELEMENTS (jumps); w++) {
-    GstHarness *h = depay_harness (rtp_caps);
+    GstHarness *h = depay_harness (ps->rtp_caps);
     GPtrArray *out;
 
-    for (i = 0; i < pkts->len; i++)
-      push_pkt (h, g_ptr_array_index (pkts, i));
+    for (i = 0; i < ps->pkts->len; i++)
+      push_pkt (h, g_ptr_array_index (ps->pkts, i));
     /* the restarted sender: the same packets, timestamps moved, PTS later */
-    for (i = 0; i < pkts->len; i++) {
-      GstBuffer *p = g_ptr_array_index (pkts, i);
+    for (i = 0; i < ps->pkts->len; i++) {
+      GstBuffer *p = g_ptr_array_index (ps->pkts, i);
 
       fail_unless_equals_int (gst_harness_push (h, retime (p, jumps[w],
                   GST_BUFFER_PTS (p) + wftest_pts (30))), GST_FLOW_OK);
@@ -245,11 +224,7 @@ GST_START_TEST (test_restart_timestamps)
     g_ptr_array_unref (out);
     gst_harness_teardown (h);
   }
-  g_ptr_array_unref (pkts);
-  gst_caps_unref (rtp_caps);
-  gst_caps_unref (coded);
-  wftest_free_frames (f, 30);
-  wf_scene_free (scene);
+  stream_free (ps);
 }
 
 GST_END_TEST;
@@ -258,17 +233,13 @@ GST_END_TEST;
  * later frames: each keeps its packet's PTS. */
 GST_START_TEST (test_first_frame_early)
 {
-  WfScene *scene = wftest_grid_scene (4, 1.0f);
-  GstCaps *coded, *rtp_caps;
-  GstBuffer **f = wftest_encode (scene, 20, motion_all, FALSE, &coded,
-      "wfenc key-int-max=0");
-  GPtrArray *pkts = pay_all (coded, f, 20, NULL, &rtp_caps);
-  GstHarness *h = depay_harness (rtp_caps);
+  Stream *ps = stream_new (4, 20, motion_all, 0, NULL);
+  GstHarness *h = depay_harness (ps->rtp_caps);
   GPtrArray *out;
   guint i;
 
-  for (i = 0; i < pkts->len; i++) {
-    GstBuffer *p = g_ptr_array_index (pkts, i);
+  for (i = 0; i < ps->pkts->len; i++) {
+    GstBuffer *p = g_ptr_array_index (ps->pkts, i);
 
     if (GST_BUFFER_PTS (p) == wftest_pts (0)) {
       fail_unless_equals_int (gst_harness_push (h, retime (p, -3000,
@@ -284,11 +255,7 @@ GST_START_TEST (test_first_frame_early)
         wftest_pts (i));
   g_ptr_array_unref (out);
   gst_harness_teardown (h);
-  g_ptr_array_unref (pkts);
-  gst_caps_unref (rtp_caps);
-  gst_caps_unref (coded);
-  wftest_free_frames (f, 20);
-  wf_scene_free (scene);
+  stream_free (ps);
 }
 
 GST_END_TEST;

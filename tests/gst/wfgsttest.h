@@ -202,6 +202,20 @@ wftest_remove_dir (gchar * dir)
   g_free (dir);
 }
 
+/* Pulls and drops every buffer the harness holds; returns how many. */
+static inline guint
+wftest_drain (GstHarness * h)
+{
+  GstBuffer *b;
+  guint n = 0;
+
+  while ((b = gst_harness_try_pull (h))) {
+    n++;
+    gst_buffer_unref (b);
+  }
+  return n;
+}
+
 /* Attaches a bus to the harnessed element so its messages can be read. */
 static inline GstBus *
 wftest_attach_bus (GstHarness * h)

@@ -243,44 +243,37 @@ config_frames (GPtrArray * pkts)
 
 GST_START_TEST (test_config_schedule)
 {
+  /* config-interval: the frames preceded by a config are step * i, i < n */
+  static const struct
+  {
+    const gchar *props;
+    guint n, step;
+  } cases[] = {
+    {"config-interval=0 mtu=120", 1, 0},        /* only at the start */
+    {"config-interval=-1", 9, 10},      /* before every I-frame */
+    {"config-interval=1", 3, 30},       /* 1 s at 30 fps: 0, 30, 60 */
+  };
   WfScene *scene = wftest_grid_scene (6, 1.0f);
   GstCaps *coded, *rtp_caps;
   GstBuffer **f = wftest_encode (scene, 90, motion_all, FALSE, &coded,
       "wfenc key-int-max=10");
-  GPtrArray *pkts;
-  GArray *at;
-  guint i;
+  guint c, i;
 
-  /* 0: only at the start */
-  pkts = pay_all (coded, f, 90, "config-interval=0 mtu=120", &rtp_caps);
-  at = config_frames (pkts);
-  fail_unless_equals_int (at->len, 1);
-  fail_unless_equals_int (g_array_index (at, guint, 0), 0);
-  fail_unless (pkt_info (g_ptr_array_index (pkts, 0)).h.count > 1,
-      "the config should be fragmented at mtu 120");
-  g_array_unref (at);
-  g_ptr_array_unref (pkts);
-  gst_caps_unref (rtp_caps);
+  for (c = 0; c < G_N_ELEMENTS (cases); c++) {
+    GPtrArray *pkts = pay_all (coded, f, 90, cases[c].props, &rtp_caps);
+    GArray *at = config_frames (pkts);
 
-  /* -1: before every I-frame */
-  pkts = pay_all (coded, f, 90, "config-interval=-1", &rtp_caps);
-  at = config_frames (pkts);
-  fail_unless_equals_int (at->len, 9);
-  for (i = 0; i < at->len; i++)
-    fail_unless_equals_int (g_array_index (at, guint, i), 10 * i);
-  g_array_unref (at);
-  g_ptr_array_unref (pkts);
-  gst_caps_unref (rtp_caps);
-
-  /* 1 s at 30 fps: frames 0, 30, 60 */
-  pkts = pay_all (coded, f, 90, "config-interval=1", &rtp_caps);
-  at = config_frames (pkts);
-  fail_unless_equals_int (at->len, 3);
-  for (i = 0; i < at->len; i++)
-    fail_unless_equals_int (g_array_index (at, guint, i), 30 * i);
-  g_array_unref (at);
-  g_ptr_array_unref (pkts);
-  gst_caps_unref (rtp_caps);
+    fail_unless_equals_int (at->len, cases[c].n);
+    for (i = 0; i < at->len; i++)
+      fail_unless_equals_int (g_array_index (at, guint, i),
+          cases[c].step * i);
+    if (c == 0)
+      fail_unless (pkt_info (g_ptr_array_index (pkts, 0)).h.count > 1,
+          "the config should be fragmented at mtu 120");
+    g_array_unref (at);
+    g_ptr_array_unref (pkts);
+    gst_caps_unref (rtp_caps);
+  }
   gst_caps_unref (coded);
   wftest_free_frames (f, 90);
   wf_scene_free (scene);

@@ -8,35 +8,6 @@
 #include <glib/gstdio.h>
 #include <gst/app/gstappsink.h>
 
-static gchar *
-run_pipeline (const gchar * desc)
-{
-  GError *perr = NULL;
-  GstElement *p = gst_parse_launch (desc, &perr);
-  GstBus *bus;
-  GstMessage *msg;
-  gchar *ret = NULL;
-
-  fail_unless (p != NULL, "%s", perr ? perr->message : "?");
-  bus = gst_element_get_bus (p);
-  gst_element_set_state (p, GST_STATE_PLAYING);
-  msg = gst_bus_timed_pop_filtered (bus, 60 * GST_SECOND,
-      GST_MESSAGE_EOS | GST_MESSAGE_ERROR);
-  fail_unless (msg != NULL, "pipeline timed out: %s", desc);
-  if (GST_MESSAGE_TYPE (msg) == GST_MESSAGE_ERROR) {
-    GError *err = NULL;
-
-    gst_message_parse_error (msg, &err, NULL);
-    ret = g_strdup (err->message);
-    g_error_free (err);
-  }
-  gst_message_unref (msg);
-  gst_element_set_state (p, GST_STATE_NULL);
-  gst_object_unref (bus);
-  gst_object_unref (p);
-  return ret;
-}
-
 /* Buffers of an appsink named "out", played to EOS; *caps gets the caps. */
 static GPtrArray *
 collect (const gchar * desc, GstCaps ** caps)
@@ -102,7 +73,7 @@ GST_START_TEST (test_sink_mdd_and_refusal)
 
   desc = g_strdup_printf ("wftestsrc num-buffers=12 ! wfsink location=%s",
       mdd);
-  err = run_pipeline (desc);
+  err = wftest_run_pipeline (desc, FALSE);
   fail_unless (err == NULL, "%s", err);
   g_free (desc);
   fail_unless_equals_int (wf_anim_open (mdd, NULL, &a), WF_OK);
@@ -118,7 +89,7 @@ GST_START_TEST (test_sink_mdd_and_refusal)
   wf_anim_close (a);
 
   desc = g_strdup_printf ("wftestsrc num-buffers=2 ! wfsink location=%s", bad);
-  err = run_pipeline (desc);
+  err = wftest_run_pipeline (desc, FALSE);
   fail_unless (err != NULL && strstr (err, "head.abc") && strstr (err,
           ".mdd"), "%s", err ? err : "no error");
   fail_if (g_file_test (bad, G_FILE_TEST_EXISTS));
@@ -296,7 +267,7 @@ GST_START_TEST (test_sink_gltf)
     gchar *path = g_build_filename (dir, names[i], NULL);
     gchar *desc = g_strdup_printf ("wftestsrc num-buffers=12 ! "
         "wfsink location=\"%s\"", path);
-    gchar *err = run_pipeline (desc);
+    gchar *err = wftest_run_pipeline (desc, FALSE);
     GstCaps *caps = NULL;
     GPtrArray *back;
     gint n = 0, d = 0;

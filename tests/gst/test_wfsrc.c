@@ -166,38 +166,6 @@ GST_START_TEST (test_testsrc_live)
 
 GST_END_TEST;
 
-/* Runs a pipeline to EOS or error; returns the error message (or NULL). */
-static gchar *
-run_pipeline (const gchar * desc)
-{
-  GError *perr = NULL;
-  GstElement *p = gst_parse_launch (desc, &perr);
-  GstBus *bus;
-  GstMessage *msg;
-  gchar *ret = NULL;
-
-  fail_unless (p != NULL, "%s", perr ? perr->message : "?");
-  bus = gst_element_get_bus (p);
-  gst_element_set_state (p, GST_STATE_PLAYING);
-  msg = gst_bus_timed_pop_filtered (bus, 60 * GST_SECOND,
-      GST_MESSAGE_EOS | GST_MESSAGE_ERROR);
-  fail_unless (msg != NULL, "pipeline timed out: %s", desc);
-  if (GST_MESSAGE_TYPE (msg) == GST_MESSAGE_ERROR) {
-    GError *err = NULL;
-    gchar *dbg = NULL;
-
-    gst_message_parse_error (msg, &err, &dbg);
-    ret = g_strdup_printf ("%s (%s)", err->message, dbg ? dbg : "");
-    g_error_free (err);
-    g_free (dbg);
-  }
-  gst_message_unref (msg);
-  gst_element_set_state (p, GST_STATE_NULL);
-  gst_object_unref (bus);
-  gst_object_unref (p);
-  return ret;
-}
-
 /* wftestsrc ! wfsink (PC2) and the mesh written by meshio, read back by
  * wfsrc: the same frames. */
 GST_START_TEST (test_sink_src_pc2_roundtrip)
@@ -212,7 +180,7 @@ GST_START_TEST (test_sink_src_pc2_roundtrip)
 
   desc = g_strdup_printf ("wftestsrc num-buffers=12 ! wfsink location=%s",
       pc2);
-  err = run_pipeline (desc);
+  err = wftest_run_pipeline (desc, TRUE);
   fail_unless (err == NULL, "%s", err);
   g_free (desc);
 
@@ -264,7 +232,7 @@ GST_START_TEST (test_sink_obj_sequence)
 
   desc = g_strdup_printf ("wftestsrc pattern=sphere size=500 num-buffers=4 ! "
       "wfsink location=%s/f%%03d.obj", dir);
-  err = run_pipeline (desc);
+  err = wftest_run_pipeline (desc, TRUE);
   fail_unless (err == NULL, "%s", err);
   g_free (desc);
   for (k = 0; k < 4; k++) {
@@ -279,7 +247,7 @@ GST_START_TEST (test_sink_obj_sequence)
   /* and wfsrc reads the sequence back as a per-frame pattern */
   desc = g_strdup_printf ("wfsrc mesh-location=%s/f000.obj "
       "animation-location=%s/f%%03d.obj ! fakesink", dir, dir);
-  err = run_pipeline (desc);
+  err = wftest_run_pipeline (desc, TRUE);
   fail_unless (err == NULL, "%s", err);
   g_free (desc);
   wftest_remove_dir (dir);
@@ -289,13 +257,14 @@ GST_END_TEST;
 
 GST_START_TEST (test_src_missing_file)
 {
-  gchar *err = run_pipeline ("wfsrc mesh-location=/nonexistent/head.obj "
-      "! fakesink");
+  gchar *err =
+      wftest_run_pipeline ("wfsrc mesh-location=/nonexistent/head.obj "
+      "! fakesink", TRUE);
 
   fail_unless (err != NULL);
   fail_unless (strstr (err, "/nonexistent/head.obj") != NULL, "%s", err);
   g_free (err);
-  err = run_pipeline ("wfsrc ! fakesink");
+  err = wftest_run_pipeline ("wfsrc ! fakesink", TRUE);
   fail_unless (err != NULL);
   fail_unless (strstr (err, "mesh-location") != NULL, "%s", err);
   g_free (err);
@@ -315,7 +284,7 @@ GST_START_TEST (test_src_malformed_files)
   fail_unless (g_file_set_contents (pc2, "POINTCACHE2\0garbage", 19, NULL));
   desc = g_strdup_printf ("wfsrc mesh-location=%s animation-location=%s ! "
       "fakesink", obj, pc2);
-  err = run_pipeline (desc);
+  err = wftest_run_pipeline (desc, TRUE);
   fail_unless (err != NULL);
   fail_unless (strstr (err, "bad.pc2") != NULL, "%s", err);
   g_free (err);
@@ -323,7 +292,7 @@ GST_START_TEST (test_src_malformed_files)
 
   fail_unless (g_file_set_contents (obj, "v 0 0 0\nf 1 2 3\n", -1, NULL));
   desc = g_strdup_printf ("wfsrc mesh-location=%s ! fakesink", obj);
-  err = run_pipeline (desc);
+  err = wftest_run_pipeline (desc, TRUE);
   fail_unless (err != NULL);
   fail_unless (strstr (err, "m.obj") != NULL, "%s", err);
   g_free (err);

@@ -202,6 +202,41 @@ wftest_remove_dir (gchar * dir)
   g_free (dir);
 }
 
+/* Runs a gst-launch line to EOS or an error (60 s at most, checked);
+ * returns NULL, or the error message (followed by " (debug info)" when
+ * `with_debug`), to be freed. */
+static inline gchar *
+wftest_run_pipeline (const gchar * desc, gboolean with_debug)
+{
+  GError *perr = NULL;
+  GstElement *p = gst_parse_launch (desc, &perr);
+  GstBus *bus;
+  GstMessage *msg;
+  gchar *ret = NULL;
+
+  fail_unless (p != NULL, "%s", perr ? perr->message : "?");
+  bus = gst_element_get_bus (p);
+  gst_element_set_state (p, GST_STATE_PLAYING);
+  msg = gst_bus_timed_pop_filtered (bus, 60 * GST_SECOND,
+      GST_MESSAGE_EOS | GST_MESSAGE_ERROR);
+  fail_unless (msg != NULL, "pipeline timed out: %s", desc);
+  if (GST_MESSAGE_TYPE (msg) == GST_MESSAGE_ERROR) {
+    GError *err = NULL;
+    gchar *dbg = NULL;
+
+    gst_message_parse_error (msg, &err, &dbg);
+    ret = with_debug ? g_strdup_printf ("%s (%s)", err->message,
+        dbg ? dbg : "") : g_strdup (err->message);
+    g_error_free (err);
+    g_free (dbg);
+  }
+  gst_message_unref (msg);
+  gst_element_set_state (p, GST_STATE_NULL);
+  gst_object_unref (bus);
+  gst_object_unref (p);
+  return ret;
+}
+
 /* Pulls and drops every buffer the harness holds; returns how many. */
 static inline guint
 wftest_drain (GstHarness * h)

@@ -644,8 +644,7 @@ GST_START_TEST (test_mux_refuses_new_model)
   m = gst_bus_pop_filtered (bus, GST_MESSAGE_ERROR);
   fail_unless (m != NULL);
   gst_message_unref (m);
-  gst_element_set_bus (h->element, NULL);
-  gst_object_unref (bus);
+  wftest_detach_bus (h, bus);
   gst_caps_unref (ca);
   gst_caps_unref (cb);
   wf_scene_free (a);

@@ -251,8 +251,7 @@ GST_START_TEST (test_enc_clipping_warned)
       fail_unless (clipped == 0);
       fail_unless_equals_int (warnings, 0);
     }
-    gst_element_set_bus (h->element, NULL);
-    gst_object_unref (bus);
+    wftest_detach_bus (h, bus);
     gst_harness_teardown (h);
   }
   wf_scene_free (scene);

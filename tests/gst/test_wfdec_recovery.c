@@ -109,8 +109,7 @@ run_dec (const gchar * desc, GstCaps * caps, GstBuffer ** bufs, guint n,
   fail_unless (gst_harness_push_event (h, gst_event_new_eos ()));
   collect (h, o);
   count_messages (bus, o);
-  gst_element_set_bus (h->element, NULL);
-  gst_object_unref (bus);
+  wftest_detach_bus (h, bus);
   gst_harness_teardown (h);
 }
 
@@ -489,8 +488,7 @@ GST_START_TEST (test_limit_framerate)
 
   gst_caps_unref (fast);
   gst_object_unref (dec);
-  gst_element_set_bus (h->element, NULL);
-  gst_object_unref (bus);
+  wftest_detach_bus (h, bus);
   gst_harness_teardown (h);
   wftest_free_frames (f, 10);
   gst_caps_unref (caps);
@@ -584,8 +582,7 @@ GST_START_TEST (test_limit_model)
       check_counters (dec, 3);
     }
     gst_object_unref (dec);
-    gst_element_set_bus (h->element, NULL);
-    gst_object_unref (bus);
+    wftest_detach_bus (h, bus);
     gst_harness_teardown (h);
   }
   wftest_free_frames (fb, 3);
@@ -598,10 +595,12 @@ GST_START_TEST (test_limit_model)
 
 GST_END_TEST;
 
-/* Timestamps jumping back by a minute (a sender restart with a new random
- * origin): before, every later frame was "late" and dropped; now the
- * timeline restarts and the frames decode as in a clean run. */
-GST_START_TEST (test_timestamps_jump_back)
+/* The input PTS of frames 0 .. moved-1 `shift` later than the rest, the
+ * frame counter unchanged: every frame decodes as in a clean run. With
+ * keep_pts each frame keeps its own PTS; else the timeline restarts and
+ * frame `moved` is at its grid time. */
+static void
+check_moved_back (GstClockTime shift, guint moved, gboolean keep_pts)
 {
   WfScene *scene = wftest_grid_scene (8, 1.0f);
   GstCaps *caps;
@@ -614,15 +613,20 @@ GST_START_TEST (test_timestamps_jump_back)
   run_dec ("wfdec", caps, f, N_FRAMES, nf, &clean);
   for (k = 0; k < N_FRAMES; k++) {
     b[k] = gst_buffer_copy (f[k]);
-    GST_BUFFER_PTS (b[k]) += k < 20 ? 60 * GST_SECOND : 0;
+    GST_BUFFER_PTS (b[k]) += k < moved ? shift : 0;
   }
   run_dec ("wfdec", caps, b, N_FRAMES, nf, &o);
   fail_unless_equals_int (o.pts->len, N_FRAMES);
-  for (k = 0; k < N_FRAMES; k++)
+  for (k = 0; k < N_FRAMES; k++) {
     fail_unless (memcmp (frame_of (&o, k), frame_of (&clean, k),
             nf * sizeof (float)) == 0, "frame %u", k);
-  fail_unless_equals_uint64 (g_array_index (o.pts, GstClockTime, 20),
-      wftest_pts (20));
+    if (keep_pts)
+      fail_unless_equals_uint64 (g_array_index (o.pts, GstClockTime, k),
+          GST_BUFFER_PTS (b[k]));
+  }
+  if (!keep_pts)
+    fail_unless_equals_uint64 (g_array_index (o.pts, GstClockTime, moved),
+        wftest_pts (moved));
   check_counters (o.dec, o.pts->len);
   out_clear (&o);
   out_clear (&clean);
@@ -630,6 +634,14 @@ GST_START_TEST (test_timestamps_jump_back)
   wftest_free_frames (f, N_FRAMES);
   gst_caps_unref (caps);
   wf_scene_free (scene);
+}
+
+/* Timestamps jumping back by a minute (a sender restart with a new random
+ * origin): before, every later frame was "late" and dropped; now the
+ * timeline restarts and the frames decode as in a clean run. */
+GST_START_TEST (test_timestamps_jump_back)
+{
+  check_moved_back (60 * GST_SECOND, 20, FALSE);
 }
 
 GST_END_TEST;
@@ -640,34 +652,7 @@ GST_END_TEST;
  * dropped as late until the clock caught up. */
 GST_START_TEST (test_timestamps_step_back)
 {
-  WfScene *scene = wftest_grid_scene (8, 1.0f);
-  GstCaps *caps;
-  GstBuffer **f = wftest_encode (scene, N_FRAMES, NULL, TRUE, &caps,
-      "wfenc key-int-max=%u", KEY_INT);
-  GstBuffer **b = g_new (GstBuffer *, N_FRAMES);
-  guint nf = scene->num_vertices * 3, k;
-  Out clean, o;
-
-  run_dec ("wfdec", caps, f, N_FRAMES, nf, &clean);
-  for (k = 0; k < N_FRAMES; k++) {
-    b[k] = gst_buffer_copy (f[k]);
-    GST_BUFFER_PTS (b[k]) += k < 15 ? 2 * GST_SECOND : 0;
-  }
-  run_dec ("wfdec", caps, b, N_FRAMES, nf, &o);
-  fail_unless_equals_int (o.pts->len, N_FRAMES);
-  for (k = 0; k < N_FRAMES; k++) {
-    fail_unless (memcmp (frame_of (&o, k), frame_of (&clean, k),
-            nf * sizeof (float)) == 0, "frame %u", k);
-    fail_unless_equals_uint64 (g_array_index (o.pts, GstClockTime, k),
-        GST_BUFFER_PTS (b[k]));
-  }
-  check_counters (o.dec, o.pts->len);
-  out_clear (&o);
-  out_clear (&clean);
-  wftest_free_frames (b, N_FRAMES);
-  wftest_free_frames (f, N_FRAMES);
-  gst_caps_unref (caps);
-  wf_scene_free (scene);
+  check_moved_back (2 * GST_SECOND, 15, TRUE);
 }
 
 GST_END_TEST;

@@ -136,8 +136,7 @@ GST_START_TEST (test_bitrate_other_profile_warns)
   msg = gst_bus_pop_filtered (bus, GST_MESSAGE_WARNING);
   fail_unless (msg != NULL);
   gst_message_unref (msg);
-  gst_element_set_bus (h->element, NULL);
-  gst_object_unref (bus);
+  wftest_detach_bus (h, bus);
   gst_harness_teardown (h);
   wf_synth_free (synth);
 }

@@ -8,7 +8,6 @@
 #include <string.h>
 #include <unistd.h>
 
-
 static int msg_has(const char *needle)
 {
   const char *m = wf_meshio_last_error();

@@ -13,7 +13,6 @@
 #include <string.h>
 #include <unistd.h>
 
-
 typedef struct Case {
   const char *name;   /* file name (its extension picks the reader) */
   const char *text;

@@ -33,7 +33,6 @@ collect (const gchar * desc, GstCaps ** caps)
   return out;
 }
 
-
 /* Largest |a - b| over two frames of floats. */
 static double
 frame_diff (GstBuffer * a, const float *b, gsize n)

@@ -8,35 +8,6 @@
 #include <glib/gstdio.h>
 #include <gst/app/gstappsink.h>
 
-static gchar *
-run_pipeline (const gchar * desc)
-{
-  GError *perr = NULL;
-  GstElement *p = gst_parse_launch (desc, &perr);
-  GstBus *bus;
-  GstMessage *msg;
-  gchar *ret = NULL;
-
-  fail_unless (p != NULL, "%s", perr ? perr->message : "?");
-  bus = gst_element_get_bus (p);
-  gst_element_set_state (p, GST_STATE_PLAYING);
-  msg = gst_bus_timed_pop_filtered (bus, 60 * GST_SECOND,
-      GST_MESSAGE_EOS | GST_MESSAGE_ERROR);
-  fail_unless (msg != NULL, "pipeline timed out: %s", desc);
-  if (GST_MESSAGE_TYPE (msg) == GST_MESSAGE_ERROR) {
-    GError *err = NULL;
-
-    gst_message_parse_error (msg, &err, NULL);
-    ret = g_strdup (err->message);
-    g_error_free (err);
-  }
-  gst_message_unref (msg);
-  gst_element_set_state (p, GST_STATE_NULL);
-  gst_object_unref (bus);
-  gst_object_unref (p);
-  return ret;
-}
-
 /* Buffers of an appsink named "out", played to EOS; *caps gets the caps. */
 static GPtrArray *
 collect (const gchar * desc, GstCaps ** caps)
@@ -60,23 +31,6 @@ collect (const gchar * desc, GstCaps ** caps)
   gst_object_unref (sink);
   gst_object_unref (p);
   return out;
-}
-
-static void
-remove_dir (gchar * dir)
-{
-  GDir *d = g_dir_open (dir, 0, NULL);
-  const gchar *name;
-
-  while (d && (name = g_dir_read_name (d))) {
-    gchar *path = g_build_filename (dir, name, NULL);
-    g_unlink (path);
-    g_free (path);
-  }
-  if (d)
-    g_dir_close (d);
-  g_rmdir (dir);
-  g_free (dir);
 }
 
 /* Largest |a - b| over two frames of floats. */
@@ -118,7 +72,7 @@ GST_START_TEST (test_sink_mdd_and_refusal)
 
   desc = g_strdup_printf ("wftestsrc num-buffers=12 ! wfsink location=%s",
       mdd);
-  err = run_pipeline (desc);
+  err = wftest_run_pipeline (desc, FALSE);
   fail_unless (err == NULL, "%s", err);
   g_free (desc);
   fail_unless_equals_int (wf_anim_open (mdd, NULL, &a), WF_OK);
@@ -134,7 +88,7 @@ GST_START_TEST (test_sink_mdd_and_refusal)
   wf_anim_close (a);
 
   desc = g_strdup_printf ("wftestsrc num-buffers=2 ! wfsink location=%s", bad);
-  err = run_pipeline (desc);
+  err = wftest_run_pipeline (desc, FALSE);
   fail_unless (err != NULL && strstr (err, "head.abc") && strstr (err,
           ".mdd"), "%s", err ? err : "no error");
   fail_if (g_file_test (bad, G_FILE_TEST_EXISTS));
@@ -143,7 +97,7 @@ GST_START_TEST (test_sink_mdd_and_refusal)
   g_ptr_array_unref (ref);
   g_free (mdd);
   g_free (bad);
-  remove_dir (dir);
+  wftest_remove_dir (dir);
 }
 
 GST_END_TEST;
@@ -234,7 +188,7 @@ GST_START_TEST (test_src_sequence_and_framerate)
   }
   g_ptr_array_unref (file);
   g_free (pattern);
-  remove_dir (dir);
+  wftest_remove_dir (dir);
 }
 
 GST_END_TEST;
@@ -292,7 +246,7 @@ GST_START_TEST (test_reverse_playback)
   }
   g_free (src);
   g_free (pattern);
-  remove_dir (dir);
+  wftest_remove_dir (dir);
 }
 
 GST_END_TEST;
@@ -312,7 +266,7 @@ GST_START_TEST (test_sink_gltf)
     gchar *path = g_build_filename (dir, names[i], NULL);
     gchar *desc = g_strdup_printf ("wftestsrc num-buffers=12 ! "
         "wfsink location=\"%s\"", path);
-    gchar *err = run_pipeline (desc);
+    gchar *err = wftest_run_pipeline (desc, FALSE);
     GstCaps *caps = NULL;
     GPtrArray *back;
     gint n = 0, d = 0;
@@ -344,7 +298,7 @@ GST_START_TEST (test_sink_gltf)
     g_free (path);
   }
   g_ptr_array_unref (ref);
-  remove_dir (dir);
+  wftest_remove_dir (dir);
 }
 
 GST_END_TEST;
@@ -395,7 +349,7 @@ GST_START_TEST (test_uri_handlers)
   g_free (uri_out);
   g_free (out);
   g_free (pattern);
-  remove_dir (dir);
+  wftest_remove_dir (dir);
 }
 
 GST_END_TEST;
@@ -458,7 +412,7 @@ GST_START_TEST (test_src_gltf_coded)
     g_free (path);
   }
   g_free (gen);
-  remove_dir (dir);
+  wftest_remove_dir (dir);
 }
 
 GST_END_TEST;

@@ -108,28 +108,14 @@ nth_frame (const gchar * desc, guint n)
   return b;
 }
 
-static gboolean
-same_data (GstBuffer * a, GstBuffer * b)
-{
-  GstMapInfo ma, mb;
-  gboolean same;
-
-  gst_buffer_map (a, &ma, GST_MAP_READ);
-  gst_buffer_map (b, &mb, GST_MAP_READ);
-  same = ma.size == mb.size && memcmp (ma.data, mb.data, ma.size) == 0;
-  gst_buffer_unmap (a, &ma);
-  gst_buffer_unmap (b, &mb);
-  return same;
-}
-
 GST_START_TEST (test_testsrc_deterministic_seed)
 {
   GstBuffer *a = nth_frame ("wftestsrc pattern=cloth seed=3", 4);
   GstBuffer *b = nth_frame ("wftestsrc pattern=cloth seed=3", 4);
   GstBuffer *c = nth_frame ("wftestsrc pattern=cloth seed=4", 4);
 
-  fail_unless (same_data (a, b));
-  fail_if (same_data (a, c));
+  fail_unless (wftest_same_data (a, b));
+  fail_if (wftest_same_data (a, c));
   gst_buffer_unref (a);
   gst_buffer_unref (b);
   gst_buffer_unref (c);
@@ -180,55 +166,6 @@ GST_START_TEST (test_testsrc_live)
 
 GST_END_TEST;
 
-/* Runs a pipeline to EOS or error; returns the error message (or NULL). */
-static gchar *
-run_pipeline (const gchar * desc)
-{
-  GError *perr = NULL;
-  GstElement *p = gst_parse_launch (desc, &perr);
-  GstBus *bus;
-  GstMessage *msg;
-  gchar *ret = NULL;
-
-  fail_unless (p != NULL, "%s", perr ? perr->message : "?");
-  bus = gst_element_get_bus (p);
-  gst_element_set_state (p, GST_STATE_PLAYING);
-  msg = gst_bus_timed_pop_filtered (bus, 60 * GST_SECOND,
-      GST_MESSAGE_EOS | GST_MESSAGE_ERROR);
-  fail_unless (msg != NULL, "pipeline timed out: %s", desc);
-  if (GST_MESSAGE_TYPE (msg) == GST_MESSAGE_ERROR) {
-    GError *err = NULL;
-    gchar *dbg = NULL;
-
-    gst_message_parse_error (msg, &err, &dbg);
-    ret = g_strdup_printf ("%s (%s)", err->message, dbg ? dbg : "");
-    g_error_free (err);
-    g_free (dbg);
-  }
-  gst_message_unref (msg);
-  gst_element_set_state (p, GST_STATE_NULL);
-  gst_object_unref (bus);
-  gst_object_unref (p);
-  return ret;
-}
-
-static void
-remove_dir (gchar * dir)
-{
-  GDir *d = g_dir_open (dir, 0, NULL);
-  const gchar *name;
-
-  while (d && (name = g_dir_read_name (d))) {
-    gchar *path = g_build_filename (dir, name, NULL);
-    g_unlink (path);
-    g_free (path);
-  }
-  if (d)
-    g_dir_close (d);
-  g_rmdir (dir);
-  g_free (dir);
-}
-
 /* wftestsrc ! wfsink (PC2) and the mesh written by meshio, read back by
  * wfsrc: the same frames. */
 GST_START_TEST (test_sink_src_pc2_roundtrip)
@@ -243,7 +180,7 @@ GST_START_TEST (test_sink_src_pc2_roundtrip)
 
   desc = g_strdup_printf ("wftestsrc num-buffers=12 ! wfsink location=%s",
       pc2);
-  err = run_pipeline (desc);
+  err = wftest_run_pipeline (desc, TRUE);
   fail_unless (err == NULL, "%s", err);
   g_free (desc);
 
@@ -272,7 +209,7 @@ GST_START_TEST (test_sink_src_pc2_roundtrip)
       gst_harness_play (ref);
     }
     r = pull_one (ref);
-    fail_unless (same_data (b, r), "frame %u", k);
+    fail_unless (wftest_same_data (b, r), "frame %u", k);
     fail_unless_equals_uint64 (GST_BUFFER_PTS (b), GST_BUFFER_PTS (r));
     gst_buffer_unref (b);
     gst_buffer_unref (r);
@@ -282,7 +219,7 @@ GST_START_TEST (test_sink_src_pc2_roundtrip)
   wf_scene_free (scene);
   g_free (pc2);
   g_free (obj);
-  remove_dir (dir);
+  wftest_remove_dir (dir);
 }
 
 GST_END_TEST;
@@ -295,7 +232,7 @@ GST_START_TEST (test_sink_obj_sequence)
 
   desc = g_strdup_printf ("wftestsrc pattern=sphere size=500 num-buffers=4 ! "
       "wfsink location=%s/f%%03d.obj", dir);
-  err = run_pipeline (desc);
+  err = wftest_run_pipeline (desc, TRUE);
   fail_unless (err == NULL, "%s", err);
   g_free (desc);
   for (k = 0; k < 4; k++) {
@@ -310,23 +247,24 @@ GST_START_TEST (test_sink_obj_sequence)
   /* and wfsrc reads the sequence back as a per-frame pattern */
   desc = g_strdup_printf ("wfsrc mesh-location=%s/f000.obj "
       "animation-location=%s/f%%03d.obj ! fakesink", dir, dir);
-  err = run_pipeline (desc);
+  err = wftest_run_pipeline (desc, TRUE);
   fail_unless (err == NULL, "%s", err);
   g_free (desc);
-  remove_dir (dir);
+  wftest_remove_dir (dir);
 }
 
 GST_END_TEST;
 
 GST_START_TEST (test_src_missing_file)
 {
-  gchar *err = run_pipeline ("wfsrc mesh-location=/nonexistent/head.obj "
-      "! fakesink");
+  gchar *err =
+      wftest_run_pipeline ("wfsrc mesh-location=/nonexistent/head.obj "
+      "! fakesink", TRUE);
 
   fail_unless (err != NULL);
   fail_unless (strstr (err, "/nonexistent/head.obj") != NULL, "%s", err);
   g_free (err);
-  err = run_pipeline ("wfsrc ! fakesink");
+  err = wftest_run_pipeline ("wfsrc ! fakesink", TRUE);
   fail_unless (err != NULL);
   fail_unless (strstr (err, "mesh-location") != NULL, "%s", err);
   g_free (err);
@@ -346,7 +284,7 @@ GST_START_TEST (test_src_malformed_files)
   fail_unless (g_file_set_contents (pc2, "POINTCACHE2\0garbage", 19, NULL));
   desc = g_strdup_printf ("wfsrc mesh-location=%s animation-location=%s ! "
       "fakesink", obj, pc2);
-  err = run_pipeline (desc);
+  err = wftest_run_pipeline (desc, TRUE);
   fail_unless (err != NULL);
   fail_unless (strstr (err, "bad.pc2") != NULL, "%s", err);
   g_free (err);
@@ -354,14 +292,14 @@ GST_START_TEST (test_src_malformed_files)
 
   fail_unless (g_file_set_contents (obj, "v 0 0 0\nf 1 2 3\n", -1, NULL));
   desc = g_strdup_printf ("wfsrc mesh-location=%s ! fakesink", obj);
-  err = run_pipeline (desc);
+  err = wftest_run_pipeline (desc, TRUE);
   fail_unless (err != NULL);
   fail_unless (strstr (err, "m.obj") != NULL, "%s", err);
   g_free (err);
   g_free (desc);
   g_free (obj);
   g_free (pc2);
-  remove_dir (dir);
+  wftest_remove_dir (dir);
 }
 
 GST_END_TEST;

@@ -20,8 +20,6 @@ const char *wf_strerror(int status)
     return "the frame does not belong to this scene model";
   case WF_ERR_NO_REFERENCE:
     return "a predicted frame arrived without the frame or quantiser table it refers to";
-  case WF_ERR_IO:
-    return "a file could not be opened, read or written";
   case WF_ERR_FORMAT:
     return "a file is not in the format it claims to be";
   case WF_ERR_UNSUPPORTED:

@@ -42,8 +42,9 @@ typedef enum WfStatus {
   WF_ERR_MISMATCH = -6,         /* a frame does not belong to this scene model */
   WF_ERR_NO_REFERENCE = -7,     /* a P-frame arrived without the state it predicts from
                                    (no I-frame or quantiser table seen yet) */
-  WF_ERR_IO = -8,               /* a file could not be opened, read or written */
-  WF_ERR_FORMAT = -9,           /* a file is not in the format it claims to be */
+  /* -8 was a file error: file I/O is meshio's (WF_MESHIO_ERR_IO) */
+  WF_ERR_FORMAT = -9,           /* data is not in the format it claims to be (the
+                                   container's magic; meshio's files too) */
   WF_ERR_UNSUPPORTED = -10,     /* a valid request this build cannot serve */
   WF_ERR_LIMIT = -11            /* valid input beyond a receiver limit (WfLimits) */
 } WfStatus;

@@ -34,13 +34,13 @@
 extern "C" {
 #endif
 
-/* Statuses of file access, beside the codec's WfStatus values. Their
- * numbers are the ones the codec's enum carried for these two before
- * meshio had its own, so callers comparing numbers keep working; no codec
- * status takes them. */
+/* Statuses of file access, beside the codec's WfStatus values. The I/O
+ * error keeps the number the codec's enum carried for it before meshio had
+ * its own (the codec leaves -8 unused); a file in the wrong format is the
+ * codec's WF_ERR_FORMAT, which the codec's container also returns. */
 typedef enum WfMeshioStatus {
-  WF_MESHIO_ERR_IO = -8,    /* a file could not be opened, read or written */
-  WF_MESHIO_ERR_FORMAT = -9 /* a file is not in the format it claims to be */
+  WF_MESHIO_ERR_IO = -8,               /* a file could not be opened, read or written */
+  WF_MESHIO_ERR_FORMAT = WF_ERR_FORMAT /* a file is not in the format it claims to be */
 } WfMeshioStatus;
 
 /* A static English sentence for a meshio status or a codec WfStatus. */

@@ -122,7 +122,7 @@ int main(void)
   uint64_t saved = wfio_gltf_max_bytes;
   WfGltfWriter *w = NULL;
   wfio_gltf_max_bytes = 1000;
-  CHECK(wf_gltf_writer_open(glb, s, FPS, &w) == WF_ERR_FORMAT && !w);
+  CHECK(wf_gltf_writer_open(glb, s, FPS, &w) == WF_MESHIO_ERR_FORMAT && !w);
   CHECK(strstr(wf_meshio_last_error(), "too large") != NULL);
   wfio_gltf_max_bytes = 20000;
   CHECK_OK(wf_gltf_writer_open(glb, s, FPS, &w));
@@ -133,7 +133,7 @@ int main(void)
     make_frame(s, k, f);
     rc = wf_gltf_writer_write(w, f);
   }
-  CHECK_MSG(rc == WF_ERR_FORMAT && k > 1 && k < 100, "rc %d after %u frames", rc, k);
+  CHECK_MSG(rc == WF_MESHIO_ERR_FORMAT && k > 1 && k < 100, "rc %d after %u frames", rc, k);
   CHECK(strstr(wf_meshio_last_error(), "larger than glTF allows") != NULL);
   CHECK_OK(wf_gltf_writer_close(w)); /* the frames before the refused one */
   struct stat st;

@@ -93,21 +93,21 @@ static void expect_fail(const char *path, int status, const char *needle)
 static void test_obj_errors(void)
 {
   wftest_write_text(wftest_path("two.obj"), "v 0 0 0\nv 1 0 0\nf 1 2\n");
-  expect_fail(wftest_path("two.obj"), WF_ERR_FORMAT, "fewer than 3");
+  expect_fail(wftest_path("two.obj"), WF_MESHIO_ERR_FORMAT, "fewer than 3");
   wftest_write_text(wftest_path("range.obj"), "v 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 4\n");
-  expect_fail(wftest_path("range.obj"), WF_ERR_FORMAT, "range.obj");
+  expect_fail(wftest_path("range.obj"), WF_MESHIO_ERR_FORMAT, "range.obj");
   wftest_write_text(wftest_path("neg.obj"), "v 0 0 0\nv 1 0 0\nv 1 1 0\nf -1 -2 -4\n");
-  expect_fail(wftest_path("neg.obj"), WF_ERR_FORMAT, "out of range");
+  expect_fail(wftest_path("neg.obj"), WF_MESHIO_ERR_FORMAT, "out of range");
   wftest_write_text(wftest_path("nan.obj"), "v 0 0 0\nv nan 0 0\nv 1 1 0\nf 1 2 3\n");
-  expect_fail(wftest_path("nan.obj"), WF_ERR_FORMAT, "nan.obj:2");
+  expect_fail(wftest_path("nan.obj"), WF_MESHIO_ERR_FORMAT, "nan.obj:2");
   wftest_write_text(wftest_path("short.obj"), "v 0 0\n");
-  expect_fail(wftest_path("short.obj"), WF_ERR_FORMAT, "short.obj:1");
+  expect_fail(wftest_path("short.obj"), WF_MESHIO_ERR_FORMAT, "short.obj:1");
   wftest_write_text(wftest_path("zero.obj"), "v 0 0 0\nv 1 0 0\nv 1 1 0\nf 0 1 2\n");
-  expect_fail(wftest_path("zero.obj"), WF_ERR_FORMAT, "bad face");
-  expect_fail(wftest_path("missing.obj"), WF_ERR_IO, "missing.obj");
+  expect_fail(wftest_path("zero.obj"), WF_MESHIO_ERR_FORMAT, "bad face");
+  expect_fail(wftest_path("missing.obj"), WF_MESHIO_ERR_IO, "missing.obj");
   expect_fail(wftest_path("mesh.xyz"), WF_ERR_UNSUPPORTED, "unknown mesh format");
   wftest_write_text(wftest_path("bad.off"), "this is not an OFF file\n");
-  expect_fail(wftest_path("bad.off"), WF_ERR_FORMAT, "bad.off");
+  expect_fail(wftest_path("bad.off"), WF_MESHIO_ERR_FORMAT, "bad.off");
 }
 
 static void test_openmesh_formats(void)
@@ -159,7 +159,7 @@ static void test_openmesh_formats(void)
   wf_scene_free(s);
   const char *bad[2] = {wftest_path("quad.off"), wftest_path("nope.off")};
   s = (WfScene *)1;
-  CHECK(wf_mesh_read_nodes(bad, 2, &s) == WF_ERR_IO && s == NULL);
+  CHECK(wf_mesh_read_nodes(bad, 2, &s) == WF_MESHIO_ERR_IO && s == NULL);
   CHECK(msg_has("nope.off"));
 }
 
@@ -215,25 +215,25 @@ static void test_pc2(void)
   memcpy(bad, h, sizeof(h));
   bad[0] = 'X';
   wftest_write_bytes(wftest_path("magic.pc2"), bad, sizeof(bad));
-  CHECK(wf_anim_open(wftest_path("magic.pc2"), s, &a) == WF_ERR_FORMAT && msg_has("signature"));
+  CHECK(wf_anim_open(wftest_path("magic.pc2"), s, &a) == WF_MESHIO_ERR_FORMAT && msg_has("signature"));
   wftest_write_bytes(wftest_path("short.pc2"), h, sizeof(h) - 1);
-  CHECK(wf_anim_open(wftest_path("short.pc2"), s, &a) == WF_ERR_FORMAT && msg_has("truncated"));
+  CHECK(wf_anim_open(wftest_path("short.pc2"), s, &a) == WF_MESHIO_ERR_FORMAT && msg_has("truncated"));
   wftest_write_bytes(wftest_path("hdr.pc2"), h, 20);
-  CHECK(wf_anim_open(wftest_path("hdr.pc2"), s, &a) == WF_ERR_FORMAT && msg_has("hdr.pc2"));
+  CHECK(wf_anim_open(wftest_path("hdr.pc2"), s, &a) == WF_MESHIO_ERR_FORMAT && msg_has("hdr.pc2"));
   memcpy(bad, h, sizeof(h));
   bad[31] = 0x7F; /* 2^31 - ... samples, far beyond the file */
   wftest_write_bytes(wftest_path("huge.pc2"), bad, sizeof(bad));
-  CHECK(wf_anim_open(wftest_path("huge.pc2"), s, &a) == WF_ERR_FORMAT);
+  CHECK(wf_anim_open(wftest_path("huge.pc2"), s, &a) == WF_MESHIO_ERR_FORMAT);
   memcpy(bad, h, sizeof(h));
   const float nan = NAN;
   memcpy(bad + 32 + 4 * 22, &nan, 4); /* frame 1, vertex 0, y */
   wftest_write_bytes(wftest_path("nan.pc2"), bad, sizeof(bad));
   CHECK_OK(wf_anim_open(wftest_path("nan.pc2"), s, &a));
   CHECK(wf_anim_read(a, 0, g) == WF_OK);
-  CHECK(wf_anim_read(a, 1, g) == WF_ERR_FORMAT && msg_has("not finite"));
+  CHECK(wf_anim_read(a, 1, g) == WF_MESHIO_ERR_FORMAT && msg_has("not finite"));
   wf_anim_close(a);
   a = NULL;
-  CHECK(wf_anim_open(wftest_path("none.pc2"), s, &a) == WF_ERR_IO && a == NULL);
+  CHECK(wf_anim_open(wftest_path("none.pc2"), s, &a) == WF_MESHIO_ERR_IO && a == NULL);
   CHECK(wf_anim_open(wftest_path("x.abc"), s, &a) == WF_ERR_UNSUPPORTED);
   wf_scene_free(s);
 }
@@ -280,23 +280,23 @@ static void test_mdd(void)
   }
   wf_anim_close(a);
   wftest_write_bytes(wftest_path("short.mdd"), buf, sizeof(buf) - 4);
-  CHECK(wf_anim_open(wftest_path("short.mdd"), NULL, &a) == WF_ERR_FORMAT && msg_has("short.mdd"));
+  CHECK(wf_anim_open(wftest_path("short.mdd"), NULL, &a) == WF_MESHIO_ERR_FORMAT && msg_has("short.mdd"));
   wftest_write_bytes(wftest_path("long.mdd"), buf, sizeof(buf)); /* fine, then one byte extra */
   FILE *fp = fopen(wftest_path("long.mdd"), "ab");
   if (fp) {
     fputc(0, fp);
     fclose(fp);
   }
-  CHECK(wf_anim_open(wftest_path("long.mdd"), NULL, &a) == WF_ERR_FORMAT && msg_has("after"));
+  CHECK(wf_anim_open(wftest_path("long.mdd"), NULL, &a) == WF_MESHIO_ERR_FORMAT && msg_has("after"));
   put_be(buf + 4, 0x7FFFFFFF);
   wftest_write_bytes(wftest_path("pts.mdd"), buf, sizeof(buf));
-  CHECK(wf_anim_open(wftest_path("pts.mdd"), NULL, &a) == WF_ERR_FORMAT);
+  CHECK(wf_anim_open(wftest_path("pts.mdd"), NULL, &a) == WF_MESHIO_ERR_FORMAT);
   put_be(buf + 4, NV);
   put_be(buf, 0x7FFFFFFF);
   wftest_write_bytes(wftest_path("frames.mdd"), buf, sizeof(buf));
-  CHECK(wf_anim_open(wftest_path("frames.mdd"), NULL, &a) == WF_ERR_FORMAT);
+  CHECK(wf_anim_open(wftest_path("frames.mdd"), NULL, &a) == WF_MESHIO_ERR_FORMAT);
   wftest_write_bytes(wftest_path("tiny.mdd"), buf, 5);
-  CHECK(wf_anim_open(wftest_path("tiny.mdd"), NULL, &a) == WF_ERR_FORMAT && a == NULL);
+  CHECK(wf_anim_open(wftest_path("tiny.mdd"), NULL, &a) == WF_MESHIO_ERR_FORMAT && a == NULL);
 }
 
 static void test_obj_sequence(void)
@@ -346,13 +346,13 @@ static void test_obj_sequence(void)
   wf_scene_free(other);
   CHECK(wf_anim_open(wftest_path("seq_%03d_%d.obj"), s, &a) == WF_ERR_BAD_ARG && msg_has("one"));
   CHECK(wf_anim_open(wftest_path("seq_%s.obj"), s, &a) == WF_ERR_BAD_ARG);
-  CHECK(wf_anim_open(wftest_path("nothing_%d.obj"), s, &a) == WF_ERR_IO && msg_has("no frame file"));
+  CHECK(wf_anim_open(wftest_path("nothing_%d.obj"), s, &a) == WF_MESHIO_ERR_IO && msg_has("no frame file"));
   CHECK(wf_objseq_writer_open(wftest_path("x_%n.obj"), s, 0, &w) == WF_ERR_BAD_ARG && w == NULL);
 
   /* A frame file that loses a vertex fails at read time. */
   wftest_write_text(wftest_path("seq_003.obj"), "v 0 0 0\n");
   CHECK_OK(wf_anim_open(wftest_path("seq_%03d.obj"), s, &a));
-  CHECK(wf_anim_read(a, 2, g) == WF_ERR_FORMAT && msg_has("seq_003.obj"));
+  CHECK(wf_anim_read(a, 2, g) == WF_MESHIO_ERR_FORMAT && msg_has("seq_003.obj"));
   CHECK_OK(wf_anim_read(a, 3, g));
   wf_anim_close(a);
 

@@ -573,13 +573,13 @@ int main(int argc, char **argv)
     WfScene *sc = NULL;
     WfAnim *an = NULL;
     int rc = wf_mesh_read(bad, &sc);
-    CHECK_MSG(rc == WF_ERR_FORMAT && sc == NULL, "body %d: %d", i, rc);
+    CHECK_MSG(rc == WF_MESHIO_ERR_FORMAT && sc == NULL, "body %d: %d", i, rc);
     CHECK(strstr(wf_meshio_last_error(), "wf-bad-") != NULL);
-    CHECK(wf_anim_open(bad, NULL, &an) == WF_ERR_FORMAT && an == NULL);
+    CHECK(wf_anim_open(bad, NULL, &an) == WF_MESHIO_ERR_FORMAT && an == NULL);
   }
   remove(bad);
   WfScene *none = NULL;
-  CHECK(wf_mesh_read("/nonexistent/walk.gltf", &none) == WF_ERR_IO && none == NULL);
+  CHECK(wf_mesh_read("/nonexistent/walk.gltf", &none) == WF_MESHIO_ERR_IO && none == NULL);
   CHECK(strstr(wf_meshio_last_error(), "/nonexistent/walk.gltf") != NULL);
   char dae[4096];
   snprintf(dae, sizeof(dae), "%s/wf-quad-%d.dae", tmp && *tmp ? tmp : "/tmp", (int)getpid());

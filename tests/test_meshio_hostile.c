@@ -100,7 +100,7 @@ static void test_refused(void)
     wftest_write_text(path, c->text);
     int rc = wf_mesh_read(path, &s);
     const char *msg = wf_meshio_last_error();
-    CHECK_MSG(rc == WF_ERR_FORMAT && s == NULL, "%s: rc %d", c->name, rc);
+    CHECK_MSG(rc == WF_MESHIO_ERR_FORMAT && s == NULL, "%s: rc %d", c->name, rc);
     if (rc == WF_OK)
       wf_scene_free(s);
     CHECK_MSG(strstr(msg, c->name) != NULL, "%s: message \"%s\" lacks the file", c->name, msg);
@@ -144,7 +144,7 @@ static void test_frame_files(void)
     rc = wf_anim_read(a, 1, frame);
     wf_anim_close(a);
   }
-  CHECK_MSG(rc == WF_ERR_FORMAT && strstr(wf_meshio_last_error(), "seq1.off:5:"),
+  CHECK_MSG(rc == WF_MESHIO_ERR_FORMAT && strstr(wf_meshio_last_error(), "seq1.off:5:"),
             "rc %d: %s", rc, wf_meshio_last_error());
   wf_scene_free(s);
 }

@@ -66,13 +66,13 @@ int main(void)
 
   /* a gap: refused, naming the missing file */
   CHECK(remove(wftest_path("walk_000012.obj")) == 0);
-  CHECK(wf_anim_open(pattern, s, &a) == WF_ERR_FORMAT && a == NULL);
+  CHECK(wf_anim_open(pattern, s, &a) == WF_MESHIO_ERR_FORMAT && a == NULL);
   CHECK_MSG(strstr(wf_meshio_last_error(), "walk_000012.obj is missing") != NULL, "%s",
             wf_meshio_last_error());
-  CHECK(wf_anim_mesh_path(pattern, &mesh) == WF_ERR_FORMAT);
+  CHECK(wf_anim_mesh_path(pattern, &mesh) == WF_MESHIO_ERR_FORMAT);
 
   /* nothing matches */
-  CHECK(wf_anim_open(wftest_path("run_%04d.obj"), s, &a) == WF_ERR_IO);
+  CHECK(wf_anim_open(wftest_path("run_%04d.obj"), s, &a) == WF_MESHIO_ERR_IO);
   CHECK(strstr(wf_meshio_last_error(), "no frame file") != NULL);
 
   wf_scene_free(s);

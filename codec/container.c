@@ -8,7 +8,7 @@
 
 #define CONTAINER_VERSION 1u
 /* magic(4) version(1) fps(8) model length(4) */
-#define CONTAINER_FIXED 17u
+#define CONTAINER_FIXED WF_CONTAINER_FIXED_HEADER
 
 size_t wf_container_header_size(const WfScene *scene)
 {
@@ -42,6 +42,24 @@ int wf_container_write_header(const WfScene *scene, double fps, uint8_t *out,
     return rc;
   if (written)
     *written = CONTAINER_FIXED + n;
+  return WF_OK;
+}
+
+int wf_container_peek_header(const uint8_t *data, size_t size, uint64_t *header_size)
+{
+  if (!data || !header_size)
+    return WF_ERR_BAD_ARG;
+  if (size < 4)
+    return WF_ERR_CORRUPT;
+  if (memcmp(data, WF_CONTAINER_MAGIC, 4) != 0)
+    return WF_ERR_FORMAT;
+  if (size < 5)
+    return WF_ERR_CORRUPT;
+  if (data[4] != CONTAINER_VERSION)
+    return WF_ERR_VERSION;
+  if (size < CONTAINER_FIXED)
+    return WF_ERR_CORRUPT;
+  *header_size = CONTAINER_FIXED + (uint64_t)wf_get_le32(data + 13);
   return WF_OK;
 }
 

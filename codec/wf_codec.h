@@ -573,6 +573,14 @@ int wf_metrics_changed_nodes(const WfScene *scene, const float *frames, uint32_t
 int wf_container_write_header(const WfScene *scene, double fps, uint8_t *out,
                               size_t capacity, size_t *written);
 size_t wf_container_header_size(const WfScene *scene);
+/* Bytes of a container's fixed header part (magic, version, rate, model
+ * length), which wf_container_peek_header needs. */
+#define WF_CONTAINER_FIXED_HEADER 17u
+/* The whole header's size (fixed part + model) from its first
+ * WF_CONTAINER_FIXED_HEADER bytes, to know how much to read before
+ * wf_container_read_header. WF_ERR_CORRUPT when size is short,
+ * WF_ERR_FORMAT without the magic, WF_ERR_VERSION for another version. */
+int wf_container_peek_header(const uint8_t *data, size_t size, uint64_t *header_size);
 /* Parses the header of a container held in data; on success *scene is a new
  * scene, *fps the frame rate and *header_size the bytes consumed. */
 int wf_container_read_header(const uint8_t *data, size_t size, WfScene **scene,

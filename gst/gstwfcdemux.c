@@ -37,7 +37,7 @@ GST_DEBUG_CATEGORY_STATIC (gst_wfc_demux_debug);
 #define GST_CAT_DEFAULT gst_wfc_demux_debug
 
 /* magic, version, fps, model length (FORMAT.md "Container") */
-#define FIXED_HEADER 17u
+#define FIXED_HEADER WF_CONTAINER_FIXED_HEADER
 /* A frame record is at least 4 + 6 bytes. */
 #define MIN_RECORD 10u
 /* Push mode has no file size to check a record length against. */
@@ -184,11 +184,16 @@ gst_wfc_demux_parse_header (GstWfcDemux * self, const guint8 * data,
   return TRUE;
 }
 
-/* Model length of a fixed header, or G_MAXUINT64 when data is not one. */
+/* Model length of a fixed header (FIXED_HEADER bytes); 0 when data is not
+ * one, so that parsing the fixed part alone says why. */
 static guint64
 gst_wfc_demux_model_length (const guint8 * data)
 {
-  return (guint64) GST_READ_UINT32_LE (data + 13);
+  guint64 header;
+
+  if (wf_container_peek_header (data, FIXED_HEADER, &header) != WF_OK)
+    return 0;
+  return header - FIXED_HEADER;
 }
 
 /* Sends stream-start (once), caps and the segment before a frame. */

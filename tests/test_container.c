@@ -180,6 +180,28 @@ static void test_rules(void)
   CHECK(wf_container_record_info(rec, 2, 2, &r) == WF_ERR_CORRUPT);
 }
 
+/* The header's size from its fixed part alone, as a demuxer reading a
+ * stream needs it, and every fixed part that is not a .wfc header. */
+static void check_peek(const Coded *c)
+{
+  uint64_t header = 0;
+  CHECK_OK(wf_container_peek_header(c->file, WF_CONTAINER_FIXED_HEADER, &header));
+  CHECK_MSG(header == c->header, "peeked header %llu, written %zu", (unsigned long long)header,
+            c->header);
+  for (size_t s = 0; s < WF_CONTAINER_FIXED_HEADER; s++) {
+    int rc = wf_container_peek_header(c->file, s, &header);
+    CHECK_MSG(rc == WF_ERR_CORRUPT, "prefix %zu: %d", s, rc);
+  }
+  uint8_t fixed[WF_CONTAINER_FIXED_HEADER];
+  memcpy(fixed, c->file, sizeof fixed);
+  fixed[0] = 'X';
+  CHECK(wf_container_peek_header(fixed, sizeof fixed, &header) == WF_ERR_FORMAT);
+  memcpy(fixed, c->file, sizeof fixed);
+  fixed[4]++;
+  CHECK(wf_container_peek_header(fixed, sizeof fixed, &header) == WF_ERR_VERSION);
+  CHECK(wf_container_peek_header(NULL, 0, &header) == WF_ERR_BAD_ARG);
+}
+
 int main(void)
 {
   test_rules();
@@ -192,6 +214,7 @@ int main(void)
       Coded c;
       code_file(syn, profiles[pi], slices[si], &c);
       check_index(&c, profiles[pi]);
+      check_peek(&c);
       check_seek(&c, wf_synth_scene(syn));
       free(c.file);
     }

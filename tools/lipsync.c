@@ -80,15 +80,15 @@ lipsync_analyse (const LipSyncInput * s, LipSync * ls)
         best = j;
     if (best == G_MAXUINT || fabs (s->tick_ntp[best] - s->ntp_m[k]) > 0.15)
       continue;
-    /* at the sender: both onsets on the same 0.3 s grid, apart only by the
-     * sources' start skew */
-    d_ntp = (s->ntp_m[k] - s->tick_ntp[best] - skew) * 1000;
+    /* at the sender: both onsets on the same 0.3 s grid, ground truth 0
+     * (the grid offset is reported apart, never taken off) */
+    d_ntp = (s->ntp_m[k] - s->tick_ntp[best]) * 1000;
     /* at the receiver: when the two are played, relative to when the
      * sender says they happened */
     d_rt = ((s->rt_m[k] - s->tick_rt[best]) - (s->ntp_m[k] -
             s->tick_ntp[best])) * 1000;
     /* what a viewer sees: mouth against tick as played */
-    d_av = (s->rt_m[k] - s->tick_rt[best] - skew) * 1000;
+    d_av = (s->rt_m[k] - s->tick_rt[best]) * 1000;
     {
       const guint part = k >= (guint) MAX (s->first_k, 0) + 3 * fps;
 
@@ -103,7 +103,7 @@ lipsync_analyse (const LipSyncInput * s, LipSync * ls)
     ls->matched++;
     ls->av_mean += d_av;
     ls->av_max = MAX (ls->av_max, fabs (d_av));
-    d_av = (s->rt_c[k] - s->tick_rt[best] - skew) * 1000;
+    d_av = (s->rt_c[k] - s->tick_rt[best]) * 1000;
     ls->jb_mean += d_av;
     ls->jb_max = MAX (ls->jb_max, fabs (d_av));
     ls->sender_mean += d_ntp;

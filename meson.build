@@ -48,3 +48,9 @@ if gst_dep.found()
 endif
 devenv.prepend('PATH', meson.project_build_root() / 'tools')
 meson.add_devenv(devenv)
+
+# `meson compile -C build clang-format` formats the C/C++ sources in place,
+# `clang-format-check` lists those that differ (.ci/format, docs/contributing.md).
+format_prog = find_program('.ci/format')
+run_target('clang-format', command : [format_prog])
+run_target('clang-format-check', command : [format_prog, '--check'])

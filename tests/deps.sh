@@ -10,6 +10,8 @@ wf_packages=(meson ninja-build pkg-config gcc g++ clang libclang-rt-14-dev pytho
   libmeshoptimizer-dev libzstd-dev draco libdraco-dev python3-matplotlib)
 # glTF 2.0, FBX and Collada in (meshio/assimp_io.cpp)
 wf_packages+=(libassimp-dev)
+# .ci/format and meson compile -C build clang-format
+wf_packages+=(clang-format-14)
 
 wf_install_deps() {
   local missing=() p

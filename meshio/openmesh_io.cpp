@@ -1,7 +1,14 @@
 // OpenMesh behind a C interface: OFF, PLY, STL, OM (and OBJ on request).
 // Nothing of OpenMesh leaves this file, and no exception crosses it.
+// GCC 12 reports -Wmaybe-uninitialized inside libstdc++ for OpenMesh's
+// PropertyT<VectorT>::push_back (a default-constructed vector); not ours.
+#pragma GCC diagnostic push
+#ifndef __clang__
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 #include <OpenMesh/Core/IO/MeshIO.hh>
 #include <OpenMesh/Core/Mesh/PolyMesh_ArrayKernelT.hh>
+#pragma GCC diagnostic pop
 
 #include <cerrno>
 #include <cfloat>

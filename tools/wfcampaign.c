@@ -1298,7 +1298,7 @@ main (int argc, char **argv)
     {"worst-config", 0, 0, G_OPTION_ARG_NONE, &worst,
         "Decode the costliest stream the default limits accept", NULL},
     {"verbose", 'v', 0, G_OPTION_ARG_NONE, &verbose, "Every case", NULL},
-    {NULL}
+    G_OPTION_ENTRY_NULL
   };
   GOptionContext *ctx = g_option_context_new ("- hostile campaign against "
       "the wireframe receiver");

@@ -1472,7 +1472,7 @@ static GOptionEntry common_entries[] = {
   {"burst", 0, 0, G_OPTION_ARG_DOUBLE, &opt_burst,
       "Mean Gilbert loss burst length in packets (default 3)", "B"},
   {"seed", 0, 0, G_OPTION_ARG_INT64, &opt_seed, "Loss seed (default 1)", "N"},
-  {NULL}
+  G_OPTION_ENTRY_NULL
 };
 
 static GOptionEntry run_entries[] = {
@@ -1543,7 +1543,7 @@ static GOptionEntry run_entries[] = {
       "Fail unless the FEC decoder rebuilt at least one packet", NULL},
   {"expect-max-sync", 0, 0, G_OPTION_ARG_DOUBLE, &opt_max_sync,
       "Fail unless every lip-sync offset is within MS", "MS"},
-  {NULL}
+  G_OPTION_ENTRY_NULL
 };
 
 static GOptionEntry table_entries[] = {
@@ -1556,7 +1556,7 @@ static GOptionEntry table_entries[] = {
   {"seeds", 0, 0, G_OPTION_ARG_INT, &opt_seeds,
       "Loss seeds per cell, --seed, --seed + 1, ... (default 5)", "N"},
   {"csv", 0, 0, G_OPTION_ARG_NONE, &opt_csv, "Only the CSV", NULL},
-  {NULL}
+  G_OPTION_ENTRY_NULL
 };
 
 static void
@@ -2106,7 +2106,7 @@ static GOptionEntry play_entries[] = {
   {"end-on-bye", 0, 0, G_OPTION_ARG_STRING, &opt_bye,
       "Send EOS into the pipeline 1 s after the first RTCP BYE that this "
         "rtpbin (by name) receives", "NAME"},
-  {NULL}
+  G_OPTION_ENTRY_NULL
 };
 
 int
@@ -2151,7 +2151,7 @@ main (int argc, char **argv)
   if (!strcmp (cmd, "table"))
     g_option_context_add_main_entries (ctx, (GOptionEntry[]) {
           {"expect-min-decoded", 0, 0, G_OPTION_ARG_INT64, &opt_min_decoded,
-              "Fail unless every session decoded N frames", "N"}, {NULL}},
+              "Fail unless every session decoded N frames", "N"}, G_OPTION_ENTRY_NULL},
         NULL);
   g_option_context_add_group (ctx, gst_init_get_option_group ());
   argv[1] = argv[0];

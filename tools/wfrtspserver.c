@@ -53,7 +53,7 @@ main (int argc, char **argv)
         "frames for an I-frame (default 30)", "N"},
     {"seconds", 0, 0, G_OPTION_ARG_DOUBLE, &seconds,
         "Stop after this long (0 = until interrupted)", "S"},
-    {NULL}
+    G_OPTION_ENTRY_NULL
   };
   GOptionContext *ctx = g_option_context_new ("- RTSP server of the "
       "wireframe talking head");

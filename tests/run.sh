@@ -2,6 +2,7 @@
 # Installs what is missing, configures, builds and runs the whole test suite.
 #   tests/run.sh            normal build in ./build
 #   tests/run.sh --asan     ASan+UBSan build in ./build-asan
+# Both build with warnings as errors (WF_WERROR=false: not).
 # Extra arguments after the options go to `meson test` (e.g. a test name).
 # Ends with one line "N passed, N failed, N skipped" from meson's testlog.json.
 set -u
@@ -10,7 +11,9 @@ top=$(cd "$(dirname "$0")/.." && pwd)
 wf_install_deps || { echo "could not install the build dependencies"; exit 1; }
 
 build="${WF_BUILD_DIR:-$top/build}"
-setup_args=()
+# Warnings are errors here (and so in CI); WF_WERROR=false turns that off for
+# a compiler newer than the project's (a plain `meson setup` never has it).
+setup_args=(-Dwerror="${WF_WERROR:-true}")
 if [ "${1:-}" = "--asan" ]; then
   shift
   build="${WF_BUILD_DIR:-$top/build-asan}"

@@ -19,6 +19,9 @@ if [ "${1:-}" = "--asan" ]; then
   build="${WF_BUILD_DIR:-$top/build-asan}"
   setup_args+=(-Db_sanitize=address,undefined -Db_lundef=false)
 fi
+# More meson options from the environment, e.g. WF_MESON_ARGS=-Dgst=disabled.
+read -r -a extra_args <<< "${WF_MESON_ARGS:-}"
+setup_args+=("${extra_args[@]}")
 
 if [ -f "$build/build.ninja" ]; then
   meson setup --reconfigure "$build" "$top" "${setup_args[@]}" >/dev/null || exit 1

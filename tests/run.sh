@@ -2,6 +2,7 @@
 # Installs what is missing, configures, builds and runs the whole test suite.
 #   tests/run.sh            normal build in ./build
 #   tests/run.sh --asan     ASan+UBSan build in ./build-asan
+# Both build with warnings as errors (WF_WERROR=false: not).
 # Extra arguments after the options go to `meson test` (e.g. a test name).
 # Ends with one line "N passed, N failed, N skipped" from meson's testlog.json.
 set -u
@@ -10,12 +11,17 @@ top=$(cd "$(dirname "$0")/.." && pwd)
 wf_install_deps || { echo "could not install the build dependencies"; exit 1; }
 
 build="${WF_BUILD_DIR:-$top/build}"
-setup_args=()
+# Warnings are errors here (and so in CI); WF_WERROR=false turns that off for
+# a compiler newer than the project's (a plain `meson setup` never has it).
+setup_args=(-Dwerror="${WF_WERROR:-true}")
 if [ "${1:-}" = "--asan" ]; then
   shift
   build="${WF_BUILD_DIR:-$top/build-asan}"
   setup_args+=(-Db_sanitize=address,undefined -Db_lundef=false)
 fi
+# More meson options from the environment, e.g. WF_MESON_ARGS=-Dgst=disabled.
+read -r -a extra_args <<< "${WF_MESON_ARGS:-}"
+setup_args+=("${extra_args[@]}")
 
 if [ -f "$build/build.ninja" ]; then
   meson setup --reconfigure "$build" "$top" "${setup_args[@]}" >/dev/null || exit 1

@@ -251,7 +251,7 @@ static GOptionEntry entries[] = {
       "Give a recipe variable its value; repeat for more", "NAME=VALUE"},
   {"print", 0, 0, G_OPTION_ARG_NONE, &opt_print,
       "Print the pipeline text and exit", NULL},
-  {NULL}
+  G_OPTION_ENTRY_NULL
 };
 
 int

@@ -127,7 +127,7 @@ static double value_cost(Models *m, unsigned i, Sym *cls, int32_t v, unsigned ze
 
 typedef struct Input {
   WfSequence seq; /* wf_sequence_load */
-  char name[64];
+  char name[128];
   const WfScene *scene;
   const float *frames;
   uint32_t nframes;

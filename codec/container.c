@@ -17,8 +17,8 @@ size_t wf_container_header_size(const WfScene *scene)
   return CONTAINER_FIXED + wf_scene_serialized_size(scene);
 }
 
-int wf_container_write_header(const WfScene *scene, double fps, uint8_t *out,
-                              size_t capacity, size_t *written)
+int wf_container_write_header(const WfScene *scene, double fps, uint8_t *out, size_t capacity,
+                              size_t *written)
 {
   if (written)
     *written = 0;
@@ -63,8 +63,8 @@ int wf_container_peek_header(const uint8_t *data, size_t size, uint64_t *header_
   return WF_OK;
 }
 
-int wf_container_read_header(const uint8_t *data, size_t size, WfScene **scene,
-                             double *fps, size_t *header_size)
+int wf_container_read_header(const uint8_t *data, size_t size, WfScene **scene, double *fps,
+                             size_t *header_size)
 {
   if (!scene)
     return WF_ERR_BAD_ARG;
@@ -99,9 +99,8 @@ int wf_container_read_header(const uint8_t *data, size_t size, WfScene **scene,
   return WF_OK;
 }
 
-int wf_container_next_frame(const uint8_t *data, size_t size,
-                            const uint8_t **frame, size_t *frame_size,
-                            size_t *record_size)
+int wf_container_next_frame(const uint8_t *data, size_t size, const uint8_t **frame,
+                            size_t *frame_size, size_t *record_size)
 {
   if (!data && size)
     return WF_ERR_BAD_ARG;
@@ -157,8 +156,7 @@ int wf_container_record_info(const uint8_t *data, size_t size, uint64_t left,
   return WF_OK;
 }
 
-size_t wf_container_seek_record(const uint8_t *is_key, size_t count,
-                                size_t target)
+size_t wf_container_seek_record(const uint8_t *is_key, size_t count, size_t target)
 {
   if (!is_key || count == 0)
     return count;

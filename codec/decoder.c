@@ -39,9 +39,8 @@ WfDecoder *wf_decoder_new(const WfScene *scene, int *status)
   dec->table_scratch = calloc(na, sizeof(AxisQuant));
   dec->node_ok = calloc(scene->num_nodes + 1u, 1);
   dec->node_ok_scratch = calloc(scene->num_nodes + 1u, 1);
-  if (!dec->offset || !dec->ref || !dec->cur || !dec->prev || !dec->scratch ||
-      !dec->mask || !dec->table.axes || !dec->table_scratch || !dec->node_ok ||
-      !dec->node_ok_scratch)
+  if (!dec->offset || !dec->ref || !dec->cur || !dec->prev || !dec->scratch || !dec->mask ||
+      !dec->table.axes || !dec->table_scratch || !dec->node_ok || !dec->node_ok_scratch)
     goto fail;
   /* A decoder reads every profile. */
   for (unsigned id = 0; id < NUM_PROFILES; id++) {
@@ -118,8 +117,8 @@ static void commit_frame(WfDecoder *dec)
 
 /* Writes the concealed frame for vertices [v0, v1) into dst: the reference
  * before any state, else the last frame (REPEAT) or its continued motion. */
-void wf_frame_conceal_range(const WfDecoder *dec, WfConcealment mode, float *dst,
-                            uint32_t v0, uint32_t v1)
+void wf_frame_conceal_range(const WfDecoder *dec, WfConcealment mode, float *dst, uint32_t v0,
+                            uint32_t v1)
 {
   const size_t j0 = 3u * (size_t)v0, j1 = 3u * (size_t)v1;
   if (!dec->has_state) {
@@ -312,8 +311,8 @@ static int decode(WfDecoder *dec, const uint8_t *data, size_t size, float *out,
   return st;
 }
 
-int wf_decoder_decode(WfDecoder *dec, const uint8_t *data, size_t size,
-                      float *out, WfFrameInfo *info)
+int wf_decoder_decode(WfDecoder *dec, const uint8_t *data, size_t size, float *out,
+                      WfFrameInfo *info)
 {
   if (!dec || !out || (!data && size))
     return WF_ERR_BAD_ARG;

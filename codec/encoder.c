@@ -37,8 +37,7 @@ static int max_error_valid(float e)
 static int params_valid(const WfEncoderParams *p)
 {
   return wf_profile_ops(p->profile) && max_error_valid(p->max_error) &&
-         p->levels >= WF_LEVELS_MIN &&
-         p->levels <= WF_LEVELS_MAX &&
+         p->levels >= WF_LEVELS_MIN && p->levels <= WF_LEVELS_MAX &&
          (p->range_mode == WF_RANGE_SEQUENCE || p->range_mode == WF_RANGE_FIXED ||
           p->range_mode == WF_RANGE_ADAPTIVE) &&
          isfinite(p->range);
@@ -52,8 +51,8 @@ static int params_valid(const WfEncoderParams *p)
 #define VERTEX_MAX_BITS (3u * WF_RC_BIT_MAX_BITS + 3u * SAMPLE_MAX_BITS)
 /* What a slice adds on top of its vertices: header, one more table entry
  * and node bit than an unsliced frame would have, and the termination. */
-#define SLICE_OVERHEAD_MAX (WF_SLICE_HEADER_SIZE + TABLE_NODE_MAX_BYTES + 2u + \
-                            WF_RC_FLUSH_BYTES + 5u)
+#define SLICE_OVERHEAD_MAX \
+  (WF_SLICE_HEADER_SIZE + TABLE_NODE_MAX_BYTES + 2u + WF_RC_FLUSH_BYTES + 5u)
 
 static size_t compute_bound(const WfScene *scene, uint32_t max_slice)
 {
@@ -63,15 +62,13 @@ static size_t compute_bound(const WfScene *scene, uint32_t max_slice)
              (bits + 7u) / 8u + WF_RC_FLUSH_BYTES + 4u;
   if (max_slice) {
     /* Every slice covers at least one vertex. */
-    size_t slices = scene->num_vertices < WF_MAX_SLICES ? scene->num_vertices
-                                                         : WF_MAX_SLICES;
+    size_t slices = scene->num_vertices < WF_MAX_SLICES ? scene->num_vertices : WF_MAX_SLICES;
     b += slices * SLICE_OVERHEAD_MAX;
   }
   return b;
 }
 
-WfEncoder *wf_encoder_new(const WfScene *scene, const WfEncoderParams *params,
-                          int *status)
+WfEncoder *wf_encoder_new(const WfScene *scene, const WfEncoderParams *params, int *status)
 {
   WfEncoderParams def;
   int st = WF_ERR_BAD_ARG;
@@ -108,10 +105,9 @@ WfEncoder *wf_encoder_new(const WfScene *scene, const WfEncoderParams *params,
   enc->clip_axis = calloc(na, 1);
   enc->table[0].axes = calloc(na, sizeof(AxisQuant));
   enc->table[1].axes = calloc(na, sizeof(AxisQuant));
-  if (!enc->offset || !enc->ref || !enc->recon || !enc->scratch || !enc->q ||
-      !enc->node_any || !enc->cost || !enc->dmin || !enc->dmax ||
-      !enc->clip_lo || !enc->clip_hi || !enc->clip_motion || !enc->clip_axis ||
-      !enc->table[0].axes || !enc->table[1].axes)
+  if (!enc->offset || !enc->ref || !enc->recon || !enc->scratch || !enc->q || !enc->node_any ||
+      !enc->cost || !enc->dmin || !enc->dmax || !enc->clip_lo || !enc->clip_hi ||
+      !enc->clip_motion || !enc->clip_axis || !enc->table[0].axes || !enc->table[1].axes)
     goto fail;
   wf_scene_reference_frame(scene, enc->ref);
   memcpy(enc->recon, enc->ref, nf * sizeof(float));
@@ -216,8 +212,7 @@ int wf_encoder_set_frame_max_error(WfEncoder *enc, float max_error)
 
 int wf_encoder_next_is_key(const WfEncoder *enc)
 {
-  return !enc->has_prev || enc->force_key ||
-         !enc->has_table ||
+  return !enc->has_prev || enc->force_key || !enc->has_table ||
          (enc->key_int > 0 && enc->since_key >= enc->key_int);
 }
 
@@ -272,9 +267,8 @@ uint64_t wf_encoder_clipped(const WfEncoder *enc)
 /* ------------------------------------------------------------ the pass */
 
 /* Codes the prepared frame as slices of at most enc->max_slice bytes. */
-static int code_slices(WfEncoder *enc, const WfEncodeCtx *c, const float *frame,
-                       uint8_t *out, size_t capacity, size_t *written, WfFrameInfo *fi,
-                       double *node_bits)
+static int code_slices(WfEncoder *enc, const WfEncodeCtx *c, const float *frame, uint8_t *out,
+                       size_t capacity, size_t *written, WfFrameInfo *fi, double *node_bits)
 {
   const WfProfileOps *ops = enc->ops;
   const uint32_t nv = enc->scene->num_vertices, nn = enc->scene->num_nodes;
@@ -313,9 +307,9 @@ static int code_slices(WfEncoder *enc, const WfEncodeCtx *c, const float *frame,
       if (!overflow) {
         if (c->table)
           ops->table_write(enc, c, n0, n1, out + o + WF_SLICE_HEADER_SIZE);
-        wf_frame_write_slice_header(out + o, c->version, ops->id, c->type,
-                                    enc->frame_counter, enc->checksum16, c->table_id,
-                                    head + body, index, pos, end - pos);
+        wf_frame_write_slice_header(out + o, c->version, ops->id, c->type, enc->frame_counter,
+                                    enc->checksum16, c->table_id, head + body, index, pos,
+                                    end - pos);
         for (unsigned i = 0; i < 3; i++) {
           fi->mask_bits[i] += sfi.mask_bits[i];
           fi->value_bits[i] += sfi.value_bits[i];
@@ -367,8 +361,8 @@ static int code_frame(WfEncoder *enc, const WfEncodeCtx *c, const float *frame, 
                                     capacity - pos, &overflow, fi, node_bits);
   if (overflow)
     return WF_ERR_BUFFER_TOO_SMALL;
-  wf_frame_write_header(out, c->version, ops->id, c->type, enc->frame_counter,
-                        enc->checksum16, c->table_id);
+  wf_frame_write_header(out, c->version, ops->id, c->type, enc->frame_counter, enc->checksum16,
+                        c->table_id);
   fi->header_bits = (uint32_t)(8u * pos + (uint32_t)(*node_bits + 0.5));
   pos += rc_bytes;
   fi->slices = fi->slices_received = 1;
@@ -376,8 +370,8 @@ static int code_frame(WfEncoder *enc, const WfEncodeCtx *c, const float *frame, 
   return WF_OK;
 }
 
-int wf_encoder_encode(WfEncoder *enc, const float *frame, uint8_t *out,
-                      size_t capacity, size_t *written, WfFrameInfo *info)
+int wf_encoder_encode(WfEncoder *enc, const float *frame, uint8_t *out, size_t capacity,
+                      size_t *written, WfFrameInfo *info)
 {
   if (!enc || !frame || !out || !written)
     return WF_ERR_BAD_ARG;

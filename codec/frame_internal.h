@@ -38,8 +38,8 @@
 /* Decoder table families: the P-frames of a profile predict with the table
  * of the last I-frame of its family. */
 #define WF_TABLE_NONE 0u
-#define WF_TABLE_QUANT 1u  /* per node and axis quantisers (quant.c) */
-#define WF_TABLE_STEP 2u   /* one step for every sample (lowdelay.c) */
+#define WF_TABLE_QUANT 1u /* per node and axis quantisers (quant.c) */
+#define WF_TABLE_STEP 2u  /* one step for every sample (lowdelay.c) */
 
 typedef struct WfLowDelay WfLowDelay;
 typedef struct WfProfileOps WfProfileOps;
@@ -52,7 +52,7 @@ typedef struct AxisQuant {
 } AxisQuant;
 
 typedef struct QuantTable {
-  uint32_t id; /* 8 bits */
+  uint32_t id;     /* 8 bits */
   AxisQuant *axes; /* 3 * num_nodes */
 } QuantTable;
 
@@ -64,43 +64,43 @@ typedef struct Neighbours {
 
 struct WfEncoder {
   const WfScene *scene;
-  const WfProfileOps *ops;   /* the profile of params.profile */
+  const WfProfileOps *ops; /* the profile of params.profile */
   WfEncoderParams params;
   uint32_t checksum16;
-  uint32_t *offset;          /* first vertex of each node, and the total */
+  uint32_t *offset; /* first vertex of each node, and the total */
   uint32_t max_node_vertices;
-  float *ref;                /* reference frame */
-  float *recon, *scratch;    /* last reconstruction, frame being coded */
-  int32_t *q;                /* 3 * num_vertices symbols of the frame */
-  uint8_t *node_any;         /* per node: a symbol of the node is non-zero */
-  double *cost;              /* sliced: estimated bits before each vertex
+  float *ref;               /* reference frame */
+  float *recon, *scratch;   /* last reconstruction, frame being coded */
+  int32_t *q;               /* 3 * num_vertices symbols of the frame */
+  uint8_t *node_any;        /* per node: a symbol of the node is non-zero */
+  double *cost;             /* sliced: estimated bits before each vertex
                                 (num_vertices + 1 prefix sums) */
-  float *dmin, *dmax;        /* displacement ranges per node and axis */
-  float *clip_lo, *clip_hi;  /* ADAPTIVE: displacements that clipped */
-  float *clip_motion;        /* ADAPTIVE: largest |P error| that clipped */
+  float *dmin, *dmax;       /* displacement ranges per node and axis */
+  float *clip_lo, *clip_hi; /* ADAPTIVE: displacements that clipped */
+  float *clip_motion;       /* ADAPTIVE: largest |P error| that clipped */
   uint8_t *clip_axis;
-  QuantTable table[2];       /* current, and the next one being built */
+  QuantTable table[2]; /* current, and the next one being built */
   unsigned cur_table;
-  int has_table;             /* the profile's table has been coded */
-  int table_dirty;           /* ranges or levels changed since the table */
+  int has_table;   /* the profile's table has been coded */
+  int table_dirty; /* ranges or levels changed since the table */
   int has_ranges;
   int has_prev;
   int force_key;
-  uint32_t levels;           /* takes effect at the next I-frame */
+  uint32_t levels; /* takes effect at the next I-frame */
   uint32_t key_int;
   uint32_t frame_counter;
   uint32_t since_key;
-  uint64_t clipped;          /* samples clipped in every frame coded */
-  uint32_t max_slice;        /* 0: unsliced */
-  double slice_ratio[2];     /* coded / estimated body bits, I and P */
+  uint64_t clipped;      /* samples clipped in every frame coded */
+  uint32_t max_slice;    /* 0: unsliced */
+  double slice_ratio[2]; /* coded / estimated body bits, I and P */
   size_t bound;
-  Neighbours nb;             /* predictive profile only */
-  int32_t *row;              /* predictive: per vertex of one node */
-  WfLowDelay *ld;            /* low-delay profile only (lowdelay.c) */
-  float max_error;           /* low-delay: takes effect at the next I-frame */
-  int ld_step_now;           /* low-delay: max_error applies from the next
+  Neighbours nb;   /* predictive profile only */
+  int32_t *row;    /* predictive: per vertex of one node */
+  WfLowDelay *ld;  /* low-delay profile only (lowdelay.c) */
+  float max_error; /* low-delay: takes effect at the next I-frame */
+  int ld_step_now; /* low-delay: max_error applies from the next
                                 non-EMPTY frame, P-frames included */
-  float ld_delta;            /* low-delay: the grid step of the current table */
+  float ld_delta;  /* low-delay: the grid step of the current table */
   uint32_t ld_table_id;
   float log2[WF_RC_LOG2_SIZE];
 };
@@ -112,30 +112,30 @@ struct WfDecoder {
   uint32_t max_node_vertices;
   float *ref;
   float *cur, *prev, *scratch;
-  unsigned table_family;     /* WF_TABLE_*: whose table the last I-frame set */
-  uint32_t table_id;         /* its id */
+  unsigned table_family; /* WF_TABLE_*: whose table the last I-frame set */
+  uint32_t table_id;     /* its id */
   int has_state;
   WfConcealment conceal;
   /* quantiser tables (quant.c) */
-  uint8_t *mask;             /* per vertex of one node: bit i = coded on axis i */
+  uint8_t *mask; /* per vertex of one node: bit i = coded on axis i */
   QuantTable table;
   AxisQuant *table_scratch;
   uint8_t *node_ok, *node_ok_scratch; /* per node: the table entry is known */
-  Neighbours nb;             /* for the predictive profile */
-  int32_t *q, *row;          /* predictive: per vertex of one node */
-  WfLowDelay *ld;            /* low-delay profile (lowdelay.c) */
-  float ld_delta;            /* low-delay: grid step of the last I-frame */
+  Neighbours nb;                      /* for the predictive profile */
+  int32_t *q, *row;                   /* predictive: per vertex of one node */
+  WfLowDelay *ld;                     /* low-delay profile (lowdelay.c) */
+  float ld_delta;                     /* low-delay: grid step of the last I-frame */
   float log2[WF_RC_LOG2_SIZE];
 };
 
 /* What the encoder decided for the frame being coded. */
 typedef struct WfEncodeCtx {
   WfFrameType type;
-  unsigned version;          /* WF_FRAME_VERSION or WF_FRAME_VERSION_STEP */
-  int table;                 /* the frame carries its table */
+  unsigned version; /* WF_FRAME_VERSION or WF_FRAME_VERSION_STEP */
+  int table;        /* the frame carries its table */
   uint32_t table_id;
-  unsigned ti;               /* quantiser profiles: index into enc->table */
-  float step;                /* low-delay: the grid step and its sub-grid */
+  unsigned ti; /* quantiser profiles: index into enc->table */
+  float step;  /* low-delay: the grid step and its sub-grid */
   unsigned klog;
 } WfEncodeCtx;
 
@@ -143,14 +143,14 @@ typedef struct WfEncodeCtx {
  * unless the frame is committed). */
 typedef struct WfDecodeCtx {
   const WfProfileOps *ops;
-  int dry;                   /* wf_decoder_check: decode, commit nothing */
+  int dry; /* wf_decoder_check: decode, commit nothing */
   WfFrameType type;
   unsigned version;
-  int table;                 /* the frame carries its table */
+  int table; /* the frame carries its table */
   uint32_t table_id;
-  const float *base;         /* reference (I) or last output (P) */
-  const AxisQuant *axes;     /* quantiser profiles: the table in use */
-  float step;                /* low-delay */
+  const float *base;     /* reference (I) or last output (P) */
+  const AxisQuant *axes; /* quantiser profiles: the table in use */
+  float step;            /* low-delay */
   unsigned klog;
 } WfDecodeCtx;
 
@@ -162,45 +162,40 @@ typedef struct WfDecodeCtx {
  * slice), usable (per slice without a table), range and commit. */
 struct WfProfileOps {
   WfProfile profile;
-  unsigned id;               /* WF_FRAME_PROFILE_*, bits 3-2 of byte 0 */
-  unsigned table_family;     /* WF_TABLE_* */
-  int step_version;          /* its P-frames may be WF_FRAME_VERSION_STEP */
-  int max_error;             /* it codes to WfEncoderParams.max_error */
-  size_t slice_table_min;    /* bytes every table-carrying slice holds */
+  unsigned id;            /* WF_FRAME_PROFILE_*, bits 3-2 of byte 0 */
+  unsigned table_family;  /* WF_TABLE_* */
+  int step_version;       /* its P-frames may be WF_FRAME_VERSION_STEP */
+  int max_error;          /* it codes to WfEncoderParams.max_error */
+  size_t slice_table_min; /* bytes every table-carrying slice holds */
   int (*enc_init)(WfEncoder *enc);
   void (*enc_free)(WfEncoder *enc);
   int (*dec_init)(WfDecoder *dec);
   void (*dec_free)(WfDecoder *dec);
   /* c->type arrives I or P (wf_encoder_next_is_key); sets c, may make it
    * EMPTY (then enc->scratch holds the unchanged reconstruction). */
-  int (*prepare)(WfEncoder *enc, const float *frame, WfEncodeCtx *c,
-                 WfFrameInfo *fi);
-  size_t (*table_size)(const WfEncoder *enc, const WfEncodeCtx *c, uint32_t n0,
-                       uint32_t n1);
-  void (*table_write)(const WfEncoder *enc, const WfEncodeCtx *c, uint32_t n0,
-                      uint32_t n1, uint8_t *out);
+  int (*prepare)(WfEncoder *enc, const float *frame, WfEncodeCtx *c, WfFrameInfo *fi);
+  size_t (*table_size)(const WfEncoder *enc, const WfEncodeCtx *c, uint32_t n0, uint32_t n1);
+  void (*table_write)(const WfEncoder *enc, const WfEncodeCtx *c, uint32_t n0, uint32_t n1,
+                      uint8_t *out);
   /* End of the next slice from pos, or 0 when none fits budget. */
   uint32_t (*plan_slice)(const WfEncoder *enc, const WfEncodeCtx *c, uint32_t pos,
                          size_t budget, double ratio);
   /* Vertices [v0, v1) (n0: the node holding v0) as one range-coder stream
    * into enc->scratch; bytes written (more than capacity: *overflow). */
-  size_t (*code_range)(WfEncoder *enc, const WfEncodeCtx *c, const float *frame,
-                       uint32_t n0, uint32_t v0, uint32_t v1, uint8_t *out,
-                       size_t capacity, int *overflow, WfFrameInfo *fi,
-                       double *node_bits);
+  size_t (*code_range)(WfEncoder *enc, const WfEncodeCtx *c, const float *frame, uint32_t n0,
+                       uint32_t v0, uint32_t v1, uint8_t *out, size_t capacity, int *overflow,
+                       WfFrameInfo *fi, double *node_bits);
   void (*commit)(WfEncoder *enc, const WfEncodeCtx *c);
   int (*dec_begin)(WfDecoder *dec, WfDecodeCtx *c, const uint8_t *data, size_t size,
                    int sliced);
   /* Reads the table part of a frame or slice at *pos for nodes [n0, n1). */
-  int (*dec_table)(WfDecoder *dec, WfDecodeCtx *c, const uint8_t *p, size_t size,
-                   size_t *pos, uint32_t n0, uint32_t n1);
+  int (*dec_table)(WfDecoder *dec, WfDecodeCtx *c, const uint8_t *p, size_t size, size_t *pos,
+                   uint32_t n0, uint32_t n1);
   /* A slice without a table covering nodes [n0, n1) can be decoded. */
-  int (*dec_usable)(const WfDecoder *dec, const WfDecodeCtx *c, uint32_t n0,
-                    uint32_t n1);
+  int (*dec_usable)(const WfDecoder *dec, const WfDecodeCtx *c, uint32_t n0, uint32_t n1);
   /* Decodes vertices [v0, v1) into dec->scratch (holding c->base there). */
-  int (*dec_range)(WfDecoder *dec, const WfDecodeCtx *c, uint32_t n0, uint32_t v0,
-                   uint32_t v1, const uint8_t *data, size_t size, WfFrameInfo *fi,
-                   double *node_bits);
+  int (*dec_range)(WfDecoder *dec, const WfDecodeCtx *c, uint32_t n0, uint32_t v0, uint32_t v1,
+                   const uint8_t *data, size_t size, WfFrameInfo *fi, double *node_bits);
   /* The frame decoded: its table (c->table) becomes the decoder's. */
   void (*dec_commit)(WfDecoder *dec, const WfDecodeCtx *c);
 };
@@ -225,13 +220,12 @@ typedef struct SliceHeader {
 
 /* framing.c: the 6-byte frame header and the 19-byte slice header (its
  * count field 0, to be patched), and their parsers. */
-void wf_frame_write_header(uint8_t *out, unsigned version, unsigned profile,
-                           WfFrameType type, uint32_t number, uint32_t checksum16,
-                           uint32_t table_id);
+void wf_frame_write_header(uint8_t *out, unsigned version, unsigned profile, WfFrameType type,
+                           uint32_t number, uint32_t checksum16, uint32_t table_id);
 void wf_frame_write_slice_header(uint8_t *p, unsigned version, unsigned profile,
-                                 WfFrameType type, uint32_t number,
-                                 uint32_t checksum16, uint32_t table_id, size_t size,
-                                 uint32_t index, uint32_t first, uint32_t count);
+                                 WfFrameType type, uint32_t number, uint32_t checksum16,
+                                 uint32_t table_id, size_t size, uint32_t index,
+                                 uint32_t first, uint32_t count);
 /* Whether a frame's first byte names a version and profile this decoder
  * reads (FORMAT.md "Layout"; the container peeks at headers with it). */
 int wf_frame_version_ok(uint8_t first_byte);
@@ -272,8 +266,8 @@ int wf_quant_decode_range(WfDecoder *dec, const WfDecodeCtx *c, uint32_t n0, uin
 int wf_quant_prepare(WfEncoder *enc, const float *frame, WfEncodeCtx *c, WfFrameInfo *fi);
 size_t wf_quant_table_size(const WfEncoder *enc, const WfEncodeCtx *c, uint32_t n0,
                            uint32_t n1);
-void wf_quant_table_write(const WfEncoder *enc, const WfEncodeCtx *c, uint32_t n0,
-                          uint32_t n1, uint8_t *out);
+void wf_quant_table_write(const WfEncoder *enc, const WfEncodeCtx *c, uint32_t n0, uint32_t n1,
+                          uint8_t *out);
 uint32_t wf_quant_plan_slice(const WfEncoder *enc, const WfEncodeCtx *c, uint32_t pos,
                              size_t budget, double ratio);
 void wf_quant_commit(WfEncoder *enc, const WfEncodeCtx *c);
@@ -281,13 +275,12 @@ int wf_quant_dec_begin(WfDecoder *dec, WfDecodeCtx *c, const uint8_t *data, size
                        int sliced);
 int wf_quant_dec_table(WfDecoder *dec, WfDecodeCtx *c, const uint8_t *p, size_t size,
                        size_t *pos, uint32_t n0, uint32_t n1);
-int wf_quant_dec_usable(const WfDecoder *dec, const WfDecodeCtx *c, uint32_t n0,
-                        uint32_t n1);
+int wf_quant_dec_usable(const WfDecoder *dec, const WfDecodeCtx *c, uint32_t n0, uint32_t n1);
 void wf_quant_dec_commit(WfDecoder *dec, const WfDecodeCtx *c);
 
 /* Bounds of a symbol: I-frames [qlo, qhi], P-frames +-(qhi - qlo + 1). */
-static inline void wf_quant_symbol_bounds(const AxisQuant *aq, WfFrameType type,
-                                          int32_t *lo, int32_t *hi)
+static inline void wf_quant_symbol_bounds(const AxisQuant *aq, WfFrameType type, int32_t *lo,
+                                          int32_t *hi)
 {
   if (type == WF_FRAME_I) {
     *lo = aq->qlo;
@@ -326,8 +319,8 @@ static inline unsigned wf_magnitude_class(uint32_t m)
 }
 
 /* decoder.c: concealment and the state commit, shared by every profile. */
-void wf_frame_conceal_range(const WfDecoder *dec, WfConcealment mode, float *dst,
-                            uint32_t v0, uint32_t v1);
+void wf_frame_conceal_range(const WfDecoder *dec, WfConcealment mode, float *dst, uint32_t v0,
+                            uint32_t v1);
 
 /* The frame type the next wf_encoder_encode starts from (I or P; it may
  * still come out EMPTY or, adaptive, be coded again as an I-frame). */

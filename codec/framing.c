@@ -14,9 +14,9 @@
 /* ------------------------------------------------------------ profiles */
 
 static const WfProfileOps *const profiles[] = {
-  &wf_profile_paper,
-  &wf_profile_predictive,
-  &wf_profile_lowdelay,
+    &wf_profile_paper,
+    &wf_profile_predictive,
+    &wf_profile_lowdelay,
 };
 
 const WfProfileOps *wf_profile_ops(WfProfile profile)
@@ -68,9 +68,8 @@ uint32_t wf_frame_node_of_vertex(const uint32_t *offset, uint32_t num_nodes, uin
   return lo;
 }
 
-void wf_frame_write_header(uint8_t *out, unsigned version, unsigned profile,
-                           WfFrameType type, uint32_t number, uint32_t checksum16,
-                           uint32_t table_id)
+void wf_frame_write_header(uint8_t *out, unsigned version, unsigned profile, WfFrameType type,
+                           uint32_t number, uint32_t checksum16, uint32_t table_id)
 {
   out[0] = (uint8_t)((version << 4) | (profile << 2) | (uint32_t)type);
   wf_put_le16(out + 1, number & 0xFFFFu);
@@ -79,9 +78,9 @@ void wf_frame_write_header(uint8_t *out, unsigned version, unsigned profile,
 }
 
 void wf_frame_write_slice_header(uint8_t *p, unsigned version, unsigned profile,
-                                 WfFrameType type, uint32_t number,
-                                 uint32_t checksum16, uint32_t table_id, size_t size,
-                                 uint32_t index, uint32_t first, uint32_t count)
+                                 WfFrameType type, uint32_t number, uint32_t checksum16,
+                                 uint32_t table_id, size_t size, uint32_t index,
+                                 uint32_t first, uint32_t count)
 {
   wf_frame_write_header(p, version, profile, (WfFrameType)WF_FRAME_TYPE_SLICE, number,
                         checksum16, table_id);
@@ -137,15 +136,13 @@ int wf_frame_slice_header_parse(const uint8_t *p, size_t left, SliceHeader *h)
  * in one frame. */
 static int slice_follows(const SliceHeader *prev, const SliceHeader *h)
 {
-  return h->type == prev->type && h->profile == prev->profile &&
-         h->version == prev->version && h->number == prev->number &&
-         h->checksum16 == prev->checksum16 && h->table_id == prev->table_id &&
-         h->count == prev->count && h->index > prev->index &&
+  return h->type == prev->type && h->profile == prev->profile && h->version == prev->version &&
+         h->number == prev->number && h->checksum16 == prev->checksum16 &&
+         h->table_id == prev->table_id && h->count == prev->count && h->index > prev->index &&
          h->first >= prev->first + prev->num;
 }
 
-int wf_frame_slices(const uint8_t *data, size_t size, WfSlice *out, size_t max,
-                    size_t *n)
+int wf_frame_slices(const uint8_t *data, size_t size, WfSlice *out, size_t max, size_t *n)
 {
   if (!data || !n || (!out && max))
     return WF_ERR_BAD_ARG;
@@ -235,8 +232,7 @@ int wf_frame_slices_walk(const WfDecoder *dec, const uint8_t *data, size_t size,
   return WF_OK;
 }
 
-int wf_frame_peek(const uint8_t *data, size_t size, WfFrameType *type,
-                  uint32_t *frame_number)
+int wf_frame_peek(const uint8_t *data, size_t size, WfFrameType *type, uint32_t *frame_number)
 {
   if (!data)
     return WF_ERR_BAD_ARG;

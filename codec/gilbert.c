@@ -14,8 +14,8 @@ static double clamp01(double x)
   return x < 1.0 ? x : 1.0;
 }
 
-void wf_gilbert_init(WfGilbert *g, double p, double r, double loss_bad,
-                     double loss_good, uint64_t seed)
+void wf_gilbert_init(WfGilbert *g, double p, double r, double loss_bad, double loss_good,
+                     uint64_t seed)
 {
   if (!g)
     return;
@@ -27,11 +27,10 @@ void wf_gilbert_init(WfGilbert *g, double p, double r, double loss_bad,
   g->bad = 0;
 }
 
-int wf_gilbert_from_rate(double loss_rate, double burst_length, double *p,
-                         double *r)
+int wf_gilbert_from_rate(double loss_rate, double burst_length, double *p, double *r)
 {
-  if (!p || !r || !isfinite(loss_rate) || !isfinite(burst_length) ||
-      loss_rate < 0.0 || loss_rate >= 1.0 || burst_length < 1.0)
+  if (!p || !r || !isfinite(loss_rate) || !isfinite(burst_length) || loss_rate < 0.0 ||
+      loss_rate >= 1.0 || burst_length < 1.0)
     return WF_ERR_BAD_ARG;
   const double rr = 1.0 / burst_length;
   const double pp = loss_rate * rr / (1.0 - loss_rate);
@@ -67,11 +66,11 @@ int wf_gilbert_next(WfGilbert *g)
 /* Gilbert passes over the pattern before the rest is placed directly. */
 #define CUMULATIVE_PASSES 64u
 
-int wf_gilbert_cumulative(uint8_t *pattern, size_t n, double target_rate,
-                          double burst_length, uint64_t seed, size_t *lost)
+int wf_gilbert_cumulative(uint8_t *pattern, size_t n, double target_rate, double burst_length,
+                          uint64_t seed, size_t *lost)
 {
-  if ((!pattern && n) || !isfinite(target_rate) || target_rate < 0.0 ||
-      target_rate > 1.0 || !isfinite(burst_length) || burst_length < 1.0)
+  if ((!pattern && n) || !isfinite(target_rate) || target_rate < 0.0 || target_rate > 1.0 ||
+      !isfinite(burst_length) || burst_length < 1.0)
     return WF_ERR_BAD_ARG;
   size_t have = 0;
   for (size_t i = 0; i < n; i++) {

@@ -38,15 +38,15 @@
 
 struct WfLowDelay {
   uint32_t nv;
-  uint32_t *nb_start, *nb_list;   /* prediction neighbours u < v */
-  int32_t *d;                     /* 3 * nv: displacement or motion */
-  int32_t *qs;                    /* 3 * nv: coded symbols */
-  uint32_t *mag;                  /* 3 * nv: |residual| */
-  int32_t *base;                  /* 3 * nv: grid of the base frame */
-  unsigned enc_k, dec_k;          /* log2 of the sub-grid factor: encoder, decoder table */
-  const uint32_t *offset;         /* first vertex of each node (the coder's) */
+  uint32_t *nb_start, *nb_list; /* prediction neighbours u < v */
+  int32_t *d;                   /* 3 * nv: displacement or motion */
+  int32_t *qs;                  /* 3 * nv: coded symbols */
+  uint32_t *mag;                /* 3 * nv: |residual| */
+  int32_t *base;                /* 3 * nv: grid of the base frame */
+  unsigned enc_k, dec_k;        /* log2 of the sub-grid factor: encoder, decoder table */
+  const uint32_t *offset;       /* first vertex of each node (the coder's) */
   uint32_t num_nodes;
-  uint8_t *still;                 /* encoder, per node: every sample within the bound of
+  uint8_t *still; /* encoder, per node: every sample within the bound of
                                      its base value */
 };
 
@@ -307,9 +307,9 @@ static void skip_node(WfLowDelay *ld, uint32_t a, uint32_t e, float fine, float 
 
 /* Quantises and codes vertices [v0, v1) of frame against ld->base as one
  * range-coder stream; the reconstruction goes to enc->scratch. */
-static size_t code_range(WfEncoder *enc, const WfEncodeCtx *c, const float *frame,
-                         uint32_t n0, uint32_t v0, uint32_t v1, uint8_t *out,
-                         size_t capacity, int *overflow, WfFrameInfo *fi, double *nbits)
+static size_t code_range(WfEncoder *enc, const WfEncodeCtx *c, const float *frame, uint32_t n0,
+                         uint32_t v0, uint32_t v1, uint8_t *out, size_t capacity,
+                         int *overflow, WfFrameInfo *fi, double *nbits)
 {
   (void)nbits; /* the node flags count in no figure of this profile */
   WfLowDelay *ld = enc->ld;
@@ -335,51 +335,51 @@ static size_t code_range(WfEncoder *enc, const WfEncodeCtx *c, const float *fram
       skip_node(ld, a, e, fine, enc->scratch);
       continue;
     }
-  for (uint32_t v = a; v < e; v++) {
-    int32_t p[3];
-    unsigned ctx[3], sc[3];
-    predict(ld, v, v0, p, ctx, sc);
-    for (unsigned i = 0; i < 3; i++) {
-      const size_t j = 3u * (size_t)v + i;
-      const int64_t b = (int64_t)ld->base[j] + p[i];
-      /* The nearest point of b + K Z to x / fine, kept on the grid. */
-      double t = floor(((double)frame[j] * inv - (double)b) * invk + 0.5);
-      int64_t qhi = floor_div(GRID_MAX - b, K), qlo = -floor_div(GRID_MAX + b, K);
-      int64_t q;
-      if (t > (double)qhi) {
-        q = qhi;
-        (*clipped)++;
-      } else if (t < (double)qlo) {
-        q = qlo;
-        (*clipped)++;
-      } else {
-        q = (int64_t)t;
-      }
-      uint32_t mag = (uint32_t)(q < 0 ? -q : q);
-      WfSymModel *cls = &m.cls[i][ctx[i]];
-      if (!mag) {
-        wf_rc_enc_sym(&rc, cls, 0, &bits[i]);
-      } else {
-        unsigned k = mag_class(mag);
-        wf_rc_enc_sym(&rc, cls, k + 1u, &bits[i]);
-        if (k >= 1) {
-          unsigned b1 = (mag >> (k - 1u)) & 1u;
-          wf_rc_enc_bit(&rc, &m.hi1[i][k], b1, &bits[i]);
-          if (k >= 2) {
-            wf_rc_enc_bit(&rc, &m.hi2[i][k][b1], (mag >> (k - 2u)) & 1u, &bits[i]);
-            if (k >= 3)
-              wf_rc_enc_direct(&rc, mag & ((1u << (k - 2u)) - 1u), k - 2u, &bits[i]);
-          }
+    for (uint32_t v = a; v < e; v++) {
+      int32_t p[3];
+      unsigned ctx[3], sc[3];
+      predict(ld, v, v0, p, ctx, sc);
+      for (unsigned i = 0; i < 3; i++) {
+        const size_t j = 3u * (size_t)v + i;
+        const int64_t b = (int64_t)ld->base[j] + p[i];
+        /* The nearest point of b + K Z to x / fine, kept on the grid. */
+        double t = floor(((double)frame[j] * inv - (double)b) * invk + 0.5);
+        int64_t qhi = floor_div(GRID_MAX - b, K), qlo = -floor_div(GRID_MAX + b, K);
+        int64_t q;
+        if (t > (double)qhi) {
+          q = qhi;
+          (*clipped)++;
+        } else if (t < (double)qlo) {
+          q = qlo;
+          (*clipped)++;
+        } else {
+          q = (int64_t)t;
         }
-        wf_rc_enc_bit(&rc, &m.sign[i][sign_context(p[i])][sc[i]], q < 0, &bits[i]);
+        uint32_t mag = (uint32_t)(q < 0 ? -q : q);
+        WfSymModel *cls = &m.cls[i][ctx[i]];
+        if (!mag) {
+          wf_rc_enc_sym(&rc, cls, 0, &bits[i]);
+        } else {
+          unsigned k = mag_class(mag);
+          wf_rc_enc_sym(&rc, cls, k + 1u, &bits[i]);
+          if (k >= 1) {
+            unsigned b1 = (mag >> (k - 1u)) & 1u;
+            wf_rc_enc_bit(&rc, &m.hi1[i][k], b1, &bits[i]);
+            if (k >= 2) {
+              wf_rc_enc_bit(&rc, &m.hi2[i][k][b1], (mag >> (k - 2u)) & 1u, &bits[i]);
+              if (k >= 3)
+                wf_rc_enc_direct(&rc, mag & ((1u << (k - 2u)) - 1u), k - 2u, &bits[i]);
+            }
+          }
+          wf_rc_enc_bit(&rc, &m.sign[i][sign_context(p[i])][sc[i]], q < 0, &bits[i]);
+        }
+        int64_t g = b + K * q;
+        ld->d[j] = (int32_t)(g - ld->base[j]);
+        ld->mag[j] = mag;
+        ld->qs[j] = (int32_t)q;
+        enc->scratch[j] = grid_value(g, fine);
       }
-      int64_t g = b + K * q;
-      ld->d[j] = (int32_t)(g - ld->base[j]);
-      ld->mag[j] = mag;
-      ld->qs[j] = (int32_t)q;
-      enc->scratch[j] = grid_value(g, fine);
     }
-  }
   }
   for (unsigned i = 0; i < 3; i++) {
     fi->value_bits[i] += bits[i];
@@ -416,47 +416,48 @@ static int decode_range(WfDecoder *dec, const WfDecodeCtx *c, uint32_t n0, uint3
       skip_node(ld, a, e, fine, dec->scratch);
       continue;
     }
-  for (uint32_t v = a; v < e; v++) {
-    int32_t p[3];
-    unsigned ctx[3], sc[3];
-    predict(ld, v, v0, p, ctx, sc);
-    for (unsigned i = 0; i < 3; i++) {
-      const size_t j = 3u * (size_t)v + i;
-      WfSymModel *cls = &m.cls[i][ctx[i]];
-      unsigned s = wf_rc_dec_sym(&rc, cls, &bits[i]);
-      int64_t q = 0;
-      uint32_t mag = 0;
-      if (s) {
-        unsigned k = s - 1u;
-        mag = 1u << k;
-        if (k >= 1) {
-          unsigned b1 = wf_rc_dec_bit(&rc, &m.hi1[i][k], &bits[i]);
-          mag |= b1 << (k - 1u);
-          if (k >= 2) {
-            mag |= wf_rc_dec_bit(&rc, &m.hi2[i][k][b1], &bits[i]) << (k - 2u);
-            if (k >= 3)
-              mag |= wf_rc_dec_direct(&rc, k - 2u, &bits[i]);
+    for (uint32_t v = a; v < e; v++) {
+      int32_t p[3];
+      unsigned ctx[3], sc[3];
+      predict(ld, v, v0, p, ctx, sc);
+      for (unsigned i = 0; i < 3; i++) {
+        const size_t j = 3u * (size_t)v + i;
+        WfSymModel *cls = &m.cls[i][ctx[i]];
+        unsigned s = wf_rc_dec_sym(&rc, cls, &bits[i]);
+        int64_t q = 0;
+        uint32_t mag = 0;
+        if (s) {
+          unsigned k = s - 1u;
+          mag = 1u << k;
+          if (k >= 1) {
+            unsigned b1 = wf_rc_dec_bit(&rc, &m.hi1[i][k], &bits[i]);
+            mag |= b1 << (k - 1u);
+            if (k >= 2) {
+              mag |= wf_rc_dec_bit(&rc, &m.hi2[i][k][b1], &bits[i]) << (k - 2u);
+              if (k >= 3)
+                mag |= wf_rc_dec_direct(&rc, k - 2u, &bits[i]);
+            }
           }
+          q = wf_rc_dec_bit(&rc, &m.sign[i][sign_context(p[i])][sc[i]], &bits[i])
+                  ? -(int64_t)mag
+                  : (int64_t)mag;
         }
-        q = wf_rc_dec_bit(&rc, &m.sign[i][sign_context(p[i])][sc[i]], &bits[i]) ? -(int64_t)mag
-                                                                           : (int64_t)mag;
-      }
-      /* d depends on the symbols only, so the contexts never depend on
+        /* d depends on the symbols only, so the contexts never depend on
        * the geometry (a valid stream has |d| < 2^25). The encoder keeps
        * |g| <= GRID_MAX; a decoder whose base drifted after a loss may
        * leave the grid: held at its edge, not rejected. */
-      int64_t x = (int64_t)p[i] + K * q;
-      x = x > D_MAX ? D_MAX : x < -D_MAX ? -D_MAX : x;
-      int64_t g = (int64_t)ld->base[j] + x;
-      g = g > GRID_MAX ? GRID_MAX : g < -GRID_MAX ? -GRID_MAX : g;
-      ld->d[j] = (int32_t)x;
-      ld->mag[j] = mag;
-      ld->qs[j] = (int32_t)q;
-      dec->scratch[j] = grid_value(g, fine);
+        int64_t x = (int64_t)p[i] + K * q;
+        x = x > D_MAX ? D_MAX : x < -D_MAX ? -D_MAX : x;
+        int64_t g = (int64_t)ld->base[j] + x;
+        g = g > GRID_MAX ? GRID_MAX : g < -GRID_MAX ? -GRID_MAX : g;
+        ld->d[j] = (int32_t)x;
+        ld->mag[j] = mag;
+        ld->qs[j] = (int32_t)q;
+        dec->scratch[j] = grid_value(g, fine);
+      }
+      if (wf_rc_dec_failed(&rc))
+        return WF_ERR_CORRUPT;
     }
-    if (wf_rc_dec_failed(&rc))
-      return WF_ERR_CORRUPT;
-  }
   }
   for (unsigned i = 0; i < 3; i++) {
     fi->value_bits[i] += bits[i];
@@ -599,7 +600,8 @@ static int prepare(WfEncoder *enc, const float *frame, WfEncodeCtx *c, WfFrameIn
   const float fine = step / (float)(1u << klog);
   for (uint32_t n = 0; n < ld->num_nodes; n++) {
     int still = 1;
-    for (size_t j = 3u * (size_t)ld->offset[n]; still && j < 3u * (size_t)ld->offset[n + 1u]; j++)
+    for (size_t j = 3u * (size_t)ld->offset[n]; still && j < 3u * (size_t)ld->offset[n + 1u];
+         j++)
       still = fabs((double)frame[j] - (double)grid_value(ld->base[j], fine)) <= half;
     ld->still[n] = (uint8_t)still;
   }
@@ -747,25 +749,25 @@ static void dec_free(WfDecoder *dec)
 }
 
 const WfProfileOps wf_profile_lowdelay = {
-  .profile = WF_PROFILE_LOWDELAY,
-  .id = WF_FRAME_PROFILE_LOWDELAY,
-  .table_family = WF_TABLE_STEP,
-  .step_version = 1,
-  .max_error = 1,
-  .slice_table_min = STEP_BYTES,
-  .enc_init = enc_init,
-  .enc_free = enc_free,
-  .dec_init = dec_init,
-  .dec_free = dec_free,
-  .prepare = prepare,
-  .table_size = table_size,
-  .table_write = table_write,
-  .plan_slice = plan_slice,
-  .code_range = code_range,
-  .commit = commit,
-  .dec_begin = dec_begin,
-  .dec_table = dec_table,
-  .dec_usable = dec_usable,
-  .dec_range = decode_range,
-  .dec_commit = dec_commit,
+    .profile = WF_PROFILE_LOWDELAY,
+    .id = WF_FRAME_PROFILE_LOWDELAY,
+    .table_family = WF_TABLE_STEP,
+    .step_version = 1,
+    .max_error = 1,
+    .slice_table_min = STEP_BYTES,
+    .enc_init = enc_init,
+    .enc_free = enc_free,
+    .dec_init = dec_init,
+    .dec_free = dec_free,
+    .prepare = prepare,
+    .table_size = table_size,
+    .table_write = table_write,
+    .plan_slice = plan_slice,
+    .code_range = code_range,
+    .commit = commit,
+    .dec_begin = dec_begin,
+    .dec_table = dec_table,
+    .dec_usable = dec_usable,
+    .dec_range = decode_range,
+    .dec_commit = dec_commit,
 };

@@ -20,7 +20,7 @@ struct WfMetrics {
   double peak;          /* R */
   double sum_sq;        /* squared error over all samples: ||A - A'||_F^2 */
   double max_abs;
-  double kg_den;        /* ||A - E(A)||_F^2 */
+  double kg_den; /* ||A - E(A)||_F^2 */
 };
 
 WfMetrics *wf_metrics_new(const WfScene *scene, uint32_t max_frames)

@@ -19,11 +19,11 @@
 /* Every adaptive model of one stream; reset to the fixed initial state at
  * the start of each frame or slice. */
 typedef struct Models {
-  WfBitModel vmask[3][8];          /* VertexMask bit | see mask_context */
-  WfSymModel cls[3];               /* magnitude class per axis */
-  WfBitModel hi1[3][NUM_CLASSES];  /* first bit below the leading one */
+  WfBitModel vmask[3][8];            /* VertexMask bit | see mask_context */
+  WfSymModel cls[3];                 /* magnitude class per axis */
+  WfBitModel hi1[3][NUM_CLASSES];    /* first bit below the leading one */
   WfBitModel hi2[3][NUM_CLASSES][2]; /* second bit | first bit */
-  WfBitModel sign[3][3];           /* sign | previous coded sign on the axis */
+  WfBitModel sign[3][3];             /* sign | previous coded sign on the axis */
 } Models;
 
 static void models_init(Models *m)
@@ -36,8 +36,8 @@ static void models_init(Models *m)
   wf_rc_bit_init(&m->sign[0][0], 3 * 3);
 }
 
-static inline void enc_value(WfRcEncoder *rc, Models *m, unsigned i,
-                             int32_t q, unsigned *prev_sign, double *bits)
+static inline void enc_value(WfRcEncoder *rc, Models *m, unsigned i, int32_t q,
+                             unsigned *prev_sign, double *bits)
 {
   uint32_t mag = (uint32_t)(q < 0 ? -q : q);
   unsigned k = wf_magnitude_class(mag);
@@ -56,8 +56,8 @@ static inline void enc_value(WfRcEncoder *rc, Models *m, unsigned i,
   *prev_sign = 1u + s;
 }
 
-static inline int32_t dec_value(WfRcDecoder *rc, Models *m, unsigned i,
-                                unsigned *prev_sign, double *bits)
+static inline int32_t dec_value(WfRcDecoder *rc, Models *m, unsigned i, unsigned *prev_sign,
+                                double *bits)
 {
   unsigned k = wf_rc_dec_sym(rc, &m->cls[i], bits);
   uint32_t mag = 1u << k;
@@ -76,8 +76,8 @@ static inline int32_t dec_value(WfRcDecoder *rc, Models *m, unsigned i,
 }
 
 /* Codes the segment [a, b) (global vertices) of node n. */
-static inline void enc_node_body(void *models, WfRcEncoder *rc, WfEncoder *enc, uint32_t n, uint32_t a,
-                     uint32_t b, unsigned anim, WfFrameInfo *fi)
+static inline void enc_node_body(void *models, WfRcEncoder *rc, WfEncoder *enc, uint32_t n,
+                                 uint32_t a, uint32_t b, unsigned anim, WfFrameInfo *fi)
 {
   (void)n;
   Models *m = models;
@@ -92,11 +92,13 @@ static inline void enc_node_body(void *models, WfRcEncoder *rc, WfEncoder *enc, 
       px = bx;
     }
     if (anim & 2u) {
-      wf_rc_enc_bit(rc, &m->vmask[1][wf_quant_mask_context(1, py, bits)], by, &fi->mask_bits[1]);
+      wf_rc_enc_bit(rc, &m->vmask[1][wf_quant_mask_context(1, py, bits)], by,
+                    &fi->mask_bits[1]);
       py = by;
     }
     if (anim & 4u) {
-      wf_rc_enc_bit(rc, &m->vmask[2][wf_quant_mask_context(2, pz, bits)], bz, &fi->mask_bits[2]);
+      wf_rc_enc_bit(rc, &m->vmask[2][wf_quant_mask_context(2, pz, bits)], bz,
+                    &fi->mask_bits[2]);
       pz = bz;
     }
   }
@@ -130,8 +132,9 @@ static void enc_node(void *models, WfRcEncoder *rc, WfEncoder *enc, uint32_t n, 
 
 /* Decodes what enc_node coded and writes the reconstruction of the coded
  * samples into dec->scratch. */
-static inline int dec_node_body(void *models, WfRcDecoder *rc, WfDecoder *dec, const WfDecodeCtx *c,
-                    uint32_t n, uint32_t a, uint32_t b, unsigned anim, WfFrameInfo *fi)
+static inline int dec_node_body(void *models, WfRcDecoder *rc, WfDecoder *dec,
+                                const WfDecodeCtx *c, uint32_t n, uint32_t a, uint32_t b,
+                                unsigned anim, WfFrameInfo *fi)
 {
   Models *m = models;
   const AxisQuant *aq = c->axes + 3u * n;
@@ -145,11 +148,13 @@ static inline int dec_node_body(void *models, WfRcDecoder *rc, WfDecoder *dec, c
       bits = px;
     }
     if (anim & 2u) {
-      py = wf_rc_dec_bit(rc, &m->vmask[1][wf_quant_mask_context(1, py, bits)], &fi->mask_bits[1]);
+      py = wf_rc_dec_bit(rc, &m->vmask[1][wf_quant_mask_context(1, py, bits)],
+                         &fi->mask_bits[1]);
       bits |= py << 1;
     }
     if (anim & 4u) {
-      pz = wf_rc_dec_bit(rc, &m->vmask[2][wf_quant_mask_context(2, pz, bits)], &fi->mask_bits[2]);
+      pz = wf_rc_dec_bit(rc, &m->vmask[2][wf_quant_mask_context(2, pz, bits)],
+                         &fi->mask_bits[2]);
       bits |= pz << 2;
     }
     mask[v] = (uint8_t)bits;
@@ -198,9 +203,9 @@ static int dec_node(void *models, WfRcDecoder *rc, WfDecoder *dec, const WfDecod
   return st;
 }
 
-static size_t code_range(WfEncoder *enc, const WfEncodeCtx *c, const float *frame,
-                         uint32_t n0, uint32_t v0, uint32_t v1, uint8_t *out,
-                         size_t capacity, int *overflow, WfFrameInfo *fi, double *node_bits)
+static size_t code_range(WfEncoder *enc, const WfEncodeCtx *c, const float *frame, uint32_t n0,
+                         uint32_t v0, uint32_t v1, uint8_t *out, size_t capacity,
+                         int *overflow, WfFrameInfo *fi, double *node_bits)
 {
   (void)frame;
   Models m;
@@ -241,25 +246,25 @@ static void dec_free(WfDecoder *dec)
 }
 
 const WfProfileOps wf_profile_paper = {
-  .profile = WF_PROFILE_PAPER,
-  .id = WF_FRAME_PROFILE_PAPER,
-  .table_family = WF_TABLE_QUANT,
-  .step_version = 0,
-  .max_error = 0,
-  .slice_table_min = 0,
-  .enc_init = enc_init,
-  .enc_free = enc_free,
-  .dec_init = dec_init,
-  .dec_free = dec_free,
-  .prepare = wf_quant_prepare,
-  .table_size = wf_quant_table_size,
-  .table_write = wf_quant_table_write,
-  .plan_slice = wf_quant_plan_slice,
-  .code_range = code_range,
-  .commit = wf_quant_commit,
-  .dec_begin = wf_quant_dec_begin,
-  .dec_table = wf_quant_dec_table,
-  .dec_usable = wf_quant_dec_usable,
-  .dec_range = decode_range,
-  .dec_commit = wf_quant_dec_commit,
+    .profile = WF_PROFILE_PAPER,
+    .id = WF_FRAME_PROFILE_PAPER,
+    .table_family = WF_TABLE_QUANT,
+    .step_version = 0,
+    .max_error = 0,
+    .slice_table_min = 0,
+    .enc_init = enc_init,
+    .enc_free = enc_free,
+    .dec_init = dec_init,
+    .dec_free = dec_free,
+    .prepare = wf_quant_prepare,
+    .table_size = wf_quant_table_size,
+    .table_write = wf_quant_table_write,
+    .plan_slice = wf_quant_plan_slice,
+    .code_range = code_range,
+    .commit = wf_quant_commit,
+    .dec_begin = wf_quant_dec_begin,
+    .dec_table = wf_quant_dec_table,
+    .dec_usable = wf_quant_dec_usable,
+    .dec_range = decode_range,
+    .dec_commit = wf_quant_dec_commit,
 };

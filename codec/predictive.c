@@ -12,17 +12,17 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define PRED_CLASSES 18u  /* |q - pred| <= 2 (WF_LEVELS_MAX + 1) < 2^18 */
+#define PRED_CLASSES 18u /* |q - pred| <= 2 (WF_LEVELS_MAX + 1) < 2^18 */
 #define PRED_SUB_CTX 5u
 #define PRED_THRESHOLD 2u /* subtract the prediction when |pred| >= this */
 
 typedef struct PredModels {
-  WfBitModel vmask[3][8][4];         /* paper context x neighbour context */
-  WfSymModel cls[3][2];              /* direct: q != 0 | |pred| (0 or 1) */
-  WfSymModel zcls[3][PRED_SUB_CTX];  /* subtracted: q - pred | neighbours' magnitude */
+  WfBitModel vmask[3][8][4];        /* paper context x neighbour context */
+  WfSymModel cls[3][2];             /* direct: q != 0 | |pred| (0 or 1) */
+  WfSymModel zcls[3][PRED_SUB_CTX]; /* subtracted: q - pred | neighbours' magnitude */
   WfBitModel hi1[3][PRED_CLASSES];
   WfBitModel hi2[3][PRED_CLASSES][2];
-  WfBitModel sign[3][3][3];          /* sign | sign(pred) (direct only), previous sign */
+  WfBitModel sign[3][3][3]; /* sign | sign(pred) (direct only), previous sign */
 } PredModels;
 
 static void pred_models_init(PredModels *m)
@@ -70,7 +70,8 @@ static int neighbours_build(const WfScene *scene, Neighbours *nb)
     const WfNode *node = &scene->nodes[n];
     for (uint32_t f = 0; f < node->num_faces; f++)
       for (uint32_t j = node->face_start[f], e = node->face_start[f + 1]; j < e; j++) {
-        uint32_t a = node->face_index[j], b = node->face_index[j + 1 < e ? j + 1 : node->face_start[f]];
+        uint32_t a = node->face_index[j],
+                 b = node->face_index[j + 1 < e ? j + 1 : node->face_start[f]];
         if (a != b)
           start[first + (a > b ? a : b) + 1u]++;
       }
@@ -83,7 +84,8 @@ static int neighbours_build(const WfScene *scene, Neighbours *nb)
     const WfNode *node = &scene->nodes[n];
     for (uint32_t f = 0; f < node->num_faces; f++)
       for (uint32_t j = node->face_start[f], e = node->face_start[f + 1]; j < e; j++) {
-        uint32_t a = node->face_index[j], b = node->face_index[j + 1 < e ? j + 1 : node->face_start[f]];
+        uint32_t a = node->face_index[j],
+                 b = node->face_index[j + 1 < e ? j + 1 : node->face_start[f]];
         if (a == b)
           continue;
         uint32_t hi = a > b ? a : b, lo = a > b ? b : a;
@@ -136,9 +138,9 @@ static inline unsigned pred_sub_ctx(uint64_t msum, uint32_t n)
 
 /* One value: magnitude class (with a zero symbol when zero_ok), bits below
  * the leading one as in the paper, sign. */
-static inline void pred_enc_mag(WfRcEncoder *rc, PredModels *m, unsigned i,
-                                WfSymModel *cls, int zero_ok, int32_t v,
-                                unsigned psign, unsigned *prev_sign, double *bits)
+static inline void pred_enc_mag(WfRcEncoder *rc, PredModels *m, unsigned i, WfSymModel *cls,
+                                int zero_ok, int32_t v, unsigned psign, unsigned *prev_sign,
+                                double *bits)
 {
   uint32_t mag = (uint32_t)(v < 0 ? -(int64_t)v : v);
   if (zero_ok && mag == 0) {
@@ -161,9 +163,9 @@ static inline void pred_enc_mag(WfRcEncoder *rc, PredModels *m, unsigned i,
   *prev_sign = 1u + s;
 }
 
-static inline int32_t pred_dec_mag(WfRcDecoder *rc, PredModels *m, unsigned i,
-                                   WfSymModel *cls, int zero_ok, unsigned psign,
-                                   unsigned *prev_sign, double *bits)
+static inline int32_t pred_dec_mag(WfRcDecoder *rc, PredModels *m, unsigned i, WfSymModel *cls,
+                                   int zero_ok, unsigned psign, unsigned *prev_sign,
+                                   double *bits)
 {
   unsigned k = wf_rc_dec_sym(rc, cls, bits);
   if (zero_ok) {
@@ -189,10 +191,9 @@ static inline int32_t pred_dec_mag(WfRcDecoder *rc, PredModels *m, unsigned i,
 /* Codes the VertexMasks and values of node vertices [v0, v1) (node-local)
  * of a node whose first vertex is first. q holds 3 symbols per vertex,
  * indexed node-locally; row is scratch of v1 entries. */
-static void pred_enc_node(WfRcEncoder *rc, PredModels *m, const Neighbours *nb,
-                          uint32_t first, uint32_t v0, uint32_t v1,
-                          unsigned anim, const int32_t *q, int32_t *row,
-                          WfFrameInfo *fi)
+static void pred_enc_node(WfRcEncoder *rc, PredModels *m, const Neighbours *nb, uint32_t first,
+                          uint32_t v0, uint32_t v1, unsigned anim, const int32_t *q,
+                          int32_t *row, WfFrameInfo *fi)
 {
   const uint32_t *start = nb->start + first, *list = nb->list;
   unsigned pm[3] = {0, 0, 0};
@@ -212,8 +213,9 @@ static void pred_enc_node(WfRcEncoder *rc, PredModels *m, const Neighbours *nb,
       if (!(anim & (1u << i)))
         continue;
       unsigned b = q[3u * v + i] != 0;
-      wf_rc_enc_bit(rc, &m->vmask[i][wf_quant_mask_context(i, pm[i], bits)][pred_mask_ctx(set[i], n)], b,
-                    &fi->mask_bits[i]);
+      wf_rc_enc_bit(
+          rc, &m->vmask[i][wf_quant_mask_context(i, pm[i], bits)][pred_mask_ctx(set[i], n)], b,
+          &fi->mask_bits[i]);
       pm[i] = b;
       bits |= b << i;
     }
@@ -247,7 +249,10 @@ static void pred_enc_node(WfRcEncoder *rc, PredModels *m, const Neighbours *nb,
         pred_enc_mag(rc, m, i, &m->zcls[i][pred_sub_ctx(msum, n)], 1, r, 0, &prev_sign, &vb);
         row[v] = r < 0 ? -r : r;
       } else {
-        pred_enc_mag(rc, m, i, &m->cls[i][ap], 0, x, pred > 0 ? 1u : pred < 0 ? 2u : 0u,
+        pred_enc_mag(rc, m, i, &m->cls[i][ap], 0, x,
+                     pred > 0   ? 1u
+                     : pred < 0 ? 2u
+                                : 0u,
                      &prev_sign, &vb);
         row[v] = x < 0 ? -x : x;
       }
@@ -262,10 +267,10 @@ static void pred_enc_node(WfRcEncoder *rc, PredModels *m, const Neighbours *nb,
  * VertexMask bits, q (3 per vertex, node-local) the symbols; row is scratch.
  * lo/hi: the symbol bounds per axis. Returns WF_ERR_CORRUPT on an empty
  * mask, a symbol out of bounds or a failed range decoder. */
-static int pred_dec_node(WfRcDecoder *rc, PredModels *m, const Neighbours *nb,
-                         uint32_t first, uint32_t v0, uint32_t v1, unsigned anim,
-                         const int32_t lo[3], const int32_t hi[3], uint8_t *mask,
-                         int32_t *q, int32_t *row, WfFrameInfo *fi)
+static int pred_dec_node(WfRcDecoder *rc, PredModels *m, const Neighbours *nb, uint32_t first,
+                         uint32_t v0, uint32_t v1, unsigned anim, const int32_t lo[3],
+                         const int32_t hi[3], uint8_t *mask, int32_t *q, int32_t *row,
+                         WfFrameInfo *fi)
 {
   const uint32_t *start = nb->start + first, *list = nb->list;
   unsigned pm[3] = {0, 0, 0}, any = 0;
@@ -284,8 +289,9 @@ static int pred_dec_node(WfRcDecoder *rc, PredModels *m, const Neighbours *nb,
     for (unsigned i = 0; i < 3; i++) {
       if (!(anim & (1u << i)))
         continue;
-      unsigned b = wf_rc_dec_bit(rc, &m->vmask[i][wf_quant_mask_context(i, pm[i], bits)][pred_mask_ctx(set[i], n)],
-                                 &fi->mask_bits[i]);
+      unsigned b = wf_rc_dec_bit(
+          rc, &m->vmask[i][wf_quant_mask_context(i, pm[i], bits)][pred_mask_ctx(set[i], n)],
+          &fi->mask_bits[i]);
       pm[i] = b;
       bits |= b << i;
     }
@@ -323,11 +329,15 @@ static int pred_dec_node(WfRcDecoder *rc, PredModels *m, const Neighbours *nb,
       uint32_t ap = (uint32_t)(pred < 0 ? -pred : pred);
       int64_t x;
       if (ap >= PRED_THRESHOLD) {
-        int32_t r = pred_dec_mag(rc, m, i, &m->zcls[i][pred_sub_ctx(msum, n)], 1, 0, &prev_sign, &vb);
+        int32_t r =
+            pred_dec_mag(rc, m, i, &m->zcls[i][pred_sub_ctx(msum, n)], 1, 0, &prev_sign, &vb);
         x = (int64_t)r + pred;
         row[v] = r < 0 ? -r : r;
       } else {
-        x = pred_dec_mag(rc, m, i, &m->cls[i][ap], 0, pred > 0 ? 1u : pred < 0 ? 2u : 0u,
+        x = pred_dec_mag(rc, m, i, &m->cls[i][ap], 0,
+                         pred > 0   ? 1u
+                         : pred < 0 ? 2u
+                                    : 0u,
                          &prev_sign, &vb);
         row[v] = (int32_t)(x < 0 ? -x : x);
       }
@@ -345,8 +355,8 @@ static int pred_dec_node(WfRcDecoder *rc, PredModels *m, const Neighbours *nb,
 }
 
 /* Codes node n's segment [a, b) (global vertices). */
-static inline void enc_node_body(void *models, WfRcEncoder *rc, WfEncoder *enc, uint32_t n, uint32_t a,
-                     uint32_t b, unsigned anim, WfFrameInfo *fi)
+static inline void enc_node_body(void *models, WfRcEncoder *rc, WfEncoder *enc, uint32_t n,
+                                 uint32_t a, uint32_t b, unsigned anim, WfFrameInfo *fi)
 {
   const uint32_t first = enc->offset[n];
   pred_enc_node(rc, models, &enc->nb, first, a - first, b - first, anim,
@@ -365,8 +375,9 @@ static void enc_node(void *models, WfRcEncoder *rc, WfEncoder *enc, uint32_t n, 
 
 /* Decodes node n's vertices [a, b) (global) and writes the reconstruction of
  * the coded samples into dec->scratch, which holds the base there. */
-static inline int dec_node_body(void *models, WfRcDecoder *rc, WfDecoder *dec, const WfDecodeCtx *c,
-                    uint32_t n, uint32_t a, uint32_t b, unsigned anim, WfFrameInfo *fi)
+static inline int dec_node_body(void *models, WfRcDecoder *rc, WfDecoder *dec,
+                                const WfDecodeCtx *c, uint32_t n, uint32_t a, uint32_t b,
+                                unsigned anim, WfFrameInfo *fi)
 {
   const AxisQuant *aq = c->axes + 3u * n;
   const uint32_t first = dec->offset[n], v0 = a - first, v1 = b - first;
@@ -407,9 +418,9 @@ static int dec_node(void *models, WfRcDecoder *rc, WfDecoder *dec, const WfDecod
   return st;
 }
 
-static size_t code_range(WfEncoder *enc, const WfEncodeCtx *c, const float *frame,
-                         uint32_t n0, uint32_t v0, uint32_t v1, uint8_t *out,
-                         size_t capacity, int *overflow, WfFrameInfo *fi, double *node_bits)
+static size_t code_range(WfEncoder *enc, const WfEncodeCtx *c, const float *frame, uint32_t n0,
+                         uint32_t v0, uint32_t v1, uint8_t *out, size_t capacity,
+                         int *overflow, WfFrameInfo *fi, double *node_bits)
 {
   (void)frame;
   PredModels pm;
@@ -460,25 +471,25 @@ static void dec_free(WfDecoder *dec)
 }
 
 const WfProfileOps wf_profile_predictive = {
-  .profile = WF_PROFILE_PREDICTIVE,
-  .id = WF_FRAME_PROFILE_PREDICTIVE,
-  .table_family = WF_TABLE_QUANT,
-  .step_version = 0,
-  .max_error = 0,
-  .slice_table_min = 0,
-  .enc_init = enc_init,
-  .enc_free = enc_free,
-  .dec_init = dec_init,
-  .dec_free = dec_free,
-  .prepare = wf_quant_prepare,
-  .table_size = wf_quant_table_size,
-  .table_write = wf_quant_table_write,
-  .plan_slice = wf_quant_plan_slice,
-  .code_range = code_range,
-  .commit = wf_quant_commit,
-  .dec_begin = wf_quant_dec_begin,
-  .dec_table = wf_quant_dec_table,
-  .dec_usable = wf_quant_dec_usable,
-  .dec_range = decode_range,
-  .dec_commit = wf_quant_dec_commit,
+    .profile = WF_PROFILE_PREDICTIVE,
+    .id = WF_FRAME_PROFILE_PREDICTIVE,
+    .table_family = WF_TABLE_QUANT,
+    .step_version = 0,
+    .max_error = 0,
+    .slice_table_min = 0,
+    .enc_init = enc_init,
+    .enc_free = enc_free,
+    .dec_init = dec_init,
+    .dec_free = dec_free,
+    .prepare = wf_quant_prepare,
+    .table_size = wf_quant_table_size,
+    .table_write = wf_quant_table_write,
+    .plan_slice = wf_quant_plan_slice,
+    .code_range = code_range,
+    .commit = wf_quant_commit,
+    .dec_begin = wf_quant_dec_begin,
+    .dec_table = wf_quant_dec_table,
+    .dec_usable = wf_quant_dec_usable,
+    .dec_range = decode_range,
+    .dec_commit = wf_quant_dec_commit,
 };

@@ -86,8 +86,7 @@ static size_t table_size(const AxisQuant *axes, uint32_t n0, uint32_t n1)
 }
 
 /* Writes the table entries of nodes [n0, n1). */
-static size_t table_write(const AxisQuant *axes, uint32_t n0, uint32_t n1,
-                          uint8_t *out)
+static size_t table_write(const AxisQuant *axes, uint32_t n0, uint32_t n1, uint8_t *out)
 {
   size_t pos = 0;
   for (uint32_t n = n0; n < n1; n++) {
@@ -107,8 +106,7 @@ static size_t table_write(const AxisQuant *axes, uint32_t n0, uint32_t n1,
 }
 
 /* Reads one node's table entry into aq[0..2]. */
-static int table_read_node(const uint8_t *data, size_t size, size_t *pos,
-                           AxisQuant *aq)
+static int table_read_node(const uint8_t *data, size_t size, size_t *pos, AxisQuant *aq)
 {
   {
     if (*pos >= size)
@@ -187,8 +185,10 @@ void wf_quant_fixed_ranges(WfEncoder *enc)
         if (enc->params.range_mode == WF_RANGE_ADAPTIVE) {
           r = ADAPTIVE_INITIAL * (scene_ext > 0.0f ? scene_ext : 1.0f);
         } else {
-          float e = ext[i] > 0.0f ? ext[i] : node_ext > 0.0f ? node_ext
-                                     : scene_ext > 0.0f ? scene_ext : 4.0f;
+          float e = ext[i] > 0.0f      ? ext[i]
+                    : node_ext > 0.0f  ? node_ext
+                    : scene_ext > 0.0f ? scene_ext
+                                       : 4.0f;
           r = 0.25f * e;
         }
       }
@@ -199,8 +199,7 @@ void wf_quant_fixed_ranges(WfEncoder *enc)
   }
 }
 
-int wf_encoder_set_sequence_ranges(WfEncoder *enc, const float *frames,
-                                   uint32_t num_frames)
+int wf_encoder_set_sequence_ranges(WfEncoder *enc, const float *frames, uint32_t num_frames)
 {
   if (!enc || !frames || num_frames == 0)
     return WF_ERR_BAD_ARG;
@@ -271,8 +270,7 @@ static void build_table(const WfEncoder *enc, QuantTable *t, uint32_t id)
 
 /* Records a clipped sample for ADAPTIVE: its displacement from the
  * reference and, in P-frames, its prediction error. */
-static void note_clip(WfEncoder *enc, uint32_t a, float d, double e,
-                      WfFrameType type)
+static void note_clip(WfEncoder *enc, uint32_t a, float d, double e, WfFrameType type)
 {
   d = d < -RANGE_MAX ? -RANGE_MAX : d > RANGE_MAX ? RANGE_MAX : d;
   if (!enc->clip_axis[a] || d < enc->clip_lo[a])
@@ -292,9 +290,9 @@ static void note_clip(WfEncoder *enc, uint32_t a, float d, double e,
  * axes never coded) and writes the reconstruction of the non-zero symbols
  * into enc->scratch (which holds the base); returns 1 when any symbol is
  * non-zero. */
-static int quantise_node(WfEncoder *enc, uint32_t n, WfFrameType type,
-                         const AxisQuant *aq, unsigned anim, const float *frame,
-                         const float *base, uint32_t *clipped)
+static int quantise_node(WfEncoder *enc, uint32_t n, WfFrameType type, const AxisQuant *aq,
+                         unsigned anim, const float *frame, const float *base,
+                         uint32_t *clipped)
 {
   uint32_t first = enc->offset[n], count = enc->scene->nodes[n].num_vertices;
   const float *s = frame + 3u * first, *b = base + 3u * first;
@@ -320,8 +318,7 @@ static int quantise_node(WfEncoder *enc, uint32_t n, WfFrameType type,
         qq = qq < lo ? lo : hi;
         (*clipped)++;
         if (enc->params.range_mode == WF_RANGE_ADAPTIVE)
-          note_clip(enc, 3u * n + i, s[3u * v + i] - enc->ref[3u * (first + v) + i],
-                    e, type);
+          note_clip(enc, 3u * n + i, s[3u * v + i] - enc->ref[3u * (first + v) + i], e, type);
       }
       if (qq) {
         float r = reconstruct(b[3u * v + i], qq, aq[i].delta);
@@ -380,8 +377,7 @@ static int quantise_frame(WfEncoder *enc, WfFrameType type, const QuantTable *ta
     uint32_t count = scene->nodes[n].num_vertices;
     enc->node_any[n] = 0;
     if (anim && count)
-      enc->node_any[n] = (uint8_t)quantise_node(enc, n, type, aq, anim, frame,
-                                                base, clipped);
+      enc->node_any[n] = (uint8_t)quantise_node(enc, n, type, aq, anim, frame, base, clipped);
     else
       memset(enc->q + 3u * (size_t)enc->offset[n], 0, 3u * (size_t)count * sizeof(int32_t));
     any |= enc->node_any[n];
@@ -476,8 +472,8 @@ size_t wf_quant_table_size(const WfEncoder *enc, const WfEncodeCtx *c, uint32_t 
   return table_size(enc->table[c->ti].axes, n0, n1);
 }
 
-void wf_quant_table_write(const WfEncoder *enc, const WfEncodeCtx *c, uint32_t n0,
-                          uint32_t n1, uint8_t *out)
+void wf_quant_table_write(const WfEncoder *enc, const WfEncodeCtx *c, uint32_t n0, uint32_t n1,
+                          uint8_t *out)
 {
   table_write(enc->table[c->ti].axes, n0, n1, out);
 }
@@ -491,15 +487,16 @@ uint32_t wf_quant_plan_slice(const WfEncoder *enc, const WfEncodeCtx *c, uint32_
   (void)budget; /* planned on the full slice size; code_slices shrinks */
   const QuantTable *tab = &enc->table[c->ti];
   const uint32_t nv = enc->scene->num_vertices, nn = enc->scene->num_nodes;
-  const double avail = 8.0 * ((double)enc->max_slice - WF_SLICE_HEADER_SIZE -
-                              WF_RC_FLUSH_BYTES - 2.0);
+  const double avail =
+      8.0 * ((double)enc->max_slice - WF_SLICE_HEADER_SIZE - WF_RC_FLUSH_BYTES - 2.0);
   const double *cost = enc->cost;
   double used = 0.0;
   uint32_t end = pos;
   while (end < nv) {
     uint32_t n = wf_frame_node_of_vertex(enc->offset, nn, end);
     uint32_t a = end, b = enc->offset[n + 1u];
-    double fixed = 2.0 + (c->type == WF_FRAME_I ? 8.0 * (double)table_size(tab->axes, n, n + 1u) : 0.0);
+    double fixed =
+        2.0 + (c->type == WF_FRAME_I ? 8.0 * (double)table_size(tab->axes, n, n + 1u) : 0.0);
     double seg = ratio * (cost[b] - cost[a]);
     if (used + fixed + seg <= avail) {
       used += fixed + seg;
@@ -613,8 +610,8 @@ int wf_quant_dec_table(WfDecoder *dec, WfDecodeCtx *c, const uint8_t *p, size_t 
     if (dec->node_ok_scratch[n] && scene->nodes[n].num_vertices) {
       /* Another slice of this node: the entries must agree. */
       for (unsigned i = 0; i < 3; i++)
-        if (memcmp(&aq[i].delta, &dst[i].delta, sizeof(float)) ||
-            aq[i].qlo != dst[i].qlo || aq[i].qhi != dst[i].qhi)
+        if (memcmp(&aq[i].delta, &dst[i].delta, sizeof(float)) || aq[i].qlo != dst[i].qlo ||
+            aq[i].qhi != dst[i].qhi)
           return WF_ERR_CORRUPT;
     }
     memcpy(dst, aq, sizeof(aq));
@@ -623,8 +620,7 @@ int wf_quant_dec_table(WfDecoder *dec, WfDecodeCtx *c, const uint8_t *p, size_t 
   return WF_OK;
 }
 
-int wf_quant_dec_usable(const WfDecoder *dec, const WfDecodeCtx *c, uint32_t n0,
-                        uint32_t n1)
+int wf_quant_dec_usable(const WfDecoder *dec, const WfDecodeCtx *c, uint32_t n0, uint32_t n1)
 {
   (void)c;
   int usable = 1;

@@ -18,8 +18,7 @@ void wf_rc_sym_init(WfSymModel *m, uint32_t num_symbols)
     m->freq[i] = i < num_symbols ? 1u : 0u;
 }
 
-void wf_rc_enc_init(WfRcEncoder *e, uint8_t *buf, size_t capacity,
-                    const float *log2)
+void wf_rc_enc_init(WfRcEncoder *e, uint8_t *buf, size_t capacity, const float *log2)
 {
   e->low = 0;
   e->range = 0xFFFFFFFFu;
@@ -46,8 +45,7 @@ size_t wf_rc_enc_finish(WfRcEncoder *e, int *overflow)
   return e->pos;
 }
 
-void wf_rc_dec_init(WfRcDecoder *d, const uint8_t *buf, size_t size,
-                    const float *log2)
+void wf_rc_dec_init(WfRcDecoder *d, const uint8_t *buf, size_t size, const float *log2)
 {
   d->buf = buf;
   d->size = size;

@@ -83,8 +83,7 @@ void wf_rc_sym_init(WfSymModel *m, uint32_t num_symbols);
 
 /* ------------------------------------------------------------ encoder */
 
-void wf_rc_enc_init(WfRcEncoder *e, uint8_t *buf, size_t capacity,
-                    const float *log2);
+void wf_rc_enc_init(WfRcEncoder *e, uint8_t *buf, size_t capacity, const float *log2);
 /* Terminates the stream. Returns the bytes written, or 0 with *overflow set
  * when they did not fit the capacity. */
 size_t wf_rc_enc_finish(WfRcEncoder *e, int *overflow);
@@ -120,8 +119,7 @@ static inline void wf_rc_enc_normalize(WfRcEncoder *e)
   }
 }
 
-static inline void wf_rc_enc_bit(WfRcEncoder *e, WfBitModel *m, unsigned bit,
-                                 double *bits)
+static inline void wf_rc_enc_bit(WfRcEncoder *e, WfBitModel *m, unsigned bit, double *bits)
 {
   uint32_t p = *m;
   uint32_t bound = (e->range >> WF_RC_PROB_BITS) * p;
@@ -139,8 +137,7 @@ static inline void wf_rc_enc_bit(WfRcEncoder *e, WfBitModel *m, unsigned bit,
 }
 
 /* n equiprobable bits of value, most significant first, n <= 24. */
-static inline void wf_rc_enc_direct(WfRcEncoder *e, uint32_t value, unsigned n,
-                                    double *bits)
+static inline void wf_rc_enc_direct(WfRcEncoder *e, uint32_t value, unsigned n, double *bits)
 {
   *bits += n;
   while (n--) {
@@ -166,8 +163,7 @@ static inline void wf_rc_sym_update(WfSymModel *m, uint32_t s)
 }
 
 /* s < m->num_symbols. */
-static inline void wf_rc_enc_sym(WfRcEncoder *e, WfSymModel *m, uint32_t s,
-                                 double *bits)
+static inline void wf_rc_enc_sym(WfRcEncoder *e, WfSymModel *m, uint32_t s, double *bits)
 {
   uint32_t cum = 0;
   for (uint32_t i = 0; i < s; i++)
@@ -182,8 +178,7 @@ static inline void wf_rc_enc_sym(WfRcEncoder *e, WfSymModel *m, uint32_t s,
 
 /* ------------------------------------------------------------ decoder */
 
-void wf_rc_dec_init(WfRcDecoder *d, const uint8_t *buf, size_t size,
-                    const float *log2);
+void wf_rc_dec_init(WfRcDecoder *d, const uint8_t *buf, size_t size, const float *log2);
 /* 1 when the whole input was consumed exactly (no byte missing, none left
  * over) and no impossible code value was met; 0 otherwise. */
 int wf_rc_dec_finish(const WfRcDecoder *d);
@@ -209,8 +204,7 @@ static inline void wf_rc_dec_normalize(WfRcDecoder *d)
   }
 }
 
-static inline unsigned wf_rc_dec_bit(WfRcDecoder *d, WfBitModel *m,
-                                     double *bits)
+static inline unsigned wf_rc_dec_bit(WfRcDecoder *d, WfBitModel *m, double *bits)
 {
   uint32_t p = *m;
   uint32_t bound = (d->range >> WF_RC_PROB_BITS) * p;
@@ -231,8 +225,7 @@ static inline unsigned wf_rc_dec_bit(WfRcDecoder *d, WfBitModel *m,
   return bit;
 }
 
-static inline uint32_t wf_rc_dec_direct(WfRcDecoder *d, unsigned n,
-                                        double *bits)
+static inline uint32_t wf_rc_dec_direct(WfRcDecoder *d, unsigned n, double *bits)
 {
   uint32_t v = 0;
   *bits += n;
@@ -246,8 +239,7 @@ static inline uint32_t wf_rc_dec_direct(WfRcDecoder *d, unsigned n,
   return v;
 }
 
-static inline uint32_t wf_rc_dec_sym(WfRcDecoder *d, WfSymModel *m,
-                                     double *bits)
+static inline uint32_t wf_rc_dec_sym(WfRcDecoder *d, WfSymModel *m, double *bits)
 {
   uint32_t r = d->range / m->total;
   uint32_t v = d->code / r;

@@ -42,16 +42,16 @@
 struct WfRateControl {
   WfEncoder *enc;
   double bitrate, fps, buffer;
-  double lmin, lmax;     /* log2 of the error bounds */
-  double fullness;       /* bits in the bucket */
-  double lc[2];          /* log2 of the complexity c, I and P */
+  double lmin, lmax; /* log2 of the error bounds */
+  double fullness;   /* bits in the bucket */
+  double lc[2];      /* log2 of the complexity c, I and P */
   int has_c[2];
-  double le;             /* log2 of the last P-frame's error (or the initial one) */
-  double slow;           /* log2 error of the P-frames averaged over ~2 s */
-  double alpha;          /* -d log2(bits) / d log2(error) of P-frames, measured */
-  double lb, lb_le;      /* log2 of the last P-frame's bits and error (has_lb) */
+  double le;        /* log2 of the last P-frame's error (or the initial one) */
+  double slow;      /* log2 error of the P-frames averaged over ~2 s */
+  double alpha;     /* -d log2(bits) / d log2(error) of P-frames, measured */
+  double lb, lb_le; /* log2 of the last P-frame's bits and error (has_lb) */
   int has_lb;
-  double last_error;     /* error of the last frame coded */
+  double last_error; /* error of the last frame coded */
 };
 
 static int bitrate_valid(double b)
@@ -183,7 +183,8 @@ int wf_rate_encode(WfRateControl *rc, const float *frame, uint8_t *out, size_t c
     return WF_ERR_BAD_ARG;
   WfEncoder *enc = rc->enc;
   const double budget = rc->bitrate / rc->fps, size = rc->bitrate * rc->buffer;
-  const double frames = rc->buffer * rc->fps * SETTLE > 1.0 ? rc->buffer * rc->fps * SETTLE : 1.0;
+  const double frames =
+      rc->buffer * rc->fps * SETTLE > 1.0 ? rc->buffer * rc->fps * SETTLE : 1.0;
   /* The bits this frame should take: the budget, corrected towards a half
    * full bucket over SETTLE times the buffer's delay (faster would keep the
    * bucket nearer one half but every window of its length further from

@@ -52,11 +52,11 @@ int wf_rtp_piece_count(size_t total, size_t max_piece, uint32_t *count)
   return WF_OK;
 }
 
-int wf_rtp_piece_range(uint32_t total, uint32_t count, uint32_t index,
-                       uint32_t *offset, uint32_t *length)
+int wf_rtp_piece_range(uint32_t total, uint32_t count, uint32_t index, uint32_t *offset,
+                       uint32_t *length)
 {
-  if (total == 0 || total > WF_RTP_MAX_UNIT || count == 0 ||
-      count > WF_RTP_MAX_PIECES || index >= count)
+  if (total == 0 || total > WF_RTP_MAX_UNIT || count == 0 || count > WF_RTP_MAX_PIECES ||
+      index >= count)
     return WF_ERR_CORRUPT;
   const uint64_t piece = ((uint64_t)total + count - 1u) / count;
   const uint64_t start = piece * index;
@@ -98,16 +98,14 @@ static int header_valid(const WfRtpHeader *h)
   return 0;
 }
 
-int wf_rtp_header_write(const WfRtpHeader *h, uint8_t *out, size_t capacity,
-                        size_t *written)
+int wf_rtp_header_write(const WfRtpHeader *h, uint8_t *out, size_t capacity, size_t *written)
 {
   if (!h || !out || !header_valid(h))
     return WF_ERR_BAD_ARG;
   const size_t n = wf_rtp_header_size(h->type);
   if (capacity < n)
     return WF_ERR_BUFFER_TOO_SMALL;
-  out[0] = (uint8_t)((WF_RTP_VERSION << 6) | ((unsigned)h->type << 3) |
-                     (h->key << 2));
+  out[0] = (uint8_t)((WF_RTP_VERSION << 6) | ((unsigned)h->type << 3) | (h->key << 2));
   out[1] = h->config_tag;
   put_u16(out + 2, h->number);
   switch (h->type) {
@@ -158,8 +156,7 @@ static int run_valid(const uint8_t *p, size_t size, uint32_t count)
   return pos == size;
 }
 
-int wf_rtp_header_parse(const uint8_t *p, size_t size, WfRtpHeader *h,
-                        size_t *header_size)
+int wf_rtp_header_parse(const uint8_t *p, size_t size, WfRtpHeader *h, size_t *header_size)
 {
   if (!p || !h)
     return WF_ERR_BAD_ARG;
@@ -231,9 +228,8 @@ int wf_rtp_header_parse(const uint8_t *p, size_t size, WfRtpHeader *h,
 
 /* ----------------------------------------------------------- empty runs */
 
-int wf_rtp_run_entry_write(uint32_t ts_offset, const uint8_t *frame,
-                           size_t frame_size, uint8_t *out, size_t capacity,
-                           size_t *written)
+int wf_rtp_run_entry_write(uint32_t ts_offset, const uint8_t *frame, size_t frame_size,
+                           uint8_t *out, size_t capacity, size_t *written)
 {
   if (!frame || !out || frame_size == 0 || frame_size > 0xffffu)
     return WF_ERR_BAD_ARG;
@@ -248,8 +244,7 @@ int wf_rtp_run_entry_write(uint32_t ts_offset, const uint8_t *frame,
 }
 
 int wf_rtp_run_entry_next(const uint8_t *payload, size_t size, size_t *pos,
-                          uint32_t *ts_offset, const uint8_t **frame,
-                          size_t *frame_size)
+                          uint32_t *ts_offset, const uint8_t **frame, size_t *frame_size)
 {
   if (!payload || !pos || !ts_offset || !frame || !frame_size)
     return WF_ERR_BAD_ARG;
@@ -276,13 +271,12 @@ size_t wf_rtp_config_size(const WfScene *scene)
 
 static int config_valid(const WfRtpConfig *cfg)
 {
-  return (unsigned)cfg->profile <= (unsigned)WF_PROFILE_LOWDELAY &&
-         cfg->fps_n >= 1u && cfg->fps_n <= 0x7fffffffu && cfg->fps_d >= 1u &&
-         cfg->fps_d <= 0x7fffffffu;
+  return (unsigned)cfg->profile <= (unsigned)WF_PROFILE_LOWDELAY && cfg->fps_n >= 1u &&
+         cfg->fps_n <= 0x7fffffffu && cfg->fps_d >= 1u && cfg->fps_d <= 0x7fffffffu;
 }
 
-int wf_rtp_config_write(const WfScene *scene, const WfRtpConfig *cfg,
-                        uint8_t *out, size_t capacity, size_t *written)
+int wf_rtp_config_write(const WfScene *scene, const WfRtpConfig *cfg, uint8_t *out,
+                        size_t capacity, size_t *written)
 {
   if (!scene || !cfg || !out || !config_valid(cfg))
     return WF_ERR_BAD_ARG;
@@ -307,8 +301,7 @@ int wf_rtp_config_write(const WfScene *scene, const WfRtpConfig *cfg,
   return WF_OK;
 }
 
-int wf_rtp_config_parse(const uint8_t *data, size_t size, WfRtpConfig *cfg,
-                        WfScene **scene)
+int wf_rtp_config_parse(const uint8_t *data, size_t size, WfRtpConfig *cfg, WfScene **scene)
 {
   if (!data || !cfg || !scene)
     return WF_ERR_BAD_ARG;
@@ -328,8 +321,8 @@ int wf_rtp_config_parse(const uint8_t *data, size_t size, WfRtpConfig *cfg,
   if (v1) {
     /* range mode and levels: checked as version 1 did, then dropped */
     const uint32_t levels = get_u32(data + 4);
-    if (data[2] > (unsigned)WF_RANGE_ADAPTIVE || data[3] != 0 ||
-        levels < WF_LEVELS_MIN || levels > WF_LEVELS_MAX)
+    if (data[2] > (unsigned)WF_RANGE_ADAPTIVE || data[3] != 0 || levels < WF_LEVELS_MIN ||
+        levels > WF_LEVELS_MAX)
       return WF_ERR_CORRUPT;
     c.fps_n = get_u32(data + 8);
     c.fps_d = get_u32(data + 12);
@@ -354,12 +347,12 @@ struct WfRtpAssembler {
   uint32_t max_size;
   uint8_t *buf;
   size_t cap;
-  int active;            /* a unit is in progress */
+  int active; /* a unit is in progress */
   WfRtpUnit unit;
-  int done;              /* done_* describe the last completed unit */
+  int done; /* done_* describe the last completed unit */
   uint32_t done_id;
   WfRtpHeader done_header;
-  int data_valid;        /* buf holds the unit completed by the last add */
+  int data_valid; /* buf holds the unit completed by the last add */
   size_t data_size;
   uint8_t seen[(WF_RTP_MAX_PIECES + 7u) / 8u];
 };
@@ -403,9 +396,9 @@ void wf_rtp_assembler_reset(WfRtpAssembler *a)
 /* Two packets belong to the same unit when everything but the index agrees. */
 static int same_unit(const WfRtpHeader *a, const WfRtpHeader *b)
 {
-  return a->type == b->type && a->key == b->key &&
-         a->config_tag == b->config_tag && a->number == b->number &&
-         a->count == b->count && a->total == b->total && a->crc == b->crc;
+  return a->type == b->type && a->key == b->key && a->config_tag == b->config_tag &&
+         a->number == b->number && a->count == b->count && a->total == b->total &&
+         a->crc == b->crc;
 }
 
 int wf_rtp_assembler_drop(WfRtpAssembler *a, WfRtpUnit *unit)
@@ -436,17 +429,16 @@ const uint8_t *wf_rtp_assembler_data(const WfRtpAssembler *a, size_t *size)
   return a->buf;
 }
 
-int wf_rtp_assembler_add(WfRtpAssembler *a, uint32_t unit_id,
-                         const WfRtpHeader *h, const uint8_t *data,
-                         size_t size, WfRtpUnit *dropped, int *has_dropped)
+int wf_rtp_assembler_add(WfRtpAssembler *a, uint32_t unit_id, const WfRtpHeader *h,
+                         const uint8_t *data, size_t size, WfRtpUnit *dropped,
+                         int *has_dropped)
 {
   if (has_dropped)
     *has_dropped = 0;
   if (!a || !h || !data || (h->type != WF_RTP_FRAGMENT && h->type != WF_RTP_CONFIG))
     return WF_ERR_BAD_ARG;
   uint32_t offset, length;
-  if (wf_rtp_piece_range(h->total, h->count, h->index, &offset, &length) ||
-      size != length)
+  if (wf_rtp_piece_range(h->total, h->count, h->index, &offset, &length) || size != length)
     return WF_ERR_CORRUPT;
   a->data_valid = 0;
 
@@ -500,29 +492,29 @@ int wf_rtp_assembler_add(WfRtpAssembler *a, uint32_t unit_id,
 typedef struct SliceEntry {
   uint32_t offset, size; /* bytes in buf */
   uint32_t nslices;
-  uint32_t gen;          /* the frame it belongs to (a->gen) */
+  uint32_t gen; /* the frame it belongs to (a->gen) */
 } SliceEntry;
 
 struct WfRtpSliceAssembler {
   uint32_t max_size;
-  uint8_t *buf;          /* packet data in arrival order */
+  uint8_t *buf; /* packet data in arrival order */
   size_t cap, used;
-  uint8_t *out;          /* the frame in index order, when arrival was not */
+  uint8_t *out; /* the frame in index order, when arrival was not */
   size_t out_cap;
-  SliceEntry *entry;     /* count entries */
+  SliceEntry *entry; /* count entries */
   size_t entry_cap;
-  uint8_t *seen;         /* a bit per slice index */
+  uint8_t *seen; /* a bit per slice index */
   size_t seen_cap;
-  uint32_t gen;          /* counts frames, to tell stale entries */
-  WfSlice *scratch;      /* slices of one packet or of the finished frame */
+  uint32_t gen;     /* counts frames, to tell stale entries */
+  WfSlice *scratch; /* slices of one packet or of the finished frame */
   size_t scratch_cap;
   int active;
   WfRtpSliceFrame frame;
-  uint32_t next_index;   /* in_order: the index the next in-order packet has */
+  uint32_t next_index; /* in_order: the index the next in-order packet has */
   int in_order;
-  int done;              /* done_id: the frame completed or ended last */
+  int done; /* done_id: the frame completed or ended last */
   uint32_t done_id;
-  const uint8_t *data;   /* the output of the last add/finish, or NULL */
+  const uint8_t *data; /* the output of the last add/finish, or NULL */
   size_t data_size;
 };
 
@@ -581,9 +573,8 @@ static int grow(void **p, size_t *cap, size_t n, size_t elem)
 
 /* Parses the slices of one packet into a->scratch and checks them against
  * the packet header; *n gets how many, *vertices what they cover. */
-static int packet_slices(WfRtpSliceAssembler *a, const WfRtpHeader *h,
-                         const uint8_t *data, size_t size, size_t *n,
-                         uint32_t *vertices)
+static int packet_slices(WfRtpSliceAssembler *a, const WfRtpHeader *h, const uint8_t *data,
+                         size_t size, size_t *n, uint32_t *vertices)
 {
   /* a slice is more than its header: this bounds the count */
   const size_t most = size / (WF_SLICE_HEADER_SIZE + 1u) + 1u;
@@ -598,8 +589,7 @@ static int packet_slices(WfRtpSliceAssembler *a, const WfRtpHeader *h,
   const WfSlice *s = a->scratch;
   if (*n == 0 || !s[0].sliced || s[0].count != h->count ||
       (s[0].frame_number & 0xffffu) != h->number ||
-      (s[0].type == WF_FRAME_I) != (h->key != 0) ||
-      s[0].first_vertex != h->first_vertex)
+      (s[0].type == WF_FRAME_I) != (h->key != 0) || s[0].first_vertex != h->first_vertex)
     return WF_ERR_CORRUPT;
   /* wf_frame_slices checked one frame, increasing indices and ascending
    * ranges; a packet also needs them consecutive and contiguous */
@@ -617,9 +607,8 @@ static int packet_slices(WfRtpSliceAssembler *a, const WfRtpHeader *h,
 
 static int same_frame(const WfRtpHeader *a, const WfRtpHeader *b)
 {
-  return a->type == b->type && a->key == b->key &&
-         a->config_tag == b->config_tag && a->number == b->number &&
-         a->count == b->count;
+  return a->type == b->type && a->key == b->key && a->config_tag == b->config_tag &&
+         a->number == b->number && a->count == b->count;
 }
 
 /* Points a->data at the frame's slices in index order. */
@@ -655,20 +644,17 @@ static int slices_end(WfRtpSliceAssembler *a)
   a->done_id = a->frame.unit_id;
   slices_collect(a);
   size_t n = 0;
-  if (wf_frame_slices(a->data, a->data_size, NULL, 0, &n) != WF_OK ||
-      n != a->frame.received) {
+  if (wf_frame_slices(a->data, a->data_size, NULL, 0, &n) != WF_OK || n != a->frame.received) {
     a->data = NULL;
     return WF_ERR_CORRUPT;
   }
   return WF_OK;
 }
 
-int wf_rtp_slices_add(WfRtpSliceAssembler *a, uint32_t unit_id,
-                      const WfRtpHeader *h, const uint8_t *data, size_t size,
-                      WfRtpSliceFrame *done)
+int wf_rtp_slices_add(WfRtpSliceAssembler *a, uint32_t unit_id, const WfRtpHeader *h,
+                      const uint8_t *data, size_t size, WfRtpSliceFrame *done)
 {
-  if (!a || !h || !data || h->type != WF_RTP_SLICE || h->count == 0 ||
-      h->index >= h->count)
+  if (!a || !h || !data || h->type != WF_RTP_SLICE || h->count == 0 || h->index >= h->count)
     return WF_ERR_BAD_ARG;
   if (a->active && a->frame.unit_id != unit_id)
     return WF_ERR_BAD_ARG;

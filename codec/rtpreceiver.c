@@ -17,36 +17,36 @@ struct WfRtpReceiver {
   void *user;
   uint32_t max_unit;
   uint32_t restart_ticks;
-  uint32_t max_run;       /* entries an empty run may hold */
+  uint32_t max_run; /* entries an empty run may hold */
   WfRtpAssembler *frames, *configs;
   WfRtpSliceAssembler *slices;
 
-  uint8_t *record;        /* the config record in use, or NULL */
+  uint8_t *record; /* the config record in use, or NULL */
   size_t record_size;
   uint32_t crc;
-  uint64_t frame_ns;      /* frame duration of that config */
-  uint8_t *pending;       /* a config of another model under the same
+  uint64_t frame_ns; /* frame duration of that config */
+  uint8_t *pending;  /* a config of another model under the same
                              stream: in use from its model's first frame */
   size_t pending_size;
   uint32_t pending_crc;
 
-  int stream;             /* ssrc/cur_rtptime describe the stream followed */
+  int stream; /* ssrc/cur_rtptime describe the stream followed */
   uint32_t ssrc, cur_rtptime;
-  int wait_key;           /* nothing out before an I-frame */
-  int restart;            /* the next frame starts a new stream */
-  int discont;            /* something lost or dropped since the last frame */
+  int wait_key; /* nothing out before an I-frame */
+  int restart;  /* the next frame starts a new stream */
+  int discont;  /* something lost or dropped since the last frame */
 
-  int last_valid;         /* the last frame output */
+  int last_valid; /* the last frame output */
   uint32_t last_rtptime, last_number;
   uint64_t last_ts;
-  uint64_t unit_ts;       /* first packet of the frame in progress */
+  uint64_t unit_ts; /* first packet of the frame in progress */
 
-  uint64_t lost_end;      /* end of the loss notices after the last frame */
+  uint64_t lost_end; /* end of the loss notices after the last frame */
 
-  int resume;             /* after a jump: a P-frame continuing resume_number
+  int resume; /* after a jump: a P-frame continuing resume_number
                              (a paused sender) is not a new stream */
   uint32_t resume_number;
-  int held;               /* a packet that jumped: a restart if the next agrees */
+  int held; /* a packet that jumped: a restart if the next agrees */
   uint32_t held_ssrc, held_rtptime;
   uint64_t held_ts;
   uint8_t *held_data;
@@ -76,8 +76,8 @@ static void need_key(WfRtpReceiver *rx, uint64_t ts)
   emit(rx, &ev);
 }
 
-WfRtpReceiver *wf_rtp_receiver_new(uint32_t max_unit, WfRtpEventFunc cb,
-                                   void *user, int *status)
+WfRtpReceiver *wf_rtp_receiver_new(uint32_t max_unit, WfRtpEventFunc cb, void *user,
+                                   int *status)
 {
   int st = WF_OK;
   WfRtpReceiver *rx = NULL;
@@ -186,16 +186,14 @@ static void drop_pending(WfRtpReceiver *rx)
 /* Takes a config record. hold: it came in band; one of another model while
  * the stream goes on (no restart) is held until a frame of its model comes,
  * so a forged one cannot switch the model under the stream. */
-static int apply_config(WfRtpReceiver *rx, const uint8_t *data, size_t size,
-                        uint32_t crc, int check_crc, int hold)
+static int apply_config(WfRtpReceiver *rx, const uint8_t *data, size_t size, uint32_t crc,
+                        int check_crc, int hold)
 {
-  if (rx->record && rx->record_size == size &&
-      memcmp(rx->record, data, size) == 0) {
+  if (rx->record && rx->record_size == size && memcmp(rx->record, data, size) == 0) {
     drop_pending(rx); /* the model in use is still sent */
-    return WF_OK; /* a repeat */
+    return WF_OK;     /* a repeat */
   }
-  if (hold && rx->pending && rx->pending_size == size &&
-      memcmp(rx->pending, data, size) == 0)
+  if (hold && rx->pending && rx->pending_size == size && memcmp(rx->pending, data, size) == 0)
     return WF_OK; /* a repeat of the one held */
   WfRtpConfig cfg;
   WfScene *scene = NULL;
@@ -262,8 +260,8 @@ static int take_pending(WfRtpReceiver *rx)
   return st;
 }
 
-int wf_rtp_receiver_set_config(WfRtpReceiver *rx, const uint8_t *record,
-                               size_t size, uint32_t crc, int check_crc)
+int wf_rtp_receiver_set_config(WfRtpReceiver *rx, const uint8_t *record, size_t size,
+                               uint32_t crc, int check_crc)
 {
   if (!rx || !record || size == 0)
     return WF_ERR_BAD_ARG;
@@ -272,16 +270,15 @@ int wf_rtp_receiver_set_config(WfRtpReceiver *rx, const uint8_t *record,
 
 /* Checks a complete frame against its payload header and the model, and
  * reports it. Returns WF_OK or why it was dropped. */
-static int deliver(WfRtpReceiver *rx, const uint8_t *data, size_t size,
-                   int key, uint32_t number, int empty_run, uint32_t rtptime,
-                   uint32_t run_offset, uint64_t ts, int partial)
+static int deliver(WfRtpReceiver *rx, const uint8_t *data, size_t size, int key,
+                   uint32_t number, int empty_run, uint32_t rtptime, uint32_t run_offset,
+                   uint64_t ts, int partial)
 {
   WfFrameType type;
   uint32_t fnum = 0;
   int st = wf_frame_peek(data, size, &type, &fnum);
   if (st == WF_OK && (size < 5 || (type == WF_FRAME_I) != (key != 0) ||
-                      (fnum & 0xffffu) != number ||
-                      (empty_run && type != WF_FRAME_EMPTY)))
+                      (fnum & 0xffffu) != number || (empty_run && type != WF_FRAME_EMPTY)))
     st = WF_ERR_CORRUPT;
   if (st) {
     rx->discont = 1;
@@ -372,8 +369,8 @@ static int slices_end(WfRtpReceiver *rx)
   if (!data)
     return WF_ERR_CORRUPT;
   rx->st.partial_frames++;
-  return deliver(rx, data, n, fr.header.key, fr.header.number, 0, fr.unit_id,
-                 0, rx->unit_ts, 1);
+  return deliver(rx, data, n, fr.header.key, fr.header.number, 0, fr.unit_id, 0, rx->unit_ts,
+                 1);
 }
 
 /* TRUE when a frame at rtptime comes after the last one output. */
@@ -395,19 +392,17 @@ static int end_before(WfRtpReceiver *rx, uint32_t rtptime)
   WfRtpUnit unit;
   WfRtpSliceFrame sf;
   int st = WF_OK;
-  if (wf_rtp_assembler_pending(rx->frames, &unit) &&
-      (int32_t)(rtptime - unit.unit_id) > 0) {
+  if (wf_rtp_assembler_pending(rx->frames, &unit) && (int32_t)(rtptime - unit.unit_id) > 0) {
     wf_rtp_assembler_drop(rx->frames, NULL);
     unit_lost(rx, &unit);
   }
-  if (wf_rtp_slices_pending(rx->slices, &sf) &&
-      (int32_t)(rtptime - sf.unit_id) > 0)
+  if (wf_rtp_slices_pending(rx->slices, &sf) && (int32_t)(rtptime - sf.unit_id) > 0)
     st = slices_end(rx);
   return st;
 }
 
-static int config_packet(WfRtpReceiver *rx, const WfRtpHeader *h,
-                         const uint8_t *data, size_t size, uint32_t rtptime)
+static int config_packet(WfRtpReceiver *rx, const WfRtpHeader *h, const uint8_t *data,
+                         size_t size, uint32_t rtptime)
 {
   int r = wf_rtp_assembler_add(rx->configs, rtptime, h, data, size, NULL, NULL);
   if (r < 0)
@@ -422,9 +417,8 @@ static int config_packet(WfRtpReceiver *rx, const WfRtpHeader *h,
   return record ? apply_config(rx, record, n, h->crc, 1, 1) : WF_ERR_CORRUPT;
 }
 
-static int fragment_packet(WfRtpReceiver *rx, const WfRtpHeader *h,
-                           const uint8_t *data, size_t size, uint32_t rtptime,
-                           uint64_t ts)
+static int fragment_packet(WfRtpReceiver *rx, const WfRtpHeader *h, const uint8_t *data,
+                           size_t size, uint32_t rtptime, uint64_t ts)
 {
   WfRtpUnit unit;
   int dropped = 0, first = 1;
@@ -435,8 +429,7 @@ static int fragment_packet(WfRtpReceiver *rx, const WfRtpHeader *h,
     }
     first = 0;
   }
-  int r = wf_rtp_assembler_add(rx->frames, rtptime, h, data, size, &unit,
-                               &dropped);
+  int r = wf_rtp_assembler_add(rx->frames, rtptime, h, data, size, &unit, &dropped);
   if (dropped)
     unit_lost(rx, &unit);
   if (r < 0)
@@ -454,9 +447,8 @@ static int fragment_packet(WfRtpReceiver *rx, const WfRtpHeader *h,
   return deliver(rx, frame, n, h->key, h->number, 0, rtptime, 0, rx->unit_ts, 0);
 }
 
-static int slice_packet(WfRtpReceiver *rx, const WfRtpHeader *h,
-                        const uint8_t *data, size_t size, uint32_t rtptime,
-                        uint64_t ts)
+static int slice_packet(WfRtpReceiver *rx, const WfRtpHeader *h, const uint8_t *data,
+                        size_t size, uint32_t rtptime, uint64_t ts)
 {
   WfRtpSliceFrame sf;
   const int first = !wf_rtp_slices_pending(rx->slices, &sf);
@@ -483,9 +475,8 @@ static int slice_packet(WfRtpReceiver *rx, const WfRtpHeader *h,
   return deliver(rx, frame, n, h->key, h->number, 0, rtptime, 0, rx->unit_ts, 0);
 }
 
-static int run_packet(WfRtpReceiver *rx, const WfRtpHeader *h,
-                      const uint8_t *payload, size_t size, size_t hsize,
-                      uint32_t rtptime, uint64_t ts)
+static int run_packet(WfRtpReceiver *rx, const WfRtpHeader *h, const uint8_t *payload,
+                      size_t size, size_t hsize, uint32_t rtptime, uint64_t ts)
 {
   /* a run is a few empty frames (the sender's max-empty-run): one claiming
    * more entries, or reaching further than a restart would (or, at a low
@@ -497,8 +488,7 @@ static int run_packet(WfRtpReceiver *rx, const WfRtpHeader *h,
   size_t len;
   int ok = h->count <= rx->max_run;
   for (uint32_t i = 0; ok && i < h->count; i++)
-    ok = wf_rtp_run_entry_next(payload, size, &pos, &last, &frame, &len) ==
-         WF_OK;
+    ok = wf_rtp_run_entry_next(payload, size, &pos, &last, &frame, &len) == WF_OK;
   uint64_t tick = rx->frame_ns / 1000000000u * WF_RTP_CLOCK_RATE +
                   rx->frame_ns % 1000000000u * WF_RTP_CLOCK_RATE / 1000000000u;
   if (tick > UINT32_MAX)
@@ -521,8 +511,8 @@ static int run_packet(WfRtpReceiver *rx, const WfRtpHeader *h,
     uint64_t ets = ts;
     if (ts != WF_RTP_TS_NONE)
       ets = ts + (uint64_t)offset * 1000000000u / WF_RTP_CLOCK_RATE;
-    int st = deliver(rx, frame, len, 0, (h->number + i) & 0xffffu, 1,
-                     rtptime + offset, offset, ets, 0);
+    int st = deliver(rx, frame, len, 0, (h->number + i) & 0xffffu, 1, rtptime + offset, offset,
+                     ets, 0);
     if (st)
       return st;
   }
@@ -530,8 +520,8 @@ static int run_packet(WfRtpReceiver *rx, const WfRtpHeader *h,
 }
 
 /* One packet of the stream followed. */
-static int take(WfRtpReceiver *rx, uint32_t rtptime, uint64_t ts,
-                const uint8_t *payload, size_t size)
+static int take(WfRtpReceiver *rx, uint32_t rtptime, uint64_t ts, const uint8_t *payload,
+                size_t size)
 {
   WfRtpHeader h;
   size_t hsize = 0;
@@ -548,11 +538,10 @@ static int take(WfRtpReceiver *rx, uint32_t rtptime, uint64_t ts,
   }
   if (h.type != WF_RTP_EMPTY_RUN && !is_new(rx, rtptime))
     return end;
-  const int tag_ok = rx->record && (h.config_tag == (rx->crc & 0xffu) ||
-                                    (rx->pending &&
-                                     h.config_tag == (rx->pending_crc & 0xffu)));
-  if (!tag_ok ||
-      (rx->wait_key && !h.key && !rx->resume)) {
+  const int tag_ok =
+      rx->record && (h.config_tag == (rx->crc & 0xffu) ||
+                     (rx->pending && h.config_tag == (rx->pending_crc & 0xffu)));
+  if (!tag_ok || (rx->wait_key && !h.key && !rx->resume)) {
     /* joining, or another model: wait for the model and an I-frame */
     rx->st.skipped++;
     need_key(rx, ts);
@@ -578,17 +567,15 @@ static int take(WfRtpReceiver *rx, uint32_t rtptime, uint64_t ts,
 }
 
 /* Whether a packet (ssrc, a) is of another stream than (ref_ssrc, b). */
-static int jumped(const WfRtpReceiver *rx, uint32_t ssrc, uint32_t a,
-                  uint32_t ref_ssrc, uint32_t b)
+static int jumped(const WfRtpReceiver *rx, uint32_t ssrc, uint32_t a, uint32_t ref_ssrc,
+                  uint32_t b)
 {
   const int32_t d = (int32_t)(a - b);
-  return ssrc != ref_ssrc || d > (int32_t)rx->restart_ticks ||
-         d < -(int32_t)rx->restart_ticks;
+  return ssrc != ref_ssrc || d > (int32_t)rx->restart_ticks || d < -(int32_t)rx->restart_ticks;
 }
 
-int wf_rtp_receiver_packet(WfRtpReceiver *rx, uint32_t ssrc, uint32_t rtptime,
-                           uint64_t ts, int discont, const uint8_t *payload,
-                           size_t size)
+int wf_rtp_receiver_packet(WfRtpReceiver *rx, uint32_t ssrc, uint32_t rtptime, uint64_t ts,
+                           int discont, const uint8_t *payload, size_t size)
 {
   if (!rx || (!payload && size))
     return WF_ERR_BAD_ARG;
@@ -602,8 +589,7 @@ int wf_rtp_receiver_packet(WfRtpReceiver *rx, uint32_t ssrc, uint32_t rtptime,
   if (rx->stream && jumped(rx, ssrc, rtptime, rx->ssrc, rx->cur_rtptime)) {
     /* a new stream, or one damaged packet: a second packet near this one
      * tells (a restart is followed, a glitch costs one packet) */
-    if (!rx->held ||
-        jumped(rx, ssrc, rtptime, rx->held_ssrc, rx->held_rtptime)) {
+    if (!rx->held || jumped(rx, ssrc, rtptime, rx->held_ssrc, rx->held_rtptime)) {
       if (size > HOLD_MAX) {
         rx->st.bad_packets++;
         return WF_ERR_CORRUPT;
@@ -623,8 +609,7 @@ int wf_rtp_receiver_packet(WfRtpReceiver *rx, uint32_t ssrc, uint32_t rtptime,
     /* confirmed: follow the new stream from its first I-frame */
     rx->st.restarts++;
     /* a pause moves the timestamps on; back is always a new stream */
-    const int resume = rx->last_valid &&
-        (int32_t)(rx->held_rtptime - rx->last_rtptime) > 0;
+    const int resume = rx->last_valid && (int32_t)(rx->held_rtptime - rx->last_rtptime) > 0;
     const uint32_t resume_number = rx->last_number;
     forget_stream(rx);
     rx->resume = resume;
@@ -632,8 +617,7 @@ int wf_rtp_receiver_packet(WfRtpReceiver *rx, uint32_t ssrc, uint32_t rtptime,
     rx->stream = 1;
     rx->ssrc = ssrc;
     rx->cur_rtptime = rx->held_rtptime;
-    int st = take(rx, rx->held_rtptime, rx->held_ts, rx->held_data,
-                  rx->held_size);
+    int st = take(rx, rx->held_rtptime, rx->held_ts, rx->held_data, rx->held_size);
     if (st)
       rx->st.bad_packets++;
   } else if (rx->held) {

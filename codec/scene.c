@@ -22,10 +22,9 @@
 /* Reflected polynomial 0xEDB88320, four bits at a time: a 16-entry table
  * keeps the code short and is fast enough for models. */
 static const uint32_t crc_nibble[16] = {
-  0x00000000u, 0x1DB71064u, 0x3B6E20C8u, 0x26D930ACu,
-  0x76DC4190u, 0x6B6B51F4u, 0x4DB26158u, 0x5005713Cu,
-  0xEDB88320u, 0xF00F9344u, 0xD6D6A3E8u, 0xCB61B38Cu,
-  0x9B64C2B0u, 0x86D3D2D4u, 0xA00AE278u, 0xBDBDF21Cu,
+    0x00000000u, 0x1DB71064u, 0x3B6E20C8u, 0x26D930ACu, 0x76DC4190u, 0x6B6B51F4u,
+    0x4DB26158u, 0x5005713Cu, 0xEDB88320u, 0xF00F9344u, 0xD6D6A3E8u, 0xCB61B38Cu,
+    0x9B64C2B0u, 0x86D3D2D4u, 0xA00AE278u, 0xBDBDF21Cu,
 };
 
 uint32_t wf_crc32(uint32_t crc, const uint8_t *data, size_t size)
@@ -98,8 +97,8 @@ static uint32_t scene_face_indices(const WfScene *scene)
 }
 
 int wf_scene_add_node(WfScene *scene, const char *name, uint32_t num_vertices,
-                      const float *positions, uint32_t num_faces,
-                      const uint32_t *face_start, const uint32_t *face_index)
+                      const float *positions, uint32_t num_faces, const uint32_t *face_start,
+                      const uint32_t *face_index)
 {
   if (!scene || scene->num_nodes >= WF_MAX_NODES)
     return WF_ERR_BAD_ARG;
@@ -280,8 +279,13 @@ typedef struct ResModel {
 } ResModel;
 
 /* Position predictors, also the context of the position residuals. */
-enum { PRED_PARALLELOGRAM = 0, PRED_EDGE = 1, PRED_NEIGHBOUR = 2, PRED_PREVIOUS = 3,
-       PRED_TYPES = 4 };
+enum {
+  PRED_PARALLELOGRAM = 0,
+  PRED_EDGE = 1,
+  PRED_NEIGHBOUR = 2,
+  PRED_PREVIOUS = 3,
+  PRED_TYPES = 4
+};
 /* Corner classes of the index coder: first, second, later corners. */
 #define V2_CORNER_CLASSES 3u
 
@@ -680,8 +684,7 @@ size_t wf_scene_serialized_size(const WfScene *scene)
   return n;
 }
 
-int wf_scene_serialize(const WfScene *scene, uint8_t *out, size_t capacity,
-                       size_t *written)
+int wf_scene_serialize(const WfScene *scene, uint8_t *out, size_t capacity, size_t *written)
 {
   if (written)
     *written = 0;
@@ -1044,8 +1047,8 @@ static int parse_v2(Reader *r, WfScene *scene, uint32_t num_nodes, const ParseLi
   }
   /* The body must be able to hold the decisions the counts imply: no
    * allocation below is larger than a fixed multiple of the input. */
-  if (rc == WF_OK && (vertices ? decisions > (uint64_t)V2_DECISIONS_PER_BYTE * r->left
-                               : r->left != 0))
+  if (rc == WF_OK &&
+      (vertices ? decisions > (uint64_t)V2_DECISIONS_PER_BYTE * r->left : r->left != 0))
     rc = WF_ERR_CORRUPT;
   V2Coder *c = NULL;
   if (rc == WF_OK && vertices) {
@@ -1120,8 +1123,7 @@ uint64_t wf_limits_gap_frames(const WfLimits *limits, uint32_t fps_n, uint32_t f
   return n ? n : 1u;
 }
 
-static int scene_parse(const uint8_t *data, size_t size, const WfLimits *limits,
-                       WfScene **out)
+static int scene_parse(const uint8_t *data, size_t size, const WfLimits *limits, WfScene **out)
 {
   if (!out)
     return WF_ERR_BAD_ARG;

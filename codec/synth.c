@@ -84,8 +84,8 @@ static void rotate_x(const double pivot[3], double angle, float *p)
 #define NOSTRIL_PHI 0.085
 #define JAW_REACH 1.9 /* azimuth the jaw's pull reaches round the face */
 
-static const double jaw_pivot[3] = { 0.0, -0.12, -0.18 };
-static const double nod_pivot[3] = { 0.0, -0.95, -0.10 };
+static const double jaw_pivot[3] = {0.0, -0.12, -0.18};
+static const double nod_pivot[3] = {0.0, -0.95, -0.10};
 #define JAW_MAX 0.21 /* rad at amplitude 1 */
 #define NOD_MAX 0.06
 
@@ -111,8 +111,7 @@ static void head_point(double th, double ph, double out[3])
   z += 0.03 * exp(-sq / 0.49 - pow((th - BROW_THETA) / 0.05, 2));
   z += 0.05 * exp(-sq / 0.09 - pow((th - 0.80 * M_PI) / 0.06, 2));
   for (int side = -1; side <= 1; side += 2)
-    z -= 0.06 * exp(-pow((ph - side * EYE_PHI) / 0.16, 2) -
-                    pow((th - EYE_THETA) / 0.06, 2));
+    z -= 0.06 * exp(-pow((ph - side * EYE_PHI) / 0.16, 2) - pow((th - EYE_THETA) / 0.06, 2));
   out[0] = x;
   out[1] = y;
   out[2] = z;
@@ -129,8 +128,7 @@ static void normalize3(double v[3])
 }
 
 /* Outward normal and the unit tangent pointing down (growing th). */
-static void head_frame(double th, double ph, double p[3], double n[3],
-                       double down[3])
+static void head_frame(double th, double ph, double p[3], double n[3], double down[3])
 {
   const double h = 1e-4;
   double a[3], b[3], c[3], d[3];
@@ -185,7 +183,15 @@ typedef struct Syllable {
   int stress;
 } Syllable;
 
-enum { BL_UPPER, BL_ROUND, BL_SMILE, BL_BROW, BL_BLINK, BL_FLARE, BL_COUNT };
+enum {
+  BL_UPPER,
+  BL_ROUND,
+  BL_SMILE,
+  BL_BROW,
+  BL_BLINK,
+  BL_FLARE,
+  BL_COUNT
+};
 
 typedef struct Head {
   uint32_t nsyl;
@@ -208,7 +214,7 @@ struct WfSynth {
   WfScene *scene;
   float *reference; /* 3 * num_vertices */
   Head head;
-  WfSynthShape shape;  /* cloth and sphere */
+  WfSynthShape shape; /* cloth and sphere */
 };
 
 static int blend_init(Blend *b, uint32_t cap)
@@ -259,21 +265,20 @@ static double skin_jaw_weight(int i, double ph)
   const double a = fabs(ph);
   const double reach = fall(a / JAW_REACH);
   if (i > MOUTH_RING) {
-    static const double ring_w[] = { 1.0, 1.0, 1.0, 0.5, 0.15 }; /* rings 14..18 */
+    static const double ring_w[] = {1.0, 1.0, 1.0, 0.5, 0.15}; /* rings 14..18 */
     const double corner = 1.0 - 0.4 * smoothstep(0.3 * MOUTH_HALF, MOUTH_HALF, a);
     return reach * ring_w[i - MOUTH_RING - 1] * corner;
   }
-  static const double cheek_w[] = { 0.08, 0.2, 0.4 }; /* rings 11..13 */
+  static const double cheek_w[] = {0.08, 0.2, 0.4}; /* rings 11..13 */
   if (i < MOUTH_RING - 2)
     return 0.0;
-  return reach * cheek_w[i - (MOUTH_RING - 2)] *
-         smoothstep(MOUTH_HALF, MOUTH_HALF + 0.4, a);
+  return reach * cheek_w[i - (MOUTH_RING - 2)] * smoothstep(MOUTH_HALF, MOUTH_HALF + 0.4, a);
 }
 
 /* Weight of the lip-area blend shapes for skin ring i at azimuth ph. */
 static double skin_upper_weight(int i, double ph)
 {
-  static const double w[] = { 0.2, 0.5, 1.0 }; /* rings 11..13 */
+  static const double w[] = {0.2, 0.5, 1.0}; /* rings 11..13 */
   if (i < MOUTH_RING - 2 || i > MOUTH_RING)
     return 0.0;
   return w[i - (MOUTH_RING - 2)] * fall(ph / 0.9);
@@ -281,7 +286,7 @@ static double skin_upper_weight(int i, double ph)
 
 static double skin_round_weight(int i, double ph)
 {
-  static const double w[] = { 0.4, 1.0, 1.0, 0.4 }; /* rings 12..15 */
+  static const double w[] = {0.4, 1.0, 1.0, 0.4}; /* rings 12..15 */
   if (i < MOUTH_RING - 1 || i > MOUTH_RING + 2)
     return 0.0;
   return w[i - (MOUTH_RING - 1)] * fall(ph / 1.0);
@@ -337,7 +342,7 @@ static void head_schedule(Head *h, uint32_t seed)
       h->nnod = 2;
     }
   }
-  static const double blink_base[HEAD_BLINKS] = { 1.2, 3.0, 4.7 };
+  static const double blink_base[HEAD_BLINKS] = {1.2, 3.0, 4.7};
   for (uint32_t k = 0; k < HEAD_BLINKS; k++)
     h->blink[k] = blink_base[k] + 0.6 * wf_splitmix64_unit(&rs) - 0.3;
 }
@@ -381,9 +386,8 @@ static void head_envelopes(const Head *h, double t, Envelopes *e)
 static int build_head(WfSynth *s)
 {
   Head *h = &s->head;
-  const uint32_t total = SKIN_NV + 4 * 2 * TEETH_COLS + 2 * 3 * LIP_PTS +
-                         2 * 2 * EYE_PTS + 2 * 2 * LASH_PTS + 2 * 2 * BROW_PTS +
-                         2 * 2 * NOSTRIL_PTS;
+  const uint32_t total = SKIN_NV + 4 * 2 * TEETH_COLS + 2 * 3 * LIP_PTS + 2 * 2 * EYE_PTS +
+                         2 * 2 * LASH_PTS + 2 * 2 * BROW_PTS + 2 * 2 * NOSTRIL_PTS;
   int rc = WF_OK;
   h->jaw_index = malloc(total * sizeof(uint32_t));
   h->jaw_weight = malloc(total * sizeof(float));
@@ -392,9 +396,8 @@ static int build_head(WfSynth *s)
   for (int b = 0; b < BL_COUNT; b++)
     if ((rc = blend_init(&h->blend[b], total)) != WF_OK)
       return rc;
-  Blend *bu = &h->blend[BL_UPPER], *br = &h->blend[BL_ROUND],
-        *bs = &h->blend[BL_SMILE], *bb = &h->blend[BL_BROW],
-        *bk = &h->blend[BL_BLINK], *bf = &h->blend[BL_FLARE];
+  Blend *bu = &h->blend[BL_UPPER], *br = &h->blend[BL_ROUND], *bs = &h->blend[BL_SMILE],
+        *bb = &h->blend[BL_BROW], *bk = &h->blend[BL_BLINK], *bf = &h->blend[BL_FLARE];
 
   /* Feature anchors on the surface. */
   double corner[2][3], eye[2][3], brow[2][3], nostril[2][3];
@@ -412,7 +415,7 @@ static int build_head(WfSynth *s)
 
   /* ---- Skin */
   if ((rc = wf_synth_mesh_init(&m, SKIN_NV, 2 * HEAD_SEGS + HEAD_RINGS * HEAD_SEGS,
-                      4 * (2 * HEAD_SEGS + HEAD_RINGS * HEAD_SEGS))) != WF_OK)
+                               4 * (2 * HEAD_SEGS + HEAD_RINGS * HEAD_SEGS))) != WF_OK)
     goto out;
   head_point(0.0, 0.0, p);
   const uint32_t top = wf_synth_mesh_vertex(&m, p);
@@ -441,7 +444,8 @@ static int build_head(WfSynth *s)
   }
   head_point(M_PI, 0.0, p);
   const uint32_t bottom = wf_synth_mesh_vertex(&m, p);
-#define SKIN_V(i, j) (1u + (uint32_t)((i) - 1) * HEAD_SEGS + (uint32_t)(((j) + HEAD_SEGS) % HEAD_SEGS))
+#define SKIN_V(i, j) \
+  (1u + (uint32_t)((i)-1) * HEAD_SEGS + (uint32_t)(((j) + HEAD_SEGS) % HEAD_SEGS))
   for (int j = 0; j < HEAD_SEGS; j++)
     wf_synth_tri(&m, top, SKIN_V(1, j + 1), SKIN_V(1, j));
   for (int i = 1; i < HEAD_RINGS; i++) {
@@ -449,7 +453,8 @@ static int build_head(WfSynth *s)
       const double mid = 0.5 * (seg_phi(j) + seg_phi(j + 1));
       if (i == MOUTH_RING && j + 1 < HEAD_SEGS && fabs(mid) < MOUTH_HALF)
         continue; /* the mouth */
-      wf_synth_quad(&m, SKIN_V(i, j), SKIN_V(i, j + 1), SKIN_V(i + 1, j + 1), SKIN_V(i + 1, j));
+      wf_synth_quad(&m, SKIN_V(i, j), SKIN_V(i, j + 1), SKIN_V(i + 1, j + 1),
+                    SKIN_V(i + 1, j));
     }
   }
   for (int j = 0; j < HEAD_SEGS; j++)
@@ -463,7 +468,8 @@ static int build_head(WfSynth *s)
   /* ---- Teeth: an upper and a lower row, each a closed box strip
    * (front-top, front-bottom, back-bottom, back-top) along an arc behind
    * the lips; the lower row rides on the jaw. */
-  if ((rc = wf_synth_mesh_init(&m, 8 * TEETH_COLS, 2 * (4 * TEETH_COLS), 8 * 4 * TEETH_COLS)) != WF_OK)
+  if ((rc = wf_synth_mesh_init(&m, 8 * TEETH_COLS, 2 * (4 * TEETH_COLS),
+                               8 * 4 * TEETH_COLS)) != WF_OK)
     goto out;
   for (int row = 0; row < 2; row++) {
     const double sy = row ? -1.0 : 1.0;
@@ -474,8 +480,8 @@ static int build_head(WfSynth *s)
       double q[3], v[3];
       for (int c = 0; c < 3; c++)
         q[c] = p[c] - 0.05 * nrm[c];
-      const double height[4] = { 0.042, 0.004, 0.004, 0.042 };
-      const double depth[4] = { 0.0, 0.0, 0.035, 0.035 };
+      const double height[4] = {0.042, 0.004, 0.004, 0.042};
+      const double depth[4] = {0.0, 0.0, 0.035, 0.035};
       for (int c = 0; c < 4; c++) {
         v[0] = q[0] - depth[c] * nrm[0];
         v[1] = q[1] + sy * height[c];
@@ -488,7 +494,7 @@ static int build_head(WfSynth *s)
     for (uint32_t k = 0; k + 1 < TEETH_COLS; k++)
       for (uint32_t c = 0; c < 4; c++)
         wf_synth_quad(&m, first + 4 * k + c, first + 4 * (k + 1) + c,
-             first + 4 * (k + 1) + (c + 1) % 4, first + 4 * k + (c + 1) % 4);
+                      first + 4 * (k + 1) + (c + 1) % 4, first + 4 * k + (c + 1) % 4);
     wf_synth_quad(&m, first + 0, first + 1, first + 2, first + 3);
     const uint32_t last = first + 4 * (TEETH_COLS - 1);
     wf_synth_quad(&m, last + 3, last + 2, last + 1, last + 0);
@@ -509,8 +515,8 @@ static int build_head(WfSynth *s)
       const double th = MOUTH_THETA + sy * MOUTH_GAP;
       head_frame(th, ph, p, nrm, down);
       const double thick = 0.45 + 0.55 * cos(0.5 * M_PI * ph / MOUTH_HALF);
-      const double off_n[3] = { 0.012, 0.03 * thick, -0.01 };
-      const double off_t[3] = { 0.0, 0.035 * thick, 0.015 * thick };
+      const double off_n[3] = {0.012, 0.03 * thick, -0.01};
+      const double off_t[3] = {0.0, 0.035 * thick, 0.015 * thick};
       const double corner_w = (ph / MOUTH_HALF) * (ph / MOUTH_HALF);
       const double sg = ph < 0.0 ? -1.0 : 1.0;
       /* the lower lip follows the chin's weight at its azimuth */
@@ -531,7 +537,8 @@ static int build_head(WfSynth *s)
     }
     for (uint32_t k = 0; k + 1 < LIP_PTS; k++)
       for (uint32_t c = 0; c < 3; c++)
-        wf_synth_quad(&m, 3 * k + c, 3 * (k + 1) + c, 3 * (k + 1) + (c + 1) % 3, 3 * k + (c + 1) % 3);
+        wf_synth_quad(&m, 3 * k + c, 3 * (k + 1) + c, 3 * (k + 1) + (c + 1) % 3,
+                      3 * k + (c + 1) % 3);
     if ((rc = wf_synth_mesh_commit(s->scene, lip ? "LowerLip" : "UpperLip", &m)) != WF_OK)
       goto out;
     base += m.nv;
@@ -569,7 +576,7 @@ static int build_head(WfSynth *s)
     }
     for (uint32_t k = 0; k < EYE_PTS; k++)
       wf_synth_quad(&m, first + k, first + (k + 1) % EYE_PTS,
-           first + EYE_PTS + (k + 1) % EYE_PTS, first + EYE_PTS + k);
+                    first + EYE_PTS + (k + 1) % EYE_PTS, first + EYE_PTS + k);
   }
   if ((rc = wf_synth_mesh_commit(s->scene, "EyeCorner", &m)) != WF_OK)
     goto out;
@@ -606,7 +613,8 @@ static int build_head(WfSynth *s)
       }
     }
     for (uint32_t k = 0; k + 1 < LASH_PTS; k++)
-      wf_synth_quad(&m, first + 2 * k, first + 2 * (k + 1), first + 2 * (k + 1) + 1, first + 2 * k + 1);
+      wf_synth_quad(&m, first + 2 * k, first + 2 * (k + 1), first + 2 * (k + 1) + 1,
+                    first + 2 * k + 1);
   }
   if ((rc = wf_synth_mesh_commit(s->scene, "EyeLash", &m)) != WF_OK)
     goto out;
@@ -634,7 +642,8 @@ static int build_head(WfSynth *s)
       }
     }
     for (uint32_t k = 0; k + 1 < BROW_PTS; k++)
-      wf_synth_quad(&m, first + 2 * k, first + 2 * (k + 1), first + 2 * (k + 1) + 1, first + 2 * k + 1);
+      wf_synth_quad(&m, first + 2 * k, first + 2 * (k + 1), first + 2 * (k + 1) + 1,
+                    first + 2 * k + 1);
   }
   if ((rc = wf_synth_mesh_commit(s->scene, "EyeBrow", &m)) != WF_OK)
     goto out;
@@ -643,7 +652,8 @@ static int build_head(WfSynth *s)
 
   /* ---- Nostril: a small funnel (outer rim, inner ring) under the nose;
    * flares with stress and breath. */
-  if ((rc = wf_synth_mesh_init(&m, 4 * NOSTRIL_PTS, 2 * NOSTRIL_PTS, 8 * NOSTRIL_PTS)) != WF_OK)
+  if ((rc = wf_synth_mesh_init(&m, 4 * NOSTRIL_PTS, 2 * NOSTRIL_PTS, 8 * NOSTRIL_PTS)) !=
+      WF_OK)
     goto out;
   for (int side = 0; side < 2; side++) {
     const uint32_t first = m.nv;
@@ -653,8 +663,8 @@ static int build_head(WfSynth *s)
       for (int k = 0; k < NOSTRIL_PTS; k++) {
         const double a = 2.0 * M_PI * k / NOSTRIL_PTS;
         const double ca = cos(a), sa = sin(a);
-        const double v[3] = { c0[0] + rad * ca, c0[1] + 0.012 * ring - 0.005,
-                              c0[2] + 0.03 + 0.6 * rad * sa };
+        const double v[3] = {c0[0] + rad * ca, c0[1] + 0.012 * ring - 0.005,
+                             c0[2] + 0.03 + 0.6 * rad * sa};
         const uint32_t idx = base + wf_synth_mesh_vertex(&m, v);
         const double fl = ring ? 0.006 : 0.011;
         blend_add(bf, idx, fl * ca, 0.0, 0.6 * fl * sa);
@@ -662,7 +672,7 @@ static int build_head(WfSynth *s)
     }
     for (uint32_t k = 0; k < NOSTRIL_PTS; k++)
       wf_synth_quad(&m, first + k, first + (k + 1) % NOSTRIL_PTS,
-           first + NOSTRIL_PTS + (k + 1) % NOSTRIL_PTS, first + NOSTRIL_PTS + k);
+                    first + NOSTRIL_PTS + (k + 1) % NOSTRIL_PTS, first + NOSTRIL_PTS + k);
   }
   if ((rc = wf_synth_mesh_commit(s->scene, "Nostril", &m)) != WF_OK)
     goto out;
@@ -701,7 +711,7 @@ static void head_frame_at(const WfSynth *s, double t, float *f)
   const Head *h = &s->head;
   Envelopes e;
   head_envelopes(h, t, &e);
-  const double amp[BL_COUNT] = { e.open, e.round, e.smile, e.brow, e.blink, e.flare };
+  const double amp[BL_COUNT] = {e.open, e.round, e.smile, e.brow, e.blink, e.flare};
   if (e.open > 0.0) {
     const double angle = JAW_MAX * e.open;
     for (uint32_t k = 0; k < h->jaw_n; k++)
@@ -746,8 +756,7 @@ void wf_synth_free(WfSynth *s)
   free(s);
 }
 
-WfSynth *wf_synth_new(WfPattern pattern, uint32_t size, uint32_t seed,
-                      double fps, int *status)
+WfSynth *wf_synth_new(WfPattern pattern, uint32_t size, uint32_t seed, double fps, int *status)
 {
   int rc = WF_OK;
   WfSynth *s = NULL;
@@ -774,7 +783,8 @@ WfSynth *wf_synth_new(WfPattern pattern, uint32_t size, uint32_t seed,
     rc = wf_synth_build_cloth(s->scene, &s->shape, size ? size : WF_SYNTH_CLOTH_DEFAULT, &rs);
     break;
   case WF_PATTERN_SPHERE:
-    rc = wf_synth_build_sphere(s->scene, &s->shape, size ? size : WF_SYNTH_SPHERE_DEFAULT, &rs);
+    rc =
+        wf_synth_build_sphere(s->scene, &s->shape, size ? size : WF_SYNTH_SPHERE_DEFAULT, &rs);
     break;
   }
   if (rc != WF_OK)
@@ -819,8 +829,8 @@ void wf_synth_frame(const WfSynth *s, uint64_t k, float *frame)
   }
 }
 
-uint32_t wf_synth_mouth_openings(const WfSynth *s, double duration,
-                                 double *times, uint32_t max)
+uint32_t wf_synth_mouth_openings(const WfSynth *s, double duration, double *times,
+                                 uint32_t max)
 {
   if (!s || s->pattern != WF_PATTERN_TALKING_HEAD || !(duration > 0.0))
     return 0;

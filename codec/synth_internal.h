@@ -36,10 +36,10 @@ int wf_synth_mesh_commit(WfScene *scene, const char *name, Mesh *m);
 
 /* Cloth and sphere: their size and the tables of their motion. */
 typedef struct WfSynthShape {
-  uint32_t nx, ny;     /* cloth columns/rows; sphere segments/rings */
-  double *tab;         /* per-column and per-row tables */
+  uint32_t nx, ny; /* cloth columns/rows; sphere segments/rings */
+  double *tab;     /* per-column and per-row tables */
   double phase[4];
-  double dir;          /* cloth: direction of the oblique wave */
+  double dir; /* cloth: direction of the oblique wave */
 } WfSynthShape;
 
 /* Adds the shape's node of about size vertices to scene and fills s (the

@@ -58,13 +58,13 @@ void wf_synth_mesh_face(Mesh *m, int count, const uint32_t *v)
 
 void wf_synth_quad(Mesh *m, uint32_t a, uint32_t b, uint32_t c, uint32_t d)
 {
-  const uint32_t v[4] = { a, b, c, d };
+  const uint32_t v[4] = {a, b, c, d};
   wf_synth_mesh_face(m, 4, v);
 }
 
 void wf_synth_tri(Mesh *m, uint32_t a, uint32_t b, uint32_t c)
 {
-  const uint32_t v[3] = { a, b, c };
+  const uint32_t v[3] = {a, b, c};
   wf_synth_mesh_face(m, 3, v);
 }
 
@@ -72,8 +72,7 @@ int wf_synth_mesh_commit(WfScene *scene, const char *name, Mesh *m)
 {
   if (m->overflow)
     return WF_ERR_BAD_ARG;
-  return wf_scene_add_node(scene, name, m->nv, m->pos, m->nf, m->start,
-                           m->index);
+  return wf_scene_add_node(scene, name, m->nv, m->pos, m->nf, m->start, m->index);
 }
 
 /* --------------------------------------------------------------- cloth */
@@ -92,7 +91,7 @@ int wf_synth_build_cloth(WfScene *scene, WfSynthShape *s, uint32_t size, uint64_
   if (rc == WF_OK) {
     for (uint32_t j = 0; j < n; j++) {
       for (uint32_t i = 0; i < n; i++) {
-        const double p[3] = { -1.0 + 2.0 * i / (n - 1), 1.0 - 2.0 * j / (n - 1), 0.0 };
+        const double p[3] = {-1.0 + 2.0 * i / (n - 1), 1.0 - 2.0 * j / (n - 1), 0.0};
         wf_synth_mesh_vertex(&m, p);
       }
     }
@@ -176,18 +175,18 @@ int wf_synth_build_sphere(WfScene *scene, WfSynthShape *s, uint32_t size, uint64
   Mesh m;
   int rc = wf_synth_mesh_init(&m, nv, nf, 4 * nf);
   if (rc == WF_OK) {
-    const double top[3] = { 0, 1, 0 }, bot[3] = { 0, -1, 0 };
+    const double top[3] = {0, 1, 0}, bot[3] = {0, -1, 0};
     wf_synth_mesh_vertex(&m, top);
     for (uint32_t i = 1; i <= nr; i++) {
       const double th = M_PI * i / (nr + 1);
       for (uint32_t j = 0; j < ns; j++) {
         const double ph = 2.0 * M_PI * j / ns;
-        const double p[3] = { sin(th) * sin(ph), cos(th), sin(th) * cos(ph) };
+        const double p[3] = {sin(th) * sin(ph), cos(th), sin(th) * cos(ph)};
         wf_synth_mesh_vertex(&m, p);
       }
     }
     wf_synth_mesh_vertex(&m, bot);
-#define SV(i, j) (1u + ((i) - 1) * ns + ((j) % ns))
+#define SV(i, j) (1u + ((i)-1) * ns + ((j) % ns))
     for (uint32_t j = 0; j < ns; j++)
       wf_synth_tri(&m, 0, SV(1, j + 1), SV(1, j));
     for (uint32_t i = 1; i < nr; i++)
@@ -247,4 +246,3 @@ void wf_synth_sphere_frame(const WfSynthShape *s, double t, float *f)
     }
   }
 }
-

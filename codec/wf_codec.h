@@ -43,10 +43,10 @@ typedef enum WfStatus {
   WF_ERR_NO_REFERENCE = -7,     /* a P-frame arrived without the state it predicts from
                                    (no I-frame or quantiser table seen yet) */
   /* -8 was a file error: file I/O is meshio's (WF_MESHIO_ERR_IO) */
-  WF_ERR_FORMAT = -9,           /* data is not in the format it claims to be (the
+  WF_ERR_FORMAT = -9,       /* data is not in the format it claims to be (the
                                    container's magic; meshio's files too) */
-  WF_ERR_UNSUPPORTED = -10,     /* a valid request this build cannot serve */
-  WF_ERR_LIMIT = -11            /* valid input beyond a receiver limit (WfLimits) */
+  WF_ERR_UNSUPPORTED = -10, /* a valid request this build cannot serve */
+  WF_ERR_LIMIT = -11        /* valid input beyond a receiver limit (WfLimits) */
 } WfStatus;
 
 /* A static English sentence for a status code; never NULL. */
@@ -63,7 +63,7 @@ const char *wf_version_string(void);
 /* Hard limits checked by every parser, so that a hostile header cannot make
  * the core allocate without bound. */
 #define WF_MAX_NODES 1024u
-#define WF_MAX_VERTICES (1u << 22) /* per scene, summed over nodes */
+#define WF_MAX_VERTICES (1u << 22)     /* per scene, summed over nodes */
 #define WF_MAX_FACE_INDICES (1u << 25) /* per scene */
 #define WF_NAME_MAX 64u /* bytes of a node name, including the terminating NUL */
 
@@ -98,8 +98,8 @@ void wf_scene_free(WfScene *scene);
  * Returns WF_ERR_BAD_ARG on a vertex index out of range, a face with fewer
  * than 3 vertices, non-finite positions or a limit exceeded. */
 int wf_scene_add_node(WfScene *scene, const char *name, uint32_t num_vertices,
-                      const float *positions, uint32_t num_faces,
-                      const uint32_t *face_start, const uint32_t *face_index);
+                      const float *positions, uint32_t num_faces, const uint32_t *face_start,
+                      const uint32_t *face_index);
 
 /* Index of the first vertex of node n in a frame (in vertices, not floats). */
 uint32_t wf_scene_node_offset(const WfScene *scene, uint32_t node);
@@ -118,8 +118,7 @@ void wf_scene_bounds(const WfScene *scene, float min[3], float max[3]);
  * indices)); wf_scene_serialize() writes it and returns
  * WF_ERR_BUFFER_TOO_SMALL when capacity is short, WF_ERR_NOMEM. */
 size_t wf_scene_serialized_size(const WfScene *scene);
-int wf_scene_serialize(const WfScene *scene, uint8_t *out, size_t capacity,
-                       size_t *written);
+int wf_scene_serialize(const WfScene *scene, uint8_t *out, size_t capacity, size_t *written);
 
 /* Parses a model, version 2 or the older version 1. Every count and index
  * is validated against the limits above and the input length (no
@@ -134,14 +133,14 @@ int wf_scene_parse(const uint8_t *data, size_t size, WfScene **out);
  * allocated or looped over (docs/limits.md). A field of 0 means "the
  * format's limit" (no tighter bound). */
 typedef struct WfLimits {
-  uint32_t max_vertices;      /* vertices of a model, summed over nodes */
-  uint32_t max_face_indices;  /* face indices of a model */
-  uint32_t max_model_bytes;   /* bytes of a serialised model */
-  uint32_t max_fps;           /* frames per second (fps_n / fps_d <= this) */
-  uint32_t max_gap_ms;        /* longest run of lost frames concealed, in ms
+  uint32_t max_vertices;     /* vertices of a model, summed over nodes */
+  uint32_t max_face_indices; /* face indices of a model */
+  uint32_t max_model_bytes;  /* bytes of a serialised model */
+  uint32_t max_fps;          /* frames per second (fps_n / fps_d <= this) */
+  uint32_t max_gap_ms;       /* longest run of lost frames concealed, in ms
                                  of stream time; longer gaps restart the
                                  timeline instead of being filled */
-  uint32_t max_vertex_rate;   /* vertices decoded per second: model vertices
+  uint32_t max_vertex_rate;  /* vertices decoded per second: model vertices
                                  x frame rate (what a frame rate costs) */
 } WfLimits;
 
@@ -160,28 +159,26 @@ void wf_limits_default(WfLimits *limits);
 /* WF_OK when fps_n / fps_d is a positive rate within limits->max_fps
  * (limits NULL: any positive rate), WF_ERR_LIMIT above it, WF_ERR_BAD_ARG
  * when fps_n or fps_d is 0. */
-int wf_limits_check_rate(const WfLimits *limits, uint32_t fps_n,
-                         uint32_t fps_d);
+int wf_limits_check_rate(const WfLimits *limits, uint32_t fps_n, uint32_t fps_d);
 
 /* WF_OK when num_vertices at fps_n / fps_d stays within
  * limits->max_vertex_rate (and the rate within max_fps), WF_ERR_LIMIT
  * otherwise, WF_ERR_BAD_ARG for a zero rate. */
-int wf_limits_check_load(const WfLimits *limits, uint32_t num_vertices,
-                         uint32_t fps_n, uint32_t fps_d);
+int wf_limits_check_load(const WfLimits *limits, uint32_t num_vertices, uint32_t fps_n,
+                         uint32_t fps_d);
 
 /* The most lost frames one gap may be filled with at fps_n / fps_d:
  * floor(max_gap_ms * fps / 1000), at least 1; 0 for a bad rate. Bounded by
  * max_gap_ms * max_fps / 1000 for a rate that passed wf_limits_check_rate. */
-uint64_t wf_limits_gap_frames(const WfLimits *limits, uint32_t fps_n,
-                              uint32_t fps_d);
+uint64_t wf_limits_gap_frames(const WfLimits *limits, uint32_t fps_n, uint32_t fps_d);
 
 /* wf_scene_parse with receiver limits (NULL: the format's only): the size
  * against max_model_bytes before reading, the declared vertex and face
  * index counts against max_vertices and max_face_indices before anything
  * of their size is allocated or decoded. WF_ERR_LIMIT for a valid-looking
  * model beyond the limits, else as wf_scene_parse. */
-int wf_scene_parse_limited(const uint8_t *data, size_t size,
-                           const WfLimits *limits, WfScene **out);
+int wf_scene_parse_limited(const uint8_t *data, size_t size, const WfLimits *limits,
+                           WfScene **out);
 
 /* CRC-32 (IEEE) of the serialised model (what wf_scene_serialize writes,
  * whatever version the scene was parsed from); 0 when out of memory. Every
@@ -195,13 +192,13 @@ uint32_t wf_crc32(uint32_t crc, const uint8_t *data, size_t size);
 /* ----------------------------------------------------------- frame coding */
 
 typedef enum WfProfile {
-  WF_PROFILE_PAPER = 0,     /* exactly the paper's scheme (FORMAT.md) */
+  WF_PROFILE_PAPER = 0,      /* exactly the paper's scheme (FORMAT.md) */
   WF_PROFILE_PREDICTIVE = 1, /* the paper's signal, quantiser and error bound;
                                the symbols coded with the node's decoded face
                                neighbours: 0.55-0.9 of the paper's size
                                (FORMAT.md "Profile: predictive",
                                docs/profile-study.md) */
-  WF_PROFILE_LOWDELAY = 2   /* quality-driven: one grid of step 2 * max_error
+  WF_PROFILE_LOWDELAY = 2    /* quality-driven: one grid of step 2 * max_error
                                for every sample (levels and ranges unused),
                                space-time prediction from the previous
                                decoded frame and the frame's decoded
@@ -226,9 +223,9 @@ typedef enum WfRangeMode {
 } WfRangeMode;
 
 typedef enum WfFrameType {
-  WF_FRAME_I = 0,     /* displacements from the reference model */
-  WF_FRAME_P = 1,     /* prediction error against the previous decoded frame */
-  WF_FRAME_EMPTY = 2  /* nothing moved: the decoder repeats its state */
+  WF_FRAME_I = 0,    /* displacements from the reference model */
+  WF_FRAME_P = 1,    /* prediction error against the previous decoded frame */
+  WF_FRAME_EMPTY = 2 /* nothing moved: the decoder repeats its state */
 } WfFrameType;
 
 typedef enum WfConcealment {
@@ -241,8 +238,8 @@ typedef enum WfConcealment {
 
 typedef struct WfEncoderParams {
   WfProfile profile;
-  uint32_t levels;        /* quantiser levels per node and axis, WF_LEVELS_MIN..MAX; default 256 */
-  uint32_t key_int;       /* I-frame every key_int frames; 0 = only the first frame */
+  uint32_t levels;  /* quantiser levels per node and axis, WF_LEVELS_MIN..MAX; default 256 */
+  uint32_t key_int; /* I-frame every key_int frames; 0 = only the first frame */
   WfRangeMode range_mode; /* default WF_RANGE_SEQUENCE */
   float range;            /* for FIXED/ADAPTIVE: max |displacement| per axis; <= 0 = auto */
   /* WF_PROFILE_LOWDELAY: the largest |decoded - original| per sample, in
@@ -261,14 +258,14 @@ typedef struct WfEncoderParams {
  * arithmetic coder's termination (a few bits). */
 typedef struct WfFrameInfo {
   WfFrameType type;
-  uint32_t frame_number;   /* the 16-bit counter in the header, as coded */
-  uint32_t nodes_coded;    /* nodes whose NodeMask bit is set */
-  uint32_t samples[3];     /* coded (non-zero) samples per axis */
-  double mask_bits[3];     /* VertexMask bits per axis */
-  double value_bits[3];    /* sample bits per axis */
-  uint32_t header_bits;    /* frame header, NodeMask and quantiser table */
-  uint32_t clipped;        /* samples that fell outside the quantiser range */
-  size_t bytes;            /* size of the coded frame */
+  uint32_t frame_number; /* the 16-bit counter in the header, as coded */
+  uint32_t nodes_coded;  /* nodes whose NodeMask bit is set */
+  uint32_t samples[3];   /* coded (non-zero) samples per axis */
+  double mask_bits[3];   /* VertexMask bits per axis */
+  double value_bits[3];  /* sample bits per axis */
+  uint32_t header_bits;  /* frame header, NodeMask and quantiser table */
+  uint32_t clipped;      /* samples that fell outside the quantiser range */
+  size_t bytes;          /* size of the coded frame */
   /* Slices (wf_encoder_set_max_slice_bytes): the frame's slice count (1 for
    * an unsliced frame, 0 for a lost one), the slices decoded (encoder: all),
    * and the vertices the decoder concealed instead of decoding. */
@@ -289,16 +286,14 @@ void wf_encoder_params_default(WfEncoderParams *params);
 /* Creates an encoder for a scene, which must outlive it. Allocates all that
  * coding ever needs; encoding allocates nothing. Returns NULL and sets
  * *status (if non-NULL) to WF_ERR_BAD_ARG or WF_ERR_NOMEM on failure. */
-WfEncoder *wf_encoder_new(const WfScene *scene, const WfEncoderParams *params,
-                          int *status);
+WfEncoder *wf_encoder_new(const WfScene *scene, const WfEncoderParams *params, int *status);
 /* NULL is a no-op. */
 void wf_encoder_free(WfEncoder *enc);
 
 /* Two-pass mode: measures per node and axis the displacement range
  * (max - min of frame - reference) over num_frames frames, as the paper did.
  * Required before the first frame in WF_RANGE_SEQUENCE mode. */
-int wf_encoder_set_sequence_ranges(WfEncoder *enc, const float *frames,
-                                   uint32_t num_frames);
+int wf_encoder_set_sequence_ranges(WfEncoder *enc, const float *frames, uint32_t num_frames);
 
 /* Changes that can be made while coding; they take effect at the next
  * I-frame (levels) or at once (key_int). */
@@ -353,8 +348,8 @@ int wf_encoder_set_max_slice_bytes(WfEncoder *enc, uint32_t bytes);
  * wf_encoder_frame_bound() bytes. Returns WF_ERR_BAD_ARG for non-finite input,
  * WF_ERR_NO_REFERENCE in sequence mode without ranges,
  * WF_ERR_BUFFER_TOO_SMALL. info may be NULL. */
-int wf_encoder_encode(WfEncoder *enc, const float *frame, uint8_t *out,
-                      size_t capacity, size_t *written, WfFrameInfo *info);
+int wf_encoder_encode(WfEncoder *enc, const float *frame, uint8_t *out, size_t capacity,
+                      size_t *written, WfFrameInfo *info);
 
 /* The encoder's closed-loop reconstruction of the last frame coded: exactly
  * what a decoder that received every frame outputs. */
@@ -389,8 +384,8 @@ void wf_decoder_free(WfDecoder *dec);
  * whose slices can be decoded is WF_ERR_NO_REFERENCE. data NULL with size 0
  * means that every slice was lost: the same as wf_decoder_lost with the
  * decoder's concealment mode. */
-int wf_decoder_decode(WfDecoder *dec, const uint8_t *data, size_t size,
-                      float *out, WfFrameInfo *info);
+int wf_decoder_decode(WfDecoder *dec, const uint8_t *data, size_t size, float *out,
+                      WfFrameInfo *info);
 
 /* What wf_decoder_decode would return for this frame now, without
  * changing the decoder's state or writing any output (the frame is decoded
@@ -414,8 +409,7 @@ void wf_decoder_reset(WfDecoder *dec);
 
 /* Reads the type and frame number from a coded frame's header without
  * decoding it (for depayloaders and analysers). */
-int wf_frame_peek(const uint8_t *data, size_t size, WfFrameType *type,
-                  uint32_t *frame_number);
+int wf_frame_peek(const uint8_t *data, size_t size, WfFrameType *type, uint32_t *frame_number);
 
 /* The 16-bit model checksum a coded frame (or its first slice) carries
  * (the low 16 bits of wf_scene_checksum of the model it was coded for),
@@ -425,13 +419,13 @@ int wf_frame_model_tag(const uint8_t *data, size_t size, uint32_t *tag);
 
 /* One slice of a coded frame, as wf_frame_slices finds it. */
 typedef struct WfSlice {
-  size_t offset, size;    /* bytes of the slice within the frame */
-  WfFrameType type;       /* of the frame */
-  uint32_t frame_number;  /* the 16-bit counter */
+  size_t offset, size;   /* bytes of the slice within the frame */
+  WfFrameType type;      /* of the frame */
+  uint32_t frame_number; /* the 16-bit counter */
   uint32_t table_id;
-  uint32_t index, count;  /* this slice's index among count slices */
+  uint32_t index, count;               /* this slice's index among count slices */
   uint32_t first_vertex, num_vertices; /* vertex range covered */
-  int sliced;             /* 0: an unsliced frame (index 0, count 1, the
+  int sliced;                          /* 0: an unsliced frame (index 0, count 1, the
                              whole frame; num_vertices 0 = every vertex) */
 } WfSlice;
 
@@ -443,8 +437,7 @@ typedef struct WfSlice {
  * with sliced = 0. The bodies are not decoded. Writes at most max entries
  * (with out NULL it only counts) and the number found to *n.
  * WF_ERR_CORRUPT, WF_ERR_VERSION, WF_ERR_BUFFER_TOO_SMALL (more than max). */
-int wf_frame_slices(const uint8_t *data, size_t size, WfSlice *out,
-                    size_t max, size_t *n);
+int wf_frame_slices(const uint8_t *data, size_t size, WfSlice *out, size_t max, size_t *n);
 
 /* WF_PROFILE_LOWDELAY: as wf_encoder_set_max_error, but from the next frame
  * on without an I-frame: a P-frame then carries the new step (FORMAT.md
@@ -522,20 +515,20 @@ double wf_rate_fullness(const WfRateControl *rc);
 typedef struct WfMetrics WfMetrics;
 
 typedef struct WfMetricsFrame {
-  int has_psnr;      /* 0 when nothing changed in this frame */
-  double psnr_db;    /* with R as seen so far */
-  double pmse_raw;   /* PMSE * R^2 (does not depend on R) */
+  int has_psnr;    /* 0 when nothing changed in this frame */
+  double psnr_db;  /* with R as seen so far */
+  double pmse_raw; /* PMSE * R^2 (does not depend on R) */
   double max_abs_error;
 } WfMetricsFrame;
 
 typedef struct WfMetricsSummary {
   uint32_t frames;
-  uint32_t psnr_frames;   /* frames that had a PSNR */
-  double peak;            /* R */
-  double mean_psnr_db;    /* mean of the per-frame PSNR */
-  double kg_error;        /* 100 * ||A - A'||_F / ||A - E(A)||_F, E(A) the per-frame centroid */
+  uint32_t psnr_frames; /* frames that had a PSNR */
+  double peak;          /* R */
+  double mean_psnr_db;  /* mean of the per-frame PSNR */
+  double kg_error;      /* 100 * ||A - A'||_F / ||A - E(A)||_F, E(A) the per-frame centroid */
   double max_abs_error;
-  double rms_error;       /* sqrt(mean squared error over all samples) */
+  double rms_error; /* sqrt(mean squared error over all samples) */
 } WfMetricsSummary;
 
 /* max_frames bounds the frames the accumulator can hold (it keeps a few
@@ -570,8 +563,8 @@ int wf_metrics_changed_nodes(const WfScene *scene, const float *frames, uint32_t
 #define WF_CONTAINER_MAGIC "WFC1"
 
 /* Writes the container header into out; *written gets its size. */
-int wf_container_write_header(const WfScene *scene, double fps, uint8_t *out,
-                              size_t capacity, size_t *written);
+int wf_container_write_header(const WfScene *scene, double fps, uint8_t *out, size_t capacity,
+                              size_t *written);
 size_t wf_container_header_size(const WfScene *scene);
 /* Bytes of a container's fixed header part (magic, version, rate, model
  * length), which wf_container_peek_header needs. */
@@ -583,14 +576,13 @@ size_t wf_container_header_size(const WfScene *scene);
 int wf_container_peek_header(const uint8_t *data, size_t size, uint64_t *header_size);
 /* Parses the header of a container held in data; on success *scene is a new
  * scene, *fps the frame rate and *header_size the bytes consumed. */
-int wf_container_read_header(const uint8_t *data, size_t size, WfScene **scene,
-                             double *fps, size_t *header_size);
+int wf_container_read_header(const uint8_t *data, size_t size, WfScene **scene, double *fps,
+                             size_t *header_size);
 /* Frame record: u32 little-endian length, then the coded frame. Returns the
  * bytes of the record at data (length + 4) in *record_size and points
  * *frame and *frame_size at the coded frame. WF_ERR_CORRUPT when truncated. */
-int wf_container_next_frame(const uint8_t *data, size_t size,
-                            const uint8_t **frame, size_t *frame_size,
-                            size_t *record_size);
+int wf_container_next_frame(const uint8_t *data, size_t size, const uint8_t **frame,
+                            size_t *frame_size, size_t *record_size);
 
 /* Bytes of a record's start that wf_container_record_info needs at most: the
  * u32 length and a slice header (WF_SLICE_HEADER_SIZE). */
@@ -617,8 +609,7 @@ int wf_container_record_info(const uint8_t *data, size_t size, uint64_t left,
  * before it. is_key[i] is nonzero for the I-frames among `count` records
  * (record i is frame i). A target past the end is the last frame. Returns
  * `count` when no I-frame precedes the target (nothing decodable). */
-size_t wf_container_seek_record(const uint8_t *is_key, size_t count,
-                                size_t target);
+size_t wf_container_seek_record(const uint8_t *is_key, size_t count, size_t target);
 
 #ifdef __cplusplus
 }

@@ -70,8 +70,7 @@ size_t wf_rtp_header_size(WfRtpType type);
 /* Writes the header of h (fields checked as the parser does, except the
  * payload length) into out. WF_ERR_BAD_ARG on an inconsistent header,
  * WF_ERR_BUFFER_TOO_SMALL when capacity is short. */
-int wf_rtp_header_write(const WfRtpHeader *h, uint8_t *out, size_t capacity,
-                        size_t *written);
+int wf_rtp_header_write(const WfRtpHeader *h, uint8_t *out, size_t capacity, size_t *written);
 
 /* Parses and validates a whole RTP payload: version, type, reserved bits,
  * counts and indices, and that the bytes after the header are exactly what
@@ -91,20 +90,18 @@ int wf_rtp_piece_count(size_t total, size_t max_piece, uint32_t *count);
 /* Offset and length of piece index of count for a unit of total bytes.
  * WF_ERR_CORRUPT when the triple is impossible (index >= count, a piece
  * would be empty, total above WF_RTP_MAX_UNIT). */
-int wf_rtp_piece_range(uint32_t total, uint32_t count, uint32_t index,
-                       uint32_t *offset, uint32_t *length);
+int wf_rtp_piece_range(uint32_t total, uint32_t count, uint32_t index, uint32_t *offset,
+                       uint32_t *length);
 
 /* EMPTY_RUN entries: u32 timestamp offset (90 kHz ticks after the packet's
  * RTP timestamp, 0 for the first, strictly increasing), u16 length, frame.
  * wf_rtp_run_entry_write appends one at out; wf_rtp_run_entry_next reads
  * the entry at *pos of a payload already checked by wf_rtp_header_parse and
  * advances *pos (WF_ERR_CORRUPT past the end). */
-int wf_rtp_run_entry_write(uint32_t ts_offset, const uint8_t *frame,
-                           size_t frame_size, uint8_t *out, size_t capacity,
-                           size_t *written);
+int wf_rtp_run_entry_write(uint32_t ts_offset, const uint8_t *frame, size_t frame_size,
+                           uint8_t *out, size_t capacity, size_t *written);
 int wf_rtp_run_entry_next(const uint8_t *payload, size_t size, size_t *pos,
-                          uint32_t *ts_offset, const uint8_t **frame,
-                          size_t *frame_size);
+                          uint32_t *ts_offset, const uint8_t **frame, size_t *frame_size);
 
 /* The config record: what a receiver needs besides the frames, and nothing
  * else, so that a sender re-sends it only when a receiver must know (the
@@ -120,14 +117,13 @@ typedef struct WfRtpConfig {
 /* Exact size of the record for a scene, and the writer (version 2: the
  * fixed part, then the model serialised with wf_scene_serialize). */
 size_t wf_rtp_config_size(const WfScene *scene);
-int wf_rtp_config_write(const WfScene *scene, const WfRtpConfig *cfg,
-                        uint8_t *out, size_t capacity, size_t *written);
+int wf_rtp_config_write(const WfScene *scene, const WfRtpConfig *cfg, uint8_t *out,
+                        size_t capacity, size_t *written);
 /* Parses a record of version 2 or 1 (docs/rtp-payload.md 3.7; version 1's
  * range mode and levels are checked and dropped); on success *scene owns a
  * new scene. WF_ERR_CORRUPT, WF_ERR_VERSION (another version, an unknown
  * profile), WF_ERR_NOMEM; nothing leaks on failure. */
-int wf_rtp_config_parse(const uint8_t *data, size_t size, WfRtpConfig *cfg,
-                        WfScene **scene);
+int wf_rtp_config_parse(const uint8_t *data, size_t size, WfRtpConfig *cfg, WfScene **scene);
 
 /* Reassembly of one FRAGMENT or CONFIG unit at a time. Allocated once; the
  * buffer grows (up to max_size) only when a unit larger than any before
@@ -137,8 +133,8 @@ typedef struct WfRtpAssembler WfRtpAssembler;
 /* What the assembler knew of a unit it dropped. */
 typedef struct WfRtpUnit {
   uint32_t unit_id;
-  WfRtpHeader header;  /* of the unit's first packet (index aside) */
-  uint32_t received;   /* pieces that arrived */
+  WfRtpHeader header; /* of the unit's first packet (index aside) */
+  uint32_t received;  /* pieces that arrived */
 } WfRtpUnit;
 
 typedef enum WfRtpAddResult {
@@ -161,9 +157,9 @@ void wf_rtp_assembler_reset(WfRtpAssembler *a);
  * of its id (other type, count, total, key, tag or crc), WF_ERR_BAD_ARG,
  * WF_ERR_BUFFER_TOO_SMALL (total above max_size), WF_ERR_NOMEM; on error
  * the unit in progress is kept. */
-int wf_rtp_assembler_add(WfRtpAssembler *a, uint32_t unit_id,
-                         const WfRtpHeader *h, const uint8_t *data,
-                         size_t size, WfRtpUnit *dropped, int *has_dropped);
+int wf_rtp_assembler_add(WfRtpAssembler *a, uint32_t unit_id, const WfRtpHeader *h,
+                         const uint8_t *data, size_t size, WfRtpUnit *dropped,
+                         int *has_dropped);
 /* Drops the unit in progress; returns 1 and describes it in *unit (may be
  * NULL) if there was one, else 0. */
 int wf_rtp_assembler_drop(WfRtpAssembler *a, WfRtpUnit *unit);
@@ -187,10 +183,10 @@ typedef struct WfRtpSliceAssembler WfRtpSliceAssembler;
 /* A frame the slice assembler completed or ended. */
 typedef struct WfRtpSliceFrame {
   uint32_t unit_id;
-  WfRtpHeader header;  /* of the frame's first packet that arrived */
-  uint32_t count;      /* slices of the frame */
-  uint32_t received;   /* slices that arrived */
-  uint32_t vertices;   /* vertices those slices cover */
+  WfRtpHeader header; /* of the frame's first packet that arrived */
+  uint32_t count;     /* slices of the frame */
+  uint32_t received;  /* slices that arrived */
+  uint32_t vertices;  /* vertices those slices cover */
 } WfRtpSliceFrame;
 
 /* max_size <= WF_RTP_MAX_UNIT. NULL with *status set on failure. */
@@ -216,9 +212,8 @@ void wf_rtp_slices_reset(WfRtpSliceAssembler *a);
  * whose slices do not hold together as one frame: it is then ended with no
  * data), WF_ERR_VERSION, WF_ERR_BAD_ARG (NULL, another unit in progress), WF_ERR_BUFFER_TOO_SMALL (the frame's slices would
  * exceed max_size), WF_ERR_NOMEM. */
-int wf_rtp_slices_add(WfRtpSliceAssembler *a, uint32_t unit_id,
-                      const WfRtpHeader *h, const uint8_t *data, size_t size,
-                      WfRtpSliceFrame *done);
+int wf_rtp_slices_add(WfRtpSliceAssembler *a, uint32_t unit_id, const WfRtpHeader *h,
+                      const uint8_t *data, size_t size, WfRtpSliceFrame *done);
 /* 1 and *frame (may be NULL) when a frame is in progress, else 0. */
 int wf_rtp_slices_pending(const WfRtpSliceAssembler *a, WfRtpSliceFrame *frame);
 /* Ends the frame in progress. Returns 0 when there was none; else 1 with
@@ -267,37 +262,37 @@ const uint8_t *wf_rtp_slices_data(const WfRtpSliceAssembler *a, size_t *size);
 typedef struct WfRtpReceiver WfRtpReceiver;
 
 typedef enum WfRtpEventType {
-  WF_RTP_EVENT_CONFIG = 1,   /* a new config record (not a repeat) */
-  WF_RTP_EVENT_FRAME = 2,    /* a coded frame, checked against the model */
-  WF_RTP_EVENT_LOST = 3,     /* frames lost at the end of the stream */
-  WF_RTP_EVENT_NEED_KEY = 4  /* waiting for a config or an I-frame: ask the
+  WF_RTP_EVENT_CONFIG = 1,  /* a new config record (not a repeat) */
+  WF_RTP_EVENT_FRAME = 2,   /* a coded frame, checked against the model */
+  WF_RTP_EVENT_LOST = 3,    /* frames lost at the end of the stream */
+  WF_RTP_EVENT_NEED_KEY = 4 /* waiting for a config or an I-frame: ask the
                                 sender for a key unit (rate limit it) */
 } WfRtpEventType;
 
 typedef struct WfRtpEvent {
   WfRtpEventType type;
-  const uint8_t *data;     /* CONFIG: the record; FRAME: the coded frame;
+  const uint8_t *data; /* CONFIG: the record; FRAME: the coded frame;
                               valid during the callback only */
   size_t size;
-  uint64_t ts;             /* FRAME: timestamp of its first packet that
+  uint64_t ts;          /* FRAME: timestamp of its first packet that
                               arrived (+ the entry's offset in an empty run);
                               LOST: where the lost frames start; NEED_KEY:
                               the packet's; WF_RTP_TS_NONE if unknown */
-  uint32_t rtptime;        /* FRAME: its RTP timestamp */
-  uint32_t run_offset;     /* FRAME of an empty run: ticks after the
+  uint32_t rtptime;     /* FRAME: its RTP timestamp */
+  uint32_t run_offset;  /* FRAME of an empty run: ticks after the
                               packet's RTP timestamp (0 otherwise) */
-  uint32_t number;         /* FRAME: the 16-bit frame counter */
-  uint32_t lost;           /* FRAME: frames lost just before it; LOST: the
+  uint32_t number;      /* FRAME: the 16-bit frame counter */
+  uint32_t lost;        /* FRAME: frames lost just before it; LOST: the
                               frames lost */
-  int key;                 /* FRAME: an I-frame */
-  int partial;             /* FRAME: a sliced frame missing slices */
-  int discont;             /* FRAME: something was lost or dropped before */
-  int restart;             /* FRAME: the first of a new stream (first frame,
+  int key;              /* FRAME: an I-frame */
+  int partial;          /* FRAME: a sliced frame missing slices */
+  int discont;          /* FRAME: something was lost or dropped before */
+  int restart;          /* FRAME: the first of a new stream (first frame,
                               sender restart, new model): its counter does
                               not continue the previous one */
-  uint32_t crc;            /* CONFIG: wf_scene_checksum of its model */
-  const WfScene *scene;    /* CONFIG: the parsed model (callback only) */
-  WfRtpConfig config;      /* CONFIG: the parsed fixed part */
+  uint32_t crc;         /* CONFIG: wf_scene_checksum of its model */
+  const WfScene *scene; /* CONFIG: the parsed model (callback only) */
+  WfRtpConfig config;   /* CONFIG: the parsed fixed part */
 } WfRtpEvent;
 
 typedef void (*WfRtpEventFunc)(const WfRtpEvent *ev, void *user);
@@ -328,8 +323,8 @@ typedef struct WfRtpReceiverStats {
  * (<= WF_RTP_MAX_UNIT) are refused as bad packets. cb gets every event, on
  * the caller's thread, from within the call that caused it. NULL with
  * *status WF_ERR_BAD_ARG or WF_ERR_NOMEM. */
-WfRtpReceiver *wf_rtp_receiver_new(uint32_t max_unit, WfRtpEventFunc cb,
-                                   void *user, int *status);
+WfRtpReceiver *wf_rtp_receiver_new(uint32_t max_unit, WfRtpEventFunc cb, void *user,
+                                   int *status);
 /* NULL is a no-op. */
 void wf_rtp_receiver_free(WfRtpReceiver *rx);
 /* Forgets the stream (as after a flush): the config stays, the receiver
@@ -349,16 +344,15 @@ int wf_rtp_receiver_set_max_run(WfRtpReceiver *rx, uint32_t entries);
 /* Takes a config record known out of band (caps, SDP); with check_crc the
  * model's checksum must be crc. Returns WF_OK (also for a repeat: no
  * event), WF_ERR_CORRUPT, WF_ERR_VERSION, WF_ERR_MISMATCH, WF_ERR_NOMEM. */
-int wf_rtp_receiver_set_config(WfRtpReceiver *rx, const uint8_t *record,
-                               size_t size, uint32_t crc, int check_crc);
+int wf_rtp_receiver_set_config(WfRtpReceiver *rx, const uint8_t *record, size_t size,
+                               uint32_t crc, int check_crc);
 /* Takes one RTP packet's payload. discont: the caller saw a sequence gap.
  * Returns WF_OK, or the reason the packet was refused (counted in
  * bad_packets): WF_ERR_CORRUPT, WF_ERR_VERSION, WF_ERR_MISMATCH (a config
  * whose model has another checksum), WF_ERR_BUFFER_TOO_SMALL (a unit above
  * max_unit), WF_ERR_NOMEM. */
-int wf_rtp_receiver_packet(WfRtpReceiver *rx, uint32_t ssrc, uint32_t rtptime,
-                           uint64_t ts, int discont, const uint8_t *payload,
-                           size_t size);
+int wf_rtp_receiver_packet(WfRtpReceiver *rx, uint32_t ssrc, uint32_t rtptime, uint64_t ts,
+                           int discont, const uint8_t *payload, size_t size);
 /* Says that packets at ts (caller's time, e.g. a jitterbuffer lost event)
  * for duration (WF_RTP_TS_NONE: unknown) were lost. Once frames are being
  * output this also reports NEED_KEY (the loss means drift until the next

@@ -43,8 +43,8 @@ typedef struct WfSynth WfSynth;
  * sphere (0 = a default of a few thousand; up to WF_MAX_VERTICES) and is
  * ignored by the talking head (~800 vertices). seed makes the motion
  * deterministic. fps is the frame rate the motion is sampled at. */
-WfSynth *wf_synth_new(WfPattern pattern, uint32_t size, uint32_t seed,
-                      double fps, int *status);
+WfSynth *wf_synth_new(WfPattern pattern, uint32_t size, uint32_t seed, double fps,
+                      int *status);
 void wf_synth_free(WfSynth *s);
 /* The scene (reference model); owned by the synth. */
 const WfScene *wf_synth_scene(const WfSynth *s);
@@ -57,8 +57,8 @@ void wf_synth_frame(const WfSynth *s, uint64_t k, float *frame);
  * max entries (ascending, each a multiple of WF_SYNTH_SYLLABLE_INTERVAL up
  * to rounding) and returns how many lie in [0, duration). 0 for the other
  * patterns. */
-uint32_t wf_synth_mouth_openings(const WfSynth *s, double duration,
-                                 double *times, uint32_t max);
+uint32_t wf_synth_mouth_openings(const WfSynth *s, double duration, double *times,
+                                 uint32_t max);
 
 /* ------------------------------------------------------ packet-loss model */
 
@@ -66,20 +66,19 @@ uint32_t wf_synth_mouth_openings(const WfSynth *s, double duration,
  * 1-k" semantics: transition first, then loss with the probability of the
  * state before the transition. Deterministic from its seed. */
 typedef struct WfGilbert {
-  double p;           /* good -> bad */
-  double r;           /* bad -> good */
-  double loss_bad;    /* 1-h */
-  double loss_good;   /* 1-k */
-  uint64_t rng[4];    /* xoshiro256** state */
-  int bad;            /* current state */
+  double p;         /* good -> bad */
+  double r;         /* bad -> good */
+  double loss_bad;  /* 1-h */
+  double loss_good; /* 1-k */
+  uint64_t rng[4];  /* xoshiro256** state */
+  int bad;          /* current state */
 } WfGilbert;
 
-void wf_gilbert_init(WfGilbert *g, double p, double r, double loss_bad,
-                     double loss_good, uint64_t seed);
+void wf_gilbert_init(WfGilbert *g, double p, double r, double loss_bad, double loss_good,
+                     uint64_t seed);
 /* p and r from a loss rate L in [0,1) and mean burst length b >= 1, with
  * 1-h = 1 and 1-k = 0: r = 1/b, p = L r / (1 - L). */
-int wf_gilbert_from_rate(double loss_rate, double burst_length, double *p,
-                         double *r);
+int wf_gilbert_from_rate(double loss_rate, double burst_length, double *p, double *r);
 /* 1 when the next packet is lost. Draws two uniforms per call whatever the
  * state. With the same seed, r and loss probabilities, the losses for a
  * larger p include those for a smaller p whenever p + r <= 1. */
@@ -91,8 +90,8 @@ int wf_gilbert_next(WfGilbert *g);
  * of mean burst_length (>= 1) from a Gilbert chain seeded with seed. *lost
  * (may be NULL) gets the final count. WF_ERR_BAD_ARG on entries other than
  * 0/1, a rate outside [0,1] or one below the pattern's own. */
-int wf_gilbert_cumulative(uint8_t *pattern, size_t n, double target_rate,
-                          double burst_length, uint64_t seed, size_t *lost);
+int wf_gilbert_cumulative(uint8_t *pattern, size_t n, double target_rate, double burst_length,
+                          uint64_t seed, size_t *lost);
 
 #ifdef __cplusplus
 }

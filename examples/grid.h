@@ -15,7 +15,8 @@
  * from: displacements within +-GRID_RANGE, GRID_LEVELS quantiser levels. */
 #define GRID_RANGE 0.25f
 #define GRID_LEVELS 1024
-#define GRID_ENCODER "wfenc range=fixed range-limit=0.25 levels=1024 key-int-max=25"
+#define GRID_ENCODER \
+  "wfenc range=fixed range-limit=0.25 levels=1024 key-int-max=25"
 
 /* Positions of frame k: x y z per vertex. */
 static inline void
@@ -24,7 +25,7 @@ grid_frame (unsigned k, float *pos)
   for (unsigned i = 0; i < GRID_SIDE; i++)
     for (unsigned j = 0; j < GRID_SIDE; j++) {
       float *p = pos + 3 * (i * GRID_SIDE + j), x = j / (GRID_SIDE - 1.0f),
-          y = i / (GRID_SIDE - 1.0f);
+            y = i / (GRID_SIDE - 1.0f);
       p[0] = x;
       p[1] = y;
       p[2] = 0.2f * sinf (0.3f * k + 6.0f * x) * cosf (0.2f * k + 4.0f * y);
@@ -40,8 +41,12 @@ grid_faces (uint32_t *faces)
   for (uint32_t i = 0; i + 1 < GRID_SIDE; i++)
     for (uint32_t j = 0; j + 1 < GRID_SIDE; j++) {
       uint32_t a = i * GRID_SIDE + j, b = a + 1, c = a + GRID_SIDE, d = c + 1;
-      *f++ = a; *f++ = b; *f++ = c;
-      *f++ = b; *f++ = d; *f++ = c;
+      *f++ = a;
+      *f++ = b;
+      *f++ = c;
+      *f++ = b;
+      *f++ = d;
+      *f++ = c;
     }
 }
 

@@ -12,7 +12,7 @@
 /* One PLY file: every node's vertices, then every node's faces with the
  * node's first vertex added to its indices. */
 static gboolean
-write_ply (const gchar * path, const WfGstInfo * info, WfGstFrame * frame)
+write_ply (const gchar *path, const WfGstInfo *info, WfGstFrame *frame)
 {
   WfGstModel *model = info->model;
   guint node, faces = 0, n, f, i;
@@ -22,11 +22,13 @@ write_ply (const gchar * path, const WfGstInfo * info, WfGstFrame * frame)
     return FALSE;
   for (node = 0; node < info->n_nodes; node++)
     g_free (wf_gst_model_get_node_face_sizes (model, node, &n)), faces += n;
-  fprintf (out, "ply\nformat ascii 1.0\ncomment frame %" G_GUINT64_FORMAT
+  fprintf (out,
+      "ply\nformat ascii 1.0\ncomment frame %" G_GUINT64_FORMAT
       "%s\nelement vertex %u\nproperty float x\nproperty float y\n"
       "property float z\nelement face %u\nproperty list uchar uint "
-      "vertex_indices\nend_header\n", frame->number,
-      frame->concealed ? " (concealed)" : "", info->n_vertices, faces);
+      "vertex_indices\nend_header\n",
+      frame->number, frame->concealed ? " (concealed)" : "", info->n_vertices,
+      faces);
   for (i = 0; i < info->n_vertices; i++)
     fprintf (out, "%g %g %g\n", frame->positions[3 * i],
         frame->positions[3 * i + 1], frame->positions[3 * i + 2]);
@@ -58,7 +60,8 @@ main (int argc, char **argv)
   gst_init (&argc, &argv);
   g_mkdir_with_parents (dir, 0755);
   gchar *desc = g_strdup_printf ("wftestsrc num-buffers=%u ! wfenc ! wfdec ! "
-      "appsink name=sink sync=false", frames);
+                                 "appsink name=sink sync=false",
+      frames);
   GstElement *pipeline = gst_parse_launch (desc, &err);
   if (!pipeline)
     g_error ("%s", err->message);
@@ -67,14 +70,15 @@ main (int argc, char **argv)
   while (g_signal_emit_by_name (sink, "pull-sample", &sample), sample) {
     WfGstFrame frame;
 
-    if (!info && !(info = wf_gst_info_new_from_caps (gst_sample_get_caps
-                (sample), &err)))
+    if (!info
+        && !(info = wf_gst_info_new_from_caps (gst_sample_get_caps (sample),
+                 &err)))
       g_error ("%s", err->message);
     if (!wf_gst_frame_map (&frame, info, gst_sample_get_buffer (sample),
             GST_MAP_READ))
       g_error ("a buffer is not a frame of the model");
-    gchar *path = g_strdup_printf ("%s/frame-%05" G_GUINT64_FORMAT ".ply",
-        dir, frame.number);
+    gchar *path = g_strdup_printf ("%s/frame-%05" G_GUINT64_FORMAT ".ply", dir,
+        frame.number);
     if (!write_ply (path, info, &frame))
       g_error ("cannot write %s", path);
     written++;
@@ -83,8 +87,8 @@ main (int argc, char **argv)
     gst_sample_unref (sample);
   }
   gst_element_set_state (pipeline, GST_STATE_NULL);
-  g_print ("wrote %u PLY files (%u nodes, %u vertices each) to %s\n",
-      written, info ? info->n_nodes : 0, info ? info->n_vertices : 0, dir);
+  g_print ("wrote %u PLY files (%u nodes, %u vertices each) to %s\n", written,
+      info ? info->n_nodes : 0, info ? info->n_vertices : 0, dir);
   gst_object_unref (sink);
   gst_object_unref (pipeline);
   if (info)

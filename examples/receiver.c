@@ -27,16 +27,18 @@ main (int argc, char **argv)
   GError *err = NULL;
   guint64 last = GST_BUFFER_OFFSET_NONE, delta = 0;
   unsigned received = 0, concealed = 0, drifting = 0, checked = 0, bad = 0,
-      gaps = 0;
+           gaps = 0;
   int last_k = -1, have_delta = 0;
   float max_err = 0.0f;
 
   gst_init (&argc, &argv);
-  gchar *desc = g_strdup_printf ("udpsrc name=udp address=127.0.0.1 port=0 "
+  gchar *desc = g_strdup_printf (
+      "udpsrc name=udp address=127.0.0.1 port=0 "
       "caps=\"application/x-rtp,media=application,clock-rate=90000,"
       "encoding-name=X-WIREFRAME,payload=96\" ! gilbertloss loss-rate=%g "
       "burst-length=2 seed=%u ! rtpjitterbuffer latency=200 do-lost=true ! "
-      "rtpwfdepay ! wfdec ! appsink name=sink sync=false", loss, seed);
+      "rtpwfdepay ! wfdec ! appsink name=sink sync=false",
+      loss, seed);
   GstElement *pipeline = gst_parse_launch (desc, &err);
   if (!pipeline)
     g_error ("%s", err->message);
@@ -53,7 +55,8 @@ main (int argc, char **argv)
   /* 60 s for the sender to start, then the stream ends after 3 s of silence
    * or with the last frame */
   while (g_signal_emit_by_name (sink, "try-pull-sample",
-          (GstClockTime) (received ? 3 : 60) * GST_SECOND, &sample), sample) {
+             (GstClockTime) (received ? 3 : 60) * GST_SECOND, &sample),
+      sample) {
     GstBuffer *buf = gst_sample_get_buffer (sample);
     WfGstFrame frame;
 
@@ -71,7 +74,8 @@ main (int argc, char **argv)
         return 1;
       }
       g_print ("model: node \"grid\", %u vertices, %u faces, equal to the "
-          "sender's\n", info->n_vertices, n / 3);
+               "sender's\n",
+          info->n_vertices, n / 3);
     }
     if (!wf_gst_frame_map (&frame, info, buf, GST_MAP_READ))
       g_error ("a buffer is not a frame of the model");
@@ -80,7 +84,8 @@ main (int argc, char **argv)
       g_error ("a frame without number or meta");
     if (last != GST_BUFFER_OFFSET_NONE && frame.number != last + 1) {
       g_printerr ("frame number %" G_GUINT64_FORMAT " after %" G_GUINT64_FORMAT
-          "\n", frame.number, last);
+                  "\n",
+          frame.number, last);
       gaps++;
     }
     last = frame.number;
@@ -94,9 +99,10 @@ main (int argc, char **argv)
         delta = k - frame.number;
         have_delta = 1;
       } else if (k != ((frame.number + delta) & 0xffff)) {
-        g_printerr ("frame %" G_GUINT64_FORMAT " is coded frame %" G_GUINT64_FORMAT
-            ", expected %" G_GUINT64_FORMAT "\n", frame.number, k,
-            frame.number + delta);
+        g_printerr ("frame %" G_GUINT64_FORMAT
+                    " is coded frame %" G_GUINT64_FORMAT
+                    ", expected %" G_GUINT64_FORMAT "\n",
+            frame.number, k, frame.number + delta);
         bad++;
       }
       last_k = (int) k;
@@ -122,8 +128,9 @@ main (int argc, char **argv)
   }
   gst_element_set_state (pipeline, GST_STATE_NULL);
   g_print ("frames %u (numbers continuous: %s), concealed %u, drifting %u, "
-      "checked %u: max error %.6f (bound %.6f)\n", received,
-      gaps ? "no" : "yes", concealed, drifting, checked, max_err, bound);
+           "checked %u: max error %.6f (bound %.6f)\n",
+      received, gaps ? "no" : "yes", concealed, drifting, checked, max_err,
+      bound);
   /* frames may be lost, but most must arrive, and under loss some must be
    * concealed (and say so) */
   if (bad || gaps || received < frames * 8 / 10 || checked == 0

@@ -26,7 +26,8 @@ main (int argc, char **argv)
   GstCaps *caps = wf_gst_info_to_caps (info);
 
   gchar *desc = g_strdup_printf ("appsrc name=src format=time ! " GRID_ENCODER
-      " ! rtpwfpay config-interval=-1 ! udpsink host=127.0.0.1 port=%s",
+                                 " ! rtpwfpay config-interval=-1 ! udpsink "
+                                 "host=127.0.0.1 port=%s",
       argc > 1 ? argv[1] : "5004");
   GstElement *pipeline = gst_parse_launch (desc, &err);
   if (!pipeline)

@@ -93,14 +93,13 @@ GType
 gst_gilbert_loss_pattern_mode_get_type (void)
 {
   static GType type = 0;
-  static const GEnumValue values[] = {
-    {GST_GILBERT_LOSS_PATTERN_NONE, "Use the model only", "none"},
-    {GST_GILBERT_LOSS_PATTERN_RECORD,
-        "Use the model and write its decisions to pattern-location", "record"},
-    {GST_GILBERT_LOSS_PATTERN_REPLAY,
-        "Drop as the file at pattern-location says", "replay"},
-    {0, NULL, NULL}
-  };
+  static const GEnumValue values[] = { { GST_GILBERT_LOSS_PATTERN_NONE,
+                                           "Use the model only", "none" },
+    { GST_GILBERT_LOSS_PATTERN_RECORD,
+        "Use the model and write its decisions to pattern-location", "record" },
+    { GST_GILBERT_LOSS_PATTERN_REPLAY,
+        "Drop as the file at pattern-location says", "replay" },
+    { 0, NULL, NULL } };
 
   if (g_once_init_enter (&type)) {
     GType t = g_enum_register_static ("GstGilbertLossPatternMode", values);
@@ -117,28 +116,29 @@ G_DEFINE_TYPE_WITH_CODE (GstGilbertLoss, gst_gilbert_loss,
 GST_ELEMENT_REGISTER_DEFINE (gilbertloss, "gilbertloss", GST_RANK_NONE,
     GST_TYPE_GILBERT_LOSS);
 
-static void gst_gilbert_loss_finalize (GObject * object);
-static void gst_gilbert_loss_set_property (GObject * object, guint prop_id,
-    const GValue * value, GParamSpec * pspec);
-static void gst_gilbert_loss_get_property (GObject * object, guint prop_id,
-    GValue * value, GParamSpec * pspec);
-static gboolean gst_gilbert_loss_start (GstBaseTransform * trans);
-static gboolean gst_gilbert_loss_stop (GstBaseTransform * trans);
-static GstFlowReturn gst_gilbert_loss_submit_input_buffer (GstBaseTransform *
-    trans, gboolean is_discont, GstBuffer * input);
-static GstFlowReturn gst_gilbert_loss_transform_ip (GstBaseTransform * trans,
-    GstBuffer * buf);
+static void gst_gilbert_loss_finalize (GObject *object);
+static void gst_gilbert_loss_set_property (GObject *object, guint prop_id,
+    const GValue *value, GParamSpec *pspec);
+static void gst_gilbert_loss_get_property (GObject *object, guint prop_id,
+    GValue *value, GParamSpec *pspec);
+static gboolean gst_gilbert_loss_start (GstBaseTransform *trans);
+static gboolean gst_gilbert_loss_stop (GstBaseTransform *trans);
+static GstFlowReturn
+gst_gilbert_loss_submit_input_buffer (GstBaseTransform *trans,
+    gboolean is_discont, GstBuffer *input);
+static GstFlowReturn gst_gilbert_loss_transform_ip (GstBaseTransform *trans,
+    GstBuffer *buf);
 
 static void
-gst_gilbert_loss_class_init (GstGilbertLossClass * klass)
+gst_gilbert_loss_class_init (GstGilbertLossClass *klass)
 {
   GObjectClass *gobject_class = G_OBJECT_CLASS (klass);
   GstElementClass *element_class = GST_ELEMENT_CLASS (klass);
   GstBaseTransformClass *trans_class = GST_BASE_TRANSFORM_CLASS (klass);
-  const GParamFlags live = G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
-      GST_PARAM_MUTABLE_PLAYING;
-  const GParamFlags ready = G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
-      GST_PARAM_MUTABLE_READY;
+  const GParamFlags live = G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS
+      | GST_PARAM_MUTABLE_PLAYING;
+  const GParamFlags ready = G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS
+      | GST_PARAM_MUTABLE_READY;
   const GParamFlags ro = G_PARAM_READABLE | G_PARAM_STATIC_STRINGS;
 
   gobject_class->finalize = gst_gilbert_loss_finalize;
@@ -161,19 +161,21 @@ gst_gilbert_loss_class_init (GstGilbertLossClass * klass)
   g_object_class_install_property (gobject_class, PROP_P,
       g_param_spec_double ("p", "p",
           "netem gemodel p: probability of going from the good to the bad "
-          "state", 0.0, 1.0, DEFAULT_P, live));
+          "state",
+          0.0, 1.0, DEFAULT_P, live));
   g_object_class_install_property (gobject_class, PROP_R,
       g_param_spec_double ("r", "r",
           "netem gemodel r: probability of going from the bad to the good "
-          "state", 0.0, 1.0, DEFAULT_R, live));
+          "state",
+          0.0, 1.0, DEFAULT_R, live));
   g_object_class_install_property (gobject_class, PROP_LOSS_IN_BAD,
       g_param_spec_double ("loss-in-bad", "Loss in bad state",
-          "netem gemodel 1-h: loss probability in the bad state",
-          0.0, 1.0, DEFAULT_LOSS_IN_BAD, live));
+          "netem gemodel 1-h: loss probability in the bad state", 0.0, 1.0,
+          DEFAULT_LOSS_IN_BAD, live));
   g_object_class_install_property (gobject_class, PROP_LOSS_IN_GOOD,
       g_param_spec_double ("loss-in-good", "Loss in good state",
-          "netem gemodel 1-k: loss probability in the good state",
-          0.0, 1.0, DEFAULT_LOSS_IN_GOOD, live));
+          "netem gemodel 1-k: loss probability in the good state", 0.0, 1.0,
+          DEFAULT_LOSS_IN_GOOD, live));
   g_object_class_install_property (gobject_class, PROP_SEED,
       g_param_spec_uint64 ("seed", "Seed",
           "Seed of the random generator; the same seed gives the same "
@@ -188,7 +190,8 @@ gst_gilbert_loss_class_init (GstGilbertLossClass * klass)
       g_param_spec_string ("pattern-location", "Pattern location",
           "Loss pattern file for pattern-mode record or replay: one 0 "
           "(passed) or 1 (dropped) per buffer, whitespace ignored, # starts "
-          "a comment", NULL, ready));
+          "a comment",
+          NULL, ready));
   g_object_class_install_property (gobject_class, PROP_PATTERN_MODE,
       g_param_spec_enum ("pattern-mode", "Pattern mode",
           "none: the model decides; record: the model decides and the "
@@ -196,18 +199,18 @@ gst_gilbert_loss_class_init (GstGilbertLossClass * klass)
           "drops up to loss-rate when that is higher than the file's rate)",
           GST_TYPE_GILBERT_LOSS_PATTERN_MODE, DEFAULT_PATTERN_MODE, ready));
   g_object_class_install_property (gobject_class, PROP_SEEN,
-      g_param_spec_uint64 ("seen", "Seen", "Buffers received",
-          0, G_MAXUINT64, 0, ro));
+      g_param_spec_uint64 ("seen", "Seen", "Buffers received", 0, G_MAXUINT64,
+          0, ro));
   g_object_class_install_property (gobject_class, PROP_DROPPED,
-      g_param_spec_uint64 ("dropped", "Dropped", "Buffers dropped",
-          0, G_MAXUINT64, 0, ro));
+      g_param_spec_uint64 ("dropped", "Dropped", "Buffers dropped", 0,
+          G_MAXUINT64, 0, ro));
   g_object_class_install_property (gobject_class, PROP_BURSTS,
       g_param_spec_uint64 ("bursts", "Bursts",
           "Runs of consecutive dropped buffers", 0, G_MAXUINT64, 0, ro));
   g_object_class_install_property (gobject_class, PROP_MEAN_BURST_LENGTH,
       g_param_spec_double ("mean-burst-length", "Mean burst length",
-          "Measured: dropped / bursts (0 before the first drop)",
-          0.0, G_MAXDOUBLE, 0.0, ro));
+          "Measured: dropped / bursts (0 before the first drop)", 0.0,
+          G_MAXDOUBLE, 0.0, ro));
   g_object_class_install_property (gobject_class, PROP_STATS,
       g_param_spec_boxed ("stats", "Statistics",
           "application/x-gilbertloss-stats: seen, dropped, bursts (guint64), "
@@ -216,16 +219,16 @@ gst_gilbert_loss_class_init (GstGilbertLossClass * klass)
 
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);
-  gst_element_class_set_static_metadata (element_class,
-      "Gilbert loss model", "Filter/Network",
+  gst_element_class_set_static_metadata (element_class, "Gilbert loss model",
+      "Filter/Network",
       "Drops buffers by a 2-state Gilbert(-Elliott) model with netem "
       "gemodel semantics, or by a recorded loss pattern",
       "gst-wireframe developers");
 
   trans_class->start = GST_DEBUG_FUNCPTR (gst_gilbert_loss_start);
   trans_class->stop = GST_DEBUG_FUNCPTR (gst_gilbert_loss_stop);
-  trans_class->submit_input_buffer =
-      GST_DEBUG_FUNCPTR (gst_gilbert_loss_submit_input_buffer);
+  trans_class->submit_input_buffer = GST_DEBUG_FUNCPTR (
+      gst_gilbert_loss_submit_input_buffer);
   trans_class->transform_ip = GST_DEBUG_FUNCPTR (gst_gilbert_loss_transform_ip);
   trans_class->transform_ip_on_passthrough = TRUE;
 
@@ -237,14 +240,16 @@ gst_gilbert_loss_class_init (GstGilbertLossClass * klass)
  * result does not depend on the order loss-rate and burst-length are set
  * in. Call with the object lock. */
 static void
-gilbert_loss_model_from_targets (GstGilbertLoss * self)
+gilbert_loss_model_from_targets (GstGilbertLoss *self)
 {
   const gdouble max_rate = self->burst / (1.0 + self->burst);
   gdouble rate = self->target_rate, p, r;
 
   if (rate > max_rate) {
-    GST_DEBUG_OBJECT (self, "loss rate %.4f%% needs bursts longer than %g; "
-        "using %.4f%%", 100.0 * rate, self->burst, 100.0 * max_rate);
+    GST_DEBUG_OBJECT (self,
+        "loss rate %.4f%% needs bursts longer than %g; "
+        "using %.4f%%",
+        100.0 * rate, self->burst, 100.0 * max_rate);
     rate = max_rate;
   }
   self->rate = rate;
@@ -263,7 +268,7 @@ gilbert_loss_model_from_targets (GstGilbertLoss * self)
 /* The stationary loss rate and mean burst length of the four parameters,
  * as read-back values of loss-rate and burst-length. Call with the lock. */
 static void
-gilbert_loss_targets_from_model (GstGilbertLoss * self)
+gilbert_loss_targets_from_model (GstGilbertLoss *self)
 {
   const gdouble p = self->p, r = self->r;
   const gdouble lb = self->loss_bad, lg = self->loss_good;
@@ -271,8 +276,8 @@ gilbert_loss_targets_from_model (GstGilbertLoss * self)
   const gdouble pi = (p + r > 0.0) ? p / (p + r) : 0.0;
   const gdouble rate = pi * lb + (1.0 - pi) * lg;
   /* P(two consecutive losses): consecutive buffers see consecutive states */
-  const gdouble p11 = pi * lb * ((1.0 - r) * lb + r * lg) +
-      (1.0 - pi) * lg * (p * lb + (1.0 - p) * lg);
+  const gdouble p11 = pi * lb * ((1.0 - r) * lb + r * lg)
+      + (1.0 - pi) * lg * (p * lb + (1.0 - p) * lg);
 
   self->rate = self->target_rate = rate;
   if (rate > 0.0 && rate - p11 > 0.0)
@@ -281,7 +286,7 @@ gilbert_loss_targets_from_model (GstGilbertLoss * self)
 }
 
 static void
-gst_gilbert_loss_init (GstGilbertLoss * self)
+gst_gilbert_loss_init (GstGilbertLoss *self)
 {
   self->rate = self->target_rate = DEFAULT_LOSS_RATE / 100.0;
   self->burst = DEFAULT_BURST_LENGTH;
@@ -298,7 +303,7 @@ gst_gilbert_loss_init (GstGilbertLoss * self)
 }
 
 static void
-gst_gilbert_loss_finalize (GObject * object)
+gst_gilbert_loss_finalize (GObject *object)
 {
   GstGilbertLoss *self = GST_GILBERT_LOSS (object);
 
@@ -310,8 +315,8 @@ gst_gilbert_loss_finalize (GObject * object)
 }
 
 static void
-gst_gilbert_loss_set_property (GObject * object, guint prop_id,
-    const GValue * value, GParamSpec * pspec)
+gst_gilbert_loss_set_property (GObject *object, guint prop_id,
+    const GValue *value, GParamSpec *pspec)
 {
   GstGilbertLoss *self = GST_GILBERT_LOSS (object);
 
@@ -363,21 +368,19 @@ gst_gilbert_loss_set_property (GObject * object, guint prop_id,
 }
 
 static GstStructure *
-gilbert_loss_stats (GstGilbertLoss * self)
+gilbert_loss_stats (GstGilbertLoss *self)
 {
-  return gst_structure_new ("application/x-gilbertloss-stats",
-      "seen", G_TYPE_UINT64, self->seen,
-      "dropped", G_TYPE_UINT64, self->dropped,
-      "bursts", G_TYPE_UINT64, self->bursts,
-      "loss-rate", G_TYPE_DOUBLE,
+  return gst_structure_new ("application/x-gilbertloss-stats", "seen",
+      G_TYPE_UINT64, self->seen, "dropped", G_TYPE_UINT64, self->dropped,
+      "bursts", G_TYPE_UINT64, self->bursts, "loss-rate", G_TYPE_DOUBLE,
       self->seen ? 100.0 * self->dropped / self->seen : 0.0,
       "mean-burst-length", G_TYPE_DOUBLE,
       self->bursts ? (gdouble) self->dropped / self->bursts : 0.0, NULL);
 }
 
 static void
-gst_gilbert_loss_get_property (GObject * object, guint prop_id,
-    GValue * value, GParamSpec * pspec)
+gst_gilbert_loss_get_property (GObject *object, guint prop_id, GValue *value,
+    GParamSpec *pspec)
 {
   GstGilbertLoss *self = GST_GILBERT_LOSS (object);
 
@@ -438,8 +441,8 @@ gst_gilbert_loss_get_property (GObject * object, guint prop_id,
 
 /* Parses a pattern file: '0' and '1', whitespace, '#' comments. */
 static gboolean
-gilbert_loss_parse_pattern (const gchar * text, gsize size, guint8 ** out,
-    gsize * out_len, gsize * bad_offset)
+gilbert_loss_parse_pattern (const gchar *text, gsize size, guint8 **out,
+    gsize *out_len, gsize *bad_offset)
 {
   guint8 *pat = g_malloc (size ? size : 1);
   gsize n = 0, i;
@@ -463,7 +466,7 @@ gilbert_loss_parse_pattern (const gchar * text, gsize size, guint8 ** out,
 }
 
 static gboolean
-gst_gilbert_loss_start (GstBaseTransform * trans)
+gst_gilbert_loss_start (GstBaseTransform *trans)
 {
   GstGilbertLoss *self = GST_GILBERT_LOSS (trans);
   GstGilbertLossPatternMode mode;
@@ -480,8 +483,10 @@ gst_gilbert_loss_start (GstBaseTransform * trans)
   burst = self->burst;
   seed = self->seed;
   if (mode != GST_GILBERT_LOSS_PATTERN_REPLAY && self->rate < rate)
-    GST_WARNING_OBJECT (self, "loss rate %.4f%% needs bursts longer than %g; "
-        "using %.4f%%", 100.0 * rate, burst, 100.0 * self->rate);
+    GST_WARNING_OBJECT (self,
+        "loss rate %.4f%% needs bursts longer than %g; "
+        "using %.4f%%",
+        100.0 * rate, burst, 100.0 * self->rate);
   wf_gilbert_init (&self->model, self->p, self->r, self->loss_bad,
       self->loss_good, self->seed);
   self->model_changed = self->reseed = FALSE;
@@ -516,8 +521,9 @@ gst_gilbert_loss_start (GstBaseTransform * trans)
           burst, seed, &lost);
       if (rc != WF_OK)
         goto cumulative_failed;
-      GST_INFO_OBJECT (self, "added drops up to %" G_GSIZE_FORMAT " of %"
-          G_GSIZE_FORMAT, lost, self->pattern_len);
+      GST_INFO_OBJECT (self,
+          "added drops up to %" G_GSIZE_FORMAT " of %" G_GSIZE_FORMAT, lost,
+          self->pattern_len);
     }
     GST_INFO_OBJECT (self, "replaying %" G_GSIZE_FORMAT " decisions from %s",
         self->pattern_len, location);
@@ -562,7 +568,7 @@ cumulative_failed:
 }
 
 static gboolean
-gst_gilbert_loss_stop (GstBaseTransform * trans)
+gst_gilbert_loss_stop (GstBaseTransform *trans)
 {
   GstGilbertLoss *self = GST_GILBERT_LOSS (trans);
   gboolean ok = TRUE;
@@ -575,8 +581,8 @@ gst_gilbert_loss_stop (GstBaseTransform * trans)
     self->record = NULL;
     if (!ok)
       GST_ELEMENT_ERROR (self, RESOURCE, WRITE,
-          ("Could not write the loss pattern file."), ("%s",
-              g_strerror (errno)));
+          ("Could not write the loss pattern file."),
+          ("%s", g_strerror (errno)));
   }
   g_clear_pointer (&self->pattern, g_free);
   self->pattern_len = 0;
@@ -587,8 +593,8 @@ gst_gilbert_loss_stop (GstBaseTransform * trans)
  * statistics and the recording. Returns GST_FLOW_ERROR when the pattern file
  * cannot be written. */
 static GstFlowReturn
-gilbert_loss_decide (GstGilbertLoss * self, gboolean * lost_out,
-    gboolean * mark_out)
+gilbert_loss_decide (GstGilbertLoss *self, gboolean *lost_out,
+    gboolean *mark_out)
 {
   gboolean lost;
   guint64 seen;
@@ -618,7 +624,9 @@ gilbert_loss_decide (GstGilbertLoss * self, gboolean * lost_out,
         GST_OBJECT_UNLOCK (self);
         GST_ELEMENT_WARNING (self, STREAM, FAILED,
             ("The loss pattern ended after %" G_GSIZE_FORMAT " buffers; "
-                "the rest pass.", self->pattern_len), (NULL));
+             "the rest pass.",
+                self->pattern_len),
+            (NULL));
         GST_OBJECT_LOCK (self);
       }
     }
@@ -637,8 +645,8 @@ gilbert_loss_decide (GstGilbertLoss * self, gboolean * lost_out,
   *lost_out = lost;
 
   if (self->record) {
-    if (fputc (lost ? '1' : '0', self->record) == EOF ||
-        ((seen + 1) % RECORD_LINE == 0 && fputc ('\n', self->record) == EOF))
+    if (fputc (lost ? '1' : '0', self->record) == EOF
+        || ((seen + 1) % RECORD_LINE == 0 && fputc ('\n', self->record) == EOF))
       goto write_failed;
   }
   if (lost)
@@ -656,8 +664,8 @@ write_failed:
  * goes on to transform_ip, which returns FLOW_DROPPED; without it, the
  * buffer is dropped here, before the base class sees it. */
 static GstFlowReturn
-gst_gilbert_loss_submit_input_buffer (GstBaseTransform * trans,
-    gboolean is_discont, GstBuffer * input)
+gst_gilbert_loss_submit_input_buffer (GstBaseTransform *trans,
+    gboolean is_discont, GstBuffer *input)
 {
   GstGilbertLoss *self = GST_GILBERT_LOSS (trans);
   gboolean lost = FALSE, mark = TRUE;
@@ -672,15 +680,15 @@ gst_gilbert_loss_submit_input_buffer (GstBaseTransform * trans,
     return GST_FLOW_OK;
   }
   self->drop_queued = lost;
-  ret = GST_BASE_TRANSFORM_CLASS (parent_class)->submit_input_buffer (trans,
-      is_discont, input);
+  ret = GST_BASE_TRANSFORM_CLASS (parent_class)
+            ->submit_input_buffer (trans, is_discont, input);
   if (ret != GST_FLOW_OK)
-    self->drop_queued = FALSE;  /* e.g. QoS dropped it already */
+    self->drop_queued = FALSE; /* e.g. QoS dropped it already */
   return ret;
 }
 
 static GstFlowReturn
-gst_gilbert_loss_transform_ip (GstBaseTransform * trans, GstBuffer * buf)
+gst_gilbert_loss_transform_ip (GstBaseTransform *trans, GstBuffer *buf)
 {
   GstGilbertLoss *self = GST_GILBERT_LOSS (trans);
 

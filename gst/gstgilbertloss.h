@@ -16,7 +16,8 @@ typedef enum
   GST_GILBERT_LOSS_PATTERN_REPLAY = 2
 } GstGilbertLossPatternMode;
 
-#define GST_TYPE_GILBERT_LOSS_PATTERN_MODE (gst_gilbert_loss_pattern_mode_get_type ())
+#define GST_TYPE_GILBERT_LOSS_PATTERN_MODE \
+  (gst_gilbert_loss_pattern_mode_get_type ())
 GType gst_gilbert_loss_pattern_mode_get_type (void);
 
 #define GST_TYPE_GILBERT_LOSS (gst_gilbert_loss_get_type ())
@@ -28,16 +29,16 @@ struct _GstGilbertLoss
   GstBaseTransform parent;
 
   /* properties, under the object lock */
-  gdouble target_rate;          /* loss-rate as set, 0..1 (kept whatever the order) */
-  gdouble rate;                 /* the model's rate: target_rate capped by burst, 0..1 */
-  gdouble burst;                /* burst-length target, >= 1 */
+  gdouble target_rate; /* loss-rate as set, 0..1 (kept whatever the order) */
+  gdouble rate;        /* the model's rate: target_rate capped by burst, 0..1 */
+  gdouble burst;       /* burst-length target, >= 1 */
   gdouble p, r, loss_bad, loss_good;
   guint64 seed;
   gboolean mark_discont;
   gchar *pattern_location;
   GstGilbertLossPatternMode pattern_mode;
-  gboolean model_changed;       /* p, r, 1-h, 1-k changed: apply at next buffer */
-  gboolean reseed;              /* seed changed: restart the generator */
+  gboolean model_changed; /* p, r, 1-h, 1-k changed: apply at next buffer */
+  gboolean reseed;        /* seed changed: restart the generator */
 
   /* statistics, under the object lock */
   guint64 seen, dropped, bursts;
@@ -45,8 +46,8 @@ struct _GstGilbertLoss
   /* streaming state */
   WfGilbert model;
   gboolean in_burst;
-  gboolean drop_queued;          /* transform_ip drops the queued buffer */
-  guint8 *pattern;              /* replay: one entry per buffer */
+  gboolean drop_queued; /* transform_ip drops the queued buffer */
+  guint8 *pattern;      /* replay: one entry per buffer */
   gsize pattern_len, pattern_pos;
   gboolean pattern_end_warned;
   FILE *record;

@@ -78,8 +78,8 @@ enum
 static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
     GST_PAD_SINK, GST_PAD_ALWAYS,
     GST_STATIC_CAPS ("application/x-rtp, media = (string) application, "
-        "clock-rate = (int) 90000, "
-        "encoding-name = (string) " WF_RTP_ENCODING_NAME));
+                     "clock-rate = (int) 90000, "
+                     "encoding-name = (string) " WF_RTP_ENCODING_NAME));
 static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE ("src",
     GST_PAD_SRC, GST_PAD_ALWAYS, GST_STATIC_CAPS (WF_CAPS_CODED_TEMPLATE));
 
@@ -91,24 +91,24 @@ G_DEFINE_TYPE_WITH_CODE (GstRtpWfDepay, gst_rtp_wf_depay,
 GST_ELEMENT_REGISTER_DEFINE (rtpwfdepay, "rtpwfdepay", GST_RANK_SECONDARY,
     GST_TYPE_RTP_WF_DEPAY);
 
-static void gst_rtp_wf_depay_set_property (GObject * object, guint prop_id,
-    const GValue * value, GParamSpec * pspec);
-static void gst_rtp_wf_depay_get_property (GObject * object, guint prop_id,
-    GValue * value, GParamSpec * pspec);
-static void gst_rtp_wf_depay_finalize (GObject * object);
-static GstStateChangeReturn gst_rtp_wf_depay_change_state (GstElement *
-    element, GstStateChange transition);
-static gboolean gst_rtp_wf_depay_set_caps (GstRTPBaseDepayload * depay,
-    GstCaps * caps);
-static GstBuffer *gst_rtp_wf_depay_process (GstRTPBaseDepayload * depay,
-    GstRTPBuffer * rtp);
-static gboolean gst_rtp_wf_depay_packet_lost (GstRTPBaseDepayload * depay,
-    GstEvent * event);
-static gboolean gst_rtp_wf_depay_handle_event (GstRTPBaseDepayload * depay,
-    GstEvent * event);
+static void gst_rtp_wf_depay_set_property (GObject *object, guint prop_id,
+    const GValue *value, GParamSpec *pspec);
+static void gst_rtp_wf_depay_get_property (GObject *object, guint prop_id,
+    GValue *value, GParamSpec *pspec);
+static void gst_rtp_wf_depay_finalize (GObject *object);
+static GstStateChangeReturn gst_rtp_wf_depay_change_state (GstElement *element,
+    GstStateChange transition);
+static gboolean gst_rtp_wf_depay_set_caps (GstRTPBaseDepayload *depay,
+    GstCaps *caps);
+static GstBuffer *gst_rtp_wf_depay_process (GstRTPBaseDepayload *depay,
+    GstRTPBuffer *rtp);
+static gboolean gst_rtp_wf_depay_packet_lost (GstRTPBaseDepayload *depay,
+    GstEvent *event);
+static gboolean gst_rtp_wf_depay_handle_event (GstRTPBaseDepayload *depay,
+    GstEvent *event);
 
 static void
-gst_rtp_wf_depay_class_init (GstRtpWfDepayClass * klass)
+gst_rtp_wf_depay_class_init (GstRtpWfDepayClass *klass)
 {
   GObjectClass *gobject_class = G_OBJECT_CLASS (klass);
   GstElementClass *element_class = GST_ELEMENT_CLASS (klass);
@@ -122,34 +122,36 @@ gst_rtp_wf_depay_class_init (GstRtpWfDepayClass * klass)
       g_param_spec_boolean ("request-keyframe", "Request key frame",
           "Ask upstream for a key unit (config + I-frame) while waiting for "
           "the model or an I-frame, for a frame of another model, and when "
-          "the jitterbuffer reports a lost packet", DEFAULT_REQUEST_KEYFRAME,
-          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
-          GST_PARAM_MUTABLE_PLAYING));
+          "the jitterbuffer reports a lost packet",
+          DEFAULT_REQUEST_KEYFRAME,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS
+              | GST_PARAM_MUTABLE_PLAYING));
   g_object_class_install_property (gobject_class,
       PROP_KEYFRAME_REQUEST_INTERVAL,
       g_param_spec_uint64 ("keyframe-request-interval",
           "Key frame request interval",
           "Least stream time (ns) between two key unit requests (0 = on "
-          "every packet while waiting)", 0, G_MAXUINT64,
-          DEFAULT_KEYFRAME_REQUEST_INTERVAL,
-          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
-          GST_PARAM_MUTABLE_PLAYING));
+          "every packet while waiting)",
+          0, G_MAXUINT64, DEFAULT_KEYFRAME_REQUEST_INTERVAL,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS
+              | GST_PARAM_MUTABLE_PLAYING));
   g_object_class_install_property (gobject_class, PROP_RESTART_THRESHOLD,
       g_param_spec_uint ("restart-threshold", "Restart threshold",
           "RTP timestamp jump (ms, either way) that counts as a sender "
           "restart when the next packet confirms it; smaller jumps are "
-          "late or reordered packets", 1, (1u << 30) / 90,
-          DEFAULT_RESTART_THRESHOLD,
-          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
-          GST_PARAM_MUTABLE_PLAYING));
+          "late or reordered packets",
+          1, (1u << 30) / 90, DEFAULT_RESTART_THRESHOLD,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS
+              | GST_PARAM_MUTABLE_PLAYING));
   g_object_class_install_property (gobject_class, PROP_MAX_EMPTY_RUN,
       g_param_spec_uint ("max-empty-run", "Max empty run",
           "Most empty frames one EMPTY_RUN packet may carry (rtpwfpay sends "
           "at most its max-empty-run, 64 at most); a run with more, or "
           "reaching further than restart-threshold (and than its frames' "
-          "intervals), is dropped whole and counted as runs-refused", 1, 65535, DEFAULT_MAX_EMPTY_RUN,
-          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
-          GST_PARAM_MUTABLE_PLAYING));
+          "intervals), is dropped whole and counted as runs-refused",
+          1, 65535, DEFAULT_MAX_EMPTY_RUN,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS
+              | GST_PARAM_MUTABLE_PLAYING));
   g_object_class_install_property (gobject_class, PROP_WF_STATS,
       g_param_spec_boxed ("wf-stats", "Wireframe statistics",
           "rtpwfdepay-stats: packets, frames, fragments-lost, frames-lost "
@@ -169,16 +171,17 @@ gst_rtp_wf_depay_class_init (GstRtpWfDepayClass * klass)
       "(reassembly, empty-frame runs, in-band scene model, loss signalling)",
       "gst-wireframe developers");
 
-  element_class->change_state =
-      GST_DEBUG_FUNCPTR (gst_rtp_wf_depay_change_state);
+  element_class->change_state = GST_DEBUG_FUNCPTR (
+      gst_rtp_wf_depay_change_state);
   depay_class->set_caps = GST_DEBUG_FUNCPTR (gst_rtp_wf_depay_set_caps);
-  depay_class->process_rtp_packet = GST_DEBUG_FUNCPTR (gst_rtp_wf_depay_process);
+  depay_class->process_rtp_packet = GST_DEBUG_FUNCPTR (
+      gst_rtp_wf_depay_process);
   depay_class->packet_lost = GST_DEBUG_FUNCPTR (gst_rtp_wf_depay_packet_lost);
   depay_class->handle_event = GST_DEBUG_FUNCPTR (gst_rtp_wf_depay_handle_event);
 }
 
 static void
-gst_rtp_wf_depay_reset (GstRtpWfDepay * self)
+gst_rtp_wf_depay_reset (GstRtpWfDepay *self)
 {
   wf_rtp_receiver_reset (self->rx);
   gst_clear_caps (&self->ref_caps);
@@ -186,7 +189,7 @@ gst_rtp_wf_depay_reset (GstRtpWfDepay * self)
 }
 
 static void
-gst_rtp_wf_depay_init (GstRtpWfDepay * self)
+gst_rtp_wf_depay_init (GstRtpWfDepay *self)
 {
   self->request_keyframe = DEFAULT_REQUEST_KEYFRAME;
   self->kf_interval = DEFAULT_KEYFRAME_REQUEST_INTERVAL;
@@ -199,7 +202,7 @@ gst_rtp_wf_depay_init (GstRtpWfDepay * self)
 }
 
 static void
-gst_rtp_wf_depay_clear (GstRtpWfDepay * self)
+gst_rtp_wf_depay_clear (GstRtpWfDepay *self)
 {
   wf_rtp_receiver_free (self->rx);
   self->rx = NULL;
@@ -207,44 +210,38 @@ gst_rtp_wf_depay_clear (GstRtpWfDepay * self)
 }
 
 static void
-gst_rtp_wf_depay_finalize (GObject * object)
+gst_rtp_wf_depay_finalize (GObject *object)
 {
   gst_rtp_wf_depay_clear (GST_RTP_WF_DEPAY (object));
   G_OBJECT_CLASS (parent_class)->finalize (object);
 }
 
 static GstStructure *
-gst_rtp_wf_depay_stats (GstRtpWfDepay * self)
+gst_rtp_wf_depay_stats (GstRtpWfDepay *self)
 {
   GstStructure *s;
   const WfRtpReceiverStats *st = &self->stats;
 
   GST_OBJECT_LOCK (self);
-  s = gst_structure_new ("rtpwfdepay-stats",
-      "packets", G_TYPE_UINT64, st->packets,
-      "frames", G_TYPE_UINT64, st->frames,
-      "fragments-lost", G_TYPE_UINT64, st->fragments_lost,
-      "frames-lost", G_TYPE_UINT64, st->frames_lost,
-      "partial-frames", G_TYPE_UINT64, st->partial_frames,
-      "slices-lost", G_TYPE_UINT64, st->slices_lost,
-      "config-received", G_TYPE_UINT64, st->configs,
-      "bad-packets", G_TYPE_UINT64, st->bad_packets,
-      "duplicates", G_TYPE_UINT64, st->duplicates,
-      "late", G_TYPE_UINT64, st->late,
-      "skipped", G_TYPE_UINT64, st->skipped,
-      "foreign-frames", G_TYPE_UINT64, st->foreign,
-      "restarts", G_TYPE_UINT64, st->restarts,
-      "lost-events", G_TYPE_UINT64, st->lost_notices,
-      "keyframe-requests", G_TYPE_UINT64, self->kf_requests,
-      "configs-held", G_TYPE_UINT64, st->configs_held,
-      "runs-refused", G_TYPE_UINT64, st->runs_refused, NULL);
+  s = gst_structure_new ("rtpwfdepay-stats", "packets", G_TYPE_UINT64,
+      st->packets, "frames", G_TYPE_UINT64, st->frames, "fragments-lost",
+      G_TYPE_UINT64, st->fragments_lost, "frames-lost", G_TYPE_UINT64,
+      st->frames_lost, "partial-frames", G_TYPE_UINT64, st->partial_frames,
+      "slices-lost", G_TYPE_UINT64, st->slices_lost, "config-received",
+      G_TYPE_UINT64, st->configs, "bad-packets", G_TYPE_UINT64, st->bad_packets,
+      "duplicates", G_TYPE_UINT64, st->duplicates, "late", G_TYPE_UINT64,
+      st->late, "skipped", G_TYPE_UINT64, st->skipped, "foreign-frames",
+      G_TYPE_UINT64, st->foreign, "restarts", G_TYPE_UINT64, st->restarts,
+      "lost-events", G_TYPE_UINT64, st->lost_notices, "keyframe-requests",
+      G_TYPE_UINT64, self->kf_requests, "configs-held", G_TYPE_UINT64,
+      st->configs_held, "runs-refused", G_TYPE_UINT64, st->runs_refused, NULL);
   GST_OBJECT_UNLOCK (self);
   return s;
 }
 
 /* Copies the receiver's counters for the property (read on any thread). */
 static void
-gst_rtp_wf_depay_sync_stats (GstRtpWfDepay * self)
+gst_rtp_wf_depay_sync_stats (GstRtpWfDepay *self)
 {
   guint ms, run;
 
@@ -258,8 +255,8 @@ gst_rtp_wf_depay_sync_stats (GstRtpWfDepay * self)
 }
 
 static void
-gst_rtp_wf_depay_set_property (GObject * object, guint prop_id,
-    const GValue * value, GParamSpec * pspec)
+gst_rtp_wf_depay_set_property (GObject *object, guint prop_id,
+    const GValue *value, GParamSpec *pspec)
 {
   GstRtpWfDepay *self = GST_RTP_WF_DEPAY (object);
 
@@ -285,8 +282,8 @@ gst_rtp_wf_depay_set_property (GObject * object, guint prop_id,
 }
 
 static void
-gst_rtp_wf_depay_get_property (GObject * object, guint prop_id,
-    GValue * value, GParamSpec * pspec)
+gst_rtp_wf_depay_get_property (GObject *object, guint prop_id, GValue *value,
+    GParamSpec *pspec)
 {
   GstRtpWfDepay *self = GST_RTP_WF_DEPAY (object);
 
@@ -320,10 +317,10 @@ gst_rtp_wf_depay_get_property (GObject * object, guint prop_id,
   }
 }
 
-static void gst_rtp_wf_depay_event (const WfRtpEvent * ev, void *user);
+static void gst_rtp_wf_depay_event (const WfRtpEvent *ev, void *user);
 
 static GstStateChangeReturn
-gst_rtp_wf_depay_change_state (GstElement * element, GstStateChange transition)
+gst_rtp_wf_depay_change_state (GstElement *element, GstStateChange transition)
 {
   GstRtpWfDepay *self = GST_RTP_WF_DEPAY (element);
   GstStateChangeReturn ret;
@@ -354,7 +351,7 @@ gst_rtp_wf_depay_change_state (GstElement * element, GstStateChange transition)
 }
 
 static void
-gst_rtp_wf_depay_bad (GstRtpWfDepay * self, const gchar * what, int st)
+gst_rtp_wf_depay_bad (GstRtpWfDepay *self, const gchar *what, int st)
 {
   if (!self->warned) {
     self->warned = TRUE;
@@ -366,7 +363,7 @@ gst_rtp_wf_depay_bad (GstRtpWfDepay * self, const gchar * what, int st)
 
 /* Sends a rate-limited upstream key unit request while waiting. */
 static void
-gst_rtp_wf_depay_request_key (GstRtpWfDepay * self, GstClockTime pts)
+gst_rtp_wf_depay_request_key (GstRtpWfDepay *self, GstClockTime pts)
 {
   gboolean enabled;
   GstClockTime interval;
@@ -388,7 +385,7 @@ gst_rtp_wf_depay_request_key (GstRtpWfDepay * self, GstClockTime pts)
 /* Frames lost at the end of the stream: a GAP (after the first output:
  * before it there is no segment and nothing to conceal). */
 static void
-gst_rtp_wf_depay_push_gap (GstRtpWfDepay * self, GstClockTime ts,
+gst_rtp_wf_depay_push_gap (GstRtpWfDepay *self, GstClockTime ts,
     GstClockTime duration)
 {
   GstEvent *seg, *gap;
@@ -406,7 +403,7 @@ gst_rtp_wf_depay_push_gap (GstRtpWfDepay * self, GstClockTime ts,
 }
 
 static gboolean
-gst_rtp_wf_depay_set_caps (GstRTPBaseDepayload * depay, GstCaps * caps)
+gst_rtp_wf_depay_set_caps (GstRTPBaseDepayload *depay, GstCaps *caps)
 {
   GstRtpWfDepay *self = GST_RTP_WF_DEPAY (depay);
   const GstStructure *s = gst_caps_get_structure (caps, 0);
@@ -426,7 +423,7 @@ gst_rtp_wf_depay_set_caps (GstRTPBaseDepayload * depay, GstCaps * caps)
     check = end && *end == '\0' && end != crc_str && crc <= G_MAXUINT32;
   }
   if (!b64 || !self->rx)
-    return TRUE;                /* the model comes in-band */
+    return TRUE; /* the model comes in-band */
   record = g_base64_decode (b64, &size);
   if (!record || size == 0) {
     GST_WARNING_OBJECT (self, "the config in the caps is not base64");
@@ -437,7 +434,8 @@ gst_rtp_wf_depay_set_caps (GstRTPBaseDepayload * depay, GstCaps * caps)
       check);
   if (st != WF_OK) {
     gst_rtp_wf_depay_bad (self, "config in the caps", st);
-    GST_WARNING_OBJECT (self, "ignoring the config in the caps; waiting for "
+    GST_WARNING_OBJECT (self,
+        "ignoring the config in the caps; waiting for "
         "an in-band one");
   }
   g_free (record);
@@ -448,8 +446,8 @@ gst_rtp_wf_depay_set_caps (GstRTPBaseDepayload * depay, GstCaps * caps)
 /* Adds the reference timestamp of the packet at rtptime to out, shifted by
  * offset ticks (entries of an empty run). */
 static void
-gst_rtp_wf_depay_ref_meta (GstRtpWfDepay * self, GstBuffer * out,
-    guint32 rtptime, guint32 offset)
+gst_rtp_wf_depay_ref_meta (GstRtpWfDepay *self, GstBuffer *out, guint32 rtptime,
+    guint32 offset)
 {
   GstReferenceTimestampMeta *meta;
   GstClockTime shift;
@@ -475,7 +473,7 @@ gst_rtp_wf_depay_time (guint64 ts)
  * (WfGstInfo): the model, the profile and the frame rate. The model is
  * parsed again from the record: the event's scene is the receiver's. */
 static GstCaps *
-gst_rtp_wf_depay_config_caps (const WfRtpEvent * ev)
+gst_rtp_wf_depay_config_caps (const WfRtpEvent *ev)
 {
   WfRtpConfig cfg;
   WfScene *scene = NULL;
@@ -502,7 +500,7 @@ gst_rtp_wf_depay_config_caps (const WfRtpEvent * ev)
 
 /* What the receiver reports, mapped to caps, buffers, GAPs and requests. */
 static void
-gst_rtp_wf_depay_event (const WfRtpEvent * ev, void *user)
+gst_rtp_wf_depay_event (const WfRtpEvent *ev, void *user)
 {
   GstRtpWfDepay *self = GST_RTP_WF_DEPAY (user);
   GstClockTime dur = wf_rtp_receiver_frame_duration (self->rx);
@@ -532,8 +530,9 @@ gst_rtp_wf_depay_event (const WfRtpEvent * ev, void *user)
         GST_BUFFER_FLAG_SET (out, GST_BUFFER_FLAG_RESYNC);
       gst_rtp_wf_depay_ref_meta (self, out, ev->rtptime - ev->run_offset,
           ev->run_offset);
-      GST_LOG_OBJECT (self, "frame %u (rtptime %u, %u lost before) at %"
-          GST_TIME_FORMAT, ev->number, ev->rtptime, ev->lost,
+      GST_LOG_OBJECT (self,
+          "frame %u (rtptime %u, %u lost before) at %" GST_TIME_FORMAT,
+          ev->number, ev->rtptime, ev->lost,
           GST_TIME_ARGS (GST_BUFFER_PTS (out)));
       if (self->flow == GST_FLOW_OK)
         self->flow = gst_rtp_base_depayload_push (GST_RTP_BASE_DEPAYLOAD (self),
@@ -552,7 +551,7 @@ gst_rtp_wf_depay_event (const WfRtpEvent * ev, void *user)
 }
 
 static GstBuffer *
-gst_rtp_wf_depay_process (GstRTPBaseDepayload * depay, GstRTPBuffer * rtp)
+gst_rtp_wf_depay_process (GstRTPBaseDepayload *depay, GstRTPBuffer *rtp)
 {
   GstRtpWfDepay *self = GST_RTP_WF_DEPAY (depay);
   GstBuffer *in = rtp->buffer;
@@ -573,8 +572,8 @@ gst_rtp_wf_depay_process (GstRTPBaseDepayload * depay, GstRTPBuffer * rtp)
     self->ref_rtptime = rtptime;
   }
   self->flow = GST_FLOW_OK;
-  st = wf_rtp_receiver_packet (self->rx, gst_rtp_buffer_get_ssrc (rtp),
-      rtptime, GST_CLOCK_TIME_IS_VALID (pts) ? pts : WF_RTP_TS_NONE,
+  st = wf_rtp_receiver_packet (self->rx, gst_rtp_buffer_get_ssrc (rtp), rtptime,
+      GST_CLOCK_TIME_IS_VALID (pts) ? pts : WF_RTP_TS_NONE,
       GST_BUFFER_FLAG_IS_SET (in, GST_BUFFER_FLAG_DISCONT),
       size ? payload : NULL, size);
   if (st != WF_OK)
@@ -584,7 +583,7 @@ gst_rtp_wf_depay_process (GstRTPBaseDepayload * depay, GstRTPBuffer * rtp)
 }
 
 static gboolean
-gst_rtp_wf_depay_packet_lost (GstRTPBaseDepayload * depay, GstEvent * event)
+gst_rtp_wf_depay_packet_lost (GstRTPBaseDepayload *depay, GstEvent *event)
 {
   GstRtpWfDepay *self = GST_RTP_WF_DEPAY (depay);
   const GstStructure *s = gst_event_get_structure (event);
@@ -603,7 +602,7 @@ gst_rtp_wf_depay_packet_lost (GstRTPBaseDepayload * depay, GstEvent * event)
 }
 
 static gboolean
-gst_rtp_wf_depay_handle_event (GstRTPBaseDepayload * depay, GstEvent * event)
+gst_rtp_wf_depay_handle_event (GstRTPBaseDepayload *depay, GstEvent *event)
 {
   GstRtpWfDepay *self = GST_RTP_WF_DEPAY (depay);
 
@@ -619,6 +618,6 @@ gst_rtp_wf_depay_handle_event (GstRTPBaseDepayload * depay, GstEvent * event)
     default:
       break;
   }
-  return GST_RTP_BASE_DEPAYLOAD_CLASS (parent_class)->handle_event (depay,
-      event);
+  return GST_RTP_BASE_DEPAYLOAD_CLASS (parent_class)
+      ->handle_event (depay, event);
 }

@@ -26,8 +26,8 @@ struct _GstRtpWfDepay
   guint64 kf_requests;
   /* streaming state */
   WfRtpReceiver *rx;
-  GstFlowReturn flow;           /* of the last push from a receiver event */
-  GstCaps *ref_caps;            /* the last reference timestamp seen, or NULL */
+  GstFlowReturn flow; /* of the last push from a receiver event */
+  GstCaps *ref_caps;  /* the last reference timestamp seen, or NULL */
   GstClockTime ref_ts, ref_duration;
   guint32 ref_rtptime;
   GstClockTime last_request;

@@ -76,8 +76,8 @@ static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
 static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE ("src",
     GST_PAD_SRC, GST_PAD_ALWAYS,
     GST_STATIC_CAPS ("application/x-rtp, media = (string) application, "
-        "payload = (int) [ 96, 127 ], clock-rate = (int) 90000, "
-        "encoding-name = (string) " WF_RTP_ENCODING_NAME));
+                     "payload = (int) [ 96, 127 ], clock-rate = (int) 90000, "
+                     "encoding-name = (string) " WF_RTP_ENCODING_NAME));
 
 #define gst_rtp_wf_pay_parent_class parent_class
 G_DEFINE_TYPE_WITH_CODE (GstRtpWfPay, gst_rtp_wf_pay, GST_TYPE_RTP_BASE_PAYLOAD,
@@ -86,26 +86,25 @@ G_DEFINE_TYPE_WITH_CODE (GstRtpWfPay, gst_rtp_wf_pay, GST_TYPE_RTP_BASE_PAYLOAD,
 GST_ELEMENT_REGISTER_DEFINE (rtpwfpay, "rtpwfpay", GST_RANK_SECONDARY,
     GST_TYPE_RTP_WF_PAY);
 
-static void gst_rtp_wf_pay_set_property (GObject * object, guint prop_id,
-    const GValue * value, GParamSpec * pspec);
-static void gst_rtp_wf_pay_get_property (GObject * object, guint prop_id,
-    GValue * value, GParamSpec * pspec);
-static void gst_rtp_wf_pay_finalize (GObject * object);
-static GstStateChangeReturn gst_rtp_wf_pay_change_state (GstElement * element,
+static void gst_rtp_wf_pay_set_property (GObject *object, guint prop_id,
+    const GValue *value, GParamSpec *pspec);
+static void gst_rtp_wf_pay_get_property (GObject *object, guint prop_id,
+    GValue *value, GParamSpec *pspec);
+static void gst_rtp_wf_pay_finalize (GObject *object);
+static GstStateChangeReturn gst_rtp_wf_pay_change_state (GstElement *element,
     GstStateChange transition);
-static gboolean gst_rtp_wf_pay_set_caps (GstRTPBasePayload * pay,
-    GstCaps * caps);
-static GstFlowReturn gst_rtp_wf_pay_handle_buffer (GstRTPBasePayload * pay,
-    GstBuffer * buf);
-static gboolean gst_rtp_wf_pay_sink_event (GstRTPBasePayload * pay,
-    GstEvent * event);
-static gboolean gst_rtp_wf_pay_src_event (GstRTPBasePayload * pay,
-    GstEvent * event);
-static gboolean gst_rtp_wf_pay_src_query (GstPad * pad, GstObject * parent,
-    GstQuery * query);
+static gboolean gst_rtp_wf_pay_set_caps (GstRTPBasePayload *pay, GstCaps *caps);
+static GstFlowReturn gst_rtp_wf_pay_handle_buffer (GstRTPBasePayload *pay,
+    GstBuffer *buf);
+static gboolean gst_rtp_wf_pay_sink_event (GstRTPBasePayload *pay,
+    GstEvent *event);
+static gboolean gst_rtp_wf_pay_src_event (GstRTPBasePayload *pay,
+    GstEvent *event);
+static gboolean gst_rtp_wf_pay_src_query (GstPad *pad, GstObject *parent,
+    GstQuery *query);
 
 static void
-gst_rtp_wf_pay_class_init (GstRtpWfPayClass * klass)
+gst_rtp_wf_pay_class_init (GstRtpWfPayClass *klass)
 {
   GObjectClass *gobject_class = G_OBJECT_CLASS (klass);
   GstElementClass *element_class = GST_ELEMENT_CLASS (klass);
@@ -120,20 +119,20 @@ gst_rtp_wf_pay_class_init (GstRtpWfPayClass * klass)
           "Seconds between in-band config packets (0 = only at the start and "
           "on key unit requests, -1 = also before every I-frame)",
           -1, 3600, DEFAULT_CONFIG_INTERVAL,
-          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
-          GST_PARAM_MUTABLE_PLAYING));
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS
+              | GST_PARAM_MUTABLE_PLAYING));
   g_object_class_install_property (gobject_class, PROP_MAX_EMPTY_RUN,
       g_param_spec_uint ("max-empty-run", "Max empty run",
           "Most consecutive empty frames grouped into one packet (1 = one "
           "per packet); grouping delays them by up to this many frames",
           1, GST_RTP_WF_PAY_MAX_RUN, DEFAULT_MAX_EMPTY_RUN,
-          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
-          GST_PARAM_MUTABLE_PLAYING));
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS
+              | GST_PARAM_MUTABLE_PLAYING));
   g_object_class_install_property (gobject_class, PROP_CAPS_CONFIG_MAX,
       g_param_spec_uint ("caps-config-max", "Caps config max",
           "Largest config record (bytes) also put base64-encoded in the "
-          "caps for SDP (0 = never)", 0, WF_RTP_MAX_UNIT,
-          DEFAULT_CAPS_CONFIG_MAX,
+          "caps for SDP (0 = never)",
+          0, WF_RTP_MAX_UNIT, DEFAULT_CAPS_CONFIG_MAX,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS));
   g_object_class_install_property (gobject_class, PROP_CONFIG_MIN_INTERVAL,
       g_param_spec_uint ("config-min-interval", "Config min interval",
@@ -142,8 +141,8 @@ gst_rtp_wf_pay_class_init (GstRtpWfPayClass * klass)
           "make config packets a large share of the stream (0 = a config for "
           "every request); the I-frame is never held back",
           0, 60000, DEFAULT_CONFIG_MIN_INTERVAL,
-          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
-          GST_PARAM_MUTABLE_PLAYING));
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS
+              | GST_PARAM_MUTABLE_PLAYING));
   g_object_class_install_property (gobject_class, PROP_WF_STATS,
       g_param_spec_boxed ("wf-stats", "Wireframe statistics",
           "rtpwfpay-stats: frames, packets, fragmented-frames, sliced-frames, "
@@ -167,7 +166,7 @@ gst_rtp_wf_pay_class_init (GstRtpWfPayClass * klass)
 }
 
 static void
-gst_rtp_wf_pay_init (GstRtpWfPay * self)
+gst_rtp_wf_pay_init (GstRtpWfPay *self)
 {
   self->config_interval = DEFAULT_CONFIG_INTERVAL;
   self->max_empty_run = DEFAULT_MAX_EMPTY_RUN;
@@ -183,7 +182,7 @@ gst_rtp_wf_pay_init (GstRtpWfPay * self)
 }
 
 static void
-gst_rtp_wf_pay_clear_run (GstRtpWfPay * self)
+gst_rtp_wf_pay_clear_run (GstRtpWfPay *self)
 {
   guint i;
 
@@ -194,7 +193,7 @@ gst_rtp_wf_pay_clear_run (GstRtpWfPay * self)
 }
 
 static void
-gst_rtp_wf_pay_finalize (GObject * object)
+gst_rtp_wf_pay_finalize (GObject *object)
 {
   GstRtpWfPay *self = GST_RTP_WF_PAY (object);
 
@@ -205,28 +204,26 @@ gst_rtp_wf_pay_finalize (GObject * object)
 }
 
 static GstStructure *
-gst_rtp_wf_pay_stats (GstRtpWfPay * self)
+gst_rtp_wf_pay_stats (GstRtpWfPay *self)
 {
   GstStructure *s;
 
   GST_OBJECT_LOCK (self);
-  s = gst_structure_new ("rtpwfpay-stats",
-      "frames", G_TYPE_UINT64, self->frames,
-      "packets", G_TYPE_UINT64, self->packets,
-      "fragmented-frames", G_TYPE_UINT64, self->fragmented,
-      "sliced-frames", G_TYPE_UINT64, self->sliced,
-      "slice-packets", G_TYPE_UINT64, self->slice_packets,
-      "empty-frames", G_TYPE_UINT64, self->empty_frames,
-      "empty-runs", G_TYPE_UINT64, self->empty_runs,
-      "configs-sent", G_TYPE_UINT64, self->configs_sent,
-      "config-packets", G_TYPE_UINT64, self->config_packets, NULL);
+  s = gst_structure_new ("rtpwfpay-stats", "frames", G_TYPE_UINT64,
+      self->frames, "packets", G_TYPE_UINT64, self->packets,
+      "fragmented-frames", G_TYPE_UINT64, self->fragmented, "sliced-frames",
+      G_TYPE_UINT64, self->sliced, "slice-packets", G_TYPE_UINT64,
+      self->slice_packets, "empty-frames", G_TYPE_UINT64, self->empty_frames,
+      "empty-runs", G_TYPE_UINT64, self->empty_runs, "configs-sent",
+      G_TYPE_UINT64, self->configs_sent, "config-packets", G_TYPE_UINT64,
+      self->config_packets, NULL);
   GST_OBJECT_UNLOCK (self);
   return s;
 }
 
 static void
-gst_rtp_wf_pay_set_property (GObject * object, guint prop_id,
-    const GValue * value, GParamSpec * pspec)
+gst_rtp_wf_pay_set_property (GObject *object, guint prop_id,
+    const GValue *value, GParamSpec *pspec)
 {
   GstRtpWfPay *self = GST_RTP_WF_PAY (object);
 
@@ -252,8 +249,8 @@ gst_rtp_wf_pay_set_property (GObject * object, guint prop_id,
 }
 
 static void
-gst_rtp_wf_pay_get_property (GObject * object, guint prop_id, GValue * value,
-    GParamSpec * pspec)
+gst_rtp_wf_pay_get_property (GObject *object, guint prop_id, GValue *value,
+    GParamSpec *pspec)
 {
   GstRtpWfPay *self = GST_RTP_WF_PAY (object);
 
@@ -288,7 +285,7 @@ gst_rtp_wf_pay_get_property (GObject * object, guint prop_id, GValue * value,
 }
 
 static GstStateChangeReturn
-gst_rtp_wf_pay_change_state (GstElement * element, GstStateChange transition)
+gst_rtp_wf_pay_change_state (GstElement *element, GstStateChange transition)
 {
   GstRtpWfPay *self = GST_RTP_WF_PAY (element);
   GstStateChangeReturn ret;
@@ -314,7 +311,7 @@ gst_rtp_wf_pay_change_state (GstElement * element, GstStateChange transition)
 }
 
 static gboolean
-gst_rtp_wf_pay_set_caps (GstRTPBasePayload * pay, GstCaps * caps)
+gst_rtp_wf_pay_set_caps (GstRTPBasePayload *pay, GstCaps *caps)
 {
   GstRtpWfPay *self = GST_RTP_WF_PAY (pay);
   GstStructure *out;
@@ -387,8 +384,8 @@ gst_rtp_wf_pay_set_caps (GstRTPBasePayload * pay, GstCaps * caps)
   gst_rtp_base_payload_set_options (pay, "application", TRUE,
       WF_RTP_ENCODING_NAME, WF_RTP_CLOCK_RATE);
   crc_str = g_strdup_printf ("%08x", self->crc);
-  out = gst_structure_new ("application/x-rtp",
-      "model-crc", G_TYPE_STRING, crc_str, NULL);
+  out = gst_structure_new ("application/x-rtp", "model-crc", G_TYPE_STRING,
+      crc_str, NULL);
   g_free (crc_str);
   GST_OBJECT_LOCK (self);
   caps_max = self->caps_config_max;
@@ -423,7 +420,7 @@ no_memory:
 
 /* Payload bytes one packet can carry at the current MTU. */
 static guint
-gst_rtp_wf_pay_max_payload (GstRtpWfPay * self)
+gst_rtp_wf_pay_max_payload (GstRtpWfPay *self)
 {
   guint mtu = GST_RTP_BASE_PAYLOAD_MTU (self);
 
@@ -433,16 +430,16 @@ gst_rtp_wf_pay_max_payload (GstRtpWfPay * self)
 /* A packet of header h carrying len bytes of src from offset (shared, not
  * copied). */
 static GstBuffer *
-gst_rtp_wf_pay_packet (GstRtpWfPay * self, const WfRtpHeader * h,
-    GstBuffer * src, gsize offset, gsize len, gboolean marker,
-    GstClockTime pts)
+gst_rtp_wf_pay_packet (GstRtpWfPay *self, const WfRtpHeader *h, GstBuffer *src,
+    gsize offset, gsize len, gboolean marker, GstClockTime pts)
 {
   GstRTPBuffer rtp = GST_RTP_BUFFER_INIT;
   gsize hsize = wf_rtp_header_size (h->type);
   GstBuffer *out;
 
-  out = gst_rtp_base_payload_allocate_output_buffer (GST_RTP_BASE_PAYLOAD
-      (self), hsize, 0, 0);
+  out = gst_rtp_base_payload_allocate_output_buffer (GST_RTP_BASE_PAYLOAD (
+                                                         self),
+      hsize, 0, 0);
   if (!out)
     return NULL;
   if (!gst_rtp_buffer_map (out, GST_MAP_WRITE, &rtp)) {
@@ -461,8 +458,8 @@ gst_rtp_wf_pay_packet (GstRtpWfPay * self, const WfRtpHeader * h,
 
 /* Splits a unit (frame or config) into packets appended to list. */
 static gboolean
-gst_rtp_wf_pay_pieces (GstRtpWfPay * self, WfRtpHeader * h, GstBuffer * src,
-    GstClockTime pts, GstBufferList * list)
+gst_rtp_wf_pay_pieces (GstRtpWfPay *self, WfRtpHeader *h, GstBuffer *src,
+    GstClockTime pts, GstBufferList *list)
 {
   guint max = gst_rtp_wf_pay_max_payload (self);
   gsize hsize = wf_rtp_header_size (h->type);
@@ -490,8 +487,8 @@ gst_rtp_wf_pay_pieces (GstRtpWfPay * self, WfRtpHeader * h, GstBuffer * src,
  * consecutive slices as fit. FALSE (nothing added) when the frame is not
  * sliced or a slice does not fit a packet: the caller fragments it. */
 static gboolean
-gst_rtp_wf_pay_slices (GstRtpWfPay * self, WfRtpHeader * h, GstBuffer * src,
-    GstClockTime pts, GstBufferList * list)
+gst_rtp_wf_pay_slices (GstRtpWfPay *self, WfRtpHeader *h, GstBuffer *src,
+    GstClockTime pts, GstBufferList *list)
 {
   guint max = gst_rtp_wf_pay_max_payload (self);
   gsize size = gst_buffer_get_size (src), n = 0, i, most;
@@ -510,8 +507,7 @@ gst_rtp_wf_pay_slices (GstRtpWfPay * self, WfRtpHeader * h, GstBuffer * src,
   }
   if (!gst_buffer_map (src, &map, GST_MAP_READ))
     return FALSE;
-  st = wf_frame_slices (map.data, map.size, self->slices, self->slices_cap,
-      &n);
+  st = wf_frame_slices (map.data, map.size, self->slices, self->slices_cap, &n);
   gst_buffer_unmap (src, &map);
   if (st != WF_OK || n == 0 || !self->slices[0].sliced)
     return FALSE;
@@ -521,8 +517,9 @@ gst_rtp_wf_pay_slices (GstRtpWfPay * self, WfRtpHeader * h, GstBuffer * src,
         self->warned_slices = TRUE;
         GST_ELEMENT_WARNING (self, STREAM, ENCODE,
             ("Slices are larger than the MTU allows: sending byte-range "
-                "fragments instead (set wfenc max-slice-size to at most %u).",
-                max), ("slice of %" G_GSIZE_FORMAT " bytes at mtu %u",
+             "fragments instead (set wfenc max-slice-size to at most %u).",
+                max),
+            ("slice of %" G_GSIZE_FORMAT " bytes at mtu %u",
                 self->slices[i].size, GST_RTP_BASE_PAYLOAD_MTU (self)));
       }
       return FALSE;
@@ -559,15 +556,14 @@ gst_rtp_wf_pay_slices (GstRtpWfPay * self, WfRtpHeader * h, GstBuffer * src,
 
 failed:
   /* take back what was added, the caller fragments the frame */
-  gst_buffer_list_remove (list, before,
-      gst_buffer_list_length (list) - before);
+  gst_buffer_list_remove (list, before, gst_buffer_list_length (list) - before);
   return FALSE;
 }
 
 /* Adds config packets to list when they are due before a unit at pts. */
 static gboolean
-gst_rtp_wf_pay_maybe_config (GstRtpWfPay * self, GstClockTime pts,
-    gboolean key, GstBufferList * list)
+gst_rtp_wf_pay_maybe_config (GstRtpWfPay *self, GstClockTime pts, gboolean key,
+    GstBufferList *list)
 {
   WfRtpHeader h;
   gboolean send, requested;
@@ -585,9 +581,12 @@ gst_rtp_wf_pay_maybe_config (GstRtpWfPay * self, GstClockTime pts,
   /* a request soon after the last config does not repeat it */
   if (requested && GST_CLOCK_TIME_IS_VALID (pts)
       && GST_CLOCK_TIME_IS_VALID (self->last_config_pts)
-      && pts >= self->last_config_pts && pts - self->last_config_pts < min_gap) {
-    GST_DEBUG_OBJECT (self, "config requested %" GST_TIME_FORMAT " after the "
-        "last one: not repeated", GST_TIME_ARGS (pts - self->last_config_pts));
+      && pts >= self->last_config_pts
+      && pts - self->last_config_pts < min_gap) {
+    GST_DEBUG_OBJECT (self,
+        "config requested %" GST_TIME_FORMAT " after the "
+        "last one: not repeated",
+        GST_TIME_ARGS (pts - self->last_config_pts));
     requested = FALSE;
   }
 
@@ -618,7 +617,7 @@ gst_rtp_wf_pay_maybe_config (GstRtpWfPay * self, GstClockTime pts,
 }
 
 static GstFlowReturn
-gst_rtp_wf_pay_push (GstRtpWfPay * self, GstBufferList * list)
+gst_rtp_wf_pay_push (GstRtpWfPay *self, GstBufferList *list)
 {
   guint n = gst_buffer_list_length (list);
 
@@ -634,7 +633,7 @@ gst_rtp_wf_pay_push (GstRtpWfPay * self, GstBufferList * list)
 
 /* Sends the held empty frames as one EMPTY_RUN packet. */
 static GstFlowReturn
-gst_rtp_wf_pay_flush_run (GstRtpWfPay * self)
+gst_rtp_wf_pay_flush_run (GstRtpWfPay *self)
 {
   GstRTPBuffer rtp = GST_RTP_BUFFER_INIT;
   GstClockTime pts0;
@@ -668,8 +667,9 @@ gst_rtp_wf_pay_flush_run (GstRtpWfPay * self)
   }
   h.number = (guint16) number;
   cap = WF_RTP_RUN_HEADER + self->run_bytes;
-  out = gst_rtp_base_payload_allocate_output_buffer (GST_RTP_BASE_PAYLOAD
-      (self), cap, 0, 0);
+  out = gst_rtp_base_payload_allocate_output_buffer (GST_RTP_BASE_PAYLOAD (
+                                                         self),
+      cap, 0, 0);
   if (!out || !gst_rtp_buffer_map (out, GST_MAP_WRITE, &rtp)) {
     gst_clear_buffer (&out);
     goto failed;
@@ -716,7 +716,7 @@ failed:
 }
 
 static GstFlowReturn
-gst_rtp_wf_pay_handle_buffer (GstRTPBasePayload * pay, GstBuffer * buf)
+gst_rtp_wf_pay_handle_buffer (GstRTPBasePayload *pay, GstBuffer *buf)
 {
   GstRtpWfPay *self = GST_RTP_WF_PAY (pay);
   GstClockTime pts = GST_BUFFER_PTS (buf);
@@ -753,9 +753,11 @@ gst_rtp_wf_pay_handle_buffer (GstRTPBasePayload * pay, GstBuffer * buf)
       && WF_RTP_RUN_HEADER + WF_RTP_RUN_ENTRY_HEADER + size <= max
       && size <= 0xffff) {
     /* held until the run is full, would overflow the packet or ends */
-    if (self->run_len > 0 && (self->run_len >= max_run
-            || WF_RTP_RUN_HEADER + self->run_bytes + WF_RTP_RUN_ENTRY_HEADER +
-            size > max)) {
+    if (self->run_len > 0
+        && (self->run_len >= max_run
+            || WF_RTP_RUN_HEADER + self->run_bytes + WF_RTP_RUN_ENTRY_HEADER
+                    + size
+                > max)) {
       ret = gst_rtp_wf_pay_flush_run (self);
       if (ret != GST_FLOW_OK) {
         gst_buffer_unref (buf);
@@ -836,7 +838,7 @@ mtu_too_small:
 }
 
 static gboolean
-gst_rtp_wf_pay_sink_event (GstRTPBasePayload * pay, GstEvent * event)
+gst_rtp_wf_pay_sink_event (GstRTPBasePayload *pay, GstEvent *event)
 {
   GstRtpWfPay *self = GST_RTP_WF_PAY (pay);
 
@@ -864,7 +866,7 @@ gst_rtp_wf_pay_sink_event (GstRTPBasePayload * pay, GstEvent * event)
 }
 
 static gboolean
-gst_rtp_wf_pay_src_event (GstRTPBasePayload * pay, GstEvent * event)
+gst_rtp_wf_pay_src_event (GstRTPBasePayload *pay, GstEvent *event)
 {
   GstRtpWfPay *self = GST_RTP_WF_PAY (pay);
 
@@ -883,7 +885,7 @@ gst_rtp_wf_pay_src_event (GstRTPBasePayload * pay, GstEvent * event)
 /* The latency it adds: an empty frame waits for up to max-empty-run - 1
  * more before its run goes out. */
 static gboolean
-gst_rtp_wf_pay_src_query (GstPad * pad, GstObject * parent, GstQuery * query)
+gst_rtp_wf_pay_src_query (GstPad *pad, GstObject *parent, GstQuery *query)
 {
   GstRtpWfPay *self = GST_RTP_WF_PAY (parent);
   GstRTPBasePayload *pay = GST_RTP_BASE_PAYLOAD (parent);
@@ -893,8 +895,8 @@ gst_rtp_wf_pay_src_query (GstPad * pad, GstObject * parent, GstQuery * query)
   gint n, d;
 
   if (GST_QUERY_TYPE (query) != GST_QUERY_LATENCY)
-    return self->base_src_query ? self->base_src_query (pad, parent, query) :
-        gst_pad_query_default (pad, parent, query);
+    return self->base_src_query ? self->base_src_query (pad, parent, query)
+                                : gst_pad_query_default (pad, parent, query);
   if (!gst_pad_peer_query (GST_RTP_BASE_PAYLOAD_SINKPAD (pay), query))
     return FALSE;
   gst_query_parse_latency (query, &live, &min, &max);
@@ -903,8 +905,9 @@ gst_rtp_wf_pay_src_query (GstPad * pad, GstObject * parent, GstQuery * query)
   n = self->fps_n;
   d = self->fps_d;
   GST_OBJECT_UNLOCK (self);
-  hold = run > 1 && n > 0 && d > 0 ?
-      gst_util_uint64_scale_ceil ((guint64) (run - 1) * GST_SECOND, d, n) : 0;
+  hold = run > 1 && n > 0 && d > 0
+      ? gst_util_uint64_scale_ceil ((guint64) (run - 1) * GST_SECOND, d, n)
+      : 0;
   min += hold;
   if (GST_CLOCK_TIME_IS_VALID (max))
     max += hold;

@@ -24,7 +24,7 @@ struct _GstRtpWfPay
   guint max_empty_run;
   guint caps_config_max;
   guint config_min_interval;
-  gint fps_n, fps_d;            /* of the input, under the object lock */
+  gint fps_n, fps_d; /* of the input, under the object lock */
   GstPadQueryFunction base_src_query;
 
   /* a key unit was requested (upstream or downstream), under the object lock */
@@ -36,17 +36,17 @@ struct _GstRtpWfPay
   guint64 configs_sent, config_packets;
 
   /* streaming state */
-  GstBuffer *config;            /* the config record (wf_rtp_config_write) */
-  guint32 crc;                  /* wf_scene_checksum of its model */
-  gboolean config_pending;      /* at the start and when the config changed */
+  GstBuffer *config;       /* the config record (wf_rtp_config_write) */
+  guint32 crc;             /* wf_scene_checksum of its model */
+  gboolean config_pending; /* at the start and when the config changed */
   GstClockTime last_config_pts;
   GstBuffer *run[GST_RTP_WF_PAY_MAX_RUN]; /* empty frames held for a run */
   guint run_len;
   gsize run_bytes;
-  gboolean in_run;              /* the last packet sent was an empty run */
-  WfSlice *slices;              /* slices of the frame being sent (grows) */
+  gboolean in_run; /* the last packet sent was an empty run */
+  WfSlice *slices; /* slices of the frame being sent (grows) */
   gsize slices_cap;
-  gboolean warned_slices;       /* a slice too large for the MTU was seen */
+  gboolean warned_slices; /* a slice too large for the MTU was seen */
 };
 
 GST_ELEMENT_REGISTER_DECLARE (rtpwfpay);

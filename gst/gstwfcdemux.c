@@ -57,23 +57,23 @@ G_DEFINE_TYPE_WITH_CODE (GstWfcDemux, gst_wfc_demux, GST_TYPE_ELEMENT,
 GST_ELEMENT_REGISTER_DEFINE (wfcdemux, "wfcdemux", GST_RANK_PRIMARY,
     GST_TYPE_WFC_DEMUX);
 
-static gboolean gst_wfc_demux_activate (GstPad * pad, GstObject * parent);
-static gboolean gst_wfc_demux_activate_mode (GstPad * pad, GstObject * parent,
+static gboolean gst_wfc_demux_activate (GstPad *pad, GstObject *parent);
+static gboolean gst_wfc_demux_activate_mode (GstPad *pad, GstObject *parent,
     GstPadMode mode, gboolean active);
-static void gst_wfc_demux_loop (GstPad * pad);
-static GstFlowReturn gst_wfc_demux_chain (GstPad * pad, GstObject * parent,
-    GstBuffer * buf);
-static gboolean gst_wfc_demux_sink_event (GstPad * pad, GstObject * parent,
-    GstEvent * event);
-static gboolean gst_wfc_demux_src_event (GstPad * pad, GstObject * parent,
-    GstEvent * event);
-static gboolean gst_wfc_demux_src_query (GstPad * pad, GstObject * parent,
-    GstQuery * query);
-static GstStateChangeReturn gst_wfc_demux_change_state (GstElement * element,
+static void gst_wfc_demux_loop (GstPad *pad);
+static GstFlowReturn gst_wfc_demux_chain (GstPad *pad, GstObject *parent,
+    GstBuffer *buf);
+static gboolean gst_wfc_demux_sink_event (GstPad *pad, GstObject *parent,
+    GstEvent *event);
+static gboolean gst_wfc_demux_src_event (GstPad *pad, GstObject *parent,
+    GstEvent *event);
+static gboolean gst_wfc_demux_src_query (GstPad *pad, GstObject *parent,
+    GstQuery *query);
+static GstStateChangeReturn gst_wfc_demux_change_state (GstElement *element,
     GstStateChange transition);
 
 static void
-gst_wfc_demux_reset (GstWfcDemux * self)
+gst_wfc_demux_reset (GstWfcDemux *self)
 {
   wf_scene_free (self->scene);
   self->scene = NULL;
@@ -93,7 +93,7 @@ gst_wfc_demux_reset (GstWfcDemux * self)
 }
 
 static void
-gst_wfc_demux_finalize (GObject * object)
+gst_wfc_demux_finalize (GObject *object)
 {
   GstWfcDemux *self = GST_WFC_DEMUX (object);
 
@@ -106,7 +106,7 @@ gst_wfc_demux_finalize (GObject * object)
 }
 
 static void
-gst_wfc_demux_class_init (GstWfcDemuxClass * klass)
+gst_wfc_demux_class_init (GstWfcDemuxClass *klass)
 {
   GstElementClass *element_class = GST_ELEMENT_CLASS (klass);
 
@@ -118,12 +118,11 @@ gst_wfc_demux_class_init (GstWfcDemuxClass * klass)
       "Reads coded wireframe animation frames from a .wfc file "
       "(the container of wfcodec), with seeking to I-frames",
       "gst-wireframe team <gst-wireframe@example.org>");
-  element_class->change_state =
-      GST_DEBUG_FUNCPTR (gst_wfc_demux_change_state);
+  element_class->change_state = GST_DEBUG_FUNCPTR (gst_wfc_demux_change_state);
 }
 
 static void
-gst_wfc_demux_init (GstWfcDemux * self)
+gst_wfc_demux_init (GstWfcDemux *self)
 {
   self->sinkpad = gst_pad_new_from_static_template (&sink_template, "sink");
   gst_pad_set_activate_function (self->sinkpad,
@@ -156,8 +155,7 @@ gst_wfc_demux_init (GstWfcDemux * self)
 /* Parses the header held in data (at least self->header... bytes) into the
  * scene and frame rate. Returns FALSE after posting an error. */
 static gboolean
-gst_wfc_demux_parse_header (GstWfcDemux * self, const guint8 * data,
-    gsize size)
+gst_wfc_demux_parse_header (GstWfcDemux *self, const guint8 *data, gsize size)
 {
   double fps = 0.0;
   size_t used = 0;
@@ -171,7 +169,8 @@ gst_wfc_demux_parse_header (GstWfcDemux * self, const guint8 * data,
   if (!(fps > 0.0)) {
     GST_ELEMENT_ERROR (self, STREAM, DEMUX,
         ("The .wfc file does not say its frame rate; re-encode it with "
-            "wfcodec --fps."), (NULL));
+         "wfcodec --fps."),
+        (NULL));
     return FALSE;
   }
   gst_util_double_to_fraction (fps, &self->fps_n, &self->fps_d);
@@ -187,7 +186,7 @@ gst_wfc_demux_parse_header (GstWfcDemux * self, const guint8 * data,
 /* Model length of a fixed header (FIXED_HEADER bytes); 0 when data is not
  * one, so that parsing the fixed part alone says why. */
 static guint64
-gst_wfc_demux_model_length (const guint8 * data)
+gst_wfc_demux_model_length (const guint8 *data)
 {
   guint64 header;
 
@@ -198,11 +197,10 @@ gst_wfc_demux_model_length (const guint8 * data)
 
 /* Sends stream-start (once), caps and the segment before a frame. */
 static gboolean
-gst_wfc_demux_send_headers (GstWfcDemux * self)
+gst_wfc_demux_send_headers (GstWfcDemux *self)
 {
   if (!self->caps_sent) {
-    GstCaps *caps = wf_gst_caps_new_raw (self->scene, self->fps_n,
-        self->fps_d);
+    GstCaps *caps = wf_gst_caps_new_raw (self->scene, self->fps_n, self->fps_d);
     gchar *id = gst_pad_create_stream_id (self->srcpad, GST_ELEMENT (self),
         NULL);
     GstEvent *start = gst_event_new_stream_start (id);
@@ -236,8 +234,8 @@ gst_wfc_demux_send_headers (GstWfcDemux * self)
 
 /* Stamps and pushes coded frame number `index`. */
 static GstFlowReturn
-gst_wfc_demux_push_frame (GstWfcDemux * self, GstBuffer * frame,
-    guint64 index, gboolean key)
+gst_wfc_demux_push_frame (GstWfcDemux *self, GstBuffer *frame, guint64 index,
+    gboolean key)
 {
   wf_gst_src_stamp (frame, index, self->fps_n, self->fps_d);
   if (key)
@@ -255,8 +253,8 @@ gst_wfc_demux_push_frame (GstWfcDemux * self, GstBuffer * frame,
 /* ------------------------------------------------------------ pull mode */
 
 static GstFlowReturn
-gst_wfc_demux_pull (GstWfcDemux * self, guint64 offset, guint size,
-    GstBuffer ** buf)
+gst_wfc_demux_pull (GstWfcDemux *self, guint64 offset, guint size,
+    GstBuffer **buf)
 {
   GstFlowReturn ret;
 
@@ -273,7 +271,7 @@ gst_wfc_demux_pull (GstWfcDemux * self, guint64 offset, guint size,
 /* Reads the header and indexes every record (codec/container.c reads the
  * length and frame type from the first bytes of each). */
 static GstFlowReturn
-gst_wfc_demux_read_index (GstWfcDemux * self)
+gst_wfc_demux_read_index (GstWfcDemux *self)
 {
   GstBuffer *buf = NULL;
   GstMapInfo map;
@@ -342,14 +340,17 @@ gst_wfc_demux_read_index (GstWfcDemux * self)
         gst_buffer_unmap (buf, &map);
         gst_buffer_unref (buf);
         GST_ELEMENT_ERROR (self, STREAM, DEMUX,
-            ("The .wfc file has no readable frame: %s at byte %"
-                G_GUINT64_FORMAT ".", wf_strerror (st), pos), (NULL));
+            ("The .wfc file has no readable frame: %s at byte "
+             "%" G_GUINT64_FORMAT ".",
+                wf_strerror (st), pos),
+            (NULL));
         return GST_FLOW_ERROR;
       }
       GST_ELEMENT_WARNING (self, STREAM, DEMUX,
           ("The .wfc file is damaged at byte %" G_GUINT64_FORMAT
-              " (%s): playing the %u frames before it.", pos,
-              wf_strerror (st), self->offsets->len), (NULL));
+           " (%s): playing the %u frames before it.",
+              pos, wf_strerror (st), self->offsets->len),
+          (NULL));
       break;
     }
     if (self->offsets->len == 0)
@@ -377,7 +378,7 @@ too_short:
 }
 
 static void
-gst_wfc_demux_loop (GstPad * pad)
+gst_wfc_demux_loop (GstPad *pad)
 {
   GstWfcDemux *self = GST_WFC_DEMUX (gst_pad_get_parent (pad));
   GstFlowReturn ret = GST_FLOW_OK;
@@ -407,8 +408,8 @@ gst_wfc_demux_loop (GstPad * pad)
   ret = gst_wfc_demux_pull (self, offset + 4, length, &buf);
   if (ret != GST_FLOW_OK)
     goto pause;
-  ret = gst_wfc_demux_push_frame (self, buf,
-      self->next, self->keys->data[self->next]);
+  ret = gst_wfc_demux_push_frame (self, buf, self->next,
+      self->keys->data[self->next]);
   self->next++;
   if (ret != GST_FLOW_OK)
     goto pause;
@@ -434,7 +435,7 @@ pause:
 
 /* Seeks in time (pull mode only): see the element documentation. */
 static gboolean
-gst_wfc_demux_seek (GstWfcDemux * self, GstEvent * event)
+gst_wfc_demux_seek (GstWfcDemux *self, GstEvent *event)
 {
   GstFormat format;
   GstSeekFlags flags;
@@ -475,8 +476,8 @@ gst_wfc_demux_seek (GstWfcDemux * self, GstEvent * event)
     return FALSE;
   }
   seg = self->segment;
-  gst_segment_do_seek (&seg, rate, format, flags, start_type, start,
-      stop_type, stop, &update);
+  gst_segment_do_seek (&seg, rate, format, flags, start_type, start, stop_type,
+      stop, &update);
   frame = wf_gst_frame_at (self->fps_n, self->fps_d, seg.start);
   rec = wf_container_seek_record (self->keys->data, self->keys->len,
       (size_t) MIN (frame, (guint64) G_MAXSIZE));
@@ -487,8 +488,9 @@ gst_wfc_demux_seek (GstWfcDemux * self, GstEvent * event)
 
     seg.start = seg.time = seg.position = t;
   }
-  GST_DEBUG_OBJECT (self, "seek to %" GST_TIME_FORMAT ": frame %"
-      G_GUINT64_FORMAT ", from the I-frame %" G_GSIZE_FORMAT,
+  GST_DEBUG_OBJECT (self,
+      "seek to %" GST_TIME_FORMAT ": frame %" G_GUINT64_FORMAT
+      ", from the I-frame %" G_GSIZE_FORMAT,
       GST_TIME_ARGS (start), frame, rec);
   self->segment = seg;
   self->next = rec;
@@ -510,7 +512,7 @@ gst_wfc_demux_seek (GstWfcDemux * self, GstEvent * event)
 /* ------------------------------------------------------------ push mode */
 
 static GstFlowReturn
-gst_wfc_demux_chain (GstPad * pad, GstObject * parent, GstBuffer * buf)
+gst_wfc_demux_chain (GstPad *pad, GstObject *parent, GstBuffer *buf)
 {
   GstWfcDemux *self = GST_WFC_DEMUX (parent);
   GstFlowReturn ret = GST_FLOW_OK;
@@ -559,8 +561,9 @@ gst_wfc_demux_chain (GstPad * pad, GstObject * parent, GstBuffer * buf)
       break;
     if (st != WF_OK) {
       GST_ELEMENT_ERROR (self, STREAM, DEMUX,
-          ("The .wfc stream is damaged after frame %" G_GUINT64_FORMAT
-              ": %s.", self->next, wf_strerror (st)), (NULL));
+          ("The .wfc stream is damaged after frame %" G_GUINT64_FORMAT ": %s.",
+              self->next, wf_strerror (st)),
+          (NULL));
       return GST_FLOW_ERROR;
     }
     if (avail < 4u + (gsize) rec.frame_size)
@@ -579,7 +582,7 @@ gst_wfc_demux_chain (GstPad * pad, GstObject * parent, GstBuffer * buf)
 }
 
 static gboolean
-gst_wfc_demux_sink_event (GstPad * pad, GstObject * parent, GstEvent * event)
+gst_wfc_demux_sink_event (GstPad *pad, GstObject *parent, GstEvent *event)
 {
   GstWfcDemux *self = GST_WFC_DEMUX (parent);
 
@@ -592,12 +595,12 @@ gst_wfc_demux_sink_event (GstPad * pad, GstObject * parent, GstEvent * event)
     case GST_EVENT_EOS:
       if (!self->scene)
         GST_ELEMENT_ERROR (self, STREAM, DEMUX,
-            ("The .wfc stream ended before its header was complete."),
-            (NULL));
+            ("The .wfc stream ended before its header was complete."), (NULL));
       else if (gst_adapter_available (self->adapter) > 0)
         GST_ELEMENT_WARNING (self, STREAM, DEMUX,
             ("The .wfc stream ends inside a frame record: %" G_GSIZE_FORMAT
-                " bytes ignored.", gst_adapter_available (self->adapter)),
+             " bytes ignored.",
+                gst_adapter_available (self->adapter)),
             (NULL));
       break;
     case GST_EVENT_FLUSH_STOP:
@@ -612,7 +615,7 @@ gst_wfc_demux_sink_event (GstPad * pad, GstObject * parent, GstEvent * event)
 /* ------------------------------------------------------------ activation */
 
 static gboolean
-gst_wfc_demux_activate (GstPad * pad, GstObject * parent)
+gst_wfc_demux_activate (GstPad *pad, GstObject *parent)
 {
   GstQuery *query = gst_query_new_scheduling ();
   gboolean pull;
@@ -621,16 +624,16 @@ gst_wfc_demux_activate (GstPad * pad, GstObject * parent)
     gst_query_unref (query);
     return gst_pad_activate_mode (pad, GST_PAD_MODE_PUSH, TRUE);
   }
-  pull = gst_query_has_scheduling_mode_with_flags (query,
-      GST_PAD_MODE_PULL, GST_SCHEDULING_FLAG_SEEKABLE);
+  pull = gst_query_has_scheduling_mode_with_flags (query, GST_PAD_MODE_PULL,
+      GST_SCHEDULING_FLAG_SEEKABLE);
   gst_query_unref (query);
-  return gst_pad_activate_mode (pad, pull ? GST_PAD_MODE_PULL :
-      GST_PAD_MODE_PUSH, TRUE);
+  return gst_pad_activate_mode (pad,
+      pull ? GST_PAD_MODE_PULL : GST_PAD_MODE_PUSH, TRUE);
 }
 
 static gboolean
-gst_wfc_demux_activate_mode (GstPad * pad, GstObject * parent,
-    GstPadMode mode, gboolean active)
+gst_wfc_demux_activate_mode (GstPad *pad, GstObject *parent, GstPadMode mode,
+    gboolean active)
 {
   GstWfcDemux *self = GST_WFC_DEMUX (parent);
 
@@ -653,7 +656,7 @@ gst_wfc_demux_activate_mode (GstPad * pad, GstObject * parent,
 /* ------------------------------------------------------------ src pad */
 
 static gboolean
-gst_wfc_demux_src_event (GstPad * pad, GstObject * parent, GstEvent * event)
+gst_wfc_demux_src_event (GstPad *pad, GstObject *parent, GstEvent *event)
 {
   GstWfcDemux *self = GST_WFC_DEMUX (parent);
   gboolean ret;
@@ -669,12 +672,12 @@ gst_wfc_demux_src_event (GstPad * pad, GstObject * parent, GstEvent * event)
 }
 
 static gboolean
-gst_wfc_demux_src_query (GstPad * pad, GstObject * parent, GstQuery * query)
+gst_wfc_demux_src_query (GstPad *pad, GstObject *parent, GstQuery *query)
 {
   GstWfcDemux *self = GST_WFC_DEMUX (parent);
 
   switch (GST_QUERY_TYPE (query)) {
-    case GST_QUERY_DURATION:{
+    case GST_QUERY_DURATION: {
       GstFormat format;
 
       gst_query_parse_duration (query, &format, NULL);
@@ -684,7 +687,7 @@ gst_wfc_demux_src_query (GstPad * pad, GstObject * parent, GstQuery * query)
           wf_gst_frame_time (self->fps_n, self->fps_d, self->offsets->len));
       return TRUE;
     }
-    case GST_QUERY_SEEKING:{
+    case GST_QUERY_SEEKING: {
       GstFormat format;
 
       gst_query_parse_seeking (query, &format, NULL, NULL, NULL);
@@ -697,7 +700,7 @@ gst_wfc_demux_src_query (GstPad * pad, GstObject * parent, GstQuery * query)
         gst_query_set_seeking (query, GST_FORMAT_TIME, FALSE, 0, -1);
       return TRUE;
     }
-    case GST_QUERY_POSITION:{
+    case GST_QUERY_POSITION: {
       GstFormat format;
 
       gst_query_parse_position (query, &format, NULL);
@@ -712,7 +715,7 @@ gst_wfc_demux_src_query (GstPad * pad, GstObject * parent, GstQuery * query)
 }
 
 static GstStateChangeReturn
-gst_wfc_demux_change_state (GstElement * element, GstStateChange transition)
+gst_wfc_demux_change_state (GstElement *element, GstStateChange transition)
 {
   GstWfcDemux *self = GST_WFC_DEMUX (element);
   GstStateChangeReturn ret;

@@ -16,21 +16,21 @@ struct _GstWfcDemux
   GstElement parent;
   GstPad *sinkpad, *srcpad;
 
-  gboolean pull;                /* random access: indexed and seekable */
-  GstAdapter *adapter;          /* push mode */
+  gboolean pull;       /* random access: indexed and seekable */
+  GstAdapter *adapter; /* push mode */
 
   /* the file */
   WfScene *scene;
   gint fps_n, fps_d;
   WfProfile profile;
-  guint64 size;                 /* bytes (pull mode) */
-  guint64 header;               /* bytes of the header */
-  GArray *offsets;              /* guint64 byte offset of each record (pull) */
-  GArray *lengths;              /* guint32 frame bytes of each record (pull) */
-  GByteArray *keys;             /* 1 for the I-frames (pull) */
+  guint64 size;     /* bytes (pull mode) */
+  guint64 header;   /* bytes of the header */
+  GArray *offsets;  /* guint64 byte offset of each record (pull) */
+  GArray *lengths;  /* guint32 frame bytes of each record (pull) */
+  GByteArray *keys; /* 1 for the I-frames (pull) */
 
   /* streaming state, under the sink pad's stream lock */
-  guint64 next;                 /* record pushed next */
+  guint64 next; /* record pushed next */
   GstSegment segment;
   gboolean need_segment;
   gboolean discont;

@@ -44,22 +44,22 @@ G_DEFINE_TYPE_WITH_CODE (GstWfcMux, gst_wfc_mux, GST_TYPE_ELEMENT,
 GST_ELEMENT_REGISTER_DEFINE (wfcmux, "wfcmux", GST_RANK_PRIMARY,
     GST_TYPE_WFC_MUX);
 
-static GstFlowReturn gst_wfc_mux_chain (GstPad * pad, GstObject * parent,
-    GstBuffer * buf);
-static gboolean gst_wfc_mux_sink_event (GstPad * pad, GstObject * parent,
-    GstEvent * event);
-static GstStateChangeReturn gst_wfc_mux_change_state (GstElement * element,
+static GstFlowReturn gst_wfc_mux_chain (GstPad *pad, GstObject *parent,
+    GstBuffer *buf);
+static gboolean gst_wfc_mux_sink_event (GstPad *pad, GstObject *parent,
+    GstEvent *event);
+static GstStateChangeReturn gst_wfc_mux_change_state (GstElement *element,
     GstStateChange transition);
 
 static void
-gst_wfc_mux_finalize (GObject * object)
+gst_wfc_mux_finalize (GObject *object)
 {
   wf_scene_free (GST_WFC_MUX (object)->scene);
   G_OBJECT_CLASS (parent_class)->finalize (object);
 }
 
 static void
-gst_wfc_mux_class_init (GstWfcMuxClass * klass)
+gst_wfc_mux_class_init (GstWfcMuxClass *klass)
 {
   GstElementClass *element_class = GST_ELEMENT_CLASS (klass);
 
@@ -67,8 +67,8 @@ gst_wfc_mux_class_init (GstWfcMuxClass * klass)
 
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);
-  gst_element_class_set_static_metadata (element_class,
-      "Wireframe file muxer", "Codec/Muxer",
+  gst_element_class_set_static_metadata (element_class, "Wireframe file muxer",
+      "Codec/Muxer",
       "Writes coded wireframe animation frames to a .wfc file "
       "(the container of wfcodec)",
       "gst-wireframe team <gst-wireframe@example.org>");
@@ -76,7 +76,7 @@ gst_wfc_mux_class_init (GstWfcMuxClass * klass)
 }
 
 static void
-gst_wfc_mux_reset (GstWfcMux * self)
+gst_wfc_mux_reset (GstWfcMux *self)
 {
   wf_scene_free (self->scene);
   self->scene = NULL;
@@ -91,7 +91,7 @@ gst_wfc_mux_reset (GstWfcMux * self)
 }
 
 static void
-gst_wfc_mux_init (GstWfcMux * self)
+gst_wfc_mux_init (GstWfcMux *self)
 {
   self->sinkpad = gst_pad_new_from_static_template (&sink_template, "sink");
   gst_pad_set_chain_function (self->sinkpad,
@@ -107,12 +107,12 @@ gst_wfc_mux_init (GstWfcMux * self)
 }
 
 static gboolean
-gst_wfc_mux_set_caps (GstWfcMux * self, GstCaps * caps)
+gst_wfc_mux_set_caps (GstWfcMux *self, GstCaps *caps)
 {
   gchar *error = NULL;
   gint fps_n = 0, fps_d = 0;
-  WfScene *scene = wf_gst_caps_parse (caps, WF_CAPS_CODED_NAME, &fps_n,
-      &fps_d, &error);
+  WfScene *scene = wf_gst_caps_parse (caps, WF_CAPS_CODED_NAME, &fps_n, &fps_d,
+      &error);
 
   if (!scene) {
     GST_ELEMENT_ERROR (self, STREAM, FORMAT, ("%s", error), (NULL));
@@ -127,7 +127,8 @@ gst_wfc_mux_set_caps (GstWfcMux * self, GstCaps * caps)
     if (!same) {
       GST_ELEMENT_ERROR (self, STREAM, FORMAT,
           ("A .wfc file holds one model at one frame rate, and the stream "
-              "changed its model or frame rate while recording."), (NULL));
+           "changed its model or frame rate while recording."),
+          (NULL));
       return FALSE;
     }
     return TRUE;
@@ -140,12 +141,12 @@ gst_wfc_mux_set_caps (GstWfcMux * self, GstCaps * caps)
 }
 
 static gboolean
-gst_wfc_mux_sink_event (GstPad * pad, GstObject * parent, GstEvent * event)
+gst_wfc_mux_sink_event (GstPad *pad, GstObject *parent, GstEvent *event)
 {
   GstWfcMux *self = GST_WFC_MUX (parent);
 
   switch (GST_EVENT_TYPE (event)) {
-    case GST_EVENT_CAPS:{
+    case GST_EVENT_CAPS: {
       GstCaps *caps;
       gboolean ret;
 
@@ -154,7 +155,7 @@ gst_wfc_mux_sink_event (GstPad * pad, GstObject * parent, GstEvent * event)
       gst_event_unref (event);
       return ret;
     }
-    case GST_EVENT_SEGMENT:{
+    case GST_EVENT_SEGMENT: {
       /* the file is a byte stream written from its start */
       GstSegment segment;
 
@@ -183,7 +184,7 @@ gst_wfc_mux_sink_event (GstPad * pad, GstObject * parent, GstEvent * event)
 }
 
 static GstFlowReturn
-gst_wfc_mux_push (GstWfcMux * self, GstBuffer * buf)
+gst_wfc_mux_push (GstWfcMux *self, GstBuffer *buf)
 {
   gsize size = gst_buffer_get_size (buf);
 
@@ -194,7 +195,7 @@ gst_wfc_mux_push (GstWfcMux * self, GstBuffer * buf)
 }
 
 static GstFlowReturn
-gst_wfc_mux_write_header (GstWfcMux * self)
+gst_wfc_mux_write_header (GstWfcMux *self)
 {
   size_t size = wf_container_header_size (self->scene), written = 0;
   GstMapInfo map;
@@ -218,7 +219,7 @@ gst_wfc_mux_write_header (GstWfcMux * self)
 }
 
 static GstFlowReturn
-gst_wfc_mux_chain (GstPad * pad, GstObject * parent, GstBuffer * buf)
+gst_wfc_mux_chain (GstPad *pad, GstObject *parent, GstBuffer *buf)
 {
   GstWfcMux *self = GST_WFC_MUX (parent);
   GstClockTime pts = GST_BUFFER_PTS (buf);
@@ -256,18 +257,19 @@ gst_wfc_mux_chain (GstPad * pad, GstObject * parent, GstBuffer * buf)
   }
   if (!self->gap_warned && GST_CLOCK_TIME_IS_VALID (pts)
       && GST_CLOCK_TIME_IS_VALID (self->first_pts)) {
-    GstClockTime expect = self->first_pts +
-        wf_gst_frame_time (self->fps_n, self->fps_d, self->records);
+    GstClockTime expect = self->first_pts
+        + wf_gst_frame_time (self->fps_n, self->fps_d, self->records);
     GstClockTime half = wf_gst_frame_time (self->fps_n, self->fps_d, 1) / 2;
 
     if (pts > expect + half || pts + half < expect) {
       self->gap_warned = TRUE;
       GST_ELEMENT_WARNING (self, STREAM, MUX,
           ("The stream is not a regular sequence of frames: the file "
-              "shows frame %" G_GUINT64_FORMAT " at %" GST_TIME_FORMAT
-              " instead of %" GST_TIME_FORMAT ".", self->records,
-              GST_TIME_ARGS (expect - self->first_pts),
-              GST_TIME_ARGS (pts - self->first_pts)), (NULL));
+           "shows frame %" G_GUINT64_FORMAT " at %" GST_TIME_FORMAT
+           " instead of %" GST_TIME_FORMAT ".",
+              self->records, GST_TIME_ARGS (expect - self->first_pts),
+              GST_TIME_ARGS (pts - self->first_pts)),
+          (NULL));
     }
   }
   prefix[0] = (guint8) size;
@@ -275,14 +277,14 @@ gst_wfc_mux_chain (GstPad * pad, GstObject * parent, GstBuffer * buf)
   prefix[2] = (guint8) (size >> 16);
   prefix[3] = (guint8) (size >> 24);
   len = gst_buffer_new_memdup (prefix, 4);
-  gst_buffer_copy_into (len, buf, GST_BUFFER_COPY_TIMESTAMPS |
-      GST_BUFFER_COPY_FLAGS, 0, -1);
+  gst_buffer_copy_into (len, buf,
+      GST_BUFFER_COPY_TIMESTAMPS | GST_BUFFER_COPY_FLAGS, 0, -1);
   self->records++;
   return gst_wfc_mux_push (self, gst_buffer_append (len, buf));
 }
 
 static GstStateChangeReturn
-gst_wfc_mux_change_state (GstElement * element, GstStateChange transition)
+gst_wfc_mux_change_state (GstElement *element, GstStateChange transition)
 {
   GstWfcMux *self = GST_WFC_MUX (element);
   GstStateChangeReturn ret;

@@ -19,15 +19,15 @@ struct _GstWfcMux
   GstPad *sinkpad, *srcpad;
 
   /* streaming state */
-  WfScene *scene;               /* model of the caps; written once */
+  WfScene *scene; /* model of the caps; written once */
   gint fps_n, fps_d;
   gboolean header_written;
   gboolean segment_sent;
-  guint64 records;              /* frames written */
-  guint64 bytes;                /* bytes pushed */
-  GstClockTime first_pts;       /* PTS of record 0 */
+  guint64 records;        /* frames written */
+  guint64 bytes;          /* bytes pushed */
+  GstClockTime first_pts; /* PTS of record 0 */
   gboolean gap_warned;
-  guint dropped;                /* delta frames before the first I-frame */
+  guint dropped; /* delta frames before the first I-frame */
   guint request_count;
 };
 

@@ -64,21 +64,21 @@ G_DEFINE_TYPE_WITH_CODE (GstWfCompare, gst_wf_compare, GST_TYPE_AGGREGATOR,
 GST_ELEMENT_REGISTER_DEFINE (wfcompare, "wfcompare", GST_RANK_NONE,
     GST_TYPE_WF_COMPARE);
 
-static void gst_wf_compare_set_property (GObject * object, guint prop_id,
-    const GValue * value, GParamSpec * pspec);
-static void gst_wf_compare_get_property (GObject * object, guint prop_id,
-    GValue * value, GParamSpec * pspec);
-static gboolean gst_wf_compare_start (GstAggregator * agg);
-static gboolean gst_wf_compare_stop (GstAggregator * agg);
-static gboolean gst_wf_compare_sink_event (GstAggregator * agg,
-    GstAggregatorPad * pad, GstEvent * event);
-static GstFlowReturn gst_wf_compare_update_src_caps (GstAggregator * agg,
-    GstCaps * caps, GstCaps ** ret);
-static GstFlowReturn gst_wf_compare_aggregate (GstAggregator * agg,
+static void gst_wf_compare_set_property (GObject *object, guint prop_id,
+    const GValue *value, GParamSpec *pspec);
+static void gst_wf_compare_get_property (GObject *object, guint prop_id,
+    GValue *value, GParamSpec *pspec);
+static gboolean gst_wf_compare_start (GstAggregator *agg);
+static gboolean gst_wf_compare_stop (GstAggregator *agg);
+static gboolean gst_wf_compare_sink_event (GstAggregator *agg,
+    GstAggregatorPad *pad, GstEvent *event);
+static GstFlowReturn gst_wf_compare_update_src_caps (GstAggregator *agg,
+    GstCaps *caps, GstCaps **ret);
+static GstFlowReturn gst_wf_compare_aggregate (GstAggregator *agg,
     gboolean timeout);
 
 static void
-gst_wf_compare_class_init (GstWfCompareClass * klass)
+gst_wf_compare_class_init (GstWfCompareClass *klass)
 {
   GObjectClass *gobject_class = G_OBJECT_CLASS (klass);
   GstElementClass *element_class = GST_ELEMENT_CLASS (klass);
@@ -91,14 +91,15 @@ gst_wf_compare_class_init (GstWfCompareClass * klass)
       g_param_spec_uint ("max-frames", "Max frames",
           "Frames the metrics can hold; later frames pass through unmeasured",
           1, G_MAXINT, DEFAULT_MAX_FRAMES,
-          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
-          GST_PARAM_MUTABLE_READY));
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS
+              | GST_PARAM_MUTABLE_READY));
   g_object_class_install_property (gobject_class, PROP_POST_MESSAGES,
       g_param_spec_boolean ("post-messages", "Post messages",
           "Post a wfcompare element message per frame (the summary is "
-          "always posted)", DEFAULT_POST_MESSAGES,
-          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
-          GST_PARAM_MUTABLE_PLAYING));
+          "always posted)",
+          DEFAULT_POST_MESSAGES,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS
+              | GST_PARAM_MUTABLE_PLAYING));
 
   gst_element_class_add_static_pad_template_with_gtype (element_class,
       &src_template, GST_TYPE_AGGREGATOR_PAD);
@@ -106,8 +107,8 @@ gst_wf_compare_class_init (GstWfCompareClass * klass)
       &ref_template, GST_TYPE_AGGREGATOR_PAD);
   gst_element_class_add_static_pad_template_with_gtype (element_class,
       &sink_template, GST_TYPE_AGGREGATOR_PAD);
-  gst_element_class_set_static_metadata (element_class,
-      "Wireframe comparison", "Filter/Analyzer/Wireframe",
+  gst_element_class_set_static_metadata (element_class, "Wireframe comparison",
+      "Filter/Analyzer/Wireframe",
       "Measures a decoded wireframe animation against its original (paper "
       "PSNR, Karni-Gotsman error, max error) and passes it through",
       "gst-wireframe developers");
@@ -115,25 +116,25 @@ gst_wf_compare_class_init (GstWfCompareClass * klass)
   agg_class->start = GST_DEBUG_FUNCPTR (gst_wf_compare_start);
   agg_class->stop = GST_DEBUG_FUNCPTR (gst_wf_compare_stop);
   agg_class->sink_event = GST_DEBUG_FUNCPTR (gst_wf_compare_sink_event);
-  agg_class->update_src_caps =
-      GST_DEBUG_FUNCPTR (gst_wf_compare_update_src_caps);
+  agg_class->update_src_caps = GST_DEBUG_FUNCPTR (
+      gst_wf_compare_update_src_caps);
   agg_class->aggregate = GST_DEBUG_FUNCPTR (gst_wf_compare_aggregate);
 }
 
 static GstAggregatorPad *
-gst_wf_compare_add_pad (GstWfCompare * self, const gchar * name)
+gst_wf_compare_add_pad (GstWfCompare *self, const gchar *name)
 {
   GstElementClass *klass = GST_ELEMENT_GET_CLASS (self);
   GstPad *pad = g_object_new (GST_TYPE_AGGREGATOR_PAD, "name", name,
-      "direction", GST_PAD_SINK,
-      "template", gst_element_class_get_pad_template (klass, name), NULL);
+      "direction", GST_PAD_SINK, "template",
+      gst_element_class_get_pad_template (klass, name), NULL);
 
   gst_element_add_pad (GST_ELEMENT (self), pad);
   return GST_AGGREGATOR_PAD (pad);
 }
 
 static void
-gst_wf_compare_init (GstWfCompare * self)
+gst_wf_compare_init (GstWfCompare *self)
 {
   self->ref_pad = gst_wf_compare_add_pad (self, "sink_ref");
   self->dec_pad = gst_wf_compare_add_pad (self, "sink");
@@ -142,8 +143,8 @@ gst_wf_compare_init (GstWfCompare * self)
 }
 
 static void
-gst_wf_compare_set_property (GObject * object, guint prop_id,
-    const GValue * value, GParamSpec * pspec)
+gst_wf_compare_set_property (GObject *object, guint prop_id,
+    const GValue *value, GParamSpec *pspec)
 {
   GstWfCompare *self = GST_WF_COMPARE (object);
 
@@ -163,8 +164,8 @@ gst_wf_compare_set_property (GObject * object, guint prop_id,
 }
 
 static void
-gst_wf_compare_get_property (GObject * object, guint prop_id, GValue * value,
-    GParamSpec * pspec)
+gst_wf_compare_get_property (GObject *object, guint prop_id, GValue *value,
+    GParamSpec *pspec)
 {
   GstWfCompare *self = GST_WF_COMPARE (object);
 
@@ -184,7 +185,7 @@ gst_wf_compare_get_property (GObject * object, guint prop_id, GValue * value,
 }
 
 static void
-gst_wf_compare_clear (GstWfCompare * self)
+gst_wf_compare_clear (GstWfCompare *self)
 {
   wf_metrics_free (self->metrics);
   self->metrics = NULL;
@@ -199,22 +200,22 @@ gst_wf_compare_clear (GstWfCompare * self)
 }
 
 static gboolean
-gst_wf_compare_start (GstAggregator * agg)
+gst_wf_compare_start (GstAggregator *agg)
 {
   gst_wf_compare_clear (GST_WF_COMPARE (agg));
   return TRUE;
 }
 
 static gboolean
-gst_wf_compare_stop (GstAggregator * agg)
+gst_wf_compare_stop (GstAggregator *agg)
 {
   gst_wf_compare_clear (GST_WF_COMPARE (agg));
   return TRUE;
 }
 
 static gboolean
-gst_wf_compare_set_caps (GstWfCompare * self, GstAggregatorPad * pad,
-    GstCaps * caps)
+gst_wf_compare_set_caps (GstWfCompare *self, GstAggregatorPad *pad,
+    GstCaps *caps)
 {
   gboolean is_ref = pad == self->ref_pad;
   WfScene *scene, **slot = is_ref ? &self->ref_scene : &self->dec_scene;
@@ -248,18 +249,19 @@ bad_caps:
 model_changed:
   GST_ELEMENT_ERROR (self, STREAM, FORMAT,
       ("The model on %s changed in the middle of the stream.",
-          GST_PAD_NAME (pad)), (NULL));
+          GST_PAD_NAME (pad)),
+      (NULL));
   return FALSE;
 }
 
 static gboolean
-gst_wf_compare_sink_event (GstAggregator * agg, GstAggregatorPad * pad,
-    GstEvent * event)
+gst_wf_compare_sink_event (GstAggregator *agg, GstAggregatorPad *pad,
+    GstEvent *event)
 {
   GstWfCompare *self = GST_WF_COMPARE (agg);
 
   switch (GST_EVENT_TYPE (event)) {
-    case GST_EVENT_CAPS:{
+    case GST_EVENT_CAPS: {
       GstCaps *caps;
       gboolean ret;
 
@@ -283,8 +285,8 @@ gst_wf_compare_sink_event (GstAggregator * agg, GstAggregatorPad * pad,
 }
 
 static GstFlowReturn
-gst_wf_compare_update_src_caps (GstAggregator * agg, GstCaps * caps,
-    GstCaps ** ret)
+gst_wf_compare_update_src_caps (GstAggregator *agg, GstCaps *caps,
+    GstCaps **ret)
 {
   GstWfCompare *self = GST_WF_COMPARE (agg);
 
@@ -296,13 +298,14 @@ gst_wf_compare_update_src_caps (GstAggregator * agg, GstCaps * caps,
 
 /* Creates the metrics once both models are known and agree. */
 static gboolean
-gst_wf_compare_ensure_metrics (GstWfCompare * self)
+gst_wf_compare_ensure_metrics (GstWfCompare *self)
 {
   guint max_frames;
 
   if (self->metrics)
     return TRUE;
-  if (wf_scene_checksum (self->ref_scene) != wf_scene_checksum (self->dec_scene))
+  if (wf_scene_checksum (self->ref_scene)
+      != wf_scene_checksum (self->dec_scene))
     goto mismatch;
   GST_OBJECT_LOCK (self);
   max_frames = self->max_frames;
@@ -326,7 +329,7 @@ no_metrics:
 }
 
 static void
-gst_wf_compare_post_summary (GstWfCompare * self)
+gst_wf_compare_post_summary (GstWfCompare *self)
 {
   WfMetricsSummary sum;
   GValue names = G_VALUE_INIT, psnrs = G_VALUE_INIT, v = G_VALUE_INIT;
@@ -349,20 +352,17 @@ gst_wf_compare_post_summary (GstWfCompare * self)
     gst_value_array_append_and_take_value (&names, &v);
     memset (&v, 0, sizeof (v));
     g_value_init (&v, G_TYPE_DOUBLE);
-    g_value_set_double (&v, self->metrics ?
-        wf_metrics_node_psnr (self->metrics, i) : NAN);
+    g_value_set_double (&v,
+        self->metrics ? wf_metrics_node_psnr (self->metrics, i) : NAN);
     gst_value_array_append_and_take_value (&psnrs, &v);
     memset (&v, 0, sizeof (v));
   }
-  s = gst_structure_new ("wfcompare-summary",
-      "frames", G_TYPE_UINT, sum.frames,
-      "psnr-frames", G_TYPE_UINT, sum.psnr_frames,
-      "unmatched", G_TYPE_UINT64, self->unmatched,
-      "mean-psnr", G_TYPE_DOUBLE, sum.mean_psnr_db,
-      "peak", G_TYPE_DOUBLE, sum.peak,
-      "kg-error", G_TYPE_DOUBLE, sum.kg_error,
-      "max-error", G_TYPE_DOUBLE, sum.max_abs_error,
-      "rms-error", G_TYPE_DOUBLE, sum.rms_error, NULL);
+  s = gst_structure_new ("wfcompare-summary", "frames", G_TYPE_UINT, sum.frames,
+      "psnr-frames", G_TYPE_UINT, sum.psnr_frames, "unmatched", G_TYPE_UINT64,
+      self->unmatched, "mean-psnr", G_TYPE_DOUBLE, sum.mean_psnr_db, "peak",
+      G_TYPE_DOUBLE, sum.peak, "kg-error", G_TYPE_DOUBLE, sum.kg_error,
+      "max-error", G_TYPE_DOUBLE, sum.max_abs_error, "rms-error", G_TYPE_DOUBLE,
+      sum.rms_error, NULL);
   gst_structure_take_value (s, "node-names", &names);
   gst_structure_take_value (s, "node-psnr", &psnrs);
   GST_INFO_OBJECT (self, "summary %" GST_PTR_FORMAT, s);
@@ -372,7 +372,7 @@ gst_wf_compare_post_summary (GstWfCompare * self)
 
 /* Measures one pair of frames and posts its message. */
 static GstFlowReturn
-gst_wf_compare_measure (GstWfCompare * self, GstBuffer * ref, GstBuffer * dec)
+gst_wf_compare_measure (GstWfCompare *self, GstBuffer *ref, GstBuffer *dec)
 {
   GstMapInfo rmap, dmap;
   WfMetricsFrame fm;
@@ -401,7 +401,9 @@ gst_wf_compare_measure (GstWfCompare * self, GstBuffer * ref, GstBuffer * dec)
       self->full_warned = TRUE;
       GST_ELEMENT_WARNING (self, STREAM, FAILED,
           ("Only the first %" G_GUINT64_FORMAT " frames are measured "
-              "(max-frames).", self->matched), (NULL));
+           "(max-frames).",
+              self->matched),
+          (NULL));
     }
     return GST_FLOW_OK;
   }
@@ -412,13 +414,12 @@ gst_wf_compare_measure (GstWfCompare * self, GstBuffer * ref, GstBuffer * dec)
   if (post)
     gst_element_post_message (GST_ELEMENT (self),
         gst_message_new_element (GST_OBJECT (self),
-            gst_structure_new ("wfcompare",
-                "timestamp", G_TYPE_UINT64, GST_BUFFER_PTS (dec),
-                "frame", G_TYPE_UINT64, self->matched,
-                "has-psnr", G_TYPE_BOOLEAN, fm.has_psnr != 0,
-                "psnr", G_TYPE_DOUBLE, fm.psnr_db,
-                "pmse-raw", G_TYPE_DOUBLE, fm.pmse_raw,
-                "max-error", G_TYPE_DOUBLE, fm.max_abs_error, NULL)));
+            gst_structure_new ("wfcompare", "timestamp", G_TYPE_UINT64,
+                GST_BUFFER_PTS (dec), "frame", G_TYPE_UINT64, self->matched,
+                "has-psnr", G_TYPE_BOOLEAN, fm.has_psnr != 0, "psnr",
+                G_TYPE_DOUBLE, fm.psnr_db, "pmse-raw", G_TYPE_DOUBLE,
+                fm.pmse_raw, "max-error", G_TYPE_DOUBLE, fm.max_abs_error,
+                NULL)));
   self->matched++;
   return GST_FLOW_OK;
 
@@ -433,7 +434,7 @@ wrong_size:
 }
 
 static GstFlowReturn
-gst_wf_compare_aggregate (GstAggregator * agg, gboolean timeout)
+gst_wf_compare_aggregate (GstAggregator *agg, gboolean timeout)
 {
   GstWfCompare *self = GST_WF_COMPARE (agg);
   GstBuffer *ref, *dec;

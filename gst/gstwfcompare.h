@@ -15,15 +15,15 @@ G_DECLARE_FINAL_TYPE (GstWfCompare, gst_wf_compare, GST, WF_COMPARE,
 struct _GstWfCompare
 {
   GstAggregator parent;
-  GstAggregatorPad *ref_pad;    /* sink_ref: the original frames */
-  GstAggregatorPad *dec_pad;    /* sink: the decoded frames, passed through */
+  GstAggregatorPad *ref_pad; /* sink_ref: the original frames */
+  GstAggregatorPad *dec_pad; /* sink: the decoded frames, passed through */
 
   /* properties, under the object lock */
   guint max_frames;
   gboolean post_messages;
 
   /* streaming state */
-  GstCaps *dec_caps;            /* caps of the decoded stream, for the src pad */
+  GstCaps *dec_caps; /* caps of the decoded stream, for the src pad */
   WfScene *ref_scene, *dec_scene;
   WfMetrics *metrics;
   gsize frame_bytes;

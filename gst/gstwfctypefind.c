@@ -8,7 +8,7 @@
 static GstStaticCaps wfc_caps = GST_STATIC_CAPS (WF_CAPS_WFC_NAME);
 
 static void
-wfc_type_find (GstTypeFind * tf, gpointer user_data)
+wfc_type_find (GstTypeFind *tf, gpointer user_data)
 {
   const guint8 *data = gst_type_find_peek (tf, 0, 21);
   guint prob;

@@ -117,19 +117,19 @@ G_DEFINE_TYPE_WITH_CODE (GstWfDec, gst_wf_dec, GST_TYPE_ELEMENT,
         "wireframe decoder"));
 GST_ELEMENT_REGISTER_DEFINE (wfdec, "wfdec", GST_RANK_PRIMARY, GST_TYPE_WF_DEC);
 
-static void gst_wf_dec_set_property (GObject * object, guint prop_id,
-    const GValue * value, GParamSpec * pspec);
-static void gst_wf_dec_get_property (GObject * object, guint prop_id,
-    GValue * value, GParamSpec * pspec);
-static GstStateChangeReturn gst_wf_dec_change_state (GstElement * element,
+static void gst_wf_dec_set_property (GObject *object, guint prop_id,
+    const GValue *value, GParamSpec *pspec);
+static void gst_wf_dec_get_property (GObject *object, guint prop_id,
+    GValue *value, GParamSpec *pspec);
+static GstStateChangeReturn gst_wf_dec_change_state (GstElement *element,
     GstStateChange transition);
-static gboolean gst_wf_dec_sink_event (GstPad * pad, GstObject * parent,
-    GstEvent * event);
-static GstFlowReturn gst_wf_dec_chain (GstPad * pad, GstObject * parent,
-    GstBuffer * buf);
+static gboolean gst_wf_dec_sink_event (GstPad *pad, GstObject *parent,
+    GstEvent *event);
+static GstFlowReturn gst_wf_dec_chain (GstPad *pad, GstObject *parent,
+    GstBuffer *buf);
 
 static void
-gst_wf_dec_class_init (GstWfDecClass * klass)
+gst_wf_dec_class_init (GstWfDecClass *klass)
 {
   GObjectClass *gobject_class = G_OBJECT_CLASS (klass);
   GstElementClass *element_class = GST_ELEMENT_CLASS (klass);
@@ -141,17 +141,17 @@ gst_wf_dec_class_init (GstWfDecClass * klass)
       g_param_spec_enum ("concealment", "Concealment",
           "What a lost or corrupt frame is replaced with",
           WF_GST_TYPE_CONCEALMENT, DEFAULT_CONCEALMENT,
-          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
-          GST_PARAM_MUTABLE_PLAYING));
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS
+              | GST_PARAM_MUTABLE_PLAYING));
   g_object_class_install_property (gobject_class,
       PROP_KEYFRAME_REQUEST_INTERVAL,
       g_param_spec_uint64 ("keyframe-request-interval",
           "Key frame request interval",
           "Least stream time (ns) between two upstream key unit requests "
-          "while concealing (0 = on every concealed frame)", 0, G_MAXUINT64,
-          DEFAULT_KEYFRAME_REQUEST_INTERVAL,
-          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
-          GST_PARAM_MUTABLE_PLAYING));
+          "while concealing (0 = on every concealed frame)",
+          0, G_MAXUINT64, DEFAULT_KEYFRAME_REQUEST_INTERVAL,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS
+              | GST_PARAM_MUTABLE_PLAYING));
   g_object_class_install_property (gobject_class, PROP_STATS,
       g_param_spec_boxed ("stats", "Statistics",
           "wfdec-stats (guint64 counts): received (coded frames in) = "
@@ -167,42 +167,48 @@ gst_wf_dec_class_init (GstWfDecClass * klass)
   g_object_class_install_property (gobject_class, PROP_MAX_VERTICES,
       g_param_spec_uint ("max-vertices", "Max vertices",
           "Largest model accepted, in vertices (checked before it is "
-          "decoded; applies from the next caps)", 1, WF_MAX_VERTICES,
-          DEFAULT_MAX_VERTICES, G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
-          GST_PARAM_MUTABLE_PLAYING));
+          "decoded; applies from the next caps)",
+          1, WF_MAX_VERTICES, DEFAULT_MAX_VERTICES,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS
+              | GST_PARAM_MUTABLE_PLAYING));
   g_object_class_install_property (gobject_class, PROP_MAX_FACE_INDICES,
       g_param_spec_uint ("max-face-indices", "Max face indices",
           "Largest model accepted, in face indices (checked before it is "
-          "decoded; applies from the next caps)", 3, WF_MAX_FACE_INDICES,
-          DEFAULT_MAX_FACE_INDICES, G_PARAM_READWRITE |
-          G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING));
+          "decoded; applies from the next caps)",
+          3, WF_MAX_FACE_INDICES, DEFAULT_MAX_FACE_INDICES,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS
+              | GST_PARAM_MUTABLE_PLAYING));
   g_object_class_install_property (gobject_class, PROP_MAX_MODEL_BYTES,
       g_param_spec_uint ("max-model-bytes", "Max model bytes",
           "Largest serialised model accepted in the caps, in bytes "
-          "(applies from the next caps)", 16, G_MAXUINT32,
-          DEFAULT_MAX_MODEL_BYTES, G_PARAM_READWRITE |
-          G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING));
+          "(applies from the next caps)",
+          16, G_MAXUINT32, DEFAULT_MAX_MODEL_BYTES,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS
+              | GST_PARAM_MUTABLE_PLAYING));
   g_object_class_install_property (gobject_class, PROP_MAX_FRAMERATE,
       g_param_spec_uint ("max-framerate", "Max frame rate",
           "Highest frame rate accepted in the caps, in frames per second "
-          "(applies from the next caps)", 1, G_MAXINT32,
-          DEFAULT_MAX_FRAMERATE, G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
-          GST_PARAM_MUTABLE_PLAYING));
+          "(applies from the next caps)",
+          1, G_MAXINT32, DEFAULT_MAX_FRAMERATE,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS
+              | GST_PARAM_MUTABLE_PLAYING));
   g_object_class_install_property (gobject_class, PROP_MAX_GAP,
       g_param_spec_uint64 ("max-gap", "Max gap",
           "Longest run of lost frames concealed, in ns of stream time "
           "(whole milliseconds); a longer jump of the timestamps restarts "
           "the timeline instead (at most max-gap x max-framerate frames "
-          "are filled per gap)", GST_MSECOND, G_MAXUINT32 * GST_MSECOND,
-          DEFAULT_MAX_GAP, G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
-          GST_PARAM_MUTABLE_PLAYING));
+          "are filled per gap)",
+          GST_MSECOND, G_MAXUINT32 * GST_MSECOND, DEFAULT_MAX_GAP,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS
+              | GST_PARAM_MUTABLE_PLAYING));
   g_object_class_install_property (gobject_class, PROP_MAX_VERTEX_RATE,
       g_param_spec_uint ("max-vertex-rate", "Max vertex rate",
           "Most vertices decoded per second accepted in the caps: model "
           "vertices x frame rate, what a stream costs to decode (0 = no "
-          "limit; applies from the next caps)", 0, G_MAXUINT32,
-          DEFAULT_MAX_VERTEX_RATE, G_PARAM_READWRITE |
-          G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING));
+          "limit; applies from the next caps)",
+          0, G_MAXUINT32, DEFAULT_MAX_VERTEX_RATE,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS
+              | GST_PARAM_MUTABLE_PLAYING));
 
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);
@@ -218,7 +224,7 @@ gst_wf_dec_class_init (GstWfDecClass * klass)
 }
 
 static void
-gst_wf_dec_reset_timeline (GstWfDec * self)
+gst_wf_dec_reset_timeline (GstWfDec *self)
 {
   self->base_pts = GST_CLOCK_TIME_NONE;
   self->n_out = 0;
@@ -231,7 +237,7 @@ gst_wf_dec_reset_timeline (GstWfDec * self)
 }
 
 static void
-gst_wf_dec_init (GstWfDec * self)
+gst_wf_dec_init (GstWfDec *self)
 {
   self->sinkpad = gst_pad_new_from_static_template (&sink_template, "sink");
   gst_pad_set_chain_function (self->sinkpad,
@@ -253,35 +259,30 @@ gst_wf_dec_init (GstWfDec * self)
 }
 
 static GstStructure *
-gst_wf_dec_stats (GstWfDec * self)
+gst_wf_dec_stats (GstWfDec *self)
 {
   GstStructure *s;
 
   GST_OBJECT_LOCK (self);
-  s = gst_structure_new ("wfdec-stats",
-      "decoded", G_TYPE_UINT64, self->decoded,
-      "concealed", G_TYPE_UINT64, self->concealed,
-      "corrupt", G_TYPE_UINT64, self->corrupt,
-      "late", G_TYPE_UINT64, self->late,
-      "i-frames", G_TYPE_UINT64, self->i_frames,
-      "p-frames", G_TYPE_UINT64, self->p_frames,
-      "empty-frames", G_TYPE_UINT64, self->empty_frames,
-      "keyframe-requests", G_TYPE_UINT64, self->kf_requests,
-      "received", G_TYPE_UINT64, self->received,
-      "undecodable", G_TYPE_UINT64, self->undecodable,
-      "refused", G_TYPE_UINT64, self->refused,
-      "lost", G_TYPE_UINT64, self->concealed - self->undecodable,
-      "foreign", G_TYPE_UINT64, self->foreign,
-      "beyond-limits", G_TYPE_UINT64, self->beyond_limits,
-      "stray", G_TYPE_UINT64, self->stray,
-      "configs-refused", G_TYPE_UINT64, self->configs_refused, NULL);
+  s = gst_structure_new ("wfdec-stats", "decoded", G_TYPE_UINT64, self->decoded,
+      "concealed", G_TYPE_UINT64, self->concealed, "corrupt", G_TYPE_UINT64,
+      self->corrupt, "late", G_TYPE_UINT64, self->late, "i-frames",
+      G_TYPE_UINT64, self->i_frames, "p-frames", G_TYPE_UINT64, self->p_frames,
+      "empty-frames", G_TYPE_UINT64, self->empty_frames, "keyframe-requests",
+      G_TYPE_UINT64, self->kf_requests, "received", G_TYPE_UINT64,
+      self->received, "undecodable", G_TYPE_UINT64, self->undecodable,
+      "refused", G_TYPE_UINT64, self->refused, "lost", G_TYPE_UINT64,
+      self->concealed - self->undecodable, "foreign", G_TYPE_UINT64,
+      self->foreign, "beyond-limits", G_TYPE_UINT64, self->beyond_limits,
+      "stray", G_TYPE_UINT64, self->stray, "configs-refused", G_TYPE_UINT64,
+      self->configs_refused, NULL);
   GST_OBJECT_UNLOCK (self);
   return s;
 }
 
 static void
-gst_wf_dec_set_property (GObject * object, guint prop_id,
-    const GValue * value, GParamSpec * pspec)
+gst_wf_dec_set_property (GObject *object, guint prop_id, const GValue *value,
+    GParamSpec *pspec)
 {
   GstWfDec *self = GST_WF_DEC (object);
 
@@ -309,8 +310,9 @@ gst_wf_dec_set_property (GObject * object, guint prop_id,
       self->limits.max_vertex_rate = g_value_get_uint (value);
       break;
     case PROP_MAX_GAP:
-      self->limits.max_gap_ms =
-          (guint32) MAX (g_value_get_uint64 (value) / GST_MSECOND, 1);
+      self->limits.max_gap_ms = (guint32) MAX (g_value_get_uint64 (value)
+              / GST_MSECOND,
+          1);
       break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
@@ -320,8 +322,8 @@ gst_wf_dec_set_property (GObject * object, guint prop_id,
 }
 
 static void
-gst_wf_dec_get_property (GObject * object, guint prop_id, GValue * value,
-    GParamSpec * pspec)
+gst_wf_dec_get_property (GObject *object, guint prop_id, GValue *value,
+    GParamSpec *pspec)
 {
   GstWfDec *self = GST_WF_DEC (object);
 
@@ -376,7 +378,7 @@ gst_wf_dec_get_property (GObject * object, guint prop_id, GValue * value,
 }
 
 static void
-gst_wf_dec_clear (GstWfDec * self)
+gst_wf_dec_clear (GstWfDec *self)
 {
   wf_decoder_free (self->dec);
   self->dec = NULL;
@@ -387,7 +389,7 @@ gst_wf_dec_clear (GstWfDec * self)
 }
 
 static GstStateChangeReturn
-gst_wf_dec_change_state (GstElement * element, GstStateChange transition)
+gst_wf_dec_change_state (GstElement *element, GstStateChange transition)
 {
   GstWfDec *self = GST_WF_DEC (element);
   GstStateChangeReturn ret;
@@ -414,7 +416,7 @@ gst_wf_dec_change_state (GstElement * element, GstStateChange transition)
 }
 
 static gboolean
-gst_wf_dec_set_caps (GstWfDec * self, GstCaps * caps)
+gst_wf_dec_set_caps (GstWfDec *self, GstCaps *caps)
 {
   WfScene *scene;
   WfDecoder *dec;
@@ -429,8 +431,8 @@ gst_wf_dec_set_caps (GstWfDec * self, GstCaps * caps)
   GST_OBJECT_LOCK (self);
   limits = self->limits;
   GST_OBJECT_UNLOCK (self);
-  scene = wf_gst_caps_parse_limited (caps, WF_CAPS_CODED_NAME, &limits, &n,
-      &d, &st, &err);
+  scene = wf_gst_caps_parse_limited (caps, WF_CAPS_CODED_NAME, &limits, &n, &d,
+      &st, &err);
   if (!scene && st == WF_ERR_LIMIT)
     goto refused;
   if (!scene)
@@ -487,8 +489,8 @@ refused:
   g_free (err);
   return TRUE;
 bad_caps:
-  GST_ELEMENT_ERROR (self, STREAM, FORMAT,
-      ("Unusable input caps: %s.", err), ("caps %" GST_PTR_FORMAT, caps));
+  GST_ELEMENT_ERROR (self, STREAM, FORMAT, ("Unusable input caps: %s.", err),
+      ("caps %" GST_PTR_FORMAT, caps));
   g_free (err);
   return FALSE;
 no_decoder:
@@ -499,14 +501,14 @@ no_decoder:
 }
 
 static GstClockTime
-gst_wf_dec_frame_pts (GstWfDec * self, guint64 index)
+gst_wf_dec_frame_pts (GstWfDec *self, guint64 index)
 {
   return self->base_pts + wf_gst_frame_time (self->fps_n, self->fps_d, index);
 }
 
 /* Index of the output frame a timestamp falls on (nearest). */
 static guint64
-gst_wf_dec_frame_index (GstWfDec * self, GstClockTime ts)
+gst_wf_dec_frame_index (GstWfDec *self, GstClockTime ts)
 {
   return gst_util_uint64_scale_round (ts - self->base_pts,
       (guint64) self->fps_n, (guint64) self->fps_d * GST_SECOND);
@@ -515,7 +517,7 @@ gst_wf_dec_frame_index (GstWfDec * self, GstClockTime ts)
 /* Sends a key unit request upstream, at most one per
  * keyframe-request-interval of stream time. */
 static void
-gst_wf_dec_request_key (GstWfDec * self, GstClockTime pts)
+gst_wf_dec_request_key (GstWfDec *self, GstClockTime pts)
 {
   GstClockTime interval;
 
@@ -535,7 +537,7 @@ gst_wf_dec_request_key (GstWfDec * self, GstClockTime pts)
 /* Pushes output frame n_out (whose data is filled in) and sends a rate
  * limited key unit request while concealing. */
 static GstFlowReturn
-gst_wf_dec_push (GstWfDec * self, GstBuffer * out)
+gst_wf_dec_push (GstWfDec *self, GstBuffer *out)
 {
   GstClockTime pts = gst_wf_dec_frame_pts (self, self->n_out);
 
@@ -558,7 +560,7 @@ gst_wf_dec_push (GstWfDec * self, GstBuffer * out)
 
 /* Conceals `count` lost frames, pushing each on the timeline. */
 static GstFlowReturn
-gst_wf_dec_conceal (GstWfDec * self, guint64 count)
+gst_wf_dec_conceal (GstWfDec *self, guint64 count)
 {
   WfConcealment mode;
   GstFlowReturn ret = GST_FLOW_OK;
@@ -589,7 +591,7 @@ gst_wf_dec_conceal (GstWfDec * self, guint64 count)
 
 /* Fills the timeline up to (not including) the frame at index `upto`. */
 static GstFlowReturn
-gst_wf_dec_fill_to (GstWfDec * self, guint64 upto)
+gst_wf_dec_fill_to (GstWfDec *self, guint64 upto)
 {
   guint64 limit;
 
@@ -601,8 +603,10 @@ gst_wf_dec_fill_to (GstWfDec * self, guint64 upto)
   if (upto <= self->n_out)
     return GST_FLOW_OK;
   if (upto - self->n_out > limit) {
-    GST_WARNING_OBJECT (self, "timestamps jumped %" G_GUINT64_FORMAT
-        " frames: restarting the timeline", upto - self->n_out);
+    GST_WARNING_OBJECT (self,
+        "timestamps jumped %" G_GUINT64_FORMAT
+        " frames: restarting the timeline",
+        upto - self->n_out);
     return GST_FLOW_CUSTOM_SUCCESS;
   }
   GST_DEBUG_OBJECT (self, "%" G_GUINT64_FORMAT " frame(s) lost",
@@ -611,7 +615,7 @@ gst_wf_dec_fill_to (GstWfDec * self, guint64 upto)
 }
 
 static gboolean
-gst_wf_dec_gap (GstWfDec * self, GstEvent * event)
+gst_wf_dec_gap (GstWfDec *self, GstEvent *event)
 {
   GstClockTime ts, dur;
   guint64 upto;
@@ -650,19 +654,22 @@ gst_wf_dec_gap (GstWfDec * self, GstEvent * event)
  * were lost and are concealed (up to max-gap), the grid starting at the
  * segment start. */
 static void
-gst_wf_dec_start_grid (GstWfDec * self, GstBuffer * in, GstClockTime pts)
+gst_wf_dec_start_grid (GstWfDec *self, GstBuffer *in, GstClockTime pts)
 {
   GstClockTime start = self->segment.start;
   guint64 k, limit;
 
-  if (!GST_BUFFER_OFFSET_IS_VALID (in) || self->segment.format != GST_FORMAT_TIME
+  if (!GST_BUFFER_OFFSET_IS_VALID (in)
+      || self->segment.format != GST_FORMAT_TIME
       || !GST_CLOCK_TIME_IS_VALID (start) || pts <= start)
     return;
   k = gst_util_uint64_scale_round (pts - start, (guint64) self->fps_n,
       (guint64) self->fps_d * GST_SECOND);
   /* the frame number agrees: it is k frames after the segment start's */
-  if (GST_BUFFER_OFFSET (in) != k + gst_util_uint64_scale_round (start,
-          (guint64) self->fps_n, (guint64) self->fps_d * GST_SECOND))
+  if (GST_BUFFER_OFFSET (in)
+      != k
+          + gst_util_uint64_scale_round (start, (guint64) self->fps_n,
+              (guint64) self->fps_d * GST_SECOND))
     return;
   GST_OBJECT_LOCK (self);
   limit = wf_limits_gap_frames (&self->limits, (guint32) self->fps_n,
@@ -680,7 +687,7 @@ gst_wf_dec_start_grid (GstWfDec * self, GstBuffer * in, GstClockTime pts)
 /* At EOS: the frames lost after the last one that arrived, up to the end
  * the segment (or else the upstream duration) says, are concealed. */
 static void
-gst_wf_dec_fill_end (GstWfDec * self)
+gst_wf_dec_fill_end (GstWfDec *self)
 {
   GstClockTime end = self->segment.stop;
   gint64 duration = -1;
@@ -689,27 +696,28 @@ gst_wf_dec_fill_end (GstWfDec * self)
       || self->segment.format != GST_FORMAT_TIME)
     return;
   if (!GST_CLOCK_TIME_IS_VALID (end)
-      && gst_pad_peer_query_duration (self->sinkpad, GST_FORMAT_TIME,
-          &duration) && duration > 0)
+      && gst_pad_peer_query_duration (self->sinkpad, GST_FORMAT_TIME, &duration)
+      && duration > 0)
     end = gst_segment_position_from_stream_time (&self->segment,
         GST_FORMAT_TIME, (guint64) duration);
   if (!GST_CLOCK_TIME_IS_VALID (end) || end <= self->base_pts)
     return;
   /* frames that start before the end */
-  if (gst_wf_dec_fill_to (self, gst_util_uint64_scale_ceil (end -
-              self->base_pts, (guint64) self->fps_n,
-              (guint64) self->fps_d * GST_SECOND)) == GST_FLOW_CUSTOM_SUCCESS)
+  if (gst_wf_dec_fill_to (self,
+          gst_util_uint64_scale_ceil (end - self->base_pts,
+              (guint64) self->fps_n, (guint64) self->fps_d * GST_SECOND))
+      == GST_FLOW_CUSTOM_SUCCESS)
     GST_DEBUG_OBJECT (self, "the end is more than max-gap away: not filled");
 }
 
 static gboolean
-gst_wf_dec_sink_event (GstPad * pad, GstObject * parent, GstEvent * event)
+gst_wf_dec_sink_event (GstPad *pad, GstObject *parent, GstEvent *event)
 {
   GstWfDec *self = GST_WF_DEC (parent);
   gboolean ret;
 
   switch (GST_EVENT_TYPE (event)) {
-    case GST_EVENT_CAPS:{
+    case GST_EVENT_CAPS: {
       GstCaps *caps;
 
       gst_event_parse_caps (event, &caps);
@@ -751,11 +759,12 @@ gst_wf_dec_sink_event (GstPad * pad, GstObject * parent, GstEvent * event)
  * corrections (steps of up to ~110 ms) and jitter take: a quarter second,
  * at least 2 frames. */
 static gint64
-gst_wf_dec_room (GstWfDec * self, GstClockTime pts, guint64 * slack)
+gst_wf_dec_room (GstWfDec *self, GstClockTime pts, guint64 *slack)
 {
   guint64 index;
 
-  *slack = MAX (2, gst_util_uint64_scale (1, (guint64) self->fps_n,
+  *slack = MAX (2,
+      gst_util_uint64_scale (1, (guint64) self->fps_n,
           (guint64) self->fps_d * 4));
   if (!GST_CLOCK_TIME_IS_VALID (pts) || pts < self->base_pts)
     return -1;
@@ -764,7 +773,7 @@ gst_wf_dec_room (GstWfDec * self, GstClockTime pts, guint64 * slack)
 }
 
 static GstFlowReturn
-gst_wf_dec_chain (GstPad * pad, GstObject * parent, GstBuffer * in)
+gst_wf_dec_chain (GstPad *pad, GstObject *parent, GstBuffer *in)
 {
   GstWfDec *self = GST_WF_DEC (parent);
   GstClockTime pts = GST_BUFFER_PTS (in);
@@ -823,17 +832,19 @@ gst_wf_dec_chain (GstPad * pad, GstObject * parent, GstBuffer * in)
        * the stream (a garbage frame moved it, or the sender restarted
        * without a RESYNC): count again from the next frame that decodes */
       if (++self->late_run >= LATE_RUN_RESTART) {
-        GST_WARNING_OBJECT (self, "%u frames in a row older than the output:"
-            " restarting the timeline at %" GST_TIME_FORMAT, self->late_run,
-            GST_TIME_ARGS (pts));
+        GST_WARNING_OBJECT (self,
+            "%u frames in a row older than the output:"
+            " restarting the timeline at %" GST_TIME_FORMAT,
+            self->late_run, GST_TIME_ARGS (pts));
         restart = TRUE;
       } else {
         GST_OBJECT_LOCK (self);
         self->late++;
         self->refused++;
         GST_OBJECT_UNLOCK (self);
-        GST_DEBUG_OBJECT (self, "dropping a late frame (%u after %d) at %"
-            GST_TIME_FORMAT, number, self->last_number, GST_TIME_ARGS (pts));
+        GST_DEBUG_OBJECT (self,
+            "dropping a late frame (%u after %d) at %" GST_TIME_FORMAT, number,
+            self->last_number, GST_TIME_ARGS (pts));
         goto done;
       }
     } else if (lost > 0 && ahead) {
@@ -842,7 +853,8 @@ gst_wf_dec_chain (GstPad * pad, GstObject * parent, GstBuffer * in)
        * this one's slot); a run of them is a new count (an encoder that
        * restarted without a RESYNC) */
       if (++self->late_run >= LATE_RUN_RESTART) {
-        GST_WARNING_OBJECT (self, "%u frames in a row counted ahead of their "
+        GST_WARNING_OBJECT (self,
+            "%u frames in a row counted ahead of their "
             "timestamps: restarting the timeline at %" GST_TIME_FORMAT,
             self->late_run, GST_TIME_ARGS (pts));
         restart = TRUE;
@@ -851,9 +863,10 @@ gst_wf_dec_chain (GstPad * pad, GstObject * parent, GstBuffer * in)
         self->stray++;
         self->refused++;
         GST_OBJECT_UNLOCK (self);
-        GST_DEBUG_OBJECT (self, "refused frame %u after %d at %"
-            GST_TIME_FORMAT ": its timestamp allows no gap of %u", number,
-            self->last_number, GST_TIME_ARGS (pts), lost);
+        GST_DEBUG_OBJECT (self,
+            "refused frame %u after %d at %" GST_TIME_FORMAT
+            ": its timestamp allows no gap of %u",
+            number, self->last_number, GST_TIME_ARGS (pts), lost);
         goto done;
       }
     } else if ((lost > 0 || !agree)
@@ -869,16 +882,18 @@ gst_wf_dec_chain (GstPad * pad, GstObject * parent, GstBuffer * in)
       self->stray++;
       self->refused++;
       GST_OBJECT_UNLOCK (self);
-      GST_DEBUG_OBJECT (self, "refused an undecodable frame at %"
-          GST_TIME_FORMAT " after a gap or off its slot: %s", GST_TIME_ARGS (pts),
-          wf_strerror (st));
+      GST_DEBUG_OBJECT (self,
+          "refused an undecodable frame at %" GST_TIME_FORMAT
+          " after a gap or off its slot: %s",
+          GST_TIME_ARGS (pts), wf_strerror (st));
       goto done;
     } else if (lost > 0) {
       /* only as many concealed frames as fit before this one's timestamp
        * (a lip-sync correction may have moved it back), so output
        * timestamps never go backwards */
-      ret = gst_wf_dec_fill_to (self, self->n_out + (room >= 0
-              && (guint64) room < lost ? (guint64) room : lost));
+      ret = gst_wf_dec_fill_to (self,
+          self->n_out
+              + (room >= 0 && (guint64) room < lost ? (guint64) room : lost));
     }
   }
   if (ret == GST_FLOW_CUSTOM_SUCCESS) {
@@ -898,8 +913,8 @@ gst_wf_dec_chain (GstPad * pad, GstObject * parent, GstBuffer * in)
   GST_OBJECT_LOCK (self);
   wf_decoder_set_concealment (self->dec, self->concealment);
   GST_OBJECT_UNLOCK (self);
-  st = wf_decoder_decode (self->dec, imap.data, imap.size,
-      (float *) omap.data, &info);
+  st = wf_decoder_decode (self->dec, imap.data, imap.size, (float *) omap.data,
+      &info);
   if (st != WF_OK && restart) {
     /* only a frame that decodes moves the timeline that far */
     gst_buffer_unmap (out, &omap);
@@ -908,9 +923,10 @@ gst_wf_dec_chain (GstPad * pad, GstObject * parent, GstBuffer * in)
     self->stray++;
     self->refused++;
     GST_OBJECT_UNLOCK (self);
-    GST_DEBUG_OBJECT (self, "refused an undecodable frame at %"
-        GST_TIME_FORMAT " off the timeline: %s", GST_TIME_ARGS (pts),
-        wf_strerror (st));
+    GST_DEBUG_OBJECT (self,
+        "refused an undecodable frame at %" GST_TIME_FORMAT
+        " off the timeline: %s",
+        GST_TIME_ARGS (pts), wf_strerror (st));
     goto done;
   }
   if (restart) {
@@ -964,8 +980,8 @@ gst_wf_dec_chain (GstPad * pad, GstObject * parent, GstBuffer * in)
       self->last_number = (self->last_number + 1) & 0xffff;
   }
   gst_buffer_unmap (out, &omap);
-  wf_gst_buffer_add_frame_meta (out, st != WF_OK, self->need_key, st == WF_OK ?
-      info.vertices_concealed : self->scene->num_vertices,
+  wf_gst_buffer_add_frame_meta (out, st != WF_OK, self->need_key,
+      st == WF_OK ? info.vertices_concealed : self->scene->num_vertices,
       st == WF_OK ? (gint) info.frame_number : -1);
   if (GST_CLOCK_TIME_IS_VALID (pts) && (st == WF_OK || restart)) {
     /* the frame keeps its own timestamp (snapping it to a grid fixed long
@@ -976,8 +992,8 @@ gst_wf_dec_chain (GstPad * pad, GstObject * parent, GstBuffer * in)
      * is moved to pass through it and only places the frames concealed
      * after it (moved, not restarted, so that exact timestamps keep the
      * exact grid) */
-    GstClockTime offset = gst_wf_dec_frame_pts (self, self->n_out) -
-        self->base_pts;
+    GstClockTime offset = gst_wf_dec_frame_pts (self, self->n_out)
+        - self->base_pts;
 
     if (pts >= offset) {
       self->base_pts = pts - offset;
@@ -1006,7 +1022,7 @@ map_failed:
 foreign:
   GST_OBJECT_LOCK (self);
   if (self->caps_refused)
-    self->beyond_limits++;      /* most likely the refused model's */
+    self->beyond_limits++; /* most likely the refused model's */
   else
     self->foreign++;
   self->refused++;
@@ -1020,15 +1036,17 @@ foreign:
     self->foreign_warned = TRUE;
     GST_ELEMENT_WARNING (self, STREAM, DECODE,
         ("A frame of another model than the caps announce was refused; "
-            "waiting for the stream's own frames or new caps."),
+         "waiting for the stream's own frames or new caps."),
         ("frame at %" GST_TIME_FORMAT ": model checksum %04x, the caps' %04x",
             GST_TIME_ARGS (pts), number, self->model_tag));
   }
-  GST_DEBUG_OBJECT (self, "refused a frame of model %04x at %"
-      GST_TIME_FORMAT, number, GST_TIME_ARGS (pts));
+  GST_DEBUG_OBJECT (self, "refused a frame of model %04x at %" GST_TIME_FORMAT,
+      number, GST_TIME_ARGS (pts));
   /* a sender that changed its model sends its config with the key unit */
-  gst_wf_dec_request_key (self, GST_CLOCK_TIME_IS_VALID (self->base_pts) ?
-      gst_wf_dec_frame_pts (self, self->n_out) : GST_CLOCK_TIME_NONE);
+  gst_wf_dec_request_key (self,
+      GST_CLOCK_TIME_IS_VALID (self->base_pts)
+          ? gst_wf_dec_frame_pts (self, self->n_out)
+          : GST_CLOCK_TIME_NONE);
   gst_buffer_unmap (in, &imap);
   gst_buffer_unref (in);
   return GST_FLOW_OK;

@@ -71,23 +71,23 @@ G_DEFINE_TYPE_WITH_CODE (GstWfEnc, gst_wf_enc, GST_TYPE_ELEMENT,
         "wireframe encoder"));
 GST_ELEMENT_REGISTER_DEFINE (wfenc, "wfenc", GST_RANK_PRIMARY, GST_TYPE_WF_ENC);
 
-static void gst_wf_enc_set_property (GObject * object, guint prop_id,
-    const GValue * value, GParamSpec * pspec);
-static void gst_wf_enc_get_property (GObject * object, guint prop_id,
-    GValue * value, GParamSpec * pspec);
-static GstStateChangeReturn gst_wf_enc_change_state (GstElement * element,
+static void gst_wf_enc_set_property (GObject *object, guint prop_id,
+    const GValue *value, GParamSpec *pspec);
+static void gst_wf_enc_get_property (GObject *object, guint prop_id,
+    GValue *value, GParamSpec *pspec);
+static GstStateChangeReturn gst_wf_enc_change_state (GstElement *element,
     GstStateChange transition);
-static gboolean gst_wf_enc_sink_event (GstPad * pad, GstObject * parent,
-    GstEvent * event);
-static gboolean gst_wf_enc_src_event (GstPad * pad, GstObject * parent,
-    GstEvent * event);
-static gboolean gst_wf_enc_src_query (GstPad * pad, GstObject * parent,
-    GstQuery * query);
-static GstFlowReturn gst_wf_enc_chain (GstPad * pad, GstObject * parent,
-    GstBuffer * buf);
+static gboolean gst_wf_enc_sink_event (GstPad *pad, GstObject *parent,
+    GstEvent *event);
+static gboolean gst_wf_enc_src_event (GstPad *pad, GstObject *parent,
+    GstEvent *event);
+static gboolean gst_wf_enc_src_query (GstPad *pad, GstObject *parent,
+    GstQuery *query);
+static GstFlowReturn gst_wf_enc_chain (GstPad *pad, GstObject *parent,
+    GstBuffer *buf);
 
 static void
-gst_wf_enc_class_init (GstWfEncClass * klass)
+gst_wf_enc_class_init (GstWfEncClass *klass)
 {
   GObjectClass *gobject_class = G_OBJECT_CLASS (klass);
   GstElementClass *element_class = GST_ELEMENT_CLASS (klass);
@@ -98,57 +98,61 @@ gst_wf_enc_class_init (GstWfEncClass * klass)
   g_object_class_install_property (gobject_class, PROP_LEVELS,
       g_param_spec_uint ("levels", "Quantiser levels",
           "Quantiser levels per node and axis (a change takes effect with an "
-          "I-frame coded at once)", WF_LEVELS_MIN, WF_LEVELS_MAX,
-          DEFAULT_LEVELS, G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
-          GST_PARAM_MUTABLE_PLAYING));
+          "I-frame coded at once)",
+          WF_LEVELS_MIN, WF_LEVELS_MAX, DEFAULT_LEVELS,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS
+              | GST_PARAM_MUTABLE_PLAYING));
   g_object_class_install_property (gobject_class, PROP_KEY_INT_MAX,
       g_param_spec_uint ("key-int-max", "Key frame interval",
           "Code an I-frame every this many frames (0 = only the first frame)",
           0, G_MAXINT, DEFAULT_KEY_INT_MAX,
-          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
-          GST_PARAM_MUTABLE_PLAYING));
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS
+              | GST_PARAM_MUTABLE_PLAYING));
   g_object_class_install_property (gobject_class, PROP_PROFILE,
       g_param_spec_enum ("profile", "Profile", "Coding profile",
           WF_GST_TYPE_PROFILE, DEFAULT_PROFILE,
-          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
-          GST_PARAM_MUTABLE_READY));
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS
+              | GST_PARAM_MUTABLE_READY));
   g_object_class_install_property (gobject_class, PROP_RANGE,
       g_param_spec_enum ("range", "Range mode",
           "How the quantiser range is chosen (the two-pass sequence mode "
           "needs the whole sequence and is not offered)",
           WF_GST_TYPE_RANGE_MODE, DEFAULT_RANGE,
-          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
-          GST_PARAM_MUTABLE_READY));
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS
+              | GST_PARAM_MUTABLE_READY));
   g_object_class_install_property (gobject_class, PROP_RANGE_LIMIT,
       g_param_spec_float ("range-limit", "Range limit",
           "Largest |displacement| per axis the quantiser covers at start, in "
-          "model units (0 = 25% of each node's bounding box)", 0.0f, G_MAXFLOAT,
-          DEFAULT_RANGE_LIMIT, G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
-          GST_PARAM_MUTABLE_READY));
+          "model units (0 = 25% of each node's bounding box)",
+          0.0f, G_MAXFLOAT, DEFAULT_RANGE_LIMIT,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS
+              | GST_PARAM_MUTABLE_READY));
   g_object_class_install_property (gobject_class, PROP_MAX_SLICE_SIZE,
       g_param_spec_uint ("max-slice-size", "Max slice size",
           "Code I- and P-frames as independently decodable slices of at most "
           "this many bytes (0 = one slice per frame; values below 128 mean "
-          "128). For rtpwfpay: its mtu minus 28", 0, WF_SLICE_BYTES_MAX,
-          DEFAULT_MAX_SLICE_SIZE, G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
-          GST_PARAM_MUTABLE_PLAYING));
+          "128). For rtpwfpay: its mtu minus 28",
+          0, WF_SLICE_BYTES_MAX, DEFAULT_MAX_SLICE_SIZE,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS
+              | GST_PARAM_MUTABLE_PLAYING));
 
   g_object_class_install_property (gobject_class, PROP_CLIPPED,
       g_param_spec_uint64 ("clipped", "Clipped samples",
           "Samples clipped by the quantiser range since the element started "
           "(they carry more error than the levels allow; range=fixed with a "
           "range-limit smaller than the motion clips, range=adaptive does "
-          "not). The first clipped frame posts a warning", 0, G_MAXUINT64, 0,
-          G_PARAM_READABLE | G_PARAM_STATIC_STRINGS));
+          "not). The first clipped frame posts a warning",
+          0, G_MAXUINT64, 0, G_PARAM_READABLE | G_PARAM_STATIC_STRINGS));
 
   g_object_class_install_property (gobject_class, PROP_MAX_ERROR,
       g_param_spec_float ("max-error", "Max error",
           "profile=lowdelay: the largest error of a decoded coordinate, in "
           "model units (0 = 1/4096 of the model's largest extent; levels and "
           "range are unused). A change takes effect with an I-frame coded at "
-          "once", 0.0f, WF_MAX_ERROR_MAX, DEFAULT_MAX_ERROR,
-          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
-          GST_PARAM_MUTABLE_PLAYING));
+          "once",
+          0.0f, WF_MAX_ERROR_MAX, DEFAULT_MAX_ERROR,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS
+              | GST_PARAM_MUTABLE_PLAYING));
 
   g_object_class_install_property (gobject_class, PROP_BITRATE,
       g_param_spec_uint ("bitrate", "Bitrate",
@@ -156,9 +160,10 @@ gst_wf_enc_class_init (GstWfEncClass * klass)
           "per frame by a buffer model of 1 s (max-error, when not 0, is its "
           "ceiling), without forcing I-frames; a change takes effect from the "
           "next frame. 0 = off (max-error fixed). The other profiles ignore "
-          "it with a warning", 0, 10000000, DEFAULT_BITRATE,
-          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
-          GST_PARAM_MUTABLE_PLAYING));
+          "it with a warning",
+          0, 10000000, DEFAULT_BITRATE,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS
+              | GST_PARAM_MUTABLE_PLAYING));
 
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);
@@ -175,7 +180,7 @@ gst_wf_enc_class_init (GstWfEncClass * klass)
 }
 
 static void
-gst_wf_enc_init (GstWfEnc * self)
+gst_wf_enc_init (GstWfEnc *self)
 {
   self->sinkpad = gst_pad_new_from_static_template (&sink_template, "sink");
   gst_pad_set_chain_function (self->sinkpad,
@@ -205,8 +210,8 @@ gst_wf_enc_init (GstWfEnc * self)
 }
 
 static void
-gst_wf_enc_set_property (GObject * object, guint prop_id,
-    const GValue * value, GParamSpec * pspec)
+gst_wf_enc_set_property (GObject *object, guint prop_id, const GValue *value,
+    GParamSpec *pspec)
 {
   GstWfEnc *self = GST_WF_ENC (object);
 
@@ -249,8 +254,8 @@ gst_wf_enc_set_property (GObject * object, guint prop_id,
 }
 
 static void
-gst_wf_enc_get_property (GObject * object, guint prop_id, GValue * value,
-    GParamSpec * pspec)
+gst_wf_enc_get_property (GObject *object, guint prop_id, GValue *value,
+    GParamSpec *pspec)
 {
   GstWfEnc *self = GST_WF_ENC (object);
 
@@ -291,7 +296,7 @@ gst_wf_enc_get_property (GObject * object, guint prop_id, GValue * value,
 }
 
 static void
-gst_wf_enc_clear (GstWfEnc * self)
+gst_wf_enc_clear (GstWfEnc *self)
 {
   wf_rate_free (self->rate);
   self->rate = NULL;
@@ -308,7 +313,7 @@ gst_wf_enc_clear (GstWfEnc * self)
 }
 
 static GstStateChangeReturn
-gst_wf_enc_change_state (GstElement * element, GstStateChange transition)
+gst_wf_enc_change_state (GstElement *element, GstStateChange transition)
 {
   GstWfEnc *self = GST_WF_ENC (element);
   GstStateChangeReturn ret;
@@ -327,7 +332,7 @@ gst_wf_enc_change_state (GstElement * element, GstStateChange transition)
 }
 
 static gboolean
-gst_wf_enc_push_caps (GstWfEnc * self)
+gst_wf_enc_push_caps (GstWfEnc *self)
 {
   WfEncoderParams params;
   GstCaps *caps;
@@ -340,8 +345,8 @@ gst_wf_enc_push_caps (GstWfEnc * self)
   range = self->range;
   GST_OBJECT_UNLOCK (self);
   wf_encoder_get_params (self->enc, &params);
-  caps = wf_gst_caps_new_coded (self->scene, self->fps_n, self->fps_d,
-      profile, params.levels, range);
+  caps = wf_gst_caps_new_coded (self->scene, self->fps_n, self->fps_d, profile,
+      params.levels, range);
   if (!caps)
     return FALSE;
   ret = gst_pad_push_event (self->srcpad, gst_event_new_caps (caps));
@@ -353,7 +358,7 @@ gst_wf_enc_push_caps (GstWfEnc * self)
  * or stops the rate controller. Off, the encoder codes max-error again
  * (from the next frame, no I-frame). */
 static void
-gst_wf_enc_update_rate (GstWfEnc * self, guint bitrate, gfloat max_error)
+gst_wf_enc_update_rate (GstWfEnc *self, guint bitrate, gfloat max_error)
 {
   WfRateParams rp;
   int st = WF_OK;
@@ -393,7 +398,7 @@ gst_wf_enc_update_rate (GstWfEnc * self, guint bitrate, gfloat max_error)
 }
 
 static gboolean
-gst_wf_enc_set_caps (GstWfEnc * self, GstCaps * caps)
+gst_wf_enc_set_caps (GstWfEnc *self, GstCaps *caps)
 {
   WfEncoderParams params;
   WfScene *scene;
@@ -437,14 +442,14 @@ gst_wf_enc_set_caps (GstWfEnc * self, GstCaps * caps)
   self->cur_max_error = params.max_error;
   self->cur_profile = params.profile;
   gst_wf_enc_update_rate (self, bitrate, params.max_error);
-  GST_INFO_OBJECT (self, "%u nodes, %u vertices, %d/%d fps, bound %"
-      G_GSIZE_FORMAT " bytes", scene->num_nodes, scene->num_vertices, n, d,
-      self->bound);
+  GST_INFO_OBJECT (self,
+      "%u nodes, %u vertices, %d/%d fps, bound %" G_GSIZE_FORMAT " bytes",
+      scene->num_nodes, scene->num_vertices, n, d, self->bound);
   return gst_wf_enc_push_caps (self);
 
 bad_caps:
-  GST_ELEMENT_ERROR (self, STREAM, FORMAT,
-      ("Unusable input caps: %s.", err), ("caps %" GST_PTR_FORMAT, caps));
+  GST_ELEMENT_ERROR (self, STREAM, FORMAT, ("Unusable input caps: %s.", err),
+      ("caps %" GST_PTR_FORMAT, caps));
   g_free (err);
   return FALSE;
 no_encoder:
@@ -457,7 +462,7 @@ no_encoder:
 /* Takes a force-key-unit request; the event itself is not forwarded, a new
  * downstream one goes out right before the I-frame. */
 static void
-gst_wf_enc_request_key (GstWfEnc * self, gboolean all_headers, guint count)
+gst_wf_enc_request_key (GstWfEnc *self, gboolean all_headers, guint count)
 {
   GST_OBJECT_LOCK (self);
   self->fku_pending = TRUE;
@@ -468,12 +473,12 @@ gst_wf_enc_request_key (GstWfEnc * self, gboolean all_headers, guint count)
 }
 
 static gboolean
-gst_wf_enc_sink_event (GstPad * pad, GstObject * parent, GstEvent * event)
+gst_wf_enc_sink_event (GstPad *pad, GstObject *parent, GstEvent *event)
 {
   GstWfEnc *self = GST_WF_ENC (parent);
 
   switch (GST_EVENT_TYPE (event)) {
-    case GST_EVENT_CAPS:{
+    case GST_EVENT_CAPS: {
       GstCaps *caps;
       gboolean ret;
 
@@ -516,7 +521,7 @@ gst_wf_enc_sink_event (GstPad * pad, GstObject * parent, GstEvent * event)
 }
 
 static gboolean
-gst_wf_enc_src_event (GstPad * pad, GstObject * parent, GstEvent * event)
+gst_wf_enc_src_event (GstPad *pad, GstObject *parent, GstEvent *event)
 {
   GstWfEnc *self = GST_WF_ENC (parent);
 
@@ -535,7 +540,7 @@ gst_wf_enc_src_event (GstPad * pad, GstObject * parent, GstEvent * event)
 }
 
 static gboolean
-gst_wf_enc_src_query (GstPad * pad, GstObject * parent, GstQuery * query)
+gst_wf_enc_src_query (GstPad *pad, GstObject *parent, GstQuery *query)
 {
   GstWfEnc *self = GST_WF_ENC (parent);
 
@@ -554,7 +559,7 @@ gst_wf_enc_src_query (GstPad * pad, GstObject * parent, GstQuery * query)
 }
 
 static GstFlowReturn
-gst_wf_enc_chain (GstPad * pad, GstObject * parent, GstBuffer * in)
+gst_wf_enc_chain (GstPad *pad, GstObject *parent, GstBuffer *in)
 {
   GstWfEnc *self = GST_WF_ENC (parent);
   WfEncoderParams cur;
@@ -642,7 +647,7 @@ gst_wf_enc_chain (GstPad * pad, GstObject * parent, GstBuffer * in)
       self->clip_warned = TRUE;
       GST_ELEMENT_WARNING (self, STREAM, ENCODE,
           ("Samples were clipped by the quantiser range: the motion exceeds "
-              "it. Use range=adaptive or a larger range-limit."),
+           "it. Use range=adaptive or a larger range-limit."),
           ("frame %u: %u samples clipped (property \"clipped\" counts them)",
               info.frame_number, info.clipped));
     }
@@ -707,8 +712,8 @@ bad_frame:
   gst_buffer_unref (in);
   return GST_FLOW_OK;
 encode_failed:
-  GST_ELEMENT_ERROR (self, STREAM, ENCODE, ("Could not code a frame: %s.",
-          wf_strerror (st)), (NULL));
+  GST_ELEMENT_ERROR (self, STREAM, ENCODE,
+      ("Could not code a frame: %s.", wf_strerror (st)), (NULL));
   gst_buffer_unref (out);
   gst_buffer_unref (in);
   return GST_FLOW_ERROR;

@@ -22,7 +22,7 @@ struct _GstWfEnc
   WfRangeMode range;
   gfloat range_limit;
   guint max_slice_size;
-  guint64 clipped;              /* samples clipped so far (read-only) */
+  guint64 clipped; /* samples clipped so far (read-only) */
   gfloat max_error;
 
   /* pending force-key-unit request, under the object lock */
@@ -36,14 +36,14 @@ struct _GstWfEnc
   gint fps_n, fps_d;
   gsize frame_bytes;
   gsize bound;
-  gboolean caps_pending;        /* levels changed: new caps before the I-frame */
-  gboolean clip_warned;         /* the clipping warning was posted */
-  gfloat cur_max_error;         /* max-error the encoder was last given */
-  guint bitrate;                /* kbit/s, 0 = off (property) */
-  WfRateControl *rate;          /* bitrate > 0 with profile lowdelay */
-  guint cur_bitrate;            /* bitrate the controller was last given */
-  WfProfile cur_profile;        /* profile of the encoder */
-  gboolean rate_warned;         /* the bitrate-without-lowdelay warning was posted */
+  gboolean caps_pending; /* levels changed: new caps before the I-frame */
+  gboolean clip_warned;  /* the clipping warning was posted */
+  gfloat cur_max_error;  /* max-error the encoder was last given */
+  guint bitrate;         /* kbit/s, 0 = off (property) */
+  WfRateControl *rate;   /* bitrate > 0 with profile lowdelay */
+  guint cur_bitrate;     /* bitrate the controller was last given */
+  WfProfile cur_profile; /* profile of the encoder */
+  gboolean rate_warned;  /* the bitrate-without-lowdelay warning was posted */
   GstSegment segment;
 };
 

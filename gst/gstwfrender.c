@@ -56,10 +56,10 @@ enum
   PROP_BACKGROUND_COLOR
 };
 
-#define VIDEO_CAPS \
-  "video/x-raw, format = (string) { RGBA, BGRx }, " \
+#define VIDEO_CAPS                                            \
+  "video/x-raw, format = (string) { RGBA, BGRx }, "           \
   "width = (int) [ 1, 16384 ], height = (int) [ 1, 16384 ], " \
-  "framerate = (fraction) [ 1/2147483647, 2147483647/1 ], " \
+  "framerate = (fraction) [ 1/2147483647, 2147483647/1 ], "   \
   "pixel-aspect-ratio = (fraction) 1/1"
 
 static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
@@ -77,26 +77,26 @@ G_DEFINE_TYPE_WITH_CODE (GstWfRender, gst_wf_render, GST_TYPE_BASE_TRANSFORM,
 GST_ELEMENT_REGISTER_DEFINE (wfrender, "wfrender", GST_RANK_MARGINAL,
     GST_TYPE_WF_RENDER);
 
-static void gst_wf_render_set_property (GObject * object, guint prop_id,
-    const GValue * value, GParamSpec * pspec);
-static void gst_wf_render_get_property (GObject * object, guint prop_id,
-    GValue * value, GParamSpec * pspec);
-static gboolean gst_wf_render_start (GstBaseTransform * trans);
-static gboolean gst_wf_render_stop (GstBaseTransform * trans);
-static GstCaps *gst_wf_render_transform_caps (GstBaseTransform * trans,
-    GstPadDirection direction, GstCaps * caps, GstCaps * filter);
-static GstCaps *gst_wf_render_fixate_caps (GstBaseTransform * trans,
-    GstPadDirection direction, GstCaps * caps, GstCaps * othercaps);
-static gboolean gst_wf_render_set_caps (GstBaseTransform * trans,
-    GstCaps * incaps, GstCaps * outcaps);
-static gboolean gst_wf_render_transform_size (GstBaseTransform * trans,
-    GstPadDirection direction, GstCaps * caps, gsize size,
-    GstCaps * othercaps, gsize * othersize);
-static GstFlowReturn gst_wf_render_transform (GstBaseTransform * trans,
-    GstBuffer * inbuf, GstBuffer * outbuf);
+static void gst_wf_render_set_property (GObject *object, guint prop_id,
+    const GValue *value, GParamSpec *pspec);
+static void gst_wf_render_get_property (GObject *object, guint prop_id,
+    GValue *value, GParamSpec *pspec);
+static gboolean gst_wf_render_start (GstBaseTransform *trans);
+static gboolean gst_wf_render_stop (GstBaseTransform *trans);
+static GstCaps *gst_wf_render_transform_caps (GstBaseTransform *trans,
+    GstPadDirection direction, GstCaps *caps, GstCaps *filter);
+static GstCaps *gst_wf_render_fixate_caps (GstBaseTransform *trans,
+    GstPadDirection direction, GstCaps *caps, GstCaps *othercaps);
+static gboolean gst_wf_render_set_caps (GstBaseTransform *trans,
+    GstCaps *incaps, GstCaps *outcaps);
+static gboolean gst_wf_render_transform_size (GstBaseTransform *trans,
+    GstPadDirection direction, GstCaps *caps, gsize size, GstCaps *othercaps,
+    gsize *othersize);
+static GstFlowReturn gst_wf_render_transform (GstBaseTransform *trans,
+    GstBuffer *inbuf, GstBuffer *outbuf);
 
 static void
-gst_wf_render_class_init (GstWfRenderClass * klass)
+gst_wf_render_class_init (GstWfRenderClass *klass)
 {
   GObjectClass *gobject_class = G_OBJECT_CLASS (klass);
   GstElementClass *element_class = GST_ELEMENT_CLASS (klass);
@@ -114,8 +114,8 @@ gst_wf_render_class_init (GstWfRenderClass * klass)
           -360.0, 360.0, DEFAULT_AZIMUTH, flags));
   g_object_class_install_property (gobject_class, PROP_ELEVATION,
       g_param_spec_double ("elevation", "Elevation",
-          "Camera angle above the model's horizontal plane in degrees",
-          -89.9, 89.9, DEFAULT_ELEVATION, flags));
+          "Camera angle above the model's horizontal plane in degrees", -89.9,
+          89.9, DEFAULT_ELEVATION, flags));
   g_object_class_install_property (gobject_class, PROP_DISTANCE,
       g_param_spec_double ("distance", "Distance",
           "Camera distance as a multiple of the distance at which the "
@@ -124,7 +124,8 @@ gst_wf_render_class_init (GstWfRenderClass * klass)
   g_object_class_install_property (gobject_class, PROP_FOV,
       g_param_spec_double ("fov", "Field of view",
           "Vertical field of view in degrees (horizontal when the picture "
-          "is taller than wide)", 1.0, 170.0, DEFAULT_FOV, flags));
+          "is taller than wide)",
+          1.0, 170.0, DEFAULT_FOV, flags));
   g_object_class_install_property (gobject_class, PROP_AUTO_ROTATE,
       g_param_spec_double ("auto-rotate", "Auto-rotate",
           "Turns the camera around the model by this many degrees per "
@@ -141,34 +142,34 @@ gst_wf_render_class_init (GstWfRenderClass * klass)
           DEFAULT_HIDDEN_LINES, flags));
   g_object_class_install_property (gobject_class, PROP_LINE_COLOR,
       g_param_spec_uint ("line-color", "Line color",
-          "Colour of the lines as 0xAARRGGBB (alpha scales their opacity)",
-          0, G_MAXUINT32, DEFAULT_LINE_COLOR, flags));
+          "Colour of the lines as 0xAARRGGBB (alpha scales their opacity)", 0,
+          G_MAXUINT32, DEFAULT_LINE_COLOR, flags));
   g_object_class_install_property (gobject_class, PROP_BACKGROUND_COLOR,
       g_param_spec_uint ("background-color", "Background color",
-          "Background colour as 0xAARRGGBB (alpha goes to RGBA output)",
-          0, G_MAXUINT32, DEFAULT_BACKGROUND_COLOR, flags));
+          "Background colour as 0xAARRGGBB (alpha goes to RGBA output)", 0,
+          G_MAXUINT32, DEFAULT_BACKGROUND_COLOR, flags));
 
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);
-  gst_element_class_set_static_metadata (element_class,
-      "Wireframe renderer", "Codec/Decoder/Video/Wireframe",
+  gst_element_class_set_static_metadata (element_class, "Wireframe renderer",
+      "Codec/Decoder/Video/Wireframe",
       "Draws animated wireframe meshes as anti-aliased, depth-cued video",
       "gst-wireframe developers");
 
   trans_class->start = GST_DEBUG_FUNCPTR (gst_wf_render_start);
   trans_class->stop = GST_DEBUG_FUNCPTR (gst_wf_render_stop);
-  trans_class->transform_caps =
-      GST_DEBUG_FUNCPTR (gst_wf_render_transform_caps);
+  trans_class->transform_caps = GST_DEBUG_FUNCPTR (
+      gst_wf_render_transform_caps);
   trans_class->fixate_caps = GST_DEBUG_FUNCPTR (gst_wf_render_fixate_caps);
   trans_class->set_caps = GST_DEBUG_FUNCPTR (gst_wf_render_set_caps);
-  trans_class->transform_size =
-      GST_DEBUG_FUNCPTR (gst_wf_render_transform_size);
+  trans_class->transform_size = GST_DEBUG_FUNCPTR (
+      gst_wf_render_transform_size);
   trans_class->transform = GST_DEBUG_FUNCPTR (gst_wf_render_transform);
   trans_class->passthrough_on_same_caps = FALSE;
 }
 
 static void
-gst_wf_render_init (GstWfRender * self)
+gst_wf_render_init (GstWfRender *self)
 {
   self->azimuth = DEFAULT_AZIMUTH;
   self->elevation = DEFAULT_ELEVATION;
@@ -185,8 +186,8 @@ gst_wf_render_init (GstWfRender * self)
 }
 
 static void
-gst_wf_render_set_property (GObject * object, guint prop_id,
-    const GValue * value, GParamSpec * pspec)
+gst_wf_render_set_property (GObject *object, guint prop_id, const GValue *value,
+    GParamSpec *pspec)
 {
   GstWfRender *self = GST_WF_RENDER (object);
 
@@ -227,8 +228,8 @@ gst_wf_render_set_property (GObject * object, guint prop_id,
 }
 
 static void
-gst_wf_render_get_property (GObject * object, guint prop_id, GValue * value,
-    GParamSpec * pspec)
+gst_wf_render_get_property (GObject *object, guint prop_id, GValue *value,
+    GParamSpec *pspec)
 {
   GstWfRender *self = GST_WF_RENDER (object);
 
@@ -269,7 +270,7 @@ gst_wf_render_get_property (GObject * object, guint prop_id, GValue * value,
 }
 
 static gboolean
-gst_wf_render_start (GstBaseTransform * trans)
+gst_wf_render_start (GstBaseTransform *trans)
 {
   GstWfRender *self = GST_WF_RENDER (trans);
 
@@ -280,7 +281,7 @@ gst_wf_render_start (GstBaseTransform * trans)
 }
 
 static gboolean
-gst_wf_render_stop (GstBaseTransform * trans)
+gst_wf_render_stop (GstBaseTransform *trans)
 {
   GstWfRender *self = GST_WF_RENDER (trans);
 
@@ -297,8 +298,8 @@ gst_wf_render_stop (GstBaseTransform * trans)
 /* Wireframe caps become video caps of any size in our formats and the
  * other way round; the frame rate carries over. */
 static GstCaps *
-gst_wf_render_transform_caps (GstBaseTransform * trans,
-    GstPadDirection direction, GstCaps * caps, GstCaps * filter)
+gst_wf_render_transform_caps (GstBaseTransform *trans,
+    GstPadDirection direction, GstCaps *caps, GstCaps *filter)
 {
   GstCaps *res = gst_caps_new_empty ();
   guint i;
@@ -311,10 +312,10 @@ gst_wf_render_transform_caps (GstBaseTransform * trans,
     if (direction == GST_PAD_SINK) {
       GValue formats = G_VALUE_INIT, f = G_VALUE_INIT;
 
-      o = gst_structure_new ("video/x-raw",
-          "width", GST_TYPE_INT_RANGE, 1, WF_RASTER_MAX_SIZE,
-          "height", GST_TYPE_INT_RANGE, 1, WF_RASTER_MAX_SIZE,
-          "pixel-aspect-ratio", GST_TYPE_FRACTION, 1, 1, NULL);
+      o = gst_structure_new ("video/x-raw", "width", GST_TYPE_INT_RANGE, 1,
+          WF_RASTER_MAX_SIZE, "height", GST_TYPE_INT_RANGE, 1,
+          WF_RASTER_MAX_SIZE, "pixel-aspect-ratio", GST_TYPE_FRACTION, 1, 1,
+          NULL);
       g_value_init (&formats, GST_TYPE_LIST);
       g_value_init (&f, G_TYPE_STRING);
       g_value_set_static_string (&f, "RGBA");
@@ -329,8 +330,8 @@ gst_wf_render_transform_caps (GstBaseTransform * trans,
     if (fr)
       gst_structure_set_value (o, "framerate", fr);
     else
-      gst_structure_set (o, "framerate", GST_TYPE_FRACTION_RANGE, 1,
-          G_MAXINT, G_MAXINT, 1, NULL);
+      gst_structure_set (o, "framerate", GST_TYPE_FRACTION_RANGE, 1, G_MAXINT,
+          G_MAXINT, 1, NULL);
     res = gst_caps_merge_structure (res, o);
   }
 
@@ -346,8 +347,8 @@ gst_wf_render_transform_caps (GstBaseTransform * trans,
 }
 
 static GstCaps *
-gst_wf_render_fixate_caps (GstBaseTransform * trans,
-    GstPadDirection direction, GstCaps * caps, GstCaps * othercaps)
+gst_wf_render_fixate_caps (GstBaseTransform *trans, GstPadDirection direction,
+    GstCaps *caps, GstCaps *othercaps)
 {
   if (direction == GST_PAD_SINK) {
     const GstStructure *in = gst_caps_get_structure (caps, 0);
@@ -362,15 +363,15 @@ gst_wf_render_fixate_caps (GstBaseTransform * trans,
     if (gst_structure_get_fraction (in, "framerate", &n, &d))
       gst_structure_fixate_field_nearest_fraction (s, "framerate", n, d);
     if (gst_structure_has_field (s, "pixel-aspect-ratio"))
-      gst_structure_fixate_field_nearest_fraction (s, "pixel-aspect-ratio",
-          1, 1);
+      gst_structure_fixate_field_nearest_fraction (s, "pixel-aspect-ratio", 1,
+          1);
   }
   return gst_caps_fixate (othercaps);
 }
 
 static gboolean
-gst_wf_render_set_caps (GstBaseTransform * trans, GstCaps * incaps,
-    GstCaps * outcaps)
+gst_wf_render_set_caps (GstBaseTransform *trans, GstCaps *incaps,
+    GstCaps *outcaps)
 {
   GstWfRender *self = GST_WF_RENDER (trans);
   GstVideoInfo info;
@@ -380,8 +381,7 @@ gst_wf_render_set_caps (GstBaseTransform * trans, GstCaps * incaps,
   gint fps_n, fps_d;
   int st = WF_OK;
 
-  scene = wf_gst_caps_parse (incaps, WF_CAPS_RAW_NAME, &fps_n, &fps_d,
-      &error);
+  scene = wf_gst_caps_parse (incaps, WF_CAPS_RAW_NAME, &fps_n, &fps_d, &error);
   if (!scene)
     goto bad_model;
   if (!gst_video_info_from_caps (&info, outcaps))
@@ -405,10 +405,10 @@ gst_wf_render_set_caps (GstBaseTransform * trans, GstCaps * incaps,
   self->fps_n = fps_n;
   self->fps_d = fps_d;
   self->applied = FALSE;
-  GST_INFO_OBJECT (self, "%u vertices in %u nodes, %" G_GSIZE_FORMAT
-      " edges, %dx%d %s", scene->num_vertices, scene->num_nodes,
-      wf_raster_num_edges (raster), GST_VIDEO_INFO_WIDTH (&info),
-      GST_VIDEO_INFO_HEIGHT (&info),
+  GST_INFO_OBJECT (self,
+      "%u vertices in %u nodes, %" G_GSIZE_FORMAT " edges, %dx%d %s",
+      scene->num_vertices, scene->num_nodes, wf_raster_num_edges (raster),
+      GST_VIDEO_INFO_WIDTH (&info), GST_VIDEO_INFO_HEIGHT (&info),
       gst_video_format_to_string (GST_VIDEO_INFO_FORMAT (&info)));
   return TRUE;
 
@@ -426,21 +426,20 @@ bad_video:
 no_raster:
   wf_scene_free (scene);
   GST_ELEMENT_ERROR (self, LIBRARY, INIT,
-      ("Could not set up the renderer for this model."), ("%s",
-          wf_strerror (st)));
+      ("Could not set up the renderer for this model."),
+      ("%s", wf_strerror (st)));
   return FALSE;
 }
 
 static gboolean
-gst_wf_render_transform_size (GstBaseTransform * trans,
-    GstPadDirection direction, GstCaps * caps, gsize size,
-    GstCaps * othercaps, gsize * othersize)
+gst_wf_render_transform_size (GstBaseTransform *trans,
+    GstPadDirection direction, GstCaps *caps, gsize size, GstCaps *othercaps,
+    gsize *othersize)
 {
   GstVideoInfo info;
 
   /* Only the output size is ever needed: one picture per frame. */
-  if (direction != GST_PAD_SINK || !gst_video_info_from_caps (&info,
-          othercaps))
+  if (direction != GST_PAD_SINK || !gst_video_info_from_caps (&info, othercaps))
     return FALSE;
   *othersize = GST_VIDEO_INFO_SIZE (&info);
   return TRUE;
@@ -458,7 +457,7 @@ argb_to_rgba (guint argb, uint8_t rgba[4])
 /* Takes the properties under the object lock and hands what changed to the
  * raster. */
 static void
-gst_wf_render_update (GstWfRender * self, GstBuffer * inbuf)
+gst_wf_render_update (GstWfRender *self, GstBuffer *inbuf)
 {
   GstBaseTransform *trans = GST_BASE_TRANSFORM (self);
   gdouble azimuth, elevation, distance, fov, auto_rotate, depth_cue;
@@ -495,8 +494,8 @@ gst_wf_render_update (GstWfRender * self, GstBuffer * inbuf)
       || elevation != self->cur_elevation || distance != self->cur_distance
       || fov != self->cur_fov) {
     /* The property ranges are the raster's, so this cannot fail. */
-    if (wf_raster_set_camera (self->raster, azimuth, elevation, distance,
-            fov) != WF_OK)
+    if (wf_raster_set_camera (self->raster, azimuth, elevation, distance, fov)
+        != WF_OK)
       GST_WARNING_OBJECT (self, "camera rejected");
     self->cur_azimuth = azimuth;
     self->cur_elevation = elevation;
@@ -522,8 +521,8 @@ gst_wf_render_update (GstWfRender * self, GstBuffer * inbuf)
 }
 
 static GstFlowReturn
-gst_wf_render_transform (GstBaseTransform * trans, GstBuffer * inbuf,
-    GstBuffer * outbuf)
+gst_wf_render_transform (GstBaseTransform *trans, GstBuffer *inbuf,
+    GstBuffer *outbuf)
 {
   GstWfRender *self = GST_WF_RENDER (trans);
   GstMapInfo in;
@@ -546,8 +545,9 @@ gst_wf_render_transform (GstBaseTransform * trans, GstBuffer * inbuf,
   }
 
   gst_wf_render_update (self, inbuf);
-  format = GST_VIDEO_FRAME_FORMAT (&frame) == GST_VIDEO_FORMAT_RGBA ?
-      WF_RASTER_RGBA : WF_RASTER_BGRX;
+  format = GST_VIDEO_FRAME_FORMAT (&frame) == GST_VIDEO_FORMAT_RGBA
+      ? WF_RASTER_RGBA
+      : WF_RASTER_BGRX;
   st = wf_raster_draw (self->raster, (const float *) in.data,
       GST_VIDEO_FRAME_PLANE_DATA (&frame, 0),
       GST_VIDEO_FRAME_PLANE_STRIDE (&frame, 0), format);
@@ -571,8 +571,8 @@ bad_frame:
   GST_ELEMENT_WARNING (self, STREAM, DECODE,
       ("Dropped a wireframe frame that does not fit the model."),
       ("frame of %" G_GSIZE_FORMAT " bytes, the model needs %" G_GSIZE_FORMAT
-          " (%" G_GUINT64_FORMAT " dropped so far)", in.size,
-          self->frame_bytes, self->dropped));
+       " (%" G_GUINT64_FORMAT " dropped so far)",
+          in.size, self->frame_bytes, self->dropped));
   gst_buffer_unmap (inbuf, &in);
   return GST_BASE_TRANSFORM_FLOW_DROPPED;
 draw_failed:

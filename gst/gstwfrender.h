@@ -23,20 +23,20 @@ struct _GstWfRender
   gdouble elevation;
   gdouble distance;
   gdouble fov;
-  gdouble auto_rotate;          /* degrees per second of stream time */
+  gdouble auto_rotate; /* degrees per second of stream time */
   gdouble depth_cue;
   gboolean hidden_lines;
-  guint line_color;             /* ARGB */
-  guint background_color;       /* ARGB */
+  guint line_color;       /* ARGB */
+  guint background_color; /* ARGB */
 
   /* streaming state */
   WfScene *scene;
   WfRaster *raster;
   GstVideoInfo out_info;
-  gsize frame_bytes;            /* expected input buffer size */
+  gsize frame_bytes; /* expected input buffer size */
   gint fps_n, fps_d;
-  guint64 frames;               /* frames rendered since start */
-  guint64 dropped;              /* input buffers of the wrong size */
+  guint64 frames;  /* frames rendered since start */
+  guint64 dropped; /* input buffers of the wrong size */
 
   /* what the raster currently has, to skip redundant updates */
   gboolean applied;

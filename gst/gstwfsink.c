@@ -43,23 +43,23 @@ static void gst_wf_sink_uri_handler_init (gpointer g_iface,
     gpointer iface_data);
 
 G_DEFINE_TYPE_WITH_CODE (GstWfSink, gst_wf_sink, GST_TYPE_BASE_SINK,
-    GST_DEBUG_CATEGORY_INIT (gst_wf_sink_debug, "wfsink", 0,
-        "wireframe file sink");
-    G_IMPLEMENT_INTERFACE (GST_TYPE_URI_HANDLER,
-        gst_wf_sink_uri_handler_init));
+                         GST_DEBUG_CATEGORY_INIT (gst_wf_sink_debug, "wfsink",
+                             0, "wireframe file sink");
+                         G_IMPLEMENT_INTERFACE (GST_TYPE_URI_HANDLER,
+                             gst_wf_sink_uri_handler_init));
 GST_ELEMENT_REGISTER_DEFINE (wfsink, "wfsink", GST_RANK_NONE, GST_TYPE_WF_SINK);
 
-static void gst_wf_sink_finalize (GObject * object);
-static void gst_wf_sink_set_property (GObject * object, guint prop_id,
-    const GValue * value, GParamSpec * pspec);
-static void gst_wf_sink_get_property (GObject * object, guint prop_id,
-    GValue * value, GParamSpec * pspec);
-static gboolean gst_wf_sink_set_caps (GstBaseSink * bsink, GstCaps * caps);
-static gboolean gst_wf_sink_stop (GstBaseSink * bsink);
-static GstFlowReturn gst_wf_sink_render (GstBaseSink * bsink, GstBuffer * buf);
+static void gst_wf_sink_finalize (GObject *object);
+static void gst_wf_sink_set_property (GObject *object, guint prop_id,
+    const GValue *value, GParamSpec *pspec);
+static void gst_wf_sink_get_property (GObject *object, guint prop_id,
+    GValue *value, GParamSpec *pspec);
+static gboolean gst_wf_sink_set_caps (GstBaseSink *bsink, GstCaps *caps);
+static gboolean gst_wf_sink_stop (GstBaseSink *bsink);
+static GstFlowReturn gst_wf_sink_render (GstBaseSink *bsink, GstBuffer *buf);
 
 static void
-gst_wf_sink_class_init (GstWfSinkClass * klass)
+gst_wf_sink_class_init (GstWfSinkClass *klass)
 {
   GObjectClass *gobject_class = G_OBJECT_CLASS (klass);
   GstElementClass *element_class = GST_ELEMENT_CLASS (klass);
@@ -75,12 +75,12 @@ gst_wf_sink_class_init (GstWfSinkClass * klass)
           "(morph targets), or an OBJ file pattern with one integer "
           "conversion (e.g. out/%04d.obj) for one file per frame",
           NULL,
-          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
-          GST_PARAM_MUTABLE_READY));
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS
+              | GST_PARAM_MUTABLE_READY));
 
   gst_element_class_add_static_pad_template (element_class, &sink_template);
-  gst_element_class_set_static_metadata (element_class,
-      "Wireframe file sink", "Sink/File/Wireframe",
+  gst_element_class_set_static_metadata (element_class, "Wireframe file sink",
+      "Sink/File/Wireframe",
       "Writes animated wireframe frames to a PC2 or MDD point cache, a glTF "
       "2.0 file or a sequence of OBJ files",
       "gst-wireframe developers");
@@ -91,13 +91,13 @@ gst_wf_sink_class_init (GstWfSinkClass * klass)
 }
 
 static void
-gst_wf_sink_init (GstWfSink * sink)
+gst_wf_sink_init (GstWfSink *sink)
 {
   gst_base_sink_set_sync (GST_BASE_SINK (sink), FALSE);
 }
 
 static void
-gst_wf_sink_finalize (GObject * object)
+gst_wf_sink_finalize (GObject *object)
 {
   GstWfSink *sink = GST_WF_SINK (object);
 
@@ -106,8 +106,8 @@ gst_wf_sink_finalize (GObject * object)
 }
 
 static void
-gst_wf_sink_set_property (GObject * object, guint prop_id,
-    const GValue * value, GParamSpec * pspec)
+gst_wf_sink_set_property (GObject *object, guint prop_id, const GValue *value,
+    GParamSpec *pspec)
 {
   GstWfSink *sink = GST_WF_SINK (object);
 
@@ -125,8 +125,8 @@ gst_wf_sink_set_property (GObject * object, guint prop_id,
 }
 
 static void
-gst_wf_sink_get_property (GObject * object, guint prop_id, GValue * value,
-    GParamSpec * pspec)
+gst_wf_sink_get_property (GObject *object, guint prop_id, GValue *value,
+    GParamSpec *pspec)
 {
   GstWfSink *sink = GST_WF_SINK (object);
 
@@ -144,7 +144,7 @@ gst_wf_sink_get_property (GObject * object, guint prop_id, GValue * value,
 
 /* Closes the writers; FALSE (with an element error) if the file is bad. */
 static gboolean
-gst_wf_sink_close (GstWfSink * sink)
+gst_wf_sink_close (GstWfSink *sink)
 {
   int st = wf_pc2_writer_close (sink->pc2);
   int st2 = wf_mdd_writer_close (sink->mdd);
@@ -164,7 +164,8 @@ gst_wf_sink_close (GstWfSink * sink)
   if (st != WF_OK) {
     GST_ELEMENT_ERROR (sink, RESOURCE, CLOSE,
         ("Could not finish the file \"%s\": %s", sink->location,
-            wf_meshio_last_error ()), ("%s", wf_meshio_strerror (st)));
+            wf_meshio_last_error ()),
+        ("%s", wf_meshio_strerror (st)));
     return FALSE;
   }
   return TRUE;
@@ -172,7 +173,7 @@ gst_wf_sink_close (GstWfSink * sink)
 
 /* Case-insensitive test of a file name's extension. */
 static gboolean
-gst_wf_sink_has_ext (const gchar * path, const gchar * ext)
+gst_wf_sink_has_ext (const gchar *path, const gchar *ext)
 {
   gsize n = strlen (path), e = strlen (ext);
 
@@ -180,7 +181,7 @@ gst_wf_sink_has_ext (const gchar * path, const gchar * ext)
 }
 
 static gboolean
-gst_wf_sink_set_caps (GstBaseSink * bsink, GstCaps * caps)
+gst_wf_sink_set_caps (GstBaseSink *bsink, GstCaps *caps)
 {
   GstWfSink *sink = GST_WF_SINK (bsink);
   WfScene *scene;
@@ -226,9 +227,10 @@ gst_wf_sink_set_caps (GstBaseSink * bsink, GstCaps * caps)
   else {
     GST_ELEMENT_ERROR (sink, RESOURCE, SETTINGS,
         ("wfsink writes .pc2 and .mdd point caches, .gltf and .glb files "
-            "and OBJ sequences (a location like out/%%04d.obj); \"%s\" is "
-            "none of these.",
-            location), (NULL));
+         "and OBJ sequences (a location like out/%%04d.obj); \"%s\" is "
+         "none of these.",
+            location),
+        (NULL));
     g_free (location);
     wf_scene_free (sink->scene);
     sink->scene = NULL;
@@ -237,7 +239,8 @@ gst_wf_sink_set_caps (GstBaseSink * bsink, GstCaps * caps)
   if (st != WF_OK) {
     GST_ELEMENT_ERROR (sink, RESOURCE, OPEN_WRITE,
         ("Could not open \"%s\" for writing: %s", location,
-            wf_meshio_last_error ()), ("%s", wf_meshio_strerror (st)));
+            wf_meshio_last_error ()),
+        ("%s", wf_meshio_strerror (st)));
     g_free (location);
     wf_scene_free (sink->scene);
     sink->scene = NULL;
@@ -247,8 +250,8 @@ gst_wf_sink_set_caps (GstBaseSink * bsink, GstCaps * caps)
   return TRUE;
 
 bad_caps:
-  GST_ELEMENT_ERROR (sink, STREAM, FORMAT,
-      ("Unusable input caps: %s.", err), ("caps %" GST_PTR_FORMAT, caps));
+  GST_ELEMENT_ERROR (sink, STREAM, FORMAT, ("Unusable input caps: %s.", err),
+      ("caps %" GST_PTR_FORMAT, caps));
   g_free (err);
   return FALSE;
 no_location:
@@ -258,18 +261,19 @@ no_location:
 model_changed:
   GST_ELEMENT_ERROR (sink, STREAM, FORMAT,
       ("The model changed in the middle of the stream; one file holds one "
-          "model."), (NULL));
+       "model."),
+      (NULL));
   return FALSE;
 }
 
 static gboolean
-gst_wf_sink_stop (GstBaseSink * bsink)
+gst_wf_sink_stop (GstBaseSink *bsink)
 {
   return gst_wf_sink_close (GST_WF_SINK (bsink));
 }
 
 static GstFlowReturn
-gst_wf_sink_render (GstBaseSink * bsink, GstBuffer * buf)
+gst_wf_sink_render (GstBaseSink *bsink, GstBuffer *buf)
 {
   GstWfSink *sink = GST_WF_SINK (bsink);
   GstMapInfo map;
@@ -314,7 +318,8 @@ wrong_size:
 write_failed:
   GST_ELEMENT_ERROR (sink, RESOURCE, WRITE,
       ("Could not write frame %" G_GUINT64_FORMAT ": %s", sink->frames,
-          wf_meshio_last_error ()), ("%s", wf_meshio_strerror (st)));
+          wf_meshio_last_error ()),
+      ("%s", wf_meshio_strerror (st)));
   return GST_FLOW_ERROR;
 }
 
@@ -335,7 +340,7 @@ gst_wf_sink_uri_get_protocols (GType type)
 }
 
 static gchar *
-gst_wf_sink_uri_get_uri (GstURIHandler * handler)
+gst_wf_sink_uri_get_uri (GstURIHandler *handler)
 {
   GstWfSink *sink = GST_WF_SINK (handler);
   gchar *uri = NULL;
@@ -348,8 +353,8 @@ gst_wf_sink_uri_get_uri (GstURIHandler * handler)
 }
 
 static gboolean
-gst_wf_sink_uri_set_uri (GstURIHandler * handler, const gchar * uri,
-    GError ** error)
+gst_wf_sink_uri_set_uri (GstURIHandler *handler, const gchar *uri,
+    GError **error)
 {
   GstWfSink *sink = GST_WF_SINK (handler);
   gchar *path;

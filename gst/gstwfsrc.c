@@ -64,30 +64,30 @@ static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE ("src",
     GST_PAD_SRC, GST_PAD_ALWAYS, GST_STATIC_CAPS (WF_CAPS_RAW_TEMPLATE));
 
 #define gst_wf_src_parent_class parent_class
-static void gst_wf_src_uri_handler_init (gpointer g_iface,
-    gpointer iface_data);
+static void gst_wf_src_uri_handler_init (gpointer g_iface, gpointer iface_data);
 
 G_DEFINE_TYPE_WITH_CODE (GstWfSrc, gst_wf_src, GST_TYPE_PUSH_SRC,
-    GST_DEBUG_CATEGORY_INIT (gst_wf_src_debug, "wfsrc", 0,
-        "wireframe file source");
-    G_IMPLEMENT_INTERFACE (GST_TYPE_URI_HANDLER, gst_wf_src_uri_handler_init));
+                         GST_DEBUG_CATEGORY_INIT (gst_wf_src_debug, "wfsrc", 0,
+                             "wireframe file source");
+                         G_IMPLEMENT_INTERFACE (GST_TYPE_URI_HANDLER,
+                             gst_wf_src_uri_handler_init));
 GST_ELEMENT_REGISTER_DEFINE (wfsrc, "wfsrc", GST_RANK_NONE, GST_TYPE_WF_SRC);
 
-static void gst_wf_src_finalize (GObject * object);
-static void gst_wf_src_set_property (GObject * object, guint prop_id,
-    const GValue * value, GParamSpec * pspec);
-static void gst_wf_src_get_property (GObject * object, guint prop_id,
-    GValue * value, GParamSpec * pspec);
-static gboolean gst_wf_src_start (GstBaseSrc * bsrc);
-static gboolean gst_wf_src_stop (GstBaseSrc * bsrc);
-static gboolean gst_wf_src_negotiate (GstBaseSrc * bsrc);
-static gboolean gst_wf_src_query (GstBaseSrc * bsrc, GstQuery * query);
-static gboolean gst_wf_src_is_seekable (GstBaseSrc * bsrc);
-static gboolean gst_wf_src_do_seek (GstBaseSrc * bsrc, GstSegment * segment);
-static GstFlowReturn gst_wf_src_create (GstPushSrc * psrc, GstBuffer ** buf);
+static void gst_wf_src_finalize (GObject *object);
+static void gst_wf_src_set_property (GObject *object, guint prop_id,
+    const GValue *value, GParamSpec *pspec);
+static void gst_wf_src_get_property (GObject *object, guint prop_id,
+    GValue *value, GParamSpec *pspec);
+static gboolean gst_wf_src_start (GstBaseSrc *bsrc);
+static gboolean gst_wf_src_stop (GstBaseSrc *bsrc);
+static gboolean gst_wf_src_negotiate (GstBaseSrc *bsrc);
+static gboolean gst_wf_src_query (GstBaseSrc *bsrc, GstQuery *query);
+static gboolean gst_wf_src_is_seekable (GstBaseSrc *bsrc);
+static gboolean gst_wf_src_do_seek (GstBaseSrc *bsrc, GstSegment *segment);
+static GstFlowReturn gst_wf_src_create (GstPushSrc *psrc, GstBuffer **buf);
 
 static void
-gst_wf_src_class_init (GstWfSrcClass * klass)
+gst_wf_src_class_init (GstWfSrcClass *klass)
 {
   GObjectClass *gobject_class = G_OBJECT_CLASS (klass);
   GstElementClass *element_class = GST_ELEMENT_CLASS (klass);
@@ -102,33 +102,35 @@ gst_wf_src_class_init (GstWfSrcClass * klass)
       g_param_spec_string ("mesh-location", "Mesh location",
           "Reference mesh file (.obj, .off, .ply, .stl, .om, .gltf, .glb, "
           ".fbx, .dae); unset = from the animation (a scene file, or the "
-          "first file of a frame pattern)", NULL,
-          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
-          GST_PARAM_MUTABLE_READY));
+          "first file of a frame pattern)",
+          NULL,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS
+              | GST_PARAM_MUTABLE_READY));
   g_object_class_install_property (gobject_class, PROP_ANIMATION_LOCATION,
       g_param_spec_string ("animation-location", "Animation location",
           "Animation: a point cache (.pc2, .mdd), a per-frame mesh file "
           "pattern with one integer conversion (e.g. frames/%04d.obj), or a "
           "glTF/FBX/Collada file, optionally with #name or #index of its "
-          "animation; unset = the reference mesh as one frame", NULL,
-          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
-          GST_PARAM_MUTABLE_READY));
+          "animation; unset = the reference mesh as one frame",
+          NULL,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS
+              | GST_PARAM_MUTABLE_READY));
   g_object_class_install_property (gobject_class, PROP_LOOP,
-      g_param_spec_boolean ("loop", "Loop",
-          "Repeat the animation forever", DEFAULT_LOOP,
-          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
-          GST_PARAM_MUTABLE_PLAYING));
+      g_param_spec_boolean ("loop", "Loop", "Repeat the animation forever",
+          DEFAULT_LOOP,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS
+              | GST_PARAM_MUTABLE_PLAYING));
   g_object_class_install_property (gobject_class, PROP_FRAMERATE,
       gst_param_spec_fraction ("framerate", "Frame rate",
           "Rate of the file's frames (0/1 = the file's rate if it has one, "
           "else 30/1); a different rate asked for downstream resamples",
           0, 1, G_MAXINT, 1, DEFAULT_FPS_N, DEFAULT_FPS_D,
-          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
-          GST_PARAM_MUTABLE_READY));
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS
+              | GST_PARAM_MUTABLE_READY));
 
   gst_element_class_add_static_pad_template (element_class, &src_template);
-  gst_element_class_set_static_metadata (element_class,
-      "Wireframe file source", "Source/File/Wireframe",
+  gst_element_class_set_static_metadata (element_class, "Wireframe file source",
+      "Source/File/Wireframe",
       "Reads an animated wireframe mesh from a mesh file and a point cache "
       "or a per-frame mesh file sequence",
       "gst-wireframe developers");
@@ -143,7 +145,7 @@ gst_wf_src_class_init (GstWfSrcClass * klass)
 }
 
 static void
-gst_wf_src_init (GstWfSrc * src)
+gst_wf_src_init (GstWfSrc *src)
 {
   src->loop = DEFAULT_LOOP;
   src->prop_fps_n = DEFAULT_FPS_N;
@@ -154,7 +156,7 @@ gst_wf_src_init (GstWfSrc * src)
 }
 
 static void
-gst_wf_src_finalize (GObject * object)
+gst_wf_src_finalize (GObject *object)
 {
   GstWfSrc *src = GST_WF_SRC (object);
 
@@ -164,8 +166,8 @@ gst_wf_src_finalize (GObject * object)
 }
 
 static void
-gst_wf_src_set_property (GObject * object, guint prop_id,
-    const GValue * value, GParamSpec * pspec)
+gst_wf_src_set_property (GObject *object, guint prop_id, const GValue *value,
+    GParamSpec *pspec)
 {
   GstWfSrc *src = GST_WF_SRC (object);
 
@@ -194,8 +196,8 @@ gst_wf_src_set_property (GObject * object, guint prop_id,
 }
 
 static void
-gst_wf_src_get_property (GObject * object, guint prop_id, GValue * value,
-    GParamSpec * pspec)
+gst_wf_src_get_property (GObject *object, guint prop_id, GValue *value,
+    GParamSpec *pspec)
 {
   GstWfSrc *src = GST_WF_SRC (object);
 
@@ -223,7 +225,7 @@ gst_wf_src_get_property (GObject * object, guint prop_id, GValue * value,
 /* Posts the error of a file that could not be read: missing, unreadable or
  * malformed, with the reader's sentence naming the file. */
 static void
-gst_wf_src_file_error (GstWfSrc * src, const gchar * what, const gchar * path,
+gst_wf_src_file_error (GstWfSrc *src, const gchar *what, const gchar *path,
     int st)
 {
   const gchar *why = wf_meshio_last_error ();
@@ -243,7 +245,7 @@ gst_wf_src_file_error (GstWfSrc * src, const gchar * what, const gchar * path,
 }
 
 static gboolean
-gst_wf_src_start (GstBaseSrc * bsrc)
+gst_wf_src_start (GstBaseSrc *bsrc)
 {
   GstWfSrc *src = GST_WF_SRC (bsrc);
   gchar *mesh, *anim;
@@ -296,9 +298,8 @@ gst_wf_src_start (GstBaseSrc * bsrc)
   src->scratch = g_try_malloc (src->frame_bytes);
   if (!src->scratch)
     goto no_memory;
-  GST_INFO_OBJECT (src, "%s: %u nodes, %u vertices, %u frames at %d/%d",
-      mesh, src->scene->num_nodes, src->scene->num_vertices, src->num_frames,
-      n, d);
+  GST_INFO_OBJECT (src, "%s: %u nodes, %u vertices, %u frames at %d/%d", mesh,
+      src->scene->num_nodes, src->scene->num_vertices, src->num_frames, n, d);
   g_free (mesh);
   g_free (anim);
   return TRUE;
@@ -310,7 +311,9 @@ no_mesh:
 no_mesh_in_anim:
   GST_ELEMENT_ERROR (src, RESOURCE, NOT_FOUND,
       ("No mesh file name given (mesh-location), and the animation gives "
-          "none: %s", wf_meshio_last_error ()), (NULL));
+       "none: %s",
+          wf_meshio_last_error ()),
+      (NULL));
   goto fail;
 no_memory:
   GST_ELEMENT_ERROR (src, RESOURCE, FAILED, (NULL),
@@ -335,7 +338,7 @@ fail:
 }
 
 static gboolean
-gst_wf_src_stop (GstBaseSrc * bsrc)
+gst_wf_src_stop (GstBaseSrc *bsrc)
 {
   GstWfSrc *src = GST_WF_SRC (bsrc);
 
@@ -349,7 +352,7 @@ gst_wf_src_stop (GstBaseSrc * bsrc)
 }
 
 static gboolean
-gst_wf_src_negotiate (GstBaseSrc * bsrc)
+gst_wf_src_negotiate (GstBaseSrc *bsrc)
 {
   GstWfSrc *src = GST_WF_SRC (bsrc);
   GstCaps *caps;
@@ -366,8 +369,8 @@ gst_wf_src_negotiate (GstBaseSrc * bsrc)
   if (!caps)
     return FALSE;
   caps = gst_caps_make_writable (caps);
-  gst_caps_set_simple (caps, "framerate", GST_TYPE_FRACTION_RANGE, 1,
-      G_MAXINT, G_MAXINT, 1, NULL);
+  gst_caps_set_simple (caps, "framerate", GST_TYPE_FRACTION_RANGE, 1, G_MAXINT,
+      G_MAXINT, 1, NULL);
   peer = gst_pad_peer_query_caps (GST_BASE_SRC_PAD (bsrc), caps);
   if (peer && !gst_caps_is_any (peer)) {
     gst_caps_unref (caps);
@@ -379,7 +382,8 @@ gst_wf_src_negotiate (GstBaseSrc * bsrc)
     gst_caps_unref (caps);
     GST_ELEMENT_ERROR (src, CORE, NEGOTIATION,
         ("Downstream accepts none of this mesh's frames (another model, or "
-            "no frame rate)."), (NULL));
+         "no frame rate)."),
+        (NULL));
     return FALSE;
   }
   caps = gst_caps_truncate (caps);
@@ -401,15 +405,16 @@ gst_wf_src_negotiate (GstBaseSrc * bsrc)
       (guint64) n * src->file_d, (guint64) d * src->file_n);
   if (src->out_frames == 0)
     src->out_frames = 1;
-  GST_INFO_OBJECT (src, "output %d/%d (file %d/%d): %" G_GUINT64_FORMAT
-      " frames", n, d, src->file_n, src->file_d, src->out_frames);
+  GST_INFO_OBJECT (src,
+      "output %d/%d (file %d/%d): %" G_GUINT64_FORMAT " frames", n, d,
+      src->file_n, src->file_d, src->out_frames);
   ret = gst_base_src_set_caps (bsrc, caps);
   gst_caps_unref (caps);
   return ret;
 }
 
 static gboolean
-gst_wf_src_query (GstBaseSrc * bsrc, GstQuery * query)
+gst_wf_src_query (GstBaseSrc *bsrc, GstQuery *query)
 {
   GstWfSrc *src = GST_WF_SRC (bsrc);
 
@@ -423,21 +428,22 @@ gst_wf_src_query (GstBaseSrc * bsrc, GstQuery * query)
     GST_OBJECT_UNLOCK (src);
     if (format != GST_FORMAT_TIME)
       return FALSE;
-    gst_query_set_duration (query, GST_FORMAT_TIME, loop ? GST_CLOCK_TIME_NONE
-        : wf_gst_frame_time (src->fps_n, src->fps_d, src->out_frames));
+    gst_query_set_duration (query, GST_FORMAT_TIME,
+        loop ? GST_CLOCK_TIME_NONE
+             : wf_gst_frame_time (src->fps_n, src->fps_d, src->out_frames));
     return TRUE;
   }
   return GST_BASE_SRC_CLASS (parent_class)->query (bsrc, query);
 }
 
 static gboolean
-gst_wf_src_is_seekable (GstBaseSrc * bsrc)
+gst_wf_src_is_seekable (GstBaseSrc *bsrc)
 {
   return TRUE;
 }
 
 static gboolean
-gst_wf_src_do_seek (GstBaseSrc * bsrc, GstSegment * segment)
+gst_wf_src_do_seek (GstBaseSrc *bsrc, GstSegment *segment)
 {
   GstWfSrc *src = GST_WF_SRC (bsrc);
 
@@ -452,7 +458,7 @@ gst_wf_src_do_seek (GstBaseSrc * bsrc, GstSegment * segment)
 
 /* File frame k (mod the animation when looping) into out. */
 static int
-gst_wf_src_read (GstWfSrc * src, guint64 k, gboolean loop, float *out)
+gst_wf_src_read (GstWfSrc *src, guint64 k, gboolean loop, float *out)
 {
   if (k >= src->num_frames)
     k = loop ? k % src->num_frames : src->num_frames - 1;
@@ -466,8 +472,8 @@ gst_wf_src_read (GstWfSrc * src, guint64 k, gboolean loop, float *out)
 /* Output frame j: the file at time j / output rate, interpolated between
  * the file frames around it. */
 static int
-gst_wf_src_frame (GstWfSrc * src, guint64 j, gboolean loop, float *out,
-    guint64 * shown)
+gst_wf_src_frame (GstWfSrc *src, guint64 j, gboolean loop, float *out,
+    guint64 *shown)
 {
   guint64 num = (guint64) src->fps_d * src->file_n;
   guint64 den = (guint64) src->fps_n * src->file_d;
@@ -489,7 +495,7 @@ gst_wf_src_frame (GstWfSrc * src, guint64 j, gboolean loop, float *out,
 }
 
 static GstFlowReturn
-gst_wf_src_create (GstPushSrc * psrc, GstBuffer ** out)
+gst_wf_src_create (GstPushSrc *psrc, GstBuffer **out)
 {
   GstWfSrc *src = GST_WF_SRC (psrc);
   GstBuffer *buf;
@@ -504,8 +510,7 @@ gst_wf_src_create (GstPushSrc * psrc, GstBuffer ** out)
   GST_OBJECT_LOCK (src);
   loop = src->loop;
   GST_OBJECT_UNLOCK (src);
-  if (src->frame == WF_GST_NO_FRAME || (src->frame >= src->out_frames
-          && !loop))
+  if (src->frame == WF_GST_NO_FRAME || (src->frame >= src->out_frames && !loop))
     return GST_FLOW_EOS;
 
   buf = wf_gst_frame_buffer_new (src->frame_bytes, &map);
@@ -531,7 +536,8 @@ read_failed:
   gst_buffer_unref (buf);
   GST_ELEMENT_ERROR (src, RESOURCE, READ,
       ("Could not read frame %u of the animation: %s", k,
-          wf_meshio_last_error ()), ("%s", wf_meshio_strerror (st)));
+          wf_meshio_last_error ()),
+      ("%s", wf_meshio_strerror (st)));
   return GST_FLOW_ERROR;
 }
 
@@ -552,7 +558,7 @@ gst_wf_src_uri_get_protocols (GType type)
 }
 
 static gchar *
-gst_wf_src_uri_get_uri (GstURIHandler * handler)
+gst_wf_src_uri_get_uri (GstURIHandler *handler)
 {
   GstWfSrc *src = GST_WF_SRC (handler);
   gchar *uri = NULL;
@@ -565,8 +571,8 @@ gst_wf_src_uri_get_uri (GstURIHandler * handler)
 }
 
 static gboolean
-gst_wf_src_uri_set_uri (GstURIHandler * handler, const gchar * uri,
-    GError ** error)
+gst_wf_src_uri_set_uri (GstURIHandler *handler, const gchar *uri,
+    GError **error)
 {
   GstWfSrc *src = GST_WF_SRC (handler);
   gchar *path;

@@ -25,13 +25,13 @@ struct _GstWfSrc
   /* streaming state */
   WfScene *scene;
   WfAnim *anim;
-  guint32 num_frames;           /* frames of the animation (1 for a still mesh) */
-  gint file_n, file_d;          /* rate of the file's frames */
-  gint fps_n, fps_d;            /* output rate, negotiated */
-  guint64 out_frames;           /* output frames of one pass of the animation */
-  guint64 frame;                /* number of the next output frame */
+  guint32 num_frames;  /* frames of the animation (1 for a still mesh) */
+  gint file_n, file_d; /* rate of the file's frames */
+  gint fps_n, fps_d;   /* output rate, negotiated */
+  guint64 out_frames;  /* output frames of one pass of the animation */
+  guint64 frame;       /* number of the next output frame */
   gsize frame_bytes;
-  float *scratch;               /* the second frame of an interpolation */
+  float *scratch; /* the second frame of an interpolation */
 };
 
 GST_ELEMENT_REGISTER_DECLARE (wfsrc);

@@ -54,24 +54,22 @@ G_DEFINE_TYPE_WITH_CODE (GstWfTestSrc, gst_wf_test_src, GST_TYPE_PUSH_SRC,
 GST_ELEMENT_REGISTER_DEFINE (wftestsrc, "wftestsrc", GST_RANK_NONE,
     GST_TYPE_WF_TEST_SRC);
 
-static void gst_wf_test_src_set_property (GObject * object, guint prop_id,
-    const GValue * value, GParamSpec * pspec);
-static void gst_wf_test_src_get_property (GObject * object, guint prop_id,
-    GValue * value, GParamSpec * pspec);
-static gboolean gst_wf_test_src_negotiate (GstBaseSrc * bsrc);
-static gboolean gst_wf_test_src_start (GstBaseSrc * bsrc);
-static gboolean gst_wf_test_src_stop (GstBaseSrc * bsrc);
-static gboolean gst_wf_test_src_query (GstBaseSrc * bsrc, GstQuery * query);
-static gboolean gst_wf_test_src_is_seekable (GstBaseSrc * bsrc);
-static gboolean gst_wf_test_src_do_seek (GstBaseSrc * bsrc,
-    GstSegment * segment);
-static gboolean gst_wf_test_src_unlock (GstBaseSrc * bsrc);
-static gboolean gst_wf_test_src_unlock_stop (GstBaseSrc * bsrc);
-static GstFlowReturn gst_wf_test_src_create (GstPushSrc * psrc,
-    GstBuffer ** buf);
+static void gst_wf_test_src_set_property (GObject *object, guint prop_id,
+    const GValue *value, GParamSpec *pspec);
+static void gst_wf_test_src_get_property (GObject *object, guint prop_id,
+    GValue *value, GParamSpec *pspec);
+static gboolean gst_wf_test_src_negotiate (GstBaseSrc *bsrc);
+static gboolean gst_wf_test_src_start (GstBaseSrc *bsrc);
+static gboolean gst_wf_test_src_stop (GstBaseSrc *bsrc);
+static gboolean gst_wf_test_src_query (GstBaseSrc *bsrc, GstQuery *query);
+static gboolean gst_wf_test_src_is_seekable (GstBaseSrc *bsrc);
+static gboolean gst_wf_test_src_do_seek (GstBaseSrc *bsrc, GstSegment *segment);
+static gboolean gst_wf_test_src_unlock (GstBaseSrc *bsrc);
+static gboolean gst_wf_test_src_unlock_stop (GstBaseSrc *bsrc);
+static GstFlowReturn gst_wf_test_src_create (GstPushSrc *psrc, GstBuffer **buf);
 
 static void
-gst_wf_test_src_class_init (GstWfTestSrcClass * klass)
+gst_wf_test_src_class_init (GstWfTestSrcClass *klass)
 {
   GObjectClass *gobject_class = G_OBJECT_CLASS (klass);
   GstElementClass *element_class = GST_ELEMENT_CLASS (klass);
@@ -93,19 +91,18 @@ gst_wf_test_src_class_init (GstWfTestSrcClass * klass)
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS));
   g_object_class_install_property (gobject_class, PROP_SEED,
       g_param_spec_uint ("seed", "Seed",
-          "Seed of the motion; the same seed gives the same frames",
-          0, G_MAXUINT, DEFAULT_SEED,
-          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS));
+          "Seed of the motion; the same seed gives the same frames", 0,
+          G_MAXUINT, DEFAULT_SEED, G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS));
   g_object_class_install_property (gobject_class, PROP_IS_LIVE,
       g_param_spec_boolean ("is-live", "Is live",
           "Act as a live source: produce frames at the frame rate against "
           "the clock, frame k at running time k / fps (started late, it "
-          "starts at the frame of the running time)", DEFAULT_IS_LIVE,
-          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS));
+          "starts at the frame of the running time)",
+          DEFAULT_IS_LIVE, G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS));
 
   gst_element_class_add_static_pad_template (element_class, &src_template);
-  gst_element_class_set_static_metadata (element_class,
-      "Wireframe test source", "Source/Wireframe",
+  gst_element_class_set_static_metadata (element_class, "Wireframe test source",
+      "Source/Wireframe",
       "Generates animated wireframe meshes: a talking head, a waving cloth "
       "or a pulsing sphere of any size",
       "gst-wireframe developers");
@@ -124,7 +121,7 @@ gst_wf_test_src_class_init (GstWfTestSrcClass * klass)
 }
 
 static void
-gst_wf_test_src_init (GstWfTestSrc * src)
+gst_wf_test_src_init (GstWfTestSrc *src)
 {
   src->pattern = DEFAULT_PATTERN;
   src->size = DEFAULT_SIZE;
@@ -136,8 +133,8 @@ gst_wf_test_src_init (GstWfTestSrc * src)
 }
 
 static void
-gst_wf_test_src_set_property (GObject * object, guint prop_id,
-    const GValue * value, GParamSpec * pspec)
+gst_wf_test_src_set_property (GObject *object, guint prop_id,
+    const GValue *value, GParamSpec *pspec)
 {
   GstWfTestSrc *src = GST_WF_TEST_SRC (object);
 
@@ -167,8 +164,8 @@ gst_wf_test_src_set_property (GObject * object, guint prop_id,
 }
 
 static void
-gst_wf_test_src_get_property (GObject * object, guint prop_id, GValue * value,
-    GParamSpec * pspec)
+gst_wf_test_src_get_property (GObject *object, guint prop_id, GValue *value,
+    GParamSpec *pspec)
 {
   GstWfTestSrc *src = GST_WF_TEST_SRC (object);
 
@@ -200,7 +197,7 @@ gst_wf_test_src_get_property (GObject * object, guint prop_id, GValue * value,
 /* The frame rate comes from downstream (nearest to 30/1); the model in the
  * caps from the pattern, so the caps are built here rather than fixated. */
 static gboolean
-gst_wf_test_src_negotiate (GstBaseSrc * bsrc)
+gst_wf_test_src_negotiate (GstBaseSrc *bsrc)
 {
   GstWfTestSrc *src = GST_WF_TEST_SRC (bsrc);
   GstCaps *tmpl, *peer, *caps;
@@ -229,7 +226,8 @@ gst_wf_test_src_negotiate (GstBaseSrc * bsrc)
   if (!gst_structure_has_field (s, "framerate"))
     gst_structure_set (s, "framerate", GST_TYPE_FRACTION, 30, 1, NULL);
   gst_structure_fixate_field_nearest_fraction (s, "framerate", 30, 1);
-  if (!gst_structure_get_fraction (s, "framerate", &n, &d) || n <= 0 || d <= 0) {
+  if (!gst_structure_get_fraction (s, "framerate", &n, &d) || n <= 0
+      || d <= 0) {
     gst_caps_unref (peer);
     goto no_caps;
   }
@@ -265,13 +263,15 @@ no_caps:
 synth_failed:
   GST_ELEMENT_ERROR (src, LIBRARY, INIT,
       ("Could not create the %s pattern of size %u.",
-          g_enum_get_value (g_type_class_peek (WF_GST_TYPE_PATTERN),
-              pattern)->value_nick, size), ("%s", wf_strerror (st)));
+          g_enum_get_value (g_type_class_peek (WF_GST_TYPE_PATTERN), pattern)
+              ->value_nick,
+          size),
+      ("%s", wf_strerror (st)));
   return FALSE;
 }
 
 static gboolean
-gst_wf_test_src_start (GstBaseSrc * bsrc)
+gst_wf_test_src_start (GstBaseSrc *bsrc)
 {
   GstWfTestSrc *src = GST_WF_TEST_SRC (bsrc);
 
@@ -280,7 +280,7 @@ gst_wf_test_src_start (GstBaseSrc * bsrc)
 }
 
 static gboolean
-gst_wf_test_src_stop (GstBaseSrc * bsrc)
+gst_wf_test_src_stop (GstBaseSrc *bsrc)
 {
   GstWfTestSrc *src = GST_WF_TEST_SRC (bsrc);
 
@@ -290,7 +290,7 @@ gst_wf_test_src_stop (GstBaseSrc * bsrc)
 }
 
 static gboolean
-gst_wf_test_src_query (GstBaseSrc * bsrc, GstQuery * query)
+gst_wf_test_src_query (GstBaseSrc *bsrc, GstQuery *query)
 {
   GstWfTestSrc *src = GST_WF_TEST_SRC (bsrc);
 
@@ -302,8 +302,9 @@ gst_wf_test_src_query (GstBaseSrc * bsrc, GstQuery * query)
     /* a live frame exists only once its interval is over; frames are
      * computed, not captured, so any amount can wait downstream (max
      * unlimited: a sink's processing deadline finds room) */
-    latency = gst_base_src_is_live (bsrc) ? wf_gst_frame_time (src->fps_n,
-        src->fps_d, 1) : 0;
+    latency = gst_base_src_is_live (bsrc)
+        ? wf_gst_frame_time (src->fps_n, src->fps_d, 1)
+        : 0;
     gst_query_set_latency (query, gst_base_src_is_live (bsrc), latency,
         GST_CLOCK_TIME_NONE);
     return TRUE;
@@ -312,13 +313,13 @@ gst_wf_test_src_query (GstBaseSrc * bsrc, GstQuery * query)
 }
 
 static gboolean
-gst_wf_test_src_is_seekable (GstBaseSrc * bsrc)
+gst_wf_test_src_is_seekable (GstBaseSrc *bsrc)
 {
   return !gst_base_src_is_live (bsrc);
 }
 
 static gboolean
-gst_wf_test_src_do_seek (GstBaseSrc * bsrc, GstSegment * segment)
+gst_wf_test_src_do_seek (GstBaseSrc *bsrc, GstSegment *segment)
 {
   GstWfTestSrc *src = GST_WF_TEST_SRC (bsrc);
 
@@ -328,7 +329,7 @@ gst_wf_test_src_do_seek (GstBaseSrc * bsrc, GstSegment * segment)
 }
 
 static gboolean
-gst_wf_test_src_unlock (GstBaseSrc * bsrc)
+gst_wf_test_src_unlock (GstBaseSrc *bsrc)
 {
   GstWfTestSrc *src = GST_WF_TEST_SRC (bsrc);
 
@@ -341,7 +342,7 @@ gst_wf_test_src_unlock (GstBaseSrc * bsrc)
 }
 
 static gboolean
-gst_wf_test_src_unlock_stop (GstBaseSrc * bsrc)
+gst_wf_test_src_unlock_stop (GstBaseSrc *bsrc)
 {
   GstWfTestSrc *src = GST_WF_TEST_SRC (bsrc);
 
@@ -356,7 +357,7 @@ gst_wf_test_src_unlock_stop (GstBaseSrc * bsrc)
  * time of the first buffer minus its PTS (recomputed after each pause), so
  * frame k would no longer be at k / fps. FLUSHING when basesrc unlocks us. */
 static GstFlowReturn
-gst_wf_test_src_wait (GstWfTestSrc * src, GstClockTime running_time)
+gst_wf_test_src_wait (GstWfTestSrc *src, GstClockTime running_time)
 {
   GstClockID id;
   GstClockReturn ret;
@@ -384,7 +385,7 @@ gst_wf_test_src_wait (GstWfTestSrc * src, GstClockTime running_time)
 }
 
 static GstFlowReturn
-gst_wf_test_src_create (GstPushSrc * psrc, GstBuffer ** out)
+gst_wf_test_src_create (GstPushSrc *psrc, GstBuffer **out)
 {
   GstWfTestSrc *src = GST_WF_TEST_SRC (psrc);
   GstBuffer *buf;

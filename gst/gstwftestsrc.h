@@ -9,7 +9,8 @@
 G_BEGIN_DECLS
 
 #define GST_TYPE_WF_TEST_SRC (gst_wf_test_src_get_type ())
-G_DECLARE_FINAL_TYPE (GstWfTestSrc, gst_wf_test_src, GST, WF_TEST_SRC, GstPushSrc)
+G_DECLARE_FINAL_TYPE (GstWfTestSrc, gst_wf_test_src, GST, WF_TEST_SRC,
+    GstPushSrc)
 
 struct _GstWfTestSrc
 {
@@ -23,7 +24,7 @@ struct _GstWfTestSrc
   /* streaming state */
   WfSynth *synth;
   gint fps_n, fps_d;
-  guint64 frame;                /* number of the next frame */
+  guint64 frame; /* number of the next frame */
   gsize frame_bytes;
 
   /* live pacing, under the object lock: the clock wait in progress, and

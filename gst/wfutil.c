@@ -23,8 +23,8 @@ wf_gst_frame_at (gint fps_n, gint fps_d, GstClockTime t)
 }
 
 void
-wf_gst_src_seek (GstSegment * segment, GstClockTime start, gint fps_n,
-    gint fps_d, guint64 * frame)
+wf_gst_src_seek (GstSegment *segment, GstClockTime start, gint fps_n,
+    gint fps_d, guint64 *frame)
 {
   if (!GST_CLOCK_TIME_IS_VALID (start))
     start = 0;
@@ -34,8 +34,8 @@ wf_gst_src_seek (GstSegment * segment, GstClockTime start, gint fps_n,
 }
 
 gboolean
-wf_gst_src_seek_segment (GstSegment * segment, gint fps_n, gint fps_d,
-    guint64 frames, guint64 * frame)
+wf_gst_src_seek_segment (GstSegment *segment, gint fps_n, gint fps_d,
+    guint64 frames, guint64 *frame)
 {
   GstClockTime stop = segment->stop;
 
@@ -57,7 +57,7 @@ wf_gst_src_seek_segment (GstSegment * segment, gint fps_n, gint fps_d,
 }
 
 void
-wf_gst_src_advance (const GstSegment * segment, guint64 * frame)
+wf_gst_src_advance (const GstSegment *segment, guint64 *frame)
 {
   if (segment->rate >= 0)
     (*frame)++;
@@ -66,7 +66,7 @@ wf_gst_src_advance (const GstSegment * segment, guint64 * frame)
 }
 
 GstBuffer *
-wf_gst_frame_buffer_new (gsize bytes, GstMapInfo * map)
+wf_gst_frame_buffer_new (gsize bytes, GstMapInfo *map)
 {
   GstBuffer *buf = gst_buffer_new_allocate (NULL, bytes, NULL);
 
@@ -78,25 +78,24 @@ wf_gst_frame_buffer_new (gsize bytes, GstMapInfo * map)
 }
 
 void
-wf_gst_src_stamp (GstBuffer * buf, guint64 frame, gint fps_n, gint fps_d)
+wf_gst_src_stamp (GstBuffer *buf, guint64 frame, gint fps_n, gint fps_d)
 {
   GstClockTime pts = wf_gst_frame_time (fps_n, fps_d, frame);
 
   GST_BUFFER_PTS (buf) = pts;
   GST_BUFFER_DTS (buf) = pts;
-  GST_BUFFER_DURATION (buf) = wf_gst_frame_time (fps_n, fps_d, frame + 1)
-      - pts;
+  GST_BUFFER_DURATION (buf) = wf_gst_frame_time (fps_n, fps_d, frame + 1) - pts;
   GST_BUFFER_OFFSET (buf) = frame;
   GST_BUFFER_OFFSET_END (buf) = frame + 1;
 }
 
 gboolean
-wf_gst_key_request_due (GstClockTime * last, GstClockTime pts,
+wf_gst_key_request_due (GstClockTime *last, GstClockTime pts,
     GstClockTime interval)
 {
   if (GST_CLOCK_TIME_IS_VALID (*last)) {
-    if (!GST_CLOCK_TIME_IS_VALID (pts) || (pts >= *last
-            && pts - *last < interval))
+    if (!GST_CLOCK_TIME_IS_VALID (pts)
+        || (pts >= *last && pts - *last < interval))
       return FALSE;
   }
   *last = GST_CLOCK_TIME_IS_VALID (pts) ? pts : 0;
@@ -104,7 +103,7 @@ wf_gst_key_request_due (GstClockTime * last, GstClockTime pts,
 }
 
 gboolean
-wf_gst_push_key_request (GstPad * sinkpad, guint * count)
+wf_gst_push_key_request (GstPad *sinkpad, guint *count)
 {
   return gst_pad_push_event (sinkpad,
       gst_video_event_new_upstream_force_key_unit (GST_CLOCK_TIME_NONE, TRUE,

@@ -55,9 +55,9 @@ struct Instance {
 struct Loaded {
   Assimp::Importer importer;
   const aiScene *scene = nullptr;
-  std::vector<const aiNode *> order;   // depth first, parents before children
+  std::vector<const aiNode *> order; // depth first, parents before children
   std::map<const aiNode *, size_t> index;
-  std::vector<Instance> instances;     // the wireframe nodes
+  std::vector<Instance> instances; // the wireframe nodes
   std::map<std::string, const aiNode *> by_name;
 };
 
@@ -82,7 +82,8 @@ int load(const std::string &file, Loaded &l)
 {
   std::FILE *f = std::fopen(file.c_str(), "rb");
   if (!f)
-    return wfio_fail(WF_MESHIO_ERR_IO, "%s: cannot open: %s", file.c_str(), std::strerror(errno));
+    return wfio_fail(WF_MESHIO_ERR_IO, "%s: cannot open: %s", file.c_str(),
+                     std::strerror(errno));
   std::fclose(f);
   // glTF is indexed already: keep its vertex order. FBX and Collada come out
   // of assimp with one vertex per face corner: join them on position only
@@ -96,7 +97,8 @@ int load(const std::string &file, Loaded &l)
   }
   l.scene = l.importer.ReadFile(file, flags);
   if (!l.scene || !l.scene->mRootNode)
-    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: %s", file.c_str(), l.importer.GetErrorString());
+    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: %s", file.c_str(),
+                     l.importer.GetErrorString());
   walk(l, l.scene->mRootNode);
   if (l.instances.empty())
     return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: no mesh with faces", file.c_str());
@@ -112,8 +114,8 @@ double key_seconds(const aiAnimation *a, double ticks)
 template <typename Key> size_t key_before(const Key *keys, unsigned n, double t)
 {
   // last key with time <= t (0 when t is before the first); keys ascend
-  const Key *it = std::upper_bound(keys, keys + n, t,
-                                   [](double x, const Key &k) { return x < k.mTime; });
+  const Key *it =
+      std::upper_bound(keys, keys + n, t, [](double x, const Key &k) { return x < k.mTime; });
   return it == keys ? 0 : (size_t)(it - keys) - 1;
 }
 
@@ -166,7 +168,7 @@ struct WfioSceneAnim {
   double t0 = 0, fps = 0; // seconds of frame 0, frames per second
   uint32_t frames = 1;
   uint32_t vertices = 0;
-  std::vector<const aiNodeAnim *> node_chan; // per order index
+  std::vector<const aiNodeAnim *> node_chan;  // per order index
   std::vector<const aiMeshMorphAnim *> morph; // per instance
   std::vector<aiMatrix4x4> global;
   std::vector<double> weights;
@@ -263,8 +265,8 @@ int check_instances(const std::string &file, const Loaded &l, uint32_t *total)
       ni += in.mesh->mFaces[f].mNumIndices;
   }
   if (l.instances.size() > WF_MAX_NODES || nv > WF_MAX_VERTICES || ni > WF_MAX_FACE_INDICES)
-    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: %zu meshes, %llu vertices: beyond the limits", file.c_str(),
-                     l.instances.size(), (unsigned long long)nv);
+    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: %zu meshes, %llu vertices: beyond the limits",
+                     file.c_str(), l.instances.size(), (unsigned long long)nv);
   *total = (uint32_t)nv;
   return WF_OK;
 }
@@ -351,7 +353,8 @@ extern "C" int wfio_scene_read(const char *path, WfScene **out)
     a->evaluate(0, rest.data());
     for (float f : rest)
       if (!std::isfinite(f))
-        return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: a vertex position is not finite", file.c_str());
+        return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: a vertex position is not finite",
+                         file.c_str());
     WfScene *s = wf_scene_new();
     if (!s)
       return wfio_fail(WF_ERR_NOMEM, "out of memory");
@@ -369,7 +372,8 @@ extern "C" int wfio_scene_read(const char *path, WfScene **out)
         for (unsigned k = 0; k < fc.mNumIndices; k++) {
           if (fc.mIndices[k] >= m->mNumVertices) {
             wf_scene_free(s);
-            return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: face index out of range", file.c_str());
+            return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: face index out of range",
+                             file.c_str());
           }
           idx.push_back(fc.mIndices[k]);
         }
@@ -387,7 +391,8 @@ extern "C" int wfio_scene_read(const char *path, WfScene **out)
                              (uint32_t)(starts.size() - 1), starts.data(), idx.data());
       if (rc) {
         wf_scene_free(s);
-        return wfio_fail(rc, "%s: cannot add mesh '%s': %s", file.c_str(), name, wf_strerror(rc));
+        return wfio_fail(rc, "%s: cannot add mesh '%s': %s", file.c_str(), name,
+                         wf_strerror(rc));
       }
       base += m->mNumVertices;
     }
@@ -400,8 +405,9 @@ extern "C" int wfio_scene_read(const char *path, WfScene **out)
   }
 }
 
-extern "C" int wfio_scene_anim_open(const char *path, const WfScene *scene, WfioSceneAnim **out,
-                                    uint32_t *frames, uint32_t *vertices, double *fps)
+extern "C" int wfio_scene_anim_open(const char *path, const WfScene *scene,
+                                    WfioSceneAnim **out, uint32_t *frames, uint32_t *vertices,
+                                    double *fps)
 {
   *out = nullptr;
   try {
@@ -425,8 +431,8 @@ extern "C" int wfio_scene_anim_open(const char *path, const WfScene *scene, Wfio
         if (number ? k == i : sel == s->mAnimations[k]->mName.C_Str())
           a->anim = s->mAnimations[k];
       if (!a->anim)
-        return wfio_fail(WF_ERR_BAD_ARG, "%s has no animation %s%s%s (it has: %s)", file.c_str(),
-                         number ? "" : "'", sel.c_str(), number ? "" : "'",
+        return wfio_fail(WF_ERR_BAD_ARG, "%s has no animation %s%s%s (it has: %s)",
+                         file.c_str(), number ? "" : "'", sel.c_str(), number ? "" : "'",
                          animation_list(s).c_str());
     } else if (s->mNumAnimations) {
       a->anim = s->mAnimations[0];

@@ -30,7 +30,7 @@ struct WfGltfWriter {
   float *reference; /* 3 * num_vertices */
   double fps;
   uint32_t frames;
-  float *bounds;      /* per frame per node: min xyz, max xyz of the target */
+  float *bounds;       /* per frame per node: min xyz, max xyz of the target */
   uint32_t bounds_cap; /* frames the array holds */
   uint64_t targets_offset, bin_len;
   float *delta; /* one frame */
@@ -156,8 +156,8 @@ int wf_gltf_writer_open(const char *path, const WfScene *scene, double fps, WfGl
       }
     }
     if (g->num_triangles == 0) {
-      int rc = wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: node '%s' has no faces; glTF needs triangles", path,
-                         g->name);
+      int rc = wfio_fail(WF_MESHIO_ERR_FORMAT,
+                         "%s: node '%s' has no faces; glTF needs triangles", path, g->name);
       gltf_free(w);
       return rc;
     }
@@ -179,7 +179,8 @@ int wf_gltf_writer_open(const char *path, const WfScene *scene, double fps, WfGl
   }
   if (gltf_bytes(w, 1) > wfio_gltf_max_bytes) {
     gltf_free(w);
-    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: the model is too large for a glTF file (4 GiB)", path);
+    return wfio_fail(WF_MESHIO_ERR_FORMAT,
+                     "%s: the model is too large for a glTF file (4 GiB)", path);
   }
   *out = w;
   return WF_OK;
@@ -283,7 +284,8 @@ static void write_json(const WfGltfWriter *w, FILE *f, uint64_t times_offset,
   fprintf(f, "],\"accessors\":[");
   for (uint32_t j = 0; j < nn; j++) {
     const GltfNode *g = &w->nodes[j];
-    fprintf(f, "%s{\"bufferView\":%u,\"componentType\":5125,\"count\":%llu,\"type\":\"SCALAR\"}",
+    fprintf(f,
+            "%s{\"bufferView\":%u,\"componentType\":5125,\"count\":%llu,\"type\":\"SCALAR\"}",
             j ? "," : "", 2 * j, 3ull * g->num_triangles);
     fprintf(f, ",{\"bufferView\":%u,\"componentType\":5126,\"count\":%u,\"type\":\"VEC3\"",
             2 * j + 1, g->num_vertices);
@@ -295,8 +297,9 @@ static void write_json(const WfGltfWriter *w, FILE *f, uint64_t times_offset,
   for (uint32_t k = 0; k < nf; k++)
     for (uint32_t j = 0; j < nn; j++) {
       const float *b = w->bounds + ((size_t)k * nn + j) * 6;
-      fprintf(f, ",{\"bufferView\":%u,\"byteOffset\":%llu,\"componentType\":5126,\"count\":%u,"
-                 "\"type\":\"VEC3\"",
+      fprintf(f,
+              ",{\"bufferView\":%u,\"byteOffset\":%llu,\"componentType\":5126,\"count\":%u,"
+              "\"type\":\"VEC3\"",
               2 * nn, (unsigned long long)off, w->nodes[j].num_vertices);
       json_vec(f, "min", b);
       json_vec(f, "max", b + 3);
@@ -304,12 +307,14 @@ static void write_json(const WfGltfWriter *w, FILE *f, uint64_t times_offset,
       off += 12u * w->nodes[j].num_vertices;
     }
   if (nf) {
-    fprintf(f, ",{\"bufferView\":%u,\"componentType\":5126,\"count\":%u,\"type\":\"SCALAR\","
-               "\"min\":[0],\"max\":[%.9g]}",
+    fprintf(f,
+            ",{\"bufferView\":%u,\"componentType\":5126,\"count\":%u,\"type\":\"SCALAR\","
+            "\"min\":[0],\"max\":[%.9g]}",
             2 * nn + 1, nf, (float)((nf - 1) / w->fps));
     for (uint32_t j = 0; j < nn; j++)
-      fprintf(f, ",{\"bufferView\":%u,\"byteOffset\":%llu,\"componentType\":5126,\"count\":%llu,"
-                 "\"type\":\"SCALAR\"}",
+      fprintf(f,
+              ",{\"bufferView\":%u,\"byteOffset\":%llu,\"componentType\":5126,\"count\":%llu,"
+              "\"type\":\"SCALAR\"}",
               2 * nn + 2, 4ull * nf * nf * j, (unsigned long long)nf * nf);
   }
   fprintf(f, "],\"bufferViews\":[");
@@ -322,7 +327,8 @@ static void write_json(const WfGltfWriter *w, FILE *f, uint64_t times_offset,
   }
   if (nf) {
     fprintf(f, ",{\"buffer\":0,\"byteOffset\":%llu,\"byteLength\":%llu,\"target\":34962}",
-            (unsigned long long)w->targets_offset, (unsigned long long)(times_offset - w->targets_offset));
+            (unsigned long long)w->targets_offset,
+            (unsigned long long)(times_offset - w->targets_offset));
     fprintf(f, ",{\"buffer\":0,\"byteOffset\":%llu,\"byteLength\":%llu}",
             (unsigned long long)times_offset, 4ull * nf);
     fprintf(f, ",{\"buffer\":0,\"byteOffset\":%llu,\"byteLength\":%llu}",
@@ -342,8 +348,8 @@ static void write_json(const WfGltfWriter *w, FILE *f, uint64_t times_offset,
               2 * nn + nf * nn, 2 * nn + nf * nn + 1 + j);
     fprintf(f, "],\"channels\":[");
     for (uint32_t j = 0; j < nn; j++)
-      fprintf(f, "%s{\"sampler\":%u,\"target\":{\"node\":%u,\"path\":\"weights\"}}", j ? "," : "",
-              j, j);
+      fprintf(f, "%s{\"sampler\":%u,\"target\":{\"node\":%u,\"path\":\"weights\"}}",
+              j ? "," : "", j, j);
     fprintf(f, "]}]");
   }
   fprintf(f, "}");

@@ -83,8 +83,8 @@ static int load_files(const WfSequenceSpec *spec, WfSequence *s, WfSequenceProgr
   if (!spec->mesh && !points)
     st = wf_anim_mesh_path(spec->animation, &mesh);
   if (!st && !points)
-    st = read_meshes(spec->mesh ? spec->mesh : mesh, (spec->flags & WF_SEQUENCE_NODE_FILES) != 0,
-                     &s->owned_scene);
+    st = read_meshes(spec->mesh ? spec->mesh : mesh,
+                     (spec->flags & WF_SEQUENCE_NODE_FILES) != 0, &s->owned_scene);
   free(mesh);
   if (st)
     return st;
@@ -138,9 +138,9 @@ static int load_pattern(const WfSequenceSpec *spec, WfSequence *s)
   if (!s->synth)
     return wfio_fail(st, "cannot create the synthetic source: %s", wf_strerror(st));
   s->scene = wf_synth_scene(s->synth);
-  uint32_t n = spec->frames ? spec->frames
-             : spec->pattern == WF_PATTERN_TALKING_HEAD ? WF_TALKING_HEAD_EXTENDED
-                                                        : PATTERN_FRAMES;
+  uint32_t n = spec->frames                               ? spec->frames
+               : spec->pattern == WF_PATTERN_TALKING_HEAD ? WF_TALKING_HEAD_EXTENDED
+                                                          : PATTERN_FRAMES;
   if ((st = alloc_frames(s, n)))
     return st;
   const size_t stride = 3u * (size_t)s->scene->num_vertices;

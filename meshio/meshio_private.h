@@ -64,8 +64,8 @@ int wfio_openmesh_positions(const char *path, float *frame, uint32_t num_vertice
 /* Positions of an OBJ's `v` lines into frame (same contract as above).
  * *line / *line_cap is a getline buffer kept by the caller, so that reading
  * frame after frame does not allocate. */
-int wfio_obj_positions(const char *path, float *frame, uint32_t num_vertices,
-                       uint32_t *count, char **line, size_t *line_cap);
+int wfio_obj_positions(const char *path, float *frame, uint32_t num_vertices, uint32_t *count,
+                       char **line, size_t *line_cap);
 
 /* --------------------------------------------------------- assimp_io.cpp */
 

@@ -102,35 +102,39 @@ int check_vertex(const char *path, const LineReader &r, const std::vector<std::s
                  size_t first)
 {
   if (t.size() < first + 3)
-    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: a vertex needs 3 coordinates", path, r.line);
+    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: a vertex needs 3 coordinates", path,
+                     r.line);
   for (size_t a = first; a < first + 3; a++)
     if (!finite_number(t[a]))
-      return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: vertex coordinate \"%s\" is not a finite number",
-                       path, r.line, t[a].c_str());
+      return wfio_fail(WF_MESHIO_ERR_FORMAT,
+                       "%s:%u: vertex coordinate \"%s\" is not a finite number", path, r.line,
+                       t[a].c_str());
   return WF_OK;
 }
 
 // A face line "n i1 .. in ...": n >= 3 and every index in [0, nv).
-int check_face(const char *path, const LineReader &r, const std::vector<std::string> &t, long nv)
+int check_face(const char *path, const LineReader &r, const std::vector<std::string> &t,
+               long nv)
 {
   long n = 0;
   if (!integer(t[0], &n))
-    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: face size \"%s\" is not an integer", path, r.line,
-                     t[0].c_str());
+    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: face size \"%s\" is not an integer", path,
+                     r.line, t[0].c_str());
   if (n < 3)
-    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: face with %ld vertices (at least 3 needed)", path,
-                     r.line, n);
+    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: face with %ld vertices (at least 3 needed)",
+                     path, r.line, n);
   if ((long)t.size() - 1 < n)
-    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: face of %ld vertices lists %zu", path, r.line, n,
-                     t.size() - 1);
+    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: face of %ld vertices lists %zu", path,
+                     r.line, n, t.size() - 1);
   for (long k = 1; k <= n; k++) {
     long idx;
     if (!integer(t[k], &idx))
-      return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: face index \"%s\" is not an integer", path,
-                       r.line, t[k].c_str());
+      return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: face index \"%s\" is not an integer",
+                       path, r.line, t[k].c_str());
     if (idx < 0 || idx >= nv)
-      return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: face index %ld out of range (%ld vertices)", path,
-                       r.line, idx, nv);
+      return wfio_fail(WF_MESHIO_ERR_FORMAT,
+                       "%s:%u: face index %ld out of range (%ld vertices)", path, r.line, idx,
+                       nv);
   }
   return WF_OK;
 }
@@ -148,21 +152,22 @@ int scan_off(const char *path, LineReader &r, Declared *d)
   // OpenMesh reads uninitialised counts (and reserves by them) when they
   // are on the OFF line or after a comment: refused rather than read
   if (t.size() != 1)
-    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: counts on the %s line are not supported", path,
-                     r.line, magic.c_str());
+    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: counts on the %s line are not supported",
+                     path, r.line, magic.c_str());
   if (std::strchr(r.buf, '#'))
-    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: comments are not supported in OFF files", path,
-                     r.line);
+    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: comments are not supported in OFF files",
+                     path, r.line);
   // the counts on the next line
   size_t at = 0;
   unsigned magic_line = r.line;
   if (!r.next(t))
     return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: no vertex and face counts", path, r.line);
   if (r.line != magic_line + 1 || std::strchr(r.buf, '#'))
-    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: comments are not supported in OFF files", path,
-                     r.line);
+    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: comments are not supported in OFF files",
+                     path, r.line);
   long nv, nf;
-  if (t.size() < at + 2 || !integer(t[at], &nv) || !integer(t[at + 1], &nf) || nv < 0 || nf < 0)
+  if (t.size() < at + 2 || !integer(t[at], &nv) || !integer(t[at + 1], &nf) || nv < 0 ||
+      nf < 0)
     return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: bad vertex and face counts", path, r.line);
   if (nv > (long)WF_MAX_VERTICES)
     return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: %ld vertices, more than %u", path, nv,
@@ -171,10 +176,11 @@ int scan_off(const char *path, LineReader &r, Declared *d)
   d->faces = nf;
   for (long v = 0; v < nv; v++) {
     if (!r.next(t))
-      return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: %ld vertices declared, %ld found", path, nv, v);
+      return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: %ld vertices declared, %ld found", path, nv,
+                       v);
     if (std::strchr(r.buf, '#'))
-      return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: comments are not supported in OFF files", path,
-                       r.line);
+      return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: comments are not supported in OFF files",
+                       path, r.line);
     if (int rc = check_vertex(path, r, t, 0))
       return rc;
   }
@@ -182,8 +188,8 @@ int scan_off(const char *path, LineReader &r, Declared *d)
     if (!r.next(t))
       return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: %ld faces declared, %ld found", path, nf, f);
     if (std::strchr(r.buf, '#'))
-      return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: comments are not supported in OFF files", path,
-                       r.line);
+      return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: comments are not supported in OFF files",
+                       path, r.line);
     if (int rc = check_face(path, r, t, nv))
       return rc;
   }
@@ -208,10 +214,9 @@ int scan_ply(const char *path, LineReader &r, Declared *d)
   std::vector<Element> el;
   // OpenMesh loops for ever (and grows) on some broken headers, e.g. one
   // that ends after "element": the header must be complete and well formed
-  static const char *const types[] = {"char",  "uchar",  "short",  "ushort", "int",
-                                      "uint",  "float",  "double", "int8",   "uint8",
-                                      "int16", "uint16", "int32",  "uint32", "float32",
-                                      "float64"};
+  static const char *const types[] = {
+      "char", "uchar", "short", "ushort", "int",   "uint",   "float",   "double",
+      "int8", "uint8", "int16", "uint16", "int32", "uint32", "float32", "float64"};
   auto is_type = [](const std::string &x) {
     for (const char *ty : types)
       if (x == ty)
@@ -278,8 +283,8 @@ int scan_ply(const char *path, LineReader &r, Declared *d)
       if (e.name == "vertex" && e.x >= 0 && e.y >= 0 && e.z >= 0) {
         for (int a : {e.x, e.y, e.z}) {
           if ((size_t)a >= t.size())
-            return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: a vertex needs %d values", path, r.line,
-                             e.props);
+            return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: a vertex needs %d values", path,
+                             r.line, e.props);
           if (!finite_number(t[(size_t)a]))
             return wfio_fail(WF_MESHIO_ERR_FORMAT,
                              "%s:%u: vertex coordinate \"%s\" is not a finite number", path,
@@ -388,8 +393,8 @@ int copy_points(const char *path, const Mesh &mesh, float *out)
     const Mesh::Point &p = mesh.point(vh);
     for (int a = 0; a < 3; a++) {
       if (!std::isfinite(p[a]))
-        return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: vertex %d has a non-finite coordinate", path,
-                         vh.idx());
+        return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: vertex %d has a non-finite coordinate",
+                         path, vh.idx());
       out[3 * static_cast<size_t>(vh.idx()) + a] = p[a];
     }
   }
@@ -415,7 +420,8 @@ extern "C" int wfio_openmesh_read(const char *path, WfioMesh *out)
                        unsigned(WF_MAX_FACE_INDICES));
     out->positions = static_cast<float *>(std::malloc((nv ? 3 * nv : 1) * sizeof(float)));
     out->face_start = static_cast<uint32_t *>(std::malloc((nf + 1) * sizeof(uint32_t)));
-    out->face_index = static_cast<uint32_t *>(std::malloc((total ? total : 1) * sizeof(uint32_t)));
+    out->face_index =
+        static_cast<uint32_t *>(std::malloc((total ? total : 1) * sizeof(uint32_t)));
     if (!out->positions || !out->face_start || !out->face_index) {
       wfio_mesh_clear(out);
       return wfio_fail(WF_ERR_NOMEM, "%s: out of memory", path);

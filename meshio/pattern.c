@@ -182,8 +182,10 @@ int wfio_pattern_range(const WfioPattern *p, const char *pattern, uint32_t *firs
     if (a && b) {
       wfio_pattern_format(p, (uint32_t)lo, a);
       wfio_pattern_format(p, (uint32_t)hi, b);
-      rc = wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: frame file %s is missing (the sequence runs from %s "
-                     "to %s)", pattern, path, a, b);
+      rc = wfio_fail(WF_MESHIO_ERR_FORMAT,
+                     "%s: frame file %s is missing (the sequence runs from %s "
+                     "to %s)",
+                     pattern, path, a, b);
     } else {
       rc = wfio_fail(WF_ERR_NOMEM, "out of memory");
     }

@@ -12,7 +12,12 @@
 #define PC2_HEADER 32
 #define PC2_SIGNATURE "POINTCACHE2" /* 12 bytes with its NUL */
 
-typedef enum AnimKind { ANIM_PC2, ANIM_MDD, ANIM_PATTERN, ANIM_SCENE } AnimKind;
+typedef enum AnimKind {
+  ANIM_PC2,
+  ANIM_MDD,
+  ANIM_PATTERN,
+  ANIM_SCENE
+} AnimKind;
 
 struct WfAnim {
   AnimKind kind;
@@ -108,8 +113,9 @@ static int check_vertices(const char *path, uint32_t points, const WfScene *scen
 static int check_size(const char *path, uint64_t expect, uint64_t size)
 {
   if (size < expect)
-    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: truncated: the header needs %llu bytes, the file has %llu",
-                     path, (unsigned long long)expect, (unsigned long long)size);
+    return wfio_fail(WF_MESHIO_ERR_FORMAT,
+                     "%s: truncated: the header needs %llu bytes, the file has %llu", path,
+                     (unsigned long long)expect, (unsigned long long)size);
   if (size > expect)
     return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: %llu bytes after the last frame", path,
                      (unsigned long long)(size - expect));
@@ -126,10 +132,12 @@ static int open_pc2(WfAnim *a, const char *path, const WfScene *scene)
   if (size < PC2_HEADER || fread(h, 1, PC2_HEADER, a->fp) != PC2_HEADER)
     return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: too short for a PC2 header", path);
   if (memcmp(h, PC2_SIGNATURE, 12) != 0)
-    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: not a PC2 file (no POINTCACHE2 signature)", path);
+    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: not a PC2 file (no POINTCACHE2 signature)",
+                     path);
   uint32_t version = load_u32(h + 12, 0);
   if (version != 1)
-    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: PC2 version %u, only 1 is known", path, version);
+    return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: PC2 version %u, only 1 is known", path,
+                     version);
   uint32_t points = load_u32(h + 16, 0);
   uint32_t samples = load_u32(h + 28, 0);
   float rate = load_f32(h + 24, 0);
@@ -163,7 +171,8 @@ static int open_mdd(WfAnim *a, const char *path, const WfScene *scene)
     return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: bad MDD frame count %u", path, frames);
   if ((rc = check_vertices(path, points, scene)))
     return rc;
-  if ((rc = check_size(path, 8u + 4u * (uint64_t)frames + (uint64_t)frames * points * 12u, size)))
+  if ((rc = check_size(path, 8u + 4u * (uint64_t)frames + (uint64_t)frames * points * 12u,
+                       size)))
     return rc;
   /* Frame rate from the first and last time stamps (seconds). */
   a->fps = 0.0;
@@ -173,7 +182,8 @@ static int open_mdd(WfAnim *a, const char *path, const WfScene *scene)
     if (fread(t, 1, 4, a->fp) != 4)
       return wfio_fail(WF_MESHIO_ERR_IO, "%s: read error", path);
     t0 = load_f32(t, 1);
-    if (fseeko(a->fp, 8 + 4 * (off_t)(frames - 1), SEEK_SET) != 0 || fread(t, 1, 4, a->fp) != 4)
+    if (fseeko(a->fp, 8 + 4 * (off_t)(frames - 1), SEEK_SET) != 0 ||
+        fread(t, 1, 4, a->fp) != 4)
       return wfio_fail(WF_MESHIO_ERR_IO, "%s: read error", path);
     t1 = load_f32(t, 1);
     double dt = ((double)t1 - (double)t0) / (frames - 1);
@@ -205,8 +215,9 @@ static int open_pattern(WfAnim *a, const char *pattern, const WfScene *scene)
     return rc;
   wfio_pattern_format(&a->pat, a->first, a->path);
   a->obj = wfio_has_ext(a->pat.suffix, ".obj");
-  if (!a->obj && !(wfio_has_ext(a->pat.suffix, ".off") || wfio_has_ext(a->pat.suffix, ".ply") ||
-                   wfio_has_ext(a->pat.suffix, ".stl") || wfio_has_ext(a->pat.suffix, ".om")))
+  if (!a->obj &&
+      !(wfio_has_ext(a->pat.suffix, ".off") || wfio_has_ext(a->pat.suffix, ".ply") ||
+        wfio_has_ext(a->pat.suffix, ".stl") || wfio_has_ext(a->pat.suffix, ".om")))
     return wfio_fail(WF_ERR_UNSUPPORTED, "%s: unknown frame file format", pattern);
   uint32_t count = 0;
   rc = a->obj ? wfio_obj_positions(a->path, NULL, 0, &count, &a->line, &a->line_cap)
@@ -233,7 +244,8 @@ int wf_anim_open(const char *path, const WfScene *scene, WfAnim **out)
   int rc;
   if (wfio_scene_file(path)) {
     a->kind = ANIM_SCENE;
-    rc = wfio_scene_anim_open(path, scene, &a->baker, &a->num_frames, &a->num_vertices, &a->fps);
+    rc = wfio_scene_anim_open(path, scene, &a->baker, &a->num_frames, &a->num_vertices,
+                              &a->fps);
   } else if (strchr(path, '%')) {
     a->kind = ANIM_PATTERN;
     rc = open_pattern(a, path, scene);
@@ -250,10 +262,11 @@ int wf_anim_open(const char *path, const WfScene *scene, WfAnim **out)
       rc = a->kind == ANIM_PC2 ? open_pc2(a, path, scene) : open_mdd(a, path, scene);
     }
   } else {
-    rc = wfio_fail(WF_ERR_UNSUPPORTED,
-                   "%s: unknown animation format (use .pc2, .mdd, .gltf, .glb, .fbx, .dae or a "
-                   "frame pattern like frames/%%04d.obj)",
-                   path);
+    rc =
+        wfio_fail(WF_ERR_UNSUPPORTED,
+                  "%s: unknown animation format (use .pc2, .mdd, .gltf, .glb, .fbx, .dae or a "
+                  "frame pattern like frames/%%04d.obj)",
+                  path);
   }
   if (rc) {
     wf_anim_close(a);
@@ -335,8 +348,8 @@ int wf_anim_read(WfAnim *a, uint32_t k, float *frame)
     swap_words(frame, n);
   for (size_t i = 0; i < n; i++)
     if (!isfinite(frame[i]))
-      return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: frame %u, vertex %zu is not finite", a->name, k,
-                       i / 3u);
+      return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: frame %u, vertex %zu is not finite", a->name,
+                       k, i / 3u);
   return WF_OK;
 }
 
@@ -556,7 +569,8 @@ int wf_mdd_writer_close(WfMddWriter *w)
   const size_t frame = 12u * (size_t)w->num_points;
   bad |= fflush(w->tmp) != 0 || fseeko(w->tmp, 0, SEEK_SET) != 0;
   for (uint32_t k = 0; !bad && k < w->frames; k++)
-    bad |= fread(w->buf, 1, frame, w->tmp) != frame || fwrite(w->buf, 1, frame, w->fp) != frame;
+    bad |=
+        fread(w->buf, 1, frame, w->tmp) != frame || fwrite(w->buf, 1, frame, w->fp) != frame;
   bad |= fclose(w->fp) != 0;
   w->fp = NULL;
   int rc = bad ? wfio_fail(WF_MESHIO_ERR_IO, "%s: write error", w->path) : WF_OK;

@@ -159,7 +159,8 @@ static int obj_parse_text(ObjParse *p, char *text)
         errno = 0;
         long idx = strtol(t, &end, 10);
         if (end == t || errno || idx == 0)
-          return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: bad face vertex index", p->path, line);
+          return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: bad face vertex index", p->path,
+                           line);
         /* skip /vt/vn */
         while (*end && *end != ' ' && *end != '\t' && *end != '\r') {
           if (*end != '/' && !isdigit((unsigned char)*end) && *end != '-')
@@ -181,8 +182,8 @@ static int obj_parse_text(ObjParse *p, char *text)
         count++;
       }
       if (count < 3)
-        return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: face with fewer than 3 vertices", p->path,
-                         line);
+        return wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: face with fewer than 3 vertices",
+                         p->path, line);
       uint32_t end_idx = (uint32_t)p->face_index.len;
       Group *g = &p->groups[p->cur];
       if (g->faces == 0)
@@ -191,8 +192,8 @@ static int obj_parse_text(ObjParse *p, char *text)
       rc = vec_push(&p->face_start, &end_idx);
       if (rc == WF_OK)
         rc = vec_push(&p->fgroup, &p->cur);
-    } else if ((s[0] == 'o' || s[0] == 'g') && (s[1] == ' ' || s[1] == '\t' || s[1] == '\0' ||
-                                                s[1] == '\r')) {
+    } else if ((s[0] == 'o' || s[0] == 'g') &&
+               (s[1] == ' ' || s[1] == '\t' || s[1] == '\0' || s[1] == '\r')) {
       const char *t = s + 1;
       while (*t == ' ' || *t == '\t')
         t++;
@@ -321,8 +322,8 @@ static int build_scene(const ObjParse *p, const NodePlan *plan, uint32_t nodes,
     rc = wf_scene_add_node(scene, name, plan[n].count,
                            pos ? pos + 3u * (size_t)plan[n].first : NULL, nf, starts, idx);
     if (rc == WF_ERR_BAD_ARG)
-      rc = wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: a face index is out of range or a limit is exceeded",
-                     p->path);
+      rc = wfio_fail(WF_MESHIO_ERR_FORMAT,
+                     "%s: a face index is out of range or a limit is exceeded", p->path);
   }
   free(starts);
   free(idx);
@@ -414,8 +415,8 @@ done:
   return rc;
 }
 
-int wfio_obj_positions(const char *path, float *frame, uint32_t num_vertices,
-                       uint32_t *count, char **line, size_t *line_cap)
+int wfio_obj_positions(const char *path, float *frame, uint32_t num_vertices, uint32_t *count,
+                       char **line, size_t *line_cap)
 {
   FILE *f = fopen(path, "r");
   if (!f)
@@ -436,8 +437,8 @@ int wfio_obj_positions(const char *path, float *frame, uint32_t num_vertices,
     float xyz[3];
     for (int a = 0; a < 3 && rc == WF_OK; a++)
       if (!parse_float(&s, &xyz[a]))
-        rc = wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: bad or non-finite vertex coordinate", path,
-                       lineno);
+        rc = wfio_fail(WF_MESHIO_ERR_FORMAT, "%s:%u: bad or non-finite vertex coordinate",
+                       path, lineno);
     if (rc)
       break;
     if (frame) {
@@ -459,7 +460,8 @@ int wfio_obj_positions(const char *path, float *frame, uint32_t num_vertices,
   c_locale_pop(&loc);
   fclose(f);
   if (rc == WF_OK && frame && n != num_vertices)
-    rc = wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: %u vertices, the scene has %u", path, n, num_vertices);
+    rc = wfio_fail(WF_MESHIO_ERR_FORMAT, "%s: %u vertices, the scene has %u", path, n,
+                   num_vertices);
   if (count)
     *count = n;
   return rc;
@@ -470,8 +472,7 @@ int wfio_obj_positions(const char *path, float *frame, uint32_t num_vertices,
 static int is_openmesh_ext(const char *path)
 {
   return wfio_has_ext(path, ".off") || wfio_has_ext(path, ".ply") ||
-         wfio_has_ext(path, ".stl") || wfio_has_ext(path, ".om") ||
-         wfio_has_ext(path, ".obj");
+         wfio_has_ext(path, ".stl") || wfio_has_ext(path, ".om") || wfio_has_ext(path, ".obj");
 }
 
 static int openmesh_scene(const char *path, WfScene **out)
@@ -494,7 +495,8 @@ static int openmesh_scene(const char *path, WfScene **out)
   if (rc) {
     wf_scene_free(s);
     return wfio_fail(rc == WF_ERR_NOMEM ? rc : WF_MESHIO_ERR_FORMAT,
-                     "%s: mesh rejected (limit exceeded, bad face or non-finite vertex)", path);
+                     "%s: mesh rejected (limit exceeded, bad face or non-finite vertex)",
+                     path);
   }
   *out = s;
   return WF_OK;

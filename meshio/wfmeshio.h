@@ -164,11 +164,11 @@ typedef struct WfSequenceSpec {
   WfPattern pattern;     /* without animation: wf_synth_new(pattern, size, seed, fps) */
   uint32_t size;
   uint32_t seed;
-  uint32_t frames;       /* files: the first frames (0 = all); a pattern: this
+  uint32_t frames; /* files: the first frames (0 = all); a pattern: this
                             many (0 = 764 for the talking head, else 300) */
-  double fps;            /* > 0: this rate; 0: the animation's own
+  double fps;      /* > 0: this rate; 0: the animation's own
                             (wf_anim_fps), else 30 */
-  unsigned flags;        /* WF_SEQUENCE_* */
+  unsigned flags;  /* WF_SEQUENCE_* */
 } WfSequenceSpec;
 
 /* mesh may be a comma-separated list of node files (wf_mesh_read_nodes). */
@@ -181,10 +181,10 @@ typedef struct WfSequenceSpec {
  * wf_sequence_clear. */
 typedef struct WfSequence {
   const WfScene *scene;
-  float *frames;       /* num_frames frames of 3 * scene->num_vertices floats */
+  float *frames; /* num_frames frames of 3 * scene->num_vertices floats */
   uint32_t num_frames;
   double fps;
-  char name[128];      /* the animation's last two path components
+  char name[128];       /* the animation's last two path components
                           ("horse-gallop/anim.pc2"), or the pattern's name */
   WfScene *owned_scene; /* private */
   WfSynth *synth;       /* private */
@@ -242,8 +242,8 @@ typedef struct WfObjSeqWriter WfObjSeqWriter;
 /* Writes one OBJ per frame (wf_mesh_write_obj) to pattern (same syntax as
  * wf_anim_open), numbering files from first_index. The scene must outlive
  * the writer. */
-int wf_objseq_writer_open(const char *pattern, const WfScene *scene,
-                          uint32_t first_index, WfObjSeqWriter **out);
+int wf_objseq_writer_open(const char *pattern, const WfScene *scene, uint32_t first_index,
+                          WfObjSeqWriter **out);
 int wf_objseq_writer_write(WfObjSeqWriter *w, const float *frame);
 /* Frees the writer; NULL is a no-op. */
 void wf_objseq_writer_close(WfObjSeqWriter *w);
@@ -265,7 +265,8 @@ typedef struct WfGltfWriter WfGltfWriter;
  * by open when the model alone is too large, by write for the frame that
  * would cross it (WF_MESHIO_ERR_FORMAT, naming the frame). A node without faces is
  * WF_MESHIO_ERR_FORMAT. */
-int wf_gltf_writer_open(const char *path, const WfScene *scene, double fps, WfGltfWriter **out);
+int wf_gltf_writer_open(const char *path, const WfScene *scene, double fps,
+                        WfGltfWriter **out);
 /* Appends one frame of 3 * num_vertices floats (finite). Allocates only to
  * grow the per-frame bounds table. */
 int wf_gltf_writer_write(WfGltfWriter *w, const float *frame);

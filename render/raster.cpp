@@ -42,8 +42,14 @@ inline int ifloor(float v)
   int i = (int)v;
   return i - (v < (float)i);
 }
-inline float fpart(float v) { return v - (float)ifloor(v); }
-inline float rfpart(float v) { return 1.0f - fpart(v); }
+inline float fpart(float v)
+{
+  return v - (float)ifloor(v);
+}
+inline float rfpart(float v)
+{
+  return 1.0f - fpart(v);
+}
 
 void fill_row(uint8_t *out, int n, uint32_t word)
 {
@@ -65,7 +71,7 @@ struct WfRaster {
   std::vector<uint32_t> triangles; // fan-triangulated faces, for hidden lines
   std::vector<float> depth;        // width * height inverse depths (0 = empty)
   bool hidden = false;
-  float depth_tolerance = 1.0f;    // a line pixel hides behind z_surface * this
+  float depth_tolerance = 1.0f; // a line pixel hides behind z_surface * this
   std::vector<float> reference; // 3 * num_vertices
   std::vector<Vertex> verts;    // num_vertices
   std::vector<float> cover;     // (width + 2G) * (height + 2G)
@@ -106,8 +112,7 @@ struct WfRaster {
     float &p = cover[(size_t)(y + kGuard) * cover_stride + (size_t)(x + kGuard)];
     p += a * (1.0f - p);
   }
-  void wu_line(float x0, float y0, float i0, float z0, float x1, float y1,
-               float i1, float z1);
+  void wu_line(float x0, float y0, float i0, float z0, float x1, float y1, float i1, float z1);
   void fill_depth();
   void draw_edge(const Vertex &p, const Vertex &q);
   float intensity(float w) const
@@ -131,8 +136,7 @@ void WfRaster::update_camera()
   double fit = radius / std::sin(half);
   double d = fit * distance;
   double az = azimuth * deg, el = elevation * deg;
-  glm::dvec3 dir(std::cos(el) * std::sin(az), std::sin(el),
-                 std::cos(el) * std::cos(az));
+  glm::dvec3 dir(std::cos(el) * std::sin(az), std::sin(el), std::cos(el) * std::cos(az));
   glm::dvec3 eye = center + d * dir;
   double aspect = (double)width / (double)height;
   double fovy = 2.0 * half;
@@ -172,8 +176,8 @@ void WfRaster::update_lut()
 // Xiaolin Wu's line with subpixel endpoints; intensity and inverse depth
 // (z, linear in screen space) interpolated along the major axis. Endpoints
 // must lie in [-1, W] x [-1, H].
-void WfRaster::wu_line(float x0, float y0, float i0, float z0, float x1,
-                       float y1, float i1, float z1)
+void WfRaster::wu_line(float x0, float y0, float i0, float z0, float x1, float y1, float i1,
+                       float z1)
 {
   bool steep = std::fabs(y1 - y0) > std::fabs(x1 - x0);
   if (steep) {
@@ -271,8 +275,10 @@ void WfRaster::fill_depth()
       continue;
     int ix0 = std::max(0, ifloor(x0) + 1), ix1 = std::min(width - 1, ifloor(x1));
     int iy0 = std::max(0, ifloor(y0) + 1), iy1 = std::min(height - 1, ifloor(y1));
-    if (x0 == (float)ifloor(x0)) ix0 = std::max(0, ifloor(x0));
-    if (y0 == (float)ifloor(y0)) iy0 = std::max(0, ifloor(y0));
+    if (x0 == (float)ifloor(x0))
+      ix0 = std::max(0, ifloor(x0));
+    if (y0 == (float)ifloor(y0))
+      iy0 = std::max(0, ifloor(y0));
     float inv = 1.0f / area;
     float za = 1.0f / a.cw, zb = 1.0f / b.cw, zc = 1.0f / c.cw;
     for (int y = iy0; y <= iy1; y++) {
@@ -297,8 +303,12 @@ void WfRaster::draw_edge(const Vertex &p, const Vertex &q)
 {
   float x0, y0, w0, x1, y1, w1;
   if (p.state == 1 && q.state == 1) {
-    x0 = p.sx; y0 = p.sy; w0 = p.cw;
-    x1 = q.sx; y1 = q.sy; w1 = q.cw;
+    x0 = p.sx;
+    y0 = p.sy;
+    w0 = p.cw;
+    x1 = q.sx;
+    y1 = q.sy;
+    w1 = q.cw;
   } else {
     if (p.state == 2 && q.state == 2)
       return;
@@ -308,9 +318,13 @@ void WfRaster::draw_edge(const Vertex &p, const Vertex &q)
     float qcx = q.cx, qcy = q.cy, qcw = q.cw;
     float t = (near_w - pcw) / (qcw - pcw);
     if (p.state == 2) {
-      pcx += t * (qcx - pcx); pcy += t * (qcy - pcy); pcw = near_w;
+      pcx += t * (qcx - pcx);
+      pcy += t * (qcy - pcy);
+      pcw = near_w;
     } else {
-      qcx = pcx + t * (qcx - pcx); qcy = pcy + t * (qcy - pcy); qcw = near_w;
+      qcx = pcx + t * (qcx - pcx);
+      qcy = pcy + t * (qcy - pcy);
+      qcw = near_w;
     }
     to_screen(pcx, pcy, pcw, &x0, &y0);
     to_screen(qcx, qcy, qcw, &x1, &y1);
@@ -322,8 +336,7 @@ void WfRaster::draw_edge(const Vertex &p, const Vertex &q)
   float t0 = 0.0f, t1 = 1.0f;
   const float dx = x1 - x0, dy = y1 - y0;
   const float pv[4] = {-dx, dx, -dy, dy};
-  const float qv[4] = {x0 + 1.0f, (float)width - x0, y0 + 1.0f,
-                       (float)height - y0};
+  const float qv[4] = {x0 + 1.0f, (float)width - x0, y0 + 1.0f, (float)height - y0};
   for (int k = 0; k < 4; k++) {
     if (pv[k] == 0.0f) {
       if (qv[k] < 0.0f)
@@ -331,11 +344,15 @@ void WfRaster::draw_edge(const Vertex &p, const Vertex &q)
     } else {
       float r = qv[k] / pv[k];
       if (pv[k] < 0.0f) {
-        if (r > t1) return;
-        if (r > t0) t0 = r;
+        if (r > t1)
+          return;
+        if (r > t0)
+          t0 = r;
       } else {
-        if (r < t0) return;
-        if (r < t1) t1 = r;
+        if (r < t0)
+          return;
+        if (r < t1)
+          t1 = r;
       }
     }
   }
@@ -364,13 +381,11 @@ void WfRaster::draw_edge(const Vertex &p, const Vertex &q)
 
 extern "C" {
 
-WfRaster *wf_raster_new(const WfScene *scene, int width, int height,
-                        int *status)
+WfRaster *wf_raster_new(const WfScene *scene, int width, int height, int *status)
 {
   int st = WF_OK;
   WfRaster *r = nullptr;
-  if (!scene || !valid_size(width, height) ||
-      (scene->num_nodes > 0 && !scene->nodes) ||
+  if (!scene || !valid_size(width, height) || (scene->num_nodes > 0 && !scene->nodes) ||
       scene->num_vertices > WF_MAX_VERTICES) {
     st = WF_ERR_BAD_ARG;
     goto fail;
@@ -420,8 +435,7 @@ WfRaster *wf_raster_new(const WfScene *scene, int width, int height,
         for (uint32_t k = 1; k + 1 < count; k++) {
           uint32_t t[3] = {node.face_index[s], node.face_index[s + k],
                            node.face_index[s + k + 1]};
-          if (t[0] < node.num_vertices && t[1] < node.num_vertices &&
-              t[2] < node.num_vertices)
+          if (t[0] < node.num_vertices && t[1] < node.num_vertices && t[2] < node.num_vertices)
             for (uint32_t v : t)
               r->triangles.push_back((uint32_t)(offset + v));
         }
@@ -504,8 +518,8 @@ int wf_raster_set_size(WfRaster *r, int width, int height)
   return WF_OK;
 }
 
-int wf_raster_set_camera(WfRaster *r, double azimuth, double elevation,
-                         double distance, double fov)
+int wf_raster_set_camera(WfRaster *r, double azimuth, double elevation, double distance,
+                         double fov)
 {
   if (!r || !std::isfinite(azimuth) || !(elevation >= -89.9 && elevation <= 89.9) ||
       !(distance >= 0.01 && distance <= 100.0) || !(fov >= 1.0 && fov <= 170.0))
@@ -548,8 +562,7 @@ int wf_raster_fit(WfRaster *r, const float *frame)
   return WF_OK;
 }
 
-void wf_raster_set_colors(WfRaster *r, const uint8_t line[4],
-                          const uint8_t background[4])
+void wf_raster_set_colors(WfRaster *r, const uint8_t line[4], const uint8_t background[4])
 {
   if (!r)
     return;
@@ -569,8 +582,8 @@ int wf_raster_set_depth_cue(WfRaster *r, double strength)
   return WF_OK;
 }
 
-int wf_raster_draw(WfRaster *r, const float *frame, uint8_t *pixels,
-                   int stride, WfRasterFormat format)
+int wf_raster_draw(WfRaster *r, const float *frame, uint8_t *pixels, int stride,
+                   WfRasterFormat format)
 {
   if (!r || !pixels || stride < 4 * r->width ||
       (format != WF_RASTER_RGBA && format != WF_RASTER_BGRX))
@@ -686,8 +699,7 @@ size_t wf_raster_drawn_edges(const WfRaster *r)
   return r ? r->drawn : 0;
 }
 
-int wf_raster_project(const WfRaster *r, const float xyz[3], float *x,
-                      float *y, float *depth)
+int wf_raster_project(const WfRaster *r, const float xyz[3], float *x, float *y, float *depth)
 {
   if (!r || !xyz)
     return WF_ERR_BAD_ARG;

@@ -45,8 +45,7 @@ typedef enum WfRasterFormat {
  * 3 * num_vertices floats. Lines default to opaque white on opaque black.
  * Returns NULL and sets *status (if non-NULL) to WF_ERR_BAD_ARG (NULL scene,
  * bad size, a face index out of range) or WF_ERR_NOMEM. */
-WfRaster *wf_raster_new(const WfScene *scene, int width, int height,
-                        int *status);
+WfRaster *wf_raster_new(const WfScene *scene, int width, int height, int *status);
 /* NULL is a no-op. */
 void wf_raster_free(WfRaster *r);
 
@@ -61,8 +60,8 @@ int wf_raster_set_size(WfRaster *r, int width, int height);
  * vertical field of view (1 .. 170 degrees; the horizontal one when the image
  * is taller than wide). WF_ERR_BAD_ARG on a value out of range (the camera is
  * then unchanged). */
-int wf_raster_set_camera(WfRaster *r, double azimuth, double elevation,
-                         double distance, double fov);
+int wf_raster_set_camera(WfRaster *r, double azimuth, double elevation, double distance,
+                         double fov);
 
 /* Refits the camera target and auto-fit distance to the bounding box of a
  * frame (3 * num_vertices floats; NULL = the scene's reference positions,
@@ -73,8 +72,7 @@ int wf_raster_fit(WfRaster *r, const float *frame);
 /* Line and background colours as R, G, B, A bytes. The line alpha scales the
  * line's opacity; the background alpha goes to the alpha byte of RGBA output
  * where no line covers the pixel. */
-void wf_raster_set_colors(WfRaster *r, const uint8_t line[4],
-                          const uint8_t background[4]);
+void wf_raster_set_colors(WfRaster *r, const uint8_t line[4], const uint8_t background[4]);
 
 /* Depth cueing strength in [0, 1]: the farthest point of the model is drawn
  * with (1 - strength) of the opacity of the nearest. WF_ERR_BAD_ARG outside. */
@@ -91,8 +89,8 @@ void wf_raster_set_hidden_lines(WfRaster *r, int enable);
  * touching a non-finite vertex are skipped; edges are clipped against the near
  * plane and the viewport, so any camera is safe. Allocates nothing.
  * WF_ERR_BAD_ARG on a NULL image, a short stride or an unknown format. */
-int wf_raster_draw(WfRaster *r, const float *frame, uint8_t *pixels,
-                   int stride, WfRasterFormat format);
+int wf_raster_draw(WfRaster *r, const float *frame, uint8_t *pixels, int stride,
+                   WfRasterFormat format);
 
 /* Number of unique edges drawn (an edge shared by two faces counts once). */
 size_t wf_raster_num_edges(const WfRaster *r);
@@ -103,8 +101,7 @@ size_t wf_raster_drawn_edges(const WfRaster *r);
  * y down, pixel centres at +0.5) and its view depth (distance along the view
  * direction). Returns 0, or WF_ERR_BAD_ARG when the point is behind the near
  * plane (the outputs are then untouched). Any output pointer may be NULL. */
-int wf_raster_project(const WfRaster *r, const float xyz[3], float *x,
-                      float *y, float *depth);
+int wf_raster_project(const WfRaster *r, const float xyz[3], float *x, float *y, float *depth);
 
 #ifdef __cplusplus
 }

@@ -73,7 +73,8 @@ static void check_index(const Coded *c, WfProfile profile)
     CHECK_MSG(r.type == c->type[k], "record %zu type %d, coded %d", k, r.type, c->type[k]);
     CHECK(r.profile == profile);
     /* Fewer bytes than needed: too small, never a wrong answer. */
-    size_t need = 4u + (r.frame_size < WF_SLICE_HEADER_SIZE ? r.frame_size : WF_SLICE_HEADER_SIZE);
+    size_t need =
+        4u + (r.frame_size < WF_SLICE_HEADER_SIZE ? r.frame_size : WF_SLICE_HEADER_SIZE);
     CHECK(need <= peek);
     for (size_t s = 0; s < need; s++) {
       WfContainerRecord q;
@@ -105,7 +106,8 @@ static void check_seek(const Coded *c, const WfScene *scene)
   for (uint32_t k = 0; k < FRAMES; k++) {
     const uint8_t *f;
     size_t fs;
-    CHECK_OK(wf_container_next_frame(c->file + c->offset[k], c->size - c->offset[k], &f, &fs, NULL));
+    CHECK_OK(wf_container_next_frame(c->file + c->offset[k], c->size - c->offset[k], &f, &fs,
+                                     NULL));
     CHECK_OK(wf_decoder_decode(dec, f, fs, straight + (size_t)3 * nv * k, NULL));
   }
   uint8_t keys[FRAMES];
@@ -122,7 +124,8 @@ static void check_seek(const Coded *c, const WfScene *scene)
       const uint8_t *f;
       size_t fs;
       WfFrameInfo info;
-      CHECK_OK(wf_container_next_frame(c->file + c->offset[k], c->size - c->offset[k], &f, &fs, NULL));
+      CHECK_OK(wf_container_next_frame(c->file + c->offset[k], c->size - c->offset[k], &f, &fs,
+                                       NULL));
       CHECK_OK(wf_decoder_decode(dec, f, fs, out, &info));
       if (k == r)
         CHECK(info.type == WF_FRAME_I);

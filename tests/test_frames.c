@@ -163,8 +163,8 @@ static void round_trip(uint32_t seed, uint32_t levels, uint32_t key_int)
     /* With 2 levels the step is the whole range: small motions quantise to 0. */
     if (want == WF_FRAME_P && levels == 2 && ei.type == WF_FRAME_EMPTY)
       want = WF_FRAME_EMPTY;
-    CHECK_MSG(ei.type == want, "seed %u levels %u key %u frame %u: type %d, want %d",
-              seed, levels, key_int, f, ei.type, want);
+    CHECK_MSG(ei.type == want, "seed %u levels %u key %u frame %u: type %d, want %d", seed,
+              levels, key_int, f, ei.type, want);
     CHECK_MSG(ei.clipped == 0, "seed %u frame %u: %u clipped", seed, f, ei.clipped);
     CHECK(ei.frame_number == f);
     WfFrameType pt;
@@ -200,8 +200,8 @@ static void round_trip(uint32_t seed, uint32_t levels, uint32_t key_int)
         float d = delta[3 * node_of(v) + i];
         double err = fabs((double)out[j] - orig[j]);
         double tol = 0.5 * d + ldexp(fabs(orig[j]) + 4.0 * d * levels, -22);
-        CHECK_MSG(err <= tol, "seed %u levels %u frame %u sample %u: error %g > %g",
-                  seed, levels, f, j, err, tol);
+        CHECK_MSG(err <= tol, "seed %u levels %u frame %u sample %u: error %g > %g", seed,
+                  levels, f, j, err, tol);
         if (node_of(v) == 1 || (node_of(v) == 2 && i == 2) || orig[j] == ref[j]) {
           if (ei.type == WF_FRAME_I || node_of(v) != 0)
             CHECK_MSG(out[j] == ref[j], "frame %u sample %u moved", f, j);
@@ -244,7 +244,7 @@ static void test_force_key_and_levels(void)
       wf_encoder_force_key(enc);
     if (f == 10) {
       CHECK_OK(wf_encoder_set_levels(enc, 32)); /* at the next I-frame */
-      CHECK_OK(wf_encoder_set_key_int(enc, 3));  /* at once: I at 12 */
+      CHECK_OK(wf_encoder_set_key_int(enc, 3)); /* at once: I at 12 */
     }
     size_t n;
     WfFrameInfo ei;
@@ -320,7 +320,8 @@ static void test_params(void)
   CHECK(enc && st == WF_OK);
   uint8_t buf[8192];
   size_t n;
-  CHECK(wf_encoder_encode(enc, frame_at(&q, 1), buf, sizeof(buf), &n, NULL) == WF_ERR_NO_REFERENCE);
+  CHECK(wf_encoder_encode(enc, frame_at(&q, 1), buf, sizeof(buf), &n, NULL) ==
+        WF_ERR_NO_REFERENCE);
   CHECK_OK(wf_encoder_set_sequence_ranges(enc, q.frames, NF));
   /* output too small: fails, state untouched (same bytes next time) */
   CHECK(wf_encoder_encode(enc, frame_at(&q, 1), buf, 5, &n, NULL) == WF_ERR_BUFFER_TOO_SMALL);
@@ -328,7 +329,8 @@ static void test_params(void)
   uint8_t first[8192];
   size_t first_n;
   CHECK_OK(wf_encoder_encode(enc, frame_at(&q, 1), first, sizeof(first), &first_n, NULL));
-  CHECK(wf_encoder_encode(enc, frame_at(&q, 2), buf, first_n / 2, &n, NULL) == WF_ERR_BUFFER_TOO_SMALL);
+  CHECK(wf_encoder_encode(enc, frame_at(&q, 2), buf, first_n / 2, &n, NULL) ==
+        WF_ERR_BUFFER_TOO_SMALL);
   WfFrameInfo ei;
   CHECK_OK(wf_encoder_encode(enc, frame_at(&q, 2), buf, sizeof(buf), &n, &ei));
   CHECK(ei.type == WF_FRAME_P && ei.frame_number == 1);
@@ -376,8 +378,8 @@ static void test_concealment(WfConcealment mode)
           float m = l1[j] - l2[j];
           want = l1[j] + m;
         }
-        CHECK_MSG(ob[j] == want, "mode %d sample %u: concealed %g want %g", mode, j,
-                  ob[j], want);
+        CHECK_MSG(ob[j] == want, "mode %d sample %u: concealed %g want %g", mode, j, ob[j],
+                  want);
       }
       memcpy(conc, ob, sizeof(ob));
       continue;
@@ -392,8 +394,8 @@ static void test_concealment(WfConcealment mode)
       for (uint32_t j = 0; j < 3 * NV; j++) {
         double step_a = (double)oa[j] - pa[j], step_b = (double)ob[j] - conc[j];
         double tol = ldexp(fabs(oa[j]) + fabs(ob[j]) + 1.0, -21);
-        CHECK_MSG(fabs(step_a - step_b) <= tol, "mode %d sample %u: step %g vs %g",
-                  mode, j, step_a, step_b);
+        CHECK_MSG(fabs(step_a - step_b) <= tol, "mode %d sample %u: step %g vs %g", mode, j,
+                  step_a, step_b);
         if (step_a == 0.0)
           CHECK(ob[j] == conc[j]);
         some_differ |= oa[j] != ob[j];
@@ -411,8 +413,8 @@ static void test_concealment(WfConcealment mode)
 }
 
 /* Decoding fails with status want; the state and out are untouched. */
-static void expect_reject(WfDecoder *dec, const uint8_t *data, size_t size,
-                          int want, const char *what)
+static void expect_reject(WfDecoder *dec, const uint8_t *data, size_t size, int want,
+                          const char *what)
 {
   float out[3 * NV];
   memset(out, 0x5A, sizeof(out));
@@ -430,7 +432,8 @@ static void test_truncation_and_hostile(void)
   Seq q = make_seq(5);
   WfEncoder *enc = seq_encoder(&q, 256, 0);
   size_t bound = wf_encoder_frame_bound(enc);
-  uint8_t *fi = malloc(bound), *fp = malloc(bound), *fp2 = malloc(bound), *tmp = malloc(bound + 8);
+  uint8_t *fi = malloc(bound), *fp = malloc(bound), *fp2 = malloc(bound),
+          *tmp = malloc(bound + 8);
   size_t ni, np, np2, ne;
   uint8_t fe[16];
   CHECK_OK(wf_encoder_encode(enc, frame_at(&q, EMPTY_AT - 2), fi, bound, &ni, NULL));
@@ -505,10 +508,10 @@ static void test_truncation_and_hostile(void)
   expect_reject(dec, tmp, np2, WF_ERR_CORRUPT, "EMPTY with a body");
   /* the I-frame's table: node 0 flags at byte 6, delta at 7..10 */
   CHECK(fi[6] == 7);
-  const uint8_t bad_delta[][4] = {{0, 0, 0x80, 0x7F},  /* +inf */
-                                  {0, 0, 0xC0, 0x7F},  /* NaN */
-                                  {0, 0, 0x80, 0xBF},  /* -1 */
-                                  {0, 0, 0, 0}};       /* 0 */
+  const uint8_t bad_delta[][4] = {{0, 0, 0x80, 0x7F}, /* +inf */
+                                  {0, 0, 0xC0, 0x7F}, /* NaN */
+                                  {0, 0, 0x80, 0xBF}, /* -1 */
+                                  {0, 0, 0, 0}};      /* 0 */
   for (unsigned k = 0; k < 4; k++) {
     memcpy(tmp, fi, ni);
     memcpy(tmp + 7, bad_delta[k], 4);
@@ -654,8 +657,10 @@ static void test_horse(void)
   }
   uint8_t h[32];
   CHECK(fread(h, 1, 32, f) == 32 && memcmp(h, "POINTCACHE2", 12) == 0);
-  uint32_t np = (uint32_t)h[16] | (uint32_t)h[17] << 8 | (uint32_t)h[18] << 16 | (uint32_t)h[19] << 24;
-  uint32_t ns = (uint32_t)h[28] | (uint32_t)h[29] << 8 | (uint32_t)h[30] << 16 | (uint32_t)h[31] << 24;
+  uint32_t np =
+      (uint32_t)h[16] | (uint32_t)h[17] << 8 | (uint32_t)h[18] << 16 | (uint32_t)h[19] << 24;
+  uint32_t ns =
+      (uint32_t)h[28] | (uint32_t)h[29] << 8 | (uint32_t)h[30] << 16 | (uint32_t)h[31] << 24;
   CHECK(np == 8431 && ns == 48);
   size_t nf = 3u * (size_t)np;
   float *frames = malloc(sizeof(float) * nf * ns);
@@ -799,8 +804,8 @@ static void test_adaptive_growing(void)
         if (d == 0.0f)
           CHECK(out[j] == fr[j]);
         else if (err > tol) {
-          CHECK_MSG(0, "variant %u frame %u sample %u: error %g > step/2 %g", variant, f,
-                    j, err, 0.5 * d);
+          CHECK_MSG(0, "variant %u frame %u sample %u: error %g > step/2 %g", variant, f, j,
+                    err, 0.5 * d);
           break;
         }
       }
@@ -955,8 +960,9 @@ static void slices_on(const WfScene *scene, const float *frames, uint32_t nframe
   }
   CHECK(dropped_once);
   printf("%s, %u vertices, max %u: %.1f slices per coded frame, %zu bytes vs %zu unsliced "
-         "(+%.2f%%)\n", name, scene->num_vertices, max, (double)slices / (double)coded, bytes,
-         pbytes, 100.0 * ((double)bytes / (double)pbytes - 1.0));
+         "(+%.2f%%)\n",
+         name, scene->num_vertices, max, (double)slices / (double)coded, bytes, pbytes,
+         100.0 * ((double)bytes / (double)pbytes - 1.0));
   free(buf);
   free(pbuf);
   free(part);

@@ -14,8 +14,8 @@
 /* Statistics of one run of the model. */
 typedef struct Run {
   uint64_t lost;
-  uint64_t bursts;       /* maximal runs of consecutive losses */
-  double burst_sq;       /* sum of squared burst lengths */
+  uint64_t bursts; /* maximal runs of consecutive losses */
+  double burst_sq; /* sum of squared burst lengths */
 } Run;
 
 static void run_model(WfGilbert *g, uint32_t n, Run *out)
@@ -65,8 +65,7 @@ typedef struct Theory {
   double burst;
 } Theory;
 
-static void theory(double p, double r, double lb, double lg, uint32_t n,
-                   Theory *t)
+static void theory(double p, double r, double lb, double lg, uint32_t n, Theory *t)
 {
   const double pi = p / (p + r);
   const double lambda = 1.0 - p - r;
@@ -75,13 +74,13 @@ static void theory(double p, double r, double lb, double lg, uint32_t n,
   const double var = L * (1.0 - L) + 2.0 * d * d * pi * (1.0 - pi) * lambda / (1.0 - lambda);
   t->loss = L;
   t->loss_se = sqrt(var / n);
-  const double p11 = pi * lb * ((1.0 - r) * lb + r * lg) +
-                     (1.0 - pi) * lg * (p * lb + (1.0 - p) * lg);
+  const double p11 =
+      pi * lb * ((1.0 - r) * lb + r * lg) + (1.0 - pi) * lg * (p * lb + (1.0 - p) * lg);
   t->burst = L / (L - p11);
 }
 
-static void check_setting(double p, double r, double lb, double lg,
-                          uint64_t seed, const char *label)
+static void check_setting(double p, double r, double lb, double lg, uint64_t seed,
+                          const char *label)
 {
   WfGilbert g;
   wf_gilbert_init(&g, p, r, lb, lg, seed);
@@ -101,14 +100,14 @@ static void check_setting(double p, double r, double lb, double lg,
   }
   printf("%-22s p=%.5f r=%.4f 1-h=%.2f 1-k=%.2f | loss %.5f (theory %.5f, "
          "se %.5f) | burst %.4f (theory %.4f, se %.4f, %llu bursts)\n",
-         label, p, r, lb, lg, loss, t.loss, t.loss_se, burst, t.burst,
-         burst_se, (unsigned long long)run.bursts);
+         label, p, r, lb, lg, loss, t.loss, t.loss_se, burst, t.burst, burst_se,
+         (unsigned long long)run.bursts);
   CHECK_MSG(fabs(loss - t.loss) <= NSE * t.loss_se,
-            "%s seed %llu: loss %.6f vs %.6f (tol %.6f)", label,
-            (unsigned long long)seed, loss, t.loss, NSE * t.loss_se);
+            "%s seed %llu: loss %.6f vs %.6f (tol %.6f)", label, (unsigned long long)seed,
+            loss, t.loss, NSE * t.loss_se);
   CHECK_MSG(fabs(burst - t.burst) <= NSE * burst_se,
-            "%s seed %llu: burst %.5f vs %.5f (tol %.5f)", label,
-            (unsigned long long)seed, burst, t.burst, NSE * burst_se);
+            "%s seed %llu: burst %.5f vs %.5f (tol %.5f)", label, (unsigned long long)seed,
+            burst, t.burst, NSE * burst_se);
 }
 
 static void test_from_rate(void)
@@ -170,7 +169,7 @@ static void test_determinism(void)
 static void test_coupling(void)
 {
   static uint8_t prev[200000];
-  const double rates[] = { 0.01, 0.05, 0.1, 0.2, 0.3 };
+  const double rates[] = {0.01, 0.05, 0.1, 0.2, 0.3};
   uint32_t prev_lost = 0;
   for (size_t k = 0; k < sizeof rates / sizeof rates[0]; k++) {
     double p, r;
@@ -185,8 +184,7 @@ static void test_coupling(void)
       prev[i] = x;
       lost += x;
     }
-    CHECK_MSG(broken == 0, "rate %.2f drops %u losses of the previous rate",
-              rates[k], broken);
+    CHECK_MSG(broken == 0, "rate %.2f drops %u losses of the previous rate", rates[k], broken);
     CHECK(lost >= prev_lost);
     prev_lost = lost;
   }
@@ -194,7 +192,9 @@ static void test_coupling(void)
 
 static void test_cumulative(void)
 {
-  enum { N = 100000 };
+  enum {
+    N = 100000
+  };
   static uint8_t pat[N], base[N];
   double p, r;
   CHECK_OK(wf_gilbert_from_rate(0.05, 3.0, &p, &r));
@@ -206,7 +206,7 @@ static void test_cumulative(void)
     have += pat[i];
   }
   memcpy(base, pat, N);
-  const double targets[] = { 0.05, 0.1, 0.2, 0.3 };
+  const double targets[] = {0.05, 0.1, 0.2, 0.3};
   for (size_t k = 0; k < sizeof targets / sizeof targets[0]; k++) {
     size_t lost = 0;
     double t = targets[k];
@@ -248,10 +248,12 @@ static void test_cumulative(void)
  * here as generator draws rather than timed. */
 static void test_cumulative_long_bursts(void)
 {
-  enum { N = 764 };
+  enum {
+    N = 764
+  };
   static uint8_t pat[N];
-  const double bursts[] = { 1e9, 1e6, 764.0, 50.0 };
-  const double rates[] = { 0.3, 0.5, 0.99 };
+  const double bursts[] = {1e9, 1e6, 764.0, 50.0};
+  const double rates[] = {0.3, 0.5, 0.99};
   for (size_t bi = 0; bi < sizeof bursts / sizeof bursts[0]; bi++)
     for (size_t ri = 0; ri < sizeof rates / sizeof rates[0]; ri++) {
       size_t lost = 0, count = 0;
@@ -276,8 +278,8 @@ int main(void)
   test_cumulative();
   test_cumulative_long_bursts();
 
-  const double rates[] = { 0.01, 0.10, 0.30 };
-  const double bursts[] = { 2.0, 3.0, 4.0 };
+  const double rates[] = {0.01, 0.10, 0.30};
+  const double bursts[] = {2.0, 3.0, 4.0};
   uint64_t seed = 20240601;
   for (size_t i = 0; i < 3; i++) {
     for (size_t j = 0; j < 3; j++) {

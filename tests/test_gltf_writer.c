@@ -85,8 +85,8 @@ static void check_read_back(const char *path, const WfScene *s, double *max_err)
         if (e > *max_err)
           *max_err = e;
         /* reference + (frame - reference) in float: a few ulps of the values */
-        CHECK_MSG(e <= 4e-7 * (fabs(a[i]) + 4.0), "%s frame %u value %u: %.9g vs %.9g", path, k,
-                  i, a[i], b[i]);
+        CHECK_MSG(e <= 4e-7 * (fabs(a[i]) + 4.0), "%s frame %u value %u: %.9g vs %.9g", path,
+                  k, i, a[i], b[i]);
       }
     }
     wf_anim_close(an);

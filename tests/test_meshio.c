@@ -20,17 +20,16 @@ static int msg_has(const char *needle)
 static void test_obj_declaration_groups(void)
 {
   /* Blender layout: each o block declares its vertices, then its faces. */
-  wftest_write_text(wftest_path("decl.obj"),
-             "# two objects\r\n"
-             "mtllib x.mtl\n"
-             "o Skin\n"
-             "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n"
-             "vt 0 0\nvn 0 0 1\n"
-             "f 1/1/1 2/1/1 3/1/1 4/1/1\n"
-             "o Teeth\n"
-             "v 5 5 5\nv 6 5 5\nv 5 6 5.5\n"
-             "usemtl m\ns off\n"
-             "f -3 -2//1 -1/1\n");
+  wftest_write_text(wftest_path("decl.obj"), "# two objects\r\n"
+                                             "mtllib x.mtl\n"
+                                             "o Skin\n"
+                                             "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n"
+                                             "vt 0 0\nvn 0 0 1\n"
+                                             "f 1/1/1 2/1/1 3/1/1 4/1/1\n"
+                                             "o Teeth\n"
+                                             "v 5 5 5\nv 6 5 5\nv 5 6 5.5\n"
+                                             "usemtl m\ns off\n"
+                                             "f -3 -2//1 -1/1\n");
   WfScene *s = NULL;
   CHECK_OK(wf_mesh_read(wftest_path("decl.obj"), &s));
   CHECK(s && s->num_nodes == 2 && s->num_vertices == 7);
@@ -48,11 +47,10 @@ static void test_obj_declaration_groups(void)
 static void test_obj_use_groups(void)
 {
   /* All vertices first, then g blocks using contiguous ranges. */
-  wftest_write_text(wftest_path("use.obj"),
-             "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n"
-             "v 2 0 0\nv 3 0 0\nv 3 1 0\n"
-             "g left\nf 1 2 3\nf 1 3 4\n"
-             "g right\nf 5//1 6//1 7//1\n");
+  wftest_write_text(wftest_path("use.obj"), "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n"
+                                            "v 2 0 0\nv 3 0 0\nv 3 1 0\n"
+                                            "g left\nf 1 2 3\nf 1 3 4\n"
+                                            "g right\nf 5//1 6//1 7//1\n");
   WfScene *s = NULL;
   CHECK_OK(wf_mesh_read(wftest_path("use.obj"), &s));
   CHECK(s && s->num_nodes == 2);
@@ -65,9 +63,8 @@ static void test_obj_use_groups(void)
   wf_scene_free(s);
 
   /* Groups sharing a vertex fit no rule: one node named after the file. */
-  wftest_write_text(wftest_path("shared.obj"),
-             "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n"
-             "g a\nf 1 2 3\ng b\nf 3 4 1\n");
+  wftest_write_text(wftest_path("shared.obj"), "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n"
+                                               "g a\nf 1 2 3\ng b\nf 3 4 1\n");
   CHECK_OK(wf_mesh_read(wftest_path("shared.obj"), &s));
   CHECK(s && s->num_nodes == 1 && strcmp(s->nodes[0].name, "shared") == 0);
   CHECK(s && s->nodes[0].num_faces == 2 && s->nodes[0].face_index[4] == 3);
@@ -113,7 +110,7 @@ static void test_obj_errors(void)
 static void test_openmesh_formats(void)
 {
   wftest_write_text(wftest_path("quad.off"),
-             "OFF\n5 2 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n0.5 2 0\n4 0 1 2 3\n3 3 2 4\n");
+                    "OFF\n5 2 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n0.5 2 0\n4 0 1 2 3\n3 3 2 4\n");
   WfScene *s = NULL;
   CHECK_OK(wf_mesh_read(wftest_path("quad.off"), &s));
   CHECK(s && s->num_nodes == 1 && s->num_vertices == 5 && s->nodes[0].num_faces == 2);
@@ -124,10 +121,11 @@ static void test_openmesh_formats(void)
   }
   wf_scene_free(s);
 
-  wftest_write_text(wftest_path("tri.ply"),
-             "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n"
-             "property float z\nelement face 2\nproperty list uchar int vertex_indices\n"
-             "end_header\n0 0 0\n1 0 0\n0 1 0\n0 0 3\n3 0 1 2\n3 0 2 3\n");
+  wftest_write_text(
+      wftest_path("tri.ply"),
+      "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n"
+      "property float z\nelement face 2\nproperty list uchar int vertex_indices\n"
+      "end_header\n0 0 0\n1 0 0\n0 1 0\n0 0 3\n3 0 1 2\n3 0 2 3\n");
   CHECK_OK(wf_mesh_read(wftest_path("tri.ply"), &s));
   CHECK(s && s->num_vertices == 4 && s->nodes[0].num_faces == 2);
   if (s && s->num_vertices == 4)
@@ -215,11 +213,14 @@ static void test_pc2(void)
   memcpy(bad, h, sizeof(h));
   bad[0] = 'X';
   wftest_write_bytes(wftest_path("magic.pc2"), bad, sizeof(bad));
-  CHECK(wf_anim_open(wftest_path("magic.pc2"), s, &a) == WF_MESHIO_ERR_FORMAT && msg_has("signature"));
+  CHECK(wf_anim_open(wftest_path("magic.pc2"), s, &a) == WF_MESHIO_ERR_FORMAT &&
+        msg_has("signature"));
   wftest_write_bytes(wftest_path("short.pc2"), h, sizeof(h) - 1);
-  CHECK(wf_anim_open(wftest_path("short.pc2"), s, &a) == WF_MESHIO_ERR_FORMAT && msg_has("truncated"));
+  CHECK(wf_anim_open(wftest_path("short.pc2"), s, &a) == WF_MESHIO_ERR_FORMAT &&
+        msg_has("truncated"));
   wftest_write_bytes(wftest_path("hdr.pc2"), h, 20);
-  CHECK(wf_anim_open(wftest_path("hdr.pc2"), s, &a) == WF_MESHIO_ERR_FORMAT && msg_has("hdr.pc2"));
+  CHECK(wf_anim_open(wftest_path("hdr.pc2"), s, &a) == WF_MESHIO_ERR_FORMAT &&
+        msg_has("hdr.pc2"));
   memcpy(bad, h, sizeof(h));
   bad[31] = 0x7F; /* 2^31 - ... samples, far beyond the file */
   wftest_write_bytes(wftest_path("huge.pc2"), bad, sizeof(bad));
@@ -248,7 +249,10 @@ static void put_be(uint8_t *p, uint32_t v)
 
 static void test_mdd(void)
 {
-  enum { NV = 7, NF = 3 };
+  enum {
+    NV = 7,
+    NF = 3
+  };
   uint8_t buf[8 + 4 * NF + NF * NV * 12];
   put_be(buf, NF);
   put_be(buf + 4, NV);
@@ -280,14 +284,17 @@ static void test_mdd(void)
   }
   wf_anim_close(a);
   wftest_write_bytes(wftest_path("short.mdd"), buf, sizeof(buf) - 4);
-  CHECK(wf_anim_open(wftest_path("short.mdd"), NULL, &a) == WF_MESHIO_ERR_FORMAT && msg_has("short.mdd"));
-  wftest_write_bytes(wftest_path("long.mdd"), buf, sizeof(buf)); /* fine, then one byte extra */
+  CHECK(wf_anim_open(wftest_path("short.mdd"), NULL, &a) == WF_MESHIO_ERR_FORMAT &&
+        msg_has("short.mdd"));
+  wftest_write_bytes(wftest_path("long.mdd"), buf,
+                     sizeof(buf)); /* fine, then one byte extra */
   FILE *fp = fopen(wftest_path("long.mdd"), "ab");
   if (fp) {
     fputc(0, fp);
     fclose(fp);
   }
-  CHECK(wf_anim_open(wftest_path("long.mdd"), NULL, &a) == WF_MESHIO_ERR_FORMAT && msg_has("after"));
+  CHECK(wf_anim_open(wftest_path("long.mdd"), NULL, &a) == WF_MESHIO_ERR_FORMAT &&
+        msg_has("after"));
   put_be(buf + 4, 0x7FFFFFFF);
   wftest_write_bytes(wftest_path("pts.mdd"), buf, sizeof(buf));
   CHECK(wf_anim_open(wftest_path("pts.mdd"), NULL, &a) == WF_MESHIO_ERR_FORMAT);
@@ -315,7 +322,8 @@ static void test_obj_sequence(void)
   }
   wf_objseq_writer_close(w);
   wf_objseq_writer_close(NULL);
-  CHECK(access(wftest_path("seq_001.obj"), F_OK) == 0 && access(wftest_path("seq_000.obj"), F_OK) != 0);
+  CHECK(access(wftest_path("seq_001.obj"), F_OK) == 0 &&
+        access(wftest_path("seq_000.obj"), F_OK) != 0);
 
   /* A written frame reads back as the same node table. */
   WfScene *back = NULL;
@@ -344,10 +352,13 @@ static void test_obj_sequence(void)
   CHECK_OK(wf_mesh_read(wftest_path("quad.off"), &other)); /* 5 vertices, not 7 */
   CHECK(wf_anim_open(wftest_path("seq_%03d.obj"), other, &a) == WF_ERR_MISMATCH && a == NULL);
   wf_scene_free(other);
-  CHECK(wf_anim_open(wftest_path("seq_%03d_%d.obj"), s, &a) == WF_ERR_BAD_ARG && msg_has("one"));
+  CHECK(wf_anim_open(wftest_path("seq_%03d_%d.obj"), s, &a) == WF_ERR_BAD_ARG &&
+        msg_has("one"));
   CHECK(wf_anim_open(wftest_path("seq_%s.obj"), s, &a) == WF_ERR_BAD_ARG);
-  CHECK(wf_anim_open(wftest_path("nothing_%d.obj"), s, &a) == WF_MESHIO_ERR_IO && msg_has("no frame file"));
-  CHECK(wf_objseq_writer_open(wftest_path("x_%n.obj"), s, 0, &w) == WF_ERR_BAD_ARG && w == NULL);
+  CHECK(wf_anim_open(wftest_path("nothing_%d.obj"), s, &a) == WF_MESHIO_ERR_IO &&
+        msg_has("no frame file"));
+  CHECK(wf_objseq_writer_open(wftest_path("x_%n.obj"), s, 0, &w) == WF_ERR_BAD_ARG &&
+        w == NULL);
 
   /* A frame file that loses a vertex fails at read time. */
   wftest_write_text(wftest_path("seq_003.obj"), "v 0 0 0\n");

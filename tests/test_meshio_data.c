@@ -65,9 +65,12 @@ int main(void)
   wf_scene_free(s);
 
   /* The other two sequences: counts of README.md. */
-  static const struct { const char *name; uint32_t v, f, frames; } seq[] = {
-    {"chickenCrossing", 3030, 5664, 400},
-    {"pcow", 2904, 5804, 204},
+  static const struct {
+    const char *name;
+    uint32_t v, f, frames;
+  } seq[] = {
+      {"chickenCrossing", 3030, 5664, 400},
+      {"pcow", 2904, 5804, 204},
   };
   for (size_t i = 0; i < 2; i++) {
     snprintf(mesh, sizeof(mesh), "%s/%s/mesh.obj", d, seq[i].name);

@@ -82,8 +82,8 @@ static int add_accessor(Gltf *g, const void *data, size_t count, const char *typ
         lo[a] = fminf(lo[a], f[3 * i + a]);
         hi[a] = fmaxf(hi[a], f[3 * i + a]);
       }
-    snprintf(mm, sizeof(mm), ",\"min\":[%.9g,%.9g,%.9g],\"max\":[%.9g,%.9g,%.9g]", lo[0], lo[1],
-             lo[2], hi[0], hi[1], hi[2]);
+    snprintf(mm, sizeof(mm), ",\"min\":[%.9g,%.9g,%.9g],\"max\":[%.9g,%.9g,%.9g]", lo[0],
+             lo[1], lo[2], hi[0], hi[1], hi[2]);
   }
   if (!strcmp(type, "SCALAR") && ctype == 5126 && count > 0) {
     const float *f = data;
@@ -95,8 +95,9 @@ static int add_accessor(Gltf *g, const void *data, size_t count, const char *typ
     snprintf(mm, sizeof(mm), ",\"min\":[%.9g],\"max\":[%.9g]", lo, hi);
   }
   size_t vl = strlen(g->views), al = strlen(g->accessors);
-  snprintf(g->views + vl, sizeof(g->views) - vl, "%s{\"buffer\":0,\"byteOffset\":%zu,\"byteLength\":%zu}",
-           g->n ? "," : "", off, esz * count);
+  snprintf(g->views + vl, sizeof(g->views) - vl,
+           "%s{\"buffer\":0,\"byteOffset\":%zu,\"byteLength\":%zu}", g->n ? "," : "", off,
+           esz * count);
   snprintf(g->accessors + al, sizeof(g->accessors) - al,
            "%s{\"bufferView\":%d,\"componentType\":%d,\"count\":%zu,\"type\":\"%s\"%s}",
            g->n ? "," : "", g->n, ctype, count, type, mm);
@@ -118,10 +119,11 @@ static void write_gltf(const char *path, Gltf *g, const char *body)
   if (pl > 4 && !strcmp(path + pl - 4, ".glb")) {
     size_t cap = strlen(body) + strlen(g->accessors) + strlen(g->views) + 256;
     char *json = malloc(cap + 4);
-    int n = snprintf(json, cap,
-                     "{\"asset\":{\"version\":\"2.0\",\"generator\":\"test_meshio_gltf\"},%s,"
-                     "\"accessors\":[%s],\"bufferViews\":[%s],\"buffers\":[{\"byteLength\":%zu}]}",
-                     body, g->accessors, g->views, g->bin.len);
+    int n =
+        snprintf(json, cap,
+                 "{\"asset\":{\"version\":\"2.0\",\"generator\":\"test_meshio_gltf\"},%s,"
+                 "\"accessors\":[%s],\"bufferViews\":[%s],\"buffers\":[{\"byteLength\":%zu}]}",
+                 body, g->accessors, g->views, g->bin.len);
     while (n % 4)
       json[n++] = ' ';
     FILE *f = fopen(path, "wb");
@@ -150,7 +152,8 @@ static void write_gltf(const char *path, Gltf *g, const char *body)
   fprintf(f,
           "{\"asset\":{\"version\":\"2.0\",\"generator\":\"test_meshio_gltf\"},%s,"
           "\"accessors\":[%s],\"bufferViews\":[%s],"
-          "\"buffers\":[{\"byteLength\":%zu,\"uri\":\"data:application/octet-stream;base64,%s\"}]}\n",
+          "\"buffers\":[{\"byteLength\":%zu,\"uri\":\"data:application/"
+          "octet-stream;base64,%s\"}]}\n",
           body, g->accessors, g->views, g->bin.len, b64);
   fclose(f);
   free(b64);
@@ -162,15 +165,16 @@ static void write_gltf(const char *path, Gltf *g, const char *body)
 /* Primitive A: a quad (4 vertices, 2 triangles); B: a triangle. Two targets
  * each. Node "morphy": translation T, uniform scale S. */
 static const float MA[4][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}};
-static const float MA_T[2][4][3] = {{{0, 0, 1}, {0, 0, 1}, {0, 0, 0}, {0, 0, 0}},
-                                    {{0.5f, 0, 0}, {0, 0.25f, 0}, {-0.5f, 0, 0}, {0, 0, 0.75f}}};
+static const float MA_T[2][4][3] = {
+    {{0, 0, 1}, {0, 0, 1}, {0, 0, 0}, {0, 0, 0}},
+    {{0.5f, 0, 0}, {0, 0.25f, 0}, {-0.5f, 0, 0}, {0, 0, 0.75f}}};
 static const float MB[3][3] = {{2, 0, 0}, {3, 0, 0}, {2, 1, 0}};
 static const float MB_T[2][3][3] = {{{0, 1, 0}, {0, 0, 0}, {0, 0, 0}},
                                     {{0, 0, 0}, {0, 0, -1}, {1, 0, 0}}};
 static const float MT[3] = {1, 2, 3};
 static const float MS = 2.0f;
-#define WAVE_KEYS 13  /* at k / 24 s */
-#define BLINK_KEYS 6  /* at k / 10 s */
+#define WAVE_KEYS 13 /* at k / 24 s */
+#define BLINK_KEYS 6 /* at k / 10 s */
 
 static void wave_weights(int k, float w[2])
 {
@@ -216,12 +220,16 @@ static void write_morph(const char *path)
            "\"nodes\":[{\"name\":\"morphy\",\"mesh\":0,\"translation\":[%g,%g,%g],"
            "\"scale\":[%g,%g,%g]}],"
            "\"meshes\":[{\"name\":\"blob\",\"weights\":[0,0],\"primitives\":["
-           "{\"attributes\":{\"POSITION\":%d},\"indices\":%d,\"targets\":[{\"POSITION\":%d},{\"POSITION\":%d}]},"
-           "{\"attributes\":{\"POSITION\":%d},\"indices\":%d,\"targets\":[{\"POSITION\":%d},{\"POSITION\":%d}]}]}],"
+           "{\"attributes\":{\"POSITION\":%d},\"indices\":%d,\"targets\":[{\"POSITION\":%d},{"
+           "\"POSITION\":%d}]},"
+           "{\"attributes\":{\"POSITION\":%d},\"indices\":%d,\"targets\":[{\"POSITION\":%d},{"
+           "\"POSITION\":%d}]}]}],"
            "\"animations\":["
-           "{\"name\":\"wave\",\"samplers\":[{\"input\":%d,\"output\":%d,\"interpolation\":\"LINEAR\"}],"
+           "{\"name\":\"wave\",\"samplers\":[{\"input\":%d,\"output\":%d,\"interpolation\":"
+           "\"LINEAR\"}],"
            "\"channels\":[{\"sampler\":0,\"target\":{\"node\":0,\"path\":\"weights\"}}]},"
-           "{\"name\":\"blink\",\"samplers\":[{\"input\":%d,\"output\":%d,\"interpolation\":\"LINEAR\"}],"
+           "{\"name\":\"blink\",\"samplers\":[{\"input\":%d,\"output\":%d,\"interpolation\":"
+           "\"LINEAR\"}],"
            "\"channels\":[{\"sampler\":0,\"target\":{\"node\":0,\"path\":\"weights\"}}]}]",
            MT[0], MT[1], MT[2], MS, MS, MS, pa, xa, ta0, ta1, pb, xb, tb0, tb1, awt, awv, abt,
            abv);
@@ -246,8 +254,10 @@ static void morph_expected(const float w[2], float *out)
 /* A 2 x 3 grid along y, two joints: root at the origin (translated by the
  * animation from (0,0,0) at t = 0 to (0.5,0,0) at t = 0.5) and child at
  * y = 1 (rotated about z from 0 to 45 degrees over 13 keys at k / 24 s). */
-static const float SP[6][3] = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1, 1, 0}, {0, 2, 0}, {1, 2, 0}};
-static const float SW[6][2] = {{1, 0}, {1, 0}, {0.5f, 0.5f}, {0.5f, 0.5f}, {0, 1}, {0.25f, 0.75f}};
+static const float SP[6][3] = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0},
+                               {1, 1, 0}, {0, 2, 0}, {1, 2, 0}};
+static const float SW[6][2] = {{1, 0},       {1, 0}, {0.5f, 0.5f},
+                               {0.5f, 0.5f}, {0, 1}, {0.25f, 0.75f}};
 #define SKIN_KEYS 13
 
 static double skin_angle(double t)
@@ -271,7 +281,7 @@ static void write_skin(const char *path)
     weights[v][2] = weights[v][3] = 0;
   }
   /* column-major inverse bind matrices: root identity, child T(0,-1,0) */
-  const float ibm[32] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1,
+  const float ibm[32] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0,  0, 1,
                          1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, -1, 0, 1};
   int ap = add_accessor(&g, SP, 6, "VEC3", 5126, 3, 1);
   int ax = add_accessor(&g, idx, 12, "SCALAR", 5123, 1, 0);
@@ -447,42 +457,45 @@ static void check_collada(const char *path)
   CHECK(f != NULL);
   if (!f)
     return;
-  fputs("<?xml version=\"1.0\" encoding=\"utf-8\"?>\n"
-        "<COLLADA xmlns=\"http://www.collada.org/2005/11/COLLADASchema\" version=\"1.4.1\">\n"
-        "<asset><up_axis>Y_UP</up_axis></asset>\n"
-        /* translate.X keyed 1, 2, 4 at 0, 0.5, 1 s */
-        "<library_animations><animation id=\"move\">\n"
-        "<source id=\"move-in\"><float_array id=\"move-in-a\" count=\"3\">0 0.5 1</float_array>"
-        "<technique_common><accessor source=\"#move-in-a\" count=\"3\" stride=\"1\">"
-        "<param name=\"TIME\" type=\"float\"/></accessor></technique_common></source>\n"
-        "<source id=\"move-out\"><float_array id=\"move-out-a\" count=\"3\">1 2 4</float_array>"
-        "<technique_common><accessor source=\"#move-out-a\" count=\"3\" stride=\"1\">"
-        "<param name=\"X\" type=\"float\"/></accessor></technique_common></source>\n"
-        "<source id=\"move-ip\"><Name_array id=\"move-ip-a\" count=\"3\">LINEAR LINEAR LINEAR"
-        "</Name_array><technique_common><accessor source=\"#move-ip-a\" count=\"3\" stride=\"1\">"
-        "<param name=\"INTERPOLATION\" type=\"name\"/></accessor></technique_common></source>\n"
-        "<sampler id=\"move-s\"><input semantic=\"INPUT\" source=\"#move-in\"/>"
-        "<input semantic=\"OUTPUT\" source=\"#move-out\"/>"
-        "<input semantic=\"INTERPOLATION\" source=\"#move-ip\"/></sampler>\n"
-        "<channel source=\"#move-s\" target=\"quadnode/location.X\"/>\n"
-        "</animation></library_animations>\n"
-        "<library_geometries><geometry id=\"quad-mesh\" name=\"quad\"><mesh>\n"
-        "<source id=\"quad-pos\"><float_array id=\"quad-pos-array\" count=\"12\">"
-        "0 0 0 1 0 0 1 1 0 0 1 0</float_array>\n"
-        "<technique_common><accessor source=\"#quad-pos-array\" count=\"4\" stride=\"3\">"
-        "<param name=\"X\" type=\"float\"/><param name=\"Y\" type=\"float\"/>"
-        "<param name=\"Z\" type=\"float\"/></accessor></technique_common></source>\n"
-        "<vertices id=\"quad-verts\"><input semantic=\"POSITION\" source=\"#quad-pos\"/></vertices>\n"
-        "<polylist count=\"1\"><input semantic=\"VERTEX\" source=\"#quad-verts\" offset=\"0\"/>"
-        "<vcount>4</vcount><p>0 1 2 3</p></polylist>\n"
-        "</mesh></geometry></library_geometries>\n"
-        "<library_visual_scenes><visual_scene id=\"Scene\" name=\"Scene\">\n"
-        "<node id=\"quadnode\" name=\"quadnode\"><translate sid=\"location\">1 2 3</translate>"
-        "<instance_geometry url=\"#quad-mesh\"/></node>\n"
-        "</visual_scene></library_visual_scenes>\n"
-        "<scene><instance_visual_scene url=\"#Scene\"/></scene>\n"
-        "</COLLADA>\n",
-        f);
+  fputs(
+      "<?xml version=\"1.0\" encoding=\"utf-8\"?>\n"
+      "<COLLADA xmlns=\"http://www.collada.org/2005/11/COLLADASchema\" version=\"1.4.1\">\n"
+      "<asset><up_axis>Y_UP</up_axis></asset>\n"
+      /* translate.X keyed 1, 2, 4 at 0, 0.5, 1 s */
+      "<library_animations><animation id=\"move\">\n"
+      "<source id=\"move-in\"><float_array id=\"move-in-a\" count=\"3\">0 0.5 1</float_array>"
+      "<technique_common><accessor source=\"#move-in-a\" count=\"3\" stride=\"1\">"
+      "<param name=\"TIME\" type=\"float\"/></accessor></technique_common></source>\n"
+      "<source id=\"move-out\"><float_array id=\"move-out-a\" count=\"3\">1 2 4</float_array>"
+      "<technique_common><accessor source=\"#move-out-a\" count=\"3\" stride=\"1\">"
+      "<param name=\"X\" type=\"float\"/></accessor></technique_common></source>\n"
+      "<source id=\"move-ip\"><Name_array id=\"move-ip-a\" count=\"3\">LINEAR LINEAR LINEAR"
+      "</Name_array><technique_common><accessor source=\"#move-ip-a\" count=\"3\" "
+      "stride=\"1\">"
+      "<param name=\"INTERPOLATION\" type=\"name\"/></accessor></technique_common></source>\n"
+      "<sampler id=\"move-s\"><input semantic=\"INPUT\" source=\"#move-in\"/>"
+      "<input semantic=\"OUTPUT\" source=\"#move-out\"/>"
+      "<input semantic=\"INTERPOLATION\" source=\"#move-ip\"/></sampler>\n"
+      "<channel source=\"#move-s\" target=\"quadnode/location.X\"/>\n"
+      "</animation></library_animations>\n"
+      "<library_geometries><geometry id=\"quad-mesh\" name=\"quad\"><mesh>\n"
+      "<source id=\"quad-pos\"><float_array id=\"quad-pos-array\" count=\"12\">"
+      "0 0 0 1 0 0 1 1 0 0 1 0</float_array>\n"
+      "<technique_common><accessor source=\"#quad-pos-array\" count=\"4\" stride=\"3\">"
+      "<param name=\"X\" type=\"float\"/><param name=\"Y\" type=\"float\"/>"
+      "<param name=\"Z\" type=\"float\"/></accessor></technique_common></source>\n"
+      "<vertices id=\"quad-verts\"><input semantic=\"POSITION\" "
+      "source=\"#quad-pos\"/></vertices>\n"
+      "<polylist count=\"1\"><input semantic=\"VERTEX\" source=\"#quad-verts\" offset=\"0\"/>"
+      "<vcount>4</vcount><p>0 1 2 3</p></polylist>\n"
+      "</mesh></geometry></library_geometries>\n"
+      "<library_visual_scenes><visual_scene id=\"Scene\" name=\"Scene\">\n"
+      "<node id=\"quadnode\" name=\"quadnode\"><translate sid=\"location\">1 2 3</translate>"
+      "<instance_geometry url=\"#quad-mesh\"/></node>\n"
+      "</visual_scene></library_visual_scenes>\n"
+      "<scene><instance_visual_scene url=\"#Scene\"/></scene>\n"
+      "</COLLADA>\n",
+      f);
   fclose(f);
   WfScene *scene = NULL;
   CHECK_OK(wf_mesh_read(path, &scene));
@@ -526,8 +539,8 @@ static void check_collada(const char *path)
   }
   wf_anim_close(anim);
   printf("collada quad: %u vertices, %u face(s) of %u corners; translate animation 3 frames "
-         "at 2 fps, max error %.3g\n", scene->num_vertices, scene->nodes[0].num_faces,
-         scene->nodes[0].face_start[1], err);
+         "at 2 fps, max error %.3g\n",
+         scene->num_vertices, scene->nodes[0].num_faces, scene->nodes[0].face_start[1], err);
   wf_scene_free(scene);
 }
 
@@ -543,8 +556,10 @@ int main(int argc, char **argv)
   }
   const char *tmp = getenv("TMPDIR");
   char morph[4096], skin[4096];
-  snprintf(morph, sizeof(morph), "%s/wf-morph-%d.gltf", tmp && *tmp ? tmp : "/tmp", (int)getpid());
-  snprintf(skin, sizeof(skin), "%s/wf-skin-%d.gltf", tmp && *tmp ? tmp : "/tmp", (int)getpid());
+  snprintf(morph, sizeof(morph), "%s/wf-morph-%d.gltf", tmp && *tmp ? tmp : "/tmp",
+           (int)getpid());
+  snprintf(skin, sizeof(skin), "%s/wf-skin-%d.gltf", tmp && *tmp ? tmp : "/tmp",
+           (int)getpid());
   write_morph(morph);
   write_skin(skin);
   check_morph(morph);
@@ -552,7 +567,8 @@ int main(int argc, char **argv)
   remove(morph);
   remove(skin);
   /* the same files as .glb (binary glTF) */
-  snprintf(morph, sizeof(morph), "%s/wf-morph-%d.glb", tmp && *tmp ? tmp : "/tmp", (int)getpid());
+  snprintf(morph, sizeof(morph), "%s/wf-morph-%d.glb", tmp && *tmp ? tmp : "/tmp",
+           (int)getpid());
   snprintf(skin, sizeof(skin), "%s/wf-skin-%d.glb", tmp && *tmp ? tmp : "/tmp", (int)getpid());
   write_morph(morph);
   write_skin(skin);
@@ -563,9 +579,11 @@ int main(int argc, char **argv)
   /* hostile or missing files: a status and a sentence naming the file */
   char bad[4096];
   snprintf(bad, sizeof(bad), "%s/wf-bad-%d.gltf", tmp && *tmp ? tmp : "/tmp", (int)getpid());
-  const char *bodies[] = {"{", "{\"asset\":{\"version\":\"2.0\"},\"meshes\":[{\"primitives\":"
+  const char *bodies[] = {"{",
+                          "{\"asset\":{\"version\":\"2.0\"},\"meshes\":[{\"primitives\":"
                           "[{\"attributes\":{\"POSITION\":7}}]}],\"nodes\":[{\"mesh\":0}],"
-                          "\"scenes\":[{\"nodes\":[0]}]}", ""};
+                          "\"scenes\":[{\"nodes\":[0]}]}",
+                          ""};
   for (int i = 0; i < 3; i++) {
     FILE *f = fopen(bad, "w");
     fputs(bodies[i], f);

@@ -67,8 +67,8 @@ static void one(uint64_t seed)
   for (uint32_t n = 0; n < nodes; n++) {
     int psnr = !isnan(wf_metrics_node_psnr(m, n));
     want += psnr;
-    CHECK_MSG(moves[n] == psnr, "seed %llu node %u: moves %u, PSNR %d", (unsigned long long)seed,
-              n, moves[n], psnr);
+    CHECK_MSG(moves[n] == psnr, "seed %llu node %u: moves %u, PSNR %d",
+              (unsigned long long)seed, n, moves[n], psnr);
   }
   CHECK_MSG(count == want, "seed %llu: %d changed, want %d", (unsigned long long)seed, count,
             want);

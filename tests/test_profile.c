@@ -64,7 +64,8 @@ static int encode_seq(const WfScene *scene, const float *frames, uint32_t nframe
   for (uint32_t k = 0; k < nframes; k++) {
     WfFrameInfo info;
     c->offset[k] = c->total;
-    st = wf_encoder_encode(enc, frames + nf * k, c->data + c->total, bound, &c->size[k], &info);
+    st =
+        wf_encoder_encode(enc, frames + nf * k, c->data + c->total, bound, &c->size[k], &info);
     if (st)
       goto done;
     c->types[info.type]++;
@@ -219,7 +220,8 @@ static int decoders_equal(const WfScene *s, WfDecoder *a, WfDecoder *b, const ui
   /* Two decoders are in the same state when they decode the next frame alike. */
   size_t nf = 3u * (size_t)s->num_vertices;
   float *x = malloc(nf * sizeof(float)), *y = malloc(nf * sizeof(float));
-  int sa = wf_decoder_decode(a, next, size, x, NULL), sb = wf_decoder_decode(b, next, size, y, NULL);
+  int sa = wf_decoder_decode(a, next, size, x, NULL),
+      sb = wf_decoder_decode(b, next, size, y, NULL);
   int eq = sa == sb && (sa || !memcmp(x, y, nf * sizeof(float)));
   free(x);
   free(y);
@@ -337,7 +339,9 @@ static void test_loss(WfProfile profile)
 static void test_connectivity_and_extremes(void)
 {
   WfScene *s = wf_scene_new();
-  enum { NV = 400 };
+  enum {
+    NV = 400
+  };
   float pos[3 * NV];
   for (unsigned v = 0; v < NV; v++) {
     pos[3 * v] = (float)v;
@@ -347,7 +351,7 @@ static void test_connectivity_and_extremes(void)
   uint32_t fan[3 * (NV - 2)];
   for (unsigned f = 0; f < NV - 2; f++) {
     fan[3 * f] = f + 1;
-    fan[3 * f + 1] = 0;       /* vertex 0 is in every face */
+    fan[3 * f + 1] = 0;                     /* vertex 0 is in every face */
     fan[3 * f + 2] = f % 3 ? f + 2 : f + 1; /* some degenerate faces */
   }
   CHECK_OK(wf_scene_add_node(s, "fan", NV, pos, NV - 2, NULL, fan));
@@ -431,7 +435,8 @@ static void test_mixed_profiles(void)
   CHECK_OK(wf_decoder_decode(dec, frame_data(&ld, 1), ld.size[1], out, NULL));
   CHECK(!memcmp(out, ld.recon + nf, nf * sizeof(float)));
   CHECK_OK(wf_decoder_decode(dec, frame_data(&pred, 0), pred.size[0], out, NULL));
-  CHECK(wf_decoder_decode(dec, frame_data(&ld, 2), ld.size[2], out, NULL) == WF_ERR_NO_REFERENCE);
+  CHECK(wf_decoder_decode(dec, frame_data(&ld, 2), ld.size[2], out, NULL) ==
+        WF_ERR_NO_REFERENCE);
   coded_free(&ld);
   wf_decoder_free(dec);
   free(out);
@@ -484,8 +489,8 @@ static void test_slices(WfProfile profile)
         for (uint32_t f = 0; f < k; f++)
           CHECK_OK(wf_decoder_decode(dec, frame_data(&sliced, f), sliced.size[f], out, NULL));
         WfFrameInfo info;
-        int st = wf_decoder_decode(dec, frame_data(&sliced, k) + sl[j].offset, sl[j].size,
-                                   out, &info);
+        int st = wf_decoder_decode(dec, frame_data(&sliced, k) + sl[j].offset, sl[j].size, out,
+                                   &info);
         /* A P-frame slice is usable alone; an I-frame slice carries its table. */
         CHECK_MSG(st == WF_OK, "frame %u slice %zu: %d", k, j, st);
         if (st == WF_OK && sl[j].sliced) {
@@ -513,7 +518,8 @@ static void test_slices(WfProfile profile)
  * counted when the grid cannot hold the coordinates. */
 static void test_lowdelay_bound(void)
 {
-  static const WfPattern pats[] = {WF_PATTERN_TALKING_HEAD, WF_PATTERN_CLOTH, WF_PATTERN_SPHERE};
+  static const WfPattern pats[] = {WF_PATTERN_TALKING_HEAD, WF_PATTERN_CLOTH,
+                                   WF_PATTERN_SPHERE};
   static const uint32_t sizes[] = {0, 600, 400};
   static const float errors[] = {0.0f, 1e-2f, 1e-4f, 1e-6f};
   for (unsigned pi = 0; pi < 3; pi++) {
@@ -631,8 +637,9 @@ static void test_lowdelay_live(void)
     /* Frames 3 and 4 repeat frame 2: EMPTY. */
     const float *fr = frames + nf * (k == 3 || k == 4 ? 2u : k);
     CHECK_OK(wf_encoder_encode(enc, fr, buf, bound, &sizes[k], &info));
-    CHECK(info.type == (k == 0 || k == 6 ? WF_FRAME_I : k == 3 || k == 4 ? WF_FRAME_EMPTY
-                                                                        : WF_FRAME_P));
+    CHECK(info.type == (k == 0 || k == 6   ? WF_FRAME_I
+                        : k == 3 || k == 4 ? WF_FRAME_EMPTY
+                                           : WF_FRAME_P));
     CHECK_OK(wf_decoder_decode(dec, buf, sizes[k], out, NULL));
     CHECK(!memcmp(out, wf_encoder_reconstruction(enc), nf * sizeof(float)));
     double e = k < 6 ? 1e-3 : 1e-4, worst = 0.0;

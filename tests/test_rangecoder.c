@@ -8,7 +8,11 @@
 
 static uint64_t rng_state;
 
-enum { OP_BIT, OP_DIRECT, OP_SYM };
+enum {
+  OP_BIT,
+  OP_DIRECT,
+  OP_SYM
+};
 
 typedef struct Op {
   int kind;
@@ -68,8 +72,8 @@ static void make_script(Script *sc, size_t count)
   }
 }
 
-static size_t encode_script(const Script *sc, uint8_t *out, size_t cap,
-                            int *overflow, double *bits)
+static size_t encode_script(const Script *sc, uint8_t *out, size_t cap, int *overflow,
+                            double *bits)
 {
   WfBitModel bm[NUM_BIT_MODELS];
   WfSymModel sm[NUM_SYM_MODELS];
@@ -93,8 +97,8 @@ static size_t encode_script(const Script *sc, uint8_t *out, size_t cap,
 
 /* Returns the index of the first mismatching op, sc->count when all decode
  * right; *finished gets wf_rc_dec_finish, *consumed the bytes read. */
-static size_t decode_script(const Script *sc, const uint8_t *in, size_t size,
-                            int *finished, size_t *consumed, double *bits)
+static size_t decode_script(const Script *sc, const uint8_t *in, size_t size, int *finished,
+                            size_t *consumed, double *bits)
 {
   WfBitModel bm[NUM_BIT_MODELS];
   WfSymModel sm[NUM_SYM_MODELS];
@@ -152,7 +156,8 @@ static void test_random_round_trips(void)
     size_t step = n > 64 ? n / 32 : 1;
     for (size_t len = 0; len < n; len += (len + 8 < n ? step : 1)) {
       decode_script(&sc, buf, len, &fin, &consumed, &dbits);
-      CHECK_MSG(!fin, "seed %llu: prefix %zu of %zu accepted", (unsigned long long)seed, len, n);
+      CHECK_MSG(!fin, "seed %llu: prefix %zu of %zu accepted", (unsigned long long)seed, len,
+                n);
     }
     buf[n] = (uint8_t)wfrng_next(&rng_state);
     decode_script(&sc, buf, n + 1, &fin, &consumed, &dbits);
@@ -163,7 +168,8 @@ static void test_random_round_trips(void)
       size_t cap = n - 1 - (size_t)(wfrng_next(&rng_state) % (n / 2));
       memset(buf, 0xA5, sizeof(buf));
       size_t m = encode_script(&sc, buf, cap, &overflow, &ebits);
-      CHECK_MSG(overflow && m == 0, "seed %llu: overflow not reported", (unsigned long long)seed);
+      CHECK_MSG(overflow && m == 0, "seed %llu: overflow not reported",
+                (unsigned long long)seed);
       for (size_t j = cap; j < cap + 16; j++)
         CHECK_MSG(buf[j] == 0xA5, "seed %llu: wrote past capacity", (unsigned long long)seed);
     }
@@ -185,10 +191,18 @@ static void test_edge_probabilities(void)
       op->kind = pattern == 3 ? OP_SYM : OP_BIT;
       op->model = pattern == 3 ? 1u : 0u;
       switch (pattern) {
-      case 0: op->value = 0; break;                  /* all zeros */
-      case 1: op->value = 1; break;                  /* all ones */
-      case 2: op->value = (k % 997) == 0; break;     /* rare surprise */
-      default: op->value = k % 1000 == 999 ? 0 : WF_RC_MAX_SYMBOLS - 1u; break;
+      case 0:
+        op->value = 0;
+        break; /* all zeros */
+      case 1:
+        op->value = 1;
+        break; /* all ones */
+      case 2:
+        op->value = (k % 997) == 0;
+        break; /* rare surprise */
+      default:
+        op->value = k % 1000 == 999 ? 0 : WF_RC_MAX_SYMBOLS - 1u;
+        break;
       }
     }
     int overflow, fin;

@@ -18,8 +18,8 @@ typedef struct TestScene {
 } TestScene;
 
 /* Points node n of ts at caller-owned arrays (face_start has faces+1 entries). */
-static void set_node(TestScene *ts, uint32_t n, uint32_t nv, float *pos,
-                     uint32_t nf, uint32_t *start, uint32_t *index)
+static void set_node(TestScene *ts, uint32_t n, uint32_t nv, float *pos, uint32_t nf,
+                     uint32_t *start, uint32_t *index)
 {
   WfNode *node = &ts->nodes[n];
   memset(node, 0, sizeof *node);
@@ -50,7 +50,11 @@ static float tet_pos[12] = {0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1};
 static uint32_t tet_start[5] = {0, 3, 6, 9, 12};
 static uint32_t tet_index[12] = {0, 1, 2, 0, 1, 3, 0, 2, 3, 1, 2, 3};
 
-enum { W = 160, H = 120, PAD = 64 };
+enum {
+  W = 160,
+  H = 120,
+  PAD = 64
+};
 
 /* Image with a sentinel margin after every row and after the last one, to
  * catch writes outside the image. */
@@ -321,8 +325,8 @@ static void test_fit_and_draw(void)
  * side by side in the image: with depth cueing the near one is brighter. */
 static void test_depth_cue(void)
 {
-  float pos[18] = {-1.0f, 0.2f, 1, -0.2f, 0.2f, 1, -0.6f, 0.8f, 1,
-                   0.2f,  0.2f, -1, 1.0f, 0.2f, -1, 0.6f,  0.8f, -1};
+  float pos[18] = {-1.0f, 0.2f, 1,  -0.2f, 0.2f, 1,  -0.6f, 0.8f, 1,
+                   0.2f,  0.2f, -1, 1.0f,  0.2f, -1, 0.6f,  0.8f, -1};
   uint32_t start[3] = {0, 3, 6};
   uint32_t index[6] = {0, 1, 2, 3, 4, 5};
   TestScene ts;
@@ -364,7 +368,9 @@ static void test_depth_cue(void)
 static void test_clipping(void)
 {
   /* A grid of quads in the plane y = 0, spanning [-1, 1]^2. */
-  enum { G = 9 };
+  enum {
+    G = 9
+  };
   static float pos[G * G * 3];
   static uint32_t start[(G - 1) * (G - 1) + 1];
   static uint32_t index[(G - 1) * (G - 1) * 4];
@@ -412,11 +418,11 @@ static void test_clipping(void)
     double dist = 0.01 + wfrng_below(&seed, 3000) / 1000.0;
     double fov = 1.0 + wfrng_below(&seed, 1690) / 10.0;
     CHECK_OK(wf_raster_set_camera(r, az, el, dist, fov));
-    CHECK_OK(wf_raster_draw(r, NULL, im.buf, im.stride,
-                            k & 1 ? WF_RASTER_BGRX : WF_RASTER_RGBA));
+    CHECK_OK(
+        wf_raster_draw(r, NULL, im.buf, im.stride, k & 1 ? WF_RASTER_BGRX : WF_RASTER_RGBA));
     if (!image_guard_ok(&im)) {
-      fprintf(stderr, "guard overwritten: seed step %d az %f el %f d %f fov %f\n",
-              k, az, el, dist, fov);
+      fprintf(stderr, "guard overwritten: seed step %d az %f el %f d %f fov %f\n", k, az, el,
+              dist, fov);
       failures++;
     }
   }
@@ -458,7 +464,7 @@ static void test_empty(void)
  * hidden-line removal the back square's edges vanish, the front's stay. */
 static void test_hidden_lines(void)
 {
-  float pos[24] = {-1, -1, 1, 1, -1, 1, 1, 1, 1, -1, 1, 1,
+  float pos[24] = {-1,    -1,    1,  1,    -1,    1,  1,    1,    1,  -1,    1,    1,
                    -0.5f, -0.5f, -1, 0.5f, -0.5f, -1, 0.5f, 0.5f, -1, -0.5f, 0.5f, -1};
   uint32_t start[3] = {0, 4, 8};
   uint32_t index[8] = {0, 1, 2, 3, 4, 5, 6, 7};
@@ -489,7 +495,8 @@ static void test_hidden_lines(void)
   CHECK_OK(wf_raster_draw(r, NULL, im.buf, im.stride, WF_RASTER_RGBA));
   CHECK_OK(wf_raster_project(r, back, &bx, &by, NULL));
   int m = max_red_in(&im, (int)bx - 1, (int)by - 1, (int)bx + 2, (int)by + 2);
-  CHECK_MSG(m > 150, "back square from behind: %d at %f %f, lit %d", m, bx, by, count_lit(&im, bg3));
+  CHECK_MSG(m > 150, "back square from behind: %d at %f %f, lit %d", m, bx, by,
+            count_lit(&im, bg3));
   CHECK(image_guard_ok(&im));
   free(im.buf);
   wf_raster_free(r);

@@ -218,7 +218,10 @@ static void test_rate(uint32_t key_int)
   size_t bound = wf_encoder_frame_bound(enc);
   uint8_t *buf = malloc(bound);
   float *fr = malloc(nf * sizeof(float)), *out = malloc(nf * sizeof(float));
-  enum { N = 300, STEP = 150 };
+  enum {
+    N = 300,
+    STEP = 150
+  };
   size_t sizes[N];
   uint32_t keys = 0;
   for (uint32_t k = 0; k < N; k++) {

@@ -32,8 +32,8 @@ static WfScene *small_scene(void)
 }
 
 /* Builds a full packet: header, then data bytes. */
-static size_t packet(const WfRtpHeader *h, const uint8_t *data, size_t n,
-                     uint8_t *out, size_t cap)
+static size_t packet(const WfRtpHeader *h, const uint8_t *data, size_t n, uint8_t *out,
+                     size_t cap)
 {
   size_t w = 0;
   CHECK_OK(wf_rtp_header_write(h, out, cap, &w));
@@ -49,14 +49,32 @@ static void test_headers(void)
 
   WfRtpHeader hs[5];
   memset(hs, 0, sizeof(hs));
-  hs[0].type = WF_RTP_FRAME; hs[0].key = 1; hs[0].config_tag = 0xab; hs[0].number = 65535;
-  hs[1].type = WF_RTP_FRAGMENT; hs[1].config_tag = 3; hs[1].number = 7;
-  hs[1].index = 2; hs[1].count = 3; hs[1].total = 70; /* pieces 24, 24, 22 */
-  hs[2].type = WF_RTP_SLICE; hs[2].key = 1; hs[2].number = 9; hs[2].index = 1;
-  hs[2].count = 4; hs[2].first_vertex = 100; hs[2].num_vertices = 50;
-  hs[3].type = WF_RTP_EMPTY_RUN; hs[3].number = 12; hs[3].count = 1;
-  hs[4].type = WF_RTP_CONFIG; hs[4].crc = 0xdeadbe01u; hs[4].config_tag = 0x01;
-  hs[4].index = 0; hs[4].count = 1; hs[4].total = 20;
+  hs[0].type = WF_RTP_FRAME;
+  hs[0].key = 1;
+  hs[0].config_tag = 0xab;
+  hs[0].number = 65535;
+  hs[1].type = WF_RTP_FRAGMENT;
+  hs[1].config_tag = 3;
+  hs[1].number = 7;
+  hs[1].index = 2;
+  hs[1].count = 3;
+  hs[1].total = 70; /* pieces 24, 24, 22 */
+  hs[2].type = WF_RTP_SLICE;
+  hs[2].key = 1;
+  hs[2].number = 9;
+  hs[2].index = 1;
+  hs[2].count = 4;
+  hs[2].first_vertex = 100;
+  hs[2].num_vertices = 50;
+  hs[3].type = WF_RTP_EMPTY_RUN;
+  hs[3].number = 12;
+  hs[3].count = 1;
+  hs[4].type = WF_RTP_CONFIG;
+  hs[4].crc = 0xdeadbe01u;
+  hs[4].config_tag = 0x01;
+  hs[4].index = 0;
+  hs[4].count = 1;
+  hs[4].total = 20;
   const size_t dlen[5] = {10, 22, 5, 0, 20};
 
   for (unsigned t = 0; t < 5; t++) {
@@ -255,7 +273,10 @@ static void test_config(void)
   pred.profile = (WfProfile)3;
   CHECK(wf_rtp_config_write(s, &pred, rec, n, &w) == WF_ERR_BAD_ARG);
   CHECK_OK(wf_rtp_config_write(s, &cfg, rec, n, &w));
-  rec[7] = 0; rec[6] = 0; rec[5] = 0; rec[4] = 0; /* fps_n = 0 */
+  rec[7] = 0;
+  rec[6] = 0;
+  rec[5] = 0;
+  rec[4] = 0; /* fps_n = 0 */
   CHECK(wf_rtp_config_parse(rec, n, &out, &back) == WF_ERR_CORRUPT);
   cfg.fps_d = 0;
   CHECK(wf_rtp_config_write(s, &cfg, rec, n, &w) == WF_ERR_BAD_ARG);
@@ -298,8 +319,8 @@ typedef struct Pkt {
   size_t size;
 } Pkt;
 
-static uint32_t split(WfRtpType type, const uint8_t *unit, uint32_t total,
-                      uint32_t max_piece, Pkt *pkts, WfRtpHeader *base)
+static uint32_t split(WfRtpType type, const uint8_t *unit, uint32_t total, uint32_t max_piece,
+                      Pkt *pkts, WfRtpHeader *base)
 {
   uint32_t count = 0;
   CHECK_OK(wf_rtp_piece_count(total, max_piece, &count));
@@ -471,8 +492,8 @@ typedef struct SPkt {
   size_t size;
 } SPkt;
 
-static size_t slice_packets(const uint8_t *frame, size_t size, size_t max_data,
-                            uint8_t tag, SPkt *pkts, size_t max_pkts)
+static size_t slice_packets(const uint8_t *frame, size_t size, size_t max_data, uint8_t tag,
+                            SPkt *pkts, size_t max_pkts)
 {
   WfSlice sl[512];
   size_t n = 0, np = 0;
@@ -541,8 +562,7 @@ static void test_slices(void)
   /* in order, one frame, then the next: bit-exact */
   for (unsigned k = 0; k < 2; k++) {
     for (size_t i = 0; i < np[k]; i++) {
-      int r = wf_rtp_slices_add(a, 1000 + k, &pk[k][i].h, pk[k][i].data,
-                                pk[k][i].size, &fr);
+      int r = wf_rtp_slices_add(a, 1000 + k, &pk[k][i].h, pk[k][i].data, pk[k][i].size, &fr);
       CHECK_MSG(r == (i + 1 == np[k] ? WF_RTP_COMPLETE : WF_RTP_INCOMPLETE),
                 "frame %u packet %zu: %d", k, i, r);
     }
@@ -552,8 +572,8 @@ static void test_slices(void)
           fr.unit_id == 1000 + k);
     CHECK(!wf_rtp_slices_pending(a, NULL));
     /* a late copy of the completed frame */
-    CHECK(wf_rtp_slices_add(a, 1000 + k, &pk[k][0].h, pk[k][0].data,
-                            pk[k][0].size, NULL) == WF_RTP_DUPLICATE);
+    CHECK(wf_rtp_slices_add(a, 1000 + k, &pk[k][0].h, pk[k][0].data, pk[k][0].size, NULL) ==
+          WF_RTP_DUPLICATE);
   }
 
   /* any order with duplicates: still the coded frame */
@@ -591,8 +611,8 @@ static void test_slices(void)
     CHECK_OK(wf_decoder_decode(dpart, frames[0], fs[0], part, NULL));
     for (size_t i = np[1]; i-- > 0;) /* backwards: not in order */
       if (i != lost)
-        CHECK(wf_rtp_slices_add(a, 3000 + lost, &pk[1][i].h, pk[1][i].data,
-                                pk[1][i].size, NULL) == WF_RTP_INCOMPLETE);
+        CHECK(wf_rtp_slices_add(a, 3000 + lost, &pk[1][i].h, pk[1][i].data, pk[1][i].size,
+                                NULL) == WF_RTP_INCOMPLETE);
     CHECK(wf_rtp_slices_pending(a, &fr) == 1);
     CHECK(wf_rtp_slices_finish(a, &fr) == 1);
     CHECK(wf_rtp_slices_finish(a, NULL) == 0);
@@ -617,20 +637,37 @@ static void test_slices(void)
   const SPkt *p0 = &pk[1][1];
   CHECK(wf_rtp_slices_add(a, 4000, &p0->h, p0->data, p0->size, NULL) == WF_RTP_INCOMPLETE);
   WfRtpHeader bad;
-  const struct { int field; int want; } cases[] = {
-    {0, WF_ERR_CORRUPT}, {1, WF_ERR_CORRUPT}, {2, WF_ERR_CORRUPT}, {3, WF_ERR_CORRUPT},
-    {4, WF_ERR_CORRUPT}, {5, WF_ERR_CORRUPT}, {6, WF_ERR_CORRUPT}};
+  const struct {
+    int field;
+    int want;
+  } cases[] = {{0, WF_ERR_CORRUPT}, {1, WF_ERR_CORRUPT}, {2, WF_ERR_CORRUPT},
+               {3, WF_ERR_CORRUPT}, {4, WF_ERR_CORRUPT}, {5, WF_ERR_CORRUPT},
+               {6, WF_ERR_CORRUPT}};
   const SPkt *p2 = &pk[1][2];
   for (unsigned c = 0; c < sizeof(cases) / sizeof(cases[0]); c++) {
     bad = p2->h;
     switch (cases[c].field) {
-    case 0: bad.index++; break;
-    case 1: bad.first_vertex++; break;
-    case 2: bad.num_vertices--; break;
-    case 3: bad.key ^= 1u; break;
-    case 4: bad.number++; break;
-    case 5: bad.count++; break;
-    case 6: bad.config_tag ^= 1u; break;
+    case 0:
+      bad.index++;
+      break;
+    case 1:
+      bad.first_vertex++;
+      break;
+    case 2:
+      bad.num_vertices--;
+      break;
+    case 3:
+      bad.key ^= 1u;
+      break;
+    case 4:
+      bad.number++;
+      break;
+    case 5:
+      bad.count++;
+      break;
+    case 6:
+      bad.config_tag ^= 1u;
+      break;
     }
     CHECK_MSG(wf_rtp_slices_add(a, 4000, &bad, p2->data, p2->size, NULL) == cases[c].want,
               "case %u", c);
@@ -656,7 +693,10 @@ static void test_slices(void)
   /* an unsliced frame is not a SLICE packet */
   {
     WfRtpHeader u = p2->h;
-    u.index = 0; u.count = 1; u.first_vertex = 0; u.num_vertices = 1;
+    u.index = 0;
+    u.count = 1;
+    u.first_vertex = 0;
+    u.num_vertices = 1;
     const uint8_t empty[6] = {0x12, 0, 0, 0, 0, 0};
     CHECK(wf_rtp_slices_add(a, 4000, &u, empty, 6, NULL) < 0);
   }
@@ -667,7 +707,8 @@ static void test_slices(void)
   /* max_size bounds a frame's slices */
   WfRtpSliceAssembler *small = wf_rtp_slices_new((uint32_t)p0->size, NULL);
   CHECK(wf_rtp_slices_add(small, 1, &p0->h, p0->data, p0->size, NULL) == WF_RTP_INCOMPLETE);
-  CHECK(wf_rtp_slices_add(small, 1, &p2->h, p2->data, p2->size, NULL) == WF_ERR_BUFFER_TOO_SMALL);
+  CHECK(wf_rtp_slices_add(small, 1, &p2->h, p2->data, p2->size, NULL) ==
+        WF_ERR_BUFFER_TOO_SMALL);
   wf_rtp_slices_reset(small);
   CHECK(!wf_rtp_slices_pending(small, NULL) && !wf_rtp_slices_data(small, NULL));
   wf_rtp_slices_free(small);
@@ -752,8 +793,7 @@ typedef struct TxStream {
   int key[64];
 } TxStream;
 
-static void tx_stream_of(TxStream *tx, unsigned n, uint32_t key_int,
-                         WfScene *scene)
+static void tx_stream_of(TxStream *tx, unsigned n, uint32_t key_int, WfScene *scene)
 {
   memset(tx, 0, sizeof(*tx));
   tx->scene = scene;
@@ -770,8 +810,8 @@ static void tx_stream_of(TxStream *tx, unsigned n, uint32_t key_int,
     for (unsigned i = 0; i < 12; i++)
       pos[i] = base[i] + 0.05f * (float)((k * 7 + i * 3) % 11);
     WfFrameInfo info;
-    CHECK_OK(wf_encoder_encode(enc, pos, tx->frame[k], sizeof(tx->frame[k]),
-                               &tx->size[k], &info));
+    CHECK_OK(
+        wf_encoder_encode(enc, pos, tx->frame[k], sizeof(tx->frame[k]), &tx->size[k], &info));
     tx->key[k] = info.type == WF_FRAME_I;
   }
   wf_encoder_free(enc);
@@ -798,8 +838,8 @@ static uint32_t tx_crc(const TxStream *tx)
 }
 
 /* Sends frame k as one FRAME packet. */
-static int tx_frame(const TxStream *tx, WfRtpReceiver *rx, uint32_t ssrc,
-                    unsigned k, uint32_t rtptime, uint64_t ts)
+static int tx_frame(const TxStream *tx, WfRtpReceiver *rx, uint32_t ssrc, unsigned k,
+                    uint32_t rtptime, uint64_t ts)
 {
   WfRtpHeader h;
   uint8_t buf[512];
@@ -812,8 +852,7 @@ static int tx_frame(const TxStream *tx, WfRtpReceiver *rx, uint32_t ssrc,
   return wf_rtp_receiver_packet(rx, ssrc, rtptime, ts, 0, buf, n);
 }
 
-static int tx_config(const TxStream *tx, WfRtpReceiver *rx, uint32_t ssrc,
-                     uint32_t rtptime)
+static int tx_config(const TxStream *tx, WfRtpReceiver *rx, uint32_t ssrc, uint32_t rtptime)
 {
   WfRtpHeader h;
   uint8_t buf[1024];
@@ -858,8 +897,7 @@ static void test_receiver_basic(void)
   for (unsigned k = 0; k < 20; k++) {
     if (k == 3 || k == 4 || k == 12)
       continue;
-    CHECK_OK(tx_frame(&tx, rx, 7, k, 1000 + k * FRAME_TICKS,
-                      (uint64_t)k * FRAME_NS + 5));
+    CHECK_OK(tx_frame(&tx, rx, 7, k, 1000 + k * FRAME_TICKS, (uint64_t)k * FRAME_NS + 5));
   }
   CHECK(log.frames == 17);
   WfRtpReceiverStats stats;
@@ -905,8 +943,8 @@ static void test_receiver_restart(void)
 {
   TxStream tx;
   tx_stream(&tx, 20, 10);
-  const uint32_t starts[] = {0x80000000u, 0x80000000u - 5u * 90000u,
-                             0x80000000u + 7u * 90000u, 100u};
+  const uint32_t starts[] = {0x80000000u, 0x80000000u - 5u * 90000u, 0x80000000u + 7u * 90000u,
+                             100u};
   for (unsigned way = 0; way < 4; way++) {
     RxLog log = {0};
     WfRtpReceiver *rx = wf_rtp_receiver_new(WF_RTP_MAX_UNIT, rx_cb, &log, NULL);
@@ -921,15 +959,14 @@ static void test_receiver_restart(void)
     const unsigned mark = log.n;
     CHECK_OK(tx_config(&tx, rx, ssrc, t1));
     for (unsigned k = 0; k < 20; k++)
-      CHECK_OK(tx_frame(&tx, rx, ssrc, k, t1 + (k + 1) * FRAME_TICKS,
-                        (10 + k) * FRAME_NS));
+      CHECK_OK(tx_frame(&tx, rx, ssrc, k, t1 + (k + 1) * FRAME_TICKS, (10 + k) * FRAME_NS));
     WfRtpReceiverStats stats;
     wf_rtp_receiver_stats(rx, &stats);
     /* 0, 1: 40 s and 45 s back; 2: 33 s on; 3: a new SSRC far back */
     CHECK_MSG(stats.restarts == 1, "way %u: %llu restarts", way,
               (unsigned long long)stats.restarts);
-    CHECK_MSG(frames_of(&log, mark) == 20, "way %u: %u of 20 frames after the restart",
-              way, frames_of(&log, mark));
+    CHECK_MSG(frames_of(&log, mark) == 20, "way %u: %u of 20 frames after the restart", way,
+              frames_of(&log, mark));
     for (unsigned i = mark; i < log.n; i++)
       if (log.ev[i].type == WF_RTP_EVENT_FRAME) {
         CHECK(log.ev[i].restart && log.ev[i].number == 0 && log.ev[i].key);
@@ -966,8 +1003,7 @@ static void test_receiver_restart(void)
     WfRtpReceiverStats stats;
     wf_rtp_receiver_stats(rx, &stats);
     /* frame 8 is held to confirm the jump, then both go out */
-    CHECK_MSG(log.frames == 20 && stats.frames_lost == 0,
-              "%u frames, %llu lost", log.frames,
+    CHECK_MSG(log.frames == 20 && stats.frames_lost == 0, "%u frames, %llu lost", log.frames,
               (unsigned long long)stats.frames_lost);
     CHECK(wf_rtp_receiver_set_restart_ticks(rx, 0) == WF_ERR_BAD_ARG);
     CHECK_OK(wf_rtp_receiver_set_restart_ticks(rx, 90000));
@@ -1006,8 +1042,8 @@ static void test_receiver_foreign(void)
       forged[4 + 3] ^= 0xff;
       forged[4 + 4] ^= 0x5a;
       memset(forged + 10, 0x33, 12);
-      CHECK_OK(wf_rtp_receiver_packet(rx, 1, k * FRAME_TICKS, k * FRAME_NS, 0,
-                                      forged, sizeof(forged)));
+      CHECK_OK(wf_rtp_receiver_packet(rx, 1, k * FRAME_TICKS, k * FRAME_NS, 0, forged,
+                                      sizeof(forged)));
     }
     CHECK_OK(tx_frame(&tx, rx, 1, k, k * FRAME_TICKS, k * FRAME_NS));
   }
@@ -1054,10 +1090,9 @@ static void test_receiver_forged_config(void)
   WfRtpReceiverStats stats;
   wf_rtp_receiver_stats(rx, &stats);
   CHECK_MSG(log.frames == 20 && log.configs == 1 && stats.foreign == 0 &&
-            stats.frames_lost == 0 && stats.configs_held == 1,
-            "%u of 20 frames, %u configs, %llu foreign, %llu lost", log.frames,
-            log.configs, (unsigned long long)stats.foreign,
-            (unsigned long long)stats.frames_lost);
+                stats.frames_lost == 0 && stats.configs_held == 1,
+            "%u of 20 frames, %u configs, %llu foreign, %llu lost", log.frames, log.configs,
+            (unsigned long long)stats.foreign, (unsigned long long)stats.frames_lost);
   /* (the second forged config repeated the one held) */
   /* the sender changes its model: the config, then the new model's frames
    * (a P-frame of it before its I-frame waits for the I-frame) */
@@ -1094,9 +1129,8 @@ static void test_receiver_forged_config(void)
 
 /* An EMPTY_RUN packet of count empty frames numbered from number, entry i
  * step * i ticks after the packet. */
-static size_t run_pkt(const uint8_t *empty, size_t len, uint32_t tag,
-                      uint32_t number, uint32_t count, uint32_t step,
-                      uint8_t *buf, size_t cap)
+static size_t run_pkt(const uint8_t *empty, size_t len, uint32_t tag, uint32_t number,
+                      uint32_t count, uint32_t step, uint8_t *buf, size_t cap)
 {
   WfRtpHeader h;
   memset(&h, 0, sizeof(h));
@@ -1155,40 +1189,37 @@ static void test_receiver_runs(void)
     if (k == 10) {
       /* 80 entries (> WF_RTP_MAX_RUN_DEFAULT), one frame apart */
       n = run_pkt(empty, elen, tag, 10, 80, FRAME_TICKS, buf, sizeof(buf));
-      CHECK(wf_rtp_receiver_packet(rx, 1, k * FRAME_TICKS, k * FRAME_NS, 0,
-                                   buf, n) == WF_ERR_CORRUPT);
+      CHECK(wf_rtp_receiver_packet(rx, 1, k * FRAME_TICKS, k * FRAME_NS, 0, buf, n) ==
+            WF_ERR_CORRUPT);
     }
     if (k == 15) {
       /* two entries, the second 2^30 ticks on */
       n = run_pkt(empty, elen, tag, 15, 2, 1u << 30, buf, sizeof(buf));
-      CHECK(wf_rtp_receiver_packet(rx, 1, k * FRAME_TICKS, k * FRAME_NS, 0,
-                                   buf, n) == WF_ERR_CORRUPT);
+      CHECK(wf_rtp_receiver_packet(rx, 1, k * FRAME_TICKS, k * FRAME_NS, 0, buf, n) ==
+            WF_ERR_CORRUPT);
     }
     CHECK_OK(tx_frame(&tx, rx, 1, k, k * FRAME_TICKS, k * FRAME_NS));
   }
   WfRtpReceiverStats stats;
   wf_rtp_receiver_stats(rx, &stats);
-  CHECK_MSG(log.frames == 20 && stats.runs_refused == 2 &&
-            stats.bad_packets == 2 && stats.late == 0 && stats.frames_lost == 0,
+  CHECK_MSG(log.frames == 20 && stats.runs_refused == 2 && stats.bad_packets == 2 &&
+                stats.late == 0 && stats.frames_lost == 0,
             "%u of 20 frames, %llu runs refused, %llu late", log.frames,
-            (unsigned long long)stats.runs_refused,
-            (unsigned long long)stats.late);
+            (unsigned long long)stats.runs_refused, (unsigned long long)stats.late);
   /* a run of 3 within the limit: 3 frames out, one frame apart */
   n = run_pkt(empty, elen, tag, 20, 3, FRAME_TICKS, buf, sizeof(buf));
-  CHECK_OK(wf_rtp_receiver_packet(rx, 1, 20 * FRAME_TICKS, 20 * FRAME_NS, 0,
-                                  buf, n));
+  CHECK_OK(wf_rtp_receiver_packet(rx, 1, 20 * FRAME_TICKS, 20 * FRAME_NS, 0, buf, n));
   CHECK(log.frames == 23);
   CHECK(log.ev[log.n - 1].rtptime == 22 * FRAME_TICKS &&
-        log.ev[log.n - 1].ts == 20ull * FRAME_NS + 2ull * FRAME_TICKS *
-                                    1000000000u / WF_RTP_CLOCK_RATE);
+        log.ev[log.n - 1].ts ==
+            20ull * FRAME_NS + 2ull * FRAME_TICKS * 1000000000u / WF_RTP_CLOCK_RATE);
   /* a lower limit refuses it; the limit itself passes */
   CHECK_OK(wf_rtp_receiver_set_max_run(rx, 2));
   n = run_pkt(empty, elen, tag, 23, 3, FRAME_TICKS, buf, sizeof(buf));
-  CHECK(wf_rtp_receiver_packet(rx, 1, 23 * FRAME_TICKS, 23 * FRAME_NS, 0,
-                               buf, n) == WF_ERR_CORRUPT);
+  CHECK(wf_rtp_receiver_packet(rx, 1, 23 * FRAME_TICKS, 23 * FRAME_NS, 0, buf, n) ==
+        WF_ERR_CORRUPT);
   n = run_pkt(empty, elen, tag, 23, 2, FRAME_TICKS, buf, sizeof(buf));
-  CHECK_OK(wf_rtp_receiver_packet(rx, 1, 23 * FRAME_TICKS, 23 * FRAME_NS, 0,
-                                  buf, n));
+  CHECK_OK(wf_rtp_receiver_packet(rx, 1, 23 * FRAME_TICKS, 23 * FRAME_NS, 0, buf, n));
   wf_rtp_receiver_stats(rx, &stats);
   CHECK(log.frames == 25 && stats.runs_refused == 3 && stats.frames_lost == 0);
   wf_rtp_receiver_free(rx);
@@ -1208,11 +1239,9 @@ static void test_receiver_runs(void)
     CHECK_OK(wf_rtp_receiver_packet(rx, 1, 90000, 1000000000u, 0, buf, n));
     /* but not 10 s on */
     n = run_pkt(empty, elen, tag, 6, 2, 10 * 90000, buf, sizeof(buf));
-    CHECK(wf_rtp_receiver_packet(rx, 1, 3 * 90000, 3000000000u, 0, buf, n) ==
-          WF_ERR_CORRUPT);
+    CHECK(wf_rtp_receiver_packet(rx, 1, 3 * 90000, 3000000000u, 0, buf, n) == WF_ERR_CORRUPT);
     wf_rtp_receiver_stats(rx, &stats);
-    CHECK_MSG(slow.frames == 6 && stats.runs_refused == 1, "%u of 6 frames",
-              slow.frames);
+    CHECK_MSG(slow.frames == 6 && stats.runs_refused == 1, "%u of 6 frames", slow.frames);
     wf_rtp_receiver_free(rx);
   }
   tx_free(&tx);

@@ -289,8 +289,8 @@ static void test_v1(void)
 static void test_v2_exact(void)
 {
   uint64_t x = 0x0123456789ABCDEFu;
-  const float special[] = {0.0f, -0.0f, FLT_MIN, -FLT_MIN, FLT_MAX, -FLT_MAX,
-                           1e-45f, -1e-45f, 1.0f, -1.0f, 3.0e38f, -2.5e-39f};
+  const float special[] = {0.0f,   -0.0f,   FLT_MIN, -FLT_MIN, FLT_MAX, -FLT_MAX,
+                           1e-45f, -1e-45f, 1.0f,    -1.0f,    3.0e38f, -2.5e-39f};
   for (int round = 0; round < 20; round++) {
     WfScene *s = wf_scene_new();
     uint32_t nodes = 1 + round % 4;
@@ -328,7 +328,8 @@ static void test_v2_exact(void)
         }
         start[f + 1u] = start[f] + size;
       }
-      int rc = wf_scene_add_node(s, n == 2 ? NULL : "n", nv, pos, nf, poly ? start : NULL, idx);
+      int rc =
+          wf_scene_add_node(s, n == 2 ? NULL : "n", nv, pos, nf, poly ? start : NULL, idx);
       CHECK_OK(rc);
       free(pos);
       free(start);

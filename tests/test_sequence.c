@@ -61,7 +61,8 @@ int main(void)
   CHECK(m && m->num_vertices == 4 && m->nodes[0].num_faces == 1);
   wf_scene_free(m);
   free(mesh);
-  CHECK(wf_anim_mesh_path(wftest_path("cache.pc2"), &mesh) == WF_ERR_UNSUPPORTED && mesh == NULL);
+  CHECK(wf_anim_mesh_path(wftest_path("cache.pc2"), &mesh) == WF_ERR_UNSUPPORTED &&
+        mesh == NULL);
   CHECK(strstr(wf_meshio_last_error(), "mesh") != NULL);
 
   /* a gap: refused, naming the missing file */

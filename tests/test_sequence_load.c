@@ -261,7 +261,8 @@ static void whole_files(void)
   /* meshio's statuses have their own sentences; the codec's pass through */
   CHECK(strlen(wf_meshio_strerror(WF_MESHIO_ERR_IO)) > 10);
   CHECK(strlen(wf_meshio_strerror(WF_MESHIO_ERR_FORMAT)) > 10);
-  CHECK(strcmp(wf_meshio_strerror(WF_MESHIO_ERR_IO), wf_meshio_strerror(WF_MESHIO_ERR_FORMAT)));
+  CHECK(
+      strcmp(wf_meshio_strerror(WF_MESHIO_ERR_IO), wf_meshio_strerror(WF_MESHIO_ERR_FORMAT)));
   CHECK(!strcmp(wf_meshio_strerror(WF_ERR_NOMEM), wf_strerror(WF_ERR_NOMEM)));
   CHECK(!strcmp(wf_meshio_strerror(WF_ERR_MISMATCH), wf_strerror(WF_ERR_MISMATCH)));
 }

@@ -9,16 +9,15 @@
 #include <stdlib.h>
 #include <string.h>
 
-static const char *const head_nodes[] = { "Skin",    "Teeth",     "UpperLip",
-                                          "LowerLip", "EyeCorner", "EyeLash",
-                                          "EyeBrow", "Nostril" };
+static const char *const head_nodes[] = {"Skin",      "Teeth",   "UpperLip", "LowerLip",
+                                         "EyeCorner", "EyeLash", "EyeBrow",  "Nostril"};
 
 static WfSynth *make(WfPattern p, uint32_t size, uint32_t seed, double fps)
 {
   int st = 12345;
   WfSynth *s = wf_synth_new(p, size, seed, fps, &st);
-  CHECK_MSG(s && st == WF_OK, "pattern %d size %u seed %u fps %g: %s", (int)p,
-            size, seed, fps, wf_strerror(st));
+  CHECK_MSG(s && st == WF_OK, "pattern %d size %u seed %u fps %g: %s", (int)p, size, seed, fps,
+            wf_strerror(st));
   return s;
 }
 
@@ -48,7 +47,7 @@ static void test_bad_args(void)
 /* Distance between the centroids of the two lips: the mouth gap. */
 static double lip_gap(const WfScene *sc, const float *f)
 {
-  double c[2][3] = { { 0 } };
+  double c[2][3] = {{0}};
   for (int l = 0; l < 2; l++) {
     const uint32_t node = 2 + (uint32_t)l, off = wf_scene_node_offset(sc, node);
     const uint32_t n = sc->nodes[node].num_vertices;
@@ -71,8 +70,8 @@ static void test_head(void)
   const WfScene *sc = wf_synth_scene(a);
   CHECK(sc->num_nodes == 8);
   for (uint32_t n = 0; n < sc->num_nodes && n < 8; n++)
-    CHECK_MSG(strcmp(sc->nodes[n].name, head_nodes[n]) == 0, "node %u is %s",
-              n, sc->nodes[n].name);
+    CHECK_MSG(strcmp(sc->nodes[n].name, head_nodes[n]) == 0, "node %u is %s", n,
+              sc->nodes[n].name);
   CHECK(sc->nodes[0].num_vertices >= 440 && sc->nodes[0].num_vertices <= 500);
   CHECK(sc->nodes[1].num_vertices == 128);
   for (uint32_t n = 2; n < sc->num_nodes; n++)
@@ -98,7 +97,7 @@ static void test_head(void)
     goto done;
   }
   wf_scene_reference_frame(sc, ref);
-#define FR(k) (all + (size_t)(k) * nf)
+#define FR(k) (all + (size_t)(k)*nf)
   for (uint32_t k = 0; k < frames; k++)
     wf_synth_frame(a, k, FR(k));
 
@@ -190,8 +189,8 @@ static void test_head(void)
     const uint32_t k = (uint32_t)floor(t * 30.0 + 0.5);
     CHECK(fabs(k - t * 30.0) < 1e-6);
     if (k + 2 < frames) {
-      CHECK_MSG(fabs(lip_gap(sc, FR(k)) - neutral) < 1e-5,
-                "mouth not shut at onset %.2f s", t);
+      CHECK_MSG(fabs(lip_gap(sc, FR(k)) - neutral) < 1e-5, "mouth not shut at onset %.2f s",
+                t);
       CHECK_MSG(lip_gap(sc, FR(k + 2)) > neutral + 1e-3,
                 "mouth not opening after onset %.2f s", t);
     }
@@ -203,8 +202,8 @@ static void test_head(void)
     if (fabs(g1 - neutral) < 1e-5 && g2 > neutral + 1e-4)
       onset_frames++;
   }
-  CHECK_MSG(onset_frames == n, "%u frames start an opening, %u onsets listed",
-            onset_frames, n);
+  CHECK_MSG(onset_frames == n, "%u frames start an opening, %u onsets listed", onset_frames,
+            n);
   /* beyond the extension and far away: counts agree with the list */
   static double many[4096];
   const uint32_t n100 = wf_synth_mouth_openings(a, 100.0, many, 4096);
@@ -227,18 +226,16 @@ done:
 
 static void test_grid_pattern(WfPattern p, const char *label)
 {
-  const uint32_t sizes[] = { 0, 100000 };
+  const uint32_t sizes[] = {0, 100000};
   for (int i = 0; i < 2; i++) {
     WfSynth *s = make(p, sizes[i], 5, 30.0);
     if (!s)
       continue;
     const WfScene *sc = wf_synth_scene(s);
     const uint32_t nv = sc->num_vertices;
-    printf("%s size %u: %u vertices, %u faces\n", label, sizes[i], nv,
-           sc->nodes[0].num_faces);
+    printf("%s size %u: %u vertices, %u faces\n", label, sizes[i], nv, sc->nodes[0].num_faces);
     if (sizes[i])
-      CHECK_MSG(fabs((double)nv - sizes[i]) < 0.01 * sizes[i], "%s: %u vertices",
-                label, nv);
+      CHECK_MSG(fabs((double)nv - sizes[i]) < 0.01 * sizes[i], "%s: %u vertices", label, nv);
     else
       CHECK(nv >= 1000 && nv <= 10000);
     CHECK(wf_synth_mouth_openings(s, 10.0, NULL, 0) == 0);
@@ -269,8 +266,8 @@ static void test_grid_pattern(WfPattern p, const char *label)
         const uint32_t w = (uint32_t)floor(sqrt((double)nv) + 0.5);
         uint32_t pinned = 1;
         for (uint32_t j = 0; j < w; j++)
-          pinned &= memcmp(f1 + 3 * (size_t)j * w, ref + 3 * (size_t)j * w,
-                           3 * sizeof(float)) == 0;
+          pinned &=
+              memcmp(f1 + 3 * (size_t)j * w, ref + 3 * (size_t)j * w, 3 * sizeof(float)) == 0;
         CHECK(w * w == nv && pinned);
       }
     }

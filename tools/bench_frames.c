@@ -27,12 +27,12 @@ typedef struct Result {
   double bits_per_sample[3]; /* all bits of an axis / (vertices * frames) */
   double bits_per_coded[3];  /* ... / coded samples */
   size_t bytes;
-  double enc_s, dec_s;       /* seconds for the whole sequence */
+  double enc_s, dec_s; /* seconds for the whole sequence */
   int exact;
 } Result;
 
-static int run(const WfScene *scene, const float *frames, uint32_t nframes,
-               uint32_t levels, uint32_t key_int, Result *res)
+static int run(const WfScene *scene, const float *frames, uint32_t nframes, uint32_t levels,
+               uint32_t key_int, Result *res)
 {
   WfEncoderParams p;
   wf_encoder_params_default(&p);
@@ -229,7 +229,8 @@ int main(int argc, char **argv)
       Result r;
       st = run(scene, frames, nframes, levels[l], keys[k], &r);
       if (st || !r.exact) {
-        fprintf(stderr, "bench_frames: %s\n", st ? wf_strerror(st) : "decoder differs from encoder");
+        fprintf(stderr, "bench_frames: %s\n",
+                st ? wf_strerror(st) : "decoder differs from encoder");
         return 1;
       }
       printf("%6u %7u | %5.2f/%5.2f  %5.2f/%5.2f  %5.2f/%5.2f | %zu\n", levels[l], keys[k],
@@ -249,11 +250,13 @@ int main(int argc, char **argv)
   }
   double enc_rate = samples / wf_tool_median(enc_t, (size_t)runs) / 1e6;
   double dec_rate = samples / wf_tool_median(dec_t, (size_t)runs) / 1e6;
-  printf("256 levels, key_int 0, median of %d runs: encode %.1f M samples/s, decode %.1f M samples/s\n",
+  printf("256 levels, key_int 0, median of %d runs: encode %.1f M samples/s, decode %.1f M "
+         "samples/s\n",
          runs, enc_rate, dec_rate);
   printf("slices, 256 levels, key_int 0 (lost: mean PSNR of a P-frame that lost its middle\n"
          "slice / the whole frame, REPEAT concealment)\n");
-  printf("max bytes | slices/frame (max) | largest | bytes (over unsliced) | lost slice | lost frame\n");
+  printf("max bytes | slices/frame (max) | largest | bytes (over unsliced) | lost slice | "
+         "lost frame\n");
   const uint32_t maxes[3] = {1400, 500, 200};
   SliceResult sr[3];
   for (unsigned i = 0; i < 3; i++) {

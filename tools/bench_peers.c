@@ -42,7 +42,8 @@ int main(int argc, char **argv)
       runs = atoi(argv[i + 1]);
   }
   if (!mesh || !anim_path || bits < 2 || bits > 16 || runs < 1) {
-    fprintf(stderr, "usage: bench_peers --mesh FILE --animation FILE --bits 2..16 [--runs N]\n");
+    fprintf(stderr,
+            "usage: bench_peers --mesh FILE --animation FILE --bits 2..16 [--runs N]\n");
     return 2;
   }
   WfSequenceSpec spec = {.mesh = mesh, .animation = anim_path};
@@ -58,15 +59,17 @@ int main(int argc, char **argv)
   float *out = malloc(nf * sizeof(float));
   uint16_t *q = malloc(4u * (size_t)nv * nfr * sizeof(uint16_t));
   uint16_t *delta = malloc(4u * (size_t)nv * sizeof(uint16_t));
-  uint16_t *dq = malloc(4u * (size_t)nv * sizeof(uint16_t)), *prev = malloc(4u * (size_t)nv * sizeof(uint16_t));
+  uint16_t *dq = malloc(4u * (size_t)nv * sizeof(uint16_t)),
+           *prev = malloc(4u * (size_t)nv * sizeof(uint16_t));
   size_t mbound = meshopt_encodeVertexBufferBound(nv, 8);
   size_t zbound = ZSTD_compressBound(mbound);
   uint8_t *menc = malloc(mbound * nfr), *zenc = malloc(zbound), *zdec = malloc(mbound);
   size_t *msize = calloc(nfr, sizeof(size_t)), *zsize = calloc(nfr, sizeof(size_t));
   uint8_t **zframes = calloc(nfr, sizeof(uint8_t *));
-  double *et = calloc((size_t)runs, sizeof(double)), *dt = calloc((size_t)runs, sizeof(double));
-  if (!out || !q || !delta || !dq || !prev || !menc || !zenc || !zdec || !msize ||
-      !zsize || !zframes || !et || !dt)
+  double *et = calloc((size_t)runs, sizeof(double)),
+         *dt = calloc((size_t)runs, sizeof(double));
+  if (!out || !q || !delta || !dq || !prev || !menc || !zenc || !zdec || !msize || !zsize ||
+      !zframes || !et || !dt)
     return 1;
   float lo[3], hi[3];
   for (unsigned i = 0; i < 3; i++) {

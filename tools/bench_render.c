@@ -75,8 +75,8 @@ int main(int argc, char **argv)
     snprintf(anim_buf, sizeof anim_buf, "%s/horse-gallop/anim.pc2", dir);
     FILE *probe = fopen(mesh_buf, "rb");
     if (!probe) {
-      fprintf(stderr, "bench_render: no default data at %s (%s); skipping\n",
-              mesh_buf, strerror(errno));
+      fprintf(stderr, "bench_render: no default data at %s (%s); skipping\n", mesh_buf,
+              strerror(errno));
       return 77;
     }
     fclose(probe);
@@ -126,8 +126,8 @@ int main(int argc, char **argv)
     double t0 = wf_tool_wall_seconds();
     for (long f = 0; f < frames_per_run; f++) {
       wf_raster_set_camera(r, (double)(f % 360), 15.0, 1.0, 40.0);
-      wf_raster_draw(r, frames + floats * (size_t)(f % nframes), pixels,
-                     4 * width, WF_RASTER_RGBA);
+      wf_raster_draw(r, frames + floats * (size_t)(f % nframes), pixels, 4 * width,
+                     WF_RASTER_RGBA);
       drawn += wf_raster_drawn_edges(r);
     }
     double dt = wf_tool_wall_seconds() - t0;
@@ -142,8 +142,8 @@ int main(int argc, char **argv)
            "\"width\": %d, \"height\": %d, \"hidden_lines\": %d, \"runs\": %d, "
            "\"frames_per_run\": %ld, \"fps_median\": %.1f, \"fps_min\": %.1f, "
            "\"fps_max\": %.1f}\n",
-           scene->num_vertices, wf_raster_num_edges(r), width,
-           height, hidden, runs, frames_per_run, median, fps[0], fps[runs - 1]);
+           scene->num_vertices, wf_raster_num_edges(r), width, height, hidden, runs,
+           frames_per_run, median, fps[0], fps[runs - 1]);
   } else {
     printf("mesh            %s\n", mesh_path);
     printf("vertices        %u\n", scene->num_vertices);

@@ -46,24 +46,39 @@ static uint32_t h_threshold = 2u; /* H: subtract when |pred| >= this */
 
 static double lg[8194];
 
-typedef struct { uint16_t p; } Bit;
-typedef struct { uint32_t n, total; uint16_t f[32]; } Sym;
+typedef struct {
+  uint16_t p;
+} Bit;
+typedef struct {
+  uint32_t n, total;
+  uint16_t f[32];
+} Sym;
 
-static void bit_init(Bit *b, size_t n) { for (size_t i = 0; i < n; i++) b[i].p = 2048; }
+static void bit_init(Bit *b, size_t n)
+{
+  for (size_t i = 0; i < n; i++)
+    b[i].p = 2048;
+}
 static void sym_init(Sym *s, size_t count, uint32_t n)
 {
   for (size_t j = 0; j < count; j++) {
     s[j].n = n;
     s[j].total = n;
-    for (uint32_t i = 0; i < n; i++) s[j].f[i] = 1;
+    for (uint32_t i = 0; i < n; i++)
+      s[j].f[i] = 1;
   }
 }
 static double bit_cost(Bit *b, unsigned bit)
 {
   uint32_t p = b->p;
   double c;
-  if (!bit) { c = 12.0 - lg[p]; b->p = (uint16_t)(p + ((4096u - p) >> 4)); }
-  else { c = 12.0 - lg[4096u - p]; b->p = (uint16_t)(p - (p >> 4)); }
+  if (!bit) {
+    c = 12.0 - lg[p];
+    b->p = (uint16_t)(p + ((4096u - p) >> 4));
+  } else {
+    c = 12.0 - lg[4096u - p];
+    b->p = (uint16_t)(p - (p >> 4));
+  }
   return c;
 }
 static double sym_cost(Sym *m, uint32_t s)
@@ -73,13 +88,19 @@ static double sym_cost(Sym *m, uint32_t s)
   m->total += 24u;
   if (m->total > 8192u) {
     uint32_t t = 0;
-    for (uint32_t i = 0; i < m->n; i++) { m->f[i] = (uint16_t)((m->f[i] + 1u) >> 1); t += m->f[i]; }
+    for (uint32_t i = 0; i < m->n; i++) {
+      m->f[i] = (uint16_t)((m->f[i] + 1u) >> 1);
+      t += m->f[i];
+    }
     m->total = t;
   }
   return c;
 }
 
-static unsigned mclass(uint32_t m) { return 31u - (unsigned)__builtin_clz(m); }
+static unsigned mclass(uint32_t m)
+{
+  return 31u - (unsigned)__builtin_clz(m);
+}
 
 typedef struct Models {
   Bit node[2], order[2];
@@ -131,7 +152,7 @@ typedef struct Input {
   const WfScene *scene;
   const float *frames;
   uint32_t nframes;
-  uint32_t *off;          /* node offsets */
+  uint32_t *off;           /* node offsets */
   uint32_t *nb_start, *nb; /* lower-index neighbours (global vertex ids), CSR */
 } Input;
 
@@ -148,7 +169,7 @@ static int build_neighbours(Input *in)
   size_t cap = 0;
   for (uint32_t n = 0; n < s->num_nodes; n++)
     cap += s->nodes[n].face_start ? s->nodes[n].face_start[s->nodes[n].num_faces] : 0;
-  uint32_t (*pairs)[2] = malloc((cap + 1) * sizeof *pairs);
+  uint32_t(*pairs)[2] = malloc((cap + 1) * sizeof *pairs);
   in->off = malloc((s->num_nodes + 1) * sizeof(uint32_t));
   if (!pairs || !in->off)
     return -1;
@@ -161,7 +182,8 @@ static int build_neighbours(Input *in)
       uint32_t a = nd->face_start[f], b = nd->face_start[f + 1];
       for (uint32_t j = a; j < b; j++) {
         uint32_t u = nd->face_index[j], w = nd->face_index[j + 1 < b ? j + 1 : a];
-        if (u == w) continue;
+        if (u == w)
+          continue;
         uint32_t hi = u > w ? u : w, lo = u > w ? w : u;
         pairs[np][0] = acc + hi;
         pairs[np][1] = acc + lo;
@@ -171,7 +193,8 @@ static int build_neighbours(Input *in)
     acc += nd->num_vertices;
   }
   in->off[s->num_nodes] = acc;
-  qsort(pairs, np, sizeof *pairs, cmp_u32); /* by the first word only: then dedupe per vertex */
+  qsort(pairs, np, sizeof *pairs,
+        cmp_u32); /* by the first word only: then dedupe per vertex */
   in->nb_start = calloc(s->num_vertices + 1, sizeof(uint32_t));
   in->nb = malloc((np + 1) * sizeof(uint32_t));
   if (!in->nb_start || !in->nb)
@@ -183,8 +206,10 @@ static int build_neighbours(Input *in)
     for (; j < np && pairs[j][0] == v; j++) {
       int dup = 0;
       for (size_t t = first; t < out; t++)
-        if (in->nb[t] == pairs[j][1]) dup = 1;
-      if (!dup) in->nb[out++] = pairs[j][1];
+        if (in->nb[t] == pairs[j][1])
+          dup = 1;
+      if (!dup)
+        in->nb[out++] = pairs[j][1];
     }
   }
   in->nb_start[s->num_vertices] = (uint32_t)out;
@@ -204,7 +229,8 @@ static int load(Input *in, const char *dir, const char *name)
     spec.animation = anim;
   }
   int st = wf_sequence_load(&spec, &in->seq, NULL, NULL);
-  if (st) return st;
+  if (st)
+    return st;
   in->scene = in->seq.scene;
   in->frames = in->seq.frames;
   in->nframes = in->seq.num_frames;
@@ -214,7 +240,10 @@ static int load(Input *in, const char *dir, const char *name)
 
 /* ------------------------------------------------ quantiser (frame.c rules) */
 
-typedef struct Q { float delta; int32_t lo, hi; } Q;
+typedef struct Q {
+  float delta;
+  int32_t lo, hi;
+} Q;
 
 static void build_table(const Input *in, uint32_t levels, Q *t)
 {
@@ -228,8 +257,10 @@ static void build_table(const Input *in, uint32_t levels, Q *t)
       for (uint32_t j = 3u * in->off[n]; j < 3u * in->off[n + 1]; j++) {
         float d = in->frames[nf * f + j] - ref[j];
         unsigned i = j % 3u;
-        if (d < lo[i]) lo[i] = d;
-        if (d > hi[i]) hi[i] = d;
+        if (d < lo[i])
+          lo[i] = d;
+        if (d > hi[i])
+          hi[i] = d;
       }
     for (unsigned i = 0; i < 3; i++) {
       Q *q = &t[3u * n + i];
@@ -237,11 +268,17 @@ static void build_table(const Input *in, uint32_t levels, Q *t)
       float delta = (float)(r / (double)(levels - 1u));
       q->delta = 0.0f;
       q->lo = q->hi = 0;
-      if (!(r > 0.0) || !(delta > 0.0f)) continue;
+      if (!(r > 0.0) || !(delta > 0.0f))
+        continue;
       double lv = levels, ql = floor(lo[i] / delta + 0.5), qh = floor(hi[i] / delta + 0.5);
       ql = ql < -lv ? -lv : ql;
       qh = qh > lv ? lv : qh;
-      if (qh - ql > lv) { if (-ql > qh) ql = qh - lv; else qh = ql + lv; }
+      if (qh - ql > lv) {
+        if (-ql > qh)
+          ql = qh - lv;
+        else
+          qh = ql + lv;
+      }
       q->delta = delta;
       q->lo = (int32_t)ql;
       q->hi = (int32_t)qh;
@@ -252,7 +289,13 @@ static void build_table(const Input *in, uint32_t levels, Q *t)
 
 /* ------------------------------------------------ one scheme's frame cost */
 
-enum { F_S = 1, F_N = 2, F_M = 4, F_C = 8, F_H = 16 };
+enum {
+  F_S = 1,
+  F_N = 2,
+  F_M = 4,
+  F_C = 8,
+  F_H = 16
+};
 
 typedef struct Acc {
   double bits[3];  /* mask + value per axis */
@@ -263,7 +306,8 @@ typedef struct Acc {
 
 static inline unsigned nctx_of(uint32_t sum, uint32_t n)
 {
-  if (n == 0) return 0;
+  if (n == 0)
+    return 0;
   uint32_t a = (2u * sum + n / 2u) / n; /* 2 x mean magnitude, rounded */
   unsigned k = mclass(a + 1u);
   return 1u + (k < 4u ? k : 4u);
@@ -273,8 +317,8 @@ static inline unsigned nctx_of(uint32_t sum, uint32_t n)
  * whether the decoder saw it move last frame; sel: per node the predictor
  * choice (or NULL); d: scratch for the spatial residuals. */
 static void frame_cost(const Input *in, const Q *tab, int is_i, const int32_t *q,
-                       const uint8_t *moved, const uint8_t *sel, unsigned flags,
-                       int32_t *d, Acc *acc)
+                       const uint8_t *moved, const uint8_t *sel, unsigned flags, int32_t *d,
+                       Acc *acc)
 {
   const WfScene *s = in->scene;
   static Models m;
@@ -285,14 +329,17 @@ static void frame_cost(const Input *in, const Q *tab, int is_i, const int32_t *q
     const Q *aq = tab + 3u * n;
     unsigned anim = (aq[0].delta > 0) | ((aq[1].delta > 0) << 1) | ((aq[2].delta > 0) << 2);
     uint32_t first = in->off[n], count = s->nodes[n].num_vertices;
-    if (!anim || !count) continue;
+    if (!anim || !count)
+      continue;
     unsigned flag = 0;
-    for (uint32_t j = 3u * first; j < 3u * (first + count); j++) flag |= q[j] != 0;
+    for (uint32_t j = 3u * first; j < 3u * (first + count); j++)
+      flag |= q[j] != 0;
     double c = bit_cost(&m.node[prev_node], flag);
     prev_node = flag;
     acc->hdr_bits += c;
     body += c;
-    if (!flag) continue;
+    if (!flag)
+      continue;
     any_node = 1;
     if (sel) {
       c = bit_cost(&m.order[0], sel[n]);
@@ -304,7 +351,8 @@ static void frame_cost(const Input *in, const Q *tab, int is_i, const int32_t *q
     for (uint32_t v = first; v < first + count; v++) {
       unsigned bits = 0;
       for (unsigned i = 0; i < 3; i++) {
-        if (!(anim & (1u << i))) continue;
+        if (!(anim & (1u << i)))
+          continue;
         unsigned b = q[3u * v + i] != 0;
         unsigned pctx = pm[i] | ((bits & ((1u << i) - 1u)) << 1);
         unsigned nc = 0;
@@ -324,7 +372,8 @@ static void frame_cost(const Input *in, const Q *tab, int is_i, const int32_t *q
     }
     /* values */
     for (unsigned i = 0; i < 3; i++) {
-      if (!(anim & (1u << i))) continue;
+      if (!(anim & (1u << i)))
+        continue;
       unsigned ps = 0;
       for (uint32_t v = first; v < first + count; v++) {
         int32_t x = q[3u * v + i];
@@ -342,7 +391,8 @@ static void frame_cost(const Input *in, const Q *tab, int is_i, const int32_t *q
         uint32_t ap = (uint32_t)abs(pred);
         unsigned sub = (flags & F_S) || ((flags & F_H) && ap >= h_threshold);
         d[3u * v + i] = x ? x - (sub ? pred : 0) : 0;
-        if (!x) continue;
+        if (!x)
+          continue;
         unsigned ctx = (flags & F_N) ? nctx_of(msum, nn) : 0;
         unsigned psign = 0;
         Sym *cls = &m.cls[i][ctx];
@@ -365,7 +415,8 @@ static void frame_cost(const Input *in, const Q *tab, int is_i, const int32_t *q
     for (uint32_t n = 0; n < s->num_nodes; n++) {
       table++;
       for (unsigned i = 0; i < 3; i++)
-        if (tab[3u * n + i].delta > 0) table += 4 + 2;
+        if (tab[3u * n + i].delta > 0)
+          table += 4 + 2;
     }
   if (!is_i && !any_node)
     acc->bytes += 6;
@@ -375,29 +426,43 @@ static void frame_cost(const Input *in, const Q *tab, int is_i, const int32_t *q
 
 /* ------------------------------------------------ closed loop */
 
-enum { T1, T2, T2H, TSEL, NUM_T };
+enum {
+  T1,
+  T2,
+  T2H,
+  TSEL,
+  NUM_T
+};
 static const char *tnames[NUM_T] = {"T1", "T2", "T2h", "Tsel"};
-static const unsigned schemes[] = {0, F_N, F_S, F_S | F_N, F_C, F_C | F_N, F_H, F_H | F_N,
-                                   F_N | F_M, F_H | F_N | F_M};
+static const unsigned schemes[] = {0,         F_N, F_S,       F_S | F_N, F_C,
+                                   F_C | F_N, F_H, F_H | F_N, F_N | F_M, F_H | F_N | F_M};
 #define NUM_SCHEMES (sizeof schemes / sizeof schemes[0])
 
 static const char *scheme_name(unsigned f, char *buf)
 {
-  if (!f) return "paper";
+  if (!f)
+    return "paper";
   buf[0] = 0;
-  if (f & F_S) strcat(buf, "S");
-  if (f & F_N) strcat(buf, "N");
-  if (f & F_C) strcat(buf, "C");
-  if (f & F_H) strcat(buf, "H");
-  if (f & F_M) strcat(buf, "M");
+  if (f & F_S)
+    strcat(buf, "S");
+  if (f & F_N)
+    strcat(buf, "N");
+  if (f & F_C)
+    strcat(buf, "C");
+  if (f & F_H)
+    strcat(buf, "H");
+  if (f & F_M)
+    strcat(buf, "M");
   return buf;
 }
 
 static inline float predict(float r1, float r2, int t)
 {
-  if (t == T1) return r1;
+  if (t == T1)
+    return r1;
   float v = r1 - r2;
-  if (t == T2H) v = 0.5f * v;
+  if (t == T2H)
+    v = 0.5f * v;
   float p = r1 + v;
   return fabsf(p) <= FLT_MAX ? p : r1;
 }
@@ -411,15 +476,29 @@ static double quantise(const Input *in, const Q *tab, uint32_t n, int is_i, int 
   for (unsigned i = 0; i < 3; i++) {
     const Q *aq = &tab[3u * n + i];
     int32_t lo = aq->lo, hi = aq->hi;
-    if (!is_i) { hi = aq->hi - aq->lo + 1; lo = -hi; if (t != T1) { hi *= 2; lo *= 2; } }
+    if (!is_i) {
+      hi = aq->hi - aq->lo + 1;
+      lo = -hi;
+      if (t != T1) {
+        hi *= 2;
+        lo *= 2;
+      }
+    }
     for (uint32_t v = in->off[n]; v < in->off[n + 1]; v++) {
       size_t j = 3u * v + i;
-      if (!(aq->delta > 0)) { q[j] = 0; rec[j] = is_i ? ref[j] : r1[j]; continue; }
+      if (!(aq->delta > 0)) {
+        q[j] = 0;
+        rec[j] = is_i ? ref[j] : r1[j];
+        continue;
+      }
       float base = is_i ? ref[j] : predict(r1[j], r2[j], t);
       double x = ((double)s[j] - (double)base) / (double)aq->delta;
       x = x < lo - 1.0 ? lo - 1.0 : x > hi + 1.0 ? hi + 1.0 : x;
       int32_t qq = (int32_t)(x + (x >= 0 ? 0.5 : -0.5));
-      if (qq < lo || qq > hi) { qq = qq < lo ? lo : hi; (*clipped)++; }
+      if (qq < lo || qq > hi) {
+        qq = qq < lo ? lo : hi;
+        (*clipped)++;
+      }
       q[j] = qq;
       /* The paper keeps base when q == 0 (T1: r1, bit-exact); the order-2
        * predictors move even when q == 0. */
@@ -431,7 +510,11 @@ static double quantise(const Input *in, const Q *tab, uint32_t n, int is_i, int 
   return proxy;
 }
 
-typedef struct Result { Acc acc[NUM_SCHEMES]; uint32_t clipped; double max_err_over_half; } Result;
+typedef struct Result {
+  Acc acc[NUM_SCHEMES];
+  uint32_t clipped;
+  double max_err_over_half;
+} Result;
 
 static void run(const Input *in, uint32_t levels, int t, uint32_t key_int, Result *res)
 {
@@ -452,7 +535,8 @@ static void run(const Input *in, uint32_t levels, int t, uint32_t key_int, Resul
   for (uint32_t k = 0; k < in->nframes; k++) {
     const float *fr = in->frames + nf * k;
     int is_i = k == 0 || (key_int && k % key_int == 0);
-    for (size_t j = 0; j < nf; j++) moved[j] = r1[j] != r2[j];
+    for (size_t j = 0; j < nf; j++)
+      moved[j] = r1[j] != r2[j];
     for (uint32_t n = 0; n < s->num_nodes; n++) {
       if (is_i || t != TSEL) {
         quantise(in, tab, n, is_i, is_i ? T1 : t, fr, ref, r1, r2, q, rec, &res->clipped);
@@ -474,10 +558,12 @@ static void run(const Input *in, uint32_t levels, int t, uint32_t key_int, Resul
     for (uint32_t n = 0; n < s->num_nodes; n++)
       for (unsigned i = 0; i < 3; i++) {
         float delta = tab[3u * n + i].delta;
-        if (!(delta > 0)) continue;
+        if (!(delta > 0))
+          continue;
         for (uint32_t v = in->off[n]; v < in->off[n + 1]; v++) {
           double e = fabs((double)rec[3u * v + i] - fr[3u * v + i]) / (0.5 * delta);
-          if (e > res->max_err_over_half) res->max_err_over_half = e;
+          if (e > res->max_err_over_half)
+            res->max_err_over_half = e;
         }
       }
     for (unsigned sc = 0; sc < NUM_SCHEMES; sc++)
@@ -488,21 +574,35 @@ static void run(const Input *in, uint32_t levels, int t, uint32_t key_int, Resul
     r1 = rec;
     rec = tmp;
   }
-  free(tab); free(ref); free(r1); free(r2); free(rec); free(rec_b);
-  free(q); free(qb); free(d); free(moved); free(sel);
+  free(tab);
+  free(ref);
+  free(r1);
+  free(r2);
+  free(rec);
+  free(rec_b);
+  free(q);
+  free(qb);
+  free(d);
+  free(moved);
+  free(sel);
 }
 
 int main(int argc, char **argv)
 {
-  for (int i = 1; i < 8194; i++) lg[i] = log2((double)i);
+  for (int i = 1; i < 8194; i++)
+    lg[i] = log2((double)i);
   const char *dir = argc > 1 ? argv[1] : getenv("WF_DATA_DIR");
-  if (!dir || !*dir) dir = "../shared/data";
+  if (!dir || !*dir)
+    dir = "../shared/data";
   uint32_t key_int = 0;
-  if (getenv("STUDY_H")) h_threshold = (uint32_t)atoi(getenv("STUDY_H"));
-  if (argc > 2) key_int = (uint32_t)atoi(argv[2]);
+  if (getenv("STUDY_H"))
+    h_threshold = (uint32_t)atoi(getenv("STUDY_H"));
+  if (argc > 2)
+    key_int = (uint32_t)atoi(argv[2]);
   static const char *names[] = {"horse-gallop", "chickenCrossing", "pcow"};
-  printf("key_int %u; bits per coded (non-zero) sample x/y/z, ideal bytes, ratio to T1 paper\n",
-         key_int);
+  printf(
+      "key_int %u; bits per coded (non-zero) sample x/y/z, ideal bytes, ratio to T1 paper\n",
+      key_int);
   for (int ii = -1; ii < 3; ii++) {
     Input in;
     memset(&in, 0, sizeof in);
@@ -518,15 +618,16 @@ int main(int argc, char **argv)
       double base_bytes = 0;
       printf("\n%s (%u frames x %u vertices), %u levels\n", in.name, in.nframes,
              in.scene->num_vertices, lv[l]);
-      printf("%-5s %-6s %7s %7s %7s %10s %7s %8s %6s\n", "pred", "coder", "x", "y", "z", "bytes",
-             "ratio", "clipped", "err/half");
+      printf("%-5s %-6s %7s %7s %7s %10s %7s %8s %6s\n", "pred", "coder", "x", "y", "z",
+             "bytes", "ratio", "clipped", "err/half");
       for (int t = 0; t < NUM_T; t++) {
         Result r;
         run(&in, lv[l], t, key_int, &r);
         for (unsigned sc = 0; sc < NUM_SCHEMES; sc++) {
           char buf[8];
           const Acc *a = &r.acc[sc];
-          if (t == 0 && sc == 0) base_bytes = a->bytes;
+          if (t == 0 && sc == 0)
+            base_bytes = a->bytes;
           printf("%-5s %-6s %7.3f %7.3f %7.3f %10.0f %7.3f %8u %6.3f\n", tnames[t],
                  scheme_name(schemes[sc], buf), a->coded[0] ? a->bits[0] / a->coded[0] : 0,
                  a->coded[1] ? a->bits[1] / a->coded[1] : 0,
@@ -537,7 +638,9 @@ int main(int argc, char **argv)
       fflush(stdout);
     }
     wf_sequence_clear(&in.seq);
-    free(in.off); free(in.nb_start); free(in.nb);
+    free(in.off);
+    free(in.nb_start);
+    free(in.nb);
   }
   return 0;
 }

@@ -13,19 +13,19 @@ double wf_tool_cpu_seconds(void)
 {
   struct timespec ts;
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return (double) ts.tv_sec + ts.tv_nsec * 1e-9;
+  return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
 }
 
 double wf_tool_wall_seconds(void)
 {
   struct timespec ts;
   clock_gettime(CLOCK_MONOTONIC, &ts);
-  return (double) ts.tv_sec + ts.tv_nsec * 1e-9;
+  return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
 }
 
 static int compare_double(const void *a, const void *b)
 {
-  double x = *(const double *) a, y = *(const double *) b;
+  double x = *(const double *)a, y = *(const double *)b;
   return (x > y) - (x < y);
 }
 
@@ -42,7 +42,7 @@ double wf_tool_median(double *v, size_t n)
 void wf_tool_json_string(FILE *f, const char *s)
 {
   fputc('"', f);
-  for (const unsigned char *p = (const unsigned char *) s; *p; p++) {
+  for (const unsigned char *p = (const unsigned char *)s; *p; p++) {
     if (*p == '"' || *p == '\\')
       fprintf(f, "\\%c", *p);
     else if (*p < 0x20)
@@ -83,7 +83,7 @@ static void print(WfProgress *p, double frac, double t)
   double elapsed = t - p->start;
   char left[32] = "";
   if (frac > 0 && frac < 1) {
-    long s = (long) (elapsed * (1 - frac) / frac + 0.5);
+    long s = (long)(elapsed * (1 - frac) / frac + 0.5);
     snprintf(left, sizeof left, ", %ld:%02ld left", s / 60, s % 60);
   }
   fprintf(stderr, "%s%s: %3.0f%%%s%s", p->tty ? "\r" : "", p->label, 100 * frac, left,
@@ -102,7 +102,7 @@ void wf_progress_update(WfProgress *p, double done, double total)
     if (t - p->last < 0.25 && frac < 1)
       return;
   } else {
-    int tenth = (int) (frac * 10);
+    int tenth = (int)(frac * 10);
     if (tenth <= p->last_tenth)
       return;
     p->last_tenth = tenth;

@@ -59,11 +59,17 @@
 
 typedef enum
 {
-  AREA_CODED, AREA_RTP, AREA_RTPTS, AREA_CAPS, AREA_FILES, AREA_WFC, N_AREAS
+  AREA_CODED,
+  AREA_RTP,
+  AREA_RTPTS,
+  AREA_CAPS,
+  AREA_FILES,
+  AREA_WFC,
+  N_AREAS
 } Area;
 
-static const gchar *area_names[N_AREAS] =
-    { "coded", "rtp", "rtpts", "caps", "files", "wfc" };
+static const gchar *area_names[N_AREAS] = { "coded", "rtp", "rtpts", "caps",
+  "files", "wfc" };
 
 typedef struct
 {
@@ -75,7 +81,7 @@ static gboolean verbose;
 
 /* xorshift64*: the campaign's own deterministic generator */
 static guint64
-rnd (guint64 * s)
+rnd (guint64 *s)
 {
   *s ^= *s >> 12;
   *s ^= *s << 25;
@@ -84,13 +90,13 @@ rnd (guint64 * s)
 }
 
 static guint
-rnd_below (guint64 * s, guint n)
+rnd_below (guint64 *s, guint n)
 {
   return n ? (guint) (rnd (s) % n) : 0;
 }
 
 static void
-fail_case (Area a, guint64 seed, const gchar * what, const gchar * detail)
+fail_case (Area a, guint64 seed, const gchar *what, const gchar *detail)
 {
   tally[a].failures++;
   g_printerr ("FAIL %s seed %" G_GUINT64_FORMAT " %s: %s\n", area_names[a],
@@ -102,17 +108,17 @@ fail_case (Area a, guint64 seed, const gchar * what, const gchar * detail)
 typedef struct
 {
   WfScene *scene;
-  GstCaps *caps;                /* coded caps */
-  GPtrArray *frames;            /* GstBuffer, coded, with PTS/offset */
+  GstCaps *caps;     /* coded caps */
+  GPtrArray *frames; /* GstBuffer, coded, with PTS/offset */
   GstCaps *rtp_caps;
-  GPtrArray *packets;           /* GstBuffer RTP */
-  guint nf;                     /* floats per frame */
-  GArray *clean;                /* clean decode, N_FRAMES * nf floats */
-  GstBuffer *foreign_config;    /* RTP config packet(s) of another model */
+  GPtrArray *packets;        /* GstBuffer RTP */
+  guint nf;                  /* floats per frame */
+  GArray *clean;             /* clean decode, N_FRAMES * nf floats */
+  GstBuffer *foreign_config; /* RTP config packet(s) of another model */
 } Stream;
 
 static GstBuffer *
-frame_buffer (const guint8 * data, gsize size, guint k, gboolean key)
+frame_buffer (const guint8 *data, gsize size, guint k, gboolean key)
 {
   GstBuffer *b = gst_buffer_new_memdup (data, size);
 
@@ -128,13 +134,13 @@ frame_buffer (const guint8 * data, gsize size, guint k, gboolean key)
 
 /* Codes n frames of a synthetic pattern with the core encoder. */
 static GPtrArray *
-encode (const WfScene * scene, WfSynth * synth, guint n, guint key_int,
+encode (const WfScene *scene, WfSynth *synth, guint n, guint key_int,
     guint64 frame0)
 {
   WfEncoderParams p;
   WfEncoder *enc;
-  GPtrArray *out = g_ptr_array_new_with_free_func ((GDestroyNotify)
-      gst_buffer_unref);
+  GPtrArray *out = g_ptr_array_new_with_free_func (
+      (GDestroyNotify) gst_buffer_unref);
   float *frame = g_new (float, 3 * (gsize) scene->num_vertices);
   guint8 *coded;
   gsize cap;
@@ -167,9 +173,9 @@ encode (const WfScene * scene, WfSynth * synth, guint n, guint key_int,
 
 typedef struct
 {
-  gboolean count_only;          /* keep no frame data */
+  gboolean count_only; /* keep no frame data */
   guint frames;
-  GArray *data;                 /* floats */
+  GArray *data; /* floats */
   GArray *pts;
   guint errors, warnings;
   gboolean eos, timeout;
@@ -177,7 +183,7 @@ typedef struct
 } Run;
 
 static void
-run_clear (Run * r)
+run_clear (Run *r)
 {
   if (r->data)
     g_array_unref (r->data);
@@ -188,7 +194,7 @@ run_clear (Run * r)
 }
 
 static GstFlowReturn
-on_sample (GstAppSink * sink, gpointer user)
+on_sample (GstAppSink *sink, gpointer user)
 {
   Run *r = user;
   GstSample *s = gst_app_sink_pull_sample (sink);
@@ -210,11 +216,12 @@ on_sample (GstAppSink * sink, gpointer user)
 /* appsrc (caps) ! middle ! appsink, all of bufs then EOS; waits for EOS or
  * an error (bounded). */
 static void
-run_pipeline (const gchar * middle, GstCaps * caps, GPtrArray * bufs,
-    GPtrArray * caps_changes, Run * r)
+run_pipeline (const gchar *middle, GstCaps *caps, GPtrArray *bufs,
+    GPtrArray *caps_changes, Run *r)
 {
   gchar *desc = g_strdup_printf ("appsrc name=src format=time ! %s ! "
-      "appsink name=sink sync=false", middle);
+                                 "appsink name=sink sync=false",
+      middle);
   GError *err = NULL;
   GstElement *pipe = gst_parse_launch (desc, &err);
   GstElement *src, *sink;
@@ -246,8 +253,8 @@ run_pipeline (const gchar * middle, GstCaps * caps, GPtrArray * bufs,
   gst_app_src_end_of_stream (GST_APP_SRC (src));
   bus = gst_element_get_bus (pipe);
   for (;;) {
-    GstMessage *m = gst_bus_timed_pop_filtered (bus, count_only ?
-        GST_CLOCK_TIME_NONE : RUN_TIMEOUT,
+    GstMessage *m = gst_bus_timed_pop_filtered (bus,
+        count_only ? GST_CLOCK_TIME_NONE : RUN_TIMEOUT,
         GST_MESSAGE_EOS | GST_MESSAGE_ERROR | GST_MESSAGE_WARNING);
 
     if (!m) {
@@ -282,7 +289,7 @@ run_pipeline (const gchar * middle, GstCaps * caps, GPtrArray * bufs,
 
 /* Pays the coded frames: RTP packets and caps. */
 static void
-pay (Stream * s)
+pay (Stream *s)
 {
   GstElement *pipe;
   GError *err = NULL;
@@ -291,8 +298,10 @@ pay (Stream * s)
   guint i;
 
   pipe = gst_parse_launch ("appsrc name=src format=time ! rtpwfpay "
-      "config-interval=-1 ssrc=1234 seqnum-offset=100 timestamp-offset=0 ! "
-      "appsink name=sink sync=false", &err);
+                           "config-interval=-1 ssrc=1234 seqnum-offset=100 "
+                           "timestamp-offset=0 ! "
+                           "appsink name=sink sync=false",
+      &err);
   g_assert (pipe && !err);
   src = gst_bin_get_by_name (GST_BIN (pipe), "src");
   sink = gst_bin_get_by_name (GST_BIN (pipe), "sink");
@@ -302,8 +311,8 @@ pay (Stream * s)
     gst_app_src_push_buffer (GST_APP_SRC (src),
         gst_buffer_ref (g_ptr_array_index (s->frames, i)));
   gst_app_src_end_of_stream (GST_APP_SRC (src));
-  s->packets = g_ptr_array_new_with_free_func ((GDestroyNotify)
-      gst_buffer_unref);
+  s->packets = g_ptr_array_new_with_free_func (
+      (GDestroyNotify) gst_buffer_unref);
   while ((smp = gst_app_sink_pull_sample (GST_APP_SINK (sink)))) {
     GstBuffer *b = gst_sample_get_buffer (smp);
 
@@ -319,7 +328,7 @@ pay (Stream * s)
 }
 
 static void
-stream_init (Stream * s, WfPattern pattern, guint size)
+stream_init (Stream *s, WfPattern pattern, guint size)
 {
   WfSynth *synth = wf_synth_new (pattern, size, 7, FPS, NULL);
   Run r = { 0 };
@@ -382,8 +391,8 @@ next_key (guint k)
  * `tail` the output may be shifted (timeline restarts): its last frames
  * must equal the clean run's last ones. */
 static gboolean
-check_run (Area a, guint64 seed, const gchar * what, const Stream * s,
-    const Run * r, guint from, gboolean tail, gboolean exact_count)
+check_run (Area a, guint64 seed, const gchar *what, const Stream *s,
+    const Run *r, guint from, gboolean tail, gboolean exact_count)
 {
   guint n = r->pts->len, k;
   gchar *d;
@@ -415,10 +424,12 @@ check_run (Area a, guint64 seed, const gchar * what, const Stream * s,
 
     if ((tail && n < N_FRAMES - k) || o >= n
         || memcmp (&g_array_index (r->data, float, (gsize) o * s->nf),
-            &g_array_index (s->clean, float, (gsize) k * s->nf),
-            s->nf * sizeof (float)) != 0) {
+               &g_array_index (s->clean, float, (gsize) k * s->nf),
+               s->nf * sizeof (float))
+            != 0) {
       d = g_strdup_printf ("frame %u differs from the clean decode after the "
-          "I-frame %u (%u frames out)", k, from, n);
+                           "I-frame %u (%u frames out)",
+          k, from, n);
       fail_case (a, seed, what, d);
       g_free (d);
       return FALSE;
@@ -431,7 +442,7 @@ check_run (Area a, guint64 seed, const gchar * what, const Stream * s,
 /* ------------------------------------------------------------ coded */
 
 static void
-flip_bits (GstBuffer ** b, guint64 * rs, guint bits)
+flip_bits (GstBuffer **b, guint64 *rs, guint bits)
 {
   GstMapInfo map;
   guint i;
@@ -453,27 +464,26 @@ flip_bits (GstBuffer ** b, guint64 * rs, guint bits)
 }
 
 static void
-case_coded (Stream * s, guint64 seed)
+case_coded (Stream *s, guint64 seed)
 {
   guint64 rs = seed * 0x9E3779B97F4A7C15ULL + 1;
-  GPtrArray *b = g_ptr_array_new_with_free_func ((GDestroyNotify)
-      gst_buffer_unref);
+  GPtrArray *b = g_ptr_array_new_with_free_func (
+      (GDestroyNotify) gst_buffer_unref);
   guint kind = rnd_below (&rs, 9), k, at = 1 + rnd_below (&rs, N_FRAMES - 2);
   guint damaged = at;
   gboolean tail = FALSE, exact = TRUE;
-  const gchar *what[] = { "bit flips", "truncation", "garbage body",
-    "drop", "duplicate", "swap", "foreign frame", "forged garbage frame",
-    "timestamp jump"
-  };
+  const gchar *what[] = { "bit flips", "truncation", "garbage body", "drop",
+    "duplicate", "swap", "foreign frame", "forged garbage frame",
+    "timestamp jump" };
   Run r = { 0 };
 
   for (k = 0; k < N_FRAMES; k++)
     g_ptr_array_add (b, gst_buffer_ref (g_ptr_array_index (s->frames, k)));
   switch (kind) {
     case 0:
-      flip_bits ((GstBuffer **) & b->pdata[at], &rs, 1 + rnd_below (&rs, 8));
+      flip_bits ((GstBuffer **) &b->pdata[at], &rs, 1 + rnd_below (&rs, 8));
       break;
-    case 1:{
+    case 1: {
       GstBuffer *o = b->pdata[at];
 
       b->pdata[at] = gst_buffer_copy_region (o, GST_BUFFER_COPY_ALL, 0,
@@ -481,7 +491,7 @@ case_coded (Stream * s, guint64 seed)
       gst_buffer_unref (o);
       break;
     }
-    case 2:{
+    case 2: {
       GstBuffer *o = gst_buffer_copy_deep (b->pdata[at]);
       GstMapInfo map;
       gsize i;
@@ -500,7 +510,7 @@ case_coded (Stream * s, guint64 seed)
     case 4:
       g_ptr_array_insert (b, at, gst_buffer_ref (b->pdata[at]));
       break;
-    case 5:{
+    case 5: {
       gpointer t = b->pdata[at];
 
       b->pdata[at] = b->pdata[at + 1];
@@ -509,12 +519,11 @@ case_coded (Stream * s, guint64 seed)
       break;
     }
     case 6:
-    case 7:{
+    case 7: {
       /* 22 bytes of a real header, another model's checksum (6) or the
        * right one with garbage (7), at a random time */
-      GstBuffer *f = gst_buffer_copy_region (b->pdata[at],
-          GST_BUFFER_COPY_ALL, 0, MIN (22,
-              gst_buffer_get_size (b->pdata[at])));
+      GstBuffer *f = gst_buffer_copy_region (b->pdata[at], GST_BUFFER_COPY_ALL,
+          0, MIN (22, gst_buffer_get_size (b->pdata[at])));
       GstMapInfo map;
       gsize i;
 
@@ -529,7 +538,7 @@ case_coded (Stream * s, guint64 seed)
       gst_buffer_unmap (f, &map);
       switch (rnd_below (&rs, 3)) {
         case 0:
-          break;                /* the real frame's time: before it */
+          break; /* the real frame's time: before it */
         case 1:
           GST_BUFFER_PTS (f) += (1 + rnd_below (&rs, 120)) * GST_SECOND;
           break;
@@ -545,19 +554,19 @@ case_coded (Stream * s, guint64 seed)
       }
       g_ptr_array_insert (b, at, f);
       if (kind == 6)
-        damaged = 0;            /* refused, takes nothing */
+        damaged = 0; /* refused, takes nothing */
       break;
     }
-    case 8:{
+    case 8: {
       /* all frames from `at` on jump (a restart), forward or back */
-      gint64 jump = (rnd_below (&rs, 2) ? 1 : -1) * (gint64) (11 +
-          rnd_below (&rs, 3600)) * GST_SECOND;
+      gint64 jump = (rnd_below (&rs, 2) ? 1 : -1)
+          * (gint64) (11 + rnd_below (&rs, 3600)) * GST_SECOND;
       guint i;
 
       for (i = at; i < N_FRAMES; i++) {
         GstBuffer *c = gst_buffer_copy (b->pdata[i]);
 
-        if (jump < 0 && GST_BUFFER_PTS (c) < (GstClockTime) - jump)
+        if (jump < 0 && GST_BUFFER_PTS (c) < (GstClockTime) -jump)
           jump = -(gint64) GST_BUFFER_PTS (c);
         GST_BUFFER_PTS (c) += jump;
         gst_buffer_unref (b->pdata[i]);
@@ -574,7 +583,8 @@ case_coded (Stream * s, guint64 seed)
   run_pipeline ("wfdec", s->caps, b, NULL, &r);
   tally[AREA_CODED].cases++;
   if (check_run (AREA_CODED, seed, what[kind], s, &r,
-          damaged ? next_key (damaged + 1) : 0, tail, exact) && verbose)
+          damaged ? next_key (damaged + 1) : 0, tail, exact)
+      && verbose)
     g_printerr ("ok coded %" G_GUINT64_FORMAT " %s\n", seed, what[kind]);
   run_clear (&r);
   g_ptr_array_unref (b);
@@ -583,7 +593,7 @@ case_coded (Stream * s, guint64 seed)
 /* ------------------------------------------------------------ rtp */
 
 static guint
-packet_frame (GstBuffer * p)
+packet_frame (GstBuffer *p)
 {
   GstRTPBuffer rtp = GST_RTP_BUFFER_INIT;
   guint n = 0;
@@ -598,7 +608,7 @@ packet_frame (GstBuffer * p)
 }
 
 static void
-renumber (GPtrArray * b)
+renumber (GPtrArray *b)
 {
   guint i;
 
@@ -616,26 +626,25 @@ renumber (GPtrArray * b)
 }
 
 static void
-case_rtp (Stream * s, guint64 seed, Area area)
+case_rtp (Stream *s, guint64 seed, Area area)
 {
   guint64 rs = seed * 0xD1B54A32D192ED03ULL + 7;
-  GPtrArray *b = g_ptr_array_new_with_free_func ((GDestroyNotify)
-      gst_buffer_unref);
-  guint kind = area == AREA_RTPTS ? 4 : rnd_below (&rs, 7), n =
-      s->packets->len, k;
+  GPtrArray *b = g_ptr_array_new_with_free_func (
+      (GDestroyNotify) gst_buffer_unref);
+  guint kind = area == AREA_RTPTS ? 4 : rnd_below (&rs, 7), n = s->packets->len,
+        k;
   guint at = 1 + rnd_below (&rs, n - 2), damaged;
   gboolean renum = FALSE;
   const gchar *what[] = { "payload bit flips", "packet drop",
     "packet duplicate", "packet swap", "forged 22-byte frame",
-    "forged config of another model", "truncated packet"
-  };
+    "forged config of another model", "truncated packet" };
   Run r = { 0 };
 
   for (k = 0; k < n; k++)
     g_ptr_array_add (b, gst_buffer_ref (g_ptr_array_index (s->packets, k)));
   damaged = packet_frame (b->pdata[at]);
   switch (kind) {
-    case 0:{
+    case 0: {
       /* flips in the payload (an RTP header flip is the jitterbuffer's and
        * the depayloader's timestamp business, not wfdec's) */
       GstBuffer *p = gst_buffer_copy_deep (b->pdata[at]);
@@ -647,8 +656,8 @@ case_rtp (Stream * s, guint64 seed, Area area)
         guint len = gst_rtp_buffer_get_payload_len (&rtp);
         guint bit = rnd_below (&rs, len * 8);
 
-        ((guint8 *) gst_rtp_buffer_get_payload (&rtp))[bit / 8] ^=
-            (guint8) (1u << (bit % 8));
+        ((guint8 *) gst_rtp_buffer_get_payload (&rtp))[bit / 8] ^= (guint8) (1u
+            << (bit % 8));
       }
       gst_rtp_buffer_unmap (&rtp);
       gst_buffer_unref (b->pdata[at]);
@@ -662,7 +671,7 @@ case_rtp (Stream * s, guint64 seed, Area area)
     case 2:
       g_ptr_array_insert (b, at, gst_buffer_ref (b->pdata[at]));
       break;
-    case 3:{
+    case 3: {
       gpointer t = b->pdata[at];
 
       b->pdata[at] = b->pdata[at + 1];
@@ -670,7 +679,7 @@ case_rtp (Stream * s, guint64 seed, Area area)
       damaged = MAX (damaged, packet_frame (b->pdata[at]));
       break;
     }
-    case 4:{
+    case 4: {
       GstBuffer *fp = gst_rtp_buffer_new_allocate (10, 0, 0);
       GstRTPBuffer src = GST_RTP_BUFFER_INIT, rtp = GST_RTP_BUFFER_INIT;
       guint8 *pl;
@@ -679,8 +688,9 @@ case_rtp (Stream * s, guint64 seed, Area area)
       gst_rtp_buffer_map (b->pdata[at], GST_MAP_READ, &src);
       gst_rtp_buffer_map (fp, GST_MAP_WRITE, &rtp);
       gst_rtp_buffer_set_ssrc (&rtp, gst_rtp_buffer_get_ssrc (&src));
-      gst_rtp_buffer_set_timestamp (&rtp, gst_rtp_buffer_get_timestamp (&src)
-          + (area == AREA_RTPTS ? 3000 * (1 + rnd_below (&rs, 99)) : 0));
+      gst_rtp_buffer_set_timestamp (&rtp,
+          gst_rtp_buffer_get_timestamp (&src)
+              + (area == AREA_RTPTS ? 3000 * (1 + rnd_below (&rs, 99)) : 0));
       gst_rtp_buffer_set_payload_type (&rtp,
           gst_rtp_buffer_get_payload_type (&src));
       gst_rtp_buffer_set_marker (&rtp, TRUE);
@@ -698,14 +708,15 @@ case_rtp (Stream * s, guint64 seed, Area area)
             GstRTPBuffer o = GST_RTP_BUFFER_INIT;
             gboolean found = FALSE;
 
-            gst_rtp_buffer_map (g_ptr_array_index (s->packets, j),
-                GST_MAP_READ, &o);
+            gst_rtp_buffer_map (g_ptr_array_index (s->packets, j), GST_MAP_READ,
+                &o);
             if (gst_rtp_buffer_get_payload_len (&o) >= 10) {
               WfRtpHeader h;
               gsize hs;
 
               if (wf_rtp_header_parse (gst_rtp_buffer_get_payload (&o),
-                      gst_rtp_buffer_get_payload_len (&o), &h, &hs) == WF_OK
+                      gst_rtp_buffer_get_payload_len (&o), &h, &hs)
+                      == WF_OK
                   && h.type == WF_RTP_FRAME) {
                 memcpy (pl, gst_rtp_buffer_get_payload (&o), 10);
                 found = TRUE;
@@ -730,7 +741,7 @@ case_rtp (Stream * s, guint64 seed, Area area)
       renum = TRUE;
       break;
     }
-    case 5:{
+    case 5: {
       GstBuffer *c = gst_buffer_copy_deep (s->foreign_config);
       GstRTPBuffer rtp = GST_RTP_BUFFER_INIT, src = GST_RTP_BUFFER_INIT;
 
@@ -745,7 +756,7 @@ case_rtp (Stream * s, guint64 seed, Area area)
       renum = TRUE;
       break;
     }
-    case 6:{
+    case 6: {
       GstBuffer *o = b->pdata[at];
       GstRTPBuffer rtp = GST_RTP_BUFFER_INIT;
       guint hl = 12;
@@ -772,8 +783,9 @@ case_rtp (Stream * s, guint64 seed, Area area)
   /* a forged config of another model is held by the receiver until a
    * frame of that model comes: the stream's frames go on decoding */
   if (check_run (area, seed, what[kind], s, &r, next_key (damaged + 1),
-          damaged < KEY_INT, damaged >= KEY_INT
-          && next_key (damaged + 1) < N_FRAMES) && verbose)
+          damaged < KEY_INT,
+          damaged >= KEY_INT && next_key (damaged + 1) < N_FRAMES)
+      && verbose)
     g_printerr ("ok rtp %" G_GUINT64_FORMAT " %s\n", seed, what[kind]);
   run_clear (&r);
   g_ptr_array_unref (b);
@@ -793,34 +805,33 @@ big_model_header (guint32 vertices)
     vertices >>= 7;
   }
   h[n++] = (guint8) vertices;
-  h[n++] = 0;                   /* faces */
-  h[n++] = 1;                   /* triangles */
+  h[n++] = 0; /* faces */
+  h[n++] = 1; /* triangles */
   h[n++] = 0;
   return gst_buffer_new_memdup (h, n);
 }
 
 static void
-case_caps (Stream * s, guint64 seed)
+case_caps (Stream *s, guint64 seed)
 {
   guint64 rs = seed * 0x94D049BB133111EBULL + 3;
   GstCaps *c = gst_caps_copy (s->caps);
   guint kind = rnd_below (&rs, 6);
   const gchar *what[] = { "frame rate", "vertex count lie", "model bytes",
-    "declared huge model", "no codec_data", "mutated model"
-  };
+    "declared huge model", "no codec_data", "mutated model" };
   gboolean bad_caps = FALSE, refused = FALSE;
-  GPtrArray *b = g_ptr_array_new_with_free_func ((GDestroyNotify)
-      gst_buffer_unref);
+  GPtrArray *b = g_ptr_array_new_with_free_func (
+      (GDestroyNotify) gst_buffer_unref);
   guint k;
   Run r = { 0 };
 
   for (k = 0; k < 10; k++)
     g_ptr_array_add (b, gst_buffer_ref (g_ptr_array_index (s->frames, k)));
   switch (kind) {
-    case 0:{
-      const gint rates[][2] = { {G_MAXINT32, 1}, {241, 1}, {G_MAXINT32,
-              G_MAXINT32 - 1}, {1, G_MAXINT32}, {240, 1}, {1000000, 3}
-      };
+    case 0: {
+      const gint rates[][2] = { { G_MAXINT32, 1 }, { 241, 1 },
+        { G_MAXINT32, G_MAXINT32 - 1 }, { 1, G_MAXINT32 }, { 240, 1 },
+        { 1000000, 3 } };
       guint i = rnd_below (&rs, G_N_ELEMENTS (rates));
 
       gst_caps_set_simple (c, "framerate", GST_TYPE_FRACTION, rates[i][0],
@@ -836,7 +847,7 @@ case_caps (Stream * s, guint64 seed)
           (gint) rnd_below (&rs, 1 << 22), NULL);
       bad_caps = TRUE;
       break;
-    case 2:{
+    case 2: {
       GstBuffer *m = gst_buffer_new_allocate (NULL, (9u << 20), NULL);
 
       gst_buffer_memset (m, 0, 0, gst_buffer_get_size (m));
@@ -846,7 +857,7 @@ case_caps (Stream * s, guint64 seed)
       refused = TRUE;
       break;
     }
-    case 3:{
+    case 3: {
       GstBuffer *m = big_model_header (WF_MAX_VERTICES);
 
       gst_caps_set_simple (c, "codec_data", GST_TYPE_BUFFER, m, "vertices",
@@ -855,26 +866,26 @@ case_caps (Stream * s, guint64 seed)
       refused = TRUE;
       break;
     }
-    case 4:{
+    case 4: {
       GstStructure *st = gst_caps_get_structure (c, 0);
 
       gst_structure_remove_field (st, "codec_data");
       bad_caps = TRUE;
       break;
     }
-    case 5:{
-      const GValue *v = gst_structure_get_value (gst_caps_get_structure (c,
-              0), "codec_data");
+    case 5: {
+      const GValue *v = gst_structure_get_value (gst_caps_get_structure (c, 0),
+          "codec_data");
       GstBuffer *m = gst_buffer_copy_deep (gst_value_get_buffer (v));
       GstMapInfo map;
 
       gst_buffer_map (m, &map, GST_MAP_WRITE);
-      map.data[rnd_below (&rs, (guint) map.size)] ^= (guint8) (1 +
-          rnd_below (&rs, 255));
+      map.data[rnd_below (&rs, (guint) map.size)] ^= (guint8) (1
+          + rnd_below (&rs, 255));
       gst_buffer_unmap (m, &map);
       gst_caps_set_simple (c, "codec_data", GST_TYPE_BUFFER, m, NULL);
       gst_buffer_unref (m);
-      bad_caps = TRUE;          /* or refused; or a different valid model */
+      bad_caps = TRUE; /* or refused; or a different valid model */
       break;
     }
   }
@@ -883,11 +894,11 @@ case_caps (Stream * s, guint64 seed)
   if (r.timeout) {
     fail_case (AREA_CAPS, seed, what[kind], "no EOS or error in time");
   } else if (refused && (r.errors || r.pts->len)) {
-    fail_case (AREA_CAPS, seed, what[kind], r.errors ? r.error :
-        "frames came out of refused caps");
+    fail_case (AREA_CAPS, seed, what[kind],
+        r.errors ? r.error : "frames came out of refused caps");
   } else if (!refused && !bad_caps && (r.errors || r.pts->len != 10)) {
-    fail_case (AREA_CAPS, seed, what[kind], r.errors ? r.error :
-        "good caps did not decode");
+    fail_case (AREA_CAPS, seed, what[kind],
+        r.errors ? r.error : "good caps did not decode");
   } else if (r.pts->len > 10 + 2400) {
     fail_case (AREA_CAPS, seed, what[kind], "unbounded output");
   } else {
@@ -896,8 +907,10 @@ case_caps (Stream * s, guint64 seed)
     else
       tally[AREA_CAPS].recovered++;
     if (verbose)
-      g_printerr ("ok caps %" G_GUINT64_FORMAT " %s (%s)\n", seed,
-          what[kind], r.errors ? r.error : refused ? "refused" : "decoded");
+      g_printerr ("ok caps %" G_GUINT64_FORMAT " %s (%s)\n", seed, what[kind],
+          r.errors      ? r.error
+              : refused ? "refused"
+                        : "decoded");
   }
   run_clear (&r);
   g_ptr_array_unref (b);
@@ -907,23 +920,24 @@ case_caps (Stream * s, guint64 seed)
 /* ------------------------------------------------------------ files */
 
 static const gchar *good_files[][2] = {
-  {"off", "OFF\n4 2 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n3 0 1 2\n3 0 2 3\n"},
-  {"ply", "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\n"
-        "property float y\nproperty float z\nelement face 2\n"
-        "property list uchar int vertex_indices\nend_header\n"
-        "0 0 0\n1 0 0\n1 1 0\n0 1 0\n3 0 1 2\n3 0 2 3\n"},
-  {"obj", "o a\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 3 4\n"},
-  {"stl", "solid s\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\n"
-        "vertex 1 0 0\nvertex 1 1 0\nendloop\nendfacet\nfacet normal 0 0 1\n"
-        "outer loop\nvertex 0 0 0\nvertex 1 1 0\nvertex 0 1 0\nendloop\n"
-        "endfacet\nendsolid s\n"},
+  { "off", "OFF\n4 2 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n3 0 1 2\n3 0 2 3\n" },
+  { "ply",
+      "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\n"
+      "property float y\nproperty float z\nelement face 2\n"
+      "property list uchar int vertex_indices\nend_header\n"
+      "0 0 0\n1 0 0\n1 1 0\n0 1 0\n3 0 1 2\n3 0 2 3\n" },
+  { "obj", "o a\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 3 4\n" },
+  { "stl",
+      "solid s\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\n"
+      "vertex 1 0 0\nvertex 1 1 0\nendloop\nendfacet\nfacet normal 0 0 1\n"
+      "outer loop\nvertex 0 0 0\nvertex 1 1 0\nvertex 0 1 0\nendloop\n"
+      "endfacet\nendsolid s\n" },
 };
 
 /* Replaces the idx-th whitespace token whose line starts as `kind`
  * (vertex or face line) with `with`. */
 static gchar *
-replace_token (const gchar * text, guint line_no, guint token,
-    const gchar * with)
+replace_token (const gchar *text, guint line_no, guint token, const gchar *with)
 {
   gchar **lines = g_strsplit (text, "\n", -1);
   gchar *out;
@@ -945,7 +959,7 @@ replace_token (const gchar * text, guint line_no, guint token,
 }
 
 static void
-case_files (const gchar * dir, guint64 seed)
+case_files (const gchar *dir, guint64 seed)
 {
   guint64 rs = seed * 0xBF58476D1CE4E5B9ULL + 5;
   guint f = rnd_below (&rs, G_N_ELEMENTS (good_files));
@@ -957,16 +971,15 @@ case_files (const gchar * dir, guint64 seed)
   guint kind = rnd_below (&rs, 6);
   /* lines of vertices and faces in each good file */
   const guint vline[] = { 2, 9, 1, 3 }, fline[] = { 6, 13, 5, 0 };
-  const gchar *garbage[] = { "abc", "nan", "inf", "1e999", "0x", "--1",
-    "1,5", "", "3abc"
-  };
+  const gchar *garbage[] = { "abc", "nan", "inf", "1e999", "0x", "--1", "1,5",
+    "", "3abc" };
   WfScene *s = NULL;
   int rc, status = 0;
   pid_t pid;
 
   switch (kind) {
     case 0:
-    case 1:{
+    case 1: {
       /* a coordinate of a vertex */
       guint tok = (f == 3 ? 1 : (f == 2 ? 1 : 0)) + rnd_below (&rs, 3);
       const gchar *g = garbage[rnd_below (&rs, G_N_ELEMENTS (garbage))];
@@ -977,12 +990,12 @@ case_files (const gchar * dir, guint64 seed)
       break;
     }
     case 2:
-    case 3:{
+    case 3: {
       /* a face index out of range or garbage */
       const gchar *idx[] = { "7", "-1", "99999999999", "x", "4" };
       const gchar *g = idx[rnd_below (&rs, G_N_ELEMENTS (idx))];
 
-      if (f == 3) {             /* STL has no indices: degenerate facet */
+      if (f == 3) { /* STL has no indices: degenerate facet */
         bad = replace_token (text, 4, 1, "1");
         bad = replace_token (bad, 4, 2, "1");
         what = g_strdup ("stl degenerate facet");
@@ -990,33 +1003,32 @@ case_files (const gchar * dir, guint64 seed)
         break;
       }
       bad = replace_token (text, fline[f], 1 + rnd_below (&rs, 3),
-          f == 2 && !strcmp (g, "4") ? "9" : (f != 2 && !strcmp (g, "4") ? "4"
-              : g));
+          f == 2 && !strcmp (g, "4") ? "9"
+                                     : (f != 2 && !strcmp (g, "4") ? "4" : g));
       what = g_strdup_printf ("%s face index \"%s\"", ext, g);
       if (f == 2 && !strcmp (g, "-1"))
-        must_fail = FALSE;      /* OBJ: the last vertex, a valid index */
+        must_fail = FALSE; /* OBJ: the last vertex, a valid index */
       break;
     }
-    case 4:{
+    case 4: {
       /* an empty or short face */
       if (f == 3) {
         bad = g_strdup ("solid s\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0"
-            "\nendloop\nendfacet\nendsolid s\n");
+                        "\nendloop\nendfacet\nendsolid s\n");
         what = g_strdup ("stl short facet");
-        must_fail = FALSE;      /* OpenMesh's own business: no crash */
+        must_fail = FALSE; /* OpenMesh's own business: no crash */
         break;
       }
-      bad = g_strdup_printf ("%s%s\n", text, f == 2 ? (rnd_below (&rs,
-                  2) ? "f" : "f ") : (f == 0 ? "" : ""));
+      bad = g_strdup_printf ("%s%s\n", text,
+          f == 2 ? (rnd_below (&rs, 2) ? "f" : "f ") : (f == 0 ? "" : ""));
       if (f == 0)
-        bad = replace_token (text, fline[f], 0, rnd_below (&rs, 2) ? "2" :
-            "0");
+        bad = replace_token (text, fline[f], 0, rnd_below (&rs, 2) ? "2" : "0");
       else if (f == 1)
         bad = replace_token (text, fline[f], 0, "2");
       what = g_strdup_printf ("%s empty face", ext);
       break;
     }
-    default:{
+    default: {
       /* truncated anywhere, or random bytes written over */
       gsize len = strlen (text), cut = rnd_below (&rs, (guint) len);
 
@@ -1030,7 +1042,7 @@ case_files (const gchar * dir, guint64 seed)
           bad[rnd_below (&rs, (guint) len)] = (gchar) (rnd (&rs) & 0x7f);
       }
       what = g_strdup_printf ("%s truncated/overwritten", ext);
-      must_fail = FALSE;        /* may still be valid */
+      must_fail = FALSE; /* may still be valid */
       break;
     }
   }
@@ -1062,9 +1074,10 @@ case_files (const gchar * dir, guint64 seed)
   if (pid < 0 || waitpid (pid, &status, 0) != pid)
     status = -1;
   if (!WIFEXITED (status)) {
-    fail_case (AREA_FILES, seed, what, WIFSIGNALED (status) &&
-        WTERMSIG (status) == SIGALRM ? "the loader hung (10 s)" :
-        "the loader crashed");
+    fail_case (AREA_FILES, seed, what,
+        WIFSIGNALED (status) && WTERMSIG (status) == SIGALRM
+            ? "the loader hung (10 s)"
+            : "the loader crashed");
   } else if (WEXITSTATUS (status) == 10 || WEXITSTATUS (status) == 13) {
     if (must_fail || WEXITSTATUS (status) == 13)
       fail_case (AREA_FILES, seed, what, "a bad file loaded");
@@ -1084,7 +1097,7 @@ case_files (const gchar * dir, guint64 seed)
 /* ------------------------------------------------------------ wfc */
 
 static void
-case_wfc (Stream * s, guint64 seed)
+case_wfc (Stream *s, guint64 seed)
 {
   guint64 rs = seed * 0x2545F4914F6CDD1DULL + 9;
   size_t hs = wf_container_header_size (s->scene), size, pos;
@@ -1132,8 +1145,8 @@ case_wfc (Stream * s, guint64 seed)
       const uint8_t *frame;
       size_t fs, rec;
 
-      if (wf_container_next_frame (buf + pos, size - pos, &frame, &fs,
-              &rec) != WF_OK)
+      if (wf_container_next_frame (buf + pos, size - pos, &frame, &fs, &rec)
+          != WF_OK)
         break;
       if (wf_decoder_decode (dec, frame, fs, out, NULL) == WF_OK)
         decoded++;
@@ -1146,8 +1159,10 @@ case_wfc (Stream * s, guint64 seed)
     for (k = 0; k < 3 * scene->num_vertices; k++)
       if (!isfinite (out[k]))
         break;
-    if (decoded + bad > N_FRAMES + 1 || (decoded && k < 3 * scene->num_vertices))
-      fail_case (AREA_WFC, seed, "mutated container", "non-finite output or "
+    if (decoded + bad > N_FRAMES + 1
+        || (decoded && k < 3 * scene->num_vertices))
+      fail_case (AREA_WFC, seed, "mutated container",
+          "non-finite output or "
           "more frames than written");
     else
       tally[AREA_WFC].recovered++;
@@ -1212,13 +1227,14 @@ worst_config (void)
   /* two distinct frames repeated: the decoder's cost is per frame */
   frames = encode (scene, synth, 2, 1, 0);
   while (frames->len < n) {
-    GstBuffer *b = gst_buffer_copy (g_ptr_array_index (frames,
-            frames->len % 2));
+    GstBuffer *b = gst_buffer_copy (
+        g_ptr_array_index (frames, frames->len % 2));
 
     k = frames->len;
     GST_BUFFER_PTS (b) = gst_util_uint64_scale (k, GST_SECOND, WORST_FPS);
-    GST_BUFFER_DURATION (b) = gst_util_uint64_scale (k + 1, GST_SECOND,
-        WORST_FPS) - GST_BUFFER_PTS (b);
+    GST_BUFFER_DURATION (
+        b) = gst_util_uint64_scale (k + 1, GST_SECOND, WORST_FPS)
+        - GST_BUFFER_PTS (b);
     GST_BUFFER_OFFSET (b) = k;
     g_ptr_array_add (frames, b);
   }
@@ -1227,9 +1243,9 @@ worst_config (void)
 
     GST_BUFFER_PTS (b) = gst_util_uint64_scale (k, GST_SECOND, WORST_FPS);
   }
-  caps = wf_gst_caps_new_coded (scene, WORST_FPS, 1,
-      WF_PROFILE_PAPER, 256, WF_RANGE_ADAPTIVE);
-  wf_synth_free (synth);        /* the receiver's figures alone from here */
+  caps = wf_gst_caps_new_coded (scene, WORST_FPS, 1, WF_PROFILE_PAPER, 256,
+      WF_RANGE_ADAPTIVE);
+  wf_synth_free (synth); /* the receiver's figures alone from here */
   synth = NULL;
   getrusage (RUSAGE_SELF, &ru0);
   hwm0 = vm_hwm_kb ();
@@ -1254,19 +1270,20 @@ worst_config (void)
     wf_scene_free (parsed);
   }
   g_print ("receiver: %.2f s CPU (user %.2f + system %.2f), peak memory %ld "
-      "MB (%ld MB before the receiver started)\n",
-      tv_s (&ru1.ru_utime) - tv_s (&ru0.ru_utime) + tv_s (&ru1.ru_stime) -
-      tv_s (&ru0.ru_stime), tv_s (&ru1.ru_utime) - tv_s (&ru0.ru_utime),
+           "MB (%ld MB before the receiver started)\n",
+      tv_s (&ru1.ru_utime) - tv_s (&ru0.ru_utime) + tv_s (&ru1.ru_stime)
+          - tv_s (&ru0.ru_stime),
+      tv_s (&ru1.ru_utime) - tv_s (&ru0.ru_utime),
       tv_s (&ru1.ru_stime) - tv_s (&ru0.ru_stime), vm_hwm_kb () / 1024,
       hwm0 / 1024);
   g_print ("worst config under the default limits: %u vertices, %u nodes, "
-      "model %" G_GSIZE_FORMAT " bytes, %u fps, I-frames of %" G_GSIZE_FORMAT
-      " bytes\n", nv, nn,
-      gst_buffer_get_size (model), WORST_FPS,
+           "model %" G_GSIZE_FORMAT
+           " bytes, %u fps, I-frames of %" G_GSIZE_FORMAT " bytes\n",
+      nv, nn, gst_buffer_get_size (model), WORST_FPS,
       gst_buffer_get_size (g_ptr_array_index (frames, 0)));
   g_print ("decoded %u frames (%.1f s of stream) in %.2f s wall (%.2f ms "
-      "per frame; preparing the stream took %.2f s)%s\n", r.frames,
-      (double) n / WORST_FPS, (t2 - t1) / 1e6,
+           "per frame; preparing the stream took %.2f s)%s\n",
+      r.frames, (double) n / WORST_FPS, (t2 - t1) / 1e6,
       (t2 - t1) / 1e3 / MAX (r.frames, 1), (t1 - t0) / 1e6,
       r.errors ? " with an error" : "");
   run_clear (&r);
@@ -1287,21 +1304,22 @@ main (int argc, char **argv)
   gchar *areas = NULL;
   gboolean worst = FALSE;
   GOptionEntry entries[] = {
-    {"seconds", 0, 0, G_OPTION_ARG_DOUBLE, &seconds,
-        "Run rounds over all areas for about this long", "S"},
-    {"cases", 0, 0, G_OPTION_ARG_INT, &cases,
-        "Cases per area (default 20 when --seconds is not given)", "N"},
-    {"seed", 0, 0, G_OPTION_ARG_INT64, &seed, "First case seed", "N"},
-    {"areas", 0, 0, G_OPTION_ARG_STRING, &areas,
+    { "seconds", 0, 0, G_OPTION_ARG_DOUBLE, &seconds,
+        "Run rounds over all areas for about this long", "S" },
+    { "cases", 0, 0, G_OPTION_ARG_INT, &cases,
+        "Cases per area (default 20 when --seconds is not given)", "N" },
+    { "seed", 0, 0, G_OPTION_ARG_INT64, &seed, "First case seed", "N" },
+    { "areas", 0, 0, G_OPTION_ARG_STRING, &areas,
         "Comma-separated areas (coded,rtp,rtpts,caps,files,wfc, or all; "
-          "default all but rtpts)", "A"},
-    {"worst-config", 0, 0, G_OPTION_ARG_NONE, &worst,
-        "Decode the costliest stream the default limits accept", NULL},
-    {"verbose", 'v', 0, G_OPTION_ARG_NONE, &verbose, "Every case", NULL},
+        "default all but rtpts)",
+        "A" },
+    { "worst-config", 0, 0, G_OPTION_ARG_NONE, &worst,
+        "Decode the costliest stream the default limits accept", NULL },
+    { "verbose", 'v', 0, G_OPTION_ARG_NONE, &verbose, "Every case", NULL },
     G_OPTION_ENTRY_NULL
   };
   GOptionContext *ctx = g_option_context_new ("- hostile campaign against "
-      "the wireframe receiver");
+                                              "the wireframe receiver");
   GError *err = NULL;
   gboolean on[N_AREAS];
   gchar *dir;
@@ -1319,7 +1337,7 @@ main (int argc, char **argv)
   g_option_context_free (ctx);
   if (!gst_element_factory_find ("wfdec")) {
     g_printerr ("wfcampaign: the wireframe plugin is not found (set "
-        "GST_PLUGIN_PATH to build/gst)\n");
+                "GST_PLUGIN_PATH to build/gst)\n");
     return 2;
   }
   if (worst)
@@ -1329,8 +1347,10 @@ main (int argc, char **argv)
   for (a = 0; a < N_AREAS; a++) {
     gchar **names = areas ? g_strsplit (areas, ",", -1) : NULL;
 
-    on[a] = !areas ? a != AREA_RTPTS : g_strv_contains ((const gchar *
-            const *) names, area_names[a]) || !strcmp (areas, "all");
+    on[a] = !areas
+        ? a != AREA_RTPTS
+        : g_strv_contains ((const gchar *const *) names, area_names[a])
+            || !strcmp (areas, "all");
     g_strfreev (names);
   }
   dir = g_dir_make_tmp ("wfcampaign-XXXXXX", NULL);
@@ -1362,19 +1382,21 @@ main (int argc, char **argv)
 
       for (a = 0; a < N_AREAS; a++)
         f += tally[a].failures;
-      g_printerr ("wfcampaign: %" G_GUINT64_FORMAT " rounds, %.0f s, %"
-          G_GUINT64_FORMAT " failures\n", i + 1, (now - start) / 1e6, f);
+      g_printerr ("wfcampaign: %" G_GUINT64_FORMAT
+                  " rounds, %.0f s, %" G_GUINT64_FORMAT " failures\n",
+          i + 1, (now - start) / 1e6, f);
       last = now;
     }
   }
-  g_print ("| area | cases | failures | recovered (checked) | refused or caps error |\n");
+  g_print ("| area | cases | failures | recovered (checked) | refused or caps "
+           "error |\n");
   g_print ("|---|---|---|---|---|\n");
   for (a = 0; a < N_AREAS; a++) {
     if (!on[a])
       continue;
-    g_print ("| %s | %" G_GUINT64_FORMAT " | %" G_GUINT64_FORMAT " | %"
-        G_GUINT64_FORMAT " | %" G_GUINT64_FORMAT " |\n", area_names[a],
-        tally[a].cases, tally[a].failures, tally[a].recovered,
+    g_print ("| %s | %" G_GUINT64_FORMAT " | %" G_GUINT64_FORMAT
+             " | %" G_GUINT64_FORMAT " | %" G_GUINT64_FORMAT " |\n",
+        area_names[a], tally[a].cases, tally[a].failures, tally[a].recovered,
         tally[a].refused);
     total_fail += tally[a].failures;
   }

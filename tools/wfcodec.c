@@ -36,9 +36,9 @@ typedef struct Options {
   int progress; /* --progress: also when stderr is not a terminal */
   int table1;
   int runs;
-  uint32_t repeat;   /* --repeat: the frames this many times over (0, 1: once) */
-  double bitrate;    /* --bitrate, bit/s; 0 = off */
-  double buffer;     /* --buffer, seconds */
+  uint32_t repeat; /* --repeat: the frames this many times over (0, 1: once) */
+  double bitrate;  /* --bitrate, bit/s; 0 = off */
+  double buffer;   /* --buffer, seconds */
   WfEncoderParams params;
 } Options;
 
@@ -47,7 +47,8 @@ typedef WfSequence Sequence;
 
 static void usage(FILE *f)
 {
-  fprintf(f,
+  fprintf(
+      f,
       "usage: wfcodec encode [input] [coding] -o OUT.wfc\n"
       "       wfcodec decode IN.wfc (-o OUT.pc2 | -o OUT.mdd | -o OUT.gltf | -o OUT.glb |\n"
       "                          --obj PATTERN)\n"
@@ -65,15 +66,19 @@ static void usage(FILE *f)
       "  --frames N            use only the first N frames\n"
       "  --fps F               frame rate (default: the file's, else 30)\n"
       "coding:\n"
-      "  --profile NAME        paper (the paper's scheme, default) | predictive (mesh-neighbour contexts)\n"
+      "  --profile NAME        paper (the paper's scheme, default) | predictive "
+      "(mesh-neighbour contexts)\n"
       "                        | lowdelay (one grid from --max-error, space-time prediction)\n"
-      "  --max-error E         lowdelay: largest |error| per sample in model units (0 = auto,\n"
-      "                        1/4096 of the model's largest extent); --levels and ranges unused\n"
+      "  --max-error E         lowdelay: largest |error| per sample in model units (0 = "
+      "auto,\n"
+      "                        1/4096 of the model's largest extent); --levels and ranges "
+      "unused\n"
       "  --bitrate K           lowdelay: rate control to K kbit/s (0 = off, default), the\n"
       "                        error chosen per frame (--max-error, if set, is its ceiling);\n"
       "                        bench reports the rate of every 1 s window after the first\n"
       "  --buffer S            --bitrate: buffer of S seconds of the target rate (default 1)\n"
-      "  --repeat N            the input N times over (e.g. a short cycle such as horse-gallop)\n"
+      "  --repeat N            the input N times over (e.g. a short cycle such as "
+      "horse-gallop)\n"
       "  --levels N            quantiser levels, %u..%u (default 256)\n"
       "  --key-int N           I-frame every N frames, 0 = only the first (default 0)\n"
       "  --range-mode M        sequence (two-pass, default) | fixed | adaptive\n"
@@ -90,7 +95,7 @@ static int parse_uint(const char *s, uint32_t *out)
   unsigned long v = strtoul(s, &end, 10);
   if (errno || end == s || *end || v > UINT32_MAX || s[0] == '-')
     return 0;
-  *out = (uint32_t) v;
+  *out = (uint32_t)v;
   return 1;
 }
 
@@ -107,7 +112,14 @@ static int parse_args(int argc, char **argv, Options *o)
     const char *a = argv[i];
     const char *v = i + 1 < argc ? argv[i + 1] : NULL;
     uint32_t u;
-#define NEED_VALUE() do { if (!v) { fprintf(stderr, "wfcodec: %s needs a value\n", a); return 0; } i++; } while (0)
+#define NEED_VALUE()                                     \
+  do {                                                   \
+    if (!v) {                                            \
+      fprintf(stderr, "wfcodec: %s needs a value\n", a); \
+      return 0;                                          \
+    }                                                    \
+    i++;                                                 \
+  } while (0)
     if (!strcmp(a, "--json")) {
       o->json = 1;
     } else if (!strcmp(a, "--progress")) {
@@ -115,35 +127,53 @@ static int parse_args(int argc, char **argv, Options *o)
     } else if (!strcmp(a, "--table1")) {
       o->table1 = 1;
     } else if (!strcmp(a, "--mesh")) {
-      NEED_VALUE(); o->mesh = v;
+      NEED_VALUE();
+      o->mesh = v;
     } else if (!strcmp(a, "--animation")) {
-      NEED_VALUE(); o->animation = v;
+      NEED_VALUE();
+      o->animation = v;
     } else if (!strcmp(a, "-o") || !strcmp(a, "--output")) {
-      NEED_VALUE(); o->output = v;
+      NEED_VALUE();
+      o->output = v;
     } else if (!strcmp(a, "--obj")) {
-      NEED_VALUE(); o->obj_pattern = v;
+      NEED_VALUE();
+      o->obj_pattern = v;
     } else if (!strcmp(a, "--pattern")) {
       NEED_VALUE();
-      if (!strcmp(v, "talking-head")) o->pattern = WF_PATTERN_TALKING_HEAD;
-      else if (!strcmp(v, "cloth")) o->pattern = WF_PATTERN_CLOTH;
-      else if (!strcmp(v, "sphere")) o->pattern = WF_PATTERN_SPHERE;
-      else { fprintf(stderr, "wfcodec: unknown pattern '%s'\n", v); return 0; }
+      if (!strcmp(v, "talking-head"))
+        o->pattern = WF_PATTERN_TALKING_HEAD;
+      else if (!strcmp(v, "cloth"))
+        o->pattern = WF_PATTERN_CLOTH;
+      else if (!strcmp(v, "sphere"))
+        o->pattern = WF_PATTERN_SPHERE;
+      else {
+        fprintf(stderr, "wfcodec: unknown pattern '%s'\n", v);
+        return 0;
+      }
     } else if (!strcmp(a, "--profile")) {
       NEED_VALUE();
-      if (!strcmp(v, "paper")) o->params.profile = WF_PROFILE_PAPER;
-      else if (!strcmp(v, "predictive")) o->params.profile = WF_PROFILE_PREDICTIVE;
-      else if (!strcmp(v, "lowdelay")) o->params.profile = WF_PROFILE_LOWDELAY;
-      else { fprintf(stderr, "wfcodec: unknown profile '%s' (known: paper, predictive, lowdelay)\n", v); return 0; }
+      if (!strcmp(v, "paper"))
+        o->params.profile = WF_PROFILE_PAPER;
+      else if (!strcmp(v, "predictive"))
+        o->params.profile = WF_PROFILE_PREDICTIVE;
+      else if (!strcmp(v, "lowdelay"))
+        o->params.profile = WF_PROFILE_LOWDELAY;
+      else {
+        fprintf(stderr, "wfcodec: unknown profile '%s' (known: paper, predictive, lowdelay)\n",
+                v);
+        return 0;
+      }
     } else if (!strcmp(a, "--max-error")) {
       NEED_VALUE();
       char *end;
       double e = strtod(v, &end);
-      if (end == v || *end || !(e == 0.0 || (e >= WF_MAX_ERROR_MIN && e <= WF_MAX_ERROR_MAX))) {
+      if (end == v || *end ||
+          !(e == 0.0 || (e >= WF_MAX_ERROR_MIN && e <= WF_MAX_ERROR_MAX))) {
         fprintf(stderr, "wfcodec: --max-error needs 0 (auto) or %g..%g\n", WF_MAX_ERROR_MIN,
                 WF_MAX_ERROR_MAX);
         return 0;
       }
-      o->params.max_error = (float) e;
+      o->params.max_error = (float)e;
     } else if (!strcmp(a, "--bitrate") || !strcmp(a, "--buffer")) {
       NEED_VALUE();
       char *end;
@@ -161,31 +191,54 @@ static int parse_args(int argc, char **argv, Options *o)
                   WF_RATE_BUFFER_MAX);
         return 0;
       }
-      if (is_rate) o->bitrate = 1000.0 * x;
-      else o->buffer = x;
+      if (is_rate)
+        o->bitrate = 1000.0 * x;
+      else
+        o->buffer = x;
     } else if (!strcmp(a, "--range-mode")) {
       NEED_VALUE();
-      if (!strcmp(v, "sequence")) o->params.range_mode = WF_RANGE_SEQUENCE;
-      else if (!strcmp(v, "fixed")) o->params.range_mode = WF_RANGE_FIXED;
-      else if (!strcmp(v, "adaptive")) o->params.range_mode = WF_RANGE_ADAPTIVE;
-      else { fprintf(stderr, "wfcodec: unknown range mode '%s'\n", v); return 0; }
+      if (!strcmp(v, "sequence"))
+        o->params.range_mode = WF_RANGE_SEQUENCE;
+      else if (!strcmp(v, "fixed"))
+        o->params.range_mode = WF_RANGE_FIXED;
+      else if (!strcmp(v, "adaptive"))
+        o->params.range_mode = WF_RANGE_ADAPTIVE;
+      else {
+        fprintf(stderr, "wfcodec: unknown range mode '%s'\n", v);
+        return 0;
+      }
     } else if (!strcmp(a, "--range")) {
-      NEED_VALUE(); o->params.range = (float) atof(v);
+      NEED_VALUE();
+      o->params.range = (float)atof(v);
     } else if (!strcmp(a, "--fps")) {
-      NEED_VALUE(); o->fps = atof(v);
-      if (!(o->fps > 0 && o->fps < 10000)) { fprintf(stderr, "wfcodec: bad --fps '%s'\n", v); return 0; }
+      NEED_VALUE();
+      o->fps = atof(v);
+      if (!(o->fps > 0 && o->fps < 10000)) {
+        fprintf(stderr, "wfcodec: bad --fps '%s'\n", v);
+        return 0;
+      }
     } else if (!strcmp(a, "--levels") || !strcmp(a, "--key-int") || !strcmp(a, "--size") ||
                !strcmp(a, "--seed") || !strcmp(a, "--frames") || !strcmp(a, "--runs") ||
                !strcmp(a, "--repeat")) {
       NEED_VALUE();
-      if (!parse_uint(v, &u)) { fprintf(stderr, "wfcodec: %s needs a number, got '%s'\n", a, v); return 0; }
-      if (!strcmp(a, "--levels")) o->params.levels = u;
-      else if (!strcmp(a, "--key-int")) o->params.key_int = u;
-      else if (!strcmp(a, "--size")) o->size = u;
-      else if (!strcmp(a, "--seed")) o->seed = u;
-      else if (!strcmp(a, "--frames")) o->frames = u;
-      else if (!strcmp(a, "--repeat")) o->repeat = u;
-      else o->runs = u ? (int) u : 1;
+      if (!parse_uint(v, &u)) {
+        fprintf(stderr, "wfcodec: %s needs a number, got '%s'\n", a, v);
+        return 0;
+      }
+      if (!strcmp(a, "--levels"))
+        o->params.levels = u;
+      else if (!strcmp(a, "--key-int"))
+        o->params.key_int = u;
+      else if (!strcmp(a, "--size"))
+        o->size = u;
+      else if (!strcmp(a, "--seed"))
+        o->seed = u;
+      else if (!strcmp(a, "--frames"))
+        o->frames = u;
+      else if (!strcmp(a, "--repeat"))
+        o->repeat = u;
+      else
+        o->runs = u ? (int)u : 1;
     } else if (a[0] != '-' && !o->input) {
       o->input = a;
     } else {
@@ -213,14 +266,14 @@ static int parse_args(int argc, char **argv, Options *o)
 static int sequence_load(const Options *o, Sequence *s)
 {
   WfSequenceSpec spec = {
-    .mesh = o->mesh,
-    .animation = o->animation,
-    .pattern = o->pattern,
-    .size = o->size,
-    .seed = o->seed,
-    .frames = o->frames,
-    .fps = o->fps,
-    .flags = WF_SEQUENCE_NODE_FILES,
+      .mesh = o->mesh,
+      .animation = o->animation,
+      .pattern = o->pattern,
+      .size = o->size,
+      .seed = o->seed,
+      .frames = o->frames,
+      .fps = o->fps,
+      .flags = WF_SEQUENCE_NODE_FILES,
   };
   WfProgress pr; /* files only: a pattern is made, not read */
   if (o->animation)
@@ -240,17 +293,18 @@ static int sequence_repeat(Sequence *s, uint32_t n)
 {
   if (n <= 1)
     return WF_OK;
-  const size_t stride = (size_t) s->scene->num_vertices * 3;
-  if ((uint64_t) s->num_frames * n > (1u << 20) ||
-      (uint64_t) s->num_frames * n * stride > ((uint64_t) 1 << 31)) {
+  const size_t stride = (size_t)s->scene->num_vertices * 3;
+  if ((uint64_t)s->num_frames * n > (1u << 20) ||
+      (uint64_t)s->num_frames * n * stride > ((uint64_t)1 << 31)) {
     fprintf(stderr, "wfcodec: --repeat %u makes the sequence too long\n", n);
     return WF_ERR_BAD_ARG;
   }
-  float *f = realloc(s->frames, (size_t) s->num_frames * n * stride * sizeof(float));
+  float *f = realloc(s->frames, (size_t)s->num_frames * n * stride * sizeof(float));
   if (!f)
     return WF_ERR_NOMEM;
   for (uint32_t k = 1; k < n; k++)
-    memcpy(f + (size_t) k * s->num_frames * stride, f, (size_t) s->num_frames * stride * sizeof(float));
+    memcpy(f + (size_t)k * s->num_frames * stride, f,
+           (size_t)s->num_frames * stride * sizeof(float));
   s->frames = f;
   s->num_frames *= n;
   return WF_OK;
@@ -262,16 +316,16 @@ typedef struct BenchResult {
   uint32_t levels, key_int, frames, vertices;
   float max_error;
   uint64_t samples[3];
-  double bits[3];         /* mask + value bits per axis */
+  double bits[3]; /* mask + value bits per axis */
   uint64_t total_bytes;
   uint32_t i_frames, p_frames, empty_frames;
   uint64_t clipped;                /* samples clipped by the quantiser range */
   double bits_per_sample[3];       /* axis bits / every input sample of the axis */
   double bits_per_coded_sample[3]; /* axis bits / the non-zero samples coded */
   double bpvf, kbps, kbps_stddev;
-  double encode_msps, decode_msps;             /* frames only, CPU time, median */
+  double encode_msps, decode_msps; /* frames only, CPU time, median */
   double encode_ms_per_frame, decode_ms_per_frame;
-  double encoder_setup_ms, decoder_setup_ms;   /* creating the coder (once per stream) */
+  double encoder_setup_ms, decoder_setup_ms; /* creating the coder (once per stream) */
   WfMetricsSummary metrics;
   /* --bitrate: the target (kbit/s), and the rate of every window of one
    * second (round(fps) frames) starting after the first second, in % of
@@ -283,7 +337,9 @@ typedef struct BenchResult {
 
 static const char *profile_name(WfProfile p)
 {
-  return p == WF_PROFILE_PREDICTIVE ? "predictive" : p == WF_PROFILE_LOWDELAY ? "lowdelay" : "paper";
+  return p == WF_PROFILE_PREDICTIVE ? "predictive"
+         : p == WF_PROFILE_LOWDELAY ? "lowdelay"
+                                    : "paper";
 }
 
 /* Clipping is never silent: a clipped sample has more error than the step
@@ -294,8 +350,8 @@ static void warn_clipped(uint64_t clipped, uint64_t samples)
     fprintf(stderr,
             "wfcodec: warning: %llu of %llu samples (%.3g %%) clipped by the quantiser "
             "range; use --range-mode adaptive or a larger --range\n",
-            (unsigned long long) clipped, (unsigned long long) samples,
-            100.0 * (double) clipped / (double) (samples ? samples : 1));
+            (unsigned long long)clipped, (unsigned long long)samples,
+            100.0 * (double)clipped / (double)(samples ? samples : 1));
 }
 
 /* Encodes the sequence into one buffer of length-prefixed frames. */
@@ -330,18 +386,20 @@ static int encode_all(const Sequence *s, const WfEncoderParams *params, double b
     return st;
   }
   size_t pos = 0;
-  const size_t stride = (size_t) s->scene->num_vertices * 3;
+  const size_t stride = (size_t)s->scene->num_vertices * 3;
   double t1 = wf_tool_cpu_seconds();
   for (uint32_t k = 0; k < s->num_frames; k++) {
     WfFrameInfo info;
     size_t n = 0;
     if (rate)
-      st = wf_rate_encode(rate, s->frames + k * stride, coded + pos, capacity - pos, &n, &info);
+      st =
+          wf_rate_encode(rate, s->frames + k * stride, coded + pos, capacity - pos, &n, &info);
     else
-      st = wf_encoder_encode(enc, s->frames + k * stride, coded + pos, capacity - pos, &n, &info);
+      st = wf_encoder_encode(enc, s->frames + k * stride, coded + pos, capacity - pos, &n,
+                             &info);
     if (st)
       break;
-    sizes[k] = (uint32_t) n;
+    sizes[k] = (uint32_t)n;
     if (targets)
       targets[k] = rate ? wf_rate_error(rate) : 0.0f;
     pos += n;
@@ -378,7 +436,7 @@ static int decode_all(const Sequence *s, const uint8_t *coded, const uint32_t *s
   WfDecoder *dec = wf_decoder_new(s->scene, &st);
   if (!dec)
     return st;
-  const size_t stride = (size_t) s->scene->num_vertices * 3;
+  const size_t stride = (size_t)s->scene->num_vertices * 3;
   size_t pos = 0;
   double t1 = wf_tool_cpu_seconds();
   for (uint32_t k = 0; k < s->num_frames && !st; k++) {
@@ -390,7 +448,7 @@ static int decode_all(const Sequence *s, const uint8_t *coded, const uint32_t *s
       /* each frame against its own error target */
       double e = 0;
       for (size_t j = 0; j < stride; j++) {
-        double d = fabs((double) out[j] - (double) s->frames[k * stride + j]);
+        double d = fabs((double)out[j] - (double)s->frames[k * stride + j]);
         e = d > e ? d : e;
       }
       e /= targets[k];
@@ -424,15 +482,15 @@ static int bench_one(const Sequence *s, const WfEncoderParams *params, double bi
   size_t bound = wf_encoder_frame_bound(probe);
   wf_encoder_free(probe);
 
-  const size_t stride = (size_t) s->scene->num_vertices * 3;
+  const size_t stride = (size_t)s->scene->num_vertices * 3;
   size_t capacity = bound * s->num_frames;
   uint8_t *coded = malloc(capacity);
   uint32_t *sizes = calloc(s->num_frames, sizeof *sizes);
   float *out = malloc(stride * sizeof(float));
-  double *enc_t = calloc((size_t) runs, sizeof(double));
-  double *dec_t = calloc((size_t) runs, sizeof(double));
-  double *enc_s = calloc((size_t) runs, sizeof(double));
-  double *dec_s = calloc((size_t) runs, sizeof(double));
+  double *enc_t = calloc((size_t)runs, sizeof(double));
+  double *dec_t = calloc((size_t)runs, sizeof(double));
+  double *enc_s = calloc((size_t)runs, sizeof(double));
+  double *dec_s = calloc((size_t)runs, sizeof(double));
   WfMetrics *m = wf_metrics_new(s->scene, s->num_frames);
   float *targets = bitrate > 0 ? calloc(s->num_frames, sizeof(float)) : NULL;
   if (!coded || !sizes || !out || !enc_t || !dec_t || !enc_s || !dec_s || !m ||
@@ -461,7 +519,7 @@ static int bench_one(const Sequence *s, const WfEncoderParams *params, double bi
   if (st)
     goto done;
   if (bitrate > 0) {
-    uint32_t w = (uint32_t) lround(s->fps);
+    uint32_t w = (uint32_t)lround(s->fps);
     w = w ? w : 1;
     r->target_kbps = bitrate / 1000.0;
     r->window_min = INFINITY;
@@ -484,25 +542,25 @@ static int bench_one(const Sequence *s, const WfEncoderParams *params, double bi
   wf_metrics_summary(m, &r->metrics);
 
   r->total_bytes = used;
-  double samples_total = (double) stride * s->num_frames;
+  double samples_total = (double)stride * s->num_frames;
   for (int a = 0; a < 3; a++) {
-    r->bits_per_sample[a] = r->bits[a] / ((double) s->scene->num_vertices * s->num_frames);
-    r->bits_per_coded_sample[a] = r->samples[a] ? r->bits[a] / (double) r->samples[a] : 0.0;
+    r->bits_per_sample[a] = r->bits[a] / ((double)s->scene->num_vertices * s->num_frames);
+    r->bits_per_coded_sample[a] = r->samples[a] ? r->bits[a] / (double)r->samples[a] : 0.0;
   }
-  r->bpvf = 8.0 * (double) used / ((double) s->scene->num_vertices * s->num_frames);
-  r->kbps = 8.0 * (double) used * s->fps / s->num_frames / 1000.0;
+  r->bpvf = 8.0 * (double)used / ((double)s->scene->num_vertices * s->num_frames);
+  r->kbps = 8.0 * (double)used * s->fps / s->num_frames / 1000.0;
   double var = 0;
   for (uint32_t k = 0; k < s->num_frames; k++) {
     double kb = 8.0 * sizes[k] * s->fps / 1000.0 - r->kbps;
     var += kb * kb;
   }
   r->kbps_stddev = s->num_frames > 1 ? sqrt(var / (s->num_frames - 1)) : 0.0;
-  r->encode_msps = samples_total / wf_tool_median(enc_t, (size_t) runs) / 1e6;
-  r->decode_msps = samples_total / wf_tool_median(dec_t, (size_t) runs) / 1e6;
-  r->encode_ms_per_frame = 1e3 * wf_tool_median(enc_t, (size_t) runs) / s->num_frames;
-  r->decode_ms_per_frame = 1e3 * wf_tool_median(dec_t, (size_t) runs) / s->num_frames;
-  r->encoder_setup_ms = 1e3 * wf_tool_median(enc_s, (size_t) runs);
-  r->decoder_setup_ms = 1e3 * wf_tool_median(dec_s, (size_t) runs);
+  r->encode_msps = samples_total / wf_tool_median(enc_t, (size_t)runs) / 1e6;
+  r->decode_msps = samples_total / wf_tool_median(dec_t, (size_t)runs) / 1e6;
+  r->encode_ms_per_frame = 1e3 * wf_tool_median(enc_t, (size_t)runs) / s->num_frames;
+  r->decode_ms_per_frame = 1e3 * wf_tool_median(dec_t, (size_t)runs) / s->num_frames;
+  r->encoder_setup_ms = 1e3 * wf_tool_median(enc_s, (size_t)runs);
+  r->decoder_setup_ms = 1e3 * wf_tool_median(dec_s, (size_t)runs);
 
 done:
   free(targets);
@@ -522,60 +580,65 @@ static void print_bench(const Sequence *s, const BenchResult *r, int json)
   if (json) {
     printf("{\"input\": ");
     wf_tool_json_string(stdout, s->name);
-    printf(", \"frames\": %u, \"vertices\": %u, \"fps\": %.3f, "
-           "\"profile\": \"%s\", \"levels\": %u, \"max_error\": %.6g, \"key_int\": %u, "
-           "\"bits_per_sample\": {\"x\": %.4f, \"y\": %.4f, \"z\": %.4f}, "
-           "\"bits_per_coded_sample\": {\"x\": %.4f, \"y\": %.4f, \"z\": %.4f}, "
-           "\"coded_samples\": {\"x\": %llu, \"y\": %llu, \"z\": %llu}, "
-           "\"bpvf\": %.4f, \"kbps\": %.3f, \"kbps_stddev\": %.3f, \"bytes\": %llu, "
-           "\"i_frames\": %u, \"p_frames\": %u, \"empty_frames\": %u, "
-           "\"psnr_db\": %.4f, \"kg_error\": %.6f, \"max_abs_error\": %.6g, \"rms_error\": %.6g, "
-           "\"peak\": %.6g, \"clipped\": %llu, "
-           "\"encode_msamples_per_s\": %.3f, \"decode_msamples_per_s\": %.3f, "
-           "\"encode_ms_per_frame\": %.4f, \"decode_ms_per_frame\": %.4f, "
-           "\"encoder_setup_ms\": %.3f, \"decoder_setup_ms\": %.3f",
-           r->frames, r->vertices, s->fps,
-           profile_name(r->profile), r->levels, (double) r->max_error, r->key_int,
-           r->bits_per_sample[0], r->bits_per_sample[1], r->bits_per_sample[2],
-           r->bits_per_coded_sample[0], r->bits_per_coded_sample[1], r->bits_per_coded_sample[2],
-           (unsigned long long) r->samples[0], (unsigned long long) r->samples[1],
-           (unsigned long long) r->samples[2], r->bpvf, r->kbps, r->kbps_stddev,
-           (unsigned long long) r->total_bytes, r->i_frames, r->p_frames, r->empty_frames,
-           r->metrics.mean_psnr_db, r->metrics.kg_error, r->metrics.max_abs_error,
-           r->metrics.rms_error, r->metrics.peak, (unsigned long long) r->clipped,
-           r->encode_msps, r->decode_msps, r->encode_ms_per_frame, r->decode_ms_per_frame,
-           r->encoder_setup_ms, r->decoder_setup_ms);
+    printf(
+        ", \"frames\": %u, \"vertices\": %u, \"fps\": %.3f, "
+        "\"profile\": \"%s\", \"levels\": %u, \"max_error\": %.6g, \"key_int\": %u, "
+        "\"bits_per_sample\": {\"x\": %.4f, \"y\": %.4f, \"z\": %.4f}, "
+        "\"bits_per_coded_sample\": {\"x\": %.4f, \"y\": %.4f, \"z\": %.4f}, "
+        "\"coded_samples\": {\"x\": %llu, \"y\": %llu, \"z\": %llu}, "
+        "\"bpvf\": %.4f, \"kbps\": %.3f, \"kbps_stddev\": %.3f, \"bytes\": %llu, "
+        "\"i_frames\": %u, \"p_frames\": %u, \"empty_frames\": %u, "
+        "\"psnr_db\": %.4f, \"kg_error\": %.6f, \"max_abs_error\": %.6g, \"rms_error\": %.6g, "
+        "\"peak\": %.6g, \"clipped\": %llu, "
+        "\"encode_msamples_per_s\": %.3f, \"decode_msamples_per_s\": %.3f, "
+        "\"encode_ms_per_frame\": %.4f, \"decode_ms_per_frame\": %.4f, "
+        "\"encoder_setup_ms\": %.3f, \"decoder_setup_ms\": %.3f",
+        r->frames, r->vertices, s->fps, profile_name(r->profile), r->levels,
+        (double)r->max_error, r->key_int, r->bits_per_sample[0], r->bits_per_sample[1],
+        r->bits_per_sample[2], r->bits_per_coded_sample[0], r->bits_per_coded_sample[1],
+        r->bits_per_coded_sample[2], (unsigned long long)r->samples[0],
+        (unsigned long long)r->samples[1], (unsigned long long)r->samples[2], r->bpvf, r->kbps,
+        r->kbps_stddev, (unsigned long long)r->total_bytes, r->i_frames, r->p_frames,
+        r->empty_frames, r->metrics.mean_psnr_db, r->metrics.kg_error,
+        r->metrics.max_abs_error, r->metrics.rms_error, r->metrics.peak,
+        (unsigned long long)r->clipped, r->encode_msps, r->decode_msps, r->encode_ms_per_frame,
+        r->decode_ms_per_frame, r->encoder_setup_ms, r->decoder_setup_ms);
     if (r->target_kbps > 0)
       printf(", \"bitrate\": {\"target_kbps\": %.3f, \"windows\": %u, "
              "\"window_mean_pct\": %.2f, \"window_min_pct\": %.2f, \"window_max_pct\": %.2f, "
-             "\"worst_error_over_target\": %.4f}", r->target_kbps, r->windows,
-             r->window_mean, r->window_min, r->window_max, r->worst_error_ratio);
+             "\"worst_error_over_target\": %.4f}",
+             r->target_kbps, r->windows, r->window_mean, r->window_min, r->window_max,
+             r->worst_error_ratio);
     printf("}\n");
     return;
   }
   printf("input            %s: %u frames x %u vertices (%u nodes) at %.2f fps\n", s->name,
          r->frames, r->vertices, s->scene->num_nodes, s->fps);
   printf("coding           %s profile, %u levels, key-int %u (%u I, %u P, %u empty)\n",
-         profile_name(r->profile), r->levels, r->key_int, r->i_frames, r->p_frames, r->empty_frames);
+         profile_name(r->profile), r->levels, r->key_int, r->i_frames, r->p_frames,
+         r->empty_frames);
   printf("bits/sample      x %.3f  y %.3f  z %.3f  (over all %u x %u samples per axis)\n",
          r->bits_per_sample[0], r->bits_per_sample[1], r->bits_per_sample[2], r->frames,
          r->vertices);
-  printf("bits/coded       x %.3f  y %.3f  z %.3f  (over the %.1f, %.1f, %.1f non-zero samples per frame)\n",
+  printf("bits/coded       x %.3f  y %.3f  z %.3f  (over the %.1f, %.1f, %.1f non-zero "
+         "samples per frame)\n",
          r->bits_per_coded_sample[0], r->bits_per_coded_sample[1], r->bits_per_coded_sample[2],
-         (double) r->samples[0] / r->frames, (double) r->samples[1] / r->frames,
-         (double) r->samples[2] / r->frames);
+         (double)r->samples[0] / r->frames, (double)r->samples[1] / r->frames,
+         (double)r->samples[2] / r->frames);
   printf("size             %llu bytes, %.3f bits/vertex/frame, %.2f kbps (sd %.2f)\n",
-         (unsigned long long) r->total_bytes, r->bpvf, r->kbps, r->kbps_stddev);
+         (unsigned long long)r->total_bytes, r->bpvf, r->kbps, r->kbps_stddev);
   printf("quality          PSNR %.2f dB, KG error %.4f, max error %.4g (R = %.4g)\n",
-         r->metrics.mean_psnr_db, r->metrics.kg_error, r->metrics.max_abs_error, r->metrics.peak);
+         r->metrics.mean_psnr_db, r->metrics.kg_error, r->metrics.max_abs_error,
+         r->metrics.peak);
   if (r->target_kbps > 0)
-    printf("rate control     target %.2f kbps: 1 s windows after the first second (%u): mean "
-           "%.1f %%, lowest %.1f %%, highest %.1f %% of target; max error <= %.4f x the target\n",
-           r->target_kbps, r->windows, r->window_mean, r->window_min, r->window_max,
-           r->worst_error_ratio);
+    printf(
+        "rate control     target %.2f kbps: 1 s windows after the first second (%u): mean "
+        "%.1f %%, lowest %.1f %%, highest %.1f %% of target; max error <= %.4f x the target\n",
+        r->target_kbps, r->windows, r->window_mean, r->window_min, r->window_max,
+        r->worst_error_ratio);
   if (r->clipped)
     printf("clipped          %llu samples outside the quantiser range\n",
-           (unsigned long long) r->clipped);
+           (unsigned long long)r->clipped);
   printf("speed            encode %.2f, decode %.2f M samples/s (median, thread CPU time)\n",
          r->encode_msps, r->decode_msps);
   printf("per frame        encode %.3f, decode %.3f ms; setup encoder %.2f, decoder %.2f ms\n",
@@ -623,7 +686,8 @@ static int run_table1(const Sequence *s, const Options *o)
   for (int coded = 0; coded < 2; coded++) {
     printf("Table 1: %s (%u frames x %u vertices), bits per %s\n", s->name, s->num_frames,
            s->scene->num_vertices,
-           coded ? "coded (non-zero) sample, masks included" : "sample (every vertex, every frame)");
+           coded ? "coded (non-zero) sample, masks included"
+                 : "sample (every vertex, every frame)");
     printf("%-7s | %-23s | %-23s | %-23s\n", "levels", "I-frame only frame 1",
            "I-frame every 20", "I-frame every 8");
     printf("%-7s | %7s %7s %7s | %7s %7s %7s | %7s %7s %7s\n", "", "x", "y", "z", "x", "y",
@@ -697,24 +761,25 @@ static int cmd_encode(const Options *o)
   WfProgress pr;
   wf_progress_start(&pr, "wfcodec: encoding", o->progress);
   for (uint32_t k = 0; k < s.num_frames && !st; k++) {
-    const float *fr = s.frames + (size_t) k * s.scene->num_vertices * 3;
+    const float *fr = s.frames + (size_t)k * s.scene->num_vertices * 3;
     st = rate ? wf_rate_encode(rate, fr, buf + 4, bound, &n, NULL)
               : wf_encoder_encode(enc, fr, buf + 4, bound, &n, NULL);
     wf_progress_update(&pr, k + 1.0, s.num_frames);
     if (st)
       break;
     for (int b = 0; b < 4; b++)
-      buf[b] = (uint8_t) (n >> (8 * b));
+      buf[b] = (uint8_t)(n >> (8 * b));
     st = write_all(f, buf, n + 4);
     total += n;
   }
   if (!st) {
     wf_progress_done(&pr);
-    warn_clipped(wf_encoder_clipped(enc), (uint64_t) s.num_frames * s.scene->num_vertices * 3);
+    warn_clipped(wf_encoder_clipped(enc), (uint64_t)s.num_frames * s.scene->num_vertices * 3);
   }
   if (!st)
-    fprintf(stderr, "wfcodec: %u frames, %llu bytes of frames, %.2f kbps -> %s\n", s.num_frames,
-            (unsigned long long) total, 8.0 * total * s.fps / s.num_frames / 1000.0, o->output);
+    fprintf(stderr, "wfcodec: %u frames, %llu bytes of frames, %.2f kbps -> %s\n",
+            s.num_frames, (unsigned long long)total,
+            8.0 * total * s.fps / s.num_frames / 1000.0, o->output);
   else
     fprintf(stderr, "wfcodec: encoding failed: %s\n", wf_meshio_strerror(st));
 done:
@@ -749,7 +814,7 @@ static int cmd_decode(const Options *o)
     return 1;
   }
   WfDecoder *dec = wf_decoder_new(scene, &st);
-  float *out = dec ? malloc((size_t) scene->num_vertices * 3 * sizeof(float)) : NULL;
+  float *out = dec ? malloc((size_t)scene->num_vertices * 3 * sizeof(float)) : NULL;
   WfPc2Writer *pc2 = NULL;
   WfMddWriter *mdd = NULL;
   WfGltfWriter *gltf = NULL;
@@ -778,7 +843,7 @@ static int cmd_decode(const Options *o)
   WfProgress pr;
   wf_progress_start(&pr, "wfcodec: decoding", o->progress);
   while (!st && pos < size) {
-    wf_progress_update(&pr, (double) pos, (double) size);
+    wf_progress_update(&pr, (double)pos, (double)size);
     const uint8_t *frame;
     size_t frame_size, record;
     st = wf_container_next_frame(data + pos, size - pos, &frame, &frame_size, &record);
@@ -794,16 +859,18 @@ static int cmd_decode(const Options *o)
       fprintf(stderr, "wfcodec: frame %u: %s (concealed)\n", frames, wf_strerror(ds));
       wf_decoder_lost(dec, WF_CONCEAL_REPEAT, out);
     }
-    st = objs ? wf_objseq_writer_write(objs, out)
-         : mdd ? wf_mdd_writer_write(mdd, out)
-         : gltf ? wf_gltf_writer_write(gltf, out) : wf_pc2_writer_write(pc2, out);
+    st = objs   ? wf_objseq_writer_write(objs, out)
+         : mdd  ? wf_mdd_writer_write(mdd, out)
+         : gltf ? wf_gltf_writer_write(gltf, out)
+                : wf_pc2_writer_write(pc2, out);
     io_error = st != 0;
     frames++;
   }
   wf_objseq_writer_close(objs);
   if (pc2 || mdd || gltf) {
-    int cs = pc2 ? wf_pc2_writer_close(pc2) : mdd ? wf_mdd_writer_close(mdd)
-                                               : wf_gltf_writer_close(gltf);
+    int cs = pc2   ? wf_pc2_writer_close(pc2)
+             : mdd ? wf_mdd_writer_close(mdd)
+                   : wf_gltf_writer_close(gltf);
     if (!st) {
       st = cs;
       io_error = cs != 0;
@@ -840,9 +907,8 @@ static int cmd_bench(const Options *o)
     st = bench_one(&s, &o->params, o->bitrate, o->buffer, o->runs, &r);
     if (!st) {
       print_bench(&s, &r, o->json);
-      warn_clipped(r.clipped, (uint64_t) s.num_frames * s.scene->num_vertices * 3);
-    }
-    else
+      warn_clipped(r.clipped, (uint64_t)s.num_frames * s.scene->num_vertices * 3);
+    } else
       fprintf(stderr, "wfcodec: %s\n", wf_strerror(st));
   }
   wf_sequence_clear(&s);

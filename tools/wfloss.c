@@ -43,7 +43,10 @@
 #define MAX_LIST 64
 #define MAX_JOBS 64
 
-typedef enum PatternKind { KIND_CUMULATIVE = 0, KIND_NONCUMULATIVE = 1 } PatternKind;
+typedef enum PatternKind {
+  KIND_CUMULATIVE = 0,
+  KIND_NONCUMULATIVE = 1
+} PatternKind;
 static const char *const kind_names[] = {"cumulative", "noncumulative"};
 static const char *const conceal_names[] = {"repeat", "extrapolate"};
 
@@ -103,7 +106,8 @@ typedef struct Stat {
 
 static void usage(FILE *f)
 {
-  fprintf(f,
+  fprintf(
+      f,
       "usage: wfloss [input] [sweep] [--csv | --json]\n"
       "       wfloss [input] --table2 [--levels N] [--key-ints LIST] [--csv | --json]\n"
       "input:\n"
@@ -127,7 +131,8 @@ static void usage(FILE *f)
       "  --concealment LIST    repeat,extrapolate (default repeat, the paper's)\n"
       "  --seeds N             loss patterns per configuration (default 3)\n"
       "  --seed N              first seed (default 1; seeds are N, N+1, ...)\n"
-      "  --nodes LIST          nodes in the printed table (default Skin,Teeth, else the first two)\n"
+      "  --nodes LIST          nodes in the printed table (default Skin,Teeth, else the first "
+      "two)\n"
       "output:\n"
       "  --csv                 one CSV row per configuration and loss rate\n"
       "  --json                everything as one JSON object\n"
@@ -148,7 +153,7 @@ static int parse_uint(const char *s, uint32_t *out)
   unsigned long long v = strtoull(s, &end, 10);
   if (errno || end == s || *end || v > UINT32_MAX || s[0] == '-')
     return 0;
-  *out = (uint32_t) v;
+  *out = (uint32_t)v;
   return 1;
 }
 
@@ -195,8 +200,8 @@ static int parse_uint_list(const char *s, uint32_t *out, size_t max, size_t *n)
 }
 
 /* A list of names from a fixed set; out gets the indices. */
-static int parse_name_list(const char *s, const char *const *names, size_t num_names,
-                           int *out, size_t *n)
+static int parse_name_list(const char *s, const char *const *names, size_t num_names, int *out,
+                           size_t *n)
 {
   char buf[256];
   if (strlen(s) >= sizeof buf)
@@ -210,9 +215,9 @@ static int parse_name_list(const char *s, const char *const *names, size_t num_n
     if (i == num_names || *n >= num_names)
       return 0;
     for (size_t j = 0; j < *n; j++)
-      if (out[j] == (int) i)
+      if (out[j] == (int)i)
         return 0;
-    out[(*n)++] = (int) i;
+    out[(*n)++] = (int)i;
   }
   return *n > 0;
 }
@@ -238,7 +243,7 @@ static int parse_args(int argc, char **argv, Options *o)
   o->seeds = 3;
   /* One thread per online CPU (at most 8); the figures do not depend on it. */
   long cpus = sysconf(_SC_NPROCESSORS_ONLN);
-  o->jobs = cpus > 1 ? (uint32_t) (cpus < 8 ? cpus : 8) : 1;
+  o->jobs = cpus > 1 ? (uint32_t)(cpus < 8 ? cpus : 8) : 1;
   o->seed = 1;
   double max_rate = 30, step = 1;
   const char *rates = NULL;
@@ -248,7 +253,14 @@ static int parse_args(int argc, char **argv, Options *o)
     const char *v = i + 1 < argc ? argv[i + 1] : NULL;
     uint32_t u;
     int ok = 1;
-#define NEED_VALUE() do { if (!v) { fprintf(stderr, "wfloss: %s needs a value\n", a); return 0; } i++; } while (0)
+#define NEED_VALUE()                                    \
+  do {                                                  \
+    if (!v) {                                           \
+      fprintf(stderr, "wfloss: %s needs a value\n", a); \
+      return 0;                                         \
+    }                                                   \
+    i++;                                                \
+  } while (0)
     if (!strcmp(a, "--csv")) {
       o->csv = 1;
     } else if (!strcmp(a, "--json")) {
@@ -260,42 +272,61 @@ static int parse_args(int argc, char **argv, Options *o)
     } else if (!strcmp(a, "--progress")) {
       o->progress = 1;
     } else if (!strcmp(a, "--plot")) {
-      NEED_VALUE(); o->plot = v;
+      NEED_VALUE();
+      o->plot = v;
     } else if (!strcmp(a, "--mesh")) {
-      NEED_VALUE(); o->mesh = v;
+      NEED_VALUE();
+      o->mesh = v;
     } else if (!strcmp(a, "--animation")) {
-      NEED_VALUE(); o->animation = v;
+      NEED_VALUE();
+      o->animation = v;
     } else if (!strcmp(a, "--nodes")) {
-      NEED_VALUE(); o->nodes = v;
+      NEED_VALUE();
+      o->nodes = v;
     } else if (!strcmp(a, "--fps")) {
       NEED_VALUE();
       ok = parse_double(v, &o->fps) && o->fps > 0 && o->fps < 10000;
     } else if (!strcmp(a, "--max-rate")) {
-      NEED_VALUE(); ok = parse_double(v, &max_rate);
+      NEED_VALUE();
+      ok = parse_double(v, &max_rate);
     } else if (!strcmp(a, "--step")) {
-      NEED_VALUE(); ok = parse_double(v, &step) && step > 0;
+      NEED_VALUE();
+      ok = parse_double(v, &step) && step > 0;
     } else if (!strcmp(a, "--rates")) {
-      NEED_VALUE(); rates = v;
+      NEED_VALUE();
+      rates = v;
     } else if (!strcmp(a, "--bursts")) {
-      NEED_VALUE(); ok = parse_double_list(v, o->bursts, MAX_LIST, &o->num_bursts);
+      NEED_VALUE();
+      ok = parse_double_list(v, o->bursts, MAX_LIST, &o->num_bursts);
       for (size_t k = 0; ok && k < o->num_bursts; k++)
         ok = o->bursts[k] >= 1.0;
     } else if (!strcmp(a, "--key-ints")) {
-      NEED_VALUE(); ok = parse_uint_list(v, o->key_ints, MAX_LIST, &o->num_key_ints);
+      NEED_VALUE();
+      ok = parse_uint_list(v, o->key_ints, MAX_LIST, &o->num_key_ints);
     } else if (!strcmp(a, "--patterns")) {
-      NEED_VALUE(); ok = parse_name_list(v, kind_names, 2, o->kinds, &o->num_kinds);
+      NEED_VALUE();
+      ok = parse_name_list(v, kind_names, 2, o->kinds, &o->num_kinds);
     } else if (!strcmp(a, "--concealment")) {
-      NEED_VALUE(); ok = parse_name_list(v, conceal_names, 2, o->concealments, &o->num_concealments);
+      NEED_VALUE();
+      ok = parse_name_list(v, conceal_names, 2, o->concealments, &o->num_concealments);
     } else if (!strcmp(a, "--levels") || !strcmp(a, "--frames") || !strcmp(a, "--seeds") ||
                !strcmp(a, "--seed") || !strcmp(a, "--motion-seed") || !strcmp(a, "--jobs")) {
       NEED_VALUE();
       ok = parse_uint(v, &u);
-      if (!strcmp(a, "--levels")) o->levels = u;
-      else if (!strcmp(a, "--frames")) o->frames = u;
-      else if (!strcmp(a, "--seeds")) { o->seeds = u; ok = ok && u > 0 && u <= 10000; }
-      else if (!strcmp(a, "--seed")) o->seed = u;
-      else if (!strcmp(a, "--jobs")) { o->jobs = u; ok = ok && u > 0 && u <= MAX_JOBS; }
-      else o->motion_seed = u;
+      if (!strcmp(a, "--levels"))
+        o->levels = u;
+      else if (!strcmp(a, "--frames"))
+        o->frames = u;
+      else if (!strcmp(a, "--seeds")) {
+        o->seeds = u;
+        ok = ok && u > 0 && u <= 10000;
+      } else if (!strcmp(a, "--seed"))
+        o->seed = u;
+      else if (!strcmp(a, "--jobs")) {
+        o->jobs = u;
+        ok = ok && u > 0 && u <= MAX_JOBS;
+      } else
+        o->motion_seed = u;
     } else {
       fprintf(stderr, "wfloss: unknown argument '%s'\n", a);
       return 0;
@@ -319,7 +350,8 @@ static int parse_args(int argc, char **argv, Options *o)
     return 0;
   }
   if (rates) {
-    if (!parse_double_list(rates, o->rates, sizeof o->rates / sizeof o->rates[0], &o->num_rates)) {
+    if (!parse_double_list(rates, o->rates, sizeof o->rates / sizeof o->rates[0],
+                           &o->num_rates)) {
       fprintf(stderr, "wfloss: bad --rates '%s'\n", rates);
       return 0;
     }
@@ -329,7 +361,7 @@ static int parse_args(int argc, char **argv, Options *o)
       return 0;
     }
     /* The small epsilon keeps max_rate itself when step divides it. */
-    for (double r = 0; r <= max_rate + 1e-9; r = step * (double) o->num_rates) {
+    for (double r = 0; r <= max_rate + 1e-9; r = step * (double)o->num_rates) {
       if (o->num_rates >= sizeof o->rates / sizeof o->rates[0]) {
         fprintf(stderr, "wfloss: too many loss rates (at most %zu)\n",
                 sizeof o->rates / sizeof o->rates[0]);
@@ -346,8 +378,10 @@ static int parse_args(int argc, char **argv, Options *o)
     for (size_t b = 0; b < o->num_bursts; b++) {
       double p, r;
       if (wf_gilbert_from_rate(o->rates[k] / 100.0, o->bursts[b], &p, &r)) {
-        fprintf(stderr, "wfloss: a loss rate of %g%% is out of reach with bursts of %g "
-                "(at most b/(1+b))\n", o->rates[k], o->bursts[b]);
+        fprintf(stderr,
+                "wfloss: a loss rate of %g%% is out of reach with bursts of %g "
+                "(at most b/(1+b))\n",
+                o->rates[k], o->bursts[b]);
         return 0;
       }
     }
@@ -366,14 +400,15 @@ static int sequence_load(const Options *o, Sequence *s)
 {
   memset(s, 0, sizeof *s);
   WfSequenceSpec spec = {
-    .mesh = o->mesh,
-    .animation = o->animation,
-    .pattern = WF_PATTERN_TALKING_HEAD,
-    .seed = o->motion_seed,
-    /* the talking head: its extended length at most */
-    .frames = !o->animation && o->frames > WF_TALKING_HEAD_EXTENDED ? WF_TALKING_HEAD_EXTENDED
-                                                                    : o->frames,
-    .fps = o->fps,
+      .mesh = o->mesh,
+      .animation = o->animation,
+      .pattern = WF_PATTERN_TALKING_HEAD,
+      .seed = o->motion_seed,
+      /* the talking head: its extended length at most */
+      .frames = !o->animation && o->frames > WF_TALKING_HEAD_EXTENDED
+                    ? WF_TALKING_HEAD_EXTENDED
+                    : o->frames,
+      .fps = o->fps,
   };
   int st = wf_sequence_load(&spec, &s->in, NULL, NULL);
   if (st) {
@@ -427,7 +462,7 @@ static int stream_encode(const Sequence *s, uint32_t levels, uint32_t key_int, S
     return st;
   }
   const size_t bound = wf_encoder_frame_bound(enc);
-  const size_t stride = (size_t) s->in.scene->num_vertices * 3;
+  const size_t stride = (size_t)s->in.scene->num_vertices * 3;
   const uint32_t n = s->in.num_frames;
   /* Grown by doubling: the coded size is usually far below n * bound. */
   size_t capacity = bound * 16;
@@ -459,7 +494,7 @@ static int stream_encode(const Sequence *s, uint32_t levels, uint32_t key_int, S
     if (st)
       goto done;
     c->offset[k] = pos;
-    c->size[k] = (uint32_t) written;
+    c->size[k] = (uint32_t)written;
     c->is_key[k] = info.type == WF_FRAME_I;
     c->keys += c->is_key[k];
     for (int a = 0; a < 3; a++)
@@ -467,7 +502,7 @@ static int stream_encode(const Sequence *s, uint32_t levels, uint32_t key_int, S
     pos += written;
   }
   c->bytes = pos;
-  c->kbps = 8.0 * (double) pos * s->in.fps / n / 1000.0;
+  c->kbps = 8.0 * (double)pos * s->in.fps / n / 1000.0;
   double var = 0;
   for (uint32_t k = 0; k < n; k++) {
     double d = 8.0 * c->size[k] * s->in.fps / 1000.0 - c->kbps;
@@ -475,11 +510,11 @@ static int stream_encode(const Sequence *s, uint32_t levels, uint32_t key_int, S
   }
   c->kbps_sd = sqrt(var / (n - 1));
   for (int a = 0; a < 3; a++)
-    c->bits_per_sample[a] = bits[a] / ((double) s->in.scene->num_vertices * n);
+    c->bits_per_sample[a] = bits[a] / ((double)s->in.scene->num_vertices * n);
 
   /* The lossless decode, which the sweep copies wherever a run is known to
    * be in the same state (runner_run). */
-  c->decoded = malloc((size_t) n * stride * sizeof(float));
+  c->decoded = malloc((size_t)n * stride * sizeof(float));
   WfDecoder *dec = wf_decoder_new(s->in.scene, &st);
   if (!c->decoded || !dec)
     st = st ? st : WF_ERR_NOMEM;
@@ -517,7 +552,7 @@ static int runner_init(Runner *r, const Sequence *s)
   r->seq = s;
   r->dec = wf_decoder_new(s->in.scene, &st);
   r->metrics = wf_metrics_new(s->in.scene, s->in.num_frames);
-  r->out = malloc((size_t) s->in.scene->num_vertices * 3 * sizeof(float));
+  r->out = malloc((size_t)s->in.scene->num_vertices * 3 * sizeof(float));
   r->node_psnr = calloc(s->in.scene->num_nodes ? s->in.scene->num_nodes : 1, sizeof(double));
   if (!r->dec || !r->metrics || !r->out || !r->node_psnr)
     return st ? st : WF_ERR_NOMEM;
@@ -550,12 +585,12 @@ static int runner_run(Runner *r, const Stream *c, const uint8_t *lost, WfConceal
                       RunResult *res)
 {
   const Sequence *s = r->seq;
-  const size_t stride = (size_t) s->in.scene->num_vertices * 3;
+  const size_t stride = (size_t)s->in.scene->num_vertices * 3;
   memset(res, 0, sizeof *res);
   wf_decoder_reset(r->dec);
   wf_metrics_reset(r->metrics);
-  int live = 1;         /* the decoder object holds the run's state */
-  int64_t clean = -1;   /* first I-frame of the current clean stretch, or -1 */
+  int live = 1;       /* the decoder object holds the run's state */
+  int64_t clean = -1; /* first I-frame of the current clean stretch, or -1 */
   for (uint32_t k = 0; k < s->in.num_frames; k++) {
     int st = WF_OK;
     const float *out = r->out;
@@ -571,7 +606,7 @@ static int runner_run(Runner *r, const Stream *c, const uint8_t *lost, WfConceal
           res->errors++;
           clean = -1;
           st = wf_decoder_lost(r->dec, mode, r->out);
-        } else if (r->shortcut && clean >= 0 && (int64_t) k >= clean + 1) {
+        } else if (r->shortcut && clean >= 0 && (int64_t)k >= clean + 1) {
           live = 0; /* current and previous frame are both clean */
         }
       }
@@ -579,11 +614,11 @@ static int runner_run(Runner *r, const Stream *c, const uint8_t *lost, WfConceal
       res->keys_lost += c->is_key[k];
       if (!live) {
         /* Catch up: the latest I-frame i of the stretch with i <= k-2. */
-        int64_t i = (int64_t) k - 2;
+        int64_t i = (int64_t)k - 2;
         while (i > clean && !c->is_key[i])
           i--;
         wf_decoder_reset(r->dec);
-        for (int64_t j = i; j < (int64_t) k && !st; j++)
+        for (int64_t j = i; j < (int64_t)k && !st; j++)
           st = wf_decoder_decode(r->dec, c->data + c->offset[j], c->size[j], r->out, NULL);
         if (st)
           return st; /* cannot happen: these frames decoded before */
@@ -644,9 +679,9 @@ static uint64_t mix64(uint64_t x)
 static uint64_t pattern_seed(uint64_t seed, double burst, int kind, size_t step)
 {
   uint64_t h = mix64(seed);
-  h = mix64(h ^ (uint64_t) llround(burst * 1000.0));
-  h = mix64(h ^ (uint64_t) kind);
-  return mix64(h ^ (uint64_t) step);
+  h = mix64(h ^ (uint64_t)llround(burst * 1000.0));
+  h = mix64(h ^ (uint64_t)kind);
+  return mix64(h ^ (uint64_t)step);
 }
 
 /* Fills patterns[rate][frame] for one seed, burst length and kind. Frame 0
@@ -668,7 +703,7 @@ static int make_patterns(const Options *o, uint32_t n, double burst, int kind, u
                                      pattern_seed(seed, burst, kind, ri), &lost);
       if (st)
         return st;
-      lost_counts[ri] = (uint32_t) lost;
+      lost_counts[ri] = (uint32_t)lost;
       prev = pat;
     }
     return WF_OK;
@@ -684,7 +719,7 @@ static int make_patterns(const Options *o, uint32_t n, double burst, int kind, u
     uint32_t lost = 0;
     pat[0] = 0;
     for (size_t k = 1; k < n; k++) {
-      pat[k] = (uint8_t) wf_gilbert_next(&g);
+      pat[k] = (uint8_t)wf_gilbert_next(&g);
       lost += pat[k];
     }
     lost_counts[ri] = lost;
@@ -707,7 +742,9 @@ static size_t cell_index(const Options *o, size_t kind, size_t conceal, size_t b
                          size_t key, size_t rate)
 {
   return (((kind * o->num_concealments + conceal) * o->num_bursts + burst) * o->num_key_ints +
-          key) * o->num_rates + rate;
+          key) *
+             o->num_rates +
+         rate;
 }
 
 /* One unit of work: every run of one pattern kind, burst length and seed.
@@ -718,8 +755,8 @@ typedef struct Sweep {
   const Options *o;
   const Sequence *s;
   const Stream *streams;
-  size_t slot;    /* doubles per run: loss, keys lost, all, then every node */
-  double *runs;   /* cells * seeds * slot */
+  size_t slot;  /* doubles per run: loss, keys lost, all, then every node */
+  double *runs; /* cells * seeds * slot */
   size_t units, next_unit, units_done;
   WfProgress progress;
   int status;
@@ -746,7 +783,7 @@ static void *sweep_worker(void *arg)
     if (st && !w->status)
       w->status = st;
     if (worked && !st)
-      wf_progress_update(&w->progress, (double) ++w->units_done, (double) w->units);
+      wf_progress_update(&w->progress, (double)++w->units_done, (double)w->units);
     size_t unit = w->status ? w->units : w->next_unit++;
     pthread_mutex_unlock(&w->lock);
     if (unit >= w->units)
@@ -760,11 +797,12 @@ static void *sweep_worker(void *arg)
       for (size_t ci = 0; ci < o->num_concealments && !st; ci++)
         for (size_t ri = 0; ri < o->num_rates && !st; ri++) {
           RunResult rr;
-          st = runner_run(&runner, c, patterns + ri * n, (WfConcealment) o->concealments[ci],
+          st = runner_run(&runner, c, patterns + ri * n, (WfConcealment)o->concealments[ci],
                           &rr);
           if (st)
             break;
-          double *slot = w->runs + (cell_index(o, ki, ci, bi, ii, ri) * o->seeds + si) * w->slot;
+          double *slot =
+              w->runs + (cell_index(o, ki, ci, bi, ii, ri) * o->seeds + si) * w->slot;
           slot[0] = 100.0 * lost_counts[ri] / (n - 1);
           slot[1] = c->keys > 1 ? 100.0 * rr.keys_lost / (c->keys - 1) : NAN;
           slot[2] = rr.psnr_all;
@@ -787,7 +825,8 @@ static int run_sweep(const Options *o, const Sequence *s, const Stream *streams,
 {
   const uint32_t nodes = s->in.scene->num_nodes;
   memset(res, 0, sizeof *res);
-  res->cells = o->num_kinds * o->num_concealments * o->num_bursts * o->num_key_ints * o->num_rates;
+  res->cells =
+      o->num_kinds * o->num_concealments * o->num_bursts * o->num_key_ints * o->num_rates;
   res->num_nodes = nodes;
   res->loss = calloc(res->cells, sizeof(Stat));
   res->keys_lost = calloc(res->cells, sizeof(Stat));
@@ -863,9 +902,10 @@ static void print_json_stat(FILE *f, const Stat *s)
 /* A node name as a CSV column: letters, digits and '_' only. */
 static void print_csv_name(const char *s)
 {
-  for (const unsigned char *p = (const unsigned char *) s; *p; p++)
+  for (const unsigned char *p = (const unsigned char *)s; *p; p++)
     putchar((*p >= '0' && *p <= '9') || (*p >= 'a' && *p <= 'z') || (*p >= 'A' && *p <= 'Z')
-            ? *p : '_');
+                ? *p
+                : '_');
 }
 
 static void print_csv_number(double v)
@@ -880,12 +920,13 @@ static void print_table2_json(FILE *f, const Options *o, const Stream *streams)
 {
   fprintf(f, "\"table2\": [");
   for (size_t i = 0; i < o->num_key_ints; i++)
-    fprintf(f, "%s{\"key_int\": %u, \"kbps\": %.3f, \"kbps_stddev\": %.3f, \"bytes\": %llu, "
-           "\"i_frames\": %u, \"bits_per_sample\": {\"x\": %.4f, \"y\": %.4f, \"z\": %.4f}}",
-           i ? ", " : "", streams[i].key_int, streams[i].kbps, streams[i].kbps_sd,
-           (unsigned long long) streams[i].bytes, streams[i].keys,
-           streams[i].bits_per_sample[0], streams[i].bits_per_sample[1],
-           streams[i].bits_per_sample[2]);
+    fprintf(f,
+            "%s{\"key_int\": %u, \"kbps\": %.3f, \"kbps_stddev\": %.3f, \"bytes\": %llu, "
+            "\"i_frames\": %u, \"bits_per_sample\": {\"x\": %.4f, \"y\": %.4f, \"z\": %.4f}}",
+            i ? ", " : "", streams[i].key_int, streams[i].kbps, streams[i].kbps_sd,
+            (unsigned long long)streams[i].bytes, streams[i].keys,
+            streams[i].bits_per_sample[0], streams[i].bits_per_sample[1],
+            streams[i].bits_per_sample[2]);
   fprintf(f, "]");
 }
 
@@ -895,7 +936,7 @@ static void print_table2(const Options *o, const Sequence *s, const Stream *stre
     printf("key_int,kbps,kbps_stddev,bytes,i_frames,bps_x,bps_y,bps_z\n");
     for (size_t i = 0; i < o->num_key_ints; i++)
       printf("%u,%.3f,%.3f,%llu,%u,%.4f,%.4f,%.4f\n", streams[i].key_int, streams[i].kbps,
-             streams[i].kbps_sd, (unsigned long long) streams[i].bytes, streams[i].keys,
+             streams[i].kbps_sd, (unsigned long long)streams[i].bytes, streams[i].keys,
              streams[i].bits_per_sample[0], streams[i].bits_per_sample[1],
              streams[i].bits_per_sample[2]);
     return;
@@ -926,11 +967,12 @@ static void print_loss_json(FILE *f, const Options *o, const Sequence *s, const 
         for (size_t ii = 0; ii < o->num_key_ints; ii++)
           for (size_t ri = 0; ri < o->num_rates; ri++) {
             const size_t cell = cell_index(o, ki, ci, bi, ii, ri);
-            fprintf(f, "%s\n{\"pattern\": \"%s\", \"concealment\": \"%s\", \"burst\": %g, "
-                   "\"key_int\": %u, \"rate\": %g, \"loss\": ",
-                   first ? "" : ",", kind_names[o->kinds[ki]],
-                   conceal_names[o->concealments[ci]], o->bursts[bi], o->key_ints[ii],
-                   o->rates[ri]);
+            fprintf(f,
+                    "%s\n{\"pattern\": \"%s\", \"concealment\": \"%s\", \"burst\": %g, "
+                    "\"key_int\": %u, \"rate\": %g, \"loss\": ",
+                    first ? "" : ",", kind_names[o->kinds[ki]],
+                    conceal_names[o->concealments[ci]], o->bursts[bi], o->key_ints[ii],
+                    o->rates[ri]);
             first = 0;
             print_json_stat(f, &r->loss[cell]);
             fprintf(f, ", \"key_frames_lost\": ");
@@ -1030,8 +1072,9 @@ static int print_loss_table(const Options *o, const Sequence *s, const Results *
     for (size_t ci = 0; ci < o->num_concealments; ci++)
       for (size_t bi = 0; bi < o->num_bursts; bi++) {
         printf("Mean PSNR (dB, mean+-sd over %u seeds): %s patterns, %s concealment, "
-               "burst b = %g\n", o->seeds, kind_names[o->kinds[ki]],
-               conceal_names[o->concealments[ci]], o->bursts[bi]);
+               "burst b = %g\n",
+               o->seeds, kind_names[o->kinds[ki]], conceal_names[o->concealments[ci]],
+               o->bursts[bi]);
         printf("%6s %6s |", "rate%", "lost%");
         for (size_t ii = 0; ii < o->num_key_ints; ii++) {
           char head[32];
@@ -1072,9 +1115,11 @@ static void print_json(FILE *f, const Options *o, const Sequence *s, const Strea
 {
   fprintf(f, "{\"input\": ");
   wf_tool_json_string(f, s->in.name);
-  fprintf(f, ", \"frames\": %u, \"vertices\": %u, \"fps\": %.3f, \"levels\": %u, "
-         "\"seeds\": %u, \"seed\": %llu, \"nodes\": [", s->in.num_frames,
-         s->in.scene->num_vertices, s->in.fps, o->levels, o->seeds, (unsigned long long) o->seed);
+  fprintf(f,
+          ", \"frames\": %u, \"vertices\": %u, \"fps\": %.3f, \"levels\": %u, "
+          "\"seeds\": %u, \"seed\": %llu, \"nodes\": [",
+          s->in.num_frames, s->in.scene->num_vertices, s->in.fps, o->levels, o->seeds,
+          (unsigned long long)o->seed);
   for (uint32_t n = 0; n < s->in.scene->num_nodes; n++) {
     fprintf(f, "%s", n ? ", " : "");
     wf_tool_json_string(f, s->in.scene->nodes[n].name);
@@ -1090,7 +1135,8 @@ static void print_json(FILE *f, const Options *o, const Sequence *s, const Strea
 
 /* Writes the JSON to a temporary file and runs the plot script on it.
  * Missing Python or matplotlib is a note, not a failure of the run. */
-static void plot(const Options *o, const Sequence *s, const Stream *streams, const Results *res)
+static void plot(const Options *o, const Sequence *s, const Stream *streams,
+                 const Results *res)
 {
   char json[] = "/tmp/wfloss-XXXXXX";
   int fd = mkstemp(json);
@@ -1115,15 +1161,17 @@ static void plot(const Options *o, const Sequence *s, const Stream *streams, con
   const char *python = access("/usr/bin/python3", X_OK) == 0 ? "/usr/bin/python3" : "python3";
   pid_t pid = fork();
   if (pid == 0) {
-    execlp(python, python, script, "--loss", json, "--out", o->plot, (char *) NULL);
+    execlp(python, python, script, "--loss", json, "--out", o->plot, (char *)NULL);
     fprintf(stderr, "wfloss: --plot: cannot run %s: %s\n", python, strerror(errno));
     _exit(127);
   }
   int status = 0;
   if (pid < 0 || waitpid(pid, &status, 0) < 0 || !WIFEXITED(status) ||
       WEXITSTATUS(status) != 0)
-    fprintf(stderr, "wfloss: no plot written (%s %s failed; it needs matplotlib: apt-get "
-            "install python3-matplotlib)\n", python, script);
+    fprintf(stderr,
+            "wfloss: no plot written (%s %s failed; it needs matplotlib: apt-get "
+            "install python3-matplotlib)\n",
+            python, script);
   else
     fprintf(stderr, "wfloss: plot -> %s\n", o->plot);
   unlink(json);

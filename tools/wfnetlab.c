@@ -71,22 +71,22 @@ typedef struct
 typedef struct
 {
   /* configuration */
-  guint port;                   /* mesh RTP; +1 RTCP, +2/+3 audio, +5/+7 RTCP back */
+  guint port; /* mesh RTP; +1 RTCP, +2/+3 audio, +5/+7 RTCP back */
   const gchar *pay, *depay, *encoding;
   guint key_int;
   gboolean pli;
-  guint fec;                    /* ULP FEC percentage, 0 = off */
+  guint fec; /* ULP FEC percentage, 0 = off */
   gboolean rtx;
   const gchar *key_tx, *key_rx; /* SRTP master keys (60 hex digits) */
   gdouble loss, burst;          /* Gilbert loss on the mesh RTP path, percent */
   guint64 seed;
-  gdouble drop_at, drop_ms;     /* a timed burst: every mesh packet in it dropped */
-  gdouble join_at;              /* the receiver hears nothing before (s) */
-  gdouble e2e_mean, e2e_max;    /* sender capture -> receiver render, ms */
-  GstClockTime rx_latency;      /* the receiver pipeline's latency */
-  GstClockTime join_first;      /* running time of the first decoded frame */
-  guint delay_ms, jitter_ms;    /* netsim on the mesh RTP path */
-  guint adelay_ms, ajitter_ms;  /* netsim on the audio RTP path */
+  gdouble drop_at, drop_ms; /* a timed burst: every mesh packet in it dropped */
+  gdouble join_at;          /* the receiver hears nothing before (s) */
+  gdouble e2e_mean, e2e_max;   /* sender capture -> receiver render, ms */
+  GstClockTime rx_latency;     /* the receiver pipeline's latency */
+  GstClockTime join_first;     /* running time of the first decoded frame */
+  guint delay_ms, jitter_ms;   /* netsim on the mesh RTP path */
+  guint adelay_ms, ajitter_ms; /* netsim on the audio RTP path */
   gboolean audio;
   gdouble seconds;
   guint latency;
@@ -94,7 +94,7 @@ typedef struct
 
   /* pipelines */
   GstElement *tx, *rx, *fecdec;
-  GstElement *rtxsend, *rtxrecv, *jbuf;   /* RTX elements, mesh jitterbuffer */
+  GstElement *rtxsend, *rtxrecv, *jbuf; /* RTX elements, mesh jitterbuffer */
   /* their counters, read before the receiver stops (a state change to NULL
    * resets some) */
   guint64 jb_lost, jb_rtx, jb_rtx_ok;
@@ -102,7 +102,7 @@ typedef struct
   gboolean failed;
   gchar *error;
   GstClockTime t0_mesh, t0_audio; /* sender PTS of frame 0 and sample 0 */
-  gdouble tx_tick;              /* sender PTS of the first tick onset, s */
+  gdouble tx_tick;                /* sender PTS of the first tick onset, s */
   TickDetector tx_ticks;
 
   /* reference */
@@ -114,18 +114,18 @@ typedef struct
   /* PSNR: appsrc ! wfcompare, wftestsrc as the reference */
   GstElement *cmp, *cmp_src;
   gboolean cmp_caps;
-  gdouble psnr;                 /* its mean PSNR, NAN when none */
+  gdouble psnr; /* its mean PSNR, NAN when none */
 
   /* mesh receive state (the mesh streaming thread only) */
   NtpEntry mring[RING];
   guint mring_n;
-  gint64 in_k, k_base;          /* last coded frame's sender index */
+  gint64 in_k, k_base; /* last coded frame's sender index */
   guint32 last_number;
   gboolean have_number, in_key;
   GstClockTime in_pts;
   GstSegment mseg;
   guint64 decoded, concealed, i_frames, received_frames;
-  gdouble snap_sum, snap_max;   /* decoded PTS - coded PTS, ms */
+  gdouble snap_sum, snap_max; /* decoded PTS - coded PTS, ms */
   gint64 first_k, last_k;
   GstClockTime impaired_since;
   gboolean impaired;
@@ -210,7 +210,7 @@ pick_ports (void)
 }
 
 static void
-ring_put (NtpEntry * ring, guint * n, GstClockTime pts, guint64 ntp)
+ring_put (NtpEntry *ring, guint *n, GstClockTime pts, guint64 ntp)
 {
   ring[*n % RING].pts = pts;
   ring[*n % RING].ntp = ntp;
@@ -220,7 +220,7 @@ ring_put (NtpEntry * ring, guint * n, GstClockTime pts, guint64 ntp)
 /* NTP of the RTP packet with this PTS (the depayloaders keep the PTS of the
  * packets), or 0. */
 static guint64
-ring_get (const NtpEntry * ring, guint n, GstClockTime pts)
+ring_get (const NtpEntry *ring, guint n, GstClockTime pts)
 {
   for (guint i = 0; i < MIN (n, RING); i++) {
     const NtpEntry *e = &ring[(n - 1 - i) % RING];
@@ -232,13 +232,14 @@ ring_get (const NtpEntry * ring, guint n, GstClockTime pts)
 }
 
 static guint64
-buffer_ntp (GstBuffer * buf)
+buffer_ntp (GstBuffer *buf)
 {
   static GstCaps *ntp_caps = NULL;
   GstReferenceTimestampMeta *m;
 
   if (g_once_init_enter (&ntp_caps))
-    g_once_init_leave (&ntp_caps, gst_caps_new_empty_simple ("timestamp/x-ntp"));
+    g_once_init_leave (&ntp_caps,
+        gst_caps_new_empty_simple ("timestamp/x-ntp"));
   m = gst_buffer_get_reference_timestamp_meta (buf, ntp_caps);
   return m ? m->timestamp : 0;
 }
@@ -246,7 +247,7 @@ buffer_ntp (GstBuffer * buf)
 /* ------------------------------------------------------------- probes */
 
 static GstPadProbeReturn
-on_mesh_rtp (GstPad * pad, GstPadProbeInfo * info, gpointer data)
+on_mesh_rtp (GstPad *pad, GstPadProbeInfo *info, gpointer data)
 {
   Session *s = data;
   GstBuffer *buf = GST_PAD_PROBE_INFO_BUFFER (info);
@@ -258,7 +259,7 @@ on_mesh_rtp (GstPad * pad, GstPadProbeInfo * info, gpointer data)
 }
 
 static GstPadProbeReturn
-on_audio_rtp (GstPad * pad, GstPadProbeInfo * info, gpointer data)
+on_audio_rtp (GstPad *pad, GstPadProbeInfo *info, gpointer data)
 {
   Session *s = data;
   GstBuffer *buf = GST_PAD_PROBE_INFO_BUFFER (info);
@@ -272,7 +273,7 @@ on_audio_rtp (GstPad * pad, GstPadProbeInfo * info, gpointer data)
 /* Coded frames going into wfdec: the sender's frame index from the frame
  * counter, its NTP time from the RTP packets. */
 static GstPadProbeReturn
-on_coded (GstPad * pad, GstPadProbeInfo * info, gpointer data)
+on_coded (GstPad *pad, GstPadProbeInfo *info, gpointer data)
 {
   Session *s = data;
   GstBuffer *buf = GST_PAD_PROBE_INFO_BUFFER (info);
@@ -300,19 +301,20 @@ on_coded (GstPad * pad, GstPadProbeInfo * info, gpointer data)
       s->ntp_m[s->in_k] = (gdouble) ntp / GST_SECOND;
     if (s->in_k >= 0 && s->in_k < s->max_frames)
       s->rt_c[s->in_k] = (gdouble) gst_segment_to_running_time (&s->mseg,
-          GST_FORMAT_TIME, s->in_pts) / GST_SECOND;
+                             GST_FORMAT_TIME, s->in_pts)
+          / GST_SECOND;
   }
   gst_buffer_unmap (buf, &map);
   return GST_PAD_PROBE_OK;
 }
 
-static GstClockTime rx_now (Session * s);
+static GstClockTime rx_now (Session *s);
 
 /* The synth frame of the first mesh frame sent: 0, except for a live
  * wftestsrc started after running time 0, which starts at the frame of the
  * running time. */
 static guint64
-synth_k0 (const Session * s)
+synth_k0 (const Session *s)
 {
   if (!opt_live || !GST_CLOCK_TIME_IS_VALID (s->t0_mesh))
     return 0;
@@ -320,7 +322,7 @@ synth_k0 (const Session * s)
 }
 
 static GstPadProbeReturn
-on_decoded (GstPad * pad, GstPadProbeInfo * info, gpointer data)
+on_decoded (GstPad *pad, GstPadProbeInfo *info, gpointer data)
 {
   Session *s = data;
   GstBuffer *buf;
@@ -342,8 +344,9 @@ on_decoded (GstPad * pad, GstPadProbeInfo * info, gpointer data)
   /* decoded frames keep their input's PTS, concealed ones sit on the frame
    * grid after them: the offset from the last coded input in frame
    * intervals gives the sender's index */
-  k = s->in_k + (gint64) llround (((gdouble) GST_BUFFER_PTS (buf) -
-          (gdouble) s->in_pts) * FPS / GST_SECOND);
+  k = s->in_k
+      + (gint64) llround (((gdouble) GST_BUFFER_PTS (buf) - (gdouble) s->in_pts)
+          * FPS / GST_SECOND);
   from_input = k == s->in_k;
   if (k < 0 || k >= s->max_frames || k <= s->last_k)
     return GST_PAD_PROBE_OK;
@@ -353,8 +356,8 @@ on_decoded (GstPad * pad, GstPadProbeInfo * info, gpointer data)
   if (from_input && !GST_CLOCK_TIME_IS_VALID (s->join_first))
     s->join_first = rx_now (s);
   if (from_input) {
-    gdouble d = ((gdouble) GST_BUFFER_PTS (buf) - (gdouble) s->in_pts) /
-        GST_MSECOND;
+    gdouble d = ((gdouble) GST_BUFFER_PTS (buf) - (gdouble) s->in_pts)
+        / GST_MSECOND;
     s->snap_sum += d;
     s->snap_max = MAX (s->snap_max, fabs (d));
     s->decoded++;
@@ -373,7 +376,8 @@ on_decoded (GstPad * pad, GstPadProbeInfo * info, gpointer data)
     s->impaired = FALSE;
     if (s->recoveries < MAX_RECOVERIES)
       s->recovery_ms[s->recoveries++] = (gdouble) (GST_BUFFER_PTS (buf)
-          - s->impaired_since) / GST_MSECOND;
+                                            - s->impaired_since)
+          / GST_MSECOND;
   }
 
   if (!gst_buffer_map (buf, &map, GST_MAP_READ))
@@ -395,8 +399,8 @@ on_decoded (GstPad * pad, GstPadProbeInfo * info, gpointer data)
           gst_caps_unref (caps);
         s->cmp_caps = TRUE;
       }
-      GST_BUFFER_PTS (copy) = gst_util_uint64_scale ((guint64) k +
-          synth_k0 (s), GST_SECOND, FPS);
+      GST_BUFFER_PTS (copy) = gst_util_uint64_scale ((guint64) k + synth_k0 (s),
+          GST_SECOND, FPS);
       GST_BUFFER_DTS (copy) = GST_CLOCK_TIME_NONE;
       GST_BUFFER_DURATION (copy) = gst_util_uint64_scale (1, GST_SECOND, FPS);
       gst_app_src_push_buffer (GST_APP_SRC (s->cmp_src), copy);
@@ -404,7 +408,8 @@ on_decoded (GstPad * pad, GstPadProbeInfo * info, gpointer data)
     s->gap[k] = lip_gap (&s->lips, f);
     s->clean[k] = from_input && !s->impaired;
     s->rt_m[k] = (gdouble) gst_segment_to_running_time (&s->mseg,
-        GST_FORMAT_TIME, GST_BUFFER_PTS (buf)) / GST_SECOND;
+                     GST_FORMAT_TIME, GST_BUFFER_PTS (buf))
+        / GST_SECOND;
   }
   gst_buffer_unmap (buf, &map);
   return GST_PAD_PROBE_OK;
@@ -413,7 +418,7 @@ on_decoded (GstPad * pad, GstPadProbeInfo * info, gpointer data)
 /* Decoded audio (S16LE mono): the tick onsets, on the sender's NTP time
  * and the receiver's running time. */
 static GstPadProbeReturn
-on_audio (GstPad * pad, GstPadProbeInfo * info, gpointer data)
+on_audio (GstPad *pad, GstPadProbeInfo *info, gpointer data)
 {
   Session *s = data;
   GstBuffer *buf;
@@ -434,12 +439,14 @@ on_audio (GstPad * pad, GstPadProbeInfo * info, gpointer data)
       || !gst_buffer_map (buf, &map, GST_MAP_READ))
     return GST_PAD_PROBE_OK;
   ntp = ring_get (s->aring, s->aring_n, GST_BUFFER_PTS (buf));
-  n = tick_detector_feed (&s->rx_ticks, (const gint16 *) map.data,
-      map.size / 2, at, G_N_ELEMENTS (at));
+  n = tick_detector_feed (&s->rx_ticks, (const gint16 *) map.data, map.size / 2,
+      at, G_N_ELEMENTS (at));
   for (guint i = 0; i < n && ntp && s->ticks < MAX_ONSETS; i++) {
     s->tick_ntp[s->ticks] = (gdouble) ntp / GST_SECOND + at[i];
     s->tick_rt[s->ticks] = (gdouble) gst_segment_to_running_time (&s->aseg,
-        GST_FORMAT_TIME, GST_BUFFER_PTS (buf)) / GST_SECOND + at[i];
+                               GST_FORMAT_TIME, GST_BUFFER_PTS (buf))
+            / GST_SECOND
+        + at[i];
     s->ticks++;
   }
   gst_buffer_unmap (buf, &map);
@@ -449,7 +456,7 @@ on_audio (GstPad * pad, GstPadProbeInfo * info, gpointer data)
 /* The sender's audio: where the first tick after silence really starts
  * (s of running time), to place the tick grid against the mesh frames. */
 static GstPadProbeReturn
-on_sender_audio (GstPad * pad, GstPadProbeInfo * info, gpointer data)
+on_sender_audio (GstPad *pad, GstPadProbeInfo *info, gpointer data)
 {
   Session *s = data;
   GstBuffer *buf = GST_PAD_PROBE_INFO_BUFFER (info);
@@ -458,15 +465,15 @@ on_sender_audio (GstPad * pad, GstPadProbeInfo * info, gpointer data)
 
   if (!isnan (s->tx_tick) || !gst_buffer_map (buf, &map, GST_MAP_READ))
     return GST_PAD_PROBE_OK;
-  if (tick_detector_feed (&s->tx_ticks, (const gint16 *) map.data,
-          map.size / 2, &at, 1))
+  if (tick_detector_feed (&s->tx_ticks, (const gint16 *) map.data, map.size / 2,
+          &at, 1))
     s->tx_tick = (gdouble) GST_BUFFER_PTS (buf) / GST_SECOND + at;
   gst_buffer_unmap (buf, &map);
   return GST_PAD_PROBE_OK;
 }
 
 static GstPadProbeReturn
-on_sender_first (GstPad * pad, GstPadProbeInfo * info, gpointer data)
+on_sender_first (GstPad *pad, GstPadProbeInfo *info, gpointer data)
 {
   GstClockTime *t0 = data;
 
@@ -477,7 +484,7 @@ on_sender_first (GstPad * pad, GstPadProbeInfo * info, gpointer data)
 /* A timed burst: drops every mesh packet whose arrival (running time) lies
  * in [drop_at, drop_at + drop_ms). */
 static GstPadProbeReturn
-on_drop (GstPad * pad, GstPadProbeInfo * info, gpointer data)
+on_drop (GstPad *pad, GstPadProbeInfo *info, gpointer data)
 {
   Session *s = data;
   GstClockTime now, base;
@@ -492,7 +499,8 @@ on_drop (GstPad * pad, GstPadProbeInfo * info, gpointer data)
     return GST_PAD_PROBE_OK;
   now -= base;
   if (now >= (GstClockTime) (s->drop_at * GST_SECOND)
-      && now < (GstClockTime) ((s->drop_at + s->drop_ms / 1000.0) * GST_SECOND)) {
+      && now
+          < (GstClockTime) ((s->drop_at + s->drop_ms / 1000.0) * GST_SECOND)) {
     s->dropped++;
     return GST_PAD_PROBE_DROP;
   }
@@ -501,7 +509,7 @@ on_drop (GstPad * pad, GstPadProbeInfo * info, gpointer data)
 
 /* The receiver's running time now, or NONE. */
 static GstClockTime
-rx_now (Session * s)
+rx_now (Session *s)
 {
   GstClock *clock = gst_element_get_clock (s->rx);
   GstClockTime now, base;
@@ -520,7 +528,7 @@ rx_now (Session * s)
  * the jitter. The packet is stamped again with the running time it leaves
  * netsim at, as udpsrc would have stamped it at the end of a real path. */
 static GstPadProbeReturn
-on_path_end (GstPad * pad, GstPadProbeInfo * info, gpointer data)
+on_path_end (GstPad *pad, GstPadProbeInfo *info, gpointer data)
 {
   GstClockTime now = rx_now (data);
   GstBuffer *buf;
@@ -536,7 +544,7 @@ on_path_end (GstPad * pad, GstPadProbeInfo * info, gpointer data)
 
 /* A late join: nothing reaches the receiver before join_at. */
 static GstPadProbeReturn
-on_join (GstPad * pad, GstPadProbeInfo * info, gpointer data)
+on_join (GstPad *pad, GstPadProbeInfo *info, gpointer data)
 {
   Session *s = data;
   GstClockTime now = rx_now (s);
@@ -577,7 +585,7 @@ pt_caps (guint pt)
 }
 
 static GstCaps *
-on_request_pt_map (GstElement * rtpbin, guint session, guint pt, gpointer data)
+on_request_pt_map (GstElement *rtpbin, guint session, guint pt, gpointer data)
 {
   Session *s = data;
   GstCaps *caps = pt_caps (pt);
@@ -593,7 +601,7 @@ on_request_pt_map (GstElement * rtpbin, guint session, guint pt, gpointer data)
 }
 
 static GstElement *
-rtx_bin (const gchar * factory, GstElement ** keep)
+rtx_bin (const gchar *factory, GstElement **keep)
 {
   GstElement *bin = gst_bin_new (NULL);
   GstElement *rtx = gst_element_factory_make (factory, NULL);
@@ -614,8 +622,7 @@ rtx_bin (const gchar * factory, GstElement ** keep)
       G_STRINGIFY (MESH_SSRC), G_TYPE_UINT, (guint) RTX_SSRC, NULL);
   g_object_set (rtx, "ssrc-map", map, NULL);
   gst_structure_free (map);
-  if (g_object_class_find_property (G_OBJECT_GET_CLASS (rtx),
-          "max-size-time"))
+  if (g_object_class_find_property (G_OBJECT_GET_CLASS (rtx), "max-size-time"))
     g_object_set (rtx, "max-size-time", (guint) RTX_TIME, "max-size-packets",
         0u, NULL);
   gst_bin_add (GST_BIN (bin), rtx);
@@ -631,7 +638,7 @@ rtx_bin (const gchar * factory, GstElement ** keep)
 }
 
 static GstElement *
-on_aux_sender (GstElement * rtpbin, guint session, gpointer data)
+on_aux_sender (GstElement *rtpbin, guint session, gpointer data)
 {
   Session *s = data;
 
@@ -639,7 +646,7 @@ on_aux_sender (GstElement * rtpbin, guint session, gpointer data)
 }
 
 static GstElement *
-on_aux_receiver (GstElement * rtpbin, guint session, gpointer data)
+on_aux_receiver (GstElement *rtpbin, guint session, gpointer data)
 {
   Session *s = data;
 
@@ -650,7 +657,7 @@ on_aux_receiver (GstElement * rtpbin, guint session, gpointer data)
  * packets from the session's rtpstorage when the jitterbuffer says they are
  * lost, and eats the FEC packets. */
 static GstElement *
-on_fec_decoder (GstElement * rtpbin, guint session, gpointer data)
+on_fec_decoder (GstElement *rtpbin, guint session, gpointer data)
 {
   Session *s = data;
   GstElement *dec, *storage_element = NULL;
@@ -681,7 +688,7 @@ on_fec_decoder (GstElement * rtpbin, guint session, gpointer data)
 
 /* The mesh session's jitterbuffer, for its lost/retransmission counters. */
 static void
-on_new_jitterbuffer (GstElement * rtpbin, GstElement * jbuf, guint session,
+on_new_jitterbuffer (GstElement *rtpbin, GstElement *jbuf, guint session,
     guint ssrc, gpointer data)
 {
   Session *s = data;
@@ -691,7 +698,7 @@ on_new_jitterbuffer (GstElement * rtpbin, GstElement * jbuf, guint session,
 }
 
 static GstCaps *
-on_request_key (GstElement * dec, guint ssrc, gpointer data)
+on_request_key (GstElement *dec, guint ssrc, gpointer data)
 {
   const gchar *hex = data;
   guint8 key[30];
@@ -703,11 +710,10 @@ on_request_key (GstElement * dec, guint ssrc, gpointer data)
     key[i] = (guint8) strtoul (byte, NULL, 16);
   }
   buf = gst_buffer_new_memdup (key, sizeof key);
-  caps = gst_caps_new_simple ("application/x-srtp", "srtp-key",
-      GST_TYPE_BUFFER, buf, "srtp-cipher", G_TYPE_STRING, "aes-128-icm",
-      "srtp-auth", G_TYPE_STRING, "hmac-sha1-80", "srtcp-cipher",
-      G_TYPE_STRING, "aes-128-icm", "srtcp-auth", G_TYPE_STRING,
-      "hmac-sha1-80", NULL);
+  caps = gst_caps_new_simple ("application/x-srtp", "srtp-key", GST_TYPE_BUFFER,
+      buf, "srtp-cipher", G_TYPE_STRING, "aes-128-icm", "srtp-auth",
+      G_TYPE_STRING, "hmac-sha1-80", "srtcp-cipher", G_TYPE_STRING,
+      "aes-128-icm", "srtcp-auth", G_TYPE_STRING, "hmac-sha1-80", NULL);
   gst_buffer_unref (buf);
   return caps;
 }
@@ -716,7 +722,7 @@ on_request_key (GstElement * dec, guint ssrc, gpointer data)
  * packets' NTP times are kept here. Any other payload type (FEC that
  * nothing consumed) is counted out (connected after the parser's links). */
 static void
-on_rx_pad (GstElement * rtpbin, GstPad * pad, gpointer data)
+on_rx_pad (GstElement *rtpbin, GstPad *pad, gpointer data)
 {
   Session *s = data;
   gchar *name = gst_pad_get_name (pad);
@@ -744,13 +750,13 @@ on_rx_pad (GstElement * rtpbin, GstPad * pad, gpointer data)
 /* -------------------------------------------------------- pipelines */
 
 static gboolean
-check_key (const gchar * key)
+check_key (const gchar *key)
 {
   if (!key)
     return TRUE;
   if (strlen (key) != 60)
     return FALSE;
-  for (const gchar * c = key; *c; c++)
+  for (const gchar *c = key; *c; c++)
     if (!g_ascii_isxdigit (*c))
       return FALSE;
   return TRUE;
@@ -758,37 +764,39 @@ check_key (const gchar * key)
 
 /* This session's settings on pipelines/sender.pipeline (+ sender-audio). */
 static gboolean
-sender_recipe (const Session * s, Recipe * r, GError ** err)
+sender_recipe (const Session *s, Recipe *r, GError **err)
 {
   recipe_setf (r, "port", "%u", s->port);
   recipe_set (r, "profile", s->pli || s->rtx ? "avpf" : "avp");
   recipe_setf (r, "keyint", "%u", s->key_int);
-  recipe_set (r, "mesh_src", opt_live ? "wftestsrc seed=1 is-live=true" :
-      "wftestsrc seed=1");
+  recipe_set (r, "mesh_src",
+      opt_live ? "wftestsrc seed=1 is-live=true" : "wftestsrc seed=1");
   if (opt_pay)
     recipe_set (r, "pay", opt_pay);
   if (s->fec)
-    recipe_setf (r, "rtpbin_props", "fec-encoders=\"fec,0=(string)\\\""
+    recipe_setf (r, "rtpbin_props",
+        "fec-encoders=\"fec,0=(string)\\\""
         "rtpulpfecenc\\\\ percentage\\\\=%u\\\\ pt\\\\=%u\\\";\"",
         s->fec, FEC_PT);
   if (s->key_tx) {
     recipe_setf (r, "elements", "srtpenc name=enc key=%s", s->key_tx);
     recipe_set (r, "rtp_out", "enc.rtp_sink_0 enc.rtp_src_0 !");
     recipe_set (r, "rtcp_out", "enc.rtcp_sink_0 enc.rtcp_src_0 !");
-    recipe_set (r, "rtcp_in", "caps=application/x-srtcp ! srtpdec name=dec ! "
+    recipe_set (r, "rtcp_in",
+        "caps=application/x-srtcp ! srtpdec name=dec ! "
         "application/x-rtcp");
   }
   recipe_set (r, "audio_enc", "audioconvert ! rtpL16pay");
   if (opt_live_audio)
     recipe_set (r, "asrc_props", "is-live=true");
-  return recipe_add (r, "sender", err) && (!s->audio
-      || recipe_add (r, "sender-audio", err));
+  return recipe_add (r, "sender", err)
+      && (!s->audio || recipe_add (r, "sender-audio", err));
 }
 
 /* This session's settings on pipelines/receiver.pipeline (+ receiver-audio):
  * fakesinks that sync as a player does, the impairments on the RTP paths. */
 static gboolean
-receiver_recipe (const Session * s, Recipe * r, GError ** err)
+receiver_recipe (const Session *s, Recipe *r, GError **err)
 {
   GString *fb = g_string_new (NULL), *path = g_string_new (NULL);
 
@@ -822,36 +830,39 @@ receiver_recipe (const Session * s, Recipe * r, GError ** err)
   if (s->key_rx) {
     g_string_append (path, "srtpdec name=dec ! ");
     recipe_set (r, "media", "application/x-srtp");
-    recipe_set (r, "rtcp_in", "caps=application/x-srtcp ! dec.rtcp_sink "
+    recipe_set (r, "rtcp_in",
+        "caps=application/x-srtcp ! dec.rtcp_sink "
         "dec.rtcp_src");
     recipe_setf (r, "elements", "srtpenc name=enc key=%s", s->key_rx);
     recipe_set (r, "rtcp_out", "enc.rtcp_sink_0 enc.rtcp_src_0 !");
   }
   if (s->delay_ms || s->jitter_ms)
-    g_string_append_printf (path, "netsim name=mnet min-delay=%u "
+    g_string_append_printf (path,
+        "netsim name=mnet min-delay=%u "
         "max-delay=%u delay-probability=1.0 allow-reordering=false ! ",
-        s->delay_ms,
-        s->delay_ms + s->jitter_ms);
+        s->delay_ms, s->delay_ms + s->jitter_ms);
   if (s->loss > 0)
-    g_string_append_printf (path, "gilbertloss loss-rate=%g burst-length=%g "
-        "seed=%" G_GUINT64_FORMAT " mark-discont=false ! ", s->loss, s->burst,
-        s->seed);
+    g_string_append_printf (path,
+        "gilbertloss loss-rate=%g burst-length=%g "
+        "seed=%" G_GUINT64_FORMAT " mark-discont=false ! ",
+        s->loss, s->burst, s->seed);
   recipe_set (r, "mesh_path", path->str);
   g_string_truncate (path, 0);
   if (s->adelay_ms || s->ajitter_ms)
-    g_string_append_printf (path, "netsim name=anet min-delay=%u "
+    g_string_append_printf (path,
+        "netsim name=anet min-delay=%u "
         "max-delay=%u delay-probability=1.0 allow-reordering=false ! ",
-        s->adelay_ms,
-        s->adelay_ms + s->ajitter_ms);
+        s->adelay_ms, s->adelay_ms + s->ajitter_ms);
   recipe_set (r, "audio_path", path->str);
   recipe_set (r, "audio_caps", "encoding-name=L16,channels=1");
   recipe_set (r, "audio_dec", "rtpL16depay");
-  recipe_set (r, "audio_sink", "audio/x-raw,format=S16LE ! fakesink "
+  recipe_set (r, "audio_sink",
+      "audio/x-raw,format=S16LE ! fakesink "
       "name=asink sync=true");
   g_string_free (fb, TRUE);
   g_string_free (path, TRUE);
-  return recipe_add (r, "receiver", err) && (!s->audio
-      || recipe_add (r, "receiver-audio", err));
+  return recipe_add (r, "receiver", err)
+      && (!s->audio || recipe_add (r, "receiver-audio", err));
 }
 
 /* RTX: rtpbin makes the aux elements when a session's RTP pad is requested,
@@ -861,7 +872,7 @@ static Session *hook_session;
 static gboolean hook_sender;
 
 static gboolean
-on_element_added (GSignalInvocationHint * hint, guint n, const GValue * v,
+on_element_added (GSignalInvocationHint *hint, guint n, const GValue *v,
     gpointer data)
 {
   GstElement *e = g_value_get_object (&v[1]);
@@ -873,14 +884,14 @@ on_element_added (GSignalInvocationHint * hint, guint n, const GValue * v,
       g_signal_connect (e, "request-aux-sender", G_CALLBACK (on_aux_sender),
           hook_session);
     else
-      g_signal_connect (e, "request-aux-receiver",
-          G_CALLBACK (on_aux_receiver), hook_session);
+      g_signal_connect (e, "request-aux-receiver", G_CALLBACK (on_aux_receiver),
+          hook_session);
   }
   return TRUE;
 }
 
 static GstElement *
-session_launch (Session * s, gboolean sender, gchar ** err)
+session_launch (Session *s, gboolean sender, gchar **err)
 {
   Recipe *r = recipe_new ();
   GError *e = NULL;
@@ -892,8 +903,7 @@ session_launch (Session * s, gboolean sender, gchar ** err)
     if (s->rtx) {
       hook_session = s;
       hook_sender = sender;
-      hook = g_signal_add_emission_hook (sig, 0, on_element_added, NULL,
-          NULL);
+      hook = g_signal_add_emission_hook (sig, 0, on_element_added, NULL, NULL);
     }
     p = recipe_launch (r, &e);
     if (hook)
@@ -901,15 +911,15 @@ session_launch (Session * s, gboolean sender, gchar ** err)
     hook_session = NULL;
   }
   if (!p)
-    *err = g_strdup_printf ("%s pipeline: %s", sender ? "sender" :
-        "receiver", e ? e->message : "parse error");
+    *err = g_strdup_printf ("%s pipeline: %s", sender ? "sender" : "receiver",
+        e ? e->message : "parse error");
   g_clear_error (&e);
   recipe_free (r);
   return p;
 }
 
 static void
-add_probe (GstElement * bin, const gchar * name, const gchar * pad,
+add_probe (GstElement *bin, const gchar *name, const gchar *pad,
     GstPadProbeType type, GstPadProbeCallback cb, gpointer data)
 {
   GstElement *e = gst_bin_get_by_name (GST_BIN (bin), name);
@@ -926,17 +936,18 @@ add_probe (GstElement * bin, const gchar * name, const gchar * pad,
 /* The PSNR pipeline: the decoded frames in the window against wftestsrc's
  * originals (the sender's seed), paired by timestamp in wfcompare. */
 static gboolean
-compare_build (Session * s, gchar ** err)
+compare_build (Session *s, gchar **err)
 {
   GError *e = NULL;
 
-  s->cmp = gst_parse_launch_full ("wftestsrc seed=1 ! cmp.sink_ref "
+  s->cmp = gst_parse_launch_full (
+      "wftestsrc seed=1 ! cmp.sink_ref "
       "appsrc name=dec format=time max-bytes=0 ! wfcompare name=cmp "
-      "post-messages=false ! fakesink sync=false async=false", NULL,
-      GST_PARSE_FLAG_FATAL_ERRORS, &e);
+      "post-messages=false ! fakesink sync=false async=false",
+      NULL, GST_PARSE_FLAG_FATAL_ERRORS, &e);
   if (!s->cmp) {
-    *err = g_strdup_printf ("measuring pipeline: %s", e ? e->message :
-        "parse error");
+    *err = g_strdup_printf ("measuring pipeline: %s",
+        e ? e->message : "parse error");
     g_clear_error (&e);
     return FALSE;
   }
@@ -946,7 +957,7 @@ compare_build (Session * s, gchar ** err)
 
 /* Ends the PSNR pipeline and takes wfcompare's summary. */
 static void
-compare_finish (Session * s)
+compare_finish (Session *s)
 {
   GstBus *bus = gst_element_get_bus (s->cmp);
   GstMessage *msg;
@@ -954,7 +965,8 @@ compare_finish (Session * s)
 
   gst_app_src_end_of_stream (GST_APP_SRC (s->cmp_src));
   /* the frames are all queued: it takes as long as wfcompare needs */
-  while (!done && (msg = gst_bus_timed_pop_filtered (bus, 60 * GST_SECOND,
+  while (!done
+      && (msg = gst_bus_timed_pop_filtered (bus, 60 * GST_SECOND,
               GST_MESSAGE_ELEMENT | GST_MESSAGE_ERROR | GST_MESSAGE_EOS))) {
     const GstStructure *st = gst_message_get_structure (msg);
     guint frames = 0;
@@ -983,7 +995,7 @@ compare_finish (Session * s)
 }
 
 static gboolean
-session_build (Session * s, gchar ** err)
+session_build (Session *s, gchar **err)
 {
   GstElement *rb, *dec;
   gint status;
@@ -1043,20 +1055,22 @@ session_build (Session * s, gchar ** err)
     gst_object_unref (dec);
   }
 
-  add_probe (s->tx, "msrc", "src", GST_PAD_PROBE_TYPE_BUFFER,
-      on_sender_first, &s->t0_mesh);
+  add_probe (s->tx, "msrc", "src", GST_PAD_PROBE_TYPE_BUFFER, on_sender_first,
+      &s->t0_mesh);
   if (s->audio) {
-    add_probe (s->tx, "asrc", "src", GST_PAD_PROBE_TYPE_BUFFER,
-        on_sender_first, &s->t0_audio);
-    add_probe (s->tx, "asrc", "src", GST_PAD_PROBE_TYPE_BUFFER,
-        on_sender_audio, s);
+    add_probe (s->tx, "asrc", "src", GST_PAD_PROBE_TYPE_BUFFER, on_sender_first,
+        &s->t0_audio);
+    add_probe (s->tx, "asrc", "src", GST_PAD_PROBE_TYPE_BUFFER, on_sender_audio,
+        s);
   }
   add_probe (s->rx, "wdec", "sink", GST_PAD_PROBE_TYPE_BUFFER, on_coded, s);
-  add_probe (s->rx, "wdec", "src", GST_PAD_PROBE_TYPE_BUFFER |
-      GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM, on_decoded, s);
+  add_probe (s->rx, "wdec", "src",
+      GST_PAD_PROBE_TYPE_BUFFER | GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM,
+      on_decoded, s);
   if (s->audio)
-    add_probe (s->rx, "asink", "sink", GST_PAD_PROBE_TYPE_BUFFER |
-        GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM, on_audio, s);
+    add_probe (s->rx, "asink", "sink",
+        GST_PAD_PROBE_TYPE_BUFFER | GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM,
+        on_audio, s);
   add_probe (s->rx, "mnet", "src", GST_PAD_PROBE_TYPE_BUFFER, on_path_end, s);
   add_probe (s->rx, "anet", "src", GST_PAD_PROBE_TYPE_BUFFER, on_path_end, s);
   if (s->drop_ms > 0)
@@ -1071,7 +1085,7 @@ session_build (Session * s, gchar ** err)
 }
 
 static void
-session_free (Session * s)
+session_free (Session *s)
 {
   if (s->tx) {
     gst_element_set_state (s->tx, GST_STATE_NULL);
@@ -1103,7 +1117,7 @@ session_free (Session * s)
 /* ---------------------------------------------------------- running */
 
 static void
-session_collect (Session * s)
+session_collect (Session *s)
 {
   if (s->jbuf) {
     GstStructure *st = NULL;
@@ -1137,10 +1151,10 @@ session_collect (Session * s)
 
       if (isnan (s->rt_m[k]) || !s->clean[k])
         continue;
-      e2e = ((gdouble) gst_element_get_base_time (s->rx) / GST_SECOND +
-          s->rt_m[k] + (gdouble) lat / GST_SECOND) -
-          ((gdouble) gst_element_get_base_time (s->tx) / GST_SECOND +
-          (gdouble) k / FPS);
+      e2e = ((gdouble) gst_element_get_base_time (s->rx) / GST_SECOND
+                + s->rt_m[k] + (gdouble) lat / GST_SECOND)
+          - ((gdouble) gst_element_get_base_time (s->tx) / GST_SECOND
+              + (gdouble) k / FPS);
       sum += e2e;
       mx = MAX (mx, e2e);
       n++;
@@ -1160,7 +1174,7 @@ typedef struct
 } Runner;
 
 static gboolean
-on_bus (GstBus * bus, GstMessage * msg, gpointer data)
+on_bus (GstBus *bus, GstMessage *msg, gpointer data)
 {
   Session *s = data;
 
@@ -1198,7 +1212,7 @@ on_quit (gpointer data)
 /* Runs sessions at once for the longest duration; the senders stop first,
  * the receivers get the jitterbuffer latency and a little more to drain. */
 static void
-run_sessions (Session ** sessions, guint n)
+run_sessions (Session **sessions, guint n)
 {
   Runner r = { sessions, n, g_main_loop_new (NULL, FALSE), 0 };
   gdouble seconds = 0;
@@ -1209,26 +1223,27 @@ run_sessions (Session ** sessions, guint n)
     Session *s = sessions[i];
     GstBus *bus = gst_element_get_bus (s->rx);
 
-    watches = g_list_prepend (watches, GUINT_TO_POINTER (gst_bus_add_watch
-            (bus, on_bus, s)));
+    watches = g_list_prepend (watches,
+        GUINT_TO_POINTER (gst_bus_add_watch (bus, on_bus, s)));
     gst_object_unref (bus);
     bus = gst_element_get_bus (s->tx);
-    watches = g_list_prepend (watches, GUINT_TO_POINTER (gst_bus_add_watch
-            (bus, on_bus, s)));
+    watches = g_list_prepend (watches,
+        GUINT_TO_POINTER (gst_bus_add_watch (bus, on_bus, s)));
     gst_object_unref (bus);
     seconds = MAX (seconds, s->seconds);
     latency = MAX (latency, s->latency);
-    if (gst_element_set_state (s->cmp, GST_STATE_PLAYING) ==
-        GST_STATE_CHANGE_FAILURE
-        || gst_element_set_state (s->rx, GST_STATE_PLAYING) ==
-        GST_STATE_CHANGE_FAILURE) {
+    if (gst_element_set_state (s->cmp, GST_STATE_PLAYING)
+            == GST_STATE_CHANGE_FAILURE
+        || gst_element_set_state (s->rx, GST_STATE_PLAYING)
+            == GST_STATE_CHANGE_FAILURE) {
       s->failed = TRUE;
       s->error = g_strdup ("the receiver did not start");
     }
   }
   for (guint i = 0; i < n; i++)
-    if (gst_element_set_state (sessions[i]->tx, GST_STATE_PLAYING) ==
-        GST_STATE_CHANGE_FAILURE && !sessions[i]->failed) {
+    if (gst_element_set_state (sessions[i]->tx, GST_STATE_PLAYING)
+            == GST_STATE_CHANGE_FAILURE
+        && !sessions[i]->failed) {
       sessions[i]->failed = TRUE;
       sessions[i]->error = g_strdup ("the sender did not start");
     }
@@ -1240,7 +1255,7 @@ run_sessions (Session ** sessions, guint n)
     gst_element_set_state (sessions[i]->rx, GST_STATE_NULL);
     compare_finish (sessions[i]);
   }
-  for (GList * l = watches; l; l = l->next)
+  for (GList *l = watches; l; l = l->next)
     g_source_remove (GPOINTER_TO_UINT (l->data));
   g_list_free (watches);
   g_main_loop_unref (r.loop);
@@ -1249,114 +1264,119 @@ run_sessions (Session ** sessions, guint n)
 /* ---------------------------------------------------------- reporting */
 
 static gdouble
-session_psnr (Session * s)
+session_psnr (Session *s)
 {
   return s->psnr;
 }
 
 static GOptionEntry common_entries[] = {
-  {"pay", 0, 0, G_OPTION_ARG_STRING, &opt_pay,
-      "Mesh payloader (default rtpwfpay)", "ELEMENT"},
-  {"depay", 0, 0, G_OPTION_ARG_STRING, &opt_depay,
-      "Mesh depayloader (default rtpwfdepay)", "ELEMENT"},
-  {"encoding-name", 0, 0, G_OPTION_ARG_STRING, &opt_encoding,
-      "Mesh encoding-name in the receive caps (default X-WIREFRAME)", "NAME"},
-  {"latency", 0, 0, G_OPTION_ARG_INT, &opt_latency,
-      "Receiver jitterbuffer latency in ms (default 200)", "MS"},
-  {"seconds", 0, 0, G_OPTION_ARG_DOUBLE, &opt_seconds,
-      "Sending time in seconds (default 6)", "S"},
-  {"burst", 0, 0, G_OPTION_ARG_DOUBLE, &opt_burst,
-      "Mean Gilbert loss burst length in packets (default 3)", "B"},
-  {"seed", 0, 0, G_OPTION_ARG_INT64, &opt_seed, "Loss seed (default 1)", "N"},
+  { "pay", 0, 0, G_OPTION_ARG_STRING, &opt_pay,
+      "Mesh payloader (default rtpwfpay)", "ELEMENT" },
+  { "depay", 0, 0, G_OPTION_ARG_STRING, &opt_depay,
+      "Mesh depayloader (default rtpwfdepay)", "ELEMENT" },
+  { "encoding-name", 0, 0, G_OPTION_ARG_STRING, &opt_encoding,
+      "Mesh encoding-name in the receive caps (default X-WIREFRAME)", "NAME" },
+  { "latency", 0, 0, G_OPTION_ARG_INT, &opt_latency,
+      "Receiver jitterbuffer latency in ms (default 200)", "MS" },
+  { "seconds", 0, 0, G_OPTION_ARG_DOUBLE, &opt_seconds,
+      "Sending time in seconds (default 6)", "S" },
+  { "burst", 0, 0, G_OPTION_ARG_DOUBLE, &opt_burst,
+      "Mean Gilbert loss burst length in packets (default 3)", "B" },
+  { "seed", 0, 0, G_OPTION_ARG_INT64, &opt_seed, "Loss seed (default 1)", "N" },
   G_OPTION_ENTRY_NULL
 };
 
 static GOptionEntry run_entries[] = {
-  {"port", 0, 0, G_OPTION_ARG_INT, &opt_port,
-      "Base UDP port (default: a free one)", "PORT"},
-  {"key-int", 0, 0, G_OPTION_ARG_INT, &opt_key_int,
-      "wfenc key-int-max (default 0 = first frame only)", "N"},
-  {"pli", 0, 0, G_OPTION_ARG_NONE, &opt_pli,
-      "AVPF with rtcp-fb-nack-pli: keyframe requests reach the sender", NULL},
-  {"fec", 0, 0, G_OPTION_ARG_INT, &opt_fec,
-      "ULP FEC (rtpulpfecenc/dec) with this overhead percentage", "PCT"},
-  {"rtx", 0, 0, G_OPTION_ARG_NONE, &opt_rtx,
-      "Retransmission (rtprtxsend/rtprtxreceive, NACK)", NULL},
-  {"srtp-key", 0, 0, G_OPTION_ARG_STRING, &opt_key_tx,
-      "SRTP master key of the sender (60 hex digits)", "HEX"},
-  {"srtp-rx-key", 0, 0, G_OPTION_ARG_STRING, &opt_key_rx,
-      "SRTP key of the receiver (default: the sender's)", "HEX"},
-  {"loss", 0, 0, G_OPTION_ARG_DOUBLE, &opt_loss,
-      "Gilbert loss rate in percent on the mesh RTP path", "PCT"},
-  {"buffer-mode", 0, 0, G_OPTION_ARG_STRING, &opt_buffer_mode,
+  { "port", 0, 0, G_OPTION_ARG_INT, &opt_port,
+      "Base UDP port (default: a free one)", "PORT" },
+  { "key-int", 0, 0, G_OPTION_ARG_INT, &opt_key_int,
+      "wfenc key-int-max (default 0 = first frame only)", "N" },
+  { "pli", 0, 0, G_OPTION_ARG_NONE, &opt_pli,
+      "AVPF with rtcp-fb-nack-pli: keyframe requests reach the sender", NULL },
+  { "fec", 0, 0, G_OPTION_ARG_INT, &opt_fec,
+      "ULP FEC (rtpulpfecenc/dec) with this overhead percentage", "PCT" },
+  { "rtx", 0, 0, G_OPTION_ARG_NONE, &opt_rtx,
+      "Retransmission (rtprtxsend/rtprtxreceive, NACK)", NULL },
+  { "srtp-key", 0, 0, G_OPTION_ARG_STRING, &opt_key_tx,
+      "SRTP master key of the sender (60 hex digits)", "HEX" },
+  { "srtp-rx-key", 0, 0, G_OPTION_ARG_STRING, &opt_key_rx,
+      "SRTP key of the receiver (default: the sender's)", "HEX" },
+  { "loss", 0, 0, G_OPTION_ARG_DOUBLE, &opt_loss,
+      "Gilbert loss rate in percent on the mesh RTP path", "PCT" },
+  { "buffer-mode", 0, 0, G_OPTION_ARG_STRING, &opt_buffer_mode,
       "The receiver's rtpbin buffer-mode: slave (rtpbin's default: skew "
       "estimated from arrivals), synced (sender and receiver clocks in step: "
-      "one host, NTP/PTP), none, buffer", "MODE"},
-  {"join-at", 0, 0, G_OPTION_ARG_DOUBLE, &opt_join_at,
+      "one host, NTP/PTP), none, buffer",
+      "MODE" },
+  { "join-at", 0, 0, G_OPTION_ARG_DOUBLE, &opt_join_at,
       "The receiver joins late: every packet (RTP and RTCP, both streams) "
-      "arriving before S seconds is dropped", "S"},
-  {"drop-at", 0, 0, G_OPTION_ARG_DOUBLE, &opt_drop_at,
+      "arriving before S seconds is dropped",
+      "S" },
+  { "drop-at", 0, 0, G_OPTION_ARG_DOUBLE, &opt_drop_at,
       "Start of a burst of dropped mesh packets (s of receiver running time)",
-      "S"},
-  {"drop-ms", 0, 0, G_OPTION_ARG_DOUBLE, &opt_drop_ms,
-      "Length of that burst in ms", "MS"},
-  {"delay", 0, 0, G_OPTION_ARG_INT, &opt_delay,
-      "Extra delay of the mesh RTP path in ms (netsim)", "MS"},
-  {"jitter", 0, 0, G_OPTION_ARG_INT, &opt_jitter,
-      "Jitter on top of it in ms (netsim uniform)", "MS"},
-  {"live", 0, 0, G_OPTION_ARG_NONE, &opt_live,
+      "S" },
+  { "drop-ms", 0, 0, G_OPTION_ARG_DOUBLE, &opt_drop_ms,
+      "Length of that burst in ms", "MS" },
+  { "delay", 0, 0, G_OPTION_ARG_INT, &opt_delay,
+      "Extra delay of the mesh RTP path in ms (netsim)", "MS" },
+  { "jitter", 0, 0, G_OPTION_ARG_INT, &opt_jitter,
+      "Jitter on top of it in ms (netsim uniform)", "MS" },
+  { "live", 0, 0, G_OPTION_ARG_NONE, &opt_live,
       "A live wftestsrc at the sender (is-live=true); the ticks stay a "
-      "non-live audiotestsrc paced by the clock, on the running time", NULL},
-  {"live-audio", 0, 0, G_OPTION_ARG_NONE, &opt_live_audio,
-      "Also a live audiotestsrc (its ticks start wherever it starts)", NULL},
-  {"audio-delay", 0, 0, G_OPTION_ARG_INT, &opt_adelay,
-      "Extra delay of the audio RTP path in ms (netsim)", "MS"},
-  {"audio-jitter", 0, 0, G_OPTION_ARG_INT, &opt_ajitter,
-      "Jitter on top of it in ms (netsim uniform)", "MS"},
-  {"audio", 0, 0, G_OPTION_ARG_NONE, &opt_audio,
-      "Send audio ticks (L16) in the same rtpbin and measure lip sync", NULL},
-  {"expect-min-decoded", 0, 0, G_OPTION_ARG_INT64, &opt_min_decoded,
-      "Fail unless at least N frames were decoded", "N"},
-  {"expect-max-decoded", 0, 0, G_OPTION_ARG_INT64, &opt_max_decoded,
-      "Fail if more than N frames were decoded", "N"},
-  {"expect-max-sync-steady", 0, 0, G_OPTION_ARG_DOUBLE, &opt_max_sync_steady,
+      "non-live audiotestsrc paced by the clock, on the running time",
+      NULL },
+  { "live-audio", 0, 0, G_OPTION_ARG_NONE, &opt_live_audio,
+      "Also a live audiotestsrc (its ticks start wherever it starts)", NULL },
+  { "audio-delay", 0, 0, G_OPTION_ARG_INT, &opt_adelay,
+      "Extra delay of the audio RTP path in ms (netsim)", "MS" },
+  { "audio-jitter", 0, 0, G_OPTION_ARG_INT, &opt_ajitter,
+      "Jitter on top of it in ms (netsim uniform)", "MS" },
+  { "audio", 0, 0, G_OPTION_ARG_NONE, &opt_audio,
+      "Send audio ticks (L16) in the same rtpbin and measure lip sync", NULL },
+  { "expect-min-decoded", 0, 0, G_OPTION_ARG_INT64, &opt_min_decoded,
+      "Fail unless at least N frames were decoded", "N" },
+  { "expect-max-decoded", 0, 0, G_OPTION_ARG_INT64, &opt_max_decoded,
+      "Fail if more than N frames were decoded", "N" },
+  { "expect-max-sync-steady", 0, 0, G_OPTION_ARG_DOUBLE, &opt_max_sync_steady,
       "Fail unless every lip-sync offset after the first 3 s is within MS "
-      "(and at least 3 onsets matched there)", "MS"},
-  {"expect-max-join", 0, 0, G_OPTION_ARG_DOUBLE, &opt_max_join,
+      "(and at least 3 onsets matched there)",
+      "MS" },
+  { "expect-max-join", 0, 0, G_OPTION_ARG_DOUBLE, &opt_max_join,
       "Fail unless the first frame decodes within MS of the join (--join-at)",
-      "MS"},
-  {"expect-max-recovery", 0, 0, G_OPTION_ARG_DOUBLE, &opt_max_recovery,
-      "Fail unless every loss recovered within MS", "MS"},
-  {"expect-min-psnr", 0, 0, G_OPTION_ARG_DOUBLE, &opt_min_psnr,
-      "Fail unless the mean PSNR is at least DB", "DB"},
-  {"expect-rtx-recovery", 0, 0, G_OPTION_ARG_NONE, &opt_expect_rtx,
+      "MS" },
+  { "expect-max-recovery", 0, 0, G_OPTION_ARG_DOUBLE, &opt_max_recovery,
+      "Fail unless every loss recovered within MS", "MS" },
+  { "expect-min-psnr", 0, 0, G_OPTION_ARG_DOUBLE, &opt_min_psnr,
+      "Fail unless the mean PSNR is at least DB", "DB" },
+  { "expect-rtx-recovery", 0, 0, G_OPTION_ARG_NONE, &opt_expect_rtx,
       "With --rtx: also run the same session without RTX (same loss seed) "
-        "and fail unless packets were retransmitted in time and the PSNR "
-        "is higher than without", NULL},
-  {"expect-exact-pts", 0, 0, G_OPTION_ARG_NONE, &opt_expect_pts,
-      "Fail unless every decoded frame left wfdec with its input's PTS", NULL},
-  {"expect-fec-recovery", 0, 0, G_OPTION_ARG_NONE, &opt_expect_fec,
-      "Fail unless the FEC decoder rebuilt at least one packet", NULL},
-  {"expect-max-sync", 0, 0, G_OPTION_ARG_DOUBLE, &opt_max_sync,
-      "Fail unless every lip-sync offset is within MS", "MS"},
+      "and fail unless packets were retransmitted in time and the PSNR "
+      "is higher than without",
+      NULL },
+  { "expect-exact-pts", 0, 0, G_OPTION_ARG_NONE, &opt_expect_pts,
+      "Fail unless every decoded frame left wfdec with its input's PTS", NULL },
+  { "expect-fec-recovery", 0, 0, G_OPTION_ARG_NONE, &opt_expect_fec,
+      "Fail unless the FEC decoder rebuilt at least one packet", NULL },
+  { "expect-max-sync", 0, 0, G_OPTION_ARG_DOUBLE, &opt_max_sync,
+      "Fail unless every lip-sync offset is within MS", "MS" },
   G_OPTION_ENTRY_NULL
 };
 
 static GOptionEntry table_entries[] = {
-  {"losses", 0, 0, G_OPTION_ARG_STRING, &opt_losses,
-      "Loss rates in percent (default 0,5,10,20)", "LIST"},
-  {"fec", 0, 0, G_OPTION_ARG_INT, &opt_fec,
-      "FEC overhead percentage of the FEC columns (default 50)", "PCT"},
-  {"parallel", 0, 0, G_OPTION_ARG_INT, &opt_parallel,
-      "Sessions run at once (default 8)", "N"},
-  {"seeds", 0, 0, G_OPTION_ARG_INT, &opt_seeds,
-      "Loss seeds per cell, --seed, --seed + 1, ... (default 5)", "N"},
-  {"csv", 0, 0, G_OPTION_ARG_NONE, &opt_csv, "Only the CSV", NULL},
+  { "losses", 0, 0, G_OPTION_ARG_STRING, &opt_losses,
+      "Loss rates in percent (default 0,5,10,20)", "LIST" },
+  { "fec", 0, 0, G_OPTION_ARG_INT, &opt_fec,
+      "FEC overhead percentage of the FEC columns (default 50)", "PCT" },
+  { "parallel", 0, 0, G_OPTION_ARG_INT, &opt_parallel,
+      "Sessions run at once (default 8)", "N" },
+  { "seeds", 0, 0, G_OPTION_ARG_INT, &opt_seeds,
+      "Loss seeds per cell, --seed, --seed + 1, ... (default 5)", "N" },
+  { "csv", 0, 0, G_OPTION_ARG_NONE, &opt_csv, "Only the CSV", NULL },
   G_OPTION_ENTRY_NULL
 };
 
 static void
-session_defaults (Session * s)
+session_defaults (Session *s)
 {
   memset (s, 0, sizeof *s);
   s->pay = opt_pay ? opt_pay : "rtpwfpay";
@@ -1397,7 +1417,7 @@ cmd_run (void)
   if (!s.port || !check_key (s.key_tx) || !check_key (s.key_rx)
       || (s.key_rx && !s.key_tx)) {
     g_printerr ("wfnetlab: no free ports, or an SRTP key is not 60 hex "
-        "digits\n");
+                "digits\n");
     return 2;
   }
   if (with_twin && !s.rtx) {
@@ -1410,15 +1430,15 @@ cmd_run (void)
     twin.rtx = FALSE;
     twin.port = pick_ports ();
   }
-  if (!session_build (&s, &err) || (with_twin && (!twin.port
-              || !session_build (&twin, &err)))) {
+  if (!session_build (&s, &err)
+      || (with_twin && (!twin.port || !session_build (&twin, &err)))) {
     g_printerr ("wfnetlab: %s\n", err ? err : "no free ports");
     g_free (err);
     session_free (&s);
     session_free (&twin);
     return 2;
   }
-  run_sessions ((Session *[]) { &s, &twin }, with_twin ? 2 : 1);
+  run_sessions ((Session *[]){ &s, &twin }, with_twin ? 2 : 1);
   if (s.failed || twin.failed) {
     g_printerr ("wfnetlab: %s\n", s.failed ? s.error : twin.error);
     session_free (&s);
@@ -1427,15 +1447,16 @@ cmd_run (void)
   }
   if (with_twin) {
     twin_psnr = session_psnr (&twin);
-    g_print ("without rtx: decoded %" G_GUINT64_FORMAT " concealed %"
-        G_GUINT64_FORMAT " mean-psnr %.2f dB, jitterbuffer lost %"
-        G_GUINT64_FORMAT " packets\n", twin.decoded, twin.concealed,
-        twin_psnr, twin.jb_lost);
+    g_print ("without rtx: decoded %" G_GUINT64_FORMAT
+             " concealed %" G_GUINT64_FORMAT
+             " mean-psnr %.2f dB, jitterbuffer lost %" G_GUINT64_FORMAT
+             " packets\n",
+        twin.decoded, twin.concealed, twin_psnr, twin.jb_lost);
   }
   psnr = session_psnr (&s);
   g_print ("frames: received %" G_GUINT64_FORMAT " decoded %" G_GUINT64_FORMAT
-      " concealed %" G_GUINT64_FORMAT " i-frames %" G_GUINT64_FORMAT
-      " (sender frames %" G_GINT64_FORMAT "..%" G_GINT64_FORMAT ")\n",
+           " concealed %" G_GUINT64_FORMAT " i-frames %" G_GUINT64_FORMAT
+           " (sender frames %" G_GINT64_FORMAT "..%" G_GINT64_FORMAT ")\n",
       s.received_frames, s.decoded, s.concealed, s.i_frames, s.first_k,
       s.last_k);
   g_print ("mean-psnr: %.2f dB\n", psnr);
@@ -1459,31 +1480,34 @@ cmd_run (void)
     g_print ("fec: no FEC decoder was made\n");
     rc = opt_expect_fec ? 1 : rc;
   }
-  if (with_twin && (s.jb_rtx_ok == 0 || s.rtx_assoc == 0
-          || !(psnr > twin_psnr))) {
+  if (with_twin
+      && (s.jb_rtx_ok == 0 || s.rtx_assoc == 0 || !(psnr > twin_psnr))) {
     g_print ("FAIL: no packet retransmitted in time, or the PSNR is not "
-        "higher than without RTX\n");
+             "higher than without RTX\n");
     rc = 1;
   }
   if (s.jbuf)
     g_print ("jitterbuffer: lost %" G_GUINT64_FORMAT " packets, "
-        "retransmission requests %" G_GUINT64_FORMAT ", retransmitted in time %"
-        G_GUINT64_FORMAT "\n", s.jb_lost, s.jb_rtx, s.jb_rtx_ok);
+             "retransmission requests %" G_GUINT64_FORMAT
+             ", retransmitted in time %" G_GUINT64_FORMAT "\n",
+        s.jb_lost, s.jb_rtx, s.jb_rtx_ok);
   if (s.rtxrecv)
     g_print ("rtx: requests %u, RTX packets received %u, associated %u\n",
         s.rtx_requests, s.rtx_packets, s.rtx_assoc);
   if (s.drop_ms > 0)
     g_print ("burst-dropped-packets: %" G_GUINT64_FORMAT "\n", s.dropped);
   g_print ("end-to-end: sender capture to receiver render mean %.1f ms, max "
-      "%.1f ms (receiver pipeline latency %.1f ms)\n", s.e2e_mean, s.e2e_max,
-      (gdouble) s.rx_latency / GST_MSECOND);
+           "%.1f ms (receiver pipeline latency %.1f ms)\n",
+      s.e2e_mean, s.e2e_max, (gdouble) s.rx_latency / GST_MSECOND);
   if (GST_CLOCK_TIME_IS_VALID (s.join_first))
     g_print ("join: first decoded frame at %.1f ms, %.1f ms after the join "
-        "(%.1f s)\n", (gdouble) s.join_first / GST_MSECOND,
+             "(%.1f s)\n",
+        (gdouble) s.join_first / GST_MSECOND,
         (gdouble) s.join_first / GST_MSECOND - s.join_at * 1000, s.join_at);
-  if (opt_max_join >= 0 && (!GST_CLOCK_TIME_IS_VALID (s.join_first) ||
-          (gdouble) s.join_first / GST_MSECOND - s.join_at * 1000 >
-          opt_max_join)) {
+  if (opt_max_join >= 0
+      && (!GST_CLOCK_TIME_IS_VALID (s.join_first)
+          || (gdouble) s.join_first / GST_MSECOND - s.join_at * 1000
+              > opt_max_join)) {
     g_print ("FAIL: no frame decoded within %.0f ms of the join\n",
         opt_max_join);
     rc = 1;
@@ -1521,48 +1545,56 @@ cmd_run (void)
     LipSync ls;
     LipSyncInput in = { s.synth, &s.lips, FPS,
       (guint) MIN ((gint64) s.max_frames, s.last_k + 1), synth_k0 (&s),
-      s.first_k, s.gap, s.clean, s.ntp_m, s.rt_m, s.rt_c, s.tick_ntp,
-      s.tick_rt, s.ticks, GST_CLOCK_TIME_IS_VALID (s.t0_mesh) ?
-          (gdouble) s.t0_mesh / GST_SECOND : NAN, s.tx_tick
-    };
+      s.first_k, s.gap, s.clean, s.ntp_m, s.rt_m, s.rt_c, s.tick_ntp, s.tick_rt,
+      s.ticks,
+      GST_CLOCK_TIME_IS_VALID (s.t0_mesh) ? (gdouble) s.t0_mesh / GST_SECOND
+                                          : NAN,
+      s.tx_tick };
 
     lipsync_analyse (&in, &ls);
     g_print ("lipsync: scheduled onsets %u, mouth onsets detected %u "
-        "(off schedule %u), ticks %u, matched %u\n", ls.scheduled, ls.mouth,
-        ls.schedule_errors, ls.ticks, ls.matched);
+             "(off schedule %u), ticks %u, matched %u\n",
+        ls.scheduled, ls.mouth, ls.schedule_errors, ls.ticks, ls.matched);
     g_print ("sender-schedule: mesh frame grid - tick grid %+.2f ms\n",
         ls.skew);
     g_print ("lipsync-sender: NTP(mouth) - NTP(tick) mean %+.2f ms, max |.| "
-        "%.2f ms\n", ls.sender_mean, ls.sender_max);
+             "%.2f ms\n",
+        ls.sender_mean, ls.sender_max);
     g_print ("lipsync-receiver: (running time - NTP) mouth minus tick mean "
-        "%+.2f ms, max |.| %.2f ms\n", ls.play_mean, ls.play_max);
+             "%+.2f ms, max |.| %.2f ms\n",
+        ls.play_mean, ls.play_max);
     g_print ("lipsync-playout: mouth onset - tick onset as played mean %+.2f "
-        "ms, max |.| %.2f ms (frame interval %.1f ms)\n", ls.av_mean,
-        ls.av_max, 1000.0 / FPS);
+             "ms, max |.| %.2f ms (frame interval %.1f ms)\n",
+        ls.av_mean, ls.av_max, 1000.0 / FPS);
     g_print ("lipsync-jitterbuffer: the same with the coded frames' PTS (wfdec "
-        "input) mean %+.2f ms, max |.| %.2f ms\n", ls.jb_mean,
-        ls.jb_max);
+             "input) mean %+.2f ms, max |.| %.2f ms\n",
+        ls.jb_mean, ls.jb_max);
     for (guint part = 0; part < 2; part++) {
       const guint pn = ls.part_n[part];
       const gdouble mean = pn ? ls.part_sum[part] / pn : 0;
-      const gdouble var = pn > 1 ? (ls.part_sq[part] - pn * mean * mean) /
-          (pn - 1) : 0;
+      const gdouble var = pn > 1
+          ? (ls.part_sq[part] - pn * mean * mean) / (pn - 1)
+          : 0;
 
       g_print ("lipsync-%s: as played mean %+.2f ms, sd %.2f ms, max |.| "
-          "%.2f ms, n %u\n", part ? "steady" : "first-3s", mean,
-          sqrt (MAX (var, 0)), ls.part_max[part], pn);
+               "%.2f ms, n %u\n",
+          part ? "steady" : "first-3s", mean, sqrt (MAX (var, 0)),
+          ls.part_max[part], pn);
     }
-    if (opt_max_sync_steady >= 0 && (ls.part_n[1] < 3 || ls.schedule_errors
+    if (opt_max_sync_steady >= 0
+        && (ls.part_n[1] < 3 || ls.schedule_errors
             || ls.part_max[1] > opt_max_sync_steady)) {
       g_print ("FAIL: lip sync after the first 3 s off by more than %.1f ms, "
-          "too few onsets matched, or onsets off the schedule\n",
+               "too few onsets matched, or onsets off the schedule\n",
           opt_max_sync_steady);
       rc = 1;
     }
-    if (opt_max_sync >= 0 && (ls.matched < 3 || ls.schedule_errors
-            || ls.play_max > opt_max_sync || ls.av_max > opt_max_sync)) {
+    if (opt_max_sync >= 0
+        && (ls.matched < 3 || ls.schedule_errors || ls.play_max > opt_max_sync
+            || ls.av_max > opt_max_sync)) {
       g_print ("FAIL: lip sync off by more than %.1f ms, too few onsets "
-          "matched, or onsets off the schedule\n", opt_max_sync);
+               "matched, or onsets off the schedule\n",
+          opt_max_sync);
       rc = 1;
     }
   }
@@ -1574,7 +1606,7 @@ cmd_run (void)
 /* Mean and sample standard deviation of a cell's sessions that decoded a
  * frame in the PSNR window; returns how many did. */
 static guint
-cell_stats (Session * cell, guint n, gdouble * mean, gdouble * sd)
+cell_stats (Session *cell, guint n, gdouble *mean, gdouble *sd)
 {
   guint m = 0;
   gdouble sum = 0, sq = 0;
@@ -1658,9 +1690,9 @@ cmd_table (void)
 
   if (!opt_csv) {
     g_print ("Mean PSNR (dB) of the talking head over RTP, %.0f s per "
-        "session, Gilbert loss b = %g on the mesh packets, FEC %u%%; mean "
-        "+- sd over %u loss seeds (%" G_GINT64_FORMAT "..%" G_GINT64_FORMAT
-        "), (k) = only k of them decoded a frame in the window\n",
+             "session, Gilbert loss b = %g on the mesh packets, FEC %u%%; mean "
+             "+- sd over %u loss seeds (%" G_GINT64_FORMAT "..%" G_GINT64_FORMAT
+             "), (k) = only k of them decoded a frame in the window\n",
         opt_seconds, opt_burst, fec, ns, opt_seed, opt_seed + ns - 1);
     g_print ("%-6s %-6s %15s %15s %15s %15s\n", "loss%", "I-int", "plain",
         "PLI", "FEC", "PLI+FEC");
@@ -1669,8 +1701,8 @@ cmd_table (void)
         g_print ("%-6g %-6s", losses[l], kname[k]);
         for (guint v = 0; v < nv; v++) {
           gdouble mean, sd;
-          guint m = cell_stats (&all[((l * nk + k) * nv + v) * ns], ns,
-              &mean, &sd);
+          guint m = cell_stats (&all[((l * nk + k) * nv + v) * ns], ns, &mean,
+              &sd);
           gchar cell[32], tag[8] = "";
 
           if (m < ns)
@@ -1686,13 +1718,13 @@ cmd_table (void)
     g_print ("\n");
   }
   g_print ("loss_percent,key_int,pli,fec_percent,seed,mean_psnr_db,decoded,"
-      "concealed,i_frames,error\n");
+           "concealed,i_frames,error\n");
   for (guint i = 0; i < total; i++) {
     Session *s = &all[i];
 
     g_print ("%g,%s,%d,%u,%" G_GUINT64_FORMAT ",%.3f,%" G_GUINT64_FORMAT
-        ",%" G_GUINT64_FORMAT ",%" G_GUINT64_FORMAT ",%s\n", s->loss,
-        kname[(i / (nv * ns)) % nk], s->pli, s->fec, s->seed,
+             ",%" G_GUINT64_FORMAT ",%" G_GUINT64_FORMAT ",%s\n",
+        s->loss, kname[(i / (nv * ns)) % nk], s->pli, s->fec, s->seed,
         session_psnr (s), s->decoded, s->concealed, s->i_frames,
         s->failed ? "failed" : "");
     if (s->failed) {
@@ -1723,20 +1755,22 @@ main (int argc, char **argv)
   }
   if (strcmp (cmd, "run") && strcmp (cmd, "table")) {
     g_printerr ("usage: wfnetlab run|table [options]  (--help after the "
-        "command lists them)\n");
+                "command lists them)\n");
     return 2;
   }
   ctx = g_option_context_new (cmd);
   g_option_context_add_main_entries (ctx, common_entries, NULL);
   group = g_option_group_new (cmd, "Options of this command:", "Show them",
       NULL, NULL);
-  g_option_group_add_entries (group, strcmp (cmd, "run") ? table_entries :
-      run_entries);
+  g_option_group_add_entries (group,
+      strcmp (cmd, "run") ? table_entries : run_entries);
   g_option_context_add_group (ctx, group);
   if (!strcmp (cmd, "table"))
-    g_option_context_add_main_entries (ctx, (GOptionEntry[]) {
-          {"expect-min-decoded", 0, 0, G_OPTION_ARG_INT64, &opt_min_decoded,
-              "Fail unless every session decoded N frames", "N"}, G_OPTION_ENTRY_NULL},
+    g_option_context_add_main_entries (ctx,
+        (GOptionEntry[]){
+            { "expect-min-decoded", 0, 0, G_OPTION_ARG_INT64, &opt_min_decoded,
+                "Fail unless every session decoded N frames", "N" },
+            G_OPTION_ENTRY_NULL },
         NULL);
   g_option_context_add_group (ctx, gst_init_get_option_group ());
   argv[1] = argv[0];

@@ -35,7 +35,7 @@ typedef struct
 {
   GstElement *pipeline;
   GMainLoop *loop;
-  gint pending;                 /* --eos-on sinks still waiting for EOS */
+  gint pending; /* --eos-on sinks still waiting for EOS */
   gboolean eos_sent, failed;
   guint grace;
   gint bye_seen;
@@ -49,7 +49,7 @@ play_quit (gpointer data)
 }
 
 static GstPadProbeReturn
-play_on_eos (GstPad * pad, GstPadProbeInfo * info, gpointer data)
+play_on_eos (GstPad *pad, GstPadProbeInfo *info, gpointer data)
 {
   Player *p = data;
 
@@ -95,7 +95,7 @@ play_end (gpointer data)
 /* The sender said BYE (its stream ended): give the jitterbuffers a second
  * to hand out what they hold, then end. */
 static void
-play_on_bye (GstElement * rtpbin, guint session, guint ssrc, gpointer data)
+play_on_bye (GstElement *rtpbin, guint session, guint ssrc, gpointer data)
 {
   Player *p = data;
 
@@ -111,7 +111,7 @@ play_on_signal (gpointer data)
 }
 
 static gboolean
-play_on_bus (GstBus * bus, GstMessage * msg, gpointer data)
+play_on_bus (GstBus *bus, GstMessage *msg, gpointer data)
 {
   Player *p = data;
 
@@ -120,8 +120,8 @@ play_on_bus (GstBus * bus, GstMessage * msg, gpointer data)
     gchar *dbg = NULL;
 
     gst_message_parse_error (msg, &e, &dbg);
-    g_printerr ("wfplay: %s: %s (%s)\n", GST_OBJECT_NAME (msg->src),
-        e->message, dbg ? dbg : "");
+    g_printerr ("wfplay: %s: %s (%s)\n", GST_OBJECT_NAME (msg->src), e->message,
+        dbg ? dbg : "");
     g_clear_error (&e);
     g_free (dbg);
     p->failed = TRUE;
@@ -134,7 +134,7 @@ play_on_bus (GstBus * bus, GstMessage * msg, gpointer data)
 
 /* The pipeline: the recipes expanded, then the text after "--". */
 static GstElement *
-build (int argc, char **argv, gboolean * printed)
+build (int argc, char **argv, gboolean *printed)
 {
   Recipe *r = recipe_new ();
   GstElement *p = NULL;
@@ -174,13 +174,13 @@ play (int argc, char **argv)
   if (!p.pipeline)
     return printed ? 0 : 2;
   for (guint i = 0; opt_eos_on && opt_eos_on[i]; i++) {
-    GstElement *el = GST_IS_BIN (p.pipeline) ?
-        gst_bin_get_by_name (GST_BIN (p.pipeline), opt_eos_on[i]) : NULL;
+    GstElement *el = GST_IS_BIN (p.pipeline)
+        ? gst_bin_get_by_name (GST_BIN (p.pipeline), opt_eos_on[i])
+        : NULL;
     GstPad *pad = el ? gst_element_get_static_pad (el, "sink") : NULL;
 
     if (!pad) {
-      g_printerr ("wfplay: no element \"%s\" with a sink pad\n",
-          opt_eos_on[i]);
+      g_printerr ("wfplay: no element \"%s\" with a sink pad\n", opt_eos_on[i]);
       if (el)
         gst_object_unref (el);
       gst_object_unref (p.pipeline);
@@ -193,8 +193,9 @@ play (int argc, char **argv)
     gst_object_unref (el);
   }
   if (opt_bye) {
-    GstElement *rb = GST_IS_BIN (p.pipeline) ?
-        gst_bin_get_by_name (GST_BIN (p.pipeline), opt_bye) : NULL;
+    GstElement *rb = GST_IS_BIN (p.pipeline)
+        ? gst_bin_get_by_name (GST_BIN (p.pipeline), opt_bye)
+        : NULL;
 
     if (!rb || !g_signal_lookup ("on-bye-ssrc", G_OBJECT_TYPE (rb))) {
       g_printerr ("wfplay: no rtpbin \"%s\"\n", opt_bye);
@@ -214,8 +215,8 @@ play (int argc, char **argv)
   sig_term = g_unix_signal_add (SIGTERM, play_on_signal, &p);
   if (opt_timeout > 0)
     timer = g_timeout_add ((guint) (opt_timeout * 1000), play_end, &p);
-  if (gst_element_set_state (p.pipeline, GST_STATE_PLAYING) ==
-      GST_STATE_CHANGE_FAILURE) {
+  if (gst_element_set_state (p.pipeline, GST_STATE_PLAYING)
+      == GST_STATE_CHANGE_FAILURE) {
     g_printerr ("wfplay: the pipeline did not start\n");
     p.failed = TRUE;
   } else {
@@ -236,21 +237,24 @@ play (int argc, char **argv)
 }
 
 static GOptionEntry entries[] = {
-  {"eos-on", 0, 0, G_OPTION_ARG_STRING_ARRAY, &opt_eos_on,
+  { "eos-on", 0, 0, G_OPTION_ARG_STRING_ARRAY, &opt_eos_on,
       "End when this element (by name) has had EOS; repeat for several "
-        "(default: when the whole pipeline reaches EOS)", "NAME"},
-  {"timeout", 0, 0, G_OPTION_ARG_DOUBLE, &opt_timeout,
-      "After S seconds send EOS into the pipeline (0 = never)", "S"},
-  {"end-on-bye", 0, 0, G_OPTION_ARG_STRING, &opt_bye,
+      "(default: when the whole pipeline reaches EOS)",
+      "NAME" },
+  { "timeout", 0, 0, G_OPTION_ARG_DOUBLE, &opt_timeout,
+      "After S seconds send EOS into the pipeline (0 = never)", "S" },
+  { "end-on-bye", 0, 0, G_OPTION_ARG_STRING, &opt_bye,
       "Send EOS into the pipeline 1 s after the first RTCP BYE that this "
-        "rtpbin (by name) receives", "NAME"},
-  {"recipe", 0, 0, G_OPTION_ARG_FILENAME_ARRAY, &opt_recipes,
+      "rtpbin (by name) receives",
+      "NAME" },
+  { "recipe", 0, 0, G_OPTION_ARG_FILENAME_ARRAY, &opt_recipes,
       "Expand this recipe into the pipeline: a name (pipelines/NAME.pipeline) "
-        "or a path; repeat to add more, in order", "NAME"},
-  {"set", 0, 0, G_OPTION_ARG_STRING_ARRAY, &opt_sets,
-      "Give a recipe variable its value; repeat for more", "NAME=VALUE"},
-  {"print", 0, 0, G_OPTION_ARG_NONE, &opt_print,
-      "Print the pipeline text and exit", NULL},
+      "or a path; repeat to add more, in order",
+      "NAME" },
+  { "set", 0, 0, G_OPTION_ARG_STRING_ARRAY, &opt_sets,
+      "Give a recipe variable its value; repeat for more", "NAME=VALUE" },
+  { "print", 0, 0, G_OPTION_ARG_NONE, &opt_print,
+      "Print the pipeline text and exit", NULL },
   G_OPTION_ENTRY_NULL
 };
 
@@ -278,4 +282,3 @@ main (int argc, char **argv)
   gst_deinit ();
   return rc;
 }
-

@@ -39,24 +39,24 @@ main (int argc, char **argv)
   gchar *address = NULL, *user = NULL, *password = NULL;
   GInetAddress *inet;
   GOptionEntry entries[] = {
-    {"address", 0, 0, G_OPTION_ARG_STRING, &address,
-        "Local address to listen on, RTSP and media (default 127.0.0.1)",
-        "A"},
-    {"user", 0, 0, G_OPTION_ARG_STRING, &user,
-        "User name clients must give (with --password)", "U"},
-    {"password", 0, 0, G_OPTION_ARG_STRING, &password,
-        "Password clients must give (with --user)", "P"},
-    {"port", 0, 0, G_OPTION_ARG_INT, &port,
-        "TCP port of the server (0 = a free one)", "N"},
-    {"key-int", 0, 0, G_OPTION_ARG_INT, &key_int,
+    { "address", 0, 0, G_OPTION_ARG_STRING, &address,
+        "Local address to listen on, RTSP and media (default 127.0.0.1)", "A" },
+    { "user", 0, 0, G_OPTION_ARG_STRING, &user,
+        "User name clients must give (with --password)", "U" },
+    { "password", 0, 0, G_OPTION_ARG_STRING, &password,
+        "Password clients must give (with --user)", "P" },
+    { "port", 0, 0, G_OPTION_ARG_INT, &port,
+        "TCP port of the server (0 = a free one)", "N" },
+    { "key-int", 0, 0, G_OPTION_ARG_INT, &key_int,
         "wfenc key-int-max: clients joining later wait at most this many "
-        "frames for an I-frame (default 30)", "N"},
-    {"seconds", 0, 0, G_OPTION_ARG_DOUBLE, &seconds,
-        "Stop after this long (0 = until interrupted)", "S"},
+        "frames for an I-frame (default 30)",
+        "N" },
+    { "seconds", 0, 0, G_OPTION_ARG_DOUBLE, &seconds,
+        "Stop after this long (0 = until interrupted)", "S" },
     G_OPTION_ENTRY_NULL
   };
   GOptionContext *ctx = g_option_context_new ("- RTSP server of the "
-      "wireframe talking head");
+                                              "wireframe talking head");
   GError *err = NULL;
   GstRTSPServer *server;
   GstRTSPMountPoints *mounts;
@@ -84,16 +84,17 @@ main (int argc, char **argv)
   if (!inet || g_inet_address_get_is_any (inet)
       || g_inet_address_get_is_multicast (inet)) {
     g_printerr ("wfrtspserver: --address needs one local unicast IP address, "
-        "not \"%s\"\n", address);
+                "not \"%s\"\n",
+        address);
     if (inet)
       g_object_unref (inet);
     return 2;
   }
   g_object_unref (inet);
-  if ((user == NULL) != (password == NULL) || (user && (!*user
-              || strchr (user, ':')))) {
+  if ((user == NULL) != (password == NULL)
+      || (user && (!*user || strchr (user, ':')))) {
     g_printerr ("wfrtspserver: --user and --password go together (a user "
-        "name without ':')\n");
+                "name without ':')\n");
     return 2;
   }
 
@@ -107,11 +108,13 @@ main (int argc, char **argv)
   /* live sources: the media is shared, so every client sees the same
    * instant; config packets go out before every I-frame so that a client
    * joining late starts at the next one */
-  launch = g_strdup_printf ("( wftestsrc is-live=true ! wfenc key-int-max=%d "
+  launch = g_strdup_printf (
+      "( wftestsrc is-live=true ! wfenc key-int-max=%d "
       "! rtpwfpay name=pay1 pt=96 config-interval=-1 "
       "audiotestsrc is-live=true wave=ticks tick-interval=300000000 "
       "freq=1000 volume=0.8 ! audioconvert ! audioresample ! opusenc ! "
-      "rtpopuspay name=pay0 pt=97 )", key_int);
+      "rtpopuspay name=pay0 pt=97 )",
+      key_int);
   factory = gst_rtsp_media_factory_new ();
   gst_rtsp_media_factory_set_launch (factory, launch);
   gst_rtsp_media_factory_set_shared (factory, TRUE);
@@ -121,8 +124,8 @@ main (int argc, char **argv)
      * unicast); ports from the whole unprivileged range */
     GstRTSPAddressPool *pool = gst_rtsp_address_pool_new ();
 
-    if (!gst_rtsp_address_pool_add_range (pool, address, address, 1024,
-            65535, 0)) {
+    if (!gst_rtsp_address_pool_add_range (pool, address, address, 1024, 65535,
+            0)) {
       g_printerr ("wfrtspserver: cannot use %s for the media\n", address);
       return 2;
     }
@@ -131,8 +134,8 @@ main (int argc, char **argv)
   }
   if (user) {
     GstRTSPAuth *auth = gst_rtsp_auth_new ();
-    GstRTSPToken *token = gst_rtsp_token_new
-        (GST_RTSP_TOKEN_MEDIA_FACTORY_ROLE, G_TYPE_STRING, "viewer", NULL);
+    GstRTSPToken *token = gst_rtsp_token_new (GST_RTSP_TOKEN_MEDIA_FACTORY_ROLE,
+        G_TYPE_STRING, "viewer", NULL);
     GstRTSPPermissions *perms = gst_rtsp_permissions_new ();
     gchar *basic = gst_rtsp_auth_make_basic (user, password);
 

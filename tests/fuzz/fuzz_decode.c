@@ -80,8 +80,8 @@ static void fuzz_model(const uint8_t *data, size_t size)
   size_t written = 0;
   WfScene *again = NULL;
   if (!buf || wf_scene_serialize(scene, buf, n, &written) != WF_OK || written != n ||
-      wf_scene_parse(buf, n, &again) != WF_OK ||
-      again->num_vertices != scene->num_vertices || again->num_nodes != scene->num_nodes ||
+      wf_scene_parse(buf, n, &again) != WF_OK || again->num_vertices != scene->num_vertices ||
+      again->num_nodes != scene->num_nodes ||
       wf_scene_checksum(again) != wf_scene_checksum(scene))
     abort();
   /* A decoder for a parsed model must be creatable and take a lost frame. */
@@ -134,9 +134,8 @@ static void fuzz_frames(const WfScene *scene, const uint8_t *data, size_t size)
       abort(); /* the check said otherwise, or changed the state */
     if (st == WF_OK) {
       if (peek != WF_OK || info.type != type || info.frame_number != number ||
-          info.bytes != len || split != WF_OK || ns < 1 ||
-          info.slices_received < 1 || info.slices_received > ns ||
-          info.slices < ns || info.vertices_concealed >= 17 ||
+          info.bytes != len || split != WF_OK || ns < 1 || info.slices_received < 1 ||
+          info.slices_received > ns || info.slices < ns || info.vertices_concealed >= 17 ||
           (!slices[0].sliced && info.vertices_concealed != 0))
         abort();
       size_t sum = 0;

@@ -38,7 +38,7 @@ static WfDecoder *fixed_dec;
 
 typedef struct Rx {
   WfRtpReceiver *rx;
-  WfScene *scene;        /* the model of the config in use (owned), or NULL
+  WfScene *scene; /* the model of the config in use (owned), or NULL
                             for the fixed scene */
   WfDecoder *dec;
   uint32_t crc;
@@ -176,8 +176,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     if (ctl & 0x80)
       wf_rtp_receiver_lost(r.rx, now, len ? 33333333u : WF_RTP_TS_NONE);
     else
-      wf_rtp_receiver_packet(r.rx, (ctl >> 5) & 1u, ts, now, 0,
-                             len ? data : NULL, len);
+      wf_rtp_receiver_packet(r.rx, (ctl >> 5) & 1u, ts, now, 0, len ? data : NULL, len);
     data += len;
     size -= len;
   }

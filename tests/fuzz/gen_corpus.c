@@ -49,8 +49,7 @@ static size_t frame_sequence_sliced(const WfScene *s, uint32_t levels, uint32_t 
                                     uint32_t lost_at, uint32_t max_slice);
 
 static size_t frame_sequence(const WfScene *s, uint32_t levels, uint32_t key_int,
-                             WfRangeMode mode, float amp, uint32_t frames,
-                             uint32_t lost_at)
+                             WfRangeMode mode, float amp, uint32_t frames, uint32_t lost_at)
 {
   return frame_sequence_sliced(s, levels, key_int, mode, amp, frames, lost_at, 0);
 }
@@ -195,8 +194,8 @@ int main(int argc, char **argv)
   for (uint32_t k = 0; k < 4; k++)
     motion(s, k, 0.2f + k, fr[k]);
   uint8_t enc_in[3 + sizeof(fr)];
-  const uint8_t params[6][2] = {{4, 0}, {7 | (1 << 3), 2}, {0 | (2 << 3) | (3 << 5), 1}, {2, 4},
-                                {3, 0x80}, {1, 0x82}};
+  const uint8_t params[6][2] = {{4, 0}, {7 | (1 << 3), 2}, {0 | (2 << 3) | (3 << 5), 1},
+                                {2, 4}, {3, 0x80},         {1, 0x82}};
   for (unsigned i = 0; i < 6; i++) {
     enc_in[0] = 2;
     enc_in[1] = params[i][0];
@@ -208,9 +207,12 @@ int main(int argc, char **argv)
   }
   /* sliced encoder inputs: selector 3, params, slice limit, loss pattern */
   uint8_t sl_in[5 + sizeof(fr)];
-  const uint8_t sparams[6][4] = {{3, 0, 0, 0x22}, {2 | (1 << 2), 2, 4, 0x01},
-                                 {1 | (2 << 2), 1, 0, 0x90}, {3 | (1 << 2), 4, 1, 0xFF},
-                                 {3, 0x82, 0, 0x22}, {2, 0x84, 1, 0x90}};
+  const uint8_t sparams[6][4] = {{3, 0, 0, 0x22},
+                                 {2 | (1 << 2), 2, 4, 0x01},
+                                 {1 | (2 << 2), 1, 0, 0x90},
+                                 {3 | (1 << 2), 4, 1, 0xFF},
+                                 {3, 0x82, 0, 0x22},
+                                 {2, 0x84, 1, 0x90}};
   for (unsigned i = 0; i < 6; i++) {
     sl_in[0] = 3;
     memcpy(sl_in + 1, sparams[i], 4);

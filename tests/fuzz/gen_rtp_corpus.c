@@ -77,9 +77,8 @@ static void notice_back(void)
   seq[seq_len++] = 0xdf;
 }
 
-static void stream(const char *name, uint32_t levels, uint32_t max_slice,
-                   size_t mtu_data, int drop, int shuffle, uint8_t flags,
-                   int restart)
+static void stream(const char *name, uint32_t levels, uint32_t max_slice, size_t mtu_data,
+                   int drop, int shuffle, uint8_t flags, int restart)
 {
   WfScene *s = fuzz_scene_new();
   WfEncoderParams p;
@@ -96,91 +95,91 @@ static void stream(const char *name, uint32_t levels, uint32_t max_slice,
   seq[seq_len++] = flags;
 
   for (int pass = 0; pass <= restart; pass++) {
-  if (pass) {
-    /* the sender restarts 4 s back in RTP time */
-    for (int i = 0; i < 4; i++)
-      notice_back();
-    wf_encoder_reset(enc);
-  }
-  uint8_t rec[4096];
-  size_t rn = 0;
-  WfRtpConfig cfg = {levels > 4096 ? WF_PROFILE_PREDICTIVE : WF_PROFILE_PAPER,
-                     30, 1};
-  if (wf_rtp_config_write(s, &cfg, rec, sizeof(rec), &rn) != WF_OK)
-    exit(1);
-  WfRtpHeader h;
-  memset(&h, 0, sizeof(h));
-  h.type = WF_RTP_CONFIG;
-  h.crc = crc;
-  h.config_tag = (uint8_t)crc;
-  pieces(1, &h, rec, (uint32_t)rn, 100, 0);
-
-  const size_t bound = wf_encoder_frame_bound(enc);
-  uint8_t *buf = malloc(bound);
-  float frame[3 * 17];
-  WfSlice sl[64];
-  for (uint32_t k = 0; k < 12; k++) {
-    size_t n = 0;
-    WfFrameInfo info;
-    wf_scene_reference_frame(s, frame);
-    for (uint32_t v = 0; v < 17; v++)
-      for (unsigned i = 0; i < 3; i++)
-        frame[3 * v + i] += (k >= 6 && k < 9) ? 0.0f
-                            : 0.3f * sinf(0.5f * (float)k + 1.3f * (float)v + (float)i);
-    if (wf_encoder_encode(enc, frame, buf, bound, &n, &info) != WF_OK)
+    if (pass) {
+      /* the sender restarts 4 s back in RTP time */
+      for (int i = 0; i < 4; i++)
+        notice_back();
+      wf_encoder_reset(enc);
+    }
+    uint8_t rec[4096];
+    size_t rn = 0;
+    WfRtpConfig cfg = {levels > 4096 ? WF_PROFILE_PREDICTIVE : WF_PROFILE_PAPER, 30, 1};
+    if (wf_rtp_config_write(s, &cfg, rec, sizeof(rec), &rn) != WF_OK)
       exit(1);
+    WfRtpHeader h;
     memset(&h, 0, sizeof(h));
-    h.key = info.type == WF_FRAME_I;
+    h.type = WF_RTP_CONFIG;
+    h.crc = crc;
     h.config_tag = (uint8_t)crc;
-    h.number = (uint16_t)info.frame_number;
-    if (info.type == WF_FRAME_EMPTY) {
-      uint8_t run[64];
-      size_t w = 0;
-      h.type = WF_RTP_EMPTY_RUN;
-      h.count = 1;
-      wf_rtp_run_entry_write(0, buf, n, run, sizeof(run), &w);
-      record(1, &h, run, w);
-      continue;
-    }
-    size_t ns = 0;
-    if (wf_frame_slices(buf, n, sl, 64, &ns) != WF_OK)
-      exit(1);
-    if (n <= mtu_data) {
-      h.type = WF_RTP_FRAME;
-      record(1, &h, buf, n);
-    } else if (sl[0].sliced) {
-      /* two slices per packet where they fit */
-      size_t starts[64], np = 0;
-      for (size_t i = 0; i < ns;) {
-        starts[np++] = i;
-        i += (i + 1 < ns && sl[i].size + sl[i + 1].size <= mtu_data) ? 2 : 1;
+    pieces(1, &h, rec, (uint32_t)rn, 100, 0);
+
+    const size_t bound = wf_encoder_frame_bound(enc);
+    uint8_t *buf = malloc(bound);
+    float frame[3 * 17];
+    WfSlice sl[64];
+    for (uint32_t k = 0; k < 12; k++) {
+      size_t n = 0;
+      WfFrameInfo info;
+      wf_scene_reference_frame(s, frame);
+      for (uint32_t v = 0; v < 17; v++)
+        for (unsigned i = 0; i < 3; i++)
+          frame[3 * v + i] += (k >= 6 && k < 9)
+                                  ? 0.0f
+                                  : 0.3f * sinf(0.5f * (float)k + 1.3f * (float)v + (float)i);
+      if (wf_encoder_encode(enc, frame, buf, bound, &n, &info) != WF_OK)
+        exit(1);
+      memset(&h, 0, sizeof(h));
+      h.key = info.type == WF_FRAME_I;
+      h.config_tag = (uint8_t)crc;
+      h.number = (uint16_t)info.frame_number;
+      if (info.type == WF_FRAME_EMPTY) {
+        uint8_t run[64];
+        size_t w = 0;
+        h.type = WF_RTP_EMPTY_RUN;
+        h.count = 1;
+        wf_rtp_run_entry_write(0, buf, n, run, sizeof(run), &w);
+        record(1, &h, run, w);
+        continue;
       }
-      starts[np] = ns;
-      for (size_t j = 0; j < np; j++) {
-        size_t q = shuffle ? np - 1 - j : j;
-        size_t a = starts[q], b = starts[q + 1], bytes = 0;
-        uint32_t verts = 0;
-        for (size_t i = a; i < b; i++) {
-          bytes += sl[i].size;
-          verts += sl[i].num_vertices;
+      size_t ns = 0;
+      if (wf_frame_slices(buf, n, sl, 64, &ns) != WF_OK)
+        exit(1);
+      if (n <= mtu_data) {
+        h.type = WF_RTP_FRAME;
+        record(1, &h, buf, n);
+      } else if (sl[0].sliced) {
+        /* two slices per packet where they fit */
+        size_t starts[64], np = 0;
+        for (size_t i = 0; i < ns;) {
+          starts[np++] = i;
+          i += (i + 1 < ns && sl[i].size + sl[i + 1].size <= mtu_data) ? 2 : 1;
         }
-        h.type = WF_RTP_SLICE;
-        h.index = (uint16_t)sl[a].index;
-        h.count = (uint16_t)sl[a].count;
-        h.first_vertex = sl[a].first_vertex;
-        h.num_vertices = verts;
-        if (drop && k % 3 == 1 && j == 1)
-          continue;
-        record(j == 0 ? 1 : 0, &h, buf + sl[a].offset, bytes);
-        if (shuffle && j == 0)
-          record(0, &h, buf + sl[a].offset, bytes); /* a duplicate */
+        starts[np] = ns;
+        for (size_t j = 0; j < np; j++) {
+          size_t q = shuffle ? np - 1 - j : j;
+          size_t a = starts[q], b = starts[q + 1], bytes = 0;
+          uint32_t verts = 0;
+          for (size_t i = a; i < b; i++) {
+            bytes += sl[i].size;
+            verts += sl[i].num_vertices;
+          }
+          h.type = WF_RTP_SLICE;
+          h.index = (uint16_t)sl[a].index;
+          h.count = (uint16_t)sl[a].count;
+          h.first_vertex = sl[a].first_vertex;
+          h.num_vertices = verts;
+          if (drop && k % 3 == 1 && j == 1)
+            continue;
+          record(j == 0 ? 1 : 0, &h, buf + sl[a].offset, bytes);
+          if (shuffle && j == 0)
+            record(0, &h, buf + sl[a].offset, bytes); /* a duplicate */
+        }
+      } else {
+        h.type = WF_RTP_FRAGMENT;
+        pieces(1, &h, buf, (uint32_t)n, (uint32_t)mtu_data, shuffle);
       }
-    } else {
-      h.type = WF_RTP_FRAGMENT;
-      pieces(1, &h, buf, (uint32_t)n, (uint32_t)mtu_data, shuffle);
     }
-  }
-  free(buf);
+    free(buf);
   }
   write_seed(name, seq, seq_len);
   /* truncated copies */

@@ -31,7 +31,7 @@ int main(int argc, char **argv)
     unsigned decoded = 0, failed = 0;
     /* selector byte 1, then [u16 length][frame] records (tests/fuzz/gen_corpus.c) */
     for (size_t pos = 1; pos + 2 <= n;) {
-      size_t len = data[pos] | (size_t) data[pos + 1] << 8;
+      size_t len = data[pos] | (size_t)data[pos + 1] << 8;
       pos += 2;
       if (pos + len > n)
         break;

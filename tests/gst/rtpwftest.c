@@ -2,7 +2,7 @@
 #include "rtpwftest.h"
 
 gboolean
-seq_horse (Seq * q, guint max_frames)
+seq_horse (Seq *q, guint max_frames)
 {
   const gchar *dir = g_getenv ("WF_DATA_DIR");
   gchar *obj, *pc2;
@@ -15,8 +15,8 @@ seq_horse (Seq * q, guint max_frames)
     return FALSE;
   obj = g_build_filename (dir, "horse-gallop", "mesh.obj", NULL);
   pc2 = g_build_filename (dir, "horse-gallop", "anim.pc2", NULL);
-  if (g_file_test (obj, G_FILE_TEST_EXISTS) && g_file_test (pc2,
-          G_FILE_TEST_EXISTS)) {
+  if (g_file_test (obj, G_FILE_TEST_EXISTS)
+      && g_file_test (pc2, G_FILE_TEST_EXISTS)) {
     fail_unless_equals_int (wf_mesh_read (obj, &q->scene), WF_OK);
     fail_unless_equals_int (wf_anim_open (pc2, q->scene, &anim), WF_OK);
     q->n = MIN (wf_anim_num_frames (anim), max_frames);
@@ -35,7 +35,7 @@ seq_horse (Seq * q, guint max_frames)
 }
 
 void
-seq_synth (Seq * q, WfPattern pattern, guint size, guint n)
+seq_synth (Seq *q, WfPattern pattern, guint size, guint n)
 {
   WfSynth *syn = wf_synth_new (pattern, size, 7, TEST_FPS, NULL);
   guint k;
@@ -52,8 +52,10 @@ seq_synth (Seq * q, WfPattern pattern, guint size, guint n)
       const WfNode *nd = &src->nodes[i];
 
       fail_unless_equals_int (wf_scene_add_node (q->scene, nd->name,
-              nd->num_vertices, nd->positions, nd->num_faces, nd->face_start,
-              nd->face_index), WF_OK);
+                                  nd->num_vertices, nd->positions,
+                                  nd->num_faces, nd->face_start,
+                                  nd->face_index),
+          WF_OK);
     }
   }
   q->n = n;
@@ -66,7 +68,7 @@ seq_synth (Seq * q, WfPattern pattern, guint size, guint n)
 }
 
 void
-seq_clear (Seq * q)
+seq_clear (Seq *q)
 {
   wf_scene_free (q->scene);
   g_free (q->frames);
@@ -74,7 +76,7 @@ seq_clear (Seq * q)
 
 /* Codes the sequence with wfenc `props`. */
 GstBuffer **
-encode_seq (const Seq * q, const gchar * props, GstCaps ** caps)
+encode_seq (const Seq *q, const gchar *props, GstCaps **caps)
 {
   gchar *desc = g_strdup_printf ("wfenc %s", props);
   GstHarness *h = gst_harness_new_parse (desc);
@@ -115,20 +117,20 @@ motion_pause (guint k)
  * levels and range (the config record carries the model, the profile and
  * the frame rate only). */
 gboolean
-receiver_caps_equal (GstCaps * received, GstCaps * sent)
+receiver_caps_equal (GstCaps *received, GstCaps *sent)
 {
   GstCaps *expected = gst_caps_copy (sent);
   gboolean equal;
 
-  gst_structure_remove_fields (gst_caps_get_structure (expected, 0),
-      "levels", "range", NULL);
+  gst_structure_remove_fields (gst_caps_get_structure (expected, 0), "levels",
+      "range", NULL);
   equal = gst_caps_is_equal (received, expected);
   gst_caps_unref (expected);
   return equal;
 }
 
 GstHarness *
-pay_harness (GstCaps * coded, const gchar * props)
+pay_harness (GstCaps *coded, const gchar *props)
 {
   gchar *desc = g_strdup_printf ("rtpwfpay %s", props ? props : "");
   GstHarness *h = gst_harness_new_parse (desc);
@@ -140,8 +142,7 @@ pay_harness (GstCaps * coded, const gchar * props)
 
 /* Pays frames [from, to) and appends every packet to pkts. */
 void
-pay_range (GstHarness * h, GstBuffer ** f, guint from, guint to,
-    GPtrArray * pkts)
+pay_range (GstHarness *h, GstBuffer **f, guint from, guint to, GPtrArray *pkts)
 {
   GstBuffer *b;
   guint k;
@@ -155,12 +156,12 @@ pay_range (GstHarness * h, GstBuffer ** f, guint from, guint to,
 
 /* Pays all frames (and EOS, to flush a pending empty run). */
 GPtrArray *
-pay_all (GstCaps * coded, GstBuffer ** f, guint n, const gchar * props,
-    GstCaps ** rtp_caps)
+pay_all (GstCaps *coded, GstBuffer **f, guint n, const gchar *props,
+    GstCaps **rtp_caps)
 {
   GstHarness *h = pay_harness (coded, props);
-  GPtrArray *pkts = g_ptr_array_new_with_free_func ((GDestroyNotify)
-      gst_buffer_unref);
+  GPtrArray *pkts = g_ptr_array_new_with_free_func (
+      (GDestroyNotify) gst_buffer_unref);
   GstBuffer *b;
 
   pay_range (h, f, 0, n, pkts);
@@ -173,7 +174,7 @@ pay_all (GstCaps * coded, GstBuffer ** f, guint n, const gchar * props,
 }
 
 PktInfo
-pkt_info (GstBuffer * b)
+pkt_info (GstBuffer *b)
 {
   GstRTPBuffer rtp = GST_RTP_BUFFER_INIT;
   PktInfo pi;
@@ -181,8 +182,10 @@ pkt_info (GstBuffer * b)
   memset (&pi, 0, sizeof (pi));
   fail_unless (gst_rtp_buffer_map (b, GST_MAP_READ, &rtp));
   pi.size = gst_rtp_buffer_get_payload_len (&rtp);
-  fail_unless_equals_int (wf_rtp_header_parse (gst_rtp_buffer_get_payload
-          (&rtp), pi.size, &pi.h, &pi.hsize), WF_OK);
+  fail_unless_equals_int (wf_rtp_header_parse (gst_rtp_buffer_get_payload (
+                                                   &rtp),
+                              pi.size, &pi.h, &pi.hsize),
+      WF_OK);
   pi.marker = gst_rtp_buffer_get_marker (&rtp);
   pi.ts = gst_rtp_buffer_get_timestamp (&rtp);
   pi.seq = gst_rtp_buffer_get_seq (&rtp);
@@ -191,7 +194,7 @@ pkt_info (GstBuffer * b)
 }
 
 GstHarness *
-depay_harness (GstCaps * rtp_caps)
+depay_harness (GstCaps *rtp_caps)
 {
   GstHarness *h = gst_harness_new ("rtpwfdepay");
 
@@ -200,17 +203,17 @@ depay_harness (GstCaps * rtp_caps)
 }
 
 void
-push_pkt (GstHarness * h, GstBuffer * p)
+push_pkt (GstHarness *h, GstBuffer *p)
 {
   fail_unless_equals_int (gst_harness_push (h, gst_buffer_ref (p)),
       GST_FLOW_OK);
 }
 
 GPtrArray *
-pull_all (GstHarness * h)
+pull_all (GstHarness *h)
 {
-  GPtrArray *out = g_ptr_array_new_with_free_func ((GDestroyNotify)
-      gst_buffer_unref);
+  GPtrArray *out = g_ptr_array_new_with_free_func (
+      (GDestroyNotify) gst_buffer_unref);
   GstBuffer *b;
 
   while ((b = gst_harness_try_pull (h)))
@@ -219,30 +222,31 @@ pull_all (GstHarness * h)
 }
 
 guint64
-stat_of (GstHarness * h, const gchar * element, const gchar * field)
+stat_of (GstHarness *h, const gchar *element, const gchar *field)
 {
   return wftest_harness_stat (h, element, "wf-stats", field);
 }
 
 void
-assert_same_frame (GstBuffer * got, GstBuffer * want, guint k)
+assert_same_frame (GstBuffer *got, GstBuffer *want, guint k)
 {
   GstMapInfo a, b;
 
   gst_buffer_map (got, &a, GST_MAP_READ);
   gst_buffer_map (want, &b, GST_MAP_READ);
   fail_unless (a.size == b.size && memcmp (a.data, b.data, a.size) == 0,
-      "frame %u differs (%" G_GSIZE_FORMAT " vs %" G_GSIZE_FORMAT " bytes)",
-      k, a.size, b.size);
+      "frame %u differs (%" G_GSIZE_FORMAT " vs %" G_GSIZE_FORMAT " bytes)", k,
+      a.size, b.size);
   gst_buffer_unmap (got, &a);
   gst_buffer_unmap (want, &b);
   fail_unless_equals_int (GST_BUFFER_FLAG_IS_SET (got,
-          GST_BUFFER_FLAG_DELTA_UNIT), GST_BUFFER_FLAG_IS_SET (want,
-          GST_BUFFER_FLAG_DELTA_UNIT));
+                              GST_BUFFER_FLAG_DELTA_UNIT),
+      GST_BUFFER_FLAG_IS_SET (want, GST_BUFFER_FLAG_DELTA_UNIT));
   /* empty runs carry 90 kHz offsets: within a nanosecond */
-  fail_unless (ABS ((gint64) GST_BUFFER_PTS (got) -
-          (gint64) GST_BUFFER_PTS (want)) <= 1, "frame %u pts %"
-      GST_TIME_FORMAT " vs %" GST_TIME_FORMAT, k,
+  fail_unless (ABS ((gint64) GST_BUFFER_PTS (got)
+                   - (gint64) GST_BUFFER_PTS (want))
+          <= 1,
+      "frame %u pts %" GST_TIME_FORMAT " vs %" GST_TIME_FORMAT, k,
       GST_TIME_ARGS (GST_BUFFER_PTS (got)),
       GST_TIME_ARGS (GST_BUFFER_PTS (want)));
 }
@@ -251,16 +255,14 @@ GstEvent *
 packet_lost_event (GstClockTime ts, GstClockTime dur)
 {
   return gst_event_new_custom (GST_EVENT_CUSTOM_DOWNSTREAM,
-      gst_structure_new ("GstRTPPacketLost",
-          "seqnum", G_TYPE_UINT, 0,
-          "timestamp", G_TYPE_UINT64, ts,
-          "duration", G_TYPE_UINT64, dur,
+      gst_structure_new ("GstRTPPacketLost", "seqnum", G_TYPE_UINT, 0,
+          "timestamp", G_TYPE_UINT64, ts, "duration", G_TYPE_UINT64, dur,
           "retry", G_TYPE_UINT, 0, NULL));
 }
 
 /* A copy of packet p with its RTP timestamp moved by dts and its PTS set. */
 GstBuffer *
-retime (GstBuffer * p, gint64 dts, GstClockTime pts)
+retime (GstBuffer *p, gint64 dts, GstClockTime pts)
 {
   GstBuffer *b = gst_buffer_copy_deep (p);
   GstRTPBuffer rtp = GST_RTP_BUFFER_INIT;
@@ -275,7 +277,7 @@ retime (GstBuffer * p, gint64 dts, GstClockTime pts)
 
 Stream *
 stream_new (guint side, guint n, WfTestMotion motion, guint key_int,
-    const gchar * pay_props)
+    const gchar *pay_props)
 {
   Stream *st = g_new0 (Stream, 1);
 
@@ -288,7 +290,7 @@ stream_new (guint side, guint n, WfTestMotion motion, guint key_int,
 }
 
 void
-stream_free (Stream * st)
+stream_free (Stream *st)
 {
   g_ptr_array_unref (st->pkts);
   gst_caps_unref (st->rtp_caps);

@@ -13,8 +13,9 @@
 #define CHANGE_AT 30
 #define NEW_LEVELS 64
 
-static const gchar *bare_rtp_caps = "application/x-rtp, media=application, "
-    "clock-rate=90000, encoding-name=X-WIREFRAME";
+static const gchar
+    *bare_rtp_caps = "application/x-rtp, media=application, "
+                     "clock-rate=90000, encoding-name=X-WIREFRAME";
 
 static WfSynth *
 head_new (void)
@@ -27,7 +28,7 @@ head_new (void)
 }
 
 static GstBuffer *
-head_frame (const WfSynth * s, guint k)
+head_frame (const WfSynth *s, guint k)
 {
   const WfScene *scene = wf_synth_scene (s);
   gsize size = (gsize) scene->num_vertices * 3 * sizeof (float);
@@ -46,15 +47,15 @@ head_frame (const WfSynth * s, guint k)
  * `levels` before frame CHANGE_AT (0: no change), then EOS; returns every
  * buffer that came out. */
 static GPtrArray *
-run_encoder (GstHarness * h, const WfSynth * s, guint levels)
+run_encoder (GstHarness *h, const WfSynth *s, guint levels)
 {
-  GPtrArray *out = g_ptr_array_new_with_free_func ((GDestroyNotify)
-      gst_buffer_unref);
+  GPtrArray *out = g_ptr_array_new_with_free_func (
+      (GDestroyNotify) gst_buffer_unref);
   GstBuffer *b;
   guint k;
 
-  gst_harness_set_src_caps (h, wf_gst_caps_new_raw (wf_synth_scene (s),
-          TEST_FPS, 1));
+  gst_harness_set_src_caps (h,
+      wf_gst_caps_new_raw (wf_synth_scene (s), TEST_FPS, 1));
   for (k = 0; k < N_FRAMES; k++) {
     if (k == CHANGE_AT && levels)
       gst_harness_set (h, "wfenc", "levels", levels, NULL);
@@ -70,7 +71,7 @@ run_encoder (GstHarness * h, const WfSynth * s, guint levels)
 }
 
 static guint64
-pay_stat (GstHarness * h, const gchar * field)
+pay_stat (GstHarness *h, const gchar *field)
 {
   GstElement *pay = gst_harness_find_element (h, "rtpwfpay");
   GstStructure *st = NULL;
@@ -86,14 +87,14 @@ pay_stat (GstHarness * h, const gchar * field)
 typedef struct
 {
   GPtrArray *packets;
-  guint config_packets;         /* counted from the payload headers */
+  guint config_packets; /* counted from the payload headers */
   guint64 configs_sent, stat_config_packets;
-  gboolean key_at_change;       /* an I-frame packet at frame CHANGE_AT */
-  gint levels_after;            /* wfenc's caps at the end */
+  gboolean key_at_change; /* an I-frame packet at frame CHANGE_AT */
+  gint levels_after;      /* wfenc's caps at the end */
 } Sent;
 
 static void
-send_head (const WfSynth * s, guint levels, Sent * r)
+send_head (const WfSynth *s, guint levels, Sent *r)
 {
   GstHarness *h = gst_harness_new_parse ("wfenc ! rtpwfpay");
   GstElement *enc = gst_harness_find_element (h, "wfenc");
@@ -109,8 +110,11 @@ send_head (const WfSynth * s, guint levels, Sent * r)
     WfRtpHeader hd;
 
     fail_unless (gst_rtp_buffer_map (p, GST_MAP_READ, &rtp));
-    fail_unless_equals_int (wf_rtp_header_parse (gst_rtp_buffer_get_payload
-            (&rtp), gst_rtp_buffer_get_payload_len (&rtp), &hd, NULL), WF_OK);
+    fail_unless_equals_int (wf_rtp_header_parse (gst_rtp_buffer_get_payload (
+                                                     &rtp),
+                                gst_rtp_buffer_get_payload_len (&rtp), &hd,
+                                NULL),
+        WF_OK);
     gst_rtp_buffer_unmap (&rtp);
     if (hd.type == WF_RTP_CONFIG)
       r->config_packets++;
@@ -121,7 +125,7 @@ send_head (const WfSynth * s, guint levels, Sent * r)
   r->stat_config_packets = pay_stat (h, "config-packets");
   caps = gst_pad_get_current_caps (src);
   fail_unless (gst_structure_get_int (gst_caps_get_structure (caps, 0),
-          "levels", &r->levels_after));
+      "levels", &r->levels_after));
   gst_caps_unref (caps);
   gst_object_unref (src);
   gst_object_unref (enc);
@@ -130,18 +134,19 @@ send_head (const WfSynth * s, guint levels, Sent * r)
 
 /* Decodes buffers through `desc` (ending in wfdec) after caps `caps`. */
 static GPtrArray *
-decode (const gchar * desc, GstCaps * caps, GPtrArray * in)
+decode (const gchar *desc, GstCaps *caps, GPtrArray *in)
 {
   GstHarness *h = gst_harness_new_parse (desc);
-  GPtrArray *out = g_ptr_array_new_with_free_func ((GDestroyNotify)
-      gst_buffer_unref);
+  GPtrArray *out = g_ptr_array_new_with_free_func (
+      (GDestroyNotify) gst_buffer_unref);
   GstBuffer *b;
   guint i;
 
   gst_harness_set_src_caps (h, caps);
   for (i = 0; i < in->len; i++) {
     fail_unless_equals_int (gst_harness_push (h,
-            gst_buffer_ref (g_ptr_array_index (in, i))), GST_FLOW_OK);
+                                gst_buffer_ref (g_ptr_array_index (in, i))),
+        GST_FLOW_OK);
     while ((b = gst_harness_try_pull (h)))
       g_ptr_array_add (out, b);
   }
@@ -164,8 +169,9 @@ GST_START_TEST (test_levels_change_sends_no_config)
   send_head (s, 0, &plain);
   send_head (s, NEW_LEVELS, &changed);
   g_print ("config packets: %u without a levels change, %u with levels=%u at "
-      "frame %u of %u\n", plain.config_packets, changed.config_packets,
-      NEW_LEVELS, CHANGE_AT, N_FRAMES);
+           "frame %u of %u\n",
+      plain.config_packets, changed.config_packets, NEW_LEVELS, CHANGE_AT,
+      N_FRAMES);
   /* the change did happen: an I-frame at frame 30 and the new caps */
   fail_unless (changed.key_at_change);
   fail_unless_equals_int (changed.levels_after, NEW_LEVELS);
@@ -186,8 +192,8 @@ GST_START_TEST (test_levels_change_sends_no_config)
   gst_harness_teardown (h);
   fail_unless_equals_int (straight_coded->len, N_FRAMES);
   straight = decode ("wfdec", coded, straight_coded);
-  received = decode ("rtpwfdepay ! wfdec",
-      gst_caps_from_string (bare_rtp_caps), changed.packets);
+  received = decode ("rtpwfdepay ! wfdec", gst_caps_from_string (bare_rtp_caps),
+      changed.packets);
   fail_unless_equals_int (straight->len, N_FRAMES);
   fail_unless_equals_int (received->len, N_FRAMES);
   for (k = 0; k < N_FRAMES; k++) {
@@ -215,8 +221,7 @@ GST_END_TEST;
 
 /* Config packets rtpwfpay sends before a frame after new caps. */
 static guint
-configs_after_caps (GstHarness * h, GstCaps * caps, GstBuffer * frame,
-    guint k)
+configs_after_caps (GstHarness *h, GstCaps *caps, GstBuffer *frame, guint k)
 {
   GstBuffer *b = gst_buffer_copy (frame), *p;
   guint n = 0;
@@ -229,8 +234,11 @@ configs_after_caps (GstHarness * h, GstCaps * caps, GstBuffer * frame,
     WfRtpHeader hd;
 
     fail_unless (gst_rtp_buffer_map (p, GST_MAP_READ, &rtp));
-    fail_unless_equals_int (wf_rtp_header_parse (gst_rtp_buffer_get_payload
-            (&rtp), gst_rtp_buffer_get_payload_len (&rtp), &hd, NULL), WF_OK);
+    fail_unless_equals_int (wf_rtp_header_parse (gst_rtp_buffer_get_payload (
+                                                     &rtp),
+                                gst_rtp_buffer_get_payload_len (&rtp), &hd,
+                                NULL),
+        WF_OK);
     gst_rtp_buffer_unmap (&rtp);
     n += hd.type == WF_RTP_CONFIG;
     gst_buffer_unref (p);
@@ -239,7 +247,7 @@ configs_after_caps (GstHarness * h, GstCaps * caps, GstBuffer * frame,
 }
 
 static GstCaps *
-coded_caps (const WfScene * scene, gint fps, WfProfile profile, guint levels,
+coded_caps (const WfScene *scene, gint fps, WfProfile profile, guint levels,
     WfRangeMode range)
 {
   return wf_gst_caps_new_coded (scene, fps, 1, profile, levels, range);
@@ -253,26 +261,45 @@ GST_START_TEST (test_resend_only_on_content)
   GstBuffer *frame;
 
   gst_harness_set_src_caps (enc, wf_gst_caps_new_raw (scene, TEST_FPS, 1));
-  fail_unless_equals_int (gst_harness_push (enc, wftest_frame_buffer (scene,
-              0)), GST_FLOW_OK);
+  fail_unless_equals_int (gst_harness_push (enc,
+                              wftest_frame_buffer (scene, 0)),
+      GST_FLOW_OK);
   frame = gst_harness_pull (enc);
   gst_harness_teardown (enc);
 
   h = gst_harness_new_parse ("rtpwfpay config-min-interval=0");
-  fail_unless (configs_after_caps (h, coded_caps (scene, TEST_FPS,
-              WF_PROFILE_PAPER, 256, WF_RANGE_ADAPTIVE), frame, 0) > 0);
+  fail_unless (configs_after_caps (h,
+                   coded_caps (scene, TEST_FPS, WF_PROFILE_PAPER, 256,
+                       WF_RANGE_ADAPTIVE),
+                   frame, 0)
+      > 0);
   /* informative fields: nothing */
-  fail_unless_equals_int (configs_after_caps (h, coded_caps (scene, TEST_FPS,
-              WF_PROFILE_PAPER, 64, WF_RANGE_ADAPTIVE), frame, 1), 0);
-  fail_unless_equals_int (configs_after_caps (h, coded_caps (scene, TEST_FPS,
-              WF_PROFILE_PAPER, 64, WF_RANGE_FIXED), frame, 2), 0);
+  fail_unless_equals_int (configs_after_caps (h,
+                              coded_caps (scene, TEST_FPS, WF_PROFILE_PAPER, 64,
+                                  WF_RANGE_ADAPTIVE),
+                              frame, 1),
+      0);
+  fail_unless_equals_int (configs_after_caps (h,
+                              coded_caps (scene, TEST_FPS, WF_PROFILE_PAPER, 64,
+                                  WF_RANGE_FIXED),
+                              frame, 2),
+      0);
   /* what a decoder needs: sent again */
-  fail_unless (configs_after_caps (h, coded_caps (scene, TEST_FPS,
-              WF_PROFILE_PREDICTIVE, 64, WF_RANGE_FIXED), frame, 3) > 0);
-  fail_unless_equals_int (configs_after_caps (h, coded_caps (scene, TEST_FPS,
-              WF_PROFILE_PREDICTIVE, 256, WF_RANGE_FIXED), frame, 4), 0);
-  fail_unless (configs_after_caps (h, coded_caps (scene, 25,
-              WF_PROFILE_PREDICTIVE, 256, WF_RANGE_FIXED), frame, 5) > 0);
+  fail_unless (configs_after_caps (h,
+                   coded_caps (scene, TEST_FPS, WF_PROFILE_PREDICTIVE, 64,
+                       WF_RANGE_FIXED),
+                   frame, 3)
+      > 0);
+  fail_unless_equals_int (configs_after_caps (h,
+                              coded_caps (scene, TEST_FPS,
+                                  WF_PROFILE_PREDICTIVE, 256, WF_RANGE_FIXED),
+                              frame, 4),
+      0);
+  fail_unless (
+      configs_after_caps (h,
+          coded_caps (scene, 25, WF_PROFILE_PREDICTIVE, 256, WF_RANGE_FIXED),
+          frame, 5)
+      > 0);
   fail_unless_equals_uint64 (pay_stat (h, "configs-sent"), 3);
   gst_harness_teardown (h);
   gst_buffer_unref (frame);
@@ -289,7 +316,8 @@ GST_START_TEST (test_one_enum_table)
   GEnumClass *rk = g_type_class_ref (WF_GST_TYPE_RANGE_MODE);
   GstCaps *tmpl = gst_caps_from_string (WF_CAPS_CODED_TEMPLATE);
   const GValue *list = gst_structure_get_value (gst_caps_get_structure (tmpl,
-          0), "profile");
+                                                    0),
+      "profile");
   WfProfile p;
   WfRangeMode r;
   guint i;
@@ -302,8 +330,9 @@ GST_START_TEST (test_one_enum_table)
     fail_unless_equals_string (wf_gst_profile_name (v->value), v->value_nick);
     fail_unless (wf_gst_profile_from_name (v->value_nick, &p));
     fail_unless_equals_int (p, v->value);
-    fail_unless_equals_string (g_value_get_string (gst_value_list_get_value
-            (list, i)), v->value_nick);
+    fail_unless_equals_string (g_value_get_string (
+                                   gst_value_list_get_value (list, i)),
+        v->value_nick);
   }
   for (i = 0; i < rk->n_values; i++) {
     const GEnumValue *v = &rk->values[i];
@@ -314,8 +343,7 @@ GST_START_TEST (test_one_enum_table)
   }
   /* the property offers what an element can do; caps name every mode */
   fail_unless (g_enum_get_value (rk, WF_RANGE_SEQUENCE) == NULL);
-  fail_unless_equals_string (wf_gst_range_name (WF_RANGE_SEQUENCE),
-      "sequence");
+  fail_unless_equals_string (wf_gst_range_name (WF_RANGE_SEQUENCE), "sequence");
   fail_unless_equals_string (wf_gst_profile_name ((WfProfile) 9), "unknown");
   fail_unless (!wf_gst_profile_from_name ("bogus", &p));
   fail_unless (!wf_gst_profile_from_name (NULL, &p));
@@ -333,7 +361,8 @@ GST_START_TEST (test_info_coded_caps)
 {
   WfScene *scene = wftest_grid_scene (4, 1.0f);
   GstCaps *caps = coded_caps (scene, TEST_FPS, WF_PROFILE_LOWDELAY, 128,
-      WF_RANGE_FIXED), *back;
+              WF_RANGE_FIXED),
+          *back;
   GError *err = NULL;
   WfGstInfo *info = wf_gst_info_new_from_caps (caps, &err), *made;
   GstStructure *s;
@@ -360,19 +389,19 @@ GST_START_TEST (test_info_coded_caps)
   wf_gst_info_free (info);
 
   /* a raw info still gives raw caps */
-  info = wf_gst_info_new_from_caps ((back = wf_gst_caps_new_raw (scene, 25,
-              1)), NULL);
+  info = wf_gst_info_new_from_caps ((back = wf_gst_caps_new_raw (scene, 25, 1)),
+      NULL);
   fail_unless (info != NULL && !info->coded && info->profile == 0);
   gst_caps_unref (back);
   back = wf_gst_info_to_caps (info);
   fail_unless (gst_structure_has_name (gst_caps_get_structure (back, 0),
-          WF_CAPS_RAW_NAME));
+      WF_CAPS_RAW_NAME));
   gst_caps_unref (back);
   wf_gst_info_free (info);
 
   /* coded caps need a known profile, and the error names the field */
-  gst_structure_set (gst_caps_get_structure (caps, 0), "profile",
-      G_TYPE_STRING, "bogus", NULL);
+  gst_structure_set (gst_caps_get_structure (caps, 0), "profile", G_TYPE_STRING,
+      "bogus", NULL);
   fail_unless (wf_gst_info_new_from_caps (caps, &err) == NULL);
   fail_unless (err != NULL && strstr (err->message, "'profile'") != NULL);
   g_clear_error (&err);

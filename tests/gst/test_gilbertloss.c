@@ -8,10 +8,10 @@
 #include <math.h>
 #include <string.h>
 
-#define NSE 5.0                 /* tolerance in standard errors */
+#define NSE 5.0 /* tolerance in standard errors */
 
 static GstHarness *
-loss_harness (const gchar * props)
+loss_harness (const gchar *props)
 {
   gchar *desc = g_strdup_printf ("gilbertloss %s", props);
   GstHarness *h = gst_harness_new_parse (desc);
@@ -23,7 +23,7 @@ loss_harness (const gchar * props)
 
 /* The element inside the harness's bin (the bin keeps it alive). */
 static GstElement *
-loss_element (GstHarness * h)
+loss_element (GstHarness *h)
 {
   GstElement *e = gst_harness_find_element (h, "gilbertloss");
 
@@ -36,8 +36,8 @@ loss_element (GstHarness * h)
  * were dropped: pattern (may be NULL) gets 1 per drop. Returns the drops;
  * *bursts gets the runs of drops. */
 static guint64
-push_many (GstHarness * h, GstBuffer * buf, guint n, guint8 * pattern,
-    guint64 * bursts)
+push_many (GstHarness *h, GstBuffer *buf, guint n, guint8 *pattern,
+    guint64 *bursts)
 {
   guint64 lost = 0, runs = 0, bad_flow = 0, other = 0;
   gboolean prev = FALSE;
@@ -79,8 +79,10 @@ push_many (GstHarness * h, GstBuffer * buf, guint n, guint8 * pattern,
 static void
 check_setting (gdouble rate, gdouble burst, guint64 seed, guint n)
 {
-  gchar *props = g_strdup_printf ("loss-rate=%g burst-length=%g seed=%"
-      G_GUINT64_FORMAT " mark-discont=false", rate, burst, seed);
+  gchar *props = g_strdup_printf ("loss-rate=%g burst-length=%g "
+                                  "seed=%" G_GUINT64_FORMAT
+                                  " mark-discont=false",
+      rate, burst, seed);
   GstHarness *h = loss_harness (props);
   GstBuffer *buf = gst_buffer_new_allocate (NULL, 16, NULL);
   GstStructure *st = NULL;
@@ -92,7 +94,8 @@ check_setting (gdouble rate, gdouble burst, guint64 seed, guint n)
       "burst-length", &prop_burst, NULL);
   fail_unless (fabs (r - 1.0 / burst) < 1e-12);
   fail_unless (fabs (p - L * r / (1.0 - L)) < 1e-12);
-  fail_unless (fabs (prop_rate - rate) < 1e-9 && fabs (prop_burst - burst) < 1e-9);
+  fail_unless (
+      fabs (prop_rate - rate) < 1e-9 && fabs (prop_burst - burst) < 1e-9);
 
   lost = push_many (h, buf, n, NULL, &bursts);
   measured = (gdouble) lost / n;
@@ -100,10 +103,12 @@ check_setting (gdouble rate, gdouble burst, guint64 seed, guint n)
   lambda = 1.0 - p - r;
   se_rate = sqrt (L * (1.0 - L) * (1.0 + lambda) / ((1.0 - lambda) * n));
   se_burst = sqrt ((1.0 - r) / (r * r * bursts));
-  g_print ("gilbertloss L=%4.1f%% b=%g: %u buffers, loss %.4f%% (theory %.1f%%, "
-      "se %.4f%%), mean burst %.4f (theory %g, se %.4f, %" G_GUINT64_FORMAT
-      " bursts)\n", rate, burst, n, 100.0 * measured, rate, 100.0 * se_rate,
-      mean, burst, se_burst, bursts);
+  g_print ("gilbertloss L=%4.1f%% b=%g: %u buffers, loss %.4f%% (theory "
+           "%.1f%%, "
+           "se %.4f%%), mean burst %.4f (theory %g, se %.4f, %" G_GUINT64_FORMAT
+           " bursts)\n",
+      rate, burst, n, 100.0 * measured, rate, 100.0 * se_rate, mean, burst,
+      se_burst, bursts);
   fail_unless (fabs (measured - L) <= NSE * se_rate,
       "L=%g b=%g: loss %.5f, theory %.5f, tolerance %.5f", rate, burst,
       measured, L, NSE * se_rate);
@@ -124,7 +129,8 @@ check_setting (gdouble rate, gdouble burst, guint64 seed, guint n)
     gdouble mbl = 0, lr = 0;
     fail_unless (gst_structure_get_double (st, "mean-burst-length", &mbl));
     fail_unless (gst_structure_get_double (st, "loss-rate", &lr));
-    fail_unless (fabs (mbl - mean) < 1e-9 && fabs (lr - 100.0 * measured) < 1e-9);
+    fail_unless (
+        fabs (mbl - mean) < 1e-9 && fabs (lr - 100.0 * measured) < 1e-9);
   }
   gst_structure_free (st);
   gst_buffer_unref (buf);
@@ -153,18 +159,19 @@ GST_START_TEST (test_netem_parameters)
   const gdouble p = 0.05, r = 0.3, lb = 0.7, lg = 0.02;
   const guint n = 300000;
   GstHarness *h = loss_harness ("p=0.05 r=0.3 loss-in-bad=0.7 "
-      "loss-in-good=0.02 seed=5 mark-discont=false");
+                                "loss-in-good=0.02 seed=5 mark-discont=false");
   GstBuffer *buf = gst_buffer_new ();
   const gdouble pi = p / (p + r), lambda = 1.0 - p - r;
   const gdouble L = pi * lb + (1.0 - pi) * lg;
-  const gdouble var = L * (1.0 - L) + 2.0 * (lb - lg) * (lb - lg) * pi *
-      (1.0 - pi) * lambda / (1.0 - lambda);
-  const gdouble p11 = pi * lb * ((1.0 - r) * lb + r * lg) +
-      (1.0 - pi) * lg * (p * lb + (1.0 - p) * lg);
+  const gdouble var = L * (1.0 - L)
+      + 2.0 * (lb - lg) * (lb - lg) * pi * (1.0 - pi) * lambda / (1.0 - lambda);
+  const gdouble p11 = pi * lb * ((1.0 - r) * lb + r * lg)
+      + (1.0 - pi) * lg * (p * lb + (1.0 - p) * lg);
   gdouble rate, burst, got;
   guint64 lost;
 
-  g_object_get (loss_element (h), "loss-rate", &rate, "burst-length", &burst, NULL);
+  g_object_get (loss_element (h), "loss-rate", &rate, "burst-length", &burst,
+      NULL);
   fail_unless (fabs (rate - 100.0 * L) < 1e-9, "loss-rate reads %g", rate);
   fail_unless (fabs (burst - L / (L - p11)) < 1e-9, "burst-length reads %g",
       burst);
@@ -210,8 +217,9 @@ GST_START_TEST (test_discont)
     fail_unless_equals_uint64 (GST_BUFFER_PTS (out), i * GST_MSECOND);
     if (GST_BUFFER_FLAG_IS_SET (out, GST_BUFFER_FLAG_DISCONT))
       marked++;
-    fail_unless_equals_int (! !GST_BUFFER_FLAG_IS_SET (out,
-            GST_BUFFER_FLAG_DISCONT), ! !prev_lost);
+    fail_unless_equals_int (!!GST_BUFFER_FLAG_IS_SET (out,
+                                GST_BUFFER_FLAG_DISCONT),
+        !!prev_lost);
     after_drop += prev_lost;
     prev_lost = FALSE;
     gst_buffer_unref (out);
@@ -336,8 +344,7 @@ GST_END_TEST;
 GST_START_TEST (test_property_order)
 {
   const gchar *lines[] = { "loss-rate=70 burst-length=4",
-    "burst-length=4 loss-rate=70"
-  };
+    "burst-length=4 loss-rate=70" };
   gdouble rate[2], p[2], r[2];
   guint i;
 
@@ -368,7 +375,7 @@ GST_START_TEST (test_property_order)
 GST_END_TEST;
 
 static gchar *
-temp_path (const gchar * name)
+temp_path (const gchar *name)
 {
   return g_build_filename (g_get_tmp_dir (), name, NULL);
 }
@@ -384,10 +391,12 @@ GST_START_TEST (test_record_replay)
   gsize len = 0, i, k = 0, lost = 0, lost_cum = 0;
 
   props = g_strdup_printf ("loss-rate=10 burst-length=3 seed=11 "
-      "mark-discont=false pattern-mode=record pattern-location=\"%s\"", path);
+                           "mark-discont=false pattern-mode=record "
+                           "pattern-location=\"%s\"",
+      path);
   h = loss_harness (props);
   push_many (h, buf, n, rec, NULL);
-  gst_harness_teardown (h);     /* stop: the file is complete */
+  gst_harness_teardown (h); /* stop: the file is complete */
   g_free (props);
 
   /* the file: one 0/1 per buffer, whitespace between */
@@ -404,7 +413,8 @@ GST_START_TEST (test_record_replay)
 
   /* replay: the same drops, whatever the seed; past the end all pass */
   props = g_strdup_printf ("seed=999 mark-discont=false pattern-mode=replay "
-      "pattern-location=\"%s\"", path);
+                           "pattern-location=\"%s\"",
+      path);
   h = loss_harness (props);
   push_many (h, buf, n, rep, NULL);
   fail_unless (memcmp (rec, rep, n) == 0);
@@ -414,14 +424,15 @@ GST_START_TEST (test_record_replay)
 
   /* replay with a higher rate: the paper's cumulative pattern */
   props = g_strdup_printf ("loss-rate=25 burst-length=3 seed=5 "
-      "mark-discont=false pattern-mode=replay pattern-location=\"%s\"", path);
+                           "mark-discont=false pattern-mode=replay "
+                           "pattern-location=\"%s\"",
+      path);
   h = loss_harness (props);
   push_many (h, buf, n, rep, NULL);
   gst_harness_teardown (h);
   g_free (props);
   for (i = 0; i < n; i++) {
-    fail_if (rec[i] && !rep[i], "cumulative replay kept buffer %u",
-        (guint) i);
+    fail_if (rec[i] && !rep[i], "cumulative replay kept buffer %u", (guint) i);
     lost += rec[i];
     lost_cum += rep[i];
   }
@@ -439,7 +450,7 @@ GST_END_TEST;
 
 /* Bringing the element up fails with an error message. */
 static void
-expect_start_error (const gchar * mode, const gchar * location)
+expect_start_error (const gchar *mode, const gchar *location)
 {
   GstElement *e = gst_element_factory_make ("gilbertloss", NULL);
   GstBus *bus = gst_bus_new ();
@@ -474,7 +485,9 @@ GST_START_TEST (test_replay_long_bursts)
 
   fail_unless (g_file_set_contents (path, text, -1, NULL));
   props = g_strdup_printf ("loss-rate=30 burst-length=1e9 seed=5 "
-      "mark-discont=false pattern-mode=replay pattern-location=\"%s\"", path);
+                           "mark-discont=false pattern-mode=replay "
+                           "pattern-location=\"%s\"",
+      path);
   h = loss_harness (props);
   fail_unless_equals_uint64 (push_many (h, buf, 764, NULL, NULL), 229);
   gst_harness_teardown (h);

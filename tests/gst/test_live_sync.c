@@ -18,12 +18,12 @@
 #endif
 
 #define RUNS 10
-#define FRAMES 24               /* per half run: before and after the pause */
+#define FRAMES 24 /* per half run: before and after the pause */
 #define RATE 48000
 #define TICK_S WF_SYNTH_SYLLABLE_INTERVAL
 #define TOL_S 0.001
-#define SEED 1u                 /* the wftestsrc seed */
-#define PERIOD 378u             /* frames of the head's back-and-forth loop */
+#define SEED 1u     /* the wftestsrc seed */
+#define PERIOD 378u /* frames of the head's back-and-forth loop */
 
 /* The tick source of the shipped pipelines, read from their recipe
  * (pipelines/sender-audio.pipeline: from "audiotestsrc" to the first "!",
@@ -43,7 +43,7 @@ read_ticks (void)
   start = strstr (text, "\naudiotestsrc ");
   fail_unless (start != NULL, "%s has no audiotestsrc line", path);
   out = g_string_new (NULL);
-  for (gchar * c = start + 1; *c && *c != '!'; c++) {
+  for (gchar *c = start + 1; *c && *c != '!'; c++) {
     if (c[0] == '$' && c[1] == '{') {
       gchar *end = strchr (c, '}');
 
@@ -65,11 +65,11 @@ typedef struct
 {
   const WfScene *scene;
   guint32 up_off, up_n, lo_off, lo_n;
-  gdouble step, open;           /* onset thresholds from the original track */
+  gdouble step, open; /* onset thresholds from the original track */
 } Lips;
 
 static gdouble
-lip_gap (const Lips * l, const float *f)
+lip_gap (const Lips *l, const float *f)
 {
   gdouble up = 0, lo = 0;
 
@@ -83,7 +83,7 @@ lip_gap (const Lips * l, const float *f)
 /* Frame i of g (n entries) where the shut lips start to part and open
  * clearly within 6 frames; the same rule as tools/wfnetlab. */
 static gboolean
-is_onset (const Lips * l, const gdouble * g, guint n, guint i)
+is_onset (const Lips *l, const gdouble *g, guint n, guint i)
 {
   gdouble peak;
 
@@ -97,7 +97,7 @@ is_onset (const Lips * l, const gdouble * g, guint n, guint i)
 }
 
 static void
-lips_init (Lips * l, WfSynth * synth, float *frame)
+lips_init (Lips *l, WfSynth *synth, float *frame)
 {
   gdouble g[PERIOD + 7], lo = G_MAXDOUBLE, hi = -G_MAXDOUBLE;
   double sched[64];
@@ -144,8 +144,8 @@ lips_init (Lips * l, WfSynth * synth, float *frame)
  * PTS that it equals. Rest frames repeat, so *unique says whether no other
  * of them is equal too. */
 static guint64
-which_frame (WfSynth * synth, const float *data, gsize size, GstClockTime pts,
-    float *frame, gboolean * unique)
+which_frame (WfSynth *synth, const float *data, gsize size, GstClockTime pts,
+    float *frame, gboolean *unique)
 {
   guint64 near = gst_util_uint64_scale_round (pts, TEST_FPS, GST_SECOND);
   guint64 k = G_MAXUINT64;
@@ -154,8 +154,9 @@ which_frame (WfSynth * synth, const float *data, gsize size, GstClockTime pts,
   for (guint64 c = near > 2 ? near - 2 : 0; c <= near + 2; c++) {
     wf_synth_frame (synth, c, frame);
     if (!memcmp (frame, data, size)) {
-      if (k == G_MAXUINT64 || (c > near ? c - near : near - c) <
-          (k > near ? k - near : near - k))
+      if (k == G_MAXUINT64
+          || (c > near ? c - near : near - c)
+              < (k > near ? k - near : near - k))
         k = c;
       matches++;
     }
@@ -180,15 +181,15 @@ off_grid (gdouble t)
 typedef struct
 {
   guint frames, unique, onsets, ticks;
-  gdouble mesh_max, tick_max, sync_max;  /* |offsets| in s */
-  gdouble tick0;                         /* first tick onset, s */
+  gdouble mesh_max, tick_max, sync_max; /* |offsets| in s */
+  gdouble tick0;                        /* first tick onset, s */
 } RunResult;
 
 /* Pulls n frames: checks each against its PTS, appends the lip gaps. */
 static void
-pull_frames (GstElement * sink, WfSynth * synth, const Lips * l, guint n,
-    gdouble * gap, GstClockTime * pts, guint * have, RunResult * r,
-    float *frame, guint run)
+pull_frames (GstElement *sink, WfSynth *synth, const Lips *l, guint n,
+    gdouble *gap, GstClockTime *pts, guint *have, RunResult *r, float *frame,
+    guint run)
 {
   for (guint i = 0; i < n; i++) {
     GstSample *s = gst_app_sink_try_pull_sample (GST_APP_SINK (sink),
@@ -206,14 +207,16 @@ pull_frames (GstElement * sink, WfSynth * synth, const Lips * l, guint n,
         (gsize) l->scene->num_vertices * 3 * sizeof (float));
     k = which_frame (synth, (const float *) map.data, map.size,
         GST_BUFFER_PTS (buf), frame, &unique);
-    fail_unless (k != G_MAXUINT64, "run %u: the frame at PTS %" GST_TIME_FORMAT
-        " is none of the frames within 2 of its PTS", run,
-        GST_TIME_ARGS (GST_BUFFER_PTS (buf)));
+    fail_unless (k != G_MAXUINT64,
+        "run %u: the frame at PTS %" GST_TIME_FORMAT
+        " is none of the frames within 2 of its PTS",
+        run, GST_TIME_ARGS (GST_BUFFER_PTS (buf)));
     if (unique) {
       gdouble d = to_s (GST_BUFFER_PTS (buf)) - (gdouble) k / TEST_FPS;
 
-      fail_unless (fabs (d) <= TOL_S, "run %u: frame %" G_GUINT64_FORMAT
-          " at PTS %" GST_TIME_FORMAT ", %+.3f ms off its running time k/fps",
+      fail_unless (fabs (d) <= TOL_S,
+          "run %u: frame %" G_GUINT64_FORMAT " at PTS %" GST_TIME_FORMAT
+          ", %+.3f ms off its running time k/fps",
           run, k, GST_TIME_ARGS (GST_BUFFER_PTS (buf)), d * 1000);
       r->mesh_max = MAX (r->mesh_max, fabs (d));
       r->unique++;
@@ -234,7 +237,7 @@ pull_frames (GstElement * sink, WfSynth * synth, const Lips * l, guint n,
  * found can be one sample early: 0.02 ms, within the tolerance (and memcheck
  * is told that it is defined). */
 static void
-pull_ticks (GstElement * sink, RunResult * r, guint run)
+pull_ticks (GstElement *sink, RunResult *r, guint run)
 {
   guint64 silent = 0;
   GstSample *s;
@@ -255,8 +258,10 @@ pull_ticks (GstElement * sink, RunResult * r, guint run)
       if (silent >= RATE / 20) {
         gdouble t = to_s (GST_BUFFER_PTS (buf)) + ((gdouble) i - 1) / RATE;
 
-        fail_unless (fabs (off_grid (t)) <= TOL_S, "run %u: a tick at %.4f s,"
-            " %+.3f ms off the 0.3 s grid", run, t, off_grid (t) * 1000);
+        fail_unless (fabs (off_grid (t)) <= TOL_S,
+            "run %u: a tick at %.4f s,"
+            " %+.3f ms off the 0.3 s grid",
+            run, t, off_grid (t) * 1000);
         if (!r->ticks)
           r->tick0 = t;
         r->tick_max = MAX (r->tick_max, fabs (off_grid (t)));
@@ -271,8 +276,8 @@ pull_ticks (GstElement * sink, RunResult * r, guint run)
 }
 
 static void
-run_once (const gchar * ticks, WfSynth * synth, const Lips * l, GRand * rand,
-    guint run, RunResult * r)
+run_once (const gchar *ticks, WfSynth *synth, const Lips *l, GRand *rand,
+    guint run, RunResult *r)
 {
   GstClockTime start = (GstClockTime) (g_rand_double (rand) * PERIOD
       * GST_SECOND / TEST_FPS);
@@ -286,8 +291,10 @@ run_once (const gchar * ticks, WfSynth * synth, const Lips * l, GRand * rand,
 
   /* 1 s of ticks is three ticks; the grid repeats, the frames do not */
   desc = g_strdup_printf ("wftestsrc is-live=true seed=%u ! appsink name=m "
-      "sync=false %s num-buffers=100 ! audio/x-raw,format=S16LE,rate=%u,"
-      "channels=1 ! appsink name=a sync=false", SEED, ticks, RATE);
+                          "sync=false %s num-buffers=100 ! "
+                          "audio/x-raw,format=S16LE,rate=%u,"
+                          "channels=1 ! appsink name=a sync=false",
+      SEED, ticks, RATE);
   p = gst_parse_launch (desc, &err);
   fail_unless (p != NULL, "%s: %s", desc, err ? err->message : "?");
   g_free (desc);
@@ -296,18 +303,18 @@ run_once (const gchar * ticks, WfSynth * synth, const Lips * l, GRand * rand,
 
   /* the running time starts at `start` when the pipeline plays (a pipeline
    * resets its start time on READY -> PAUSED, so set it in PAUSED) */
-  fail_unless (gst_element_set_state (p, GST_STATE_PAUSED)
-      != GST_STATE_CHANGE_FAILURE);
+  fail_unless (
+      gst_element_set_state (p, GST_STATE_PAUSED) != GST_STATE_CHANGE_FAILURE);
   gst_element_set_start_time (p, start);
-  fail_unless (gst_element_set_state (p, GST_STATE_PLAYING)
-      != GST_STATE_CHANGE_FAILURE);
+  fail_unless (
+      gst_element_set_state (p, GST_STATE_PLAYING) != GST_STATE_CHANGE_FAILURE);
   pull_frames (msink, synth, l, FRAMES, gap, pts, &have, r, frame, run);
   /* a pause of any length: the running time stops, the frames go on */
-  fail_unless (gst_element_set_state (p, GST_STATE_PAUSED)
-      != GST_STATE_CHANGE_FAILURE);
+  fail_unless (
+      gst_element_set_state (p, GST_STATE_PAUSED) != GST_STATE_CHANGE_FAILURE);
   g_usleep (g_rand_int_range (rand, 0, 50000));
-  fail_unless (gst_element_set_state (p, GST_STATE_PLAYING)
-      != GST_STATE_CHANGE_FAILURE);
+  fail_unless (
+      gst_element_set_state (p, GST_STATE_PLAYING) != GST_STATE_CHANGE_FAILURE);
   pull_frames (msink, synth, l, FRAMES, gap, pts, &have, r, frame, run);
   pull_ticks (asink, r, run);
   fail_unless (r->ticks >= 3, "run %u: %u ticks", run, r->ticks);
@@ -320,18 +327,21 @@ run_once (const gchar * ticks, WfSynth * synth, const Lips * l, GRand * rand,
       continue;
     t = to_s (pts[i]);
     d = t - (r->tick0 + TICK_S * round ((t - r->tick0) / TICK_S));
-    fail_unless (fabs (d) <= TOL_S, "run %u (start %" GST_TIME_FORMAT
-        "): a mouth opening at PTS %.4f s, %+.3f ms from its tick", run,
-        GST_TIME_ARGS (start), t, d * 1000);
+    fail_unless (fabs (d) <= TOL_S,
+        "run %u (start %" GST_TIME_FORMAT
+        "): a mouth opening at PTS %.4f s, %+.3f ms from its tick",
+        run, GST_TIME_ARGS (start), t, d * 1000);
     r->sync_max = MAX (r->sync_max, fabs (d));
     r->onsets++;
   }
-  g_print ("run %u: start %" GST_TIME_FORMAT ", first frame at %"
-      GST_TIME_FORMAT ", %u frames (%u identified), max |PTS - k/fps| %.3f ms,"
-      " %u ticks (max off grid %.3f ms), %u openings, max |mouth - tick| "
-      "%.3f ms\n", run, GST_TIME_ARGS (start), GST_TIME_ARGS (pts[0]),
-      r->frames, r->unique, r->mesh_max * 1000, r->ticks, r->tick_max * 1000,
-      r->onsets, r->sync_max * 1000);
+  g_print ("run %u: start %" GST_TIME_FORMAT
+           ", first frame at %" GST_TIME_FORMAT
+           ", %u frames (%u identified), max |PTS - k/fps| %.3f ms,"
+           " %u ticks (max off grid %.3f ms), %u openings, max |mouth - tick| "
+           "%.3f ms\n",
+      run, GST_TIME_ARGS (start), GST_TIME_ARGS (pts[0]), r->frames, r->unique,
+      r->mesh_max * 1000, r->ticks, r->tick_max * 1000, r->onsets,
+      r->sync_max * 1000);
 
   gst_element_set_state (p, GST_STATE_NULL);
   gst_object_unref (msink);
@@ -343,12 +353,13 @@ run_once (const gchar * ticks, WfSynth * synth, const Lips * l, GRand * rand,
 GST_START_TEST (test_live_sources_in_step)
 {
   gchar *ticks = read_ticks ();
-  guint32 seed = g_getenv ("WF_TEST_SEED") ?
-      (guint32) g_ascii_strtoull (g_getenv ("WF_TEST_SEED"), NULL, 10) : 1;
+  guint32 seed = g_getenv ("WF_TEST_SEED")
+      ? (guint32) g_ascii_strtoull (g_getenv ("WF_TEST_SEED"), NULL, 10)
+      : 1;
   GRand *rand = g_rand_new_with_seed (seed);
   int st = WF_OK;
-  WfSynth *synth = wf_synth_new (WF_PATTERN_TALKING_HEAD, 0, SEED,
-      TEST_FPS, &st);
+  WfSynth *synth = wf_synth_new (WF_PATTERN_TALKING_HEAD, 0, SEED, TEST_FPS,
+      &st);
   float *frame;
   Lips l;
   guint onsets = 0, unique = 0;
@@ -361,15 +372,18 @@ GST_START_TEST (test_live_sources_in_step)
     RunResult r = { 0 };
 
     run_once (ticks, synth, &l, rand, run, &r);
-    fail_unless (r.unique >= r.frames / 2, "run %u: only %u of %u frames "
-        "identified", run, r.unique, r.frames);
+    fail_unless (r.unique >= r.frames / 2,
+        "run %u: only %u of %u frames "
+        "identified",
+        run, r.unique, r.frames);
     onsets += r.onsets;
     unique += r.unique;
   }
   /* about one opening every half second: the check has something to check */
   fail_unless (onsets >= RUNS, "%u mouth openings in %u runs", onsets, RUNS);
   g_print ("%u runs: %u frames identified, %u mouth openings, all within "
-      "%.0f ms of their ticks\n", RUNS, unique, onsets, TOL_S * 1000);
+           "%.0f ms of their ticks\n",
+      RUNS, unique, onsets, TOL_S * 1000);
   g_free (frame);
   wf_synth_free (synth);
   g_rand_free (rand);

@@ -9,7 +9,7 @@
 #include "rtpwftest.h"
 
 static WfFrameType
-frame_type (GstBuffer * b)
+frame_type (GstBuffer *b)
 {
   GstMapInfo map;
   WfFrameType t = WF_FRAME_P;
@@ -22,8 +22,8 @@ frame_type (GstBuffer * b)
 
 /* The whole stream through pay ! depay; checks every frame bit-exact. */
 static void
-roundtrip (const WfScene * scene, guint n, guint key_int, WfTestMotion motion,
-    const gchar * props, guint max_packet, guint * fragments)
+roundtrip (const WfScene *scene, guint n, guint key_int, WfTestMotion motion,
+    const gchar *props, guint max_packet, guint *fragments)
 {
   GstCaps *coded, *rtp_caps, *out_caps;
   GstBuffer **f = wftest_encode (scene, n, motion, FALSE, &coded,
@@ -41,8 +41,8 @@ roundtrip (const WfScene * scene, guint n, guint key_int, WfTestMotion motion,
     PktInfo pi = pkt_info (p);
 
     if (max_packet)
-      fail_unless (gst_buffer_get_size (p) <= max_packet, "packet %u: %"
-          G_GSIZE_FORMAT " bytes", i, gst_buffer_get_size (p));
+      fail_unless (gst_buffer_get_size (p) <= max_packet,
+          "packet %u: %" G_GSIZE_FORMAT " bytes", i, gst_buffer_get_size (p));
     if (pi.h.type == WF_RTP_FRAGMENT)
       frag++;
     push_pkt (h, p);
@@ -129,7 +129,8 @@ GST_START_TEST (test_caps_and_sdp_config)
   record = g_base64_decode (b64, &size);
   fail_unless_equals_int (wf_rtp_config_parse (record, size, &cfg, &parsed),
       WF_OK);
-  fail_unless_equals_int (wf_scene_checksum (parsed), wf_scene_checksum (scene));
+  fail_unless_equals_int (wf_scene_checksum (parsed),
+      wf_scene_checksum (scene));
   fail_unless_equals_int (cfg.fps_n, TEST_FPS);
   fail_unless_equals_int (cfg.profile, WF_PROFILE_PAPER);
   g_free (record);
@@ -183,8 +184,8 @@ GST_START_TEST (test_empty_runs)
       marked += pi.marker;
       if (pi.marker && marked == 1) {
         /* the run's timestamp is its first frame's (the base class floors) */
-        gint32 d = (gint32) (pi.ts - first_empty * 3000 -
-            pkt_info (g_ptr_array_index (pkts, 0)).ts);
+        gint32 d = (gint32) (pi.ts - first_empty * 3000
+            - pkt_info (g_ptr_array_index (pkts, 0)).ts);
 
         fail_unless (d >= -1 && d <= 1, "run timestamp off by %d", d);
       }
@@ -214,7 +215,7 @@ GST_END_TEST;
 
 /* Frame indices (by PTS) preceded by config packets. */
 static GArray *
-config_frames (GPtrArray * pkts)
+config_frames (GPtrArray *pkts)
 {
   guint32 ts0 = pkt_info (g_ptr_array_index (pkts, 0)).ts;
   GArray *at = g_array_new (FALSE, FALSE, sizeof (guint));
@@ -230,8 +231,9 @@ config_frames (GPtrArray * pkts)
 
       g_array_append_val (at, k);
       /* the whole config, then the frame with the same timestamp */
-      while (j < pkts->len && (next = pkt_info (g_ptr_array_index (pkts,
-                      j))).h.type == WF_RTP_CONFIG)
+      while (j < pkts->len
+          && (next = pkt_info (g_ptr_array_index (pkts, j))).h.type
+              == WF_RTP_CONFIG)
         j++;
       fail_unless (j < pkts->len);
       fail_unless_equals_int (next.ts, pi.ts);
@@ -249,9 +251,9 @@ GST_START_TEST (test_config_schedule)
     const gchar *props;
     guint n, step;
   } cases[] = {
-    {"config-interval=0 mtu=120", 1, 0},        /* only at the start */
-    {"config-interval=-1", 9, 10},      /* before every I-frame */
-    {"config-interval=1", 3, 30},       /* 1 s at 30 fps: 0, 30, 60 */
+    { "config-interval=0 mtu=120", 1, 0 }, /* only at the start */
+    { "config-interval=-1", 9, 10 },       /* before every I-frame */
+    { "config-interval=1", 3, 30 },        /* 1 s at 30 fps: 0, 30, 60 */
   };
   WfScene *scene = wftest_grid_scene (6, 1.0f);
   GstCaps *coded, *rtp_caps;
@@ -265,8 +267,7 @@ GST_START_TEST (test_config_schedule)
 
     fail_unless_equals_int (at->len, cases[c].n);
     for (i = 0; i < at->len; i++)
-      fail_unless_equals_int (g_array_index (at, guint, i),
-          cases[c].step * i);
+      fail_unless_equals_int (g_array_index (at, guint, i), cases[c].step * i);
     if (c == 0)
       fail_unless (pkt_info (g_ptr_array_index (pkts, 0)).h.count > 1,
           "the config should be fragmented at mtu 120");
@@ -289,8 +290,8 @@ GST_START_TEST (test_config_on_key_request)
       "wfenc key-int-max=0");
   GstHarness *h = pay_harness (coded,
       "config-interval=0 config-min-interval=0");
-  GPtrArray *pkts = g_ptr_array_new_with_free_func ((GDestroyNotify)
-      gst_buffer_unref);
+  GPtrArray *pkts = g_ptr_array_new_with_free_func (
+      (GDestroyNotify) gst_buffer_unref);
   GstEvent *e;
   gboolean forwarded = FALSE;
   GArray *at;
@@ -299,8 +300,8 @@ GST_START_TEST (test_config_on_key_request)
   while ((e = gst_harness_try_pull_upstream_event (h)))
     gst_event_unref (e);
   fail_unless (gst_harness_push_upstream_event (h,
-          gst_video_event_new_upstream_force_key_unit (GST_CLOCK_TIME_NONE,
-              TRUE, 1)));
+      gst_video_event_new_upstream_force_key_unit (GST_CLOCK_TIME_NONE, TRUE,
+          1)));
   /* the request goes on upstream to the encoder */
   while ((e = gst_harness_try_pull_upstream_event (h))) {
     forwarded |= gst_video_event_is_force_key_unit (e);
@@ -316,8 +317,8 @@ GST_START_TEST (test_config_on_key_request)
 
   /* a downstream force-key-unit (wfenc before its I-frame) does the same */
   fail_unless (gst_harness_push_event (h,
-          gst_video_event_new_downstream_force_key_unit (wftest_pts (10),
-              wftest_pts (10), wftest_pts (10), TRUE, 2)));
+      gst_video_event_new_downstream_force_key_unit (wftest_pts (10),
+          wftest_pts (10), wftest_pts (10), TRUE, 2)));
   fail_unless_equals_int (gst_harness_push (h, gst_buffer_ref (f[9])),
       GST_FLOW_OK);
   fail_unless_equals_uint64 (stat_of (h, "rtpwfpay", "configs-sent"), 3);
@@ -340,8 +341,8 @@ GST_START_TEST (test_config_request_rate)
   GstBuffer **f = wftest_encode (scene, 45, motion_all, FALSE, &coded,
       "wfenc key-int-max=0");
   GstHarness *h = pay_harness (coded, "config-interval=0");
-  GPtrArray *pkts = g_ptr_array_new_with_free_func ((GDestroyNotify)
-      gst_buffer_unref);
+  GPtrArray *pkts = g_ptr_array_new_with_free_func (
+      (GDestroyNotify) gst_buffer_unref);
   const guint req[] = { 5, 10, 15, 20, 40, 45 };
   guint i, from = 0;
   GstEvent *e;
@@ -352,8 +353,8 @@ GST_START_TEST (test_config_request_rate)
     while ((e = gst_harness_try_pull_upstream_event (h)))
       gst_event_unref (e);
     fail_unless (gst_harness_push_upstream_event (h,
-            gst_video_event_new_upstream_force_key_unit (GST_CLOCK_TIME_NONE,
-                TRUE, i + 1)));
+        gst_video_event_new_upstream_force_key_unit (GST_CLOCK_TIME_NONE, TRUE,
+            i + 1)));
   }
   /* the start, and the request at 1.33 s; not those at 0.17-0.67 s */
   fail_unless_equals_uint64 (stat_of (h, "rtpwfpay", "configs-sent"), 2);
@@ -384,8 +385,9 @@ GST_START_TEST (test_pay_latency)
         GST_FLOW_OK);
     gst_harness_set_upstream_latency (h, 33 * GST_MSECOND);
     fail_unless_equals_uint64 (gst_harness_query_latency (h),
-        33 * GST_MSECOND + gst_util_uint64_scale_ceil ((runs[i] - 1) *
-            GST_SECOND, 1, TEST_FPS));
+        33 * GST_MSECOND
+            + gst_util_uint64_scale_ceil ((runs[i] - 1) * GST_SECOND, 1,
+                TEST_FPS));
     gst_harness_teardown (h);
     g_free (props);
   }
@@ -397,8 +399,8 @@ GST_START_TEST (test_pay_latency)
 GST_END_TEST;
 
 static guint64
-element_stat (GstElement * pipe, const gchar * name, const gchar * prop,
-    const gchar * field)
+element_stat (GstElement *pipe, const gchar *name, const gchar *prop,
+    const gchar *field)
 {
   GstElement *e = gst_bin_get_by_name (GST_BIN (pipe), name);
   GstStructure *s = NULL;
@@ -415,9 +417,11 @@ element_stat (GstElement * pipe, const gchar * name, const gchar * prop,
 GST_START_TEST (test_pipeline)
 {
   GError *err = NULL;
-  GstElement *pipe = gst_parse_launch ("wftestsrc num-buffers=60 ! "
+  GstElement *pipe = gst_parse_launch (
+      "wftestsrc num-buffers=60 ! "
       "wfenc key-int-max=15 ! rtpwfpay name=p mtu=400 config-interval=-1 ! "
-      "rtpwfdepay name=d ! wfdec name=w ! fakesink", &err);
+      "rtpwfdepay name=d ! wfdec name=w ! fakesink",
+      &err);
   GstBus *bus;
   GstMessage *msg;
 
@@ -439,7 +443,8 @@ GST_START_TEST (test_pipeline)
    * than one every 15 when its adaptive range widens) */
   fail_unless (element_stat (pipe, "w", "stats", "i-frames") >= 4);
   fail_unless_equals_uint64 (element_stat (pipe, "p", "wf-stats",
-          "configs-sent"), element_stat (pipe, "w", "stats", "i-frames"));
+                                 "configs-sent"),
+      element_stat (pipe, "w", "stats", "i-frames"));
   gst_element_set_state (pipe, GST_STATE_NULL);
   gst_object_unref (bus);
   gst_object_unref (pipe);

@@ -6,10 +6,10 @@
 
 /* Events of type `type` the depay pushed downstream. */
 static GPtrArray *
-events_of (GstHarness * h, GstEventType type)
+events_of (GstHarness *h, GstEventType type)
 {
-  GPtrArray *out = g_ptr_array_new_with_free_func ((GDestroyNotify)
-      gst_event_unref);
+  GPtrArray *out = g_ptr_array_new_with_free_func (
+      (GDestroyNotify) gst_event_unref);
   GstEvent *e;
 
   while ((e = gst_harness_try_pull_event (h))) {
@@ -23,7 +23,7 @@ events_of (GstHarness * h, GstEventType type)
 
 /* Index of the output buffer with this PTS, or -1. */
 static gint
-find_pts (GPtrArray * out, GstClockTime pts)
+find_pts (GPtrArray *out, GstClockTime pts)
 {
   guint i;
 
@@ -96,20 +96,20 @@ GST_START_TEST (test_packet_lost_event)
   for (i = 0; i < ps->pkts->len; i++) {
     GstBuffer *p = g_ptr_array_index (ps->pkts, i);
     PktInfo pi = pkt_info (p);
-    guint k = (guint) gst_util_uint64_scale_round (GST_BUFFER_PTS (p),
-        TEST_FPS, GST_SECOND);
+    guint k = (guint) gst_util_uint64_scale_round (GST_BUFFER_PTS (p), TEST_FPS,
+        GST_SECOND);
 
     if (k == 7 && pi.h.type == WF_RTP_FRAME) {
       /* a whole frame lost: the jitterbuffer says so */
       fail_unless (gst_harness_push_event (h,
-              packet_lost_event (wftest_pts (7), wftest_pts (1))));
+          packet_lost_event (wftest_pts (7), wftest_pts (1))));
       continue;
     }
     if (k == 10 && pi.h.type == WF_RTP_CONFIG && !cfg_dropped) {
       /* a config packet lost: its I-frame still arrives, no GAP for it */
       cfg_dropped = TRUE;
-      fail_unless (gst_harness_push_event (h,
-              packet_lost_event (wftest_pts (10), 0)));
+      fail_unless (
+          gst_harness_push_event (h, packet_lost_event (wftest_pts (10), 0)));
       continue;
     }
     push_pkt (h, p);
@@ -119,7 +119,7 @@ GST_START_TEST (test_packet_lost_event)
   fail_unless_equals_int (out->len, 19);
   fail_unless_equals_int (find_pts (out, wftest_pts (7)), -1);
   fail_unless (GST_BUFFER_FLAG_IS_SET (g_ptr_array_index (out, 7),
-          GST_BUFFER_FLAG_DISCONT));
+      GST_BUFFER_FLAG_DISCONT));
   fail_unless (find_pts (out, wftest_pts (10)) == 9);
   /* no GAP: frame 8's counter tells wfdec; the lost config costs nothing */
   gaps = events_of (h, GST_EVENT_GAP);
@@ -170,14 +170,14 @@ GST_START_TEST (test_duplicates_and_reordering)
    * order */
   ps = stream_new (4, 10, motion_all, 0, NULL);
   h = depay_harness (ps->rtp_caps);
-  fail_unless_equals_int (ps->pkts->len, 11);   /* config + 10 frames */
+  fail_unless_equals_int (ps->pkts->len, 11); /* config + 10 frames */
   for (i = 0; i < ps->pkts->len; i++)
     push_pkt (h, g_ptr_array_index (ps->pkts, i == 5 ? 6 : i == 6 ? 5 : i));
   out = pull_all (h);
   fail_unless_equals_int (out->len, 9);
   for (i = 1; i < out->len; i++)
-    fail_unless (GST_BUFFER_PTS (g_ptr_array_index (out, i)) >
-        GST_BUFFER_PTS (g_ptr_array_index (out, i - 1)));
+    fail_unless (GST_BUFFER_PTS (g_ptr_array_index (out, i))
+        > GST_BUFFER_PTS (g_ptr_array_index (out, i - 1)));
   fail_unless_equals_uint64 (stat_of (h, "rtpwfdepay", "late"), 1);
   g_ptr_array_unref (out);
   gst_harness_teardown (h);
@@ -196,8 +196,10 @@ GST_START_TEST (test_join_mid_stream)
   guint i, requests = 0, waiting = 0;
 
   g_object_set (h->element, "keyframe-request-interval", (guint64) 0, NULL);
-  fail_unless (gst_structure_get_string (gst_caps_get_structure
-          (ps->rtp_caps, 0), "config") == NULL);
+  fail_unless (
+      gst_structure_get_string (gst_caps_get_structure (ps->rtp_caps, 0),
+          "config")
+      == NULL);
   for (i = 0; i < ps->pkts->len; i++) {
     GstBuffer *p = g_ptr_array_index (ps->pkts, i);
 
@@ -219,7 +221,7 @@ GST_START_TEST (test_join_mid_stream)
   for (i = 0; i < out->len; i++)
     assert_same_frame (g_ptr_array_index (out, i), ps->f[20 + i], 20 + i);
   fail_unless (GST_BUFFER_FLAG_IS_SET (g_ptr_array_index (out, 0),
-          GST_BUFFER_FLAG_DISCONT));
+      GST_BUFFER_FLAG_DISCONT));
   /* every packet while waiting is skipped and asks for a key unit */
   fail_unless_equals_uint64 (stat_of (h, "rtpwfdepay", "skipped"), waiting);
   fail_unless_equals_uint64 (stat_of (h, "rtpwfdepay", "config-received"), 2);
@@ -239,7 +241,7 @@ GST_END_TEST;
 
 /* A copy of RTP packet p with its payload replaced by data. */
 static GstBuffer *
-with_payload (GstBuffer * p, const guint8 * data, guint size)
+with_payload (GstBuffer *p, const guint8 *data, guint size)
 {
   GstRTPBuffer in = GST_RTP_BUFFER_INIT, out = GST_RTP_BUFFER_INIT;
   GstBuffer *b = gst_rtp_buffer_new_allocate (size, 0, 0);
@@ -263,7 +265,8 @@ GST_START_TEST (test_garbage)
   Stream *ps = stream_new (8, 20, motion_all, 5, "mtu=300 config-interval=-1");
   guint64 rng = 20240501;
   GstHarness *joined = depay_harness (ps->rtp_caps);
-  GstCaps *bare = gst_caps_from_string ("application/x-rtp, "
+  GstCaps *bare = gst_caps_from_string (
+      "application/x-rtp, "
       "media=application, clock-rate=90000, encoding-name=X-WIREFRAME");
   GstHarness *fresh = depay_harness (bare);
   GstHarness *hs[2] = { joined, fresh };
@@ -308,8 +311,7 @@ GST_START_TEST (test_garbage)
         for (j = 0; j < len; j++)
           m[j] = (guint8) wfrng_next (&rng);
         if (len)
-          m[0] = (guint8) (0x40 | (wfrng_range (&rng, 0, 8) << 3)
-              | (m[0] & 4));
+          m[0] = (guint8) (0x40 | (wfrng_range (&rng, 0, 8) << 3) | (m[0] & 4));
         gst_harness_push (h, with_payload (p, m, len));
         pushed += 2;
       }
@@ -504,8 +506,7 @@ GST_START_TEST (test_lost_at_end)
         GST_FLOW_OK);
   }
   fail_unless (gst_harness_push_event (h,
-          packet_lost_event (wftest_pts (16), wftest_pts (20) -
-              wftest_pts (16))));
+      packet_lost_event (wftest_pts (16), wftest_pts (20) - wftest_pts (16))));
   fail_unless (gst_harness_push_event (h, gst_event_new_eos ()));
   while ((b = gst_harness_try_pull (h))) {
     fail_unless_equals_uint64 (GST_BUFFER_PTS (b), wftest_pts (n));

@@ -5,7 +5,7 @@
 
 /* Frame index of every packet (config packets: -1), from the timestamps. */
 static gint *
-packet_frames (GPtrArray * pkts)
+packet_frames (GPtrArray *pkts)
 {
   gint *idx = g_new (gint, pkts->len);
   guint i;
@@ -14,9 +14,10 @@ packet_frames (GPtrArray * pkts)
     GstBuffer *p = g_ptr_array_index (pkts, i);
     PktInfo pi = pkt_info (p);
 
-    idx[i] = pi.h.type == WF_RTP_CONFIG ? -1 :
-        (gint) gst_util_uint64_scale_round (GST_BUFFER_PTS (p), TEST_FPS,
-        GST_SECOND);
+    idx[i] = pi.h.type == WF_RTP_CONFIG
+        ? -1
+        : (gint) gst_util_uint64_scale_round (GST_BUFFER_PTS (p), TEST_FPS,
+            GST_SECOND);
   }
   return idx;
 }
@@ -24,14 +25,14 @@ packet_frames (GPtrArray * pkts)
 /* What came out of rtpwfdepay ! wfdec for a set of dropped packets. */
 typedef struct
 {
-  float *frames;                /* n * nf decoded */
-  GPtrArray *coded;             /* the depayloader's output buffers */
+  float *frames;    /* n * nf decoded */
+  GPtrArray *coded; /* the depayloader's output buffers */
   guint gaps;
   guint64 partial, slices_lost, frames_lost, bad, concealed, decoded;
 } Received;
 
 static void
-received_clear (Received * r)
+received_clear (Received *r)
 {
   g_free (r->frames);
   g_ptr_array_unref (r->coded);
@@ -39,13 +40,13 @@ received_clear (Received * r)
 
 /* Keeps what the depayloader pushes: buffers (for their flags), GAPs. */
 static GstPadProbeReturn
-depay_probe (GstPad * pad, GstPadProbeInfo * info, gpointer data)
+depay_probe (GstPad *pad, GstPadProbeInfo *info, gpointer data)
 {
   Received *r = data;
 
   if (info->type & GST_PAD_PROBE_TYPE_BUFFER)
-    g_ptr_array_add (r->coded, gst_buffer_ref (GST_PAD_PROBE_INFO_BUFFER
-            (info)));
+    g_ptr_array_add (r->coded,
+        gst_buffer_ref (GST_PAD_PROBE_INFO_BUFFER (info)));
   else if (GST_EVENT_TYPE (GST_PAD_PROBE_INFO_EVENT (info)) == GST_EVENT_GAP)
     r->gaps++;
   return GST_PAD_PROBE_OK;
@@ -54,8 +55,8 @@ depay_probe (GstPad * pad, GstPadProbeInfo * info, gpointer data)
 /* Pushes pkts (minus those with drop[i]) through rtpwfdepay ! wfdec; for
  * each dropped packet a GstRTPPacketLost event as rtpjitterbuffer sends. */
 static void
-receive (const Seq * q, GPtrArray * pkts, GstCaps * rtp_caps,
-    const gboolean * drop, Received * r)
+receive (const Seq *q, GPtrArray *pkts, GstCaps *rtp_caps, const gboolean *drop,
+    Received *r)
 {
   GstHarness *h = gst_harness_new_parse ("rtpwfdepay ! wfdec");
   GstElement *d = gst_harness_find_element (h, "rtpwfdepay");
@@ -68,15 +69,16 @@ receive (const Seq * q, GPtrArray * pkts, GstCaps * rtp_caps,
   r->frames = g_new0 (float, q->n * q->nf);
   r->coded = g_ptr_array_new_with_free_func ((GDestroyNotify) gst_buffer_unref);
   /* keep what the depayloader pushes, to check flags */
-  gst_pad_add_probe (depay_src, GST_PAD_PROBE_TYPE_BUFFER |
-      GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM, depay_probe, r, NULL);
+  gst_pad_add_probe (depay_src,
+      GST_PAD_PROBE_TYPE_BUFFER | GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM,
+      depay_probe, r, NULL);
   gst_harness_set_src_caps (h, gst_caps_ref (rtp_caps));
   for (i = 0; i < pkts->len; i++) {
     GstBuffer *p = g_ptr_array_index (pkts, i);
 
     if (drop && drop[i]) {
       fail_unless (gst_harness_push_event (h,
-              packet_lost_event (GST_BUFFER_PTS (p), 0)));
+          packet_lost_event (GST_BUFFER_PTS (p), 0)));
       continue;
     }
     push_pkt (h, p);
@@ -127,7 +129,7 @@ receive (const Seq * q, GPtrArray * pkts, GstCaps * rtp_caps,
 
 /* PSNR of frame `at` of a decoded sequence (WfMetrics over frames 0..at). */
 static double
-frame_psnr (const Seq * q, const float *dec, guint at)
+frame_psnr (const Seq *q, const float *dec, guint at)
 {
   WfMetrics *m = wf_metrics_new (q->scene, q->n);
   WfMetricsFrame mf;
@@ -136,14 +138,15 @@ frame_psnr (const Seq * q, const float *dec, guint at)
   memset (&mf, 0, sizeof (mf));
   for (k = 0; k <= at; k++)
     fail_unless_equals_int (wf_metrics_add (m, q->frames + k * q->nf,
-            dec + k * q->nf, &mf), WF_OK);
+                                dec + k * q->nf, &mf),
+        WF_OK);
   wf_metrics_free (m);
   fail_unless (mf.has_psnr);
   return mf.psnr_db;
 }
 
 static double
-mean_psnr (const Seq * q, const float *dec)
+mean_psnr (const Seq *q, const float *dec)
 {
   WfMetrics *m = wf_metrics_new (q->scene, q->n);
   WfMetricsSummary sum;
@@ -151,7 +154,8 @@ mean_psnr (const Seq * q, const float *dec)
 
   for (k = 0; k < q->n; k++)
     fail_unless_equals_int (wf_metrics_add (m, q->frames + k * q->nf,
-            dec + k * q->nf, NULL), WF_OK);
+                                dec + k * q->nf, NULL),
+        WF_OK);
   wf_metrics_summary (m, &sum);
   wf_metrics_free (m);
   return sum.mean_psnr_db;
@@ -164,7 +168,7 @@ mean_psnr (const Seq * q, const float *dec)
  * PSNR beats dropping the whole frame, which is a lost frame (no output
  * from the depayloader, a GAP, wfdec conceals it). */
 static void
-sliced_loss (Seq * q)
+sliced_loss (Seq *q)
 {
   GstCaps *coded, *rtp_caps;
   GstBuffer **f = encode_seq (q, "max-slice-size=1372", &coded);
@@ -199,8 +203,10 @@ sliced_loss (Seq * q)
   fail_unless (gst_buffer_get_size (f[at]) > 1400);
   fail_unless (count[at] >= 3, "frame %u in %u packets", at, count[at]);
   g_print ("%s: %u vertices, %u frames, mtu 1400: %.2f packets per frame "
-      "(frame %u: %u), %" G_GUINT64_FORMAT " coded bytes, %" G_GUINT64_FORMAT
-      " RTP bytes (headers included, configs excluded): overhead %.1f %%\n",
+           "(frame %u: %u), %" G_GUINT64_FORMAT
+           " coded bytes, %" G_GUINT64_FORMAT
+           " RTP bytes (headers included, configs excluded): overhead %.1f "
+           "%%\n",
       q->name, q->scene->num_vertices, q->n, (double) media_pkts / q->n, at,
       count[at], coded_bytes, rtp_bytes,
       100.0 * ((double) rtp_bytes / coded_bytes - 1.0));
@@ -237,7 +243,8 @@ sliced_loss (Seq * q)
 
       fail_unless_equals_uint64 (GST_BUFFER_PTS (o), wftest_pts (k));
       fail_unless_equals_int (GST_BUFFER_FLAG_IS_SET (o,
-              GST_BUFFER_FLAG_DISCONT), k == 0 || k == at);
+                                  GST_BUFFER_FLAG_DISCONT),
+          k == 0 || k == at);
       if (k != at)
         assert_same_frame (o, f[k], k);
     }
@@ -252,25 +259,26 @@ sliced_loss (Seq * q)
   {
     const gsize lo = 3 * (gsize) lh.first_vertex;
     const gsize hi = lo + 3 * (gsize) lh.num_vertices;
-    const float *got = one.frames + at * q->nf, *want = full.frames + at * q->nf;
+    const float *got = one.frames + at * q->nf,
+                *want = full.frames + at * q->nf;
     const float *prev = full.frames + (at - 1) * q->nf;
     gsize j, differ = 0;
 
     for (j = 0; j < q->nf; j++) {
       if (j >= lo && j < hi) {
         /* concealed: wfdec's default repeats the previous frame */
-        fail_unless (got[j] == prev[j], "sample %" G_GSIZE_FORMAT
-            " not concealed", j);
+        fail_unless (got[j] == prev[j],
+            "sample %" G_GSIZE_FORMAT " not concealed", j);
         differ += got[j] != want[j];
       } else {
-        fail_unless (got[j] == want[j], "sample %" G_GSIZE_FORMAT
-            " of an arrived slice differs", j);
+        fail_unless (got[j] == want[j],
+            "sample %" G_GSIZE_FORMAT " of an arrived slice differs", j);
       }
     }
     fail_unless (differ > 0);
     /* frames before the loss are untouched */
-    fail_unless (memcmp (one.frames, full.frames,
-            at * q->nf * sizeof (float)) == 0);
+    fail_unless (
+        memcmp (one.frames, full.frames, at * q->nf * sizeof (float)) == 0);
   }
 
   /* every packet of frame `at` dropped: a lost frame */
@@ -284,17 +292,20 @@ sliced_loss (Seq * q)
   fail_unless_equals_int (whole.gaps, 0);
   fail_unless_equals_uint64 (whole.frames_lost, 1);
   fail_unless (GST_BUFFER_FLAG_IS_SET (g_ptr_array_index (whole.coded, at),
-          GST_BUFFER_FLAG_DISCONT));
-  fail_unless_equals_uint64 (GST_BUFFER_PTS (g_ptr_array_index (whole.coded,
-              at)), wftest_pts (at + 1));
-  fail_unless (memcmp (whole.frames + at * q->nf, full.frames + (at - 1) *
-          q->nf, q->nf * sizeof (float)) == 0);
+      GST_BUFFER_FLAG_DISCONT));
+  fail_unless_equals_uint64 (GST_BUFFER_PTS (
+                                 g_ptr_array_index (whole.coded, at)),
+      wftest_pts (at + 1));
+  fail_unless (memcmp (whole.frames + at * q->nf,
+                   full.frames + (at - 1) * q->nf, q->nf * sizeof (float))
+      == 0);
 
   psnr_one = frame_psnr (q, one.frames, at);
   psnr_whole = frame_psnr (q, whole.frames, at);
   g_print ("%s frame %u: lossless %.2f dB, one of %u packets lost %.2f dB, "
-      "whole frame lost %.2f dB\n", q->name, at,
-      frame_psnr (q, full.frames, at), count[at], psnr_one, psnr_whole);
+           "whole frame lost %.2f dB\n",
+      q->name, at, frame_psnr (q, full.frames, at), count[at], psnr_one,
+      psnr_whole);
   fail_unless (psnr_one > psnr_whole + 3.0, "%.2f vs %.2f dB", psnr_one,
       psnr_whole);
   received_clear (&one);
@@ -317,8 +328,8 @@ sliced_loss (Seq * q)
     fail_unless_equals_uint64 (one.partial, sliced);
     fail_unless_equals_uint64 (one.concealed, 0);
     g_print ("%s, one random packet of every frame lost: mean PSNR %.2f dB "
-        "(lossless %.2f dB)\n", q->name, mean_psnr (q, one.frames),
-        mean_psnr (q, full.frames));
+             "(lossless %.2f dB)\n",
+        q->name, mean_psnr (q, one.frames), mean_psnr (q, full.frames));
     received_clear (&one);
   }
 
@@ -343,7 +354,7 @@ sliced_loss (Seq * q)
       received_clear (&whole);
     }
     g_print ("%s, over %u frames, each alone: one random packet lost "
-        "%.2f dB, the whole frame lost %.2f dB (mean frame PSNR)\n",
+             "%.2f dB, the whole frame lost %.2f dB (mean frame PSNR)\n",
         q->name, m, sum_one / m, sum_whole / m);
   }
 
@@ -438,8 +449,9 @@ GST_START_TEST (test_profile_predictive)
 
   seq_synth (&q, WF_PATTERN_CLOTH, 1500, 8);
   f = encode_seq (&q, "profile=predictive max-slice-size=600", &coded);
-  fail_unless_equals_string (gst_structure_get_string
-      (gst_caps_get_structure (coded, 0), "profile"), "predictive");
+  fail_unless_equals_string (
+      gst_structure_get_string (gst_caps_get_structure (coded, 0), "profile"),
+      "predictive");
   pkts = pay_all (coded, f, q.n, "mtu=628", &rtp_caps);
   b64 = gst_structure_get_string (gst_caps_get_structure (rtp_caps, 0),
       "config");
@@ -450,7 +462,8 @@ GST_START_TEST (test_profile_predictive)
   g_free (rec);
   /* in-band config only: a receiver without SDP */
   {
-    GstCaps *bare = gst_caps_from_string ("application/x-rtp, "
+    GstCaps *bare = gst_caps_from_string (
+        "application/x-rtp, "
         "media=application, clock-rate=90000, encoding-name=X-WIREFRAME");
 
     h = depay_harness (bare);
@@ -463,8 +476,10 @@ GST_START_TEST (test_profile_predictive)
   for (i = 0; i < q.n; i++)
     assert_same_frame (g_ptr_array_index (out, i), f[i], i);
   out_caps = gst_pad_get_current_caps (h->sinkpad);
-  fail_unless_equals_string (gst_structure_get_string
-      (gst_caps_get_structure (out_caps, 0), "profile"), "predictive");
+  fail_unless_equals_string (
+      gst_structure_get_string (gst_caps_get_structure (out_caps, 0),
+          "profile"),
+      "predictive");
   fail_unless (receiver_caps_equal (out_caps, coded));
   gst_caps_unref (out_caps);
   g_ptr_array_unref (out);

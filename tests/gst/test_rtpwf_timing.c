@@ -24,16 +24,16 @@ GST_START_TEST (test_reference_timestamp_meta)
   fail_unless_equals_int (out->len, 35);
   for (i = 0; i < out->len; i++) {
     GstBuffer *b = g_ptr_array_index (out, i);
-    GstReferenceTimestampMeta *m =
-        gst_buffer_get_reference_timestamp_meta (b, ntp);
+    GstReferenceTimestampMeta *m = gst_buffer_get_reference_timestamp_meta (b,
+        ntp);
     guint count = 0;
     gpointer state = NULL;
     GstMeta *meta;
 
     fail_unless (m != NULL, "frame %u has no reference timestamp", i);
-    fail_unless (ABS ((gint64) m->timestamp - (gint64) (base +
-                wftest_pts (i))) <= 1, "frame %u: %" GST_TIME_FORMAT, i,
-        GST_TIME_ARGS (m->timestamp - base));
+    fail_unless (ABS ((gint64) m->timestamp - (gint64) (base + wftest_pts (i)))
+            <= 1,
+        "frame %u: %" GST_TIME_FORMAT, i, GST_TIME_ARGS (m->timestamp - base));
     while ((meta = gst_buffer_iterate_meta_filtered (b, &state,
                 GST_REFERENCE_TIMESTAMP_META_API_TYPE)))
       count++;
@@ -92,7 +92,7 @@ GST_END_TEST;
  * distance, where the depayloader keeps the packet PTS (test_clamped_pts
  * has a PTS beyond that). */
 static void
-jittered_pts (const gchar * name, guint vertices, const gchar * enc_props,
+jittered_pts (const gchar *name, guint vertices, const gchar *enc_props,
     WfRtpType want, gboolean shuffle)
 {
   Seq q;
@@ -119,12 +119,12 @@ jittered_pts (const gchar * name, guint vertices, const gchar * enc_props,
       guint32 ts = pkt_info (g_ptr_array_index (pkts, start)).ts;
       guint end = start + 1, j;
 
-      while (end < pkts->len
-          && pkt_info (g_ptr_array_index (pkts, end)).ts == ts)
+      while (
+          end < pkts->len && pkt_info (g_ptr_array_index (pkts, end)).ts == ts)
         end++;
       for (j = end - 1; j > start; j--) {
-        guint o = start + (guint) wfrng_range (&rng, 0, (gint32) (j -
-                start + 1));
+        guint o = start
+            + (guint) wfrng_range (&rng, 0, (gint32) (j - start + 1));
         gpointer t = pkts->pdata[j];
 
         pkts->pdata[j] = pkts->pdata[o];
@@ -142,8 +142,8 @@ jittered_pts (const gchar * name, guint vertices, const gchar * enc_props,
     k = (guint) gst_util_uint64_scale_round (GST_BUFFER_PTS (p), TEST_FPS,
         GST_SECOND);
     /* a skew drift of 0.5 ms per frame and +-6 ms per packet */
-    GST_BUFFER_PTS (p) = (GstClockTime) ((gint64) wftest_pts (k) + 100 *
-        GST_MSECOND + (gint64) k * 500 * GST_USECOND + j);
+    GST_BUFFER_PTS (p) = (GstClockTime) ((gint64) wftest_pts (k)
+        + 100 * GST_MSECOND + (gint64) k * 500 * GST_USECOND + j);
     if (pi.h.type != WF_RTP_CONFIG) {
       fail_unless (pi.h.type == (guint) want, "%s: packet type %d", name,
           pi.h.type);
@@ -161,12 +161,14 @@ jittered_pts (const gchar * name, guint vertices, const gchar * enc_props,
   fail_unless_equals_int (out->len, q.n);
   for (i = 0; i < out->len; i++) {
     GstBuffer *b = g_ptr_array_index (out, i);
-    gdouble d = ((gdouble) GST_BUFFER_PTS (b) - (gdouble) first_pts[i]) /
-        GST_MSECOND;
+    gdouble d = ((gdouble) GST_BUFFER_PTS (b) - (gdouble) first_pts[i])
+        / GST_MSECOND;
 
     worst = MAX (worst, ABS (d));
-    fail_unless (ABS (d) <= 1.0, "%s%s: frame %u at %+.3f ms from its "
-        "first packet", name, shuffle ? " (shuffled)" : "", i, d);
+    fail_unless (ABS (d) <= 1.0,
+        "%s%s: frame %u at %+.3f ms from its "
+        "first packet",
+        name, shuffle ? " (shuffled)" : "", i, d);
     GST_BUFFER_PTS (b) = GST_BUFFER_PTS (f[i]);
     assert_same_frame (b, f[i], i);
   }
@@ -212,13 +214,15 @@ GST_START_TEST (test_restart_timestamps)
     for (i = 0; i < ps->pkts->len; i++) {
       GstBuffer *p = g_ptr_array_index (ps->pkts, i);
 
-      fail_unless_equals_int (gst_harness_push (h, retime (p, jumps[w],
-                  GST_BUFFER_PTS (p) + wftest_pts (30))), GST_FLOW_OK);
+      fail_unless_equals_int (gst_harness_push (h,
+                                  retime (p, jumps[w],
+                                      GST_BUFFER_PTS (p) + wftest_pts (30))),
+          GST_FLOW_OK);
     }
     out = pull_all (h);
     fail_unless_equals_int (out->len, 60);
     fail_unless (GST_BUFFER_FLAG_IS_SET (g_ptr_array_index (out, 30),
-            GST_BUFFER_FLAG_RESYNC));
+        GST_BUFFER_FLAG_RESYNC));
     fail_unless_equals_uint64 (stat_of (h, "rtpwfdepay", "restarts"), 1);
     fail_unless_equals_uint64 (stat_of (h, "rtpwfdepay", "late"), 0);
     g_ptr_array_unref (out);
@@ -242,8 +246,9 @@ GST_START_TEST (test_first_frame_early)
     GstBuffer *p = g_ptr_array_index (ps->pkts, i);
 
     if (GST_BUFFER_PTS (p) == wftest_pts (0)) {
-      fail_unless_equals_int (gst_harness_push (h, retime (p, -3000,
-                  GST_BUFFER_PTS (p))), GST_FLOW_OK);
+      fail_unless_equals_int (gst_harness_push (h,
+                                  retime (p, -3000, GST_BUFFER_PTS (p))),
+          GST_FLOW_OK);
     } else {
       push_pkt (h, p);
     }

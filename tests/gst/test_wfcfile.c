@@ -12,7 +12,7 @@
 #define KEY_INT 10
 
 static gchar *
-temp_path (const gchar * name)
+temp_path (const gchar *name)
 {
   gchar *base = g_strdup_printf ("%d-%s", (int) getpid (), name);
   gchar *path = g_build_filename (g_get_tmp_dir (), base, NULL);
@@ -22,7 +22,7 @@ temp_path (const gchar * name)
 }
 
 static void
-run_to_eos (const gchar * desc)
+run_to_eos (const gchar *desc)
 {
   GError *err = NULL;
   GstElement *p = gst_parse_launch (desc, &err);
@@ -31,8 +31,8 @@ run_to_eos (const gchar * desc)
 
   fail_unless (p != NULL, "%s: %s", desc, err ? err->message : "?");
   bus = gst_element_get_bus (p);
-  fail_unless (gst_element_set_state (p, GST_STATE_PLAYING) !=
-      GST_STATE_CHANGE_FAILURE);
+  fail_unless (
+      gst_element_set_state (p, GST_STATE_PLAYING) != GST_STATE_CHANGE_FAILURE);
   m = gst_bus_timed_pop_filtered (bus, 60 * GST_SECOND,
       GST_MESSAGE_EOS | GST_MESSAGE_ERROR);
   fail_unless (m != NULL && GST_MESSAGE_TYPE (m) == GST_MESSAGE_EOS,
@@ -45,12 +45,13 @@ run_to_eos (const gchar * desc)
 
 /* Records FRAMES frames of the talking head; returns the file's path. */
 static gchar *
-record (const gchar * name, const gchar * enc_opts)
+record (const gchar *name, const gchar *enc_opts)
 {
   gchar *path = temp_path (name);
   gchar *desc = g_strdup_printf ("wftestsrc num-buffers=%d ! wfenc "
-      "key-int-max=%d %s ! wfcmux ! filesink location=%s", FRAMES, KEY_INT,
-      enc_opts, path);
+                                 "key-int-max=%d %s ! wfcmux ! filesink "
+                                 "location=%s",
+      FRAMES, KEY_INT, enc_opts, path);
 
   run_to_eos (desc);
   g_free (desc);
@@ -59,20 +60,20 @@ record (const gchar * name, const gchar * enc_opts)
 
 /* All buffers of an appsink pipeline, played to EOS. */
 static GPtrArray *
-collect (const gchar * desc)
+collect (const gchar *desc)
 {
   GError *err = NULL;
   GstElement *p = gst_parse_launch (desc, &err);
   GstElement *sink;
-  GPtrArray *out = g_ptr_array_new_with_free_func ((GDestroyNotify)
-      gst_buffer_unref);
+  GPtrArray *out = g_ptr_array_new_with_free_func (
+      (GDestroyNotify) gst_buffer_unref);
   GstSample *s;
 
   fail_unless (p != NULL, "%s: %s", desc, err ? err->message : "?");
   sink = gst_bin_get_by_name (GST_BIN (p), "out");
   g_object_set (sink, "sync", FALSE, NULL);
-  fail_unless (gst_element_set_state (p, GST_STATE_PLAYING) !=
-      GST_STATE_CHANGE_FAILURE);
+  fail_unless (
+      gst_element_set_state (p, GST_STATE_PLAYING) != GST_STATE_CHANGE_FAILURE);
   while ((s = gst_app_sink_pull_sample (GST_APP_SINK (sink)))) {
     g_ptr_array_add (out, gst_buffer_ref (gst_sample_get_buffer (s)));
     gst_sample_unref (s);
@@ -99,11 +100,12 @@ GST_START_TEST (test_record_is_wfc)
 
   fail_unless (g_file_get_contents (path, &data, &size, NULL));
   fail_unless_equals_int (wf_container_read_header ((guint8 *) data, size,
-          &scene, &fps, &pos), WF_OK);
+                              &scene, &fps, &pos),
+      WF_OK);
   fail_unless (fps == 30.0);
   fail_unless_equals_int (scene->num_nodes, 8);
   coded = collect ("wftestsrc num-buffers=60 ! wfenc key-int-max=10 ! "
-      "appsink name=out");
+                   "appsink name=out");
   fail_unless_equals_int (coded->len, FRAMES);
   while (pos < size) {
     const uint8_t *f;
@@ -112,7 +114,8 @@ GST_START_TEST (test_record_is_wfc)
     GstBuffer *b;
 
     fail_unless_equals_int (wf_container_next_frame ((guint8 *) data + pos,
-            size - pos, &f, &fs, &rs), WF_OK);
+                                size - pos, &f, &fs, &rs),
+        WF_OK);
     fail_unless (n < coded->len);
     b = g_ptr_array_index (coded, n);
     gst_buffer_map (b, &m, GST_MAP_READ);
@@ -146,21 +149,21 @@ peek_data (gpointer d, gint64 offset, guint size)
   Peek *p = d;
 
   return offset >= 0 && (guint64) offset + size <= p->size ? p->data + offset
-      : NULL;
+                                                           : NULL;
 }
 
 static void
-peek_suggest (gpointer d, guint prob, GstCaps * caps)
+peek_suggest (gpointer d, guint prob, GstCaps *caps)
 {
   Peek *p = d;
 
   fail_unless (gst_structure_has_name (gst_caps_get_structure (caps, 0),
-          "application/x-wfc"));
+      "application/x-wfc"));
   p->prob = prob;
 }
 
 static guint
-wfc_probability (const guint8 * data, gsize size)
+wfc_probability (const guint8 *data, gsize size)
 {
   GstPluginFeature *f = gst_registry_lookup_feature (gst_registry_get (),
       "application/x-wfc");
@@ -181,7 +184,8 @@ GST_START_TEST (test_typefind)
 {
   gchar *path = record ("wf-tf.wfc", "");
   gchar *desc = g_strdup_printf ("filesrc location=%s ! typefind name=tf ! "
-      "fakesink", path);
+                                 "fakesink",
+      path);
   GstElement *p = gst_parse_launch (desc, NULL), *tf;
   GstCaps *caps = NULL;
   gchar *data = NULL;
@@ -189,12 +193,12 @@ GST_START_TEST (test_typefind)
 
   tf = gst_bin_get_by_name (GST_BIN (p), "tf");
   gst_element_set_state (p, GST_STATE_PAUSED);
-  fail_unless (gst_element_get_state (p, NULL, NULL, 30 * GST_SECOND) ==
-      GST_STATE_CHANGE_SUCCESS);
+  fail_unless (gst_element_get_state (p, NULL, NULL, 30 * GST_SECOND)
+      == GST_STATE_CHANGE_SUCCESS);
   g_object_get (tf, "caps", &caps, NULL);
   fail_unless (caps != NULL);
   fail_unless (gst_structure_has_name (gst_caps_get_structure (caps, 0),
-          "application/x-wfc"));
+      "application/x-wfc"));
   gst_caps_unref (caps);
   gst_element_set_state (p, GST_STATE_NULL);
   gst_object_unref (tf);
@@ -224,12 +228,13 @@ GST_END_TEST;
 /* filesrc ! wfcdemux (pull), queue'd (push) and decodebin give the frames
  * of a straight encode ! decode, with the original timestamps. */
 static void
-check_playback (const gchar * enc_opts)
+check_playback (const gchar *enc_opts)
 {
   gchar *path = record ("wf-play.wfc", enc_opts);
   gchar *ref_desc = g_strdup_printf ("wftestsrc num-buffers=%d ! wfenc "
-      "key-int-max=%d %s ! wfdec ! appsink name=out", FRAMES, KEY_INT,
-      enc_opts);
+                                     "key-int-max=%d %s ! wfdec ! appsink "
+                                     "name=out",
+      FRAMES, KEY_INT, enc_opts);
   GPtrArray *ref = collect (ref_desc);
   const gchar *routes[] = {
     " ! wfcdemux ! wfdec ! appsink name=out",
@@ -280,7 +285,8 @@ GST_START_TEST (test_decodebin_elements)
 {
   gchar *path = record ("wf-db.wfc", "");
   gchar *desc = g_strdup_printf ("filesrc location=%s ! decodebin name=db ! "
-      "appsink name=out", path);
+                                 "appsink name=out",
+      path);
   GstElement *p = gst_parse_launch (desc, NULL);
   GstElement *db = gst_bin_get_by_name (GST_BIN (p), "db");
   GstElement *sink = gst_bin_get_by_name (GST_BIN (p), "out");
@@ -332,13 +338,13 @@ typedef struct Seeker
 } Seeker;
 
 static GstPadProbeReturn
-first_after_flush (GstPad * pad, GstPadProbeInfo * info, gpointer data)
+first_after_flush (GstPad *pad, GstPadProbeInfo *info, gpointer data)
 {
   Seeker *s = data;
 
   if (info->type & GST_PAD_PROBE_TYPE_EVENT_FLUSH) {
-    if (GST_EVENT_TYPE (GST_PAD_PROBE_INFO_EVENT (info)) ==
-        GST_EVENT_FLUSH_STOP)
+    if (GST_EVENT_TYPE (GST_PAD_PROBE_INFO_EVENT (info))
+        == GST_EVENT_FLUSH_STOP)
       s->flushed = TRUE;
   } else if (s->flushed) {
     s->flushed = FALSE;
@@ -348,11 +354,11 @@ first_after_flush (GstPad * pad, GstPadProbeInfo * info, gpointer data)
 }
 
 static void
-seeker_open (Seeker * s, const gchar * path, gboolean decode)
+seeker_open (Seeker *s, const gchar *path, gboolean decode)
 {
   gchar *desc = g_strdup_printf ("filesrc location=%s ! wfcdemux %s ! "
-      "appsink name=out sync=false", path, decode ? "! wfdec name=last" :
-      "name=last");
+                                 "appsink name=out sync=false",
+      path, decode ? "! wfdec name=last" : "name=last");
   GstElement *last;
   GstPad *pad;
 
@@ -361,8 +367,9 @@ seeker_open (Seeker * s, const gchar * path, gboolean decode)
   s->sink = gst_bin_get_by_name (GST_BIN (s->pipe), "out");
   last = gst_bin_get_by_name (GST_BIN (s->pipe), "last");
   pad = gst_element_get_static_pad (last, "src");
-  gst_pad_add_probe (pad, GST_PAD_PROBE_TYPE_BUFFER |
-      GST_PAD_PROBE_TYPE_EVENT_FLUSH, first_after_flush, s, NULL);
+  gst_pad_add_probe (pad,
+      GST_PAD_PROBE_TYPE_BUFFER | GST_PAD_PROBE_TYPE_EVENT_FLUSH,
+      first_after_flush, s, NULL);
   gst_object_unref (pad);
   gst_object_unref (last);
   gst_element_set_state (s->pipe, GST_STATE_PAUSED);
@@ -372,7 +379,7 @@ seeker_open (Seeker * s, const gchar * path, gboolean decode)
 }
 
 static void
-seeker_close (Seeker * s)
+seeker_close (Seeker *s)
 {
   gst_element_set_state (s->pipe, GST_STATE_NULL);
   gst_object_unref (s->sink);
@@ -382,13 +389,13 @@ seeker_close (Seeker * s)
 
 /* Seeks to frame `target`'s time (plus 1 ms); returns the preroll sample. */
 static GstSample *
-seeker_seek (Seeker * s, guint target, GstSeekFlags flags)
+seeker_seek (Seeker *s, guint target, GstSeekFlags flags)
 {
   GstClockTime t = wftest_pts (target) + GST_MSECOND;
 
   gst_buffer_replace (&s->first, NULL);
   fail_unless (gst_element_seek_simple (s->pipe, GST_FORMAT_TIME,
-          GST_SEEK_FLAG_FLUSH | flags, t));
+      GST_SEEK_FLAG_FLUSH | flags, t));
   fail_unless (gst_element_get_state (s->pipe, NULL, NULL, 30 * GST_SECOND)
       == GST_STATE_CHANGE_SUCCESS);
   fail_unless (s->first != NULL);
@@ -399,7 +406,7 @@ GST_START_TEST (test_seek)
 {
   gchar *path = record ("wf-seek.wfc", "");
   GPtrArray *ref = collect ("wftestsrc num-buffers=60 ! wfenc key-int-max=10 "
-      "! wfdec ! appsink name=out");
+                            "! wfdec ! appsink name=out");
   const guint targets[] = { 0, 9, 10, 11, 23, 37, 59, 5 };
   Seeker coded, raw;
   guint i;
@@ -422,8 +429,8 @@ GST_START_TEST (test_seek)
     fail_unless_equals_uint64 (GST_BUFFER_PTS (b), wftest_pts (key));
     fail_if (GST_BUFFER_FLAG_IS_SET (b, GST_BUFFER_FLAG_DELTA_UNIT));
     fail_unless_equals_uint64 (seg->start, wftest_pts (key));
-    fail_unless (gst_element_query_position (coded.pipe, GST_FORMAT_TIME,
-            &pos));
+    fail_unless (
+        gst_element_query_position (coded.pipe, GST_FORMAT_TIME, &pos));
     fail_unless_equals_uint64 (pos, wftest_pts (key));
     gst_sample_unref (smp);
 
@@ -479,7 +486,8 @@ GST_START_TEST (test_damaged)
   fail_unless (g_file_get_contents (path, &data, &size, NULL));
   fail_unless (g_file_set_contents (cut, data, size - 3, NULL));
   desc = g_strdup_printf ("filesrc location=%s ! wfcdemux ! wfdec ! "
-      "appsink name=out", cut);
+                          "appsink name=out",
+      cut);
   got = collect (desc);
   fail_unless_equals_int (got->len, FRAMES - 1);
   g_ptr_array_unref (got);
@@ -525,10 +533,12 @@ GST_START_TEST (test_hostile_files)
 
   fail_unless (g_file_get_contents (path, &data, &size, NULL));
   fail_unless_equals_int (wf_container_read_header ((guint8 *) data, size,
-          &scene, &fps, &header), WF_OK);
+                              &scene, &fps, &header),
+      WF_OK);
   wf_scene_free (scene);
   desc = g_strdup_printf ("filesrc location=%s ! wfcdemux ! wfdec ! "
-      "fakesink", bad);
+                          "fakesink",
+      bad);
   for (i = 0; i < 40; i++) {
     gchar *copy = g_memdup2 (data, size);
     gsize n = size;
@@ -578,16 +588,19 @@ GST_END_TEST;
  * 24000/1001 come back as the fractions they were, and so do the PTS. */
 GST_START_TEST (test_fractional_rate)
 {
-  const gint rates[][2] = { {30000, 1001}, {24000, 1001}, {25, 1} };
+  const gint rates[][2] = { { 30000, 1001 }, { 24000, 1001 }, { 25, 1 } };
   guint r;
 
   for (r = 0; r < G_N_ELEMENTS (rates); r++) {
     gchar *path = temp_path ("wf-rate.wfc");
     gchar *desc = g_strdup_printf ("wftestsrc num-buffers=12 ! "
-        "application/x-wireframe,framerate=%d/%d ! wfenc ! wfcmux ! "
-        "filesink location=%s", rates[r][0], rates[r][1], path);
+                                   "application/x-wireframe,framerate=%d/%d ! "
+                                   "wfenc ! wfcmux ! "
+                                   "filesink location=%s",
+        rates[r][0], rates[r][1], path);
     gchar *play = g_strdup_printf ("filesrc location=%s ! wfcdemux ! "
-        "appsink name=out", path);
+                                   "appsink name=out",
+        path);
     GstElement *p;
     GstElement *sink;
     GstSample *s;
@@ -601,8 +614,9 @@ GST_START_TEST (test_fractional_rate)
     gst_element_set_state (p, GST_STATE_PLAYING);
     while ((s = gst_app_sink_pull_sample (GST_APP_SINK (sink)))) {
       if (k == 0)
-        fail_unless (gst_structure_get_fraction (gst_caps_get_structure
-                (gst_sample_get_caps (s), 0), "framerate", &n, &d));
+        fail_unless (gst_structure_get_fraction (
+            gst_caps_get_structure (gst_sample_get_caps (s), 0), "framerate",
+            &n, &d));
       fail_unless_equals_uint64 (GST_BUFFER_PTS (gst_sample_get_buffer (s)),
           gst_util_uint64_scale (k, (guint64) rates[r][1] * GST_SECOND,
               rates[r][0]));
@@ -610,8 +624,10 @@ GST_START_TEST (test_fractional_rate)
       k++;
     }
     fail_unless_equals_int (k, 12);
-    fail_unless (n == rates[r][0] && d == rates[r][1], "%d/%d came back as "
-        "%d/%d", rates[r][0], rates[r][1], n, d);
+    fail_unless (n == rates[r][0] && d == rates[r][1],
+        "%d/%d came back as "
+        "%d/%d",
+        rates[r][0], rates[r][1], n, d);
     gst_element_set_state (p, GST_STATE_NULL);
     gst_object_unref (sink);
     gst_object_unref (p);

@@ -5,13 +5,13 @@
 #include <gst/video/video.h>
 
 static GstCaps *
-grid_caps (const WfScene * scene)
+grid_caps (const WfScene *scene)
 {
   return wf_gst_caps_new_raw (scene, TEST_FPS, 1);
 }
 
 static GstHarness *
-enc_harness (const WfScene * scene, const gchar * desc)
+enc_harness (const WfScene *scene, const gchar *desc)
 {
   GstHarness *h = gst_harness_new_parse (desc);
 
@@ -21,14 +21,14 @@ enc_harness (const WfScene * scene, const gchar * desc)
 
 /* A counter of wfdec's stats. */
 static guint64
-stat_of (GstHarness * h, const gchar * field)
+stat_of (GstHarness *h, const gchar *field)
 {
   return wftest_harness_stat (h, "wfdec", "stats", field);
 }
 
 /* Counts upstream force-key-unit events seen at the harness source. */
 static guint
-count_key_requests (GstHarness * h)
+count_key_requests (GstHarness *h)
 {
   GstEvent *e;
   guint n = 0;
@@ -65,15 +65,15 @@ GST_START_TEST (test_enc_caps)
   s = gst_caps_get_structure (caps, 0);
   fail_unless (gst_structure_has_name (s, WF_CAPS_CODED_NAME));
   fail_unless_equals_string (gst_structure_get_string (s, "profile"), "paper");
-  fail_unless_equals_string (gst_structure_get_string (s, "range"),
-      "adaptive");
+  fail_unless_equals_string (gst_structure_get_string (s, "range"), "adaptive");
   fail_unless (gst_structure_get_int (s, "levels", &levels));
   fail_unless_equals_int (levels, 128);
   parsed = wf_gst_caps_parse (caps, WF_CAPS_CODED_NAME, &n, &d, &err);
   fail_unless (parsed != NULL, "%s", err);
   fail_unless_equals_int (n, TEST_FPS);
   fail_unless_equals_int (d, 1);
-  fail_unless_equals_int (wf_scene_checksum (parsed), wf_scene_checksum (scene));
+  fail_unless_equals_int (wf_scene_checksum (parsed),
+      wf_scene_checksum (scene));
   wf_scene_free (parsed);
   gst_caps_unref (caps);
   gst_harness_teardown (h);
@@ -97,7 +97,8 @@ GST_START_TEST (test_enc_flags)
     GstMapInfo map;
 
     fail_unless (GST_BUFFER_FLAG_IS_SET (f[k], GST_BUFFER_FLAG_DELTA_UNIT)
-        == !key, "frame %u", k);
+            == !key,
+        "frame %u", k);
     gst_buffer_map (f[k], &map, GST_MAP_READ);
     fail_unless_equals_int (wf_frame_peek (map.data, map.size, &type, &number),
         WF_OK);
@@ -149,8 +150,8 @@ GST_START_TEST (test_enc_force_key_unit)
     gst_event_unref (e);
 
   fail_unless (gst_harness_push_upstream_event (h,
-          gst_video_event_new_upstream_force_key_unit (GST_CLOCK_TIME_NONE,
-              TRUE, 7)));
+      gst_video_event_new_upstream_force_key_unit (GST_CLOCK_TIME_NONE, TRUE,
+          7)));
   gst_harness_push (h, wftest_frame_buffer (scene, 3));
   /* the downstream force-key-unit event precedes the I-frame */
   while ((e = gst_harness_try_pull_event (h))) {
@@ -159,7 +160,7 @@ GST_START_TEST (test_enc_force_key_unit)
       gboolean all;
 
       fail_unless (gst_video_event_parse_downstream_force_key_unit (e, &ts,
-              NULL, &running, &all, &count));
+          NULL, &running, &all, &count));
       fail_unless_equals_uint64 (ts, wftest_pts (3));
       fail_unless_equals_uint64 (running, wftest_pts (3));
       fail_unless (all);
@@ -206,7 +207,7 @@ GST_START_TEST (test_enc_levels_live_change)
   gst_buffer_unref (buf);
   caps = gst_pad_get_current_caps (h->sinkpad);
   fail_unless (gst_structure_get_int (gst_caps_get_structure (caps, 0),
-          "levels", &levels));
+      "levels", &levels));
   fail_unless_equals_int (levels, 64);
   gst_caps_unref (caps);
   gst_harness_teardown (h);
@@ -223,8 +224,9 @@ GST_START_TEST (test_enc_clipping_warned)
   /* range=fixed with a range-limit far below the motion: counted in
    * "clipped" and one warning; the default adaptive range never clips */
   for (variant = 0; variant < 2; variant++) {
-    GstHarness *h = enc_harness (scene, variant == 0 ?
-        "wfenc range=fixed range-limit=0.001 key-int-max=1" : "wfenc");
+    GstHarness *h = enc_harness (scene,
+        variant == 0 ? "wfenc range=fixed range-limit=0.001 key-int-max=1"
+                     : "wfenc");
     GstBus *bus = wftest_attach_bus (h);
     GstMessage *msg;
     guint64 clipped = G_MAXUINT64;
@@ -232,8 +234,9 @@ GST_START_TEST (test_enc_clipping_warned)
 
     gst_harness_play (h);
     for (k = 0; k < 6; k++) {
-      fail_unless_equals_int (gst_harness_push (h, wftest_frame_buffer (scene,
-                  k)), GST_FLOW_OK);
+      fail_unless_equals_int (gst_harness_push (h,
+                                  wftest_frame_buffer (scene, k)),
+          GST_FLOW_OK);
       gst_buffer_unref (gst_harness_pull (h));
     }
     GstElement *enc = gst_harness_find_element (h, "wfenc");
@@ -323,8 +326,9 @@ GST_START_TEST (test_enc_lowdelay_max_error)
     if (k == 6)
       gst_harness_set (h, "wfenc", "max-error", 0.0001f, NULL);
     wftest_grid_frame (scene, k, orig);
-    fail_unless_equals_int (gst_harness_push (h, wftest_frame_buffer (scene,
-                k)), GST_FLOW_OK);
+    fail_unless_equals_int (gst_harness_push (h,
+                                wftest_frame_buffer (scene, k)),
+        GST_FLOW_OK);
     out = gst_harness_pull (h);
     fail_unless (out != NULL);
     fail_unless (gst_buffer_map (out, &map, GST_MAP_READ));
@@ -400,12 +404,14 @@ GST_START_TEST (test_roundtrip_matches_core)
 
     wftest_grid_frame (scene, k, orig);
     fail_unless_equals_int (wf_encoder_encode (enc, orig, coded,
-            wf_encoder_frame_bound (enc), &written, NULL), WF_OK);
-    fail_unless_equals_int (wf_decoder_decode (dec, coded, written, core,
-            NULL), WF_OK);
+                                wf_encoder_frame_bound (enc), &written, NULL),
+        WF_OK);
+    fail_unless_equals_int (wf_decoder_decode (dec, coded, written, core, NULL),
+        WF_OK);
 
-    fail_unless_equals_int (gst_harness_push (h, wftest_frame_buffer (scene,
-                k)), GST_FLOW_OK);
+    fail_unless_equals_int (gst_harness_push (h,
+                                wftest_frame_buffer (scene, k)),
+        GST_FLOW_OK);
     out = gst_harness_pull (h);
     fail_unless_equals_uint64 (GST_BUFFER_PTS (out), wftest_pts (k));
     gst_buffer_map (out, &map, GST_MAP_READ);
@@ -448,23 +454,23 @@ typedef struct
 } DecRun;
 
 static void
-dec_run_start (DecRun * r, const gchar * enc, guint n, const gchar * dec,
-    GstBus ** bus)
+dec_run_start (DecRun *r, const gchar *enc, guint n, const gchar *dec,
+    GstBus **bus)
 {
   GstCaps *caps;
 
   r->scene = wftest_grid_scene (8, 1.0f);
   r->n = n;
   r->f = wftest_encode (r->scene, n, NULL, FALSE, &caps, "%s", enc);
-  r->h = strchr (dec, ' ') ? gst_harness_new_parse (dec) :
-      gst_harness_new (dec);
+  r->h = strchr (dec, ' ') ? gst_harness_new_parse (dec)
+                           : gst_harness_new (dec);
   if (bus)
     *bus = wftest_attach_bus (r->h);
   gst_harness_set_src_caps (r->h, caps);
 }
 
 static void
-dec_run_end (DecRun * r)
+dec_run_end (DecRun *r)
 {
   gst_harness_teardown (r->h);
   wftest_free_frames (r->f, r->n);
@@ -479,7 +485,7 @@ typedef struct
 } StatWant;
 
 static void
-check_stats (GstHarness * h, const StatWant * want, guint n)
+check_stats (GstHarness *h, const StatWant *want, guint n)
 {
   guint i;
 
@@ -490,7 +496,7 @@ check_stats (GstHarness * h, const StatWant * want, guint n)
 /* Pulls the n frames of a regular output timeline: PTS (and duration) of
  * frame k. */
 static void
-check_timeline (GstHarness * h, guint n, gboolean durations)
+check_timeline (GstHarness *h, guint n, gboolean durations)
 {
   guint k;
 
@@ -508,7 +514,7 @@ check_timeline (GstHarness * h, guint n, gboolean durations)
 
 /* One warning on the bus and no error. */
 static void
-check_one_warning (GstBus * bus)
+check_one_warning (GstBus *bus)
 {
   GstMessage *msg = wftest_pop (bus, GST_MESSAGE_WARNING);
 
@@ -522,9 +528,8 @@ check_one_warning (GstBus * bus)
 GST_START_TEST (test_dec_conceal_pts_jump)
 {
   static const guint pushed[] = { 0, 1, 2, 5, 6, 7 };
-  static const StatWant want[] = {
-    {"decoded", 6}, {"concealed", 2}, {"corrupt", 0}
-  };
+  static const StatWant want[] = { { "decoded", 6 }, { "concealed", 2 },
+    { "corrupt", 0 } };
   DecRun r;
   guint k;
 
@@ -548,14 +553,14 @@ GST_END_TEST;
 
 GST_START_TEST (test_dec_conceal_gap_event)
 {
-  static const StatWant want[] = { {"concealed", 2}, {"decoded", 4} };
+  static const StatWant want[] = { { "concealed", 2 }, { "decoded", 4 } };
   DecRun r;
 
   dec_run_start (&r, "wfenc", 6, "wfdec concealment=extrapolate", NULL);
   gst_harness_push (r.h, gst_buffer_ref (r.f[0]));
   gst_harness_push (r.h, gst_buffer_ref (r.f[1]));
-  fail_unless (gst_harness_push_event (r.h, gst_event_new_gap (wftest_pts (2),
-              wftest_pts (4) - wftest_pts (2))));
+  fail_unless (gst_harness_push_event (r.h,
+      gst_event_new_gap (wftest_pts (2), wftest_pts (4) - wftest_pts (2))));
   gst_harness_push (r.h, gst_buffer_ref (r.f[4]));
   gst_harness_push (r.h, gst_buffer_ref (r.f[5]));
   check_timeline (r.h, 6, FALSE);
@@ -612,7 +617,8 @@ GST_START_TEST (test_dec_corrupt_frame)
   fail_unless_equals_int (gst_harness_buffers_in_queue (r.h), 4);
   fail_unless (stat_of (r.h, "corrupt") >= 1);
   fail_unless_equals_uint64 (stat_of (r.h, "decoded")
-      + stat_of (r.h, "concealed"), 4);
+          + stat_of (r.h, "concealed"),
+      4);
   check_one_warning (bus);
   fail_unless (count_key_requests (r.h) >= 1);
 
@@ -626,7 +632,8 @@ GST_END_TEST;
  * time; none once an I-frame arrived. */
 GST_START_TEST (test_dec_request_rate_limit)
 {
-  static const StatWant want[] = { {"keyframe-requests", 4}, {"i-frames", 2} };
+  static const StatWant want[] = { { "keyframe-requests", 4 },
+    { "i-frames", 2 } };
   DecRun r;
   GstBuffer *out;
   guint k;
@@ -655,9 +662,8 @@ GST_END_TEST;
  * shown and key units are asked for; not counted as corrupt. */
 GST_START_TEST (test_dec_join_mid_stream)
 {
-  static const StatWant want[] = {
-    {"corrupt", 0}, {"concealed", 3}, {"decoded", 2}
-  };
+  static const StatWant want[] = { { "corrupt", 0 }, { "concealed", 3 },
+    { "decoded", 2 } };
   DecRun r;
   guint k;
 
@@ -708,9 +714,8 @@ GST_START_TEST (test_dec_bad_caps)
   GstHarness *h = gst_harness_new ("wfdec");
   GstBus *bus = wftest_attach_bus (h);
   GstBuffer *junk = gst_buffer_new_wrapped (g_strdup ("not a model"), 11);
-  GstCaps *caps = gst_caps_new_simple (WF_CAPS_CODED_NAME,
-      "profile", G_TYPE_STRING, "paper",
-      "framerate", GST_TYPE_FRACTION, 30, 1,
+  GstCaps *caps = gst_caps_new_simple (WF_CAPS_CODED_NAME, "profile",
+      G_TYPE_STRING, "paper", "framerate", GST_TYPE_FRACTION, 30, 1,
       "codec_data", GST_TYPE_BUFFER, junk, NULL);
   GstMessage *msg;
 

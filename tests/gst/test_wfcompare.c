@@ -13,7 +13,7 @@ typedef struct
 } Collected;
 
 static void
-run_and_collect (const gchar * desc, Collected * c)
+run_and_collect (const gchar *desc, Collected *c)
 {
   GError *perr = NULL;
   GstElement *p = gst_parse_launch (desc, &perr);
@@ -45,7 +45,7 @@ run_and_collect (const gchar * desc, Collected * c)
           c->summary = gst_structure_copy (s);
         }
         break;
-      case GST_MESSAGE_ERROR:{
+      case GST_MESSAGE_ERROR: {
         GError *err = NULL;
 
         gst_message_parse_error (msg, &err, NULL);
@@ -67,7 +67,7 @@ run_and_collect (const gchar * desc, Collected * c)
 
 /* The same round trip through the core alone. */
 static void
-core_summary (guint key_int, WfMetricsSummary * sum, double *node0)
+core_summary (guint key_int, WfMetricsSummary *sum, double *node0)
 {
   int st;
   WfSynth *synth = wf_synth_new (WF_PATTERN_TALKING_HEAD, 0, 0, 30.0, &st);
@@ -94,7 +94,8 @@ core_summary (guint key_int, WfMetricsSummary * sum, double *node0)
 
     wf_synth_frame (synth, k, orig);
     fail_unless_equals_int (wf_encoder_encode (enc, orig, coded,
-            wf_encoder_frame_bound (enc), &written, NULL), WF_OK);
+                                wf_encoder_frame_bound (enc), &written, NULL),
+        WF_OK);
     fail_unless_equals_int (wf_decoder_decode (dec, coded, written, out, NULL),
         WF_OK);
     fail_unless_equals_int (wf_metrics_add (m, orig, out, NULL), WF_OK);
@@ -119,9 +120,10 @@ GST_START_TEST (test_summary_matches_core)
   const GValue *names, *psnrs;
 
   run_and_collect ("wftestsrc num-buffers=90 ! tee name=t "
-      "t. ! queue ! c.sink_ref "
-      "t. ! queue ! wfenc key-int-max=30 ! wfdec ! c.sink "
-      "wfcompare name=c ! fakesink", &c);
+                   "t. ! queue ! c.sink_ref "
+                   "t. ! queue ! wfenc key-int-max=30 ! wfdec ! c.sink "
+                   "wfcompare name=c ! fakesink",
+      &c);
   fail_unless (c.error == NULL, "%s", c.error);
   fail_unless_equals_int (c.frames, N_FRAMES);
   fail_unless (c.summary != NULL);
@@ -145,8 +147,9 @@ GST_START_TEST (test_summary_matches_core)
   fail_unless (names && psnrs);
   fail_unless_equals_int (gst_value_array_get_size (names), 8);
   fail_unless_equals_int (gst_value_array_get_size (psnrs), 8);
-  fail_unless_equals_float (g_value_get_double (gst_value_array_get_value
-          (psnrs, 0)), node0);
+  fail_unless_equals_float (g_value_get_double (
+                                gst_value_array_get_value (psnrs, 0)),
+      node0);
   gst_structure_free (c.summary);
 }
 
@@ -159,8 +162,9 @@ GST_START_TEST (test_identity)
   double v;
 
   run_and_collect ("wftestsrc num-buffers=30 ! tee name=t "
-      "t. ! queue ! c.sink_ref t. ! queue ! c.sink "
-      "wfcompare name=c ! fakesink", &c);
+                   "t. ! queue ! c.sink_ref t. ! queue ! c.sink "
+                   "wfcompare name=c ! fakesink",
+      &c);
   fail_unless (c.error == NULL, "%s", c.error);
   fail_unless_equals_int (c.frames, 30);
   fail_unless (gst_structure_get_double (c.summary, "max-error", &v));
@@ -181,9 +185,10 @@ GST_START_TEST (test_alignment)
   guint frames = 0;
 
   run_and_collect ("wftestsrc num-buffers=10 ! " WF_CAPS_RAW_NAME
-      ",framerate=15/1 ! c.sink_ref "
-      "wftestsrc num-buffers=20 ! wfenc ! wfdec ! c.sink "
-      "wfcompare name=c ! fakesink", &c);
+                   ",framerate=15/1 ! c.sink_ref "
+                   "wftestsrc num-buffers=20 ! wfenc ! wfdec ! c.sink "
+                   "wfcompare name=c ! fakesink",
+      &c);
   fail_unless (c.error == NULL, "%s", c.error);
   fail_unless_equals_int (c.frames, 10);
   fail_unless (gst_structure_get_uint64 (c.summary, "unmatched", &unmatched));
@@ -200,8 +205,9 @@ GST_START_TEST (test_model_mismatch)
   Collected c;
 
   run_and_collect ("wftestsrc num-buffers=5 ! c.sink_ref "
-      "wftestsrc pattern=sphere num-buffers=5 ! c.sink "
-      "wfcompare name=c ! fakesink", &c);
+                   "wftestsrc pattern=sphere num-buffers=5 ! c.sink "
+                   "wfcompare name=c ! fakesink",
+      &c);
   fail_unless (c.error != NULL);
   fail_unless (strstr (c.error, "model") != NULL, "%s", c.error);
   g_free (c.error);

@@ -11,14 +11,14 @@
 #define KEY_INT 10
 
 static guint64
-stat_of (GstElement * dec, const gchar * field)
+stat_of (GstElement *dec, const gchar *field)
 {
   return wftest_element_stat (dec, "stats", field);
 }
 
 /* The counters' identities (documented in wfdec's stats blurb). */
 static void
-check_counters (GstElement * dec, guint64 out_frames)
+check_counters (GstElement *dec, guint64 out_frames)
 {
   guint64 received = stat_of (dec, "received");
   guint64 decoded = stat_of (dec, "decoded");
@@ -28,9 +28,9 @@ check_counters (GstElement * dec, guint64 out_frames)
   guint64 lost = stat_of (dec, "lost");
 
   fail_unless_equals_uint64 (received, decoded + undecodable + refused);
-  fail_unless_equals_uint64 (refused, stat_of (dec, "late")
-      + stat_of (dec, "foreign") + stat_of (dec, "beyond-limits")
-      + stat_of (dec, "stray"));
+  fail_unless_equals_uint64 (refused,
+      stat_of (dec, "late") + stat_of (dec, "foreign")
+          + stat_of (dec, "beyond-limits") + stat_of (dec, "stray"));
   fail_unless_equals_uint64 (concealed, undecodable + lost);
   fail_unless_equals_uint64 (out_frames, decoded + concealed);
 }
@@ -38,15 +38,15 @@ check_counters (GstElement * dec, guint64 out_frames)
 /* Output of a wfdec run: frames (floats) and their PTS. */
 typedef struct
 {
-  GArray *data;                 /* float */
-  GArray *pts;                  /* GstClockTime */
-  guint nf;                     /* floats per frame */
+  GArray *data; /* float */
+  GArray *pts;  /* GstClockTime */
+  guint nf;     /* floats per frame */
   guint errors, warnings;
-  GstElement *dec;              /* ref, for the stats */
+  GstElement *dec; /* ref, for the stats */
 } Out;
 
 static void
-out_clear (Out * o)
+out_clear (Out *o)
 {
   g_array_unref (o->data);
   g_array_unref (o->pts);
@@ -54,7 +54,7 @@ out_clear (Out * o)
 }
 
 static void
-collect (GstHarness * h, Out * o)
+collect (GstHarness *h, Out *o)
 {
   GstBuffer *b;
 
@@ -71,7 +71,7 @@ collect (GstHarness * h, Out * o)
 }
 
 static void
-count_messages (GstBus * bus, Out * o)
+count_messages (GstBus *bus, Out *o)
 {
   GstMessage *m;
 
@@ -87,8 +87,8 @@ count_messages (GstBus * bus, Out * o)
 /* Pushes bufs[0..n) (each must return FLOW_OK) through `desc` (ending in
  * wfdec) with src caps, then EOS; collects everything. */
 static void
-run_dec (const gchar * desc, GstCaps * caps, GstBuffer ** bufs, guint n,
-    guint nf, Out * o)
+run_dec (const gchar *desc, GstCaps *caps, GstBuffer **bufs, guint n, guint nf,
+    Out *o)
 {
   GstHarness *h = gst_harness_new_parse (desc);
   GstBus *bus = wftest_attach_bus (h);
@@ -114,7 +114,7 @@ run_dec (const gchar * desc, GstCaps * caps, GstBuffer ** bufs, guint n,
 }
 
 static const float *
-frame_of (const Out * o, guint k)
+frame_of (const Out *o, guint k)
 {
   return &g_array_index (o->data, float, (gsize) k * o->nf);
 }
@@ -124,30 +124,35 @@ frame_of (const Out * o, guint k)
  * timestamps, one to one. Before that a damaged frame may cost a short
  * hole (a damaged counter: the frames it made look late are dropped). */
 static void
-check_recovered (const Out * clean, const Out * o, guint from)
+check_recovered (const Out *clean, const Out *o, guint from)
 {
   guint k, j;
   GstClockTime t0 = g_array_index (clean->pts, GstClockTime, from);
 
   fail_unless_equals_int (o->errors, 0);
   for (j = 1; j < o->pts->len; j++)
-    fail_unless (g_array_index (o->pts, GstClockTime, j) >
-        g_array_index (o->pts, GstClockTime, j - 1), "timestamp %u not after "
-        "the one before", j);
+    fail_unless (g_array_index (o->pts, GstClockTime, j)
+            > g_array_index (o->pts, GstClockTime, j - 1),
+        "timestamp %u not after "
+        "the one before",
+        j);
   for (j = 0; j < o->pts->len && g_array_index (o->pts, GstClockTime, j) < t0;
-      j++);
+       j++)
+    ;
   fail_unless_equals_int (o->pts->len - j, clean->pts->len - from);
   for (k = from; k < clean->pts->len; k++, j++) {
     fail_unless_equals_uint64 (g_array_index (o->pts, GstClockTime, j),
         g_array_index (clean->pts, GstClockTime, k));
     fail_unless (memcmp (frame_of (o, j), frame_of (clean, k),
-            o->nf * sizeof (float)) == 0, "frame %u differs", k);
+                     o->nf * sizeof (float))
+            == 0,
+        "frame %u differs", k);
   }
 }
 
 /* A copy of the frames with bufs[at] replaced by `bad` (owned). */
 static GstBuffer **
-with_replaced (GstBuffer ** f, guint n, guint at, GstBuffer * bad)
+with_replaced (GstBuffer **f, guint n, guint at, GstBuffer *bad)
 {
   GstBuffer **b = g_new (GstBuffer *, n);
   guint k;
@@ -187,8 +192,9 @@ GST_START_TEST (test_bitflip_pframe_recovers)
     run_dec ("wfdec", caps, b, N_FRAMES, nf, &o);
     check_recovered (&clean, &o, 2 * KEY_INT);
     /* frames before the damage are untouched */
-    fail_unless (memcmp (frame_of (&o, 12), frame_of (&clean, 12),
-            nf * sizeof (float)) == 0);
+    fail_unless (
+        memcmp (frame_of (&o, 12), frame_of (&clean, 12), nf * sizeof (float))
+        == 0);
     check_counters (o.dec, o.pts->len);
     foreign += stat_of (o.dec, "foreign") > 0;
     tried++;
@@ -216,9 +222,8 @@ GST_START_TEST (test_forged_foreign_frame)
   GstBuffer **f = wftest_encode (scene, N_FRAMES, NULL, TRUE, &caps,
       "wfenc key-int-max=%u", KEY_INT);
   guint nf = scene->num_vertices * 3, v;
-  const GstClockTime when[] = { wftest_pts (13), wftest_pts (13) + 60 *
-        GST_SECOND, 0
-  };
+  const GstClockTime when[] = { wftest_pts (13),
+    wftest_pts (13) + 60 * GST_SECOND, 0 };
   Out clean;
 
   run_dec ("wfdec", caps, f, N_FRAMES, nf, &clean);
@@ -231,7 +236,7 @@ GST_START_TEST (test_forged_foreign_frame)
     forged = gst_buffer_copy_region (f[13], GST_BUFFER_COPY_ALL, 0, 22);
     forged = gst_buffer_make_writable (forged);
     gst_buffer_map (forged, &map, GST_MAP_WRITE);
-    map.data[3] ^= 0x5a;        /* model checksum, low byte */
+    map.data[3] ^= 0x5a; /* model checksum, low byte */
     map.data[4] ^= 0xa5;
     gst_buffer_unmap (forged, &map);
     GST_BUFFER_PTS (forged) = when[v];
@@ -309,7 +314,7 @@ GST_END_TEST;
 /* Renumbers the packets' sequence numbers from 0 (the forged ones take a
  * number of their own, as a packet injected on the path would). */
 static void
-renumber (GPtrArray * pkts)
+renumber (GPtrArray *pkts)
 {
   guint i;
 
@@ -336,8 +341,8 @@ GST_START_TEST (test_forged_rtp_packet)
   GstBuffer **f = wftest_encode (scene, N_FRAMES, NULL, TRUE, &caps,
       "wfenc key-int-max=%u", KEY_INT);
   GstHarness *pay = gst_harness_new ("rtpwfpay");
-  GPtrArray *pkts = g_ptr_array_new_with_free_func ((GDestroyNotify)
-      gst_buffer_unref);
+  GPtrArray *pkts = g_ptr_array_new_with_free_func (
+      (GDestroyNotify) gst_buffer_unref);
   guint nf = scene->num_vertices * 3, k, i, forged_at = 0, pass;
   GstBuffer *b;
   Out res[2];
@@ -361,10 +366,11 @@ GST_START_TEST (test_forged_rtp_packet)
     WfRtpHeader h;
     gsize hs;
 
-    fail_unless (gst_rtp_buffer_map (g_ptr_array_index (pkts, i),
-            GST_MAP_READ, &rtp));
+    fail_unless (
+        gst_rtp_buffer_map (g_ptr_array_index (pkts, i), GST_MAP_READ, &rtp));
     if (wf_rtp_header_parse (gst_rtp_buffer_get_payload (&rtp),
-            gst_rtp_buffer_get_payload_len (&rtp), &h, &hs) == WF_OK
+            gst_rtp_buffer_get_payload_len (&rtp), &h, &hs)
+            == WF_OK
         && h.type == WF_RTP_FRAME && h.number == 13)
       forged_at = i;
     gst_rtp_buffer_unmap (&rtp);
@@ -372,8 +378,8 @@ GST_START_TEST (test_forged_rtp_packet)
   fail_unless (forged_at > 0);
 
   for (pass = 0; pass < 2; pass++) {
-    GPtrArray *seq = g_ptr_array_new_with_free_func ((GDestroyNotify)
-        gst_buffer_unref);
+    GPtrArray *seq = g_ptr_array_new_with_free_func (
+        (GDestroyNotify) gst_buffer_unref);
 
     for (i = 0; i < pkts->len; i++) {
       GstBuffer *p = g_ptr_array_index (pkts, i);
@@ -431,7 +437,7 @@ GST_START_TEST (test_forged_rtp_packet)
 GST_END_TEST;
 
 static GstCaps *
-caps_with_rate (GstCaps * caps, gint n, gint d)
+caps_with_rate (GstCaps *caps, gint n, gint d)
 {
   caps = gst_caps_copy (caps);
   gst_caps_set_simple (caps, "framerate", GST_TYPE_FRACTION, n, d, NULL);
@@ -505,8 +511,8 @@ GST_START_TEST (test_limit_gap)
   GstCaps *caps, *fast;
   GstBuffer **f = wftest_encode (scene, 9501, NULL, TRUE, &caps,
       "wfenc key-int-max=%u", KEY_INT);
-  GstHarness *h =
-      gst_harness_new_parse ("wfdec max-framerate=100000 max-gap=50000000 "
+  GstHarness *h = gst_harness_new_parse (
+      "wfdec max-framerate=100000 max-gap=50000000 "
       "max-vertex-rate=0");
   GstElement *dec = gst_harness_find_element (h, "wfdec");
   GstBuffer *b;
@@ -519,7 +525,7 @@ GST_START_TEST (test_limit_gap)
   GST_BUFFER_PTS (b) = 0;
   fail_unless_equals_int (gst_harness_push (h, b), GST_FLOW_OK);
   b = gst_buffer_copy (f[4000]);
-  GST_BUFFER_PTS (b) = 40 * GST_MSECOND;        /* 3999 lost: filled */
+  GST_BUFFER_PTS (b) = 40 * GST_MSECOND; /* 3999 lost: filled */
   fail_unless_equals_int (gst_harness_push (h, b), GST_FLOW_OK);
   fail_unless_equals_int (gst_harness_buffers_in_queue (h), 4001);
   b = gst_buffer_copy (f[9500]);
@@ -543,17 +549,15 @@ GST_END_TEST;
  * decoded, no error; a model within the limits is taken. */
 GST_START_TEST (test_limit_model)
 {
-  WfScene *big = wftest_grid_scene (16, 1.0f), *small =
-      wftest_grid_scene (8, 1.0f);
+  WfScene *big = wftest_grid_scene (16, 1.0f),
+          *small = wftest_grid_scene (8, 1.0f);
   GstCaps *cbig, *csmall;
   GstBuffer **fb = wftest_encode (big, 3, NULL, TRUE, &cbig,
       "wfenc key-int-max=%u", KEY_INT);
   GstBuffer **fs = wftest_encode (small, 3, NULL, TRUE, &csmall,
       "wfenc key-int-max=%u", KEY_INT);
-  const gchar *props[] = { "wfdec max-vertices=300",
-    "wfdec max-model-bytes=64", "wfdec max-face-indices=1000",
-    "wfdec max-vertex-rate=9000"
-  };
+  const gchar *props[] = { "wfdec max-vertices=300", "wfdec max-model-bytes=64",
+    "wfdec max-face-indices=1000", "wfdec max-vertex-rate=9000" };
   guint p, k;
 
   fail_unless (big->num_vertices > 300 && small->num_vertices <= 300);
@@ -573,11 +577,10 @@ GST_START_TEST (test_limit_model)
     fail_unless_equals_int (o.errors, 0);
     fail_unless_equals_int (o.warnings, 1);
     if (p != 1) {
-      fail_unless (gst_harness_push_event (h,
-              gst_event_new_caps (csmall)));
+      fail_unless (gst_harness_push_event (h, gst_event_new_caps (csmall)));
       for (k = 0; k < 3; k++)
-        fail_unless_equals_int (gst_harness_push (h,
-                gst_buffer_ref (fs[k])), GST_FLOW_OK);
+        fail_unless_equals_int (gst_harness_push (h, gst_buffer_ref (fs[k])),
+            GST_FLOW_OK);
       fail_unless_equals_int (gst_harness_buffers_in_queue (h), 3);
       check_counters (dec, 3);
     }
@@ -619,7 +622,9 @@ check_moved_back (GstClockTime shift, guint moved, gboolean keep_pts)
   fail_unless_equals_int (o.pts->len, N_FRAMES);
   for (k = 0; k < N_FRAMES; k++) {
     fail_unless (memcmp (frame_of (&o, k), frame_of (&clean, k),
-            nf * sizeof (float)) == 0, "frame %u", k);
+                     nf * sizeof (float))
+            == 0,
+        "frame %u", k);
     if (keep_pts)
       fail_unless_equals_uint64 (g_array_index (o.pts, GstClockTime, k),
           GST_BUFFER_PTS (b[k]));
@@ -732,7 +737,8 @@ GST_START_TEST (test_counters_under_loss)
 
   for (seed = 1; seed <= 5; seed++) {
     gchar *desc = g_strdup_printf ("gilbertloss loss-rate=20 burst-length=3 "
-        "seed=%u ! wfdec", seed);
+                                   "seed=%u ! wfdec",
+        seed);
     GstHarness *h = gst_harness_new_parse (desc);
     GstElement *dec = gst_harness_find_element (h, "wfdec");
     GstSegment seg;
@@ -747,7 +753,7 @@ GST_START_TEST (test_counters_under_loss)
     for (k = 0; k < 120; k++) {
       GstBuffer *b = gst_buffer_copy_deep (f[k]);
 
-      if (k % 17 == 5) {        /* a flipped bit now and then */
+      if (k % 17 == 5) { /* a flipped bit now and then */
         GstMapInfo map;
 
         gst_buffer_map (b, &map, GST_MAP_WRITE);

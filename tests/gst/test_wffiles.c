@@ -10,12 +10,12 @@
 
 /* Buffers of an appsink named "out", played to EOS; *caps gets the caps. */
 static GPtrArray *
-collect (const gchar * desc, GstCaps ** caps)
+collect (const gchar *desc, GstCaps **caps)
 {
   GstElement *p = gst_parse_launch (desc, NULL);
   GstElement *sink = gst_bin_get_by_name (GST_BIN (p), "out");
-  GPtrArray *out = g_ptr_array_new_with_free_func ((GDestroyNotify)
-      gst_buffer_unref);
+  GPtrArray *out = g_ptr_array_new_with_free_func (
+      (GDestroyNotify) gst_buffer_unref);
   GstSample *s;
 
   g_object_set (sink, "sync", FALSE, NULL);
@@ -35,7 +35,7 @@ collect (const gchar * desc, GstCaps ** caps)
 
 /* Largest |a - b| over two frames of floats. */
 static double
-frame_diff (GstBuffer * a, const float *b, gsize n)
+frame_diff (GstBuffer *a, const float *b, gsize n)
 {
   GstMapInfo m;
   double d = 0;
@@ -50,7 +50,7 @@ frame_diff (GstBuffer * a, const float *b, gsize n)
 }
 
 static const float *
-frame_data (GstBuffer * b, GstMapInfo * m)
+frame_data (GstBuffer *b, GstMapInfo *m)
 {
   gst_buffer_map (b, m, GST_MAP_READ);
   return (const float *) m->data;
@@ -70,8 +70,7 @@ GST_START_TEST (test_sink_mdd_and_refusal)
   float *frame;
   guint k;
 
-  desc = g_strdup_printf ("wftestsrc num-buffers=12 ! wfsink location=%s",
-      mdd);
+  desc = g_strdup_printf ("wftestsrc num-buffers=12 ! wfsink location=%s", mdd);
   err = wftest_run_pipeline (desc, FALSE);
   fail_unless (err == NULL, "%s", err);
   g_free (desc);
@@ -82,15 +81,17 @@ GST_START_TEST (test_sink_mdd_and_refusal)
   for (k = 0; k < 12; k++) {
     fail_unless_equals_int (wf_anim_read (a, k, frame), WF_OK);
     fail_unless (frame_diff (g_ptr_array_index (ref, k), frame,
-            3 * wf_anim_num_vertices (a)) == 0, "frame %u", k);
+                     3 * wf_anim_num_vertices (a))
+            == 0,
+        "frame %u", k);
   }
   g_free (frame);
   wf_anim_close (a);
 
   desc = g_strdup_printf ("wftestsrc num-buffers=2 ! wfsink location=%s", bad);
   err = wftest_run_pipeline (desc, FALSE);
-  fail_unless (err != NULL && strstr (err, "head.abc") && strstr (err,
-          ".mdd"), "%s", err ? err : "no error");
+  fail_unless (err != NULL && strstr (err, "head.abc") && strstr (err, ".mdd"),
+      "%s", err ? err : "no error");
   fail_if (g_file_test (bad, G_FILE_TEST_EXISTS));
   g_free (err);
   g_free (desc);
@@ -104,7 +105,7 @@ GST_END_TEST;
 
 /* Writes 10 frames of the talking head as walk_000010.obj .. 000019. */
 static gchar *
-write_sequence (gchar * dir)
+write_sequence (gchar *dir)
 {
   WfScene *scene;
   GPtrArray *ref;
@@ -123,7 +124,8 @@ write_sequence (gchar * dir)
     GstMapInfo m;
 
     fail_unless_equals_int (wf_objseq_writer_write (w,
-            frame_data (g_ptr_array_index (ref, k), &m)), WF_OK);
+                                frame_data (g_ptr_array_index (ref, k), &m)),
+        WF_OK);
     gst_buffer_unmap (g_ptr_array_index (ref, k), &m);
   }
   wf_objseq_writer_close (w);
@@ -146,15 +148,16 @@ GST_START_TEST (test_src_sequence_and_framerate)
 
   for (r = 0; r < G_N_ELEMENTS (rates); r++) {
     gchar *desc = g_strdup_printf ("wfsrc animation-location=%s ! "
-        "application/x-wireframe,framerate=%d/1 ! appsink name=out", pattern,
-        rates[r]);
+                                   "application/x-wireframe,framerate=%d/1 ! "
+                                   "appsink name=out",
+        pattern, rates[r]);
     GstCaps *caps = NULL;
     GPtrArray *got = collect (desc, &caps);
     gint n = 0, d = 0;
     guint j, expect = 10 * rates[r] / 30;
 
     fail_unless (gst_structure_get_fraction (gst_caps_get_structure (caps, 0),
-            "framerate", &n, &d));
+        "framerate", &n, &d));
     fail_unless (n == rates[r] && d == 1);
     fail_unless_equals_int (got->len, expect);
     if (r == 0)
@@ -176,8 +179,8 @@ GST_START_TEST (test_src_sequence_and_framerate)
         memcpy (want, a, nf * sizeof (float));
       gst_buffer_unmap (g_ptr_array_index (file, k), &m0);
       gst_buffer_unmap (g_ptr_array_index (file, MIN (k + 1, 9)), &m1);
-      fail_unless (frame_diff (b, want, nf) < 1e-5, "%d fps: frame %u", rates[r],
-          j);
+      fail_unless (frame_diff (b, want, nf) < 1e-5, "%d fps: frame %u",
+          rates[r], j);
       fail_unless_equals_uint64 (GST_BUFFER_PTS (b),
           gst_util_uint64_scale (j, GST_SECOND, rates[r]));
       g_free (want);
@@ -195,7 +198,7 @@ GST_END_TEST;
 
 /* Plays a source backwards from 0.3 s to 0: the PTS of what arrives. */
 static GArray *
-play_reverse (const gchar * src)
+play_reverse (const gchar *src)
 {
   gchar *desc = g_strdup_printf ("%s ! appsink name=out sync=false", src);
   GstElement *p = gst_parse_launch (desc, NULL);
@@ -204,11 +207,11 @@ play_reverse (const gchar * src)
   GstSample *s;
 
   gst_element_set_state (p, GST_STATE_PAUSED);
-  fail_unless (gst_element_get_state (p, NULL, NULL, 30 * GST_SECOND) !=
-      GST_STATE_CHANGE_FAILURE);
+  fail_unless (gst_element_get_state (p, NULL, NULL, 30 * GST_SECOND)
+      != GST_STATE_CHANGE_FAILURE);
   fail_unless (gst_element_seek (p, -1.0, GST_FORMAT_TIME,
-          GST_SEEK_FLAG_FLUSH | GST_SEEK_FLAG_ACCURATE, GST_SEEK_TYPE_SET, 0,
-          GST_SEEK_TYPE_SET, 300 * GST_MSECOND));
+      GST_SEEK_FLAG_FLUSH | GST_SEEK_FLAG_ACCURATE, GST_SEEK_TYPE_SET, 0,
+      GST_SEEK_TYPE_SET, 300 * GST_MSECOND));
   gst_element_set_state (p, GST_STATE_PLAYING);
   while ((s = gst_app_sink_pull_sample (GST_APP_SINK (sink)))) {
     GstClockTime t = GST_BUFFER_PTS (gst_sample_get_buffer (s));
@@ -230,8 +233,7 @@ GST_START_TEST (test_reverse_playback)
   gchar *src = g_strdup_printf ("wfsrc animation-location=%s", pattern);
   /* videotestsrc is the model: the same 9 frames */
   const gchar *srcs[] = { "videotestsrc ! video/x-raw,framerate=30/1",
-    "wftestsrc", src
-  };
+    "wftestsrc", src };
   guint i, k;
 
   for (i = 0; i < G_N_ELEMENTS (srcs); i++) {
@@ -265,7 +267,8 @@ GST_START_TEST (test_sink_gltf)
   for (i = 0; i < G_N_ELEMENTS (names); i++) {
     gchar *path = g_build_filename (dir, names[i], NULL);
     gchar *desc = g_strdup_printf ("wftestsrc num-buffers=12 ! "
-        "wfsink location=\"%s\"", path);
+                                   "wfsink location=\"%s\"",
+        path);
     gchar *err = wftest_run_pipeline (desc, FALSE);
     GstCaps *caps = NULL;
     GPtrArray *back;
@@ -275,18 +278,19 @@ GST_START_TEST (test_sink_gltf)
     fail_unless (err == NULL, "%s", err);
     g_free (desc);
     desc = g_strdup_printf ("wfsrc animation-location=\"%s\" ! "
-        "appsink name=out", path);
+                            "appsink name=out",
+        path);
     back = collect (desc, &caps);
     fail_unless_equals_int (back->len, 12);
     fail_unless (gst_structure_get_fraction (gst_caps_get_structure (caps, 0),
-            "framerate", &n, &d));
+        "framerate", &n, &d));
     fail_unless (n == 30 && d == 1, "%d/%d", n, d);
     for (k = 0; k < back->len; k++) {
       GstMapInfo m;
       const float *f = frame_data (g_ptr_array_index (back, k), &m);
 
-      worst = MAX (worst, frame_diff (g_ptr_array_index (ref, k), f,
-              m.size / sizeof (float)));
+      worst = MAX (worst,
+          frame_diff (g_ptr_array_index (ref, k), f, m.size / sizeof (float)));
       gst_buffer_unmap (g_ptr_array_index (back, k), &m);
     }
     g_print ("wfsink %s, read by wfsrc: max position error %g\n", names[i],
@@ -321,14 +325,13 @@ GST_START_TEST (test_uri_handlers)
 
   fail_unless (GST_IS_URI_HANDLER (src) && GST_IS_URI_HANDLER (sink));
   fail_unless (gst_uri_handler_set_uri (GST_URI_HANDLER (src), uri_in, NULL));
-  fail_unless (gst_uri_handler_set_uri (GST_URI_HANDLER (sink), uri_out,
-          NULL));
+  fail_unless (gst_uri_handler_set_uri (GST_URI_HANDLER (sink), uri_out, NULL));
   g_object_get (src, "animation-location", &loc, NULL);
   fail_unless_equals_string (loc, pattern);
   got = gst_uri_handler_get_uri (GST_URI_HANDLER (sink));
   fail_unless_equals_string (got, uri_out);
-  fail_if (gst_uri_handler_set_uri (GST_URI_HANDLER (src), "http://x/y.pc2",
-          NULL));
+  fail_if (
+      gst_uri_handler_set_uri (GST_URI_HANDLER (src), "http://x/y.pc2", NULL));
   gst_bin_add_many (GST_BIN (p), src, sink, NULL);
   fail_unless (gst_element_link (src, sink));
   bus = gst_element_get_bus (p);
@@ -371,13 +374,18 @@ GST_START_TEST (test_src_gltf_coded)
   guint f, k;
 
   fail_unless (g_spawn_sync (NULL, argv, NULL, 0, NULL, NULL, NULL, NULL,
-          &status, NULL) && status == 0, "%s --write failed", gen);
+                   &status, NULL)
+          && status == 0,
+      "%s --write failed", gen);
   for (f = 0; f < G_N_ELEMENTS (files); f++) {
     gchar *path = g_build_filename (dir, files[f], NULL);
     gchar *raw_desc = g_strdup_printf ("wfsrc animation-location=%s ! "
-        "appsink name=out", path);
+                                       "appsink name=out",
+        path);
     gchar *dec_desc = g_strdup_printf ("wfsrc animation-location=%s ! "
-        "wfenc levels=4096 ! wfdec ! appsink name=out", path);
+                                       "wfenc levels=4096 ! wfdec ! appsink "
+                                       "name=out",
+        path);
     GstCaps *caps = NULL;
     GPtrArray *raw = collect (raw_desc, &caps);
     GPtrArray *dec = collect (dec_desc, NULL);
@@ -385,7 +393,7 @@ GST_START_TEST (test_src_gltf_coded)
     double err = 0, motion = 0;
 
     fail_unless (gst_structure_get_fraction (gst_caps_get_structure (caps, 0),
-            "framerate", &n, &d));
+        "framerate", &n, &d));
     fail_unless (n == fps[f] && d == 1, "%s: %d/%d", files[f], n, d);
     fail_unless_equals_int (raw->len, frames[f]);
     fail_unless_equals_int (dec->len, frames[f]);
@@ -401,9 +409,10 @@ GST_START_TEST (test_src_gltf_coded)
       gst_buffer_unmap (g_ptr_array_index (raw, 0), &m0);
     }
     g_print ("%-17s %2u frames at %d fps, coded at 4096 levels: max error "
-        "%.3g (motion %.3g)\n", files[f], raw->len, n, err, motion);
-    fail_unless (err < 2e-3 * MAX (motion, 1.0), "%s: max error %g",
-        files[f], err);
+             "%.3g (motion %.3g)\n",
+        files[f], raw->len, n, err, motion);
+    fail_unless (err < 2e-3 * MAX (motion, 1.0), "%s: max error %g", files[f],
+        err);
     g_ptr_array_unref (raw);
     g_ptr_array_unref (dec);
     gst_caps_unref (caps);

@@ -11,9 +11,8 @@
 static WfGstModel *
 two_node_model (void)
 {
-  static const gfloat quad_pos[] = { 0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0,
-    2, 0, 0, 2, 1, 0
-  };
+  static const gfloat quad_pos[] = { 0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0, 2, 0,
+    0, 2, 1, 0 };
   static const guint32 quads[] = { 0, 1, 2, 3, 1, 4, 5, 2 };
   static const guint32 quad_sizes[] = { 4, 4 };
   static const gfloat tri_pos[] = { 0, 0, 1, 1, 0, 1, 0, 1, 1, 1, 1, 1 };
@@ -22,9 +21,9 @@ two_node_model (void)
   GError *err = NULL;
 
   fail_unless (wf_gst_model_add_node (m, "quads", quad_pos, 18, quads, 8,
-          quad_sizes, 2, &err));
-  fail_unless (wf_gst_model_add_node (m, "tris", tri_pos, 12, tris, 6, NULL,
-          0, &err));
+      quad_sizes, 2, &err));
+  fail_unless (
+      wf_gst_model_add_node (m, "tris", tri_pos, 12, tris, 6, NULL, 0, &err));
   return m;
 }
 
@@ -64,30 +63,29 @@ GST_START_TEST (test_model_arrays)
   faces = wf_gst_model_get_node_faces (back, 1, &n);
   fail_unless_equals_int (n, 6);
   for (i = 0; i < 6; i++)
-    fail_unless_equals_int (faces[i], ((guint32[]) {
-            0, 1, 2, 1, 3, 2})[i]);
+    fail_unless_equals_int (faces[i], ((guint32[]){ 0, 1, 2, 1, 3, 2 })[i]);
   pos = wf_gst_model_get_node_positions (back, 1, &n);
   fail_unless (n == 12 && pos[2] == 1.0f && pos[9] == 1.0f);
   wf_gst_model_unref (back);
 
   /* hostile arrays are errors, not crashes */
-  fail_if (wf_gst_model_add_node (m, "bad", (gfloat[]) {0, 0, 0}, 3, bad, 3,
-          NULL, 0, &err));
+  fail_if (wf_gst_model_add_node (m, "bad", (gfloat[]){ 0, 0, 0 }, 3, bad, 3,
+      NULL, 0, &err));
   fail_unless (err != NULL);
   g_clear_error (&err);
-  fail_if (wf_gst_model_add_node (m, "bad", (gfloat[]) {0, 0, 0}, 3, bad, 3,
-          bad_sizes, 1, &err));
+  fail_if (wf_gst_model_add_node (m, "bad", (gfloat[]){ 0, 0, 0 }, 3, bad, 3,
+      bad_sizes, 1, &err));
   fail_unless (strstr (err->message, "add up") != NULL, "%s", err->message);
   g_clear_error (&err);
-  fail_if (wf_gst_model_add_node (m, "bad", (gfloat[]) {0, 0}, 2, NULL, 0,
-          NULL, 0, &err));
+  fail_if (wf_gst_model_add_node (m, "bad", (gfloat[]){ 0, 0 }, 2, NULL, 0,
+      NULL, 0, &err));
   g_clear_error (&err);
   fail_unless_equals_int (wf_gst_model_get_n_nodes (m), 2);
 
   /* once an info describes it, the model is fixed */
   wf_gst_info_free (wf_gst_info_new (m, 25, 1));
-  fail_if (wf_gst_model_add_node (m, "late", (gfloat[]) {0, 0, 0}, 3, NULL,
-          0, NULL, 0, &err));
+  fail_if (wf_gst_model_add_node (m, "late", (gfloat[]){ 0, 0, 0 }, 3, NULL, 0,
+      NULL, 0, &err));
   fail_unless (strstr (err->message, "cannot take more nodes") != NULL);
   g_clear_error (&err);
   fail_unless_equals_int (wf_gst_model_get_n_nodes (m), 2);
@@ -97,15 +95,15 @@ GST_START_TEST (test_model_arrays)
 GST_END_TEST;
 
 static void
-expect_caps_error (GstCaps * caps, const gchar * field)
+expect_caps_error (GstCaps *caps, const gchar *field)
 {
   GError *err = NULL;
   WfGstInfo *info = wf_gst_info_new_from_caps (caps, &err);
 
   fail_unless (info == NULL);
   fail_unless (err != NULL);
-  fail_unless (strstr (err->message, field) != NULL, "'%s' not in: %s",
-      field, err->message);
+  fail_unless (strstr (err->message, field) != NULL, "'%s' not in: %s", field,
+      err->message);
   g_error_free (err);
   gst_caps_unref (caps);
 }
@@ -127,9 +125,8 @@ GST_START_TEST (test_caps)
   wf_gst_info_free (back);
 
   /* only what cannot be derived: the model and the frame rate */
-  minimal = gst_caps_new_simple ("application/x-wireframe",
-      "framerate", GST_TYPE_FRACTION, 30, 1,
-      "codec_data", GST_TYPE_BUFFER, model, NULL);
+  minimal = gst_caps_new_simple ("application/x-wireframe", "framerate",
+      GST_TYPE_FRACTION, 30, 1, "codec_data", GST_TYPE_BUFFER, model, NULL);
   back = wf_gst_info_new_from_caps (minimal, &err);
   fail_unless (back != NULL, "%s", err ? err->message : "");
   fail_unless_equals_int (back->n_vertices, 10);
@@ -138,19 +135,21 @@ GST_START_TEST (test_caps)
   /* a derived field that is present must agree, and the error names it */
   gst_caps_set_simple (minimal, "vertices", G_TYPE_INT, 11, NULL);
   expect_caps_error (gst_caps_copy (minimal), "'vertices'");
-  gst_caps_set_simple (minimal, "vertices", G_TYPE_INT, 10,
-      "nodes", G_TYPE_INT, 3, NULL);
+  gst_caps_set_simple (minimal, "vertices", G_TYPE_INT, 10, "nodes", G_TYPE_INT,
+      3, NULL);
   expect_caps_error (gst_caps_copy (minimal), "'nodes'");
   gst_caps_set_simple (minimal, "nodes", G_TYPE_STRING, "two", NULL);
   expect_caps_error (gst_caps_copy (minimal), "'nodes'");
-  gst_caps_set_simple (minimal, "nodes", G_TYPE_INT, 2,
-      "model-crc", G_TYPE_UINT, info->checksum ^ 1, NULL);
+  gst_caps_set_simple (minimal, "nodes", G_TYPE_INT, 2, "model-crc",
+      G_TYPE_UINT, info->checksum ^ 1, NULL);
   expect_caps_error (gst_caps_copy (minimal), "'model-crc'");
   gst_caps_remove_structure (minimal, 0);
   expect_caps_error (gst_caps_new_simple ("application/x-wireframe",
-          "framerate", GST_TYPE_FRACTION, 30, 1, NULL), "'codec_data'");
+                         "framerate", GST_TYPE_FRACTION, 30, 1, NULL),
+      "'codec_data'");
   expect_caps_error (gst_caps_new_simple ("application/x-wireframe",
-          "codec_data", GST_TYPE_BUFFER, model, NULL), "'framerate'");
+                         "codec_data", GST_TYPE_BUFFER, model, NULL),
+      "'framerate'");
   gst_caps_unref (minimal);
   gst_buffer_unref (model);
   gst_caps_unref (caps);
@@ -208,7 +207,7 @@ GST_START_TEST (test_wfdec_marks)
 
   /* code every frame, then feed the decoder all but the lost ones */
   h = gst_harness_new_parse ("wfenc range=fixed range-limit=0.25 "
-      "levels=256 key-int-max=10");
+                             "levels=256 key-int-max=10");
   gst_harness_set_src_caps (h, wf_gst_info_to_caps (info));
   for (k = 0; k < nframes; k++) {
     gfloat pos[30];
@@ -269,9 +268,10 @@ GST_START_TEST (test_wfdec_marks)
         guint n;
 
         ref = i < 6 ? wf_gst_model_get_node_positions (m, 0, &n) + 3 * i
-            : wf_gst_model_get_node_positions (m, 1, &n) + 3 * (i - 6);
+                    : wf_gst_model_get_node_positions (m, 1, &n) + 3 * (i - 6);
         fail_unless (fabsf (frame.positions[3 * i + 2] - ref[2] - want)
-            <= bound, "frame %u vertex %u", k, i);
+                <= bound,
+            "frame %u vertex %u", k, i);
       }
     }
     wf_gst_frame_unmap (&frame);

@@ -7,7 +7,7 @@
 #define FPS 30
 
 static GstBuffer *
-head_buffer (WfSynth * synth, guint k)
+head_buffer (WfSynth *synth, guint k)
 {
   const WfScene *scene = wf_synth_scene (synth);
   gsize bytes = (gsize) scene->num_vertices * 3 * sizeof (float);
@@ -102,11 +102,11 @@ GST_START_TEST (test_bitrate_change_playing)
   g_print ("kbit/s before %.1f, after %.1f\n", bytes_before * 8 / 3000.0,
       bytes_after * 8 / 4000.0);
   fail_unless (bytes_before * 8 > 3 * 48000 * 0.8
-      && bytes_before * 8 < 3 * 48000 * 1.2,
+          && bytes_before * 8 < 3 * 48000 * 1.2,
       "%" G_GUINT64_FORMAT " bits in the 3 s before the change",
       bytes_before * 8);
   fail_unless (bytes_after * 8 > 4 * 24000 * 0.8
-      && bytes_after * 8 < 4 * 24000 * 1.2,
+          && bytes_after * 8 < 4 * 24000 * 1.2,
       "%" G_GUINT64_FORMAT " bits in the 4 s after", bytes_after * 8);
   g_free (orig);
   gst_harness_teardown (d);

@@ -9,12 +9,10 @@
 
 /* A cube of quads plus a tetrahedron: two nodes. */
 static const float cube_pos[24] = { -1, -1, -1, 1, -1, -1, 1, 1, -1, -1, 1, -1,
-  -1, -1, 1, 1, -1, 1, 1, 1, 1, -1, 1, 1
-};
+  -1, -1, 1, 1, -1, 1, 1, 1, 1, -1, 1, 1 };
 static const uint32_t cube_start[7] = { 0, 4, 8, 12, 16, 20, 24 };
-static const uint32_t cube_index[24] = { 0, 1, 2, 3, 4, 5, 6, 7, 0, 1, 5, 4,
-  2, 3, 7, 6, 1, 2, 6, 5, 0, 3, 7, 4
-};
+static const uint32_t cube_index[24] = { 0, 1, 2, 3, 4, 5, 6, 7, 0, 1, 5, 4, 2,
+  3, 7, 6, 1, 2, 6, 5, 0, 3, 7, 4 };
 static const float tet_pos[12] = { 2, 0, 0, 3, 0, 0, 2, 1, 0, 2, 0, 1 };
 static const uint32_t tet_index[12] = { 0, 1, 2, 0, 1, 3, 0, 2, 3, 1, 2, 3 };
 
@@ -27,15 +25,17 @@ make_scene (void)
 
   fail_unless (scene != NULL);
   fail_unless_equals_int (wf_scene_add_node (scene, "cube", 8, cube_pos, 6,
-          cube_start, cube_index), WF_OK);
-  fail_unless_equals_int (wf_scene_add_node (scene, "tet", 4, tet_pos, 4,
-          NULL, tet_index), WF_OK);
+                              cube_start, cube_index),
+      WF_OK);
+  fail_unless_equals_int (wf_scene_add_node (scene, "tet", 4, tet_pos, 4, NULL,
+                              tet_index),
+      WF_OK);
   fail_unless_equals_int (scene->num_vertices, NUM_VERTICES);
   return scene;
 }
 
 static GstHarness *
-make_harness (const gchar * sink_caps, WfScene ** scene_out)
+make_harness (const gchar *sink_caps, WfScene **scene_out)
 {
   GstHarness *h = gst_harness_new ("wfrender");
   WfScene *scene = make_scene ();
@@ -54,7 +54,7 @@ make_harness (const gchar * sink_caps, WfScene ** scene_out)
 
 /* The reference frame, moved by dx along x, as a buffer at frame k. */
 static GstBuffer *
-make_frame (const WfScene * scene, float dx, guint k)
+make_frame (const WfScene *scene, float dx, guint k)
 {
   GstBuffer *buf = gst_buffer_new_allocate (NULL,
       NUM_VERTICES * 3 * sizeof (float), NULL);
@@ -75,7 +75,7 @@ make_frame (const WfScene * scene, float dx, guint k)
 
 /* Pixels whose first three bytes differ from bg. */
 static guint
-count_lit (GstBuffer * buf, gint w, gint h, const guint8 bg[3])
+count_lit (GstBuffer *buf, gint w, gint h, const guint8 bg[3])
 {
   GstMapInfo map;
   guint n = 0;
@@ -93,7 +93,7 @@ count_lit (GstBuffer * buf, gint w, gint h, const guint8 bg[3])
 }
 
 static gboolean
-buffers_equal (GstBuffer * a, GstBuffer * b)
+buffers_equal (GstBuffer *a, GstBuffer *b)
 {
   GstMapInfo ma, mb;
   gboolean eq;
@@ -163,8 +163,8 @@ GST_START_TEST (test_downstream_size_and_format)
   GstVideoInfo info;
   GstMapInfo map;
 
-  g_object_set (h->element, "background-color", 0xff102030,
-      "line-color", 0xffff0000, "depth-cue", 0.0, NULL);
+  g_object_set (h->element, "background-color", 0xff102030, "line-color",
+      0xffff0000, "depth-cue", 0.0, NULL);
   fail_unless_equals_int (gst_harness_push (h, make_frame (scene, 0, 0)),
       GST_FLOW_OK);
   out = gst_harness_pull (h);
@@ -247,8 +247,8 @@ GST_START_TEST (test_property_while_playing)
   fail_unless (!buffers_equal (a, c));
   {
     const guint8 black[3] = { 0, 0, 0 };
-    fail_unless (count_lit (c, 640, 480, black) < count_lit (a, 640, 480,
-            black));
+    fail_unless (
+        count_lit (c, 640, 480, black) < count_lit (a, 640, 480, black));
   }
   gst_buffer_unref (c);
 
@@ -319,7 +319,7 @@ GST_START_TEST (test_bad_caps_rejected)
   const gchar *bad[] = {
     "application/x-wireframe, framerate=30/1",
     "application/x-wireframe, framerate=30/1, vertices=(int)12, nodes=(int)2, "
-        "codec_data=(buffer)0123456789abcdef",
+    "codec_data=(buffer)0123456789abcdef",
   };
   guint i;
 
@@ -329,8 +329,7 @@ GST_START_TEST (test_bad_caps_rejected)
 
     gst_buffer_memset (buf, 0, 0, 12 * 3 * 4);
     gst_harness_set_src_caps_str (h, bad[i]);
-    fail_unless_equals_int (gst_harness_push (h, buf),
-        GST_FLOW_NOT_NEGOTIATED);
+    fail_unless_equals_int (gst_harness_push (h, buf), GST_FLOW_NOT_NEGOTIATED);
     gst_harness_teardown (h);
   }
 

@@ -6,7 +6,7 @@
 #include <gst/base/gstbasesrc.h>
 
 static GstBuffer *
-pull_one (GstHarness * h)
+pull_one (GstHarness *h)
 {
   GstBuffer *b = gst_harness_pull (h);
 
@@ -15,7 +15,7 @@ pull_one (GstHarness * h)
 }
 
 static WfScene *
-harness_scene (GstHarness * h, gint * fps_n)
+harness_scene (GstHarness *h, gint *fps_n)
 {
   GstCaps *caps = gst_pad_get_current_caps (h->sinkpad);
   gchar *err = NULL;
@@ -72,7 +72,7 @@ GST_END_TEST;
 GST_START_TEST (test_testsrc_framerate_from_caps)
 {
   GstHarness *h = gst_harness_new_parse ("wftestsrc num-buffers=3 "
-      "pattern=sphere");
+                                         "pattern=sphere");
   GstBuffer *b;
   WfScene *scene;
   gint fps = 0;
@@ -92,7 +92,7 @@ GST_START_TEST (test_testsrc_framerate_from_caps)
 GST_END_TEST;
 
 static GstBuffer *
-nth_frame (const gchar * desc, guint n)
+nth_frame (const gchar *desc, guint n)
 {
   GstHarness *h = gst_harness_new_parse (desc);
   GstBuffer *b = NULL;
@@ -126,7 +126,7 @@ GST_END_TEST;
 GST_START_TEST (test_testsrc_size_100k)
 {
   GstHarness *h = gst_harness_new_parse ("wftestsrc pattern=cloth "
-      "size=100000 num-buffers=2");
+                                         "size=100000 num-buffers=2");
   WfScene *scene;
 
   gst_harness_play (h);
@@ -143,7 +143,7 @@ GST_END_TEST;
 GST_START_TEST (test_testsrc_live)
 {
   GstHarness *h = gst_harness_new_parse ("wftestsrc is-live=true "
-      "num-buffers=3");
+                                         "num-buffers=3");
   GstQuery *q;
   gboolean live = FALSE;
   GstClockTime min = 0;
@@ -178,8 +178,7 @@ GST_START_TEST (test_sink_src_pc2_roundtrip)
   WfScene *scene;
   guint k;
 
-  desc = g_strdup_printf ("wftestsrc num-buffers=12 ! wfsink location=%s",
-      pc2);
+  desc = g_strdup_printf ("wftestsrc num-buffers=12 ! wfsink location=%s", pc2);
   err = wftest_run_pipeline (desc, TRUE);
   fail_unless (err == NULL, "%s", err);
   g_free (desc);
@@ -190,8 +189,8 @@ GST_START_TEST (test_sink_src_pc2_roundtrip)
   scene = harness_scene (ref, NULL);
   fail_unless_equals_int (wf_mesh_write_obj (obj, scene, NULL), WF_OK);
 
-  desc = g_strdup_printf ("wfsrc mesh-location=%s animation-location=%s",
-      obj, pc2);
+  desc = g_strdup_printf ("wfsrc mesh-location=%s animation-location=%s", obj,
+      pc2);
   h = gst_harness_new_parse (desc);
   g_free (desc);
   gst_harness_play (h);
@@ -231,7 +230,8 @@ GST_START_TEST (test_sink_obj_sequence)
   guint k;
 
   desc = g_strdup_printf ("wftestsrc pattern=sphere size=500 num-buffers=4 ! "
-      "wfsink location=%s/f%%03d.obj", dir);
+                          "wfsink location=%s/f%%03d.obj",
+      dir);
   err = wftest_run_pipeline (desc, TRUE);
   fail_unless (err == NULL, "%s", err);
   g_free (desc);
@@ -246,7 +246,8 @@ GST_START_TEST (test_sink_obj_sequence)
 
   /* and wfsrc reads the sequence back as a per-frame pattern */
   desc = g_strdup_printf ("wfsrc mesh-location=%s/f000.obj "
-      "animation-location=%s/f%%03d.obj ! fakesink", dir, dir);
+                          "animation-location=%s/f%%03d.obj ! fakesink",
+      dir, dir);
   err = wftest_run_pipeline (desc, TRUE);
   fail_unless (err == NULL, "%s", err);
   g_free (desc);
@@ -257,9 +258,9 @@ GST_END_TEST;
 
 GST_START_TEST (test_src_missing_file)
 {
-  gchar *err =
-      wftest_run_pipeline ("wfsrc mesh-location=/nonexistent/head.obj "
-      "! fakesink", TRUE);
+  gchar *err = wftest_run_pipeline ("wfsrc mesh-location=/nonexistent/head.obj "
+                                    "! fakesink",
+      TRUE);
 
   fail_unless (err != NULL);
   fail_unless (strstr (err, "/nonexistent/head.obj") != NULL, "%s", err);
@@ -279,11 +280,12 @@ GST_START_TEST (test_src_malformed_files)
   gchar *pc2 = g_build_filename (dir, "bad.pc2", NULL);
   gchar *desc, *err;
 
-  fail_unless (g_file_set_contents (obj,
-          "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", -1, NULL));
+  fail_unless (g_file_set_contents (obj, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+      -1, NULL));
   fail_unless (g_file_set_contents (pc2, "POINTCACHE2\0garbage", 19, NULL));
   desc = g_strdup_printf ("wfsrc mesh-location=%s animation-location=%s ! "
-      "fakesink", obj, pc2);
+                          "fakesink",
+      obj, pc2);
   err = wftest_run_pipeline (desc, TRUE);
   fail_unless (err != NULL);
   fail_unless (strstr (err, "bad.pc2") != NULL, "%s", err);
@@ -314,7 +316,7 @@ GST_START_TEST (test_src_shared_data)
   guint k;
 
   if (!data || !g_file_test (data, G_FILE_TEST_IS_DIR))
-    return;                     /* the suite stays green without the data */
+    return; /* the suite stays green without the data */
   mesh = g_build_filename (data, "horse-gallop", "mesh.obj", NULL);
   anim = g_build_filename (data, "horse-gallop", "anim.pc2", NULL);
   if (!g_file_test (mesh, G_FILE_TEST_EXISTS)) {

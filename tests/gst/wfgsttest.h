@@ -38,11 +38,16 @@ wftest_grid_scene (guint side, float scale)
     for (i = 0; i + 1 < side; i++)
       for (j = 0; j + 1 < side; j++) {
         uint32_t a = i * side + j, b = a + 1, c = a + side, d = c + 1;
-        idx[f++] = a; idx[f++] = b; idx[f++] = c;
-        idx[f++] = b; idx[f++] = d; idx[f++] = c;
+        idx[f++] = a;
+        idx[f++] = b;
+        idx[f++] = c;
+        idx[f++] = b;
+        idx[f++] = d;
+        idx[f++] = c;
       }
     fail_unless_equals_int (wf_scene_add_node (scene, node ? "right" : "left",
-            n, pos, faces, NULL, idx), WF_OK);
+                                n, pos, faces, NULL, idx),
+        WF_OK);
   }
   g_free (pos);
   g_free (idx);
@@ -52,7 +57,7 @@ wftest_grid_scene (guint side, float scale)
 /* Frame k of a smooth wave over the grid scene (small motion: no clipping
  * of the default quantiser range). */
 static inline void
-wftest_grid_frame (const WfScene * scene, guint k, float *frame)
+wftest_grid_frame (const WfScene *scene, guint k, float *frame)
 {
   guint v;
 
@@ -72,7 +77,7 @@ wftest_pts (guint k)
 
 /* A raw frame buffer of the grid wave with timestamps. */
 static inline GstBuffer *
-wftest_frame_buffer (const WfScene * scene, guint k)
+wftest_frame_buffer (const WfScene *scene, guint k)
 {
   gsize size = (gsize) scene->num_vertices * 3 * sizeof (float);
   GstBuffer *buf = gst_buffer_new_allocate (NULL, size, NULL);
@@ -89,17 +94,17 @@ wftest_frame_buffer (const WfScene * scene, guint k)
 /* Input frame k shows wave frame motion (k) of the grid scene. */
 typedef guint (*WfTestMotion) (guint k);
 
-static inline GstBuffer **wftest_encode (const WfScene * scene, guint n,
-    WfTestMotion motion, gboolean offsets, GstCaps ** caps,
-    const gchar * desc_fmt, ...) G_GNUC_PRINTF (6, 7);
+static inline GstBuffer **wftest_encode (const WfScene *scene, guint n,
+    WfTestMotion motion, gboolean offsets, GstCaps **caps,
+    const gchar *desc_fmt, ...) G_GNUC_PRINTF (6, 7);
 
 /* Codes n frames of the grid wave through the element line desc_fmt (a
  * printf format; wfenc first): input frame k shows wave frame motion (k)
  * (k when motion is NULL) with the PTS and duration of frame k, and OFFSET k
  * when `offsets`. Returns the n coded buffers; *caps gets the output caps. */
 static inline GstBuffer **
-wftest_encode (const WfScene * scene, guint n, WfTestMotion motion,
-    gboolean offsets, GstCaps ** caps, const gchar * desc_fmt, ...)
+wftest_encode (const WfScene *scene, guint n, WfTestMotion motion,
+    gboolean offsets, GstCaps **caps, const gchar *desc_fmt, ...)
 {
   va_list args;
   gchar *desc;
@@ -131,7 +136,7 @@ wftest_encode (const WfScene * scene, guint n, WfTestMotion motion,
 
 /* Frees what wftest_encode returned. */
 static inline void
-wftest_free_frames (GstBuffer ** f, guint n)
+wftest_free_frames (GstBuffer **f, guint n)
 {
   guint k;
 
@@ -143,7 +148,7 @@ wftest_free_frames (GstBuffer ** f, guint n)
 /* Field `field` of the GstStructure property `prop` of an element (wfdec's
  * "stats", rtpwfdepay's "wf-stats"); fails the test when it is missing. */
 static inline guint64
-wftest_element_stat (GstElement * e, const gchar * prop, const gchar * field)
+wftest_element_stat (GstElement *e, const gchar *prop, const gchar *field)
 {
   GstStructure *s = NULL;
   guint64 v = G_MAXUINT64;
@@ -157,8 +162,8 @@ wftest_element_stat (GstElement * e, const gchar * prop, const gchar * field)
 
 /* The same for the element of the harness with this factory name. */
 static inline guint64
-wftest_harness_stat (GstHarness * h, const gchar * element, const gchar * prop,
-    const gchar * field)
+wftest_harness_stat (GstHarness *h, const gchar *element, const gchar *prop,
+    const gchar *field)
 {
   GstElement *e = gst_harness_find_element (h, element);
   guint64 v;
@@ -171,7 +176,7 @@ wftest_harness_stat (GstHarness * h, const gchar * element, const gchar * prop,
 
 /* TRUE when two buffers hold the same bytes. */
 static inline gboolean
-wftest_same_data (GstBuffer * a, GstBuffer * b)
+wftest_same_data (GstBuffer *a, GstBuffer *b)
 {
   GstMapInfo ma, mb;
   gboolean same;
@@ -186,7 +191,7 @@ wftest_same_data (GstBuffer * a, GstBuffer * b)
 
 /* Removes a folder of files (not recursive) and frees its name. */
 static inline void
-wftest_remove_dir (gchar * dir)
+wftest_remove_dir (gchar *dir)
 {
   GDir *d = g_dir_open (dir, 0, NULL);
   const gchar *name;
@@ -206,7 +211,7 @@ wftest_remove_dir (gchar * dir)
  * returns NULL, or the error message (followed by " (debug info)" when
  * `with_debug`), to be freed. */
 static inline gchar *
-wftest_run_pipeline (const gchar * desc, gboolean with_debug)
+wftest_run_pipeline (const gchar *desc, gboolean with_debug)
 {
   GError *perr = NULL;
   GstElement *p = gst_parse_launch (desc, &perr);
@@ -225,8 +230,8 @@ wftest_run_pipeline (const gchar * desc, gboolean with_debug)
     gchar *dbg = NULL;
 
     gst_message_parse_error (msg, &err, &dbg);
-    ret = with_debug ? g_strdup_printf ("%s (%s)", err->message,
-        dbg ? dbg : "") : g_strdup (err->message);
+    ret = with_debug ? g_strdup_printf ("%s (%s)", err->message, dbg ? dbg : "")
+                     : g_strdup (err->message);
     g_error_free (err);
     g_free (dbg);
   }
@@ -239,7 +244,7 @@ wftest_run_pipeline (const gchar * desc, gboolean with_debug)
 
 /* Pulls and drops every buffer the harness holds; returns how many. */
 static inline guint
-wftest_drain (GstHarness * h)
+wftest_drain (GstHarness *h)
 {
   GstBuffer *b;
   guint n = 0;
@@ -253,7 +258,7 @@ wftest_drain (GstHarness * h)
 
 /* Attaches a bus to the harnessed element so its messages can be read. */
 static inline GstBus *
-wftest_attach_bus (GstHarness * h)
+wftest_attach_bus (GstHarness *h)
 {
   GstBus *bus = gst_bus_new ();
 
@@ -263,7 +268,7 @@ wftest_attach_bus (GstHarness * h)
 
 /* Detaches and frees the bus of wftest_attach_bus. */
 static inline void
-wftest_detach_bus (GstHarness * h, GstBus * bus)
+wftest_detach_bus (GstHarness *h, GstBus *bus)
 {
   gst_element_set_bus (h->element, NULL);
   gst_object_unref (bus);
@@ -271,7 +276,7 @@ wftest_detach_bus (GstHarness * h, GstBus * bus)
 
 /* Pops the first message of `type` on the bus, or NULL. */
 static inline GstMessage *
-wftest_pop (GstBus * bus, GstMessageType type)
+wftest_pop (GstBus *bus, GstMessageType type)
 {
   return gst_bus_pop_filtered (bus, type);
 }

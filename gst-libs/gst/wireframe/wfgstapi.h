@@ -5,7 +5,7 @@
 #define WF_GST_API_H
 
 #if defined(__GNUC__) || defined(__clang__)
-#define WF_GST_API extern __attribute__((visibility("default")))
+#define WF_GST_API extern __attribute__ ((visibility ("default")))
 #else
 #define WF_GST_API extern
 #endif

@@ -9,7 +9,7 @@ G_DEFINE_BOXED_TYPE (WfGstInfo, wf_gst_info, wf_gst_info_copy,
     wf_gst_info_free);
 
 static void
-info_fill (WfGstInfo * info, WfGstModel * model, gint fps_n, gint fps_d)
+info_fill (WfGstInfo *info, WfGstModel *model, gint fps_n, gint fps_d)
 {
   wf_gst_model_freeze (model);
   info->model = model;
@@ -31,7 +31,7 @@ info_fill (WfGstInfo * info, WfGstModel * model, gint fps_n, gint fps_d)
  * @fps_n/@fps_d; it holds a reference to @model
  */
 WfGstInfo *
-wf_gst_info_new (WfGstModel * model, gint fps_n, gint fps_d)
+wf_gst_info_new (WfGstModel *model, gint fps_n, gint fps_d)
 {
   WfGstInfo *info;
 
@@ -55,15 +55,16 @@ wf_gst_info_new (WfGstModel * model, gint fps_n, gint fps_d)
  * coded caps with the profile); it holds a reference to @model
  */
 WfGstInfo *
-wf_gst_info_new_coded (WfGstModel * model, gint fps_n, gint fps_d,
-    gint profile)
+wf_gst_info_new_coded (WfGstModel *model, gint fps_n, gint fps_d, gint profile)
 {
   WfGstInfo *info;
   WfProfile known;
 
   /* a value with a caps name */
-  g_return_val_if_fail (wf_gst_profile_from_name (wf_gst_profile_name
-          ((WfProfile) profile), &known), NULL);
+  g_return_val_if_fail (wf_gst_profile_from_name (wf_gst_profile_name (
+                                                      (WfProfile) profile),
+                            &known),
+      NULL);
   info = wf_gst_info_new (model, fps_n, fps_d);
   if (info) {
     info->coded = TRUE;
@@ -87,7 +88,7 @@ wf_gst_info_new_coded (WfGstModel * model, gint fps_n, gint fps_d,
  * the field that is missing or wrong
  */
 WfGstInfo *
-wf_gst_info_new_from_caps (const GstCaps * caps, GError ** error)
+wf_gst_info_new_from_caps (const GstCaps *caps, GError **error)
 {
   gboolean coded;
   WfScene *scene;
@@ -97,19 +98,22 @@ wf_gst_info_new_from_caps (const GstCaps * caps, GError ** error)
   WfProfile profile = WF_PROFILE_PAPER;
 
   g_return_val_if_fail (GST_IS_CAPS (caps), NULL);
-  coded = gst_caps_get_size (caps) == 1 && gst_structure_has_name
-      (gst_caps_get_structure (caps, 0), WF_CAPS_CODED_NAME);
-  if (coded && !wf_gst_profile_from_name (gst_structure_get_string
-          (gst_caps_get_structure (caps, 0), "profile"), &profile)) {
+  coded = gst_caps_get_size (caps) == 1
+      && gst_structure_has_name (gst_caps_get_structure (caps, 0),
+          WF_CAPS_CODED_NAME);
+  if (coded
+      && !wf_gst_profile_from_name (
+          gst_structure_get_string (gst_caps_get_structure (caps, 0),
+              "profile"),
+          &profile)) {
     g_set_error (error, GST_STREAM_ERROR, GST_STREAM_ERROR_FORMAT,
         "the caps field 'profile' is missing or not a known profile");
     return NULL;
   }
-  scene = wf_gst_caps_parse (caps, coded ? WF_CAPS_CODED_NAME :
-      WF_CAPS_RAW_NAME, &n, &d, &msg);
+  scene = wf_gst_caps_parse (caps,
+      coded ? WF_CAPS_CODED_NAME : WF_CAPS_RAW_NAME, &n, &d, &msg);
   if (!scene) {
-    g_set_error (error, GST_STREAM_ERROR, GST_STREAM_ERROR_FORMAT,
-        "%s", msg);
+    g_set_error (error, GST_STREAM_ERROR, GST_STREAM_ERROR_FORMAT, "%s", msg);
     g_free (msg);
     return NULL;
   }
@@ -127,7 +131,7 @@ wf_gst_info_new_from_caps (const GstCaps * caps, GError ** error)
  * Returns: (transfer full): a copy (sharing the model)
  */
 WfGstInfo *
-wf_gst_info_copy (const WfGstInfo * info)
+wf_gst_info_copy (const WfGstInfo *info)
 {
   WfGstInfo *copy;
 
@@ -143,7 +147,7 @@ wf_gst_info_copy (const WfGstInfo * info)
  * @info: (transfer full): an info
  */
 void
-wf_gst_info_free (WfGstInfo * info)
+wf_gst_info_free (WfGstInfo *info)
 {
   if (!info)
     return;
@@ -162,7 +166,7 @@ wf_gst_info_free (WfGstInfo * info)
  * rtpwfdepay gives them; NULL when out of memory
  */
 GstCaps *
-wf_gst_info_to_caps (const WfGstInfo * info)
+wf_gst_info_to_caps (const WfGstInfo *info)
 {
   const WfScene *scene;
 
@@ -187,7 +191,7 @@ wf_gst_info_to_caps (const WfGstInfo * info)
  * @n_positions is not 3 times the vertex count
  */
 GstBuffer *
-wf_gst_info_new_buffer (const WfGstInfo * info, const gfloat * positions,
+wf_gst_info_new_buffer (const WfGstInfo *info, const gfloat *positions,
     guint n_positions)
 {
   GstBuffer *buf;
@@ -195,7 +199,8 @@ wf_gst_info_new_buffer (const WfGstInfo * info, const gfloat * positions,
 
   g_return_val_if_fail (info != NULL, NULL);
   g_return_val_if_fail (!positions
-      || (gsize) n_positions * sizeof (gfloat) == info->size, NULL);
+          || (gsize) n_positions * sizeof (gfloat) == info->size,
+      NULL);
   buf = gst_buffer_new_allocate (NULL, info->size, NULL);
   if (!buf || !gst_buffer_map (buf, &map, GST_MAP_WRITE)) {
     if (buf)
@@ -224,8 +229,8 @@ wf_gst_info_new_buffer (const WfGstInfo * info, const gfloat * positions,
  * vertex (free with g_free), or NULL when @buffer is not a frame of @info
  */
 gfloat *
-wf_gst_info_read_positions (const WfGstInfo * info, GstBuffer * buffer,
-    gint node, guint * n_positions)
+wf_gst_info_read_positions (const WfGstInfo *info, GstBuffer *buffer, gint node,
+    guint *n_positions)
 {
   WfGstFrame frame;
   gfloat *data, *out;
@@ -234,7 +239,8 @@ wf_gst_info_read_positions (const WfGstInfo * info, GstBuffer * buffer,
   *n_positions = 0;
   g_return_val_if_fail (info != NULL && GST_IS_BUFFER (buffer), NULL);
   g_return_val_if_fail (node == WF_GST_ALL_NODES
-      || (node >= 0 && (guint) node < info->n_nodes), NULL);
+          || (node >= 0 && (guint) node < info->n_nodes),
+      NULL);
   if (!wf_gst_frame_map (&frame, info, buffer, GST_MAP_READ))
     return NULL;
   if (node == WF_GST_ALL_NODES) {
@@ -263,8 +269,8 @@ wf_gst_info_read_positions (const WfGstInfo * info, GstBuffer * buffer,
  * not @info->size (a frame of another model)
  */
 gboolean
-wf_gst_frame_map (WfGstFrame * frame, const WfGstInfo * info,
-    GstBuffer * buffer, GstMapFlags flags)
+wf_gst_frame_map (WfGstFrame *frame, const WfGstInfo *info, GstBuffer *buffer,
+    GstMapFlags flags)
 {
   WfGstFrameMeta *meta;
 
@@ -296,7 +302,7 @@ wf_gst_frame_map (WfGstFrame * frame, const WfGstInfo * info,
  * Returns: the x y z of the node's first vertex, its others following
  */
 gfloat *
-wf_gst_frame_node (WfGstFrame * frame, guint node, guint * n_vertices)
+wf_gst_frame_node (WfGstFrame *frame, guint node, guint *n_vertices)
 {
   g_return_val_if_fail (frame != NULL && frame->positions != NULL, NULL);
   g_return_val_if_fail (node < frame->info->n_nodes, NULL);
@@ -311,7 +317,7 @@ wf_gst_frame_node (WfGstFrame * frame, guint node, guint * n_vertices)
  * @frame: a mapped frame
  */
 void
-wf_gst_frame_unmap (WfGstFrame * frame)
+wf_gst_frame_unmap (WfGstFrame *frame)
 {
   g_return_if_fail (frame != NULL);
   if (frame->buffer)

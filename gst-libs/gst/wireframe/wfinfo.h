@@ -43,20 +43,20 @@ typedef struct
 #define WF_GST_TYPE_INFO (wf_gst_info_get_type ())
 WF_GST_API GType wf_gst_info_get_type (void);
 
-WF_GST_API WfGstInfo *wf_gst_info_new (WfGstModel * model, gint fps_n,
+WF_GST_API WfGstInfo *wf_gst_info_new (WfGstModel *model, gint fps_n,
     gint fps_d);
-WF_GST_API WfGstInfo *wf_gst_info_new_coded (WfGstModel * model, gint fps_n,
+WF_GST_API WfGstInfo *wf_gst_info_new_coded (WfGstModel *model, gint fps_n,
     gint fps_d, gint profile);
-WF_GST_API WfGstInfo *wf_gst_info_new_from_caps (const GstCaps * caps,
-    GError ** error);
-WF_GST_API WfGstInfo *wf_gst_info_copy (const WfGstInfo * info);
-WF_GST_API void wf_gst_info_free (WfGstInfo * info);
-WF_GST_API GstCaps *wf_gst_info_to_caps (const WfGstInfo * info);
+WF_GST_API WfGstInfo *wf_gst_info_new_from_caps (const GstCaps *caps,
+    GError **error);
+WF_GST_API WfGstInfo *wf_gst_info_copy (const WfGstInfo *info);
+WF_GST_API void wf_gst_info_free (WfGstInfo *info);
+WF_GST_API GstCaps *wf_gst_info_to_caps (const WfGstInfo *info);
 
-WF_GST_API GstBuffer *wf_gst_info_new_buffer (const WfGstInfo * info,
-    const gfloat * positions, guint n_positions);
-WF_GST_API gfloat *wf_gst_info_read_positions (const WfGstInfo * info,
-    GstBuffer * buffer, gint node, guint * n_positions);
+WF_GST_API GstBuffer *wf_gst_info_new_buffer (const WfGstInfo *info,
+    const gfloat *positions, guint n_positions);
+WF_GST_API gfloat *wf_gst_info_read_positions (const WfGstInfo *info,
+    GstBuffer *buffer, gint node, guint *n_positions);
 
 /**
  * WF_GST_ALL_NODES:
@@ -91,11 +91,11 @@ typedef struct
   gpointer _wf_reserved[4];
 } WfGstFrame;
 
-WF_GST_API gboolean wf_gst_frame_map (WfGstFrame * frame,
-    const WfGstInfo * info, GstBuffer * buffer, GstMapFlags flags);
-WF_GST_API gfloat *wf_gst_frame_node (WfGstFrame * frame, guint node,
-    guint * n_vertices);
-WF_GST_API void wf_gst_frame_unmap (WfGstFrame * frame);
+WF_GST_API gboolean wf_gst_frame_map (WfGstFrame *frame, const WfGstInfo *info,
+    GstBuffer *buffer, GstMapFlags flags);
+WF_GST_API gfloat *wf_gst_frame_node (WfGstFrame *frame, guint node,
+    guint *n_vertices);
+WF_GST_API void wf_gst_frame_unmap (WfGstFrame *frame);
 
 G_DEFINE_AUTOPTR_CLEANUP_FUNC (WfGstInfo, wf_gst_info_free)
 

@@ -2,7 +2,7 @@
 #include "wfmeta.h"
 
 static gboolean
-frame_meta_init (GstMeta * meta, gpointer params, GstBuffer * buffer)
+frame_meta_init (GstMeta *meta, gpointer params, GstBuffer *buffer)
 {
   WfGstFrameMeta *m = (WfGstFrameMeta *) meta;
 
@@ -14,7 +14,7 @@ frame_meta_init (GstMeta * meta, gpointer params, GstBuffer * buffer)
 }
 
 static gboolean
-frame_meta_transform (GstBuffer * dest, GstMeta * meta, GstBuffer * buffer,
+frame_meta_transform (GstBuffer *dest, GstMeta *meta, GstBuffer *buffer,
     GQuark type, gpointer data)
 {
   WfGstFrameMeta *m = (WfGstFrameMeta *) meta;
@@ -24,7 +24,8 @@ frame_meta_transform (GstBuffer * dest, GstMeta * meta, GstBuffer * buffer,
   if (!GST_META_TRANSFORM_IS_COPY (type))
     return FALSE;
   return wf_gst_buffer_add_frame_meta (dest, m->concealed, m->drift,
-      m->vertices_concealed, m->coded_number) != NULL;
+             m->vertices_concealed, m->coded_number)
+      != NULL;
 }
 
 /**
@@ -55,11 +56,11 @@ wf_gst_frame_meta_get_info (void)
 {
   static const GstMetaInfo *info = NULL;
 
-  if (g_once_init_enter ((GstMetaInfo **) & info)) {
+  if (g_once_init_enter ((GstMetaInfo **) &info)) {
     const GstMetaInfo *i = gst_meta_register (WF_GST_FRAME_META_API_TYPE,
         "WfGstFrameMeta", sizeof (WfGstFrameMeta), frame_meta_init, NULL,
         frame_meta_transform);
-    g_once_init_leave ((GstMetaInfo **) & info, (GstMetaInfo *) i);
+    g_once_init_leave ((GstMetaInfo **) &info, (GstMetaInfo *) i);
   }
   return info;
 }
@@ -75,7 +76,7 @@ wf_gst_frame_meta_get_info (void)
  * Returns: (transfer none): the meta added to @buffer
  */
 WfGstFrameMeta *
-wf_gst_buffer_add_frame_meta (GstBuffer * buffer, gboolean concealed,
+wf_gst_buffer_add_frame_meta (GstBuffer *buffer, gboolean concealed,
     gboolean drift, guint vertices_concealed, gint coded_number)
 {
   WfGstFrameMeta *m;
@@ -100,7 +101,7 @@ wf_gst_buffer_add_frame_meta (GstBuffer * buffer, gboolean concealed,
  * when it has none (every buffer wfdec pushes has one)
  */
 WfGstFrameMeta *
-wf_gst_buffer_get_frame_meta (GstBuffer * buffer)
+wf_gst_buffer_get_frame_meta (GstBuffer *buffer)
 {
   g_return_val_if_fail (GST_IS_BUFFER (buffer), NULL);
   return (WfGstFrameMeta *) gst_buffer_get_meta (buffer,

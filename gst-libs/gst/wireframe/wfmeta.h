@@ -40,10 +40,10 @@ typedef struct
 
 WF_GST_API GType wf_gst_frame_meta_api_get_type (void);
 WF_GST_API const GstMetaInfo *wf_gst_frame_meta_get_info (void);
-WF_GST_API WfGstFrameMeta *wf_gst_buffer_add_frame_meta (GstBuffer * buffer,
+WF_GST_API WfGstFrameMeta *wf_gst_buffer_add_frame_meta (GstBuffer *buffer,
     gboolean concealed, gboolean drift, guint vertices_concealed,
     gint coded_number);
-WF_GST_API WfGstFrameMeta *wf_gst_buffer_get_frame_meta (GstBuffer * buffer);
+WF_GST_API WfGstFrameMeta *wf_gst_buffer_get_frame_meta (GstBuffer *buffer);
 
 G_END_DECLS
 

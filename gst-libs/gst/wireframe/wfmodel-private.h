@@ -6,6 +6,6 @@
 
 /* A model an info describes no longer takes nodes: the info's counts and
  * the caps made from it would go stale. */
-void wf_gst_model_freeze (WfGstModel * model);
+void wf_gst_model_freeze (WfGstModel *model);
 
 #endif

@@ -11,7 +11,7 @@ struct _WfGstModel
 };
 
 void
-wf_gst_model_freeze (WfGstModel * model)
+wf_gst_model_freeze (WfGstModel *model)
 {
   model->frozen = TRUE;
 }
@@ -60,7 +60,7 @@ wf_gst_model_new (void)
  * Returns: (transfer full): @model
  */
 WfGstModel *
-wf_gst_model_ref (WfGstModel * model)
+wf_gst_model_ref (WfGstModel *model)
 {
   g_return_val_if_fail (model != NULL, NULL);
   g_atomic_int_inc (&model->refcount);
@@ -72,7 +72,7 @@ wf_gst_model_ref (WfGstModel * model)
  * @model: (transfer full): a model
  */
 void
-wf_gst_model_unref (WfGstModel * model)
+wf_gst_model_unref (WfGstModel *model)
 {
   g_return_if_fail (model != NULL);
   if (g_atomic_int_dec_and_test (&model->refcount)) {
@@ -104,10 +104,10 @@ wf_gst_model_unref (WfGstModel * model)
  * @n_faces, a non-finite position, a limit of the format exceeded).
  */
 gboolean
-wf_gst_model_add_node (WfGstModel * model, const gchar * name,
-    const gfloat * positions, guint n_positions, const guint32 * faces,
-    guint n_faces, const guint32 * face_sizes, guint n_face_sizes,
-    GError ** error)
+wf_gst_model_add_node (WfGstModel *model, const gchar *name,
+    const gfloat *positions, guint n_positions, const guint32 *faces,
+    guint n_faces, const guint32 *face_sizes, guint n_face_sizes,
+    GError **error)
 {
   guint32 *start = NULL;
   guint num_faces;
@@ -117,14 +117,15 @@ wf_gst_model_add_node (WfGstModel * model, const gchar * name,
   if (model->frozen) {
     g_set_error (error, GST_STREAM_ERROR, GST_STREAM_ERROR_FAILED,
         "node %s: the model is described by a WfGstInfo (or caps) already "
-        "and cannot take more nodes; build a new model", name ? name :
-        "(unnamed)");
+        "and cannot take more nodes; build a new model",
+        name ? name : "(unnamed)");
     return FALSE;
   }
   if (n_positions == 0 || n_positions % 3 != 0) {
     g_set_error (error, GST_STREAM_ERROR, GST_STREAM_ERROR_FORMAT,
         "node %s: %u positions is not a positive multiple of 3 (x y z per "
-        "vertex)", name ? name : "(unnamed)", n_positions);
+        "vertex)",
+        name ? name : "(unnamed)", n_positions);
     return FALSE;
   }
   if (face_sizes && n_face_sizes > 0) {
@@ -140,8 +141,8 @@ wf_gst_model_add_node (WfGstModel * model, const gchar * name,
     if (sum != n_faces) {
       g_set_error (error, GST_STREAM_ERROR, GST_STREAM_ERROR_FORMAT,
           "node %s: the face sizes add up to %" G_GUINT64_FORMAT
-          " indices but %u were given", name ? name : "(unnamed)", sum,
-          n_faces);
+          " indices but %u were given",
+          name ? name : "(unnamed)", sum, n_faces);
       g_free (start);
       return FALSE;
     }
@@ -150,7 +151,8 @@ wf_gst_model_add_node (WfGstModel * model, const gchar * name,
     if (n_faces % 3 != 0) {
       g_set_error (error, GST_STREAM_ERROR, GST_STREAM_ERROR_FORMAT,
           "node %s: %u face indices without face sizes is not a whole "
-          "number of triangles", name ? name : "(unnamed)", n_faces);
+          "number of triangles",
+          name ? name : "(unnamed)", n_faces);
       return FALSE;
     }
     num_faces = n_faces / 3;
@@ -162,8 +164,8 @@ wf_gst_model_add_node (WfGstModel * model, const gchar * name,
     g_set_error (error, GST_STREAM_ERROR, GST_STREAM_ERROR_FORMAT,
         "node %s cannot be added: %s (a face index at or above the vertex "
         "count, a face of fewer than 3 vertices, a non-finite position or "
-        "more than the format allows)", name ? name : "(unnamed)",
-        wf_strerror (st));
+        "more than the format allows)",
+        name ? name : "(unnamed)", wf_strerror (st));
     return FALSE;
   }
   return TRUE;
@@ -176,7 +178,7 @@ wf_gst_model_add_node (WfGstModel * model, const gchar * name,
  * Returns: the number of nodes
  */
 guint
-wf_gst_model_get_n_nodes (const WfGstModel * model)
+wf_gst_model_get_n_nodes (const WfGstModel *model)
 {
   g_return_val_if_fail (model != NULL, 0);
   return model->scene->num_nodes;
@@ -190,7 +192,7 @@ wf_gst_model_get_n_nodes (const WfGstModel * model)
  * floats per vertex)
  */
 guint
-wf_gst_model_get_n_vertices (const WfGstModel * model)
+wf_gst_model_get_n_vertices (const WfGstModel *model)
 {
   g_return_val_if_fail (model != NULL, 0);
   return model->scene->num_vertices;
@@ -203,7 +205,7 @@ wf_gst_model_get_n_vertices (const WfGstModel * model)
  * Returns: the CRC-32 of the serialised model (the caps' model-crc)
  */
 guint32
-wf_gst_model_get_checksum (const WfGstModel * model)
+wf_gst_model_get_checksum (const WfGstModel *model)
 {
   g_return_val_if_fail (model != NULL, 0);
   return wf_scene_checksum (model->scene);
@@ -217,7 +219,7 @@ wf_gst_model_get_checksum (const WfGstModel * model)
  * Returns: the index of the first node called @name, or -1
  */
 gint
-wf_gst_model_find_node (const WfGstModel * model, const gchar * name)
+wf_gst_model_find_node (const WfGstModel *model, const gchar *name)
 {
   guint i;
 
@@ -228,10 +230,13 @@ wf_gst_model_find_node (const WfGstModel * model, const gchar * name)
   return -1;
 }
 
-#define CHECK_NODE(model, node, ret) G_STMT_START { \
-  g_return_val_if_fail ((model) != NULL, ret); \
-  g_return_val_if_fail ((node) < (model)->scene->num_nodes, ret); \
-} G_STMT_END
+#define CHECK_NODE(model, node, ret)                                \
+  G_STMT_START                                                      \
+  {                                                                 \
+    g_return_val_if_fail ((model) != NULL, ret);                    \
+    g_return_val_if_fail ((node) < (model)->scene->num_nodes, ret); \
+  }                                                                 \
+  G_STMT_END
 
 /**
  * wf_gst_model_get_node_name:
@@ -241,7 +246,7 @@ wf_gst_model_find_node (const WfGstModel * model, const gchar * name)
  * Returns: (transfer none): the node's name
  */
 const gchar *
-wf_gst_model_get_node_name (const WfGstModel * model, guint node)
+wf_gst_model_get_node_name (const WfGstModel *model, guint node)
 {
   CHECK_NODE (model, node, NULL);
   return model->scene->nodes[node].name;
@@ -256,7 +261,7 @@ wf_gst_model_get_node_name (const WfGstModel * model, guint node)
  * its x is float 3 * offset)
  */
 guint
-wf_gst_model_get_node_offset (const WfGstModel * model, guint node)
+wf_gst_model_get_node_offset (const WfGstModel *model, guint node)
 {
   CHECK_NODE (model, node, 0);
   return wf_scene_node_offset (model->scene, node);
@@ -270,7 +275,7 @@ wf_gst_model_get_node_offset (const WfGstModel * model, guint node)
  * Returns: the node's vertex count
  */
 guint
-wf_gst_model_get_node_n_vertices (const WfGstModel * model, guint node)
+wf_gst_model_get_node_n_vertices (const WfGstModel *model, guint node)
 {
   CHECK_NODE (model, node, 0);
   return model->scene->nodes[node].num_vertices;
@@ -286,8 +291,8 @@ wf_gst_model_get_node_n_vertices (const WfGstModel * model, guint node)
  * reference positions, x y z per vertex
  */
 const gfloat *
-wf_gst_model_get_node_positions (const WfGstModel * model, guint node,
-    guint * n_positions)
+wf_gst_model_get_node_positions (const WfGstModel *model, guint node,
+    guint *n_positions)
 {
   *n_positions = 0;
   CHECK_NODE (model, node, NULL);
@@ -306,8 +311,8 @@ wf_gst_model_get_node_positions (const WfGstModel * model, guint node,
  * wf_gst_model_get_node_face_sizes()
  */
 const guint32 *
-wf_gst_model_get_node_faces (const WfGstModel * model, guint node,
-    guint * n_faces)
+wf_gst_model_get_node_faces (const WfGstModel *model, guint node,
+    guint *n_faces)
 {
   const WfNode *n;
 
@@ -328,8 +333,8 @@ wf_gst_model_get_node_faces (const WfGstModel * model, guint node,
  * vertex count of each face (free with g_free)
  */
 guint32 *
-wf_gst_model_get_node_face_sizes (const WfGstModel * model, guint node,
-    guint * n_face_sizes)
+wf_gst_model_get_node_face_sizes (const WfGstModel *model, guint node,
+    guint *n_face_sizes)
 {
   const WfNode *n;
   guint32 *sizes;
@@ -356,7 +361,7 @@ wf_gst_model_get_node_face_sizes (const WfGstModel * model, guint node,
  * or the model has no vertices
  */
 GstBuffer *
-wf_gst_model_to_buffer (const WfGstModel * model)
+wf_gst_model_to_buffer (const WfGstModel *model)
 {
   g_return_val_if_fail (model != NULL, NULL);
   if (model->scene->num_vertices == 0)
@@ -373,7 +378,7 @@ wf_gst_model_to_buffer (const WfGstModel * model)
  * @error set
  */
 WfGstModel *
-wf_gst_model_new_from_buffer (GstBuffer * buffer, GError ** error)
+wf_gst_model_new_from_buffer (GstBuffer *buffer, GError **error)
 {
   GstMapInfo map;
   WfScene *scene = NULL;
@@ -402,7 +407,7 @@ wf_gst_model_new_from_buffer (GstBuffer * buffer, GError ** error)
  * Returns: (transfer none): the core's scene; read-only
  */
 const struct WfScene *
-wf_gst_model_get_scene (const WfGstModel * model)
+wf_gst_model_get_scene (const WfGstModel *model)
 {
   g_return_val_if_fail (model != NULL, NULL);
   return model->scene;

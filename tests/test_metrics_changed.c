@@ -14,10 +14,7 @@ static uint64_t rng_state;
 
 static uint32_t rnd(void)
 {
-  uint64_t z = (rng_state += 0x9e3779b97f4a7c15ull);
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-  return (uint32_t)((z ^ (z >> 31)) >> 32);
+  return (uint32_t)(wfrng_next(&rng_state) >> 32);
 }
 
 static void one(uint64_t seed)

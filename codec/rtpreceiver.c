@@ -5,6 +5,7 @@
  * packet means for the stream.
  */
 #include "wireframe.h"
+#include "bytes.h"
 
 #include <stdlib.h>
 #include <string.h>
@@ -54,11 +55,6 @@ struct WfRtpReceiver {
 
   WfRtpReceiverStats st;
 };
-
-static uint32_t le16(const uint8_t *p)
-{
-  return (uint32_t)p[0] | ((uint32_t)p[1] << 8);
-}
 
 static void emit(WfRtpReceiver *rx, WfRtpEvent *ev)
 {
@@ -284,15 +280,15 @@ static int deliver(WfRtpReceiver *rx, const uint8_t *data, size_t size, int key,
     rx->discont = 1;
     return st;
   }
-  if (le16(data + 3) != (rx->crc & 0xffffu) && rx->pending &&
-      le16(data + 3) == (rx->pending_crc & 0xffffu)) {
+  if (wf_get_le16(data + 3) != (rx->crc & 0xffffu) && rx->pending &&
+      wf_get_le16(data + 3) == (rx->pending_crc & 0xffffu)) {
     st = take_pending(rx);
     if (st) {
       rx->discont = 1;
       return st;
     }
   }
-  if (le16(data + 3) != (rx->crc & 0xffffu)) {
+  if (wf_get_le16(data + 3) != (rx->crc & 0xffffu)) {
     /* another model's frame (or a forged one): not ours to decode; its
      * config (if it is real) is what to wait for */
     rx->st.foreign++;

@@ -9,7 +9,7 @@
  * closed loop with several temporal predictors, and measures for each the
  * ideal code length (sum of -log2 p under adaptive models that restart every
  * frame, with the adaptation rules of codec/rangecoder.h) of several ways to
- * code the symbols. The scheme "T1 paper" reproduces frame.c's accounting
+ * code the symbols. The scheme "T1 paper" reproduces the paper profile's accounting (codec/paper.c, quant.c)
  * (wfcodec bench), which checks the harness.
  *
  * Temporal predictors (P-frames; I-frames always predict from the reference):
@@ -19,7 +19,7 @@
  *   Tsel per node and frame, T1 or T2h, whichever gives the smaller
  *        sum log2(1+|q|) (one more NodeMask-like bit per coded node)
  * Symbol coders (flags, combined):
- *   paper  frame.c's models
+ *   paper  the paper profile's models (codec/paper.c)
  *   S      spatial prediction of q: pred = round(mean q of the node's
  *          already coded lower-index neighbours on the axis); the mask says
  *          q != 0, the value codes q - pred (zero allowed: one more class)
@@ -238,7 +238,7 @@ static int load(Input *in, const char *dir, const char *name)
   return build_neighbours(in);
 }
 
-/* ------------------------------------------------ quantiser (frame.c rules) */
+/* ------------------------------------------------ quantiser (codec/quant.c rules) */
 
 typedef struct Q {
   float delta;

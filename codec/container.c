@@ -72,30 +72,25 @@ int wf_container_read_header(const uint8_t *data, size_t size, WfScene **scene, 
   if (!data && size)
     return WF_ERR_BAD_ARG;
   if (size < 4)
-    return WF_ERR_CORRUPT;
-  if (memcmp(data, WF_CONTAINER_MAGIC, 4) != 0)
-    return WF_ERR_FORMAT;
-  if (size < 5)
-    return WF_ERR_CORRUPT;
-  if (data[4] != CONTAINER_VERSION)
-    return WF_ERR_VERSION;
-  if (size < CONTAINER_FIXED)
-    return WF_ERR_CORRUPT;
+    return WF_ERR_CORRUPT; /* empty input included */
+  uint64_t total;
+  int rc = wf_container_peek_header(data, size, &total);
+  if (rc)
+    return rc;
   uint64_t bits = (uint64_t)wf_get_le32(data + 5) | (uint64_t)wf_get_le32(data + 9) << 32;
   double rate;
   memcpy(&rate, &bits, 8);
   if (!isfinite(rate) || rate < 0.0)
     return WF_ERR_CORRUPT;
-  uint32_t model = wf_get_le32(data + 13);
-  if (model > size - CONTAINER_FIXED)
+  if (total > size)
     return WF_ERR_CORRUPT;
-  int rc = wf_scene_parse(data + CONTAINER_FIXED, model, scene);
+  rc = wf_scene_parse(data + CONTAINER_FIXED, (size_t)(total - CONTAINER_FIXED), scene);
   if (rc)
     return rc;
   if (fps)
     *fps = rate;
   if (header_size)
-    *header_size = CONTAINER_FIXED + (size_t)model;
+    *header_size = (size_t)total;
   return WF_OK;
 }
 

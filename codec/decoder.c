@@ -45,7 +45,7 @@ WfDecoder *wf_decoder_new(const WfScene *scene, int *status)
   /* A decoder reads every profile. */
   for (unsigned id = 0; id < NUM_PROFILES; id++) {
     const WfProfileOps *ops = wf_profile_ops_by_id(id);
-    if (ops && ops->dec_init(dec))
+    if (ops && ops->dec_init && ops->dec_init(dec))
       goto fail;
   }
   wf_scene_reference_frame(scene, dec->ref);
@@ -68,7 +68,7 @@ void wf_decoder_free(WfDecoder *dec)
     return;
   for (unsigned id = 0; id < NUM_PROFILES; id++) {
     const WfProfileOps *ops = wf_profile_ops_by_id(id);
-    if (ops)
+    if (ops && ops->dec_free)
       ops->dec_free(dec);
   }
   free(dec->offset);

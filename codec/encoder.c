@@ -114,7 +114,7 @@ WfEncoder *wf_encoder_new(const WfScene *scene, const WfEncoderParams *params, i
   wf_rc_log2_table(enc->log2);
   enc->bound = compute_bound(scene, 0);
   enc->ops = wf_profile_ops(params->profile);
-  if (enc->ops->enc_init(enc))
+  if (enc->ops->enc_init && enc->ops->enc_init(enc))
     goto fail;
   enc->slice_ratio[0] = enc->slice_ratio[1] = 1.0;
   enc->table[0].id = 0xFFu; /* the first table built gets id 0 */
@@ -152,7 +152,7 @@ void wf_encoder_free(WfEncoder *enc)
   free(enc->clip_axis);
   free(enc->table[0].axes);
   free(enc->table[1].axes);
-  if (enc->ops)
+  if (enc->ops && enc->ops->enc_free)
     enc->ops->enc_free(enc);
   free(enc);
 }

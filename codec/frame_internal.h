@@ -167,6 +167,8 @@ struct WfProfileOps {
   int step_version;       /* its P-frames may be WF_FRAME_VERSION_STEP */
   int max_error;          /* it codes to WfEncoderParams.max_error */
   size_t slice_table_min; /* bytes every table-carrying slice holds */
+  /* The profile's own state on the encoder and decoder; NULL when it has
+   * none. */
   int (*enc_init)(WfEncoder *enc);
   void (*enc_free)(WfEncoder *enc);
   int (*dec_init)(WfDecoder *dec);

@@ -223,28 +223,6 @@ static int decode_range(WfDecoder *dec, const WfDecodeCtx *c, uint32_t n0, uint3
   return wf_quant_decode_range(dec, c, n0, v0, v1, data, size, fi, node_bits, dec_node, &m);
 }
 
-static int enc_init(WfEncoder *enc)
-{
-  (void)enc;
-  return WF_OK;
-}
-
-static void enc_free(WfEncoder *enc)
-{
-  (void)enc;
-}
-
-static int dec_init(WfDecoder *dec)
-{
-  (void)dec;
-  return WF_OK;
-}
-
-static void dec_free(WfDecoder *dec)
-{
-  (void)dec;
-}
-
 const WfProfileOps wf_profile_paper = {
     .profile = WF_PROFILE_PAPER,
     .id = WF_FRAME_PROFILE_PAPER,
@@ -252,10 +230,6 @@ const WfProfileOps wf_profile_paper = {
     .step_version = 0,
     .max_error = 0,
     .slice_table_min = 0,
-    .enc_init = enc_init,
-    .enc_free = enc_free,
-    .dec_init = dec_init,
-    .dec_free = dec_free,
     .prepare = wf_quant_prepare,
     .table_size = wf_quant_table_size,
     .table_write = wf_quant_table_write,

@@ -996,8 +996,10 @@ case_files (const gchar *dir, guint64 seed)
       const gchar *g = idx[rnd_below (&rs, G_N_ELEMENTS (idx))];
 
       if (f == 3) { /* STL has no indices: degenerate facet */
-        bad = replace_token (text, 4, 1, "1");
-        bad = replace_token (bad, 4, 2, "1");
+        gchar *half = replace_token (text, 4, 1, "1");
+
+        bad = replace_token (half, 4, 2, "1");
+        g_free (half);
         what = g_strdup ("stl degenerate facet");
         must_fail = TRUE;
         break;
@@ -1019,12 +1021,12 @@ case_files (const gchar *dir, guint64 seed)
         must_fail = FALSE; /* OpenMesh's own business: no crash */
         break;
       }
-      bad = g_strdup_printf ("%s%s\n", text,
-          f == 2 ? (rnd_below (&rs, 2) ? "f" : "f ") : (f == 0 ? "" : ""));
       if (f == 0)
         bad = replace_token (text, fline[f], 0, rnd_below (&rs, 2) ? "2" : "0");
       else if (f == 1)
         bad = replace_token (text, fline[f], 0, "2");
+      else
+        bad = g_strdup_printf ("%s%s\n", text, rnd_below (&rs, 2) ? "f" : "f ");
       what = g_strdup_printf ("%s empty face", ext);
       break;
     }

@@ -24,12 +24,15 @@ if gst_dep.found()
     install_dir : recipe_install_dir)
   recipe_args = ['-DWF_RECIPE_DIR="@0@"'.format(meson.project_source_root() / 'pipelines'),
                  '-DWF_RECIPE_INSTALL_DIR="@0@"'.format(get_option('prefix') / recipe_install_dir)]
-  wfnetlab = executable('wfnetlab', 'wfnetlab.c', 'lipsync.c', 'onsets.c', 'recipe.c',
+  recipe_lib = static_library('wfrecipe', 'recipe.c',
     c_args : recipe_args,
+    dependencies : [gst_dep])
+  wfnetlab = executable('wfnetlab', 'wfnetlab.c', 'lipsync.c', 'onsets.c',
+    link_with : recipe_lib,
     dependencies : [wfcore_dep, gst_dep, gstrtp_dep, dependency('gstreamer-app-1.0'), libm],
     install : true)
-  wfplay = executable('wfplay', 'wfplay.c', 'recipe.c',
-    c_args : recipe_args,
+  wfplay = executable('wfplay', 'wfplay.c',
+    link_with : recipe_lib,
     dependencies : [gst_dep],
     install : true)
 endif

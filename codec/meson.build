@@ -19,6 +19,8 @@ wfcore_sources = files(
   'rtppayload.c',
   'rtpreceiver.c',
   'version.c',
+  'pca.c',
+  'segment.c',
 )
 
 wf_version_parts = meson.project_version().split('.')

@@ -611,6 +611,106 @@ int wf_container_record_info(const uint8_t *data, size_t size, uint64_t left,
  * `count` when no I-frame precedes the target (nothing decodable). */
 size_t wf_container_seek_record(const uint8_t *is_key, size_t count, size_t target);
 
+/* ---------------------------------------------------------- segment mode */
+
+/* The segment mode (FORMAT.md "Segment mode", docs/segment-mode.md): for
+ * on-demand and RTSP streams that can wait one segment. The encoder holds
+ * a segment's frames, fits a basis to them (PCA of their displacements,
+ * carried over from segment to segment: only new components travel) and
+ * codes a basis access unit, then one access unit per frame with the
+ * frame's basis coefficients and the residual, coded by the low-delay
+ * profile to max_error. Every decoded sample is within max_error of the
+ * original (plus the binary32 rounding of the output), as in the low-delay
+ * profile. Its units are frames of profile 3 in the frame header, which
+ * wf_decoder_decode, wf_frame_peek and wf_container_record_info reject
+ * with WF_ERR_VERSION. */
+#define WF_SEGMENT_MAX_FRAMES 256u
+#define WF_SEGMENT_MAX_COMPONENTS 64u
+
+typedef struct WfSegmentParams {
+  uint32_t frames;         /* frames per segment, 1..WF_SEGMENT_MAX_FRAMES; default 30 */
+  float max_error;         /* as WfEncoderParams.max_error (0 = auto) */
+  uint32_t max_components; /* basis size, 0..WF_SEGMENT_MAX_COMPONENTS (0: the low-delay
+                              coder alone); default 32 */
+  uint32_t key_segments;   /* a full basis (a key unit) every N segments; 0 = the first
+                              only; default 10 */
+} WfSegmentParams;
+
+typedef enum WfSegmentUnitType {
+  WF_SEGMENT_UNIT_BASIS = 0, /* starts a segment: the basis changes */
+  WF_SEGMENT_UNIT_FRAME = 1  /* one frame: coefficients and residual */
+} WfSegmentUnitType;
+
+/* What an access unit is (wf_segment_unit_peek, the encoder and the
+ * decoder fill it in). */
+typedef struct WfSegmentUnit {
+  WfSegmentUnitType type;
+  int key;              /* a basis unit that needs no earlier unit (a full basis) */
+  uint32_t number;      /* 16-bit frame counter; a basis unit: its segment's first frame */
+  uint32_t basis_id;    /* 8-bit id of the basis (of its segment) */
+  uint32_t components;  /* basis size (after a basis unit) */
+  uint32_t updated;     /* basis unit: components it carries */
+  uint32_t frames;      /* basis unit: frames of its segment */
+  int residual_missing; /* decoder, frame unit: the residual stream could not be
+                           decoded (its segment's first frame unit was lost): the
+                           output is the basis prediction alone */
+  size_t bytes;
+} WfSegmentUnit;
+
+typedef struct WfSegmentEncoder WfSegmentEncoder;
+typedef struct WfSegmentDecoder WfSegmentDecoder;
+
+void wf_segment_params_default(WfSegmentParams *params);
+
+/* An encoder for a scene, which must outlive it. NULL with *status
+ * WF_ERR_BAD_ARG (a parameter out of range) or WF_ERR_NOMEM. Memory:
+ * (frames + 3 * max_components) frames of the model, and the units of one
+ * segment. */
+WfSegmentEncoder *wf_segment_encoder_new(const WfScene *scene, const WfSegmentParams *params,
+                                         int *status);
+/* NULL is a no-op. */
+void wf_segment_encoder_free(WfSegmentEncoder *enc);
+/* Adds a frame (3 * num_vertices finite floats). The frame that completes
+ * a segment codes it: its units are then pending (one basis unit, then one
+ * unit per frame, in order) and must be taken with wf_segment_encoder_next
+ * before the next push, which returns WF_ERR_BAD_ARG while any is pending
+ * (also for non-finite input). WF_ERR_NOMEM. */
+int wf_segment_encoder_push(WfSegmentEncoder *enc, const float *frame);
+/* Codes the frames held (fewer than a segment; none: nothing) as a shorter
+ * segment, at the end of the input. Same errors as push. */
+int wf_segment_encoder_flush(WfSegmentEncoder *enc);
+/* Units coded and not yet taken. */
+size_t wf_segment_encoder_pending(const WfSegmentEncoder *enc);
+/* Bytes of the largest pending unit (0 when none): the capacity next needs. */
+size_t wf_segment_encoder_next_size(const WfSegmentEncoder *enc);
+/* Copies the next pending unit to out. WF_ERR_BAD_ARG when none is pending,
+ * WF_ERR_BUFFER_TOO_SMALL (the unit stays pending). unit may be NULL. */
+int wf_segment_encoder_next(WfSegmentEncoder *enc, uint8_t *out, size_t capacity,
+                            size_t *written, WfSegmentUnit *unit);
+
+/* A decoder for a scene, which must outlive it. NULL with *status. */
+WfSegmentDecoder *wf_segment_decoder_new(const WfScene *scene, int *status);
+void wf_segment_decoder_free(WfSegmentDecoder *dec);
+/* Decodes one unit. A basis unit changes the basis and writes nothing to
+ * out; a frame unit writes the frame (3 * num_vertices floats). On any
+ * error the decoder's state and out are unchanged, and the caller conceals
+ * (wf_segment_decoder_lost for a frame): WF_ERR_CORRUPT, WF_ERR_VERSION,
+ * WF_ERR_MISMATCH (another model), WF_ERR_NO_REFERENCE (a frame unit whose
+ * basis unit was not received, a delta basis unit without the basis it
+ * updates: the decoder waits for the next key unit), WF_ERR_NOMEM (the
+ * basis slots are allocated when first used). unit may be NULL. */
+int wf_segment_decoder_decode(WfSegmentDecoder *dec, const uint8_t *data, size_t size,
+                              float *out, WfSegmentUnit *unit);
+/* A frame unit was lost: out gets the last output again (the reference
+ * model before any). */
+int wf_segment_decoder_lost(WfSegmentDecoder *dec, float *out);
+/* Forgets all state: the decoder waits for a key unit. */
+void wf_segment_decoder_reset(WfSegmentDecoder *dec);
+/* Type, key flag, numbers and (basis) counts of a unit from its fixed
+ * fields, without decoding it. WF_ERR_CORRUPT, WF_ERR_VERSION (not a
+ * segment-mode unit). */
+int wf_segment_unit_peek(const uint8_t *data, size_t size, WfSegmentUnit *unit);
+
 #ifdef __cplusplus
 }
 #endif

@@ -40,6 +40,8 @@ typedef struct Options {
   double bitrate;  /* --bitrate, bit/s; 0 = off */
   double buffer;   /* --buffer, seconds */
   WfEncoderParams params;
+  int segment;         /* --profile segment */
+  WfSegmentParams seg; /* its --segment, --components, --key-segments */
 } Options;
 
 /* A whole sequence in memory (wf_sequence_load). */
@@ -69,6 +71,12 @@ static void usage(FILE *f)
       "  --profile NAME        paper (the paper's scheme, default) | predictive "
       "(mesh-neighbour contexts)\n"
       "                        | lowdelay (one grid from --max-error, space-time prediction)\n"
+      "                        | segment (a basis per segment of --segment frames, carried\n"
+      "                        over; the low-delay coder for the residual, to --max-error)\n"
+      "  --segment N           segment: frames per segment, 1..%u (default 30)\n"
+      "  --components N        segment: basis size, 0..%u (default 32)\n"
+      "  --key-segments N      segment: a full basis every N segments, 0 = first only "
+      "(default 10)\n"
       "  --max-error E         lowdelay: largest |error| per sample in model units (0 = "
       "auto,\n"
       "                        1/4096 of the model's largest extent); --levels and ranges "
@@ -85,7 +93,7 @@ static void usage(FILE *f)
       "  --range R             max |displacement| for fixed/adaptive (default auto)\n"
       "  --progress            percent done and time left on stderr (default: when it is a\n"
       "                        terminal)\n",
-      WF_LEVELS_MIN, WF_LEVELS_MAX);
+      WF_SEGMENT_MAX_FRAMES, WF_SEGMENT_MAX_COMPONENTS, WF_LEVELS_MIN, WF_LEVELS_MAX);
 }
 
 static int parse_uint(const char *s, uint32_t *out)
@@ -103,6 +111,7 @@ static int parse_args(int argc, char **argv, Options *o)
 {
   memset(o, 0, sizeof *o);
   wf_encoder_params_default(&o->params);
+  wf_segment_params_default(&o->seg);
   o->seed = 0;
   o->runs = 5;
   if (argc < 2)
@@ -158,9 +167,13 @@ static int parse_args(int argc, char **argv, Options *o)
         o->params.profile = WF_PROFILE_PREDICTIVE;
       else if (!strcmp(v, "lowdelay"))
         o->params.profile = WF_PROFILE_LOWDELAY;
+      else if (!strcmp(v, "segment"))
+        o->segment = 1;
       else {
-        fprintf(stderr, "wfcodec: unknown profile '%s' (known: paper, predictive, lowdelay)\n",
-                v);
+        fprintf(
+            stderr,
+            "wfcodec: unknown profile '%s' (known: paper, predictive, lowdelay, segment)\n",
+            v);
         return 0;
       }
     } else if (!strcmp(a, "--max-error")) {
@@ -174,6 +187,7 @@ static int parse_args(int argc, char **argv, Options *o)
         return 0;
       }
       o->params.max_error = (float)e;
+      o->seg.max_error = (float)e;
     } else if (!strcmp(a, "--bitrate") || !strcmp(a, "--buffer")) {
       NEED_VALUE();
       char *end;
@@ -217,6 +231,21 @@ static int parse_args(int argc, char **argv, Options *o)
         fprintf(stderr, "wfcodec: bad --fps '%s'\n", v);
         return 0;
       }
+    } else if (!strcmp(a, "--segment") || !strcmp(a, "--components") ||
+               !strcmp(a, "--key-segments")) {
+      NEED_VALUE();
+      if (!parse_uint(v, &u) ||
+          (!strcmp(a, "--segment") && (u == 0 || u > WF_SEGMENT_MAX_FRAMES)) ||
+          (!strcmp(a, "--components") && u > WF_SEGMENT_MAX_COMPONENTS)) {
+        fprintf(stderr, "wfcodec: bad %s '%s'\n", a, v);
+        return 0;
+      }
+      if (!strcmp(a, "--segment"))
+        o->seg.frames = u;
+      else if (!strcmp(a, "--components"))
+        o->seg.max_components = u;
+      else
+        o->seg.key_segments = u;
     } else if (!strcmp(a, "--levels") || !strcmp(a, "--key-int") || !strcmp(a, "--size") ||
                !strcmp(a, "--seed") || !strcmp(a, "--frames") || !strcmp(a, "--runs") ||
                !strcmp(a, "--repeat")) {
@@ -251,7 +280,7 @@ static int parse_args(int argc, char **argv, Options *o)
     fprintf(stderr, "wfcodec: --levels must be %u..%u\n", WF_LEVELS_MIN, WF_LEVELS_MAX);
     return 0;
   }
-  if (o->bitrate > 0 && o->params.profile != WF_PROFILE_LOWDELAY) {
+  if (o->bitrate > 0 && (o->segment || o->params.profile != WF_PROFILE_LOWDELAY)) {
     fprintf(stderr, "wfcodec: --bitrate needs --profile lowdelay\n");
     return 0;
   }
@@ -705,9 +734,239 @@ static int run_table1(const Sequence *s, const Options *o)
   return WF_OK;
 }
 
+/* --profile segment: the whole sequence as units (one basis unit per
+ * segment, one unit per frame) into one growing buffer; sizes[i] is unit
+ * i's length. *coding gets the CPU seconds of coding. */
+typedef struct SegUnits {
+  uint8_t *data;
+  size_t size, cap;
+  uint32_t *sizes;
+  uint32_t n, bases, keys;
+} SegUnits;
+
+static void seg_units_clear(SegUnits *u)
+{
+  free(u->data);
+  free(u->sizes);
+  memset(u, 0, sizeof(*u));
+}
+
+static int seg_drain(WfSegmentEncoder *enc, SegUnits *u, uint32_t max_units)
+{
+  while (wf_segment_encoder_pending(enc)) {
+    size_t need = wf_segment_encoder_next_size(enc), n = 0;
+    if (u->size + need > u->cap) {
+      size_t cap = u->cap ? u->cap : 1u << 20;
+      while (cap < u->size + need)
+        cap *= 2;
+      uint8_t *d = realloc(u->data, cap);
+      if (!d)
+        return WF_ERR_NOMEM;
+      u->data = d;
+      u->cap = cap;
+    }
+    if (u->n >= max_units)
+      return WF_ERR_BAD_ARG;
+    WfSegmentUnit info;
+    int st = wf_segment_encoder_next(enc, u->data + u->size, u->cap - u->size, &n, &info);
+    if (st)
+      return st;
+    u->sizes[u->n++] = (uint32_t)n;
+    u->size += n;
+    u->bases += info.type == WF_SEGMENT_UNIT_BASIS;
+    u->keys += info.key;
+  }
+  return WF_OK;
+}
+
+static int seg_encode_all(const Sequence *s, const WfSegmentParams *sp, SegUnits *u,
+                          double *setup, double *coding)
+{
+  memset(u, 0, sizeof(*u));
+  /* every frame a unit, and a basis unit per segment (at most one per frame) */
+  uint32_t max_units = 2u * s->num_frames + 1u;
+  int st = WF_OK;
+  double t0 = wf_tool_cpu_seconds();
+  WfSegmentEncoder *enc = wf_segment_encoder_new(s->scene, sp, &st);
+  if (!enc)
+    return st;
+  if (!(u->sizes = malloc(max_units * sizeof(uint32_t)))) {
+    wf_segment_encoder_free(enc);
+    return WF_ERR_NOMEM;
+  }
+  double t1 = wf_tool_cpu_seconds();
+  const size_t stride = (size_t)s->scene->num_vertices * 3;
+  for (uint32_t k = 0; k < s->num_frames && !st; k++) {
+    st = wf_segment_encoder_push(enc, s->frames + k * stride);
+    if (!st)
+      st = seg_drain(enc, u, max_units);
+  }
+  if (!st)
+    st = wf_segment_encoder_flush(enc);
+  if (!st)
+    st = seg_drain(enc, u, max_units);
+  double t2 = wf_tool_cpu_seconds();
+  if (setup)
+    *setup = t1 - t0;
+  if (coding)
+    *coding = t2 - t1;
+  wf_segment_encoder_free(enc);
+  return st;
+}
+
+/* Decodes every unit; with m, measures the frames against the originals. */
+static int seg_decode_all(const Sequence *s, const SegUnits *u, float *out, WfMetrics *m,
+                          double *setup, double *coding)
+{
+  int st = WF_OK;
+  double t0 = wf_tool_cpu_seconds();
+  WfSegmentDecoder *dec = wf_segment_decoder_new(s->scene, &st);
+  if (!dec)
+    return st;
+  const size_t stride = (size_t)s->scene->num_vertices * 3;
+  size_t pos = 0;
+  uint32_t frame = 0;
+  double t1 = wf_tool_cpu_seconds();
+  for (uint32_t i = 0; i < u->n && !st; i++) {
+    WfSegmentUnit info;
+    st = wf_segment_decoder_decode(dec, u->data + pos, u->sizes[i], out, &info);
+    pos += u->sizes[i];
+    if (!st && info.type == WF_SEGMENT_UNIT_FRAME) {
+      if (m && frame < s->num_frames)
+        st = wf_metrics_add(m, s->frames + frame * stride, out, NULL);
+      frame++;
+    }
+  }
+  double t2 = wf_tool_cpu_seconds();
+  if (!st && frame != s->num_frames)
+    st = WF_ERR_CORRUPT;
+  if (setup)
+    *setup = t1 - t0;
+  if (coding)
+    *coding = t2 - t1;
+  wf_segment_decoder_free(dec);
+  return st;
+}
+
+static int bench_segment(const Sequence *s, const Options *o)
+{
+  const int runs = o->runs > 0 ? o->runs : 1;
+  const size_t stride = (size_t)s->scene->num_vertices * 3;
+  double *et = calloc((size_t)runs * 4, sizeof(double));
+  float *out = malloc(stride * sizeof(float));
+  WfMetrics *m = wf_metrics_new(s->scene, s->num_frames);
+  SegUnits u;
+  memset(&u, 0, sizeof(u));
+  int st = et && out && m ? WF_OK : WF_ERR_NOMEM;
+  for (int r = 0; r < runs && !st; r++) {
+    seg_units_clear(&u);
+    st = seg_encode_all(s, &o->seg, &u, &et[2 * runs + r], &et[r]);
+    wf_metrics_reset(m);
+    if (!st)
+      st = seg_decode_all(s, &u, out, m, &et[3 * runs + r], &et[runs + r]);
+  }
+  if (!st) {
+    WfMetricsSummary sum;
+    wf_metrics_summary(m, &sum);
+    double samples = (double)s->num_frames * stride;
+    double bpvf = 8.0 * u.size / ((double)s->num_frames * s->scene->num_vertices);
+    double kbps = 8.0 * u.size * s->fps / s->num_frames / 1000.0;
+    double enc_s = wf_tool_median(et, (size_t)runs),
+           dec_s = wf_tool_median(et + runs, (size_t)runs);
+    float max_error = o->seg.max_error;
+    if (o->json) {
+      printf("{\"input\": ");
+      wf_tool_json_string(stdout, s->name);
+      printf(
+          ", \"frames\": %u, \"vertices\": %u, \"fps\": %.3f, \"profile\": \"segment\", "
+          "\"segment\": %u, \"components\": %u, \"key_segments\": %u, \"max_error\": %.6g, "
+          "\"basis_units\": %u, \"key_units\": %u, \"bpvf\": %.4f, \"kbps\": %.3f, "
+          "\"bytes\": %llu, \"psnr_db\": %.4f, \"kg_error\": %.6f, \"max_abs_error\": %.6g, "
+          "\"rms_error\": %.6g, \"peak\": %.6g, \"encode_msamples_per_s\": %.3f, "
+          "\"decode_msamples_per_s\": %.3f, \"encode_ms_per_frame\": %.4f, "
+          "\"decode_ms_per_frame\": %.4f}\n",
+          s->num_frames, s->scene->num_vertices, s->fps, o->seg.frames, o->seg.max_components,
+          o->seg.key_segments, (double)max_error, u.bases, u.keys, bpvf, kbps,
+          (unsigned long long)u.size, sum.mean_psnr_db, sum.kg_error, sum.max_abs_error,
+          sum.rms_error, sum.peak, samples / enc_s / 1e6, samples / dec_s / 1e6,
+          1e3 * enc_s / s->num_frames, 1e3 * dec_s / s->num_frames);
+    } else {
+      printf("input            %s: %u frames x %u vertices (%u nodes) at %.2f fps\n", s->name,
+             s->num_frames, s->scene->num_vertices, s->scene->num_nodes, s->fps);
+      printf("coding           segment profile, %u frames per segment, %u components, key "
+             "every %u segments (%u basis units, %u key)\n",
+             o->seg.frames, o->seg.max_components, o->seg.key_segments, u.bases, u.keys);
+      printf("size             %llu bytes, %.3f bits/vertex/frame, %.2f kbps\n",
+             (unsigned long long)u.size, bpvf, kbps);
+      printf("quality          PSNR %.2f dB, KG error %.4f, max error %.4g (R = %.4g)\n",
+             sum.mean_psnr_db, sum.kg_error, sum.max_abs_error, sum.peak);
+      printf(
+          "speed            encode %.2f, decode %.2f M samples/s (median, thread CPU time)\n",
+          samples / enc_s / 1e6, samples / dec_s / 1e6);
+      printf("per frame        encode %.3f, decode %.3f ms\n", 1e3 * enc_s / s->num_frames,
+             1e3 * dec_s / s->num_frames);
+    }
+  } else {
+    fprintf(stderr, "wfcodec: %s\n", wf_strerror(st));
+  }
+  seg_units_clear(&u);
+  wf_metrics_free(m);
+  free(out);
+  free(et);
+  return st;
+}
+
 static int write_all(FILE *f, const void *data, size_t n)
 {
   return fwrite(data, 1, n, f) == n ? WF_OK : WF_MESHIO_ERR_IO;
+}
+
+/* encode --profile segment: the container header, then every unit as a
+ * record (FORMAT.md "Segment mode", "Carriage"). */
+static int encode_segment(const Sequence *s, const Options *o)
+{
+  SegUnits u;
+  int st = seg_encode_all(s, &o->seg, &u, NULL, NULL);
+  size_t hsize = wf_container_header_size(s->scene), n = 0;
+  uint8_t *hdr = st ? NULL : malloc(hsize);
+  FILE *f = NULL;
+  if (!st && !hdr)
+    st = WF_ERR_NOMEM;
+  if (!st)
+    st = wf_container_write_header(s->scene, s->fps, hdr, hsize, &n);
+  if (st) {
+    fprintf(stderr, "wfcodec: encoding failed: %s\n", wf_strerror(st));
+    goto done;
+  }
+  if (!(f = fopen(o->output, "wb"))) {
+    fprintf(stderr, "wfcodec: cannot write %s: %s\n", o->output, strerror(errno));
+    st = WF_MESHIO_ERR_IO;
+    goto done;
+  }
+  st = write_all(f, hdr, n);
+  size_t pos = 0;
+  for (uint32_t i = 0; i < u.n && !st; i++) {
+    uint8_t len[4];
+    for (int b = 0; b < 4; b++)
+      len[b] = (uint8_t)(u.sizes[i] >> (8 * b));
+    st = write_all(f, len, 4);
+    if (!st)
+      st = write_all(f, u.data + pos, u.sizes[i]);
+    pos += u.sizes[i];
+  }
+  if (fclose(f) && !st)
+    st = WF_MESHIO_ERR_IO;
+  if (st)
+    fprintf(stderr, "wfcodec: cannot write %s\n", o->output);
+  else
+    fprintf(stderr,
+            "wfcodec: %u frames in %u segments, %llu bytes of units, %.2f kbps -> %s\n",
+            s->num_frames, u.bases, (unsigned long long)u.size,
+            8.0 * u.size * s->fps / s->num_frames / 1000.0, o->output);
+done:
+  free(hdr);
+  seg_units_clear(&u);
+  return st;
 }
 
 static int cmd_encode(const Options *o)
@@ -723,6 +982,11 @@ static int cmd_encode(const Options *o)
   if (sequence_repeat(&s, o->repeat)) {
     wf_sequence_clear(&s);
     return 1;
+  }
+  if (o->segment) {
+    st = encode_segment(&s, o);
+    wf_sequence_clear(&s);
+    return st ? 1 : 0;
   }
   WfRateControl *rate = NULL;
   WfEncoder *enc = wf_encoder_new(s.scene, &o->params, &st);
@@ -813,8 +1077,15 @@ static int cmd_decode(const Options *o)
     free(data);
     return 1;
   }
-  WfDecoder *dec = wf_decoder_new(scene, &st);
-  float *out = dec ? malloc((size_t)scene->num_vertices * 3 * sizeof(float)) : NULL;
+  /* a segment-mode file: its first record is a segment unit */
+  const uint8_t *first;
+  size_t first_size;
+  WfSegmentDecoder *sdec = NULL;
+  if (!wf_container_next_frame(data + pos, size - pos, &first, &first_size, NULL) &&
+      ((first[0] >> 2) & 3u) == 3u)
+    sdec = wf_segment_decoder_new(scene, &st);
+  WfDecoder *dec = sdec ? NULL : wf_decoder_new(scene, &st);
+  float *out = dec || sdec ? malloc((size_t)scene->num_vertices * 3 * sizeof(float)) : NULL;
   WfPc2Writer *pc2 = NULL;
   WfMddWriter *mdd = NULL;
   WfGltfWriter *gltf = NULL;
@@ -852,8 +1123,22 @@ static int cmd_decode(const Options *o)
       break;
     }
     pos += record;
-    int ds = wf_decoder_decode(dec, frame, frame_size, out, NULL);
-    if (ds) {
+    WfSegmentUnit unit;
+    int ds = sdec ? wf_segment_decoder_decode(sdec, frame, frame_size, out, &unit)
+                  : wf_decoder_decode(dec, frame, frame_size, out, NULL);
+    if (sdec && (ds ? !wf_segment_unit_peek(frame, frame_size, &unit) &&
+                          unit.type == WF_SEGMENT_UNIT_BASIS
+                    : unit.type == WF_SEGMENT_UNIT_BASIS)) {
+      /* a basis unit: no frame; a bad one shows in its segment's frames */
+      if (ds)
+        fprintf(stderr, "wfcodec: basis unit before frame %u: %s\n", frames, wf_strerror(ds));
+      continue;
+    }
+    if (ds && sdec) {
+      corrupt++;
+      fprintf(stderr, "wfcodec: frame %u: %s (concealed)\n", frames, wf_strerror(ds));
+      wf_segment_decoder_lost(sdec, out);
+    } else if (ds) {
       /* A bad frame is concealed, as a receiver would. */
       corrupt++;
       fprintf(stderr, "wfcodec: frame %u: %s (concealed)\n", frames, wf_strerror(ds));
@@ -885,6 +1170,7 @@ static int cmd_decode(const Options *o)
             o->obj_pattern ? o->obj_pattern : o->output);
   free(out);
   wf_decoder_free(dec);
+  wf_segment_decoder_free(sdec);
   wf_scene_free(scene);
   free(data);
   return st ? 1 : 0;
@@ -900,7 +1186,9 @@ static int cmd_bench(const Options *o)
     return 1;
   }
   int st;
-  if (o->table1) {
+  if (o->segment) {
+    st = bench_segment(&s, o);
+  } else if (o->table1) {
     st = run_table1(&s, o);
   } else {
     BenchResult r;

@@ -1,0 +1,913 @@
+/*
+ * The segment mode (FORMAT.md "Segment mode", docs/segment-mode.md): a
+ * basis per segment, carried over from segment to segment, and the
+ * low-delay profile for the basis shapes and the per-frame residual.
+ */
+#include "wireframe.h"
+#include "frame_internal.h"
+#include "bytes.h"
+#include "pca.h"
+
+#include <float.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define SEG_PROFILE 3u
+#define SEG_VERSION 1u
+#define BASIS_FIXED 16u /* header, flags, prev id, K, U, F, coefficient step */
+#define FLAG_KEY 1u
+#define UPDATE_FIXED 5u /* slot, size */
+#define VARINT_MAX 5u
+#define COEF_LIMIT (1 << 30) /* |coefficient symbol| */
+#define PRED_LIMIT 1e37      /* |prediction| a decoder accepts */
+
+/* Shape amplitude (max |b|) as a fraction of the model's largest extent. */
+#define SHAPE_AMP 0.25f
+/* Error budgets as fractions of max_error: a shape's quantisation error
+ * times its largest coefficient, and a coefficient's times the amplitude.
+ * Both land in the residual, which the low-delay coder takes to max_error;
+ * chosen by measurement (docs/segment-mode.md). */
+#define SHAPE_BUDGET 0.25
+#define COEF_BUDGET 0.1
+
+static const uint32_t candidates[] = {0, 1, 2, 3, 4, 6, 8, 11, 16, 22, 32, 45, 64};
+
+typedef struct Queue {
+  uint8_t *buf;
+  size_t size, cap;
+  uint32_t n;
+  size_t off[WF_SEGMENT_MAX_FRAMES + 2];
+  WfSegmentUnit unit[WF_SEGMENT_MAX_FRAMES + 1];
+  /* the basis this trial ends with: src[s] < 0 keeps slot s, else the
+   * cached new shape src[s] */
+  int src[WF_SEGMENT_MAX_COMPONENTS];
+  uint32_t k;
+} Queue;
+
+struct WfSegmentEncoder {
+  const WfScene *scene;
+  WfSegmentParams p;
+  size_t n3;
+  uint32_t checksum16;
+  float *ref;
+  float amp, err, min_err;
+  WfEncoder *res, *shape;
+  size_t ld_bound;
+  uint8_t *ldbuf;
+  float *frames, *resid, *target;
+  double *pred;
+  uint32_t held;
+  uint32_t segments, number;
+  uint8_t basis_id;
+  int has_basis;
+  float *slot[WF_SEGMENT_MAX_COMPONENTS];
+  uint32_t k;
+  /* per segment */
+  double *gram, *evec, *eval, *coef;
+  double energy[WF_SEGMENT_MAX_COMPONENTS];
+  float *cshape[WF_SEGMENT_MAX_COMPONENTS];
+  float *bshape[WF_SEGMENT_MAX_COMPONENTS]; /* new shapes of the best trial */
+  uint8_t *cbytes[WF_SEGMENT_MAX_COMPONENTS];
+  size_t csize[WF_SEGMENT_MAX_COMPONENTS];
+  int cvalid[WF_SEGMENT_MAX_COMPONENTS];
+  Queue q[2];
+  double sse; /* of the last trial */
+  unsigned qcur;
+  uint32_t qnext;
+  double m[WF_SEGMENT_MAX_COMPONENTS * WF_SEGMENT_MAX_COMPONENTS];
+};
+
+struct WfSegmentDecoder {
+  const WfScene *scene;
+  size_t n3;
+  uint32_t checksum16;
+  float *ref, *last, *resbuf, *shapebuf;
+  double *pred;
+  WfDecoder *res, *shape;
+  float *slot[WF_SEGMENT_MAX_COMPONENTS];
+  float *stage[WF_SEGMENT_MAX_COMPONENTS];
+  uint32_t k;
+  int has_basis;
+  uint8_t basis_id;
+  float coef_step;
+};
+
+/* ------------------------------------------------------------- shared */
+
+void wf_segment_params_default(WfSegmentParams *params)
+{
+  if (!params)
+    return;
+  memset(params, 0, sizeof(*params));
+  params->frames = 30;
+  params->max_components = 32;
+  params->key_segments = 10;
+}
+
+static void write_header(uint8_t *p, unsigned type, uint32_t number, uint32_t checksum16,
+                         uint32_t id)
+{
+  p[0] = (uint8_t)((SEG_VERSION << 4) | (SEG_PROFILE << 2) | type);
+  wf_put_le16(p + 1, number & 0xFFFFu);
+  wf_put_le16(p + 3, checksum16);
+  p[5] = (uint8_t)id;
+}
+
+int wf_segment_unit_peek(const uint8_t *data, size_t size, WfSegmentUnit *unit)
+{
+  if (!data)
+    return WF_ERR_BAD_ARG;
+  if (size < WF_FRAME_HEADER_SIZE)
+    return WF_ERR_CORRUPT;
+  if (data[0] >> 4 != SEG_VERSION || ((data[0] >> 2) & 3u) != SEG_PROFILE)
+    return WF_ERR_VERSION;
+  unsigned type = data[0] & 3u;
+  if (type > WF_SEGMENT_UNIT_FRAME)
+    return WF_ERR_CORRUPT;
+  WfSegmentUnit u;
+  memset(&u, 0, sizeof(u));
+  u.type = (WfSegmentUnitType)type;
+  u.number = wf_get_le16(data + 1);
+  u.basis_id = data[5];
+  u.bytes = size;
+  if (type == WF_SEGMENT_UNIT_BASIS) {
+    if (size < BASIS_FIXED)
+      return WF_ERR_CORRUPT;
+    if (data[6] & ~FLAG_KEY)
+      return WF_ERR_CORRUPT;
+    u.key = data[6] & FLAG_KEY;
+    u.components = data[8];
+    u.updated = data[9];
+    u.frames = wf_get_le16(data + 10);
+    if (u.components > WF_SEGMENT_MAX_COMPONENTS || u.updated > u.components ||
+        u.frames == 0 || u.frames > WF_SEGMENT_MAX_FRAMES ||
+        (u.key && u.updated != u.components))
+      return WF_ERR_CORRUPT;
+  } else {
+    if (size < WF_FRAME_HEADER_SIZE + 1u)
+      return WF_ERR_CORRUPT;
+    u.components = data[6];
+    if (u.components > WF_SEGMENT_MAX_COMPONENTS)
+      return WF_ERR_CORRUPT;
+  }
+  if (unit)
+    *unit = u;
+  return WF_OK;
+}
+
+static size_t put_varint(uint8_t *p, int32_t v)
+{
+  uint32_t z = v < 0 ? ((uint32_t)(-(int64_t)v) << 1) - 1u : (uint32_t)v << 1;
+  size_t n = 0;
+  while (z >= 0x80u) {
+    p[n++] = (uint8_t)(z | 0x80u);
+    z >>= 7;
+  }
+  p[n++] = (uint8_t)z;
+  return n;
+}
+
+/* A zigzag LEB128 value of at most 5 bytes within +-COEF_LIMIT. */
+static int get_varint(const uint8_t *p, size_t size, size_t *pos, int32_t *v)
+{
+  uint32_t z = 0;
+  for (unsigned i = 0; i < VARINT_MAX; i++) {
+    if (*pos >= size)
+      return WF_ERR_CORRUPT;
+    uint8_t b = p[(*pos)++];
+    z |= (uint32_t)(b & 0x7Fu) << (7 * i);
+    if (!(b & 0x80u)) {
+      if (i == VARINT_MAX - 1 && b > 0x0Fu)
+        return WF_ERR_CORRUPT;
+      int64_t x = (z & 1u) ? -(int64_t)(z >> 1) - 1 : (int64_t)(z >> 1);
+      if (x > COEF_LIMIT || x < -COEF_LIMIT)
+        return WF_ERR_CORRUPT;
+      *v = (int32_t)x;
+      return WF_OK;
+    }
+  }
+  return WF_ERR_CORRUPT;
+}
+
+/* The prediction (a displacement) of FORMAT.md "Segment mode": binary64,
+ * components in slot order, product then sum. */
+static void predict(const float *const *b, uint32_t k, const int32_t *sym, float step,
+                    size_t n3, double *pred)
+{
+  for (size_t i = 0; i < n3; i++)
+    pred[i] = 0.0;
+  for (uint32_t j = 0; j < k; j++) {
+    double c = (double)sym[j] * (double)step;
+    if (sym[j] == 0)
+      continue;
+    const float *bj = b[j];
+    for (size_t i = 0; i < n3; i++) {
+      double t = c * (double)bj[i];
+      pred[i] = pred[i] + t;
+    }
+  }
+}
+
+static float model_extent(const WfScene *scene)
+{
+  float lo[3], hi[3], ext = 0.0f;
+  wf_scene_bounds(scene, lo, hi);
+  for (unsigned i = 0; i < 3; i++)
+    ext = hi[i] - lo[i] > ext ? hi[i] - lo[i] : ext;
+  return ext > 0.0f ? ext : 1.0f;
+}
+
+/* ------------------------------------------------------------ encoder */
+
+static int queue_reserve(Queue *q, size_t more)
+{
+  if (q->size + more <= q->cap)
+    return WF_OK;
+  size_t cap = q->cap ? q->cap : 65536;
+  while (cap < q->size + more)
+    cap *= 2;
+  uint8_t *b = realloc(q->buf, cap);
+  if (!b)
+    return WF_ERR_NOMEM;
+  q->buf = b;
+  q->cap = cap;
+  return WF_OK;
+}
+
+void wf_segment_encoder_free(WfSegmentEncoder *enc)
+{
+  if (!enc)
+    return;
+  wf_encoder_free(enc->res);
+  wf_encoder_free(enc->shape);
+  free(enc->ref);
+  free(enc->ldbuf);
+  free(enc->frames);
+  free(enc->resid);
+  free(enc->target);
+  free(enc->pred);
+  free(enc->gram);
+  free(enc->evec);
+  free(enc->eval);
+  free(enc->coef);
+  for (unsigned j = 0; j < WF_SEGMENT_MAX_COMPONENTS; j++) {
+    free(enc->slot[j]);
+    free(enc->cshape[j]);
+    free(enc->bshape[j]);
+    free(enc->cbytes[j]);
+  }
+  free(enc->q[0].buf);
+  free(enc->q[1].buf);
+  free(enc);
+}
+
+WfSegmentEncoder *wf_segment_encoder_new(const WfScene *scene, const WfSegmentParams *params,
+                                         int *status)
+{
+  int st = WF_ERR_BAD_ARG;
+  WfSegmentEncoder *e = NULL;
+  if (!scene || !params || scene->num_vertices == 0 || params->frames == 0 ||
+      params->frames > WF_SEGMENT_MAX_FRAMES ||
+      params->max_components > WF_SEGMENT_MAX_COMPONENTS ||
+      !(params->max_error == 0.0f ||
+        (params->max_error >= WF_MAX_ERROR_MIN && params->max_error <= WF_MAX_ERROR_MAX)))
+    goto fail;
+  st = WF_ERR_NOMEM;
+  e = calloc(1, sizeof(*e));
+  if (!e)
+    goto fail;
+  e->scene = scene;
+  e->p = *params;
+  e->n3 = 3u * (size_t)scene->num_vertices;
+  e->checksum16 = wf_scene_checksum(scene) & 0xFFFFu;
+  float ext = model_extent(scene);
+  e->amp = SHAPE_AMP * ext;
+  e->err = params->max_error > 0.0f ? params->max_error : ext / 4096.0f;
+  e->min_err = wf_ld_min_error(scene);
+  if (e->err < e->min_err)
+    e->err = e->min_err;
+  WfEncoderParams lp;
+  wf_encoder_params_default(&lp);
+  lp.profile = WF_PROFILE_LOWDELAY;
+  lp.range_mode = WF_RANGE_FIXED;
+  lp.max_error = e->err;
+  e->res = wf_encoder_new(scene, &lp, &st);
+  if (!e->res)
+    goto fail;
+  e->shape = wf_encoder_new(scene, &lp, &st);
+  if (!e->shape)
+    goto fail;
+  st = WF_ERR_NOMEM;
+  e->ld_bound = wf_encoder_frame_bound(e->res);
+  const size_t F = params->frames;
+  e->ref = malloc(e->n3 * sizeof(float));
+  e->ldbuf = malloc(e->ld_bound);
+  e->frames = malloc(F * e->n3 * sizeof(float));
+  e->resid = malloc(F * e->n3 * sizeof(float));
+  e->target = malloc(e->n3 * sizeof(float));
+  e->pred = malloc(e->n3 * sizeof(double));
+  e->gram = malloc(F * F * sizeof(double));
+  e->evec = malloc(F * F * sizeof(double));
+  e->eval = malloc(F * sizeof(double));
+  e->coef = malloc(F * WF_SEGMENT_MAX_COMPONENTS * sizeof(double));
+  if (!e->ref || !e->ldbuf || !e->frames || !e->resid || !e->target || !e->pred || !e->gram ||
+      !e->evec || !e->eval || !e->coef)
+    goto fail;
+  for (uint32_t j = 0; j < params->max_components; j++) {
+    e->slot[j] = malloc(e->n3 * sizeof(float));
+    e->cshape[j] = malloc(e->n3 * sizeof(float));
+    e->bshape[j] = malloc(e->n3 * sizeof(float));
+    e->cbytes[j] = malloc(e->ld_bound);
+    if (!e->slot[j] || !e->cshape[j] || !e->bshape[j] || !e->cbytes[j])
+      goto fail;
+  }
+  wf_scene_reference_frame(scene, e->ref);
+  if (status)
+    *status = WF_OK;
+  return e;
+fail:
+  wf_segment_encoder_free(e);
+  if (status)
+    *status = st;
+  return NULL;
+}
+
+size_t wf_segment_encoder_pending(const WfSegmentEncoder *enc)
+{
+  return enc ? enc->q[enc->qcur].n - enc->qnext : 0;
+}
+
+size_t wf_segment_encoder_next_size(const WfSegmentEncoder *enc)
+{
+  if (!wf_segment_encoder_pending(enc))
+    return 0;
+  const Queue *q = &enc->q[enc->qcur];
+  return q->off[enc->qnext + 1] - q->off[enc->qnext];
+}
+
+int wf_segment_encoder_next(WfSegmentEncoder *enc, uint8_t *out, size_t capacity,
+                            size_t *written, WfSegmentUnit *unit)
+{
+  if (written)
+    *written = 0;
+  if (!wf_segment_encoder_pending(enc) || (!out && capacity))
+    return WF_ERR_BAD_ARG;
+  const Queue *q = &enc->q[enc->qcur];
+  size_t n = q->off[enc->qnext + 1] - q->off[enc->qnext];
+  if (n > capacity)
+    return WF_ERR_BUFFER_TOO_SMALL;
+  memcpy(out, q->buf + q->off[enc->qnext], n);
+  if (unit)
+    *unit = q->unit[enc->qnext];
+  if (written)
+    *written = n;
+  enc->qnext++;
+  return WF_OK;
+}
+
+/* Least squares on the k vectors b: e->m gets the Cholesky factor of
+ * B^T B; a vector (numerically) dependent on the ones before it gets a
+ * zero row and the coefficient 0. */
+static void ls_setup(WfSegmentEncoder *e, const float *const *b, uint32_t k)
+{
+  double *m = e->m;
+  for (uint32_t i = 0; i < k; i++)
+    for (uint32_t j = 0; j <= i; j++) {
+      double s = 0.0;
+      for (size_t x = 0; x < e->n3; x++)
+        s += (double)b[i][x] * (double)b[j][x];
+      m[i * k + j] = m[j * k + i] = s;
+    }
+  for (uint32_t j = 0; j < k; j++) {
+    double d = m[j * k + j], d0 = d;
+    for (uint32_t x = 0; x < j; x++)
+      d -= m[j * k + x] * m[j * k + x];
+    if (!(d > 1e-8 * d0) || d0 <= 0.0) {
+      for (uint32_t i = j; i < k; i++)
+        m[i * k + j] = 0.0;
+      continue;
+    }
+    d = sqrt(d);
+    m[j * k + j] = d;
+    for (uint32_t i = j + 1; i < k; i++) {
+      double s = m[i * k + j];
+      for (uint32_t x = 0; x < j; x++)
+        s -= m[i * k + x] * m[j * k + x];
+      m[i * k + j] = s / d;
+    }
+  }
+}
+
+/* Solves (B^T B) c = c in place with the factor of ls_setup. */
+static void chol_solve(const double *m, uint32_t k, double *c)
+{
+  for (uint32_t i = 0; i < k; i++) {
+    double s = c[i];
+    for (uint32_t x = 0; x < i; x++)
+      s -= m[i * k + x] * c[x];
+    c[i] = m[i * k + i] != 0.0 ? s / m[i * k + i] : 0.0;
+  }
+  for (uint32_t i = k; i-- > 0;) {
+    double s = c[i];
+    for (uint32_t x = i + 1; x < k; x++)
+      s -= m[x * k + i] * c[x];
+    c[i] = m[i * k + i] != 0.0 ? s / m[i * k + i] : 0.0;
+  }
+}
+
+/* The coefficients c (k) of frame d on the basis of ls_setup. */
+static void ls_solve(const WfSegmentEncoder *e, const float *const *b, uint32_t k,
+                     const float *d, double *c)
+{
+  for (uint32_t j = 0; j < k; j++) {
+    double s = 0.0;
+    for (size_t x = 0; x < e->n3; x++)
+      s += (double)b[j][x] * (double)d[x];
+    c[j] = s;
+  }
+  chol_solve(e->m, k, c);
+}
+
+/* Codes eigencomponent j of the residual as a shape (once per segment). */
+static int code_shape(WfSegmentEncoder *e, uint32_t j, uint32_t F)
+{
+  if (e->cvalid[j])
+    return WF_OK;
+  const size_t n3 = e->n3;
+  double *v = e->pred, vmax = 0.0, umax = 0.0;
+  for (size_t i = 0; i < n3; i++)
+    v[i] = 0.0;
+  for (uint32_t t = 0; t < F; t++) {
+    double u = e->evec[t * F + j];
+    umax = fabs(u) > umax ? fabs(u) : umax;
+    const float *r = e->resid + t * n3;
+    for (size_t i = 0; i < n3; i++)
+      v[i] += u * (double)r[i];
+  }
+  for (size_t i = 0; i < n3; i++)
+    vmax = fabs(v[i]) > vmax ? fabs(v[i]) : vmax;
+  double scale = vmax > 0.0 ? (double)e->amp / vmax : 0.0;
+  for (size_t i = 0; i < n3; i++)
+    e->target[i] = (float)((double)e->ref[i] + v[i] * scale);
+  /* the shape's largest coefficient in this segment */
+  double cmax = umax * vmax / (double)e->amp;
+  double eb = cmax > 0.0 ? SHAPE_BUDGET * (double)e->err / cmax : (double)e->amp;
+  if (eb < (double)e->min_err)
+    eb = e->min_err;
+  if (eb > (double)e->amp)
+    eb = e->amp;
+  wf_encoder_reset(e->shape);
+  int st = wf_encoder_set_max_error(e->shape, (float)eb);
+  if (!st)
+    st = wf_encoder_encode(e->shape, e->target, e->cbytes[j], e->ld_bound, &e->csize[j], NULL);
+  if (st)
+    return st;
+  const float *rec = wf_encoder_reconstruction(e->shape);
+  for (size_t i = 0; i < n3; i++)
+    e->cshape[j][i] = rec[i] - e->ref[i];
+  e->cvalid[j] = 1;
+  return WF_OK;
+}
+
+/* One way of coding the held segment: n new components (0..), into q. */
+static int trial(WfSegmentEncoder *e, int key, uint32_t k0, uint32_t n, Queue *q)
+{
+  const uint32_t F = e->held, kmax = e->p.max_components;
+  const size_t n3 = e->n3;
+  uint32_t d = k0 + n > kmax ? k0 + n - kmax : 0;
+  uint8_t dropped[WF_SEGMENT_MAX_COMPONENTS] = {0};
+  for (uint32_t x = 0; x < d; x++) { /* the old slots least used */
+    uint32_t best = kmax;
+    for (uint32_t s = 0; s < k0; s++)
+      if (!dropped[s] && (best == kmax || e->energy[s] < e->energy[best]))
+        best = s;
+    dropped[best] = 1;
+  }
+  uint32_t k1 = k0 + n - d, next = 0;
+  for (uint32_t s = 0; s < k1; s++)
+    q->src[s] = (s < k0 && !dropped[s]) ? -1 : (int)next++;
+  q->k = k1;
+  const float *b[WF_SEGMENT_MAX_COMPONENTS];
+  int st;
+  for (uint32_t s = 0; s < k1; s++) {
+    if (q->src[s] >= 0 && (st = code_shape(e, (uint32_t)q->src[s], F)))
+      return st;
+    b[s] = q->src[s] < 0 ? e->slot[s] : e->cshape[q->src[s]];
+  }
+  const uint8_t id = (uint8_t)(e->basis_id + (e->segments ? 1u : 0u));
+  const float step = (float)(2.0 * COEF_BUDGET * (double)e->err / (double)e->amp);
+  q->size = 0;
+  q->n = 0;
+  /* the basis unit */
+  size_t need = BASIS_FIXED;
+  for (uint32_t s = 0; s < k1; s++)
+    if (q->src[s] >= 0)
+      need += UPDATE_FIXED + e->csize[q->src[s]];
+  if ((st = queue_reserve(q, need)))
+    return st;
+  uint8_t *p = q->buf;
+  write_header(p, WF_SEGMENT_UNIT_BASIS, e->number, e->checksum16, id);
+  p[6] = key ? FLAG_KEY : 0u;
+  p[7] = e->basis_id;
+  p[8] = (uint8_t)k1;
+  p[9] = (uint8_t)n;
+  wf_put_le16(p + 10, F);
+  wf_put_lef32(p + 12, step);
+  size_t pos = BASIS_FIXED;
+  for (uint32_t s = 0; s < k1; s++)
+    if (q->src[s] >= 0) {
+      size_t cs = e->csize[q->src[s]];
+      p[pos] = (uint8_t)s;
+      wf_put_le32(p + pos + 1, (uint32_t)cs);
+      memcpy(p + pos + UPDATE_FIXED, e->cbytes[q->src[s]], cs);
+      pos += UPDATE_FIXED + cs;
+    }
+  memset(&q->unit[0], 0, sizeof(q->unit[0]));
+  q->unit[0].type = WF_SEGMENT_UNIT_BASIS;
+  q->unit[0].key = key;
+  q->unit[0].number = e->number & 0xFFFFu;
+  q->unit[0].basis_id = id;
+  q->unit[0].components = k1;
+  q->unit[0].updated = n;
+  q->unit[0].frames = F;
+  q->unit[0].bytes = pos;
+  q->off[0] = 0;
+  q->off[1] = q->size = pos;
+  q->n = 1;
+  /* the frames */
+  ls_setup(e, b, k1);
+  wf_encoder_reset(e->res);
+  e->sse = 0.0;
+  int32_t sym[WF_SEGMENT_MAX_COMPONENTS];
+  double c[WF_SEGMENT_MAX_COMPONENTS];
+  for (uint32_t t = 0; t < F; t++) {
+    const float *x = e->frames + t * n3;
+    float *dsp = e->target;
+    for (size_t i = 0; i < n3; i++)
+      dsp[i] = x[i] - e->ref[i];
+    ls_solve(e, b, k1, dsp, c);
+    for (uint32_t j = 0; j < k1; j++) {
+      double v = c[j] / (double)step;
+      v = v > COEF_LIMIT ? COEF_LIMIT : v < -COEF_LIMIT ? -COEF_LIMIT : v;
+      sym[j] = (int32_t)lround(v);
+    }
+    predict(b, k1, sym, step, n3, e->pred);
+    for (size_t i = 0; i < n3; i++)
+      e->target[i] = (float)((double)x[i] - e->pred[i]);
+    size_t rn = 0;
+    if ((st = wf_encoder_encode(e->res, e->target, e->ldbuf, e->ld_bound, &rn, NULL)))
+      return st;
+    const float *rec = wf_encoder_reconstruction(e->res);
+    for (size_t i = 0; i < n3; i++) {
+      double o = (double)(float)(e->pred[i] + (double)rec[i]) - (double)x[i];
+      e->sse += o * o;
+    }
+    if ((st = queue_reserve(q, WF_FRAME_HEADER_SIZE + 1u + VARINT_MAX * k1 + 4u + rn)))
+      return st;
+    p = q->buf + q->size;
+    write_header(p, WF_SEGMENT_UNIT_FRAME, e->number + t, e->checksum16, id);
+    p[6] = (uint8_t)k1;
+    pos = 7;
+    for (uint32_t j = 0; j < k1; j++)
+      pos += put_varint(p + pos, sym[j]);
+    wf_put_le32(p + pos, (uint32_t)rn);
+    memcpy(p + pos + 4, e->ldbuf, rn);
+    pos += 4 + rn;
+    WfSegmentUnit *u = &q->unit[q->n];
+    memset(u, 0, sizeof(*u));
+    u->type = WF_SEGMENT_UNIT_FRAME;
+    u->number = (e->number + t) & 0xFFFFu;
+    u->basis_id = id;
+    u->components = k1;
+    u->bytes = pos;
+    q->size += pos;
+    q->n++;
+    q->off[q->n] = q->size;
+  }
+  return WF_OK;
+}
+
+/* The residual of the held frames on the first k0 slots, its PCA, and the
+ * trials of n new components on it; a trial better than *best_cost so far
+ * becomes *best (its new shapes copied to e->bshape). */
+static int search(WfSegmentEncoder *e, int key, uint32_t k0, unsigned *best, double *best_cost)
+{
+  const uint32_t F = e->held, kmax = e->p.max_components;
+  const size_t n3 = e->n3;
+  const float *b[WF_SEGMENT_MAX_COMPONENTS];
+  for (uint32_t s = 0; s < k0; s++) {
+    b[s] = e->slot[s];
+    e->energy[s] = 0.0;
+  }
+  if (k0)
+    ls_setup(e, b, k0);
+  for (uint32_t t = 0; t < F; t++) {
+    float *r = e->resid + t * n3;
+    const float *x = e->frames + t * n3;
+    for (size_t i = 0; i < n3; i++)
+      r[i] = x[i] - e->ref[i];
+    if (!k0)
+      continue;
+    double *c = e->coef + t * WF_SEGMENT_MAX_COMPONENTS;
+    ls_solve(e, b, k0, r, c);
+    for (uint32_t s = 0; s < k0; s++) {
+      e->energy[s] += c[s] * c[s];
+      for (size_t i = 0; i < n3; i++)
+        r[i] -= (float)(c[s] * (double)b[s][i]);
+    }
+  }
+  /* what dropping slot s would add to the squared error of the least
+   * squares fit: sum of c_s^2 over the frames / (B^T B)^-1_ss */
+  for (uint32_t s = 0; s < k0; s++) {
+    double u[WF_SEGMENT_MAX_COMPONENTS] = {0};
+    u[s] = 1.0;
+    chol_solve(e->m, k0, u);
+    e->energy[s] = u[s] > 0.0 ? e->energy[s] / u[s] : 0.0;
+  }
+  /* its PCA: the Gram matrix of the F residual frames */
+  for (uint32_t s = 0; s < F; s++)
+    for (uint32_t t = 0; t <= s; t++) {
+      double g = 0.0;
+      const float *a = e->resid + s * n3, *c = e->resid + t * n3;
+      for (size_t i = 0; i < n3; i++)
+        g += (double)a[i] * (double)c[i];
+      e->gram[s * F + t] = e->gram[t * F + s] = g;
+    }
+  wf_pca_jacobi(e->gram, F, e->eval, e->evec);
+  uint32_t nmax = 0;
+  while (nmax < F && nmax < kmax && e->eval[nmax] > 1e-18 * (e->eval[0] > 0 ? e->eval[0] : 1))
+    nmax++;
+  for (unsigned j = 0; j < WF_SEGMENT_MAX_COMPONENTS; j++)
+    e->cvalid[j] = 0;
+  /* the number of new components by measurement (every candidate: the
+   * cost is not convex in it): the least rate-distortion
+   * cost SSE + lambda * bits, lambda the slope of a uniform quantiser of
+   * step 2 max_error (2 ln 2 step^2 / 12 per bit) */
+  const double lambda = 2.0 * log(2.0) * 4.0 * (double)e->err * (double)e->err / 12.0;
+  int st;
+  unsigned trying = *best ^ 1u;
+  for (size_t ci = 0; ci < sizeof(candidates) / sizeof(candidates[0]); ci++) {
+    if (candidates[ci] > nmax)
+      break;
+    if ((st = trial(e, key, k0, candidates[ci], &e->q[trying])))
+      return st;
+    double cost = e->sse + lambda * 8.0 * (double)e->q[trying].size;
+    if (cost < *best_cost) {
+      *best_cost = cost;
+      *best = trying;
+      const Queue *q = &e->q[trying];
+      for (uint32_t s = 0; s < q->k; s++)
+        if (q->src[s] >= 0)
+          memcpy(e->bshape[s], e->cshape[q->src[s]], n3 * sizeof(float));
+      trying ^= 1u; /* both queues are free: the last segment's was taken */
+    }
+  }
+  return WF_OK;
+}
+
+static int code_segment(WfSegmentEncoder *e)
+{
+  const int key =
+      e->segments == 0 || (e->p.key_segments && e->segments % e->p.key_segments == 0);
+  unsigned best = e->qcur;
+  double best_cost = HUGE_VAL;
+  /* a fresh basis (a key unit), and unless one is due the basis carried
+   * over with new components */
+  int st = search(e, 1, 0, &best, &best_cost);
+  if (!st && !key && e->k)
+    st = search(e, 0, e->k, &best, &best_cost);
+  if (st)
+    return st;
+  /* commit the chosen basis */
+  Queue *q = &e->q[best];
+  for (uint32_t s = 0; s < q->k; s++)
+    if (q->src[s] >= 0) {
+      float *t = e->slot[s];
+      e->slot[s] = e->bshape[s];
+      e->bshape[s] = t;
+    }
+  e->k = q->k;
+  if (e->segments)
+    e->basis_id++;
+  e->qcur = best;
+  e->qnext = 0;
+  e->segments++;
+  e->number += e->held;
+  e->held = 0;
+  return WF_OK;
+}
+
+int wf_segment_encoder_push(WfSegmentEncoder *enc, const float *frame)
+{
+  if (!enc || !frame || wf_segment_encoder_pending(enc))
+    return WF_ERR_BAD_ARG;
+  for (size_t i = 0; i < enc->n3; i++)
+    if (!isfinite(frame[i]))
+      return WF_ERR_BAD_ARG;
+  memcpy(enc->frames + enc->held * enc->n3, frame, enc->n3 * sizeof(float));
+  enc->held++;
+  if (enc->held < enc->p.frames)
+    return WF_OK;
+  int st = code_segment(enc);
+  if (st)
+    enc->held--; /* the frame was not taken */
+  return st;
+}
+
+int wf_segment_encoder_flush(WfSegmentEncoder *enc)
+{
+  if (!enc || wf_segment_encoder_pending(enc))
+    return WF_ERR_BAD_ARG;
+  return enc->held ? code_segment(enc) : WF_OK;
+}
+
+/* ------------------------------------------------------------ decoder */
+
+void wf_segment_decoder_free(WfSegmentDecoder *dec)
+{
+  if (!dec)
+    return;
+  wf_decoder_free(dec->res);
+  wf_decoder_free(dec->shape);
+  free(dec->ref);
+  free(dec->last);
+  free(dec->resbuf);
+  free(dec->shapebuf);
+  free(dec->pred);
+  for (unsigned j = 0; j < WF_SEGMENT_MAX_COMPONENTS; j++) {
+    free(dec->slot[j]);
+    free(dec->stage[j]);
+  }
+  free(dec);
+}
+
+WfSegmentDecoder *wf_segment_decoder_new(const WfScene *scene, int *status)
+{
+  int st = WF_ERR_BAD_ARG;
+  WfSegmentDecoder *d = NULL;
+  if (!scene || scene->num_vertices == 0)
+    goto fail;
+  st = WF_ERR_NOMEM;
+  if (!(d = calloc(1, sizeof(*d))))
+    goto fail;
+  d->scene = scene;
+  d->n3 = 3u * (size_t)scene->num_vertices;
+  d->checksum16 = wf_scene_checksum(scene) & 0xFFFFu;
+  if (!(d->res = wf_decoder_new(scene, &st)) || !(d->shape = wf_decoder_new(scene, &st)))
+    goto fail;
+  st = WF_ERR_NOMEM;
+  d->ref = malloc(d->n3 * sizeof(float));
+  d->last = malloc(d->n3 * sizeof(float));
+  d->resbuf = malloc(d->n3 * sizeof(float));
+  d->shapebuf = malloc(d->n3 * sizeof(float));
+  d->pred = malloc(d->n3 * sizeof(double));
+  if (!d->ref || !d->last || !d->resbuf || !d->shapebuf || !d->pred)
+    goto fail;
+  wf_scene_reference_frame(scene, d->ref);
+  memcpy(d->last, d->ref, d->n3 * sizeof(float));
+  if (status)
+    *status = WF_OK;
+  return d;
+fail:
+  wf_segment_decoder_free(d);
+  if (status)
+    *status = st;
+  return NULL;
+}
+
+void wf_segment_decoder_reset(WfSegmentDecoder *dec)
+{
+  if (!dec)
+    return;
+  dec->has_basis = 0;
+  dec->k = 0;
+  wf_decoder_reset(dec->res);
+  memcpy(dec->last, dec->ref, dec->n3 * sizeof(float));
+}
+
+int wf_segment_decoder_lost(WfSegmentDecoder *dec, float *out)
+{
+  if (!dec || !out)
+    return WF_ERR_BAD_ARG;
+  /* the residual stream drifts until the next segment's first frame */
+  wf_decoder_lost(dec->res, WF_CONCEAL_REPEAT, dec->resbuf);
+  memcpy(out, dec->last, dec->n3 * sizeof(float));
+  return WF_OK;
+}
+
+static int decode_basis(WfSegmentDecoder *d, const uint8_t *p, size_t size,
+                        const WfSegmentUnit *u)
+{
+  if (!u->key && (!d->has_basis || p[7] != d->basis_id))
+    return WF_ERR_NO_REFERENCE;
+  float step = wf_get_lef32(p + 12);
+  if (!isfinite(step) || !(step > 0.0f))
+    return WF_ERR_CORRUPT;
+  const uint32_t k1 = u->components, k0 = u->key ? 0 : d->k;
+  uint8_t updated[WF_SEGMENT_MAX_COMPONENTS] = {0};
+  size_t pos = BASIS_FIXED;
+  int last = -1, st = WF_OK;
+  for (uint32_t x = 0; x < u->updated; x++) {
+    if (size - pos < UPDATE_FIXED)
+      return WF_ERR_CORRUPT;
+    unsigned s = p[pos];
+    uint32_t len = wf_get_le32(p + pos + 1);
+    pos += UPDATE_FIXED;
+    if ((int)s <= last || s >= k1 || len < WF_FRAME_HEADER_SIZE || len > size - pos)
+      return WF_ERR_CORRUPT;
+    const uint8_t *f = p + pos;
+    /* an unsliced low-delay I-frame */
+    if ((f[0] & 3u) != WF_FRAME_I || ((f[0] >> 2) & 3u) != WF_FRAME_PROFILE_LOWDELAY)
+      return WF_ERR_CORRUPT;
+    if (!d->stage[s] && !(d->stage[s] = malloc(d->n3 * sizeof(float))))
+      return WF_ERR_NOMEM;
+    wf_decoder_reset(d->shape);
+    if ((st = wf_decoder_decode(d->shape, f, len, d->shapebuf, NULL)))
+      return st == WF_ERR_NO_REFERENCE ? WF_ERR_CORRUPT : st;
+    float *b = d->stage[s];
+    for (size_t i = 0; i < d->n3; i++) {
+      b[i] = d->shapebuf[i] - d->ref[i];
+      if (!isfinite(b[i]))
+        return WF_ERR_CORRUPT;
+    }
+    updated[s] = 1;
+    last = (int)s;
+    pos += len;
+  }
+  if (pos != size)
+    return WF_ERR_CORRUPT;
+  for (uint32_t s = k0; s < k1; s++) /* new slots must come with their shape */
+    if (!updated[s])
+      return WF_ERR_CORRUPT;
+  for (uint32_t s = 0; s < k1; s++)
+    if (updated[s]) {
+      float *t = d->slot[s];
+      d->slot[s] = d->stage[s];
+      d->stage[s] = t;
+    }
+  d->k = k1;
+  d->has_basis = 1;
+  d->basis_id = (uint8_t)u->basis_id;
+  d->coef_step = step;
+  /* the residual stream restarts with the segment's first frame */
+  wf_decoder_reset(d->res);
+  return WF_OK;
+}
+
+static int decode_frame(WfSegmentDecoder *d, const uint8_t *p, size_t size, float *out,
+                        WfSegmentUnit *u)
+{
+  if (!d->has_basis || u->basis_id != d->basis_id)
+    return WF_ERR_NO_REFERENCE;
+  if (u->components != d->k)
+    return WF_ERR_CORRUPT;
+  int32_t sym[WF_SEGMENT_MAX_COMPONENTS];
+  size_t pos = WF_FRAME_HEADER_SIZE + 1u;
+  int st;
+  for (uint32_t j = 0; j < d->k; j++)
+    if ((st = get_varint(p, size, &pos, &sym[j])))
+      return st;
+  if (size - pos < 4u)
+    return WF_ERR_CORRUPT;
+  uint32_t len = wf_get_le32(p + pos);
+  pos += 4;
+  if (len != size - pos || len < WF_FRAME_HEADER_SIZE ||
+      ((p[pos] >> 2) & 3u) != WF_FRAME_PROFILE_LOWDELAY)
+    return WF_ERR_CORRUPT;
+  predict((const float *const *)d->slot, d->k, sym, d->coef_step, d->n3, d->pred);
+  for (size_t i = 0; i < d->n3; i++)
+    if (!(fabs(d->pred[i]) <= PRED_LIMIT))
+      return WF_ERR_CORRUPT;
+  st = wf_decoder_decode(d->res, p + pos, len, d->resbuf, NULL);
+  u->residual_missing = st == WF_ERR_NO_REFERENCE;
+  if (st && !u->residual_missing)
+    return st;
+  const float *r = u->residual_missing ? d->ref : d->resbuf;
+  for (size_t i = 0; i < d->n3; i++)
+    d->last[i] = (float)(d->pred[i] + (double)r[i]);
+  memcpy(out, d->last, d->n3 * sizeof(float));
+  return WF_OK;
+}
+
+int wf_segment_decoder_decode(WfSegmentDecoder *dec, const uint8_t *data, size_t size,
+                              float *out, WfSegmentUnit *unit)
+{
+  if (!dec || !data)
+    return WF_ERR_BAD_ARG;
+  WfSegmentUnit u;
+  int st = wf_segment_unit_peek(data, size, &u);
+  if (st)
+    return st;
+  if (wf_get_le16(data + 3) != dec->checksum16)
+    return WF_ERR_MISMATCH;
+  if (u.type == WF_SEGMENT_UNIT_BASIS)
+    st = decode_basis(dec, data, size, &u);
+  else if (!out)
+    return WF_ERR_BAD_ARG;
+  else
+    st = decode_frame(dec, data, size, out, &u);
+  if (!st && unit)
+    *unit = u;
+  return st;
+}

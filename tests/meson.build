@@ -142,3 +142,8 @@ test('sequence_load', executable('test_sequence_load', 'test_sequence_load.c',
     dependencies : [wfcore_dep, wfmeshio_dep]), env : test_env, suite : 'io', timeout : 300)
 test('metrics_changed', executable('test_metrics_changed', 'test_metrics_changed.c',
     dependencies : wfcore_dep), env : test_env, suite : 'core', timeout : 300)
+
+# --- the segment mode (codec/segment.c): round trips within the bound, loss
+# of basis and frame units, truncated and corrupt units, old decoders
+test('segment', executable('test_segment', 'test_segment.c', dependencies : wfcore_dep),
+  env : test_env, suite : 'core', timeout : 300)

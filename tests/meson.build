@@ -147,3 +147,5 @@ test('metrics_changed', executable('test_metrics_changed', 'test_metrics_changed
 # of basis and frame units, truncated and corrupt units, old decoders
 test('segment', executable('test_segment', 'test_segment.c', dependencies : wfcore_dep),
   env : test_env, suite : 'core', timeout : 300)
+test('segment_tool', find_program('test_segment_tool.sh'), env : test_env, suite : 'tools',
+  timeout : 300, depends : [wfcodec])

@@ -111,7 +111,7 @@ WfEncoder *wf_encoder_new(const WfScene *scene, const WfEncoderParams *params, i
     goto fail;
   wf_scene_reference_frame(scene, enc->ref);
   memcpy(enc->recon, enc->ref, nf * sizeof(float));
-  wf_rc_log2_table(enc->log2);
+  memcpy(enc->log2, wf_rc_log2(), sizeof(enc->log2));
   enc->bound = compute_bound(scene, 0);
   enc->ops = wf_profile_ops(params->profile);
   if (enc->ops->enc_init && enc->ops->enc_init(enc))

@@ -2,12 +2,29 @@
 #include "rangecoder.h"
 
 #include <math.h>
+#include <threads.h>
 
 void wf_rc_log2_table(float *table)
 {
   table[0] = 0.0f;
   for (uint32_t i = 1; i < WF_RC_LOG2_SIZE; i++)
     table[i] = (float)log2((double)i);
+}
+
+/* The one table of the process, filled on first use (C11 call_once: no
+ * lock after that, safe from any thread). */
+static float log2_shared[WF_RC_LOG2_SIZE];
+static once_flag log2_once = ONCE_FLAG_INIT;
+
+static void log2_fill(void)
+{
+  wf_rc_log2_table(log2_shared);
+}
+
+const float *wf_rc_log2(void)
+{
+  call_once(&log2_once, log2_fill);
+  return log2_shared;
 }
 
 void wf_rc_sym_init(WfSymModel *m, uint32_t num_symbols)

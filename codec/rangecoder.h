@@ -72,6 +72,9 @@ typedef struct WfRcDecoder {
 
 /* Fills table[0 .. WF_RC_LOG2_SIZE-1] with log2(i) (table[0] = 0). */
 void wf_rc_log2_table(float *table);
+/* The same table, filled once per process on first use (thread-safe); what
+ * every coder should point at. */
+const float *wf_rc_log2(void);
 
 /* Fresh model states. num_symbols is 2..WF_RC_MAX_SYMBOLS. */
 static inline void wf_rc_bit_init(WfBitModel *m, size_t count)

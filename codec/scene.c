@@ -297,7 +297,7 @@ typedef struct V2Models {
 } V2Models;
 
 typedef struct V2Coder {
-  float log2[WF_RC_LOG2_SIZE];
+  const float *log2; /* wf_rc_log2() */
   V2Models m;
   double bits; /* required by the coder API; unused */
 } V2Coder;
@@ -318,7 +318,7 @@ static V2Coder *v2_coder_new(void)
   V2Coder *c = malloc(sizeof(*c));
   if (!c)
     return NULL;
-  wf_rc_log2_table(c->log2);
+  c->log2 = wf_rc_log2();
   ResModel *all[PRED_TYPES * 3 + V2_CORNER_CLASSES + 1];
   size_t n = 0;
   for (unsigned t = 0; t < PRED_TYPES; t++)

@@ -179,6 +179,77 @@ static inline void wf_rc_enc_sym(WfRcEncoder *e, WfSymModel *m, uint32_t s, doub
   wf_rc_enc_normalize(e);
 }
 
+/* Fast paths. The same decisions and bytes as the calls above, without
+ * their branches on the coded bit, and counting the cost in whole units of
+ * 2^-23 bits (WF_RC_UNIT) in an integer instead of a double: every term the
+ * calls above add (a log2 table entry, 12 minus one, a difference of two,
+ * each rounded to binary32) is a whole multiple of 2^-23 below 2^5, so their
+ * double sum is exact up to 2^30 bits, and units * WF_RC_UNIT is the same
+ * double whatever the order of the additions. */
+#define WF_RC_UNIT 0x1p-23
+
+/* The cost of a binary32 term, as the calls above would add it, in units. */
+static inline uint64_t wf_rc_units(float bits)
+{
+  return (uint64_t)(bits * 0x1p23f);
+}
+
+static inline uint64_t wf_rc_bit_units(const float *log2, uint32_t p, unsigned bit)
+{
+  return wf_rc_units(WF_RC_PROB_BITS - log2[bit ? WF_RC_PROB_ONE - p : p]);
+}
+
+static inline uint32_t wf_rc_bit_next(uint32_t p, unsigned bit)
+{
+  uint32_t p0 = p + ((WF_RC_PROB_ONE - p) >> WF_RC_ADAPT_SHIFT);
+  uint32_t p1 = p - (p >> WF_RC_ADAPT_SHIFT);
+  return bit ? p1 : p0;
+}
+
+/* wf_rc_enc_bit without the cost. */
+static inline void wf_rc_enc_bit_fast(WfRcEncoder *e, WfBitModel *m, unsigned bit)
+{
+  uint32_t p = *m;
+  uint32_t bound = (e->range >> WF_RC_PROB_BITS) * p;
+  uint32_t mask = 0u - (uint32_t)(bit != 0);
+  e->low += bound & mask;
+  e->range = bit ? e->range - bound : bound;
+  *m = (WfBitModel)wf_rc_bit_next(p, bit);
+  wf_rc_enc_normalize(e);
+}
+
+/* wf_rc_enc_bit with the cost added to *units. */
+static inline void wf_rc_enc_bit_u(WfRcEncoder *e, WfBitModel *m, unsigned bit,
+                                   uint64_t *units)
+{
+  *units += wf_rc_bit_units(e->log2, *m, bit);
+  wf_rc_enc_bit_fast(e, m, bit);
+}
+
+/* wf_rc_enc_direct without the cost (it is n bits). */
+static inline void wf_rc_enc_direct_fast(WfRcEncoder *e, uint32_t value, unsigned n)
+{
+  while (n--) {
+    e->range >>= 1;
+    e->low += e->range & (0u - ((value >> n) & 1u));
+    wf_rc_enc_normalize(e);
+  }
+}
+
+/* wf_rc_enc_sym with the cost added to *units. */
+static inline void wf_rc_enc_sym_u(WfRcEncoder *e, WfSymModel *m, uint32_t s, uint64_t *units)
+{
+  uint32_t cum = 0;
+  for (uint32_t i = 0; i < s; i++)
+    cum += m->freq[i];
+  uint32_t r = e->range / m->total;
+  e->low += (uint64_t)r * cum;
+  e->range = r * m->freq[s];
+  *units += wf_rc_units(e->log2[m->total] - e->log2[m->freq[s]]);
+  wf_rc_sym_update(m, s);
+  wf_rc_enc_normalize(e);
+}
+
 /* ------------------------------------------------------------ decoder */
 
 void wf_rc_dec_init(WfRcDecoder *d, const uint8_t *buf, size_t size, const float *log2);
@@ -259,6 +330,62 @@ static inline uint32_t wf_rc_dec_sym(WfRcDecoder *d, WfSymModel *m, double *bits
   d->code -= r * cum;
   d->range = r * m->freq[s];
   *bits += d->log2[m->total] - d->log2[m->freq[s]];
+  wf_rc_sym_update(m, s);
+  wf_rc_dec_normalize(d);
+  return s;
+}
+
+/* Fast paths of the decoder: as the encoder's. */
+static inline unsigned wf_rc_dec_bit_fast(WfRcDecoder *d, WfBitModel *m)
+{
+  uint32_t p = *m;
+  uint32_t bound = (d->range >> WF_RC_PROB_BITS) * p;
+  unsigned bit = d->code >= bound;
+  uint32_t mask = 0u - (uint32_t)bit;
+  d->code -= bound & mask;
+  d->range = bit ? d->range - bound : bound;
+  *m = (WfBitModel)wf_rc_bit_next(p, bit);
+  wf_rc_dec_normalize(d);
+  return bit;
+}
+
+static inline unsigned wf_rc_dec_bit_u(WfRcDecoder *d, WfBitModel *m, uint64_t *units)
+{
+  uint32_t p = *m;
+  unsigned bit = wf_rc_dec_bit_fast(d, m);
+  *units += wf_rc_bit_units(d->log2, p, bit);
+  return bit;
+}
+
+static inline uint32_t wf_rc_dec_direct_fast(WfRcDecoder *d, unsigned n)
+{
+  uint32_t v = 0;
+  while (n--) {
+    d->range >>= 1;
+    uint32_t b = d->code >= d->range;
+    d->code -= d->range & (0u - b);
+    v = (v << 1) | b;
+    wf_rc_dec_normalize(d);
+  }
+  return v;
+}
+
+static inline uint32_t wf_rc_dec_sym_u(WfRcDecoder *d, WfSymModel *m, uint64_t *units)
+{
+  uint32_t r = d->range / m->total;
+  uint32_t v = d->code / r;
+  if (v >= m->total) {
+    d->error = 1;
+    v = m->total - 1u;
+  }
+  uint32_t s = 0, cum = 0;
+  while (cum + m->freq[s] <= v) {
+    cum += m->freq[s];
+    s++;
+  }
+  d->code -= r * cum;
+  d->range = r * m->freq[s];
+  *units += wf_rc_units(d->log2[m->total] - d->log2[m->freq[s]]);
   wf_rc_sym_update(m, s);
   wf_rc_dec_normalize(d);
   return s;

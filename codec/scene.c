@@ -299,7 +299,6 @@ typedef struct V2Models {
 typedef struct V2Coder {
   const float *log2; /* wf_rc_log2() */
   V2Models m;
-  double bits; /* required by the coder API; unused */
 } V2Coder;
 
 /* Decisions the coder can take per byte of body at most, over-estimated:
@@ -332,7 +331,6 @@ static V2Coder *v2_coder_new(void)
     wf_rc_bit_init(&all[i]->mant[0][0], (V2_MAX_LEN + 1u) * 3u);
   }
   wf_rc_bit_init(c->m.fresh, V2_CORNER_CLASSES);
-  c->bits = 0.0;
   return c;
 }
 
@@ -358,7 +356,7 @@ static inline uint32_t ordered_to_float(uint32_t u)
   return (u & 0x80000000u) ? (u & 0x7FFFFFFFu) : ~u;
 }
 
-static void res_encode(WfRcEncoder *e, ResModel *m, uint32_t z, double *bits)
+static inline void res_encode_body(WfRcEncoder *e, ResModel *m, uint32_t z)
 {
   unsigned nb = 0;
   for (uint32_t t = z; t; t >>= 1)
@@ -366,7 +364,7 @@ static void res_encode(WfRcEncoder *e, ResModel *m, uint32_t z, double *bits)
   unsigned node = 1;
   for (int i = (int)V2_LEN_LEVELS - 1; i >= 0; i--) {
     unsigned b = (nb >> (unsigned)i) & 1u;
-    wf_rc_enc_bit(e, &m->len[node], b, bits);
+    wf_rc_enc_bit_fast(e, &m->len[node], b);
     node = 2u * node + b;
   }
   if (nb < 2)
@@ -377,23 +375,31 @@ static void res_encode(WfRcEncoder *e, ResModel *m, uint32_t z, double *bits)
   for (unsigned i = 0; i < modelled; i++) {
     rest--;
     unsigned b = (z >> rest) & 1u;
-    wf_rc_enc_bit(e, &m->mant[nb][ctx], b, bits);
+    wf_rc_enc_bit_fast(e, &m->mant[nb][ctx], b);
     ctx = 1u + b;
   }
   if (rest > 24u) {
     rest -= 24u;
-    wf_rc_enc_direct(e, (z >> rest) & 0xFFFFFFu, 24u, bits);
+    wf_rc_enc_direct_fast(e, (z >> rest) & 0xFFFFFFu, 24u);
   }
   if (rest)
-    wf_rc_enc_direct(e, z & ((1u << rest) - 1u), rest, bits);
+    wf_rc_enc_direct_fast(e, z & ((1u << rest) - 1u), rest);
+}
+
+/* The coder state in a local: what the compiler keeps in registers. */
+static void res_encode(WfRcEncoder *e, ResModel *m, uint32_t z)
+{
+  WfRcEncoder r = *e;
+  res_encode_body(&r, m, z);
+  *e = r;
 }
 
 /* 0 and d->error set on a length above 32. */
-static uint32_t res_decode(WfRcDecoder *d, ResModel *m, double *bits)
+static inline uint32_t res_decode_body(WfRcDecoder *d, ResModel *m)
 {
   unsigned node = 1;
   for (unsigned i = 0; i < V2_LEN_LEVELS; i++)
-    node = 2u * node + wf_rc_dec_bit(d, &m->len[node], bits);
+    node = 2u * node + wf_rc_dec_bit_fast(d, &m->len[node]);
   unsigned nb = node - (1u << V2_LEN_LEVELS);
   if (nb > V2_MAX_LEN) {
     d->error = 1;
@@ -406,17 +412,25 @@ static uint32_t res_decode(WfRcDecoder *d, ResModel *m, double *bits)
   unsigned modelled = rest < V2_MANT_MODELLED ? rest : V2_MANT_MODELLED;
   unsigned ctx = 0;
   for (unsigned i = 0; i < modelled; i++) {
-    unsigned b = wf_rc_dec_bit(d, &m->mant[nb][ctx], bits);
+    unsigned b = wf_rc_dec_bit_fast(d, &m->mant[nb][ctx]);
     z = (z << 1) | b;
     ctx = 1u + b;
     rest--;
   }
   if (rest > 24u) {
-    z = (z << 24) | wf_rc_dec_direct(d, 24u, bits);
+    z = (z << 24) | wf_rc_dec_direct_fast(d, 24u);
     rest -= 24u;
   }
   if (rest)
-    z = (z << rest) | wf_rc_dec_direct(d, rest, bits);
+    z = (z << rest) | wf_rc_dec_direct_fast(d, rest);
+  return z;
+}
+
+static uint32_t res_decode(WfRcDecoder *d, ResModel *m)
+{
+  WfRcDecoder r = *d;
+  uint32_t z = res_decode_body(&r, m);
+  *d = r;
   return z;
 }
 
@@ -582,14 +596,13 @@ static inline unsigned corner_class(uint32_t k)
 
 static int encode_node_body(V2Coder *c, WfRcEncoder *e, const WfNode *n)
 {
-  double *bits = &c->bits;
   const uint32_t *fs = n->face_start, *fi = n->face_index;
   /* Face sizes of polygon nodes: 3 + extra, extra against the last face's. */
   if (!node_all_triangles(n)) {
     uint32_t last = 0;
     for (uint32_t f = 0; f < n->num_faces; f++) {
       uint32_t extra = fs[f + 1u] - fs[f] - 3u;
-      res_encode(e, &c->m.size, zigzag(extra - last), bits);
+      res_encode(e, &c->m.size, zigzag(extra - last));
       last = extra;
     }
   }
@@ -602,13 +615,13 @@ static int encode_node_body(V2Coder *c, WfRcEncoder *e, const WfNode *n)
       unsigned cls = corner_class(k - fs[f]);
       uint32_t idx = fi[k];
       unsigned is_fresh = idx == fresh;
-      wf_rc_enc_bit(e, &c->m.fresh[cls], is_fresh, bits);
+      wf_rc_enc_bit_fast(e, &c->m.fresh[cls], is_fresh);
       if (is_fresh) {
         fresh++;
         continue;
       }
       uint32_t pred = k > fs[f] ? fi[k - 1u] : first;
-      res_encode(e, &c->m.index[cls], zigzag(idx - pred), bits);
+      res_encode(e, &c->m.index[cls], zigzag(idx - pred));
     }
     first = fi[fs[f]];
   }
@@ -630,7 +643,7 @@ static int encode_node_body(V2Coder *c, WfRcEncoder *e, const WfNode *n)
     uint32_t pred[3];
     unsigned type = predict_vertex(&t, q, v, pred);
     for (unsigned a = 0; a < 3; a++)
-      res_encode(e, &c->m.pos[type][a], zigzag(q[3u * v + a] - pred[a]), bits);
+      res_encode(e, &c->m.pos[type][a], zigzag(q[3u * v + a] - pred[a]));
   }
   topo_free(&t);
   free(q);
@@ -690,15 +703,13 @@ int wf_scene_serialize(const WfScene *scene, uint8_t *out, size_t capacity, size
     *written = 0;
   if (!scene || (!out && capacity))
     return WF_ERR_BAD_ARG;
-  size_t need = 0;
-  int rc = encode_model(scene, NULL, 0, &need);
+  /* One pass: the coder writes what fits and counts the rest. */
+  size_t n = 0;
+  int rc = encode_model(scene, out, capacity, &n);
   if (rc)
     return rc;
-  if (need > capacity)
+  if (n > capacity)
     return WF_ERR_BUFFER_TOO_SMALL;
-  size_t n = 0;
-  if ((rc = encode_model(scene, out, capacity, &n)))
-    return rc;
   if (written)
     *written = n;
   return WF_OK;
@@ -708,13 +719,25 @@ uint32_t wf_scene_checksum(const WfScene *scene)
 {
   if (!scene)
     return 0;
-  size_t n = wf_scene_serialized_size(scene);
-  uint8_t *buf = n ? malloc(n) : NULL;
-  size_t w = 0;
+  /* Serialised once into a buffer of a generous guess (models take 5-6
+   * bytes per vertex), again at the exact size only when it did not fit. */
+  uint64_t guess = 64u + 12u * (uint64_t)scene->num_vertices;
+  for (uint32_t i = 0; i < scene->num_nodes; i++)
+    guess += WF_NAME_MAX + 16u +
+             2u * (uint64_t)scene->nodes[i].face_start[scene->nodes[i].num_faces];
+  size_t cap = guess < ((size_t)1 << 28) ? (size_t)guess : ((size_t)1 << 28);
   uint32_t crc = 0;
-  if (buf && wf_scene_serialize(scene, buf, n, &w) == WF_OK)
-    crc = wf_crc32(0, buf, w);
-  free(buf);
+  for (int attempt = 0; attempt < 2; attempt++) {
+    uint8_t *buf = malloc(cap);
+    size_t n = 0;
+    int rc = buf ? encode_model(scene, buf, cap, &n) : WF_ERR_NOMEM;
+    if (rc == WF_OK && n <= cap)
+      crc = wf_crc32(0, buf, n);
+    free(buf);
+    if (rc != WF_OK || n <= cap)
+      break;
+    cap = n;
+  }
   return crc;
 }
 
@@ -911,7 +934,6 @@ typedef struct NodeHeader {
 
 static int decode_node_body(V2Coder *c, WfRcDecoder *d, const NodeHeader *h, WfScene *scene)
 {
-  double *bits = &c->bits;
   const uint32_t nv = h->num_vertices, nf = h->num_faces, ni = h->num_indices;
   uint32_t *face_start = malloc(((size_t)nf + 1u) * sizeof(uint32_t));
   uint32_t *face_index = malloc((ni ? (size_t)ni : 1u) * sizeof(uint32_t));
@@ -931,7 +953,7 @@ static int decode_node_body(V2Coder *c, WfRcDecoder *d, const NodeHeader *h, WfS
     uint64_t total = 0;
     uint32_t last = 0;
     for (uint32_t f = 0; f < nf; f++) {
-      uint32_t extra = last + unzigzag(res_decode(d, &c->m.size, bits));
+      uint32_t extra = last + unzigzag(res_decode(d, &c->m.size));
       /* The faces after this one need 3 indices each. */
       total += 3u + (uint64_t)extra;
       if (wf_rc_dec_failed(d) || total + 3u * (uint64_t)(nf - 1u - f) > ni)
@@ -946,14 +968,14 @@ static int decode_node_body(V2Coder *c, WfRcDecoder *d, const NodeHeader *h, WfS
   for (uint32_t f = 0; f < nf; f++) {
     for (uint32_t k = face_start[f]; k < face_start[f + 1u]; k++) {
       unsigned cls = corner_class(k - face_start[f]);
-      if (wf_rc_dec_bit(d, &c->m.fresh[cls], bits)) {
+      if (wf_rc_dec_bit_fast(d, &c->m.fresh[cls])) {
         if (fresh >= nv)
           goto out;
         face_index[k] = fresh++;
         continue;
       }
       uint32_t pred = k > face_start[f] ? face_index[k - 1u] : first;
-      uint32_t idx = pred + unzigzag(res_decode(d, &c->m.index[cls], bits));
+      uint32_t idx = pred + unzigzag(res_decode(d, &c->m.index[cls]));
       if (idx >= nv || idx == fresh) /* fresh has its own code */
         goto out;
       face_index[k] = idx;
@@ -970,7 +992,7 @@ static int decode_node_body(V2Coder *c, WfRcDecoder *d, const NodeHeader *h, WfS
       uint32_t pred[3];
       unsigned type = predict_vertex(&t, q, v, pred);
       for (unsigned a = 0; a < 3; a++) {
-        uint32_t u = pred[a] + unzigzag(res_decode(d, &c->m.pos[type][a], bits));
+        uint32_t u = pred[a] + unzigzag(res_decode(d, &c->m.pos[type][a]));
         uint32_t b = ordered_to_float(u);
         float x;
         memcpy(&x, &b, 4);

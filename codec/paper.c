@@ -36,41 +36,49 @@ static void models_init(Models *m)
   wf_rc_bit_init(&m->sign[0][0], 3 * 3);
 }
 
+/* The coders below use the range coder's fast paths: the same decisions
+ * and bytes as wf_rc_enc_bit and friends, their costs counted in whole
+ * units (WF_RC_UNIT) and converted once per node and axis: the same
+ * doubles in WfFrameInfo as adding each decision's cost. */
 static inline void enc_value(WfRcEncoder *rc, Models *m, unsigned i, int32_t q,
-                             unsigned *prev_sign, double *bits)
+                             unsigned *prev_sign, uint64_t *units)
 {
   uint32_t mag = (uint32_t)(q < 0 ? -q : q);
   unsigned k = wf_magnitude_class(mag);
-  wf_rc_enc_sym(rc, &m->cls[i], k, bits);
+  wf_rc_enc_sym_u(rc, &m->cls[i], k, units);
   if (k >= 1) {
     unsigned b1 = (mag >> (k - 1u)) & 1u;
-    wf_rc_enc_bit(rc, &m->hi1[i][k], b1, bits);
+    wf_rc_enc_bit_u(rc, &m->hi1[i][k], b1, units);
     if (k >= 2) {
-      wf_rc_enc_bit(rc, &m->hi2[i][k][b1], (mag >> (k - 2u)) & 1u, bits);
-      if (k >= 3)
-        wf_rc_enc_direct(rc, mag & ((1u << (k - 2u)) - 1u), k - 2u, bits);
+      wf_rc_enc_bit_u(rc, &m->hi2[i][k][b1], (mag >> (k - 2u)) & 1u, units);
+      if (k >= 3) {
+        wf_rc_enc_direct_fast(rc, mag & ((1u << (k - 2u)) - 1u), k - 2u);
+        *units += (uint64_t)(k - 2u) << 23;
+      }
     }
   }
   unsigned s = q < 0;
-  wf_rc_enc_bit(rc, &m->sign[i][*prev_sign], s, bits);
+  wf_rc_enc_bit_u(rc, &m->sign[i][*prev_sign], s, units);
   *prev_sign = 1u + s;
 }
 
 static inline int32_t dec_value(WfRcDecoder *rc, Models *m, unsigned i, unsigned *prev_sign,
-                                double *bits)
+                                uint64_t *units)
 {
-  unsigned k = wf_rc_dec_sym(rc, &m->cls[i], bits);
+  unsigned k = wf_rc_dec_sym_u(rc, &m->cls[i], units);
   uint32_t mag = 1u << k;
   if (k >= 1) {
-    unsigned b1 = wf_rc_dec_bit(rc, &m->hi1[i][k], bits);
+    unsigned b1 = wf_rc_dec_bit_u(rc, &m->hi1[i][k], units);
     mag |= b1 << (k - 1u);
     if (k >= 2) {
-      mag |= wf_rc_dec_bit(rc, &m->hi2[i][k][b1], bits) << (k - 2u);
-      if (k >= 3)
-        mag |= wf_rc_dec_direct(rc, k - 2u, bits);
+      mag |= wf_rc_dec_bit_u(rc, &m->hi2[i][k][b1], units) << (k - 2u);
+      if (k >= 3) {
+        mag |= wf_rc_dec_direct_fast(rc, k - 2u);
+        *units += (uint64_t)(k - 2u) << 23;
+      }
     }
   }
-  unsigned s = wf_rc_dec_bit(rc, &m->sign[i][*prev_sign], bits);
+  unsigned s = wf_rc_dec_bit_u(rc, &m->sign[i][*prev_sign], units);
   *prev_sign = 1u + s;
   return s ? -(int32_t)mag : (int32_t)mag;
 }
@@ -84,38 +92,38 @@ static inline void enc_node_body(void *models, WfRcEncoder *rc, WfEncoder *enc, 
   const int32_t *q = enc->q + 3u * (size_t)a;
   const uint32_t count = b - a;
   unsigned px = 0, py = 0, pz = 0;
+  uint64_t mu[3] = {0, 0, 0};
   for (uint32_t v = 0; v < count; v++) {
     unsigned bx = q[3u * v] != 0, by = q[3u * v + 1] != 0, bz = q[3u * v + 2] != 0;
     unsigned bits = bx | (by << 1);
     if (anim & 1u) {
-      wf_rc_enc_bit(rc, &m->vmask[0][px], bx, &fi->mask_bits[0]);
+      wf_rc_enc_bit_u(rc, &m->vmask[0][px], bx, &mu[0]);
       px = bx;
     }
     if (anim & 2u) {
-      wf_rc_enc_bit(rc, &m->vmask[1][wf_quant_mask_context(1, py, bits)], by,
-                    &fi->mask_bits[1]);
+      wf_rc_enc_bit_u(rc, &m->vmask[1][wf_quant_mask_context(1, py, bits)], by, &mu[1]);
       py = by;
     }
     if (anim & 4u) {
-      wf_rc_enc_bit(rc, &m->vmask[2][wf_quant_mask_context(2, pz, bits)], bz,
-                    &fi->mask_bits[2]);
+      wf_rc_enc_bit_u(rc, &m->vmask[2][wf_quant_mask_context(2, pz, bits)], bz, &mu[2]);
       pz = bz;
     }
   }
   for (unsigned i = 0; i < 3; i++) {
     if (!(anim & (1u << i)))
       continue;
+    fi->mask_bits[i] += (double)mu[i] * WF_RC_UNIT;
     unsigned prev_sign = 0;
-    double vb = 0.0;
+    uint64_t vu = 0;
     uint32_t coded = 0;
     for (uint32_t v = 0; v < count; v++) {
       int32_t qq = q[3u * v + i];
       if (!qq)
         continue;
-      enc_value(rc, m, i, qq, &prev_sign, &vb);
+      enc_value(rc, m, i, qq, &prev_sign, &vu);
       coded++;
     }
-    fi->value_bits[i] += vb;
+    fi->value_bits[i] += (double)vu * WF_RC_UNIT;
     fi->samples[i] += coded;
   }
 }
@@ -126,7 +134,12 @@ static void enc_node(void *models, WfRcEncoder *rc, WfEncoder *enc, uint32_t n, 
                      uint32_t b, unsigned anim, WfFrameInfo *fi)
 {
   WfRcEncoder r = *rc;
-  enc_node_body(models, &r, enc, n, a, b, anim, fi);
+  /* A copy for the usual case of three animated axes, whose tests the
+   * compiler then drops. */
+  if (anim == 7u)
+    enc_node_body(models, &r, enc, n, a, b, 7u, fi);
+  else
+    enc_node_body(models, &r, enc, n, a, b, anim, fi);
   *rc = r;
 }
 
@@ -141,25 +154,27 @@ static inline int dec_node_body(void *models, WfRcDecoder *rc, WfDecoder *dec,
   const uint32_t count = b - a;
   uint8_t *mask = dec->mask;
   unsigned px = 0, py = 0, pz = 0, any = 0;
+  uint64_t mu[3] = {0, 0, 0};
   for (uint32_t v = 0; v < count; v++) {
     unsigned bits = 0;
     if (anim & 1u) {
-      px = wf_rc_dec_bit(rc, &m->vmask[0][px], &fi->mask_bits[0]);
+      px = wf_rc_dec_bit_u(rc, &m->vmask[0][px], &mu[0]);
       bits = px;
     }
     if (anim & 2u) {
-      py = wf_rc_dec_bit(rc, &m->vmask[1][wf_quant_mask_context(1, py, bits)],
-                         &fi->mask_bits[1]);
+      py = wf_rc_dec_bit_u(rc, &m->vmask[1][wf_quant_mask_context(1, py, bits)], &mu[1]);
       bits |= py << 1;
     }
     if (anim & 4u) {
-      pz = wf_rc_dec_bit(rc, &m->vmask[2][wf_quant_mask_context(2, pz, bits)],
-                         &fi->mask_bits[2]);
+      pz = wf_rc_dec_bit_u(rc, &m->vmask[2][wf_quant_mask_context(2, pz, bits)], &mu[2]);
       bits |= pz << 2;
     }
     mask[v] = (uint8_t)bits;
     any |= bits;
   }
+  for (unsigned i = 0; i < 3; i++)
+    if (anim & (1u << i))
+      fi->mask_bits[i] += (double)mu[i] * WF_RC_UNIT;
   /* A node in the NodeMask codes at least one sample. */
   if (!any || wf_rc_dec_failed(rc))
     return WF_ERR_CORRUPT;
@@ -172,19 +187,19 @@ static inline int dec_node_body(void *models, WfRcDecoder *rc, WfDecoder *dec,
     wf_quant_symbol_bounds(&aq[i], c->type, &lo, &hi);
     const float delta = aq[i].delta;
     unsigned prev_sign = 0;
-    double vb = 0.0;
+    uint64_t vu = 0;
     uint32_t coded = 0;
     for (uint32_t v = 0; v < count; v++) {
       if (!((mask[v] >> i) & 1u))
         continue;
-      int32_t qq = dec_value(rc, m, i, &prev_sign, &vb);
+      int32_t qq = dec_value(rc, m, i, &prev_sign, &vu);
       float r = wf_quant_reconstruct(bs[3u * v + i], qq, delta);
       if (qq < lo || qq > hi || !(fabsf(r) <= FLT_MAX))
         return WF_ERR_CORRUPT;
       rec[3u * v + i] = r;
       coded++;
     }
-    fi->value_bits[i] += vb;
+    fi->value_bits[i] += (double)vu * WF_RC_UNIT;
     fi->samples[i] += coded;
   }
   if (wf_rc_dec_failed(rc))
@@ -198,7 +213,8 @@ static int dec_node(void *models, WfRcDecoder *rc, WfDecoder *dec, const WfDecod
                     uint32_t n, uint32_t a, uint32_t b, unsigned anim, WfFrameInfo *fi)
 {
   WfRcDecoder r = *rc;
-  int st = dec_node_body(models, &r, dec, c, n, a, b, anim, fi);
+  int st = anim == 7u ? dec_node_body(models, &r, dec, c, n, a, b, 7u, fi)
+                      : dec_node_body(models, &r, dec, c, n, a, b, anim, fi);
   *rc = r;
   return st;
 }

@@ -11,20 +11,29 @@ void wf_rc_log2_table(float *table)
     table[i] = (float)log2((double)i);
 }
 
-/* The one table of the process, filled on first use (C11 call_once: no
- * lock after that, safe from any thread). */
+/* The tables of the process, filled on first use (C11 call_once: no lock
+ * after that, safe from any thread). */
 static float log2_shared[WF_RC_LOG2_SIZE];
-static once_flag log2_once = ONCE_FLAG_INIT;
+static uint32_t bit_units_shared[WF_RC_PROB_ONE + 1u];
+static once_flag tables_once = ONCE_FLAG_INIT;
 
-static void log2_fill(void)
+static void tables_fill(void)
 {
   wf_rc_log2_table(log2_shared);
+  for (uint32_t p = 0; p <= WF_RC_PROB_ONE; p++)
+    bit_units_shared[p] = (uint32_t)wf_rc_units(WF_RC_PROB_BITS - log2_shared[p]);
 }
 
 const float *wf_rc_log2(void)
 {
-  call_once(&log2_once, log2_fill);
+  call_once(&tables_once, tables_fill);
   return log2_shared;
+}
+
+const uint32_t *wf_rc_bit_units_table(void)
+{
+  call_once(&tables_once, tables_fill);
+  return bit_units_shared;
 }
 
 void wf_rc_sym_init(WfSymModel *m, uint32_t num_symbols)
@@ -46,6 +55,7 @@ void wf_rc_enc_init(WfRcEncoder *e, uint8_t *buf, size_t capacity, const float *
   e->capacity = capacity;
   e->pos = 0;
   e->log2 = log2;
+  e->units = wf_rc_bit_units_table();
 }
 
 size_t wf_rc_enc_finish(WfRcEncoder *e, int *overflow)
@@ -69,6 +79,7 @@ void wf_rc_dec_init(WfRcDecoder *d, const uint8_t *buf, size_t size, const float
   d->pos = 0;
   d->error = 0;
   d->log2 = log2;
+  d->units = wf_rc_bit_units_table();
   d->range = 0xFFFFFFFFu;
   d->code = 0;
   for (unsigned i = 0; i < 4; i++)

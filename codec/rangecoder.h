@@ -58,6 +58,7 @@ typedef struct WfRcEncoder {
   size_t capacity;
   size_t pos; /* bytes produced, possibly > capacity: then the output overflowed */
   const float *log2;
+  const uint32_t *units; /* wf_rc_bit_units_table() */
 } WfRcEncoder;
 
 typedef struct WfRcDecoder {
@@ -68,6 +69,7 @@ typedef struct WfRcDecoder {
   size_t pos; /* bytes consumed, possibly > size: then the input was short */
   int error;  /* set on an impossible code value */
   const float *log2;
+  const uint32_t *units; /* wf_rc_bit_units_table() */
 } WfRcDecoder;
 
 /* Fills table[0 .. WF_RC_LOG2_SIZE-1] with log2(i) (table[0] = 0). */
@@ -75,6 +77,9 @@ void wf_rc_log2_table(float *table);
 /* The same table, filled once per process on first use (thread-safe); what
  * every coder should point at. */
 const float *wf_rc_log2(void);
+/* [p]: the cost of a binary decision of probability p / WF_RC_PROB_ONE,
+ * WF_RC_PROB_BITS - log2[p], in units (WF_RC_UNIT, below), p in 0..ONE. */
+const uint32_t *wf_rc_bit_units_table(void);
 
 /* Fresh model states. num_symbols is 2..WF_RC_MAX_SYMBOLS. */
 static inline void wf_rc_bit_init(WfBitModel *m, size_t count)
@@ -179,31 +184,20 @@ static inline void wf_rc_enc_sym(WfRcEncoder *e, WfSymModel *m, uint32_t s, doub
   wf_rc_enc_normalize(e);
 }
 
-/* Fast paths. The same decisions and bytes as the calls above, without
- * their branches on the coded bit, and counting the cost in whole units of
- * 2^-23 bits (WF_RC_UNIT) in an integer instead of a double: every term the
- * calls above add (a log2 table entry, 12 minus one, a difference of two,
- * each rounded to binary32) is a whole multiple of 2^-23 below 2^5, so their
- * double sum is exact up to 2^30 bits, and units * WF_RC_UNIT is the same
- * double whatever the order of the additions. */
+/* Fast paths: the same decisions, models and bytes as the calls above.
+ * The _u calls count each decision's cost in whole units of 2^-23 bits
+ * (WF_RC_UNIT) in an integer rather than adding it to a double: every term
+ * the calls above add (WF_RC_PROB_BITS minus a log2 table entry, or the
+ * difference of two entries, rounded to binary32, or a count of direct
+ * bits) is a whole multiple of 2^-23 below 2^5, so that their double sum is
+ * exact up to 2^30 bits and units * WF_RC_UNIT is the very same double,
+ * whatever the order. The _fast calls count nothing. */
 #define WF_RC_UNIT 0x1p-23
 
-/* The cost of a binary32 term, as the calls above would add it, in units. */
+/* A binary32 cost term, as the calls above add it, in units (< 2^28). */
 static inline uint64_t wf_rc_units(float bits)
 {
-  return (uint64_t)(bits * 0x1p23f);
-}
-
-static inline uint64_t wf_rc_bit_units(const float *log2, uint32_t p, unsigned bit)
-{
-  return wf_rc_units(WF_RC_PROB_BITS - log2[bit ? WF_RC_PROB_ONE - p : p]);
-}
-
-static inline uint32_t wf_rc_bit_next(uint32_t p, unsigned bit)
-{
-  uint32_t p0 = p + ((WF_RC_PROB_ONE - p) >> WF_RC_ADAPT_SHIFT);
-  uint32_t p1 = p - (p >> WF_RC_ADAPT_SHIFT);
-  return bit ? p1 : p0;
+  return (uint32_t)(int32_t)(bits * 0x1p23f);
 }
 
 /* wf_rc_enc_bit without the cost. */
@@ -211,10 +205,14 @@ static inline void wf_rc_enc_bit_fast(WfRcEncoder *e, WfBitModel *m, unsigned bi
 {
   uint32_t p = *m;
   uint32_t bound = (e->range >> WF_RC_PROB_BITS) * p;
-  uint32_t mask = 0u - (uint32_t)(bit != 0);
-  e->low += bound & mask;
-  e->range = bit ? e->range - bound : bound;
-  *m = (WfBitModel)wf_rc_bit_next(p, bit);
+  if (!bit) {
+    e->range = bound;
+    *m = (WfBitModel)(p + ((WF_RC_PROB_ONE - p) >> WF_RC_ADAPT_SHIFT));
+  } else {
+    e->low += bound;
+    e->range -= bound;
+    *m = (WfBitModel)(p - (p >> WF_RC_ADAPT_SHIFT));
+  }
   wf_rc_enc_normalize(e);
 }
 
@@ -222,11 +220,12 @@ static inline void wf_rc_enc_bit_fast(WfRcEncoder *e, WfBitModel *m, unsigned bi
 static inline void wf_rc_enc_bit_u(WfRcEncoder *e, WfBitModel *m, unsigned bit,
                                    uint64_t *units)
 {
-  *units += wf_rc_bit_units(e->log2, *m, bit);
+  uint32_t p = *m;
+  *units += e->units[bit ? WF_RC_PROB_ONE - p : p];
   wf_rc_enc_bit_fast(e, m, bit);
 }
 
-/* wf_rc_enc_direct without the cost (it is n bits). */
+/* wf_rc_enc_direct without the cost (n bits: n << 23 units). */
 static inline void wf_rc_enc_direct_fast(WfRcEncoder *e, uint32_t value, unsigned n)
 {
   while (n--) {
@@ -340,11 +339,17 @@ static inline unsigned wf_rc_dec_bit_fast(WfRcDecoder *d, WfBitModel *m)
 {
   uint32_t p = *m;
   uint32_t bound = (d->range >> WF_RC_PROB_BITS) * p;
-  unsigned bit = d->code >= bound;
-  uint32_t mask = 0u - (uint32_t)bit;
-  d->code -= bound & mask;
-  d->range = bit ? d->range - bound : bound;
-  *m = (WfBitModel)wf_rc_bit_next(p, bit);
+  unsigned bit;
+  if (d->code < bound) {
+    d->range = bound;
+    *m = (WfBitModel)(p + ((WF_RC_PROB_ONE - p) >> WF_RC_ADAPT_SHIFT));
+    bit = 0;
+  } else {
+    d->code -= bound;
+    d->range -= bound;
+    *m = (WfBitModel)(p - (p >> WF_RC_ADAPT_SHIFT));
+    bit = 1;
+  }
   wf_rc_dec_normalize(d);
   return bit;
 }
@@ -352,8 +357,21 @@ static inline unsigned wf_rc_dec_bit_fast(WfRcDecoder *d, WfBitModel *m)
 static inline unsigned wf_rc_dec_bit_u(WfRcDecoder *d, WfBitModel *m, uint64_t *units)
 {
   uint32_t p = *m;
-  unsigned bit = wf_rc_dec_bit_fast(d, m);
-  *units += wf_rc_bit_units(d->log2, p, bit);
+  uint32_t bound = (d->range >> WF_RC_PROB_BITS) * p;
+  unsigned bit;
+  if (d->code < bound) {
+    d->range = bound;
+    *units += d->units[p];
+    *m = (WfBitModel)(p + ((WF_RC_PROB_ONE - p) >> WF_RC_ADAPT_SHIFT));
+    bit = 0;
+  } else {
+    d->code -= bound;
+    d->range -= bound;
+    *units += d->units[WF_RC_PROB_ONE - p];
+    *m = (WfBitModel)(p - (p >> WF_RC_ADAPT_SHIFT));
+    bit = 1;
+  }
+  wf_rc_dec_normalize(d);
   return bit;
 }
 
@@ -370,20 +388,29 @@ static inline uint32_t wf_rc_dec_direct_fast(WfRcDecoder *d, unsigned n)
   return v;
 }
 
+/* The symbol is the s with r cum(s) <= code < r cum(s + 1), r = range /
+ * total, found by multiplying (r cum <= code exactly when cum <= code / r):
+ * one division fewer than wf_rc_dec_sym on the coder's critical path. */
 static inline uint32_t wf_rc_dec_sym_u(WfRcDecoder *d, WfSymModel *m, uint64_t *units)
 {
   uint32_t r = d->range / m->total;
-  uint32_t v = d->code / r;
-  if (v >= m->total) {
+  uint32_t s = 0, below = 0, next = r * m->freq[0];
+  if (d->code < r * m->total) {
+    while (next <= d->code) {
+      below = next;
+      next += r * m->freq[++s];
+    }
+  } else {
+    /* Only corrupt input: as wf_rc_dec_sym, the last symbol. */
     d->error = 1;
-    v = m->total - 1u;
+    uint32_t cum = 0, v = m->total - 1u;
+    while (cum + m->freq[s] <= v) {
+      cum += m->freq[s];
+      s++;
+    }
+    below = r * cum;
   }
-  uint32_t s = 0, cum = 0;
-  while (cum + m->freq[s] <= v) {
-    cum += m->freq[s];
-    s++;
-  }
-  d->code -= r * cum;
+  d->code -= below;
   d->range = r * m->freq[s];
   *units += wf_rc_units(d->log2[m->total] - d->log2[m->freq[s]]);
   wf_rc_sym_update(m, s);

@@ -142,3 +142,8 @@ test('sequence_load', executable('test_sequence_load', 'test_sequence_load.c',
     dependencies : [wfcore_dep, wfmeshio_dep]), env : test_env, suite : 'io', timeout : 300)
 test('metrics_changed', executable('test_metrics_changed', 'test_metrics_changed.c',
     dependencies : wfcore_dep), env : test_env, suite : 'core', timeout : 300)
+
+# --- range coder fast paths (codec/rangecoder.h): the reference calls'
+# bytes, values and costs, exactly
+test('rc_fast', executable('test_rc_fast', 'test_rc_fast.c', dependencies : wfcore_dep),
+  env : test_env, suite : 'core', timeout : 300)

@@ -33,6 +33,8 @@ struct _GstWfDec
   WfDecoder *dec;
   gint fps_n, fps_d;
   gsize frame_bytes;
+  GstBufferPool *pool; /* output frames of pool_size bytes, recycled */
+  gsize pool_size;
   guint32 model_tag;     /* low 16 bits of the model checksum */
   gboolean caps_refused; /* the last caps were beyond the limits */
   guint limit_warned;    /* refusal kinds posted on the bus (bits) */

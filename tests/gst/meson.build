@@ -230,3 +230,14 @@ if gstcheck_dep.found()
       'GST_REGISTRY_1_0' : meson.current_build_dir() / 'registry-live_sync.bin'}),
     depends : wf_gst_plugin)
 endif
+
+# wfenc and wfdec output buffers come from pools and are recycled
+# (tests/gst/test_wfpool.c)
+if gstcheck_dep.found()
+  test('wfpool', executable('gst_wfpool', files('test_wfpool.c'),
+      dependencies : gst_test_deps,
+      include_directories : include_directories('../../gst')),
+    env : environment(gst_test_vars + wf_sanitize_vars + {
+      'GST_REGISTRY_1_0' : meson.current_build_dir() / 'registry-wfpool.bin'}),
+    suite : 'gst', timeout : 300, depends : wf_gst_plugin)
+endif

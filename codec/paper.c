@@ -134,12 +134,7 @@ static void enc_node(void *models, WfRcEncoder *rc, WfEncoder *enc, uint32_t n, 
                      uint32_t b, unsigned anim, WfFrameInfo *fi)
 {
   WfRcEncoder r = *rc;
-  /* A copy for the usual case of three animated axes, whose tests the
-   * compiler then drops. */
-  if (anim == 7u)
-    enc_node_body(models, &r, enc, n, a, b, 7u, fi);
-  else
-    enc_node_body(models, &r, enc, n, a, b, anim, fi);
+  enc_node_body(models, &r, enc, n, a, b, anim, fi);
   *rc = r;
 }
 
@@ -213,8 +208,7 @@ static int dec_node(void *models, WfRcDecoder *rc, WfDecoder *dec, const WfDecod
                     uint32_t n, uint32_t a, uint32_t b, unsigned anim, WfFrameInfo *fi)
 {
   WfRcDecoder r = *rc;
-  int st = anim == 7u ? dec_node_body(models, &r, dec, c, n, a, b, 7u, fi)
-                      : dec_node_body(models, &r, dec, c, n, a, b, anim, fi);
+  int st = dec_node_body(models, &r, dec, c, n, a, b, anim, fi);
   *rc = r;
   return st;
 }

@@ -67,3 +67,7 @@ if gst_dep.found()
                     dependency('gstreamer-app-1.0')],
     include_directories : include_directories('../gst'))
 endif
+
+# --- once per stream: model parse, checksum, encoder and decoder creation
+executable('bench_setup', 'bench_setup.c',
+  dependencies : [wfcore_dep, wfmeshio_dep, wftools_dep])

@@ -58,6 +58,7 @@ typedef struct WfRcEncoder {
   size_t capacity;
   size_t pos; /* bytes produced, possibly > capacity: then the output overflowed */
   const float *log2;
+  const uint32_t *units; /* wf_rc_bit_units_table() */
 } WfRcEncoder;
 
 typedef struct WfRcDecoder {
@@ -68,10 +69,17 @@ typedef struct WfRcDecoder {
   size_t pos; /* bytes consumed, possibly > size: then the input was short */
   int error;  /* set on an impossible code value */
   const float *log2;
+  const uint32_t *units; /* wf_rc_bit_units_table() */
 } WfRcDecoder;
 
 /* Fills table[0 .. WF_RC_LOG2_SIZE-1] with log2(i) (table[0] = 0). */
 void wf_rc_log2_table(float *table);
+/* The same table, filled once per process on first use (thread-safe); what
+ * every coder should point at. */
+const float *wf_rc_log2(void);
+/* [p]: the cost of a binary decision of probability p / WF_RC_PROB_ONE,
+ * WF_RC_PROB_BITS - log2[p], in units (WF_RC_UNIT, below), p in 0..ONE. */
+const uint32_t *wf_rc_bit_units_table(void);
 
 /* Fresh model states. num_symbols is 2..WF_RC_MAX_SYMBOLS. */
 static inline void wf_rc_bit_init(WfBitModel *m, size_t count)
@@ -176,6 +184,71 @@ static inline void wf_rc_enc_sym(WfRcEncoder *e, WfSymModel *m, uint32_t s, doub
   wf_rc_enc_normalize(e);
 }
 
+/* Fast paths: the same decisions, models and bytes as the calls above.
+ * The _u calls count each decision's cost in whole units of 2^-23 bits
+ * (WF_RC_UNIT) in an integer rather than adding it to a double: every term
+ * the calls above add (WF_RC_PROB_BITS minus a log2 table entry, or the
+ * difference of two entries, rounded to binary32, or a count of direct
+ * bits) is a whole multiple of 2^-23 below 2^5, so that their double sum is
+ * exact up to 2^30 bits and units * WF_RC_UNIT is the very same double,
+ * whatever the order. The _fast calls count nothing. */
+#define WF_RC_UNIT 0x1p-23
+
+/* A binary32 cost term, as the calls above add it, in units (< 2^28). */
+static inline uint64_t wf_rc_units(float bits)
+{
+  return (uint32_t)(int32_t)(bits * 0x1p23f);
+}
+
+/* wf_rc_enc_bit without the cost. */
+static inline void wf_rc_enc_bit_fast(WfRcEncoder *e, WfBitModel *m, unsigned bit)
+{
+  uint32_t p = *m;
+  uint32_t bound = (e->range >> WF_RC_PROB_BITS) * p;
+  if (!bit) {
+    e->range = bound;
+    *m = (WfBitModel)(p + ((WF_RC_PROB_ONE - p) >> WF_RC_ADAPT_SHIFT));
+  } else {
+    e->low += bound;
+    e->range -= bound;
+    *m = (WfBitModel)(p - (p >> WF_RC_ADAPT_SHIFT));
+  }
+  wf_rc_enc_normalize(e);
+}
+
+/* wf_rc_enc_bit with the cost added to *units. */
+static inline void wf_rc_enc_bit_u(WfRcEncoder *e, WfBitModel *m, unsigned bit,
+                                   uint64_t *units)
+{
+  uint32_t p = *m;
+  *units += e->units[bit ? WF_RC_PROB_ONE - p : p];
+  wf_rc_enc_bit_fast(e, m, bit);
+}
+
+/* wf_rc_enc_direct without the cost (n bits: n << 23 units). */
+static inline void wf_rc_enc_direct_fast(WfRcEncoder *e, uint32_t value, unsigned n)
+{
+  while (n--) {
+    e->range >>= 1;
+    e->low += e->range & (0u - ((value >> n) & 1u));
+    wf_rc_enc_normalize(e);
+  }
+}
+
+/* wf_rc_enc_sym with the cost added to *units. */
+static inline void wf_rc_enc_sym_u(WfRcEncoder *e, WfSymModel *m, uint32_t s, uint64_t *units)
+{
+  uint32_t cum = 0;
+  for (uint32_t i = 0; i < s; i++)
+    cum += m->freq[i];
+  uint32_t r = e->range / m->total;
+  e->low += (uint64_t)r * cum;
+  e->range = r * m->freq[s];
+  *units += wf_rc_units(e->log2[m->total] - e->log2[m->freq[s]]);
+  wf_rc_sym_update(m, s);
+  wf_rc_enc_normalize(e);
+}
+
 /* ------------------------------------------------------------ decoder */
 
 void wf_rc_dec_init(WfRcDecoder *d, const uint8_t *buf, size_t size, const float *log2);
@@ -256,6 +329,90 @@ static inline uint32_t wf_rc_dec_sym(WfRcDecoder *d, WfSymModel *m, double *bits
   d->code -= r * cum;
   d->range = r * m->freq[s];
   *bits += d->log2[m->total] - d->log2[m->freq[s]];
+  wf_rc_sym_update(m, s);
+  wf_rc_dec_normalize(d);
+  return s;
+}
+
+/* Fast paths of the decoder: as the encoder's. */
+static inline unsigned wf_rc_dec_bit_fast(WfRcDecoder *d, WfBitModel *m)
+{
+  uint32_t p = *m;
+  uint32_t bound = (d->range >> WF_RC_PROB_BITS) * p;
+  unsigned bit;
+  if (d->code < bound) {
+    d->range = bound;
+    *m = (WfBitModel)(p + ((WF_RC_PROB_ONE - p) >> WF_RC_ADAPT_SHIFT));
+    bit = 0;
+  } else {
+    d->code -= bound;
+    d->range -= bound;
+    *m = (WfBitModel)(p - (p >> WF_RC_ADAPT_SHIFT));
+    bit = 1;
+  }
+  wf_rc_dec_normalize(d);
+  return bit;
+}
+
+static inline unsigned wf_rc_dec_bit_u(WfRcDecoder *d, WfBitModel *m, uint64_t *units)
+{
+  uint32_t p = *m;
+  uint32_t bound = (d->range >> WF_RC_PROB_BITS) * p;
+  unsigned bit;
+  if (d->code < bound) {
+    d->range = bound;
+    *units += d->units[p];
+    *m = (WfBitModel)(p + ((WF_RC_PROB_ONE - p) >> WF_RC_ADAPT_SHIFT));
+    bit = 0;
+  } else {
+    d->code -= bound;
+    d->range -= bound;
+    *units += d->units[WF_RC_PROB_ONE - p];
+    *m = (WfBitModel)(p - (p >> WF_RC_ADAPT_SHIFT));
+    bit = 1;
+  }
+  wf_rc_dec_normalize(d);
+  return bit;
+}
+
+static inline uint32_t wf_rc_dec_direct_fast(WfRcDecoder *d, unsigned n)
+{
+  uint32_t v = 0;
+  while (n--) {
+    d->range >>= 1;
+    uint32_t b = d->code >= d->range;
+    d->code -= d->range & (0u - b);
+    v = (v << 1) | b;
+    wf_rc_dec_normalize(d);
+  }
+  return v;
+}
+
+/* The symbol is the s with r cum(s) <= code < r cum(s + 1), r = range /
+ * total, found by multiplying (r cum <= code exactly when cum <= code / r):
+ * one division fewer than wf_rc_dec_sym on the coder's critical path. */
+static inline uint32_t wf_rc_dec_sym_u(WfRcDecoder *d, WfSymModel *m, uint64_t *units)
+{
+  uint32_t r = d->range / m->total;
+  uint32_t s = 0, below = 0, next = r * m->freq[0];
+  if (d->code < r * m->total) {
+    while (next <= d->code) {
+      below = next;
+      next += r * m->freq[++s];
+    }
+  } else {
+    /* Only corrupt input: as wf_rc_dec_sym, the last symbol. */
+    d->error = 1;
+    uint32_t cum = 0, v = m->total - 1u;
+    while (cum + m->freq[s] <= v) {
+      cum += m->freq[s];
+      s++;
+    }
+    below = r * cum;
+  }
+  d->code -= below;
+  d->range = r * m->freq[s];
+  *units += wf_rc_units(d->log2[m->total] - d->log2[m->freq[s]]);
   wf_rc_sym_update(m, s);
   wf_rc_dec_normalize(d);
   return s;

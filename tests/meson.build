@@ -149,3 +149,8 @@ test('segment', executable('test_segment', 'test_segment.c', dependencies : wfco
   env : test_env, suite : 'core', timeout : 300)
 test('segment_tool', find_program('test_segment_tool.sh'), env : test_env, suite : 'tools',
   timeout : 300, depends : [wfcodec])
+
+# --- range coder fast paths (codec/rangecoder.h): the reference calls'
+# bytes, values and costs, exactly
+test('rc_fast', executable('test_rc_fast', 'test_rc_fast.c', dependencies : wfcore_dep),
+  env : test_env, suite : 'core', timeout : 300)

@@ -6,16 +6,17 @@
  * target, not a consequence of each node's range. Reconstructions live on a
  * fine grid of step / K (K = 2^k, k <= 4, chosen so that the model fits),
  * so prediction is exact integer arithmetic. A closed-loop DPCM in space
- * and time: each sample is predicted as its base (I-frame: the reference
- * model; P-frame: the previous decoded frame) plus the mean displacement
- * or motion of its face neighbours already decoded in this frame, and the
- * error is quantised with the step (q = round((s - pred) / step), so
- * |s - s'| <= step / 2) and range coded with contexts from the neighbours'
- * symbols. The previous frame's grid points are recovered exactly from the
- * decoder's float output, so concealment after a loss (decoder.c) needs
- * nothing of this profile. docs/profile-study.md says what was measured
- * (the parallelogram on displacements, order-2 time prediction and
- * interpolating levels lost to this neighbour mean).
+ * and time: each sample is predicted from its base (I-frame: the reference
+ * model; P-frame: the previous decoded frame), the mean displacement or
+ * motion of its face neighbours already decoded in this frame and, in
+ * P-frames, the previous motion (the decoder's last two outputs): per block
+ * of 64 vertices the encoder picks a space weight beta and a time weight
+ * alpha (signalled) by an estimate of the cost. The error is quantised
+ * with the step (q = round((s - pred) / step), so |s - s'| <= step / 2) and
+ * range coded with binary models (a zero flag, a unary class, the bits
+ * under the leading one, the sign) whose contexts come from the
+ * neighbours' symbols only, so a loss costs drift, never a desynchronised
+ * decoder. docs/profile-study.md says what was measured.
  */
 #include "frame_internal.h"
 #include "bytes.h"
@@ -28,45 +29,81 @@
 /* |g| <= GRID_MAX: (float)g is exact and grid(fl(g * step)) == g (the
  * product's rounding moves it by at most |g| 2^-24 < 1/2 step). */
 #define GRID_MAX ((1 << 23) - 1)
-/* |d| limit in the decoder: only hostile streams reach it. */
-#define D_MAX ((int64_t)1 << 30)
-/* Parallelograms kept per vertex (the first in vertex order). */
-/* Residual classes: 0 for r = 0, 1 + floor(log2 |r|) else; |r| < 2^27. */
-#define LD_SYMBOLS 28u
+/* |d|, |p| and the |q| kept for contexts are limited to D_MAX in the
+ * decoder (only hostile streams reach it), so that sums over PRED_MAX
+ * neighbours fit 32 bits. */
+#define D_MAX ((int64_t)1 << 26)
+/* Residual classes: floor(log2 |q|) for q != 0; |q| < 2^27. */
 #define LD_KMAX 26u
 #define LD_NCTX 9u
+#define PRED_MAX 16u
+#define LD_UNARY 8u /* unary models per context; the last serves the rest */
+/* Blocks of 2^BLOCK_LOG2 vertices (by vertex index) share a mode. */
+#define BLOCK_LOG2 6u
+#define LD_MODES 16u
+#ifndef CHOOSE_STRIDE
+#define CHOOSE_STRIDE 2u
+#endif
+#define MODE_PLAIN 2u /* alpha 0, beta 1: the prediction of I-frames */
+
+/* What the prediction and contexts read of a vertex coded in this frame
+ * (d, q, |q|) and of the previous frame (m), packed in one cache line; the
+ * fourth lanes stay 0 (4-wide sums). */
+typedef struct LdVertex {
+  int32_t d[4]; /* displacement (I) or motion (P) in fine units */
+  int32_t q[4]; /* coded symbols, limited to +-D_MAX */
+  int32_t a[4]; /* |q| */
+  int32_t m[4]; /* P-frames: the previous motion, fine units */
+} LdVertex;
 
 struct WfLowDelay {
   uint32_t nv;
   uint32_t *nb_start, *nb_list; /* prediction neighbours u < v */
-  int32_t *d;                   /* 3 * nv: displacement or motion */
-  int32_t *qs;                  /* 3 * nv: coded symbols */
-  uint32_t *mag;                /* 3 * nv: |residual| */
+  LdVertex *vx;                 /* nv + 1 */
   int32_t *base;                /* 3 * nv: grid of the base frame */
   unsigned enc_k, dec_k;        /* log2 of the sub-grid factor: encoder, decoder table */
   const uint32_t *offset;       /* first vertex of each node (the coder's) */
   uint32_t num_nodes;
-  uint8_t *still; /* encoder, per node: every sample within the bound of
-                                     its base value */
+  uint8_t *still;  /* encoder, per node: every sample within the bound of
+                                      its base value */
+  uint8_t *mode;   /* encoder, per block: the mode chosen */
+  float *prevf;    /* encoder: the output before the last one */
+  int last_p;      /* encoder: the last coded frame was a P-frame */
+  int alpha, beta; /* the current block's weights, in quarters */
 };
 
+/* Mode c of a block: beta = 1 (c < 8) or 1/2, alpha = (c mod 8 - 2) / 4. */
+static const float mode_alpha[LD_MODES] = {-0.5f, -0.25f, 0.0f,  0.25f,  0.5f, 0.75f,
+                                           1.0f,  1.25f,  -0.5f, -0.25f, 0.0f, 0.25f,
+                                           0.5f,  0.75f,  1.0f,  1.25f};
+static const float mode_beta[LD_MODES] = {1.0f, 1.0f, 1.0f, 1.0f, 1.0f, 1.0f, 1.0f, 1.0f,
+                                          0.5f, 0.5f, 0.5f, 0.5f, 0.5f, 0.5f, 0.5f, 0.5f};
+
+static inline void set_mode(WfLowDelay *ld, unsigned code)
+{
+  ld->alpha = (int)(code & 7u) - 2;
+  ld->beta = code & 8u ? 2 : 4;
+}
+
 typedef struct LdModels {
-  WfSymModel cls[3][LD_NCTX];
+  WfBitModel zero[3][LD_NCTX];
+  WfBitModel unary[3][LD_NCTX][LD_UNARY];
   WfBitModel hi1[3][LD_KMAX + 1];
   WfBitModel hi2[3][LD_KMAX + 1][2];
-  WfBitModel sign[3][3][3];
+  WfBitModel sign[3][3];
   WfBitModel node[2];
+  WfSymModel mode;
 } LdModels;
 
 static void ld_models_init(LdModels *m)
 {
-  for (unsigned i = 0; i < 3; i++)
-    for (unsigned c = 0; c < LD_NCTX; c++)
-      wf_rc_sym_init(&m->cls[i][c], LD_SYMBOLS);
+  wf_rc_bit_init(&m->zero[0][0], 3 * LD_NCTX);
+  wf_rc_bit_init(&m->unary[0][0][0], 3 * LD_NCTX * LD_UNARY);
   wf_rc_bit_init(&m->hi1[0][0], 3 * (LD_KMAX + 1));
   wf_rc_bit_init(&m->hi2[0][0][0], 3 * (LD_KMAX + 1) * 2);
-  wf_rc_bit_init(&m->sign[0][0][0], 3 * 3 * 3);
+  wf_rc_bit_init(&m->sign[0][0], 3 * 3);
   wf_rc_bit_init(m->node, 2);
+  wf_rc_sym_init(&m->mode, LD_MODES);
 }
 
 /* ------------------------------------------------------------ tables */
@@ -77,13 +114,11 @@ static void wf_ld_free(WfLowDelay *ld)
     return;
   free(ld->nb_start);
   free(ld->nb_list);
-
-  free(ld->d);
-  free(ld->mag);
-  free(ld->qs);
-  free(ld->still);
+  free(ld->vx);
   free(ld->base);
-
+  free(ld->still);
+  free(ld->mode);
+  free(ld->prevf);
   free(ld);
 }
 
@@ -102,7 +137,6 @@ static int cmp_pair(const void *x, const void *y)
 /* The prediction neighbours of every vertex v: the distinct vertices u < v
  * of its node joined to it by a face edge, ascending, at most PRED_MAX (the
  * smallest). */
-#define PRED_MAX 16u
 static int build_neighbours(WfLowDelay *ld, const WfScene *scene, const uint32_t *offset)
 {
   size_t total = 0;
@@ -146,22 +180,28 @@ static int build_neighbours(WfLowDelay *ld, const WfScene *scene, const uint32_t
   return WF_OK;
 }
 
-static WfLowDelay *wf_ld_new(const WfScene *scene, const uint32_t *offset)
+/* The state of one side; the encoder's also holds what only it needs. */
+static WfLowDelay *wf_ld_new(const WfScene *scene, const uint32_t *offset, int encoder)
 {
   WfLowDelay *ld = calloc(1, sizeof(*ld));
   if (!ld)
     return NULL;
   ld->nv = scene->num_vertices;
   size_t nf = 3u * (size_t)ld->nv + 1u;
-  ld->d = malloc(nf * sizeof(int32_t));
-  ld->mag = malloc(nf * sizeof(uint32_t));
-  ld->qs = malloc(nf * sizeof(int32_t));
-  ld->still = calloc((size_t)scene->num_nodes + 1u, 1);
+  ld->vx = aligned_alloc(64, ((size_t)ld->nv + 1u) * sizeof(LdVertex));
+  if (ld->vx)
+    memset(ld->vx, 0, ((size_t)ld->nv + 1u) * sizeof(LdVertex));
   ld->offset = offset;
   ld->num_nodes = scene->num_nodes;
   ld->base = malloc(nf * sizeof(int32_t));
-  if (!ld->d || !ld->mag || !ld->qs || !ld->still || !ld->base ||
-      build_neighbours(ld, scene, offset)) {
+  int ok = ld->vx && ld->base;
+  if (encoder) {
+    ld->still = calloc((size_t)scene->num_nodes + 1u, 1);
+    ld->mode = calloc(((size_t)ld->nv >> BLOCK_LOG2) + 2u, 1);
+    ld->prevf = calloc(nf, sizeof(float));
+    ok = ok && ld->still && ld->mode && ld->prevf;
+  }
+  if (!ok || build_neighbours(ld, scene, offset)) {
     wf_ld_free(ld);
     return NULL;
   }
@@ -170,24 +210,27 @@ static WfLowDelay *wf_ld_new(const WfScene *scene, const uint32_t *offset)
 
 /* ------------------------------------------------------------ coding */
 
-/* The I-frame's table: the step (float32 LE) and log2 of the sub-grid
- * factor K (u8, 0..SUB_MAX_LOG2). Reconstructions live on the fine grid of
- * step / K. */
+/* The table of I-frames and step changes: the step (float32 LE) and a byte
+ * LD_REVISION | log2 of the sub-grid factor K (0..SUB_MAX_LOG2).
+ * Reconstructions live on the fine grid of step / K. */
 #define STEP_BYTES 5u
 #define SUB_MAX_LOG2 4u
+#define LD_REVISION 0x10u /* this body; the first (no mode symbols): 0 */
 
 /* The fine-grid point of x: floor(x * inv + 1/2) in double precision (inv =
  * 1 / fine step), limited to +-GRID_MAX (counted in *clipped if non-NULL).
- * For an x = fl(g * fine) with |g| <= GRID_MAX it returns g exactly. */
+ * For an x = fl(g * fine) with |g| <= GRID_MAX it returns g exactly. x is
+ * finite. */
 static inline int32_t grid_of(float x, double inv, uint32_t *clipped)
 {
-  double g = floor((double)x * inv + 0.5);
-  if (g > GRID_MAX || g < -GRID_MAX) {
+  double t = (double)x * inv + 0.5;
+  if (t < -(double)GRID_MAX || t >= (double)GRID_MAX + 1.0) {
     if (clipped)
       (*clipped)++;
-    return g > 0 ? GRID_MAX : -GRID_MAX;
+    return t > 0 ? GRID_MAX : -GRID_MAX;
   }
-  return (int32_t)g;
+  int32_t g = (int32_t)t; /* toward zero, then down: floor */
+  return (double)g > t ? g - 1 : g;
 }
 
 /* The output sample of fine-grid point g: the product rounded to binary32. */
@@ -197,31 +240,32 @@ static inline float grid_value(int64_t g, float fine)
   return t;
 }
 
-/* round(sum / n), halves up; n > 0. */
-static inline int64_t mean_round(int64_t sum, uint32_t n)
+/* floor(x / n) for 0 < n <= PRED_MAX, |x| < 2^50: the binary64 estimate is
+ * within 1 of it, then corrected. */
+static inline int64_t div_small(int64_t x, uint32_t n)
 {
-  if (n == 1)
-    return sum;
-  int64_t num = 2 * sum + (int64_t)n, den = 2 * (int64_t)n;
-  return num >= 0 ? num / den : -((-num + den - 1) / den);
+  static const double recip[PRED_MAX + 1] = {
+      0.0,     1.0,      1.0 / 2,  1.0 / 3,  1.0 / 4,  1.0 / 5,  1.0 / 6,  1.0 / 7, 1.0 / 8,
+      1.0 / 9, 1.0 / 10, 1.0 / 11, 1.0 / 12, 1.0 / 13, 1.0 / 14, 1.0 / 15, 1.0 / 16};
+  int64_t q = (int64_t)((double)x * recip[n]);
+  int64_t r = x - q * (int64_t)n;
+  return r < 0 ? q - 1 : r >= (int64_t)n ? q + 1 : q;
 }
 
-/* floor(a / b), b > 0. */
-static inline int64_t floor_div(int64_t a, int64_t b)
-{
-  return a >= 0 ? a / b : -((-a + b - 1) / b);
-}
-
+/* 0 when n = 0; else from A = floor((4 msum + floor(n / 2)) / n): 1 when
+ * A = 0, 8 when A >= 64, else 2 + floor(log2 A). */
 static inline unsigned nb_context(uint64_t msum, uint32_t n)
 {
   if (n == 0)
     return 0;
-  uint64_t a = (4u * msum + n / 2u) / n;
-  if (a == 0)
+  uint64_t x = 4u * msum + n / 2u;
+  if (x < n)
     return 1;
-  if (a >= 64)
-    return 8;
-  return 2u + (31u - (unsigned)__builtin_clz((uint32_t)a));
+  /* the largest k with x >= n 2^k, i.e. floor(log2 A) */
+  int k = (63 - __builtin_clzll(x)) - (31 - __builtin_clz(n));
+  if (x < ((uint64_t)n << k))
+    k--;
+  return k >= 6 ? 8u : 2u + (unsigned)k;
 }
 
 static inline unsigned mag_class(uint32_t m)
@@ -229,80 +273,77 @@ static inline unsigned mag_class(uint32_t m)
   return 31u - (unsigned)__builtin_clz(m);
 }
 
+static inline int64_t clamp_d(int64_t x)
+{
+  return x > D_MAX ? D_MAX : x < -D_MAX ? -D_MAX : x;
+}
+
 /* Prediction and contexts of vertex v from its neighbours in the coded range
  * [v0, v) (else from vertex v - 1 if coded): p[3] the predicted d (fine
  * units), ctx[3] the magnitude contexts, sc[3] the sign contexts (the sign
- * of the neighbours' summed symbols). */
+ * of the neighbours' summed symbols). With D, M the sums of the counted
+ * neighbours' d and m and n their number, beta = B / 4, alpha = A / 4:
+ * p = floor((4 B D + A (4 n m_v - B M) + 8 n) / (16 n)), i.e. the rounded
+ * beta mean(d) + alpha (m_v - beta mean(m)); with n = 0: A m_v / 4 rounded. */
 static inline void predict(const WfLowDelay *ld, uint32_t v, uint32_t v0, int32_t p[3],
                            unsigned ctx[3], unsigned sc[3])
 {
-  int64_t z0 = 0, z1 = 0, z2 = 0;
-  const int32_t *d = ld->d;
-  int64_t q0 = 0, q1 = 0, q2 = 0;
-  uint64_t m0 = 0, m1 = 0, m2 = 0;
+  int32_t D[4] = {0, 0, 0, 0}, Z[4] = {0, 0, 0, 0}, M[4] = {0, 0, 0, 0}, A[4] = {0, 0, 0, 0};
   uint32_t nn = 0;
+  const LdVertex *vx = ld->vx;
   for (uint32_t t = ld->nb_start[v]; t < ld->nb_start[v + 1]; t++) {
     uint32_t u = ld->nb_list[t];
     if (u < v0)
       continue;
-    const int32_t *du = d + 3u * u;
-    const uint32_t *mu = ld->mag + 3u * u;
-    q0 += du[0];
-    q1 += du[1];
-    q2 += du[2];
-    m0 += mu[0];
-    m1 += mu[1];
-    m2 += mu[2];
-    z0 += ld->qs[3u * u];
-    z1 += ld->qs[3u * u + 1];
-    z2 += ld->qs[3u * u + 2];
+    const LdVertex *x = vx + u;
+    for (unsigned i = 0; i < 4; i++) {
+      D[i] += x->d[i];
+      Z[i] += x->q[i];
+      A[i] += x->a[i];
+      M[i] += x->m[i];
+    }
     nn++;
   }
   if (nn == 0 && v > v0) {
     /* No neighbour (a vertex in no face): the vertex before. */
-    const uint32_t last = v - 1u;
-    const int32_t *du = d + 3u * last;
-    const uint32_t *mu = ld->mag + 3u * last;
-    q0 = du[0];
-    q1 = du[1];
-    q2 = du[2];
-    m0 = mu[0];
-    m1 = mu[1];
-    m2 = mu[2];
-    z0 = ld->qs[3u * last];
-    z1 = ld->qs[3u * last + 1];
-    z2 = ld->qs[3u * last + 2];
+    const LdVertex *x = vx + v - 1u;
+    for (unsigned i = 0; i < 4; i++) {
+      D[i] = x->d[i];
+      Z[i] = x->q[i];
+      A[i] = x->a[i];
+      M[i] = x->m[i];
+    }
     nn = 1;
   }
-  if (nn) {
-    p[0] = (int32_t)mean_round(q0, nn);
-    p[1] = (int32_t)mean_round(q1, nn);
-    p[2] = (int32_t)mean_round(q2, nn);
-  } else {
-    p[0] = p[1] = p[2] = 0;
+  const int64_t a = ld->alpha, b = ld->beta;
+  const int32_t *mv = vx[v].m;
+  for (unsigned i = 0; i < 3; i++) {
+    int64_t pi;
+    /* floor(x / 2^s) is x >> s (arithmetic shift) */
+    if (nn == 0)
+      pi = (a * mv[i] + 2) >> 2;
+    else if (a == 0 && b == 4)
+      pi = nn == 1 ? D[i] : div_small((2 * (int64_t)D[i] + nn) >> 1, nn);
+    else
+      pi = div_small(
+          (4 * b * D[i] + a * (4 * (int64_t)nn * mv[i] - b * M[i]) + 8 * (int64_t)nn) >> 4,
+          nn);
+    p[i] = (int32_t)clamp_d(pi);
+    sc[i] = Z[i] > 0 ? 1u : Z[i] < 0 ? 2u : 0u;
+    ctx[i] = nb_context((uint32_t)A[i], nn);
   }
-  sc[0] = z0 > 0 ? 1u : z0 < 0 ? 2u : 0u;
-  sc[1] = z1 > 0 ? 1u : z1 < 0 ? 2u : 0u;
-  sc[2] = z2 > 0 ? 1u : z2 < 0 ? 2u : 0u;
-  ctx[0] = nb_context(m0, nn);
-  ctx[1] = nb_context(m1, nn);
-  ctx[2] = nb_context(m2, nn);
-}
-
-static inline unsigned sign_context(int32_t p)
-{
-  return p > 0 ? 1u : p < 0 ? 2u : 0u;
 }
 
 /* A node (part) not coded: d = 0, its samples at their base grid points. */
 static void skip_node(WfLowDelay *ld, uint32_t a, uint32_t e, float fine, float *out)
 {
-  for (size_t j = 3u * (size_t)a; j < 3u * (size_t)e; j++) {
-    ld->d[j] = 0;
-    ld->mag[j] = 0;
-    ld->qs[j] = 0;
-    out[j] = grid_value(ld->base[j], fine);
-  }
+  for (uint32_t v = a; v < e; v++)
+    for (unsigned i = 0; i < 3; i++) {
+      ld->vx[v].d[i] = 0;
+      ld->vx[v].q[i] = 0;
+      ld->vx[v].a[i] = 0;
+      out[3u * (size_t)v + i] = grid_value(ld->base[3u * (size_t)v + i], fine);
+    }
 }
 
 /* Quantises and codes vertices [v0, v1) of frame against ld->base as one
@@ -311,25 +352,28 @@ static size_t code_range(WfEncoder *enc, const WfEncodeCtx *c, const float *fram
                          uint32_t v0, uint32_t v1, uint8_t *out, size_t capacity,
                          int *overflow, WfFrameInfo *fi, double *nbits)
 {
-  (void)nbits; /* the node flags count in no figure of this profile */
+  (void)nbits; /* the node flags and modes count in no figure of this profile */
   WfLowDelay *ld = enc->ld;
   uint32_t *clipped = &fi->clipped;
   const int64_t K = (int64_t)1 << c->klog;
   const float fine = c->step / (float)K;
   const double inv = 1.0 / (double)fine, invk = 1.0 / (double)K;
+  const int pframe = c->type == WF_FRAME_P;
   LdModels m;
   ld_models_init(&m);
   WfRcEncoder rc;
   wf_rc_enc_init(&rc, out, capacity, enc->log2);
-  double bits[3] = {0, 0, 0}, node_bits = 0.0;
+  double bits[3] = {0, 0, 0}, side_bits = 0.0;
   unsigned prev_flag = 0;
+  uint32_t blk = UINT32_MAX;
+  set_mode(ld, MODE_PLAIN);
   for (uint32_t n = n0; n < ld->num_nodes && ld->offset[n] < v1; n++) {
     const uint32_t a = ld->offset[n] > v0 ? ld->offset[n] : v0;
     const uint32_t e = ld->offset[n + 1u] < v1 ? ld->offset[n + 1u] : v1;
     if (a >= e)
       continue;
     const unsigned flag = !ld->still[n];
-    wf_rc_enc_bit(&rc, &m.node[prev_flag], flag, &node_bits);
+    wf_rc_enc_bit(&rc, &m.node[prev_flag], flag, &side_bits);
     prev_flag = flag;
     if (!flag) {
       skip_node(ld, a, e, fine, enc->scratch);
@@ -338,30 +382,38 @@ static size_t code_range(WfEncoder *enc, const WfEncodeCtx *c, const float *fram
     for (uint32_t v = a; v < e; v++) {
       int32_t p[3];
       unsigned ctx[3], sc[3];
+      if (pframe && v >> BLOCK_LOG2 != blk) {
+        blk = v >> BLOCK_LOG2;
+        wf_rc_enc_sym(&rc, &m.mode, ld->mode[blk], &side_bits);
+        set_mode(ld, ld->mode[blk]);
+      }
       predict(ld, v, v0, p, ctx, sc);
+      LdVertex *x = ld->vx + v;
       for (unsigned i = 0; i < 3; i++) {
         const size_t j = 3u * (size_t)v + i;
         const int64_t b = (int64_t)ld->base[j] + p[i];
         /* The nearest point of b + K Z to x / fine, kept on the grid. */
-        double t = floor(((double)frame[j] * inv - (double)b) * invk + 0.5);
-        int64_t qhi = floor_div(GRID_MAX - b, K), qlo = -floor_div(GRID_MAX + b, K);
+        double t = ((double)frame[j] * inv - (double)b) * invk + 0.5;
+        /* floor(x / K) is x >> klog */
+        int64_t qhi = (GRID_MAX - b) >> c->klog, qlo = -((GRID_MAX + b) >> c->klog);
         int64_t q;
-        if (t > (double)qhi) {
+        if (t >= (double)qhi + 1.0) {
           q = qhi;
           (*clipped)++;
         } else if (t < (double)qlo) {
           q = qlo;
           (*clipped)++;
         } else {
-          q = (int64_t)t;
+          q = (int64_t)t; /* toward zero, then down: floor(t) */
+          q -= (double)q > t;
         }
         uint32_t mag = (uint32_t)(q < 0 ? -q : q);
-        WfSymModel *cls = &m.cls[i][ctx[i]];
-        if (!mag) {
-          wf_rc_enc_sym(&rc, cls, 0, &bits[i]);
-        } else {
+        wf_rc_enc_bit(&rc, &m.zero[i][ctx[i]], mag != 0, &bits[i]);
+        if (mag) {
           unsigned k = mag_class(mag);
-          wf_rc_enc_sym(&rc, cls, k + 1u, &bits[i]);
+          WfBitModel *un = m.unary[i][ctx[i]];
+          for (unsigned l = 0; l <= k && l < LD_KMAX; l++)
+            wf_rc_enc_bit(&rc, &un[l < LD_UNARY ? l : LD_UNARY - 1u], l < k, &bits[i]);
           if (k >= 1) {
             unsigned b1 = (mag >> (k - 1u)) & 1u;
             wf_rc_enc_bit(&rc, &m.hi1[i][k], b1, &bits[i]);
@@ -371,12 +423,12 @@ static size_t code_range(WfEncoder *enc, const WfEncodeCtx *c, const float *fram
                 wf_rc_enc_direct(&rc, mag & ((1u << (k - 2u)) - 1u), k - 2u, &bits[i]);
             }
           }
-          wf_rc_enc_bit(&rc, &m.sign[i][sign_context(p[i])][sc[i]], q < 0, &bits[i]);
+          wf_rc_enc_bit(&rc, &m.sign[i][sc[i]], q < 0, &bits[i]);
         }
         int64_t g = b + K * q;
-        ld->d[j] = (int32_t)(g - ld->base[j]);
-        ld->mag[j] = mag;
-        ld->qs[j] = (int32_t)q;
+        x->d[i] = (int32_t)(g - ld->base[j]);
+        x->q[i] = (int32_t)q;
+        x->a[i] = (int32_t)mag;
         enc->scratch[j] = grid_value(g, fine);
       }
     }
@@ -395,22 +447,25 @@ static int decode_range(WfDecoder *dec, const WfDecodeCtx *c, uint32_t n0, uint3
                         uint32_t v1, const uint8_t *data, size_t size, WfFrameInfo *fi,
                         double *nbits)
 {
-  (void)nbits; /* the node flags count in no figure of this profile */
+  (void)nbits; /* the node flags and modes count in no figure of this profile */
   WfLowDelay *ld = dec->ld;
   const int64_t K = (int64_t)1 << c->klog;
   const float fine = c->step / (float)K;
+  const int pframe = c->type == WF_FRAME_P;
   LdModels m;
   ld_models_init(&m);
   WfRcDecoder rc;
   wf_rc_dec_init(&rc, data, size, dec->log2);
-  double bits[3] = {0, 0, 0}, node_bits = 0.0;
+  double bits[3] = {0, 0, 0}, side_bits = 0.0;
   unsigned prev_flag = 0;
+  uint32_t blk = UINT32_MAX;
+  set_mode(ld, MODE_PLAIN);
   for (uint32_t n = n0; n < ld->num_nodes && ld->offset[n] < v1; n++) {
     const uint32_t a = ld->offset[n] > v0 ? ld->offset[n] : v0;
     const uint32_t e = ld->offset[n + 1u] < v1 ? ld->offset[n + 1u] : v1;
     if (a >= e)
       continue;
-    const unsigned flag = wf_rc_dec_bit(&rc, &m.node[prev_flag], &node_bits);
+    const unsigned flag = wf_rc_dec_bit(&rc, &m.node[prev_flag], &side_bits);
     prev_flag = flag;
     if (!flag) {
       skip_node(ld, a, e, fine, dec->scratch);
@@ -419,16 +474,22 @@ static int decode_range(WfDecoder *dec, const WfDecodeCtx *c, uint32_t n0, uint3
     for (uint32_t v = a; v < e; v++) {
       int32_t p[3];
       unsigned ctx[3], sc[3];
+      if (pframe && v >> BLOCK_LOG2 != blk) {
+        blk = v >> BLOCK_LOG2;
+        set_mode(ld, wf_rc_dec_sym(&rc, &m.mode, &side_bits));
+      }
       predict(ld, v, v0, p, ctx, sc);
+      LdVertex *xv = ld->vx + v;
       for (unsigned i = 0; i < 3; i++) {
         const size_t j = 3u * (size_t)v + i;
-        WfSymModel *cls = &m.cls[i][ctx[i]];
-        unsigned s = wf_rc_dec_sym(&rc, cls, &bits[i]);
         int64_t q = 0;
-        uint32_t mag = 0;
-        if (s) {
-          unsigned k = s - 1u;
-          mag = 1u << k;
+        if (wf_rc_dec_bit(&rc, &m.zero[i][ctx[i]], &bits[i])) {
+          WfBitModel *un = m.unary[i][ctx[i]];
+          unsigned k = 0;
+          while (k < LD_KMAX &&
+                 wf_rc_dec_bit(&rc, &un[k < LD_UNARY ? k : LD_UNARY - 1u], &bits[i]))
+            k++;
+          uint32_t mag = 1u << k;
           if (k >= 1) {
             unsigned b1 = wf_rc_dec_bit(&rc, &m.hi1[i][k], &bits[i]);
             mag |= b1 << (k - 1u);
@@ -438,21 +499,17 @@ static int decode_range(WfDecoder *dec, const WfDecodeCtx *c, uint32_t n0, uint3
                 mag |= wf_rc_dec_direct(&rc, k - 2u, &bits[i]);
             }
           }
-          q = wf_rc_dec_bit(&rc, &m.sign[i][sign_context(p[i])][sc[i]], &bits[i])
-                  ? -(int64_t)mag
-                  : (int64_t)mag;
+          q = wf_rc_dec_bit(&rc, &m.sign[i][sc[i]], &bits[i]) ? -(int64_t)mag : (int64_t)mag;
         }
-        /* d depends on the symbols only, so the contexts never depend on
-       * the geometry (a valid stream has |d| < 2^25). The encoder keeps
-       * |g| <= GRID_MAX; a decoder whose base drifted after a loss may
-       * leave the grid: held at its edge, not rejected. */
-        int64_t x = (int64_t)p[i] + K * q;
-        x = x > D_MAX ? D_MAX : x < -D_MAX ? -D_MAX : x;
+        /* The encoder keeps |g| <= GRID_MAX; a decoder whose base drifted
+         * after a loss may leave the grid: held at its edge, not
+         * rejected. */
+        int64_t x = clamp_d((int64_t)p[i] + K * q);
         int64_t g = (int64_t)ld->base[j] + x;
         g = g > GRID_MAX ? GRID_MAX : g < -GRID_MAX ? -GRID_MAX : g;
-        ld->d[j] = (int32_t)x;
-        ld->mag[j] = mag;
-        ld->qs[j] = (int32_t)q;
+        xv->d[i] = (int32_t)x;
+        xv->q[i] = (int32_t)clamp_d(q);
+        xv->a[i] = (int32_t)(q < 0 ? -clamp_d(q) : clamp_d(q));
         dec->scratch[j] = grid_value(g, fine);
       }
       if (wf_rc_dec_failed(&rc))
@@ -513,18 +570,22 @@ float wf_ld_min_error(const WfScene *scene)
 static void put_step(uint8_t *p, float step, unsigned klog)
 {
   wf_put_lef32(p, step);
-  p[4] = (uint8_t)klog;
+  p[4] = (uint8_t)(LD_REVISION | klog);
 }
 
 /* A table as coded: the step positive, finite and at most FLT_MAX / 2^23
- * (every grid point's value is finite), the factor's log2 <= SUB_MAX_LOG2. */
+ * (every grid point's value is finite), the factor's log2 <= SUB_MAX_LOG2;
+ * a table of the first revision (byte 4 <= SUB_MAX_LOG2) is WF_ERR_VERSION. */
 static int get_step(const uint8_t *p, float *step, unsigned *klog)
 {
   float s = wf_get_lef32(p);
-  if (!(s > 0.0f && s <= FLT_MAX / 8388608.0f) || p[4] > SUB_MAX_LOG2)
+  if (p[4] <= SUB_MAX_LOG2)
+    return WF_ERR_VERSION;
+  if (!(s > 0.0f && s <= FLT_MAX / 8388608.0f) || (p[4] & ~0x0Fu) != LD_REVISION ||
+      (p[4] & 0x0Fu) > SUB_MAX_LOG2)
     return WF_ERR_CORRUPT;
   *step = s;
-  *klog = p[4];
+  *klog = p[4] & 0x0Fu;
   return WF_OK;
 }
 
@@ -535,6 +596,64 @@ static void base_grid(WfLowDelay *ld, const float *base, size_t nf, float step, 
   const double inv = 1.0 / (double)(step / (float)(1u << klog));
   for (size_t j = 0; j < nf; j++)
     ld->base[j] = grid_of(base[j], inv, NULL);
+}
+
+/* The previous motion m = base - g(prev) of every sample (prev: the output
+ * before the base). */
+static void prev_motion(WfLowDelay *ld, const float *prev, float step, unsigned klog)
+{
+  const double inv = 1.0 / (double)(step / (float)(1u << klog));
+  for (uint32_t v = 0; v < ld->nv; v++)
+    for (unsigned i = 0; i < 3; i++) {
+      size_t j = 3u * (size_t)v + i;
+      ld->vx[v].m[i] = ld->base[j] - grid_of(prev[j], inv, NULL);
+    }
+}
+
+/* Per block, the mode whose open-loop prediction (from the original
+ * frame's neighbours) has the smallest estimated cost; only the modes with
+ * alpha = 0 when time is not usable. */
+static void choose_modes(WfLowDelay *ld, const float *frame, float fine, unsigned K, int time)
+{
+  const double inv = 1.0 / (double)fine;
+  const float ik = 1.0f / (float)K;
+  for (uint32_t b0 = 0; b0 < ld->nv; b0 += 1u << BLOCK_LOG2) {
+    uint32_t b1 = b0 + (1u << BLOCK_LOG2) < ld->nv ? b0 + (1u << BLOCK_LOG2) : ld->nv;
+    float cost[LD_MODES] = {0};
+    for (uint32_t v = b0; v < b1; v += CHOOSE_STRIDE) {
+      uint32_t t0 = ld->nb_start[v], t1 = ld->nb_start[v + 1];
+      if (t0 == t1)
+        continue;
+      double sd[3] = {0, 0, 0};
+      int64_t sm[3] = {0, 0, 0};
+      for (uint32_t t = t0; t < t1; t++) {
+        uint32_t u = ld->nb_list[t];
+        for (unsigned i = 0; i < 3; i++) {
+          sd[i] +=
+              (double)frame[3u * (size_t)u + i] * inv - (double)ld->base[3u * (size_t)u + i];
+          sm[i] += ld->vx[u].m[i];
+        }
+      }
+      const float in = ik / (float)(t1 - t0);
+      for (unsigned i = 0; i < 3; i++) {
+        size_t j = 3u * (size_t)v + i;
+        float R = (float)((double)frame[j] * inv - (double)ld->base[j]) * ik;
+        float D = (float)sd[i] * in, T = (float)ld->vx[v].m[i] * ik, M = (float)sm[i] * in;
+        /* about 2 log2(e) + 3 bits for e >= 1/2 steps */
+        for (unsigned a = 0; a < LD_MODES; a++) {
+          float e = fabsf(R - mode_beta[a] * D - mode_alpha[a] * (T - mode_beta[a] * M));
+          cost[a] += (e >= 0.5f ? 3.0f : 0.0f) + (e >= 1.5f ? 2.0f : 0.0f) +
+                     (e >= 3.5f ? 2.0f : 0.0f) + (e >= 7.5f ? 2.0f : 0.0f) +
+                     (e >= 15.5f ? 2.0f : 0.0f) + (e >= 31.5f ? 10.0f : 0.0f);
+        }
+      }
+    }
+    unsigned best = MODE_PLAIN;
+    for (unsigned a = 0; a < LD_MODES; a++)
+      if ((time || mode_alpha[a] == 0.0f) && cost[a] < cost[best])
+        best = a;
+    ld->mode[b0 >> BLOCK_LOG2] = (uint8_t)best;
+  }
 }
 
 /* ------------------------------------------------------------ encoder */
@@ -597,6 +716,13 @@ static int prepare(WfEncoder *enc, const float *frame, WfEncodeCtx *c, WfFrameIn
     return WF_OK;
   }
   base_grid(ld, basef, nf, step, klog);
+  if (type == WF_FRAME_P) {
+    /* The previous motion only after a P-frame: a decoder that starts at
+     * an I-frame has no output before it. */
+    if (ld->last_p)
+      prev_motion(ld, ld->prevf, step, klog);
+    choose_modes(ld, frame, step / (float)(1u << klog), 1u << klog, ld->last_p);
+  }
   const float fine = step / (float)(1u << klog);
   for (uint32_t n = 0; n < ld->num_nodes; n++) {
     int still = 1;
@@ -662,9 +788,13 @@ static uint32_t plan_slice(const WfEncoder *enc, const WfEncodeCtx *c, uint32_t 
  * its table again. */
 static void commit(WfEncoder *enc, const WfEncodeCtx *c)
 {
+  /* The decoder's output before its last one (FORMAT.md): after an EMPTY
+   * frame the last one itself. */
+  memcpy(enc->ld->prevf, enc->recon, 3u * (size_t)enc->ld->nv * sizeof(float));
   if (c->type != WF_FRAME_EMPTY) {
     enc->ld->enc_k = c->klog;
     enc->ld_step_now = 0;
+    enc->ld->last_p = c->type == WF_FRAME_P;
   }
   enc->ld_delta = c->step;
   enc->ld_table_id = c->table_id;
@@ -675,7 +805,7 @@ static int enc_init(WfEncoder *enc)
 {
   enc->max_error = enc->params.max_error;
   enc->ld_table_id = 0xFFu; /* the first grid gets id 0 */
-  enc->ld = wf_ld_new(enc->scene, enc->offset);
+  enc->ld = wf_ld_new(enc->scene, enc->offset, 1);
   return enc->ld ? WF_OK : WF_ERR_NOMEM;
 }
 
@@ -688,19 +818,28 @@ static void enc_free(WfEncoder *enc)
 /* ------------------------------------------------------------ decoder */
 
 /* The step of the frame (its own, or that of the last table) and the grid
- * of its base. */
+ * of its base; the profile's state is built with the first low-delay frame
+ * (a decoder that never meets one spends nothing on it). */
 static int dec_begin(WfDecoder *dec, WfDecodeCtx *c, const uint8_t *data, size_t size,
                      int sliced)
 {
+  if (!dec->ld && !(dec->ld = wf_ld_new(dec->scene, dec->offset, 0)))
+    return WF_ERR_NOMEM;
   c->step = dec->ld_delta;
   c->klog = dec->ld->dec_k;
   if (c->table) {
     size_t pos = sliced ? WF_SLICE_HEADER_SIZE : WF_FRAME_HEADER_SIZE;
-    if (size - pos < STEP_BYTES || get_step(data + pos, &c->step, &c->klog))
+    if (size - pos < STEP_BYTES)
       return WF_ERR_CORRUPT;
+    int st = get_step(data + pos, &c->step, &c->klog);
+    if (st)
+      return st;
   }
   if (c->type != WF_FRAME_EMPTY)
     base_grid(dec->ld, c->base, 3u * (size_t)dec->scene->num_vertices, c->step, c->klog);
+  /* The previous motion: from the decoder's last two outputs. */
+  if (c->type == WF_FRAME_P)
+    prev_motion(dec->ld, dec->prev, c->step, c->klog);
   return WF_OK;
 }
 
@@ -713,8 +852,12 @@ static int dec_table(WfDecoder *dec, WfDecodeCtx *c, const uint8_t *p, size_t si
   (void)n1;
   float s;
   unsigned k;
-  if (size - *pos < STEP_BYTES || get_step(p + *pos, &s, &k) ||
-      memcmp(&s, &c->step, sizeof(float)) || k != c->klog)
+  if (size - *pos < STEP_BYTES)
+    return WF_ERR_CORRUPT;
+  int st = get_step(p + *pos, &s, &k);
+  if (st)
+    return st;
+  if (memcmp(&s, &c->step, sizeof(float)) || k != c->klog)
     return WF_ERR_CORRUPT;
   *pos += STEP_BYTES;
   return WF_OK;
@@ -736,12 +879,6 @@ static void dec_commit(WfDecoder *dec, const WfDecodeCtx *c)
   dec->ld->dec_k = c->klog;
 }
 
-static int dec_init(WfDecoder *dec)
-{
-  dec->ld = wf_ld_new(dec->scene, dec->offset);
-  return dec->ld ? WF_OK : WF_ERR_NOMEM;
-}
-
 static void dec_free(WfDecoder *dec)
 {
   wf_ld_free(dec->ld);
@@ -757,7 +894,7 @@ const WfProfileOps wf_profile_lowdelay = {
     .slice_table_min = STEP_BYTES,
     .enc_init = enc_init,
     .enc_free = enc_free,
-    .dec_init = dec_init,
+    .dec_init = NULL, /* the state comes with the first low-delay frame */
     .dec_free = dec_free,
     .prepare = prepare,
     .table_size = table_size,

@@ -142,3 +142,7 @@ test('sequence_load', executable('test_sequence_load', 'test_sequence_load.c',
     dependencies : [wfcore_dep, wfmeshio_dep]), env : test_env, suite : 'io', timeout : 300)
 test('metrics_changed', executable('test_metrics_changed', 'test_metrics_changed.c',
     dependencies : wfcore_dep), env : test_env, suite : 'core', timeout : 300)
+
+# --- the low-delay profile's modes and previous-motion state (codec/lowdelay.c)
+test('lowdelay_modes', executable('test_lowdelay_modes', 'test_lowdelay_modes.c',
+    dependencies : wfcore_dep), env : test_env, suite : 'core', timeout : 300)

@@ -64,11 +64,15 @@ struct WfLowDelay {
   unsigned enc_k, dec_k;        /* log2 of the sub-grid factor: encoder, decoder table */
   const uint32_t *offset;       /* first vertex of each node (the coder's) */
   uint32_t num_nodes;
-  uint8_t *still;  /* encoder, per node: every sample within the bound of
+  uint8_t *still;     /* encoder, per node: every sample within the bound of
                                       its base value */
-  uint8_t *mode;   /* encoder, per block: the mode chosen */
-  float *prevf;    /* encoder: the output before the last one */
-  int last_p;      /* encoder: the last coded frame was a P-frame */
+  uint8_t *mode;      /* encoder, per block: the mode chosen */
+  float *prevf;       /* encoder: the output before the last one */
+  int last_p;         /* encoder: the last coded frame was a P-frame */
+  int32_t *base_prev; /* encoder: the base grid of the last committed frame */
+  int prev_grid;      /* ... which is g(prevf) on the current grid */
+  float prev_step;    /* its step and sub-grid */
+  unsigned prev_k;
   int alpha, beta; /* the current block's weights, in quarters */
 };
 
@@ -116,6 +120,7 @@ static void wf_ld_free(WfLowDelay *ld)
   free(ld->nb_list);
   free(ld->vx);
   free(ld->base);
+  free(ld->base_prev);
   free(ld->still);
   free(ld->mode);
   free(ld->prevf);
@@ -199,7 +204,8 @@ static WfLowDelay *wf_ld_new(const WfScene *scene, const uint32_t *offset, int e
     ld->still = calloc((size_t)scene->num_nodes + 1u, 1);
     ld->mode = calloc(((size_t)ld->nv >> BLOCK_LOG2) + 2u, 1);
     ld->prevf = calloc(nf, sizeof(float));
-    ok = ok && ld->still && ld->mode && ld->prevf;
+    ld->base_prev = malloc(nf * sizeof(int32_t));
+    ok = ok && ld->still && ld->mode && ld->prevf && ld->base_prev;
   }
   if (!ok || build_neighbours(ld, scene, offset)) {
     wf_ld_free(ld);
@@ -719,8 +725,14 @@ static int prepare(WfEncoder *enc, const float *frame, WfEncodeCtx *c, WfFrameIn
   if (type == WF_FRAME_P) {
     /* The previous motion only after a P-frame: a decoder that starts at
      * an I-frame has no output before it. */
-    if (ld->last_p)
+    if (ld->last_p && ld->prev_grid && ld->prev_step == step && ld->prev_k == klog) {
+      /* g(prevf) on this grid is the last frame's base: no regridding */
+      for (uint32_t v = 0; v < ld->nv; v++)
+        for (unsigned i = 0; i < 3; i++)
+          ld->vx[v].m[i] = ld->base[3u * (size_t)v + i] - ld->base_prev[3u * (size_t)v + i];
+    } else if (ld->last_p) {
       prev_motion(ld, ld->prevf, step, klog);
+    }
     choose_modes(ld, frame, step / (float)(1u << klog), 1u << klog, ld->last_p);
   }
   const float fine = step / (float)(1u << klog);
@@ -791,10 +803,19 @@ static void commit(WfEncoder *enc, const WfEncodeCtx *c)
   /* The decoder's output before its last one (FORMAT.md): after an EMPTY
    * frame the last one itself. */
   memcpy(enc->ld->prevf, enc->recon, 3u * (size_t)enc->ld->nv * sizeof(float));
+  WfLowDelay *ld = enc->ld;
+  ld->prev_grid = 0;
   if (c->type != WF_FRAME_EMPTY) {
-    enc->ld->enc_k = c->klog;
+    ld->enc_k = c->klog;
     enc->ld_step_now = 0;
-    enc->ld->last_p = c->type == WF_FRAME_P;
+    ld->last_p = c->type == WF_FRAME_P;
+    /* A P-frame's base is g(its base frame), which prevf now holds. */
+    int32_t *t = ld->base_prev;
+    ld->base_prev = ld->base;
+    ld->base = t;
+    ld->prev_grid = c->type == WF_FRAME_P;
+    ld->prev_step = c->step;
+    ld->prev_k = c->klog;
   }
   enc->ld_delta = c->step;
   enc->ld_table_id = c->table_id;

@@ -41,9 +41,9 @@
 /* Blocks of 2^BLOCK_LOG2 vertices (by vertex index) share a mode. */
 #define BLOCK_LOG2 6u
 #define LD_MODES 16u
-#ifndef CHOOSE_STRIDE
+/* The encoder estimates a block's mode costs on every CHOOSE_STRIDE-th
+ * vertex (docs/profile-study.md: 2 costs 0.5 % of the size, 4 up to 2.5 %). */
 #define CHOOSE_STRIDE 2u
-#endif
 #define MODE_PLAIN 2u /* alpha 0, beta 1: the prediction of I-frames */
 
 /* What the prediction and contexts read of a vertex coded in this frame
@@ -70,8 +70,8 @@ struct WfLowDelay {
   float *prevf;       /* encoder: the output before the last one */
   int last_p;         /* encoder: the last coded frame was a P-frame */
   int32_t *base_prev; /* encoder: the base grid of the last committed frame */
-  int prev_grid;      /* ... which is g(prevf) on the current grid */
-  float prev_step;    /* its step and sub-grid */
+  int prev_grid;      /* that frame was a P-frame: base_prev = g(prevf) */
+  float prev_step;    /* ... on the grid of this step and sub-grid */
   unsigned prev_k;
   int alpha, beta; /* the current block's weights, in quarters */
 };

@@ -125,6 +125,8 @@ static void test_state(WfPattern pattern, uint32_t size, uint32_t slice_bytes)
   CHECK(st.type[10] != WF_FRAME_I && st.type[11] != WF_FRAME_I);
   empty_frames += (st.type[10] == WF_FRAME_EMPTY) + (st.type[11] == WF_FRAME_EMPTY);
   CHECK(st.type[12] == WF_FRAME_P && st.type[20] == WF_FRAME_P);
+  CHECK((st.data[st.offset[20]] >> 4) == 2u); /* the step change (version 2) */
+  CHECK((st.data[st.offset[21]] >> 4) == 1u);
 
   unsigned bad;
   float drift;

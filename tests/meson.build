@@ -154,3 +154,7 @@ test('segment_tool', find_program('test_segment_tool.sh'), env : test_env, suite
 # bytes, values and costs, exactly
 test('rc_fast', executable('test_rc_fast', 'test_rc_fast.c', dependencies : wfcore_dep),
   env : test_env, suite : 'core', timeout : 300)
+
+# --- the low-delay profile's modes and previous-motion state (codec/lowdelay.c)
+test('lowdelay_modes', executable('test_lowdelay_modes', 'test_lowdelay_modes.c',
+    dependencies : wfcore_dep), env : test_env, suite : 'core', timeout : 300)

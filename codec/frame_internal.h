@@ -102,6 +102,8 @@ struct WfEncoder {
                                 non-EMPTY frame, P-frames included */
   float ld_delta;  /* low-delay: the grid step of the current table */
   uint32_t ld_table_id;
+  int ld_repeat; /* low-delay: a P-frame without a new step repeats the
+                    current table (version 2; set per frame by ratecontrol.c) */
   float log2[WF_RC_LOG2_SIZE];
 };
 

@@ -609,8 +609,10 @@ static int prepare(WfEncoder *enc, const float *frame, WfEncodeCtx *c, WfFrameIn
   c->step = step;
   c->klog = klog;
   c->table_id = tid;
-  c->table = type == WF_FRAME_I || step_change;
-  c->version = step_change ? WF_FRAME_VERSION_STEP : WF_FRAME_VERSION;
+  /* or repeats the current one (the same id and step) */
+  const int repeat = type == WF_FRAME_P && !step_change && enc->ld_repeat;
+  c->table = type == WF_FRAME_I || step_change || repeat;
+  c->version = step_change || repeat ? WF_FRAME_VERSION_STEP : WF_FRAME_VERSION;
   return WF_OK;
 }
 

@@ -1,57 +1,97 @@
 /*
- * Rate control for the low-delay profile (docs/profile-study.md, "Rate
- * control"): a leaky bucket of the target rate and a per-frame error target.
+ * Rate control for the low-delay profile (docs/ratecontrol.md): a leaky
+ * bucket of the target rate, every frame measured and, when it misses,
+ * coded again.
  *
- * The profile's frame size is a smooth, monotone function of max_error,
- * close to bits = c * e^-ALPHA with ALPHA 0.27-0.45 on the test sequences
- * (c: the frame's complexity). Each frame gets a bit target from the
- * bucket (the budget plus the distance of the fullness from one half,
- * closed over half the buffer's delay); the error is the model's answer
- * with c measured on the last frames of the same type, quantised to steps
- * of 2^(1/8) (so a P-frame carries a new step only when the target moves
- * by one) and changed by at most a factor 2 per frame. The first frame
- * after creation or a reset has no reference and is coded again with a
- * corrected error (at most RETRIES times) until it fits a quarter of the
- * buffer. The error never leaves [min_error, max_error], whose lower end
- * is at least the smallest error the profile's grid holds, so every frame
- * keeps its bound.
+ * The bucket (B = bitrate x buffer bits, drained by one budget per frame)
+ * is kept within a band around a set point: a frame whose size would leave
+ * the bucket outside the band, or overflow it, is coded again at an error
+ * corrected from its measured size (the encoder's state is put back
+ * first), so the bits of any run of frames differ from its budget by less
+ * than the band's width. The error of the first try comes from a model
+ * per frame type, log2 bits = lc - alpha log2 error (lc: the last frames'
+ * complexity; alpha: measured on the frames coded twice), on a ladder of
+ * 2^(1/8). A P-frame keeps the current step while the model lets it (a
+ * change costs a table); a new step travels in the P-frame (FORMAT.md
+ * "Step change") and is repeated in the next table_repeats coded P-frames.
+ * Content that cannot fill the band (a still spell at the finest error
+ * allowed) takes the set point down with the bucket rather than repaying
+ * the deficit later in a burst; the set point then creeps back to one half.
+ * I-frames after the first may take I_EXTRA of the bucket above the set
+ * point, paid back by the next P-frames.
  */
 #include "frame_internal.h"
 
 #include <math.h>
 #include <stdlib.h>
+#include <string.h>
 
-#define ALPHA 0.35 /* initial slope; then measured */
-#define ALPHA_MIN 0.35
-#define ALPHA_MAX 2.0
+#define ALPHA 0.6 /* initial slope of the model; then measured */
+#define ALPHA_MIN 0.25
+#define ALPHA_MAX 3.0
 #define RUNG 8.0 /* steps of the error ladder per factor 2 */
-#define RETRIES 6
-/* Largest change of log2(error) per frame: fast up (a burst of motion must
- * not overflow the bucket), slow down (the onset of motion after a still
- * spell is cheap and would pull the error far below what the motion can
- * be coded at). */
-#define UP 1.0
-#define DOWN 0.25
-#define SETTLE 2.0
-#define SMOOTH 0.6 /* weight of the newest frame in the complexity */
-/* And from its average over about 2 s: a still spell or a burst moves the
- * error by at most these (log2) from it. */
-#define BELOW 1.5
-#define ABOVE 3.0
+/* Encodes of one frame: the first after creation or a reset, the others;
+ * more only to keep the bucket from overflowing (at most TRIES_HARD). */
+#define TRIES_FIRST 7
+#define TRIES 4
+#define TRIES_HARD 40
+/* Half the band around the set point, a fraction of the bucket (at least
+ * BAND_FRAMES budgets): the windows of 1 s of a 1 s bucket then stay within
+ * +-2 x 4 %. */
+#define BAND 0.04
+#define BAND_FRAMES 0.5
+/* The first guess aims at the set point over SOFT frames; it keeps the
+ * current step unless the model puts that more than KEEP (log2 of the
+ * error) away. */
+#define SOFT 4.0
+#define KEEP 0.25
+/* Largest move of the first guess per frame, log2 of the error (UP, DOWN:
+ * the first P-frame). */
+#define UP 2.0
+#define DOWN 1.0
+#define MOVE 0.5
+/* A frame coded again aims this fraction of the band inside the edge it
+ * crossed (nearer the centre: fewer frames coded again, larger changes of
+ * the error). */
+#define AIM 0.3
+/* A P-frame's error stays above 2^-BELOW times its average over 2 s: a
+ * still spell is refined, but not without end. */
+#define BELOW 8.0
+/* Above the band (after an I-frame), at most this many budgets per frame
+ * are paid back. */
+#define PAYBACK 0.5
+/* An I-frame after the first may leave the bucket this fraction above the
+ * set point; the P-frames then pay it back. */
+#define I_EXTRA 0.1
+/* The set point creeps back to one half at this many budgets per frame. */
+#define CREEP 0.01
+/* Tables (a step change and its repeats) take at most this fraction of
+ * the rate when the step changes of its own accord. */
+#define COST 0.02
+#define STEP_TABLE_BYTES 5.0
+#define SMOOTH 0.5 /* weight of the newest frame in the complexity */
 
 struct WfRateControl {
   WfEncoder *enc;
   double bitrate, fps, buffer;
   double lmin, lmax; /* log2 of the error bounds */
+  double flo;        /* the frame's lower bound */
+  double slow;       /* log2 error of the P-frames averaged over ~2 s */
   double fullness;   /* bits in the bucket */
+  double setpoint;   /* bits: where the bucket is kept */
   double lc[2];      /* log2 of the complexity c, I and P */
+  double alpha[2];   /* -d log2(bits) / d log2(error), I and P */
   int has_c[2];
-  double le;        /* log2 of the last P-frame's error (or the initial one) */
-  double slow;      /* log2 error of the P-frames averaged over ~2 s */
-  double alpha;     /* -d log2(bits) / d log2(error) of P-frames, measured */
-  double lb, lb_le; /* log2 of the last P-frame's bits and error (has_lb) */
-  int has_lb;
-  double last_error; /* error of the last frame coded */
+  double le;             /* log2 of the last P-frame's error (or the initial one) */
+  double last_error;     /* error of the last frame coded */
+  uint32_t repeats;      /* table repeats after a step change */
+  uint32_t repeat;       /* coded P-frames still to repeat the current table */
+  uint32_t since_change; /* P-frames since the last step change */
+  uint32_t table_id;     /* of the last table sent (has_table) */
+  int has_table;
+  int started;      /* a frame has been coded */
+  uint64_t recoded; /* frames coded again */
+  WfEncoder saved;  /* the encoder before the frame being coded */
 };
 
 static int bitrate_valid(double b)
@@ -73,6 +113,7 @@ void wf_rate_params_default(WfRateParams *params)
   params->buffer = 1.0;
   params->min_error = 0.0f;
   params->max_error = 0.0f;
+  params->table_repeats = WF_RATE_TABLE_REPEATS;
 }
 
 WfRateControl *wf_rate_new(WfEncoder *enc, const WfRateParams *p, int *status)
@@ -83,7 +124,8 @@ WfRateControl *wf_rate_new(WfEncoder *enc, const WfRateParams *p, int *status)
       p->fps > WF_RATE_FPS_MAX || !(p->buffer >= WF_RATE_BUFFER_MIN) ||
       p->buffer > WF_RATE_BUFFER_MAX || !error_valid(p->min_error) ||
       !error_valid(p->max_error) ||
-      (p->min_error > 0.0f && p->max_error > 0.0f && p->min_error > p->max_error))
+      (p->min_error > 0.0f && p->max_error > 0.0f && p->min_error > p->max_error) ||
+      p->table_repeats > WF_RATE_TABLE_REPEATS_MAX)
     goto fail;
   st = WF_ERR_NOMEM;
   rc = calloc(1, sizeof(*rc));
@@ -93,6 +135,7 @@ WfRateControl *wf_rate_new(WfEncoder *enc, const WfRateParams *p, int *status)
   rc->bitrate = p->bitrate;
   rc->fps = p->fps;
   rc->buffer = p->buffer;
+  rc->repeats = p->table_repeats;
   float lo[3], hi[3], ext = 0.0f;
   wf_scene_bounds(enc->scene, lo, hi);
   for (unsigned i = 0; i < 3; i++)
@@ -113,7 +156,8 @@ WfRateControl *wf_rate_new(WfEncoder *enc, const WfRateParams *p, int *status)
   rc->le = rc->le < rc->lmin ? rc->lmin : rc->le > rc->lmax ? rc->lmax : rc->le;
   /* a quarter full: the first frame, sized to a quarter, fills it to one half */
   rc->fullness = 0.25 * p->bitrate * p->buffer;
-  rc->alpha = ALPHA;
+  rc->setpoint = 0.5 * p->bitrate * p->buffer;
+  rc->alpha[0] = rc->alpha[1] = ALPHA;
   rc->slow = rc->le;
   if (status)
     *status = WF_OK;
@@ -136,6 +180,7 @@ int wf_rate_set_bitrate(WfRateControl *rc, double bitrate)
   /* The fullness keeps its fraction of the buffer: the new rate holds from
    * the next frame, not after the old backlog drained. */
   rc->fullness *= bitrate / rc->bitrate;
+  rc->setpoint *= bitrate / rc->bitrate;
   rc->bitrate = bitrate;
   return WF_OK;
 }
@@ -150,23 +195,27 @@ double wf_rate_fullness(const WfRateControl *rc)
   return rc ? rc->fullness / (rc->bitrate * rc->buffer) : 0.0;
 }
 
+uint64_t wf_rate_recoded(const WfRateControl *rc)
+{
+  return rc ? rc->recoded : 0;
+}
+
 static double clampd(double x, double lo, double hi)
 {
   return x < lo ? lo : x > hi ? hi : x;
 }
 
-/* The rung of the error ladder at or above log2 error l, within the bounds. */
+/* The rung of the error ladder at or above log2 error l, within
+ * [rc->flo, rc->lmax]. */
 static double ladder(const WfRateControl *rc, double l)
 {
-  return clampd(ceil(l * RUNG - 1e-9) / RUNG, rc->lmin, rc->lmax);
+  return clampd(ceil(l * RUNG - 1e-9) / RUNG, rc->flo, rc->lmax);
 }
 
-/* log2 of the error that the model gives target bits for type t. */
-static double error_for(const WfRateControl *rc, int t, double bits)
-{
-  return (rc->lc[t] - log2(bits)) / rc->alpha;
-}
-
+/* Codes the frame at log2 error le. The encoder's state before it is in
+ * rc->saved: undo() puts it back (the encoder keeps nothing of a frame
+ * outside its struct but the reconstruction, which it swaps with its
+ * scratch buffer: the old one is intact). */
 static int code(WfRateControl *rc, double le, const float *frame, uint8_t *out,
                 size_t capacity, size_t *written, WfFrameInfo *fi)
 {
@@ -176,6 +225,46 @@ static int code(WfRateControl *rc, double le, const float *frame, uint8_t *out,
   return wf_encoder_encode(rc->enc, frame, out, capacity, written, fi);
 }
 
+static void undo(WfRateControl *rc)
+{
+  *rc->enc = rc->saved;
+}
+
+/* The tries of one frame: the largest error that came out too large and
+ * the smallest that came out too small bound the next. */
+typedef struct Tries {
+  double big_le, small_le; /* log2 errors; -INF / +INF when none */
+  double le1, lb1;         /* the last non-EMPTY try: log2 error, log2 bits */
+  int has1;
+  double alpha;         /* the slope measured on this frame, else the model's */
+  double best_le, miss; /* the try nearest the band within the room, how far */
+} Tries;
+
+/* The next error to try, aiming at bits want, or NAN when no rung is left
+ * between the bounds. */
+static double next_error(const WfRateControl *rc, const Tries *t, double le, double bits,
+                         int empty, double want)
+{
+  double next;
+  if (empty) {
+    next = le - 1.0; /* finer: the motion is below the bound */
+  } else {
+    next = le + (log2(bits) - log2(want)) / t->alpha;
+  }
+  next = ladder(rc, next);
+  /* strictly between the bounds, on the ladder */
+  const double lo = t->big_le + 0.5 / RUNG, hi = t->small_le - 0.5 / RUNG;
+  if (lo > hi)
+    return NAN;
+  if (next < lo)
+    next = ceil(lo * RUNG - 1e-9) / RUNG;
+  if (next > hi)
+    next = floor(hi * RUNG + 1e-9) / RUNG;
+  if (next < lo - 1e-9 || next > hi + 1e-9 || next < rc->flo - 1e-9 || next > rc->lmax + 1e-9)
+    return NAN;
+  return next;
+}
+
 int wf_rate_encode(WfRateControl *rc, const float *frame, uint8_t *out, size_t capacity,
                    size_t *written, WfFrameInfo *info)
 {
@@ -183,85 +272,157 @@ int wf_rate_encode(WfRateControl *rc, const float *frame, uint8_t *out, size_t c
     return WF_ERR_BAD_ARG;
   WfEncoder *enc = rc->enc;
   const double budget = rc->bitrate / rc->fps, size = rc->bitrate * rc->buffer;
-  const double frames =
-      rc->buffer * rc->fps * SETTLE > 1.0 ? rc->buffer * rc->fps * SETTLE : 1.0;
-  /* The bits this frame should take: the budget, corrected towards a half
-   * full bucket over SETTLE times the buffer's delay (faster would keep the
-   * bucket nearer one half but every window of its length further from
-   * the target). */
-  double target = budget + (0.5 * size - rc->fullness) / frames;
-  target = clampd(target, budget / 4.0, 1.5 * budget);
-  const int key = wf_encoder_next_is_key(enc);
+  const int key = wf_encoder_next_is_key(enc), first = !enc->has_prev;
+  const int ft = key ? 0 : 1;
+  double band = fmax(BAND * size, BAND_FRAMES * budget);
+  band = fmin(band, 0.45 * size);
+  /* Largest bits without overflow. */
+  const double room = size - rc->fullness + budget;
+  /* The window of sizes a frame may take: [lo, hi], aiming at want. */
+  double lo, hi, want;
+  if (first) {
+    /* Nothing to predict from: a quarter of the bucket (a coarser error if
+     * it does not fit; never finer than the error it started from: a small
+     * first frame, such as the reference pose itself, says nothing about
+     * the motion to come). */
+    want = fmax(0.25 * size, budget);
+    lo = 0.0;
+    hi = 1.25 * want;
+  } else if (key) {
+    want = budget + (rc->setpoint - rc->fullness) + I_EXTRA * size;
+    want = clampd(want, budget, room);
+    lo = 0.0;
+    hi = 1.25 * want;
+  } else {
+    /* The bucket after the frame within the band; above it (after an
+     * I-frame), PAYBACK budgets nearer. */
+    const double f = rc->fullness;
+    hi = fmax(rc->setpoint + band, f - PAYBACK * budget) - f + budget;
+    lo = fmax(rc->setpoint - band - f + budget, 0.0);
+    want = clampd(budget + rc->setpoint - f, lo, hi);
+  }
+  hi = fmin(hi, room);
+  lo = fmin(lo, hi);
+
+  rc->flo = rc->lmin;
+  if (!key)
+    rc->flo = clampd(ceil((rc->slow - BELOW) * RUNG - 1e-9) / RUNG, rc->lmin, rc->lmax);
+
+  /* The first guess. */
   double le = rc->le;
   if (key) {
-    /* An I-frame: the P-frames' error, coarser if the model says it would
-     * not fit the room left in the bucket (a quarter of it at the start). */
-    double room = enc->has_prev ? size - rc->fullness : 0.25 * size;
-    room = room > budget ? room : budget;
     if (rc->has_c[0])
-      le = fmax(le, error_for(rc, 0, room));
+      le = fmax(le, (rc->lc[0] - log2(want)) / rc->alpha[0]);
   } else if (rc->has_c[1]) {
-    le = clampd(error_for(rc, 1, target), rc->le - DOWN, rc->le + UP);
+    /* The model at the current error says the last frames' size; the
+     * error moves (by at most MOVE) when that would take the bucket away
+     * from the set point over SOFT frames. */
+    double soft =
+        clampd(budget + (rc->setpoint - rc->fullness) / SOFT, budget / 4.0, 2.0 * budget);
+    double pred = rc->lc[1] - rc->alpha[1] * rc->le; /* log2 bits */
+    double d = (pred - log2(soft)) / rc->alpha[1];
+    double after = rc->fullness + exp2(pred) - budget;
+    /* A step change costs its table and the repeats: not more often than
+     * every gap frames, unless the model says the frame leaves the band. */
+    double gap = (double)(1u + rc->repeats) * 8.0 * STEP_TABLE_BYTES / (COST * budget);
+    if (fabs(d) > KEEP && (rc->since_change >= gap || fabs(after - rc->setpoint) > band))
+      le = rc->le + clampd(d, -MOVE, MOVE);
   } else if (rc->has_c[0]) {
     /* The first P-frame: a tenth of the I-frame's complexity (a guess the
-     * next frames correct). */
-    le = clampd((rc->lc[0] - log2(10.0) - log2(target)) / rc->alpha, rc->le - DOWN,
+     * measurement corrects). */
+    le = clampd((rc->lc[0] - log2(10.0) - log2(want)) / rc->alpha[0], rc->le - DOWN,
                 rc->le + UP);
   }
-  if (!key && rc->has_c[1])
-    le = clampd(le, rc->slow - BELOW, rc->slow + ABOVE);
   le = ladder(rc, le);
 
+  /* The table repeat (FORMAT.md "Step change") of a plain P-frame. */
+  enc->ld_repeat = rc->repeat > 0;
+  rc->saved = *enc;
+  const double alpha = rc->alpha[ft];
+  const uint64_t recoded = rc->recoded;
+  Tries t = {-INFINITY, INFINITY, 0, 0, 0, rc->alpha[ft], 0, INFINITY};
+  const int tries = first ? TRIES_FIRST : TRIES;
   WfFrameInfo fi;
   size_t n = 0;
-  int st;
-  if (!enc->has_prev) {
-    /* Nothing to predict from: the frame is coded again with a coarser
-     * error until it fits a quarter of the buffer (never finer than the
-     * error it started from: a small first frame, such as the reference
-     * pose itself, says nothing about the motion to come). */
-    const double want = fmax(0.25 * size, budget);
-    const uint64_t clipped = enc->clipped;
-    for (int i = 0;; i++) {
-      st = code(rc, le, frame, out, capacity, &n, &fi);
-      if (st)
-        return st;
-      double bits = 8.0 * (double)n;
-      double next = ladder(rc, le + clampd((log2(bits) - log2(want)) / rc->alpha, 0.0, 4.0));
-      if (bits <= 1.25 * want || i == RETRIES || next <= le)
-        break;
-      wf_encoder_reset(enc);
-      enc->clipped = clipped;
-      le = next;
-    }
-  } else {
-    st = code(rc, le, frame, out, capacity, &n, &fi);
-    if (st)
+  double bits = 0;
+  for (int i = 0, last = 0;; i++) {
+    int st = code(rc, le, frame, out, capacity, &n, &fi);
+    if (st) {
+      undo(rc);
+      enc->ld_repeat = 0;
+      rc->alpha[ft] = alpha;
+      rc->recoded = recoded;
       return st;
+    }
+    bits = 8.0 * (double)n;
+    const int empty = fi.type == WF_FRAME_EMPTY;
+    if (!empty) {
+      /* the slope, from two tries of this frame */
+      const double lb = log2(bits);
+      if (t.has1 && fabs(le - t.le1) >= 0.5 / RUNG) {
+        t.alpha = clampd((t.lb1 - lb) / (le - t.le1), ALPHA_MIN, ALPHA_MAX);
+        rc->alpha[ft] = 0.5 * rc->alpha[ft] + 0.5 * t.alpha;
+      }
+      t.le1 = le;
+      t.lb1 = lb;
+      t.has1 = 1;
+    }
+    int too_big = bits > hi, too_small = bits < lo;
+    if (key)
+      too_small = 0; /* an I-frame only ever gets coarser */
+    if ((!too_big && !too_small) || last)
+      break;
+    const double miss = too_big ? bits - hi : lo - bits;
+    if (bits <= room && miss < t.miss) {
+      t.miss = miss;
+      t.best_le = le;
+    }
+    if (too_big)
+      t.big_le = le;
+    else
+      t.small_le = le;
+    /* Aimed inside the band, near the edge it crossed: the least change. */
+    const double m = AIM * (hi - lo);
+    const double aim = key ? want : too_big ? hi - m : lo + m;
+    double next = next_error(rc, &t, le, bits, empty, aim);
+    if (key && next < le)
+      next = NAN;
+    if (i + 1 >= TRIES_HARD)
+      break;
+    if (isnan(next) || next == le || i + 1 >= tries) {
+      /* No rung or try left: the try nearest the band (coded again if it
+       * was not the last), unless every try overflows the bucket. */
+      if (t.miss < INFINITY) {
+        if (t.best_le == le)
+          break;
+        next = t.best_le;
+        last = 1;
+      } else if (le >= rc->lmax) {
+        break;
+      } else {
+        next = ladder(rc, le + 1.0 / RUNG);
+      }
+    }
+    undo(rc);
+    rc->recoded++;
+    le = next;
   }
 
-  const double bits = 8.0 * (double)n;
+  enc->ld_repeat = 0; /* for this frame only */
   rc->fullness += bits - budget;
   if (rc->fullness < 0.0)
     rc->fullness = 0.0;
-  rc->last_error = exp2(le);
-  if (fi.type == WF_FRAME_P) {
-    /* The slope, from consecutive P-frames whose error differs. */
-    const double lb = log2(bits);
-    if (rc->has_lb && fabs(le - rc->lb_le) >= 0.5 / RUNG) {
-      double a = clampd((rc->lb - lb) / (le - rc->lb_le), ALPHA_MIN, ALPHA_MAX);
-      rc->alpha = 0.7 * rc->alpha + 0.3 * a;
-    }
-    rc->lb = lb;
-    rc->lb_le = le;
-    rc->has_lb = 1;
-  } else if (fi.type == WF_FRAME_I) {
-    rc->has_lb = 0;
+  if (!rc->started && rc->fullness < rc->setpoint) {
+    /* The bucket's initial fullness is the decoder's start-up delay: a
+     * small first frame (such as the reference pose itself) leaves it at
+     * the set point rather than below it, to be filled in a burst. */
+    rc->fullness = rc->setpoint;
   }
+  rc->started = 1;
+  rc->last_error = exp2(le);
   if (fi.type != WF_FRAME_EMPTY) {
     /* The complexity of this frame's type, smoothed over a few frames. */
-    const int ft = fi.type == WF_FRAME_I ? 0 : 1;
-    double lc = log2(bits) + rc->alpha * le;
+    double lc = log2(bits) + rc->alpha[ft] * le;
     rc->lc[ft] = rc->has_c[ft] ? (1.0 - SMOOTH) * rc->lc[ft] + SMOOTH * lc : lc;
     rc->has_c[ft] = 1;
   }
@@ -270,7 +431,30 @@ int wf_rate_encode(WfRateControl *rc, const float *frame, uint8_t *out, size_t c
     rc->le = le;
   if (fi.type == WF_FRAME_P) {
     double w = 1.0 / (2.0 * rc->fps);
-    rc->slow = rc->has_c[1] ? (1.0 - w) * rc->slow + w * le : le;
+    rc->slow = (1.0 - w) * rc->slow + w * le;
+  }
+  /* The set point: down with a bucket the content could not fill, then
+   * back to one half. */
+  if (!key && rc->fullness < rc->setpoint - band)
+    rc->setpoint = rc->fullness + band;
+  rc->setpoint += clampd(0.5 * size - rc->setpoint, -CREEP * budget, CREEP * budget);
+  /* The table repeats: a new table id on a P-frame is a step change. */
+  if (fi.type == WF_FRAME_I) {
+    rc->repeat = 0;
+  } else if (fi.type == WF_FRAME_P) {
+    const uint32_t tid = enc->ld_table_id;
+    if (rc->has_table && tid != rc->table_id) {
+      rc->repeat = rc->repeats;
+      rc->since_change = 0;
+    } else if (rc->repeat > 0) {
+      rc->repeat--;
+    }
+  }
+  if (!key)
+    rc->since_change++;
+  if (fi.type != WF_FRAME_EMPTY) {
+    rc->table_id = enc->ld_table_id;
+    rc->has_table = 1;
   }
   *written = n;
   if (info)

@@ -448,9 +448,16 @@ int wf_frame_slices(const uint8_t *data, size_t size, WfSlice *out, size_t max, 
  * equals the current one changes nothing. */
 int wf_encoder_set_frame_max_error(WfEncoder *enc, float max_error);
 
-/* Rate control for WF_PROFILE_LOWDELAY: a leaky bucket of params.buffer
- * seconds at the target rate chooses the error target of every frame
- * (wf_encoder_set_frame_max_error, so no I-frame is forced) and codes it.
+/* Rate control for WF_PROFILE_LOWDELAY (docs/ratecontrol.md): a leaky
+ * bucket of params.buffer seconds at the target rate chooses the error
+ * target of every frame (wf_encoder_set_frame_max_error, so no I-frame is
+ * forced) and codes it; a frame whose size would take the bucket out of
+ * its band (+-4 % of the bucket around a set point, at least half a
+ * frame's budget) or overflow it is coded again at a corrected error. With
+ * a 1 s buffer every 1 s window then keeps within about +-10 % of the
+ * target wherever the content can use the bits. After a step change the
+ * next params.table_repeats coded P-frames repeat the step, so that losing
+ * the change costs only the frames until the next one that carries it.
  * The error stays within [min_error, max_error] (0: automatic; the lower
  * end is raised to the smallest error the profile's grid holds for the
  * model, so every frame keeps its bound |decoded - original| <=
@@ -463,6 +470,8 @@ int wf_encoder_set_frame_max_error(WfEncoder *enc, float max_error);
 #define WF_RATE_FPS_MAX 1000.0
 #define WF_RATE_BUFFER_MIN 0.05 /* seconds */
 #define WF_RATE_BUFFER_MAX 60.0
+#define WF_RATE_TABLE_REPEATS 2
+#define WF_RATE_TABLE_REPEATS_MAX 8
 
 typedef struct WfRateParams {
   double bitrate;  /* target, bit/s, WF_RATE_BITRATE_MIN .. MAX */
@@ -472,6 +481,10 @@ typedef struct WfRateParams {
   float min_error; /* bounds of the error target, model units: 0 or
                       WF_MAX_ERROR_MIN .. WF_MAX_ERROR_MAX, min <= max; */
   float max_error; /* 0 = the grid's smallest and the model's extent */
+  /* The coded P-frames after a step change that repeat its step (FORMAT.md
+   * "Step change"), 0 .. WF_RATE_TABLE_REPEATS_MAX; default
+   * WF_RATE_TABLE_REPEATS. */
+  uint32_t table_repeats;
 } WfRateParams;
 
 typedef struct WfRateControl WfRateControl;
@@ -487,9 +500,11 @@ void wf_rate_free(WfRateControl *rc);
  * fullness as a fraction). WF_ERR_BAD_ARG out of range. */
 int wf_rate_set_bitrate(WfRateControl *rc, double bitrate);
 /* Chooses the frame's error and codes it as wf_encoder_encode does (same
- * arguments, errors and bound). A frame with nothing to predict from (the
- * first, or the first after wf_encoder_reset) may be coded up to 7 times to
- * fit the bucket. On error the controller's state is unchanged. */
+ * arguments, errors and bound). A frame may be coded up to 4 times (7 with
+ * nothing to predict from: the first, or the first after
+ * wf_encoder_reset), more only to keep the bucket from overflowing; the
+ * encoder's state is restored between the tries, and out holds the frame
+ * kept. On error the controller's and the encoder's state are unchanged. */
 int wf_rate_encode(WfRateControl *rc, const float *frame, uint8_t *out, size_t capacity,
                    size_t *written, WfFrameInfo *info);
 /* The error target of the last frame coded (its max_error), 0 before any. */
@@ -497,6 +512,9 @@ float wf_rate_error(const WfRateControl *rc);
 /* The bucket's fullness as a fraction of its size (above 1 when a frame
  * could not be kept within it). */
 double wf_rate_fullness(const WfRateControl *rc);
+/* Frames coded again (beyond the first try each) since creation; 0 for
+ * NULL. */
+uint64_t wf_rate_recoded(const WfRateControl *rc);
 
 /* ---------------------------------------------------------------- metrics */
 

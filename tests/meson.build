@@ -142,3 +142,8 @@ test('sequence_load', executable('test_sequence_load', 'test_sequence_load.c',
     dependencies : [wfcore_dep, wfmeshio_dep]), env : test_env, suite : 'io', timeout : 300)
 test('metrics_changed', executable('test_metrics_changed', 'test_metrics_changed.c',
     dependencies : wfcore_dep), env : test_env, suite : 'core', timeout : 300)
+
+# --- rate control under loss: a lost step change and its repeats, the
+# bucket and the 1 s windows (codec/ratecontrol.c)
+test('ratecontrol_loss', executable('test_ratecontrol_loss', 'test_ratecontrol_loss.c',
+    dependencies : wfcore_dep), env : test_env, suite : 'core', timeout : 300)

@@ -39,6 +39,8 @@ typedef struct Options {
   uint32_t repeat; /* --repeat: the frames this many times over (0, 1: once) */
   double bitrate;  /* --bitrate, bit/s; 0 = off */
   double buffer;   /* --buffer, seconds */
+  /* --table-repeats */
+  uint32_t table_repeats;
   WfEncoderParams params;
 } Options;
 
@@ -77,6 +79,9 @@ static void usage(FILE *f)
       "                        error chosen per frame (--max-error, if set, is its ceiling);\n"
       "                        bench reports the rate of every 1 s window after the first\n"
       "  --buffer S            --bitrate: buffer of S seconds of the target rate (default 1)\n"
+      "  --table-repeats N     --bitrate: P-frames after a step change that repeat the new\n"
+      "                        step (0..8, default 2): a lost step change then costs only\n"
+      "                        the frames until the next that carries it\n"
       "  --repeat N            the input N times over (e.g. a short cycle such as "
       "horse-gallop)\n"
       "  --levels N            quantiser levels, %u..%u (default 256)\n"
@@ -105,6 +110,7 @@ static int parse_args(int argc, char **argv, Options *o)
   wf_encoder_params_default(&o->params);
   o->seed = 0;
   o->runs = 5;
+  o->table_repeats = WF_RATE_TABLE_REPEATS;
   if (argc < 2)
     return 0;
   o->command = argv[1];
@@ -219,7 +225,7 @@ static int parse_args(int argc, char **argv, Options *o)
       }
     } else if (!strcmp(a, "--levels") || !strcmp(a, "--key-int") || !strcmp(a, "--size") ||
                !strcmp(a, "--seed") || !strcmp(a, "--frames") || !strcmp(a, "--runs") ||
-               !strcmp(a, "--repeat")) {
+               !strcmp(a, "--repeat") || !strcmp(a, "--table-repeats")) {
       NEED_VALUE();
       if (!parse_uint(v, &u)) {
         fprintf(stderr, "wfcodec: %s needs a number, got '%s'\n", a, v);
@@ -237,6 +243,11 @@ static int parse_args(int argc, char **argv, Options *o)
         o->frames = u;
       else if (!strcmp(a, "--repeat"))
         o->repeat = u;
+      else if (!strcmp(a, "--table-repeats") && u > WF_RATE_TABLE_REPEATS_MAX) {
+        fprintf(stderr, "wfcodec: --table-repeats needs 0..%u\n", WF_RATE_TABLE_REPEATS_MAX);
+        return 0;
+      } else if (!strcmp(a, "--table-repeats"))
+        o->table_repeats = u;
       else
         o->runs = u ? (int)u : 1;
     } else if (a[0] != '-' && !o->input) {
@@ -332,6 +343,9 @@ typedef struct BenchResult {
    * the target: their mean, lowest and highest, and how many. */
   double target_kbps, window_mean, window_min, window_max;
   uint32_t windows;
+  /* frames the rate control coded again; P-frames with a step, repeats */
+  uint64_t recoded;
+  uint32_t table_frames, table_repeats;
   double worst_error_ratio; /* largest max |error| / the frame's error target */
 } BenchResult;
 
@@ -354,13 +368,23 @@ static void warn_clipped(uint64_t clipped, uint64_t samples)
             100.0 * (double)clipped / (double)(samples ? samples : 1));
 }
 
-/* Encodes the sequence into one buffer of length-prefixed frames. */
+/* The rate control of --bitrate (0 when off). */
+static int rate_params(const Options *o, double fps, WfRateParams *rp)
+{
+  wf_rate_params_default(rp);
+  rp->bitrate = o->bitrate;
+  rp->fps = fps;
+  rp->buffer = o->buffer > 0 ? o->buffer : 1.0;
+  rp->max_error = o->params.max_error;
+  rp->table_repeats = o->table_repeats;
+  return o->bitrate > 0;
+}
+
 /* Encodes the sequence; *setup gets the CPU seconds of creating the encoder
  * (and measuring the ranges), *coding those of the frames. */
-static int encode_all(const Sequence *s, const WfEncoderParams *params, double bitrate,
-                      double buffer, uint8_t *coded, size_t capacity, size_t *used,
-                      uint32_t *sizes, float *targets, BenchResult *r, double *setup,
-                      double *coding)
+static int encode_all(const Sequence *s, const WfEncoderParams *params, const WfRateParams *rp,
+                      uint8_t *coded, size_t capacity, size_t *used, uint32_t *sizes,
+                      float *targets, BenchResult *r, double *setup, double *coding)
 {
   int st = WF_OK;
   double t0 = wf_tool_cpu_seconds();
@@ -368,14 +392,8 @@ static int encode_all(const Sequence *s, const WfEncoderParams *params, double b
   if (!enc)
     return st;
   WfRateControl *rate = NULL;
-  if (bitrate > 0) {
-    WfRateParams rp;
-    wf_rate_params_default(&rp);
-    rp.bitrate = bitrate;
-    rp.fps = s->fps;
-    rp.buffer = buffer > 0 ? buffer : 1.0;
-    rp.max_error = params->max_error;
-    if (!(rate = wf_rate_new(enc, &rp, &st))) {
+  if (rp) {
+    if (!(rate = wf_rate_new(enc, rp, &st))) {
       wf_encoder_free(enc);
       return st;
     }
@@ -387,6 +405,7 @@ static int encode_all(const Sequence *s, const WfEncoderParams *params, double b
   }
   size_t pos = 0;
   const size_t stride = (size_t)s->scene->num_vertices * 3;
+  unsigned last_table = 256;
   double t1 = wf_tool_cpu_seconds();
   for (uint32_t k = 0; k < s->num_frames; k++) {
     WfFrameInfo info;
@@ -411,6 +430,14 @@ static int encode_all(const Sequence *s, const WfEncoderParams *params, double b
       r->i_frames += info.type == WF_FRAME_I;
       r->p_frames += info.type == WF_FRAME_P;
       r->empty_frames += info.type == WF_FRAME_EMPTY;
+      /* P-frames that carry a table (FORMAT.md "Step change"): a new one,
+       * or the current one repeated */
+      if (info.type == WF_FRAME_P && n >= 6 && (coded[pos - n] >> 4) == 2) {
+        r->table_frames++;
+        r->table_repeats += coded[pos - n + 5] == last_table;
+      }
+      if (info.type != WF_FRAME_EMPTY && n >= 6)
+        last_table = coded[pos - n + 5];
     }
   }
   double t2 = wf_tool_cpu_seconds();
@@ -418,8 +445,10 @@ static int encode_all(const Sequence *s, const WfEncoderParams *params, double b
     *setup = t1 - t0;
   if (coding)
     *coding = t2 - t1;
-  if (r)
+  if (r) {
     r->clipped = wf_encoder_clipped(enc);
+    r->recoded = wf_rate_recoded(rate);
+  }
   *used = pos;
   wf_rate_free(rate);
   wf_encoder_free(enc);
@@ -464,8 +493,8 @@ static int decode_all(const Sequence *s, const uint8_t *coded, const uint32_t *s
   return st;
 }
 
-static int bench_one(const Sequence *s, const WfEncoderParams *params, double bitrate,
-                     double buffer, int runs, BenchResult *r)
+static int bench_one(const Sequence *s, const WfEncoderParams *params, const WfRateParams *rp,
+                     int runs, BenchResult *r)
 {
   memset(r, 0, sizeof *r);
   r->profile = params->profile;
@@ -492,6 +521,7 @@ static int bench_one(const Sequence *s, const WfEncoderParams *params, double bi
   double *enc_s = calloc((size_t)runs, sizeof(double));
   double *dec_s = calloc((size_t)runs, sizeof(double));
   WfMetrics *m = wf_metrics_new(s->scene, s->num_frames);
+  const double bitrate = rp ? rp->bitrate : 0.0;
   float *targets = bitrate > 0 ? calloc(s->num_frames, sizeof(float)) : NULL;
   if (!coded || !sizes || !out || !enc_t || !dec_t || !enc_s || !dec_s || !m ||
       (bitrate > 0 && !targets)) {
@@ -503,7 +533,7 @@ static int bench_one(const Sequence *s, const WfEncoderParams *params, double bi
   for (int run = 0; run < runs && !st; run++) {
     BenchResult scratch;
     memset(&scratch, 0, sizeof scratch);
-    st = encode_all(s, params, bitrate, buffer, coded, capacity, &used, sizes, targets,
+    st = encode_all(s, params, rp, coded, capacity, &used, sizes, targets,
                     run == 0 ? r : &scratch, &enc_s[run], &enc_t[run]);
   }
   if (st)
@@ -606,9 +636,11 @@ static void print_bench(const Sequence *s, const BenchResult *r, int json)
     if (r->target_kbps > 0)
       printf(", \"bitrate\": {\"target_kbps\": %.3f, \"windows\": %u, "
              "\"window_mean_pct\": %.2f, \"window_min_pct\": %.2f, \"window_max_pct\": %.2f, "
-             "\"worst_error_over_target\": %.4f}",
+             "\"worst_error_over_target\": %.4f, \"recoded\": %llu, \"table_frames\": %u, "
+             "\"table_repeats\": %u}",
              r->target_kbps, r->windows, r->window_mean, r->window_min, r->window_max,
-             r->worst_error_ratio);
+             r->worst_error_ratio, (unsigned long long)r->recoded, r->table_frames,
+             r->table_repeats);
     printf("}\n");
     return;
   }
@@ -636,6 +668,10 @@ static void print_bench(const Sequence *s, const BenchResult *r, int json)
         "%.1f %%, lowest %.1f %%, highest %.1f %% of target; max error <= %.4f x the target\n",
         r->target_kbps, r->windows, r->window_mean, r->window_min, r->window_max,
         r->worst_error_ratio);
+  if (r->target_kbps > 0)
+    printf("                 %llu frames coded again; %u P-frames carry a step (%u of them "
+           "repeat the current one)\n",
+           (unsigned long long)r->recoded, r->table_frames, r->table_repeats);
   if (r->clipped)
     printf("clipped          %llu samples outside the quantiser range\n",
            (unsigned long long)r->clipped);
@@ -658,7 +694,7 @@ static int run_table1(const Sequence *s, const Options *o)
       WfEncoderParams p = o->params;
       p.levels = levels[li];
       p.key_int = key_ints[ki];
-      int st = bench_one(s, &p, 0, 0, 1, &r[li][ki]);
+      int st = bench_one(s, &p, NULL, 1, &r[li][ki]);
       if (st) {
         fprintf(stderr, "wfcodec: %s\n", wf_strerror(st));
         return st;
@@ -725,16 +761,10 @@ static int cmd_encode(const Options *o)
     return 1;
   }
   WfRateControl *rate = NULL;
+  WfRateParams rp;
   WfEncoder *enc = wf_encoder_new(s.scene, &o->params, &st);
-  if (enc && o->bitrate > 0) {
-    WfRateParams rp;
-    wf_rate_params_default(&rp);
-    rp.bitrate = o->bitrate;
-    rp.fps = s.fps;
-    rp.buffer = o->buffer > 0 ? o->buffer : 1.0;
-    rp.max_error = o->params.max_error;
+  if (enc && rate_params(o, s.fps, &rp))
     rate = wf_rate_new(enc, &rp, &st);
-  }
   if (!enc || (o->bitrate > 0 && !rate)) {
     fprintf(stderr, "wfcodec: %s\n", wf_strerror(st));
     wf_encoder_free(enc);
@@ -904,7 +934,8 @@ static int cmd_bench(const Options *o)
     st = run_table1(&s, o);
   } else {
     BenchResult r;
-    st = bench_one(&s, &o->params, o->bitrate, o->buffer, o->runs, &r);
+    WfRateParams rp;
+    st = bench_one(&s, &o->params, rate_params(o, s.fps, &rp) ? &rp : NULL, o->runs, &r);
     if (!st) {
       print_bench(&s, &r, o->json);
       warn_clipped(r.clipped, (uint64_t)s.num_frames * s.scene->num_vertices * 3);

@@ -151,12 +151,20 @@ WfRateControl *wf_rate_new(WfEncoder *enc, const WfRateParams *p, int *status)
     emax = WF_MAX_ERROR_MAX;
   rc->lmin = log2(emin);
   rc->lmax = log2(emax);
+  /* A stream under way (a controller started or restarted while playing)
+   * goes on from the encoder's error, at the set point; a new one starts a
+   * quarter full (the first frame, sized to a quarter, fills it to one
+   * half) at 1/4096 of the model's extent. */
   double e0 = (ext > 0.0f ? ext : 1.0f) / 4096.0;
+  if (enc->has_prev && enc->max_error > 0.0f)
+    e0 = enc->max_error;
   rc->le = log2(e0);
   rc->le = rc->le < rc->lmin ? rc->lmin : rc->le > rc->lmax ? rc->lmax : rc->le;
-  /* a quarter full: the first frame, sized to a quarter, fills it to one half */
-  rc->fullness = 0.25 * p->bitrate * p->buffer;
   rc->setpoint = 0.5 * p->bitrate * p->buffer;
+  rc->fullness = enc->has_prev ? rc->setpoint : 0.25 * p->bitrate * p->buffer;
+  rc->started = enc->has_prev;
+  rc->has_table = enc->has_prev && enc->has_table;
+  rc->table_id = enc->ld_table_id;
   rc->alpha[0] = rc->alpha[1] = ALPHA;
   rc->slow = rc->le;
   if (status)

@@ -149,7 +149,8 @@ gst_wf_enc_class_init (GstWfEncClass *klass)
           "profile=lowdelay: the largest error of a decoded coordinate, in "
           "model units (0 = 1/4096 of the model's largest extent; levels and "
           "range are unused). A change takes effect with an I-frame coded at "
-          "once",
+          "once; with bitrate set it is the ceiling of the error the rate "
+          "control chooses (0 = none), a change then forces no I-frame",
           0.0f, WF_MAX_ERROR_MAX, DEFAULT_MAX_ERROR,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS
               | GST_PARAM_MUTABLE_PLAYING));
@@ -158,9 +159,11 @@ gst_wf_enc_class_init (GstWfEncClass *klass)
       g_param_spec_uint ("bitrate", "Bitrate",
           "profile=lowdelay: target rate in kbit/s; the error is then chosen "
           "per frame by a buffer model of 1 s (max-error, when not 0, is its "
-          "ceiling), without forcing I-frames; a change takes effect from the "
-          "next frame. 0 = off (max-error fixed). The other profiles ignore "
-          "it with a warning",
+          "ceiling), without forcing I-frames: every 1 s window within about "
+          "10 % of the target where the content can use the bits. A change "
+          "takes effect from the next frame, every window from one second "
+          "after it at the new target. 0 = off (max-error fixed). The other "
+          "profiles ignore it with a warning",
           0, 10000000, DEFAULT_BITRATE,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS
               | GST_PARAM_MUTABLE_PLAYING));

@@ -230,3 +230,15 @@ if gstcheck_dep.found()
       'GST_REGISTRY_1_0' : meson.current_build_dir() / 'registry-live_sync.bin'}),
     depends : wf_gst_plugin)
 endif
+
+# wfenc's rate control while playing: the properties as gst-inspect shows
+# them, a bitrate change followed within a second, a lost step change in
+# front of wfdec (tests/gst/test_wfrate_live.c)
+if gstcheck_dep.found()
+  test('wfrate_live', executable('gst_wfrate_live', files('test_wfrate_live.c'),
+      dependencies : gst_test_deps,
+      include_directories : include_directories('../../gst')),
+    env : environment(gst_test_vars + wf_sanitize_vars + {
+      'GST_REGISTRY_1_0' : meson.current_build_dir() / 'registry-wfrate_live.bin'}),
+    suite : 'gst', timeout : 300, depends : wf_gst_plugin)
+endif

@@ -157,6 +157,7 @@ test('rc_fast', executable('test_rc_fast', 'test_rc_fast.c', dependencies : wfco
 
 # --- the low-delay profile's modes and previous-motion state (codec/lowdelay.c)
 test('lowdelay_modes', executable('test_lowdelay_modes', 'test_lowdelay_modes.c',
+    dependencies : wfcore_dep), env : test_env, suite : 'core', timeout : 300)
 
 # --- rate control under loss: a lost step change and its repeats, the
 # bucket and the 1 s windows (codec/ratecontrol.c)

@@ -239,6 +239,8 @@ if gstcheck_dep.found()
       include_directories : include_directories('../../gst')),
     env : environment(gst_test_vars + wf_sanitize_vars + {
       'GST_REGISTRY_1_0' : meson.current_build_dir() / 'registry-wfpool.bin'}),
+    suite : 'gst', timeout : 300, depends : wf_gst_plugin)
+endif
 
 # wfenc's rate control while playing: the properties as gst-inspect shows
 # them, a bitrate change followed within a second, a lost step change in

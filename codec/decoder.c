@@ -49,7 +49,7 @@ WfDecoder *wf_decoder_new(const WfScene *scene, int *status)
       goto fail;
   }
   wf_scene_reference_frame(scene, dec->ref);
-  memcpy(dec->log2, wf_rc_log2(), sizeof(dec->log2));
+  dec->log2 = wf_rc_log2();
   dec->conceal = WF_CONCEAL_REPEAT;
   wf_decoder_reset(dec);
   if (status)

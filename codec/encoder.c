@@ -111,7 +111,7 @@ WfEncoder *wf_encoder_new(const WfScene *scene, const WfEncoderParams *params, i
     goto fail;
   wf_scene_reference_frame(scene, enc->ref);
   memcpy(enc->recon, enc->ref, nf * sizeof(float));
-  memcpy(enc->log2, wf_rc_log2(), sizeof(enc->log2));
+  enc->log2 = wf_rc_log2();
   enc->bound = compute_bound(scene, 0);
   enc->ops = wf_profile_ops(params->profile);
   if (enc->ops->enc_init && enc->ops->enc_init(enc))
@@ -237,6 +237,22 @@ void wf_encoder_force_key(WfEncoder *enc)
 {
   if (enc)
     enc->force_key = 1;
+}
+
+void wf_encoder_keep(WfEncoder *enc, WfEncoder *kept)
+{
+  *kept = *enc;
+  if (enc->ops->enc_keep)
+    enc->ops->enc_keep(enc);
+}
+
+/* The encoder swaps its reconstruction with its scratch buffer, so the
+ * kept pointers find the old one intact. */
+void wf_encoder_rewind(WfEncoder *enc, const WfEncoder *kept)
+{
+  *enc = *kept;
+  if (enc->ops->enc_rewind)
+    enc->ops->enc_rewind(enc);
 }
 
 void wf_encoder_reset(WfEncoder *enc)

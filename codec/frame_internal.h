@@ -104,7 +104,7 @@ struct WfEncoder {
   uint32_t ld_table_id;
   int ld_repeat; /* low-delay: a P-frame without a new step repeats the
                     current table (version 2; set per frame by ratecontrol.c) */
-  float log2[WF_RC_LOG2_SIZE];
+  const float *log2; /* wf_rc_log2() */
 };
 
 struct WfDecoder {
@@ -127,7 +127,7 @@ struct WfDecoder {
   int32_t *q, *row;                   /* predictive: per vertex of one node */
   WfLowDelay *ld;                     /* low-delay profile (lowdelay.c) */
   float ld_delta;                     /* low-delay: grid step of the last I-frame */
-  float log2[WF_RC_LOG2_SIZE];
+  const float *log2; /* wf_rc_log2() */
 };
 
 /* What the encoder decided for the frame being coded. */
@@ -190,6 +190,11 @@ struct WfProfileOps {
                        uint32_t v0, uint32_t v1, uint8_t *out, size_t capacity, int *overflow,
                        WfFrameInfo *fi, double *node_bits);
   void (*commit)(WfEncoder *enc, const WfEncodeCtx *c);
+  /* The profile's encoder state outside WfEncoder that commit changes,
+   * kept and put back by wf_encoder_keep / wf_encoder_rewind; NULL when
+   * it has none. */
+  void (*enc_keep)(WfEncoder *enc);
+  void (*enc_rewind)(WfEncoder *enc);
   int (*dec_begin)(WfDecoder *dec, WfDecodeCtx *c, const uint8_t *data, size_t size,
                    int sliced);
   /* Reads the table part of a frame or slice at *pos for nodes [n0, n1). */
@@ -212,6 +217,13 @@ extern const WfProfileOps wf_profile_lowdelay;
  * when unknown. */
 const WfProfileOps *wf_profile_ops(WfProfile profile);
 const WfProfileOps *wf_profile_ops_by_id(unsigned id);
+
+/* encoder.c: the encoder's state into *kept, and back from it, so that a
+ * frame can be coded again as if the first try never happened (the rate
+ * control, ratecontrol.c). Between the two only wf_encoder_encode and the
+ * setters of the frame's error may run. */
+void wf_encoder_keep(WfEncoder *enc, WfEncoder *kept);
+void wf_encoder_rewind(WfEncoder *enc, const WfEncoder *kept);
 
 /* A parsed slice header (FORMAT.md "Slices"). */
 typedef struct SliceHeader {

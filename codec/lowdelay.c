@@ -68,12 +68,21 @@ struct WfLowDelay {
                                       its base value */
   uint8_t *mode;      /* encoder, per block: the mode chosen */
   float *prevf;       /* encoder: the output before the last one */
+  float *prevf_spare; /* encoder: commit fills it, then swaps it with prevf */
   int last_p;         /* encoder: the last coded frame was a P-frame */
   int32_t *base_prev; /* encoder: the base grid of the last committed frame */
   int prev_grid;      /* that frame was a P-frame: base_prev = g(prevf) */
   float prev_step;    /* ... on the grid of this step and sub-grid */
   unsigned prev_k;
   int alpha, beta; /* the current block's weights, in quarters */
+  /* encoder: what commit changes, as enc_keep found it */
+  struct {
+    float *prevf, *prevf_spare;
+    int32_t *base, *base_prev;
+    int last_p, prev_grid;
+    float prev_step;
+    unsigned prev_k, enc_k;
+  } kept;
 };
 
 /* Mode c of a block: beta = 1 (c < 8) or 1/2, alpha = (c mod 8 - 2) / 4. */
@@ -124,6 +133,7 @@ static void wf_ld_free(WfLowDelay *ld)
   free(ld->still);
   free(ld->mode);
   free(ld->prevf);
+  free(ld->prevf_spare);
   free(ld);
 }
 
@@ -204,8 +214,9 @@ static WfLowDelay *wf_ld_new(const WfScene *scene, const uint32_t *offset, int e
     ld->still = calloc((size_t)scene->num_nodes + 1u, 1);
     ld->mode = calloc(((size_t)ld->nv >> BLOCK_LOG2) + 2u, 1);
     ld->prevf = calloc(nf, sizeof(float));
+    ld->prevf_spare = calloc(nf, sizeof(float));
     ld->base_prev = malloc(nf * sizeof(int32_t));
-    ok = ok && ld->still && ld->mode && ld->prevf && ld->base_prev;
+    ok = ok && ld->still && ld->mode && ld->prevf && ld->prevf_spare && ld->base_prev;
   }
   if (!ok || build_neighbours(ld, scene, offset)) {
     wf_ld_free(ld);
@@ -804,8 +815,11 @@ static void commit(WfEncoder *enc, const WfEncodeCtx *c)
 {
   /* The decoder's output before its last one (FORMAT.md): after an EMPTY
    * frame the last one itself. */
-  memcpy(enc->ld->prevf, enc->recon, 3u * (size_t)enc->ld->nv * sizeof(float));
   WfLowDelay *ld = enc->ld;
+  float *f = ld->prevf_spare;
+  memcpy(f, enc->recon, 3u * (size_t)ld->nv * sizeof(float));
+  ld->prevf_spare = ld->prevf;
+  ld->prevf = f;
   ld->prev_grid = 0;
   if (c->type != WF_FRAME_EMPTY) {
     ld->enc_k = c->klog;
@@ -822,6 +836,36 @@ static void commit(WfEncoder *enc, const WfEncodeCtx *c)
   enc->ld_delta = c->step;
   enc->ld_table_id = c->table_id;
   enc->has_table = 1;
+}
+
+/* Commit only swaps buffers (prepare writes ld->base, which commit then
+ * swaps away), so keeping the pointers and flags keeps the state. */
+static void enc_keep(WfEncoder *enc)
+{
+  WfLowDelay *ld = enc->ld;
+  ld->kept.prevf = ld->prevf;
+  ld->kept.prevf_spare = ld->prevf_spare;
+  ld->kept.base = ld->base;
+  ld->kept.base_prev = ld->base_prev;
+  ld->kept.last_p = ld->last_p;
+  ld->kept.prev_grid = ld->prev_grid;
+  ld->kept.prev_step = ld->prev_step;
+  ld->kept.prev_k = ld->prev_k;
+  ld->kept.enc_k = ld->enc_k;
+}
+
+static void enc_rewind(WfEncoder *enc)
+{
+  WfLowDelay *ld = enc->ld;
+  ld->prevf = ld->kept.prevf;
+  ld->prevf_spare = ld->kept.prevf_spare;
+  ld->base = ld->kept.base;
+  ld->base_prev = ld->kept.base_prev;
+  ld->last_p = ld->kept.last_p;
+  ld->prev_grid = ld->kept.prev_grid;
+  ld->prev_step = ld->kept.prev_step;
+  ld->prev_k = ld->kept.prev_k;
+  ld->enc_k = ld->kept.enc_k;
 }
 
 static int enc_init(WfEncoder *enc)
@@ -925,6 +969,8 @@ const WfProfileOps wf_profile_lowdelay = {
     .plan_slice = plan_slice,
     .code_range = code_range,
     .commit = commit,
+    .enc_keep = enc_keep,
+    .enc_rewind = enc_rewind,
     .dec_begin = dec_begin,
     .dec_table = dec_table,
     .dec_usable = dec_usable,

@@ -221,9 +221,7 @@ static double ladder(const WfRateControl *rc, double l)
 }
 
 /* Codes the frame at log2 error le. The encoder's state before it is in
- * rc->saved: undo() puts it back (the encoder keeps nothing of a frame
- * outside its struct but the reconstruction, which it swaps with its
- * scratch buffer: the old one is intact). */
+ * rc->saved (wf_encoder_keep): undo() puts it back. */
 static int code(WfRateControl *rc, double le, const float *frame, uint8_t *out,
                 size_t capacity, size_t *written, WfFrameInfo *fi)
 {
@@ -235,7 +233,7 @@ static int code(WfRateControl *rc, double le, const float *frame, uint8_t *out,
 
 static void undo(WfRateControl *rc)
 {
-  *rc->enc = rc->saved;
+  wf_encoder_rewind(rc->enc, &rc->saved);
 }
 
 /* The tries of one frame: the largest error that came out too large and
@@ -345,7 +343,7 @@ int wf_rate_encode(WfRateControl *rc, const float *frame, uint8_t *out, size_t c
 
   /* The table repeat (FORMAT.md "Step change") of a plain P-frame. */
   enc->ld_repeat = rc->repeat > 0;
-  rc->saved = *enc;
+  wf_encoder_keep(enc, &rc->saved);
   const double alpha = rc->alpha[ft];
   const uint64_t recoded = rc->recoded;
   Tries t = {-INFINITY, INFINITY, 0, 0, 0, rc->alpha[ft], 0, INFINITY};

@@ -102,7 +102,7 @@ struct WfEncoder {
                                 non-EMPTY frame, P-frames included */
   float ld_delta;  /* low-delay: the grid step of the current table */
   uint32_t ld_table_id;
-  int ld_repeat; /* low-delay: a P-frame without a new step repeats the
+  int ld_repeat;     /* low-delay: a P-frame without a new step repeats the
                     current table (version 2; set per frame by ratecontrol.c) */
   const float *log2; /* wf_rc_log2() */
 };
@@ -127,7 +127,7 @@ struct WfDecoder {
   int32_t *q, *row;                   /* predictive: per vertex of one node */
   WfLowDelay *ld;                     /* low-delay profile (lowdelay.c) */
   float ld_delta;                     /* low-delay: grid step of the last I-frame */
-  const float *log2; /* wf_rc_log2() */
+  const float *log2;                  /* wf_rc_log2() */
 };
 
 /* What the encoder decided for the frame being coded. */

@@ -12,6 +12,8 @@ wf_packages=(meson ninja-build pkg-config gcc g++ clang libclang-rt-14-dev pytho
 wf_packages+=(libassimp-dev)
 # .ci/format and meson compile -C build clang-format
 wf_packages+=(clang-format-14)
+# the peers of tools/bench_rd.py besides meshoptimizer and Draco (optional)
+wf_packages+=(liblzma-dev libeigen3-dev)
 
 wf_install_deps() {
   local missing=() p

@@ -51,13 +51,36 @@ if gst_dep.found() and rtspserver_dep.found()
     install : true)
 endif
 
-# Peer benchmark (tools/bench_rd.py --peers): meshoptimizer + zstd on the same
-# frames; built only when both libraries are installed (tests/deps.sh).
+# Peer benchmark (tools/bench_rd.py, docs/peers.md): meshoptimizer + zstd on the
+# same frames; built only when both libraries are installed (tests/deps.sh).
 meshopt_lib = cc.find_library('meshoptimizer', required : false)
 zstd_dep = dependency('libzstd', required : false)
+# What the peers share: input options, wf_metrics, the JSON line (bench_peer.h).
+bench_peer_lib = static_library('benchpeer', 'bench_peer.c',
+  dependencies : [wfcore_dep, wfmeshio_dep, wftools_dep])
+bench_peer_exes = []
+bench_peer_dep = declare_dependency(link_with : bench_peer_lib,
+  dependencies : [wfcore_dep, wfmeshio_dep, wftools_dep])
 if meshopt_lib.found() and zstd_dep.found() and cc.has_header('meshoptimizer.h')
-  executable('bench_peers', 'bench_peers.c',
-    dependencies : [wfcore_dep, wfmeshio_dep, wftools_dep, meshopt_lib, zstd_dep, libm])
+  bench_peer_exes += executable('bench_peers', 'bench_peers.c',
+    dependencies : [bench_peer_dep, meshopt_lib, zstd_dep, libm])
+endif
+# The other peers, each built when its libraries are installed (tests/deps.sh):
+# grid + temporal deltas + xz, Draco per frame, whole-sequence PCA + xz.
+lzma_dep = dependency('liblzma', required : false)
+if lzma_dep.found()
+  bench_peer_exes += executable('bench_xz', 'bench_xz.c',
+    dependencies : [bench_peer_dep, lzma_dep, libm])
+endif
+draco_dep = dependency('draco', required : false)
+if draco_dep.found()
+  bench_peer_exes += executable('bench_draco', 'bench_draco.cpp',
+    dependencies : [bench_peer_dep, draco_dep])
+endif
+eigen_dep = dependency('eigen3', required : false)
+if eigen_dep.found() and lzma_dep.found()
+  bench_peer_exes += executable('bench_pca', 'bench_pca.cpp',
+    dependencies : [bench_peer_dep, eigen_dep, lzma_dep])
 endif
 
 # --- the hostile campaign against the receiver (a short run is in the suite)

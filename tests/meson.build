@@ -142,3 +142,9 @@ test('sequence_load', executable('test_sequence_load', 'test_sequence_load.c',
     dependencies : [wfcore_dep, wfmeshio_dep]), env : test_env, suite : 'io', timeout : 300)
 test('metrics_changed', executable('test_metrics_changed', 'test_metrics_changed.c',
     dependencies : wfcore_dep), env : test_env, suite : 'core', timeout : 300)
+
+# --- the peer benchmark (tools/bench_rd.py, docs/peers.md) on the first
+# frames of horse-gallop: tables, JSON and KG figures checked (77 without the
+# shared data or a peer's library)
+test('bench_peers', find_program('test_peers.sh'), env : test_env, suite : 'tools',
+  timeout : 600, depends : [wfcodec] + bench_peer_exes)

@@ -249,6 +249,7 @@ def main():
         import matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
+        import matplotlib.ticker
         styles = ["s-", "o-", "^-", "v-", "D-", "x--", "+--", "*--", "1--", "2--"]
         fig, axes = plt.subplots(1, len(results), figsize=(4.2 * len(results), 3.8),
                                  squeeze=False)
@@ -261,6 +262,8 @@ def main():
                         styles[i % len(styles)], label=m, markersize=4)
             ax.set_xscale("log")
             ax.set_yscale("log")
+            ax.yaxis.set_major_formatter(matplotlib.ticker.FormatStrFormatter("%g"))
+            ax.yaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
             ax.set_xlim(0.01, 1.0)
             ax.invert_xaxis()
             ax.set_title(name)

@@ -77,7 +77,7 @@ if draco_dep.found()
   bench_peer_exes += executable('bench_draco', 'bench_draco.cpp',
     dependencies : [bench_peer_dep, draco_dep])
 endif
-eigen_dep = dependency('eigen3', required : false)
+eigen_dep = dependency('eigen3', required : false, include_type : 'system')
 if eigen_dep.found() and lzma_dep.found()
   bench_peer_exes += executable('bench_pca', 'bench_pca.cpp',
     dependencies : [bench_peer_dep, eigen_dep, lzma_dep])

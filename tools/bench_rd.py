@@ -192,7 +192,12 @@ def main():
         log(name)
         res = {}
         for profile in profiles:
-            res[profile] = sweep_profile(args.wfcodec, seq_args, profile)
+            try:
+                res[profile] = sweep_profile(args.wfcodec, seq_args, profile)
+            except subprocess.CalledProcessError as e:
+                # an unknown profile (one another branch adds) or a failing one
+                why = (e.stderr or "").strip().splitlines()[:1]
+                log(f"  {profile}: {' '.join(e.cmd)} failed: {' '.join(why)}: skipped")
         # the peers read files: not the built-in talking head
         if "--mesh" in seq_args:
             for label, path, options in peers:

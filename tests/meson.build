@@ -163,3 +163,9 @@ test('lowdelay_modes', executable('test_lowdelay_modes', 'test_lowdelay_modes.c'
 # bucket and the 1 s windows (codec/ratecontrol.c)
 test('ratecontrol_loss', executable('test_ratecontrol_loss', 'test_ratecontrol_loss.c',
     dependencies : wfcore_dep), env : test_env, suite : 'core', timeout : 300)
+
+# --- the peer benchmark (tools/bench_rd.py, docs/peers.md) on the first
+# frames of horse-gallop: tables, JSON and KG figures checked (77 without the
+# shared data or a peer's library)
+test('bench_peers', find_program('test_peers.sh'), env : test_env, suite : 'tools',
+  timeout : 600, depends : [wfcodec] + bench_peer_exes)

@@ -22,6 +22,7 @@
 #include "bytes.h"
 
 #include <float.h>
+#include <stddef.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -89,24 +90,93 @@ static inline void set_mode(WfLowDelay *ld, unsigned code)
   ld->beta = code & 8u ? 2 : 4;
 }
 
+/* A binary model of this profile (FORMAT.md "Profile: low-delay", models):
+ * two estimates of the probability of a 0 in units of 2^-16, one adapting
+ * fast (shift up to LD_FAST), one slowly (up to LD_SLOW), both with shift
+ * n + 1 at the model's n-th update (from 0) while that is smaller, so that
+ * a fresh model learns fast; the coder uses the mean of the two in units
+ * of 2^-12, which stays within [2, 4093]. */
+#define LD_FAST 3u
+#define LD_SLOW 6u
+typedef struct LdBit {
+  uint16_t f, s;
+  uint16_t n;
+} LdBit;
+
+static inline uint32_t ld_bit_p(const LdBit *m)
+{
+  return ((uint32_t)m->f + m->s) >> 5;
+}
+
+static inline void ld_bit_update(LdBit *m, unsigned bit)
+{
+  uint32_t f = m->f, s = m->s, n = m->n;
+  unsigned sf = n < LD_FAST ? n + 1u : LD_FAST, ss = n < LD_SLOW ? n + 1u : LD_SLOW;
+  if (!bit) {
+    f += (65536u - f) >> sf;
+    s += (65536u - s) >> ss;
+  } else {
+    f -= f >> sf;
+    s -= s >> ss;
+  }
+  m->f = (uint16_t)f;
+  m->s = (uint16_t)s;
+  m->n = (uint16_t)(n < LD_SLOW ? n + 1u : n);
+}
+
+static inline void ld_enc_bit(WfRcEncoder *e, LdBit *m, unsigned bit, double *bits)
+{
+  uint32_t p = ld_bit_p(m);
+  uint32_t bound = (e->range >> WF_RC_PROB_BITS) * p;
+  if (!bit) {
+    e->range = bound;
+    *bits += WF_RC_PROB_BITS - e->log2[p];
+  } else {
+    e->low += bound;
+    e->range -= bound;
+    *bits += WF_RC_PROB_BITS - e->log2[WF_RC_PROB_ONE - p];
+  }
+  ld_bit_update(m, bit);
+  wf_rc_enc_normalize(e);
+}
+
+static inline unsigned ld_dec_bit(WfRcDecoder *d, LdBit *m, double *bits)
+{
+  uint32_t p = ld_bit_p(m);
+  uint32_t bound = (d->range >> WF_RC_PROB_BITS) * p;
+  unsigned bit;
+  if (d->code < bound) {
+    d->range = bound;
+    *bits += WF_RC_PROB_BITS - d->log2[p];
+    bit = 0;
+  } else {
+    d->code -= bound;
+    d->range -= bound;
+    *bits += WF_RC_PROB_BITS - d->log2[WF_RC_PROB_ONE - p];
+    bit = 1;
+  }
+  ld_bit_update(m, bit);
+  wf_rc_dec_normalize(d);
+  return bit;
+}
+
 typedef struct LdModels {
-  WfBitModel zero[3][LD_NCTX];
-  WfBitModel unary[3][LD_NCTX][LD_UNARY];
-  WfBitModel hi1[3][LD_KMAX + 1];
-  WfBitModel hi2[3][LD_KMAX + 1][2];
-  WfBitModel sign[3][3];
-  WfBitModel node[2];
+  LdBit zero[3][LD_NCTX];
+  LdBit unary[3][LD_NCTX][LD_UNARY];
+  LdBit hi1[3][LD_KMAX + 1];
+  LdBit hi2[3][LD_KMAX + 1][2];
+  LdBit sign[3][3];
+  LdBit node[2];
   WfSymModel mode;
 } LdModels;
 
 static void ld_models_init(LdModels *m)
 {
-  wf_rc_bit_init(&m->zero[0][0], 3 * LD_NCTX);
-  wf_rc_bit_init(&m->unary[0][0][0], 3 * LD_NCTX * LD_UNARY);
-  wf_rc_bit_init(&m->hi1[0][0], 3 * (LD_KMAX + 1));
-  wf_rc_bit_init(&m->hi2[0][0][0], 3 * (LD_KMAX + 1) * 2);
-  wf_rc_bit_init(&m->sign[0][0], 3 * 3);
-  wf_rc_bit_init(m->node, 2);
+  LdBit *b = &m->zero[0][0];
+  for (size_t i = 0; i < offsetof(LdModels, mode) / sizeof(LdBit); i++) {
+    b[i].f = b[i].s = 32768u;
+    b[i].n = 0;
+  }
   wf_rc_sym_init(&m->mode, LD_MODES);
 }
 
@@ -379,7 +449,7 @@ static size_t code_range(WfEncoder *enc, const WfEncodeCtx *c, const float *fram
     if (a >= e)
       continue;
     const unsigned flag = !ld->still[n];
-    wf_rc_enc_bit(&rc, &m.node[prev_flag], flag, &side_bits);
+    ld_enc_bit(&rc, &m.node[prev_flag], flag, &side_bits);
     prev_flag = flag;
     if (!flag) {
       skip_node(ld, a, e, fine, enc->scratch);
@@ -414,22 +484,22 @@ static size_t code_range(WfEncoder *enc, const WfEncodeCtx *c, const float *fram
           q -= (double)q > t;
         }
         uint32_t mag = (uint32_t)(q < 0 ? -q : q);
-        wf_rc_enc_bit(&rc, &m.zero[i][ctx[i]], mag != 0, &bits[i]);
+        ld_enc_bit(&rc, &m.zero[i][ctx[i]], mag != 0, &bits[i]);
         if (mag) {
           unsigned k = mag_class(mag);
-          WfBitModel *un = m.unary[i][ctx[i]];
+          LdBit *un = m.unary[i][ctx[i]];
           for (unsigned l = 0; l <= k && l < LD_KMAX; l++)
-            wf_rc_enc_bit(&rc, &un[l < LD_UNARY ? l : LD_UNARY - 1u], l < k, &bits[i]);
+            ld_enc_bit(&rc, &un[l < LD_UNARY ? l : LD_UNARY - 1u], l < k, &bits[i]);
           if (k >= 1) {
             unsigned b1 = (mag >> (k - 1u)) & 1u;
-            wf_rc_enc_bit(&rc, &m.hi1[i][k], b1, &bits[i]);
+            ld_enc_bit(&rc, &m.hi1[i][k], b1, &bits[i]);
             if (k >= 2) {
-              wf_rc_enc_bit(&rc, &m.hi2[i][k][b1], (mag >> (k - 2u)) & 1u, &bits[i]);
+              ld_enc_bit(&rc, &m.hi2[i][k][b1], (mag >> (k - 2u)) & 1u, &bits[i]);
               if (k >= 3)
                 wf_rc_enc_direct(&rc, mag & ((1u << (k - 2u)) - 1u), k - 2u, &bits[i]);
             }
           }
-          wf_rc_enc_bit(&rc, &m.sign[i][sc[i]], q < 0, &bits[i]);
+          ld_enc_bit(&rc, &m.sign[i][sc[i]], q < 0, &bits[i]);
         }
         int64_t g = b + K * q;
         x->d[i] = (int32_t)(g - ld->base[j]);
@@ -471,7 +541,7 @@ static int decode_range(WfDecoder *dec, const WfDecodeCtx *c, uint32_t n0, uint3
     const uint32_t e = ld->offset[n + 1u] < v1 ? ld->offset[n + 1u] : v1;
     if (a >= e)
       continue;
-    const unsigned flag = wf_rc_dec_bit(&rc, &m.node[prev_flag], &side_bits);
+    const unsigned flag = ld_dec_bit(&rc, &m.node[prev_flag], &side_bits);
     prev_flag = flag;
     if (!flag) {
       skip_node(ld, a, e, fine, dec->scratch);
@@ -489,23 +559,23 @@ static int decode_range(WfDecoder *dec, const WfDecodeCtx *c, uint32_t n0, uint3
       for (unsigned i = 0; i < 3; i++) {
         const size_t j = 3u * (size_t)v + i;
         int64_t q = 0;
-        if (wf_rc_dec_bit(&rc, &m.zero[i][ctx[i]], &bits[i])) {
-          WfBitModel *un = m.unary[i][ctx[i]];
+        if (ld_dec_bit(&rc, &m.zero[i][ctx[i]], &bits[i])) {
+          LdBit *un = m.unary[i][ctx[i]];
           unsigned k = 0;
           while (k < LD_KMAX &&
-                 wf_rc_dec_bit(&rc, &un[k < LD_UNARY ? k : LD_UNARY - 1u], &bits[i]))
+                 ld_dec_bit(&rc, &un[k < LD_UNARY ? k : LD_UNARY - 1u], &bits[i]))
             k++;
           uint32_t mag = 1u << k;
           if (k >= 1) {
-            unsigned b1 = wf_rc_dec_bit(&rc, &m.hi1[i][k], &bits[i]);
+            unsigned b1 = ld_dec_bit(&rc, &m.hi1[i][k], &bits[i]);
             mag |= b1 << (k - 1u);
             if (k >= 2) {
-              mag |= wf_rc_dec_bit(&rc, &m.hi2[i][k][b1], &bits[i]) << (k - 2u);
+              mag |= ld_dec_bit(&rc, &m.hi2[i][k][b1], &bits[i]) << (k - 2u);
               if (k >= 3)
                 mag |= wf_rc_dec_direct(&rc, k - 2u, &bits[i]);
             }
           }
-          q = wf_rc_dec_bit(&rc, &m.sign[i][sc[i]], &bits[i]) ? -(int64_t)mag : (int64_t)mag;
+          q = ld_dec_bit(&rc, &m.sign[i][sc[i]], &bits[i]) ? -(int64_t)mag : (int64_t)mag;
         }
         /* The encoder keeps |g| <= GRID_MAX; a decoder whose base drifted
          * after a loss may leave the grid: held at its edge, not

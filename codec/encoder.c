@@ -54,10 +54,12 @@ static int params_valid(const WfEncoderParams *p)
 #define SLICE_OVERHEAD_MAX \
   (WF_SLICE_HEADER_SIZE + TABLE_NODE_MAX_BYTES + 2u + WF_RC_FLUSH_BYTES + 5u)
 
-static size_t compute_bound(const WfScene *scene, uint32_t max_slice)
+static size_t compute_bound(const WfScene *scene, const WfProfileOps *ops, uint32_t max_slice)
 {
-  size_t bits = (size_t)scene->num_nodes * WF_RC_BIT_MAX_BITS +
-                (size_t)scene->num_vertices * VERTEX_MAX_BITS;
+  const size_t node_bits = ops->node_max_bits ? ops->node_max_bits : WF_RC_BIT_MAX_BITS;
+  const size_t vertex_bits = ops->vertex_max_bits ? ops->vertex_max_bits : VERTEX_MAX_BITS;
+  size_t bits =
+      (size_t)scene->num_nodes * node_bits + (size_t)scene->num_vertices * vertex_bits;
   size_t b = WF_FRAME_HEADER_SIZE + (size_t)scene->num_nodes * TABLE_NODE_MAX_BYTES +
              (bits + 7u) / 8u + WF_RC_FLUSH_BYTES + 4u;
   if (max_slice) {
@@ -112,8 +114,8 @@ WfEncoder *wf_encoder_new(const WfScene *scene, const WfEncoderParams *params, i
   wf_scene_reference_frame(scene, enc->ref);
   memcpy(enc->recon, enc->ref, nf * sizeof(float));
   enc->log2 = wf_rc_log2();
-  enc->bound = compute_bound(scene, 0);
   enc->ops = wf_profile_ops(params->profile);
+  enc->bound = compute_bound(scene, enc->ops, 0);
   if (enc->ops->enc_init && enc->ops->enc_init(enc))
     goto fail;
   enc->slice_ratio[0] = enc->slice_ratio[1] = 1.0;
@@ -229,7 +231,7 @@ int wf_encoder_set_max_slice_bytes(WfEncoder *enc, uint32_t bytes)
   if (!enc || (bytes != 0 && (bytes < WF_SLICE_BYTES_MIN || bytes > WF_SLICE_BYTES_MAX)))
     return WF_ERR_BAD_ARG;
   enc->max_slice = bytes;
-  enc->bound = compute_bound(enc->scene, bytes);
+  enc->bound = compute_bound(enc->scene, enc->ops, bytes);
   return WF_OK;
 }
 

@@ -169,6 +169,9 @@ struct WfProfileOps {
   int step_version;       /* its P-frames may be WF_FRAME_VERSION_STEP */
   int max_error;          /* it codes to WfEncoderParams.max_error */
   size_t slice_table_min; /* bytes every table-carrying slice holds */
+  /* Worst case of the range-coded body: bits of one node's flag and of one
+   * vertex (0: the shared coder's, encoder.c). */
+  unsigned node_max_bits, vertex_max_bits;
   /* The profile's own state on the encoder and decoder; NULL when it has
    * none. */
   int (*enc_init)(WfEncoder *enc);

@@ -107,6 +107,13 @@ static inline void set_mode(WfLowDelay *ld, unsigned code)
  * of 2^-12, which stays within [2, 4093]. */
 #define LD_FAST 3u
 #define LD_SLOW 6u
+/* One decision costs at most log2(4096 / 2) bits; a sample at most the
+ * zero flag, LD_KMAX unary decisions, hi1, hi2, the sign and LD_KMAX - 2
+ * direct bits; a vertex three samples and, at most, a block's mode symbol
+ * (the frame bound, wf_encoder_frame_bound). */
+#define LD_BIT_MAX_BITS 11u
+#define LD_SAMPLE_MAX_BITS ((LD_KMAX + 4u) * LD_BIT_MAX_BITS + LD_KMAX - 2u)
+#define LD_VERTEX_MAX_BITS (3u * LD_SAMPLE_MAX_BITS + WF_RC_SYM_MAX_BITS)
 typedef struct LdBit {
   uint16_t f, s;
   uint16_t n;
@@ -1029,6 +1036,8 @@ const WfProfileOps wf_profile_lowdelay = {
     .step_version = 1,
     .max_error = 1,
     .slice_table_min = STEP_BYTES,
+    .node_max_bits = LD_BIT_MAX_BITS,
+    .vertex_max_bits = LD_VERTEX_MAX_BITS,
     .enc_init = enc_init,
     .enc_free = enc_free,
     .dec_init = NULL, /* the state comes with the first low-delay frame */

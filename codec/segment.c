@@ -15,6 +15,7 @@
 
 #define SEG_PROFILE 3u
 #define SEG_VERSION 1u
+#define NVEC (2u * WF_SEGMENT_MAX_COMPONENTS)
 #define BASIS_FIXED 16u /* header, flags, prev id, K, U, F, coefficient step */
 #define FLAG_KEY 1u
 #define UPDATE_FIXED 5u /* slot, size */
@@ -31,7 +32,15 @@
 #define SHAPE_BUDGET 0.25
 #define COEF_BUDGET 0.1
 
-static const uint32_t candidates[] = {0, 1, 2, 3, 4, 6, 8, 11, 16, 22, 32, 45, 64};
+/* The encoder's search (code_segment, docs/segment-mode.md "Speed"): the
+ * numbers of new components it tries, each estimated on the segment's
+ * first ESTIMATE_FRAMES frames; the low-delay profile alone is coded in
+ * full beside the choice when its estimate is within FALLBACK_MARGIN of
+ * the choice's. Chosen by measurement. */
+#define ESTIMATE_FRAMES 6u
+#define FALLBACK_MARGIN 1.25
+
+static const uint32_t candidates[] = {0, 3, 11, 22, 45, 64};
 
 typedef struct Queue {
   uint8_t *buf;
@@ -72,10 +81,16 @@ struct WfSegmentEncoder {
   size_t csize[WF_SEGMENT_MAX_COMPONENTS];
   int cvalid[WF_SEGMENT_MAX_COMPONENTS];
   Queue q[2];
-  double sse; /* of the last trial */
+  double sse, bytes; /* of the last trial */
+  double est0;       /* the estimated cost of no basis */
   unsigned qcur;
   uint32_t qnext;
   double m[WF_SEGMENT_MAX_COMPONENTS * WF_SEGMENT_MAX_COMPONENTS];
+  /* per search: the dot products of its vectors (NVEC: the k0 slots, then
+   * the new shapes) with each other and with the held frames'
+   * displacements, computed once; valid when the flag is set */
+  double *vdot, *fdot;
+  uint8_t *vvalid, *fvalid;
 };
 
 struct WfSegmentDecoder {
@@ -257,6 +272,10 @@ void wf_segment_encoder_free(WfSegmentEncoder *enc)
     free(enc->bshape[j]);
     free(enc->cbytes[j]);
   }
+  free(enc->vdot);
+  free(enc->fdot);
+  free(enc->vvalid);
+  free(enc->fvalid);
   free(enc->q[0].buf);
   free(enc->q[1].buf);
   free(enc);
@@ -311,8 +330,12 @@ WfSegmentEncoder *wf_segment_encoder_new(const WfScene *scene, const WfSegmentPa
   e->evec = malloc(F * F * sizeof(double));
   e->eval = malloc(F * sizeof(double));
   e->coef = malloc(F * WF_SEGMENT_MAX_COMPONENTS * sizeof(double));
+  e->vdot = malloc(NVEC * NVEC * sizeof(double));
+  e->fdot = malloc(NVEC * F * sizeof(double));
+  e->vvalid = malloc(NVEC * NVEC);
+  e->fvalid = malloc(NVEC * F);
   if (!e->ref || !e->ldbuf || !e->frames || !e->resid || !e->target || !e->pred || !e->gram ||
-      !e->evec || !e->eval || !e->coef)
+      !e->evec || !e->eval || !e->coef || !e->vdot || !e->fdot || !e->vvalid || !e->fvalid)
     goto fail;
   for (uint32_t j = 0; j < params->max_components; j++) {
     e->slot[j] = malloc(e->n3 * sizeof(float));
@@ -366,18 +389,28 @@ int wf_segment_encoder_next(WfSegmentEncoder *enc, uint8_t *out, size_t capacity
   return WF_OK;
 }
 
-/* Least squares on the k vectors b: e->m gets the Cholesky factor of
- * B^T B; a vector (numerically) dependent on the ones before it gets a
- * zero row and the coefficient 0. */
-static void ls_setup(WfSegmentEncoder *e, const float *const *b, uint32_t k)
+static double dot(const float *a, const float *b, size_t n)
+{
+  double s = 0.0;
+  for (size_t x = 0; x < n; x++)
+    s += (double)a[x] * (double)b[x];
+  return s;
+}
+
+/* Least squares on the k vectors b (search vector numbers v): e->m gets
+ * the Cholesky factor of B^T B; a vector (numerically) dependent on the
+ * ones before it gets a zero row and the coefficient 0. */
+static void ls_setup(WfSegmentEncoder *e, const float *const *b, const uint32_t *v, uint32_t k)
 {
   double *m = e->m;
   for (uint32_t i = 0; i < k; i++)
     for (uint32_t j = 0; j <= i; j++) {
-      double s = 0.0;
-      for (size_t x = 0; x < e->n3; x++)
-        s += (double)b[i][x] * (double)b[j][x];
-      m[i * k + j] = m[j * k + i] = s;
+      size_t x = (size_t)v[i] * NVEC + v[j];
+      if (!e->vvalid[x]) {
+        e->vdot[x] = e->vdot[(size_t)v[j] * NVEC + v[i]] = dot(b[i], b[j], e->n3);
+        e->vvalid[x] = e->vvalid[(size_t)v[j] * NVEC + v[i]] = 1;
+      }
+      m[i * k + j] = m[j * k + i] = e->vdot[x];
     }
   for (uint32_t j = 0; j < k; j++) {
     double d = m[j * k + j], d0 = d;
@@ -416,15 +449,18 @@ static void chol_solve(const double *m, uint32_t k, double *c)
   }
 }
 
-/* The coefficients c (k) of frame d on the basis of ls_setup. */
-static void ls_solve(const WfSegmentEncoder *e, const float *const *b, uint32_t k,
-                     const float *d, double *c)
+/* The coefficients c (k) of held frame t, displacement d, on the basis of
+ * ls_setup. */
+static void ls_solve(WfSegmentEncoder *e, const float *const *b, const uint32_t *v, uint32_t k,
+                     uint32_t t, const float *d, double *c)
 {
   for (uint32_t j = 0; j < k; j++) {
-    double s = 0.0;
-    for (size_t x = 0; x < e->n3; x++)
-      s += (double)b[j][x] * (double)d[x];
-    c[j] = s;
+    size_t x = (size_t)v[j] * e->p.frames + t;
+    if (!e->fvalid[x]) {
+      e->fdot[x] = dot(b[j], d, e->n3);
+      e->fvalid[x] = 1;
+    }
+    c[j] = e->fdot[x];
   }
   chol_solve(e->m, k, c);
 }
@@ -470,8 +506,11 @@ static int code_shape(WfSegmentEncoder *e, uint32_t j, uint32_t F)
   return WF_OK;
 }
 
-/* One way of coding the held segment: n new components (0..), into q. */
-static int trial(WfSegmentEncoder *e, int key, uint32_t k0, uint32_t n, Queue *q)
+/* One way of coding the held segment: n new components (0..), into q;
+ * with nf < F only the first nf frames (>= 2), e->sse and e->bytes then
+ * the estimates for the whole segment: the first frame (the residual's
+ * I-frame) as it is, the others scaled (q is no stream). */
+static int trial(WfSegmentEncoder *e, int key, uint32_t k0, uint32_t n, uint32_t nf, Queue *q)
 {
   const uint32_t F = e->held, kmax = e->p.max_components;
   const size_t n3 = e->n3;
@@ -489,11 +528,13 @@ static int trial(WfSegmentEncoder *e, int key, uint32_t k0, uint32_t n, Queue *q
     q->src[s] = (s < k0 && !dropped[s]) ? -1 : (int)next++;
   q->k = k1;
   const float *b[WF_SEGMENT_MAX_COMPONENTS];
+  uint32_t vec[WF_SEGMENT_MAX_COMPONENTS];
   int st;
   for (uint32_t s = 0; s < k1; s++) {
     if (q->src[s] >= 0 && (st = code_shape(e, (uint32_t)q->src[s], F)))
       return st;
     b[s] = q->src[s] < 0 ? e->slot[s] : e->cshape[q->src[s]];
+    vec[s] = q->src[s] < 0 ? s : k0 + (uint32_t)q->src[s];
   }
   const uint8_t id = (uint8_t)(e->basis_id + (e->segments ? 1u : 0u));
   const float step = (float)(2.0 * COEF_BUDGET * (double)e->err / (double)e->amp);
@@ -536,17 +577,18 @@ static int trial(WfSegmentEncoder *e, int key, uint32_t k0, uint32_t n, Queue *q
   q->off[1] = q->size = pos;
   q->n = 1;
   /* the frames */
-  ls_setup(e, b, k1);
+  ls_setup(e, b, vec, k1);
   wf_encoder_reset(e->res);
   e->sse = 0.0;
   int32_t sym[WF_SEGMENT_MAX_COMPONENTS];
   double c[WF_SEGMENT_MAX_COMPONENTS];
-  for (uint32_t t = 0; t < F; t++) {
+  double sse0 = 0.0;
+  for (uint32_t t = 0; t < nf; t++) {
     const float *x = e->frames + t * n3;
     float *dsp = e->target;
     for (size_t i = 0; i < n3; i++)
       dsp[i] = x[i] - e->ref[i];
-    ls_solve(e, b, k1, dsp, c);
+    ls_solve(e, b, vec, k1, t, dsp, c);
     for (uint32_t j = 0; j < k1; j++) {
       double v = c[j] / (double)step;
       v = v > COEF_LIMIT ? COEF_LIMIT : v < -COEF_LIMIT ? -COEF_LIMIT : v;
@@ -584,24 +626,41 @@ static int trial(WfSegmentEncoder *e, int key, uint32_t k0, uint32_t n, Queue *q
     q->size += pos;
     q->n++;
     q->off[q->n] = q->size;
+    if (t == 0)
+      sse0 = e->sse;
   }
+  const double scale = nf > 1 ? (double)(F - 1) / (double)(nf - 1) : 1.0;
+  e->sse = sse0 + (e->sse - sse0) * scale;
+  e->bytes = (double)q->off[2] + (double)(q->size - q->off[2]) * scale;
   return WF_OK;
 }
 
-/* The residual of the held frames on the first k0 slots, its PCA, and the
- * trials of n new components on it; a trial better than *best_cost so far
- * becomes *best (its new shapes copied to e->bshape). */
-static int search(WfSegmentEncoder *e, int key, uint32_t k0, unsigned *best, double *best_cost)
+/* The Lagrangian of the rate-distortion cost SSE + lambda * bits: the
+ * slope of a uniform quantiser of step 2 max_error (2 ln 2 step^2 / 12 per
+ * bit). */
+static double lambda_of(const WfSegmentEncoder *e)
 {
-  const uint32_t F = e->held, kmax = e->p.max_components;
+  return 2.0 * log(2.0) * 4.0 * (double)e->err * (double)e->err / 12.0;
+}
+
+/* The residual of the held frames on the first k0 slots (what dropping
+ * each slot would cost in e->energy) and its PCA (e->eval, e->evec); the
+ * search's caches emptied. */
+static void residual_pca(WfSegmentEncoder *e, uint32_t k0)
+{
+  const uint32_t F = e->held;
   const size_t n3 = e->n3;
   const float *b[WF_SEGMENT_MAX_COMPONENTS];
+  uint32_t vec[WF_SEGMENT_MAX_COMPONENTS];
+  memset(e->vvalid, 0, NVEC * NVEC);
+  memset(e->fvalid, 0, NVEC * (size_t)e->p.frames);
   for (uint32_t s = 0; s < k0; s++) {
     b[s] = e->slot[s];
+    vec[s] = s;
     e->energy[s] = 0.0;
   }
   if (k0)
-    ls_setup(e, b, k0);
+    ls_setup(e, b, vec, k0);
   for (uint32_t t = 0; t < F; t++) {
     float *r = e->resid + t * n3;
     const float *x = e->frames + t * n3;
@@ -610,7 +669,7 @@ static int search(WfSegmentEncoder *e, int key, uint32_t k0, unsigned *best, dou
     if (!k0)
       continue;
     double *c = e->coef + t * WF_SEGMENT_MAX_COMPONENTS;
-    ls_solve(e, b, k0, r, c);
+    ls_solve(e, b, vec, k0, t, r, c);
     for (uint32_t s = 0; s < k0; s++) {
       e->energy[s] += c[s] * c[s];
       for (size_t i = 0; i < n3; i++)
@@ -635,26 +694,45 @@ static int search(WfSegmentEncoder *e, int key, uint32_t k0, unsigned *best, dou
       e->gram[s * F + t] = e->gram[t * F + s] = g;
     }
   wf_pca_jacobi(e->gram, F, e->eval, e->evec);
+  for (unsigned j = 0; j < WF_SEGMENT_MAX_COMPONENTS; j++)
+    e->cvalid[j] = 0;
+}
+
+/* The residual of the held frames on the first k0 slots, its PCA, and the
+ * trials of cand[0..ncand-1] new components on it (nf as in trial).
+ * A trial better than *best_cost so far sets *best_n and, coded in full
+ * (nf = F), becomes the queue *best (its new shapes copied to
+ * e->bshape). Every candidate is tried: the cost is not convex in it
+ * (stopping after two in a row that cost more lost 27 % on horse-gallop). */
+static int search(WfSegmentEncoder *e, int key, uint32_t k0, uint32_t nf, int reuse,
+                  const uint32_t *cand, size_t ncand, unsigned *best, double *best_cost,
+                  uint32_t *best_n)
+{
+  const uint32_t F = e->held, kmax = e->p.max_components;
+  const size_t n3 = e->n3;
+  if (!reuse)
+    residual_pca(e, k0);
   uint32_t nmax = 0;
   while (nmax < F && nmax < kmax && e->eval[nmax] > 1e-18 * (e->eval[0] > 0 ? e->eval[0] : 1))
     nmax++;
-  for (unsigned j = 0; j < WF_SEGMENT_MAX_COMPONENTS; j++)
-    e->cvalid[j] = 0;
-  /* the number of new components by measurement (every candidate: the
-   * cost is not convex in it): the least rate-distortion
-   * cost SSE + lambda * bits, lambda the slope of a uniform quantiser of
-   * step 2 max_error (2 ln 2 step^2 / 12 per bit) */
-  const double lambda = 2.0 * log(2.0) * 4.0 * (double)e->err * (double)e->err / 12.0;
+  /* the number of new components by measurement: the least
+   * rate-distortion cost SSE + lambda * bits */
+  const double lambda = lambda_of(e);
   int st;
   unsigned trying = *best ^ 1u;
-  for (size_t ci = 0; ci < sizeof(candidates) / sizeof(candidates[0]); ci++) {
-    if (candidates[ci] > nmax)
+  for (size_t ci = 0; ci < ncand; ci++) {
+    if (cand[ci] > nmax)
       break;
-    if ((st = trial(e, key, k0, candidates[ci], &e->q[trying])))
+    if ((st = trial(e, key, k0, cand[ci], nf, &e->q[trying])))
       return st;
-    double cost = e->sse + lambda * 8.0 * (double)e->q[trying].size;
+    double cost = e->sse + lambda * 8.0 * e->bytes;
+    if (!k0 && !cand[ci])
+      e->est0 = cost;
     if (cost < *best_cost) {
       *best_cost = cost;
+      *best_n = cand[ci];
+      if (nf < F)
+        continue;
       *best = trying;
       const Queue *q = &e->q[trying];
       for (uint32_t s = 0; s < q->k; s++)
@@ -671,12 +749,35 @@ static int code_segment(WfSegmentEncoder *e)
   const int key =
       e->segments == 0 || (e->p.key_segments && e->segments % e->p.key_segments == 0);
   unsigned best = e->qcur;
-  double best_cost = HUGE_VAL;
+  double best_cost = HUGE_VAL, est = HUGE_VAL;
+  e->est0 = HUGE_VAL;
+  const size_t ncand = sizeof(candidates) / sizeof(candidates[0]);
   /* a fresh basis (a key unit), and unless one is due the basis carried
-   * over with new components */
-  int st = search(e, 1, 0, &best, &best_cost);
-  if (!st && !key && e->k)
-    st = search(e, 0, e->k, &best, &best_cost);
+   * over with new components, each estimated on the first ESTIMATE_FRAMES
+   * frames; the best of them coded in full */
+  uint32_t n = 0, nf = e->held > ESTIMATE_FRAMES ? ESTIMATE_FRAMES : e->held;
+  int fresh = 1;
+  int st = search(e, 1, 0, nf, 0, candidates, ncand, &best, &est, &n);
+  if (!st && !key && e->k) {
+    double before = est;
+    st = search(e, 0, e->k, nf, 0, candidates, ncand, &best, &est, &n);
+    fresh = est >= before;
+  }
+  /* the last search's PCA and shapes are still there */
+  if (!st && nf < e->held) {
+    uint32_t chosen = n;
+    st = search(e, fresh, fresh ? 0 : e->k, e->held, fresh == (key || !e->k), &chosen, 1,
+                &best, &best_cost, &n);
+    /* and the low-delay profile alone, coded in full, when that was not
+     * the choice: the estimate is least sure between the two */
+    if (!st &&
+        (best_cost == HUGE_VAL || ((chosen || !fresh) && e->est0 < FALLBACK_MARGIN * est))) {
+      unsigned other = best ^ 1u;
+      if (!(st = trial(e, 1, 0, 0, e->held, &e->q[other])) &&
+          e->sse + lambda_of(e) * 8.0 * e->bytes < best_cost)
+        best = other;
+    }
+  }
   if (st)
     return st;
   /* commit the chosen basis */

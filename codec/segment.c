@@ -33,14 +33,16 @@
 #define COEF_BUDGET 0.1
 
 /* The encoder's search (code_segment, docs/segment-mode.md "Speed"): the
- * numbers of new components it tries, each estimated on the segment's
- * first ESTIMATE_FRAMES frames; the low-delay profile alone is coded in
- * full beside the choice when its estimate is within FALLBACK_MARGIN of
- * the choice's. Chosen by measurement. */
-#define ESTIMATE_FRAMES 6u
+ * numbers of new components it tries, each estimated on ESTIMATE_FRAMES
+ * of the segment's frames in ESTIMATE_BLOCKS runs spread over it (trial);
+ * the low-delay profile alone is coded in full beside the choice when its
+ * estimate is within FALLBACK_MARGIN of the choice's. Chosen by
+ * measurement. */
+#define ESTIMATE_BLOCKS 3u
+#define ESTIMATE_FRAMES 9u
 #define FALLBACK_MARGIN 1.25
 
-static const uint32_t candidates[] = {0, 3, 11, 22, 45, 64};
+static const uint32_t candidates[] = {0, 1, 2, 3, 4, 6, 11, 22, 45, 64};
 
 typedef struct Queue {
   uint8_t *buf;
@@ -507,9 +509,8 @@ static int code_shape(WfSegmentEncoder *e, uint32_t j, uint32_t F)
 }
 
 /* One way of coding the held segment: n new components (0..), into q;
- * with nf < F only the first nf frames (>= 2), e->sse and e->bytes then
- * the estimates for the whole segment: the first frame (the residual's
- * I-frame) as it is, the others scaled (q is no stream). */
+ * with nf < F only nf of the frames (in ESTIMATE_BLOCKS runs), e->sse and
+ * e->bytes then the estimates for the whole segment (q is no stream). */
 static int trial(WfSegmentEncoder *e, int key, uint32_t k0, uint32_t n, uint32_t nf, Queue *q)
 {
   const uint32_t F = e->held, kmax = e->p.max_components;
@@ -582,56 +583,75 @@ static int trial(WfSegmentEncoder *e, int key, uint32_t k0, uint32_t n, uint32_t
   e->sse = 0.0;
   int32_t sym[WF_SEGMENT_MAX_COMPONENTS];
   double c[WF_SEGMENT_MAX_COMPONENTS];
-  double sse0 = 0.0;
-  for (uint32_t t = 0; t < nf; t++) {
-    const float *x = e->frames + t * n3;
-    float *dsp = e->target;
-    for (size_t i = 0; i < n3; i++)
-      dsp[i] = x[i] - e->ref[i];
-    ls_solve(e, b, vec, k1, t, dsp, c);
-    for (uint32_t j = 0; j < k1; j++) {
-      double v = c[j] / (double)step;
-      v = v > COEF_LIMIT ? COEF_LIMIT : v < -COEF_LIMIT ? -COEF_LIMIT : v;
-      sym[j] = (int32_t)lround(v);
+  /* an estimate codes ESTIMATE_BLOCKS runs of frames spread over the
+   * segment, each from an I-frame; the first frame counts once, the later
+   * runs' I-frames not at all, the other frames for the segment's */
+  const uint32_t nblk = nf < F ? ESTIMATE_BLOCKS : 1u,
+                 blen = nf < F ? nf / ESTIMATE_BLOCKS : F;
+  double sse0 = 0.0, sse_skip = 0.0, bytes_skip = 0.0;
+  uint32_t counted = 0;
+  for (uint32_t bk = 0; bk < nblk; bk++) {
+    const uint32_t start = nblk > 1 ? (uint32_t)((uint64_t)(F - blen) * bk / (nblk - 1)) : 0u;
+    if (bk)
+      wf_encoder_reset(e->res);
+    for (uint32_t t = start; t < start + blen; t++) {
+      const double sse_before = e->sse;
+      const size_t size_before = q->size;
+      const float *x = e->frames + t * n3;
+      float *dsp = e->target;
+      for (size_t i = 0; i < n3; i++)
+        dsp[i] = x[i] - e->ref[i];
+      ls_solve(e, b, vec, k1, t, dsp, c);
+      for (uint32_t j = 0; j < k1; j++) {
+        double v = c[j] / (double)step;
+        v = v > COEF_LIMIT ? COEF_LIMIT : v < -COEF_LIMIT ? -COEF_LIMIT : v;
+        sym[j] = (int32_t)lround(v);
+      }
+      predict(b, k1, sym, step, n3, e->pred);
+      for (size_t i = 0; i < n3; i++)
+        e->target[i] = (float)((double)x[i] - e->pred[i]);
+      size_t rn = 0;
+      if ((st = wf_encoder_encode(e->res, e->target, e->ldbuf, e->ld_bound, &rn, NULL)))
+        return st;
+      const float *rec = wf_encoder_reconstruction(e->res);
+      for (size_t i = 0; i < n3; i++) {
+        double o = (double)(float)(e->pred[i] + (double)rec[i]) - (double)x[i];
+        e->sse += o * o;
+      }
+      if ((st = queue_reserve(q, WF_FRAME_HEADER_SIZE + 1u + VARINT_MAX * k1 + 4u + rn)))
+        return st;
+      p = q->buf + q->size;
+      write_header(p, WF_SEGMENT_UNIT_FRAME, e->number + t, e->checksum16, id);
+      p[6] = (uint8_t)k1;
+      pos = 7;
+      for (uint32_t j = 0; j < k1; j++)
+        pos += put_varint(p + pos, sym[j]);
+      wf_put_le32(p + pos, (uint32_t)rn);
+      memcpy(p + pos + 4, e->ldbuf, rn);
+      pos += 4 + rn;
+      WfSegmentUnit *u = &q->unit[q->n];
+      memset(u, 0, sizeof(*u));
+      u->type = WF_SEGMENT_UNIT_FRAME;
+      u->number = (e->number + t) & 0xFFFFu;
+      u->basis_id = id;
+      u->components = k1;
+      u->bytes = pos;
+      q->size += pos;
+      q->n++;
+      q->off[q->n] = q->size;
+      if (t == 0) {
+        sse0 = e->sse;
+      } else if (t == start) {
+        sse_skip += e->sse - sse_before;
+        bytes_skip += (double)(q->size - size_before);
+      } else {
+        counted++;
+      }
     }
-    predict(b, k1, sym, step, n3, e->pred);
-    for (size_t i = 0; i < n3; i++)
-      e->target[i] = (float)((double)x[i] - e->pred[i]);
-    size_t rn = 0;
-    if ((st = wf_encoder_encode(e->res, e->target, e->ldbuf, e->ld_bound, &rn, NULL)))
-      return st;
-    const float *rec = wf_encoder_reconstruction(e->res);
-    for (size_t i = 0; i < n3; i++) {
-      double o = (double)(float)(e->pred[i] + (double)rec[i]) - (double)x[i];
-      e->sse += o * o;
-    }
-    if ((st = queue_reserve(q, WF_FRAME_HEADER_SIZE + 1u + VARINT_MAX * k1 + 4u + rn)))
-      return st;
-    p = q->buf + q->size;
-    write_header(p, WF_SEGMENT_UNIT_FRAME, e->number + t, e->checksum16, id);
-    p[6] = (uint8_t)k1;
-    pos = 7;
-    for (uint32_t j = 0; j < k1; j++)
-      pos += put_varint(p + pos, sym[j]);
-    wf_put_le32(p + pos, (uint32_t)rn);
-    memcpy(p + pos + 4, e->ldbuf, rn);
-    pos += 4 + rn;
-    WfSegmentUnit *u = &q->unit[q->n];
-    memset(u, 0, sizeof(*u));
-    u->type = WF_SEGMENT_UNIT_FRAME;
-    u->number = (e->number + t) & 0xFFFFu;
-    u->basis_id = id;
-    u->components = k1;
-    u->bytes = pos;
-    q->size += pos;
-    q->n++;
-    q->off[q->n] = q->size;
-    if (t == 0)
-      sse0 = e->sse;
   }
-  const double scale = nf > 1 ? (double)(F - 1) / (double)(nf - 1) : 1.0;
-  e->sse = sse0 + (e->sse - sse0) * scale;
-  e->bytes = (double)q->off[2] + (double)(q->size - q->off[2]) * scale;
+  const double scale = counted ? (double)(F - 1) / (double)counted : 1.0;
+  e->sse = sse0 + (e->sse - sse0 - sse_skip) * scale;
+  e->bytes = (double)q->off[2] + ((double)(q->size - q->off[2]) - bytes_skip) * scale;
   return WF_OK;
 }
 
@@ -753,8 +773,8 @@ static int code_segment(WfSegmentEncoder *e)
   e->est0 = HUGE_VAL;
   const size_t ncand = sizeof(candidates) / sizeof(candidates[0]);
   /* a fresh basis (a key unit), and unless one is due the basis carried
-   * over with new components, each estimated on the first ESTIMATE_FRAMES
-   * frames; the best of them coded in full */
+   * over with new components, each estimated on ESTIMATE_FRAMES frames;
+   * the best of them coded in full */
   uint32_t n = 0, nf = e->held > ESTIMATE_FRAMES ? ESTIMATE_FRAMES : e->held;
   int fresh = 1;
   int st = search(e, 1, 0, nf, 0, candidates, ncand, &best, &est, &n);

@@ -149,3 +149,8 @@ test('segment', executable('test_segment', 'test_segment.c', dependencies : wfco
   env : test_env, suite : 'core', timeout : 300)
 test('segment_tool', find_program('test_segment_tool.sh'), env : test_env, suite : 'tools',
   timeout : 300, depends : [wfcodec])
+
+# --- the segment encoder's search: both sides of the estimate's threshold,
+# a basis where it pays and none where it cannot
+test('segment_search', executable('test_segment_search', 'test_segment_search.c',
+    dependencies : wfcore_dep), env : test_env, suite : 'core', timeout : 300)

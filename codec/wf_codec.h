@@ -665,9 +665,10 @@ void wf_segment_params_default(WfSegmentParams *params);
 /* An encoder for a scene, which must outlive it. NULL with *status
  * WF_ERR_BAD_ARG (a parameter out of range) or WF_ERR_NOMEM. Memory: about
  * 2 * frames + 3 * max_components frames of the model, max_components
- * coded shapes and two segments' units. Coding a segment tries up to 26
- * ways of coding it (docs/segment-mode.md): about 20 times the low-delay
- * profile's encoding time. */
+ * coded shapes and two segments' units. Coding a segment estimates up to
+ * 20 ways of coding it on 9 of its frames and codes one or two in full
+ * (docs/segment-mode.md): about 10 times the low-delay profile's encoding
+ * time. */
 WfSegmentEncoder *wf_segment_encoder_new(const WfScene *scene, const WfSegmentParams *params,
                                          int *status);
 /* NULL is a no-op. */

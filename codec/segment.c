@@ -212,17 +212,23 @@ static int get_varint(const uint8_t *p, size_t size, size_t *pos, int32_t *v)
 static void predict(const float *const *b, uint32_t k, const int32_t *sym, float step,
                     size_t n3, double *pred)
 {
-  for (size_t i = 0; i < n3; i++)
-    pred[i] = 0.0;
-  for (uint32_t j = 0; j < k; j++) {
-    double c = (double)sym[j] * (double)step;
-    if (sym[j] == 0)
-      continue;
-    const float *bj = b[j];
-    for (size_t i = 0; i < n3; i++) {
-      double t = c * (double)bj[i];
-      pred[i] = pred[i] + t;
+  /* sample by sample (the same operations in the same order as slot by
+   * slot, without streaming pred once per slot) */
+  const float *bj[WF_SEGMENT_MAX_COMPONENTS];
+  double c[WF_SEGMENT_MAX_COMPONENTS];
+  uint32_t nz = 0;
+  for (uint32_t j = 0; j < k; j++)
+    if (sym[j] != 0) {
+      c[nz] = (double)sym[j] * (double)step;
+      bj[nz++] = b[j];
     }
+  for (size_t i = 0; i < n3; i++) {
+    double p = 0.0;
+    for (uint32_t j = 0; j < nz; j++) {
+      double t = c[j] * (double)bj[j][i];
+      p = p + t;
+    }
+    pred[i] = p;
   }
 }
 

@@ -169,3 +169,8 @@ test('ratecontrol_loss', executable('test_ratecontrol_loss', 'test_ratecontrol_l
 # shared data or a peer's library)
 test('bench_peers', find_program('test_peers.sh'), env : test_env, suite : 'tools',
   timeout : 600, depends : [wfcodec] + bench_peer_exes)
+
+# --- the segment encoder's search: both sides of the estimate's threshold,
+# a basis where it pays and none where it cannot
+test('segment_search', executable('test_segment_search', 'test_segment_search.c',
+    dependencies : wfcore_dep), env : test_env, suite : 'core', timeout : 300)

@@ -377,50 +377,6 @@ gst_wf_dec_get_property (GObject *object, guint prop_id, GValue *value,
   }
 }
 
-/* The pool of decoded buffers: size bytes each, recycled once downstream
- * drops them (nothing allocated per frame once it holds enough); replaced
- * when the size changes. */
-static void
-gst_wf_dec_clear_pool (GstWfDec *self)
-{
-  if (self->pool) {
-    gst_buffer_pool_set_active (self->pool, FALSE);
-    gst_object_unref (self->pool);
-    self->pool = NULL;
-  }
-  self->pool_size = 0;
-}
-
-static GstBuffer *
-gst_wf_dec_acquire (GstWfDec *self, gsize size, GstMapInfo *map)
-{
-  GstBuffer *buf = NULL;
-
-  if (!self->pool || self->pool_size != size) {
-    GstStructure *config;
-
-    gst_wf_dec_clear_pool (self);
-    self->pool = gst_buffer_pool_new ();
-    config = gst_buffer_pool_get_config (self->pool);
-    /* at least two (one downstream, one being filled), no upper bound:
-     * acquiring never waits for downstream */
-    gst_buffer_pool_config_set_params (config, NULL, (guint) size, 2, 0);
-    if (size > G_MAXUINT || !gst_buffer_pool_set_config (self->pool, config)
-        || !gst_buffer_pool_set_active (self->pool, TRUE)) {
-      gst_wf_dec_clear_pool (self);
-      return NULL;
-    }
-    self->pool_size = size;
-  }
-  if (gst_buffer_pool_acquire_buffer (self->pool, &buf, NULL) != GST_FLOW_OK)
-    return NULL;
-  if (!gst_buffer_map (buf, map, GST_MAP_WRITE)) {
-    gst_buffer_unref (buf);
-    return NULL;
-  }
-  return buf;
-}
-
 static void
 gst_wf_dec_clear (GstWfDec *self)
 {
@@ -429,7 +385,7 @@ gst_wf_dec_clear (GstWfDec *self)
   wf_scene_free (self->scene);
   self->scene = NULL;
   self->frame_bytes = 0;
-  gst_wf_dec_clear_pool (self);
+  wf_gst_out_pool_clear (&self->pool);
   self->caps_refused = FALSE;
 }
 
@@ -615,7 +571,8 @@ gst_wf_dec_conceal (GstWfDec *self, guint64 count)
   GST_OBJECT_UNLOCK (self);
   while (count-- > 0 && ret == GST_FLOW_OK) {
     GstMapInfo map;
-    GstBuffer *out = gst_wf_dec_acquire (self, self->frame_bytes, &map);
+    GstBuffer *out = wf_gst_out_pool_acquire (&self->pool, self->frame_bytes,
+        &map);
 
     if (!out)
       return GST_FLOW_ERROR;
@@ -949,7 +906,7 @@ gst_wf_dec_chain (GstPad *pad, GstObject *parent, GstBuffer *in)
   if (ret != GST_FLOW_OK)
     goto done;
 
-  out = gst_wf_dec_acquire (self, self->frame_bytes, &omap);
+  out = wf_gst_out_pool_acquire (&self->pool, self->frame_bytes, &omap);
   if (!out) {
     gst_buffer_unmap (in, &imap);
     goto map_failed;

@@ -4,6 +4,7 @@
 
 #include <gst/gst.h>
 #include "wireframe.h"
+#include "wfutil.h"
 
 G_BEGIN_DECLS
 
@@ -33,8 +34,7 @@ struct _GstWfDec
   WfDecoder *dec;
   gint fps_n, fps_d;
   gsize frame_bytes;
-  GstBufferPool *pool; /* output frames of pool_size bytes, recycled */
-  gsize pool_size;
+  WfGstOutPool pool;     /* output frames, recycled */
   guint32 model_tag;     /* low 16 bits of the model checksum */
   gboolean caps_refused; /* the last caps were beyond the limits */
   guint limit_warned;    /* refusal kinds posted on the bus (bits) */

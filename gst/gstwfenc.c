@@ -298,50 +298,6 @@ gst_wf_enc_get_property (GObject *object, guint prop_id, GValue *value,
   GST_OBJECT_UNLOCK (self);
 }
 
-/* The pool of output buffers: size bytes each, recycled once downstream
- * drops them (nothing allocated per frame once it holds enough); replaced
- * when the size changes. */
-static void
-gst_wf_enc_clear_pool (GstWfEnc *self)
-{
-  if (self->pool) {
-    gst_buffer_pool_set_active (self->pool, FALSE);
-    gst_object_unref (self->pool);
-    self->pool = NULL;
-  }
-  self->pool_size = 0;
-}
-
-static GstBuffer *
-gst_wf_enc_acquire (GstWfEnc *self, gsize size, GstMapInfo *map)
-{
-  GstBuffer *buf = NULL;
-
-  if (!self->pool || self->pool_size != size) {
-    GstStructure *config;
-
-    gst_wf_enc_clear_pool (self);
-    self->pool = gst_buffer_pool_new ();
-    config = gst_buffer_pool_get_config (self->pool);
-    /* at least two (one downstream, one being filled), no upper bound:
-     * acquiring never waits for downstream */
-    gst_buffer_pool_config_set_params (config, NULL, (guint) size, 2, 0);
-    if (size > G_MAXUINT || !gst_buffer_pool_set_config (self->pool, config)
-        || !gst_buffer_pool_set_active (self->pool, TRUE)) {
-      gst_wf_enc_clear_pool (self);
-      return NULL;
-    }
-    self->pool_size = size;
-  }
-  if (gst_buffer_pool_acquire_buffer (self->pool, &buf, NULL) != GST_FLOW_OK)
-    return NULL;
-  if (!gst_buffer_map (buf, map, GST_MAP_WRITE)) {
-    gst_buffer_unref (buf);
-    return NULL;
-  }
-  return buf;
-}
-
 static void
 gst_wf_enc_clear (GstWfEnc *self)
 {
@@ -353,7 +309,7 @@ gst_wf_enc_clear (GstWfEnc *self)
   wf_scene_free (self->scene);
   self->scene = NULL;
   self->frame_bytes = 0;
-  gst_wf_enc_clear_pool (self);
+  wf_gst_out_pool_clear (&self->pool);
   self->caps_pending = FALSE;
   GST_OBJECT_LOCK (self);
   self->fku_pending = FALSE;
@@ -669,7 +625,7 @@ gst_wf_enc_chain (GstPad *pad, GstObject *parent, GstBuffer *in)
     gst_buffer_unmap (in, &imap);
     goto wrong_size;
   }
-  out = gst_wf_enc_acquire (self, self->bound, &omap);
+  out = wf_gst_out_pool_acquire (&self->pool, self->bound, &omap);
   if (!out) {
     gst_buffer_unmap (in, &imap);
     goto map_failed;

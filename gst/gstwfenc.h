@@ -4,6 +4,7 @@
 
 #include <gst/gst.h>
 #include "wireframe.h"
+#include "wfutil.h"
 
 G_BEGIN_DECLS
 
@@ -36,8 +37,7 @@ struct _GstWfEnc
   gint fps_n, fps_d;
   gsize frame_bytes;
   gsize bound;
-  GstBufferPool *pool; /* output buffers of pool_size bytes, recycled */
-  gsize pool_size;
+  WfGstOutPool pool;     /* output buffers, recycled */
   gboolean caps_pending; /* levels changed: new caps before the I-frame */
   gboolean clip_warned;  /* the clipping warning was posted */
   gfloat cur_max_error;  /* max-error the encoder was last given */

@@ -109,3 +109,44 @@ wf_gst_push_key_request (GstPad *sinkpad, guint *count)
       gst_video_event_new_upstream_force_key_unit (GST_CLOCK_TIME_NONE, TRUE,
           ++*count));
 }
+
+void
+wf_gst_out_pool_clear (WfGstOutPool *p)
+{
+  if (p->pool) {
+    gst_buffer_pool_set_active (p->pool, FALSE);
+    gst_object_unref (p->pool);
+    p->pool = NULL;
+  }
+  p->size = 0;
+}
+
+GstBuffer *
+wf_gst_out_pool_acquire (WfGstOutPool *p, gsize size, GstMapInfo *map)
+{
+  GstBuffer *buf = NULL;
+
+  if (!p->pool || p->size != size) {
+    GstStructure *config;
+
+    wf_gst_out_pool_clear (p);
+    p->pool = gst_buffer_pool_new ();
+    config = gst_buffer_pool_get_config (p->pool);
+    /* at least two (one downstream, one being filled), no upper bound:
+     * acquiring never waits for downstream */
+    gst_buffer_pool_config_set_params (config, NULL, (guint) size, 2, 0);
+    if (size > G_MAXUINT || !gst_buffer_pool_set_config (p->pool, config)
+        || !gst_buffer_pool_set_active (p->pool, TRUE)) {
+      wf_gst_out_pool_clear (p);
+      return NULL;
+    }
+    p->size = size;
+  }
+  if (gst_buffer_pool_acquire_buffer (p->pool, &buf, NULL) != GST_FLOW_OK)
+    return NULL;
+  if (!gst_buffer_map (buf, map, GST_MAP_WRITE)) {
+    gst_buffer_unref (buf);
+    return NULL;
+  }
+  return buf;
+}

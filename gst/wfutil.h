@@ -39,6 +39,22 @@ void wf_gst_src_advance (const GstSegment *segment, guint64 *frame);
  * when it cannot be allocated or mapped. */
 GstBuffer *wf_gst_frame_buffer_new (gsize bytes, GstMapInfo *map);
 
+/* An element's output buffers of one size, recycled once downstream drops
+ * them (nothing allocated per frame once the pool holds enough). */
+typedef struct
+{
+  GstBufferPool *pool;
+  gsize size;
+} WfGstOutPool;
+
+/* A buffer of `size` bytes from the pool, mapped for writing into *map; the
+ * pool is replaced when the size changes. NULL when it cannot be had. */
+GstBuffer *wf_gst_out_pool_acquire (WfGstOutPool *p, gsize size,
+    GstMapInfo *map);
+
+/* Releases the pool (READY, or a new size). */
+void wf_gst_out_pool_clear (WfGstOutPool *p);
+
 /* Sets PTS = DTS, DURATION (up to the next frame's start), OFFSET and
  * OFFSET_END of frame number `frame` of a source at fps_n/fps_d. */
 void wf_gst_src_stamp (GstBuffer *buf, guint64 frame, gint fps_n, gint fps_d);

@@ -143,36 +143,17 @@ static inline void ld_bit_update(LdBit *m, unsigned bit)
 static inline void ld_enc_bit(WfRcEncoder *e, LdBit *m, unsigned bit, double *bits)
 {
   uint32_t p = ld_bit_p(m);
-  uint32_t bound = (e->range >> WF_RC_PROB_BITS) * p;
-  if (!bit) {
-    e->range = bound;
-    *bits += WF_RC_PROB_BITS - e->log2[p];
-  } else {
-    e->low += bound;
-    e->range -= bound;
-    *bits += WF_RC_PROB_BITS - e->log2[WF_RC_PROB_ONE - p];
-  }
+  *bits += wf_rc_p_bits(e->log2, p, bit);
+  wf_rc_enc_p(e, p, bit);
   ld_bit_update(m, bit);
-  wf_rc_enc_normalize(e);
 }
 
 static inline unsigned ld_dec_bit(WfRcDecoder *d, LdBit *m, double *bits)
 {
   uint32_t p = ld_bit_p(m);
-  uint32_t bound = (d->range >> WF_RC_PROB_BITS) * p;
-  unsigned bit;
-  if (d->code < bound) {
-    d->range = bound;
-    *bits += WF_RC_PROB_BITS - d->log2[p];
-    bit = 0;
-  } else {
-    d->code -= bound;
-    d->range -= bound;
-    *bits += WF_RC_PROB_BITS - d->log2[WF_RC_PROB_ONE - p];
-    bit = 1;
-  }
+  unsigned bit = wf_rc_dec_p(d, p);
+  *bits += wf_rc_p_bits(d->log2, p, bit);
   ld_bit_update(m, bit);
-  wf_rc_dec_normalize(d);
   return bit;
 }
 

@@ -127,21 +127,39 @@ static inline void wf_rc_enc_normalize(WfRcEncoder *e)
   }
 }
 
-static inline void wf_rc_enc_bit(WfRcEncoder *e, WfBitModel *m, unsigned bit, double *bits)
+/* One binary decision whose 0 has probability p / WF_RC_PROB_ONE (0 < p <
+ * WF_RC_PROB_ONE): the step every binary model of every profile codes
+ * with. */
+static inline void wf_rc_enc_p(WfRcEncoder *e, uint32_t p, unsigned bit)
 {
-  uint32_t p = *m;
   uint32_t bound = (e->range >> WF_RC_PROB_BITS) * p;
   if (!bit) {
     e->range = bound;
-    *bits += WF_RC_PROB_BITS - e->log2[p];
-    *m = (WfBitModel)(p + ((WF_RC_PROB_ONE - p) >> WF_RC_ADAPT_SHIFT));
   } else {
     e->low += bound;
     e->range -= bound;
-    *bits += WF_RC_PROB_BITS - e->log2[WF_RC_PROB_ONE - p];
-    *m = (WfBitModel)(p - (p >> WF_RC_ADAPT_SHIFT));
   }
   wf_rc_enc_normalize(e);
+}
+
+/* The cost of that decision, -log2 of its probability. */
+static inline float wf_rc_p_bits(const float *log2, uint32_t p, unsigned bit)
+{
+  return WF_RC_PROB_BITS - log2[bit ? WF_RC_PROB_ONE - p : p];
+}
+
+static inline void wf_rc_bit_update(WfBitModel *m, unsigned bit)
+{
+  uint32_t p = *m;
+  *m = (WfBitModel)(bit ? p - (p >> WF_RC_ADAPT_SHIFT)
+                        : p + ((WF_RC_PROB_ONE - p) >> WF_RC_ADAPT_SHIFT));
+}
+
+static inline void wf_rc_enc_bit(WfRcEncoder *e, WfBitModel *m, unsigned bit, double *bits)
+{
+  *bits += wf_rc_p_bits(e->log2, *m, bit);
+  wf_rc_enc_p(e, *m, bit);
+  wf_rc_bit_update(m, bit);
 }
 
 /* n equiprobable bits of value, most significant first, n <= 24. */
@@ -203,17 +221,8 @@ static inline uint64_t wf_rc_units(float bits)
 /* wf_rc_enc_bit without the cost. */
 static inline void wf_rc_enc_bit_fast(WfRcEncoder *e, WfBitModel *m, unsigned bit)
 {
-  uint32_t p = *m;
-  uint32_t bound = (e->range >> WF_RC_PROB_BITS) * p;
-  if (!bit) {
-    e->range = bound;
-    *m = (WfBitModel)(p + ((WF_RC_PROB_ONE - p) >> WF_RC_ADAPT_SHIFT));
-  } else {
-    e->low += bound;
-    e->range -= bound;
-    *m = (WfBitModel)(p - (p >> WF_RC_ADAPT_SHIFT));
-  }
-  wf_rc_enc_normalize(e);
+  wf_rc_enc_p(e, *m, bit);
+  wf_rc_bit_update(m, bit);
 }
 
 /* wf_rc_enc_bit with the cost added to *units. */
@@ -277,24 +286,29 @@ static inline void wf_rc_dec_normalize(WfRcDecoder *d)
   }
 }
 
-static inline unsigned wf_rc_dec_bit(WfRcDecoder *d, WfBitModel *m, double *bits)
+/* The decoder's side of wf_rc_enc_p. */
+static inline unsigned wf_rc_dec_p(WfRcDecoder *d, uint32_t p)
 {
-  uint32_t p = *m;
   uint32_t bound = (d->range >> WF_RC_PROB_BITS) * p;
   unsigned bit;
   if (d->code < bound) {
     d->range = bound;
-    *bits += WF_RC_PROB_BITS - d->log2[p];
-    *m = (WfBitModel)(p + ((WF_RC_PROB_ONE - p) >> WF_RC_ADAPT_SHIFT));
     bit = 0;
   } else {
     d->code -= bound;
     d->range -= bound;
-    *bits += WF_RC_PROB_BITS - d->log2[WF_RC_PROB_ONE - p];
-    *m = (WfBitModel)(p - (p >> WF_RC_ADAPT_SHIFT));
     bit = 1;
   }
   wf_rc_dec_normalize(d);
+  return bit;
+}
+
+static inline unsigned wf_rc_dec_bit(WfRcDecoder *d, WfBitModel *m, double *bits)
+{
+  uint32_t p = *m;
+  unsigned bit = wf_rc_dec_p(d, p);
+  *bits += wf_rc_p_bits(d->log2, p, bit);
+  wf_rc_bit_update(m, bit);
   return bit;
 }
 
@@ -337,41 +351,17 @@ static inline uint32_t wf_rc_dec_sym(WfRcDecoder *d, WfSymModel *m, double *bits
 /* Fast paths of the decoder: as the encoder's. */
 static inline unsigned wf_rc_dec_bit_fast(WfRcDecoder *d, WfBitModel *m)
 {
-  uint32_t p = *m;
-  uint32_t bound = (d->range >> WF_RC_PROB_BITS) * p;
-  unsigned bit;
-  if (d->code < bound) {
-    d->range = bound;
-    *m = (WfBitModel)(p + ((WF_RC_PROB_ONE - p) >> WF_RC_ADAPT_SHIFT));
-    bit = 0;
-  } else {
-    d->code -= bound;
-    d->range -= bound;
-    *m = (WfBitModel)(p - (p >> WF_RC_ADAPT_SHIFT));
-    bit = 1;
-  }
-  wf_rc_dec_normalize(d);
+  unsigned bit = wf_rc_dec_p(d, *m);
+  wf_rc_bit_update(m, bit);
   return bit;
 }
 
 static inline unsigned wf_rc_dec_bit_u(WfRcDecoder *d, WfBitModel *m, uint64_t *units)
 {
   uint32_t p = *m;
-  uint32_t bound = (d->range >> WF_RC_PROB_BITS) * p;
-  unsigned bit;
-  if (d->code < bound) {
-    d->range = bound;
-    *units += d->units[p];
-    *m = (WfBitModel)(p + ((WF_RC_PROB_ONE - p) >> WF_RC_ADAPT_SHIFT));
-    bit = 0;
-  } else {
-    d->code -= bound;
-    d->range -= bound;
-    *units += d->units[WF_RC_PROB_ONE - p];
-    *m = (WfBitModel)(p - (p >> WF_RC_ADAPT_SHIFT));
-    bit = 1;
-  }
-  wf_rc_dec_normalize(d);
+  unsigned bit = wf_rc_dec_p(d, p);
+  *units += d->units[bit ? WF_RC_PROB_ONE - p : p];
+  wf_rc_bit_update(m, bit);
   return bit;
 }
 

@@ -138,6 +138,29 @@ static inline unsigned pred_sub_ctx(uint64_t msum, uint32_t n)
 
 /* One value: magnitude class (with a zero symbol when zero_ok), bits below
  * the leading one as in the paper, sign. */
+/* Over the counted neighbours u of v (FORMAT.md "Profile: predictive"):
+ * their number, the sum of their symbols q_i(u) and of their magnitudes
+ * a(u), kept in row. */
+static inline uint32_t nb_sums(const uint32_t *start, const uint32_t *list, const int32_t *q,
+                               const int32_t *row, uint32_t v, uint32_t v0, unsigned i,
+                               int64_t *qsum, uint64_t *msum)
+{
+  uint32_t n = 0;
+  int64_t qs = 0;
+  uint64_t ms = 0;
+  for (uint32_t t = start[v]; t < start[v + 1]; t++) {
+    uint32_t u = list[t];
+    if (u < v0)
+      continue;
+    n++;
+    qs += q[3u * u + i];
+    ms += (uint32_t)row[u];
+  }
+  *qsum = qs;
+  *msum = ms;
+  return n;
+}
+
 static inline void pred_enc_mag(WfRcEncoder *rc, PredModels *m, unsigned i, WfSymModel *cls,
                                 int zero_ok, int32_t v, unsigned psign, unsigned *prev_sign,
                                 double *bits)
@@ -231,17 +254,9 @@ static void pred_enc_node(WfRcEncoder *rc, PredModels *m, const Neighbours *nb, 
       row[v] = 0;
       if (!x)
         continue;
-      uint32_t n = 0;
-      int64_t qsum = 0;
-      uint64_t msum = 0;
-      for (uint32_t t = start[v]; t < start[v + 1]; t++) {
-        uint32_t u = list[t];
-        if (u < v0)
-          continue;
-        n++;
-        qsum += q[3u * u + i];
-        msum += (uint32_t)row[u];
-      }
+      int64_t qsum;
+      uint64_t msum;
+      const uint32_t n = nb_sums(start, list, q, row, v, v0, i, &qsum, &msum);
       int32_t pred = n ? pred_mean(qsum, n) : 0;
       uint32_t ap = (uint32_t)(pred < 0 ? -pred : pred);
       if (ap >= PRED_THRESHOLD) {
@@ -314,17 +329,9 @@ static int pred_dec_node(WfRcDecoder *rc, PredModels *m, const Neighbours *nb, u
       q[3u * v + i] = 0;
       if (!((mask[v] >> i) & 1u))
         continue;
-      uint32_t n = 0;
-      int64_t qsum = 0;
-      uint64_t msum = 0;
-      for (uint32_t t = start[v]; t < start[v + 1]; t++) {
-        uint32_t u = list[t];
-        if (u < v0)
-          continue;
-        n++;
-        qsum += q[3u * u + i];
-        msum += (uint32_t)row[u];
-      }
+      int64_t qsum;
+      uint64_t msum;
+      const uint32_t n = nb_sums(start, list, q, row, v, v0, i, &qsum, &msum);
       int32_t pred = n ? pred_mean(qsum, n) : 0;
       uint32_t ap = (uint32_t)(pred < 0 ? -pred : pred);
       int64_t x;

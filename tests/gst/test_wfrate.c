@@ -6,22 +6,6 @@
 
 #define FPS 30
 
-static GstBuffer *
-head_buffer (WfSynth *synth, guint k)
-{
-  const WfScene *scene = wf_synth_scene (synth);
-  gsize bytes = (gsize) scene->num_vertices * 3 * sizeof (float);
-  GstBuffer *b = gst_buffer_new_allocate (NULL, bytes, NULL);
-  GstMapInfo map;
-
-  fail_unless (gst_buffer_map (b, &map, GST_MAP_WRITE));
-  wf_synth_frame (synth, k, (float *) map.data);
-  gst_buffer_unmap (b, &map);
-  GST_BUFFER_PTS (b) = gst_util_uint64_scale (k, GST_SECOND, FPS);
-  GST_BUFFER_DURATION (b) = GST_SECOND / FPS;
-  return b;
-}
-
 GST_START_TEST (test_bitrate_property)
 {
   GstElement *enc = gst_element_factory_make ("wfenc", NULL);
@@ -65,7 +49,8 @@ GST_START_TEST (test_bitrate_change_playing)
 
     if (k == 150)
       gst_harness_set (h, "wfenc", "bitrate", 24, NULL);
-    fail_unless_equals_int (gst_harness_push (h, head_buffer (synth, k)),
+    fail_unless_equals_int (gst_harness_push (h,
+                                wftest_synth_buffer (synth, k)),
         GST_FLOW_OK);
     out = gst_harness_pull (h);
     fail_unless (out != NULL);
@@ -128,7 +113,7 @@ GST_START_TEST (test_bitrate_other_profile_warns)
 
   gst_element_set_bus (h->element, bus);
   gst_harness_set_src_caps (h, wf_gst_caps_new_raw (scene, FPS, 1));
-  fail_unless_equals_int (gst_harness_push (h, head_buffer (synth, 0)),
+  fail_unless_equals_int (gst_harness_push (h, wftest_synth_buffer (synth, 0)),
       GST_FLOW_OK);
   out = gst_harness_pull (h);
   fail_unless (out != NULL);

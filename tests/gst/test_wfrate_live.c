@@ -11,22 +11,6 @@
 #define FPS 30
 #define PHASE 150 /* frames per bitrate */
 
-static GstBuffer *
-synth_buffer (WfSynth *synth, guint k)
-{
-  const WfScene *scene = wf_synth_scene (synth);
-  gsize bytes = (gsize) scene->num_vertices * 3 * sizeof (float);
-  GstBuffer *b = gst_buffer_new_allocate (NULL, bytes, NULL);
-  GstMapInfo map;
-
-  fail_unless (gst_buffer_map (b, &map, GST_MAP_WRITE));
-  wf_synth_frame (synth, k, (float *) map.data);
-  gst_buffer_unmap (b, &map);
-  GST_BUFFER_PTS (b) = gst_util_uint64_scale (k, GST_SECOND, FPS);
-  GST_BUFFER_DURATION (b) = GST_SECOND / FPS;
-  return b;
-}
-
 static void
 check_documented (GstElement *e, const gchar *name, GType type)
 {
@@ -87,7 +71,8 @@ GST_START_TEST (test_bitrate_change_within_a_second)
 
     if (k > 0 && k % PHASE == 0)
       gst_harness_set (h, "wfenc", "bitrate", kbps[k / PHASE], NULL);
-    fail_unless_equals_int (gst_harness_push (h, synth_buffer (synth, k)),
+    fail_unless_equals_int (gst_harness_push (h,
+                                wftest_synth_buffer (synth, k)),
         GST_FLOW_OK);
     out = gst_harness_pull (h);
     fail_unless (out != NULL);
@@ -102,7 +87,8 @@ GST_START_TEST (test_bitrate_change_within_a_second)
   for (k = 3 * PHASE; k < 3 * PHASE + FPS; k++) {
     GstBuffer *out;
 
-    fail_unless_equals_int (gst_harness_push (h, synth_buffer (synth, k)),
+    fail_unless_equals_int (gst_harness_push (h,
+                                wftest_synth_buffer (synth, k)),
         GST_FLOW_OK);
     out = gst_harness_pull (h);
     fail_unless (out != NULL);
@@ -156,7 +142,8 @@ GST_START_TEST (test_lost_step_change)
     GstMapInfo map;
     gboolean empty;
 
-    fail_unless_equals_int (gst_harness_push (h, synth_buffer (synth, k)),
+    fail_unless_equals_int (gst_harness_push (h,
+                                wftest_synth_buffer (synth, k)),
         GST_FLOW_OK);
     coded[k] = gst_harness_pull (h);
     fail_unless (coded[k] != NULL);

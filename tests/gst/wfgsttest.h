@@ -91,6 +91,23 @@ wftest_frame_buffer (const WfScene *scene, guint k)
   return buf;
 }
 
+/* Frame k of a synthetic source as a raw frame buffer at TEST_FPS. */
+static inline GstBuffer *
+wftest_synth_buffer (WfSynth *synth, guint k)
+{
+  const WfScene *scene = wf_synth_scene (synth);
+  gsize bytes = (gsize) scene->num_vertices * 3 * sizeof (float);
+  GstBuffer *b = gst_buffer_new_allocate (NULL, bytes, NULL);
+  GstMapInfo map;
+
+  fail_unless (gst_buffer_map (b, &map, GST_MAP_WRITE));
+  wf_synth_frame (synth, k, (float *) map.data);
+  gst_buffer_unmap (b, &map);
+  GST_BUFFER_PTS (b) = wftest_pts (k);
+  GST_BUFFER_DURATION (b) = GST_SECOND / TEST_FPS;
+  return b;
+}
+
 /* Input frame k shows wave frame motion (k) of the grid scene. */
 typedef guint (*WfTestMotion) (guint k);
 

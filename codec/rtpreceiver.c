@@ -264,12 +264,28 @@ int wf_rtp_receiver_set_config(WfRtpReceiver *rx, const uint8_t *record, size_t 
   return apply_config(rx, record, size, crc, check_crc, 0);
 }
 
+/* TRUE when a frame at rtptime comes after the last one output. */
+static int is_new(WfRtpReceiver *rx, uint32_t rtptime)
+{
+  if (!rx->last_valid || (int32_t)(rtptime - rx->last_rtptime) > 0)
+    return 1;
+  if (rtptime == rx->last_rtptime)
+    rx->st.duplicates++;
+  else
+    rx->st.late++;
+  return 0;
+}
+
 /* Checks a complete frame against its payload header and the model, and
- * reports it. Returns WF_OK or why it was dropped. */
+ * reports it. Returns WF_OK or why it was dropped. Frames go out in
+ * timestamp order: one not after the last one output (a sliced frame ended
+ * after a whole frame of its time came, say) is a duplicate or late. */
 static int deliver(WfRtpReceiver *rx, const uint8_t *data, size_t size, int key,
                    uint32_t number, int empty_run, uint32_t rtptime, uint32_t run_offset,
                    uint64_t ts, int partial)
 {
+  if (!is_new(rx, rtptime))
+    return WF_OK;
   WfFrameType type;
   uint32_t fnum = 0;
   int st = wf_frame_peek(data, size, &type, &fnum);
@@ -338,6 +354,8 @@ static int deliver(WfRtpReceiver *rx, const uint8_t *data, size_t size, int key,
   rx->last_ts = ts;
   rx->lost_end = WF_RTP_TS_NONE;
   rx->st.frames++;
+  if (partial)
+    rx->st.partial_frames++;
   emit(rx, &ev);
   return WF_OK;
 }
@@ -364,21 +382,8 @@ static int slices_end(WfRtpReceiver *rx)
   rx->discont = 1;
   if (!data)
     return WF_ERR_CORRUPT;
-  rx->st.partial_frames++;
   return deliver(rx, data, n, fr.header.key, fr.header.number, 0, fr.unit_id, 0, rx->unit_ts,
                  1);
-}
-
-/* TRUE when a frame at rtptime comes after the last one output. */
-static int is_new(WfRtpReceiver *rx, uint32_t rtptime)
-{
-  if (!rx->last_valid || (int32_t)(rtptime - rx->last_rtptime) > 0)
-    return 1;
-  if (rtptime == rx->last_rtptime)
-    rx->st.duplicates++;
-  else
-    rx->st.late++;
-  return 0;
 }
 
 /* Ends the frames in progress that a packet (or loss) at rtptime shows are
@@ -502,8 +507,6 @@ static int run_packet(WfRtpReceiver *rx, const WfRtpHeader *h, const uint8_t *pa
     uint32_t offset = 0;
     if (wf_rtp_run_entry_next(payload, size, &pos, &offset, &frame, &len))
       return WF_ERR_CORRUPT; /* cannot happen: the parser walked them */
-    if (!is_new(rx, rtptime + offset))
-      continue;
     uint64_t ets = ts;
     if (ts != WF_RTP_TS_NONE)
       ets = ts + (uint64_t)offset * 1000000000u / WF_RTP_CLOCK_RATE;

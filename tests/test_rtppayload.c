@@ -754,6 +754,8 @@ typedef struct RxEv {
 typedef struct RxLog {
   RxEv ev[512];
   unsigned n, frames, configs, need_key;
+  int have_last;
+  uint32_t last_rtptime;
 } RxLog;
 
 static void rx_cb(const WfRtpEvent *ev, void *user)
@@ -761,8 +763,13 @@ static void rx_cb(const WfRtpEvent *ev, void *user)
   RxLog *log = user;
   if (ev->type == WF_RTP_EVENT_FRAME) {
     log->frames++;
-    /* every frame out is whole and of the config's model */
+    /* every frame out is whole and of the config's model, and after the
+     * last one unless a new stream starts */
     CHECK(ev->size >= 6 && ev->data != NULL);
+    CHECK_MSG(!log->have_last || ev->restart || (int32_t)(ev->rtptime - log->last_rtptime) > 0,
+              "frame at %u after one at %u", ev->rtptime, log->last_rtptime);
+    log->have_last = 1;
+    log->last_rtptime = ev->rtptime;
   }
   if (ev->type == WF_RTP_EVENT_CONFIG)
     log->configs++;
@@ -1247,6 +1254,71 @@ static void test_receiver_runs(void)
   tx_free(&tx);
 }
 
+/* A sliced frame cut short, then the whole frame under the same timestamp
+ * (or a forgery of one): one frame goes out at that time, never a second
+ * one when the slices end. */
+static void test_receiver_order(void)
+{
+  WfSynth *syn = wf_synth_new(WF_PATTERN_CLOTH, 3000, 5, 30.0, NULL);
+  CHECK(syn != NULL);
+  if (!syn)
+    return;
+  const WfScene *scene = wf_synth_scene(syn);
+  const uint32_t crc = wf_scene_checksum(scene);
+  WfEncoderParams par;
+  wf_encoder_params_default(&par);
+  par.range_mode = WF_RANGE_FIXED;
+  WfEncoder *enc = wf_encoder_new(scene, &par, NULL);
+  CHECK_OK(wf_encoder_set_max_slice_bytes(enc, 300));
+  const size_t bound = wf_encoder_frame_bound(enc);
+  uint8_t *frame = malloc(bound), *buf = malloc(bound + 64);
+  float *in = malloc(sizeof(float) * 3u * scene->num_vertices);
+  size_t fs = 0;
+  wf_synth_frame(syn, 1, in);
+  CHECK_OK(wf_encoder_encode(enc, in, frame, bound, &fs, NULL));
+  SPkt pk[64];
+  const size_t np = slice_packets(frame, fs, 700, (uint8_t)(crc & 0xffu), pk, 64);
+  CHECK(np >= 4);
+
+  WfRtpConfig cfg = {WF_PROFILE_PAPER, 30, 1};
+  const size_t rn = wf_rtp_config_size(scene);
+  uint8_t *rec = malloc(rn);
+  CHECK_OK(wf_rtp_config_write(scene, &cfg, rec, rn, NULL));
+  for (int whole_first = 0; whole_first < 2; whole_first++) {
+    RxLog log = {0};
+    WfRtpReceiver *rx = wf_rtp_receiver_new(WF_RTP_MAX_UNIT, rx_cb, &log, NULL);
+    CHECK_OK(wf_rtp_receiver_set_config(rx, rec, rn, crc, 1));
+    WfRtpHeader h = pk[0].h;
+    h.type = WF_RTP_FRAME;
+    h.index = h.count = 0;
+    h.first_vertex = h.num_vertices = 0;
+    const size_t n = packet(&h, frame, fs, buf, bound + 64);
+    if (whole_first)
+      CHECK_OK(wf_rtp_receiver_packet(rx, 1, 9000, FRAME_NS, 0, buf, n));
+    for (size_t i = 0; i + 1 < np; i++) {
+      size_t m = packet(&pk[i].h, pk[i].data, pk[i].size, buf + n, 64 + bound - n);
+      wf_rtp_receiver_packet(rx, 1, 9000, FRAME_NS, 0, buf + n, m);
+    }
+    if (!whole_first)
+      CHECK_OK(wf_rtp_receiver_packet(rx, 1, 9000, FRAME_NS, 0, buf, n));
+    wf_rtp_receiver_finish(rx);
+    WfRtpReceiverStats st;
+    wf_rtp_receiver_stats(rx, &st);
+    CHECK_MSG(log.frames == 1 && st.frames == 1 && st.partial_frames == 0 &&
+                  st.duplicates >= 1,
+              "whole frame %s: %u frames out, %llu partial, %llu duplicates",
+              whole_first ? "first" : "last", log.frames,
+              (unsigned long long)st.partial_frames, (unsigned long long)st.duplicates);
+    wf_rtp_receiver_free(rx);
+  }
+  free(rec);
+  free(in);
+  free(buf);
+  free(frame);
+  wf_encoder_free(enc);
+  wf_synth_free(syn);
+}
+
 int main(void)
 {
   test_headers();
@@ -1261,5 +1333,6 @@ int main(void)
   test_receiver_foreign();
   test_receiver_forged_config();
   test_receiver_runs();
+  test_receiver_order();
   return WFTEST_RESULT();
 }

@@ -2,20 +2,22 @@
  * Profile low-delay (FORMAT.md "Profile: low-delay"): quality-driven
  * coding of one frame per access unit.
  *
- * One step for every sample, step = 2 * max_error: the error bound is the
- * target, not a consequence of each node's range. Reconstructions live on a
- * fine grid of step / K (K = 2^k, k <= 4, chosen so that the model fits),
- * so prediction is exact integer arithmetic. A closed-loop DPCM in space
- * and time: each sample is predicted from its base (I-frame: the reference
- * model; P-frame: the previous decoded frame), the mean displacement or
- * motion of its face neighbours already decoded in this frame and, in
- * P-frames, the previous motion (the decoder's last two outputs): per block
- * of 64 vertices the encoder picks a space weight beta and a time weight
- * alpha (signalled) by an estimate of the cost. The error is quantised
- * with the step (q = round((s - pred) / step), so |s - s'| <= step / 2) and
- * range coded with binary models (a zero flag, a unary class, the bits
- * under the leading one, the sign) whose contexts come from the
- * neighbours' symbols only, so a loss costs drift, never a desynchronised
+ * One step for every sample, step = 1.6 * max_error (a symbol moves
+ * toward zero while its point stays within the bound): the error bound is
+ * the target, not a consequence of each node's range. Reconstructions live
+ * on a fine grid of step / K (K = 2^k, k <= 4, chosen so that the model
+ * fits), so prediction is exact integer arithmetic. A closed-loop DPCM in
+ * space and time: each sample is predicted from its base (I-frame: the
+ * reference model; P-frame: the previous decoded frame), the mean
+ * displacement or motion of its face neighbours already decoded in this
+ * frame and, in P-frames, the previous motion (the decoder's last two
+ * outputs): per block of 64 vertices the encoder picks a space weight beta
+ * and a time weight alpha (signalled) by an estimate of the cost. The
+ * error is quantised with the step (q = round((s - pred) / step), moved
+ * toward zero while |s - s'| <= max_error) and range coded with binary
+ * models (a zero flag, a unary class, the bits under the leading one, the
+ * sign) whose contexts come from the neighbours' symbols only, so a loss
+ * costs drift, never a desynchronised
  * decoder. docs/profile-study.md says what was measured.
  */
 #include "frame_internal.h"
@@ -46,6 +48,11 @@
  * vertex (docs/profile-study.md: 2 costs 0.5 % of the size, 4 up to 2.5 %). */
 #define CHOOSE_STRIDE 2u
 #define MODE_PLAIN 2u /* alpha 0, beta 1: the prediction of I-frames */
+/* The encoder's step is STEP_PER_ERROR * max_error: the nearest grid point
+ * is within 0.8 max_error, and a symbol moves toward zero while its point
+ * stays within max_error (a dead zone, the bound kept; docs/profile-study.md:
+ * 2.0, no choice, costs 3-11 % more at equal KG). */
+#define STEP_PER_ERROR 1.6
 
 /* What the prediction and contexts read of a vertex coded in this frame
  * (d, q, |q|) and of the previous frame (m), packed in one cache line; the
@@ -409,6 +416,7 @@ static inline void predict(const WfLowDelay *ld, uint32_t v, uint32_t v0, int32_
   }
 }
 
+
 /* A node (part) not coded: d = 0, its samples at their base grid points. */
 static void skip_node(WfLowDelay *ld, uint32_t a, uint32_t e, float fine, float *out)
 {
@@ -434,6 +442,8 @@ static size_t code_range(WfEncoder *enc, const WfEncodeCtx *c, const float *fram
   const float fine = c->step / (float)K;
   const double inv = 1.0 / (double)fine, invk = 1.0 / (double)K;
   const int pframe = c->type == WF_FRAME_P;
+  /* max_error in fine units, less a margin for the rounding of the step */
+  const double tolf = (double)c->step / STEP_PER_ERROR * inv * (1.0 - 1e-6);
   LdModels m;
   ld_models_init(&m);
   WfRcEncoder rc;
@@ -481,6 +491,15 @@ static size_t code_range(WfEncoder *enc, const WfEncodeCtx *c, const float *fram
         } else {
           q = (int64_t)t; /* toward zero, then down: floor(t) */
           q -= (double)q > t;
+          /* the smallest |q| within the bound */
+          double r = (double)frame[j] * inv - (double)b;
+          while (q != 0) {
+            int64_t q1 = q > 0 ? q - 1 : q + 1;
+            if (fabs(r - (double)(K * q1)) <= tolf)
+              q = q1;
+            else
+              break;
+          }
         }
         uint32_t mag = (uint32_t)(q < 0 ? -q : q);
         ld_enc_bit(&rc, &m.zero[i][ctx[i]], mag != 0, &bits[i]);
@@ -616,7 +635,7 @@ static float ld_step(const WfEncoder *enc, unsigned *klog)
   double e = enc->max_error;
   if (!(e > 0.0))
     e = (ext > 0.0f ? ext : 1.0f) / 4096.0;
-  float step = (float)(2.0 * e);
+  float step = (float)(STEP_PER_ERROR * e);
   double need = ((double)big + 2.0 * (double)ext + 1e-30) / (double)step;
   unsigned k = 0;
   while (k < SUB_MAX_LOG2 && need * (double)(2u << k) <= (double)(GRID_MAX / 2))
@@ -759,7 +778,7 @@ static int prepare(WfEncoder *enc, const float *frame, WfEncodeCtx *c, WfFrameIn
 
   /* EMPTY when every sample is within the bound of the last output; the
    * estimate of each vertex's bits for slicing. */
-  const double half = 0.5 * (double)step, istep = 1.0 / (double)step;
+  const double tol = (double)step / STEP_PER_ERROR, istep = 1.0 / (double)step;
   int moved = type == WF_FRAME_I;
   if (enc->max_slice) {
     enc->cost[0] = 0.0;
@@ -768,14 +787,14 @@ static int prepare(WfEncoder *enc, const float *frame, WfEncodeCtx *c, WfFrameIn
       for (unsigned i = 0; i < 3; i++) {
         size_t j = 3u * (size_t)v + i;
         double e = fabs((double)frame[j] - (double)basef[j]);
-        moved |= e > half;
+        moved |= e > tol;
         cv += 1.0 + log2(1.0 + e * istep);
       }
       enc->cost[v + 1u] = enc->cost[v] + cv;
     }
   } else {
     for (size_t j = 0; j < nf && !moved; j++)
-      moved = fabs((double)frame[j] - (double)basef[j]) > half;
+      moved = fabs((double)frame[j] - (double)basef[j]) > tol;
   }
 
   if (!moved) {
@@ -809,7 +828,7 @@ static int prepare(WfEncoder *enc, const float *frame, WfEncodeCtx *c, WfFrameIn
     int still = 1;
     for (size_t j = 3u * (size_t)ld->offset[n]; still && j < 3u * (size_t)ld->offset[n + 1u];
          j++)
-      still = fabs((double)frame[j] - (double)grid_value(ld->base[j], fine)) <= half;
+      still = fabs((double)frame[j] - (double)grid_value(ld->base[j], fine)) <= tol;
     ld->still[n] = (uint8_t)still;
   }
   c->type = type;

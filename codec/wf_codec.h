@@ -198,7 +198,7 @@ typedef enum WfProfile {
                                neighbours: 0.55-0.9 of the paper's size
                                (FORMAT.md "Profile: predictive",
                                docs/profile-study.md) */
-  WF_PROFILE_LOWDELAY = 2    /* quality-driven: one grid of step 2 * max_error
+  WF_PROFILE_LOWDELAY = 2    /* quality-driven: one grid of step 1.6 * max_error
                                for every sample (levels and ranges unused),
                                space-time prediction from the previous
                                decoded frame and the frame's decoded

@@ -10,14 +10,13 @@
  * space and time: each sample is predicted from its base (I-frame: the
  * reference model; P-frame: the previous decoded frame), the mean
  * displacement or motion of its face neighbours already decoded in this
- * frame (blended with the parallelograms across their edges) and, in P-frames, the previous motion (the decoder's last two
+ * frame and, in P-frames, the previous motion (the decoder's last two
  * outputs): per block of 64 vertices the encoder picks a space weight beta
  * and a time weight alpha (signalled) by an estimate of the cost. The
  * error is quantised with the step (q = round((s - pred) / step), moved
  * toward zero while |s - s'| <= max_error) and range coded with binary
  * models (a zero flag, a unary class, the bits under the leading one, the
- * sign) whose contexts come from the neighbours' symbols and the vertex's
- * earlier axes only, so a loss
+ * sign) whose contexts come from the neighbours' symbols only, so a loss
  * costs drift, never a desynchronised
  * decoder. docs/profile-study.md says what was measured.
  */
@@ -41,7 +40,6 @@
 #define LD_KMAX 26u
 #define LD_NCTX 9u
 #define PRED_MAX 16u
-#define PAR_MAX 4u  /* parallelograms per vertex */
 #define LD_UNARY 8u /* unary models per context; the last serves the rest */
 /* Blocks of 2^BLOCK_LOG2 vertices (by vertex index) share a mode. */
 #define BLOCK_LOG2 6u
@@ -68,18 +66,16 @@ typedef struct LdVertex {
 
 struct WfLowDelay {
   uint32_t nv;
-  uint32_t *nb_start, *nb_list;   /* prediction neighbours u < v */
-  uint32_t *par_start, *par_list; /* parallelograms: 3 vertices < v each */
-  LdVertex *vx;                   /* nv + 1 */
-  int32_t *base;                  /* 3 * nv: grid of the base frame */
-  unsigned enc_k, dec_k;          /* log2 of the sub-grid factor: encoder, decoder table */
-  const uint32_t *offset;         /* first vertex of each node (the coder's) */
+  uint32_t *nb_start, *nb_list; /* prediction neighbours u < v */
+  LdVertex *vx;                 /* nv + 1 */
+  int32_t *base;                /* 3 * nv: grid of the base frame */
+  unsigned enc_k, dec_k;        /* log2 of the sub-grid factor: encoder, decoder table */
+  const uint32_t *offset;       /* first vertex of each node (the coder's) */
   uint32_t num_nodes;
   uint8_t *still;     /* encoder, per node: every sample within the bound of
                                       its base value */
   uint8_t *mode;      /* encoder, per block: the mode chosen */
   float *prevf;       /* encoder: the output before the last one */
-  float *res;         /* encoder: the open-loop d of the frame, in steps */
   float *prevf_spare; /* encoder: commit fills it, then swaps it with prevf */
   int last_p;         /* encoder: the last coded frame was a P-frame */
   int32_t *base_prev; /* encoder: the base grid of the last committed frame */
@@ -97,11 +93,12 @@ struct WfLowDelay {
   } kept;
 };
 
-/* Mode c of a block: beta = 1 (c < 8) or 1/2, alpha = (c mod 8 - 2) / 4;
- * with beta = 1 the space term blends in the parallelograms (predict). */
+/* Mode c of a block: beta = 1 (c < 8) or 1/2, alpha = (c mod 8 - 2) / 4. */
 static const float mode_alpha[LD_MODES] = {-0.5f, -0.25f, 0.0f,  0.25f,  0.5f, 0.75f,
                                            1.0f,  1.25f,  -0.5f, -0.25f, 0.0f, 0.25f,
                                            0.5f,  0.75f,  1.0f,  1.25f};
+static const float mode_beta[LD_MODES] = {1.0f, 1.0f, 1.0f, 1.0f, 1.0f, 1.0f, 1.0f, 1.0f,
+                                          0.5f, 0.5f, 0.5f, 0.5f, 0.5f, 0.5f, 0.5f, 0.5f};
 
 static inline void set_mode(WfLowDelay *ld, unsigned code)
 {
@@ -168,8 +165,8 @@ static inline unsigned ld_dec_bit(WfRcDecoder *d, LdBit *m, double *bits)
 }
 
 typedef struct LdModels {
-  LdBit zero[3][3][LD_NCTX];
-  LdBit unary[3][3][LD_NCTX][LD_UNARY];
+  LdBit zero[3][LD_NCTX];
+  LdBit unary[3][LD_NCTX][LD_UNARY];
   LdBit hi1[3][LD_KMAX + 1];
   LdBit hi2[3][LD_KMAX + 1][2];
   LdBit sign[3][3];
@@ -179,7 +176,7 @@ typedef struct LdModels {
 
 static void ld_models_init(LdModels *m)
 {
-  LdBit *b = &m->zero[0][0][0];
+  LdBit *b = &m->zero[0][0];
   for (size_t i = 0; i < offsetof(LdModels, mode) / sizeof(LdBit); i++) {
     b[i].f = b[i].s = 32768u;
     b[i].n = 0;
@@ -195,15 +192,12 @@ static void wf_ld_free(WfLowDelay *ld)
     return;
   free(ld->nb_start);
   free(ld->nb_list);
-  free(ld->par_start);
-  free(ld->par_list);
   free(ld->vx);
   free(ld->base);
   free(ld->base_prev);
   free(ld->still);
   free(ld->mode);
   free(ld->prevf);
-  free(ld->res);
   free(ld->prevf_spare);
   free(ld);
 }
@@ -266,142 +260,6 @@ static int build_neighbours(WfLowDelay *ld, const WfScene *scene, const uint32_t
   return WF_OK;
 }
 
-typedef struct Quad {
-  uint32_t v, a, b, c;
-} Quad;
-
-static int cmp_quad(const void *x, const void *y)
-{
-  const Quad *p = x, *q = y;
-  if (p->v != q->v)
-    return p->v < q->v ? -1 : 1;
-  if (p->a != q->a)
-    return p->a < q->a ? -1 : 1;
-  if (p->b != q->b)
-    return p->b < q->b ? -1 : 1;
-  return (p->c > q->c) - (p->c < q->c);
-}
-
-typedef struct Edge {
-  uint32_t lo, hi, third;
-} Edge;
-
-static int cmp_edge(const void *x, const void *y)
-{
-  const Edge *p = x, *q = y;
-  if (p->lo != q->lo)
-    return p->lo < q->lo ? -1 : 1;
-  if (p->hi != q->hi)
-    return p->hi < q->hi ? -1 : 1;
-  return (p->third > q->third) - (p->third < q->third);
-}
-
-/* The parallelograms of every vertex v (FORMAT.md, "Parallelograms"): for
- * each triangle (v, a, b) of its node and each other triangle (a, b, c)
- * of the edge ab, a < b, with a, b, c < v, the triple (a, b, c), and for
- * each quadrilateral (v, a, c, b) with a, b the face neighbours of v and
- * a, b, c < v the triple (a, b, c); distinct, ascending, at most PAR_MAX
- * (the smallest). */
-static int build_parallelograms(WfLowDelay *ld, const WfScene *scene, const uint32_t *offset)
-{
-  size_t ntri = 0, nquad = 0;
-  for (uint32_t n = 0; n < scene->num_nodes; n++) {
-    const WfNode *node = &scene->nodes[n];
-    for (uint32_t f = 0; f < node->num_faces; f++) {
-      uint32_t len = node->face_start[f + 1] - node->face_start[f];
-      ntri += len == 3;
-      nquad += len == 4;
-    }
-  }
-  Edge *ed = malloc((3u * ntri + 1u) * sizeof(Edge));
-  Quad *qd = malloc((3u * ntri * 2u + 4u * nquad + 1u) * sizeof(Quad));
-  ld->par_start = calloc((size_t)ld->nv + 1u, sizeof(uint32_t));
-  if (!ed || !qd || !ld->par_start) {
-    free(ed);
-    free(qd);
-    return WF_ERR_NOMEM;
-  }
-  size_t ne = 0, nq = 0;
-  for (uint32_t n = 0; n < scene->num_nodes; n++) {
-    const WfNode *node = &scene->nodes[n];
-    for (uint32_t f = 0; f < node->num_faces; f++) {
-      const uint32_t *fv = node->face_index + node->face_start[f];
-      uint32_t len = node->face_start[f + 1] - node->face_start[f];
-      if (len == 3)
-        for (unsigned k = 0; k < 3; k++) {
-          uint32_t x = offset[n] + fv[k], y = offset[n] + fv[(k + 1u) % 3u];
-          ed[ne].lo = x < y ? x : y;
-          ed[ne].hi = x < y ? y : x;
-          ed[ne].third = offset[n] + fv[(k + 2u) % 3u];
-          ne++;
-        }
-      else if (len == 4)
-        for (unsigned k = 0; k < 4; k++) {
-          uint32_t v = offset[n] + fv[k], a = offset[n] + fv[(k + 3u) % 4u],
-                   c = offset[n] + fv[(k + 2u) % 4u], b = offset[n] + fv[(k + 1u) % 4u];
-          if (a < v && b < v && c < v && a != b && c != a && c != b) {
-            qd[nq].v = v;
-            qd[nq].a = a < b ? a : b;
-            qd[nq].b = a < b ? b : a;
-            qd[nq].c = c;
-            nq++;
-          }
-        }
-    }
-  }
-  if (ne > 1)
-    qsort(ed, ne, sizeof(Edge), cmp_edge);
-  for (size_t k = 0; k < ne; k++) {
-    /* edge (lo, hi) of the triangle with third vertex v */
-    const uint32_t a = ed[k].lo, b = ed[k].hi, v = ed[k].third;
-    if (a == b || a >= v || b >= v)
-      continue;
-    size_t lo = 0, hi = ne; /* the first entry of the edge */
-    while (lo < hi) {
-      size_t mid = lo + (hi - lo) / 2u;
-      if (ed[mid].lo < a || (ed[mid].lo == a && ed[mid].hi < b))
-        lo = mid + 1u;
-      else
-        hi = mid;
-    }
-    unsigned got = 0; /* at most two other triangles of the edge */
-    for (size_t t = lo; t < ne && ed[t].lo == a && ed[t].hi == b && got < 2u; t++) {
-      uint32_t c = ed[t].third;
-      if (c >= v || c == a || c == b)
-        continue;
-      got++;
-      qd[nq].v = v;
-      qd[nq].a = a;
-      qd[nq].b = b;
-      qd[nq].c = c;
-      nq++;
-    }
-  }
-  free(ed);
-  if (nq > 1)
-    qsort(qd, nq, sizeof(Quad), cmp_quad);
-  ld->par_list = malloc((3u * nq + 1u) * sizeof(uint32_t));
-  if (!ld->par_list) {
-    free(qd);
-    return WF_ERR_NOMEM;
-  }
-  size_t out = 0;
-  for (size_t k = 0; k < nq; k++) {
-    if (k > 0 && !cmp_quad(&qd[k], &qd[k - 1]))
-      continue;
-    if (ld->par_start[qd[k].v + 1u] >= PAR_MAX)
-      continue;
-    ld->par_start[qd[k].v + 1u]++;
-    ld->par_list[out++] = qd[k].a;
-    ld->par_list[out++] = qd[k].b;
-    ld->par_list[out++] = qd[k].c;
-  }
-  for (uint32_t v = 0; v < ld->nv; v++)
-    ld->par_start[v + 1] += ld->par_start[v];
-  free(qd);
-  return WF_OK;
-}
-
 /* The state of one side; the encoder's also holds what only it needs. */
 static WfLowDelay *wf_ld_new(const WfScene *scene, const uint32_t *offset, int encoder)
 {
@@ -421,13 +279,11 @@ static WfLowDelay *wf_ld_new(const WfScene *scene, const uint32_t *offset, int e
     ld->still = calloc((size_t)scene->num_nodes + 1u, 1);
     ld->mode = calloc(((size_t)ld->nv >> BLOCK_LOG2) + 2u, 1);
     ld->prevf = calloc(nf, sizeof(float));
-    ld->res = malloc(nf * sizeof(float));
     ld->prevf_spare = calloc(nf, sizeof(float));
     ld->base_prev = malloc(nf * sizeof(int32_t));
-    ok = ok && ld->still && ld->mode && ld->prevf && ld->res && ld->prevf_spare &&
-         ld->base_prev;
+    ok = ok && ld->still && ld->mode && ld->prevf && ld->prevf_spare && ld->base_prev;
   }
-  if (!ok || build_neighbours(ld, scene, offset) || build_parallelograms(ld, scene, offset)) {
+  if (!ok || build_neighbours(ld, scene, offset)) {
     wf_ld_free(ld);
     return NULL;
   }
@@ -441,10 +297,7 @@ static WfLowDelay *wf_ld_new(const WfScene *scene, const uint32_t *offset, int e
  * Reconstructions live on the fine grid of step / K. */
 #define STEP_BYTES 5u
 #define SUB_MAX_LOG2 4u
-/* this body (parallelograms, axis contexts); the second (modes, binary
- * models): 0x10; the first (no mode symbols): 0 */
-#define LD_REVISION 0x20u
-#define LD_REVISION_2 0x10u
+#define LD_REVISION 0x10u /* this body; the first (no mode symbols): 0 */
 
 /* The fine-grid point of x: floor(x * inv + 1/2) in double precision (inv =
  * 1 / fine step), limited to +-GRID_MAX (counted in *clipped if non-NULL).
@@ -479,15 +332,6 @@ static inline int64_t div_small(int64_t x, uint32_t n)
   int64_t q = (int64_t)((double)x * recip[n]);
   int64_t r = x - q * (int64_t)n;
   return r < 0 ? q - 1 : r >= (int64_t)n ? q + 1 : q;
-}
-
-/* floor(x / n) for 0 < n <= PRED_MAX * PAR_MAX, |x| < 2^50, r = 1 / n in
- * binary64: the estimate is within 1 of it, then corrected. */
-static inline int64_t div_recip(int64_t x, int64_t n, double r)
-{
-  int64_t q = (int64_t)((double)x * r);
-  int64_t rem = x - q * n;
-  return rem < 0 ? q - 1 : rem >= n ? q + 1 : q;
 }
 
 /* 0 when n = 0; else from A = floor((4 msum + floor(n / 2)) / n): 1 when
@@ -555,38 +399,6 @@ static inline void predict(const WfLowDelay *ld, uint32_t v, uint32_t v0, int32_
   }
   const int64_t a = ld->alpha, b = ld->beta;
   const int32_t *mv = vx[v].m;
-  if (b == 4 && ld->par_start[v] < ld->par_start[v + 1]) {
-    /* beta = 1: the space term is 3/4 of the mean and 1/4 of the mean
-     * parallelogram, when the range has one */
-    /* 4-wide sums; |d| <= 2^26, |m| <= 2^24: they fit 32 bits */
-    int32_t P[4] = {0, 0, 0, 0}, PM[4] = {0, 0, 0, 0};
-    uint32_t np = 0;
-    for (uint32_t t = ld->par_start[v]; t < ld->par_start[v + 1]; t++) {
-      const uint32_t *abc = ld->par_list + 3u * (size_t)t;
-      if (abc[0] < v0 || abc[1] < v0 || abc[2] < v0)
-        continue;
-      const LdVertex *xa = vx + abc[0], *xb = vx + abc[1], *xc = vx + abc[2];
-      for (unsigned i = 0; i < 4; i++) {
-        P[i] += xa->d[i] + xb->d[i] - xc->d[i];
-        PM[i] += xa->m[i] + xb->m[i] - xc->m[i];
-      }
-      np++;
-    }
-    if (np) {
-      /* np > 0 means a vertex of the range before v, so nn >= 1 */
-      const int64_t w = (int64_t)nn * np;
-      const double r = 1.0 / (double)w;
-      for (unsigned i = 0; i < 3; i++) {
-        int64_t sd = 3 * (int64_t)D[i] * np + (int64_t)P[i] * nn;
-        int64_t sm = 3 * (int64_t)M[i] * np + (int64_t)PM[i] * nn;
-        int64_t pi = div_recip((4 * sd + a * (4 * w * mv[i] - sm) + 8 * w) >> 4, w, r);
-        p[i] = (int32_t)clamp_d(pi);
-        sc[i] = Z[i] > 0 ? 1u : Z[i] < 0 ? 2u : 0u;
-        ctx[i] = nb_context((uint32_t)A[i], nn);
-      }
-      return;
-    }
-  }
   for (unsigned i = 0; i < 3; i++) {
     int64_t pi;
     /* floor(x / 2^s) is x >> s (arithmetic shift) */
@@ -662,10 +474,8 @@ static size_t code_range(WfEncoder *enc, const WfEncodeCtx *c, const float *fram
       }
       predict(ld, v, v0, p, ctx, sc);
       LdVertex *x = ld->vx + v;
-      uint32_t amax = 0;
       for (unsigned i = 0; i < 3; i++) {
         const size_t j = 3u * (size_t)v + i;
-        const unsigned ax = amax > 1u ? 2u : amax; /* the earlier axes */
         const int64_t b = (int64_t)ld->base[j] + p[i];
         /* The nearest point of b + K Z to x / fine, kept on the grid. */
         double t = ((double)frame[j] * inv - (double)b) * invk + 0.5;
@@ -692,10 +502,10 @@ static size_t code_range(WfEncoder *enc, const WfEncodeCtx *c, const float *fram
           }
         }
         uint32_t mag = (uint32_t)(q < 0 ? -q : q);
-        ld_enc_bit(&rc, &m.zero[i][ax][ctx[i]], mag != 0, &bits[i]);
+        ld_enc_bit(&rc, &m.zero[i][ctx[i]], mag != 0, &bits[i]);
         if (mag) {
           unsigned k = mag_class(mag);
-          LdBit *un = m.unary[i][ax][ctx[i]];
+          LdBit *un = m.unary[i][ctx[i]];
           for (unsigned l = 0; l <= k && l < LD_KMAX; l++)
             ld_enc_bit(&rc, &un[l < LD_UNARY ? l : LD_UNARY - 1u], l < k, &bits[i]);
           if (k >= 1) {
@@ -713,7 +523,6 @@ static size_t code_range(WfEncoder *enc, const WfEncodeCtx *c, const float *fram
         x->d[i] = (int32_t)(g - ld->base[j]);
         x->q[i] = (int32_t)q;
         x->a[i] = (int32_t)mag;
-        amax = mag > amax ? mag : amax;
         enc->scratch[j] = grid_value(g, fine);
       }
     }
@@ -765,13 +574,11 @@ static int decode_range(WfDecoder *dec, const WfDecodeCtx *c, uint32_t n0, uint3
       }
       predict(ld, v, v0, p, ctx, sc);
       LdVertex *xv = ld->vx + v;
-      uint32_t amax = 0;
       for (unsigned i = 0; i < 3; i++) {
         const size_t j = 3u * (size_t)v + i;
-        const unsigned ax = amax > 1u ? 2u : amax; /* the earlier axes */
         int64_t q = 0;
-        if (ld_dec_bit(&rc, &m.zero[i][ax][ctx[i]], &bits[i])) {
-          LdBit *un = m.unary[i][ax][ctx[i]];
+        if (ld_dec_bit(&rc, &m.zero[i][ctx[i]], &bits[i])) {
+          LdBit *un = m.unary[i][ctx[i]];
           unsigned k = 0;
           while (k < LD_KMAX &&
                  ld_dec_bit(&rc, &un[k < LD_UNARY ? k : LD_UNARY - 1u], &bits[i]))
@@ -797,7 +604,6 @@ static int decode_range(WfDecoder *dec, const WfDecodeCtx *c, uint32_t n0, uint3
         xv->d[i] = (int32_t)x;
         xv->q[i] = (int32_t)clamp_d(q);
         xv->a[i] = (int32_t)(q < 0 ? -clamp_d(q) : clamp_d(q));
-        amax = (uint32_t)xv->a[i] > amax ? (uint32_t)xv->a[i] : amax;
         dec->scratch[j] = grid_value(g, fine);
       }
       if (wf_rc_dec_failed(&rc))
@@ -863,13 +669,11 @@ static void put_step(uint8_t *p, float step, unsigned klog)
 
 /* A table as coded: the step positive, finite and at most FLT_MAX / 2^23
  * (every grid point's value is finite), the factor's log2 <= SUB_MAX_LOG2;
- * a table of an earlier revision (byte 4 <= SUB_MAX_LOG2, or LD_REVISION_2
- * | k) is WF_ERR_VERSION. */
+ * a table of the first revision (byte 4 <= SUB_MAX_LOG2) is WF_ERR_VERSION. */
 static int get_step(const uint8_t *p, float *step, unsigned *klog)
 {
   float s = wf_get_lef32(p);
-  if (p[4] <= SUB_MAX_LOG2 ||
-      (p[4] >= LD_REVISION_2 && p[4] <= (LD_REVISION_2 | SUB_MAX_LOG2)))
+  if (p[4] <= SUB_MAX_LOG2)
     return WF_ERR_VERSION;
   if (!(s > 0.0f && s <= FLT_MAX / 8388608.0f) || (p[4] & ~0x0Fu) != LD_REVISION ||
       (p[4] & 0x0Fu) > SUB_MAX_LOG2)
@@ -907,10 +711,6 @@ static void choose_modes(WfLowDelay *ld, const float *frame, float fine, unsigne
 {
   const double inv = 1.0 / (double)fine;
   const float ik = 1.0f / (float)K;
-  /* the open-loop d of every sample, in steps */
-  float *res = ld->res;
-  for (size_t j = 0; j < 3u * (size_t)ld->nv; j++)
-    res[j] = (float)((double)frame[j] * inv - (double)ld->base[j]) * ik;
   for (uint32_t b0 = 0; b0 < ld->nv; b0 += 1u << BLOCK_LOG2) {
     uint32_t b1 = b0 + (1u << BLOCK_LOG2) < ld->nv ? b0 + (1u << BLOCK_LOG2) : ld->nv;
     float cost[LD_MODES] = {0};
@@ -918,48 +718,27 @@ static void choose_modes(WfLowDelay *ld, const float *frame, float fine, unsigne
       uint32_t t0 = ld->nb_start[v], t1 = ld->nb_start[v + 1];
       if (t0 == t1)
         continue;
-      float sd[3] = {0, 0, 0};
+      double sd[3] = {0, 0, 0};
       int64_t sm[3] = {0, 0, 0};
       for (uint32_t t = t0; t < t1; t++) {
         uint32_t u = ld->nb_list[t];
         for (unsigned i = 0; i < 3; i++) {
-          sd[i] += res[3u * (size_t)u + i];
+          sd[i] +=
+              (double)frame[3u * (size_t)u + i] * inv - (double)ld->base[3u * (size_t)u + i];
           sm[i] += ld->vx[u].m[i];
         }
       }
-      const float in = 1.0f / (float)(t1 - t0);
-      /* beta = 1: 3/4 of the mean and 1/4 of the mean parallelogram */
-      float pd[3] = {0, 0, 0};
-      int64_t pm[3] = {0, 0, 0};
-      const uint32_t p0 = ld->par_start[v], p1 = ld->par_start[v + 1];
-      for (uint32_t t = p0; t < p1; t++) {
-        const uint32_t *abc = ld->par_list + 3u * (size_t)t;
-        for (unsigned i = 0; i < 3; i++) {
-          pd[i] += res[3u * (size_t)abc[0] + i] + res[3u * (size_t)abc[1] + i] -
-                   res[3u * (size_t)abc[2] + i];
-          pm[i] += (int64_t)ld->vx[abc[0]].m[i] + ld->vx[abc[1]].m[i] - ld->vx[abc[2]].m[i];
-        }
-      }
-      const float ip = p1 > p0 ? 1.0f / (float)(p1 - p0) : 0.0f;
+      const float in = ik / (float)(t1 - t0);
       for (unsigned i = 0; i < 3; i++) {
-        float R = res[3u * (size_t)v + i];
-        float D = sd[i] * in, T = (float)ld->vx[v].m[i] * ik, M = (float)sm[i] * in * ik;
-        float D1 = D, M1 = M;
-        if (p1 > p0) {
-          D1 = 0.75f * D + 0.25f * pd[i] * ip;
-          M1 = 0.75f * M + 0.25f * (float)pm[i] * ip * ik;
-        }
+        size_t j = 3u * (size_t)v + i;
+        float R = (float)((double)frame[j] * inv - (double)ld->base[j]) * ik;
+        float D = (float)sd[i] * in, T = (float)ld->vx[v].m[i] * ik, M = (float)sm[i] * in;
         /* about 2 log2(e) + 3 bits for e >= 1/2 steps */
-        const float x1 = R - D1, y1 = T - M1, x2 = R - 0.5f * D, y2 = T - 0.5f * M;
-        for (unsigned h = 0; h < 2; h++) {
-          const float x = h ? x2 : x1, y = h ? y2 : y1;
-          float *ch = cost + 8u * h;
-          for (unsigned a = 0; a < 8; a++) {
-            float e = fabsf(x - mode_alpha[a] * y);
-            ch[a] += (e >= 0.5f ? 3.0f : 0.0f) + (e >= 1.5f ? 2.0f : 0.0f) +
+        for (unsigned a = 0; a < LD_MODES; a++) {
+          float e = fabsf(R - mode_beta[a] * D - mode_alpha[a] * (T - mode_beta[a] * M));
+          cost[a] += (e >= 0.5f ? 3.0f : 0.0f) + (e >= 1.5f ? 2.0f : 0.0f) +
                      (e >= 3.5f ? 2.0f : 0.0f) + (e >= 7.5f ? 2.0f : 0.0f) +
                      (e >= 15.5f ? 2.0f : 0.0f) + (e >= 31.5f ? 10.0f : 0.0f);
-          }
         }
       }
     }

@@ -174,8 +174,3 @@ test('bench_peers', find_program('test_peers.sh'), env : test_env, suite : 'tool
 # a basis where it pays and none where it cannot
 test('segment_search', executable('test_segment_search', 'test_segment_search.c',
     dependencies : wfcore_dep), env : test_env, suite : 'core', timeout : 300)
-
-# --- the low-delay profile's parallelograms and axis contexts on quads,
-# scrambled triangles, a non-manifold fan; slices and a loss
-test('lowdelay_par', executable('test_lowdelay_par', 'test_lowdelay_par.c',
-    dependencies : wfcore_dep), env : test_env, suite : 'core', timeout : 300)

@@ -165,8 +165,8 @@ static void test_state(WfPattern pattern, uint32_t size, uint32_t slice_bytes)
   wf_synth_free(synth);
 }
 
-/* Byte 4 of an I-frame's table: 0..4 (first revision) and 0x10..0x14
- * (second) are WF_ERR_VERSION, another high nibble or k > 4 WF_ERR_CORRUPT; the P-frames that follow
+/* Byte 4 of an I-frame's table: 0..4 (first revision) is WF_ERR_VERSION,
+ * another high nibble or k > 4 WF_ERR_CORRUPT; the P-frames that follow
  * have no reference. */
 static void test_revision(void)
 {
@@ -181,15 +181,15 @@ static void test_revision(void)
   uint8_t *i0 = malloc(st.size[0]);
   float *out = malloc(nf * sizeof(float));
   /* header 6 bytes, then the step (4) and byte 4 of the table */
-  CHECK((st.data[10] & 0xF0u) == 0x20u && (st.data[10] & 0x0Fu) <= 4u);
-  static const uint8_t patch[] = {0x00, 0x02, 0x04, 0x10, 0x14, 0x30, 0x15, 0x25, 0x1F, 0xF2};
+  CHECK((st.data[10] & 0xF0u) == 0x10u && (st.data[10] & 0x0Fu) <= 4u);
+  static const uint8_t patch[] = {0x00, 0x02, 0x04, 0x20, 0x15, 0x1F, 0xF2};
   for (unsigned t = 0; t < sizeof(patch); t++) {
     memcpy(i0, st.data, st.size[0]);
     i0[10] = patch[t];
     WfDecoder *dec = wf_decoder_new(s, NULL);
     int rc = wf_decoder_decode(dec, i0, st.size[0], out, NULL);
-    int old = patch[t] <= 4 || (patch[t] >= 0x10 && patch[t] <= 0x14);
-    CHECK_MSG(rc == (old ? WF_ERR_VERSION : WF_ERR_CORRUPT), "byte %#x: %d", patch[t], rc);
+    CHECK_MSG(rc == (patch[t] <= 4 ? WF_ERR_VERSION : WF_ERR_CORRUPT), "byte %#x: %d",
+              patch[t], rc);
     CHECK(wf_decoder_check(dec, i0, st.size[0]) == rc);
     CHECK(wf_decoder_decode(dec, st.data + st.offset[1], st.size[1], out, NULL) ==
           WF_ERR_NO_REFERENCE);

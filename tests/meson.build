@@ -174,3 +174,8 @@ test('bench_peers', find_program('test_peers.sh'), env : test_env, suite : 'tool
 # a basis where it pays and none where it cannot
 test('segment_search', executable('test_segment_search', 'test_segment_search.c',
     dependencies : wfcore_dep), env : test_env, suite : 'core', timeout : 300)
+
+# --- the low-delay profile on quads, scrambled triangles, a non-manifold
+# fan: the bound, the decoder equal to the encoder's loop, slices, a loss
+test('lowdelay_shapes', executable('test_lowdelay_shapes', 'test_lowdelay_shapes.c',
+    dependencies : wfcore_dep), env : test_env, suite : 'core', timeout : 300)

@@ -271,7 +271,7 @@ size_t wf_rtp_config_size(const WfScene *scene)
 
 static int config_valid(const WfRtpConfig *cfg)
 {
-  return (unsigned)cfg->profile <= (unsigned)WF_PROFILE_LOWDELAY && cfg->fps_n >= 1u &&
+  return (unsigned)cfg->profile <= (unsigned)WF_PROFILE_SEGMENT && cfg->fps_n >= 1u &&
          cfg->fps_n <= 0x7fffffffu && cfg->fps_d >= 1u && cfg->fps_d <= 0x7fffffffu;
 }
 
@@ -314,7 +314,8 @@ int wf_rtp_config_parse(const uint8_t *data, size_t size, WfRtpConfig *cfg, WfSc
   const size_t fixed = v1 ? CONFIG_RECORD_V1_HEADER : WF_RTP_CONFIG_RECORD_HEADER;
   if (size < fixed)
     return WF_ERR_CORRUPT;
-  if (data[1] > (unsigned)WF_PROFILE_LOWDELAY)
+  /* version 1 predates the segment mode */
+  if (data[1] > (unsigned)(v1 ? WF_PROFILE_LOWDELAY : WF_PROFILE_SEGMENT))
     return WF_ERR_VERSION;
   WfRtpConfig c;
   c.profile = (WfProfile)data[1];

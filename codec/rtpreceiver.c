@@ -26,10 +26,12 @@ struct WfRtpReceiver {
   size_t record_size;
   uint32_t crc;
   uint64_t frame_ns; /* frame duration of that config */
+  WfProfile profile; /* and its profile */
   uint8_t *pending;  /* a config of another model under the same
                              stream: in use from its model's first frame */
   size_t pending_size;
   uint32_t pending_crc;
+  WfProfile pending_profile;
 
   int stream; /* ssrc/cur_rtptime describe the stream followed */
   uint32_t ssrc, cur_rtptime;
@@ -213,6 +215,7 @@ static int apply_config(WfRtpReceiver *rx, const uint8_t *data, size_t size, uin
     rx->pending = copy;
     rx->pending_size = size;
     rx->pending_crc = got;
+    rx->pending_profile = cfg.profile;
     rx->st.configs_held++;
     return WF_OK;
   }
@@ -229,6 +232,7 @@ static int apply_config(WfRtpReceiver *rx, const uint8_t *data, size_t size, uin
   rx->record_size = size;
   rx->crc = got;
   rx->frame_ns = (uint64_t)1000000000u * cfg.fps_d / cfg.fps_n;
+  rx->profile = cfg.profile;
 
   WfRtpEvent ev;
   memset(&ev, 0, sizeof(ev));
@@ -276,19 +280,51 @@ static int is_new(WfRtpReceiver *rx, uint32_t rtptime)
   return 0;
 }
 
+/* The frame type and number of a coded frame, or of a segment-mode access
+ * unit (profile bits 3: an I-frame when a key basis unit leads); *segment
+ * says which. */
+static int peek_unit(const uint8_t *data, size_t size, WfFrameType *type, uint32_t *number,
+                     int *segment)
+{
+  *segment = size > 0 && ((data[0] >> 2) & 3u) == (unsigned)WF_PROFILE_SEGMENT;
+  if (!*segment)
+    return wf_frame_peek(data, size, type, number);
+  WfSegmentAccess au;
+  int st = wf_segment_access_peek(data, size, &au);
+  if (st)
+    return st;
+  *type = au.key ? WF_FRAME_I : WF_FRAME_P;
+  *number = au.number;
+  return WF_OK;
+}
+
 /* Checks a complete frame against its payload header and the model, and
  * reports it. Returns WF_OK or why it was dropped. Frames go out in
  * timestamp order: one not after the last one output (a sliced frame ended
- * after a whole frame of its time came, say) is a duplicate or late. */
+ * after a whole frame of its time came, say) is a duplicate or late. A
+ * stream whose config names the segment mode carries its access units
+ * (wf_segment_access_peek, checked the same way: key flag, number, size,
+ * model), every other stream coded frames; the other kind is
+ * WF_ERR_VERSION. */
 static int deliver(WfRtpReceiver *rx, const uint8_t *data, size_t size, int key,
                    uint32_t number, int empty_run, uint32_t rtptime, uint32_t run_offset,
                    uint64_t ts, int partial)
 {
   if (!is_new(rx, rtptime))
     return WF_OK;
-  WfFrameType type;
+  WfFrameType type = WF_FRAME_EMPTY;
   uint32_t fnum = 0;
-  int st = wf_frame_peek(data, size, &type, &fnum);
+  int segment = 0;
+  int st = peek_unit(data, size, &type, &fnum, &segment);
+  if (st == WF_OK) {
+    /* the profile of the config whose model the frame names */
+    WfProfile want = rx->profile;
+    if (wf_get_le16(data + 3) != (rx->crc & 0xffffu) && rx->pending &&
+        wf_get_le16(data + 3) == (rx->pending_crc & 0xffffu))
+      want = rx->pending_profile;
+    if (segment != (want == WF_PROFILE_SEGMENT))
+      st = WF_ERR_VERSION;
+  }
   if (st == WF_OK && (size < 5 || (type == WF_FRAME_I) != (key != 0) ||
                       (fnum & 0xffffu) != number || (empty_run && type != WF_FRAME_EMPTY)))
     st = WF_ERR_CORRUPT;

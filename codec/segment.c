@@ -93,6 +93,7 @@ struct WfSegmentEncoder {
    * displacements, computed once; valid when the flag is set */
   double *vdot, *fdot;
   uint8_t *vvalid, *fvalid;
+  int force_key; /* the next segment coded is a key unit */
 };
 
 struct WfSegmentDecoder {
@@ -772,8 +773,8 @@ static int search(WfSegmentEncoder *e, int key, uint32_t k0, uint32_t nf, int re
 
 static int code_segment(WfSegmentEncoder *e)
 {
-  const int key =
-      e->segments == 0 || (e->p.key_segments && e->segments % e->p.key_segments == 0);
+  const int key = e->segments == 0 || e->force_key ||
+                  (e->p.key_segments && e->segments % e->p.key_segments == 0);
   unsigned best = e->qcur;
   double best_cost = HUGE_VAL, est = HUGE_VAL;
   e->est0 = HUGE_VAL;
@@ -815,6 +816,7 @@ static int code_segment(WfSegmentEncoder *e)
       e->bshape[s] = t;
     }
   e->k = q->k;
+  e->force_key = 0;
   if (e->segments)
     e->basis_id++;
   e->qcur = best;
@@ -1036,5 +1038,179 @@ int wf_segment_decoder_decode(WfSegmentDecoder *dec, const uint8_t *data, size_t
     st = decode_frame(dec, data, size, out, &u);
   if (!st && unit)
     *unit = u;
+  return st;
+}
+
+/* ------------------------------------------------------- access units */
+
+/* Bytes of the basis unit at p (peeked: at least BASIS_FIXED), walking its
+ * U length-prefixed shapes. */
+static int basis_extent(const uint8_t *p, size_t size, size_t *n)
+{
+  size_t pos = BASIS_FIXED;
+  for (uint32_t x = 0; x < p[9]; x++) {
+    if (size - pos < UPDATE_FIXED)
+      return WF_ERR_CORRUPT;
+    const uint32_t len = wf_get_le32(p + pos + 1);
+    pos += UPDATE_FIXED;
+    if (len > size - pos)
+      return WF_ERR_CORRUPT;
+    pos += len;
+  }
+  *n = pos;
+  return WF_OK;
+}
+
+/* Bytes of the frame unit at p (peeked), walking its K coefficients and
+ * the residual's length. */
+static int frame_extent(const uint8_t *p, size_t size, size_t *n)
+{
+  size_t pos = WF_FRAME_HEADER_SIZE + 1u;
+  int32_t v;
+  for (uint32_t j = 0; j < p[6]; j++)
+    if (get_varint(p, size, &pos, &v))
+      return WF_ERR_CORRUPT;
+  if (size - pos < 4u)
+    return WF_ERR_CORRUPT;
+  const uint32_t len = wf_get_le32(p + pos);
+  pos += 4u;
+  if (len < WF_FRAME_HEADER_SIZE || len > size - pos)
+    return WF_ERR_CORRUPT;
+  *n = pos + len;
+  return WF_OK;
+}
+
+int wf_segment_access_peek(const uint8_t *data, size_t size, WfSegmentAccess *au)
+{
+  WfSegmentUnit first, fu;
+  int st = wf_segment_unit_peek(data, size, &first);
+  if (st)
+    return st;
+  WfSegmentAccess a;
+  memset(&a, 0, sizeof(a));
+  const uint8_t *f = data;
+  size_t fsize = size, n = 0;
+  if (first.type == WF_SEGMENT_UNIT_BASIS) {
+    if ((st = basis_extent(data, size, &n)))
+      return st;
+    if (n == size)
+      return WF_ERR_CORRUPT; /* a basis unit alone is no access unit */
+    a.key = first.key;
+    a.basis_size = n;
+    f = data + n;
+    fsize = size - n;
+  }
+  if ((st = wf_segment_unit_peek(f, fsize, &fu)))
+    return st == WF_ERR_VERSION && a.basis_size ? WF_ERR_CORRUPT : st;
+  if (fu.type != WF_SEGMENT_UNIT_FRAME)
+    return WF_ERR_CORRUPT;
+  if (a.basis_size &&
+      (fu.number != first.number || fu.basis_id != first.basis_id ||
+       wf_get_le16(f + 3) != wf_get_le16(data + 3) || fu.components != first.components))
+    return WF_ERR_CORRUPT;
+  if ((st = frame_extent(f, fsize, &n)))
+    return st;
+  if (n != fsize)
+    return WF_ERR_CORRUPT;
+  a.number = fu.number;
+  a.basis_id = fu.basis_id;
+  a.tag = wf_get_le16(data + 3);
+  if (au)
+    *au = a;
+  return WF_OK;
+}
+
+void wf_segment_encoder_force_key(WfSegmentEncoder *enc)
+{
+  if (enc)
+    enc->force_key = 1;
+}
+
+uint32_t wf_segment_encoder_held(const WfSegmentEncoder *enc)
+{
+  return enc ? enc->held : 0;
+}
+
+size_t wf_segment_encoder_access_size(const WfSegmentEncoder *enc)
+{
+  if (!wf_segment_encoder_pending(enc))
+    return 0;
+  const Queue *q = &enc->q[enc->qcur];
+  uint32_t i = enc->qnext;
+  if (q->unit[i].type == WF_SEGMENT_UNIT_BASIS) {
+    if (i + 1u >= q->n)
+      return 0; /* cannot happen: a segment has at least one frame */
+    i++;
+  }
+  return q->off[i + 1] - q->off[enc->qnext];
+}
+
+int wf_segment_encoder_next_access(WfSegmentEncoder *enc, uint8_t *out, size_t capacity,
+                                   size_t *written, WfSegmentAccess *au)
+{
+  if (written)
+    *written = 0;
+  const size_t n = wf_segment_encoder_access_size(enc);
+  if (!n || !out)
+    return WF_ERR_BAD_ARG;
+  if (n > capacity)
+    return WF_ERR_BUFFER_TOO_SMALL;
+  const Queue *q = &enc->q[enc->qcur];
+  memcpy(out, q->buf + q->off[enc->qnext], n);
+  WfSegmentAccess a;
+  memset(&a, 0, sizeof(a));
+  if (q->unit[enc->qnext].type == WF_SEGMENT_UNIT_BASIS) {
+    a.key = q->unit[enc->qnext].key;
+    a.basis_size = q->off[enc->qnext + 1] - q->off[enc->qnext];
+    enc->qnext++;
+  }
+  a.number = q->unit[enc->qnext].number & 0xFFFFu;
+  a.basis_id = q->unit[enc->qnext].basis_id;
+  a.tag = enc->checksum16;
+  enc->qnext++;
+  if (au)
+    *au = a;
+  if (written)
+    *written = n;
+  return WF_OK;
+}
+
+int wf_segment_decoder_check(const WfSegmentDecoder *dec, const uint8_t *data, size_t size)
+{
+  if (!dec || !data)
+    return WF_ERR_BAD_ARG;
+  WfSegmentAccess a;
+  int st = wf_segment_access_peek(data, size, &a);
+  if (st)
+    return st;
+  if (a.tag != dec->checksum16)
+    return WF_ERR_MISMATCH;
+  const uint8_t *f = data + a.basis_size;
+  if (a.basis_size) {
+    if (!a.key && (!dec->has_basis || data[7] != dec->basis_id))
+      return WF_ERR_NO_REFERENCE;
+    return WF_OK; /* the frame unit names the basis it brings */
+  }
+  if (!dec->has_basis || f[5] != dec->basis_id)
+    return WF_ERR_NO_REFERENCE;
+  return f[6] == dec->k ? WF_OK : WF_ERR_CORRUPT;
+}
+
+int wf_segment_decoder_decode_access(WfSegmentDecoder *dec, const uint8_t *data, size_t size,
+                                     float *out, WfSegmentAccess *au, WfSegmentUnit *unit)
+{
+  if (!dec || !data || !out)
+    return WF_ERR_BAD_ARG;
+  WfSegmentAccess a;
+  int st = wf_segment_access_peek(data, size, &a);
+  if (st)
+    return st;
+  if (a.tag != dec->checksum16)
+    return WF_ERR_MISMATCH;
+  if (a.basis_size && (st = wf_segment_decoder_decode(dec, data, a.basis_size, NULL, NULL)))
+    return st;
+  st = wf_segment_decoder_decode(dec, data + a.basis_size, size - a.basis_size, out, unit);
+  if (!st && au)
+    *au = a;
   return st;
 }

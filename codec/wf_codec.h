@@ -198,12 +198,16 @@ typedef enum WfProfile {
                                neighbours: 0.55-0.9 of the paper's size
                                (FORMAT.md "Profile: predictive",
                                docs/profile-study.md) */
-  WF_PROFILE_LOWDELAY = 2    /* quality-driven: one grid of step 2 * max_error
+  WF_PROFILE_LOWDELAY = 2,   /* quality-driven: one grid of step 2 * max_error
                                for every sample (levels and ranges unused),
                                space-time prediction from the previous
                                decoded frame and the frame's decoded
                                neighbours, context-modelled residuals
                                (FORMAT.md "Profile: low-delay") */
+  WF_PROFILE_SEGMENT = 3     /* the segment mode (FORMAT.md "Segment mode"):
+                               coded by WfSegmentEncoder, not WfEncoder (whose
+                               wf_encoder_new refuses it); named by the RTP
+                               config record and the caps */
 } WfProfile;
 
 typedef enum WfRangeMode {
@@ -731,6 +735,57 @@ void wf_segment_decoder_reset(WfSegmentDecoder *dec);
  * fields, without decoding it. WF_ERR_CORRUPT, WF_ERR_VERSION (not a
  * segment-mode unit). */
 int wf_segment_unit_peek(const uint8_t *data, size_t size, WfSegmentUnit *unit);
+
+/* Access units (FORMAT.md "Segment mode", "Carriage"): what RTP and the
+ * GStreamer elements carry, one per frame and timestamp. An access unit is
+ * one frame unit, or the basis unit of a segment immediately followed by
+ * the frame unit of that segment's first frame (same number, basis id,
+ * model checksum and K), so that a segment of F frames is F access units
+ * and the basis never needs a timestamp of its own. The access unit is a
+ * key unit when its basis unit is. */
+typedef struct WfSegmentAccess {
+  int key;           /* a key basis unit leads */
+  size_t basis_size; /* bytes of the leading basis unit, 0 when none */
+  uint32_t number;   /* the frame's 16-bit counter */
+  uint32_t basis_id; /* of the frame unit */
+  uint32_t tag;      /* low 16 bits of the model checksum */
+} WfSegmentAccess;
+
+/* Splits and checks an access unit from its fixed fields and lengths
+ * (every length walked, both units consumed exactly, the two units' header
+ * fields agreeing), without decoding it. WF_ERR_CORRUPT (a basis unit
+ * alone, trailing or missing bytes, fields that disagree), WF_ERR_VERSION
+ * (not a segment-mode unit). au may be NULL. */
+int wf_segment_access_peek(const uint8_t *data, size_t size, WfSegmentAccess *au);
+
+/* The next segment coded (the one being held, if any) starts with a key
+ * basis unit: a receiver that joins or lost a basis unit recovers there. */
+void wf_segment_encoder_force_key(WfSegmentEncoder *enc);
+/* Frames held for the segment being collected (0 .. frames - 1). */
+uint32_t wf_segment_encoder_held(const WfSegmentEncoder *enc);
+/* Bytes of the next access unit (0 when no frame unit is pending). */
+size_t wf_segment_encoder_access_size(const WfSegmentEncoder *enc);
+/* Takes the next pending frame unit, with its basis unit before it when
+ * that is pending first, as one access unit into out. WF_ERR_BAD_ARG when
+ * none is pending, WF_ERR_BUFFER_TOO_SMALL (nothing taken). au may be
+ * NULL. */
+int wf_segment_encoder_next_access(WfSegmentEncoder *enc, uint8_t *out, size_t capacity,
+                                   size_t *written, WfSegmentAccess *au);
+
+/* Decodes an access unit: its basis unit (when one leads), then its frame
+ * unit into out. Errors as wf_segment_decoder_decode; on an error of the
+ * basis unit nothing changes; a basis unit that decodes is kept when its
+ * frame unit does not (the caller conceals that frame, the segment's other
+ * frames decode without their residual's I-frame, `residual_missing`).
+ * au and unit (the frame unit's) may be NULL. */
+int wf_segment_decoder_decode_access(WfSegmentDecoder *dec, const uint8_t *data, size_t size,
+                                     float *out, WfSegmentAccess *au, WfSegmentUnit *unit);
+/* What decode_access would return from the access unit's fixed fields and
+ * the decoder's basis, without changing anything or decoding the bodies:
+ * WF_ERR_CORRUPT / WF_ERR_VERSION (wf_segment_access_peek, or a K that is
+ * not the decoder's), WF_ERR_MISMATCH, WF_ERR_NO_REFERENCE (a frame unit
+ * of another basis, a delta basis unit without the basis it updates). */
+int wf_segment_decoder_check(const WfSegmentDecoder *dec, const uint8_t *data, size_t size);
 
 #ifdef __cplusplus
 }

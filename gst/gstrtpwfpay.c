@@ -20,6 +20,11 @@
  * latency that grouping adds (max-empty-run - 1 frames) in the latency
  * query.
  *
+ * A stream of profile=segment (wfenc profile=segment) goes the same way:
+ * one access unit per frame and RTP timestamp, a segment's first one with
+ * the segment's basis before the frame (docs/segment-mode.md "Carriage"),
+ * marked as a key unit when its basis is a key basis.
+ *
  * The scene model travels in-band in config packets (fragmented like
  * frames): before the first frame, after a key unit request (an upstream
  * force-key-unit event, which is also passed on upstream so that wfenc
@@ -367,6 +372,7 @@ gst_rtp_wf_pay_set_caps (GstRTPBasePayload *pay, GstCaps *caps)
     goto bad_caps;
   }
   self->crc = info->checksum;
+  self->profile = cfg.profile;
   wf_gst_info_free (info);
 
   /* only a changed record goes out again, before the next frame */
@@ -735,7 +741,17 @@ gst_rtp_wf_pay_handle_buffer (GstRTPBasePayload *pay, GstBuffer *buf)
   if (!gst_buffer_map (buf, &map, GST_MAP_READ))
     goto map_failed;
   size = map.size;
-  st = wf_frame_peek (map.data, map.size, &type, &number);
+  if (self->profile == WF_PROFILE_SEGMENT) {
+    /* an access unit of the segment mode: key when a key basis leads (a
+     * large unit: fragmented like a large I-frame) */
+    WfSegmentAccess au = { 0 };
+
+    st = wf_segment_access_peek (map.data, map.size, &au);
+    type = au.key ? WF_FRAME_I : WF_FRAME_P;
+    number = au.number;
+  } else {
+    st = wf_frame_peek (map.data, map.size, &type, &number);
+  }
   gst_buffer_unmap (buf, &map);
   if (st != WF_OK)
     goto not_a_frame;

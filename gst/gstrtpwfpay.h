@@ -36,8 +36,9 @@ struct _GstRtpWfPay
   guint64 configs_sent, config_packets;
 
   /* streaming state */
-  GstBuffer *config;       /* the config record (wf_rtp_config_write) */
-  guint32 crc;             /* wf_scene_checksum of its model */
+  GstBuffer *config; /* the config record (wf_rtp_config_write) */
+  guint32 crc;       /* wf_scene_checksum of its model */
+  WfProfile profile; /* of the caps: segment-mode access units or frames */
   gboolean config_pending; /* at the start and when the config changed */
   GstClockTime last_config_pts;
   GstBuffer *run[GST_RTP_WF_PAY_MAX_RUN]; /* empty frames held for a run */

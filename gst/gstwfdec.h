@@ -31,7 +31,10 @@ struct _GstWfDec
 
   /* streaming state */
   WfScene *scene;
-  WfDecoder *dec;
+  WfDecoder *dec; /* the frame decoder (also made for profile=segment: it
+                     marks a negotiated model) */
+  WfSegmentDecoder *sdec; /* profile=segment: the decoder of its access units */
+  WfProfile profile;      /* of the caps */
   gint fps_n, fps_d;
   gsize frame_bytes;
   WfGstOutPool pool;     /* output frames, recycled */

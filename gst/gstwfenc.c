@@ -17,6 +17,22 @@
  * widened, with an I-frame, when samples clip). The core's two-pass
  * "sequence" mode needs the whole sequence and is left to `wfcodec`.
  *
+ * With profile=segment the element codes segments of
+ * #GstWfEnc:segment-frames frames (default: one second) in the segment mode
+ * (docs/segment-mode.md): a basis per segment, the frames' residuals to
+ * #GstWfEnc:max-error. It holds a segment before it codes it, so its
+ * output lags its input by a segment; every output buffer keeps its source
+ * frame's timestamps, and the latency query reports the segment's duration
+ * so that sinks (and audio in sync) wait for it. A segment's first buffer
+ * carries the segment's basis before the frame (a key unit, without
+ * %GST_BUFFER_FLAG_DELTA_UNIT, when the basis is a key basis); a
+ * force-key-unit event makes the next segment coded start with a key basis,
+ * and the downstream event goes out right before it. At end of stream the
+ * frames held are coded as a shorter segment. levels, range, range-limit,
+ * max-slice-size and bitrate do not apply; key-int-max asks for a key basis
+ * at least every that many frames (in whole segments; 0: every 10
+ * segments).
+ *
  * #GstWfEnc:max-slice-size codes I- and P-frames as slices of at most that
  * many bytes, each decodable without the others (codec/FORMAT.md
  * "Slices"). For RTP set it to the payloader's MTU minus 28 (12 bytes of
@@ -45,6 +61,7 @@ GST_DEBUG_CATEGORY_STATIC (gst_wf_enc_debug);
 #define DEFAULT_MAX_SLICE_SIZE 0
 #define DEFAULT_MAX_ERROR 0.0f
 #define DEFAULT_BITRATE 0
+#define DEFAULT_SEGMENT_FRAMES 0
 
 enum
 {
@@ -57,7 +74,8 @@ enum
   PROP_MAX_SLICE_SIZE,
   PROP_CLIPPED,
   PROP_MAX_ERROR,
-  PROP_BITRATE
+  PROP_BITRATE,
+  PROP_SEGMENT_FRAMES
 };
 
 static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
@@ -85,6 +103,8 @@ static gboolean gst_wf_enc_src_query (GstPad *pad, GstObject *parent,
     GstQuery *query);
 static GstFlowReturn gst_wf_enc_chain (GstPad *pad, GstObject *parent,
     GstBuffer *buf);
+static GstFlowReturn gst_wf_enc_segment_flush (GstWfEnc *self);
+static void gst_wf_enc_segment_restart (GstWfEnc *self);
 
 static void
 gst_wf_enc_class_init (GstWfEncClass *klass)
@@ -168,6 +188,15 @@ gst_wf_enc_class_init (GstWfEncClass *klass)
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS
               | GST_PARAM_MUTABLE_PLAYING));
 
+  g_object_class_install_property (gobject_class, PROP_SEGMENT_FRAMES,
+      g_param_spec_uint ("segment-frames", "Segment frames",
+          "profile=segment: frames per segment, the delay the encoder adds "
+          "(reported as latency); 0 = one second at the stream's frame rate "
+          "(at most 256)",
+          0, WF_SEGMENT_MAX_FRAMES, DEFAULT_SEGMENT_FRAMES,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS
+              | GST_PARAM_MUTABLE_READY));
+
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);
   gst_element_class_set_static_metadata (element_class,
@@ -209,6 +238,7 @@ gst_wf_enc_init (GstWfEnc *self)
   self->max_slice_size = DEFAULT_MAX_SLICE_SIZE;
   self->max_error = DEFAULT_MAX_ERROR;
   self->bitrate = DEFAULT_BITRATE;
+  self->segment_frames = DEFAULT_SEGMENT_FRAMES;
   gst_segment_init (&self->segment, GST_FORMAT_TIME);
 }
 
@@ -243,6 +273,9 @@ gst_wf_enc_set_property (GObject *object, guint prop_id, const GValue *value,
       break;
     case PROP_BITRATE:
       self->bitrate = g_value_get_uint (value);
+      break;
+    case PROP_SEGMENT_FRAMES:
+      self->segment_frames = g_value_get_uint (value);
       break;
     case PROP_MAX_SLICE_SIZE:
       self->max_slice_size = g_value_get_uint (value);
@@ -291,6 +324,9 @@ gst_wf_enc_get_property (GObject *object, guint prop_id, GValue *value,
     case PROP_BITRATE:
       g_value_set_uint (value, self->bitrate);
       break;
+    case PROP_SEGMENT_FRAMES:
+      g_value_set_uint (value, self->segment_frames);
+      break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -306,6 +342,10 @@ gst_wf_enc_clear (GstWfEnc *self)
   self->cur_bitrate = 0;
   wf_encoder_free (self->enc);
   self->enc = NULL;
+  wf_segment_encoder_free (self->seg);
+  self->seg = NULL;
+  self->seg_ts_head = self->seg_ts_len = 0;
+  self->seg_fku = FALSE;
   wf_scene_free (self->scene);
   self->scene = NULL;
   self->frame_bytes = 0;
@@ -348,6 +388,16 @@ gst_wf_enc_push_caps (GstWfEnc *self)
   profile = self->profile;
   range = self->range;
   GST_OBJECT_UNLOCK (self);
+  if (self->seg) {
+    /* levels and range are not the segment mode's */
+    caps = wf_gst_caps_new_coded_stream (self->scene, self->fps_n, self->fps_d,
+        WF_PROFILE_SEGMENT);
+    if (!caps)
+      return FALSE;
+    ret = gst_pad_push_event (self->srcpad, gst_event_new_caps (caps));
+    gst_caps_unref (caps);
+    return ret;
+  }
   wf_encoder_get_params (self->enc, &params);
   caps = wf_gst_caps_new_coded (self->scene, self->fps_n, self->fps_d, profile,
       params.levels, range);
@@ -401,6 +451,60 @@ gst_wf_enc_update_rate (GstWfEnc *self, guint bitrate, gfloat max_error)
         ("bitrate %u kbit/s", bitrate));
 }
 
+/* profile=segment: a segment encoder of segment-frames frames (one second
+ * by default) instead of the frame encoder. Takes scene. */
+static gboolean
+gst_wf_enc_set_caps_segment (GstWfEnc *self, WfScene *scene, gint n, gint d,
+    const WfEncoderParams *fp)
+{
+  WfSegmentParams sp;
+  WfSegmentEncoder *seg;
+  guint frames;
+  int st = WF_OK;
+
+  wf_segment_params_default (&sp);
+  GST_OBJECT_LOCK (self);
+  frames = self->segment_frames;
+  GST_OBJECT_UNLOCK (self);
+  if (frames == 0)
+    frames = (guint) CLAMP (gst_util_uint64_scale_round (1, n, d), 1,
+        WF_SEGMENT_MAX_FRAMES);
+  sp.frames = frames;
+  sp.max_error = fp->max_error;
+  if (fp->key_int > 0)
+    sp.key_segments = MAX (1, fp->key_int / frames);
+  seg = wf_segment_encoder_new (scene, &sp, &st);
+  if (!seg) {
+    GST_ELEMENT_ERROR (self, LIBRARY, INIT,
+        ("Could not create the segment encoder: %s.", wf_strerror (st)),
+        (NULL));
+    wf_scene_free (scene);
+    return FALSE;
+  }
+  if (self->bitrate && !self->rate_warned) {
+    self->rate_warned = TRUE;
+    GST_ELEMENT_WARNING (self, LIBRARY, SETTINGS,
+        ("The bitrate property needs profile=lowdelay; it is ignored."),
+        ("bitrate %u kbit/s", self->bitrate));
+  }
+  gst_wf_enc_clear (self);
+  self->scene = scene;
+  self->seg = seg;
+  self->seg_params = sp;
+  self->seg_frames = frames;
+  self->fps_n = n;
+  self->fps_d = d;
+  self->frame_bytes = (gsize) scene->num_vertices * 3 * sizeof (float);
+  self->cur_max_error = fp->max_error;
+  self->cur_profile = WF_PROFILE_SEGMENT;
+  GST_INFO_OBJECT (self, "segment mode, %u frames per segment, %u vertices",
+      frames, scene->num_vertices);
+  /* the latency changed */
+  gst_element_post_message (GST_ELEMENT (self),
+      gst_message_new_latency (GST_OBJECT (self)));
+  return gst_wf_enc_push_caps (self);
+}
+
 static gboolean
 gst_wf_enc_set_caps (GstWfEnc *self, GstCaps *caps)
 {
@@ -428,6 +532,8 @@ gst_wf_enc_set_caps (GstWfEnc *self, GstCaps *caps)
   bitrate = self->bitrate;
   GST_OBJECT_UNLOCK (self);
 
+  if (params.profile == WF_PROFILE_SEGMENT)
+    return gst_wf_enc_set_caps_segment (self, scene, n, d, &params);
   enc = wf_encoder_new (scene, &params, &st);
   if (!enc)
     goto no_encoder;
@@ -500,10 +606,17 @@ gst_wf_enc_sink_event (GstPad *pad, GstObject *parent, GstEvent *event)
         return FALSE;
       }
       break;
+    case GST_EVENT_EOS:
+      /* the frames held go out as a shorter segment before EOS */
+      if (self->seg && gst_wf_enc_segment_flush (self) != GST_FLOW_OK)
+        GST_DEBUG_OBJECT (self, "the last segment could not be pushed");
+      break;
     case GST_EVENT_FLUSH_STOP:
       /* after a flush the decoder may have lost its state */
       if (self->enc)
         wf_encoder_reset (self->enc);
+      if (self->seg)
+        gst_wf_enc_segment_restart (self);
       gst_segment_init (&self->segment, GST_FORMAT_TIME);
       break;
     case GST_EVENT_CUSTOM_DOWNSTREAM:
@@ -552,14 +665,213 @@ gst_wf_enc_src_query (GstPad *pad, GstObject *parent, GstQuery *query)
     gboolean live;
     GstClockTime min, max;
 
+    GstClockTime hold = 0;
+
     if (!gst_pad_peer_query (self->sinkpad, query))
       return FALSE;
-    /* one frame in, one frame out: the encoder adds no latency */
+    /* one frame in, one frame out: the frame encoders add no latency; the
+     * segment mode holds a segment (its first frame goes out when its last
+     * one came) and codes it: a segment's duration */
     gst_query_parse_latency (query, &live, &min, &max);
+    GST_OBJECT_LOCK (self);
+    if (self->seg && self->fps_n > 0 && self->fps_d > 0)
+      hold = gst_util_uint64_scale_ceil ((guint64) self->seg_frames
+              * GST_SECOND,
+          self->fps_d, self->fps_n);
+    GST_OBJECT_UNLOCK (self);
+    min += hold;
+    if (GST_CLOCK_TIME_IS_VALID (max))
+      max += hold;
+    GST_DEBUG_OBJECT (self, "adding %" GST_TIME_FORMAT " of latency",
+        GST_TIME_ARGS (hold));
     gst_query_set_latency (query, live, min, max);
     return TRUE;
   }
   return gst_pad_query_default (pad, parent, query);
+}
+
+/* profile=segment: pushes the access units coded (one per frame held),
+ * each with its source frame's timestamps. */
+static GstFlowReturn
+gst_wf_enc_segment_drain (GstWfEnc *self)
+{
+  GstFlowReturn ret = GST_FLOW_OK;
+
+  while (wf_segment_encoder_pending (self->seg)) {
+    WfSegmentAccess au;
+    GstMapInfo omap;
+    GstBuffer *out;
+    gsize need = wf_segment_encoder_access_size (self->seg);
+    size_t written = 0;
+    int st;
+
+    if (need == 0 || self->seg_ts_len == 0) {
+      GST_ELEMENT_ERROR (self, STREAM, ENCODE, (NULL),
+          ("segment units without a frame to time them"));
+      return GST_FLOW_ERROR;
+    }
+    /* one pool of the largest size seen: replaced only when it grows */
+    if (need > self->seg_cap)
+      self->seg_cap = MAX (need + need / 4, self->seg_cap);
+    out = wf_gst_out_pool_acquire (&self->pool, self->seg_cap, &omap);
+    if (!out) {
+      GST_ELEMENT_ERROR (self, RESOURCE, FAILED, (NULL),
+          ("could not allocate a buffer"));
+      return GST_FLOW_ERROR;
+    }
+    st = wf_segment_encoder_next_access (self->seg, omap.data, omap.size,
+        &written, &au);
+    gst_buffer_unmap (out, &omap);
+    if (st != WF_OK) {
+      gst_buffer_unref (out);
+      GST_ELEMENT_ERROR (self, STREAM, ENCODE,
+          ("Could not code a segment: %s.", wf_strerror (st)), (NULL));
+      return GST_FLOW_ERROR;
+    }
+    gst_buffer_set_size (out, written);
+    {
+      guint i = self->seg_ts_head;
+
+      GST_BUFFER_PTS (out) = self->seg_ts[i].pts;
+      GST_BUFFER_DTS (out) = self->seg_ts[i].dts;
+      GST_BUFFER_DURATION (out) = self->seg_ts[i].duration;
+      GST_BUFFER_OFFSET (out) = self->seg_ts[i].offset;
+      GST_BUFFER_OFFSET_END (out) = self->seg_ts[i].offset_end;
+      if (self->seg_ts[i].discont)
+        GST_BUFFER_FLAG_SET (out, GST_BUFFER_FLAG_DISCONT);
+      self->seg_ts_head++;
+      self->seg_ts_len--;
+      if (self->seg_ts_len == 0)
+        self->seg_ts_head = 0;
+    }
+    if (au.key)
+      GST_BUFFER_FLAG_UNSET (out, GST_BUFFER_FLAG_DELTA_UNIT);
+    else
+      GST_BUFFER_FLAG_SET (out, GST_BUFFER_FLAG_DELTA_UNIT);
+    if (au.key && self->seg_fku) {
+      GstClockTime pts = GST_BUFFER_PTS (out);
+
+      self->seg_fku = FALSE;
+      gst_pad_push_event (self->srcpad,
+          gst_video_event_new_downstream_force_key_unit (pts,
+              gst_segment_to_stream_time (&self->segment, GST_FORMAT_TIME, pts),
+              gst_segment_to_running_time (&self->segment, GST_FORMAT_TIME,
+                  pts),
+              self->seg_fku_all_headers, self->seg_fku_count));
+    }
+    GST_LOG_OBJECT (self, "access unit %u%s%s: %" G_GSIZE_FORMAT " bytes",
+        au.number, au.basis_size ? " with its basis" : "",
+        au.key ? " (key)" : "", written);
+    ret = gst_pad_push (self->srcpad, out);
+    if (ret != GST_FLOW_OK)
+      break;
+  }
+  /* units not pushed (downstream refused one) are dropped with their
+   * timestamps: the encoder takes no frame while any is pending */
+  if (wf_segment_encoder_pending (self->seg)) {
+    while (wf_segment_encoder_pending (self->seg)) {
+      gsize n = wf_segment_encoder_next_size (self->seg);
+      guint8 *scratch = g_malloc (n);
+
+      wf_segment_encoder_next (self->seg, scratch, n, NULL, NULL);
+      g_free (scratch);
+    }
+    /* a segment was just coded: nothing is held */
+    self->seg_ts_head = self->seg_ts_len = 0;
+  }
+  return ret;
+}
+
+/* Codes the frames held as a shorter segment (end of stream). */
+static GstFlowReturn
+gst_wf_enc_segment_flush (GstWfEnc *self)
+{
+  int st = wf_segment_encoder_flush (self->seg);
+
+  if (st != WF_OK) {
+    GST_ELEMENT_ERROR (self, STREAM, ENCODE,
+        ("Could not code the last segment: %s.", wf_strerror (st)), (NULL));
+    return GST_FLOW_ERROR;
+  }
+  return gst_wf_enc_segment_drain (self);
+}
+
+/* After a flush: the frames held are dropped, a new segment encoder starts
+ * (its first segment a key unit). */
+static void
+gst_wf_enc_segment_restart (GstWfEnc *self)
+{
+  WfSegmentEncoder *seg = wf_segment_encoder_new (self->scene,
+      &self->seg_params, NULL);
+
+  if (!seg)
+    return; /* keep the old one: it still codes */
+  wf_segment_encoder_free (self->seg);
+  self->seg = seg;
+  self->seg_ts_head = self->seg_ts_len = 0;
+}
+
+static GstFlowReturn
+gst_wf_enc_chain_segment (GstWfEnc *self, GstBuffer *in, gboolean fku,
+    gboolean fku_all_headers, guint fku_count)
+{
+  GstMapInfo imap;
+  guint i;
+  int st;
+
+  if (fku) {
+    wf_segment_encoder_force_key (self->seg);
+    self->seg_fku = TRUE;
+    self->seg_fku_all_headers = fku_all_headers;
+    self->seg_fku_count = fku_count;
+  }
+  if (!gst_buffer_map (in, &imap, GST_MAP_READ)) {
+    gst_buffer_unref (in);
+    GST_ELEMENT_ERROR (self, RESOURCE, FAILED, (NULL),
+        ("could not map a buffer"));
+    return GST_FLOW_ERROR;
+  }
+  if (imap.size != self->frame_bytes) {
+    gst_buffer_unmap (in, &imap);
+    GST_ELEMENT_ERROR (self, STREAM, FORMAT,
+        ("A frame does not match the model in the caps."),
+        ("frame of %" G_GSIZE_FORMAT " bytes, the model needs %" G_GSIZE_FORMAT,
+            gst_buffer_get_size (in), self->frame_bytes));
+    gst_buffer_unref (in);
+    return GST_FLOW_ERROR;
+  }
+  if (self->seg_ts_len >= WF_SEGMENT_MAX_FRAMES) {
+    gst_buffer_unmap (in, &imap);
+    gst_buffer_unref (in);
+    GST_ELEMENT_ERROR (self, STREAM, ENCODE, (NULL),
+        ("more frames held than a segment has"));
+    return GST_FLOW_ERROR;
+  }
+  i = self->seg_ts_head + self->seg_ts_len;
+  self->seg_ts[i].pts = GST_BUFFER_PTS (in);
+  self->seg_ts[i].dts = GST_BUFFER_DTS (in);
+  self->seg_ts[i].duration = GST_BUFFER_DURATION (in);
+  self->seg_ts[i].offset = GST_BUFFER_OFFSET (in);
+  self->seg_ts[i].offset_end = GST_BUFFER_OFFSET_END (in);
+  self->seg_ts[i].discont = GST_BUFFER_FLAG_IS_SET (in,
+      GST_BUFFER_FLAG_DISCONT);
+  st = wf_segment_encoder_push (self->seg, (const float *) imap.data);
+  gst_buffer_unmap (in, &imap);
+  if (st == WF_ERR_BAD_ARG) {
+    GST_ELEMENT_WARNING (self, STREAM, FORMAT,
+        ("Dropped a frame with non-finite coordinates."),
+        ("frame at %" GST_TIME_FORMAT, GST_TIME_ARGS (GST_BUFFER_PTS (in))));
+    gst_buffer_unref (in);
+    return GST_FLOW_OK;
+  }
+  gst_buffer_unref (in);
+  if (st != WF_OK) {
+    GST_ELEMENT_ERROR (self, STREAM, ENCODE,
+        ("Could not code a segment: %s.", wf_strerror (st)), (NULL));
+    return GST_FLOW_ERROR;
+  }
+  self->seg_ts_len++;
+  return gst_wf_enc_segment_drain (self);
 }
 
 static GstFlowReturn
@@ -576,7 +888,7 @@ gst_wf_enc_chain (GstPad *pad, GstObject *parent, GstBuffer *in)
   size_t written = 0;
   int st;
 
-  if (!self->enc)
+  if (!self->enc && !self->seg)
     goto not_negotiated;
 
   GST_OBJECT_LOCK (self);
@@ -592,6 +904,8 @@ gst_wf_enc_chain (GstPad *pad, GstObject *parent, GstBuffer *in)
     self->fku_pending = FALSE;
   }
   GST_OBJECT_UNLOCK (self);
+  if (self->seg)
+    return gst_wf_enc_chain_segment (self, in, fku, fku_all_headers, fku_count);
 
   wf_encoder_get_params (self->enc, &cur);
   /* the encoder codes the new table in the next frame, an I-frame: caps

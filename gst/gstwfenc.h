@@ -47,6 +47,25 @@ struct _GstWfEnc
   WfProfile cur_profile; /* profile of the encoder */
   gboolean rate_warned;  /* the bitrate-without-lowdelay warning was posted */
   GstSegment segment;
+
+  /* profile=segment (WfSegmentEncoder instead of WfEncoder) */
+  guint segment_frames;       /* property: frames per segment, 0 = 1 s */
+  WfSegmentEncoder *seg;      /* the segment encoder, or NULL */
+  guint seg_frames;           /* frames per segment in use */
+  WfSegmentParams seg_params; /* its parameters */
+  gsize seg_cap;              /* size of the pool's buffers (grows) */
+  /* timestamps of the frames held, in order */
+  struct
+  {
+    GstClockTime pts, dts, duration;
+    guint64 offset, offset_end;
+    gboolean discont;
+  } seg_ts[WF_SEGMENT_MAX_FRAMES];
+  guint seg_ts_head, seg_ts_len; /* ring of the frames held and coded */
+  gboolean seg_fku;              /* a key unit was asked for: the event
+                                    goes out before the next key unit */
+  gboolean seg_fku_all_headers;
+  guint seg_fku_count;
 };
 
 GST_ELEMENT_REGISTER_DECLARE (wfenc);

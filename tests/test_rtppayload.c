@@ -268,9 +268,17 @@ static void test_config(void)
   CHECK(out.profile == WF_PROFILE_LOWDELAY);
   wf_scene_free(back);
   back = NULL;
-  rec[1] = 3;
+  /* the segment mode (profile 3) travels too; 4 is unknown */
+  pred.profile = WF_PROFILE_SEGMENT;
+  CHECK_OK(wf_rtp_config_write(s, &pred, rec, n, &w));
+  CHECK(rec[1] == 3);
+  CHECK_OK(wf_rtp_config_parse(rec, n, &out, &back));
+  CHECK(out.profile == WF_PROFILE_SEGMENT);
+  wf_scene_free(back);
+  back = NULL;
+  rec[1] = 4;
   CHECK(wf_rtp_config_parse(rec, n, &out, &back) == WF_ERR_VERSION && back == NULL);
-  pred.profile = (WfProfile)3;
+  pred.profile = (WfProfile)4;
   CHECK(wf_rtp_config_write(s, &pred, rec, n, &w) == WF_ERR_BAD_ARG);
   CHECK_OK(wf_rtp_config_write(s, &cfg, rec, n, &w));
   rec[7] = 0;

@@ -236,6 +236,10 @@ static const GEnumValue profile_values[] = {
   { WF_PROFILE_LOWDELAY,
       "Quality-driven: one step from max-error, space-time prediction",
       "lowdelay" },
+  { WF_PROFILE_SEGMENT,
+      "Segment mode: a basis per segment of frames (delay of one segment), "
+      "the low-delay coder to max-error for the rest",
+      "segment" },
   { 0, NULL, NULL }
 };
 

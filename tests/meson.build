@@ -174,3 +174,9 @@ test('bench_peers', find_program('test_peers.sh'), env : test_env, suite : 'tool
 # a basis where it pays and none where it cannot
 test('segment_search', executable('test_segment_search', 'test_segment_search.c',
     dependencies : wfcore_dep), env : test_env, suite : 'core', timeout : 300)
+
+# --- the segment mode over RTP: access units (a basis prefixed to its first
+# frame), the receiver's checks and order, late join, a lost basis, hostile
+# units (tests/test_segment_rtp.c)
+test('segment_rtp', executable('test_segment_rtp', 'test_segment_rtp.c',
+    dependencies : wfcore_dep), env : test_env, suite : 'core', timeout : 300)

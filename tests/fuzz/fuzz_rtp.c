@@ -7,7 +7,8 @@
  * Input: byte 0 picks the receiver's unit limit (bit 0: 512 bytes instead
  * of WF_RTP_MAX_UNIT, so that the limit is reached), the concealment mode
  * (bit 1) and whether the fixed scene of fuzz_scene.h is given out of band
- * first, as from SDP (bit 2 clear). Then records of u16 little-endian
+ * first, as from SDP (bit 2 clear), with the profile of the segment mode
+ * (bit 3) instead of the paper's. Then records of u16 little-endian
  * length, u8 control and that many bytes. Control bits 0-4: RTP timestamp
  * step in frames (3000 ticks; 0 = the same frame), bit 5: SSRC 1 instead
  * of 0 (another stream), bit 6: step backwards, bit 7: the record is a
@@ -15,7 +16,9 @@
  * packet. The receiver's end of stream comes last.
  *
  * Invariants (abort on violation): a frame that comes out is well formed
- * (wf_frame_peek), of the frame number, type and model checksum announced,
+ * (wf_frame_peek; in a stream whose config names the segment mode, an
+ * access unit by wf_segment_access_peek), of the frame number, type and
+ * model checksum announced,
  * newer than the last one unless it starts a new stream, with a plausible
  * counter gap; the counters add up (frames out, frames lost); configs parse
  * and name their model's checksum; decoded frames are finite.
@@ -35,12 +38,16 @@ static WfScene *fixed_scene;
 static uint8_t *fixed_record;
 static size_t fixed_size;
 static WfDecoder *fixed_dec;
+static uint8_t *fixed_record_seg; /* the same with the segment mode's profile */
+static WfSegmentDecoder *fixed_sdec;
 
 typedef struct Rx {
   WfRtpReceiver *rx;
   WfScene *scene; /* the model of the config in use (owned), or NULL
                             for the fixed scene */
   WfDecoder *dec;
+  WfSegmentDecoder *sdec; /* for the segment mode */
+  int segment;            /* the config in use names the segment mode */
   uint32_t crc;
   int have_config;
   int have_last;
@@ -54,20 +61,25 @@ static void use_scene(Rx *r, WfScene *scene)
 {
   if (r->dec != fixed_dec)
     wf_decoder_free(r->dec);
+  if (r->sdec != fixed_sdec)
+    wf_segment_decoder_free(r->sdec);
   wf_scene_free(r->scene);
   r->scene = NULL;
   if (!scene) {
     scene = fixed_scene;
     r->dec = fixed_dec;
+    r->sdec = fixed_sdec;
     wf_decoder_reset(fixed_dec);
+    wf_segment_decoder_reset(fixed_sdec);
   } else {
     r->scene = scene;
     r->dec = wf_decoder_new(scene, NULL);
+    r->sdec = wf_segment_decoder_new(scene, NULL);
   }
   r->out_floats = 3u * (size_t)scene->num_vertices;
   free(r->out);
   r->out = malloc(r->out_floats * sizeof(float) + 1);
-  if (!r->dec || !r->out)
+  if (!r->dec || !r->sdec || !r->out)
     abort();
   r->crc = wf_scene_checksum(scene);
   r->have_config = 1;
@@ -83,6 +95,7 @@ static void on_event(const WfRtpEvent *ev, void *user)
     if (!ev->data || !ev->scene || ev->crc != wf_scene_checksum(ev->scene) ||
         ev->config.fps_n == 0 || ev->config.fps_d == 0)
       abort();
+    r->segment = ev->config.profile == WF_PROFILE_SEGMENT;
     if (ev->crc == wf_scene_checksum(fixed_scene)) {
       /* (parsing the model again costs more than the rest of a run) */
       use_scene(r, NULL);
@@ -95,10 +108,17 @@ static void on_event(const WfRtpEvent *ev, void *user)
     break;
   }
   case WF_RTP_EVENT_FRAME: {
-    WfFrameType type;
-    uint32_t number;
-    if (!r->have_config || !ev->data || ev->size < 6 ||
-        wf_frame_peek(ev->data, ev->size, &type, &number) != WF_OK ||
+    WfFrameType type = WF_FRAME_EMPTY;
+    uint32_t number = 0;
+    WfSegmentAccess au;
+    int peek = WF_ERR_CORRUPT;
+    if (ev->data && !r->segment) {
+      peek = wf_frame_peek(ev->data, ev->size, &type, &number);
+    } else if (ev->data && (peek = wf_segment_access_peek(ev->data, ev->size, &au)) == WF_OK) {
+      type = au.key ? WF_FRAME_I : WF_FRAME_P;
+      number = au.number;
+    }
+    if (!r->have_config || !ev->data || ev->size < 6 || peek != WF_OK ||
         (number & 0xffffu) != ev->number || (type == WF_FRAME_I) != (ev->key != 0) ||
         (((uint32_t)ev->data[3] | ((uint32_t)ev->data[4] << 8)) != (r->crc & 0xffffu)) ||
         ev->lost >= 0x8000u)
@@ -110,7 +130,12 @@ static void on_event(const WfRtpEvent *ev, void *user)
     r->frames++;
     r->lost += ev->lost;
     WfFrameInfo info;
-    if (wf_decoder_decode(r->dec, ev->data, ev->size, r->out, &info) == WF_OK)
+    for (uint32_t l = 0; r->segment && l < ev->lost && l < 4u; l++)
+      if (wf_segment_decoder_lost(r->sdec, r->out) != WF_OK)
+        abort();
+    if (r->segment ? wf_segment_decoder_decode_access(r->sdec, ev->data, ev->size, r->out,
+                                                      NULL, NULL) == WF_OK
+                   : wf_decoder_decode(r->dec, ev->data, ev->size, r->out, &info) == WF_OK)
       for (size_t i = 0; i < r->out_floats; i++)
         if (!isfinite(r->out[i]))
           abort();
@@ -135,9 +160,14 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     fixed_scene = fuzz_scene_new();
     fixed_size = fixed_scene ? wf_rtp_config_size(fixed_scene) : 0;
     fixed_record = fixed_size ? malloc(fixed_size) : NULL;
+    fixed_record_seg = fixed_size ? malloc(fixed_size) : NULL;
     fixed_dec = fixed_scene ? wf_decoder_new(fixed_scene, NULL) : NULL;
-    if (!fixed_record || !fixed_dec ||
+    fixed_sdec = fixed_scene ? wf_segment_decoder_new(fixed_scene, NULL) : NULL;
+    if (!fixed_record || !fixed_record_seg || !fixed_dec || !fixed_sdec ||
         wf_rtp_config_write(fixed_scene, &cfg, fixed_record, fixed_size, NULL))
+      abort();
+    cfg.profile = WF_PROFILE_SEGMENT;
+    if (wf_rtp_config_write(fixed_scene, &cfg, fixed_record_seg, fixed_size, NULL))
       abort();
   }
   if (size < 1)
@@ -151,8 +181,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     abort();
   if (!(data[0] & 4)) {
     /* the fixed scene, as SDP would give it */
-    if (wf_rtp_receiver_set_config(r.rx, fixed_record, fixed_size,
-                                   wf_scene_checksum(fixed_scene), 1) != WF_OK ||
+    if (wf_rtp_receiver_set_config(r.rx, (data[0] & 8) ? fixed_record_seg : fixed_record,
+                                   fixed_size, wf_scene_checksum(fixed_scene), 1) != WF_OK ||
         !r.have_config)
       abort();
   }
@@ -188,6 +218,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
   wf_rtp_receiver_free(r.rx);
   if (r.dec != fixed_dec)
     wf_decoder_free(r.dec);
+  if (r.sdec != fixed_sdec)
+    wf_segment_decoder_free(r.sdec);
   wf_scene_free(r.scene);
   free(r.out);
   return 0;

@@ -3,8 +3,10 @@
  * Packet sequences of the fixed scene as rtpwfpay sends them: a config,
  * whole frames, fragments, slices (65536 levels, slices of 128 bytes, one
  * or two per packet), empty runs; with packets lost, reordered and
- * duplicated, and truncated copies; a sender restart 4 s back in RTP time
- * (control bytes: fuzz_rtp.c). */
+ * duplicated, and truncated copies; a sender restart 4 s back in RTP time;
+ * segment-mode streams (access units, a basis prefixed to its segment's
+ * first frame, whole or fragmented, a basis lost) (control bytes:
+ * fuzz_rtp.c). */
 #include "fuzz_scene.h"
 #include "wireframe.h"
 
@@ -192,6 +194,78 @@ static void stream(const char *name, uint32_t levels, uint32_t max_slice, size_t
   wf_scene_free(s);
 }
 
+/* A segment-mode stream of the fixed scene: the config (profile segment),
+ * then 12 frames in segments of 4 (a key basis every 2 segments) as access
+ * units, FRAME (<= mtu_data) or FRAGMENT packets; lose: the access unit of
+ * frame 4 (a delta basis) is not sent. */
+static void segment_stream(const char *name, size_t mtu_data, int lose, uint8_t flags)
+{
+  WfScene *s = fuzz_scene_new();
+  WfSegmentParams p;
+  wf_segment_params_default(&p);
+  p.frames = 4;
+  p.key_segments = 2;
+  p.max_error = 0.01f;
+  WfSegmentEncoder *enc = wf_segment_encoder_new(s, &p, NULL);
+  if (!enc)
+    exit(1);
+  const uint32_t crc = wf_scene_checksum(s);
+  seq_len = 0;
+  seq[seq_len++] = flags;
+  uint8_t rec[4096];
+  size_t rn = 0;
+  WfRtpConfig cfg = {WF_PROFILE_SEGMENT, 30, 1};
+  if (wf_rtp_config_write(s, &cfg, rec, sizeof(rec), &rn) != WF_OK)
+    exit(1);
+  WfRtpHeader h;
+  memset(&h, 0, sizeof(h));
+  h.type = WF_RTP_CONFIG;
+  h.crc = crc;
+  h.config_tag = (uint8_t)crc;
+  pieces(1, &h, rec, (uint32_t)rn, 100, 0);
+  float frame[3 * 17];
+  uint8_t au[1 << 15];
+  for (uint32_t k = 0; k < 12; k++) {
+    wf_scene_reference_frame(s, frame);
+    for (uint32_t v = 0; v < 17; v++)
+      for (unsigned i = 0; i < 3; i++)
+        frame[3 * v + i] += 0.3f * sinf(0.5f * (float)k + 1.3f * (float)v + (float)i);
+    if (wf_segment_encoder_push(enc, frame) != WF_OK)
+      exit(1);
+    while (wf_segment_encoder_pending(enc)) {
+      size_t n = 0;
+      WfSegmentAccess a;
+      if (wf_segment_encoder_next_access(enc, au, sizeof(au), &n, &a) != WF_OK)
+        exit(1);
+      if (lose && a.number == 4) {
+        seq[seq_len++] = 0; /* the timestamp moves on, nothing is sent */
+        seq[seq_len++] = 0;
+        seq[seq_len++] = 0x80 | 1;
+        continue;
+      }
+      memset(&h, 0, sizeof(h));
+      h.key = a.key != 0;
+      h.config_tag = (uint8_t)crc;
+      h.number = (uint16_t)a.number;
+      if (n <= mtu_data) {
+        h.type = WF_RTP_FRAME;
+        record(1, &h, au, n);
+      } else {
+        h.type = WF_RTP_FRAGMENT;
+        pieces(1, &h, au, (uint32_t)n, (uint32_t)mtu_data, 0);
+      }
+    }
+  }
+  write_seed(name, seq, seq_len);
+  char tname[256];
+  for (unsigned t = 1; t <= 3; t++) {
+    snprintf(tname, sizeof(tname), "%s-cut%u", name, t);
+    write_seed(tname, seq, seq_len * t / 4);
+  }
+  wf_segment_encoder_free(enc);
+  wf_scene_free(s);
+}
+
 int main(int argc, char **argv)
 {
   if (argc != 2) {
@@ -209,5 +283,9 @@ int main(int argc, char **argv)
   /* in-band config only (no out-of-band scene), then a restart 4 s back */
   stream("restart-back", 256, 0, 1400, 0, 0, 4, 1);
   stream("restart-fragments", 65536, 0, 60, 1, 0, 4, 1);
+  /* the segment mode: the scene out of band with its profile, in band */
+  segment_stream("segment-frames", 1400, 0, 8);
+  segment_stream("segment-fragments", 60, 0, 4);
+  segment_stream("segment-lost-basis", 200, 1, 8 | 2);
   return 0;
 }

@@ -253,3 +253,15 @@ if gstcheck_dep.found()
       'GST_REGISTRY_1_0' : meson.current_build_dir() / 'registry-wfrate_live.bin'}),
     suite : 'gst', timeout : 300, depends : wf_gst_plugin)
 endif
+
+# wfenc profile=segment through rtpwfpay ! rtpwfdepay ! wfdec: PTS of every
+# frame, the error bound, EOS, latency, key units, late join, a lost basis
+# (tests/gst/test_segment_gst.c)
+if gstcheck_dep.found()
+  test('segment_gst', executable('gst_segment_gst', files('test_segment_gst.c'),
+      dependencies : gst_test_deps,
+      include_directories : include_directories('../../gst')),
+    env : environment(gst_test_vars + wf_sanitize_vars + {
+      'GST_REGISTRY_1_0' : meson.current_build_dir() / 'registry-segment_gst.bin'}),
+    suite : 'gst', timeout : 300, depends : wf_gst_plugin)
+endif

@@ -15,6 +15,11 @@
  * seconds: a stream with holes in its timeline is recorded without them
  * (a warning says so).
  *
+ * A stream of profile=segment is recorded as `wfcodec encode --profile
+ * segment` writes it, one unit per record: an access unit that brings its
+ * segment's basis becomes two records, the basis unit and the frame unit
+ * (`wfcodec decode` reads the file; wfcdemux does not know the mode yet).
+ *
  * ## Example launch lines
  * |[
  * gst-launch-1.0 wftestsrc num-buffers=190 ! wfenc ! wfcmux ! \
@@ -218,6 +223,42 @@ gst_wfc_mux_write_header (GstWfcMux *self)
   return gst_wfc_mux_push (self, buf);
 }
 
+/* One length-prefixed record of buf (taken). */
+static GstFlowReturn
+gst_wfc_mux_record (GstWfcMux *self, GstBuffer *buf)
+{
+  gsize size = gst_buffer_get_size (buf);
+  GstBuffer *len;
+  guint8 prefix[4];
+
+  prefix[0] = (guint8) size;
+  prefix[1] = (guint8) (size >> 8);
+  prefix[2] = (guint8) (size >> 16);
+  prefix[3] = (guint8) (size >> 24);
+  len = gst_buffer_new_memdup (prefix, 4);
+  gst_buffer_copy_into (len, buf,
+      GST_BUFFER_COPY_TIMESTAMPS | GST_BUFFER_COPY_FLAGS, 0, -1);
+  return gst_wfc_mux_push (self, gst_buffer_append (len, buf));
+}
+
+/* Bytes of the basis unit leading a segment-mode access unit (0: none, or
+ * not one). */
+static gsize
+gst_wfc_mux_basis_size (GstBuffer *buf)
+{
+  WfSegmentAccess au;
+  GstMapInfo map;
+  gsize n = 0;
+
+  if (!gst_buffer_map (buf, &map, GST_MAP_READ))
+    return 0;
+  if (map.size > 0 && ((map.data[0] >> 2) & 3u) == (guint) WF_PROFILE_SEGMENT
+      && wf_segment_access_peek (map.data, map.size, &au) == WF_OK)
+    n = au.basis_size;
+  gst_buffer_unmap (buf, &map);
+  return n;
+}
+
 static GstFlowReturn
 gst_wfc_mux_chain (GstPad *pad, GstObject *parent, GstBuffer *buf)
 {
@@ -225,8 +266,7 @@ gst_wfc_mux_chain (GstPad *pad, GstObject *parent, GstBuffer *buf)
   GstClockTime pts = GST_BUFFER_PTS (buf);
   gsize size = gst_buffer_get_size (buf);
   GstFlowReturn ret;
-  GstBuffer *len;
-  guint8 prefix[4];
+  gsize basis;
 
   if (!self->scene) {
     gst_buffer_unref (buf);
@@ -272,15 +312,22 @@ gst_wfc_mux_chain (GstPad *pad, GstObject *parent, GstBuffer *buf)
           (NULL));
     }
   }
-  prefix[0] = (guint8) size;
-  prefix[1] = (guint8) (size >> 8);
-  prefix[2] = (guint8) (size >> 16);
-  prefix[3] = (guint8) (size >> 24);
-  len = gst_buffer_new_memdup (prefix, 4);
-  gst_buffer_copy_into (len, buf,
-      GST_BUFFER_COPY_TIMESTAMPS | GST_BUFFER_COPY_FLAGS, 0, -1);
   self->records++;
-  return gst_wfc_mux_push (self, gst_buffer_append (len, buf));
+  /* the segment mode's files hold one unit per record */
+  basis = gst_wfc_mux_basis_size (buf);
+  if (basis > 0) {
+    GstBuffer *rest = gst_buffer_copy_region (buf, GST_BUFFER_COPY_ALL, basis,
+        size - basis);
+
+    gst_buffer_resize (buf, 0, basis);
+    ret = gst_wfc_mux_record (self, buf);
+    if (ret != GST_FLOW_OK) {
+      gst_buffer_unref (rest);
+      return ret;
+    }
+    buf = rest;
+  }
+  return gst_wfc_mux_record (self, buf);
 }
 
 static GstStateChangeReturn

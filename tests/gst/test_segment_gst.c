@@ -425,6 +425,80 @@ GST_START_TEST (test_hostile_units)
 
 GST_END_TEST;
 
+/* wfcmux records a segment-mode stream as wfcodec writes it, one unit per
+ * record (a basis and its frame as two records): the file reads back with
+ * the core's container and segment decoder, frame for frame within the
+ * bound. */
+GST_START_TEST (test_wfc_file)
+{
+  WfScene *scene = wftest_grid_scene (SIDE, 1.0f);
+  GstHarness *h = gst_harness_new_parse (
+      "wfenc profile=segment "
+      "max-error=0.002 segment-frames=8 ! wfcmux");
+  GPtrArray *out;
+  GByteArray *file = g_byte_array_new ();
+  WfScene *back = NULL;
+  WfSegmentDecoder *dec;
+  double fps = 0;
+  size_t pos = 0, n3 = (size_t) scene->num_vertices * 3;
+  float *frame = g_new (float, n3), *want = g_new (float, n3);
+  guint i, frames = 0, bases = 0;
+
+  gst_harness_set_src_caps (h, wf_gst_caps_new_raw (scene, TEST_FPS, 1));
+  push_frames (h, scene, 30, TRUE);
+  out = pull_all (h);
+  for (i = 0; i < out->len; i++) {
+    GstMapInfo map;
+
+    fail_unless (
+        gst_buffer_map (g_ptr_array_index (out, i), &map, GST_MAP_READ));
+    g_byte_array_append (file, map.data, map.size);
+    gst_buffer_unmap (g_ptr_array_index (out, i), &map);
+  }
+  fail_unless_equals_int (wf_container_read_header (file->data, file->len,
+                              &back, &fps, &pos),
+      WF_OK);
+  dec = wf_segment_decoder_new (back, NULL);
+  fail_unless (dec != NULL);
+  while (pos < file->len) {
+    const uint8_t *rec;
+    size_t rec_size = 0, used = 0;
+    WfSegmentUnit unit;
+
+    fail_unless_equals_int (wf_container_next_frame (file->data + pos,
+                                file->len - pos, &rec, &rec_size, &used),
+        WF_OK);
+    fail_unless_equals_int (wf_segment_decoder_decode (dec, rec, rec_size,
+                                frame, &unit),
+        WF_OK);
+    if (unit.type == WF_SEGMENT_UNIT_BASIS) {
+      bases++;
+    } else {
+      double e = 0;
+      size_t j;
+
+      wftest_grid_frame (scene, frames, want);
+      for (j = 0; j < n3; j++)
+        e = MAX (e, fabs ((double) frame[j] - want[j]));
+      fail_unless (e <= MAX_ERROR * 1.001 + 1e-6, "frame %u: %g", frames, e);
+      frames++;
+    }
+    pos += used;
+  }
+  fail_unless_equals_int (frames, 30);
+  fail_unless_equals_int (bases, 4);
+  wf_segment_decoder_free (dec);
+  wf_scene_free (back);
+  g_free (frame);
+  g_free (want);
+  g_byte_array_unref (file);
+  g_ptr_array_unref (out);
+  gst_harness_teardown (h);
+  wf_scene_free (scene);
+}
+
+GST_END_TEST;
+
 static Suite *
 segment_gst_suite (void)
 {
@@ -440,6 +514,7 @@ segment_gst_suite (void)
   tcase_add_test (tc, test_late_join);
   tcase_add_test (tc, test_lost_basis);
   tcase_add_test (tc, test_hostile_units);
+  tcase_add_test (tc, test_wfc_file);
   return s;
 }
 

@@ -124,7 +124,9 @@ gst_wf_enc_class_init (GstWfEncClass *klass)
               | GST_PARAM_MUTABLE_PLAYING));
   g_object_class_install_property (gobject_class, PROP_KEY_INT_MAX,
       g_param_spec_uint ("key-int-max", "Key frame interval",
-          "Code an I-frame every this many frames (0 = only the first frame)",
+          "Code an I-frame every this many frames (0 = only the first frame; "
+          "profile=segment: a key basis at least every this many frames, in "
+          "whole segments, 0 = every 10 segments)",
           0, G_MAXINT, DEFAULT_KEY_INT_MAX,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS
               | GST_PARAM_MUTABLE_PLAYING));
@@ -170,7 +172,8 @@ gst_wf_enc_class_init (GstWfEncClass *klass)
           "model units (0 = 1/4096 of the model's largest extent; levels and "
           "range are unused). A change takes effect with an I-frame coded at "
           "once; with bitrate set it is the ceiling of the error the rate "
-          "control chooses (0 = none), a change then forces no I-frame",
+          "control chooses (0 = none), a change then forces no I-frame; "
+          "profile=segment: the same bound, fixed when the stream starts",
           0.0f, WF_MAX_ERROR_MAX, DEFAULT_MAX_ERROR,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS
               | GST_PARAM_MUTABLE_PLAYING));
@@ -516,6 +519,10 @@ gst_wf_enc_set_caps (GstWfEnc *self, GstCaps *caps)
   guint max_slice, bitrate;
   int st = WF_OK;
 
+  /* the frames a segment encoder holds go out before it is replaced */
+  if (self->seg && wf_segment_encoder_held (self->seg) > 0
+      && gst_wf_enc_segment_flush (self) != GST_FLOW_OK)
+    GST_DEBUG_OBJECT (self, "the frames held could not be pushed");
   scene = wf_gst_caps_parse (caps, WF_CAPS_RAW_NAME, &n, &d, &err);
   if (!scene)
     goto bad_caps;

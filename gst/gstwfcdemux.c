@@ -14,6 +14,12 @@
  * and clipped downstream). Without random access (a pipe) it plays the file
  * from its start and cannot seek. Reverse playback is not supported.
  *
+ * A file of the segment mode (`wfcodec encode --profile segment`, or
+ * `wfenc profile=segment ! wfcmux`) holds one unit per record: each basis
+ * record goes out in front of the frame record after it, as one access
+ * unit (codec/FORMAT.md "Segment mode"), key when its basis is a key
+ * basis, so seeking starts at a key basis.
+ *
  * A damaged record ends the stream there with a warning (a recording cut
  * short plays up to its last whole frame).
  *
@@ -83,6 +89,8 @@ gst_wfc_demux_reset (GstWfcDemux *self)
   g_array_set_size (self->offsets, 0);
   g_array_set_size (self->lengths, 0);
   g_byte_array_set_size (self->keys, 0);
+  g_array_set_size (self->bases, 0);
+  gst_clear_buffer (&self->basis);
   gst_adapter_clear (self->adapter);
   self->next = 0;
   gst_segment_init (&self->segment, GST_FORMAT_TIME);
@@ -101,6 +109,7 @@ gst_wfc_demux_finalize (GObject *object)
   g_array_free (self->offsets, TRUE);
   g_array_free (self->lengths, TRUE);
   g_byte_array_free (self->keys, TRUE);
+  g_array_free (self->bases, TRUE);
   g_object_unref (self->adapter);
   G_OBJECT_CLASS (parent_class)->finalize (object);
 }
@@ -146,6 +155,7 @@ gst_wfc_demux_init (GstWfcDemux *self)
   self->offsets = g_array_new (FALSE, FALSE, sizeof (guint64));
   self->lengths = g_array_new (FALSE, FALSE, sizeof (guint32));
   self->keys = g_byte_array_new ();
+  self->bases = g_array_new (FALSE, FALSE, sizeof (guint32));
   self->adapter = gst_adapter_new ();
   gst_wfc_demux_reset (self);
 }
@@ -268,6 +278,34 @@ gst_wfc_demux_pull (GstWfcDemux *self, guint64 offset, guint size,
   return ret;
 }
 
+/* wf_container_record_info, and the segment mode's records, which it
+ * refuses (WF_ERR_VERSION): *basis says a basis unit (rec->type I for a key
+ * basis, P otherwise), a frame unit is a P-frame. */
+static int
+gst_wfc_demux_record_info (const guint8 *data, gsize size, guint64 left,
+    WfContainerRecord *rec, gboolean *basis)
+{
+  WfSegmentUnit unit;
+  guint32 len;
+  int st = wf_container_record_info (data, size, left, rec);
+
+  *basis = FALSE;
+  if (st != WF_ERR_VERSION || size < 4u + 6u
+      || ((data[4] >> 2) & 3u) != (guint) WF_PROFILE_SEGMENT)
+    return st;
+  len = GST_READ_UINT32_LE (data);
+  if (len == 0 || len > left - 4u)
+    return WF_ERR_CORRUPT;
+  st = wf_segment_unit_peek (data + 4, MIN (size - 4u, len), &unit);
+  if (st != WF_OK)
+    return st;
+  rec->frame_size = len;
+  rec->profile = WF_PROFILE_SEGMENT;
+  *basis = unit.type == WF_SEGMENT_UNIT_BASIS;
+  rec->type = *basis && unit.key ? WF_FRAME_I : WF_FRAME_P;
+  return WF_OK;
+}
+
 /* Reads the header and indexes every record (codec/container.c reads the
  * length and frame type from the first bytes of each). */
 static GstFlowReturn
@@ -279,6 +317,9 @@ gst_wfc_demux_read_index (GstWfcDemux *self)
   guint64 model, pos, chunk_off;
   gint64 size = -1;
   gboolean ok;
+  guint64 basis_pos = 0;
+  guint32 basis_len = 0;
+  guint8 basis_key = 0;
 
   if (!gst_pad_peer_query_duration (self->sinkpad, GST_FORMAT_BYTES, &size)
       || size < 0) {
@@ -317,6 +358,8 @@ gst_wfc_demux_read_index (GstWfcDemux *self)
     guint peek = (guint) MIN (left, WF_CONTAINER_RECORD_PEEK);
     WfContainerRecord rec;
     guint8 key;
+    guint32 basis_bytes = 0;
+    gboolean is_basis;
     int st;
 
     if (!buf || pos < chunk_off || pos + peek > chunk_off + map.size) {
@@ -333,8 +376,8 @@ gst_wfc_demux_read_index (GstWfcDemux *self)
         return ret == GST_FLOW_EOS ? GST_FLOW_ERROR : ret;
       gst_buffer_map (buf, &map, GST_MAP_READ);
     }
-    st = wf_container_record_info (map.data + (pos - chunk_off), peek, left,
-        &rec);
+    st = gst_wfc_demux_record_info (map.data + (pos - chunk_off), peek, left,
+        &rec, &is_basis);
     if (st != WF_OK) {
       if (self->offsets->len == 0) {
         gst_buffer_unmap (buf, &map);
@@ -355,8 +398,25 @@ gst_wfc_demux_read_index (GstWfcDemux *self)
     }
     if (self->offsets->len == 0)
       self->profile = rec.profile;
+    if (is_basis) {
+      /* out with the frame record after it (a basis the file ends on, or
+       * followed by another, has no frame: dropped) */
+      basis_pos = pos;
+      basis_len = rec.frame_size;
+      basis_key = rec.type == WF_FRAME_I;
+      pos += 4u + (guint64) rec.frame_size;
+      continue;
+    }
     key = rec.type == WF_FRAME_I;
-    g_array_append_val (self->offsets, pos);
+    if (basis_len) {
+      g_array_append_val (self->offsets, basis_pos);
+      basis_bytes = basis_len;
+      key = basis_key;
+      basis_len = 0;
+    } else {
+      g_array_append_val (self->offsets, pos);
+    }
+    g_array_append_val (self->bases, basis_bytes);
     g_array_append_val (self->lengths, rec.frame_size);
     g_byte_array_append (self->keys, &key, 1);
     pos += 4u + (guint64) rec.frame_size;
@@ -377,6 +437,17 @@ too_short:
   return GST_FLOW_ERROR;
 }
 
+/* A copy of a region of buf (taken). */
+static GstBuffer *
+gst_wfc_demux_take_region (GstBuffer *buf, gsize offset, gsize size)
+{
+  GstBuffer *out = gst_buffer_copy_region (buf, GST_BUFFER_COPY_ALL, offset,
+      size);
+
+  gst_buffer_unref (buf);
+  return out;
+}
+
 static void
 gst_wfc_demux_loop (GstPad *pad)
 {
@@ -384,7 +455,7 @@ gst_wfc_demux_loop (GstPad *pad)
   GstFlowReturn ret = GST_FLOW_OK;
   GstBuffer *buf = NULL;
   guint64 offset;
-  guint32 length;
+  guint32 length, basis;
   GstClockTime pts;
 
   if (!self->scene) {
@@ -405,7 +476,22 @@ gst_wfc_demux_loop (GstPad *pad)
   }
   offset = g_array_index (self->offsets, guint64, self->next);
   length = g_array_index (self->lengths, guint32, self->next);
-  ret = gst_wfc_demux_pull (self, offset + 4, length, &buf);
+  basis = g_array_index (self->bases, guint32, self->next);
+  if (basis) {
+    /* the basis record, then the frame record: one access unit */
+    ret = gst_wfc_demux_pull (self, offset + 4, basis + 4 + length, &buf);
+    if (ret != GST_FLOW_OK)
+      goto pause;
+    {
+      GstBuffer *head = gst_buffer_copy_region (buf, GST_BUFFER_COPY_ALL, 0,
+          basis);
+
+      buf = gst_buffer_append (head,
+          gst_wfc_demux_take_region (buf, basis + 4, length));
+    }
+  } else {
+    ret = gst_wfc_demux_pull (self, offset + 4, length, &buf);
+  }
   if (ret != GST_FLOW_OK)
     goto pause;
   ret = gst_wfc_demux_push_frame (self, buf, self->next,
@@ -549,13 +635,15 @@ gst_wfc_demux_chain (GstPad *pad, GstObject *parent, GstBuffer *buf)
     WfContainerRecord rec;
     const guint8 *data;
     GstBuffer *frame;
+    gboolean is_basis, key;
     int st;
 
     if (avail < WF_CONTAINER_RECORD_PEEK && avail < 4u + 6u)
       break;
     data = gst_adapter_map (self->adapter, peek);
     /* the bytes still to come are unknown: allow the largest frame */
-    st = wf_container_record_info (data, peek, 4u + MAX_PUSH_FRAME, &rec);
+    st = gst_wfc_demux_record_info (data, peek, 4u + MAX_PUSH_FRAME, &rec,
+        &is_basis);
     gst_adapter_unmap (self->adapter);
     if (st == WF_ERR_BUFFER_TOO_SMALL)
       break;
@@ -574,8 +662,20 @@ gst_wfc_demux_chain (GstPad *pad, GstObject *parent, GstBuffer *buf)
       return GST_FLOW_NOT_NEGOTIATED;
     gst_adapter_flush (self->adapter, 4);
     frame = gst_adapter_take_buffer (self->adapter, rec.frame_size);
-    ret = gst_wfc_demux_push_frame (self, frame, self->next,
-        rec.type == WF_FRAME_I);
+    if (is_basis) {
+      /* out in front of the frame record after it */
+      gst_clear_buffer (&self->basis);
+      self->basis = frame;
+      self->basis_key = rec.type == WF_FRAME_I;
+      continue;
+    }
+    key = rec.type == WF_FRAME_I;
+    if (self->basis) {
+      frame = gst_buffer_append (self->basis, frame);
+      self->basis = NULL;
+      key = self->basis_key;
+    }
+    ret = gst_wfc_demux_push_frame (self, frame, self->next, key);
     self->next++;
   }
   return ret;

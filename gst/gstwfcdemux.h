@@ -28,6 +28,10 @@ struct _GstWfcDemux
   GArray *offsets;  /* guint64 byte offset of each record (pull) */
   GArray *lengths;  /* guint32 frame bytes of each record (pull) */
   GByteArray *keys; /* 1 for the I-frames (pull) */
+  GArray *bases;    /* guint32 bytes of the basis record before each frame
+                       record (segment mode; 0: none) (pull) */
+  GstBuffer *basis; /* push mode: the basis unit waiting for its frame */
+  gboolean basis_key;
 
   /* streaming state, under the sink pad's stream lock */
   guint64 next; /* record pushed next */

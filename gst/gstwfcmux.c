@@ -18,7 +18,7 @@
  * A stream of profile=segment is recorded as `wfcodec encode --profile
  * segment` writes it, one unit per record: an access unit that brings its
  * segment's basis becomes two records, the basis unit and the frame unit
- * (`wfcodec decode` reads the file; wfcdemux does not know the mode yet).
+ * (`wfcodec decode` reads the file; wfcdemux puts the two back together).
  *
  * ## Example launch lines
  * |[

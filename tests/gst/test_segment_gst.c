@@ -8,6 +8,8 @@
 #include "wfgsttest.h"
 #include <gst/rtp/rtp.h>
 #include <gst/video/video.h>
+#include <gst/app/gstappsink.h>
+#include <unistd.h>
 
 #define SIDE 8
 #define MAX_ERROR 0.002
@@ -488,6 +490,61 @@ GST_START_TEST (test_wfc_file)
   fail_unless_equals_int (frames, 30);
   fail_unless_equals_int (bases, 4);
   wf_segment_decoder_free (dec);
+
+  /* wfcdemux plays it back, as a stream (push mode) ... */
+  {
+    GstHarness *d = gst_harness_new_parse ("wfcdemux ! wfdec");
+    GPtrArray *frames_out;
+
+    gst_harness_set_src_caps_str (d, "application/x-wfc");
+    for (i = 0; i < out->len; i++)
+      fail_unless_equals_int (gst_harness_push (d,
+                                  gst_buffer_ref (g_ptr_array_index (out, i))),
+          GST_FLOW_OK);
+    fail_unless (gst_harness_push_event (d, gst_event_new_eos ()));
+    frames_out = pull_all (d);
+    fail_unless_equals_int (frames_out->len, 30);
+    check_frames (scene, frames_out, 0);
+    g_ptr_array_unref (frames_out);
+    gst_harness_teardown (d);
+  }
+  /* ... and from a file (pull mode: indexed) */
+  {
+    gchar *path = NULL, *desc;
+    gint fd = g_file_open_tmp ("segment-XXXXXX.wfc", &path, NULL);
+    GstElement *pipe, *sink;
+    GPtrArray *frames_out = g_ptr_array_new_with_free_func (
+        (GDestroyNotify) gst_buffer_unref);
+    GstSample *sample;
+
+    fail_unless (fd >= 0);
+    close (fd);
+    fail_unless (g_file_set_contents (path, (const gchar *) file->data,
+        file->len, NULL));
+    desc = g_strdup_printf ("filesrc location=%s ! wfcdemux ! wfdec ! "
+                            "appsink name=s sync=false",
+        path);
+    pipe = gst_parse_launch (desc, NULL);
+    g_free (desc);
+    fail_unless (pipe != NULL);
+    sink = gst_bin_get_by_name (GST_BIN (pipe), "s");
+    fail_unless_equals_int (gst_element_set_state (pipe, GST_STATE_PLAYING),
+        GST_STATE_CHANGE_ASYNC);
+    while ((sample = gst_app_sink_pull_sample (GST_APP_SINK (sink)))) {
+      g_ptr_array_add (frames_out,
+          gst_buffer_ref (gst_sample_get_buffer (sample)));
+      gst_sample_unref (sample);
+    }
+    fail_unless (gst_app_sink_is_eos (GST_APP_SINK (sink)));
+    fail_unless_equals_int (frames_out->len, 30);
+    check_frames (scene, frames_out, 0);
+    gst_element_set_state (pipe, GST_STATE_NULL);
+    gst_object_unref (sink);
+    gst_object_unref (pipe);
+    g_ptr_array_unref (frames_out);
+    g_unlink (path);
+    g_free (path);
+  }
   wf_scene_free (back);
   g_free (frame);
   g_free (want);

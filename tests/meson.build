@@ -179,3 +179,9 @@ test('segment_search', executable('test_segment_search', 'test_segment_search.c'
 # fan: the bound, the decoder equal to the encoder's loop, slices, a loss
 test('lowdelay_shapes', executable('test_lowdelay_shapes', 'test_lowdelay_shapes.c',
     dependencies : wfcore_dep), env : test_env, suite : 'core', timeout : 300)
+
+# --- the segment mode over RTP: access units (a basis prefixed to its first
+# frame), the receiver's checks and order, late join, a lost basis, hostile
+# units (tests/test_segment_rtp.c)
+test('segment_rtp', executable('test_segment_rtp', 'test_segment_rtp.c',
+    dependencies : wfcore_dep), env : test_env, suite : 'core', timeout : 300)

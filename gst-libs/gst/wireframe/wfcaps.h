@@ -19,10 +19,10 @@ G_BEGIN_DECLS
 
 #define WF_CAPS_RAW_TEMPLATE \
   WF_CAPS_RAW_NAME ", framerate = (fraction) [ 1/2147483647, 2147483647/1 ]"
-#define WF_CAPS_CODED_TEMPLATE                                          \
-  WF_CAPS_CODED_NAME                                                    \
-      ", profile = (string) { paper, predictive, lowdelay, segment }, " \
-      "framerate = (fraction) [ 1/2147483647, 2147483647/1 ]"
+#define WF_CAPS_CODED_TEMPLATE                                      \
+  WF_CAPS_CODED_NAME                                                \
+  ", profile = (string) { paper, predictive, lowdelay, segment }, " \
+  "framerate = (fraction) [ 1/2147483647, 2147483647/1 ]"
 
 /* The serialised model in a new buffer flagged HEADER, or NULL when the
  * scene cannot be serialised. */

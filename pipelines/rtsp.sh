@@ -20,15 +20,17 @@ out="${1:-$top/out/rtsp}"
 mkdir -p "$out"
 rm -f "$out"/client*.pc2
 fifo=$(mktemp -u); mkfifo "$fifo"
-"$build/tools/wfrtspserver" --seconds $((seconds + 10)) >"$fifo" &
+"$build/tools/wfrtspserver" --seconds $((seconds + 30)) >"$fifo" &
 server=$!
 read -r url <"$fifo"; rm -f "$fifo"
 echo "server: $url"
 pids=""
-# each client ends itself after SECONDS (wfplay sends EOS, waits for
-# it at the sinks and stops, so wfsink writes the PC2 frame count)
+# each client ends itself SECONDS after its first mesh and audio buffers,
+# however long its RTSP setup took (wfplay sends EOS, waits for it at the
+# sinks and stops, so wfsink writes the PC2 frame count); one that has no
+# data 20 s on is ended anyway and fails the count below
 for i in $(seq 1 "$clients"); do
-  "$build/tools/wfplay" --timeout "$seconds" --eos-on m --eos-on a -- \
+  "$build/tools/wfplay" --for "$seconds" --timeout $((seconds + 20)) --eos-on m --eos-on a -- \
     rtspsrc location="$url" latency=200 name=s \
     s. ! application/x-rtp,media=application ! rtpwfdepay ! wfdec ! \
       wfsink name=m location="$out/client$i.pc2" \

@@ -7,9 +7,11 @@
  * A receive-only rtpbin never ends its RTCP output, a sending one not
  * always, so gst-launch-1.0 would never return. wfplay ends the pipeline
  * when the named sinks have had EOS: at the end of stream, on the sender's
- * RTCP BYE (--end-on-bye), after --timeout or an interrupt, each of which
- * sends EOS into it first; then it stops it, so that file sinks finish
- * their files (wfsink writes the PC2 frame count, wavenc its header).
+ * RTCP BYE (--end-on-bye), after --timeout, --for seconds after the sinks'
+ * first data, or an interrupt, each of which sends EOS into it first; then
+ * it stops it, so that file sinks finish their files (wfsink writes the PC2
+ * frame count, wavenc its header). --for measures a receiver's run from its
+ * first frame, whatever its start-up (an RTSP setup on a busy machine) took.
  *
  * The pipeline is the expansion of the --recipe files (pipelines/NAME.pipeline,
  * tools/recipe.h; --set gives their variables), followed by the PIPELINE
@@ -27,6 +29,7 @@
 
 static gchar **opt_eos_on = NULL;
 static gdouble opt_timeout = 0;
+static gdouble opt_for = 0;
 static gchar *opt_bye = NULL;
 static gchar **opt_recipes = NULL, **opt_sets = NULL;
 static gboolean opt_print = FALSE;
@@ -36,6 +39,7 @@ typedef struct
   GstElement *pipeline;
   GMainLoop *loop;
   gint pending; /* --eos-on sinks still waiting for EOS */
+  gint starved; /* --eos-on sinks still waiting for their first buffer */
   gboolean eos_sent, failed;
   guint grace;
   gint bye_seen;
@@ -62,6 +66,20 @@ play_on_eos (GstPad *pad, GstPadProbeInfo *info, gpointer data)
    * rtpsession may make a new internal source after the BYE) */
   if (g_atomic_int_dec_and_test (&p->pending))
     g_timeout_add (250, play_quit, p);
+  return GST_PAD_PROBE_REMOVE;
+}
+
+static gboolean play_end (gpointer data);
+
+/* The first buffer at a --eos-on sink: with --for, the last of them starts
+ * the run's clock. */
+static GstPadProbeReturn
+play_on_data (GstPad *pad, GstPadProbeInfo *info, gpointer data)
+{
+  Player *p = data;
+
+  if (g_atomic_int_dec_and_test (&p->starved))
+    g_timeout_add ((guint) (opt_for * 1000), play_end, p);
   return GST_PAD_PROBE_REMOVE;
 }
 
@@ -165,11 +183,16 @@ build (int argc, char **argv, gboolean *printed)
 static int
 play (int argc, char **argv)
 {
-  Player p = { NULL, NULL, 0, FALSE, FALSE, 0, 0 };
+  Player p = { NULL, NULL, 0, 0, FALSE, FALSE, 0, 0 };
   GstBus *bus;
   guint watch, sig_int, sig_term, timer = 0;
   gboolean printed = FALSE;
 
+  if (opt_for > 0 && !opt_eos_on) {
+    g_printerr (
+        "wfplay: --for needs --eos-on (the sinks whose data it waits for)\n");
+    return 2;
+  }
   p.pipeline = build (argc, argv, &printed);
   if (!p.pipeline)
     return printed ? 0 : 2;
@@ -189,6 +212,11 @@ play (int argc, char **argv)
     p.pending++;
     gst_pad_add_probe (pad, GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM, play_on_eos,
         &p, NULL);
+    if (opt_for > 0) {
+      p.starved++;
+      gst_pad_add_probe (pad, GST_PAD_PROBE_TYPE_BUFFER, play_on_data, &p,
+          NULL);
+    }
     gst_object_unref (pad);
     gst_object_unref (el);
   }
@@ -243,6 +271,11 @@ static GOptionEntry entries[] = {
       "NAME" },
   { "timeout", 0, 0, G_OPTION_ARG_DOUBLE, &opt_timeout,
       "After S seconds send EOS into the pipeline (0 = never)", "S" },
+  { "for", 0, 0, G_OPTION_ARG_DOUBLE, &opt_for,
+      "Send EOS into the pipeline S seconds after every --eos-on sink has "
+      "had its first buffer (0 = never; --timeout still ends it at the "
+      "latest)",
+      "S" },
   { "end-on-bye", 0, 0, G_OPTION_ARG_STRING, &opt_bye,
       "Send EOS into the pipeline 1 s after the first RTCP BYE that this "
       "rtpbin (by name) receives",

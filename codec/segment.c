@@ -1175,16 +1175,24 @@ int wf_segment_encoder_next_access(WfSegmentEncoder *enc, uint8_t *out, size_t c
   return WF_OK;
 }
 
-int wf_segment_decoder_check(const WfSegmentDecoder *dec, const uint8_t *data, size_t size)
+/* An access unit's parts, and whether it is of the decoder's model. */
+static int access_of(const WfSegmentDecoder *dec, const uint8_t *data, size_t size,
+                     WfSegmentAccess *a)
 {
   if (!dec || !data)
     return WF_ERR_BAD_ARG;
-  WfSegmentAccess a;
-  int st = wf_segment_access_peek(data, size, &a);
+  int st = wf_segment_access_peek(data, size, a);
   if (st)
     return st;
-  if (a.tag != dec->checksum16)
-    return WF_ERR_MISMATCH;
+  return a->tag == dec->checksum16 ? WF_OK : WF_ERR_MISMATCH;
+}
+
+int wf_segment_decoder_check(const WfSegmentDecoder *dec, const uint8_t *data, size_t size)
+{
+  WfSegmentAccess a;
+  int st = access_of(dec, data, size, &a);
+  if (st)
+    return st;
   const uint8_t *f = data + a.basis_size;
   if (a.basis_size) {
     if (!a.key && (!dec->has_basis || data[7] != dec->basis_id))
@@ -1199,14 +1207,12 @@ int wf_segment_decoder_check(const WfSegmentDecoder *dec, const uint8_t *data, s
 int wf_segment_decoder_decode_access(WfSegmentDecoder *dec, const uint8_t *data, size_t size,
                                      float *out, WfSegmentAccess *au, WfSegmentUnit *unit)
 {
-  if (!dec || !data || !out)
+  if (!out)
     return WF_ERR_BAD_ARG;
   WfSegmentAccess a;
-  int st = wf_segment_access_peek(data, size, &a);
+  int st = access_of(dec, data, size, &a);
   if (st)
     return st;
-  if (a.tag != dec->checksum16)
-    return WF_ERR_MISMATCH;
   if (a.basis_size && (st = wf_segment_decoder_decode(dec, data, a.basis_size, NULL, NULL)))
     return st;
   st = wf_segment_decoder_decode(dec, data + a.basis_size, size - a.basis_size, out, unit);

@@ -818,11 +818,12 @@ gst_wf_enc_segment_restart (GstWfEnc *self)
   self->seg_ts_head = self->seg_ts_len = 0;
 }
 
+/* A frame (in, mapped as imap, of the model's size) for the segment
+ * encoder; unmaps and unrefs it. */
 static GstFlowReturn
-gst_wf_enc_chain_segment (GstWfEnc *self, GstBuffer *in, gboolean fku,
-    gboolean fku_all_headers, guint fku_count)
+gst_wf_enc_chain_segment (GstWfEnc *self, GstBuffer *in, GstMapInfo *imap,
+    gboolean fku, gboolean fku_all_headers, guint fku_count)
 {
-  GstMapInfo imap;
   guint i;
   int st;
 
@@ -832,23 +833,8 @@ gst_wf_enc_chain_segment (GstWfEnc *self, GstBuffer *in, gboolean fku,
     self->seg_fku_all_headers = fku_all_headers;
     self->seg_fku_count = fku_count;
   }
-  if (!gst_buffer_map (in, &imap, GST_MAP_READ)) {
-    gst_buffer_unref (in);
-    GST_ELEMENT_ERROR (self, RESOURCE, FAILED, (NULL),
-        ("could not map a buffer"));
-    return GST_FLOW_ERROR;
-  }
-  if (imap.size != self->frame_bytes) {
-    gst_buffer_unmap (in, &imap);
-    GST_ELEMENT_ERROR (self, STREAM, FORMAT,
-        ("A frame does not match the model in the caps."),
-        ("frame of %" G_GSIZE_FORMAT " bytes, the model needs %" G_GSIZE_FORMAT,
-            gst_buffer_get_size (in), self->frame_bytes));
-    gst_buffer_unref (in);
-    return GST_FLOW_ERROR;
-  }
   if (self->seg_ts_len >= WF_SEGMENT_MAX_FRAMES) {
-    gst_buffer_unmap (in, &imap);
+    gst_buffer_unmap (in, imap);
     gst_buffer_unref (in);
     GST_ELEMENT_ERROR (self, STREAM, ENCODE, (NULL),
         ("more frames held than a segment has"));
@@ -862,8 +848,8 @@ gst_wf_enc_chain_segment (GstWfEnc *self, GstBuffer *in, gboolean fku,
   self->seg_ts[i].offset_end = GST_BUFFER_OFFSET_END (in);
   self->seg_ts[i].discont = GST_BUFFER_FLAG_IS_SET (in,
       GST_BUFFER_FLAG_DISCONT);
-  st = wf_segment_encoder_push (self->seg, (const float *) imap.data);
-  gst_buffer_unmap (in, &imap);
+  st = wf_segment_encoder_push (self->seg, (const float *) imap->data);
+  gst_buffer_unmap (in, imap);
   if (st == WF_ERR_BAD_ARG) {
     GST_ELEMENT_WARNING (self, STREAM, FORMAT,
         ("Dropped a frame with non-finite coordinates."),
@@ -911,8 +897,15 @@ gst_wf_enc_chain (GstPad *pad, GstObject *parent, GstBuffer *in)
     self->fku_pending = FALSE;
   }
   GST_OBJECT_UNLOCK (self);
+  if (!gst_buffer_map (in, &imap, GST_MAP_READ))
+    goto map_failed;
+  if (imap.size != self->frame_bytes) {
+    gst_buffer_unmap (in, &imap);
+    goto wrong_size;
+  }
   if (self->seg)
-    return gst_wf_enc_chain_segment (self, in, fku, fku_all_headers, fku_count);
+    return gst_wf_enc_chain_segment (self, in, &imap, fku, fku_all_headers,
+        fku_count);
 
   wf_encoder_get_params (self->enc, &cur);
   /* the encoder codes the new table in the next frame, an I-frame: caps
@@ -940,12 +933,6 @@ gst_wf_enc_chain (GstPad *pad, GstObject *parent, GstBuffer *in)
     self->bound = wf_encoder_frame_bound (self->enc);
   }
 
-  if (!gst_buffer_map (in, &imap, GST_MAP_READ))
-    goto map_failed;
-  if (imap.size != self->frame_bytes) {
-    gst_buffer_unmap (in, &imap);
-    goto wrong_size;
-  }
   out = wf_gst_out_pool_acquire (&self->pool, self->bound, &omap);
   if (!out) {
     gst_buffer_unmap (in, &imap);

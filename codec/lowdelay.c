@@ -668,18 +668,22 @@ static void put_step(uint8_t *p, float step, unsigned klog)
 }
 
 /* A table as coded: the step positive, finite and at most FLT_MAX / 2^23
- * (every grid point's value is finite), the factor's log2 <= SUB_MAX_LOG2;
- * a table of the first revision (byte 4 <= SUB_MAX_LOG2) is WF_ERR_VERSION. */
+ * (every grid point's value is finite), the factor's log2 <= SUB_MAX_LOG2,
+ * the fine step (step / 2^log2) at least FLT_MIN (its inverse, which maps
+ * samples to grid points, finite; a subnormal step would make it infinite
+ * and 0 x it NaN); a table of the first revision (byte 4 <= SUB_MAX_LOG2)
+ * is WF_ERR_VERSION. */
 static int get_step(const uint8_t *p, float *step, unsigned *klog)
 {
   float s = wf_get_lef32(p);
+  const unsigned k = p[4] & 0x0Fu;
   if (p[4] <= SUB_MAX_LOG2)
     return WF_ERR_VERSION;
   if (!(s > 0.0f && s <= FLT_MAX / 8388608.0f) || (p[4] & ~0x0Fu) != LD_REVISION ||
-      (p[4] & 0x0Fu) > SUB_MAX_LOG2)
+      k > SUB_MAX_LOG2 || !(s / (float)(1u << k) >= FLT_MIN))
     return WF_ERR_CORRUPT;
   *step = s;
-  *klog = p[4] & 0x0Fu;
+  *klog = k;
   return WF_OK;
 }
 

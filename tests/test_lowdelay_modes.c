@@ -198,6 +198,22 @@ static void test_revision(void)
     CHECK(!memcmp(out, st.recon, nf * sizeof(float)));
     wf_decoder_free(dec);
   }
+  /* a step whose fine step (step / K) is below FLT_MIN: its inverse would
+   * be infinite and map a zero sample to NaN (found by fuzz_decode) */
+  const unsigned k = st.data[10] & 0x0Fu;
+  const float tiny[] = {0x1p-149f, 0x1p-127f, ldexpf(0x1p-127f, (int)k)};
+  for (unsigned t = 0; t < sizeof(tiny) / sizeof(tiny[0]); t++) {
+    memcpy(i0, st.data, st.size[0]);
+    uint32_t bits;
+    memcpy(&bits, &tiny[t], 4);
+    for (unsigned b = 0; b < 4; b++)
+      i0[6 + b] = (uint8_t)(bits >> (8u * b)); /* the step, binary32 LE */
+    WfDecoder *dec = wf_decoder_new(s, NULL);
+    int rc = wf_decoder_decode(dec, i0, st.size[0], out, NULL);
+    CHECK_MSG(rc == WF_ERR_CORRUPT, "step %g, k %u: %d", (double)tiny[t], k, rc);
+    CHECK(wf_decoder_check(dec, i0, st.size[0]) == WF_ERR_CORRUPT);
+    wf_decoder_free(dec);
+  }
   free(out);
   free(i0);
   stream_free(&st);

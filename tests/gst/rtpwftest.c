@@ -209,18 +209,6 @@ push_pkt (GstHarness *h, GstBuffer *p)
       GST_FLOW_OK);
 }
 
-GPtrArray *
-pull_all (GstHarness *h)
-{
-  GPtrArray *out = g_ptr_array_new_with_free_func (
-      (GDestroyNotify) gst_buffer_unref);
-  GstBuffer *b;
-
-  while ((b = gst_harness_try_pull (h)))
-    g_ptr_array_add (out, b);
-  return out;
-}
-
 guint64
 stat_of (GstHarness *h, const gchar *element, const gchar *field)
 {

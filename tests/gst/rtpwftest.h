@@ -61,10 +61,9 @@ GPtrArray *pay_all (GstCaps *coded, GstBuffer **f, guint n, const gchar *props,
 PktInfo pkt_info (GstBuffer *b);
 
 /* An rtpwfdepay harness on RTP caps; pushes one packet (a ref, checked
- * GST_FLOW_OK); pulls everything that came out. */
+ * GST_FLOW_OK); wftest_pull_all pulls everything that came out. */
 GstHarness *depay_harness (GstCaps *rtp_caps);
 void push_pkt (GstHarness *h, GstBuffer *p);
-GPtrArray *pull_all (GstHarness *h);
 
 /* A counter of the "wf-stats" of `element` in the harness. */
 guint64 stat_of (GstHarness *h, const gchar *element, const gchar *field);

@@ -47,7 +47,7 @@ roundtrip (const WfScene *scene, guint n, guint key_int, WfTestMotion motion,
       frag++;
     push_pkt (h, p);
   }
-  out = pull_all (h);
+  out = wftest_pull_all (h);
   fail_unless_equals_int (out->len, n);
   for (i = 0; i < n; i++)
     assert_same_frame (g_ptr_array_index (out, i), f[i], i);

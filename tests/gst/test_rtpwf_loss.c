@@ -55,7 +55,7 @@ GST_START_TEST (test_fragment_loss)
   }
   fail_unless_equals_int (dropped, 1);
   fail_unless (count >= 2);
-  out = pull_all (h);
+  out = wftest_pull_all (h);
   fail_unless_equals_int (out->len, 11);
   fail_unless_equals_int (find_pts (out, wftest_pts (5)), -1);
   at = find_pts (out, wftest_pts (6));
@@ -115,7 +115,7 @@ GST_START_TEST (test_packet_lost_event)
     push_pkt (h, p);
   }
   fail_unless (cfg_dropped);
-  out = pull_all (h);
+  out = wftest_pull_all (h);
   fail_unless_equals_int (out->len, 19);
   fail_unless_equals_int (find_pts (out, wftest_pts (7)), -1);
   fail_unless (GST_BUFFER_FLAG_IS_SET (g_ptr_array_index (out, 7),
@@ -156,7 +156,7 @@ GST_START_TEST (test_duplicates_and_reordering)
     }
     i += n;
   }
-  out = pull_all (h);
+  out = wftest_pull_all (h);
   fail_unless_equals_int (out->len, 12);
   for (i = 0; i < 12; i++)
     assert_same_frame (g_ptr_array_index (out, i), ps->f[i], i);
@@ -173,7 +173,7 @@ GST_START_TEST (test_duplicates_and_reordering)
   fail_unless_equals_int (ps->pkts->len, 11); /* config + 10 frames */
   for (i = 0; i < ps->pkts->len; i++)
     push_pkt (h, g_ptr_array_index (ps->pkts, i == 5 ? 6 : i == 6 ? 5 : i));
-  out = pull_all (h);
+  out = wftest_pull_all (h);
   fail_unless_equals_int (out->len, 9);
   for (i = 1; i < out->len; i++)
     fail_unless (GST_BUFFER_PTS (g_ptr_array_index (out, i))
@@ -215,7 +215,7 @@ GST_START_TEST (test_join_mid_stream)
       waiting++;
   }
   fail_unless (waiting >= 7);
-  out = pull_all (h);
+  out = wftest_pull_all (h);
   /* nothing before the config and the I-frame at 20 */
   fail_unless_equals_int (out->len, 20);
   for (i = 0; i < out->len; i++)
@@ -276,7 +276,7 @@ GST_START_TEST (test_garbage)
   /* the first harness has the stream (model and state) before the garbage */
   for (i = 0; i < ps->pkts->len; i++)
     push_pkt (joined, g_ptr_array_index (ps->pkts, i));
-  g_ptr_array_unref (pull_all (joined));
+  g_ptr_array_unref (wftest_pull_all (joined));
 
   for (i = 0; i < ps->pkts->len; i++) {
     GstBuffer *p = g_ptr_array_index (ps->pkts, i);
@@ -315,7 +315,7 @@ GST_START_TEST (test_garbage)
         gst_harness_push (h, with_payload (p, m, len));
         pushed += 2;
       }
-      g_ptr_array_unref (pull_all (h));
+      g_ptr_array_unref (wftest_pull_all (h));
     }
   }
   /* not even RTP */
@@ -336,7 +336,7 @@ GST_START_TEST (test_garbage)
     fail_unless (stat_of (hs[k], "rtpwfdepay", "bad-packets") > pushed / 8,
         "harness %u: %" G_GUINT64_FORMAT " bad of %u", k,
         stat_of (hs[k], "rtpwfdepay", "bad-packets"), pushed / 2);
-    g_ptr_array_unref (pull_all (hs[k]));
+    g_ptr_array_unref (wftest_pull_all (hs[k]));
     gst_harness_teardown (hs[k]);
   }
   gst_caps_unref (bare);

@@ -418,7 +418,7 @@ GST_START_TEST (test_slices_too_large)
     push_pkt (h, g_ptr_array_index (pkts, i));
   }
   fail_unless (frag > q.n);
-  out = pull_all (h);
+  out = wftest_pull_all (h);
   fail_unless_equals_int (out->len, q.n);
   for (i = 0; i < q.n; i++)
     assert_same_frame (g_ptr_array_index (out, i), f[i], i);
@@ -471,7 +471,7 @@ GST_START_TEST (test_profile_predictive)
   }
   for (i = 0; i < pkts->len; i++)
     push_pkt (h, g_ptr_array_index (pkts, i));
-  out = pull_all (h);
+  out = wftest_pull_all (h);
   fail_unless_equals_int (out->len, q.n);
   for (i = 0; i < q.n; i++)
     assert_same_frame (g_ptr_array_index (out, i), f[i], i);

@@ -20,7 +20,7 @@ GST_START_TEST (test_reference_timestamp_meta)
         GST_CLOCK_TIME_NONE);
     fail_unless_equals_int (gst_harness_push (h, p), GST_FLOW_OK);
   }
-  out = pull_all (h);
+  out = wftest_pull_all (h);
   fail_unless_equals_int (out->len, 35);
   for (i = 0; i < out->len; i++) {
     GstBuffer *b = g_ptr_array_index (out, i);
@@ -65,7 +65,7 @@ GST_START_TEST (test_clamped_pts)
       GST_BUFFER_PTS (p) = wftest_pts (5);
     fail_unless_equals_int (gst_harness_push (h, p), GST_FLOW_OK);
   }
-  out = pull_all (h);
+  out = wftest_pull_all (h);
   fail_unless_equals_int (out->len, 10);
   for (i = 0; i < 10; i++) {
     GstBuffer *b = g_ptr_array_index (out, i);
@@ -157,7 +157,7 @@ jittered_pts (const gchar *name, guint vertices, const gchar *enc_props,
   fail_unless (gst_harness_push_event (h, gst_event_new_eos ()));
   fail_unless (want == WF_RTP_FRAME ? typed == q.n : typed > 2 * q.n,
       "%s: %u packets", name, typed);
-  out = pull_all (h);
+  out = wftest_pull_all (h);
   fail_unless_equals_int (out->len, q.n);
   for (i = 0; i < out->len; i++) {
     GstBuffer *b = g_ptr_array_index (out, i);
@@ -219,7 +219,7 @@ GST_START_TEST (test_restart_timestamps)
                                       GST_BUFFER_PTS (p) + wftest_pts (30))),
           GST_FLOW_OK);
     }
-    out = pull_all (h);
+    out = wftest_pull_all (h);
     fail_unless_equals_int (out->len, 60);
     fail_unless (GST_BUFFER_FLAG_IS_SET (g_ptr_array_index (out, 30),
         GST_BUFFER_FLAG_RESYNC));
@@ -253,7 +253,7 @@ GST_START_TEST (test_first_frame_early)
       push_pkt (h, p);
     }
   }
-  out = pull_all (h);
+  out = wftest_pull_all (h);
   fail_unless_equals_int (out->len, 20);
   for (i = 0; i < out->len; i++)
     fail_unless_equals_uint64 (GST_BUFFER_PTS (g_ptr_array_index (out, i)),

@@ -34,18 +34,6 @@ frame_error (const WfScene *scene, GstBuffer *b, guint k)
   return e;
 }
 
-static GPtrArray *
-pull_all (GstHarness *h)
-{
-  GPtrArray *out = g_ptr_array_new_with_free_func (
-      (GDestroyNotify) gst_buffer_unref);
-  GstBuffer *b;
-
-  while ((b = gst_harness_try_pull (h)))
-    g_ptr_array_add (out, b);
-  return out;
-}
-
 /* Pushes frames [0, n) of the grid wave into h, then EOS when `eos`. */
 static void
 push_frames (GstHarness *h, const WfScene *scene, guint n, gboolean eos)
@@ -96,7 +84,7 @@ GST_START_TEST (test_rtp_end_to_end)
   fail_unless_equals_int (gst_harness_push (h, wftest_frame_buffer (scene, 7)),
       GST_FLOW_OK);
   fail_unless_equals_int (gst_harness_buffers_in_queue (h), SEG);
-  out = pull_all (h);
+  out = wftest_pull_all (h);
   check_frames (scene, out, 0);
   g_ptr_array_unref (out);
   {
@@ -109,7 +97,7 @@ GST_START_TEST (test_rtp_end_to_end)
   }
   fail_unless_equals_int (gst_harness_buffers_in_queue (h), 16);
   fail_unless (gst_harness_push_event (h, gst_event_new_eos ()));
-  out = pull_all (h);
+  out = wftest_pull_all (h);
   fail_unless_equals_int (out->len, 22);
   check_frames (scene, out, 8);
   g_ptr_array_unref (out);
@@ -135,7 +123,7 @@ GST_START_TEST (test_short_stream)
 
   gst_harness_set_src_caps (h, wf_gst_caps_new_raw (scene, TEST_FPS, 1));
   push_frames (h, scene, 13, TRUE);
-  out = pull_all (h);
+  out = wftest_pull_all (h);
   fail_unless_equals_int (out->len, 13);
   check_frames (scene, out, 0);
   g_ptr_array_unref (out);
@@ -211,7 +199,7 @@ GST_START_TEST (test_force_key)
       fail_unless_equals_int (fku, 1);
     }
   }
-  out = pull_all (h);
+  out = wftest_pull_all (h);
   fail_unless_equals_int (out->len, 24);
   for (k = 0; k < 24; k++) {
     GstBuffer *b = g_ptr_array_index (out, k);
@@ -241,7 +229,7 @@ segment_packets (const WfScene *scene, guint n, GstCaps **caps)
 
   gst_harness_set_src_caps (h, wf_gst_caps_new_raw (scene, TEST_FPS, 1));
   push_frames (h, scene, n, TRUE);
-  pkts = pull_all (h);
+  pkts = wftest_pull_all (h);
   *caps = gst_pad_get_current_caps (h->sinkpad);
   gst_harness_teardown (h);
   return pkts;
@@ -306,7 +294,7 @@ GST_START_TEST (test_late_join)
           GST_FLOW_OK);
   }
   fail_unless (gst_harness_push_event (h, gst_event_new_eos ()));
-  out = pull_all (h);
+  out = wftest_pull_all (h);
   fail_unless_equals_int (out->len, 16);
   check_frames (scene, out, 24);
   fail_unless (key_requests (h) > 0);
@@ -346,7 +334,7 @@ GST_START_TEST (test_lost_basis)
   }
   fail_unless (dropped >= 1);
   fail_unless (gst_harness_push_event (h, gst_event_new_eos ()));
-  out = pull_all (h);
+  out = wftest_pull_all (h);
   fail_unless_equals_int (out->len, 40);
   for (i = 0; i < out->len; i++)
     fail_unless_equals_uint64 (GST_BUFFER_PTS (g_ptr_array_index (out, i)),
@@ -392,7 +380,7 @@ GST_START_TEST (test_hostile_units)
 
   gst_harness_set_src_caps (enc, wf_gst_caps_new_raw (scene, TEST_FPS, 1));
   push_frames (enc, scene, 16, TRUE);
-  units = pull_all (enc);
+  units = wftest_pull_all (enc);
   fail_unless_equals_int (units->len, 16);
   caps = gst_pad_get_current_caps (enc->sinkpad);
   gst_harness_set_src_caps (h, caps);
@@ -411,7 +399,7 @@ GST_START_TEST (test_hostile_units)
     }
     fail_unless_equals_int (gst_harness_push (h, b), GST_FLOW_OK);
   }
-  out = pull_all (h);
+  out = wftest_pull_all (h);
   fail_unless_equals_int (out->len, 16);
   fail_unless (wftest_harness_stat (h, "wfdec", "stats", "corrupt") >= 2);
   fail_unless_equals_uint64 (wftest_harness_stat (h, "wfdec", "stats",
@@ -448,7 +436,7 @@ GST_START_TEST (test_wfc_file)
 
   gst_harness_set_src_caps (h, wf_gst_caps_new_raw (scene, TEST_FPS, 1));
   push_frames (h, scene, 30, TRUE);
-  out = pull_all (h);
+  out = wftest_pull_all (h);
   for (i = 0; i < out->len; i++) {
     GstMapInfo map;
 
@@ -502,7 +490,7 @@ GST_START_TEST (test_wfc_file)
                                   gst_buffer_ref (g_ptr_array_index (out, i))),
           GST_FLOW_OK);
     fail_unless (gst_harness_push_event (d, gst_event_new_eos ()));
-    frames_out = pull_all (d);
+    frames_out = wftest_pull_all (d);
     fail_unless_equals_int (frames_out->len, 30);
     check_frames (scene, frames_out, 0);
     g_ptr_array_unref (frames_out);

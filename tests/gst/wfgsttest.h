@@ -260,6 +260,19 @@ wftest_run_pipeline (const gchar *desc, gboolean with_debug)
 }
 
 /* Pulls and drops every buffer the harness holds; returns how many. */
+/* Every buffer the harness has output so far, in order. */
+static inline GPtrArray *
+wftest_pull_all (GstHarness *h)
+{
+  GPtrArray *out = g_ptr_array_new_with_free_func (
+      (GDestroyNotify) gst_buffer_unref);
+  GstBuffer *b;
+
+  while ((b = gst_harness_try_pull (h)))
+    g_ptr_array_add (out, b);
+  return out;
+}
+
 static inline guint
 wftest_drain (GstHarness *h)
 {

@@ -206,12 +206,18 @@ typedef struct Pair {
   uint32_t a, b;
 } Pair;
 
-static int cmp_pair(const void *x, const void *y)
+/* Stable counting sort of n pairs by their b (by_b) or a, every key < nv,
+ * from src to dst; count has nv + 1 entries. */
+static void count_sort(const Pair *src, Pair *dst, size_t n, uint32_t nv, size_t *count,
+                       int by_b)
 {
-  const Pair *p = x, *q = y;
-  if (p->a != q->a)
-    return p->a < q->a ? -1 : 1;
-  return (p->b > q->b) - (p->b < q->b);
+  memset(count, 0, ((size_t)nv + 1u) * sizeof(size_t));
+  for (size_t k = 0; k < n; k++)
+    count[(by_b ? src[k].b : src[k].a) + 1u]++;
+  for (uint32_t v = 0; v < nv; v++)
+    count[v + 1u] += count[v];
+  for (size_t k = 0; k < n; k++)
+    dst[count[by_b ? src[k].b : src[k].a]++] = src[k];
 }
 
 /* The prediction neighbours of every vertex v: the distinct vertices u < v
@@ -223,10 +229,14 @@ static int build_neighbours(WfLowDelay *ld, const WfScene *scene, const uint32_t
   for (uint32_t n = 0; n < scene->num_nodes; n++)
     total += scene->nodes[n].face_start[scene->nodes[n].num_faces];
   Pair *e = malloc((total + 1u) * sizeof(Pair));
+  Pair *tmp = malloc((total + 1u) * sizeof(Pair));
+  size_t *count = malloc(((size_t)ld->nv + 1u) * sizeof(size_t));
   ld->nb_start = calloc((size_t)ld->nv + 1u, sizeof(uint32_t));
   ld->nb_list = malloc((total + 1u) * sizeof(uint32_t));
-  if (!e || !ld->nb_start || !ld->nb_list) {
+  if (!e || !tmp || !count || !ld->nb_start || !ld->nb_list) {
     free(e);
+    free(tmp);
+    free(count);
     return WF_ERR_NOMEM;
   }
   size_t ne = 0;
@@ -243,8 +253,12 @@ static int build_neighbours(WfLowDelay *ld, const WfScene *scene, const uint32_t
         ne++;
       }
   }
-  if (ne > 1)
-    qsort(e, ne, sizeof(Pair), cmp_pair);
+  /* by (a, b): by b, then stably by a (linear in the edges, whatever the
+   * vertex degrees) */
+  count_sort(e, tmp, ne, ld->nv, count, 1);
+  count_sort(tmp, e, ne, ld->nv, count, 0);
+  free(tmp);
+  free(count);
   size_t out = 0;
   for (size_t k = 0; k < ne; k++) {
     if (k > 0 && e[k].a == e[k - 1].a && e[k].b == e[k - 1].b)

@@ -185,3 +185,14 @@ test('lowdelay_shapes', executable('test_lowdelay_shapes', 'test_lowdelay_shapes
 # units (tests/test_segment_rtp.c)
 test('segment_rtp', executable('test_segment_rtp', 'test_segment_rtp.c',
     dependencies : wfcore_dep), env : test_env, suite : 'core', timeout : 300)
+
+# --- every command of the README's Examples block as written, in order
+# (tests/test_readme.sh; its fixed ports 5000, 5002 and 8554 on 127.0.0.1)
+if gst_dep.found() and rtspserver_dep.found()
+  readme_env = environment(wf_launch_sanitize_vars)
+  readme_env.set('WF_BUILD_DIR', meson.project_build_root())
+  readme_env.set('WF_SOURCE_DIR', meson.project_source_root())
+  test('readme_examples', find_program('test_readme.sh'), env : readme_env,
+    suite : 'pipelines', timeout : 300,
+    depends : [wfcodec, wfrtspserver, wf_gst_plugin])
+endif

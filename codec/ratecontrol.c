@@ -19,6 +19,12 @@
  * the deficit later in a burst; the set point then creeps back to one half.
  * I-frames after the first may take I_EXTRA of the bucket above the set
  * point, paid back by the next P-frames.
+ *
+ * The segment mode (wf_rate_new_segment) uses the same bucket, band, set
+ * point, ladder, model and bracketed tries with a segment in the place of
+ * a frame: one error per segment, chosen before the push that codes it
+ * and measured after; a segment that leaves the band is coded again
+ * (wf_segment_encoder_recode).
  */
 #include "frame_internal.h"
 
@@ -73,6 +79,7 @@
 
 struct WfRateControl {
   WfEncoder *enc;
+  WfSegmentEncoder *seg; /* the segment mode instead of enc */
   double bitrate, fps, buffer;
   double lmin, lmax; /* log2 of the error bounds */
   double flo;        /* the frame's lower bound */
@@ -116,31 +123,31 @@ void wf_rate_params_default(WfRateParams *params)
   params->table_repeats = WF_RATE_TABLE_REPEATS;
 }
 
-WfRateControl *wf_rate_new(WfEncoder *enc, const WfRateParams *p, int *status)
+static int params_valid(const WfRateParams *p)
 {
-  int st = WF_ERR_BAD_ARG;
-  WfRateControl *rc = NULL;
-  if (!enc || !enc->ld || !p || !bitrate_valid(p->bitrate) || !(p->fps > 0.0) ||
-      p->fps > WF_RATE_FPS_MAX || !(p->buffer >= WF_RATE_BUFFER_MIN) ||
-      p->buffer > WF_RATE_BUFFER_MAX || !error_valid(p->min_error) ||
-      !error_valid(p->max_error) ||
-      (p->min_error > 0.0f && p->max_error > 0.0f && p->min_error > p->max_error) ||
-      p->table_repeats > WF_RATE_TABLE_REPEATS_MAX)
-    goto fail;
-  st = WF_ERR_NOMEM;
-  rc = calloc(1, sizeof(*rc));
+  return p && bitrate_valid(p->bitrate) && p->fps > 0.0 && p->fps <= WF_RATE_FPS_MAX &&
+         p->buffer >= WF_RATE_BUFFER_MIN && p->buffer <= WF_RATE_BUFFER_MAX &&
+         error_valid(p->min_error) && error_valid(p->max_error) &&
+         !(p->min_error > 0.0f && p->max_error > 0.0f && p->min_error > p->max_error) &&
+         p->table_repeats <= WF_RATE_TABLE_REPEATS_MAX;
+}
+
+/* A controller of params p for a model: the error's bounds (lmin, lmax);
+ * returns the model's largest extent (ext), 0 for a flat one. */
+static WfRateControl *rate_alloc(const WfScene *scene, const WfRateParams *p, float *ext_out)
+{
+  WfRateControl *rc = calloc(1, sizeof(*rc));
   if (!rc)
-    goto fail;
-  rc->enc = enc;
+    return NULL;
   rc->bitrate = p->bitrate;
   rc->fps = p->fps;
   rc->buffer = p->buffer;
   rc->repeats = p->table_repeats;
   float lo[3], hi[3], ext = 0.0f;
-  wf_scene_bounds(enc->scene, lo, hi);
+  wf_scene_bounds(scene, lo, hi);
   for (unsigned i = 0; i < 3; i++)
     ext = hi[i] - lo[i] > ext ? hi[i] - lo[i] : ext;
-  double grid_min = wf_ld_min_error(enc->scene);
+  double grid_min = wf_ld_min_error(scene);
   double emin = p->min_error > 0.0f ? p->min_error : grid_min;
   double emax = p->max_error > 0.0f ? p->max_error : (ext > 0.0f ? ext : 1.0f);
   if (emin < grid_min)
@@ -151,6 +158,24 @@ WfRateControl *wf_rate_new(WfEncoder *enc, const WfRateParams *p, int *status)
     emax = WF_MAX_ERROR_MAX;
   rc->lmin = log2(emin);
   rc->lmax = log2(emax);
+  rc->setpoint = 0.5 * p->bitrate * p->buffer;
+  rc->alpha[0] = rc->alpha[1] = ALPHA;
+  *ext_out = ext;
+  return rc;
+}
+
+WfRateControl *wf_rate_new(WfEncoder *enc, const WfRateParams *p, int *status)
+{
+  int st = WF_ERR_BAD_ARG;
+  WfRateControl *rc = NULL;
+  float ext = 0.0f;
+  if (!enc || !enc->ld || !params_valid(p))
+    goto fail;
+  st = WF_ERR_NOMEM;
+  rc = rate_alloc(enc->scene, p, &ext);
+  if (!rc)
+    goto fail;
+  rc->enc = enc;
   /* A stream under way (a controller started or restarted while playing)
    * goes on from the encoder's error, at the set point; a new one starts a
    * quarter full (the first frame, sized to a quarter, fills it to one
@@ -160,12 +185,10 @@ WfRateControl *wf_rate_new(WfEncoder *enc, const WfRateParams *p, int *status)
     e0 = enc->max_error;
   rc->le = log2(e0);
   rc->le = rc->le < rc->lmin ? rc->lmin : rc->le > rc->lmax ? rc->lmax : rc->le;
-  rc->setpoint = 0.5 * p->bitrate * p->buffer;
   rc->fullness = enc->has_prev ? rc->setpoint : 0.25 * p->bitrate * p->buffer;
   rc->started = enc->has_prev;
   rc->has_table = enc->has_prev && enc->has_table;
   rc->table_id = enc->ld_table_id;
-  rc->alpha[0] = rc->alpha[1] = ALPHA;
   rc->slow = rc->le;
   if (status)
     *status = WF_OK;
@@ -218,6 +241,48 @@ static double clampd(double x, double lo, double hi)
 static double ladder(const WfRateControl *rc, double l)
 {
   return clampd(ceil(l * RUNG - 1e-9) / RUNG, rc->flo, rc->lmax);
+}
+
+/* The bucket after a frame or segment of bits, drained by budget. */
+static void bucket_add(WfRateControl *rc, double bits, double budget)
+{
+  rc->fullness += bits - budget;
+  if (rc->fullness < 0.0)
+    rc->fullness = 0.0;
+  if (!rc->started && rc->fullness < rc->setpoint) {
+    /* The bucket's initial fullness is the decoder's start-up delay: a
+     * small first frame (such as the reference pose itself) leaves it at
+     * the set point rather than below it, to be filled in a burst. */
+    rc->fullness = rc->setpoint;
+  }
+  rc->started = 1;
+}
+
+/* The complexity of type ft from a unit of log2 bits lb (per frame) at
+ * log2 error le, smoothed over a few units. */
+static void model_add(WfRateControl *rc, int ft, double lb, double le)
+{
+  double lc = lb + rc->alpha[ft] * le;
+  rc->lc[ft] = rc->has_c[ft] ? (1.0 - SMOOTH) * rc->lc[ft] + SMOOTH * lc : lc;
+  rc->has_c[ft] = 1;
+}
+
+/* The average error over ~2 s, after frames coded at log2 error le. */
+static void slow_add(WfRateControl *rc, double le, double frames)
+{
+  double w = frames / (2.0 * rc->fps);
+  w = w > 1.0 ? 1.0 : w;
+  rc->slow = (1.0 - w) * rc->slow + w * le;
+}
+
+/* The set point after a unit of budget bits (not a key unit): down with a
+ * bucket the content could not fill, then back to one half. */
+static void setpoint_follow(WfRateControl *rc, int key, double band, double budget)
+{
+  const double size = rc->bitrate * rc->buffer;
+  if (!key && rc->fullness < rc->setpoint - band)
+    rc->setpoint = rc->fullness + band;
+  rc->setpoint += clampd(0.5 * size - rc->setpoint, -CREEP * budget, CREEP * budget);
 }
 
 /* Codes the frame at log2 error le. The encoder's state before it is in
@@ -274,7 +339,7 @@ static double next_error(const WfRateControl *rc, const Tries *t, double le, dou
 int wf_rate_encode(WfRateControl *rc, const float *frame, uint8_t *out, size_t capacity,
                    size_t *written, WfFrameInfo *info)
 {
-  if (!rc || !frame || !out || !written)
+  if (!rc || !rc->enc || !frame || !out || !written)
     return WF_ERR_BAD_ARG;
   WfEncoder *enc = rc->enc;
   const double budget = rc->bitrate / rc->fps, size = rc->bitrate * rc->buffer;
@@ -415,35 +480,16 @@ int wf_rate_encode(WfRateControl *rc, const float *frame, uint8_t *out, size_t c
   }
 
   enc->ld_repeat = 0; /* for this frame only */
-  rc->fullness += bits - budget;
-  if (rc->fullness < 0.0)
-    rc->fullness = 0.0;
-  if (!rc->started && rc->fullness < rc->setpoint) {
-    /* The bucket's initial fullness is the decoder's start-up delay: a
-     * small first frame (such as the reference pose itself) leaves it at
-     * the set point rather than below it, to be filled in a burst. */
-    rc->fullness = rc->setpoint;
-  }
-  rc->started = 1;
+  bucket_add(rc, bits, budget);
   rc->last_error = exp2(le);
-  if (fi.type != WF_FRAME_EMPTY) {
-    /* The complexity of this frame's type, smoothed over a few frames. */
-    double lc = log2(bits) + rc->alpha[ft] * le;
-    rc->lc[ft] = rc->has_c[ft] ? (1.0 - SMOOTH) * rc->lc[ft] + SMOOTH * lc : lc;
-    rc->has_c[ft] = 1;
-  }
+  if (fi.type != WF_FRAME_EMPTY)
+    model_add(rc, ft, log2(bits), le);
   /* EMPTY frames say nothing about the error's rate. */
   if (fi.type == WF_FRAME_P || (fi.type == WF_FRAME_I && !rc->has_c[1]))
     rc->le = le;
-  if (fi.type == WF_FRAME_P) {
-    double w = 1.0 / (2.0 * rc->fps);
-    rc->slow = (1.0 - w) * rc->slow + w * le;
-  }
-  /* The set point: down with a bucket the content could not fill, then
-   * back to one half. */
-  if (!key && rc->fullness < rc->setpoint - band)
-    rc->setpoint = rc->fullness + band;
-  rc->setpoint += clampd(0.5 * size - rc->setpoint, -CREEP * budget, CREEP * budget);
+  if (fi.type == WF_FRAME_P)
+    slow_add(rc, le, 1.0);
+  setpoint_follow(rc, key, band, budget);
   /* The table repeats: a new table id on a P-frame is a step change. */
   if (fi.type == WF_FRAME_I) {
     rc->repeat = 0;
@@ -466,4 +512,186 @@ int wf_rate_encode(WfRateControl *rc, const float *frame, uint8_t *out, size_t c
   if (info)
     *info = fi;
   return WF_OK;
+}
+
+/* ------------------------------------------------------- segment mode */
+
+/* Codings of one segment: the first (nothing to predict from), the
+ * others. A segment's cost depends on the basis it can keep, which the
+ * model does not see: coded once, segments came out at 42-318 % of their
+ * budget on chickenCrossing, with up to 3 codings at 80-106 %, for 2-3
+ * times the encoding time (docs/ratecontrol.md "Segment mode"). */
+#define SEG_TRIES_FIRST 6
+#define SEG_TRIES 3
+/* The first try aims at the set point over this many segments. */
+#define SEG_SOFT 2.0
+/* Largest move of the first try from the last segment's error (log2). */
+#define SEG_MOVE 1.0
+
+WfRateControl *wf_rate_new_segment(WfSegmentEncoder *enc, const WfScene *scene,
+                                   const WfRateParams *p, int *status)
+{
+  int st = WF_ERR_BAD_ARG;
+  WfRateControl *rc = NULL;
+  float ext = 0.0f;
+  if (!enc || !scene || !params_valid(p))
+    goto fail;
+  st = WF_ERR_NOMEM;
+  rc = rate_alloc(scene, p, &ext);
+  if (!rc)
+    goto fail;
+  rc->seg = enc;
+  /* from the encoder's error (the automatic one, max-error, or what a
+   * controller before this one left), the bucket at the set point */
+  rc->le = clampd(log2(wf_segment_encoder_get_max_error(enc)), rc->lmin, rc->lmax);
+  rc->fullness = rc->setpoint;
+  rc->slow = rc->le;
+  if (status)
+    *status = WF_OK;
+  return rc;
+fail:
+  if (status)
+    *status = st;
+  return NULL;
+}
+
+/* The window of sizes (bits) a segment of n frames may take, [*lo, *hi],
+ * the size aimed at, and the band around the set point. */
+static void seg_window(const WfRateControl *rc, uint32_t n, double *lo, double *hi,
+                       double *want, double *band)
+{
+  const double budget = n * rc->bitrate / rc->fps, size = rc->bitrate * rc->buffer;
+  const double room = size - rc->fullness + budget;
+  double b = fmax(BAND * size, BAND_FRAMES * rc->bitrate / rc->fps);
+  b = fmin(b, 0.45 * size);
+  if (!rc->has_c[1]) {
+    /* nothing to predict from: within a quarter of the budget */
+    *want = budget;
+    *lo = 0.75 * budget;
+    *hi = 1.25 * budget;
+  } else {
+    const double f = rc->fullness;
+    *hi = fmax(rc->setpoint + b, f - PAYBACK * budget) - f + budget;
+    *lo = fmax(rc->setpoint - b - f + budget, 0.0);
+    *want = clampd(budget + rc->setpoint - f, *lo, *hi);
+  }
+  *hi = fmin(*hi, room);
+  *lo = fmin(*lo, *hi);
+  *band = b;
+}
+
+/* The error of the first try of a segment of n frames (log2). */
+static double seg_guess(WfRateControl *rc, uint32_t n)
+{
+  const double budget = rc->bitrate / rc->fps;
+  rc->flo = clampd(ceil((rc->slow - BELOW) * RUNG - 1e-9) / RUNG, rc->lmin, rc->lmax);
+  if (!rc->has_c[1])
+    return ladder(rc, rc->le);
+  /* the bucket back to the set point over SEG_SOFT segments */
+  double soft = n * budget + (rc->setpoint - rc->fullness) / SEG_SOFT;
+  soft = clampd(soft, n * budget / 4.0, 2.0 * n * budget);
+  /* at most SEG_MOVE from the last segment's error: the cost of a
+   * segment depends on the basis it can keep, which the model does not
+   * know */
+  const double le = (rc->lc[1] - log2(soft / n)) / rc->alpha[1];
+  return ladder(rc, clampd(le, rc->le - SEG_MOVE, rc->le + SEG_MOVE));
+}
+
+/* The segment of n frames the encoder just coded at log2 error le:
+ * measured, coded again while it leaves its window, then counted. */
+static int seg_measure(WfRateControl *rc, uint32_t n, double le)
+{
+  WfSegmentEncoder *enc = rc->seg;
+  double lo, hi, want, band;
+  seg_window(rc, n, &lo, &hi, &want, &band);
+  const int first = !rc->has_c[1];
+  const int tries = first ? SEG_TRIES_FIRST : SEG_TRIES;
+  const double room = rc->bitrate * rc->buffer - rc->fullness + n * rc->bitrate / rc->fps;
+  Tries t = {-INFINITY, INFINITY, 0, 0, 0, rc->alpha[1], 0, INFINITY};
+  double bits = 0;
+  for (int i = 0, last = 0;; i++) {
+    bits = 8.0 * (double)wf_segment_encoder_pending_bytes(enc);
+    const double lb = log2(bits);
+    if (t.has1 && fabs(le - t.le1) >= 0.5 / RUNG) {
+      t.alpha = clampd((t.lb1 - lb) / (le - t.le1), ALPHA_MIN, ALPHA_MAX);
+      rc->alpha[1] = 0.5 * rc->alpha[1] + 0.5 * t.alpha;
+    }
+    t.le1 = le;
+    t.lb1 = lb;
+    t.has1 = 1;
+    const int too_big = bits > hi, too_small = bits < lo;
+    if ((!too_big && !too_small) || last)
+      break;
+    const double miss = too_big ? bits - hi : lo - bits;
+    if (bits <= room && miss < t.miss) {
+      t.miss = miss;
+      t.best_le = le;
+    }
+    if (too_big)
+      t.big_le = le;
+    else
+      t.small_le = le;
+    const double m = AIM * (hi - lo);
+    double next = next_error(rc, &t, le, bits, 0, too_big ? hi - m : lo + m);
+    if (isnan(next) || next == le || i + 1 >= tries) {
+      /* the try nearest the window, unless it was this one */
+      if (t.miss == INFINITY || t.best_le == le)
+        break;
+      next = t.best_le;
+      last = 1;
+    }
+    int st = wf_segment_encoder_set_max_error(enc, (float)exp2(next));
+    if (!st)
+      st = wf_segment_encoder_recode(enc);
+    if (st)
+      return st;
+    rc->recoded++;
+    le = next;
+  }
+  const double budget = n * rc->bitrate / rc->fps;
+  bucket_add(rc, bits, budget);
+  rc->last_error = exp2(le);
+  model_add(rc, 1, log2(bits / n), le);
+  rc->le = le;
+  slow_add(rc, le, n);
+  setpoint_follow(rc, 0, band, budget);
+  return WF_OK;
+}
+
+/* Sets the error of the segment being held as if it were coded with n
+ * frames; the push or flush after it codes it when it completes. */
+static int seg_prepare(WfRateControl *rc, uint32_t n, double *le)
+{
+  *le = seg_guess(rc, n);
+  return wf_segment_encoder_set_max_error(rc->seg, (float)exp2(*le));
+}
+
+int wf_rate_push(WfRateControl *rc, const float *frame)
+{
+  if (!rc || !rc->seg || !frame || wf_segment_encoder_pending(rc->seg))
+    return WF_ERR_BAD_ARG;
+  const uint32_t n = wf_segment_encoder_held(rc->seg) + 1u;
+  double le;
+  int st = seg_prepare(rc, n, &le);
+  if (!st)
+    st = wf_segment_encoder_push(rc->seg, frame);
+  if (st || !wf_segment_encoder_pending(rc->seg))
+    return st;
+  return seg_measure(rc, n, le);
+}
+
+int wf_rate_flush(WfRateControl *rc)
+{
+  if (!rc || !rc->seg || wf_segment_encoder_pending(rc->seg))
+    return WF_ERR_BAD_ARG;
+  const uint32_t n = wf_segment_encoder_held(rc->seg);
+  if (!n)
+    return WF_OK;
+  double le;
+  int st = seg_prepare(rc, n, &le);
+  if (!st)
+    st = wf_segment_encoder_flush(rc->seg);
+  if (st || !wf_segment_encoder_pending(rc->seg))
+    return st;
+  return seg_measure(rc, n, le);
 }

@@ -94,6 +94,10 @@ struct WfSegmentEncoder {
   double *vdot, *fdot;
   uint8_t *vvalid, *fvalid;
   int force_key; /* the next segment coded is a key unit */
+  /* wf_segment_encoder_recode: the basis size and key request before the
+   * segment whose units are pending was coded */
+  uint32_t undo_k;
+  int undo_force_key, can_undo;
 };
 
 struct WfSegmentDecoder {
@@ -827,6 +831,16 @@ static int code_segment(WfSegmentEncoder *e)
   return WF_OK;
 }
 
+/* code_segment, keeping what wf_segment_encoder_recode needs to undo it */
+static int code_segment_undoable(WfSegmentEncoder *e)
+{
+  e->undo_k = e->k;
+  e->undo_force_key = e->force_key;
+  int st = code_segment(e);
+  e->can_undo = st == WF_OK;
+  return st;
+}
+
 int wf_segment_encoder_push(WfSegmentEncoder *enc, const float *frame)
 {
   if (!enc || !frame || wf_segment_encoder_pending(enc))
@@ -838,7 +852,7 @@ int wf_segment_encoder_push(WfSegmentEncoder *enc, const float *frame)
   enc->held++;
   if (enc->held < enc->p.frames)
     return WF_OK;
-  int st = code_segment(enc);
+  int st = code_segment_undoable(enc);
   if (st)
     enc->held--; /* the frame was not taken */
   return st;
@@ -848,7 +862,7 @@ int wf_segment_encoder_flush(WfSegmentEncoder *enc)
 {
   if (!enc || wf_segment_encoder_pending(enc))
     return WF_ERR_BAD_ARG;
-  return enc->held ? code_segment(enc) : WF_OK;
+  return enc->held ? code_segment_undoable(enc) : WF_OK;
 }
 
 /* ------------------------------------------------------------ decoder */
@@ -1218,5 +1232,67 @@ int wf_segment_decoder_decode_access(WfSegmentDecoder *dec, const uint8_t *data,
   st = wf_segment_decoder_decode(dec, data + a.basis_size, size - a.basis_size, out, unit);
   if (!st && au)
     *au = a;
+  return st;
+}
+
+/* ------------------------------------------------------ rate control */
+
+int wf_segment_encoder_set_max_error(WfSegmentEncoder *enc, float max_error)
+{
+  if (!enc ||
+      !(max_error == 0.0f || (max_error >= WF_MAX_ERROR_MIN && max_error <= WF_MAX_ERROR_MAX)))
+    return WF_ERR_BAD_ARG;
+  float e = max_error > 0.0f ? max_error : model_extent(enc->scene) / 4096.0f;
+  if (e < enc->min_err)
+    e = enc->min_err;
+  /* the residual stream of every segment starts with an I-frame, which
+   * takes the new step */
+  int st = wf_encoder_set_max_error(enc->res, e);
+  if (!st)
+    enc->err = e;
+  return st;
+}
+
+float wf_segment_encoder_get_max_error(const WfSegmentEncoder *enc)
+{
+  return enc ? enc->err : 0.0f;
+}
+
+size_t wf_segment_encoder_pending_bytes(const WfSegmentEncoder *enc)
+{
+  if (!wf_segment_encoder_pending(enc))
+    return 0;
+  const Queue *q = &enc->q[enc->qcur];
+  return q->off[q->n] - q->off[enc->qnext];
+}
+
+int wf_segment_encoder_recode(WfSegmentEncoder *enc)
+{
+  if (!enc || !enc->can_undo || enc->qnext != 0 || !wf_segment_encoder_pending(enc))
+    return WF_ERR_BAD_ARG;
+  /* undo code_segment's commit: the slots it replaced are back (their
+   * old shapes are where the swap put them), then the same frames again */
+  Queue *q = &enc->q[enc->qcur];
+  for (uint32_t s = 0; s < q->k; s++)
+    if (q->src[s] >= 0) {
+      float *t = enc->slot[s];
+      enc->slot[s] = enc->bshape[s];
+      enc->bshape[s] = t;
+    }
+  enc->k = enc->undo_k;
+  enc->force_key = enc->force_key || enc->undo_force_key;
+  enc->segments--;
+  if (enc->segments)
+    enc->basis_id--;
+  enc->held = q->unit[0].frames;
+  enc->number -= enc->held;
+  q->n = 0;
+  q->size = 0;
+  enc->qnext = 0;
+  int st = code_segment_undoable(enc);
+  if (st) {
+    enc->number += enc->held; /* the segment is dropped */
+    enc->held = 0;
+  }
   return st;
 }

@@ -787,6 +787,46 @@ int wf_segment_decoder_decode_access(WfSegmentDecoder *dec, const uint8_t *data,
  * of another basis, a delta basis unit without the basis it updates). */
 int wf_segment_decoder_check(const WfSegmentDecoder *dec, const uint8_t *data, size_t size);
 
+/* Rate control of the segment mode (docs/ratecontrol.md "Segment mode").
+ *
+ * A new max_error (as WfSegmentParams.max_error, 0 = auto) for the next
+ * segment coded: the segment being held takes it when it is coded (the
+ * push that completes it, or flush). The units already coded keep theirs.
+ * WF_ERR_BAD_ARG out of range. */
+int wf_segment_encoder_set_max_error(WfSegmentEncoder *enc, float max_error);
+/* The max_error the next segment is coded to (auto and the smallest the
+ * grid holds resolved); 0 for NULL. */
+float wf_segment_encoder_get_max_error(const WfSegmentEncoder *enc);
+/* Bytes of the units pending (0 when none). */
+size_t wf_segment_encoder_pending_bytes(const WfSegmentEncoder *enc);
+/* Codes the segment whose units are pending again, at the max_error set
+ * now, in their place: only while none of them was taken, right after the
+ * push or flush that coded it (else WF_ERR_BAD_ARG). The encoder's state
+ * is as if that segment had been coded this way the first time (a key
+ * unit requested since is taken by it). On another error the segment is
+ * dropped: nothing is pending and no frame held. */
+int wf_segment_encoder_recode(WfSegmentEncoder *enc);
+
+/* A rate controller (WfRateParams, wf_rate_* above) for a segment encoder
+ * of scene, which must outlive it: the same bucket and rules with one
+ * error per segment, chosen before the segment is coded and measured
+ * after; a segment whose size leaves the bucket outside its band is coded
+ * again (wf_segment_encoder_recode; up to 3 codings, 6 for the first
+ * segment). The error stays within [min_error, max_error] as for the
+ * low-delay profile, and every decoded sample within the error of its
+ * segment (wf_rate_error after the push that coded it). The controller
+ * owns the encoder's max_error; it goes on from the error the encoder has
+ * (a controller started on a stream under way). NULL with *status
+ * WF_ERR_BAD_ARG or WF_ERR_NOMEM. wf_rate_encode refuses it. */
+WfRateControl *wf_rate_new_segment(WfSegmentEncoder *enc, const WfScene *scene,
+                                   const WfRateParams *params, int *status);
+/* wf_segment_encoder_push and _flush through the controller (same
+ * arguments and errors; WF_ERR_BAD_ARG for a controller of the low-delay
+ * profile). A new bitrate (wf_rate_set_bitrate) applies to the next
+ * segment coded, the one being held. */
+int wf_rate_push(WfRateControl *rc, const float *frame);
+int wf_rate_flush(WfRateControl *rc);
+
 #ifdef __cplusplus
 }
 #endif

@@ -185,3 +185,10 @@ test('lowdelay_shapes', executable('test_lowdelay_shapes', 'test_lowdelay_shapes
 # units (tests/test_segment_rtp.c)
 test('segment_rtp', executable('test_segment_rtp', 'test_segment_rtp.c',
     dependencies : wfcore_dep), env : test_env, suite : 'core', timeout : 300)
+
+# --- rate control of the segment mode: a segment coded again, the rate of
+# every segment and 1 s window, a bitrate change applied to the segment held
+# (tests/test_ratecontrol_segment.c)
+test('ratecontrol_segment', executable('test_ratecontrol_segment',
+    'test_ratecontrol_segment.c', dependencies : wfcore_dep), env : test_env, suite : 'core',
+  timeout : 300)

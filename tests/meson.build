@@ -192,3 +192,8 @@ test('segment_rtp', executable('test_segment_rtp', 'test_segment_rtp.c',
 test('ratecontrol_segment', executable('test_ratecontrol_segment',
     'test_ratecontrol_segment.c', dependencies : wfcore_dep), env : test_env, suite : 'core',
   timeout : 300)
+
+# --- wfcodec --profile segment --bitrate: encode, decode, the bench's window
+# and segment figures, a ceiling (tests/test_segrate_tool.sh)
+test('segrate_tool', find_program('test_segrate_tool.sh'), env : test_env, suite : 'tools',
+  timeout : 300, depends : [wfcodec])

@@ -47,7 +47,7 @@ else
   grep -q "truncated frame record\|concealed" "$tmp/dam.log" ||
     fail "damaged file: $(cat "$tmp/dam.log")"
 fi
-for bad in "--segment 0" "--segment 257" "--components 65" "--bitrate 100"; do
+for bad in "--segment 0" "--segment 257" "--components 65" "--bitrate 0.05"; do
   # shellcheck disable=SC2086
   if "$wfcodec" bench --runs 1 --profile segment $bad >/dev/null 2>&1; then
     fail "accepted $bad"

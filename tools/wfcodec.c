@@ -83,8 +83,9 @@ static void usage(FILE *f)
       "                        (0 = auto, 1/4096 of the model's largest extent); --levels "
       "and\n"
       "                        ranges unused\n"
-      "  --bitrate K           lowdelay: rate control to K kbit/s (0 = off, default), the\n"
-      "                        error chosen per frame (--max-error, if set, is its ceiling);\n"
+      "  --bitrate K           lowdelay, segment: rate control to K kbit/s (0 = off,\n"
+      "                        default), the error chosen per frame or segment (--max-error,\n"
+      "                        if set, is its ceiling);\n"
       "                        bench reports the rate of every 1 s window after the first\n"
       "  --buffer S            --bitrate: buffer of S seconds of the target rate (default 1)\n"
       "  --table-repeats N     --bitrate: P-frames after a step change that repeat the new\n"
@@ -291,8 +292,8 @@ static int parse_args(int argc, char **argv, Options *o)
     fprintf(stderr, "wfcodec: --levels must be %u..%u\n", WF_LEVELS_MIN, WF_LEVELS_MAX);
     return 0;
   }
-  if (o->bitrate > 0 && (o->segment || o->params.profile != WF_PROFILE_LOWDELAY)) {
-    fprintf(stderr, "wfcodec: --bitrate needs --profile lowdelay\n");
+  if (o->bitrate > 0 && !o->segment && o->params.profile != WF_PROFILE_LOWDELAY) {
+    fprintf(stderr, "wfcodec: --bitrate needs --profile lowdelay or segment\n");
     return 0;
   }
   if (o->mesh && !o->animation) {
@@ -522,6 +523,33 @@ static int decode_all(const Sequence *s, const uint8_t *coded, const uint32_t *s
   return st;
 }
 
+/* --bitrate: the rate of every window of one second (round(fps) frames,
+ * sizes[] bytes per frame) starting after the first second, in % of the
+ * target, into r. */
+static void rate_windows(const uint32_t *sizes, uint32_t frames, double fps, double bitrate,
+                         BenchResult *r)
+{
+  uint32_t w = (uint32_t)lround(fps);
+  w = w ? w : 1;
+  r->target_kbps = bitrate / 1000.0;
+  r->window_min = INFINITY;
+  r->window_max = 0;
+  double sum = 0;
+  for (uint32_t k = w; k + w <= frames; k++) {
+    double bits = 0;
+    for (uint32_t j = k; j < k + w; j++)
+      bits += 8.0 * sizes[j];
+    double pct = 100.0 * bits * fps / w / bitrate;
+    sum += pct;
+    r->window_min = pct < r->window_min ? pct : r->window_min;
+    r->window_max = pct > r->window_max ? pct : r->window_max;
+    r->windows++;
+  }
+  r->window_mean = r->windows ? sum / r->windows : 0;
+  if (!r->windows)
+    r->window_min = 0;
+}
+
 static int bench_one(const Sequence *s, const WfEncoderParams *params, const WfRateParams *rp,
                      int runs, BenchResult *r)
 {
@@ -577,27 +605,8 @@ static int bench_one(const Sequence *s, const WfEncoderParams *params, const WfR
   st = decode_all(s, coded, sizes, out, m, targets, &r->worst_error_ratio, NULL, NULL);
   if (st)
     goto done;
-  if (bitrate > 0) {
-    uint32_t w = (uint32_t)lround(s->fps);
-    w = w ? w : 1;
-    r->target_kbps = bitrate / 1000.0;
-    r->window_min = INFINITY;
-    r->window_max = 0;
-    double sum = 0;
-    for (uint32_t k = w; k + w <= s->num_frames; k++) {
-      double bits = 0;
-      for (uint32_t j = k; j < k + w; j++)
-        bits += 8.0 * sizes[j];
-      double pct = 100.0 * bits * s->fps / w / bitrate;
-      sum += pct;
-      r->window_min = pct < r->window_min ? pct : r->window_min;
-      r->window_max = pct > r->window_max ? pct : r->window_max;
-      r->windows++;
-    }
-    r->window_mean = r->windows ? sum / r->windows : 0;
-    if (!r->windows)
-      r->window_min = 0;
-  }
+  if (bitrate > 0)
+    rate_windows(sizes, s->num_frames, s->fps, bitrate, r);
   wf_metrics_summary(m, &r->metrics);
 
   r->total_bytes = used;
@@ -777,6 +786,7 @@ typedef struct SegUnits {
   uint8_t *data;
   size_t size, cap;
   uint32_t *sizes;
+  uint8_t *basis; /* unit i is a basis unit */
   uint32_t n, bases, keys;
 } SegUnits;
 
@@ -784,6 +794,7 @@ static void seg_units_clear(SegUnits *u)
 {
   free(u->data);
   free(u->sizes);
+  free(u->basis);
   memset(u, 0, sizeof(*u));
 }
 
@@ -807,6 +818,7 @@ static int seg_drain(WfSegmentEncoder *enc, SegUnits *u, uint32_t max_units)
     int st = wf_segment_encoder_next(enc, u->data + u->size, u->cap - u->size, &n, &info);
     if (st)
       return st;
+    u->basis[u->n] = info.type == WF_SEGMENT_UNIT_BASIS;
     u->sizes[u->n++] = (uint32_t)n;
     u->size += n;
     u->bases += info.type == WF_SEGMENT_UNIT_BASIS;
@@ -815,8 +827,21 @@ static int seg_drain(WfSegmentEncoder *enc, SegUnits *u, uint32_t max_units)
   return WF_OK;
 }
 
-static int seg_encode_all(const Sequence *s, const WfSegmentParams *sp, SegUnits *u,
-                          double *setup, double *coding)
+/* The frames of units [*from, u->n) get the error target e. */
+static void seg_targets(const SegUnits *u, uint32_t *from, uint32_t *frame, float e,
+                        float *targets)
+{
+  for (; *from < u->n; (*from)++)
+    if (!u->basis[*from])
+      targets[(*frame)++] = e;
+}
+
+/* With rp (--bitrate), through the rate control: targets[] (when not
+ * NULL) then gets the error of every frame's segment, *recoded the
+ * segments coded again. */
+static int seg_encode_all(const Sequence *s, const WfSegmentParams *sp, const WfRateParams *rp,
+                          SegUnits *u, float *targets, uint64_t *recoded, double *setup,
+                          double *coding)
 {
   memset(u, 0, sizeof(*u));
   /* every frame a unit, and a basis unit per segment (at most one per frame) */
@@ -826,33 +851,46 @@ static int seg_encode_all(const Sequence *s, const WfSegmentParams *sp, SegUnits
   WfSegmentEncoder *enc = wf_segment_encoder_new(s->scene, sp, &st);
   if (!enc)
     return st;
-  if (!(u->sizes = malloc(max_units * sizeof(uint32_t)))) {
+  WfRateControl *rate = rp ? wf_rate_new_segment(enc, s->scene, rp, &st) : NULL;
+  u->sizes = malloc(max_units * sizeof(uint32_t));
+  u->basis = malloc(max_units);
+  if ((rp && !rate) || !u->sizes || !u->basis) {
     wf_segment_encoder_free(enc);
-    return WF_ERR_NOMEM;
+    return rp && !rate ? st : WF_ERR_NOMEM;
   }
   double t1 = wf_tool_cpu_seconds();
   const size_t stride = (size_t)s->scene->num_vertices * 3;
+  uint32_t from = 0, frame = 0;
   for (uint32_t k = 0; k < s->num_frames && !st; k++) {
-    st = wf_segment_encoder_push(enc, s->frames + k * stride);
+    st = rate ? wf_rate_push(rate, s->frames + k * stride)
+              : wf_segment_encoder_push(enc, s->frames + k * stride);
     if (!st)
       st = seg_drain(enc, u, max_units);
+    if (!st && targets)
+      seg_targets(u, &from, &frame, wf_rate_error(rate), targets);
   }
   if (!st)
-    st = wf_segment_encoder_flush(enc);
+    st = rate ? wf_rate_flush(rate) : wf_segment_encoder_flush(enc);
   if (!st)
     st = seg_drain(enc, u, max_units);
+  if (!st && targets)
+    seg_targets(u, &from, &frame, wf_rate_error(rate), targets);
   double t2 = wf_tool_cpu_seconds();
   if (setup)
     *setup = t1 - t0;
   if (coding)
     *coding = t2 - t1;
+  if (recoded)
+    *recoded = wf_rate_recoded(rate);
+  wf_rate_free(rate);
   wf_segment_encoder_free(enc);
   return st;
 }
 
-/* Decodes every unit; with m, measures the frames against the originals. */
+/* Decodes every unit; with m, measures the frames against the originals,
+ * with targets and worst each frame against its error target. */
 static int seg_decode_all(const Sequence *s, const SegUnits *u, float *out, WfMetrics *m,
-                          double *setup, double *coding)
+                          const float *targets, double *worst, double *setup, double *coding)
 {
   int st = WF_OK;
   double t0 = wf_tool_cpu_seconds();
@@ -870,6 +908,15 @@ static int seg_decode_all(const Sequence *s, const SegUnits *u, float *out, WfMe
     if (!st && info.type == WF_SEGMENT_UNIT_FRAME) {
       if (m && frame < s->num_frames)
         st = wf_metrics_add(m, s->frames + frame * stride, out, NULL);
+      if (targets && worst && frame < s->num_frames) {
+        double e = 0;
+        for (size_t j = 0; j < stride; j++) {
+          double d = fabs((double)out[j] - (double)s->frames[frame * stride + j]);
+          e = d > e ? d : e;
+        }
+        e /= targets[frame];
+        *worst = e > *worst ? e : *worst;
+      }
       frame++;
     }
   }
@@ -891,15 +938,58 @@ static int bench_segment(const Sequence *s, const Options *o)
   double *et = calloc((size_t)runs * 4, sizeof(double));
   float *out = malloc(stride * sizeof(float));
   WfMetrics *m = wf_metrics_new(s->scene, s->num_frames);
+  WfRateParams rp;
+  const int rate = rate_params(o, s->fps, &rp);
+  float *targets = rate ? calloc(s->num_frames, sizeof(float)) : NULL;
+  uint32_t *fsizes = rate ? calloc(s->num_frames, sizeof(uint32_t)) : NULL;
+  BenchResult rr;
+  memset(&rr, 0, sizeof(rr));
+  double seg_mean = 0, seg_min = 0, seg_max = 0;
+  uint32_t seg_n = 0;
   SegUnits u;
   memset(&u, 0, sizeof(u));
-  int st = et && out && m ? WF_OK : WF_ERR_NOMEM;
+  int st = et && out && m && (!rate || (targets && fsizes)) ? WF_OK : WF_ERR_NOMEM;
   for (int r = 0; r < runs && !st; r++) {
     seg_units_clear(&u);
-    st = seg_encode_all(s, &o->seg, &u, &et[2 * runs + r], &et[r]);
+    st = seg_encode_all(s, &o->seg, rate ? &rp : NULL, &u, targets, &rr.recoded,
+                        &et[2 * runs + r], &et[r]);
     wf_metrics_reset(m);
+    rr.worst_error_ratio = 0;
     if (!st)
-      st = seg_decode_all(s, &u, out, m, &et[3 * runs + r], &et[runs + r]);
+      st = seg_decode_all(s, &u, out, m, targets, &rr.worst_error_ratio, &et[3 * runs + r],
+                          &et[runs + r]);
+  }
+  if (!st && rate) {
+    /* the access units: a basis unit counts with the frame after it */
+    uint32_t frame = 0, basis = 0;
+    for (uint32_t i = 0; i < u.n && frame < s->num_frames; i++) {
+      if (u.basis[i]) {
+        basis += u.sizes[i];
+        continue;
+      }
+      fsizes[frame++] = basis + u.sizes[i];
+      basis = 0;
+    }
+    rate_windows(fsizes, s->num_frames, s->fps, rp.bitrate, &rr);
+    /* the segments after the first (the full ones), each against its
+     * budget: what the controller sets; a window that straddles two also
+     * depends on how each spreads its bits (the basis comes first) */
+    const uint32_t F = o->seg.frames;
+    seg_min = INFINITY;
+    double sum = 0;
+    for (uint32_t k = F; k + F <= s->num_frames; k += F) {
+      double bits = 0;
+      for (uint32_t j = k; j < k + F; j++)
+        bits += 8.0 * fsizes[j];
+      double pct = 100.0 * bits * s->fps / F / rp.bitrate;
+      sum += pct;
+      seg_min = pct < seg_min ? pct : seg_min;
+      seg_max = pct > seg_max ? pct : seg_max;
+      seg_n++;
+    }
+    seg_mean = seg_n ? sum / seg_n : 0;
+    if (!seg_n)
+      seg_min = 0;
   }
   if (!st) {
     WfMetricsSummary sum;
@@ -920,12 +1010,22 @@ static int bench_segment(const Sequence *s, const Options *o)
           "\"bytes\": %llu, \"psnr_db\": %.4f, \"kg_error\": %.6f, \"max_abs_error\": %.6g, "
           "\"rms_error\": %.6g, \"peak\": %.6g, \"encode_msamples_per_s\": %.3f, "
           "\"decode_msamples_per_s\": %.3f, \"encode_ms_per_frame\": %.4f, "
-          "\"decode_ms_per_frame\": %.4f}\n",
+          "\"decode_ms_per_frame\": %.4f",
           s->num_frames, s->scene->num_vertices, s->fps, o->seg.frames, o->seg.max_components,
           o->seg.key_segments, (double)max_error, u.bases, u.keys, bpvf, kbps,
           (unsigned long long)u.size, sum.mean_psnr_db, sum.kg_error, sum.max_abs_error,
           sum.rms_error, sum.peak, samples / enc_s / 1e6, samples / dec_s / 1e6,
           1e3 * enc_s / s->num_frames, 1e3 * dec_s / s->num_frames);
+      if (rate)
+        printf(", \"bitrate\": {\"target_kbps\": %.3f, \"windows\": %u, "
+               "\"window_mean_pct\": %.2f, \"window_min_pct\": %.2f, "
+               "\"window_max_pct\": %.2f, \"worst_error_over_target\": %.4f, "
+               "\"recoded_segments\": %llu, \"segments\": %u, \"segment_mean_pct\": %.2f, "
+               "\"segment_min_pct\": %.2f, \"segment_max_pct\": %.2f}",
+               rr.target_kbps, rr.windows, rr.window_mean, rr.window_min, rr.window_max,
+               rr.worst_error_ratio, (unsigned long long)rr.recoded, seg_n, seg_mean, seg_min,
+               seg_max);
+      printf("}\n");
     } else {
       printf("input            %s: %u frames x %u vertices (%u nodes) at %.2f fps\n", s->name,
              s->num_frames, s->scene->num_vertices, s->scene->num_nodes, s->fps);
@@ -941,12 +1041,23 @@ static int bench_segment(const Sequence *s, const Options *o)
           samples / enc_s / 1e6, samples / dec_s / 1e6);
       printf("per frame        encode %.3f, decode %.3f ms\n", 1e3 * enc_s / s->num_frames,
              1e3 * dec_s / s->num_frames);
+      if (rate)
+        printf("rate control     target %.2f kbps: 1 s windows after the first second (%u): "
+               "mean %.1f %%, lowest %.1f %%, highest %.1f %% of target; max error <= %.4f x "
+               "the target\n                 segments after the first (%u): mean %.1f %%, "
+               "lowest %.1f %%, highest %.1f %% of their budget; %llu segments coded "
+               "again\n",
+               rr.target_kbps, rr.windows, rr.window_mean, rr.window_min, rr.window_max,
+               rr.worst_error_ratio, seg_n, seg_mean, seg_min, seg_max,
+               (unsigned long long)rr.recoded);
     }
   } else {
     fprintf(stderr, "wfcodec: %s\n", wf_strerror(st));
   }
   seg_units_clear(&u);
   wf_metrics_free(m);
+  free(fsizes);
+  free(targets);
   free(out);
   free(et);
   return st;
@@ -962,7 +1073,9 @@ static int write_all(FILE *f, const void *data, size_t n)
 static int encode_segment(const Sequence *s, const Options *o)
 {
   SegUnits u;
-  int st = seg_encode_all(s, &o->seg, &u, NULL, NULL);
+  WfRateParams rp;
+  const int rate = rate_params(o, s->fps, &rp);
+  int st = seg_encode_all(s, &o->seg, rate ? &rp : NULL, &u, NULL, NULL, NULL, NULL);
   size_t hsize = wf_container_header_size(s->scene), n = 0;
   uint8_t *hdr = st ? NULL : malloc(hsize);
   FILE *f = NULL;

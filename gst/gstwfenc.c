@@ -28,10 +28,12 @@
  * %GST_BUFFER_FLAG_DELTA_UNIT, when the basis is a key basis); a
  * force-key-unit event makes the next segment coded start with a key basis,
  * and the downstream event goes out right before it. At end of stream the
- * frames held are coded as a shorter segment. levels, range, range-limit,
- * max-slice-size and bitrate do not apply; key-int-max asks for a key basis
- * at least every that many frames (in whole segments; 0: every 10
- * segments).
+ * frames held are coded as a shorter segment. levels, range, range-limit
+ * and max-slice-size do not apply; key-int-max asks for a key basis at
+ * least every that many frames (in whole segments; 0: every 10 segments).
+ * #GstWfEnc:bitrate chooses the error of every segment (a segment that
+ * misses its budget is coded again); a change of it, or of max-error,
+ * takes effect at the next segment coded: the one being held.
  *
  * #GstWfEnc:max-slice-size codes I- and P-frames as slices of at most that
  * many bytes, each decodable without the others (codec/FORMAT.md
@@ -43,6 +45,10 @@
  * ## Example launch line
  * |[
  * gst-launch-1.0 wftestsrc num-buffers=764 ! wfenc levels=256 key-int-max=30 ! \
+ *     wfdec ! fakesink
+ * ]|
+ * |[
+ * gst-launch-1.0 wftestsrc num-buffers=764 ! wfenc profile=segment bitrate=10 ! \
  *     wfdec ! fakesink
  * ]|
  */
@@ -173,7 +179,8 @@ gst_wf_enc_class_init (GstWfEncClass *klass)
           "range are unused). A change takes effect with an I-frame coded at "
           "once; with bitrate set it is the ceiling of the error the rate "
           "control chooses (0 = none), a change then forces no I-frame; "
-          "profile=segment: the same bound, fixed when the stream starts",
+          "profile=segment: the same bound and ceiling, a change takes effect "
+          "at the next segment coded",
           0.0f, WF_MAX_ERROR_MAX, DEFAULT_MAX_ERROR,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS
               | GST_PARAM_MUTABLE_PLAYING));
@@ -185,8 +192,10 @@ gst_wf_enc_class_init (GstWfEncClass *klass)
           "ceiling), without forcing I-frames: every 1 s window within about "
           "10 % of the target where the content can use the bits. A change "
           "takes effect from the next frame, every window from one second "
-          "after it at the new target. 0 = off (max-error fixed). The other "
-          "profiles ignore it with a warning",
+          "after it at the new target. profile=segment: the error chosen per "
+          "segment by the same model, a change takes effect at the next "
+          "segment coded (within one segment). 0 = off (max-error fixed). "
+          "The other profiles ignore it with a warning",
           0, 10000000, DEFAULT_BITRATE,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS
               | GST_PARAM_MUTABLE_PLAYING));
@@ -425,19 +434,25 @@ gst_wf_enc_update_rate (GstWfEnc *self, guint bitrate, gfloat max_error)
     self->cur_bitrate = bitrate;
     return;
   }
-  if (self->rate && !bitrate)
-    wf_encoder_set_frame_max_error (self->enc, max_error);
+  if (self->rate && !bitrate) {
+    if (self->seg)
+      wf_segment_encoder_set_max_error (self->seg, max_error);
+    else
+      wf_encoder_set_frame_max_error (self->enc, max_error);
+  }
   wf_rate_free (self->rate);
   self->rate = NULL;
   self->cur_bitrate = bitrate;
   if (!bitrate)
     return;
   self->cur_max_error = max_error;
-  if (self->cur_profile != WF_PROFILE_LOWDELAY) {
+  if (self->cur_profile != WF_PROFILE_LOWDELAY
+      && self->cur_profile != WF_PROFILE_SEGMENT) {
     if (!self->rate_warned) {
       self->rate_warned = TRUE;
       GST_ELEMENT_WARNING (self, LIBRARY, SETTINGS,
-          ("The bitrate property needs profile=lowdelay; it is ignored."),
+          ("The bitrate property needs profile=lowdelay or profile=segment; "
+           "it is ignored."),
           ("bitrate %u kbit/s", bitrate));
     }
     return;
@@ -447,7 +462,10 @@ gst_wf_enc_update_rate (GstWfEnc *self, guint bitrate, gfloat max_error)
   if (self->fps_n > 0 && self->fps_d > 0)
     rp.fps = (double) self->fps_n / self->fps_d;
   rp.max_error = max_error;
-  self->rate = wf_rate_new (self->enc, &rp, &st);
+  if (self->seg)
+    self->rate = wf_rate_new_segment (self->seg, self->scene, &rp, &st);
+  else
+    self->rate = wf_rate_new (self->enc, &rp, &st);
   if (!self->rate)
     GST_ELEMENT_WARNING (self, LIBRARY, SETTINGS,
         ("Could not start the rate control: %s.", wf_strerror (st)),
@@ -462,7 +480,7 @@ gst_wf_enc_set_caps_segment (GstWfEnc *self, WfScene *scene, gint n, gint d,
 {
   WfSegmentParams sp;
   WfSegmentEncoder *seg;
-  guint frames;
+  guint frames, bitrate;
   int st = WF_OK;
 
   wf_segment_params_default (&sp);
@@ -484,12 +502,6 @@ gst_wf_enc_set_caps_segment (GstWfEnc *self, WfScene *scene, gint n, gint d,
     wf_scene_free (scene);
     return FALSE;
   }
-  if (self->bitrate && !self->rate_warned) {
-    self->rate_warned = TRUE;
-    GST_ELEMENT_WARNING (self, LIBRARY, SETTINGS,
-        ("The bitrate property needs profile=lowdelay; it is ignored."),
-        ("bitrate %u kbit/s", self->bitrate));
-  }
   gst_wf_enc_clear (self);
   self->scene = scene;
   self->seg = seg;
@@ -500,6 +512,10 @@ gst_wf_enc_set_caps_segment (GstWfEnc *self, WfScene *scene, gint n, gint d,
   self->frame_bytes = (gsize) scene->num_vertices * 3 * sizeof (float);
   self->cur_max_error = fp->max_error;
   self->cur_profile = WF_PROFILE_SEGMENT;
+  GST_OBJECT_LOCK (self);
+  bitrate = self->bitrate;
+  GST_OBJECT_UNLOCK (self);
+  gst_wf_enc_update_rate (self, bitrate, fp->max_error);
   GST_INFO_OBJECT (self, "segment mode, %u frames per segment, %u vertices",
       frames, scene->num_vertices);
   /* the latency changed */
@@ -793,7 +809,8 @@ gst_wf_enc_segment_drain (GstWfEnc *self)
 static GstFlowReturn
 gst_wf_enc_segment_flush (GstWfEnc *self)
 {
-  int st = wf_segment_encoder_flush (self->seg);
+  int st = self->rate ? wf_rate_flush (self->rate)
+                      : wf_segment_encoder_flush (self->seg);
 
   if (st != WF_OK) {
     GST_ELEMENT_ERROR (self, STREAM, ENCODE,
@@ -813,6 +830,12 @@ gst_wf_enc_segment_restart (GstWfEnc *self)
 
   if (!seg)
     return; /* keep the old one: it still codes */
+  /* the controller goes with the encoder it drives: a new one starts
+   * with the next frame */
+  wf_rate_free (self->rate);
+  self->rate = NULL;
+  self->cur_bitrate = 0;
+  wf_segment_encoder_set_max_error (seg, self->cur_max_error);
   wf_segment_encoder_free (self->seg);
   self->seg = seg;
   self->seg_ts_head = self->seg_ts_len = 0;
@@ -822,10 +845,19 @@ gst_wf_enc_segment_restart (GstWfEnc *self)
  * encoder; unmaps and unrefs it. */
 static GstFlowReturn
 gst_wf_enc_chain_segment (GstWfEnc *self, GstBuffer *in, GstMapInfo *imap,
-    gboolean fku, gboolean fku_all_headers, guint fku_count)
+    gboolean fku, gboolean fku_all_headers, guint fku_count, guint bitrate,
+    gfloat max_error)
 {
   guint i;
   int st;
+
+  /* bitrate and max-error apply to the next segment coded: the one held */
+  if (bitrate != self->cur_bitrate
+      || (self->rate && max_error != self->cur_max_error))
+    gst_wf_enc_update_rate (self, bitrate, max_error);
+  if (!self->rate && max_error != self->cur_max_error
+      && wf_segment_encoder_set_max_error (self->seg, max_error) == WF_OK)
+    self->cur_max_error = max_error;
 
   if (fku) {
     wf_segment_encoder_force_key (self->seg);
@@ -848,7 +880,9 @@ gst_wf_enc_chain_segment (GstWfEnc *self, GstBuffer *in, GstMapInfo *imap,
   self->seg_ts[i].offset_end = GST_BUFFER_OFFSET_END (in);
   self->seg_ts[i].discont = GST_BUFFER_FLAG_IS_SET (in,
       GST_BUFFER_FLAG_DISCONT);
-  st = wf_segment_encoder_push (self->seg, (const float *) imap->data);
+  st = self->rate
+      ? wf_rate_push (self->rate, (const float *) imap->data)
+      : wf_segment_encoder_push (self->seg, (const float *) imap->data);
   gst_buffer_unmap (in, imap);
   if (st == WF_ERR_BAD_ARG) {
     GST_ELEMENT_WARNING (self, STREAM, FORMAT,
@@ -905,7 +939,7 @@ gst_wf_enc_chain (GstPad *pad, GstObject *parent, GstBuffer *in)
   }
   if (self->seg)
     return gst_wf_enc_chain_segment (self, in, &imap, fku, fku_all_headers,
-        fku_count);
+        fku_count, bitrate, max_error);
 
   wf_encoder_get_params (self->enc, &cur);
   /* the encoder codes the new table in the next frame, an I-frame: caps

@@ -265,3 +265,14 @@ if gstcheck_dep.found()
       'GST_REGISTRY_1_0' : meson.current_build_dir() / 'registry-segment_gst.bin'}),
     suite : 'gst', timeout : 300, depends : wf_gst_plugin)
 endif
+
+# wfenc profile=segment with bitrate: a change while playing applies to the
+# segment held, bitrate from 0 and back (tests/gst/test_segrate_live.c)
+if gstcheck_dep.found()
+  test('segrate_live', executable('gst_segrate_live', files('test_segrate_live.c'),
+      dependencies : gst_test_deps,
+      include_directories : include_directories('../../gst')),
+    env : environment(gst_test_vars + wf_sanitize_vars + {
+      'GST_REGISTRY_1_0' : meson.current_build_dir() / 'registry-segrate_live.bin'}),
+    suite : 'gst', timeout : 300, depends : wf_gst_plugin)
+endif

@@ -132,8 +132,9 @@ static int params_valid(const WfRateParams *p)
          p->table_repeats <= WF_RATE_TABLE_REPEATS_MAX;
 }
 
-/* A controller of params p for a model: the error's bounds (lmin, lmax);
- * returns the model's largest extent (ext), 0 for a flat one. */
+/* A new controller of params p for a model, with the error's bounds
+ * (lmin, lmax), the set point and the initial slopes; *ext_out gets the
+ * model's largest extent (0 for a flat one). NULL when out of memory. */
 static WfRateControl *rate_alloc(const WfScene *scene, const WfRateParams *p, float *ext_out)
 {
   WfRateControl *rc = calloc(1, sizeof(*rc));

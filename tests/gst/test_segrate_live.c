@@ -4,8 +4,9 @@
  * is the first at the new rate (within 30 %), the later ones together
  * within 15 %;
  * bitrate set from 0 while playing starts the rate control at the next
- * segment, and 0 again stops it; no warning for the profile; every output
- * buffer an access unit with its frame's PTS. */
+ * segment, and 0 again stops it; without bitrate a max-error set while
+ * playing applies to the segment held; no warning for the profile; every
+ * output buffer an access unit with its frame's PTS. */
 #include "wfgsttest.h"
 
 #define FPS 30
@@ -34,6 +35,11 @@ GST_END_TEST;
 /* Pushes frames [from, to) of synth, setting bitrate to `kbps` before frame
  * `change` (when in range); the access units out go to sizes[] by frame,
  * the segments' first frames to starts[]. Returns the frames out so far. */
+/* When set, push_frames also decodes every access unit and puts the
+ * largest |decoded - original| of frame k in decode_err[k]. */
+static WfSegmentDecoder *decode_with;
+static gdouble *decode_err;
+
 static guint
 push_frames (GstHarness *h, WfSynth *synth, guint from, guint to, guint change,
     guint kbps, gsize *sizes, gboolean *starts, guint out)
@@ -56,6 +62,22 @@ push_frames (GstHarness *h, WfSynth *synth, guint from, guint to, guint change,
       fail_unless (GST_BUFFER_PTS (b) == wftest_pts (out));
       sizes[out] = map.size;
       starts[out] = au.basis_size > 0;
+      if (decode_with) {
+        const WfScene *scene = wf_synth_scene (synth);
+        const gsize n3 = 3 * (gsize) scene->num_vertices;
+        gfloat *dec = g_new (gfloat, n3), *orig = g_new (gfloat, n3);
+        gdouble e = 0;
+
+        fail_unless_equals_int (wf_segment_decoder_decode_access (decode_with,
+                                    map.data, map.size, dec, NULL, NULL),
+            WF_OK);
+        wf_synth_frame (synth, out, orig);
+        for (gsize j = 0; j < n3; j++)
+          e = MAX (e, fabs ((gdouble) dec[j] - (gdouble) orig[j]));
+        decode_err[out] = e;
+        g_free (dec);
+        g_free (orig);
+      }
       gst_buffer_unmap (b, &map);
       gst_buffer_unref (b);
       out++;
@@ -162,6 +184,58 @@ GST_START_TEST (test_bitrate_from_zero)
 
 GST_END_TEST;
 
+/* Without bitrate, max-error set while playing: the segment held when it
+ * came is coded to it, the one before to the automatic error. */
+GST_START_TEST (test_max_error_next_segment)
+{
+  const guint n = 6 * SEG;
+  WfSynth *synth = wf_synth_new (WF_PATTERN_TALKING_HEAD, 0, 0, FPS, NULL);
+  const WfScene *scene = wf_synth_scene (synth);
+  GstHarness *h = gst_harness_new_parse ("wfenc profile=segment");
+  gsize *sizes = g_new0 (gsize, n);
+  gboolean *starts = g_new0 (gboolean, n);
+  WfSegmentParams sp;
+  WfSegmentEncoder *probe;
+  gdouble auto_err, before = 0, after = 0;
+  guint out, k;
+
+  wf_segment_params_default (&sp);
+  probe = wf_segment_encoder_new (scene, &sp, NULL);
+  auto_err = wf_segment_encoder_get_max_error (probe);
+  wf_segment_encoder_free (probe);
+  decode_with = wf_segment_decoder_new (scene, NULL);
+  decode_err = g_new0 (gdouble, n);
+  gst_harness_set_src_caps (h, wf_gst_caps_new_raw (scene, FPS, 1));
+  gst_harness_play (h);
+  out = push_frames (h, synth, 0, 3 * SEG + 7, G_MAXUINT, 0, sizes, starts, 0);
+  gst_harness_set (h, "wfenc", "max-error", 0.004f, NULL);
+  out = push_frames (h, synth, 3 * SEG + 7, n, G_MAXUINT, 0, sizes, starts,
+      out);
+  fail_unless_equals_int (out, n);
+  for (k = 0; k < n; k++) {
+    if (k < 3 * SEG)
+      before = MAX (before, decode_err[k]);
+    else
+      after = MAX (after, decode_err[k]);
+  }
+  /* within the automatic error before, within the new one after and above
+   * the old (0.004 is about 100 times it) */
+  fail_unless (before <= auto_err * 1.01, "before: %g, bound %g", before,
+      auto_err);
+  fail_unless (after <= 0.004 * 1.01 && after > 4.0 * auto_err,
+      "after: %g, bound 0.004 (before %g)", after, auto_err);
+  gst_harness_teardown (h);
+  wf_segment_decoder_free (decode_with);
+  decode_with = NULL;
+  g_free (decode_err);
+  decode_err = NULL;
+  g_free (sizes);
+  g_free (starts);
+  wf_synth_free (synth);
+}
+
+GST_END_TEST;
+
 static Suite *
 segrate_live_suite (void)
 {
@@ -173,6 +247,7 @@ segrate_live_suite (void)
   tcase_add_test (tc, test_blurbs_name_segment);
   tcase_add_test (tc, test_bitrate_change_next_segment);
   tcase_add_test (tc, test_bitrate_from_zero);
+  tcase_add_test (tc, test_max_error_next_segment);
   return s;
 }
 

@@ -196,3 +196,15 @@ if gst_dep.found() and rtspserver_dep.found()
     suite : 'pipelines', timeout : 300,
     depends : [wfcodec, wfrtspserver, wf_gst_plugin])
 endif
+
+# --- rate control of the segment mode: a segment coded again, the rate of
+# every segment and 1 s window, a bitrate change applied to the segment held
+# (tests/test_ratecontrol_segment.c)
+test('ratecontrol_segment', executable('test_ratecontrol_segment',
+    'test_ratecontrol_segment.c', dependencies : wfcore_dep), env : test_env, suite : 'core',
+  timeout : 300)
+
+# --- wfcodec --profile segment --bitrate: encode, decode, the bench's window
+# and segment figures, a ceiling (tests/test_segrate_tool.sh)
+test('segrate_tool', find_program('test_segrate_tool.sh'), env : test_env, suite : 'tools',
+  timeout : 300, depends : [wfcodec])

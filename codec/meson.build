@@ -21,6 +21,7 @@ wfcore_sources = files(
   'version.c',
   'pca.c',
   'segment.c',
+  'access.c',
 )
 
 wf_version_parts = meson.project_version().split('.')

@@ -5,7 +5,6 @@
  * packet means for the stream.
  */
 #include "wireframe.h"
-#include "bytes.h"
 
 #include <stdlib.h>
 #include <string.h>
@@ -280,67 +279,46 @@ static int is_new(WfRtpReceiver *rx, uint32_t rtptime)
   return 0;
 }
 
-/* The frame type and number of a coded frame, or of a segment-mode access
- * unit (profile bits 3: an I-frame when a key basis unit leads); *segment
- * says which. */
-static int peek_unit(const uint8_t *data, size_t size, WfFrameType *type, uint32_t *number,
-                     int *segment)
-{
-  *segment = size > 0 && ((data[0] >> 2) & 3u) == (unsigned)WF_PROFILE_SEGMENT;
-  if (!*segment)
-    return wf_frame_peek(data, size, type, number);
-  WfSegmentAccess au;
-  int st = wf_segment_access_peek(data, size, &au);
-  if (st)
-    return st;
-  *type = au.key ? WF_FRAME_I : WF_FRAME_P;
-  *number = au.number;
-  return WF_OK;
-}
-
 /* Checks a complete frame against its payload header and the model, and
  * reports it. Returns WF_OK or why it was dropped. Frames go out in
  * timestamp order: one not after the last one output (a sliced frame ended
  * after a whole frame of its time came, say) is a duplicate or late. A
- * stream whose config names the segment mode carries its access units
- * (wf_segment_access_peek, checked the same way: key flag, number, size,
- * model), every other stream coded frames; the other kind is
- * WF_ERR_VERSION. */
+ * stream whose config names the segment mode carries its access units,
+ * every other stream coded frames (wf_access_peek tells them apart and
+ * checks either the same way: key flag, number, size, model); the other
+ * kind is WF_ERR_VERSION. */
 static int deliver(WfRtpReceiver *rx, const uint8_t *data, size_t size, int key,
                    uint32_t number, int empty_run, uint32_t rtptime, uint32_t run_offset,
                    uint64_t ts, int partial)
 {
   if (!is_new(rx, rtptime))
     return WF_OK;
-  WfFrameType type = WF_FRAME_EMPTY;
-  uint32_t fnum = 0;
-  int segment = 0;
-  int st = peek_unit(data, size, &type, &fnum, &segment);
+  WfAccessInfo ai;
+  int st = wf_access_peek(data, size, &ai);
   if (st == WF_OK) {
     /* the profile of the config whose model the frame names */
     WfProfile want = rx->profile;
-    if (wf_get_le16(data + 3) != (rx->crc & 0xffffu) && rx->pending &&
-        wf_get_le16(data + 3) == (rx->pending_crc & 0xffffu))
+    if (ai.tag != (rx->crc & 0xffffu) && rx->pending && ai.tag == (rx->pending_crc & 0xffffu))
       want = rx->pending_profile;
-    if (segment != (want == WF_PROFILE_SEGMENT))
+    if ((ai.profile == WF_PROFILE_SEGMENT) != (want == WF_PROFILE_SEGMENT))
       st = WF_ERR_VERSION;
   }
-  if (st == WF_OK && (size < 5 || (type == WF_FRAME_I) != (key != 0) ||
-                      (fnum & 0xffffu) != number || (empty_run && type != WF_FRAME_EMPTY)))
+  if (st == WF_OK &&
+      ((ai.type == WF_FRAME_I) != (key != 0) || (ai.number & 0xffffu) != number ||
+       (empty_run && ai.type != WF_FRAME_EMPTY)))
     st = WF_ERR_CORRUPT;
   if (st) {
     rx->discont = 1;
     return st;
   }
-  if (wf_get_le16(data + 3) != (rx->crc & 0xffffu) && rx->pending &&
-      wf_get_le16(data + 3) == (rx->pending_crc & 0xffffu)) {
+  if (ai.tag != (rx->crc & 0xffffu) && rx->pending && ai.tag == (rx->pending_crc & 0xffffu)) {
     st = take_pending(rx);
     if (st) {
       rx->discont = 1;
       return st;
     }
   }
-  if (wf_get_le16(data + 3) != (rx->crc & 0xffffu)) {
+  if (ai.tag != (rx->crc & 0xffffu)) {
     /* another model's frame (or a forged one): not ours to decode; its
      * config (if it is real) is what to wait for */
     rx->st.foreign++;

@@ -787,6 +787,72 @@ int wf_segment_decoder_decode_access(WfSegmentDecoder *dec, const uint8_t *data,
  * of another basis, a delta basis unit without the basis it updates). */
 int wf_segment_decoder_check(const WfSegmentDecoder *dec, const uint8_t *data, size_t size);
 
+/* ---------------------------------------------------------- access units */
+
+/* One layer over both kinds of access unit a receiver gets, one per frame
+ * and timestamp: a coded frame of the profiles paper, predictive and
+ * low-delay (sliced or not; WfDecoder) or a segment-mode access unit
+ * (WfSegmentDecoder). Receivers (the RTP receiver, wfdec, the tools) peek
+ * and decode through it, so that which decoder a unit goes to is decided
+ * here only. */
+typedef struct WfAccessInfo {
+  WfProfile profile; /* from the header; WF_PROFILE_SEGMENT: a segment-mode unit */
+  WfFrameType type;  /* I, P or EMPTY; a segment-mode unit: I when a key basis
+                        unit leads, else P */
+  uint32_t number;   /* the 16-bit frame counter */
+  uint32_t tag;      /* low 16 bits of the model checksum */
+} WfAccessInfo;
+
+/* Reads any access unit's header without decoding it: the profile bits of
+ * byte 0 choose the checks of wf_frame_peek (a coded frame, its slices'
+ * headers walked) or of wf_segment_access_peek (both units' lengths walked
+ * and their fields agreeing). WF_ERR_BAD_ARG (data NULL), WF_ERR_CORRUPT,
+ * WF_ERR_VERSION. info may be NULL. */
+int wf_access_peek(const uint8_t *data, size_t size, WfAccessInfo *info);
+
+typedef struct WfAccessDecoder WfAccessDecoder;
+
+/* A decoder for the access units of a stream whose config (or caps) names
+ * profile: WF_PROFILE_SEGMENT takes segment-mode access units, any other
+ * profile coded frames (each of which names its own profile). The scene
+ * must outlive it. NULL with *status WF_ERR_BAD_ARG (no scene, a profile
+ * out of range) or WF_ERR_NOMEM. */
+WfAccessDecoder *wf_access_decoder_new(const WfScene *scene, WfProfile profile, int *status);
+/* NULL is a no-op. */
+void wf_access_decoder_free(WfAccessDecoder *dec);
+/* 1 when the decoder takes segment-mode access units, else 0. */
+int wf_access_decoder_is_segment(const WfAccessDecoder *dec);
+/* wf_access_peek, and WF_ERR_VERSION for a unit of the other kind (a
+ * segment-mode unit to a frame decoder, a coded frame to a segment one). */
+int wf_access_decoder_peek(const WfAccessDecoder *dec, const uint8_t *data, size_t size,
+                           WfAccessInfo *info);
+/* What wf_access_decoder_decode would return now, changing nothing
+ * (wf_decoder_check, wf_segment_decoder_check; the latter from the fixed
+ * fields only). */
+int wf_access_decoder_check(WfAccessDecoder *dec, const uint8_t *data, size_t size);
+/* Decodes one access unit into out (3 * num_vertices floats); on an error
+ * the decoder and out are as wf_decoder_decode and
+ * wf_segment_decoder_decode_access leave them, and the caller conceals
+ * (wf_access_decoder_lost). info (may be NULL) is filled for both kinds; a
+ * segment-mode unit gives its type (as wf_access_peek), frame_number, bytes
+ * and slices = slices_received = 1, the other fields 0 except
+ * vertices_concealed: every vertex when the frame is the basis prediction
+ * alone (WfSegmentUnit.residual_missing: no error bound, a frame to treat as
+ * drifting, like one decoded on a concealed state). data NULL with size 0
+ * is a frame all of whose slices were lost: wf_access_decoder_lost with
+ * the concealment mode set, info type EMPTY and every vertex concealed. */
+int wf_access_decoder_decode(WfAccessDecoder *dec, const uint8_t *data, size_t size,
+                             float *out, WfFrameInfo *info);
+/* The mode missing slices and decode(NULL, 0) are concealed with
+ * (wf_decoder_set_concealment); default WF_CONCEAL_REPEAT. WF_ERR_BAD_ARG. */
+int wf_access_decoder_set_concealment(WfAccessDecoder *dec, WfConcealment mode);
+/* One frame was lost: out gets the concealed frame, which becomes the state
+ * (wf_decoder_lost; a segment decoder repeats its last output whatever the
+ * mode, wf_segment_decoder_lost). WF_ERR_BAD_ARG. */
+int wf_access_decoder_lost(WfAccessDecoder *dec, WfConcealment mode, float *out);
+/* Forgets all state: the decoder waits for an I-frame (a key unit). */
+void wf_access_decoder_reset(WfAccessDecoder *dec);
+
 #ifdef __cplusplus
 }
 #endif

@@ -385,90 +385,11 @@ gst_wf_dec_get_property (GObject *object, guint prop_id, GValue *value,
   }
 }
 
-/* The decoder calls by profile: the segment mode's access units
- * (wf_segment_access_peek, WfSegmentDecoder) or coded frames (WfDecoder).
- * An access unit led by a key basis unit is the segment mode's I-frame. */
-static int
-gst_wf_dec_model_tag (GstWfDec *self, const guint8 *data, gsize size,
-    guint32 *tag)
-{
-  WfSegmentAccess au;
-  int st;
-
-  if (!self->sdec)
-    return wf_frame_model_tag (data, size, tag);
-  if ((st = wf_segment_access_peek (data, size, &au)) == WF_OK)
-    *tag = au.tag;
-  return st;
-}
-
-static int
-gst_wf_dec_peek (GstWfDec *self, const guint8 *data, gsize size,
-    WfFrameType *type, guint32 *number)
-{
-  WfSegmentAccess au;
-  int st;
-
-  if (!self->sdec)
-    return wf_frame_peek (data, size, type, number);
-  if ((st = wf_segment_access_peek (data, size, &au)) == WF_OK) {
-    *type = au.key ? WF_FRAME_I : WF_FRAME_P;
-    *number = au.number;
-  }
-  return st;
-}
-
-static int
-gst_wf_dec_check (GstWfDec *self, const guint8 *data, gsize size)
-{
-  if (!self->sdec)
-    return wf_decoder_check (self->dec, data, size);
-  return wf_segment_decoder_check (self->sdec, data, size);
-}
-
-static int
-gst_wf_dec_decode (GstWfDec *self, const guint8 *data, gsize size, float *out,
-    WfFrameInfo *info)
-{
-  WfSegmentAccess au;
-  WfSegmentUnit unit;
-  int st;
-
-  if (!self->sdec)
-    return wf_decoder_decode (self->dec, data, size, out, info);
-  memset (info, 0, sizeof (*info));
-  st = wf_segment_decoder_decode_access (self->sdec, data, size, out, &au,
-      &unit);
-  if (st != WF_OK)
-    return st;
-  info->type = au.key ? WF_FRAME_I : WF_FRAME_P;
-  info->frame_number = au.number;
-  info->bytes = size;
-  info->slices = info->slices_received = 1;
-  /* without its residual's I-frame (the segment's first frame lost) the
-   * frame is the basis prediction alone: no error bound, like a frame
-   * decoded on a concealed state */
-  if (unit.residual_missing)
-    info->vertices_concealed = self->scene->num_vertices;
-  return WF_OK;
-}
-
-static void
-gst_wf_dec_lost (GstWfDec *self, WfConcealment mode, float *out)
-{
-  if (!self->sdec)
-    wf_decoder_lost (self->dec, mode, out);
-  else
-    wf_segment_decoder_lost (self->sdec, out);
-}
-
 static void
 gst_wf_dec_clear (GstWfDec *self)
 {
-  wf_decoder_free (self->dec);
+  wf_access_decoder_free (self->dec);
   self->dec = NULL;
-  wf_segment_decoder_free (self->sdec);
-  self->sdec = NULL;
   wf_scene_free (self->scene);
   self->scene = NULL;
   self->frame_bytes = 0;
@@ -507,7 +428,7 @@ static gboolean
 gst_wf_dec_set_caps (GstWfDec *self, GstCaps *caps)
 {
   WfScene *scene;
-  WfDecoder *dec;
+  WfAccessDecoder *dec;
   GstCaps *out;
   gchar *err = NULL;
   gint n, d;
@@ -516,7 +437,6 @@ gst_wf_dec_set_caps (GstWfDec *self, GstCaps *caps)
   guint32 crc;
   WfLimits limits;
   WfProfile profile = WF_PROFILE_PAPER;
-  WfSegmentDecoder *sdec = NULL;
 
   GST_OBJECT_LOCK (self);
   limits = self->limits;
@@ -536,24 +456,19 @@ gst_wf_dec_set_caps (GstWfDec *self, GstCaps *caps)
       &profile);
   /* new caps for the same model (e.g. other levels) keep the state */
   if (self->dec && n == self->fps_n && d == self->fps_d
-      && (profile == WF_PROFILE_SEGMENT) == (self->sdec != NULL)
+      && (profile == WF_PROFILE_SEGMENT)
+          == wf_access_decoder_is_segment (self->dec)
       && (crc & 0xffffu) == self->model_tag
       && crc == wf_scene_checksum (self->scene)) {
     wf_scene_free (scene);
     return TRUE;
   }
-  dec = wf_decoder_new (scene, &st);
+  dec = wf_access_decoder_new (scene, profile, &st);
   if (!dec)
     goto no_decoder;
-  if (profile == WF_PROFILE_SEGMENT
-      && !(sdec = wf_segment_decoder_new (scene, &st))) {
-    wf_decoder_free (dec);
-    goto no_decoder;
-  }
   gst_wf_dec_clear (self);
   self->scene = scene;
   self->dec = dec;
-  self->sdec = sdec;
   self->profile = profile;
   self->fps_n = n;
   self->fps_d = d;
@@ -678,7 +593,7 @@ gst_wf_dec_conceal (GstWfDec *self, guint64 count)
 
     if (!out)
       return GST_FLOW_ERROR;
-    gst_wf_dec_lost (self, mode, (float *) map.data);
+    wf_access_decoder_lost (self->dec, mode, (float *) map.data);
     gst_buffer_unmap (out, &map);
     wf_gst_buffer_add_frame_meta (out, TRUE, TRUE, self->scene->num_vertices,
         -1);
@@ -847,10 +762,7 @@ gst_wf_dec_sink_event (GstPad *pad, GstObject *parent, GstEvent *event)
       gst_wf_dec_fill_end (self);
       break;
     case GST_EVENT_FLUSH_STOP:
-      if (self->dec)
-        wf_decoder_reset (self->dec);
-      if (self->sdec)
-        wf_segment_decoder_reset (self->sdec);
+      wf_access_decoder_reset (self->dec);
       gst_wf_dec_reset_timeline (self);
       gst_segment_init (&self->segment, GST_FORMAT_TIME);
       break;
@@ -887,9 +799,8 @@ gst_wf_dec_chain (GstPad *pad, GstObject *parent, GstBuffer *in)
   GstMapInfo imap, omap;
   GstBuffer *out;
   WfFrameInfo info;
-  WfFrameType type;
+  WfAccessInfo access;
   WfConcealment mode;
-  guint32 number;
   gboolean restart = FALSE;
   int st;
 
@@ -905,8 +816,8 @@ gst_wf_dec_chain (GstPad *pad, GstObject *parent, GstBuffer *in)
 
   /* a frame of another model is not this stream's: it takes no slot and
    * moves nothing (its timestamp is as untrusted as its checksum) */
-  if (gst_wf_dec_model_tag (self, imap.data, imap.size, &number) == WF_OK
-      && number != self->model_tag)
+  if (wf_access_decoder_peek (self->dec, imap.data, imap.size, &access) == WF_OK
+      && access.tag != self->model_tag)
     goto foreign;
 
   if (!GST_CLOCK_TIME_IS_VALID (self->base_pts)) {
@@ -922,9 +833,11 @@ gst_wf_dec_chain (GstPad *pad, GstObject *parent, GstBuffer *in)
    * an older or repeated counter a late frame or a duplicate; RESYNC (a new
    * stream) starts counting again. Timestamps only place the frames. */
   if (ret == GST_FLOW_OK
-      && gst_wf_dec_peek (self, imap.data, imap.size, &type, &number) == WF_OK
+      && wf_access_decoder_peek (self->dec, imap.data, imap.size, &access)
+          == WF_OK
       && self->last_number >= 0
       && !GST_BUFFER_FLAG_IS_SET (in, GST_BUFFER_FLAG_RESYNC)) {
+    guint32 number = access.number;
     guint32 lost = (number - (guint32) self->last_number - 1) & 0xffffu;
     guint64 slack;
     gint64 room = gst_wf_dec_room (self, pts, &slack);
@@ -976,7 +889,8 @@ gst_wf_dec_chain (GstPad *pad, GstObject *parent, GstBuffer *in)
         goto done;
       }
     } else if ((lost > 0 || !agree)
-        && (st = gst_wf_dec_check (self, imap.data, imap.size)) != WF_OK
+        && (st = wf_access_decoder_check (self->dec, imap.data, imap.size))
+            != WF_OK
         && st != WF_ERR_NO_REFERENCE) {
       /* a corrupt frame says nothing about the frames before it, nor where
        * it belongs when its counter and timestamp disagree (either may be
@@ -1017,10 +931,10 @@ gst_wf_dec_chain (GstPad *pad, GstObject *parent, GstBuffer *in)
   }
   /* the vertex ranges of missing slices are concealed as lost frames are */
   GST_OBJECT_LOCK (self);
-  wf_decoder_set_concealment (self->dec, self->concealment);
+  wf_access_decoder_set_concealment (self->dec, self->concealment);
   GST_OBJECT_UNLOCK (self);
-  st = gst_wf_dec_decode (self, imap.data, imap.size, (float *) omap.data,
-      &info);
+  st = wf_access_decoder_decode (self->dec, imap.data, imap.size,
+      (float *) omap.data, &info);
   if (st != WF_OK && restart) {
     /* only a frame that decodes moves the timeline that far */
     gst_buffer_unmap (out, &omap);
@@ -1079,7 +993,7 @@ gst_wf_dec_chain (GstPad *pad, GstObject *parent, GstBuffer *in)
     }
     GST_DEBUG_OBJECT (self, "frame at %" GST_TIME_FORMAT " not decoded: %s",
         GST_TIME_ARGS (pts), wf_strerror (st));
-    gst_wf_dec_lost (self, mode, (float *) omap.data);
+    wf_access_decoder_lost (self->dec, mode, (float *) omap.data);
     self->need_key = TRUE;
     /* it stands for one frame (its own counter may be damaged) */
     if (self->last_number >= 0)
@@ -1144,10 +1058,10 @@ foreign:
         ("A frame of another model than the caps announce was refused; "
          "waiting for the stream's own frames or new caps."),
         ("frame at %" GST_TIME_FORMAT ": model checksum %04x, the caps' %04x",
-            GST_TIME_ARGS (pts), number, self->model_tag));
+            GST_TIME_ARGS (pts), access.tag, self->model_tag));
   }
   GST_DEBUG_OBJECT (self, "refused a frame of model %04x at %" GST_TIME_FORMAT,
-      number, GST_TIME_ARGS (pts));
+      access.tag, GST_TIME_ARGS (pts));
   /* a sender that changed its model sends its config with the key unit */
   gst_wf_dec_request_key (self,
       GST_CLOCK_TIME_IS_VALID (self->base_pts)

@@ -31,10 +31,8 @@ struct _GstWfDec
 
   /* streaming state */
   WfScene *scene;
-  WfDecoder *dec; /* the frame decoder (also made for profile=segment: it
-                     marks a negotiated model) */
-  WfSegmentDecoder *sdec; /* profile=segment: the decoder of its access units */
-  WfProfile profile;      /* of the caps */
+  WfAccessDecoder *dec; /* the decoder of the caps' kind (NULL: no model) */
+  WfProfile profile;    /* of the caps */
   gint fps_n, fps_d;
   gsize frame_bytes;
   WfGstOutPool pool;     /* output frames, recycled */

@@ -185,3 +185,8 @@ test('lowdelay_shapes', executable('test_lowdelay_shapes', 'test_lowdelay_shapes
 # units (tests/test_segment_rtp.c)
 test('segment_rtp', executable('test_segment_rtp', 'test_segment_rtp.c',
     dependencies : wfcore_dep), env : test_env, suite : 'core', timeout : 300)
+
+# --- the access-unit layer (codec/access.c): one peek and one decoder for
+# coded frames and segment-mode access units, concealment of both kinds
+test('access', executable('test_access', 'test_access.c', dependencies : wfcore_dep),
+  env : test_env, suite : 'core', timeout : 300)

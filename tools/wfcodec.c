@@ -1110,12 +1110,15 @@ static int cmd_decode(const Options *o)
   /* a segment-mode file: its first record is a segment unit */
   const uint8_t *first;
   size_t first_size;
-  WfSegmentDecoder *sdec = NULL;
+  WfProfile profile = WF_PROFILE_PAPER;
   if (!wf_container_next_frame(data + pos, size - pos, &first, &first_size, NULL) &&
-      ((first[0] >> 2) & 3u) == 3u)
-    sdec = wf_segment_decoder_new(scene, &st);
-  WfDecoder *dec = sdec ? NULL : wf_decoder_new(scene, &st);
-  float *out = dec || sdec ? malloc((size_t)scene->num_vertices * 3 * sizeof(float)) : NULL;
+      ((first[0] >> 2) & 3u) == (unsigned)WF_PROFILE_SEGMENT)
+    profile = WF_PROFILE_SEGMENT;
+  WfAccessDecoder *dec = wf_access_decoder_new(scene, profile, &st);
+  /* a segment's basis record and its first frame record, as one access unit */
+  uint8_t *au = NULL;
+  size_t au_cap = 0, basis = 0;
+  float *out = dec ? malloc((size_t)scene->num_vertices * 3 * sizeof(float)) : NULL;
   WfPc2Writer *pc2 = NULL;
   WfMddWriter *mdd = NULL;
   WfGltfWriter *gltf = NULL;
@@ -1154,25 +1157,37 @@ static int cmd_decode(const Options *o)
     }
     pos += record;
     WfSegmentUnit unit;
-    int ds = sdec ? wf_segment_decoder_decode(sdec, frame, frame_size, out, &unit)
-                  : wf_decoder_decode(dec, frame, frame_size, out, NULL);
-    if (sdec && (ds ? !wf_segment_unit_peek(frame, frame_size, &unit) &&
-                          unit.type == WF_SEGMENT_UNIT_BASIS
-                    : unit.type == WF_SEGMENT_UNIT_BASIS)) {
-      /* a basis unit: no frame; a bad one shows in its segment's frames */
-      if (ds)
-        fprintf(stderr, "wfcodec: basis unit before frame %u: %s\n", frames, wf_strerror(ds));
-      continue;
+    if (profile == WF_PROFILE_SEGMENT) {
+      /* a basis record goes in front of the frame record after it (one
+       * that the file ends on, or followed by another, has no frame:
+       * dropped, as wfcdemux does) */
+      int is_basis = !wf_segment_unit_peek(frame, frame_size, &unit) &&
+                     unit.type == WF_SEGMENT_UNIT_BASIS;
+      size_t at = is_basis ? 0 : basis;
+      if (is_basis || basis) {
+        if (at + frame_size > au_cap) {
+          uint8_t *p = realloc(au, at + frame_size);
+          if (!p) {
+            st = WF_ERR_NOMEM;
+            break;
+          }
+          au = p;
+          au_cap = at + frame_size;
+        }
+        memcpy(au + at, frame, frame_size);
+        basis = is_basis ? frame_size : 0;
+        if (is_basis)
+          continue;
+        frame = au;
+        frame_size += at;
+      }
     }
-    if (ds && sdec) {
-      corrupt++;
-      fprintf(stderr, "wfcodec: frame %u: %s (concealed)\n", frames, wf_strerror(ds));
-      wf_segment_decoder_lost(sdec, out);
-    } else if (ds) {
+    int ds = wf_access_decoder_decode(dec, frame, frame_size, out, NULL);
+    if (ds) {
       /* A bad frame is concealed, as a receiver would. */
       corrupt++;
       fprintf(stderr, "wfcodec: frame %u: %s (concealed)\n", frames, wf_strerror(ds));
-      wf_decoder_lost(dec, WF_CONCEAL_REPEAT, out);
+      wf_access_decoder_lost(dec, WF_CONCEAL_REPEAT, out);
     }
     st = objs   ? wf_objseq_writer_write(objs, out)
          : mdd  ? wf_mdd_writer_write(mdd, out)
@@ -1199,8 +1214,8 @@ static int cmd_decode(const Options *o)
     fprintf(stderr, "wfcodec: decoded %u frames (%u concealed) -> %s\n", frames, corrupt,
             o->obj_pattern ? o->obj_pattern : o->output);
   free(out);
-  wf_decoder_free(dec);
-  wf_segment_decoder_free(sdec);
+  free(au);
+  wf_access_decoder_free(dec);
   wf_scene_free(scene);
   free(data);
   return st ? 1 : 0;

@@ -126,7 +126,7 @@ int wf_access_decoder_decode(WfAccessDecoder *dec, const uint8_t *data, size_t s
   memset(&fi, 0, sizeof(fi));
   if (!data) {
     /* as the frame decoder takes a frame whose slices were all lost */
-    int st = wf_segment_decoder_lost(dec->segment, out);
+    int st = wf_segment_decoder_conceal(dec->segment, dec->conceal, out);
     fi.type = WF_FRAME_EMPTY;
     fi.vertices_concealed = dec->scene->num_vertices;
     if (!st && info)
@@ -164,10 +164,8 @@ int wf_access_decoder_lost(WfAccessDecoder *dec, WfConcealment mode, float *out)
 {
   if (!dec)
     return WF_ERR_BAD_ARG;
-  if (mode != WF_CONCEAL_REPEAT && mode != WF_CONCEAL_EXTRAPOLATE)
-    return WF_ERR_BAD_ARG;
   if (dec->segment)
-    return wf_segment_decoder_lost(dec->segment, out); /* repeats */
+    return wf_segment_decoder_conceal(dec->segment, mode, out);
   return wf_decoder_lost(dec->frames, mode, out);
 }
 

@@ -126,12 +126,17 @@ void wf_frame_conceal_range(const WfDecoder *dec, WfConcealment mode, float *dst
   } else if (mode == WF_CONCEAL_REPEAT) {
     memcpy(dst + j0, dec->cur + j0, (j1 - j0) * sizeof(float));
   } else {
-    const float *c = dec->cur, *p = dec->prev;
-    for (size_t j = j0; j < j1; j++) {
-      float motion = c[j] - p[j];
-      float x = c[j] + motion;
-      dst[j] = fabsf(x) <= FLT_MAX ? x : c[j];
-    }
+    wf_conceal_extrapolate(dec->cur, dec->prev, dst, j0, j1);
+  }
+}
+
+void wf_conceal_extrapolate(const float *cur, const float *prev, float *dst, size_t j0,
+                            size_t j1)
+{
+  for (size_t j = j0; j < j1; j++) {
+    float motion = cur[j] - prev[j];
+    float x = cur[j] + motion;
+    dst[j] = fabsf(x) <= FLT_MAX ? x : cur[j];
   }
 }
 

@@ -340,6 +340,11 @@ static inline unsigned wf_magnitude_class(uint32_t m)
 /* decoder.c: concealment and the state commit, shared by every profile. */
 void wf_frame_conceal_range(const WfDecoder *dec, WfConcealment mode, float *dst, uint32_t v0,
                             uint32_t v1);
+/* The extrapolation rule of WF_CONCEAL_EXTRAPOLATE, for samples [j0, j1):
+ * dst = cur + (cur - prev), cur where that is not finite (the frame and the
+ * segment decoders both conceal with it). */
+void wf_conceal_extrapolate(const float *cur, const float *prev, float *dst, size_t j0,
+                            size_t j1);
 
 /* The frame type the next wf_encoder_encode starts from (I or P; it may
  * still come out EMPTY or, adaptive, be coded again as an I-frame). */

@@ -101,6 +101,8 @@ struct WfSegmentDecoder {
   size_t n3;
   uint32_t checksum16;
   float *ref, *last, *resbuf, *shapebuf;
+  float *prev;    /* the output before last, for extrapolating a loss */
+  int has_output; /* a frame was output (or concealed) since the reset */
   double *pred;
   WfDecoder *res, *shape;
   float *slot[WF_SEGMENT_MAX_COMPONENTS];
@@ -861,6 +863,7 @@ void wf_segment_decoder_free(WfSegmentDecoder *dec)
   wf_decoder_free(dec->shape);
   free(dec->ref);
   free(dec->last);
+  free(dec->prev);
   free(dec->resbuf);
   free(dec->shapebuf);
   free(dec->pred);
@@ -888,13 +891,15 @@ WfSegmentDecoder *wf_segment_decoder_new(const WfScene *scene, int *status)
   st = WF_ERR_NOMEM;
   d->ref = malloc(d->n3 * sizeof(float));
   d->last = malloc(d->n3 * sizeof(float));
+  d->prev = malloc(d->n3 * sizeof(float));
   d->resbuf = malloc(d->n3 * sizeof(float));
   d->shapebuf = malloc(d->n3 * sizeof(float));
   d->pred = malloc(d->n3 * sizeof(double));
-  if (!d->ref || !d->last || !d->resbuf || !d->shapebuf || !d->pred)
+  if (!d->ref || !d->last || !d->prev || !d->resbuf || !d->shapebuf || !d->pred)
     goto fail;
   wf_scene_reference_frame(scene, d->ref);
   memcpy(d->last, d->ref, d->n3 * sizeof(float));
+  memcpy(d->prev, d->ref, d->n3 * sizeof(float));
   if (status)
     *status = WF_OK;
   return d;
@@ -913,16 +918,45 @@ void wf_segment_decoder_reset(WfSegmentDecoder *dec)
   dec->k = 0;
   wf_decoder_reset(dec->res);
   memcpy(dec->last, dec->ref, dec->n3 * sizeof(float));
+  memcpy(dec->prev, dec->ref, dec->n3 * sizeof(float));
+  dec->has_output = 0;
+}
+
+/* A new last output was written: the one before is prev (the first output
+ * has no motion yet). */
+static void output_done(WfSegmentDecoder *d)
+{
+  if (!d->has_output)
+    memcpy(d->prev, d->last, d->n3 * sizeof(float));
+  d->has_output = 1;
+}
+
+int wf_segment_decoder_conceal(WfSegmentDecoder *dec, WfConcealment mode, float *out)
+{
+  if (!dec || !out || (mode != WF_CONCEAL_REPEAT && mode != WF_CONCEAL_EXTRAPOLATE))
+    return WF_ERR_BAD_ARG;
+  /* the residual stream drifts until the next segment's first frame; it
+   * repeats in either mode (the residual is what the basis does not
+   * predict, closer to noise than to motion) */
+  wf_decoder_lost(dec->res, WF_CONCEAL_REPEAT, dec->resbuf);
+  if (!dec->has_output) {
+    memcpy(out, dec->last, dec->n3 * sizeof(float)); /* the reference */
+    return WF_OK;
+  }
+  float *t = dec->prev;
+  if (mode == WF_CONCEAL_EXTRAPOLATE)
+    wf_conceal_extrapolate(dec->last, dec->prev, t, 0, dec->n3);
+  else
+    memcpy(t, dec->last, dec->n3 * sizeof(float));
+  dec->prev = dec->last;
+  dec->last = t;
+  memcpy(out, dec->last, dec->n3 * sizeof(float));
+  return WF_OK;
 }
 
 int wf_segment_decoder_lost(WfSegmentDecoder *dec, float *out)
 {
-  if (!dec || !out)
-    return WF_ERR_BAD_ARG;
-  /* the residual stream drifts until the next segment's first frame */
-  wf_decoder_lost(dec->res, WF_CONCEAL_REPEAT, dec->resbuf);
-  memcpy(out, dec->last, dec->n3 * sizeof(float));
-  return WF_OK;
+  return wf_segment_decoder_conceal(dec, WF_CONCEAL_REPEAT, out);
 }
 
 static int decode_basis(WfSegmentDecoder *d, const uint8_t *p, size_t size,
@@ -1013,8 +1047,12 @@ static int decode_frame(WfSegmentDecoder *d, const uint8_t *p, size_t size, floa
   if (st && !u->residual_missing)
     return st;
   const float *r = u->residual_missing ? d->ref : d->resbuf;
+  float *t = d->prev; /* the last output becomes the one before */
+  d->prev = d->last;
+  d->last = t;
   for (size_t i = 0; i < d->n3; i++)
     d->last[i] = (float)(d->pred[i] + (double)r[i]);
+  output_done(d);
   memcpy(out, d->last, d->n3 * sizeof(float));
   return WF_OK;
 }

@@ -727,7 +727,7 @@ void wf_segment_decoder_free(WfSegmentDecoder *dec);
 int wf_segment_decoder_decode(WfSegmentDecoder *dec, const uint8_t *data, size_t size,
                               float *out, WfSegmentUnit *unit);
 /* A frame unit was lost: out gets the last output again (the reference
- * model before any). */
+ * model before any); wf_segment_decoder_conceal with WF_CONCEAL_REPEAT. */
 int wf_segment_decoder_lost(WfSegmentDecoder *dec, float *out);
 /* Forgets all state: the decoder waits for a key unit. */
 void wf_segment_decoder_reset(WfSegmentDecoder *dec);
@@ -847,11 +847,20 @@ int wf_access_decoder_decode(WfAccessDecoder *dec, const uint8_t *data, size_t s
  * (wf_decoder_set_concealment); default WF_CONCEAL_REPEAT. WF_ERR_BAD_ARG. */
 int wf_access_decoder_set_concealment(WfAccessDecoder *dec, WfConcealment mode);
 /* One frame was lost: out gets the concealed frame, which becomes the state
- * (wf_decoder_lost; a segment decoder repeats its last output whatever the
- * mode, wf_segment_decoder_lost). WF_ERR_BAD_ARG. */
+ * (wf_decoder_lost, wf_segment_decoder_conceal). WF_ERR_BAD_ARG. */
 int wf_access_decoder_lost(WfAccessDecoder *dec, WfConcealment mode, float *out);
 /* Forgets all state: the decoder waits for an I-frame (a key unit). */
 void wf_access_decoder_reset(WfAccessDecoder *dec);
+
+/* The segment decoder's lost frame with a concealment mode (what
+ * wf_segment_decoder_lost does with WF_CONCEAL_REPEAT): out gets the last
+ * output again (REPEAT) or the last output plus its motion since the one
+ * before (EXTRAPOLATE, the rule of wf_decoder_lost; no motion until two
+ * frames were output, a sample that would not be finite repeated), the
+ * reference model before any frame; it becomes the last output. The
+ * residual stream is told of the loss and drifts until the next segment.
+ * WF_ERR_BAD_ARG. */
+int wf_segment_decoder_conceal(WfSegmentDecoder *dec, WfConcealment mode, float *out);
 
 #ifdef __cplusplus
 }

@@ -69,9 +69,8 @@
  * rtpwfdepay) is decoded by the segment decoder: one access unit per frame
  * (a segment's first one brings the segment's basis), its counter and
  * timestamps as above. A frame whose basis was lost does not decode
- * (counted undecodable, concealed by repeating the last frame) until the
- * next key basis, which the key unit requests ask for; the concealment
- * property does not apply.
+ * (counted undecodable, concealed as #GstWfDec:concealment says) until the
+ * next key basis, which the key unit requests ask for.
  *
  * ## Example launch line
  * |[

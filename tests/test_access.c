@@ -2,17 +2,18 @@
  * peek for coded frames and segment-mode access units that agrees with the
  * peeks of each kind, a decoder handle whose output and WfFrameInfo are
  * those of the decoder it owns, the other kind refused both ways, every
- * truncated prefix refused, and the frame decoder's concealment through
- * it. */
+ * truncated prefix refused, and the concealment modes of both kinds: a
+ * segment stream's lost frame extrapolated from its last two outputs by the
+ * frame decoder's rule. */
 #include <float.h>
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include "wireframe.h"
 #include "wf_sim.h"
 #include "wftest.h"
+#include "wireframe.h"
 
 #define FRAMES 24u
 
@@ -177,6 +178,124 @@ static void test_decode(const WfScene *s, const Units *u, WfProfile profile)
   free(b);
 }
 
+static double mean_abs(const float *a, const float *b, size_t n)
+{
+  double e = 0.0;
+  for (size_t i = 0; i < n; i++)
+    e += fabs((double)a[i] - (double)b[i]);
+  return e / (double)n;
+}
+
+/* Frame units lost one by one in a segment stream: REPEAT gives the last
+ * output, EXTRAPOLATE last + (last - the one before), computed here from
+ * the outputs seen; both become the state the next loss starts from. A
+ * first frame unit lost gives frames flagged as concealed in the info. */
+static void test_segment_loss(const WfScene *s, const Units *u, const float *orig)
+{
+  const size_t n3 = 3u * (size_t)s->num_vertices;
+  float *out = malloc(n3 * sizeof(float)), *prev = malloc(n3 * sizeof(float)),
+        *last = malloc(n3 * sizeof(float)), *want = malloc(n3 * sizeof(float));
+  double err[2] = {0.0, 0.0};
+  for (int mode = 0; mode < 2; mode++) {
+    WfAccessDecoder *dec = wf_access_decoder_new(s, WF_PROFILE_SEGMENT, NULL);
+    /* before any frame: the reference, in either mode */
+    CHECK_OK(wf_access_decoder_lost(dec, (WfConcealment)mode, out));
+    wf_scene_reference_frame(s, want);
+    CHECK(!memcmp(out, want, n3 * sizeof(float)));
+    int outputs = 0;
+    uint32_t losses = 0;
+    for (uint32_t i = 0; i < u->n; i++) {
+      size_t n;
+      const uint8_t *p = unit_at(u, i, &n);
+      WfFrameInfo info;
+      /* frames 1, 5, 6 (two in a row), 9 (the second segment's second) */
+      int lose = i == 1 || i == 5 || i == 6 || i == 9 || i == 13 || i == 14;
+      if (lose) {
+        CHECK_OK(wf_access_decoder_lost(dec, (WfConcealment)mode, out));
+        for (size_t x = 0; x < n3; x++) {
+          float m = last[x] - (outputs > 1 ? prev[x] : last[x]);
+          float e = last[x] + m;
+          want[x] = mode == WF_CONCEAL_REPEAT || !(fabsf(e) <= FLT_MAX) ? last[x] : e;
+        }
+        CHECK_MSG(!memcmp(out, want, n3 * sizeof(float)), "mode %d, unit %u concealed", mode,
+                  i);
+        err[mode] += mean_abs(out, orig + i * n3, n3);
+        losses++;
+      } else {
+        CHECK_OK(wf_access_decoder_decode(dec, p, n, out, &info));
+        CHECK(info.vertices_concealed == 0);
+      }
+      memcpy(prev, last, n3 * sizeof(float));
+      memcpy(last, out, n3 * sizeof(float));
+      outputs++;
+    }
+    CHECK(losses == 6);
+    /* the concealment mode set applies to decode(NULL, 0) */
+    CHECK_OK(wf_access_decoder_set_concealment(dec, (WfConcealment)mode));
+    WfFrameInfo info;
+    CHECK_OK(wf_access_decoder_decode(dec, NULL, 0, out, &info));
+    CHECK(info.type == WF_FRAME_EMPTY && info.vertices_concealed == s->num_vertices);
+    for (size_t x = 0; x < n3; x++)
+      want[x] = mode == WF_CONCEAL_REPEAT ? last[x] : last[x] + (last[x] - prev[x]);
+    CHECK(!memcmp(out, want, n3 * sizeof(float)));
+    CHECK(wf_access_decoder_set_concealment(dec, (WfConcealment)2) == WF_ERR_BAD_ARG);
+    CHECK(wf_access_decoder_lost(dec, (WfConcealment)2, out) == WF_ERR_BAD_ARG);
+
+    /* after a reset: the reference, then no motion until two outputs */
+    wf_access_decoder_reset(dec);
+    CHECK_OK(wf_access_decoder_lost(dec, (WfConcealment)mode, out));
+    wf_scene_reference_frame(s, want);
+    CHECK(!memcmp(out, want, n3 * sizeof(float)));
+    size_t n;
+    const uint8_t *p = unit_at(u, 0, &n);
+    CHECK_OK(wf_access_decoder_decode(dec, p, n, last, NULL));
+    CHECK_OK(wf_access_decoder_lost(dec, (WfConcealment)mode, out));
+    CHECK(!memcmp(out, last, n3 * sizeof(float)));
+
+    /* the residual of the second segment's first frame damaged (an
+     * unknown version): that frame does not decode, its basis does, and
+     * the segment's other frames are the basis prediction alone, every
+     * vertex counted concealed */
+    wf_access_decoder_reset(dec);
+    for (uint32_t i = 0; i < 16; i++) {
+      p = unit_at(u, i, &n);
+      uint8_t *copy = malloc(n);
+      memcpy(copy, p, n);
+      if (i == 8) {
+        WfSegmentAccess au;
+        CHECK_OK(wf_segment_access_peek(p, n, &au));
+        CHECK(au.basis_size > 0);
+        size_t at = au.basis_size + 6u;
+        const unsigned k = copy[at++];
+        for (unsigned j = 0; j < k; j++)
+          while (copy[at++] & 0x80u)
+            ;
+        at += 4; /* the residual's length, then its header */
+        copy[at] |= 0xF0u;
+      }
+      int st = wf_access_decoder_decode(dec, copy, n, out, &info);
+      free(copy);
+      if (i == 8) {
+        CHECK(st == WF_ERR_VERSION);
+        CHECK_OK(wf_access_decoder_lost(dec, (WfConcealment)mode, out));
+      } else {
+        CHECK_OK(st);
+        CHECK(info.vertices_concealed == (i > 8 ? s->num_vertices : 0u));
+      }
+    }
+    wf_access_decoder_free(dec);
+  }
+  printf("segment stream, 6 frame units lost: mean |error| repeat %.6f, "
+         "extrapolate %.6f\n",
+         err[0] / 6.0, err[1] / 6.0);
+  /* the cloth's motion is smooth: continuing it beats standing still */
+  CHECK(err[1] < err[0]);
+  free(out);
+  free(prev);
+  free(last);
+  free(want);
+}
+
 /* The frame decoder's concealment through the handle is wf_decoder_lost. */
 static void test_frame_loss(const WfScene *s, const Units *u)
 {
@@ -251,7 +370,9 @@ int main(void)
             WF_ERR_VERSION);
     }
     free(out);
-    if (kinds[k].profile == WF_PROFILE_LOWDELAY && kinds[k].slice == 0)
+    if (seg)
+      test_segment_loss(s, &u, f);
+    else if (kinds[k].profile == WF_PROFILE_LOWDELAY && kinds[k].slice == 0)
       test_frame_loss(s, &u);
     printf("profile %d, slices of %u: %u access units peeked and decoded\n", kinds[k].profile,
            kinds[k].slice, u.n);

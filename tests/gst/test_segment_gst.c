@@ -3,8 +3,9 @@
  * segment flushed at EOS, the latency a segment's duration, a
  * force-key-unit request making the next segment a key unit, a receiver
  * joining mid-stream starting at the next key unit, a lost basis concealed
- * and counted until the next key unit. Harnesses only: nothing depends on
- * the clock. */
+ * and counted until the next key unit, a lost frame concealed as
+ * concealment= says (repeat, extrapolate). Harnesses only: nothing depends
+ * on the clock. */
 #include "wfgsttest.h"
 #include <gst/rtp/rtp.h>
 #include <gst/video/video.h>
@@ -366,6 +367,81 @@ GST_START_TEST (test_lost_basis)
 
 GST_END_TEST;
 
+/* The packets of frame 5 (inside a segment) lost: wfdec's concealment
+ * applies to a segment stream too. repeat outputs frame 4 again;
+ * extrapolate continues the motion of frames 3 to 4 (c + (c - p), c where
+ * that is not finite, the frame decoder's rule), and the grid wave moves,
+ * so the two differ. The other frames decode. */
+static GPtrArray *
+conceal_run (GPtrArray *pkts, GstCaps *caps, const gchar *mode)
+{
+  guint32 ts0 = pkt_ts (g_ptr_array_index (pkts, 0));
+  gchar *line = g_strdup_printf ("rtpwfdepay ! wfdec concealment=%s", mode);
+  GstHarness *h = gst_harness_new_parse (line);
+  GstElement *dec;
+  GPtrArray *out;
+  guint i;
+
+  gst_harness_set_src_caps (h, gst_caps_ref (caps));
+  for (i = 0; i < pkts->len; i++) {
+    GstBuffer *p = g_ptr_array_index (pkts, i);
+
+    if (pkt_frame (p, ts0) != 5)
+      fail_unless_equals_int (gst_harness_push (h, gst_buffer_ref (p)),
+          GST_FLOW_OK);
+  }
+  fail_unless (gst_harness_push_event (h, gst_event_new_eos ()));
+  out = wftest_pull_all (h);
+  fail_unless_equals_int (out->len, 16);
+  dec = gst_harness_find_element (h, "wfdec");
+  fail_unless_equals_uint64 (wftest_element_stat (dec, "stats", "decoded"), 15);
+  fail_unless_equals_uint64 (wftest_element_stat (dec, "stats", "lost"), 1);
+  gst_object_unref (dec);
+  gst_harness_teardown (h);
+  g_free (line);
+  return out;
+}
+
+GST_START_TEST (test_conceal_modes)
+{
+  WfScene *scene = wftest_grid_scene (SIDE, 1.0f);
+  GstCaps *caps;
+  GPtrArray *pkts = segment_packets (scene, 16, &caps);
+  GPtrArray *rep = conceal_run (pkts, caps, "repeat");
+  GPtrArray *ext = conceal_run (pkts, caps, "extrapolate");
+  gsize n3 = (gsize) scene->num_vertices * 3, i;
+  GstMapInfo m3, m4, r5, e5;
+  gboolean moved = FALSE;
+
+  fail_unless (gst_buffer_map (g_ptr_array_index (ext, 3), &m3, GST_MAP_READ));
+  fail_unless (gst_buffer_map (g_ptr_array_index (ext, 4), &m4, GST_MAP_READ));
+  fail_unless (gst_buffer_map (g_ptr_array_index (rep, 5), &r5, GST_MAP_READ));
+  fail_unless (gst_buffer_map (g_ptr_array_index (ext, 5), &e5, GST_MAP_READ));
+  fail_unless (wftest_same_data (g_ptr_array_index (rep, 4),
+      g_ptr_array_index (ext, 4)));
+  fail_unless (memcmp (r5.data, m4.data, n3 * sizeof (float)) == 0);
+  for (i = 0; i < n3; i++) {
+    float c = ((float *) m4.data)[i], p = ((float *) m3.data)[i];
+    float m = c - p, x = c + m;
+    float want = fabsf (x) <= G_MAXFLOAT ? x : c;
+
+    fail_unless (((float *) e5.data)[i] == want, "sample %" G_GSIZE_FORMAT, i);
+    moved |= want != c;
+  }
+  fail_unless (moved);
+  gst_buffer_unmap (g_ptr_array_index (ext, 3), &m3);
+  gst_buffer_unmap (g_ptr_array_index (ext, 4), &m4);
+  gst_buffer_unmap (g_ptr_array_index (rep, 5), &r5);
+  gst_buffer_unmap (g_ptr_array_index (ext, 5), &e5);
+  g_ptr_array_unref (rep);
+  g_ptr_array_unref (ext);
+  g_ptr_array_unref (pkts);
+  gst_caps_unref (caps);
+  wf_scene_free (scene);
+}
+
+GST_END_TEST;
+
 /* Truncated and bit-flipped access units straight into wfdec: counted and
  * concealed, never a crash; the stream goes on. */
 GST_START_TEST (test_hostile_units)
@@ -560,6 +636,7 @@ segment_gst_suite (void)
   tcase_add_test (tc, test_lost_basis);
   tcase_add_test (tc, test_hostile_units);
   tcase_add_test (tc, test_wfc_file);
+  tcase_add_test (tc, test_conceal_modes);
   return s;
 }
 

@@ -22,31 +22,41 @@ static int is_segment_unit(const uint8_t *data, size_t size)
   return size > 0 && ((data[0] >> 2) & 3u) == (unsigned)WF_PROFILE_SEGMENT;
 }
 
+/* Each kind's own peek: what its decoder checks first. */
+static int peek_segment(const uint8_t *data, size_t size, WfAccessInfo *ai)
+{
+  WfSegmentAccess au;
+  int st = wf_segment_access_peek(data, size, &au);
+  if (st)
+    return st;
+  ai->profile = WF_PROFILE_SEGMENT;
+  ai->type = au.key ? WF_FRAME_I : WF_FRAME_P;
+  ai->number = au.number;
+  ai->tag = au.tag;
+  return WF_OK;
+}
+
+static int peek_frame(const uint8_t *data, size_t size, WfAccessInfo *ai)
+{
+  int st = wf_frame_peek(data, size, &ai->type, &ai->number);
+  if (st)
+    return st;
+  ai->profile = (WfProfile)((data[0] >> 2) & 3u);
+  ai->tag = wf_get_le16(data + 3);
+  return WF_OK;
+}
+
 int wf_access_peek(const uint8_t *data, size_t size, WfAccessInfo *info)
 {
   if (!data)
     return WF_ERR_BAD_ARG;
   WfAccessInfo ai;
   memset(&ai, 0, sizeof(ai));
-  if (is_segment_unit(data, size)) {
-    WfSegmentAccess au;
-    int st = wf_segment_access_peek(data, size, &au);
-    if (st)
-      return st;
-    ai.profile = WF_PROFILE_SEGMENT;
-    ai.type = au.key ? WF_FRAME_I : WF_FRAME_P;
-    ai.number = au.number;
-    ai.tag = au.tag;
-  } else {
-    int st = wf_frame_peek(data, size, &ai.type, &ai.number);
-    if (st)
-      return st;
-    ai.profile = (WfProfile)((data[0] >> 2) & 3u);
-    ai.tag = wf_get_le16(data + 3);
-  }
-  if (info)
+  int st = is_segment_unit(data, size) ? peek_segment(data, size, &ai)
+                                       : peek_frame(data, size, &ai);
+  if (!st && info)
     *info = ai;
-  return WF_OK;
+  return st;
 }
 
 void wf_access_decoder_free(WfAccessDecoder *dec)
@@ -93,17 +103,17 @@ int wf_access_decoder_is_segment(const WfAccessDecoder *dec)
 int wf_access_decoder_peek(const WfAccessDecoder *dec, const uint8_t *data, size_t size,
                            WfAccessInfo *info)
 {
-  if (!dec)
+  if (!dec || !data)
     return WF_ERR_BAD_ARG;
+  /* the peek of the decoder's kind, so that it refuses what the decoder
+   * refuses, with the same status (a malformed unit of the other kind is
+   * WF_ERR_VERSION, as the decoder says) */
   WfAccessInfo ai;
-  int st = wf_access_peek(data, size, &ai);
-  if (st)
-    return st;
-  if ((ai.profile == WF_PROFILE_SEGMENT) != (dec->segment != NULL))
-    return WF_ERR_VERSION;
-  if (info)
+  memset(&ai, 0, sizeof(ai));
+  int st = dec->segment ? peek_segment(data, size, &ai) : peek_frame(data, size, &ai);
+  if (!st && info)
     *info = ai;
-  return WF_OK;
+  return st;
 }
 
 int wf_access_decoder_check(WfAccessDecoder *dec, const uint8_t *data, size_t size)

@@ -822,8 +822,11 @@ WfAccessDecoder *wf_access_decoder_new(const WfScene *scene, WfProfile profile, 
 void wf_access_decoder_free(WfAccessDecoder *dec);
 /* 1 when the decoder takes segment-mode access units, else 0. */
 int wf_access_decoder_is_segment(const WfAccessDecoder *dec);
-/* wf_access_peek, and WF_ERR_VERSION for a unit of the other kind (a
- * segment-mode unit to a frame decoder, a coded frame to a segment one). */
+/* The peek of the decoder's kind (wf_frame_peek's checks, or
+ * wf_segment_access_peek's), with the status its decode returns first: a
+ * unit of the other kind, well-formed or not, is WF_ERR_VERSION (a
+ * segment-mode unit to a frame decoder, a coded frame to a segment one)
+ * once it holds a frame header (6 bytes; fewer are WF_ERR_CORRUPT). */
 int wf_access_decoder_peek(const WfAccessDecoder *dec, const uint8_t *data, size_t size,
                            WfAccessInfo *info);
 /* What wf_access_decoder_decode would return now, changing nothing

@@ -8,6 +8,14 @@
  *   1: the rest is a sequence of frames, each a u16 little-endian length and
  *      the frame, decoded in turn against the fixed scene of fuzz_scene.h; a
  *      length of 0 is a lost frame (concealment alternates between modes).
+ *      Decoded through WfAccessDecoder of a coded-frame stream.
+ *   4: as 1, the units segment-mode access units (a basis unit leading its
+ *      segment's first frame unit) for a WfAccessDecoder of the segment
+ *      mode: wf_access_peek must agree with what decodes, a failed decode
+ *      leave out untouched, wf_access_decoder_check (the fixed fields) be
+ *      OK for what decodes and change no state, every output finite, a
+ *      coded frame refused with WF_ERR_VERSION as the frame kind refuses
+ *      segment units.
  *   2: encoder round trip: byte 1 picks levels and range mode, byte 2 the
  *      key interval (bit 7 set: the low-delay profile, byte 1's low bits
  *      picking max_error); the rest are frames of floats for the fixed scene. The
@@ -100,7 +108,7 @@ static void fuzz_model(const uint8_t *data, size_t size)
 
 static void fuzz_frames(const WfScene *scene, const uint8_t *data, size_t size)
 {
-  WfDecoder *dec = wf_decoder_new(scene, NULL);
+  WfAccessDecoder *dec = wf_access_decoder_new(scene, WF_PROFILE_PAPER, NULL);
   float out[3 * 17], before[3 * 17];
   if (!dec || scene->num_vertices != 17)
     abort();
@@ -112,24 +120,28 @@ static void fuzz_frames(const WfScene *scene, const uint8_t *data, size_t size)
     if (len > size)
       len = size;
     if (len == 0) {
-      if (wf_decoder_lost(dec, (losses++ & 1) ? WF_CONCEAL_EXTRAPOLATE : WF_CONCEAL_REPEAT,
-                          out) != WF_OK)
+      if (wf_access_decoder_lost(
+              dec, (losses++ & 1) ? WF_CONCEAL_EXTRAPOLATE : WF_CONCEAL_REPEAT, out) != WF_OK)
         abort();
       continue;
     }
     WfFrameType type = WF_FRAME_EMPTY;
     uint32_t number = 0;
     int peek = wf_frame_peek(data, len, &type, &number);
+    WfAccessInfo ai;
+    int apeek = wf_access_decoder_peek(dec, data, len, &ai);
+    if (apeek != peek || (peek == WF_OK && (ai.type != type || ai.number != number)))
+      abort(); /* the access layer reads a coded frame as wf_frame_peek does */
     memset(out, 0x7F, sizeof(out));
     memcpy(before, out, sizeof(out));
     WfFrameInfo info;
     WfSlice slices[64];
     size_t ns = 0;
     int split = wf_frame_slices(data, len, slices, 64, &ns);
-    int checked = wf_decoder_check(dec, data, len);
+    int checked = wf_access_decoder_check(dec, data, len);
     if (number & 1)
-      checked = wf_decoder_check(dec, data, len);
-    int st = wf_decoder_decode(dec, data, len, out, &info);
+      checked = wf_access_decoder_check(dec, data, len);
+    int st = wf_access_decoder_decode(dec, data, len, out, &info);
     if (checked != st)
       abort(); /* the check said otherwise, or changed the state */
     if (st == WF_OK) {
@@ -156,7 +168,82 @@ static void fuzz_frames(const WfScene *scene, const uint8_t *data, size_t size)
     data += len;
     size -= len;
   }
-  wf_decoder_free(dec);
+  wf_access_decoder_free(dec);
+}
+
+static int finite_frame(const float *f)
+{
+  for (unsigned j = 0; j < 3 * 17; j++)
+    if (!isfinite(f[j]))
+      return 0;
+  return 1;
+}
+
+static void fuzz_segment(const WfScene *scene, const uint8_t *data, size_t size)
+{
+  WfAccessDecoder *dec = wf_access_decoder_new(scene, WF_PROFILE_SEGMENT, NULL);
+  float out[3 * 17], before[3 * 17];
+  if (!dec || scene->num_vertices != 17 || !wf_access_decoder_is_segment(dec))
+    abort();
+  unsigned losses = 0;
+  while (size >= 2) {
+    size_t len = (size_t)data[0] | ((size_t)data[1] << 8);
+    data += 2;
+    size -= 2;
+    if (len > size)
+      len = size;
+    if (len == 0) {
+      const WfConcealment m = (losses++ & 1) ? WF_CONCEAL_EXTRAPOLATE : WF_CONCEAL_REPEAT;
+      /* every other loss as a frame all of whose slices were lost */
+      WfFrameInfo li;
+      int st = (losses & 2) ? wf_access_decoder_lost(dec, m, out)
+                            : (wf_access_decoder_set_concealment(dec, m) ||
+                               wf_access_decoder_decode(dec, NULL, 0, out, &li));
+      if (st != WF_OK || !finite_frame(out))
+        abort();
+      continue;
+    }
+    WfAccessInfo ai;
+    memset(&ai, 0, sizeof(ai));
+    const int is_segment = ((data[0] >> 2) & 3u) == (unsigned)WF_PROFILE_SEGMENT;
+    int peek = wf_access_peek(data, len, &ai);
+    int apeek = wf_access_decoder_peek(dec, data, len, NULL);
+    if (!is_segment && (apeek == WF_OK || (len >= 6 && apeek != WF_ERR_VERSION)))
+      abort(); /* a coded frame, well-formed or not, is of the other kind */
+    if (peek == WF_OK &&
+        (ai.profile == WF_PROFILE_SEGMENT ? apeek != WF_OK : apeek != WF_ERR_VERSION))
+      abort(); /* a unit of the other kind is refused, of this kind taken */
+    if (peek != WF_OK && is_segment && apeek != peek)
+      abort(); /* a segment-mode unit: the same peek */
+    memset(out, 0x7F, sizeof(out));
+    memcpy(before, out, sizeof(out));
+    int checked = wf_access_decoder_check(dec, data, len);
+    if (ai.number & 1)
+      if (wf_access_decoder_check(dec, data, len) != checked)
+        abort(); /* the check changes nothing */
+    WfFrameInfo info;
+    int st = wf_access_decoder_decode(dec, data, len, out, &info);
+    if (st == WF_OK) {
+      if (apeek != WF_OK || checked != WF_OK || info.type != ai.type ||
+          info.frame_number != ai.number || info.bytes != len || info.slices != 1 ||
+          info.slices_received != 1 ||
+          (info.vertices_concealed != 0 && info.vertices_concealed != 17) ||
+          !finite_frame(out))
+        abort();
+    } else {
+      if (memcmp(out, before, sizeof(out)) != 0)
+        abort(); /* a failed decode must leave out alone */
+      if (apeek != WF_OK && st != apeek)
+        abort(); /* what the peek refuses, the decoder refuses alike */
+      /* a receiver conceals it */
+      if (wf_access_decoder_lost(dec, WF_CONCEAL_EXTRAPOLATE, out) != WF_OK ||
+          !finite_frame(out))
+        abort();
+    }
+    data += len;
+    size -= len;
+  }
+  wf_access_decoder_free(dec);
 }
 
 /* Bit 7 of the key-interval byte: the low-delay profile, max_error from
@@ -325,7 +412,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     abort();
   if (size < 1)
     return 0;
-  switch (data[0] % 4) {
+  /* 0..3 as they always were (the corpus uses them), 4 the segment mode */
+  switch (data[0] % 5) {
   case 0:
     fuzz_model(data + 1, size - 1);
     break;
@@ -334,6 +422,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     break;
   case 2:
     fuzz_encode(scene, data + 1, size - 1);
+    break;
+  case 4:
+    fuzz_segment(scene, data + 1, size - 1);
     break;
   default:
     fuzz_slices(scene, data + 1, size - 1);

@@ -95,6 +95,51 @@ static size_t frame_sequence_sliced(const WfScene *s, uint32_t levels, uint32_t 
   return pos;
 }
 
+/* selector 4, then [u16 length][access unit] records of the segment mode
+ * (segments of seg frames, a key basis every key_segments). lost_at: a
+ * 0-length record instead of that frame's access unit. */
+static size_t segment_sequence(const WfScene *s, uint32_t seg, uint32_t components,
+                               uint32_t key_segments, float max_error, float amp,
+                               uint32_t frames, uint32_t lost_at)
+{
+  WfSegmentParams p;
+  wf_segment_params_default(&p);
+  p.frames = seg;
+  p.max_components = components;
+  p.key_segments = key_segments;
+  p.max_error = max_error;
+  WfSegmentEncoder *enc = wf_segment_encoder_new(s, &p, NULL);
+  if (!enc)
+    exit(1);
+  float frame[3 * 17];
+  size_t pos = 0;
+  seq[pos++] = 4;
+  uint8_t buf[8192];
+  uint32_t k = 0;
+  for (uint32_t f = 0; f <= frames; f++) {
+    if (f < frames) {
+      motion(s, f, amp, frame);
+      if (wf_segment_encoder_push(enc, frame) != WF_OK)
+        exit(1);
+    } else if (wf_segment_encoder_flush(enc) != WF_OK) {
+      exit(1);
+    }
+    while (wf_segment_encoder_access_size(enc) > 0) {
+      size_t n = 0;
+      if (wf_segment_encoder_next_access(enc, buf, sizeof(buf), &n, NULL) != WF_OK)
+        exit(1);
+      if (k++ == lost_at)
+        n = 0;
+      seq[pos++] = (uint8_t)n;
+      seq[pos++] = (uint8_t)(n >> 8);
+      memcpy(seq + pos, buf, n);
+      pos += n;
+    }
+  }
+  wf_segment_encoder_free(enc);
+  return pos;
+}
+
 static void mutations(const char *stem, const uint8_t *data, size_t size, unsigned count)
 {
   uint8_t *m = malloc(size);
@@ -188,6 +233,16 @@ int main(int argc, char **argv)
   write_seed("frames-lowdelay-sliced", seq, len);
   mutations("frames-lowdelay-sliced", seq, len, 3);
   gen_profile = WF_PROFILE_PAPER;
+
+  /* segment-mode access units (selector 4) */
+  len = segment_sequence(s, 4, 4, 2, 1.0f / 256.0f, 0.5f, 12, 99);
+  write_seed("segment-4", seq, len);
+  mutations("segment-4", seq, len, 6);
+  len = segment_sequence(s, 4, 4, 1, 1.0f / 1024.0f, 2.0f, 12, 5);
+  write_seed("segment-4-key1-lost", seq, len);
+  len = segment_sequence(s, 5, 2, 3, 1.0f / 64.0f, 1.0f, 16, 5);
+  write_seed("segment-5-delta-lost", seq, len);
+  mutations("segment-5-delta-lost", seq, len, 3);
 
   /* encoder inputs: selector 2, params, frames of floats */
   float fr[4][3 * 17];

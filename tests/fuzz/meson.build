@@ -17,7 +17,8 @@ executable('fuzz_gen_corpus', 'gen_corpus.c', dependencies : wfcore_dep,
 fuzz_seeds = ['frames-2', 'frames-256', 'frames-65536-key3', 'frames-adaptive-lost',
   'frames-fixed-lost', 'frames-sliced-128', 'frames-sliced-adaptive-lost',
   'frames-predictive-256', 'frames-predictive-65536-key3-lost', 'frames-predictive-sliced',
-  'frames-lowdelay-256', 'frames-lowdelay-65536-key3-lost', 'frames-lowdelay-sliced']
+  'frames-lowdelay-256', 'frames-lowdelay-65536-key3-lost', 'frames-lowdelay-sliced',
+  'segment-4', 'segment-4-key1-lost', 'segment-5-delta-lost']
 fuzz_seedcheck = executable('fuzz_seedcheck', 'seedcheck.c', dependencies : wfcore_dep)
 fuzz_seed_files = []
 foreach seed : fuzz_seeds

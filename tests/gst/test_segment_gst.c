@@ -261,20 +261,6 @@ pkt_ts (GstBuffer *p)
   return ts;
 }
 
-static guint
-key_requests (GstHarness *h)
-{
-  GstEvent *e;
-  guint n = 0;
-
-  while ((e = gst_harness_try_pull_upstream_event (h))) {
-    if (gst_video_event_is_force_key_unit (e))
-      n++;
-    gst_event_unref (e);
-  }
-  return n;
-}
-
 /* A receiver that gets the stream from frame 3 on starts at the key unit
  * of frame 24 and asks for a key unit meanwhile. */
 GST_START_TEST (test_late_join)
@@ -298,7 +284,7 @@ GST_START_TEST (test_late_join)
   out = wftest_pull_all (h);
   fail_unless_equals_int (out->len, 16);
   check_frames (scene, out, 24);
-  fail_unless (key_requests (h) > 0);
+  fail_unless (wftest_key_requests (h) > 0);
   g_ptr_array_unref (out);
   g_ptr_array_unref (pkts);
   gst_harness_teardown (h);
@@ -358,7 +344,7 @@ GST_START_TEST (test_lost_basis)
   fail_unless_equals_uint64 (wftest_element_stat (dec, "stats", "undecodable"),
       15);
   gst_object_unref (dec);
-  fail_unless (key_requests (h) > 0);
+  fail_unless (wftest_key_requests (h) > 0);
   g_ptr_array_unref (out);
   g_ptr_array_unref (pkts);
   gst_harness_teardown (h);

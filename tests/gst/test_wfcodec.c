@@ -27,20 +27,6 @@ stat_of (GstHarness *h, const gchar *field)
 }
 
 /* Counts upstream force-key-unit events seen at the harness source. */
-static guint
-count_key_requests (GstHarness *h)
-{
-  GstEvent *e;
-  guint n = 0;
-
-  while ((e = gst_harness_try_pull_upstream_event (h))) {
-    if (gst_video_event_is_force_key_unit (e))
-      n++;
-    gst_event_unref (e);
-  }
-  return n;
-}
-
 GST_START_TEST (test_enc_caps)
 {
   WfScene *scene = wftest_grid_scene (8, 1.0f);
@@ -545,7 +531,7 @@ GST_START_TEST (test_dec_conceal_pts_jump)
   }
   check_timeline (r.h, 8, TRUE);
   check_stats (r.h, want, G_N_ELEMENTS (want));
-  fail_unless (count_key_requests (r.h) >= 1);
+  fail_unless (wftest_key_requests (r.h) >= 1);
   dec_run_end (&r);
 }
 
@@ -620,7 +606,7 @@ GST_START_TEST (test_dec_corrupt_frame)
           + stat_of (r.h, "concealed"),
       4);
   check_one_warning (bus);
-  fail_unless (count_key_requests (r.h) >= 1);
+  fail_unless (wftest_key_requests (r.h) >= 1);
 
   wftest_detach_bus (r.h, bus);
   dec_run_end (&r);
@@ -651,7 +637,7 @@ GST_START_TEST (test_dec_request_rate_limit)
   }
   /* concealing from frame 1 (t=33 ms) to 49 (1.63 s): requests at frames
    * 1, 16, 31 and 46 (every 15 frames = 500 ms) */
-  fail_unless_equals_int (count_key_requests (r.h), 4);
+  fail_unless_equals_int (wftest_key_requests (r.h), 4);
   check_stats (r.h, want, G_N_ELEMENTS (want));
   dec_run_end (&r);
 }
@@ -673,7 +659,7 @@ GST_START_TEST (test_dec_join_mid_stream)
         GST_FLOW_OK);
   fail_unless_equals_int (gst_harness_buffers_in_queue (r.h), 5);
   check_stats (r.h, want, G_N_ELEMENTS (want));
-  fail_unless (count_key_requests (r.h) >= 1);
+  fail_unless (wftest_key_requests (r.h) >= 1);
   dec_run_end (&r);
 }
 

@@ -10,6 +10,8 @@
 #include <stdarg.h>
 #include <glib/gstdio.h>
 
+#include <gst/video/video.h>
+
 #include "wireframe.h"
 #include "wfcaps.h"
 #include "../wfrng.h"
@@ -259,7 +261,6 @@ wftest_run_pipeline (const gchar *desc, gboolean with_debug)
   return ret;
 }
 
-/* Pulls and drops every buffer the harness holds; returns how many. */
 /* Every buffer the harness has output so far, in order. */
 static inline GPtrArray *
 wftest_pull_all (GstHarness *h)
@@ -273,6 +274,23 @@ wftest_pull_all (GstHarness *h)
   return out;
 }
 
+/* Pulls every upstream event the harness holds; returns how many were
+ * force-key-unit requests. */
+static inline guint
+wftest_key_requests (GstHarness *h)
+{
+  GstEvent *e;
+  guint n = 0;
+
+  while ((e = gst_harness_try_pull_upstream_event (h))) {
+    if (gst_video_event_is_force_key_unit (e))
+      n++;
+    gst_event_unref (e);
+  }
+  return n;
+}
+
+/* Pulls and drops every buffer the harness holds; returns how many. */
 static inline guint
 wftest_drain (GstHarness *h)
 {

@@ -342,7 +342,8 @@ void wf_frame_conceal_range(const WfDecoder *dec, WfConcealment mode, float *dst
                             uint32_t v1);
 /* The extrapolation rule of WF_CONCEAL_EXTRAPOLATE, for samples [j0, j1):
  * dst = cur + (cur - prev), cur where that is not finite (the frame and the
- * segment decoders both conceal with it). */
+ * segment decoders both conceal with it). dst may be prev or cur: each
+ * sample reads only its own. */
 void wf_conceal_extrapolate(const float *cur, const float *prev, float *dst, size_t j0,
                             size_t j1);
 

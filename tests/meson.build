@@ -208,3 +208,8 @@ test('ratecontrol_segment', executable('test_ratecontrol_segment',
 # and segment figures, a ceiling (tests/test_segrate_tool.sh)
 test('segrate_tool', find_program('test_segrate_tool.sh'), env : test_env, suite : 'tools',
   timeout : 300, depends : [wfcodec])
+
+# --- the access-unit layer (codec/access.c): one peek and one decoder for
+# coded frames and segment-mode access units, concealment of both kinds
+test('access', executable('test_access', 'test_access.c', dependencies : wfcore_dep),
+  env : test_env, suite : 'core', timeout : 300)

@@ -208,8 +208,7 @@ typedef struct Pair {
 
 /* Stable counting sort of n pairs by their b (by_b) or a, every key < nv,
  * from src to dst; count has nv + 1 entries. */
-static void count_sort(const Pair *src, Pair *dst, size_t n, uint32_t nv, size_t *count,
-                       int by_b)
+static void count_sort(Pair *src, Pair *dst, size_t n, uint32_t nv, size_t *count, int by_b)
 {
   memset(count, 0, ((size_t)nv + 1u) * sizeof(size_t));
   for (size_t k = 0; k < n; k++)

@@ -2,7 +2,7 @@
  * bench_pca: the whole-sequence PCA baseline of the peer benchmark
  * (tools/bench_rd.py; the common options and the JSON line in bench_peer.h).
  *
- *   bench_pca --mesh mesh.obj --animation anim.pc2 --k 4,8,16 --bits 8,10,12
+ *   bench_pca --mesh mesh.obj --animation anim.pc2 --k 4,8,16 --bits 8,10,12 [--window N]
  *
  * The trajectories of the V vertices (3F numbers each: x, y, z of every
  * frame) minus their mean are the rows of a V x 3F matrix X; its thin SVD
@@ -21,6 +21,10 @@
  * coefficients by the basis and adds the mean. One JSON line per (k, B);
  * the encode time is the SVD plus that point's quantisation and xz, the
  * decode time xz plus the product, each the median of --runs runs.
+ * --window N codes the sequence as windows of N frames, each on its own
+ * (its SVD, mean, basis, coefficients and xz stream; the same step d): what
+ * the whole-sequence baseline gains from amortising its basis over all
+ * the frames (docs/segment-mode.md).
  */
 #include <Eigen/Dense>
 #include <Eigen/SVD>
@@ -173,7 +177,8 @@ bool decode(const Coded &c, const Layout &l, double d, const Vector &bstep, Matr
 int main(int argc, char **argv)
 {
   WfPeerInput in;
-  int st = wf_peer_open(&in, argc, argv, "bench_pca", "--k K[,K...] --bits B[,B...] (4..24)");
+  int st = wf_peer_open(&in, argc, argv, "bench_pca",
+                        "--k K[,K...] --bits B[,B...] (4..24) [--window N]");
   if (st)
     return st;
   std::vector<int> ks = parse_list(wf_peer_option(argc, argv, "--k", "8"));
@@ -187,32 +192,55 @@ int main(int argc, char **argv)
     std::fprintf(stderr, "bench_pca: --k 1,2,... and --bits 4..24,...\n");
     return 2;
   }
-  const Eigen::Index nv = in.nv, nt = 3 * (Eigen::Index)in.nfr;
-  Matrix x(nv, nt);
-  for (uint32_t f = 0; f < in.nfr; f++)
-    for (Eigen::Index v = 0; v < nv; v++)
-      for (unsigned i = 0; i < 3; i++)
-        x(v, 3 * f + i) = in.seq.frames[in.nf * f + 3 * (size_t)v + i];
-  /* The SVD, once per run. */
+  const long window = std::strtol(wf_peer_option(argc, argv, "--window", "0"), nullptr, 10);
+  if (window < 0) {
+    std::fprintf(stderr, "bench_pca: --window N (frames, 0 = the whole sequence)\n");
+    return 2;
+  }
+  const uint32_t wlen = window > 0 && (uint32_t)window < in.nfr ? (uint32_t)window : in.nfr;
+  const Eigen::Index nv = in.nv;
+  /* The windows (one: the whole sequence) and their SVDs, once per run. */
+  struct Window {
+    uint32_t f0, nfr;
+    Matrix x, basis;
+    Vector sv;
+    int rank = 0;
+  };
+  std::vector<Window> win;
+  for (uint32_t f0 = 0; f0 < in.nfr; f0 += wlen) {
+    Window w;
+    w.f0 = f0;
+    w.nfr = std::min(wlen, in.nfr - f0);
+    w.x.resize(nv, 3 * (Eigen::Index)w.nfr);
+    for (uint32_t f = 0; f < w.nfr; f++)
+      for (Eigen::Index v = 0; v < nv; v++)
+        for (unsigned i = 0; i < 3; i++)
+          w.x(v, 3 * f + i) = in.seq.frames[in.nf * (f0 + f) + 3 * (size_t)v + i];
+    win.push_back(std::move(w));
+  }
   std::vector<double> svd_s((size_t)in.runs);
-  Matrix basis;
-  Vector sv;
   for (int run = 0; run < in.runs; run++) {
     double t0 = wf_tool_cpu_seconds();
-    Matrix xc = x.rowwise() - x.colwise().mean();
-    Eigen::BDCSVD<Matrix> svd(xc, Eigen::ComputeThinV);
-    basis = svd.matrixV();
-    sv = svd.singularValues();
+    for (Window &w : win) {
+      Matrix xc = w.x.rowwise() - w.x.colwise().mean();
+      Eigen::BDCSVD<Matrix> svd(xc, Eigen::ComputeThinV);
+      w.basis = svd.matrixV();
+      w.sv = svd.singularValues();
+    }
     svd_s[(size_t)run] = wf_tool_cpu_seconds() - t0;
   }
   double svd_t = wf_tool_median(svd_s.data(), svd_s.size());
-  std::vector<float> out(in.nf * in.nfr);
-  std::vector<double> et((size_t)in.runs), dt((size_t)in.runs);
   /* The components there are (singular values above rounding noise): a k
    * beyond them codes them all, once. */
   int rank = 0;
-  while (rank < (int)sv.size() && sv(rank) > 1e-9 * sv(0))
-    rank++;
+  for (Window &w : win) {
+    w.rank = 0;
+    while (w.rank < (int)w.sv.size() && w.sv(w.rank) > 1e-9 * w.sv(0))
+      w.rank++;
+    rank = std::max(rank, w.rank);
+  }
+  std::vector<float> out(in.nf * in.nfr);
+  std::vector<double> et((size_t)in.runs), dt((size_t)in.runs);
   int last_k = 0;
   for (int k_asked : ks) {
     int k = std::min(k_asked, rank);
@@ -221,34 +249,47 @@ int main(int argc, char **argv)
     last_k = k;
     for (int b : bits) {
       double d = in.extent > 0 ? in.extent / std::ldexp(1.0, b) : 1.0;
-      Coded c;
-      Matrix xhat;
-      Vector bstep(k);
-      for (int j = 0; j < k; j++)
-        bstep(j) = (float)(d / sv(j));
+      double bytes = 0.0;
       for (int run = 0; run < in.runs; run++) {
-        double t0 = wf_tool_cpu_seconds();
-        if (!encode(x, basis, sv, k, d, c)) {
-          std::fprintf(stderr, "bench_pca: k %d, bits %d: cannot code\n", k, b);
-          return 1;
+        double enc_t = 0.0, dec_t = 0.0;
+        bytes = 0.0;
+        for (const Window &w : win) {
+          const int kw = std::min(k, w.rank);
+          if (kw < 1)
+            continue;
+          Coded c;
+          Matrix xhat;
+          Vector bstep(kw);
+          for (int j = 0; j < kw; j++)
+            bstep(j) = (float)(d / w.sv(j));
+          double t0 = wf_tool_cpu_seconds();
+          if (!encode(w.x, w.basis, w.sv, kw, d, c)) {
+            std::fprintf(stderr, "bench_pca: k %d, bits %d: cannot code\n", k, b);
+            return 1;
+          }
+          enc_t += wf_tool_cpu_seconds() - t0;
+          t0 = wf_tool_cpu_seconds();
+          if (!decode(c, Layout{nv, w.x.cols(), kw}, d, bstep, xhat)) {
+            std::fprintf(stderr, "bench_pca: xz decoding failed\n");
+            return 1;
+          }
+          dec_t += wf_tool_cpu_seconds() - t0;
+          bytes += (double)(c.xz.size() + c.header);
+          for (uint32_t f = 0; f < w.nfr; f++)
+            for (Eigen::Index v = 0; v < nv; v++)
+              for (unsigned i = 0; i < 3; i++)
+                out[in.nf * (w.f0 + f) + 3 * (size_t)v + i] = (float)xhat(v, 3 * f + i);
         }
-        et[(size_t)run] = svd_t + wf_tool_cpu_seconds() - t0;
-        t0 = wf_tool_cpu_seconds();
-        if (!decode(c, Layout{nv, nt, k}, d, bstep, xhat)) {
-          std::fprintf(stderr, "bench_pca: xz decoding failed\n");
-          return 1;
-        }
-        dt[(size_t)run] = wf_tool_cpu_seconds() - t0;
+        et[(size_t)run] = svd_t + enc_t;
+        dt[(size_t)run] = dec_t;
       }
-      for (uint32_t f = 0; f < in.nfr; f++)
-        for (Eigen::Index v = 0; v < nv; v++)
-          for (unsigned i = 0; i < 3; i++)
-            out[in.nf * f + 3 * (size_t)v + i] = (float)xhat(v, 3 * f + i);
       WfMetricsSummary sum;
       if (wf_peer_quality(&in, out.data(), &sum))
         return 1;
       std::string params = "\"k\": " + std::to_string(k) + ", \"bits\": " + std::to_string(b);
-      wf_peer_print(&in, "pca+xz", params.c_str(), (double)(c.xz.size() + c.header), &sum,
+      if (wlen < in.nfr)
+        params += ", \"window\": " + std::to_string(wlen);
+      wf_peer_print(&in, "pca+xz", params.c_str(), bytes, &sum,
                     wf_tool_median(et.data(), et.size()),
                     wf_tool_median(dt.data(), dt.size()));
     }

@@ -26,10 +26,11 @@
 /* Shape amplitude (max |b|) as a fraction of the model's largest extent. */
 #define SHAPE_AMP 0.25f
 /* Error budgets as fractions of max_error: a shape's quantisation error
- * times its largest coefficient, and a coefficient's times the amplitude.
+ * times the root of the sum of its squared coefficients over the segment
+ * (SHAPE_BUDGET), and a coefficient's times the amplitude (COEF_BUDGET).
  * Both land in the residual, which the low-delay coder takes to max_error;
  * chosen by measurement (docs/segment-mode.md). */
-#define SHAPE_BUDGET 0.25
+#define SHAPE_BUDGET 0.6
 #define COEF_BUDGET 0.1
 
 /* The encoder's search (code_segment, docs/segment-mode.md "Speed"): the
@@ -42,7 +43,7 @@
 #define ESTIMATE_FRAMES 9u
 #define FALLBACK_MARGIN 1.25
 
-static const uint32_t candidates[] = {0, 1, 2, 3, 4, 6, 11, 22, 45, 64};
+static const uint32_t candidates[] = {0, 1, 2, 3, 4, 6, 8, 11, 16, 22, 28, 45, 64};
 
 typedef struct Queue {
   uint8_t *buf;
@@ -480,12 +481,12 @@ static int code_shape(WfSegmentEncoder *e, uint32_t j, uint32_t F)
   if (e->cvalid[j])
     return WF_OK;
   const size_t n3 = e->n3;
-  double *v = e->pred, vmax = 0.0, umax = 0.0;
+  double *v = e->pred, vmax = 0.0, usq = 0.0;
   for (size_t i = 0; i < n3; i++)
     v[i] = 0.0;
   for (uint32_t t = 0; t < F; t++) {
     double u = e->evec[t * F + j];
-    umax = fabs(u) > umax ? fabs(u) : umax;
+    usq += u * u;
     const float *r = e->resid + t * n3;
     for (size_t i = 0; i < n3; i++)
       v[i] += u * (double)r[i];
@@ -495,9 +496,14 @@ static int code_shape(WfSegmentEncoder *e, uint32_t j, uint32_t F)
   double scale = vmax > 0.0 ? (double)e->amp / vmax : 0.0;
   for (size_t i = 0; i < n3; i++)
     e->target[i] = (float)((double)e->ref[i] + v[i] * scale);
-  /* the shape's largest coefficient in this segment */
-  double cmax = umax * vmax / (double)e->amp;
-  double eb = cmax > 0.0 ? SHAPE_BUDGET * (double)e->err / cmax : (double)e->amp;
+  /* The shape's coefficients in this segment are u_t vmax / amp: its
+   * error q adds q^2 sum_t c_t^2 to the segment's squared error, and
+   * bits ~ -log2 q per sample, so the slope of the residual's quantiser
+   * (lambda_of) is met at q proportional to max_error / sqrt(sum c_t^2):
+   * against a budget by its largest coefficient, a shape that few frames
+   * use is coded coarser, one that every frame uses finer. */
+  double cnorm = sqrt(usq) * vmax / (double)e->amp;
+  double eb = cnorm > 0.0 ? SHAPE_BUDGET * (double)e->err / cnorm : (double)e->amp;
   if (eb < (double)e->min_err)
     eb = e->min_err;
   if (eb > (double)e->amp)

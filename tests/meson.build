@@ -185,3 +185,9 @@ test('lowdelay_shapes', executable('test_lowdelay_shapes', 'test_lowdelay_shapes
 # units (tests/test_segment_rtp.c)
 test('segment_rtp', executable('test_segment_rtp', 'test_segment_rtp.c',
     dependencies : wfcore_dep), env : test_env, suite : 'core', timeout : 300)
+
+# --- bench_pca --window: a window of the whole sequence codes what the
+# baseline codes, short windows are reassembled in order, a negative one is
+# refused (77 without the shared data or bench_pca's libraries)
+test('bench_pca_window', find_program('test_pca_window.sh'), env : test_env, suite : 'tools',
+  timeout : 300, depends : bench_peer_exes)

@@ -213,3 +213,9 @@ test('segrate_tool', find_program('test_segrate_tool.sh'), env : test_env, suite
 # coded frames and segment-mode access units, concealment of both kinds
 test('access', executable('test_access', 'test_access.c', dependencies : wfcore_dep),
   env : test_env, suite : 'core', timeout : 300)
+
+# --- bench_pca --window: a window of the whole sequence codes what the
+# baseline codes, short windows are reassembled in order, a negative one is
+# refused (77 without the shared data or bench_pca's libraries)
+test('bench_pca_window', find_program('test_pca_window.sh'), env : test_env, suite : 'tools',
+  timeout : 300, depends : bench_peer_exes)

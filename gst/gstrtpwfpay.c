@@ -729,6 +729,7 @@ gst_rtp_wf_pay_handle_buffer (GstRTPBasePayload *pay, GstBuffer *buf)
   GstBufferList *list;
   GstFlowReturn ret;
   WfRtpHeader h;
+  WfAccessInfo info = { 0 };
   WfFrameType type;
   GstMapInfo map;
   guint32 number;
@@ -741,17 +742,16 @@ gst_rtp_wf_pay_handle_buffer (GstRTPBasePayload *pay, GstBuffer *buf)
   if (!gst_buffer_map (buf, &map, GST_MAP_READ))
     goto map_failed;
   size = map.size;
-  if (self->profile == WF_PROFILE_SEGMENT) {
-    /* an access unit of the segment mode: key when a key basis leads (a
-     * large unit: fragmented like a large I-frame) */
-    WfSegmentAccess au = { 0 };
-
-    st = wf_segment_access_peek (map.data, map.size, &au);
-    type = au.key ? WF_FRAME_I : WF_FRAME_P;
-    number = au.number;
-  } else {
-    st = wf_frame_peek (map.data, map.size, &type, &number);
-  }
+  /* a coded frame, or a segment-mode access unit (an I-frame when a key
+   * basis leads: a large unit, fragmented like a large I-frame), of the
+   * kind the config names */
+  st = wf_access_peek (map.data, map.size, &info);
+  if (st == WF_OK
+      && (info.profile == WF_PROFILE_SEGMENT)
+          != (self->profile == WF_PROFILE_SEGMENT))
+    st = WF_ERR_VERSION;
+  type = info.type;
+  number = info.number;
   gst_buffer_unmap (buf, &map);
   if (st != WF_OK)
     goto not_a_frame;

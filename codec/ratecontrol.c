@@ -337,6 +337,40 @@ static double next_error(const WfRateControl *rc, const Tries *t, double le, dou
   return next;
 }
 
+/* One try at log2 error le came out at bits: the slope of model ft from
+ * the last two tries (unless the frame was EMPTY: its bits say nothing of
+ * it) and, outside the band [lo, hi], the bound the try sets and the try
+ * nearest the band within the room. Returns 1 too large, -1 too small
+ * (never for a key frame: an I-frame only ever gets coarser), 0 in the
+ * band. */
+static int tries_add(WfRateControl *rc, Tries *t, int ft, double le, double bits, int empty,
+                     int key, double lo, double hi, double room)
+{
+  if (!empty) {
+    const double lb = log2(bits);
+    if (t->has1 && fabs(le - t->le1) >= 0.5 / RUNG) {
+      t->alpha = clampd((t->lb1 - lb) / (le - t->le1), ALPHA_MIN, ALPHA_MAX);
+      rc->alpha[ft] = 0.5 * rc->alpha[ft] + 0.5 * t->alpha;
+    }
+    t->le1 = le;
+    t->lb1 = lb;
+    t->has1 = 1;
+  }
+  const int too_big = bits > hi, too_small = !key && bits < lo;
+  if (!too_big && !too_small)
+    return 0;
+  const double miss = too_big ? bits - hi : lo - bits;
+  if (bits <= room && miss < t->miss) {
+    t->miss = miss;
+    t->best_le = le;
+  }
+  if (too_big)
+    t->big_le = le;
+  else
+    t->small_le = le;
+  return too_big ? 1 : -1;
+}
+
 int wf_rate_encode(WfRateControl *rc, const float *frame, uint8_t *out, size_t capacity,
                    size_t *written, WfFrameInfo *info)
 {
@@ -428,34 +462,12 @@ int wf_rate_encode(WfRateControl *rc, const float *frame, uint8_t *out, size_t c
     }
     bits = 8.0 * (double)n;
     const int empty = fi.type == WF_FRAME_EMPTY;
-    if (!empty) {
-      /* the slope, from two tries of this frame */
-      const double lb = log2(bits);
-      if (t.has1 && fabs(le - t.le1) >= 0.5 / RUNG) {
-        t.alpha = clampd((t.lb1 - lb) / (le - t.le1), ALPHA_MIN, ALPHA_MAX);
-        rc->alpha[ft] = 0.5 * rc->alpha[ft] + 0.5 * t.alpha;
-      }
-      t.le1 = le;
-      t.lb1 = lb;
-      t.has1 = 1;
-    }
-    int too_big = bits > hi, too_small = bits < lo;
-    if (key)
-      too_small = 0; /* an I-frame only ever gets coarser */
-    if ((!too_big && !too_small) || last)
+    const int side = tries_add(rc, &t, ft, le, bits, empty, key, lo, hi, room);
+    if (!side || last)
       break;
-    const double miss = too_big ? bits - hi : lo - bits;
-    if (bits <= room && miss < t.miss) {
-      t.miss = miss;
-      t.best_le = le;
-    }
-    if (too_big)
-      t.big_le = le;
-    else
-      t.small_le = le;
     /* Aimed inside the band, near the edge it crossed: the least change. */
     const double m = AIM * (hi - lo);
-    const double aim = key ? want : too_big ? hi - m : lo + m;
+    const double aim = key ? want : side > 0 ? hi - m : lo + m;
     double next = next_error(rc, &t, le, bits, empty, aim);
     if (key && next < le)
       next = NAN;
@@ -612,28 +624,11 @@ static int seg_measure(WfRateControl *rc, uint32_t n, double le)
   double bits = 0;
   for (int i = 0, last = 0;; i++) {
     bits = 8.0 * (double)wf_segment_encoder_pending_bytes(enc);
-    const double lb = log2(bits);
-    if (t.has1 && fabs(le - t.le1) >= 0.5 / RUNG) {
-      t.alpha = clampd((t.lb1 - lb) / (le - t.le1), ALPHA_MIN, ALPHA_MAX);
-      rc->alpha[1] = 0.5 * rc->alpha[1] + 0.5 * t.alpha;
-    }
-    t.le1 = le;
-    t.lb1 = lb;
-    t.has1 = 1;
-    const int too_big = bits > hi, too_small = bits < lo;
-    if ((!too_big && !too_small) || last)
+    const int side = tries_add(rc, &t, 1, le, bits, 0, 0, lo, hi, room);
+    if (!side || last)
       break;
-    const double miss = too_big ? bits - hi : lo - bits;
-    if (bits <= room && miss < t.miss) {
-      t.miss = miss;
-      t.best_le = le;
-    }
-    if (too_big)
-      t.big_le = le;
-    else
-      t.small_le = le;
     const double m = AIM * (hi - lo);
-    double next = next_error(rc, &t, le, bits, 0, too_big ? hi - m : lo + m);
+    double next = next_error(rc, &t, le, bits, 0, side > 0 ? hi - m : lo + m);
     if (isnan(next) || next == le || i + 1 >= tries) {
       /* the try nearest the window, unless it was this one */
       if (t.miss == INFINITY || t.best_le == le)

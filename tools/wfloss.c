@@ -6,7 +6,7 @@
  *   wfloss [input] --table2 [--csv | --json]
  *
  * One coded frame is one packet. A 2-state Gilbert model (wf_gilbert_*)
- * drops frames; the decoder conceals each loss with wf_decoder_lost()
+ * drops frames; the decoder conceals each loss with wf_access_decoder_lost()
  * (repeat = the paper's replenishment, or extrapolate) and drifts until the
  * next I-frame. The decoded sequence is measured against the original with
  * WfMetrics: the mean PSNR of every node (wf_metrics_node_psnr) and of the
@@ -24,7 +24,11 @@
  *
  * Input: the built-in talking head (764 frames at 30 Hz) by default, or
  * --mesh FILE --animation FILE. Coding: the paper profile with sequence
- * (two-pass) ranges, 256 levels unless --levels says otherwise.
+ * (two-pass) ranges, 256 levels unless --levels says otherwise; --profile
+ * predictive (sequence ranges too), lowdelay or segment (to --max-error, no
+ * ranges) instead. Every profile is decoded through WfAccessDecoder, one
+ * access unit per packet (segment mode: a segment's basis travels with its
+ * first frame).
  */
 #include <errno.h>
 #include <pthread.h>
@@ -75,8 +79,11 @@ typedef struct Options {
   int table2_only;
   int no_shortcut;
   uint32_t jobs;
-  int progress;     /* --progress: also when stderr is not a terminal */
-  const char *plot; /* --plot FILE.png */
+  int progress;        /* --progress: also when stderr is not a terminal */
+  const char *plot;    /* --plot FILE.png */
+  WfProfile profile;   /* --profile; WF_PROFILE_SEGMENT: WfSegmentEncoder */
+  float max_error;     /* --max-error: lowdelay, segment (0 = auto) */
+  WfSegmentParams seg; /* --segment, --components; key_segments from the key-int */
 } Options;
 
 typedef struct Sequence {
@@ -119,9 +126,16 @@ static void usage(FILE *f)
       "  --frames N            use only the first N frames (at least 2)\n"
       "  --fps F               frame rate (default: the file's, else 30)\n"
       "  --motion-seed N       seed of the talking head's motion (default 0, as wfcodec)\n"
-      "coding (paper profile, sequence ranges):\n"
-      "  --levels N            quantiser levels, %u..%u (default 256)\n"
-      "  --key-ints LIST       I-frame intervals, 0 = only the first (default 0,30,15,8)\n"
+      "coding:\n"
+      "  --profile NAME        paper (default) | predictive (both with sequence ranges)\n"
+      "                        | lowdelay | segment (to --max-error; as wfcodec)\n"
+      "  --levels N            paper, predictive: quantiser levels, %u..%u (default 256)\n"
+      "  --max-error E         lowdelay, segment: largest |error| per sample, 0 = auto\n"
+      "                        (default) or %g..%g\n"
+      "  --segment N           segment: frames per segment, 1..%u (default 30)\n"
+      "  --components N        segment: basis size, 0..%u (default 32)\n"
+      "  --key-ints LIST       I-frame intervals, 0 = only the first (default 0,30,15,8);\n"
+      "                        segment: key units, multiples of --segment (default 0,30)\n"
       "sweep:\n"
       "  --max-rate P          highest loss rate in percent (default 30)\n"
       "  --step P              loss rate step in percent (default 1)\n"
@@ -143,7 +157,8 @@ static void usage(FILE *f)
       "                        terminal)\n"
       "  --plot FILE.png       also plot PSNR against loss (tools/plot_results.py, needs\n"
       "                        matplotlib)\n",
-      WF_LEVELS_MIN, WF_LEVELS_MAX);
+      WF_LEVELS_MIN, WF_LEVELS_MAX, WF_MAX_ERROR_MIN, WF_MAX_ERROR_MAX, WF_SEGMENT_MAX_FRAMES,
+      WF_SEGMENT_MAX_COMPONENTS);
 }
 
 static int parse_uint(const char *s, uint32_t *out)
@@ -230,6 +245,9 @@ static int parse_args(int argc, char **argv, Options *o)
   static const uint32_t default_keys[] = {0, 30, 15, 8};
   memcpy(o->key_ints, default_keys, sizeof default_keys);
   o->num_key_ints = 4;
+  o->profile = WF_PROFILE_PAPER;
+  wf_segment_params_default(&o->seg);
+  int key_ints_set = 0, max_error_set = 0, levels_set = 0, seg_set = 0;
   o->bursts[0] = 2;
   o->bursts[1] = 3;
   o->bursts[2] = 4;
@@ -303,6 +321,41 @@ static int parse_args(int argc, char **argv, Options *o)
     } else if (!strcmp(a, "--key-ints")) {
       NEED_VALUE();
       ok = parse_uint_list(v, o->key_ints, MAX_LIST, &o->num_key_ints);
+      key_ints_set = 1;
+    } else if (!strcmp(a, "--profile")) {
+      NEED_VALUE();
+      if (!strcmp(v, "paper"))
+        o->profile = WF_PROFILE_PAPER;
+      else if (!strcmp(v, "predictive"))
+        o->profile = WF_PROFILE_PREDICTIVE;
+      else if (!strcmp(v, "lowdelay"))
+        o->profile = WF_PROFILE_LOWDELAY;
+      else if (!strcmp(v, "segment"))
+        o->profile = WF_PROFILE_SEGMENT;
+      else {
+        fprintf(stderr,
+                "wfloss: unknown profile '%s' (known: paper, predictive, lowdelay, segment)\n",
+                v);
+        return 0;
+      }
+    } else if (!strcmp(a, "--max-error")) {
+      NEED_VALUE();
+      double e;
+      ok = parse_double(v, &e) &&
+           (e == 0.0 || (e >= WF_MAX_ERROR_MIN && e <= WF_MAX_ERROR_MAX));
+      o->max_error = (float)e;
+      max_error_set = 1;
+    } else if (!strcmp(a, "--segment") || !strcmp(a, "--components")) {
+      NEED_VALUE();
+      ok = parse_uint(v, &u);
+      seg_set = 1;
+      if (!strcmp(a, "--segment")) {
+        ok = ok && u > 0 && u <= WF_SEGMENT_MAX_FRAMES;
+        o->seg.frames = u;
+      } else {
+        ok = ok && u <= WF_SEGMENT_MAX_COMPONENTS;
+        o->seg.max_components = u;
+      }
     } else if (!strcmp(a, "--patterns")) {
       NEED_VALUE();
       ok = parse_name_list(v, kind_names, 2, o->kinds, &o->num_kinds);
@@ -313,9 +366,10 @@ static int parse_args(int argc, char **argv, Options *o)
                !strcmp(a, "--seed") || !strcmp(a, "--motion-seed") || !strcmp(a, "--jobs")) {
       NEED_VALUE();
       ok = parse_uint(v, &u);
-      if (!strcmp(a, "--levels"))
+      if (!strcmp(a, "--levels")) {
         o->levels = u;
-      else if (!strcmp(a, "--frames"))
+        levels_set = 1;
+      } else if (!strcmp(a, "--frames"))
         o->frames = u;
       else if (!strcmp(a, "--seeds")) {
         o->seeds = u;
@@ -343,6 +397,34 @@ static int parse_args(int argc, char **argv, Options *o)
   }
   if (o->mesh && !o->animation) {
     fprintf(stderr, "wfloss: --mesh needs --animation\n");
+    return 0;
+  }
+  const int quality = o->profile == WF_PROFILE_LOWDELAY || o->profile == WF_PROFILE_SEGMENT;
+  if (max_error_set && !quality) {
+    fprintf(stderr, "wfloss: --max-error needs --profile lowdelay or segment\n");
+    return 0;
+  }
+  if (levels_set && quality) {
+    fprintf(stderr, "wfloss: --levels is for the paper and predictive profiles\n");
+    return 0;
+  }
+  if (o->profile == WF_PROFILE_SEGMENT) {
+    o->seg.max_error = o->max_error;
+    if (!key_ints_set) {
+      o->key_ints[0] = 0;
+      o->key_ints[1] = o->seg.frames;
+      o->num_key_ints = 2;
+    }
+    for (size_t k = 0; k < o->num_key_ints; k++)
+      if (o->key_ints[k] % o->seg.frames) {
+        fprintf(stderr,
+                "wfloss: --profile segment: a key-int of %u is not a multiple of the segment "
+                "length %u (--segment)\n",
+                o->key_ints[k], o->seg.frames);
+        return 0;
+      }
+  } else if (seg_set) {
+    fprintf(stderr, "wfloss: --segment and --components need --profile segment\n");
     return 0;
   }
   if (o->csv && o->json) {
@@ -443,21 +525,133 @@ static void stream_free(Stream *c)
   memset(c, 0, sizeof *c);
 }
 
-/* Codes the whole sequence once with sequence (two-pass) ranges. */
-static int stream_encode(const Sequence *s, uint32_t levels, uint32_t key_int, Stream *c)
+/* Takes every pending access unit of the segment encoder into c, from
+ * frame *k on. */
+static int stream_take_segment(WfSegmentEncoder *enc, Stream *c, size_t *capacity, size_t *pos,
+                               uint32_t n, uint32_t *k)
+{
+  for (size_t need; (need = wf_segment_encoder_access_size(enc)) > 0;) {
+    if (*k >= n)
+      return WF_ERR_CORRUPT; /* more access units than frames: cannot happen */
+    if (*capacity - *pos < need) {
+      size_t ncap = *capacity * 2 > *pos + need ? *capacity * 2 : *pos + need;
+      uint8_t *d = realloc(c->data, ncap);
+      if (!d)
+        return WF_ERR_NOMEM;
+      c->data = d;
+      *capacity = ncap;
+    }
+    WfSegmentAccess au;
+    size_t written = 0;
+    int st =
+        wf_segment_encoder_next_access(enc, c->data + *pos, *capacity - *pos, &written, &au);
+    if (st)
+      return st;
+    c->offset[*k] = *pos;
+    c->size[*k] = (uint32_t)written;
+    c->is_key[*k] = (uint8_t)au.key;
+    c->keys += c->is_key[*k];
+    *pos += written;
+    (*k)++;
+  }
+  return WF_OK;
+}
+
+/* The segment profile: one access unit per frame (a segment's basis unit
+ * leads its first frame's), a key unit every key_int frames. The bits per
+ * sample of each axis are not split out: NAN. */
+static int stream_encode_segment(const Sequence *s, const Options *o, Stream *c)
+{
+  WfSegmentParams sp = o->seg;
+  sp.key_segments = c->key_int / sp.frames; /* parse_args: a multiple; 0 = the first only */
+  int st = WF_OK;
+  WfSegmentEncoder *enc = wf_segment_encoder_new(s->in.scene, &sp, &st);
+  if (!enc)
+    return st;
+  const size_t stride = (size_t)s->in.scene->num_vertices * 3;
+  const uint32_t n = s->in.num_frames;
+  size_t capacity = stride * sizeof(float) * 4, pos = 0;
+  uint32_t k = 0;
+  c->data = malloc(capacity);
+  c->offset = calloc(n, sizeof *c->offset);
+  c->size = calloc(n, sizeof *c->size);
+  c->is_key = calloc(n, 1);
+  if (!c->data || !c->offset || !c->size || !c->is_key)
+    st = WF_ERR_NOMEM;
+  for (uint32_t f = 0; f < n && !st; f++)
+    if (!(st = wf_segment_encoder_push(enc, s->in.frames + f * stride)))
+      st = stream_take_segment(enc, c, &capacity, &pos, n, &k);
+  if (!st && !(st = wf_segment_encoder_flush(enc)))
+    st = stream_take_segment(enc, c, &capacity, &pos, n, &k);
+  if (!st && k != n)
+    st = WF_ERR_CORRUPT; /* fewer access units than frames: cannot happen */
+  wf_segment_encoder_free(enc);
+  c->bytes = pos;
+  for (int a = 0; a < 3; a++)
+    c->bits_per_sample[a] = NAN;
+  return st;
+}
+
+/* Bitrate and its spread over the frames, from c->size. */
+static void stream_rates(const Sequence *s, Stream *c)
+{
+  const uint32_t n = s->in.num_frames;
+  c->kbps = 8.0 * (double)c->bytes * s->in.fps / n / 1000.0;
+  double var = 0;
+  for (uint32_t k = 0; k < n; k++) {
+    double d = 8.0 * c->size[k] * s->in.fps / 1000.0 - c->kbps;
+    var += d * d;
+  }
+  c->kbps_sd = sqrt(var / (n - 1));
+}
+
+/* The lossless decode through the access-unit layer, which the sweep
+ * copies wherever a run is known to be in the same state (runner_run). */
+static int stream_decode(const Sequence *s, const Options *o, Stream *c)
+{
+  const size_t stride = (size_t)s->in.scene->num_vertices * 3;
+  const uint32_t n = s->in.num_frames;
+  int st = WF_OK;
+  c->decoded = malloc((size_t)n * stride * sizeof(float));
+  WfAccessDecoder *dec = wf_access_decoder_new(s->in.scene, o->profile, &st);
+  if (!c->decoded || !dec)
+    st = st ? st : WF_ERR_NOMEM;
+  for (uint32_t k = 0; k < n && !st; k++)
+    st = wf_access_decoder_decode(dec, c->data + c->offset[k], c->size[k],
+                                  c->decoded + k * stride, NULL);
+  wf_access_decoder_free(dec);
+  return st;
+}
+
+/* Codes the whole sequence once: paper and predictive with sequence
+ * (two-pass) ranges, lowdelay to --max-error, segment by
+ * stream_encode_segment. */
+static int stream_encode(const Sequence *s, const Options *o, uint32_t key_int, Stream *c)
 {
   memset(c, 0, sizeof *c);
   c->key_int = key_int;
+  int st = WF_OK;
+  if (o->profile == WF_PROFILE_SEGMENT) {
+    if (!(st = stream_encode_segment(s, o, c))) {
+      stream_rates(s, c);
+      st = stream_decode(s, o, c);
+    }
+    if (st)
+      stream_free(c);
+    return st;
+  }
   WfEncoderParams params;
   wf_encoder_params_default(&params);
-  params.levels = levels;
+  params.profile = o->profile;
+  params.levels = o->levels;
   params.key_int = key_int;
+  params.max_error = o->max_error;
   params.range_mode = WF_RANGE_SEQUENCE;
-  int st = WF_OK;
   WfEncoder *enc = wf_encoder_new(s->in.scene, &params, &st);
   if (!enc)
     return st;
-  if ((st = wf_encoder_set_sequence_ranges(enc, s->in.frames, s->in.num_frames))) {
+  if (o->profile != WF_PROFILE_LOWDELAY &&
+      (st = wf_encoder_set_sequence_ranges(enc, s->in.frames, s->in.num_frames))) {
     wf_encoder_free(enc);
     return st;
   }
@@ -502,26 +696,10 @@ static int stream_encode(const Sequence *s, uint32_t levels, uint32_t key_int, S
     pos += written;
   }
   c->bytes = pos;
-  c->kbps = 8.0 * (double)pos * s->in.fps / n / 1000.0;
-  double var = 0;
-  for (uint32_t k = 0; k < n; k++) {
-    double d = 8.0 * c->size[k] * s->in.fps / 1000.0 - c->kbps;
-    var += d * d;
-  }
-  c->kbps_sd = sqrt(var / (n - 1));
+  stream_rates(s, c);
   for (int a = 0; a < 3; a++)
     c->bits_per_sample[a] = bits[a] / ((double)s->in.scene->num_vertices * n);
-
-  /* The lossless decode, which the sweep copies wherever a run is known to
-   * be in the same state (runner_run). */
-  c->decoded = malloc((size_t)n * stride * sizeof(float));
-  WfDecoder *dec = wf_decoder_new(s->in.scene, &st);
-  if (!c->decoded || !dec)
-    st = st ? st : WF_ERR_NOMEM;
-  for (uint32_t k = 0; k < n && !st; k++)
-    st = wf_decoder_decode(dec, c->data + c->offset[k], c->size[k], c->decoded + k * stride,
-                           NULL);
-  wf_decoder_free(dec);
+  st = stream_decode(s, o, c);
 done:
   wf_encoder_free(enc);
   if (st)
@@ -532,7 +710,7 @@ done:
 /* Decoder, metrics and output frame, made once and reused by every run. */
 typedef struct Runner {
   const Sequence *seq;
-  WfDecoder *dec;
+  WfAccessDecoder *dec;
   WfMetrics *metrics;
   float *out;
   double *node_psnr; /* num_nodes */
@@ -545,12 +723,12 @@ typedef struct RunResult {
   uint32_t errors; /* frames the decoder refused (then concealed) */
 } RunResult;
 
-static int runner_init(Runner *r, const Sequence *s)
+static int runner_init(Runner *r, const Sequence *s, WfProfile profile)
 {
   memset(r, 0, sizeof *r);
   int st = WF_OK;
   r->seq = s;
-  r->dec = wf_decoder_new(s->in.scene, &st);
+  r->dec = wf_access_decoder_new(s->in.scene, profile, &st);
   r->metrics = wf_metrics_new(s->in.scene, s->in.num_frames);
   r->out = malloc((size_t)s->in.scene->num_vertices * 3 * sizeof(float));
   r->node_psnr = calloc(s->in.scene->num_nodes ? s->in.scene->num_nodes : 1, sizeof(double));
@@ -561,7 +739,7 @@ static int runner_init(Runner *r, const Sequence *s)
 
 static void runner_free(Runner *r)
 {
-  wf_decoder_free(r->dec);
+  wf_access_decoder_free(r->dec);
   wf_metrics_free(r->metrics);
   free(r->out);
   free(r->node_psnr);
@@ -587,7 +765,7 @@ static int runner_run(Runner *r, const Stream *c, const uint8_t *lost, WfConceal
   const Sequence *s = r->seq;
   const size_t stride = (size_t)s->in.scene->num_vertices * 3;
   memset(res, 0, sizeof *res);
-  wf_decoder_reset(r->dec);
+  wf_access_decoder_reset(r->dec);
   wf_metrics_reset(r->metrics);
   int live = 1;       /* the decoder object holds the run's state */
   int64_t clean = -1; /* first I-frame of the current clean stretch, or -1 */
@@ -600,12 +778,13 @@ static int runner_run(Runner *r, const Stream *c, const uint8_t *lost, WfConceal
       if (!live) {
         out = c->decoded + k * stride;
       } else {
-        st = wf_decoder_decode(r->dec, c->data + c->offset[k], c->size[k], r->out, NULL);
+        st =
+            wf_access_decoder_decode(r->dec, c->data + c->offset[k], c->size[k], r->out, NULL);
         if (st) {
           /* A P-frame against a state the decoder never got: conceal it. */
           res->errors++;
           clean = -1;
-          st = wf_decoder_lost(r->dec, mode, r->out);
+          st = wf_access_decoder_lost(r->dec, mode, r->out);
         } else if (r->shortcut && clean >= 0 && (int64_t)k >= clean + 1) {
           live = 0; /* current and previous frame are both clean */
         }
@@ -617,15 +796,16 @@ static int runner_run(Runner *r, const Stream *c, const uint8_t *lost, WfConceal
         int64_t i = (int64_t)k - 2;
         while (i > clean && !c->is_key[i])
           i--;
-        wf_decoder_reset(r->dec);
+        wf_access_decoder_reset(r->dec);
         for (int64_t j = i; j < (int64_t)k && !st; j++)
-          st = wf_decoder_decode(r->dec, c->data + c->offset[j], c->size[j], r->out, NULL);
+          st = wf_access_decoder_decode(r->dec, c->data + c->offset[j], c->size[j], r->out,
+                                        NULL);
         if (st)
           return st; /* cannot happen: these frames decoded before */
         live = 1;
       }
       clean = -1;
-      st = wf_decoder_lost(r->dec, mode, r->out);
+      st = wf_access_decoder_lost(r->dec, mode, r->out);
     }
     if (!st)
       st = wf_metrics_add(r->metrics, s->in.frames + k * stride, out, NULL);
@@ -773,7 +953,7 @@ static void *sweep_worker(void *arg)
   uint8_t *patterns = malloc(o->num_rates * n);
   uint32_t *lost_counts = calloc(o->num_rates, sizeof *lost_counts);
   Runner runner;
-  int st = runner_init(&runner, w->s);
+  int st = runner_init(&runner, w->s, o->profile);
   runner.shortcut = !o->no_shortcut;
   if (!st && (!patterns || !lost_counts))
     st = WF_ERR_NOMEM;
@@ -916,17 +1096,35 @@ static void print_csv_number(double v)
     printf(",");
 }
 
+static const char *profile_name(WfProfile p)
+{
+  switch (p) {
+  case WF_PROFILE_PREDICTIVE:
+    return "predictive";
+  case WF_PROFILE_LOWDELAY:
+    return "lowdelay";
+  case WF_PROFILE_SEGMENT:
+    return "segment";
+  default:
+    return "paper";
+  }
+}
+
 static void print_table2_json(FILE *f, const Options *o, const Stream *streams)
 {
   fprintf(f, "\"table2\": [");
-  for (size_t i = 0; i < o->num_key_ints; i++)
+  for (size_t i = 0; i < o->num_key_ints; i++) {
     fprintf(f,
             "%s{\"key_int\": %u, \"kbps\": %.3f, \"kbps_stddev\": %.3f, \"bytes\": %llu, "
-            "\"i_frames\": %u, \"bits_per_sample\": {\"x\": %.4f, \"y\": %.4f, \"z\": %.4f}}",
+            "\"i_frames\": %u, \"bits_per_sample\": {",
             i ? ", " : "", streams[i].key_int, streams[i].kbps, streams[i].kbps_sd,
-            (unsigned long long)streams[i].bytes, streams[i].keys,
-            streams[i].bits_per_sample[0], streams[i].bits_per_sample[1],
-            streams[i].bits_per_sample[2]);
+            (unsigned long long)streams[i].bytes, streams[i].keys);
+    for (int a = 0; a < 3; a++) {
+      fprintf(f, "%s\"%c\": ", a ? ", " : "", "xyz"[a]);
+      wf_tool_json_number(f, streams[i].bits_per_sample[a], 4);
+    }
+    fprintf(f, "}}");
+  }
   fprintf(f, "]");
 }
 
@@ -934,15 +1132,27 @@ static void print_table2(const Options *o, const Sequence *s, const Stream *stre
 {
   if (o->csv) {
     printf("key_int,kbps,kbps_stddev,bytes,i_frames,bps_x,bps_y,bps_z\n");
-    for (size_t i = 0; i < o->num_key_ints; i++)
-      printf("%u,%.3f,%.3f,%llu,%u,%.4f,%.4f,%.4f\n", streams[i].key_int, streams[i].kbps,
-             streams[i].kbps_sd, (unsigned long long)streams[i].bytes, streams[i].keys,
-             streams[i].bits_per_sample[0], streams[i].bits_per_sample[1],
-             streams[i].bits_per_sample[2]);
+    for (size_t i = 0; i < o->num_key_ints; i++) {
+      printf("%u,%.3f,%.3f,%llu,%u", streams[i].key_int, streams[i].kbps, streams[i].kbps_sd,
+             (unsigned long long)streams[i].bytes, streams[i].keys);
+      for (int a = 0; a < 3; a++)
+        print_csv_number(streams[i].bits_per_sample[a]);
+      printf("\n");
+    }
     return;
   }
-  printf("Table 2: %s (%u frames x %u vertices), %u levels, %.0f Hz, sequence ranges\n",
-         s->in.name, s->in.num_frames, s->in.scene->num_vertices, o->levels, s->in.fps);
+  if (o->profile == WF_PROFILE_PAPER)
+    printf("Table 2: %s (%u frames x %u vertices), %u levels, %.0f Hz, sequence ranges\n",
+           s->in.name, s->in.num_frames, s->in.scene->num_vertices, o->levels, s->in.fps);
+  else if (o->profile == WF_PROFILE_PREDICTIVE)
+    printf("Table 2: %s (%u frames x %u vertices), predictive profile, %u levels, %.0f Hz, "
+           "sequence ranges\n",
+           s->in.name, s->in.num_frames, s->in.scene->num_vertices, o->levels, s->in.fps);
+  else
+    printf("Table 2: %s (%u frames x %u vertices), %s profile, max error %g (0 = auto), "
+           "%.0f Hz\n",
+           s->in.name, s->in.num_frames, s->in.scene->num_vertices, profile_name(o->profile),
+           (double)o->max_error, s->in.fps);
   printf("%-18s | %12s | %9s | %8s\n", "I-frame position", "avg kbps", "std dev", "I-frames");
   for (size_t i = 0; i < o->num_key_ints; i++) {
     char pos[32];
@@ -1125,6 +1335,9 @@ static void print_json(FILE *f, const Options *o, const Sequence *s, const Strea
     wf_tool_json_string(f, s->in.scene->nodes[n].name);
   }
   fprintf(f, "], ");
+  if (o->profile != WF_PROFILE_PAPER) /* the paper's output as it always was */
+    fprintf(f, "\"profile\": \"%s\", \"max_error\": %.6g, ", profile_name(o->profile),
+            (double)o->max_error);
   print_table2_json(f, o, streams);
   if (!o->table2_only) {
     fprintf(f, ", ");
@@ -1207,7 +1420,7 @@ int main(int argc, char **argv)
     goto done;
   }
   for (size_t i = 0; i < o.num_key_ints && !st; i++)
-    st = stream_encode(&s, o.levels, o.key_ints[i], &streams[i]);
+    st = stream_encode(&s, &o, o.key_ints[i], &streams[i]);
   if (st)
     goto done;
   if (!o.table2_only && (st = run_sweep(&o, &s, streams, &res)))

@@ -219,3 +219,8 @@ test('access', executable('test_access', 'test_access.c', dependencies : wfcore_
 # refused (77 without the shared data or bench_pca's libraries)
 test('bench_pca_window', find_program('test_pca_window.sh'), env : test_env, suite : 'tools',
   timeout : 300, depends : bench_peer_exes)
+
+# --- wfloss --profile: the loss experiments for every profile, decoded
+# through the access-unit layer (tests/test_wfloss_profiles.sh)
+test('wfloss_profiles', find_program('test_wfloss_profiles.sh'), env : test_env,
+  suite : 'tools', timeout : 300, depends : [wfloss, wfcodec])

@@ -1148,11 +1148,14 @@ static void print_table2(const Options *o, const Sequence *s, const Stream *stre
     printf("Table 2: %s (%u frames x %u vertices), predictive profile, %u levels, %.0f Hz, "
            "sequence ranges\n",
            s->in.name, s->in.num_frames, s->in.scene->num_vertices, o->levels, s->in.fps);
-  else
-    printf("Table 2: %s (%u frames x %u vertices), %s profile, max error %g (0 = auto), "
-           "%.0f Hz\n",
+  else if (o->max_error > 0)
+    printf("Table 2: %s (%u frames x %u vertices), %s profile, max error %g, %.0f Hz\n",
            s->in.name, s->in.num_frames, s->in.scene->num_vertices, profile_name(o->profile),
            (double)o->max_error, s->in.fps);
+  else
+    printf("Table 2: %s (%u frames x %u vertices), %s profile, max error auto, %.0f Hz\n",
+           s->in.name, s->in.num_frames, s->in.scene->num_vertices, profile_name(o->profile),
+           s->in.fps);
   printf("%-18s | %12s | %9s | %8s\n", "I-frame position", "avg kbps", "std dev", "I-frames");
   for (size_t i = 0; i < o->num_key_ints; i++) {
     char pos[32];

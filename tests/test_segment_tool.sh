@@ -3,19 +3,8 @@
 # the segment decoder), bench, a damaged file concealed, bad options
 # refused. Exit 0 pass, 1 fail, 77 skip.
 set -u
-build=${WF_BUILD_DIR:-build}
-wfcodec=$build/tools/wfcodec
-if [ ! -x "$wfcodec" ]; then
-  echo "wfcodec missing" >&2
-  exit 77
-fi
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-failures=0
-fail() {
-  echo "FAIL: $*" >&2
-  failures=$((failures + 1))
-}
+. "$(dirname "$0")/toolcheck.sh"
+need_tools wfcodec
 
 "$wfcodec" encode --profile segment --segment 20 --frames 50 --max-error 0.001 \
   -o "$tmp/s.wfc" 2>"$tmp/enc.log" || fail "encode: $(cat "$tmp/enc.log")"

@@ -4,19 +4,8 @@
 # near the target, each frame within its segment's error), a ceiling
 # honoured. Exit 0 pass, 1 fail, 77 skip.
 set -u
-build=${WF_BUILD_DIR:-build}
-wfcodec=$build/tools/wfcodec
-if [ ! -x "$wfcodec" ]; then
-  echo "wfcodec missing" >&2
-  exit 77
-fi
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-failures=0
-fail() {
-  echo "FAIL: $*" >&2
-  failures=$((failures + 1))
-}
+. "$(dirname "$0")/toolcheck.sh"
+need_tools wfcodec
 
 "$wfcodec" encode --profile segment --bitrate 8 --frames 240 -o "$tmp/s.wfc" \
   2>"$tmp/enc.log" || fail "encode: $(cat "$tmp/enc.log")"

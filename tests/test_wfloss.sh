@@ -6,28 +6,8 @@
 # change a single figure, and bad arguments are refused.
 # Exit 0 pass, 1 fail, 77 skip.
 set -u
-build=${WF_BUILD_DIR:-build}
-wfloss=$build/tools/wfloss
-wfcodec=$build/tools/wfcodec
-if [ ! -x "$wfloss" ] || [ ! -x "$wfcodec" ]; then
-  echo "wfloss or wfcodec not built in $build" >&2
-  exit 77
-fi
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-failures=0
-fail() {
-  echo "FAIL: $*" >&2
-  failures=$((failures + 1))
-}
-
-# Prints column $2 of the CSV rows of file $1 that match the awk condition $3
-# (columns by header name, e.g. 'c["key_int"] == 8').
-column() {
-  awk -F, -v want="$2" '
-    NR == 1 { for (i = 1; i <= NF; i++) h[$i] = i; next }
-    { for (k in h) c[k] = $h[k]; if ('"${3:-1}"') print $h[want] }' "$1"
-}
+. "$(dirname "$0")/toolcheck.sh"
+need_tools wfloss wfcodec
 
 frames=200
 

@@ -111,6 +111,11 @@ static int error_valid(float e)
   return e == 0.0f || (e >= WF_MAX_ERROR_MIN && e <= WF_MAX_ERROR_MAX);
 }
 
+static double clampd(double x, double lo, double hi)
+{
+  return x < lo ? lo : x > hi ? hi : x;
+}
+
 void wf_rate_params_default(WfRateParams *params)
 {
   if (!params)
@@ -184,8 +189,7 @@ WfRateControl *wf_rate_new(WfEncoder *enc, const WfRateParams *p, int *status)
   double e0 = (ext > 0.0f ? ext : 1.0f) / 4096.0;
   if (enc->has_prev && enc->max_error > 0.0f)
     e0 = enc->max_error;
-  rc->le = log2(e0);
-  rc->le = rc->le < rc->lmin ? rc->lmin : rc->le > rc->lmax ? rc->lmax : rc->le;
+  rc->le = clampd(log2(e0), rc->lmin, rc->lmax);
   rc->fullness = enc->has_prev ? rc->setpoint : 0.25 * p->bitrate * p->buffer;
   rc->started = enc->has_prev;
   rc->has_table = enc->has_prev && enc->has_table;
@@ -230,11 +234,6 @@ double wf_rate_fullness(const WfRateControl *rc)
 uint64_t wf_rate_recoded(const WfRateControl *rc)
 {
   return rc ? rc->recoded : 0;
-}
-
-static double clampd(double x, double lo, double hi)
-{
-  return x < lo ? lo : x > hi ? hi : x;
 }
 
 /* The rung of the error ladder at or above log2 error l, within
